@@ -1,0 +1,1 @@
+# annotator: sources added by its owner

@@ -1,0 +1,20 @@
+# The emofap command. One file per subcommand.
+add_executable(emofap
+  main.c cli.c
+  cmd_import.c cmd_info.c
+  cmd_train_tracker.c cmd_detect.c cmd_track.c
+  cmd_fapgen.c cmd_fapmap.c
+  cmd_train.c cmd_score.c
+  cmd_synth.c cmd_render.c cmd_eval.c
+  cmd_agree.c cmd_gui.c)
+target_compile_options(emofap PRIVATE ${EF_WARNINGS})
+target_compile_definitions(emofap PRIVATE EMOFAP_VERSION="${PROJECT_VERSION}" EF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(emofap PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(emofap PRIVATE ef_core)
+# Module owners add their libraries here, e.g.  target_link_libraries(emofap PRIVATE ef_trainer)
+include(${CMAKE_CURRENT_SOURCE_DIR}/link_core.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/link_tracker.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/link_fapgen.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/link_trainer.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/link_synth.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/link_annotator.cmake OPTIONAL)

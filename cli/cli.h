@@ -1,0 +1,47 @@
+/* emofap cli: subcommand entry points and shared helpers.
+ * Each subcommand is int ef_cli_<name>(int argc, char **argv) with argv[0] = the subcommand
+ * name; it returns the process exit code (0 ok, 2 usage/input error, 1 internal error). */
+#ifndef EF_CLI_H
+#define EF_CLI_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+int ef_cli_import(int argc, char **argv);
+int ef_cli_info(int argc, char **argv);
+int ef_cli_train(int argc, char **argv);
+int ef_cli_score(int argc, char **argv);
+int ef_cli_train_tracker(int argc, char **argv);
+int ef_cli_track(int argc, char **argv);
+int ef_cli_detect(int argc, char **argv);
+int ef_cli_fapgen(int argc, char **argv);
+int ef_cli_fapmap(int argc, char **argv);
+int ef_cli_synth(int argc, char **argv);
+int ef_cli_render(int argc, char **argv);
+int ef_cli_eval(int argc, char **argv);
+int ef_cli_gui(int argc, char **argv);
+int ef_cli_agree(int argc, char **argv);
+
+/* Prints "emofap <cmd>: <message>" for the current error to stderr and returns its exit code. */
+int ef_cli_fail(const char *cmd);
+/* Prints "emofap <cmd>: <formatted message>" and "Try 'emofap <cmd> --help'." and returns 2. */
+int ef_cli_usage_error(const char *cmd, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+/* 1 if argv contains -h or --help (before any "--"). */
+int ef_cli_wants_help(int argc, char **argv);
+/* Strict number options: on a bad value prints a usage error and returns 0. */
+int ef_cli_parse_int(const char *cmd, const char *opt, const char *s, long lo, long hi, long *out);
+int ef_cli_parse_double(const char *cmd, const char *opt, const char *s, double lo, double hi, double *out);
+
+/* The project's sample_data folder: $EMOFAP_DATA if set, else the source tree's sample_data
+ * compiled in (EF_SOURCE_DIR), else "sample_data". Static storage. */
+const char *ef_cli_sample_data_dir(void);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

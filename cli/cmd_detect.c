@@ -1,0 +1,12 @@
+/* emofap detect: placeholder until the module that provides it lands. */
+#include <stdio.h>
+
+#include "cli/cli.h"
+
+int ef_cli_detect(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    fprintf(stderr, "emofap detect: not built yet in this version\n");
+    return 1;
+}

@@ -1,0 +1,12 @@
+/* emofap gui: placeholder until the module that provides it lands. */
+#include <stdio.h>
+
+#include "cli/cli.h"
+
+int ef_cli_gui(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    fprintf(stderr, "emofap gui: not built yet in this version\n");
+    return 1;
+}

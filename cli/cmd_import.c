@@ -1,0 +1,12 @@
+/* emofap import: placeholder until the module that provides it lands. */
+#include <stdio.h>
+
+#include "cli/cli.h"
+
+int ef_cli_import(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    fprintf(stderr, "emofap import: not built yet in this version\n");
+    return 1;
+}

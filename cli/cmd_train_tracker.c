@@ -1,0 +1,12 @@
+/* emofap train-tracker: placeholder until the module that provides it lands. */
+#include <stdio.h>
+
+#include "cli/cli.h"
+
+int ef_cli_train_tracker(int argc, char **argv)
+{
+    (void)argc;
+    (void)argv;
+    fprintf(stderr, "emofap train-tracker: not built yet in this version\n");
+    return 1;
+}

@@ -1,0 +1,64 @@
+/* emofap core: the corpus folder.
+ *   CORPUS/corpus.tsv             header "id\temotion\tsplit\tn_frames", one row per sequence
+ *   CORPUS/seq/<id>/frames/       NNNNNN.png (1-based, 6 digits) or any image OIIO reads
+ *   CORPUS/seq/<id>/landmarks/    NNNNNN.pts, and NNNNNN.fit (tracker fit quality)
+ *   CORPUS/seq/<id>/trace.<rater>.csv, faps.fap, obs.csv, meta.txt (fps=, source=)
+ * Sequence ids: [A-Za-z0-9_.-]+. Emotions: neutral anger contempt disgust fear happy sadness
+ * surprise unknown (or any [a-z_]+ word). Split: train | test. */
+#ifndef EF_CORE_CORPUS_H
+#define EF_CORE_CORPUS_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct EfCorpus EfCorpus;
+
+typedef struct {
+    char id[128];
+    char emotion[32];
+    char split[16];
+    int n_frames;
+} EfCorpusSeq;
+
+/* Creates an empty corpus folder (with corpus.tsv) or opens an existing one. NULL on error. */
+EfCorpus *ef_corpus_create(const char *root);
+/* Opens an existing corpus; EF_ERR_NOTFOUND if root/corpus.tsv is missing, EF_ERR_FORMAT
+ * (path:line) if it is malformed. */
+EfCorpus *ef_corpus_open(const char *root);
+void ef_corpus_free(EfCorpus *c);
+
+const char *ef_corpus_root(const EfCorpus *c);
+int ef_corpus_count(const EfCorpus *c);
+/* i-th sequence (0 <= i < count); pointer valid until the corpus is changed or freed. */
+const EfCorpusSeq *ef_corpus_seq(const EfCorpus *c, int i);
+/* Index of id, or -1. */
+int ef_corpus_find(const EfCorpus *c, const char *id);
+/* Adds or replaces (same id) a sequence in memory; call ef_corpus_save to write corpus.tsv. */
+int ef_corpus_put(EfCorpus *c, const EfCorpusSeq *s);
+int ef_corpus_remove(EfCorpus *c, const char *id);
+/* Writes corpus.tsv atomically. */
+int ef_corpus_save(const EfCorpus *c);
+
+/* Path helpers: out = root/seq/<id>[/<name>]. name may be NULL. EF_ERR_RANGE if too long. */
+int ef_corpus_seq_path(const EfCorpus *c, const char *id, const char *name, char *out, size_t outsz);
+/* Creates root/seq/<id>/ and its frames/ and landmarks/ folders. */
+int ef_corpus_make_seq_dirs(const EfCorpus *c, const char *id);
+
+/* Deterministic train/test split by subject: subject = id up to the first '_' (CK+ "S005_001"
+ * -> "S005"); a subject goes to test when a hash of its name (FNV-1a 32) mod 1000 <
+ * test_fraction*1000. Every sequence of one subject is in the same split. Sets split on all. */
+void ef_corpus_split_by_subject(EfCorpus *c, double test_fraction);
+
+/* 1 if id is a valid sequence id. */
+int ef_corpus_valid_id(const char *id);
+
+/* Per-sequence metadata (meta.txt, "key=value" lines): fps (default 25 when absent). */
+double ef_corpus_seq_fps(const EfCorpus *c, const char *id);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

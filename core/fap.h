@@ -1,0 +1,42 @@
+/* emofap core: MPEG-4 FAP files (.fap), as Xface and Greta read them.
+ *
+ *   2.1 <name> <fps> <nframes>          header
+ *   then for every frame two lines:
+ *   m1 m2 ... m68                        mask: 68 flags 0/1, one per FAP 1..68
+ *   <frame> v_a v_b ...                  the frame number, then the value of each FAP whose
+ *                                        flag is 1, in FAP order; integers in FAPU units
+ * Frame numbers in the file are 0-based (as Xface writes them). */
+#ifndef EF_CORE_FAP_H
+#define EF_CORE_FAP_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define EF_FAP_COUNT 68   /* FAPs 1..68; FAP 1 (viseme) and 2 (expression) are high-level */
+
+typedef struct {
+    char name[128];        /* sequence name (no blanks) */
+    double fps;
+    int n_frames;
+    unsigned char *mask;   /* n_frames * 68: mask[t*68 + (fap_id-1)] in {0,1} */
+    int *value;            /* n_frames * 68: value[t*68 + (fap_id-1)], 0 where masked off */
+} EfFapSeq;
+
+/* New sequence, all masks 0. name is copied (blanks replaced by '_'). Caller frees. */
+EfFapSeq *ef_fap_new(int n_frames, double fps, const char *name);
+void ef_fap_free(EfFapSeq *f);
+
+/* Strict parse (header, 68 flags, value count equal to the flags set, integers within
+ * +-100000, consecutive frame numbers). Errors name path:line. *out caller-owned. */
+int ef_fap_parse(const char *text, size_t len, const char *path, EfFapSeq **out);
+int ef_fap_read(const char *path, EfFapSeq **out);
+/* Atomic write. */
+int ef_fap_write(const char *path, const EfFapSeq *f);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,267 @@
+#define _GNU_SOURCE
+#include "core/fsutil.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <ftw.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+
+struct EfAtomicFile {
+    FILE *fp;
+    char *path;
+    char *tmp;
+};
+
+EfAtomicFile *ef_atomic_open(const char *path)
+{
+    EfAtomicFile *f = ef_calloc(1, sizeof *f);
+    if (!f) return NULL;
+    size_t n = strlen(path);
+    f->path = ef_strdup(path);
+    f->tmp = ef_malloc(n + 16);
+    if (!f->path || !f->tmp) goto fail;
+    snprintf(f->tmp, n + 16, "%s.tmpXXXXXX", path);
+    int fd = mkstemp(f->tmp);
+    if (fd < 0) {
+        ef_error_set(EF_ERR_IO, "%s: cannot create a temporary file beside it: %s", path, strerror(errno));
+        goto fail;
+    }
+    fchmod(fd, 0644);
+    f->fp = fdopen(fd, "w");
+    if (!f->fp) {
+        close(fd);
+        unlink(f->tmp);
+        ef_error_set(EF_ERR_IO, "%s: %s", path, strerror(errno));
+        goto fail;
+    }
+    return f;
+fail:
+    free(f->path);
+    free(f->tmp);
+    free(f);
+    return NULL;
+}
+
+FILE *ef_atomic_stream(EfAtomicFile *f) { return f->fp; }
+
+static void fsync_parent(const char *path)
+{
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (slash == dir) slash[1] = '\0';
+    else if (slash) *slash = '\0';
+    else snprintf(dir, sizeof dir, ".");
+    int fd = open(dir, O_RDONLY | O_DIRECTORY);
+    if (fd >= 0) {
+        fsync(fd);
+        close(fd);
+    }
+}
+
+int ef_atomic_commit(EfAtomicFile *f)
+{
+    int rc = 0;
+    if (!f) return ef_error_set(EF_ERR_INTERNAL, "ef_atomic_commit: NULL file");
+    int bad = ferror(f->fp);
+    if (fflush(f->fp) != 0) bad = 1;
+    if (!bad && fsync(fileno(f->fp)) != 0) bad = 1;
+    if (fclose(f->fp) != 0) bad = 1;
+    f->fp = NULL;
+    if (bad) {
+        rc = ef_error_set(EF_ERR_IO, "%s: write failed: %s", f->path, strerror(errno));
+        unlink(f->tmp);
+        goto done;
+    }
+    if (rename(f->tmp, f->path) != 0) {
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot rename into place: %s", f->path, strerror(errno));
+        unlink(f->tmp);
+        goto done;
+    }
+    fsync_parent(f->path);
+done:
+    free(f->path);
+    free(f->tmp);
+    free(f);
+    return rc;
+}
+
+void ef_atomic_abort(EfAtomicFile *f)
+{
+    if (!f) return;
+    if (f->fp) fclose(f->fp);
+    unlink(f->tmp);
+    free(f->path);
+    free(f->tmp);
+    free(f);
+}
+
+int ef_write_file_atomic(const char *path, const void *data, size_t len)
+{
+    EfAtomicFile *f = ef_atomic_open(path);
+    if (!f) return ef_error_code();
+    if (len && fwrite(data, 1, len, ef_atomic_stream(f)) != len) {
+        ef_atomic_abort(f);
+        return ef_error_set(EF_ERR_IO, "%s: write failed", path);
+    }
+    return ef_atomic_commit(f);
+}
+
+char *ef_read_file(const char *path, size_t max_bytes, size_t *len)
+{
+    FILE *fp = fopen(path, "rb");
+    char *buf = NULL;
+    size_t n = 0, cap = 0;
+    if (!fp) {
+        ef_error_set(errno == ENOENT ? EF_ERR_NOTFOUND : EF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+        return NULL;
+    }
+    for (;;) {
+        if (n + 4096 + 1 > cap) {
+            size_t ncap = cap ? cap * 2 : 8192;
+            char *nb = realloc(buf, ncap);
+            if (!nb) {
+                ef_error_set(EF_ERR_NOMEM, "%s: out of memory reading", path);
+                goto fail;
+            }
+            buf = nb;
+            cap = ncap;
+        }
+        size_t got = fread(buf + n, 1, cap - n - 1, fp);
+        n += got;
+        if (n > max_bytes) {
+            ef_error_set(EF_ERR_FORMAT, "%s: file larger than %zu bytes", path, max_bytes);
+            goto fail;
+        }
+        if (got == 0) break;
+    }
+    if (ferror(fp)) {
+        ef_error_set(EF_ERR_IO, "%s: read error", path);
+        goto fail;
+    }
+    fclose(fp);
+    buf[n] = '\0';
+    if (len) *len = n;
+    return buf;
+fail:
+    fclose(fp);
+    free(buf);
+    return NULL;
+}
+
+int ef_is_dir(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+int ef_is_file(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+int ef_mkdirs(const char *path)
+{
+    char buf[4096];
+    size_t n = strlen(path);
+    if (n == 0 || n >= sizeof buf) return ef_error_set(EF_ERR_RANGE, "bad directory path '%s'", path);
+    memcpy(buf, path, n + 1);
+    for (size_t i = 1; i <= n; i++) {
+        if (buf[i] == '/' || buf[i] == '\0') {
+            char c = buf[i];
+            buf[i] = '\0';
+            if (mkdir(buf, 0755) != 0 && errno != EEXIST)
+                return ef_error_set(EF_ERR_IO, "%s: cannot create directory: %s", buf, strerror(errno));
+            if (!ef_is_dir(buf)) return ef_error_set(EF_ERR_IO, "%s: exists and is not a directory", buf);
+            buf[i] = c;
+        }
+    }
+    return 0;
+}
+
+int ef_path_join(char *out, size_t outsz, const char *a, const char *b)
+{
+    size_t la = strlen(a);
+    int need_slash = la > 0 && a[la - 1] != '/';
+    int w = snprintf(out, outsz, "%s%s%s", a, need_slash ? "/" : "", b);
+    if (w < 0 || (size_t)w >= outsz) return ef_error_set(EF_ERR_RANGE, "path too long: %s/%s", a, b);
+    return 0;
+}
+
+static int cmp_str(const void *x, const void *y) { return strcmp(*(char *const *)x, *(char *const *)y); }
+
+static int list_impl(const char *dir, const char *suffix, int want_dirs, char ***names, int *count)
+{
+    DIR *d = opendir(dir);
+    char **v = NULL;
+    int n = 0, cap = 0;
+    *names = NULL;
+    *count = 0;
+    if (!d) return ef_error_set(errno == ENOENT ? EF_ERR_NOTFOUND : EF_ERR_IO, "%s: cannot open directory: %s", dir, strerror(errno));
+    size_t ls = suffix ? strlen(suffix) : 0;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        if (e->d_name[0] == '.') continue;
+        char full[4096];
+        if (ef_path_join(full, sizeof full, dir, e->d_name) != 0) continue;
+        if (want_dirs ? !ef_is_dir(full) : !ef_is_file(full)) continue;
+        size_t ln = strlen(e->d_name);
+        if (ls && (ln < ls || strcasecmp(e->d_name + ln - ls, suffix) != 0)) continue;
+        if (n == cap) {
+            cap = cap ? cap * 2 : 64;
+            char **nv = realloc(v, (size_t)cap * sizeof *v);
+            if (!nv) goto nomem;
+            v = nv;
+        }
+        v[n] = ef_strdup(e->d_name);
+        if (!v[n]) goto nomem;
+        n++;
+    }
+    closedir(d);
+    if (n) qsort(v, (size_t)n, sizeof *v, cmp_str);
+    *names = v;
+    *count = n;
+    return 0;
+nomem:
+    closedir(d);
+    ef_free_names(v, n);
+    return ef_error_set(EF_ERR_NOMEM, "%s: out of memory listing directory", dir);
+}
+
+int ef_list_dir(const char *dir, const char *suffix, char ***names, int *count)
+{
+    return list_impl(dir, suffix, 0, names, count);
+}
+
+int ef_list_subdirs(const char *dir, char ***names, int *count) { return list_impl(dir, NULL, 1, names, count); }
+
+void ef_free_names(char **names, int count)
+{
+    if (!names) return;
+    for (int i = 0; i < count; i++) free(names[i]);
+    free(names);
+}
+
+static int rm_cb(const char *p, const struct stat *sb, int flag, struct FTW *ftw)
+{
+    (void)sb;
+    (void)flag;
+    (void)ftw;
+    return remove(p);
+}
+
+int ef_remove_tree(const char *path)
+{
+    if (nftw(path, rm_cb, 16, FTW_DEPTH | FTW_PHYS) != 0 && errno != ENOENT)
+        return ef_error_set(EF_ERR_IO, "%s: cannot remove: %s", path, strerror(errno));
+    return 0;
+}

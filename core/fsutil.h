@@ -1,0 +1,59 @@
+/* emofap core: file-system helpers — atomic writes, directories, paths, whole-file reads.
+ *
+ * Atomic write: ef_atomic_open() creates a temporary file beside the target (same folder, so
+ * rename is atomic); write to the FILE*; ef_atomic_commit() flushes, fsyncs, closes and
+ * renames it over the target (and fsyncs the folder); ef_atomic_abort() closes and removes it.
+ * A crash at any point leaves either the old file or the new one, never half of one. */
+#ifndef EF_CORE_FSUTIL_H
+#define EF_CORE_FSUTIL_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct EfAtomicFile EfAtomicFile;
+
+/* Opens a temporary file for path. Returns NULL (EF_ERR_IO) on failure. Free with commit or abort. */
+EfAtomicFile *ef_atomic_open(const char *path);
+/* The stream to write to (owned by the EfAtomicFile). */
+FILE *ef_atomic_stream(EfAtomicFile *f);
+/* Finishes the write; returns 0 or EF_ERR_IO (then nothing replaced the target). Frees f. */
+int ef_atomic_commit(EfAtomicFile *f);
+/* Discards the write and frees f. Accepts NULL. */
+void ef_atomic_abort(EfAtomicFile *f);
+
+/* Writes len bytes to path atomically. */
+int ef_write_file_atomic(const char *path, const void *data, size_t len);
+
+/* Reads a whole file into a NUL-terminated buffer (*len excludes the NUL; len may be NULL).
+ * Refuses files over max_bytes (EF_ERR_FORMAT). Returns NULL and sets the error on failure.
+ * Caller frees. */
+char *ef_read_file(const char *path, size_t max_bytes, size_t *len);
+
+/* mkdir -p. Returns 0 or EF_ERR_IO. */
+int ef_mkdirs(const char *path);
+/* 1 if path is an existing directory / regular file, else 0. */
+int ef_is_dir(const char *path);
+int ef_is_file(const char *path);
+
+/* Joins a and b with one '/' into out (size outsz); EF_ERR_RANGE if it does not fit. */
+int ef_path_join(char *out, size_t outsz, const char *a, const char *b);
+
+/* Lists the regular-file names (not paths) in dir that end with suffix (case-insensitive;
+ * NULL or "" for all), sorted by strcmp. *names is an array of *count strings; free with
+ * ef_free_names(). Returns 0 or an error. */
+int ef_list_dir(const char *dir, const char *suffix, char ***names, int *count);
+/* Same for subdirectory names. */
+int ef_list_subdirs(const char *dir, char ***names, int *count);
+void ef_free_names(char **names, int count);
+
+/* Removes a directory tree (used to undo a failed command's partial output). */
+int ef_remove_tree(const char *path);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

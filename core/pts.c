@@ -1,0 +1,139 @@
+#include "core/pts.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/textio.h"
+
+#define PTS_MAX_POINTS 100000
+#define PTS_MAX_BYTES (64u << 20)
+
+int ef_pts_parse(const char *text, size_t len, const char *path, double **xy, int *n)
+{
+    int rc = 0;
+    char *buf = ef_malloc(len + 1);
+    double *v = NULL;
+    EfLines r;
+    char *line;
+    char *f[4];
+    long npts = 0;
+    *xy = NULL;
+    *n = 0;
+    if (!buf) return EF_ERR_NOMEM;
+    memcpy(buf, text, len);
+    buf[len] = '\0';
+    if ((rc = ef_lines_init(&r, buf, len, path)) != 0) goto done;
+
+    /* header: "version: 1" then "n_points: N" then "{" (blank lines tolerated) */
+    line = ef_lines_next_nonblank(&r);
+    if (!line) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected 'version: 1'", path);
+        goto done;
+    }
+    if (ef_split(line, ' ', f, 4) != 2 || strcmp(f[0], "version:") != 0 || strcmp(f[1], "1") != 0) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'version: 1'", path, r.line);
+        goto done;
+    }
+    line = ef_lines_next_nonblank(&r);
+    if (!line || ef_split(line, ' ', f, 4) != 2 || strcmp(f[0], "n_points:") != 0 || !ef_parse_int(f[1], &npts)) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'n_points: N'", path, r.line + (line ? 0 : 1));
+        goto done;
+    }
+    if (npts < 1 || npts > PTS_MAX_POINTS) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: n_points %ld out of range 1..%d", path, r.line, npts, PTS_MAX_POINTS);
+        goto done;
+    }
+    line = ef_lines_next_nonblank(&r);
+    if (!line || strcmp(ef_trim(line), "{") != 0) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected '{'", path, r.line + (line ? 0 : 1));
+        goto done;
+    }
+    v = ef_malloc_array((size_t)npts * 2, sizeof *v);
+    if (!v) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    for (long i = 0; i < npts; i++) {
+        line = ef_lines_next_nonblank(&r);
+        if (!line) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: file ends after %ld of %ld points", path, r.line + 1, i, npts);
+            goto done;
+        }
+        if (strcmp(ef_trim(line), "}") == 0) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: '}' after %ld points, header says %ld", path, r.line, i, npts);
+            goto done;
+        }
+        int nf = ef_split(line, ' ', f, 4);
+        if (nf != 2 || !ef_parse_double(f[0], &v[2 * i]) || !ef_parse_double(f[1], &v[2 * i + 1])) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected two finite numbers 'x y' for point %ld", path, r.line, i + 1);
+            goto done;
+        }
+        if (v[2 * i] < -1e7 || v[2 * i] > 1e7 || v[2 * i + 1] < -1e7 || v[2 * i + 1] > 1e7) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: coordinate out of range (|v| > 1e7) for point %ld", path, r.line, i + 1);
+            goto done;
+        }
+    }
+    line = ef_lines_next_nonblank(&r);
+    if (!line || strcmp(ef_trim(line), "}") != 0) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected '}' after %ld points", path, r.line + (line ? 0 : 1), npts);
+        goto done;
+    }
+    line = ef_lines_next_nonblank(&r);
+    if (line) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: unexpected text after '}'", path, r.line);
+        goto done;
+    }
+    *xy = v;
+    *n = (int)npts;
+    v = NULL;
+done:
+    free(v);
+    free(buf);
+    return rc;
+}
+
+int ef_pts_read(const char *path, EfShape *s)
+{
+    size_t len;
+    double *xy = NULL;
+    int n = 0;
+    char *text = ef_read_file(path, PTS_MAX_BYTES, &len);
+    if (!text) return ef_error_code();
+    int rc = ef_pts_parse(text, len, path, &xy, &n);
+    free(text);
+    if (rc != 0) return rc;
+    if (n != EF_SHAPE_N) {
+        free(xy);
+        return ef_error_set(EF_ERR_FORMAT, "%s:2: expected %d points, got %d", path, EF_SHAPE_N, n);
+    }
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        s->x[i] = xy[2 * i];
+        s->y[i] = xy[2 * i + 1];
+    }
+    free(xy);
+    return 0;
+}
+
+int ef_pts_write_xy(const char *path, const double *xy, int n)
+{
+    EfAtomicFile *f = ef_atomic_open(path);
+    if (!f) return ef_error_code();
+    FILE *fp = ef_atomic_stream(f);
+    fprintf(fp, "version: 1\nn_points: %d\n{\n", n);
+    for (int i = 0; i < n; i++) fprintf(fp, "%.3f %.3f\n", xy[2 * i], xy[2 * i + 1]);
+    fprintf(fp, "}\n");
+    return ef_atomic_commit(f);
+}
+
+int ef_pts_write(const char *path, const EfShape *s)
+{
+    double xy[2 * EF_SHAPE_N];
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        xy[2 * i] = s->x[i];
+        xy[2 * i + 1] = s->y[i];
+    }
+    return ef_pts_write_xy(path, xy, EF_SHAPE_N);
+}

@@ -1,0 +1,115 @@
+#include "core/textio.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/error.h"
+
+int ef_lines_init(EfLines *r, char *buf, size_t len, const char *path)
+{
+    r->buf = buf;
+    r->len = len;
+    r->pos = 0;
+    r->line = 0;
+    if (memchr(buf, '\0', len) != NULL)
+        return ef_error_set(EF_ERR_FORMAT, "%s: binary data (NUL byte) where text was expected", path);
+    return 0;
+}
+
+char *ef_lines_next(EfLines *r)
+{
+    if (r->pos >= r->len) return NULL;
+    char *start = r->buf + r->pos;
+    char *nl = memchr(start, '\n', r->len - r->pos);
+    size_t n = nl ? (size_t)(nl - start) : r->len - r->pos;
+    r->pos += n + (nl ? 1 : 0);
+    if (n > 0 && start[n - 1] == '\r') n--;
+    start[n] = '\0';
+    r->line++;
+    return start;
+}
+
+char *ef_lines_next_nonblank(EfLines *r)
+{
+    char *s;
+    while ((s = ef_lines_next(r)) != NULL) {
+        const char *p = s;
+        while (*p && isspace((unsigned char)*p)) p++;
+        if (*p) return s;
+    }
+    return NULL;
+}
+
+int ef_parse_double(const char *s, double *out)
+{
+    while (*s && isspace((unsigned char)*s)) s++;
+    if (!*s) return 0;
+    /* strtod accepts "nan", "inf", hex floats: allow only decimal notation */
+    for (const char *p = s; *p; p++) {
+        if (!(isdigit((unsigned char)*p) || *p == '.' || *p == '-' || *p == '+' || *p == 'e' || *p == 'E' ||
+              isspace((unsigned char)*p)))
+            return 0;
+    }
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s || errno == ERANGE || !isfinite(v)) return 0;
+    while (*end && isspace((unsigned char)*end)) end++;
+    if (*end) return 0;
+    *out = v;
+    return 1;
+}
+
+int ef_parse_int(const char *s, long *out)
+{
+    while (*s && isspace((unsigned char)*s)) s++;
+    if (!*s) return 0;
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (end == s || errno == ERANGE) return 0;
+    while (*end && isspace((unsigned char)*end)) end++;
+    if (*end) return 0;
+    *out = v;
+    return 1;
+}
+
+char *ef_trim(char *s)
+{
+    while (*s && isspace((unsigned char)*s)) s++;
+    size_t n = strlen(s);
+    while (n > 0 && isspace((unsigned char)s[n - 1])) s[--n] = '\0';
+    return s;
+}
+
+int ef_split(char *s, char sep, char **fields, int max)
+{
+    int n = 0;
+    if (sep == ' ') {
+        char *p = s;
+        for (;;) {
+            while (*p && isspace((unsigned char)*p)) p++;
+            if (!*p) break;
+            char *start = p;
+            while (*p && !isspace((unsigned char)*p)) p++;
+            if (*p) *p++ = '\0';
+            if (n < max) fields[n] = start;
+            n++;
+        }
+        return n;
+    }
+    char *p = s;
+    for (;;) {
+        char *q = strchr(p, sep);
+        if (q) *q = '\0';
+        if (n < max) fields[n] = ef_trim(p);
+        n++;
+        if (!q) break;
+        p = q + 1;
+    }
+    return n;
+}

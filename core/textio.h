@@ -1,0 +1,46 @@
+/* emofap core: strict text parsing helpers shared by every file-format parser.
+ *
+ * EfLines walks an in-memory text buffer line by line (LF or CRLF), counting line numbers
+ * so that parsers can report "path:line: expected ...". Number parsers accept only a
+ * complete, finite number (no trailing junk, no NaN/inf, no overflow). */
+#ifndef EF_CORE_TEXTIO_H
+#define EF_CORE_TEXTIO_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    char *buf;    /* the text; lines are NUL-terminated in place as they are read */
+    size_t len;
+    size_t pos;
+    int line;     /* 1-based number of the line last returned */
+} EfLines;
+
+/* Starts reading buf (len bytes, writable: line ends are overwritten). Rejects text that
+ * contains NUL bytes (binary garbage) with EF_ERR_FORMAT naming path. */
+int ef_lines_init(EfLines *r, char *buf, size_t len, const char *path);
+/* Next line without its line end, or NULL at the end of the text. */
+char *ef_lines_next(EfLines *r);
+/* Next line that is not blank (whitespace only), or NULL. */
+char *ef_lines_next_nonblank(EfLines *r);
+
+/* Strict parsers: the whole of s (leading/trailing blanks allowed) must be the number.
+ * Return 1 on success, 0 otherwise. Doubles must be finite. */
+int ef_parse_double(const char *s, double *out);
+int ef_parse_int(const char *s, long *out);
+
+/* Splits s in place at sep (e.g. ',' or '\t'), or at runs of blanks when sep == ' ';
+ * stores up to max field pointers; returns the number of fields found (which may exceed max:
+ * then only the first max are stored). Fields are trimmed of surrounding blanks. */
+int ef_split(char *s, char sep, char **fields, int max);
+
+/* Trims leading and trailing whitespace in place; returns s advanced past leading blanks. */
+char *ef_trim(char *s);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

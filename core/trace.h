@@ -1,0 +1,47 @@
+/* emofap core: continuous (Evaluation, Activation) traces.
+ * emofap CSV: header "frame,time,evaluation,activation"; one row per displayed frame;
+ * frame 1-based, time in seconds from the start of the sequence, values in [-1, 1].
+ * One file per rater: seq/<id>/trace.<rater>.csv.
+ * CARMA CSV (one dimension per file, -100..100 at 1 Hz by default): imported and exported. */
+#ifndef EF_CORE_TRACE_H
+#define EF_CORE_TRACE_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    int n;
+    int *frame;       /* n, 1-based */
+    double *time;     /* n, seconds, non-decreasing */
+    double *e;        /* n, evaluation in [-1,1] */
+    double *a;        /* n, activation in [-1,1] */
+} EfTrace;
+
+EfTrace *ef_trace_new(int n);           /* zeroed; caller frees */
+void ef_trace_free(EfTrace *t);
+int ef_trace_parse(const char *text, size_t len, const char *path, EfTrace **out);
+int ef_trace_read(const char *path, EfTrace **out);
+int ef_trace_write(const char *path, const EfTrace *t);   /* atomic, %.17g */
+
+/* Resamples t at the given frame rate onto frames 1..n_frames (time (f-1)/fps) by linear
+ * interpolation in time, holding the ends. Caller frees *out. */
+int ef_trace_resample(const EfTrace *t, double fps, int n_frames, EfTrace **out);
+
+/* CARMA export: columns Filename,Lower Label,Upper Label,Minimum Value,Midpoint Value,
+ * Maximum Value,Number of Steps,Second,Rating. One dimension: values are mapped from
+ * [min,max] to [-1,1]. ef_carma_parse fills *seconds and *values (n each, caller frees). */
+int ef_carma_parse(const char *text, size_t len, const char *path, double **seconds, double **values, int *n);
+/* Imports two CARMA files (evaluation, activation; either may be NULL = 0) into a trace
+ * sampled at fps over their duration. */
+int ef_carma_import(const char *eval_path, const char *act_path, double fps, EfTrace **out);
+/* Exports one axis (axis 0 = evaluation, 1 = activation) of t as CARMA CSV at 1 Hz (mean of
+ * each second), scaled to -100..100. */
+int ef_carma_export(const char *path, const EfTrace *t, int axis, const char *media_name);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

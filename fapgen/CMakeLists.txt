@@ -1,0 +1,1 @@
+# fapgen module: sources are added by the module's owner

@@ -1,0 +1,1 @@
+# synth module: sources are added by the module's owner

@@ -1,0 +1,39 @@
+# Tests: one cmocka executable per module (tests/test_<module>.c), registered with add_test.
+# Data-dependent tests find ../shared/data through EF_SHARED_DATA and skip when it is absent.
+get_filename_component(EF_SHARED_DATA_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+set(EF_SHARED_DATA "${EF_SHARED_DATA_DEFAULT}" CACHE PATH "Real data for tests (../shared/data)")
+
+function(ef_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_compile_options(${name} PRIVATE ${EF_WARNINGS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    EF_SHARED_DATA="${EF_SHARED_DATA}" EF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    EF_BUILD_DIR="${PROJECT_BINARY_DIR}" EF_EMOFAP_BIN="$<TARGET_FILE:emofap>")
+  target_link_libraries(${name} PRIVATE ${T_LIBS} PkgConfig::CMOCKA)
+  add_test(NAME ${name} COMMAND ${name})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT}
+    ENVIRONMENT "OPENCV_LOG_LEVEL=SILENT;EMOFAP_LOG=warn;EMOFAP_TEST_OUT=${PROJECT_BINARY_DIR}/test-output")
+  if(T_LABELS)
+    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+  endif()
+  add_dependencies(${name} emofap)
+endfunction()
+
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/test-output)
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/core.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/tracker.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/fapgen.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/trainer.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/synth.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/annotator.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/cli.cmake OPTIONAL)
+
+if(EMOFAP_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,85 @@
+/* Shared helpers for emofap's cmocka tests (header-only). */
+#ifndef EF_TESTS_TESTUTIL_H
+#define EF_TESTS_TESTUTIL_H
+
+#define _GNU_SOURCE
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+/* Real data folder, or NULL (then print why and skip). */
+static inline const char *ef_test_shared_data(void)
+{
+    const char *e = getenv("EF_SHARED_DATA");
+    const char *d = (e && *e) ? e : EF_SHARED_DATA;
+    struct stat st;
+    if (stat(d, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "skipping: real data folder %s is absent\n", d);
+        return NULL;
+    }
+    return d;
+}
+
+/* A fresh empty temporary directory (static buffer overwritten by the next call). */
+static inline const char *ef_test_tmpdir(const char *tag)
+{
+    static char buf[512];
+    const char *base = getenv("TMPDIR");
+    snprintf(buf, sizeof buf, "%s/emofap-test-%s-XXXXXX", base && *base ? base : "/tmp", tag);
+    if (!mkdtemp(buf)) {
+        fprintf(stderr, "mkdtemp failed\n");
+        abort();
+    }
+    return buf;
+}
+
+/* Folder for test artefacts (screenshots, plots), created on demand. */
+static inline const char *ef_test_output_dir(void)
+{
+    const char *e = getenv("EMOFAP_TEST_OUT");
+    static char buf[512];
+    snprintf(buf, sizeof buf, "%s", e && *e ? e : EF_BUILD_DIR "/test-output");
+    mkdir(buf, 0755);
+    return buf;
+}
+
+/* Writes text to path (test fixtures). */
+static inline void ef_test_write(const char *path, const char *text)
+{
+    FILE *fp = fopen(path, "wb");
+    assert_non_null(fp);
+    fputs(text, fp);
+    fclose(fp);
+}
+
+/* Runs a shell command line, returns its exit status (or -1 if it was killed). The
+ * command's stderr is captured into err (size errsz) when err is non-NULL. */
+static inline int ef_test_run(const char *cmdline, char *err, size_t errsz)
+{
+    char full[8192];
+    char errpath[] = "/tmp/emofap-test-err-XXXXXX";
+    int fd = mkstemp(errpath);
+    if (fd >= 0) close(fd);
+    snprintf(full, sizeof full, "%s 2>%s", cmdline, errpath);
+    int st = system(full);
+    if (err && errsz) {
+        FILE *fp = fopen(errpath, "rb");
+        size_t n = fp ? fread(err, 1, errsz - 1, fp) : 0;
+        err[n] = '\0';
+        if (fp) fclose(fp);
+    }
+    unlink(errpath);
+    if (st == -1 || !WIFEXITED(st)) return -1;
+    return WEXITSTATUS(st);
+}
+
+#endif

@@ -1,0 +1,1 @@
+# tracker module: sources are added by the module's owner

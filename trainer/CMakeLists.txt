@@ -1,0 +1,1 @@
+# trainer module: sources are added by the module's owner
