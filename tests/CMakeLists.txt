@@ -26,6 +26,7 @@ endfunction()
 
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/test-output)
 
+ef_test(test_plot SOURCES test_plot.c LIBS ef_cliutil)
 include(${CMAKE_CURRENT_SOURCE_DIR}/core.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/tracker.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/fapgen.cmake OPTIONAL)

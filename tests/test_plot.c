@@ -1,0 +1,81 @@
+/* Tests for cli/plot: the figures are read back and checked where the data says ink must be. */
+#include "tests/testutil.h"
+
+#include "cli/plot.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/image.h"
+
+static int is_red(const uint8_t *p) { return p[0] > 200 && p[1] < 80 && p[2] < 80; }
+
+static void test_line_plot_draws_series_where_data_is(void **state)
+{
+    (void)state;
+    const char *dir = ef_test_tmpdir("plot");
+    char path[600];
+    snprintf(path, sizeof path, "%s/lines.png", dir);
+    double y[50];
+    for (int i = 0; i < 50; i++) y[i] = 0.25; /* a flat line a quarter of the way up */
+    EfPlotSeries se = {NULL, y, 50, 1, 0, 0, "flat", 0};
+    EfPlotPanel p = {"t", "frame", "value", 0, 1, &se, 1};
+    assert_int_equal(ef_plot_lines_png(path, 400, 200, &p, 1), 0);
+    EfImage *img = ef_image_read(path, 3);
+    assert_non_null(img);
+    assert_int_equal(img->width, 400);
+    assert_int_equal(img->height, 200);
+    /* count red pixels per row: the line is one narrow band, below the middle */
+    int best_row = -1, best = 0, total = 0;
+    for (int r = 0; r < img->height; r++) {
+        int c = 0;
+        for (int x = 0; x < img->width; x++) c += is_red(ef_image_u8(img) + 3 * ((size_t)r * img->width + x));
+        total += c;
+        if (c > best) best = c, best_row = r;
+    }
+    assert_true(best > 200);               /* spans most of the plot width */
+    assert_true(best_row > img->height / 2); /* y = 0.25 is in the lower half */
+    ef_image_free(img);
+    /* bad sizes are refused */
+    assert_int_equal(ef_plot_lines_png(path, 10, 10, &p, 1), EF_ERR_RANGE);
+    ef_remove_tree(dir);
+}
+
+static void test_matrix_and_points(void **state)
+{
+    (void)state;
+    const char *dir = ef_test_tmpdir("plot");
+    char path[600];
+    snprintf(path, sizeof path, "%s/m.png", dir);
+    double v[4] = {1, 0, 0.5, 0.5};
+    const char *lab[] = {"a", "b"};
+    assert_int_equal(ef_plot_matrix_png(path, "m", 2, lab, lab, v, 0, 1, "%.2f", "true", "predicted"), 0);
+    EfImage *img = ef_image_read(path, 3);
+    assert_non_null(img);
+    /* cell (0,0) (value 1) is darker than cell (0,1) (value 0): sample near the cell corners */
+    const uint8_t *p00 = ef_image_u8(img) + 3 * ((size_t)(110 + 4) * img->width + 130 + 4);
+    const uint8_t *p01 = ef_image_u8(img) + 3 * ((size_t)(110 + 4) * img->width + 130 + 64 + 4);
+    assert_true(p00[0] + 0 < p01[0]);
+    ef_image_free(img);
+
+    EfImage *base = ef_image_new(50, 40, 3, EF_PIX_U8);
+    assert_non_null(base);
+    double xy[2] = {20, 10};
+    EfPlotPointSet ps = {xy, 1, 1, 0, 0, 3, 0};
+    snprintf(path, sizeof path, "%s/p.png", dir);
+    assert_int_equal(ef_plot_points_png(path, base, &ps, 1, NULL), 0);
+    img = ef_image_read(path, 3);
+    assert_non_null(img);
+    assert_true(is_red(ef_image_u8(img) + 3 * ((size_t)10 * 50 + 20)));
+    assert_false(is_red(ef_image_u8(img) + 3 * ((size_t)30 * 50 + 40)));
+    ef_image_free(img);
+    ef_image_free(base);
+    ef_remove_tree(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_line_plot_draws_series_where_data_is),
+        cmocka_unit_test(test_matrix_and_points),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
