@@ -1,1 +1,6 @@
-# synth module: sources are added by the module's owner
+# synth module: ML FAP estimation (Eq. 6, N-best / posterior / MLPG), online mode, rendering,
+# evaluation metrics.
+ef_module(ef_synth
+  SOURCES
+    mlpg.c
+  LIBS ef_core)

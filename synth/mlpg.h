@@ -1,0 +1,50 @@
+/* emofap synth: maximum-likelihood parameter generation (MLPG, Tokuda et al. 2000).
+ *
+ * Given, for every frame t, a Gaussian over the augmented observation o_t = W_t c (the
+ * static vector c_t and its delta windows), MLPG finds the static trajectory c (T x D) that
+ * maximises sum_t log N(W_t c; mu_t, P_t^-1), i.e. solves the normal equations
+ *
+ *     (W^T P W) c = W^T P mu
+ *
+ * With diagonal precisions every static dimension d is its own banded system of order T and
+ * half-bandwidth 2*L (L the largest window half-width), solved by banded Cholesky
+ * (core/linalg.h ef_linalg_band_spd_solve, LAPACKE dpbsv) in O(T L^2).
+ *
+ * Windows: window k maps c to its k-th block of o_t by  o_t[k*D + d] = sum_tau coef[k][tau+L_k]
+ * * c_{clamp(t+tau)}[d], tau = -L_k..L_k, where clamp() replicates the first and last frames
+ * (the same edge rule the trainer's ef_ssdbn_append_deltas uses). Window 0 is the static
+ * window {1}. */
+#ifndef EF_SYNTH_MLPG_H
+#define EF_SYNTH_MLPG_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define EF_MLPG_MAX_WIN 3
+#define EF_MLPG_MAX_HALF 4
+
+typedef struct {
+    int n_win;                                        /* 1..EF_MLPG_MAX_WIN, window 0 static */
+    int half[EF_MLPG_MAX_WIN];                        /* half-width L_k (0..EF_MLPG_MAX_HALF) */
+    double coef[EF_MLPG_MAX_WIN][2 * EF_MLPG_MAX_HALF + 1]; /* coef[k][tau + L_k] */
+} EfMlpgWindows;
+
+/* The standard windows: static {1}, delta {-1/2, 0, 1/2}, delta-delta {1, -2, 1}, with
+ * n_win windows (1, 2 or 3). */
+void ef_synth_mlpg_default_windows(EfMlpgWindows *w, int n_win);
+
+/* Solves MLPG with diagonal precisions.
+ *   T, D      frames and static dimensions
+ *   w         the windows (n_win blocks of D in every augmented frame)
+ *   prec      T x (n_win*D): the diagonal precision of each augmented component (>= 0)
+ *   prec_mean T x (n_win*D): precision times mean, component-wise
+ *   c         T x D output (caller-owned)
+ * Returns 0, EF_ERR_RANGE for bad sizes/windows, EF_ERR_NUMERIC if a system is not positive
+ * definite (e.g. a static dimension with zero precision everywhere), EF_ERR_NOMEM. */
+int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
