@@ -28,7 +28,7 @@ test: build
 asan: deps
 	@cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEMOFAP_ENABLE_ASAN=ON -DEMOFAP_ENABLE_UBSAN=ON >/dev/null
 	@cmake --build build-asan -j $(JOBS)
-	@cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS)
+	@cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j $(JOBS)
 
 # Every fuzz target for FUZZ_SECONDS each (libFuzzer, clang, ASan+UBSan).
 FUZZ_SECONDS ?= 10

@@ -17,7 +17,7 @@ function(ef_test name)
     set(T_TIMEOUT 300)
   endif()
   set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT}
-    ENVIRONMENT "OPENCV_LOG_LEVEL=SILENT;EMOFAP_LOG=warn;EMOFAP_TEST_OUT=${PROJECT_BINARY_DIR}/test-output")
+    ENVIRONMENT "OPENCV_LOG_LEVEL=SILENT;EMOFAP_LOG=warn;EMOFAP_TEST_OUT=${PROJECT_BINARY_DIR}/test-output;LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan.supp:print_suppressions=0;UBSAN_OPTIONS=print_stacktrace=1")
   if(T_LABELS)
     set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
   endif()
