@@ -153,3 +153,15 @@ extern "C" int ef_cv_cascade_detect(EfCvCascade *c, const uint8_t *gray, int wid
     return 0;
     EF_CV_CATCH("face detection")
 }
+
+// ---- tracker ----
+extern "C" int ef_cv_pyr_down(const uint8_t *src, int w, int h, uint8_t *dst)
+{
+    EF_CV_TRY
+    if (w < 2 || h < 2) return ef_error_set(EF_ERR_RANGE, "pyramid: image %dx%d too small", w, h);
+    cv::Mat in(h, w, CV_8UC1, const_cast<uint8_t *>(src));
+    cv::Mat out((h + 1) / 2, (w + 1) / 2, CV_8UC1, dst);
+    cv::pyrDown(in, out, out.size());
+    return 0;
+    EF_CV_CATCH("pyrDown")
+}

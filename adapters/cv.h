@@ -36,6 +36,12 @@ void ef_cv_cascade_free(EfCvCascade *c);
 int ef_cv_cascade_detect(EfCvCascade *c, const uint8_t *gray, int width, int height, int min_size, EfRect *rects,
                          int max, int *n);
 
+/* ---- tracker ---- */
+/* One Gaussian pyramid step (cv::pyrDown, 5x5 kernel, reflected border): src is w x h 8-bit
+ * gray (stride w); dst (caller-owned, ((w+1)/2) x ((h+1)/2), stride (w+1)/2) receives the
+ * half-size image. Destination pixel (i, j) is centred on source pixel (2i, 2j). */
+int ef_cv_pyr_down(const uint8_t *src, int w, int h, uint8_t *dst);
+
 #ifdef __cplusplus
 }
 #endif
