@@ -9,6 +9,7 @@
 #define EF_CORE_CORPUS_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -57,6 +58,16 @@ int ef_corpus_valid_id(const char *id);
 
 /* Per-sequence metadata (meta.txt, "key=value" lines): fps (default 25 when absent). */
 double ef_corpus_seq_fps(const EfCorpus *c, const char *id);
+
+/* Parses corpus.tsv text (for tests and the fuzz target) into a corpus whose root is ".".
+ * Strict: exact header, 4 tab-separated columns, valid id/emotion/split, no duplicates.
+ * Errors name path:line. *out caller-owned (ef_corpus_free). */
+int ef_corpus_parse_tsv(const char *text, size_t len, const char *path, EfCorpus **out);
+
+/* FNV-1a 32-bit hash of n bytes of s (the split hash). */
+uint32_t ef_corpus_fnv1a32(const char *s, size_t n);
+/* 1 if the subject of id (up to the first '_') falls in the test split for test_fraction. */
+int ef_corpus_subject_is_test(const char *id, double test_fraction);
 
 #ifdef __cplusplus
 }

@@ -57,7 +57,9 @@ int ef_parse_double(const char *s, double *out)
     char *end;
     errno = 0;
     double v = strtod(s, &end);
-    if (end == s || errno == ERANGE || !isfinite(v)) return 0;
+    /* overflow gives ERANGE and +-HUGE_VAL: refused; underflow (subnormals such as 5e-324,
+     * which %.17g writes) gives ERANGE with a finite value: accepted so round trips hold */
+    if (end == s || !isfinite(v) || (errno == ERANGE && fabs(v) >= 1.0)) return 0;
     while (*end && isspace((unsigned char)*end)) end++;
     if (*end) return 0;
     *out = v;

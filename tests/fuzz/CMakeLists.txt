@@ -11,5 +11,18 @@ function(ef_fuzz name)
   add_dependencies(fuzzers ${name})
 endfunction()
 
+# core parsers
 ef_fuzz(fuzz_pts SOURCES fuzz_pts.c LIBS ef_core)
+ef_fuzz(fuzz_obs SOURCES fuzz_obs.c LIBS ef_core)
+ef_fuzz(fuzz_fap SOURCES fuzz_fap.c LIBS ef_core)
+ef_fuzz(fuzz_trace SOURCES fuzz_trace.c LIBS ef_core)
+ef_fuzz(fuzz_carma SOURCES fuzz_carma.c LIBS ef_core)
+ef_fuzz(fuzz_corpus SOURCES fuzz_corpus.c LIBS ef_core)
+
+# the other modules register their own targets
+include(${CMAKE_CURRENT_SOURCE_DIR}/tracker.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/fapgen.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/trainer.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/synth.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/annotator.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/more.cmake OPTIONAL)

@@ -1,0 +1,317 @@
+#include "core/corpus.h"
+
+#include <ctype.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/log.h"
+#include "core/textio.h"
+
+#define CORPUS_MAX_BYTES (64u << 20)
+#define CORPUS_MAX_SEQS 1000000
+#define CORPUS_MAX_FRAMES 100000000L
+
+static const char *k_header = "id\temotion\tsplit\tn_frames";
+
+struct EfCorpus {
+    char *root;
+    EfCorpusSeq *seq; /* sorted by id (strcmp) */
+    int n, cap;
+};
+
+int ef_corpus_valid_id(const char *id)
+{
+    if (!id || !*id) return 0;
+    size_t n = strlen(id);
+    if (n >= sizeof(((EfCorpusSeq *)0)->id)) return 0;
+    if (!strcmp(id, ".") || !strcmp(id, "..")) return 0;
+    for (size_t i = 0; i < n; i++) {
+        unsigned char c = (unsigned char)id[i];
+        if (!(isalnum(c) || c == '_' || c == '.' || c == '-')) return 0;
+    }
+    return 1;
+}
+
+static int valid_emotion(const char *e)
+{
+    size_t n = strlen(e);
+    if (n == 0 || n >= sizeof(((EfCorpusSeq *)0)->emotion)) return 0;
+    for (size_t i = 0; i < n; i++)
+        if (!((e[i] >= 'a' && e[i] <= 'z') || e[i] == '_')) return 0;
+    return 1;
+}
+
+static int valid_split(const char *s) { return !strcmp(s, "train") || !strcmp(s, "test"); }
+
+static int check_seq(const EfCorpusSeq *s)
+{
+    if (!ef_corpus_valid_id(s->id)) return ef_error_set(EF_ERR_RANGE, "invalid sequence id '%s' (expected [A-Za-z0-9_.-]+)", s->id);
+    if (!valid_emotion(s->emotion)) return ef_error_set(EF_ERR_RANGE, "invalid emotion '%s' (expected a word of [a-z_])", s->emotion);
+    if (!valid_split(s->split)) return ef_error_set(EF_ERR_RANGE, "invalid split '%s' (expected train or test)", s->split);
+    if (s->n_frames < 0 || s->n_frames > CORPUS_MAX_FRAMES)
+        return ef_error_set(EF_ERR_RANGE, "n_frames %d out of range 0..%ld", s->n_frames, CORPUS_MAX_FRAMES);
+    return 0;
+}
+
+static EfCorpus *corpus_alloc(const char *root)
+{
+    EfCorpus *c = ef_calloc(1, sizeof *c);
+    if (!c) return NULL;
+    size_t n = strlen(root);
+    while (n > 1 && root[n - 1] == '/') n--;
+    c->root = ef_malloc(n + 1);
+    if (!c->root) {
+        free(c);
+        return NULL;
+    }
+    memcpy(c->root, root, n);
+    c->root[n] = '\0';
+    return c;
+}
+
+void ef_corpus_free(EfCorpus *c)
+{
+    if (!c) return;
+    free(c->root);
+    free(c->seq);
+    free(c);
+}
+
+/* Binary search: index of id, or -(insertion point) - 1. */
+static int locate(const EfCorpus *c, const char *id)
+{
+    int lo = 0, hi = c->n;
+    while (lo < hi) {
+        int mid = lo + (hi - lo) / 2;
+        int d = strcmp(c->seq[mid].id, id);
+        if (d == 0) return mid;
+        if (d < 0) lo = mid + 1;
+        else hi = mid;
+    }
+    return -lo - 1;
+}
+
+int ef_corpus_put(EfCorpus *c, const EfCorpusSeq *s)
+{
+    int rc = check_seq(s);
+    if (rc) return rc;
+    int i = locate(c, s->id);
+    if (i >= 0) {
+        c->seq[i] = *s;
+        return 0;
+    }
+    if (c->n >= CORPUS_MAX_SEQS) return ef_error_set(EF_ERR_RANGE, "corpus: more than %d sequences", CORPUS_MAX_SEQS);
+    if (c->n == c->cap) {
+        int ncap = c->cap ? c->cap * 2 : 64;
+        EfCorpusSeq *ns = ef_realloc_array(c->seq, (size_t)ncap, sizeof *ns);
+        if (!ns) return EF_ERR_NOMEM;
+        c->seq = ns;
+        c->cap = ncap;
+    }
+    int at = -i - 1;
+    memmove(c->seq + at + 1, c->seq + at, (size_t)(c->n - at) * sizeof *c->seq);
+    c->seq[at] = *s;
+    c->n++;
+    return 0;
+}
+
+int ef_corpus_remove(EfCorpus *c, const char *id)
+{
+    int i = locate(c, id);
+    if (i < 0) return ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence '%s'", c->root, id);
+    memmove(c->seq + i, c->seq + i + 1, (size_t)(c->n - i - 1) * sizeof *c->seq);
+    c->n--;
+    return 0;
+}
+
+/* Parses corpus.tsv text into c (which must be empty). */
+static int corpus_parse(EfCorpus *c, char *buf, size_t len, const char *path)
+{
+    EfLines r;
+    char *line, *f[6];
+    int rc = ef_lines_init(&r, buf, len, path);
+    if (rc) return rc;
+    line = ef_lines_next_nonblank(&r);
+    if (!line) return ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the header 'id<TAB>emotion<TAB>split<TAB>n_frames'", path);
+    if (strcmp(ef_trim(line), k_header) != 0)
+        return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected the header 'id<TAB>emotion<TAB>split<TAB>n_frames'", path, r.line);
+    while ((line = ef_lines_next_nonblank(&r)) != NULL) {
+        int nf = ef_split(line, '\t', f, 6);
+        if (nf != 4)
+            return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 4 tab-separated columns (id emotion split n_frames), got %d",
+                                path, r.line, nf);
+        EfCorpusSeq s;
+        memset(&s, 0, sizeof s);
+        if (!ef_corpus_valid_id(f[0]))
+            return ef_error_set(EF_ERR_FORMAT, "%s:%d: column 1: expected a sequence id [A-Za-z0-9_.-]+ (<128 chars), got '%s'",
+                                path, r.line, f[0]);
+        if (!valid_emotion(f[1]))
+            return ef_error_set(EF_ERR_FORMAT, "%s:%d: column 2: expected an emotion word [a-z_]+, got '%s'", path, r.line, f[1]);
+        if (!valid_split(f[2]))
+            return ef_error_set(EF_ERR_FORMAT, "%s:%d: column 3: expected 'train' or 'test', got '%s'", path, r.line, f[2]);
+        long nfr;
+        if (!ef_parse_int(f[3], &nfr) || nfr < 0 || nfr > CORPUS_MAX_FRAMES)
+            return ef_error_set(EF_ERR_FORMAT, "%s:%d: column 4: expected a frame count 0..%ld, got '%s'", path, r.line,
+                                CORPUS_MAX_FRAMES, f[3]);
+        if (locate(c, f[0]) >= 0) return ef_error_set(EF_ERR_FORMAT, "%s:%d: duplicate id '%s'", path, r.line, f[0]);
+        snprintf(s.id, sizeof s.id, "%s", f[0]);
+        snprintf(s.emotion, sizeof s.emotion, "%s", f[1]);
+        snprintf(s.split, sizeof s.split, "%s", f[2]);
+        s.n_frames = (int)nfr;
+        if ((rc = ef_corpus_put(c, &s)) != 0) return rc;
+    }
+    return 0;
+}
+
+int ef_corpus_parse_tsv(const char *text, size_t len, const char *path, EfCorpus **out)
+{
+    *out = NULL;
+    EfCorpus *c = corpus_alloc(".");
+    char *buf = ef_malloc(len + 1);
+    int rc = EF_ERR_NOMEM;
+    if (c && buf) {
+        memcpy(buf, text, len);
+        buf[len] = '\0';
+        rc = corpus_parse(c, buf, len, path);
+    }
+    free(buf);
+    if (rc) ef_corpus_free(c);
+    else *out = c;
+    return rc;
+}
+
+EfCorpus *ef_corpus_open(const char *root)
+{
+    char path[4096];
+    if (ef_path_join(path, sizeof path, root, "corpus.tsv") != 0) return NULL;
+    if (!ef_is_file(path)) {
+        ef_error_set(EF_ERR_NOTFOUND, "%s: not a corpus (no corpus.tsv)", root);
+        return NULL;
+    }
+    size_t len;
+    char *text = ef_read_file(path, CORPUS_MAX_BYTES, &len);
+    if (!text) return NULL;
+    EfCorpus *c = corpus_alloc(root);
+    if (!c) {
+        free(text);
+        return NULL;
+    }
+    int rc = corpus_parse(c, text, len, path);
+    free(text);
+    if (rc) {
+        ef_corpus_free(c);
+        return NULL;
+    }
+    return c;
+}
+
+EfCorpus *ef_corpus_create(const char *root)
+{
+    char path[4096];
+    if (ef_path_join(path, sizeof path, root, "corpus.tsv") != 0) return NULL;
+    if (ef_is_file(path)) return ef_corpus_open(root);
+    if (ef_mkdirs(root) != 0) return NULL;
+    EfCorpus *c = corpus_alloc(root);
+    if (!c) return NULL;
+    char seqdir[4096];
+    if (ef_path_join(seqdir, sizeof seqdir, root, "seq") != 0 || ef_mkdirs(seqdir) != 0 || ef_corpus_save(c) != 0) {
+        ef_corpus_free(c);
+        return NULL;
+    }
+    return c;
+}
+
+const char *ef_corpus_root(const EfCorpus *c) { return c->root; }
+int ef_corpus_count(const EfCorpus *c) { return c->n; }
+const EfCorpusSeq *ef_corpus_seq(const EfCorpus *c, int i) { return (i >= 0 && i < c->n) ? &c->seq[i] : NULL; }
+
+int ef_corpus_find(const EfCorpus *c, const char *id)
+{
+    int i = locate(c, id);
+    return i >= 0 ? i : -1;
+}
+
+int ef_corpus_save(const EfCorpus *c)
+{
+    char path[4096];
+    int rc = ef_path_join(path, sizeof path, c->root, "corpus.tsv");
+    if (rc) return rc;
+    EfAtomicFile *f = ef_atomic_open(path);
+    if (!f) return ef_error_code();
+    FILE *fp = ef_atomic_stream(f);
+    fprintf(fp, "%s\n", k_header);
+    for (int i = 0; i < c->n; i++)
+        fprintf(fp, "%s\t%s\t%s\t%d\n", c->seq[i].id, c->seq[i].emotion, c->seq[i].split, c->seq[i].n_frames);
+    return ef_atomic_commit(f);
+}
+
+int ef_corpus_seq_path(const EfCorpus *c, const char *id, const char *name, char *out, size_t outsz)
+{
+    if (!ef_corpus_valid_id(id)) return ef_error_set(EF_ERR_RANGE, "invalid sequence id '%s'", id);
+    int w = name ? snprintf(out, outsz, "%s/seq/%s/%s", c->root, id, name) : snprintf(out, outsz, "%s/seq/%s", c->root, id);
+    if (w < 0 || (size_t)w >= outsz) return ef_error_set(EF_ERR_RANGE, "path too long for sequence '%s'", id);
+    return 0;
+}
+
+int ef_corpus_make_seq_dirs(const EfCorpus *c, const char *id)
+{
+    char p[4096];
+    int rc;
+    if ((rc = ef_corpus_seq_path(c, id, "frames", p, sizeof p)) != 0 || (rc = ef_mkdirs(p)) != 0) return rc;
+    if ((rc = ef_corpus_seq_path(c, id, "landmarks", p, sizeof p)) != 0 || (rc = ef_mkdirs(p)) != 0) return rc;
+    return 0;
+}
+
+uint32_t ef_corpus_fnv1a32(const char *s, size_t n)
+{
+    uint32_t h = 2166136261u;
+    for (size_t i = 0; i < n; i++) {
+        h ^= (unsigned char)s[i];
+        h *= 16777619u;
+    }
+    return h;
+}
+
+int ef_corpus_subject_is_test(const char *id, double test_fraction)
+{
+    const char *us = strchr(id, '_');
+    size_t n = us ? (size_t)(us - id) : strlen(id);
+    uint32_t h = ef_corpus_fnv1a32(id, n);
+    return (double)(h % 1000u) < test_fraction * 1000.0;
+}
+
+void ef_corpus_split_by_subject(EfCorpus *c, double test_fraction)
+{
+    for (int i = 0; i < c->n; i++)
+        snprintf(c->seq[i].split, sizeof c->seq[i].split, "%s",
+                 ef_corpus_subject_is_test(c->seq[i].id, test_fraction) ? "test" : "train");
+}
+
+double ef_corpus_seq_fps(const EfCorpus *c, const char *id)
+{
+    char p[4096];
+    if (ef_corpus_seq_path(c, id, "meta.txt", p, sizeof p) != 0 || !ef_is_file(p)) return 25.0;
+    size_t len;
+    char *text = ef_read_file(p, 1u << 20, &len);
+    if (!text) return 25.0;
+    double fps = 25.0;
+    EfLines r;
+    if (ef_lines_init(&r, text, len, p) == 0) {
+        char *line;
+        while ((line = ef_lines_next_nonblank(&r)) != NULL) {
+            line = ef_trim(line);
+            if (strncmp(line, "fps=", 4) == 0) {
+                double v;
+                if (ef_parse_double(line + 4, &v) && v > 0 && v <= 1000) fps = v;
+                else ef_log_warn("%s:%d: bad fps '%s', using 25", p, r.line, line + 4);
+            }
+        }
+    }
+    free(text);
+    return fps;
+}

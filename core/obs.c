@@ -1,0 +1,178 @@
+#include "core/obs.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/textio.h"
+
+#define OBS_MAX_BYTES (256u << 20)
+#define OBS_MAX_ROWS 10000000
+#define OBS_MAX_FRAME 1000000000L
+#define OBS_MAX_FAP 1e6
+
+const int ef_obs_fap_ids[EF_OBS_NFAP] = {3, 19, 21, 31, 33, 35, 37, 51, 52, 53, 59, 61};
+
+static const char *k_header = "frame,evaluation,activation,fap3,fap19,fap21,fap31,fap33,fap35,fap37,fap51,fap52,fap53,fap59,fap61";
+
+EfObs *ef_obs_new(int n)
+{
+    if (n < 0 || n > OBS_MAX_ROWS) {
+        ef_error_set(EF_ERR_RANGE, "ef_obs_new: %d frames out of range 0..%d", n, OBS_MAX_ROWS);
+        return NULL;
+    }
+    EfObs *o = ef_calloc(1, sizeof *o);
+    if (!o) return NULL;
+    o->n = n;
+    o->frame = ef_calloc(n ? (size_t)n : 1, sizeof *o->frame);
+    o->x = ef_calloc(n ? (size_t)n * EF_OBS_DIM : 1, sizeof *o->x);
+    if (!o->frame || !o->x) {
+        ef_obs_free(o);
+        return NULL;
+    }
+    for (int t = 0; t < n; t++) o->frame[t] = t + 1;
+    return o;
+}
+
+void ef_obs_free(EfObs *o)
+{
+    if (!o) return;
+    free(o->frame);
+    free(o->x);
+    free(o);
+}
+
+int ef_obs_parse(const char *text, size_t len, const char *path, EfObs **out)
+{
+    int rc = 0;
+    EfObs *o = NULL;
+    EfLines r;
+    char *line, *f[EF_OBS_DIM + 2];
+    int cap = 0, n = 0;
+    int *frames = NULL;
+    double *x = NULL;
+    char *buf = ef_malloc(len + 1);
+    *out = NULL;
+    if (!buf) return EF_ERR_NOMEM;
+    memcpy(buf, text, len);
+    buf[len] = '\0';
+    if ((rc = ef_lines_init(&r, buf, len, path)) != 0) goto done;
+    line = ef_lines_next_nonblank(&r);
+    if (!line) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the header '%s'", path, k_header);
+        goto done;
+    }
+    if (strcmp(ef_trim(line), k_header) != 0) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected the header '%s'", path, r.line, k_header);
+        goto done;
+    }
+    while ((line = ef_lines_next_nonblank(&r)) != NULL) {
+        int nf = ef_split(line, ',', f, EF_OBS_DIM + 2);
+        if (nf != EF_OBS_DIM + 1) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected %d comma-separated columns, got %d", path, r.line,
+                              EF_OBS_DIM + 1, nf);
+            goto done;
+        }
+        if (n == cap) {
+            if (n >= OBS_MAX_ROWS) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: more than %d rows", path, r.line, OBS_MAX_ROWS);
+                goto done;
+            }
+            int ncap = cap ? cap * 2 : 256;
+            int *nfr = ef_realloc_array(frames, (size_t)ncap, sizeof *frames);
+            if (!nfr) { rc = EF_ERR_NOMEM; goto done; }
+            frames = nfr;
+            double *nx = ef_realloc_array(x, (size_t)ncap * EF_OBS_DIM, sizeof *x);
+            if (!nx) { rc = EF_ERR_NOMEM; goto done; }
+            x = nx;
+            cap = ncap;
+        }
+        long fr;
+        if (!ef_parse_int(f[0], &fr) || fr < 0 || fr > OBS_MAX_FRAME) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column 1 (frame): expected a whole number 0..%ld, got '%s'", path,
+                              r.line, OBS_MAX_FRAME, f[0]);
+            goto done;
+        }
+        if (n > 0 && fr <= frames[n - 1]) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: frame %ld does not increase (previous %d)", path, r.line, fr,
+                              frames[n - 1]);
+            goto done;
+        }
+        frames[n] = (int)fr;
+        for (int k = 0; k < EF_OBS_DIM; k++) {
+            double v;
+            if (!ef_parse_double(f[k + 1], &v)) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column %d: expected a finite number, got '%s'", path, r.line,
+                                  k + 2, f[k + 1]);
+                goto done;
+            }
+            if (k < 2 && (v < -1.0 || v > 1.0)) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column %d (%s): expected a value in [-1, 1], got %s", path,
+                                  r.line, k + 2, k == 0 ? "evaluation" : "activation", f[k + 1]);
+                goto done;
+            }
+            if (k >= 2 && (v < -OBS_MAX_FAP || v > OBS_MAX_FAP)) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column %d (fap%d): |value| > %g", path, r.line, k + 2,
+                                  ef_obs_fap_ids[k - 2], OBS_MAX_FAP);
+                goto done;
+            }
+            x[(size_t)n * EF_OBS_DIM + k] = v;
+        }
+        n++;
+    }
+    if (n == 0) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: no rows after the header", path, r.line + 1);
+        goto done;
+    }
+    o = ef_calloc(1, sizeof *o);
+    if (!o) { rc = EF_ERR_NOMEM; goto done; }
+    o->n = n;
+    o->frame = frames;
+    o->x = x;
+    frames = NULL;
+    x = NULL;
+    *out = o;
+done:
+    free(frames);
+    free(x);
+    free(buf);
+    return rc;
+}
+
+int ef_obs_read(const char *path, EfObs **out)
+{
+    size_t len;
+    *out = NULL;
+    char *text = ef_read_file(path, OBS_MAX_BYTES, &len);
+    if (!text) return ef_error_code();
+    int rc = ef_obs_parse(text, len, path, out);
+    free(text);
+    return rc;
+}
+
+int ef_obs_write(const char *path, const EfObs *o)
+{
+    if (!o || o->n < 1) return ef_error_set(EF_ERR_RANGE, "%s: an observation table needs at least one frame", path);
+    for (int t = 0; t < o->n; t++) {
+        if (o->frame[t] < 0 || (t > 0 && o->frame[t] <= o->frame[t - 1]))
+            return ef_error_set(EF_ERR_RANGE, "%s: frame numbers must be >= 0 and increasing (row %d)", path, t + 1);
+        for (int k = 0; k < EF_OBS_DIM; k++) {
+            double v = o->x[(size_t)t * EF_OBS_DIM + k];
+            if (!(v >= -OBS_MAX_FAP && v <= OBS_MAX_FAP) || (k < 2 && (v < -1.0 || v > 1.0)))
+                return ef_error_set(EF_ERR_RANGE, "%s: row %d column %d: value %g out of range", path, t + 1, k + 2, v);
+        }
+    }
+    EfAtomicFile *f = ef_atomic_open(path);
+    if (!f) return ef_error_code();
+    FILE *fp = ef_atomic_stream(f);
+    fprintf(fp, "%s\n", k_header);
+    for (int t = 0; t < o->n; t++) {
+        fprintf(fp, "%d", o->frame[t]);
+        for (int k = 0; k < EF_OBS_DIM; k++) fprintf(fp, ",%.17g", o->x[(size_t)t * EF_OBS_DIM + k]);
+        fputc('\n', fp);
+    }
+    return ef_atomic_commit(f);
+}
