@@ -1,1 +1,5 @@
-# trainer module: sources are added by the module's owner
+# trainer module: the SS_DBN model (storage + file), inference kernels, EM training.
+ef_module(ef_trainer
+  SOURCES
+    ssdbn.c infer.c
+  LIBS ef_core Threads::Threads m)

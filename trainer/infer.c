@@ -1,0 +1,362 @@
+/* SS_DBN inference kernels: emissions, log-domain forward-backward, Viterbi, N-best, mixture
+ * posteriors. Plain arrays in, caller-owned arrays out; no I/O. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "trainer/ssdbn_internal.h"
+
+static inline double lae(double a, double b)
+{
+    if (a < b) {
+        double t = a;
+        a = b;
+        b = t;
+    }
+    if (b == -INFINITY) return a;
+    return a + log1p(exp(b - a));
+}
+
+void ef_ssdbn_stream_eval(const EfSsdbn *m, int k, const double *x, int T, double *state_ll, double *mix_ll,
+                          double *resp)
+{
+    const int S = m->S, M = m->M[k], D = m->D[k], G = S * M;
+    const double *mean = m->mean[k], *li = m->linv[k];
+    double cst[EF_SSDBN_MAX_STATES * EF_SSDBN_MAX_MIX];
+    double lp[EF_SSDBN_MAX_MIX];
+    for (int g = 0; g < G; g++) cst[g] = m->logw[k][g] + m->lnorm[k][g];
+    for (int t = 0; t < T; t++) {
+        const double *xt = x + (size_t)t * D;
+        for (int s = 0; s < S; s++) {
+            double mx = -INFINITY;
+            for (int j = 0; j < M; j++) {
+                int g = s * M + j;
+                const double *mu = mean + (size_t)g * D;
+                double q = 0;
+                if (!m->full[k]) {
+                    const double *p = li + (size_t)g * D;
+                    for (int d = 0; d < D; d++) {
+                        double z = (xt[d] - mu[d]) * p[d];
+                        q += z * z;
+                    }
+                } else {
+                    const double *L = li + (size_t)g * D * D;
+                    double y[EF_SSDBN_MAX_DIM];
+                    for (int d = 0; d < D; d++) y[d] = xt[d] - mu[d];
+                    for (int i = 0; i < D; i++) {
+                        const double *row = L + (size_t)i * D;
+                        double z = 0;
+                        for (int c = 0; c <= i; c++) z += row[c] * y[c];
+                        q += z * z;
+                    }
+                }
+                lp[j] = cst[g] - 0.5 * q;
+                if (lp[j] > mx) mx = lp[j];
+            }
+            double sum = 0;
+            double *r = resp ? resp + ((size_t)t * S + s) * M : NULL;
+            if (M == 1) {
+                sum = 1.0;
+                if (r) r[0] = 1.0;
+            } else {
+                for (int j = 0; j < M; j++) {
+                    double e = exp(lp[j] - mx);
+                    sum += e;
+                    if (r) r[j] = e;
+                }
+                if (r) {
+                    double inv = 1.0 / sum;
+                    for (int j = 0; j < M; j++) r[j] *= inv;
+                }
+            }
+            state_ll[(size_t)t * S + s] = mx + log(sum);
+            if (mix_ll) memcpy(mix_ll + ((size_t)t * S + s) * M, lp, (size_t)M * sizeof(double));
+        }
+    }
+}
+
+int ef_ssdbn_stream_loglik(const EfSsdbn *m, int stream, const double *x, int T, double *out_state_ll,
+                           double *out_mix_ll)
+{
+    if (!m || (stream != 0 && stream != 1) || T < 1 || !x || !out_state_ll)
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: stream_loglik: bad arguments (stream %d, T %d)", stream, T);
+    ef_ssdbn_stream_eval(m, stream, x, T, out_state_ll, out_mix_ll, NULL);
+    return 0;
+}
+
+int ef_ssdbn_emission_loglik(const EfSsdbn *m, const double *xe, const double *xv, int T, int use, double *ll)
+{
+    if (!m || T < 1 || !ll || use < 1 || use > 3 || ((use & 1) && !xe) || ((use & 2) && !xv))
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: emission_loglik: bad arguments (use %d, T %d)", use, T);
+    const int S = m->S;
+    size_t n = (size_t)T * S;
+    double *tmp = NULL;
+    if (use == 3) {
+        tmp = ef_malloc_array(n, sizeof(double));
+        if (!tmp) return EF_ERR_NOMEM;
+    }
+    int first = (use & 1) ? 0 : 1;
+    ef_ssdbn_stream_eval(m, first, first ? xv : xe, T, ll, NULL, NULL);
+    double w0 = m->w[first];
+    for (size_t i = 0; i < n; i++) ll[i] *= w0;
+    if (use == 3) {
+        ef_ssdbn_stream_eval(m, 1, xv, T, tmp, NULL, NULL);
+        double w1 = m->w[1];
+        for (size_t i = 0; i < n; i++) ll[i] += w1 * tmp[i];
+        free(tmp);
+    }
+    return 0;
+}
+
+static int no_path(const EfSsdbn *m, int T)
+{
+    return ef_error_set(EF_ERR_RANGE,
+                        "ssdbn: a sequence of %d frames cannot end in the last of %d states (shorter than the model)",
+                        T, m->S);
+}
+
+int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, double *beta, double *logp)
+{
+    const int S = m->S;
+    double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES];
+    if (T < 1) return ef_error_set(EF_ERR_RANGE, "ssdbn: empty sequence");
+    if (m->end_last && T < S) return no_path(m, T);
+    for (int i = 0; i < S; i++) {
+        la[i] = (i == S - 1) ? 0.0 : log(m->aii[i]);
+        lb[i] = (i == S - 1) ? -INFINITY : log1p(-m->aii[i]);
+    }
+    for (int j = 0; j < S; j++) alpha[j] = -INFINITY;
+    alpha[0] = ll[0];
+    for (int t = 1; t < T; t++) {
+        const double *ap = alpha + (size_t)(t - 1) * S;
+        double *a = alpha + (size_t)t * S;
+        const double *l = ll + (size_t)t * S;
+        a[0] = ap[0] + la[0] + l[0];
+        for (int j = 1; j < S; j++) a[j] = lae(ap[j] + la[j], ap[j - 1] + lb[j - 1]) + l[j];
+    }
+    const double *aT = alpha + (size_t)(T - 1) * S;
+    double lp;
+    if (m->end_last)
+        lp = aT[S - 1];
+    else {
+        lp = -INFINITY;
+        for (int j = 0; j < S; j++) lp = lae(lp, aT[j]);
+    }
+    if (!(lp > -INFINITY) || isnan(lp))
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
+    if (logp) *logp = lp;
+    if (!beta) return 0;
+    double *bT = beta + (size_t)(T - 1) * S;
+    for (int j = 0; j < S; j++) bT[j] = (!m->end_last || j == S - 1) ? 0.0 : -INFINITY;
+    for (int t = T - 2; t >= 0; t--) {
+        const double *bn = beta + (size_t)(t + 1) * S;
+        const double *l = ll + (size_t)(t + 1) * S;
+        double *b = beta + (size_t)t * S;
+        b[S - 1] = la[S - 1] + l[S - 1] + bn[S - 1];
+        for (int i = 0; i < S - 1; i++) b[i] = lae(la[i] + l[i] + bn[i], lb[i] + l[i + 1] + bn[i + 1]);
+    }
+    return 0;
+}
+
+int ef_ssdbn_forward_backward_ll(const EfSsdbn *m, const double *ll, int T, double *gamma, double *logp)
+{
+    if (!m || !ll || T < 1) return ef_error_set(EF_ERR_RANGE, "ssdbn: forward_backward: bad arguments (T %d)", T);
+    const int S = m->S;
+    size_t n = (size_t)T * S;
+    double *alpha = ef_malloc_array(n, sizeof(double));
+    double *beta = gamma ? ef_malloc_array(n, sizeof(double)) : NULL;
+    int rc = 0;
+    double lp = 0;
+    if (!alpha || (gamma && !beta)) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    if ((rc = ef_ssdbn_fb_core(m, ll, T, alpha, beta, &lp))) goto done;
+    if (gamma) {
+        for (size_t i = 0; i < n; i++) {
+            double v = alpha[i] + beta[i] - lp;
+            gamma[i] = v == -INFINITY ? 0.0 : exp(v);
+        }
+    }
+    if (logp) *logp = lp;
+done:
+    free(alpha);
+    free(beta);
+    return rc;
+}
+
+int ef_ssdbn_posteriors(const EfSsdbn *m, const double *xe, const double *xv, int T, int use, double *gamma,
+                        double *logp)
+{
+    if (!m || T < 1) return ef_error_set(EF_ERR_RANGE, "ssdbn: posteriors: bad arguments (T %d)", T);
+    double *ll = ef_malloc_array((size_t)T * m->S, sizeof(double));
+    if (!ll) return EF_ERR_NOMEM;
+    int rc = ef_ssdbn_emission_loglik(m, xe, xv, T, use, ll);
+    if (!rc) rc = ef_ssdbn_forward_backward_ll(m, ll, T, gamma, logp);
+    free(ll);
+    return rc;
+}
+
+int ef_ssdbn_loglik(const EfSsdbn *m, const double *xe, const double *xv, int T, int use, double *logp)
+{
+    return ef_ssdbn_posteriors(m, xe, xv, T, use, NULL, logp);
+}
+
+int ef_ssdbn_viterbi_ll(const EfSsdbn *m, const double *ll, int T, int *path, double *score)
+{
+    if (!m || !ll || T < 1 || !path) return ef_error_set(EF_ERR_RANGE, "ssdbn: viterbi: bad arguments (T %d)", T);
+    const int S = m->S;
+    if (m->end_last && T < S) return no_path(m, T);
+    double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES];
+    for (int i = 0; i < S; i++) {
+        la[i] = (i == S - 1) ? 0.0 : log(m->aii[i]);
+        lb[i] = (i == S - 1) ? -INFINITY : log1p(-m->aii[i]);
+    }
+    unsigned char *bp = ef_malloc_array((size_t)T * S, 1);
+    if (!bp) return EF_ERR_NOMEM;
+    double cur[EF_SSDBN_MAX_STATES], nxt[EF_SSDBN_MAX_STATES];
+    for (int j = 0; j < S; j++) cur[j] = -INFINITY;
+    cur[0] = ll[0];
+    memset(bp, 0, (size_t)S);
+    for (int t = 1; t < T; t++) {
+        const double *l = ll + (size_t)t * S;
+        for (int j = 0; j < S; j++) {
+            double stay = cur[j] + la[j];
+            double move = j > 0 ? cur[j - 1] + lb[j - 1] : -INFINITY;
+            /* ties: prefer staying (deterministic) */
+            if (move > stay) {
+                nxt[j] = move + l[j];
+                bp[(size_t)t * S + j] = 1;
+            } else {
+                nxt[j] = stay + l[j];
+                bp[(size_t)t * S + j] = 0;
+            }
+        }
+        memcpy(cur, nxt, (size_t)S * sizeof(double));
+    }
+    int best = S - 1;
+    if (!m->end_last)
+        for (int j = S - 2; j >= 0; j--)
+            if (cur[j] > cur[best]) best = j;
+    if (!(cur[best] > -INFINITY)) {
+        free(bp);
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
+    }
+    if (score) *score = cur[best];
+    int s = best;
+    for (int t = T - 1; t >= 0; t--) {
+        path[t] = s;
+        if (t > 0 && bp[(size_t)t * S + s]) s--;
+    }
+    free(bp);
+    return 0;
+}
+
+typedef struct {
+    double score;
+    int prev;   /* index into the previous frame's token array (state*N + rank), -1 at t = 0 */
+} Tok;
+
+int ef_ssdbn_nbest_ll(const EfSsdbn *m, const double *ll, int T, int n_best, int *paths, double *scores, int *n_found)
+{
+    if (!m || !ll || T < 1 || n_best < 1 || !paths || !scores)
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: nbest: bad arguments (T %d, N %d)", T, n_best);
+    const int S = m->S, N = n_best;
+    if (m->end_last && T < S) return no_path(m, T);
+    double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES];
+    for (int i = 0; i < S; i++) {
+        la[i] = (i == S - 1) ? 0.0 : log(m->aii[i]);
+        lb[i] = (i == S - 1) ? -INFINITY : log1p(-m->aii[i]);
+    }
+    size_t per = (size_t)S * N;
+    Tok *tok = ef_malloc_array((size_t)T * per, sizeof(Tok));
+    int *cnt = ef_calloc((size_t)T * S, sizeof(int));
+    int rc = 0;
+    if (!tok || !cnt) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    tok[0].score = ll[0];
+    tok[0].prev = -1;
+    cnt[0] = 1;
+    for (int t = 1; t < T; t++) {
+        const Tok *pt = tok + (size_t)(t - 1) * per;
+        const int *pc = cnt + (size_t)(t - 1) * S;
+        Tok *ct = tok + (size_t)t * per;
+        int *cc = cnt + (size_t)t * S;
+        const double *l = ll + (size_t)t * S;
+        for (int j = 0; j < S; j++) {
+            /* merge two sorted lists: stay (from j) and move (from j-1) */
+            int a = 0, b = 0, na = pc[j], nb = j > 0 ? pc[j - 1] : 0, k = 0;
+            const Tok *A = pt + (size_t)j * N, *B = j > 0 ? pt + (size_t)(j - 1) * N : NULL;
+            while (k < N && (a < na || b < nb)) {
+                double sa = a < na ? A[a].score + la[j] : -INFINITY;
+                double sb = b < nb ? B[b].score + lb[j - 1] : -INFINITY;
+                int takea = a < na && (b >= nb || sa >= sb);
+                Tok *o = &ct[(size_t)j * N + k];
+                if (takea) {
+                    o->score = sa + l[j];
+                    o->prev = j * N + a;
+                    a++;
+                } else {
+                    o->score = sb + l[j];
+                    o->prev = (j - 1) * N + b;
+                    b++;
+                }
+                if (o->score == -INFINITY) break; /* impossible continuation */
+                k++;
+            }
+            cc[j] = k;
+        }
+    }
+    /* final selection */
+    const Tok *lt = tok + (size_t)(T - 1) * per;
+    const int *lc = cnt + (size_t)(T - 1) * S;
+    int pos[EF_SSDBN_MAX_STATES] = {0};
+    int lo = m->end_last ? S - 1 : 0;
+    int found = 0;
+    while (found < N) {
+        int bj = -1;
+        double bs = -INFINITY;
+        for (int j = S - 1; j >= lo; j--) /* ties: prefer the later state (deterministic) */
+            if (pos[j] < lc[j] && (bj < 0 || lt[(size_t)j * N + pos[j]].score > bs)) {
+                bj = j;
+                bs = lt[(size_t)j * N + pos[j]].score;
+            }
+        if (bj < 0) break;
+        int idx = bj * N + pos[bj];
+        pos[bj]++;
+        scores[found] = bs;
+        int *p = paths + (size_t)found * T;
+        for (int t = T - 1; t >= 0; t--) {
+            p[t] = idx / N;
+            idx = tok[(size_t)t * per + idx].prev;
+        }
+        found++;
+    }
+    if (found == 0) {
+        rc = ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
+        goto done;
+    }
+    if (n_found) *n_found = found;
+done:
+    free(tok);
+    free(cnt);
+    return rc;
+}
+
+int ef_ssdbn_mix_posteriors(const EfSsdbn *m, int stream, const double *x, int T, const double *gamma, double *out)
+{
+    if (!m || (stream != 0 && stream != 1) || !x || T < 1 || !gamma || !out)
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: mix_posteriors: bad arguments (stream %d, T %d)", stream, T);
+    const int S = m->S, M = m->M[stream];
+    double *sll = ef_malloc_array((size_t)T * S, sizeof(double));
+    if (!sll) return EF_ERR_NOMEM;
+    ef_ssdbn_stream_eval(m, stream, x, T, sll, NULL, out);
+    for (size_t i = 0; i < (size_t)T * S; i++)
+        for (int j = 0; j < M; j++) out[i * M + j] *= gamma[i];
+    free(sll);
+    return 0;
+}

@@ -1,0 +1,689 @@
+/* SS_DBN model: storage, accessors, derived Gaussian quantities, model file. */
+#define _POSIX_C_SOURCE 200809L
+#include "trainer/ssdbn_internal.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/linalg.h"
+#include "core/textio.h"
+
+#define LOG_2PI 1.8378770664093454835606594728112
+
+static int stream_ok(const EfSsdbn *m, int k) { return m && (k == 0 || k == 1); }
+
+static int alloc_stream(EfSsdbn *m, int k)
+{
+    size_t g = (size_t)m->S * (size_t)m->M[k];
+    size_t D = (size_t)m->D[k];
+    size_t C = m->full[k] ? D * D : D;
+    m->logw[k] = ef_malloc_array(g, sizeof(double));
+    m->mean[k] = ef_calloc(g * D, sizeof(double));
+    m->cov[k] = ef_calloc(g * C, sizeof(double));
+    m->prec[k] = ef_calloc(g * C, sizeof(double));
+    m->chol[k] = ef_calloc(g * C, sizeof(double));
+    m->linv[k] = ef_calloc(g * C, sizeof(double));
+    m->lnorm[k] = ef_calloc(g, sizeof(double));
+    m->floor[k] = ef_calloc(D, sizeof(double));
+    if (!m->logw[k] || !m->mean[k] || !m->cov[k] || !m->prec[k] || !m->chol[k] || !m->linv[k] || !m->lnorm[k] ||
+        !m->floor[k])
+        return EF_ERR_NOMEM;
+    return 0;
+}
+
+EfSsdbn *ef_ssdbn_new(int n_states, int n_mix_e, int n_mix_v, int dim_e, int dim_v, int cov_e_full, int cov_v_full)
+{
+    if (n_states < 1 || n_states > EF_SSDBN_MAX_STATES || n_mix_e < 1 || n_mix_e > EF_SSDBN_MAX_MIX ||
+        n_mix_v < 1 || n_mix_v > EF_SSDBN_MAX_MIX || dim_e < 1 || dim_e > EF_SSDBN_MAX_DIM || dim_v < 1 ||
+        dim_v > EF_SSDBN_MAX_DIM) {
+        ef_error_set(EF_ERR_RANGE, "ssdbn: bad structure: %d states, %d/%d mixtures, dims %d/%d (limits %d, %d, %d)",
+                     n_states, n_mix_e, n_mix_v, dim_e, dim_v, EF_SSDBN_MAX_STATES, EF_SSDBN_MAX_MIX,
+                     EF_SSDBN_MAX_DIM);
+        return NULL;
+    }
+    EfSsdbn *m = ef_calloc(1, sizeof *m);
+    if (!m) return NULL;
+    m->S = n_states;
+    m->M[0] = n_mix_e;
+    m->M[1] = n_mix_v;
+    m->D[0] = dim_e;
+    m->D[1] = dim_v;
+    m->full[0] = cov_e_full ? 1 : 0;
+    m->full[1] = cov_v_full ? 1 : 0;
+    m->w[0] = m->w[1] = 1.0;
+    m->end_last = 1;
+    m->aii = ef_malloc_array((size_t)n_states, sizeof(double));
+    if (!m->aii || alloc_stream(m, 0) || alloc_stream(m, 1)) {
+        ef_ssdbn_free(m);
+        return NULL;
+    }
+    for (int i = 0; i < n_states; i++) m->aii[i] = (i == n_states - 1) ? 1.0 : 0.5;
+    for (int k = 0; k < 2; k++) {
+        int D = m->D[k];
+        double *cov = ef_calloc((size_t)D * D, sizeof(double));
+        if (!cov) {
+            ef_ssdbn_free(m);
+            return NULL;
+        }
+        for (int d = 0; d < D; d++) cov[m->full[k] ? d * D + d : d] = 1.0;
+        double zero[EF_SSDBN_MAX_DIM] = {0};
+        for (int s = 0; s < n_states; s++)
+            for (int j = 0; j < m->M[k]; j++) {
+                m->logw[k][s * m->M[k] + j] = -log((double)m->M[k]);
+                ef_ssdbn_set_gaussian(m, k, s, j, zero, cov);
+            }
+        free(cov);
+    }
+    return m;
+}
+
+void ef_ssdbn_free(EfSsdbn *m)
+{
+    if (!m) return;
+    for (int k = 0; k < 2; k++) {
+        free(m->logw[k]);
+        free(m->mean[k]);
+        free(m->cov[k]);
+        free(m->prec[k]);
+        free(m->chol[k]);
+        free(m->linv[k]);
+        free(m->lnorm[k]);
+        free(m->floor[k]);
+    }
+    free(m->aii);
+    free(m);
+}
+
+EfSsdbn *ef_ssdbn_clone(const EfSsdbn *m)
+{
+    if (!m) {
+        ef_error_set(EF_ERR_RANGE, "ssdbn: clone of NULL");
+        return NULL;
+    }
+    EfSsdbn *c = ef_ssdbn_new(m->S, m->M[0], m->M[1], m->D[0], m->D[1], m->full[0], m->full[1]);
+    if (!c) return NULL;
+    ef_ssdbn_copy_params(c, m);
+    return c;
+}
+
+void ef_ssdbn_copy_params(EfSsdbn *c, const EfSsdbn *m)
+{
+    c->w[0] = m->w[0];
+    c->w[1] = m->w[1];
+    c->end_last = m->end_last;
+    c->deltas = m->deltas;
+    memcpy(c->emotion, m->emotion, sizeof c->emotion);
+    memcpy(c->aii, m->aii, (size_t)m->S * sizeof(double));
+    for (int k = 0; k < 2; k++) {
+        size_t g = (size_t)m->S * (size_t)m->M[k];
+        size_t D = (size_t)m->D[k];
+        size_t C = m->full[k] ? D * D : D;
+        memcpy(c->logw[k], m->logw[k], g * sizeof(double));
+        memcpy(c->mean[k], m->mean[k], g * D * sizeof(double));
+        memcpy(c->cov[k], m->cov[k], g * C * sizeof(double));
+        memcpy(c->prec[k], m->prec[k], g * C * sizeof(double));
+        memcpy(c->chol[k], m->chol[k], g * C * sizeof(double));
+        memcpy(c->linv[k], m->linv[k], g * C * sizeof(double));
+        memcpy(c->lnorm[k], m->lnorm[k], g * sizeof(double));
+        memcpy(c->floor[k], m->floor[k], D * sizeof(double));
+    }
+}
+
+int ef_ssdbn_n_states(const EfSsdbn *m) { return m ? m->S : 0; }
+int ef_ssdbn_n_mix(const EfSsdbn *m, int stream) { return stream_ok(m, stream) ? m->M[stream] : 0; }
+int ef_ssdbn_dim(const EfSsdbn *m, int stream) { return stream_ok(m, stream) ? m->D[stream] : 0; }
+int ef_ssdbn_cov_full(const EfSsdbn *m, int stream) { return stream_ok(m, stream) ? m->full[stream] : 0; }
+
+double ef_ssdbn_stream_weight(const EfSsdbn *m, int stream) { return stream_ok(m, stream) ? m->w[stream] : 0.0; }
+
+int ef_ssdbn_set_stream_weight(EfSsdbn *m, int stream, double w)
+{
+    if (!stream_ok(m, stream) || !isfinite(w) || w < 0)
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: stream weight must be finite and >= 0, got %g", w);
+    m->w[stream] = w;
+    return 0;
+}
+
+double ef_ssdbn_self_loop(const EfSsdbn *m, int state)
+{
+    if (!m || state < 0 || state >= m->S) return 0.0;
+    return m->aii[state];
+}
+
+int ef_ssdbn_set_self_loop(EfSsdbn *m, int state, double a)
+{
+    if (!m || state < 0 || state >= m->S) return ef_error_set(EF_ERR_RANGE, "ssdbn: state %d out of range", state);
+    if (state == m->S - 1) return 0;
+    if (!(a > 0.0 && a < 1.0)) return ef_error_set(EF_ERR_RANGE, "ssdbn: self-loop must be in (0, 1), got %g", a);
+    m->aii[state] = a;
+    return 0;
+}
+
+static int gidx(const EfSsdbn *m, int stream, int state, int mix)
+{
+    if (!stream_ok(m, stream) || state < 0 || state >= m->S || mix < 0 || mix >= m->M[stream]) return -1;
+    return state * m->M[stream] + mix;
+}
+
+double ef_ssdbn_log_weight(const EfSsdbn *m, int stream, int state, int mix)
+{
+    int g = gidx(m, stream, state, mix);
+    return g < 0 ? -INFINITY : m->logw[stream][g];
+}
+
+int ef_ssdbn_set_weights(EfSsdbn *m, int stream, int state, const double *w)
+{
+    int g = gidx(m, stream, state, 0);
+    if (g < 0 || !w) return ef_error_set(EF_ERR_RANGE, "ssdbn: bad stream %d or state %d", stream, state);
+    double sum = 0;
+    for (int j = 0; j < m->M[stream]; j++) {
+        if (!isfinite(w[j]) || w[j] < 0) return ef_error_set(EF_ERR_RANGE, "ssdbn: mixture weight %g", w[j]);
+        sum += w[j];
+    }
+    if (!(sum > 0)) return ef_error_set(EF_ERR_RANGE, "ssdbn: mixture weights sum to 0");
+    for (int j = 0; j < m->M[stream]; j++)
+        m->logw[stream][g + j] = w[j] > 0 ? log(w[j] / sum) : log(EF_SSDBN_WEIGHT_FLOOR);
+    return 0;
+}
+
+static size_t csize(const EfSsdbn *m, int k) { return m->full[k] ? (size_t)m->D[k] * m->D[k] : (size_t)m->D[k]; }
+
+const double *ef_ssdbn_mean(const EfSsdbn *m, int stream, int state, int mix)
+{
+    int g = gidx(m, stream, state, mix);
+    return g < 0 ? NULL : m->mean[stream] + (size_t)g * m->D[stream];
+}
+const double *ef_ssdbn_cov(const EfSsdbn *m, int stream, int state, int mix)
+{
+    int g = gidx(m, stream, state, mix);
+    return g < 0 ? NULL : m->cov[stream] + (size_t)g * csize(m, stream);
+}
+const double *ef_ssdbn_precision(const EfSsdbn *m, int stream, int state, int mix)
+{
+    int g = gidx(m, stream, state, mix);
+    return g < 0 ? NULL : m->prec[stream] + (size_t)g * csize(m, stream);
+}
+const double *ef_ssdbn_chol(const EfSsdbn *m, int stream, int state, int mix)
+{
+    int g = gidx(m, stream, state, mix);
+    return g < 0 ? NULL : m->chol[stream] + (size_t)g * csize(m, stream);
+}
+double ef_ssdbn_log_norm(const EfSsdbn *m, int stream, int state, int mix)
+{
+    int g = gidx(m, stream, state, mix);
+    return g < 0 ? 0.0 : m->lnorm[stream][g];
+}
+
+int ef_ssdbn_set_gaussian(EfSsdbn *m, int stream, int state, int mix, const double *mean, const double *cov)
+{
+    int g = gidx(m, stream, state, mix);
+    if (g < 0 || !mean || !cov) return ef_error_set(EF_ERR_RANGE, "ssdbn: bad Gaussian index");
+    int D = m->D[stream];
+    size_t C = csize(m, stream);
+    for (int d = 0; d < D; d++)
+        if (!isfinite(mean[d])) return ef_error_set(EF_ERR_RANGE, "ssdbn: non-finite mean");
+    for (size_t i = 0; i < C; i++)
+        if (!isfinite(cov[i])) return ef_error_set(EF_ERR_RANGE, "ssdbn: non-finite covariance");
+    double *cv = m->cov[stream] + (size_t)g * C;
+    double *pr = m->prec[stream] + (size_t)g * C;
+    double *ch = m->chol[stream] + (size_t)g * C;
+    double *li = m->linv[stream] + (size_t)g * C;
+    if (!m->full[stream]) {
+        double logdet = 0;
+        for (int d = 0; d < D; d++)
+            if (!(cov[d] > 0)) return ef_error_set(EF_ERR_NUMERIC, "ssdbn: variance %g is not positive", cov[d]);
+        for (int d = 0; d < D; d++) {
+            cv[d] = cov[d];
+            pr[d] = 1.0 / cov[d];
+            ch[d] = sqrt(cov[d]);
+            li[d] = 1.0 / ch[d];
+            logdet += log(cov[d]);
+        }
+        m->lnorm[stream][g] = -0.5 * (D * LOG_2PI + logdet);
+    } else {
+        double L[EF_SSDBN_MAX_DIM * EF_SSDBN_MAX_DIM];
+        for (int i = 0; i < D; i++)
+            for (int j = 0; j < D; j++) L[i * D + j] = 0.5 * (cov[i * D + j] + cov[j * D + i]);
+        double sym[EF_SSDBN_MAX_DIM * EF_SSDBN_MAX_DIM];
+        memcpy(sym, L, (size_t)D * D * sizeof(double));
+        if (ef_linalg_cholesky(D, L) != 0)
+            return ef_error_set(EF_ERR_NUMERIC, "ssdbn: covariance is not positive definite");
+        for (int d = 0; d < D; d++)
+            if (!(L[d * D + d] > 0) || !isfinite(L[d * D + d]))
+                return ef_error_set(EF_ERR_NUMERIC, "ssdbn: covariance is not positive definite");
+        /* inverse of L by forward substitution (lower triangular) */
+        double Li[EF_SSDBN_MAX_DIM * EF_SSDBN_MAX_DIM];
+        memset(Li, 0, (size_t)D * D * sizeof(double));
+        for (int j = 0; j < D; j++) {
+            Li[j * D + j] = 1.0 / L[j * D + j];
+            for (int i = j + 1; i < D; i++) {
+                double s = 0;
+                for (int k = j; k < i; k++) s += L[i * D + k] * Li[k * D + j];
+                Li[i * D + j] = -s / L[i * D + i];
+            }
+        }
+        /* precision = Li^T Li */
+        for (int i = 0; i < D; i++)
+            for (int j = 0; j < D; j++) {
+                double s = 0;
+                for (int k = (i > j ? i : j); k < D; k++) s += Li[k * D + i] * Li[k * D + j];
+                pr[i * D + j] = s;
+            }
+        memcpy(cv, sym, (size_t)D * D * sizeof(double));
+        memcpy(ch, L, (size_t)D * D * sizeof(double));
+        memcpy(li, Li, (size_t)D * D * sizeof(double));
+        double logdet = ef_linalg_cholesky_logdet(D, L);
+        m->lnorm[stream][g] = -0.5 * (D * LOG_2PI + logdet);
+    }
+    memcpy(m->mean[stream] + (size_t)g * D, mean, (size_t)D * sizeof(double));
+    return 0;
+}
+
+int ef_ssdbn_end_last(const EfSsdbn *m) { return m ? m->end_last : 1; }
+void ef_ssdbn_set_end_last(EfSsdbn *m, int on)
+{
+    if (m) m->end_last = on ? 1 : 0;
+}
+int ef_ssdbn_deltas(const EfSsdbn *m) { return m ? m->deltas : 0; }
+int ef_ssdbn_set_deltas(EfSsdbn *m, int on)
+{
+    if (!m) return ef_error_set(EF_ERR_RANGE, "ssdbn: NULL model");
+    if (on && m->D[1] % 3 != 0)
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: delta features need dim_v divisible by 3, got %d", m->D[1]);
+    m->deltas = on ? 1 : 0;
+    return 0;
+}
+
+const char *ef_ssdbn_emotion(const EfSsdbn *m) { return m ? m->emotion : ""; }
+
+static int valid_name(const char *s)
+{
+    size_t n = strlen(s);
+    if (n > 31) return 0;
+    for (size_t i = 0; i < n; i++)
+        if (!(isalnum((unsigned char)s[i]) || s[i] == '_' || s[i] == '.' || s[i] == '-')) return 0;
+    return 1;
+}
+
+int ef_ssdbn_set_emotion(EfSsdbn *m, const char *name)
+{
+    if (!m || !name) return ef_error_set(EF_ERR_RANGE, "ssdbn: NULL emotion");
+    if (!valid_name(name))
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: emotion name '%s' must be [A-Za-z0-9_.-], at most 31", name);
+    snprintf(m->emotion, sizeof m->emotion, "%s", name);
+    return 0;
+}
+
+const double *ef_ssdbn_var_floor(const EfSsdbn *m, int stream) { return stream_ok(m, stream) ? m->floor[stream] : NULL; }
+
+int ef_ssdbn_set_var_floor(EfSsdbn *m, int stream, const double *floor)
+{
+    if (!stream_ok(m, stream) || !floor) return ef_error_set(EF_ERR_RANGE, "ssdbn: bad stream");
+    for (int d = 0; d < m->D[stream]; d++)
+        if (!isfinite(floor[d]) || floor[d] < 0) return ef_error_set(EF_ERR_RANGE, "ssdbn: bad variance floor %g", floor[d]);
+    memcpy(m->floor[stream], floor, (size_t)m->D[stream] * sizeof(double));
+    return 0;
+}
+
+/* ------------------------------------------------------------------ model file */
+
+static const char *k_sname[2] = {"e", "v"};
+
+int ef_ssdbn_print(const EfSsdbn *m, FILE *fp)
+{
+    fprintf(fp, "emofap-ssdbn 1\n");
+    fprintf(fp, "emotion %s\n", m->emotion[0] ? m->emotion : "-");
+    fprintf(fp, "states %d\n", m->S);
+    fprintf(fp, "end_last %d\n", m->end_last);
+    fprintf(fp, "deltas %d\n", m->deltas);
+    for (int k = 0; k < 2; k++)
+        fprintf(fp, "stream %s dim %d mixtures %d cov %s weight %.17g\n", k_sname[k], m->D[k], m->M[k],
+                m->full[k] ? "full" : "diag", m->w[k]);
+    for (int k = 0; k < 2; k++) {
+        fprintf(fp, "floor %s", k_sname[k]);
+        for (int d = 0; d < m->D[k]; d++) fprintf(fp, " %.17g", m->floor[k][d]);
+        fprintf(fp, "\n");
+    }
+    fprintf(fp, "self_loop");
+    for (int s = 0; s < m->S; s++) fprintf(fp, " %.17g", m->aii[s]);
+    fprintf(fp, "\n");
+    for (int k = 0; k < 2; k++)
+        for (int s = 0; s < m->S; s++)
+            for (int j = 0; j < m->M[k]; j++) {
+                int g = s * m->M[k] + j;
+                size_t C = csize(m, k);
+                fprintf(fp, "gaussian %s %d %d logw %.17g\n", k_sname[k], s, j, m->logw[k][g]);
+                fprintf(fp, "mean");
+                for (int d = 0; d < m->D[k]; d++) fprintf(fp, " %.17g", m->mean[k][(size_t)g * m->D[k] + d]);
+                fprintf(fp, "\ncov");
+                for (size_t c = 0; c < C; c++) fprintf(fp, " %.17g", m->cov[k][(size_t)g * C + c]);
+                fprintf(fp, "\n");
+            }
+    fprintf(fp, "end\n");
+    return ferror(fp) ? ef_error_set(EF_ERR_IO, "ssdbn: write error") : 0;
+}
+
+int ef_ssdbn_write(const EfSsdbn *m, const char *path)
+{
+    EfAtomicFile *f = ef_atomic_open(path);
+    if (!f) return ef_error_code();
+    if (ef_ssdbn_print(m, ef_atomic_stream(f)) != 0) {
+        ef_atomic_abort(f);
+        return ef_error_set(EF_ERR_IO, "%s: write error", path);
+    }
+    return ef_atomic_commit(f);
+}
+
+int ef_ssdbn_to_text(const EfSsdbn *m, char **text, size_t *len)
+{
+    char *buf = NULL;
+    size_t n = 0;
+    FILE *fp = open_memstream(&buf, &n);
+    if (!fp) return ef_error_set(EF_ERR_NOMEM, "ssdbn: cannot open a memory stream");
+    ef_ssdbn_print(m, fp);
+    if (fclose(fp) != 0 || !buf) {
+        free(buf);
+        return ef_error_set(EF_ERR_NOMEM, "ssdbn: out of memory");
+    }
+    *text = buf;
+    if (len) *len = n;
+    return 0;
+}
+
+/* Strict double: decimal notation, finite; accepts subnormal results (a %.17g round trip). */
+int ef_ssdbn_parse_num(const char *s, double *out)
+{
+    if (!*s) return 0;
+    for (const char *p = s; *p; p++)
+        if (!(isdigit((unsigned char)*p) || *p == '.' || *p == '-' || *p == '+' || *p == 'e' || *p == 'E')) return 0;
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s || *end || !isfinite(v)) return 0;
+    *out = v;
+    return 1;
+}
+
+/* Reads the next non-blank line, splits on blanks; key must match fields[0]. */
+static int next_fields(EfLines *r, const char *path, const char *key, char **f, int max, int *nf)
+{
+    char *line = ef_lines_next_nonblank(r);
+    if (!line) return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected '%s', got end of file", path, r->line + 1, key);
+    int n = ef_split(line, ' ', f, max);
+    if (n < 1 || strcmp(f[0], key) != 0)
+        return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected '%s', got '%.40s'", path, r->line, key, n ? f[0] : "");
+    if (n > max) return ef_error_set(EF_ERR_FORMAT, "%s:%d: too many fields on a '%s' line", path, r->line, key);
+    *nf = n;
+    return 0;
+}
+
+static int want_int(const char *path, int line, const char *s, const char *what, long lo, long hi, int *out)
+{
+    long v;
+    if (!ef_parse_int(s, &v) || v < lo || v > hi)
+        return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected %s in %ld..%ld, got '%.40s'", path, line, what, lo, hi, s);
+    *out = (int)v;
+    return 0;
+}
+
+static int want_nums(const char *path, int line, char **f, int nf, int first, int count, const char *what,
+                     double *out)
+{
+    if (nf - first != count)
+        return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected %d %s values, got %d", path, line, count, what, nf - first);
+    for (int i = 0; i < count; i++)
+        if (!ef_ssdbn_parse_num(f[first + i], &out[i]))
+            return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected a finite number for %s, got '%.40s'", path, line,
+                                what, f[first + i]);
+    return 0;
+}
+
+#define MAXF (EF_SSDBN_MAX_DIM * EF_SSDBN_MAX_DIM + 8)
+
+int ef_ssdbn_parse_lines(EfLines *r, const char *path, EfSsdbn **out)
+{
+    int rc = 0, nf = 0;
+    EfSsdbn *m = NULL;
+    char **f = ef_malloc_array(MAXF + 1, sizeof(char *));
+    double *vals = ef_malloc_array(MAXF, sizeof(double));
+    char emotion[64] = "";
+    int S = 0, end_last = 1, deltas = 0, D[2], M[2], full[2];
+    double w[2];
+    *out = NULL;
+    if (!f || !vals) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    if ((rc = next_fields(r, path, "emofap-ssdbn", f, MAXF, &nf))) goto done;
+    if (nf != 2 || strcmp(f[1], "1") != 0) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected version 1 ('emofap-ssdbn 1')", path, r->line);
+        goto done;
+    }
+    if ((rc = next_fields(r, path, "emotion", f, MAXF, &nf))) goto done;
+    if (nf != 2 || (strcmp(f[1], "-") != 0 && !valid_name(f[1]))) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'emotion NAME' ([A-Za-z0-9_.-], or -)", path, r->line);
+        goto done;
+    }
+    if (strcmp(f[1], "-") != 0) snprintf(emotion, sizeof emotion, "%s", f[1]);
+    if ((rc = next_fields(r, path, "states", f, MAXF, &nf))) goto done;
+    if (nf != 2) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'states S'", path, r->line);
+        goto done;
+    }
+    if ((rc = want_int(path, r->line, f[1], "states", 1, EF_SSDBN_MAX_STATES, &S))) goto done;
+    if ((rc = next_fields(r, path, "end_last", f, MAXF, &nf))) goto done;
+    if (nf != 2 || (rc = want_int(path, r->line, f[1], "end_last", 0, 1, &end_last))) {
+        if (!rc) rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'end_last 0|1'", path, r->line);
+        goto done;
+    }
+    if ((rc = next_fields(r, path, "deltas", f, MAXF, &nf))) goto done;
+    if (nf != 2 || (rc = want_int(path, r->line, f[1], "deltas", 0, 1, &deltas))) {
+        if (!rc) rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'deltas 0|1'", path, r->line);
+        goto done;
+    }
+    for (int k = 0; k < 2; k++) {
+        if ((rc = next_fields(r, path, "stream", f, MAXF, &nf))) goto done;
+        if (nf != 10 || strcmp(f[1], k_sname[k]) || strcmp(f[2], "dim") || strcmp(f[4], "mixtures") ||
+            strcmp(f[6], "cov") || strcmp(f[8], "weight")) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'stream %s dim D mixtures M cov diag|full weight W'",
+                              path, r->line, k_sname[k]);
+            goto done;
+        }
+        if ((rc = want_int(path, r->line, f[3], "dim", 1, EF_SSDBN_MAX_DIM, &D[k]))) goto done;
+        if ((rc = want_int(path, r->line, f[5], "mixtures", 1, EF_SSDBN_MAX_MIX, &M[k]))) goto done;
+        if (!strcmp(f[7], "diag"))
+            full[k] = 0;
+        else if (!strcmp(f[7], "full"))
+            full[k] = 1;
+        else {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected cov diag or full, got '%.20s'", path, r->line, f[7]);
+            goto done;
+        }
+        if (!ef_ssdbn_parse_num(f[9], &w[k]) || w[k] < 0) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected a stream weight >= 0, got '%.40s'", path, r->line, f[9]);
+            goto done;
+        }
+    }
+    m = ef_ssdbn_new(S, M[0], M[1], D[0], D[1], full[0], full[1]);
+    if (!m) {
+        rc = ef_error_code();
+        goto done;
+    }
+    m->w[0] = w[0];
+    m->w[1] = w[1];
+    m->end_last = end_last;
+    snprintf(m->emotion, sizeof m->emotion, "%s", emotion);
+    if (deltas && ef_ssdbn_set_deltas(m, 1)) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: deltas 1 needs dim_v divisible by 3, got %d", path, r->line, D[1]);
+        goto done;
+    }
+    for (int k = 0; k < 2; k++) {
+        if ((rc = next_fields(r, path, "floor", f, MAXF, &nf))) goto done;
+        if (nf < 2 || strcmp(f[1], k_sname[k])) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'floor %s ...'", path, r->line, k_sname[k]);
+            goto done;
+        }
+        if ((rc = want_nums(path, r->line, f, nf, 2, D[k], "floor", vals))) goto done;
+        for (int d = 0; d < D[k]; d++)
+            if (vals[d] < 0) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: variance floor must be >= 0", path, r->line);
+                goto done;
+            }
+        memcpy(m->floor[k], vals, (size_t)D[k] * sizeof(double));
+    }
+    if ((rc = next_fields(r, path, "self_loop", f, MAXF, &nf))) goto done;
+    if ((rc = want_nums(path, r->line, f, nf, 1, S, "self_loop", vals))) goto done;
+    for (int s = 0; s < S; s++) {
+        if (s < S - 1 ? !(vals[s] > 0 && vals[s] < 1) : vals[s] != 1.0) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: self-loop %d must be in (0, 1) (the last one 1), got %.17g", path,
+                              r->line, s, vals[s]);
+            goto done;
+        }
+        m->aii[s] = vals[s];
+    }
+    for (int k = 0; k < 2; k++)
+        for (int s = 0; s < S; s++) {
+            double lse_max = -INFINITY;
+            double lw[EF_SSDBN_MAX_MIX];
+            for (int j = 0; j < M[k]; j++) {
+                if ((rc = next_fields(r, path, "gaussian", f, MAXF, &nf))) goto done;
+                char want_s[16], want_j[16];
+                snprintf(want_s, sizeof want_s, "%d", s);
+                snprintf(want_j, sizeof want_j, "%d", j);
+                if (nf != 6 || strcmp(f[1], k_sname[k]) || strcmp(f[2], want_s) || strcmp(f[3], want_j) ||
+                    strcmp(f[4], "logw")) {
+                    rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'gaussian %s %d %d logw W'", path, r->line,
+                                      k_sname[k], s, j);
+                    goto done;
+                }
+                if (!ef_ssdbn_parse_num(f[5], &lw[j]) || lw[j] > 0) {
+                    rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected a log weight <= 0, got '%.40s'", path, r->line,
+                                      f[5]);
+                    goto done;
+                }
+                if (lw[j] > lse_max) lse_max = lw[j];
+                double mean[EF_SSDBN_MAX_DIM];
+                if ((rc = next_fields(r, path, "mean", f, MAXF, &nf))) goto done;
+                if ((rc = want_nums(path, r->line, f, nf, 1, D[k], "mean", mean))) goto done;
+                if ((rc = next_fields(r, path, "cov", f, MAXF, &nf))) goto done;
+                int C = full[k] ? D[k] * D[k] : D[k];
+                if ((rc = want_nums(path, r->line, f, nf, 1, C, "cov", vals))) goto done;
+                if (full[k]) {
+                    for (int a = 0; a < D[k]; a++)
+                        for (int b = a + 1; b < D[k]; b++)
+                            if (vals[a * D[k] + b] != vals[b * D[k] + a]) {
+                                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: covariance is not symmetric", path, r->line);
+                                goto done;
+                            }
+                }
+                if (ef_ssdbn_set_gaussian(m, k, s, j, mean, vals) != 0) {
+                    rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: covariance is not positive definite", path, r->line);
+                    goto done;
+                }
+                m->logw[k][s * M[k] + j] = lw[j];
+            }
+            double sum = 0;
+            for (int j = 0; j < M[k]; j++) sum += exp(lw[j] - lse_max);
+            double lse = lse_max + log(sum);
+            if (fabs(lse) > 1e-6) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: mixture weights of stream %s state %d sum to %.17g, not 1",
+                                  path, r->line, k_sname[k], s, exp(lse));
+                goto done;
+            }
+        }
+    if ((rc = next_fields(r, path, "end", f, MAXF, &nf))) goto done;
+    if (nf != 1) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'end'", path, r->line);
+        goto done;
+    }
+done:
+    free(f);
+    free(vals);
+    if (rc) {
+        ef_ssdbn_free(m);
+        return rc;
+    }
+    *out = m;
+    return 0;
+}
+
+int ef_ssdbn_parse(const char *text, size_t len, const char *path, EfSsdbn **out)
+{
+    int rc = 0;
+    char *buf = NULL;
+    EfLines r;
+    *out = NULL;
+    buf = ef_malloc(len + 1);
+    if (!buf) return EF_ERR_NOMEM;
+    memcpy(buf, text, len);
+    buf[len] = '\0';
+    if ((rc = ef_lines_init(&r, buf, len, path))) goto done;
+    if ((rc = ef_ssdbn_parse_lines(&r, path, out))) goto done;
+    if (ef_lines_next_nonblank(&r)) {
+        ef_ssdbn_free(*out);
+        *out = NULL;
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: unexpected text after 'end'", path, r.line);
+    }
+done:
+    free(buf);
+    return rc;
+}
+
+int ef_ssdbn_read(const char *path, EfSsdbn **out)
+{
+    size_t len = 0;
+    *out = NULL;
+    char *text = ef_read_file(path, (size_t)256 << 20, &len);
+    if (!text) return ef_error_code();
+    int rc = ef_ssdbn_parse(text, len, path, out);
+    free(text);
+    return rc;
+}
+
+/* ------------------------------------------------------------------ features */
+
+void ef_ssdbn_append_deltas(const double *fap, int T, int dim, double *out)
+{
+    for (int t = 0; t < T; t++) {
+        const double *xp = fap + (size_t)(t > 0 ? t - 1 : 0) * dim;
+        const double *x0 = fap + (size_t)t * dim;
+        const double *xn = fap + (size_t)(t < T - 1 ? t + 1 : T - 1) * dim;
+        double *o = out + (size_t)t * 3 * dim;
+        for (int d = 0; d < dim; d++) {
+            o[d] = x0[d];
+            o[dim + d] = (xn[d] - xp[d]) / 2.0;
+            o[2 * dim + d] = xn[d] - 2.0 * x0[d] + xp[d];
+        }
+    }
+}
+
+void ef_ssdbn_split_obs(const double *obs, int T, int deltas, double *xe, double *xv)
+{
+    for (int t = 0; t < T; t++) {
+        xe[2 * t] = obs[t * 14];
+        xe[2 * t + 1] = obs[t * 14 + 1];
+    }
+    if (!deltas) {
+        for (int t = 0; t < T; t++) memcpy(xv + (size_t)t * 12, obs + (size_t)t * 14 + 2, 12 * sizeof(double));
+        return;
+    }
+    /* same windows as ef_ssdbn_append_deltas, read straight from the 14-column rows */
+    for (int t = 0; t < T; t++) {
+        const double *xp = obs + (size_t)(t > 0 ? t - 1 : 0) * 14 + 2;
+        const double *x0 = obs + (size_t)t * 14 + 2;
+        const double *xn = obs + (size_t)(t < T - 1 ? t + 1 : T - 1) * 14 + 2;
+        double *o = xv + (size_t)t * 36;
+        for (int d = 0; d < 12; d++) {
+            o[d] = x0[d];
+            o[12 + d] = (xn[d] - xp[d]) / 2.0;
+            o[24 + d] = xn[d] - 2.0 * x0[d] + xp[d];
+        }
+    }
+}
