@@ -2,5 +2,5 @@
 # evaluation metrics.
 ef_module(ef_synth
   SOURCES
-    mlpg.c
-  LIBS ef_core)
+    mlpg.c synth.c online.c
+  LIBS ef_core ef_trainer)

@@ -31,6 +31,7 @@ void ef_synth_mlpg_default_windows(EfMlpgWindows *w, int n_win)
 }
 
 static int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+static int window_taps(const EfMlpgWindows *w, int k, int t, int T, int *idx, double *cf);
 
 int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c)
 {
@@ -65,21 +66,7 @@ int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec,
                     rc = ef_error_set(EF_ERR_NUMERIC, "mlpg: non-finite or negative precision at frame %d", t);
                     goto done;
                 }
-                int n = 0;
-                const int L = w->half[k];
-                for (int tau = -L; tau <= L; tau++) {
-                    const double a = w->coef[k][tau + L];
-                    if (a == 0.0) continue;
-                    const int s = clampi(t + tau, 0, T - 1);
-                    int m = 0;
-                    while (m < n && idx[m] != s) m++;
-                    if (m == n) {
-                        idx[n] = s;
-                        cf[n] = 0.0;
-                        n++;
-                    }
-                    cf[m] += a;
-                }
+                const int n = window_taps(w, k, t, T, idx, cf);
                 for (int i = 0; i < n; i++) {
                     rhs[idx[i]] += cf[i] * pm;
                     for (int j = 0; j < n; j++) {
@@ -97,6 +84,108 @@ int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec,
         }
         for (int t = 0; t < T; t++) c[(size_t)t * D + d] = rhs[t];
     }
+done:
+    free(ab);
+    free(rhs);
+    return rc;
+}
+
+/* The clamped, merged sample indices and coefficients of window k at frame t. */
+static int window_taps(const EfMlpgWindows *w, int k, int t, int T, int *idx, double *cf)
+{
+    int n = 0;
+    const int L = w->half[k];
+    for (int tau = -L; tau <= L; tau++) {
+        const double a = w->coef[k][tau + L];
+        if (a == 0.0) continue;
+        const int s = clampi(t + tau, 0, T - 1);
+        int m = 0;
+        while (m < n && idx[m] != s) m++;
+        if (m == n) {
+            idx[n] = s;
+            cf[n] = 0.0;
+            n++;
+        }
+        cf[m] += a;
+    }
+    return n;
+}
+
+void ef_synth_mlpg_apply_windows(int T, int D, const EfMlpgWindows *w, const double *c, double *o)
+{
+    const int od = w->n_win * D;
+    int idx[2 * EF_MLPG_MAX_HALF + 1];
+    double cf[2 * EF_MLPG_MAX_HALF + 1];
+    for (int t = 0; t < T; t++)
+        for (int k = 0; k < w->n_win; k++) {
+            const int n = window_taps(w, k, t, T, idx, cf);
+            for (int d = 0; d < D; d++) {
+                double s = 0;
+                for (int i = 0; i < n; i++) s += cf[i] * c[(size_t)idx[i] * D + d];
+                o[(size_t)t * od + k * D + d] = s;
+            }
+        }
+}
+
+int ef_synth_mlpg_full(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c)
+{
+    if (T < 1 || D < 1 || !w || w->n_win < 1 || w->n_win > EF_MLPG_MAX_WIN)
+        return ef_error_set(EF_ERR_RANGE, "mlpg: bad sizes (T %d, D %d)", T, D);
+    int maxl = 0;
+    for (int k = 0; k < w->n_win; k++) {
+        if (w->half[k] < 0 || w->half[k] > EF_MLPG_MAX_HALF)
+            return ef_error_set(EF_ERR_RANGE, "mlpg: window %d half-width %d out of range", k, w->half[k]);
+        if (w->half[k] > maxl) maxl = w->half[k];
+    }
+    const int n = T * D, od = w->n_win * D;
+    int kd = (2 * maxl + 1) * D - 1;
+    if (kd > n - 1) kd = n - 1;
+    int rc = 0;
+    double *ab = ef_calloc((size_t)(kd + 1) * n, sizeof *ab);
+    double *rhs = ef_calloc((size_t)n, sizeof *rhs);
+    int idx[EF_MLPG_MAX_WIN][2 * EF_MLPG_MAX_HALF + 1];
+    double cf[EF_MLPG_MAX_WIN][2 * EF_MLPG_MAX_HALF + 1];
+    int nt[EF_MLPG_MAX_WIN];
+    if (!ab || !rhs) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    for (int t = 0; t < T; t++) {
+        const double *P = prec + (size_t)t * od * od;
+        const double *pm = prec_mean + (size_t)t * od;
+        for (int i = 0; i < od * od; i++)
+            if (!isfinite(P[i])) {
+                rc = ef_error_set(EF_ERR_NUMERIC, "mlpg: non-finite precision at frame %d", t);
+                goto done;
+            }
+        for (int k = 0; k < w->n_win; k++) nt[k] = window_taps(w, k, t, T, idx[k], cf[k]);
+        for (int k1 = 0; k1 < w->n_win; k1++)
+            for (int i1 = 0; i1 < nt[k1]; i1++) {
+                const int s1 = idx[k1][i1];
+                const double c1 = cf[k1][i1];
+                for (int d1 = 0; d1 < D; d1++) rhs[s1 * D + d1] += c1 * pm[k1 * D + d1];
+                for (int k2 = 0; k2 < w->n_win; k2++)
+                    for (int i2 = 0; i2 < nt[k2]; i2++) {
+                        const int s2 = idx[k2][i2];
+                        const double cc = c1 * cf[k2][i2];
+                        for (int d1 = 0; d1 < D; d1++) {
+                            const int row = s1 * D + d1;
+                            const double *prow = P + (size_t)(k1 * D + d1) * od + k2 * D;
+                            for (int d2 = 0; d2 < D; d2++) {
+                                const int col = s2 * D + d2;
+                                if (row < col) continue;
+                                ab[(size_t)(row - col) * n + col] += cc * prow[d2];
+                            }
+                        }
+                    }
+            }
+    }
+    rc = ef_linalg_band_spd_solve(n, kd, ab, 1, rhs);
+    if (rc) {
+        ef_error_prefix("mlpg (full covariance)");
+        goto done;
+    }
+    memcpy(c, rhs, (size_t)n * sizeof *c);
 done:
     free(ab);
     free(rhs);

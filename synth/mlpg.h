@@ -44,6 +44,17 @@ void ef_synth_mlpg_default_windows(EfMlpgWindows *w, int n_win);
  * definite (e.g. a static dimension with zero precision everywhere), EF_ERR_NOMEM. */
 int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c);
 
+/* The same with a full precision matrix per frame: prec is T x od x od (od = n_win*D,
+ * symmetric; component order [window k][dim d] = k*D + d), prec_mean T x od. The system is
+ * banded with half-bandwidth (2L+1)*D - 1 over the T*D unknowns (frame-major), solved by
+ * banded Cholesky in O(T D^3 L^2). Same returns as ef_synth_mlpg_diag. */
+int ef_synth_mlpg_full(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c);
+
+/* The augmented vectors o = W c of a static trajectory (the forward map of MLPG):
+ * c T x D, o T x (n_win*D), caller-owned. With the default 3 windows this equals the
+ * trainer's ef_ssdbn_append_deltas. */
+void ef_synth_mlpg_apply_windows(int T, int D, const EfMlpgWindows *w, const double *c, double *o);
+
 #ifdef __cplusplus
 }
 #endif

@@ -9,6 +9,8 @@
 #include "core/error.h"
 #include "core/linalg.h"
 #include "synth/mlpg.h"
+#include "synth/synth.h"
+#include "trainer/ssdbn.h"
 
 /* Deterministic uniform random numbers in [0,1). */
 static unsigned long long g_rng = 88172645463325252ULL;
@@ -138,12 +140,477 @@ static void test_mlpg_closed_forms(void **state)
     assert_int_equal(ef_synth_mlpg_diag(T, D, &w, prec, pm, c), EF_ERR_NUMERIC);
 }
 
+/* ---------------------------------------------------------------- estimator */
+
+/* A random model: S states, Me/Mv mixtures, dim_e 2, dim_v Dv, diagonal (or full v). */
+static EfSsdbn *random_model(int S, int Me, int Mv, int Dv, int fullv, int end_last)
+{
+    EfSsdbn *m = ef_ssdbn_new(S, Me, Mv, 2, Dv, 0, fullv);
+    assert_non_null(m);
+    ef_ssdbn_set_end_last(m, end_last);
+    double w[16], mu[64], cov[64 * 64];
+    for (int j = 0; j < S; j++) {
+        if (j < S - 1) assert_int_equal(ef_ssdbn_set_self_loop(m, j, 0.3 + 0.6 * urand()), 0);
+        for (int s = 0; s < 2; s++) {
+            const int M = s ? Mv : Me, D = s ? Dv : 2;
+            for (int k = 0; k < M; k++) w[k] = 0.2 + urand();
+            assert_int_equal(ef_ssdbn_set_weights(m, s, j, w), 0);
+            for (int k = 0; k < M; k++) {
+                for (int d = 0; d < D; d++) mu[d] = (s ? 40.0 : 1.0) * (urand() - 0.5) + (s ? 10.0 * j : 0.3 * j);
+                if (s == 1 && fullv) {
+                    double A[64 * 64];
+                    for (int i = 0; i < D * D; i++) A[i] = urand() - 0.5;
+                    for (int a = 0; a < D; a++)
+                        for (int b = 0; b < D; b++) {
+                            double v = a == b ? 2.0 : 0.0;
+                            for (int c = 0; c < D; c++) v += A[a * D + c] * A[b * D + c];
+                            cov[a * D + b] = v * (s ? 10.0 : 0.05);
+                        }
+                } else {
+                    for (int d = 0; d < D; d++) cov[d] = (s ? 10.0 : 0.05) * (0.5 + 1.5 * urand());
+                }
+                assert_int_equal(ef_ssdbn_set_gaussian(m, s, j, k, mu, cov), 0);
+            }
+        }
+    }
+    return m;
+}
+
+/* Samples T frames of the e stream (and v, static) from a model along a random path. */
+static void sample_model(const EfSsdbn *m, int T, double *ea, double *v)
+{
+    const int S = ef_ssdbn_n_states(m);
+    int q = 0;
+    for (int t = 0; t < T; t++) {
+        if (t > 0 && q < S - 1 && urand() > ef_ssdbn_self_loop(m, q)) q++;
+        /* force reaching the last state by the end */
+        if (S - 1 - q > T - 1 - t) q++;
+        for (int s = 0; s < 2; s++) {
+            if (s == 1 && !v) continue;
+            const int M = ef_ssdbn_n_mix(m, s), D = ef_ssdbn_dim(m, s), full = ef_ssdbn_cov_full(m, s);
+            double u = urand(), acc = 0;
+            int k = M - 1;
+            for (int i = 0; i < M; i++) {
+                acc += exp(ef_ssdbn_log_weight(m, s, q, i));
+                if (u < acc) {
+                    k = i;
+                    break;
+                }
+            }
+            const double *mu = ef_ssdbn_mean(m, s, q, k), *L = ef_ssdbn_chol(m, s, q, k);
+            double z[64];
+            for (int d = 0; d < D; d++) {
+                double u1 = urand() + 1e-12, u2 = urand();
+                z[d] = sqrt(-2 * log(u1)) * cos(2 * M_PI * u2);
+            }
+            double *out = s ? v + (size_t)t * D : ea + (size_t)t * 2;
+            for (int d = 0; d < D; d++) {
+                double x = mu[d];
+                if (full)
+                    for (int c = 0; c <= d; c++) x += L[d * D + c] * z[c];
+                else
+                    x += L[d] * z[d];
+                out[d] = s == 0 ? fmax(-1.0, fmin(1.0, x)) : x;
+            }
+        }
+    }
+}
+
+/* Independent brute force: log of a diagonal GMM at y, computed here from the parameters. */
+static double bf_gmm(const EfSsdbn *m, int s, int j, const double *y)
+{
+    const int M = ef_ssdbn_n_mix(m, s), D = ef_ssdbn_dim(m, s);
+    double tot = 0;
+    for (int k = 0; k < M; k++) {
+        const double *mu = ef_ssdbn_mean(m, s, j, k), *cv = ef_ssdbn_cov(m, s, j, k);
+        double l = log(exp(ef_ssdbn_log_weight(m, s, j, k)));
+        for (int d = 0; d < D; d++) l += -0.5 * log(2 * M_PI * cv[d]) - 0.5 * (y[d] - mu[d]) * (y[d] - mu[d]) / cv[d];
+        tot += exp(l);
+    }
+    return log(tot);
+}
+
+/* Brute force over every allowed state path: log p(E [, V]) and the state posteriors (gamma
+ * may be NULL). Frames 0..T-1; with_v 0 = E only. Diagonal models only. */
+static double bf_posterior(const EfSsdbn *m, const double *ea, const double *v, int T, double *gamma)
+{
+    const int S = ef_ssdbn_n_states(m), Dv = ef_ssdbn_dim(m, 1), end_last = ef_ssdbn_end_last(m);
+    const double we = ef_ssdbn_stream_weight(m, 0), wv = ef_ssdbn_stream_weight(m, 1);
+    int q[64];
+    double tot = 0, ref = NAN;
+    if (gamma) memset(gamma, 0, sizeof(double) * T * S);
+    /* enumerate the T-1 binary move decisions */
+    for (long code = 0; code < (1L << (T - 1)); code++) {
+        q[0] = 0;
+        int ok = 1;
+        double lp = 0;
+        for (int t = 1; t < T && ok; t++) {
+            const int move = (code >> (t - 1)) & 1;
+            const double a = ef_ssdbn_self_loop(m, q[t - 1]);
+            if (move) {
+                if (q[t - 1] == S - 1) ok = 0;
+                q[t] = q[t - 1] + 1;
+                lp += log(1 - a);
+            } else {
+                q[t] = q[t - 1];
+                lp += log(a);
+            }
+        }
+        if (!ok || (end_last && q[T - 1] != S - 1)) continue;
+        for (int t = 0; t < T; t++) {
+            lp += we * bf_gmm(m, 0, q[t], ea + 2 * t);
+            if (v) lp += wv * bf_gmm(m, 1, q[t], v + (size_t)Dv * t);
+        }
+        if (isnan(ref)) ref = lp;
+        const double p = exp(lp - ref);
+        tot += p;
+        if (gamma)
+            for (int t = 0; t < T; t++) gamma[t * S + q[t]] += p;
+    }
+    if (gamma)
+        for (int i = 0; i < T * S; i++) gamma[i] /= tot;
+    return ref + log(tot);
+}
+
+/* One EM update computed by brute force: v'_t = sum_jk r P mu / sum_jk r P (diagonal). */
+static void bf_em_update(const EfSsdbn *m, const double *ea, const double *v, int T, double *out)
+{
+    const int S = ef_ssdbn_n_states(m), M = ef_ssdbn_n_mix(m, 1), D = ef_ssdbn_dim(m, 1);
+    double gamma[64 * 8];
+    bf_posterior(m, ea, v, T, gamma);
+    for (int t = 0; t < T; t++)
+        for (int d = 0; d < D; d++) {
+            double num = 0, den = 0;
+            for (int j = 0; j < S; j++) {
+                double rj[16], z = 0;
+                for (int k = 0; k < M; k++) {
+                    const double *mu = ef_ssdbn_mean(m, 1, j, k), *cv = ef_ssdbn_cov(m, 1, j, k);
+                    double l = ef_ssdbn_log_weight(m, 1, j, k);
+                    if (v)
+                        for (int e = 0; e < D; e++)
+                            l += -0.5 * log(2 * M_PI * cv[e]) - 0.5 * pow(v[t * D + e] - mu[e], 2) / cv[e];
+                    rj[k] = exp(l);
+                    z += rj[k];
+                }
+                for (int k = 0; k < M; k++) {
+                    const double r = gamma[t * S + j] * rj[k] / z;
+                    const double *mu = ef_ssdbn_mean(m, 1, j, k), *cv = ef_ssdbn_cov(m, 1, j, k);
+                    num += r * mu[d] / cv[d];
+                    den += r / cv[d];
+                }
+            }
+            out[t * D + d] = num / den;
+        }
+}
+
+static void test_single_state_single_mixture_gives_the_mean(void **state)
+{
+    (void)state;
+    for (int full = 0; full <= 1; full++) {
+        EfSsdbn *m = random_model(1, 2, 1, 5, full, 1);
+        const int T = 7;
+        double ea[14], fap[35];
+        sample_model(m, T, ea, NULL);
+        for (int meth = 0; meth < 2; meth++) {
+            EfSynthOpts o;
+            ef_synth_opts_default(&o);
+            o.method = meth ? EF_SYNTH_POSTERIOR : EF_SYNTH_NBEST;
+            EfSynthInfo info;
+            assert_int_equal(ef_synth_estimate(m, ea, T, &o, fap, NULL, &info), 0);
+            const double *mu = ef_ssdbn_mean(m, 1, 0, 0);
+            for (int t = 0; t < T; t++)
+                for (int d = 0; d < 5; d++) assert_true(fabs(fap[t * 5 + d] - mu[d]) < 1e-9);
+        }
+        ef_ssdbn_free(m);
+    }
+}
+
+/* The first estimate is Eq. 6 as printed (weights c, E-only state posterior), and every EM
+ * iteration equals a brute-force EM update over all paths and mixtures. */
+static void test_em_iterations_match_brute_force(void **state)
+{
+    (void)state;
+    EfSsdbn *m = random_model(3, 2, 3, 2, 0, 1);
+    const int T = 8, D = 2;
+    double ea[16], v[16], ref[16], fap[16];
+    sample_model(m, T, ea, v);
+    bf_em_update(m, ea, NULL, T, ref); /* V^(0) */
+    for (int k = 0; k <= 4; k++) {
+        EfSynthOpts o;
+        ef_synth_opts_default(&o);
+        o.max_iters = k;
+        o.tol = 0;
+        EfSynthInfo info;
+        double lps[8];
+        assert_int_equal(ef_synth_estimate(m, ea, T, &o, fap, lps, &info), 0);
+        assert_int_equal(info.iters, k);
+        for (int i = 0; i < T * D; i++) assert_true(fabs(fap[i] - ref[i]) < 1e-8 * (1 + fabs(ref[i])));
+        /* log p(E, V^(k)) by brute force */
+        assert_true(fabs(lps[k] - bf_posterior(m, ea, ref, T, NULL)) < 1e-8 * fabs(lps[k]));
+        assert_true(fabs(info.logp_e - bf_posterior(m, ea, NULL, T, NULL)) < 1e-8 * fabs(info.logp_e));
+        double next[16];
+        bf_em_update(m, ea, ref, T, next);
+        memcpy(ref, next, sizeof next);
+    }
+    ef_ssdbn_free(m);
+}
+
+static void test_nbest_with_all_paths_equals_posterior(void **state)
+{
+    (void)state;
+    for (int end_last = 0; end_last <= 1; end_last++) {
+        EfSsdbn *m = random_model(3, 2, 2, 3, 0, end_last);
+        const int T = 7, D = 3;
+        double ea[14], a[21], b[21], c[21];
+        sample_model(m, T, ea, NULL);
+        EfSynthOpts o;
+        ef_synth_opts_default(&o);
+        o.max_iters = 6;
+        o.tol = 0;
+        assert_int_equal(ef_synth_estimate(m, ea, T, &o, a, NULL, NULL), 0);
+        o.method = EF_SYNTH_NBEST;
+        o.n_best = 1000; /* more than the 64 paths of 7 frames */
+        assert_int_equal(ef_synth_estimate(m, ea, T, &o, b, NULL, NULL), 0);
+        for (int i = 0; i < T * D; i++) assert_true(fabs(a[i] - b[i]) < 1e-7 * (1 + fabs(a[i])));
+        /* and with a single path it is something else (the test can fail) */
+        o.n_best = 1;
+        assert_int_equal(ef_synth_estimate(m, ea, T, &o, c, NULL, NULL), 0);
+        double diff = 0;
+        for (int i = 0; i < T * D; i++) diff = fmax(diff, fabs(a[i] - c[i]));
+        assert_true(diff > 1e-6);
+        ef_ssdbn_free(m);
+    }
+}
+
+static void test_posterior_em_is_monotone(void **state)
+{
+    (void)state;
+    for (int full = 0; full <= 1; full++) {
+        EfSsdbn *m = random_model(4, 3, 4, 12, full, 1);
+        const int T = 60, D = 12;
+        double *ea = malloc(sizeof(double) * T * 2), *fap = malloc(sizeof(double) * T * D);
+        sample_model(m, T, ea, NULL);
+        EfSynthOpts o;
+        ef_synth_opts_default(&o);
+        o.max_iters = 25;
+        o.tol = 0;
+        double lps[26];
+        EfSynthInfo info;
+        assert_int_equal(ef_synth_estimate(m, ea, T, &o, fap, lps, &info), 0);
+        assert_int_equal(info.iters, 25);
+        for (int k = 1; k <= 25; k++) assert_true(lps[k] >= lps[k - 1] - 1e-9 * fabs(lps[k]));
+        assert_true(lps[25] > lps[0]);
+        double check;
+        assert_int_equal(ef_synth_loglik_ev(m, ea, fap, T, &check), 0);
+        assert_true(fabs(check - info.logp) < 1e-9 * fabs(check));
+        free(ea);
+        free(fap);
+        ef_ssdbn_free(m);
+    }
+}
+
+/* A delta model: MLPG's EM is monotone too; its deltas equal the trainer's windows; with
+ * uninformative delta Gaussians MLPG reduces to the posterior method on the static part. */
+static EfSsdbn *delta_model(int S, int M, int D, double delta_var)
+{
+    EfSsdbn *st = random_model(S, 2, M, D, 0, 1);
+    EfSsdbn *m = ef_ssdbn_new(S, 2, M, 2, 3 * D, 0, 0);
+    assert_non_null(m);
+    assert_int_equal(ef_ssdbn_set_deltas(m, 1), 0);
+    double w[16], mu[64], cov[64];
+    for (int j = 0; j < S; j++) {
+        if (j < S - 1) ef_ssdbn_set_self_loop(m, j, ef_ssdbn_self_loop(st, j));
+        for (int s = 0; s < 2; s++) {
+            const int Ms = ef_ssdbn_n_mix(st, s);
+            for (int k = 0; k < Ms; k++) w[k] = exp(ef_ssdbn_log_weight(st, s, j, k));
+            ef_ssdbn_set_weights(m, s, j, w);
+            for (int k = 0; k < Ms; k++) {
+                if (s == 0) {
+                    ef_ssdbn_set_gaussian(m, 0, j, k, ef_ssdbn_mean(st, 0, j, k), ef_ssdbn_cov(st, 0, j, k));
+                    continue;
+                }
+                for (int d = 0; d < D; d++) {
+                    mu[d] = ef_ssdbn_mean(st, 1, j, k)[d];
+                    cov[d] = ef_ssdbn_cov(st, 1, j, k)[d];
+                    mu[D + d] = urand() - 0.5;
+                    mu[2 * D + d] = urand() - 0.5;
+                    cov[D + d] = delta_var * (0.5 + urand());
+                    cov[2 * D + d] = delta_var * (0.5 + urand());
+                }
+                assert_int_equal(ef_ssdbn_set_gaussian(m, 1, j, k, mu, cov), 0);
+            }
+        }
+    }
+    ef_ssdbn_free(st);
+    return m;
+}
+
+static void test_mlpg_method(void **state)
+{
+    (void)state;
+    const int T = 50, D = 4;
+    double ea[100], a[200], b[200];
+    /* windows = the trainer's deltas */
+    {
+        double c[200], o1[600], o2[600];
+        for (int i = 0; i < T * D; i++) c[i] = urand() * 10;
+        EfMlpgWindows w;
+        ef_synth_mlpg_default_windows(&w, 3);
+        ef_synth_mlpg_apply_windows(T, D, &w, c, o1);
+        ef_ssdbn_append_deltas(c, T, D, o2);
+        for (int i = 0; i < T * 3 * D; i++) assert_true(fabs(o1[i] - o2[i]) < 1e-12);
+    }
+    EfSsdbn *m = delta_model(3, 3, D, 0.5);
+    sample_model(m, T, ea, NULL);
+    EfSynthOpts o;
+    ef_synth_opts_default(&o);
+    o.method = EF_SYNTH_MLPG;
+    o.max_iters = 15;
+    o.tol = 0;
+    double lps[16];
+    EfSynthInfo info;
+    assert_int_equal(ef_synth_estimate(m, ea, T, &o, a, lps, &info), 0);
+    for (int k = 1; k <= 15; k++) assert_true(lps[k] >= lps[k - 1] - 1e-9 * fabs(lps[k]));
+    double check;
+    assert_int_equal(ef_synth_loglik_ev(m, ea, a, T, &check), 0);
+    assert_true(fabs(check - info.logp) < 1e-9 * fabs(check));
+    /* the posterior method on a delta model is not smoother; MLPG is */
+    o.method = EF_SYNTH_POSTERIOR;
+    assert_int_equal(ef_synth_estimate(m, ea, T, &o, b, NULL, NULL), 0);
+    double s2a = 0, s2b = 0;
+    for (int t = 1; t < T - 1; t++)
+        for (int d = 0; d < D; d++) {
+            s2a += pow(a[(t + 1) * D + d] - 2 * a[t * D + d] + a[(t - 1) * D + d], 2);
+            s2b += pow(b[(t + 1) * D + d] - 2 * b[t * D + d] + b[(t - 1) * D + d], 2);
+        }
+    assert_true(s2a < s2b);
+    ef_ssdbn_free(m);
+
+    /* huge delta variances: MLPG == posterior on the static marginal */
+    m = delta_model(3, 2, D, 1e12);
+    sample_model(m, T, ea, NULL);
+    o.method = EF_SYNTH_MLPG;
+    o.max_iters = 5;
+    assert_int_equal(ef_synth_estimate(m, ea, T, &o, a, NULL, NULL), 0);
+    o.method = EF_SYNTH_POSTERIOR;
+    assert_int_equal(ef_synth_estimate(m, ea, T, &o, b, NULL, NULL), 0);
+    for (int i = 0; i < T * D; i++) assert_true(fabs(a[i] - b[i]) < 1e-4 * (1 + fabs(b[i])));
+    /* mlpg on a model without deltas is refused */
+    EfSsdbn *nd = random_model(2, 1, 1, 2, 0, 1);
+    assert_int_equal(ef_synth_estimate(nd, ea, T, &o, a, NULL, NULL), 0);
+    o.method = EF_SYNTH_MLPG;
+    assert_int_equal(ef_synth_estimate(nd, ea, T, &o, a, NULL, NULL), EF_ERR_RANGE);
+    ef_ssdbn_free(nd);
+    ef_ssdbn_free(m);
+}
+
+static void test_pick_model_and_errors(void **state)
+{
+    (void)state;
+    EfSsdbn *ms[3];
+    for (int i = 0; i < 3; i++) ms[i] = random_model(3, 2, 2, 3, 0, 1);
+    const int T = 40;
+    double ea[80], lp[3], fap[120];
+    for (int truth = 0; truth < 3; truth++) {
+        sample_model(ms[truth], T, ea, NULL);
+        int best = ef_synth_pick_model((const EfSsdbn *const *)ms, 3, ea, T, lp);
+        assert_true(best >= 0);
+        for (int i = 0; i < 3; i++) assert_true(lp[best] >= lp[i]);
+        assert_true(isfinite(lp[best]));
+        assert_true(fabs(lp[best] - bf_posterior(ms[best], ea, NULL, 12, NULL)) > 0);
+    }
+    /* fewer frames than states with the end constraint: no path */
+    assert_int_equal(ef_synth_estimate(ms[0], ea, 2, NULL, fap, NULL, NULL), EF_ERR_RANGE);
+    assert_true(ef_synth_pick_model((const EfSsdbn *const *)ms, 3, ea, 2, lp) < 0);
+    EfSynthMethod meth;
+    assert_int_equal(ef_synth_method_parse("mlpg", &meth), 0);
+    assert_int_equal(meth, EF_SYNTH_MLPG);
+    assert_int_equal(ef_synth_method_parse("viterbi", &meth), EF_ERR_USAGE);
+    for (int i = 0; i < 3; i++) ef_ssdbn_free(ms[i]);
+}
+
+/* Online: fixed-lag smoothed posteriors equal brute force over the frames seen so far. */
+static void test_online_matches_brute_force(void **state)
+{
+    (void)state;
+    EfSsdbn *m = random_model(3, 2, 2, 2, 0, 0);
+    const int T = 10, D = 2;
+    double ea[20], got[20];
+    sample_model(m, T, ea, NULL);
+    for (int lag = 0; lag <= 3; lag++) {
+        EfSynthOnline *on = ef_synth_online_new(m, lag, 0);
+        assert_non_null(on);
+        int nout = 0, f;
+        for (int t = 0; t < T; t++) {
+            int r = ef_synth_online_push(on, ea + 2 * t, got + D * nout, &f);
+            assert_true(r >= 0);
+            if (r) {
+                assert_int_equal(f, nout);
+                nout++;
+            }
+        }
+        assert_int_equal(nout, T - lag);
+        while (ef_synth_online_flush(on, got + D * nout, &f) == 1) {
+            assert_int_equal(f, nout);
+            nout++;
+        }
+        assert_int_equal(nout, T);
+        /* reference: frame f's posterior from frames 0..min(f+lag, T-1), then Eq. 6 with c */
+        for (int fr = 0; fr < T; fr++) {
+            const int last = fr + lag < T - 1 ? fr + lag : T - 1;
+            double gamma[64 * 3];
+            bf_posterior(m, ea, NULL, last + 1, gamma);
+            for (int d = 0; d < D; d++) {
+                double num = 0, den = 0;
+                for (int j = 0; j < 3; j++)
+                    for (int k = 0; k < 2; k++) {
+                        const double r = gamma[fr * 3 + j] * exp(ef_ssdbn_log_weight(m, 1, j, k));
+                        const double *mu = ef_ssdbn_mean(m, 1, j, k), *cv = ef_ssdbn_cov(m, 1, j, k);
+                        num += r * mu[d] / cv[d];
+                        den += r / cv[d];
+                    }
+                assert_true(fabs(got[fr * D + d] - num / den) < 1e-8 * (1 + fabs(num / den)));
+            }
+        }
+        ef_synth_online_free(on);
+    }
+    ef_synth_online_free(NULL);
+    ef_ssdbn_free(m);
+
+    /* local EM at the frame: a single-state model (gamma = 1) makes it the GMM mode search,
+     * so log GMM(v) must not decrease with more local iterations, and must rise overall */
+    m = random_model(1, 1, 4, 2, 0, 0);
+    double prev = -INFINITY, first = 0, last = 0;
+    for (int it = 0; it <= 8; it++) {
+        EfSynthOnline *on = ef_synth_online_new(m, 0, it);
+        assert_non_null(on);
+        double v[2], sll[1];
+        int f;
+        assert_int_equal(ef_synth_online_push(on, ea, v, &f), 1);
+        assert_int_equal(ef_ssdbn_stream_loglik(m, 1, v, 1, sll, NULL), 0);
+        assert_true(sll[0] >= prev - 1e-9);
+        if (it == 0) first = sll[0];
+        last = sll[0];
+        prev = sll[0];
+        ef_synth_online_free(on);
+    }
+    assert_true(last > first);
+    ef_ssdbn_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_band_solve_layout_matches_dense),
         cmocka_unit_test(test_mlpg_equals_dense_normal_equations),
         cmocka_unit_test(test_mlpg_closed_forms),
+        cmocka_unit_test(test_single_state_single_mixture_gives_the_mean),
+        cmocka_unit_test(test_em_iterations_match_brute_force),
+        cmocka_unit_test(test_nbest_with_all_paths_equals_posterior),
+        cmocka_unit_test(test_posterior_em_is_monotone),
+        cmocka_unit_test(test_mlpg_method),
+        cmocka_unit_test(test_pick_model_and_errors),
+        cmocka_unit_test(test_online_matches_brute_force),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,412 @@
+#include "synth/synth.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "core/linalg.h"
+#include "synth/mlpg.h"
+#include "synth/synth_internal.h"
+
+/* ---------------------------------------------------------------- names and options */
+
+int ef_synth_method_parse(const char *name, EfSynthMethod *out)
+{
+    if (name && !strcmp(name, "nbest")) *out = EF_SYNTH_NBEST;
+    else if (name && !strcmp(name, "posterior")) *out = EF_SYNTH_POSTERIOR;
+    else if (name && !strcmp(name, "mlpg")) *out = EF_SYNTH_MLPG;
+    else return ef_error_set(EF_ERR_USAGE, "unknown method '%s' (expected nbest, posterior or mlpg)", name ? name : "");
+    return 0;
+}
+
+const char *ef_synth_method_name(EfSynthMethod m)
+{
+    switch (m) {
+    case EF_SYNTH_NBEST: return "nbest";
+    case EF_SYNTH_POSTERIOR: return "posterior";
+    case EF_SYNTH_MLPG: return "mlpg";
+    }
+    return "?";
+}
+
+void ef_synth_opts_default(EfSynthOpts *o)
+{
+    o->method = EF_SYNTH_POSTERIOR;
+    o->n_best = 10;
+    o->max_iters = 10;
+    o->tol = 1e-7;
+}
+
+int ef_synth_static_dim(const EfSsdbn *m)
+{
+    const int dv = ef_ssdbn_dim(m, EF_SSDBN_STREAM_V);
+    return ef_ssdbn_deltas(m) ? dv / 3 : dv;
+}
+
+/* ---------------------------------------------------------------- the v-stream Gaussians */
+
+int ef_synth_gauss_init(EfSynthGauss *g, const EfSsdbn *m)
+{
+    memset(g, 0, sizeof *g);
+    g->m = m;
+    g->S = ef_ssdbn_n_states(m);
+    g->M = ef_ssdbn_n_mix(m, EF_SSDBN_STREAM_V);
+    g->dim = ef_ssdbn_dim(m, EF_SSDBN_STREAM_V);
+    g->full = ef_ssdbn_cov_full(m, EF_SSDBN_STREAM_V);
+    const int S = g->S, M = g->M, dim = g->dim;
+    g->pm = ef_malloc_array((size_t)S * M * dim, sizeof *g->pm);
+    g->c = ef_malloc_array((size_t)S * M, sizeof *g->c);
+    if (!g->pm || !g->c) {
+        ef_synth_gauss_free(g);
+        return EF_ERR_NOMEM;
+    }
+    for (int j = 0; j < S; j++)
+        for (int k = 0; k < M; k++) {
+            const double *mu = ef_ssdbn_mean(m, EF_SSDBN_STREAM_V, j, k);
+            const double *P = ef_ssdbn_precision(m, EF_SSDBN_STREAM_V, j, k);
+            double *pm = g->pm + ((size_t)j * M + k) * dim;
+            if (g->full) {
+                for (int a = 0; a < dim; a++) {
+                    double s = 0;
+                    for (int b = 0; b < dim; b++) s += P[a * dim + b] * mu[b];
+                    pm[a] = s;
+                }
+            } else {
+                for (int a = 0; a < dim; a++) pm[a] = P[a] * mu[a];
+            }
+            g->c[j * M + k] = exp(ef_ssdbn_log_weight(m, EF_SSDBN_STREAM_V, j, k));
+        }
+    return 0;
+}
+
+void ef_synth_gauss_free(EfSynthGauss *g)
+{
+    free(g->pm);
+    free(g->c);
+    g->pm = NULL;
+    g->c = NULL;
+}
+
+void ef_synth_accumulate(const EfSynthGauss *g, const double *r, double *prec, double *pm)
+{
+    const int S = g->S, M = g->M, dim = g->dim;
+    const int np = g->full ? dim * dim : dim;
+    memset(prec, 0, (size_t)np * sizeof *prec);
+    memset(pm, 0, (size_t)dim * sizeof *pm);
+    for (int j = 0; j < S; j++)
+        for (int k = 0; k < M; k++) {
+            const double w = r[j * M + k];
+            if (!(w > 1e-300)) continue;
+            const double *P = ef_ssdbn_precision(g->m, EF_SSDBN_STREAM_V, j, k);
+            const double *q = g->pm + ((size_t)j * M + k) * dim;
+            for (int a = 0; a < np; a++) prec[a] += w * P[a];
+            for (int a = 0; a < dim; a++) pm[a] += w * q[a];
+        }
+}
+
+int ef_synth_frame_solve(const EfSynthGauss *g, double *prec, double *pm, double *v)
+{
+    const int dim = g->dim;
+    if (!g->full) {
+        for (int a = 0; a < dim; a++) {
+            if (!(prec[a] > 0)) return ef_error_set(EF_ERR_NUMERIC, "synth: zero total precision in FAP %d", a);
+            v[a] = pm[a] / prec[a];
+        }
+        return 0;
+    }
+    int rc = ef_linalg_cholesky(dim, prec);
+    if (rc) return rc;
+    rc = ef_linalg_cholesky_solve(dim, prec, 1, pm);
+    if (rc) return rc;
+    memcpy(v, pm, (size_t)dim * sizeof *v);
+    return 0;
+}
+
+/* ---------------------------------------------------------------- static marginal */
+
+EfSsdbn *ef_synth_static_model(const EfSsdbn *m)
+{
+    if (!ef_ssdbn_deltas(m)) return ef_ssdbn_clone(m);
+    const int S = ef_ssdbn_n_states(m);
+    const int Me = ef_ssdbn_n_mix(m, 0), Mv = ef_ssdbn_n_mix(m, 1);
+    const int De = ef_ssdbn_dim(m, 0), Dv = ef_ssdbn_dim(m, 1), D = Dv / 3;
+    const int fe = ef_ssdbn_cov_full(m, 0), fv = ef_ssdbn_cov_full(m, 1);
+    double w[EF_SSDBN_MAX_MIX];
+    double cov[EF_SSDBN_MAX_DIM * EF_SSDBN_MAX_DIM];
+    EfSsdbn *o = ef_ssdbn_new(S, Me, Mv, De, D, fe, fv);
+    if (!o) return NULL;
+    int rc = 0;
+    rc |= ef_ssdbn_set_stream_weight(o, 0, ef_ssdbn_stream_weight(m, 0));
+    rc |= ef_ssdbn_set_stream_weight(o, 1, ef_ssdbn_stream_weight(m, 1));
+    ef_ssdbn_set_end_last(o, ef_ssdbn_end_last(m));
+    rc |= ef_ssdbn_set_emotion(o, ef_ssdbn_emotion(m));
+    for (int j = 0; j < S && !rc; j++) {
+        if (j < S - 1) rc |= ef_ssdbn_set_self_loop(o, j, ef_ssdbn_self_loop(m, j));
+        for (int s = 0; s < 2 && !rc; s++) {
+            const int M = s ? Mv : Me;
+            for (int k = 0; k < M; k++) w[k] = exp(ef_ssdbn_log_weight(m, s, j, k));
+            rc |= ef_ssdbn_set_weights(o, s, j, w);
+            for (int k = 0; k < M && !rc; k++) {
+                const double *mu = ef_ssdbn_mean(m, s, j, k);
+                const double *cv = ef_ssdbn_cov(m, s, j, k);
+                if (s == 0) {
+                    rc |= ef_ssdbn_set_gaussian(o, s, j, k, mu, cv);
+                } else if (!fv) {
+                    rc |= ef_ssdbn_set_gaussian(o, s, j, k, mu, cv);
+                } else {
+                    for (int a = 0; a < D; a++)
+                        for (int b = 0; b < D; b++) cov[a * D + b] = cv[a * Dv + b];
+                    rc |= ef_ssdbn_set_gaussian(o, s, j, k, mu, cov);
+                }
+            }
+        }
+    }
+    if (rc) {
+        ef_error_prefix("static marginal of the model");
+        ef_ssdbn_free(o);
+        return NULL;
+    }
+    return o;
+}
+
+/* ---------------------------------------------------------------- offline EM */
+
+typedef struct {
+    const EfSsdbn *m;   /* the model EM runs on (static marginal for nbest/posterior) */
+    EfSynthGauss g;
+    EfSynthMethod method;
+    int T, S, M, dim, D, n_best;
+    double wv;
+    double *lle, *llv, *mixll, *ll, *gamma, *r;
+    double *xv;         /* T x dim: current v-stream features */
+    double *c;          /* T x D: static trajectory (mlpg) */
+    double *prec, *pmt; /* per-frame accumulators (T x ...) */
+    int *paths;
+    double *scores;
+} Em;
+
+static void em_free(Em *e)
+{
+    ef_synth_gauss_free(&e->g);
+    free(e->lle);
+    free(e->llv);
+    free(e->mixll);
+    free(e->ll);
+    free(e->gamma);
+    free(e->r);
+    free(e->xv);
+    free(e->c);
+    free(e->prec);
+    free(e->pmt);
+    free(e->paths);
+    free(e->scores);
+}
+
+/* E-step: gamma and r from the current features (have_v = 0: E only); *logp = log p(E[, V]). */
+static int em_estep(Em *e, int have_v, double *logp)
+{
+    const int T = e->T, S = e->S, M = e->M;
+    const size_t TS = (size_t)T * S;
+    int rc;
+    if (have_v) {
+        rc = ef_ssdbn_stream_loglik(e->m, EF_SSDBN_STREAM_V, e->xv, T, e->llv, e->mixll);
+        if (rc) return rc;
+        for (size_t i = 0; i < TS; i++) e->ll[i] = e->lle[i] + e->wv * e->llv[i];
+    } else {
+        memcpy(e->ll, e->lle, TS * sizeof *e->ll);
+    }
+    if (e->method == EF_SYNTH_NBEST) {
+        int nf = 0;
+        rc = ef_ssdbn_nbest_ll(e->m, e->ll, T, e->n_best, e->paths, e->scores, &nf);
+        if (rc) return rc;
+        if (nf < 1) return ef_error_set(EF_ERR_RANGE, "synth: no allowed state path");
+        double mx = e->scores[0], z = 0;
+        for (int n = 0; n < nf; n++) z += exp(e->scores[n] - mx);
+        memset(e->gamma, 0, TS * sizeof *e->gamma);
+        for (int n = 0; n < nf; n++) {
+            const double w = exp(e->scores[n] - mx) / z;
+            const int *p = e->paths + (size_t)n * T;
+            for (int t = 0; t < T; t++) e->gamma[(size_t)t * S + p[t]] += w;
+        }
+        rc = ef_ssdbn_forward_backward_ll(e->m, e->ll, T, NULL, logp);
+        if (rc) return rc;
+    } else {
+        rc = ef_ssdbn_forward_backward_ll(e->m, e->ll, T, e->gamma, logp);
+        if (rc) return rc;
+    }
+    for (int t = 0; t < T; t++)
+        for (int j = 0; j < S; j++) {
+            const double gj = e->gamma[(size_t)t * S + j];
+            double *r = e->r + ((size_t)t * S + j) * M;
+            if (have_v) {
+                const double *ml = e->mixll + ((size_t)t * S + j) * M;
+                const double sl = e->llv[(size_t)t * S + j];
+                for (int k = 0; k < M; k++) r[k] = gj * exp(ml[k] - sl);
+            } else {
+                for (int k = 0; k < M; k++) r[k] = gj * e->g.c[j * M + k];
+            }
+        }
+    return 0;
+}
+
+/* M-step: new features from r. */
+static int em_mstep(Em *e)
+{
+    const int T = e->T, S = e->S, M = e->M, dim = e->dim;
+    const int np = e->g.full ? dim * dim : dim;
+    int rc = 0;
+    for (int t = 0; t < T; t++) {
+        double *P = e->prec + (size_t)t * np, *q = e->pmt + (size_t)t * dim;
+        ef_synth_accumulate(&e->g, e->r + (size_t)t * S * M, P, q);
+        if (e->method != EF_SYNTH_MLPG) {
+            rc = ef_synth_frame_solve(&e->g, P, q, e->xv + (size_t)t * dim);
+            if (rc) return ef_error_prefix("frame %d", t + 1);
+        }
+    }
+    if (e->method == EF_SYNTH_MLPG) {
+        EfMlpgWindows w;
+        ef_synth_mlpg_default_windows(&w, 3);
+        rc = e->g.full ? ef_synth_mlpg_full(T, e->D, &w, e->prec, e->pmt, e->c)
+                       : ef_synth_mlpg_diag(T, e->D, &w, e->prec, e->pmt, e->c);
+        if (rc) return rc;
+        ef_ssdbn_append_deltas(e->c, T, e->D, e->xv);
+    }
+    return 0;
+}
+
+int ef_synth_estimate(const EfSsdbn *model, const double *ea, int T, const EfSynthOpts *opts, double *fap,
+                      double *logp_iter, EfSynthInfo *info)
+{
+    EfSynthOpts o;
+    if (opts) o = *opts;
+    else ef_synth_opts_default(&o);
+    if (!model || !ea || !fap || T < 1) return ef_error_set(EF_ERR_RANGE, "synth: bad arguments (T %d)", T);
+    if (o.max_iters < 0 || o.n_best < 1 || !(o.tol >= 0))
+        return ef_error_set(EF_ERR_RANGE, "synth: bad options (iters %d, n-best %d)", o.max_iters, o.n_best);
+    if (o.method == EF_SYNTH_MLPG && !ef_ssdbn_deltas(model))
+        return ef_error_set(EF_ERR_RANGE, "synth: method mlpg needs a model trained with delta features "
+                                          "(emofap train --deltas)");
+    Em e;
+    memset(&e, 0, sizeof e);
+    EfSsdbn *marg = NULL;
+    int rc = 0;
+    const EfSsdbn *m = model;
+    if (o.method != EF_SYNTH_MLPG && ef_ssdbn_deltas(model)) {
+        marg = ef_synth_static_model(model);
+        if (!marg) return ef_error_code() ? ef_error_code() : EF_ERR_NOMEM;
+        m = marg;
+    }
+    e.m = m;
+    e.method = o.method;
+    e.T = T;
+    e.S = ef_ssdbn_n_states(m);
+    e.M = ef_ssdbn_n_mix(m, EF_SSDBN_STREAM_V);
+    e.dim = ef_ssdbn_dim(m, EF_SSDBN_STREAM_V);
+    e.D = ef_synth_static_dim(m);
+    e.n_best = o.n_best;
+    e.wv = ef_ssdbn_stream_weight(m, EF_SSDBN_STREAM_V);
+    const double we = ef_ssdbn_stream_weight(m, EF_SSDBN_STREAM_E);
+    const size_t TS = (size_t)T * e.S;
+    const int np = ef_ssdbn_cov_full(m, EF_SSDBN_STREAM_V) ? e.dim * e.dim : e.dim;
+    double *prev = NULL;
+    rc = ef_synth_gauss_init(&e.g, m);
+    if (rc) goto done;
+    e.lle = ef_malloc_array(TS, sizeof(double));
+    e.llv = ef_malloc_array(TS, sizeof(double));
+    e.ll = ef_malloc_array(TS, sizeof(double));
+    e.gamma = ef_malloc_array(TS, sizeof(double));
+    e.mixll = ef_malloc_array(TS * e.M, sizeof(double));
+    e.r = ef_malloc_array(TS * e.M, sizeof(double));
+    e.xv = ef_calloc((size_t)T * e.dim, sizeof(double));
+    e.c = ef_calloc((size_t)T * e.D, sizeof(double));
+    e.prec = ef_malloc_array((size_t)T * np, sizeof(double));
+    e.pmt = ef_malloc_array((size_t)T * e.dim, sizeof(double));
+    prev = ef_malloc_array((size_t)T * e.D, sizeof(double));
+    if (o.method == EF_SYNTH_NBEST) {
+        e.paths = ef_malloc_array((size_t)o.n_best * T, sizeof(int));
+        e.scores = ef_malloc_array((size_t)o.n_best, sizeof(double));
+    }
+    if (!e.lle || !e.llv || !e.ll || !e.gamma || !e.mixll || !e.r || !e.xv || !e.c || !e.prec || !e.pmt || !prev ||
+        (o.method == EF_SYNTH_NBEST && (!e.paths || !e.scores))) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    rc = ef_ssdbn_stream_loglik(m, EF_SSDBN_STREAM_E, ea, T, e.lle, NULL);
+    if (rc) goto done;
+    for (size_t i = 0; i < TS; i++) e.lle[i] *= we;
+
+    double logp_e = 0, lp = 0, lp_prev = 0, change = INFINITY;
+    rc = em_estep(&e, 0, &logp_e);
+    if (rc) goto done;
+    rc = em_mstep(&e);
+    if (rc) goto done;
+    int n = 0;
+    double *cur = o.method == EF_SYNTH_MLPG ? e.c : e.xv; /* T x D static estimate */
+    for (;;) {
+        rc = em_estep(&e, 1, &lp);
+        if (rc) goto done;
+        if (!isfinite(lp)) {
+            rc = ef_error_set(EF_ERR_NUMERIC, "synth: log p(E, V) is not finite at iteration %d", n);
+            goto done;
+        }
+        if (logp_iter) logp_iter[n] = lp;
+        if (info && n == 0) info->logp_first = lp;
+        if (n == o.max_iters) break;
+        if (n >= 1 && o.tol > 0 && fabs(lp - lp_prev) <= o.tol * fabs(lp) && change <= 1e-6) break;
+        memcpy(prev, cur, (size_t)T * e.D * sizeof *prev);
+        rc = em_mstep(&e);
+        if (rc) goto done;
+        change = 0;
+        for (size_t i = 0; i < (size_t)T * e.D; i++) {
+            const double d = fabs(cur[i] - prev[i]);
+            if (d > change) change = d;
+        }
+        lp_prev = lp;
+        n++;
+    }
+    memcpy(fap, cur, (size_t)T * e.D * sizeof *fap);
+    if (info) {
+        info->iters = n;
+        info->logp_e = logp_e;
+        info->logp = lp;
+    }
+done:
+    em_free(&e);
+    free(prev);
+    ef_ssdbn_free(marg);
+    return rc;
+}
+
+int ef_synth_loglik_ev(const EfSsdbn *m, const double *ea, const double *fap, int T, double *logp)
+{
+    if (!ef_ssdbn_deltas(m)) return ef_ssdbn_loglik(m, ea, fap, T, EF_SSDBN_USE_EV, logp);
+    const int D = ef_synth_static_dim(m);
+    double *xv = ef_malloc_array((size_t)T * 3 * D, sizeof *xv);
+    if (!xv) return EF_ERR_NOMEM;
+    ef_ssdbn_append_deltas(fap, T, D, xv);
+    int rc = ef_ssdbn_loglik(m, ea, xv, T, EF_SSDBN_USE_EV, logp);
+    free(xv);
+    return rc;
+}
+
+int ef_synth_pick_model(const EfSsdbn *const *models, int n, const double *ea, int T, double *logp)
+{
+    int best = -1;
+    double bl = -INFINITY;
+    for (int i = 0; i < n; i++) {
+        double lp = -INFINITY;
+        if (ef_ssdbn_loglik(models[i], ea, NULL, T, EF_SSDBN_USE_E, &lp) != 0 || !isfinite(lp)) {
+            lp = -INFINITY;
+            ef_error_clear();
+        }
+        if (logp) logp[i] = lp;
+        if (lp > bl) {
+            bl = lp;
+            best = i;
+        }
+    }
+    if (best < 0) return ef_error_set(EF_ERR_RANGE, "no model can explain the trace (%d frames)", T);
+    return best;
+}
