@@ -1,0 +1,1 @@
+target_link_libraries(emofap PRIVATE ef_fapgen)

@@ -1,0 +1,362 @@
+/* emofap fapgen: the corpus driver (landmarks -> faps.fap + obs.csv; map training rows). */
+#include "fapgen/fapgen_corpus.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "core/fap.h"
+#include "core/fsutil.h"
+#include "core/obs.h"
+#include "core/pts.h"
+#include "core/textio.h"
+#include "core/trace.h"
+#include "fapgen/fapmap.h"
+
+#define MAX_FRAME_NUMBER 10000000
+
+void ef_fapgen_options_default(EfFapgenOptions *o)
+{
+    o->rater = NULL;
+    o->neutral_frame = 0;
+    o->align = EF_FAPGEN_ALIGN_SIMILARITY;
+    o->filter = EF_FAPGEN_FILTER_NONE;
+}
+
+/* Frame number of "NNNNNN.pts" (digits only before the suffix), or -1. */
+static long frame_of_name(const char *name)
+{
+    size_t len = strlen(name);
+    if (len <= 4) return -1;
+    char num[64];
+    size_t k = len - 4;
+    if (k >= sizeof num) return -1;
+    for (size_t i = 0; i < k; i++)
+        if (name[i] < '0' || name[i] > '9') return -1;
+    memcpy(num, name, k);
+    num[k] = '\0';
+    long v;
+    if (!ef_parse_int(num, &v) || v < 1 || v > MAX_FRAME_NUMBER) return -1;
+    return v;
+}
+
+int ef_fapgen_load_landmarks(const char *dir, EfShape **shapes, int **frames, int *n)
+{
+    int rc = 0, count = 0;
+    char **names = NULL;
+    EfShape *s = NULL;
+    int *fr = NULL;
+    *shapes = NULL;
+    *frames = NULL;
+    *n = 0;
+    if (!ef_is_dir(dir)) return ef_error_set(EF_ERR_NOTFOUND, "%s: no landmarks folder", dir);
+    rc = ef_list_dir(dir, ".pts", &names, &count);
+    if (rc) return rc;
+    if (count == 0) {
+        rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no .pts files", dir);
+        goto done;
+    }
+    s = ef_malloc_array((size_t)count, sizeof *s);
+    fr = ef_malloc_array((size_t)count, sizeof *fr);
+    if (!s || !fr) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    for (int i = 0; i < count; i++) {
+        char path[4096];
+        long f = frame_of_name(names[i]);
+        if (f < 0) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s/%s: expected a frame-numbered name like 000001.pts", dir, names[i]);
+            goto done;
+        }
+        if (i > 0 && f <= fr[i - 1]) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s/%s: frame %ld appears twice", dir, names[i], f);
+            goto done;
+        }
+        if ((rc = ef_path_join(path, sizeof path, dir, names[i])) != 0) goto done;
+        if ((rc = ef_pts_read(path, &s[i])) != 0) goto done;
+        fr[i] = (int)f;
+    }
+    *shapes = s;
+    *frames = fr;
+    *n = count;
+    s = NULL;
+    fr = NULL;
+done:
+    ef_free_names(names, count);
+    free(s);
+    free(fr);
+    return rc;
+}
+
+int ef_fapgen_sequence(const EfShape *shapes, int n, int neutral_index, EfFapgenAlign align, EfFapgenFilter filter,
+                       double *values)
+{
+    if (n < 1 || neutral_index < 0 || neutral_index >= n)
+        return ef_error_set(EF_ERR_RANGE, "neutral frame index %d outside 0..%d", neutral_index, n - 1);
+    EfFapu fu;
+    int rc = ef_fapgen_fapu(&shapes[neutral_index], &fu);
+    if (rc) return rc;
+    for (int t = 0; t < n; t++) {
+        rc = ef_fapgen_frame(&shapes[neutral_index], &fu, &shapes[t], align, values + (size_t)t * EF_FAP_COUNT, NULL);
+        if (rc) return ef_error_prefix("frame %d", t + 1);
+    }
+    return ef_fapgen_filter(filter, n, EF_FAP_COUNT, values);
+}
+
+static int neutral_index_of(const int *frames, int n, int neutral_frame, const char *id)
+{
+    if (neutral_frame <= 0) return 0;
+    for (int i = 0; i < n; i++)
+        if (frames[i] == neutral_frame) return i;
+    return ef_error_set(EF_ERR_NOTFOUND, "sequence %s has no landmarks for neutral frame %d", id, neutral_frame);
+}
+
+/* Joins the traces of seq folder `dir` resampled at fps onto frames 1..n_grid: *e and *a get
+ * n_grid values (caller frees one buffer *e of 2*n_grid; *a = *e + n_grid). *n_raters = 0
+ * (and return 0) when there is no trace to join. */
+static int join_traces(const char *dir, const char *rater, double fps, int n_grid, double **e, double **a,
+                       int *n_raters, char *note, size_t notesz)
+{
+    int rc = 0, count = 0, used = 0;
+    char **names = NULL;
+    double *buf = NULL;
+    EfTrace *t = NULL, *r = NULL;
+    *e = *a = NULL;
+    *n_raters = 0;
+    rc = ef_list_dir(dir, ".csv", &names, &count);
+    if (rc) return rc;
+    buf = ef_calloc((size_t)n_grid * 2, sizeof *buf);
+    if (!buf) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    for (int i = 0; i < count; i++) {
+        const char *nm = names[i];
+        size_t len = strlen(nm);
+        if (strncmp(nm, "trace.", 6) != 0 || len <= 10) continue;
+        char rname[256];
+        size_t rl = len - 10;
+        if (rl >= sizeof rname) continue;
+        memcpy(rname, nm + 6, rl);
+        rname[rl] = '\0';
+        if (rater && strcmp(rater, rname) != 0) continue;
+        char path[4096];
+        if ((rc = ef_path_join(path, sizeof path, dir, nm)) != 0) goto done;
+        if ((rc = ef_trace_read(path, &t)) != 0) goto done;
+        if ((rc = ef_trace_resample(t, fps, n_grid, &r)) != 0) {
+            ef_error_prefix("%s", path);
+            goto done;
+        }
+        for (int f = 0; f < n_grid; f++) {
+            buf[f] += r->e[f];
+            buf[n_grid + f] += r->a[f];
+        }
+        ef_trace_free(t);
+        ef_trace_free(r);
+        t = r = NULL;
+        used++;
+    }
+    if (used == 0) {
+        if (rater)
+            snprintf(note, notesz, "no trace.%s.csv", rater);
+        else
+            snprintf(note, notesz, "no trace.<rater>.csv");
+        goto done;
+    }
+    for (int f = 0; f < 2 * n_grid; f++) {
+        double v = buf[f] / used;
+        buf[f] = v < -1 ? -1 : v > 1 ? 1 : v;
+    }
+    *e = buf;
+    *a = buf + n_grid;
+    *n_raters = used;
+    buf = NULL;
+done:
+    ef_free_names(names, count);
+    free(buf);
+    ef_trace_free(t);
+    ef_trace_free(r);
+    return rc;
+}
+
+int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOptions *o, EfFapgenSeqResult *res)
+{
+    int rc = 0, n = 0, nidx;
+    EfShape *shapes = NULL;
+    int *frames = NULL;
+    double *values = NULL, *te = NULL, *ta = NULL;
+    EfFapSeq *fs = NULL;
+    EfObs *obs = NULL;
+    char dir[4096], lmdir[4096], path[4096];
+    memset(res, 0, sizeof *res);
+    if ((rc = ef_corpus_seq_path(c, id, NULL, dir, sizeof dir)) != 0) return rc;
+    if ((rc = ef_corpus_seq_path(c, id, "landmarks", lmdir, sizeof lmdir)) != 0) return rc;
+    rc = ef_fapgen_load_landmarks(lmdir, &shapes, &frames, &n);
+    if (rc == EF_ERR_NOTFOUND) {
+        snprintf(res->note, sizeof res->note, "%s", ef_error_message());
+        ef_error_clear();
+        return 0;
+    }
+    if (rc) return rc;
+    if ((nidx = neutral_index_of(frames, n, o->neutral_frame, id)) < 0) {
+        rc = nidx;
+        goto done;
+    }
+    values = ef_malloc_array((size_t)n * EF_FAP_COUNT, sizeof *values);
+    if (!values) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    if ((rc = ef_fapgen_sequence(shapes, n, nidx, o->align, o->filter, values)) != 0) {
+        ef_error_prefix("%s", lmdir);
+        goto done;
+    }
+    double fps = ef_corpus_seq_fps(c, id);
+    int n_grid = frames[n - 1];
+    /* faps.fap: frames 1..last landmark frame (0-based in the file); a frame without
+     * landmarks holds the previous frame's values (the neutral face before the first). */
+    fs = ef_fap_new(n_grid, fps, id);
+    if (!fs) {
+        rc = ef_error_code();
+        goto done;
+    }
+    {
+        unsigned char mask[EF_FAP_COUNT] = {0};
+        const EfFapDef *defs;
+        int nd = ef_fapgen_fap_defs(&defs);
+        for (int j = 0; j < nd; j++) mask[defs[j].id - 1] = 1;
+        int k = 0;
+        for (int f = 0; f < n_grid; f++) {
+            while (k + 1 < n && frames[k + 1] <= f + 1) k++;
+            int have = frames[k] <= f + 1;
+            for (int j = 0; j < EF_FAP_COUNT; j++) {
+                fs->mask[(size_t)f * EF_FAP_COUNT + j] = mask[j];
+                double v = (have && mask[j]) ? values[(size_t)k * EF_FAP_COUNT + j] : 0.0;
+                if (v > 100000) v = 100000;
+                if (v < -100000) v = -100000;
+                fs->value[(size_t)f * EF_FAP_COUNT + j] = mask[j] ? (int)lround(v) : 0;
+            }
+        }
+    }
+    rc = join_traces(dir, o->rater, fps, n_grid, &te, &ta, &res->n_raters, res->note, sizeof res->note);
+    if (rc) goto done;
+    if (te) {
+        obs = ef_obs_new(n);
+        if (!obs) {
+            rc = ef_error_code();
+            goto done;
+        }
+        for (int t = 0; t < n; t++) {
+            double *row = obs->x + (size_t)t * EF_OBS_DIM;
+            double f12[12];
+            obs->frame[t] = frames[t];
+            row[0] = te[frames[t] - 1];
+            row[1] = ta[frames[t] - 1];
+            ef_fapgen_select12(values + (size_t)t * EF_FAP_COUNT, f12);
+            for (int k = 0; k < 12; k++) row[2 + k] = f12[k];
+        }
+    }
+    if ((rc = ef_corpus_seq_path(c, id, "faps.fap", path, sizeof path)) != 0) goto done;
+    if ((rc = ef_fap_write(path, fs)) != 0) goto done;
+    res->wrote_fap = 1;
+    if (obs) {
+        if ((rc = ef_corpus_seq_path(c, id, "obs.csv", path, sizeof path)) != 0) goto done;
+        if ((rc = ef_obs_write(path, obs)) != 0) goto done;
+        res->wrote_obs = 1;
+    }
+    res->n_frames = n;
+done:
+    free(shapes);
+    free(frames);
+    free(values);
+    free(te); /* ta points into the same buffer */
+    ef_fap_free(fs);
+    ef_obs_free(obs);
+    return rc;
+}
+
+int ef_fapgen_corpus_map_rows(const EfCorpus *c, const EfFapgenOptions *o, double **fap12, double **disp, int *n,
+                              int *n_seqs, int *n_skipped)
+{
+    int rc = 0, cap = 0, rows = 0;
+    double *F = NULL, *D = NULL;
+    EfShape *shapes = NULL;
+    int *frames = NULL;
+    *fap12 = *disp = NULL;
+    *n = 0;
+    *n_seqs = 0;
+    *n_skipped = 0;
+    for (int i = 0; i < ef_corpus_count(c); i++) {
+        const EfCorpusSeq *sq = ef_corpus_seq(c, i);
+        char lmdir[4096];
+        int m = 0;
+        if ((rc = ef_corpus_seq_path(c, sq->id, "landmarks", lmdir, sizeof lmdir)) != 0) goto done;
+        rc = ef_fapgen_load_landmarks(lmdir, &shapes, &frames, &m);
+        if (rc == EF_ERR_NOTFOUND) {
+            ef_error_clear();
+            rc = 0;
+            (*n_skipped)++;
+            continue;
+        }
+        if (rc) goto done;
+        int nidx = neutral_index_of(frames, m, o->neutral_frame, sq->id);
+        if (nidx < 0) {
+            rc = nidx;
+            goto done;
+        }
+        EfFapu fu;
+        if ((rc = ef_fapgen_fapu(&shapes[nidx], &fu)) != 0) {
+            ef_error_prefix("%s: neutral frame %d", lmdir, frames[nidx]);
+            goto done;
+        }
+        if (rows + m > cap) {
+            int nc = cap ? cap : 256;
+            while (nc < rows + m) nc *= 2;
+            double *nf = ef_realloc_array(F, (size_t)nc, 12 * sizeof(double));
+            if (!nf) {
+                rc = EF_ERR_NOMEM;
+                goto done;
+            }
+            F = nf;
+            double *nd = ef_realloc_array(D, (size_t)nc, EF_FAPMAP_NOUT * sizeof(double));
+            if (!nd) {
+                rc = EF_ERR_NOMEM;
+                goto done;
+            }
+            D = nd;
+            cap = nc;
+        }
+        for (int t = 0; t < m; t++) {
+            if (t == nidx) continue;
+            EfShape al;
+            double v[EF_FAP_COUNT];
+            if ((rc = ef_fapgen_align(&shapes[t], &shapes[nidx], o->align, &al)) != 0) {
+                ef_error_prefix("%s: frame %d", lmdir, frames[t]);
+                goto done;
+            }
+            ef_fapgen_measure(&shapes[nidx], &fu, &al, v, NULL);
+            ef_fapgen_select12(v, F + (size_t)rows * 12);
+            ef_fapgen_to_canonical(&shapes[nidx], &fu, &al, D + (size_t)rows * EF_FAPMAP_NOUT);
+            rows++;
+        }
+        (*n_seqs)++;
+        free(shapes);
+        free(frames);
+        shapes = NULL;
+        frames = NULL;
+    }
+    *fap12 = F;
+    *disp = D;
+    *n = rows;
+    F = D = NULL;
+done:
+    free(F);
+    free(D);
+    free(shapes);
+    free(frames);
+    return rc;
+}

@@ -1,0 +1,543 @@
+/* Tests for fapgen/: FAPU, head-motion removal, the FAPs and their signs, filters, the
+ * FAP -> landmark map and its file, the corpus driver and the fapgen/fapmap commands, and
+ * real-data checks on ../shared/data. */
+#include "tests/testutil.h"
+
+#include <math.h>
+
+#include "core/corpus.h"
+#include "core/error.h"
+#include "core/fap.h"
+#include "core/fsutil.h"
+#include "core/obs.h"
+#include "core/pts.h"
+#include "core/trace.h"
+#include "fapgen/fapgen.h"
+#include "fapgen/fapgen_corpus.h"
+#include "fapgen/fapmap.h"
+
+/* ---- a synthetic upright face (subject's right eye on the image left), IOD 70 ---- */
+
+static void make_face(EfShape *s)
+{
+    for (int k = 0; k < 17; k++) {
+        double th = M_PI - k * M_PI / 16.0;
+        s->x[k] = 75.0 * cos(th);
+        s->y[k] = 90.0 * sin(th);
+    }
+    static const double brow[5][2] = {{-60, -38}, {-50, -45}, {-38, -48}, {-26, -46}, {-15, -41}};
+    for (int k = 0; k < 5; k++) {
+        s->x[17 + k] = brow[k][0];
+        s->y[17 + k] = brow[k][1];
+        s->x[26 - k] = -brow[k][0];
+        s->y[26 - k] = brow[k][1];
+    }
+    for (int k = 0; k < 4; k++) {
+        s->x[27 + k] = 0;
+        s->y[27 + k] = -25 + 10 * k;
+    }
+    static const double base[5][2] = {{-15, 18}, {-8, 21}, {0, 22}, {8, 21}, {15, 18}};
+    for (int k = 0; k < 5; k++) {
+        s->x[31 + k] = base[k][0];
+        s->y[31 + k] = base[k][1];
+    }
+    static const double reye[6][2] = {{-50, -20}, {-40, -26}, {-30, -26}, {-20, -20}, {-30, -14}, {-40, -14}};
+    static const double leye[6][2] = {{20, -20}, {30, -26}, {40, -26}, {50, -20}, {40, -14}, {30, -14}};
+    for (int k = 0; k < 6; k++) {
+        s->x[36 + k] = reye[k][0];
+        s->y[36 + k] = reye[k][1];
+        s->x[42 + k] = leye[k][0];
+        s->y[42 + k] = leye[k][1];
+    }
+    static const double mo[12][2] = {{-25, 45}, {-15, 40}, {-5, 38}, {0, 39},  {5, 38},  {15, 40},
+                                     {25, 45},  {15, 52},  {5, 55},  {0, 55}, {-5, 55}, {-15, 52}};
+    for (int k = 0; k < 12; k++) {
+        s->x[48 + k] = mo[k][0];
+        s->y[48 + k] = mo[k][1];
+    }
+    static const double mi[8][2] = {{-20, 45}, {-8, 44}, {0, 44}, {8, 44}, {20, 45}, {8, 47}, {0, 47}, {-8, 47}};
+    for (int k = 0; k < 8; k++) {
+        s->x[60 + k] = mi[k][0];
+        s->y[60 + k] = mi[k][1];
+    }
+}
+
+/* The FAPU of make_face (independent: read off its coordinates), pixels per FAPU. */
+#define FACE_ES (70.0 / 1024)    /* eye centres (-35,-20), (35,-20) */
+#define FACE_IRISD (12.0 / 1024) /* lids at -26 and -14 */
+#define FACE_ENS (42.0 / 1024)   /* eye midpoint y -20 to nose bottom y 22 */
+#define FACE_MNS (22.0 / 1024)   /* nose bottom 22 to inner upper lip 44 */
+#define FACE_MW (50.0 / 1024)    /* corners -25 .. 25 */
+
+/* Similarity x' = s R(theta) x + t, or with shear when shear != 0 (x' += shear*y). */
+static void transform(const EfShape *a, double theta, double scale, double shear, double tx, double ty, EfShape *out)
+{
+    double c = cos(theta) * scale, s = sin(theta) * scale;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        double x = a->x[i] + shear * a->y[i], y = a->y[i];
+        out->x[i] = c * x - s * y + tx;
+        out->y[i] = s * x + c * y + ty;
+    }
+}
+
+/* Moves point i by (dx, dy) in face coordinates (x towards the subject's left, y down). */
+static void move(EfShape *s, int i, double dx, double dy)
+{
+    s->x[i] += dx;
+    s->y[i] += dy;
+}
+
+static void test_fapu_matches_face_geometry(void **state)
+{
+    (void)state;
+    EfShape f, g;
+    EfFapu u;
+    make_face(&f);
+    assert_int_equal(ef_fapgen_fapu(&f, &u), 0);
+    assert_true(fabs(u.unit[EF_FAPU_ES] - FACE_ES) < 1e-12);
+    assert_true(fabs(u.unit[EF_FAPU_IRISD] - FACE_IRISD) < 1e-12);
+    assert_true(fabs(u.unit[EF_FAPU_ENS] - FACE_ENS) < 1e-12);
+    assert_true(fabs(u.unit[EF_FAPU_MNS] - FACE_MNS) < 1e-12);
+    assert_true(fabs(u.unit[EF_FAPU_MW] - FACE_MW) < 1e-12);
+    /* rotated and scaled by 2.5: every FAPU scales by 2.5, the axis turns with the face */
+    transform(&f, 0.4, 2.5, 0, 310, 205, &g);
+    assert_int_equal(ef_fapgen_fapu(&g, &u), 0);
+    assert_true(fabs(u.unit[EF_FAPU_ES] - 2.5 * FACE_ES) < 1e-11);
+    assert_true(fabs(u.unit[EF_FAPU_IRISD] - 2.5 * FACE_IRISD) < 1e-11);
+    assert_true(fabs(u.unit[EF_FAPU_ENS] - 2.5 * FACE_ENS) < 1e-11);
+    assert_true(fabs(u.unit[EF_FAPU_MNS] - 2.5 * FACE_MNS) < 1e-11);
+    assert_true(fabs(u.unit[EF_FAPU_MW] - 2.5 * FACE_MW) < 1e-11);
+    assert_true(fabs(u.ux - cos(0.4)) < 1e-12 && fabs(u.uy - sin(0.4)) < 1e-12);
+    assert_true(fabs(u.ox - 310 - 2.5 * (-20) * -sin(0.4)) < 1e-9);
+    /* closed eyes in the neutral frame: refused */
+    for (int i = 36; i < 48; i++) f.y[i] = -20;
+    assert_int_equal(ef_fapgen_fapu(&f, &u), EF_ERR_RANGE);
+    assert_non_null(strstr(ef_error_message(), "IRISD0"));
+}
+
+typedef struct {
+    int id;
+    double value;
+} Expect;
+
+/* The expression used by the exactness tests and its expected FAPs (FAPU of make_face). */
+static void make_expression(EfShape *e, Expect *ex, int *nex)
+{
+    make_face(e);
+    int n = 0;
+    move(e, 8, 0, 6); /* jaw down 6 */
+    ex[n++] = (Expect){3, 6 / FACE_MNS};
+    move(e, 22, -2, -4); /* left inner brow up 4 and 2 towards the midline */
+    ex[n++] = (Expect){31, 4 / FACE_ENS};
+    ex[n++] = (Expect){37, 2 / FACE_ES};
+    move(e, 24, 0, -3);
+    ex[n++] = (Expect){33, 3 / FACE_ENS};
+    move(e, 26, 0, -2);
+    ex[n++] = (Expect){35, 2 / FACE_ENS};
+    move(e, 43, 0, 1.5);
+    move(e, 44, 0, 1.5);
+    ex[n++] = (Expect){19, 1.5 / FACE_IRISD};
+    move(e, 46, 0, -0.5);
+    move(e, 47, 0, -0.5);
+    ex[n++] = (Expect){21, 0.5 / FACE_IRISD};
+    move(e, 51, 0, 1);
+    ex[n++] = (Expect){51, 1 / FACE_MNS};
+    move(e, 57, 0, 3); /* lower lip down: raise_b_midlip_o negative */
+    ex[n++] = (Expect){52, -3 / FACE_MNS};
+    move(e, 54, 4, -2.5); /* left corner out and up */
+    ex[n++] = (Expect){53, 4 / FACE_MW};
+    ex[n++] = (Expect){59, 2.5 / FACE_MNS};
+    move(e, 35, 1.5, 0);
+    ex[n++] = (Expect){61, 1.5 / FACE_ENS};
+    move(e, 17, 0, -1); /* right outer brow up 1 */
+    ex[n++] = (Expect){36, 1 / FACE_ENS};
+    move(e, 48, -3, 0); /* right corner outwards (image left) */
+    ex[n++] = (Expect){54, 3 / FACE_MW};
+    *nex = n;
+}
+
+static double expected_of(const Expect *ex, int n, int id)
+{
+    for (int k = 0; k < n; k++)
+        if (ex[k].id == id) return ex[k].value;
+    return 0.0;
+}
+
+static void check_exact(EfFapgenAlign mode, double shear)
+{
+    EfShape f, n, e, fr;
+    Expect ex[32];
+    int nex;
+    make_face(&f);
+    make_expression(&e, ex, &nex);
+    transform(&f, 0.12, 2.0, 0, 300, 200, &n);            /* neutral frame, tilted */
+    transform(&e, -0.3, 1.7, shear, -40, 515, &fr);        /* expressive frame, another pose */
+    /* the expression moves no stable point: the fit is exact */
+    EfShape ft;
+    transform(&f, -0.3, 1.7, shear, -40, 515, &ft);
+    EfFapu u;
+    assert_int_equal(ef_fapgen_fapu(&n, &u), 0);
+    double v[EF_FAP_COUNT];
+    unsigned char mask[EF_FAP_COUNT];
+    assert_int_equal(ef_fapgen_frame(&n, &u, &fr, mode, v, mask), 0);
+    const EfFapDef *defs;
+    int nd = ef_fapgen_fap_defs(&defs);
+    assert_int_equal(nd, 36);
+    int nmask = 0;
+    for (int id = 1; id <= EF_FAP_COUNT; id++) {
+        nmask += mask[id - 1];
+        assert_int_equal(mask[id - 1], ef_fapgen_fap_def(id) != NULL);
+        double want = expected_of(ex, nex, id);
+        if (fabs(v[id - 1] - want) > 1e-6) {
+            fprintf(stderr, "FAP %d: got %.9f want %.9f\n", id, v[id - 1], want);
+            fail();
+        }
+    }
+    assert_int_equal(nmask, 36);
+    /* head motion alone gives all-zero FAPs */
+    assert_int_equal(ef_fapgen_frame(&n, &u, &ft, mode, v, NULL), 0);
+    for (int id = 1; id <= EF_FAP_COUNT; id++) assert_true(fabs(v[id - 1]) < 1e-6);
+}
+
+static void test_faps_exact_under_similarity_head_motion(void **state)
+{
+    (void)state;
+    check_exact(EF_FAPGEN_ALIGN_SIMILARITY, 0.0);
+    check_exact(EF_FAPGEN_ALIGN_AFFINE, 0.0);
+}
+
+static void test_affine_removes_shear_similarity_does_not(void **state)
+{
+    (void)state;
+    check_exact(EF_FAPGEN_ALIGN_AFFINE, 0.08);
+    /* with shear the similarity model leaves a residual: FAPs are not all zero */
+    EfShape f, n, ft;
+    make_face(&f);
+    transform(&f, 0.12, 2.0, 0, 300, 200, &n);
+    transform(&f, -0.3, 1.7, 0.08, -40, 515, &ft);
+    EfFapu u;
+    assert_int_equal(ef_fapgen_fapu(&n, &u), 0);
+    double v[EF_FAP_COUNT], maxabs = 0;
+    assert_int_equal(ef_fapgen_frame(&n, &u, &ft, EF_FAPGEN_ALIGN_SIMILARITY, v, NULL), 0);
+    for (int i = 0; i < EF_FAP_COUNT; i++) maxabs = fmax(maxabs, fabs(v[i]));
+    assert_true(maxabs > 1.0);
+    /* and no head-motion removal at all leaks the pose into the FAPs */
+    assert_int_equal(ef_fapgen_frame(&n, &u, &ft, EF_FAPGEN_ALIGN_NONE, v, NULL), 0);
+    maxabs = 0;
+    for (int i = 0; i < EF_FAP_COUNT; i++) maxabs = fmax(maxabs, fabs(v[i]));
+    assert_true(maxabs > 100.0);
+}
+
+/* Signs: MPEG-4 directions on a face in a non-trivial pose. */
+static double fap_after(void (*expr)(EfShape *), int id)
+{
+    EfShape f, e, n, fr;
+    make_face(&f);
+    e = f;
+    expr(&e);
+    transform(&f, -0.2, 3.0, 0, 100, 100, &n);
+    transform(&e, 0.25, 2.6, 0, 140, 90, &fr);
+    EfFapu u;
+    double v[EF_FAP_COUNT];
+    assert_int_equal(ef_fapgen_fapu(&n, &u), 0);
+    assert_int_equal(ef_fapgen_frame(&n, &u, &fr, EF_FAPGEN_ALIGN_SIMILARITY, v, NULL), 0);
+    return v[id - 1];
+}
+
+static void raise_brows(EfShape *e)
+{
+    for (int i = 17; i < 27; i++) e->y[i] -= 5;
+}
+static void open_jaw(EfShape *e)
+{
+    for (int i = 5; i < 12; i++) e->y[i] += 8;
+    for (int i = 55; i < 60; i++) e->y[i] += 6;
+    for (int i = 65; i < 68; i++) e->y[i] += 6;
+    e->y[57] += 0;
+}
+static void smile(EfShape *e)
+{
+    e->x[54] += 4;
+    e->y[54] -= 3;
+    e->x[48] -= 4;
+    e->y[48] -= 3;
+    e->x[64] += 3;
+    e->x[60] -= 3;
+}
+static void close_eyes(EfShape *e)
+{
+    for (int i = 37; i <= 38; i++) e->y[i] += 5;
+    for (int i = 43; i <= 44; i++) e->y[i] += 5;
+    for (int i = 40; i <= 41; i++) e->y[i] -= 1;
+    for (int i = 46; i <= 47; i++) e->y[i] -= 1;
+}
+static void frown(EfShape *e) /* brows squeezed towards the midline */
+{
+    e->x[21] += 3;
+    e->x[22] -= 3;
+}
+static void flare_nose(EfShape *e)
+{
+    e->x[31] -= 2;
+    e->x[35] += 2;
+}
+
+static void test_mpeg4_signs(void **state)
+{
+    (void)state;
+    assert_true(fap_after(raise_brows, 31) > 100);
+    assert_true(fap_after(raise_brows, 33) > 100);
+    assert_true(fap_after(raise_brows, 35) > 100);
+    assert_true(fap_after(raise_brows, 32) > 100);
+    assert_true(fap_after(raise_brows, 36) > 100);
+    assert_true(fap_after(open_jaw, 3) > 100);
+    assert_true(fap_after(open_jaw, 52) < -100); /* lower lip goes down: raise_b_midlip_o < 0 */
+    assert_true(fabs(fap_after(open_jaw, 15)) < 1e-6);
+    assert_true(fap_after(smile, 53) > 50);
+    assert_true(fap_after(smile, 54) > 50);
+    assert_true(fap_after(smile, 59) > 50);
+    assert_true(fap_after(smile, 60) > 50);
+    assert_true(fap_after(smile, 6) > 50);
+    assert_true(fap_after(smile, 7) > 50);
+    assert_true(fap_after(close_eyes, 19) > 100);
+    assert_true(fap_after(close_eyes, 20) > 100);
+    assert_true(fap_after(close_eyes, 21) > 50);
+    assert_true(fap_after(frown, 37) > 20);
+    assert_true(fap_after(frown, 38) > 20);
+    assert_true(fap_after(flare_nose, 61) > 20);
+    assert_true(fap_after(flare_nose, 62) > 20);
+}
+
+static void test_fap_table_is_consistent(void **state)
+{
+    (void)state;
+    const EfFapDef *d;
+    int n = ef_fapgen_fap_defs(&d);
+    const int *st;
+    int ns = ef_fapgen_stable_points(&st);
+    for (int k = 0; k < n; k++) {
+        if (k) assert_true(d[k].id > d[k - 1].id);
+        assert_true(d[k].npts == 1 || d[k].npts == 2);
+        assert_true(d[k].sign == 1 || d[k].sign == -1);
+        /* "up"/"down" are y, "left"/"right" x; up and right are negative image directions */
+        if (!strcmp(d[k].dir, "up")) assert_true(d[k].axis == 1 && d[k].sign == -1);
+        if (!strcmp(d[k].dir, "down")) assert_true(d[k].axis == 1 && d[k].sign == 1);
+        if (!strcmp(d[k].dir, "left")) assert_true(d[k].axis == 0 && d[k].sign == 1);
+        if (!strcmp(d[k].dir, "right")) assert_true(d[k].axis == 0 && d[k].sign == -1);
+        /* no FAP is measured on a stable point */
+        for (int p = 0; p < d[k].npts; p++)
+            for (int s = 0; s < ns; s++) assert_int_not_equal(d[k].pts[p], st[s]);
+        /* a FAP on the subject's left uses image-right points: mirror FAP pairs mirror points */
+    }
+    const int pairs[][2] = {{19, 20}, {21, 22}, {31, 32}, {33, 34}, {35, 36}, {37, 38}, {53, 54}, {59, 60}, {61, 62},
+                            {6, 7},   {8, 9},   {10, 11}, {12, 13}, {55, 56}, {57, 58}};
+    for (size_t k = 0; k < sizeof pairs / sizeof pairs[0]; k++) {
+        const EfFapDef *l = ef_fapgen_fap_def(pairs[k][0]), *r = ef_fapgen_fap_def(pairs[k][1]);
+        assert_non_null(l);
+        assert_non_null(r);
+        assert_int_equal(l->npts, r->npts);
+        for (int p = 0; p < l->npts; p++) {
+            int m = ef_shape_mirror(l->pts[p]);
+            assert_true(m == r->pts[0] || m == r->pts[r->npts - 1]);
+        }
+    }
+    /* the 12 in obs order */
+    for (int k = 0; k < 12; k++) assert_int_equal(ef_fapgen_fap12_ids[k], ef_obs_fap_ids[k]);
+    assert_null(ef_fapgen_fap_def(1));
+    assert_null(ef_fapgen_fap_def(48));
+}
+
+static void test_filters(void **state)
+{
+    (void)state;
+    EfFapgenFilter f;
+    assert_int_equal(ef_fapgen_filter_parse("median3", &f), 0);
+    assert_int_equal(f, EF_FAPGEN_FILTER_MEDIAN3);
+    assert_int_equal(ef_fapgen_filter_parse("none", &f), 0);
+    assert_int_equal(f, EF_FAPGEN_FILTER_NONE);
+    assert_int_equal(ef_fapgen_filter_parse("gauss", &f), EF_ERR_USAGE);
+    /* two columns: a spike and a ramp */
+    double v[2 * 7] = {0, 0, 0, 1, 9, 2, 0, 3, 0, 4, 0, 5, 0, 6};
+    double w[14];
+    memcpy(w, v, sizeof v);
+    assert_int_equal(ef_fapgen_filter(EF_FAPGEN_FILTER_NONE, 7, 2, w), 0);
+    assert_memory_equal(w, v, sizeof v);
+    assert_int_equal(ef_fapgen_filter(EF_FAPGEN_FILTER_MEDIAN3, 7, 2, w), 0);
+    for (int t = 0; t < 7; t++) {
+        assert_true(w[2 * t] == 0.0);           /* the spike is gone */
+        assert_true(w[2 * t + 1] == v[2 * t + 1]); /* a ramp survives a median */
+    }
+    memcpy(w, v, sizeof v);
+    assert_int_equal(ef_fapgen_filter(EF_FAPGEN_FILTER_MEAN3, 7, 2, w), 0);
+    assert_true(fabs(w[2 * 1] - 3.0) < 1e-12 && fabs(w[2 * 2] - 3.0) < 1e-12 && fabs(w[2 * 3] - 3.0) < 1e-12);
+    assert_true(w[0] == 0.0 && w[2 * 6] == 0.0); /* ends: the window shrinks to the frame itself */
+    for (int t = 1; t < 6; t++) assert_true(fabs(w[2 * t + 1] - v[2 * t + 1]) < 1e-12);
+    memcpy(w, v, sizeof v);
+    assert_int_equal(ef_fapgen_filter(EF_FAPGEN_FILTER_MEDIAN5, 7, 2, w), 0);
+    for (int t = 0; t < 7; t++) assert_true(w[2 * t] == 0.0);
+    assert_int_equal(ef_fapgen_filter(EF_FAPGEN_FILTER_MEDIAN3, -1, 2, w), EF_ERR_RANGE);
+}
+
+/* ---- the FAP -> landmark map ---- */
+
+static unsigned long long g_rng = 88172645463325252ull;
+static double urand(void)
+{
+    g_rng ^= g_rng << 13;
+    g_rng ^= g_rng >> 7;
+    g_rng ^= g_rng << 17;
+    return (double)(g_rng >> 11) / 9007199254740992.0;
+}
+
+/* A ground-truth linear map consistent with the FAP definitions: FAP k moves its own point
+ * along its own axis by exactly 1 FAPU (signed), plus random amounts of "free" coordinates
+ * (points no 12-FAP uses and not stable). */
+static void make_truth_map(double *B /* 12 x 136 */)
+{
+    memset(B, 0, sizeof(double) * 12 * EF_FAPMAP_NOUT);
+    int used[EF_SHAPE_N] = {0};
+    const int *st;
+    int ns = ef_fapgen_stable_points(&st);
+    for (int s = 0; s < ns; s++) used[st[s]] = 1;
+    for (int k = 0; k < 12; k++) {
+        const EfFapDef *d = ef_fapgen_fap_def(ef_fapgen_fap12_ids[k]);
+        for (int p = 0; p < d->npts; p++) used[d->pts[p]] = 1;
+    }
+    for (int k = 0; k < 12; k++) {
+        const EfFapDef *d = ef_fapgen_fap_def(ef_fapgen_fap12_ids[k]);
+        for (int p = 0; p < d->npts; p++) B[k * EF_FAPMAP_NOUT + 2 * d->pts[p] + d->axis] = d->sign;
+        for (int i = 0; i < EF_SHAPE_N; i++)
+            if (!used[i] && urand() < 0.3) {
+                B[k * EF_FAPMAP_NOUT + 2 * i] = 2 * urand() - 1;
+                B[k * EF_FAPMAP_NOUT + 2 * i + 1] = 2 * urand() - 1;
+            }
+    }
+}
+
+static void test_fapmap_recovers_a_linear_truth(void **state)
+{
+    (void)state;
+    enum { N = 60 };
+    static double B[12 * EF_FAPMAP_NOUT];
+    make_truth_map(B);
+    EfShape f, n;
+    make_face(&f);
+    transform(&f, 0.1, 2.2, 0, 320, 240, &n);
+    EfFapu u;
+    assert_int_equal(ef_fapgen_fapu(&n, &u), 0);
+    static double F[N * 12], D[N * EF_FAPMAP_NOUT];
+    static EfShape frames[N];
+    for (int t = 0; t < N; t++) {
+        double fap[12], d[EF_FAPMAP_NOUT] = {0};
+        for (int k = 0; k < 12; k++) fap[k] = 400 * (urand() - 0.5);
+        for (int k = 0; k < 12; k++)
+            for (int j = 0; j < EF_FAPMAP_NOUT; j++) d[j] += fap[k] * B[k * EF_FAPMAP_NOUT + j];
+        EfShape e;
+        ef_fapgen_from_canonical(&n, &u, d, &e);
+        /* then a random head pose */
+        EfShape c = e;
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            c.x[i] -= 320;
+            c.y[i] -= 240;
+        }
+        transform(&c, 0.3 * (urand() - 0.5), 0.8 + 0.4 * urand(), 0, 320 + 30 * urand(), 240 - 20 * urand(), &frames[t]);
+        /* fapgen sees the posed frame; the FAPs it measures are the generating ones */
+        EfShape al;
+        double v[EF_FAP_COUNT];
+        assert_int_equal(ef_fapgen_align(&frames[t], &n, EF_FAPGEN_ALIGN_SIMILARITY, &al), 0);
+        ef_fapgen_measure(&n, &u, &al, v, NULL);
+        ef_fapgen_select12(v, F + t * 12);
+        for (int k = 0; k < 12; k++) assert_true(fabs(F[t * 12 + k] - fap[k]) < 1e-6);
+        ef_fapgen_to_canonical(&n, &u, &al, D + t * EF_FAPMAP_NOUT);
+    }
+    EfFapMap *m = ef_fapmap_train(N, F, D, 0.0);
+    assert_non_null(m);
+    for (int k = 0; k < 12; k++)
+        for (int j = 0; j < EF_FAPMAP_NOUT; j++) assert_true(fabs(ef_fapmap_coef(m, k, j) - B[k * EF_FAPMAP_NOUT + j]) < 1e-8);
+    assert_true(ef_fapmap_train_rmse(m) < 1e-8);
+    /* apply on another face (scaled, rotated): the FAP points move by exactly fap * FAPU */
+    EfShape other, out;
+    transform(&f, -0.2, 1.3, 0, 100, 80, &other);
+    double fap[12] = {200, 100, 50, 120, 80, 60, 30, 40, -70, 90, 110, 20};
+    assert_int_equal(ef_fapmap_apply(m, &other, fap, &out), 0);
+    EfFapu uo;
+    assert_int_equal(ef_fapgen_fapu(&other, &uo), 0);
+    double v[EF_FAP_COUNT], f12[12];
+    ef_fapgen_measure(&other, &uo, &out, v, NULL);
+    ef_fapgen_select12(v, f12);
+    for (int k = 0; k < 12; k++) assert_true(fabs(f12[k] - fap[k]) < 1e-6);
+    /* zero FAPs: the neutral face itself */
+    double zero[12] = {0};
+    assert_int_equal(ef_fapmap_apply(m, &other, zero, &out), 0);
+    for (int i = 0; i < EF_SHAPE_N; i++) assert_true(out.x[i] == other.x[i] && out.y[i] == other.y[i]);
+    /* ridge shrinks the coefficients */
+    EfFapMap *r = ef_fapmap_train(N, F, D, 10.0);
+    assert_non_null(r);
+    assert_true(fabs(ef_fapmap_coef(r, 0, 2 * 8 + 1)) < 0.5);
+    ef_fapmap_free(r);
+    ef_fapmap_free(m);
+    assert_null(ef_fapmap_train(0, F, D, 0.0));
+    assert_null(ef_fapmap_train(N, F, D, -1.0));
+}
+
+static void test_fapmap_file_round_trip_and_errors(void **state)
+{
+    (void)state;
+    enum { N = 30 };
+    static double F[N * 12], D[N * EF_FAPMAP_NOUT];
+    for (int i = 0; i < N * 12; i++) F[i] = 300 * (urand() - 0.5);
+    for (int i = 0; i < N * EF_FAPMAP_NOUT; i++) D[i] = 100 * (urand() - 0.5);
+    EfFapMap *m = ef_fapmap_train(N, F, D, 1e-3);
+    assert_non_null(m);
+    const char *dir = ef_test_tmpdir("fapmap");
+    char path[600];
+    snprintf(path, sizeof path, "%s/m.fapmap", dir);
+    assert_int_equal(ef_fapmap_write(path, m, "made by a test\nsecond line"), 0);
+    EfFapMap *r = NULL;
+    assert_int_equal(ef_fapmap_read(path, &r), 0);
+    for (int k = 0; k < 12; k++)
+        for (int j = 0; j < EF_FAPMAP_NOUT; j++) assert_true(ef_fapmap_coef(r, k, j) == ef_fapmap_coef(m, k, j));
+    assert_true(ef_fapmap_ridge(r) == 1e-3);
+    assert_int_equal(ef_fapmap_train_frames(r), N);
+    assert_true(ef_fapmap_train_rmse(r) == ef_fapmap_train_rmse(m));
+    /* damaged copies */
+    size_t len;
+    char *text = ef_read_file(path, 1 << 22, &len);
+    assert_non_null(text);
+    EfFapMap *bad = NULL;
+    assert_int_equal(ef_fapmap_parse(text, len / 2, "half.fapmap", &bad), EF_ERR_FORMAT);
+    assert_null(bad);
+    assert_non_null(strstr(ef_error_message(), "half.fapmap:"));
+    char *v2 = strdup(text);
+    v2[strlen("emofap-fapmap ")] = '2';
+    assert_int_equal(ef_fapmap_parse(v2, len, "v2.fapmap", &bad), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "version"));
+    free(v2);
+    char *nan = strdup(text);
+    char *w = strstr(nan, "\nw 3 y ");
+    assert_non_null(w);
+    memcpy(w + 7, "nan", 3);
+    assert_int_equal(ef_fapmap_parse(nan, len, "nan.fapmap", &bad), EF_ERR_FORMAT);
+    free(nan);
+    assert_int_equal(ef_fapmap_parse("", 0, "empty", &bad), EF_ERR_FORMAT);
+    int rc = ef_fapmap_read("/nonexistent/x.fapmap", &bad);
+    assert_true(rc == EF_ERR_IO || rc == EF_ERR_NOTFOUND);
+    free(text);
+    ef_fapmap_free(r);
+    ef_fapmap_free(m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_fapu_matches_face_geometry),
+        cmocka_unit_test(test_faps_exact_under_similarity_head_motion),
+        cmocka_unit_test(test_affine_removes_shear_similarity_does_not),
+        cmocka_unit_test(test_mpeg4_signs),
+        cmocka_unit_test(test_fap_table_is_consistent),
+        cmocka_unit_test(test_filters),
+        cmocka_unit_test(test_fapmap_recovers_a_linear_truth),
+        cmocka_unit_test(test_fapmap_file_round_trip_and_errors),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
