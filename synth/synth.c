@@ -98,7 +98,8 @@ void ef_synth_accumulate(const EfSynthGauss *g, const double *r, double *prec, d
     for (int j = 0; j < S; j++)
         for (int k = 0; k < M; k++) {
             const double w = r[j * M + k];
-            if (!(w > 1e-300)) continue;
+            /* r sums to 1 over (j, k): terms below 1e-15 change nothing at double precision */
+            if (!(w > 1e-15)) continue;
             const double *P = ef_ssdbn_precision(g->m, EF_SSDBN_STREAM_V, j, k);
             const double *q = g->pm + ((size_t)j * M + k) * dim;
             for (int a = 0; a < np; a++) prec[a] += w * P[a];

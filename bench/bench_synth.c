@@ -1,0 +1,142 @@
+/* bench_synth: ML FAP estimation, 250 frames (10 s at 25 fps), 10 EM iterations, every
+ * method, on a model of the default size (4 states, 4 + 4 mixtures, diagonal, 12 FAPs; 36
+ * with deltas for mlpg); and the online estimator's cost per frame. Prints the median of
+ * repeated runs and ratios against the E-only estimate (Eq. 6 as printed) measured in the
+ * same run. Budget (DESIGN): posterior <= 2 ms.
+ *   usage: bench_synth [repeats]   (default 50) */
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "core/error.h"
+#include "synth/synth.h"
+#include "trainer/ssdbn.h"
+
+static unsigned long long g_rng = 0x9E3779B97F4A7C15ULL;
+static double urand(void)
+{
+    g_rng ^= g_rng << 13;
+    g_rng ^= g_rng >> 7;
+    g_rng ^= g_rng << 17;
+    return (double)(g_rng >> 11) / 9007199254740992.0;
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+static int cmp_d(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static EfSsdbn *make_model(int S, int M, int Dv, int deltas)
+{
+    EfSsdbn *m = ef_ssdbn_new(S, M, M, 2, Dv, 0, 0);
+    if (!m) return NULL;
+    if (deltas) ef_ssdbn_set_deltas(m, 1);
+    double w[64], mu[64], cov[64];
+    for (int j = 0; j < S; j++) {
+        if (j < S - 1) ef_ssdbn_set_self_loop(m, j, 0.9 + 0.08 * urand());
+        for (int s = 0; s < 2; s++) {
+            const int D = s ? Dv : 2;
+            for (int k = 0; k < M; k++) w[k] = 0.5 + urand();
+            ef_ssdbn_set_weights(m, s, j, w);
+            for (int k = 0; k < M; k++) {
+                for (int d = 0; d < D; d++) {
+                    mu[d] = s ? 100 * (urand() - 0.5) : (urand() - 0.5);
+                    cov[d] = s ? 50 + 100 * urand() : 0.02 + 0.05 * urand();
+                }
+                ef_ssdbn_set_gaussian(m, s, j, k, mu, cov);
+            }
+        }
+    }
+    return m;
+}
+
+int main(int argc, char **argv)
+{
+    int reps = argc > 1 ? atoi(argv[1]) : 50;
+    if (reps < 1) reps = 1;
+    const int T = 250, S = 4, M = 4, D = 12;
+    EfSsdbn *m = make_model(S, M, D, 0), *md = make_model(S, M, 3 * D, 1);
+    double *ea = malloc(sizeof(double) * T * 2), *fap = malloc(sizeof(double) * T * D);
+    double *times = malloc(sizeof(double) * reps);
+    if (!m || !md || !ea || !fap || !times) return 1;
+    for (int t = 0; t < T; t++) {
+        ea[2 * t] = sin(t * 0.03) * 0.8;
+        ea[2 * t + 1] = cos(t * 0.05) * 0.6;
+    }
+    struct {
+        const char *name;
+        EfSynthMethod meth;
+        int iters, nbest;
+        const EfSsdbn *model;
+    } runs[] = {
+        {"e-only (Eq. 6 as printed, 0 iterations)", EF_SYNTH_POSTERIOR, 0, 1, m},
+        {"posterior, 10 iterations", EF_SYNTH_POSTERIOR, 10, 1, m},
+        {"nbest N=10, 10 iterations", EF_SYNTH_NBEST, 10, 10, m},
+        {"nbest N=50, 10 iterations", EF_SYNTH_NBEST, 10, 50, m},
+        {"mlpg (36-dim deltas), 10 iterations", EF_SYNTH_MLPG, 10, 1, md},
+    };
+    const int nruns = (int)(sizeof runs / sizeof runs[0]);
+    double base = 0;
+    printf("bench_synth: T=%d frames, S=%d states, M=%d+%d mixtures, %d FAPs, diagonal; median of %d runs\n", T, S, M, M,
+           D, reps);
+    for (int r = 0; r < nruns; r++) {
+        EfSynthOpts o;
+        ef_synth_opts_default(&o);
+        o.method = runs[r].meth;
+        o.max_iters = runs[r].iters;
+        o.n_best = runs[r].nbest;
+        o.tol = 0; /* always all iterations */
+        for (int i = 0; i < reps; i++) {
+            double t0 = now_ms();
+            if (ef_synth_estimate(runs[r].model, ea, T, &o, fap, NULL, NULL) != 0) {
+                fprintf(stderr, "bench_synth: %s\n", ef_error_message());
+                return 1;
+            }
+            times[i] = now_ms() - t0;
+        }
+        qsort(times, reps, sizeof *times, cmp_d);
+        double med = times[reps / 2];
+        if (r == 0) base = med;
+        printf("  %-42s %8.3f ms   x%.1f of e-only%s\n", runs[r].name, med, med / base,
+               runs[r].meth == EF_SYNTH_POSTERIOR && runs[r].iters == 10 ? (med <= 2.0 ? "   (budget 2 ms: met)"
+                                                                                         : "   (budget 2 ms: MISSED)")
+                                                                      : "");
+    }
+    /* online: cost per pushed frame */
+    int lags[] = {0, 5, 25};
+    for (int li = 0; li < 3; li++) {
+        for (int local = 0; local <= 3; local += 3) {
+            EfSynthOnline *on = ef_synth_online_new(m, lags[li], local);
+            if (!on) return 1;
+            double v[64];
+            int f;
+            for (int i = 0; i < reps; i++) {
+                ef_synth_online_reset(on);
+                double t0 = now_ms();
+                for (int t = 0; t < T; t++)
+                    if (ef_synth_online_push(on, ea + 2 * t, v, &f) < 0) return 1;
+                times[i] = (now_ms() - t0) / T;
+            }
+            qsort(times, reps, sizeof *times, cmp_d);
+            printf("  online lag %2d, local EM %d: %7.2f us per frame\n", lags[li], local, times[reps / 2] * 1e3);
+            ef_synth_online_free(on);
+        }
+    }
+    ef_ssdbn_free(m);
+    ef_ssdbn_free(md);
+    free(ea);
+    free(fap);
+    free(times);
+    return 0;
+}
