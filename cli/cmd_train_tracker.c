@@ -1,12 +1,269 @@
-/* emofap train-tracker: placeholder until the module that provides it lands. */
+/* emofap train-tracker: trains the ASM/BTSM landmark tracker from annotated images and videos. */
+#include <ctype.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
+#include "adapters/cv.h"
 #include "cli/cli.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/image.h"
+#include "core/log.h"
+#include "core/pts.h"
+#include "tracker/tracker.h"
+#if defined(__has_include)
+#if __has_include("core/tem.h")
+#include "core/tem.h"
+#define EF_HAVE_TEM 1
+#endif
+#endif
+
+#define CMD "train-tracker"
+
+static void help(void)
+{
+    printf("usage: emofap train-tracker --images DIR... [--video VIDEO:PTSDIR]... -o MODEL [options]\n"
+           "\n"
+           "Trains the 68-point Active Shape Model tracker (Procrustes + PCA shape model with mirror\n"
+           "augmentation, multi-resolution gradient profiles, detector box -> shape regression).\n"
+           "\n"
+           "options:\n"
+           "  --images DIR...     folders of images, each with landmarks of the same basename:\n"
+           "                      NAME.pts (68-point iBUG)"
+#ifdef EF_HAVE_TEM
+           " or NAME.tem (189-point FRL template, converted to 68)"
+#endif
+           "\n"
+           "                      (DIR:LMDIR takes the landmarks from the folder LMDIR)\n"
+           "  --video V:DIR       a video and its folder of 1-based NNNNNN.pts files (repeatable)\n"
+           "  --video-step N      use every N-th annotated video frame (default 10)\n"
+           "  --holdout-every K   skip images whose name starts with a number divisible by K (default 0 = none)\n"
+           "  -o, --output MODEL  the model file to write (required)\n"
+           "  --modes N           at most N shape modes (default 24)\n"
+           "  --var F             shape variance kept by PCA, 0..1 (default 0.98)\n"
+           "  --no-mirror         do not add mirrored samples\n"
+           "  --fit-mode M        btsm (default) or clamp: the shape update stored in the model\n"
+           "  --cascade XML       face detector (default " EF_TRACKER_DEFAULT_CASCADE ")\n"
+           "  -h, --help          this help\n");
+}
+
+static int leading_number(const char *name, long *out)
+{
+    if (!isdigit((unsigned char)name[0])) return 0;
+    *out = strtol(name, NULL, 10);
+    return 1;
+}
+
+/* Landmarks for image path: NAME.pts, else NAME.tem. Returns 1 found, 0 none, <0 error. */
+static int landmarks_for(const char *lmdir, const char *name, EfShape *s)
+{
+    char base[8300], p[8400];
+    snprintf(base, sizeof base, "%s/%s", lmdir, name);
+    char *dot = strrchr(base, '.');
+    if (dot) *dot = '\0';
+    snprintf(p, sizeof p, "%s.pts", base);
+    if (ef_is_file(p)) return ef_pts_read(p, s) < 0 ? ef_error_code() : 1;
+#ifdef EF_HAVE_TEM
+    snprintf(p, sizeof p, "%s.tem", base);
+    if (ef_is_file(p)) return ef_tem_read_ibug68(p, s) < 0 ? ef_error_code() : 1;
+#endif
+    return 0;
+}
+
+static int is_image_name(const char *n)
+{
+    static const char *exts[] = {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp"};
+    const char *e = strrchr(n, '.');
+    if (!e) return 0;
+    for (size_t k = 0; k < sizeof exts / sizeof exts[0]; k++) {
+        const char *a = e, *b = exts[k];
+        while (*a && *b && tolower((unsigned char)*a) == *b) a++, b++;
+        if (!*a && !*b) return 1;
+    }
+    return 0;
+}
+
+static int add_dir(EfTrackerTrainer *tr, const char *spec, long holdout)
+{
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s", spec);
+    char *colon = strchr(dir, ':');
+    const char *lmdir = dir;
+    if (colon) {
+        *colon = '\0';
+        lmdir = colon + 1;
+    }
+    char **names = NULL;
+    int n = 0, rc = ef_list_dir(dir, NULL, &names, &n), used = 0;
+    if (rc < 0) return rc;
+    for (int i = 0; i < n && rc >= 0; i++) {
+        if (!is_image_name(names[i])) continue;
+        long id;
+        if (holdout > 0 && leading_number(names[i], &id) && id % holdout == 0) continue;
+        char path[4096];
+        if ((rc = ef_path_join(path, sizeof path, dir, names[i])) < 0) break;
+        EfShape s;
+        int f = landmarks_for(lmdir, names[i], &s);
+        if (f < 0) {
+            rc = f;
+            break;
+        }
+        if (f == 0) continue;
+        EfImage *img = ef_image_read(path, 1);
+        if (!img) {
+            rc = ef_error_code();
+            break;
+        }
+        rc = ef_tracker_trainer_add(tr, img, &s);
+        ef_image_free(img);
+        if (rc < 0) ef_error_prefix("%s", path);
+        else used++;
+    }
+    ef_free_names(names, n);
+    if (rc >= 0) ef_log_info("%s: %d annotated images", dir, used);
+    return rc;
+}
+
+static int add_video(EfTrackerTrainer *tr, const char *spec, long step)
+{
+    char video[4096];
+    snprintf(video, sizeof video, "%s", spec);
+    char *colon = strrchr(video, ':');
+    if (!colon) return ef_error_set(EF_ERR_USAGE, "--video expects VIDEO:PTSDIR, got '%s'", spec);
+    *colon = '\0';
+    const char *dir = colon + 1;
+    EfCvVideo *v = ef_cv_video_open(video);
+    if (!v) return ef_error_code();
+    int w = ef_cv_video_width(v), h = ef_cv_video_height(v), rc = 0, used = 0;
+    EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8);
+    if (!rgb) {
+        ef_cv_video_close(v);
+        return EF_ERR_NOMEM;
+    }
+    for (int frame = 1;; frame++) {
+        int r = ef_cv_video_read_rgb(v, ef_image_u8(rgb));
+        if (r < 0) {
+            rc = r;
+            break;
+        }
+        if (r == 0) break;
+        if ((frame - 1) % step) continue;
+        char p[4200];
+        snprintf(p, sizeof p, "%s/%06d.pts", dir, frame);
+        if (!ef_is_file(p)) continue;
+        EfShape s;
+        if ((rc = ef_pts_read(p, &s)) < 0) break;
+        EfImage *g = ef_image_to_gray(rgb);
+        if (!g) {
+            rc = ef_error_code();
+            break;
+        }
+        rc = ef_tracker_trainer_add(tr, g, &s);
+        ef_image_free(g);
+        if (rc < 0) {
+            ef_error_prefix("%s frame %d", video, frame);
+            break;
+        }
+        used++;
+    }
+    ef_image_free(rgb);
+    ef_cv_video_close(v);
+    if (rc >= 0) ef_log_info("%s: %d annotated frames", video, used);
+    return rc;
+}
 
 int ef_cli_train_tracker(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
-    fprintf(stderr, "emofap train-tracker: not built yet in this version\n");
-    return 1;
+    if (ef_cli_wants_help(argc, argv)) {
+        help();
+        return 0;
+    }
+    EfTrackerTrainParams p;
+    ef_tracker_train_params_default(&p);
+    const char *out = NULL, *fit_mode = "btsm";
+    const char **dirs = calloc((size_t)argc, sizeof *dirs), **videos = calloc((size_t)argc, sizeof *videos);
+    int nd = 0, nv = 0, rc = 2;
+    long step = 10, holdout = 0, modes = 24;
+    EfTrackerTrainer *tr = NULL;
+    EfTracker *t = NULL;
+    if (!dirs || !videos) {
+        fprintf(stderr, "emofap " CMD ": out of memory\n");
+        rc = 1;
+        goto done;
+    }
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--images")) {
+            while (i + 1 < argc && argv[i + 1][0] != '-') dirs[nd++] = argv[++i];
+        } else if (!strcmp(a, "--video") && i + 1 < argc) {
+            videos[nv++] = argv[++i];
+        } else if (!strcmp(a, "--video-step") && i + 1 < argc) {
+            if (!ef_cli_parse_int(CMD, a, argv[++i], 1, 100000, &step)) goto done;
+        } else if (!strcmp(a, "--holdout-every") && i + 1 < argc) {
+            if (!ef_cli_parse_int(CMD, a, argv[++i], 0, 1000000, &holdout)) goto done;
+        } else if ((!strcmp(a, "-o") || !strcmp(a, "--output")) && i + 1 < argc) {
+            out = argv[++i];
+        } else if (!strcmp(a, "--modes") && i + 1 < argc) {
+            if (!ef_cli_parse_int(CMD, a, argv[++i], 1, 60, &modes)) goto done;
+            p.max_modes = (int)modes;
+        } else if (!strcmp(a, "--var") && i + 1 < argc) {
+            if (!ef_cli_parse_double(CMD, a, argv[++i], 0.5, 1.0, &p.var_frac)) goto done;
+        } else if (!strcmp(a, "--no-mirror")) {
+            p.mirror = 0;
+        } else if (!strcmp(a, "--fit-mode") && i + 1 < argc) {
+            fit_mode = argv[++i];
+            if (strcmp(fit_mode, "btsm") && strcmp(fit_mode, "clamp")) {
+                rc = ef_cli_usage_error(CMD, "--fit-mode expects btsm or clamp, got '%s'", fit_mode);
+                goto done;
+            }
+        } else if (!strcmp(a, "--cascade") && i + 1 < argc) {
+            p.cascade = argv[++i];
+        } else {
+            rc = ef_cli_usage_error(CMD, "unknown or incomplete option '%s'", a);
+            goto done;
+        }
+    }
+    if (!out) {
+        rc = ef_cli_usage_error(CMD, "-o MODEL is required");
+        goto done;
+    }
+    if (nd + nv == 0) {
+        rc = ef_cli_usage_error(CMD, "give at least one --images DIR or --video V:DIR");
+        goto done;
+    }
+    tr = ef_tracker_trainer_new(&p);
+    if (!tr) {
+        rc = ef_cli_fail(CMD);
+        goto done;
+    }
+    for (int i = 0; i < nd; i++)
+        if (add_dir(tr, dirs[i], holdout) < 0) {
+            rc = ef_cli_fail(CMD);
+            goto done;
+        }
+    for (int i = 0; i < nv; i++)
+        if (add_video(tr, videos[i], step) < 0) {
+            rc = ef_cli_fail(CMD);
+            goto done;
+        }
+    t = ef_tracker_trainer_finish(tr);
+    if (!t) {
+        rc = ef_cli_fail(CMD);
+        goto done;
+    }
+    ef_tracker_set_fit_mode(t, strcmp(fit_mode, "clamp") ? EF_FIT_BTSM : EF_FIT_CLAMP);
+    if (ef_tracker_save(t, out) < 0) {
+        rc = ef_cli_fail(CMD);
+        goto done;
+    }
+    ef_log_info("%s: %d samples (x%d with mirrors), %d shape modes", out, ef_tracker_trainer_count(tr),
+                p.mirror ? 2 : 1, ef_tracker_n_modes(t));
+    rc = 0;
+done:
+    ef_tracker_free(t);
+    ef_tracker_trainer_free(tr);
+    free(dirs);
+    free(videos);
+    return rc;
 }

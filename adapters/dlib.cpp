@@ -1,0 +1,102 @@
+// dlib behind emofap's C interface (adapters/dlib.h).
+#include <algorithm>
+#include <exception>
+#include <vector>
+
+#include <dlib/image_processing.h>
+#include <dlib/image_processing/frontal_face_detector.h>
+
+extern "C" {
+#include "adapters/dlib.h"
+#include "core/error.h"
+}
+
+struct EfDlib {
+    dlib::frontal_face_detector det;
+    dlib::shape_predictor sp;
+};
+
+extern "C" EfDlib *ef_dlib_new(const char *predictor_path)
+{
+    const char *p = predictor_path ? predictor_path : EF_DLIB_DEFAULT_MODEL;
+    EfDlib *d = nullptr;
+    try {
+        d = new EfDlib();
+        d->det = dlib::get_frontal_face_detector();
+        dlib::deserialize(p) >> d->sp;
+        if (d->sp.num_parts() != 68) {
+            ef_error_set(EF_ERR_FORMAT, "%s: dlib predictor has %lu parts, expected 68", p, (unsigned long)d->sp.num_parts());
+            delete d;
+            return nullptr;
+        }
+        return d;
+    } catch (const std::exception &ex) {
+        ef_error_set(EF_ERR_NOTFOUND, "%s: dlib: %s", p, ex.what());
+    } catch (...) {
+        ef_error_set(EF_ERR_NOTFOUND, "%s: dlib: unknown exception", p);
+    }
+    delete d;
+    return nullptr;
+}
+
+extern "C" void ef_dlib_free(EfDlib *d)
+{
+    try {
+        delete d;
+    } catch (...) {
+    }
+}
+
+static void wrap(const uint8_t *gray, int w, int h, dlib::array2d<unsigned char> &img)
+{
+    img.set_size(h, w);
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) img[y][x] = gray[(size_t)y * w + x];
+}
+
+static void to_shape(const dlib::full_object_detection &fo, EfShape *s)
+{
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        s->x[i] = (double)fo.part(i).x();
+        s->y[i] = (double)fo.part(i).y();
+    }
+}
+
+extern "C" int ef_dlib_detect(EfDlib *d, const uint8_t *gray, int width, int height, EfShape *shape, double box[4])
+{
+    try {
+        dlib::array2d<unsigned char> img;
+        wrap(gray, width, height, img);
+        std::vector<dlib::rectangle> faces = d->det(img);
+        if (faces.empty()) return ef_error_set(EF_ERR_NOFACE, "no face found (dlib)");
+        auto it = std::max_element(faces.begin(), faces.end(),
+                                   [](const dlib::rectangle &a, const dlib::rectangle &b) { return a.area() < b.area(); });
+        to_shape(d->sp(img, *it), shape);
+        if (box) {
+            box[0] = (double)it->left();
+            box[1] = (double)it->top();
+            box[2] = (double)it->width();
+            box[3] = (double)it->height();
+        }
+        return 0;
+    } catch (const std::exception &ex) {
+        return ef_error_set(EF_ERR_INTERNAL, "dlib: %s", ex.what());
+    } catch (...) {
+        return ef_error_set(EF_ERR_INTERNAL, "dlib: unknown exception");
+    }
+}
+
+extern "C" int ef_dlib_predict(EfDlib *d, const uint8_t *gray, int width, int height, const double box[4], EfShape *shape)
+{
+    try {
+        dlib::array2d<unsigned char> img;
+        wrap(gray, width, height, img);
+        dlib::rectangle r((long)box[0], (long)box[1], (long)(box[0] + box[2] - 1), (long)(box[1] + box[3] - 1));
+        to_shape(d->sp(img, r), shape);
+        return 0;
+    } catch (const std::exception &ex) {
+        return ef_error_set(EF_ERR_INTERNAL, "dlib: %s", ex.what());
+    } catch (...) {
+        return ef_error_set(EF_ERR_INTERNAL, "dlib: unknown exception");
+    }
+}

@@ -1,0 +1,281 @@
+/* bench_tracker: accuracy (NME) and speed of the ASM/BTSM tracker beside dlib, in one run.
+ *
+ *   bench_tracker [--model M] [--data DIR] [--fit-mode btsm|clamp] [--quick]
+ *
+ * 1. Held-out London faces (ids divisible by 5, manual .tem points converted to 68):
+ *    NME (outer-eye-corner) of detect+fit, and of dlib's detector+predictor.
+ * 2. Videos: tracking every frame (each from the previous), NME against dlib's reference
+ *    points (video/<name>.dlib68); frames are placed on a 640x490 canvas so that the timing is
+ *    at the budget's frame size.
+ * Times are per call on one core (CLOCK_PROCESS_CPUTIME_ID is not used: wall clock, single
+ * thread; run on an idle machine). */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "adapters/cv.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/image.h"
+#include "core/pts.h"
+#include "core/tem.h"
+#include "tracker/tracker.h"
+#ifdef EF_HAVE_DLIB
+#include "adapters/dlib.h"
+#endif
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+static int cmp_d(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double med(double *v, int n)
+{
+    if (n == 0) return NAN;
+    qsort(v, (size_t)n, sizeof *v, cmp_d);
+    return v[n / 2];
+}
+
+static double mean(const double *v, int n)
+{
+    double s = 0;
+    for (int i = 0; i < n; i++) s += v[i];
+    return n ? s / n : NAN;
+}
+
+typedef struct {
+    double *v;
+    int n, cap;
+} Vec;
+
+static void push(Vec *a, double x)
+{
+    if (a->n == a->cap) {
+        a->cap = a->cap ? 2 * a->cap : 256;
+        a->v = realloc(a->v, sizeof(double) * (size_t)a->cap);
+        if (!a->v) abort();
+    }
+    a->v[a->n++] = x;
+}
+
+static void london(EfTracker *t, const char *data, void *dl)
+{
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
+    char **names;
+    int n;
+    if (ef_list_dir(dir, ".jpg", &names, &n) < 0) {
+        fprintf(stderr, "%s\n", ef_error_message());
+        return;
+    }
+    Vec nme = {0}, nme_box = {0}, nme_dl = {0}, t_det = {0}, t_fit = {0}, t_dl = {0};
+    int faces = 0, missed = 0, missed_dl = 0;
+    EfCvCascade *cc = ef_cv_cascade_load(EF_TRACKER_DEFAULT_CASCADE);
+    for (int i = 0; i < n; i++) {
+        long id = strtol(names[i], NULL, 10);
+        if (id % 5) continue;
+        char img[4200], tem[4200];
+        snprintf(img, sizeof img, "%s/%s", dir, names[i]);
+        snprintf(tem, sizeof tem, "%s", img);
+        strcpy(strrchr(tem, '.'), ".tem");
+        EfShape truth, s;
+        if (ef_tem_read_ibug68(tem, &truth) < 0) continue;
+        EfImage *g = ef_image_read(img, 1);
+        if (!g) continue;
+        faces++;
+        EfRect r[4];
+        int nr = 0;
+        double t0 = now_ms();
+        ef_cv_cascade_detect(cc, ef_image_u8(g), g->width, g->height, 0, r, 4, &nr);
+        double t1 = now_ms();
+        push(&t_det, t1 - t0);
+        if (nr > 0) {
+            double box[4] = {r[0].x, r[0].y, r[0].w, r[0].h};
+            ef_tracker_shape_from_box(t, box, &s);
+            push(&nme_box, ef_shape_nme(&s, &truth));
+            EfFitInfo fi;
+            t0 = now_ms();
+            ef_tracker_fit(t, g, &s, -1, &fi);
+            push(&t_fit, now_ms() - t0);
+            push(&nme, ef_shape_nme(&s, &truth));
+        } else {
+            missed++;
+        }
+#ifdef EF_HAVE_DLIB
+        if (dl) {
+            t0 = now_ms();
+            int rc = ef_dlib_detect((EfDlib *)dl, ef_image_u8(g), g->width, g->height, &s, NULL);
+            push(&t_dl, now_ms() - t0);
+            if (rc == 0) push(&nme_dl, ef_shape_nme(&s, &truth));
+            else missed_dl++;
+        }
+#else
+        (void)dl;
+#endif
+        ef_image_free(g);
+    }
+    ef_cv_cascade_free(cc);
+    ef_free_names(names, n);
+    printf("London held-out (ids %% 5 == 0, manual points): %d faces, 675x675\n", faces);
+    printf("  ours: box init NME mean %.4f | fitted NME mean %.4f median %.4f (missed %d)\n", mean(nme_box.v, nme_box.n),
+           mean(nme.v, nme.n), med(nme.v, nme.n), missed);
+    printf("  ours: detection (cascade) median %.2f ms, first fit median %.2f ms\n", med(t_det.v, t_det.n),
+           med(t_fit.v, t_fit.n));
+    if (nme_dl.n) {
+        double ours = mean(nme.v, nme.n), theirs = mean(nme_dl.v, nme_dl.n);
+        printf("  dlib: NME mean %.4f median %.4f (missed %d); detect+predict median %.2f ms\n", theirs,
+               med(nme_dl.v, nme_dl.n), missed_dl, med(t_dl.v, t_dl.n));
+        printf("  ratio ours/dlib NME %.3f (target <= 1.25)\n", ours / theirs);
+    }
+    free(nme.v);
+    free(nme_box.v);
+    free(nme_dl.v);
+    free(t_det.v);
+    free(t_fit.v);
+    free(t_dl.v);
+}
+
+static void video(EfTracker *t, const char *data, const char *name, void *dl, int max_frames)
+{
+    char path[4096], ref[4200];
+    snprintf(path, sizeof path, "%s/video/%s.mp4", data, name);
+    EfCvVideo *v = ef_cv_video_open(path);
+    if (!v) {
+        fprintf(stderr, "%s\n", ef_error_message());
+        return;
+    }
+    int w = ef_cv_video_width(v), h = ef_cv_video_height(v);
+    int cw = w > 640 ? w : 640, ch = h > 490 ? h : 490;
+    EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8), *canvas = ef_image_new(cw, ch, 1, EF_PIX_U8);
+    Vec nme = {0}, t_tr = {0}, nme_dl = {0}, t_dl = {0};
+    int frame = 0, redet = 0, lost = 0, have = 0;
+    double worst = 0;
+    int worst_f = 0;
+    EfShape prev, s;
+    double dbox[4];
+    int have_dbox = 0;
+    while (ef_cv_video_read_rgb(v, ef_image_u8(rgb)) == 1) {
+        frame++;
+        if (max_frames > 0 && frame > max_frames) break;
+        EfImage *g = ef_image_to_gray(rgb);
+        for (int y = 0; y < h; y++) memcpy(ef_image_u8(canvas) + (size_t)y * cw, ef_image_u8(g) + (size_t)y * w, (size_t)w);
+        ef_image_free(g);
+        EfFitInfo fi;
+        double t0 = now_ms();
+        ef_tracker_track_frame(t, canvas, &prev, have, &s, &fi);
+        double dt = now_ms() - t0;
+        if (fi.status == EF_TRACK_FIT) push(&t_tr, dt);
+        if (fi.status == EF_TRACK_REDETECTED) redet++;
+        if (fi.status == EF_TRACK_LOST) lost++;
+        have = fi.status != EF_TRACK_LOST;
+        prev = s;
+        snprintf(ref, sizeof ref, "%s/video/%s.dlib68/%06d.pts", data, name, frame);
+        EfShape r;
+        if (ef_pts_read(ref, &r) == 0) {
+            if (have) {
+                double e = ef_shape_nme(&s, &r);
+                push(&nme, e);
+                if (e > worst) {
+                    worst = e;
+                    worst_f = frame;
+                }
+            }
+#ifdef EF_HAVE_DLIB
+            if (dl) {
+                EfShape ds;
+                t0 = now_ms();
+                int rc = have_dbox ? ef_dlib_predict((EfDlib *)dl, ef_image_u8(canvas), cw, ch, dbox, &ds)
+                                   : ef_dlib_detect((EfDlib *)dl, ef_image_u8(canvas), cw, ch, &ds, dbox);
+                double dd = now_ms() - t0;
+                if (rc == 0) {
+                    if (have_dbox) push(&t_dl, dd);
+                    have_dbox = 1;
+                    push(&nme_dl, ef_shape_nme(&ds, &r));
+                    /* dlib "tracking": next box from this frame's points' bounding box */
+                    double x0, y0, x1, y1;
+                    ef_shape_bbox(&ds, &x0, &y0, &x1, &y1);
+                    double sz = fmax(x1 - x0, y1 - y0);
+                    dbox[0] = 0.5 * (x0 + x1) - 0.5 * sz;
+                    dbox[1] = 0.5 * (y0 + y1) - 0.45 * sz;
+                    dbox[2] = dbox[3] = sz;
+                }
+            }
+#else
+            (void)dl;
+            (void)dbox;
+            (void)have_dbox;
+#endif
+        }
+    }
+    printf("video %s (%dx%d on a %dx%d canvas): %d frames, %d re-detections, %d lost\n", name, w, h, cw, ch, frame,
+           redet, lost);
+    printf("  ours vs dlib reference: NME mean %.4f, worst %.4f (frame %d); tracked frame median %.3f ms, mean %.3f ms\n",
+           mean(nme.v, nme.n), worst, worst_f, med(t_tr.v, t_tr.n), mean(t_tr.v, t_tr.n));
+    if (t_dl.n)
+        printf("  dlib predictor from the previous frame's box: median %.3f ms per frame (NME vs its own reference %.4f)\n",
+               med(t_dl.v, t_dl.n), mean(nme_dl.v, nme_dl.n));
+    free(nme.v);
+    free(t_tr.v);
+    free(nme_dl.v);
+    free(t_dl.v);
+    ef_image_free(rgb);
+    ef_image_free(canvas);
+    ef_cv_video_close(v);
+}
+
+int main(int argc, char **argv)
+{
+    const char *model = EF_SOURCE_DIR "/sample_data/models/tracker.asm", *data = EF_SHARED_DATA, *mode = NULL;
+    int quick = 0, no_dlib = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--model") && i + 1 < argc) model = argv[++i];
+        else if (!strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
+        else if (!strcmp(argv[i], "--fit-mode") && i + 1 < argc) mode = argv[++i];
+        else if (!strcmp(argv[i], "--quick")) quick = 1;
+        else if (!strcmp(argv[i], "--no-dlib")) no_dlib = 1;
+        else {
+            fprintf(stderr, "usage: bench_tracker [--model M] [--data DIR] [--fit-mode btsm|clamp] [--quick] [--no-dlib]\n");
+            return 2;
+        }
+    }
+    EfTracker *t = ef_tracker_load(model);
+    if (!t || ef_tracker_set_cascade(t, NULL) < 0) {
+        fprintf(stderr, "bench_tracker: %s\n", ef_error_message());
+        return 1;
+    }
+    if (mode) ef_tracker_set_fit_mode(t, strcmp(mode, "clamp") ? EF_FIT_BTSM : EF_FIT_CLAMP);
+    printf("model %s, fit mode %s, %d modes\n", model, ef_tracker_fit_mode(t) == EF_FIT_CLAMP ? "clamp" : "btsm",
+           ef_tracker_n_modes(t));
+    void *dl = NULL;
+#ifdef EF_HAVE_DLIB
+    if (!no_dlib) {
+        dl = ef_dlib_new(NULL);
+        if (!dl) fprintf(stderr, "bench_tracker: dlib unavailable: %s\n", ef_error_message());
+    }
+#else
+    (void)no_dlib;
+    printf("(built without dlib: no reference timings)\n");
+#endif
+    london(t, data, dl);
+    video(t, data, "single_face", dl, 0);
+    if (!quick) {
+        video(t, data, "cap12_edit", dl, 0);
+        video(t, data, "cap13_edit2", dl, 0);
+    }
+#ifdef EF_HAVE_DLIB
+    ef_dlib_free(dl);
+#endif
+    ef_tracker_free(t);
+    return 0;
+}

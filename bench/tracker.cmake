@@ -1,0 +1,13 @@
+# bench_tracker: NME and ms/frame of the tracker beside dlib (docs/tracker.md).
+if(NOT TARGET ef_adapters_dlib)
+  include(${PROJECT_SOURCE_DIR}/adapters/dlib.cmake)
+endif()
+add_executable(bench_tracker ${CMAKE_CURRENT_SOURCE_DIR}/bench_tracker.c)
+target_compile_options(bench_tracker PRIVATE ${EF_WARNINGS})
+target_include_directories(bench_tracker PRIVATE ${PROJECT_SOURCE_DIR})
+get_filename_component(EF_BENCH_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+target_compile_definitions(bench_tracker PRIVATE EF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" EF_SHARED_DATA="${EF_BENCH_SHARED_DATA}")
+target_link_libraries(bench_tracker PRIVATE ef_tracker m)
+if(TARGET ef_adapters_dlib)
+  target_link_libraries(bench_tracker PRIVATE ef_adapters_dlib)
+endif()

@@ -1,0 +1,355 @@
+/* emofap tracker: multi-resolution ASM search with the BTSM (or clamped-mode) shape update,
+ * pinned-point refit, detection and tracking. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "tracker/asm_internal.h"
+#include "tracker/profile.h"
+#include "tracker/shapemodel.h"
+
+#define SIGMA2_FLOOR 0.05 /* model-frame px^2 */
+
+static void shape_to_xy(const EfShape *s, double *xy)
+{
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        xy[2 * i] = s->x[i];
+        xy[2 * i + 1] = s->y[i];
+    }
+}
+
+static void xy_to_shape(const double *xy, EfShape *s)
+{
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        s->x[i] = xy[2 * i];
+        s->y[i] = xy[2 * i + 1];
+    }
+}
+
+/* Profile search at one level: for every point, the displacement along its normal that
+ * minimises the Mahalanobis distance; targets y; returns the number of points that moved by
+ * more than half the search range (0 = converged), or a negative error. */
+static int search_level(const EfTracker *t, EfPyr *pyr, const double *xy, int level, const unsigned char *skip,
+                        double *y)
+{
+    int plen = ef_asm_plen(t), m = t->search, far = 0;
+    double nx[EF_SHAPE_N], ny[EF_SHAPE_N];
+    double scale = ef_profile_scale(xy);
+    ef_profile_normals(xy, nx, ny);
+    double g[2 * (EF_ASM_MAX_PLEN + 16) + 1], v[EF_ASM_MAX_PLEN], cost[64];
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        y[2 * i] = xy[2 * i];
+        y[2 * i + 1] = xy[2 * i + 1];
+        if (skip && skip[i]) continue;
+        int rc = ef_profile_strip(pyr, xy[2 * i], xy[2 * i + 1], nx[i], ny[i], scale, level, t->half, m, g);
+        if (rc < 0) return rc;
+        const double *mu = t->pmean + ((size_t)level * EF_SHAPE_N + i) * plen;
+        const double *ic = t->picov + ((size_t)level * EF_SHAPE_N + i) * plen * plen;
+        int best = 0;
+        for (int c = -m; c <= m; c++) {
+            ef_profile_normalise(g + (c + m), plen, v);
+            cost[c + m] = ef_profile_mahal(v, mu, ic, plen);
+            if (cost[c + m] < cost[best]) best = c + m;
+        }
+        double off = best - m;
+        if (best > 0 && best < 2 * m) { /* parabolic sub-sample refinement */
+            double a = cost[best - 1], b = cost[best], c = cost[best + 1], den = a - 2 * b + c;
+            if (den > 1e-12) off += 0.5 * (a - c) / den;
+        }
+        if (fabs(off) > 0.5 * m) far++;
+        double step = scale * (double)(1 << level);
+        y[2 * i] += off * step * nx[i];
+        y[2 * i + 1] += off * step * ny[i];
+    }
+    return far;
+}
+
+/* Mean profile cost at the current shape, finest level. */
+static int shape_cost(const EfTracker *t, EfPyr *pyr, const double *xy, double *out)
+{
+    int plen = ef_asm_plen(t);
+    double nx[EF_SHAPE_N], ny[EF_SHAPE_N], g[EF_ASM_MAX_PLEN + 2], v[EF_ASM_MAX_PLEN];
+    double scale = ef_profile_scale(xy), sum = 0;
+    ef_profile_normals(xy, nx, ny);
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        int rc = ef_profile_strip(pyr, xy[2 * i], xy[2 * i + 1], nx[i], ny[i], scale, 0, t->half, 0, g);
+        if (rc < 0) return rc;
+        ef_profile_normalise(g, plen, v);
+        sum += ef_profile_mahal(v, t->pmean + (size_t)i * plen, t->picov + (size_t)i * plen * plen, plen);
+    }
+    *out = sum / EF_SHAPE_N / plen;
+    return 0;
+}
+
+/* Shape update: given image targets y and per-point noise (NULL = isotropic, estimated),
+ * finds pose T and shape parameters; writes the new image shape to xy and b to b.
+ * pinned != NULL uses the general BTSM posterior with residual freedom (pinned refit). */
+static int update_shape(const EfTracker *t, const double *y, const unsigned char *pinned, double *xy, double *b,
+                        double *d2)
+{
+    int d = EF_ASM_D, n = EF_SHAPE_N, tm = t->t;
+    double xm[EF_ASM_D], ym[EF_ASM_D], r[EF_ASM_D], xhat[EF_ASM_D], w[EF_SHAPE_N], noise[EF_SHAPE_N];
+    EfSim T;
+    int rc;
+    for (int i = 0; i < n; i++) w[i] = pinned && pinned[i] ? 1e6 : 1.0;
+    for (int it = 0; it < 3; it++) {
+        for (int k = 0; k < d; k++) {
+            double s = 0;
+            for (int j = 0; j < tm; j++) s += t->phi[k * tm + j] * b[j];
+            xm[k] = t->mean[k] + s;
+        }
+        if (pinned && it > 0) {
+            for (int k = 0; k < d; k++) xm[k] = t->mean[k] + xhat[k];
+        }
+        if ((rc = ef_sim_fit(xm, y, w, n, &T)) < 0) return rc;
+        EfSim Ti = ef_sim_inverse(&T);
+        ef_sim_apply(&Ti, y, n, ym);
+        for (int k = 0; k < d; k++) r[k] = ym[k] - t->mean[k];
+        /* sigma^2 from the residual outside the mode subspace (unpinned points only) */
+        double c[64], rr = 0, cc = 0;
+        for (int j = 0; j < tm; j++) {
+            double s = 0;
+            for (int k = 0; k < d; k++) s += t->phi[k * tm + j] * r[k];
+            c[j] = s;
+            cc += s * s;
+        }
+        for (int k = 0; k < d; k++) rr += r[k] * r[k];
+        int dof = d - 4 - tm;
+        double sigma2 = (rr - cc) / (dof > 1 ? dof : 1);
+        if (!(sigma2 > SIGMA2_FLOOR)) sigma2 = SIGMA2_FLOOR;
+        if (pinned) {
+            double s2 = ef_sim_scale(&Ti);
+            for (int i = 0; i < n; i++) noise[i] = pinned[i] ? 1e-10 * s2 * s2 : sigma2;
+            if ((rc = ef_btsm_posterior(r, t->phi, t->lambda, d, tm, t->resid_var, noise, xhat, b)) < 0) return rc;
+        } else if (t->mode == EF_FIT_CLAMP) {
+            for (int j = 0; j < tm; j++) {
+                double lim = 3.0 * sqrt(t->lambda[j]);
+                b[j] = c[j] > lim ? lim : c[j] < -lim ? -lim : c[j];
+            }
+        } else {
+            for (int j = 0; j < tm; j++) b[j] = t->lambda[j] / (t->lambda[j] + sigma2) * c[j];
+        }
+    }
+    /* final shape */
+    for (int k = 0; k < d; k++) {
+        if (pinned) {
+            xm[k] = t->mean[k] + xhat[k];
+        } else {
+            double s = 0;
+            for (int j = 0; j < tm; j++) s += t->phi[k * tm + j] * b[j];
+            xm[k] = t->mean[k] + s;
+        }
+    }
+    if (!pinned && (rc = ef_sim_fit(xm, y, w, n, &T)) < 0) return rc;
+    ef_sim_apply(&T, xm, n, xy);
+    double s = 0;
+    for (int j = 0; j < tm; j++) s += b[j] * b[j] / t->lambda[j];
+    *d2 = tm > 0 ? s / tm : 0;
+    return 0;
+}
+
+/* Projects the image shape xy into the model: b = posterior coefficients (BTSM, no image). */
+static int init_params(const EfTracker *t, const double *xy, double *b)
+{
+    memset(b, 0, sizeof(double) * (size_t)t->t);
+    double tmp[EF_ASM_D], d2;
+    return update_shape(t, xy, NULL, tmp, b, &d2);
+}
+
+static int iters_for_level(int level) { return level == 0 ? 4 : 6; }
+
+static int fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, const unsigned char *pinned,
+                  EfFitInfo *info)
+{
+    double b[64], y[EF_ASM_D], d2 = 0;
+    int rc, iters = 0;
+    if (first_level < 0 || first_level >= t->n_levels) first_level = t->n_levels - 1;
+    if (!pinned) {
+        if ((rc = init_params(t, xy, b)) < 0) return rc;
+    } else {
+        memset(b, 0, sizeof b);
+    }
+    double pins[EF_ASM_D];
+    memcpy(pins, xy, sizeof pins);
+    for (int level = first_level; level >= 0; level--) {
+        for (int it = 0; it < iters_for_level(level); it++) {
+            int far = search_level(t, pyr, xy, level, pinned, y);
+            if (far < 0) return far;
+            if (pinned)
+                for (int i = 0; i < EF_SHAPE_N; i++)
+                    if (pinned[i]) {
+                        y[2 * i] = pins[2 * i];
+                        y[2 * i + 1] = pins[2 * i + 1];
+                    }
+            if ((rc = update_shape(t, y, pinned, xy, b, &d2)) < 0) return rc;
+            iters++;
+            if (far <= EF_SHAPE_N / 20) break;
+        }
+    }
+    if (info) {
+        memset(info, 0, sizeof *info);
+        if ((rc = shape_cost(t, pyr, xy, &info->cost)) < 0) return rc;
+        info->shape_d2 = d2;
+        info->iterations = iters;
+        info->quality = info->cost > t->cost_ref ? t->cost_ref / info->cost : 1.0;
+        info->status = EF_TRACK_FIT;
+    }
+    return 0;
+}
+
+static int check_gray(const EfImage *gray)
+{
+    if (!gray || gray->type != EF_PIX_U8 || gray->channels != 1 || !gray->data)
+        return ef_error_set(EF_ERR_RANGE, "tracker: expected an 8-bit gray image");
+    return 0;
+}
+
+int ef_tracker_fit(const EfTracker *t, const EfImage *gray, EfShape *shape, int first_level, EfFitInfo *info)
+{
+    int rc;
+    if ((rc = check_gray(gray)) < 0) return rc;
+    if (!ef_shape_is_finite(shape)) return ef_error_set(EF_ERR_RANGE, "tracker: start shape is not finite");
+    double xy[EF_ASM_D];
+    shape_to_xy(shape, xy);
+    EfPyr pyr;
+    ef_pyr_init(&pyr, ef_image_u8(gray), gray->width, gray->height);
+    EfFitInfo tmp;
+    rc = fit_xy(t, &pyr, xy, first_level, NULL, info ? info : &tmp);
+    ef_pyr_free(&pyr);
+    if (rc == 0) xy_to_shape(xy, shape);
+    return rc;
+}
+
+int ef_tracker_refit_pinned(const EfTracker *t, const EfImage *gray, EfShape *shape, const unsigned char *pinned,
+                            EfFitInfo *info)
+{
+    int rc, np = 0;
+    if (!ef_shape_is_finite(shape)) return ef_error_set(EF_ERR_RANGE, "tracker: start shape is not finite");
+    for (int i = 0; i < EF_SHAPE_N; i++) np += pinned[i] != 0;
+    double xy[EF_ASM_D], y[EF_ASM_D], b[64], d2;
+    shape_to_xy(shape, xy);
+    if (!gray) {
+        memcpy(y, xy, sizeof y);
+        memset(b, 0, sizeof b);
+        if ((rc = update_shape(t, y, np ? pinned : NULL, xy, b, &d2)) < 0) return rc;
+        if (info) {
+            memset(info, 0, sizeof *info);
+            info->shape_d2 = d2;
+            info->quality = 1;
+        }
+        xy_to_shape(xy, shape);
+        return 0;
+    }
+    if ((rc = check_gray(gray)) < 0) return rc;
+    EfPyr pyr;
+    ef_pyr_init(&pyr, ef_image_u8(gray), gray->width, gray->height);
+    EfFitInfo tmp;
+    rc = fit_xy(t, &pyr, xy, t->n_levels > 1 ? 1 : 0, np ? pinned : NULL, info ? info : &tmp);
+    ef_pyr_free(&pyr);
+    if (rc == 0) xy_to_shape(xy, shape);
+    return rc;
+}
+
+void ef_tracker_shape_from_box(const EfTracker *t, const double box[4], EfShape *shape)
+{
+    double rms = ef_profile_scale(t->mean) * EF_ASM_REF_RMS;
+    double k = t->box[0] * box[2] / rms;
+    double cx = box[0] + t->box[1] * box[2], cy = box[1] + t->box[2] * box[3];
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        shape->x[i] = cx + k * t->mean[2 * i];
+        shape->y[i] = cy + k * t->mean[2 * i + 1];
+    }
+}
+
+int ef_tracker_set_cascade(EfTracker *t, const char *path)
+{
+    EfCvCascade *c = ef_cv_cascade_load(path ? path : EF_TRACKER_DEFAULT_CASCADE);
+    if (!c) return ef_error_code();
+    ef_cv_cascade_free(t->cascade);
+    t->cascade = c;
+    return 0;
+}
+
+int ef_tracker_fit_failed(const EfTracker *t, const EfFitInfo *info)
+{
+    return !(info->cost <= t->cost_fail) || !(info->shape_d2 <= t->d2_fail);
+}
+
+int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double box[4], EfFitInfo *info)
+{
+    int rc;
+    if ((rc = check_gray(gray)) < 0) return rc;
+    if (gray->width < 32 || gray->height < 32)
+        return ef_error_set(EF_ERR_NOFACE, "no face: image %dx%d is smaller than 32x32", gray->width, gray->height);
+    if (!t->cascade && (rc = ef_tracker_set_cascade(t, NULL)) < 0) return rc;
+    EfRect rects[4];
+    int n = 0;
+    if ((rc = ef_cv_cascade_detect(t->cascade, ef_image_u8(gray), gray->width, gray->height, 0, rects, 4, &n)) < 0)
+        return rc;
+    EfPyr pyr;
+    ef_pyr_init(&pyr, ef_image_u8(gray), gray->width, gray->height);
+    rc = ef_error_set(EF_ERR_NOFACE, "no face found");
+    for (int k = 0; k < n; k++) {
+        double bx[4] = {rects[k].x, rects[k].y, rects[k].w, rects[k].h}, xy[EF_ASM_D];
+        EfShape s;
+        EfFitInfo fi;
+        ef_tracker_shape_from_box(t, bx, &s);
+        shape_to_xy(&s, xy);
+        int r2 = fit_xy(t, &pyr, xy, -1, NULL, &fi);
+        if (r2 < 0) {
+            rc = r2;
+            break;
+        }
+        if (ef_tracker_fit_failed(t, &fi)) {
+            rc = ef_error_set(EF_ERR_NOFACE, "no face: the detector's candidate fits implausibly (cost %.2f, shape %.2f)",
+                              fi.cost, fi.shape_d2);
+            continue;
+        }
+        xy_to_shape(xy, shape);
+        if (box) memcpy(box, bx, sizeof bx);
+        fi.status = EF_TRACK_DETECTED;
+        if (info) *info = fi;
+        rc = 0;
+        break;
+    }
+    ef_pyr_free(&pyr);
+    return rc;
+}
+
+int ef_tracker_track_frame(EfTracker *t, const EfImage *gray, const EfShape *prev, int have_prev, EfShape *shape,
+                           EfFitInfo *info)
+{
+    int rc;
+    EfFitInfo fi;
+    if (have_prev) {
+        EfShape s = *prev;
+        if ((rc = ef_tracker_fit(t, gray, &s, t->n_levels > 1 ? 1 : 0, &fi)) < 0) return rc;
+        if (!ef_tracker_fit_failed(t, &fi)) {
+            *shape = s;
+            if (info) *info = fi;
+            return 0;
+        }
+    }
+    rc = ef_tracker_detect(t, gray, shape, NULL, &fi);
+    if (rc == EF_ERR_NOFACE) {
+        ef_error_clear();
+        if (have_prev) *shape = *prev;
+        else memset(shape, 0, sizeof *shape);
+        memset(&fi, 0, sizeof fi);
+        fi.status = EF_TRACK_LOST;
+        if (info) *info = fi;
+        return 0;
+    }
+    if (rc < 0) return rc;
+    fi.status = have_prev ? EF_TRACK_REDETECTED : EF_TRACK_DETECTED;
+    if (info) *info = fi;
+    return 0;
+}
+
+void ef_tracker_set_fit_mode(EfTracker *t, EfFitMode mode) { t->mode = mode; }
+EfFitMode ef_tracker_fit_mode(const EfTracker *t) { return t->mode; }
+int ef_tracker_n_modes(const EfTracker *t) { return t->t; }
+const double *ef_tracker_mean(const EfTracker *t) { return t->mean; }
+double ef_tracker_ref_size(const EfTracker *t) { return t->ref_size; }

@@ -1,0 +1,303 @@
+/* emofap tracker: model file (text, "emofap-asm 1") and the per-frame .fit file. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/textio.h"
+#include "tracker/asm_internal.h"
+
+#define MODEL_MAX_BYTES (64u << 20)
+
+/* ---- writing ---- */
+
+static void put_row(FILE *fp, const double *v, int n)
+{
+    for (int i = 0; i < n; i++) fprintf(fp, i ? " %.17g" : "%.17g", v[i]);
+    fputc('\n', fp);
+}
+
+int ef_tracker_save(const EfTracker *t, const char *path)
+{
+    EfAtomicFile *af = ef_atomic_open(path);
+    if (!af) return ef_error_code();
+    FILE *fp = ef_atomic_stream(af);
+    int plen = ef_asm_plen(t);
+    fprintf(fp, "emofap-asm 1\n");
+    fprintf(fp, "# 68-point ASM / BTSM tracker model (docs/tracker.md)\n");
+    fprintf(fp, "levels %d\nhalf %d\nsearch %d\nmodes %d\n", t->n_levels, t->half, t->search, t->t);
+    fprintf(fp, "ref_size %.17g\nresid_var %.17g\n", t->ref_size, t->resid_var);
+    fprintf(fp, "box %.17g %.17g %.17g\n", t->box[0], t->box[1], t->box[2]);
+    fprintf(fp, "cost_ref %.17g\ncost_fail %.17g\nd2_fail %.17g\n", t->cost_ref, t->cost_fail, t->d2_fail);
+    fprintf(fp, "fit_mode %s\n", t->mode == EF_FIT_CLAMP ? "clamp" : "btsm");
+    fprintf(fp, "mean\n");
+    for (int i = 0; i < EF_SHAPE_N; i++) put_row(fp, t->mean + 2 * i, 2);
+    fprintf(fp, "lambda\n");
+    put_row(fp, t->lambda, t->t);
+    fprintf(fp, "phi\n");
+    for (int k = 0; k < EF_ASM_D; k++) put_row(fp, t->phi + (size_t)k * t->t, t->t);
+    fprintf(fp, "profiles\n");
+    for (int l = 0; l < t->n_levels; l++)
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            size_t o = (size_t)l * EF_SHAPE_N + i;
+            fprintf(fp, "point %d %d\n", l, i);
+            put_row(fp, t->pmean + o * plen, plen);
+            for (int a = 0; a < plen; a++) put_row(fp, t->picov + (o * plen + a) * plen, plen);
+        }
+    fprintf(fp, "end\n");
+    if (ferror(fp)) {
+        ef_atomic_abort(af);
+        return ef_error_set(EF_ERR_IO, "%s: write failed", path);
+    }
+    return ef_atomic_commit(af);
+}
+
+/* ---- parsing ---- */
+
+typedef struct {
+    EfLines r;
+    const char *path;
+} P;
+
+static char *next(P *p)
+{
+    char *s;
+    while ((s = ef_lines_next_nonblank(&p->r)) != NULL) {
+        s = ef_trim(s);
+        if (s[0] != '#') return s;
+    }
+    return NULL;
+}
+
+static int eof_err(P *p, const char *what)
+{
+    return ef_error_set(EF_ERR_FORMAT, "%s:%d: unexpected end of file, expected %s", p->path, p->r.line, what);
+}
+
+/* "key value" with an integer value in [lo, hi]. */
+static int key_int(P *p, const char *key, long lo, long hi, int *out)
+{
+    char *s = next(p), *f[3];
+    if (!s) return eof_err(p, key);
+    long v;
+    int nf = ef_split(s, ' ', f, 3);
+    if (nf != 2 || strcmp(f[0], key) || !ef_parse_int(f[1], &v) || v < lo || v > hi)
+        return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected '%s N' with N in %ld..%ld", p->path, p->r.line, key, lo, hi);
+    *out = (int)v;
+    return 0;
+}
+
+/* "key v1 .. vn" doubles. */
+static int key_doubles(P *p, const char *key, int n, double *out)
+{
+    char *s = next(p), *f[8];
+    if (!s) return eof_err(p, key);
+    int nf = ef_split(s, ' ', f, 8);
+    if (nf != n + 1 || strcmp(f[0], key))
+        return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected '%s' and %d number(s)", p->path, p->r.line, key, n);
+    for (int i = 0; i < n; i++)
+        if (!ef_parse_double(f[i + 1], &out[i]))
+            return ef_error_set(EF_ERR_FORMAT, "%s:%d: '%s' is not a finite number", p->path, p->r.line, f[i + 1]);
+    return 0;
+}
+
+static int word(P *p, const char *w)
+{
+    char *s = next(p);
+    if (!s) return eof_err(p, w);
+    if (strcmp(s, w)) return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected '%s'", p->path, p->r.line, w);
+    return 0;
+}
+
+static int row(P *p, int n, double *out)
+{
+    char *s = next(p);
+    if (!s) return eof_err(p, "a row of numbers");
+    char *f[64];
+    int nf = ef_split(s, ' ', f, 64);
+    if (nf != n)
+        return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected %d numbers, got %d", p->path, p->r.line, n, nf);
+    for (int i = 0; i < n; i++)
+        if (!ef_parse_double(f[i], &out[i]))
+            return ef_error_set(EF_ERR_FORMAT, "%s:%d: '%s' is not a finite number", p->path, p->r.line, f[i]);
+    return 0;
+}
+
+EfTracker *ef_tracker_parse(const char *text, size_t len, const char *path)
+{
+    int rc = 0;
+    EfTracker *t = ef_calloc(1, sizeof *t);
+    char *buf = ef_malloc(len + 1);
+    P p;
+    p.path = path;
+    if (!t || !buf) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    memcpy(buf, text, len);
+    buf[len] = '\0';
+    if ((rc = ef_lines_init(&p.r, buf, len, path)) < 0) goto done;
+    char *s = next(&p);
+    if (!s || strcmp(s, "emofap-asm 1")) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'emofap-asm 1' (not a tracker model)", path, p.r.line);
+        goto done;
+    }
+    if ((rc = key_int(&p, "levels", 1, EF_ASM_MAX_LEVELS, &t->n_levels)) < 0) goto done;
+    if ((rc = key_int(&p, "half", 1, (EF_ASM_MAX_PLEN - 1) / 2, &t->half)) < 0) goto done;
+    if ((rc = key_int(&p, "search", 1, 16, &t->search)) < 0) goto done;
+    if ((rc = key_int(&p, "modes", 1, 60, &t->t)) < 0) goto done;
+    if ((rc = key_doubles(&p, "ref_size", 1, &t->ref_size)) < 0) goto done;
+    if ((rc = key_doubles(&p, "resid_var", 1, &t->resid_var)) < 0) goto done;
+    if ((rc = key_doubles(&p, "box", 3, t->box)) < 0) goto done;
+    if ((rc = key_doubles(&p, "cost_ref", 1, &t->cost_ref)) < 0) goto done;
+    if ((rc = key_doubles(&p, "cost_fail", 1, &t->cost_fail)) < 0) goto done;
+    if ((rc = key_doubles(&p, "d2_fail", 1, &t->d2_fail)) < 0) goto done;
+    s = next(&p);
+    if (!s) {
+        rc = eof_err(&p, "fit_mode");
+        goto done;
+    }
+    if (!strcmp(s, "fit_mode btsm")) t->mode = EF_FIT_BTSM;
+    else if (!strcmp(s, "fit_mode clamp")) t->mode = EF_FIT_CLAMP;
+    else {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'fit_mode btsm' or 'fit_mode clamp'", path, p.r.line);
+        goto done;
+    }
+    if (!(t->ref_size > 0) || t->resid_var < 0 || !(t->box[0] > 0) || !(t->cost_ref > 0)) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: ref_size, box scale and cost_ref must be positive, resid_var >= 0",
+                          path, p.r.line);
+        goto done;
+    }
+    if ((rc = ef_asm_alloc(t)) < 0) goto done;
+    int plen = ef_asm_plen(t);
+    if ((rc = word(&p, "mean")) < 0) goto done;
+    for (int i = 0; i < EF_SHAPE_N; i++)
+        if ((rc = row(&p, 2, t->mean + 2 * i)) < 0) goto done;
+    if ((rc = word(&p, "lambda")) < 0) goto done;
+    if ((rc = row(&p, t->t, t->lambda)) < 0) goto done;
+    for (int j = 0; j < t->t; j++)
+        if (!(t->lambda[j] > 0)) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: mode variances must be positive", path, p.r.line);
+            goto done;
+        }
+    if ((rc = word(&p, "phi")) < 0) goto done;
+    for (int k = 0; k < EF_ASM_D; k++)
+        if ((rc = row(&p, t->t, t->phi + (size_t)k * t->t)) < 0) goto done;
+    if ((rc = word(&p, "profiles")) < 0) goto done;
+    for (int l = 0; l < t->n_levels; l++)
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            char want[32];
+            snprintf(want, sizeof want, "point %d %d", l, i);
+            if ((rc = word(&p, want)) < 0) goto done;
+            size_t o = (size_t)l * EF_SHAPE_N + i;
+            if ((rc = row(&p, plen, t->pmean + o * plen)) < 0) goto done;
+            for (int a = 0; a < plen; a++)
+                if ((rc = row(&p, plen, t->picov + (o * plen + a) * plen)) < 0) goto done;
+        }
+    if ((rc = word(&p, "end")) < 0) goto done;
+    if (next(&p)) rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: text after 'end'", path, p.r.line);
+done:
+    free(buf);
+    if (rc < 0) {
+        ef_tracker_free(t);
+        return NULL;
+    }
+    return t;
+}
+
+EfTracker *ef_tracker_load(const char *path)
+{
+    size_t len;
+    char *text = ef_read_file(path, MODEL_MAX_BYTES, &len);
+    if (!text) return NULL;
+    EfTracker *t = ef_tracker_parse(text, len, path);
+    free(text);
+    return t;
+}
+
+/* ---- .fit files ---- */
+
+static const char *k_status[] = {"fit", "detected", "redetected", "lost"};
+
+const char *ef_tracker_status_name(int status)
+{
+    return status >= 0 && status < 4 ? k_status[status] : "unknown";
+}
+
+int ef_tracker_fit_write(const char *path, const EfFitInfo *info)
+{
+    char buf[512];
+    int n = snprintf(buf, sizeof buf, "emofap-fit 1\nquality %.4f\ncost %.4f\nshape_d2 %.4f\nstatus %s\n",
+                     info->quality, info->cost, info->shape_d2, ef_tracker_status_name(info->status));
+    return ef_write_file_atomic(path, buf, (size_t)n);
+}
+
+int ef_tracker_fit_parse(const char *text, size_t len, const char *path, EfFitInfo *info)
+{
+    int rc = 0;
+    char *buf = ef_malloc(len + 1);
+    if (!buf) return EF_ERR_NOMEM;
+    memcpy(buf, text, len);
+    buf[len] = '\0';
+    memset(info, 0, sizeof *info);
+    EfLines r;
+    if ((rc = ef_lines_init(&r, buf, len, path)) < 0) goto done;
+    char *s = ef_lines_next_nonblank(&r);
+    if (!s || strcmp(ef_trim(s), "emofap-fit 1")) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'emofap-fit 1'", path, r.line);
+        goto done;
+    }
+    int have_q = 0;
+    while ((s = ef_lines_next_nonblank(&r)) != NULL) {
+        char *f[3];
+        int nf = ef_split(s, ' ', f, 3);
+        if (nf != 2) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'key value'", path, r.line);
+            goto done;
+        }
+        double v;
+        if (!strcmp(f[0], "status")) {
+            int k;
+            for (k = 0; k < 4; k++)
+                if (!strcmp(f[1], k_status[k])) break;
+            if (k == 4) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: unknown status '%s'", path, r.line, f[1]);
+                goto done;
+            }
+            info->status = k;
+        } else if (!strcmp(f[0], "quality") || !strcmp(f[0], "cost") || !strcmp(f[0], "shape_d2")) {
+            if (!ef_parse_double(f[1], &v)) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: '%s' is not a number", path, r.line, f[1]);
+                goto done;
+            }
+            if (f[0][0] == 'q') {
+                if (v < 0 || v > 1) {
+                    rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: quality must be in [0, 1], got %g", path, r.line, v);
+                    goto done;
+                }
+                info->quality = v;
+                have_q = 1;
+            } else if (f[0][0] == 'c') {
+                info->cost = v;
+            } else {
+                info->shape_d2 = v;
+            }
+        }
+    }
+    if (!have_q) rc = ef_error_set(EF_ERR_FORMAT, "%s: no 'quality' line", path);
+done:
+    free(buf);
+    return rc;
+}
+
+int ef_tracker_fit_read(const char *path, EfFitInfo *info)
+{
+    size_t len;
+    char *text = ef_read_file(path, 1 << 16, &len);
+    if (!text) return ef_error_code();
+    int rc = ef_tracker_fit_parse(text, len, path, info);
+    free(text);
+    return rc;
+}

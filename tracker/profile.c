@@ -1,0 +1,159 @@
+/* emofap tracker: pyramid and gradient profiles (see profile.h). */
+#include "tracker/profile.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+
+void ef_pyr_init(EfPyr *p, const uint8_t *gray, int w, int h)
+{
+    memset(p, 0, sizeof *p);
+    p->px[0] = gray;
+    p->w[0] = w;
+    p->h[0] = h;
+    p->n = 1;
+}
+
+int ef_pyr_get(EfPyr *p, int l)
+{
+    if (l >= EF_PYR_MAX) l = EF_PYR_MAX - 1;
+    while (p->n <= l) {
+        int k = p->n - 1;
+        if (p->w[k] < 16 || p->h[k] < 16) break;
+        int w2 = (p->w[k] + 1) / 2, h2 = (p->h[k] + 1) / 2;
+        uint8_t *buf = ef_malloc_array((size_t)w2 * h2, 1);
+        if (!buf) return EF_ERR_NOMEM;
+        int rc = ef_cv_pyr_down(p->px[k], p->w[k], p->h[k], buf);
+        if (rc < 0) {
+            free(buf);
+            return rc;
+        }
+        p->own[p->n] = buf;
+        p->px[p->n] = buf;
+        p->w[p->n] = w2;
+        p->h[p->n] = h2;
+        p->n++;
+    }
+    return p->n - 1 < l ? p->n - 1 : l;
+}
+
+void ef_pyr_free(EfPyr *p)
+{
+    for (int i = 0; i < EF_PYR_MAX; i++) free(p->own[i]);
+    memset(p, 0, sizeof *p);
+}
+
+/* Contour neighbours (prev, next) of each iBUG point; -1 = none. */
+static void neighbours(int i, int *pv, int *nx)
+{
+    static const int groups[][3] = {
+        /* begin, end, closed */
+        {0, 17, 0}, {17, 22, 0}, {22, 27, 0}, {27, 31, 0}, {31, 36, 0},
+        {36, 42, 1}, {42, 48, 1}, {48, 60, 1}, {60, 68, 1},
+    };
+    for (size_t g = 0; g < sizeof groups / sizeof groups[0]; g++) {
+        int b = groups[g][0], e = groups[g][1];
+        if (i < b || i >= e) continue;
+        if (groups[g][2]) {
+            *pv = i == b ? e - 1 : i - 1;
+            *nx = i == e - 1 ? b : i + 1;
+        } else {
+            *pv = i == b ? -1 : i - 1;
+            *nx = i == e - 1 ? -1 : i + 1;
+        }
+        return;
+    }
+    *pv = *nx = -1;
+}
+
+void ef_profile_normals(const double *xy, double *nx, double *ny)
+{
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        int a, b;
+        neighbours(i, &a, &b);
+        if (a < 0) a = i;
+        if (b < 0) b = i;
+        double tx = xy[2 * b] - xy[2 * a], ty = xy[2 * b + 1] - xy[2 * a + 1];
+        double l = hypot(tx, ty);
+        if (!(l > 1e-9)) {
+            nx[i] = 1;
+            ny[i] = 0;
+        } else {
+            nx[i] = -ty / l;
+            ny[i] = tx / l;
+        }
+    }
+}
+
+double ef_profile_scale(const double *xy)
+{
+    double cx = 0, cy = 0, ss = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        cx += xy[2 * i];
+        cy += xy[2 * i + 1];
+    }
+    cx /= EF_SHAPE_N;
+    cy /= EF_SHAPE_N;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        double dx = xy[2 * i] - cx, dy = xy[2 * i + 1] - cy;
+        ss += dx * dx + dy * dy;
+    }
+    return sqrt(ss / EF_SHAPE_N) / EF_ASM_REF_RMS;
+}
+
+static inline double sample(const uint8_t *px, int w, int h, double x, double y)
+{
+    if (x < 0) x = 0;
+    if (y < 0) y = 0;
+    if (x > w - 1.001) x = w - 1.001;
+    if (y > h - 1.001) y = h - 1.001;
+    int x0 = (int)x, y0 = (int)y;
+    double fx = x - x0, fy = y - y0;
+    const uint8_t *r0 = px + (size_t)y0 * w + x0, *r1 = r0 + w;
+    double a = r0[0] + fx * (r0[1] - r0[0]);
+    double b = r1[0] + fx * (r1[1] - r1[0]);
+    return a + fy * (b - a);
+}
+
+int ef_profile_strip(EfPyr *pyr, double x, double y, double nx, double ny, double scale, int level, int half,
+                     int search, double *g)
+{
+    double step = scale * (double)(1 << level);
+    int want = step > 1 ? (int)floor(log2(step) + 0.5) : 0;
+    int p = ef_pyr_get(pyr, want);
+    if (p < 0) return p;
+    double f = 1.0 / (double)(1 << p);
+    double st = step * f, px = x * f, py = y * f;
+    int r = half + search + 1, ns = 2 * r + 1;
+    double s[2 * (EF_ASM_MAX_PLEN + 16) + 3];
+    for (int j = 0; j < ns; j++) {
+        double o = (j - r) * st;
+        s[j] = sample(pyr->px[p], pyr->w[p], pyr->h[p], px + o * nx, py + o * ny);
+    }
+    for (int j = 1; j < ns - 1; j++) g[j - 1] = 0.5 * (s[j + 1] - s[j - 1]);
+    return 0;
+}
+
+void ef_profile_normalise(const double *g, int plen, double *out)
+{
+    double sa = 0;
+    for (int j = 0; j < plen; j++) sa += fabs(g[j]);
+    double k = 1.0 / (sa / plen + 2.0);
+    for (int j = 0; j < plen; j++) out[j] = g[j] * k;
+}
+
+double ef_profile_mahal(const double *v, const double *mean, const double *icov, int plen)
+{
+    double d[EF_ASM_MAX_PLEN], s = 0;
+    for (int j = 0; j < plen; j++) d[j] = v[j] - mean[j];
+    for (int i = 0; i < plen; i++) {
+        const double *row = icov + i * plen;
+        double a = 0;
+        for (int j = 0; j < plen; j++) a += row[j] * d[j];
+        s += a * d[i];
+    }
+    return s;
+}

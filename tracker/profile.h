@@ -1,0 +1,43 @@
+/* emofap tracker: image pyramid and gray-level gradient profiles along shape normals
+ * (internal to the tracker; kernels on plain arrays, no I/O). */
+#ifndef EF_TRACKER_PROFILE_H
+#define EF_TRACKER_PROFILE_H
+
+#include <stdint.h>
+
+#include "tracker/asm_internal.h"
+
+#define EF_PYR_MAX 6
+
+typedef struct {
+    const uint8_t *px[EF_PYR_MAX];
+    int w[EF_PYR_MAX], h[EF_PYR_MAX];
+    int n;                    /* levels available */
+    uint8_t *own[EF_PYR_MAX]; /* owned buffers (level 0 is the caller's) */
+} EfPyr;
+
+/* Pyramid over an 8-bit gray image of w x h; levels are built lazily by ef_pyr_get. */
+void ef_pyr_init(EfPyr *p, const uint8_t *gray, int w, int h);
+/* Level l (building it if needed); returns the level actually available (<= l), or an error. */
+int ef_pyr_get(EfPyr *p, int l);
+void ef_pyr_free(EfPyr *p);
+
+/* Unit normals of the 68-point shape xy (interleaved) along its contours. */
+void ef_profile_normals(const double *xy, double *nx, double *ny);
+
+/* Profile scale of a shape: image pixels per model sample at level 0. */
+double ef_profile_scale(const double *xy);
+
+/* Samples the normalised gradient profile strip for point (x, y) with normal (nx, ny) at
+ * model level `level` (image step = scale * 2^level): writes 2*(half+search)+1 gradient
+ * values to g (un-normalised). pyr levels are built as needed. Returns 0 or an error. */
+int ef_profile_strip(EfPyr *pyr, double x, double y, double nx, double ny, double scale, int level, int half,
+                     int search, double *g);
+
+/* Normalises the window g[0..plen) by its mean absolute value into out. */
+void ef_profile_normalise(const double *g, int plen, double *out);
+
+/* Mahalanobis distance (v - mean)^T icov (v - mean), plen-dimensional. */
+double ef_profile_mahal(const double *v, const double *mean, const double *icov, int plen);
+
+#endif

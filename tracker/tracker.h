@@ -1,0 +1,141 @@
+/* emofap tracker: a 68-point Active Shape Model with the Bayesian tangent shape model (BTSM)
+ * update — training, multi-resolution fitting, pinned-point refit, face detection and
+ * sequence tracking — and the per-frame fit quality file (.fit).
+ *
+ * Images are 8-bit gray EfImage (channels == 1). Shapes are EfShape in image pixels. */
+#ifndef EF_TRACKER_TRACKER_H
+#define EF_TRACKER_TRACKER_H
+
+#include <stdio.h>
+
+#include "core/image.h"
+#include "core/shape.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct EfTracker EfTracker;
+typedef struct EfTrackerTrainer EfTrackerTrainer;
+
+/* Default Haar cascade (opencv-data). */
+#define EF_TRACKER_DEFAULT_CASCADE "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml"
+
+/* Shape-update rule used while fitting. */
+typedef enum {
+    EF_FIT_BTSM = 0,  /* Bayesian tangent shape model EM: b_k = lambda_k / (lambda_k + sigma^2) c_k */
+    EF_FIT_CLAMP = 1, /* classic ASM: b_k = clamp(c_k, +-3 sqrt(lambda_k)) */
+} EfFitMode;
+
+/* Per-fit outcome. */
+typedef struct {
+    double cost;      /* mean per-point profile Mahalanobis distance / profile length, finest level */
+    double shape_d2;  /* sum b_k^2 / lambda_k / t: shape implausibility (about 1 for training shapes) */
+    double quality;   /* in [0, 1]; 1 = as good as the median training fit (see docs/tracker.md) */
+    int iterations;   /* search iterations over all levels */
+    int status;       /* EF_TRACK_* below */
+} EfFitInfo;
+
+enum {
+    EF_TRACK_FIT = 0,        /* fitted from the given / previous shape */
+    EF_TRACK_DETECTED = 1,   /* first frame: found by the face detector */
+    EF_TRACK_REDETECTED = 2, /* the previous-frame fit failed; re-detected */
+    EF_TRACK_LOST = 3,       /* no face found: the shape is the last good one (or zeros) */
+};
+
+/* ---- training ---- */
+
+typedef struct {
+    int mirror;            /* add the mirror image of every sample (default 1) */
+    double var_frac;       /* shape variance kept by PCA (default 0.98) */
+    int max_modes;         /* at most this many modes (default 24) */
+    const char *cascade;   /* face detector for the box -> shape regression (default EF_TRACKER_DEFAULT_CASCADE) */
+} EfTrackerTrainParams;
+
+/* Default parameters. */
+void ef_tracker_train_params_default(EfTrackerTrainParams *p);
+
+/* A trainer collects samples one at a time (each image is only needed during add). NULL on
+ * error. Free with ef_tracker_trainer_free. params may be NULL (defaults; copied). */
+EfTrackerTrainer *ef_tracker_trainer_new(const EfTrackerTrainParams *params);
+void ef_tracker_trainer_free(EfTrackerTrainer *tr);
+/* Adds one annotated image (gray, 8-bit) and its shape: samples the gray-level profiles at
+ * every level (and of the mirrored image) and runs the face detector for the box regression.
+ * Returns 0 or an error (EF_ERR_RANGE for a shape outside the image or too small). */
+int ef_tracker_trainer_add(EfTrackerTrainer *tr, const EfImage *gray, const EfShape *shape);
+/* Number of samples added (mirrors not counted). */
+int ef_tracker_trainer_count(const EfTrackerTrainer *tr);
+/* Builds the model (GPA, PCA, profile statistics, box regression, cost calibration).
+ * Needs >= 4 samples. Returns a new tracker (caller frees) or NULL with the error set. */
+EfTracker *ef_tracker_trainer_finish(EfTrackerTrainer *tr);
+
+/* ---- model I/O (versioned text, "emofap-asm 1"; doubles with 17 digits: bit-identical) ---- */
+
+/* Reads a model file. NULL with EF_ERR_IO / EF_ERR_FORMAT (path:line) on failure. Caller frees. */
+EfTracker *ef_tracker_load(const char *path);
+/* Parses model text (len bytes; path only for messages). Caller frees. */
+EfTracker *ef_tracker_parse(const char *text, size_t len, const char *path);
+/* Writes the model atomically. */
+int ef_tracker_save(const EfTracker *t, const char *path);
+void ef_tracker_free(EfTracker *t);
+
+/* Loads the face detector used by ef_tracker_detect / track (NULL path = default cascade).
+ * Without this call they load the default on first use. */
+int ef_tracker_set_cascade(EfTracker *t, const char *path);
+
+/* Fit options (set on the model; defaults from _new / load). */
+void ef_tracker_set_fit_mode(EfTracker *t, EfFitMode mode);
+EfFitMode ef_tracker_fit_mode(const EfTracker *t);
+/* Number of shape modes / the mean shape in the model frame (interleaved, 136 values). */
+int ef_tracker_n_modes(const EfTracker *t);
+const double *ef_tracker_mean(const EfTracker *t);
+/* Model-frame outer eye-corner distance of the mean shape (reference size). */
+double ef_tracker_ref_size(const EfTracker *t);
+
+/* ---- fitting ---- */
+
+/* Multi-resolution search from the shape in *shape (updated in place), coarsest level
+ * first_level (0 = finest; -1 = the model's coarsest). info may be NULL.
+ * The tracker is not modified: several threads may fit with one model at once
+ * (but ef_tracker_detect loads the cascade once: call ef_tracker_set_cascade first then). */
+int ef_tracker_fit(const EfTracker *t, const EfImage *gray, EfShape *shape, int first_level, EfFitInfo *info);
+
+/* Refits the whole shape through user-fixed points: pinned[i] != 0 fixes point i at
+ * (shape->x[i], shape->y[i]) (observation noise near zero there, so the result passes within
+ * a small fraction of a pixel of every pin); the other points follow the image (gray may be
+ * NULL: then they follow the shape model only). Returns 0 or an error. */
+int ef_tracker_refit_pinned(const EfTracker *t, const EfImage *gray, EfShape *shape, const unsigned char *pinned,
+                            EfFitInfo *info);
+
+/* Initial shape for a detector face box (x, y, w, h in pixels), from the learned box regression. */
+void ef_tracker_shape_from_box(const EfTracker *t, const double box[4], EfShape *shape);
+
+/* Detects the largest plausible face and fits it. Returns 0, or EF_ERR_NOFACE ("no face") when
+ * the detector finds nothing or every candidate fits implausibly (also for images smaller than
+ * 32 x 32). box (4 values, may be NULL) gets the detector box. */
+int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double box[4], EfFitInfo *info);
+
+/* One tracking step: fits from *prev (when have_prev) starting at level 1; on failure (cost
+ * or shape implausibility above the model's thresholds) re-detects. *shape gets the result;
+ * info->status tells what happened (EF_TRACK_*). Returns 0 (also when lost: status says so)
+ * or a negative error for real failures. */
+int ef_tracker_track_frame(EfTracker *t, const EfImage *gray, const EfShape *prev, int have_prev, EfShape *shape,
+                           EfFitInfo *info);
+
+/* 1 if info marks the fit as a failure under the model's thresholds. */
+int ef_tracker_fit_failed(const EfTracker *t, const EfFitInfo *info);
+
+/* ---- per-frame fit quality: NNNNNN.fit beside NNNNNN.pts ----
+ * Text: "emofap-fit 1", then "quality Q", "cost C", "shape_d2 D", "status NAME" (fit | detected
+ * | redetected | lost), one per line. */
+int ef_tracker_fit_write(const char *path, const EfFitInfo *info);
+/* Parses .fit text; unknown keys are ignored; errors name path:line. */
+int ef_tracker_fit_parse(const char *text, size_t len, const char *path, EfFitInfo *info);
+int ef_tracker_fit_read(const char *path, EfFitInfo *info);
+/* "fit", "detected", "redetected", "lost". */
+const char *ef_tracker_status_name(int status);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
