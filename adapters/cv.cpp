@@ -165,3 +165,112 @@ extern "C" int ef_cv_pyr_down(const uint8_t *src, int w, int h, uint8_t *dst)
     return 0;
     EF_CV_CATCH("pyrDown")
 }
+
+// ---- synth (rendering) ----
+extern "C" int ef_cv_delaunay(const double *xy, int n, int width, int height, int *tris, int max_tris, int *n_tris)
+{
+    EF_CV_TRY
+    *n_tris = 0;
+    if (n < 3 || width < 1 || height < 1) return ef_error_set(EF_ERR_RANGE, "delaunay: %d points, %dx%d", n, width, height);
+    cv::Subdiv2D sub(cv::Rect(-2, -2, width + 5, height + 5));
+    std::vector<int> owner; // Subdiv2D vertex id -> first point index
+    for (int i = 0; i < n; i++) {
+        const double x = xy[2 * i], y = xy[2 * i + 1];
+        if (!(x >= 0 && x <= width && y >= 0 && y <= height))
+            return ef_error_set(EF_ERR_RANGE, "delaunay: point %d (%.2f, %.2f) outside the %dx%d image", i, x, y, width,
+                                height);
+        const int id = sub.insert(cv::Point2f((float)x, (float)y));
+        if (id >= (int)owner.size()) owner.resize(id + 1, -1);
+        if (owner[id] < 0) owner[id] = i;
+    }
+    std::vector<cv::Vec6f> list;
+    sub.getTriangleList(list);
+    int count = 0;
+    for (const cv::Vec6f &t : list) {
+        int idx[3];
+        bool ok = true;
+        for (int k = 0; k < 3 && ok; k++) {
+            int edge = 0, vertex = 0;
+            const int loc = sub.locate(cv::Point2f(t[2 * k], t[2 * k + 1]), edge, vertex);
+            if (loc != cv::Subdiv2D::PTLOC_VERTEX || vertex < 0 || vertex >= (int)owner.size() || owner[vertex] < 0)
+                ok = false;
+            else
+                idx[k] = owner[vertex];
+        }
+        if (!ok) continue;
+        if (count >= max_tris) return ef_error_set(EF_ERR_RANGE, "delaunay: more than %d triangles", max_tris);
+        for (int k = 0; k < 3; k++) tris[3 * count + k] = idx[k];
+        count++;
+    }
+    *n_tris = count;
+    return 0;
+    EF_CV_CATCH("delaunay")
+}
+
+extern "C" int ef_cv_remap(const uint8_t *src, int w, int h, int ch, const float *map_x, const float *map_y, uint8_t *dst)
+{
+    EF_CV_TRY
+    if (w < 1 || h < 1 || (ch != 1 && ch != 3)) return ef_error_set(EF_ERR_RANGE, "remap: bad image %dx%dx%d", w, h, ch);
+    const int type = ch == 1 ? CV_8UC1 : CV_8UC3;
+    cv::Mat in(h, w, type, const_cast<uint8_t *>(src));
+    cv::Mat out(h, w, type, dst);
+    cv::Mat mx(h, w, CV_32FC1, const_cast<float *>(map_x)), my(h, w, CV_32FC1, const_cast<float *>(map_y));
+    cv::remap(in, out, mx, my, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    return 0;
+    EF_CV_CATCH("remap")
+}
+
+struct EfCvVideoWriter {
+    cv::VideoWriter w;
+    int width = 0, height = 0;
+    cv::Mat bgr;
+};
+
+extern "C" EfCvVideoWriter *ef_cv_video_writer_open(const char *path, int w, int h, double fps)
+{
+    try {
+        if (w < 1 || h < 1 || !(fps > 0)) {
+            ef_error_set(EF_ERR_RANGE, "%s: bad video size %dx%d or fps %g", path, w, h, fps);
+            return nullptr;
+        }
+        std::string p(path);
+        int fourcc = cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+        if (p.size() >= 4 && (p.compare(p.size() - 4, 4, ".avi") == 0 || p.compare(p.size() - 4, 4, ".AVI") == 0))
+            fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
+        EfCvVideoWriter *v = new EfCvVideoWriter();
+        v->width = w;
+        v->height = h;
+        if (!v->w.open(p, fourcc, fps, cv::Size(w, h), true) || !v->w.isOpened()) {
+            delete v;
+            ef_error_set(EF_ERR_IO, "%s: OpenCV cannot write this video (no encoder for the extension?)", path);
+            return nullptr;
+        }
+        return v;
+    } catch (const std::exception &ex) {
+        ef_error_set(EF_ERR_IO, "%s: OpenCV: %s", path, ex.what());
+        return nullptr;
+    } catch (...) {
+        ef_error_set(EF_ERR_IO, "%s: OpenCV: unknown exception", path);
+        return nullptr;
+    }
+}
+
+extern "C" int ef_cv_video_writer_write_rgb(EfCvVideoWriter *v, const uint8_t *rgb)
+{
+    EF_CV_TRY
+    cv::Mat in(v->height, v->width, CV_8UC3, const_cast<uint8_t *>(rgb));
+    cv::cvtColor(in, v->bgr, cv::COLOR_RGB2BGR);
+    v->w.write(v->bgr);
+    return 0;
+    EF_CV_CATCH("video writer")
+}
+
+extern "C" int ef_cv_video_writer_close(EfCvVideoWriter *v)
+{
+    EF_CV_TRY
+    if (!v) return 0;
+    v->w.release();
+    delete v;
+    return 0;
+    EF_CV_CATCH("video writer")
+}

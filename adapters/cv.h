@@ -42,6 +42,26 @@ int ef_cv_cascade_detect(EfCvCascade *c, const uint8_t *gray, int width, int hei
  * half-size image. Destination pixel (i, j) is centred on source pixel (2i, 2j). */
 int ef_cv_pyr_down(const uint8_t *src, int w, int h, uint8_t *dst);
 
+/* ---- synth (rendering) ---- */
+/* Delaunay triangulation of n points xy (x0 y0 x1 y1 ..., all inside [0,width] x [0,height])
+ * with cv::Subdiv2D. tris (caller-owned, 3*max_tris ints) receives point-index triples;
+ * *n_tris the count. Points that coincide with an earlier one are merged into it (they appear
+ * in no triangle). Returns 0, EF_ERR_RANGE (a point outside, too many triangles) or
+ * EF_ERR_INTERNAL. */
+int ef_cv_delaunay(const double *xy, int n, int width, int height, int *tris, int max_tris, int *n_tris);
+/* dst = src sampled at (map_x, map_y) per destination pixel (cv::remap, bilinear, border
+ * replicated). src and dst are w x h 8-bit images with ch (1 or 3) interleaved channels;
+ * maps are w x h floats. */
+int ef_cv_remap(const uint8_t *src, int w, int h, int ch, const float *map_x, const float *map_y, uint8_t *dst);
+/* Video writer (cv::VideoWriter; the container from the extension, .mp4 -> mp4v, .avi -> MJPG). */
+typedef struct EfCvVideoWriter EfCvVideoWriter;
+/* Opens path for w x h RGB frames at fps. NULL with EF_ERR_IO if no codec/backend can write it. */
+EfCvVideoWriter *ef_cv_video_writer_open(const char *path, int w, int h, double fps);
+/* Appends one RGB frame (w*h*3). */
+int ef_cv_video_writer_write_rgb(EfCvVideoWriter *v, const uint8_t *rgb);
+/* Finishes the file and frees v (accepts NULL). Returns 0 or EF_ERR_IO. */
+int ef_cv_video_writer_close(EfCvVideoWriter *v);
+
 #ifdef __cplusplus
 }
 #endif
