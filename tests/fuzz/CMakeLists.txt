@@ -18,6 +18,7 @@ ef_fuzz(fuzz_fap SOURCES fuzz_fap.c LIBS ef_core)
 ef_fuzz(fuzz_trace SOURCES fuzz_trace.c LIBS ef_core)
 ef_fuzz(fuzz_carma SOURCES fuzz_carma.c LIBS ef_core)
 ef_fuzz(fuzz_corpus SOURCES fuzz_corpus.c LIBS ef_core)
+ef_fuzz(fuzz_tem SOURCES fuzz_tem.c LIBS ef_core)
 
 # the other modules register their own targets
 include(${CMAKE_CURRENT_SOURCE_DIR}/tracker.cmake OPTIONAL)
