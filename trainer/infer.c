@@ -160,6 +160,27 @@ int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, d
     return 0;
 }
 
+void ef_ssdbn_gamma(int S, int T, const double *alpha, const double *beta, double *gamma, double *lnorm)
+{
+    for (int t = 0; t < T; t++) {
+        const double *a = alpha + (size_t)t * S, *b = beta + (size_t)t * S;
+        double *g = gamma + (size_t)t * S;
+        double mx = -INFINITY;
+        for (int s = 0; s < S; s++) {
+            g[s] = a[s] + b[s];
+            if (g[s] > mx) mx = g[s];
+        }
+        double sum = 0;
+        for (int s = 0; s < S; s++) {
+            g[s] = g[s] == -INFINITY ? 0.0 : exp(g[s] - mx);
+            sum += g[s];
+        }
+        double inv = 1.0 / sum;
+        for (int s = 0; s < S; s++) g[s] *= inv;
+        if (lnorm) lnorm[t] = mx + log(sum);
+    }
+}
+
 int ef_ssdbn_forward_backward_ll(const EfSsdbn *m, const double *ll, int T, double *gamma, double *logp)
 {
     if (!m || !ll || T < 1) return ef_error_set(EF_ERR_RANGE, "ssdbn: forward_backward: bad arguments (T %d)", T);
@@ -174,12 +195,7 @@ int ef_ssdbn_forward_backward_ll(const EfSsdbn *m, const double *ll, int T, doub
         goto done;
     }
     if ((rc = ef_ssdbn_fb_core(m, ll, T, alpha, beta, &lp))) goto done;
-    if (gamma) {
-        for (size_t i = 0; i < n; i++) {
-            double v = alpha[i] + beta[i] - lp;
-            gamma[i] = v == -INFINITY ? 0.0 : exp(v);
-        }
-    }
+    if (gamma) ef_ssdbn_gamma(S, T, alpha, beta, gamma, NULL);
     if (logp) *logp = lp;
 done:
     free(alpha);

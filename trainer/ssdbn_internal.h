@@ -41,5 +41,9 @@ void ef_ssdbn_stream_eval(const EfSsdbn *m, int k, const double *x, int T, doubl
                           double *resp);
 /* Log forward/backward into alpha, beta (T*S each; beta may be NULL). Returns 0 or EF_ERR_RANGE. */
 int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, double *beta, double *logp);
+/* State posteriors from log alpha/beta, normalised per frame (exact sum 1 even when rounding
+ * over 1e5 frames moves alpha+beta-logp); lnorm[t] (may be NULL) = log sum_s alpha+beta,
+ * log p(O) up to rounding. gamma may alias neither alpha nor beta. */
+void ef_ssdbn_gamma(int S, int T, const double *alpha, const double *beta, double *gamma, double *lnorm);
 
 #endif

@@ -1,0 +1,789 @@
+/* Tests for trainer/: the SS_DBN model, its file, inference against brute-force enumeration,
+ * EM, accumulators, and the train / score commands. */
+#include "tests/testutil.h"
+
+#include <math.h>
+
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "trainer/ssdbn.h"
+
+/* ------------------------------------------------------------------ helpers */
+
+static unsigned long long g_rng = 88172645463325252ull;
+static double urand(void)
+{
+    g_rng ^= g_rng << 13;
+    g_rng ^= g_rng >> 7;
+    g_rng ^= g_rng << 17;
+    return (double)(g_rng >> 11) / 9007199254740992.0;
+}
+static double nrand(void)
+{
+    double u = urand(), v = urand();
+    if (u < 1e-300) u = 1e-300;
+    return sqrt(-2 * log(u)) * cos(2 * M_PI * v);
+}
+
+/* Independent Gaussian log density: Gauss-Jordan inverse and determinant (no LAPACK). */
+static double ref_lognorm(int D, int full, const double *mu, const double *cov, const double *x)
+{
+    if (!full) {
+        double l = 0;
+        for (int d = 0; d < D; d++) l += -0.5 * log(2 * M_PI * cov[d]) - 0.5 * (x[d] - mu[d]) * (x[d] - mu[d]) / cov[d];
+        return l;
+    }
+    double a[16][32];
+    for (int i = 0; i < D; i++)
+        for (int j = 0; j < 2 * D; j++) a[i][j] = j < D ? cov[i * D + j] : (j - D == i);
+    double det = 1;
+    for (int c = 0; c < D; c++) {
+        int p = c;
+        for (int r = c + 1; r < D; r++)
+            if (fabs(a[r][c]) > fabs(a[p][c])) p = r;
+        if (p != c) {
+            for (int j = 0; j < 2 * D; j++) {
+                double t = a[c][j];
+                a[c][j] = a[p][j];
+                a[p][j] = t;
+            }
+            det = -det;
+        }
+        double piv = a[c][c];
+        det *= piv;
+        for (int j = 0; j < 2 * D; j++) a[c][j] /= piv;
+        for (int r = 0; r < D; r++)
+            if (r != c) {
+                double f = a[r][c];
+                for (int j = 0; j < 2 * D; j++) a[r][j] -= f * a[c][j];
+            }
+    }
+    double q = 0;
+    for (int i = 0; i < D; i++)
+        for (int j = 0; j < D; j++) q += (x[i] - mu[i]) * a[i][D + j] * (x[j] - mu[j]);
+    return -0.5 * (D * log(2 * M_PI) + log(det)) - 0.5 * q;
+}
+
+static double ref_stream(const EfSsdbn *m, int k, int s, const double *x)
+{
+    double mx = -INFINITY, l[64];
+    int M = ef_ssdbn_n_mix(m, k);
+    for (int j = 0; j < M; j++) {
+        l[j] = ef_ssdbn_log_weight(m, k, s, j) + ref_lognorm(ef_ssdbn_dim(m, k), ef_ssdbn_cov_full(m, k),
+                                                             ef_ssdbn_mean(m, k, s, j), ef_ssdbn_cov(m, k, s, j), x);
+        if (l[j] > mx) mx = l[j];
+    }
+    double sum = 0;
+    for (int j = 0; j < M; j++) sum += exp(l[j] - mx);
+    return mx + log(sum);
+}
+
+/* Random model with well-conditioned covariances. */
+static EfSsdbn *random_model(int S, int Me, int Mv, int De, int Dv, int fe, int fv, double spread)
+{
+    EfSsdbn *m = ef_ssdbn_new(S, Me, Mv, De, Dv, fe, fv);
+    assert_non_null(m);
+    for (int s = 0; s + 1 < S; s++) assert_int_equal(ef_ssdbn_set_self_loop(m, s, 0.3 + 0.6 * urand()), 0);
+    int Ms[2] = {Me, Mv}, Ds[2] = {De, Dv}, fs[2] = {fe, fv};
+    for (int k = 0; k < 2; k++)
+        for (int s = 0; s < S; s++) {
+            double w[64];
+            for (int j = 0; j < Ms[k]; j++) w[j] = 0.2 + urand();
+            assert_int_equal(ef_ssdbn_set_weights(m, k, s, w), 0);
+            for (int j = 0; j < Ms[k]; j++) {
+                double mu[64], cov[64 * 64], A[64 * 64];
+                int D = Ds[k];
+                for (int d = 0; d < D; d++) mu[d] = spread * (s + 0.5 * j) + 0.3 * nrand() + d * 0.1;
+                if (!fs[k])
+                    for (int d = 0; d < D; d++) cov[d] = 0.3 + urand();
+                else {
+                    for (int i = 0; i < D * D; i++) A[i] = 0.5 * nrand();
+                    for (int i = 0; i < D; i++)
+                        for (int jj = 0; jj < D; jj++) {
+                            double c = (i == jj) ? 0.5 : 0.0;
+                            for (int q = 0; q < D; q++) c += A[i * D + q] * A[jj * D + q];
+                            cov[i * D + jj] = c;
+                        }
+                }
+                assert_int_equal(ef_ssdbn_set_gaussian(m, k, s, j, mu, cov), 0);
+            }
+        }
+    return m;
+}
+
+/* Samples a T-frame sequence (xe T*De, xv T*Dv) and its state path from the model. */
+static void sample_seq(const EfSsdbn *m, int T, double *xe, double *xv, int *path)
+{
+    int S = ef_ssdbn_n_states(m);
+    for (;;) {
+        int s = 0;
+        for (int t = 0; t < T; t++) {
+            if (t > 0 && s < S - 1 && urand() >= ef_ssdbn_self_loop(m, s)) s++;
+            path[t] = s;
+        }
+        if (!ef_ssdbn_end_last(m) || path[T - 1] == S - 1) break;
+    }
+    for (int t = 0; t < T; t++)
+        for (int k = 0; k < 2; k++) {
+            int M = ef_ssdbn_n_mix(m, k), D = ef_ssdbn_dim(m, k), s = path[t];
+            double u = urand(), acc = 0;
+            int j = M - 1;
+            for (int q = 0; q < M; q++) {
+                acc += exp(ef_ssdbn_log_weight(m, k, s, q));
+                if (u < acc) {
+                    j = q;
+                    break;
+                }
+            }
+            const double *mu = ef_ssdbn_mean(m, k, s, j), *L = ef_ssdbn_chol(m, k, s, j);
+            double z[64];
+            for (int d = 0; d < D; d++) z[d] = nrand();
+            double *x = (k ? xv : xe) + (size_t)t * D;
+            for (int d = 0; d < D; d++) {
+                double v = mu[d];
+                if (!ef_ssdbn_cov_full(m, k))
+                    v += L[d] * z[d];
+                else
+                    for (int c = 0; c <= d; c++) v += L[d * D + c] * z[c];
+                x[d] = v;
+            }
+        }
+}
+
+/* All allowed paths by enumeration: returns count; paths (cnt x T) and log p(O, path). */
+static int enumerate(const EfSsdbn *m, const double *xe, const double *xv, int T, int use, int *paths, double *lp)
+{
+    int S = ef_ssdbn_n_states(m), cnt = 0;
+    for (long code = 0; code < (1L << (T - 1)); code++) {
+        int p[32], s = 0, ok = 1;
+        p[0] = 0;
+        for (int t = 1; t < T; t++) {
+            if (code >> (t - 1) & 1) s++;
+            if (s >= S) ok = 0;
+            p[t] = s;
+        }
+        if (!ok) continue;
+        /* from the last state a move bit is impossible (absorbing): the code is unique only
+         * if no move is requested at s = S-1, which the s >= S check handles */
+        if (ef_ssdbn_end_last(m) && p[T - 1] != S - 1) continue;
+        double l = 0;
+        for (int t = 0; t < T; t++) {
+            if (t > 0) {
+                double a = ef_ssdbn_self_loop(m, p[t - 1]);
+                l += (p[t] == p[t - 1]) ? log(a) : log(1 - a);
+            }
+            if (use & 1) l += ef_ssdbn_stream_weight(m, 0) * ref_stream(m, 0, p[t], xe + (size_t)t * ef_ssdbn_dim(m, 0));
+            if (use & 2) l += ef_ssdbn_stream_weight(m, 1) * ref_stream(m, 1, p[t], xv + (size_t)t * ef_ssdbn_dim(m, 1));
+        }
+        memcpy(paths + (size_t)cnt * T, p, (size_t)T * sizeof(int));
+        lp[cnt++] = l;
+    }
+    return cnt;
+}
+
+static double lse(const double *v, int n)
+{
+    double mx = -INFINITY, s = 0;
+    for (int i = 0; i < n; i++)
+        if (v[i] > mx) mx = v[i];
+    for (int i = 0; i < n; i++) s += exp(v[i] - mx);
+    return mx + log(s);
+}
+
+#define NEAR(a, b, tol) assert_true(fabs((a) - (b)) <= (tol) * (1 + fabs(b)))
+
+/* ------------------------------------------------------------------ inference vs brute force */
+
+static void check_against_enumeration(int fe, int fv, int end_last, double we, int use)
+{
+    const int S = 3, T = 7;
+    EfSsdbn *m = random_model(S, 2, 3, 2, 3, fe, fv, 1.0);
+    ef_ssdbn_set_end_last(m, end_last);
+    assert_int_equal(ef_ssdbn_set_stream_weight(m, 0, we), 0);
+    assert_int_equal(ef_ssdbn_set_stream_weight(m, 1, 2 - we), 0);
+    double xe[T * 2], xv[T * 3];
+    for (int i = 0; i < T * 2; i++) xe[i] = 2 * urand();
+    for (int i = 0; i < T * 3; i++) xv[i] = 2 * urand();
+    int paths[128 * T];
+    double lp[128];
+    int np = enumerate(m, xe, xv, T, use, paths, lp);
+    assert_true(np > 1);
+    double ref = lse(lp, np);
+    double logp, gamma[T * S], ll[T * S];
+    assert_int_equal(ef_ssdbn_posteriors(m, xe, xv, T, use, gamma, &logp), 0);
+    NEAR(logp, ref, 1e-10);
+    double lp2;
+    assert_int_equal(ef_ssdbn_loglik(m, xe, xv, T, use, &lp2), 0);
+    NEAR(lp2, ref, 1e-10);
+    /* posteriors: brute force, and sum to 1 per frame */
+    for (int t = 0; t < T; t++) {
+        double sum = 0;
+        for (int s = 0; s < S; s++) {
+            double g = 0;
+            for (int p = 0; p < np; p++)
+                if (paths[p * T + t] == s) g += exp(lp[p] - ref);
+            NEAR(gamma[t * S + s], g, 1e-9);
+            sum += gamma[t * S + s];
+        }
+        NEAR(sum, 1.0, 1e-12);
+    }
+    /* Viterbi = brute-force argmax */
+    assert_int_equal(ef_ssdbn_emission_loglik(m, xe, xv, T, use, ll), 0);
+    int best = 0;
+    for (int p = 1; p < np; p++)
+        if (lp[p] > lp[best]) best = p;
+    int vpath[T];
+    double vs;
+    assert_int_equal(ef_ssdbn_viterbi_ll(m, ll, T, vpath, &vs), 0);
+    NEAR(vs, lp[best], 1e-10);
+    assert_memory_equal(vpath, paths + best * T, sizeof vpath);
+    /* N-best with N = all paths: the brute-force ranking, and the full posterior */
+    int nb_paths[130 * T], nf = 0;
+    double nb_scores[130];
+    assert_int_equal(ef_ssdbn_nbest_ll(m, ll, T, np + 3, nb_paths, nb_scores, &nf), 0);
+    assert_int_equal(nf, np);
+    double sorted[128];
+    memcpy(sorted, lp, sizeof(double) * np);
+    for (int i = 0; i < np; i++)
+        for (int j = i + 1; j < np; j++)
+            if (sorted[j] > sorted[i]) {
+                double t = sorted[i];
+                sorted[i] = sorted[j];
+                sorted[j] = t;
+            }
+    for (int i = 0; i < np; i++) {
+        NEAR(nb_scores[i], sorted[i], 1e-10);
+        if (i) assert_true(nb_scores[i] <= nb_scores[i - 1]);
+        /* the path's score is its own brute-force score, and paths are distinct */
+        int found = -1;
+        for (int p = 0; p < np; p++)
+            if (!memcmp(paths + p * T, nb_paths + i * T, sizeof(int) * T)) found = p;
+        assert_true(found >= 0);
+        NEAR(nb_scores[i], lp[found], 1e-10);
+        for (int j = 0; j < i; j++) assert_true(memcmp(nb_paths + j * T, nb_paths + i * T, sizeof(int) * T) != 0);
+    }
+    NEAR(lse(nb_scores, nf), ref, 1e-10);
+    for (int t = 0; t < T; t++)
+        for (int s = 0; s < S; s++) {
+            double g = 0;
+            for (int i = 0; i < nf; i++)
+                if (nb_paths[i * T + t] == s) g += exp(nb_scores[i] - ref);
+            NEAR(g, gamma[t * S + s], 1e-9);
+        }
+    /* fewer paths than asked: the top ones */
+    assert_int_equal(ef_ssdbn_nbest_ll(m, ll, T, 3, nb_paths, nb_scores, &nf), 0);
+    assert_int_equal(nf, 3);
+    for (int i = 0; i < 3; i++) NEAR(nb_scores[i], sorted[i], 1e-10);
+    /* mixture posteriors sum to gamma over mixtures, and match the brute-force ratio */
+    double mp[T * S * 3];
+    assert_int_equal(ef_ssdbn_mix_posteriors(m, 1, xv, T, gamma, mp), 0);
+    for (int t = 0; t < T; t++)
+        for (int s = 0; s < S; s++) {
+            double sum = 0, tot = ref_stream(m, 1, s, xv + t * 3);
+            for (int j = 0; j < 3; j++) {
+                double r = exp(ef_ssdbn_log_weight(m, 1, s, j) +
+                               ref_lognorm(3, fv, ef_ssdbn_mean(m, 1, s, j), ef_ssdbn_cov(m, 1, s, j), xv + t * 3) - tot);
+                NEAR(mp[(t * S + s) * 3 + j], gamma[t * S + s] * r, 1e-9);
+                sum += mp[(t * S + s) * 3 + j];
+            }
+            NEAR(sum, gamma[t * S + s], 1e-12);
+        }
+    ef_ssdbn_free(m);
+}
+
+static void test_forward_equals_enumeration(void **state)
+{
+    (void)state;
+    for (int fe = 0; fe < 2; fe++)
+        for (int fv = 0; fv < 2; fv++)
+            for (int end = 0; end < 2; end++) {
+                check_against_enumeration(fe, fv, end, 1.0, EF_SSDBN_USE_EV);
+                check_against_enumeration(fe, fv, end, 0.6, EF_SSDBN_USE_EV);
+            }
+    check_against_enumeration(0, 1, 1, 1.4, EF_SSDBN_USE_E);
+    check_against_enumeration(1, 0, 0, 0.7, EF_SSDBN_USE_V);
+}
+
+static void test_stream_loglik_and_short_sequence(void **state)
+{
+    (void)state;
+    EfSsdbn *m = random_model(4, 2, 2, 2, 3, 0, 1, 1.0);
+    double xv[3 * 3], sll[3 * 4], mll[3 * 4 * 2], ll[3 * 4], g[3 * 4], lp;
+    for (int i = 0; i < 9; i++) xv[i] = urand();
+    assert_int_equal(ef_ssdbn_stream_loglik(m, 1, xv, 3, sll, mll), 0);
+    for (int t = 0; t < 3; t++)
+        for (int s = 0; s < 4; s++) {
+            NEAR(sll[t * 4 + s], ref_stream(m, 1, s, xv + t * 3), 1e-12);
+            NEAR(lse(mll + (t * 4 + s) * 2, 2), sll[t * 4 + s], 1e-12);
+        }
+    /* T = 3 < S = 4 with the end constraint: no path, a clear error */
+    for (int i = 0; i < 12; i++) ll[i] = -1;
+    assert_int_equal(ef_ssdbn_forward_backward_ll(m, ll, 3, g, &lp), EF_ERR_RANGE);
+    assert_non_null(strstr(ef_error_message(), "shorter"));
+    ef_ssdbn_set_end_last(m, 0);
+    assert_int_equal(ef_ssdbn_forward_backward_ll(m, ll, 3, g, &lp), 0);
+    assert_true(isfinite(lp));
+    ef_ssdbn_free(m);
+}
+
+static void test_no_underflow_on_long_sequences(void **state)
+{
+    (void)state;
+    const int T = 100000, S = 4;
+    EfSsdbn *m = random_model(S, 2, 2, 2, 12, 0, 0, 1.0);
+    for (int s = 0; s + 1 < S; s++) ef_ssdbn_set_self_loop(m, s, 0.9999);
+    double *xe = malloc(sizeof(double) * T * 2), *xv = malloc(sizeof(double) * T * 12);
+    double *g = malloc(sizeof(double) * T * S);
+    int *path = malloc(sizeof(int) * T);
+    sample_seq(m, T, xe, xv, path);
+    double lp;
+    assert_int_equal(ef_ssdbn_posteriors(m, xe, xv, T, EF_SSDBN_USE_EV, g, &lp), 0);
+    assert_true(isfinite(lp));
+    assert_true(lp < -1e5); /* per-frame likelihoods multiply to far below DBL_MIN */
+    for (int t = 0; t < T; t += 997) {
+        double sum = 0;
+        for (int s = 0; s < S; s++) {
+            assert_true(isfinite(g[t * S + s]));
+            sum += g[t * S + s];
+        }
+        NEAR(sum, 1.0, 1e-9);
+    }
+    NEAR(g[(T - 1) * S + S - 1], 1.0, 1e-12);
+    free(xe);
+    free(xv);
+    free(g);
+    free(path);
+    ef_ssdbn_free(m);
+}
+
+/* ------------------------------------------------------------------ model file */
+
+static void assert_models_bit_identical(const EfSsdbn *a, const EfSsdbn *b)
+{
+    assert_int_equal(ef_ssdbn_n_states(a), ef_ssdbn_n_states(b));
+    assert_int_equal(ef_ssdbn_end_last(a), ef_ssdbn_end_last(b));
+    assert_int_equal(ef_ssdbn_deltas(a), ef_ssdbn_deltas(b));
+    assert_string_equal(ef_ssdbn_emotion(a), ef_ssdbn_emotion(b));
+    int S = ef_ssdbn_n_states(a);
+    for (int s = 0; s < S; s++) assert_true(ef_ssdbn_self_loop(a, s) == ef_ssdbn_self_loop(b, s));
+    for (int k = 0; k < 2; k++) {
+        int D = ef_ssdbn_dim(a, k), M = ef_ssdbn_n_mix(a, k);
+        assert_int_equal(D, ef_ssdbn_dim(b, k));
+        assert_int_equal(M, ef_ssdbn_n_mix(b, k));
+        assert_int_equal(ef_ssdbn_cov_full(a, k), ef_ssdbn_cov_full(b, k));
+        assert_true(ef_ssdbn_stream_weight(a, k) == ef_ssdbn_stream_weight(b, k));
+        assert_memory_equal(ef_ssdbn_var_floor(a, k), ef_ssdbn_var_floor(b, k), sizeof(double) * D);
+        size_t C = ef_ssdbn_cov_full(a, k) ? (size_t)D * D : (size_t)D;
+        for (int s = 0; s < S; s++)
+            for (int j = 0; j < M; j++) {
+                assert_true(ef_ssdbn_log_weight(a, k, s, j) == ef_ssdbn_log_weight(b, k, s, j));
+                assert_memory_equal(ef_ssdbn_mean(a, k, s, j), ef_ssdbn_mean(b, k, s, j), sizeof(double) * D);
+                assert_memory_equal(ef_ssdbn_cov(a, k, s, j), ef_ssdbn_cov(b, k, s, j), sizeof(double) * C);
+                assert_memory_equal(ef_ssdbn_precision(a, k, s, j), ef_ssdbn_precision(b, k, s, j), sizeof(double) * C);
+                assert_memory_equal(ef_ssdbn_chol(a, k, s, j), ef_ssdbn_chol(b, k, s, j), sizeof(double) * C);
+                assert_true(ef_ssdbn_log_norm(a, k, s, j) == ef_ssdbn_log_norm(b, k, s, j));
+            }
+    }
+}
+
+static void test_model_file_round_trip(void **state)
+{
+    (void)state;
+    const char *dir = ef_test_tmpdir("ssdbn");
+    char path[600];
+    snprintf(path, sizeof path, "%s/m.ssdbn", dir);
+    for (int full = 0; full < 2; full++) {
+        EfSsdbn *m = random_model(4, 3, 2, 2, 12, full, full, 1.0 / 3.0);
+        ef_ssdbn_set_emotion(m, "happy");
+        ef_ssdbn_set_stream_weight(m, 0, 0.7000000000000001);
+        ef_ssdbn_set_stream_weight(m, 1, 1.3);
+        double fl[12];
+        for (int d = 0; d < 12; d++) fl[d] = 1e-3 / 7 * (d + 1);
+        ef_ssdbn_set_var_floor(m, 1, fl);
+        ef_ssdbn_set_end_last(m, full);
+        assert_int_equal(ef_ssdbn_write(m, path), 0);
+        EfSsdbn *r = NULL;
+        assert_int_equal(ef_ssdbn_read(path, &r), 0);
+        assert_models_bit_identical(m, r);
+        /* and the text of the re-written model is the same text */
+        char *t1, *t2;
+        size_t n1, n2;
+        assert_int_equal(ef_ssdbn_to_text(m, &t1, &n1), 0);
+        assert_int_equal(ef_ssdbn_to_text(r, &t2, &n2), 0);
+        assert_int_equal(n1, n2);
+        assert_memory_equal(t1, t2, n1);
+        free(t1);
+        free(t2);
+        ef_ssdbn_free(r);
+        ef_ssdbn_free(m);
+    }
+    /* a delta model */
+    EfSsdbn *m = ef_ssdbn_new(2, 1, 1, 2, 36, 0, 0);
+    assert_int_equal(ef_ssdbn_set_deltas(m, 1), 0);
+    assert_int_equal(ef_ssdbn_write(m, path), 0);
+    EfSsdbn *r = NULL;
+    assert_int_equal(ef_ssdbn_read(path, &r), 0);
+    assert_int_equal(ef_ssdbn_deltas(r), 1);
+    ef_ssdbn_free(r);
+    ef_ssdbn_free(m);
+    EfSsdbn *bad = ef_ssdbn_new(2, 1, 1, 2, 13, 0, 0);
+    assert_int_equal(ef_ssdbn_set_deltas(bad, 1), EF_ERR_RANGE);
+    ef_ssdbn_free(bad);
+}
+
+static void test_malformed_model_files_rejected(void **state)
+{
+    (void)state;
+    EfSsdbn *m = random_model(2, 1, 2, 2, 3, 0, 1, 1.0);
+    char *text;
+    size_t n;
+    assert_int_equal(ef_ssdbn_to_text(m, &text, &n), 0);
+    EfSsdbn *r = NULL;
+    assert_int_equal(ef_ssdbn_parse(text, n, "ok.ssdbn", &r), 0);
+    ef_ssdbn_free(r);
+    struct {
+        const char *from, *to, *expect;
+    } cases[] = {
+        {"emofap-ssdbn 1", "emofap-ssdbn 2", "m.ssdbn:1:"},
+        {"states 2", "states 0", "m.ssdbn:3:"},
+        {"states 2", "states x", "m.ssdbn:3:"},
+        {"cov diag", "cov band", "m.ssdbn:6:"},
+        {"self_loop ", "self_loop 1.5 ", "m.ssdbn:10:"},
+        {"gaussian e 0 0", "gaussian e 0 7", "m.ssdbn:11:"},
+        {"\nmean ", "\nmean nan ", "m.ssdbn:12:"},
+        {"\ncov ", "\ncov -1 ", "m.ssdbn:13:"},
+        {"\nend\n", "\n", "end of file"},
+        {"\nend\n", "\nend\nextra\n", "after 'end'"},
+        {"logw ", "logw 1", "m.ssdbn:11:"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        const char *p = strstr(text, cases[i].from);
+        assert_non_null(p);
+        char buf[65536];
+        size_t pre = (size_t)(p - text);
+        snprintf(buf, sizeof buf, "%.*s%s%s", (int)pre, text, cases[i].to, p + strlen(cases[i].from));
+        r = NULL;
+        int rc = ef_ssdbn_parse(buf, strlen(buf), "m.ssdbn", &r);
+        if (rc != EF_ERR_FORMAT) fprintf(stderr, "case %zu: rc %d\n", i, rc);
+        assert_int_equal(rc, EF_ERR_FORMAT);
+        assert_null(r);
+        if (!strstr(ef_error_message(), cases[i].expect))
+            fprintf(stderr, "case %zu: message '%s' lacks '%s'\n", i, ef_error_message(), cases[i].expect);
+        assert_non_null(strstr(ef_error_message(), cases[i].expect));
+    }
+    /* mixture weights that do not sum to 1 */
+    char buf[65536];
+    snprintf(buf, sizeof buf, "%s", text);
+    char *p = strstr(buf, "gaussian v 0 0 logw ");
+    assert_non_null(p);
+    p += strlen("gaussian v 0 0 logw ");
+    memcpy(p, "-9", 2); /* overwrites the start of the number: weights no longer sum to 1 */
+    assert_int_equal(ef_ssdbn_parse(buf, strlen(buf), "m.ssdbn", &r), EF_ERR_FORMAT);
+    /* binary garbage and empty */
+    assert_int_equal(ef_ssdbn_parse("\0\1\2", 3, "m.ssdbn", &r), EF_ERR_FORMAT);
+    assert_int_equal(ef_ssdbn_parse("", 0, "m.ssdbn", &r), EF_ERR_FORMAT);
+    free(text);
+    ef_ssdbn_free(m);
+}
+
+static void test_deltas_windows(void **state)
+{
+    (void)state;
+    double x[4 * 2] = {1, 10, 2, 20, 4, 40, 8, 80}, out[4 * 6];
+    ef_ssdbn_append_deltas(x, 4, 2, out);
+    /* t=0: prev = x0 (replicated): delta = (2-1)/2, delta2 = 2 - 2 + 1 = 1 */
+    double expect[4][6] = {{1, 10, 0.5, 5, 1, 10},
+                           {2, 20, 1.5, 15, 1, 10},
+                           {4, 40, 3, 30, 2, 20},
+                           {8, 80, 2, 20, -4, -40}};
+    for (int t = 0; t < 4; t++)
+        for (int d = 0; d < 6; d++) assert_true(out[t * 6 + d] == expect[t][d]);
+    double obs[3 * 14], xe[6], xv[3 * 36];
+    for (int i = 0; i < 42; i++) obs[i] = i;
+    ef_ssdbn_split_obs(obs, 3, 1, xe, xv);
+    assert_true(xe[2] == 14 && xe[3] == 15);
+    assert_true(xv[36 + 0] == 16);                       /* static fap3 at t=1 */
+    assert_true(xv[36 + 12] == (30.0 - 2.0) / 2.0);     /* delta fap3 at t=1 */
+    assert_true(xv[36 + 24] == 30.0 - 2 * 16.0 + 2.0);  /* delta2 fap3 at t=1 */
+}
+
+/* ------------------------------------------------------------------ training */
+
+typedef struct {
+    int n, T;
+    double *xe, *xv;
+    EfSsdbnSeq *seqs;
+} Data;
+
+static Data sample_data(const EfSsdbn *m, int n, int T)
+{
+    Data d = {n, T, NULL, NULL, NULL};
+    int De = ef_ssdbn_dim(m, 0), Dv = ef_ssdbn_dim(m, 1);
+    d.xe = malloc(sizeof(double) * n * T * De);
+    d.xv = malloc(sizeof(double) * n * T * Dv);
+    d.seqs = malloc(sizeof(EfSsdbnSeq) * n);
+    int *path = malloc(sizeof(int) * T);
+    for (int i = 0; i < n; i++) {
+        sample_seq(m, T, d.xe + (size_t)i * T * De, d.xv + (size_t)i * T * Dv, path);
+        d.seqs[i].xe = d.xe + (size_t)i * T * De;
+        d.seqs[i].xv = d.xv + (size_t)i * T * Dv;
+        d.seqs[i].T = T;
+    }
+    free(path);
+    return d;
+}
+static void data_free(Data *d)
+{
+    free(d->xe);
+    free(d->xv);
+    free(d->seqs);
+}
+
+static void test_em_is_monotone(void **state)
+{
+    (void)state;
+    for (int full = 0; full < 2; full++) {
+        EfSsdbn *truth = random_model(4, 2, 3, 2, 4, full, full, 1.5);
+        Data d = sample_data(truth, 30, 30);
+        EfSsdbnTrainOpts o;
+        ef_ssdbn_train_opts_default(&o);
+        o.n_mix_e = 2;
+        o.n_mix_v = 3;
+        o.cov_e_full = o.cov_v_full = full;
+        o.max_iters = 15;
+        o.tol = 0;
+        o.threads = 2;
+        double L[16];
+        int done = 0;
+        EfSsdbn *m = ef_ssdbn_train(d.seqs, d.n, 2, 4, &o, L, &done);
+        assert_non_null(m);
+        assert_int_equal(done, 15);
+        for (int k = 1; k <= done; k++) {
+            if (L[k] < L[k - 1] - 1e-9 * fabs(L[k - 1])) fprintf(stderr, "iter %d: %.17g < %.17g\n", k, L[k], L[k - 1]);
+            assert_true(L[k] >= L[k - 1] - 1e-9 * fabs(L[k - 1]));
+        }
+        assert_true(L[done] > L[0]);
+        ef_ssdbn_free(m);
+        ef_ssdbn_free(truth);
+        data_free(&d);
+    }
+}
+
+static void test_training_recovers_known_models(void **state)
+{
+    (void)state;
+    const int S = 3;
+    EfSsdbn *truth[2];
+    for (int e = 0; e < 2; e++) {
+        truth[e] = ef_ssdbn_new(S, 1, 2, 2, 3, 0, 0);
+        for (int s = 0; s + 1 < S; s++) ef_ssdbn_set_self_loop(truth[e], s, 0.85);
+        for (int s = 0; s < S; s++) {
+            double mu_e[2] = {e ? 0.5 : -0.5, (s - 1) * 0.4}, var_e[2] = {0.01, 0.01};
+            ef_ssdbn_set_gaussian(truth[e], 0, s, 0, mu_e, var_e);
+            for (int j = 0; j < 2; j++) {
+                double mu[3], var[3] = {0.25, 0.25, 0.25};
+                for (int d = 0; d < 3; d++)
+                    mu[d] = (e ? -1.0 : 1.0) * (4.0 * s + d) + (j ? (d == 0 ? 1.5 : -1.5) : 0.0);
+                ef_ssdbn_set_gaussian(truth[e], 1, s, j, mu, var);
+            }
+            double w[2] = {0.4, 0.6};
+            ef_ssdbn_set_weights(truth[e], 1, s, w);
+        }
+    }
+    EfSsdbnTrainOpts o;
+    ef_ssdbn_train_opts_default(&o);
+    o.n_states = S;
+    o.n_mix_e = 1;
+    o.n_mix_v = 2;
+    o.max_iters = 40;
+    EfSsdbn *model[2];
+    for (int e = 0; e < 2; e++) {
+        Data d = sample_data(truth[e], 60, 40);
+        model[e] = ef_ssdbn_train(d.seqs, d.n, 2, 3, &o, NULL, NULL);
+        assert_non_null(model[e]);
+        data_free(&d);
+        for (int s = 0; s < S; s++) {
+            const double *a = ef_ssdbn_mean(model[e], 0, s, 0), *b = ef_ssdbn_mean(truth[e], 0, s, 0);
+            for (int q = 0; q < 2; q++) {
+                if (!(fabs(a[q] - b[q]) < 0.05)) fprintf(stderr, "e %d s %d q %d: %g vs %g\n", e, s, q, a[q], b[q]);
+                assert_true(fabs(a[q] - b[q]) < 0.05);
+            }
+            for (int j = 0; j < 2; j++) {
+                /* mixtures may come out permuted: match by nearest mean */
+                const double *t = ef_ssdbn_mean(truth[e], 1, s, j);
+                double best = INFINITY;
+                int bj = 0;
+                for (int q = 0; q < 2; q++) {
+                    const double *mm = ef_ssdbn_mean(model[e], 1, s, q);
+                    double dd = 0;
+                    for (int x = 0; x < 3; x++) dd += (mm[x] - t[x]) * (mm[x] - t[x]);
+                    if (dd < best) {
+                        best = dd;
+                        bj = q;
+                    }
+                }
+                if (!(sqrt(best) < 0.2)) {
+                    const double *mm = ef_ssdbn_mean(model[e], 1, s, bj);
+                    fprintf(stderr, "e %d s %d j %d: truth %g %g %g, model %g %g %g\n", e, s, j, t[0], t[1], t[2],
+                            mm[0], mm[1], mm[2]);
+                }
+                assert_true(sqrt(best) < 0.2);
+                NEAR(exp(ef_ssdbn_log_weight(model[e], 1, s, bj)), j ? 0.6 : 0.4, 0.15);
+            }
+            if (s + 1 < S) assert_true(fabs(ef_ssdbn_self_loop(model[e], s) - 0.85) < 0.05);
+        }
+    }
+    /* held-out sequences are classified correctly */
+    for (int e = 0; e < 2; e++) {
+        Data d = sample_data(truth[e], 20, 40);
+        for (int i = 0; i < d.n; i++) {
+            double l0, l1;
+            assert_int_equal(ef_ssdbn_loglik(model[0], d.seqs[i].xe, d.seqs[i].xv, 40, EF_SSDBN_USE_EV, &l0), 0);
+            assert_int_equal(ef_ssdbn_loglik(model[1], d.seqs[i].xe, d.seqs[i].xv, 40, EF_SSDBN_USE_EV, &l1), 0);
+            assert_int_equal(l1 > l0, e);
+        }
+        data_free(&d);
+    }
+    for (int e = 0; e < 2; e++) {
+        ef_ssdbn_free(truth[e]);
+        ef_ssdbn_free(model[e]);
+    }
+}
+
+static void assert_models_close(const EfSsdbn *a, const EfSsdbn *b, double rel)
+{
+    int S = ef_ssdbn_n_states(a);
+    for (int s = 0; s < S; s++) NEAR(ef_ssdbn_self_loop(a, s), ef_ssdbn_self_loop(b, s), rel);
+    for (int k = 0; k < 2; k++) {
+        int D = ef_ssdbn_dim(a, k), M = ef_ssdbn_n_mix(a, k);
+        size_t C = ef_ssdbn_cov_full(a, k) ? (size_t)D * D : (size_t)D;
+        for (int s = 0; s < S; s++)
+            for (int j = 0; j < M; j++) {
+                NEAR(ef_ssdbn_log_weight(a, k, s, j), ef_ssdbn_log_weight(b, k, s, j), rel);
+                for (int d = 0; d < D; d++) NEAR(ef_ssdbn_mean(a, k, s, j)[d], ef_ssdbn_mean(b, k, s, j)[d], rel);
+                for (size_t c = 0; c < C; c++) NEAR(ef_ssdbn_cov(a, k, s, j)[c], ef_ssdbn_cov(b, k, s, j)[c], rel);
+            }
+    }
+}
+
+static void test_accumulate_merge_equals_single_run(void **state)
+{
+    (void)state;
+    const char *dir = ef_test_tmpdir("acc");
+    for (int full = 0; full < 2; full++) {
+        EfSsdbn *truth = random_model(4, 2, 2, 2, 5, full, 0, 1.0);
+        Data d = sample_data(truth, 24, 25);
+        EfSsdbnTrainOpts o;
+        ef_ssdbn_train_opts_default(&o);
+        o.n_mix_e = 2;
+        o.n_mix_v = 2;
+        o.cov_e_full = full;
+        EfSsdbn *m0 = ef_ssdbn_init(d.seqs, d.n, 2, 5, &o);
+        assert_non_null(m0);
+        /* one run: one EM iteration over all data */
+        EfSsdbn *one = ef_ssdbn_clone(m0);
+        o.max_iters = 1;
+        assert_int_equal(ef_ssdbn_em(one, d.seqs, d.n, &o, NULL, NULL), 0);
+        /* shards of 5, 11 and 8 sequences, written and read back, merged */
+        int cuts[4] = {0, 5, 16, 24};
+        EfSsdbnAcc *sum = NULL;
+        for (int p = 0; p < 3; p++) {
+            EfSsdbnAcc *a = ef_ssdbn_acc_new(m0);
+            assert_int_equal(ef_ssdbn_acc_add_seqs(a, d.seqs + cuts[p], cuts[p + 1] - cuts[p], 1), 0);
+            char path[700];
+            snprintf(path, sizeof path, "%s/part%d.acc", dir, p);
+            assert_int_equal(ef_ssdbn_acc_write(a, path), 0);
+            ef_ssdbn_acc_free(a);
+            EfSsdbnAcc *r = NULL;
+            assert_int_equal(ef_ssdbn_acc_read(path, &r), 0);
+            if (!sum)
+                sum = r;
+            else {
+                assert_int_equal(ef_ssdbn_acc_merge(sum, r), 0);
+                ef_ssdbn_acc_free(r);
+            }
+        }
+        int ns;
+        long nfr;
+        ef_ssdbn_acc_totals(sum, NULL, &nfr, &ns);
+        assert_int_equal(ns, 24);
+        assert_int_equal(nfr, 24 * 25);
+        EfSsdbn *merged = ef_ssdbn_acc_mstep(sum);
+        assert_non_null(merged);
+        assert_models_close(merged, one, 1e-9);
+        /* and it really moved away from the initial model */
+        assert_true(fabs(ef_ssdbn_mean(merged, 1, 0, 0)[0] - ef_ssdbn_mean(m0, 1, 0, 0)[0]) > 1e-6 ||
+                    fabs(ef_ssdbn_self_loop(merged, 0) - ef_ssdbn_self_loop(m0, 0)) > 1e-6);
+        /* accumulators under a different model are refused */
+        EfSsdbnAcc *other = ef_ssdbn_acc_new(one);
+        assert_int_equal(ef_ssdbn_acc_merge(sum, other), EF_ERR_RANGE);
+        ef_ssdbn_acc_free(other);
+        ef_ssdbn_acc_free(sum);
+        ef_ssdbn_free(merged);
+        ef_ssdbn_free(one);
+        ef_ssdbn_free(m0);
+        ef_ssdbn_free(truth);
+        data_free(&d);
+    }
+}
+
+static void test_bad_training_data(void **state)
+{
+    (void)state;
+    EfSsdbnTrainOpts o;
+    ef_ssdbn_train_opts_default(&o);
+    o.n_mix_e = o.n_mix_v = 2;
+    o.max_iters = 5;
+    /* a constant feature, and one too-short sequence: trained, no NaN */
+    const int T = 20, n = 6;
+    double xe[6][T * 2], xv[6][T * 12];
+    EfSsdbnSeq seqs[6];
+    for (int i = 0; i < n; i++) {
+        for (int t = 0; t < T; t++) {
+            xe[i][t * 2] = 0.25; /* constant */
+            xe[i][t * 2 + 1] = nrand() * 0.1 + t * 0.01;
+            for (int d = 0; d < 12; d++) xv[i][t * 12 + d] = d == 3 ? 7.0 : nrand() + t * 0.1;
+        }
+        seqs[i].xe = xe[i];
+        seqs[i].xv = xv[i];
+        seqs[i].T = i == 0 ? 2 : T;
+    }
+    EfSsdbn *m = ef_ssdbn_train(seqs, n, 2, 12, &o, NULL, NULL);
+    assert_non_null(m);
+    char *text;
+    size_t len;
+    assert_int_equal(ef_ssdbn_to_text(m, &text, &len), 0);
+    assert_null(strstr(text, "nan"));
+    assert_null(strstr(text, "inf"));
+    free(text);
+    ef_ssdbn_free(m);
+    /* NaN in the data: refused with the sequence and frame */
+    xv[2][5 * 12 + 1] = NAN;
+    assert_null(ef_ssdbn_train(seqs, n, 2, 12, &o, NULL, NULL));
+    assert_int_equal(ef_error_code(), EF_ERR_NUMERIC);
+    assert_non_null(strstr(ef_error_message(), "sequence 2 frame 6"));
+    xv[2][5 * 12 + 1] = 0;
+    /* every sequence too short */
+    for (int i = 0; i < n; i++) seqs[i].T = 3;
+    assert_null(ef_ssdbn_train(seqs, n, 2, 12, &o, NULL, NULL));
+    assert_int_equal(ef_error_code(), EF_ERR_RANGE);
+    /* no sequence at all */
+    assert_null(ef_ssdbn_train(seqs, 0, 2, 12, &o, NULL, NULL));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_forward_equals_enumeration),
+        cmocka_unit_test(test_stream_loglik_and_short_sequence),
+        cmocka_unit_test(test_no_underflow_on_long_sequences),
+        cmocka_unit_test(test_model_file_round_trip),
+        cmocka_unit_test(test_malformed_model_files_rejected),
+        cmocka_unit_test(test_deltas_windows),
+        cmocka_unit_test(test_em_is_monotone),
+        cmocka_unit_test(test_training_recovers_known_models),
+        cmocka_unit_test(test_accumulate_merge_equals_single_run),
+        cmocka_unit_test(test_bad_training_data),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,1 @@
+ef_test(test_trainer SOURCES test_trainer.c LIBS ef_trainer)
