@@ -3,6 +3,7 @@
 
 #include <math.h>
 
+#include "core/ck.h"
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/fap.h"
@@ -877,6 +878,128 @@ static void test_tem_to_ibug68_on_london_faces(void **state)
     assert_true(sum_stable / ncmp < 0.03);
 }
 
+static int ck_lm_parse_only(const char *t, size_t n, const char *p)
+{
+    EfShape s;
+    return ef_ck_landmarks_parse(t, n, p, &s);
+}
+
+static int ck_emo_parse_only(const char *t, size_t n, const char *p)
+{
+    int c;
+    return ef_ck_emotion_parse(t, n, p, &c);
+}
+
+/* 68 CK+-style lines; line `bad_line` (1-based, 0 = none) replaced by `bad`. */
+static char *ck_landmarks_text(int npts, int bad_line, const char *bad)
+{
+    char *t = malloc(8192);
+    t[0] = '\0';
+    for (int i = 0; i < npts; i++) {
+        char l[128];
+        if (i + 1 == bad_line) snprintf(l, sizeof l, "%s\n", bad);
+        else snprintf(l, sizeof l, "   %.7e   %.7e\n", 200.0 + i, 150.5 + 2 * i);
+        strcat(t, l);
+    }
+    return t;
+}
+
+static void test_ck_landmarks_and_emotion(void **state)
+{
+    (void)state;
+    char *t = ck_landmarks_text(68, 0, NULL);
+    EfShape s;
+    assert_int_equal(ef_ck_landmarks_parse(t, strlen(t), "a_landmarks.txt", &s), 0);
+    assert_true(s.x[0] == 200.0 && s.y[0] == 150.5 && s.x[67] == 267.0 && s.y[67] == 150.5 + 134);
+    assert_non_null(strstr(t, "   2.0000000e+02   1.5050000e+02\n"));   /* the CK+ look */
+    free(t);
+    const char *bads[][2] = {{"nan 1", "NaN"}, {"1 inf", "inf"}, {"1e300 2", "huge"}, {"1 2 3", "3 columns"},
+                             {"1", "1 column"}, {"1,2", "comma"}, {"", "blank line"}};
+    char *cases[16];
+    int k = 0;
+    cases[k++] = strdup("");
+    cases[k++] = ck_landmarks_text(67, 0, NULL);   /* truncated */
+    cases[k++] = ck_landmarks_text(69, 0, NULL);   /* too many */
+    for (size_t i = 0; i < sizeof bads / sizeof bads[0]; i++) cases[k++] = ck_landmarks_text(68, 30, bads[i][0]);
+    expect_all_rejected(ck_lm_parse_only, (const char *const *)cases, (size_t)k, "S005_001_00000001_landmarks.txt");
+    ef_ck_landmarks_parse(cases[k - 1], strlen(cases[k - 1]), "x.txt", &s);
+    assert_non_null(strstr(ef_error_message(), "x.txt:30:"));
+    for (int i = 0; i < k; i++) free(cases[i]);
+
+    int code = -1;
+    const char *e = "   3.0000000e+00\n";
+    assert_int_equal(ef_ck_emotion_parse(e, strlen(e), "e.txt", &code), 0);
+    assert_int_equal(code, 3);
+    assert_string_equal(ef_ck_emotion_name(code), "disgust");
+    const char *names[8] = {"neutral", "anger", "contempt", "disgust", "fear", "happy", "sadness", "surprise"};
+    for (int c = 0; c < 8; c++) {
+        char txt[64];
+        snprintf(txt, sizeof txt, "   %.7e\n", (double)c);
+        assert_int_equal(ef_ck_emotion_parse(txt, strlen(txt), "e.txt", &code), 0);
+        assert_int_equal(code, c);
+        assert_string_equal(ef_ck_emotion_name(c), names[c]);
+    }
+    assert_null(ef_ck_emotion_name(8));
+    assert_null(ef_ck_emotion_name(-1));
+    const char *ebad[] = {"", "\n \n", "8.0000000e+00\n", "-1\n", "3.5\n", "nan\n", "inf\n", "1e300\n", "3 4\n",
+                          "3\n4\n", "happy\n"};
+    expect_all_rejected(ck_emo_parse_only, ebad, sizeof ebad / sizeof ebad[0], "S005_001_00000011_emotion.txt");
+}
+
+static void test_ck_scan_tree(void **state)
+{
+    (void)state;
+    const char *dir = ef_test_tmpdir("ckscan");
+    char p[800];
+    const char *mk[] = {"cohn-kanade-images/S005/001", "cohn-kanade-images/S005/002", "cohn-kanade-images/S010/001",
+                        "cohn-kanade-images/S010/003", "Landmarks/S005/001", "Emotion/S005/001"};
+    for (size_t i = 0; i < sizeof mk / sizeof mk[0]; i++) {
+        snprintf(p, sizeof p, "%s/%s", dir, mk[i]);
+        assert_int_equal(ef_mkdirs(p), 0);
+    }
+    for (int f = 1; f <= 3; f++) {
+        snprintf(p, sizeof p, "%s/cohn-kanade-images/S005/001/S005_001_%08d.png", dir, f);
+        ef_test_write(p, "x");
+        if (f != 2) {
+            snprintf(p, sizeof p, "%s/Landmarks/S005/001/S005_001_%08d_landmarks.txt", dir, f);
+            ef_test_write(p, "x");
+        }
+    }
+    snprintf(p, sizeof p, "%s/cohn-kanade-images/S005/002/S005_002_00000001.png", dir);
+    ef_test_write(p, "x");
+    snprintf(p, sizeof p, "%s/cohn-kanade-images/S005/002/.DS_Store", dir);
+    ef_test_write(p, "x");
+    snprintf(p, sizeof p, "%s/cohn-kanade-images/S010/001/S010_001_00000001.png", dir);
+    ef_test_write(p, "x");
+    snprintf(p, sizeof p, "%s/Emotion/S005/001/S005_001_00000003_emotion.txt", dir);
+    ef_test_write(p, "   5.0000000e+00\n");
+    /* S010/003 has no images: not a sequence */
+    EfCkSeq *seqs = NULL;
+    int n = 0;
+    assert_int_equal(ef_ck_scan(dir, &seqs, &n), 0);
+    assert_int_equal(n, 3);
+    assert_string_equal(seqs[0].id, "S005_001");
+    assert_string_equal(seqs[0].subject, "S005");
+    assert_int_equal(seqs[0].n_frames, 3);
+    assert_non_null(strstr(seqs[0].frames[1], "S005_001_00000002.png"));
+    assert_non_null(seqs[0].landmarks[0]);
+    assert_null(seqs[0].landmarks[1]);
+    assert_non_null(strstr(seqs[0].landmarks[2], "S005_001_00000003_landmarks.txt"));
+    assert_non_null(seqs[0].emotion_path);
+    assert_string_equal(seqs[1].id, "S005_002");
+    assert_int_equal(seqs[1].n_frames, 1);
+    assert_null(seqs[1].emotion_path);
+    assert_string_equal(seqs[2].id, "S010_001");
+    ef_ck_free_seqs(seqs, n);
+    /* two emotion files in one sequence: refused */
+    snprintf(p, sizeof p, "%s/Emotion/S005/001/S005_001_00000002_emotion.txt", dir);
+    ef_test_write(p, "1\n");
+    assert_int_equal(ef_ck_scan(dir, &seqs, &n), EF_ERR_FORMAT);
+    snprintf(p, sizeof p, "%s/nothing", dir);
+    assert_int_equal(ef_ck_scan(p, &seqs, &n), EF_ERR_NOTFOUND);
+    ef_remove_tree(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -899,6 +1022,8 @@ int main(void)
         cmocka_unit_test(test_tem_parse_valid_and_malformed),
         cmocka_unit_test(test_tem_to_ibug68_on_template_means),
         cmocka_unit_test(test_tem_to_ibug68_on_london_faces),
+        cmocka_unit_test(test_ck_landmarks_and_emotion),
+        cmocka_unit_test(test_ck_scan_tree),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

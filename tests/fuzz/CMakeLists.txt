@@ -19,6 +19,8 @@ ef_fuzz(fuzz_trace SOURCES fuzz_trace.c LIBS ef_core)
 ef_fuzz(fuzz_carma SOURCES fuzz_carma.c LIBS ef_core)
 ef_fuzz(fuzz_corpus SOURCES fuzz_corpus.c LIBS ef_core)
 ef_fuzz(fuzz_tem SOURCES fuzz_tem.c LIBS ef_core)
+ef_fuzz(fuzz_ck_landmarks SOURCES fuzz_ck_landmarks.c LIBS ef_core)
+ef_fuzz(fuzz_ck_emotion SOURCES fuzz_ck_emotion.c LIBS ef_core)
 
 # the other modules register their own targets
 include(${CMAKE_CURRENT_SOURCE_DIR}/tracker.cmake OPTIONAL)
