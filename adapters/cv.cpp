@@ -220,6 +220,18 @@ extern "C" int ef_cv_remap(const uint8_t *src, int w, int h, int ch, const float
     EF_CV_CATCH("remap")
 }
 
+extern "C" int ef_cv_resize(const uint8_t *src, int sw, int sh, int ch, uint8_t *dst, int dw, int dh)
+{
+    EF_CV_TRY
+    if (sw < 1 || sh < 1 || dw < 1 || dh < 1 || (ch != 1 && ch != 3))
+        return ef_error_set(EF_ERR_RANGE, "resize: bad sizes %dx%d -> %dx%d (%d channels)", sw, sh, dw, dh, ch);
+    const int type = ch == 1 ? CV_8UC1 : CV_8UC3;
+    cv::Mat in(sh, sw, type, const_cast<uint8_t *>(src)), out(dh, dw, type, dst);
+    cv::resize(in, out, cv::Size(dw, dh), 0, 0, (dw < sw || dh < sh) ? cv::INTER_AREA : cv::INTER_LINEAR);
+    return 0;
+    EF_CV_CATCH("resize")
+}
+
 struct EfCvVideoWriter {
     cv::VideoWriter w;
     int width = 0, height = 0;

@@ -53,6 +53,9 @@ int ef_cv_delaunay(const double *xy, int n, int width, int height, int *tris, in
  * replicated). src and dst are w x h 8-bit images with ch (1 or 3) interleaved channels;
  * maps are w x h floats. */
 int ef_cv_remap(const uint8_t *src, int w, int h, int ch, const float *map_x, const float *map_y, uint8_t *dst);
+/* Resizes an 8-bit image (ch 1 or 3 interleaved) from sw x sh to dw x dh (cv::resize, area
+ * when shrinking, bilinear when enlarging). dst caller-owned. */
+int ef_cv_resize(const uint8_t *src, int sw, int sh, int ch, uint8_t *dst, int dw, int dh);
 /* Video writer (cv::VideoWriter; the container from the extension, .mp4 -> mp4v, .avi -> MJPG). */
 typedef struct EfCvVideoWriter EfCvVideoWriter;
 /* Opens path for w x h RGB frames at fps. NULL with EF_ERR_IO if no codec/backend can write it. */

@@ -2,5 +2,5 @@
 # evaluation metrics.
 ef_module(ef_synth
   SOURCES
-    mlpg.c synth.c online.c render.c
+    mlpg.c synth.c online.c render.c models.c
   LIBS ef_core ef_trainer ef_fapgen ef_adapters_cv)

@@ -1,0 +1,36 @@
+/* emofap synth: a folder of emotion models (MODELDIR/<emotion>.ssdbn, as `emofap train`
+ * writes them) and the evaluation metrics. */
+#ifndef EF_SYNTH_MODELS_H
+#define EF_SYNTH_MODELS_H
+
+#include "trainer/ssdbn.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    int n;
+    char **names;      /* n emotion names (file name without .ssdbn), sorted */
+    EfSsdbn **models;  /* n models */
+} EfSynthModelSet;
+
+/* Reads every *.ssdbn file of dir. NULL with EF_ERR_NOTFOUND (no folder / no model in it)
+ * or the reader's error (naming file:line). Caller frees with ef_synth_modelset_free. */
+EfSynthModelSet *ef_synth_modelset_read(const char *dir);
+void ef_synth_modelset_free(EfSynthModelSet *s);
+/* Index of the model named name, or -1. */
+int ef_synth_modelset_find(const EfSynthModelSet *s, const char *name);
+
+/* ---- metrics (kernels). x and y hold n values at stride sx / sy (>= 1). ---- */
+/* Root mean squared difference; 0 for n < 1. */
+double ef_synth_rmse(const double *x, int sx, const double *y, int sy, int n);
+/* Pearson correlation; NAN when n < 2 or either sequence is constant. */
+double ef_synth_pearson(const double *x, int sx, const double *y, int sy, int n);
+/* Mean squared second difference (x[t+1] - 2 x[t] + x[t-1])^2 over t = 1..n-2; NAN for n < 3. */
+double ef_synth_smoothness(const double *x, int sx, int n);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
