@@ -1,12 +1,133 @@
-/* emofap fapmap: placeholder until the module that provides it lands. */
+/* emofap fapmap: learns the FAP -> 68-point mapping (ridge least squares) from a corpus'
+ * landmarks and writes it as a model file for the renderer. */
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "cli/cli.h"
+#include "core/corpus.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "fapgen/fapgen.h"
+#include "fapgen/fapgen_corpus.h"
+#include "fapgen/fapmap.h"
+
+static const char *k_cmd = "fapmap";
+
+static void help(void)
+{
+    printf("usage: emofap fapmap [CORPUS] [--pairs LIST] -o MAP.fapmap [--ridge L] [--neutral N] [--align A]\n"
+           "\n"
+           "Learns the linear map from the paper's 12 FAPs to the displacements of all 68 points\n"
+           "(in the neutral face's axes and FAPU, so it transfers to other faces) from every sequence\n"
+           "of CORPUS with landmarks and/or from the image pairs of LIST: each frame's FAPs and\n"
+           "displacements are measured against its neutral frame after head-motion removal. Prints\n"
+           "the training error: mean and largest landmark error as a fraction of the eye-centre distance.\n"
+           "\n"
+           "options:\n"
+           "  -o, --output MAP  model file to write (required; written atomically)\n"
+           "  --pairs LIST      also learn from the pairs listed in LIST, one 'NEUTRAL EXPRESSIVE' per\n"
+           "                    line (68-point .pts or FRL-template .tem files; relative to LIST's folder)\n"
+           "  --ridge L         ridge penalty relative to the mean diagonal of F^T F (default 1e-3)\n"
+           "  --neutral N       1-based frame number of each sequence's neutral frame (default: first)\n"
+           "  --align A         head-motion model: similarity (default) or affine\n"
+           "  -h, --help        this help\n"
+           "\n"
+           "Exit codes: 0 ok, 2 bad usage or bad input, 1 internal error.\n");
+}
 
 int ef_cli_fapmap(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
-    fprintf(stderr, "emofap fapmap: not built yet in this version\n");
-    return 1;
+    if (ef_cli_wants_help(argc, argv)) {
+        help();
+        return 0;
+    }
+    const char *root = NULL, *out = NULL, *pairs = NULL;
+    double ridge = 1e-3;
+    EfFapgenOptions o;
+    ef_fapgen_options_default(&o);
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "-o") || !strcmp(a, "--output") || !strcmp(a, "--ridge") || !strcmp(a, "--neutral") ||
+            !strcmp(a, "--align") || !strcmp(a, "--pairs")) {
+            if (!v) return ef_cli_usage_error(k_cmd, "%s needs a value", a);
+            i++;
+            if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
+                out = v;
+            } else if (!strcmp(a, "--pairs")) {
+                pairs = v;
+            } else if (!strcmp(a, "--ridge")) {
+                if (!ef_cli_parse_double(k_cmd, a, v, 0, 1e6, &ridge)) return 2;
+            } else if (!strcmp(a, "--neutral")) {
+                long n;
+                if (!ef_cli_parse_int(k_cmd, a, v, 1, 10000000, &n)) return 2;
+                o.neutral_frame = (int)n;
+            } else {
+                if (!strcmp(v, "similarity"))
+                    o.align = EF_FAPGEN_ALIGN_SIMILARITY;
+                else if (!strcmp(v, "affine"))
+                    o.align = EF_FAPGEN_ALIGN_AFFINE;
+                else
+                    return ef_cli_usage_error(k_cmd, "--align expects similarity or affine, got '%s'", v);
+            }
+        } else if (a[0] == '-' && a[1]) {
+            return ef_cli_usage_error(k_cmd, "unknown option '%s'", a);
+        } else if (!root) {
+            root = a;
+        } else {
+            return ef_cli_usage_error(k_cmd, "unexpected argument '%s'", a);
+        }
+    }
+    if (!root && !pairs) return ef_cli_usage_error(k_cmd, "missing CORPUS (or --pairs LIST)");
+    if (!out) return ef_cli_usage_error(k_cmd, "missing -o MAP.fapmap");
+    int rc = 0, nseq = 0, nskip = 0, npairs = 0;
+    EfFapgenRows rows = {0};
+    EfFapMap *m = NULL;
+    EfCorpus *c = NULL;
+    ef_progress_begin("fapmap", 3);
+    if (root) {
+        c = ef_corpus_open(root);
+        if (!c) {
+            rc = ef_error_code();
+            goto done;
+        }
+        if ((rc = ef_fapgen_rows_add_corpus(&rows, c, &o, &nseq, &nskip)) != 0) goto done;
+    }
+    ef_progress_step(1);
+    if (pairs && (rc = ef_fapgen_rows_add_pairs(&rows, pairs, o.align, &npairs)) != 0) goto done;
+    ef_progress_step(2);
+    if (rows.n < 1) {
+        rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no training frames (no sequence with landmarks beyond its neutral frame; %d skipped)",
+                          root ? root : pairs, nskip);
+        goto done;
+    }
+    m = ef_fapmap_train(rows.n, rows.fap12, rows.disp, ridge);
+    ef_progress_step(3);
+    if (!m) {
+        rc = ef_error_code();
+        goto done;
+    }
+    double mean_err, max_err, base_mean, base_max;
+    ef_fapgen_map_error(m, &rows, &mean_err, &max_err);
+    ef_fapgen_map_error(NULL, &rows, &base_mean, &base_max);
+    char note[1024];
+    snprintf(note, sizeof note,
+             "learned by 'emofap fapmap': %d corpus sequences, %d pairs, %d frames, ridge %g, %s head-motion removal\n"
+             "training landmark error / eye-centre distance: mean %.4f, max %.4f (neutral face as the prediction: mean %.4f)",
+             nseq, npairs, rows.n, ridge, o.align == EF_FAPGEN_ALIGN_AFFINE ? "affine" : "similarity", mean_err, max_err,
+             base_mean);
+    rc = ef_fapmap_write(out, m, note);
+    if (rc) goto done;
+    ef_progress_end();
+    printf("fapmap: %d sequences (%d without landmarks skipped), %d pairs, %d frames -> %s\n", nseq, nskip, npairs, rows.n, out);
+    printf("fapmap: training RMSE %.3f FAPU; landmark error / eye-centre distance: mean %.4f, max %.4f\n",
+           ef_fapmap_train_rmse(m), mean_err, max_err);
+    printf("fapmap: baseline (each frame predicted as its neutral face): mean %.4f, max %.4f\n", base_mean, base_max);
+done:
+    if (rc) ef_progress_end();
+    ef_fapgen_rows_free(&rows);
+    ef_fapmap_free(m);
+    ef_corpus_free(c);
+    return rc ? ef_cli_fail(k_cmd) : 0;
 }

@@ -1,10 +1,12 @@
 /* emofap fapgen: the corpus driver (landmarks -> faps.fap + obs.csv; map training rows). */
+#define _POSIX_C_SOURCE 200809L
 #include "fapgen/fapgen_corpus.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "core/alloc.h"
 #include "core/error.h"
@@ -12,6 +14,7 @@
 #include "core/fsutil.h"
 #include "core/obs.h"
 #include "core/pts.h"
+#include "core/tem.h"
 #include "core/textio.h"
 #include "core/trace.h"
 #include "fapgen/fapmap.h"
@@ -279,15 +282,55 @@ done:
     return rc;
 }
 
-int ef_fapgen_corpus_map_rows(const EfCorpus *c, const EfFapgenOptions *o, double **fap12, double **disp, int *n,
-                              int *n_seqs, int *n_skipped)
+void ef_fapgen_rows_free(EfFapgenRows *r)
 {
-    int rc = 0, cap = 0, rows = 0;
-    double *F = NULL, *D = NULL;
+    if (!r) return;
+    free(r->fap12);
+    free(r->disp);
+    free(r->units);
+    memset(r, 0, sizeof *r);
+}
+
+static int rows_reserve(EfFapgenRows *r, int need)
+{
+    if (need <= r->cap) return 0;
+    int nc = r->cap ? r->cap : 256;
+    while (nc < need) nc *= 2;
+    double *nf = ef_realloc_array(r->fap12, (size_t)nc, 12 * sizeof(double));
+    if (!nf) return EF_ERR_NOMEM;
+    r->fap12 = nf;
+    double *nd = ef_realloc_array(r->disp, (size_t)nc, EF_FAPMAP_NOUT * sizeof(double));
+    if (!nd) return EF_ERR_NOMEM;
+    r->disp = nd;
+    double *nu = ef_realloc_array(r->units, (size_t)nc, EF_FAPU_COUNT * sizeof(double));
+    if (!nu) return EF_ERR_NOMEM;
+    r->units = nu;
+    r->cap = nc;
+    return 0;
+}
+
+int ef_fapgen_rows_add_frame(EfFapgenRows *r, const EfShape *neutral, const EfFapu *fu, const EfShape *frame,
+                             EfFapgenAlign align)
+{
+    int rc = rows_reserve(r, r->n + 1);
+    if (rc) return rc;
+    EfShape al;
+    double v[EF_FAP_COUNT];
+    if ((rc = ef_fapgen_align(frame, neutral, align, &al)) != 0) return rc;
+    ef_fapgen_measure(neutral, fu, &al, v, NULL);
+    ef_fapgen_select12(v, r->fap12 + (size_t)r->n * 12);
+    ef_fapgen_to_canonical(neutral, fu, &al, r->disp + (size_t)r->n * EF_FAPMAP_NOUT);
+    memcpy(r->units + (size_t)r->n * EF_FAPU_COUNT, fu->unit, sizeof fu->unit);
+    r->n++;
+    return 0;
+}
+
+int ef_fapgen_rows_add_corpus(EfFapgenRows *r, const EfCorpus *c, const EfFapgenOptions *o, int *n_seqs,
+                              int *n_skipped)
+{
+    int rc = 0;
     EfShape *shapes = NULL;
     int *frames = NULL;
-    *fap12 = *disp = NULL;
-    *n = 0;
     *n_seqs = 0;
     *n_skipped = 0;
     for (int i = 0; i < ef_corpus_count(c); i++) {
@@ -313,35 +356,12 @@ int ef_fapgen_corpus_map_rows(const EfCorpus *c, const EfFapgenOptions *o, doubl
             ef_error_prefix("%s: neutral frame %d", lmdir, frames[nidx]);
             goto done;
         }
-        if (rows + m > cap) {
-            int nc = cap ? cap : 256;
-            while (nc < rows + m) nc *= 2;
-            double *nf = ef_realloc_array(F, (size_t)nc, 12 * sizeof(double));
-            if (!nf) {
-                rc = EF_ERR_NOMEM;
-                goto done;
-            }
-            F = nf;
-            double *nd = ef_realloc_array(D, (size_t)nc, EF_FAPMAP_NOUT * sizeof(double));
-            if (!nd) {
-                rc = EF_ERR_NOMEM;
-                goto done;
-            }
-            D = nd;
-            cap = nc;
-        }
         for (int t = 0; t < m; t++) {
             if (t == nidx) continue;
-            EfShape al;
-            double v[EF_FAP_COUNT];
-            if ((rc = ef_fapgen_align(&shapes[t], &shapes[nidx], o->align, &al)) != 0) {
+            if ((rc = ef_fapgen_rows_add_frame(r, &shapes[nidx], &fu, &shapes[t], o->align)) != 0) {
                 ef_error_prefix("%s: frame %d", lmdir, frames[t]);
                 goto done;
             }
-            ef_fapgen_measure(&shapes[nidx], &fu, &al, v, NULL);
-            ef_fapgen_select12(v, F + (size_t)rows * 12);
-            ef_fapgen_to_canonical(&shapes[nidx], &fu, &al, D + (size_t)rows * EF_FAPMAP_NOUT);
-            rows++;
         }
         (*n_seqs)++;
         free(shapes);
@@ -349,14 +369,90 @@ int ef_fapgen_corpus_map_rows(const EfCorpus *c, const EfFapgenOptions *o, doubl
         shapes = NULL;
         frames = NULL;
     }
-    *fap12 = F;
-    *disp = D;
-    *n = rows;
-    F = D = NULL;
 done:
-    free(F);
-    free(D);
     free(shapes);
     free(frames);
     return rc;
+}
+
+static int ends_with(const char *s, const char *suf)
+{
+    size_t a = strlen(s), b = strlen(suf);
+    return a >= b && strcasecmp(s + a - b, suf) == 0;
+}
+
+static int read_any_shape(const char *base, const char *name, EfShape *s)
+{
+    char path[4096];
+    int n = name[0] == '/' ? snprintf(path, sizeof path, "%s", name) : snprintf(path, sizeof path, "%s/%s", base, name);
+    if (n < 0 || (size_t)n >= sizeof path) return ef_error_set(EF_ERR_RANGE, "path too long: %s", name);
+    if (ends_with(path, ".tem")) return ef_tem_read_ibug68(path, s);
+    return ef_pts_read(path, s);
+}
+
+int ef_fapgen_rows_add_pairs(EfFapgenRows *r, const char *list_path, EfFapgenAlign align, int *n_pairs)
+{
+    int rc = 0;
+    size_t len;
+    EfLines lr;
+    char base[4096];
+    char *line;
+    *n_pairs = 0;
+    char *text = ef_read_file(list_path, 16u << 20, &len);
+    if (!text) return ef_error_code() ? ef_error_code() : EF_ERR_IO;
+    snprintf(base, sizeof base, "%s", list_path);
+    char *slash = strrchr(base, '/');
+    if (slash)
+        *slash = '\0';
+    else
+        snprintf(base, sizeof base, ".");
+    if ((rc = ef_lines_init(&lr, text, len, list_path)) != 0) goto done;
+    while ((line = ef_lines_next(&lr)) != NULL) {
+        char *t = ef_trim(line);
+        char *f[3];
+        if (*t == '\0' || *t == '#') continue;
+        if (ef_split(t, ' ', f, 3) != 2) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'NEUTRAL EXPRESSIVE' (two landmark files)", list_path, lr.line);
+            goto done;
+        }
+        EfShape a, b;
+        EfFapu fu;
+        if ((rc = read_any_shape(base, f[0], &a)) != 0 || (rc = read_any_shape(base, f[1], &b)) != 0) {
+            ef_error_prefix("%s:%d", list_path, lr.line);
+            goto done;
+        }
+        if ((rc = ef_fapgen_fapu(&a, &fu)) != 0 || (rc = ef_fapgen_rows_add_frame(r, &a, &fu, &b, align)) != 0) {
+            ef_error_prefix("%s:%d", list_path, lr.line);
+            goto done;
+        }
+        (*n_pairs)++;
+    }
+done:
+    free(text);
+    return rc;
+}
+
+void ef_fapgen_map_error(const EfFapMap *m, const EfFapgenRows *r, double *mean_err, double *max_err)
+{
+    double sum = 0, mx = 0;
+    long cnt = 0;
+    for (int k = 0; k < r->n; k++) {
+        double d[EF_FAPMAP_NOUT];
+        const double *u = r->units + (size_t)k * EF_FAPU_COUNT;
+        const double *dk = r->disp + (size_t)k * EF_FAPMAP_NOUT;
+        if (m)
+            ef_fapmap_apply_canonical(m, r->fap12 + (size_t)k * 12, d);
+        else
+            memset(d, 0, sizeof d);
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            double ex = (d[2 * i] - dk[2 * i]) * u[ef_fapgen_canonical_unit(i, 0)];
+            double ey = (d[2 * i + 1] - dk[2 * i + 1]) * u[ef_fapgen_canonical_unit(i, 1)];
+            double e = sqrt(ex * ex + ey * ey) / (u[EF_FAPU_ES] * 1024.0);
+            sum += e;
+            if (e > mx) mx = e;
+            cnt++;
+        }
+    }
+    *mean_err = cnt ? sum / cnt : 0.0;
+    *max_err = mx;
 }

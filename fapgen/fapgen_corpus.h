@@ -47,12 +47,38 @@ typedef struct {
  * note; no trace gives wrote_obs = 0 and a note), or an error for bad input files. */
 int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOptions *o, EfFapgenSeqResult *res);
 
-/* Training rows for the FAP -> landmark map from every sequence of the corpus that has
- * landmarks (sequences without are skipped; *n_skipped counts them): per non-neutral frame,
- * the 12 FAPs (row of *fap12, n x 12) and the canonical displacements (row of *disp, n x 136).
- * Arrays are malloc'd, caller frees. Returns 0 or an error. */
-int ef_fapgen_corpus_map_rows(const EfCorpus *c, const EfFapgenOptions *o, double **fap12, double **disp, int *n,
-                              int *n_seqs, int *n_skipped);
+/* Training rows for the FAP -> landmark map: per training frame, the 12 FAPs (fap12, n x 12),
+ * the canonical displacements (disp, n x 136) and the FAPU of its neutral face (units,
+ * n x EF_FAPU_COUNT, pixels per FAPU; used to report errors in pixels). Start from a zeroed
+ * struct; free with ef_fapgen_rows_free. */
+typedef struct {
+    int n, cap;
+    double *fap12, *disp, *units;
+} EfFapgenRows;
+
+void ef_fapgen_rows_free(EfFapgenRows *r);
+
+/* Adds one frame measured against neutral (whose FAPU is fu). Returns 0 or an error. */
+int ef_fapgen_rows_add_frame(EfFapgenRows *r, const EfShape *neutral, const EfFapu *fu, const EfShape *frame,
+                             EfFapgenAlign align);
+
+/* Adds every non-neutral frame of every corpus sequence that has landmarks (the others are
+ * skipped and counted in *n_skipped; *n_seqs counts those used). */
+int ef_fapgen_rows_add_corpus(EfFapgenRows *r, const EfCorpus *c, const EfFapgenOptions *o, int *n_seqs,
+                              int *n_skipped);
+
+/* Adds image pairs listed in a text file: one pair a line, "NEUTRAL EXPRESSIVE" (blank
+ * separated; '#' comments), each a 68-point .pts or an FRL-template .tem (189 points,
+ * converted by core/tem.h); relative paths are relative to the list's folder. *n_pairs
+ * counts the pairs added. Errors name list:line or the landmark file. */
+int ef_fapgen_rows_add_pairs(EfFapgenRows *r, const char *list_path, EfFapgenAlign align, int *n_pairs);
+
+/* Mean and maximum landmark error of a map on the rows, per point, as a fraction of the
+ * eye-centre distance (ES0 * 1024) of each row's neutral face: the canonical residual of every
+ * point scaled back to pixels by that row's FAPU. m == NULL measures the zero map (every
+ * frame predicted as its neutral face), the baseline. */
+struct EfFapMap;
+void ef_fapgen_map_error(const struct EfFapMap *m, const EfFapgenRows *r, double *mean_err, double *max_err);
 
 #ifdef __cplusplus
 }

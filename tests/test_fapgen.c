@@ -11,6 +11,7 @@
 #include "core/fsutil.h"
 #include "core/obs.h"
 #include "core/pts.h"
+#include "core/tem.h"
 #include "core/trace.h"
 #include "fapgen/fapgen.h"
 #include "fapgen/fapgen_corpus.h"
@@ -527,6 +528,391 @@ static void test_fapmap_file_round_trip_and_errors(void **state)
     ef_fapmap_free(m);
 }
 
+/* ---- the corpus driver and the commands ---- */
+
+/* Frame f (1-based) of the test sequence: the make_expression displacements scaled by
+ * (f-1)/4, in a pose that changes every frame. */
+static void seq_frame(int f, EfShape *out)
+{
+    EfShape n, e;
+    Expect ex[32];
+    int nex;
+    make_face(&n);
+    make_expression(&e, ex, &nex);
+    double k = (f - 1) / 4.0;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        e.x[i] = n.x[i] + k * (e.x[i] - n.x[i]);
+        e.y[i] = n.y[i] + k * (e.y[i] - n.y[i]);
+    }
+    transform(&e, 0.05 * f - 0.1, 2.0 + 0.1 * f, 0, 320 + 3 * f, 240 - 2 * f, out);
+}
+
+static void write_trace(const char *path, int n, double fps, double e0, double de, double a0, double da)
+{
+    EfTrace *t = ef_trace_new(n);
+    assert_non_null(t);
+    for (int i = 0; i < n; i++) {
+        t->frame[i] = i + 1;
+        t->time[i] = i / fps;
+        t->e[i] = e0 + de * t->time[i];
+        t->a[i] = a0 + da * t->time[i];
+    }
+    assert_int_equal(ef_trace_write(path, t), 0);
+    ef_trace_free(t);
+}
+
+/* CORPUS with seq "a" (5 frames, two raters at 25 and 12.5 Hz), "b" (landmarks, no trace),
+ * "c" (no landmarks). Returns the corpus root (static buffer). */
+static const char *make_test_corpus(void)
+{
+    static char root[700];
+    snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-corpus"));
+    EfCorpus *c = ef_corpus_create(root);
+    assert_non_null(c);
+    const char *ids[3] = {"a", "b", "c"};
+    for (int k = 0; k < 3; k++) {
+        EfCorpusSeq s;
+        memset(&s, 0, sizeof s);
+        snprintf(s.id, sizeof s.id, "%s", ids[k]);
+        snprintf(s.emotion, sizeof s.emotion, "happy");
+        snprintf(s.split, sizeof s.split, "train");
+        s.n_frames = 5;
+        assert_int_equal(ef_corpus_put(c, &s), 0);
+        assert_int_equal(ef_corpus_make_seq_dirs(c, ids[k]), 0);
+    }
+    assert_int_equal(ef_corpus_save(c), 0);
+    char path[1024];
+    for (int k = 0; k < 2; k++)
+        for (int f = 1; f <= 5; f++) {
+            EfShape s;
+            seq_frame(f, &s);
+            snprintf(path, sizeof path, "%s/seq/%s/landmarks/%06d.pts", root, ids[k], f);
+            assert_int_equal(ef_pts_write(path, &s), 0);
+        }
+    snprintf(path, sizeof path, "%s/seq/a/trace.r1.csv", root);
+    write_trace(path, 5, 25.0, 0.0, 1.0, 0.0, -1.0);   /* e = t, a = -t */
+    snprintf(path, sizeof path, "%s/seq/a/trace.r2.csv", root);
+    write_trace(path, 3, 12.5, 0.2, 2.0, 0.1, 0.0);    /* e = 0.2 + 2t, a = 0.1, at 12.5 Hz */
+    ef_corpus_free(c);
+    return root;
+}
+
+static void check_seq_a_outputs(const char *root, int both_raters)
+{
+    char path[1024];
+    Expect ex[32];
+    int nex;
+    EfShape e;
+    make_expression(&e, ex, &nex);
+    EfFapSeq *fs = NULL;
+    snprintf(path, sizeof path, "%s/seq/a/faps.fap", root);
+    assert_int_equal(ef_fap_read(path, &fs), 0);
+    assert_int_equal(fs->n_frames, 5);
+    assert_true(fs->fps == 25.0);
+    assert_string_equal(fs->name, "a");
+    for (int t = 0; t < 5; t++)
+        for (int id = 1; id <= EF_FAP_COUNT; id++) {
+            assert_int_equal(fs->mask[t * EF_FAP_COUNT + id - 1], ef_fapgen_fap_def(id) != NULL);
+            double want = t / 4.0 * expected_of(ex, nex, id);
+            if (ef_fapgen_fap_def(id)) assert_true(fabs(fs->value[t * EF_FAP_COUNT + id - 1] - want) <= 0.5 + 0.1);
+        }
+    ef_fap_free(fs);
+    /* the file follows the format: header, then 68 flags and frame + values per frame */
+    char *text = ef_read_file(path, 1 << 20, NULL);
+    assert_non_null(text);
+    assert_memory_equal(text, "2.1 a 25 5\n", 11);
+    const char *l2 = text + 11;
+    int flags = 0;
+    for (const char *p = l2; *p && *p != '\n'; p++)
+        if (*p == '0' || *p == '1') flags++;
+    assert_int_equal(flags, 68);
+    assert_non_null(strstr(text, "\n0 "));
+    free(text);
+    EfObs *o = NULL;
+    snprintf(path, sizeof path, "%s/seq/a/obs.csv", root);
+    assert_int_equal(ef_obs_read(path, &o), 0);
+    assert_int_equal(o->n, 5);
+    for (int t = 0; t < 5; t++) {
+        double time = t / 25.0;
+        assert_int_equal(o->frame[t], t + 1);
+        double e2 = time <= 0.16 ? 0.2 + 2 * time : 0.52;
+        double we = both_raters ? 0.5 * (time + e2) : time;
+        double wa = both_raters ? 0.5 * (-time + 0.1) : -time;
+        assert_true(fabs(o->x[t * EF_OBS_DIM + 0] - we) < 1e-9);
+        assert_true(fabs(o->x[t * EF_OBS_DIM + 1] - wa) < 1e-9);
+        for (int k = 0; k < 12; k++) {
+            double want = t / 4.0 * expected_of(ex, nex, ef_obs_fap_ids[k]);
+            /* fractional; exact up to the 3-decimal rounding of the .pts coordinates */
+            assert_true(fabs(o->x[t * EF_OBS_DIM + 2 + k] - want) < 0.1);
+        }
+    }
+    ef_obs_free(o);
+}
+
+static void test_corpus_driver(void **state)
+{
+    (void)state;
+    const char *root = make_test_corpus();
+    EfCorpus *c = ef_corpus_open(root);
+    assert_non_null(c);
+    EfFapgenOptions o;
+    ef_fapgen_options_default(&o);
+    EfFapgenSeqResult r;
+    assert_int_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), 0);
+    assert_int_equal(r.wrote_fap, 1);
+    assert_int_equal(r.wrote_obs, 1);
+    assert_int_equal(r.n_raters, 2);
+    check_seq_a_outputs(root, 1);
+    o.rater = "r1";
+    assert_int_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), 0);
+    assert_int_equal(r.n_raters, 1);
+    check_seq_a_outputs(root, 0);
+    o.rater = "nobody";
+    assert_int_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), 0);
+    assert_int_equal(r.wrote_obs, 0);
+    assert_non_null(strstr(r.note, "trace.nobody.csv"));
+    o.rater = NULL;
+    assert_int_equal(ef_fapgen_corpus_seq(c, "b", &o, &r), 0);
+    assert_int_equal(r.wrote_fap, 1);
+    assert_int_equal(r.wrote_obs, 0);
+    assert_int_equal(ef_fapgen_corpus_seq(c, "c", &o, &r), 0);
+    assert_int_equal(r.wrote_fap, 0);
+    assert_non_null(strstr(r.note, "no .pts"));
+    o.neutral_frame = 9;
+    assert_int_not_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), 0);
+    assert_non_null(strstr(ef_error_message(), "neutral frame 9"));
+    /* map rows: 4 non-neutral frames from each of a and b, c skipped */
+    o.neutral_frame = 0;
+    EfFapgenRows rows = {0};
+    int ns, nk;
+    assert_int_equal(ef_fapgen_rows_add_corpus(&rows, c, &o, &ns, &nk), 0);
+    assert_int_equal(rows.n, 8);
+    assert_int_equal(ns, 2);
+    assert_int_equal(nk, 1);
+    ef_fapgen_rows_free(&rows);
+    /* a broken landmark file is an error naming it */
+    char path[1024];
+    snprintf(path, sizeof path, "%s/seq/b/landmarks/000003.pts", root);
+    ef_test_write(path, "version: 1\nn_points: 68\n{\n1 2\n}\n");
+    assert_int_equal(ef_fapgen_corpus_seq(c, "b", &o, &r), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "000003.pts"));
+    ef_corpus_free(c);
+}
+
+static void test_cli_fapgen_and_fapmap(void **state)
+{
+    (void)state;
+    const char *root = make_test_corpus();
+    char cmd[4096], err[4096];
+    snprintf(cmd, sizeof cmd, "%s fapgen %s > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    check_seq_a_outputs(root, 1);
+    char path[1024];
+    snprintf(path, sizeof path, "%s/seq/b/faps.fap", root);
+    assert_true(ef_is_file(path));
+    snprintf(path, sizeof path, "%s/seq/b/obs.csv", root);
+    assert_false(ef_is_file(path));
+    snprintf(cmd, sizeof cmd, "EMOFAP_LOG=info %s fapgen %s --filter median3 > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_non_null(strstr(err, "c: skipped"));
+    assert_non_null(strstr(err, "b: no trace"));
+    /* usage and input errors: exit 2 with a message */
+    snprintf(cmd, sizeof cmd, "%s fapgen %s --seq b > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "obs.csv not written"));
+    snprintf(cmd, sizeof cmd, "%s fapgen %s --seq c > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s fapgen %s --seq zz > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "zz"));
+    snprintf(cmd, sizeof cmd, "%s fapgen %s --filter gauss > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "gauss"));
+    snprintf(cmd, sizeof cmd, "%s fapgen %s --neutral 0 > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s fapgen /nonexistent/corpus > /dev/null", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s fapgen --help > /dev/null", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    /* the single-rater run of seq a */
+    snprintf(cmd, sizeof cmd, "%s fapgen %s --seq a --rater r1 > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    check_seq_a_outputs(root, 0);
+    /* fapmap */
+    char map[1024];
+    snprintf(map, sizeof map, "%s/m.fapmap", root);
+    snprintf(cmd, sizeof cmd, "%s fapmap %s -o %s > /dev/null", EF_EMOFAP_BIN, root, map);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    EfFapMap *m = NULL;
+    assert_int_equal(ef_fapmap_read(map, &m), 0);
+    assert_int_equal(ef_fapmap_train_frames(m), 8);
+    ef_fapmap_free(m);
+    snprintf(cmd, sizeof cmd, "%s fapmap %s > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "-o"));
+    snprintf(cmd, sizeof cmd, "%s fapmap %s -o %s/x.fapmap --ridge -1 > /dev/null", EF_EMOFAP_BIN, root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    /* a pairs list with a bad line: exit 2 naming list:line, no output */
+    snprintf(path, sizeof path, "%s/pairs.txt", root);
+    ef_test_write(path, "# neutral expressive\nseq/a/landmarks/000001.pts seq/a/landmarks/000005.pts\nonly-one.pts\n");
+    snprintf(cmd, sizeof cmd, "%s fapmap --pairs %s -o %s/y.fapmap > /dev/null", EF_EMOFAP_BIN, path, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "pairs.txt:3"));
+    snprintf(map, sizeof map, "%s/y.fapmap", root);
+    assert_false(ef_is_file(map));
+    ef_test_write(path, "# neutral expressive\nseq/a/landmarks/000001.pts seq/a/landmarks/000005.pts\n");
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_true(ef_is_file(map));
+}
+
+/* ---- real data ---- */
+
+static void test_london_smiles_give_positive_53_and_59(void **state)
+{
+    (void)state;
+    const char *d = ef_test_shared_data();
+    if (!d) skip();
+    int n = 0, pos53 = 0, pos59 = 0, pos54 = 0, pos60 = 0;
+    for (int id = 1; id <= 200; id++) {
+        char a[1024], b[1024];
+        snprintf(a, sizeof a, "%s/faces/frl-london/neutral/%03d_03.tem", d, id);
+        snprintf(b, sizeof b, "%s/faces/frl-london/smiling-dlib68/%03d_08.pts", d, id);
+        if (!ef_is_file(a) || !ef_is_file(b)) continue;
+        EfShape ns, ss;
+        assert_int_equal(ef_tem_read_ibug68(a, &ns), 0); /* manual points, converted */
+        assert_int_equal(ef_pts_read(b, &ss), 0);        /* dlib points */
+        EfFapu u;
+        double v[EF_FAP_COUNT];
+        assert_int_equal(ef_fapgen_fapu(&ns, &u), 0);
+        assert_int_equal(ef_fapgen_frame(&ns, &u, &ss, EF_FAPGEN_ALIGN_SIMILARITY, v, NULL), 0);
+        n++;
+        pos53 += v[53 - 1] > 0;
+        pos59 += v[59 - 1] > 0;
+        pos54 += v[54 - 1] > 0;
+        pos60 += v[60 - 1] > 0;
+    }
+    fprintf(stderr, "London neutral -> smiling: %d pairs, FAP 53 > 0: %d, 59 > 0: %d, 54 > 0: %d, 60 > 0: %d\n", n, pos53,
+            pos59, pos54, pos60);
+    assert_true(n >= 100);
+    assert_true(pos53 >= 0.85 * n);
+    assert_true(pos59 >= 0.85 * n);
+    assert_true(pos54 >= 0.8 * n);
+    assert_true(pos60 >= 0.85 * n);
+}
+
+static void test_video_smile_onset(void **state)
+{
+    (void)state;
+    const char *d = ef_test_shared_data();
+    if (!d) skip();
+    char dir[1024];
+    snprintf(dir, sizeof dir, "%s/video/single_face.dlib68", d);
+    EfShape *s;
+    int *fr, n;
+    assert_int_equal(ef_fapgen_load_landmarks(dir, &s, &fr, &n), 0);
+    assert_int_equal(n, 72);
+    double *v = malloc(sizeof(double) * n * EF_FAP_COUNT);
+    assert_int_equal(ef_fapgen_sequence(s, n, 0, EF_FAPGEN_ALIGN_SIMILARITY, EF_FAPGEN_FILTER_NONE, v), 0);
+    /* the last 10 frames are the smile apex: corners out and up on both sides */
+    double m53 = 0, m54 = 0, m59 = 0, m60 = 0, first10 = 0;
+    for (int t = n - 10; t < n; t++) {
+        m53 += v[t * EF_FAP_COUNT + 52] / 10;
+        m54 += v[t * EF_FAP_COUNT + 53] / 10;
+        m59 += v[t * EF_FAP_COUNT + 58] / 10;
+        m60 += v[t * EF_FAP_COUNT + 59] / 10;
+    }
+    for (int t = 0; t < 10; t++) first10 += fabs(v[t * EF_FAP_COUNT + 58]) / 10;
+    fprintf(stderr, "single_face apex: FAP53 %.1f 54 %.1f 59 %.1f 60 %.1f; first 10 frames |59| %.1f\n", m53, m54, m59, m60,
+            first10);
+    assert_true(m53 > 20 && m54 > 20 && m59 > 100 && m60 > 100);
+    assert_true(first10 < m59 / 4);
+    free(v);
+    free(s);
+    free(fr);
+}
+
+/* The map learned from the three dlib video sequences reproduces their landmarks within
+ * 0.025 of the eye-centre distance on average (neutral-face baseline: over twice that), and
+ * transfers to the London pairs (other people, other annotation of the neutral face). */
+static void test_fapmap_on_real_video(void **state)
+{
+    (void)state;
+    const char *d = ef_test_shared_data();
+    if (!d) skip();
+    const char *vids[3] = {"single_face", "cap12_edit", "cap13_edit2"};
+    EfFapgenRows rows = {0}, london = {0};
+    for (int k = 0; k < 3; k++) {
+        char dir[1024];
+        snprintf(dir, sizeof dir, "%s/video/%s.dlib68", d, vids[k]);
+        EfShape *s;
+        int *fr, n;
+        assert_int_equal(ef_fapgen_load_landmarks(dir, &s, &fr, &n), 0);
+        EfFapu u;
+        assert_int_equal(ef_fapgen_fapu(&s[0], &u), 0);
+        for (int t = 1; t < n; t++)
+            assert_int_equal(ef_fapgen_rows_add_frame(&rows, &s[0], &u, &s[t], EF_FAPGEN_ALIGN_SIMILARITY), 0);
+        free(s);
+        free(fr);
+    }
+    for (int id = 1; id <= 200; id++) {
+        char a[1024], b[1024];
+        snprintf(a, sizeof a, "%s/faces/frl-london/neutral/%03d_03.tem", d, id);
+        snprintf(b, sizeof b, "%s/faces/frl-london/smiling-dlib68/%03d_08.pts", d, id);
+        if (!ef_is_file(a) || !ef_is_file(b)) continue;
+        EfShape ns, ss;
+        EfFapu u;
+        assert_int_equal(ef_tem_read_ibug68(a, &ns), 0);
+        assert_int_equal(ef_pts_read(b, &ss), 0);
+        assert_int_equal(ef_fapgen_fapu(&ns, &u), 0);
+        assert_int_equal(ef_fapgen_rows_add_frame(&london, &ns, &u, &ss, EF_FAPGEN_ALIGN_SIMILARITY), 0);
+    }
+    EfFapMap *m = ef_fapmap_train(rows.n, rows.fap12, rows.disp, 1e-3);
+    assert_non_null(m);
+    double me, mx, be, bx, le, lx, lbe, lbx;
+    ef_fapgen_map_error(m, &rows, &me, &mx);
+    ef_fapgen_map_error(NULL, &rows, &be, &bx);
+    ef_fapgen_map_error(m, &london, &le, &lx);
+    ef_fapgen_map_error(NULL, &london, &lbe, &lbx);
+    fprintf(stderr,
+            "fapmap on %d video frames: training error %.4f (max %.4f) vs neutral %.4f; on %d London pairs (held out) %.4f vs "
+            "neutral %.4f\n",
+            rows.n, me, mx, be, london.n, le, lbe);
+    assert_true(me < 0.025);
+    assert_true(me < 0.5 * be);
+    assert_true(le < lbe);
+    ef_fapmap_free(m);
+    ef_fapgen_rows_free(&rows);
+    ef_fapgen_rows_free(&london);
+}
+
+/* Similarity vs affine head-motion removal, measured by the leave-one-out error of the
+ * stable points (docs/fapgen.md). Prints the numbers; checks both are small. */
+static void test_align_models_on_real_data(void **state)
+{
+    (void)state;
+    const char *d = ef_test_shared_data();
+    if (!d) skip();
+    char dir[1024];
+    snprintf(dir, sizeof dir, "%s/video/single_face.dlib68", d);
+    EfShape *s;
+    int *fr, n;
+    assert_int_equal(ef_fapgen_load_landmarks(dir, &s, &fr, &n), 0);
+    EfFapu u;
+    assert_int_equal(ef_fapgen_fapu(&s[0], &u), 0);
+    double l[3] = {0};
+    for (int t = 1; t < n; t++)
+        for (int mode = 0; mode < 3; mode++) {
+            double r, lo;
+            assert_int_equal(ef_fapgen_align_residual(&s[t], &s[0], (EfFapgenAlign)mode, &r, &lo), 0);
+            l[mode] += lo / (n - 1) / (u.unit[EF_FAPU_ES] * 1024);
+        }
+    fprintf(stderr, "single_face stable-point LOO error / ES0: similarity %.4f affine %.4f none %.4f\n", l[0], l[1], l[2]);
+    assert_true(l[0] < 0.05 && l[1] < 0.05);
+    assert_true(l[0] < l[2] && l[1] < l[2]);
+    free(s);
+    free(fr);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -538,6 +924,12 @@ int main(void)
         cmocka_unit_test(test_filters),
         cmocka_unit_test(test_fapmap_recovers_a_linear_truth),
         cmocka_unit_test(test_fapmap_file_round_trip_and_errors),
+        cmocka_unit_test(test_corpus_driver),
+        cmocka_unit_test(test_cli_fapgen_and_fapmap),
+        cmocka_unit_test(test_london_smiles_give_positive_53_and_59),
+        cmocka_unit_test(test_video_smile_onset),
+        cmocka_unit_test(test_fapmap_on_real_video),
+        cmocka_unit_test(test_align_models_on_real_data),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
