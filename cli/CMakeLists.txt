@@ -10,7 +10,7 @@ add_executable(emofap
   cmd_fapgen.c cmd_fapmap.c
   cmd_train.c cmd_score.c
   cmd_synth.c cmd_render.c cmd_eval.c
-  cmd_agree.c cmd_gui.c)
+  cmd_agree.c cmd_gui.c cmd_simulate.c)
 target_compile_options(emofap PRIVATE ${EF_WARNINGS})
 target_compile_definitions(emofap PRIVATE EMOFAP_VERSION="${PROJECT_VERSION}" EF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(emofap PRIVATE ${PROJECT_SOURCE_DIR})

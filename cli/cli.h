@@ -22,6 +22,7 @@ int ef_cli_render(int argc, char **argv);
 int ef_cli_eval(int argc, char **argv);
 int ef_cli_gui(int argc, char **argv);
 int ef_cli_agree(int argc, char **argv);
+int ef_cli_simulate(int argc, char **argv);
 
 /* Prints "emofap <cmd>: <message>" for the current error to stderr and returns its exit code. */
 int ef_cli_fail(const char *cmd);

@@ -27,6 +27,7 @@ static const Command k_commands[] = {
     {"synth", ef_cli_synth, "synthesize FAPs from an (E, A) curve"},
     {"render", ef_cli_render, "animate a face image with a FAP file"},
     {"eval", ef_cli_eval, "evaluate synthesis on held-out sequences (RMSE, correlation, report)"},
+    {"simulate", ef_cli_simulate, "write a simulated corpus (obs, traces, FAPs) to try the pipeline"},
     {"agree", ef_cli_agree, "inter-rater agreement of traces (Pearson, CCC, ICC)"},
     {"gui", ef_cli_gui, "open the annotator workstation"},
 };
