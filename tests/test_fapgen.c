@@ -913,6 +913,38 @@ static void test_align_models_on_real_data(void **state)
     free(fr);
 }
 
+/* The committed default map (sample_data/models/default.fapmap) reads, and a smile (FAP 53
+ * and 59 positive) moves both mouth corners outwards and up on another face; an open jaw
+ * moves the chin and the jaw beside it down. */
+static void test_default_map(void **state)
+{
+    (void)state;
+    EfFapMap *m = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &m), 0);
+    assert_true(ef_fapmap_train_frames(m) > 1000);
+    EfShape f, n, out;
+    make_face(&f);
+    transform(&f, 0.15, 3.0, 0, 300, 250, &n);
+    EfFapu u;
+    assert_int_equal(ef_fapgen_fapu(&n, &u), 0);
+    double smile[12] = {0}, jaw[12] = {0};
+    smile[9] = 200;  /* FAP 53 */
+    smile[10] = 250; /* FAP 59 */
+    jaw[0] = 300;    /* FAP 3 */
+    double d[EF_FAPMAP_NOUT];
+    assert_int_equal(ef_fapmap_apply(m, &n, smile, &out), 0);
+    ef_fapgen_to_canonical(&n, &u, &out, d);
+    fprintf(stderr, "default map, smile: 54 (%.0f, %.0f) 48 (%.0f, %.0f) in FAPU\n", d[2 * 54], d[2 * 54 + 1], d[2 * 48],
+            d[2 * 48 + 1]);
+    assert_true(d[2 * 54] > 100 && d[2 * 54 + 1] < -100); /* subject's left corner: out (+x) and up */
+    assert_true(d[2 * 48] < -50 && d[2 * 48 + 1] < -50);  /* right corner follows: out (-x) and up */
+    assert_int_equal(ef_fapmap_apply(m, &n, jaw, &out), 0);
+    ef_fapgen_to_canonical(&n, &u, &out, d);
+    assert_true(d[2 * 8 + 1] > 200);
+    assert_true(d[2 * 7 + 1] > 100 && d[2 * 9 + 1] > 100); /* the jaw next to the chin follows */
+    ef_fapmap_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -924,6 +956,7 @@ int main(void)
         cmocka_unit_test(test_filters),
         cmocka_unit_test(test_fapmap_recovers_a_linear_truth),
         cmocka_unit_test(test_fapmap_file_round_trip_and_errors),
+        cmocka_unit_test(test_default_map),
         cmocka_unit_test(test_corpus_driver),
         cmocka_unit_test(test_cli_fapgen_and_fapmap),
         cmocka_unit_test(test_london_smiles_give_positive_53_and_59),

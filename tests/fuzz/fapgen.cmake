@@ -1,0 +1,1 @@
+ef_fuzz(fuzz_fapmap SOURCES fuzz_fapmap.c LIBS ef_fapgen)
