@@ -9,6 +9,12 @@
 #include "core/error.h"
 #include "core/linalg.h"
 #include "synth/mlpg.h"
+#include "synth/models.h"
+#include "core/corpus.h"
+#include "core/fap.h"
+#include "core/fsutil.h"
+#include "core/obs.h"
+#include "core/trace.h"
 #include "synth/render.h"
 #include "core/image.h"
 #include "core/pts.h"
@@ -782,6 +788,300 @@ static void test_render_moving_one_point_is_local(void **state)
     ef_image_free(img);
 }
 
+/* ---------------------------------------------------------------- metrics */
+
+static void test_metrics_closed_forms(void **state)
+{
+    (void)state;
+    const double x[5] = {1, 2, 3, 4, 5}, y[10] = {2, 0, 4, 0, 6, 0, 8, 0, 10, 0}, q[5] = {0, 1, 4, 9, 16};
+    assert_true(fabs(ef_synth_rmse(x, 1, x, 1, 5)) < 1e-15);
+    assert_true(fabs(ef_synth_rmse(x, 1, y, 2, 5) - sqrt((1 + 4 + 9 + 16 + 25) / 5.0)) < 1e-12);
+    assert_true(fabs(ef_synth_pearson(x, 1, y, 2, 5) - 1.0) < 1e-12);
+    const double neg[5] = {5, 4, 3, 2, 1};
+    assert_true(fabs(ef_synth_pearson(x, 1, neg, 1, 5) + 1.0) < 1e-12);
+    assert_true(isnan(ef_synth_pearson(x, 1, y + 1, 2, 5))); /* constant */
+    assert_true(fabs(ef_synth_smoothness(x, 1, 5)) < 1e-15);  /* linear: zero curvature */
+    assert_true(fabs(ef_synth_smoothness(q, 1, 5) - 4.0) < 1e-12); /* second difference 2 */
+}
+
+/* ---------------------------------------------------------------- commands */
+
+#define CLI_EMO 3
+static const char *k_emos[CLI_EMO] = {"anger", "happy", "surprise"};
+
+/* A corpus sampled from three known, well separated 12-FAP models, the models trained from
+ * it with the trainer's API. Returns the temporary root; corpus in root/corpus, models in
+ * root/models. */
+static const char *make_cli_fixture(void)
+{
+    static char root[512];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("synth-cli"));
+    char corpus[1024], models[1024], path[2048];
+    snprintf(corpus, sizeof corpus, "%s/corpus", root);
+    snprintf(models, sizeof models, "%s/models", root);
+    assert_int_equal(ef_mkdirs(models), 0);
+    EfCorpus *c = ef_corpus_create(corpus);
+    assert_non_null(c);
+    const int NS = 10, T = 36;
+    for (int e = 0; e < CLI_EMO; e++) {
+        EfSsdbn *truth = random_model(3, 2, 2, 12, 0, 1);
+        /* separate the emotions in (E, A) and in the FAPs */
+        for (int j = 0; j < 3; j++)
+            for (int k = 0; k < 2; k++) {
+                double mu[12], cv[12];
+                memcpy(mu, ef_ssdbn_mean(truth, 0, j, k), 2 * sizeof(double));
+                memcpy(cv, ef_ssdbn_cov(truth, 0, j, k), 2 * sizeof(double));
+                mu[0] = 0.6 * cos(2.1 * e) * j / 2.0 + 0.05 * mu[0];
+                mu[1] = 0.6 * sin(2.1 * e) * j / 2.0 + 0.05 * mu[1];
+                ef_ssdbn_set_gaussian(truth, 0, j, k, mu, cv);
+                memcpy(mu, ef_ssdbn_mean(truth, 1, j, k), 12 * sizeof(double));
+                memcpy(cv, ef_ssdbn_cov(truth, 1, j, k), 12 * sizeof(double));
+                for (int d = 0; d < 12; d++) mu[d] += (d % CLI_EMO == e ? 60.0 : -20.0) * j;
+                ef_ssdbn_set_gaussian(truth, 1, j, k, mu, cv);
+            }
+        double *xe[16], *xv[16];
+        EfSsdbnSeq seqs[16];
+        int ntrain = 0;
+        for (int i = 0; i < NS; i++) {
+            EfCorpusSeq s;
+            memset(&s, 0, sizeof s);
+            snprintf(s.id, sizeof s.id, "S%03d_%s", i, k_emos[e]);
+            snprintf(s.emotion, sizeof s.emotion, "%s", k_emos[e]);
+            snprintf(s.split, sizeof s.split, "%s", i < 7 ? "train" : "test");
+            s.n_frames = T;
+            assert_int_equal(ef_corpus_put(c, &s), 0);
+            assert_int_equal(ef_corpus_make_seq_dirs(c, s.id), 0);
+            xe[i] = malloc(sizeof(double) * T * 2);
+            xv[i] = malloc(sizeof(double) * T * 12);
+            sample_model(truth, T, xe[i], xv[i]);
+            EfObs *ob = ef_obs_new(T);
+            for (int t = 0; t < T; t++) {
+                ob->x[t * EF_OBS_DIM] = xe[i][2 * t];
+                ob->x[t * EF_OBS_DIM + 1] = xe[i][2 * t + 1];
+                for (int d = 0; d < 12; d++) ob->x[t * EF_OBS_DIM + 2 + d] = xv[i][12 * t + d];
+            }
+            assert_int_equal(ef_corpus_seq_path(c, s.id, "obs.csv", path, sizeof path), 0);
+            assert_int_equal(ef_obs_write(path, ob), 0);
+            ef_obs_free(ob);
+            if (i < 7) seqs[ntrain++] = (EfSsdbnSeq){xe[i], xv[i], T};
+        }
+        EfSsdbnTrainOpts o;
+        ef_ssdbn_train_opts_default(&o);
+        o.n_states = 3;
+        o.n_mix_e = 1;
+        o.n_mix_v = 2;
+        o.max_iters = 8;
+        EfSsdbn *m = ef_ssdbn_train(seqs, ntrain, 2, 12, &o, NULL, NULL);
+        assert_non_null(m);
+        ef_ssdbn_set_emotion(m, k_emos[e]);
+        snprintf(path, sizeof path, "%s/%s.ssdbn", models, k_emos[e]);
+        assert_int_equal(ef_ssdbn_write(m, path), 0);
+        ef_ssdbn_free(m);
+        ef_ssdbn_free(truth);
+        for (int i = 0; i < NS; i++) {
+            free(xe[i]);
+            free(xv[i]);
+        }
+    }
+    assert_int_equal(ef_corpus_save(c), 0);
+    ef_corpus_free(c);
+    return root;
+}
+
+/* snprintf for command lines (vsnprintf: long paths are the test's own, truncation asserted) */
+static void cmdf(char *buf, size_t n, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    int k = vsnprintf(buf, n, fmt, ap);
+    va_end(ap);
+    assert_true(k > 0 && (size_t)k < n);
+}
+
+static char *slurp(const char *path)
+{
+    return ef_read_file(path, 1 << 24, NULL);
+}
+
+static void test_cli_synth_eval_render(void **state)
+{
+    (void)state;
+    const char *root = make_cli_fixture();
+    char cmd[4096], err[8192], path[1024], out[1024];
+
+    /* ---- eval with a report */
+    cmdf(cmd, sizeof cmd, "%s eval %s/corpus %s/models --report %s/report >%s/eval.txt", EF_EMOFAP_BIN, root, root,
+             root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    cmdf(path, sizeof path, "%s/eval.txt", root);
+    char *txt = slurp(path);
+    assert_non_null(txt);
+    assert_non_null(strstr(txt, "eval: 9 sequence(s) of split 'test'"));
+    const char *rec = strstr(txt, "synthesized ");
+    assert_non_null(rec);
+    double rate = atof(rec + strlen("synthesized "));
+    assert_true(rate >= 66.0); /* the emotions are separated in E and in V */
+    free(txt);
+    const char *files[] = {"index.html", "metrics.tsv", "confusion.png", "curves_happy.png"};
+    for (int i = 0; i < 4; i++) {
+        cmdf(path, sizeof path, "%s/report/%s", root, files[i]);
+        assert_true(ef_is_file(path));
+    }
+    /* the RMSE in metrics.tsv beats the zero predictor computed here from obs.csv */
+    cmdf(path, sizeof path, "%s/report/metrics.tsv", root);
+    txt = slurp(path);
+    assert_non_null(txt);
+    char id[128], emo[32];
+    int T;
+    double rmse;
+    const char *line2 = strchr(txt, '\n') + 1;
+    assert_int_equal(sscanf(line2, "%127s %31s %d %lf", id, emo, &T, &rmse), 4);
+    free(txt);
+    cmdf(path, sizeof path, "%s/corpus/seq/%s/obs.csv", root, id);
+    EfObs *ob = NULL;
+    assert_int_equal(ef_obs_read(path, &ob), 0);
+    double z = 0;
+    for (int t = 0; t < ob->n; t++)
+        for (int d = 0; d < 12; d++) z += pow(ob->x[t * EF_OBS_DIM + 2 + d], 2);
+    z = sqrt(z / (ob->n * 12.0));
+    assert_true(rmse < 0.5 * z);
+    /* a second run into the same (now non-empty) report folder is refused */
+    cmdf(cmd, sizeof cmd, "%s eval %s/corpus %s/models --report %s/report >/dev/null", EF_EMOFAP_BIN, root, root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "not empty"));
+
+    /* ---- synth from that sequence's trace, --emotion auto */
+    EfTrace *tr = ef_trace_new(ob->n);
+    for (int t = 0; t < ob->n; t++) {
+        tr->frame[t] = t + 1;
+        tr->time[t] = t / 25.0;
+        tr->e[t] = ob->x[t * EF_OBS_DIM];
+        tr->a[t] = ob->x[t * EF_OBS_DIM + 1];
+    }
+    cmdf(path, sizeof path, "%s/trace.csv", root);
+    assert_int_equal(ef_trace_write(path, tr), 0);
+    cmdf(out, sizeof out, "%s/out.fap", root);
+    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion auto --trace %s -o %s --obs %s/out.csv >%s/synth.txt",
+             EF_EMOFAP_BIN, root, path, out, root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    EfFapSeq *fs = NULL;
+    assert_int_equal(ef_fap_read(out, &fs), 0);
+    assert_int_equal(fs->n_frames, ob->n);
+    assert_true(fabs(fs->fps - 25.0) < 1e-6);
+    /* the same estimate in-process under the true emotion's model, rounded as the file stores it */
+    EfSynthModelSet *ms = ef_synth_modelset_read(strcat(strcpy(path, root), "/models"));
+    assert_non_null(ms);
+    const int mi = ef_synth_modelset_find(ms, emo);
+    assert_true(mi >= 0);
+    double *ea = malloc(sizeof(double) * ob->n * 2), *est = malloc(sizeof(double) * ob->n * 12);
+    for (int t = 0; t < ob->n; t++) {
+        ea[2 * t] = tr->e[t];
+        ea[2 * t + 1] = tr->a[t];
+    }
+    cmdf(path, sizeof path, "%s/synth.txt", root);
+    txt = slurp(path);
+    char want[64];
+    snprintf(want, sizeof want, "emotion %s,", emo);
+    assert_non_null(strstr(txt, want)); /* auto picked the true emotion */
+    free(txt);
+    assert_int_equal(ef_synth_estimate(ms->models[mi], ea, ob->n, NULL, est, NULL, NULL), 0);
+    for (int t = 0; t < ob->n; t++)
+        for (int k = 0; k < 12; k++) {
+            const int id12 = ef_obs_fap_ids[k];
+            assert_int_equal(fs->mask[t * EF_FAP_COUNT + id12 - 1], 1);
+            assert_int_equal(fs->value[t * EF_FAP_COUNT + id12 - 1], (int)nearbyint(est[t * 12 + k]));
+        }
+    assert_int_equal(fs->mask[0], 0); /* FAP 1 (viseme) is not written */
+    /* online mode runs and writes the same number of frames */
+    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/online.fap --online 4 >/dev/null",
+             EF_EMOFAP_BIN, root, emo, root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    EfFapSeq *fo = NULL;
+    cmdf(path, sizeof path, "%s/online.fap", root);
+    assert_int_equal(ef_fap_read(path, &fo), 0);
+    assert_int_equal(fo->n_frames, ob->n);
+    ef_fap_free(fo);
+
+    /* ---- errors: exit 2, the message names what is wrong, no output */
+    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion fear --trace %s/trace.csv -o %s/x.fap", EF_EMOFAP_BIN, root,
+             root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "fear"));
+    cmdf(path, sizeof path, "%s/x.fap", root);
+    assert_false(ef_is_file(path));
+    cmdf(path, sizeof path, "%s/bad.csv", root);
+    ef_test_write(path, "frame,time,evaluation,activation\n1,0,0.1,0.2\n2,0.04,zero,0.2\n");
+    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s -o %s/x.fap", EF_EMOFAP_BIN, root, emo, path,
+             root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "bad.csv:3"));
+    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --method mlpg",
+             EF_EMOFAP_BIN, root, emo, root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "delta"));
+    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --method viterbi",
+             EF_EMOFAP_BIN, root, emo, root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "viterbi"));
+    cmdf(cmd, sizeof cmd, "%s synth --help >/dev/null", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    cmdf(cmd, sizeof cmd, "%s eval %s/corpus %s/nomodels", EF_EMOFAP_BIN, root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "nomodels"));
+
+    /* ---- render the synthesized FAPs on a real face */
+    const char *data = ef_test_shared_data();
+    if (data) {
+        char face[1024], pts[1024];
+        snprintf(face, sizeof face, "%s/faces/frl-london/smiling/001_08.jpg", data);
+        snprintf(pts, sizeof pts, "%s/faces/frl-london/smiling-dlib68/001_08.pts", data);
+        /* the first 6 frames only (PNG writing is slow) */
+        EfFapSeq *short_fs = ef_fap_new(6, fs->fps, "short");
+        memcpy(short_fs->mask, fs->mask, 6 * EF_FAP_COUNT);
+        memcpy(short_fs->value, fs->value, 6 * EF_FAP_COUNT * sizeof(int));
+        cmdf(out, sizeof out, "%s/short.fap", root);
+        assert_int_equal(ef_fap_write(out, short_fs), 0);
+        ef_fap_free(short_fs);
+        cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s/frames --map none >/dev/null",
+                 EF_EMOFAP_BIN, face, pts, out, root);
+        assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+        char **names = NULL;
+        int n = 0;
+        cmdf(path, sizeof path, "%s/frames", root);
+        assert_int_equal(ef_list_dir(path, ".png", &names, &n), 0);
+        assert_int_equal(n, 6);
+        ef_free_names(names, n);
+        cmdf(cmd, sizeof cmd,
+                 "%s render --face %s --landmarks %s --fap %s -o %s/sbs.mp4 --side-by-side %s/frames --original-fap %s "
+                 ">/dev/null",
+                 EF_EMOFAP_BIN, face, pts, out, root, root, out);
+        assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+        cmdf(path, sizeof path, "%s/sbs.mp4", root);
+        assert_true(ef_is_file(path));
+        /* into the existing non-empty folder: refused, nothing touched */
+        cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s/frames", EF_EMOFAP_BIN, face, pts,
+                 out, root);
+        assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+        assert_non_null(strstr(err, "not empty"));
+        /* a landmark file with the wrong point count */
+        cmdf(path, sizeof path, "%s/bad.pts", root);
+        ef_test_write(path, "version: 1\nn_points: 2\n{\n1 2\n3 4\n}\n");
+        cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s/y.mp4", EF_EMOFAP_BIN, face, path,
+                 out, root);
+        assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+        assert_non_null(strstr(err, "bad.pts"));
+        cmdf(path, sizeof path, "%s/y.mp4", root);
+        assert_false(ef_is_file(path));
+    }
+    ef_synth_modelset_free(ms);
+    ef_trace_free(tr);
+    ef_fap_free(fs);
+    ef_obs_free(ob);
+    free(ea);
+    free(est);
+    ef_remove_tree(root);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -799,6 +1099,8 @@ int main(void)
         cmocka_unit_test(test_direct_fap_map_round_trips_through_fapgen),
         cmocka_unit_test(test_render_zero_faps_reproduces_the_face),
         cmocka_unit_test(test_render_moving_one_point_is_local),
+        cmocka_unit_test(test_metrics_closed_forms),
+        cmocka_unit_test(test_cli_synth_eval_render),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
