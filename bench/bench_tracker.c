@@ -158,13 +158,14 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
     int w = ef_cv_video_width(v), h = ef_cv_video_height(v);
     int cw = w > 640 ? w : 640, ch = h > 490 ? h : 490;
     EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8), *canvas = ef_image_new(cw, ch, 1, EF_PIX_U8);
-    Vec nme = {0}, t_tr = {0}, nme_dl = {0}, t_dl = {0};
+    Vec nme = {0}, t_tr = {0}, nme_dl = {0}, t_dl = {0}, t_dldet = {0};
     int frame = 0, redet = 0, lost = 0, have = 0;
-    double worst = 0;
+    double worst = 0, cmax = 0, d2max = 0, qsum = 0;
     int worst_f = 0;
-    EfShape prev, s;
+    EfShape s;
+    EfTrackState st;
+    ef_tracker_state_reset(&st);
     double dbox[4];
-    int have_dbox = 0;
     while (ef_cv_video_read_rgb(v, ef_image_u8(rgb)) == 1) {
         frame++;
         if (max_frames > 0 && frame > max_frames) break;
@@ -173,19 +174,24 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
         ef_image_free(g);
         EfFitInfo fi;
         double t0 = now_ms();
-        ef_tracker_track_frame(t, canvas, &prev, have, &s, &fi);
+        ef_tracker_track(t, canvas, &st, &s, &fi);
         double dt = now_ms() - t0;
         if (fi.status == EF_TRACK_FIT) push(&t_tr, dt);
+        if (fi.status != EF_TRACK_LOST) {
+            cmax = fmax(cmax, fi.cost);
+            d2max = fmax(d2max, fi.shape_d2);
+            qsum += fi.quality;
+        }
         if (fi.status == EF_TRACK_REDETECTED) redet++;
         if (fi.status == EF_TRACK_LOST) lost++;
         have = fi.status != EF_TRACK_LOST;
-        prev = s;
         snprintf(ref, sizeof ref, "%s/video/%s.dlib68/%06d.pts", data, name, frame);
         EfShape r;
         if (ef_pts_read(ref, &r) == 0) {
             if (have) {
                 double e = ef_shape_nme(&s, &r);
                 push(&nme, e);
+                if (getenv("BENCH_TRACE")) printf("  %s %d nme %.4f cost %.3f d2 %.3f st %d\n", name, frame, e, fi.cost, fi.shape_d2, fi.status);
                 if (e > worst) {
                     worst = e;
                     worst_f = frame;
@@ -195,26 +201,18 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
             if (dl) {
                 EfShape ds;
                 t0 = now_ms();
-                int rc = have_dbox ? ef_dlib_predict((EfDlib *)dl, ef_image_u8(canvas), cw, ch, dbox, &ds)
-                                   : ef_dlib_detect((EfDlib *)dl, ef_image_u8(canvas), cw, ch, &ds, dbox);
-                double dd = now_ms() - t0;
+                int rc = ef_dlib_detect((EfDlib *)dl, ef_image_u8(canvas), cw, ch, &ds, dbox);
+                double t1 = now_ms();
                 if (rc == 0) {
-                    if (have_dbox) push(&t_dl, dd);
-                    have_dbox = 1;
+                    push(&t_dldet, t1 - t0);
+                    ef_dlib_predict((EfDlib *)dl, ef_image_u8(canvas), cw, ch, dbox, &ds);
+                    push(&t_dl, now_ms() - t1);
                     push(&nme_dl, ef_shape_nme(&ds, &r));
-                    /* dlib "tracking": next box from this frame's points' bounding box */
-                    double x0, y0, x1, y1;
-                    ef_shape_bbox(&ds, &x0, &y0, &x1, &y1);
-                    double sz = fmax(x1 - x0, y1 - y0);
-                    dbox[0] = 0.5 * (x0 + x1) - 0.5 * sz;
-                    dbox[1] = 0.5 * (y0 + y1) - 0.45 * sz;
-                    dbox[2] = dbox[3] = sz;
                 }
             }
 #else
             (void)dl;
             (void)dbox;
-            (void)have_dbox;
 #endif
         }
     }
@@ -222,13 +220,15 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
            redet, lost);
     printf("  ours vs dlib reference: NME mean %.4f, worst %.4f (frame %d); tracked frame median %.3f ms, mean %.3f ms\n",
            mean(nme.v, nme.n), worst, worst_f, med(t_tr.v, t_tr.n), mean(t_tr.v, t_tr.n));
+    printf("  fit cost max %.3f, shape_d2 max %.3f, mean quality %.3f\n", cmax, d2max, qsum / (frame > 0 ? frame : 1));
     if (t_dl.n)
-        printf("  dlib predictor from the previous frame's box: median %.3f ms per frame (NME vs its own reference %.4f)\n",
-               med(t_dl.v, t_dl.n), mean(nme_dl.v, nme_dl.n));
+        printf("  dlib: HOG detection median %.2f ms, shape predictor median %.3f ms per frame (NME vs its own reference %.4f)\n",
+               med(t_dldet.v, t_dldet.n), med(t_dl.v, t_dl.n), mean(nme_dl.v, nme_dl.n));
     free(nme.v);
     free(t_tr.v);
     free(nme_dl.v);
     free(t_dl.v);
+    free(t_dldet.v);
     ef_image_free(rgb);
     ef_image_free(canvas);
     ef_cv_video_close(v);

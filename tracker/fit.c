@@ -158,7 +158,7 @@ static int init_params(const EfTracker *t, const double *xy, double *b)
     return update_shape(t, xy, NULL, tmp, b, &d2);
 }
 
-static int iters_for_level(int level) { return level == 0 ? 4 : 6; }
+static int iters_for_level(int level) { return level == 0 ? 2 : 6; }
 
 static int fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, const unsigned char *pinned,
                   EfFitInfo *info)
@@ -318,32 +318,46 @@ int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double 
     return rc;
 }
 
-int ef_tracker_track_frame(EfTracker *t, const EfImage *gray, const EfShape *prev, int have_prev, EfShape *shape,
-                           EfFitInfo *info)
+void ef_tracker_state_reset(EfTrackState *st) { memset(st, 0, sizeof *st); }
+
+int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShape *shape, EfFitInfo *info)
 {
-    int rc;
-    EfFitInfo fi;
-    if (have_prev) {
-        EfShape s = *prev;
+    int rc, tracked_ok = 0, hard_fail = 1;
+    EfFitInfo fi, di;
+    EfShape s, ds;
+    if (st->have) {
+        s = st->shape;
         if ((rc = ef_tracker_fit(t, gray, &s, t->n_levels > 1 ? 1 : 0, &fi)) < 0) return rc;
-        if (!ef_tracker_fit_failed(t, &fi)) {
-            *shape = s;
-            if (info) *info = fi;
-            return 0;
-        }
+        hard_fail = ef_tracker_fit_failed(t, &fi);
+        int jump = st->cost_avg > 0 && fi.cost > 1.8 * st->cost_avg && fi.cost > 1.2 * t->cost_ref;
+        tracked_ok = !hard_fail;
+        if (!hard_fail && !jump) goto accept;
     }
-    rc = ef_tracker_detect(t, gray, shape, NULL, &fi);
-    if (rc == EF_ERR_NOFACE) {
-        ef_error_clear();
-        if (have_prev) *shape = *prev;
-        else memset(shape, 0, sizeof *shape);
-        memset(&fi, 0, sizeof fi);
-        fi.status = EF_TRACK_LOST;
-        if (info) *info = fi;
-        return 0;
+    rc = ef_tracker_detect(t, gray, &ds, NULL, &di);
+    if (rc < 0 && rc != EF_ERR_NOFACE) return rc;
+    if (rc == 0 && (!tracked_ok || di.cost < fi.cost)) {
+        s = ds;
+        fi = di;
+        fi.status = st->have ? EF_TRACK_REDETECTED : EF_TRACK_DETECTED;
+        st->cost_avg = 0;
+        goto accept;
     }
-    if (rc < 0) return rc;
-    fi.status = have_prev ? EF_TRACK_REDETECTED : EF_TRACK_DETECTED;
+    ef_error_clear();
+    if (tracked_ok) goto accept;
+    /* lost */
+    if (st->have) *shape = st->shape;
+    else memset(shape, 0, sizeof *shape);
+    memset(&fi, 0, sizeof fi);
+    fi.status = EF_TRACK_LOST;
+    st->have = 0;
+    st->cost_avg = 0;
+    if (info) *info = fi;
+    return 0;
+accept:
+    st->shape = s;
+    st->have = 1;
+    st->cost_avg = st->cost_avg > 0 ? 0.8 * st->cost_avg + 0.2 * fi.cost : fi.cost;
+    *shape = s;
     if (info) *info = fi;
     return 0;
 }

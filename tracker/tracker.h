@@ -115,12 +115,24 @@ void ef_tracker_shape_from_box(const EfTracker *t, const double box[4], EfShape 
  * 32 x 32). box (4 values, may be NULL) gets the detector box. */
 int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double box[4], EfFitInfo *info);
 
-/* One tracking step: fits from *prev (when have_prev) starting at level 1; on failure (cost
- * or shape implausibility above the model's thresholds) re-detects. *shape gets the result;
- * info->status tells what happened (EF_TRACK_*). Returns 0 (also when lost: status says so)
- * or a negative error for real failures. */
-int ef_tracker_track_frame(EfTracker *t, const EfImage *gray, const EfShape *prev, int have_prev, EfShape *shape,
-                           EfFitInfo *info);
+/* Tracking state carried from frame to frame (zero it, or call ef_tracker_state_reset, before
+ * the first frame of a sequence). */
+typedef struct {
+    EfShape shape;   /* the last good shape */
+    int have;        /* 1 once a face was found */
+    double cost_avg; /* running mean of recent fit costs (0 = none yet) */
+} EfTrackState;
+
+void ef_tracker_state_reset(EfTrackState *st);
+
+/* One tracking step: fits from the previous shape (when st->have) starting at level 1; the fit
+ * fails when its cost or shape implausibility exceeds the model's thresholds, or its cost jumps
+ * above 1.8x the running mean (a cut or a fast move); then the face is re-detected and the
+ * better of the two fits is kept. *shape gets the result and info->status tells what happened
+ * (EF_TRACK_*; when lost, *shape is the last good shape). Returns 0 (also when lost) or a
+ * negative error for real failures. Not thread-safe on one EfTracker when it detects (the
+ * detector is shared): use one EfTracker per thread. */
+int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShape *shape, EfFitInfo *info);
 
 /* 1 if info marks the fit as a failure under the model's thresholds. */
 int ef_tracker_fit_failed(const EfTracker *t, const EfFitInfo *info);

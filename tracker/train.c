@@ -11,7 +11,7 @@
 #include "tracker/shapemodel.h"
 
 #define TR_LEVELS 3
-#define TR_HALF 4
+#define TR_HALF 6
 #define TR_SEARCH 3
 #define TR_REF_SIZE 80.0
 
@@ -249,7 +249,9 @@ EfTracker *ef_tracker_trainer_finish(EfTrackerTrainer *tr)
     for (int k = 0; k < EF_ASM_D; k++)
         for (int j = 0; j < t->t; j++) t->phi[k * t->t + j] = phi[k * tmax + j];
     memcpy(t->lambda, lam, (size_t)t->t * sizeof(double));
-    /* profile statistics: mean and regularised inverse covariance */
+    /* profile statistics: mean and regularised inverse covariance; expected_cost is the mean
+     * training cost at the true points, sum_i tr(S_i (S_i + r I)^-1) / plen / 68 */
+    double expected_cost = 0;
     for (int l = 0; l < TR_LEVELS; l++)
         for (int i = 0; i < EF_SHAPE_N; i++) {
             const double *s = tr->sum + ((size_t)l * EF_SHAPE_N + i) * plen;
@@ -266,6 +268,9 @@ EfTracker *ef_tracker_trainer_finish(EfTrackerTrainer *tr)
             if ((rc = ef_linalg_cholesky(plen, cov)) < 0) goto done;
             for (int a = 0; a < plen * plen; a++) ic[a] = (a / plen == a % plen) ? 1.0 : 0.0;
             if ((rc = ef_linalg_cholesky_solve(plen, cov, plen, ic)) < 0) goto done;
+            double tr_ic = 0;
+            for (int a = 0; a < plen; a++) tr_ic += ic[a * plen + a];
+            if (l == 0) expected_cost += (plen - reg * tr_ic) / plen / EF_SHAPE_N;
             for (int a = 0; a < plen; a++) /* symmetrise */
                 for (int b = a + 1; b < plen; b++) ic[a * plen + b] = ic[b * plen + a] =
                     0.5 * (ic[a * plen + b] + ic[b * plen + a]);
@@ -283,10 +288,9 @@ EfTracker *ef_tracker_trainer_finish(EfTrackerTrainer *tr)
         t->box[1] = 0.5;
         t->box[2] = 0.58;
     }
-    /* cost calibration: expected Mahalanobis / plen is about 1 at the true points; the
-     * thresholds are refined by measurement (docs/tracker.md) */
-    t->cost_ref = 1.0;
-    t->cost_fail = 3.0;
+    /* cost calibration (thresholds measured in docs/tracker.md) */
+    t->cost_ref = expected_cost;
+    t->cost_fail = 2.5 * expected_cost;
     t->d2_fail = 6.0;
 done:
     free(aligned);

@@ -1,0 +1,13 @@
+#!/bin/sh
+# Re-trains the committed default tracker model sample_data/models/tracker.asm from the real data
+# in ../shared/data (see docs/tracker.md for why these sources and no others).
+#   sh sample_data/models/train_default.sh [BUILD_DIR] [DATA_DIR]
+set -e
+here=$(cd "$(dirname "$0")" && pwd)
+build=${1:-build}
+data=${2:-$here/../../../shared/data}
+london=$data/faces/frl-london
+# London ids divisible by 5 are held out for evaluation (bench_tracker).
+"$build/cli/emofap" train-tracker \
+  --images "$london/neutral" "$london/smiling:$london/smiling-dlib68" \
+  --holdout-every 5 -o "$here/tracker.asm"
