@@ -589,6 +589,8 @@ static const char *make_test_corpus(void)
             snprintf(path, sizeof path, "%s/seq/%s/landmarks/%06d.pts", root, ids[k], f);
             assert_int_equal(ef_pts_write(path, &s), 0);
         }
+    snprintf(path, sizeof path, "%s/seq/b/meta.txt", root);
+    ef_test_write(path, "fps=30\n");
     snprintf(path, sizeof path, "%s/seq/a/trace.r1.csv", root);
     write_trace(path, 5, 25.0, 0.0, 1.0, 0.0, -1.0);   /* e = t, a = -t */
     snprintf(path, sizeof path, "%s/seq/a/trace.r2.csv", root);
@@ -616,10 +618,21 @@ static void check_seq_a_outputs(const char *root, int both_raters)
             double want = t / 4.0 * expected_of(ex, nex, id);
             if (ef_fapgen_fap_def(id)) assert_true(fabs(fs->value[t * EF_FAP_COUNT + id - 1] - want) <= 0.5 + 0.1);
         }
+    /* written again from what was read, the file is byte-identical */
+    char copy[1100];
+    snprintf(copy, sizeof copy, "%s/seq/a/copy.fap", root);
+    assert_int_equal(ef_fap_write(copy, fs), 0);
     ef_fap_free(fs);
-    /* the file follows the format: header, then 68 flags and frame + values per frame */
-    char *text = ef_read_file(path, 1 << 20, NULL);
+    size_t l1, l2len;
+    char *text = ef_read_file(path, 1 << 20, &l1);
+    char *text2 = ef_read_file(copy, 1 << 20, &l2len);
     assert_non_null(text);
+    assert_non_null(text2);
+    assert_int_equal(l1, l2len);
+    assert_memory_equal(text, text2, l1);
+    free(text2);
+    unlink(copy);
+    /* the file follows the format: header, then 68 flags and frame + values per frame */
     assert_memory_equal(text, "2.1 a 25 5\n", 11);
     const char *l2 = text + 11;
     int flags = 0;
@@ -712,6 +725,11 @@ static void test_cli_fapgen_and_fapmap(void **state)
     assert_true(ef_is_file(path));
     snprintf(path, sizeof path, "%s/seq/b/obs.csv", root);
     assert_false(ef_is_file(path));
+    snprintf(path, sizeof path, "%s/seq/b/faps.fap", root);
+    char *bt = ef_read_file(path, 1 << 20, NULL);
+    assert_non_null(bt);
+    assert_memory_equal(bt, "2.1 b 30 5\n", 11); /* fps from seq/b/meta.txt */
+    free(bt);
     snprintf(cmd, sizeof cmd, "EMOFAP_LOG=info %s fapgen %s --filter median3 > /dev/null", EF_EMOFAP_BIN, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     assert_non_null(strstr(err, "c: skipped"));
