@@ -19,6 +19,7 @@
 #include "core/log.h"
 #include "core/obs.h"
 #include "core/pts.h"
+#include "core/tem.h"
 #include "fapgen/fapmap.h"
 #include "synth/render.h"
 
@@ -36,7 +37,8 @@ static void help(void)
            "\n"
            "options:\n"
            "  --face IMAGE        the neutral face (any format OpenImageIO reads) (required)\n"
-           "  --landmarks PTS     its 68 points, iBUG .pts (required)\n"
+           "  --landmarks PTS     its 68 points, iBUG .pts, or a Psychomorph .tem of the 189-point FRL\n"
+           "                      template (converted to the 68 points, core/tem.h) (required)\n"
            "  --fap FILE          the MPEG-4 FAP file to play (required); FAPs masked off are 0\n"
            "  -o, --output OUT    a video (.mp4 or .avi, by OpenCV) or a new folder of PNG frames\n"
            "                      000001.png ... (must not exist or be empty) (required)\n"
@@ -269,7 +271,8 @@ int ef_cli_render(int argc, char **argv)
     memset(&cv, 0, sizeof cv);
     char tmp[4096] = "";
 
-    if (ef_pts_read(pts_path, &neutral) != 0) goto fail;
+    if (has_ext(pts_path, ".tem") ? ef_tem_read_ibug68(pts_path, &neutral) != 0 : ef_pts_read(pts_path, &neutral) != 0)
+        goto fail;
     img = ef_image_read(face, 3);
     if (!img) goto fail;
     if (ef_fap_read(fap_path, &fs) != 0) goto fail;

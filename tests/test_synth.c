@@ -788,6 +788,69 @@ static void test_render_moving_one_point_is_local(void **state)
     ef_image_free(img);
 }
 
+/* A model trained with the trainer's delta features: MLPG gives smoother FAP curves than the
+ * frame-wise posterior method without losing accuracy against the true FAPs. */
+static void test_mlpg_with_a_trained_delta_model(void **state)
+{
+    (void)state;
+    const int N = 10, T = 40, D = 12;
+    double *xe[10], *xs[10], *xv[10];
+    EfSsdbnSeq seqs[10];
+    for (int i = 0; i < N; i++) {
+        xe[i] = malloc(sizeof(double) * T * 2);
+        xs[i] = malloc(sizeof(double) * T * D);
+        xv[i] = malloc(sizeof(double) * T * 3 * D);
+        /* a neutral -> apex onset (smoothstep), as in Cohn-Kanade, with a little noise */
+        const double t0 = T * (0.15 + 0.1 * urand()), t1 = T * (0.6 + 0.1 * urand());
+        for (int t = 0; t < T; t++) {
+            double u = (t - t0) / (t1 - t0);
+            u = u < 0 ? 0 : (u > 1 ? 1 : u);
+            const double p = u * u * (3 - 2 * u);
+            xe[i][2 * t] = 0.7 * p + 0.03 * (urand() - 0.5);
+            xe[i][2 * t + 1] = 0.5 * p + 0.03 * (urand() - 0.5);
+            for (int d = 0; d < D; d++) xs[i][t * D + d] = (20.0 + 15.0 * d) * p + 4.0 * (urand() - 0.5);
+        }
+        ef_ssdbn_append_deltas(xs[i], T, D, xv[i]);
+        seqs[i] = (EfSsdbnSeq){xe[i], xv[i], T};
+    }
+    EfSsdbnTrainOpts o;
+    ef_ssdbn_train_opts_default(&o);
+    o.n_states = 3;
+    o.n_mix_e = 1;
+    o.n_mix_v = 2;
+    o.deltas = 1;
+    o.max_iters = 10;
+    EfSsdbn *m = ef_ssdbn_train(seqs, N - 2, 2, 3 * D, &o, NULL, NULL);
+    assert_non_null(m);
+    assert_int_equal(ef_ssdbn_deltas(m), 1);
+    double sm_mlpg = 0, sm_post = 0, rm_mlpg = 0, rm_post = 0;
+    double *a = malloc(sizeof(double) * T * D), *b = malloc(sizeof(double) * T * D);
+    for (int i = N - 2; i < N; i++) {
+        EfSynthOpts so;
+        ef_synth_opts_default(&so);
+        so.method = EF_SYNTH_MLPG;
+        assert_int_equal(ef_synth_estimate(m, xe[i], T, &so, a, NULL, NULL), 0);
+        so.method = EF_SYNTH_POSTERIOR;
+        assert_int_equal(ef_synth_estimate(m, xe[i], T, &so, b, NULL, NULL), 0);
+        for (int d = 0; d < D; d++) {
+            sm_mlpg += ef_synth_smoothness(a + d, D, T);
+            sm_post += ef_synth_smoothness(b + d, D, T);
+            rm_mlpg += pow(ef_synth_rmse(a + d, D, xs[i] + d, D, T), 2);
+            rm_post += pow(ef_synth_rmse(b + d, D, xs[i] + d, D, T), 2);
+        }
+    }
+    assert_true(sm_mlpg < 0.1 * sm_post);
+    assert_true(rm_mlpg < rm_post);
+    free(a);
+    free(b);
+    for (int i = 0; i < N; i++) {
+        free(xe[i]);
+        free(xs[i]);
+        free(xv[i]);
+    }
+    ef_ssdbn_free(m);
+}
+
 /* ---------------------------------------------------------------- metrics */
 
 static void test_metrics_closed_forms(void **state)
@@ -1099,6 +1162,7 @@ int main(void)
         cmocka_unit_test(test_direct_fap_map_round_trips_through_fapgen),
         cmocka_unit_test(test_render_zero_faps_reproduces_the_face),
         cmocka_unit_test(test_render_moving_one_point_is_local),
+        cmocka_unit_test(test_mlpg_with_a_trained_delta_model),
         cmocka_unit_test(test_metrics_closed_forms),
         cmocka_unit_test(test_cli_synth_eval_render),
     };
