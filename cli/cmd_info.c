@@ -1,12 +1,130 @@
-/* emofap info: placeholder until the module that provides it lands. */
+/* emofap info: describe a corpus — its sequences and what each one has. */
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "cli/cli.h"
+#include "core/corpus.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+
+#define PATH_SZ 4096
+
+static void help(void)
+{
+    printf("usage: emofap info CORPUS [--tsv]\n"
+           "\n"
+           "Prints one row per sequence of CORPUS (corpus.tsv and seq/<id>/):\n"
+           "  id, emotion, split, frames (as corpus.tsv records them), landmarks (.pts files / frames),\n"
+           "  traces (the raters of trace.<rater>.csv, '-' if none), faps (faps.fap present),\n"
+           "  obs (obs.csv present), fps (meta.txt; 25 when absent)\n"
+           "then totals per emotion and split. A frame count that differs from the frames/ folder is\n"
+           "flagged with '!'.\n"
+           "\n"
+           "options:\n"
+           "  --tsv          tab-separated output without the summary (for scripts)\n"
+           "  -h, --help     this help\n");
+}
+
+static int count_images(const char *dir)
+{
+    char **names = NULL;
+    int n = 0;
+    if (!ef_is_dir(dir) || ef_list_dir(dir, NULL, &names, &n) != 0) return 0;
+    int k = 0;
+    for (int i = 0; i < n; i++) {
+        size_t l = strlen(names[i]);
+        if (l > 4 && (!strcmp(names[i] + l - 4, ".png") || !strcmp(names[i] + l - 4, ".jpg"))) k++;
+    }
+    ef_free_names(names, n);
+    return k;
+}
 
 int ef_cli_info(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
-    fprintf(stderr, "emofap info: not built yet in this version\n");
-    return 1;
+    const char *cmd = "info";
+    if (ef_cli_wants_help(argc, argv)) {
+        help();
+        return 0;
+    }
+    const char *root = NULL;
+    int tsv = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--tsv")) tsv = 1;
+        else if (argv[i][0] == '-' && argv[i][1]) return ef_cli_usage_error(cmd, "unknown option '%s'", argv[i]);
+        else if (root) return ef_cli_usage_error(cmd, "expected one CORPUS, got '%s' too", argv[i]);
+        else root = argv[i];
+    }
+    if (!root) return ef_cli_usage_error(cmd, "expected CORPUS");
+    EfCorpus *c = ef_corpus_open(root);
+    if (!c) return ef_cli_fail(cmd);
+    int n = ef_corpus_count(c);
+    if (tsv) printf("id\temotion\tsplit\tframes\tlandmarks\ttraces\tfaps\tobs\tfps\n");
+    else printf("%-20s %-9s %-5s %7s %11s  %-16s %-4s %-4s %6s\n", "id", "emotion", "split", "frames", "landmarks",
+                "traces", "faps", "obs", "fps");
+    long tot_frames = 0, tot_lm = 0;
+    int n_test = 0, n_faps = 0, n_obs = 0, n_traced = 0;
+    char emotions[64][32];
+    int emo_count[64], nemo = 0;
+    for (int i = 0; i < n; i++) {
+        const EfCorpusSeq *s = ef_corpus_seq(c, i);
+        char p[PATH_SZ], raters[256] = "";
+        int nlm = 0, nimg = 0;
+        if (ef_corpus_seq_path(c, s->id, "landmarks", p, sizeof p) == 0 && ef_is_dir(p)) {
+            char **names = NULL;
+            int nn = 0;
+            if (ef_list_dir(p, ".pts", &names, &nn) == 0) nlm = nn;
+            ef_free_names(names, nn);
+        }
+        if (ef_corpus_seq_path(c, s->id, "frames", p, sizeof p) == 0) nimg = count_images(p);
+        if (ef_corpus_seq_path(c, s->id, NULL, p, sizeof p) == 0 && ef_is_dir(p)) {
+            char **names = NULL;
+            int nn = 0;
+            if (ef_list_dir(p, ".csv", &names, &nn) == 0)
+                for (int k = 0; k < nn; k++) {
+                    size_t l = strlen(names[k]);
+                    if (strncmp(names[k], "trace.", 6) != 0 || l <= 10) continue;
+                    size_t used = strlen(raters);
+                    snprintf(raters + used, sizeof raters - used, "%s%.*s", used ? "," : "", (int)(l - 10), names[k] + 6);
+                }
+            ef_free_names(names, nn);
+        }
+        int faps = ef_corpus_seq_path(c, s->id, "faps.fap", p, sizeof p) == 0 && ef_is_file(p);
+        int obs = ef_corpus_seq_path(c, s->id, "obs.csv", p, sizeof p) == 0 && ef_is_file(p);
+        double fps = ef_corpus_seq_fps(c, s->id);
+        char lm[32];
+        snprintf(lm, sizeof lm, "%d/%d", nlm, s->n_frames);
+        char fr[32];
+        snprintf(fr, sizeof fr, "%d%s", s->n_frames, nimg != s->n_frames ? "!" : "");
+        if (tsv)
+            printf("%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%g\n", s->id, s->emotion, s->split, fr, lm, raters[0] ? raters : "-",
+                   faps ? "yes" : "no", obs ? "yes" : "no", fps);
+        else
+            printf("%-20s %-9s %-5s %7s %11s  %-16s %-4s %-4s %6g\n", s->id, s->emotion, s->split, fr, lm,
+                   raters[0] ? raters : "-", faps ? "yes" : "no", obs ? "yes" : "no", fps);
+        tot_frames += s->n_frames;
+        tot_lm += nlm;
+        n_test += !strcmp(s->split, "test");
+        n_faps += faps;
+        n_obs += obs;
+        n_traced += raters[0] != '\0';
+        int e = 0;
+        while (e < nemo && strcmp(emotions[e], s->emotion)) e++;
+        if (e == nemo && nemo < 64) {
+            snprintf(emotions[nemo], sizeof emotions[nemo], "%s", s->emotion);
+            emo_count[nemo++] = 0;
+        }
+        if (e < nemo) emo_count[e]++;
+    }
+    if (!tsv) {
+        printf("\n%d sequences (%d train, %d test), %ld frames, %ld with landmarks; %d with traces, %d with faps, %d with obs\n",
+               n, n - n_test, n_test, tot_frames, tot_lm, n_traced, n_faps, n_obs);
+        if (nemo) {
+            printf("emotions:");
+            for (int e = 0; e < nemo; e++) printf(" %s %d", emotions[e], emo_count[e]);
+            printf("\n");
+        }
+    }
+    ef_corpus_free(c);
+    return 0;
 }

@@ -1,0 +1,1 @@
+target_link_libraries(emofap PRIVATE ef_core ef_adapters_cv ef_adapters_oiio)
