@@ -140,6 +140,13 @@ int ef_fap_parse(const char *text, size_t len, const char *path, EfFapSeq **out)
             m[k] = tok[k][0] == '1';
             nset += m[k];
         }
+        /* FAP 1 (viseme) and 2 (expression) carry several values each in MPEG-4 (selects,
+         * intensities, blend): not low-level displacements, and not supported here */
+        if (m[0] || m[1]) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: mask sets high-level FAP %d (%s), which emofap does not read; expected 0 for FAPs 1 and 2",
+                              path, r.line, m[0] ? 1 : 2, m[0] ? "viseme" : "expression");
+            goto done;
+        }
         line = next_content(&r);
         if (!line) {
             rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: file ends after the mask of frame %ld, expected its values", path,
@@ -211,6 +218,9 @@ int ef_fap_write(const char *path, const EfFapSeq *f)
     for (int t = 0; t < f->n_frames; t++)
         for (int k = 0; k < EF_FAP_COUNT; k++) {
             size_t i = (size_t)t * EF_FAP_COUNT + k;
+            if (k < 2 && f->mask[i])
+                return ef_error_set(EF_ERR_RANGE, "%s: frame %d sets high-level FAP %d (viseme/expression), which emofap does not write",
+                                    path, t, k + 1);
             if (f->mask[i] > 1)
                 return ef_error_set(EF_ERR_RANGE, "%s: frame %d FAP %d: mask %d is not 0/1", path, t, k + 1, f->mask[i]);
             if (f->mask[i] && (f->value[i] < -FAP_MAX_VALUE || f->value[i] > FAP_MAX_VALUE))

@@ -5,7 +5,10 @@
  *   m1 m2 ... m68                        mask: 68 flags 0/1, one per FAP 1..68
  *   <frame> v_a v_b ...                  the frame number, then the value of each FAP whose
  *                                        flag is 1, in FAP order; integers in FAPU units
- * Frame numbers in the file are 0-based (as Xface writes them). */
+ * Frame numbers in the file are 0-based (as Xface writes them); the parser accepts any first
+ * frame number and requires the following ones to be consecutive. Lines starting with '#'
+ * are comments (Xface skips them). FAPs 1 (viseme) and 2 (expression) are high-level and carry
+ * several values each: their mask flags must be 0 (parser and writer refuse them). */
 #ifndef EF_CORE_FAP_H
 #define EF_CORE_FAP_H
 
@@ -30,10 +33,12 @@ EfFapSeq *ef_fap_new(int n_frames, double fps, const char *name);
 void ef_fap_free(EfFapSeq *f);
 
 /* Strict parse (header, 68 flags, value count equal to the flags set, integers within
- * +-100000, consecutive frame numbers). Errors name path:line. *out caller-owned. */
+ * +-100000, consecutive frame numbers, frame count as in the header). Errors name path:line.
+ * *out caller-owned. */
 int ef_fap_parse(const char *text, size_t len, const char *path, EfFapSeq **out);
 int ef_fap_read(const char *path, EfFapSeq **out);
-/* Atomic write. */
+/* Atomic write. The fps is written as a whole number when it is one (Xface and Greta read it
+ * so), else with %.17g. Refuses FAP 1/2 flags and values beyond +-100000 (EF_ERR_RANGE). */
 int ef_fap_write(const char *path, const EfFapSeq *f);
 
 #ifdef __cplusplus

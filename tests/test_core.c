@@ -291,6 +291,9 @@ static void test_fap_parse_write_round_trip(void **state)
     ef_fap_free(g);
     h->value[2] = 200000; /* beyond +-100000: refused */
     assert_int_equal(ef_fap_write(path, h), EF_ERR_RANGE);
+    h->value[2] = 0;
+    h->mask[0] = 1;       /* viseme: refused */
+    assert_int_equal(ef_fap_write(path, h), EF_ERR_RANGE);
     ef_fap_free(h);
     ef_remove_tree(dir);
 }
@@ -298,7 +301,7 @@ static void test_fap_parse_write_round_trip(void **state)
 static void test_fap_rejects_malformed(void **state)
 {
     (void)state;
-    static char b[16][1200];
+    static char b[20][1200];
     char m1[200], m0[200];
     int ids[] = {3, 5};
     mask_line(m1, ids, 2);
@@ -319,9 +322,13 @@ static void test_fap_rejects_malformed(void **state)
     snprintf(b[k++], 1200, "2.1 x 25 2\n%s\n0\n%s\n5\n", m0, m0);             /* frame jump */
     snprintf(b[k++], 1200, "2.1 x 25 1\n%s\n0\n%s\n1\n", m0, m0);             /* more frames than header */
     snprintf(b[k++], 1200, "2.1 x 25 99999999\n%s\n0\n", m0);                 /* absurd frame count */
+    int hl[] = {1};
+    char mh[200];
+    mask_line(mh, hl, 1);
+    snprintf(b[k++], 1200, "2.1 x 25 1\n%s\n0 1\n", mh);                     /* high-level FAP 1 */
     m0[0] = '2';
     snprintf(b[k++], 1200, "2.1 x 25 1\n%s\n0\n", m0);                        /* flag not 0/1 */
-    const char *bad[16];
+    const char *bad[20];
     for (int i = 0; i < k; i++) bad[i] = b[i];
     expect_all_rejected(fap_parse_only, bad, (size_t)k, "bad.fap");
 }
