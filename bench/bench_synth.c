@@ -2,8 +2,10 @@
  * method, on a model of the default size (4 states, 4 + 4 mixtures, diagonal, 12 FAPs; 36
  * with deltas for mlpg); and the online estimator's cost per frame. Prints the median of
  * repeated runs and ratios against the E-only estimate (Eq. 6 as printed) measured in the
- * same run. Budget (DESIGN): posterior <= 2 ms.
- *   usage: bench_synth [repeats]   (default 50) */
+ * same run. Budget (DESIGN): posterior <= 2 ms. Times are process CPU time (one thread), so
+ * other load on the machine inflates them less than wall time would.
+ *   usage: bench_synth [repeats [only]]   (default 50; only = index 0..4 of one method, to run
+ *   under valgrind --tool=callgrind, whose instruction counts do not depend on the load) */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <stdio.h>
@@ -27,7 +29,7 @@ static double urand(void)
 static double now_ms(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts); /* CPU time: robust on a shared machine */
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
@@ -64,6 +66,7 @@ static EfSsdbn *make_model(int S, int M, int Dv, int deltas)
 int main(int argc, char **argv)
 {
     int reps = argc > 1 ? atoi(argv[1]) : 50;
+    const int only = argc > 2 ? atoi(argv[2]) : -1;
     if (reps < 1) reps = 1;
     const int T = 250, S = 4, M = 4, D = 12;
     EfSsdbn *m = make_model(S, M, D, 0), *md = make_model(S, M, 3 * D, 1);
@@ -91,6 +94,7 @@ int main(int argc, char **argv)
     printf("bench_synth: T=%d frames, S=%d states, M=%d+%d mixtures, %d FAPs, diagonal; median of %d runs\n", T, S, M, M,
            D, reps);
     for (int r = 0; r < nruns; r++) {
+        if (only >= 0 && r != only) continue;
         EfSynthOpts o;
         ef_synth_opts_default(&o);
         o.method = runs[r].meth;
@@ -107,12 +111,13 @@ int main(int argc, char **argv)
         }
         qsort(times, reps, sizeof *times, cmp_d);
         double med = times[reps / 2];
-        if (r == 0) base = med;
+        if (r == 0 || base == 0) base = med;
         printf("  %-42s %8.3f ms   x%.1f of e-only%s\n", runs[r].name, med, med / base,
                runs[r].meth == EF_SYNTH_POSTERIOR && runs[r].iters == 10 ? (med <= 2.0 ? "   (budget 2 ms: met)"
                                                                                          : "   (budget 2 ms: MISSED)")
                                                                       : "");
     }
+    if (only >= 0) goto out;
     /* online: cost per pushed frame */
     int lags[] = {0, 5, 25};
     for (int li = 0; li < 3; li++) {
@@ -133,6 +138,7 @@ int main(int argc, char **argv)
             ef_synth_online_free(on);
         }
     }
+out:
     ef_ssdbn_free(m);
     ef_ssdbn_free(md);
     free(ea);

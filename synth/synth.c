@@ -241,7 +241,9 @@ static int em_estep(Em *e, int have_v, double *logp)
         for (int j = 0; j < S; j++) {
             const double gj = e->gamma[(size_t)t * S + j];
             double *r = e->r + ((size_t)t * S + j) * M;
-            if (have_v) {
+            if (!(gj > 1e-15)) { /* no weight in the M-step (see ef_synth_accumulate) */
+                for (int k = 0; k < M; k++) r[k] = 0.0;
+            } else if (have_v) {
                 const double *ml = e->mixll + ((size_t)t * S + j) * M;
                 const double sl = e->llv[(size_t)t * S + j];
                 for (int k = 0; k < M; k++) r[k] = gj * exp(ml[k] - sl);
