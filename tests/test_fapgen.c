@@ -931,6 +931,136 @@ static void test_align_models_on_real_data(void **state)
     free(fr);
 }
 
+/* Independent linear interpolation with held ends (the expected trace value at time x). */
+static double lerp_held(const EfTrace *t, const double *v, double x)
+{
+    if (x <= t->time[0]) return v[0];
+    for (int i = 1; i < t->n; i++)
+        if (x <= t->time[i]) {
+            double w = (x - t->time[i - 1]) / (t->time[i] - t->time[i - 1]);
+            return v[i - 1] + w * (v[i] - v[i - 1]);
+        }
+    return v[t->n - 1];
+}
+
+/* End to end on real data: the single_face dlib track (30 fps) as a corpus sequence, and the
+ * two CARMA raters' 1 Hz ratings (another clip, used here only as two real traces at another
+ * rate) as trace.AP.csv and trace.JG.csv: emofap fapgen writes 72 obs rows whose E is the mean
+ * of the two raters interpolated at each frame's time. */
+static void test_real_corpus_end_to_end(void **state)
+{
+    (void)state;
+    const char *d = ef_test_shared_data();
+    if (!d) skip();
+    char root[700], path[1200], target[1200], cmd[4096], err[4096];
+    snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-real"));
+    EfCorpus *c = ef_corpus_create(root);
+    assert_non_null(c);
+    EfCorpusSeq sq;
+    memset(&sq, 0, sizeof sq);
+    snprintf(sq.id, sizeof sq.id, "single_face");
+    snprintf(sq.emotion, sizeof sq.emotion, "happy");
+    snprintf(sq.split, sizeof sq.split, "test");
+    sq.n_frames = 72;
+    assert_int_equal(ef_corpus_put(c, &sq), 0);
+    assert_int_equal(ef_corpus_save(c), 0);
+    snprintf(path, sizeof path, "%s/seq/single_face", root);
+    assert_int_equal(ef_mkdirs(path), 0);
+    snprintf(path, sizeof path, "%s/seq/single_face/landmarks", root);
+    snprintf(target, sizeof target, "%s/video/single_face.dlib68", d);
+    assert_int_equal(symlink(target, path), 0);
+    snprintf(path, sizeof path, "%s/seq/single_face/meta.txt", root);
+    ef_test_write(path, "fps=30\n");
+    const char *raters[2] = {"AP", "JG"};
+    EfTrace *tr[2];
+    for (int k = 0; k < 2; k++) {
+        snprintf(target, sizeof target, "%s/traces/carma/2F10_08_%s.csv", d, raters[k]);
+        assert_int_equal(ef_carma_import(target, NULL, 1.0, &tr[k]), 0);
+        snprintf(path, sizeof path, "%s/seq/single_face/trace.%s.csv", root, raters[k]);
+        assert_int_equal(ef_trace_write(path, tr[k]), 0);
+    }
+    snprintf(cmd, sizeof cmd, "%s fapgen %s --filter median3 > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    EfObs *o = NULL;
+    snprintf(path, sizeof path, "%s/seq/single_face/obs.csv", root);
+    assert_int_equal(ef_obs_read(path, &o), 0);
+    assert_int_equal(o->n, 72);
+    for (int t = 0; t < 72; t++) {
+        double x = t / 30.0;
+        double want = 0.5 * (lerp_held(tr[0], tr[0]->e, x) + lerp_held(tr[1], tr[1]->e, x));
+        assert_int_equal(o->frame[t], t + 1);
+        assert_true(fabs(o->x[t * EF_OBS_DIM] - want) < 1e-9);
+        assert_true(fabs(o->x[t * EF_OBS_DIM + 1]) < 1e-12);
+    }
+    /* the smile is in the FAPs: FAP 53 and 59 (columns 9, 10) high over the last 10 frames */
+    double m53 = 0, m59 = 0;
+    for (int t = 62; t < 72; t++) {
+        m53 += o->x[t * EF_OBS_DIM + 2 + 9] / 10;
+        m59 += o->x[t * EF_OBS_DIM + 2 + 10] / 10;
+    }
+    assert_true(m53 > 100 && m59 > 100);
+    EfFapSeq *fs = NULL;
+    snprintf(path, sizeof path, "%s/seq/single_face/faps.fap", root);
+    assert_int_equal(ef_fap_read(path, &fs), 0);
+    assert_int_equal(fs->n_frames, 72);
+    assert_true(fs->fps == 30.0);
+    assert_int_equal(fs->value[71 * EF_FAP_COUNT + 52], (int)lround(o->x[71 * EF_OBS_DIM + 2 + 9])); /* .fap = rounded obs */
+    ef_fap_free(fs);
+    ef_obs_free(o);
+    ef_trace_free(tr[0]);
+    ef_trace_free(tr[1]);
+    ef_corpus_free(c);
+}
+
+/* Landmark frames with a gap (1, 2, 4): faps.fap has frames 1..4, frame 3 repeating frame 2;
+ * obs.csv has the three landmark frames. */
+static void test_landmark_gap(void **state)
+{
+    (void)state;
+    char root[700], path[1200];
+    snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-gap"));
+    EfCorpus *c = ef_corpus_create(root);
+    assert_non_null(c);
+    EfCorpusSeq sq;
+    memset(&sq, 0, sizeof sq);
+    snprintf(sq.id, sizeof sq.id, "g");
+    snprintf(sq.emotion, sizeof sq.emotion, "happy");
+    snprintf(sq.split, sizeof sq.split, "train");
+    sq.n_frames = 4;
+    assert_int_equal(ef_corpus_put(c, &sq), 0);
+    assert_int_equal(ef_corpus_save(c), 0);
+    assert_int_equal(ef_corpus_make_seq_dirs(c, "g"), 0);
+    const int fr[3] = {1, 2, 4};
+    for (int k = 0; k < 3; k++) {
+        EfShape s;
+        seq_frame(fr[k] + 1, &s); /* frames 2, 3, 5 of the test sequence: not neutral-only */
+        snprintf(path, sizeof path, "%s/seq/g/landmarks/%06d.pts", root, fr[k]);
+        assert_int_equal(ef_pts_write(path, &s), 0);
+    }
+    snprintf(path, sizeof path, "%s/seq/g/trace.x.csv", root);
+    write_trace(path, 4, 25.0, 0.1, 0.0, 0.2, 0.0);
+    EfFapgenOptions o;
+    ef_fapgen_options_default(&o);
+    EfFapgenSeqResult r;
+    assert_int_equal(ef_fapgen_corpus_seq(c, "g", &o, &r), 0);
+    assert_int_equal(r.wrote_obs, 1);
+    EfFapSeq *fs = NULL;
+    snprintf(path, sizeof path, "%s/seq/g/faps.fap", root);
+    assert_int_equal(ef_fap_read(path, &fs), 0);
+    assert_int_equal(fs->n_frames, 4);
+    assert_memory_equal(fs->value + 2 * EF_FAP_COUNT, fs->value + 1 * EF_FAP_COUNT, EF_FAP_COUNT * sizeof(int));
+    assert_true(fs->value[3 * EF_FAP_COUNT + 2] != fs->value[1 * EF_FAP_COUNT + 2]); /* frame 4 moved on (FAP 3) */
+    for (int j = 0; j < EF_FAP_COUNT; j++) assert_int_equal(fs->value[j], 0);  /* frame 1 is the neutral */
+    ef_fap_free(fs);
+    EfObs *ob = NULL;
+    snprintf(path, sizeof path, "%s/seq/g/obs.csv", root);
+    assert_int_equal(ef_obs_read(path, &ob), 0);
+    assert_int_equal(ob->n, 3);
+    assert_int_equal(ob->frame[2], 4);
+    ef_obs_free(ob);
+    ef_corpus_free(c);
+}
+
 /* The committed default map (sample_data/models/default.fapmap) reads, and a smile (FAP 53
  * and 59 positive) moves both mouth corners outwards and up on another face; an open jaw
  * moves the chin and the jaw beside it down. */
@@ -975,6 +1105,8 @@ int main(void)
         cmocka_unit_test(test_fapmap_recovers_a_linear_truth),
         cmocka_unit_test(test_fapmap_file_round_trip_and_errors),
         cmocka_unit_test(test_default_map),
+        cmocka_unit_test(test_landmark_gap),
+        cmocka_unit_test(test_real_corpus_end_to_end),
         cmocka_unit_test(test_corpus_driver),
         cmocka_unit_test(test_cli_fapgen_and_fapmap),
         cmocka_unit_test(test_london_smiles_give_positive_53_and_59),
