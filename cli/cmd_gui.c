@@ -1,12 +1,92 @@
-/* emofap gui: placeholder until the module that provides it lands. */
+/* emofap gui: the annotator workstation (sequence browser, Feeltrace tracing, agreement). */
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "cli/cli.h"
+#include "core/error.h"
+#ifdef EF_HAVE_GUI
+#include "annotator/app.h"
+#endif
+
+static void usage(FILE *fp)
+{
+    fprintf(fp,
+            "usage: emofap gui [CORPUS] [options]\n"
+            "\n"
+            "Opens the annotator workstation: a browser of the corpus' sequences, continuous\n"
+            "Feeltrace-style (evaluation, activation) tracing while a sequence plays, and the\n"
+            "agreement of several raters. Press F1 in the window for every shortcut.\n"
+            "Traces are saved as CORPUS/seq/<id>/trace.<rater>.csv; unsaved work is autosaved under\n"
+            "CORPUS/.emofap/ and offered for restore at the next start.\n"
+            "\n"
+            "options:\n"
+            "  --seq ID          open sequence ID in trace mode (default: the browser)\n"
+            "  --rater NAME      rater name, [A-Za-z0-9_-] (default: $USER, else rater1)\n"
+            "  --mode MODE       browse | trace | agree (default: browse, trace with --seq)\n"
+            "  --autosave SEC    autosave period in seconds, 0.2..600 (default 3)\n"
+            "  --size WxH        window size (default 1280x800)\n"
+            "  --bench N         play --seq in a loop for N displayed frames as fast as possible,\n"
+            "                    print frame times and quit (see docs/annotator.md)\n"
+            "  -h, --help        this help\n"
+            "\n"
+            "Test hooks (environment): EMOFAP_GUI_FIXED_DT=1 (one displayed frame = one sequence\n"
+            "frame, 1/60 s per displayed frame), EMOFAP_GUI_SCREENSHOT_DIR=DIR (F12 saves PNGs),\n"
+            "EMOFAP_GUI_STATUS=FILE (state as key=value lines).\n"
+            "\n"
+            "Exit codes: 0 ok, 2 bad usage or bad corpus, 1 no display / internal error.\n");
+}
 
 int ef_cli_gui(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
-    fprintf(stderr, "emofap gui: not built yet in this version\n");
+    if (ef_cli_wants_help(argc, argv)) {
+        usage(stdout);
+        return 0;
+    }
+#ifndef EF_HAVE_GUI
+    fprintf(stderr, "emofap gui: this emofap was built without the GUI (configure with -DEMOFAP_BUILD_GUI=ON, needs GLFW and Dear ImGui)\n");
     return 1;
+#else
+    EfAnnotatorOptions o;
+    memset(&o, 0, sizeof o);
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        int has_val = i + 1 < argc;
+        if (!strcmp(a, "--seq") && has_val) o.seq = argv[++i];
+        else if (!strcmp(a, "--rater") && has_val) o.rater = argv[++i];
+        else if (!strcmp(a, "--mode") && has_val) {
+            o.mode = argv[++i];
+            if (strcmp(o.mode, "browse") && strcmp(o.mode, "trace") && strcmp(o.mode, "agree"))
+                return ef_cli_usage_error("gui", "--mode expects browse, trace or agree, got '%s'", o.mode);
+        } else if (!strcmp(a, "--autosave") && has_val) {
+            if (!ef_cli_parse_double("gui", "--autosave", argv[++i], 0.2, 600, &o.autosave_seconds)) return 2;
+        } else if (!strcmp(a, "--size") && has_val) {
+            int w = 0, h = 0;
+            char extra;
+            if (sscanf(argv[++i], "%dx%d%c", &w, &h, &extra) != 2 || w < 640 || h < 480 || w > 8192 || h > 8192)
+                return ef_cli_usage_error("gui", "--size expects WxH between 640x480 and 8192x8192, got '%s'", argv[i]);
+            o.width = w;
+            o.height = h;
+        } else if (!strcmp(a, "--bench") && has_val) {
+            long n;
+            if (!ef_cli_parse_int("gui", "--bench", argv[++i], 10, 1000000, &n)) return 2;
+            o.bench_frames = (int)n;
+        } else if (a[0] == '-' && a[1]) {
+            return ef_cli_usage_error("gui", "unknown option or missing value: %s", a);
+        } else if (!o.corpus) {
+            o.corpus = a;
+        } else {
+            return ef_cli_usage_error("gui", "only one corpus folder, got '%s' and '%s'", o.corpus, a);
+        }
+    }
+    if (o.seq && !o.corpus) return ef_cli_usage_error("gui", "--seq needs a CORPUS");
+    if (o.mode && !strcmp(o.mode, "agree") && !o.seq) return ef_cli_usage_error("gui", "--mode agree needs --seq");
+    if (o.bench_frames && !o.seq) return ef_cli_usage_error("gui", "--bench needs --seq");
+    int rc = ef_annotator_run(&o);
+    if (rc) {
+        if (rc == EF_ERR_USAGE) return ef_cli_usage_error("gui", "%s", ef_error_message());
+        return ef_cli_fail("gui");
+    }
+    return 0;
+#endif
 }

@@ -1,0 +1,50 @@
+#!/bin/bash
+# Scripted tracing session: browse, open S1, trace it at 0.3x while the mouse follows the
+# path (E, A) = (-0.8, -0.6) -> (0.8, 0.6) in step with the displayed frame, save, help,
+# agreement with a second rater, quit. Env: EMOFAP CORPUS OUT SHOTS STATUS.
+. "$(dirname "$0")/lib.sh"
+export EMOFAP_GUI_FIXED_DT=1 EMOFAP_GUI_SCREENSHOT_DIR="$SHOTS" EMOFAP_GUI_STATUS="$STATUS"
+start "$CORPUS" --rater alice
+wait_for mode browse
+shot browse
+xdotool key Return
+wait_for mode trace
+wait_ge disc_r 1
+for _ in 1 2 3 4 5 6 7; do xdotool key minus; done
+disc_move -0.8 -0.6
+sleep 0.2
+shot trace-ready
+xdotool key space
+wait_for countdown 1
+shot countdown
+wait_for playing 1
+n=$(st n_frames); cx=$(st disc_cx); cy=$(st disc_cy); r=$(st disc_r)
+half=$((n / 2)); took=0
+while :; do
+    s=$(cat "$STATUS" 2>/dev/null)
+    case "$s" in *playing=1*) ;; *playing=0*) break ;; *) continue ;; esac
+    f=$(echo "$s" | sed -n 's/^frame=//p')
+    [ -n "$f" ] || continue
+    xdotool mousemove --window "$WID" $(awk -v f="$f" -v n="$n" -v c="$cx" -v d="$cy" -v r="$r" \
+        'BEGIN { t = (f - 1) / (n - 1); printf "%d %d", c + (-0.8 + 1.6 * t) * r, d - (-0.6 + 1.2 * t) * r }')
+    if [ "$took" = 0 ] && [ "$f" -ge "$half" ]; then xdotool key F12; took=1; fi
+done
+wait_for recorded "$n"
+shot traced
+xdotool key ctrl+s
+wait_for unsaved 0
+xdotool key F1
+wait_for help 1
+shot help
+xdotool key Escape
+wait_for help 0
+xdotool key F4
+wait_for mode agree
+wait_ge agree_n 2
+shot agreement
+xdotool key ctrl+q
+wait_exit 20
+[ "$EXIT" = 0 ] || fail "exit code $EXIT"
+mid=$(ls "$SHOTS"/*.png 2>/dev/null | head -1)
+[ -n "$mid" ] && mv "$mid" "$OUT/gui-tracing.png"
+echo "trace session ok"

@@ -1,0 +1,585 @@
+/* Tests of the annotator: agreement kernel (hand-computed and published values, real CARMA
+ * traces), trace recording with undo/redo, the Feeltrace disc, the autosave journal, the
+ * decode-ahead player, the browser status, `emofap agree`, and scripted GUI sessions under
+ * Xvfb driven by xdotool (tests/gui/ scripts). */
+#include "testutil.h"
+
+#include <math.h>
+
+#include "annotator/agreement.h"
+#include "annotator/browse.h"
+#include "annotator/disc.h"
+#include "annotator/journal.h"
+#include "annotator/player.h"
+#include "annotator/tracerec.h"
+#include "core/corpus.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/image.h"
+#include "core/trace.h"
+
+/* ------------------------------------------------------------------ agreement */
+
+static void test_pearson_ccc_hand(void **state)
+{
+    (void)state;
+    /* x = 1..5, y = 2x: r = 1. Means 3, 6; population variances 2, 8; covariance 4.
+     * CCC = 2*4 / (2 + 8 + (3-6)^2) = 8/19. */
+    double x[5] = {1, 2, 3, 4, 5}, y[5] = {2, 4, 6, 8, 10};
+    assert_true(fabs(ef_agree_pearson(x, y, 5) - 1.0) < 1e-12);
+    assert_true(fabs(ef_agree_ccc(x, y, 5) - 8.0 / 19.0) < 1e-12);
+    /* identical series: CCC 1 */
+    assert_true(fabs(ef_agree_ccc(x, x, 5) - 1.0) < 1e-12);
+    /* x = (1,2,3), y = (3,1,2): means 2, 2; s_xx = s_yy = 2/3; s_xy = (-1*1 + 0 + 1*0)/3 = -1/3.
+     * r = -0.5, CCC = 2(-1/3) / (4/3) = -0.5. */
+    double a[3] = {1, 2, 3}, b[3] = {3, 1, 2};
+    assert_true(fabs(ef_agree_pearson(a, b, 3) + 0.5) < 1e-12);
+    assert_true(fabs(ef_agree_ccc(a, b, 3) + 0.5) < 1e-12);
+    /* constant series: Pearson undefined; CCC of two different constants = 0 */
+    double c1[3] = {1, 1, 1}, c2[3] = {2, 2, 2};
+    assert_true(isnan(ef_agree_pearson(c1, a, 3)));
+    assert_true(fabs(ef_agree_ccc(c1, c2, 3)) < 1e-12);
+    assert_true(isnan(ef_agree_ccc(c1, c1, 3)));
+}
+
+static void test_icc_shrout_fleiss(void **state)
+{
+    (void)state;
+    /* Shrout & Fleiss (1979), Table 2: 6 targets x 4 judges; published ICC(2,1) = 0.29
+     * (= McGraw & Wong ICC(A,1)). With BMS 11.24, JMS 32.49, EMS 1.02 (their Table 3):
+     * (11.24 - 1.02) / (11.24 + 3*1.02 + 4*(32.49 - 1.02)/6) = 0.2898. */
+    static const double d[24] = {9, 2, 5, 8, 6, 1, 3, 2, 8, 4, 6, 8, 7, 1, 2, 6, 10, 5, 6, 9, 6, 2, 4, 7};
+    double icc = ef_agree_icc_a1(d, 6, 4);
+    assert_true(fabs(icc - 0.2898) < 5e-4);
+    /* perfect agreement: ICC 1 */
+    double p[6] = {1, 1, 2, 2, 3, 3};
+    assert_true(fabs(ef_agree_icc_a1(p, 3, 2) - 1.0) < 1e-12);
+    /* 2 raters, hand-computed: targets (1,2),(2,2),(3,4). grand 14/6; row means 1.5,2,3.5;
+     * SSR = 2*((1.5-7/3)^2+(2-7/3)^2+(3.5-7/3)^2) = 2*(25/36+4/36+49/36) = 13/3;
+     * col means 2, 8/3: SSC = 3*((2-7/3)^2+(8/3-7/3)^2) = 2/3; SST = sum (v-7/3)^2 = 5.333..
+     * = 16/3; SSE = 16/3 - 13/3 - 2/3 = 1/3. MSR = 13/6, MSC = 2/3, MSE = 1/6.
+     * ICC = (13/6 - 1/6) / (13/6 + 1/6 + 2/3*(2/3 - 1/6)) = 2 / (7/3 + 1/3) = 0.75. */
+    double h[6] = {1, 2, 2, 2, 3, 4};
+    assert_true(fabs(ef_agree_icc_a1(h, 3, 2) - 0.75) < 1e-12);
+    EfAgreeStats s;
+    const double r0[3] = {1, 2, 3}, r1[3] = {2, 2, 4};
+    const double *ser[2] = {r0, r1};
+    assert_int_equal(ef_agree_stats(ser, 3, 2, NULL, &s), 0);
+    assert_true(fabs(s.icc - 0.75) < 1e-12);
+    assert_true(fabs(s.pearson - ef_agree_pearson(r0, r1, 3)) < 1e-15);
+    assert_int_equal(ef_agree_stats(ser, 3, 1, NULL, &s), EF_ERR_RANGE);
+}
+
+static void test_agree_carma_real(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    char a[1024], b[1024], cmd[4096], out[4096];
+    snprintf(a, sizeof a, "%s/traces/carma/2F10_08_AP.csv", data);
+    snprintf(b, sizeof b, "%s/traces/carma/2F10_08_JG.csv", data);
+    /* Expected values computed independently (Python, population moments / two-way ANOVA)
+     * on the 42 common seconds: r = 0.794753, CCC = 0.382699, ICC(A,1) = 0.388407. */
+    const char *outp = "/tmp/emofap-test-agree-out.txt";
+    snprintf(cmd, sizeof cmd, "%s agree %s %s > %s", EF_EMOFAP_BIN, a, b, outp);
+    assert_int_equal(ef_test_run(cmd, NULL, 0), 0);
+    FILE *fp = fopen(outp, "rb");
+    assert_non_null(fp);
+    size_t n = fread(out, 1, sizeof out - 1, fp);
+    out[n] = '\0';
+    fclose(fp);
+    unlink(outp);
+    assert_non_null(strstr(out, "42 common seconds"));
+    const char *row = strstr(out, "rating");
+    assert_non_null(row);
+    row = strstr(row + 6, "rating"); /* the table row (the first is the header note) */
+    assert_non_null(row);
+    double p, c, i;
+    assert_int_equal(sscanf(row, "rating %lf %lf %lf", &p, &c, &i), 3);
+    assert_true(fabs(p - 0.794753) < 1e-3);
+    assert_true(fabs(c - 0.382699) < 1e-3);
+    assert_true(fabs(i - 0.388407) < 1e-3);
+}
+
+/* ------------------------------------------------------------------ trace recording */
+
+static void test_tracerec(void **state)
+{
+    (void)state;
+    EfTraceRec *r = ef_tracerec_new(10, 25);
+    assert_non_null(r);
+    assert_null(ef_tracerec_new(0, 25));
+    assert_int_equal(ef_tracerec_count(r), 0);
+    assert_int_equal(ef_tracerec_set(r, 11, 0, 0), EF_ERR_RANGE);
+    /* take 1: frames 1..5 by interpolation from (0,0) at frame 1 to (0.8,-0.4) at frame 5 */
+    assert_int_equal(ef_tracerec_checkpoint(r), 0);
+    ef_tracerec_set(r, 1, 0, 0);
+    ef_tracerec_set_span(r, 1, 0, 0, 5, 0.8, -0.4);
+    double e, a;
+    assert_int_equal(ef_tracerec_count(r), 5);
+    assert_true(ef_tracerec_get(r, 3, &e, &a));
+    assert_true(fabs(e - 0.4) < 1e-12 && fabs(a + 0.2) < 1e-12);
+    assert_false(ef_tracerec_get(r, 6, &e, &a));
+    /* clamping */
+    ef_tracerec_set(r, 6, 3, -7);
+    assert_true(ef_tracerec_get(r, 6, &e, &a) && e == 1.0 && a == -1.0);
+    /* take 2 overwrites 3..4; undo brings take 1 back, redo take 2 */
+    assert_int_equal(ef_tracerec_checkpoint(r), 0);
+    ef_tracerec_set(r, 3, -0.5, 0.5);
+    ef_tracerec_set(r, 4, -0.5, 0.5);
+    assert_int_equal(ef_tracerec_undo(r), 0);
+    assert_true(ef_tracerec_get(r, 3, &e, &a) && fabs(e - 0.4) < 1e-12);
+    assert_int_equal(ef_tracerec_redo(r), 0);
+    assert_true(ef_tracerec_get(r, 3, &e, &a) && e == -0.5);
+    assert_int_equal(ef_tracerec_undo(r), 0);
+    assert_int_equal(ef_tracerec_undo(r), 0);
+    assert_int_equal(ef_tracerec_count(r), 0);
+    assert_int_equal(ef_tracerec_undo(r), EF_ERR_RANGE);
+    assert_int_equal(ef_tracerec_redo(r), 0);
+    /* a new edit clears redo */
+    assert_int_equal(ef_tracerec_checkpoint(r), 0);
+    assert_false(ef_tracerec_can_redo(r));
+    /* export: rows in frame order, time (f-1)/fps */
+    EfTrace *t = NULL;
+    assert_int_equal(ef_tracerec_to_trace(r, &t), 0);
+    assert_int_equal(t->n, 6);
+    assert_int_equal(t->frame[5], 6);
+    assert_true(fabs(t->time[4] - 4.0 / 25) < 1e-15);
+    EfTraceRec *r2 = ef_tracerec_new(4, 25);
+    ef_tracerec_load(r2, t); /* frames beyond 4 dropped */
+    assert_int_equal(ef_tracerec_count(r2), 4);
+    ef_tracerec_clear_range(r2, 2, 3);
+    assert_int_equal(ef_tracerec_count(r2), 2);
+    ef_trace_free(t);
+    ef_tracerec_free(r2);
+    /* more than 64 undo points: the oldest are dropped, no leak */
+    for (int i = 0; i < 80; i++) ef_tracerec_checkpoint(r);
+    int undos = 0;
+    while (ef_tracerec_undo(r) == 0) undos++;
+    assert_int_equal(undos, 64);
+    ef_tracerec_free(r);
+    ef_tracerec_free(NULL);
+}
+
+/* ------------------------------------------------------------------ disc */
+
+static void test_disc(void **state)
+{
+    (void)state;
+    double e, a;
+    /* screen y is down: a point above the centre is active */
+    ef_disc_from_screen(100, 100, 50, 125, 75, &e, &a);
+    assert_true(fabs(e - 0.5) < 1e-6 && fabs(a - 0.5) < 1e-6);
+    /* outside: projected onto the rim */
+    ef_disc_from_screen(100, 100, 50, 300, 100, &e, &a);
+    assert_true(fabs(e - 1) < 1e-9 && fabs(a) < 1e-9);
+    ef_disc_from_screen(100, 100, 50, 200, 0, &e, &a);
+    assert_true(fabs(e - sqrt(0.5)) < 1e-6 && fabs(a - sqrt(0.5)) < 1e-6);
+    float px, py;
+    ef_disc_to_screen(100, 100, 50, -0.2, 0.4, &px, &py);
+    assert_true(fabs(px - 90) < 1e-4 && fabs(py - 80) < 1e-4);
+    /* Feeltrace colours: active-positive yellow, active-negative red, passive-negative blue,
+     * passive-positive green */
+    uint8_t r, g, b;
+    ef_disc_colour(0.7, 0.7, &r, &g, &b);
+    assert_true(r > 200 && g > 180 && b < 90);
+    ef_disc_colour(-0.7, 0.7, &r, &g, &b);
+    assert_true(r > 200 && g < 90 && b < 90);
+    ef_disc_colour(-0.7, -0.7, &r, &g, &b);
+    assert_true(b > 200 && r < 100);
+    ef_disc_colour(0.7, -0.7, &r, &g, &b);
+    assert_true(g > 180 && r < 100 && b < 120);
+    ef_disc_colour(0, 0, &r, &g, &b); /* centre: near white */
+    assert_true(r > 180 && g > 180 && b > 180);
+    assert_string_equal(ef_disc_quadrant(0.5, 0.5), "active positive");
+    assert_string_equal(ef_disc_quadrant(-0.5, -0.5), "passive negative");
+    assert_string_equal(ef_disc_quadrant(0.01, 0.01), "neutral");
+    int n;
+    const EfDiscWord *w = ef_disc_words(&n);
+    assert_true(n >= 12);
+    int quad[4] = {0, 0, 0, 0};
+    for (int i = 0; i < n; i++) {
+        assert_true(w[i].e * w[i].e + w[i].a * w[i].a <= 1.0);
+        quad[(w[i].e >= 0 ? 0 : 1) + (w[i].a >= 0 ? 0 : 2)]++;
+    }
+    for (int q = 0; q < 4; q++) assert_true(quad[q] >= 3);
+}
+
+/* ------------------------------------------------------------------ fixtures */
+
+/* A corpus with sequences ids[] of n_frames PNG frames each; frame f of sequence s has the
+ * gray value 10*f + s in its first pixel and a moving bar. */
+static void make_corpus(const char *root, const char *const *ids, int nseq, int n_frames, double fps)
+{
+    EfCorpus *c = ef_corpus_create(root);
+    assert_non_null(c);
+    for (int s = 0; s < nseq; s++) {
+        EfCorpusSeq q;
+        memset(&q, 0, sizeof q);
+        snprintf(q.id, sizeof q.id, "%s", ids[s]);
+        snprintf(q.emotion, sizeof q.emotion, "%s", s % 2 ? "sadness" : "happy");
+        snprintf(q.split, sizeof q.split, "%s", s % 2 ? "test" : "train");
+        q.n_frames = n_frames;
+        assert_int_equal(ef_corpus_put(c, &q), 0);
+        assert_int_equal(ef_corpus_make_seq_dirs(c, ids[s]), 0);
+        char dir[4096], path[4200];
+        ef_corpus_seq_path(c, ids[s], "frames", dir, sizeof dir);
+        EfImage *img = ef_image_new(160, 120, 3, EF_PIX_U8);
+        for (int f = 1; f <= n_frames; f++) {
+            uint8_t *p = ef_image_u8(img);
+            for (int y = 0; y < 120; y++)
+                for (int x = 0; x < 160; x++) {
+                    uint8_t v = (uint8_t)((x / 4 == f % 40) ? 250 : 40 + (y + f) % 60);
+                    p[(y * 160 + x) * 3 + 0] = v;
+                    p[(y * 160 + x) * 3 + 1] = (uint8_t)(v / 2);
+                    p[(y * 160 + x) * 3 + 2] = (uint8_t)(255 - v);
+                }
+            p[0] = (uint8_t)(10 * f + s);
+            snprintf(path, sizeof path, "%s/%06d.png", dir, f);
+            assert_int_equal(ef_image_write(path, img), 0);
+        }
+        ef_image_free(img);
+        if (fps > 0) {
+            char meta[4096], text[64];
+            ef_corpus_seq_path(c, ids[s], "meta.txt", meta, sizeof meta);
+            snprintf(text, sizeof text, "fps=%g\n", fps);
+            ef_test_write(meta, text);
+        }
+    }
+    assert_int_equal(ef_corpus_save(c), 0);
+    ef_corpus_free(c);
+}
+
+static EfTrace *make_trace(int n, double fps, double e0, double de, double a0, double da)
+{
+    EfTrace *t = ef_trace_new(n);
+    for (int i = 0; i < n; i++) {
+        t->frame[i] = i + 1;
+        t->time[i] = i / fps;
+        t->e[i] = e0 + de * i;
+        t->a[i] = a0 + da * sin(0.3 * i);
+    }
+    return t;
+}
+
+/* ------------------------------------------------------------------ journal */
+
+static void test_journal(void **state)
+{
+    (void)state;
+    char root[512];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("journal"));
+    assert_true(ef_journal_valid_rater("alice_2-b"));
+    assert_false(ef_journal_valid_rater("a.b"));
+    assert_false(ef_journal_valid_rater(""));
+    assert_false(ef_journal_valid_rater("../x"));
+    EfJournalEntry *e = NULL;
+    int n = -1;
+    assert_int_equal(ef_journal_list(root, &e, &n), 0);
+    assert_int_equal(n, 0);
+    EfTrace *t = make_trace(7, 25, -0.5, 0.1, 0.2, 0.3), *u = NULL;
+    assert_int_equal(ef_journal_save(root, "S005_001", "bob", t), 0);
+    assert_int_equal(ef_journal_save(root, "S005_001", "alice", t), 0);
+    assert_int_equal(ef_journal_save(root, "S010_002", "bob", t), 0);
+    assert_int_equal(ef_journal_load(root, "S005_001", "bob", &u), 0);
+    assert_int_equal(u->n, 7);
+    for (int i = 0; i < 7; i++) assert_true(u->e[i] == t->e[i] && u->a[i] == t->a[i] && u->frame[i] == i + 1);
+    ef_trace_free(u);
+    assert_int_equal(ef_journal_load(root, "S005_001", "carol", &u), EF_ERR_NOTFOUND);
+    assert_int_equal(ef_journal_list(root, &e, &n), 0);
+    assert_int_equal(n, 3);
+    assert_string_equal(e[0].seq, "S005_001");
+    assert_string_equal(e[0].rater, "alice");
+    assert_string_equal(e[2].seq, "S010_002");
+    assert_true(e[0].mtime > 0);
+    free(e);
+    assert_int_equal(ef_journal_remove(root, "S005_001", "bob"), 0);
+    assert_int_equal(ef_journal_remove(root, "S005_001", "bob"), 0); /* absent: fine */
+    assert_int_equal(ef_journal_remove(root, "S010_002", "bob"), 0);
+    assert_int_equal(ef_journal_list(root, &e, &n), 0);
+    assert_int_equal(n, 1);
+    free(e);
+    EfJournalSession s = {"S005_001", "alice", "trace", 12}, r;
+    assert_int_equal(ef_journal_write_session(root, &s), 0);
+    assert_int_equal(ef_journal_read_session(root, &r), 0);
+    assert_string_equal(r.seq, "S005_001");
+    assert_string_equal(r.rater, "alice");
+    assert_string_equal(r.mode, "trace");
+    assert_int_equal(r.frame, 12);
+    ef_trace_free(t);
+    ef_remove_tree(root);
+}
+
+/* ------------------------------------------------------------------ player */
+
+static void test_player(void **state)
+{
+    (void)state;
+    char root[512], frames[1024];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("player"));
+    const char *ids[1] = {"P1"};
+    make_corpus(root, ids, 1, 40, 0);
+    snprintf(frames, sizeof frames, "%s/seq/P1/frames", root);
+    char junk[1100];
+    snprintf(junk, sizeof junk, "%s/notes.txt", frames); /* non-images are ignored */
+    ef_test_write(junk, "x");
+    EfPlayer *p = ef_player_new(frames, 8);
+    assert_non_null(p);
+    assert_int_equal(ef_player_count(p), 40);
+    assert_string_equal(ef_player_name(p, 0), "000001.png");
+    /* forward then a jump backwards: every frame decodes to its own marker value */
+    int order[] = {0, 1, 2, 3, 10, 11, 39, 38, 5, 20};
+    for (size_t k = 0; k < sizeof order / sizeof order[0]; k++) {
+        int i = order[k];
+        ef_player_seek(p, i, i >= 20 ? -1 : 1);
+        const EfImage *img = ef_player_acquire_wait(p, i, 5000);
+        assert_non_null(img);
+        assert_int_equal(img->width, 160);
+        assert_int_equal(img->channels, 3);
+        assert_int_equal(ef_image_u8(img)[0], (uint8_t)(10 * (i + 1)));
+        ef_player_release(p, img);
+    }
+    /* decoded ahead: after waiting at 0, frames 1..7 arrive without asking for them */
+    ef_player_seek(p, 0, 1);
+    const EfImage *img0 = ef_player_acquire_wait(p, 0, 5000);
+    assert_non_null(img0);
+    const EfImage *img7 = ef_player_acquire_wait(p, 7, 5000);
+    assert_non_null(img7);
+    ef_player_release(p, img7);
+    ef_player_release(p, img0);
+    long dec = 0, failed = 0;
+    double ms = 0;
+    ef_player_stats(p, &dec, &ms, &failed);
+    assert_true(dec >= 10);
+    assert_int_equal(failed, 0);
+    ef_player_free(p);
+    ef_player_free(NULL);
+    /* empty folder */
+    char empty[1024];
+    snprintf(empty, sizeof empty, "%s/empty", root);
+    ef_mkdirs(empty);
+    assert_null(ef_player_new(empty, 8));
+    assert_int_equal(ef_error_code(), EF_ERR_NOTFOUND);
+    ef_remove_tree(root);
+}
+
+/* ------------------------------------------------------------------ browser + agree CLI */
+
+static void test_browse_and_agree_cli(void **state)
+{
+    (void)state;
+    char root[512], path[1024], cmd[4096], err[2048];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("browse"));
+    const char *ids[2] = {"S005_001", "S010_002"};
+    make_corpus(root, ids, 2, 12, 30);
+    /* two raters on S005_001: bob = alice shifted by +0.1 in evaluation */
+    EfTrace *ta = make_trace(12, 30, -0.5, 0.08, 0.1, 0.5), *tb = make_trace(12, 30, -0.4, 0.08, 0.1, 0.5);
+    snprintf(path, sizeof path, "%s/seq/S005_001/trace.alice.csv", root);
+    assert_int_equal(ef_trace_write(path, ta), 0);
+    snprintf(path, sizeof path, "%s/seq/S005_001/trace.bob.csv", root);
+    assert_int_equal(ef_trace_write(path, tb), 0);
+    EfCorpus *c = ef_corpus_open(root);
+    assert_non_null(c);
+    EfSeqStatus st;
+    assert_int_equal(ef_browse_seq_status(c, "S005_001", &st), 0);
+    assert_int_equal(st.n_raters, 2);
+    assert_string_equal(st.raters[0], "alice");
+    assert_string_equal(st.raters[1], "bob");
+    assert_int_equal(st.n_frames_on_disk, 12);
+    assert_true(fabs(st.fps - 30) < 1e-9);
+    const EfCorpusSeq *s0 = ef_corpus_seq(c, ef_corpus_find(c, "S005_001"));
+    assert_true(ef_browse_matches(s0, &st, ""));
+    assert_true(ef_browse_matches(s0, &st, "HAPPY train"));
+    assert_true(ef_browse_matches(s0, &st, "traced bob"));
+    assert_false(ef_browse_matches(s0, &st, "untraced"));
+    assert_false(ef_browse_matches(s0, &st, "happy test"));
+    EfSeqStatus st2;
+    assert_int_equal(ef_browse_seq_status(c, "S010_002", &st2), 0);
+    assert_int_equal(st2.n_raters, 0);
+    assert_true(ef_browse_matches(ef_corpus_seq(c, ef_corpus_find(c, "S010_002")), &st2, "untraced"));
+    ef_corpus_free(c);
+
+    /* emofap agree CORPUS --seq: evaluation differs by a constant: Pearson 1, CCC < 1;
+     * activation identical: all 1. CCC(E) by hand: s_xx = s_yy = s_xy = var, (mx-my)^2 = 0.01:
+     * CCC = 2 var / (2 var + 0.01). */
+    double var = 0, m = 0;
+    for (int i = 0; i < 12; i++) m += ta->e[i] / 12;
+    for (int i = 0; i < 12; i++) var += (ta->e[i] - m) * (ta->e[i] - m) / 12;
+    double ccc = 2 * var / (2 * var + 0.01);
+    const char *outp = "/tmp/emofap-test-agree2.txt";
+    snprintf(cmd, sizeof cmd, "%s agree %s --seq S005_001 > %s", EF_EMOFAP_BIN, root, outp);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    size_t len = 0;
+    char *out = ef_read_file(outp, 1 << 20, &len);
+    assert_non_null(out);
+    double p, cc, icc;
+    const char *row = strstr(out, "evaluation");
+    assert_non_null(row);
+    assert_int_equal(sscanf(row, "evaluation %lf %lf %lf", &p, &cc, &icc), 3);
+    assert_true(fabs(p - 1) < 1e-3);
+    assert_true(fabs(cc - ccc) < 1e-3);
+    row = strstr(out, "activation");
+    assert_non_null(row);
+    assert_int_equal(sscanf(row, "activation %lf %lf %lf", &p, &cc, &icc), 3);
+    assert_true(fabs(p - 1) < 1e-3 && fabs(cc - 1) < 1e-3 && fabs(icc - 1) < 1e-3);
+    free(out);
+    unlink(outp);
+    /* the same with the two files */
+    snprintf(cmd, sizeof cmd, "%s agree %s/seq/S005_001/trace.alice.csv %s/seq/S005_001/trace.bob.csv > /dev/null", EF_EMOFAP_BIN, root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    /* errors: one rater only, missing sequence, bad file, usage */
+    snprintf(cmd, sizeof cmd, "%s agree %s --seq S010_002", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "agreement needs 2"));
+    snprintf(cmd, sizeof cmd, "%s agree %s --seq NOPE", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "NOPE"));
+    snprintf(path, sizeof path, "%s/bad.csv", root);
+    ef_test_write(path, "frame,time,evaluation,activation\n1,0,0.5\n");
+    snprintf(cmd, sizeof cmd, "%s agree %s %s/seq/S005_001/trace.bob.csv", EF_EMOFAP_BIN, path, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "bad.csv"));
+    snprintf(cmd, sizeof cmd, "%s agree %s", EF_EMOFAP_BIN, path);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s agree --help > /dev/null", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(cmd, sizeof cmd, "%s gui --help > /dev/null", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(cmd, sizeof cmd, "%s gui %s/nothing-here", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s gui %s --seq NOPE", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s gui %s --speed 3", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    ef_trace_free(ta);
+    ef_trace_free(tb);
+    ef_remove_tree(root);
+}
+
+/* ------------------------------------------------------------------ GUI sessions */
+
+static int gui_available(void)
+{
+#ifndef EF_HAVE_GUI
+    fprintf(stderr, "skipping: emofap was built without the GUI (EMOFAP_BUILD_GUI=OFF)\n");
+    return 0;
+#else
+    if (system("command -v xvfb-run >/dev/null 2>&1 && command -v xdotool >/dev/null 2>&1") != 0) {
+        fprintf(stderr, "skipping: the GUI tests need xvfb-run and xdotool (apt-get install xvfb xdotool)\n");
+        return 0;
+    }
+    return 1;
+#endif
+}
+
+static int run_driver(const char *script, const char *corpus, const char *tag)
+{
+    char cmd[8192], shots[1024], status[1100];
+    const char *out = ef_test_output_dir();
+    snprintf(shots, sizeof shots, "%s/shots-%s", ef_test_tmpdir("shots"), tag);
+    snprintf(status, sizeof status, "%s.status", shots);
+    snprintf(cmd, sizeof cmd,
+             "EMOFAP='%s' CORPUS='%s' OUT='%s' SHOTS='%s' STATUS='%s' timeout 120 xvfb-run -a -s '-screen 0 1280x800x24' "
+             "bash '%s/tests/gui/%s' >&2",
+             EF_EMOFAP_BIN, corpus, out, shots, status, EF_SOURCE_DIR, script);
+    int rc = system(cmd);
+    return (rc != -1 && WIFEXITED(rc)) ? WEXITSTATUS(rc) : -1;
+}
+
+static void test_gui_trace_session(void **state)
+{
+    (void)state;
+    if (!gui_available()) skip();
+    char root[512], path[1024];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("gui-trace"));
+    const char *ids[2] = {"S1", "S2"};
+    const int n = 60;
+    make_corpus(root, ids, 2, n, 30);
+    /* a second rater for the agreement view */
+    EfTrace *tb = make_trace(n, 30, -0.7, 0.025, -0.5, 0.3);
+    snprintf(path, sizeof path, "%s/seq/S1/trace.bob.csv", root);
+    assert_int_equal(ef_trace_write(path, tb), 0);
+    ef_trace_free(tb);
+    assert_int_equal(run_driver("trace_session.sh", root, "trace"), 0);
+    /* one row per frame, following the path (-0.8,-0.6) -> (0.8,0.6) in time */
+    EfTrace *t = NULL;
+    snprintf(path, sizeof path, "%s/seq/S1/trace.alice.csv", root);
+    assert_int_equal(ef_trace_read(path, &t), 0);
+    assert_int_equal(t->n, n);
+    int late = 0;
+    for (int i = 0; i < n; i++) {
+        assert_int_equal(t->frame[i], i + 1);
+        assert_true(fabs(t->time[i] - i / 30.0) < 1e-9);
+        /* on the path's line a = 0.75 e (a few pixels of rounding) */
+        assert_true(fabs(t->a[i] - 0.75 * t->e[i]) < 0.03);
+        assert_true(t->e[i] >= -0.82 && t->e[i] <= 0.82);
+        if (i > 0) assert_true(t->e[i] >= t->e[i - 1] - 0.02); /* monotone along the path */
+        /* in step with the frames: at most ~12 frames behind the path position */
+        double want = -0.8 + 1.6 * i / (n - 1.0), lag = 1.6 * 12 / (n - 1.0);
+        assert_true(t->e[i] <= want + 0.03);
+        if (t->e[i] < want - lag) late++;
+        if (getenv("EF_TEST_VERBOSE")) fprintf(stderr, "frame %d e %.3f want %.3f\n", i + 1, t->e[i], want);
+    }
+    assert_true(late <= 3);
+    assert_true(t->e[0] < -0.7);
+    assert_true(t->e[n - 1] > 0.5);
+    ef_trace_free(t);
+    /* no autosave left behind after a clean save and quit */
+    EfJournalEntry *e = NULL;
+    int ne = -1;
+    assert_int_equal(ef_journal_list(root, &e, &ne), 0);
+    assert_int_equal(ne, 0);
+    free(e);
+    snprintf(path, sizeof path, "%s/gui-traced.png", ef_test_output_dir());
+    EfImage *img = ef_image_read(path, 3);
+    assert_non_null(img);
+    assert_int_equal(img->width, 1280);
+    assert_int_equal(img->height, 800);
+    ef_image_free(img);
+    ef_remove_tree(root);
+}
+
+static void test_gui_crash_restore(void **state)
+{
+    (void)state;
+    if (!gui_available()) skip();
+    char root[512], path[1024];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("gui-crash"));
+    const char *ids[2] = {"S1", "S2"};
+    make_corpus(root, ids, 2, 60, 30);
+    assert_int_equal(run_driver("crash_restore.sh", root, "crash"), 0);
+    /* the work of the killed session (frames 1..>=30 at (0.5, 0.5)) survived, then the
+     * second take overwrote the first frames with (-0.5, 0.5) and "save all" wrote it */
+    EfTrace *t = NULL;
+    snprintf(path, sizeof path, "%s/seq/S2/trace.carol.csv", root);
+    assert_int_equal(ef_trace_read(path, &t), 0);
+    assert_true(t->n >= 30);
+    assert_int_equal(t->frame[0], 1);
+    assert_true(fabs(t->e[0] + 0.5) < 0.03 && fabs(t->a[0] - 0.5) < 0.03);
+    assert_true(fabs(t->e[29] - 0.5) < 0.03 && fabs(t->a[29] - 0.5) < 0.03);
+    for (int i = 1; i < t->n; i++) assert_int_equal(t->frame[i], t->frame[i - 1] + 1);
+    ef_trace_free(t);
+    EfJournalEntry *e = NULL;
+    int ne = -1;
+    assert_int_equal(ef_journal_list(root, &e, &ne), 0);
+    assert_int_equal(ne, 0);
+    free(e);
+    ef_remove_tree(root);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_pearson_ccc_hand),
+        cmocka_unit_test(test_icc_shrout_fleiss),
+        cmocka_unit_test(test_agree_carma_real),
+        cmocka_unit_test(test_tracerec),
+        cmocka_unit_test(test_disc),
+        cmocka_unit_test(test_journal),
+        cmocka_unit_test(test_player),
+        cmocka_unit_test(test_browse_and_agree_cli),
+        cmocka_unit_test(test_gui_trace_session),
+        cmocka_unit_test(test_gui_crash_restore),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
