@@ -19,61 +19,72 @@ static inline double lae(double a, double b)
     return a + log1p(exp(b - a));
 }
 
-void ef_ssdbn_stream_eval(const EfSsdbn *m, int k, const double *x, int T, double *state_ll, double *mix_ll,
+
+EF_SSDBN_HOT void ef_ssdbn_stream_eval(const EfSsdbn *m, int k, const double *x, int T, double *state_ll, double *mix_ll,
                           double *resp)
 {
     const int S = m->S, M = m->M[k], D = m->D[k], G = S * M;
     const double *mean = m->mean[k], *li = m->linv[k];
     double cst[EF_SSDBN_MAX_STATES * EF_SSDBN_MAX_MIX];
-    double lp[EF_SSDBN_MAX_MIX];
+    double q[EF_SSDBN_MAX_STATES * EF_SSDBN_MAX_MIX];
     for (int g = 0; g < G; g++) cst[g] = m->logw[k][g] + m->lnorm[k][g];
     for (int t = 0; t < T; t++) {
         const double *xt = x + (size_t)t * D;
-        for (int s = 0; s < S; s++) {
-            double mx = -INFINITY;
-            for (int j = 0; j < M; j++) {
-                int g = s * M + j;
-                const double *mu = mean + (size_t)g * D;
-                double q = 0;
-                if (!m->full[k]) {
-                    const double *p = li + (size_t)g * D;
-                    for (int d = 0; d < D; d++) {
-                        double z = (xt[d] - mu[d]) * p[d];
-                        q += z * z;
-                    }
-                } else {
-                    const double *L = li + (size_t)g * D * D;
-                    double y[EF_SSDBN_MAX_DIM];
-                    for (int d = 0; d < D; d++) y[d] = xt[d] - mu[d];
-                    for (int i = 0; i < D; i++) {
-                        const double *row = L + (size_t)i * D;
-                        double z = 0;
-                        for (int c = 0; c <= i; c++) z += row[c] * y[c];
-                        q += z * z;
-                    }
+        if (!m->full[k]) {
+            /* all S*M Gaussians at once over the transposed layout: vectorises over g */
+            for (int g = 0; g < G; g++) q[g] = 0.0;
+            for (int d = 0; d < D; d++) {
+                const double xd = xt[d];
+                const double *mu = m->mt[k] + (size_t)d * G, *iv = m->it[k] + (size_t)d * G;
+                for (int g = 0; g < G; g++) {
+                    double z = (xd - mu[g]) * iv[g];
+                    q[g] += z * z;
                 }
-                lp[j] = cst[g] - 0.5 * q;
-                if (lp[j] > mx) mx = lp[j];
             }
-            double sum = 0;
-            double *r = resp ? resp + ((size_t)t * S + s) * M : NULL;
-            if (M == 1) {
-                sum = 1.0;
-                if (r) r[0] = 1.0;
-            } else {
-                for (int j = 0; j < M; j++) {
-                    double e = exp(lp[j] - mx);
-                    sum += e;
-                    if (r) r[j] = e;
+        } else {
+            for (int g = 0; g < G; g++) {
+                const double *mu = mean + (size_t)g * D;
+                const double *L = li + (size_t)g * D * D;
+                double y[EF_SSDBN_MAX_DIM], qq = 0;
+                for (int d = 0; d < D; d++) y[d] = xt[d] - mu[d];
+                for (int i = 0; i < D; i++) {
+                    const double *row = L + (size_t)i * D;
+                    double z = 0;
+                    for (int c = 0; c <= i; c++) z += row[c] * y[c];
+                    qq += z * z;
                 }
+                q[g] = qq;
+            }
+        }
+        for (int g = 0; g < G; g++) q[g] = cst[g] - 0.5 * q[g];
+        double *r = resp ? resp + (size_t)t * G : NULL;
+        if (M == 1) {
+            for (int s = 0; s < S; s++) state_ll[(size_t)t * S + s] = q[s];
+            if (r)
+                for (int s = 0; s < S; s++) r[s] = 1.0;
+        } else {
+            double mx[EF_SSDBN_MAX_STATES], e[EF_SSDBN_MAX_STATES * EF_SSDBN_MAX_MIX];
+            for (int s = 0; s < S; s++) {
+                double v = q[s * M];
+                for (int j = 1; j < M; j++) v = q[s * M + j] > v ? q[s * M + j] : v;
+                mx[s] = v;
+                for (int j = 0; j < M; j++) {
+                    double d = q[s * M + j] - v;
+                    e[s * M + j] = d > -700.0 ? d : -700.0;
+                }
+            }
+            for (int g = 0; g < G; g++) e[g] = ef_ssdbn_exp(e[g]); /* >= exp(-700); one vector loop */
+            for (int s = 0; s < S; s++) {
+                double sum = 0;
+                for (int j = 0; j < M; j++) sum += e[s * M + j];
+                state_ll[(size_t)t * S + s] = mx[s] + log(sum);
                 if (r) {
                     double inv = 1.0 / sum;
-                    for (int j = 0; j < M; j++) r[j] *= inv;
+                    for (int j = 0; j < M; j++) r[s * M + j] = e[s * M + j] * inv;
                 }
             }
-            state_ll[(size_t)t * S + s] = mx + log(sum);
-            if (mix_ll) memcpy(mix_ll + ((size_t)t * S + s) * M, lp, (size_t)M * sizeof(double));
         }
+        if (mix_ll) memcpy(mix_ll + (size_t)t * G, q, (size_t)G * sizeof(double));
     }
 }
 
@@ -172,7 +183,8 @@ void ef_ssdbn_gamma(int S, int T, const double *alpha, const double *beta, doubl
         }
         double sum = 0;
         for (int s = 0; s < S; s++) {
-            g[s] = g[s] == -INFINITY ? 0.0 : exp(g[s] - mx);
+            double v = g[s] - mx;
+            g[s] = v > -700.0 ? ef_ssdbn_exp(v) : 0.0; /* exp(-700) ~ 1e-304: negligible */
             sum += g[s];
         }
         double inv = 1.0 / sum;

@@ -32,7 +32,9 @@ static int alloc_stream(EfSsdbn *m, int k)
     m->linv[k] = ef_calloc(g * C, sizeof(double));
     m->lnorm[k] = ef_calloc(g, sizeof(double));
     m->floor[k] = ef_calloc(D, sizeof(double));
-    if (!m->logw[k] || !m->mean[k] || !m->cov[k] || !m->prec[k] || !m->chol[k] || !m->linv[k] || !m->lnorm[k] ||
+    m->mt[k] = ef_calloc(g * D, sizeof(double));
+    m->it[k] = ef_calloc(g * D, sizeof(double));
+    if (!m->mt[k] || !m->it[k] || !m->logw[k] || !m->mean[k] || !m->cov[k] || !m->prec[k] || !m->chol[k] || !m->linv[k] || !m->lnorm[k] ||
         !m->floor[k])
         return EF_ERR_NOMEM;
     return 0;
@@ -96,6 +98,8 @@ void ef_ssdbn_free(EfSsdbn *m)
         free(m->linv[k]);
         free(m->lnorm[k]);
         free(m->floor[k]);
+        free(m->mt[k]);
+        free(m->it[k]);
     }
     free(m->aii);
     free(m);
@@ -133,6 +137,8 @@ void ef_ssdbn_copy_params(EfSsdbn *c, const EfSsdbn *m)
         memcpy(c->linv[k], m->linv[k], g * C * sizeof(double));
         memcpy(c->lnorm[k], m->lnorm[k], g * sizeof(double));
         memcpy(c->floor[k], m->floor[k], D * sizeof(double));
+        memcpy(c->mt[k], m->mt[k], g * D * sizeof(double));
+        memcpy(c->it[k], m->it[k], g * D * sizeof(double));
     }
 }
 
@@ -247,6 +253,11 @@ int ef_ssdbn_set_gaussian(EfSsdbn *m, int stream, int state, int mix, const doub
             logdet += log(cov[d]);
         }
         m->lnorm[stream][g] = -0.5 * (D * LOG_2PI + logdet);
+        size_t G = (size_t)m->S * m->M[stream];
+        for (int d = 0; d < D; d++) {
+            m->mt[stream][d * G + g] = mean[d];
+            m->it[stream][d * G + g] = li[d];
+        }
     } else {
         double L[EF_SSDBN_MAX_DIM * EF_SSDBN_MAX_DIM];
         for (int i = 0; i < D; i++)

@@ -24,9 +24,49 @@ struct EfSsdbn {
     double *linv[2];    /* diag: 1/sd; full: L^{-1} (lower) */
     double *lnorm[2];   /* S*M */
     double *floor[2];   /* D */
+    double *mt[2];      /* diag streams: means transposed, D x (S*M), for the vectorised kernel */
+    double *it[2];      /* diag streams: 1/sd transposed, D x (S*M) */
     int end_last, deltas;
     char emotion[32];
 };
+
+/* exp(x) for -700 <= x <= 700 (the CALLER clamps) in a form the compiler can vectorise: range
+ * reduction by ln 2 and a degree-13 polynomial, error ~2 ulp. Pure C, no -ffast-math. */
+static inline double ef_ssdbn_exp(double x)
+{
+    const double magic = 6755399441055744.0; /* 1.5 * 2^52: rounds to an integer */
+    double kd = x * 1.4426950408889634074 + magic;
+    double k = kd - magic;
+    double r = x - k * 6.93147180369123816490e-01 - k * 1.90821492927058770002e-10;
+    double p = 1.0 / 6227020800.0;
+    p = p * r + 1.0 / 479001600.0;
+    p = p * r + 1.0 / 39916800.0;
+    p = p * r + 1.0 / 3628800.0;
+    p = p * r + 1.0 / 362880.0;
+    p = p * r + 1.0 / 40320.0;
+    p = p * r + 1.0 / 5040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    /* 2^k from the bits of kd: its low bits hold k (two's complement) */
+    unsigned long long kb, mb = 0x4338000000000000ull; /* bits of 1.5 * 2^52 */
+    __builtin_memcpy(&kb, &kd, sizeof kb);
+    unsigned long long bits = (kb - mb + 1023ull) << 52;
+    double scale;
+    __builtin_memcpy(&scale, &bits, sizeof scale);
+    return p * scale;
+}
+
+/* Function multiversioning for the hot kernels (AVX2/FMA where the CPU has it). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(EF_NO_CLONES)
+#define EF_SSDBN_HOT __attribute__((target_clones("avx2", "default")))
+#else
+#define EF_SSDBN_HOT
+#endif
 
 /* Copies every parameter of src into dst (same structure). */
 void ef_ssdbn_copy_params(EfSsdbn *dst, const EfSsdbn *src);

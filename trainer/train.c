@@ -16,6 +16,7 @@
 #include "core/log.h"
 #include "trainer/ssdbn_internal.h"
 
+#define EF_SSDBN_PRUNE 1e-12   /* state posteriors below this add nothing to the statistics */
 #define EF_SSDBN_INIT_ROUNDS 10 /* Viterbi re-segmentation rounds of the initialisation */
 
 void ef_ssdbn_train_opts_default(EfSsdbnTrainOpts *o)
@@ -228,6 +229,45 @@ static int work_reserve(Work *w, const EfSsdbn *m, int T)
     return 0;
 }
 
+/* Mixture statistics of one stream: occupancy, first and second moments. */
+static EF_SSDBN_HOT void accumulate_stream(const EfSsdbn *m, int k, const double *xs, int T, const double *gam,
+                                           const double *resp, EfSsdbnAcc *a)
+{
+    const int S = m->S;
+        const int M = m->M[k], D = m->D[k], full = m->full[k];
+        for (int t = 0; t < T; t++) {
+            const double *xt = xs + (size_t)t * D;
+            for (int s = 0; s < S; s++) {
+                double g = gam[(size_t)t * S + s];
+                if (g < EF_SSDBN_PRUNE) continue; /* see docs/model.md: pruning */
+                const double *r = resp + ((size_t)t * S + s) * M;
+                for (int j = 0; j < M; j++) {
+                    double p = g * r[j];
+                    if (p < EF_SSDBN_PRUNE) continue;
+                    int gi = s * M + j;
+                    a->occ[k][gi] += p;
+                    double *sx = a->sx[k] + (size_t)gi * D;
+                    if (!full) {
+                        double *sxx = a->sxx[k] + (size_t)gi * D;
+                        for (int d = 0; d < D; d++) {
+                            double px = p * xt[d];
+                            sx[d] += px;
+                            sxx[d] += px * xt[d];
+                        }
+                    } else {
+                        double *sxx = a->sxx[k] + (size_t)gi * D * D;
+                        for (int d = 0; d < D; d++) {
+                            double px = p * xt[d];
+                            sx[d] += px;
+                            double *row = sxx + (size_t)d * D;
+                            for (int e = d; e < D; e++) row[e] += px * xt[e];
+                        }
+                    }
+                }
+            }
+        }
+}
+
 /* E-step of one sequence into a. Returns 0 (also when skipped) or an error. */
 static int seq_estep(const EfSsdbn *m, const EfSsdbnSeq *q, Work *w, EfSsdbnAcc *a)
 {
@@ -261,44 +301,10 @@ static int seq_estep(const EfSsdbn *m, const EfSsdbnSeq *q, Work *w, EfSsdbnAcc 
             if (g[i] == 0.0) continue;
             a->den[i] += g[i];
             double xv = al[i] + la[i] + ln[i] + bn[i] - cn[t];
-            if (xv > -INFINITY) a->stay[i] += exp(xv);
+            if (xv > -700.0) a->stay[i] += ef_ssdbn_exp(xv);
         }
     }
-    for (int k = 0; k < 2; k++) {
-        const int M = m->M[k], D = m->D[k], full = m->full[k];
-        const double *xs = x[k];
-        for (int t = 0; t < T; t++) {
-            const double *xt = xs + (size_t)t * D;
-            for (int s = 0; s < S; s++) {
-                double g = gam[(size_t)t * S + s];
-                if (g == 0.0) continue;
-                const double *r = w->resp[k] + ((size_t)t * S + s) * M;
-                for (int j = 0; j < M; j++) {
-                    double p = g * r[j];
-                    if (p == 0.0) continue;
-                    int gi = s * M + j;
-                    a->occ[k][gi] += p;
-                    double *sx = a->sx[k] + (size_t)gi * D;
-                    if (!full) {
-                        double *sxx = a->sxx[k] + (size_t)gi * D;
-                        for (int d = 0; d < D; d++) {
-                            double px = p * xt[d];
-                            sx[d] += px;
-                            sxx[d] += px * xt[d];
-                        }
-                    } else {
-                        double *sxx = a->sxx[k] + (size_t)gi * D * D;
-                        for (int d = 0; d < D; d++) {
-                            double px = p * xt[d];
-                            sx[d] += px;
-                            double *row = sxx + (size_t)d * D;
-                            for (int e = d; e < D; e++) row[e] += px * xt[e];
-                        }
-                    }
-                }
-            }
-        }
-    }
+    for (int k = 0; k < 2; k++) accumulate_stream(m, k, x[k], T, gam, w->resp[k], a);
     a->loglik += lp;
     a->frames += T;
     a->seqs++;
@@ -683,7 +689,7 @@ static void kmeans(const double *const *pts, int n, int D, int K, uint64_t seed,
         }
     }
     for (int i = 0; i < n; i++) assign[i] = -1;
-    for (int it = 0; it < 100; it++) {
+    for (int it = 0; it < 30; it++) {
         int changed = 0;
         for (int i = 0; i < n; i++) {
             int best = 0;

@@ -1,0 +1,127 @@
+/* bench_trainer: cost of one SS_DBN EM iteration (E-step over all sequences + M-step).
+ *   bench_trainer [REPEATS [--small]]   (--small: only the 180 x 40 cases)
+ * Cases: 180 sequences x 40 frames (the paper's corpus size; budget <= 5 ms per iteration on
+ * one core) and 10^6 frames (25000 x 40), S = 4, M = 4 per stream, diagonal covariances (and
+ * the 180 x 40 case with full covariances), one thread and two. Synthetic data sampled from a
+ * random model with the real dimensions (2 + 12). Prints ms per iteration and frames/s. */
+#define _POSIX_C_SOURCE 200809L
+#define EF_PI 3.14159265358979323846
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "core/error.h"
+#include "trainer/ssdbn.h"
+
+static unsigned long long g_rng = 0x2545F4914F6CDD1Dull;
+static double urand(void)
+{
+    g_rng ^= g_rng << 13;
+    g_rng ^= g_rng >> 7;
+    g_rng ^= g_rng << 17;
+    return (double)(g_rng >> 11) / 9007199254740992.0;
+}
+static double nrand(void)
+{
+    double u = urand(), v = urand();
+    if (u < 1e-300) u = 1e-300;
+    return sqrt(-2 * log(u)) * cos(2 * EF_PI * v);
+}
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+/* CPU time of the whole process (all threads): robust to other processes sharing the cores. */
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
+/* Data: per state a mean drifting with the state, noise around it. */
+static void make_data(int n, int T, double **xe, double **xv, EfSsdbnSeq **seqs)
+{
+    *xe = malloc(sizeof(double) * (size_t)n * T * 2);
+    *xv = malloc(sizeof(double) * (size_t)n * T * 12);
+    *seqs = malloc(sizeof(EfSsdbnSeq) * (size_t)n);
+    for (int i = 0; i < n; i++) {
+        double *e = *xe + (size_t)i * T * 2, *v = *xv + (size_t)i * T * 12;
+        double scale = 0.5 + urand();
+        for (int t = 0; t < T; t++) {
+            double ph = (double)t / T;
+            e[t * 2] = 0.6 * ph + 0.1 * nrand();
+            e[t * 2 + 1] = 0.8 * sin(EF_PI * ph) + 0.1 * nrand();
+            for (int d = 0; d < 12; d++) v[t * 12 + d] = scale * 100 * sin(EF_PI * ph) * (d % 3 - 1) + 10 * nrand();
+        }
+        (*seqs)[i].xe = e;
+        (*seqs)[i].xv = v;
+        (*seqs)[i].T = T;
+    }
+}
+
+static int g_case = 0, g_only = 0;
+
+static void bench_case(const char *name, int n, int T, int full, int threads, int iters)
+{
+    if (g_only && ++g_case != g_only) return;
+    double *xe, *xv;
+    EfSsdbnSeq *seqs;
+    make_data(n, T, &xe, &xv, &seqs);
+    EfSsdbnTrainOpts o;
+    ef_ssdbn_train_opts_default(&o);
+    o.cov_e_full = o.cov_v_full = full;
+    EfSsdbn *m = ef_ssdbn_init(seqs, n, 2, 12, &o);
+    if (!m) {
+        fprintf(stderr, "init failed: %s\n", ef_error_message());
+        exit(1);
+    }
+    double best = INFINITY, total = 0, cbest = INFINITY;
+    for (int it = 0; it < iters; it++) {
+        double t0 = now_ms(), c0 = cpu_ms();
+        EfSsdbnAcc *a = ef_ssdbn_acc_new(m);
+        if (!a || ef_ssdbn_acc_add_seqs(a, seqs, n, threads) != 0) {
+            fprintf(stderr, "E-step failed: %s\n", ef_error_message());
+            exit(1);
+        }
+        EfSsdbn *nm = ef_ssdbn_acc_mstep(a);
+        double dt = now_ms() - t0, dc = cpu_ms() - c0;
+        if (dc < cbest) cbest = dc;
+        ef_ssdbn_acc_free(a);
+        ef_ssdbn_free(m);
+        m = nm;
+        total += dt;
+        if (dt < best) best = dt;
+    }
+    long frames = (long)n * T;
+    printf("%-24s %5d x %2d  %s  -j %d : wall %9.3f ms/iter (mean %9.3f), cpu %9.3f ms/iter, %6.2f Mframes/s wall\n",
+           name, n, T, full ? "full" : "diag", threads, best, total / iters, cbest, frames / (best * 1e3));
+    ef_ssdbn_free(m);
+    free(xe);
+    free(xv);
+    free(seqs);
+}
+
+int main(int argc, char **argv)
+{
+    int rep = argc > 1 ? atoi(argv[1]) : 20;
+    int small_only = argc > 2 && !strcmp(argv[2], "--small");
+    if (rep < 1) rep = 1;
+    const char *only = getenv("BENCH_TRAINER_ONLY"); /* run only the N-th case (1-based), for profiling */
+    if (only) g_only = atoi(only);
+    printf("SS_DBN EM iteration (E-step + M-step), S=4, M=4+4, dims 2+12; best of the repeats\n");
+    bench_case("paper corpus", 180, 40, 0, 1, rep);
+    bench_case("paper corpus", 180, 40, 0, 2, rep);
+    bench_case("paper corpus, full cov", 180, 40, 1, 1, rep);
+    bench_case("paper corpus, full cov", 180, 40, 1, 2, rep);
+    if (small_only) return 0;
+    int big = rep / 5 > 2 ? rep / 5 : 2;
+    bench_case("1e6 frames", 25000, 40, 0, 1, big);
+    bench_case("1e6 frames", 25000, 40, 0, 2, big);
+    printf("budget: <= 5 ms per iteration for the 180 x 40 diag case on one core\n");
+    return 0;
+}
