@@ -29,7 +29,7 @@ static const char *k_cmd = "eval";
 static void help(void)
 {
     printf("usage: emofap eval CORPUS MODELDIR [--split test|train|all] [--method nbest|posterior|mlpg]\n"
-           "                   [--nbest N] [--iters K] [--report DIR]\n"
+           "                   [--nbest N] [--iters K] [--online LAG] [--report DIR]\n"
            "\n"
            "For every sequence of the split that has seq/<id>/obs.csv and a model for its emotion\n"
            "(MODELDIR/<emotion>.ssdbn): synthesizes its 12 FAPs from its own (E, A) trace and compares\n"
@@ -44,6 +44,8 @@ static void help(void)
            "  --method M      synthesis method (default posterior; see emofap synth --help)\n"
            "  --nbest N       paths for --method nbest (default 10)\n"
            "  --iters K       EM iterations (default 10)\n"
+           "  --online LAG    evaluate the causal fixed-lag estimator instead (see emofap synth\n"
+           "                  --help; 3 local mixture EM steps per frame)\n"
            "  --report DIR    also write DIR/index.html with the tables, DIR/metrics.tsv, the\n"
            "                  confusion matrix (confusion.png) and estimated vs extracted FAP curves\n"
            "                  of one sequence per emotion (curves_<emotion>.png); DIR must not exist\n"
@@ -140,6 +142,22 @@ static int classify_v(const EfSynthModelSet *ms, const double *v, int stride, in
     return best;
 }
 
+/* The causal fixed-lag estimate of a whole sequence (3 local EM steps per frame). */
+static int online_estimate(const EfSsdbn *m, int lag, const double *ea, int T, double *est)
+{
+    EfSynthOnline *on = ef_synth_online_new(m, lag, 3);
+    if (!on) return ef_error_code() ? ef_error_code() : EF_ERR_NOMEM;
+    int f, r = 0;
+    double v[NF];
+    for (int t = 0; t < T && r >= 0; t++) {
+        r = ef_synth_online_push(on, ea + 2 * t, v, &f);
+        if (r == 1) memcpy(est + (size_t)f * NF, v, sizeof v);
+    }
+    while (r >= 0 && (r = ef_synth_online_flush(on, v, &f)) == 1) memcpy(est + (size_t)f * NF, v, sizeof v);
+    ef_synth_online_free(on);
+    return r < 0 ? r : 0;
+}
+
 static void fmt_num(char *buf, size_t n, double v, const char *fmt)
 {
     if (isnan(v)) snprintf(buf, n, "-");
@@ -201,11 +219,12 @@ int ef_cli_eval(int argc, char **argv)
     const char *root = NULL, *mdir = NULL, *split = "test", *report = NULL;
     EfSynthOpts o;
     ef_synth_opts_default(&o);
+    long online = -1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--split") || !strcmp(a, "--method") || !strcmp(a, "--nbest") || !strcmp(a, "--iters") ||
-            !strcmp(a, "--report")) {
+            !strcmp(a, "--report") || !strcmp(a, "--online")) {
             if (!v) return ef_cli_usage_error(k_cmd, "%s needs a value", a);
             i++;
             long n;
@@ -221,6 +240,8 @@ int ef_cli_eval(int argc, char **argv)
             } else if (!strcmp(a, "--iters")) {
                 if (!ef_cli_parse_int(k_cmd, a, v, 0, 1000, &n)) return 2;
                 o.max_iters = (int)n;
+            } else if (!strcmp(a, "--online")) {
+                if (!ef_cli_parse_int(k_cmd, a, v, 0, 100000, &online)) return 2;
             } else {
                 report = v;
             }
@@ -317,7 +338,8 @@ int ef_cli_eval(int argc, char **argv)
             ea[2 * t] = ob->x[(size_t)t * EF_OBS_DIM];
             ea[2 * t + 1] = ob->x[(size_t)t * EF_OBS_DIM + 1];
         }
-        if (ef_synth_estimate(ms->models[mi], ea, T, &o, est, NULL, NULL) != 0) {
+        if (online >= 0 ? online_estimate(ms->models[mi], (int)online, ea, T, est) != 0
+                        : ef_synth_estimate(ms->models[mi], ea, T, &o, est, NULL, NULL) != 0) {
             ef_log_warn("%s: skipped: %s", s->id, ef_error_message());
             ef_error_clear();
             n_skip++;
@@ -388,8 +410,11 @@ int ef_cli_eval(int argc, char **argv)
         correct_ext += conf_ext[i * NM + i];
         correct_e += conf_e[i * NM + i];
     }
-    printf("eval: %d sequence(s) of split '%s' (%d skipped), method %s, %d iteration(s) max\n", n_used, split, n_skip,
-           ef_synth_method_name(o.method), o.max_iters);
+    if (online >= 0)
+        printf("eval: %d sequence(s) of split '%s' (%d skipped), online, lag %ld frames\n", n_used, split, n_skip, online);
+    else
+        printf("eval: %d sequence(s) of split '%s' (%d skipped), method %s, %d iteration(s) max\n", n_used, split,
+               n_skip, ef_synth_method_name(o.method), o.max_iters);
     printf("%-10s %4s %7s %10s %8s %12s %12s\n", "emotion", "seqs", "frames", "RMSE FAPU", "mean r", "smooth est",
            "smooth extr");
     if (report) {
@@ -399,7 +424,8 @@ int ef_cli_eval(int argc, char **argv)
                        "td:first-child{text-align:left}</style></head><body>\n");
         bprintf(&html, "<h1>emofap eval</h1>\n<p>Corpus <code>%s</code>, models <code>%s</code>, split <b>%s</b>: "
                        "%d sequence(s) (%d skipped); method <b>%s</b>, at most %d EM iteration(s).</p>\n",
-                root, mdir, split, n_used, n_skip, ef_synth_method_name(o.method), o.max_iters);
+                root, mdir, split, n_used, n_skip, online >= 0 ? "online (fixed lag)" : ef_synth_method_name(o.method),
+                online >= 0 ? 0 : o.max_iters);
         bprintf(&html, "<h2>Per emotion</h2>\n<table><tr><th>emotion</th><th>sequences</th><th>frames</th>"
                        "<th>RMSE (FAPU)</th><th>mean Pearson r</th><th>smoothness estimated</th>"
                        "<th>smoothness extracted</th></tr>\n");
