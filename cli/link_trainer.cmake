@@ -1,0 +1,2 @@
+# trainer's commands (train, score): the SS_DBN module.
+target_link_libraries(emofap PRIVATE ef_trainer)
