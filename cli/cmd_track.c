@@ -1,12 +1,342 @@
-/* emofap track: placeholder until the module that provides it lands. */
+/* emofap track: landmarks through a corpus' sequences (seq/<id>/frames -> seq/<id>/landmarks). */
+#include <math.h>
+#include <pthread.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "cli/cli.h"
+#include "core/corpus.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/image.h"
+#include "core/log.h"
+#include "core/pts.h"
+#include "tracker/tracker.h"
+#ifdef EF_HAVE_DLIB
+#include "adapters/dlib.h"
+#endif
+
+#define CMD "track"
+
+static void help(void)
+{
+    printf("usage: emofap track CORPUS [--seq ID]... [-j N] [--model M] [options]\n"
+           "\n"
+           "Tracks the 68 landmarks through every frame of the corpus' sequences (or only the --seq\n"
+           "ones): each frame starts from the previous frame's shape; a failed fit (high profile cost,\n"
+           "implausible shape, or a sudden cost jump) triggers re-detection. Writes\n"
+           "CORPUS/seq/<id>/landmarks/NNNNNN.pts and NNNNNN.fit (fit quality 0..1, cost, status; see\n"
+           "docs/tracker.md) for each frame NNNNNN.<ext> in seq/<id>/frames/. A sequence's landmarks\n"
+           "folder is replaced only when the whole sequence succeeded. Frames where no face was found\n"
+           "get the last good shape (or none before the first face) with status 'lost'.\n"
+           "\n"
+           "options:\n"
+           "  --seq ID       track only this sequence (repeatable)\n"
+           "  -j N           sequences tracked in parallel (default 1)\n"
+           "  --model M      tracker model (default SAMPLE_DATA/models/tracker.asm)\n"
+           "  --smooth A     temporal smoothing of the written points, 0 <= A < 1: out = A*previous\n"
+           "                 out + (1-A)*fit, reset at re-detections (default 0 = off)\n"
+           "  --backend B    asm (default) or dlib (detect + predict every frame)"
+#ifndef EF_HAVE_DLIB
+           " (not built in this binary)"
+#endif
+           "\n"
+           "  --cascade XML  face detector (default " EF_TRACKER_DEFAULT_CASCADE ")\n"
+           "  -h, --help     this help\n");
+}
+
+typedef struct {
+    const EfCorpus *corpus;
+    const char *model, *cascade;
+    int use_dlib;
+    double smooth;
+    const char **ids;
+    int n_ids;
+    int next;        /* next sequence index (under mu) */
+    int failed;      /* first error code */
+    char msg[1024];  /* its message */
+    long frames_done;
+    pthread_mutex_t mu;
+} Job;
+
+static int is_image_name(const char *n)
+{
+    static const char *exts[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".ppm", ".pgm"};
+    const char *e = strrchr(n, '.');
+    if (!e) return 0;
+    for (size_t k = 0; k < sizeof exts / sizeof exts[0]; k++) {
+        const char *a = e, *b = exts[k];
+        while (*a && *b && (*a | 0x20) == *b) a++, b++;
+        if (!*a && !*b) return 1;
+    }
+    return 0;
+}
+
+typedef struct {
+    EfTracker *t;
+#ifdef EF_HAVE_DLIB
+    EfDlib *dl;
+#endif
+} Worker;
+
+static int track_seq(Job *job, Worker *w, const char *id)
+{
+    char frames[4096], lm[4096], tmp[4200], old[4200];
+    char **names = NULL;
+    int n = 0, rc, lost = 0, redet = 0, nimg = 0;
+    double qsum = 0;
+    if ((rc = ef_corpus_seq_path(job->corpus, id, "frames", frames, sizeof frames)) < 0) return rc;
+    if ((rc = ef_corpus_seq_path(job->corpus, id, "landmarks", lm, sizeof lm)) < 0) return rc;
+    if (!ef_is_dir(frames)) return ef_error_set(EF_ERR_NOTFOUND, "%s: no frames folder", frames);
+    snprintf(tmp, sizeof tmp, "%s.tmp-track", lm);
+    snprintf(old, sizeof old, "%s.old-track", lm);
+    ef_remove_tree(tmp);
+    if ((rc = ef_mkdirs(tmp)) < 0) return rc;
+    if ((rc = ef_list_dir(frames, NULL, &names, &n)) < 0) goto done;
+    EfTrackState st;
+    ef_tracker_state_reset(&st);
+    EfShape out, s;
+    int have_out = 0;
+    for (int i = 0; i < n; i++) {
+        if (!is_image_name(names[i])) continue;
+        char path[8400], name[1024];
+        snprintf(path, sizeof path, "%s/%s", frames, names[i]);
+        snprintf(name, sizeof name, "%s", names[i]);
+        *strrchr(name, '.') = '\0';
+        EfImage *g = ef_image_read(path, 1);
+        if (!g) {
+            rc = ef_error_code();
+            goto done;
+        }
+        EfFitInfo fi;
+#ifdef EF_HAVE_DLIB
+        if (job->use_dlib) {
+            int r = ef_dlib_detect(w->dl, ef_image_u8(g), g->width, g->height, &s, NULL);
+            memset(&fi, 0, sizeof fi);
+            if (r == 0) {
+                fi.quality = 1;
+                fi.status = EF_TRACK_DETECTED;
+                st.shape = s;
+                st.have = 1;
+            } else if (r == EF_ERR_NOFACE) {
+                fi.status = EF_TRACK_LOST;
+                s = st.shape;
+                ef_error_clear();
+            } else {
+                ef_image_free(g);
+                rc = r;
+                goto done;
+            }
+        } else
+#endif
+        {
+            rc = ef_tracker_track(w->t, g, &st, &s, &fi);
+            if (rc < 0) {
+                ef_image_free(g);
+                ef_error_prefix("%s", path);
+                goto done;
+            }
+        }
+        ef_image_free(g);
+        nimg++;
+        if (fi.status == EF_TRACK_LOST) lost++;
+        if (fi.status == EF_TRACK_REDETECTED) redet++;
+        qsum += fi.quality;
+        if (fi.status == EF_TRACK_LOST && !st.have && !have_out) {
+            /* no face yet: write only the .fit so the annotator sees the frame needs work */
+        } else {
+            if (job->smooth > 0 && have_out && fi.status == EF_TRACK_FIT) {
+                for (int k = 0; k < EF_SHAPE_N; k++) {
+                    out.x[k] = job->smooth * out.x[k] + (1 - job->smooth) * s.x[k];
+                    out.y[k] = job->smooth * out.y[k] + (1 - job->smooth) * s.y[k];
+                }
+            } else if (fi.status != EF_TRACK_LOST || !have_out) {
+                out = s;
+            }
+            have_out = 1;
+            snprintf(path, sizeof path, "%s/%s.pts", tmp, name);
+            if ((rc = ef_pts_write(path, &out)) < 0) goto done;
+        }
+        snprintf(path, sizeof path, "%s/%s.fit", tmp, name);
+        if ((rc = ef_tracker_fit_write(path, &fi)) < 0) goto done;
+        pthread_mutex_lock(&job->mu);
+        ef_progress_step(++job->frames_done);
+        pthread_mutex_unlock(&job->mu);
+    }
+    /* swap the new landmarks in */
+    ef_remove_tree(old);
+    if (ef_is_dir(lm) && rename(lm, old) != 0) {
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot replace the landmarks folder", lm);
+        goto done;
+    }
+    if (rename(tmp, lm) != 0) {
+        rename(old, lm);
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot move the new landmarks in place", lm);
+        goto done;
+    }
+    ef_remove_tree(old);
+    ef_log_info("%s: %d frames, %d re-detections, %d lost, mean quality %.3f", id, nimg, redet, lost,
+                nimg ? qsum / nimg : 0.0);
+    rc = 0;
+done:
+    if (rc < 0) ef_remove_tree(tmp);
+    ef_free_names(names, n);
+    return rc;
+}
+
+static void *worker(void *arg)
+{
+    Job *job = arg;
+    Worker w;
+    memset(&w, 0, sizeof w);
+    int rc = 0;
+#ifdef EF_HAVE_DLIB
+    if (job->use_dlib) {
+        if (!(w.dl = ef_dlib_new(NULL))) rc = ef_error_code();
+    } else
+#endif
+    {
+        if (!(w.t = ef_tracker_load(job->model))) rc = ef_error_code();
+        else rc = ef_tracker_set_cascade(w.t, job->cascade);
+    }
+    for (;;) {
+        pthread_mutex_lock(&job->mu);
+        int i = job->failed ? job->n_ids : job->next++;
+        if (rc < 0 && !job->failed) {
+            job->failed = rc;
+            snprintf(job->msg, sizeof job->msg, "%s", ef_error_message());
+        }
+        pthread_mutex_unlock(&job->mu);
+        if (rc < 0 || i >= job->n_ids) break;
+        rc = track_seq(job, &w, job->ids[i]);
+        if (rc < 0) ef_error_prefix("sequence %s", job->ids[i]);
+    }
+    ef_tracker_free(w.t);
+#ifdef EF_HAVE_DLIB
+    ef_dlib_free(w.dl);
+#endif
+    return NULL;
+}
 
 int ef_cli_track(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
-    fprintf(stderr, "emofap track: not built yet in this version\n");
-    return 1;
+    if (ef_cli_wants_help(argc, argv)) {
+        help();
+        return 0;
+    }
+    const char *root = NULL, *model = NULL, *backend = "asm", *cascade = NULL;
+    char def_model[4096];
+    const char **ids = calloc((size_t)argc + 1, sizeof *ids);
+    int n_ids = 0, rc = 2;
+    long jobs = 1;
+    double smooth = 0;
+    EfCorpus *c = NULL;
+    pthread_t *th = NULL;
+    if (!ids) return 1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--seq") && i + 1 < argc) ids[n_ids++] = argv[++i];
+        else if (!strcmp(a, "-j") && i + 1 < argc) {
+            if (!ef_cli_parse_int(CMD, a, argv[++i], 1, 64, &jobs)) goto done;
+        } else if (!strcmp(a, "--model") && i + 1 < argc) model = argv[++i];
+        else if (!strcmp(a, "--smooth") && i + 1 < argc) {
+            if (!ef_cli_parse_double(CMD, a, argv[++i], 0, 0.95, &smooth)) goto done;
+        } else if (!strcmp(a, "--backend") && i + 1 < argc) backend = argv[++i];
+        else if (!strcmp(a, "--cascade") && i + 1 < argc) cascade = argv[++i];
+        else if (a[0] == '-') {
+            rc = ef_cli_usage_error(CMD, "unknown or incomplete option '%s'", a);
+            goto done;
+        } else if (!root) root = a;
+        else {
+            rc = ef_cli_usage_error(CMD, "one CORPUS only (got '%s' and '%s')", root, a);
+            goto done;
+        }
+    }
+    if (!root) {
+        rc = ef_cli_usage_error(CMD, "give the CORPUS folder");
+        goto done;
+    }
+    int use_dlib = !strcmp(backend, "dlib");
+    if (!use_dlib && strcmp(backend, "asm")) {
+        rc = ef_cli_usage_error(CMD, "--backend expects asm or dlib, got '%s'", backend);
+        goto done;
+    }
+#ifndef EF_HAVE_DLIB
+    if (use_dlib) {
+        rc = ef_cli_usage_error(CMD, "this emofap was built without dlib: --backend dlib is unavailable");
+        goto done;
+    }
+#endif
+    if (!model) {
+        snprintf(def_model, sizeof def_model, "%s/models/tracker.asm", ef_cli_sample_data_dir());
+        model = def_model;
+    }
+    if (!use_dlib && !ef_is_file(model)) {
+        rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no such tracker model", model);
+        rc = ef_cli_fail(CMD);
+        goto done;
+    }
+    if (!(c = ef_corpus_open(root))) {
+        rc = ef_cli_fail(CMD);
+        goto done;
+    }
+    if (n_ids == 0) {
+        for (int i = 0; i < ef_corpus_count(c) && i < argc; i++) ids[n_ids++] = ef_corpus_seq(c, i)->id;
+        if (ef_corpus_count(c) > argc) { /* more sequences than argv slots */
+            free(ids);
+            ids = calloc((size_t)ef_corpus_count(c), sizeof *ids);
+            if (!ids) {
+                rc = 1;
+                goto done;
+            }
+            n_ids = 0;
+            for (int i = 0; i < ef_corpus_count(c); i++) ids[n_ids++] = ef_corpus_seq(c, i)->id;
+        }
+    } else {
+        for (int i = 0; i < n_ids; i++)
+            if (ef_corpus_find(c, ids[i]) < 0) {
+                ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence '%s' in corpus.tsv", root, ids[i]);
+                rc = ef_cli_fail(CMD);
+                goto done;
+            }
+    }
+    long total = 0;
+    for (int i = 0; i < n_ids; i++) total += ef_corpus_seq(c, ef_corpus_find(c, ids[i]))->n_frames;
+    Job job;
+    memset(&job, 0, sizeof job);
+    job.corpus = c;
+    job.model = model;
+    job.cascade = cascade;
+    job.use_dlib = use_dlib;
+    job.smooth = smooth;
+    job.ids = ids;
+    job.n_ids = n_ids;
+    pthread_mutex_init(&job.mu, NULL);
+    if (jobs > n_ids) jobs = n_ids > 0 ? n_ids : 1;
+    th = calloc((size_t)jobs, sizeof *th);
+    if (!th) {
+        rc = 1;
+        pthread_mutex_destroy(&job.mu);
+        goto done;
+    }
+    ef_progress_begin("track", total > 0 ? total : 1);
+    int started = 0;
+    for (long j = 0; j < jobs; j++)
+        if (pthread_create(&th[j], NULL, worker, &job) == 0) started++;
+    if (started == 0) worker(&job);
+    for (int j = 0; j < started; j++) pthread_join(th[j], NULL);
+    ef_progress_end();
+    pthread_mutex_destroy(&job.mu);
+    if (job.failed) {
+        ef_error_set(job.failed, "%s", job.msg);
+        rc = ef_cli_fail(CMD);
+        goto done;
+    }
+    rc = 0;
+done:
+    free(th);
+    free(ids);
+    ef_corpus_free(c);
+    return rc;
 }

@@ -93,7 +93,7 @@ static int update_shape(const EfTracker *t, const double *y, const unsigned char
     double xm[EF_ASM_D], ym[EF_ASM_D], r[EF_ASM_D], xhat[EF_ASM_D], w[EF_SHAPE_N], noise[EF_SHAPE_N];
     EfSim T;
     int rc;
-    for (int i = 0; i < n; i++) w[i] = pinned && pinned[i] ? 1e6 : 1.0;
+    for (int i = 0; i < n; i++) w[i] = 1.0; /* pose from all points alike: the pins act through the posterior */
     for (int it = 0; it < 3; it++) {
         for (int k = 0; k < d; k++) {
             double s = 0;

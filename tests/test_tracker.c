@@ -1,0 +1,554 @@
+/* Tests for tracker/: Procrustes, PCA, the BTSM posterior (against a dense solve), model and
+ * .fit files, fitting a real face from a displaced start, pinned refit, tracking a real video
+ * against dlib's reference points, "no face" results, and the detect/track/train commands. */
+#include "tests/testutil.h"
+
+#include <math.h>
+
+#include "adapters/cv.h"
+#include "core/corpus.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/image.h"
+#include "core/linalg.h"
+#include "core/pts.h"
+#include "core/tem.h"
+#include "tracker/shapemodel.h"
+#include "tracker/tracker.h"
+
+#define MODEL EF_SOURCE_DIR "/sample_data/models/tracker.asm"
+
+static double urand(unsigned *s)
+{
+    *s = *s * 1103515245u + 12345u;
+    return ((*s >> 8) & 0xffffff) / (double)0x1000000;
+}
+
+static void test_similarity_fit_recovers_known_transform(void **state)
+{
+    (void)state;
+    unsigned seed = 7;
+    double src[2 * 30], dst[2 * 30];
+    for (int i = 0; i < 60; i++) src[i] = 100 * urand(&seed) - 50;
+    double ang = 0.37, sc = 1.83;
+    EfSim truth = {sc * cos(ang), sc * sin(ang), 12.5, -7.25}, got;
+    ef_sim_apply(&truth, src, 30, dst);
+    assert_int_equal(ef_sim_fit(src, dst, NULL, 30, &got), 0);
+    assert_true(fabs(got.a - truth.a) < 1e-12 && fabs(got.b - truth.b) < 1e-12);
+    assert_true(fabs(got.tx - truth.tx) < 1e-9 && fabs(got.ty - truth.ty) < 1e-9);
+    /* the inverse maps back */
+    EfSim inv = ef_sim_inverse(&got);
+    double back[60];
+    ef_sim_apply(&inv, dst, 30, back);
+    for (int i = 0; i < 60; i++) assert_true(fabs(back[i] - src[i]) < 1e-9);
+    /* degenerate source */
+    double same[6] = {1, 1, 1, 1, 1, 1};
+    assert_int_equal(ef_sim_fit(same, dst, NULL, 3, &got), EF_ERR_NUMERIC);
+}
+
+static void test_gpa_aligns_similar_shapes_exactly(void **state)
+{
+    (void)state;
+    unsigned seed = 11;
+    enum { M = 6, N = 68 };
+    double base[2 * N], shapes[M * 2 * N], aligned[M * 2 * N], mean[2 * N];
+    for (int i = 0; i < 2 * N; i++) base[i] = 100 * urand(&seed);
+    for (int s = 0; s < M; s++) {
+        double ang = 0.2 * s - 0.5, sc = 0.5 + 0.3 * s;
+        EfSim t = {sc * cos(ang), sc * sin(ang), 10.0 * s, -3.0 * s};
+        ef_sim_apply(&t, base, N, shapes + s * 2 * N);
+    }
+    assert_int_equal(ef_gpa(shapes, M, N, 80.0, aligned, mean), 0);
+    /* every aligned copy equals the mean; the mean has eye-corner distance 80, horizontal */
+    for (int s = 0; s < M; s++)
+        for (int i = 0; i < 2 * N; i++) assert_true(fabs(aligned[s * 2 * N + i] - mean[i]) < 1e-8);
+    double ex = mean[2 * 45] - mean[2 * 36], ey = mean[2 * 45 + 1] - mean[2 * 36 + 1];
+    assert_true(fabs(hypot(ex, ey) - 80.0) < 1e-9);
+    assert_true(fabs(ey) < 1e-9 && ex > 0);
+    /* and the mean is a similarity image of the base shape */
+    EfSim t;
+    double chk[2 * N];
+    assert_int_equal(ef_sim_fit(base, mean, NULL, N, &t), 0);
+    ef_sim_apply(&t, base, N, chk);
+    for (int i = 0; i < 2 * N; i++) assert_true(fabs(chk[i] - mean[i]) < 1e-8);
+}
+
+static void test_pca_reconstructs_training_shapes(void **state)
+{
+    (void)state;
+    enum { M = 40, D = 20, K = 3 };
+    unsigned seed = 3;
+    double basis[K][D], mean0[D], x[M * D], mean[D] = {0};
+    for (int k = 0; k < K; k++)
+        for (int i = 0; i < D; i++) basis[k][i] = urand(&seed) - 0.5;
+    for (int i = 0; i < D; i++) mean0[i] = 10 * urand(&seed);
+    for (int s = 0; s < M; s++) {
+        double coef[K];
+        for (int k = 0; k < K; k++) coef[k] = (urand(&seed) - 0.5) * (k + 1) * 4;
+        for (int i = 0; i < D; i++) {
+            double v = mean0[i];
+            for (int k = 0; k < K; k++) v += coef[k] * basis[k][i];
+            x[s * D + i] = v;
+        }
+    }
+    for (int s = 0; s < M; s++)
+        for (int i = 0; i < D; i++) mean[i] += x[s * D + i] / M;
+    double phi[D * 8], lam[8], rv;
+    int t = 0;
+    assert_int_equal(ef_pca(x, M, D, mean, 0.999999, 8, phi, lam, &t, &rv), 0);
+    assert_int_equal(t, K); /* rank K data: exactly K modes carry variance */
+    assert_true(rv < 1e-10);
+    for (int s = 0; s < M; s++) {
+        double b[K] = {0};
+        for (int k = 0; k < t; k++)
+            for (int i = 0; i < D; i++) b[k] += phi[i * 8 + k] * (x[s * D + i] - mean[i]);
+        for (int i = 0; i < D; i++) {
+            double r = mean[i];
+            for (int k = 0; k < t; k++) r += phi[i * 8 + k] * b[k];
+            assert_true(fabs(r - x[s * D + i]) < 1e-9);
+        }
+    }
+    /* eigenvalues descending and equal to the variance of the projections */
+    assert_true(lam[0] >= lam[1] && lam[1] >= lam[2] && lam[2] > 0);
+}
+
+static void test_btsm_posterior_matches_dense_solve(void **state)
+{
+    (void)state;
+    enum { N = 5, D = 10, T = 3 };
+    unsigned seed = 5;
+    /* orthonormal phi by Gram-Schmidt */
+    double phi[D * T], lam[T] = {9.0, 4.0, 1.0}, r[D], noise[N] = {0.5, 1e-9, 0.5, 2.0, 0.5}, rv = 0.2;
+    for (int j = 0; j < T; j++) {
+        double v[D];
+        for (int i = 0; i < D; i++) v[i] = urand(&seed) - 0.5;
+        for (int k = 0; k < j; k++) {
+            double d = 0;
+            for (int i = 0; i < D; i++) d += v[i] * phi[i * T + k];
+            for (int i = 0; i < D; i++) v[i] -= d * phi[i * T + k];
+        }
+        double nn = 0;
+        for (int i = 0; i < D; i++) nn += v[i] * v[i];
+        for (int i = 0; i < D; i++) phi[i * T + j] = v[i] / sqrt(nn);
+    }
+    for (int i = 0; i < D; i++) r[i] = 4 * urand(&seed) - 2;
+    double xhat[D], b[T];
+    assert_int_equal(ef_btsm_posterior(r, phi, lam, D, T, rv, noise, xhat, b), 0);
+    /* dense: C = phi L phi^T + rv I, xhat = C (C + Dn)^-1 r */
+    double c[D * D], a[D * D], z[D];
+    for (int i = 0; i < D; i++)
+        for (int k = 0; k < D; k++) {
+            double s = i == k ? rv : 0;
+            for (int j = 0; j < T; j++) s += phi[i * T + j] * lam[j] * phi[k * T + j];
+            c[i * D + k] = s;
+            a[i * D + k] = s + (i == k ? noise[i / 2] : 0);
+        }
+    memcpy(z, r, sizeof z);
+    assert_int_equal(ef_linalg_solve(D, a, 1, z), 0);
+    for (int i = 0; i < D; i++) {
+        double s = 0;
+        for (int k = 0; k < D; k++) s += c[i * D + k] * z[k];
+        assert_true(fabs(s - xhat[i]) < 1e-7);
+    }
+    /* the near-noiseless point (1) is reproduced */
+    assert_true(fabs(xhat[2] - r[2]) < 1e-6 && fabs(xhat[3] - r[3]) < 1e-6);
+}
+
+static EfTracker *load_model(void)
+{
+    EfTracker *t = ef_tracker_load(MODEL);
+    if (!t) fprintf(stderr, "%s\n", ef_error_message());
+    assert_non_null(t);
+    return t;
+}
+
+static void test_model_round_trip_is_bit_identical(void **state)
+{
+    (void)state;
+    EfTracker *t = load_model();
+    const char *d = ef_test_tmpdir("trk-io");
+    char a[600], b[600];
+    snprintf(a, sizeof a, "%s/a.asm", d);
+    snprintf(b, sizeof b, "%s/b.asm", d);
+    assert_int_equal(ef_tracker_save(t, a), 0);
+    EfTracker *t2 = ef_tracker_load(a);
+    assert_non_null(t2);
+    assert_int_equal(ef_tracker_save(t2, b), 0);
+    size_t la, lb;
+    char *ta = ef_read_file(a, 1 << 26, &la), *tb = ef_read_file(b, 1 << 26, &lb);
+    assert_true(la == lb && memcmp(ta, tb, la) == 0);
+    for (int i = 0; i < 136; i++) assert_true(ef_tracker_mean(t)[i] == ef_tracker_mean(t2)[i]);
+    /* truncations and corruptions are format errors naming the file and line */
+    for (size_t cut = 0; cut < la; cut += la / 7 + 1) {
+        EfTracker *bad = ef_tracker_parse(ta, cut, "cut.asm");
+        assert_null(bad);
+        assert_int_equal(ef_error_code(), EF_ERR_FORMAT);
+        assert_non_null(strstr(ef_error_message(), "cut.asm:"));
+    }
+    char *p = strstr(ta, "lambda\n");
+    assert_non_null(p);
+    p[7] = 'x';
+    assert_null(ef_tracker_parse(ta, la, "bad.asm"));
+    assert_non_null(strstr(ef_error_message(), "bad.asm:"));
+    free(ta);
+    free(tb);
+    ef_tracker_free(t2);
+    ef_tracker_free(t);
+    ef_remove_tree(d);
+}
+
+static void test_fit_file_round_trip_and_errors(void **state)
+{
+    (void)state;
+    const char *d = ef_test_tmpdir("trk-fit");
+    char p[600];
+    snprintf(p, sizeof p, "%s/000001.fit", d);
+    EfFitInfo fi = {.cost = 0.75, .shape_d2 = 1.5, .quality = 0.9, .status = EF_TRACK_REDETECTED}, got;
+    assert_int_equal(ef_tracker_fit_write(p, &fi), 0);
+    assert_int_equal(ef_tracker_fit_read(p, &got), 0);
+    assert_true(fabs(got.quality - 0.9) < 1e-9 && fabs(got.cost - 0.75) < 1e-9);
+    assert_int_equal(got.status, EF_TRACK_REDETECTED);
+    const char *bad1 = "emofap-fit 1\nquality 1.5\n", *bad2 = "emofap-fit 1\nstatus weird\nquality 1\n",
+               *bad3 = "hello\n", *bad4 = "emofap-fit 1\ncost 1\n";
+    assert_int_equal(ef_tracker_fit_parse(bad1, strlen(bad1), "x.fit", &got), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "x.fit:2"));
+    assert_int_equal(ef_tracker_fit_parse(bad2, strlen(bad2), "x.fit", &got), EF_ERR_FORMAT);
+    assert_int_equal(ef_tracker_fit_parse(bad3, strlen(bad3), "x.fit", &got), EF_ERR_FORMAT);
+    assert_int_equal(ef_tracker_fit_parse(bad4, strlen(bad4), "x.fit", &got), EF_ERR_FORMAT);
+    ef_remove_tree(d);
+}
+
+/* A held-out London face (id divisible by 5) and its manual points. */
+static EfImage *london_face(const char *data, const char *id, EfShape *truth)
+{
+    char img[1024], tem[1024];
+    snprintf(img, sizeof img, "%s/faces/frl-london/neutral/%s.jpg", data, id);
+    snprintf(tem, sizeof tem, "%s/faces/frl-london/neutral/%s.tem", data, id);
+    assert_int_equal(ef_tem_read_ibug68(tem, truth), 0);
+    EfImage *g = ef_image_read(img, 1);
+    assert_non_null(g);
+    return g;
+}
+
+static void displace(const EfShape *in, double dx, double dy, double scale, double ang, EfShape *out)
+{
+    double cx = 0, cy = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        cx += in->x[i] / EF_SHAPE_N;
+        cy += in->y[i] / EF_SHAPE_N;
+    }
+    double c = scale * cos(ang), s = scale * sin(ang);
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        double x = in->x[i] - cx, y = in->y[i] - cy;
+        out->x[i] = cx + dx + c * x - s * y;
+        out->y[i] = cy + dy + s * x + c * y;
+    }
+}
+
+static void test_fit_converges_from_displaced_shape(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    EfTracker *t = load_model();
+    const char *ids[] = {"005_03", "010_03", "020_03"};
+    for (size_t k = 0; k < 3; k++) {
+        EfShape truth, s;
+        EfImage *g = london_face(data, ids[k], &truth);
+        double iod = ef_shape_interocular_outer(&truth);
+        displace(&truth, 0.10 * iod, -0.08 * iod, 1.08, 0.06, &s);
+        double before = ef_shape_nme(&s, &truth);
+        EfFitInfo fi;
+        assert_int_equal(ef_tracker_fit(t, g, &s, -1, &fi), 0);
+        double after = ef_shape_nme(&s, &truth);
+        fprintf(stderr, "  %s: NME %.4f -> %.4f (cost %.3f, quality %.2f)\n", ids[k], before, after, fi.cost, fi.quality);
+        assert_true(before > 0.08);
+        assert_true(after < 0.05);
+        assert_false(ef_tracker_fit_failed(t, &fi));
+        /* both update rules converge */
+        ef_tracker_set_fit_mode(t, EF_FIT_CLAMP);
+        displace(&truth, 0.10 * iod, -0.08 * iod, 1.08, 0.06, &s);
+        assert_int_equal(ef_tracker_fit(t, g, &s, -1, &fi), 0);
+        assert_true(ef_shape_nme(&s, &truth) < 0.06);
+        ef_tracker_set_fit_mode(t, EF_FIT_BTSM);
+        ef_image_free(g);
+    }
+    ef_tracker_free(t);
+}
+
+static void test_pinned_refit_honours_pins(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    EfTracker *t = load_model();
+    EfShape truth, s;
+    EfImage *g = london_face(data, "025_03", &truth);
+    s = truth;
+    assert_int_equal(ef_tracker_fit(t, g, &s, 1, NULL), 0);
+    EfShape fitted = s;
+    /* the user drags the mouth corners and the chin */
+    unsigned char pinned[EF_SHAPE_N] = {0};
+    const int pins[] = {EF_PT_MOUTH_RCORNER, EF_PT_MOUTH_LCORNER, EF_PT_CHIN};
+    const double dx[] = {-6, 6, 0}, dy[] = {-4, -4, 9};
+    for (int k = 0; k < 3; k++) {
+        pinned[pins[k]] = 1;
+        s.x[pins[k]] += dx[k];
+        s.y[pins[k]] += dy[k];
+    }
+    EfShape want = s;
+    for (int pass = 0; pass < 2; pass++) {
+        EfShape r = want;
+        EfFitInfo fi;
+        assert_int_equal(ef_tracker_refit_pinned(t, pass ? NULL : g, &r, pinned, &fi), 0);
+        double worst = 0;
+        for (int k = 0; k < 3; k++)
+            worst = fmax(worst, hypot(r.x[pins[k]] - want.x[pins[k]], r.y[pins[k]] - want.y[pins[k]]));
+        fprintf(stderr, "  pass %d: worst pin error %.2e px, shape_d2 %.2f\n", pass, worst, fi.shape_d2);
+        assert_true(worst < 0.5);
+        /* the rest follows plausibly: near the free fit, not torn apart */
+        EfShape rest_fit = fitted, rest_r = r;
+        for (int k = 0; k < 3; k++) {
+            rest_fit.x[pins[k]] = rest_r.x[pins[k]] = 0;
+            rest_fit.y[pins[k]] = rest_r.y[pins[k]] = 0;
+        }
+        double rest = ef_shape_nme(&rest_r, &rest_fit);
+        fprintf(stderr, "  pass %d: other points moved by NME %.4f\n", pass, rest);
+        if (getenv("TRK_DUMP"))
+            for (int i = 0; i < EF_SHAPE_N; i++)
+                fprintf(stderr, "   %d %.1f %.1f\n", i, r.x[i] - fitted.x[i], r.y[i] - fitted.y[i]);
+        assert_true(rest < 0.05);
+        assert_true(fi.shape_d2 < 6.0);
+        /* the neighbours of the moved chin move down with it */
+        assert_true(r.y[7] > fitted.y[7] + 1.0 && r.y[9] > fitted.y[9] + 1.0);
+        /* points far from the pins barely move */
+        assert_true(hypot(r.x[EF_PT_NOSE_TOP] - fitted.x[EF_PT_NOSE_TOP], r.y[EF_PT_NOSE_TOP] - fitted.y[EF_PT_NOSE_TOP]) <
+                    4.0);
+    }
+    ef_image_free(g);
+    ef_tracker_free(t);
+}
+
+static void test_tracking_video_stays_near_dlib_reference(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    EfTracker *t = load_model();
+    char path[1024];
+    snprintf(path, sizeof path, "%s/video/single_face.mp4", data);
+    EfCvVideo *v = ef_cv_video_open(path);
+    assert_non_null(v);
+    int w = ef_cv_video_width(v), h = ef_cv_video_height(v), frame = 0;
+    EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8);
+    EfTrackState st;
+    ef_tracker_state_reset(&st);
+    double worst = 0, sum = 0;
+    while (ef_cv_video_read_rgb(v, ef_image_u8(rgb)) == 1) {
+        frame++;
+        EfImage *g = ef_image_to_gray(rgb);
+        EfShape s, ref;
+        EfFitInfo fi;
+        assert_int_equal(ef_tracker_track(t, g, &st, &s, &fi), 0);
+        ef_image_free(g);
+        assert_int_not_equal(fi.status, EF_TRACK_LOST);
+        snprintf(path, sizeof path, "%s/video/single_face.dlib68/%06d.pts", data, frame);
+        assert_int_equal(ef_pts_read(path, &ref), 0);
+        double e = ef_shape_nme(&s, &ref);
+        worst = fmax(worst, e);
+        sum += e;
+        if (e > 0.08) fprintf(stderr, "  frame %d: NME %.4f\n", frame, e);
+        assert_true(e < 0.08);
+    }
+    fprintf(stderr, "  single_face: %d frames, NME vs dlib mean %.4f worst %.4f\n", frame, sum / frame, worst);
+    assert_int_equal(frame, 72);
+    ef_image_free(rgb);
+    ef_cv_video_close(v);
+    ef_tracker_free(t);
+}
+
+static void test_no_face_for_garbage_tiny_and_faceless_images(void **state)
+{
+    (void)state;
+    EfTracker *t = load_model();
+    EfShape s;
+    EfFitInfo fi;
+    unsigned seed = 9;
+    EfImage *noise = ef_image_new(320, 240, 1, EF_PIX_U8), *flat = ef_image_new(320, 240, 1, EF_PIX_U8),
+            *tiny = ef_image_new(20, 20, 1, EF_PIX_U8), *stripes = ef_image_new(640, 480, 1, EF_PIX_U8);
+    for (int i = 0; i < 320 * 240; i++) ef_image_u8(noise)[i] = (uint8_t)(255 * urand(&seed));
+    memset(flat->data, 128, 320 * 240);
+    for (int i = 0; i < 640 * 480; i++) ef_image_u8(stripes)[i] = ((i % 640) / 16) % 2 ? 220 : 30;
+    EfImage *imgs[] = {noise, flat, tiny, stripes};
+    for (int k = 0; k < 4; k++) {
+        assert_int_equal(ef_tracker_detect(t, imgs[k], &s, NULL, &fi), EF_ERR_NOFACE);
+        assert_non_null(strstr(ef_error_message(), "no face"));
+        EfTrackState st;
+        ef_tracker_state_reset(&st);
+        assert_int_equal(ef_tracker_track(t, imgs[k], &st, &s, &fi), 0);
+        assert_int_equal(fi.status, EF_TRACK_LOST);
+        ef_image_free(imgs[k]);
+    }
+    /* wrong pixel type is an argument error, not a crash */
+    EfImage *rgb = ef_image_new(64, 64, 3, EF_PIX_U8);
+    assert_int_equal(ef_tracker_detect(t, rgb, &s, NULL, &fi), EF_ERR_RANGE);
+    ef_image_free(rgb);
+    ef_tracker_free(t);
+}
+
+static void test_training_a_tiny_model(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    EfTrackerTrainParams p;
+    ef_tracker_train_params_default(&p);
+    p.max_modes = 6;
+    EfTrackerTrainer *tr = ef_tracker_trainer_new(&p);
+    assert_non_null(tr);
+    const char *ids[] = {"001_03", "002_03", "003_03", "004_03", "006_03", "007_03"};
+    EfShape truth;
+    for (int k = 0; k < 6; k++) {
+        EfImage *g = london_face(data, ids[k], &truth);
+        assert_int_equal(ef_tracker_trainer_add(tr, g, &truth), 0);
+        ef_image_free(g);
+    }
+    /* a shape outside the image is refused */
+    EfImage *small = ef_image_new(50, 50, 1, EF_PIX_U8);
+    assert_int_equal(ef_tracker_trainer_add(tr, small, &truth), EF_ERR_RANGE);
+    ef_image_free(small);
+    EfTracker *t = ef_tracker_trainer_finish(tr);
+    assert_non_null(t);
+    assert_true(ef_tracker_n_modes(t) >= 1 && ef_tracker_n_modes(t) <= 6);
+    /* the model fits one of its own training faces from a displaced start */
+    EfImage *g = london_face(data, "002_03", &truth);
+    EfShape s;
+    displace(&truth, 8, 6, 1.04, 0.03, &s);
+    assert_int_equal(ef_tracker_fit(t, g, &s, -1, NULL), 0);
+    assert_true(ef_shape_nme(&s, &truth) < 0.05);
+    ef_image_free(g);
+    ef_tracker_free(t);
+    ef_tracker_trainer_free(tr);
+}
+
+/* ---- the commands ---- */
+
+static void test_cli_detect(void **state)
+{
+    (void)state;
+    const char *d = ef_test_tmpdir("trk-detect");
+    char cmd[4096], err[4096], p[1024];
+    snprintf(p, sizeof p, "%s/garbage.jpg", d);
+    ef_test_write(p, "this is not a jpeg");
+    snprintf(cmd, sizeof cmd, "%s detect %s -o %s/out", EF_EMOFAP_BIN, p, d);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "no face"));
+    snprintf(cmd, sizeof cmd, "%s detect -o %s/out", EF_EMOFAP_BIN, d);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s detect --help", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    const char *data = ef_test_shared_data();
+    if (data) {
+        snprintf(cmd, sizeof cmd, "%s detect %s/faces/frl-london/neutral/005_03.jpg -o %s/out >/dev/null", EF_EMOFAP_BIN,
+                 data, d);
+        assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+        EfShape s, truth;
+        snprintf(p, sizeof p, "%s/out/005_03.pts", d);
+        assert_int_equal(ef_pts_read(p, &s), 0);
+        snprintf(p, sizeof p, "%s/faces/frl-london/neutral/005_03.tem", data);
+        assert_int_equal(ef_tem_read_ibug68(p, &truth), 0);
+        assert_true(ef_shape_nme(&s, &truth) < 0.06);
+        EfFitInfo fi;
+        snprintf(p, sizeof p, "%s/out/005_03.fit", d);
+        assert_int_equal(ef_tracker_fit_read(p, &fi), 0);
+        assert_int_equal(fi.status, EF_TRACK_DETECTED);
+    }
+    ef_remove_tree(d);
+}
+
+static void test_cli_track_corpus(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    char root[600], p[1024], cmd[4096], err[4096];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("trk-track"));
+    EfCorpus *c = ef_corpus_create(root);
+    assert_non_null(c);
+    EfCorpusSeq q;
+    memset(&q, 0, sizeof q);
+    snprintf(q.id, sizeof q.id, "sf");
+    snprintf(q.emotion, sizeof q.emotion, "happy");
+    snprintf(q.split, sizeof q.split, "train");
+    q.n_frames = 12;
+    assert_int_equal(ef_corpus_put(c, &q), 0);
+    assert_int_equal(ef_corpus_save(c), 0);
+    assert_int_equal(ef_corpus_make_seq_dirs(c, "sf"), 0);
+    snprintf(p, sizeof p, "%s/video/single_face.mp4", data);
+    EfCvVideo *v = ef_cv_video_open(p);
+    assert_non_null(v);
+    EfImage *rgb = ef_image_new(ef_cv_video_width(v), ef_cv_video_height(v), 3, EF_PIX_U8);
+    for (int f = 1; f <= 12; f++) {
+        assert_int_equal(ef_cv_video_read_rgb(v, ef_image_u8(rgb)), 1);
+        snprintf(p, sizeof p, "%s/seq/sf/frames/%06d.png", root, f);
+        assert_int_equal(ef_image_write(p, rgb), 0);
+    }
+    ef_image_free(rgb);
+    ef_cv_video_close(v);
+    ef_corpus_free(c);
+    snprintf(cmd, sizeof cmd, "%s track %s -j 2 --smooth 0.2", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    for (int f = 1; f <= 12; f++) {
+        EfShape s, ref;
+        snprintf(p, sizeof p, "%s/seq/sf/landmarks/%06d.pts", root, f);
+        assert_int_equal(ef_pts_read(p, &s), 0);
+        snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f);
+        assert_int_equal(ef_pts_read(p, &ref), 0);
+        assert_true(ef_shape_nme(&s, &ref) < 0.08);
+        EfFitInfo fi;
+        snprintf(p, sizeof p, "%s/seq/sf/landmarks/%06d.fit", root, f);
+        assert_int_equal(ef_tracker_fit_read(p, &fi), 0);
+        assert_true(fi.quality > 0 && fi.quality <= 1);
+    }
+    snprintf(cmd, sizeof cmd, "%s track %s --seq nosuch", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "nosuch"));
+    snprintf(cmd, sizeof cmd, "%s track %s --model %s/corpus.tsv", EF_EMOFAP_BIN, root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "corpus.tsv:1"));
+    ef_remove_tree(root);
+}
+
+static void test_cli_train_tracker_usage(void **state)
+{
+    (void)state;
+    char cmd[2048], err[4096];
+    snprintf(cmd, sizeof cmd, "%s train-tracker --images /nonexistent-dir -o /tmp/x.asm", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s train-tracker --images /tmp", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "-o MODEL"));
+    snprintf(cmd, sizeof cmd, "%s train-tracker --help", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_similarity_fit_recovers_known_transform),
+        cmocka_unit_test(test_gpa_aligns_similar_shapes_exactly),
+        cmocka_unit_test(test_pca_reconstructs_training_shapes),
+        cmocka_unit_test(test_btsm_posterior_matches_dense_solve),
+        cmocka_unit_test(test_model_round_trip_is_bit_identical),
+        cmocka_unit_test(test_fit_file_round_trip_and_errors),
+        cmocka_unit_test(test_fit_converges_from_displaced_shape),
+        cmocka_unit_test(test_pinned_refit_honours_pins),
+        cmocka_unit_test(test_tracking_video_stays_near_dlib_reference),
+        cmocka_unit_test(test_no_face_for_garbage_tiny_and_faceless_images),
+        cmocka_unit_test(test_training_a_tiny_model),
+        cmocka_unit_test(test_cli_detect),
+        cmocka_unit_test(test_cli_track_corpus),
+        cmocka_unit_test(test_cli_train_tracker_usage),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
