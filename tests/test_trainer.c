@@ -771,6 +771,198 @@ static void test_bad_training_data(void **state)
     assert_null(ef_ssdbn_train(seqs, 0, 2, 12, &o, NULL, NULL));
 }
 
+
+/* ------------------------------------------------------------------ the train / score commands */
+
+static char *slurp(const char *path)
+{
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return NULL;
+    static char buf[1 << 16];
+    size_t n = fread(buf, 1, sizeof buf - 1, fp);
+    buf[n] = 0;
+    fclose(fp);
+    return buf;
+}
+
+static void test_cli_train_score_confusion(void **state)
+{
+    (void)state;
+    char dir[600], cmd[4096], err[8192];
+    snprintf(dir, sizeof dir, "%s", ef_test_tmpdir("cli-train"));
+    snprintf(cmd, sizeof cmd, "%s simulate %s/c --subjects 8 --seed 3 >/dev/null", EF_EMOFAP_BIN, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(cmd, sizeof cmd, "%s train %s/c -o %s/m --iters 10 -j 2 >%s/train.txt", EF_EMOFAP_BIN, dir, dir, dir);
+    int rc = ef_test_run(cmd, err, sizeof err);
+    if (rc) fprintf(stderr, "%s\n", err);
+    assert_int_equal(rc, 0);
+    char path[700];
+    const char *emos[] = {"anger", "disgust", "fear", "happy", "sadness", "surprise"};
+    for (int i = 0; i < 6; i++) {
+        snprintf(path, sizeof path, "%s/m/%s.ssdbn", dir, emos[i]);
+        EfSsdbn *m = NULL;
+        assert_int_equal(ef_ssdbn_read(path, &m), 0);
+        assert_string_equal(ef_ssdbn_emotion(m), emos[i]);
+        assert_int_equal(ef_ssdbn_n_states(m), 4);
+        assert_int_equal(ef_ssdbn_n_mix(m, 1), 4);
+        ef_ssdbn_free(m);
+    }
+    /* score: one line per file, argmax = the emotion of the sequence (simulated: separable) */
+    snprintf(cmd, sizeof cmd, "%s score %s/m %s/c/seq/P001_happy/obs.csv %s/c/seq/P002_anger/obs.csv >%s/score.txt",
+             EF_EMOFAP_BIN, dir, dir, dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(path, sizeof path, "%s/score.txt", dir);
+    char *out = slurp(path);
+    assert_non_null(out);
+    assert_non_null(strstr(out, "file\tanger\tdisgust\tfear\thappy\tsadness\tsurprise\tbest\n"));
+    assert_non_null(strstr(out, "P001_happy/obs.csv\t"));
+    assert_non_null(strstr(out, "\thappy\n"));
+    assert_non_null(strstr(out, "\tanger\n"));
+    /* confusion on the test split, CSV + PNG */
+    snprintf(cmd, sizeof cmd, "%s score --confusion %s/c %s/m --out %s/report >%s/conf.txt", EF_EMOFAP_BIN, dir, dir,
+             dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(path, sizeof path, "%s/report/confusion.png", dir);
+    assert_true(ef_is_file(path));
+    snprintf(path, sizeof path, "%s/report/confusion.csv", dir);
+    out = slurp(path);
+    assert_non_null(out);
+    assert_non_null(strstr(out, "true\\recognised,anger,disgust,fear,happy,sadness,surprise,none,sequences,rate\n"));
+    /* count the diagonal: the simulated emotions are well separated */
+    long total = 0, diag = 0;
+    char *line = strchr(out, '\n') + 1;
+    for (int i = 0; i < 6; i++) {
+        char *f[16];
+        char row[512];
+        char *nl = strchr(line, '\n');
+        assert_non_null(nl);
+        snprintf(row, sizeof row, "%.*s", (int)(nl - line), line);
+        int nf = 0;
+        for (char *t = strtok(row, ","); t && nf < 16; t = strtok(NULL, ",")) f[nf++] = t;
+        assert_int_equal(nf, 10);
+        assert_string_equal(f[0], emos[i]);
+        diag += atol(f[1 + i]);
+        total += atol(f[8]);
+        line = nl + 1;
+    }
+    assert_true(total > 0);
+    assert_true(diag >= total * 8 / 10);
+    snprintf(path, sizeof path, "%s/conf.txt", dir);
+    out = slurp(path);
+    assert_non_null(strstr(out, "overall recognition rate"));
+}
+
+static void test_cli_accumulate_merge_equals_one_iteration(void **state)
+{
+    (void)state;
+    char dir[600], cmd[4096], err[8192], files[4][700];
+    snprintf(dir, sizeof dir, "%s", ef_test_tmpdir("cli-acc"));
+    snprintf(cmd, sizeof cmd, "%s simulate %s/c --subjects 4 --seed 5 >/dev/null", EF_EMOFAP_BIN, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    const char *ids[4] = {"P001_happy", "P002_happy", "P003_happy", "P004_happy"};
+    for (int i = 0; i < 4; i++) snprintf(files[i], sizeof files[i], "%s/c/seq/%s/obs.csv", dir, ids[i]);
+    /* initial model, one EM iteration in one run */
+    snprintf(cmd, sizeof cmd, "%s train --obs %s %s %s %s -o %s/init.ssdbn --iters 0 --mixtures 2 >/dev/null",
+             EF_EMOFAP_BIN, files[0], files[1], files[2], files[3], dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(cmd, sizeof cmd, "%s train --obs %s %s %s %s -o %s/one.ssdbn --iters 1 --tol 0 --mixtures 2 >/dev/null",
+             EF_EMOFAP_BIN, files[0], files[1], files[2], files[3], dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    /* two shards, merged */
+    snprintf(cmd, sizeof cmd, "%s train --obs %s --model %s/init.ssdbn --accumulate %s/a.acc >/dev/null", EF_EMOFAP_BIN,
+             files[0], dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(cmd, sizeof cmd, "%s train --obs %s %s %s --model %s/init.ssdbn --accumulate %s/b.acc -j 2 >/dev/null",
+             EF_EMOFAP_BIN, files[1], files[2], files[3], dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(cmd, sizeof cmd, "%s train --merge %s/a.acc %s/b.acc -o %s/merged.ssdbn >/dev/null", EF_EMOFAP_BIN, dir,
+             dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    char p1[700], p2[700];
+    snprintf(p1, sizeof p1, "%s/one.ssdbn", dir);
+    snprintf(p2, sizeof p2, "%s/merged.ssdbn", dir);
+    EfSsdbn *a = NULL, *b = NULL;
+    assert_int_equal(ef_ssdbn_read(p1, &a), 0);
+    assert_int_equal(ef_ssdbn_read(p2, &b), 0);
+    assert_models_close(a, b, 1e-9);
+    ef_ssdbn_free(a);
+    ef_ssdbn_free(b);
+    /* an accumulator from another model is refused */
+    snprintf(cmd, sizeof cmd, "%s train --obs %s --model %s/one.ssdbn --accumulate %s/c.acc >/dev/null", EF_EMOFAP_BIN,
+             files[0], dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(cmd, sizeof cmd, "%s train --merge %s/a.acc %s/c.acc -o %s/bad.ssdbn", EF_EMOFAP_BIN, dir, dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "different models"));
+    snprintf(p1, sizeof p1, "%s/bad.ssdbn", dir);
+    assert_false(ef_is_file(p1));
+}
+
+static void test_cli_bad_input(void **state)
+{
+    (void)state;
+    char dir[600], cmd[4096], err[8192], path[700];
+    snprintf(dir, sizeof dir, "%s", ef_test_tmpdir("cli-bad"));
+    /* wrong column count: path:line */
+    snprintf(path, sizeof path, "%s/bad.csv", dir);
+    ef_test_write(path, "frame,evaluation,activation,fap3,fap19,fap21,fap31,fap33,fap35,fap37,fap51,fap52,fap53,fap59,"
+                        "fap61\n1,0,0,1,2,3,4,5,6,7,8,9,10,11,12\n2,0,0,1,2,3\n");
+    snprintf(cmd, sizeof cmd, "%s train --obs %s -o %s/m.ssdbn", EF_EMOFAP_BIN, path, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "bad.csv:3"));
+    snprintf(path, sizeof path, "%s/m.ssdbn", dir);
+    assert_false(ef_is_file(path));
+    /* a too-short sequence only: a clear message */
+    snprintf(path, sizeof path, "%s/short.csv", dir);
+    ef_test_write(path, "frame,evaluation,activation,fap3,fap19,fap21,fap31,fap33,fap35,fap37,fap51,fap52,fap53,fap59,"
+                        "fap61\n1,0,0,1,2,3,4,5,6,7,8,9,10,11,12\n2,0.1,0,1,2,3,4,5,6,7,8,9,10,11,13\n");
+    snprintf(cmd, sizeof cmd, "%s train --obs %s -o %s/m.ssdbn", EF_EMOFAP_BIN, path, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "fewer than the 4 states"));
+    /* ... but scoring it gives -inf with a warning, not a failure */
+    EfSsdbn *m = random_model(4, 1, 1, 2, 12, 0, 0, 1.0);
+    ef_ssdbn_set_emotion(m, "happy");
+    char mp[700];
+    snprintf(mp, sizeof mp, "%s/happy.ssdbn", dir);
+    assert_int_equal(ef_ssdbn_write(m, mp), 0);
+    ef_ssdbn_free(m);
+    snprintf(cmd, sizeof cmd, "%s score %s %s >%s/s.txt", EF_EMOFAP_BIN, mp, path, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_non_null(strstr(err, "fewer than the 4 states"));
+    snprintf(path, sizeof path, "%s/s.txt", dir);
+    assert_non_null(strstr(slurp(path), "\t-inf\tnone\n"));
+    /* malformed model: path:line */
+    snprintf(path, sizeof path, "%s/broken.ssdbn", dir);
+    ef_test_write(path, "emofap-ssdbn 1\nemotion x\nstates 4\nend_last 2\n");
+    snprintf(cmd, sizeof cmd, "%s score %s %s/short.csv", EF_EMOFAP_BIN, path, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "broken.ssdbn:4"));
+    /* empty corpus: clear message, no model folder left */
+    snprintf(path, sizeof path, "%s/empty", dir);
+    mkdir(path, 0755);
+    snprintf(path, sizeof path, "%s/empty/corpus.tsv", dir);
+    ef_test_write(path, "id\temotion\tsplit\tn_frames\n");
+    snprintf(cmd, sizeof cmd, "%s train %s/empty -o %s/models", EF_EMOFAP_BIN, dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "no sequence"));
+    snprintf(path, sizeof path, "%s/models", dir);
+    assert_false(ef_is_dir(path));
+    /* missing corpus, bad options */
+    snprintf(cmd, sizeof cmd, "%s train %s/nope -o %s/models", EF_EMOFAP_BIN, dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s train %s/empty -o %s/models --states 0", EF_EMOFAP_BIN, dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "--states"));
+    snprintf(cmd, sizeof cmd, "%s train %s/empty -o %s/models --cov-v band", EF_EMOFAP_BIN, dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s score --streams x a b", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    snprintf(cmd, sizeof cmd, "%s train --help >/dev/null", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(cmd, sizeof cmd, "%s score --help >/dev/null", EF_EMOFAP_BIN);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -784,6 +976,9 @@ int main(void)
         cmocka_unit_test(test_training_recovers_known_models),
         cmocka_unit_test(test_accumulate_merge_equals_single_run),
         cmocka_unit_test(test_bad_training_data),
+        cmocka_unit_test(test_cli_train_score_confusion),
+        cmocka_unit_test(test_cli_accumulate_merge_equals_one_iteration),
+        cmocka_unit_test(test_cli_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
