@@ -214,7 +214,10 @@ int ef_cli_synth(int argc, char **argv)
         if (obs_path) remove(obs_path);
         goto fail;
     }
-    if (online >= 0)
+    if (online >= 0 && isnan(info.logp))
+        printf("synth: %d frames, emotion %s, online lag %ld (local EM %ld), log p(E, V) n/a (shorter than the "
+               "model) -> %s\n", T, ms->names[mi], online, local_iters, out_path);
+    else if (online >= 0)
         printf("synth: %d frames, emotion %s, online lag %ld (local EM %ld), log p(E, V) = %.4f -> %s\n", T,
                ms->names[mi], online, local_iters, info.logp, out_path);
     else
