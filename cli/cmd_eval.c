@@ -210,6 +210,20 @@ static void bprintf(Buf *b, const char *fmt, ...)
     }
 }
 
+/* Appends s with &, <, >, " escaped. */
+static void bputs_html(Buf *b, const char *s)
+{
+    for (; *s; s++) {
+        switch (*s) {
+        case '&': bprintf(b, "&amp;"); break;
+        case '<': bprintf(b, "&lt;"); break;
+        case '>': bprintf(b, "&gt;"); break;
+        case '"': bprintf(b, "&quot;"); break;
+        default: bprintf(b, "%c", *s);
+        }
+    }
+}
+
 int ef_cli_eval(int argc, char **argv)
 {
     if (ef_cli_wants_help(argc, argv)) {
@@ -422,9 +436,13 @@ int ef_cli_eval(int argc, char **argv)
                        "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;margin:1em 0}"
                        "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}"
                        "td:first-child{text-align:left}</style></head><body>\n");
-        bprintf(&html, "<h1>emofap eval</h1>\n<p>Corpus <code>%s</code>, models <code>%s</code>, split <b>%s</b>: "
-                       "%d sequence(s) (%d skipped); method <b>%s</b>, at most %d EM iteration(s).</p>\n",
-                root, mdir, split, n_used, n_skip, online >= 0 ? "online (fixed lag)" : ef_synth_method_name(o.method),
+        bprintf(&html, "<h1>emofap eval</h1>\n<p>Corpus <code>");
+        bputs_html(&html, root);
+        bprintf(&html, "</code>, models <code>");
+        bputs_html(&html, mdir);
+        bprintf(&html, "</code>, split <b>%s</b>: %d sequence(s) (%d skipped); method <b>%s</b>, at most %d EM "
+                       "iteration(s).</p>\n",
+                split, n_used, n_skip, online >= 0 ? "online (fixed lag)" : ef_synth_method_name(o.method),
                 online >= 0 ? 0 : o.max_iters);
         bprintf(&html, "<h2>Per emotion</h2>\n<table><tr><th>emotion</th><th>sequences</th><th>frames</th>"
                        "<th>RMSE (FAPU)</th><th>mean Pearson r</th><th>smoothness estimated</th>"
