@@ -93,6 +93,7 @@ int ef_gui_open(const char *title, int width, int height, float font_scale)
         ImGui::StyleColorsDark();
         ImGuiStyle &st = ImGui::GetStyle();
         st.WindowRounding = 0.0f;
+        st.Colors[ImGuiCol_WindowBg].w = 1.0f;  // opaque: popups and help are readable
         st.FrameRounding = 3.0f;
         if (!ImGui_ImplGlfw_InitForOpenGL(g.window, true) || !ImGui_ImplOpenGL3_Init("#version 130")) {
             ef_gui_close();
@@ -144,7 +145,10 @@ int ef_gui_end_frame(uint8_t **read_back, int *rw, int *rh)
         int w = 0, h = 0;
         glfwGetFramebufferSize(g.window, &w, &h);
         glViewport(0, 0, w, h);
-        glClearColor(0.10f, 0.10f, 0.12f, 1.0f);
+        // The clear colour is the window background: panels drawn with EF_GUI_WIN_NO_BACKGROUND
+        // cost no fill (software GL is fill-rate bound).
+        ImVec4 bg = ImGui::GetStyle().Colors[ImGuiCol_WindowBg];
+        glClearColor(bg.x, bg.y, bg.z, 1.0f);
         glClear(GL_COLOR_BUFFER_BIT);
         ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
         int rc = 0;
@@ -251,6 +255,7 @@ int ef_gui_begin_window(const char *name, float x, float y, float w, float h, in
     return ImGui::Begin(name, nullptr, flags) ? 1 : 0;
 }
 void ef_gui_end_window(void) { ImGui::End(); }
+void ef_gui_set_next_window_bg_alpha(float a) { ImGui::SetNextWindowBgAlpha(a); }
 int ef_gui_begin_child(const char *id, float w, float h, int border)
 {
     return ImGui::BeginChild(id, ImVec2(w, h), border != 0) ? 1 : 0;

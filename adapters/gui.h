@@ -40,7 +40,9 @@ enum {
     EF_GUI_WIN_NO_BACKGROUND = 1 << 7,
     EF_GUI_WIN_NO_INPUTS = (1 << 9) | (1 << 18) | (1 << 19),
     EF_GUI_WIN_NO_BRING_TO_FRONT = 1 << 13,
-    EF_GUI_WIN_FIXED = 1 | 2 | 4 | 32 | (1 << 8) /* no saved settings */,
+    EF_GUI_WIN_FIXED = 1 | 2 | 4 | 32 | (1 << 8) /* no title bar, fixed, no saved settings */,
+    /* a fixed panel without its own background fill (the clear colour shows through) */
+    EF_GUI_WIN_PANEL = 1 | 2 | 4 | 32 | (1 << 8) | (1 << 7),
 };
 
 /* Opens the window (GL 3.3 core context, ImGui with the dark style, font scaled by
@@ -88,6 +90,8 @@ void ef_gui_mouse_delta(float *dx, float *dy);
  * ef_gui_end_window in every case. */
 int ef_gui_begin_window(const char *name, float x, float y, float w, float h, int flags);
 void ef_gui_end_window(void);
+/* Background opacity of the next window. */
+void ef_gui_set_next_window_bg_alpha(float a);
 int ef_gui_begin_child(const char *id, float w, float h, int border);
 void ef_gui_end_child(void);
 void ef_gui_same_line(float spacing);

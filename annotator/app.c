@@ -615,7 +615,6 @@ static void draw_frame_view(App *app, float x, float y, float w, float h)
     ef_gui_set_cursor_screen_pos(x, y);
     ef_gui_invisible_button("##frameview", w, h);
     int hovered = ef_gui_item_hovered(), active = ef_gui_item_active();
-    ef_gui_draw_rect_filled(x, y, x + w, y + h, EF_GUI_RGBA(0, 0, 0, 255));
     if (app->tex && app->tex_w > 0) {
         float iw = (float)app->tex_w, ih = (float)app->tex_h;
         float s = fminf(w / iw, h / ih);
@@ -680,7 +679,6 @@ static void draw_disc(App *app, float x, float y, float w, float h)
         ef_disc_to_screen(cx, cy, r, e * 0.85, a * 0.85, &px, &py);
         ef_gui_draw_circle_filled(px, py, r * 0.36f, EF_GUI_RGBA(cr, cg, cb, 28));
     }
-    ef_gui_draw_circle_filled(cx, cy, r, EF_GUI_RGBA(255, 255, 255, 10));
     ef_gui_draw_circle(cx, cy, r, EF_GUI_RGBA(200, 200, 210, 255), 2);
     ef_gui_draw_circle(cx, cy, r * 0.5f, EF_GUI_RGBA(90, 90, 100, 255), 1);
     ef_gui_draw_line(cx - r, cy, cx + r, cy, EF_GUI_RGBA(120, 120, 130, 255), 1);
@@ -762,7 +760,7 @@ static void draw_disc(App *app, float x, float y, float w, float h)
 static void draw_trace_mode(App *app, float x0, float y0, float W, float H)
 {
     float lw = floorf(W * 0.54f);
-    if (ef_gui_begin_window("Video##trace", x0, y0, lw, H, EF_GUI_WIN_FIXED | EF_GUI_WIN_NO_SCROLLBAR)) {
+    if (ef_gui_begin_window("Video##trace", x0, y0, lw, H, EF_GUI_WIN_PANEL | EF_GUI_WIN_NO_SCROLLBAR)) {
         float cx, cy, aw, ah;
         ef_gui_cursor_screen_pos(&cx, &cy);
         ef_gui_content_avail(&aw, &ah);
@@ -856,7 +854,7 @@ static void draw_trace_mode(App *app, float x0, float y0, float W, float H)
         }
     }
     ef_gui_end_window();
-    if (ef_gui_begin_window("Emotion disc (Feeltrace)##disc", x0 + lw, y0, W - lw, H, EF_GUI_WIN_FIXED | EF_GUI_WIN_NO_SCROLLBAR)) {
+    if (ef_gui_begin_window("Emotion disc (Feeltrace)##disc", x0 + lw, y0, W - lw, H, EF_GUI_WIN_PANEL | EF_GUI_WIN_NO_SCROLLBAR)) {
         float cx, cy, aw, ah;
         ef_gui_cursor_screen_pos(&cx, &cy);
         ef_gui_content_avail(&aw, &ah);
@@ -868,7 +866,7 @@ static void draw_trace_mode(App *app, float x0, float y0, float W, float H)
 static void draw_browse_mode(App *app, float x0, float y0, float W, float H)
 {
     float lw = floorf(W * 0.62f);
-    if (ef_gui_begin_window("Sequences##browse", x0, y0, lw, H, EF_GUI_WIN_FIXED)) {
+    if (ef_gui_begin_window("Sequences##browse", x0, y0, lw, H, EF_GUI_WIN_PANEL)) {
         ef_gui_push_item_width(lw * 0.55f);
         if (ef_gui_input_text_enter("##corpus", app->open_path, sizeof app->open_path)) open_corpus(app, app->open_path);
         ef_gui_pop_item_width();
@@ -939,7 +937,7 @@ static void draw_browse_mode(App *app, float x0, float y0, float W, float H)
         }
     }
     ef_gui_end_window();
-    if (ef_gui_begin_window("Selected##sel", x0 + lw, y0, W - lw, H, EF_GUI_WIN_FIXED)) {
+    if (ef_gui_begin_window("Selected##sel", x0 + lw, y0, W - lw, H, EF_GUI_WIN_PANEL)) {
         if (app->corpus && app->sel >= 0 && app->sel < ef_corpus_count(app->corpus)) {
             const EfCorpusSeq *s = ef_corpus_seq(app->corpus, app->sel);
             ef_gui_text("%s", s->id);
@@ -991,7 +989,7 @@ static void draw_curves(App *app, int axis, float x, float y, float w, float h)
 
 static void draw_agree_mode(App *app, float x0, float y0, float W, float H)
 {
-    if (ef_gui_begin_window("Agreement between raters##agree", x0, y0, W, H, EF_GUI_WIN_FIXED)) {
+    if (ef_gui_begin_window("Agreement between raters##agree", x0, y0, W, H, EF_GUI_WIN_PANEL)) {
         ef_gui_text("Sequence %s (%d frames). Raters:", app->seq_id, app->n_frames);
         for (int j = 0; j < app->agree_k; j++) {
             ef_gui_same_line(-1);
@@ -1036,7 +1034,7 @@ static void draw_agree_mode(App *app, float x0, float y0, float W, float H)
 
 static void draw_top_bar(App *app, float W)
 {
-    if (ef_gui_begin_window("##top", 0, 0, W, 40, EF_GUI_WIN_FIXED | EF_GUI_WIN_NO_TITLE | EF_GUI_WIN_NO_SCROLLBAR)) {
+    if (ef_gui_begin_window("##top", 0, 0, W, 40, EF_GUI_WIN_PANEL | EF_GUI_WIN_NO_SCROLLBAR)) {
         const char *labels[3] = {"Browse (F2)", "Trace (F3)", "Agreement (F4)"};
         for (int m = 0; m < 3; m++) {
             if (m) ef_gui_same_line(-1);
@@ -1089,7 +1087,7 @@ static void draw_top_bar(App *app, float W)
 
 static void draw_status_bar(App *app, float W, float H)
 {
-    if (ef_gui_begin_window("##statusbar", 0, H - 28, W, 28, EF_GUI_WIN_FIXED | EF_GUI_WIN_NO_TITLE | EF_GUI_WIN_NO_SCROLLBAR)) {
+    if (ef_gui_begin_window("##statusbar", 0, H - 28, W, 28, EF_GUI_WIN_PANEL | EF_GUI_WIN_NO_SCROLLBAR)) {
         if (app->message[0] && app->clock - app->message_time < 12) ef_gui_text_colored(app->message_col, "%s", app->message);
         else if (app->mode == MODE_TRACE)
             ef_gui_text_colored(COL_TEXT_DIM, "Space trace/pause   Left/Right step   Home restart   -/+ speed   R re-trace range   Ctrl+Z undo   Ctrl+S save   F1 all shortcuts");
@@ -1118,9 +1116,11 @@ static void draw_help(App *app, float W, float H)
         {"Ctrl+Q", "quit (asks when something is unsaved)"},
         {"F12", "screenshot (when EMOFAP_GUI_SCREENSHOT_DIR is set)"},
     };
-    float w = 620, h = 430;
+    float w = 640, h = 440;
     (void)app;
-    if (ef_gui_begin_window("Keyboard shortcuts (F1 or Esc closes)##help", (W - w) / 2, (H - h) / 2, w, h, EF_GUI_WIN_FIXED)) {
+    if (ef_gui_begin_window("Keyboard shortcuts##help", (W - w) / 2, (H - h) / 2, w, h, EF_GUI_WIN_FIXED)) {
+        ef_gui_text_colored(COL_WARN, "Keyboard shortcuts - F1, ? or Esc closes this help");
+        ef_gui_separator();
         ef_gui_text_wrapped("Tracing: the video plays on the left; move the mouse on the disc on the right so that the "
                             "coloured cursor shows the emotion you perceive - right is positive, up is active. One "
                             "(E, A) sample is recorded for every frame. Work is autosaved every few seconds.");
@@ -1305,24 +1305,37 @@ static double mono_now(void)
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
+static double thread_cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
     return x < y ? -1 : x > y;
 }
 
-static void print_bench(App *app, double *ft, int n)
+static void print_bench(App *app, double *ft, double *ct, int n)
 {
     if (n < 2) return;
-    double sum = 0;
-    for (int i = 0; i < n; i++) sum += ft[i];
+    double sum = 0, csum = 0;
+    for (int i = 0; i < n; i++) {
+        sum += ft[i];
+        csum += ct[i];
+    }
     qsort(ft, (size_t)n, sizeof *ft, cmp_double);
+    qsort(ct, (size_t)n, sizeof *ct, cmp_double);
     long dec = 0, failed = 0;
     double dms = 0;
     if (app->player) ef_player_stats(app->player, &dec, &dms, &failed);
     printf("frames %d  mean %.2f ms  median %.2f ms  p95 %.2f ms  max %.2f ms  => %.1f fps (mean)\n", n, 1e3 * sum / n,
            1e3 * ft[n / 2], 1e3 * ft[(int)(n * 0.95)], 1e3 * ft[n - 1], n / sum);
-    printf("sequence %s %dx%d, %d frames; decoded %ld (%.2f ms each on the worker thread), not ready in time %ld\n",
+    printf("main-thread CPU per frame (GUI + GL rendering when LP_NUM_THREADS=0): mean %.2f ms  median %.2f ms  p95 %.2f ms\n",
+           1e3 * csum / n, 1e3 * ct[n / 2], 1e3 * ct[(int)(n * 0.95)]);
+    printf("sequence %s %dx%d, %d frames; decoded %ld (%.2f ms CPU each on the worker thread), not ready in time %ld\n",
            app->seq_id, app->tex_w, app->tex_h, app->n_frames, dec, dms, app->dropped);
 }
 
@@ -1331,7 +1344,7 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
     App *app = calloc(1, sizeof *app);
     if (!app) return ef_error_set(EF_ERR_NOMEM, "annotator: no memory");
     int rc = 0;
-    double *ft = NULL;
+    double *ft = NULL, *ct = NULL;
     app->seq_idx = app->sel = -1;
     app->speed = 1.0f;
     app->zoom = 1;
@@ -1354,7 +1367,8 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
     app->bench_frames = opt->bench_frames;
     if (app->bench_frames > 0) {
         ft = calloc((size_t)app->bench_frames, sizeof *ft);
-        if (!ft) {
+        ct = calloc((size_t)app->bench_frames, sizeof *ct);
+        if (!ft || !ct) {
             rc = ef_error_set(EF_ERR_NOMEM, "annotator: no memory");
             goto done;
         }
@@ -1414,7 +1428,7 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
     double prev = mono_now(), next_deadline = prev;
     int nb = 0;
     while (!app->quit) {
-        double t0 = mono_now();
+        double t0 = mono_now(), c0 = thread_cpu_now();
         double dt = app->fixed_dt ? 1.0 / 60.0 : t0 - prev;
         if (dt > 0.1) dt = 0.1;
         prev = t0;
@@ -1459,7 +1473,10 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
         write_status(app);
         if (app->bench_frames > 0) {
             double t1 = mono_now();
-            if (nb > 0) ft[nb - 1] = t1 - t0;
+            if (nb > 0) {
+                ft[nb - 1] = t1 - t0;
+                ct[nb - 1] = thread_cpu_now() - c0;
+            }
             if (++nb > app->bench_frames) break;
             continue;
         }
@@ -1474,7 +1491,7 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
         }
     }
     if (app->bench_frames > 0) {
-        print_bench(app, ft, nb - 1);
+        print_bench(app, ft, ct, nb - 1);
         /* benchmark playback must not leave an autosave behind */
         if (app->rec) ef_journal_remove(app->root, app->seq_id, app->rater);
         app->saved_version = app->rec ? ef_tracerec_version(app->rec) : 0;
@@ -1490,6 +1507,7 @@ done:
     free(app->status);
     free(app->restore);
     free(ft);
+    free(ct);
     free(app);
     return rc;
 }

@@ -59,7 +59,7 @@ static int is_image_name(const char *s)
 static double now_ms(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts); /* CPU time of the worker: load-independent */
     return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
 }
 

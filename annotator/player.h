@@ -32,7 +32,8 @@ const EfImage *ef_player_acquire(EfPlayer *p, int i);
 /* Like acquire but waits up to timeout_ms for the worker. */
 const EfImage *ef_player_acquire_wait(EfPlayer *p, int i, int timeout_ms);
 void ef_player_release(EfPlayer *p, const EfImage *img);
-/* Decoding statistics: frames decoded, mean decode milliseconds, failures (last error). */
+/* Decoding statistics: frames decoded, mean CPU milliseconds per decode (worker thread
+ * CPU time, independent of the machine's load), failures. */
 void ef_player_stats(const EfPlayer *p, long *decoded, double *mean_ms, long *failed);
 
 #ifdef __cplusplus

@@ -472,11 +472,14 @@ static int gui_available(void)
 #endif
 }
 
+static char g_last_shots[1024];
+
 static int run_driver(const char *script, const char *corpus, const char *tag)
 {
     char cmd[8192], shots[1024], status[1100];
     const char *out = ef_test_output_dir();
     snprintf(shots, sizeof shots, "%s/shots-%s", ef_test_tmpdir("shots"), tag);
+    snprintf(g_last_shots, sizeof g_last_shots, "%s", shots);
     snprintf(status, sizeof status, "%s.status", shots);
     snprintf(cmd, sizeof cmd,
              "EMOFAP='%s' CORPUS='%s' OUT='%s' SHOTS='%s' STATUS='%s' timeout 120 xvfb-run -a -s '-screen 0 1280x800x24' "
@@ -493,7 +496,7 @@ static void test_gui_trace_session(void **state)
     char root[512], path[1024];
     snprintf(root, sizeof root, "%s", ef_test_tmpdir("gui-trace"));
     const char *ids[2] = {"S1", "S2"};
-    const int n = 60;
+    const int n = 40;
     make_corpus(root, ids, 2, n, 30);
     /* a second rater for the agreement view */
     EfTrace *tb = make_trace(n, 30, -0.7, 0.025, -0.5, 0.3);
@@ -501,12 +504,30 @@ static void test_gui_trace_session(void **state)
     assert_int_equal(ef_trace_write(path, tb), 0);
     ef_trace_free(tb);
     assert_int_equal(run_driver("trace_session.sh", root, "trace"), 0);
-    /* one row per frame, following the path (-0.8,-0.6) -> (0.8,0.6) in time */
+    /* one row per frame, following the path (-0.8,-0.6) -> (0.8,0.6) in time. The driver
+     * logged, for each mouse move, the frame it had seen and the pixel it sent: the value
+     * recorded for frame f must lie between the moves made just before and just after the
+     * driver saw frame f (a load-independent bound). */
+    int lf[4096];
+    int nl = 0;
+    for (; nl < 3; nl++) lf[nl] = 1; /* before the loop: the mouse was put at path(1) */
+    {
+        char logp[1200];
+        snprintf(logp, sizeof logp, "%s.status.path", g_last_shots);
+        FILE *fp = fopen(logp, "r");
+        assert_non_null(fp);
+        int f, px, py;
+        while (nl < 4096 && fscanf(fp, "%d %d %d", &f, &px, &py) == 3) {
+            lf[nl++] = f; /* the driver sent path(f) */
+        }
+        fclose(fp);
+    }
+    assert_true(nl >= 6);
     EfTrace *t = NULL;
     snprintf(path, sizeof path, "%s/seq/S1/trace.alice.csv", root);
     assert_int_equal(ef_trace_read(path, &t), 0);
     assert_int_equal(t->n, n);
-    int late = 0;
+    int bad = 0;
     for (int i = 0; i < n; i++) {
         assert_int_equal(t->frame[i], i + 1);
         assert_true(fabs(t->time[i] - i / 30.0) < 1e-9);
@@ -514,13 +535,17 @@ static void test_gui_trace_session(void **state)
         assert_true(fabs(t->a[i] - 0.75 * t->e[i]) < 0.03);
         assert_true(t->e[i] >= -0.82 && t->e[i] <= 0.82);
         if (i > 0) assert_true(t->e[i] >= t->e[i - 1] - 0.02); /* monotone along the path */
-        /* in step with the frames: at most ~12 frames behind the path position */
-        double want = -0.8 + 1.6 * i / (n - 1.0), lag = 1.6 * 12 / (n - 1.0);
-        assert_true(t->e[i] <= want + 0.03);
-        if (t->e[i] < want - lag) late++;
-        if (getenv("EF_TEST_VERBOSE")) fprintf(stderr, "frame %d e %.3f want %.3f\n", i + 1, t->e[i], want);
+        /* the driver's iteration j is the first that saw frame >= f */
+        int f = i + 1, j = 0;
+        while (j < nl && lf[j] < f) j++;
+        int lo = j - 3 < 0 ? 0 : j - 3, hi = j < nl ? j : nl - 1;
+        double want_lo = -0.8 + 1.6 * (lf[lo] - 1) / (n - 1.0), want_hi = -0.8 + 1.6 * (lf[hi] - 1) / (n - 1.0);
+        if (f == 1) want_lo = -0.8;
+        if (t->e[i] < want_lo - 0.03 || t->e[i] > want_hi + 0.03) bad++;
+        if (getenv("EF_TEST_VERBOSE"))
+            fprintf(stderr, "frame %d e %.3f in [%.3f, %.3f]\n", f, t->e[i], want_lo, want_hi);
     }
-    assert_true(late <= 3);
+    assert_int_equal(bad, 0);
     assert_true(t->e[0] < -0.7);
     assert_true(t->e[n - 1] > 0.5);
     ef_trace_free(t);

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Scripted tracing session: browse, open S1, trace it at 0.3x while the mouse follows the
+# Scripted tracing session: browse, open S1, trace it at 0.2x while the mouse follows the
 # path (E, A) = (-0.8, -0.6) -> (0.8, 0.6) in step with the displayed frame, save, help,
 # agreement with a second rater, quit. Env: EMOFAP CORPUS OUT SHOTS STATUS.
 . "$(dirname "$0")/lib.sh"
@@ -10,7 +10,7 @@ shot browse
 xdotool key Return
 wait_for mode trace
 wait_ge disc_r 1
-for _ in 1 2 3 4 5 6 7; do xdotool key minus; done
+for _ in 1 2 3 4 5 6 7 8; do xdotool key minus; done
 disc_move -0.8 -0.6
 sleep 0.2
 shot trace-ready
@@ -18,6 +18,7 @@ xdotool key space
 wait_for countdown 1
 shot countdown
 wait_for playing 1
+PATHLOG="$STATUS.path"; : > "$PATHLOG"
 n=$(st n_frames); cx=$(st disc_cx); cy=$(st disc_cy); r=$(st disc_r)
 half=$((n / 2)); took=0
 while :; do
@@ -25,8 +26,10 @@ while :; do
     case "$s" in *playing=1*) ;; *playing=0*) break ;; *) continue ;; esac
     f=$(echo "$s" | sed -n 's/^frame=//p')
     [ -n "$f" ] || continue
-    xdotool mousemove --window "$WID" $(awk -v f="$f" -v n="$n" -v c="$cx" -v d="$cy" -v r="$r" \
+    xy=$(awk -v f="$f" -v n="$n" -v c="$cx" -v d="$cy" -v r="$r" \
         'BEGIN { t = (f - 1) / (n - 1); printf "%d %d", c + (-0.8 + 1.6 * t) * r, d - (-0.6 + 1.2 * t) * r }')
+    xdotool mousemove --window "$WID" $xy
+    echo "$f $xy" >> "$PATHLOG"   # frame seen, pixel sent: the test checks the trace against it
     if [ "$took" = 0 ] && [ "$f" -ge "$half" ]; then xdotool key F12; took=1; fi
 done
 wait_for recorded "$n"
