@@ -329,7 +329,7 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
         s = st->shape;
         if ((rc = ef_tracker_fit(t, gray, &s, t->n_levels > 1 ? 1 : 0, &fi)) < 0) return rc;
         hard_fail = ef_tracker_fit_failed(t, &fi);
-        int jump = st->cost_avg > 0 && fi.cost > 1.8 * st->cost_avg && fi.cost > 1.2 * t->cost_ref;
+        int jump = st->cost_avg > 0 && fi.cost > 1.6 * st->cost_avg && fi.cost > 1.2 * t->cost_ref;
         tracked_ok = !hard_fail;
         if (!hard_fail && !jump) goto accept;
     }
@@ -356,7 +356,7 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
 accept:
     st->shape = s;
     st->have = 1;
-    st->cost_avg = st->cost_avg > 0 ? 0.8 * st->cost_avg + 0.2 * fi.cost : fi.cost;
+    st->cost_avg = st->cost_avg > 0 ? 0.95 * st->cost_avg + 0.05 * fi.cost : fi.cost;
     *shape = s;
     if (info) *info = fi;
     return 0;
