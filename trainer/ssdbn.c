@@ -464,7 +464,7 @@ int ef_ssdbn_parse_lines(EfLines *r, const char *path, EfSsdbn **out)
     EfSsdbn *m = NULL;
     char **f = ef_malloc_array(MAXF + 1, sizeof(char *));
     double *vals = ef_malloc_array(MAXF, sizeof(double));
-    char emotion[64] = "";
+    char emotion[32] = "";
     int S = 0, end_last = 1, deltas = 0, D[2], M[2], full[2];
     double w[2];
     *out = NULL;
@@ -482,7 +482,7 @@ int ef_ssdbn_parse_lines(EfLines *r, const char *path, EfSsdbn **out)
         rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'emotion NAME' ([A-Za-z0-9_.-], or -)", path, r->line);
         goto done;
     }
-    if (strcmp(f[1], "-") != 0) snprintf(emotion, sizeof emotion, "%s", f[1]);
+    if (strcmp(f[1], "-") != 0) memcpy(emotion, f[1], strlen(f[1]) + 1); /* <= 31 chars: valid_name */
     if ((rc = next_fields(r, path, "states", f, MAXF, &nf))) goto done;
     if (nf != 2) {
         rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'states S'", path, r->line);
@@ -530,7 +530,7 @@ int ef_ssdbn_parse_lines(EfLines *r, const char *path, EfSsdbn **out)
     m->w[0] = w[0];
     m->w[1] = w[1];
     m->end_last = end_last;
-    snprintf(m->emotion, sizeof m->emotion, "%s", emotion);
+    memcpy(m->emotion, emotion, sizeof m->emotion); /* valid_name() checked length <= 31 */
     if (deltas && ef_ssdbn_set_deltas(m, 1)) {
         rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: deltas 1 needs dim_v divisible by 3, got %d", path, r->line, D[1]);
         goto done;
