@@ -362,7 +362,9 @@ static void test_trace_round_trip_and_resample(void **state)
         if (fabs(r->e[f] - we[f]) > 1e-12 || fabs(r->a[f] - wa[f]) > 1e-12)
             fail_msg("frame %d: got (%g, %g), want (%g, %g)", f + 1, r->e[f], r->a[f], we[f], wa[f]);
     }
+    ef_trace_free(r);
     assert_int_equal(ef_trace_resample(t, 0, 8, &r), EF_ERR_RANGE);
+    assert_null(r);
 
     const char *dir = ef_test_tmpdir("trace");
     char path[600];
