@@ -462,6 +462,18 @@ static void test_cli_detect(void **state)
         snprintf(p, sizeof p, "%s/out/005_03.fit", d);
         assert_int_equal(ef_tracker_fit_read(p, &fi), 0);
         assert_int_equal(fi.status, EF_TRACK_DETECTED);
+        /* the dlib backend works when built, or says clearly that it is absent */
+        snprintf(cmd, sizeof cmd, "%s detect --backend dlib %s/faces/frl-london/neutral/005_03.jpg -o %s/dl >/dev/null",
+                 EF_EMOFAP_BIN, data, d);
+        int st = ef_test_run(cmd, err, sizeof err);
+        if (st == 0) {
+            snprintf(p, sizeof p, "%s/dl/005_03.pts", d);
+            assert_int_equal(ef_pts_read(p, &s), 0);
+            assert_true(ef_shape_nme(&s, &truth) < 0.06);
+        } else {
+            assert_int_equal(st, 2);
+            assert_non_null(strstr(err, "without dlib"));
+        }
     }
     ef_remove_tree(d);
 }
