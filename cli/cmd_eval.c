@@ -473,6 +473,25 @@ int ef_cli_eval(int argc, char **argv)
         printf("%-6d %10s %8s\n", ef_obs_fap_ids[k], r1, r2);
         if (report) bprintf(&html, "<tr><td>%d</td><td>%s</td><td>%s</td></tr>\n", ef_obs_fap_ids[k], r1, r2);
     }
+    if (report) {
+        /* the full emotion x FAP breakdown */
+        for (int pass = 0; pass < 2; pass++) {
+            bprintf(&html, "</table>\n<h2>%s per emotion and FAP</h2>\n<table><tr><th>emotion</th>",
+                    pass ? "Mean Pearson r" : "RMSE (FAPU)");
+            for (int k = 0; k < NF; k++) bprintf(&html, "<th>FAP %d</th>", ef_obs_fap_ids[k]);
+            bprintf(&html, "</tr>\n");
+            for (int i = 0; i < NM; i++) {
+                if (acc[i].n_seq == 0) continue;
+                bprintf(&html, "<tr><td>%s</td>", ms->names[i]);
+                for (int k = 0; k < NF; k++) {
+                    char v[32];
+                    fmt_num(v, sizeof v, pass ? acc_r(&acc[i], k) : acc_rmse(&acc[i], k), pass ? "%.3f" : "%.2f");
+                    bprintf(&html, "<td>%s</td>", v);
+                }
+                bprintf(&html, "</tr>\n");
+            }
+        }
+    }
     printf("\nrecognition on the FAP stream alone: synthesized %.1f%% (%d/%d), extracted %.1f%%; "
            "on the (E, A) stream alone: %.1f%%\n",
            100.0 * correct / n_used, (int)correct, n_used, 100.0 * correct_ext / n_used, 100.0 * correct_e / n_used);
