@@ -402,7 +402,7 @@ done:
 
 static void help_video(void)
 {
-    printf("usage: emofap import video FILE CORPUS --id ID [--emotion E] [--split S] [--force]\n"
+    printf("usage: emofap import video FILE CORPUS --id ID [--emotion E] [--split S] [--fps F] [--force]\n"
            "\n"
            "Decodes every frame of the video FILE (anything OpenCV reads) into\n"
            "CORPUS/seq/ID/frames/NNNNNN.png (1-based) and records the frame rate in meta.txt (fps=).\n"
@@ -412,6 +412,8 @@ static void help_video(void)
            "  --id ID        sequence id, [A-Za-z0-9_.-]+ (required)\n"
            "  --emotion E    emotion label, a lower-case word (default unknown)\n"
            "  --split S      train or test (default train)\n"
+           "  --fps F        frame rate to record instead of the container's (default: the video's,\n"
+           "                 25 if it reports none)\n"
            "  --force        replace the sequence if ID exists (default: refuse)\n"
            "  -h, --help     this help\n");
 }
