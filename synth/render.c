@@ -111,10 +111,12 @@ void ef_synth_renderer_free(EfSynthRenderer *r)
     free(r);
 }
 
-static void border_points(int w, int h, double *xy)
+/* The 8 fixed border points: corners and edge midpoints of the box [x0,x1] x [y0,y1] (the image,
+ * grown to contain every landmark). */
+static void border_points(double x0, double y0, double x1, double y1, double *xy)
 {
-    const double W = w - 1, H = h - 1;
-    const double pts[EF_SYNTH_BORDER_PTS][2] = {{0, 0}, {W / 2, 0}, {W, 0}, {W, H / 2}, {W, H}, {W / 2, H}, {0, H}, {0, H / 2}};
+    const double xm = 0.5 * (x0 + x1), ym = 0.5 * (y0 + y1);
+    const double pts[EF_SYNTH_BORDER_PTS][2] = {{x0, y0}, {xm, y0}, {x1, y0}, {x1, ym}, {x1, y1}, {xm, y1}, {x0, y1}, {x0, ym}};
     for (int i = 0; i < EF_SYNTH_BORDER_PTS; i++) {
         xy[2 * i] = pts[i][0];
         xy[2 * i + 1] = pts[i][1];
@@ -128,13 +130,23 @@ EfSynthRenderer *ef_synth_renderer_new(const EfImage *img, const EfShape *neutra
         ef_error_set(EF_ERR_RANGE, "renderer: need an 8-bit gray or RGB image of at least 2x2 pixels");
         return NULL;
     }
-    for (int i = 0; i < EF_SHAPE_N; i++)
-        if (!(neutral->x[i] >= 0 && neutral->x[i] <= img->width - 1 && neutral->y[i] >= 0 &&
-              neutral->y[i] <= img->height - 1)) {
-            ef_error_set(EF_ERR_RANGE, "renderer: landmark %d (%.1f, %.1f) is outside the %dx%d image", i, neutral->x[i],
-                         neutral->y[i], img->width, img->height);
+    /* landmarks may lie a little outside the image (a chin at the bottom edge): the border
+     * points then frame the union of both; far outside is an error */
+    const double W = img->width - 1, H = img->height - 1;
+    double x0 = 0, y0 = 0, x1 = W, y1 = H;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        const double x = neutral->x[i], y = neutral->y[i];
+        if (!(x >= -0.5 * W && x <= 1.5 * W && y >= -0.5 * H && y <= 1.5 * H)) {
+            ef_error_set(EF_ERR_RANGE, "renderer: landmark %d (%.1f, %.1f) is far outside the %dx%d image", i, x, y,
+                         img->width, img->height);
             return NULL;
         }
+        if (x < x0 + 1) x0 = fmin(x0, x - 1);
+        if (y < y0 + 1) y0 = fmin(y0, y - 1);
+        if (x > x1 - 1) x1 = fmax(x1, x + 1);
+        if (y > y1 - 1) y1 = fmax(y1, y + 1);
+    }
+    x0 = floor(x0), y0 = floor(y0), x1 = ceil(x1), y1 = ceil(y1);
     EfSynthRenderer *r = ef_calloc(1, sizeof *r);
     if (!r) return NULL;
     r->neutral = *neutral;
@@ -147,10 +159,17 @@ EfSynthRenderer *ef_synth_renderer_new(const EfImage *img, const EfShape *neutra
         r->src[2 * i] = neutral->x[i];
         r->src[2 * i + 1] = neutral->y[i];
     }
-    border_points(img->width, img->height, r->src + 2 * EF_SHAPE_N);
-    if (ef_cv_delaunay(r->src, EF_SYNTH_MESH_PTS, img->width, img->height, r->tris, 4 * EF_SYNTH_MESH_PTS,
-                       &r->n_tris) != 0)
-        goto fail;
+    border_points(x0, y0, x1, y1, r->src + 2 * EF_SHAPE_N);
+    {
+        double shifted[2 * EF_SYNTH_MESH_PTS];
+        for (int i = 0; i < EF_SYNTH_MESH_PTS; i++) {
+            shifted[2 * i] = r->src[2 * i] - x0;
+            shifted[2 * i + 1] = r->src[2 * i + 1] - y0;
+        }
+        if (ef_cv_delaunay(shifted, EF_SYNTH_MESH_PTS, (int)(x1 - x0), (int)(y1 - y0), r->tris, 4 * EF_SYNTH_MESH_PTS,
+                           &r->n_tris) != 0)
+            goto fail;
+    }
     if (r->n_tris < 1) {
         ef_error_set(EF_ERR_INTERNAL, "renderer: empty triangulation");
         goto fail;

@@ -8,7 +8,8 @@
  *
  * 68 points -> image: a piecewise-affine warp of the neutral image over a Delaunay
  * triangulation (cv::Subdiv2D) of the neutral 68 points plus 8 image-border points (corners
- * and edge midpoints, which never move). Every output pixel inside a displaced triangle is
+ * and edge midpoints, which never move; when landmarks lie slightly outside the image the box
+ * grows to contain them). Every output pixel inside a displaced triangle is
  * sampled (bilinear, cv::remap) at the corresponding point of the neutral triangle, so an
  * undisplaced shape reproduces the neutral image exactly and moving one point changes only
  * the pixels of the triangles around it. */
@@ -41,8 +42,8 @@ void ef_synth_warp_maps(const double *src, const double *dst, const int *tris, i
 typedef struct EfSynthRenderer EfSynthRenderer;
 
 /* A renderer for one neutral face: img (8-bit gray or RGB; copied) and its 68 points
- * (inside the image). Triangulates once. NULL on error (EF_ERR_RANGE for points outside the
- * image, EF_ERR_NOMEM, EF_ERR_INTERNAL). Free with ef_synth_renderer_free. */
+ * (inside the image or near it: within half the image size). Triangulates once. NULL on error
+ * (EF_ERR_RANGE for points far outside the image, EF_ERR_NOMEM, EF_ERR_INTERNAL). Free with ef_synth_renderer_free. */
 EfSynthRenderer *ef_synth_renderer_new(const EfImage *img, const EfShape *neutral);
 void ef_synth_renderer_free(EfSynthRenderer *r);
 /* The neutral shape and the triangulation (n_tris x 3 indices into the 68 points followed by

@@ -736,6 +736,23 @@ static void test_render_zero_faps_reproduces_the_face(void **state)
     assert_int_equal(changed_top, 0);
     ef_image_free(out);
     ef_synth_renderer_free(r);
+
+    /* landmarks a little outside the image (the chin 5 px below the bottom edge) still work and
+     * zero FAPs still reproduce the image; far outside is refused */
+    EfShape low = pts;
+    const double dy = img->height - 1 - pts.y[8] + 5;
+    for (int i = 0; i < EF_SHAPE_N; i++) low.y[i] += dy;
+    r = ef_synth_renderer_new(img, &low);
+    assert_non_null(r);
+    out = ef_image_clone(img);
+    memset(out->data, 0, (size_t)img->width * img->height * 3);
+    assert_int_equal(ef_synth_renderer_fap(r, NULL, zero, out, NULL), 0);
+    assert_memory_equal(out->data, img->data, (size_t)img->width * img->height * 3);
+    ef_synth_renderer_free(r);
+    for (int i = 0; i < EF_SHAPE_N; i++) low.y[i] += img->height;
+    assert_null(ef_synth_renderer_new(img, &low));
+    assert_int_equal(ef_error_code(), EF_ERR_RANGE);
+    ef_image_free(out);
     ef_image_free(img);
 }
 
