@@ -1009,6 +1009,21 @@ static void test_ck_scan_tree(void **state)
     ef_remove_tree(dir);
 }
 
+/* docs/formats.md carries the same FRL -> iBUG 68 table as the code. */
+static void test_tem_rules_documented(void **state)
+{
+    (void)state;
+    size_t len;
+    char *doc = ef_read_file(EF_SOURCE_DIR "/docs/formats.md", 1 << 20, &len);
+    assert_non_null(doc);
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        char row[512];
+        snprintf(row, sizeof row, "| %d | `%s` | %s |", i, ef_shape_point_name(i), ef_tem_ibug68_rule(i));
+        if (!strstr(doc, row)) fail_msg("docs/formats.md lacks the row: %s", row);
+    }
+    free(doc);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1031,6 +1046,7 @@ int main(void)
         cmocka_unit_test(test_tem_parse_valid_and_malformed),
         cmocka_unit_test(test_tem_to_ibug68_on_template_means),
         cmocka_unit_test(test_tem_to_ibug68_on_london_faces),
+        cmocka_unit_test(test_tem_rules_documented),
         cmocka_unit_test(test_ck_landmarks_and_emotion),
         cmocka_unit_test(test_ck_scan_tree),
     };
