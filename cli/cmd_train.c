@@ -75,12 +75,16 @@ static void set_free(SeqSet *s)
     memset(s, 0, sizeof *s);
 }
 
-/* Reads an obs.csv into the set (features per the delta flag). */
-static int set_add_file(SeqSet *s, const char *path, int deltas)
+/* Reads an obs.csv into the set (features per the delta flag). A file shorter than min_frames
+ * (the states, when the sequence must end in the last one) is reported here, naming it; the
+ * trainer skips it. */
+static int set_add_file(SeqSet *s, const char *path, int deltas, int min_frames)
 {
     EfObs *o = NULL;
     int rc = ef_obs_read(path, &o);
     if (rc) return rc;
+    if (o->n < min_frames)
+        ef_log_warn("%s: %d frames, fewer than the %d states: not used for training", path, o->n, min_frames);
     if (s->n == s->cap) {
         int nc = s->cap ? 2 * s->cap : 16;
         EfSsdbnSeq *ns = ef_realloc_array(s->seqs, (size_t)nc, sizeof *ns);
@@ -185,7 +189,7 @@ static int cmd_accumulate(const char *cmd, char **files, int nfiles, const char 
         goto fail;
     }
     for (int i = 0; i < nfiles; i++)
-        if (set_add_file(&s, files[i], ef_ssdbn_deltas(m)) != 0) goto fail;
+        if (set_add_file(&s, files[i], ef_ssdbn_deltas(m), ef_ssdbn_end_last(m) ? ef_ssdbn_n_states(m) : 1) != 0) goto fail;
     if (!(a = ef_ssdbn_acc_new(m))) goto fail;
     if (ef_ssdbn_acc_add_seqs(a, s.seqs, s.n, threads) != 0) goto fail;
     int ns;
@@ -259,7 +263,7 @@ static int cmd_corpus(const char *cmd, const char *root, const char *split, cons
                 missing++;
                 continue;
             }
-            if (set_add_file(&s, path, o->deltas) != 0) goto fail_progress;
+            if (set_add_file(&s, path, o->deltas, o->n_states) != 0) goto fail_progress;
         }
         if (missing)
             ef_log_warn("%s: %d sequence(s) of emotion '%s' have no obs.csv (run emofap fapgen): skipped", root, missing,
@@ -434,7 +438,7 @@ int ef_cli_train(int argc, char **argv)
         SeqSet s = {0};
         EfSsdbn *m = NULL;
         for (int i = 0; i < npos; i++)
-            if (set_add_file(&s, pos[i], o.deltas) != 0) goto obs_fail;
+            if (set_add_file(&s, pos[i], o.deltas, o.n_states) != 0) goto obs_fail;
         if (s.n == 1) ef_log_warn("a single training sequence: the model will fit that sequence only");
         if (!(m = train_set(&s, &o, emotion ? emotion : "model"))) goto obs_fail;
         if (emotion && ef_ssdbn_set_emotion(m, emotion) != 0) goto obs_fail;

@@ -918,7 +918,7 @@ static void test_cli_bad_input(void **state)
                         "fap61\n1,0,0,1,2,3,4,5,6,7,8,9,10,11,12\n2,0.1,0,1,2,3,4,5,6,7,8,9,10,11,13\n");
     snprintf(cmd, sizeof cmd, "%s train --obs %s -o %s/m.ssdbn", EF_EMOFAP_BIN, path, dir);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    assert_non_null(strstr(err, "fewer than the 4 states"));
+    assert_non_null(strstr(err, "shorter than the 4 states"));
     /* ... but scoring it gives -inf with a warning, not a failure */
     EfSsdbn *m = random_model(4, 1, 1, 2, 12, 0, 0, 1.0);
     ef_ssdbn_set_emotion(m, "happy");
@@ -926,7 +926,7 @@ static void test_cli_bad_input(void **state)
     snprintf(mp, sizeof mp, "%s/happy.ssdbn", dir);
     assert_int_equal(ef_ssdbn_write(m, mp), 0);
     ef_ssdbn_free(m);
-    snprintf(cmd, sizeof cmd, "%s score %s %s >%s/s.txt", EF_EMOFAP_BIN, mp, path, dir);
+    snprintf(cmd, sizeof cmd, "EMOFAP_LOG=warn %s score %s %s >%s/s.txt", EF_EMOFAP_BIN, mp, path, dir);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     assert_non_null(strstr(err, "fewer than the 4 states"));
     snprintf(path, sizeof path, "%s/s.txt", dir);

@@ -866,7 +866,10 @@ EfSsdbn *ef_ssdbn_init(const EfSsdbnSeq *seqs, int n, int dim_e, int dim_v, cons
         used++;
     }
     if (used == 0) {
-        ef_error_set(EF_ERR_RANGE, "ssdbn: no training sequence has at least %d frames (%d given)", S, n);
+        ef_error_set(EF_ERR_RANGE,
+                     "ssdbn: no training sequence has at least %d frames (one per state): all %d are shorter than "
+                     "the %d states",
+                     S, n, S);
         goto done;
     }
     if (frames > 0x7fffffffL) {
