@@ -114,6 +114,64 @@ static void test_mlpg_equals_dense_normal_equations(void **state)
     }
 }
 
+/* Full per-frame precision matrices: the block-banded MLPG against the dense normal equations
+ * built from an explicit W. */
+static void test_mlpg_full_equals_dense(void **state)
+{
+    (void)state;
+    for (int T = 1; T <= 7; T += 3) {
+        const int D = 3, nw = 3, od = nw * D, N = T * D, R = T * od;
+        EfMlpgWindows w;
+        ef_synth_mlpg_default_windows(&w, nw);
+        double *P = calloc((size_t)T * od * od, sizeof *P), *pm = malloc(sizeof(double) * T * od);
+        double *c = malloc(sizeof(double) * N), *W = calloc((size_t)R * N, sizeof *W);
+        double *A = calloc((size_t)N * N, sizeof *A), *b = calloc(N, sizeof *b);
+        for (int t = 0; t < T; t++) {
+            double B[81];
+            for (int i = 0; i < od * od; i++) B[i] = urand() - 0.5;
+            for (int i = 0; i < od; i++)
+                for (int j = 0; j < od; j++) {
+                    double v = i == j ? 1.0 : 0.0;
+                    for (int k = 0; k < od; k++) v += B[i * od + k] * B[j * od + k];
+                    P[(size_t)t * od * od + i * od + j] = v;
+                }
+            for (int i = 0; i < od; i++) pm[t * od + i] = 10 * (urand() - 0.5);
+        }
+        assert_int_equal(ef_synth_mlpg_full(T, D, &w, P, pm, c), 0);
+        for (int t = 0; t < T; t++)
+            for (int k = 0; k < nw; k++)
+                for (int d = 0; d < D; d++)
+                    for (int tau = -w.half[k]; tau <= w.half[k]; tau++) {
+                        int s2 = t + tau;
+                        s2 = s2 < 0 ? 0 : (s2 > T - 1 ? T - 1 : s2);
+                        W[(size_t)(t * od + k * D + d) * N + s2 * D + d] += w.coef[k][tau + w.half[k]];
+                    }
+        /* A = W^T blockdiag(P) W, b = W^T pm */
+        for (int i = 0; i < N; i++) {
+            for (int j = 0; j < N; j++) {
+                double sum = 0;
+                for (int t = 0; t < T; t++)
+                    for (int r1 = 0; r1 < od; r1++)
+                        for (int r2 = 0; r2 < od; r2++)
+                            sum += W[(size_t)(t * od + r1) * N + i] * P[(size_t)t * od * od + r1 * od + r2] *
+                                   W[(size_t)(t * od + r2) * N + j];
+                A[(size_t)i * N + j] = sum;
+            }
+            double sum = 0;
+            for (int r = 0; r < R; r++) sum += W[(size_t)r * N + i] * pm[r];
+            b[i] = sum;
+        }
+        assert_int_equal(ef_linalg_solve(N, A, 1, b), 0);
+        for (int i = 0; i < N; i++) assert_true(fabs(c[i] - b[i]) < 1e-8 * (1 + fabs(b[i])));
+        free(P);
+        free(pm);
+        free(c);
+        free(W);
+        free(A);
+        free(b);
+    }
+}
+
 /* With only the static window MLPG is the per-frame precision-weighted mean (closed form);
  * with delta windows and a very confident zero-delta prior the trajectory is flat (the mean
  * of the static means weighted by their precisions). */
@@ -858,6 +916,23 @@ static void test_mlpg_with_a_trained_delta_model(void **state)
     }
     assert_true(sm_mlpg < 0.1 * sm_post);
     assert_true(rm_mlpg < rm_post);
+    /* full covariances (36 x 36): the block-banded MLPG; EM still monotone */
+    o.cov_v_full = 1;
+    o.n_mix_v = 1;
+    EfSsdbn *mf = ef_ssdbn_train(seqs, N - 2, 2, 3 * D, &o, NULL, NULL);
+    assert_non_null(mf);
+    EfSynthOpts so;
+    ef_synth_opts_default(&so);
+    so.method = EF_SYNTH_MLPG;
+    so.tol = 0;
+    so.max_iters = 6;
+    double lps[7];
+    assert_int_equal(ef_synth_estimate(mf, xe[N - 1], T, &so, a, lps, NULL), 0);
+    for (int k = 1; k <= 6; k++) assert_true(lps[k] >= lps[k - 1] - 1e-9 * fabs(lps[k]));
+    double check;
+    assert_int_equal(ef_synth_loglik_ev(mf, xe[N - 1], a, T, &check), 0);
+    assert_true(fabs(check - lps[6]) < 1e-9 * fabs(check));
+    ef_ssdbn_free(mf);
     free(a);
     free(b);
     for (int i = 0; i < N; i++) {
@@ -1168,6 +1243,7 @@ int main(void)
         cmocka_unit_test(test_band_solve_layout_matches_dense),
         cmocka_unit_test(test_mlpg_equals_dense_normal_equations),
         cmocka_unit_test(test_mlpg_closed_forms),
+        cmocka_unit_test(test_mlpg_full_equals_dense),
         cmocka_unit_test(test_single_state_single_mixture_gives_the_mean),
         cmocka_unit_test(test_em_iterations_match_brute_force),
         cmocka_unit_test(test_nbest_with_all_paths_equals_posterior),
