@@ -389,6 +389,14 @@ static void test_no_face_for_garbage_tiny_and_faceless_images(void **state)
         assert_int_equal(fi.status, EF_TRACK_LOST);
         ef_image_free(imgs[k]);
     }
+    /* a real photograph without a face (when the system has one) */
+    const char *cars = "/usr/share/doc/libdlib19.1/examples/mmod_cars_test_image.jpg";
+    if (ef_is_file(cars)) {
+        EfImage *g = ef_image_read(cars, 1);
+        assert_non_null(g);
+        assert_int_equal(ef_tracker_detect(t, g, &s, NULL, &fi), EF_ERR_NOFACE);
+        ef_image_free(g);
+    }
     /* wrong pixel type is an argument error, not a crash */
     EfImage *rgb = ef_image_new(64, 64, 3, EF_PIX_U8);
     assert_int_equal(ef_tracker_detect(t, rgb, &s, NULL, &fi), EF_ERR_RANGE);

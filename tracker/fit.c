@@ -302,7 +302,9 @@ int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double 
             rc = r2;
             break;
         }
-        if (ef_tracker_fit_failed(t, &fi)) {
+        /* a fresh detection is judged more leniently than a tracked frame (1.5x the cost
+         * threshold): the coarse-to-fine fit from a box ends a little less tight */
+        if (!(fi.cost <= 1.5 * t->cost_fail) || !(fi.shape_d2 <= t->d2_fail)) {
             rc = ef_error_set(EF_ERR_NOFACE, "no face: the detector's candidate fits implausibly (cost %.2f, shape %.2f)",
                               fi.cost, fi.shape_d2);
             continue;
