@@ -132,13 +132,18 @@ static EfSsdbnAcc *acc_alloc(const EfSsdbn *m, int copy_model)
     EfSsdbnAcc *a = ef_calloc(1, sizeof *a);
     if (!a) return NULL;
     if (copy_model && !(a->m = ef_ssdbn_clone(m))) goto fail;
+    /* every array is padded by PAD doubles so that accumulators of different threads never
+     * share a cache line (false sharing made -j 2 slower than -j 1) */
+    const size_t PAD = 16;
     for (int k = 0; k < 2; k++) {
         size_t g = (size_t)m->S * m->M[k];
-        if (!(a->occ[k] = ef_calloc(g, sizeof(double))) || !(a->sx[k] = ef_calloc(g * m->D[k], sizeof(double))) ||
-            !(a->sxx[k] = ef_calloc(g * csz(m, k), sizeof(double))))
+        if (!(a->occ[k] = ef_calloc(g + PAD, sizeof(double))) ||
+            !(a->sx[k] = ef_calloc(g * m->D[k] + PAD, sizeof(double))) ||
+            !(a->sxx[k] = ef_calloc(g * csz(m, k) + PAD, sizeof(double))))
             goto fail;
     }
-    if (!(a->stay = ef_calloc((size_t)m->S, sizeof(double))) || !(a->den = ef_calloc((size_t)m->S, sizeof(double))))
+    if (!(a->stay = ef_calloc((size_t)m->S + PAD, sizeof(double))) ||
+        !(a->den = ef_calloc((size_t)m->S + PAD, sizeof(double))))
         goto fail;
     return a;
 fail:
