@@ -26,7 +26,7 @@ test: build
 
 # The same tests under AddressSanitizer + UndefinedBehaviorSanitizer (GUI tests included).
 asan: deps
-	@cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DEMOFAP_ENABLE_ASAN=ON -DEMOFAP_ENABLE_UBSAN=ON >/dev/null
+	@cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DEMOFAP_ENABLE_ASAN=ON -DEMOFAP_ENABLE_UBSAN=ON >/dev/null
 	@cmake --build build-asan -j $(JOBS)
 	@cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j $(JOBS)
 

@@ -41,7 +41,7 @@ extern "C" EfCvVideo *ef_cv_video_open(const char *path)
             return nullptr;
         }
         EfCvVideo *v = new EfCvVideo();
-        if (!v->cap.open(path) || !v->cap.isOpened()) {
+        if (!v->cap.open(path, cv::CAP_FFMPEG) || !v->cap.isOpened()) {
             delete v;
             ef_error_set(EF_ERR_FORMAT, "%s: not a video OpenCV can decode", path);
             return nullptr;
