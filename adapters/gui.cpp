@@ -203,9 +203,10 @@ void ef_gui_set_title(const char *title)
 int ef_gui_key_pressed(int key, int repeat)
 {
     if (ImGui::GetIO().WantTextInput) return 0;
+    int n = 0;
     for (int i = 0; i < g.n_keys; i++)
-        if (g.keys[i] == key || (repeat && g.keys[i] == -key)) return 1;
-    return 0;
+        if (g.keys[i] == key || (repeat && g.keys[i] == -key)) n++;
+    return n;
 }
 int ef_gui_key_down(int key)
 {

@@ -69,7 +69,7 @@ double ef_gui_time(void);
 void ef_gui_set_title(const char *title);
 
 /* ---- input (this frame) ---- */
-/* 1 if key went down this frame (repeat: also on auto-repeat). Ignores keys while a text
+/* How many times key went down this frame (0 if not; repeat: auto-repeats count too). Ignores keys while a text
  * field has the keyboard. */
 int ef_gui_key_pressed(int key, int repeat);
 int ef_gui_key_down(int key);

@@ -340,15 +340,18 @@ static int open_corpus(App *app, const char *path)
 static void write_status(App *app)
 {
     if (!app->status_path[0]) return;
-    char text[1024];
+    char text[1024], recv[64] = "rec=none\n";
+    double re, ra;
+    if (app->rec && ef_tracerec_get(app->rec, app->cur, &re, &ra)) snprintf(recv, sizeof recv, "rec=%.3f %.3f\n", re, ra);
     snprintf(text, sizeof text,
-             "mode=%s\nseq=%s\nrater=%s\nframe=%d\nn_frames=%d\nplaying=%d\ncountdown=%d\nrecorded=%d\nunsaved=%d\n"
-             "journaled=%d\nmodal=%s\nhelp=%d\nshots=%d\ndisc_cx=%.1f\ndisc_cy=%.1f\ndisc_r=%.1f\nzoom=%.3f\nagree_n=%d\n",
-             k_mode_names[app->mode], app->seq_id, app->rater, app->cur, app->n_frames, app->playing,
+             "%smode=%s\nseq=%s\nrater=%s\nframe=%d\nn_frames=%d\nplaying=%d\ncountdown=%d\nrecorded=%d\nunsaved=%d\n"
+             "journaled=%d\nmodal=%s\nhelp=%d\nshots=%d\ndisc_cx=%.1f\ndisc_cy=%.1f\ndisc_r=%.1f\nzoom=%.3f\nagree_n=%d\nspeed=%.1f\nrange=%d %d\n",
+             recv, k_mode_names[app->mode], app->seq_id, app->rater, app->cur, app->n_frames, app->playing,
              app->countdown > 0, app->rec ? ef_tracerec_count(app->rec) : 0, unsaved(app),
              app->rec && ef_tracerec_version(app->rec) == app->journaled_version && unsaved(app),
              app->restore_pending ? "restore" : app->quit_pending ? "quit" : "none", app->show_help, app->shots,
-             app->disc_cx, app->disc_cy, app->disc_r, app->zoom, app->agree_ok ? app->agree_n : 0);
+             app->disc_cx, app->disc_cy, app->disc_r, app->zoom, app->agree_ok ? app->agree_n : 0, app->speed,
+             app->range_lo, app->range_hi);
     if (!strcmp(text, app->last_status)) return;
     snprintf(app->last_status, sizeof app->last_status, "%s", text);
     char tmp[4200];
@@ -1258,10 +1261,9 @@ static void handle_keys(App *app)
     if (app->mode == MODE_TRACE && app->rec) {
         if (ef_gui_key_pressed(EF_GUI_KEY_SPACE, 0)) toggle_play(app);
         if (!app->playing && app->countdown <= 0) {
-            if (ef_gui_key_pressed(EF_GUI_KEY_RIGHT, 1)) go_to(app, app->cur + 1);
-            if (ef_gui_key_pressed(EF_GUI_KEY_LEFT, 1)) go_to(app, app->cur - 1);
-            if (ef_gui_key_pressed(EF_GUI_KEY_PAGE_DOWN, 1)) go_to(app, app->cur + 10);
-            if (ef_gui_key_pressed(EF_GUI_KEY_PAGE_UP, 1)) go_to(app, app->cur - 10);
+            int step = ef_gui_key_pressed(EF_GUI_KEY_RIGHT, 1) - ef_gui_key_pressed(EF_GUI_KEY_LEFT, 1) +
+                       10 * (ef_gui_key_pressed(EF_GUI_KEY_PAGE_DOWN, 1) - ef_gui_key_pressed(EF_GUI_KEY_PAGE_UP, 1));
+            if (step) go_to(app, app->cur + step);
             if (ef_gui_key_pressed('[', 0)) app->range_lo = app->cur;
             if (ef_gui_key_pressed(']', 0)) app->range_hi = app->cur;
             if (!ctrl && ef_gui_key_pressed('R', 0)) retrace_range(app);
@@ -1273,8 +1275,9 @@ static void handle_keys(App *app)
             }
         }
         if (ef_gui_key_pressed(EF_GUI_KEY_HOME, 0)) restart(app);
-        if (ef_gui_key_pressed(EF_GUI_KEY_MINUS, 1) || ef_gui_key_pressed(EF_GUI_KEY_KP_SUBTRACT, 1)) app->speed = fmaxf(0.1f, app->speed - 0.1f);
-        if (ef_gui_key_pressed(EF_GUI_KEY_EQUAL, 1) || ef_gui_key_pressed(EF_GUI_KEY_KP_ADD, 1)) app->speed = fminf(2.0f, app->speed + 0.1f);
+        int ds = ef_gui_key_pressed(EF_GUI_KEY_EQUAL, 1) + ef_gui_key_pressed(EF_GUI_KEY_KP_ADD, 1) -
+                 ef_gui_key_pressed(EF_GUI_KEY_MINUS, 1) - ef_gui_key_pressed(EF_GUI_KEY_KP_SUBTRACT, 1);
+        if (ds) app->speed = fminf(2.0f, fmaxf(0.1f, roundf((app->speed + 0.1f * ds) * 10) / 10));
         if (ef_gui_key_pressed(EF_GUI_KEY_0, 0)) {
             app->zoom = 1;
             app->pan_x = app->pan_y = 0.5f;

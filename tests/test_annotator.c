@@ -578,11 +578,21 @@ static void test_gui_crash_restore(void **state)
     EfTrace *t = NULL;
     snprintf(path, sizeof path, "%s/seq/S2/trace.carol.csv", root);
     assert_int_equal(ef_trace_read(path, &t), 0);
-    assert_true(t->n >= 30);
+    assert_true(t->n >= 36);
     assert_int_equal(t->frame[0], 1);
     assert_true(fabs(t->e[0] + 0.5) < 0.03 && fabs(t->a[0] - 0.5) < 0.03);
     assert_true(fabs(t->e[29] - 0.5) < 0.03 && fabs(t->a[29] - 0.5) < 0.03);
-    for (int i = 1; i < t->n; i++) assert_int_equal(t->frame[i], t->frame[i - 1] + 1);
+    /* frames 50..55 re-traced at (-0.5, -0.5) (undone, then redone); 1..k and k+1..>=30
+     * contiguous, nothing between the first take's end and 50 */
+    int have50 = 0;
+    for (int i = 0; i < t->n; i++) {
+        if (t->frame[i] >= 50 && t->frame[i] <= 55) {
+            assert_true(fabs(t->e[i] + 0.5) < 0.03 && fabs(t->a[i] + 0.5) < 0.03);
+            have50++;
+        }
+        if (i > 0 && t->frame[i] < 50) assert_int_equal(t->frame[i], t->frame[i - 1] + 1);
+    }
+    assert_int_equal(have50, 6);
     ef_trace_free(t);
     EfJournalEntry *e = NULL;
     int ne = -1;

@@ -45,3 +45,14 @@ wait_exit() {
     for _ in $(seq "$t"); do kill -0 "$PID" 2>/dev/null || { wait "$PID"; EXIT=$?; return 0; }; sleep 0.1; done
     fail "the app did not exit"
 }
+# wait_rec E A [seconds]: until the recorded value at the current frame is (E, A) +- 0.02
+wait_rec() {
+    local t=$(( ${3:-20} * 50 ))
+    for _ in $(seq "$t"); do
+        v=$(st rec)
+        [ "$v" != none ] && [ -n "$v" ] && awk -v v="$v" -v e="$1" -v a="$2" \
+            'BEGIN { split(v, p, " "); d1 = p[1] - e; d2 = p[2] - a; exit !(d1 * d1 + d2 * d2 < 0.0008) }' && return 0
+        sleep 0.02
+    done
+    fail "timeout waiting for rec=($1, $2)"
+}
