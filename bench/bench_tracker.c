@@ -69,8 +69,23 @@ static void push(Vec *a, double x)
     a->v[a->n++] = x;
 }
 
+/* Per-region NME accumulators: jaw, brows, nose, eyes, mouth. */
+static const int k_region[][2] = {{0, 17}, {17, 27}, {27, 36}, {36, 48}, {48, 68}};
+static const char *k_region_name[] = {"jaw", "brows", "nose", "eyes", "mouth"};
+
+static void add_regions(double *acc, const EfShape *a, const EfShape *ref)
+{
+    double iod = ef_shape_interocular_outer(ref);
+    for (int r = 0; r < 5; r++) {
+        double s = 0;
+        for (int i = k_region[r][0]; i < k_region[r][1]; i++) s += hypot(a->x[i] - ref->x[i], a->y[i] - ref->y[i]);
+        acc[r] += s / (k_region[r][1] - k_region[r][0]) / iod;
+    }
+}
+
 static void london(EfTracker *t, const char *data, void *dl)
 {
+    double reg_ours[5] = {0}, reg_dl[5] = {0};
     char dir[4096];
     snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
     char **names;
@@ -109,6 +124,7 @@ static void london(EfTracker *t, const char *data, void *dl)
             ef_tracker_fit(t, g, &s, -1, &fi);
             push(&t_fit, now_ms() - t0);
             push(&nme, ef_shape_nme(&s, &truth));
+            add_regions(reg_ours, &s, &truth);
         } else {
             missed++;
         }
@@ -117,7 +133,10 @@ static void london(EfTracker *t, const char *data, void *dl)
             t0 = now_ms();
             int rc = ef_dlib_detect((EfDlib *)dl, ef_image_u8(g), g->width, g->height, &s, NULL);
             push(&t_dl, now_ms() - t0);
-            if (rc == 0) push(&nme_dl, ef_shape_nme(&s, &truth));
+            if (rc == 0) {
+                push(&nme_dl, ef_shape_nme(&s, &truth));
+                add_regions(reg_dl, &s, &truth);
+            }
             else missed_dl++;
         }
 #else
@@ -138,6 +157,12 @@ static void london(EfTracker *t, const char *data, void *dl)
                med(nme_dl.v, nme_dl.n), missed_dl, med(t_dl.v, t_dl.n));
         printf("  ratio ours/dlib NME %.3f (target <= 1.25)\n", ours / theirs);
     }
+    printf("  per region (ours%s):", nme_dl.n ? " / dlib" : "");
+    for (int r = 0; r < 5; r++) {
+        printf(" %s %.4f", k_region_name[r], nme.n ? reg_ours[r] / nme.n : NAN);
+        if (nme_dl.n) printf(" / %.4f", reg_dl[r] / nme_dl.n);
+    }
+    printf("\n");
     free(nme.v);
     free(nme_box.v);
     free(nme_dl.v);
