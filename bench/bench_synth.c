@@ -14,9 +14,6 @@
 #include <time.h>
 
 #include "core/error.h"
-#include "core/image.h"
-#include "core/pts.h"
-#include "synth/render.h"
 #include "synth/synth.h"
 #include "trainer/ssdbn.h"
 
@@ -85,15 +82,18 @@ int main(int argc, char **argv)
         EfSynthMethod meth;
         int iters, nbest;
         const EfSsdbn *model;
+        int fresh; /* 1: ef_synth_estimate (allocates per call) instead of the workspace */
     } runs[] = {
-        {"e-only (Eq. 6 as printed, 0 iterations)", EF_SYNTH_POSTERIOR, 0, 1, m},
-        {"posterior, 10 iterations", EF_SYNTH_POSTERIOR, 10, 1, m},
-        {"nbest N=10, 10 iterations", EF_SYNTH_NBEST, 10, 10, m},
-        {"nbest N=50, 10 iterations", EF_SYNTH_NBEST, 10, 50, m},
-        {"mlpg (36-dim deltas), 10 iterations", EF_SYNTH_MLPG, 10, 1, md},
+        {"e-only (Eq. 6 as printed, 0 iterations)", EF_SYNTH_POSTERIOR, 0, 1, m, 0},
+        {"posterior, 10 iterations", EF_SYNTH_POSTERIOR, 10, 1, m, 0},
+        {"nbest N=10, 10 iterations", EF_SYNTH_NBEST, 10, 10, m, 0},
+        {"nbest N=50, 10 iterations", EF_SYNTH_NBEST, 10, 50, m, 0},
+        {"mlpg (36-dim deltas), 10 iterations", EF_SYNTH_MLPG, 10, 1, md, 0},
     };
     const int nruns = (int)(sizeof runs / sizeof runs[0]);
     double base = 0;
+    EfSynthWork *work = ef_synth_work_new(); /* reused across calls, as eval and the GUI do */
+    if (!work) return 1;
     printf("bench_synth: T=%d frames, S=%d states, M=%d+%d mixtures, %d FAPs, diagonal; median of %d runs\n", T, S, M, M,
            D, reps);
     for (int r = 0; r < nruns; r++) {
@@ -106,7 +106,9 @@ int main(int argc, char **argv)
         o.tol = 0; /* always all iterations */
         for (int i = 0; i < reps; i++) {
             double t0 = now_ms();
-            if (ef_synth_estimate(runs[r].model, ea, T, &o, fap, NULL, NULL) != 0) {
+            const int rc = runs[r].fresh ? ef_synth_estimate(runs[r].model, ea, T, &o, fap, NULL, NULL)
+                                         : ef_synth_estimate_ws(work, runs[r].model, ea, T, &o, fap, NULL, NULL);
+            if (rc != 0) {
                 fprintf(stderr, "bench_synth: %s\n", ef_error_message());
                 return 1;
             }
@@ -116,7 +118,7 @@ int main(int argc, char **argv)
         double med = times[reps / 2];
         if (r == 0 || base == 0) base = med;
         printf("  %-42s %8.3f ms   x%.1f of e-only%s\n", runs[r].name, med, med / base,
-               runs[r].meth == EF_SYNTH_POSTERIOR && runs[r].iters == 10 ? (med <= 2.0 ? "   (budget 2 ms: met)"
+               runs[r].meth == EF_SYNTH_POSTERIOR && runs[r].iters == 10 && !runs[r].fresh ? (med <= 2.0 ? "   (budget 2 ms: met)"
                                                                                          : "   (budget 2 ms: MISSED)")
                                                                       : "");
     }
@@ -141,34 +143,8 @@ int main(int argc, char **argv)
             ef_synth_online_free(on);
         }
     }
-    /* rendering one frame (direct map) on a 675x675 London face, when the data is there */
-    {
-        const char *data = getenv("EF_SHARED_DATA");
-        char ip[1024], pp[1024];
-        snprintf(ip, sizeof ip, "%s/faces/frl-london/smiling/001_08.jpg", data ? data : EF_SHARED_DATA_DIR);
-        snprintf(pp, sizeof pp, "%s/faces/frl-london/smiling-dlib68/001_08.pts", data ? data : EF_SHARED_DATA_DIR);
-        EfShape sh;
-        EfImage *img = ef_pts_read(pp, &sh) == 0 ? ef_image_read(ip, 3) : NULL;
-        if (img) {
-            EfSynthRenderer *rr = ef_synth_renderer_new(img, &sh);
-            EfImage *o = ef_image_clone(img);
-            double f12[12] = {200, 0, 0, 50, 50, 50, 0, 0, 0, 100, 100, 0};
-            for (int i = 0; rr && o && i < reps; i++) {
-                double t0 = now_ms();
-                if (ef_synth_renderer_fap(rr, NULL, f12, o, NULL) != 0) return 1;
-                times[i] = now_ms() - t0;
-            }
-            qsort(times, reps, sizeof *times, cmp_d);
-            printf("  render one %dx%d frame (warp maps + remap): %.2f ms\n", img->width, img->height, times[reps / 2]);
-            ef_synth_renderer_free(rr);
-            ef_image_free(o);
-            ef_image_free(img);
-        } else {
-            printf("  render: skipped (no shared data)\n");
-            ef_error_clear();
-        }
-    }
 out:
+    ef_synth_work_free(work);
     ef_ssdbn_free(m);
     ef_ssdbn_free(md);
     free(ea);

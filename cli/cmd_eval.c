@@ -283,8 +283,11 @@ int ef_cli_eval(int argc, char **argv)
     double *ea = NULL, *est = NULL, *work = NULL;
     char tmp[4096] = "";
     Buf html = {0}, tsv = {0};
+    EfSynthWork *work_ws = NULL;
     int n_used = 0, n_skip = 0;
 
+    work_ws = ef_synth_work_new();
+    if (!work_ws) goto fail;
     c = ef_corpus_open(root);
     if (!c) goto fail;
     ms = ef_synth_modelset_read(mdir);
@@ -353,7 +356,7 @@ int ef_cli_eval(int argc, char **argv)
             ea[2 * t + 1] = ob->x[(size_t)t * EF_OBS_DIM + 1];
         }
         if (online >= 0 ? online_estimate(ms->models[mi], (int)online, ea, T, est) != 0
-                        : ef_synth_estimate(ms->models[mi], ea, T, &o, est, NULL, NULL) != 0) {
+                        : ef_synth_estimate_ws(work_ws, ms->models[mi], ea, T, &o, est, NULL, NULL) != 0) {
             ef_log_warn("%s: skipped: %s", s->id, ef_error_message());
             ef_error_clear();
             n_skip++;
@@ -558,6 +561,7 @@ fail:
     exit_code = ef_cli_fail(k_cmd);
     if (made_dir) ef_remove_tree(tmp);
 done:
+    ef_synth_work_free(work_ws);
     free(html.s);
     free(tsv.s);
     ef_obs_free(ob);

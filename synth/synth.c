@@ -188,25 +188,50 @@ typedef struct {
     double *scores;
 } Em;
 
-static void em_free(Em *e)
+static void em_free(Em *e) { ef_synth_gauss_free(&e->g); }
+
+/* ---------------------------------------------------------------- workspace */
+
+struct EfSynthWork {
+    double *d;
+    size_t cap;      /* doubles */
+    int *paths;
+    size_t pcap;     /* ints */
+};
+
+EfSynthWork *ef_synth_work_new(void) { return ef_calloc(1, sizeof(EfSynthWork)); }
+
+void ef_synth_work_free(EfSynthWork *w)
 {
-    ef_synth_gauss_free(&e->g);
-    free(e->lle);
-    free(e->llv);
-    free(e->mixll);
-    free(e->ll);
-    free(e->gamma);
-    free(e->r);
-    free(e->xv);
-    free(e->c);
-    free(e->prec);
-    free(e->pmt);
-    free(e->paths);
-    free(e->scores);
+    if (!w) return;
+    free(w->d);
+    free(w->paths);
+    free(w);
 }
 
-/* E-step: gamma and r from the current features (have_v = 0: E only); *logp = log p(E[, V]). */
-static int em_estep(Em *e, int have_v, double *logp)
+/* Grows the workspace to nd doubles and np ints (contents not kept). */
+static int work_reserve(EfSynthWork *w, size_t nd, size_t np)
+{
+    if (nd > w->cap) {
+        double *d = ef_malloc_array(nd, sizeof *d);
+        if (!d) return EF_ERR_NOMEM;
+        free(w->d);
+        w->d = d;
+        w->cap = nd;
+    }
+    if (np > w->pcap) {
+        int *p = ef_malloc_array(np, sizeof *p);
+        if (!p) return EF_ERR_NOMEM;
+        free(w->paths);
+        w->paths = p;
+        w->pcap = np;
+    }
+    return 0;
+}
+
+/* E-step: gamma and r from the current features (have_v = 0: E only); *logp = log p(E[, V]).
+ * need_post = 0: only *logp (forward pass), for the final estimate. */
+static int em_estep(Em *e, int have_v, int need_post, double *logp)
 {
     const int T = e->T, S = e->S, M = e->M;
     const size_t TS = (size_t)T * S;
@@ -218,6 +243,7 @@ static int em_estep(Em *e, int have_v, double *logp)
     } else {
         memcpy(e->ll, e->lle, TS * sizeof *e->ll);
     }
+    if (!need_post) return ef_ssdbn_forward_backward_ll(e->m, e->ll, T, NULL, logp);
     if (e->method == EF_SYNTH_NBEST) {
         int nf = 0;
         rc = ef_ssdbn_nbest_ll(e->m, e->ll, T, e->n_best, e->paths, e->scores, &nf);
@@ -282,6 +308,16 @@ static int em_mstep(Em *e)
 int ef_synth_estimate(const EfSsdbn *model, const double *ea, int T, const EfSynthOpts *opts, double *fap,
                       double *logp_iter, EfSynthInfo *info)
 {
+    EfSynthWork *w = ef_synth_work_new();
+    if (!w) return EF_ERR_NOMEM;
+    int rc = ef_synth_estimate_ws(w, model, ea, T, opts, fap, logp_iter, info);
+    ef_synth_work_free(w);
+    return rc;
+}
+
+int ef_synth_estimate_ws(EfSynthWork *work, const EfSsdbn *model, const double *ea, int T, const EfSynthOpts *opts,
+                         double *fap, double *logp_iter, EfSynthInfo *info)
+{
     EfSynthOpts o;
     if (opts) o = *opts;
     else ef_synth_opts_default(&o);
@@ -316,39 +352,46 @@ int ef_synth_estimate(const EfSsdbn *model, const double *ea, int T, const EfSyn
     double *prev = NULL;
     rc = ef_synth_gauss_init(&e.g, m);
     if (rc) goto done;
-    e.lle = ef_malloc_array(TS, sizeof(double));
-    e.llv = ef_malloc_array(TS, sizeof(double));
-    e.ll = ef_malloc_array(TS, sizeof(double));
-    e.gamma = ef_malloc_array(TS, sizeof(double));
-    e.mixll = ef_malloc_array(TS * e.M, sizeof(double));
-    e.r = ef_malloc_array(TS * e.M, sizeof(double));
-    e.xv = ef_calloc((size_t)T * e.dim, sizeof(double));
-    e.c = ef_calloc((size_t)T * e.D, sizeof(double));
-    e.prec = ef_malloc_array((size_t)T * np, sizeof(double));
-    e.pmt = ef_malloc_array((size_t)T * e.dim, sizeof(double));
-    prev = ef_malloc_array((size_t)T * e.D, sizeof(double));
-    if (o.method == EF_SYNTH_NBEST) {
-        e.paths = ef_malloc_array((size_t)o.n_best * T, sizeof(int));
-        e.scores = ef_malloc_array((size_t)o.n_best, sizeof(double));
-    }
-    if (!e.lle || !e.llv || !e.ll || !e.gamma || !e.mixll || !e.r || !e.xv || !e.c || !e.prec || !e.pmt || !prev ||
-        (o.method == EF_SYNTH_NBEST && (!e.paths || !e.scores))) {
-        rc = EF_ERR_NOMEM;
-        goto done;
+    {
+        const size_t TSM = TS * e.M, TD = (size_t)T * e.D, Tdim = (size_t)T * e.dim;
+        const size_t nb = o.method == EF_SYNTH_NBEST ? (size_t)o.n_best : 0;
+        const size_t nd = 4 * TS + 2 * TSM + 2 * Tdim + 2 * TD + (size_t)T * np + nb;
+        if (nb && (size_t)T > ((size_t)-1) / sizeof(int) / nb) {
+            rc = ef_error_set(EF_ERR_NOMEM, "synth: %d-best paths of %d frames do not fit in memory", o.n_best, T);
+            goto done;
+        }
+        rc = work_reserve(work, nd, nb * (size_t)T);
+        if (rc) goto done;
+        double *p = work->d;
+        e.lle = p, p += TS;
+        e.llv = p, p += TS;
+        e.ll = p, p += TS;
+        e.gamma = p, p += TS;
+        e.mixll = p, p += TSM;
+        e.r = p, p += TSM;
+        e.xv = p, p += Tdim;
+        e.pmt = p, p += Tdim;
+        e.c = p, p += TD;
+        prev = p, p += TD;
+        e.prec = p, p += (size_t)T * np;
+        e.scores = nb ? p : NULL;
+        e.paths = nb ? work->paths : NULL;
+        memset(e.xv, 0, Tdim * sizeof(double));
+        memset(e.c, 0, TD * sizeof(double));
     }
     rc = ef_ssdbn_stream_loglik(m, EF_SSDBN_STREAM_E, ea, T, e.lle, NULL);
     if (rc) goto done;
     for (size_t i = 0; i < TS; i++) e.lle[i] *= we;
 
     double logp_e = 0, lp = 0, lp_prev = 0, change = INFINITY;
-    rc = em_estep(&e, 0, &logp_e);
+    rc = em_estep(&e, 0, 1, &logp_e);
     if (rc) goto done;
     rc = em_mstep(&e);
     if (rc) goto done;
     int n = 0;
     double *cur = o.method == EF_SYNTH_MLPG ? e.c : e.xv; /* T x D static estimate */
     for (;;) {
-        rc = em_estep(&e, 1, &lp);
+        rc = em_estep(&e, 1, n < o.max_iters, &lp);
         if (rc) goto done;
         if (!isfinite(lp)) {
             rc = ef_error_set(EF_ERR_NUMERIC, "synth: log p(E, V) is not finite at iteration %d", n);
@@ -377,7 +420,6 @@ int ef_synth_estimate(const EfSsdbn *model, const double *ea, int T, const EfSyn
     }
 done:
     em_free(&e);
-    free(prev);
     ef_ssdbn_free(marg);
     return rc;
 }

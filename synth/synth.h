@@ -76,6 +76,17 @@ int ef_synth_static_dim(const EfSsdbn *m);
 int ef_synth_estimate(const EfSsdbn *m, const double *ea, int T, const EfSynthOpts *o, double *fap,
                       double *logp_iter, EfSynthInfo *info);
 
+/* A reusable workspace for ef_synth_estimate_ws: keeps its buffers between calls so that
+ * repeated estimation (eval over a corpus, a GUI) does not re-allocate (and page-fault) ~250 KB
+ * per 250-frame call. One workspace per thread. NULL on EF_ERR_NOMEM. Free with
+ * ef_synth_work_free (accepts NULL). */
+typedef struct EfSynthWork EfSynthWork;
+EfSynthWork *ef_synth_work_new(void);
+void ef_synth_work_free(EfSynthWork *w);
+/* ef_synth_estimate with a caller-owned workspace (same arguments and returns). */
+int ef_synth_estimate_ws(EfSynthWork *w, const EfSsdbn *m, const double *ea, int T, const EfSynthOpts *o,
+                         double *fap, double *logp_iter, EfSynthInfo *info);
+
 /* log p(E, V) of a given FAP sequence (T x static dim; deltas appended when the model has
  * them), weighted as above. */
 int ef_synth_loglik_ev(const EfSsdbn *m, const double *ea, const double *fap, int T, double *logp);

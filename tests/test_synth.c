@@ -572,6 +572,35 @@ static void test_mlpg_method(void **state)
     ef_ssdbn_free(m);
 }
 
+/* One workspace reused over different models, lengths and methods gives the same results as
+ * fresh allocations. */
+static void test_workspace_reuse(void **state)
+{
+    (void)state;
+    EfSsdbn *a = random_model(3, 2, 3, 4, 0, 1), *b = delta_model(2, 2, 4, 0.5);
+    EfSynthWork *w = ef_synth_work_new();
+    assert_non_null(w);
+    const int Ts[4] = {30, 8, 45, 12};
+    for (int i = 0; i < 8; i++) {
+        const int T = Ts[i % 4];
+        const EfSsdbn *m = i % 3 == 2 ? b : a;
+        double ea[90], x[180], y[180];
+        sample_model(m, T, ea, NULL);
+        EfSynthOpts o;
+        ef_synth_opts_default(&o);
+        o.method = (EfSynthMethod)(i % 3);
+        o.n_best = 3 + i;
+        assert_int_equal(ef_synth_estimate(m, ea, T, &o, x, NULL, NULL), 0);
+        memset(y, 0, sizeof y);
+        assert_int_equal(ef_synth_estimate_ws(w, m, ea, T, &o, y, NULL, NULL), 0);
+        assert_memory_equal(x, y, sizeof(double) * T * 4);
+    }
+    ef_synth_work_free(w);
+    ef_synth_work_free(NULL);
+    ef_ssdbn_free(a);
+    ef_ssdbn_free(b);
+}
+
 static void test_pick_model_and_errors(void **state)
 {
     (void)state;
@@ -1249,6 +1278,7 @@ int main(void)
         cmocka_unit_test(test_nbest_with_all_paths_equals_posterior),
         cmocka_unit_test(test_posterior_em_is_monotone),
         cmocka_unit_test(test_mlpg_method),
+        cmocka_unit_test(test_workspace_reuse),
         cmocka_unit_test(test_pick_model_and_errors),
         cmocka_unit_test(test_online_matches_brute_force),
         cmocka_unit_test(test_warp_maps_affine_closed_form),
