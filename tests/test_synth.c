@@ -8,6 +8,7 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/linalg.h"
+#include "adapters/cv.h"
 #include "synth/mlpg.h"
 #include "synth/models.h"
 #include "core/corpus.h"
@@ -1242,6 +1243,17 @@ static void test_cli_synth_eval_render(void **state)
         assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
         cmdf(path, sizeof path, "%s/sbs.mp4", root);
         assert_true(ef_is_file(path));
+        /* the video decodes: 6 frames of original | synthesized over the curves */
+        EfCvVideo *vid = ef_cv_video_open(path);
+        assert_non_null(vid);
+        assert_int_equal(ef_cv_video_width(vid), 2 * 675);
+        assert_true(ef_cv_video_height(vid) > 675);
+        uint8_t *rgb = malloc((size_t)ef_cv_video_width(vid) * ef_cv_video_height(vid) * 3);
+        int nfr = 0;
+        while (ef_cv_video_read_rgb(vid, rgb) == 1) nfr++;
+        assert_int_equal(nfr, 6);
+        free(rgb);
+        ef_cv_video_close(vid);
         /* into the existing non-empty folder: refused, nothing touched */
         cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s/frames", EF_EMOFAP_BIN, face, pts,
                  out, root);
