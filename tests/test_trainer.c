@@ -772,6 +772,105 @@ static void test_bad_training_data(void **state)
 }
 
 
+static void test_threads_give_the_same_statistics(void **state)
+{
+    (void)state;
+    EfSsdbn *truth = random_model(4, 2, 3, 2, 4, 0, 1, 1.0);
+    Data d = sample_data(truth, 17, 23);
+    EfSsdbnAcc *a1 = ef_ssdbn_acc_new(truth), *a3 = ef_ssdbn_acc_new(truth);
+    assert_int_equal(ef_ssdbn_acc_add_seqs(a1, d.seqs, d.n, 1), 0);
+    assert_int_equal(ef_ssdbn_acc_add_seqs(a3, d.seqs, d.n, 3), 0);
+    double l1, l3;
+    int n1, n3;
+    ef_ssdbn_acc_totals(a1, &l1, NULL, &n1);
+    ef_ssdbn_acc_totals(a3, &l3, NULL, &n3);
+    assert_int_equal(n1, 17);
+    assert_int_equal(n3, 17);
+    NEAR(l1, l3, 1e-12);
+    EfSsdbn *m1 = ef_ssdbn_acc_mstep(a1), *m3 = ef_ssdbn_acc_mstep(a3);
+    assert_models_close(m1, m3, 1e-9);
+    ef_ssdbn_free(m1);
+    ef_ssdbn_free(m3);
+    ef_ssdbn_acc_free(a1);
+    ef_ssdbn_acc_free(a3);
+    ef_ssdbn_free(truth);
+    data_free(&d);
+}
+
+/* Degenerate data for a full covariance (v dim 1 == v dim 0 exactly): the eigenvalue floor
+ * keeps every covariance positive definite with G^-1 C G^-1 >= I, G = diag(sqrt floor). */
+static void test_full_covariance_eigenvalue_floor(void **state)
+{
+    (void)state;
+    EfSsdbn *truth = random_model(3, 1, 2, 2, 3, 0, 1, 1.0);
+    Data d = sample_data(truth, 20, 20);
+    for (int i = 0; i < d.n * d.T; i++) d.xv[i * 3 + 1] = d.xv[i * 3];
+    EfSsdbnTrainOpts o;
+    ef_ssdbn_train_opts_default(&o);
+    o.n_states = 3;
+    o.n_mix_e = 1;
+    o.n_mix_v = 2;
+    o.cov_v_full = 1;
+    o.max_iters = 5;
+    EfSsdbn *m = ef_ssdbn_train(d.seqs, d.n, 2, 3, &o, NULL, NULL);
+    assert_non_null(m);
+    const double *f = ef_ssdbn_var_floor(m, 1);
+    for (int s = 0; s < 3; s++)
+        for (int j = 0; j < 2; j++) {
+            const double *c = ef_ssdbn_cov(m, 1, s, j);
+            double a[9];
+            for (int p = 0; p < 3; p++)
+                for (int q = 0; q < 3; q++) {
+                    assert_true(isfinite(c[p * 3 + q]));
+                    a[p * 3 + q] = c[p * 3 + q] / sqrt(f[p] * f[q]);
+                }
+            /* the Rayleigh quotient of G^-1 C G^-1 along the direction the data made degenerate,
+             * (1, -1, 0): without the floor it would be ~0 */
+            double v[3] = {1 / sqrt(2.0), -1 / sqrt(2.0), 0}, r = 0;
+            for (int p = 0; p < 3; p++)
+                for (int q = 0; q < 3; q++) r += v[p] * a[p * 3 + q] * v[q];
+            assert_true(r >= 1.0 - 1e-9);
+            assert_true(isfinite(ef_ssdbn_log_norm(m, 1, s, j)));
+        }
+    ef_ssdbn_free(m);
+    ef_ssdbn_free(truth);
+    data_free(&d);
+}
+
+static void test_training_with_deltas(void **state)
+{
+    (void)state;
+    const int T = 30, n = 10;
+    double *obs = malloc(sizeof(double) * n * T * 14), *xe = malloc(sizeof(double) * n * T * 2),
+           *xv = malloc(sizeof(double) * n * T * 36);
+    EfSsdbnSeq seqs[10];
+    for (int i = 0; i < n; i++) {
+        for (int t = 0; t < T; t++)
+            for (int c = 0; c < 14; c++)
+                obs[(i * T + t) * 14 + c] = (c < 2 ? 0.02 : 1.0) * (sin(0.2 * t + c) * (c + 1) + 0.3 * nrand());
+        ef_ssdbn_split_obs(obs + i * T * 14, T, 1, xe + i * T * 2, xv + i * T * 36);
+        seqs[i].xe = xe + i * T * 2;
+        seqs[i].xv = xv + i * T * 36;
+        seqs[i].T = T;
+    }
+    EfSsdbnTrainOpts o;
+    ef_ssdbn_train_opts_default(&o);
+    o.deltas = 1;
+    o.n_mix_v = 2;
+    o.max_iters = 5;
+    EfSsdbn *m = ef_ssdbn_train(seqs, n, 2, 36, &o, NULL, NULL);
+    assert_non_null(m);
+    assert_int_equal(ef_ssdbn_deltas(m), 1);
+    assert_int_equal(ef_ssdbn_dim(m, 1), 36);
+    double lp;
+    assert_int_equal(ef_ssdbn_loglik(m, seqs[0].xe, seqs[0].xv, T, EF_SSDBN_USE_EV, &lp), 0);
+    assert_true(isfinite(lp));
+    ef_ssdbn_free(m);
+    free(obs);
+    free(xe);
+    free(xv);
+}
+
 /* ------------------------------------------------------------------ the train / score commands */
 
 static char *slurp(const char *path)
@@ -976,6 +1075,9 @@ int main(void)
         cmocka_unit_test(test_training_recovers_known_models),
         cmocka_unit_test(test_accumulate_merge_equals_single_run),
         cmocka_unit_test(test_bad_training_data),
+        cmocka_unit_test(test_threads_give_the_same_statistics),
+        cmocka_unit_test(test_full_covariance_eigenvalue_floor),
+        cmocka_unit_test(test_training_with_deltas),
         cmocka_unit_test(test_cli_train_score_confusion),
         cmocka_unit_test(test_cli_accumulate_merge_equals_one_iteration),
         cmocka_unit_test(test_cli_bad_input),
