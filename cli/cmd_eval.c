@@ -407,7 +407,7 @@ int ef_cli_eval(int argc, char **argv)
                     panels[k] = (EfPlotPanel){titles[k], k == NF - 1 ? "frame" : NULL, "FAPU", 0, 0, series + 2 * k, 2};
                 }
                 char png[4096];
-                snprintf(png, sizeof png, "%s/curves_%s.png", tmp, ms->names[mi]);
+                snprintf(png, sizeof png, "%.3900s/curves_%.60s.png", tmp, ms->names[mi]);
                 const int rc = ef_plot_lines_png(png, 720, 130, panels, NF);
                 free(cols);
                 if (rc) goto fail;
@@ -522,7 +522,7 @@ int ef_cli_eval(int argc, char **argv)
             for (int j = 0; j < NM; j++) norm[i * NM + j] = s > 0 ? conf[i * NM + j] / s : 0;
         }
         char png[4096];
-        snprintf(png, sizeof png, "%s/confusion.png", tmp);
+        snprintf(png, sizeof png, "%.4000s/confusion.png", tmp);
         const int rc = ef_plot_matrix_png(png, "synthesized FAPs classified on the FAP stream", NM,
                                           (const char *const *)ms->names, (const char *const *)ms->names, norm, 0, 1,
                                           "%.2f", "true emotion", "recognised");
@@ -540,9 +540,9 @@ int ef_cli_eval(int argc, char **argv)
             goto fail;
         }
         char p[4096];
-        snprintf(p, sizeof p, "%s/index.html", tmp);
+        snprintf(p, sizeof p, "%.4000s/index.html", tmp);
         if (write_text(p, html.s) != 0) goto fail;
-        snprintf(p, sizeof p, "%s/metrics.tsv", tmp);
+        snprintf(p, sizeof p, "%.4000s/metrics.tsv", tmp);
         if (write_text(p, tsv.s) != 0) goto fail;
         if (ef_is_dir(report) && rmdir(report) != 0) {
             ef_error_set(EF_ERR_IO, "%s: cannot replace the empty report folder", report);
