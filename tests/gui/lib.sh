@@ -24,6 +24,13 @@ shot() {
     [ -n "$f" ] || fail "screenshot $((n + 1)) missing"
     mv "$f" "$OUT/gui-$1.png"
 }
+# Under ASan (make asan): the project's suppressions plus the GUI runtime's own (lsan-gui.supp).
+if [ -n "${LSAN_OPTIONS:-}" ] || [ -n "${ASAN_OPTIONS:-}" ]; then
+    _supp="$STATUS.lsan.supp"
+    here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+    cat "$here/../lsan.supp" "$here/lsan-gui.supp" > "$_supp" 2>/dev/null
+    export LSAN_OPTIONS="suppressions=$_supp:print_suppressions=0"
+fi
 # start ARGS...: runs emofap gui in the background, waits for its window, focuses it
 start() {
     rm -f "$STATUS"
