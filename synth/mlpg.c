@@ -33,7 +33,7 @@ void ef_synth_mlpg_default_windows(EfMlpgWindows *w, int n_win)
 static int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
 static int window_taps(const EfMlpgWindows *w, int k, int t, int T, int *idx, double *cf);
 
-int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c)
+static int mlpg_check(int T, int D, const EfMlpgWindows *w, int *maxl_out)
 {
     if (T < 1 || D < 1 || !w || w->n_win < 1 || w->n_win > EF_MLPG_MAX_WIN)
         return ef_error_set(EF_ERR_RANGE, "mlpg: bad sizes (T %d, D %d)", T, D);
@@ -43,50 +43,76 @@ int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec,
             return ef_error_set(EF_ERR_RANGE, "mlpg: window %d half-width %d out of range", k, w->half[k]);
         if (w->half[k] > maxl) maxl = w->half[k];
     }
-    const int kd = T > 1 ? (2 * maxl < T - 1 ? 2 * maxl : T - 1) : 0;
+    *maxl_out = maxl;
+    return 0;
+}
+
+static int diag_kd(int T, int maxl) { return T > 1 ? (2 * maxl < T - 1 ? 2 * maxl : T - 1) : 0; }
+
+size_t ef_synth_mlpg_diag_scratch(int T, int D, const EfMlpgWindows *w)
+{
+    int maxl;
+    if (mlpg_check(T, D, w, &maxl)) {
+        ef_error_clear();
+        return 0;
+    }
+    return (size_t)D * T * (diag_kd(T, maxl) + 2);
+}
+
+int ef_synth_mlpg_diag_ws(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c,
+                          double *scratch)
+{
+    int maxl, rc = mlpg_check(T, D, w, &maxl);
+    if (rc) return rc;
+    const int kd = diag_kd(T, maxl);
     const int od = w->n_win * D; /* augmented dimension */
-    int rc = 0;
-    double *ab = ef_malloc_array((size_t)(kd + 1) * T, sizeof *ab);
-    double *rhs = ef_malloc_array((size_t)T, sizeof *rhs);
-    /* indices and coefficients of one window row after clamping (duplicates merged) */
+    const size_t bsz = (size_t)(kd + 1) * T;
+    double *ab = scratch;                     /* D bands of (kd+1) x T */
+    double *rhs = scratch + (size_t)D * bsz;  /* D right-hand sides of T */
+    memset(scratch, 0, (size_t)D * (bsz + T) * sizeof *scratch);
+    /* indices and coefficients of one window row after clamping (duplicates merged): they
+     * depend on (t, k) only, so every static dimension is updated from one computation */
     int idx[2 * EF_MLPG_MAX_HALF + 1];
     double cf[2 * EF_MLPG_MAX_HALF + 1];
-    if (!ab || !rhs) {
-        rc = EF_ERR_NOMEM;
-        goto done;
-    }
-    for (int d = 0; d < D; d++) {
-        memset(ab, 0, (size_t)(kd + 1) * T * sizeof *ab);
-        memset(rhs, 0, (size_t)T * sizeof *rhs);
-        for (int t = 0; t < T; t++) {
-            for (int k = 0; k < w->n_win; k++) {
-                const double p = prec[(size_t)t * od + k * D + d];
-                const double pm = prec_mean[(size_t)t * od + k * D + d];
-                if (!(p >= 0) || !isfinite(p) || !isfinite(pm)) {
-                    rc = ef_error_set(EF_ERR_NUMERIC, "mlpg: non-finite or negative precision at frame %d", t);
-                    goto done;
-                }
-                const int n = window_taps(w, k, t, T, idx, cf);
-                for (int i = 0; i < n; i++) {
-                    rhs[idx[i]] += cf[i] * pm;
-                    for (int j = 0; j < n; j++) {
-                        const int r = idx[i], q = idx[j];
-                        if (r < q) continue; /* lower band: row r >= column q */
-                        ab[(size_t)(r - q) * T + q] += p * cf[i] * cf[j];
-                    }
+    for (int t = 0; t < T; t++) {
+        for (int k = 0; k < w->n_win; k++) {
+            const double *p = prec + (size_t)t * od + k * D;
+            const double *pm = prec_mean + (size_t)t * od + k * D;
+            for (int d = 0; d < D; d++)
+                if (!(p[d] >= 0) || !isfinite(p[d]) || !isfinite(pm[d]))
+                    return ef_error_set(EF_ERR_NUMERIC, "mlpg: non-finite or negative precision at frame %d", t);
+            const int n = window_taps(w, k, t, T, idx, cf);
+            for (int a = 0; a < n; a++) {
+                for (int d = 0; d < D; d++) rhs[(size_t)d * T + idx[a]] += cf[a] * pm[d];
+                for (int b = 0; b < n; b++) {
+                    const int r = idx[a], q = idx[b];
+                    if (r < q) continue; /* lower band: row r >= column q */
+                    const size_t pos = (size_t)(r - q) * T + q;
+                    const double cc = cf[a] * cf[b];
+                    for (int d = 0; d < D; d++) ab[(size_t)d * bsz + pos] += p[d] * cc;
                 }
             }
         }
-        rc = ef_linalg_band_spd_solve(T, kd, ab, 1, rhs);
-        if (rc) {
-            ef_error_prefix("mlpg: static dimension %d", d);
-            goto done;
-        }
-        for (int t = 0; t < T; t++) c[(size_t)t * D + d] = rhs[t];
     }
-done:
-    free(ab);
-    free(rhs);
+    for (int d = 0; d < D; d++) {
+        rc = ef_linalg_band_spd_solve(T, kd, ab + (size_t)d * bsz, 1, rhs + (size_t)d * T);
+        if (rc) return ef_error_prefix("mlpg: static dimension %d", d);
+        for (int t = 0; t < T; t++) c[(size_t)t * D + d] = rhs[(size_t)d * T + t];
+    }
+    return 0;
+}
+
+int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c)
+{
+    const size_t n = ef_synth_mlpg_diag_scratch(T, D, w);
+    if (n == 0) {
+        int maxl;
+        return mlpg_check(T, D, w, &maxl);
+    }
+    double *scratch = ef_malloc_array(n, sizeof *scratch);
+    if (!scratch) return EF_ERR_NOMEM;
+    int rc = ef_synth_mlpg_diag_ws(T, D, w, prec, prec_mean, c, scratch);
+    free(scratch);
     return rc;
 }
 

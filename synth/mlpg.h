@@ -17,6 +17,8 @@
 #ifndef EF_SYNTH_MLPG_H
 #define EF_SYNTH_MLPG_H
 
+#include <stddef.h>
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -43,6 +45,12 @@ void ef_synth_mlpg_default_windows(EfMlpgWindows *w, int n_win);
  * Returns 0, EF_ERR_RANGE for bad sizes/windows, EF_ERR_NUMERIC if a system is not positive
  * definite (e.g. a static dimension with zero precision everywhere), EF_ERR_NOMEM. */
 int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c);
+
+/* ef_synth_mlpg_diag with caller-owned scratch memory of ef_synth_mlpg_diag_scratch(T, D, w)
+ * doubles (0 for invalid sizes), for repeated solves without allocation. */
+size_t ef_synth_mlpg_diag_scratch(int T, int D, const EfMlpgWindows *w);
+int ef_synth_mlpg_diag_ws(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c,
+                          double *scratch);
 
 /* The same with a full precision matrix per frame: prec is T x od x od (od = n_win*D,
  * symmetric; component order [window k][dim d] = k*D + d), prec_mean T x od. The system is

@@ -186,6 +186,7 @@ typedef struct {
     double *prec, *pmt; /* per-frame accumulators (T x ...) */
     int *paths;
     double *scores;
+    double *mlpg_scratch; /* diagonal MLPG solves (NULL otherwise) */
 } Em;
 
 static void em_free(Em *e) { ef_synth_gauss_free(&e->g); }
@@ -298,7 +299,7 @@ static int em_mstep(Em *e)
         EfMlpgWindows w;
         ef_synth_mlpg_default_windows(&w, 3);
         rc = e->g.full ? ef_synth_mlpg_full(T, e->D, &w, e->prec, e->pmt, e->c)
-                       : ef_synth_mlpg_diag(T, e->D, &w, e->prec, e->pmt, e->c);
+                       : ef_synth_mlpg_diag_ws(T, e->D, &w, e->prec, e->pmt, e->c, e->mlpg_scratch);
         if (rc) return rc;
         ef_ssdbn_append_deltas(e->c, T, e->D, e->xv);
     }
@@ -355,7 +356,13 @@ int ef_synth_estimate_ws(EfSynthWork *work, const EfSsdbn *model, const double *
     {
         const size_t TSM = TS * e.M, TD = (size_t)T * e.D, Tdim = (size_t)T * e.dim;
         const size_t nb = o.method == EF_SYNTH_NBEST ? (size_t)o.n_best : 0;
-        const size_t nd = 4 * TS + 2 * TSM + 2 * Tdim + 2 * TD + (size_t)T * np + nb;
+        size_t nms = 0;
+        if (o.method == EF_SYNTH_MLPG && !e.g.full) {
+            EfMlpgWindows w3;
+            ef_synth_mlpg_default_windows(&w3, 3);
+            nms = ef_synth_mlpg_diag_scratch(T, e.D, &w3);
+        }
+        const size_t nd = 4 * TS + 2 * TSM + 2 * Tdim + 2 * TD + (size_t)T * np + nb + nms;
         if (nb && (size_t)T > ((size_t)-1) / sizeof(int) / nb) {
             rc = ef_error_set(EF_ERR_NOMEM, "synth: %d-best paths of %d frames do not fit in memory", o.n_best, T);
             goto done;
@@ -375,6 +382,8 @@ int ef_synth_estimate_ws(EfSynthWork *work, const EfSsdbn *model, const double *
         prev = p, p += TD;
         e.prec = p, p += (size_t)T * np;
         e.scores = nb ? p : NULL;
+        p += nb;
+        e.mlpg_scratch = nms ? p : NULL;
         e.paths = nb ? work->paths : NULL;
         memset(e.xv, 0, Tdim * sizeof(double));
         memset(e.c, 0, TD * sizeof(double));
