@@ -250,6 +250,8 @@ EfSsdbn *ef_ssdbn_acc_mstep(const EfSsdbnAcc *a);
 /* Accumulator files (text, %.17g, contain the model): atomic write; strict read (path:line). */
 int ef_ssdbn_acc_write(const EfSsdbnAcc *a, const char *path);
 int ef_ssdbn_acc_read(const char *path, EfSsdbnAcc **out);
+/* The same strict parse from text in memory (len bytes, need not be NUL-terminated). */
+int ef_ssdbn_acc_parse(const char *text, size_t len, const char *path, EfSsdbnAcc **out);
 
 #ifdef __cplusplus
 }

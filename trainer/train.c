@@ -564,15 +564,27 @@ static int read_vals(EfLines *r, const char *path, const char *key, int first_ex
 
 int ef_ssdbn_acc_read(const char *path, EfSsdbnAcc **out)
 {
-    int rc = 0;
     size_t len = 0;
+    *out = NULL;
+    char *text = ef_read_file(path, (size_t)512 << 20, &len);
+    if (!text) return ef_error_code();
+    int rc = ef_ssdbn_acc_parse(text, len, path, out);
+    free(text);
+    return rc;
+}
+
+int ef_ssdbn_acc_parse(const char *data, size_t len, const char *path, EfSsdbnAcc **out)
+{
+    int rc = 0;
     char *text = NULL, **f = NULL;
     EfSsdbn *m = NULL;
     EfSsdbnAcc *a = NULL;
     EfLines r;
     const int maxf = EF_SSDBN_MAX_DIM * EF_SSDBN_MAX_DIM + 8;
     *out = NULL;
-    if (!(text = ef_read_file(path, (size_t)512 << 20, &len))) return ef_error_code();
+    if (!(text = ef_malloc(len + 1))) return EF_ERR_NOMEM;
+    memcpy(text, data, len);
+    text[len] = '\0';
     if (!(f = ef_malloc_array((size_t)maxf + 1, sizeof(char *)))) {
         rc = EF_ERR_NOMEM;
         goto done;
@@ -627,6 +639,10 @@ int ef_ssdbn_acc_read(const char *path, EfSsdbnAcc **out)
     line = ef_lines_next_nonblank(&r);
     if (!line || strcmp(ef_trim(line), "end") != 0) {
         rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'end'", path, r.line);
+        goto done;
+    }
+    if (ef_lines_next_nonblank(&r)) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: unexpected text after 'end'", path, r.line);
         goto done;
     }
 done:
