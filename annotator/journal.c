@@ -142,6 +142,43 @@ int ef_journal_write_session(const char *root, const EfJournalSession *s)
     return ef_write_file_atomic(path, text, (size_t)k);
 }
 
+int ef_journal_parse_session(const char *text, size_t len, EfJournalSession *s)
+{
+    memset(s, 0, sizeof *s);
+    size_t i = 0;
+    while (i < len) {
+        size_t j = i;
+        while (j < len && text[j] != '\n') j++;
+        /* line [i, j) */
+        size_t eq = i;
+        while (eq < j && text[eq] != '=') eq++;
+        if (eq < j) {
+            size_t kl = eq - i, vl = j - eq - 1;
+            const char *k = text + i, *v = text + eq + 1;
+            if (vl > 0 && v[vl - 1] == '\r') vl--;
+            char *dst = NULL;
+            size_t cap = 0;
+            if (kl == 3 && !memcmp(k, "seq", 3)) dst = s->seq, cap = sizeof s->seq;
+            else if (kl == 5 && !memcmp(k, "rater", 5)) dst = s->rater, cap = sizeof s->rater;
+            else if (kl == 4 && !memcmp(k, "mode", 4)) dst = s->mode, cap = sizeof s->mode;
+            if (dst) {
+                size_t n = vl < cap - 1 ? vl : cap - 1;
+                memcpy(dst, v, n);
+                dst[n] = '\0';
+            } else if (kl == 5 && !memcmp(k, "frame", 5)) {
+                long f = 0;
+                for (size_t q = 0; q < vl && v[q] >= '0' && v[q] <= '9'; q++) {
+                    f = f * 10 + (v[q] - '0');
+                    if (f > 1000000000L) f = 1000000000L;
+                }
+                s->frame = (int)f;
+            }
+        }
+        i = j + 1;
+    }
+    return 0;
+}
+
 int ef_journal_read_session(const char *root, EfJournalSession *s)
 {
     char path[4096];
@@ -152,17 +189,7 @@ int ef_journal_read_session(const char *root, EfJournalSession *s)
     size_t len = 0;
     char *text = ef_read_file(path, 1 << 16, &len);
     if (!text) return ef_error_code();
-    char *save = NULL;
-    for (char *line = strtok_r(text, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
-        char *eq = strchr(line, '=');
-        if (!eq) continue;
-        *eq = '\0';
-        const char *v = eq + 1;
-        if (!strcmp(line, "seq")) snprintf(s->seq, sizeof s->seq, "%s", v);
-        else if (!strcmp(line, "rater")) snprintf(s->rater, sizeof s->rater, "%s", v);
-        else if (!strcmp(line, "mode")) snprintf(s->mode, sizeof s->mode, "%s", v);
-        else if (!strcmp(line, "frame")) s->frame = atoi(v);
-    }
+    ef_journal_parse_session(text, len, s);
     free(text);
     return 0;
 }

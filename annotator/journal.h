@@ -42,6 +42,10 @@ typedef struct {
     char mode[16];
     int frame;
 } EfJournalSession;
+/* Parses session.txt text (len bytes, need not be NUL-terminated): key=value lines; unknown
+ * keys and lines without '=' are ignored, values are truncated to their fields, frame is
+ * clamped to 0..10^9. Always returns 0 (a damaged session file only loses the state). */
+int ef_journal_parse_session(const char *text, size_t len, EfJournalSession *s);
 /* Writes / reads CORPUS/.emofap/session.txt. Read returns EF_ERR_NOTFOUND when absent. */
 int ef_journal_write_session(const char *root, const EfJournalSession *s);
 int ef_journal_read_session(const char *root, EfJournalSession *s);
