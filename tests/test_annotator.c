@@ -306,6 +306,16 @@ static void test_journal(void **state)
     assert_string_equal(r.rater, "alice");
     assert_string_equal(r.mode, "trace");
     assert_int_equal(r.frame, 12);
+    /* damaged text: CRLF, unknown keys, no '=', huge frame, over-long value */
+    char longv[300];
+    memset(longv, 'x', sizeof longv);
+    char text[600];
+    int k = snprintf(text, sizeof text, "junk\r\nmode=agree\r\nframe=99999999999999\nwho=me\nseq=%.*s\n", 250, longv);
+    assert_int_equal(ef_journal_parse_session(text, (size_t)k, &r), 0);
+    assert_string_equal(r.mode, "agree");
+    assert_int_equal(r.frame, 1000000000);
+    assert_int_equal((int)strlen(r.seq), (int)sizeof r.seq - 1);
+    assert_string_equal(r.rater, "");
     ef_trace_free(t);
     ef_remove_tree(root);
 }
