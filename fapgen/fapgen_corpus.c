@@ -2,11 +2,13 @@
 #define _POSIX_C_SOURCE 200809L
 #include "fapgen/fapgen_corpus.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <unistd.h>
 
 #include "core/alloc.h"
 #include "core/error.h"
@@ -266,10 +268,19 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
     if ((rc = ef_corpus_seq_path(c, id, "faps.fap", path, sizeof path)) != 0) goto done;
     if ((rc = ef_fap_write(path, fs)) != 0) goto done;
     res->wrote_fap = 1;
+    if ((rc = ef_corpus_seq_path(c, id, "obs.csv", path, sizeof path)) != 0) goto done;
     if (obs) {
-        if ((rc = ef_corpus_seq_path(c, id, "obs.csv", path, sizeof path)) != 0) goto done;
         if ((rc = ef_obs_write(path, obs)) != 0) goto done;
         res->wrote_obs = 1;
+    } else if (ef_is_file(path)) {
+        /* an obs.csv from an earlier run no longer matches the faps.fap just written (or the
+         * trace is gone): remove it rather than leave the trainer a stale file */
+        if (unlink(path) != 0) {
+            rc = ef_error_set(EF_ERR_IO, "%s: cannot remove the stale obs.csv: %s", path, strerror(errno));
+            goto done;
+        }
+        size_t used = strlen(res->note);
+        snprintf(res->note + used, sizeof res->note - used, "; removed the stale obs.csv of an earlier run");
     }
     res->n_frames = n;
 done:

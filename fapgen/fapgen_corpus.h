@@ -44,7 +44,8 @@ typedef struct {
 
 /* Processes one sequence: writes seq/<id>/faps.fap and, when a trace exists, seq/<id>/obs.csv.
  * Returns 0 (see res for what was written, or skipped: no landmarks gives wrote_fap = 0 and a
- * note; no trace gives wrote_obs = 0 and a note), or an error for bad input files. */
+ * note; no trace gives wrote_obs = 0 and a note, and removes an obs.csv left by an earlier
+ * run, which would no longer match faps.fap), or an error for bad input files. */
 int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOptions *o, EfFapgenSeqResult *res);
 
 /* Training rows for the FAP -> landmark map: per training frame, the 12 FAPs (fap12, n x 12),

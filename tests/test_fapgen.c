@@ -684,6 +684,15 @@ static void test_corpus_driver(void **state)
     assert_int_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), 0);
     assert_int_equal(r.wrote_obs, 0);
     assert_non_null(strstr(r.note, "trace.nobody.csv"));
+    /* the obs.csv of the earlier run no longer matches the new faps.fap: removed, and said */
+    {
+        char op[1024];
+        snprintf(op, sizeof op, "%s/seq/a/obs.csv", root);
+        assert_false(ef_is_file(op));
+        assert_non_null(strstr(r.note, "stale obs.csv"));
+        assert_int_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), 0);
+        assert_null(strstr(r.note, "stale"));   /* nothing left to remove the second time */
+    }
     o.rater = NULL;
     assert_int_equal(ef_fapgen_corpus_seq(c, "b", &o, &r), 0);
     assert_int_equal(r.wrote_fap, 1);
