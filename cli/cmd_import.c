@@ -9,6 +9,7 @@
  * into place only when all of it was written; corpus.tsv is rewritten atomically last. On any
  * failure the staging folder (and a corpus folder this command created) is removed. */
 #define _GNU_SOURCE
+#include <ctype.h>
 #include <errno.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -243,18 +244,29 @@ static int copy_file(const char *src, const char *dst)
     return rc;
 }
 
-/* One frame into dst (a .png path): PNG files are checked (OIIO reads their header) and copied;
- * other formats are decoded and written as PNG (gray when all three channels are equal). */
-static int import_frame(const char *src, const char *dst)
+/* One frame into dst (a .png path): PNG files are decoded completely (so that a truncated or
+ * corrupt file is refused here, not by the tracker later) and copied byte for byte; other
+ * formats are decoded and written as PNG (gray when all three channels are equal). *width and
+ * *height get the frame's size. */
+static int import_frame(const char *src, const char *dst, int *width, int *height)
 {
     int w, h, rc;
     if (has_ext(src, ".png")) {
         if ((rc = ef_oiio_read_size(src, &w, &h)) != 0) return rc;
         if (w < 1 || h < 1) return ef_error_set(EF_ERR_FORMAT, "%s: empty image", src);
+        uint8_t *pix = ef_malloc_array((size_t)w * (size_t)h, 1);
+        if (!pix) return EF_ERR_NOMEM;
+        rc = ef_oiio_read_u8(src, w, h, 1, pix);
+        free(pix);
+        if (rc) return rc;
+        *width = w;
+        *height = h;
         return copy_file(src, dst);
     }
     EfImage *img = ef_image_read(src, 3);
     if (!img) return ef_error_code();
+    *width = img->width;
+    *height = img->height;
     const uint8_t *p = ef_image_u8(img);
     size_t n = (size_t)img->width * img->height;
     int gray = 1;
@@ -268,6 +280,55 @@ static int import_frame(const char *src, const char *dst)
     rc = ef_image_write(dst, img);
     ef_image_free(img);
     return rc;
+}
+
+/* Every frame of a sequence must have the first frame's size (the tracker and the renderer
+ * assume one size per sequence). w0 and h0 are 0 before the first frame. */
+static int check_frame_size(const char *src, int w, int h, const char *first, int *w0, int *h0)
+{
+    if (*w0 == 0) {
+        *w0 = w;
+        *h0 = h;
+        return 0;
+    }
+    if (w != *w0 || h != *h0)
+        return ef_error_set(EF_ERR_FORMAT, "%s: expected a %dx%d frame like the sequence's first frame %s, got %dx%d", src,
+                            *w0, *h0, first, w, h);
+    return 0;
+}
+
+/* strcmp, except that runs of digits compare by their value: img2.png before img10.png (file
+ * names written without zero padding keep their order). Equal values with different zero
+ * padding fall back to strcmp, so the order is total. */
+static int natural_cmp(const char *a, const char *b)
+{
+    const char *p = a, *q = b;
+    while (*p && *q) {
+        if (isdigit((unsigned char)*p) && isdigit((unsigned char)*q)) {
+            const char *ps = p, *qs = q;
+            while (*ps == '0') ps++;
+            while (*qs == '0') qs++;
+            const char *pe = ps, *qe = qs;
+            while (isdigit((unsigned char)*pe)) pe++;
+            while (isdigit((unsigned char)*qe)) qe++;
+            if (pe - ps != qe - qs) return pe - ps < qe - qs ? -1 : 1;
+            int d = strncmp(ps, qs, (size_t)(pe - ps));
+            if (d) return d;
+            p = pe;
+            q = qe;
+            continue;
+        }
+        if (*p != *q) return (unsigned char)*p < (unsigned char)*q ? -1 : 1;
+        p++;
+        q++;
+    }
+    if (*p || *q) return *p ? 1 : -1;
+    return strcmp(a, b);
+}
+
+static int natural_cmp_qsort(const void *x, const void *y)
+{
+    return natural_cmp(*(char *const *)x, *(char *const *)y);
 }
 
 static int write_meta(const char *path, double fps, const char *source)
@@ -360,11 +421,14 @@ static int import_ck(int argc, char **argv)
         }
         snprintf(row->split, sizeof row->split, "%s", ef_corpus_subject_is_test(s->id, o.test_fraction) ? "test" : "train");
         if ((rc = stage_make_seq(&st, s->id)) != 0) break;
+        int w0 = 0, h0 = 0;
         for (int f = 0; f < s->n_frames && rc == 0; f++) {
             char name[64], dst[PATH_SZ];
             snprintf(name, sizeof name, "frames/%06d.png", f + 1);
             if ((rc = stage_path(&st, s->id, name, dst, sizeof dst)) != 0) break;
-            if ((rc = import_frame(s->frames[f], dst)) != 0) break;
+            int fw, fh;
+            if ((rc = import_frame(s->frames[f], dst, &fw, &fh)) != 0) break;
+            if ((rc = check_frame_size(s->frames[f], fw, fh, s->frames[0], &w0, &h0)) != 0) break;
             if (s->landmarks[f]) {
                 EfShape sh;
                 if ((rc = ef_ck_landmarks_read(s->landmarks[f], &sh)) != 0) break;
@@ -491,10 +555,11 @@ static void help_frames(void)
 {
     printf("usage: emofap import frames DIR CORPUS --id ID [--emotion E] [--split S] [--fps F] [--force]\n"
            "\n"
-           "Imports the images in DIR (PNG, JPEG, TIFF, BMP, PPM/PGM; sorted by file name) as the\n"
-           "frames of one sequence: CORPUS/seq/ID/frames/NNNNNN.png (1-based). PNG files are copied,\n"
-           "others converted to PNG. An .pts file beside an image (same base name) is copied to\n"
-           "landmarks/NNNNNN.pts. CORPUS is created if absent.\n"
+           "Imports the images in DIR (PNG, JPEG, TIFF, BMP, PPM/PGM) as the frames of one sequence,\n"
+           "in file-name order with numbers compared by value (frame2.png before frame10.png):\n"
+           "CORPUS/seq/ID/frames/NNNNNN.png (1-based). Every image is decoded and must have the first\n"
+           "one's size; PNG files are copied, others converted to PNG. An .pts file beside an image\n"
+           "(same base name, 68 points) is copied to landmarks/NNNNNN.pts. CORPUS is created if absent.\n"
            "\n"
            "options:\n"
            "  --id ID        sequence id, [A-Za-z0-9_.-]+ (required)\n"
@@ -535,6 +600,10 @@ static int import_frames(int argc, char **argv)
     if ((rc = stage_open(&st, o.pos[1])) != 0) goto done;
     if ((rc = check_new_id(&st, o.id, o.force)) != 0) goto done;
     if ((rc = stage_make_seq(&st, o.id)) != 0) goto done;
+    /* frame order: numbers in names by value (frame2.png before frame10.png) */
+    qsort(names, (size_t)nn, sizeof *names, natural_cmp_qsort);
+    int w0 = 0, h0 = 0;
+    char first[256] = "";
     ef_progress_begin("import frames", nimg);
     for (int i = 0; i < nn && rc == 0; i++) {
         if (!is_image_name(names[i])) continue;
@@ -542,7 +611,10 @@ static int import_frames(int argc, char **argv)
         if ((rc = ef_path_join(src, sizeof src, o.pos[0], names[i])) != 0) break;
         snprintf(name, sizeof name, "frames/%06d.png", n + 1);
         if ((rc = stage_path(&st, o.id, name, dst, sizeof dst)) != 0) break;
-        if ((rc = import_frame(src, dst)) != 0) break;
+        int fw, fh;
+        if ((rc = import_frame(src, dst, &fw, &fh)) != 0) break;
+        if ((rc = check_frame_size(src, fw, fh, first, &w0, &h0)) != 0) break;
+        if (n == 0) snprintf(first, sizeof first, "%s", names[i]);
         /* landmarks beside the image */
         char pts[PATH_SZ];
         const char *dot = strrchr(src, '.');

@@ -368,6 +368,76 @@ static void test_import_frames(void **state)
     ef_remove_tree(dir);
 }
 
+/* Frame order with unpadded numbers, a truncated PNG, frames of different sizes. */
+static void test_import_frames_order_and_bad_images(void **state)
+{
+    (void)state;
+    char dir[600], src[700], corpus[700], args[2048], p[1024];
+    snprintf(dir, sizeof dir, "%s", ef_test_tmpdir("cli-frames-order"));
+    snprintf(src, sizeof src, "%s/src", dir);
+    snprintf(corpus, sizeof corpus, "%s/corpus", dir);
+    assert_int_equal(ef_mkdirs(src), 0);
+    /* frame1 frame2 frame10 frame11 (as `ffmpeg -i v %d.png`-style tools name them): strcmp
+     * order would put frame10 second */
+    const int nums[4] = {10, 2, 11, 1};
+    for (int k = 0; k < 4; k++) {
+        EfImage *img = make_frame(nums[k]);
+        snprintf(p, sizeof p, "%s/frame%d.png", src, nums[k]);
+        assert_int_equal(ef_image_write(p, img), 0);
+        ef_image_free(img);
+        EfShape s;
+        make_shape(&s, nums[k]);
+        snprintf(p, sizeof p, "%s/frame%d.pts", src, nums[k]);
+        assert_int_equal(ef_pts_write(p, &s), 0);
+    }
+    snprintf(args, sizeof args, "import frames %s %s --id ord", src, corpus);
+    assert_int_equal(run(args, NULL), 0);
+    const int want[4] = {1, 2, 10, 11};
+    for (int f = 0; f < 4; f++) {
+        snprintf(p, sizeof p, "%s/seq/ord/frames/%06d.png", corpus, f + 1);
+        EfImage *img = ef_image_read(p, 1);
+        assert_non_null(img);
+        assert_int_equal(ef_image_u8(img)[0], (uint8_t)(want[f] * 40)); /* make_frame's pixel (0,0) */
+        ef_image_free(img);
+        snprintf(p, sizeof p, "%s/seq/ord/landmarks/%06d.pts", corpus, f + 1);
+        EfShape r, s;
+        assert_int_equal(ef_pts_read(p, &r), 0);
+        make_shape(&s, want[f]);
+        assert_true(fabs(r.x[0] - s.x[0]) < 1e-3);
+    }
+    /* a PNG cut in its pixel data: the header reads, the pixels do not; exit 2, nothing added */
+    snprintf(p, sizeof p, "%s/frame2.png", src);
+    size_t len;
+    char *png = ef_read_file(p, 1 << 20, &len);
+    assert_non_null(png);
+    assert_int_equal(ef_write_file_atomic(p, png, len * 2 / 3), 0);
+    snprintf(args, sizeof args, "import frames %s %s --id cut", src, corpus);
+    assert_int_equal(run(args, NULL), 2);
+    assert_non_null(strstr(g_err, "frame2.png"));
+    snprintf(p, sizeof p, "%s/seq/cut", corpus);
+    assert_false(ef_is_dir(p));
+    snprintf(p, sizeof p, "%s/frame2.png", src);
+    assert_int_equal(ef_write_file_atomic(p, png, len), 0);
+    free(png);
+    /* a frame of another size: exit 2 naming it and both sizes */
+    EfImage *big = ef_image_new(80, 48, 1, EF_PIX_U8);
+    snprintf(p, sizeof p, "%s/frame11.png", src);
+    assert_int_equal(ef_image_write(p, big), 0);
+    ef_image_free(big);
+    snprintf(args, sizeof args, "import frames %s %s --id sizes", src, corpus);
+    assert_int_equal(run(args, NULL), 2);
+    assert_non_null(strstr(g_err, "frame11.png"));
+    assert_non_null(strstr(g_err, "64x48"));
+    assert_non_null(strstr(g_err, "80x48"));
+    snprintf(p, sizeof p, "%s/seq/sizes", corpus);
+    assert_false(ef_is_dir(p));
+    EfCorpus *c = ef_corpus_open(corpus);
+    assert_non_null(c);
+    assert_int_equal(ef_corpus_count(c), 1);
+    ef_corpus_free(c);
+    ef_remove_tree(dir);
+}
+
 static void test_import_tem(void **state)
 {
     (void)state;
@@ -480,6 +550,7 @@ int main(void)
         cmocka_unit_test(test_import_ck_failure_leaves_nothing),
         cmocka_unit_test(test_import_video_and_info),
         cmocka_unit_test(test_import_frames),
+        cmocka_unit_test(test_import_frames_order_and_bad_images),
         cmocka_unit_test(test_import_tem),
         cmocka_unit_test(test_help_and_usage),
     };
