@@ -530,6 +530,12 @@ static int import_video(int argc, char **argv)
         rc = ef_error_set(EF_ERR_FORMAT, "%s: no frames could be decoded", o.pos[0]);
         goto done;
     }
+    {
+        /* OpenCV ends a damaged or cut stream quietly: say so when fewer frames came than the
+         * container announces (the count is a hint, so this is a warning, not an error) */
+        int hint = ef_cv_video_frame_count_hint(v);
+        if (hint > n) ef_log_warn("%s: decoded %d frames, the container announces %d: is the file cut short?", o.pos[0], n, hint);
+    }
     char meta[PATH_SZ];
     if ((rc = stage_path(&st, o.id, "meta.txt", meta, sizeof meta)) != 0 || (rc = write_meta(meta, fps, o.pos[0])) != 0)
         goto done;
