@@ -211,6 +211,14 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
         rc = nidx;
         goto done;
     }
+    {
+        /* a degenerate neutral face is the likely failure: name its file */
+        EfFapu fu;
+        if ((rc = ef_fapgen_fapu(&shapes[nidx], &fu)) != 0) {
+            ef_error_prefix("%s: neutral frame %d", lmdir, frames[nidx]);
+            goto done;
+        }
+    }
     values = ef_malloc_array((size_t)n * EF_FAP_COUNT, sizeof *values);
     if (!values) {
         rc = EF_ERR_NOMEM;

@@ -712,6 +712,22 @@ static void test_corpus_driver(void **state)
     assert_int_equal(ns, 2);
     assert_int_equal(nk, 1);
     ef_fapgen_rows_free(&rows);
+    /* a degenerate neutral face (every point at one place) is an error naming the frame */
+    {
+        char np[1024];
+        snprintf(np, sizeof np, "%s/seq/b/landmarks/000002.pts", root);
+        char *keep = ef_read_file(np, 1 << 20, NULL);
+        assert_non_null(keep);
+        EfShape z;
+        for (int i = 0; i < EF_SHAPE_N; i++) z.x[i] = z.y[i] = 5.0;
+        assert_int_equal(ef_pts_write(np, &z), 0);
+        o.neutral_frame = 2;
+        assert_int_equal(ef_fapgen_corpus_seq(c, "b", &o, &r), EF_ERR_RANGE);
+        assert_non_null(strstr(ef_error_message(), "landmarks: neutral frame 2: "));
+        o.neutral_frame = 0;
+        ef_test_write(np, keep);
+        free(keep);
+    }
     /* a broken landmark file is an error naming it */
     char path[1024];
     snprintf(path, sizeof path, "%s/seq/b/landmarks/000003.pts", root);
