@@ -202,7 +202,8 @@ void ef_gui_set_title(const char *title)
 /* ---- input ---- */
 int ef_gui_key_pressed(int key, int repeat)
 {
-    if (ImGui::GetIO().WantTextInput) return 0;
+    // function keys type no text: they work while a text field is being edited
+    if (ImGui::GetIO().WantTextInput && !(key >= GLFW_KEY_F1 && key <= GLFW_KEY_F25)) return 0;
     int n = 0;
     for (int i = 0; i < g.n_keys; i++)
         if (g.keys[i] == key || (repeat && g.keys[i] == -key)) n++;

@@ -69,8 +69,8 @@ double ef_gui_time(void);
 void ef_gui_set_title(const char *title);
 
 /* ---- input (this frame) ---- */
-/* How many times key went down this frame (0 if not; repeat: auto-repeats count too). Ignores keys while a text
- * field has the keyboard. */
+/* How many times key went down this frame (0 if not; repeat: auto-repeats count too). Ignores
+ * keys other than F1..F25 while a text field has the keyboard. */
 int ef_gui_key_pressed(int key, int repeat);
 int ef_gui_key_down(int key);
 /* EF_GUI_MOD_* bits held now. */

@@ -310,8 +310,10 @@ static void set_mode(App *app, int mode)
     write_session(app);
 }
 
-static int open_corpus(App *app, const char *path)
+static int open_corpus(App *app, const char *path_in)
 {
+    char path[1024]; /* path_in may be app->open_path, which is rewritten below */
+    snprintf(path, sizeof path, "%s", path_in);
     EfCorpus *c = ef_corpus_open(path);
     if (!c) {
         say(app, COL_WARN, "cannot open corpus: %s", ef_error_message());
@@ -871,7 +873,9 @@ static void draw_browse_mode(App *app, float x0, float y0, float W, float H)
     float lw = floorf(W * 0.62f);
     if (ef_gui_begin_window("Sequences##browse", x0, y0, lw, H, EF_GUI_WIN_PANEL)) {
         ef_gui_push_item_width(lw * 0.55f);
-        if (ef_gui_input_text_enter("##corpus", app->open_path, sizeof app->open_path)) open_corpus(app, app->open_path);
+        ef_gui_text("Corpus folder");
+        ef_gui_same_line(-1);
+        if (ef_gui_input_text_enter("##corpus", app->open_path, sizeof app->open_path) && app->open_path[0]) open_corpus(app, app->open_path);
         ef_gui_pop_item_width();
         ef_gui_same_line(-1);
         if (ef_gui_button("Open corpus", 0, 0)) open_corpus(app, app->open_path);
@@ -880,7 +884,7 @@ static void draw_browse_mode(App *app, float x0, float y0, float W, float H)
             ef_gui_text_colored(COL_WARN, "No corpus open. Type the path of a corpus folder above (made by 'emofap import').");
         } else {
             ef_gui_push_item_width(lw * 0.55f);
-            ef_gui_input_text("filter", app->filter, sizeof app->filter);
+            ef_gui_input_text_hint("##filter", "filter: words of id, emotion, split, rater; traced / untraced", app->filter, sizeof app->filter);
             ef_gui_pop_item_width();
             ef_gui_tooltip("words matched against id, emotion, split, rater; 'traced' / 'untraced'");
             float aw, ah;
@@ -1119,7 +1123,7 @@ static void draw_help(App *app, float W, float H)
         {"Ctrl+Q", "quit (asks when something is unsaved)"},
         {"F12", "screenshot (when EMOFAP_GUI_SCREENSHOT_DIR is set)"},
     };
-    float w = 640, h = 440;
+    float w = 640, h = 372;
     (void)app;
     if (ef_gui_begin_window("Keyboard shortcuts##help", (W - w) / 2, (H - h) / 2, w, h, EF_GUI_WIN_FIXED)) {
         ef_gui_text_colored(COL_WARN, "Keyboard shortcuts - F1, ? or Esc closes this help");
@@ -1230,9 +1234,9 @@ static void request_quit(App *app)
 
 static void handle_keys(App *app)
 {
+    if (ef_gui_key_pressed(EF_GUI_KEY_F12, 0)) app->want_shot = 1;
     if (ef_gui_want_text_input()) return;
     int ctrl = ef_gui_mods() & EF_GUI_MOD_CTRL;
-    if (ef_gui_key_pressed(EF_GUI_KEY_F12, 0)) app->want_shot = 1;
     if (app->restore_pending || app->quit_pending) return;
     if (ef_gui_key_pressed(EF_GUI_KEY_F1, 0) || ef_gui_char_typed('?')) app->show_help = !app->show_help;
     if (app->show_help && ef_gui_key_pressed(EF_GUI_KEY_ESCAPE, 0)) app->show_help = 0;
