@@ -148,36 +148,45 @@ static int parse_streams(const char *cmd, const char *v, int *use)
     return 0;
 }
 
+/* Scores every file before printing anything, so that a bad file (named in the error) leaves
+ * no partial table on stdout. */
 static int cmd_files(const char *cmd, const char *models, char **files, int nfiles, int use)
 {
     Models ms = {0};
     EfObs *o = NULL;
     int code = 0;
-    double ll[MAX_MODELS];
+    double *ll = NULL; /* nfiles x ms.n */
+    int *best = NULL;  /* nfiles */
     if (load_models(&ms, models) != 0) goto fail;
+    ll = ef_malloc_array((size_t)nfiles * ms.n, sizeof(double));
+    best = ef_malloc_array((size_t)nfiles, sizeof(int));
+    if (!ll || !best) goto fail;
+    for (int f = 0; f < nfiles; f++) {
+        if (ef_obs_read(files[f], &o) != 0) goto fail;
+        if (score_obs(&ms, o, files[f], use, ll + (size_t)f * ms.n, &best[f]) != 0) goto fail;
+        ef_obs_free(o);
+        o = NULL;
+    }
     printf("file");
     for (int i = 0; i < ms.n; i++) printf("\t%s", ms.name[i]);
     printf("\tbest\n");
     for (int f = 0; f < nfiles; f++) {
-        int best;
-        if (ef_obs_read(files[f], &o) != 0) goto fail;
-        if (score_obs(&ms, o, files[f], use, ll, &best) != 0) goto fail;
+        const double *l = ll + (size_t)f * ms.n;
         printf("%s", files[f]);
         for (int i = 0; i < ms.n; i++) {
-            if (isfinite(ll[i]))
-                printf("\t%.6f", ll[i]);
+            if (isfinite(l[i]))
+                printf("\t%.6f", l[i]);
             else
                 printf("\t-inf");
         }
-        printf("\t%s\n", best >= 0 ? ms.name[best] : "none");
-        ef_obs_free(o);
-        o = NULL;
+        printf("\t%s\n", best[f] >= 0 ? ms.name[best[f]] : "none");
     }
     goto done;
 fail:
-    fflush(stdout);
     code = ef_cli_fail(cmd);
 done:
+    free(ll);
+    free(best);
     ef_obs_free(o);
     models_free(&ms);
     return code;

@@ -1030,6 +1030,12 @@ static void test_cli_bad_input(void **state)
     assert_non_null(strstr(err, "fewer than the 4 states"));
     snprintf(path, sizeof path, "%s/s.txt", dir);
     assert_non_null(strstr(slurp(path), "\t-inf\tnone\n"));
+    /* a bad file after a good one: exit 2 naming it, and no partial table on stdout */
+    snprintf(cmd, sizeof cmd, "%s score %s %s/short.csv %s/missing.csv >%s/s2.txt", EF_EMOFAP_BIN, mp, dir, dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "missing.csv"));
+    snprintf(path, sizeof path, "%s/s2.txt", dir);
+    assert_string_equal(slurp(path), "");
     /* malformed model: path:line */
     snprintf(path, sizeof path, "%s/broken.ssdbn", dir);
     ef_test_write(path, "emofap-ssdbn 1\nemotion x\nstates 4\nend_last 2\n");
