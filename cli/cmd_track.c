@@ -1,6 +1,9 @@
 /* emofap track: landmarks through a corpus' sequences (seq/<id>/frames -> seq/<id>/landmarks). */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <pthread.h>
+#include <sys/stat.h>
+#include <time.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,21 +24,29 @@
 
 static void help(void)
 {
-    printf("usage: emofap track CORPUS [--seq ID]... [-j N] [--model M] [options]\n"
+    printf("usage: emofap track CORPUS [--seq ID]... [-j N] [--model M] [--force] [options]\n"
            "\n"
            "Tracks the 68 landmarks through every frame of the corpus' sequences (or only the --seq\n"
            "ones): each frame starts from the previous frame's shape; a failed fit (high profile cost,\n"
            "implausible shape, or a sudden cost jump) triggers re-detection. Writes\n"
            "CORPUS/seq/<id>/landmarks/NNNNNN.pts and NNNNNN.fit (fit quality 0..1, cost, status; see\n"
-           "docs/tracker.md) for each frame NNNNNN.<ext> in seq/<id>/frames/. A sequence's landmarks\n"
-           "folder is replaced only when the whole sequence succeeded. Frames where no face was found\n"
-           "get the last good shape (or none before the first face) with status 'lost'.\n"
+           "docs/tracker.md) for each frame NNNNNN.<ext> in seq/<id>/frames/. Frames where no face was\n"
+           "found get the last good shape (or none before the first face) with status 'lost'.\n"
+           "\n"
+           "Existing landmarks are never overwritten by default: they may hold points corrected by\n"
+           "hand in the annotator. If any selected sequence's landmarks/ folder already holds .pts\n"
+           "files, track refuses (exit 2) and changes nothing; choose other sequences with --seq, or\n"
+           "re-track with --force, which first moves the old folder aside to\n"
+           "seq/<id>/landmarks.bak-YYYYMMDDTHHMMSSZ/ (UTC time of the run; never deleted by emofap).\n"
+           "A sequence's landmarks folder is replaced only when the whole sequence succeeded.\n"
            "\n"
            "options:\n"
            "  --seq ID       track only this sequence (repeatable)\n"
-           "  -j N           sequences tracked in parallel (default 1)\n"
+           "  -j N           sequences tracked in parallel, 1..64 (default 1)\n"
+           "  --force        re-track sequences that already have landmarks (the old landmarks/\n"
+           "                 folder is kept as landmarks.bak-<UTC time>/; default: refuse)\n"
            "  --model M      tracker model (default SAMPLE_DATA/models/tracker.asm)\n"
-           "  --smooth A     temporal smoothing of the written points, 0 <= A < 1: out = A*previous\n"
+           "  --smooth A     temporal smoothing of the written points, 0 <= A <= 0.95: out = A*previous\n"
            "                 out + (1-A)*fit, reset at re-detections (default 0 = off)\n"
            "  --backend B    asm (default) or dlib (detect + predict every frame)"
 #ifndef EF_HAVE_DLIB
@@ -51,6 +62,7 @@ typedef struct {
     const char *model, *cascade;
     int use_dlib;
     double smooth;
+    const char *stamp; /* UTC time of the run, for landmarks.bak-<stamp> (--force) */
     const char **ids;
     int n_ids;
     int next;        /* next sequence index (under mu) */
@@ -73,6 +85,31 @@ static int is_image_name(const char *n)
     return 0;
 }
 
+/* Number of .pts files in the folder dir (0 when it is absent or unreadable). */
+static int count_pts(const char *dir)
+{
+    char **names = NULL;
+    int n = 0;
+    if (!ef_is_dir(dir) || ef_list_dir(dir, ".pts", &names, &n) != 0) {
+        ef_error_clear();
+        return 0;
+    }
+    ef_free_names(names, n);
+    return n;
+}
+
+/* A free backup name lm.bak-<stamp>[-K] for the landmarks folder lm. Returns 0 or an error. */
+static int backup_name(const char *lm, const char *stamp, char *out, size_t n)
+{
+    struct stat sb;
+    for (int k = 1; k < 1000; k++) {
+        if (k == 1) snprintf(out, n, "%s.bak-%s", lm, stamp);
+        else snprintf(out, n, "%s.bak-%s-%d", lm, stamp, k);
+        if (lstat(out, &sb) != 0) return 0;
+    }
+    return ef_error_set(EF_ERR_IO, "%s.bak-%s: no free backup name", lm, stamp);
+}
+
 typedef struct {
     EfTracker *t;
 #ifdef EF_HAVE_DLIB
@@ -82,7 +119,7 @@ typedef struct {
 
 static int track_seq(Job *job, Worker *w, const char *id)
 {
-    char frames[4096], lm[4096], tmp[4200], old[4200];
+    char frames[4096], lm[4096], tmp[4200], old[4200], bak[4300];
     char **names = NULL;
     int n = 0, rc, lost = 0, redet = 0, nimg = 0;
     double qsum = 0;
@@ -98,6 +135,7 @@ static int track_seq(Job *job, Worker *w, const char *id)
     ef_tracker_state_reset(&st);
     EfShape out, s;
     int have_out = 0;
+    bak[0] = '\0';
     for (int i = 0; i < n; i++) {
         if (!is_image_name(names[i])) continue;
         char path[8400], name[1024];
@@ -164,20 +202,32 @@ static int track_seq(Job *job, Worker *w, const char *id)
         ef_progress_step(++job->frames_done);
         pthread_mutex_unlock(&job->mu);
     }
-    /* swap the new landmarks in */
-    ef_remove_tree(old);
-    if (ef_is_dir(lm) && rename(lm, old) != 0) {
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot replace the landmarks folder", lm);
+    if (nimg == 0) {
+        rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no image frames (.png, .jpg, ...)", frames);
         goto done;
     }
+    /* swap the new landmarks in; old landmarks with points (possibly corrected by hand; only
+     * reached with --force) are kept as landmarks.bak-<stamp>, others (no .pts) are dropped */
+    ef_remove_tree(old);
+    if (ef_is_dir(lm)) {
+        int keep = count_pts(lm) > 0;
+        if (keep && (rc = backup_name(lm, job->stamp, bak, sizeof bak)) < 0) goto done;
+        if (rename(lm, keep ? bak : old) != 0) {
+            bak[0] = '\0';
+            rc = ef_error_set(EF_ERR_IO, "%s: cannot move the old landmarks folder aside", lm);
+            goto done;
+        }
+    }
     if (rename(tmp, lm) != 0) {
-        rename(old, lm);
+        rename(bak[0] ? bak : old, lm);
+        bak[0] = '\0';
         rc = ef_error_set(EF_ERR_IO, "%s: cannot move the new landmarks in place", lm);
         goto done;
     }
     ef_remove_tree(old);
     ef_log_info("%s: %d frames, %d re-detections, %d lost, mean quality %.3f", id, nimg, redet, lost,
                 nimg ? qsum / nimg : 0.0);
+    if (bak[0]) ef_log_info("%s: the previous landmarks are kept in %s", id, bak);
     rc = 0;
 done:
     if (rc < 0) ef_remove_tree(tmp);
@@ -228,7 +278,7 @@ int ef_cli_track(int argc, char **argv)
     const char *root = NULL, *model = NULL, *backend = "asm", *cascade = NULL;
     char def_model[4096];
     const char **ids = calloc((size_t)argc + 1, sizeof *ids);
-    int n_ids = 0, rc = 2;
+    int n_ids = 0, rc = 2, force = 0;
     long jobs = 1;
     double smooth = 0;
     EfCorpus *c = NULL;
@@ -240,6 +290,7 @@ int ef_cli_track(int argc, char **argv)
         else if (!strcmp(a, "-j") && i + 1 < argc) {
             if (!ef_cli_parse_int(CMD, a, argv[++i], 1, 64, &jobs)) goto done;
         } else if (!strcmp(a, "--model") && i + 1 < argc) model = argv[++i];
+        else if (!strcmp(a, "--force")) force = 1;
         else if (!strcmp(a, "--smooth") && i + 1 < argc) {
             if (!ef_cli_parse_double(CMD, a, argv[++i], 0, 0.95, &smooth)) goto done;
         } else if (!strcmp(a, "--backend") && i + 1 < argc) backend = argv[++i];
@@ -300,7 +351,42 @@ int ef_cli_track(int argc, char **argv)
                 rc = ef_cli_fail(CMD);
                 goto done;
             }
+        /* a sequence named twice would be tracked twice at once into the same folder */
+        int k = 0;
+        for (int i = 0; i < n_ids; i++) {
+            int dup = 0;
+            for (int j = 0; j < k; j++) dup |= !strcmp(ids[j], ids[i]);
+            if (!dup) ids[k++] = ids[i];
+        }
+        n_ids = k;
     }
+    /* never overwrite landmarks silently: they may hold hand corrections */
+    if (!force) {
+        int n_have = 0;
+        char first[4200] = "", lm[4096];
+        for (int i = 0; i < n_ids; i++) {
+            if (ef_corpus_seq_path(c, ids[i], "landmarks", lm, sizeof lm) < 0) continue;
+            int np = count_pts(lm);
+            if (np > 0 && n_have++ == 0)
+                snprintf(first, sizeof first, "%s already holds %d .pts file%s", lm, np, np == 1 ? "" : "s");
+        }
+        if (n_have > 0) {
+            char more[64] = "";
+            if (n_have > 1)
+                snprintf(more, sizeof more, " (and %d more sequence%s)", n_have - 1, n_have > 2 ? "s" : "");
+            rc = ef_cli_usage_error(CMD,
+                                    "%s%s; they may hold points corrected by hand, so nothing was changed. "
+                                    "Re-run with --force to re-track (the old folder is kept as "
+                                    "landmarks.bak-<UTC time>/), or pick other sequences with --seq",
+                                    first, more);
+            goto done;
+        }
+    }
+    char stamp[32];
+    time_t now = time(NULL);
+    struct tm tmv;
+    gmtime_r(&now, &tmv);
+    strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tmv);
     long total = 0;
     for (int i = 0; i < n_ids; i++) total += ef_corpus_seq(c, ef_corpus_find(c, ids[i]))->n_frames;
     Job job;
@@ -310,6 +396,7 @@ int ef_cli_track(int argc, char **argv)
     job.cascade = cascade;
     job.use_dlib = use_dlib;
     job.smooth = smooth;
+    job.stamp = stamp;
     job.ids = ids;
     job.n_ids = n_ids;
     pthread_mutex_init(&job.mu, NULL);

@@ -530,10 +530,51 @@ static void test_cli_track_corpus(void **state)
         assert_int_equal(ef_tracker_fit_read(p, &fi), 0);
         assert_true(fi.quality > 0 && fi.quality <= 1);
     }
+    /* a hand correction is never overwritten silently: without --force track refuses and
+     * changes nothing; with --force the old folder is kept as landmarks.bak-<time> */
+    EfShape hand;
+    snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.pts", root);
+    assert_int_equal(ef_pts_read(p, &hand), 0);
+    hand.x[8] += 7.25;
+    hand.y[8] -= 3.5;
+    assert_int_equal(ef_pts_write(p, &hand), 0);
+    size_t hand_len;
+    char *hand_text = ef_read_file(p, 1 << 20, &hand_len);
+    assert_non_null(hand_text);
+    snprintf(cmd, sizeof cmd, "%s track %s --seq sf", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "already holds 12 .pts files"));
+    assert_non_null(strstr(err, "--force"));
+    size_t len2;
+    char *now = ef_read_file(p, 1 << 20, &len2);
+    assert_true(now && len2 == hand_len && memcmp(now, hand_text, len2) == 0);
+    free(now);
+    snprintf(cmd, sizeof cmd, "%s track %s --seq sf --force", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_non_null(strstr(err, "landmarks.bak-"));
+    char **subs = NULL;
+    int nsub = 0, nbak = 0;
+    snprintf(p, sizeof p, "%s/seq/sf", root);
+    assert_int_equal(ef_list_subdirs(p, &subs, &nsub), 0);
+    for (int i = 0; i < nsub; i++) {
+        if (strncmp(subs[i], "landmarks.bak-", 14)) continue;
+        nbak++;
+        snprintf(p, sizeof p, "%s/seq/sf/%s/000005.pts", root, subs[i]);
+        now = ef_read_file(p, 1 << 20, &len2);
+        assert_true(now && len2 == hand_len && memcmp(now, hand_text, len2) == 0);
+        free(now);
+    }
+    ef_free_names(subs, nsub);
+    assert_int_equal(nbak, 1);
+    snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.pts", root);
+    EfShape retracked;
+    assert_int_equal(ef_pts_read(p, &retracked), 0);
+    assert_true(fabs(retracked.x[8] - hand.x[8]) > 1.0); /* re-tracked, not the hand edit */
+    free(hand_text);
     snprintf(cmd, sizeof cmd, "%s track %s --seq nosuch", EF_EMOFAP_BIN, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
     assert_non_null(strstr(err, "nosuch"));
-    snprintf(cmd, sizeof cmd, "%s track %s --model %s/corpus.tsv", EF_EMOFAP_BIN, root, root);
+    snprintf(cmd, sizeof cmd, "%s track %s --force --model %s/corpus.tsv", EF_EMOFAP_BIN, root, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
     assert_non_null(strstr(err, "corpus.tsv:1"));
     ef_remove_tree(root);
