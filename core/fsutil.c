@@ -22,6 +22,13 @@ struct EfAtomicFile {
 
 EfAtomicFile *ef_atomic_open(const char *path)
 {
+    /* rename() would replace whatever is at path: refuse to swap a device, FIFO or folder for
+     * a regular file (e.g. "-o /dev/null" run as root) */
+    struct stat st;
+    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
+        ef_error_set(EF_ERR_IO, "%s: exists and is not a regular file; not replacing it", path);
+        return NULL;
+    }
     EfAtomicFile *f = ef_calloc(1, sizeof *f);
     if (!f) return NULL;
     size_t n = strlen(path);

@@ -16,7 +16,9 @@ extern "C" {
 
 typedef struct EfAtomicFile EfAtomicFile;
 
-/* Opens a temporary file for path. Returns NULL (EF_ERR_IO) on failure. Free with commit or abort. */
+/* Opens a temporary file for path. Returns NULL (EF_ERR_IO) on failure, also when path exists
+ * and is not a regular file (a device, FIFO or folder would be replaced by the rename). Free
+ * with commit or abort. */
 EfAtomicFile *ef_atomic_open(const char *path);
 /* The stream to write to (owned by the EfAtomicFile). */
 FILE *ef_atomic_stream(EfAtomicFile *f);

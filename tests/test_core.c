@@ -104,6 +104,39 @@ static void test_pts_round_trip_and_errors(void **state)
     ef_remove_tree(dir);
 }
 
+static void test_atomic_write_replaces_only_regular_files(void **state)
+{
+    (void)state;
+    const char *dir = ef_test_tmpdir("atomic");
+    char path[600], fifo[600];
+    snprintf(path, sizeof path, "%s/a.txt", dir);
+    assert_int_equal(ef_write_file_atomic(path, "one\n", 4), 0);
+    assert_int_equal(ef_write_file_atomic(path, "two!\n", 5), 0);
+    size_t len;
+    char *t = ef_read_file(path, 100, &len);
+    assert_non_null(t);
+    assert_int_equal(len, 5);
+    assert_memory_equal(t, "two!\n", 5);
+    free(t);
+    /* a FIFO and a folder are not swapped for a regular file */
+    snprintf(fifo, sizeof fifo, "%s/pipe", dir);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    assert_int_equal(ef_write_file_atomic(fifo, "x", 1), EF_ERR_IO);
+    assert_non_null(strstr(ef_error_message(), "not a regular file"));
+    struct stat st;
+    assert_int_equal(stat(fifo, &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+    assert_int_equal(ef_write_file_atomic(dir, "x", 1), EF_ERR_IO);
+    assert_true(ef_is_dir(dir));
+    /* no temporary file is left beside them */
+    char **names = NULL;
+    int n = 0;
+    assert_int_equal(ef_list_dir(dir, NULL, &names, &n), 0);
+    assert_int_equal(n, 1); /* a.txt (the FIFO is not a regular file) */
+    ef_free_names(names, n);
+    ef_remove_tree(dir);
+}
+
 static void test_pts_reads_ibug_fixtures(void **state)
 {
     (void)state;
@@ -1031,6 +1064,7 @@ int main(void)
         cmocka_unit_test(test_parse_numbers_strict),
         cmocka_unit_test(test_mirror_table_is_an_involution_that_swaps_sides),
         cmocka_unit_test(test_pts_round_trip_and_errors),
+        cmocka_unit_test(test_atomic_write_replaces_only_regular_files),
         cmocka_unit_test(test_pts_reads_ibug_fixtures),
         cmocka_unit_test(test_obs_parse_valid_and_round_trip),
         cmocka_unit_test(test_obs_rejects_malformed),
