@@ -185,6 +185,23 @@ static void test_model_round_trip_is_bit_identical(void **state)
         assert_int_equal(ef_error_code(), EF_ERR_FORMAT);
         assert_non_null(strstr(ef_error_message(), "cut.asm:"));
     }
+    /* a collapsed mean shape (it would give NaN shapes from detector boxes) is refused */
+    {
+        const char *m0 = strstr(ta, "\nmean\n"), *l0 = strstr(ta, "\nlambda\n");
+        assert_true(m0 && l0 && l0 > m0);
+        size_t pre = (size_t)(m0 - ta) + 6, cap = la + 68 * 4 + 16, n = 0;
+        char *col = malloc(cap);
+        assert_non_null(col);
+        memcpy(col, ta, pre);
+        n = pre;
+        for (int i = 0; i < 68; i++) n += (size_t)snprintf(col + n, cap - n, "1 1\n");
+        memcpy(col + n, l0 + 1, la - (size_t)(l0 + 1 - ta));
+        n += la - (size_t)(l0 + 1 - ta);
+        assert_null(ef_tracker_parse(col, n, "col.asm"));
+        assert_int_equal(ef_error_code(), EF_ERR_FORMAT);
+        assert_non_null(strstr(ef_error_message(), "mean shape"));
+        free(col);
+    }
     char *p = strstr(ta, "lambda\n");
     assert_non_null(p);
     p[7] = 'x';
@@ -397,6 +414,36 @@ static void test_no_face_for_garbage_tiny_and_faceless_images(void **state)
         assert_int_equal(ef_tracker_detect(t, g, &s, NULL, &fi), EF_ERR_NOFACE);
         ef_image_free(g);
     }
+    /* a frame too small for a face while tracking is 'lost', not an error (and never read
+     * outside the image: a 1-pixel-wide image has no 2 x 2 bilinear neighbourhood) */
+    EfImage *face = ef_image_new(64, 64, 1, EF_PIX_U8);
+    EfShape good;
+    ef_tracker_shape_from_box(t, (const double[4]){8, 8, 48, 48}, &good);
+    ef_image_free(face);
+    const int sizes[][2] = {{1, 1}, {640, 1}, {1, 480}, {2, 2}, {20, 20}};
+    for (int k = 0; k < 5; k++) {
+        EfImage *sm = ef_image_new(sizes[k][0], sizes[k][1], 1, EF_PIX_U8);
+        EfTrackState st;
+        ef_tracker_state_reset(&st);
+        st.shape = good;
+        st.have = 1;
+        assert_int_equal(ef_tracker_track(t, sm, &st, &s, &fi), 0);
+        assert_int_equal(fi.status, EF_TRACK_LOST);
+        s = good;
+        int want = sizes[k][0] < 2 || sizes[k][1] < 2 ? EF_ERR_RANGE : 0;
+        assert_int_equal(ef_tracker_fit(t, sm, &s, -1, NULL), want);
+        ef_image_free(sm);
+    }
+    /* a collapsed start shape (all zeros: a frame with no face) is an argument error, not NaN */
+    EfImage *g64 = ef_image_new(64, 64, 1, EF_PIX_U8);
+    unsigned char pin[EF_SHAPE_N] = {0};
+    pin[8] = 1;
+    memset(&s, 0, sizeof s);
+    assert_int_equal(ef_tracker_fit(t, g64, &s, -1, NULL), EF_ERR_RANGE);
+    assert_non_null(strstr(ef_error_message(), "degenerate"));
+    assert_int_equal(ef_tracker_refit_pinned(t, g64, &s, pin, NULL), EF_ERR_RANGE);
+    assert_int_equal(ef_tracker_refit_pinned(t, NULL, &s, pin, NULL), EF_ERR_RANGE);
+    ef_image_free(g64);
     /* wrong pixel type is an argument error, not a crash */
     EfImage *rgb = ef_image_new(64, 64, 3, EF_PIX_U8);
     assert_int_equal(ef_tracker_detect(t, rgb, &s, NULL, &fi), EF_ERR_RANGE);

@@ -199,18 +199,36 @@ static int fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, c
     return 0;
 }
 
-static int check_gray(const EfImage *gray)
+/* An 8-bit gray image of at least min_size x min_size pixels. */
+static int check_gray(const EfImage *gray, int min_size)
 {
     if (!gray || gray->type != EF_PIX_U8 || gray->channels != 1 || !gray->data)
         return ef_error_set(EF_ERR_RANGE, "tracker: expected an 8-bit gray image");
+    if (gray->width < min_size || gray->height < min_size) /* bilinear sampling reads 2 x 2 pixels */
+        return ef_error_set(EF_ERR_RANGE, "tracker: image %dx%d is smaller than 2x2", gray->width, gray->height);
+    return 0;
+}
+
+/* A start shape the search can work from: finite, within +-1e6 px, RMS radius >= 1 px (a
+ * collapsed shape, e.g. the all-zero shape of a frame without a face, has no pose). */
+static int check_start(const EfShape *shape)
+{
+    if (!ef_shape_is_finite(shape)) return ef_error_set(EF_ERR_RANGE, "tracker: start shape is not finite");
+    double xy[EF_ASM_D];
+    shape_to_xy(shape, xy);
+    for (int k = 0; k < EF_ASM_D; k++)
+        if (!(fabs(xy[k]) <= 1e6)) return ef_error_set(EF_ERR_RANGE, "tracker: start shape lies beyond 1e6 px");
+    double rms = ef_profile_scale(xy) * EF_ASM_REF_RMS;
+    if (!(rms >= 1.0))
+        return ef_error_set(EF_ERR_RANGE, "tracker: start shape is degenerate (RMS radius %.3g px)", rms);
     return 0;
 }
 
 int ef_tracker_fit(const EfTracker *t, const EfImage *gray, EfShape *shape, int first_level, EfFitInfo *info)
 {
     int rc;
-    if ((rc = check_gray(gray)) < 0) return rc;
-    if (!ef_shape_is_finite(shape)) return ef_error_set(EF_ERR_RANGE, "tracker: start shape is not finite");
+    if ((rc = check_gray(gray, 2)) < 0) return rc;
+    if ((rc = check_start(shape)) < 0) return rc;
     double xy[EF_ASM_D];
     shape_to_xy(shape, xy);
     EfPyr pyr;
@@ -226,7 +244,7 @@ int ef_tracker_refit_pinned(const EfTracker *t, const EfImage *gray, EfShape *sh
                             EfFitInfo *info)
 {
     int rc, np = 0;
-    if (!ef_shape_is_finite(shape)) return ef_error_set(EF_ERR_RANGE, "tracker: start shape is not finite");
+    if ((rc = check_start(shape)) < 0) return rc;
     for (int i = 0; i < EF_SHAPE_N; i++) np += pinned[i] != 0;
     double xy[EF_ASM_D], y[EF_ASM_D], b[64], d2;
     shape_to_xy(shape, xy);
@@ -242,7 +260,7 @@ int ef_tracker_refit_pinned(const EfTracker *t, const EfImage *gray, EfShape *sh
         xy_to_shape(xy, shape);
         return 0;
     }
-    if ((rc = check_gray(gray)) < 0) return rc;
+    if ((rc = check_gray(gray, 2)) < 0) return rc;
     EfPyr pyr;
     ef_pyr_init(&pyr, ef_image_u8(gray), gray->width, gray->height);
     EfFitInfo tmp;
@@ -280,7 +298,7 @@ int ef_tracker_fit_failed(const EfTracker *t, const EfFitInfo *info)
 int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double box[4], EfFitInfo *info)
 {
     int rc;
-    if ((rc = check_gray(gray)) < 0) return rc;
+    if ((rc = check_gray(gray, 0)) < 0) return rc;
     if (gray->width < 32 || gray->height < 32)
         return ef_error_set(EF_ERR_NOFACE, "no face: image %dx%d is smaller than 32x32", gray->width, gray->height);
     if (!t->cascade && (rc = ef_tracker_set_cascade(t, NULL)) < 0) return rc;
@@ -327,7 +345,8 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
     int rc, tracked_ok = 0, hard_fail = 1;
     EfFitInfo fi, di;
     EfShape s, ds;
-    if (st->have) {
+    if ((rc = check_gray(gray, 0)) < 0) return rc;
+    if (st->have && gray->width >= 32 && gray->height >= 32) { /* smaller: detect says "no face" */
         s = st->shape;
         if ((rc = ef_tracker_fit(t, gray, &s, t->n_levels > 1 ? 1 : 0, &fi)) < 0) return rc;
         hard_fail = ef_tracker_fit_failed(t, &fi);

@@ -175,6 +175,18 @@ EfTracker *ef_tracker_parse(const char *text, size_t len, const char *path)
     if ((rc = word(&p, "mean")) < 0) goto done;
     for (int i = 0; i < EF_SHAPE_N; i++)
         if ((rc = row(&p, 2, t->mean + 2 * i)) < 0) goto done;
+    double cx = 0, cy = 0, ss = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        cx += t->mean[2 * i] / EF_SHAPE_N;
+        cy += t->mean[2 * i + 1] / EF_SHAPE_N;
+    }
+    for (int i = 0; i < EF_SHAPE_N; i++) ss += pow(t->mean[2 * i] - cx, 2) + pow(t->mean[2 * i + 1] - cy, 2);
+    if (!(sqrt(ss / EF_SHAPE_N) >= 1e-3 * t->ref_size) || !(sqrt(ss / EF_SHAPE_N) <= 1e3 * t->ref_size)) {
+        /* a collapsed (or absurdly large) mean would place NaN shapes from detector boxes */
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: the mean shape's size does not match ref_size %g", path,
+                          p.r.line, t->ref_size);
+        goto done;
+    }
     if ((rc = word(&p, "lambda")) < 0) goto done;
     if ((rc = row(&p, t->t, t->lambda)) < 0) goto done;
     for (int j = 0; j < t->t; j++)

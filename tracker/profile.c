@@ -104,10 +104,12 @@ double ef_profile_scale(const double *xy)
     return sqrt(ss / EF_SHAPE_N) / EF_ASM_REF_RMS;
 }
 
+/* Bilinear sample clamped to the image (NaN -> 0). Needs w >= 2 and h >= 2 (the tracker's
+ * entry points refuse smaller images; pyramid levels are at least 8 x 8). */
 static inline double sample(const uint8_t *px, int w, int h, double x, double y)
 {
-    if (x < 0) x = 0;
-    if (y < 0) y = 0;
+    if (!(x >= 0)) x = 0;
+    if (!(y >= 0)) y = 0;
     if (x > w - 1.001) x = w - 1.001;
     if (y > h - 1.001) y = h - 1.001;
     int x0 = (int)x, y0 = (int)y;
@@ -122,7 +124,7 @@ int ef_profile_strip(EfPyr *pyr, double x, double y, double nx, double ny, doubl
                      int search, double *g)
 {
     double step = scale * (double)(1 << level);
-    int want = step > 1 ? (int)floor(log2(step) + 0.5) : 0;
+    int want = step > 1 ? (step < 1e6 ? (int)floor(log2(step) + 0.5) : EF_PYR_MAX - 1) : 0;
     int p = ef_pyr_get(pyr, want);
     if (p < 0) return p;
     double f = 1.0 / (double)(1 << p);

@@ -22,7 +22,6 @@ struct EfTrackerTrainer {
     double *shapes;       /* n x 136 */
     double *sum, *sum2;   /* TR_LEVELS x 68 x plen, x plen^2 */
     long count;           /* profile samples per point */
-    double *costs_tmp;    /* unused */
     int nb, capb;         /* box samples */
     double *boxes;        /* nb x 7: x y w h rms cx cy */
     EfCvCascade *cascade;
@@ -157,6 +156,7 @@ int ef_tracker_trainer_add(EfTrackerTrainer *tr, const EfImage *gray, const EfSh
         return ef_error_set(EF_ERR_RANGE, "train-tracker: expected an 8-bit gray image");
     int w = gray->width, h = gray->height, rc = 0;
     double xy[EF_ASM_D], mxy[EF_ASM_D];
+    if (w < 32 || h < 32) return ef_error_set(EF_ERR_RANGE, "train-tracker: image %dx%d is smaller than 32x32", w, h);
     if (!ef_shape_is_finite(shape)) return ef_error_set(EF_ERR_RANGE, "train-tracker: shape is not finite");
     double x0, y0, x1, y1;
     ef_shape_bbox(shape, &x0, &y0, &x1, &y1);
