@@ -650,6 +650,100 @@ static void test_training_recovers_known_models(void **state)
     }
 }
 
+/* One EM iteration against brute force: exact path posteriors by enumeration give the state
+ * occupancies, the mixture responsibilities are computed from ref_lognorm, and the re-estimated
+ * self-loops, mixture weights, means and (diag and full) covariances follow in closed form. */
+static void test_mstep_equals_enumeration(void **state)
+{
+    (void)state;
+    enum { S = 3, T = 8, NS = 6, M = 2, De = 2, Dv = 3 };
+    EfSsdbn *m = random_model(S, M, M, De, Dv, 0, 1, 1.5);
+    double xe[NS][T * De], xv[NS][T * Dv];
+    int path[T];
+    EfSsdbnSeq seqs[NS];
+    for (int n = 0; n < NS; n++) {
+        sample_seq(m, T, xe[n], xv[n], path);
+        seqs[n] = (EfSsdbnSeq){xe[n], xv[n], T};
+    }
+    /* reference statistics */
+    static double occ[2][S * M], sx[2][S * M * Dv], sxx[2][S * M * Dv * Dv];
+    double stay[S] = {0}, den[S] = {0};
+    memset(occ, 0, sizeof occ);
+    memset(sx, 0, sizeof sx);
+    memset(sxx, 0, sizeof sxx);
+    static int paths[1 << (T - 1)][T];
+    static double lp[1 << (T - 1)];
+    const int Ds[2] = {De, Dv};
+    for (int n = 0; n < NS; n++) {
+        int cnt = enumerate(m, xe[n], xv[n], T, EF_SSDBN_USE_EV, &paths[0][0], lp);
+        double tot = lse(lp, cnt);
+        for (int c = 0; c < cnt; c++) {
+            double pp = exp(lp[c] - tot);
+            for (int t = 0; t < T; t++) {
+                int s = paths[c][t];
+                if (t + 1 < T && s < S - 1) {
+                    den[s] += pp;
+                    if (paths[c][t + 1] == s) stay[s] += pp;
+                }
+                for (int k = 0; k < 2; k++) {
+                    const int D = Ds[k];
+                    const double *x = (k ? xv[n] : xe[n]) + (size_t)t * D;
+                    double l[M];
+                    for (int j = 0; j < M; j++)
+                        l[j] = ef_ssdbn_log_weight(m, k, s, j) +
+                               ref_lognorm(D, ef_ssdbn_cov_full(m, k), ef_ssdbn_mean(m, k, s, j),
+                                           ef_ssdbn_cov(m, k, s, j), x);
+                    double ls = lse(l, M);
+                    for (int j = 0; j < M; j++) {
+                        double r = pp * exp(l[j] - ls);
+                        int g = s * M + j;
+                        occ[k][g] += r;
+                        for (int d = 0; d < D; d++) {
+                            sx[k][g * D + d] += r * x[d];
+                            for (int e = 0; e < D; e++) sxx[k][(g * D + d) * D + e] += r * x[d] * x[e];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    EfSsdbnAcc *a = ef_ssdbn_acc_new(m);
+    assert_non_null(a);
+    assert_int_equal(ef_ssdbn_acc_add_seqs(a, seqs, NS, 1), 0);
+    EfSsdbn *m1 = ef_ssdbn_acc_mstep(a);
+    assert_non_null(m1);
+    for (int s = 0; s + 1 < S; s++) NEAR(ef_ssdbn_self_loop(m1, s), stay[s] / den[s], 1e-8);
+    for (int k = 0; k < 2; k++) {
+        const int D = Ds[k], full = ef_ssdbn_cov_full(m, k);
+        for (int s = 0; s < S; s++) {
+            double tot = 0;
+            for (int j = 0; j < M; j++) tot += occ[k][s * M + j];
+            for (int j = 0; j < M; j++) {
+                int g = s * M + j;
+                double o = occ[k][g], mu[Dv];
+                assert_true(o > 0.5); /* the floors stay inactive: a closed-form check */
+                NEAR(exp(ef_ssdbn_log_weight(m1, k, s, j)), o / tot, 1e-8);
+                const double *mm = ef_ssdbn_mean(m1, k, s, j), *cc = ef_ssdbn_cov(m1, k, s, j);
+                for (int d = 0; d < D; d++) {
+                    mu[d] = sx[k][g * D + d] / o;
+                    NEAR(mm[d], mu[d], 1e-8);
+                }
+                for (int d = 0; d < D; d++)
+                    for (int e = 0; e < D; e++) {
+                        double c = sxx[k][(g * D + d) * D + e] / o - mu[d] * mu[e];
+                        if (full)
+                            NEAR(cc[d * D + e], c, 1e-7);
+                        else if (d == e)
+                            NEAR(cc[d], c, 1e-7);
+                    }
+            }
+        }
+    }
+    ef_ssdbn_free(m1);
+    ef_ssdbn_acc_free(a);
+    ef_ssdbn_free(m);
+}
+
 static void assert_models_close(const EfSsdbn *a, const EfSsdbn *b, double rel)
 {
     int S = ef_ssdbn_n_states(a);
@@ -1079,6 +1173,7 @@ int main(void)
         cmocka_unit_test(test_deltas_windows),
         cmocka_unit_test(test_em_is_monotone),
         cmocka_unit_test(test_training_recovers_known_models),
+        cmocka_unit_test(test_mstep_equals_enumeration),
         cmocka_unit_test(test_accumulate_merge_equals_single_run),
         cmocka_unit_test(test_bad_training_data),
         cmocka_unit_test(test_threads_give_the_same_statistics),
