@@ -12,6 +12,7 @@
 #include "core/image.h"
 #include "core/pts.h"
 #include "core/shape.h"
+#include "core/tem.h"
 #include "core/trace.h"
 
 static char g_err[16384];
@@ -463,6 +464,16 @@ static void test_import_tem(void **state)
     snprintf(p, sizeof p, "%s/001_03.pts", outdir);
     assert_int_equal(ef_pts_read(p, &s), 0);
     assert_true(s.x[45] > s.x[36] && s.y[8] > s.y[30]);
+    /* every point is the library's conversion of the source (to the 3 decimals .pts holds) */
+    for (int k = 0; k < 2; k++) {
+        EfShape want, got;
+        snprintf(q, sizeof q, "%s/%s.tem", src, ids[k]);
+        assert_int_equal(ef_tem_read_ibug68(q, &want), 0);
+        snprintf(p, sizeof p, "%s/%s.pts", outdir, ids[k]);
+        assert_int_equal(ef_pts_read(p, &got), 0);
+        for (int i = 0; i < EF_SHAPE_N; i++)
+            assert_true(fabs(got.x[i] - want.x[i]) <= 5e-4 + 1e-9 && fabs(got.y[i] - want.y[i]) <= 5e-4 + 1e-9);
+    }
     /* refuses to overwrite without --force */
     assert_int_equal(run(args, NULL), 2);
     snprintf(args, sizeof args, "import tem %s %s --force", src, outdir);
