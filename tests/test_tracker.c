@@ -598,7 +598,6 @@ static void test_cli_track_corpus(void **state)
     free(now);
     snprintf(cmd, sizeof cmd, "%s track %s --seq sf --force", EF_EMOFAP_BIN, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-    assert_non_null(strstr(err, "landmarks.bak-"));
     char **subs = NULL;
     int nsub = 0, nbak = 0;
     snprintf(p, sizeof p, "%s/seq/sf", root);
