@@ -123,7 +123,12 @@ static int stage_open(Stage *st, const char *root)
     char tsv[PATH_SZ];
     int rc = ef_path_join(tsv, sizeof tsv, root, "corpus.tsv");
     if (rc) return rc;
-    st->root_existed = ef_is_dir(root);
+    /* a path that exists but is not a folder is refused before anything is made, so that the
+     * clean-up of a failed import (which removes a corpus folder it created) never touches it */
+    struct stat sb;
+    if (stat(root, &sb) == 0 && !S_ISDIR(sb.st_mode))
+        return ef_error_set(EF_ERR_USAGE, "%s: exists and is not a folder", root);
+    st->root_existed = lstat(root, &sb) == 0;
     st->had_tsv = ef_is_file(tsv);
     if (st->root_existed && !st->had_tsv) {
         /* refuse to turn an unrelated non-empty folder into a corpus */
@@ -710,7 +715,16 @@ static int import_tem(int argc, char **argv)
             goto done;
         }
     }
-    made_out = !ef_is_dir(o.pos[1]);
+    {
+        /* only a folder this command creates is removed on failure: never an existing path
+         * (a file or device named as OUT_DIR is refused here) */
+        struct stat sb;
+        if (stat(o.pos[1], &sb) == 0 && !S_ISDIR(sb.st_mode)) {
+            ef_error_set(EF_ERR_USAGE, "%s: exists and is not a folder", o.pos[1]);
+            goto done;
+        }
+        made_out = lstat(o.pos[1], &sb) != 0;
+    }
     if ((rc = ef_mkdirs(o.pos[1])) != 0) goto done;
     for (nw = 0; nw < nn; nw++) {
         char dst[PATH_SZ];

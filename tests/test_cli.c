@@ -500,6 +500,51 @@ static void test_import_tem(void **state)
     ef_remove_tree(dir);
 }
 
+/* A failed import cleans up only what it created: a file (or FIFO) named as CORPUS or OUT_DIR
+ * is refused and left as it was (the clean-up used to remove it: '/dev/null' as OUT_DIR was
+ * deleted). */
+static void test_import_never_removes_an_existing_path(void **state)
+{
+    (void)state;
+    char dir[600], src[700], tem[700], file[700], fifo[700], args[2048], p[1024];
+    snprintf(dir, sizeof dir, "%s", ef_test_tmpdir("cli-keep"));
+    snprintf(src, sizeof src, "%s/src", dir);
+    snprintf(tem, sizeof tem, "%s/tem", dir);
+    snprintf(file, sizeof file, "%s/plain.txt", dir);
+    snprintf(fifo, sizeof fifo, "%s/pipe", dir);
+    assert_int_equal(ef_mkdirs(src), 0);
+    assert_int_equal(ef_mkdirs(tem), 0);
+    EfImage *img = make_frame(1);
+    snprintf(p, sizeof p, "%s/a.png", src);
+    assert_int_equal(ef_image_write(p, img), 0);
+    ef_image_free(img);
+    FILE *fp;
+    snprintf(p, sizeof p, "%s/x.tem", tem);
+    fp = fopen(p, "w");
+    assert_non_null(fp);
+    fprintf(fp, "189\n");
+    for (int i = 0; i < 189; i++) fprintf(fp, "%d\t%d\n", 100 + i, 300 - i);
+    fclose(fp);
+    ef_test_write(file, "keep me\n");
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    const char *targets[2] = {file, fifo};
+    for (int k = 0; k < 2; k++) {
+        snprintf(args, sizeof args, "import frames %s %s --id a", src, targets[k]);
+        assert_int_equal(run(args, NULL), 2);
+        assert_non_null(strstr(g_err, "not a folder"));
+        snprintf(args, sizeof args, "import tem %s %s", tem, targets[k]);
+        assert_int_equal(run(args, NULL), 2);
+        assert_non_null(strstr(g_err, "not a folder"));
+    }
+    char *t = slurp(file);
+    assert_string_equal(t, "keep me\n");
+    free(t);
+    struct stat st;
+    assert_int_equal(stat(fifo, &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+    ef_remove_tree(dir);
+}
+
 static void test_help_and_usage(void **state)
 {
     (void)state;
@@ -563,6 +608,7 @@ int main(void)
         cmocka_unit_test(test_import_frames),
         cmocka_unit_test(test_import_frames_order_and_bad_images),
         cmocka_unit_test(test_import_tem),
+        cmocka_unit_test(test_import_never_removes_an_existing_path),
         cmocka_unit_test(test_help_and_usage),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
