@@ -234,6 +234,7 @@ int ef_cli_eval(int argc, char **argv)
     EfSynthOpts o;
     ef_synth_opts_default(&o);
     long online = -1;
+    const char *offline_opt = NULL; /* --method/--nbest/--iters: meaningless with --online */
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -242,6 +243,7 @@ int ef_cli_eval(int argc, char **argv)
             if (!v) return ef_cli_usage_error(k_cmd, "%s needs a value", a);
             i++;
             long n;
+            if (!strcmp(a, "--method") || !strcmp(a, "--nbest") || !strcmp(a, "--iters")) offline_opt = a;
             if (!strcmp(a, "--split")) {
                 if (strcmp(v, "test") && strcmp(v, "train") && strcmp(v, "all"))
                     return ef_cli_usage_error(k_cmd, "--split expects test, train or all, got '%s'", v);
@@ -271,6 +273,9 @@ int ef_cli_eval(int argc, char **argv)
     }
     if (!root) return ef_cli_usage_error(k_cmd, "missing CORPUS");
     if (!mdir) return ef_cli_usage_error(k_cmd, "missing MODELDIR");
+    if (online >= 0 && offline_opt)
+        return ef_cli_usage_error(k_cmd, "%s is for the offline estimator; --online uses its own fixed-lag posterior",
+                                  offline_opt);
     if (report && ef_is_file(report)) return ef_cli_usage_error(k_cmd, "--report: '%s' is a file", report);
 
     int exit_code = 0, made_dir = 0;

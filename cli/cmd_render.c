@@ -257,6 +257,13 @@ int ef_cli_render(int argc, char **argv)
     if (sbs && !ef_is_dir(sbs)) return ef_cli_usage_error(k_cmd, "--side-by-side: '%s' is not a folder", sbs);
     const int video = has_ext(out, ".mp4") || has_ext(out, ".avi");
     if (!video && ef_is_file(out)) return ef_cli_usage_error(k_cmd, "-o: '%s' is a file (give a .mp4/.avi or a new folder)", out);
+    {   /* a video name OpenCV is not asked to write would silently become a folder of PNGs */
+        static const char *const other[] = {".mkv", ".mov", ".webm", ".gif", ".wmv", ".flv", ".m4v", ".mpg", ".mpeg", ".ogv"};
+        for (size_t k = 0; k < sizeof other / sizeof *other; k++)
+            if (has_ext(out, other[k]) && !ef_is_dir(out))
+                return ef_cli_usage_error(k_cmd, "-o: '%s': %s is not supported (give a .mp4 or .avi video or a folder)",
+                                          out, other[k]);
+    }
 
     int exit_code = 0, made_dir = 0;
     EfImage *img = NULL, *frame = NULL, *canvas = NULL, *orig_img = NULL, *orig_scaled = NULL;
@@ -279,6 +286,26 @@ int ef_cli_render(int argc, char **argv)
     if (fs->n_frames < 1) {
         ef_error_set(EF_ERR_FORMAT, "%s: no frames", fap_path);
         goto fail;
+    }
+    {   /* which of the 12 FAPs the mask ever sets: none means nothing to animate */
+        int used = 0, n_used = 0;
+        char missing[128] = "";
+        for (int k = 0; k < EF_OBS_NFAP; k++) {
+            int on = 0;
+            for (int t = 0; t < fs->n_frames && !on; t++) on = fs->mask[(size_t)t * EF_FAP_COUNT + ef_obs_fap_ids[k] - 1];
+            if (on) n_used++;
+            else {
+                const size_t l = strlen(missing);
+                snprintf(missing + l, sizeof missing - l, "%s%d", l ? ", " : "", ef_obs_fap_ids[k]);
+            }
+            used |= on;
+        }
+        if (!used) {
+            ef_error_set(EF_ERR_FORMAT, "%s: the masks set none of the 12 FAPs the renderer animates "
+                                        "(3 19 21 31 33 35 37 51 52 53 59 61)", fap_path);
+            goto fail;
+        }
+        if (n_used < EF_OBS_NFAP) ef_log_warn("%s: FAP(s) %s masked off in every frame: rendered as 0", fap_path, missing);
     }
     if (!map_path) {
         char def[4096];
@@ -307,6 +334,8 @@ int ef_cli_render(int argc, char **argv)
             ef_error_set(EF_ERR_NOTFOUND, "%s: no image files in the --side-by-side folder", sbs);
             goto fail;
         }
+        if (n_orig < fs->n_frames)
+            ef_log_warn("%s: %d frame(s) for the %d of %s: the last one is repeated", sbs, n_orig, fs->n_frames, fap_path);
         if (!orig_path) {
             char guess[4096];
             snprintf(guess, sizeof guess, "%s/../faps.fap", sbs);
@@ -349,7 +378,11 @@ int ef_cli_render(int argc, char **argv)
     }
     if (video) {
         vw = ef_cv_video_writer_open(tmp, CW, CH, fps);
-        if (!vw) goto fail;
+        if (!vw) { /* the adapter names the temporary file: name the user's */
+            ef_error_set(EF_ERR_IO, "%s: cannot write the video (is the folder writable? OpenCV has no %s encoder?)",
+                         out, has_ext(out, ".avi") ? "MJPG" : "mp4v");
+            goto fail;
+        }
     } else {
         if (ef_is_dir(out)) {
             char **names = NULL;

@@ -70,6 +70,7 @@ int ef_cli_synth(int argc, char **argv)
     EfSynthOpts o;
     ef_synth_opts_default(&o);
     long online = -1, local_iters = 3;
+    const char *offline_opt = NULL; /* --method/--nbest/--iters: meaningless with --online */
     double fps = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -80,6 +81,7 @@ int ef_cli_synth(int argc, char **argv)
             if (!v) return ef_cli_usage_error(k_cmd, "%s needs a value", a);
             i++;
             long n;
+            if (!strcmp(a, "--method") || !strcmp(a, "--nbest") || !strcmp(a, "--iters")) offline_opt = a;
             if (!strcmp(a, "--emotion")) emotion = v;
             else if (!strcmp(a, "--trace")) trace_path = v;
             else if (!strcmp(a, "-o") || !strcmp(a, "--output")) out_path = v;
@@ -111,6 +113,9 @@ int ef_cli_synth(int argc, char **argv)
     if (!emotion) return ef_cli_usage_error(k_cmd, "missing --emotion (a model name in MODELDIR, or auto)");
     if (!trace_path) return ef_cli_usage_error(k_cmd, "missing --trace");
     if (!out_path) return ef_cli_usage_error(k_cmd, "missing -o OUT.fap");
+    if (online >= 0 && offline_opt)
+        return ef_cli_usage_error(k_cmd, "%s is for the offline estimator; --online uses its own fixed-lag "
+                                         "posterior (see --local-iters)", offline_opt);
 
     int exit_code = 0;
     EfSynthModelSet *ms = NULL;

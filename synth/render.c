@@ -70,12 +70,11 @@ void ef_synth_warp_maps(const double *src, const double *dst, const int *tris, i
         const double sax = src[2 * a], say = src[2 * a + 1];
         const double e1x = src[2 * b] - sax, e1y = src[2 * b + 1] - say;
         const double e2x = src[2 * c] - sax, e2y = src[2 * c + 1] - say;
-        int x0 = (int)floor(fmin(ax, fmin(bx, cx))), x1 = (int)ceil(fmax(ax, fmax(bx, cx)));
-        int y0 = (int)floor(fmin(ay, fmin(by, cy))), y1 = (int)ceil(fmax(ay, fmax(by, cy)));
-        if (x0 < 0) x0 = 0;
-        if (y0 < 0) y0 = 0;
-        if (x1 > width - 1) x1 = width - 1;
-        if (y1 > height - 1) y1 = height - 1;
+        /* clamp in double first: a wild target (huge FAPs) must not overflow the int conversion */
+        const double fx0 = fmax(0.0, floor(fmin(ax, fmin(bx, cx)))), fx1 = fmin(width - 1.0, ceil(fmax(ax, fmax(bx, cx))));
+        const double fy0 = fmax(0.0, floor(fmin(ay, fmin(by, cy)))), fy1 = fmin(height - 1.0, ceil(fmax(ay, fmax(by, cy))));
+        if (!(fx0 <= fx1) || !(fy0 <= fy1)) continue; /* outside the image (or not finite) */
+        const int x0 = (int)fx0, x1 = (int)fx1, y0 = (int)fy0, y1 = (int)fy1;
         const double eps = 1e-9;
         for (int y = y0; y <= y1; y++)
             for (int x = x0; x <= x1; x++) {

@@ -739,6 +739,14 @@ static void test_warp_maps_affine_closed_form(void **state)
             assert_true(fabs(my[y * W + x] - ey) < 1e-4);
         }
     assert_true(inside > W * H / 2);
+    /* a wild target vertex far outside the image (huge FAPs): the part of the triangle inside
+     * the image is still warped (the bounding box is clamped before the int conversion) */
+    const double s3[6] = {3, 0, 1e12 + 3, 0, 3, 10}, d3[6] = {0, 0, 1e12, 0, 0, 10};
+    const int t3[3] = {0, 1, 2};
+    ef_synth_warp_maps(s3, d3, t3, 1, W, H, mx, my);
+    assert_true(fabs(mx[1 * W + 2] - 5.0) < 1e-3); /* pixel (2, 1) is inside: src = dst + (3, 0) */
+    assert_true(fabs(my[1 * W + 2] - 1.0) < 1e-3);
+    assert_true(fabs(mx[20 * W + 2] - 2.0) < 1e-6); /* (2, 20) is outside: identity */
     free(mx);
     free(my);
 }
@@ -1208,6 +1216,10 @@ static void test_cli_synth_eval_render(void **state)
              EF_EMOFAP_BIN, root, emo, root, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
     assert_non_null(strstr(err, "viterbi"));
+    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --online 2 --method nbest",
+             EF_EMOFAP_BIN, root, emo, root, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "--method"));
     cmdf(cmd, sizeof cmd, "%s synth --help >/dev/null", EF_EMOFAP_BIN);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     cmdf(cmd, sizeof cmd, "%s eval %s/corpus %s/nomodels", EF_EMOFAP_BIN, root, root);
@@ -1268,6 +1280,25 @@ static void test_cli_synth_eval_render(void **state)
         assert_non_null(strstr(err, "bad.pts"));
         cmdf(path, sizeof path, "%s/y.mp4", root);
         assert_false(ef_is_file(path));
+        /* a video extension OpenCV is not asked to write: refused (it used to become a folder) */
+        cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s/z.mkv", EF_EMOFAP_BIN, face, pts, out,
+                 root);
+        assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+        assert_non_null(strstr(err, "z.mkv"));
+        cmdf(path, sizeof path, "%s/z.mkv", root);
+        assert_false(ef_is_dir(path));
+        /* a FAP file whose masks set none of the 12 FAPs: nothing to animate */
+        EfFapSeq *nf = ef_fap_new(3, 25, "none");
+        for (int t = 0; t < 3; t++) nf->mask[(size_t)t * EF_FAP_COUNT + 5] = 1; /* FAP 6 only */
+        cmdf(path, sizeof path, "%s/nofap.fap", root);
+        assert_int_equal(ef_fap_write(path, nf), 0);
+        ef_fap_free(nf);
+        cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s/w", EF_EMOFAP_BIN, face, pts, path,
+                 root);
+        assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+        assert_non_null(strstr(err, "nofap.fap"));
+        cmdf(path, sizeof path, "%s/w", root);
+        assert_false(ef_is_dir(path));
     }
     ef_synth_modelset_free(ms);
     ef_trace_free(tr);
