@@ -213,8 +213,10 @@ static int cmd_corpus(const char *cmd, const char *root, const char *split, cons
                       const EfSsdbnTrainOpts *o)
 {
     EfCorpus *c = NULL;
-    int code = 0, created = 0, nemo = 0, written = 0;
+    int code = 0, created = 0, nemo = 0, trained = 0;
     char emos[64][32];
+    EfSsdbn *models[64] = {0}; /* owned; written only once every emotion has trained */
+    int wrote[64] = {0};       /* 1: this run wrote MODELDIR/<emos[e]>.ssdbn */
     char path[PATH_SZ];
     SeqSet s = {0};
     EfSsdbn *m = NULL;
@@ -248,9 +250,15 @@ static int cmd_corpus(const char *cmd, const char *root, const char *split, cons
                 memcpy(emos[a], emos[b], 32);
                 memcpy(emos[b], t, 32);
             }
-    if (!ef_is_dir(outdir)) {
-        if (ef_mkdirs(outdir) != 0) goto fail;
-        created = 1;
+    /* read every observation file first: a bad file fails before any training */
+    for (int i = 0; i < n; i++) {
+        const EfCorpusSeq *q = ef_corpus_seq(c, i);
+        if (!strcmp(q->emotion, "unknown") || (strcmp(split, "all") && strcmp(q->split, split))) continue;
+        if (ef_corpus_seq_path(c, q->id, "obs.csv", path, sizeof path) != 0) goto fail;
+        if (!ef_is_file(path)) continue;
+        EfObs *ob = NULL;
+        if (ef_obs_read(path, &ob) != 0) goto fail;
+        ef_obs_free(ob);
     }
     ef_progress_begin("train", nemo);
     for (int e = 0; e < nemo; e++) {
@@ -279,21 +287,30 @@ static int cmd_corpus(const char *cmd, const char *root, const char *split, cons
             goto fail_progress;
         }
         if (ef_ssdbn_set_emotion(m, emos[e]) != 0) goto fail_progress;
-        snprintf(path, sizeof path, "%s/%s.ssdbn", outdir, emos[e]);
-        if (ef_ssdbn_write(m, path) != 0) goto fail_progress;
-        written++;
-        ef_ssdbn_free(m);
+        models[e] = m;
         m = NULL;
+        trained++;
         set_free(&s);
         ef_progress_step(e + 1);
     }
     ef_progress_end();
-    if (written == 0) {
+    if (trained == 0) {
         ef_error_set(EF_ERR_NOTFOUND, "%s: no emotion of split '%s' has observation files (seq/<id>/obs.csv)", root,
                      split);
         goto fail;
     }
-    printf("wrote %d models to %s\n", written, outdir);
+    /* models are written only now, so a failed training leaves an existing MODELDIR as it was */
+    if (!ef_is_dir(outdir)) {
+        if (ef_mkdirs(outdir) != 0) goto fail;
+        created = 1;
+    }
+    for (int e = 0; e < nemo; e++) {
+        if (!models[e]) continue;
+        snprintf(path, sizeof path, "%s/%s.ssdbn", outdir, emos[e]);
+        if (ef_ssdbn_write(models[e], path) != 0) goto fail;
+        wrote[e] = 1;
+    }
+    printf("wrote %d models to %s\n", trained, outdir);
     goto done;
 fail_progress:
     ef_progress_end();
@@ -303,11 +320,13 @@ fail:
     if (created)
         ef_remove_tree(outdir);
     else
-        for (int e = 0; e < written; e++) {
-            snprintf(path, sizeof path, "%s/%s.ssdbn", outdir, emos[e]);
-            remove(path);
-        }
+        for (int e = 0; e < nemo; e++)
+            if (wrote[e]) {
+                snprintf(path, sizeof path, "%s/%s.ssdbn", outdir, emos[e]);
+                remove(path);
+            }
 done:
+    for (int e = 0; e < nemo; e++) ef_ssdbn_free(models[e]);
     ef_ssdbn_free(m);
     set_free(&s);
     ef_corpus_free(c);

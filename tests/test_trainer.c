@@ -1043,6 +1043,20 @@ static void test_cli_train_score_confusion(void **state)
     snprintf(path, sizeof path, "%s/conf.txt", dir);
     out = slurp(path);
     assert_non_null(strstr(out, "overall recognition rate"));
+    /* a bad obs.csv: exit 2 naming it, and the existing model folder is left as it was */
+    snprintf(path, sizeof path, "%s/m/anger.ssdbn", dir);
+    char *before = strdup(slurp(path));
+    snprintf(path, sizeof path, "%s/c/seq/P008_surprise/obs.csv", dir);
+    FILE *fp = fopen(path, "ab");
+    assert_non_null(fp);
+    fputs("999,1\n", fp);
+    fclose(fp);
+    snprintf(cmd, sizeof cmd, "%s train %s/c -o %s/m --split all --iters 2 >/dev/null", EF_EMOFAP_BIN, dir, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "P008_surprise/obs.csv:"));
+    snprintf(path, sizeof path, "%s/m/anger.ssdbn", dir);
+    assert_string_equal(slurp(path), before);
+    free(before);
 }
 
 static void test_cli_accumulate_merge_equals_one_iteration(void **state)
