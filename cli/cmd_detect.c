@@ -1,7 +1,9 @@
 /* emofap detect: the 68 landmarks of single images (one .pts + .fit per image). */
+#define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "cli/cli.h"
 #include "core/error.h"
@@ -56,7 +58,7 @@ int ef_cli_detect(int argc, char **argv)
     const char *out = NULL, *model = NULL, *backend = "asm", *cascade = NULL;
     char def_model[4096];
     const char **imgs = calloc((size_t)argc, sizeof *imgs);
-    int ni = 0, rc = 2, nofaces = 0;
+    int ni = 0, rc = 2, nofaces = 0, made_out = 0, written = 0;
     EfTracker *t = NULL;
 #ifdef EF_HAVE_DLIB
     EfDlib *dl = NULL;
@@ -106,6 +108,7 @@ int ef_cli_detect(int argc, char **argv)
             goto done;
         }
     }
+    made_out = !ef_is_dir(out);
     if (ef_mkdirs(out) < 0) {
         rc = ef_cli_fail(CMD);
         goto done;
@@ -153,10 +156,12 @@ int ef_cli_detect(int argc, char **argv)
             rc = ef_cli_fail(CMD);
             goto done;
         }
+        written++;
         printf("%s: face, quality %.3f -> %s/%s.pts\n", imgs[i], fi.quality, out, name);
     }
     rc = nofaces ? 2 : 0;
 done:
+    if (made_out && !written) rmdir(out); /* no partial output: the folder this run created, empty */
     ef_tracker_free(t);
 #ifdef EF_HAVE_DLIB
     ef_dlib_free(dl);

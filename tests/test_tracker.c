@@ -498,6 +498,8 @@ static void test_cli_detect(void **state)
     snprintf(cmd, sizeof cmd, "%s detect %s -o %s/out", EF_EMOFAP_BIN, p, d);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
     assert_non_null(strstr(err, "no face"));
+    snprintf(p, sizeof p, "%s/out", d);
+    assert_false(ef_is_dir(p)); /* no partial output: not even an empty folder */
     snprintf(cmd, sizeof cmd, "%s detect -o %s/out", EF_EMOFAP_BIN, d);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
     snprintf(cmd, sizeof cmd, "%s detect --help", EF_EMOFAP_BIN);

@@ -2,10 +2,29 @@
 #include <stdint.h>
 #include <stdlib.h>
 
+#include <string.h>
+
 #include "tracker/tracker.h"
 
+/* Parses, and when the text is a valid model, uses it: a face box -> shape and a fit on a
+ * small synthetic image (a model that parses must not give NaN shapes or out-of-image reads). */
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    ef_tracker_free(ef_tracker_parse((const char *)data, size, "fuzz.asm"));
+    EfTracker *t = ef_tracker_parse((const char *)data, size, "fuzz.asm");
+    if (!t) return 0;
+    static uint8_t px[96 * 80];
+    for (int i = 0; i < 96 * 80; i++) px[i] = (uint8_t)((i % 96) * 2 + (i / 96));
+    EfImage img;
+    memset(&img, 0, sizeof img);
+    img.width = 96;
+    img.height = 80;
+    img.channels = 1;
+    img.type = EF_PIX_U8;
+    img.data = px;
+    const double box[4] = {20, 12, 56, 56};
+    EfShape s;
+    ef_tracker_shape_from_box(t, box, &s);
+    ef_tracker_fit(t, &img, &s, -1, NULL);
+    ef_tracker_free(t);
     return 0;
 }
