@@ -108,8 +108,17 @@ static void test_pca_reconstructs_training_shapes(void **state)
             assert_true(fabs(r - x[s * D + i]) < 1e-9);
         }
     }
-    /* eigenvalues descending and equal to the variance of the projections */
+    /* eigenvalues descending and equal to the variance of the projections (divisor M) */
     assert_true(lam[0] >= lam[1] && lam[1] >= lam[2] && lam[2] > 0);
+    for (int k = 0; k < t; k++) {
+        double v = 0;
+        for (int s = 0; s < M; s++) {
+            double b = 0;
+            for (int i = 0; i < D; i++) b += phi[i * 8 + k] * (x[s * D + i] - mean[i]);
+            v += b * b / M;
+        }
+        assert_true(fabs(v - lam[k]) < 1e-9 * lam[0]);
+    }
 }
 
 static void test_btsm_posterior_matches_dense_solve(void **state)

@@ -95,7 +95,9 @@ double ef_tracker_ref_size(const EfTracker *t);
 /* ---- fitting ---- */
 
 /* Multi-resolution search from the shape in *shape (updated in place), coarsest level
- * first_level (0 = finest; -1 = the model's coarsest). info may be NULL.
+ * first_level (0 = finest; -1 = the model's coarsest). info may be NULL. EF_ERR_RANGE for an
+ * image smaller than 2x2 or a start shape that is not finite, beyond 1e6 px or collapsed
+ * (RMS radius under 1 px, e.g. the all-zero shape).
  * The tracker is not modified: several threads may fit with one model at once
  * (but ef_tracker_detect loads the cascade once: call ef_tracker_set_cascade first then). */
 int ef_tracker_fit(const EfTracker *t, const EfImage *gray, EfShape *shape, int first_level, EfFitInfo *info);
@@ -103,7 +105,8 @@ int ef_tracker_fit(const EfTracker *t, const EfImage *gray, EfShape *shape, int 
 /* Refits the whole shape through user-fixed points: pinned[i] != 0 fixes point i at
  * (shape->x[i], shape->y[i]) (observation noise near zero there, so the result passes within
  * a small fraction of a pixel of every pin); the other points follow the image (gray may be
- * NULL: then they follow the shape model only). Returns 0 or an error. */
+ * NULL: then they follow the shape model only). Returns 0 or an error (EF_ERR_RANGE as for
+ * ef_tracker_fit). */
 int ef_tracker_refit_pinned(const EfTracker *t, const EfImage *gray, EfShape *shape, const unsigned char *pinned,
                             EfFitInfo *info);
 
@@ -127,9 +130,9 @@ void ef_tracker_state_reset(EfTrackState *st);
 
 /* One tracking step: fits from the previous shape (when st->have) starting at level 1; the fit
  * fails when its cost or shape implausibility exceeds the model's thresholds, or its cost jumps
- * above 1.8x the running mean (a cut or a fast move); then the face is re-detected and the
+ * above 1.6x the running mean (a cut or a fast move); then the face is re-detected and the
  * better of the two fits is kept. *shape gets the result and info->status tells what happened
- * (EF_TRACK_*; when lost, *shape is the last good shape). Returns 0 (also when lost) or a
+ * (EF_TRACK_*; when lost, *shape is the last good shape; frames under 32x32 are lost). Returns 0 (also when lost) or a
  * negative error for real failures. Not thread-safe on one EfTracker when it detects (the
  * detector is shared): use one EfTracker per thread. */
 int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShape *shape, EfFitInfo *info);
