@@ -70,9 +70,10 @@ static int add_model(Models *ms, const char *path)
     int rc = ef_ssdbn_read(path, &m);
     if (rc) return rc;
     if (ef_ssdbn_dim(m, 0) != 2 || ef_ssdbn_dim(m, 1) != (ef_ssdbn_deltas(m) ? 36 : 12)) {
-        ef_ssdbn_free(m);
-        return ef_error_set(EF_ERR_FORMAT, "%s: model dims %d+%d are not those of observation files (2+12 or 2+36)",
-                            path, ef_ssdbn_dim(m, 0), ef_ssdbn_dim(m, 1));
+        rc = ef_error_set(EF_ERR_FORMAT, "%s: model dims %d+%d are not those of observation files (2+12 or 2+36)",
+                          path, ef_ssdbn_dim(m, 0), ef_ssdbn_dim(m, 1));
+        ef_ssdbn_free(m); /* after the message, which reads its dims */
+        return rc;
     }
     ms->m[ms->n] = m;
     if (ef_ssdbn_emotion(m)[0])

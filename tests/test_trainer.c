@@ -1144,6 +1144,14 @@ static void test_cli_bad_input(void **state)
     assert_non_null(strstr(err, "missing.csv"));
     snprintf(path, sizeof path, "%s/s2.txt", dir);
     assert_string_equal(slurp(path), "");
+    /* a model whose dims are not those of obs.csv files: exit 2 naming them */
+    m = random_model(4, 1, 1, 2, 5, 0, 0, 1.0);
+    snprintf(path, sizeof path, "%s/odd.ssdbn", dir);
+    assert_int_equal(ef_ssdbn_write(m, path), 0);
+    ef_ssdbn_free(m);
+    snprintf(cmd, sizeof cmd, "%s score %s %s/short.csv", EF_EMOFAP_BIN, path, dir);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "model dims 2+5"));
     /* malformed model: path:line */
     snprintf(path, sizeof path, "%s/broken.ssdbn", dir);
     ef_test_write(path, "emofap-ssdbn 1\nemotion x\nstates 4\nend_last 2\n");
