@@ -406,10 +406,20 @@ int ef_cli_eval(int argc, char **argv)
                         ye[t] = est[(size_t)t * NF + k];
                         yx[t] = ext[(size_t)t * EF_OBS_DIM + k];
                     }
-                    series[2 * k] = (EfPlotSeries){NULL, ye, T, 0.85, 0.1, 0.1, "estimated", 0};
-                    series[2 * k + 1] = (EfPlotSeries){NULL, yx, T, 0.1, 0.3, 0.9, "extracted", 1};
+                    /* the legend (first panel only) sits top-left: leave headroom above the data
+                     * so it never hides a curve */
+                    double lo = INFINITY, hi = -INFINITY;
+                    for (int t = 0; t < T; t++) {
+                        lo = fmin(lo, fmin(ye[t], yx[t]));
+                        hi = fmax(hi, fmax(ye[t], yx[t]));
+                    }
+                    if (!(hi - lo >= 1)) lo -= 0.5, hi += 0.5;
+                    const double span = hi - lo;
+                    series[2 * k] = (EfPlotSeries){NULL, ye, T, 0.85, 0.1, 0.1, k == 0 ? "estimated" : NULL, 0};
+                    series[2 * k + 1] = (EfPlotSeries){NULL, yx, T, 0.1, 0.3, 0.9, k == 0 ? "extracted" : NULL, 1};
                     snprintf(titles[k], sizeof titles[k], "%s (%s): FAP %d", s->id, s->emotion, ef_obs_fap_ids[k]);
-                    panels[k] = (EfPlotPanel){titles[k], k == NF - 1 ? "frame" : NULL, "FAPU", 0, 0, series + 2 * k, 2};
+                    panels[k] = (EfPlotPanel){titles[k], k == NF - 1 ? "frame" : NULL, "FAPU", lo - 0.05 * span,
+                                              hi + (k == 0 ? 0.45 : 0.05) * span, series + 2 * k, 2};
                 }
                 char png[4096];
                 snprintf(png, sizeof png, "%.3900s/curves_%.60s.png", tmp, ms->names[mi]);
