@@ -41,7 +41,7 @@ static void help(void)
            "  --holdout-every K   skip images whose name starts with a number divisible by K (default 0 = none)\n"
            "  -o, --output MODEL  the model file to write (required)\n"
            "  --modes N           at most N shape modes (default 24)\n"
-           "  --var F             shape variance kept by PCA, 0..1 (default 0.98)\n"
+           "  --var F             shape variance kept by PCA, 0.5..1 (default 0.98)\n"
            "  --no-mirror         do not add mirrored samples\n"
            "  --fit-mode M        btsm (default) or clamp: the shape update stored in the model\n"
            "  --cascade XML       face detector (default " EF_TRACKER_DEFAULT_CASCADE ")\n"

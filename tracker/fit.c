@@ -107,7 +107,7 @@ static int update_shape(const EfTracker *t, const double *y, const unsigned char
         EfSim Ti = ef_sim_inverse(&T);
         ef_sim_apply(&Ti, y, n, ym);
         for (int k = 0; k < d; k++) r[k] = ym[k] - t->mean[k];
-        /* sigma^2 from the residual outside the mode subspace (unpinned points only) */
+        /* sigma^2 from the residual outside the mode subspace (all points, pinned ones too) */
         double c[64], rr = 0, cc = 0;
         for (int j = 0; j < tm; j++) {
             double s = 0;
