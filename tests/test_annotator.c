@@ -492,7 +492,7 @@ static int run_driver(const char *script, const char *corpus, const char *tag)
     snprintf(g_last_shots, sizeof g_last_shots, "%s", shots);
     snprintf(status, sizeof status, "%s.status", shots);
     snprintf(cmd, sizeof cmd,
-             "EMOFAP='%s' CORPUS='%s' OUT='%s' SHOTS='%s' STATUS='%s' timeout 120 xvfb-run -a -s '-screen 0 1280x800x24' "
+             "EMOFAP='%s' CORPUS='%s' OUT='%s' SHOTS='%s' STATUS='%s' timeout 600 xvfb-run -a -s '-screen 0 1280x800x24' "
              "bash '%s/tests/gui/%s' >&2",
              EF_EMOFAP_BIN, corpus, out, shots, status, EF_SOURCE_DIR, script);
     int rc = system(cmd);

@@ -1,17 +1,21 @@
 # Helpers for the annotator's GUI test drivers (sourced). The app writes its state to
 # $STATUS (EMOFAP_GUI_STATUS) and screenshots to $SHOTS (EMOFAP_GUI_SCREENSHOT_DIR) on F12.
 set -u
+# Every wait polls for a state and only gives up after its limit; the limits are multiplied by
+# SLOW (3 when LSAN_OPTIONS or ASAN_OPTIONS is set, as ctest does; or EF_GUI_SLOW=N) so that a loaded machine is not a failure.
+SLOW=${EF_GUI_SLOW:-1}
+[ -n "${LSAN_OPTIONS:-}${ASAN_OPTIONS:-}" ] && [ "$SLOW" -lt 3 ] && SLOW=3
 st() { sed -n "s/^$1=//p" "$STATUS" 2>/dev/null; }
 fail() { echo "GUI DRIVER FAILED: $*" >&2; [ -f "$STATUS" ] && cat "$STATUS" >&2; [ -n "${PID:-}" ] && kill -9 "$PID" 2>/dev/null; exit 1; }
 # wait_for KEY VALUE [seconds]: until the status file says KEY=VALUE
 wait_for() {
-    local t=$(( ${3:-20} * 50 ))
+    local t=$(( ${3:-20} * 50 * SLOW ))
     for _ in $(seq "$t"); do [ "$(st "$1")" = "$2" ] && return 0; sleep 0.02; done
     fail "timeout waiting for $1=$2"
 }
 # wait_ge KEY N [seconds]: until KEY >= N
 wait_ge() {
-    local t=$(( ${3:-20} * 50 ))
+    local t=$(( ${3:-20} * 50 * SLOW ))
     for _ in $(seq "$t"); do v=$(st "$1"); [ -n "$v" ] && awk -v v="$v" -v n="$2" 'BEGIN { exit !(v >= n) }' && return 0; sleep 0.02; done
     fail "timeout waiting for $1>=$2"
 }
@@ -34,9 +38,10 @@ fi
 # start ARGS...: runs emofap gui in the background, waits for its window, focuses it
 start() {
     rm -f "$STATUS"
+    ERR_FROM=$(( $(stat -c %s "$OUT/gui-stderr.txt" 2>/dev/null || echo 0) + 1 ))
     "$EMOFAP" gui "$@" 2>>"$OUT/gui-stderr.txt" &
     PID=$!
-    WID=$(timeout 30 xdotool search --sync --onlyvisible --pid "$PID" | head -1)
+    WID=$(timeout $((30 * SLOW)) xdotool search --sync --onlyvisible --pid "$PID" | head -1)
     [ -n "$WID" ] || fail "no window"
     xdotool windowfocus --sync "$WID" 2>/dev/null || true
     wait_ge shots 0 30
@@ -46,15 +51,35 @@ disc_move() {
     xdotool mousemove --window "$WID" $(awk -v c="$(st disc_cx)" -v d="$(st disc_cy)" -v r="$(st disc_r)" -v e="$1" -v a="$2" \
         'BEGIN { printf "%d %d", c + e * r, d - a * r }')
 }
+# lsan_artefact_only: true when this run of the app failed (exit 1) under LeakSanitizer only
+# with leaks whose whole stack is the allocator plus one unsymbolized address inside the
+# sanitizer runtime's own image. That is an unwinding artefact, not a leak one can name: Mesa's
+# llvmpipe threads run code without frame pointers, the fast unwinder stops after a bogus
+# frame that lands in the .bss of libasan or libubsan (whichever is mapped there, so it cannot
+# be suppressed by name, and it made these tests fail at random under load; the slow unwinder,
+# fast_unwind_on_malloc=0, makes start-up take minutes). Any other report, a sanitizer error,
+# or a leak with a third frame or a named function still fails the run.
+lsan_artefact_only() {
+    [ "$EXIT" = 1 ] && [ -n "${LSAN_OPTIONS:-}${ASAN_OPTIONS:-}" ] || return 1
+    tail -c +"${ERR_FROM:-1}" "$OUT/gui-stderr.txt" | awk '
+        /ERROR: AddressSanitizer|runtime error:|ERROR: ThreadSanitizer/ { bad = 1 }
+        /ERROR: LeakSanitizer/ { leak = 1 }
+        /^(Direct|Indirect) leak of/ { inblk = 1; next }
+        inblk && /^ *#0 / { if ($0 !~ /in (__interceptor_|__interceptor_)?(malloc|calloc|realloc|posix_memalign|memalign|aligned_alloc|operator new)/) bad = 1; next }
+        inblk && /^ *#1 / { if ($0 !~ /^ *#1 0x[0-9a-f]+  \(\/[^ ]*lib(asan|ubsan)\.so[.0-9]*\+0x[0-9a-f]+\)$/) bad = 1; next }
+        inblk && /^ *#[0-9]+ / { bad = 1; next }
+        inblk && /^$/ { inblk = 0 }
+        END { exit !(leak && !bad) }'
+}
 # wait_exit [seconds]: the app exits by itself; its exit code in EXIT
 wait_exit() {
-    local t=$(( ${1:-20} * 10 ))
-    for _ in $(seq "$t"); do kill -0 "$PID" 2>/dev/null || { wait "$PID"; EXIT=$?; return 0; }; sleep 0.1; done
+    local t=$(( ${1:-20} * 10 * SLOW ))
+    for _ in $(seq "$t"); do kill -0 "$PID" 2>/dev/null || { wait "$PID"; EXIT=$?; lsan_artefact_only && EXIT=0; return 0; }; sleep 0.1; done
     fail "the app did not exit"
 }
 # wait_rec E A [seconds]: until the recorded value at the current frame is (E, A) +- 0.02
 wait_rec() {
-    local t=$(( ${3:-20} * 50 ))
+    local t=$(( ${3:-20} * 50 * SLOW ))
     for _ in $(seq "$t"); do
         v=$(st rec)
         [ "$v" != none ] && [ -n "$v" ] && awk -v v="$v" -v e="$1" -v a="$2" \
