@@ -87,6 +87,7 @@ typedef struct {
     /* ui state */
     int show_help;
     double autosave_s, last_autosave;
+    char autosave_err[512]; /* the last autosave failure, said once until it changes */
     char message[512];
     uint32_t message_col;
     double message_time;
@@ -170,9 +171,15 @@ static int autosave(App *app)
     if (!rc) rc = ef_journal_save(app->root, app->seq_id, app->rater, t);
     ef_trace_free(t);
     if (rc) {
-        say(app, COL_WARN, "autosave failed: %s", ef_error_message());
+        /* retried every period (the folder may become writable), but said once: repeating it
+         * would hide a "cannot save" message the rater needs to read */
+        if (strcmp(app->autosave_err, ef_error_message()) != 0) {
+            snprintf(app->autosave_err, sizeof app->autosave_err, "%s", ef_error_message());
+            say(app, COL_WARN, "autosave failed: %s (the work is still in memory)", app->autosave_err);
+        }
         return rc;
     }
+    app->autosave_err[0] = '\0';
     app->journaled_version = ef_tracerec_version(app->rec);
     write_session(app);
     return 0;
@@ -189,7 +196,8 @@ static int save_current(App *app)
     int rows = t ? t->n : 0;
     ef_trace_free(t);
     if (rc) {
-        say(app, COL_WARN, "cannot save: %s", ef_error_message());
+        say(app, COL_WARN, "cannot save: %s. The trace stays in memory: make the folder writable and press Ctrl+S again.",
+            ef_error_message());
         return rc;
     }
     ef_journal_remove(app->root, app->seq_id, app->rater);
@@ -1077,7 +1085,9 @@ static void draw_top_bar(App *app, float W)
         ef_gui_same_line(-1);
         if (app->rec && unsaved(app)) {
             double ago = app->clock - app->last_autosave;
-            if (ef_tracerec_version(app->rec) == app->journaled_version)
+            if (app->autosave_err[0])
+                ef_gui_text_colored(COL_WARN, "unsaved - autosave FAILED (see the bottom line)");
+            else if (ef_tracerec_version(app->rec) == app->journaled_version)
                 ef_gui_text_colored(COL_WARN, "unsaved (autosaved %.0f s ago)", ago);
             else
                 ef_gui_text_colored(COL_WARN, "unsaved changes");
@@ -1207,8 +1217,9 @@ static void draw_modals(App *app)
         }
         ef_gui_same_line(-1);
         if (ef_gui_button("Quit, keep as autosave (K)", 0, 0) || ef_gui_key_pressed('K', 0)) {
-            autosave(app);
-            app->quit = 1;
+            /* an autosave that cannot be written (read-only corpus) would lose the work */
+            if (autosave(app) == 0) app->quit = 1;
+            else say(app, COL_WARN, "not quitting: the autosave cannot be written (%s)", app->autosave_err);
             app->quit_pending = 0;
             ef_gui_close_current_popup();
         }
