@@ -757,8 +757,12 @@ static void draw_disc(App *app, float x, float y, float w, float h)
     snprintf(v, sizeof v, "E %+.2f  A %+.2f  (%s)", app->cur_e, app->cur_a, ef_disc_quadrant(app->cur_e, app->cur_a));
     ef_gui_calc_text_size(v, &tw, &th);
     ef_gui_draw_text(cx - tw / 2, cy + r + 8 + th, EF_GUI_RGBA(cr, cg, cb, 255), v);
-    const char *hint = app->countdown > 0 ? "" : app->playing ? "Recording: follow the emotion you see with the mouse. Space pauses."
-                                                            : "Put the mouse on the disc, then press Space to start tracing.";
+    int all_done = app->rec && ef_tracerec_count(app->rec) >= app->n_frames;
+    const char *hint = app->countdown > 0 ? ""
+                       : app->playing ? "Recording: follow the emotion you see with the mouse. Space pauses."
+                       : all_done     ? (unsaved(app) ? "Every frame is traced: Ctrl+S saves. Space traces over it again."
+                                                      : "Every frame is traced and saved. Space traces again; [ ] and R re-trace a range.")
+                                      : "Put the mouse on the disc, then press Space to start tracing.";
     ef_gui_calc_text_size(hint, &tw, &th);
     ef_gui_draw_text(cx - tw / 2, y + h - th - 4, app->playing ? COL_OK : COL_WARN, hint);
     if (app->countdown > 0) {
