@@ -1,5 +1,5 @@
 # ef_cliutil: helpers shared by the subcommands (and their tests): messages, options, plots.
-ef_module(ef_cliutil SOURCES cli.c plot.c LIBS ef_core PkgConfig::CAIRO m)
+ef_module(ef_cliutil SOURCES cli.c opt.c plot.c LIBS ef_core PkgConfig::CAIRO m)
 target_compile_definitions(ef_cliutil PRIVATE EF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The emofap command. One file per subcommand.

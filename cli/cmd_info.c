@@ -4,27 +4,20 @@
 #include <string.h>
 
 #include "cli/cli.h"
+#include "cli/opt.h"
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 
 #define PATH_SZ 4096
 
-static void help(void)
-{
-    printf("usage: emofap info CORPUS [--tsv]\n"
-           "\n"
-           "Prints one row per sequence of CORPUS (corpus.tsv and seq/<id>/):\n"
-           "  id, emotion, split, frames (as corpus.tsv records them), landmarks (.pts files / frames),\n"
-           "  traces (the raters of trace.<rater>.csv, '-' if none), faps (faps.fap present),\n"
-           "  obs (obs.csv present), fps (meta.txt; 25 when absent)\n"
-           "then totals per emotion and split. A frame count that differs from the frames/ folder is\n"
-           "flagged with '!'.\n"
-           "\n"
-           "options:\n"
-           "  --tsv          tab-separated output without the summary (for scripts)\n"
-           "  -h, --help     this help\n");
-}
+static const char k_about[] =
+    "Prints one row per sequence of CORPUS (corpus.tsv and seq/<id>/):\n"
+    "  id, emotion, split, frames (as corpus.tsv records them), landmarks (.pts files / frames),\n"
+    "  traces (the raters of trace.<rater>.csv, '-' if none), faps (faps.fap present),\n"
+    "  obs (obs.csv present), fps (meta.txt; 25 when absent)\n"
+    "then totals per emotion and split. A frame count that differs from the frames/ folder is\n"
+    "flagged with '!'.\n";
 
 static int count_images(const char *dir)
 {
@@ -43,19 +36,17 @@ static int count_images(const char *dir)
 int ef_cli_info(int argc, char **argv)
 {
     const char *cmd = "info";
-    if (ef_cli_wants_help(argc, argv)) {
-        help();
-        return 0;
-    }
-    const char *root = NULL;
     int tsv = 0;
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--tsv")) tsv = 1;
-        else if (argv[i][0] == '-' && argv[i][1]) return ef_cli_usage_error(cmd, "unknown option '%s'", argv[i]);
-        else if (root) return ef_cli_usage_error(cmd, "expected one CORPUS, got '%s' too", argv[i]);
-        else root = argv[i];
-    }
-    if (!root) return ef_cli_usage_error(cmd, "expected CORPUS");
+    const EfOpt opts[] = {
+        EF_OPTION_FLAG("--tsv", 0, &tsv, "tab-separated output without the summary (for scripts)"),
+    };
+    const char *pos[1];
+    EfOptList positional = {pos, 0, 1};
+    const EfOptSpec spec = {.cmd = cmd, .usage = "CORPUS [--tsv]", .about = k_about, .opts = opts, .n_opts = 1,
+                            .positional = &positional, .pos_names = "CORPUS", .min_pos = 1};
+    int rc = ef_opt_parse(&spec, argc, argv);
+    if (rc != EF_OPT_CONTINUE) return rc;
+    const char *root = pos[0];
     EfCorpus *c = ef_corpus_open(root);
     if (!c) return ef_cli_fail(cmd);
     int n = ef_corpus_count(c);

@@ -1,0 +1,144 @@
+/* The table-driven option parser of the CLI (cli/opt.h): every kind of option, the syntax
+ * forms, and each usage error's exit code. */
+#include "tests/testutil.h"
+
+#include <string.h>
+
+#include "cli/opt.h"
+#include "core/error.h"
+
+typedef struct {
+    int flag, choice, seen_seq;
+    const char *seq;
+    long jobs;
+    double var;
+    const char *list_items[2];
+    EfOptList list;
+    int custom;
+    const char *pos_items[2];
+    EfOptList pos;
+} Dest;
+
+static int parse_even(const char *v, void *dest)
+{
+    int n = (int)strlen(v);
+    if (n % 2) return ef_error_set(EF_ERR_USAGE, "'%s' has an odd length", v);
+    *(int *)dest = n;
+    return 0;
+}
+
+static const char *const k_align[] = {"similarity", "affine", "none", NULL};
+
+static int run(Dest *d, int argc, char **argv)
+{
+    memset(d, 0, sizeof *d);
+    d->jobs = 1;
+    d->var = 0.98;
+    d->choice = 0;
+    d->list = (EfOptList){d->list_items, 0, 2};
+    d->pos = (EfOptList){d->pos_items, 0, 2};
+    const EfOpt opts[] = {
+        EF_OPTION_FLAG("--force", 0, &d->flag, "a flag"),
+        {.name = "--seq", .kind = EF_OPT_STRING, .dest = &d->seq, .metavar = "ID", .help = "a string", .seen = &d->seen_seq},
+        EF_OPTION_INT("--jobs", 'j', &d->jobs, "N", 1, 64, "an int"),
+        EF_OPTION_DOUBLE("--var", 0, &d->var, "V", 0.5, 1, "a double\nsecond line"),
+        EF_OPTION_CHOICE("--align", 0, &d->choice, "A", k_align, "a choice"),
+        EF_OPTION_LIST("--images", 'i', &d->list, "DIR", "a list"),
+        EF_OPTION_CUSTOM("--even", 0, &d->custom, "S", parse_even, "custom"),
+    };
+    const EfOptSpec spec = {.cmd = "test", .usage = "A [B]", .about = "about", .opts = opts,
+                            .n_opts = (int)(sizeof opts / sizeof opts[0]), .positional = &d->pos,
+                            .pos_names = "A B", .min_pos = 1};
+    return ef_opt_parse(&spec, argc, argv);
+}
+
+#define ARGV(...) (char *[]){"test", __VA_ARGS__, NULL}
+#define ARGC(...) ((int)(sizeof((char *[]){"test", __VA_ARGS__}) / sizeof(char *)))
+#define RUN(d, ...) run(d, ARGC(__VA_ARGS__), ARGV(__VA_ARGS__))
+
+static void test_every_kind(void **state)
+{
+    (void)state;
+    Dest d;
+    assert_int_equal(RUN(&d, "corpus", "--force", "--seq", "s1", "-j", "4", "--var=0.75", "--align", "none", "-i",
+                         "a", "--images=b", "--even", "abcd", "second"),
+                     EF_OPT_CONTINUE);
+    assert_int_equal(d.flag, 1);
+    assert_string_equal(d.seq, "s1");
+    assert_int_equal(d.seen_seq, 1);
+    assert_int_equal(d.jobs, 4);
+    assert_true(d.var == 0.75);
+    assert_int_equal(d.choice, 2);
+    assert_int_equal(d.list.n, 2);
+    assert_string_equal(d.list_items[0], "a");
+    assert_string_equal(d.list_items[1], "b");
+    assert_int_equal(d.custom, 4);
+    assert_int_equal(d.pos.n, 2);
+    assert_string_equal(d.pos_items[0], "corpus");
+    assert_string_equal(d.pos_items[1], "second");
+}
+
+static void test_defaults_kept(void **state)
+{
+    (void)state;
+    Dest d;
+    assert_int_equal(RUN(&d, "corpus"), EF_OPT_CONTINUE);
+    assert_int_equal(d.flag, 0);
+    assert_null(d.seq);
+    assert_int_equal(d.seen_seq, 0);
+    assert_int_equal(d.jobs, 1);
+    assert_true(d.var == 0.98);
+    assert_int_equal(d.choice, 0);
+    assert_int_equal(d.pos.n, 1);
+}
+
+static void test_double_dash_and_stdin(void **state)
+{
+    (void)state;
+    Dest d;
+    assert_int_equal(RUN(&d, "-", "--", "--force"), EF_OPT_CONTINUE);
+    assert_int_equal(d.flag, 0);
+    assert_int_equal(d.pos.n, 2);
+    assert_string_equal(d.pos_items[0], "-");
+    assert_string_equal(d.pos_items[1], "--force");
+}
+
+static void test_usage_errors(void **state)
+{
+    (void)state;
+    Dest d;
+    assert_int_equal(RUN(&d, "c", "--bogus"), 2);            /* unknown option */
+    assert_int_equal(RUN(&d, "c", "--seq"), 2);              /* missing value */
+    assert_int_equal(RUN(&d, "c", "-j", "0"), 2);            /* below range */
+    assert_int_equal(RUN(&d, "c", "-j", "65"), 2);           /* above range */
+    assert_int_equal(RUN(&d, "c", "-j", "4x"), 2);           /* not a number */
+    assert_int_equal(RUN(&d, "c", "--var", "0.4"), 2);       /* double out of range */
+    assert_int_equal(RUN(&d, "c", "--align", "rigid"), 2);   /* not a choice */
+    assert_int_equal(RUN(&d, "c", "-i", "a", "-i", "b", "-i", "c"), 2); /* list over capacity */
+    assert_int_equal(RUN(&d, "c", "--even", "abc"), 2);      /* custom parser refuses */
+    assert_int_equal(RUN(&d, "c", "--force=1"), 2);          /* a flag takes no value */
+    assert_int_equal(RUN(&d, "a", "b", "c"), 2);             /* too many positionals */
+    assert_int_equal(RUN(&d, "--force"), 2);                 /* missing A */
+}
+
+static void test_help(void **state)
+{
+    (void)state;
+    Dest d;
+    assert_int_equal(RUN(&d, "--bogus", "--help"), 0); /* help wins, even after an error */
+    assert_int_equal(RUN(&d, "-h"), 0);
+    assert_int_equal(RUN(&d, "--", "--help"), EF_OPT_CONTINUE); /* after --, --help is an argument */
+    assert_string_equal(d.pos_items[0], "--help");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_every_kind),
+        cmocka_unit_test(test_defaults_kept),
+        cmocka_unit_test(test_double_dash_and_stdin),
+        cmocka_unit_test(test_usage_errors),
+        cmocka_unit_test(test_help),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
