@@ -1,8 +1,6 @@
 /* emofap track: landmarks through a corpus' sequences (seq/<id>/frames -> seq/<id>/landmarks). */
 #define _POSIX_C_SOURCE 200809L
-#include <math.h>
 #include <pthread.h>
-#include <sys/stat.h>
 #include <time.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,9 +10,8 @@
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/fsutil.h"
-#include "core/image.h"
 #include "core/log.h"
-#include "core/pts.h"
+#include "tracker/sequence.h"
 #include "tracker/tracker.h"
 #ifdef EF_HAVE_DLIB
 #include "adapters/dlib.h"
@@ -72,167 +69,39 @@ typedef struct {
     pthread_mutex_t mu;
 } Job;
 
-static int is_image_name(const char *n)
+static int on_frame(void *user, int frame, int done)
 {
-    static const char *exts[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".ppm", ".pgm"};
-    const char *e = strrchr(n, '.');
-    if (!e) return 0;
-    for (size_t k = 0; k < sizeof exts / sizeof exts[0]; k++) {
-        const char *a = e, *b = exts[k];
-        while (*a && *b && (*a | 0x20) == *b) a++, b++;
-        if (!*a && !*b) return 1;
-    }
+    Job *job = user;
+    (void)frame, (void)done;
+    pthread_mutex_lock(&job->mu);
+    ef_progress_step(++job->frames_done);
+    pthread_mutex_unlock(&job->mu);
     return 0;
-}
-
-/* Number of .pts files in the folder dir (0 when it is absent or unreadable). */
-static int count_pts(const char *dir)
-{
-    char **names = NULL;
-    int n = 0;
-    if (!ef_is_dir(dir) || ef_list_dir(dir, ".pts", &names, &n) != 0) {
-        ef_error_clear();
-        return 0;
-    }
-    ef_free_names(names, n);
-    return n;
-}
-
-/* A free backup name lm.bak-<stamp>[-K] for the landmarks folder lm. Returns 0 or an error. */
-static int backup_name(const char *lm, const char *stamp, char *out, size_t n)
-{
-    struct stat sb;
-    for (int k = 1; k < 1000; k++) {
-        if (k == 1) snprintf(out, n, "%s.bak-%s", lm, stamp);
-        else snprintf(out, n, "%s.bak-%s-%d", lm, stamp, k);
-        if (lstat(out, &sb) != 0) return 0;
-    }
-    return ef_error_set(EF_ERR_IO, "%s.bak-%s: no free backup name", lm, stamp);
 }
 
 typedef struct {
     EfTracker *t;
-#ifdef EF_HAVE_DLIB
-    EfDlib *dl;
-#endif
+    struct EfDlib *dl;
 } Worker;
 
 static int track_seq(Job *job, Worker *w, const char *id)
 {
-    char frames[4096], lm[4096], tmp[4200], old[4200], bak[4300];
-    char **names = NULL;
-    int n = 0, rc, lost = 0, redet = 0, nimg = 0;
-    double qsum = 0;
+    char frames[4096], lm[4096], bak[4300];
+    int rc;
     if ((rc = ef_corpus_seq_path(job->corpus, id, "frames", frames, sizeof frames)) < 0) return rc;
     if ((rc = ef_corpus_seq_path(job->corpus, id, "landmarks", lm, sizeof lm)) < 0) return rc;
-    if (!ef_is_dir(frames)) return ef_error_set(EF_ERR_NOTFOUND, "%s: no frames folder", frames);
-    snprintf(tmp, sizeof tmp, "%s.tmp-track", lm);
-    snprintf(old, sizeof old, "%s.old-track", lm);
-    ef_remove_tree(tmp);
-    if ((rc = ef_mkdirs(tmp)) < 0) return rc;
-    if ((rc = ef_list_dir(frames, NULL, &names, &n)) < 0) goto done;
-    EfTrackState st;
-    ef_tracker_state_reset(&st);
-    EfShape out, s;
-    int have_out = 0;
-    bak[0] = '\0';
-    for (int i = 0; i < n; i++) {
-        if (!is_image_name(names[i])) continue;
-        char path[8400], name[1024];
-        snprintf(path, sizeof path, "%s/%s", frames, names[i]);
-        snprintf(name, sizeof name, "%s", names[i]);
-        *strrchr(name, '.') = '\0';
-        EfImage *g = ef_image_read(path, 1);
-        if (!g) {
-            rc = ef_error_code();
-            goto done;
-        }
-        EfFitInfo fi;
-#ifdef EF_HAVE_DLIB
-        if (job->use_dlib) {
-            int r = ef_dlib_detect(w->dl, ef_image_u8(g), g->width, g->height, &s, NULL);
-            memset(&fi, 0, sizeof fi);
-            if (r == 0) {
-                fi.quality = 1;
-                fi.status = EF_TRACK_DETECTED;
-                st.shape = s;
-                st.have = 1;
-            } else if (r == EF_ERR_NOFACE) {
-                fi.status = EF_TRACK_LOST;
-                s = st.shape;
-                ef_error_clear();
-            } else {
-                ef_image_free(g);
-                rc = r;
-                goto done;
-            }
-        } else
-#endif
-        {
-            rc = ef_tracker_track(w->t, g, &st, &s, &fi);
-            if (rc < 0) {
-                ef_image_free(g);
-                ef_error_prefix("%s", path);
-                goto done;
-            }
-        }
-        ef_image_free(g);
-        nimg++;
-        if (fi.status == EF_TRACK_LOST) lost++;
-        if (fi.status == EF_TRACK_REDETECTED) redet++;
-        qsum += fi.quality;
-        if (fi.status == EF_TRACK_LOST && !st.have && !have_out) {
-            /* no face yet: write only the .fit so the annotator sees the frame needs work */
-        } else {
-            if (job->smooth > 0 && have_out && fi.status == EF_TRACK_FIT) {
-                for (int k = 0; k < EF_SHAPE_N; k++) {
-                    out.x[k] = job->smooth * out.x[k] + (1 - job->smooth) * s.x[k];
-                    out.y[k] = job->smooth * out.y[k] + (1 - job->smooth) * s.y[k];
-                }
-            } else if (fi.status != EF_TRACK_LOST || !have_out) {
-                out = s;
-            }
-            have_out = 1;
-            snprintf(path, sizeof path, "%s/%s.pts", tmp, name);
-            if ((rc = ef_pts_write(path, &out)) < 0) goto done;
-        }
-        snprintf(path, sizeof path, "%s/%s.fit", tmp, name);
-        if ((rc = ef_tracker_fit_write(path, &fi)) < 0) goto done;
-        pthread_mutex_lock(&job->mu);
-        ef_progress_step(++job->frames_done);
-        pthread_mutex_unlock(&job->mu);
-    }
-    if (nimg == 0) {
-        rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no image frames (.png, .jpg, ...)", frames);
-        goto done;
-    }
-    /* swap the new landmarks in; old landmarks with points (possibly corrected by hand; only
-     * reached with --force) are kept as landmarks.bak-<stamp>, others (no .pts) are dropped */
-    ef_remove_tree(old);
-    if (ef_is_dir(lm)) {
-        int keep = count_pts(lm) > 0;
-        if (keep && (rc = backup_name(lm, job->stamp, bak, sizeof bak)) < 0) goto done;
-        if (rename(lm, keep ? bak : old) != 0) {
-            bak[0] = '\0';
-            rc = ef_error_set(EF_ERR_IO, "%s: cannot move the old landmarks folder aside", lm);
-            goto done;
-        }
-    }
-    if (rename(tmp, lm) != 0) {
-        rename(bak[0] ? bak : old, lm);
-        bak[0] = '\0';
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot move the new landmarks in place", lm);
-        goto done;
-    }
-    ef_remove_tree(old);
-    ef_log_info("%s: %d frames, %d re-detections, %d lost, mean quality %.3f", id, nimg, redet, lost,
-                nimg ? qsum / nimg : 0.0);
+    EfSeqParams p;
+    ef_tracker_seq_params_default(&p);
+    p.smooth = job->smooth;
+    p.progress = on_frame;
+    p.user = job;
+    p.dlib = w->dl;
+    EfSeqResult r;
+    if ((rc = ef_tracker_seq_track_folder(w->t, frames, lm, &p, job->stamp, &r, bak, sizeof bak)) < 0) return rc;
+    ef_log_info("%s: %d frames, %d re-detections, %d lost, mean quality %.3f", id, r.n_done, r.redetected, r.lost,
+                r.n_done ? r.quality_sum / r.n_done : 0.0);
     if (bak[0]) ef_log_info("%s: the previous landmarks are kept in %s", id, bak);
-    rc = 0;
-done:
-    if (rc < 0) ef_remove_tree(tmp);
-    ef_free_names(names, n);
-    return rc;
+    return 0;
 }
 
 static void *worker(void *arg)
@@ -366,7 +235,7 @@ int ef_cli_track(int argc, char **argv)
         char first[4200] = "", lm[4096];
         for (int i = 0; i < n_ids; i++) {
             if (ef_corpus_seq_path(c, ids[i], "landmarks", lm, sizeof lm) < 0) continue;
-            int np = count_pts(lm);
+            int np = ef_tracker_seq_count_pts(lm);
             if (np > 0 && n_have++ == 0)
                 snprintf(first, sizeof first, "%s already holds %d .pts file%s", lm, np, np == 1 ? "" : "s");
         }

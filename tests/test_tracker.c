@@ -13,6 +13,7 @@
 #include "core/linalg.h"
 #include "core/pts.h"
 #include "core/tem.h"
+#include "tracker/sequence.h"
 #include "tracker/shapemodel.h"
 #include "tracker/tracker.h"
 
@@ -497,6 +498,184 @@ static void test_training_a_tiny_model(void **state)
 
 /* ---- the commands ---- */
 
+/* ---- sequence tracking through the library (tracker/sequence.h) ---- */
+
+/* Writes the first nf frames of single_face.mp4 as dir/NNNNNN.png; returns 0 or -1. */
+static int write_video_frames(const char *data, const char *dir, int nf)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/video/single_face.mp4", data);
+    EfCvVideo *v = ef_cv_video_open(p);
+    if (!v || ef_mkdirs(dir) < 0) return -1;
+    EfImage *rgb = ef_image_new(ef_cv_video_width(v), ef_cv_video_height(v), 3, EF_PIX_U8);
+    int rc = 0;
+    for (int f = 1; f <= nf && rc == 0; f++) {
+        if (ef_cv_video_read_rgb(v, ef_image_u8(rgb)) != 1) rc = -1;
+        snprintf(p, sizeof p, "%s/%06d.png", dir, f);
+        if (rc == 0 && ef_image_write(p, rgb) != 0) rc = -1;
+    }
+    ef_image_free(rgb);
+    ef_cv_video_close(v);
+    return rc;
+}
+
+static int cancel_after_3(void *user, int frame, int done)
+{
+    int *calls = user;
+    (void)frame;
+    ++*calls;
+    return done >= 3;
+}
+
+static void test_seq_library_track_range_direction_stops_smoothing(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    enum { NF = 12 };
+    char root[600], frames[700], lm[700], p[1024];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("trk-seqlib"));
+    snprintf(frames, sizeof frames, "%s/frames", root);
+    snprintf(lm, sizeof lm, "%s/landmarks", root);
+    assert_int_equal(write_video_frames(data, frames, NF), 0);
+    EfShape ref[NF];
+    for (int f = 0; f < NF; f++) {
+        snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f + 1);
+        assert_int_equal(ef_pts_read(p, &ref[f]), 0);
+    }
+    EfTracker *t = load_model();
+    char **names = NULL;
+    int n = 0;
+    assert_int_equal(ef_tracker_seq_list_frames(frames, &names, &n), 0);
+    assert_int_equal(n, NF);
+    EfSeqFrame a[NF], b[NF];
+    EfSeqParams prm;
+    EfSeqResult r;
+    /* forward from frame 0 (detection): every frame near dlib's points */
+    ef_tracker_seq_params_default(&prm);
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, a, &r), 0);
+    assert_int_equal(r.n_done, NF);
+    assert_int_equal(r.stop, EF_SEQ_END);
+    assert_int_equal(a[0].info.status, EF_TRACK_DETECTED);
+    for (int f = 0; f < NF; f++) {
+        assert_true(a[f].done && a[f].has_shape);
+        assert_true(ef_shape_nme(&a[f].shape, &ref[f]) < 0.08);
+    }
+    /* smoothing: out_i = A out_{i-1} + (1-A) fit_i over the unsmoothed fits (state unaffected) */
+    prm.smooth = 0.5;
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, b, &r), 0);
+    EfShape expect = a[0].shape;
+    for (int f = 0; f < NF; f++) {
+        if (f > 0 && a[f].info.status == EF_TRACK_FIT)
+            for (int k = 0; k < EF_SHAPE_N; k++) {
+                expect.x[k] = 0.5 * expect.x[k] + 0.5 * a[f].shape.x[k];
+                expect.y[k] = 0.5 * expect.y[k] + 0.5 * a[f].shape.y[k];
+            }
+        else if (f > 0)
+            expect = a[f].shape;
+        for (int k = 0; k < EF_SHAPE_N; k++) {
+            assert_true(fabs(b[f].shape.x[k] - expect.x[k]) < 1e-9);
+            assert_true(fabs(b[f].shape.y[k] - expect.y[k]) < 1e-9);
+        }
+    }
+    /* backward from a given (hand-corrected) shape at frame 11: 10..0 tracked, 11 untouched */
+    ef_tracker_seq_params_default(&prm);
+    prm.start = NF - 1;
+    prm.direction = -1;
+    prm.start_shape = &ref[NF - 1];
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, b, &r), 0);
+    assert_int_equal(r.n_done, NF - 1);
+    assert_false(b[NF - 1].done);
+    assert_int_equal(b[NF - 2].info.status, EF_TRACK_FIT); /* from the given shape, no detection */
+    for (int f = 0; f < NF - 1; f++) assert_true(b[f].done && ef_shape_nme(&b[f].shape, &ref[f]) < 0.08);
+    /* a protected (hand-corrected) frame stops the run before it */
+    unsigned char prot[NF] = {0};
+    prot[2] = prot[7] = 1;
+    ef_tracker_seq_params_default(&prm);
+    prm.start = 3;
+    prm.start_shape = &ref[3];
+    prm.protect = prot;
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, b, &r), 0);
+    assert_int_equal(r.stop, EF_SEQ_PROTECTED);
+    assert_int_equal(r.stop_frame, 7);
+    assert_int_equal(r.n_done, 3);
+    for (int f = 0; f < NF; f++) assert_int_equal(b[f].done, f >= 4 && f <= 6);
+    prm.direction = -1;
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, b, &r), 0);
+    assert_int_equal(r.stop_frame, 2);
+    assert_int_equal(r.n_done, 0);
+    /* count limits the range */
+    ef_tracker_seq_params_default(&prm);
+    prm.start = 4;
+    prm.count = 5;
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, b, &r), 0);
+    for (int f = 0; f < NF; f++) assert_int_equal(b[f].done, f >= 4 && f <= 8);
+    /* quality threshold: nothing reaches quality > 1, so the run stops before its first frame */
+    ef_tracker_seq_params_default(&prm);
+    prm.min_quality = 1.5;
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, b, &r), 0);
+    assert_int_equal(r.stop, EF_SEQ_QUALITY);
+    assert_int_equal(r.stop_frame, 0);
+    assert_int_equal(r.n_done, 0);
+    /* cancel from the progress callback */
+    int calls = 0;
+    ef_tracker_seq_params_default(&prm);
+    prm.progress = cancel_after_3;
+    prm.user = &calls;
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, b, &r), 0);
+    assert_int_equal(r.stop, EF_SEQ_CANCELLED);
+    assert_int_equal(r.n_done, 3);
+    assert_int_equal(calls, 3);
+    /* bad arguments */
+    prm.progress = NULL;
+    prm.direction = 0;
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, b, &r), EF_ERR_RANGE);
+    prm.direction = 1;
+    prm.start = NF;
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, b, &r), EF_ERR_RANGE);
+    /* writing only the processed frames */
+    assert_int_equal(ef_mkdirs(lm), 0);
+    assert_int_equal(ef_tracker_seq_write(lm, names, n, b), 0); /* none done: nothing written */
+    assert_int_equal(ef_tracker_seq_count_pts(lm), 0);
+    ef_tracker_seq_params_default(&prm);
+    prm.start = 9;
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, &prm, b, &r), 0);
+    assert_int_equal(ef_tracker_seq_write(lm, names, n, b), 0);
+    assert_int_equal(ef_tracker_seq_count_pts(lm), 3);
+    EfShape got;
+    snprintf(p, sizeof p, "%s/000010.pts", lm);
+    assert_int_equal(ef_pts_read(p, &got), 0);
+    assert_true(ef_shape_nme(&got, &ref[9]) < 0.08);
+    /* the folder workflow: a cancelled run leaves the folder as it was; a finished one swaps it
+     * in and keeps the old one (it holds .pts) as landmarks.bak-<stamp> */
+    calls = 0;
+    prm.start = 0;
+    prm.progress = cancel_after_3;
+    prm.user = &calls;
+    char bak[1024];
+    assert_int_equal(ef_tracker_seq_track_folder(t, frames, lm, &prm, "STAMP", &r, bak, sizeof bak), 0);
+    assert_int_equal(r.stop, EF_SEQ_CANCELLED);
+    assert_int_equal(ef_tracker_seq_count_pts(lm), 3);
+    assert_string_equal(bak, "");
+    snprintf(p, sizeof p, "%s.tmp-track", lm);
+    assert_false(ef_is_dir(p));
+    prm.progress = NULL;
+    assert_int_equal(ef_tracker_seq_track_folder(t, frames, lm, &prm, "STAMP", &r, bak, sizeof bak), 0);
+    assert_int_equal(ef_tracker_seq_count_pts(lm), NF);
+    snprintf(p, sizeof p, "%s.bak-STAMP", lm);
+    assert_string_equal(bak, p);
+    assert_int_equal(ef_tracker_seq_count_pts(p), 3);
+    /* a frames folder without images is an error and changes nothing */
+    snprintf(p, sizeof p, "%s/empty", root);
+    assert_int_equal(ef_mkdirs(p), 0);
+    assert_int_equal(ef_tracker_seq_track_folder(t, p, lm, &prm, "STAMP2", &r, bak, sizeof bak), EF_ERR_NOTFOUND);
+    assert_non_null(strstr(ef_error_message(), "no image frames"));
+    assert_int_equal(ef_tracker_seq_count_pts(lm), NF);
+    ef_free_names(names, n);
+    ef_tracker_free(t);
+    ef_remove_tree(root);
+}
+
 static void test_cli_detect(void **state)
 {
     (void)state;
@@ -664,6 +843,7 @@ int main(void)
         cmocka_unit_test(test_tracking_video_stays_near_dlib_reference),
         cmocka_unit_test(test_no_face_for_garbage_tiny_and_faceless_images),
         cmocka_unit_test(test_training_a_tiny_model),
+        cmocka_unit_test(test_seq_library_track_range_direction_stops_smoothing),
         cmocka_unit_test(test_cli_detect),
         cmocka_unit_test(test_cli_track_corpus),
         cmocka_unit_test(test_cli_train_tracker_usage),

@@ -1,0 +1,273 @@
+/* Sequence tracking (tracker/sequence.h): the frame loop, smoothing, stop rules, and the
+ * all-or-nothing landmarks folder swap. */
+#define _POSIX_C_SOURCE 200809L
+#include "tracker/sequence.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/image.h"
+#include "core/pts.h"
+#ifdef EF_HAVE_DLIB
+#include "adapters/dlib.h"
+#endif
+
+void ef_tracker_seq_params_default(EfSeqParams *p)
+{
+    memset(p, 0, sizeof *p);
+    p->direction = 1;
+}
+
+static int is_image_name(const char *n)
+{
+    static const char *exts[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".ppm", ".pgm"};
+    const char *e = strrchr(n, '.');
+    if (!e) return 0;
+    for (size_t k = 0; k < sizeof exts / sizeof exts[0]; k++) {
+        const char *a = e, *b = exts[k];
+        while (*a && *b && (*a | 0x20) == *b) a++, b++;
+        if (!*a && !*b) return 1;
+    }
+    return 0;
+}
+
+int ef_tracker_seq_list_frames(const char *frames_dir, char ***names, int *n)
+{
+    char **all = NULL;
+    int na = 0, k = 0, rc;
+    *names = NULL;
+    *n = 0;
+    if (!ef_is_dir(frames_dir)) return ef_error_set(EF_ERR_NOTFOUND, "%s: no frames folder", frames_dir);
+    if ((rc = ef_list_dir(frames_dir, NULL, &all, &na)) < 0) return rc;
+    for (int i = 0; i < na; i++) {
+        if (is_image_name(all[i])) all[k++] = all[i];
+        else free(all[i]);
+    }
+    if (k == 0) {
+        free(all);
+        return ef_error_set(EF_ERR_NOTFOUND, "%s: no image frames (.png, .jpg, ...)", frames_dir);
+    }
+    *names = all;
+    *n = k;
+    return 0;
+}
+
+int ef_tracker_seq_count_pts(const char *dir)
+{
+    char **names = NULL;
+    int n = 0;
+    if (!ef_is_dir(dir) || ef_list_dir(dir, ".pts", &names, &n) != 0) {
+        ef_error_clear();
+        return 0;
+    }
+    ef_free_names(names, n);
+    return n;
+}
+
+/* One frame with the chosen backend. */
+static int step(EfTracker *t, const EfSeqParams *p, const EfImage *g, EfTrackState *st, EfShape *s, EfFitInfo *fi)
+{
+#ifdef EF_HAVE_DLIB
+    if (p->dlib) {
+        int r = ef_dlib_detect(p->dlib, ef_image_u8(g), g->width, g->height, s, NULL);
+        memset(fi, 0, sizeof *fi);
+        if (r == 0) {
+            fi->quality = 1;
+            fi->status = EF_TRACK_DETECTED;
+            st->shape = *s;
+            st->have = 1;
+            return 0;
+        }
+        if (r == EF_ERR_NOFACE) {
+            fi->status = EF_TRACK_LOST;
+            *s = st->shape;
+            ef_error_clear();
+            return 0;
+        }
+        return r;
+    }
+#else
+    if (p->dlib) return ef_error_set(EF_ERR_USAGE, "this build has no dlib backend");
+#endif
+    return ef_tracker_track(t, g, st, s, fi);
+}
+
+int ef_tracker_seq_track(EfTracker *t, const char *frames_dir, char *const *names, int n, const EfSeqParams *p,
+                         EfSeqFrame *out, EfSeqResult *res)
+{
+    EfSeqParams def;
+    EfSeqResult r;
+    if (!p) {
+        ef_tracker_seq_params_default(&def);
+        p = &def;
+    }
+    memset(&r, 0, sizeof r);
+    r.stop_frame = -1;
+    if (res) *res = r;
+    for (int i = 0; i < n; i++) {
+        out[i].done = 0;
+        out[i].has_shape = 0;
+    }
+    if (p->direction != 1 && p->direction != -1)
+        return ef_error_set(EF_ERR_RANGE, "direction must be +1 or -1 (got %d)", p->direction);
+    if (p->start < 0 || p->start >= n) return ef_error_set(EF_ERR_RANGE, "start frame %d outside 0..%d", p->start, n - 1);
+    if (p->smooth < 0 || p->smooth > 0.95) return ef_error_set(EF_ERR_RANGE, "smoothing %g outside [0, 0.95]", p->smooth);
+    if (!t && !p->dlib) return ef_error_set(EF_ERR_USAGE, "no tracker given");
+    EfTrackState st;
+    ef_tracker_state_reset(&st);
+    EfShape prev; /* the last written points */
+    int have_out = 0, i = p->start;
+    if (p->start_shape) {
+        st.shape = *p->start_shape;
+        st.have = 1;
+        prev = *p->start_shape;
+        have_out = 1;
+        i += p->direction;
+    }
+    for (; i >= 0 && i < n; i += p->direction) {
+        if (p->count > 0 && r.n_done >= p->count) break;
+        if (p->protect && p->protect[i]) {
+            r.stop = EF_SEQ_PROTECTED;
+            r.stop_frame = i;
+            break;
+        }
+        char path[8400];
+        snprintf(path, sizeof path, "%s/%s", frames_dir, names[i]);
+        EfImage *g = ef_image_read(path, 1);
+        if (!g) {
+            if (res) *res = r;
+            return ef_error_code();
+        }
+        EfShape s;
+        EfFitInfo fi;
+        EfTrackState st0 = st;
+        int rc = step(t, p, g, &st, &s, &fi);
+        ef_image_free(g);
+        if (rc < 0) {
+            if (res) *res = r;
+            return ef_error_prefix("%s", path);
+        }
+        if (p->min_quality > 0 && fi.quality < p->min_quality) {
+            st = st0;
+            r.stop = EF_SEQ_QUALITY;
+            r.stop_frame = i;
+            break;
+        }
+        EfSeqFrame *o = &out[i];
+        o->info = fi;
+        o->done = 1;
+        r.n_done++;
+        if (fi.status == EF_TRACK_LOST) r.lost++;
+        if (fi.status == EF_TRACK_REDETECTED) r.redetected++;
+        r.quality_sum += fi.quality;
+        if (fi.status == EF_TRACK_LOST && !st.have && !have_out) {
+            o->has_shape = 0; /* no face yet: only the .fit, so the annotator sees it needs work */
+        } else {
+            if (p->smooth > 0 && have_out && fi.status == EF_TRACK_FIT) {
+                for (int k = 0; k < EF_SHAPE_N; k++) {
+                    prev.x[k] = p->smooth * prev.x[k] + (1 - p->smooth) * s.x[k];
+                    prev.y[k] = p->smooth * prev.y[k] + (1 - p->smooth) * s.y[k];
+                }
+            } else if (fi.status != EF_TRACK_LOST || !have_out) {
+                prev = s;
+            }
+            have_out = 1;
+            o->shape = prev;
+            o->has_shape = 1;
+        }
+        if (p->progress && p->progress(p->user, i, r.n_done)) {
+            r.stop = EF_SEQ_CANCELLED;
+            break;
+        }
+    }
+    if (res) *res = r;
+    return 0;
+}
+
+int ef_tracker_seq_write(const char *lm_dir, char *const *names, int n, const EfSeqFrame *fr)
+{
+    int rc;
+    for (int i = 0; i < n; i++) {
+        if (!fr[i].done) continue;
+        char path[8400], name[1024];
+        snprintf(name, sizeof name, "%s", names[i]);
+        char *d = strrchr(name, '.');
+        if (d) *d = '\0';
+        if (fr[i].has_shape) {
+            snprintf(path, sizeof path, "%s/%s.pts", lm_dir, name);
+            if ((rc = ef_pts_write(path, &fr[i].shape)) < 0) return rc;
+        }
+        snprintf(path, sizeof path, "%s/%s.fit", lm_dir, name);
+        if ((rc = ef_tracker_fit_write(path, &fr[i].info)) < 0) return rc;
+    }
+    return 0;
+}
+
+/* A free backup name lm.bak-<stamp>[-K] for the landmarks folder lm. */
+static int backup_name(const char *lm, const char *stamp, char *out, size_t n)
+{
+    struct stat sb;
+    for (int k = 1; k < 1000; k++) {
+        if (k == 1) snprintf(out, n, "%s.bak-%s", lm, stamp);
+        else snprintf(out, n, "%s.bak-%s-%d", lm, stamp, k);
+        if (lstat(out, &sb) != 0) return 0;
+    }
+    return ef_error_set(EF_ERR_IO, "%s.bak-%s: no free backup name", lm, stamp);
+}
+
+int ef_tracker_seq_track_folder(EfTracker *t, const char *frames_dir, const char *lm, const EfSeqParams *p,
+                                const char *stamp, EfSeqResult *res, char *bak_out, size_t bak_size)
+{
+    char tmp[4200], old[4200], bak[4300];
+    char **names = NULL;
+    int n = 0, rc;
+    EfSeqFrame *fr = NULL;
+    EfSeqResult r;
+    memset(&r, 0, sizeof r);
+    r.stop_frame = -1;
+    bak[0] = '\0';
+    if (bak_out && bak_size) bak_out[0] = '\0';
+    snprintf(tmp, sizeof tmp, "%s.tmp-track", lm);
+    snprintf(old, sizeof old, "%s.old-track", lm);
+    if ((rc = ef_tracker_seq_list_frames(frames_dir, &names, &n)) < 0) goto done;
+    if (!(fr = malloc((size_t)n * sizeof *fr))) {
+        rc = ef_error_set(EF_ERR_NOMEM, "out of memory (%d frames)", n);
+        goto done;
+    }
+    ef_remove_tree(tmp);
+    if ((rc = ef_mkdirs(tmp)) < 0) goto done;
+    if ((rc = ef_tracker_seq_track(t, frames_dir, names, n, p, fr, &r)) < 0) goto done;
+    if (r.stop == EF_SEQ_CANCELLED) goto done; /* rc = 0, lm untouched */
+    if ((rc = ef_tracker_seq_write(tmp, names, n, fr)) < 0) goto done;
+    /* swap the new landmarks in; old landmarks with points (possibly corrected by hand) are kept
+     * as landmarks.bak-<stamp>, others (no .pts) are dropped */
+    ef_remove_tree(old);
+    if (ef_is_dir(lm)) {
+        int keep = ef_tracker_seq_count_pts(lm) > 0;
+        if (keep && (rc = backup_name(lm, stamp ? stamp : "unknown", bak, sizeof bak)) < 0) goto done;
+        if (rename(lm, keep ? bak : old) != 0) {
+            bak[0] = '\0';
+            rc = ef_error_set(EF_ERR_IO, "%s: cannot move the old landmarks folder aside", lm);
+            goto done;
+        }
+    }
+    if (rename(tmp, lm) != 0) {
+        rename(bak[0] ? bak : old, lm);
+        bak[0] = '\0';
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot move the new landmarks in place", lm);
+        goto done;
+    }
+    ef_remove_tree(old);
+    if (bak_out && bak_size) snprintf(bak_out, bak_size, "%s", bak);
+    rc = 0;
+done:
+    if (rc < 0 || r.stop == EF_SEQ_CANCELLED) ef_remove_tree(tmp);
+    if (res) *res = r;
+    free(fr);
+    ef_free_names(names, n);
+    return rc;
+}

@@ -1,0 +1,108 @@
+/* emofap tracker: sequence tracking — the workflow behind `emofap track` and the annotator's
+ * propagate / re-track: landmarks through a folder of frames (NNNNNN.<image ext>), from a given
+ * frame and (optionally) a given start shape, forward or backward, with progress and cancel
+ * callbacks; it stops before a frame the caller protects (e.g. corrected by hand) or whose fit
+ * quality drops below a threshold; optional temporal smoothing; and the all-or-nothing
+ * replacement of a sequence's landmarks/ folder (old one kept as landmarks.bak-<stamp>/).
+ *
+ * Typical use (CLI):  ef_tracker_seq_track_folder(t, frames, lm, &p, stamp, &res, bak, n);
+ * Typical use (GUI, re-track after a correction at frame k):
+ *     ef_tracker_seq_list_frames(frames, &names, &n);
+ *     p.start = k; p.start_shape = &corrected; p.direction = +1; p.protect = corrected_flags;
+ *     ef_tracker_seq_track(t, frames, names, n, &p, out, &res);   // out: n EfSeqFrame
+ *     ef_tracker_seq_write(lm, names, n, out);                      // only processed frames */
+#ifndef EF_TRACKER_SEQUENCE_H
+#define EF_TRACKER_SEQUENCE_H
+
+#include <stddef.h>
+
+#include "core/shape.h"
+#include "tracker/tracker.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+struct EfDlib; /* adapters/dlib.h (optional backend) */
+
+/* Progress: called after each processed frame with its index and the number processed so far.
+ * Return nonzero to cancel (the run stops after that frame). */
+typedef int (*EfSeqProgressFn)(void *user, int frame, int done);
+
+typedef struct {
+    int start;                   /* index (into names) of the first frame (default 0) */
+    int direction;               /* +1 forward (default) or -1 backward */
+    int count;                   /* process at most this many frames (0 = to the end) */
+    const EfShape *start_shape;  /* NULL (default): frame `start` is tracked from a detection.
+                                  * Otherwise the shape of frame `start` (e.g. corrected by hand):
+                                  * it seeds the tracker, frame `start` itself is not processed
+                                  * nor written, and tracking begins at start + direction. */
+    double smooth;               /* 0 <= A <= 0.95: out = A*previous out + (1-A)*fit for frames
+                                  * tracked from the previous one; reset at (re-)detections (0) */
+    double min_quality;          /* stop before writing a frame whose quality is below (0 = never) */
+    const unsigned char *protect; /* NULL or n flags: protect[i] != 0 stops the run before frame i */
+    EfSeqProgressFn progress;    /* NULL = none */
+    void *user;                  /* passed to progress */
+    struct EfDlib *dlib;         /* non-NULL: dlib detect + predict on every frame instead of the
+                                  * ASM tracker (the tracker argument may then be NULL) */
+} EfSeqParams;
+
+/* Defaults (above). */
+void ef_tracker_seq_params_default(EfSeqParams *p);
+
+/* The result for one frame. */
+typedef struct {
+    EfShape shape;  /* the written points (smoothed; the last good shape when lost) */
+    EfFitInfo info; /* fit quality and status */
+    int done;       /* 1 if the frame was processed (then its .fit is written) */
+    int has_shape;  /* 1 if it has points (0: lost before any face; only a .fit) */
+} EfSeqFrame;
+
+enum {
+    EF_SEQ_END = 0,       /* reached the end of the range */
+    EF_SEQ_PROTECTED = 1, /* stopped before a protected frame (stop_frame) */
+    EF_SEQ_QUALITY = 2,   /* stopped before a frame whose quality < min_quality (stop_frame) */
+    EF_SEQ_CANCELLED = 3, /* the progress callback asked to stop */
+};
+
+typedef struct {
+    int n_done;         /* frames processed */
+    int lost, redetected;
+    double quality_sum; /* sum of the processed frames' quality */
+    int stop;           /* EF_SEQ_* */
+    int stop_frame;     /* the frame index the run stopped before (-1 at the end / cancelled) */
+} EfSeqResult;
+
+/* Sorted names of the image frames (.png .jpg .jpeg .tif .tiff .bmp .ppm .pgm, any case) in
+ * frames_dir. *names (caller frees with ef_free_names) and *n. EF_ERR_NOTFOUND when the folder
+ * is absent or holds no image frames. */
+int ef_tracker_seq_list_frames(const char *frames_dir, char ***names, int *n);
+
+/* Tracks frames frames_dir/names[i] as set by p (NULL = defaults) and fills out[i] (n entries,
+ * caller-owned; entries not processed get done = 0). res may be NULL. t may be NULL only with
+ * p->dlib. Returns 0 (also when stopped or cancelled: see res->stop), EF_ERR_RANGE for a bad
+ * start/direction, or the error of an unreadable frame (message names its path). Not
+ * thread-safe on one EfTracker (detection): one tracker per thread. */
+int ef_tracker_seq_track(EfTracker *t, const char *frames_dir, char *const *names, int n, const EfSeqParams *p,
+                         EfSeqFrame *out, EfSeqResult *res);
+
+/* Writes lm_dir/<stem>.pts (when has_shape) and <stem>.fit for every processed frame (done),
+ * each file atomically; other files are not touched. Returns 0 or the first write error. */
+int ef_tracker_seq_write(const char *lm_dir, char *const *names, int n, const EfSeqFrame *fr);
+
+/* Number of .pts files in dir (0 when absent or unreadable). */
+int ef_tracker_seq_count_pts(const char *dir);
+
+/* The whole-sequence workflow of `emofap track`: tracks every frame of frames_dir (p->start /
+ * count / direction honoured; p NULL = defaults) into lm_dir.tmp-track, then, only if that
+ * succeeded and was not cancelled, replaces lm_dir: an old lm_dir with .pts files is renamed to
+ * lm_dir.bak-<stamp>[-K] (its name copied to bak, "" if none; bak may be NULL), one without is
+ * dropped. On any failure or cancel lm_dir is unchanged. res may be NULL. Returns 0 (check
+ * res->stop for a cancel) or an error. */
+int ef_tracker_seq_track_folder(EfTracker *t, const char *frames_dir, const char *lm_dir, const EfSeqParams *p,
+                                const char *stamp, EfSeqResult *res, char *bak, size_t bak_size);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
