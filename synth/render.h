@@ -4,7 +4,11 @@
  * given, else the "direct" map: each FAP's own defining point(s) (fapgen/fapgen.h
  * ef_fapgen_fap_def) moved by sign * value * FAPU along its face axis, the subject's-left FAPs
  * mirrored onto their right-side partners (19->20, 21->22, 31->32, 33->34, 35->36, 37->38,
- * 53->54, 59->60, 61->62) so the face stays symmetric.
+ * 53->54, 59->60, 61->62) so the face stays symmetric; the points around a FAP's own follow
+ * it with fixed weights (influence zones, as MPEG-4 face animation tables: the jaw line with
+ * the chin, the inner lips with the mid lips and the corners, the brow points between the
+ * three brow FAPs). None of those points defines a FAP or aligns the head, so fapgen measures
+ * the FAPs back exactly from the moved shape.
  *
  * 68 points -> image: a piecewise-affine warp of the neutral image over a Delaunay
  * triangulation (cv::Subdiv2D) of the neutral 68 points plus 8 image-border points (corners
@@ -12,7 +16,18 @@
  * grows to contain them). Every output pixel inside a displaced triangle is
  * sampled (bilinear, cv::remap) at the corresponding point of the neutral triangle, so an
  * undisplaced shape reproduces the neutral image exactly and moving one point changes only
- * the pixels of the triangles around it. */
+ * the pixels of the triangles around it.
+ *
+ * The mouth and the folds (docs/rendering.md): the triangulation is computed
+ * on the neutral points with the inner lips pulled apart, so no triangle joins the upper lip
+ * to the lower one; the triangles of the opening itself (all three vertices on the inner lip,
+ * 60..67) are dropped and, when the lips part, the inner-lip polygon is painted as a mouth
+ * interior (dark cavity, upper teeth, tongue; anti-aliased). A neutral whose mouth is
+ * already open (inner-lip area > 3 % of the mouth width squared) keeps its own interior
+ * triangles instead. Before warping, inner lips that crossed are met at their midpoint and
+ * the points of any triangle the target folds are pulled toward the neutral (x 0.7 per round)
+ * until no triangle folds, so extreme FAPs neither tear nor fold the face. All of it is a
+ * function of the target alone: the same FAPs give the same pixels. */
 #ifndef EF_SYNTH_RENDER_H
 #define EF_SYNTH_RENDER_H
 
@@ -50,9 +65,23 @@ void ef_synth_renderer_free(EfSynthRenderer *r);
  * the 8 border points; pointers valid while r lives). */
 const EfShape *ef_synth_renderer_neutral(const EfSynthRenderer *r);
 const int *ef_synth_renderer_triangles(const EfSynthRenderer *r, int *n_tris);
+/* What the last ef_synth_renderer_shape call did to stay plausible. */
+typedef struct {
+    int lips_crossed;  /* inner-lip pairs that had crossed and were met at their midpoint */
+    int folded_in;     /* triangles the target folded (orientation flipped vs the neutral) */
+    int folded_out;    /* folded triangles left after unfolding (0 unless 40 rounds did not do) */
+    int unfold_rounds; /* rounds of pulling folded triangles' points toward the neutral */
+    int mouth_pixels;  /* pixels of the painted mouth interior (0: lips closed) */
+} EfSynthRenderStats;
+
 /* Renders the face with its points moved to target into out (same size and channels as the
  * neutral image; caller-owned, e.g. ef_image_clone of it). Returns 0 or an error. */
 int ef_synth_renderer_shape(EfSynthRenderer *r, const EfShape *target, EfImage *out);
+/* The 68 points the last render drew (target after the lip and fold clamps; the neutral
+ * before any render). Valid while r lives. */
+const EfShape *ef_synth_renderer_drawn_shape(const EfSynthRenderer *r);
+/* The clamps and the mouth interior of the last render. */
+void ef_synth_renderer_stats(const EfSynthRenderer *r, EfSynthRenderStats *stats);
 /* FAPs (12, FAPU) -> shape (ef_synth_fap_to_shape with map, NULL = direct) -> image. The
  * shape used is written to shape_out when non-NULL. */
 int ef_synth_renderer_fap(EfSynthRenderer *r, const EfFapMap *map, const double fap12[12], EfImage *out,

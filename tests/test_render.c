@@ -1,0 +1,167 @@
+/* The renderer's plausibility guarantees (synth/render.h) on real London faces: the mouth
+ * opening is painted as an interior when the lips part and not when they are closed, no
+ * triangle joins the upper lip to the lower one, no triangle folds at the extreme FAP values
+ * of the sample data, the same FAPs give the same pixels, and fapgen measuring the drawn
+ * shape gives the FAPs back (a round trip, in FAPU). */
+#include "tests/testutil.h"
+
+#include <math.h>
+
+#include "core/error.h"
+#include "core/image.h"
+#include "core/shape.h"
+#include "core/tem.h"
+#include "fapgen/fapgen.h"
+#include "synth/render.h"
+
+/* London neutral face id (manual FRL landmarks converted to the 68 points). */
+static EfImage *load_neutral(const char *data, int id, EfShape *pts)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/faces/frl-london/neutral/%03d_03.tem", data, id);
+    if (ef_tem_read_ibug68(path, pts) != 0) return NULL;
+    snprintf(path, sizeof path, "%s/faces/frl-london/neutral/%03d_03.jpg", data, id);
+    return ef_image_read(path, 3);
+}
+
+static int is_upper_lip(int i) { return (i >= 49 && i <= 53) || (i >= 61 && i <= 63); }
+static int is_lower_lip(int i) { return (i >= 55 && i <= 59) || (i >= 65 && i <= 67); }
+
+static double mean_luma_in_mouth(const EfImage *img, const EfShape *s)
+{
+    /* the lower middle of the opening (below the upper teeth): from half-way between 62 and 66
+     * to 3/4 of the way, +-20 % of the mouth width */
+    const double cx = 0.5 * (s->x[62] + s->x[66]), cy = 0.5 * (s->y[62] + s->y[66]);
+    const double hw = 0.2 * (s->x[64] - s->x[60]), hh = 0.25 * fabs(s->y[66] - s->y[62]);
+    double sum = 0;
+    int n = 0;
+    for (int y = (int)cy; y <= (int)(cy + hh); y++)
+        for (int x = (int)(cx - hw); x <= (int)(cx + hw); x++) {
+            const uint8_t *p = ef_image_u8(img) + ((size_t)y * img->width + x) * 3;
+            sum += 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+            n++;
+        }
+    return n ? sum / n : -1;
+}
+
+static void test_mouth_interior_when_lips_part(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    int tested = 0;
+    for (int id = 1; id <= 12; id++) {
+        EfShape pts;
+        EfImage *img = load_neutral(data, id, &pts);
+        if (!img) continue;
+        EfSynthRenderer *r = ef_synth_renderer_new(img, &pts);
+        assert_non_null(r);
+        /* no triangle joins the upper lip to the lower one across the opening */
+        int nt;
+        const int *t = ef_synth_renderer_triangles(r, &nt);
+        for (int k = 0; k < nt; k++) {
+            int up = 0, lo = 0, inner = 0;
+            for (int v = 0; v < 3; v++) {
+                up += is_upper_lip(t[3 * k + v]);
+                lo += is_lower_lip(t[3 * k + v]);
+                inner += t[3 * k + v] >= 60 && t[3 * k + v] < 68;
+            }
+            assert_false(up && lo);
+            assert_true(inner < 3);
+        }
+        EfImage *out = ef_image_clone(img);
+        EfSynthRenderStats st;
+        /* closed: zero FAPs reproduce the neutral exactly, no interior painted */
+        const double zero[12] = {0};
+        assert_int_equal(ef_synth_renderer_fap(r, NULL, zero, out, NULL), 0);
+        ef_synth_renderer_stats(r, &st);
+        assert_int_equal(st.mouth_pixels, 0);
+        assert_memory_equal(ef_image_u8(out), ef_image_u8(img), (size_t)img->width * img->height * 3);
+        /* open: jaw and both mid lips apart (FAP 3 open_jaw, 51 down = -, 52 up = +) */
+        double open[12] = {0};
+        open[0] = 300, open[7] = -250, open[8] = -400;
+        assert_int_equal(ef_synth_renderer_fap(r, NULL, open, out, NULL), 0);
+        ef_synth_renderer_stats(r, &st);
+        const EfShape *d = ef_synth_renderer_drawn_shape(r);
+        /* the direct map's influence zones part the inner lips with the outer ones */
+        const EfShape target = *d;
+        assert_true((d->y[66] - d->y[62]) - (pts.y[66] - pts.y[62]) > 0.5 * ((d->y[57] - d->y[51]) - (pts.y[57] - pts.y[51])));
+        assert_true(st.mouth_pixels > 20);
+        const double before = mean_luma_in_mouth(img, &target), after = mean_luma_in_mouth(out, &target);
+        /* the opening is dark (a cavity), not the lips stretched across it */
+        assert_true(after < 90);
+        assert_true(after < before - 30);
+        /* the same FAPs give the same pixels */
+        EfImage *again = ef_image_clone(img);
+        assert_int_equal(ef_synth_renderer_shape(r, &target, again), 0);
+        assert_memory_equal(ef_image_u8(out), ef_image_u8(again), (size_t)img->width * img->height * 3);
+        if (id == 1) {
+            char p[1024];
+            snprintf(p, sizeof p, "%s/render_mouth_open.png", getenv("EMOFAP_TEST_OUT") ? getenv("EMOFAP_TEST_OUT") : "/tmp");
+            ef_image_write(p, out);
+        }
+        ef_image_free(again);
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+        tested++;
+    }
+    assert_true(tested >= 10);
+}
+
+/* FAP extremes: every FAP at the most extreme magnitude seen on real data (the smile of
+ * single_face.mp4 reaches -560 on FAP 52 and ~600 on FAP 19; the simulator's apexes are
+ * smaller), in each sign, alone and all together: no triangle is left folded, and where the
+ * target folds nothing, the drawn shape is the target (fapgen gives the FAPs back). */
+static void test_no_fold_at_extremes_and_round_trip(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    EfShape pts;
+    EfImage *img = load_neutral(data, 3, &pts);
+    assert_non_null(img);
+    EfSynthRenderer *r = ef_synth_renderer_new(img, &pts);
+    assert_non_null(r);
+    EfImage *out = ef_image_clone(img);
+    EfFapu fu;
+    assert_int_equal(ef_fapgen_fapu(&pts, &fu), 0);
+    int folded_targets = 0, exact = 0;
+    for (int k = -1; k < 12; k++)
+        for (int sign = -1; sign <= 1; sign += 2)
+            for (int mag = 1; mag <= 3; mag++) {
+                double f[12] = {0};
+                for (int j = 0; j < 12; j++)
+                    if (k < 0 || j == k) f[j] = sign * 300.0 * mag;
+                EfShape s;
+                assert_int_equal(ef_synth_renderer_fap(r, NULL, f, out, &s), 0);
+                EfSynthRenderStats st;
+                ef_synth_renderer_stats(r, &st);
+                assert_int_equal(st.folded_out, 0);
+                folded_targets += st.folded_in > 0;
+                if (st.folded_in == 0 && st.lips_crossed == 0) {
+                    /* round trip: the drawn shape measures as the FAPs asked for */
+                    double v[EF_FAP_COUNT], got[12];
+                    assert_int_equal(ef_fapgen_frame(&pts, &fu, ef_synth_renderer_drawn_shape(r),
+                                                     EF_FAPGEN_ALIGN_SIMILARITY, v, NULL), 0);
+                    ef_fapgen_select12(v, got);
+                    for (int j = 0; j < 12; j++) assert_true(fabs(got[j] - f[j]) < 1e-6);
+                    exact++;
+                }
+            }
+    /* the test reaches both cases */
+    assert_true(folded_targets > 0);
+    assert_true(exact > 10);
+    ef_image_free(out);
+    ef_synth_renderer_free(r);
+    ef_image_free(img);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_mouth_interior_when_lips_part),
+        cmocka_unit_test(test_no_fold_at_extremes_and_round_trip),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
