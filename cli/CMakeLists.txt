@@ -1,5 +1,5 @@
-# ef_cliutil: helpers shared by the subcommands (and their tests): messages, options, plots.
-ef_module(ef_cliutil SOURCES cli.c opt.c plot.c LIBS ef_core PkgConfig::CAIRO m)
+# ef_cliutil: helpers shared by the subcommands (and their tests): messages, options.
+ef_module(ef_cliutil SOURCES cli.c opt.c LIBS ef_core ef_plot)
 target_compile_definitions(ef_cliutil PRIVATE EF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The emofap command. One file per subcommand.
@@ -14,7 +14,7 @@ add_executable(emofap
 target_compile_options(emofap PRIVATE ${EF_WARNINGS})
 target_compile_definitions(emofap PRIVATE EMOFAP_VERSION="${PROJECT_VERSION}" EF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(emofap PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(emofap PRIVATE ef_cliutil ef_core)
+target_link_libraries(emofap PRIVATE ef_cliutil ef_eval ef_plot ef_trainer ef_core)
 # Module owners add their libraries here, e.g.  target_link_libraries(emofap PRIVATE ef_trainer)
 include(${CMAKE_CURRENT_SOURCE_DIR}/link_core.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/link_tracker.cmake OPTIONAL)

@@ -3,5 +3,5 @@ ef_module(ef_base SOURCES error.c log.c alloc.c LIBS Threads::Threads)
 ef_module(ef_core
   SOURCES
     fsutil.c textio.c shape.c linalg.c image.c pts.c
-    obs.c fap.c trace.c corpus.c tem.c ck.c
+    obs.c fap.c trace.c corpus.c tem.c ck.c stats.c
   LIBS ef_base ef_adapters_oiio PkgConfig::LAPACKE m)

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/textio.h"
+#include "core/obs.h"
 
 #define FAP_MAX_BYTES (256u << 20)
 #define FAP_MAX_FRAMES 10000000
@@ -243,4 +244,29 @@ int ef_fap_write(const char *path, const EfFapSeq *f)
         fputc('\n', fp);
     }
     return ef_atomic_commit(af);
+}
+
+int ef_fap_quantize(double v)
+{
+    if (isnan(v)) return 0;
+    if (v > EF_FAP_MAX_ABS) v = EF_FAP_MAX_ABS;
+    if (v < -EF_FAP_MAX_ABS) v = -EF_FAP_MAX_ABS;
+    return (int)lround(v);
+}
+
+void ef_fap_get12(const EfFapSeq *f, int t, double out[12])
+{
+    for (int k = 0; k < EF_OBS_NFAP; k++) {
+        const size_t i = (size_t)t * EF_FAP_COUNT + (size_t)ef_obs_fap_ids[k] - 1;
+        out[k] = f->mask[i] ? f->value[i] : 0.0;
+    }
+}
+
+void ef_fap_set12(EfFapSeq *f, int t, const double v[12])
+{
+    for (int k = 0; k < EF_OBS_NFAP; k++) {
+        const size_t i = (size_t)t * EF_FAP_COUNT + (size_t)ef_obs_fap_ids[k] - 1;
+        f->mask[i] = 1;
+        f->value[i] = ef_fap_quantize(v[k]);
+    }
 }

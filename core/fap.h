@@ -41,6 +41,19 @@ int ef_fap_read(const char *path, EfFapSeq **out);
  * so), else with %.17g. Refuses FAP 1/2 flags and values beyond +-100000 (EF_ERR_RANGE). */
 int ef_fap_write(const char *path, const EfFapSeq *f);
 
+#define EF_FAP_MAX_ABS 100000 /* the largest |value| the parser and the writer accept */
+
+/* The one FAP rounding rule: a value in FAPU (double) -> the integer stored in a .fap file.
+ * Clamped to +-EF_FAP_MAX_ABS first (a wild value cannot overflow the int), then rounded to
+ * nearest with halves away from zero (lround); NaN gives 0. */
+int ef_fap_quantize(double v);
+
+/* The 12 FAPs of Table I (core/obs.h order, ef_obs_fap_ids) of frame t: out[k] = the value, 0
+ * where the mask is off. t must be in [0, n_frames). */
+void ef_fap_get12(const EfFapSeq *f, int t, double out[12]);
+/* Sets the 12 FAPs of frame t (mask on, values through ef_fap_quantize). */
+void ef_fap_set12(EfFapSeq *f, int t, const double v[12]);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,19 +1,16 @@
 /* emofap synth: a folder of emotion models (MODELDIR/<emotion>.ssdbn, as `emofap train`
- * writes them) and the evaluation metrics. */
+ * writes them) and the evaluation metrics — aliases of the one implementation each:
+ * trainer/modelset.h (one model-naming rule) and core/stats.h. */
 #ifndef EF_SYNTH_MODELS_H
 #define EF_SYNTH_MODELS_H
 
-#include "trainer/ssdbn.h"
+#include "trainer/modelset.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct {
-    int n;
-    char **names;      /* n emotion names (file name without .ssdbn), sorted */
-    EfSsdbn **models;  /* n models */
-} EfSynthModelSet;
+typedef EfModelSet EfSynthModelSet; /* names: the naming rule of trainer/modelset.h */
 
 /* Reads every *.ssdbn file of dir. NULL with EF_ERR_NOTFOUND (no folder / no model in it)
  * or the reader's error (naming file:line). Caller frees with ef_synth_modelset_free. */

@@ -30,8 +30,9 @@ endfunction()
 
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/test-output)
 
-ef_test(test_plot SOURCES test_plot.c LIBS ef_cliutil)
+ef_test(test_plot SOURCES test_plot.c LIBS ef_plot)
 ef_test(test_simulate SOURCES test_simulate.c LIBS ef_core)
+ef_test(test_eval SOURCES test_eval.c LIBS ef_eval TIMEOUT 120)
 include(${CMAKE_CURRENT_SOURCE_DIR}/core.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/tracker.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/fapgen.cmake OPTIONAL)

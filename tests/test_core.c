@@ -15,7 +15,7 @@
 #include "core/tem.h"
 #include "core/textio.h"
 #include "core/image.h"
-#include "cli/plot.h"
+#include "plot/plot.h"
 
 static void test_error_message_and_exit_codes(void **state)
 {

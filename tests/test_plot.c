@@ -1,7 +1,7 @@
-/* Tests for cli/plot: the figures are read back and checked where the data says ink must be. */
+/* Tests for plot/ (plot.h): the figures are read back and checked where the data says ink must be. */
 #include "tests/testutil.h"
 
-#include "cli/plot.h"
+#include "plot/plot.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/image.h"
@@ -71,11 +71,69 @@ static void test_matrix_and_points(void **state)
     ef_remove_tree(dir);
 }
 
+static void test_fap_curves_and_side_by_side(void **state)
+{
+    (void)state;
+    const int T = 20;
+    EfFapSeq *est = ef_fap_new(T, 25, "est");
+    assert_non_null(est);
+    double v[12] = {0};
+    for (int t = 0; t < T; t++) {
+        v[0] = 10 * t; /* FAP 3 rises */
+        ef_fap_set12(est, t, v);
+    }
+    EfPlotFapCurves *c = ef_plot_fap_curves_new(400, 330, 4, 3, est, NULL);
+    assert_non_null(c);
+    assert_null(ef_plot_fap_curves_new(10, 10, 4, 3, est, NULL)); /* bad sizes refused */
+    assert_int_equal(ef_error_code(), EF_ERR_RANGE);
+    /* the side-by-side frame: left | right above the curves, a green cursor at frame t */
+    EfImage *l = ef_image_new(200, 100, 3, EF_PIX_U8), *r = ef_image_new(200, 100, 3, EF_PIX_U8);
+    EfImage *canvas = ef_image_new(400, 430, 3, EF_PIX_U8);
+    assert_true(l && r && canvas);
+    memset(ef_image_u8(l), 0, 200 * 100 * 3);
+    for (int i = 0; i < 200 * 100; i++) ef_image_u8(l)[3 * i] = 255;      /* red */
+    memset(ef_image_u8(r), 0, 200 * 100 * 3);
+    for (int i = 0; i < 200 * 100; i++) ef_image_u8(r)[3 * i + 2] = 255;  /* blue */
+    assert_int_equal(ef_plot_compose_side_by_side(canvas, l, r, c, T - 1), 0);
+    const uint8_t *cd = ef_image_u8(canvas);
+    assert_true(is_red(cd + 3 * (50 * 400 + 10)));
+    assert_int_equal(cd[3 * (50 * 400 + 300) + 2], 255);
+    /* the cursor of the first panel at the last frame: its right edge (x0 40 + plot width 50) */
+    int green = 0;
+    for (int x = 0; x < 400; x++) {
+        const uint8_t *p = cd + 3 * ((size_t)(100 + 40) * 400 + x);
+        green += p[0] == 20 && p[1] == 150 && p[2] == 40;
+    }
+    assert_int_equal(green, 4); /* one cursor per panel column */
+    EfImage *small = ef_image_new(300, 430, 3, EF_PIX_U8);
+    assert_int_equal(ef_plot_compose_side_by_side(small, l, r, c, 0), EF_ERR_RANGE);
+    ef_image_free(small);
+    ef_image_free(l);
+    ef_image_free(r);
+    ef_image_free(canvas);
+    ef_plot_fap_curves_free(c);
+    /* the eval report's stacked comparison: 12 panels */
+    const char *dir = ef_test_tmpdir("plot");
+    char path[600];
+    snprintf(path, sizeof path, "%s/cmp.png", dir);
+    double e[20 * 12], x[20 * 12];
+    for (int i = 0; i < 20 * 12; i++) e[i] = i % 7, x[i] = i % 5;
+    assert_int_equal(ef_plot_fap_compare_png(path, "s (happy)", e, 12, x, 12, 20, 300, 80), 0);
+    EfImage *img = ef_image_read(path, 3);
+    assert_non_null(img);
+    assert_int_equal(img->width, 300);
+    assert_int_equal(img->height, 12 * 80);
+    ef_image_free(img);
+    ef_fap_free(est);
+    ef_remove_tree(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_line_plot_draws_series_where_data_is),
         cmocka_unit_test(test_matrix_and_points),
+        cmocka_unit_test(test_fap_curves_and_side_by_side),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,6 +1,6 @@
 /* PNG figures with cairo: line-plot panels, matrices, points on images, side-by-side images. */
 #define _POSIX_C_SOURCE 200809L
-#include "cli/plot.h"
+#include "plot/plot.h"
 
 #include <cairo.h>
 #include <math.h>

@@ -1,0 +1,22 @@
+/* emofap core: the small statistics kernels every module shares (one implementation each):
+ * Pearson correlation, RMSE and smoothness of strided sequences. Plain arrays, no I/O.
+ * x and y hold n values at stride sx / sy (>= 1): x[i*sx]. */
+#ifndef EF_CORE_STATS_H
+#define EF_CORE_STATS_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Pearson correlation (two-pass, centred sums); NAN when n < 2 or either sequence is
+ * constant (its centred sum of squares <= 1e-300). */
+double ef_stats_pearson(const double *x, int sx, const double *y, int sy, int n);
+/* Root mean squared difference; 0 for n < 1. */
+double ef_stats_rmse(const double *x, int sx, const double *y, int sy, int n);
+/* Mean squared second difference (x[t+1] - 2 x[t] + x[t-1])^2 over t = 1..n-2; NAN for n < 3. */
+double ef_stats_smoothness(const double *x, int sx, int n);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,325 @@
+/* The evaluation harness: metrics, recognition, the text tables. */
+#include "eval/eval.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/corpus.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/log.h"
+#include "core/stats.h"
+
+#define NF EF_OBS_NFAP
+
+void ef_eval_opts_default(EfEvalOpts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->split = "test";
+    ef_synth_opts_default(&o->synth);
+    o->online_lag = -1;
+    o->keep_curves = 1;
+}
+
+void ef_eval_acc_add(EfEvalAcc *a, const double *est, const double *ext, int ext_stride, int T)
+{
+    a->n_seq++;
+    a->frames += T;
+    double se = 0, sx = 0;
+    int ns = 0;
+    for (int k = 0; k < NF; k++) {
+        const double r = ef_stats_rmse(est + k, NF, ext + k, ext_stride, T);
+        a->sse[k] += r * r * T;
+        const double p = ef_stats_pearson(est + k, NF, ext + k, ext_stride, T);
+        if (!isnan(p)) {
+            a->rsum[k] += p;
+            a->rn[k]++;
+        }
+        const double s1 = ef_stats_smoothness(est + k, NF, T), s2 = ef_stats_smoothness(ext + k, ext_stride, T);
+        if (!isnan(s1) && !isnan(s2)) {
+            se += s1;
+            sx += s2;
+            ns++;
+        }
+    }
+    if (ns) {
+        a->smooth_est += se / ns;
+        a->smooth_ext += sx / ns;
+        a->smooth_n++;
+    }
+}
+
+double ef_eval_acc_rmse(const EfEvalAcc *a, int k)
+{
+    if (a->frames == 0) return NAN;
+    if (k >= 0) return sqrt(a->sse[k] / a->frames);
+    double s = 0;
+    for (int i = 0; i < NF; i++) s += a->sse[i];
+    return sqrt(s / (a->frames * (double)NF));
+}
+
+double ef_eval_acc_r(const EfEvalAcc *a, int k)
+{
+    if (k >= 0) return a->rn[k] ? a->rsum[k] / a->rn[k] : NAN;
+    double s = 0;
+    int n = 0;
+    for (int i = 0; i < NF; i++) {
+        s += a->rsum[i];
+        n += a->rn[i];
+    }
+    return n ? s / n : NAN;
+}
+
+double ef_eval_acc_smooth(const EfEvalAcc *a, int extracted)
+{
+    if (!a->smooth_n) return NAN;
+    return (extracted ? a->smooth_ext : a->smooth_est) / a->smooth_n;
+}
+
+/* The causal fixed-lag estimate of a whole sequence (3 local EM steps per frame). */
+static int online_estimate(const EfSsdbn *m, int lag, const double *ea, int T, double *est)
+{
+    EfSynthOnline *on = ef_synth_online_new(m, lag, 3);
+    if (!on) return ef_error_code() ? ef_error_code() : EF_ERR_NOMEM;
+    int f, r = 0;
+    double v[NF];
+    for (int t = 0; t < T && r >= 0; t++) {
+        r = ef_synth_online_push(on, ea + 2 * t, v, &f);
+        if (r == 1) memcpy(est + (size_t)f * NF, v, sizeof v);
+    }
+    while (r >= 0 && (r = ef_synth_online_flush(on, v, &f)) == 1) memcpy(est + (size_t)f * NF, v, sizeof v);
+    ef_synth_online_free(on);
+    return r < 0 ? r : 0;
+}
+
+void ef_eval_result_free(EfEvalResult *r)
+{
+    if (!r) return;
+    for (int i = 0; r->models && i < r->models->n; i++) {
+        if (r->ex_est) free(r->ex_est[i]);
+        if (r->ex_ext) free(r->ex_ext[i]);
+    }
+    free(r->ex_est);
+    free(r->ex_ext);
+    free(r->example);
+    free(r->acc);
+    free(r->conf);
+    free(r->conf_ext);
+    free(r->conf_e);
+    free(r->seqs);
+    ef_modelset_free(r->models);
+    free(r);
+}
+
+/* Per-sequence summary: RMSE over FAPs, mean r, mean smoothness. */
+static void seq_summary(EfEvalSeq *q, const double *est, const double *ext, int T)
+{
+    double rm = 0, pr = 0, s1 = 0, s2 = 0;
+    int pn = 0;
+    for (int k = 0; k < NF; k++) {
+        const double r = ef_stats_rmse(est + k, NF, ext + k, EF_OBS_DIM, T);
+        rm += r * r;
+        const double p = ef_stats_pearson(est + k, NF, ext + k, EF_OBS_DIM, T);
+        if (!isnan(p)) pr += p, pn++;
+        const double a1 = ef_stats_smoothness(est + k, NF, T), a2 = ef_stats_smoothness(ext + k, EF_OBS_DIM, T);
+        s1 += isnan(a1) ? 0 : a1 / NF;
+        s2 += isnan(a2) ? 0 : a2 / NF;
+    }
+    q->rmse = sqrt(rm / NF);
+    q->pearson = pn ? pr / pn : NAN;
+    q->smooth_est = s1;
+    q->smooth_ext = s2;
+}
+
+int ef_eval_run(const char *corpus, const char *modeldir, const EfEvalOpts *o, EfEvalResult **out)
+{
+    *out = NULL;
+    int rc = 0;
+    EfCorpus *c = NULL;
+    EfObs *ob = NULL;
+    double *ea = NULL, *est = NULL;
+    EfSynthWork *ws = NULL;
+    const char *split = o->split ? o->split : "test";
+    EfEvalResult *r = ef_calloc(1, sizeof *r);
+    if (!r) return EF_ERR_NOMEM;
+    r->opts = *o;
+    r->opts.split = NULL;
+    snprintf(r->corpus, sizeof r->corpus, "%s", corpus);
+    snprintf(r->modeldir, sizeof r->modeldir, "%s", modeldir);
+    snprintf(r->split, sizeof r->split, "%s", split);
+    if (!(ws = ef_synth_work_new()) || !(c = ef_corpus_open(corpus)) || !(r->models = ef_modelset_read(modeldir))) goto fail;
+    const EfModelSet *ms = r->models;
+    const int NM = ms->n;
+    for (int i = 0; i < NM; i++)
+        if (ef_synth_static_dim(ms->models[i]) != NF) {
+            ef_error_set(EF_ERR_FORMAT, "%s: the v stream has %d FAPs, expected %d", ms->paths[i],
+                         ef_synth_static_dim(ms->models[i]), NF);
+            goto fail;
+        }
+    const int ns = ef_corpus_count(c);
+    r->acc = ef_calloc((size_t)NM + 1, sizeof *r->acc);
+    r->conf = ef_calloc((size_t)NM * NM, sizeof *r->conf);
+    r->conf_ext = ef_calloc((size_t)NM * NM, sizeof *r->conf_ext);
+    r->conf_e = ef_calloc((size_t)NM * NM, sizeof *r->conf_e);
+    r->example = ef_malloc_array((size_t)NM, sizeof *r->example);
+    r->ex_est = ef_calloc((size_t)NM, sizeof *r->ex_est);
+    r->ex_ext = ef_calloc((size_t)NM, sizeof *r->ex_ext);
+    r->seqs = ef_calloc((size_t)(ns > 0 ? ns : 1), sizeof *r->seqs);
+    if (!r->acc || !r->conf || !r->conf_ext || !r->conf_e || !r->example || !r->ex_est || !r->ex_ext || !r->seqs)
+        goto fail;
+    for (int i = 0; i < NM; i++) r->example[i] = -1;
+    ef_progress_begin("eval", ns);
+    for (int si = 0; si < ns; si++) {
+        const EfCorpusSeq *s = ef_corpus_seq(c, si);
+        ef_progress_step(si + 1);
+        if (strcmp(split, "all") && strcmp(s->split, split)) continue;
+        const int mi = ef_modelset_find(ms, s->emotion);
+        char path[4096];
+        if (ef_corpus_seq_path(c, s->id, "obs.csv", path, sizeof path) != 0) goto fail_progress;
+        if (mi < 0 || !ef_is_file(path)) {
+            ef_log_warn("%s: skipped: %s", s->id, mi < 0 ? "no model for its emotion" : "no obs.csv");
+            r->n_skip++;
+            continue;
+        }
+        ef_obs_free(ob);
+        ob = NULL;
+        if (ef_obs_read(path, &ob) != 0) goto fail_progress;
+        const int T = ob->n;
+        free(ea);
+        free(est);
+        ea = ef_malloc_array((size_t)T * 2, sizeof *ea);
+        est = ef_malloc_array((size_t)T * NF, sizeof *est);
+        if (!ea || !est) goto fail_progress;
+        for (int t = 0; t < T; t++) {
+            ea[2 * t] = ob->x[(size_t)t * EF_OBS_DIM];
+            ea[2 * t + 1] = ob->x[(size_t)t * EF_OBS_DIM + 1];
+        }
+        if (o->online_lag >= 0 ? online_estimate(ms->models[mi], o->online_lag, ea, T, est) != 0
+                               : ef_synth_estimate_ws(ws, ms->models[mi], ea, T, &o->synth, est, NULL, NULL) != 0) {
+            ef_log_warn("%s: skipped: %s", s->id, ef_error_message());
+            ef_error_clear();
+            r->n_skip++;
+            continue;
+        }
+        const double *ext = ob->x + 2;
+        ef_eval_acc_add(&r->acc[mi], est, ext, EF_OBS_DIM, T);
+        ef_eval_acc_add(&r->acc[NM], est, ext, EF_OBS_DIM, T);
+        EfEvalSeq *q = &r->seqs[r->n_used];
+        snprintf(q->id, sizeof q->id, "%s", s->id);
+        q->model = mi;
+        q->frames = T;
+        q->class_synth = ef_modelset_classify_fap(ms, est, NF, T);
+        q->class_ext = ef_modelset_classify_fap(ms, ext, EF_OBS_DIM, T);
+        q->class_e = ef_synth_pick_model((const EfSsdbn *const *)ms->models, NM, ea, T, NULL);
+        if (q->class_e < 0) {
+            ef_error_clear();
+            q->class_e = -1;
+        }
+        seq_summary(q, est, ext, T);
+        if (q->class_synth >= 0) r->conf[mi * NM + q->class_synth] += 1;
+        if (q->class_ext >= 0) r->conf_ext[mi * NM + q->class_ext] += 1;
+        if (q->class_e >= 0) r->conf_e[mi * NM + q->class_e] += 1;
+        if (r->example[mi] < 0) {
+            r->example[mi] = r->n_used;
+            if (o->keep_curves) {
+                r->ex_est[mi] = est; /* T x 12, kept */
+                est = NULL;
+                r->ex_ext[mi] = ef_malloc_array((size_t)T * NF, sizeof(double));
+                if (!r->ex_ext[mi]) goto fail_progress;
+                for (int t = 0; t < T; t++) memcpy(r->ex_ext[mi] + (size_t)t * NF, ext + (size_t)t * EF_OBS_DIM, NF * sizeof(double));
+            }
+        }
+        r->n_used++;
+    }
+    ef_progress_end();
+    if (r->n_used == 0) {
+        ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence of split '%s' has obs.csv and a model in %s", corpus, split,
+                     modeldir);
+        goto fail;
+    }
+    *out = r;
+    r = NULL;
+    goto done;
+fail_progress:
+    ef_progress_end();
+fail:
+    rc = ef_error_code() ? ef_error_code() : EF_ERR_INTERNAL;
+done:
+    ef_eval_result_free(r);
+    ef_synth_work_free(ws);
+    ef_obs_free(ob);
+    free(ea);
+    free(est);
+    ef_corpus_free(c);
+    return rc;
+}
+
+void ef_eval_rates(const EfEvalResult *r, double *synth, double *extracted, double *e_stream)
+{
+    const int NM = r->models->n;
+    double a = 0, b = 0, e = 0;
+    for (int i = 0; i < NM; i++) {
+        a += r->conf[i * NM + i];
+        b += r->conf_ext[i * NM + i];
+        e += r->conf_e[i * NM + i];
+    }
+    const double n = r->n_used > 0 ? r->n_used : 1;
+    if (synth) *synth = a / n;
+    if (extracted) *extracted = b / n;
+    if (e_stream) *e_stream = e / n;
+}
+
+static void fmt_num(char *buf, size_t n, double v, const char *fmt)
+{
+    if (isnan(v)) snprintf(buf, n, "-");
+    else snprintf(buf, n, fmt, v);
+}
+
+void ef_eval_print(const EfEvalResult *r, FILE *fp)
+{
+    const EfModelSet *ms = r->models;
+    const int NM = ms->n;
+    if (r->opts.online_lag >= 0)
+        fprintf(fp, "eval: %d sequence(s) of split '%s' (%d skipped), online, lag %d frames\n", r->n_used, r->split,
+                r->n_skip, r->opts.online_lag);
+    else
+        fprintf(fp, "eval: %d sequence(s) of split '%s' (%d skipped), method %s, %d iteration(s) max\n", r->n_used,
+                r->split, r->n_skip, ef_synth_method_name(r->opts.synth.method), r->opts.synth.max_iters);
+    fprintf(fp, "%-10s %4s %7s %10s %8s %12s %12s\n", "emotion", "seqs", "frames", "RMSE FAPU", "mean r", "smooth est",
+            "smooth extr");
+    for (int i = 0; i <= NM; i++) {
+        const EfEvalAcc *a = &r->acc[i];
+        if (a->n_seq == 0) continue;
+        char r1[32], r2[32], s1[32], s2[32];
+        fmt_num(r1, sizeof r1, ef_eval_acc_rmse(a, -1), "%.2f");
+        fmt_num(r2, sizeof r2, ef_eval_acc_r(a, -1), "%.3f");
+        fmt_num(s1, sizeof s1, ef_eval_acc_smooth(a, 0), "%.3f");
+        fmt_num(s2, sizeof s2, ef_eval_acc_smooth(a, 1), "%.3f");
+        fprintf(fp, "%-10s %4d %7ld %10s %8s %12s %12s\n", i < NM ? ms->names[i] : "all", a->n_seq, a->frames, r1, r2,
+                s1, s2);
+    }
+    fprintf(fp, "\n%-6s %10s %8s   (all emotions)\n", "FAP", "RMSE FAPU", "mean r");
+    for (int k = 0; k < NF; k++) {
+        char r1[32], r2[32];
+        fmt_num(r1, sizeof r1, ef_eval_acc_rmse(&r->acc[NM], k), "%.2f");
+        fmt_num(r2, sizeof r2, ef_eval_acc_r(&r->acc[NM], k), "%.3f");
+        fprintf(fp, "%-6d %10s %8s\n", ef_obs_fap_ids[k], r1, r2);
+    }
+    double cs, cx, ce;
+    ef_eval_rates(r, &cs, &cx, &ce);
+    fprintf(fp,
+            "\nrecognition on the FAP stream alone: synthesized %.1f%% (%d/%d), extracted %.1f%%; "
+            "on the (E, A) stream alone: %.1f%%\n",
+            100.0 * cs, (int)lround(cs * r->n_used), r->n_used, 100.0 * cx, 100.0 * ce);
+    fprintf(fp, "confusion (rows: true emotion, columns: class of the synthesized FAPs)\n%-10s", "");
+    for (int j = 0; j < NM; j++) fprintf(fp, " %8.8s", ms->names[j]);
+    fprintf(fp, "\n");
+    for (int i = 0; i < NM; i++) {
+        fprintf(fp, "%-10s", ms->names[i]);
+        for (int j = 0; j < NM; j++) fprintf(fp, " %8d", (int)r->conf[i * NM + j]);
+        fprintf(fp, "\n");
+    }
+}

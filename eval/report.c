@@ -1,0 +1,236 @@
+/* The evaluation report: index.html, metrics.tsv and the figures, all-or-nothing. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "eval/eval.h"
+#include "plot/plot.h"
+
+#define NF EF_OBS_NFAP
+
+/* A growing string for the HTML and TSV outputs. */
+typedef struct {
+    char *s;
+    size_t n, cap;
+    int oom;
+} Buf;
+
+static void bprintf(Buf *b, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+static void bprintf(Buf *b, const char *fmt, ...)
+{
+    if (b->oom) return;
+    for (;;) {
+        va_list ap;
+        va_start(ap, fmt);
+        const size_t room = b->cap - b->n;
+        const int k = vsnprintf(b->s ? b->s + b->n : NULL, b->s ? room : 0, fmt, ap);
+        va_end(ap);
+        if (k < 0) {
+            b->oom = 1;
+            return;
+        }
+        if (b->s && (size_t)k < room) {
+            b->n += (size_t)k;
+            return;
+        }
+        size_t nc = b->cap ? b->cap * 2 : 4096;
+        while (nc < b->n + (size_t)k + 1) nc *= 2;
+        char *p = realloc(b->s, nc);
+        if (!p) {
+            b->oom = 1;
+            return;
+        }
+        b->s = p;
+        b->cap = nc;
+    }
+}
+
+/* Appends s with &, <, >, " escaped. */
+static void bputs_html(Buf *b, const char *s)
+{
+    for (; *s; s++) {
+        switch (*s) {
+        case '&': bprintf(b, "&amp;"); break;
+        case '<': bprintf(b, "&lt;"); break;
+        case '>': bprintf(b, "&gt;"); break;
+        case '"': bprintf(b, "&quot;"); break;
+        default: bprintf(b, "%c", *s);
+        }
+    }
+}
+
+static void fmt_num(char *buf, size_t n, double v, const char *fmt)
+{
+    if (isnan(v)) snprintf(buf, n, "-");
+    else snprintf(buf, n, fmt, v);
+}
+
+int ef_eval_report_check(const char *dir)
+{
+    if (ef_is_file(dir)) return ef_error_set(EF_ERR_USAGE, "%s: the report folder is a file", dir);
+    if (!ef_is_dir(dir)) return 0;
+    char **names = NULL;
+    int n = 0;
+    int rc = ef_list_dir(dir, NULL, &names, &n);
+    ef_free_names(names, n);
+    if (rc) return rc;
+    if (n > 0) return ef_error_set(EF_ERR_USAGE, "%s: the report folder exists and is not empty", dir);
+    return 0;
+}
+
+static void html_tables(Buf *h, const EfEvalResult *r)
+{
+    const EfModelSet *ms = r->models;
+    const int NM = ms->n;
+    const int online = r->opts.online_lag >= 0;
+    bprintf(h, "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>emofap eval</title>\n"
+               "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;margin:1em 0}"
+               "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}"
+               "td:first-child{text-align:left}</style></head><body>\n");
+    bprintf(h, "<h1>emofap eval</h1>\n<p>Corpus <code>");
+    bputs_html(h, r->corpus);
+    bprintf(h, "</code>, models <code>");
+    bputs_html(h, r->modeldir);
+    bprintf(h, "</code>, split <b>%s</b>: %d sequence(s) (%d skipped); method <b>%s</b>, at most %d EM "
+               "iteration(s).</p>\n",
+            r->split, r->n_used, r->n_skip, online ? "online (fixed lag)" : ef_synth_method_name(r->opts.synth.method),
+            online ? 0 : r->opts.synth.max_iters);
+    bprintf(h, "<h2>Per emotion</h2>\n<table><tr><th>emotion</th><th>sequences</th><th>frames</th>"
+               "<th>RMSE (FAPU)</th><th>mean Pearson r</th><th>smoothness estimated</th>"
+               "<th>smoothness extracted</th></tr>\n");
+    for (int i = 0; i <= NM; i++) {
+        const EfEvalAcc *a = &r->acc[i];
+        if (a->n_seq == 0) continue;
+        char r1[32], r2[32], s1[32], s2[32];
+        fmt_num(r1, sizeof r1, ef_eval_acc_rmse(a, -1), "%.2f");
+        fmt_num(r2, sizeof r2, ef_eval_acc_r(a, -1), "%.3f");
+        fmt_num(s1, sizeof s1, ef_eval_acc_smooth(a, 0), "%.3f");
+        fmt_num(s2, sizeof s2, ef_eval_acc_smooth(a, 1), "%.3f");
+        bprintf(h, "<tr><td>%s</td><td>%d</td><td>%ld</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td></tr>\n",
+                i < NM ? ms->names[i] : "all", a->n_seq, a->frames, r1, r2, s1, s2);
+    }
+    bprintf(h, "</table>\n<h2>Per FAP (all emotions)</h2>\n<table><tr><th>FAP</th><th>RMSE (FAPU)</th>"
+               "<th>mean Pearson r</th></tr>\n");
+    for (int k = 0; k < NF; k++) {
+        char r1[32], r2[32];
+        fmt_num(r1, sizeof r1, ef_eval_acc_rmse(&r->acc[NM], k), "%.2f");
+        fmt_num(r2, sizeof r2, ef_eval_acc_r(&r->acc[NM], k), "%.3f");
+        bprintf(h, "<tr><td>%d</td><td>%s</td><td>%s</td></tr>\n", ef_obs_fap_ids[k], r1, r2);
+    }
+    for (int pass = 0; pass < 2; pass++) { /* the full emotion x FAP breakdown */
+        bprintf(h, "</table>\n<h2>%s per emotion and FAP</h2>\n<table><tr><th>emotion</th>",
+                pass ? "Mean Pearson r" : "RMSE (FAPU)");
+        for (int k = 0; k < NF; k++) bprintf(h, "<th>FAP %d</th>", ef_obs_fap_ids[k]);
+        bprintf(h, "</tr>\n");
+        for (int i = 0; i < NM; i++) {
+            if (r->acc[i].n_seq == 0) continue;
+            bprintf(h, "<tr><td>%s</td>", ms->names[i]);
+            for (int k = 0; k < NF; k++) {
+                char v[32];
+                fmt_num(v, sizeof v, pass ? ef_eval_acc_r(&r->acc[i], k) : ef_eval_acc_rmse(&r->acc[i], k),
+                        pass ? "%.3f" : "%.2f");
+                bprintf(h, "<td>%s</td>", v);
+            }
+            bprintf(h, "</tr>\n");
+        }
+    }
+    double cs, cx, ce;
+    ef_eval_rates(r, &cs, &cx, &ce);
+    bprintf(h, "</table>\n<h2>Recognition of the synthesized FAP sequences</h2>\n<p>Each sequence's "
+               "synthesized FAPs classified by the emotion models on the FAP stream alone: <b>%.1f%%</b> "
+               "(%d/%d); the extracted FAPs: %.1f%%; the (E, A) stream alone: %.1f%%.</p>\n"
+               "<img src=\"confusion.png\" alt=\"confusion matrix\">\n",
+            100.0 * cs, (int)lround(cs * r->n_used), r->n_used, 100.0 * cx, 100.0 * ce);
+    bprintf(h, "<h2>Estimated vs extracted FAPs</h2>\n");
+    for (int i = 0; i < NM; i++)
+        if (r->example[i] >= 0 && r->ex_est[i])
+            bprintf(h, "<h3>%s: %s</h3>\n<img src=\"curves_%s.png\" alt=\"FAP curves\">\n", ms->names[i],
+                    r->seqs[r->example[i]].id, ms->names[i]);
+    bprintf(h, "<p>Per-sequence figures: <a href=\"metrics.tsv\">metrics.tsv</a>. Smoothness is the mean "
+               "squared second difference in FAPU<sup>2</sup>, averaged over the 12 FAPs.</p>\n</body></html>\n");
+}
+
+static int write_figures(const EfEvalResult *r, const char *tmp)
+{
+    const EfModelSet *ms = r->models;
+    const int NM = ms->n;
+    char png[4096];
+    for (int i = 0; i < NM; i++) {
+        if (r->example[i] < 0 || !r->ex_est[i]) continue;
+        const EfEvalSeq *q = &r->seqs[r->example[i]];
+        char title[256];
+        snprintf(title, sizeof title, "%.150s (%.60s)", q->id, ms->names[i]);
+        snprintf(png, sizeof png, "%.3900s/curves_%.60s.png", tmp, ms->names[i]);
+        int rc = ef_plot_fap_compare_png(png, title, r->ex_est[i], NF, r->ex_ext[i], NF, q->frames, 720, 130);
+        if (rc) return rc;
+    }
+    double *norm = ef_malloc_array((size_t)NM * NM, sizeof *norm); /* row-normalised confusion */
+    if (!norm) return EF_ERR_NOMEM;
+    for (int i = 0; i < NM; i++) {
+        double s = 0;
+        for (int j = 0; j < NM; j++) s += r->conf[i * NM + j];
+        for (int j = 0; j < NM; j++) norm[i * NM + j] = s > 0 ? r->conf[i * NM + j] / s : 0;
+    }
+    snprintf(png, sizeof png, "%.4000s/confusion.png", tmp);
+    const int rc = ef_plot_matrix_png(png, "synthesized FAPs classified on the FAP stream", NM,
+                                      (const char *const *)ms->names, (const char *const *)ms->names, norm, 0, 1,
+                                      "%.2f", "true emotion", "recognised");
+    free(norm);
+    return rc;
+}
+
+int ef_eval_write_report(const EfEvalResult *r, const char *dir)
+{
+    int rc = ef_eval_report_check(dir);
+    if (rc) return rc;
+    char tmp[4096], p[4096];
+    const int n = snprintf(tmp, sizeof tmp, "%.4000s.partial-%ld", dir, (long)getpid());
+    if (n < 0 || (size_t)n >= sizeof tmp) return ef_error_set(EF_ERR_RANGE, "%s: path too long", dir);
+    if ((rc = ef_mkdirs(tmp)) != 0) return rc;
+    Buf html = {0}, tsv = {0};
+    const EfModelSet *ms = r->models;
+    bprintf(&tsv, "id\temotion\tframes\trmse\tpearson\tsmooth_est\tsmooth_ext\tclass_synth\tclass_extracted\n");
+    for (int i = 0; i < r->n_used; i++) {
+        const EfEvalSeq *q = &r->seqs[i];
+        bprintf(&tsv, "%s\t%s\t%d\t%.4f\t%.4f\t%.4f\t%.4f\t%s\t%s\n", q->id, ms->names[q->model], q->frames, q->rmse,
+                q->pearson, q->smooth_est, q->smooth_ext, q->class_synth >= 0 ? ms->names[q->class_synth] : "-",
+                q->class_ext >= 0 ? ms->names[q->class_ext] : "-");
+    }
+    html_tables(&html, r);
+    if (html.oom || tsv.oom) {
+        rc = ef_error_set(EF_ERR_NOMEM, "eval: out of memory writing the report");
+        goto fail;
+    }
+    if ((rc = write_figures(r, tmp)) != 0) goto fail;
+    snprintf(p, sizeof p, "%.4000s/index.html", tmp);
+    if ((rc = ef_write_file_atomic(p, html.s, html.n)) != 0) goto fail;
+    snprintf(p, sizeof p, "%.4000s/metrics.tsv", tmp);
+    if ((rc = ef_write_file_atomic(p, tsv.s, tsv.n)) != 0) goto fail;
+    if (ef_is_dir(dir) && rmdir(dir) != 0) {
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot replace the empty report folder", dir);
+        goto fail;
+    }
+    if (rename(tmp, dir) != 0) {
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot rename the finished report into place", dir);
+        goto fail;
+    }
+    free(html.s);
+    free(tsv.s);
+    return 0;
+fail:
+    ef_remove_tree(tmp);
+    free(html.s);
+    free(tsv.s);
+    return rc;
+}

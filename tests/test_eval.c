@@ -1,0 +1,281 @@
+/* Library-level tests of the workflows moved out of cli/: corpus training and the model set
+ * (trainer/corpus_train.h, trainer/modelset.h), the evaluation harness and its report
+ * (eval/eval.h), the core statistics kernels (core/stats.h) and the FAP rounding rule.
+ * They call the library directly, not the emofap binary; expected values are computed here
+ * independently (closed forms, brute force over the returned curves). */
+#include "tests/testutil.h"
+
+#include <math.h>
+
+#include "core/corpus.h"
+#include "core/error.h"
+#include "core/fap.h"
+#include "core/fsutil.h"
+#include "core/obs.h"
+#include "core/stats.h"
+#include "eval/eval.h"
+#include "trainer/corpus_train.h"
+#include "trainer/modelset.h"
+
+#define NSEQ 6 /* per emotion: 4 train, 2 test */
+#define T 40
+
+/* A two-emotion corpus whose emotions are far apart in both streams. Deterministic. */
+static void make_corpus(const char *root)
+{
+    EfCorpus *c = ef_corpus_create(root);
+    assert_non_null(c);
+    const char *emo[2] = {"happy", "sad"};
+    for (int e = 0; e < 2; e++)
+        for (int i = 0; i < NSEQ; i++) {
+            EfCorpusSeq s = {0};
+            snprintf(s.id, sizeof s.id, "S%03d_%s", i, emo[e]);
+            snprintf(s.emotion, sizeof s.emotion, "%s", emo[e]);
+            snprintf(s.split, sizeof s.split, "%s", i < 4 ? "train" : "test");
+            s.n_frames = T;
+            assert_int_equal(ef_corpus_put(c, &s), 0);
+            assert_int_equal(ef_corpus_make_seq_dirs(c, s.id), 0);
+            EfObs *o = ef_obs_new(T);
+            assert_non_null(o);
+            const double sg = e ? -1 : 1;
+            for (int t = 0; t < T; t++) {
+                double *x = o->x + (size_t)t * EF_OBS_DIM;
+                x[0] = sg * 0.6 + 0.05 * sin(1.3 * t + i);
+                x[1] = sg * 0.3 + 0.05 * cos(0.7 * t + 2 * i);
+                for (int k = 0; k < EF_OBS_NFAP; k++)
+                    x[2 + k] = sg * (40 + 3 * k) * (0.5 + 0.5 * t / (double)T) + 2 * sin(0.9 * t + k + i);
+            }
+            char p[1024];
+            assert_int_equal(ef_corpus_seq_path(c, s.id, "obs.csv", p, sizeof p), 0);
+            assert_int_equal(ef_obs_write(p, o), 0);
+            ef_obs_free(o);
+        }
+    assert_int_equal(ef_corpus_save(c), 0);
+    ef_corpus_free(c);
+}
+
+typedef struct {
+    int calls;
+    int n_seqs[4];
+    long frames[4];
+    char label[4][32];
+} Reports;
+
+static void on_model(void *user, const EfTrainReport *r)
+{
+    Reports *rp = user;
+    if (rp->calls < 4) {
+        rp->n_seqs[rp->calls] = r->n_seqs;
+        rp->frames[rp->calls] = r->frames;
+        snprintf(rp->label[rp->calls], sizeof rp->label[0], "%s", r->label);
+    }
+    rp->calls++;
+}
+
+static EfCorpusTrainOpts small_opts(void)
+{
+    EfCorpusTrainOpts o;
+    ef_corpus_train_opts_default(&o);
+    o.train.n_states = 2;
+    o.train.n_mix_e = o.train.n_mix_v = 1;
+    o.train.max_iters = 5;
+    return o;
+}
+
+static void test_corpus_train_and_modelset(void **state)
+{
+    (void)state;
+    char root[600], models[700], p[1024], q[1024];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("eval"));
+    make_corpus(root);
+    snprintf(models, sizeof models, "%s/models", root);
+    EfCorpusTrainOpts o = small_opts();
+    Reports rp = {0};
+    o.on_model = on_model;
+    o.user = &rp;
+    int n = -1;
+    assert_int_equal(ef_corpus_train(root, models, &o, &n), 0);
+    assert_int_equal(n, 2);
+    assert_int_equal(rp.calls, 2); /* emotion order, 4 training sequences of 40 frames each */
+    assert_string_equal(rp.label[0], "happy");
+    assert_string_equal(rp.label[1], "sad");
+    assert_int_equal(rp.n_seqs[0], 4);
+    assert_int_equal(rp.frames[1], 4 * T);
+    assert_int_equal(ef_modelset_path(models, "happy", p, sizeof p), 0);
+    assert_true(ef_is_file(p));
+
+    EfModelSet *ms = ef_modelset_read(models);
+    assert_non_null(ms);
+    assert_int_equal(ms->n, 2);
+    assert_string_equal(ms->names[0], "happy");
+    assert_int_equal(ef_modelset_find(ms, "sad"), 1);
+    assert_int_equal(ef_modelset_find(ms, "anger"), -1);
+    /* every test sequence is recognised: both streams, and the FAP stream alone */
+    EfCorpus *c = ef_corpus_open(root);
+    assert_non_null(c);
+    int tested = 0;
+    for (int i = 0; i < ef_corpus_count(c); i++) {
+        const EfCorpusSeq *s = ef_corpus_seq(c, i);
+        if (strcmp(s->split, "test")) continue;
+        EfObs *ob = NULL;
+        assert_int_equal(ef_corpus_seq_path(c, s->id, "obs.csv", p, sizeof p), 0);
+        assert_int_equal(ef_obs_read(p, &ob), 0);
+        double ll[2];
+        int best = -2;
+        assert_int_equal(ef_modelset_score_obs(ms, ob, p, EF_SSDBN_USE_EV, ll, &best), 0);
+        assert_int_equal(best, ef_modelset_find(ms, s->emotion));
+        assert_true(ll[best] > ll[1 - best]);
+        assert_int_equal(ef_modelset_classify_fap(ms, ob->x + 2, EF_OBS_DIM, ob->n), best);
+        ef_obs_free(ob);
+        tested++;
+    }
+    assert_int_equal(tested, 4);
+    ef_corpus_free(c);
+
+    /* the naming rule: the recorded emotion wins over the file name ... */
+    snprintf(q, sizeof q, "%s/renamed", root);
+    assert_int_equal(ef_mkdirs(q), 0);
+    EfSsdbn *m = NULL;
+    assert_int_equal(ef_ssdbn_read(ms->paths[0], &m), 0);
+    snprintf(q, sizeof q, "%s/renamed/whatever.ssdbn", root);
+    assert_int_equal(ef_ssdbn_write(m, q), 0);
+    EfModelSet *one = ef_modelset_read(q); /* a single file is a set of one */
+    assert_non_null(one);
+    assert_int_equal(one->n, 1);
+    assert_string_equal(one->names[0], "happy");
+    ef_modelset_free(one);
+    /* ... two models of one emotion in a folder are refused, naming the file */
+    snprintf(q, sizeof q, "%s/renamed/zz.ssdbn", root);
+    assert_int_equal(ef_ssdbn_write(m, q), 0);
+    snprintf(q, sizeof q, "%s/renamed", root);
+    assert_null(ef_modelset_read(q));
+    assert_int_equal(ef_error_code(), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "zz.ssdbn"));
+    /* ... and a model without an emotion is named by its file */
+    char nm[64];
+    assert_int_equal(ef_ssdbn_set_emotion(m, ""), 0);
+    assert_int_equal(ef_modelset_name("/x/y/fear.ssdbn", m, nm, sizeof nm), 0);
+    assert_string_equal(nm, "fear");
+    ef_ssdbn_free(m);
+    ef_modelset_free(ms);
+
+    /* all-or-nothing: a bad obs.csv fails before any training and leaves no output */
+    snprintf(p, sizeof p, "%s/seq/S001_sad/obs.csv", root);
+    ef_test_write(p, "frame,evaluation,activation\n1,0,0\n");
+    snprintf(q, sizeof q, "%s/models2", root);
+    assert_int_not_equal(ef_corpus_train(root, q, &o, &n), 0);
+    assert_non_null(strstr(ef_error_message(), "S001_sad/obs.csv"));
+    assert_false(ef_is_dir(q));
+    ef_remove_tree(root);
+}
+
+static void test_eval_run_and_report(void **state)
+{
+    (void)state;
+    char root[600], models[700], rep[700], p[1024];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("eval"));
+    make_corpus(root);
+    snprintf(models, sizeof models, "%s/models", root);
+    EfCorpusTrainOpts to = small_opts();
+    assert_int_equal(ef_corpus_train(root, models, &to, NULL), 0);
+
+    EfEvalOpts o;
+    ef_eval_opts_default(&o);
+    EfEvalResult *r = NULL;
+    assert_int_equal(ef_eval_run(root, models, &o, &r), 0);
+    assert_int_equal(r->n_used, 4);
+    assert_int_equal(r->n_skip, 0);
+    const int NM = r->models->n;
+    assert_int_equal(r->acc[NM].n_seq, 4);
+    assert_int_equal(r->acc[NM].frames, 4 * T);
+    double cs, cx, ce;
+    ef_eval_rates(r, &cs, &cx, &ce);
+    assert_true(cx == 1.0 && ce == 1.0); /* separable by construction */
+    assert_true(cs >= 0.75);
+    /* the per-sequence figures recomputed by brute force from the kept curves */
+    for (int mi = 0; mi < NM; mi++) {
+        const int qi = r->example[mi];
+        assert_true(qi >= 0);
+        const EfEvalSeq *q = &r->seqs[qi];
+        double sse = 0;
+        for (int t = 0; t < q->frames; t++)
+            for (int k = 0; k < EF_OBS_NFAP; k++) {
+                const double d = r->ex_est[mi][t * EF_OBS_NFAP + k] - r->ex_ext[mi][t * EF_OBS_NFAP + k];
+                sse += d * d;
+            }
+        /* per-sequence RMSE is the root of the mean over FAPs of each FAP's mean square */
+        assert_true(fabs(q->rmse - sqrt(sse / (q->frames * (double)EF_OBS_NFAP))) < 1e-9);
+        assert_int_equal(q->class_ext, mi);
+    }
+    /* the report, then a second one into the same folder is refused */
+    snprintf(rep, sizeof rep, "%s/report", root);
+    assert_int_equal(ef_eval_write_report(r, rep), 0);
+    const char *files[] = {"index.html", "metrics.tsv", "confusion.png", "curves_happy.png", "curves_sad.png"};
+    for (int i = 0; i < 5; i++) {
+        snprintf(p, sizeof p, "%s/%s", rep, files[i]);
+        assert_true(ef_is_file(p));
+    }
+    assert_int_equal(ef_eval_write_report(r, rep), EF_ERR_USAGE);
+    assert_non_null(strstr(ef_error_message(), "not empty"));
+    ef_eval_result_free(r);
+    /* no model for the corpus' emotions: nothing to evaluate */
+    snprintf(p, sizeof p, "%s/nomodels", root);
+    assert_int_equal(ef_eval_run(root, p, &o, &r), EF_ERR_NOTFOUND);
+    assert_null(r);
+    ef_remove_tree(root);
+}
+
+static void test_metrics_closed_forms(void **state)
+{
+    (void)state;
+    /* est = ext + 2 everywhere, ext a line in t: RMSE 2, r 1 (where defined), smoothness 0 */
+    double est[T * EF_OBS_NFAP], ext[T * EF_OBS_DIM];
+    for (int t = 0; t < T; t++)
+        for (int k = 0; k < EF_OBS_NFAP; k++) {
+            ext[t * EF_OBS_DIM + k] = k * t;
+            est[t * EF_OBS_NFAP + k] = k * t + 2;
+        }
+    EfEvalAcc a = {0};
+    ef_eval_acc_add(&a, est, ext, EF_OBS_DIM, T);
+    assert_true(fabs(ef_eval_acc_rmse(&a, -1) - 2) < 1e-12);
+    assert_true(isnan(ef_eval_acc_r(&a, 0)));          /* FAP 0 is constant */
+    assert_true(fabs(ef_eval_acc_r(&a, 3) - 1) < 1e-12);
+    assert_true(fabs(ef_eval_acc_r(&a, -1) - 1) < 1e-12); /* the mean over defined ones */
+    assert_true(fabs(ef_eval_acc_smooth(&a, 0)) < 1e-12);
+    EfEvalAcc empty = {0};
+    assert_true(isnan(ef_eval_acc_rmse(&empty, -1)));
+    /* core/stats: Pearson against the textbook formula on a small hand case */
+    const double x[4] = {1, 2, 3, 5}, y[8] = {2, 0, 1, 0, 5, 0, 4, 0};
+    /* means 2.75 and 3; centred x: -1.75 -0.75 0.25 2.25, y: -1 -2 2 1 */
+    const double sxy = 1.75 + 1.5 + 0.5 + 2.25, sxx = 3.0625 + 0.5625 + 0.0625 + 5.0625, syy = 10;
+    assert_true(fabs(ef_stats_pearson(x, 1, y, 2, 4) - sxy / sqrt(sxx * syy)) < 1e-12);
+    assert_true(isnan(ef_stats_pearson(x, 1, y + 1, 2, 4)));
+    assert_true(fabs(ef_stats_smoothness(x, 1, 4) - (0 + 1) / 2.0) < 1e-12);
+    /* the FAP rounding rule: halves away from zero, clamped, NaN -> 0 */
+    assert_int_equal(ef_fap_quantize(2.5), 3);
+    assert_int_equal(ef_fap_quantize(-2.5), -3);
+    assert_int_equal(ef_fap_quantize(1e12), EF_FAP_MAX_ABS);
+    assert_int_equal(ef_fap_quantize(-1e12), -EF_FAP_MAX_ABS);
+    assert_int_equal(ef_fap_quantize(NAN), 0);
+    EfFapSeq *f = ef_fap_new(2, 25, "x");
+    assert_non_null(f);
+    double v[EF_OBS_NFAP], back[EF_OBS_NFAP];
+    for (int k = 0; k < EF_OBS_NFAP; k++) v[k] = k - 5.4;
+    ef_fap_set12(f, 1, v);
+    ef_fap_get12(f, 1, back);
+    for (int k = 0; k < EF_OBS_NFAP; k++) assert_true(back[k] == (double)lround(v[k]));
+    ef_fap_get12(f, 0, back); /* masked off: 0 */
+    assert_true(back[5] == 0);
+    assert_int_equal(f->mask[1 * EF_FAP_COUNT + 3 - 1], 1); /* FAP 3 of frame 1 */
+    ef_fap_free(f);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_metrics_closed_forms),
+        cmocka_unit_test(test_corpus_train_and_modelset),
+        cmocka_unit_test(test_eval_run_and_report),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,60 @@
+/* emofap trainer: the model set — a folder of emotion models (MODELDIR/<emotion>.ssdbn, as
+ * ef_corpus_train writes them) or one model file — and the classifier over it.
+ *
+ * The ONE naming rule (score, eval, synth and the GUI all use it): a model's name is the
+ * emotion recorded in the model file ("emotion NAME"), or, when the file records none, the
+ * file name without its extension. Two models with the same name in one set are an error.
+ * A model read into a set must have the dimensions of observation files: 2 (E, A) + 12 FAPs
+ * (or 2 + 36 with deltas). */
+#ifndef EF_TRAINER_MODELSET_H
+#define EF_TRAINER_MODELSET_H
+
+#include <stddef.h>
+
+#include "core/obs.h"
+#include "trainer/ssdbn.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define EF_MODELSET_MAX 64 /* models in one set */
+
+typedef struct {
+    int n;
+    char **names;     /* n model names (the naming rule above), in file-name order */
+    EfSsdbn **models; /* n models */
+    char **paths;     /* n file paths the models were read from */
+} EfModelSet;
+
+/* The naming rule: writes the name of model m read from path into out (size sz). 0, or
+ * EF_ERR_RANGE when it does not fit. */
+int ef_modelset_name(const char *path, const EfSsdbn *m, char *out, size_t sz);
+
+/* The file a corpus training writes for emotion: dir/<emotion>.ssdbn. 0 or EF_ERR_RANGE. */
+int ef_modelset_path(const char *dir, const char *emotion, char *out, size_t sz);
+
+/* Reads every *.ssdbn of the folder path (sorted by file name), or the single model file
+ * path. NULL with EF_ERR_NOTFOUND (no such folder/file, no model in the folder), the
+ * reader's error (naming file:line), EF_ERR_FORMAT (dimensions, a second model with the
+ * same name) or EF_ERR_RANGE (more than EF_MODELSET_MAX). Caller frees with ef_modelset_free. */
+EfModelSet *ef_modelset_read(const char *path);
+void ef_modelset_free(EfModelSet *s);
+/* Index of the model named name, or -1. */
+int ef_modelset_find(const EfModelSet *s, const char *name);
+
+/* Log-likelihood of an observation table under every model of the set (streams: use =
+ * EF_SSDBN_USE_E / V / EV). ll (caller-owned, s->n entries) gets -INFINITY where a model
+ * cannot score it (fewer frames than its states when it must end in the last one: a warning
+ * naming label is logged). *best = argmax, -1 if none is finite. 0, or EF_ERR_NOMEM. */
+int ef_modelset_score_obs(const EfModelSet *s, const EfObs *o, const char *label, int use, double *ll, int *best);
+
+/* Classifies a static 12-FAP sequence (v[t*stride + k], t < T) on the FAP stream alone
+ * (deltas appended for models that have them). Returns the index of the best model, or -1
+ * when no model gives a finite log-likelihood (or out of memory). */
+int ef_modelset_classify_fap(const EfModelSet *s, const double *v, int stride, int T);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
