@@ -4,9 +4,20 @@ add_library(ef_adapters_oiio STATIC oiio.cpp)
 target_include_directories(ef_adapters_oiio PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(ef_adapters_oiio PRIVATE ${EF_WARNINGS})
 target_link_libraries(ef_adapters_oiio PUBLIC ef_base PkgConfig::OIIO)
+# registers the backend with core/image.h before main(); an INTERFACE source so that it is
+# compiled into every program that links the adapter (a static archive would drop it)
+target_sources(ef_adapters_oiio INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/oiio_register.c)
 
 add_library(ef_adapters_cv STATIC cv.cpp)
 target_include_directories(ef_adapters_cv PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(ef_adapters_cv PRIVATE ${EF_WARNINGS})
 target_link_libraries(ef_adapters_cv PUBLIC ef_base PkgConfig::OPENCV)
 include(${CMAKE_CURRENT_SOURCE_DIR}/dlib.cmake)
+
+# adapters/gui.cpp: the only C++ of the GUI, a thin extern "C" layer over Dear ImGui.
+if(EMOFAP_BUILD_GUI)
+  add_library(ef_adapters_gui STATIC gui.cpp)
+  target_include_directories(ef_adapters_gui PUBLIC ${PROJECT_SOURCE_DIR})
+  target_compile_options(ef_adapters_gui PRIVATE ${EF_WARNINGS})
+  target_link_libraries(ef_adapters_gui PUBLIC ef_base PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL ${CMAKE_DL_LIBS})
+endif()

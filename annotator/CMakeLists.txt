@@ -7,11 +7,6 @@ ef_module(ef_annotator_core
   LIBS ef_core Threads::Threads m)
 
 if(EMOFAP_BUILD_GUI)
-  # adapters/gui.cpp: the only C++ of the GUI, a thin extern "C" layer over Dear ImGui.
-  add_library(ef_adapters_gui STATIC ${PROJECT_SOURCE_DIR}/adapters/gui.cpp)
-  target_include_directories(ef_adapters_gui PUBLIC ${PROJECT_SOURCE_DIR})
-  target_compile_options(ef_adapters_gui PRIVATE ${EF_WARNINGS})
-  target_link_libraries(ef_adapters_gui PUBLIC ef_base PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL ${CMAKE_DL_LIBS})
-
+  # ef_adapters_gui (adapters/gui.cpp, the ImGui layer) is defined in adapters/CMakeLists.txt
   ef_module(ef_annotator SOURCES app.c LIBS ef_annotator_core ef_adapters_gui)
 endif()

@@ -1,12 +1,13 @@
-/* emofap agree: inter-rater agreement of continuous traces (Pearson, CCC, ICC(A,1)). */
+/* emofap agree: inter-rater agreement of continuous traces (Pearson, CCC, ICC(A,1)); the
+ * raters are aligned by core's ef_trace_align (the one alignment the GUI uses too). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "annotator/agreement.h"
-#include "annotator/browse.h"
 #include "cli/cli.h"
+#include "cli/opt.h"
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/fsutil.h"
@@ -14,43 +15,22 @@
 
 #define AGREE_MAX 16
 
-static void usage(FILE *fp)
-{
-    fprintf(fp,
-            "usage: emofap agree CORPUS --seq ID\n"
-            "       emofap agree A.csv B.csv [C.csv ...]\n"
-            "\n"
-            "Agreement between raters of one sequence, per axis: Pearson correlation and Lin's\n"
-            "concordance correlation coefficient (CCC) as the mean over rater pairs, and ICC(A,1)\n"
-            "(two-way, absolute agreement, single rater) over all raters. Only the samples every\n"
-            "rater has are compared.\n"
-            "\n"
-            "  CORPUS --seq ID   every CORPUS/seq/ID/trace.<rater>.csv (aligned by frame)\n"
-            "  A.csv B.csv ...   emofap trace CSVs (frame,time,evaluation,activation; aligned by\n"
-            "                    frame) or CARMA CSV exports (one rating per second; aligned by\n"
-            "                    second, one axis). Do not mix the two kinds.\n"
-            "\n"
-            "options:\n"
-            "  --seq ID          the sequence (with CORPUS)\n"
-            "  -h, --help        this help\n"
-            "\n"
-            "Exit codes: 0 ok, 2 bad usage or bad input, 1 internal error.\n");
-}
+static const char k_about[] =
+    "       emofap agree A.csv B.csv [C.csv ...]\n"
+    "\n"
+    "Agreement between raters of one sequence, per axis: Pearson correlation and Lin's\n"
+    "concordance correlation coefficient (CCC) as the mean over rater pairs, and ICC(A,1)\n"
+    "(two-way, absolute agreement, single rater) over all raters. Only the samples every\n"
+    "rater has are compared.\n"
+    "\n"
+    "  CORPUS --seq ID   every CORPUS/seq/ID/trace.<rater>.csv (aligned by frame)\n"
+    "  A.csv B.csv ...   emofap trace CSVs (frame,time,evaluation,activation; aligned by\n"
+    "                    frame) or CARMA CSV exports (one rating per second; aligned by\n"
+    "                    second, one axis). Do not mix the two kinds.\n";
 
 typedef struct {
-    long key;
-    double e, a;
-} Sample;
-
-static int cmp_sample(const void *x, const void *y)
-{
-    long a = ((const Sample *)x)->key, b = ((const Sample *)y)->key;
-    return a < b ? -1 : a > b;
-}
-
-typedef struct {
-    char name[256];
-    Sample *s;
+    long *key;
+    double *e, *a;
     int n;
 } Series;
 
@@ -66,70 +46,34 @@ static int is_carma(const char *path, int *carma)
 
 static int load_series(const char *path, int carma, Series *out)
 {
-    int rc = 0;
-    out->s = NULL;
-    out->n = 0;
+    int rc = 0, n = 0;
+    memset(out, 0, sizeof *out);
+    double *sec = NULL, *val = NULL;
+    EfTrace *t = NULL;
     if (carma) {
         size_t len = 0;
-        double *sec = NULL, *val = NULL;
-        int n = 0;
         char *text = ef_read_file(path, 256u << 20, &len);
         if (!text) return ef_error_code();
         rc = ef_carma_parse(text, len, path, &sec, &val, &n);
         free(text);
-        if (rc) return rc;
-        out->s = calloc((size_t)(n ? n : 1), sizeof *out->s);
-        if (!out->s) rc = ef_error_set(EF_ERR_NOMEM, "no memory");
-        for (int i = 0; !rc && i < n; i++) {
-            out->s[i].key = lround(sec[i] * 1000.0);
-            out->s[i].e = val[i];
-        }
-        out->n = rc ? 0 : n;
-        free(sec);
-        free(val);
-    } else {
-        EfTrace *t = NULL;
-        rc = ef_trace_read(path, &t);
-        if (rc) return rc;
-        out->s = calloc((size_t)(t->n ? t->n : 1), sizeof *out->s);
-        if (!out->s) rc = ef_error_set(EF_ERR_NOMEM, "no memory");
-        for (int i = 0; !rc && i < t->n; i++) {
-            out->s[i].key = t->frame[i];
-            out->s[i].e = t->e[i];
-            out->s[i].a = t->a[i];
-        }
-        out->n = rc ? 0 : t->n;
-        ef_trace_free(t);
+    } else if ((rc = ef_trace_read(path, &t)) == 0) {
+        n = t->n;
     }
-    if (!rc) qsort(out->s, (size_t)out->n, sizeof *out->s, cmp_sample);
+    if (rc) return rc;
+    out->key = calloc((size_t)(n ? n : 1), sizeof *out->key);
+    out->e = calloc((size_t)(n ? n : 1), sizeof *out->e);
+    out->a = calloc((size_t)(n ? n : 1), sizeof *out->a);
+    if (!out->key || !out->e || !out->a) rc = ef_error_set(EF_ERR_NOMEM, "no memory");
+    for (int i = 0; !rc && i < n; i++) {
+        out->key[i] = carma ? lround(sec[i] * 1000.0) : t->frame[i];
+        out->e[i] = carma ? val[i] : t->e[i];
+        out->a[i] = carma ? 0.0 : t->a[i];
+    }
+    out->n = rc ? 0 : n;
+    free(sec);
+    free(val);
+    ef_trace_free(t);
     return rc;
-}
-
-/* Keys present in every series: fills vals[axis][j][m]. Returns m. */
-static int intersect(Series *sr, int k, double **vals_e, double **vals_a)
-{
-    int m = 0;
-    int *pos = calloc((size_t)k, sizeof *pos);
-    if (!pos) return -1;
-    for (int i = 0; i < sr[0].n; i++) {
-        long key = sr[0].s[i].key;
-        if (i > 0 && sr[0].s[i - 1].key == key) continue; /* duplicate key: first one */
-        int all = 1;
-        for (int j = 1; j < k && all; j++) {
-            while (pos[j] < sr[j].n && sr[j].s[pos[j]].key < key) pos[j]++;
-            all = pos[j] < sr[j].n && sr[j].s[pos[j]].key == key;
-        }
-        if (!all) continue;
-        vals_e[0][m] = sr[0].s[i].e;
-        vals_a[0][m] = sr[0].s[i].a;
-        for (int j = 1; j < k; j++) {
-            vals_e[j][m] = sr[j].s[pos[j]].e;
-            vals_a[j][m] = sr[j].s[pos[j]].a;
-        }
-        m++;
-    }
-    free(pos);
-    return m;
 }
 
 static void print_value(double v)
@@ -140,19 +84,16 @@ static void print_value(double v)
 
 int ef_cli_agree(int argc, char **argv)
 {
-    if (ef_cli_wants_help(argc, argv)) {
-        usage(stdout);
-        return 0;
-    }
     const char *seq = NULL;
-    const char *pos[AGREE_MAX + 1];
-    int npos = 0;
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--seq") && i + 1 < argc) seq = argv[++i];
-        else if (argv[i][0] == '-' && argv[i][1]) return ef_cli_usage_error("agree", "unknown option or missing value: %s", argv[i]);
-        else if (npos < AGREE_MAX) pos[npos++] = argv[i];
-        else return ef_cli_usage_error("agree", "at most %d trace files", AGREE_MAX);
-    }
+    const char *pos[AGREE_MAX];
+    EfOptList positional = {pos, 0, AGREE_MAX};
+    const EfOpt opts[] = {EF_OPTION_STRING("--seq", 0, &seq, "ID", "the sequence (with CORPUS)")};
+    const EfOptSpec spec = {.cmd = "agree", .usage = "CORPUS --seq ID", .about = k_about, .opts = opts, .n_opts = 1,
+                            .positional = &positional, .pos_names = "CORPUS", .min_pos = 1,
+                            .epilog = "Exit codes: 0 ok, 2 bad usage or bad input, 1 internal error.\n"};
+    int prc = ef_opt_parse(&spec, argc, argv);
+    if (prc != EF_OPT_CONTINUE) return prc;
+    const int npos = positional.n;
     char paths[AGREE_MAX][4096];
     char names[AGREE_MAX][256];
     int k = 0, exit_code = 0, carma = 0;
@@ -168,15 +109,18 @@ int ef_cli_agree(int argc, char **argv)
             ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence '%s' in corpus.tsv", pos[0], seq);
             return ef_cli_fail("agree");
         }
-        EfSeqStatus st;
-        int rc = ef_browse_seq_status(c, seq, &st);
-        for (int i = 0; !rc && i < st.n_raters && k < AGREE_MAX; i++) {
+        char dir[4096], **raters = NULL;
+        int nr = 0;
+        int rc = ef_corpus_seq_path(c, seq, NULL, dir, sizeof dir);
+        if (!rc) rc = ef_trace_list_raters(dir, &raters, &nr);
+        for (int i = 0; !rc && i < nr && k < AGREE_MAX; i++) {
             char fn[128];
-            snprintf(fn, sizeof fn, "trace.%s.csv", st.raters[i]);
-            rc = ef_corpus_seq_path(c, seq, fn, paths[k], sizeof paths[k]);
-            snprintf(names[k], sizeof names[k], "%s", st.raters[i]);
+            rc = ef_trace_file_name(raters[i], fn, sizeof fn);
+            if (!rc) rc = ef_corpus_seq_path(c, seq, fn, paths[k], sizeof paths[k]);
+            snprintf(names[k], sizeof names[k], "%s", raters[i]);
             k++;
         }
+        ef_free_names(raters, nr);
         ef_corpus_free(c);
         if (rc) return ef_cli_fail("agree");
         if (k < 2) {
@@ -221,7 +165,11 @@ int ef_cli_agree(int argc, char **argv)
         ve[j] = buf + (size_t)j * maxn;
         va[j] = buf + (size_t)(k + j) * maxn;
     }
-    int m = intersect(sr, k, ve, va);
+    const long *keys[AGREE_MAX];
+    const double *se[AGREE_MAX], *sa[AGREE_MAX];
+    int ns[AGREE_MAX];
+    for (int j = 0; j < k; j++) keys[j] = sr[j].key, se[j] = sr[j].e, sa[j] = sr[j].a, ns[j] = sr[j].n;
+    int m = ef_trace_align(k, keys, se, sa, ns, ve, va);
     if (m < 2) {
         fprintf(stderr, "emofap agree: the %d traces share %d %s; agreement needs at least 2\n", k, m < 0 ? 0 : m,
                 carma ? "seconds" : "frames");
@@ -259,7 +207,7 @@ int ef_cli_agree(int argc, char **argv)
     }
     printf("Pearson and CCC are means over rater pairs; n/a = a constant trace (undefined).\n");
 done:
-    for (int j = 0; j < k; j++) free(sr[j].s);
+    for (int j = 0; j < k; j++) free(sr[j].key), free(sr[j].e), free(sr[j].a);
     free(buf);
     return exit_code;
 }

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "cli/cli.h"
+#include "cli/opt.h"
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/log.h"
@@ -14,71 +15,43 @@
 
 static const char *k_cmd = "fapmap";
 
-static void help(void)
-{
-    printf("usage: emofap fapmap [CORPUS] [--pairs LIST] -o MAP.fapmap [--ridge L] [--neutral N] [--align A]\n"
-           "\n"
-           "Learns the linear map from the paper's 12 FAPs to the displacements of all 68 points\n"
-           "(in the neutral face's axes and FAPU, so it transfers to other faces) from every sequence\n"
-           "of CORPUS with landmarks and/or from the image pairs of LIST: each frame's FAPs and\n"
-           "displacements are measured against its neutral frame after head-motion removal. Prints\n"
-           "the training error: mean and largest landmark error as a fraction of the eye-centre distance.\n"
-           "\n"
-           "options:\n"
-           "  -o, --output MAP  model file to write (required; written atomically)\n"
-           "  --pairs LIST      also learn from the pairs listed in LIST, one 'NEUTRAL EXPRESSIVE' per\n"
-           "                    line (68-point .pts or FRL-template .tem files; relative to LIST's folder)\n"
-           "  --ridge L         ridge penalty relative to the mean diagonal of F^T F (default 1e-3)\n"
-           "  --neutral N       1-based frame number of each sequence's neutral frame (default: first)\n"
-           "  --align A         head-motion model: similarity (default) or affine\n"
-           "  -h, --help        this help\n"
-           "\n"
-           "Exit codes: 0 ok, 2 bad usage or bad input, 1 internal error.\n");
-}
+static const char k_about[] =
+    "Learns the linear map from the paper's 12 FAPs to the displacements of all 68 points\n"
+    "(in the neutral face's axes and FAPU, so it transfers to other faces) from every sequence\n"
+    "of CORPUS with landmarks and/or from the image pairs of LIST: each frame's FAPs and\n"
+    "displacements are measured against its neutral frame after head-motion removal. Prints\n"
+    "the training error: mean and largest landmark error as a fraction of the eye-centre distance.\n";
 
 int ef_cli_fapmap(int argc, char **argv)
 {
-    if (ef_cli_wants_help(argc, argv)) {
-        help();
-        return 0;
-    }
-    const char *root = NULL, *out = NULL, *pairs = NULL;
+    const char *out = NULL, *pairs = NULL;
     double ridge = 1e-3;
     EfFapgenOptions o;
     ef_fapgen_options_default(&o);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "-o") || !strcmp(a, "--output") || !strcmp(a, "--ridge") || !strcmp(a, "--neutral") ||
-            !strcmp(a, "--align") || !strcmp(a, "--pairs")) {
-            if (!v) return ef_cli_usage_error(k_cmd, "%s needs a value", a);
-            i++;
-            if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
-                out = v;
-            } else if (!strcmp(a, "--pairs")) {
-                pairs = v;
-            } else if (!strcmp(a, "--ridge")) {
-                if (!ef_cli_parse_double(k_cmd, a, v, 0, 1e6, &ridge)) return 2;
-            } else if (!strcmp(a, "--neutral")) {
-                long n;
-                if (!ef_cli_parse_int(k_cmd, a, v, 1, 10000000, &n)) return 2;
-                o.neutral_frame = (int)n;
-            } else {
-                if (!strcmp(v, "similarity"))
-                    o.align = EF_FAPGEN_ALIGN_SIMILARITY;
-                else if (!strcmp(v, "affine"))
-                    o.align = EF_FAPGEN_ALIGN_AFFINE;
-                else
-                    return ef_cli_usage_error(k_cmd, "--align expects similarity or affine, got '%s'", v);
-            }
-        } else if (a[0] == '-' && a[1]) {
-            return ef_cli_usage_error(k_cmd, "unknown option '%s'", a);
-        } else if (!root) {
-            root = a;
-        } else {
-            return ef_cli_usage_error(k_cmd, "unexpected argument '%s'", a);
-        }
-    }
+    long neutral = o.neutral_frame;
+    int align = 0;
+    static const char *const aligns[] = {"similarity", "affine", NULL};
+    const EfOpt opts[] = {
+        EF_OPTION_STRING("--output", 'o', &out, "MAP", "model file to write (required; written atomically)"),
+        EF_OPTION_STRING("--pairs", 0, &pairs, "LIST",
+                         "also learn from the pairs listed in LIST, one 'NEUTRAL EXPRESSIVE' per\n"
+                         "line (68-point .pts or FRL-template .tem files; relative to LIST's folder)"),
+        EF_OPTION_DOUBLE("--ridge", 0, &ridge, "L", 0, 1e6, "ridge penalty relative to the mean diagonal of F^T F (default 1e-3)"),
+        EF_OPTION_INT("--neutral", 0, &neutral, "N", 1, 10000000,
+                      "1-based frame number of each sequence's neutral frame (default: first)"),
+        EF_OPTION_CHOICE("--align", 0, &align, "A", aligns, "head-motion model: similarity (default) or affine"),
+    };
+    const char *pos[1];
+    EfOptList positional = {pos, 0, 1};
+    const EfOptSpec spec = {.cmd = k_cmd, .usage = "[CORPUS] [--pairs LIST] -o MAP.fapmap [--ridge L] [--neutral N] [--align A]",
+                            .about = k_about, .opts = opts, .n_opts = (int)(sizeof opts / sizeof opts[0]),
+                            .positional = &positional, .pos_names = "CORPUS",
+                            .epilog = "Exit codes: 0 ok, 2 bad usage or bad input, 1 internal error.\n"};
+    const int prc = ef_opt_parse(&spec, argc, argv);
+    if (prc != EF_OPT_CONTINUE) return prc;
+    const char *root = positional.n ? pos[0] : NULL;
+    o.neutral_frame = (int)neutral;
+    o.align = align ? EF_FAPGEN_ALIGN_AFFINE : EF_FAPGEN_ALIGN_SIMILARITY;
     if (!root && !pairs) return ef_cli_usage_error(k_cmd, "missing CORPUS (or --pairs LIST)");
     if (!out) return ef_cli_usage_error(k_cmd, "missing -o MAP.fapmap");
     int rc = 0, nseq = 0, nskip = 0, npairs = 0;

@@ -8,6 +8,8 @@
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/fsutil.h"
+#include "core/image.h"
+#include "core/trace.h"
 
 #define PATH_SZ 4096
 
@@ -25,10 +27,7 @@ static int count_images(const char *dir)
     int n = 0;
     if (!ef_is_dir(dir) || ef_list_dir(dir, NULL, &names, &n) != 0) return 0;
     int k = 0;
-    for (int i = 0; i < n; i++) {
-        size_t l = strlen(names[i]);
-        if (l > 4 && (!strcmp(names[i] + l - 4, ".png") || !strcmp(names[i] + l - 4, ".jpg"))) k++;
-    }
+    for (int i = 0; i < n; i++) k += ef_image_is_image_name(names[i]);
     ef_free_names(names, n);
     return k;
 }
@@ -68,15 +67,13 @@ int ef_cli_info(int argc, char **argv)
             ef_free_names(names, nn);
         }
         if (ef_corpus_seq_path(c, s->id, "frames", p, sizeof p) == 0) nimg = count_images(p);
-        if (ef_corpus_seq_path(c, s->id, NULL, p, sizeof p) == 0 && ef_is_dir(p)) {
+        if (ef_corpus_seq_path(c, s->id, NULL, p, sizeof p) == 0) {
             char **names = NULL;
             int nn = 0;
-            if (ef_list_dir(p, ".csv", &names, &nn) == 0)
+            if (ef_trace_list_raters(p, &names, &nn) == 0)
                 for (int k = 0; k < nn; k++) {
-                    size_t l = strlen(names[k]);
-                    if (strncmp(names[k], "trace.", 6) != 0 || l <= 10) continue;
                     size_t used = strlen(raters);
-                    snprintf(raters + used, sizeof raters - used, "%s%.*s", used ? "," : "", (int)(l - 10), names[k] + 6);
+                    snprintf(raters + used, sizeof raters - used, "%s%s", used ? "," : "", names[k]);
                 }
             ef_free_names(names, nn);
         }

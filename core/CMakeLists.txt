@@ -3,5 +3,9 @@ ef_module(ef_base SOURCES error.c log.c alloc.c LIBS Threads::Threads)
 ef_module(ef_core
   SOURCES
     fsutil.c textio.c shape.c linalg.c image.c pts.c
-    obs.c fap.c trace.c corpus.c tem.c ck.c stats.c
-  LIBS ef_base ef_adapters_oiio PkgConfig::LAPACKE m)
+    obs.c fap.c trace.c corpus.c tem.c ck.c stats.c import.c
+  LIBS ef_base PkgConfig::LAPACKE m)
+# core's sources include no adapter: images are read through the EfImageIO interface
+# (core/image.h). The OpenImageIO backend is linked as core's default so every program can
+# read images; it registers itself (adapters/oiio_register.c).
+target_link_libraries(ef_core INTERFACE ef_adapters_oiio)

@@ -8,6 +8,7 @@
 
 #include "core/alloc.h"
 #include "core/error.h"
+#include "core/image.h"
 #include "core/fsutil.h"
 #include "core/textio.h"
 
@@ -112,16 +113,7 @@ const char *ef_ck_emotion_name(int code) { return (code >= 0 && code < 8) ? k_em
 
 /* ---- tree scan ---- */
 
-static int is_image_name(const char *n)
-{
-    static const char *const ext[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff"};
-    size_t ln = strlen(n);
-    for (size_t k = 0; k < sizeof ext / sizeof ext[0]; k++) {
-        size_t le = strlen(ext[k]);
-        if (ln > le && strcasecmp(n + ln - le, ext[k]) == 0) return 1;
-    }
-    return 0;
-}
+static int is_image_name(const char *n) { return ef_image_is_image_name(n); } /* the one list (core/image.h) */
 
 static char *join_dup(const char *a, const char *b)
 {

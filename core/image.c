@@ -1,9 +1,10 @@
+#define _POSIX_C_SOURCE 200809L
 #include "core/image.h"
 
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
-#include "adapters/oiio.h"
 #include "core/alloc.h"
 #include "core/error.h"
 
@@ -61,6 +62,30 @@ EfImage *ef_image_to_gray(const EfImage *img)
     return g;
 }
 
+static const EfImageIO *g_io;
+
+void ef_image_set_io(const EfImageIO *io) { g_io = io; }
+
+const EfImageIO *ef_image_get_io(void) { return g_io; }
+
+const char *const ef_image_extensions[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".ppm", ".pgm",
+                                             ".exr", ".webp", ".tga", NULL};
+
+int ef_image_is_image_name(const char *name)
+{
+    const size_t n = strlen(name);
+    for (int i = 0; ef_image_extensions[i]; i++) {
+        const size_t e = strlen(ef_image_extensions[i]);
+        if (n > e && strcasecmp(name + n - e, ef_image_extensions[i]) == 0) return 1;
+    }
+    return 0;
+}
+
+static int no_io(const char *path)
+{
+    return ef_error_set(EF_ERR_INTERNAL, "%s: no image I/O backend registered (link ef_adapters_oiio)", path);
+}
+
 EfImage *ef_image_read(const char *path, int channels_wanted)
 {
     int w = 0, h = 0;
@@ -68,10 +93,14 @@ EfImage *ef_image_read(const char *path, int channels_wanted)
         ef_error_set(EF_ERR_INTERNAL, "ef_image_read: channels must be 1 or 3");
         return NULL;
     }
-    if (ef_oiio_read_size(path, &w, &h) != 0) return NULL;
+    if (!g_io) {
+        no_io(path);
+        return NULL;
+    }
+    if (g_io->read_size(path, &w, &h) != 0) return NULL;
     EfImage *img = ef_image_new(w, h, channels_wanted, EF_PIX_U8);
     if (!img) return NULL;
-    if (ef_oiio_read_u8(path, w, h, channels_wanted, ef_image_u8(img)) != 0) {
+    if (g_io->read_u8(path, w, h, channels_wanted, ef_image_u8(img)) != 0) {
         ef_image_free(img);
         return NULL;
     }
@@ -81,5 +110,6 @@ EfImage *ef_image_read(const char *path, int channels_wanted)
 int ef_image_write(const char *path, const EfImage *img)
 {
     if (img->type != EF_PIX_U8) return ef_error_set(EF_ERR_INTERNAL, "ef_image_write: only 8-bit images");
-    return ef_oiio_write_u8(path, img->width, img->height, img->channels, ef_image_u8(img));
+    if (!g_io) return no_io(path);
+    return g_io->write_u8(path, img->width, img->height, img->channels, ef_image_u8(img));
 }

@@ -1,5 +1,8 @@
 /* emofap core: images. 8-bit (gray or RGB, interleaved, row-major, no padding) or float
- * (gray), origin top-left. Reading and writing go through adapters/oiio (OpenImageIO). */
+ * (gray), origin top-left. Reading and writing go through an image I/O backend that an
+ * adapter registers (EfImageIO below): core itself includes no adapter. The OpenImageIO
+ * backend (adapters/oiio_register.c) registers itself before main() in every program that
+ * links ef_adapters_oiio (which ef_core brings along as its default backend). */
 #ifndef EF_CORE_IMAGE_H
 #define EF_CORE_IMAGE_H
 
@@ -28,7 +31,28 @@ EfImage *ef_image_to_gray(const EfImage *img);
 static inline uint8_t *ef_image_u8(const EfImage *img) { return (uint8_t *)img->data; }
 static inline float *ef_image_f32(const EfImage *img) { return (float *)img->data; }
 
-/* Reads any format OpenImageIO reads into 8-bit; channels_wanted 1 (gray) or 3 (RGB).
+/* The image file backend: what an adapter provides. Each returns 0 or an EF_ERR_* with the
+ * message naming path. read_u8 fills width*height*channels bytes (channels 1 or 3). */
+typedef struct {
+    const char *name; /* "OpenImageIO" */
+    int (*read_size)(const char *path, int *width, int *height);
+    int (*read_u8)(const char *path, int width, int height, int channels, uint8_t *out);
+    int (*write_u8)(const char *path, int width, int height, int channels, const uint8_t *data);
+} EfImageIO;
+
+/* Registers the backend (io must outlive its use; NULL unregisters). Not thread-safe: call
+ * at start-up. The registered backend, or NULL. */
+void ef_image_set_io(const EfImageIO *io);
+const EfImageIO *ef_image_get_io(void);
+
+/* The one list of image file extensions the project reads as frames (lower case, with the
+ * dot, NULL-terminated): .png .jpg .jpeg .tif .tiff .bmp .ppm .pgm .exr .webp .tga (all
+ * read by OpenImageIO; the union of the five lists the tree had). */
+extern const char *const ef_image_extensions[];
+/* 1 if the file name ends (case-insensitively) in one of ef_image_extensions. */
+int ef_image_is_image_name(const char *name);
+
+/* Reads any format the backend reads into 8-bit; channels_wanted 1 (gray) or 3 (RGB).
  * NULL on failure with the error naming path. Caller frees. */
 EfImage *ef_image_read(const char *path, int channels_wanted);
 /* Writes an 8-bit image (format from the extension: .png, .jpg, .tif, ...) atomically. */

@@ -420,3 +420,120 @@ int ef_carma_export(const char *path, const EfTrace *t, int axis, const char *me
     free(cnt);
     return ef_atomic_commit(f);
 }
+
+int ef_trace_valid_rater(const char *name)
+{
+    const size_t n = name ? strlen(name) : 0;
+    if (n < 1 || n > EF_TRACE_RATER_MAX) return 0;
+    for (size_t i = 0; i < n; i++) {
+        const char c = name[i];
+        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-')) return 0;
+    }
+    return 1;
+}
+
+int ef_trace_file_name(const char *rater, char *out, size_t outsz)
+{
+    if (!ef_trace_valid_rater(rater))
+        return ef_error_set(EF_ERR_USAGE, "'%s' is not a valid rater name (1 to %d of A-Z a-z 0-9 _ -)", rater ? rater : "",
+                            EF_TRACE_RATER_MAX);
+    const int n = snprintf(out, outsz, "trace.%s.csv", rater);
+    if (n < 0 || (size_t)n >= outsz) return ef_error_set(EF_ERR_RANGE, "trace file name too long");
+    return 0;
+}
+
+int ef_trace_rater_of(const char *file_name, char *rater, size_t ratersz)
+{
+    const size_t len = strlen(file_name);
+    if (len <= 10 || strncmp(file_name, "trace.", 6) != 0 || strcmp(file_name + len - 4, ".csv") != 0) return 0;
+    const size_t rl = len - 10;
+    if (rl > EF_TRACE_RATER_MAX || rl >= ratersz) return 0;
+    memcpy(rater, file_name + 6, rl);
+    rater[rl] = '\0';
+    return ef_trace_valid_rater(rater);
+}
+
+int ef_trace_list_raters(const char *dir, char ***raters, int *n)
+{
+    *raters = NULL;
+    *n = 0;
+    if (!ef_is_dir(dir)) return 0;
+    char **names = NULL;
+    int nn = 0, k = 0;
+    int rc = ef_list_dir(dir, ".csv", &names, &nn);
+    if (rc) return rc;
+    for (int i = 0; i < nn; i++) { /* compact in place: raters replace the file names */
+        char r[EF_TRACE_RATER_MAX + 1];
+        if (!ef_trace_rater_of(names[i], r, sizeof r)) continue;
+        memcpy(names[i], r, strlen(r) + 1);
+        char *t = names[k];
+        names[k++] = names[i];
+        names[i] = t;
+    }
+    for (int i = k; i < nn; i++) free(names[i]);
+    if (k == 0) {
+        free(names);
+        names = NULL;
+    }
+    *raters = names;
+    *n = k;
+    return 0;
+}
+
+typedef struct {
+    long key;
+    int idx;
+} KeyIdx;
+
+static int cmp_keyidx(const void *x, const void *y)
+{
+    const KeyIdx *a = x, *b = y;
+    if (a->key != b->key) return a->key < b->key ? -1 : 1;
+    return a->idx < b->idx ? -1 : a->idx > b->idx;
+}
+
+int ef_trace_align(int k, const long *const *keys, const double *const *e, const double *const *a, const int *n,
+                   double *const *out_e, double *const *out_a)
+{
+    if (k < 1) return ef_error_set(EF_ERR_RANGE, "align: no series");
+    long total = 0;
+    for (int j = 0; j < k; j++) total += n[j] > 0 ? n[j] : 0;
+    KeyIdx *all = ef_malloc_array((size_t)(total > 0 ? total : 1), sizeof *all);
+    int *start = ef_calloc((size_t)k + 1, sizeof *start), *pos = ef_calloc((size_t)k, sizeof *pos);
+    if (!all || !start || !pos) {
+        free(all);
+        free(start);
+        free(pos);
+        return EF_ERR_NOMEM;
+    }
+    for (int j = 0; j < k; j++) { /* each series sorted by (key, original index): stable */
+        start[j + 1] = start[j] + (n[j] > 0 ? n[j] : 0);
+        KeyIdx *s = all + start[j];
+        for (int i = 0; i < n[j]; i++) s[i] = (KeyIdx){keys[j][i], i};
+        qsort(s, (size_t)(start[j + 1] - start[j]), sizeof *s, cmp_keyidx);
+    }
+    int m = 0;
+    const KeyIdx *s0 = all;
+    for (int i = 0; i < start[1]; i++) {
+        const long key = s0[i].key;
+        if (i > 0 && s0[i - 1].key == key) continue; /* repeated key: its first sample */
+        int every = 1;
+        for (int j = 1; j < k && every; j++) {
+            const KeyIdx *s = all + start[j];
+            const int nj = start[j + 1] - start[j];
+            while (pos[j] < nj && s[pos[j]].key < key) pos[j]++;
+            every = pos[j] < nj && s[pos[j]].key == key;
+        }
+        if (!every) continue;
+        for (int j = 0; j < k; j++) {
+            const int idx = j ? all[start[j] + pos[j]].idx : s0[i].idx;
+            out_e[j][m] = e[j][idx];
+            if (out_a) out_a[j][m] = a && a[j] ? a[j][idx] : 0.0;
+        }
+        m++;
+    }
+    free(all);
+    free(start);
+    free(pos);
+    return m;
+}

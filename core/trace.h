@@ -41,6 +41,30 @@ int ef_carma_import(const char *eval_path, const char *act_path, double fps, EfT
  * each second), scaled to -100..100. */
 int ef_carma_export(const char *path, const EfTrace *t, int axis, const char *media_name);
 
+/* ---- the rater-name rule and the trace.<rater>.csv name (one place for every module) ---- */
+#define EF_TRACE_RATER_MAX 63 /* characters */
+/* 1 if name is a valid rater name: 1..63 of [A-Za-z0-9_-] (no '.', so the file name
+ * trace.<rater>.csv parses back unambiguously). */
+int ef_trace_valid_rater(const char *name);
+/* Writes "trace.<rater>.csv" into out. 0, EF_ERR_USAGE (invalid rater, named) or EF_ERR_RANGE. */
+int ef_trace_file_name(const char *rater, char *out, size_t outsz);
+/* 1 and the rater in rater (size ratersz >= 64) if file_name is trace.<valid rater>.csv, else 0. */
+int ef_trace_rater_of(const char *file_name, char *rater, size_t ratersz);
+/* The raters of the trace.<rater>.csv files in folder dir (a sequence folder), sorted by
+ * name; names that break the rule are skipped. *raters caller-frees with ef_free_names. A
+ * missing folder gives 0 raters. */
+int ef_trace_list_raters(const char *dir, char ***raters, int *n);
+
+/* ---- rater alignment (one implementation for the CLI and the GUI) ----
+ * The samples every one of k series has. Series j has n[j] samples: keys[j][i] (the frame
+ * number, or milliseconds for CARMA seconds), values e[j][i] and a[j][i] (a[j] may be NULL).
+ * Keys need not be sorted; a key repeated within a series counts once (its first sample).
+ * out_e[j] and out_a[j] (caller-owned, room for n[0] values each; out_a may be NULL) get the
+ * aligned values in increasing key order. Returns the number of common keys (>= 0), or
+ * EF_ERR_NOMEM / EF_ERR_RANGE (k < 1). */
+int ef_trace_align(int k, const long *const *keys, const double *const *e, const double *const *a, const int *n,
+                   double *const *out_e, double *const *out_a);
+
 #ifdef __cplusplus
 }
 #endif

@@ -22,10 +22,9 @@ ef_fuzz(fuzz_tem SOURCES fuzz_tem.c LIBS ef_core)
 ef_fuzz(fuzz_ck_landmarks SOURCES fuzz_ck_landmarks.c LIBS ef_core)
 ef_fuzz(fuzz_ck_emotion SOURCES fuzz_ck_emotion.c LIBS ef_core)
 
-# the other modules register their own targets
-include(${CMAKE_CURRENT_SOURCE_DIR}/tracker.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/fapgen.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/trainer.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/synth.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/annotator.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/more.cmake OPTIONAL)
+# the other modules register their own targets (plain includes: a missing fragment is an
+# error, never a silently dropped fuzz target; synth has no parser of its own)
+include(${CMAKE_CURRENT_SOURCE_DIR}/tracker.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/fapgen.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/trainer.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/annotator.cmake)
