@@ -100,3 +100,75 @@ extern "C" int ef_dlib_predict(EfDlib *d, const uint8_t *gray, int width, int he
         return ef_error_set(EF_ERR_INTERNAL, "dlib: unknown exception");
     }
 }
+
+struct EfDlibHog {
+    dlib::frontal_face_detector det;
+};
+
+extern "C" EfDlibHog *ef_dlib_hog_new(void)
+{
+    EfDlibHog *d = nullptr;
+    try {
+        d = new EfDlibHog();
+        d->det = dlib::get_frontal_face_detector();
+        return d;
+    } catch (const std::exception &ex) {
+        ef_error_set(EF_ERR_INTERNAL, "dlib HOG detector: %s", ex.what());
+    } catch (...) {
+        ef_error_set(EF_ERR_INTERNAL, "dlib HOG detector: unknown exception");
+    }
+    delete d;
+    return nullptr;
+}
+
+extern "C" void ef_dlib_hog_free(EfDlibHog *d)
+{
+    try {
+        delete d;
+    } catch (...) {
+    }
+}
+
+extern "C" int ef_dlib_hog_detect(EfDlibHog *d, const uint8_t *gray, int width, int height, const double roi[4],
+                                  int upsample, double *boxes, double *scores, int max, int *n)
+{
+    *n = 0;
+    try {
+        long x0 = 0, y0 = 0, x1 = width, y1 = height;
+        if (roi) {
+            x0 = std::max(0L, (long)roi[0]);
+            y0 = std::max(0L, (long)roi[1]);
+            x1 = std::min((long)width, (long)(roi[0] + roi[2]));
+            y1 = std::min((long)height, (long)(roi[1] + roi[3]));
+        }
+        if (x1 - x0 < 8 || y1 - y0 < 8) return 0;
+        dlib::array2d<unsigned char> img(y1 - y0, x1 - x0);
+        for (long y = y0; y < y1; y++)
+            for (long x = x0; x < x1; x++) img[y - y0][x - x0] = gray[(size_t)y * width + x];
+        double f = 1;
+        if (upsample > 0) {
+            dlib::pyramid_up(img);
+            f = 0.5;
+        }
+        std::vector<dlib::rect_detection> dets;
+        d->det(img, dets, 0.0);
+        std::sort(dets.begin(), dets.end(), [](const dlib::rect_detection &a, const dlib::rect_detection &b) {
+            return a.detection_confidence > b.detection_confidence;
+        });
+        for (size_t k = 0; k < dets.size() && *n < max; k++) {
+            const dlib::rectangle &r = dets[k].rect;
+            double *b = boxes + 4 * *n;
+            b[0] = x0 + r.left() * f;
+            b[1] = y0 + r.top() * f;
+            b[2] = r.width() * f;
+            b[3] = r.height() * f;
+            if (scores) scores[*n] = dets[k].detection_confidence;
+            (*n)++;
+        }
+        return 0;
+    } catch (const std::exception &ex) {
+        return ef_error_set(EF_ERR_INTERNAL, "dlib HOG detector: %s", ex.what());
+    } catch (...) {
+        return ef_error_set(EF_ERR_INTERNAL, "dlib HOG detector: unknown exception");
+    }
+}

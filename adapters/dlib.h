@@ -30,6 +30,19 @@ int ef_dlib_detect(EfDlib *d, const uint8_t *gray, int width, int height, EfShap
 /* Predicts the 68 points inside a given face box (x y w h). */
 int ef_dlib_predict(EfDlib *d, const uint8_t *gray, int width, int height, const double box[4], EfShape *shape);
 
+/* ---- the HOG frontal face detector alone (its model is built into dlib: no file needed) ---- */
+typedef struct EfDlibHog EfDlibHog;
+/* NULL with the error set on failure. Free with ef_dlib_hog_free. Not thread-safe: one per thread. */
+EfDlibHog *ef_dlib_hog_new(void);
+void ef_dlib_hog_free(EfDlibHog *d);
+/* Detects faces in the region roi (x y w h, clipped to the image; NULL = whole image) of an 8-bit
+ * gray image (stride = width), upsampled `upsample` times (0 or 1; each finds faces half as
+ * large, 4x slower; dlib's smallest face is ~80 px without). Writes at most max boxes
+ * (x y w h, image pixels, 4 per face) and their detector confidences (SVM score, > 0 = face;
+ * scores may be NULL), highest confidence first; *n gets the count. Returns 0 or an error. */
+int ef_dlib_hog_detect(EfDlibHog *d, const uint8_t *gray, int width, int height, const double roi[4], int upsample,
+                       double *boxes, double *scores, int max, int *n);
+
 #ifdef __cplusplus
 }
 #endif

@@ -59,6 +59,61 @@ typedef struct {
     int n, cap;
 } Vec;
 
+/* Average ranks (ties share the mean rank) of v[0..n) into r. */
+static void ranks(const double *v, int n, double *r)
+{
+    int *idx = malloc(sizeof(int) * (size_t)n);
+    if (!idx) abort();
+    for (int i = 0; i < n; i++) idx[i] = i;
+    for (int i = 1; i < n; i++) { /* insertion sort by value (n <= a few thousand) */
+        int k = idx[i], j = i - 1;
+        while (j >= 0 && v[idx[j]] > v[k]) {
+            idx[j + 1] = idx[j];
+            j--;
+        }
+        idx[j + 1] = k;
+    }
+    for (int i = 0; i < n;) {
+        int j = i;
+        while (j + 1 < n && v[idx[j + 1]] == v[idx[i]]) j++;
+        for (int k = i; k <= j; k++) r[idx[k]] = 0.5 * (i + j) + 1;
+        i = j + 1;
+    }
+    free(idx);
+}
+
+static double pearson(const double *a, const double *b, int n)
+{
+    double ma = 0, mb = 0, sab = 0, saa = 0, sbb = 0;
+    for (int i = 0; i < n; i++) ma += a[i] / n, mb += b[i] / n;
+    for (int i = 0; i < n; i++) {
+        sab += (a[i] - ma) * (b[i] - mb);
+        saa += (a[i] - ma) * (a[i] - ma);
+        sbb += (b[i] - mb) * (b[i] - mb);
+    }
+    return saa > 0 && sbb > 0 ? sab / sqrt(saa * sbb) : NAN;
+}
+
+/* Spearman correlation: Pearson of the ranks. */
+static double spearman(const double *a, const double *b, int n)
+{
+    if (n < 3) return NAN;
+    double *ra = malloc(sizeof(double) * (size_t)n), *rb = malloc(sizeof(double) * (size_t)n);
+    if (!ra || !rb) abort();
+    ranks(a, n, ra);
+    ranks(b, n, rb);
+    double r = pearson(ra, rb, n);
+    free(ra);
+    free(rb);
+    return r;
+}
+
+/* Inner-lip opening: |p66 - p62| (0-based inner-lip midpoints) over the outer eye-corner distance. */
+static double lip_open(const EfShape *s)
+{
+    return hypot(s->x[66] - s->x[62], s->y[66] - s->y[62]) / ef_shape_interocular_outer(s);
+}
+
 static void push(Vec *a, double x)
 {
     if (a->n == a->cap) {
@@ -183,7 +238,8 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
     int w = ef_cv_video_width(v), h = ef_cv_video_height(v);
     int cw = w > 640 ? w : 640, ch = h > 490 ? h : 490;
     EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8), *canvas = ef_image_new(cw, ch, 1, EF_PIX_U8);
-    Vec nme = {0}, t_tr = {0}, nme_dl = {0}, t_dl = {0}, t_dldet = {0};
+    Vec nme = {0}, t_tr = {0}, nme_dl = {0}, t_dl = {0}, t_dldet = {0}, qv = {0}, negv = {0}, lo = {0}, lr = {0};
+    int n_sat = 0, lost_ref = 0;
     int frame = 0, redet = 0, lost = 0, have = 0;
     double worst = 0, cmax = 0, d2max = 0, qsum = 0;
     int worst_f = 0;
@@ -213,10 +269,16 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
         snprintf(ref, sizeof ref, "%s/video/%s.dlib68/%06d.pts", data, name, frame);
         EfShape r;
         if (ef_pts_read(ref, &r) == 0) {
+            if (!have) lost_ref++;
             if (have) {
                 double e = ef_shape_nme(&s, &r);
                 push(&nme, e);
-                if (getenv("BENCH_TRACE")) printf("  %s %d nme %.4f cost %.3f d2 %.3f st %d\n", name, frame, e, fi.cost, fi.shape_d2, fi.status);
+                push(&qv, fi.quality);
+                push(&negv, -e);
+                n_sat += fi.quality >= 0.9995;
+                push(&lo, lip_open(&s));
+                push(&lr, lip_open(&r));
+                if (getenv("BENCH_TRACE")) printf("  %s %d nme %.4f cost %.3f d2 %.3f st %d nh %.4f\n", name, frame, e, fi.cost, fi.shape_d2, fi.status, fi.nme_hat);
                 if (e > worst) {
                     worst = e;
                     worst_f = frame;
@@ -246,6 +308,25 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
     printf("  ours vs dlib reference: NME mean %.4f, worst %.4f (frame %d); tracked frame median %.3f ms, mean %.3f ms\n",
            mean(nme.v, nme.n), worst, worst_f, med(t_tr.v, t_tr.n), mean(t_tr.v, t_tr.n));
     printf("  fit cost max %.3f, shape_d2 max %.3f, mean quality %.3f\n", cmax, d2max, qsum / (frame > 0 ? frame : 1));
+    printf("  quality vs -NME: Spearman %.3f (target >= 0.5), %d of %d frames at quality 1.000\n",
+           spearman(qv.v, negv.v, qv.n), n_sat, qv.n);
+    printf("  inner-lip opening (|p66-p62| / eye distance) ours vs dlib: Pearson r %.3f (target >= 0.8)\n",
+           pearson(lo.v, lr.v, lo.n));
+    {
+        double *e = malloc(sizeof(double) * (size_t)(nme.n ? nme.n : 1));
+        if (!e) abort();
+        memcpy(e, nme.v, sizeof(double) * (size_t)nme.n);
+        qsort(e, (size_t)nme.n, sizeof *e, cmp_d);
+        printf("  NME vs dlib median %.4f p95 %.4f (targets <= 0.05, <= 0.10); frames lost %d\n",
+               nme.n ? e[nme.n / 2] : NAN, nme.n ? e[(int)(0.95 * (nme.n - 1))] : NAN, lost_ref);
+        free(e);
+    }
+    if (getenv("BENCH_LIPS") && !strcmp(getenv("BENCH_LIPS"), name))
+        for (int i = 0; i < lo.n; i++) printf("  lip %d %.4f %.4f\n", i + 1, lo.v[i], lr.v[i]);
+    free(qv.v);
+    free(negv.v);
+    free(lo.v);
+    free(lr.v);
     if (t_dl.n)
         printf("  dlib: HOG detection median %.2f ms, shape predictor median %.3f ms per frame (NME vs its own reference %.4f)\n",
                med(t_dldet.v, t_dldet.n), med(t_dl.v, t_dl.n), mean(nme_dl.v, nme_dl.n));

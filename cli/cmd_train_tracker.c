@@ -45,6 +45,8 @@ static void help(void)
            "  --no-mirror         do not add mirrored samples\n"
            "  --fit-mode M        btsm (default) or clamp: the shape update stored in the model\n"
            "  --cascade XML       face detector (default " EF_TRACKER_DEFAULT_CASCADE ")\n"
+           "  --calibrate V:DIR   calibrate the fit quality on video V tracked with the new model,\n"
+           "                      against reference points DIR/NNNNNN.pts (repeatable)\n"
            "  -h, --help          this help\n");
 }
 
@@ -183,11 +185,13 @@ int ef_cli_train_tracker(int argc, char **argv)
     ef_tracker_train_params_default(&p);
     const char *out = NULL, *fit_mode = "btsm";
     const char **dirs = calloc((size_t)argc, sizeof *dirs), **videos = calloc((size_t)argc, sizeof *videos);
-    int nd = 0, nv = 0, rc = 2;
+    char **cal = calloc((size_t)argc, sizeof *cal);
+    const char **cal_dirs = calloc((size_t)argc, sizeof *cal_dirs);
+    int nd = 0, nv = 0, rc = 2, ncal = 0;
     long step = 10, holdout = 0, modes = 24;
     EfTrackerTrainer *tr = NULL;
     EfTracker *t = NULL;
-    if (!dirs || !videos) {
+    if (!dirs || !videos || !cal || !cal_dirs) {
         fprintf(stderr, "emofap " CMD ": out of memory\n");
         rc = 1;
         goto done;
@@ -219,6 +223,8 @@ int ef_cli_train_tracker(int argc, char **argv)
             }
         } else if (!strcmp(a, "--cascade") && i + 1 < argc) {
             p.cascade = argv[++i];
+        } else if (!strcmp(a, "--calibrate") && i + 1 < argc) {
+            cal[ncal++] = argv[++i];
         } else {
             rc = ef_cli_usage_error(CMD, "unknown or incomplete option '%s'", a);
             goto done;
@@ -253,6 +259,23 @@ int ef_cli_train_tracker(int argc, char **argv)
         goto done;
     }
     ef_tracker_set_fit_mode(t, strcmp(fit_mode, "clamp") ? EF_FIT_BTSM : EF_FIT_CLAMP);
+    if (ncal > 0) {
+        for (int i = 0; i < ncal; i++) {
+            char *colon = strrchr(cal[i], ':');
+            if (!colon) {
+                rc = ef_cli_usage_error(CMD, "--calibrate expects VIDEO:PTSDIR, got '%s'", cal[i]);
+                goto done;
+            }
+            *colon = '\0';
+            cal_dirs[i] = colon + 1;
+        }
+        int used = 0;
+        if (ef_tracker_calibrate_videos(t, (const char *const *)cal, cal_dirs, ncal, &used) < 0) {
+            rc = ef_cli_fail(CMD);
+            goto done;
+        }
+        ef_log_info("quality calibrated on %d tracked frames", used);
+    }
     if (ef_tracker_save(t, out) < 0) {
         rc = ef_cli_fail(CMD);
         goto done;
@@ -265,5 +288,7 @@ done:
     ef_tracker_trainer_free(tr);
     free(dirs);
     free(videos);
+    free(cal);
+    free(cal_dirs);
     return rc;
 }

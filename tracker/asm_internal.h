@@ -10,6 +10,8 @@
 #define EF_ASM_MAX_PLEN 15
 /* Profiles are sampled with step 2^level * rms_radius(shape) / EF_ASM_REF_RMS image pixels. */
 #define EF_ASM_REF_RMS 56.0
+#define EF_ASM_CAL_D 9 /* calibration features: 1, d2, cost, validator, 5 region costs */
+#define EF_ASM_VAL_D 324 /* validator features (EF_VAL_D in validator.h) */
 
 struct EfTracker {
     int n_levels;          /* resolution levels (0 = finest) */
@@ -29,9 +31,27 @@ struct EfTracker {
     double d2_fail;        /* fit failure above this shape implausibility */
     EfFitMode mode;
     EfCvCascade *cascade;  /* lazily loaded */
+    double box_hog[3];     /* the same regression for dlib HOG boxes (have_box_hog) */
+    int have_box_hog;
+    /* fit validator (have_val): predicted NME = vw . HOG(patch under the shape) + vw[D] */
+    int have_val;
+    double vref[EF_ASM_D]; /* reference shape of the patch frame */
+    double vregion[3];     /* patch square in that frame: x0 y0 side */
+    double vw[EF_ASM_VAL_D + 1];
+    double val_fail;       /* training-set threshold between good (< 0.05) and bad (> 0.15) patches */
+    double val_det;        /* a detection whose patch scores above this is not a face */
+    /* quality calibration (have_cal): predicted NME = cal . ef_asm_calib_features */
+    int have_cal;
+    double cal[EF_ASM_CAL_D];
+    /* detector: dlib HOG (when built and have_box_hog) unless a cascade was chosen */
+    int use_cascade;
+    void *hog;             /* EfDlibHog, lazily created */
 };
 
 static inline int ef_asm_plen(const EfTracker *t) { return 2 * t->half + 1; }
+
+/* The calibration features of a fit (EF_ASM_CAL_D values into f). */
+void ef_asm_calib_features(const EfTracker *t, const EfFitInfo *fi, double *f);
 
 /* Allocates phi/lambda/pmean/picov for the sizes already set in t. */
 int ef_asm_alloc(EfTracker *t);

@@ -6,9 +6,14 @@
 
 #include "core/alloc.h"
 #include "core/error.h"
+#include "core/linalg.h"
 #include "tracker/asm_internal.h"
 #include "tracker/profile.h"
 #include "tracker/shapemodel.h"
+#include "tracker/validator.h"
+#ifdef EF_HAVE_DLIB
+#include "adapters/dlib.h"
+#endif
 
 #define SIGMA2_FLOOR 0.05 /* model-frame px^2 */
 
@@ -66,8 +71,8 @@ static int search_level(const EfTracker *t, EfPyr *pyr, const double *xy, int le
     return far;
 }
 
-/* Mean profile cost at the current shape, finest level. */
-static int shape_cost(const EfTracker *t, EfPyr *pyr, const double *xy, double *out)
+/* Mean profile cost at the current shape, finest level; per-point costs into pc (may be NULL). */
+static int shape_cost(const EfTracker *t, EfPyr *pyr, const double *xy, double *out, double *pc)
 {
     int plen = ef_asm_plen(t);
     double nx[EF_SHAPE_N], ny[EF_SHAPE_N], g[EF_ASM_MAX_PLEN + 2], v[EF_ASM_MAX_PLEN];
@@ -77,7 +82,9 @@ static int shape_cost(const EfTracker *t, EfPyr *pyr, const double *xy, double *
         int rc = ef_profile_strip(pyr, xy[2 * i], xy[2 * i + 1], nx[i], ny[i], scale, 0, t->half, 0, g);
         if (rc < 0) return rc;
         ef_profile_normalise(g, plen, v);
-        sum += ef_profile_mahal(v, t->pmean + (size_t)i * plen, t->picov + (size_t)i * plen * plen, plen);
+        double c = ef_profile_mahal(v, t->pmean + (size_t)i * plen, t->picov + (size_t)i * plen * plen, plen);
+        if (pc) pc[i] = c / plen;
+        sum += c;
     }
     *out = sum / EF_SHAPE_N / plen;
     return 0;
@@ -158,6 +165,13 @@ static int init_params(const EfTracker *t, const double *xy, double *b)
     return update_shape(t, xy, NULL, tmp, b, &d2);
 }
 
+static void shape_from_box_k(const EfTracker *t, const double ratios[3], const double box[4], EfShape *shape);
+
+void ef_tracker_shape_from_box(const EfTracker *t, const double box[4], EfShape *shape)
+{
+    shape_from_box_k(t, t->box, box, shape);
+}
+
 static int iters_for_level(int level) { return level == 0 ? 2 : 6; }
 
 static int fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, const unsigned char *pinned,
@@ -190,10 +204,29 @@ static int fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, c
     }
     if (info) {
         memset(info, 0, sizeof *info);
-        if ((rc = shape_cost(t, pyr, xy, &info->cost)) < 0) return rc;
+        if ((rc = shape_cost(t, pyr, xy, &info->cost, info->point_cost)) < 0) return rc;
         info->shape_d2 = d2;
         info->iterations = iters;
         info->quality = info->cost > t->cost_ref ? t->cost_ref / info->cost : 1.0;
+        info->nme_hat = info->val_score = -1;
+        if (t->have_val) {
+            double f[EF_VAL_D];
+            if (ef_val_features(pyr, t->vref, t->vregion, xy, f) == 0) {
+                info->val_score = ef_val_predict(t->vw, f);
+            } else {
+                ef_error_clear();
+                info->val_score = 1;
+            }
+            info->nme_hat = info->val_score;
+        }
+        if (t->have_cal) {
+            double cf[EF_ASM_CAL_D];
+            ef_asm_calib_features(t, info, cf);
+            double e = 0;
+            for (int k = 0; k < EF_ASM_CAL_D; k++) e += t->cal[k] * cf[k];
+            info->nme_hat = e;
+        }
+        if (info->nme_hat >= 0 || t->have_cal) info->quality = ef_val_quality(info->nme_hat);
         info->status = EF_TRACK_FIT;
     }
     return 0;
@@ -270,23 +303,71 @@ int ef_tracker_refit_pinned(const EfTracker *t, const EfImage *gray, EfShape *sh
     return rc;
 }
 
-void ef_tracker_shape_from_box(const EfTracker *t, const double box[4], EfShape *shape)
-{
-    double rms = ef_profile_scale(t->mean) * EF_ASM_REF_RMS;
-    double k = t->box[0] * box[2] / rms;
-    double cx = box[0] + t->box[1] * box[2], cy = box[1] + t->box[2] * box[3];
-    for (int i = 0; i < EF_SHAPE_N; i++) {
-        shape->x[i] = cx + k * t->mean[2 * i];
-        shape->y[i] = cy + k * t->mean[2 * i + 1];
-    }
-}
 
 int ef_tracker_set_cascade(EfTracker *t, const char *path)
 {
-    EfCvCascade *c = ef_cv_cascade_load(path ? path : EF_TRACKER_DEFAULT_CASCADE);
+    if (!path) { /* the default detector: dlib HOG when available, else the default cascade */
+#ifdef EF_HAVE_DLIB
+        if (t->have_box_hog) {
+            t->use_cascade = 0;
+            return 0;
+        }
+#endif
+        path = EF_TRACKER_DEFAULT_CASCADE;
+    }
+    EfCvCascade *c = ef_cv_cascade_load(path);
     if (!c) return ef_error_code();
     ef_cv_cascade_free(t->cascade);
     t->cascade = c;
+    t->use_cascade = 1;
+    return 0;
+}
+
+const char *ef_tracker_detector_name(const EfTracker *t)
+{
+#ifdef EF_HAVE_DLIB
+    if (!t->use_cascade && t->have_box_hog) return "dlib-hog";
+#endif
+    (void)t;
+    return "cascade";
+}
+
+void ef_asm_calib_features(const EfTracker *t, const EfFitInfo *fi, double *f)
+{
+    static const int reg[][2] = {{0, 17}, {17, 27}, {27, 36}, {36, 48}, {48, 68}};
+    f[0] = 1;
+    f[1] = fi->shape_d2;
+    f[2] = fi->cost / t->cost_ref;
+    f[3] = fi->val_score > 0 ? fi->val_score : 0;
+    for (int r = 0; r < 5; r++) {
+        double sum = 0;
+        for (int i = reg[r][0]; i < reg[r][1]; i++) sum += fi->point_cost[i];
+        f[4 + r] = sum / (reg[r][1] - reg[r][0]) / t->cost_ref;
+    }
+}
+
+int ef_tracker_calibrate(EfTracker *t, const EfFitInfo *fits, const double *nme, int n)
+{
+    enum { D = EF_ASM_CAL_D };
+    if (n < 30) return ef_error_set(EF_ERR_RANGE, "calibration needs at least 30 fits, got %d", n);
+    double A[D * D], b[D], f[D];
+    memset(A, 0, sizeof A);
+    memset(b, 0, sizeof b);
+    for (int s = 0; s < n; s++) {
+        ef_asm_calib_features(t, &fits[s], f);
+        double y = nme[s] < 0.3 ? nme[s] : 0.3;
+        for (int i = 0; i < D; i++) {
+            b[i] += f[i] * y;
+            for (int j = 0; j < D; j++) A[i * D + j] += f[i] * f[j];
+        }
+    }
+    for (int i = 1; i < D; i++) A[i * D + i] += 1e-3 * A[i * D + i] + 1e-9; /* ridge, not on the bias */
+    A[0] += 1e-9;
+    int rc;
+    if ((rc = ef_linalg_cholesky(D, A)) < 0) return rc;
+    if ((rc = ef_linalg_cholesky_solve(D, A, 1, b)) < 0) return rc;
+    memcpy(t->cal, b, sizeof b);
+    t->have_cal = 1;
     return 0;
 }
 
@@ -295,50 +376,182 @@ int ef_tracker_fit_failed(const EfTracker *t, const EfFitInfo *info)
     return !(info->cost <= t->cost_fail) || !(info->shape_d2 <= t->d2_fail);
 }
 
+#define MAX_CAND 6
+
+/* Face boxes (x y w h) in roi (NULL = whole image) from the chosen detector; *hog = 1 when they
+ * are dlib HOG boxes (their own box regression). */
+static int detect_boxes(EfTracker *t, const EfImage *gray, const double *roi, double *boxes, int *n, int *hog)
+{
+    int rc;
+    *n = 0;
+    *hog = 0;
+#ifdef EF_HAVE_DLIB
+    if (!t->use_cascade && t->have_box_hog) {
+        if (!t->hog && !(t->hog = ef_dlib_hog_new())) return ef_error_code();
+        *hog = 1;
+        return ef_dlib_hog_detect(t->hog, ef_image_u8(gray), gray->width, gray->height, roi, 0, boxes, NULL, MAX_CAND,
+                                  n);
+    }
+#endif
+    if (!t->cascade && (rc = ef_tracker_set_cascade(t, EF_TRACKER_DEFAULT_CASCADE)) < 0) return rc;
+    EfRect r[MAX_CAND];
+    int x0 = 0, y0 = 0, w = gray->width, h = gray->height;
+    if (roi) { /* the cascade on a sub-image: clip the region */
+        x0 = roi[0] > 0 ? (int)roi[0] : 0;
+        y0 = roi[1] > 0 ? (int)roi[1] : 0;
+        int x1 = roi[0] + roi[2] < w ? (int)(roi[0] + roi[2]) : w, y1 = roi[1] + roi[3] < h ? (int)(roi[1] + roi[3]) : h;
+        if (x1 - x0 < 32 || y1 - y0 < 32) return 0;
+        w = x1 - x0;
+        h = y1 - y0;
+    }
+    if (x0 == 0 && y0 == 0 && w == gray->width) {
+        rc = ef_cv_cascade_detect(t->cascade, ef_image_u8(gray), w, h, 0, r, MAX_CAND, n);
+    } else {
+        uint8_t *sub = ef_malloc_array((size_t)w * h, 1);
+        if (!sub) return EF_ERR_NOMEM;
+        for (int y = 0; y < h; y++) memcpy(sub + (size_t)y * w, ef_image_u8(gray) + (size_t)(y0 + y) * gray->width + x0, (size_t)w);
+        rc = ef_cv_cascade_detect(t->cascade, sub, w, h, 0, r, MAX_CAND, n);
+        free(sub);
+    }
+    if (rc < 0) return rc;
+    for (int k = 0; k < *n; k++) {
+        boxes[4 * k] = r[k].x + x0;
+        boxes[4 * k + 1] = r[k].y + y0;
+        boxes[4 * k + 2] = r[k].w;
+        boxes[4 * k + 3] = r[k].h;
+    }
+    return 0;
+}
+
+static void shape_from_box_k(const EfTracker *t, const double ratios[3], const double box[4], EfShape *shape)
+{
+    double rms = ef_profile_scale(t->mean) * EF_ASM_REF_RMS;
+    double k = ratios[0] * box[2] / rms;
+    double cx = box[0] + ratios[1] * box[2], cy = box[1] + ratios[2] * box[3];
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        shape->x[i] = cx + k * t->mean[2 * i];
+        shape->y[i] = cy + k * t->mean[2 * i + 1];
+    }
+}
+
+static void centre_size(const EfShape *s, double *cx, double *cy, double *sz)
+{
+    double x = 0, y = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        x += s->x[i] / EF_SHAPE_N;
+        y += s->y[i] / EF_SHAPE_N;
+    }
+    *cx = x;
+    *cy = y;
+    *sz = ef_shape_interocular_outer(s);
+}
+
+/* 1 if a detection fit is acceptable as a face: plausible cost and shape (1.5x the tracking
+ * cost threshold: a fresh fit from a box ends a little less tight) and, with a validator,
+ * a predicted error under its threshold. */
+static int plausible(const EfTracker *t, const EfFitInfo *fi)
+{
+    if (!(fi->cost <= 1.5 * t->cost_fail) || !(fi->shape_d2 <= t->d2_fail)) return 0;
+    return !t->have_val || fi->val_score <= t->val_det;
+}
+
+/* 1 if the shape s is consistent with the last good track `last` (centre within half an eye
+ * distance, eye distance within a factor 1.4). */
+static int consistent(const EfShape *s, const EfShape *last)
+{
+    double ax, ay, as, bx, by, bs;
+    centre_size(s, &ax, &ay, &as);
+    centre_size(last, &bx, &by, &bs);
+    if (!(as > 0 && bs > 0)) return 0;
+    double r = as / bs;
+    return hypot(ax - bx, ay - by) < 0.5 * bs && r < 1.4 && r > 1 / 1.4;
+}
+
+/* Detection and fit of every candidate in roi; picks (among the plausible ones) the one nearest
+ * `near` (when given) or the one the validator rates best (else the detector's first). With
+ * `near` and gate, a candidate inconsistent with it is taken only when the validator rates it
+ * clearly good (predicted NME under half its threshold). Returns 0, EF_ERR_NOFACE, or an error. */
+static int detect_pick(EfTracker *t, const EfImage *gray, const double *roi, const EfShape *near, int gate,
+                       EfShape *shape, double box[4], EfFitInfo *info)
+{
+    double boxes[4 * MAX_CAND];
+    int n = 0, hog = 0, rc, best = -1;
+    if ((rc = detect_boxes(t, gray, roi, boxes, &n, &hog)) < 0) return rc;
+    if (n == 0) return ef_error_set(EF_ERR_NOFACE, "no face found");
+    EfPyr pyr;
+    ef_pyr_init(&pyr, ef_image_u8(gray), gray->width, gray->height);
+    double best_key = 1e300;
+    EfFitInfo bfi, last_fi = {0};
+    EfShape bs;
+    int n_implausible = 0;
+    for (int k = 0; k < n; k++) {
+        double xy[EF_ASM_D];
+        EfShape s;
+        EfFitInfo fi;
+        shape_from_box_k(t, hog ? t->box_hog : t->box, boxes + 4 * k, &s);
+        shape_to_xy(&s, xy);
+        if ((rc = fit_xy(t, &pyr, xy, -1, NULL, &fi)) < 0) {
+            ef_pyr_free(&pyr);
+            return rc;
+        }
+        xy_to_shape(xy, &s);
+        if (!plausible(t, &fi)) {
+            n_implausible++;
+            last_fi = fi;
+            continue;
+        }
+        double key = k; /* detector order */
+        if (near) {
+            double ax, ay, as, bx, by, bsz;
+            centre_size(&s, &ax, &ay, &as);
+            centre_size(near, &bx, &by, &bsz);
+            key = hypot(ax - bx, ay - by);
+            if (gate && !consistent(&s, near) && !(t->have_val && fi.val_score < 0.5 * t->val_det)) continue;
+        } else if (t->have_val) {
+            key = fi.val_score;
+        }
+        if (key < best_key) {
+            best_key = key;
+            best = k;
+            bfi = fi;
+            bs = s;
+        }
+    }
+    ef_pyr_free(&pyr);
+    if (best < 0) {
+        if (n_implausible == n)
+            return ef_error_set(EF_ERR_NOFACE, "no face: the detector's candidate fits implausibly (cost %.2f, shape %.2f)",
+                                last_fi.cost, last_fi.shape_d2);
+        return ef_error_set(EF_ERR_NOFACE, "no face consistent with the track");
+    }
+    *shape = bs;
+    if (box) memcpy(box, boxes + 4 * best, 4 * sizeof(double));
+    bfi.status = EF_TRACK_DETECTED;
+    if (info) *info = bfi;
+    return 0;
+}
+
 int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double box[4], EfFitInfo *info)
 {
     int rc;
     if ((rc = check_gray(gray, 0)) < 0) return rc;
     if (gray->width < 32 || gray->height < 32)
         return ef_error_set(EF_ERR_NOFACE, "no face: image %dx%d is smaller than 32x32", gray->width, gray->height);
-    if (!t->cascade && (rc = ef_tracker_set_cascade(t, NULL)) < 0) return rc;
-    EfRect rects[4];
-    int n = 0;
-    if ((rc = ef_cv_cascade_detect(t->cascade, ef_image_u8(gray), gray->width, gray->height, 0, rects, 4, &n)) < 0)
-        return rc;
-    EfPyr pyr;
-    ef_pyr_init(&pyr, ef_image_u8(gray), gray->width, gray->height);
-    rc = ef_error_set(EF_ERR_NOFACE, "no face found");
-    for (int k = 0; k < n; k++) {
-        double bx[4] = {rects[k].x, rects[k].y, rects[k].w, rects[k].h}, xy[EF_ASM_D];
-        EfShape s;
-        EfFitInfo fi;
-        ef_tracker_shape_from_box(t, bx, &s);
-        shape_to_xy(&s, xy);
-        int r2 = fit_xy(t, &pyr, xy, -1, NULL, &fi);
-        if (r2 < 0) {
-            rc = r2;
-            break;
-        }
-        /* a fresh detection is judged more leniently than a tracked frame (1.5x the cost
-         * threshold): the coarse-to-fine fit from a box ends a little less tight */
-        if (!(fi.cost <= 1.5 * t->cost_fail) || !(fi.shape_d2 <= t->d2_fail)) {
-            rc = ef_error_set(EF_ERR_NOFACE, "no face: the detector's candidate fits implausibly (cost %.2f, shape %.2f)",
-                              fi.cost, fi.shape_d2);
-            continue;
-        }
-        xy_to_shape(xy, shape);
-        if (box) memcpy(box, bx, sizeof bx);
-        fi.status = EF_TRACK_DETECTED;
-        if (info) *info = fi;
-        rc = 0;
-        break;
-    }
-    ef_pyr_free(&pyr);
-    return rc;
+    return detect_pick(t, gray, NULL, NULL, 0, shape, box, info);
 }
 
 void ef_tracker_state_reset(EfTrackState *st) { memset(st, 0, sizeof *st); }
+
+/* Number of points of s outside the image (beyond a 1-pixel margin). */
+static int n_outside(const EfShape *s, int w, int h)
+{
+    int n = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) n += s->x[i] < 1 || s->y[i] < 1 || s->x[i] > w - 2 || s->y[i] > h - 2;
+    return n;
+}
+
+#define RETRY_EVERY 5   /* while lost: a whole-frame detection every this many frames */
+#define RELAX_AFTER 25  /* while lost this long: accept any plausible face (gating off) */
 
 int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShape *shape, EfFitInfo *info)
 {
@@ -346,37 +559,64 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
     EfFitInfo fi, di;
     EfShape s, ds;
     if ((rc = check_gray(gray, 0)) < 0) return rc;
-    if (st->have && gray->width >= 32 && gray->height >= 32) { /* smaller: detect says "no face" */
+    int big = gray->width >= 32 && gray->height >= 32; /* smaller: detect says "no face" */
+    memset(&fi, 0, sizeof fi);
+    if (st->have && big) {
         s = st->shape;
         if ((rc = ef_tracker_fit(t, gray, &s, t->n_levels > 1 ? 1 : 0, &fi)) < 0) return rc;
         hard_fail = ef_tracker_fit_failed(t, &fi);
+        /* a face leaving the frame: the profiles clamp at the border and the shape would squeeze
+         * into the visible part; treat a fit with points outside as failed */
+        int out = n_outside(&s, gray->width, gray->height) >= 4;
+        hard_fail |= out;
         int jump = st->cost_avg > 0 && fi.cost > 1.6 * st->cost_avg && fi.cost > 1.2 * t->cost_ref;
         tracked_ok = !hard_fail;
-        if (!hard_fail && !jump) goto accept;
+        if (!hard_fail && !jump) {
+            if (st->lost) fi.status = EF_TRACK_REDETECTED;
+            goto accept;
+        }
     }
-    rc = ef_tracker_detect(t, gray, &ds, NULL, &di);
-    if (rc < 0 && rc != EF_ERR_NOFACE) return rc;
-    if (rc == 0 && (!tracked_ok || di.cost < fi.cost)) {
-        s = ds;
-        fi = di;
-        fi.status = st->have ? EF_TRACK_REDETECTED : EF_TRACK_DETECTED;
-        st->cost_avg = 0;
-        goto accept;
+    if (big) {
+        if (!st->have) {
+            rc = detect_pick(t, gray, NULL, NULL, 0, &ds, NULL, &di);
+        } else if (st->lost == 0 || st->lost % RETRY_EVERY == 0 || !tracked_ok) {
+            /* near the last position first (cheap), then the whole frame */
+            double cx, cy, sz;
+            centre_size(&st->shape, &cx, &cy, &sz);
+            double roi[4] = {cx - 2.5 * sz, cy - 2.5 * sz, 5 * sz, 5 * sz};
+            int gate = st->lost < RELAX_AFTER;
+            rc = detect_pick(t, gray, roi, &st->shape, gate, &ds, NULL, &di);
+            if (rc == EF_ERR_NOFACE && (st->lost == 0 || st->lost % RETRY_EVERY == 0))
+                rc = detect_pick(t, gray, NULL, &st->shape, gate, &ds, NULL, &di);
+        } else {
+            rc = ef_error_set(EF_ERR_NOFACE, "no face (between retries)");
+        }
+        if (rc < 0 && rc != EF_ERR_NOFACE) return rc;
+        if (rc == 0 && n_outside(&ds, gray->width, gray->height) >= 4) rc = EF_ERR_NOFACE;
+        if (rc == 0 && (!tracked_ok || (t->have_val ? di.val_score < fi.val_score : di.cost < fi.cost))) {
+            s = ds;
+            fi = di;
+            fi.status = st->have ? EF_TRACK_REDETECTED : EF_TRACK_DETECTED;
+            st->cost_avg = 0;
+            goto accept;
+        }
     }
     ef_error_clear();
     if (tracked_ok) goto accept;
-    /* lost */
+    /* lost: keep the last good shape (the gating still uses it) */
     if (st->have) *shape = st->shape;
     else memset(shape, 0, sizeof *shape);
     memset(&fi, 0, sizeof fi);
+    fi.nme_hat = fi.val_score = -1;
     fi.status = EF_TRACK_LOST;
-    st->have = 0;
+    st->lost++;
     st->cost_avg = 0;
     if (info) *info = fi;
     return 0;
 accept:
     st->shape = s;
     st->have = 1;
+    st->lost = 0;
     st->cost_avg = st->cost_avg > 0 ? 0.95 * st->cost_avg + 0.05 * fi.cost : fi.cost;
     *shape = s;
     if (info) *info = fi;

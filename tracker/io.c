@@ -10,6 +10,8 @@
 #include "tracker/asm_internal.h"
 
 #define MODEL_MAX_BYTES (64u << 20)
+#define EF_STR_(x) #x
+#define EF_STR(x) EF_STR_(x)
 
 /* ---- writing ---- */
 
@@ -32,6 +34,7 @@ int ef_tracker_save(const EfTracker *t, const char *path)
     fprintf(fp, "box %.17g %.17g %.17g\n", t->box[0], t->box[1], t->box[2]);
     fprintf(fp, "cost_ref %.17g\ncost_fail %.17g\nd2_fail %.17g\n", t->cost_ref, t->cost_fail, t->d2_fail);
     fprintf(fp, "fit_mode %s\n", t->mode == EF_FIT_CLAMP ? "clamp" : "btsm");
+    if (t->have_box_hog) fprintf(fp, "box_hog %.17g %.17g %.17g\n", t->box_hog[0], t->box_hog[1], t->box_hog[2]);
     fprintf(fp, "mean\n");
     for (int i = 0; i < EF_SHAPE_N; i++) put_row(fp, t->mean + 2 * i, 2);
     fprintf(fp, "lambda\n");
@@ -46,6 +49,17 @@ int ef_tracker_save(const EfTracker *t, const char *path)
             put_row(fp, t->pmean + o * plen, plen);
             for (int a = 0; a < plen; a++) put_row(fp, t->picov + (o * plen + a) * plen, plen);
         }
+    if (t->have_val) {
+        fprintf(fp, "validator %d\n", EF_ASM_VAL_D);
+        for (int i = 0; i < EF_SHAPE_N; i++) put_row(fp, t->vref + 2 * i, 2);
+        put_row(fp, t->vregion, 3);
+        put_row(fp, t->vw, EF_ASM_VAL_D + 1);
+        fprintf(fp, "val_fail %.17g\nval_det %.17g\n", t->val_fail, t->val_det);
+    }
+    if (t->have_cal) {
+        fprintf(fp, "calib %d\n", EF_ASM_CAL_D);
+        put_row(fp, t->cal, EF_ASM_CAL_D);
+    }
     fprintf(fp, "end\n");
     if (ferror(fp)) {
         ef_atomic_abort(af);
@@ -115,8 +129,8 @@ static int row(P *p, int n, double *out)
 {
     char *s = next(p);
     if (!s) return eof_err(p, "a row of numbers");
-    char *f[64];
-    int nf = ef_split(s, ' ', f, 64);
+    char *f[EF_ASM_VAL_D + 2];
+    int nf = ef_split(s, ' ', f, EF_ASM_VAL_D + 2);
     if (nf != n)
         return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected %d numbers, got %d", p->path, p->r.line, n, nf);
     for (int i = 0; i < n; i++)
@@ -172,7 +186,26 @@ EfTracker *ef_tracker_parse(const char *text, size_t len, const char *path)
     }
     if ((rc = ef_asm_alloc(t)) < 0) goto done;
     int plen = ef_asm_plen(t);
-    if ((rc = word(&p, "mean")) < 0) goto done;
+    s = next(&p);
+    if (s && !strncmp(s, "box_hog ", 8)) { /* optional (models trained with dlib) */
+        char *f[5];
+        int nf = ef_split(s, ' ', f, 5);
+        if (nf != 4 || !ef_parse_double(f[1], &t->box_hog[0]) || !ef_parse_double(f[2], &t->box_hog[1]) ||
+            !ef_parse_double(f[3], &t->box_hog[2]) || !(t->box_hog[0] > 0)) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'box_hog' and 3 numbers (scale > 0)", path, p.r.line);
+            goto done;
+        }
+        t->have_box_hog = 1;
+        s = next(&p);
+    }
+    if (!s) {
+        rc = eof_err(&p, "mean");
+        goto done;
+    }
+    if (strcmp(s, "mean")) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'mean'", path, p.r.line);
+        goto done;
+    }
     for (int i = 0; i < EF_SHAPE_N; i++)
         if ((rc = row(&p, 2, t->mean + 2 * i)) < 0) goto done;
     double cx = 0, cy = 0, ss = 0;
@@ -208,7 +241,41 @@ EfTracker *ef_tracker_parse(const char *text, size_t len, const char *path)
             for (int a = 0; a < plen; a++)
                 if ((rc = row(&p, plen, t->picov + (o * plen + a) * plen)) < 0) goto done;
         }
-    if ((rc = word(&p, "end")) < 0) goto done;
+    s = next(&p);
+    if (s && !strcmp(s, "validator " EF_STR(EF_ASM_VAL_D))) { /* optional: the fit validator */
+        for (int i = 0; i < EF_SHAPE_N; i++)
+            if ((rc = row(&p, 2, t->vref + 2 * i)) < 0) goto done;
+        if ((rc = row(&p, 3, t->vregion)) < 0) goto done;
+        if ((rc = row(&p, EF_ASM_VAL_D + 1, t->vw)) < 0) goto done;
+        if ((rc = key_doubles(&p, "val_fail", 1, &t->val_fail)) < 0) goto done;
+        if ((rc = key_doubles(&p, "val_det", 1, &t->val_det)) < 0) goto done;
+        if (!(t->vregion[2] > 0) || !(t->val_fail > 0) || !(t->val_det > 0)) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: validator region size and val_fail must be positive", path,
+                              p.r.line);
+            goto done;
+        }
+        double rs = 0;
+        for (int i = 0; i < EF_SHAPE_N; i++) rs += t->vref[2 * i] * t->vref[2 * i] + t->vref[2 * i + 1] * t->vref[2 * i + 1];
+        if (!(sqrt(rs / EF_SHAPE_N) > 1e-3)) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: the validator's reference shape is degenerate", path, p.r.line);
+            goto done;
+        }
+        t->have_val = 1;
+        s = next(&p);
+    }
+    if (s && !strcmp(s, "calib " EF_STR(EF_ASM_CAL_D))) { /* optional: the quality calibration */
+        if ((rc = row(&p, EF_ASM_CAL_D, t->cal)) < 0) goto done;
+        t->have_cal = 1;
+        s = next(&p);
+    }
+    if (!s) {
+        rc = eof_err(&p, "end");
+        goto done;
+    }
+    if (strcmp(s, "end")) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'end'", path, p.r.line);
+        goto done;
+    }
     if (next(&p)) rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: text after 'end'", path, p.r.line);
 done:
     free(buf);

@@ -31,8 +31,14 @@ typedef enum {
 typedef struct {
     double cost;      /* mean per-point profile Mahalanobis distance / profile length, finest level */
     double shape_d2;  /* sum b_k^2 / lambda_k / t: shape implausibility (about 1 for training shapes) */
-    double quality;   /* in [0, 1]; 1 = as good as the median training fit (see docs/tracker.md) */
+    double quality;   /* in [0, 1]: with a validator 1 / (1 + exp((nme_hat - 0.08) / 0.02)), else
+                       * min(1, cost_ref / cost) (see docs/tracker.md) */
     int iterations;   /* search iterations over all levels */
+    double nme_hat;   /* predicted error (NME) of the fit: the calibrated combination of the scores below
+                       * when the model is calibrated, else val_score; -1 without either */
+    double val_score; /* the appearance validator's score (its predicted NME; -1 without one) */
+    double point_cost[EF_SHAPE_N]; /* per-point profile cost (Mahalanobis / length) at the finest
+                       * level: high = the point's image evidence is poor (occluded, off-edge) */
     int status;       /* EF_TRACK_* below */
 } EfFitInfo;
 
@@ -79,9 +85,13 @@ EfTracker *ef_tracker_parse(const char *text, size_t len, const char *path);
 int ef_tracker_save(const EfTracker *t, const char *path);
 void ef_tracker_free(EfTracker *t);
 
-/* Loads the face detector used by ef_tracker_detect / track (NULL path = default cascade).
- * Without this call they load the default on first use. */
+/* Chooses the face detector used by ef_tracker_detect / track: a Haar/LBP cascade file, or
+ * NULL = the default: dlib's HOG frontal detector when this build has dlib and the model holds
+ * its box regression (box_hog), else EF_TRACKER_DEFAULT_CASCADE. Without this call the default
+ * is used (loaded on first use). */
 int ef_tracker_set_cascade(EfTracker *t, const char *path);
+/* "dlib-hog" or "cascade": the detector in use. Static storage. */
+const char *ef_tracker_detector_name(const EfTracker *t);
 
 /* Fit options (set on the model; defaults from _new / load). */
 void ef_tracker_set_fit_mode(EfTracker *t, EfFitMode mode);
@@ -113,7 +123,8 @@ int ef_tracker_refit_pinned(const EfTracker *t, const EfImage *gray, EfShape *sh
 /* Initial shape for a detector face box (x, y, w, h in pixels), from the learned box regression. */
 void ef_tracker_shape_from_box(const EfTracker *t, const double box[4], EfShape *shape);
 
-/* Detects the largest plausible face and fits it. Returns 0, or EF_ERR_NOFACE ("no face") when
+/* Detects faces, fits each candidate and keeps the plausible one the validator rates best (the
+ * detector's first without a validator). Returns 0, or EF_ERR_NOFACE ("no face") when
  * the detector finds nothing or every candidate fits implausibly (also for images smaller than
  * 32 x 32). box (4 values, may be NULL) gets the detector box. */
 int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double box[4], EfFitInfo *info);
@@ -124,6 +135,7 @@ typedef struct {
     EfShape shape;   /* the last good shape */
     int have;        /* 1 once a face was found */
     double cost_avg; /* running mean of recent fit costs (0 = none yet) */
+    int lost;        /* consecutive frames lost since the last good one */
 } EfTrackState;
 
 void ef_tracker_state_reset(EfTrackState *st);
@@ -136,6 +148,19 @@ void ef_tracker_state_reset(EfTrackState *st);
  * negative error for real failures. Not thread-safe on one EfTracker when it detects (the
  * detector is shared): use one EfTracker per thread. */
 int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShape *shape, EfFitInfo *info);
+
+/* Calibrates the quality on tracked fits with known error: least squares (ridge) of nme[i]
+ * (the fits' real NME, e.g. against reference points) on the fits' scores (shape_d2, cost,
+ * validator score, per-region profile costs); afterwards nme_hat and quality use it. Needs
+ * n >= 30. Returns 0 or an error. */
+int ef_tracker_calibrate(EfTracker *t, const EfFitInfo *fits, const double *nme, int n);
+
+/* Tracks each video videos[k] with t from its first frame and calibrates the quality on the
+ * tracked frames that have reference points ref_dirs[k]/NNNNNN.pts (1-based frame numbers;
+ * e.g. dlib's): see ef_tracker_calibrate. *n_used (may be NULL) gets the number of frames.
+ * Returns 0 or an error (the message names the video). */
+int ef_tracker_calibrate_videos(EfTracker *t, const char *const *videos, const char *const *ref_dirs, int nv,
+                                int *n_used);
 
 /* 1 if info marks the fit as a failure under the model's thresholds. */
 int ef_tracker_fit_failed(const EfTracker *t, const EfFitInfo *info);

@@ -9,6 +9,10 @@
 #include "tracker/asm_internal.h"
 #include "tracker/profile.h"
 #include "tracker/shapemodel.h"
+#include "tracker/validator.h"
+#ifdef EF_HAVE_DLIB
+#include "adapters/dlib.h"
+#endif
 
 #define TR_LEVELS 3
 #define TR_HALF 6
@@ -25,7 +29,19 @@ struct EfTrackerTrainer {
     int nb, capb;         /* box samples */
     double *boxes;        /* nb x 7: x y w h rms cx cy */
     EfCvCascade *cascade;
+    int nbh, capbh;       /* dlib HOG box samples (same layout) */
+    double *boxes_hog;
+    void *hog;            /* EfDlibHog (when built with dlib) */
+    /* validator samples: features (float) and target NME */
+    int have_vref;
+    double vref[EF_ASM_D], vregion[3];
+    float *vf, *vt;
+    int nv, capv;
+    unsigned rng;
 };
+
+#define VAL_PER_SAMPLE 40 /* validator samples per training image (and per mirror) */
+#define VAL_CAP 0.3       /* targets are min(NME, VAL_CAP) */
 
 void ef_tracker_train_params_default(EfTrackerTrainParams *p)
 {
@@ -51,6 +67,10 @@ EfTrackerTrainer *ef_tracker_trainer_new(const EfTrackerTrainParams *params)
         tr->cascade = ef_cv_cascade_load(tr->p.cascade);
         if (!tr->cascade) goto fail;
     }
+#ifdef EF_HAVE_DLIB
+    if (!(tr->hog = ef_dlib_hog_new())) goto fail;
+#endif
+    tr->rng = 12345u;
     return tr;
 fail:
     ef_tracker_trainer_free(tr);
@@ -64,6 +84,12 @@ void ef_tracker_trainer_free(EfTrackerTrainer *tr)
     free(tr->sum);
     free(tr->sum2);
     free(tr->boxes);
+    free(tr->boxes_hog);
+    free(tr->vf);
+    free(tr->vt);
+#ifdef EF_HAVE_DLIB
+    ef_dlib_hog_free(tr->hog);
+#endif
     ef_cv_cascade_free(tr->cascade);
     free(tr);
 }
@@ -110,12 +136,10 @@ done:
     return rc;
 }
 
-static int add_box(EfTrackerTrainer *tr, const uint8_t *px, int w, int h, const double *xy)
+/* Records the box (of n candidates r, 4 values each) that contains the shape centroid and has a
+ * plausible size into *boxes (7 values per sample: x y w h rms cx cy). */
+static int record_box(const double *r, int n, const double *xy, double **boxes, int *nb, int *capb)
 {
-    if (!tr->cascade) return 0;
-    EfRect r[8];
-    int n = 0, rc = ef_cv_cascade_detect(tr->cascade, px, w, h, 0, r, 8, &n);
-    if (rc < 0) return rc;
     double cx = 0, cy = 0;
     for (int i = 0; i < EF_SHAPE_N; i++) {
         cx += xy[2 * i];
@@ -125,29 +149,170 @@ static int add_box(EfTrackerTrainer *tr, const uint8_t *px, int w, int h, const 
     cy /= EF_SHAPE_N;
     double rms = ef_profile_scale(xy) * EF_ASM_REF_RMS;
     for (int k = 0; k < n; k++) {
-        /* the box that contains the shape centroid and has a plausible size */
-        if (cx < r[k].x || cx > r[k].x + r[k].w || cy < r[k].y || cy > r[k].y + r[k].h) continue;
-        double ratio = rms / r[k].w;
+        const double *q = r + 4 * k;
+        if (cx < q[0] || cx > q[0] + q[2] || cy < q[1] || cy > q[1] + q[3]) continue;
+        double ratio = rms / q[2];
         if (ratio < 0.15 || ratio > 0.8) continue;
-        if (tr->nb == tr->capb) {
-            int nc = tr->capb ? tr->capb * 2 : 128;
-            double *p = ef_realloc_array(tr->boxes, (size_t)nc * 7, sizeof(double));
+        if (*nb == *capb) {
+            int nc = *capb ? *capb * 2 : 128;
+            double *p = ef_realloc_array(*boxes, (size_t)nc * 7, sizeof(double));
             if (!p) return EF_ERR_NOMEM;
-            tr->boxes = p;
-            tr->capb = nc;
+            *boxes = p;
+            *capb = nc;
         }
-        double *b = tr->boxes + (size_t)tr->nb * 7;
-        b[0] = r[k].x;
-        b[1] = r[k].y;
-        b[2] = r[k].w;
-        b[3] = r[k].h;
+        double *b = *boxes + (size_t)*nb * 7;
+        memcpy(b, q, 4 * sizeof(double));
         b[4] = rms;
         b[5] = cx;
         b[6] = cy;
-        tr->nb++;
+        (*nb)++;
         break;
     }
     return 0;
+}
+
+static int add_box(EfTrackerTrainer *tr, const uint8_t *px, int w, int h, const double *xy)
+{
+    double rb[32];
+    int rc;
+    if (tr->cascade) {
+        EfRect r[8];
+        int n = 0;
+        if ((rc = ef_cv_cascade_detect(tr->cascade, px, w, h, 0, r, 8, &n)) < 0) return rc;
+        for (int k = 0; k < n; k++) {
+            rb[4 * k] = r[k].x;
+            rb[4 * k + 1] = r[k].y;
+            rb[4 * k + 2] = r[k].w;
+            rb[4 * k + 3] = r[k].h;
+        }
+        if ((rc = record_box(rb, n, xy, &tr->boxes, &tr->nb, &tr->capb)) < 0) return rc;
+    }
+#ifdef EF_HAVE_DLIB
+    if (tr->hog) {
+        int n = 0;
+        if ((rc = ef_dlib_hog_detect(tr->hog, px, w, h, NULL, 0, rb, NULL, 8, &n)) < 0) return rc;
+        if ((rc = record_box(rb, n, xy, &tr->boxes_hog, &tr->nbh, &tr->capbh)) < 0) return rc;
+    }
+#endif
+    return 0;
+}
+
+static double urand(unsigned *s)
+{
+    *s = *s * 1103515245u + 12345u;
+    return (((*s >> 8) & 0xffffff) + 0.5) / (double)0x1000000;
+}
+
+static double grand(unsigned *s)
+{
+    return sqrt(-2 * log(urand(s))) * cos(6.283185307179586 * urand(s));
+}
+
+/* The validator's reference frame: shape xy centred, eye line horizontal, outer eye corners 80 apart. */
+static void set_vref(EfTrackerTrainer *tr, const double *xy)
+{
+    double cx = 0, cy = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        cx += xy[2 * i] / EF_SHAPE_N;
+        cy += xy[2 * i + 1] / EF_SHAPE_N;
+    }
+    double ex = xy[2 * 45] - xy[2 * 36], ey = xy[2 * 45 + 1] - xy[2 * 36 + 1], d = hypot(ex, ey);
+    double c = ex / d, sn = ey / d, k = TR_REF_SIZE / d;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        double x = xy[2 * i] - cx, y = xy[2 * i + 1] - cy;
+        tr->vref[2 * i] = k * (c * x + sn * y);
+        tr->vref[2 * i + 1] = k * (-sn * x + c * y);
+    }
+    ef_val_region(tr->vref, tr->vregion);
+    tr->have_vref = 1;
+}
+
+/* Validator samples of one image: its true shape, perturbed copies (shift, scale, rotation,
+ * parts moved, mouth and eyelids opened/closed) and background placements; target = NME. */
+static int add_validator(EfTrackerTrainer *tr, const uint8_t *px, int w, int h, const double *xy)
+{
+    static const int reg[][2] = {{0, 17}, {17, 27}, {27, 36}, {36, 48}, {48, 68}};
+    int rc = 0;
+    if (!tr->have_vref) set_vref(tr, xy);
+    if (tr->nv + VAL_PER_SAMPLE > tr->capv) {
+        int nc = tr->capv ? tr->capv * 2 : 4096;
+        float *a = ef_realloc_array(tr->vf, (size_t)nc * EF_VAL_D, sizeof(float));
+        if (!a) return EF_ERR_NOMEM;
+        tr->vf = a;
+        float *b = ef_realloc_array(tr->vt, (size_t)nc, sizeof(float));
+        if (!b) return EF_ERR_NOMEM;
+        tr->vt = b;
+        tr->capv = nc;
+    }
+    EfShape truth;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        truth.x[i] = xy[2 * i];
+        truth.y[i] = xy[2 * i + 1];
+    }
+    double iod = ef_shape_interocular_outer(&truth), cx = 0, cy = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        cx += xy[2 * i] / EF_SHAPE_N;
+        cy += xy[2 * i + 1] / EF_SHAPE_N;
+    }
+    EfPyr pyr;
+    ef_pyr_init(&pyr, px, w, h);
+    double f[EF_VAL_D], q[EF_ASM_D];
+    unsigned *rs = &tr->rng;
+    for (int k = 0; k < VAL_PER_SAMPLE; k++) {
+        double m = k == 0 ? 0 : 0.3 * pow(urand(rs), 2.0);
+        double sc = exp(0.8 * m * grand(rs)), an = 0.8 * m * grand(rs);
+        double dx = 0.6 * m * iod * grand(rs), dy = 0.6 * m * iod * grand(rs);
+        double ox = cx, oy = cy;
+        if (k >= VAL_PER_SAMPLE - 4) { /* background: anywhere in the image, any size */
+            sc = 0.4 + 1.2 * urand(rs);
+            an = 0.3 * grand(rs);
+            dx = urand(rs) * w - cx;
+            dy = urand(rs) * h - cy;
+        }
+        double ca = sc * cos(an), sa = sc * sin(an);
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            double x = xy[2 * i] - ox, y = xy[2 * i + 1] - oy;
+            q[2 * i] = ox + dx + ca * x - sa * y;
+            q[2 * i + 1] = oy + dy + sa * x + ca * y;
+        }
+        if (k > 0 && k < VAL_PER_SAMPLE - 4) {
+            for (int r = 0; r < 5; r++) {
+                if (urand(rs) < 0.5) continue;
+                double rx = 0.5 * m * iod * grand(rs), ry = 0.5 * m * iod * grand(rs);
+                for (int i = reg[r][0]; i < reg[r][1]; i++) {
+                    q[2 * i] += rx;
+                    q[2 * i + 1] += ry;
+                }
+            }
+            if (urand(rs) < 0.4) { /* the mouth opens / closes: lower lip and jaw tip move */
+                double o = 0.6 * m * iod * grand(rs);
+                static const int low[] = {55, 56, 57, 58, 59, 65, 66, 67, 7, 8, 9};
+                for (size_t i = 0; i < sizeof low / sizeof low[0]; i++) q[2 * low[i] + 1] += o;
+            }
+            if (urand(rs) < 0.4) { /* eyelids */
+                double o = 0.3 * m * iod * grand(rs);
+                static const int lid[] = {37, 38, 43, 44};
+                for (size_t i = 0; i < sizeof lid / sizeof lid[0]; i++) q[2 * lid[i] + 1] += o;
+            }
+        }
+        EfShape ps;
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            ps.x[i] = q[2 * i];
+            ps.y[i] = q[2 * i + 1];
+        }
+        double e = ef_shape_nme(&ps, &truth);
+        if (!(e >= 0)) continue;
+        if ((rc = ef_val_features(&pyr, tr->vref, tr->vregion, q, f)) < 0) {
+            ef_error_clear();
+            rc = 0;
+            continue;
+        }
+        for (int d = 0; d < EF_VAL_D; d++) tr->vf[(size_t)tr->nv * EF_VAL_D + d] = (float)f[d];
+        tr->vt[tr->nv] = (float)(e < VAL_CAP ? e : VAL_CAP);
+        tr->nv++;
+    }
+    ef_pyr_free(&pyr);
+    return rc;
 }
 
 int ef_tracker_trainer_add(EfTrackerTrainer *tr, const EfImage *gray, const EfShape *shape)
@@ -174,6 +339,7 @@ int ef_tracker_trainer_add(EfTrackerTrainer *tr, const EfImage *gray, const EfSh
     if ((rc = push_shape(tr, xy)) < 0) goto done;
     if ((rc = add_profiles(tr, px, w, h, xy)) < 0) goto done;
     if ((rc = add_box(tr, px, w, h, xy)) < 0) goto done;
+    if ((rc = add_validator(tr, px, w, h, xy)) < 0) goto done;
     if (tr->p.mirror) {
         EfShape ms;
         ef_shape_mirror_shape(shape, (w - 1) / 2.0, &ms);
@@ -190,6 +356,7 @@ int ef_tracker_trainer_add(EfTrackerTrainer *tr, const EfImage *gray, const EfSh
             for (int xx = 0; xx < w; xx++) flip[(size_t)yy * w + xx] = px[(size_t)yy * w + (w - 1 - xx)];
         if ((rc = push_shape(tr, mxy)) < 0) goto done;
         if ((rc = add_profiles(tr, flip, w, h, mxy)) < 0) goto done;
+        if ((rc = add_validator(tr, flip, w, h, mxy)) < 0) goto done;
     }
     tr->n_added++;
 done:
@@ -218,6 +385,81 @@ static double median(double *v, int n)
 {
     qsort(v, (size_t)n, sizeof(double), cmp_double);
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* Medians of the box -> shape ratios of nb samples (7 values each) into out; 0 if nb < 3. */
+static int box_medians(const double *boxes, int nb, double *tmpv, double out[3])
+{
+    if (nb < 3) return 0;
+    for (int k = 0; k < nb; k++) tmpv[k] = boxes[k * 7 + 4] / boxes[k * 7 + 2];
+    out[0] = median(tmpv, nb);
+    for (int k = 0; k < nb; k++) tmpv[k] = (boxes[k * 7 + 5] - boxes[k * 7]) / boxes[k * 7 + 2];
+    out[1] = median(tmpv, nb);
+    for (int k = 0; k < nb; k++) tmpv[k] = (boxes[k * 7 + 6] - boxes[k * 7 + 1]) / boxes[k * 7 + 3];
+    out[2] = median(tmpv, nb);
+    return 1;
+}
+
+/* Ridge regression of the validator targets on the features (with a bias), and the failure
+ * threshold: the predicted NME that best separates samples with true NME < 0.05 from those
+ * above 0.15 (balanced error). Skipped (no validator) with fewer than 200 samples. */
+static int train_validator(const EfTrackerTrainer *tr, EfTracker *t)
+{
+    enum { D1 = EF_VAL_D + 1 };
+    if (tr->nv < 200) return 0;
+    double *A = ef_calloc((size_t)D1 * D1, sizeof(double)), *bv = ef_calloc(D1, sizeof(double));
+    double *pred = ef_malloc_array((size_t)tr->nv, sizeof(double)), x[D1];
+    int rc = 0;
+    if (!A || !bv || !pred) {
+        rc = ef_error_set(EF_ERR_NOMEM, "out of memory (validator)");
+        goto done;
+    }
+    for (int s = 0; s < tr->nv; s++) {
+        for (int d = 0; d < EF_VAL_D; d++) x[d] = tr->vf[(size_t)s * EF_VAL_D + d];
+        x[EF_VAL_D] = 1;
+        for (int i = 0; i < D1; i++) {
+            bv[i] += x[i] * tr->vt[s];
+            for (int j = i; j < D1; j++) A[i * D1 + j] += x[i] * x[j];
+        }
+    }
+    double trace = 0;
+    for (int i = 0; i < EF_VAL_D; i++) trace += A[i * D1 + i];
+    for (int i = 0; i < D1; i++)
+        for (int j = 0; j < i; j++) A[i * D1 + j] = A[j * D1 + i];
+    for (int i = 0; i < EF_VAL_D; i++) A[i * D1 + i] += 1e-3 * trace / EF_VAL_D;
+    A[EF_VAL_D * D1 + EF_VAL_D] += 1e-9;
+    if ((rc = ef_linalg_cholesky(D1, A)) < 0) goto done;
+    if ((rc = ef_linalg_cholesky_solve(D1, A, 1, bv)) < 0) goto done;
+    memcpy(t->vw, bv, sizeof(double) * D1);
+    for (int s = 0; s < tr->nv; s++) {
+        for (int d = 0; d < EF_VAL_D; d++) x[d] = tr->vf[(size_t)s * EF_VAL_D + d];
+        pred[s] = ef_val_predict(t->vw, x);
+    }
+    double best = 1e9, thr = 0.12;
+    for (double c = 0.04; c <= 0.25; c += 0.0025) {
+        int ng = 0, nb = 0, eg = 0, eb = 0;
+        for (int s = 0; s < tr->nv; s++) {
+            if (tr->vt[s] < 0.05) ng++, eg += pred[s] > c;
+            else if (tr->vt[s] > 0.15) nb++, eb += pred[s] <= c;
+        }
+        double err = (ng ? (double)eg / ng : 0) + (nb ? (double)eb / nb : 0);
+        if (err < best) best = err, thr = c;
+    }
+    t->val_fail = thr;
+    /* detection: a candidate is a face unless its patch scores like the clearly wrong samples
+     * (true NME at the cap: background, far off): the 10th percentile of their scores */
+    int nbad = 0;
+    for (int s = 0; s < tr->nv; s++)
+        if (tr->vt[s] >= VAL_CAP - 1e-6) pred[nbad++] = pred[s];
+    t->val_det = nbad >= 10 ? (qsort(pred, (size_t)nbad, sizeof *pred, cmp_double), pred[nbad / 10]) : 2 * thr;
+    memcpy(t->vref, tr->vref, sizeof t->vref);
+    memcpy(t->vregion, tr->vregion, sizeof t->vregion);
+    t->have_val = 1;
+done:
+    free(A);
+    free(bv);
+    free(pred);
+    return rc;
 }
 
 EfTracker *ef_tracker_trainer_finish(EfTrackerTrainer *tr)
@@ -275,19 +517,22 @@ EfTracker *ef_tracker_trainer_finish(EfTrackerTrainer *tr)
                 for (int b = a + 1; b < plen; b++) ic[a * plen + b] = ic[b * plen + a] =
                     0.5 * (ic[a * plen + b] + ic[b * plen + a]);
         }
-    /* box regression (medians of the ratios) */
-    if (tr->nb >= 3) {
-        for (int k = 0; k < tr->nb; k++) tmpv[k] = tr->boxes[k * 7 + 4] / tr->boxes[k * 7 + 2];
-        t->box[0] = median(tmpv, tr->nb);
-        for (int k = 0; k < tr->nb; k++) tmpv[k] = (tr->boxes[k * 7 + 5] - tr->boxes[k * 7]) / tr->boxes[k * 7 + 2];
-        t->box[1] = median(tmpv, tr->nb);
-        for (int k = 0; k < tr->nb; k++) tmpv[k] = (tr->boxes[k * 7 + 6] - tr->boxes[k * 7 + 1]) / tr->boxes[k * 7 + 3];
-        t->box[2] = median(tmpv, tr->nb);
-    } else { /* no detections: a generic frontal-face box */
+    /* box regression (medians of the ratios), for the cascade's and for dlib's HOG boxes */
+    if (!box_medians(tr->boxes, tr->nb, tmpv, t->box)) { /* no detections: a generic frontal-face box */
         t->box[0] = 0.33;
         t->box[1] = 0.5;
         t->box[2] = 0.58;
     }
+    if (tr->nbh > 0) {
+        double *tv = ef_malloc_array((size_t)tr->nbh, sizeof(double));
+        if (!tv) {
+            rc = EF_ERR_NOMEM;
+            goto done;
+        }
+        t->have_box_hog = box_medians(tr->boxes_hog, tr->nbh, tv, t->box_hog);
+        free(tv);
+    }
+    if ((rc = train_validator(tr, t)) < 0) goto done;
     /* cost calibration (thresholds measured in docs/tracker.md) */
     t->cost_ref = expected_cost;
     t->cost_fail = 2.5 * expected_cost;
@@ -313,5 +558,8 @@ void ef_tracker_free(EfTracker *t)
     free(t->pmean);
     free(t->picov);
     ef_cv_cascade_free(t->cascade);
+#ifdef EF_HAVE_DLIB
+    ef_dlib_hog_free(t->hog);
+#endif
     free(t);
 }

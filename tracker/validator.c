@@ -1,0 +1,116 @@
+/* emofap tracker: fit validator kernels (see validator.h). */
+#include "tracker/validator.h"
+#include "tracker/asm_internal.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "core/error.h"
+#include "tracker/shapemodel.h"
+
+void ef_val_region(const double *mean, double out[3])
+{
+    double x0 = 1e30, y0 = 1e30, x1 = -1e30, y1 = -1e30;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        x0 = fmin(x0, mean[2 * i]);
+        x1 = fmax(x1, mean[2 * i]);
+        y0 = fmin(y0, mean[2 * i + 1]);
+        y1 = fmax(y1, mean[2 * i + 1]);
+    }
+    double side = 1.1 * fmax(x1 - x0, y1 - y0);
+    out[0] = 0.5 * (x0 + x1) - 0.5 * side;
+    out[1] = 0.5 * (y0 + y1) - 0.5 * side;
+    out[2] = side;
+}
+
+static double bilinear(const uint8_t *px, int w, int h, double x, double y)
+{
+    if (x < 0) x = 0;
+    if (y < 0) y = 0;
+    if (x > w - 1.001) x = w - 1.001;
+    if (y > h - 1.001) y = h - 1.001;
+    int ix = (int)x, iy = (int)y;
+    double fx = x - ix, fy = y - iy;
+    const uint8_t *p = px + (size_t)iy * w + ix;
+    return (1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[w] + fx * p[w + 1]);
+}
+
+int ef_val_features(EfPyr *pyr, const double *mean, const double region[3], const double *xy, double *f)
+{
+    enum { G = EF_VAL_GRID, NC = EF_VAL_NC, NB = EF_VAL_BINS };
+    EfSim T;
+    int rc = ef_sim_fit(mean, xy, NULL, EF_SHAPE_N, &T);
+    if (rc < 0) return rc;
+    double step = region[2] / G, img_step = ef_sim_scale(&T) * step;
+    int level = 0;
+    while (level < 4 && img_step >= (double)(2 << level)) level++;
+    int got = ef_pyr_get(pyr, level);
+    if (got < 0) return got;
+    level = got;
+    double k = 1.0 / (double)(1 << level);
+    const uint8_t *px = pyr->px[level];
+    int w = pyr->w[level], h = pyr->h[level];
+    if (w < 2 || h < 2) return ef_error_set(EF_ERR_RANGE, "validator: image too small");
+    static const int GP = G + 2;
+    double patch[(EF_VAL_GRID + 2) * (EF_VAL_GRID + 2)];
+    for (int j = 0; j < GP; j++)
+        for (int i = 0; i < GP; i++) {
+            double u = region[0] + (i - 0.5) * step, v = region[1] + (j - 0.5) * step;
+            double x = T.a * u - T.b * v + T.tx, y = T.b * u + T.a * v + T.ty;
+            patch[j * GP + i] = bilinear(px, w, h, x * k, y * k);
+        }
+    double hist[EF_VAL_D];
+    memset(hist, 0, sizeof hist);
+    for (int j = 0; j < G; j++)
+        for (int i = 0; i < G; i++) {
+            const double *c = patch + (j + 1) * GP + (i + 1);
+            double gx = c[1] - c[-1], gy = c[GP] - c[-GP];
+            double mag = sqrt(gx * gx + gy * gy);
+            if (mag <= 0) continue;
+            double ang = atan2(gy, gx);
+            if (ang < 0) ang += 3.141592653589793;
+            double bf = ang / 3.141592653589793 * NB - 0.5;
+            int b0 = (int)floor(bf);
+            double t = bf - b0;
+            int b1 = b0 + 1;
+            b0 = (b0 + NB) % NB;
+            b1 = b1 % NB;
+            double *hc = hist + ((j / EF_VAL_CELL) * NC + i / EF_VAL_CELL) * NB;
+            hc[b0] += (1 - t) * mag;
+            hc[b1] += t * mag;
+        }
+    /* normalise every cell by the energy of its 3x3 neighbourhood, clip at 0.2 (HOG style) */
+    double e[NC * NC];
+    for (int c = 0; c < NC * NC; c++) {
+        double s = 0;
+        for (int b = 0; b < NB; b++) s += hist[c * NB + b] * hist[c * NB + b];
+        e[c] = s;
+    }
+    for (int cy = 0; cy < NC; cy++)
+        for (int cx = 0; cx < NC; cx++) {
+            double s = 1e-3, cnt = 0;
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++) {
+                    int yy = cy + dy, xx = cx + dx;
+                    if (yy < 0 || yy >= NC || xx < 0 || xx >= NC) continue;
+                    s += e[yy * NC + xx];
+                    cnt++;
+                }
+            double nrm = 1.0 / sqrt(s / cnt);
+            for (int b = 0; b < NB; b++) {
+                double v = hist[(cy * NC + cx) * NB + b] * nrm;
+                f[(cy * NC + cx) * NB + b] = v > 0.6 ? 0.6 : v;
+            }
+        }
+    return 0;
+}
+
+double ef_val_predict(const double *w, const double *f)
+{
+    double s = w[EF_VAL_D];
+    for (int k = 0; k < EF_VAL_D; k++) s += w[k] * f[k];
+    return s;
+}
+
+double ef_val_quality(double nme_hat) { return 1.0 / (1.0 + exp((nme_hat - 0.08) / 0.02)); }
+_Static_assert(EF_VAL_D == EF_ASM_VAL_D, "validator feature size");

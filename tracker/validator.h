@@ -1,0 +1,32 @@
+/* emofap tracker: the fit validator (internal) — a linear regressor from HOG features of the
+ * shape-normalised face patch to the expected landmark error (NME), trained on the training
+ * faces at their true shapes and at perturbed ones (shifted, scaled, rotated, parts moved) and
+ * on background. Kernels on plain arrays; no I/O. */
+#ifndef EF_TRACKER_VALIDATOR_H
+#define EF_TRACKER_VALIDATOR_H
+
+#include "tracker/profile.h"
+
+#define EF_VAL_GRID 48 /* patch samples per side */
+#define EF_VAL_CELL 8  /* samples per HOG cell side */
+#define EF_VAL_BINS 9  /* unsigned orientation bins */
+#define EF_VAL_NC (EF_VAL_GRID / EF_VAL_CELL)
+#define EF_VAL_D (EF_VAL_NC * EF_VAL_NC * EF_VAL_BINS) /* 324 */
+
+/* The square patch region in the model frame from the mean shape (mean: 136 values):
+ * out[0..2] = x0, y0, side. */
+void ef_val_region(const double *mean, double out[3]);
+
+/* HOG features (EF_VAL_D values, caller-owned f) of the patch of the image pyramid under the
+ * shape xy (136 values, image px): the model-frame region mapped by the similarity from mean to
+ * xy, sampled on a EF_VAL_GRID^2 grid from the pyramid level nearest the grid step.
+ * Returns 0 or an error (degenerate shape). */
+int ef_val_features(EfPyr *pyr, const double *mean, const double region[3], const double *xy, double *f);
+
+/* Predicted NME: w . f + w[EF_VAL_D] (bias). */
+double ef_val_predict(const double *w, const double *f);
+
+/* Quality in (0, 1) from a predicted NME: 1 / (1 + exp((nme - 0.08) / 0.02)). */
+double ef_val_quality(double nme_hat);
+
+#endif
