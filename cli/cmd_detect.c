@@ -128,6 +128,8 @@ int ef_cli_detect(int argc, char **argv)
             r = g->width < 32 || g->height < 32 ? ef_error_set(EF_ERR_NOFACE, "no face: image smaller than 32x32")
                                                  : ef_dlib_detect(dl, ef_image_u8(g), g->width, g->height, &s, NULL);
             memset(&fi, 0, sizeof fi);
+            fi.nme_hat = fi.val_score = -1;
+            for (int k = 0; k < EF_SHAPE_N; k++) fi.point_conf[k] = 1;
             fi.quality = 1;
             fi.status = EF_TRACK_DETECTED;
         } else

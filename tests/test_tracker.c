@@ -235,6 +235,20 @@ static void test_fit_file_round_trip_and_errors(void **state)
     assert_int_equal(ef_tracker_fit_read(p, &got), 0);
     assert_true(fabs(got.quality - 0.9) < 1e-9 && fabs(got.cost - 0.75) < 1e-9);
     assert_int_equal(got.status, EF_TRACK_REDETECTED);
+    /* predicted error and per-point confidences round trip (2 decimals); old files read as -1 / all 1 */
+    fi.nme_hat = 0.0425;
+    for (int i = 0; i < EF_SHAPE_N; i++) fi.point_conf[i] = i / 67.0;
+    assert_int_equal(ef_tracker_fit_write(p, &fi), 0);
+    assert_int_equal(ef_tracker_fit_read(p, &got), 0);
+    assert_true(fabs(got.nme_hat - 0.0425) < 1e-9);
+    for (int i = 0; i < EF_SHAPE_N; i++) assert_true(fabs(got.point_conf[i] - i / 67.0) <= 0.005 + 1e-12);
+    const char *old = "emofap-fit 1\nquality 0.5\nstatus fit\n";
+    assert_int_equal(ef_tracker_fit_parse(old, strlen(old), "x.fit", &got), 0);
+    assert_true(got.nme_hat == -1 && got.point_conf[0] == 1 && got.point_conf[67] == 1);
+    const char *bad5 = "emofap-fit 1\nquality 0.5\npoints 0.5 0.5\n", *bad6 = "emofap-fit 1\nquality 0.5\nerror x\n";
+    assert_int_equal(ef_tracker_fit_parse(bad5, strlen(bad5), "x.fit", &got), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "x.fit:3"));
+    assert_int_equal(ef_tracker_fit_parse(bad6, strlen(bad6), "x.fit", &got), EF_ERR_FORMAT);
     const char *bad1 = "emofap-fit 1\nquality 1.5\n", *bad2 = "emofap-fit 1\nstatus weird\nquality 1\n",
                *bad3 = "hello\n", *bad4 = "emofap-fit 1\ncost 1\n";
     assert_int_equal(ef_tracker_fit_parse(bad1, strlen(bad1), "x.fit", &got), EF_ERR_FORMAT);

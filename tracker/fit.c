@@ -209,6 +209,10 @@ static int fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, c
         info->iterations = iters;
         info->quality = info->cost > t->cost_ref ? t->cost_ref / info->cost : 1.0;
         info->nme_hat = info->val_score = -1;
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            double r = info->point_cost[i] / (3 * t->cost_ref);
+            info->point_conf[i] = 1 / (1 + r * r);
+        }
         if (t->have_val) {
             double f[EF_VAL_D];
             if (ef_val_features(pyr, t->vref, t->vregion, xy, f) == 0) {
@@ -608,6 +612,7 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
     else memset(shape, 0, sizeof *shape);
     memset(&fi, 0, sizeof fi);
     fi.nme_hat = fi.val_score = -1;
+    for (int i = 0; i < EF_SHAPE_N; i++) fi.point_conf[i] = 0; /* no face: no point is trusted */
     fi.status = EF_TRACK_LOST;
     st->lost++;
     st->cost_avg = 0;

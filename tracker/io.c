@@ -307,9 +307,16 @@ const char *ef_tracker_status_name(int status)
 
 int ef_tracker_fit_write(const char *path, const EfFitInfo *info)
 {
-    char buf[512];
+    char buf[1024];
     int n = snprintf(buf, sizeof buf, "emofap-fit 1\nquality %.4f\ncost %.4f\nshape_d2 %.4f\nstatus %s\n",
                      info->quality, info->cost, info->shape_d2, ef_tracker_status_name(info->status));
+    if (info->nme_hat >= 0) n += snprintf(buf + n, sizeof buf - (size_t)n, "error %.4f\n", info->nme_hat);
+    n += snprintf(buf + n, sizeof buf - (size_t)n, "points");
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        double c = info->point_conf[i];
+        n += snprintf(buf + n, sizeof buf - (size_t)n, " %.2f", c >= 0 && c <= 1 ? c : 0.0);
+    }
+    n += snprintf(buf + n, sizeof buf - (size_t)n, "\n");
     return ef_write_file_atomic(path, buf, (size_t)n);
 }
 
@@ -321,6 +328,8 @@ int ef_tracker_fit_parse(const char *text, size_t len, const char *path, EfFitIn
     memcpy(buf, text, len);
     buf[len] = '\0';
     memset(info, 0, sizeof *info);
+    info->nme_hat = info->val_score = -1;
+    for (int i = 0; i < EF_SHAPE_N; i++) info->point_conf[i] = 1;
     EfLines r;
     if ((rc = ef_lines_init(&r, buf, len, path)) < 0) goto done;
     char *s = ef_lines_next_nonblank(&r);
@@ -330,8 +339,24 @@ int ef_tracker_fit_parse(const char *text, size_t len, const char *path, EfFitIn
     }
     int have_q = 0;
     while ((s = ef_lines_next_nonblank(&r)) != NULL) {
-        char *f[3];
-        int nf = ef_split(s, ' ', f, 3);
+        char *f[EF_SHAPE_N + 2];
+        int nf = ef_split(s, ' ', f, EF_SHAPE_N + 2);
+        if (nf >= 1 && !strcmp(f[0], "points")) {
+            if (nf != EF_SHAPE_N + 1) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'points' and %d confidences", path, r.line, EF_SHAPE_N);
+                goto done;
+            }
+            for (int i = 0; i < EF_SHAPE_N; i++) {
+                double c;
+                if (!ef_parse_double(f[i + 1], &c) || c < 0 || c > 1) {
+                    rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: point confidence '%s' is not in [0, 1]", path, r.line,
+                                      f[i + 1]);
+                    goto done;
+                }
+                info->point_conf[i] = c;
+            }
+            continue;
+        }
         if (nf != 2) {
             rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'key value'", path, r.line);
             goto done;
@@ -346,6 +371,12 @@ int ef_tracker_fit_parse(const char *text, size_t len, const char *path, EfFitIn
                 goto done;
             }
             info->status = k;
+        } else if (!strcmp(f[0], "error")) {
+            if (!ef_parse_double(f[1], &v)) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: '%s' is not a number", path, r.line, f[1]);
+                goto done;
+            }
+            info->nme_hat = v;
         } else if (!strcmp(f[0], "quality") || !strcmp(f[0], "cost") || !strcmp(f[0], "shape_d2")) {
             if (!ef_parse_double(f[1], &v)) {
                 rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: '%s' is not a number", path, r.line, f[1]);

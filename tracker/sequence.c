@@ -75,7 +75,9 @@ static int step(EfTracker *t, const EfSeqParams *p, const EfImage *g, EfTrackSta
     if (p->dlib) {
         int r = ef_dlib_detect(p->dlib, ef_image_u8(g), g->width, g->height, s, NULL);
         memset(fi, 0, sizeof *fi);
+        fi->nme_hat = fi->val_score = -1;
         if (r == 0) {
+            for (int i = 0; i < EF_SHAPE_N; i++) fi->point_conf[i] = 1;
             fi->quality = 1;
             fi->status = EF_TRACK_DETECTED;
             st->shape = *s;

@@ -39,6 +39,8 @@ typedef struct {
     double val_score; /* the appearance validator's score (its predicted NME; -1 without one) */
     double point_cost[EF_SHAPE_N]; /* per-point profile cost (Mahalanobis / length) at the finest
                        * level: high = the point's image evidence is poor (occluded, off-edge) */
+    double point_conf[EF_SHAPE_N]; /* per-point confidence in (0, 1]: 1 / (1 + (point_cost /
+                       * (3 cost_ref))^2); 0.9 at a typical training cost, 0.5 at 3x it */
     int status;       /* EF_TRACK_* below */
 } EfFitInfo;
 
@@ -167,7 +169,9 @@ int ef_tracker_fit_failed(const EfTracker *t, const EfFitInfo *info);
 
 /* ---- per-frame fit quality: NNNNNN.fit beside NNNNNN.pts ----
  * Text: "emofap-fit 1", then "quality Q", "cost C", "shape_d2 D", "status NAME" (fit | detected
- * | redetected | lost), one per line. */
+ * | redetected | lost), one per line; then (optional, written when known) "error E" (nme_hat,
+ * the predicted NME) and "points c0 ... c67" (point_conf). Readers ignore unknown keys; a
+ * missing "points" line reads as all 1, a missing "error" as -1. */
 int ef_tracker_fit_write(const char *path, const EfFitInfo *info);
 /* Parses .fit text; unknown keys are ignored; errors name path:line. */
 int ef_tracker_fit_parse(const char *text, size_t len, const char *path, EfFitInfo *info);
