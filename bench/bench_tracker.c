@@ -340,6 +340,116 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
     ef_cv_video_close(v);
 }
 
+/* Detection side by side: the tracker's detector (ef_tracker_detect: dlib HOG or the cascade,
+ * then the fit and the validator's check), the Haar cascade alone and dlib's HOG alone, on
+ * (a) all 102 London neutral faces (a hit = a face whose centre is within half an eye distance
+ * of the manual points' centre) and (b) faceless images: every 25th frame of each video with
+ * the face (dlib's points' box grown by 40%) painted flat gray; any detection there is false. */
+static void detection(EfTracker *t, const char *data, int quick)
+{
+    EfCvCascade *cc = ef_cv_cascade_load(EF_TRACKER_DEFAULT_CASCADE);
+#ifdef EF_HAVE_DLIB
+    EfDlibHog *hog = ef_dlib_hog_new();
+#endif
+    int n = 0, hit[3] = {0}, nf = 0, fp[3] = {0};
+    Vec tm[3] = {{0}};
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
+    char **names;
+    int nn;
+    if (ef_list_dir(dir, ".jpg", &names, &nn) < 0) return;
+    for (int i = 0; i < nn; i++) {
+        char img[4200], tem[4200];
+        snprintf(img, sizeof img, "%s/%s", dir, names[i]);
+        snprintf(tem, sizeof tem, "%s", img);
+        strcpy(strrchr(tem, '.'), ".tem");
+        EfShape truth, s;
+        if (ef_tem_read_ibug68(tem, &truth) < 0) continue;
+        EfImage *g = ef_image_read(img, 1);
+        if (!g) continue;
+        n++;
+        double cx = 0, cy = 0, iod = ef_shape_interocular_outer(&truth);
+        for (int k = 0; k < EF_SHAPE_N; k++) cx += truth.x[k] / EF_SHAPE_N, cy += truth.y[k] / EF_SHAPE_N;
+        double t0 = now_ms();
+        if (ef_tracker_detect(t, g, &s, NULL, NULL) == 0) {
+            double sx = 0, sy = 0;
+            for (int k = 0; k < EF_SHAPE_N; k++) sx += s.x[k] / EF_SHAPE_N, sy += s.y[k] / EF_SHAPE_N;
+            hit[0] += hypot(sx - cx, sy - cy) < 0.5 * iod;
+        }
+        push(&tm[0], now_ms() - t0);
+        EfRect r[4];
+        int nr = 0;
+        t0 = now_ms();
+        ef_cv_cascade_detect(cc, ef_image_u8(g), g->width, g->height, 0, r, 4, &nr);
+        push(&tm[1], now_ms() - t0);
+        for (int k = 0; k < nr; k++)
+            if (fabs(r[k].x + r[k].w / 2 - cx) < 0.5 * iod && fabs(r[k].y + r[k].h / 2 - cy) < 0.7 * iod) {
+                hit[1]++;
+                break;
+            }
+#ifdef EF_HAVE_DLIB
+        double bx[16];
+        t0 = now_ms();
+        ef_dlib_hog_detect(hog, ef_image_u8(g), g->width, g->height, NULL, 0, bx, NULL, 4, &nr);
+        push(&tm[2], now_ms() - t0);
+        for (int k = 0; k < nr; k++)
+            if (fabs(bx[4 * k] + bx[4 * k + 2] / 2 - cx) < 0.5 * iod && fabs(bx[4 * k + 1] + bx[4 * k + 3] / 2 - cy) < 0.7 * iod) {
+                hit[2]++;
+                break;
+            }
+#endif
+        ef_image_free(g);
+        ef_error_clear();
+    }
+    ef_free_names(names, nn);
+    static const char *vids[] = {"single_face", "cap12_edit", "cap13_edit2"};
+    for (int vi = 0; vi < (quick ? 1 : 3); vi++) {
+        char path[4096], ref[4200];
+        snprintf(path, sizeof path, "%s/video/%s.mp4", data, vids[vi]);
+        EfCvVideo *v = ef_cv_video_open(path);
+        if (!v) continue;
+        int w = ef_cv_video_width(v), h = ef_cv_video_height(v);
+        EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8);
+        for (int frame = 1; ef_cv_video_read_rgb(v, ef_image_u8(rgb)) == 1; frame++) {
+            if ((frame - 1) % 25) continue;
+            EfShape r, s;
+            snprintf(ref, sizeof ref, "%s/video/%s.dlib68/%06d.pts", data, vids[vi], frame);
+            if (ef_pts_read(ref, &r) < 0) continue;
+            EfImage *g = ef_image_to_gray(rgb);
+            double x0, y0, x1, y1;
+            ef_shape_bbox(&r, &x0, &y0, &x1, &y1);
+            double mx = 0.4 * (x1 - x0), my = 0.4 * (y1 - y0);
+            for (int y = (int)fmax(0, y0 - 2 * my); y < (int)fmin(h, y1 + my); y++)
+                for (int x = (int)fmax(0, x0 - mx); x < (int)fmin(w, x1 + mx); x++) ef_image_u8(g)[(size_t)y * w + x] = 128;
+            nf++;
+            fp[0] += ef_tracker_detect(t, g, &s, NULL, NULL) == 0;
+            EfRect rr[4];
+            int nr = 0;
+            ef_cv_cascade_detect(cc, ef_image_u8(g), w, h, 0, rr, 4, &nr);
+            fp[1] += nr > 0;
+#ifdef EF_HAVE_DLIB
+            double bx[16];
+            ef_dlib_hog_detect(hog, ef_image_u8(g), w, h, NULL, 0, bx, NULL, 4, &nr);
+            fp[2] += nr > 0;
+#endif
+            ef_image_free(g);
+            ef_error_clear();
+        }
+        ef_image_free(rgb);
+        ef_cv_video_close(v);
+    }
+    printf("detection: London neutral %d faces (675x675) found / faceless video frames with a false face (of %d)\n", n, nf);
+    printf("  ours (%s + fit + validator): %d / %d, median %.1f ms\n", ef_tracker_detector_name(t), hit[0], fp[0],
+           med(tm[0].v, tm[0].n));
+    printf("  Haar cascade alone:            %d / %d, median %.1f ms\n", hit[1], fp[1], med(tm[1].v, tm[1].n));
+#ifdef EF_HAVE_DLIB
+    printf("  dlib HOG alone:                %d / %d, median %.1f ms\n", hit[2], fp[2], med(tm[2].v, tm[2].n));
+    ef_dlib_hog_free(hog);
+#endif
+    for (int k = 0; k < 3; k++) free(tm[k].v);
+    ef_cv_cascade_free(cc);
+}
+
 int main(int argc, char **argv)
 {
     const char *model = EF_SOURCE_DIR "/sample_data/models/tracker.asm", *data = EF_SHARED_DATA, *mode = NULL;
@@ -356,7 +466,7 @@ int main(int argc, char **argv)
         }
     }
     EfTracker *t = ef_tracker_load(model);
-    if (!t || ef_tracker_set_cascade(t, NULL) < 0) {
+    if (!t || ef_tracker_set_cascade(t, getenv("BENCH_CASCADE")) < 0) {
         fprintf(stderr, "bench_tracker: %s\n", ef_error_message());
         return 1;
     }
@@ -373,6 +483,8 @@ int main(int argc, char **argv)
     (void)no_dlib;
     printf("(built without dlib: no reference timings)\n");
 #endif
+    printf("detector: %s\n", ef_tracker_detector_name(t));
+    detection(t, data, quick);
     london(t, data, dl);
     video(t, data, "single_face", dl, 0);
     if (!quick) {

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "cli/cli.h"
+#include "cli/opt.h"
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/fsutil.h"
@@ -19,40 +20,22 @@
 
 #define CMD "track"
 
-static void help(void)
-{
-    printf("usage: emofap track CORPUS [--seq ID]... [-j N] [--model M] [--force] [options]\n"
-           "\n"
-           "Tracks the 68 landmarks through every frame of the corpus' sequences (or only the --seq\n"
-           "ones): each frame starts from the previous frame's shape; a failed fit (high profile cost,\n"
-           "implausible shape, or a sudden cost jump) triggers re-detection. Writes\n"
-           "CORPUS/seq/<id>/landmarks/NNNNNN.pts and NNNNNN.fit (fit quality 0..1, cost, status; see\n"
-           "docs/tracker.md) for each frame NNNNNN.<ext> in seq/<id>/frames/. Frames where no face was\n"
-           "found get the last good shape (or none before the first face) with status 'lost'.\n"
-           "\n"
-           "Existing landmarks are never overwritten by default: they may hold points corrected by\n"
-           "hand in the annotator. If any selected sequence's landmarks/ folder already holds .pts\n"
-           "files, track refuses (exit 2) and changes nothing; choose other sequences with --seq, or\n"
-           "re-track with --force, which first moves the old folder aside to\n"
-           "seq/<id>/landmarks.bak-YYYYMMDDTHHMMSSZ/ (UTC time of the run; never deleted by emofap).\n"
-           "A sequence's landmarks folder is replaced only when the whole sequence succeeded.\n"
-           "\n"
-           "options:\n"
-           "  --seq ID       track only this sequence (repeatable)\n"
-           "  -j N           sequences tracked in parallel, 1..64 (default 1)\n"
-           "  --force        re-track sequences that already have landmarks (the old landmarks/\n"
-           "                 folder is kept as landmarks.bak-<UTC time>/; default: refuse)\n"
-           "  --model M      tracker model (default SAMPLE_DATA/models/tracker.asm)\n"
-           "  --smooth A     temporal smoothing of the written points, 0 <= A <= 0.95: out = A*previous\n"
-           "                 out + (1-A)*fit, reset at re-detections (default 0 = off)\n"
-           "  --backend B    asm (default) or dlib (detect + predict every frame)"
-#ifndef EF_HAVE_DLIB
-           " (not built in this binary)"
-#endif
-           "\n"
-           "  --cascade XML  face detector (default " EF_TRACKER_DEFAULT_CASCADE ")\n"
-           "  -h, --help     this help\n");
-}
+static const char k_about[] =
+    "Tracks the 68 landmarks through every frame of the corpus' sequences (or only the --seq\n"
+    "ones): each frame starts from the previous frame's shape; a failed fit (high profile cost,\n"
+    "implausible shape, a sudden cost jump, points off the image) triggers re-detection near the\n"
+    "last position (dlib's HOG detector, or a cascade), gated by position, size and the fit\n"
+    "validator. Writes CORPUS/seq/<id>/landmarks/NNNNNN.pts and NNNNNN.fit (fit quality 0..1,\n"
+    "predicted error, per-point confidence, status; see docs/tracker.md) for each frame\n"
+    "NNNNNN.<ext> in seq/<id>/frames/. Frames where no face was found get the last good shape\n"
+    "(or none before the first face) with status 'lost'.\n"
+    "\n"
+    "Existing landmarks are never overwritten by default: they may hold points corrected by\n"
+    "hand in the annotator. If any selected sequence's landmarks/ folder already holds .pts\n"
+    "files, track refuses (exit 2) and changes nothing; choose other sequences with --seq, or\n"
+    "re-track with --force, which first moves the old folder aside to\n"
+    "seq/<id>/landmarks.bak-YYYYMMDDTHHMMSSZ/ (UTC time of the run; never deleted by emofap).\n"
+    "A sequence's landmarks folder is replaced only when the whole sequence succeeded.";
 
 typedef struct {
     const EfCorpus *corpus;
@@ -140,48 +123,43 @@ static void *worker(void *arg)
 
 int ef_cli_track(int argc, char **argv)
 {
-    if (ef_cli_wants_help(argc, argv)) {
-        help();
-        return 0;
-    }
-    const char *root = NULL, *model = NULL, *backend = "asm", *cascade = NULL;
+    const char *model = NULL, *cascade = NULL;
+    static const char *const backends[] = {"asm", "dlib", NULL};
     char def_model[4096];
-    const char **ids = calloc((size_t)argc + 1, sizeof *ids);
-    int n_ids = 0, rc = 2, force = 0;
+    const char **ids = calloc((size_t)argc + 1, sizeof *ids), *pos[1] = {NULL};
+    int rc = 2, force = 0, backend = 0;
     long jobs = 1;
     double smooth = 0;
     EfCorpus *c = NULL;
     pthread_t *th = NULL;
     if (!ids) return 1;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--seq") && i + 1 < argc) ids[n_ids++] = argv[++i];
-        else if (!strcmp(a, "-j") && i + 1 < argc) {
-            if (!ef_cli_parse_int(CMD, a, argv[++i], 1, 64, &jobs)) goto done;
-        } else if (!strcmp(a, "--model") && i + 1 < argc) model = argv[++i];
-        else if (!strcmp(a, "--force")) force = 1;
-        else if (!strcmp(a, "--smooth") && i + 1 < argc) {
-            if (!ef_cli_parse_double(CMD, a, argv[++i], 0, 0.95, &smooth)) goto done;
-        } else if (!strcmp(a, "--backend") && i + 1 < argc) backend = argv[++i];
-        else if (!strcmp(a, "--cascade") && i + 1 < argc) cascade = argv[++i];
-        else if (a[0] == '-') {
-            rc = ef_cli_usage_error(CMD, "unknown or incomplete option '%s'", a);
-            goto done;
-        } else if (!root) root = a;
-        else {
-            rc = ef_cli_usage_error(CMD, "one CORPUS only (got '%s' and '%s')", root, a);
-            goto done;
-        }
-    }
-    if (!root) {
-        rc = ef_cli_usage_error(CMD, "give the CORPUS folder");
-        goto done;
-    }
-    int use_dlib = !strcmp(backend, "dlib");
-    if (!use_dlib && strcmp(backend, "asm")) {
-        rc = ef_cli_usage_error(CMD, "--backend expects asm or dlib, got '%s'", backend);
-        goto done;
-    }
+    EfOptList seqs = {ids, 0, argc + 1}, positional = {pos, 0, 1};
+    const EfOpt opts[] = {
+        EF_OPTION_LIST("--seq", 0, &seqs, "ID", "track only this sequence (repeatable)"),
+        EF_OPTION_INT(NULL, 'j', &jobs, "N", 1, 64, "sequences tracked in parallel, 1..64 (default 1)"),
+        EF_OPTION_FLAG("--force", 0, &force, "re-track sequences that already have landmarks (the old landmarks/\n"
+                                             "folder is kept as landmarks.bak-<UTC time>/; default: refuse)"),
+        EF_OPTION_STRING("--model", 0, &model, "M", "tracker model (default SAMPLE_DATA/models/tracker.asm)"),
+        EF_OPTION_DOUBLE("--smooth", 0, &smooth, "A", 0, 0.95,
+                         "temporal smoothing of the written points, 0 <= A <= 0.95: out = A*previous\n"
+                         "out + (1-A)*fit, reset at re-detections (default 0 = off)"),
+        EF_OPTION_CHOICE("--backend", 0, &backend, "B", backends, "asm (default) or dlib (detect + predict every frame)"
+#ifndef EF_HAVE_DLIB
+                                                                  " (not built in this binary)"
+#endif
+                         ),
+        EF_OPTION_STRING("--cascade", 0, &cascade, "XML",
+                         "use this Haar/LBP cascade as the face detector (default: dlib's HOG\n"
+                         "detector when built with dlib, else " EF_TRACKER_DEFAULT_CASCADE ")"),
+    };
+    const EfOptSpec spec = {.cmd = CMD, .usage = "CORPUS [--seq ID]... [-j N] [--model M] [--force] [options]",
+                            .about = k_about, .opts = opts, .n_opts = (int)(sizeof opts / sizeof opts[0]),
+                            .positional = &positional, .pos_names = "CORPUS", .min_pos = 1};
+    if ((rc = ef_opt_parse(&spec, argc, argv)) != EF_OPT_CONTINUE) goto done;
+    rc = 2;
+    const char *root = pos[0];
+    int n_ids = seqs.n;
+    int use_dlib = backend == 1;
 #ifndef EF_HAVE_DLIB
     if (use_dlib) {
         rc = ef_cli_usage_error(CMD, "this emofap was built without dlib: --backend dlib is unavailable");

@@ -45,6 +45,8 @@ static void help(void)
            "  --no-mirror         do not add mirrored samples\n"
            "  --fit-mode M        btsm (default) or clamp: the shape update stored in the model\n"
            "  --cascade XML       face detector (default " EF_TRACKER_DEFAULT_CASCADE ")\n"
+           "  --shapes DIR        .pts files (every --video-step-th) added to the shape model only\n"
+           "  --expressive        --shapes takes only open-mouth / closed-eye shapes\n"
            "  --calibrate V:DIR   calibrate the fit quality on video V tracked with the new model,\n"
            "                      against reference points DIR/NNNNNN.pts (repeatable)\n"
            "  -h, --help          this help\n");
@@ -175,6 +177,27 @@ static int add_video(EfTrackerTrainer *tr, const char *spec, long step)
     return rc;
 }
 
+/* Shape-only samples: every step-th .pts file (sorted) of dir; with expressive only those
+ * with an open mouth or closed eyes (ef_tracker_shape_expressive). */
+static int add_shapes(EfTrackerTrainer *tr, const char *dir, long step, int expressive)
+{
+    char **names = NULL;
+    int n = 0, rc, used = 0;
+    if ((rc = ef_list_dir(dir, ".pts", &names, &n)) < 0) return rc;
+    for (int i = 0; i < n && rc >= 0; i += expressive ? 1 : (int)step) {
+        char path[4096];
+        EfShape s;
+        if ((rc = ef_path_join(path, sizeof path, dir, names[i])) < 0) break;
+        if ((rc = ef_pts_read(path, &s)) < 0) break;
+        if (expressive && (!ef_tracker_shape_expressive(&s) || (used > 0 && i % step))) continue;
+        if ((rc = ef_tracker_trainer_add_shape(tr, &s)) < 0) ef_error_prefix("%s", path);
+        else used++;
+    }
+    ef_free_names(names, n);
+    if (rc >= 0) ef_log_info("%s: %d shapes (shape model only)", dir, used);
+    return rc;
+}
+
 int ef_cli_train_tracker(int argc, char **argv)
 {
     if (ef_cli_wants_help(argc, argv)) {
@@ -187,11 +210,12 @@ int ef_cli_train_tracker(int argc, char **argv)
     const char **dirs = calloc((size_t)argc, sizeof *dirs), **videos = calloc((size_t)argc, sizeof *videos);
     char **cal = calloc((size_t)argc, sizeof *cal);
     const char **cal_dirs = calloc((size_t)argc, sizeof *cal_dirs);
-    int nd = 0, nv = 0, rc = 2, ncal = 0;
+    const char **shape_dirs = calloc((size_t)argc, sizeof *shape_dirs);
+    int nd = 0, nv = 0, rc = 2, ncal = 0, nsd = 0, expressive = 0;
     long step = 10, holdout = 0, modes = 24;
     EfTrackerTrainer *tr = NULL;
     EfTracker *t = NULL;
-    if (!dirs || !videos || !cal || !cal_dirs) {
+    if (!dirs || !videos || !cal || !cal_dirs || !shape_dirs) {
         fprintf(stderr, "emofap " CMD ": out of memory\n");
         rc = 1;
         goto done;
@@ -223,6 +247,10 @@ int ef_cli_train_tracker(int argc, char **argv)
             }
         } else if (!strcmp(a, "--cascade") && i + 1 < argc) {
             p.cascade = argv[++i];
+        } else if (!strcmp(a, "--expressive")) {
+            expressive = 1;
+        } else if (!strcmp(a, "--shapes") && i + 1 < argc) {
+            shape_dirs[nsd++] = argv[++i];
         } else if (!strcmp(a, "--calibrate") && i + 1 < argc) {
             cal[ncal++] = argv[++i];
         } else {
@@ -250,6 +278,11 @@ int ef_cli_train_tracker(int argc, char **argv)
         }
     for (int i = 0; i < nv; i++)
         if (add_video(tr, videos[i], step) < 0) {
+            rc = ef_cli_fail(CMD);
+            goto done;
+        }
+    for (int i = 0; i < nsd; i++)
+        if (add_shapes(tr, shape_dirs[i], step, expressive) < 0) {
             rc = ef_cli_fail(CMD);
             goto done;
         }
@@ -290,5 +323,6 @@ done:
     free(videos);
     free(cal);
     free(cal_dirs);
+    free(shape_dirs);
     return rc;
 }

@@ -71,6 +71,13 @@ void ef_tracker_trainer_free(EfTrackerTrainer *tr);
  * every level (and of the mirrored image) and runs the face detector for the box regression.
  * Returns 0 or an error (EF_ERR_RANGE for a shape outside the image or too small). */
 int ef_tracker_trainer_add(EfTrackerTrainer *tr, const EfImage *gray, const EfShape *shape);
+/* Adds a shape without an image (and its mirror when mirroring): it joins the shape model (GPA,
+ * PCA) only — e.g. open-mouth and closed-eye shapes so that the model can express them.
+ * Returns 0 or EF_ERR_RANGE (not finite, eye corners under 10 px apart). */
+int ef_tracker_trainer_add_shape(EfTrackerTrainer *tr, const EfShape *shape);
+/* 1 if the shape shows an open mouth (inner-lip opening |p66 - p62| over 0.12 of the outer
+ * eye-corner distance) or a closed eye (mean lid opening of either eye under 0.06 of it). */
+int ef_tracker_shape_expressive(const EfShape *s);
 /* Number of samples added (mirrors not counted). */
 int ef_tracker_trainer_count(const EfTrackerTrainer *tr);
 /* Builds the model (GPA, PCA, profile statistics, box regression, cost calibration).

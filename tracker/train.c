@@ -22,6 +22,7 @@
 struct EfTrackerTrainer {
     EfTrackerTrainParams p;
     int n_added;
+    int n_shapes;         /* shape-only samples (ef_tracker_trainer_add_shape) */
     int n, cap;           /* shapes (with mirrors) */
     double *shapes;       /* n x 136 */
     double *sum, *sum2;   /* TR_LEVELS x 68 x plen, x plen^2 */
@@ -362,6 +363,42 @@ int ef_tracker_trainer_add(EfTrackerTrainer *tr, const EfImage *gray, const EfSh
 done:
     free(flip);
     return rc;
+}
+
+int ef_tracker_shape_expressive(const EfShape *s)
+{
+    double d = ef_shape_interocular_outer(s);
+    if (!(d > 0)) return 0;
+    double lip = hypot(s->x[66] - s->x[62], s->y[66] - s->y[62]) / d;
+    double re = 0.5 * (hypot(s->x[37] - s->x[41], s->y[37] - s->y[41]) + hypot(s->x[38] - s->x[40], s->y[38] - s->y[40])) / d;
+    double le = 0.5 * (hypot(s->x[43] - s->x[47], s->y[43] - s->y[47]) + hypot(s->x[44] - s->x[46], s->y[44] - s->y[46])) / d;
+    return lip > 0.12 || re < 0.06 || le < 0.06;
+}
+
+int ef_tracker_trainer_add_shape(EfTrackerTrainer *tr, const EfShape *shape)
+{
+    if (!ef_shape_is_finite(shape)) return ef_error_set(EF_ERR_RANGE, "train-tracker: shape is not finite");
+    if (ef_shape_interocular_outer(shape) < 10)
+        return ef_error_set(EF_ERR_RANGE, "train-tracker: face too small (eye corners %.1f px apart)",
+                            ef_shape_interocular_outer(shape));
+    double xy[EF_ASM_D];
+    int rc;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        xy[2 * i] = shape->x[i];
+        xy[2 * i + 1] = shape->y[i];
+    }
+    if ((rc = push_shape(tr, xy)) < 0) return rc;
+    if (tr->p.mirror) {
+        EfShape ms;
+        ef_shape_mirror_shape(shape, 0, &ms);
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            xy[2 * i] = ms.x[i];
+            xy[2 * i + 1] = ms.y[i];
+        }
+        if ((rc = push_shape(tr, xy)) < 0) return rc;
+    }
+    tr->n_shapes++;
+    return 0;
 }
 
 int ef_asm_alloc(EfTracker *t)
