@@ -59,6 +59,61 @@ typedef struct {
     int n, cap;
 } Vec;
 
+/* Average ranks (ties share the mean rank) of v[0..n) into r. */
+static void ranks(const double *v, int n, double *r)
+{
+    int *idx = malloc(sizeof(int) * (size_t)n);
+    if (!idx) abort();
+    for (int i = 0; i < n; i++) idx[i] = i;
+    for (int i = 1; i < n; i++) { /* insertion sort by value (n <= a few thousand) */
+        int k = idx[i], j = i - 1;
+        while (j >= 0 && v[idx[j]] > v[k]) {
+            idx[j + 1] = idx[j];
+            j--;
+        }
+        idx[j + 1] = k;
+    }
+    for (int i = 0; i < n;) {
+        int j = i;
+        while (j + 1 < n && v[idx[j + 1]] == v[idx[i]]) j++;
+        for (int k = i; k <= j; k++) r[idx[k]] = 0.5 * (i + j) + 1;
+        i = j + 1;
+    }
+    free(idx);
+}
+
+static double pearson(const double *a, const double *b, int n)
+{
+    double ma = 0, mb = 0, sab = 0, saa = 0, sbb = 0;
+    for (int i = 0; i < n; i++) ma += a[i] / n, mb += b[i] / n;
+    for (int i = 0; i < n; i++) {
+        sab += (a[i] - ma) * (b[i] - mb);
+        saa += (a[i] - ma) * (a[i] - ma);
+        sbb += (b[i] - mb) * (b[i] - mb);
+    }
+    return saa > 0 && sbb > 0 ? sab / sqrt(saa * sbb) : NAN;
+}
+
+/* Spearman correlation: Pearson of the ranks. */
+static double spearman(const double *a, const double *b, int n)
+{
+    if (n < 3) return NAN;
+    double *ra = malloc(sizeof(double) * (size_t)n), *rb = malloc(sizeof(double) * (size_t)n);
+    if (!ra || !rb) abort();
+    ranks(a, n, ra);
+    ranks(b, n, rb);
+    double r = pearson(ra, rb, n);
+    free(ra);
+    free(rb);
+    return r;
+}
+
+/* Inner-lip opening: |p66 - p62| (0-based inner-lip midpoints) over the outer eye-corner distance. */
+static double lip_open(const EfShape *s)
+{
+    return hypot(s->x[66] - s->x[62], s->y[66] - s->y[62]) / ef_shape_interocular_outer(s);
+}
+
 static void push(Vec *a, double x)
 {
     if (a->n == a->cap) {
@@ -183,7 +238,8 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
     int w = ef_cv_video_width(v), h = ef_cv_video_height(v);
     int cw = w > 640 ? w : 640, ch = h > 490 ? h : 490;
     EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8), *canvas = ef_image_new(cw, ch, 1, EF_PIX_U8);
-    Vec nme = {0}, t_tr = {0}, nme_dl = {0}, t_dl = {0}, t_dldet = {0};
+    Vec nme = {0}, t_tr = {0}, nme_dl = {0}, t_dl = {0}, t_dldet = {0}, qv = {0}, negv = {0}, lo = {0}, lr = {0};
+    int n_sat = 0, lost_ref = 0;
     int frame = 0, redet = 0, lost = 0, have = 0;
     double worst = 0, cmax = 0, d2max = 0, qsum = 0;
     int worst_f = 0;
@@ -213,10 +269,16 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
         snprintf(ref, sizeof ref, "%s/video/%s.dlib68/%06d.pts", data, name, frame);
         EfShape r;
         if (ef_pts_read(ref, &r) == 0) {
+            if (!have) lost_ref++;
             if (have) {
                 double e = ef_shape_nme(&s, &r);
                 push(&nme, e);
-                if (getenv("BENCH_TRACE")) printf("  %s %d nme %.4f cost %.3f d2 %.3f st %d\n", name, frame, e, fi.cost, fi.shape_d2, fi.status);
+                push(&qv, fi.quality);
+                push(&negv, -e);
+                n_sat += fi.quality >= 0.9995;
+                push(&lo, lip_open(&s));
+                push(&lr, lip_open(&r));
+                if (getenv("BENCH_TRACE")) printf("  %s %d nme %.4f cost %.3f d2 %.3f st %d nh %.4f\n", name, frame, e, fi.cost, fi.shape_d2, fi.status, fi.nme_hat);
                 if (e > worst) {
                     worst = e;
                     worst_f = frame;
@@ -246,6 +308,25 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
     printf("  ours vs dlib reference: NME mean %.4f, worst %.4f (frame %d); tracked frame median %.3f ms, mean %.3f ms\n",
            mean(nme.v, nme.n), worst, worst_f, med(t_tr.v, t_tr.n), mean(t_tr.v, t_tr.n));
     printf("  fit cost max %.3f, shape_d2 max %.3f, mean quality %.3f\n", cmax, d2max, qsum / (frame > 0 ? frame : 1));
+    printf("  quality vs -NME: Spearman %.3f (target >= 0.5), %d of %d frames at quality 1.000\n",
+           spearman(qv.v, negv.v, qv.n), n_sat, qv.n);
+    printf("  inner-lip opening (|p66-p62| / eye distance) ours vs dlib: Pearson r %.3f (target >= 0.8)\n",
+           pearson(lo.v, lr.v, lo.n));
+    {
+        double *e = malloc(sizeof(double) * (size_t)(nme.n ? nme.n : 1));
+        if (!e) abort();
+        memcpy(e, nme.v, sizeof(double) * (size_t)nme.n);
+        qsort(e, (size_t)nme.n, sizeof *e, cmp_d);
+        printf("  NME vs dlib median %.4f p95 %.4f (targets <= 0.05, <= 0.10); frames lost %d\n",
+               nme.n ? e[nme.n / 2] : NAN, nme.n ? e[(int)(0.95 * (nme.n - 1))] : NAN, lost_ref);
+        free(e);
+    }
+    if (getenv("BENCH_LIPS") && !strcmp(getenv("BENCH_LIPS"), name))
+        for (int i = 0; i < lo.n; i++) printf("  lip %d %.4f %.4f\n", i + 1, lo.v[i], lr.v[i]);
+    free(qv.v);
+    free(negv.v);
+    free(lo.v);
+    free(lr.v);
     if (t_dl.n)
         printf("  dlib: HOG detection median %.2f ms, shape predictor median %.3f ms per frame (NME vs its own reference %.4f)\n",
                med(t_dldet.v, t_dldet.n), med(t_dl.v, t_dl.n), mean(nme_dl.v, nme_dl.n));
@@ -257,6 +338,116 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
     ef_image_free(rgb);
     ef_image_free(canvas);
     ef_cv_video_close(v);
+}
+
+/* Detection side by side: the tracker's detector (ef_tracker_detect: dlib HOG or the cascade,
+ * then the fit and the validator's check), the Haar cascade alone and dlib's HOG alone, on
+ * (a) all 102 London neutral faces (a hit = a face whose centre is within half an eye distance
+ * of the manual points' centre) and (b) faceless images: every 25th frame of each video with
+ * the face (dlib's points' box grown by 40%) painted flat gray; any detection there is false. */
+static void detection(EfTracker *t, const char *data, int quick)
+{
+    EfCvCascade *cc = ef_cv_cascade_load(EF_TRACKER_DEFAULT_CASCADE);
+#ifdef EF_HAVE_DLIB
+    EfDlibHog *hog = ef_dlib_hog_new();
+#endif
+    int n = 0, hit[3] = {0}, nf = 0, fp[3] = {0};
+    Vec tm[3] = {{0}};
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
+    char **names;
+    int nn;
+    if (ef_list_dir(dir, ".jpg", &names, &nn) < 0) return;
+    for (int i = 0; i < nn; i++) {
+        char img[4200], tem[4200];
+        snprintf(img, sizeof img, "%s/%s", dir, names[i]);
+        snprintf(tem, sizeof tem, "%s", img);
+        strcpy(strrchr(tem, '.'), ".tem");
+        EfShape truth, s;
+        if (ef_tem_read_ibug68(tem, &truth) < 0) continue;
+        EfImage *g = ef_image_read(img, 1);
+        if (!g) continue;
+        n++;
+        double cx = 0, cy = 0, iod = ef_shape_interocular_outer(&truth);
+        for (int k = 0; k < EF_SHAPE_N; k++) cx += truth.x[k] / EF_SHAPE_N, cy += truth.y[k] / EF_SHAPE_N;
+        double t0 = now_ms();
+        if (ef_tracker_detect(t, g, &s, NULL, NULL) == 0) {
+            double sx = 0, sy = 0;
+            for (int k = 0; k < EF_SHAPE_N; k++) sx += s.x[k] / EF_SHAPE_N, sy += s.y[k] / EF_SHAPE_N;
+            hit[0] += hypot(sx - cx, sy - cy) < 0.5 * iod;
+        }
+        push(&tm[0], now_ms() - t0);
+        EfRect r[4];
+        int nr = 0;
+        t0 = now_ms();
+        ef_cv_cascade_detect(cc, ef_image_u8(g), g->width, g->height, 0, r, 4, &nr);
+        push(&tm[1], now_ms() - t0);
+        for (int k = 0; k < nr; k++)
+            if (fabs(r[k].x + r[k].w / 2 - cx) < 0.5 * iod && fabs(r[k].y + r[k].h / 2 - cy) < 0.7 * iod) {
+                hit[1]++;
+                break;
+            }
+#ifdef EF_HAVE_DLIB
+        double bx[16];
+        t0 = now_ms();
+        ef_dlib_hog_detect(hog, ef_image_u8(g), g->width, g->height, NULL, 0, bx, NULL, 4, &nr);
+        push(&tm[2], now_ms() - t0);
+        for (int k = 0; k < nr; k++)
+            if (fabs(bx[4 * k] + bx[4 * k + 2] / 2 - cx) < 0.5 * iod && fabs(bx[4 * k + 1] + bx[4 * k + 3] / 2 - cy) < 0.7 * iod) {
+                hit[2]++;
+                break;
+            }
+#endif
+        ef_image_free(g);
+        ef_error_clear();
+    }
+    ef_free_names(names, nn);
+    static const char *vids[] = {"single_face", "cap12_edit", "cap13_edit2"};
+    for (int vi = 0; vi < (quick ? 1 : 3); vi++) {
+        char path[4096], ref[4200];
+        snprintf(path, sizeof path, "%s/video/%s.mp4", data, vids[vi]);
+        EfCvVideo *v = ef_cv_video_open(path);
+        if (!v) continue;
+        int w = ef_cv_video_width(v), h = ef_cv_video_height(v);
+        EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8);
+        for (int frame = 1; ef_cv_video_read_rgb(v, ef_image_u8(rgb)) == 1; frame++) {
+            if ((frame - 1) % 25) continue;
+            EfShape r, s;
+            snprintf(ref, sizeof ref, "%s/video/%s.dlib68/%06d.pts", data, vids[vi], frame);
+            if (ef_pts_read(ref, &r) < 0) continue;
+            EfImage *g = ef_image_to_gray(rgb);
+            double x0, y0, x1, y1;
+            ef_shape_bbox(&r, &x0, &y0, &x1, &y1);
+            double mx = 0.4 * (x1 - x0), my = 0.4 * (y1 - y0);
+            for (int y = (int)fmax(0, y0 - 2 * my); y < (int)fmin(h, y1 + my); y++)
+                for (int x = (int)fmax(0, x0 - mx); x < (int)fmin(w, x1 + mx); x++) ef_image_u8(g)[(size_t)y * w + x] = 128;
+            nf++;
+            fp[0] += ef_tracker_detect(t, g, &s, NULL, NULL) == 0;
+            EfRect rr[4];
+            int nr = 0;
+            ef_cv_cascade_detect(cc, ef_image_u8(g), w, h, 0, rr, 4, &nr);
+            fp[1] += nr > 0;
+#ifdef EF_HAVE_DLIB
+            double bx[16];
+            ef_dlib_hog_detect(hog, ef_image_u8(g), w, h, NULL, 0, bx, NULL, 4, &nr);
+            fp[2] += nr > 0;
+#endif
+            ef_image_free(g);
+            ef_error_clear();
+        }
+        ef_image_free(rgb);
+        ef_cv_video_close(v);
+    }
+    printf("detection: London neutral %d faces (675x675) found / faceless video frames with a false face (of %d)\n", n, nf);
+    printf("  ours (%s + fit + validator): %d / %d, median %.1f ms\n", ef_tracker_detector_name(t), hit[0], fp[0],
+           med(tm[0].v, tm[0].n));
+    printf("  Haar cascade alone:            %d / %d, median %.1f ms\n", hit[1], fp[1], med(tm[1].v, tm[1].n));
+#ifdef EF_HAVE_DLIB
+    printf("  dlib HOG alone:                %d / %d, median %.1f ms\n", hit[2], fp[2], med(tm[2].v, tm[2].n));
+    ef_dlib_hog_free(hog);
+#endif
+    for (int k = 0; k < 3; k++) free(tm[k].v);
+    ef_cv_cascade_free(cc);
 }
 
 int main(int argc, char **argv)
@@ -275,7 +466,7 @@ int main(int argc, char **argv)
         }
     }
     EfTracker *t = ef_tracker_load(model);
-    if (!t || ef_tracker_set_cascade(t, NULL) < 0) {
+    if (!t || ef_tracker_set_cascade(t, getenv("BENCH_CASCADE")) < 0) {
         fprintf(stderr, "bench_tracker: %s\n", ef_error_message());
         return 1;
     }
@@ -292,6 +483,8 @@ int main(int argc, char **argv)
     (void)no_dlib;
     printf("(built without dlib: no reference timings)\n");
 #endif
+    printf("detector: %s\n", ef_tracker_detector_name(t));
+    detection(t, data, quick);
     london(t, data, dl);
     video(t, data, "single_face", dl, 0);
     if (!quick) {
