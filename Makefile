@@ -4,6 +4,8 @@
 BUILD ?= build
 JOBS ?= 2
 CMAKE_FLAGS ?=
+# the project's own builds treat warnings as errors (users' plain cmake builds do not)
+WERROR ?= -DEMOFAP_WERROR=ON
 
 .PHONY: all deps configure build demo test asan fuzz bench clean
 
@@ -13,7 +15,7 @@ deps:
 	@bash scripts/install-deps.sh
 
 configure: deps
-	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo $(CMAKE_FLAGS) >/dev/null
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo $(WERROR) $(CMAKE_FLAGS) >/dev/null
 
 build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
@@ -26,14 +28,14 @@ test: build
 
 # The same tests under AddressSanitizer + UndefinedBehaviorSanitizer (GUI tests included).
 asan: deps
-	@cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DEMOFAP_ENABLE_ASAN=ON -DEMOFAP_ENABLE_UBSAN=ON >/dev/null
+	@cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DEMOFAP_ENABLE_ASAN=ON -DEMOFAP_ENABLE_UBSAN=ON $(WERROR) >/dev/null
 	@cmake --build build-asan -j $(JOBS)
 	@cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j $(JOBS)
 
 # Every fuzz target for FUZZ_SECONDS each (libFuzzer, clang, ASan+UBSan).
 FUZZ_SECONDS ?= 10
 fuzz: deps
-	@CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DEMOFAP_BUILD_FUZZERS=ON -DEMOFAP_BUILD_GUI=OFF >/dev/null
+	@CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DEMOFAP_BUILD_FUZZERS=ON -DEMOFAP_BUILD_GUI=OFF $(WERROR) >/dev/null
 	@cmake --build build-fuzz -j $(JOBS) --target fuzzers
 	@bash scripts/run-fuzzers.sh build-fuzz $(FUZZ_SECONDS)
 

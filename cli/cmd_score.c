@@ -58,7 +58,9 @@ static void base_name(const char *path, char *out, size_t sz)
 {
     const char *b = strrchr(path, '/');
     b = b ? b + 1 : path;
-    snprintf(out, sz, "%s", b);
+    size_t n = strlen(b) < sz ? strlen(b) : sz - 1; /* truncates on purpose (no -O3 format-truncation) */
+    memcpy(out, b, n);
+    out[n] = '\0';
     char *dot = strrchr(out, '.');
     if (dot && dot != out) *dot = '\0';
 }

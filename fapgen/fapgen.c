@@ -257,7 +257,7 @@ int ef_fapgen_align_residual(const EfShape *frame, const EfShape *neutral, EfFap
     if (loo_rms) {
         double sl = 0;
         for (int k = 0; k < N_STABLE; k++) {
-            Xform u;
+            Xform u = {0}; /* fit_xform fills it on success; -O3 cannot see that (maybe-uninitialized) */
             rc = fit_xform(sx, sy, dx, dy, N_STABLE, k, mode, &u);
             if (rc) return rc;
             double ex = u.a * sx[k] + u.b * sy[k] + u.c - dx[k];

@@ -51,7 +51,7 @@ static int diag_kd(int T, int maxl) { return T > 1 ? (2 * maxl < T - 1 ? 2 * max
 
 size_t ef_synth_mlpg_diag_scratch(int T, int D, const EfMlpgWindows *w)
 {
-    int maxl;
+    int maxl = 0; /* set by mlpg_check on success; -O3 cannot see that */
     if (mlpg_check(T, D, w, &maxl)) {
         ef_error_clear();
         return 0;
@@ -62,7 +62,7 @@ size_t ef_synth_mlpg_diag_scratch(int T, int D, const EfMlpgWindows *w)
 int ef_synth_mlpg_diag_ws(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c,
                           double *scratch)
 {
-    int maxl, rc = mlpg_check(T, D, w, &maxl);
+    int maxl = 0, rc = mlpg_check(T, D, w, &maxl);
     if (rc) return rc;
     const int kd = diag_kd(T, maxl);
     const int od = w->n_win * D; /* augmented dimension */
