@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/datadir.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/textio.h"
@@ -60,12 +61,4 @@ int ef_cli_parse_double(const char *cmd, const char *opt, const char *s, double 
     return 1;
 }
 
-const char *ef_cli_sample_data_dir(void)
-{
-    const char *e = getenv("EMOFAP_DATA");
-    if (e && *e) return e;
-#ifdef EF_SOURCE_DIR
-    if (ef_is_dir(EF_SOURCE_DIR "/sample_data")) return EF_SOURCE_DIR "/sample_data";
-#endif
-    return "sample_data";
-}
+const char *ef_cli_sample_data_dir(void) { return ef_data_dir(); }

@@ -38,8 +38,9 @@ int ef_cli_wants_help(int argc, char **argv);
 int ef_cli_parse_int(const char *cmd, const char *opt, const char *s, long lo, long hi, long *out);
 int ef_cli_parse_double(const char *cmd, const char *opt, const char *s, double lo, double hi, double *out);
 
-/* The project's sample_data folder: $EMOFAP_DATA if set, else the source tree's sample_data
- * compiled in (EF_SOURCE_DIR), else "sample_data". Static storage. */
+/* The project's data folder (default models, sample traces, the sample clip): a thin wrapper
+ * of ef_data_dir() (core/datadir.h: $EMOFAP_DATA, then P/share/emofap next to the installed
+ * binary, then the source tree's sample_data). Static storage. */
 const char *ef_cli_sample_data_dir(void);
 
 #ifdef __cplusplus
