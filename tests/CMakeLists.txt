@@ -31,7 +31,7 @@ endfunction()
 file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/test-output)
 
 ef_test(test_plot SOURCES test_plot.c LIBS ef_cliutil)
-ef_test(test_simulate SOURCES test_simulate.c LIBS ef_core)
+ef_test(test_simulate SOURCES test_simulate.c LIBS ef_trainer ef_core)
 include(${CMAKE_CURRENT_SOURCE_DIR}/core.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/tracker.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/fapgen.cmake OPTIONAL)

@@ -2,6 +2,7 @@
 ef_module(ef_trainer
   SOURCES
     ssdbn.c infer.c train.c
+    simulate.c
   LIBS ef_core Threads::Threads m)
 # The kernels are written to vectorise (SSE2 here; AVX with -march=native): -O3 outside Debug.
 set_source_files_properties(infer.c train.c PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")

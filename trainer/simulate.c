@@ -1,0 +1,205 @@
+/* The simulated corpus (trainer/simulate.h). Every constant here is sourced in
+ * docs/simulate.md; change them there and here together. */
+#include "trainer/simulate.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "core/corpus.h"
+#include "core/error.h"
+#include "core/fap.h"
+#include "core/fsutil.h"
+#include "core/log.h"
+#include "core/trace.h"
+
+/* Per-frame noise: sd of each FAP over the neutral frames 2-10 of single_face (dlib 68-point
+ * track, the project's fapgen), the jitter of a good landmark track on a still face. */
+#define NOISE {23.1, 38.3, 24.7, 6.0, 5.0, 6.6, 8.8, 19.3, 16.0, 13.2, 14.8, 6.1}
+
+/*                      FAP:  3     19     21     31     33     35    37     51     52     53     59    61 */
+static const EfSimProto k_protos[] = {
+    /* happy: mouth (3 51 52 53 59 61) = medians of the 102 London neutral->smile pairs; lids
+     * and brows = single_face's apex (London's lids/brows carry an annotation-style offset) */
+    {"happy", 0.80, 0.45, {21.5, 251.7, 5.5, -38.4, -52.4, -28.2, -4.4, -67.4, -2.1, 72.1, 201.3, 12.6}, NOISE},
+    /* surprise, fear, anger, sadness: midpoints of Raouzaiou et al. 2002's ranges, signs by
+     * the MPEG-4 direction of the movement (docs/simulate.md, table 2) */
+    {"surprise", 0.25, 0.80, {885, -254, -254, 224, 144, 54, 0, 0, -543, -46, 0, 0}, NOISE},
+    {"fear", -0.60, 0.70, {291, -244, -244, 104, 72, 0, 0, 0, -218, 0, 0, 0}, NOISE},
+    {"anger", -0.70, 0.60, {0, 0, 0, -78, -149, -66, 57, 73, 0, 0, 0, 0}, NOISE},
+    /* disgust: the project's choice after AU 9+10 (no published FAP values used) */
+    {"disgust", -0.65, 0.25, {20, 80, 80, -80, -50, -20, 80, -120, 40, 30, -20, 120}, NOISE},
+    {"sadness", -0.65, -0.45, {0, 153, 0, 131, -59, -38, 0, 0, 0, 0, -90, 0}, NOISE},
+};
+#define N_PROTOS (int)(sizeof k_protos / sizeof k_protos[0])
+
+/* the middle half of the London smiles: FAP 59 quartiles / median = 106.3/201.3, 322.0/201.3 */
+const double ef_trainer_sim_intensity[2] = {0.53, 1.60};
+/* CK+: neutral first, apex at the last frame (Lucey et al. 2010) */
+const double ef_trainer_sim_t0[2] = {0.10, 0.25};
+const double ef_trainer_sim_t1[2] = {0.85, 1.00};
+
+int ef_trainer_sim_prototypes(const EfSimProto **out)
+{
+    *out = k_protos;
+    return N_PROTOS;
+}
+
+void ef_trainer_sim_seed(EfSimRng *r, uint64_t seed)
+{
+    r->s = 0x9E3779B97F4A7C15ull ^ (seed + 1) * 0xD1B54A32D192ED03ull;
+    if (r->s == 0) r->s = 1;
+}
+
+/* xorshift64* */
+double ef_trainer_sim_uniform(EfSimRng *r)
+{
+    r->s ^= r->s >> 12;
+    r->s ^= r->s << 25;
+    r->s ^= r->s >> 27;
+    return (double)((r->s * 2685821657736338717ull) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+/* Box-Muller (one of the pair) */
+double ef_trainer_sim_normal(EfSimRng *r)
+{
+    double u = ef_trainer_sim_uniform(r), v = ef_trainer_sim_uniform(r);
+    if (u < 1e-300) u = 1e-300;
+    return sqrt(-2 * log(u)) * cos(6.283185307179586 * v);
+}
+
+static double clamp1(double v) { return v < -1 ? -1 : v > 1 ? 1 : v; }
+
+/* smooth onset: 0 before t0, 1 after t1, smoothstep between */
+static double onset(double t, double t0, double t1)
+{
+    if (t <= t0) return 0;
+    if (t >= t1) return 1;
+    double u = (t - t0) / (t1 - t0);
+    return u * u * (3 - 2 * u);
+}
+
+static double urange(EfSimRng *r, const double lohi[2]) { return lohi[0] + (lohi[1] - lohi[0]) * ef_trainer_sim_uniform(r); }
+
+int ef_trainer_sim_sequence(EfSimRng *r, const EfSimProto *p, int n, double *obs)
+{
+    if (n < 1) return ef_error_set(EF_ERR_RANGE, "simulate: a sequence needs at least 1 frame, got %d", n);
+    double intensity = urange(r, ef_trainer_sim_intensity);
+    double t0 = urange(r, ef_trainer_sim_t0), t1 = urange(r, ef_trainer_sim_t1);
+    double bias[EF_OBS_NFAP];
+    for (int k = 0; k < EF_OBS_NFAP; k++) bias[k] = 10 * ef_trainer_sim_normal(r);
+    double ebias = 0.08 * ef_trainer_sim_normal(r), abias = 0.08 * ef_trainer_sim_normal(r);
+    double lag = 0.03 + 0.05 * ef_trainer_sim_uniform(r); /* raters trail the face a little */
+    for (int t = 0; t < n; t++) {
+        double u = n > 1 ? (double)t / (n - 1) : 1.0;
+        double pf = onset(u, t0, t1) * intensity;
+        double pe = onset(u - lag, t0, t1);
+        double *x = obs + (size_t)t * EF_OBS_DIM;
+        x[0] = clamp1((p->e + ebias) * pe + 0.03 * ef_trainer_sim_normal(r));
+        x[1] = clamp1((p->a + abias) * pe + 0.03 * ef_trainer_sim_normal(r));
+        for (int k = 0; k < EF_OBS_NFAP; k++)
+            x[2 + k] = (p->fap[k] + bias[k]) * pf + p->noise[k] * ef_trainer_sim_normal(r);
+    }
+    return 0;
+}
+
+void ef_trainer_sim_defaults(EfSimParams *p)
+{
+    p->subjects = 12;
+    p->frames_min = 30;
+    p->frames_max = 50;
+    p->fps = 25;
+    p->test_fraction = 0.25;
+    p->seed = 1;
+}
+
+static int write_sequence(const EfCorpus *c, const char *id, EfSimRng *r, const EfSimProto *p, int n, double fps)
+{
+    int rc = 0;
+    char path[4096];
+    EfObs *obs = ef_obs_new(n);
+    EfTrace *tr = ef_trace_new(n);
+    EfFapSeq *fap = ef_fap_new(n, fps, id);
+    if (!obs || !tr || !fap) {
+        rc = ef_error_set(EF_ERR_NOMEM, "simulate: out of memory (%d frames)", n);
+        goto done;
+    }
+    if ((rc = ef_trainer_sim_sequence(r, p, n, obs->x)) != 0) goto done;
+    for (int t = 0; t < n; t++) {
+        const double *x = obs->x + (size_t)t * EF_OBS_DIM;
+        obs->frame[t] = t + 1;
+        for (int k = 0; k < EF_OBS_NFAP; k++) {
+            int id68 = ef_obs_fap_ids[k] - 1;
+            fap->mask[(size_t)t * EF_FAP_COUNT + id68] = 1;
+            fap->value[(size_t)t * EF_FAP_COUNT + id68] = (int)lround(x[2 + k]);
+        }
+        tr->frame[t] = t + 1;
+        tr->time[t] = t / fps;
+        tr->e[t] = x[0];
+        tr->a[t] = x[1];
+    }
+    if ((rc = ef_corpus_make_seq_dirs(c, id)) != 0) goto done;
+    if ((rc = ef_corpus_seq_path(c, id, "obs.csv", path, sizeof path)) != 0 || (rc = ef_obs_write(path, obs)) != 0)
+        goto done;
+    if ((rc = ef_corpus_seq_path(c, id, "trace.sim.csv", path, sizeof path)) != 0 ||
+        (rc = ef_trace_write(path, tr)) != 0)
+        goto done;
+    if ((rc = ef_corpus_seq_path(c, id, "faps.fap", path, sizeof path)) != 0 || (rc = ef_fap_write(path, fap)) != 0)
+        goto done;
+    if ((rc = ef_corpus_seq_path(c, id, "meta.txt", path, sizeof path)) != 0) goto done;
+    {
+        char meta[128];
+        int len = snprintf(meta, sizeof meta, "fps=%g\nsource=simulated\n", fps);
+        rc = ef_write_file_atomic(path, meta, (size_t)len);
+    }
+done:
+    ef_obs_free(obs);
+    ef_trace_free(tr);
+    ef_fap_free(fap);
+    return rc;
+}
+
+int ef_trainer_sim_corpus(const char *root, const EfSimParams *p, int *n_seq, int *n_test)
+{
+    if (p->subjects < 1 || p->subjects > 1000 || p->frames_min < 2 || p->frames_max < p->frames_min ||
+        p->frames_max > 100000 || !(p->fps > 0) || p->test_fraction < 0 || p->test_fraction > 1)
+        return ef_error_set(EF_ERR_RANGE, "simulate: parameters out of range");
+    int created_root = !ef_is_dir(root);
+    EfCorpus *c = ef_corpus_create(root);
+    if (!c) return ef_error_code() ? ef_error_code() : EF_ERR_INTERNAL;
+    EfSimRng rng;
+    ef_trainer_sim_seed(&rng, (uint64_t)p->seed);
+    int rc = 0;
+    long total = (long)p->subjects * N_PROTOS, done_n = 0;
+    ef_progress_begin("simulate", total);
+    for (int s = 0; s < p->subjects && rc == 0; s++) {
+        for (int e = 0; e < N_PROTOS && rc == 0; e++) {
+            EfCorpusSeq q;
+            memset(&q, 0, sizeof q);
+            snprintf(q.id, sizeof q.id, "P%03d_%s", s + 1, k_protos[e].name);
+            snprintf(q.emotion, sizeof q.emotion, "%s", k_protos[e].name);
+            snprintf(q.split, sizeof q.split, "train");
+            long span = (long)p->frames_max - p->frames_min + 1;
+            q.n_frames = (int)(p->frames_min + (long)(ef_trainer_sim_uniform(&rng) * (double)span));
+            if (q.n_frames > p->frames_max) q.n_frames = p->frames_max;
+            rc = write_sequence(c, q.id, &rng, &k_protos[e], q.n_frames, p->fps);
+            if (rc == 0) rc = ef_corpus_put(c, &q);
+            ef_progress_step(++done_n);
+        }
+    }
+    ef_progress_end();
+    if (rc == 0) {
+        ef_corpus_split_by_subject(c, p->test_fraction);
+        rc = ef_corpus_save(c);
+    }
+    if (rc == 0) {
+        int nt = 0;
+        for (int i = 0; i < ef_corpus_count(c); i++) nt += !strcmp(ef_corpus_seq(c, i)->split, "test");
+        if (n_seq) *n_seq = ef_corpus_count(c);
+        if (n_test) *n_test = nt;
+    } else if (created_root) {
+        ef_remove_tree(root);
+    }
+    ef_corpus_free(c);
+    return rc;
+}

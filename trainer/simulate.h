@@ -1,0 +1,78 @@
+/* The simulated corpus: labelled neutral-to-apex sequences of six emotions (obs.csv, a
+ * trace, faps.fap per sequence) for the demo and for trying training/synthesis without real
+ * data. Calibrated on measurements where the project has them (docs/simulate.md gives the
+ * source of every number): happy on the 102 London neutral->smile pairs and single_face's
+ * apex; the other emotions on the FAP profiles of Raouzaiou et al. 2002; onset as in CK+.
+ *
+ * A sequence of n frames for prototype p (apex FAP vector f, circumplex point (e, a)):
+ *   FAP_k(t) = (f_k + b_k) * s * onset(t) + N(0, sd_k)      b_k ~ N(0, 10) per subject
+ *   E(t)     = (e + be) * onset(t - lag) + N(0, 0.03)      be, ba ~ N(0, 0.08) per subject
+ *   A(t)     = (a + ba) * onset(t - lag) + N(0, 0.03),     clipped to [-1, 1]
+ * with s ~ U(ef_trainer_sim_intensity) the subject's intensity, onset() a smoothstep from 0
+ * at t0 to 1 at t1 (fractions of the sequence, U(ef_trainer_sim_t0/_t1)) and lag ~ U(0.03,
+ * 0.08) (raters trail the face). Random numbers: xorshift64* + Box-Muller, the same sequence
+ * on every platform for a seed. */
+#ifndef EF_TRAINER_SIMULATE_H
+#define EF_TRAINER_SIMULATE_H
+
+#include <stdint.h>
+
+#include "core/obs.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    const char *name;             /* emotion name as in corpus.tsv */
+    double e, a;                  /* apex position on the circumplex */
+    double fap[EF_OBS_NFAP];      /* apex FAPs (FAPU), order of ef_obs_fap_ids */
+    double noise[EF_OBS_NFAP];    /* per-frame noise sd (FAPU) */
+} EfSimProto;
+
+/* The six prototypes (happy surprise fear anger disgust sadness). *out points to static
+ * storage. Returns the count. */
+int ef_trainer_sim_prototypes(const EfSimProto **out);
+
+/* Ranges of the per-sequence draws (documented constants, docs/simulate.md). */
+extern const double ef_trainer_sim_intensity[2]; /* subject intensity s ~ U(lo, hi) */
+extern const double ef_trainer_sim_t0[2];        /* onset start, fraction of the sequence */
+extern const double ef_trainer_sim_t1[2];        /* apex reached, fraction of the sequence */
+
+typedef struct {
+    uint64_t s;
+} EfSimRng;
+
+/* Seeds the generator (any seed; the same seed gives the same stream). */
+void ef_trainer_sim_seed(EfSimRng *r, uint64_t seed);
+/* Uniform in [0, 1) and standard normal draws. */
+double ef_trainer_sim_uniform(EfSimRng *r);
+double ef_trainer_sim_normal(EfSimRng *r);
+
+/* The kernel: one sequence of n >= 1 frames for prototype p into caller-owned obs (n rows of
+ * EF_OBS_DIM: E, A, 12 FAPs; frame numbers not set). Draws from r. No I/O. Returns 0, or
+ * EF_ERR_RANGE when n < 1. */
+int ef_trainer_sim_sequence(EfSimRng *r, const EfSimProto *p, int n, double *obs);
+
+typedef struct {
+    int subjects;          /* 1..1000 (default 12) */
+    int frames_min;        /* sequence length range (default 30:50) */
+    int frames_max;
+    double fps;            /* written to meta.txt (default 25) */
+    double test_fraction;  /* share of subjects in the test split (default 0.25) */
+    long seed;             /* default 1 */
+} EfSimParams;
+
+/* Defaults as above. */
+void ef_trainer_sim_defaults(EfSimParams *p);
+
+/* Writes a simulated corpus into root (created when absent; an existing folder is added to):
+ * subjects x 6 sequences P<NNN>_<emotion> with obs.csv, trace.sim.csv, faps.fap, meta.txt,
+ * and corpus.tsv split by subject. On failure removes root if it created it. n_test (may be
+ * NULL) receives the number of test sequences. Returns 0 or a negative EF_ERR_*. */
+int ef_trainer_sim_corpus(const char *root, const EfSimParams *p, int *n_seq, int *n_test);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
