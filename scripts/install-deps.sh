@@ -11,6 +11,7 @@ PKGS=(
   libcmocka-dev libcairo2-dev fonts-dejavu-core
   xvfb xauth xdotool imagemagick
   libdlib-dev libdlib-data
+  parallel
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# The GNU parallel scale-out path (scripts/scale-parallel.sh) on a small simulated corpus:
+# EM as accumulate-per-shard + merge per iteration must give the single-machine model
+# (emofap train --obs ... --iters K --tol 0 from the same initialisation). Not bit-identical:
+# the shards' sums are added in another order than one run's, so numbers agree to rounding;
+# tolerance |a - b| <= 1e-9 (|a| + |b|) + 1e-12 for every number of the model file (measured:
+# 4.7e-13 relative at most, docs/scale.md). Exit 77 (skipped) without GNU parallel.
+# usage: test_scale.sh EMOFAP SOURCE_DIR WORK_DIR
+set -euo pipefail
+emofap=$1 src=$2 work=$3
+command -v parallel >/dev/null || { echo "skipping: GNU parallel is not installed"; exit 77; }
+rm -rf "$work"
+mkdir -p "$work"
+"$emofap" simulate "$work/c" --subjects 3 --seed 11 >/dev/null
+bash "$src/scripts/scale-parallel.sh" "$work/c" "$work/m" --emofap "$emofap" --skip-track --emotions happy,anger \
+  --iters 2 --shards 2 --jobs 2 --keep
+for emo in happy anger; do
+  mapfile -t files <"$work/m/.scale/$emo/files"
+  [ ${#files[@]} -ge 2 ] || { echo "FAIL: $emo has ${#files[@]} training files"; exit 1; }
+  "$emofap" train --obs "${files[@]}" --emotion "$emo" --iters 2 --tol 0 -o "$work/single_$emo.ssdbn" >/dev/null
+  [ "$(wc -l <"$work/single_$emo.ssdbn")" = "$(wc -l <"$work/m/$emo.ssdbn")" ] || { echo "FAIL: $emo: line counts differ"; exit 1; }
+  awk 'NR == FNR {a[FNR] = $0; next}
+    { n = split(a[FNR], x, " "); if (split($0, y, " ") != n) { print "line " FNR ": token count differs"; bad = 1; next }
+      for (i = 1; i <= n; i++) {
+        if (x[i] == y[i]) continue
+        if (x[i] !~ /^[-+0-9.eE]+$/) { print "line " FNR ": " x[i] " vs " y[i]; bad = 1; continue }
+        d = x[i] - y[i]; if (d < 0) d = -d
+        s = (x[i] < 0 ? -x[i] : x[i]) + (y[i] < 0 ? -y[i] : y[i])
+        if (d > 1e-9 * s + 1e-12) { print "line " FNR ": " x[i] " vs " y[i]; bad = 1 }
+        if (s > 0 && d / s > m) m = d / s
+      } }
+    END { printf "max relative difference %.3g\n", m; exit bad }' "$work/single_$emo.ssdbn" "$work/m/$emo.ssdbn" ||
+    { echo "FAIL: $emo: merged model differs from the single-machine model"; exit 1; }
+  echo "ok: $emo: sharded EM == single-machine EM"
+done
+# bad usage: exit 2 with a message
+if bash "$src/scripts/scale-parallel.sh" "$work/nope" "$work/m2" --emofap "$emofap" 2>"$work/err"; then
+  echo "FAIL: a missing corpus was accepted"; exit 1
+fi
+grep -q "corpus.tsv" "$work/err" || { echo "FAIL: no message naming corpus.tsv"; exit 1; }
+echo "ok"
