@@ -386,6 +386,122 @@ static void assert_models_bit_identical(const EfSsdbn *a, const EfSsdbn *b)
     }
 }
 
+/* ------------------------------------------------------------------ the chain that goes back */
+
+/* Every one of the S^T state sequences from state 0, scored with the stay/up/down getters. */
+static int enumerate_bidir(const EfSsdbn *m, const double *xe, const double *xv, int T, int *paths, double *lp)
+{
+    int S = ef_ssdbn_n_states(m), cnt = 0;
+    long total = 1;
+    for (int t = 1; t < T; t++) total *= S;
+    for (long code = 0; code < total; code++) {
+        int p[16];
+        long c = code;
+        p[0] = 0;
+        for (int t = 1; t < T; t++, c /= S) p[t] = (int)(c % S);
+        double l = 0;
+        for (int t = 0; t < T && l > -INFINITY; t++) {
+            if (t > 0) {
+                int a = p[t - 1], b = p[t];
+                double pr = b == a ? ef_ssdbn_self_loop(m, a)
+                          : b == a + 1 ? ef_ssdbn_up_prob(m, a)
+                          : b == a - 1 ? ef_ssdbn_down_prob(m, a) : 0.0;
+                l += log(pr);
+            }
+            l += ef_ssdbn_stream_weight(m, 0) * ref_stream(m, 0, p[t], xe + (size_t)t * ef_ssdbn_dim(m, 0));
+            l += ef_ssdbn_stream_weight(m, 1) * ref_stream(m, 1, p[t], xv + (size_t)t * ef_ssdbn_dim(m, 1));
+        }
+        if (!(l > -INFINITY)) continue;
+        if (ef_ssdbn_end_last(m) && p[T - 1] != S - 1) continue;
+        memcpy(paths + (size_t)cnt * T, p, (size_t)T * sizeof(int));
+        lp[cnt++] = l;
+    }
+    return cnt;
+}
+
+static void test_bidirectional_chain(void **state)
+{
+    (void)state;
+    const int S = 3, T = 7;
+    EfSsdbn *m = random_model(S, 2, 3, 2, 3, 0, 1, 1.0);
+    const double a0 = ef_ssdbn_self_loop(m, 0), a1 = ef_ssdbn_self_loop(m, 1);
+    assert_int_equal(ef_ssdbn_bidirectional(m), 0);
+    assert_int_equal(ef_ssdbn_make_bidirectional(m), 0);
+    assert_int_equal(ef_ssdbn_bidirectional(m), 1);
+    assert_int_equal(ef_ssdbn_end_last(m), 0);
+    /* the closed form of the forward + reversed transition counts */
+    NEAR(ef_ssdbn_up_prob(m, 0), (1 - a0) / 2, 1e-15);
+    NEAR(ef_ssdbn_down_prob(m, 0), 0.0, 0);
+    NEAR(ef_ssdbn_up_prob(m, 1), (1 - a1) / 2, 1e-15);
+    NEAR(ef_ssdbn_down_prob(m, 1), (1 - a1) / 2, 1e-15);
+    NEAR(ef_ssdbn_down_prob(m, 2), (1 - a1) / 2, 1e-15);
+    NEAR(ef_ssdbn_up_prob(m, 2), 0.0, 0);
+    for (int i = 0; i < S; i++)
+        NEAR(ef_ssdbn_self_loop(m, i) + ef_ssdbn_up_prob(m, i) + ef_ssdbn_down_prob(m, i), 1.0, 1e-15);
+    double xe[T * 2], xv[T * 3];
+    for (int i = 0; i < T * 2; i++) xe[i] = 2 * urand();
+    for (int i = 0; i < T * 3; i++) xv[i] = 2 * urand();
+    static int paths[729 * 7];
+    static double lp[729];
+    for (int end = 0; end < 2; end++) {
+        ef_ssdbn_set_end_last(m, end);
+        int np = enumerate_bidir(m, xe, xv, T, paths, lp);
+        assert_true(np > 20);
+        double ref = lse(lp, np), logp, gamma[T * S], ll[T * S];
+        assert_int_equal(ef_ssdbn_posteriors(m, xe, xv, T, EF_SSDBN_USE_EV, gamma, &logp), 0);
+        NEAR(logp, ref, 1e-10);
+        for (int t = 0; t < T; t++)
+            for (int s = 0; s < S; s++) {
+                double g = 0;
+                for (int p = 0; p < np; p++)
+                    if (paths[p * T + t] == s) g += exp(lp[p] - ref);
+                NEAR(gamma[t * S + s], g, 1e-9);
+            }
+        assert_int_equal(ef_ssdbn_emission_loglik(m, xe, xv, T, EF_SSDBN_USE_EV, ll), 0);
+        int best = 0;
+        for (int p = 1; p < np; p++)
+            if (lp[p] > lp[best]) best = p;
+        int vpath[T];
+        double vs;
+        assert_int_equal(ef_ssdbn_viterbi_ll(m, ll, T, vpath, &vs), 0);
+        NEAR(vs, lp[best], 1e-10);
+        assert_memory_equal(vpath, paths + best * T, sizeof vpath);
+        int nf;
+        double sc[4];
+        assert_int_equal(ef_ssdbn_nbest_ll(m, ll, T, 2, vpath, sc, &nf), EF_ERR_RANGE);
+    }
+    /* version-2 file: round trip bit-identical; a chain still writes version 1 */
+    char *t1, *t2;
+    size_t n1, n2;
+    EfSsdbn *r = NULL;
+    assert_int_equal(ef_ssdbn_to_text(m, &t1, &n1), 0);
+    assert_true(!strncmp(t1, "emofap-ssdbn 2\n", 15));
+    assert_int_equal(ef_ssdbn_parse(t1, n1, "m.ssdbn", &r), 0);
+    assert_models_bit_identical(m, r);
+    for (int i = 0; i < S; i++) assert_true(ef_ssdbn_down_prob(r, i) == ef_ssdbn_down_prob(m, i));
+    assert_int_equal(ef_ssdbn_to_text(r, &t2, &n2), 0);
+    assert_int_equal(n1, n2);
+    assert_memory_equal(t1, t2, n1);
+    free(t2);
+    ef_ssdbn_free(r);
+    /* a version-2 file with no down move, or a bad one, is rejected */
+    char *d = strstr(t1, "\ndown ");
+    assert_non_null(d);
+    char *bad = strdup(t1);
+    memcpy(bad + (d - t1), "\ndown 0.5 ", 11);
+    assert_int_equal(ef_ssdbn_parse(bad, strlen(bad), "bad.ssdbn", &r), EF_ERR_FORMAT);
+    free(bad);
+    free(t1);
+    /* EM trains only the chain */
+    assert_null(ef_ssdbn_acc_new(m));
+    EfSsdbn *c = random_model(S, 2, 3, 2, 3, 0, 0, 1.0);
+    assert_int_equal(ef_ssdbn_to_text(c, &t1, &n1), 0);
+    assert_true(!strncmp(t1, "emofap-ssdbn 1\n", 15));
+    free(t1);
+    ef_ssdbn_free(c);
+    ef_ssdbn_free(m);
+}
+
 static void test_model_file_round_trip(void **state)
 {
     (void)state;
@@ -444,7 +560,8 @@ static void test_malformed_model_files_rejected(void **state)
     struct {
         const char *from, *to, *expect;
     } cases[] = {
-        {"emofap-ssdbn 1", "emofap-ssdbn 2", "m.ssdbn:1:"},
+        {"emofap-ssdbn 1", "emofap-ssdbn 3", "m.ssdbn:1:"},
+        {"emofap-ssdbn 1", "emofap-ssdbn 2", "m.ssdbn:11: expected 'down'"},
         {"states 2", "states 0", "m.ssdbn:3:"},
         {"states 2", "states x", "m.ssdbn:3:"},
         {"cov diag", "cov band", "m.ssdbn:6:"},
@@ -1204,6 +1321,7 @@ int main(void)
         cmocka_unit_test(test_cli_train_score_confusion),
         cmocka_unit_test(test_cli_accumulate_merge_equals_one_iteration),
         cmocka_unit_test(test_cli_bad_input),
+        cmocka_unit_test(test_bidirectional_chain), /* last: its random draws move no other test's */
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -138,6 +138,13 @@ int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, d
         la[i] = (i == S - 1) ? 0.0 : log(m->aii[i]);
         lb[i] = (i == S - 1) ? -INFINITY : log1p(-m->aii[i]);
     }
+    double lc[EF_SSDBN_MAX_STATES]; /* log down probability (bidirectional chain) */
+    if (m->bidir)
+        for (int i = 0; i < S; i++) {
+            la[i] = log(m->aii[i]);
+            lb[i] = i == S - 1 ? -INFINITY : log(1.0 - m->aii[i] - m->adown[i]);
+            lc[i] = m->adown[i] > 0 ? log(m->adown[i]) : -INFINITY;
+        }
     for (int j = 0; j < S; j++) alpha[j] = -INFINITY;
     alpha[0] = ll[0];
     for (int t = 1; t < T; t++) {
@@ -146,6 +153,8 @@ int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, d
         const double *l = ll + (size_t)t * S;
         a[0] = ap[0] + la[0] + l[0];
         for (int j = 1; j < S; j++) a[j] = lae(ap[j] + la[j], ap[j - 1] + lb[j - 1]) + l[j];
+        if (m->bidir)
+            for (int j = 0; j < S - 1; j++) a[j] = lae(a[j], ap[j + 1] + lc[j + 1] + l[j]);
     }
     const double *aT = alpha + (size_t)(T - 1) * S;
     double lp;
@@ -167,6 +176,8 @@ int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, d
         double *b = beta + (size_t)t * S;
         b[S - 1] = la[S - 1] + l[S - 1] + bn[S - 1];
         for (int i = 0; i < S - 1; i++) b[i] = lae(la[i] + l[i] + bn[i], lb[i] + l[i + 1] + bn[i + 1]);
+        if (m->bidir)
+            for (int i = 1; i < S; i++) b[i] = lae(b[i], lc[i] + l[i - 1] + bn[i - 1]);
     }
     return 0;
 }
@@ -232,9 +243,58 @@ int ef_ssdbn_loglik(const EfSsdbn *m, const double *xe, const double *xv, int T,
     return ef_ssdbn_posteriors(m, xe, xv, T, use, NULL, logp);
 }
 
+/* Viterbi on the chain that can go back: three predecessors (stay, from below, from above). */
+static int viterbi_bidir(const EfSsdbn *m, const double *ll, int T, int *path, double *score)
+{
+    const int S = m->S;
+    double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES], lc[EF_SSDBN_MAX_STATES];
+    for (int i = 0; i < S; i++) {
+        la[i] = log(m->aii[i]);
+        lb[i] = i == S - 1 ? -INFINITY : log(1.0 - m->aii[i] - m->adown[i]);
+        lc[i] = m->adown[i] > 0 ? log(m->adown[i]) : -INFINITY;
+    }
+    signed char *bp = ef_malloc_array((size_t)T * S, 1);
+    if (!bp) return EF_ERR_NOMEM;
+    double cur[EF_SSDBN_MAX_STATES], nxt[EF_SSDBN_MAX_STATES];
+    for (int j = 0; j < S; j++) cur[j] = -INFINITY;
+    cur[0] = ll[0];
+    memset(bp, 0, (size_t)S);
+    for (int t = 1; t < T; t++) {
+        const double *l = ll + (size_t)t * S;
+        for (int j = 0; j < S; j++) {
+            double best = cur[j] + la[j];
+            signed char b = 0; /* ties: prefer staying, then the state below (deterministic) */
+            double up = j > 0 ? cur[j - 1] + lb[j - 1] : -INFINITY;
+            double dn = j < S - 1 ? cur[j + 1] + lc[j + 1] : -INFINITY;
+            if (up > best) best = up, b = -1;
+            if (dn > best) best = dn, b = 1;
+            nxt[j] = best + l[j];
+            bp[(size_t)t * S + j] = b;
+        }
+        memcpy(cur, nxt, (size_t)S * sizeof(double));
+    }
+    int best = S - 1;
+    if (!m->end_last)
+        for (int j = S - 2; j >= 0; j--)
+            if (cur[j] > cur[best]) best = j;
+    if (!(cur[best] > -INFINITY)) {
+        free(bp);
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
+    }
+    if (score) *score = cur[best];
+    int s = best;
+    for (int t = T - 1; t >= 0; t--) {
+        path[t] = s;
+        if (t > 0) s += bp[(size_t)t * S + s];
+    }
+    free(bp);
+    return 0;
+}
+
 int ef_ssdbn_viterbi_ll(const EfSsdbn *m, const double *ll, int T, int *path, double *score)
 {
     if (!m || !ll || T < 1 || !path) return ef_error_set(EF_ERR_RANGE, "ssdbn: viterbi: bad arguments (T %d)", T);
+    if (m->bidir) return viterbi_bidir(m, ll, T, path, score);
     const int S = m->S;
     if (m->end_last && T < S) return no_path(m, T);
     double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES];
@@ -292,6 +352,8 @@ int ef_ssdbn_nbest_ll(const EfSsdbn *m, const double *ll, int T, int n_best, int
     if (!m || !ll || T < 1 || n_best < 1 || !paths || !scores)
         return ef_error_set(EF_ERR_RANGE, "ssdbn: nbest: bad arguments (T %d, N %d)", T, n_best);
     const int S = m->S, N = n_best;
+    if (m->bidir)
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: N-best paths need the left-to-right chain (this model goes back)");
     if (m->end_last && T < S) return no_path(m, T);
     double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES];
     for (int i = 0; i < S; i++) {

@@ -62,7 +62,8 @@ EfSsdbn *ef_ssdbn_new(int n_states, int n_mix_e, int n_mix_v, int dim_e, int dim
     m->w[0] = m->w[1] = 1.0;
     m->end_last = 1;
     m->aii = ef_malloc_array((size_t)n_states, sizeof(double));
-    if (!m->aii || alloc_stream(m, 0) || alloc_stream(m, 1)) {
+    m->adown = ef_calloc((size_t)n_states, sizeof(double));
+    if (!m->aii || !m->adown || alloc_stream(m, 0) || alloc_stream(m, 1)) {
         ef_ssdbn_free(m);
         return NULL;
     }
@@ -102,6 +103,7 @@ void ef_ssdbn_free(EfSsdbn *m)
         free(m->it[k]);
     }
     free(m->aii);
+    free(m->adown);
     free(m);
 }
 
@@ -125,6 +127,8 @@ void ef_ssdbn_copy_params(EfSsdbn *c, const EfSsdbn *m)
     c->deltas = m->deltas;
     memcpy(c->emotion, m->emotion, sizeof c->emotion);
     memcpy(c->aii, m->aii, (size_t)m->S * sizeof(double));
+    memcpy(c->adown, m->adown, (size_t)m->S * sizeof(double));
+    c->bidir = m->bidir;
     for (int k = 0; k < 2; k++) {
         size_t g = (size_t)m->S * (size_t)m->M[k];
         size_t D = (size_t)m->D[k];
@@ -169,6 +173,65 @@ int ef_ssdbn_set_self_loop(EfSsdbn *m, int state, double a)
     if (state == m->S - 1) return 0;
     if (!(a > 0.0 && a < 1.0)) return ef_error_set(EF_ERR_RANGE, "ssdbn: self-loop must be in (0, 1), got %g", a);
     m->aii[state] = a;
+    return 0;
+}
+
+double ef_ssdbn_down_prob(const EfSsdbn *m, int state)
+{
+    if (!m || state < 0 || state >= m->S) return 0.0;
+    return m->adown[state];
+}
+
+double ef_ssdbn_up_prob(const EfSsdbn *m, int state)
+{
+    if (!m || state < 0 || state >= m->S - 1) return 0.0;
+    return 1.0 - m->aii[state] - m->adown[state];
+}
+
+int ef_ssdbn_bidirectional(const EfSsdbn *m) { return m ? m->bidir : 0; }
+
+int ef_ssdbn_set_transitions(EfSsdbn *m, int state, double stay, double down)
+{
+    if (!m || state < 0 || state >= m->S) return ef_error_set(EF_ERR_RANGE, "ssdbn: state %d out of range", state);
+    const int last = state == m->S - 1;
+    const double up = last ? 0.0 : 1.0 - stay - down;
+    if (!(stay > 0.0 && stay <= 1.0) || !(down >= 0.0 && down < 1.0) || (state == 0 && down != 0.0) ||
+        (last ? fabs(stay + down - 1.0) > 1e-12 : !(up > 0.0)))
+        return ef_error_set(EF_ERR_RANGE,
+                            "ssdbn: state %d: bad transitions stay %g down %g (need stay > 0, down >= 0 (0 for "
+                            "state 0), up = 1 - stay - down > 0, none for the last state)",
+                            state, stay, down);
+    m->aii[state] = stay;
+    m->adown[state] = down;
+    m->bidir = 0;
+    for (int i = 0; i < m->S; i++)
+        if (m->adown[i] > 0) m->bidir = 1;
+    return 0;
+}
+
+int ef_ssdbn_make_bidirectional(EfSsdbn *m)
+{
+    if (!m) return ef_error_set(EF_ERR_RANGE, "ssdbn: make_bidirectional of NULL");
+    if (m->bidir) return 0;
+    const int S = m->S;
+    if (S < 2) {
+        m->end_last = 0;
+        return 0;
+    }
+    /* forward + time-reversed sequences: a middle state's exits split evenly up and down at the
+     * forward exit rate 1 - a_ii; state 0 and the last state are left one way only, in half
+     * of the sequences (the last state's own rate is not in the model: its neighbour's) */
+    double rate_[EF_SSDBN_MAX_STATES];
+    for (int i = 0; i < S; i++) rate_[i] = 1.0 - m->aii[i < S - 1 ? i : S - 2];
+    for (int i = 0; i < S; i++) {
+        const double rate = rate_[i];
+        const double up = i < S - 1 ? 0.5 * rate : 0.0;
+        const double down = i > 0 ? 0.5 * rate : 0.0;
+        m->aii[i] = 1.0 - up - down;
+        m->adown[i] = down;
+    }
+    m->bidir = 1;
+    m->end_last = 0;
     return 0;
 }
 
@@ -349,7 +412,7 @@ static const char *k_sname[2] = {"e", "v"};
 
 int ef_ssdbn_print(const EfSsdbn *m, FILE *fp)
 {
-    fprintf(fp, "emofap-ssdbn 1\n");
+    fprintf(fp, "emofap-ssdbn %d\n", m->bidir ? 2 : 1); /* 2 only for a chain that goes back */
     fprintf(fp, "emotion %s\n", m->emotion[0] ? m->emotion : "-");
     fprintf(fp, "states %d\n", m->S);
     fprintf(fp, "end_last %d\n", m->end_last);
@@ -365,6 +428,11 @@ int ef_ssdbn_print(const EfSsdbn *m, FILE *fp)
     fprintf(fp, "self_loop");
     for (int s = 0; s < m->S; s++) fprintf(fp, " %.17g", m->aii[s]);
     fprintf(fp, "\n");
+    if (m->bidir) {
+        fprintf(fp, "down");
+        for (int s = 0; s < m->S; s++) fprintf(fp, " %.17g", m->adown[s]);
+        fprintf(fp, "\n");
+    }
     for (int k = 0; k < 2; k++)
         for (int s = 0; s < m->S; s++)
             for (int j = 0; j < m->M[k]; j++) {
@@ -465,7 +533,7 @@ int ef_ssdbn_parse_lines(EfLines *r, const char *path, EfSsdbn **out)
     char **f = ef_malloc_array(MAXF + 1, sizeof(char *));
     double *vals = ef_malloc_array(MAXF, sizeof(double));
     char emotion[32] = "";
-    int S = 0, end_last = 1, deltas = 0, D[2], M[2], full[2];
+    int S = 0, end_last = 1, deltas = 0, D[2], M[2], full[2], version = 1;
     double w[2];
     *out = NULL;
     if (!f || !vals) {
@@ -473,10 +541,11 @@ int ef_ssdbn_parse_lines(EfLines *r, const char *path, EfSsdbn **out)
         goto done;
     }
     if ((rc = next_fields(r, path, "emofap-ssdbn", f, MAXF, &nf))) goto done;
-    if (nf != 2 || strcmp(f[1], "1") != 0) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected version 1 ('emofap-ssdbn 1')", path, r->line);
+    if (nf != 2 || (strcmp(f[1], "1") != 0 && strcmp(f[1], "2") != 0)) {
+        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected version 1 or 2 ('emofap-ssdbn 1')", path, r->line);
         goto done;
     }
+    version = f[1][0] - '0';
     if ((rc = next_fields(r, path, "emotion", f, MAXF, &nf))) goto done;
     if (nf != 2 || (strcmp(f[1], "-") != 0 && !valid_name(f[1]))) {
         rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'emotion NAME' ([A-Za-z0-9_.-], or -)", path, r->line);
@@ -551,13 +620,32 @@ int ef_ssdbn_parse_lines(EfLines *r, const char *path, EfSsdbn **out)
     }
     if ((rc = next_fields(r, path, "self_loop", f, MAXF, &nf))) goto done;
     if ((rc = want_nums(path, r->line, f, nf, 1, S, "self_loop", vals))) goto done;
-    for (int s = 0; s < S; s++) {
-        if (s < S - 1 ? !(vals[s] > 0 && vals[s] < 1) : vals[s] != 1.0) {
-            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: self-loop %d must be in (0, 1) (the last one 1), got %.17g", path,
-                              r->line, s, vals[s]);
+    if (version == 1) {
+        for (int s = 0; s < S; s++) {
+            if (s < S - 1 ? !(vals[s] > 0 && vals[s] < 1) : vals[s] != 1.0) {
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: self-loop %d must be in (0, 1) (the last one 1), got %.17g",
+                                  path, r->line, s, vals[s]);
+                goto done;
+            }
+            m->aii[s] = vals[s];
+        }
+    } else {
+        double stay[EF_SSDBN_MAX_STATES];
+        memcpy(stay, vals, (size_t)S * sizeof(double));
+        if ((rc = next_fields(r, path, "down", f, MAXF, &nf))) goto done;
+        if ((rc = want_nums(path, r->line, f, nf, 1, S, "down", vals))) goto done;
+        for (int s = 0; s < S; s++)
+            if (ef_ssdbn_set_transitions(m, s, stay[s], vals[s])) {
+                rc = ef_error_set(EF_ERR_FORMAT,
+                                  "%s:%d: state %d: stay %.17g and down %.17g are not transition probabilities "
+                                  "(stay > 0, down >= 0, 0 for state 0, stay + down < 1, = 1 for the last state)",
+                                  path, r->line, s, stay[s], vals[s]);
+                goto done;
+            }
+        if (!m->bidir) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: version 2 needs some down probability > 0", path, r->line);
             goto done;
         }
-        m->aii[s] = vals[s];
     }
     for (int k = 0; k < 2; k++)
         for (int s = 0; s < S; s++) {

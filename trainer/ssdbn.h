@@ -84,6 +84,30 @@ int ef_ssdbn_set_stream_weight(EfSsdbn *m, int stream, double w);
 double ef_ssdbn_self_loop(const EfSsdbn *m, int state);
 int ef_ssdbn_set_self_loop(EfSsdbn *m, int state, double a);
 
+/* ---------------------------------------------------------------- a chain that can go back
+ *
+ * Besides the paper's left-to-right chain, a model may be "bidirectional": from state i a
+ * frame stays (a_ii), moves up to i+1 (u_i = 1 - a_ii - d_i) or back down to i-1 (d_i);
+ * d_0 = 0, the last state cannot move up (a + d = 1). Such a chain can follow an emotion
+ * curve up, down and up again (docs/synthesis.md). It is written as model file version 2
+ * ('down' line); a chain writes version 1, as before. EM (ef_ssdbn_em, the accumulators)
+ * and N-best paths accept only the chain; forward-backward and Viterbi accept both. */
+
+/* Down probability d_i (0 for a chain), up probability u_i (0 for the last state). */
+double ef_ssdbn_down_prob(const EfSsdbn *m, int state);
+double ef_ssdbn_up_prob(const EfSsdbn *m, int state);
+/* 1 if some d_i > 0. */
+int ef_ssdbn_bidirectional(const EfSsdbn *m);
+/* Sets a_ii = stay and d_i = down (u_i = 1 - stay - down must be > 0 below the last state;
+ * for the last state stay + down = 1; d_0 = 0). EF_ERR_RANGE otherwise. */
+int ef_ssdbn_set_transitions(EfSsdbn *m, int state, double stay, double down);
+/* Turns a trained chain into a bidirectional one with the transitions EM would give on the
+ * training sequences plus their time reversals (emissions unchanged): a middle state keeps its
+ * exit rate 1 - a_ii, split evenly up and down; state 0 moves up at (1 - a_00) / 2; the last
+ * state moves down at half its neighbour's exit rate (its own is not in the model). Also
+ * turns the end constraint off. No-op on a bidirectional model. Returns 0. */
+int ef_ssdbn_make_bidirectional(EfSsdbn *m);
+
 /* log c_{state,stream,mix}. The setter takes linear weights for all mixtures of one
  * (stream, state), w[n_mix] >= 0 with a positive sum; they are normalised to sum 1. */
 double ef_ssdbn_log_weight(const EfSsdbn *m, int stream, int state, int mix);

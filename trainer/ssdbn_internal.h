@@ -15,7 +15,9 @@ struct EfSsdbn {
     int S;
     int M[2], D[2], full[2];
     double w[2];
-    double *aii;        /* S */
+    double *aii;        /* S: stay probability (the last state: 1 - adown[S-1]) */
+    double *adown;      /* S: probability of moving back to state i-1 (all 0: the left-to-right chain) */
+    int bidir;          /* 1 when some adown > 0 */
     double *logw[2];    /* S*M */
     double *mean[2];    /* S*M*D */
     double *cov[2];     /* S*M*C, C = D or D*D */

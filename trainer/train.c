@@ -157,6 +157,10 @@ EfSsdbnAcc *ef_ssdbn_acc_new(const EfSsdbn *m)
         ef_error_set(EF_ERR_RANGE, "ssdbn: accumulator for NULL model");
         return NULL;
     }
+    if (m->bidir) { /* EM trains the paper's chain; ef_ssdbn_make_bidirectional derives the other */
+        ef_error_set(EF_ERR_RANGE, "ssdbn: EM trains the left-to-right chain; this model goes back");
+        return NULL;
+    }
     return acc_alloc(m, 1);
 }
 
