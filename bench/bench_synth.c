@@ -83,12 +83,14 @@ int main(int argc, char **argv)
         int iters, nbest;
         const EfSsdbn *model;
         int fresh; /* 1: ef_synth_estimate (allocates per call) instead of the workspace */
+        EfSynthTopology topo;
     } runs[] = {
-        {"e-only (Eq. 6 as printed, 0 iterations)", EF_SYNTH_POSTERIOR, 0, 1, m, 0},
-        {"posterior, 10 iterations", EF_SYNTH_POSTERIOR, 10, 1, m, 0},
-        {"nbest N=10, 10 iterations", EF_SYNTH_NBEST, 10, 10, m, 0},
-        {"nbest N=50, 10 iterations", EF_SYNTH_NBEST, 10, 50, m, 0},
-        {"mlpg (36-dim deltas), 10 iterations", EF_SYNTH_MLPG, 10, 1, md, 0},
+        {"e-only (Eq. 6 as printed, 0 iterations)", EF_SYNTH_POSTERIOR, 0, 1, m, 0, EF_SYNTH_TOPO_AUTO},
+        {"posterior, 10 iterations", EF_SYNTH_POSTERIOR, 10, 1, m, 0, EF_SYNTH_TOPO_AUTO},
+        {"posterior, chain (paper), 10 iterations", EF_SYNTH_POSTERIOR, 10, 1, m, 0, EF_SYNTH_TOPO_CHAIN},
+        {"nbest N=10, 10 iterations", EF_SYNTH_NBEST, 10, 10, m, 0, EF_SYNTH_TOPO_AUTO},
+        {"nbest N=50, 10 iterations", EF_SYNTH_NBEST, 10, 50, m, 0, EF_SYNTH_TOPO_AUTO},
+        {"mlpg (36-dim deltas), 10 iterations", EF_SYNTH_MLPG, 10, 1, md, 0, EF_SYNTH_TOPO_AUTO},
     };
     const int nruns = (int)(sizeof runs / sizeof runs[0]);
     double base = 0;
@@ -101,6 +103,7 @@ int main(int argc, char **argv)
         EfSynthOpts o;
         ef_synth_opts_default(&o);
         o.method = runs[r].meth;
+        o.topology = runs[r].topo;
         o.max_iters = runs[r].iters;
         o.n_best = runs[r].nbest;
         o.tol = 0; /* always all iterations */
@@ -118,7 +121,7 @@ int main(int argc, char **argv)
         double med = times[reps / 2];
         if (r == 0 || base == 0) base = med;
         printf("  %-42s %8.3f ms   x%.1f of e-only%s\n", runs[r].name, med, med / base,
-               runs[r].meth == EF_SYNTH_POSTERIOR && runs[r].iters == 10 && !runs[r].fresh ? (med <= 2.0 ? "   (budget 2 ms: met)"
+               runs[r].meth == EF_SYNTH_POSTERIOR && runs[r].iters == 10 && !runs[r].fresh && !runs[r].topo ? (med <= 2.0 ? "   (budget 2 ms: met)"
                                                                                          : "   (budget 2 ms: MISSED)")
                                                                       : "");
     }

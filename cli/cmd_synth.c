@@ -20,7 +20,8 @@ static const char *k_cmd = "synth";
 static void help(void)
 {
     printf("usage: emofap synth MODELDIR --emotion E --trace TRACE.csv -o OUT.fap [--obs OUT.csv]\n"
-           "                    [--method nbest|posterior|mlpg] [--nbest N] [--iters K] [--online LAG]\n"
+           "                    [--method nbest|posterior|mlpg] [--topology auto|chain|bidir] [--nbest N]\n"
+           "                    [--iters K] [--online LAG]\n"
            "\n"
            "Estimates the FAP sequence of maximum likelihood p(E, V | model) for an (evaluation,\n"
            "activation) trace under the model MODELDIR/<E>.ssdbn (as `emofap train` writes them):\n"
@@ -36,6 +37,11 @@ static void help(void)
            "                   posterior: full forward-backward, exact EM (default);\n"
            "                   mlpg: smooth trajectory by maximum-likelihood parameter generation\n"
            "                   (needs a model trained with delta features)\n"
+           "  --topology T     bidir: the trained chain made able to go back (its transitions on the\n"
+           "                   training sequences plus their time reversals), no end constraint, so the\n"
+           "                   face follows a long curve up, down and up again; chain: the model as\n"
+           "                   trained (the paper: climbs once, must end in the last state); auto\n"
+           "                   (default): bidir, chain for --method nbest\n"
            "  --nbest N        paths for --method nbest (default 10)\n"
            "  --iters K        EM iterations after the E-only estimate, 0..1000 (default 10; stops\n"
            "                   earlier when log p(E, V) has converged)\n"
@@ -77,17 +83,22 @@ int ef_cli_synth(int argc, char **argv)
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--emotion") || !strcmp(a, "--trace") || !strcmp(a, "-o") || !strcmp(a, "--output") ||
             !strcmp(a, "--obs") || !strcmp(a, "--method") || !strcmp(a, "--nbest") || !strcmp(a, "--iters") ||
-            !strcmp(a, "--online") || !strcmp(a, "--local-iters") || !strcmp(a, "--fps")) {
+            !strcmp(a, "--online") || !strcmp(a, "--local-iters") || !strcmp(a, "--fps") ||
+            !strcmp(a, "--topology")) {
             if (!v) return ef_cli_usage_error(k_cmd, "%s needs a value", a);
             i++;
             long n;
-            if (!strcmp(a, "--method") || !strcmp(a, "--nbest") || !strcmp(a, "--iters")) offline_opt = a;
+            if (!strcmp(a, "--method") || !strcmp(a, "--nbest") || !strcmp(a, "--iters") || !strcmp(a, "--topology"))
+                offline_opt = a;
             if (!strcmp(a, "--emotion")) emotion = v;
             else if (!strcmp(a, "--trace")) trace_path = v;
             else if (!strcmp(a, "-o") || !strcmp(a, "--output")) out_path = v;
             else if (!strcmp(a, "--obs")) obs_path = v;
             else if (!strcmp(a, "--method")) {
                 if (ef_synth_method_parse(v, &o.method)) return ef_cli_usage_error(k_cmd, "--method: %s", ef_error_message());
+            } else if (!strcmp(a, "--topology")) {
+                if (ef_synth_topology_parse(v, &o.topology))
+                    return ef_cli_usage_error(k_cmd, "--topology: %s", ef_error_message());
             } else if (!strcmp(a, "--nbest")) {
                 if (!ef_cli_parse_int(k_cmd, a, v, 1, 100000, &n)) return 2;
                 o.n_best = (int)n;
@@ -184,6 +195,12 @@ int ef_cli_synth(int argc, char **argv)
             ef_error_clear();
         }
     } else {
+        const int chain = o.topology == EF_SYNTH_TOPO_CHAIN || (o.topology == EF_SYNTH_TOPO_AUTO && o.method == EF_SYNTH_NBEST);
+        const double climb = ef_synth_chain_climb_frames(m);
+        if (chain && climb > 0 && T > 4 * climb)
+            ef_log_warn("%s: %d frames, %.0f times the %.0f frames the left-to-right model takes to reach its apex: "
+                        "under --topology chain the face climbs once and stays (use --topology bidir, or --online)",
+                        trace_path, T, T / climb, climb);
         if (ef_synth_estimate(m, ea, T, &o, fap, NULL, &info) != 0) {
             ef_error_prefix("%s with %s/%s.ssdbn", trace_path, dir, ms->names[mi]);
             goto fail;
@@ -226,8 +243,12 @@ int ef_cli_synth(int argc, char **argv)
         printf("synth: %d frames, emotion %s, online lag %ld (local EM %ld), log p(E, V) = %.4f -> %s\n", T,
                ms->names[mi], online, local_iters, info.logp, out_path);
     else
-        printf("synth: %d frames, emotion %s, method %s, %d iteration(s), log p(E) = %.4f, log p(E, V) = %.4f -> %s\n",
-               T, ms->names[mi], ef_synth_method_name(o.method), info.iters, info.logp_e, info.logp, out_path);
+        printf("synth: %d frames, emotion %s, method %s, topology %s, %d iteration(s), log p(E) = %.4f, "
+               "log p(E, V) = %.4f -> %s\n",
+               T, ms->names[mi], ef_synth_method_name(o.method),
+               o.topology == EF_SYNTH_TOPO_CHAIN || (o.topology == EF_SYNTH_TOPO_AUTO && o.method == EF_SYNTH_NBEST)
+                   ? "chain" : "bidir",
+               info.iters, info.logp_e, info.logp, out_path);
     goto done;
 fail:
     exit_code = ef_cli_fail(k_cmd);

@@ -31,9 +31,37 @@ const char *ef_synth_method_name(EfSynthMethod m)
     return "?";
 }
 
+int ef_synth_topology_parse(const char *name, EfSynthTopology *out)
+{
+    if (name && !strcmp(name, "auto")) *out = EF_SYNTH_TOPO_AUTO;
+    else if (name && !strcmp(name, "chain")) *out = EF_SYNTH_TOPO_CHAIN;
+    else if (name && !strcmp(name, "bidir")) *out = EF_SYNTH_TOPO_BIDIR;
+    else return ef_error_set(EF_ERR_USAGE, "unknown topology '%s' (expected auto, chain or bidir)", name ? name : "");
+    return 0;
+}
+
+const char *ef_synth_topology_name(EfSynthTopology t)
+{
+    switch (t) {
+    case EF_SYNTH_TOPO_AUTO: return "auto";
+    case EF_SYNTH_TOPO_CHAIN: return "chain";
+    case EF_SYNTH_TOPO_BIDIR: return "bidir";
+    }
+    return "?";
+}
+
+double ef_synth_chain_climb_frames(const EfSsdbn *m)
+{
+    if (!m || ef_ssdbn_bidirectional(m)) return 0.0;
+    double f = 0;
+    for (int i = 0; i < ef_ssdbn_n_states(m) - 1; i++) f += 1.0 / (1.0 - ef_ssdbn_self_loop(m, i));
+    return f;
+}
+
 void ef_synth_opts_default(EfSynthOpts *o)
 {
     o->method = EF_SYNTH_POSTERIOR;
+    o->topology = EF_SYNTH_TOPO_AUTO;
     o->n_best = 10;
     o->max_iters = 10;
     o->tol = 1e-7;
@@ -144,7 +172,10 @@ EfSsdbn *ef_synth_static_model(const EfSsdbn *m)
     ef_ssdbn_set_end_last(o, ef_ssdbn_end_last(m));
     rc |= ef_ssdbn_set_emotion(o, ef_ssdbn_emotion(m));
     for (int j = 0; j < S && !rc; j++) {
-        if (j < S - 1) rc |= ef_ssdbn_set_self_loop(o, j, ef_ssdbn_self_loop(m, j));
+        if (ef_ssdbn_bidirectional(m))
+            rc |= ef_ssdbn_set_transitions(o, j, ef_ssdbn_self_loop(m, j), ef_ssdbn_down_prob(m, j));
+        else if (j < S - 1)
+            rc |= ef_ssdbn_set_self_loop(o, j, ef_ssdbn_self_loop(m, j));
         for (int s = 0; s < 2 && !rc; s++) {
             const int M = s ? Mv : Me;
             for (int k = 0; k < M; k++) w[k] = exp(ef_ssdbn_log_weight(m, s, j, k));
@@ -333,9 +364,24 @@ int ef_synth_estimate_ws(EfSynthWork *work, const EfSsdbn *model, const double *
     EfSsdbn *marg = NULL;
     int rc = 0;
     const EfSsdbn *m = model;
+    if ((unsigned)o.topology > EF_SYNTH_TOPO_BIDIR)
+        return ef_error_set(EF_ERR_RANGE, "synth: bad topology %d", (int)o.topology);
+    const int bidir = o.topology == EF_SYNTH_TOPO_BIDIR || (o.topology == EF_SYNTH_TOPO_AUTO && o.method != EF_SYNTH_NBEST);
+    if (o.method == EF_SYNTH_NBEST && (bidir || ef_ssdbn_bidirectional(model)))
+        return ef_error_set(EF_ERR_RANGE, "synth: method nbest needs the left-to-right chain (--topology chain)");
+    if (o.topology == EF_SYNTH_TOPO_CHAIN && ef_ssdbn_bidirectional(model))
+        return ef_error_set(EF_ERR_RANGE, "synth: topology chain asked for a model that goes back");
     if (o.method != EF_SYNTH_MLPG && ef_ssdbn_deltas(model)) {
         marg = ef_synth_static_model(model);
         if (!marg) return ef_error_code() ? ef_error_code() : EF_ERR_NOMEM;
+        m = marg;
+    }
+    if (bidir && !ef_ssdbn_bidirectional(m)) {
+        if (!marg) {
+            marg = ef_ssdbn_clone(model);
+            if (!marg) return ef_error_code() ? ef_error_code() : EF_ERR_NOMEM;
+        }
+        ef_ssdbn_make_bidirectional(marg);
         m = marg;
     }
     e.m = m;

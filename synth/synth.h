@@ -41,8 +41,28 @@ int ef_synth_method_parse(const char *name, EfSynthMethod *out);
 /* Name of a method (static string). */
 const char *ef_synth_method_name(EfSynthMethod m);
 
+/* State topology used for synthesis (docs/synthesis.md):
+ *   EF_SYNTH_TOPO_CHAIN  the model as trained: the paper's left-to-right chain with its end
+ *                        constraint; a path climbs the states once, so a long curve with
+ *                        several bumps is followed only up to its first apex
+ *   EF_SYNTH_TOPO_BIDIR  the chain made bidirectional (ef_ssdbn_make_bidirectional: the
+ *                        transitions of the training sequences plus their time reversals) and
+ *                        no end constraint: the face follows a free curve up, down and up again
+ *   EF_SYNTH_TOPO_AUTO   BIDIR, except CHAIN for EF_SYNTH_NBEST (list Viterbi needs the chain)
+ * A model that is already bidirectional is used as it is under AUTO and BIDIR. */
+typedef enum { EF_SYNTH_TOPO_AUTO = 0, EF_SYNTH_TOPO_CHAIN = 1, EF_SYNTH_TOPO_BIDIR = 2 } EfSynthTopology;
+
+/* "auto", "chain", "bidir" -> topology; returns 0 or EF_ERR_USAGE. */
+int ef_synth_topology_parse(const char *name, EfSynthTopology *out);
+const char *ef_synth_topology_name(EfSynthTopology t);
+
+/* Expected frames a left-to-right chain takes to reach its last state from state 0
+ * (sum over i < S-1 of 1 / (1 - a_ii)); 0 for a one-state or bidirectional model. */
+double ef_synth_chain_climb_frames(const EfSsdbn *m);
+
 typedef struct {
     EfSynthMethod method; /* default EF_SYNTH_POSTERIOR */
+    EfSynthTopology topology; /* default EF_SYNTH_TOPO_AUTO */
     int n_best;           /* paths for EF_SYNTH_NBEST, >= 1; default 10 */
     int max_iters;        /* EM iterations after the E-only estimate, >= 0; default 10 */
     double tol;           /* stop when |log p change| <= tol * |log p| and the largest FAP change

@@ -383,6 +383,7 @@ static void test_single_state_single_mixture_gives_the_mean(void **state)
         for (int meth = 0; meth < 2; meth++) {
             EfSynthOpts o;
             ef_synth_opts_default(&o);
+            o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
             o.method = meth ? EF_SYNTH_POSTERIOR : EF_SYNTH_NBEST;
             EfSynthInfo info;
             assert_int_equal(ef_synth_estimate(m, ea, T, &o, fap, NULL, &info), 0);
@@ -407,6 +408,7 @@ static void test_em_iterations_match_brute_force(void **state)
     for (int k = 0; k <= 4; k++) {
         EfSynthOpts o;
         ef_synth_opts_default(&o);
+        o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
         o.max_iters = k;
         o.tol = 0;
         EfSynthInfo info;
@@ -434,6 +436,7 @@ static void test_nbest_with_all_paths_equals_posterior(void **state)
         sample_model(m, T, ea, NULL);
         EfSynthOpts o;
         ef_synth_opts_default(&o);
+        o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
         o.max_iters = 6;
         o.tol = 0;
         assert_int_equal(ef_synth_estimate(m, ea, T, &o, a, NULL, NULL), 0);
@@ -461,6 +464,7 @@ static void test_posterior_em_is_monotone(void **state)
         sample_model(m, T, ea, NULL);
         EfSynthOpts o;
         ef_synth_opts_default(&o);
+        o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
         o.max_iters = 25;
         o.tol = 0;
         double lps[26];
@@ -533,6 +537,7 @@ static void test_mlpg_method(void **state)
     sample_model(m, T, ea, NULL);
     EfSynthOpts o;
     ef_synth_opts_default(&o);
+    o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
     o.method = EF_SYNTH_MLPG;
     o.max_iters = 15;
     o.tol = 0;
@@ -589,6 +594,7 @@ static void test_workspace_reuse(void **state)
         sample_model(m, T, ea, NULL);
         EfSynthOpts o;
         ef_synth_opts_default(&o);
+        o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
         o.method = (EfSynthMethod)(i % 3);
         o.n_best = 3 + i;
         assert_int_equal(ef_synth_estimate(m, ea, T, &o, x, NULL, NULL), 0);
@@ -618,7 +624,12 @@ static void test_pick_model_and_errors(void **state)
         assert_true(fabs(lp[best] - bf_posterior(ms[best], ea, NULL, 12, NULL)) > 0);
     }
     /* fewer frames than states with the end constraint: no path */
-    assert_int_equal(ef_synth_estimate(ms[0], ea, 2, NULL, fap, NULL, NULL), EF_ERR_RANGE);
+    EfSynthOpts co;
+    ef_synth_opts_default(&co);
+    co.topology = EF_SYNTH_TOPO_CHAIN;
+    assert_int_equal(ef_synth_estimate(ms[0], ea, 2, &co, fap, NULL, NULL), EF_ERR_RANGE);
+    /* the default (bidirectional, no end constraint) has paths of any length */
+    assert_int_equal(ef_synth_estimate(ms[0], ea, 2, NULL, fap, NULL, NULL), 0);
     assert_true(ef_synth_pick_model((const EfSsdbn *const *)ms, 3, ea, 2, lp) < 0);
     EfSynthMethod meth;
     assert_int_equal(ef_synth_method_parse("mlpg", &meth), 0);
@@ -941,6 +952,7 @@ static void test_mlpg_with_a_trained_delta_model(void **state)
     for (int i = N - 2; i < N; i++) {
         EfSynthOpts so;
         ef_synth_opts_default(&so);
+        so.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
         so.method = EF_SYNTH_MLPG;
         assert_int_equal(ef_synth_estimate(m, xe[i], T, &so, a, NULL, NULL), 0);
         so.method = EF_SYNTH_POSTERIOR;
@@ -961,6 +973,7 @@ static void test_mlpg_with_a_trained_delta_model(void **state)
     assert_non_null(mf);
     EfSynthOpts so;
     ef_synth_opts_default(&so);
+    so.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
     so.method = EF_SYNTH_MLPG;
     so.tol = 0;
     so.max_iters = 6;

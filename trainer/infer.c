@@ -19,6 +19,21 @@ static inline double lae(double a, double b)
     return a + log1p(exp(b - a));
 }
 
+/* log(e^a + e^b + e^c) with one log (the chain that goes back has three predecessors). */
+static inline double lae3(double a, double b, double c)
+{
+    double mx = a > b ? a : b;
+    if (c > mx) mx = c;
+    if (mx == -INFINITY) return mx;
+    /* the largest term is exp(0) = 1: two exponentials for the other two */
+    double s = 1.0, d;
+    int skipped = 0;
+    if ((d = a - mx) > -700.0 && (d < 0 || skipped++)) s += ef_ssdbn_exp(d);
+    if ((d = b - mx) > -700.0 && (d < 0 || skipped++)) s += ef_ssdbn_exp(d);
+    if ((d = c - mx) > -700.0 && (d < 0 || skipped++)) s += ef_ssdbn_exp(d);
+    return mx + log(s);
+}
+
 
 EF_SSDBN_HOT void ef_ssdbn_stream_eval(const EfSsdbn *m, int k, const double *x, int T, double *state_ll, double *mix_ll,
                           double *resp)
@@ -151,10 +166,14 @@ int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, d
         const double *ap = alpha + (size_t)(t - 1) * S;
         double *a = alpha + (size_t)t * S;
         const double *l = ll + (size_t)t * S;
+        if (m->bidir) {
+            for (int j = 0; j < S; j++)
+                a[j] = lae3(ap[j] + la[j], j > 0 ? ap[j - 1] + lb[j - 1] : -INFINITY,
+                            j < S - 1 ? ap[j + 1] + lc[j + 1] : -INFINITY) + l[j];
+            continue;
+        }
         a[0] = ap[0] + la[0] + l[0];
         for (int j = 1; j < S; j++) a[j] = lae(ap[j] + la[j], ap[j - 1] + lb[j - 1]) + l[j];
-        if (m->bidir)
-            for (int j = 0; j < S - 1; j++) a[j] = lae(a[j], ap[j + 1] + lc[j + 1] + l[j]);
     }
     const double *aT = alpha + (size_t)(T - 1) * S;
     double lp;
@@ -174,10 +193,14 @@ int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, d
         const double *bn = beta + (size_t)(t + 1) * S;
         const double *l = ll + (size_t)(t + 1) * S;
         double *b = beta + (size_t)t * S;
+        if (m->bidir) {
+            for (int i = 0; i < S; i++)
+                b[i] = lae3(la[i] + l[i] + bn[i], i < S - 1 ? lb[i] + l[i + 1] + bn[i + 1] : -INFINITY,
+                            i > 0 ? lc[i] + l[i - 1] + bn[i - 1] : -INFINITY);
+            continue;
+        }
         b[S - 1] = la[S - 1] + l[S - 1] + bn[S - 1];
         for (int i = 0; i < S - 1; i++) b[i] = lae(la[i] + l[i] + bn[i], lb[i] + l[i + 1] + bn[i + 1]);
-        if (m->bidir)
-            for (int i = 1; i < S; i++) b[i] = lae(b[i], lc[i] + l[i - 1] + bn[i - 1]);
     }
     return 0;
 }
