@@ -454,6 +454,69 @@ static void test_nbest_with_all_paths_equals_posterior(void **state)
     }
 }
 
+/* The default topology (the chain made bidirectional): EM is exact (monotone, log p that of the
+ * bidirectional model); on a two-state model whose states are "neutral" and "apex" the FAPs
+ * follow a curve up, back down and up again, where the paper's chain stays up. */
+static void test_bidirectional_follows_the_curve(void **state)
+{
+    (void)state;
+    EfSsdbn *m = random_model(4, 3, 4, 12, 0, 1);
+    const int T = 80, D = 12;
+    double *ea = malloc(sizeof(double) * T * 2), *fap = malloc(sizeof(double) * T * D);
+    sample_model(m, T, ea, NULL);
+    EfSynthOpts o;
+    ef_synth_opts_default(&o);
+    o.max_iters = 20;
+    o.tol = 0;
+    double lps[21];
+    EfSynthInfo info;
+    assert_int_equal(ef_synth_estimate(m, ea, T, &o, fap, lps, &info), 0);
+    for (int k = 1; k <= 20; k++) assert_true(lps[k] >= lps[k - 1] - 1e-9 * fabs(lps[k]));
+    EfSsdbn *bm = ef_ssdbn_clone(m);
+    assert_int_equal(ef_ssdbn_make_bidirectional(bm), 0);
+    double check;
+    assert_int_equal(ef_synth_loglik_ev(bm, ea, fap, T, &check), 0);
+    assert_true(fabs(check - info.logp) < 1e-9 * fabs(check));
+    /* the bidirectional model given explicitly gives the same estimate */
+    double *fap2 = malloc(sizeof(double) * T * D);
+    assert_int_equal(ef_synth_estimate(bm, ea, T, &o, fap2, NULL, NULL), 0);
+    for (int i = 0; i < T * D; i++) assert_true(fap2[i] == fap[i]);
+    o.method = EF_SYNTH_NBEST;
+    o.topology = EF_SYNTH_TOPO_BIDIR;
+    assert_int_equal(ef_synth_estimate(m, ea, T, &o, fap2, NULL, NULL), EF_ERR_RANGE);
+    o.topology = EF_SYNTH_TOPO_CHAIN;
+    assert_int_equal(ef_synth_estimate(bm, ea, T, &o, fap2, NULL, NULL), EF_ERR_RANGE);
+    free(fap2);
+    ef_ssdbn_free(bm);
+    ef_ssdbn_free(m);
+    /* neutral / apex: state 0 at (E, A) = 0 with FAPs 0, state 1 at (0.7, 0.5) with FAPs 100 */
+    EfSsdbn *h = ef_ssdbn_new(2, 1, 1, 2, D, 0, 0);
+    double mu0[2] = {0, 0}, mu1[2] = {0.7, 0.5}, ce[2] = {0.01, 0.01}, v0[12] = {0}, v1[12], cv[12];
+    for (int d = 0; d < D; d++) v1[d] = 100, cv[d] = 25;
+    assert_int_equal(ef_ssdbn_set_gaussian(h, 0, 0, 0, mu0, ce), 0);
+    assert_int_equal(ef_ssdbn_set_gaussian(h, 0, 1, 0, mu1, ce), 0);
+    assert_int_equal(ef_ssdbn_set_gaussian(h, 1, 0, 0, v0, cv), 0);
+    assert_int_equal(ef_ssdbn_set_gaussian(h, 1, 1, 0, v1, cv), 0);
+    assert_int_equal(ef_ssdbn_set_self_loop(h, 0, 0.9), 0);
+    for (int t = 0; t < T; t++) { /* up on 10..29 and 50..69 */
+        const int up = (t >= 10 && t < 30) || (t >= 50 && t < 70);
+        ea[2 * t] = up ? 0.7 : 0.0;
+        ea[2 * t + 1] = up ? 0.5 : 0.0;
+    }
+    ef_synth_opts_default(&o);
+    assert_int_equal(ef_synth_estimate(h, ea, T, &o, fap, NULL, NULL), 0);
+    for (int t = 0; t < T; t++) {
+        const int up = (t >= 10 && t < 30) || (t >= 50 && t < 70);
+        assert_true(fabs(fap[t * D] - (up ? 100.0 : 0.0)) < 1e-3);
+    }
+    o.topology = EF_SYNTH_TOPO_CHAIN;
+    assert_int_equal(ef_synth_estimate(h, ea, T, &o, fap, NULL, NULL), 0);
+    assert_true(fap[40 * D] > 99.0); /* the paper's chain: stays at the apex between the bumps */
+    ef_ssdbn_free(h);
+    free(ea);
+    free(fap);
+}
+
 static void test_posterior_em_is_monotone(void **state)
 {
     (void)state;
@@ -1344,6 +1407,7 @@ int main(void)
         cmocka_unit_test(test_mlpg_with_a_trained_delta_model),
         cmocka_unit_test(test_metrics_closed_forms),
         cmocka_unit_test(test_cli_synth_eval_render),
+        cmocka_unit_test(test_bidirectional_follows_the_curve),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
