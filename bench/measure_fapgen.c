@@ -13,6 +13,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/error.h"
 #include "core/fsutil.h"
 #include "core/pts.h"
 #include "core/tem.h"
@@ -252,6 +253,113 @@ static void speed(void)
     free(s);
 }
 
+/* 7. head turns read as eyelid closure: mean |FAP19 - FAP20| + |FAP21 - FAP22| on turned frames
+ * (|log(nose-left eye / nose-right eye)| > 0.2, nose tip 30, eye centres) over frontal frames */
+static void asymmetry_row(const EfShape *s, int n, const char *label, int neutral_k, EfFapgenAlign al,
+                          EfFapgenFilter f)
+{
+    double *v = malloc(sizeof(double) * n * EF_FAP_COUNT);
+    if (!v) return;
+    if (ef_fapgen_sequence_ex(s, n, 0, neutral_k, al, f, v)) {
+        printf("   %-40s error: %s\n", label, ef_error_message());
+        free(v);
+        return;
+    }
+    double at = 0, af = 0, yaw = 0;
+    int nt = 0, nf = 0;
+    for (int t = 0; t < n; t++) {
+        double rx, ry, lx, ly;
+        ef_shape_eye_centres(&s[t], &rx, &ry, &lx, &ly);
+        const int nose = 30; /* the tip; docs/fapgen.md also gives the figures for 33 and the eye corners */
+        const double dl = hypot(s[t].x[nose] - lx, s[t].y[nose] - ly), dr = hypot(s[t].x[nose] - rx, s[t].y[nose] - ry);
+        const double *w = v + (size_t)t * EF_FAP_COUNT;
+        const double asym = fabs(w[18] - w[19]) + fabs(w[20] - w[21]);
+        if (fabs(log(dl / dr)) > 0.2) at += asym, nt++, yaw += fabs(w[48]) * EF_FAPGEN_AU * 180 / 3.14159265358979;
+        else af += asym, nf++;
+    }
+    if (nt && nf)
+        printf("   %-40s turned %4d frames %8.1f   frontal %4d frames %7.1f   ratio %5.2f", label, nt, at / nt, nf,
+               af / nf, (at / nt) / (af / nf));
+    if (nt && al == EF_FAPGEN_ALIGN_POSE3D) printf("   mean |yaw| turned %.1f deg", yaw / nt);
+    printf("\n");
+    free(v);
+}
+
+static void asymmetry(void)
+{
+    printf("7. eyelid asymmetry |FAP19-FAP20|+|FAP21-FAP22| (FAPU), turned / frontal frames\n");
+    for (int k = 1; k < 3; k++) {
+        EfShape *s;
+        int n;
+        if (!load_video(k_videos[k], &s, &n)) continue;
+        printf("  %s (%d frames)\n", k_videos[k], n);
+        asymmetry_row(s, n, "similarity, neutral frame 1 (before)", 0, EF_FAPGEN_ALIGN_SIMILARITY,
+                      EF_FAPGEN_FILTER_NONE);
+        asymmetry_row(s, n, "pose3d, neutral frame 1", 0, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_NONE);
+        asymmetry_row(s, n, "pose3d, neutral median of 10", 10, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_NONE);
+        asymmetry_row(s, n, "pose3d, median of 10, median3", 10, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_MEDIAN3);
+        free(s);
+    }
+}
+
+/* 8. jitter and onset lag of the temporal filter on the pose3d FAPs: mean |FAP(t) - FAP(t-1)|
+ * of the 12 FAPs, and on single_face the frame where FAP53 + FAP59 first reaches half its
+ * maximum (the smile onset) */
+static void filter_lag(void)
+{
+    printf("8. pose3d + median of 10: jitter (mean |dFAP|, 12 FAPs) and smile-onset frame (half max of 53+59)\n");
+    for (int k = 0; k < 3; k++) {
+        EfShape *s;
+        int n;
+        if (!load_video(k_videos[k], &s, &n)) continue;
+        double *v = malloc(sizeof(double) * n * EF_FAP_COUNT);
+        printf("   %-12s", k_videos[k]);
+        double thr = 0, *lip0 = malloc(sizeof(double) * n);
+        for (int f = 0; f <= 1; f++) {
+            if (ef_fapgen_sequence_ex(s, n, 0, 10, EF_FAPGEN_ALIGN_POSE3D, (EfFapgenFilter)f, v)) continue;
+            double j = 0, mx = -1e300;
+            for (int t = 1; t < n; t++)
+                for (int q = 0; q < 12; q++) {
+                    int id = ef_fapgen_fap12_ids[q];
+                    j += fabs(v[t * EF_FAP_COUNT + id - 1] - v[(t - 1) * EF_FAP_COUNT + id - 1]);
+                }
+            for (int t = 0; t < n; t++) {
+                double l = v[t * EF_FAP_COUNT + 52] + v[t * EF_FAP_COUNT + 58];
+                if (l > mx) mx = l;
+            }
+            if (f == 0) thr = 0.5 * mx; /* the unfiltered half maximum for both */
+            /* onset: the first frame of a run of 5 frames at or above thr */
+            int on = -1;
+            for (int t = 0; t + 5 <= n && on < 0; t++) {
+                int ok = 1;
+                for (int u = t; u < t + 5; u++) ok &= v[u * EF_FAP_COUNT + 52] + v[u * EF_FAP_COUNT + 58] >= thr;
+                if (ok) on = t + 1;
+            }
+            /* lag: the shift of the filtered lip track closest (least squares) to the unfiltered one */
+            int best_lag = 0;
+            if (f == 0) {
+                for (int t = 0; t < n; t++) lip0[t] = v[t * EF_FAP_COUNT + 52] + v[t * EF_FAP_COUNT + 58];
+            } else {
+                double bc = 1e300;
+                for (int lag = -5; lag <= 5; lag++) {
+                    double c = 0;
+                    for (int t = 5; t < n - 5; t++) {
+                        const double d = lip0[t] - (v[(t + lag) * EF_FAP_COUNT + 52] + v[(t + lag) * EF_FAP_COUNT + 58]);
+                        c += d * d;
+                    }
+                    if (c < bc) bc = c, best_lag = lag;
+                }
+            }
+            printf("  %s: jitter %6.2f onset %4d", f ? "median3" : "none", j / ((n - 1) * 12.0), on);
+            if (f) printf(" lag %+d", best_lag);
+        }
+        free(lip0);
+        printf("\n");
+        free(v);
+        free(s);
+    }
+}
+
 int main(int argc, char **argv)
 {
     if (argc > 1) g_data = argv[1];
@@ -265,5 +373,7 @@ int main(int argc, char **argv)
     filters();
     map_cv();
     speed();
+    asymmetry();
+    filter_lag();
     return 0;
 }

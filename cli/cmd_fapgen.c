@@ -63,14 +63,7 @@ int ef_cli_fapgen(int argc, char **argv)
             } else if (!strcmp(a, "--filter")) {
                 if (ef_fapgen_filter_parse(v, &o.filter)) return ef_cli_usage_error(k_cmd, "%s", ef_error_message());
             } else {
-                if (!strcmp(v, "similarity"))
-                    o.align = EF_FAPGEN_ALIGN_SIMILARITY;
-                else if (!strcmp(v, "affine"))
-                    o.align = EF_FAPGEN_ALIGN_AFFINE;
-                else if (!strcmp(v, "none"))
-                    o.align = EF_FAPGEN_ALIGN_NONE;
-                else
-                    return ef_cli_usage_error(k_cmd, "--align expects similarity, affine or none, got '%s'", v);
+                if (ef_fapgen_align_parse(v, &o.align)) return ef_cli_usage_error(k_cmd, "--align: %s", ef_error_message());
             }
         } else if (a[0] == '-' && a[1]) {
             return ef_cli_usage_error(k_cmd, "unknown option '%s'", a);

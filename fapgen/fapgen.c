@@ -218,12 +218,43 @@ static void gather_stable(const EfShape *s, double *x, double *y)
     }
 }
 
+int ef_fapgen_align_parse(const char *name, EfFapgenAlign *out)
+{
+    if (name && !strcmp(name, "similarity")) *out = EF_FAPGEN_ALIGN_SIMILARITY;
+    else if (name && !strcmp(name, "affine")) *out = EF_FAPGEN_ALIGN_AFFINE;
+    else if (name && !strcmp(name, "none")) *out = EF_FAPGEN_ALIGN_NONE;
+    else if (name && !strcmp(name, "pose3d")) *out = EF_FAPGEN_ALIGN_POSE3D;
+    else
+        return ef_error_set(EF_ERR_USAGE, "unknown head-motion model '%s' (expected pose3d, similarity, affine or none)",
+                            name ? name : "");
+    return 0;
+}
+
+const char *ef_fapgen_align_name(EfFapgenAlign a)
+{
+    switch (a) {
+    case EF_FAPGEN_ALIGN_SIMILARITY: return "similarity";
+    case EF_FAPGEN_ALIGN_AFFINE: return "affine";
+    case EF_FAPGEN_ALIGN_NONE: return "none";
+    case EF_FAPGEN_ALIGN_POSE3D: return "pose3d";
+    }
+    return "?";
+}
+
 int ef_fapgen_align(const EfShape *frame, const EfShape *neutral, EfFapgenAlign mode, EfShape *out)
 {
     if (!frame || !neutral || !out) return ef_error_set(EF_ERR_INTERNAL, "ef_fapgen_align: NULL argument");
-    if (mode != EF_FAPGEN_ALIGN_SIMILARITY && mode != EF_FAPGEN_ALIGN_AFFINE && mode != EF_FAPGEN_ALIGN_NONE)
+    if (mode != EF_FAPGEN_ALIGN_SIMILARITY && mode != EF_FAPGEN_ALIGN_AFFINE && mode != EF_FAPGEN_ALIGN_NONE &&
+        mode != EF_FAPGEN_ALIGN_POSE3D)
         return ef_error_set(EF_ERR_RANGE, "ef_fapgen_align: unknown mode %d", (int)mode);
     if (!ef_shape_is_finite(frame)) return ef_error_set(EF_ERR_RANGE, "frame shape has non-finite points");
+    EfShape front;
+    if (mode == EF_FAPGEN_ALIGN_POSE3D) { /* neutral is already frontalised (see the header) */
+        int rc = ef_fapgen_frontalise(frame, &front, NULL);
+        if (rc) return rc;
+        frame = &front;
+        mode = EF_FAPGEN_ALIGN_SIMILARITY;
+    }
     double sx[N_STABLE], sy[N_STABLE], dx[N_STABLE], dy[N_STABLE];
     gather_stable(frame, sx, sy);
     gather_stable(neutral, dx, dy);
@@ -241,6 +272,13 @@ int ef_fapgen_align(const EfShape *frame, const EfShape *neutral, EfFapgenAlign 
 int ef_fapgen_align_residual(const EfShape *frame, const EfShape *neutral, EfFapgenAlign mode, double *rms,
                              double *loo_rms)
 {
+    EfShape front;
+    if (mode == EF_FAPGEN_ALIGN_POSE3D) {
+        int rc = ef_fapgen_frontalise(frame, &front, NULL);
+        if (rc) return rc;
+        frame = &front;
+        mode = EF_FAPGEN_ALIGN_SIMILARITY;
+    }
     double sx[N_STABLE], sy[N_STABLE], dx[N_STABLE], dy[N_STABLE];
     gather_stable(frame, sx, sy);
     gather_stable(neutral, dx, dy);

@@ -52,8 +52,56 @@ int ef_fapgen_fapu(const EfShape *neutral, EfFapu *out);
 typedef enum {
     EF_FAPGEN_ALIGN_SIMILARITY = 0, /* rotation + isotropic scale + translation (default) */
     EF_FAPGEN_ALIGN_AFFINE = 1,     /* full 2-D affine */
-    EF_FAPGEN_ALIGN_NONE = 2        /* no head-motion removal (for measurements) */
+    EF_FAPGEN_ALIGN_NONE = 2,       /* no head-motion removal (for measurements) */
+    EF_FAPGEN_ALIGN_POSE3D = 3      /* 3-D head pose removed first (ef_fapgen_frontalise), then a
+                                       similarity fit of the frontalised shapes; see the pose section */
 } EfFapgenAlign;
+
+/* "similarity", "affine", "none", "pose3d" -> mode. Returns 0 or EF_ERR_USAGE. */
+int ef_fapgen_align_parse(const char *name, EfFapgenAlign *out);
+const char *ef_fapgen_align_name(EfFapgenAlign a);
+
+/* ---------------------------------------------------------------- 3-D head pose
+ *
+ * Head frame: x toward the subject's left (image right), y down, z away from the camera, in
+ * cm; ef_fapgen_face3d() gives the 68 points of a 3-D mean face in it (MediaPipe's canonical
+ * face, Apache 2.0, sample_data/face3d/). Camera model: scaled orthographic (weak perspective),
+ *     p_i = s * R[0:2] * X_i + t       (p in pixels, image axes: x right, y down)
+ * fitted on the stable points (ef_fapgen_stable_points) in closed form: the least-squares
+ * 2 x 3 affine A of the centred points, then its nearest scaled row-orthonormal matrix
+ * s Q = s (A A^T)^(-1/2) A (polar decomposition; s = the mean of A's two singular values),
+ * R = [Q; q1 x q2]. A 2-D similarity move of the image (rotation, scale, translation) changes
+ * R by that in-plane rotation and s, t accordingly, and nothing else.
+ * Frontalisation: every point's residual r_i = p_i - (s R[0:2] X_i + t) is read as a
+ * displacement in the head's x-y plane, d_i = (s R[0:2, 0:2])^-1 r_i, and the frontal shape is
+ * s (X_i + d_i)_{xy} + t: the same face seen from the front at the same scale and place. */
+
+/* The 68 x 3 mean face (static storage). */
+const double (*ef_fapgen_face3d(void))[3];
+
+typedef struct {
+    double R[3][3];     /* head rotation: rows map head-frame vectors to the camera frame */
+    double s;           /* pixels per cm */
+    double tx, ty;      /* image position of the head-frame origin (pixels) */
+    double rms;         /* RMS reprojection error of the stable points (pixels) */
+} EfFapgenPose;
+
+/* Fits the pose of a 68-point shape. Returns 0, EF_ERR_RANGE (non-finite points) or
+ * EF_ERR_NUMERIC (degenerate points). */
+int ef_fapgen_pose_fit(const EfShape *shape, EfFapgenPose *pose);
+
+/* MPEG-4 head rotation of R relative to the reference rotation R0 (R R0^T), in radians:
+ * angles[0] pitch (FAP 48, + = head down, the nose moves down), angles[1] yaw (FAP 49, + =
+ * turned to the subject's left, the nose moves to image right), angles[2] roll (FAP 50, + =
+ * tilted to the subject's right, the top of the head moves to image left). With
+ * R R0^T = Rx(a) Ry(b) Rz(c) (standard right-handed rotations about the head-frame axes):
+ * pitch = a, yaw = -b, roll = -c. R0 NULL = identity. */
+void ef_fapgen_pose_angles(const double R[3][3], const double R0[3][3], double angles[3]);
+
+/* Fits the pose (pose may be NULL) and writes the frontalised shape to out (may alias shape).
+ * Returns 0, the errors of ef_fapgen_pose_fit, or EF_ERR_RANGE when the head is turned too far
+ * to frontalise (|det R[0:2, 0:2]| < 0.2: about 78 degrees). */
+int ef_fapgen_frontalise(const EfShape *shape, EfShape *out, EfFapgenPose *pose);
 
 /* The stable points used for head-motion removal (iBUG 0-based): the four eye corners
  * (36, 39, 42, 45), the nose bridge and tip (27-30) and the middle of the nose base
@@ -63,7 +111,9 @@ int ef_fapgen_stable_points(const int **idx);
 
 /* Least-squares fit of frame's stable points onto neutral's with the given model, applied
  * to all 68 points of frame; the result (in the neutral frame's pixel coordinates) goes
- * to out (may alias frame). Returns 0, or EF_ERR_NUMERIC for a degenerate fit. */
+ * to out (may alias frame). With EF_FAPGEN_ALIGN_POSE3D the frame is frontalised first and
+ * neutral must be a frontalised shape (ef_fapgen_frontalise; its FAPU measured on it, as
+ * ef_fapgen_sequence does). Returns 0, or EF_ERR_NUMERIC for a degenerate fit. */
 int ef_fapgen_align(const EfShape *frame, const EfShape *neutral, EfFapgenAlign mode, EfShape *out);
 
 /* The same fit, also reporting the RMS residual (pixels) of the stable points, and, when

@@ -23,10 +23,15 @@
 
 #define MAX_FRAME_NUMBER 10000000
 
+/* The map's training rows live in 2-D canonical coordinates of the neutral image: pose3d
+ * rows use the similarity fit (the map is a 2-D model; docs/fapgen.md). */
+#define MAP_ALIGN(a) ((a) == EF_FAPGEN_ALIGN_POSE3D ? EF_FAPGEN_ALIGN_SIMILARITY : (a))
+
 void ef_fapgen_options_default(EfFapgenOptions *o)
 {
     o->rater = NULL;
     o->neutral_frame = 0;
+    o->neutral_k = 0;
     o->align = EF_FAPGEN_ALIGN_SIMILARITY;
     o->filter = EF_FAPGEN_FILTER_NONE;
 }
@@ -100,14 +105,75 @@ done:
 int ef_fapgen_sequence(const EfShape *shapes, int n, int neutral_index, EfFapgenAlign align, EfFapgenFilter filter,
                        double *values)
 {
+    return ef_fapgen_sequence_ex(shapes, n, neutral_index, 0, align, filter, values);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Coordinate-wise median of k shapes into out. */
+static void median_shape(const EfShape *s, int k, EfShape *out)
+{
+    double v[EF_FAPGEN_MAX_NEUTRAL_K];
+    for (int i = 0; i < EF_SHAPE_N; i++)
+        for (int c = 0; c < 2; c++) {
+            for (int j = 0; j < k; j++) v[j] = c ? s[j].y[i] : s[j].x[i];
+            qsort(v, (size_t)k, sizeof *v, cmp_double);
+            const double m = k % 2 ? v[k / 2] : 0.5 * (v[k / 2 - 1] + v[k / 2]);
+            if (c) out->y[i] = m;
+            else out->x[i] = m;
+        }
+}
+
+int ef_fapgen_sequence_ex(const EfShape *shapes, int n, int neutral_index, int neutral_k, EfFapgenAlign align,
+                          EfFapgenFilter filter, double *values)
+{
     if (n < 1 || neutral_index < 0 || neutral_index >= n)
         return ef_error_set(EF_ERR_RANGE, "neutral frame index %d outside 0..%d", neutral_index, n - 1);
+    if (neutral_k < 0 || neutral_k > EF_FAPGEN_MAX_NEUTRAL_K)
+        return ef_error_set(EF_ERR_RANGE, "neutral median of %d frames outside 0..%d", neutral_k,
+                            EF_FAPGEN_MAX_NEUTRAL_K);
+    const int pose3d = align == EF_FAPGEN_ALIGN_POSE3D;
+    EfShape ref = shapes[neutral_index]; /* the neutral in image coordinates (for its head pose) */
+    EfShape neu;                         /* the neutral the FAPs are measured against */
+    int rc = 0;
+    if (neutral_k >= 2) {
+        const int k = neutral_k < n ? neutral_k : n;
+        EfShape buf[EF_FAPGEN_MAX_NEUTRAL_K], raw[EF_FAPGEN_MAX_NEUTRAL_K];
+        for (int j = 0; j < k; j++) {
+            /* the first k frames in frame 1's place (2-D) and frontalised (3-D) */
+            EfFapgenAlign a2 = align == EF_FAPGEN_ALIGN_NONE ? EF_FAPGEN_ALIGN_NONE
+                             : align == EF_FAPGEN_ALIGN_AFFINE ? EF_FAPGEN_ALIGN_AFFINE : EF_FAPGEN_ALIGN_SIMILARITY;
+            if ((rc = ef_fapgen_align(&shapes[j], &shapes[0], a2, &raw[j]))) return ef_error_prefix("frame %d", j + 1);
+            if (pose3d && (rc = ef_fapgen_frontalise(&shapes[j], &buf[j], NULL))) return ef_error_prefix("frame %d", j + 1);
+        }
+        median_shape(raw, k, &ref);
+        if (pose3d) median_shape(buf, k, &neu);
+        else neu = ref;
+    } else if (pose3d) {
+        if ((rc = ef_fapgen_frontalise(&ref, &neu, NULL))) return ef_error_prefix("neutral frame %d", neutral_index + 1);
+    } else {
+        neu = ref;
+    }
+    EfFapgenPose p0;
+    if (pose3d && (rc = ef_fapgen_pose_fit(&ref, &p0))) return ef_error_prefix("neutral");
     EfFapu fu;
-    int rc = ef_fapgen_fapu(&shapes[neutral_index], &fu);
+    rc = ef_fapgen_fapu(&neu, &fu);
     if (rc) return rc;
     for (int t = 0; t < n; t++) {
-        rc = ef_fapgen_frame(&shapes[neutral_index], &fu, &shapes[t], align, values + (size_t)t * EF_FAP_COUNT, NULL);
+        double *v = values + (size_t)t * EF_FAP_COUNT;
+        rc = ef_fapgen_frame(&neu, &fu, &shapes[t], align, v, NULL);
         if (rc) return ef_error_prefix("frame %d", t + 1);
+        if (pose3d) {
+            EfFapgenPose p;
+            double ang[3];
+            if ((rc = ef_fapgen_pose_fit(&shapes[t], &p))) return ef_error_prefix("frame %d", t + 1);
+            ef_fapgen_pose_angles(p.R, p0.R, ang);
+            for (int c = 0; c < 3; c++) v[47 + c] = ang[c] / EF_FAPGEN_AU;
+        }
     }
     return ef_fapgen_filter(filter, n, EF_FAP_COUNT, values);
 }
@@ -224,7 +290,8 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
         rc = EF_ERR_NOMEM;
         goto done;
     }
-    if ((rc = ef_fapgen_sequence(shapes, n, nidx, o->align, o->filter, values)) != 0) {
+    if ((rc = ef_fapgen_sequence_ex(shapes, n, nidx, o->neutral_frame > 0 ? 0 : o->neutral_k, o->align, o->filter,
+                                    values)) != 0) {
         ef_error_prefix("%s", lmdir);
         goto done;
     }
@@ -242,6 +309,7 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
         const EfFapDef *defs;
         int nd = ef_fapgen_fap_defs(&defs);
         for (int j = 0; j < nd; j++) mask[defs[j].id - 1] = 1;
+        if (o->align == EF_FAPGEN_ALIGN_POSE3D) mask[47] = mask[48] = mask[49] = 1; /* head pitch, yaw, roll */
         int k = 0;
         for (int f = 0; f < n_grid; f++) {
             while (k + 1 < n && frames[k + 1] <= f + 1) k++;
@@ -377,7 +445,7 @@ int ef_fapgen_rows_add_corpus(EfFapgenRows *r, const EfCorpus *c, const EfFapgen
         }
         for (int t = 0; t < m; t++) {
             if (t == nidx) continue;
-            if ((rc = ef_fapgen_rows_add_frame(r, &shapes[nidx], &fu, &shapes[t], o->align)) != 0) {
+            if ((rc = ef_fapgen_rows_add_frame(r, &shapes[nidx], &fu, &shapes[t], MAP_ALIGN(o->align))) != 0) {
                 ef_error_prefix("%s: frame %d", lmdir, frames[t]);
                 goto done;
             }
@@ -440,7 +508,7 @@ int ef_fapgen_rows_add_pairs(EfFapgenRows *r, const char *list_path, EfFapgenAli
             ef_error_prefix("%s:%d", list_path, lr.line);
             goto done;
         }
-        if ((rc = ef_fapgen_fapu(&a, &fu)) != 0 || (rc = ef_fapgen_rows_add_frame(r, &a, &fu, &b, align)) != 0) {
+        if ((rc = ef_fapgen_fapu(&a, &fu)) != 0 || (rc = ef_fapgen_rows_add_frame(r, &a, &fu, &b, MAP_ALIGN(align))) != 0) {
             ef_error_prefix("%s:%d", list_path, lr.line);
             goto done;
         }

@@ -14,6 +14,8 @@ extern "C" {
 typedef struct {
     const char *rater;      /* trace.<rater>.csv to join; NULL = average every rater found */
     int neutral_frame;      /* 1-based frame number of the neutral frame; 0 = the first */
+    int neutral_k;          /* >= 2: the neutral is the median of the first neutral_k frames
+                               (ef_fapgen_sequence_ex; used when neutral_frame is 0) */
     EfFapgenAlign align;    /* head-motion model (default similarity) */
     EfFapgenFilter filter;  /* temporal filter (default none) */
 } EfFapgenOptions;
@@ -32,6 +34,19 @@ int ef_fapgen_load_landmarks(const char *dir, EfShape **shapes, int **frames, in
  * values is caller-allocated. Returns 0 or an error (degenerate neutral face, ...). */
 int ef_fapgen_sequence(const EfShape *shapes, int n, int neutral_index, EfFapgenAlign align, EfFapgenFilter filter,
                        double *values);
+
+#define EF_FAPGEN_MAX_NEUTRAL_K 100 /* longest neutral median */
+#define EF_FAPGEN_AU 1e-5            /* MPEG-4 angle unit (radians) of FAPs 48-50 */
+
+/* ef_fapgen_sequence with a robust neutral and head rotation:
+ *   neutral_k >= 2: the neutral is the coordinate-wise median of the first neutral_k frames
+ *                   (all frames if fewer), each similarity-aligned onto frame 1 (and, with
+ *                   EF_FAPGEN_ALIGN_POSE3D, frontalised); neutral_index is then not used
+ *   neutral_k 0/1:  shapes[neutral_index] (frontalised with POSE3D)
+ * With POSE3D, values[47..49] (FAPs 48-50) get the head pitch, yaw and roll relative to the
+ * neutral's pose in MPEG-4 angle units (EF_FAPGEN_AU; ef_fapgen_pose_angles for the signs). */
+int ef_fapgen_sequence_ex(const EfShape *shapes, int n, int neutral_index, int neutral_k, EfFapgenAlign align,
+                          EfFapgenFilter filter, double *values);
 
 /* What ef_fapgen_corpus_seq did. */
 typedef struct {
