@@ -207,6 +207,169 @@ static void test_faps_exact_under_similarity_head_motion(void **state)
     check_exact(EF_FAPGEN_ALIGN_AFFINE, 0.0);
 }
 
+/* ------------------------------------------------------------------ 3-D head pose */
+
+static void rot_xyz(double a, double b, double c, double R[3][3])
+{
+    const double Rx[3][3] = {{1, 0, 0}, {0, cos(a), -sin(a)}, {0, sin(a), cos(a)}};
+    const double Ry[3][3] = {{cos(b), 0, sin(b)}, {0, 1, 0}, {-sin(b), 0, cos(b)}};
+    const double Rz[3][3] = {{cos(c), -sin(c), 0}, {sin(c), cos(c), 0}, {0, 0, 1}};
+    double T[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            T[i][j] = 0;
+            for (int k = 0; k < 3; k++) T[i][j] += Ry[i][k] * Rz[k][j];
+        }
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            R[i][j] = 0;
+            for (int k = 0; k < 3; k++) R[i][j] += Rx[i][k] * T[k][j];
+        }
+}
+
+/* The mean face plus an expression in the head's x-y plane (no stable point moves), seen
+ * under rotation Rx(a) Ry(b) Rz(c), scale s and translation (tx, ty), orthographically. */
+static void project_face(int expressive, double a, double b, double c, double s, double tx, double ty, EfShape *out)
+{
+    const double(*X)[3] = ef_fapgen_face3d();
+    double R[3][3];
+    rot_xyz(a, b, c, R);
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        double p[3] = {X[i][0], X[i][1], X[i][2]};
+        if (expressive) {
+            if (i == 43 || i == 44) p[1] += 0.3;          /* left upper eyelid down */
+            if (i == 37 || i == 38) p[1] += 0.1;          /* right upper eyelid down a little */
+            if (i == 54) p[0] += 0.4, p[1] -= 0.3;        /* left lip corner out and up */
+            if (i == 48) p[0] -= 0.4, p[1] -= 0.3;
+            if (i == 8) p[1] += 0.8;                      /* jaw open */
+            if (i >= 17 && i <= 26) p[1] -= 0.35;         /* brows up */
+        }
+        out->x[i] = s * (R[0][0] * p[0] + R[0][1] * p[1] + R[0][2] * p[2]) + tx;
+        out->y[i] = s * (R[1][0] * p[0] + R[1][1] * p[1] + R[1][2] * p[2]) + ty;
+    }
+}
+
+static void test_pose_closed_form(void **state)
+{
+    (void)state;
+    const double angles[][3] = {{0, 0, 0}, {0.2, 0, 0}, {0, -0.35, 0}, {0, 0, 0.3}, {0.15, 0.4, -0.2}, {-0.3, -0.5, 0.1}};
+    for (size_t k = 0; k < sizeof angles / sizeof angles[0]; k++) {
+        EfShape sh;
+        const double a = angles[k][0], b = angles[k][1], c = angles[k][2];
+        project_face(0, a, b, c, 23.5, 310, 205, &sh);
+        EfFapgenPose p;
+        assert_int_equal(ef_fapgen_pose_fit(&sh, &p), 0);
+        double R[3][3], ang[3];
+        rot_xyz(a, b, c, R);
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) assert_true(fabs(p.R[i][j] - R[i][j]) < 1e-9);
+        assert_true(fabs(p.s - 23.5) < 1e-9);
+        assert_true(p.rms < 1e-9);
+        ef_fapgen_pose_angles(p.R, NULL, ang);
+        assert_true(fabs(ang[0] - a) < 1e-9);  /* pitch */
+        assert_true(fabs(ang[1] + b) < 1e-9);  /* yaw = -b */
+        assert_true(fabs(ang[2] + c) < 1e-9);  /* roll = -c */
+        /* the frontalised neutral is the frontal projection, and a relative pose is R R0^T */
+        EfShape fr, want;
+        assert_int_equal(ef_fapgen_frontalise(&sh, &fr, NULL), 0);
+        project_face(0, 0, 0, 0, 23.5, p.tx, p.ty, &want);
+        for (int i = 0; i < EF_SHAPE_N; i++) assert_true(fabs(fr.x[i] - want.x[i]) < 1e-7 && fabs(fr.y[i] - want.y[i]) < 1e-7);
+        double R0[3][3];
+        rot_xyz(0.05, 0, 0, R0);
+        ef_fapgen_pose_angles(R0, R0, ang);
+        for (int i = 0; i < 3; i++) assert_true(fabs(ang[i]) < 1e-12);
+    }
+    /* MPEG-4 directions: the nose tip (30) moves down for + pitch, to image right for + yaw */
+    EfShape f0, f1;
+    project_face(0, 0, 0, 0, 20, 0, 0, &f0);
+    project_face(0, 0.2, 0, 0, 20, 0, 0, &f1);
+    assert_true(f1.y[30] > f0.y[30]);
+    EfFapgenPose p;
+    double ang[3];
+    project_face(0, 0, -0.3, 0, 20, 0, 0, &f1); /* b < 0: yaw > 0 */
+    assert_true(f1.x[30] > f0.x[30]);
+    assert_int_equal(ef_fapgen_pose_fit(&f1, &p), 0);
+    ef_fapgen_pose_angles(p.R, NULL, ang);
+    assert_true(ang[1] > 0.29);
+    /* too far turned, or degenerate */
+    project_face(0, 0, 1.45, 0, 20, 0, 0, &f1);
+    assert_int_equal(ef_fapgen_frontalise(&f1, &f1, NULL), EF_ERR_RANGE);
+    EfShape z;
+    memset(&z, 0, sizeof z);
+    assert_int_equal(ef_fapgen_pose_fit(&z, &p), EF_ERR_NUMERIC);
+}
+
+/* FAPs under pose3d of a turned expressive frame against a turned neutral (different poses)
+ * equal the FAPs of the frontal projections (an independent 2-D computation), and a 2-D
+ * similarity move of the frame changes nothing. */
+static void test_pose3d_faps_exact_under_3d_head_motion(void **state)
+{
+    (void)state;
+    EfShape n3, e3, nf2, ef2, moved;
+    project_face(0, 0.1, 0.3, -0.05, 21, 300, 200, &n3);
+    project_face(1, -0.2, -0.45, 0.15, 17, 140, 260, &e3);
+    project_face(0, 0, 0, 0, 21, 0, 0, &nf2);
+    project_face(1, 0, 0, 0, 21, 0, 0, &ef2);
+    EfFapu u2;
+    double want[EF_FAP_COUNT], got[EF_FAP_COUNT], got2[EF_FAP_COUNT];
+    assert_int_equal(ef_fapgen_fapu(&nf2, &u2), 0);
+    assert_int_equal(ef_fapgen_frame(&nf2, &u2, &ef2, EF_FAPGEN_ALIGN_SIMILARITY, want, NULL), 0);
+    EfShape seq[2] = {n3, e3};
+    double v[2 * EF_FAP_COUNT];
+    assert_int_equal(ef_fapgen_sequence_ex(seq, 2, 0, 0, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_NONE, v), 0);
+    memcpy(got, v + EF_FAP_COUNT, sizeof got);
+    int nonzero = 0;
+    for (int id = 1; id <= EF_FAP_COUNT; id++) {
+        if (id >= 48 && id <= 50) continue;
+        if (fabs(got[id - 1] - want[id - 1]) > 1e-6) {
+            fprintf(stderr, "FAP %d: pose3d %.9f, frontal %.9f\n", id, got[id - 1], want[id - 1]);
+            fail();
+        }
+        nonzero += fabs(want[id - 1]) > 1;
+        assert_true(fabs(v[id - 1]) < 1e-6); /* the neutral frame itself */
+    }
+    assert_true(nonzero >= 8);
+    /* head rotation relative to the neutral: R_e R_n^T */
+    double Rn[3][3], Re[3][3], ang[3];
+    rot_xyz(0.1, 0.3, -0.05, Rn);
+    rot_xyz(-0.2, -0.45, 0.15, Re);
+    ef_fapgen_pose_angles(Re, Rn, ang);
+    for (int c = 0; c < 3; c++) assert_true(fabs(got[47 + c] - ang[c] / EF_FAPGEN_AU) < 1e-3);
+    /* the 2-D similarity move of the image */
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        const double c = cos(0.4), s = sin(0.4);
+        moved.x[i] = 1.3 * (c * e3.x[i] - s * e3.y[i]) + 55;
+        moved.y[i] = 1.3 * (s * e3.x[i] + c * e3.y[i]) - 20;
+    }
+    seq[1] = moved;
+    assert_int_equal(ef_fapgen_sequence_ex(seq, 2, 0, 0, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_NONE, v), 0);
+    memcpy(got2, v + EF_FAP_COUNT, sizeof got2);
+    for (int id = 1; id <= 47; id++) assert_true(fabs(got2[id - 1] - got[id - 1]) < 1e-6);
+    /* a median neutral of identical frames is that frame */
+    EfShape three[4] = {n3, n3, n3, e3};
+    double v3[4 * EF_FAP_COUNT];
+    assert_int_equal(ef_fapgen_sequence_ex(three, 4, 0, 3, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_NONE, v3), 0);
+    for (int id = 1; id <= EF_FAP_COUNT; id++) assert_true(fabs(v3[3 * EF_FAP_COUNT + id - 1] - got[id - 1]) < 1e-6);
+    assert_int_equal(ef_fapgen_sequence_ex(three, 4, 0, EF_FAPGEN_MAX_NEUTRAL_K + 1, EF_FAPGEN_ALIGN_POSE3D,
+                                           EF_FAPGEN_FILTER_NONE, v3), EF_ERR_RANGE);
+}
+
+static void test_median_neutral_resists_one_bad_frame(void **state)
+{
+    (void)state;
+    /* 2-D: frames 1-5 the same neutral but frame 1 blocky (eyelids 2 px off): the median of 5
+     * gives the true neutral's FAPs, frame 1 does not */
+    EfShape f, sh[6];
+    make_face(&f);
+    for (int k = 0; k < 6; k++) transform(&f, 0.02 * k, 1.0 + 0.01 * k, 0, 5 * k, -3 * k, &sh[k]);
+    sh[0].y[43] += 2, sh[0].y[44] += 2;
+    double v[6 * EF_FAP_COUNT];
+    assert_int_equal(ef_fapgen_sequence_ex(sh, 6, 0, 5, EF_FAPGEN_ALIGN_SIMILARITY, EF_FAPGEN_FILTER_NONE, v), 0);
+    assert_true(fabs(v[5 * EF_FAP_COUNT + 18]) < 1e-6);
+    assert_int_equal(ef_fapgen_sequence_ex(sh, 6, 0, 0, EF_FAPGEN_ALIGN_SIMILARITY, EF_FAPGEN_FILTER_NONE, v), 0);
+    assert_true(fabs(v[5 * EF_FAP_COUNT + 18]) > 10);
+}
+
 static void test_affine_removes_shear_similarity_does_not(void **state)
 {
     (void)state;
@@ -1138,6 +1301,9 @@ int main(void)
         cmocka_unit_test(test_video_smile_onset),
         cmocka_unit_test(test_fapmap_on_real_video),
         cmocka_unit_test(test_align_models_on_real_data),
+        cmocka_unit_test(test_pose_closed_form),
+        cmocka_unit_test(test_pose3d_faps_exact_under_3d_head_motion),
+        cmocka_unit_test(test_median_neutral_resists_one_bad_frame),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
