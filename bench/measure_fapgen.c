@@ -296,6 +296,8 @@ static void asymmetry(void)
         asymmetry_row(s, n, "similarity, neutral frame 1 (before)", 0, EF_FAPGEN_ALIGN_SIMILARITY,
                       EF_FAPGEN_FILTER_NONE);
         asymmetry_row(s, n, "pose3d, neutral frame 1", 0, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_NONE);
+        asymmetry_row(s, n, "pose3d, neutral median of 5", 5, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_NONE);
+        asymmetry_row(s, n, "pose3d, median of 5, median3", 5, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_MEDIAN3);
         asymmetry_row(s, n, "pose3d, neutral median of 10", 10, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_NONE);
         asymmetry_row(s, n, "pose3d, median of 10, median3", 10, EF_FAPGEN_ALIGN_POSE3D, EF_FAPGEN_FILTER_MEDIAN3);
         free(s);

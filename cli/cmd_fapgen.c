@@ -14,7 +14,8 @@ static const char *k_cmd = "fapgen";
 
 static void help(void)
 {
-    printf("usage: emofap fapgen CORPUS [--seq ID] [--rater R] [--neutral N] [--filter F] [--align A]\n"
+    printf("usage: emofap fapgen CORPUS [--seq ID] [--rater R] [--neutral N | --neutral-median K] [--filter F]\n"
+           "                     [--align A]\n"
            "\n"
            "For every sequence of CORPUS (or only ID) with landmarks (seq/<id>/landmarks/NNNNNN.pts):\n"
            "measures the FAPU on the neutral frame, removes head motion from every frame, measures the\n"
@@ -27,10 +28,14 @@ static void help(void)
            "options:\n"
            "  --seq ID        only this sequence (missing landmarks or trace is then an error)\n"
            "  --rater R       join trace.R.csv (default: the mean of every trace.*.csv found)\n"
-           "  --neutral N     1-based frame number of the neutral frame (default: the first frame)\n"
-           "  --filter F      temporal filter of the FAP tracks: none (default), median3, median5,\n"
+           "  --neutral N     1-based frame number of the neutral frame (instead of the median)\n"
+           "  --neutral-median K  the neutral is the median of the first K frames' (frontalised)\n"
+           "                  shapes (default 5; 1 = the first frame, as before)\n"
+           "  --filter F      temporal filter of the FAP tracks: median3 (default), none, median5,\n"
            "                  mean3, median3+mean3\n"
-           "  --align A       head-motion model: similarity (default) or affine; none disables it\n"
+           "  --align A       head-motion model: pose3d (default: 3-D head rotation removed with a mean\n"
+           "                  3-D face, FAPs 48-50 written), similarity or affine (2-D, as before);\n"
+           "                  none disables it\n"
            "  -h, --help      this help\n"
            "\n"
            "Exit codes: 0 ok, 2 bad usage or bad input (message names the file), 1 internal error.\n");
@@ -49,7 +54,7 @@ int ef_cli_fapgen(int argc, char **argv)
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--seq") || !strcmp(a, "--rater") || !strcmp(a, "--neutral") || !strcmp(a, "--filter") ||
-            !strcmp(a, "--align")) {
+            !strcmp(a, "--align") || !strcmp(a, "--neutral-median")) {
             if (!v) return ef_cli_usage_error(k_cmd, "%s needs a value", a);
             i++;
             if (!strcmp(a, "--seq")) {
@@ -60,6 +65,10 @@ int ef_cli_fapgen(int argc, char **argv)
                 long n;
                 if (!ef_cli_parse_int(k_cmd, a, v, 1, 10000000, &n)) return 2;
                 o.neutral_frame = (int)n;
+            } else if (!strcmp(a, "--neutral-median")) {
+                long n;
+                if (!ef_cli_parse_int(k_cmd, a, v, 1, EF_FAPGEN_MAX_NEUTRAL_K, &n)) return 2;
+                o.neutral_k = n == 1 ? 0 : (int)n;
             } else if (!strcmp(a, "--filter")) {
                 if (ef_fapgen_filter_parse(v, &o.filter)) return ef_cli_usage_error(k_cmd, "%s", ef_error_message());
             } else {

@@ -31,9 +31,9 @@ void ef_fapgen_options_default(EfFapgenOptions *o)
 {
     o->rater = NULL;
     o->neutral_frame = 0;
-    o->neutral_k = 0;
-    o->align = EF_FAPGEN_ALIGN_SIMILARITY;
-    o->filter = EF_FAPGEN_FILTER_NONE;
+    o->neutral_k = EF_FAPGEN_DEFAULT_NEUTRAL_K;
+    o->align = EF_FAPGEN_ALIGN_POSE3D;
+    o->filter = EF_FAPGEN_FILTER_MEDIAN3;
 }
 
 /* Frame number of "NNNNNN.pts" (digits only before the suffix), or -1. */

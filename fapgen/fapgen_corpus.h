@@ -16,11 +16,15 @@ typedef struct {
     int neutral_frame;      /* 1-based frame number of the neutral frame; 0 = the first */
     int neutral_k;          /* >= 2: the neutral is the median of the first neutral_k frames
                                (ef_fapgen_sequence_ex; used when neutral_frame is 0) */
-    EfFapgenAlign align;    /* head-motion model (default similarity) */
-    EfFapgenFilter filter;  /* temporal filter (default none) */
+    EfFapgenAlign align;    /* head-motion model (default pose3d) */
+    EfFapgenFilter filter;  /* temporal filter (default median3) */
 } EfFapgenOptions;
 
-/* Defaults: all raters averaged, first frame neutral, similarity, no filter. */
+/* Defaults (docs/fapgen.md has the measurements): all raters averaged; the neutral is the
+ * median of the first EF_FAPGEN_DEFAULT_NEUTRAL_K frames; head pose removed in 3-D (pose3d);
+ * median3 filter. The previous defaults: neutral_k 0, EF_FAPGEN_ALIGN_SIMILARITY,
+ * EF_FAPGEN_FILTER_NONE. */
+#define EF_FAPGEN_DEFAULT_NEUTRAL_K 5
 void ef_fapgen_options_default(EfFapgenOptions *o);
 
 /* Reads every NNNNNN.pts of a landmarks folder (sorted). *shapes and *frames (1-based

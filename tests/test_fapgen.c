@@ -833,6 +833,9 @@ static void test_corpus_driver(void **state)
     assert_non_null(c);
     EfFapgenOptions o;
     ef_fapgen_options_default(&o);
+    o.neutral_k = 0; /* the 2-D pipeline, exact on the synthetic 2-D face */
+    o.align = EF_FAPGEN_ALIGN_SIMILARITY;
+    o.filter = EF_FAPGEN_FILTER_NONE;
     EfFapgenSeqResult r;
     assert_int_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), 0);
     assert_int_equal(r.wrote_fap, 1);
@@ -905,7 +908,20 @@ static void test_cli_fapgen_and_fapmap(void **state)
     (void)state;
     const char *root = make_test_corpus();
     char cmd[4096], err[4096];
+    /* the defaults (pose3d, median neutral, median3): FAPs 48-50 in the mask */
     snprintf(cmd, sizeof cmd, "%s fapgen %s > /dev/null", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    {
+        char fp[1024];
+        snprintf(fp, sizeof fp, "%s/seq/a/faps.fap", root);
+        EfFapSeq *f3 = NULL;
+        assert_int_equal(ef_fap_read(fp, &f3), 0);
+        for (int id = 48; id <= 50; id++) assert_int_equal(f3->mask[id - 1], 1);
+        ef_fap_free(f3);
+    }
+    /* the 2-D pipeline of before, exact on the synthetic 2-D face */
+    snprintf(cmd, sizeof cmd, "%s fapgen %s --align similarity --filter none --neutral-median 1 > /dev/null",
+             EF_EMOFAP_BIN, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     check_seq_a_outputs(root, 1);
     char path[1024];
@@ -941,7 +957,7 @@ static void test_cli_fapgen_and_fapmap(void **state)
     snprintf(cmd, sizeof cmd, "%s fapgen --help > /dev/null", EF_EMOFAP_BIN);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     /* the single-rater run of seq a */
-    snprintf(cmd, sizeof cmd, "%s fapgen %s --seq a --rater r1 > /dev/null", EF_EMOFAP_BIN, root);
+    snprintf(cmd, sizeof cmd, "%s fapgen %s --seq a --rater r1 --align similarity --filter none --neutral-median 1 > /dev/null", EF_EMOFAP_BIN, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     check_seq_a_outputs(root, 0);
     /* fapmap */
@@ -1229,6 +1245,9 @@ static void test_landmark_gap(void **state)
     write_trace(path, 4, 25.0, 0.1, 0.0, 0.2, 0.0);
     EfFapgenOptions o;
     ef_fapgen_options_default(&o);
+    o.neutral_k = 0; /* the 2-D pipeline, exact on the synthetic 2-D face */
+    o.align = EF_FAPGEN_ALIGN_SIMILARITY;
+    o.filter = EF_FAPGEN_FILTER_NONE;
     EfFapgenSeqResult r;
     assert_int_equal(ef_fapgen_corpus_seq(c, "g", &o, &r), 0);
     assert_int_equal(r.wrote_obs, 1);
