@@ -14,11 +14,17 @@ extern "C" {
 typedef struct {
     const char *rater;      /* trace.<rater>.csv to join; NULL = average every rater found */
     int neutral_frame;      /* 1-based frame number of the neutral frame; 0 = the first */
-    EfFapgenAlign align;    /* head-motion model (default similarity) */
-    EfFapgenFilter filter;  /* temporal filter (default none) */
+    int neutral_k;          /* >= 2: the neutral is the median of the first neutral_k frames
+                               (ef_fapgen_sequence_ex; used when neutral_frame is 0) */
+    EfFapgenAlign align;    /* head-motion model (default pose3d) */
+    EfFapgenFilter filter;  /* temporal filter (default median3) */
 } EfFapgenOptions;
 
-/* Defaults: all raters averaged, first frame neutral, similarity, no filter. */
+/* Defaults (docs/fapgen.md has the measurements): all raters averaged; the neutral is the
+ * median of the first EF_FAPGEN_DEFAULT_NEUTRAL_K frames; head pose removed in 3-D (pose3d);
+ * median3 filter. The previous defaults: neutral_k 0, EF_FAPGEN_ALIGN_SIMILARITY,
+ * EF_FAPGEN_FILTER_NONE. */
+#define EF_FAPGEN_DEFAULT_NEUTRAL_K 5
 void ef_fapgen_options_default(EfFapgenOptions *o);
 
 /* Reads every NNNNNN.pts of a landmarks folder (sorted). *shapes and *frames (1-based
@@ -32,6 +38,19 @@ int ef_fapgen_load_landmarks(const char *dir, EfShape **shapes, int **frames, in
  * values is caller-allocated. Returns 0 or an error (degenerate neutral face, ...). */
 int ef_fapgen_sequence(const EfShape *shapes, int n, int neutral_index, EfFapgenAlign align, EfFapgenFilter filter,
                        double *values);
+
+#define EF_FAPGEN_MAX_NEUTRAL_K 100 /* longest neutral median */
+#define EF_FAPGEN_AU 1e-5            /* MPEG-4 angle unit (radians) of FAPs 48-50 */
+
+/* ef_fapgen_sequence with a robust neutral and head rotation:
+ *   neutral_k >= 2: the neutral is the coordinate-wise median of the first neutral_k frames
+ *                   (all frames if fewer), each similarity-aligned onto frame 1 (and, with
+ *                   EF_FAPGEN_ALIGN_POSE3D, frontalised); neutral_index is then not used
+ *   neutral_k 0/1:  shapes[neutral_index] (frontalised with POSE3D)
+ * With POSE3D, values[47..49] (FAPs 48-50) get the head pitch, yaw and roll relative to the
+ * neutral's pose in MPEG-4 angle units (EF_FAPGEN_AU; ef_fapgen_pose_angles for the signs). */
+int ef_fapgen_sequence_ex(const EfShape *shapes, int n, int neutral_index, int neutral_k, EfFapgenAlign align,
+                          EfFapgenFilter filter, double *values);
 
 /* What ef_fapgen_corpus_seq did. */
 typedef struct {
