@@ -14,6 +14,7 @@
 extern "C" {
 #include "adapters/cv.h"
 #include "core/alloc.h"
+#include "core/caps.h"
 #include "core/error.h"
 }
 
@@ -53,6 +54,10 @@ extern "C" EfCvVideo *ef_cv_video_open(const char *path)
         if (v->width <= 0 || v->height <= 0 || v->width > 16384 || v->height > 16384) {
             delete v;
             ef_error_set(EF_ERR_FORMAT, "%s: unsupported video frame size", path);
+            return nullptr;
+        }
+        if (ef_check_pixels(path, v->width, v->height, 3) != 0) { // core/caps.h, before any frame is decoded
+            delete v;
             return nullptr;
         }
         if (!(v->fps > 0 && v->fps < 1000)) v->fps = 25.0;

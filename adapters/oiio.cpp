@@ -11,6 +11,7 @@
 
 extern "C" {
 #include "adapters/oiio.h"
+#include "core/caps.h"
 #include "core/error.h"
 }
 
@@ -29,7 +30,10 @@ extern "C" int ef_oiio_read_size(const char *path, int *width, int *height)
         const ImageSpec &spec = in->spec();
         *width = spec.width;
         *height = spec.height;
+        // the header's claim, checked before anyone allocates for it (core/caps.h)
+        int cap = ef_check_pixels(path, spec.width, (long long)spec.height * (spec.depth > 1 ? spec.depth : 1), spec.nchannels);
         in->close();
+        if (cap != 0) return cap;
         if (*width <= 0 || *height <= 0 || *width > 65536 || *height > 65536)
             return ef_error_set(EF_ERR_FORMAT, "%s: unsupported image size %dx%d", path, *width, *height);
         return 0;
@@ -57,6 +61,10 @@ extern "C" int ef_oiio_read_u8(const char *path, int width, int height, int chan
         if (nc < 1) {
             in->close();
             return ef_error_set(EF_ERR_FORMAT, "%s: image has no channels", path);
+        }
+        if (int cap = ef_check_pixels(path, width, (long long)height * (spec.depth > 1 ? spec.depth : 1), nc)) {
+            in->close();
+            return cap;
         }
         std::vector<uint8_t> buf((size_t)width * height * nc);
         if (!in->read_image(0, 0, 0, nc, TypeDesc::UINT8, buf.data())) {

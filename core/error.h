@@ -24,10 +24,12 @@ enum {
     EF_ERR_INTERNAL = -7, /* a bug or a library failure                         -> exit 1 */
     EF_ERR_NUMERIC = -8,  /* numerical failure (not positive definite, NaN)     -> exit 1 */
     EF_ERR_NOFACE = -9,   /* no face found in an image                          -> exit 2 */
+    EF_ERR_BUSY = -10,    /* another run holds the lock (message names it)      -> exit 2 */
 };
 
 /* Sets the calling thread's last error to code and a printf-style message; returns code so
- * that `return ef_error_set(...)` reads naturally. Messages longer than 1 KiB are truncated. */
+ * that `return ef_error_set(...)` reads naturally. Messages longer than 4 KiB lose their middle
+ * (marked "..."), not their end, so a long path never hides the reason after it. */
 int ef_error_set(int code, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))

@@ -4,6 +4,7 @@
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <ftw.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,6 +21,35 @@ struct EfAtomicFile {
     char *tmp;
 };
 
+/* Temporary name for path: "<dir>/.<base>.tmp-<pid>-<counter>-XXXXXX" (hidden, unique per
+ * process and call, and random), in the target's own folder. A base too long for NAME_MAX
+ * with the suffix is shortened (the temporary only needs to be unique, not readable). */
+static int temp_name(const char *path, char **out)
+{
+    static unsigned counter;
+    size_t n = strlen(path);
+    const char *slash = strrchr(path, '/');
+    const char *base = slash ? slash + 1 : path;
+    size_t ldir = (size_t)(base - path);
+    if (!*base) return ef_error_set(EF_ERR_IO, "%s: names a folder, not a file", path);
+    if (strlen(base) > NAME_MAX) return ef_error_set(EF_ERR_RANGE, "%s: file name longer than %d bytes", path, NAME_MAX);
+    if (n >= PATH_MAX) return ef_error_set(EF_ERR_RANGE, "%s: path longer than %d bytes", path, PATH_MAX - 1);
+    char suffix[64];
+    snprintf(suffix, sizeof suffix, ".tmp-%ld-%u-XXXXXX", (long)getpid(), __atomic_add_fetch(&counter, 1, __ATOMIC_RELAXED));
+    size_t lbase = strlen(base), lsuf = strlen(suffix);
+    if (1 + lbase + lsuf > NAME_MAX) lbase = NAME_MAX - 1 - lsuf;
+    if (ldir + 1 + lbase + lsuf >= PATH_MAX)
+        return ef_error_set(EF_ERR_RANGE, "%s: path too long for a temporary file beside it (limit %d bytes)", path, PATH_MAX - 1);
+    char *t = ef_malloc(ldir + 1 + lbase + lsuf + 1);
+    if (!t) return EF_ERR_NOMEM;
+    memcpy(t, path, ldir);
+    t[ldir] = '.';
+    memcpy(t + ldir + 1, base, lbase);
+    memcpy(t + ldir + 1 + lbase, suffix, lsuf + 1);
+    *out = t;
+    return 0;
+}
+
 EfAtomicFile *ef_atomic_open(const char *path)
 {
     /* rename() would replace whatever is at path: refuse to swap a device, FIFO or folder for
@@ -31,11 +61,8 @@ EfAtomicFile *ef_atomic_open(const char *path)
     }
     EfAtomicFile *f = ef_calloc(1, sizeof *f);
     if (!f) return NULL;
-    size_t n = strlen(path);
     f->path = ef_strdup(path);
-    f->tmp = ef_malloc(n + 16);
-    if (!f->path || !f->tmp) goto fail;
-    snprintf(f->tmp, n + 16, "%s.tmpXXXXXX", path);
+    if (!f->path || temp_name(path, &f->tmp) != 0) goto fail;
     int fd = mkstemp(f->tmp);
     if (fd < 0) {
         ef_error_set(EF_ERR_IO, "%s: cannot create a temporary file beside it: %s", path, strerror(errno));

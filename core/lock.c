@@ -1,0 +1,174 @@
+#define _GNU_SOURCE
+#include "core/lock.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+
+struct EfLock {
+    int fd;
+    dev_t dev;
+    ino_t ino;
+    int refs;
+    char *path;
+    EfLock *next;
+};
+
+/* locks this process holds, so that re-locking the same file counts a reference (a second
+ * flock on a new open file description would conflict with our own lock) */
+static pthread_mutex_t g_mu = PTHREAD_MUTEX_INITIALIZER;
+static EfLock *g_held;
+
+static void read_cmdline(char *out, size_t outsz)
+{
+    out[0] = '\0';
+    FILE *fp = fopen("/proc/self/cmdline", "rb");
+    if (!fp) return;
+    size_t n = fread(out, 1, outsz - 1, fp);
+    fclose(fp);
+    out[n] = '\0';
+    for (size_t i = 0; i + 1 < n; i++)
+        if (out[i] == '\0') out[i] = ' ';
+    for (size_t i = 0; i < n; i++)
+        if (out[i] == '\n' || out[i] == '"') out[i] = ' ';
+}
+
+int ef_lock_holder(const char *path, char *out, unsigned outsz)
+{
+    char buf[1024] = "";
+    if (!outsz) return 0;
+    out[0] = '\0';
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return 0;
+    size_t n = fread(buf, 1, sizeof buf - 1, fp);
+    fclose(fp);
+    buf[n] = '\0';
+    long pid = 0;
+    char cmd[600] = "", started[64] = "";
+    for (char *line = strtok(buf, "\n"); line; line = strtok(NULL, "\n")) {
+        if (strncmp(line, "pid ", 4) == 0) pid = strtol(line + 4, NULL, 10);
+        else if (strncmp(line, "command ", 8) == 0) snprintf(cmd, sizeof cmd, "%s", line + 8);
+        else if (strncmp(line, "started ", 8) == 0) snprintf(started, sizeof started, "%s", line + 8);
+    }
+    if (pid > 0) snprintf(out, outsz, "pid %ld, \"%s\", started %s", pid, cmd, started);
+    return 0;
+}
+
+static void write_holder(int fd)
+{
+    char cmd[512], stamp[64] = "?", text[800];
+    read_cmdline(cmd, sizeof cmd);
+    time_t now = time(NULL);
+    struct tm tm;
+    if (gmtime_r(&now, &tm)) strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    int n = snprintf(text, sizeof text, "pid %ld\ncommand %s\nstarted %s\n", (long)getpid(), cmd, stamp);
+    if (n < 0) return;
+    if ((size_t)n >= sizeof text) n = (int)sizeof text - 1;
+    /* information only: a failure to write it does not make the lock any weaker */
+    if (ftruncate(fd, 0) == 0 && pwrite(fd, text, (size_t)n, 0) == n) fsync(fd);
+}
+
+EfLock *ef_lock_file(const char *path, const char *what)
+{
+    EfLock *l = NULL;
+    int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) {
+        ef_error_set(errno == ENOENT ? EF_ERR_NOTFOUND : EF_ERR_IO, "%s: cannot create the lock file%s%s: %s", path,
+                     what ? " for " : "", what ? what : "", strerror(errno));
+        return NULL;
+    }
+    struct stat st;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        close(fd);
+        ef_error_set(EF_ERR_IO, "%s: the lock file is not a regular file", path);
+        return NULL;
+    }
+    pthread_mutex_lock(&g_mu);
+    for (EfLock *h = g_held; h; h = h->next) {
+        if (h->dev == st.st_dev && h->ino == st.st_ino) {
+            h->refs++;
+            pthread_mutex_unlock(&g_mu);
+            close(fd);
+            return h;
+        }
+    }
+    if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        int err = errno;
+        pthread_mutex_unlock(&g_mu);
+        close(fd);
+        if (err == EWOULDBLOCK) {
+            char holder[800];
+            ef_lock_holder(path, holder, sizeof holder);
+            ef_error_set(EF_ERR_BUSY, "%s: %s%slocked by another emofap run (%s); wait for it to finish or stop it", path,
+                         what ? what : "", what ? " is " : "", holder[0] ? holder : "holder unknown");
+        } else {
+            ef_error_set(EF_ERR_IO, "%s: cannot lock: %s", path, strerror(err));
+        }
+        return NULL;
+    }
+    l = ef_calloc(1, sizeof *l);
+    if (l) l->path = ef_strdup(path);
+    if (!l || !l->path) {
+        pthread_mutex_unlock(&g_mu);
+        close(fd);
+        if (l) free(l);
+        return NULL;
+    }
+    l->fd = fd;
+    l->dev = st.st_dev;
+    l->ino = st.st_ino;
+    l->refs = 1;
+    l->next = g_held;
+    g_held = l;
+    pthread_mutex_unlock(&g_mu);
+    write_holder(fd);
+    return l;
+}
+
+EfLock *ef_lock_dir(const char *dir)
+{
+    struct stat st;
+    if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        ef_error_set(EF_ERR_NOTFOUND, "%s: no such folder to lock", dir);
+        return NULL;
+    }
+    size_t n = strlen(dir);
+    char *p = ef_malloc(n + 8);
+    if (!p) return NULL;
+    snprintf(p, n + 8, "%s%s.lock", dir, n && dir[n - 1] == '/' ? "" : "/");
+    EfLock *l = ef_lock_file(p, NULL);
+    free(p);
+    return l;
+}
+
+void ef_lock_release(EfLock *lock)
+{
+    if (!lock) return;
+    pthread_mutex_lock(&g_mu);
+    if (--lock->refs > 0) {
+        pthread_mutex_unlock(&g_mu);
+        return;
+    }
+    for (EfLock **pp = &g_held; *pp; pp = &(*pp)->next) {
+        if (*pp == lock) {
+            *pp = lock->next;
+            break;
+        }
+    }
+    pthread_mutex_unlock(&g_mu);
+    /* the holder text stays: it is information and the next holder overwrites it */
+    flock(lock->fd, LOCK_UN);
+    close(lock->fd);
+    free(lock->path);
+    free(lock);
+}

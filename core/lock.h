@@ -1,0 +1,48 @@
+/* emofap core: advisory locks that keep two writing runs off one sequence or corpus.
+ *
+ * A lock is flock(LOCK_EX | LOCK_NB) on a lock file: `<folder>/.lock` for a sequence
+ * (seq/<id>/) or a corpus root, or any file name the caller chooses (ef_lock_file). The holder
+ * writes "pid <pid>\ncommand <argv...>\nstarted <UTC time>\n" into it, so a second run fails at
+ * once with EF_ERR_BUSY and a message naming the holder:
+ *
+ *     corpus/seq/S005_001/.lock: locked by another emofap run (pid 4242, "emofap track corpus",
+ *     started 2026-12-16T14:31:07Z); wait for it to finish or stop it
+ *
+ * The kernel drops the lock when the holder exits or is killed, so a stale lock file never
+ * blocks anyone (its text is only information). Lock files are never deleted (deleting one
+ * while another process waits on it would let two runs hold "the" lock).
+ *
+ * Within one process, taking a lock that the process already holds (same file) succeeds and
+ * counts a reference, so a library function may lock what its caller has locked already.
+ * Thread-safe. The lock must sit outside any folder that is swapped by ef_txn (a swap would
+ * replace the lock file's folder); ef_txn takes its own lock beside the folder it swaps. */
+#ifndef EF_CORE_LOCK_H
+#define EF_CORE_LOCK_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct EfLock EfLock;
+
+/* Locks folder dir (which must exist) through dir/.lock. Returns NULL with EF_ERR_BUSY when
+ * another process holds it (message names pid, command and start time), EF_ERR_IO when the
+ * lock file cannot be created (e.g. a read-only folder), EF_ERR_NOTFOUND when dir is absent.
+ * Release with ef_lock_release. */
+EfLock *ef_lock_dir(const char *dir);
+
+/* Locks the lock file at path (created if absent, never removed). Same errors as ef_lock_dir.
+ * `what` names the thing locked in the message ("corpus", "sequence S005_001"; NULL: none). */
+EfLock *ef_lock_file(const char *path, const char *what);
+
+/* Drops one reference; the last one unlocks and closes. Accepts NULL. */
+void ef_lock_release(EfLock *lock);
+
+/* Reads the holder line of the lock file at path into out ("pid 4242, "emofap track ...",
+ * started ..."); "" when the file is empty or absent. Returns 0. For messages and tests. */
+int ef_lock_holder(const char *path, char *out, unsigned outsz);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,829 @@
+#define _GNU_SOURCE
+#include "core/txn.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <fnmatch.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/random.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/lock.h"
+#include "core/log.h"
+
+#define TXN_PATH 4096
+/* the owned patterns travel with the staging folder, one per line */
+#define MANIFEST ".ef-txn-owned"
+
+struct EfTxn {
+    char dir[TXN_PATH];    /* P/name */
+    char parent[TXN_PATH]; /* P */
+    char name[NAME_MAX + 1];
+    char token[64];
+    char stage[TXN_PATH]; /* P/.name.new-T */
+    char **owned;
+    int n_owned;
+    EfLock *lock;
+};
+
+/* ------------------------------------------------------------------ helpers ---- */
+
+static int split_dir(const char *dir, char *parent, size_t psz, char *name, size_t nsz)
+{
+    size_t n = strlen(dir);
+    while (n > 1 && dir[n - 1] == '/') n--;
+    if (n == 0 || n >= TXN_PATH) return ef_error_set(EF_ERR_RANGE, "%s: bad folder path for a commit", dir);
+    char buf[TXN_PATH];
+    memcpy(buf, dir, n);
+    buf[n] = '\0';
+    char *slash = strrchr(buf, '/');
+    const char *base = slash ? slash + 1 : buf;
+    if (!*base || strcmp(base, ".") == 0 || strcmp(base, "..") == 0)
+        return ef_error_set(EF_ERR_RANGE, "%s: cannot commit over '%s'; name the folder itself", dir, base);
+    if (strlen(base) >= nsz) return ef_error_set(EF_ERR_RANGE, "%s: folder name too long", dir);
+    snprintf(name, nsz, "%s", base);
+    if (!slash) snprintf(parent, psz, ".");
+    else if (slash == buf) snprintf(parent, psz, "/");
+    else {
+        *slash = '\0';
+        snprintf(parent, psz, "%s", buf);
+    }
+    return 0;
+}
+
+static int side_path(char *out, size_t outsz, const char *parent, const char *name, const char *kind, const char *token)
+{
+    /* ".name.kind-token" must fit NAME_MAX, the whole path PATH_MAX */
+    size_t leaf = 1 + strlen(name) + 1 + strlen(kind) + (token ? 1 + strlen(token) : 0);
+    if (leaf > NAME_MAX)
+        return ef_error_set(EF_ERR_RANGE, "%s/%s: folder name too long (%zu bytes) to stage a commit beside it (limit %d)",
+                            parent, name, strlen(name), NAME_MAX - (int)(leaf - strlen(name)));
+    int w = token ? snprintf(out, outsz, "%s/.%s.%s-%s", parent, name, kind, token)
+                  : snprintf(out, outsz, "%s/.%s.%s", parent, name, kind);
+    if (w < 0 || (size_t)w >= outsz) return ef_error_set(EF_ERR_RANGE, "%s/%s: path too long to stage a commit", parent, name);
+    return 0;
+}
+
+static int visible_path(char *out, size_t outsz, const char *parent, const char *name, const char *kind, const char *token)
+{
+    int w = snprintf(out, outsz, "%s/%s.%s-%s", parent, name, kind, token);
+    if (w < 0 || (size_t)w >= outsz) return ef_error_set(EF_ERR_RANGE, "%s/%s: path too long for a backup", parent, name);
+    return 0;
+}
+
+static void fsync_path(const char *path, int dir)
+{
+    int fd = open(path, (dir ? O_DIRECTORY : 0) | O_RDONLY | O_CLOEXEC);
+    if (fd >= 0) {
+        fsync(fd);
+        close(fd);
+    }
+}
+
+static void make_token(char *out, size_t outsz)
+{
+    static unsigned counter;
+    unsigned r = 0;
+    if (getrandom(&r, sizeof r, GRND_NONBLOCK) != (ssize_t)sizeof r) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        r = (unsigned)ts.tv_nsec ^ (unsigned)ts.tv_sec * 2654435761u;
+    }
+    snprintf(out, outsz, "%ld-%u%08x", (long)getpid(), __atomic_add_fetch(&counter, 1, __ATOMIC_RELAXED), r);
+}
+
+static int lstat_kind(const char *p)
+{
+    struct stat st;
+    if (lstat(p, &st) != 0) return 0;
+    if (S_ISDIR(st.st_mode)) return 'd';
+    if (S_ISREG(st.st_mode)) return 'f';
+    return 'o';
+}
+
+/* fsyncs every file and folder under root (then root). Returns 0 or EF_ERR_IO. */
+static int sync_tree(const char *root)
+{
+    DIR *d = opendir(root);
+    if (!d) return ef_error_set(EF_ERR_IO, "%s: cannot open: %s", root, strerror(errno));
+    int rc = 0;
+    struct dirent *e;
+    while (rc == 0 && (e = readdir(d)) != NULL) {
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
+        char p[TXN_PATH];
+        if ((rc = ef_path_join(p, sizeof p, root, e->d_name)) != 0) break;
+        int k = lstat_kind(p);
+        if (k == 'd') {
+            rc = sync_tree(p);
+        } else if (k == 'f') {
+            int fd = open(p, O_RDONLY | O_CLOEXEC);
+            if (fd < 0 || fsync(fd) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot sync to disk: %s", p, strerror(errno));
+            if (fd >= 0 && close(fd) != 0 && rc == 0) rc = ef_error_set(EF_ERR_IO, "%s: close failed: %s", p, strerror(errno));
+        }
+    }
+    closedir(d);
+    if (rc == 0) {
+        int fd = open(root, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+        if (fd < 0 || fsync(fd) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot sync to disk: %s", root, strerror(errno));
+        if (fd >= 0) close(fd);
+    }
+    return rc;
+}
+
+static int owned_match(char *const *owned, int n, const char *rel)
+{
+    for (int i = 0; i < n; i++)
+        if (fnmatch(owned[i], rel, FNM_PATHNAME) == 0) return 1;
+    return 0;
+}
+
+/* Moves old/rel to backup/rel (making folders). */
+static int to_backup(const char *old, const char *backup, const char *rel)
+{
+    char src[TXN_PATH], dst[TXN_PATH], up[TXN_PATH];
+    int rc;
+    if ((rc = ef_path_join(src, sizeof src, old, rel)) != 0 || (rc = ef_path_join(dst, sizeof dst, backup, rel)) != 0) return rc;
+    snprintf(up, sizeof up, "%s", dst);
+    char *slash = strrchr(up, '/');
+    if (slash) *slash = '\0';
+    if ((rc = ef_mkdirs(up)) != 0) return rc;
+    if (rename(src, dst) != 0) return ef_error_set(EF_ERR_IO, "%s: cannot move to the backup %s: %s", src, dst, strerror(errno));
+    ef_log_warn("kept %s as %s (it could not be merged into the new folder)", src, dst);
+    return 0;
+}
+
+/* Merges old (root_old/rel) into new (root_new/rel) as in step 3. */
+static int merge(const char *root_old, const char *root_new, const char *rel, char *const *owned, int n_owned,
+                 const char *backup, int *n_backup)
+{
+    char od[TXN_PATH], nd[TXN_PATH];
+    int rc = 0;
+    if ((rc = ef_path_join(od, sizeof od, root_old, rel[0] ? rel : ".")) != 0) return rc;
+    if ((rc = ef_path_join(nd, sizeof nd, root_new, rel[0] ? rel : ".")) != 0) return rc;
+    DIR *d = opendir(od);
+    if (!d) return ef_error_set(EF_ERR_IO, "%s: cannot open: %s", od, strerror(errno));
+    /* collect names first: we modify the folder while walking it */
+    char **names = NULL;
+    int n = 0, cap = 0;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
+        if (n == cap) {
+            cap = cap ? 2 * cap : 32;
+            char **nn = realloc(names, (size_t)cap * sizeof *nn);
+            if (!nn) {
+                rc = ef_error_set(EF_ERR_NOMEM, "%s: out of memory", od);
+                break;
+            }
+            names = nn;
+        }
+        if (!(names[n] = ef_strdup(e->d_name))) {
+            rc = EF_ERR_NOMEM;
+            break;
+        }
+        n++;
+    }
+    closedir(d);
+    for (int i = 0; i < n && rc == 0; i++) {
+        char r2[TXN_PATH], op[TXN_PATH], np[TXN_PATH];
+        int w = rel[0] ? snprintf(r2, sizeof r2, "%s/%s", rel, names[i]) : snprintf(r2, sizeof r2, "%s", names[i]);
+        if (w < 0 || (size_t)w >= sizeof r2) {
+            rc = ef_error_set(EF_ERR_RANGE, "%s/%s: path too long", od, names[i]);
+            break;
+        }
+        if ((rc = ef_path_join(op, sizeof op, root_old, r2)) != 0 || (rc = ef_path_join(np, sizeof np, root_new, r2)) != 0) break;
+        int ko = lstat_kind(op), kn = lstat_kind(np);
+        if (ko == 'd' && kn == 'd') {
+            if ((rc = merge(root_old, root_new, r2, owned, n_owned, backup, n_backup)) == 0 && rmdir(op) != 0) {
+                /* not empty: something in it could not be merged and went nowhere */
+                rc = ef_error_set(EF_ERR_IO, "%s: cannot remove after merging: %s", op, strerror(errno));
+            }
+        } else if (ko != 'd' && kn != 0 && (ko == kn || ko == 'o')) {
+            if (unlink(op) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot remove the replaced file: %s", op, strerror(errno));
+        } else if (kn == 0 && ko == 'f' && owned_match(owned, n_owned, r2)) {
+            if (unlink(op) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot remove the stale file: %s", op, strerror(errno));
+        } else if (kn == 0) {
+            if (rename(op, np) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot carry over into %s: %s", op, np, strerror(errno));
+        } else {
+            /* a folder replaced by a file or the other way round: keep the old one visible */
+            if ((rc = to_backup(root_old, backup, r2)) == 0) (*n_backup)++;
+        }
+    }
+    ef_free_names(names, n);
+    return rc;
+}
+
+/* Merges P/.name.old-T into dir and removes it; on failure makes it visible as a backup. */
+static int finish(const char *parent, const char *name, const char *dir, const char *token, char *const *owned,
+                  int n_owned, int *n_backup)
+{
+    char old[TXN_PATH], backup[TXN_PATH];
+    int rc;
+    if ((rc = side_path(old, sizeof old, parent, name, "old", token)) != 0) return rc;
+    if ((rc = visible_path(backup, sizeof backup, parent, name, "backup", token)) != 0) return rc;
+    rc = merge(old, dir, "", owned, n_owned, backup, n_backup);
+    if (rc == 0) {
+        char m[TXN_PATH];
+        if (ef_path_join(m, sizeof m, dir, MANIFEST) == 0) unlink(m);
+    }
+    if (rc == 0 && rmdir(old) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot remove: %s", old, strerror(errno));
+    fsync_path(dir, 1);
+    fsync_path(parent, 1);
+    if (rc != 0) {
+        char msg[1024];
+        snprintf(msg, sizeof msg, "%s", ef_error_message());
+        if (rename(old, backup) == 0) {
+            (*n_backup)++;
+            return ef_error_set(EF_ERR_IO, "%s: the new files are committed, but merging the previous ones failed (%s); "
+                                "they are kept in %s", dir, msg, backup);
+        }
+        return ef_error_set(EF_ERR_IO, "%s: the new files are committed, but merging the previous ones failed (%s); "
+                            "they are kept in %s (run the command again or `emofap info --clean` to finish)", dir, msg, old);
+    }
+    return 0;
+}
+
+/* The owned patterns travel with the staging folder (one per line in MANIFEST) so that a
+ * recovery merges exactly as the killed commit would have. */
+
+static int write_manifest(const char *stage, char *const *owned, int n)
+{
+    char p[TXN_PATH];
+    int rc = ef_path_join(p, sizeof p, stage, MANIFEST);
+    if (rc != 0) return rc;
+    size_t len = 0;
+    for (int i = 0; i < n; i++) len += strlen(owned[i]) + 1;
+    char *buf = ef_malloc(len + 1), *q = buf;
+    if (!buf) return EF_ERR_NOMEM;
+    for (int i = 0; i < n; i++) q += sprintf(q, "%s\n", owned[i]);
+    rc = ef_write_file_atomic(p, buf, len);
+    free(buf);
+    return rc;
+}
+
+/* Reads dir/MANIFEST into *owned (free with ef_free_names); none: 0 patterns. */
+static void read_manifest(const char *dir, char ***owned, int *n)
+{
+    char p[TXN_PATH];
+    *owned = NULL;
+    *n = 0;
+    if (ef_path_join(p, sizeof p, dir, MANIFEST) != 0) return;
+    char *text = ef_read_file(p, 1 << 16, NULL);
+    if (!text) {
+        ef_error_clear();
+        return;
+    }
+    for (char *line = strtok(text, "\n"); line; line = strtok(NULL, "\n")) {
+        char **nv = realloc(*owned, (size_t)(*n + 1) * sizeof *nv);
+        if (!nv) break;
+        *owned = nv;
+        if (!((*owned)[*n] = ef_strdup(line))) break;
+        (*n)++;
+    }
+    free(text);
+}
+
+/* ------------------------------------------------------------------ recovery ---- */
+
+/* Recovers name in parent; the caller holds the lock. */
+static int recover_locked(const char *parent, const char *name, EfTxnReport *rep)
+{
+    char **ents = NULL;
+    int n = 0, rc = 0;
+    DIR *d = opendir(parent);
+    if (!d) return ef_error_set(EF_ERR_IO, "%s: cannot open: %s", parent, strerror(errno));
+    char pre_new[NAME_MAX + 8], pre_old[NAME_MAX + 8];
+    snprintf(pre_new, sizeof pre_new, ".%s.new-", name);
+    snprintf(pre_old, sizeof pre_old, ".%s.old-", name);
+    size_t ln = strlen(pre_new), lo = strlen(pre_old);
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        const char *tok = NULL;
+        if (strncmp(e->d_name, pre_new, ln) == 0) tok = e->d_name + ln;
+        else if (strncmp(e->d_name, pre_old, lo) == 0) tok = e->d_name + lo;
+        if (!tok || !*tok) continue;
+        int dup = 0;
+        for (int i = 0; i < n; i++) dup |= strcmp(ents[i], tok) == 0;
+        if (dup) continue;
+        char **ne = realloc(ents, (size_t)(n + 1) * sizeof *ne);
+        if (!ne || !(ne[n] = ef_strdup(tok))) {
+            if (ne) ents = ne;
+            closedir(d);
+            ef_free_names(ents, n);
+            return ef_error_set(EF_ERR_NOMEM, "%s: out of memory", parent);
+        }
+        ents = ne;
+        n++;
+    }
+    closedir(d);
+    char dir[TXN_PATH];
+    if ((rc = ef_path_join(dir, sizeof dir, parent, name)) != 0) goto done;
+    for (int i = 0; i < n && rc == 0; i++) {
+        char np[TXN_PATH], op[TXN_PATH];
+        if ((rc = side_path(np, sizeof np, parent, name, "new", ents[i])) != 0) break;
+        if ((rc = side_path(op, sizeof op, parent, name, "old", ents[i])) != 0) break;
+        int has_new = lstat_kind(np) == 'd', has_old = lstat_kind(op) == 'd', has_dir = lstat_kind(dir) != 0;
+        int nb = 0;
+        if (has_new && !has_old) {
+            ef_log_info("%s: removing the staging folder of an interrupted commit", np);
+            if ((rc = ef_remove_tree(np)) == 0 && rep) rep->rolled_back++;
+        } else if (has_new && has_old && !has_dir) {
+            ef_log_info("%s: completing an interrupted commit", dir);
+            if (rename(np, dir) != 0) {
+                rc = ef_error_set(EF_ERR_IO, "%s: cannot complete the interrupted commit: %s", dir, strerror(errno));
+                break;
+            }
+            fsync_path(parent, 1);
+            char **ow;
+            int now;
+            read_manifest(dir, &ow, &now);
+            rc = finish(parent, name, dir, ents[i], ow, now, &nb);
+            ef_free_names(ow, now);
+            if (rep) rep->rolled_forward++;
+        } else if (has_old && has_dir && !has_new) {
+            ef_log_info("%s: finishing the merge of an interrupted commit", dir);
+            char **ow;
+            int now;
+            read_manifest(dir, &ow, &now);
+            rc = finish(parent, name, dir, ents[i], ow, now, &nb);
+            ef_free_names(ow, now);
+            if (rep) rep->rolled_forward++;
+        } else if (has_old && !has_dir && !has_new) {
+            ef_log_info("%s: restoring the folder an interrupted commit had moved aside", dir);
+            if (rename(op, dir) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot restore %s: %s", dir, op, strerror(errno));
+            else if (rep) rep->restored++;
+            fsync_path(parent, 1);
+        } else if (has_old || has_new) {
+            char vis[TXN_PATH];
+            if (has_old && (rc = visible_path(vis, sizeof vis, parent, name, "backup", ents[i])) == 0) {
+                if (rename(op, vis) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot rename: %s", op, strerror(errno));
+                else nb++;
+            }
+            if (rc == 0 && has_new && (rc = visible_path(vis, sizeof vis, parent, name, "unfinished", ents[i])) == 0) {
+                if (rename(np, vis) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot rename: %s", np, strerror(errno));
+                else nb++;
+            }
+            ef_log_warn("%s: an interrupted commit left an unexpected state; kept as visible backups", dir);
+        }
+        if (rep) rep->backups += nb;
+    }
+done:
+    ef_free_names(ents, n);
+    return rc;
+}
+
+static int recover_name(const char *parent, const char *name, EfTxnReport *rep)
+{
+    char lockp[TXN_PATH];
+    int rc = side_path(lockp, sizeof lockp, parent, name, "lock", NULL);
+    if (rc != 0) return rc;
+    EfLock *l = ef_lock_file(lockp, NULL);
+    if (!l) {
+        if (ef_error_code() == EF_ERR_BUSY) {
+            if (rep) rep->busy++;
+            ef_error_clear();
+            return 0;
+        }
+        return ef_error_code();
+    }
+    rc = recover_locked(parent, name, rep);
+    ef_lock_release(l);
+    return rc;
+}
+
+int ef_txn_recover(const char *dir, EfTxnReport *report)
+{
+    char parent[TXN_PATH], name[NAME_MAX + 1];
+    int rc = split_dir(dir, parent, sizeof parent, name, sizeof name);
+    if (rc != 0) return rc;
+    if (report) memset(report, 0, sizeof *report);
+    if (!ef_is_dir(parent)) return 0;
+    return recover_name(parent, name, report);
+}
+
+/* If leaf is ".X.new-T" or ".X.old-T", copies X into name and returns 1. */
+static int leftover_name(const char *leaf, char *name, size_t nsz)
+{
+    if (leaf[0] != '.') return 0;
+    const char *p = strstr(leaf + 1, ".new-");
+    const char *q = strstr(leaf + 1, ".old-");
+    /* the last marker wins (a name may itself contain ".new-") */
+    for (const char *r = p; r; r = strstr(r + 1, ".new-")) p = r;
+    for (const char *r = q; r; r = strstr(r + 1, ".old-")) q = r;
+    const char *m = p > q ? p : q;
+    if (!m || m == leaf + 1 || !m[5]) return 0;
+    size_t n = (size_t)(m - leaf - 1);
+    if (n >= nsz) return 0;
+    memcpy(name, leaf + 1, n);
+    name[n] = '\0';
+    return 1;
+}
+
+int ef_txn_recover_in(const char *parent, EfTxnReport *report)
+{
+    char **names = NULL;
+    int n = 0, rc = 0;
+    if (report) memset(report, 0, sizeof *report);
+    DIR *d = opendir(parent);
+    if (!d) return errno == ENOENT ? 0 : ef_error_set(EF_ERR_IO, "%s: cannot open: %s", parent, strerror(errno));
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        char nm[NAME_MAX + 1];
+        if (!leftover_name(e->d_name, nm, sizeof nm)) continue;
+        int dup = 0;
+        for (int i = 0; i < n; i++) dup |= strcmp(names[i], nm) == 0;
+        if (dup) continue;
+        char **nn = realloc(names, (size_t)(n + 1) * sizeof *nn);
+        if (!nn || !(nn[n] = ef_strdup(nm))) {
+            if (nn) names = nn;
+            rc = ef_error_set(EF_ERR_NOMEM, "%s: out of memory", parent);
+            break;
+        }
+        names = nn;
+        n++;
+    }
+    closedir(d);
+    for (int i = 0; i < n && rc == 0; i++) rc = recover_name(parent, names[i], report);
+    ef_free_names(names, n);
+    return rc;
+}
+
+/* ------------------------------------------------------------------ commit ---- */
+
+EfTxn *ef_txn_begin(const char *dir, const char *const *owned)
+{
+    EfTxn *t = ef_calloc(1, sizeof *t);
+    char lockp[TXN_PATH];
+    if (!t) return NULL;
+    if (split_dir(dir, t->parent, sizeof t->parent, t->name, sizeof t->name) != 0) goto fail;
+    if (ef_path_join(t->dir, sizeof t->dir, t->parent, t->name) != 0) goto fail;
+    int k = lstat_kind(t->dir);
+    if (k != 0 && k != 'd') {
+        ef_error_set(EF_ERR_IO, "%s: exists and is not a folder; not replacing it", dir);
+        goto fail;
+    }
+    make_token(t->token, sizeof t->token);
+    if (side_path(t->stage, sizeof t->stage, t->parent, t->name, "new", t->token) != 0) goto fail;
+    if (side_path(lockp, sizeof lockp, t->parent, t->name, "lock", NULL) != 0) goto fail;
+    if (ef_mkdirs(t->parent) != 0) goto fail;
+    if (!(t->lock = ef_lock_file(lockp, NULL))) {
+        if (ef_error_code() == EF_ERR_BUSY) ef_error_prefix("%s: another run is replacing this folder", t->dir);
+        goto fail;
+    }
+    if (recover_locked(t->parent, t->name, NULL) != 0) {
+        ef_error_prefix("%s: cannot recover an earlier interrupted commit", t->dir);
+        goto fail;
+    }
+    for (const char *const *p = owned; p && *p; p++) t->n_owned++;
+    if (t->n_owned) {
+        t->owned = ef_calloc((size_t)t->n_owned, sizeof *t->owned);
+        if (!t->owned) goto fail;
+        for (int i = 0; i < t->n_owned; i++)
+            if (!(t->owned[i] = ef_strdup(owned[i]))) goto fail;
+    }
+    if (mkdir(t->stage, 0755) != 0) {
+        ef_error_set(EF_ERR_IO, "%s: cannot create the staging folder: %s", t->stage, strerror(errno));
+        goto fail;
+    }
+    return t;
+fail:
+    if (t->lock) ef_lock_release(t->lock);
+    ef_free_names(t->owned, t->n_owned);
+    free(t);
+    return NULL;
+}
+
+const char *ef_txn_dir(const EfTxn *t) { return t->stage; }
+
+int ef_txn_path(const EfTxn *t, const char *rel, char *out, size_t outsz) { return ef_path_join(out, outsz, t->stage, rel); }
+
+static void txn_free(EfTxn *t)
+{
+    ef_lock_release(t->lock);
+    ef_free_names(t->owned, t->n_owned);
+    free(t);
+}
+
+void ef_txn_abort(EfTxn *t)
+{
+    if (!t) return;
+    ef_remove_tree(t->stage);
+    txn_free(t);
+}
+
+int ef_txn_commit(EfTxn *t)
+{
+    if (!t) return ef_error_set(EF_ERR_INTERNAL, "ef_txn_commit: NULL");
+    char old[TXN_PATH];
+    int rc = 0, nb = 0, had = lstat_kind(t->dir) == 'd';
+    if (had && (rc = write_manifest(t->stage, t->owned, t->n_owned)) != 0) goto fail;
+    if ((rc = sync_tree(t->stage)) != 0) goto fail;
+    if ((rc = side_path(old, sizeof old, t->parent, t->name, "old", t->token)) != 0) goto fail;
+    if (had && rename(t->dir, old) != 0) {
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot move aside for the commit: %s", t->dir, strerror(errno));
+        goto fail;
+    }
+    if (rename(t->stage, t->dir) != 0) {
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot move the new files into place: %s", t->dir, strerror(errno));
+        if (had && rename(old, t->dir) != 0) {
+            /* the lock stays ours until we return: the next begin/recover restores it */
+            ef_error_prefix("%s: previous folder left at %s (restored by the next run)", t->dir, old);
+            txn_free(t);
+            return rc;
+        }
+        goto fail;
+    }
+    fsync_path(t->parent, 1);
+    /* committed */
+    if (had) rc = finish(t->parent, t->name, t->dir, t->token, t->owned, t->n_owned, &nb);
+    txn_free(t);
+    return rc;
+fail:
+    ef_remove_tree(t->stage);
+    txn_free(t);
+    return rc;
+}
+
+/* ------------------------------------------------------------------ owned removal ---- */
+
+static int check_owned(const char *root, const char *rel, const char *const *patterns)
+{
+    char p[TXN_PATH];
+    int rc;
+    if ((rc = ef_path_join(p, sizeof p, root, rel[0] ? rel : ".")) != 0) return rc;
+    DIR *d = opendir(p);
+    if (!d) return ef_error_set(EF_ERR_IO, "%s: cannot open: %s", p, strerror(errno));
+    struct dirent *e;
+    while (rc == 0 && (e = readdir(d)) != NULL) {
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
+        char r2[TXN_PATH], full[TXN_PATH];
+        int w = rel[0] ? snprintf(r2, sizeof r2, "%s/%s", rel, e->d_name) : snprintf(r2, sizeof r2, "%s", e->d_name);
+        if (w < 0 || (size_t)w >= sizeof r2) {
+            rc = ef_error_set(EF_ERR_RANGE, "%s/%s: path too long", p, e->d_name);
+            break;
+        }
+        if ((rc = ef_path_join(full, sizeof full, root, r2)) != 0) break;
+        int k = lstat_kind(full);
+        if (k == 'd') {
+            rc = check_owned(root, r2, patterns);
+        } else {
+            int ok = 0;
+            for (const char *const *q = patterns; k == 'f' && q && *q && !ok; q++) ok = fnmatch(*q, r2, FNM_PATHNAME) == 0;
+            if (!ok)
+                rc = ef_error_set(EF_ERR_USAGE, "%s: holds %s, which this program did not write; not removing the folder",
+                                  root, full);
+        }
+    }
+    closedir(d);
+    return rc;
+}
+
+int ef_remove_owned(const char *dir, const char *const *patterns)
+{
+    int k = lstat_kind(dir);
+    if (k == 0) return 0;
+    if (k != 'd') return ef_error_set(EF_ERR_USAGE, "%s: is not a folder; not removing it", dir);
+    int rc = check_owned(dir, "", patterns);
+    if (rc != 0) return rc;
+    return ef_remove_tree(dir);
+}
+
+/* ------------------------------------------------------------------ corpus leftovers ---- */
+
+/* Is leaf a leftover entry (kind 'd' folder / 'f' file)? */
+static int is_leftover(const char *leaf, int kind)
+{
+    char nm[NAME_MAX + 1];
+    if (kind == 'd' && leftover_name(leaf, nm, sizeof nm)) return 1;
+    if (kind == 'd' && strncmp(leaf, ".import-", 8) == 0) return 1;
+    if (kind == 'f') {
+        /* ef_atomic_open's ".<name>.tmp-<pid>-<n>-XXXXXX" and the older "<name>.tmpXXXXXX" */
+        if (leaf[0] == '.' && strstr(leaf, ".tmp-")) return 1;
+        const char *t = strstr(leaf, ".tmp");
+        if (t && strlen(t) == 10 && t != leaf) return 1;
+    }
+    return 0;
+}
+
+typedef struct {
+    char **v;
+    int n, cap;
+    long long bytes;
+} PathList;
+
+static long long tree_bytes(const char *p)
+{
+    struct stat st;
+    if (lstat(p, &st) != 0) return 0;
+    if (!S_ISDIR(st.st_mode)) return (long long)st.st_size;
+    long long sum = 0;
+    DIR *d = opendir(p);
+    if (!d) return 0;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
+        char q[TXN_PATH];
+        if (ef_path_join(q, sizeof q, p, e->d_name) == 0) sum += tree_bytes(q);
+    }
+    closedir(d);
+    return sum;
+}
+
+static int scan_level(const char *dir, PathList *out)
+{
+    DIR *d = opendir(dir);
+    if (!d) return 0;
+    int rc = 0;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        if (e->d_name[0] != '.' && !strstr(e->d_name, ".tmp")) continue;
+        char p[TXN_PATH];
+        if (ef_path_join(p, sizeof p, dir, e->d_name) != 0) continue;
+        int k = lstat_kind(p);
+        if (!is_leftover(e->d_name, k)) continue;
+        if (out->n == out->cap) {
+            out->cap = out->cap ? 2 * out->cap : 16;
+            char **nv = realloc(out->v, (size_t)out->cap * sizeof *nv);
+            if (!nv) {
+                rc = ef_error_set(EF_ERR_NOMEM, "out of memory listing leftovers");
+                break;
+            }
+            out->v = nv;
+        }
+        if (!(out->v[out->n] = ef_strdup(p))) {
+            rc = EF_ERR_NOMEM;
+            break;
+        }
+        out->n++;
+        out->bytes += tree_bytes(p);
+    }
+    closedir(d);
+    return rc;
+}
+
+static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
+
+int ef_corpus_leftovers(const char *corpus, char ***paths, int *count, long long *bytes)
+{
+    PathList pl = {0};
+    char seq[TXN_PATH];
+    int rc;
+    *paths = NULL;
+    *count = 0;
+    if (bytes) *bytes = 0;
+    if (!ef_is_dir(corpus)) return ef_error_set(EF_ERR_NOTFOUND, "%s: no such corpus folder", corpus);
+    if ((rc = ef_path_join(seq, sizeof seq, corpus, "seq")) != 0) return rc;
+    if ((rc = scan_level(corpus, &pl)) == 0 && (rc = scan_level(seq, &pl)) == 0) {
+        char **ids = NULL;
+        int nid = 0;
+        if (ef_is_dir(seq) && ef_list_subdirs(seq, &ids, &nid) == 0) {
+            for (int i = 0; i < nid && rc == 0; i++) {
+                char sd[TXN_PATH];
+                if (ef_path_join(sd, sizeof sd, seq, ids[i]) != 0) continue;
+                rc = scan_level(sd, &pl);
+                /* one level more: temporaries inside landmarks/, frames/ */
+                char **subs = NULL;
+                int ns = 0;
+                if (rc == 0 && ef_list_subdirs(sd, &subs, &ns) == 0) {
+                    for (int j = 0; j < ns && rc == 0; j++) {
+                        char ss[TXN_PATH];
+                        if (ef_path_join(ss, sizeof ss, sd, subs[j]) == 0) rc = scan_level(ss, &pl);
+                    }
+                    ef_free_names(subs, ns);
+                }
+            }
+            ef_free_names(ids, nid);
+        }
+    }
+    if (rc != 0) {
+        ef_free_names(pl.v, pl.n);
+        return rc;
+    }
+    if (pl.n) qsort(pl.v, (size_t)pl.n, sizeof *pl.v, cmp_str);
+    *paths = pl.v;
+    *count = pl.n;
+    if (bytes) *bytes = pl.bytes;
+    return 0;
+}
+
+/* Cleans one `.import-*` staging folder in seqdir. */
+static int clean_import(const char *seqdir, const char *stage, int *removed, int *kept)
+{
+    char **subs = NULL;
+    int ns = 0, rc = ef_list_subdirs(stage, &subs, &ns);
+    if (rc != 0) return rc;
+    /* ef_list_subdirs skips hidden names: list the .old-<id> folders by hand */
+    DIR *d = opendir(stage);
+    struct dirent *e;
+    while (d && rc == 0 && (e = readdir(d)) != NULL) {
+        if (strncmp(e->d_name, ".old-", 5) != 0 || !e->d_name[5]) continue;
+        char src[TXN_PATH], dst[TXN_PATH];
+        if ((rc = ef_path_join(src, sizeof src, stage, e->d_name)) != 0) break;
+        if ((rc = ef_path_join(dst, sizeof dst, seqdir, e->d_name + 5)) != 0) break;
+        if (lstat_kind(dst) == 0) {
+            if (rename(src, dst) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot restore to %s: %s", src, dst, strerror(errno));
+            else ef_log_warn("restored %s from an interrupted import", dst);
+        } else {
+            char vis[TXN_PATH];
+            int ok = 0;
+            for (int k = 1; k < 1000 && !ok; k++) {
+                int w = snprintf(vis, sizeof vis, "%s.replaced-%d", dst, k);
+                if (w < 0 || (size_t)w >= sizeof vis) break;
+                ok = lstat_kind(vis) == 0;
+            }
+            if (!ok || rename(src, vis) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot keep as a backup", src);
+            else ef_log_warn("kept the sequence an interrupted import replaced as %s", vis);
+        }
+        if (rc == 0) (*kept)++;
+    }
+    if (d) closedir(d);
+    if (rc == 0) {
+        /* what is left are the import's own staged copies */
+        if ((rc = ef_remove_tree(stage)) == 0) (*removed)++;
+    }
+    ef_free_names(subs, ns);
+    return rc;
+}
+
+static int clean_level(const char *dir, const char *seqdir, int *removed, int *kept)
+{
+    PathList pl = {0};
+    int rc = scan_level(dir, &pl);
+    for (int i = 0; i < pl.n && rc == 0; i++) {
+        const char *leaf = strrchr(pl.v[i], '/');
+        leaf = leaf ? leaf + 1 : pl.v[i];
+        int k = lstat_kind(pl.v[i]);
+        if (k == 'f') {
+            if (unlink(pl.v[i]) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot remove: %s", pl.v[i], strerror(errno));
+            else (*removed)++;
+        } else if (strncmp(leaf, ".import-", 8) == 0) {
+            if (seqdir) rc = clean_import(seqdir, pl.v[i], removed, kept);
+            else (*kept)++;
+        }
+    }
+    if (rc == 0) {
+        EfTxnReport rep;
+        rc = ef_txn_recover_in(dir, &rep);
+        *removed += rep.rolled_back + rep.rolled_forward;
+        *kept += rep.restored + rep.backups + rep.busy;
+    }
+    ef_free_names(pl.v, pl.n);
+    return rc;
+}
+
+int ef_corpus_clean_leftovers(const char *corpus, int *removed, int *kept)
+{
+    int r = 0, k = 0, rc = 0;
+    char seq[TXN_PATH];
+    if (!ef_is_dir(corpus)) return ef_error_set(EF_ERR_NOTFOUND, "%s: no such corpus folder", corpus);
+    EfLock *lock = ef_lock_dir(corpus);
+    if (!lock) return ef_error_code();
+    if ((rc = ef_path_join(seq, sizeof seq, corpus, "seq")) != 0) goto done;
+    if ((rc = clean_level(corpus, NULL, &r, &k)) != 0) goto done;
+    if (ef_is_dir(seq)) {
+        if ((rc = clean_level(seq, seq, &r, &k)) != 0) goto done;
+        char **ids = NULL;
+        int nid = 0;
+        if ((rc = ef_list_subdirs(seq, &ids, &nid)) != 0) goto done;
+        for (int i = 0; i < nid && rc == 0; i++) {
+            char sd[TXN_PATH];
+            if ((rc = ef_path_join(sd, sizeof sd, seq, ids[i])) != 0) break;
+            EfLock *sl = ef_lock_dir(sd);
+            if (!sl) {
+                if (ef_error_code() != EF_ERR_BUSY) {
+                    rc = ef_error_code();
+                    break;
+                }
+                ef_error_clear();
+                k++;
+                continue;
+            }
+            rc = clean_level(sd, NULL, &r, &k);
+            char **subs = NULL;
+            int ns = 0;
+            if (rc == 0 && ef_list_subdirs(sd, &subs, &ns) == 0) {
+                for (int j = 0; j < ns && rc == 0; j++) {
+                    char ss[TXN_PATH];
+                    if ((rc = ef_path_join(ss, sizeof ss, sd, subs[j])) == 0) rc = clean_level(ss, NULL, &r, &k);
+                }
+                ef_free_names(subs, ns);
+            }
+            ef_lock_release(sl);
+        }
+        ef_free_names(ids, nid);
+    }
+done:
+    ef_lock_release(lock);
+    if (removed) *removed = r;
+    if (kept) *kept = k;
+    return rc;
+}
