@@ -138,6 +138,8 @@ static int corpus_parse(EfCorpus *c, char *buf, size_t len, const char *path)
     if (rc) return rc;
     line = ef_lines_next_nonblank(&r);
     if (!line) return ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the header 'id<TAB>emotion<TAB>split<TAB>n_frames'", path);
+    /* a UTF-8 byte-order mark (spreadsheet exports) is accepted, as in trace CSVs; rewritten without it */
+    if ((unsigned char)line[0] == 0xEF && (unsigned char)line[1] == 0xBB && (unsigned char)line[2] == 0xBF) line += 3;
     if (strcmp(ef_trim(line), k_header) != 0)
         return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected the header 'id<TAB>emotion<TAB>split<TAB>n_frames'", path, r.line);
     while ((line = ef_lines_next_nonblank(&r)) != NULL) {

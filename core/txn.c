@@ -239,15 +239,12 @@ static int finish(const char *parent, const char *name, const char *dir, const c
     fsync_path(dir, 1);
     fsync_path(parent, 1);
     if (rc != 0) {
+        /* left where recovery finds it: the next commit of dir, ef_txn_recover or
+         * `emofap info --clean` completes the merge */
         char msg[1024];
         snprintf(msg, sizeof msg, "%s", ef_error_message());
-        if (rename(old, backup) == 0) {
-            (*n_backup)++;
-            return ef_error_set(EF_ERR_IO, "%s: the new files are committed, but merging the previous ones failed (%s); "
-                                "they are kept in %s", dir, msg, backup);
-        }
         return ef_error_set(EF_ERR_IO, "%s: the new files are committed, but merging the previous ones failed (%s); "
-                            "they are kept in %s (run the command again or `emofap info --clean` to finish)", dir, msg, old);
+                            "they are kept in %s until the next run finishes the merge", dir, msg, old);
     }
     return 0;
 }

@@ -39,6 +39,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/trainer.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/synth.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/annotator.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/cli.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/reliability.cmake)
 
 if(EMOFAP_BUILD_FUZZERS)
   add_subdirectory(fuzz)

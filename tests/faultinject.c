@@ -14,6 +14,8 @@
  *   EF_FI_COUNT  a file the shim writes the number of counted calls to at exit, so a test
  *                can run once to count and then fail each call in turn.
  *   EF_FI_VERBOSE 1: say on stderr which call was failed.
+ *   EF_FI_DELAY_US sleep this long before every counted call (a slow disk: spreads a kill -9
+ *                at a random time evenly over the calls, swaps included).
  * A failed call does nothing and returns -1 (EOF for stdio) with errno set, except close and
  * fclose, which do close the descriptor (as the kernel does) and then report the error.
  *
@@ -30,6 +32,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <time.h>
 #include <unistd.h>
 
 enum { OP_WRITE = 1, OP_FSYNC = 2, OP_RENAME = 4, OP_CLOSE = 8, OP_MKDIR = 16, OP_UNLINK = 32 };
@@ -40,6 +43,7 @@ static long g_nth;
 static int g_sticky;
 static int g_errno = EIO;
 static int g_verbose;
+static long g_delay_us;
 static char g_count_file[1024];
 static long g_count;
 static int g_ready;
@@ -101,6 +105,7 @@ __attribute__((constructor)) static void fi_init(void)
     if ((e = getenv("EF_FI_STICKY"))) g_sticky = atoi(e) != 0;
     if ((e = getenv("EF_FI_ERRNO")) && strcmp(e, "ENOSPC") == 0) g_errno = ENOSPC;
     if ((e = getenv("EF_FI_VERBOSE"))) g_verbose = atoi(e) != 0;
+    if ((e = getenv("EF_FI_DELAY_US"))) g_delay_us = strtol(e, NULL, 10);
     if ((e = getenv("EF_FI_COUNT")) && *e) {
         snprintf(g_count_file, sizeof g_count_file, "%s", e);
         atexit(fi_report);
@@ -129,6 +134,10 @@ static int fi_hit(int op, const char *what, const char *detail)
 {
     if (!g_ready || !(g_ops & op)) return 0;
     g_count++;
+    if (g_delay_us > 0) {
+        struct timespec ts = {g_delay_us / 1000000, (g_delay_us % 1000000) * 1000};
+        nanosleep(&ts, NULL);
+    }
     int fail = g_nth > 0 && (g_count == g_nth || (g_sticky && g_count > g_nth));
     if (fail && g_verbose) {
         char buf[600];

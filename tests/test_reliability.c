@@ -1,0 +1,910 @@
+/* Tests of issue 15's mechanisms, one per failure class: all-or-nothing folder commits under
+ * injected faults and kill -9 (core/txn.h), locks contended by two real processes
+ * (core/lock.h), removal of only what the program wrote, unique temporaries and long paths
+ * (core/fsutil.h), the pixel cap against a PNG bomb (core/caps.h, adapters/oiio.cpp),
+ * messages that keep their reason (core/error.c), BOM in corpus.tsv, the model variance floor,
+ * and the corpus leftovers list and clean. */
+#include "tests/testutil.h"
+
+/* test paths are short temporary folders; the fixed buffers are sized for them */
+#pragma GCC diagnostic ignored "-Wformat-truncation"
+
+#include <dirent.h>
+#include <errno.h>
+#include <limits.h>
+#include <signal.h>
+#include <time.h>
+
+#include "core/caps.h"
+#include "core/corpus.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/image.h"
+#include "core/lock.h"
+#include "core/txn.h"
+#include "tests/faultinject.h"
+#include "trainer/ssdbn.h"
+
+#define TOOL EF_RELIABILITY_TOOL
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static void mkdir_p(const char *p) { assert_int_equal(ef_mkdirs(p), 0); }
+
+static void write_at(const char *dir, const char *rel, const char *text)
+{
+    char p[4096];
+    snprintf(p, sizeof p, "%s/%s", dir, rel);
+    ef_test_write(p, text);
+}
+
+static char *slurp(const char *path)
+{
+    char *t = ef_read_file(path, 1 << 24, NULL);
+    return t;
+}
+
+/* ---- a byte-exact snapshot of a folder tree: "rel\n<len>\n<bytes>" per entry, sorted ---- */
+typedef struct {
+    char **v;
+    int n;
+} Snap;
+
+static void snap_walk(const char *root, const char *rel, Snap *s)
+{
+    char p[4096];
+    snprintf(p, sizeof p, "%s%s%s", root, rel[0] ? "/" : "", rel);
+    DIR *d = opendir(p);
+    if (!d) return;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+        char r2[4096], full[4096];
+        snprintf(r2, sizeof r2, "%s%s%s", rel, rel[0] ? "/" : "", e->d_name);
+        snprintf(full, sizeof full, "%s/%s", root, r2);
+        struct stat st;
+        if (lstat(full, &st) != 0) continue;
+        char *entry;
+        if (S_ISDIR(st.st_mode)) {
+            entry = malloc(strlen(r2) + 8);
+            sprintf(entry, "%s/\n", r2);
+            snap_walk(root, r2, s);
+        } else {
+            char *t = slurp(full);
+            if (!t) t = strdup("<unreadable>");
+            entry = malloc(strlen(r2) + strlen(t) + 32);
+            sprintf(entry, "%s\n%zu\n%s", r2, strlen(t), t);
+            free(t);
+        }
+        s->v = realloc(s->v, (size_t)(s->n + 1) * sizeof *s->v);
+        s->v[s->n++] = entry;
+    }
+    closedir(d);
+}
+
+static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
+
+static char *snapshot(const char *root)
+{
+    Snap s = {0};
+    snap_walk(root, "", &s);
+    if (s.n) qsort(s.v, (size_t)s.n, sizeof *s.v, cmp_str);
+    size_t len = 1;
+    for (int i = 0; i < s.n; i++) len += strlen(s.v[i]) + 1;
+    char *out = calloc(1, len), *q = out;
+    for (int i = 0; i < s.n; i++) {
+        q += sprintf(q, "%s\x1e", s.v[i]);
+        free(s.v[i]);
+    }
+    free(s.v);
+    return out;
+}
+
+/* Hidden entries in parent other than lock files (leftovers of a commit). */
+static int count_leftovers(const char *parent)
+{
+    DIR *d = opendir(parent);
+    int n = 0;
+    struct dirent *e;
+    while (d && (e = readdir(d)) != NULL) {
+        size_t l = strlen(e->d_name);
+        if (e->d_name[0] != '.' || !strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+        if (l > 5 && !strcmp(e->d_name + l - 5, ".lock")) continue;
+        fprintf(stderr, "leftover: %s/%s\n", parent, e->d_name);
+        n++;
+    }
+    if (d) closedir(d);
+    return n;
+}
+
+/* The generation that all nfiles f%03d.dat in dir share, or -1 if they are mixed/missing. */
+static int dir_generation(const char *dir, int nfiles)
+{
+    int gen = -2;
+    for (int i = 0; i < nfiles; i++) {
+        char p[4096];
+        snprintf(p, sizeof p, "%s/f%03d.dat", dir, i);
+        char *t = slurp(p);
+        if (!t) return -1;
+        int g = -1, fi = -1, lines = 0;
+        for (char *line = strtok(t, "\n"); line; line = strtok(NULL, "\n")) {
+            int a, b, c;
+            if (sscanf(line, "gen %d file %d line %d", &a, &b, &c) != 3 || c != lines) {
+                free(t);
+                return -1;
+            }
+            if (lines == 0) g = a, fi = b;
+            if (a != g || b != fi) {
+                free(t);
+                return -1;
+            }
+            lines++;
+        }
+        free(t);
+        if (lines != 100 || fi != i) return -1;
+        if (gen == -2) gen = g;
+        else if (gen != g) return -1;
+    }
+    return gen;
+}
+
+/* A folder committed at generation 0 with NF files plus things the program did not write. */
+#define NF 6
+static const char *make_committed(const char *tag, char *parent, char *dir)
+{
+    /* on tmpfs when there is one: fsync costs ~nothing there, so the loops stay short
+     * (kill -9 does not lose the page cache, and the shim fakes the disk errors) */
+    const char *old = getenv("TMPDIR");
+    char *saved = old ? strdup(old) : NULL;
+    if (ef_is_dir("/dev/shm") && access("/dev/shm", W_OK) == 0) setenv("TMPDIR", "/dev/shm", 1);
+    snprintf(parent, 512, "%s", ef_test_tmpdir(tag));
+    if (saved) setenv("TMPDIR", saved, 1);
+    else unsetenv("TMPDIR");
+    free(saved);
+    snprintf(dir, 600, "%s/models", parent);
+    const char *argv[] = {TOOL, "commit", dir, "0", "6", NULL};
+    char err[2048];
+    assert_int_equal(ef_fi_run(argv, NULL, err, sizeof err), 0);
+    write_at(dir, "notes.txt", "hand-written notes\n");
+    mkdir_p(dir);
+    char sub[700];
+    snprintf(sub, sizeof sub, "%s/hand", dir);
+    mkdir_p(sub);
+    write_at(sub, "corrected.pts", "version: 1\n");
+    return dir;
+}
+
+/* ================================================================ fault injection ===== */
+
+/* The shim counts and fails what it is told to: a clean count, then each call in turn. */
+static void test_shim_atomic_write(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("fi-atomic");
+    char path[600];
+    snprintf(path, sizeof path, "%s/out.txt", tmp);
+    ef_test_write(path, "old\n");
+    const char *argv[] = {TOOL, "atomic", path, "new contents\n", NULL};
+    const char *env0[] = {"EF_FI_PATH=*", NULL};
+    long n = ef_fi_count(argv, env0);
+    assert_true(n >= 3); /* fflush/fwrite, fsync, fclose, rename at least */
+    int failed = 0;
+    for (long k = 1; k <= n; k++) {
+        ef_test_write(path, "old\n");
+        char nth[32], err[2048];
+        snprintf(nth, sizeof nth, "EF_FI_NTH=%ld", k);
+        const char *env[] = {nth, "EF_FI_ERRNO=ENOSPC", NULL};
+        int st = ef_fi_run(argv, env, err, sizeof err);
+        char *t = slurp(path);
+        assert_non_null(t);
+        if (st != 0) {
+            failed++;
+            assert_int_equal(st, 2);
+            assert_non_null(strstr(err, path)); /* names the file */
+            assert_string_equal(t, "old\n");    /* nothing replaced */
+        } else {
+            assert_true(!strcmp(t, "new contents\n") || !strcmp(t, "old\n"));
+        }
+        free(t);
+        assert_int_equal(count_leftovers(tmp), 0); /* no temporary left behind */
+    }
+    /* every call before the rename is fatal; the folder fsync after it is not */
+    assert_true(failed >= 3);
+    ef_remove_tree(tmp);
+}
+
+/* ================================================================ all-or-nothing ===== */
+
+/* Failing each write/fsync/rename/close of a commit in turn (once, and a disk that stays full)
+ * leaves the previous folder byte-identical, or the complete new one; never a mix, never a
+ * lost hand-made file, never a leftover after recovery. */
+static void test_txn_fault_each_call(void **state)
+{
+    (void)state;
+    char parent[512], dir[600];
+    make_committed("txn-fault", parent, dir);
+    char gen_s[16];
+    const char *argv[] = {TOOL, "commit", dir, gen_s, "6", NULL};
+    snprintf(gen_s, sizeof gen_s, "1");
+    char pat[700];
+    snprintf(pat, sizeof pat, "EF_FI_PATH=%s*", parent);
+    const char *env0[] = {pat, NULL};
+    long n = ef_fi_count(argv, env0);
+    /* the count run committed generation 1 */
+    assert_int_equal(dir_generation(dir, NF), 1);
+    assert_true(n > 2 * NF);
+    int gen = 1, before_swap = 0, after_swap = 0;
+    for (int sticky = 0; sticky < 2; sticky++) {
+        for (long k = 1; k <= n; k += sticky ? 5 : 1) {
+            char *before = snapshot(dir);
+            snprintf(gen_s, sizeof gen_s, "%d", gen + 1);
+            char nth[32], err[4096];
+            snprintf(nth, sizeof nth, "EF_FI_NTH=%ld", k);
+            const char *env[] = {pat, nth, sticky ? "EF_FI_STICKY=1" : "EF_FI_STICKY=0", "EF_FI_ERRNO=EIO", NULL};
+            int st = ef_fi_run(argv, env, err, sizeof err);
+            if (st != 0) assert_int_equal(st, 2);
+            if (st != 0 && !strstr(err, "committed")) {
+                /* failed before the swap: byte-identical previous state, nothing left over */
+                char *after = snapshot(dir);
+                if (strcmp(before, after) != 0) fprintf(stderr, "k=%ld sticky=%d: %s\n", k, sticky, err);
+                assert_string_equal(before, after);
+                free(after);
+                assert_int_equal(count_leftovers(parent), 0);
+                before_swap++;
+            } else {
+                /* committed (maybe with a failed merge, finished by the recovery) */
+                EfTxnReport rep;
+                assert_int_equal(ef_txn_recover(dir, &rep), 0);
+                gen++;
+                after_swap++;
+            }
+            assert_int_equal(dir_generation(dir, NF), gen);
+            char p[700];
+            snprintf(p, sizeof p, "%s/notes.txt", dir);
+            char *t = slurp(p);
+            assert_non_null(t);
+            assert_string_equal(t, "hand-written notes\n");
+            free(t);
+            snprintf(p, sizeof p, "%s/hand/corrected.pts", dir);
+            assert_true(ef_is_file(p));
+            assert_int_equal(count_leftovers(parent), 0);
+            free(before);
+        }
+    }
+    fprintf(stderr, "txn faults: %ld counted calls, %d failed before the swap, %d committed\n", n, before_swap, after_swap);
+    assert_true(before_swap > 2 * NF);
+    ef_remove_tree(parent);
+}
+
+/* kill -9 at random points of a commit, a few dozen times: after recovery the folder is the
+ * previous or the new generation, complete, with the hand-made files, and nothing left over. */
+static void test_txn_kill9(void **state)
+{
+    (void)state;
+    char parent[512], dir[600];
+    make_committed("txn-kill", parent, dir);
+    char gen_s[16];
+    const char *argv[] = {TOOL, "commit", dir, gen_s, "6", NULL};
+    /* a slow disk (1 ms per file-system call) so that a kill at a uniformly random time of
+     * the commit's own work lands between any two of its calls, the renames included */
+    const char *env[] = {"EF_FI_NTH=0", "EF_FI_DELAY_US=1000", NULL};
+    int pfd[2];
+    char line[16];
+    /* duration of one clean commit, from "begun" to its exit */
+    snprintf(gen_s, sizeof gen_s, "1");
+    assert_int_equal(pipe(pfd), 0);
+    pid_t pid = ef_fi_spawn(argv, env, "/dev/null", pfd[1]);
+    close(pfd[1]);
+    assert_true(read(pfd[0], line, sizeof line) > 0);
+    double t0 = now_s();
+    assert_int_equal(ef_fi_wait(pid), 0);
+    double dur = now_s() - t0;
+    close(pfd[0]);
+    int gen = 1, killed = 0, finished = 0, forward = 0, back = 0;
+    srand(12345);
+    double start = now_s();
+    for (int it = 0; it < 32 && now_s() - start < 6.0; it++) {
+        snprintf(gen_s, sizeof gen_s, "%d", gen + 1);
+        assert_int_equal(pipe(pfd), 0);
+        pid = ef_fi_spawn(argv, env, "/dev/null", pfd[1]);
+        assert_true(pid > 0);
+        close(pfd[1]);
+        assert_true(read(pfd[0], line, sizeof line) > 0);
+        close(pfd[0]);
+        /* every other kill in the last 40 %: the swap and the merge */
+        double u = (double)rand() / RAND_MAX;
+        useconds_t us = (useconds_t)((it % 2 ? u * 1.1 : 0.6 + u * 0.5) * dur * 1e6);
+        usleep(us);
+        kill(pid, SIGKILL);
+        int st = ef_fi_wait(pid);
+        if (st == 128 + SIGKILL) killed++;
+        else {
+            assert_int_equal(st, 0);
+            finished++;
+        }
+        EfTxnReport rep;
+        assert_int_equal(ef_txn_recover(dir, &rep), 0);
+        forward += rep.rolled_forward;
+        back += rep.rolled_back + rep.restored;
+        int g = dir_generation(dir, NF);
+        assert_true(g == gen || g == gen + 1);
+        gen = g;
+        char p[700];
+        snprintf(p, sizeof p, "%s/notes.txt", dir);
+        assert_true(ef_is_file(p));
+        snprintf(p, sizeof p, "%s/hand/corrected.pts", dir);
+        assert_true(ef_is_file(p));
+        assert_int_equal(count_leftovers(parent), 0);
+    }
+    fprintf(stderr, "kill -9: %d killed, %d finished; recovery rolled %d forward, %d back (one commit %.1f ms)\n", killed,
+            finished, forward, back, dur * 1e3);
+    assert_true(killed > 0 && back > 0);
+    ef_remove_tree(parent);
+}
+
+/* Stale files the program owns go; files it does not own stay; a name that changes kind is
+ * kept as a visible backup; a second commit of the same folder waits for the first's lock. */
+static void test_txn_merge_rules(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("txn-merge");
+    char dir[600];
+    snprintf(dir, sizeof dir, "%s/lm", tmp);
+    mkdir_p(dir);
+    write_at(dir, "000001.pts", "old 1");
+    write_at(dir, "000002.pts", "old 2 (stale)");
+    write_at(dir, "README", "mine");
+    char sub[700];
+    snprintf(sub, sizeof sub, "%s/kind", dir);
+    mkdir_p(sub);
+    write_at(sub, "x", "a folder that becomes a file");
+    const char *owned[] = {"*.pts", NULL};
+    EfTxn *t = ef_txn_begin(dir, owned);
+    assert_non_null(t);
+    /* the same folder cannot be committed twice at once (same process: the lock is counted,
+     * so check the lock file's holder text instead) */
+    char lockp[700], holder[512];
+    snprintf(lockp, sizeof lockp, "%s/.lm.lock", tmp);
+    ef_lock_holder(lockp, holder, sizeof holder);
+    char pidtxt[32];
+    snprintf(pidtxt, sizeof pidtxt, "pid %ld", (long)getpid());
+    assert_non_null(strstr(holder, pidtxt));
+    write_at(ef_txn_dir(t), "000001.pts", "new 1");
+    write_at(ef_txn_dir(t), "kind", "now a file");
+    assert_int_equal(ef_txn_commit(t), 0);
+    char p[700];
+    char *s;
+    snprintf(p, sizeof p, "%s/000001.pts", dir);
+    assert_string_equal((s = slurp(p)), "new 1");
+    free(s);
+    snprintf(p, sizeof p, "%s/000002.pts", dir);
+    assert_false(ef_is_file(p)); /* stale output of the program */
+    snprintf(p, sizeof p, "%s/README", dir);
+    assert_string_equal((s = slurp(p)), "mine");
+    free(s);
+    /* the old folder "kind" went to a visible backup */
+    DIR *d = opendir(tmp);
+    struct dirent *e;
+    int backups = 0;
+    while ((e = readdir(d)) != NULL)
+        if (!strncmp(e->d_name, "lm.backup-", 10)) {
+            snprintf(p, sizeof p, "%s/%s/kind/x", tmp, e->d_name);
+            assert_true(ef_is_file(p));
+            backups++;
+        }
+    closedir(d);
+    assert_int_equal(backups, 1);
+    assert_int_equal(count_leftovers(tmp), 0);
+    /* abort leaves the folder alone */
+    char *before = snapshot(dir);
+    t = ef_txn_begin(dir, owned);
+    write_at(ef_txn_dir(t), "000001.pts", "never");
+    ef_txn_abort(t);
+    char *after = snapshot(dir);
+    assert_string_equal(before, after);
+    free(before);
+    free(after);
+    assert_int_equal(count_leftovers(tmp), 0);
+    /* a first commit of an absent folder */
+    snprintf(p, sizeof p, "%s/fresh", tmp);
+    t = ef_txn_begin(p, NULL);
+    assert_non_null(t);
+    write_at(ef_txn_dir(t), "a", "1");
+    assert_int_equal(ef_txn_commit(t), 0);
+    snprintf(p, sizeof p, "%s/fresh/a", tmp);
+    assert_true(ef_is_file(p));
+    /* a name too long to stage beside */
+    char longname[700];
+    memset(longname, 'n', 250);
+    longname[250] = '\0';
+    snprintf(p, sizeof p, "%s/%s", tmp, longname);
+    assert_null(ef_txn_begin(p, NULL));
+    assert_int_equal(ef_error_code(), EF_ERR_RANGE);
+    assert_non_null(strstr(ef_error_message(), "too long"));
+    ef_remove_tree(tmp);
+}
+
+/* Two real processes committing the same folder: one may be refused (busy) but the folder is
+ * always one complete generation. */
+static void test_txn_two_processes(void **state)
+{
+    (void)state;
+    char parent[512], dir[600];
+    make_committed("txn-race", parent, dir);
+    int busy = 0, ok = 0;
+    for (int it = 0; it < 10; it++) {
+        char g1[16], g2[16];
+        snprintf(g1, sizeof g1, "%d", 100 + it);
+        snprintf(g2, sizeof g2, "%d", 200 + it);
+        const char *a1[] = {TOOL, "commit", dir, g1, "6", NULL};
+        const char *a2[] = {TOOL, "commit", dir, g2, "6", NULL};
+        char e1[] = "/tmp/emofap-race1-XXXXXX", e2[] = "/tmp/emofap-race2-XXXXXX";
+        close(mkstemp(e1));
+        close(mkstemp(e2));
+        pid_t p1 = ef_fi_spawn(a1, NULL, e1, -1), p2 = ef_fi_spawn(a2, NULL, e2, -1);
+        int s1 = ef_fi_wait(p1), s2 = ef_fi_wait(p2);
+        const char *ef[] = {e1, e2};
+        int st[] = {s1, s2};
+        for (int k = 0; k < 2; k++) {
+            if (st[k] == 0) ok++;
+            else {
+                assert_int_equal(st[k], 2);
+                char *m = slurp(ef[k]);
+                /* the holder's text may not be written yet in this race: "holder unknown" */
+                assert_non_null(strstr(m, "locked by another emofap run"));
+                free(m);
+                busy++;
+            }
+            unlink(ef[k]);
+        }
+        int g = dir_generation(dir, NF);
+        assert_true(g == 100 + it || g == 200 + it);
+        assert_int_equal(count_leftovers(parent), 0);
+    }
+    fprintf(stderr, "two committers x10: %d committed, %d refused as busy\n", ok, busy);
+    ef_remove_tree(parent);
+}
+
+/* ================================================================ locks ===== */
+
+static void test_lock_two_processes(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("lock");
+    char dir[600];
+    snprintf(dir, sizeof dir, "%s", tmp);
+    int pfd[2];
+    assert_int_equal(pipe(pfd), 0);
+    const char *argv[] = {TOOL, "lock", dir, "20", NULL};
+    pid_t holder = ef_fi_spawn(argv, (const char *[]){"EF_FI_NTH=0", NULL}, NULL, pfd[1]);
+    close(pfd[1]);
+    char buf[16] = "";
+    assert_true(read(pfd[0], buf, sizeof buf - 1) > 0);
+    assert_non_null(strstr(buf, "locked"));
+    /* this process is refused at once, with the holder named */
+    double t0 = now_s();
+    EfLock *l = ef_lock_dir(dir);
+    assert_null(l);
+    assert_true(now_s() - t0 < 0.5);
+    assert_int_equal(ef_error_code(), EF_ERR_BUSY);
+    assert_int_equal(ef_error_exit_code(EF_ERR_BUSY), 2);
+    char want[64];
+    snprintf(want, sizeof want, "pid %ld", (long)holder);
+    assert_non_null(strstr(ef_error_message(), want));
+    assert_non_null(strstr(ef_error_message(), "reliability_tool lock"));
+    assert_non_null(strstr(ef_error_message(), "started 20"));
+    assert_non_null(strstr(ef_error_message(), dir));
+    /* and so is a third real process, with exit 2 */
+    const char *argv2[] = {TOOL, "lock", dir, "0", NULL};
+    char err[2048];
+    assert_int_equal(ef_fi_run(argv2, NULL, err, sizeof err), 2);
+    assert_non_null(strstr(err, want));
+    /* kill -9 the holder: the kernel drops the lock, the stale text blocks nobody */
+    kill(holder, SIGKILL);
+    ef_fi_wait(holder);
+    close(pfd[0]);
+    l = ef_lock_dir(dir);
+    assert_non_null(l);
+    /* re-locking in the same process is counted, not refused */
+    EfLock *l2 = ef_lock_dir(dir);
+    assert_ptr_equal(l, l2);
+    ef_lock_release(l2);
+    assert_int_equal(ef_fi_run(argv2, NULL, err, sizeof err), 2); /* still held */
+    ef_lock_release(l);
+    assert_int_equal(ef_fi_run(argv2, NULL, err, sizeof err), 0);
+    /* read-only folder or absent folder: a clear error */
+    snprintf(want, sizeof want, "%s/absent", tmp);
+    assert_null(ef_lock_dir(want));
+    assert_int_equal(ef_error_code(), EF_ERR_NOTFOUND);
+    ef_remove_tree(tmp);
+}
+
+/* ================================================================ never delete foreign ===== */
+
+static void test_remove_owned(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("owned");
+    char lm[600], p[700];
+    const char *pats[] = {"*.pts", "*/*.pts", NULL};
+    snprintf(lm, sizeof lm, "%s/landmarks", tmp);
+    mkdir_p(lm);
+    write_at(lm, "000001.pts", "x");
+    write_at(lm, "000002.pts", "x");
+    snprintf(p, sizeof p, "%s/sub", lm);
+    mkdir_p(p);
+    write_at(p, "a.pts", "x");
+    assert_int_equal(ef_remove_owned(lm, pats), 0);
+    assert_false(ef_is_dir(lm));
+    /* a foreign file anywhere: refused, nothing removed */
+    mkdir_p(lm);
+    write_at(lm, "000001.pts", "x");
+    snprintf(p, sizeof p, "%s/sub", lm);
+    mkdir_p(p);
+    write_at(p, "notes.txt", "mine");
+    char *before = snapshot(lm);
+    assert_int_equal(ef_remove_owned(lm, pats), EF_ERR_USAGE);
+    assert_non_null(strstr(ef_error_message(), "notes.txt"));
+    assert_non_null(strstr(ef_error_message(), "did not write"));
+    char *after = snapshot(lm);
+    assert_string_equal(before, after);
+    free(before);
+    free(after);
+    /* a symlink is not a file the program wrote */
+    snprintf(p, sizeof p, "%s/sub/notes.txt", lm);
+    unlink(p);
+    snprintf(p, sizeof p, "%s/link.pts", lm);
+    assert_int_equal(symlink("/etc/passwd", p), 0);
+    assert_int_equal(ef_remove_owned(lm, pats), EF_ERR_USAGE);
+    assert_true(ef_is_dir(lm));
+    /* absent: nothing to do */
+    snprintf(p, sizeof p, "%s/none", tmp);
+    assert_int_equal(ef_remove_owned(p, pats), 0);
+    ef_remove_tree(tmp);
+}
+
+/* ================================================================ temporaries ===== */
+
+static int count_prefix(const char *dir, const char *prefix)
+{
+    DIR *d = opendir(dir);
+    int n = 0;
+    struct dirent *e;
+    while (d && (e = readdir(d)) != NULL) n += strncmp(e->d_name, prefix, strlen(prefix)) == 0;
+    if (d) closedir(d);
+    return n;
+}
+
+static void test_atomic_temp_names(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("tmpname");
+    char dir[600], p[PATH_MAX + 64];
+    snprintf(dir, sizeof dir, "%s/a/b", tmp);
+    mkdir_p(dir);
+    snprintf(p, sizeof p, "%s/out.txt", dir);
+    /* two writers of one target in one process: two distinct hidden temporaries beside it */
+    EfAtomicFile *f1 = ef_atomic_open(p), *f2 = ef_atomic_open(p);
+    assert_non_null(f1);
+    assert_non_null(f2);
+    char pre[64];
+    snprintf(pre, sizeof pre, ".out.txt.tmp-%ld-", (long)getpid());
+    assert_int_equal(count_prefix(dir, pre), 2);
+    fputs("one", ef_atomic_stream(f1));
+    fputs("two", ef_atomic_stream(f2));
+    assert_int_equal(ef_atomic_commit(f1), 0);
+    assert_int_equal(ef_atomic_commit(f2), 0);
+    char *s = slurp(p);
+    assert_string_equal(s, "two");
+    free(s);
+    assert_int_equal(count_prefix(dir, "."), 2); /* only . and .. */
+    /* a 250-byte name: the temporary's name is shortened, still beside the target */
+    char name[300];
+    memset(name, 'x', 250);
+    name[250] = '\0';
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    assert_int_equal(ef_write_file_atomic(p, "long", 4), 0);
+    assert_true(ef_is_file(p));
+    assert_int_equal(count_prefix(dir, "."), 2);
+    /* over-long name or path: a clear error, and nothing written in any ancestor */
+    memset(name, 'y', 256);
+    name[256] = '\0';
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    assert_int_equal(ef_write_file_atomic(p, "x", 1), EF_ERR_RANGE);
+    assert_non_null(strstr(ef_error_message(), "longer than 255"));
+    size_t n = strlen(dir);
+    snprintf(p, sizeof p, "%s", dir);
+    while (n < PATH_MAX + 10) {
+        p[n++] = '/';
+        memset(p + n, 'z', 20);
+        n += 20;
+        p[n] = '\0';
+    }
+    assert_int_equal(ef_write_file_atomic(p, "x", 1), EF_ERR_RANGE);
+    assert_non_null(strstr(ef_error_message(), "path longer than"));
+    snprintf(p, sizeof p, "%s/a", tmp);
+    assert_int_equal(count_prefix(p, "."), 2);
+    assert_int_equal(count_prefix(tmp, "."), 2);
+    ef_remove_tree(tmp);
+}
+
+/* ================================================================ pixel cap ===== */
+
+static uint32_t crc32_png(const unsigned char *p, size_t n)
+{
+    uint32_t c = 0xffffffffu;
+    for (size_t i = 0; i < n; i++) {
+        c ^= p[i];
+        for (int k = 0; k < 8; k++) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xffffffffu;
+}
+
+static size_t put_chunk(unsigned char *out, const char *type, const unsigned char *data, uint32_t len)
+{
+    out[0] = (unsigned char)(len >> 24), out[1] = (unsigned char)(len >> 16), out[2] = (unsigned char)(len >> 8), out[3] = (unsigned char)len;
+    memcpy(out + 4, type, 4);
+    if (len) memcpy(out + 8, data, len);
+    uint32_t c = crc32_png(out + 4, len + 4);
+    out[8 + len] = (unsigned char)(c >> 24), out[9 + len] = (unsigned char)(c >> 16), out[10 + len] = (unsigned char)(c >> 8),
+    out[11 + len] = (unsigned char)c;
+    return 12 + len;
+}
+
+/* A valid-looking PNG of a few dozen bytes whose header claims w x h RGB pixels. */
+static size_t png_bomb(unsigned char *out, uint32_t w, uint32_t h)
+{
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    unsigned char ihdr[13] = {(unsigned char)(w >> 24), (unsigned char)(w >> 16), (unsigned char)(w >> 8), (unsigned char)w,
+                              (unsigned char)(h >> 24), (unsigned char)(h >> 16), (unsigned char)(h >> 8), (unsigned char)h,
+                              8, 2, 0, 0, 0};
+    /* a zlib stream of one empty stored block (adler32 of nothing = 1) */
+    static const unsigned char idat[] = {0x78, 0x01, 0x01, 0x00, 0x00, 0xff, 0xff, 0x00, 0x00, 0x00, 0x01};
+    size_t n = 8;
+    memcpy(out, sig, 8);
+    n += put_chunk(out + n, "IHDR", ihdr, 13);
+    n += put_chunk(out + n, "IDAT", idat, sizeof idat);
+    n += put_chunk(out + n, "IEND", NULL, 0);
+    return n;
+}
+
+static void test_pixel_cap_png_bomb(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("bomb");
+    char frames[600], bomb[700], corpus[600];
+    snprintf(frames, sizeof frames, "%s/frames", tmp);
+    mkdir_p(frames);
+    snprintf(bomb, sizeof bomb, "%s/000001.png", frames);
+    unsigned char buf[128];
+    size_t n = png_bomb(buf, 30000, 30000);
+    assert_true(n < 100);
+    assert_int_equal(ef_write_file_atomic(bomb, buf, n), 0);
+    /* the library refuses it before allocating, quickly, naming the file */
+    unsetenv("EMOFAP_MAX_PIXELS");
+    assert_int_equal(ef_max_pixels(), EF_DEFAULT_MAX_PIXELS);
+    double t0 = now_s();
+    EfImage *img = ef_image_read(bomb, 3);
+    double dt = now_s() - t0;
+    assert_null(img);
+    assert_int_equal(ef_error_code(), EF_ERR_RANGE);
+    assert_int_equal(ef_error_exit_code(ef_error_code()), 2);
+    assert_non_null(strstr(ef_error_message(), bomb));
+    assert_non_null(strstr(ef_error_message(), "30000x30000"));
+    assert_non_null(strstr(ef_error_message(), "EMOFAP_MAX_PIXELS"));
+    fprintf(stderr, "PNG bomb (%zu bytes, 30000x30000) refused in %.1f ms\n", n, dt * 1e3);
+    assert_true(dt < 0.5);
+    /* 65536^2 as well (the old code ended in bad_alloc) */
+    n = png_bomb(buf, 65536, 65536);
+    assert_int_equal(ef_write_file_atomic(bomb, buf, n), 0);
+    assert_null(ef_image_read(bomb, 1));
+    assert_true(ef_error_code() == EF_ERR_RANGE || ef_error_code() == EF_ERR_FORMAT);
+    /* the command: import frames refuses it with exit 2, quickly, and writes no corpus */
+    n = png_bomb(buf, 30000, 30000);
+    assert_int_equal(ef_write_file_atomic(bomb, buf, n), 0);
+    snprintf(corpus, sizeof corpus, "%s/corpus", tmp);
+    char cmd[2048], err[4096];
+    snprintf(cmd, sizeof cmd, "%s import frames %s %s --id S1", EF_EMOFAP_BIN, frames, corpus);
+    t0 = now_s();
+    int st = ef_test_run(cmd, err, sizeof err);
+    dt = now_s() - t0;
+    fprintf(stderr, "emofap import frames on the bomb: exit %d in %.2f s: %s", st, dt, err);
+    assert_int_equal(st, 2);
+    assert_non_null(strstr(err, "000001.png"));
+    assert_true(dt < 5.0); /* the unfixed command took 6.6 s and 2.8 GB; most of this is start-up */
+    assert_false(ef_is_dir(corpus)); /* no partial corpus */
+    /* the cap is configurable: a real 20x20 image passes at 400 pixels, not at 399 */
+    EfImage *small = ef_image_new(20, 20, 3, EF_PIX_U8);
+    char ok[700];
+    snprintf(ok, sizeof ok, "%s/small.png", tmp);
+    assert_int_equal(ef_image_write(ok, small), 0);
+    ef_image_free(small);
+    setenv("EMOFAP_MAX_PIXELS", "399", 1);
+    assert_null(ef_image_read(ok, 3));
+    assert_int_equal(ef_error_code(), EF_ERR_RANGE);
+    setenv("EMOFAP_MAX_PIXELS", "400", 1);
+    img = ef_image_read(ok, 3);
+    assert_non_null(img);
+    ef_image_free(img);
+    assert_int_equal(ef_check_pixels("x", 20, 20, 4 * 400 / 400), 0);
+    assert_int_equal(ef_check_pixels("x", 20, 20, 5), EF_ERR_RANGE); /* channels count too */
+    setenv("EMOFAP_MAX_PIXELS", "garbage", 1);
+    assert_int_equal(ef_max_pixels(), EF_DEFAULT_MAX_PIXELS);
+    unsetenv("EMOFAP_MAX_PIXELS");
+    ef_remove_tree(tmp);
+}
+
+/* ================================================================ messages ===== */
+
+static void test_error_keeps_reason(void **state)
+{
+    (void)state;
+    char path[6000];
+    memset(path, 'p', sizeof path - 1);
+    path[sizeof path - 1] = '\0';
+    ef_error_set(EF_ERR_IO, "%s: cannot open: Permission denied", path);
+    const char *m = ef_error_message();
+    assert_true(strlen(m) < 4096);
+    size_t n = strlen(m);
+    assert_string_equal(m + n - strlen(": cannot open: Permission denied"), ": cannot open: Permission denied");
+    assert_non_null(strstr(m, " ... "));
+    assert_true(strncmp(m, "pppp", 4) == 0);
+    /* a prefix added on the way up keeps the end too */
+    ef_error_prefix("%s", "while importing S1");
+    m = ef_error_message();
+    assert_true(strncmp(m, "while importing S1: ", 20) == 0);
+    assert_non_null(strstr(m, "Permission denied"));
+    /* a 2000-byte message is kept whole (the old buffer cut it at 1 KiB) */
+    char mid[2001];
+    memset(mid, 'q', 2000);
+    mid[2000] = '\0';
+    ef_error_set(EF_ERR_FORMAT, "%s:3: reason", mid);
+    assert_int_equal(strlen(ef_error_message()), 2000 + strlen(":3: reason"));
+    ef_error_clear();
+}
+
+static void test_corpus_bom(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("bom");
+    char p[600];
+    snprintf(p, sizeof p, "%s/corpus.tsv", tmp);
+    ef_test_write(p, "\xEF\xBB\xBFid\temotion\tsplit\tn_frames\nS1\thappy\ttrain\t3\n");
+    EfCorpus *c = ef_corpus_open(tmp);
+    if (!c) fprintf(stderr, "%s\n", ef_error_message());
+    assert_non_null(c);
+    assert_int_equal(ef_corpus_count(c), 1);
+    ef_corpus_free(c);
+    ef_remove_tree(tmp);
+}
+
+static void test_model_variance_floor(void **state)
+{
+    (void)state;
+    EfSsdbn *m = ef_ssdbn_new(2, 1, 1, 2, 3, 0, 0);
+    assert_non_null(m);
+    char *text = NULL;
+    size_t len = 0;
+    assert_int_equal(ef_ssdbn_to_text(m, &text, &len), 0);
+    EfSsdbn *back = NULL;
+    assert_int_equal(ef_ssdbn_parse(text, len, "m.ssdbn", &back), 0);
+    ef_ssdbn_free(back);
+    /* replace the first variance of the first cov line by a denormal */
+    char *cov = strstr(text, "\ncov ");
+    assert_non_null(cov);
+    char *v = cov + 5;
+    char *end = strchr(v, ' ');
+    char *nl = strchr(v, '\n');
+    if (!end || end > nl) end = nl;
+    size_t nlen = strlen(text) + 32;
+    char *bad = malloc(nlen);
+    snprintf(bad, nlen, "%.*s1e-320%s", (int)(v - text), text, end);
+    back = NULL;
+    assert_int_equal(ef_ssdbn_parse(bad, strlen(bad), "m.ssdbn", &back), EF_ERR_FORMAT);
+    assert_null(back);
+    assert_non_null(strstr(ef_error_message(), "below the floor"));
+    assert_non_null(strstr(ef_error_message(), "m.ssdbn:"));
+    free(bad);
+    free(text);
+    ef_ssdbn_free(m);
+}
+
+/* ================================================================ leftovers ===== */
+
+static void test_corpus_leftovers(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("leftovers");
+    char c[600], p[800];
+    snprintf(c, sizeof c, "%s", tmp);
+    ef_test_write(strcat(strcpy(p, c), "/corpus.tsv"), "id\temotion\tsplit\tn_frames\n");
+    /* a killed import: a staged new sequence, and the old S2 moved aside while S2 is absent */
+    snprintf(p, sizeof p, "%s/seq/.import-abc123/S9/frames", c);
+    mkdir_p(p);
+    write_at(p, "000001.png", "staged");
+    snprintf(p, sizeof p, "%s/seq/.import-abc123/.old-S2/landmarks", c);
+    mkdir_p(p);
+    write_at(p, "000001.pts", "hand corrected S2");
+    /* a killed --force swap of S3 after the new S3 was in place */
+    snprintf(p, sizeof p, "%s/seq/.import-def456/.old-S3", c);
+    mkdir_p(p);
+    write_at(p, "notes", "old S3");
+    snprintf(p, sizeof p, "%s/seq/S3", c);
+    mkdir_p(p);
+    write_at(p, "notes", "new S3");
+    /* a txn staging folder and an atomic-write temporary in S1 */
+    snprintf(p, sizeof p, "%s/seq/S1/.landmarks.new-1-2/", c);
+    mkdir_p(p);
+    write_at(p, "000001.pts", "staged");
+    snprintf(p, sizeof p, "%s/seq/S1/landmarks", c);
+    mkdir_p(p);
+    write_at(p, ".000001.pts.tmp-77-1-abcdef", "half");
+    write_at(p, "000001.pts", "kept");
+    char **paths = NULL;
+    int n = 0;
+    long long bytes = 0;
+    assert_int_equal(ef_corpus_leftovers(c, &paths, &n, &bytes), 0);
+    for (int i = 0; i < n; i++) fprintf(stderr, "leftover: %s\n", paths[i]);
+    assert_int_equal(n, 4);
+    assert_true(bytes > 0);
+    ef_free_names(paths, n);
+    /* a writing run holds the corpus: clean refuses */
+    const char *argv[] = {TOOL, "lock", c, "20", NULL};
+    int pfd[2];
+    assert_int_equal(pipe(pfd), 0);
+    pid_t holder = ef_fi_spawn(argv, NULL, NULL, pfd[1]);
+    close(pfd[1]);
+    char buf[16];
+    assert_true(read(pfd[0], buf, sizeof buf) > 0);
+    int removed = 0, kept = 0;
+    assert_int_equal(ef_corpus_clean_leftovers(c, &removed, &kept), EF_ERR_BUSY);
+    kill(holder, SIGKILL);
+    ef_fi_wait(holder);
+    close(pfd[0]);
+    assert_int_equal(ef_corpus_clean_leftovers(c, &removed, &kept), 0);
+    fprintf(stderr, "clean: %d removed, %d kept\n", removed, kept);
+    assert_int_equal(ef_corpus_leftovers(c, &paths, &n, NULL), 0);
+    assert_int_equal(n, 0);
+    ef_free_names(paths, n);
+    char *s;
+    snprintf(p, sizeof p, "%s/seq/S2/landmarks/000001.pts", c);
+    assert_string_equal((s = slurp(p)), "hand corrected S2"); /* restored, not hidden */
+    free(s);
+    snprintf(p, sizeof p, "%s/seq/S3/notes", c);
+    assert_string_equal((s = slurp(p)), "new S3");
+    free(s);
+    snprintf(p, sizeof p, "%s/seq/S3.replaced-1/notes", c);
+    assert_string_equal((s = slurp(p)), "old S3"); /* kept visible, not deleted */
+    free(s);
+    snprintf(p, sizeof p, "%s/seq/S1/landmarks/000001.pts", c);
+    assert_string_equal((s = slurp(p)), "kept");
+    free(s);
+    snprintf(p, sizeof p, "%s/seq/S9", c);
+    assert_false(ef_is_dir(p));
+    ef_remove_tree(tmp);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_shim_atomic_write),
+        cmocka_unit_test(test_txn_fault_each_call),
+        cmocka_unit_test(test_txn_kill9),
+        cmocka_unit_test(test_txn_merge_rules),
+        cmocka_unit_test(test_txn_two_processes),
+        cmocka_unit_test(test_lock_two_processes),
+        cmocka_unit_test(test_remove_owned),
+        cmocka_unit_test(test_atomic_temp_names),
+        cmocka_unit_test(test_pixel_cap_png_bomb),
+        cmocka_unit_test(test_error_keeps_reason),
+        cmocka_unit_test(test_corpus_bom),
+        cmocka_unit_test(test_model_variance_floor),
+        cmocka_unit_test(test_corpus_leftovers),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
