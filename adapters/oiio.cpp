@@ -5,7 +5,10 @@
 #include <string>
 #include <vector>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+#include <cerrno>
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -93,40 +96,84 @@ extern "C" int ef_oiio_read_u8(const char *path, int width, int height, int chan
     }
 }
 
+// Writes len bytes to fd, all of them; 0 or -1 (errno set).
+static int write_all(int fd, const unsigned char *p, size_t len)
+{
+    while (len > 0) {
+        ssize_t w = write(fd, p, len);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) return -1;
+        p += w;
+        len -= (size_t)w;
+    }
+    return 0;
+}
+
 extern "C" int ef_oiio_write_u8(const char *path, int width, int height, int channels, const uint8_t *data)
 {
     std::string tmp;
+    int fd = -1;
     try {
         std::string p(path);
         size_t dot = p.rfind('.');
         size_t slash = p.rfind('/');
         if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
             return ef_error_set(EF_ERR_USAGE, "%s: no file extension to choose the image format", path);
-        // temporary name keeps the extension so OIIO picks the format
-        tmp = p.substr(0, dot) + ".tmp" + std::to_string((long)getpid()) + p.substr(dot);
-        auto out = ImageOutput::create(tmp);
+        auto out = ImageOutput::create(p);
         if (!out) return ef_error_set(EF_ERR_USAGE, "%s: unsupported image format", path);
+        if (!out->supports("ioproxy"))
+            return ef_error_set(EF_ERR_USAGE, "%s: this image format cannot be written safely here; use .png", path);
+        // Encode into memory, then write the bytes ourselves: OIIO's writers do not report every
+        // failed write or close (a full disk gave exit 0 and a truncated PNG), ours checks each
+        // write, the fsync and the close before renaming over the target.
+        std::vector<unsigned char> bytes;
+        Filesystem::IOVecOutput vec(bytes);
         ImageSpec spec(width, height, channels, TypeDesc::UINT8);
-        if (!out->open(tmp, spec)) {
+        if (!out->set_ioproxy(&vec) || !out->open(p, spec) || !out->write_image(TypeDesc::UINT8, data) || !out->close()) {
             std::string e = out->geterror();
-            return ef_error_set(EF_ERR_IO, "%s: cannot write (%s)", path, e.c_str());
+            return ef_error_set(EF_ERR_INTERNAL, "%s: cannot encode (%s)", path, e.c_str());
         }
-        if (!out->write_image(TypeDesc::UINT8, data)) {
-            std::string e = out->geterror();
-            out->close();
+        // hidden temporary beside the target, unique per process and call
+        static unsigned counter;
+        size_t base = slash == std::string::npos ? 0 : slash + 1;
+        tmp = p.substr(0, base) + "." + p.substr(base) + ".tmp-" + std::to_string((long)getpid()) + "-" +
+              std::to_string(__atomic_add_fetch(&counter, 1, __ATOMIC_RELAXED)) + "-XXXXXX";
+        std::vector<char> name(tmp.begin(), tmp.end());
+        name.push_back('\0');
+        fd = mkstemp(name.data());
+        if (fd < 0) {
+            int err = errno;
+            tmp.clear();
+            return ef_error_set(EF_ERR_IO, "%s: cannot create a temporary file beside it: %s", path, strerror(err));
+        }
+        tmp.assign(name.data());
+        fchmod(fd, 0644);
+        int bad = write_all(fd, bytes.data(), bytes.size()) != 0 || fsync(fd) != 0;
+        int err = errno;
+        if (close(fd) != 0 && !bad) bad = 1, err = errno;
+        fd = -1;
+        if (bad) {
             unlink(tmp.c_str());
-            return ef_error_set(EF_ERR_IO, "%s: cannot write (%s)", path, e.c_str());
+            return ef_error_set(EF_ERR_IO, "%s: cannot write: %s", path, strerror(err));
         }
-        out->close();
         if (rename(tmp.c_str(), path) != 0) {
+            err = errno;
             unlink(tmp.c_str());
-            return ef_error_set(EF_ERR_IO, "%s: cannot rename into place", path);
+            return ef_error_set(EF_ERR_IO, "%s: cannot rename into place: %s", path, strerror(err));
+        }
+        std::string dir = slash == std::string::npos ? std::string(".") : slash == 0 ? std::string("/") : p.substr(0, slash);
+        int dfd = open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+        if (dfd >= 0) {
+            fsync(dfd);
+            close(dfd);
         }
         return 0;
     } catch (const std::exception &ex) {
+        if (fd >= 0) close(fd);
         if (!tmp.empty()) unlink(tmp.c_str());
         return ef_error_set(EF_ERR_INTERNAL, "%s: OpenImageIO: %s", path, ex.what());
     } catch (...) {
+        if (fd >= 0) close(fd);
         if (!tmp.empty()) unlink(tmp.c_str());
         return ef_error_set(EF_ERR_INTERNAL, "%s: OpenImageIO: unknown exception", path);
     }

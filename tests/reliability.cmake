@@ -14,7 +14,14 @@ target_compile_options(reliability_tool PRIVATE ${EF_WARNINGS})
 target_include_directories(reliability_tool PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(reliability_tool PRIVATE ef_base)
 
+add_executable(reliability_imgtool reliability_tool.c)
+target_compile_definitions(reliability_imgtool PRIVATE EF_RT_IMAGE=1)
+target_compile_options(reliability_imgtool PRIVATE ${EF_WARNINGS})
+target_include_directories(reliability_imgtool PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(reliability_imgtool PRIVATE ef_core)
+
 ef_test(test_reliability SOURCES test_reliability.c LIBS ef_core ef_trainer TIMEOUT 120)
 target_compile_definitions(test_reliability PRIVATE
-  EF_FAULTINJECT_LIB="$<TARGET_FILE:faultinject>" EF_RELIABILITY_TOOL="$<TARGET_FILE:reliability_tool>")
-add_dependencies(test_reliability faultinject reliability_tool)
+  EF_FAULTINJECT_LIB="$<TARGET_FILE:faultinject>" EF_RELIABILITY_TOOL="$<TARGET_FILE:reliability_tool>"
+  EF_RELIABILITY_IMGTOOL="$<TARGET_FILE:reliability_imgtool>")
+add_dependencies(test_reliability faultinject reliability_tool reliability_imgtool)

@@ -4,6 +4,8 @@
  *                                            holding "gen GEN file i" lines (owned: *.dat)
  *   reliability_tool lock DIR SECONDS        hold DIR/.lock for SECONDS, saying "locked" on stdout
  *   reliability_tool atomic PATH TEXT        ef_write_file_atomic(PATH, TEXT)
+ *   reliability_imgtool image PATH W H V     ef_image_write of a W x H gray image of value V
+ *                                            (the same file built with EF_RT_IMAGE, ef_core)
  * Exit codes as emofap's: 0, 2 (input / busy / i/o), 1 (internal); the message on stderr. */
 #define _GNU_SOURCE
 #include <stdio.h>
@@ -15,6 +17,9 @@
 #include "core/fsutil.h"
 #include "core/lock.h"
 #include "core/txn.h"
+#ifdef EF_RT_IMAGE
+#include "core/image.h"
+#endif
 
 static int fail(int rc)
 {
@@ -67,6 +72,16 @@ int main(int argc, char **argv)
         int rc = ef_write_file_atomic(argv[2], argv[3], strlen(argv[3]));
         return rc ? fail(rc) : 0;
     }
+#ifdef EF_RT_IMAGE
+    if (argc == 6 && !strcmp(argv[1], "image")) {
+        EfImage *img = ef_image_new(atoi(argv[3]), atoi(argv[4]), 1, EF_PIX_U8);
+        if (!img) return fail(ef_error_code());
+        memset(ef_image_u8(img), atoi(argv[5]), (size_t)atoi(argv[3]) * (size_t)atoi(argv[4]));
+        int rc = ef_image_write(argv[2], img);
+        ef_image_free(img);
+        return rc ? fail(rc) : 0;
+    }
+#endif
     fprintf(stderr, "usage: reliability_tool commit DIR GEN NFILES | lock DIR SECONDS | atomic PATH TEXT\n");
     return 2;
 }

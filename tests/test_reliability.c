@@ -218,6 +218,57 @@ static void test_shim_atomic_write(void **state)
     ef_remove_tree(tmp);
 }
 
+/* The image writer checks close and fsync: failing any call of a PNG write leaves the
+ * previous file byte-identical (exit 2), never an empty or truncated PNG with exit 0. */
+static void test_image_write_faults(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("fi-image");
+    char path[600];
+    snprintf(path, sizeof path, "%s/frame.png", tmp);
+    const char *first[] = {EF_RELIABILITY_IMGTOOL, "image", path, "8", "8", "10", NULL};
+    assert_int_equal(ef_fi_run(first, NULL, NULL, 0), 0);
+    char *old = slurp(path);
+    size_t oldlen = 0;
+    free(ef_read_file(path, 1 << 20, &oldlen));
+    const char *argv[] = {EF_RELIABILITY_IMGTOOL, "image", path, "64", "64", "200", NULL};
+    char pat[700];
+    snprintf(pat, sizeof pat, "EF_FI_PATH=%s/*", tmp);
+    const char *env0[] = {pat, NULL};
+    long n = ef_fi_count(argv, env0);
+    assert_true(n >= 3);
+    int failed = 0;
+    for (long k = 1; k <= n; k++) {
+        const char *again[] = {EF_RELIABILITY_IMGTOOL, "image", path, "8", "8", "10", NULL};
+        assert_int_equal(ef_fi_run(again, NULL, NULL, 0), 0);
+        char nth[32], err[2048];
+        snprintf(nth, sizeof nth, "EF_FI_NTH=%ld", k);
+        const char *env[] = {pat, nth, "EF_FI_ERRNO=ENOSPC", NULL};
+        int st = ef_fi_run(argv, env, err, sizeof err);
+        EfImage *img = ef_image_read(path, 1);
+        assert_non_null(img);
+        if (st != 0) {
+            failed++;
+            assert_int_equal(st, 2);
+            assert_non_null(strstr(err, "frame.png"));
+            assert_int_equal(img->width, 8);
+            size_t len = 0;
+            char *now = ef_read_file(path, 1 << 20, &len);
+            assert_true(len == oldlen && memcmp(now, old, len) == 0);
+            free(now);
+        } else {
+            assert_int_equal(img->width, 64);
+            assert_int_equal(ef_image_u8(img)[64 * 64 - 1], 200);
+        }
+        ef_image_free(img);
+        assert_int_equal(count_leftovers(tmp), 0);
+    }
+    fprintf(stderr, "PNG write: %ld counted calls, %d failed with exit 2 and the old file intact\n", n, failed);
+    assert_true(failed >= 2);
+    free(old);
+    ef_remove_tree(tmp);
+}
+
 /* ================================================================ all-or-nothing ===== */
 
 /* Failing each write/fsync/rename/close of a commit in turn (once, and a disk that stays full)
@@ -893,6 +944,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_shim_atomic_write),
+        cmocka_unit_test(test_image_write_faults),
         cmocka_unit_test(test_txn_fault_each_call),
         cmocka_unit_test(test_txn_kill9),
         cmocka_unit_test(test_txn_merge_rules),

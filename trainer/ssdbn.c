@@ -11,6 +11,9 @@
 
 #include "core/alloc.h"
 #include "core/error.h"
+
+/* smallest variance a model file may hold (values are FAPU or [-1, 1] ratings) */
+#define EF_SSDBN_MIN_VARIANCE 1e-10
 #include "core/fsutil.h"
 #include "core/linalg.h"
 #include "core/textio.h"
@@ -586,6 +589,16 @@ int ef_ssdbn_parse_lines(EfLines *r, const char *path, EfSsdbn **out)
                 if ((rc = next_fields(r, path, "cov", f, MAXF, &nf))) goto done;
                 int C = full[k] ? D[k] * D[k] : D[k];
                 if ((rc = want_nums(path, r->line, f, nf, 1, C, "cov", vals))) goto done;
+                /* a variance below EF_SSDBN_MIN_VARIANCE (docs/formats.md) makes a density that
+                 * underflows for every observation: refuse it here, not at scoring time */
+                for (int a = 0; a < D[k]; a++) {
+                    double v = full[k] ? vals[a * D[k] + a] : vals[a];
+                    if (!(v >= EF_SSDBN_MIN_VARIANCE)) {
+                        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: variance %g of dimension %d is below the floor %g", path,
+                                          r->line, v, a + 1, EF_SSDBN_MIN_VARIANCE);
+                        goto done;
+                    }
+                }
                 if (full[k]) {
                     for (int a = 0; a < D[k]; a++)
                         for (int b = a + 1; b < D[k]; b++)
