@@ -42,6 +42,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/synth.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/annotator.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/cli.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/pkg.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/reliability.cmake)
 
 if(EMOFAP_BUILD_FUZZERS)
   add_subdirectory(fuzz)
