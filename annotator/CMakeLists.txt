@@ -13,5 +13,5 @@ if(EMOFAP_BUILD_GUI)
   target_compile_options(ef_adapters_gui PRIVATE ${EF_WARNINGS})
   target_link_libraries(ef_adapters_gui PUBLIC ef_base PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL ${CMAKE_DL_LIBS})
 
-  ef_module(ef_annotator SOURCES app.c LIBS ef_annotator_core ef_adapters_gui)
+  ef_module(ef_annotator SOURCES app.c session.c frameview.c mode_browse.c mode_trace.c mode_agree.c LIBS ef_annotator_core ef_adapters_gui)
 endif()

@@ -215,3 +215,25 @@ int ef_tracerec_load(EfTraceRec *r, const EfTrace *t)
     r->version++;
     return 0;
 }
+
+int ef_tracerec_import_carma(EfTraceRec *r, const char *eval_path, const char *act_path, int *n_samples)
+{
+    EfTrace *t = NULL;
+    if (!eval_path && !act_path) return ef_error_set(EF_ERR_USAGE, "CARMA import: no file given (evaluation, activation)");
+    int rc = ef_carma_import(eval_path, act_path, r->fps, &t);
+    if (!rc) rc = ef_tracerec_checkpoint(r);
+    if (!rc) rc = ef_tracerec_load(r, t);
+    if (!rc && n_samples) *n_samples = t->n;
+    ef_trace_free(t);
+    return rc;
+}
+
+int ef_tracerec_export_carma(const EfTraceRec *r, const char *eval_out, const char *act_out, const char *media_name)
+{
+    EfTrace *t = NULL;
+    int rc = ef_tracerec_to_trace(r, &t);
+    if (!rc) rc = ef_carma_export(eval_out, t, 0, media_name);
+    if (!rc) rc = ef_carma_export(act_out, t, 1, media_name);
+    ef_trace_free(t);
+    return rc;
+}

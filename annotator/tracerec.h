@@ -47,6 +47,15 @@ int ef_tracerec_to_trace(const EfTraceRec *r, EfTrace **out);
 /* Replaces the samples by those of t (frames outside 1..n are ignored). */
 int ef_tracerec_load(EfTraceRec *r, const EfTrace *t);
 
+/* CARMA import: reads CARMA's CSV for evaluation and/or activation (either may be NULL: that
+ * axis is 0), resamples it at the recording's fps, and replaces the samples after a checkpoint
+ * (one undo step). *n_samples (may be NULL) gets the imported row count. Returns 0 or an error
+ * naming the file (the recording is unchanged then). */
+int ef_tracerec_import_carma(EfTraceRec *r, const char *eval_path, const char *act_path, int *n_samples);
+/* CARMA export: writes the recording as two CARMA CSV files (atomic each), media_name is the
+ * clip name written into them. Returns 0 or an error. */
+int ef_tracerec_export_carma(const EfTraceRec *r, const char *eval_out, const char *act_out, const char *media_name);
+
 #ifdef __cplusplus
 }
 #endif

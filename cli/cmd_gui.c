@@ -23,7 +23,7 @@ static void usage(FILE *fp)
             "options:\n"
             "  --seq ID          open sequence ID in trace mode (default: the browser)\n"
             "  --rater NAME      rater name, [A-Za-z0-9_-] (default: $USER, else rater1)\n"
-            "  --mode MODE       browse | trace | agree (default: browse, trace with --seq)\n"
+            "  --mode MODE       browse | trace | agree | landmarks (default: browse, trace with --seq)\n"
             "  --autosave SEC    autosave period in seconds, 0.2..600 (default 3)\n"
             "  --size WxH        window size (default 1280x800)\n"
             "  --bench N         play --seq in a loop for N displayed frames as fast as possible,\n"
@@ -56,8 +56,8 @@ int ef_cli_gui(int argc, char **argv)
         else if (!strcmp(a, "--rater") && has_val) o.rater = argv[++i];
         else if (!strcmp(a, "--mode") && has_val) {
             o.mode = argv[++i];
-            if (strcmp(o.mode, "browse") && strcmp(o.mode, "trace") && strcmp(o.mode, "agree"))
-                return ef_cli_usage_error("gui", "--mode expects browse, trace or agree, got '%s'", o.mode);
+            if (strcmp(o.mode, "browse") && strcmp(o.mode, "trace") && strcmp(o.mode, "agree") && strcmp(o.mode, "landmarks"))
+                return ef_cli_usage_error("gui", "--mode expects browse, trace, agree or landmarks, got '%s'", o.mode);
         } else if (!strcmp(a, "--autosave") && has_val) {
             if (!ef_cli_parse_double("gui", "--autosave", argv[++i], 0.2, 600, &o.autosave_seconds)) return 2;
         } else if (!strcmp(a, "--size") && has_val) {
@@ -80,7 +80,8 @@ int ef_cli_gui(int argc, char **argv)
         }
     }
     if (o.seq && !o.corpus) return ef_cli_usage_error("gui", "--seq needs a CORPUS");
-    if (o.mode && !strcmp(o.mode, "agree") && !o.seq) return ef_cli_usage_error("gui", "--mode agree needs --seq");
+    if (o.mode && (!strcmp(o.mode, "agree") || !strcmp(o.mode, "landmarks")) && !o.seq)
+        return ef_cli_usage_error("gui", "--mode %s needs --seq", o.mode);
     if (o.bench_frames && !o.seq) return ef_cli_usage_error("gui", "--bench needs --seq");
     int rc = ef_annotator_run(&o);
     if (rc) {
