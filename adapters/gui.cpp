@@ -74,6 +74,14 @@ int ef_gui_open(const char *title, int width, int height, float font_scale)
         }
         glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
         glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 0);
+        // Never larger than the screen's work area (a 1280x800 window on a 1024x768 screen
+        // would show only part of the layout): the application lays out to the actual size.
+        if (GLFWmonitor *mon = glfwGetPrimaryMonitor()) {
+            int mx = 0, my = 0, mw = 0, mh = 0;
+            glfwGetMonitorWorkarea(mon, &mx, &my, &mw, &mh);
+            if (mw >= 320 && width > mw) width = mw;
+            if (mh >= 240 && height > mh) height = mh;
+        }
         g.window = glfwCreateWindow(width, height, title, nullptr, nullptr);
         if (!g.window) {
             glfwTerminate();

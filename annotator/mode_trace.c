@@ -429,7 +429,7 @@ static void draw_controls(Trace *m, float aw)
     ef_gui_tooltip("Ctrl+Y");
     ef_gui_text("Traced %d of %d frames%s", ef_tracerec_count(sh->rec), sh->n_frames,
                 ef_shell_trace_unsaved(sh) ? "  -  unsaved (Ctrl+S saves)" : "  -  saved");
-    ef_gui_push_item_width(aw * 0.32f);
+    ef_gui_push_item_width(aw < 600 ? aw * 0.24f : aw * 0.32f);
     ef_gui_input_text_hint("##carma_e", "CARMA file: evaluation", m->carma_e, sizeof m->carma_e);
     ef_gui_tooltip("CARMA CSV for evaluation (import) - empty: 0");
     ef_gui_same_line(-1);
