@@ -3,8 +3,8 @@
 # only with EMOFAP_BUILD_GUI. Included from the top level when the GUI is on, and from
 # cli/link_annotator.cmake otherwise.
 ef_module(ef_annotator_core
-  SOURCES agreement.c tracerec.c disc.c journal.c player.c browse.c
-  LIBS ef_core Threads::Threads m)
+  SOURCES agreement.c tracerec.c disc.c journal.c player.c browse.c lmedit.c
+  LIBS ef_core ef_tracker Threads::Threads m)
 
 if(EMOFAP_BUILD_GUI)
   # adapters/gui.cpp: the only C++ of the GUI, a thin extern "C" layer over Dear ImGui.
@@ -13,5 +13,5 @@ if(EMOFAP_BUILD_GUI)
   target_compile_options(ef_adapters_gui PRIVATE ${EF_WARNINGS})
   target_link_libraries(ef_adapters_gui PUBLIC ef_base PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL ${CMAKE_DL_LIBS})
 
-  ef_module(ef_annotator SOURCES app.c session.c frameview.c mode_browse.c mode_trace.c mode_agree.c LIBS ef_annotator_core ef_adapters_gui)
+  ef_module(ef_annotator SOURCES app.c session.c frameview.c mode_browse.c mode_trace.c mode_agree.c mode_landmarks.c LIBS ef_annotator_core ef_fapgen ef_adapters_gui)
 endif()

@@ -19,7 +19,7 @@
 #include "core/log.h"
 
 /* The mode table. F2 + index switches; NULL: not built yet (review, F6). */
-static const EfMode *const k_modes[EF_MODE_COUNT] = {&ef_mode_browse, &ef_mode_trace, &ef_mode_agree, NULL, NULL};
+static const EfMode *const k_modes[EF_MODE_COUNT] = {&ef_mode_browse, &ef_mode_trace, &ef_mode_agree, &ef_mode_landmarks, NULL};
 
 static const char *mode_name(const EfShell *sh)
 {
@@ -426,6 +426,7 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
     if (env) snprintf(sh->shot_dir, sizeof sh->shot_dir, "%s", env);
     env = opt->status_path ? opt->status_path : getenv("EMOFAP_GUI_STATUS");
     if (env) snprintf(sh->status_path, sizeof sh->status_path, "%s", env);
+    if (opt->tracker_model) snprintf(sh->tracker_model, sizeof sh->tracker_model, "%s", opt->tracker_model);
     sh->bench_frames = opt->bench_frames;
     if (sh->bench_frames > 0) {
         ft = calloc((size_t)sh->bench_frames, sizeof *ft);

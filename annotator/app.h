@@ -1,4 +1,5 @@
-/* emofap annotator: the workstation window (sequence browser, trace mode, agreement view).
+/* emofap annotator: the workstation window (sequence browser, trace mode, agreement view,
+ * landmark correction).
  * Uses adapters/gui.h for the window; everything else is in annotator/. */
 #ifndef EF_ANNOTATOR_APP_H
 #define EF_ANNOTATOR_APP_H
@@ -11,7 +12,8 @@ typedef struct {
     const char *corpus;      /* corpus folder to open at start, or NULL */
     const char *seq;         /* sequence to open at start (then trace mode), or NULL */
     const char *rater;       /* rater name, or NULL ($USER, else "rater1") */
-    const char *mode;        /* "browse" (default), "trace" or "agree" */
+    const char *mode;        /* "browse" (default), "trace", "agree" or "landmarks" */
+    const char *tracker_model; /* tracker model for the landmarks mode's refit, or NULL (points move alone) */
     double autosave_seconds; /* autosave period; <= 0: 3 s */
     int width, height;       /* window size; <= 0: 1280 x 800 */
     /* Test and benchmark hooks (also read from the environment, see docs/annotator.md):

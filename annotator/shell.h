@@ -104,6 +104,7 @@ struct EfShell {
     int shots, want_shot;
     char status_path[4096];
     char last_status[2048];
+    char tracker_model[4096]; /* for the landmarks mode's pinned refit ("" = none) */
     int bench_frames, bench_done;
     double clock;
     /* deferred from the top bar's buttons to the start of the next frame */

@@ -24,6 +24,8 @@ static void usage(FILE *fp)
             "  --seq ID          open sequence ID in trace mode (default: the browser)\n"
             "  --rater NAME      rater name, [A-Za-z0-9_-] (default: $USER, else rater1)\n"
             "  --mode MODE       browse | trace | agree | landmarks (default: browse, trace with --seq)\n"
+            "  --model M         tracker model for the landmarks mode's live refit\n"
+            "                    (default SAMPLE_DATA/models/tracker.asm)\n"
             "  --autosave SEC    autosave period in seconds, 0.2..600 (default 3)\n"
             "  --size WxH        window size (default 1280x800)\n"
             "  --bench N         play --seq in a loop for N displayed frames as fast as possible,\n"
@@ -54,6 +56,7 @@ int ef_cli_gui(int argc, char **argv)
         int has_val = i + 1 < argc;
         if (!strcmp(a, "--seq") && has_val) o.seq = argv[++i];
         else if (!strcmp(a, "--rater") && has_val) o.rater = argv[++i];
+        else if (!strcmp(a, "--model") && has_val) o.tracker_model = argv[++i];
         else if (!strcmp(a, "--mode") && has_val) {
             o.mode = argv[++i];
             if (strcmp(o.mode, "browse") && strcmp(o.mode, "trace") && strcmp(o.mode, "agree") && strcmp(o.mode, "landmarks"))
@@ -78,6 +81,11 @@ int ef_cli_gui(int argc, char **argv)
         } else {
             return ef_cli_usage_error("gui", "only one corpus folder, got '%s' and '%s'", o.corpus, a);
         }
+    }
+    char def_model[4096];
+    if (!o.tracker_model) {
+        snprintf(def_model, sizeof def_model, "%s/models/tracker.asm", ef_cli_sample_data_dir());
+        o.tracker_model = def_model;
     }
     if (o.seq && !o.corpus) return ef_cli_usage_error("gui", "--seq needs a CORPUS");
     if (o.mode && (!strcmp(o.mode, "agree") || !strcmp(o.mode, "landmarks")) && !o.seq)
