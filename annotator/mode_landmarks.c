@@ -223,7 +223,12 @@ static double now_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-/* The pinned refit of the current frame: corrected points pinned, the others follow. */
+/* The pinned refit of the current frame: the corrected points are pinned, the others follow
+ * the shape model and the image. While a point is dragged, the points farther than
+ * ANCHOR_IOD outer-eye distances from it are held where they are as well (anchors, not
+ * marked corrected): the drag reshapes its neighbourhood instead of moving the whole face
+ * (docs/annotator.md). */
+#define ANCHOR_IOD 0.6
 static void refit(Lm *m)
 {
     int f = m->sh->cur;
@@ -234,6 +239,12 @@ static void refit(Lm *m)
     int any = 0;
     for (int i = 0; i < EF_SHAPE_N; i++) any |= pin[i] = (unsigned char)((fl[i] & EF_LM_CORRECTED) != 0);
     if (!any) return;
+    int c = m->drag >= 0 ? m->drag : m->sel;
+    if (c >= 0) {
+        double iod = hypot(s.x[EF_PT_LEYE_OUTER] - s.x[EF_PT_REYE_OUTER], s.y[EF_PT_LEYE_OUTER] - s.y[EF_PT_REYE_OUTER]);
+        for (int i = 0; i < EF_SHAPE_N; i++)
+            if (hypot(s.x[i] - s.x[c], s.y[i] - s.y[c]) > ANCHOR_IOD * iod) pin[i] = 1;
+    }
     double t0 = now_ms();
     EfFitInfo info;
     int rc = ef_tracker_refit_pinned(m->tracker, m->gray_frame == f ? m->gray : NULL, &s, pin, &info);
@@ -574,9 +585,9 @@ static void status(const void *p, char *buf, size_t size)
     const Lm *m = p;
     size_t L = strlen(buf);
     int first = m->ed && m->queue && m->queue_version == ef_lmedit_version(m->ed) ? m->queue[0] : 0;
-    snprintf(buf + L, size - L, "lm_loaded=%d\nlm_view=%.3f %.3f %.5f\nlm_sel=%d\nlm_drag=%d\nlm_dirty=%d\nlm_fine=%d\nlm_queue_first=%d\nlm_refits=%ld\n",
+    snprintf(buf + L, size - L, "lm_loaded=%d\nlm_view=%.3f %.3f %.5f\nlm_sel=%d\nlm_drag=%d\nlm_dirty=%d\nlm_fine=%d\nlm_queue_first=%d\nlm_refits=%ld\nlm_autosaved=%d\n",
              m->ed != NULL, m->view.ox, m->view.oy, m->view.scale, m->sel, m->drag, m->ed ? ef_lmedit_n_dirty(m->ed) : 0, m->fine,
-             first, m->n_refits);
+             first, m->n_refits, m->ed && ef_lmedit_n_dirty(m->ed) > 0 && ef_lmedit_version(m->ed) == m->autosaved_version);
 }
 
 const EfMode ef_mode_landmarks = {

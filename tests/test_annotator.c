@@ -1,6 +1,6 @@
 /* Tests of the annotator: agreement kernel (hand-computed and published values, real CARMA
  * traces), trace recording with undo/redo, the Feeltrace disc, the autosave journal, the
- * decode-ahead player, the browser status, `emofap agree`, and scripted GUI sessions under
+ * decode-ahead player, the browser status, the landmark-correction model (lmedit), `emofap agree`, and scripted GUI sessions under
  * Xvfb driven by xdotool (tests/gui/ scripts). */
 #include "testutil.h"
 
@@ -10,13 +10,16 @@
 #include "annotator/browse.h"
 #include "annotator/disc.h"
 #include "annotator/journal.h"
+#include "annotator/lmedit.h"
 #include "annotator/player.h"
 #include "annotator/tracerec.h"
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/image.h"
+#include "core/pts.h"
 #include "core/trace.h"
+#include "tracker/tracker.h"
 
 /* ------------------------------------------------------------------ agreement */
 
@@ -466,6 +469,121 @@ static void test_browse_and_agree_cli(void **state)
     ef_remove_tree(root);
 }
 
+
+/* ------------------------------------------------------------------ landmark correction model */
+
+static void make_shape(EfShape *s, double dx, double dy)
+{
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        s->x[i] = 100 + 3 * i + dx;
+        s->y[i] = 50 + (i % 7) * 4 + dy;
+    }
+}
+
+static void test_lmedit(void **state)
+{
+    (void)state;
+    EfLmEdit *e = ef_lmedit_new(6);
+    assert_non_null(e);
+    EfShape a, b;
+    make_shape(&a, 0, 0);
+    make_shape(&b, 30, -12);
+    unsigned char fl[EF_SHAPE_N] = {0};
+    fl[5] = EF_LM_CORRECTED;
+    fl[48] = EF_LM_OCCLUDED;
+    assert_int_equal(ef_lmedit_set(e, 1, &a, fl), 0);
+    fl[5] = 0;
+    assert_int_equal(ef_lmedit_set(e, 5, &b, fl), 0);
+    assert_int_equal(ef_lmedit_set(e, 7, &b, fl), EF_ERR_RANGE);
+    assert_true(ef_lmedit_corrected(e, 1) && !ef_lmedit_corrected(e, 5));
+    /* interpolation: frame f = 1 + k gets a + k/4 (b - a), by hand */
+    assert_int_equal(ef_lmedit_interpolate(e, 1, 5), 3);
+    for (int f = 2; f <= 4; f++) {
+        const EfShape *s = ef_lmedit_shape(e, f);
+        double t = (f - 1) / 4.0;
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            assert_true(fabs(s->x[i] - (a.x[i] + t * 30)) < 1e-12);
+            assert_true(fabs(s->y[i] - (a.y[i] - t * 12)) < 1e-12);
+        }
+        /* occlusion both ends share is kept, corrections are not */
+        assert_int_equal(ef_lmedit_flags(e, f)[48], EF_LM_OCCLUDED);
+        assert_int_equal(ef_lmedit_flags(e, f)[5], 0);
+    }
+    assert_int_equal(ef_lmedit_interpolate(e, 1, 2), EF_ERR_RANGE);
+    /* undo / redo of the interpolation, then of a move */
+    int g = 0;
+    assert_int_equal(ef_lmedit_undo(e, &g), 0);
+    assert_int_equal(g, 2);
+    assert_false(ef_lmedit_has(e, 3));
+    assert_int_equal(ef_lmedit_redo(e, NULL), 0);
+    assert_true(ef_lmedit_has(e, 3));
+    assert_int_equal(ef_lmedit_checkpoint(e, 1, 1), 0);
+    assert_int_equal(ef_lmedit_move(e, 1, 10, 7.5, 8.5), 0);
+    assert_true(ef_lmedit_shape(e, 1)->x[10] == 7.5);
+    assert_int_equal(ef_lmedit_undo(e, NULL), 0);
+    assert_true(ef_lmedit_shape(e, 1)->x[10] == a.x[10]);
+    assert_true(ef_lmedit_can_redo(e));
+    /* copy previous */
+    assert_int_equal(ef_lmedit_copy_prev(e, 6), 0);
+    assert_true(ef_lmedit_shape(e, 6)->y[0] == b.y[0]);
+    assert_int_equal(ef_lmedit_copy_prev(e, 1), EF_ERR_RANGE);
+    assert_int_equal(ef_lmedit_prev_corrected(e, 4), 1);
+    assert_int_equal(ef_lmedit_next_corrected(e, 1), 0);
+    /* queue: brute force over the definition (still frames: badness = 1 - quality) */
+    double q[6] = {0.9, 0.2, 0.7, 0.05, 0.5, 0.6};
+    for (int f = 1; f <= 6; f++) ef_lmedit_set_quality(e, f, q[f - 1]);
+    for (int f = 1; f <= 6; f++) ef_lmedit_set(e, f, &a, NULL);
+    int order[6];
+    ef_lmedit_queue(e, order);
+    int want[6] = {4, 2, 5, 6, 3, 1};
+    for (int k = 0; k < 6; k++) assert_int_equal(order[k], want[k]);
+    /* a jump of the whole shape by 0.5 outer-eye distances on frame 3 puts it first */
+    EfShape j = a;
+    double iod = hypot(a.x[45] - a.x[36], a.y[45] - a.y[36]);
+    for (int i = 0; i < EF_SHAPE_N; i++) j.x[i] += 0.5 * iod;
+    ef_lmedit_set(e, 3, &j, NULL);
+    assert_true(fabs(ef_lmedit_badness(e, 3) - 2.0) < 1e-9);
+    ef_lmedit_queue(e, order);
+    assert_int_equal(order[0], 3);
+    /* files: save the edited frames, read them back into a new model (with the .fit) */
+    char dir[600], path[1100];
+    snprintf(dir, sizeof dir, "%s/lm", ef_test_tmpdir("lmedit"));
+    const char *names[6] = {"000001", "000002", "000003", "000004", "000005", "000006"};
+    ef_lmedit_flag(e, 2, 17, EF_LM_CORRECTED | EF_LM_OCCLUDED, 0);
+    int nw = 0;
+    assert_int_equal(ef_lmedit_save_dir(e, dir, names, 0, &nw), 0);
+    assert_int_equal(nw, 6);
+    EfFitInfo fi;
+    memset(&fi, 0, sizeof fi);
+    fi.quality = 0.125;
+    snprintf(path, sizeof path, "%s/000002.fit", dir);
+    assert_int_equal(ef_tracker_fit_write(path, &fi), 0);
+    EfLmEdit *r = ef_lmedit_new(6);
+    int nr = 0;
+    assert_int_equal(ef_lmedit_load_dir(r, dir, names, 0, &nr), 0);
+    assert_int_equal(nr, 6);
+    assert_int_equal(ef_lmedit_n_dirty(r), 0);
+    assert_true(fabs(ef_lmedit_shape(r, 3)->x[7] - j.x[7]) < 1e-3); /* .pts has 3 decimals */
+    assert_int_equal(ef_lmedit_flags(r, 2)[17], EF_LM_CORRECTED | EF_LM_OCCLUDED);
+    assert_int_equal(ef_lmedit_flags(r, 1)[5], EF_LM_CORRECTED);
+    assert_true(ef_lmedit_quality(r, 2) == 0.125 && ef_lmedit_quality(r, 1) == -1);
+    /* the .pts stays a plain 68-point iBUG file */
+    EfShape plain;
+    snprintf(path, sizeof path, "%s/000002.pts", dir);
+    assert_int_equal(ef_pts_read(path, &plain), 0);
+    /* sidecar errors name the file and line */
+    unsigned char f2[EF_SHAPE_N];
+    const char *bad = "emofap-flags 1\ncorrected 3 68\n";
+    assert_int_equal(ef_lmedit_flags_parse(bad, strlen(bad), "x.flags", f2), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "x.flags:2"));
+    assert_int_equal(ef_lmedit_flags_parse("hello\n", 6, "y.flags", f2), EF_ERR_FORMAT);
+    const char *ok = "emofap-flags 1\ncorrected\noccluded 0 67\nfuture 1\n";
+    assert_int_equal(ef_lmedit_flags_parse(ok, strlen(ok), "z.flags", f2), 0);
+    assert_true(f2[0] == EF_LM_OCCLUDED && f2[67] == EF_LM_OCCLUDED && f2[1] == 0);
+    ef_lmedit_free(r);
+    ef_lmedit_free(e);
+}
+
 /* ------------------------------------------------------------------ GUI sessions */
 
 static int gui_available(void)
@@ -612,6 +730,107 @@ static void test_gui_crash_restore(void **state)
     ef_remove_tree(root);
 }
 
+
+static int read_pts_file(const char *path, EfShape *s)
+{
+    return ef_pts_read(path, s);
+}
+
+/* Landmark correction on a real tracked clip (single_face.mp4): the dragged point moves by the
+ * dragged amount in image pixels, its contour neighbours follow (pinned refit), far points
+ * stay; undo restores; occlusion is saved in the sidecar; the queue starts at the frame with
+ * the lowest .fit quality; kill -9 after the autosave loses nothing. */
+static void test_gui_landmarks(void **state)
+{
+    (void)state;
+    if (!gui_available()) skip();
+    char video[1024], root[512], cmd[4096], path[1300];
+    snprintf(video, sizeof video, "%s/video/single_face.mp4", ef_test_shared_data());
+    if (!ef_is_file(video)) {
+        fprintf(stderr, "skipping: %s not found\n", video);
+        skip();
+    }
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("gui-lm"));
+    ef_remove_tree(root);
+    snprintf(cmd, sizeof cmd, "%s import video '%s' '%s' --id sf --emotion happy >/dev/null 2>&1 && %s track '%s' --seq sf >/dev/null 2>&1",
+             EF_EMOFAP_BIN, video, root, EF_EMOFAP_BIN, root);
+    assert_int_equal(system(cmd), 0);
+    /* the queue's first frame: the lowest .fit quality (frame 5 made the worst) */
+    EfFitInfo fi;
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000005.fit", root);
+    assert_int_equal(ef_tracker_fit_read(path, &fi), 0);
+    fi.quality = 0.01;
+    assert_int_equal(ef_tracker_fit_write(path, &fi), 0);
+    EfShape orig1, orig2, moved, undone, autosaved, final2;
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000001.pts", root);
+    assert_int_equal(read_pts_file(path, &orig1), 0);
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000002.pts", root);
+    assert_int_equal(read_pts_file(path, &orig2), 0);
+    setenv("SEQ", "sf", 1);
+    setenv("PT", "48", 1);
+    setenv("DX", "-24", 1);
+    setenv("DY", "16", 1);
+    setenv("WORST", "5", 1);
+    assert_int_equal(run_driver("landmarks_session.sh", root, "lm"), 0);
+    char st[1100];
+    snprintf(st, sizeof st, "%s.status", g_last_shots);
+    double scale = 0;
+    {
+        /* lm_view's scale from the status file */
+        FILE *fp = fopen(st, "r");
+        assert_non_null(fp);
+        char line[256];
+        while (fgets(line, sizeof line, fp))
+            if (!strncmp(line, "lm_view=", 8)) {
+                double ox, oy;
+                assert_int_equal(sscanf(line + 8, "%lf %lf %lf", &ox, &oy, &scale), 3);
+            }
+        fclose(fp);
+    }
+    assert_true(scale > 0.5);
+    snprintf(path, sizeof path, "%s.moved.pts", st);
+    assert_int_equal(read_pts_file(path, &moved), 0);
+    double ddx = moved.x[48] - orig1.x[48], ddy = moved.y[48] - orig1.y[48];
+    fprintf(stderr, "dragged point 48 by (%.2f, %.2f) px, expected (%.2f, %.2f)\n", ddx, ddy, -24 / scale, 16 / scale);
+    assert_true(fabs(ddx - (-24 / scale)) < 0.6 && fabs(ddy - 16 / scale) < 0.6);
+    double d48 = hypot(ddx, ddy), d_near = 0, d_far = 0;
+    const int near[3] = {49, 59, 60}, far[4] = {17, 26, 0, 16};
+    for (int k = 0; k < 3; k++) d_near += hypot(moved.x[near[k]] - orig1.x[near[k]], moved.y[near[k]] - orig1.y[near[k]]) / 3;
+    for (int k = 0; k < 4; k++) {
+        double d = hypot(moved.x[far[k]] - orig1.x[far[k]], moved.y[far[k]] - orig1.y[far[k]]);
+        if (d > d_far) d_far = d;
+    }
+    fprintf(stderr, "neighbours moved %.2f px on average, far points at most %.2f px\n", d_near, d_far);
+    assert_true(d_near > 0.15 * d48);
+    assert_true(d_far < 0.5 * d_near);
+    snprintf(path, sizeof path, "%s.undone.pts", st);
+    assert_int_equal(read_pts_file(path, &undone), 0);
+    for (int i = 0; i < EF_SHAPE_N; i++) assert_true(fabs(undone.x[i] - orig1.x[i]) < 2e-3 && fabs(undone.y[i] - orig1.y[i]) < 2e-3);
+    /* occlusion of point 30 in frame 1's sidecar; the dragged (then undone) point not pinned */
+    unsigned char fl[EF_SHAPE_N];
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000001.flags", root);
+    size_t len = 0;
+    char *text = ef_read_file(path, 1 << 16, &len);
+    assert_non_null(text);
+    assert_int_equal(ef_lmedit_flags_parse(text, len, path, fl), 0);
+    free(text);
+    assert_int_equal(fl[30], EF_LM_OCCLUDED);
+    assert_int_equal(fl[48], 0);
+    /* frame 2: the autosaved drag survived kill -9 and was saved after the restart */
+    snprintf(path, sizeof path, "%s.autosaved.pts", st);
+    assert_int_equal(read_pts_file(path, &autosaved), 0);
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000002.pts", root);
+    assert_int_equal(read_pts_file(path, &final2), 0);
+    assert_true(fabs(final2.x[48] - autosaved.x[48]) < 2e-3 && fabs(final2.y[48] - autosaved.y[48]) < 2e-3);
+    assert_true(fabs(final2.x[48] - orig2.x[48] - (-24 / scale)) < 0.6);
+    /* the FAPs were recomputed after the save */
+    snprintf(path, sizeof path, "%s/seq/sf/faps.fap", root);
+    assert_true(ef_is_file(path));
+    snprintf(path, sizeof path, "%s/.emofap/landmarks/sf", root);
+    assert_false(ef_is_dir(path)); /* no autosave left after the save */
+    ef_remove_tree(root);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -623,8 +842,10 @@ int main(void)
         cmocka_unit_test(test_journal),
         cmocka_unit_test(test_player),
         cmocka_unit_test(test_browse_and_agree_cli),
+        cmocka_unit_test(test_lmedit),
         cmocka_unit_test(test_gui_trace_session),
         cmocka_unit_test(test_gui_crash_restore),
+        cmocka_unit_test(test_gui_landmarks),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
