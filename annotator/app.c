@@ -192,9 +192,15 @@ static void draw_help(EfShell *sh, float W, float H)
         {"Mouse wheel, drag", "zoom / pan the video; 0 resets the zoom"},
         {"Ctrl+S", "save trace.<rater>.csv into the corpus"},
         {"Ctrl+Q", "quit (asks when something is unsaved)"},
+        {"Landmarks: drag", "move a point; the shape refits around it (F: one point alone)"},
+        {"U / right-click", "landmarks: unpin the point (it refits again)"},
+        {"O / Tab", "landmarks: occluded on/off / select the next point"},
+        {"N / B", "landmarks: next / previous worst frame of the queue"},
+        {"P / Shift+P", "landmarks: propagate forward / backward (Esc stops)"},
+        {"C / I / T", "landmarks: copy previous frame / interpolate / detect+fit"},
         {"F12", "screenshot (when EMOFAP_GUI_SCREENSHOT_DIR is set)"},
     };
-    float w = 640, h = 372;
+    float w = 640, h = 372 + 6 * 17;
     (void)sh;
     if (ef_gui_begin_window("Keyboard shortcuts##help", (W - w) / 2, (H - h) / 2, w, h, EF_GUI_WIN_FIXED)) {
         ef_gui_text_colored(EF_COL_WARN, "Keyboard shortcuts - F1, ? or Esc closes this help");

@@ -271,6 +271,18 @@ void ef_lmedit_queue(const EfLmEdit *e, int *order)
     free(bad);
 }
 
+int ef_lmedit_refit_pins(const EfShape *s, const unsigned char *flags, int dragged, double anchor_iod, unsigned char *pin)
+{
+    int k = 0;
+    double iod = hypot(s->x[EF_PT_LEYE_OUTER] - s->x[EF_PT_REYE_OUTER], s->y[EF_PT_LEYE_OUTER] - s->y[EF_PT_REYE_OUTER]);
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        pin[i] = (unsigned char)((flags[i] & EF_LM_CORRECTED) != 0 || i == dragged);
+        if (dragged >= 0 && dragged < EF_SHAPE_N && hypot(s->x[i] - s->x[dragged], s->y[i] - s->y[dragged]) > anchor_iod * iod) pin[i] = 1;
+        k += pin[i];
+    }
+    return k;
+}
+
 /* ---- sidecar ---- */
 
 static int parse_list(const char *line, const char *path, int lineno, unsigned char *flags, unsigned char bit)

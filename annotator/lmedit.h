@@ -83,6 +83,12 @@ double ef_lmedit_badness(const EfLmEdit *e, int f);
 /* The frames ordered worst first (ties: lower frame first) into order[n_frames]. */
 void ef_lmedit_queue(const EfLmEdit *e, int *order);
 
+/* The pins of a pinned refit while point `dragged` (-1: none) is moved: every point flagged
+ * EF_LM_CORRECTED, and the points farther than anchor_iod outer-eye distances (36-45) from
+ * the dragged point (anchors: held where they are, so that a drag reshapes its neighbourhood
+ * instead of moving the whole face). Fills pin[68] with 0/1; returns the number of pins. */
+int ef_lmedit_refit_pins(const EfShape *s, const unsigned char *flags, int dragged, double anchor_iod, unsigned char *pin);
+
 /* Sidecar text I/O (format above). Parse: unknown keys ignored, indices checked (path:line). */
 int ef_lmedit_flags_parse(const char *text, size_t len, const char *path, unsigned char flags[EF_SHAPE_N]);
 int ef_lmedit_flags_write(const char *path, const unsigned char flags[EF_SHAPE_N]);

@@ -16,6 +16,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "fapgen/fapgen_corpus.h"
+#include "tracker/sequence.h"
 #include "tracker/tracker.h"
 
 #define SIDE_W 330.0f
@@ -30,12 +31,16 @@ static const uint32_t k_part_cols[] = {
     EF_GUI_RGBA(110, 230, 140, 255), EF_GUI_RGBA(255, 100, 120, 255), EF_GUI_RGBA(255, 160, 190, 255)};
 #define N_PARTS ((int)(sizeof k_parts / sizeof k_parts[0]))
 
-enum { ACT_NONE = 0, ACT_SAVE, ACT_COPY, ACT_INTERP, ACT_NEXT_WORST, ACT_PREV_WORST, ACT_UNDO, ACT_REDO, ACT_DETECT };
+enum { ACT_NONE = 0, ACT_SAVE, ACT_COPY, ACT_INTERP, ACT_NEXT_WORST, ACT_PREV_WORST, ACT_UNDO, ACT_REDO, ACT_DETECT, ACT_PROP_FWD, ACT_PROP_BACK };
+
+#define PROP_CHUNK 6         /* frames propagated per displayed frame (progress bar, cancel) */
+#define PROP_MIN_QUALITY 0.3 /* propagation stops before a frame fitted worse */
 
 typedef struct {
     EfShell *sh;
     EfLmEdit *ed;
     char **names; /* frame file names without extension (n_frames) */
+    const char **player_names; /* the frames' file names (the player's, not owned) */
     int n_names;
     char lm_dir[4096], auto_dir[4096], frames_dir[4096];
     EfTracker *tracker;
@@ -54,6 +59,10 @@ typedef struct {
     int action;
     char info[256];
     char fap_note[512];
+    /* propagation (re-tracking from the current frame) in chunks of PROP_CHUNK frames */
+    int prop_dir, prop_from, prop_at, prop_n; /* 0 = not running; frames 1-based */
+    EfSeqFrame *prop_out;
+    unsigned char *prop_protect;
 } Lm;
 
 static int part_of(int i)
@@ -65,6 +74,11 @@ static int part_of(int i)
 
 static void free_seq(Lm *m)
 {
+    free(m->prop_out);
+    m->prop_out = NULL;
+    free(m->prop_protect);
+    m->prop_protect = NULL;
+    m->prop_dir = 0;
     ef_lmedit_free(m->ed);
     m->ed = NULL;
     ef_free_names(m->names, m->n_names);
@@ -72,6 +86,8 @@ static void free_seq(Lm *m)
     m->n_names = 0;
     free(m->queue);
     m->queue = NULL;
+    free(m->player_names);
+    m->player_names = NULL;
     ef_image_free(m->gray);
     m->gray = NULL;
     m->gray_frame = -1;
@@ -113,11 +129,14 @@ static int load_seq(Lm *m)
     int n = sh->n_frames;
     m->names = calloc((size_t)n, sizeof *m->names);
     m->queue = calloc((size_t)n, sizeof *m->queue);
+    m->player_names = calloc((size_t)n, sizeof *m->player_names);
+    if (!m->player_names) goto fail;
     m->ed = ef_lmedit_new(n);
     if (!m->names || !m->queue || !m->ed) goto fail;
     m->n_names = n;
     for (int i = 0; i < n; i++) {
         const char *name = ef_player_name(sh->player, i);
+        m->player_names[i] = name;
         const char *slash = strrchr(name, '/');
         m->names[i] = strdup(slash ? slash + 1 : name);
         if (!m->names[i]) goto fail;
@@ -216,6 +235,8 @@ static int save(void *p)
     return 0;
 }
 
+static void load_gray(Lm *m);
+
 static double now_ms(void)
 {
     struct timespec ts;
@@ -237,14 +258,10 @@ static void refit(Lm *m)
     const unsigned char *fl = ef_lmedit_flags(m->ed, f);
     unsigned char pin[EF_SHAPE_N];
     int any = 0;
-    for (int i = 0; i < EF_SHAPE_N; i++) any |= pin[i] = (unsigned char)((fl[i] & EF_LM_CORRECTED) != 0);
+    for (int i = 0; i < EF_SHAPE_N; i++) any |= fl[i] & EF_LM_CORRECTED;
     if (!any) return;
-    int c = m->drag >= 0 ? m->drag : m->sel;
-    if (c >= 0) {
-        double iod = hypot(s.x[EF_PT_LEYE_OUTER] - s.x[EF_PT_REYE_OUTER], s.y[EF_PT_LEYE_OUTER] - s.y[EF_PT_REYE_OUTER]);
-        for (int i = 0; i < EF_SHAPE_N; i++)
-            if (hypot(s.x[i] - s.x[c], s.y[i] - s.y[c]) > ANCHOR_IOD * iod) pin[i] = 1;
-    }
+    load_gray(m); /* no-op while dragging on one frame */
+    ef_lmedit_refit_pins(&s, fl, m->drag, ANCHOR_IOD, pin); /* after an unpin (no drag): no anchors */
     double t0 = now_ms();
     EfFitInfo info;
     int rc = ef_tracker_refit_pinned(m->tracker, m->gray_frame == f ? m->gray : NULL, &s, pin, &info);
@@ -314,6 +331,74 @@ static int hit(const Lm *m, float mx, float my)
     return best;
 }
 
+static void prop_stop(Lm *m, const char *why)
+{
+    ef_shell_say(m->sh, EF_COL_OK, "propagated %d frames %s from frame %d; %s (Ctrl+Z undoes it)", m->prop_n,
+                 m->prop_dir > 0 ? "forward" : "backward", m->prop_from, why);
+    m->prop_dir = 0;
+    ef_shell_autosave(m->sh);
+}
+
+static void prop_start(Lm *m, int dir)
+{
+    EfShell *sh = m->sh;
+    int f = sh->cur, n = m->n_names;
+    if (!m->tracker || !ef_lmedit_has(m->ed, f)) {
+        ef_shell_say(sh, EF_COL_WARN, "propagation needs a tracker model and landmarks on this frame");
+        return;
+    }
+    if ((dir > 0 && f >= n) || (dir < 0 && f <= 1)) return;
+    if (!m->prop_out) m->prop_out = calloc((size_t)n, sizeof *m->prop_out);
+    if (!m->prop_protect) m->prop_protect = calloc((size_t)n, 1);
+    if (!m->prop_out || !m->prop_protect) return;
+    for (int g = 1; g <= n; g++) m->prop_protect[g - 1] = (unsigned char)ef_lmedit_corrected(m->ed, g);
+    if (dir > 0) ef_lmedit_checkpoint(m->ed, f + 1, n);
+    else ef_lmedit_checkpoint(m->ed, 1, f - 1);
+    m->prop_dir = dir;
+    m->prop_from = m->prop_at = f;
+    m->prop_n = 0;
+}
+
+/* One chunk of the propagation: frames prop_at + dir ... tracked from prop_at's shape; frames
+ * corrected by hand stop it (they are never overwritten), so does a fit below PROP_MIN_QUALITY. */
+static void prop_step(Lm *m)
+{
+    EfShell *sh = m->sh;
+    EfSeqParams p;
+    EfSeqResult res;
+    ef_tracker_seq_params_default(&p);
+    EfShape start = *ef_lmedit_shape(m->ed, m->prop_at);
+    p.start = m->prop_at - 1;
+    p.start_shape = &start;
+    p.direction = m->prop_dir;
+    p.count = PROP_CHUNK;
+    p.min_quality = PROP_MIN_QUALITY;
+    p.protect = m->prop_protect;
+    if (ef_tracker_seq_track(m->tracker, m->frames_dir, (char *const *)m->player_names, m->n_names, &p, m->prop_out, &res)) {
+        ef_shell_say(sh, EF_COL_WARN, "propagation: %s", ef_error_message());
+        m->prop_dir = 0;
+        return;
+    }
+    int last = m->prop_at;
+    for (int k = 1; k <= PROP_CHUNK; k++) {
+        int g = m->prop_at + k * m->prop_dir;
+        if (g < 1 || g > m->n_names || !m->prop_out[g - 1].done) break;
+        if (m->prop_out[g - 1].has_shape) {
+            unsigned char none[EF_SHAPE_N] = {0};
+            ef_lmedit_set(m->ed, g, &m->prop_out[g - 1].shape, none);
+            ef_lmedit_set_quality(m->ed, g, m->prop_out[g - 1].info.quality);
+            m->prop_out[g - 1].done = 0;
+            m->prop_n++;
+            last = g;
+        }
+    }
+    m->prop_at = last;
+    ef_shell_go_to(sh, last);
+    if (res.stop == EF_SEQ_PROTECTED) prop_stop(m, "stopped before a frame corrected by hand");
+    else if (res.stop == EF_SEQ_QUALITY) prop_stop(m, "stopped where the fit quality drops");
+    else if (res.stop == EF_SEQ_CANCELLED || res.n_done < PROP_CHUNK || last == 1 || last == m->n_names) prop_stop(m, "reached the end");
+}
+
 static void run_action(Lm *m)
 {
     EfShell *sh = m->sh;
@@ -321,6 +406,8 @@ static void run_action(Lm *m)
     m->action = ACT_NONE;
     if (act == ACT_SAVE) save(m);
     else if (act == ACT_NEXT_WORST) go_worst(m, 1);
+    else if (act == ACT_PROP_FWD) prop_start(m, 1);
+    else if (act == ACT_PROP_BACK) prop_start(m, -1);
     else if (act == ACT_PREV_WORST) go_worst(m, -1);
     else if (act == ACT_UNDO) {
         if (ef_lmedit_undo(m->ed, &g) == 0) {
@@ -358,8 +445,13 @@ static void update(void *p, double dt)
     EfShell *sh = m->sh;
     (void)dt;
     if (!m->ed && load_seq(m)) return;
+    if (m->prop_dir) { /* propagating: one chunk per displayed frame, Escape cancels */
+        if (ef_gui_key_pressed(EF_GUI_KEY_ESCAPE, 0)) prop_stop(m, "cancelled");
+        else prop_step(m);
+        return;
+    }
     run_action(m);
-    load_gray(m);
+    if (sh->bench_frames > 0) ef_shell_go_to(sh, sh->cur % sh->n_frames + 1); /* --bench: every frame with its overlay */
     int f = sh->cur;
     float mx, my;
     ef_gui_mouse_pos(&mx, &my);
@@ -369,6 +461,7 @@ static void update(void *p, double dt)
         m->drag_mx = mx;
         m->drag_my = my;
         ef_lmedit_checkpoint(m->ed, f, f);
+        load_gray(m); /* the refit's image: decoded when a drag starts, not per displayed frame */
     }
     if (m->drag >= 0) {
         if (!ef_gui_mouse_down(0)) {
@@ -481,6 +574,16 @@ static void draw_side(Lm *m)
     if (ef_gui_button("< worst (B)", 0, 0)) m->action = ACT_PREV_WORST;
     ef_gui_same_line(-1);
     if (ef_gui_button("next worst (N) >", 0, 0)) m->action = ACT_NEXT_WORST;
+    if (m->prop_dir) {
+        char ov[64];
+        int total = m->prop_dir > 0 ? m->n_names - m->prop_from : m->prop_from - 1;
+        snprintf(ov, sizeof ov, "propagating: %d / %d (Esc)", m->prop_n, total);
+        ef_gui_progress_bar(total > 0 ? (float)m->prop_n / total : 1, -1, 0, ov);
+    } else {
+        if (ef_gui_button("<< Propagate (Shift+P)", 0, 0)) m->action = ACT_PROP_BACK;
+        ef_gui_same_line(-1);
+        if (ef_gui_button("Propagate (P) >>", 0, 0)) m->action = ACT_PROP_FWD;
+    }
     if (ef_gui_button_colored("Save + FAPs (Ctrl+S)", EF_GUI_RGBA(40, 120, 60, 255), 0, 0)) m->action = ACT_SAVE;
     ef_gui_text("%d frames edited, unsaved", ef_lmedit_n_dirty(m->ed));
     if (m->fap_note[0]) ef_gui_text_wrapped(m->fap_note);
@@ -556,6 +659,7 @@ static void key(void *p)
     if (ef_gui_key_pressed('C', 0)) m->action = ACT_COPY;
     if (ef_gui_key_pressed('I', 0)) m->action = ACT_INTERP;
     if (ef_gui_key_pressed('T', 0)) m->action = ACT_DETECT;
+    if (ef_gui_key_pressed('P', 0)) m->action = shift ? ACT_PROP_BACK : ACT_PROP_FWD;
     if (ef_gui_key_pressed('F', 0)) m->fine = !m->fine;
     if (ef_gui_key_pressed(EF_GUI_KEY_0, 0)) ef_frameview_reset(&m->view);
     if (ef_gui_key_pressed(EF_GUI_KEY_TAB, 1)) m->sel = ((m->sel < 0 ? 0 : m->sel) + (shift ? EF_SHAPE_N - 1 : 1)) % EF_SHAPE_N;
@@ -577,7 +681,7 @@ static void key(void *p)
 static const char *hint(const void *p)
 {
     (void)p;
-    return "drag a point   F fine   O occluded   U unpin   N/B worst   C copy prev   I interpolate   Ctrl+Z undo   Ctrl+S save+FAPs   F1 help";
+    return "drag a point   F fine   O occluded   U unpin   N/B worst   P propagate   C copy prev   I interpolate   Ctrl+Z undo   Ctrl+S save+FAPs";
 }
 
 static void status(const void *p, char *buf, size_t size)
@@ -585,9 +689,9 @@ static void status(const void *p, char *buf, size_t size)
     const Lm *m = p;
     size_t L = strlen(buf);
     int first = m->ed && m->queue && m->queue_version == ef_lmedit_version(m->ed) ? m->queue[0] : 0;
-    snprintf(buf + L, size - L, "lm_loaded=%d\nlm_view=%.3f %.3f %.5f\nlm_sel=%d\nlm_drag=%d\nlm_dirty=%d\nlm_fine=%d\nlm_queue_first=%d\nlm_refits=%ld\nlm_autosaved=%d\n",
+    snprintf(buf + L, size - L, "lm_loaded=%d\nlm_view=%.3f %.3f %.5f\nlm_sel=%d\nlm_drag=%d\nlm_dirty=%d\nlm_fine=%d\nlm_queue_first=%d\nlm_refits=%ld\nlm_autosaved=%d\nlm_prop=%d\nlm_prop_n=%d\n",
              m->ed != NULL, m->view.ox, m->view.oy, m->view.scale, m->sel, m->drag, m->ed ? ef_lmedit_n_dirty(m->ed) : 0, m->fine,
-             first, m->n_refits, m->ed && ef_lmedit_n_dirty(m->ed) > 0 && ef_lmedit_version(m->ed) == m->autosaved_version);
+             first, m->n_refits, m->ed && ef_lmedit_n_dirty(m->ed) > 0 && ef_lmedit_version(m->ed) == m->autosaved_version, m->prop_dir, m->prop_n);
 }
 
 const EfMode ef_mode_landmarks = {

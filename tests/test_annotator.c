@@ -545,6 +545,19 @@ static void test_lmedit(void **state)
     assert_true(fabs(ef_lmedit_badness(e, 3) - 2.0) < 1e-9);
     ef_lmedit_queue(e, order);
     assert_int_equal(order[0], 3);
+    /* refit pins: corrected points, the dragged one, and every point beyond 0.6 eye distances
+     * from it (brute force over the definition) */
+    unsigned char pin[EF_SHAPE_N], fl0[EF_SHAPE_N] = {0};
+    fl0[3] = EF_LM_CORRECTED;
+    int np = ef_lmedit_refit_pins(&a, fl0, 48, 0.6, pin), want_np = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        int w = i == 3 || i == 48 || hypot(a.x[i] - a.x[48], a.y[i] - a.y[48]) > 0.6 * iod;
+        assert_int_equal(pin[i], w);
+        want_np += w;
+    }
+    assert_int_equal(np, want_np);
+    assert_true(np > 2 && np < EF_SHAPE_N);
+    assert_int_equal(ef_lmedit_refit_pins(&a, fl0, -1, 0.6, pin), 1);
     /* files: save the edited frames, read them back into a new model (with the .fit) */
     char dir[600], path[1100];
     snprintf(dir, sizeof dir, "%s/lm", ef_test_tmpdir("lmedit"));
@@ -761,7 +774,17 @@ static void test_gui_landmarks(void **state)
     assert_int_equal(ef_tracker_fit_read(path, &fi), 0);
     fi.quality = 0.01;
     assert_int_equal(ef_tracker_fit_write(path, &fi), 0);
-    EfShape orig1, orig2, moved, undone, autosaved, final2;
+    /* frame 6 corrected by hand (point 8 moved 5 px, flagged): propagation must stop before it */
+    EfShape orig6, final6;
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000006.pts", root);
+    assert_int_equal(ef_pts_read(path, &orig6), 0);
+    orig6.x[8] += 5;
+    assert_int_equal(ef_pts_write(path, &orig6), 0);
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000006.flags", root);
+    ef_test_write(path, "emofap-flags 1\ncorrected 8\noccluded\n");
+    EfShape orig1, orig2, orig3, final3, moved, undone, autosaved, final2;
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000003.pts", root);
+    assert_int_equal(ef_pts_read(path, &orig3), 0);
     snprintf(path, sizeof path, "%s/seq/sf/landmarks/000001.pts", root);
     assert_int_equal(read_pts_file(path, &orig1), 0);
     snprintf(path, sizeof path, "%s/seq/sf/landmarks/000002.pts", root);
@@ -823,6 +846,16 @@ static void test_gui_landmarks(void **state)
     assert_int_equal(read_pts_file(path, &final2), 0);
     assert_true(fabs(final2.x[48] - autosaved.x[48]) < 2e-3 && fabs(final2.y[48] - autosaved.y[48]) < 2e-3);
     assert_true(fabs(final2.x[48] - orig2.x[48] - (-24 / scale)) < 0.6);
+    /* propagation re-tracked frames 3-5 from the corrected frame 2 and left frame 6 alone */
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000006.pts", root);
+    assert_int_equal(ef_pts_read(path, &final6), 0);
+    for (int i = 0; i < EF_SHAPE_N; i++) assert_true(fabs(final6.x[i] - orig6.x[i]) < 2e-3 && fabs(final6.y[i] - orig6.y[i]) < 2e-3);
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000003.pts", root);
+    assert_int_equal(ef_pts_read(path, &final3), 0);
+    double d3 = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) d3 += hypot(final3.x[i] - orig3.x[i], final3.y[i] - orig3.y[i]);
+    fprintf(stderr, "propagation moved frame 3's points by %.2f px on average\n", d3 / EF_SHAPE_N);
+    assert_true(d3 > 0);
     /* the FAPs were recomputed after the save */
     snprintf(path, sizeof path, "%s/seq/sf/faps.fap", root);
     assert_true(ef_is_file(path));
@@ -847,5 +880,6 @@ int main(void)
         cmocka_unit_test(test_gui_crash_restore),
         cmocka_unit_test(test_gui_landmarks),
     };
+    if (getenv("EF_TEST_FILTER")) cmocka_set_test_filter(getenv("EF_TEST_FILTER")); /* e.g. test_gui_landmarks */
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,7 +1,8 @@
 #!/bin/bash
 # Landmark correction: open a tracked sequence in landmarks mode, the worst-first queue's first
 # frame, drag a point by a known screen offset and save, undo and save, toggle an occlusion and
-# save, then drag again, kill -9 after the autosave, restart and save the restored edit.
+# save, then drag again, kill -9 after the autosave, restart and save the restored edit;
+# propagate forward from it up to the hand-corrected frame 6 (made so by the test).
 # Env: EMOFAP CORPUS OUT SHOTS STATUS, SEQ (tracked sequence), PT (point to drag), DX DY
 # (screen pixels), WORST (frame whose .fit quality is lowest). Copies of the saved .pts after
 # each step go to $STATUS.<step>.pts for the test to check.
@@ -70,6 +71,16 @@ start "$CORPUS" --seq "$SEQ" --mode landmarks --rater lm --autosave 0.5
 wait_for lm_loaded 1
 wait_ge lm_dirty 1
 shot lm-restored
+xdotool key ctrl+s
+wait_for unsaved 0
+# propagate forward from the corrected frame 2: frames 3.. until the hand-corrected frame 6
+xdotool key Right
+wait_for frame 2
+xdotool key p
+wait_ge lm_prop_n 1
+wait_for lm_prop 0
+[ "$(st lm_prop_n)" = 3 ] || fail "propagated $(st lm_prop_n) frames, expected 3 (stop before frame 6)"
+shot lm-propagated
 xdotool key ctrl+s
 wait_for unsaved 0
 xdotool key F1
