@@ -758,7 +758,9 @@ static void test_gui_landmarks(void **state)
     (void)state;
     if (!gui_available()) skip();
     char video[1024], root[512], cmd[4096], path[1300];
-    snprintf(video, sizeof video, "%s/video/single_face.mp4", ef_test_shared_data());
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    snprintf(video, sizeof video, "%s/video/single_face.mp4", data);
     if (!ef_is_file(video)) {
         fprintf(stderr, "skipping: %s not found\n", video);
         skip();
