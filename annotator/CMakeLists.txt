@@ -5,6 +5,8 @@
 ef_module(ef_annotator_core
   SOURCES agreement.c tracerec.c disc.c journal.c player.c browse.c lmedit.c
   LIBS ef_core ef_tracker Threads::Threads m)
+# the review mode's GL-free model (synthesis, rendering, export): tested headless
+ef_module(ef_annotator_review SOURCES review.c LIBS ef_annotator_core ef_synth Threads::Threads m)
 
 if(EMOFAP_BUILD_GUI)
   # adapters/gui.cpp: the only C++ of the GUI, a thin extern "C" layer over Dear ImGui.
@@ -13,5 +15,5 @@ if(EMOFAP_BUILD_GUI)
   target_compile_options(ef_adapters_gui PRIVATE ${EF_WARNINGS})
   target_link_libraries(ef_adapters_gui PUBLIC ef_base PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL ${CMAKE_DL_LIBS})
 
-  ef_module(ef_annotator SOURCES app.c session.c frameview.c mode_browse.c mode_trace.c mode_agree.c mode_landmarks.c LIBS ef_annotator_core ef_fapgen ef_adapters_gui)
+  ef_module(ef_annotator SOURCES app.c session.c frameview.c mode_browse.c mode_trace.c mode_agree.c mode_landmarks.c mode_review.c LIBS ef_annotator_core ef_annotator_review ef_fapgen ef_adapters_gui)
 endif()

@@ -19,7 +19,7 @@
 #include "core/log.h"
 
 /* The mode table. F2 + index switches; NULL: not built yet (review, F6). */
-static const EfMode *const k_modes[EF_MODE_COUNT] = {&ef_mode_browse, &ef_mode_trace, &ef_mode_agree, &ef_mode_landmarks, NULL};
+static const EfMode *const k_modes[EF_MODE_COUNT] = {&ef_mode_browse, &ef_mode_trace, &ef_mode_agree, &ef_mode_landmarks, &ef_mode_review};
 
 static const char *mode_name(const EfShell *sh)
 {
@@ -427,6 +427,8 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
     env = opt->status_path ? opt->status_path : getenv("EMOFAP_GUI_STATUS");
     if (env) snprintf(sh->status_path, sizeof sh->status_path, "%s", env);
     if (opt->tracker_model) snprintf(sh->tracker_model, sizeof sh->tracker_model, "%s", opt->tracker_model);
+    if (opt->models_dir) snprintf(sh->models_dir, sizeof sh->models_dir, "%s", opt->models_dir);
+    if (opt->fapmap) snprintf(sh->fapmap, sizeof sh->fapmap, "%s", opt->fapmap);
     sh->bench_frames = opt->bench_frames;
     if (sh->bench_frames > 0) {
         ft = calloc((size_t)sh->bench_frames, sizeof *ft);

@@ -14,6 +14,7 @@ typedef struct {
     const char *rater;       /* rater name, or NULL ($USER, else "rater1") */
     const char *mode;        /* "browse" (default), "trace", "agree" or "landmarks" */
     const char *tracker_model; /* tracker model for the landmarks mode's refit, or NULL (points move alone) */
+    const char *models_dir, *fapmap; /* review mode: emotion models folder and FAP -> landmark map, or NULL */
     double autosave_seconds; /* autosave period; <= 0: 3 s */
     int width, height;       /* window size; <= 0: 1280 x 800 */
     /* Test and benchmark hooks (also read from the environment, see docs/annotator.md):

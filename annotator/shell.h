@@ -60,6 +60,7 @@ typedef struct {
 } EfMode;
 
 extern const EfMode ef_mode_browse, ef_mode_trace, ef_mode_agree, ef_mode_landmarks;
+extern const EfMode ef_mode_review;
 
 struct EfShell {
     /* corpus */
@@ -105,6 +106,7 @@ struct EfShell {
     char status_path[4096];
     char last_status[2048];
     char tracker_model[4096]; /* for the landmarks mode's pinned refit ("" = none) */
+    char models_dir[4096], fapmap[4096]; /* the review mode's emotion models and FAP map ("" = none) */
     int bench_frames, bench_done;
     double clock;
     /* deferred from the top bar's buttons to the start of the next frame */

@@ -5,6 +5,7 @@
 
 #include "cli/cli.h"
 #include "core/error.h"
+#include "core/fsutil.h"
 #ifdef EF_HAVE_GUI
 #include "annotator/app.h"
 #endif
@@ -23,7 +24,9 @@ static void usage(FILE *fp)
             "options:\n"
             "  --seq ID          open sequence ID in trace mode (default: the browser)\n"
             "  --rater NAME      rater name, [A-Za-z0-9_-] (default: $USER, else rater1)\n"
-            "  --mode MODE       browse | trace | agree | landmarks (default: browse, trace with --seq)\n"
+            "  --mode MODE       browse | trace | agree | landmarks | review (default: browse, trace with --seq)\n"
+            "  --models DIR      emotion models (<emotion>.ssdbn) for the review mode (default\n"
+            "                    CORPUS/models, else SAMPLE_DATA/models when it holds models)\n"
             "  --model M         tracker model for the landmarks mode's live refit\n"
             "                    (default SAMPLE_DATA/models/tracker.asm)\n"
             "  --autosave SEC    autosave period in seconds, 0.2..600 (default 3)\n"
@@ -51,16 +54,20 @@ int ef_cli_gui(int argc, char **argv)
 #else
     EfAnnotatorOptions o;
     memset(&o, 0, sizeof o);
+    char **names = NULL;
+    int n_names = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         int has_val = i + 1 < argc;
         if (!strcmp(a, "--seq") && has_val) o.seq = argv[++i];
         else if (!strcmp(a, "--rater") && has_val) o.rater = argv[++i];
         else if (!strcmp(a, "--model") && has_val) o.tracker_model = argv[++i];
+        else if (!strcmp(a, "--models") && has_val) o.models_dir = argv[++i];
         else if (!strcmp(a, "--mode") && has_val) {
             o.mode = argv[++i];
-            if (strcmp(o.mode, "browse") && strcmp(o.mode, "trace") && strcmp(o.mode, "agree") && strcmp(o.mode, "landmarks"))
-                return ef_cli_usage_error("gui", "--mode expects browse, trace, agree or landmarks, got '%s'", o.mode);
+            if (strcmp(o.mode, "browse") && strcmp(o.mode, "trace") && strcmp(o.mode, "agree") && strcmp(o.mode, "landmarks") &&
+                strcmp(o.mode, "review"))
+                return ef_cli_usage_error("gui", "--mode expects browse, trace, agree, landmarks or review, got '%s'", o.mode);
         } else if (!strcmp(a, "--autosave") && has_val) {
             if (!ef_cli_parse_double("gui", "--autosave", argv[++i], 0.2, 600, &o.autosave_seconds)) return 2;
         } else if (!strcmp(a, "--size") && has_val) {
@@ -87,8 +94,17 @@ int ef_cli_gui(int argc, char **argv)
         snprintf(def_model, sizeof def_model, "%s/models/tracker.asm", ef_cli_sample_data_dir());
         o.tracker_model = def_model;
     }
+    char corpus_models[4096], def_models[4096], def_map[4096];
+    if (o.models_dir && !ef_is_dir(o.models_dir)) return ef_cli_usage_error("gui", "--models %s: not a folder", o.models_dir);
+    snprintf(corpus_models, sizeof corpus_models, "%s/models", o.corpus ? o.corpus : ".");
+    if (!o.models_dir && o.corpus && ef_is_dir(corpus_models)) o.models_dir = corpus_models;
+    snprintf(def_models, sizeof def_models, "%s/models", ef_cli_sample_data_dir());
+    if (!o.models_dir && ef_list_dir(def_models, ".ssdbn", &names, &n_names) == 0 && n_names > 0) o.models_dir = def_models;
+    ef_free_names(names, n_names);
+    snprintf(def_map, sizeof def_map, "%s/models/default.fapmap", ef_cli_sample_data_dir());
+    if (ef_is_file(def_map)) o.fapmap = def_map;
     if (o.seq && !o.corpus) return ef_cli_usage_error("gui", "--seq needs a CORPUS");
-    if (o.mode && (!strcmp(o.mode, "agree") || !strcmp(o.mode, "landmarks")) && !o.seq)
+    if (o.mode && (!strcmp(o.mode, "agree") || !strcmp(o.mode, "landmarks") || !strcmp(o.mode, "review")) && !o.seq)
         return ef_cli_usage_error("gui", "--mode %s needs --seq", o.mode);
     if (o.bench_frames && !o.seq) return ef_cli_usage_error("gui", "--bench needs --seq");
     int rc = ef_annotator_run(&o);

@@ -1,0 +1,773 @@
+/* emofap annotator: the review mode (F6) — the original frames | the face synthesized from the
+ * sequence's (E, A) trace by a trained model (| the extracted FAPs on the same face), in sync,
+ * each at its own aspect ratio; the FAP curves estimated vs extracted with per-FAP RMSE and r;
+ * model / method / rater choice recomputed in the background; a live face driven from the
+ * emotion disc through synth's online estimator, recorded as a new trace; export of the side
+ * by side as PNG frames and an mp4. The state and every computation are in review.c (GL-free);
+ * this file draws and uploads textures. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "adapters/gui.h"
+#include "annotator/disc.h"
+#include "annotator/review.h"
+#include "annotator/shell.h"
+#include "core/error.h"
+#include "core/fsutil.h"
+#include "core/log.h"
+
+#define NF EF_REVIEW_NFAP
+#define MAX_MODELS 32
+#define MAX_RATERS 32
+#define COL_EST EF_GUI_RGBA(255, 150, 60, 255)
+#define COL_EXT EF_GUI_RGBA(90, 170, 255, 255)
+
+static const char *const k_fap_names[NF] = {"3 open_jaw",          "19 close_t_l_eyelid", "21 close_b_l_eyelid",
+                                            "31 raise_l_i_eyebrow", "33 raise_l_m_eyebrow", "35 raise_l_o_eyebrow",
+                                            "37 squeeze_l_eyebrow", "51 lower_t_midlip_o",  "52 raise_b_midlip_o",
+                                            "53 stretch_l_cornerlip_o", "59 raise_l_cornerlip_o", "61 stretch_l_nose"};
+static const char *const k_methods[3] = {"nbest", "posterior", "mlpg"};
+
+enum { ACT_NONE = 0, ACT_EXPORT, ACT_SAVE_LIVE, ACT_LIVE_TOGGLE, ACT_RECORD_TOGGLE };
+
+typedef struct {
+    EfShell *sh;
+    EfReview *rv;
+    char err[512]; /* why the review could not open */
+    /* choices */
+    int model_sel; /* 0 = auto, i + 1 = model i */
+    int method_sel;
+    int rater_sel;
+    const char *model_items[MAX_MODELS + 1];
+    const char *rater_items[MAX_RATERS];
+    int n_model_items, n_rater_items;
+    /* playback */
+    int playing;
+    double play_pos;
+    float speed;
+    /* panes */
+    int show_ext;
+    unsigned tex_syn, tex_ext;
+    EfImage *img_syn, *img_ext;
+    int syn_frame, ext_frame;  /* frame shown in the texture (-1: none) */
+    unsigned long syn_serial;  /* result serial of the texture */
+    long renders;              /* synthesized-pane renders (status) */
+    float left_rect[4], syn_rect[4], ext_rect[4]; /* x y w h on screen of the drawn images */
+    /* curves */
+    int show_fap[NF];
+    float lo[NF], hi[NF];
+    unsigned long range_serial;
+    float *pts; /* 2 * n_frames */
+    int pts_cap;
+    /* live */
+    int live, recording;
+    double live_e, live_a;
+    double live_fap[NF];
+    long live_frames;     /* displayed frames while recording */
+    long live_pushes;
+    double live_ms_sum;   /* live push + render + upload, summed (ms) */
+    double live_ms_max;
+    int live_unsaved;
+    char live_name[64];
+    float disc_cx, disc_cy, disc_r;
+    double rec_t0;
+    /* export */
+    int exporting;
+    double ex_frac;
+    char ex_msg[512];
+    char ex_path[4800];
+    int ex_done;
+    int action;
+} Review;
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+static void *create(EfShell *sh)
+{
+    Review *m = calloc(1, sizeof *m);
+    if (!m) return NULL;
+    m->sh = sh;
+    m->speed = 1.0f;
+    m->method_sel = EF_SYNTH_POSTERIOR;
+    m->syn_frame = m->ext_frame = -1;
+    for (int k = 0; k < NF; k++) m->show_fap[k] = 1;
+    return m;
+}
+
+static void close_review(Review *m)
+{
+    if (m->live && m->live_pushes > 0 && m->sh->bench_frames > 0)
+        printf("live face: %ld frames, online estimate + warp + upload %.2f ms mean, %.2f ms max per displayed frame\n",
+               m->live_pushes, m->live_ms_sum / m->live_pushes, m->live_ms_max);
+    ef_review_free(m->rv);
+    m->rv = NULL;
+    ef_image_free(m->img_syn);
+    ef_image_free(m->img_ext);
+    m->img_syn = m->img_ext = NULL;
+    m->syn_frame = m->ext_frame = -1;
+    m->playing = m->live = m->recording = 0;
+    m->exporting = 0;
+}
+
+static void destroy(void *p)
+{
+    Review *m = p;
+    if (!m) return;
+    close_review(m);
+    if (m->tex_syn) ef_gui_texture_free(m->tex_syn);
+    if (m->tex_ext) ef_gui_texture_free(m->tex_ext);
+    free(m->pts);
+    free(m);
+}
+
+static EfSynthMethod method_of(const Review *m)
+{
+    return m->method_sel == 0 ? EF_SYNTH_NBEST : m->method_sel == 2 ? EF_SYNTH_MLPG : EF_SYNTH_POSTERIOR;
+}
+
+static void request(Review *m)
+{
+    if (!m->rv || m->n_rater_items < 1) return;
+    int rc = ef_review_request(m->rv, m->model_sel == 0 ? EF_REVIEW_AUTO : m->model_sel - 1, method_of(m),
+                               m->rater_items[m->rater_sel]);
+    if (rc < 0) ef_shell_say(m->sh, EF_COL_WARN, "review: %s", ef_error_message());
+}
+
+static void fill_items(Review *m)
+{
+    m->model_items[0] = "auto";
+    int nm = ef_review_n_models(m->rv);
+    if (nm > MAX_MODELS) nm = MAX_MODELS;
+    for (int i = 0; i < nm; i++) m->model_items[i + 1] = ef_review_model_name(m->rv, i);
+    m->n_model_items = nm + 1;
+    int nr = ef_review_n_raters(m->rv);
+    if (nr > MAX_RATERS) nr = MAX_RATERS;
+    for (int i = 0; i < nr; i++) m->rater_items[i] = ef_review_rater(m->rv, i);
+    m->n_rater_items = nr;
+    if (m->rater_sel >= nr) m->rater_sel = 0;
+}
+
+static void seq_changed(void *p)
+{
+    Review *m = p;
+    EfShell *sh = m->sh;
+    close_review(m);
+    m->err[0] = '\0';
+    if (!sh->player) return;
+    char dir[4400];
+    snprintf(dir, sizeof dir, "%s/seq/%s", sh->root, sh->seq_id);
+    m->rv = ef_review_new(dir, sh->models_dir[0] ? sh->models_dir : NULL, sh->fapmap[0] ? sh->fapmap : NULL, sh->fps, sh->n_frames);
+    if (!m->rv) {
+        snprintf(m->err, sizeof m->err, "%s", ef_error_message());
+        return;
+    }
+    const EfImage *nimg = ef_review_neutral(m->rv);
+    m->img_syn = ef_image_clone(nimg);
+    m->img_ext = ef_image_clone(nimg);
+    int need = 2 * sh->n_frames;
+    if (need > m->pts_cap) {
+        float *q = realloc(m->pts, sizeof(float) * (size_t)need);
+        if (q) {
+            m->pts = q;
+            m->pts_cap = need;
+        }
+    }
+    if (!m->img_syn || !m->img_ext || m->pts_cap < need) {
+        snprintf(m->err, sizeof m->err, "review: no memory");
+        close_review(m);
+        return;
+    }
+    fill_items(m);
+    m->rater_sel = 0;
+    for (int i = 0; i < m->n_rater_items; i++)
+        if (!strcmp(m->rater_items[i], sh->rater)) m->rater_sel = i;
+    if (m->method_sel == 2) m->method_sel = 1;
+    m->range_serial = (unsigned long)-1;
+    m->live_unsaved = 0;
+    snprintf(m->live_name, sizeof m->live_name, "%.50s-live", sh->rater);
+    request(m);
+}
+
+static void enter(void *p)
+{
+    Review *m = p;
+    m->playing = 0;
+    if (m->rv) {
+        ef_review_rescan(m->rv);
+        fill_items(m);
+    }
+}
+
+static void leave(void *p)
+{
+    Review *m = p;
+    m->playing = 0;
+    m->recording = 0;
+}
+
+/* ------------------------------------------------------------------ update (I/O, GL uploads) */
+
+static void upload(unsigned *tex, const EfImage *img)
+{
+    ef_gui_texture_upload(tex, img->width, img->height, img->channels, ef_image_u8(img));
+}
+
+static void free_name(Review *m, char *out, size_t sz)
+{
+    for (int k = 1; k < 1000; k++) {
+        char cand[80];
+        if (k == 1) snprintf(cand, sizeof cand, "%s", m->live_name);
+        else snprintf(cand, sizeof cand, "%.60s%d", m->live_name, k);
+        char path[4600];
+        snprintf(path, sizeof path, "%s/seq/%s/trace.%s.csv", m->sh->root, m->sh->seq_id, cand);
+        if (!ef_is_file(path)) {
+            snprintf(out, sz, "%s", cand);
+            return;
+        }
+    }
+    snprintf(out, sz, "%s", m->live_name);
+}
+
+static int save_live(Review *m)
+{
+    if (!m->rv || ef_review_live_count(m->rv) < 1) return 0;
+    char name[80], tp[4200], fp[4200];
+    free_name(m, name, sizeof name);
+    int rc = ef_review_live_save(m->rv, name, tp, sizeof tp, fp, sizeof fp);
+    if (rc) {
+        ef_shell_say(m->sh, EF_COL_WARN, "live trace: %s", ef_error_message());
+        return rc;
+    }
+    m->live_unsaved = 0;
+    fill_items(m);
+    ef_shell_say(m->sh, EF_COL_OK, "saved the live path (%d rows) as %s and its FAPs as %s", ef_review_live_count(m->rv), tp, fp);
+    ef_shell_refresh_status(m->sh);
+    return 0;
+}
+
+static void start_export(Review *m)
+{
+    EfShell *sh = m->sh;
+    const EfReviewResult *res = ef_review_result(m->rv);
+    if (!res->valid) {
+        ef_shell_say(sh, EF_COL_WARN, "export: no estimate yet");
+        return;
+    }
+    char dir[4400], base[4600], png[4700], mp4[4700];
+    snprintf(dir, sizeof dir, "%s/seq/%s/review", sh->root, sh->seq_id);
+    if (ef_mkdirs(dir) != 0) {
+        ef_shell_say(sh, EF_COL_WARN, "export: %s", ef_error_message());
+        return;
+    }
+    for (int k = 1; k < 1000; k++) {
+        snprintf(base, sizeof base, "%s/%s-%s-%s%s%.0d", dir, ef_review_model_name(m->rv, res->model), ef_synth_method_name(res->method),
+                 res->rater, m->show_ext ? "-ext" : "", k > 1 ? k : 0);
+        snprintf(png, sizeof png, "%s-frames", base);
+        snprintf(mp4, sizeof mp4, "%s.mp4", base);
+        if (!ef_is_dir(png) && !ef_is_file(mp4)) break;
+    }
+    if (ef_review_export_start(m->rv, png, mp4, m->show_ext) != 0) {
+        ef_shell_say(sh, EF_COL_WARN, "export: %s", ef_error_message());
+        return;
+    }
+    m->exporting = 1;
+    m->ex_done = 0;
+    snprintf(m->ex_path, sizeof m->ex_path, "%s", mp4);
+    ef_shell_say(sh, EF_COL_TEXT_DIM, "exporting to %s and %s/ ...", mp4, png);
+}
+
+static void live_toggle(Review *m)
+{
+    if (!m->rv) return;
+    if (m->live) {
+        m->live = m->recording = 0;
+        m->syn_frame = -1;
+        return;
+    }
+    int model = m->model_sel == 0 ? EF_REVIEW_AUTO : m->model_sel - 1;
+    if (ef_review_live_start(m->rv, model, 0, 3) != 0) {
+        ef_shell_say(m->sh, EF_COL_WARN, "%s", ef_error_message());
+        return;
+    }
+    m->live = 1;
+    m->playing = 0;
+    m->recording = 0;
+    m->live_frames = 0;
+    m->live_e = m->live_a = 0;
+    ef_shell_say(m->sh, EF_COL_TEXT_DIM, "live face (%s): move the mouse on the disc; R records the path as a new trace",
+                 ef_review_model_name(m->rv, ef_review_live_model(m->rv)));
+}
+
+static void record_toggle(Review *m)
+{
+    if (!m->live) return;
+    if (m->recording) {
+        m->recording = 0;
+        m->live_unsaved = ef_review_live_count(m->rv) > 0;
+        ef_shell_say(m->sh, EF_COL_OK, "recorded %d frames: Ctrl+S saves them as a new trace (%s)", ef_review_live_count(m->rv), m->live_name);
+        return;
+    }
+    /* a new recording restarts the estimator and the path */
+    int model = ef_review_live_model(m->rv);
+    if (ef_review_live_start(m->rv, model, 0, 3) != 0) {
+        ef_shell_say(m->sh, EF_COL_WARN, "%s", ef_error_message());
+        return;
+    }
+    m->recording = 1;
+    m->live_frames = 0;
+    m->rec_t0 = m->sh->clock;
+}
+
+static void run_action(Review *m)
+{
+    int act = m->action;
+    m->action = ACT_NONE;
+    if (act == ACT_EXPORT) start_export(m);
+    else if (act == ACT_SAVE_LIVE) save_live(m);
+    else if (act == ACT_LIVE_TOGGLE) live_toggle(m);
+    else if (act == ACT_RECORD_TOGGLE) record_toggle(m);
+}
+
+static void update_ranges(Review *m)
+{
+    const EfReviewResult *res = ef_review_result(m->rv);
+    if (m->range_serial == res->serial) return;
+    m->range_serial = res->serial;
+    const double *est = ef_review_estimated(m->rv), *ext = ef_review_extracted(m->rv);
+    int T = ef_review_n_frames(m->rv);
+    for (int k = 0; k < NF; k++) {
+        double lo = 0, hi = 0;
+        for (int t = 0; t < T; t++) {
+            if (est) {
+                lo = fmin(lo, est[(size_t)t * NF + k]);
+                hi = fmax(hi, est[(size_t)t * NF + k]);
+            }
+            if (ext) {
+                lo = fmin(lo, ext[(size_t)t * NF + k]);
+                hi = fmax(hi, ext[(size_t)t * NF + k]);
+            }
+        }
+        if (hi - lo < 1) {
+            hi += 0.5;
+            lo -= 0.5;
+        }
+        m->lo[k] = (float)lo;
+        m->hi[k] = (float)hi;
+    }
+}
+
+static void update(void *p, double dt)
+{
+    Review *m = p;
+    EfShell *sh = m->sh;
+    if (!m->rv) return;
+    run_action(m);
+    if (ef_review_poll(m->rv)) {
+        const EfReviewResult *res = ef_review_result(m->rv);
+        if (res->valid)
+            ef_shell_say(sh, EF_COL_OK, "estimated with %s (%s%s), %s, rater %s: %d iterations, %.1f ms", ef_review_model_name(m->rv, res->model),
+                         res->asked_model == EF_REVIEW_AUTO ? "auto" : "chosen", "", ef_synth_method_name(res->method), res->rater,
+                         res->iters, res->ms);
+        else ef_shell_say(sh, EF_COL_WARN, "estimation failed: %s", res->error);
+        m->syn_frame = -1;
+    }
+    update_ranges(m);
+    if (m->exporting) {
+        int fin = 0;
+        ef_review_export_poll(m->rv, &m->ex_frac, &fin, m->ex_msg, sizeof m->ex_msg);
+        if (fin) {
+            m->exporting = 0;
+            m->ex_done++;
+            if (m->ex_msg[0]) ef_shell_say(sh, EF_COL_WARN, "export failed: %s", m->ex_msg);
+            else ef_shell_say(sh, EF_COL_OK, "exported %s (and the PNG frames beside it)", m->ex_path);
+        }
+    }
+    /* benchmark: play in a loop (or drive the live face around a circle) */
+    if (sh->bench_frames > 0) {
+        const char *lb = getenv("EMOFAP_REVIEW_LIVE_BENCH");
+        if (lb && *lb && strcmp(lb, "0") && !m->live && ef_review_n_models(m->rv) > 0) live_toggle(m);
+        if (!m->live && !m->playing) {
+            sh->cur = 1;
+            m->play_pos = 0;
+            m->playing = 1;
+        }
+    }
+    if (m->playing && !m->live) {
+        if (sh->fixed_dt) m->play_pos += m->speed;
+        else m->play_pos += dt * sh->fps * m->speed;
+        int f = (int)floor(m->play_pos) + 1;
+        if (f >= sh->n_frames) {
+            f = sh->n_frames;
+            m->playing = 0;
+        }
+        sh->cur = f;
+    }
+    if (m->live) {
+        double t0 = now_ms();
+        if (sh->bench_frames > 0) { /* a scripted cursor */
+            double ang = m->live_pushes * 0.05;
+            m->live_e = 0.8 * cos(ang);
+            m->live_a = 0.8 * sin(ang);
+        } else if (m->disc_r > 0) {
+            float mx, my;
+            ef_gui_mouse_pos(&mx, &my);
+            if (mx > -1e6f) ef_disc_from_screen(m->disc_cx, m->disc_cy, m->disc_r, mx, my, &m->live_e, &m->live_a);
+        }
+        if (ef_review_live_push(m->rv, m->live_e, m->live_a, sh->clock - m->rec_t0, m->recording, m->live_fap) == 0 &&
+            ef_review_render_fap(m->rv, m->live_fap, m->img_syn) == 0) {
+            upload(&m->tex_syn, m->img_syn);
+            m->renders++;
+        }
+        if (m->recording) {
+            m->live_frames++;
+            if (ef_review_live_count(m->rv) >= EF_REVIEW_LIVE_CAP) record_toggle(m);
+        }
+        double ms = now_ms() - t0;
+        m->live_pushes++;
+        m->live_ms_sum += ms;
+        if (ms > m->live_ms_max) m->live_ms_max = ms;
+        m->syn_frame = -1;
+    } else if (ef_review_estimated(m->rv) && (m->syn_frame != sh->cur || m->syn_serial != ef_review_result(m->rv)->serial)) {
+        if (ef_review_render_frame(m->rv, 0, sh->cur, m->img_syn) == 0) {
+            upload(&m->tex_syn, m->img_syn);
+            m->syn_frame = sh->cur;
+            m->syn_serial = ef_review_result(m->rv)->serial;
+            m->renders++;
+        }
+    }
+    if (m->show_ext && ef_review_extracted(m->rv) && m->ext_frame != sh->cur) {
+        if (ef_review_render_frame(m->rv, 1, sh->cur, m->img_ext) == 0) {
+            upload(&m->tex_ext, m->img_ext);
+            m->ext_frame = sh->cur;
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ drawing */
+
+/* an image of iw x ih fitted into the box at its own aspect ratio; returns the drawn rect */
+static void draw_fitted(unsigned tex, int iw, int ih, float x, float y, float w, float h, const char *label, float rect[4])
+{
+    ef_gui_draw_rect_filled(x, y, x + w, y + h, EF_GUI_RGBA(20, 20, 24, 255));
+    rect[0] = rect[1] = rect[2] = rect[3] = 0;
+    if (tex && iw > 0 && ih > 0) {
+        float s = fminf(w / iw, (h - 18) / ih);
+        float dw = iw * s, dh = ih * s, dx = x + (w - dw) / 2, dy = y + 18 + (h - 18 - dh) / 2;
+        ef_gui_draw_image(tex, dx, dy, dx + dw, dy + dh, 0, 0, 1, 1);
+        rect[0] = dx;
+        rect[1] = dy;
+        rect[2] = dw;
+        rect[3] = dh;
+    }
+    ef_gui_draw_text(x + 4, y + 1, EF_GUI_RGBA(230, 230, 235, 255), label);
+}
+
+static void draw_disc(Review *m, float x, float y, float w, float h)
+{
+    float r = fminf(w, h - 40) / 2 - 8;
+    if (r < 30) r = 30;
+    float cx = x + w / 2, cy = y + 20 + r + 4;
+    m->disc_cx = cx;
+    m->disc_cy = cy;
+    m->disc_r = r;
+    ef_gui_draw_rect_filled(x, y, x + w, y + h, EF_GUI_RGBA(20, 20, 24, 255));
+    ef_gui_draw_text(x + 4, y + 1, EF_GUI_RGBA(230, 230, 235, 255), m->recording ? "Live face: RECORDING (R stops)" : "Live face: emotion disc (R records)");
+    ef_gui_draw_circle(cx, cy, r, EF_GUI_RGBA(200, 200, 210, 255), 2);
+    ef_gui_draw_circle(cx, cy, r * 0.5f, EF_GUI_RGBA(90, 90, 100, 255), 1);
+    ef_gui_draw_line(cx - r, cy, cx + r, cy, EF_GUI_RGBA(120, 120, 130, 255), 1);
+    ef_gui_draw_line(cx, cy - r, cx, cy + r, EF_GUI_RGBA(120, 120, 130, 255), 1);
+    int nw;
+    const EfDiscWord *words = ef_disc_words(&nw);
+    for (int i = 0; i < nw; i++) {
+        float px, py, tw, th;
+        ef_disc_to_screen(cx, cy, r, words[i].e, words[i].a, &px, &py);
+        ef_gui_calc_text_size(words[i].word, &tw, &th);
+        ef_gui_draw_circle_filled(px, py, 2, EF_GUI_RGBA(170, 170, 180, 255));
+        ef_gui_draw_text(px - tw / 2, py + 2, EF_GUI_RGBA(190, 190, 200, 200), words[i].word);
+    }
+    /* the recorded path */
+    int n = ef_review_live_count(m->rv);
+    float ppx = 0, ppy = 0;
+    for (int i = 0; i < n; i++) {
+        double e, a;
+        ef_review_live_row(m->rv, i, NULL, &e, &a);
+        float px, py;
+        uint8_t cr, cg, cb;
+        ef_disc_to_screen(cx, cy, r, e, a, &px, &py);
+        ef_disc_colour(e, a, &cr, &cg, &cb);
+        if (i > 0) ef_gui_draw_line(ppx, ppy, px, py, EF_GUI_RGBA(cr, cg, cb, 200), 2);
+        ppx = px;
+        ppy = py;
+    }
+    float px, py;
+    uint8_t cr, cg, cb;
+    ef_disc_to_screen(cx, cy, r, m->live_e, m->live_a, &px, &py);
+    ef_disc_colour(m->live_e, m->live_a, &cr, &cg, &cb);
+    ef_gui_draw_circle_filled(px, py, 9, EF_GUI_RGBA(cr, cg, cb, 255));
+    ef_gui_draw_circle(px, py, 9, EF_GUI_RGBA(0, 0, 0, 255), 2);
+    char v[128];
+    snprintf(v, sizeof v, "E %+.2f  A %+.2f  (%s)  %d rows", m->live_e, m->live_a, ef_disc_quadrant(m->live_e, m->live_a), n);
+    ef_gui_draw_text(x + 4, y + h - 18, EF_GUI_RGBA(cr, cg, cb, 255), v);
+}
+
+static void draw_curves(Review *m, float x, float y, float w, float h)
+{
+    EfShell *sh = m->sh;
+    const double *est = ef_review_estimated(m->rv), *ext = ef_review_extracted(m->rv);
+    const EfReviewResult *res = ef_review_result(m->rv);
+    int idx[NF], n = 0;
+    for (int k = 0; k < NF; k++)
+        if (m->show_fap[k]) idx[n++] = k;
+    if (n == 0) {
+        ef_gui_draw_text(x + 4, y + 4, EF_COL_TEXT_DIM, "no FAP chosen (the checkboxes above)");
+        return;
+    }
+    int cols = n > 4 ? 2 : 1, rows = (n + cols - 1) / cols;
+    float cw = (w - (cols - 1) * 8) / cols, rh = h / rows;
+    int T = sh->n_frames;
+    float fx = T > 1 ? 1.0f / (T - 1) : 1;
+    for (int i = 0; i < n; i++) {
+        int k = idx[i];
+        float bx = x + (i / rows) * (cw + 8), by = y + (i % rows) * rh, bh = rh - 3;
+        ef_gui_draw_rect_filled(bx, by, bx + cw, by + bh, EF_GUI_RGBA(30, 30, 36, 255));
+        float lo = m->lo[k], hi = m->hi[k], sc = (bh - 4) / (hi - lo);
+        float zy = by + 2 + (hi - 0) * sc;
+        ef_gui_draw_line(bx, zy, bx + cw, zy, EF_GUI_RGBA(80, 80, 90, 255), 1);
+        for (int s = 0; s < 2; s++) {
+            const double *src = s == 0 ? ext : est;
+            if (!src || m->pts_cap < 2 * T) continue;
+            for (int t = 0; t < T; t++) {
+                m->pts[2 * t] = bx + t * fx * cw;
+                m->pts[2 * t + 1] = by + 2 + (hi - (float)src[(size_t)t * NF + k]) * sc;
+            }
+            ef_gui_draw_polyline(m->pts, T, s == 0 ? COL_EXT : COL_EST, s == 0 ? 1.5f : 2.0f);
+        }
+        float cx = bx + (sh->cur - 1) * fx * cw;
+        ef_gui_draw_line(cx, by, cx, by + bh, EF_GUI_RGBA(255, 255, 255, 200), 1);
+        char lab[160];
+        if (ext && est) snprintf(lab, sizeof lab, "FAP %s   RMSE %.1f  r %+.2f", k_fap_names[k], res->rmse[k], res->r[k]);
+        else snprintf(lab, sizeof lab, "FAP %s", k_fap_names[k]);
+        ef_gui_draw_text(bx + 4, by + 1, EF_GUI_RGBA(220, 220, 225, 255), lab);
+        char rng[64];
+        snprintf(rng, sizeof rng, "%+.0f..%+.0f", lo, hi);
+        float tw, th;
+        ef_gui_calc_text_size(rng, &tw, &th);
+        ef_gui_draw_text(bx + cw - tw - 4, by + 1, EF_COL_TEXT_DIM, rng);
+    }
+}
+
+static void draw_controls(Review *m, float aw)
+{
+    EfShell *sh = m->sh;
+    const EfReviewResult *res = ef_review_result(m->rv);
+    if (ef_gui_button(m->playing ? "Pause (Space)" : "Play (Space)", 110, 0)) {
+        if (!m->playing && sh->cur >= sh->n_frames) sh->cur = 1;
+        m->play_pos = sh->cur - 1;
+        m->playing = !m->playing;
+    }
+    ef_gui_same_line(-1);
+    if (ef_gui_button("<", 0, 0)) ef_shell_go_to(sh, sh->cur - 1);
+    ef_gui_same_line(-1);
+    if (ef_gui_button(">", 0, 0)) ef_shell_go_to(sh, sh->cur + 1);
+    ef_gui_same_line(-1);
+    ef_gui_push_item_width(90);
+    ef_gui_slider_float("speed", &m->speed, 0.1f, 2.0f, "%.1fx");
+    ef_gui_pop_item_width();
+    ef_gui_same_line(-1);
+    int f = sh->cur;
+    ef_gui_push_item_width(aw * 0.25f);
+    if (ef_gui_slider_int("##frame", &f, 1, sh->n_frames, "frame %d")) {
+        ef_shell_go_to(sh, f);
+        m->play_pos = f - 1;
+    }
+    ef_gui_pop_item_width();
+    ef_gui_same_line(12);
+    ef_gui_push_item_width(110);
+    int changed = ef_gui_combo("model", &m->model_sel, m->model_items, m->n_model_items);
+    ef_gui_same_line(-1);
+    changed |= ef_gui_combo("method", &m->method_sel, k_methods, 3);
+    ef_gui_same_line(-1);
+    if (m->n_rater_items > 0) changed |= ef_gui_combo("rater", &m->rater_sel, m->rater_items, m->n_rater_items);
+    ef_gui_pop_item_width();
+    if (changed) request(m);
+    ef_gui_same_line(-1);
+    if (ef_review_busy(m->rv)) ef_gui_text_colored(EF_COL_WARN, "computing...");
+    else if (res->valid) ef_gui_text_colored(EF_COL_OK, "%s %.0f ms", ef_review_model_name(m->rv, res->model), res->ms);
+    else ef_gui_text_colored(EF_COL_WARN, "no estimate");
+    /* second row */
+    ef_gui_checkbox("extracted pane (E)", &m->show_ext);
+    ef_gui_same_line(-1);
+    int live = m->live;
+    if (ef_gui_checkbox("live face (L)", &live)) m->action = ACT_LIVE_TOGGLE;
+    ef_gui_same_line(-1);
+    if (m->live) {
+        if (ef_gui_button_colored(m->recording ? "Stop (R)" : "Record (R)", m->recording ? EF_GUI_RGBA(150, 40, 40, 255) : 0, 0, 0))
+            m->action = ACT_RECORD_TOGGLE;
+        ef_gui_same_line(-1);
+        ef_gui_push_item_width(110);
+        ef_gui_input_text("##livename", m->live_name, sizeof m->live_name);
+        ef_gui_pop_item_width();
+        ef_gui_tooltip("the new trace is saved as trace.<this name>.csv (a number is added when it exists)");
+        ef_gui_same_line(-1);
+        if (ef_gui_button("Save path (Ctrl+S)", 0, 0)) m->action = ACT_SAVE_LIVE;
+        ef_gui_same_line(-1);
+    }
+    if (m->exporting) {
+        char ov[64];
+        snprintf(ov, sizeof ov, "export %.0f %%", 100 * m->ex_frac);
+        ef_gui_progress_bar((float)m->ex_frac, 160, 0, ov);
+    } else if (ef_gui_button("Export mp4 + PNG (X)", 0, 0)) {
+        m->action = ACT_EXPORT;
+    }
+    ef_gui_same_line(16);
+    ef_gui_text("FAPs:");
+    for (int k = 0; k < NF; k++) {
+        ef_gui_same_line(-1);
+        char lab[16];
+        snprintf(lab, sizeof lab, "%d##f%d", atoi(k_fap_names[k]), k);
+        ef_gui_checkbox(lab, &m->show_fap[k]);
+    }
+}
+
+static void draw(void *p, float x0, float y0, float W, float H)
+{
+    Review *m = p;
+    EfShell *sh = m->sh;
+    if (ef_gui_begin_window("Review##review", x0, y0, W, H, EF_GUI_WIN_PANEL | EF_GUI_WIN_NO_SCROLLBAR)) {
+        float cx, cy, aw, ah;
+        ef_gui_cursor_screen_pos(&cx, &cy);
+        ef_gui_content_avail(&aw, &ah);
+        if (!m->rv) {
+            ef_gui_text_colored(EF_COL_WARN, "The review mode cannot show this sequence: %s", m->err[0] ? m->err : "no sequence");
+            ef_gui_text("It needs frames/, landmarks/000001.pts (emofap track), a trace and trained models (--models).");
+        } else {
+            const EfImage *nimg = ef_review_neutral(m->rv);
+            int n_panes = 2 + (m->show_ext || m->live ? 1 : 0);
+            float ph = floorf(ah * 0.46f), pw = floorf((aw - (n_panes - 1) * 6) / n_panes);
+            /* no taller than the panes' own aspect needs */
+            if (sh->tex_w > 0) {
+                float need = pw * sh->tex_h / sh->tex_w + 18;
+                if (need < ph) ph = need;
+            }
+            char lab[256];
+            snprintf(lab, sizeof lab, "Original  %s  frame %d / %d  %s", sh->seq_id, sh->cur, sh->n_frames, m->playing ? "PLAYING" : "");
+            draw_fitted(sh->tex, sh->tex_w, sh->tex_h, cx, cy, pw, ph, lab, m->left_rect);
+            const EfReviewResult *res = ef_review_result(m->rv);
+            if (m->live) snprintf(lab, sizeof lab, "Live: %s (online)", ef_review_model_name(m->rv, ef_review_live_model(m->rv)));
+            else if (res->valid)
+                snprintf(lab, sizeof lab, "Synthesized: %s, %s, trace of %s", ef_review_model_name(m->rv, res->model), ef_synth_method_name(res->method),
+                         res->rater);
+            else snprintf(lab, sizeof lab, "Synthesized: %.200s", ef_review_busy(m->rv) ? "computing..." : res->error[0] ? res->error : ef_review_models_error(m->rv));
+            int have_syn = m->live || ef_review_estimated(m->rv);
+            draw_fitted(have_syn ? m->tex_syn : 0, nimg->width, nimg->height, cx + pw + 6, cy, pw, ph, lab, m->syn_rect);
+            if (m->live) {
+                draw_disc(m, cx + 2 * (pw + 6), cy, pw, ph);
+            } else if (m->show_ext) {
+                draw_fitted(ef_review_extracted(m->rv) ? m->tex_ext : 0, nimg->width, nimg->height, cx + 2 * (pw + 6), cy, pw, ph,
+                            ef_review_extracted(m->rv) ? "Extracted FAPs (faps.fap) on the neutral face" : "no faps.fap (emofap fapgen)",
+                            m->ext_rect);
+            }
+            ef_gui_set_cursor_screen_pos(cx, cy + ph + 6);
+            draw_controls(m, aw);
+            float ux, uy;
+            ef_gui_cursor_screen_pos(&ux, &uy);
+            draw_curves(m, cx, uy + 4, aw, cy + ah - uy - 8);
+        }
+    }
+    ef_gui_end_window();
+}
+
+static void key(void *p)
+{
+    Review *m = p;
+    EfShell *sh = m->sh;
+    if (!m->rv) return;
+    int ctrl = ef_gui_mods() & EF_GUI_MOD_CTRL;
+    if (ef_gui_key_pressed(EF_GUI_KEY_SPACE, 0) && !m->live) {
+        if (!m->playing && sh->cur >= sh->n_frames) sh->cur = 1;
+        m->play_pos = sh->cur - 1;
+        m->playing = !m->playing;
+    }
+    int step = ef_gui_key_pressed(EF_GUI_KEY_RIGHT, 1) - ef_gui_key_pressed(EF_GUI_KEY_LEFT, 1);
+    if (step && !m->live) {
+        m->playing = 0;
+        ef_shell_go_to(sh, sh->cur + step);
+    }
+    if (ef_gui_key_pressed(EF_GUI_KEY_HOME, 0)) ef_shell_go_to(sh, 1);
+    int ds = ef_gui_key_pressed(EF_GUI_KEY_EQUAL, 1) + ef_gui_key_pressed(EF_GUI_KEY_KP_ADD, 1) -
+             ef_gui_key_pressed(EF_GUI_KEY_MINUS, 1) - ef_gui_key_pressed(EF_GUI_KEY_KP_SUBTRACT, 1);
+    if (ds) m->speed = fminf(2.0f, fmaxf(0.1f, roundf((m->speed + 0.1f * ds) * 10) / 10));
+    if (ctrl) return;
+    if (ef_gui_key_pressed('E', 0)) {
+        m->show_ext = !m->show_ext;
+        m->ext_frame = -1;
+    }
+    if (ef_gui_key_pressed('L', 0)) m->action = ACT_LIVE_TOGGLE;
+    if (ef_gui_key_pressed('R', 0)) m->action = ACT_RECORD_TOGGLE;
+    if (ef_gui_key_pressed('X', 0)) m->action = ACT_EXPORT;
+    if (ef_gui_key_pressed('M', 0) && m->n_model_items > 0) { /* next model */
+        m->model_sel = (m->model_sel + 1) % m->n_model_items;
+        request(m);
+    }
+    if (ef_gui_key_pressed('N', 0)) { /* next method */
+        m->method_sel = (m->method_sel + 1) % 3;
+        request(m);
+    }
+}
+
+static const char *hint(const void *p)
+{
+    (void)p;
+    return "Space play/pause   Left/Right step   -/+ speed   M model   N method   E extracted pane   L live face   R record   X export   "
+           "Ctrl+S save the live path";
+}
+
+static void status(const void *p, char *buf, size_t size)
+{
+    const Review *m = p;
+    size_t L = strlen(buf);
+    if (!m->rv) {
+        snprintf(buf + L, size - L, "rv_open=0\n");
+        return;
+    }
+    const EfReviewResult *res = ef_review_result(m->rv);
+    const EfImage *n = ef_review_neutral(m->rv);
+    snprintf(buf + L, size - L,
+             "rv_open=1\nrv_busy=%d\nrv_valid=%d\nrv_serial=%lu\nrv_model=%s\nrv_method=%s\nrv_rater=%s\nrv_playing=%d\n"
+             "rv_img=%d %d\nrv_left=%.1f %.1f %.1f %.1f\nrv_syn=%.1f %.1f %.1f %.1f\nrv_ext=%d\nrv_renders=%ld\n"
+             "rv_live=%d\nrv_recording=%d\nrv_live_rows=%d\nrv_live_frames=%ld\nrv_live_unsaved=%d\n"
+             "rv_disc=%.1f %.1f %.1f\nrv_exporting=%d\nrv_export_done=%d\nrv_export_msg=%s\nrv_export_path=%s\n",
+             ef_review_busy(m->rv), res->valid, res->serial, res->model >= 0 ? ef_review_model_name(m->rv, res->model) : "none",
+             ef_synth_method_name(res->method), res->rater, m->playing, n->width, n->height, m->left_rect[0], m->left_rect[1],
+             m->left_rect[2], m->left_rect[3], m->syn_rect[0], m->syn_rect[1], m->syn_rect[2], m->syn_rect[3], m->show_ext,
+             m->renders, m->live, m->recording, ef_review_live_count(m->rv), m->live_frames, m->live_unsaved, m->disc_cx, m->disc_cy,
+             m->disc_r, m->exporting, m->ex_done, m->ex_msg, m->ex_path);
+}
+
+static int unsaved(const void *p)
+{
+    const Review *m = p;
+    return m->live_unsaved;
+}
+
+static int save(void *p)
+{
+    Review *m = p;
+    if (m->recording) record_toggle(m);
+    return m->live_unsaved ? save_live(m) : 0;
+}
+
+const EfMode ef_mode_review = {
+    .name = "review", .tab = "Review (F6)", .needs_seq = 1, .create = create, .destroy = destroy, .enter = enter,
+    .leave = leave, .seq_changed = seq_changed, .key = key, .update = update, .draw = draw, .hint = hint, .status = status,
+    .unsaved = unsaved, .save = save,
+};
