@@ -374,8 +374,8 @@ static void update(void *p, double dt)
     if (ef_review_poll(m->rv)) {
         const EfReviewResult *res = ef_review_result(m->rv);
         if (res->valid)
-            ef_shell_say(sh, EF_COL_OK, "estimated with %s (%s%s), %s, rater %s: %d iterations, %.1f ms", ef_review_model_name(m->rv, res->model),
-                         res->asked_model == EF_REVIEW_AUTO ? "auto" : "chosen", "", ef_synth_method_name(res->method), res->rater,
+            ef_shell_say(sh, EF_COL_OK, "estimated with %s (%s), %s, rater %s: %d iterations, %.1f ms", ef_review_model_name(m->rv, res->model),
+                         res->asked_model == EF_REVIEW_AUTO ? "auto" : "chosen", ef_synth_method_name(res->method), res->rater,
                          res->iters, res->ms);
         else ef_shell_say(sh, EF_COL_WARN, "estimation failed: %s", res->error);
         m->syn_frame = -1;
@@ -531,6 +531,8 @@ static void draw_curves(Review *m, float x, float y, float w, float h)
         ef_gui_draw_text(x + 4, y + 4, EF_COL_TEXT_DIM, "no FAP chosen (the checkboxes above)");
         return;
     }
+    ef_gui_draw_text(x + w - 330, y - 18, COL_EST, "estimated (model)");
+    ef_gui_draw_text(x + w - 180, y - 18, COL_EXT, "extracted (faps.fap)");
     int cols = n > 4 ? 2 : 1, rows = (n + cols - 1) / cols;
     float cw = (w - (cols - 1) * 8) / cols, rh = h / rows;
     int T = sh->n_frames;

@@ -112,7 +112,8 @@ static void *worker(void *arg)
     for (;;) {
         while (!r->quit && !r->has_pending) pthread_cond_wait(&r->cv, &r->mu);
         if (r->quit) break;
-        Job job = r->pending;
+        Job job = r->pending; /* the job's ea moves to this thread */
+        r->pending.ea = NULL;
         r->has_pending = 0;
         r->running = 1;
         pthread_mutex_unlock(&r->mu);
