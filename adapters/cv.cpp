@@ -1,5 +1,6 @@
 // OpenCV behind emofap's C interface (adapters/cv.h).
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <exception>
@@ -233,6 +234,24 @@ extern "C" int ef_cv_resize(const uint8_t *src, int sw, int sh, int ch, uint8_t 
     const int type = ch == 1 ? CV_8UC1 : CV_8UC3;
     cv::Mat in(sh, sw, type, const_cast<uint8_t *>(src)), out(dh, dw, type, dst);
     cv::resize(in, out, cv::Size(dw, dh), 0, 0, (dw < sw || dh < sh) ? cv::INTER_AREA : cv::INTER_LINEAR);
+    return 0;
+    EF_CV_CATCH("resize")
+}
+
+extern "C" int ef_cv_resize_fit(const uint8_t *src, int sw, int sh, int ch, uint8_t *dst, int dw, int dh, uint8_t bg)
+{
+    EF_CV_TRY
+    if (sw < 1 || sh < 1 || dw < 1 || dh < 1 || (ch != 1 && ch != 3))
+        return ef_error_set(EF_ERR_RANGE, "resize: bad sizes %dx%d -> %dx%d (%d channels)", sw, sh, dw, dh, ch);
+    const int type = ch == 1 ? CV_8UC1 : CV_8UC3;
+    cv::Mat in(sh, sw, type, const_cast<uint8_t *>(src)), out(dh, dw, type, dst);
+    out.setTo(cv::Scalar::all(bg));
+    /* the largest w x h of the source's aspect inside dw x dh, centred */
+    int w = dw, h = (int)std::lround((double)sh * dw / sw);
+    if (h > dh) h = dh, w = (int)std::lround((double)sw * dh / sh);
+    w = std::max(1, std::min(w, dw)), h = std::max(1, std::min(h, dh));
+    cv::Mat roi = out(cv::Rect((dw - w) / 2, (dh - h) / 2, w, h));
+    cv::resize(in, roi, cv::Size(w, h), 0, 0, (w < sw || h < sh) ? cv::INTER_AREA : cv::INTER_LINEAR);
     return 0;
     EF_CV_CATCH("resize")
 }

@@ -56,6 +56,10 @@ int ef_cv_remap(const uint8_t *src, int w, int h, int ch, const float *map_x, co
 /* Resizes an 8-bit image (ch 1 or 3 interleaved) from sw x sh to dw x dh (cv::resize, area
  * when shrinking, bilinear when enlarging). dst caller-owned. */
 int ef_cv_resize(const uint8_t *src, int sw, int sh, int ch, uint8_t *dst, int dw, int dh);
+/* The same, keeping the source's aspect ratio: the largest picture of src's aspect that fits
+ * dw x dh, centred, the rest filled with gray level bg (letterbox / pillarbox). Never
+ * stretches. dst caller-owned (dw*dh*ch). */
+int ef_cv_resize_fit(const uint8_t *src, int sw, int sh, int ch, uint8_t *dst, int dw, int dh, uint8_t bg);
 /* Video writer (cv::VideoWriter; the container from the extension, .mp4 -> mp4v, .avi -> MJPG). */
 typedef struct EfCvVideoWriter EfCvVideoWriter;
 /* Opens path for w x h RGB frames at fps. NULL with EF_ERR_IO if no codec/backend can write it. */

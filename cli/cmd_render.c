@@ -233,8 +233,9 @@ int ef_cli_render(int argc, char **argv)
             ef_image_free(orig_img);
             orig_img = ef_image_read(p, 3);
             if (!orig_img) goto fail;
-            if (ef_cv_resize(ef_image_u8(orig_img), orig_img->width, orig_img->height, 3, ef_image_u8(orig_scaled), W,
-                             H) != 0)
+            /* at its own aspect ratio (a 4:3 video beside a square face is not stretched) */
+            if (ef_cv_resize_fit(ef_image_u8(orig_img), orig_img->width, orig_img->height, 3, ef_image_u8(orig_scaled),
+                                 W, H, 24) != 0)
                 goto fail;
             if (ef_plot_compose_side_by_side(canvas, orig_scaled, frame, cv, t) != 0) goto fail;
             shown = canvas;

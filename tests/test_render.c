@@ -13,6 +13,7 @@
 #include "core/tem.h"
 #include "fapgen/fapgen.h"
 #include "synth/render.h"
+#include "adapters/cv.h"
 
 /* London neutral face id (manual FRL landmarks converted to the 68 points). */
 static EfImage *load_neutral(const char *data, int id, EfShape *pts)
@@ -157,11 +158,38 @@ static void test_no_fold_at_extremes_and_round_trip(void **state)
     ef_image_free(img);
 }
 
+/* The side-by-side original keeps its aspect: a 40x20 picture fitted into 30x30 is 30x15,
+ * centred, with background rows above and below (no stretching). */
+static void test_resize_fit_keeps_aspect(void **state)
+{
+    (void)state;
+    uint8_t src[40 * 20], dst[30 * 30], tall[10 * 30];
+    memset(src, 200, sizeof src);
+    assert_int_equal(ef_cv_resize_fit(src, 40, 20, 1, dst, 30, 30, 7), 0);
+    int rows = 0;
+    for (int y = 0; y < 30; y++) {
+        int content = dst[y * 30 + 15] == 200;
+        rows += content;
+        assert_int_equal(dst[y * 30 + 0] == 200, content); /* full width */
+    }
+    assert_int_equal(rows, 15);
+    assert_int_equal(dst[0], 7);
+    assert_int_equal(dst[29 * 30 + 29], 7);
+    assert_int_equal(dst[15 * 30 + 15], 200);
+    /* a wide target: pillarbox */
+    assert_int_equal(ef_cv_resize_fit(src, 40, 20, 1, tall, 30, 10, 7), 0);
+    int cols = 0;
+    for (int x = 0; x < 30; x++) cols += tall[5 * 30 + x] == 200;
+    assert_int_equal(cols, 20);
+    assert_int_equal(ef_cv_resize_fit(src, 0, 20, 1, tall, 30, 10, 7), EF_ERR_RANGE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mouth_interior_when_lips_part),
         cmocka_unit_test(test_no_fold_at_extremes_and_round_trip),
+        cmocka_unit_test(test_resize_fit_keeps_aspect),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
