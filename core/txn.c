@@ -532,7 +532,9 @@ int ef_txn_commit(EfTxn *t)
     if (rename(t->stage, t->dir) != 0) {
         rc = ef_error_set(EF_ERR_IO, "%s: cannot move the new files into place: %s", t->dir, strerror(errno));
         if (had && rename(old, t->dir) != 0) {
-            /* the lock stays ours until we return: the next begin/recover restores it */
+            /* without the staging folder, recovery (the next begin, ef_txn_recover) renames the
+             * old folder back: a roll back, as for any failure before the swap */
+            ef_remove_tree(t->stage);
             ef_error_prefix("%s: previous folder left at %s (restored by the next run)", t->dir, old);
             txn_free(t);
             return rc;
