@@ -2,6 +2,9 @@
  * injection (LD_PRELOAD), kill -9 and lock contention act on a separate process.
  *   reliability_tool commit DIR GEN NFILES   replace DIR (ef_txn) with NFILES files f%03d.dat
  *                                            holding "gen GEN file i" lines (owned: *.dat)
+ *   reliability_tool naive DIR GEN NFILES    the same files written one by one into DIR, removing
+ *                                            those written on failure (train -o before ef_txn:
+ *                                            the test shows the fault loop catches it)
  *   reliability_tool lock DIR SECONDS        hold DIR/.lock for SECONDS, saying "locked" on stdout
  *   reliability_tool atomic PATH TEXT        ef_write_file_atomic(PATH, TEXT)
  *   reliability_imgtool image PATH W H V     ef_image_write of a W x H gray image of value V
@@ -53,6 +56,26 @@ static int cmd_commit(const char *dir, int gen, int nfiles)
     return 0;
 }
 
+static int cmd_naive(const char *dir, int gen, int nfiles)
+{
+    char buf[64 * 100], p[4096];
+    int rc = ef_mkdirs(dir), i;
+    for (i = 0; i < nfiles && rc == 0; i++) {
+        size_t len = 0;
+        for (int k = 0; k < 100; k++) len += (size_t)sprintf(buf + len, "gen %d file %d line %d\n", gen, i, k);
+        snprintf(p, sizeof p, "%s/f%03d.dat", dir, i);
+        rc = ef_write_file_atomic(p, buf, len);
+    }
+    if (rc != 0) {
+        for (int j = 0; j < i - 1; j++) {
+            snprintf(p, sizeof p, "%s/f%03d.dat", dir, j);
+            remove(p);
+        }
+        return fail(rc);
+    }
+    return 0;
+}
+
 static int cmd_lock(const char *dir, int seconds)
 {
     EfLock *l = ef_lock_dir(dir);
@@ -67,6 +90,7 @@ static int cmd_lock(const char *dir, int seconds)
 int main(int argc, char **argv)
 {
     if (argc == 5 && !strcmp(argv[1], "commit")) return cmd_commit(argv[2], atoi(argv[3]), atoi(argv[4]));
+    if (argc == 5 && !strcmp(argv[1], "naive")) return cmd_naive(argv[2], atoi(argv[3]), atoi(argv[4]));
     if (argc == 4 && !strcmp(argv[1], "lock")) return cmd_lock(argv[2], atoi(argv[3]));
     if (argc == 4 && !strcmp(argv[1], "atomic")) {
         int rc = ef_write_file_atomic(argv[2], argv[3], strlen(argv[3]));

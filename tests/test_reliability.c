@@ -346,6 +346,40 @@ static void test_txn_fault_each_call(void **state)
     ef_remove_tree(parent);
 }
 
+/* The same fault loop catches the class in the naive way of writing several files (one by one,
+ * removing on failure what this run wrote: train -o before ef_txn): previous files are lost. */
+static void test_fault_loop_catches_naive_writes(void **state)
+{
+    (void)state;
+    char parent[512], dir[600];
+    make_committed("naive", parent, dir);
+    char gen_s[16] = "1";
+    const char *argv[] = {TOOL, "naive", dir, gen_s, "6", NULL};
+    char pat[700];
+    snprintf(pat, sizeof pat, "EF_FI_PATH=%s*", parent);
+    const char *env0[] = {pat, NULL};
+    long n = ef_fi_count(argv, env0);
+    assert_true(n > NF);
+    int gen = 1, broken = 0;
+    for (long k = 1; k <= n; k++) {
+        snprintf(gen_s, sizeof gen_s, "%d", gen + 1);
+        char nth[32];
+        snprintf(nth, sizeof nth, "EF_FI_NTH=%ld", k);
+        const char *env[] = {pat, nth, NULL};
+        int st = ef_fi_run(argv, env, NULL, 0);
+        int g = dir_generation(dir, NF);
+        if (st == 0) gen++;
+        else if (g != gen) broken++; /* a failed run changed or destroyed the previous state */
+        /* back to a complete generation for the next round */
+        const char *fix[] = {TOOL, "naive", dir, gen_s, "6", NULL};
+        assert_int_equal(ef_fi_run(fix, NULL, NULL, 0), 0);
+        gen++;
+    }
+    fprintf(stderr, "naive multi-file write: %d of %ld injected faults left a mixed or lost previous state\n", broken, n);
+    assert_true(broken > 0);
+    ef_remove_tree(parent);
+}
+
 /* kill -9 at random points of a commit, a few dozen times: after recovery the folder is the
  * previous or the new generation, complete, with the hand-made files, and nothing left over. */
 static void test_txn_kill9(void **state)
@@ -961,6 +995,7 @@ int main(void)
         cmocka_unit_test(test_shim_atomic_write),
         cmocka_unit_test(test_image_write_faults),
         cmocka_unit_test(test_txn_fault_each_call),
+        cmocka_unit_test(test_fault_loop_catches_naive_writes),
         cmocka_unit_test(test_txn_kill9),
         cmocka_unit_test(test_txn_merge_rules),
         cmocka_unit_test(test_txn_two_processes),
