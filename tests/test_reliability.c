@@ -7,7 +7,9 @@
 #include "tests/testutil.h"
 
 /* test paths are short temporary folders; the fixed buffers are sized for them */
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wformat-truncation"
+#endif
 
 #include <dirent.h>
 #include <errno.h>
