@@ -275,7 +275,7 @@ static void draw_modals(EfShell *sh)
     }
     if (sh->quit_pending && !ef_gui_popup_open("Unsaved changes")) ef_gui_open_popup("Unsaved changes");
     if (ef_gui_begin_modal("Unsaved changes")) {
-        ef_gui_text("Some traces are not saved into the corpus yet.");
+        ef_gui_text("Some work (traces or landmark corrections) is not saved into the corpus yet.");
         ef_gui_spacing();
         if (ef_gui_button_colored("Save all and quit (S)", EF_GUI_RGBA(40, 120, 60, 255), 0, 0) || ef_gui_key_pressed('S', 0)) {
             if (ef_shell_save_all(sh) == 0) sh->quit = 1;

@@ -531,7 +531,8 @@ static void draw_overlay(Lm *m)
     }
     if (m->hover >= 0) {
         int i = m->hover;
-        snprintf(m->info, sizeof m->info, " %d  %s%s ", i, ef_shape_point_name(i), fl[i] & EF_LM_CORRECTED ? "  (pinned)" : "");
+        snprintf(m->info, sizeof m->info, " %d (iBUG %d)  %s%s%s ", i, i + 1, ef_shape_point_name(i), fl[i] & EF_LM_CORRECTED ? "  pinned" : "",
+                 fl[i] & EF_LM_OCCLUDED ? "  occluded" : "");
         float tw, th;
         ef_gui_calc_text_size(m->info, &tw, &th);
         ef_gui_draw_rect_filled(px[i] + 10, py[i] - th - 10, px[i] + 10 + tw, py[i] - 8, EF_GUI_RGBA(0, 0, 0, 200));
@@ -554,7 +555,7 @@ static void draw_side(Lm *m)
     if (m->sel >= 0) {
         const EfShape *s = ef_lmedit_shape(m->ed, f);
         int mir = ef_shape_mirror(m->sel);
-        ef_gui_text("point %d: %s", m->sel, ef_shape_point_name(m->sel));
+        ef_gui_text("point %d (iBUG %d): %s", m->sel, m->sel + 1, ef_shape_point_name(m->sel));
         ef_gui_text_colored(EF_COL_TEXT_DIM, "mirror %d: %s", mir, ef_shape_point_name(mir));
         if (ef_lmedit_has(m->ed, f)) ef_gui_text("at (%.1f, %.1f)%s%s", s->x[m->sel], s->y[m->sel],
                                                  ef_lmedit_flags(m->ed, f)[m->sel] & EF_LM_CORRECTED ? " pinned" : "",

@@ -1,4 +1,5 @@
-/* emofap gui: the annotator workstation (sequence browser, Feeltrace tracing, agreement). */
+/* emofap gui: the annotator workstation (sequence browser, Feeltrace tracing, agreement,
+ * landmark correction). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,7 +17,9 @@ static void usage(FILE *fp)
             "\n"
             "Opens the annotator workstation: a browser of the corpus' sequences, continuous\n"
             "Feeltrace-style (evaluation, activation) tracing while a sequence plays, and the\n"
-            "agreement of several raters. Press F1 in the window for every shortcut.\n"
+            "agreement of several raters, and landmark correction (drag a point with a live refit\n"
+            "of the shape, occlusion flags, worst-first queue, propagate; saving recomputes the\n"
+            "sequence's FAPs). Press F1 in the window for every shortcut.\n"
             "Traces are saved as CORPUS/seq/<id>/trace.<rater>.csv; unsaved work is autosaved under\n"
             "CORPUS/.emofap/ and offered for restore at the next start.\n"
             "\n"
