@@ -6,3 +6,14 @@ if(TARGET ef_annotator)
 else()
   ef_test(test_annotator SOURCES test_annotator.c LIBS ef_annotator_core ef_tracker TIMEOUT 300)
 endif()
+# The landmark-correction GUI session (import + track of a real clip, two app runs) is its own
+# ctest entry on the same executable, so that each stays well under its timeout on a loaded
+# machine; a resource lock keeps the two GUI runs from sharing the cores with each other (the
+# trace session follows the mouse in step with playback and is load-sensitive).
+get_test_property(test_annotator ENVIRONMENT EF_ANNOT_ENV)
+get_test_property(test_annotator TIMEOUT EF_ANNOT_TIMEOUT)
+set_tests_properties(test_annotator PROPERTIES ENVIRONMENT "${EF_ANNOT_ENV};EF_TEST_SKIP=test_gui_landmarks")
+add_test(NAME test_annotator_landmarks COMMAND test_annotator)
+set_tests_properties(test_annotator_landmarks PROPERTIES TIMEOUT ${EF_ANNOT_TIMEOUT}
+  ENVIRONMENT "${EF_ANNOT_ENV};EF_TEST_FILTER=test_gui_landmarks" RESOURCE_LOCK emofap_gui)
+set_tests_properties(test_annotator PROPERTIES RESOURCE_LOCK emofap_gui)

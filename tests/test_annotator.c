@@ -882,6 +882,9 @@ int main(void)
         cmocka_unit_test(test_gui_crash_restore),
         cmocka_unit_test(test_gui_landmarks),
     };
-    if (getenv("EF_TEST_FILTER")) cmocka_set_test_filter(getenv("EF_TEST_FILTER")); /* e.g. test_gui_landmarks */
+    /* e.g. EF_TEST_FILTER=test_gui_landmarks runs only it; EF_TEST_SKIP skips it (ctest runs
+     * the landmarks session as its own test, test_annotator_landmarks) */
+    if (getenv("EF_TEST_FILTER")) cmocka_set_test_filter(getenv("EF_TEST_FILTER"));
+    if (getenv("EF_TEST_SKIP")) cmocka_set_skip_filter(getenv("EF_TEST_SKIP"));
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
