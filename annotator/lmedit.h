@@ -15,13 +15,13 @@
 
 #include <stddef.h>
 
+#include "core/lmflags.h"
 #include "core/shape.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-enum { EF_LM_CORRECTED = 1, EF_LM_OCCLUDED = 2 };
 
 typedef struct EfLmEdit EfLmEdit;
 
@@ -89,9 +89,7 @@ void ef_lmedit_queue(const EfLmEdit *e, int *order);
  * instead of moving the whole face). Fills pin[68] with 0/1; returns the number of pins. */
 int ef_lmedit_refit_pins(const EfShape *s, const unsigned char *flags, int dragged, double anchor_iod, unsigned char *pin);
 
-/* Sidecar text I/O (format above). Parse: unknown keys ignored, indices checked (path:line). */
-int ef_lmedit_flags_parse(const char *text, size_t len, const char *path, unsigned char flags[EF_SHAPE_N]);
-int ef_lmedit_flags_write(const char *path, const unsigned char flags[EF_SHAPE_N]);
+/* Sidecar text I/O: core/lmflags.h (ef_lmflags_parse / _write / _read_for). */
 
 /* Reads names[i].pts / .flags / .fit of a folder for frame i + 1 (names: the frames' file
  * names without extension). Absent files are skipped; with mark_dirty the frames read count

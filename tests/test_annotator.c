@@ -587,11 +587,11 @@ static void test_lmedit(void **state)
     /* sidecar errors name the file and line */
     unsigned char f2[EF_SHAPE_N];
     const char *bad = "emofap-flags 1\ncorrected 3 68\n";
-    assert_int_equal(ef_lmedit_flags_parse(bad, strlen(bad), "x.flags", f2), EF_ERR_FORMAT);
+    assert_int_equal(ef_lmflags_parse(bad, strlen(bad), "x.flags", f2), EF_ERR_FORMAT);
     assert_non_null(strstr(ef_error_message(), "x.flags:2"));
-    assert_int_equal(ef_lmedit_flags_parse("hello\n", 6, "y.flags", f2), EF_ERR_FORMAT);
+    assert_int_equal(ef_lmflags_parse("hello\n", 6, "y.flags", f2), EF_ERR_FORMAT);
     const char *ok = "emofap-flags 1\ncorrected\noccluded 0 67\nfuture 1\n";
-    assert_int_equal(ef_lmedit_flags_parse(ok, strlen(ok), "z.flags", f2), 0);
+    assert_int_equal(ef_lmflags_parse(ok, strlen(ok), "z.flags", f2), 0);
     assert_true(f2[0] == EF_LM_OCCLUDED && f2[67] == EF_LM_OCCLUDED && f2[1] == 0);
     ef_lmedit_free(r);
     ef_lmedit_free(e);
@@ -837,7 +837,7 @@ static void test_gui_landmarks(void **state)
     size_t len = 0;
     char *text = ef_read_file(path, 1 << 16, &len);
     assert_non_null(text);
-    assert_int_equal(ef_lmedit_flags_parse(text, len, path, fl), 0);
+    assert_int_equal(ef_lmflags_parse(text, len, path, fl), 0);
     free(text);
     assert_int_equal(fl[30], EF_LM_OCCLUDED);
     assert_int_equal(fl[48], 0);

@@ -7,7 +7,7 @@
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     unsigned char flags[EF_SHAPE_N];
-    if (ef_lmedit_flags_parse((const char *)data, size, "fuzz.flags", flags) == 0)
+    if (ef_lmflags_parse((const char *)data, size, "fuzz.flags", flags) == 0)
         for (int i = 0; i < EF_SHAPE_N; i++)
             if (flags[i] & ~(EF_LM_CORRECTED | EF_LM_OCCLUDED)) __builtin_trap();
     return 0;
