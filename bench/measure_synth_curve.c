@@ -1,6 +1,6 @@
 /* measure_synth_curve: does synthesis follow a long (E, A) curve? (issue 14, docs/synthesis.md)
  *
- *   measure_synth_curve MODEL.ssdbn [--frames T] [--trace OUT.csv]
+ *   measure_synth_curve MODEL.ssdbn [--frames T] [--trace OUT.csv] [--eval CORPUS MODELDIR]
  *
  * The curve: T frames (default 750) with two bumps toward (E, A) = (0.7, 0.5):
  * b(t) rises with a raised cosine over 0.067 T frames from 0.1 T, holds, falls back to 0 by
@@ -11,7 +11,9 @@
  *           bumps' plateaus (frames with b = 1): 1 = the face stays up, 0 = back to neutral
  *   ms      wall time of one synthesis (best of 5)
  * --trace writes the curve as a trace CSV (frame,time,evaluation,activation; 25 fps) so that
- * `emofap synth` can be run on the same curve. Exit 2 on bad usage or an unreadable model. */
+ * `emofap synth` can be run on the same curve. --eval also runs `emofap eval`'s harness
+ * (eval/eval.h, split test, posterior) under both topologies and prints its tables.
+ * Exit 2 on bad usage or an unreadable model. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -20,6 +22,7 @@
 #include <time.h>
 
 #include "core/error.h"
+#include "eval/eval.h"
 #include "synth/synth.h"
 #include "trainer/ssdbn.h"
 
@@ -58,11 +61,12 @@ static double pearson(const double *x, const double *y, int n)
 
 int main(int argc, char **argv)
 {
-    const char *model_path = NULL, *trace_path = NULL;
+    const char *model_path = NULL, *trace_path = NULL, *ev_corpus = NULL, *ev_models = NULL;
     int T = 750;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--frames") && i + 1 < argc) T = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--trace") && i + 1 < argc) trace_path = argv[++i];
+        else if (!strcmp(argv[i], "--eval") && i + 2 < argc) ev_corpus = argv[++i], ev_models = argv[++i];
         else if (argv[i][0] != '-' && !model_path) model_path = argv[i];
         else {
             fprintf(stderr, "usage: measure_synth_curve MODEL.ssdbn [--frames T] [--trace OUT.csv]\n");
@@ -156,5 +160,19 @@ int main(int argc, char **argv)
     free(fap);
     free(s);
     ef_ssdbn_free(m);
+    for (int k = 0; ev_corpus && k < 2; k++) {
+        EfEvalOpts eo;
+        ef_eval_opts_default(&eo);
+        eo.keep_curves = 0;
+        eo.synth.topology = k ? EF_SYNTH_TOPO_BIDIR : EF_SYNTH_TOPO_CHAIN;
+        EfEvalResult *r = NULL;
+        printf("\n== eval, topology %s ==\n", ef_synth_topology_name(eo.synth.topology));
+        if (ef_eval_run(ev_corpus, ev_models, &eo, &r)) {
+            fprintf(stderr, "measure_synth_curve: %s\n", ef_error_message());
+            return 2;
+        }
+        ef_eval_print(r, stdout);
+        ef_eval_result_free(r);
+    }
     return 0;
 }

@@ -11,4 +11,4 @@ target_compile_definitions(bench_synth_render PRIVATE EF_SHARED_DATA_DIR="${EF_B
 add_executable(measure_synth_curve measure_synth_curve.c)
 target_compile_options(measure_synth_curve PRIVATE ${EF_WARNINGS})
 target_include_directories(measure_synth_curve PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(measure_synth_curve PRIVATE ef_synth m)
+target_link_libraries(measure_synth_curve PRIVATE ef_synth ef_eval m)
