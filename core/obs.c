@@ -49,36 +49,18 @@ int ef_obs_parse(const char *text, size_t len, const char *path, EfObs **out)
 {
     int rc = 0;
     EfObs *o = NULL;
-    EfLines r;
-    char *line, *f[EF_OBS_DIM + 2];
+    EfCsv r;
+    char **f = r.f, what[64];
     int cap = 0, n = 0;
     int *frames = NULL;
     double *x = NULL;
-    char *buf = ef_malloc(len + 1);
     *out = NULL;
-    if (!buf) return EF_ERR_NOMEM;
-    memcpy(buf, text, len);
-    buf[len] = '\0';
-    if ((rc = ef_lines_init(&r, buf, len, path)) != 0) goto done;
-    line = ef_lines_next_nonblank(&r);
-    if (!line) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the header '%s'", path, k_header);
-        goto done;
-    }
-    if (strcmp(ef_trim(line), k_header) != 0) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected the header '%s'", path, r.line, k_header);
-        goto done;
-    }
-    while ((line = ef_lines_next_nonblank(&r)) != NULL) {
-        int nf = ef_split(line, ',', f, EF_OBS_DIM + 2);
-        if (nf != EF_OBS_DIM + 1) {
-            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected %d comma-separated columns, got %d", path, r.line,
-                              EF_OBS_DIM + 1, nf);
-            goto done;
-        }
+    snprintf(what, sizeof what, "%d comma-separated columns", EF_OBS_DIM + 1);
+    if ((rc = ef_csv_open(&r, text, len, path, k_header)) != 0) goto done;
+    while ((rc = ef_csv_next(&r, EF_OBS_DIM + 1, what)) == 1) {
         if (n == cap) {
             if (n >= OBS_MAX_ROWS) {
-                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: more than %d rows", path, r.line, OBS_MAX_ROWS);
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: more than %d rows", path, r.r.line, OBS_MAX_ROWS);
                 goto done;
             }
             int ncap = cap ? cap * 2 : 256;
@@ -93,11 +75,11 @@ int ef_obs_parse(const char *text, size_t len, const char *path, EfObs **out)
         long fr;
         if (!ef_parse_int(f[0], &fr) || fr < 0 || fr > OBS_MAX_FRAME) {
             rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column 1 (frame): expected a whole number 0..%ld, got '%s'", path,
-                              r.line, OBS_MAX_FRAME, f[0]);
+                              r.r.line, OBS_MAX_FRAME, f[0]);
             goto done;
         }
         if (n > 0 && fr <= frames[n - 1]) {
-            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: frame %ld does not increase (previous %d)", path, r.line, fr,
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: frame %ld does not increase (previous %d)", path, r.r.line, fr,
                               frames[n - 1]);
             goto done;
         }
@@ -105,17 +87,17 @@ int ef_obs_parse(const char *text, size_t len, const char *path, EfObs **out)
         for (int k = 0; k < EF_OBS_DIM; k++) {
             double v;
             if (!ef_parse_double(f[k + 1], &v)) {
-                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column %d: expected a finite number, got '%s'", path, r.line,
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column %d: expected a finite number, got '%s'", path, r.r.line,
                                   k + 2, f[k + 1]);
                 goto done;
             }
             if (k < 2 && (v < -1.0 || v > 1.0)) {
                 rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column %d (%s): expected a value in [-1, 1], got %s", path,
-                                  r.line, k + 2, k == 0 ? "evaluation" : "activation", f[k + 1]);
+                                  r.r.line, k + 2, k == 0 ? "evaluation" : "activation", f[k + 1]);
                 goto done;
             }
             if (k >= 2 && (v < -OBS_MAX_FAP || v > OBS_MAX_FAP)) {
-                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column %d (fap%d): |value| > %g", path, r.line, k + 2,
+                rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column %d (fap%d): |value| > %g", path, r.r.line, k + 2,
                                   ef_obs_fap_ids[k - 2], OBS_MAX_FAP);
                 goto done;
             }
@@ -123,10 +105,7 @@ int ef_obs_parse(const char *text, size_t len, const char *path, EfObs **out)
         }
         n++;
     }
-    if (n == 0) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: no rows after the header", path, r.line + 1);
-        goto done;
-    }
+    if (rc < 0 || (rc = ef_csv_check_rows(&r)) != 0) goto done;
     o = ef_calloc(1, sizeof *o);
     if (!o) { rc = EF_ERR_NOMEM; goto done; }
     o->n = n;
@@ -138,7 +117,7 @@ int ef_obs_parse(const char *text, size_t len, const char *path, EfObs **out)
 done:
     free(frames);
     free(x);
-    free(buf);
+    ef_csv_close(&r);
     return rc;
 }
 

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/alloc.h"
 #include "core/error.h"
 
 int ef_lines_init(EfLines *r, char *buf, size_t len, const char *path)
@@ -114,4 +115,44 @@ int ef_split(char *s, char sep, char **fields, int max)
         p = q + 1;
     }
     return n;
+}
+
+int ef_csv_open(EfCsv *c, const char *text, size_t len, const char *path, const char *header)
+{
+    memset(c, 0, sizeof *c);
+    c->path = path;
+    c->buf = ef_malloc(len + 1);
+    if (!c->buf) return EF_ERR_NOMEM;
+    memcpy(c->buf, text, len);
+    c->buf[len] = '\0';
+    int rc = ef_lines_init(&c->r, c->buf, len, path);
+    if (rc) return rc;
+    char *line = ef_lines_next_nonblank(&c->r);
+    if (!line) return ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the header '%s'", path, header);
+    if (strcmp(ef_trim(line), header) != 0)
+        return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected the header '%s'", path, c->r.line, header);
+    return 0;
+}
+
+int ef_csv_next(EfCsv *c, int ncols, const char *what)
+{
+    char *line = ef_lines_next_nonblank(&c->r);
+    if (!line) return 0;
+    const int max = ncols + 1 < EF_CSV_MAX_COLS ? ncols + 1 : EF_CSV_MAX_COLS;
+    const int nf = ef_split(line, ',', c->f, max);
+    if (nf != ncols) return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected %s, got %d", c->path, c->r.line, what, nf);
+    c->n_rows++;
+    return 1;
+}
+
+int ef_csv_check_rows(const EfCsv *c)
+{
+    if (c->n_rows == 0) return ef_error_set(EF_ERR_FORMAT, "%s:%d: no rows after the header", c->path, c->r.line + 1);
+    return 0;
+}
+
+void ef_csv_close(EfCsv *c)
+{
+    free(c->buf);
+    c->buf = NULL;
 }

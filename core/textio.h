@@ -37,6 +37,32 @@ int ef_parse_int(const char *s, long *out);
  * then only the first max are stored). Fields are trimmed of surrounding blanks. */
 int ef_split(char *s, char sep, char **fields, int max);
 
+/* ---- a headed CSV table (the row loop of every CSV format: obs, trace) ----
+ *
+ *     EfCsv c;
+ *     if ((rc = ef_csv_open(&c, text, len, path, "frame,time,evaluation,activation")) != 0) return rc;
+ *     while ((rc = ef_csv_next(&c, 4, "4 columns 'frame,time,evaluation,activation'")) == 1) { c.f[0] ... }
+ *     ... rc < 0: error (message names path:line); c.n_rows == 0: no rows
+ *     ef_csv_close(&c);
+ */
+#define EF_CSV_MAX_COLS 32
+typedef struct {
+    EfLines r;
+    char *buf;               /* owned copy of the text */
+    const char *path;
+    char *f[EF_CSV_MAX_COLS]; /* the current row's fields (trimmed) */
+    int n_rows;               /* rows returned so far */
+} EfCsv;
+/* Copies the text, checks that the first non-blank line is exactly header. Errors:
+ * "path:1: empty file, expected the header '...'", "path:N: expected the header '...'". */
+int ef_csv_open(EfCsv *c, const char *text, size_t len, const char *path, const char *header);
+/* The next non-blank row split at ',': 1 (fields in c->f), 0 at the end, or EF_ERR_FORMAT
+ * "path:N: expected <what>, got M" when it does not have ncols columns. */
+int ef_csv_next(EfCsv *c, int ncols, const char *what);
+/* EF_ERR_FORMAT "path:N: no rows after the header" when no row was read, else 0. */
+int ef_csv_check_rows(const EfCsv *c);
+void ef_csv_close(EfCsv *c);
+
 /* Trims leading and trailing whitespace in place; returns s advanced past leading blanks. */
 char *ef_trim(char *s);
 

@@ -74,34 +74,15 @@ int ef_trace_parse(const char *text, size_t len, const char *path, EfTrace **out
 {
     int rc = 0, cap = 0;
     EfTrace *t = NULL;
-    EfLines r;
-    char *line, *f[6];
-    char *buf = ef_malloc(len + 1);
+    EfCsv r;
+    char **f = r.f;
     *out = NULL;
-    if (!buf) return EF_ERR_NOMEM;
-    memcpy(buf, text, len);
-    buf[len] = '\0';
-    if ((rc = ef_lines_init(&r, buf, len, path)) != 0) goto done;
-    line = ef_lines_next_nonblank(&r);
-    if (!line) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the header '%s'", path, k_header);
-        goto done;
-    }
-    if (strcmp(ef_trim(line), k_header) != 0) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected the header '%s'", path, r.line, k_header);
-        goto done;
-    }
+    if ((rc = ef_csv_open(&r, text, len, path, k_header)) != 0) goto done;
     t = ef_calloc(1, sizeof *t);
     if (!t) { rc = EF_ERR_NOMEM; goto done; }
-    while ((line = ef_lines_next_nonblank(&r)) != NULL) {
-        int nf = ef_split(line, ',', f, 6);
-        if (nf != 4) {
-            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 4 columns 'frame,time,evaluation,activation', got %d",
-                              path, r.line, nf);
-            goto done;
-        }
+    while ((rc = ef_csv_next(&r, 4, "4 columns 'frame,time,evaluation,activation'")) == 1) {
         if (t->n >= TRACE_MAX_ROWS) {
-            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: more than %d rows", path, r.line, TRACE_MAX_ROWS);
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: more than %d rows", path, r.r.line, TRACE_MAX_ROWS);
             goto done;
         }
         if ((rc = trace_reserve(t, &cap, t->n + 1)) != 0) goto done;
@@ -110,32 +91,32 @@ int ef_trace_parse(const char *text, size_t len, const char *path, EfTrace **out
         int i = t->n;
         if (!ef_parse_int(f[0], &fr) || fr < 1 || fr > TRACE_MAX_FRAME) {
             rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column 1 (frame): expected a whole number 1..%ld, got '%s'", path,
-                              r.line, TRACE_MAX_FRAME, f[0]);
+                              r.r.line, TRACE_MAX_FRAME, f[0]);
             goto done;
         }
         if (i > 0 && fr <= t->frame[i - 1]) {
-            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: frame %ld does not increase (previous %d)", path, r.line, fr,
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: frame %ld does not increase (previous %d)", path, r.r.line, fr,
                               t->frame[i - 1]);
             goto done;
         }
         if (!ef_parse_double(f[1], &tm) || tm < 0 || tm > TRACE_MAX_TIME) {
             rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column 2 (time): expected seconds in [0, %g], got '%s'", path,
-                              r.line, TRACE_MAX_TIME, f[1]);
+                              r.r.line, TRACE_MAX_TIME, f[1]);
             goto done;
         }
         if (i > 0 && tm < t->time[i - 1]) {
-            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: time %s goes backwards (previous %.17g)", path, r.line, f[1],
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: time %s goes backwards (previous %.17g)", path, r.r.line, f[1],
                               t->time[i - 1]);
             goto done;
         }
         if (!ef_parse_double(f[2], &e) || e < -1 || e > 1) {
             rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column 3 (evaluation): expected a number in [-1, 1], got '%s'",
-                              path, r.line, f[2]);
+                              path, r.r.line, f[2]);
             goto done;
         }
         if (!ef_parse_double(f[3], &a) || a < -1 || a > 1) {
             rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: column 4 (activation): expected a number in [-1, 1], got '%s'",
-                              path, r.line, f[3]);
+                              path, r.r.line, f[3]);
             goto done;
         }
         t->frame[i] = (int)fr;
@@ -144,15 +125,12 @@ int ef_trace_parse(const char *text, size_t len, const char *path, EfTrace **out
         t->a[i] = a;
         t->n++;
     }
-    if (t->n == 0) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: no rows after the header", path, r.line + 1);
-        goto done;
-    }
+    if (rc < 0 || (rc = ef_csv_check_rows(&r)) != 0) goto done;
     *out = t;
     t = NULL;
 done:
     ef_trace_free(t);
-    free(buf);
+    ef_csv_close(&r);
     return rc;
 }
 
