@@ -74,21 +74,9 @@ static int check_seq_opts(const char *cmd, const EfImportOpts *o)
     return 0;
 }
 
-static int import_ck(int argc, char **argv)
+static int run_ck(const char *cmd, Args *ap)
 {
-    const char *cmd = "import ck";
-    Args a;
-    int rc = parse(&a, cmd, "CK_ROOT CORPUS [--test-fraction F] [--force]",
-                   "Imports a Cohn-Kanade (CK+) tree into CORPUS (created if absent):\n"
-                   "  CK_ROOT/cohn-kanade-images/S005/001/S005_001_00000001.png   frames\n"
-                   "  CK_ROOT/Landmarks/S005/001/S005_001_00000001_landmarks.txt  68 points per frame (optional)\n"
-                   "  CK_ROOT/Emotion/S005/001/S005_001_00000011_emotion.txt      emotion code (optional)\n"
-                   "Each sequence becomes CORPUS/seq/S005_001/ with frames/NNNNNN.png (1-based) and\n"
-                   "landmarks/NNNNNN.pts; its emotion is the CK+ code's name (0 neutral, 1 anger, 2 contempt,\n"
-                   "3 disgust, 4 fear, 5 happy, 6 sadness, 7 surprise) or 'unknown' without an emotion file.\n"
-                   "Sequences are split train/test by subject (S005), deterministically.\n",
-                   "tF", 2, "CK_ROOT CORPUS", argc, argv);
-    if (rc != EF_OPT_CONTINUE) return rc;
+    const Args a = *ap;
     EfImportReport r;
     if (ef_import_ck(a.pos[0], a.pos[1], &a.o, &r) != 0) return ef_cli_fail(cmd);
     printf("imported %d CK+ sequences (%ld frames, %d with landmarks; %d in test) into %s\n", r.n_seqs, r.n_frames,
@@ -98,16 +86,10 @@ static int import_ck(int argc, char **argv)
 
 static int video_read(void *user, uint8_t *rgb) { return ef_cv_video_read_rgb(user, rgb); }
 
-static int import_video(int argc, char **argv)
+static int run_video(const char *cmd, Args *ap)
 {
-    const char *cmd = "import video";
-    Args a;
-    int rc = parse(&a, cmd, "FILE CORPUS --id ID [--emotion E] [--split S] [--fps F] [--force]",
-                   "Decodes every frame of the video FILE (anything OpenCV reads) into\n"
-                   "CORPUS/seq/ID/frames/NNNNNN.png (1-based) and records the frame rate in meta.txt (fps=).\n"
-                   "CORPUS is created if absent.\n",
-                   "iesfF", 2, "FILE CORPUS", argc, argv);
-    if (rc != EF_OPT_CONTINUE) return rc;
+    const Args a = *ap;
+    int rc;
     if ((rc = check_seq_opts(cmd, &a.o)) != 0) return rc;
     EfCvVideo *v = ef_cv_video_open(a.pos[0]);
     if (!v) return ef_cli_fail(cmd);
@@ -121,18 +103,10 @@ static int import_video(int argc, char **argv)
     return 0;
 }
 
-static int import_frames(int argc, char **argv)
+static int run_frames(const char *cmd, Args *ap)
 {
-    const char *cmd = "import frames";
-    Args a;
-    int rc = parse(&a, cmd, "DIR CORPUS --id ID [--emotion E] [--split S] [--fps F] [--force]",
-                   "Imports the images in DIR (PNG, JPEG, TIFF, BMP, PPM/PGM) as the frames of one sequence,\n"
-                   "in file-name order with numbers compared by value (frame2.png before frame10.png):\n"
-                   "CORPUS/seq/ID/frames/NNNNNN.png (1-based). Every image is decoded and must have the first\n"
-                   "one's size; PNG files are copied, others converted to PNG. An .pts file beside an image\n"
-                   "(same base name, 68 points) is copied to landmarks/NNNNNN.pts. CORPUS is created if absent.\n",
-                   "iesfF", 2, "DIR CORPUS", argc, argv);
-    if (rc != EF_OPT_CONTINUE) return rc;
+    const Args a = *ap;
+    int rc;
     if ((rc = check_seq_opts(cmd, &a.o)) != 0) return rc;
     EfImportReport r;
     if (ef_import_frames(a.pos[0], a.pos[1], &a.o, &r) != 0) return ef_cli_fail(cmd);
@@ -140,36 +114,18 @@ static int import_frames(int argc, char **argv)
     return 0;
 }
 
-static int import_tem(int argc, char **argv)
+static int run_tem(const char *cmd, Args *ap)
 {
-    const char *cmd = "import tem";
-    Args a;
-    int rc = parse(&a, cmd, "DIR OUT_DIR [--force]",
-                   "Converts every Psychomorph/WebMorph .tem file in DIR (the 189-point FRL template) to a\n"
-                   "68-point iBUG .pts file with the same base name in OUT_DIR (created if absent). The\n"
-                   "point-by-point conversion is documented in docs/formats.md. All files are read and\n"
-                   "checked before any is written.\n",
-                   "F", 2, "DIR OUT_DIR", argc, argv);
-    if (rc != EF_OPT_CONTINUE) return rc;
+    const Args a = *ap;
     int n = 0;
     if (ef_import_tem(a.pos[0], a.pos[1], a.o.force, &n) != 0) return ef_cli_fail(cmd);
     printf("converted %d .tem files to 68-point .pts in %s\n", n, a.pos[1]);
     return 0;
 }
 
-static int import_carma(int argc, char **argv)
+static int run_carma(const char *cmd, Args *ap)
 {
-    const char *cmd = "import carma";
-    Args a;
-    int rc = parse(&a, cmd, "EVAL.csv [ACT.csv] CORPUS --id ID --rater R [--fps F] [--force]",
-                   "Imports continuous ratings exported by CARMA (columns Filename, Lower Label, Upper Label,\n"
-                   "Minimum Value, Midpoint Value, Maximum Value, Number of Steps, Second, Rating) as the\n"
-                   "trace CORPUS/seq/ID/trace.R.csv: EVAL.csv gives evaluation, ACT.csv activation (give '-'\n"
-                   "for an axis you do not have; it is then 0). Ratings are mapped from their scale to\n"
-                   "[-1, 1], interpolated linearly in time and sampled once per frame of the sequence\n"
-                   "(holding the first/last rating beyond the rated span).\n",
-                   "irfF", 3, "EVAL.csv CORPUS", argc, argv);
-    if (rc != EF_OPT_CONTINUE) return rc;
+    const Args a = *ap;
     if (!a.o.id) return ef_cli_usage_error(cmd, "--id ID is required");
     if (!ef_trace_valid_rater(a.rater)) return ef_cli_usage_error(cmd, "--rater R is required ([A-Za-z0-9_-]+)");
     const int np = a.positional.n;
@@ -182,6 +138,52 @@ static int import_carma(int argc, char **argv)
     printf("wrote %s: %ld frames at %g frames/s (ratings over %.1f s)\n", r.path, r.n_frames, r.fps, r.rated_seconds);
     return 0;
 }
+
+typedef struct {
+    const char *kind, *usage, *about, *which;
+    int maxpos;
+    const char *pos_names;
+    int (*run)(const char *cmd, Args *a);
+} Kind;
+
+static const Kind k_kinds[] = {
+    {"ck", "CK_ROOT CORPUS [--test-fraction F] [--force]",
+     "Imports a Cohn-Kanade (CK+) tree into CORPUS (created if absent):\n"
+                   "  CK_ROOT/cohn-kanade-images/S005/001/S005_001_00000001.png   frames\n"
+                   "  CK_ROOT/Landmarks/S005/001/S005_001_00000001_landmarks.txt  68 points per frame (optional)\n"
+                   "  CK_ROOT/Emotion/S005/001/S005_001_00000011_emotion.txt      emotion code (optional)\n"
+                   "Each sequence becomes CORPUS/seq/S005_001/ with frames/NNNNNN.png (1-based) and\n"
+                   "landmarks/NNNNNN.pts; its emotion is the CK+ code's name (0 neutral, 1 anger, 2 contempt,\n"
+                   "3 disgust, 4 fear, 5 happy, 6 sadness, 7 surprise) or 'unknown' without an emotion file.\n"
+                   "Sequences are split train/test by subject (S005), deterministically.\n",
+     "tF", 2, "CK_ROOT CORPUS", run_ck},
+    {"video", "FILE CORPUS --id ID [--emotion E] [--split S] [--fps F] [--force]",
+     "Decodes every frame of the video FILE (anything OpenCV reads) into\n"
+                   "CORPUS/seq/ID/frames/NNNNNN.png (1-based) and records the frame rate in meta.txt (fps=).\n"
+                   "CORPUS is created if absent.\n",
+     "iesfF", 2, "FILE CORPUS", run_video},
+    {"frames", "DIR CORPUS --id ID [--emotion E] [--split S] [--fps F] [--force]",
+     "Imports the images in DIR (PNG, JPEG, TIFF, BMP, PPM/PGM) as the frames of one sequence,\n"
+                   "in file-name order with numbers compared by value (frame2.png before frame10.png):\n"
+                   "CORPUS/seq/ID/frames/NNNNNN.png (1-based). Every image is decoded and must have the first\n"
+                   "one's size; PNG files are copied, others converted to PNG. An .pts file beside an image\n"
+                   "(same base name, 68 points) is copied to landmarks/NNNNNN.pts. CORPUS is created if absent.\n",
+     "iesfF", 2, "DIR CORPUS", run_frames},
+    {"tem", "DIR OUT_DIR [--force]",
+     "Converts every Psychomorph/WebMorph .tem file in DIR (the 189-point FRL template) to a\n"
+                   "68-point iBUG .pts file with the same base name in OUT_DIR (created if absent). The\n"
+                   "point-by-point conversion is documented in docs/formats.md. All files are read and\n"
+                   "checked before any is written.\n",
+     "F", 2, "DIR OUT_DIR", run_tem},
+    {"carma", "EVAL.csv [ACT.csv] CORPUS --id ID --rater R [--fps F] [--force]",
+     "Imports continuous ratings exported by CARMA (columns Filename, Lower Label, Upper Label,\n"
+                   "Minimum Value, Midpoint Value, Maximum Value, Number of Steps, Second, Rating) as the\n"
+                   "trace CORPUS/seq/ID/trace.R.csv: EVAL.csv gives evaluation, ACT.csv activation (give '-'\n"
+                   "for an axis you do not have; it is then 0). Ratings are mapped from their scale to\n"
+                   "[-1, 1], interpolated linearly in time and sampled once per frame of the sequence\n"
+                   "(holding the first/last rating beyond the rated span).\n",
+     "irfF", 3, "EVAL.csv CORPUS", run_carma},
+};
 
 static void help_import(FILE *fp)
 {
@@ -208,10 +210,14 @@ int ef_cli_import(int argc, char **argv)
         help_import(stdout);
         return 0;
     }
-    if (!strcmp(k, "ck")) return import_ck(argc - 1, argv + 1);
-    if (!strcmp(k, "video")) return import_video(argc - 1, argv + 1);
-    if (!strcmp(k, "frames")) return import_frames(argc - 1, argv + 1);
-    if (!strcmp(k, "tem")) return import_tem(argc - 1, argv + 1);
-    if (!strcmp(k, "carma")) return import_carma(argc - 1, argv + 1);
+    for (size_t i = 0; i < sizeof k_kinds / sizeof k_kinds[0]; i++) {
+        const Kind *d = &k_kinds[i];
+        if (strcmp(k, d->kind)) continue;
+        char cmd[32];
+        snprintf(cmd, sizeof cmd, "import %s", d->kind);
+        Args a;
+        const int rc = parse(&a, cmd, d->usage, d->about, d->which, d->maxpos, d->pos_names, argc - 1, argv + 1);
+        return rc != EF_OPT_CONTINUE ? rc : d->run(cmd, &a);
+    }
     return ef_cli_usage_error("import", "'%s' is not a kind of import (ck, video, frames, tem, carma)", k);
 }

@@ -72,14 +72,10 @@ int ef_ck_emotion_parse(const char *text, size_t len, const char *path, int *cod
     EfLines r;
     char *line;
     double v;
-    char *buf = ef_malloc(len + 1);
-    if (!buf) return EF_ERR_NOMEM;
-    memcpy(buf, text, len);
-    buf[len] = '\0';
-    if ((rc = ef_lines_init(&r, buf, len, path)) != 0) goto done;
-    line = ef_lines_next_nonblank(&r);
-    if (!line) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected one emotion code 0..7", path);
+    char *buf = ef_lines_copy(&r, text, len, path);
+    if (!buf) return ef_error_code();
+    if (!(line = ef_lines_first(&r, path, "one emotion code 0..7"))) {
+        rc = ef_error_code();
         goto done;
     }
     if (!ef_parse_double(line, &v) || v != floor(v) || v < 0 || v > 7) {

@@ -301,13 +301,25 @@ void ef_import_opts_default(EfImportOpts *o)
     o->test_fraction = 0.2;
 }
 
-static void seq_row(EfCorpusSeq *row, const EfImportOpts *o, int n)
+/* A one-sequence import's end: meta.txt, the corpus row, commit and finish (*st consumed
+ * by the finish; left for the caller's abort on an earlier error). */
+static int finish_one(EfImportStage **st, const EfImportOpts *o, int n, double fps, const char *source)
 {
-    memset(row, 0, sizeof *row);
-    snprintf(row->id, sizeof row->id, "%s", o->id);
-    snprintf(row->emotion, sizeof row->emotion, "%s", o->emotion ? o->emotion : "unknown");
-    snprintf(row->split, sizeof row->split, "%s", o->split ? o->split : "train");
-    row->n_frames = n;
+    char meta[PATH_SZ];
+    int rc;
+    if ((rc = ef_import_stage_path(*st, o->id, "meta.txt", meta, sizeof meta)) != 0 ||
+        (rc = ef_import_write_meta(meta, fps, source)) != 0)
+        return rc;
+    EfCorpusSeq row;
+    memset(&row, 0, sizeof row);
+    snprintf(row.id, sizeof row.id, "%s", o->id);
+    snprintf(row.emotion, sizeof row.emotion, "%s", o->emotion ? o->emotion : "unknown");
+    snprintf(row.split, sizeof row.split, "%s", o->split ? o->split : "train");
+    row.n_frames = n;
+    if ((rc = ef_import_stage_commit_seq(*st, &row)) != 0) return rc;
+    rc = ef_import_stage_finish(*st);
+    *st = NULL;
+    return rc;
 }
 
 /* ---------------------------------------------------------------- ck ---- */
@@ -435,15 +447,7 @@ int ef_import_video(const EfImportVideo *v, const char *corpus, const EfImportOp
      * container announces (the count is a hint, so this is a warning, not an error) */
     if (v->frame_hint > n)
         ef_log_warn("%s: decoded %d frames, the container announces %d: is the file cut short?", v->name, n, v->frame_hint);
-    char meta[PATH_SZ];
-    if ((rc = ef_import_stage_path(st, o->id, "meta.txt", meta, sizeof meta)) != 0 ||
-        (rc = ef_import_write_meta(meta, fps, v->name)) != 0)
-        goto done;
-    EfCorpusSeq row;
-    seq_row(&row, o, n);
-    if ((rc = ef_import_stage_commit_seq(st, &row)) != 0) goto done;
-    rc = ef_import_stage_finish(st);
-    st = NULL;
+    rc = finish_one(&st, o, n, fps, v->name);
     if (rc) goto done;
     *rep = (EfImportReport){.n_seqs = 1, .n_frames = n, .width = v->width, .height = v->height, .fps = fps};
 done:
@@ -503,15 +507,7 @@ int ef_import_frames(const char *dir, const char *corpus, const EfImportOpts *o,
     ef_progress_end();
     progress = 0;
     if (rc) goto done;
-    char meta[PATH_SZ];
-    if ((rc = ef_import_stage_path(st, o->id, "meta.txt", meta, sizeof meta)) != 0 ||
-        (rc = ef_import_write_meta(meta, o->fps > 0 ? o->fps : 25.0, dir)) != 0)
-        goto done;
-    EfCorpusSeq row;
-    seq_row(&row, o, n);
-    if ((rc = ef_import_stage_commit_seq(st, &row)) != 0) goto done;
-    rc = ef_import_stage_finish(st);
-    st = NULL;
+    rc = finish_one(&st, o, n, o->fps > 0 ? o->fps : 25.0, dir);
     if (rc) goto done;
     *rep = (EfImportReport){.n_seqs = 1, .n_frames = n, .n_landmarks = nlm, .width = w0, .height = h0};
 done:

@@ -14,7 +14,6 @@
 int ef_pts_parse(const char *text, size_t len, const char *path, double **xy, int *n)
 {
     int rc = 0;
-    char *buf = ef_malloc(len + 1);
     double *v = NULL;
     EfLines r;
     char *line;
@@ -22,15 +21,11 @@ int ef_pts_parse(const char *text, size_t len, const char *path, double **xy, in
     long npts = 0;
     *xy = NULL;
     *n = 0;
-    if (!buf) return EF_ERR_NOMEM;
-    memcpy(buf, text, len);
-    buf[len] = '\0';
-    if ((rc = ef_lines_init(&r, buf, len, path)) != 0) goto done;
-
+    char *buf = ef_lines_copy(&r, text, len, path);
+    if (!buf) return ef_error_code();
     /* header: "version: 1" then "n_points: N" then "{" (blank lines tolerated) */
-    line = ef_lines_next_nonblank(&r);
-    if (!line) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected 'version: 1'", path);
+    if (!(line = ef_lines_first(&r, path, "'version: 1'"))) {
+        rc = ef_error_code();
         goto done;
     }
     if (ef_split(line, ' ', f, 4) != 2 || strcmp(f[0], "version:") != 0 || strcmp(f[1], "1") != 0) {

@@ -20,16 +20,12 @@ int ef_tem_parse(const char *text, size_t len, const char *path, double **xy, in
     char *line, *f[4];
     long npts = 0;
     double *v = NULL;
-    char *buf = ef_malloc(len + 1);
     *xy = NULL;
     *n = 0;
-    if (!buf) return EF_ERR_NOMEM;
-    memcpy(buf, text, len);
-    buf[len] = '\0';
-    if ((rc = ef_lines_init(&r, buf, len, path)) != 0) goto done;
-    line = ef_lines_next_nonblank(&r);
-    if (!line) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the number of points", path);
+    char *buf = ef_lines_copy(&r, text, len, path);
+    if (!buf) return ef_error_code();
+    if (!(line = ef_lines_first(&r, path, "the number of points"))) {
+        rc = ef_error_code();
         goto done;
     }
     if (!ef_parse_int(line, &npts) || npts < 1 || npts > TEM_MAX_POINTS) {

@@ -117,16 +117,31 @@ int ef_split(char *s, char sep, char **fields, int max)
     return n;
 }
 
+char *ef_lines_copy(EfLines *r, const char *text, size_t len, const char *path)
+{
+    char *buf = ef_malloc(len + 1);
+    if (!buf) return NULL;
+    memcpy(buf, text, len);
+    buf[len] = '\0';
+    if (ef_lines_init(r, buf, len, path) != 0) {
+        free(buf);
+        return NULL;
+    }
+    return buf;
+}
+
+char *ef_lines_first(EfLines *r, const char *path, const char *what)
+{
+    char *line = ef_lines_next_nonblank(r);
+    if (!line) ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected %s", path, what);
+    return line;
+}
+
 int ef_csv_open(EfCsv *c, const char *text, size_t len, const char *path, const char *header)
 {
     memset(c, 0, sizeof *c);
     c->path = path;
-    c->buf = ef_malloc(len + 1);
-    if (!c->buf) return EF_ERR_NOMEM;
-    memcpy(c->buf, text, len);
-    c->buf[len] = '\0';
-    int rc = ef_lines_init(&c->r, c->buf, len, path);
-    if (rc) return rc;
+    if (!(c->buf = ef_lines_copy(&c->r, text, len, path))) return ef_error_code();
     char *line = ef_lines_next_nonblank(&c->r);
     if (!line) return ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the header '%s'", path, header);
     if (strcmp(ef_trim(line), header) != 0)

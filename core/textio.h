@@ -22,6 +22,12 @@ typedef struct {
 /* Starts reading buf (len bytes, writable: line ends are overwritten). Rejects text that
  * contains NUL bytes (binary garbage) with EF_ERR_FORMAT naming path. */
 int ef_lines_init(EfLines *r, char *buf, size_t len, const char *path);
+/* The prologue of every parser: copies text (len bytes) into a new NUL-terminated buffer and
+ * starts reading it. Returns the buffer (caller frees it after the parse) or NULL with the
+ * error set (EF_ERR_NOMEM, or EF_ERR_FORMAT for NUL bytes). */
+char *ef_lines_copy(EfLines *r, const char *text, size_t len, const char *path);
+/* The first non-blank line, or NULL with EF_ERR_FORMAT "path:1: empty file, expected <what>". */
+char *ef_lines_first(EfLines *r, const char *path, const char *what);
 /* Next line without its line end, or NULL at the end of the text. */
 char *ef_lines_next(EfLines *r);
 /* Next line that is not blank (whitespace only), or NULL. */

@@ -211,16 +211,12 @@ int ef_carma_parse(const char *text, size_t len, const char *path, double **seco
     double mn = 0, mx = 0;
     EfLines r;
     char *line, *f[11];
-    char *buf = ef_malloc(len + 1);
     *seconds = NULL;
     *values = NULL;
     *n = 0;
-    if (!buf) return EF_ERR_NOMEM;
-    memcpy(buf, text, len);
-    buf[len] = '\0';
-    if ((rc = ef_lines_init(&r, buf, len, path)) != 0) goto done;
-    line = ef_lines_next_nonblank(&r);
-    if (!line) {
+    char *buf = ef_lines_copy(&r, text, len, path);
+    if (!buf) return ef_error_code();
+    if (!(line = ef_lines_next_nonblank(&r))) {
         rc = ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the CARMA header '%s'", path, k_carma_header);
         goto done;
     }

@@ -272,10 +272,18 @@ void ef_eval_rates(const EfEvalResult *r, double *synth, double *extracted, doub
     if (e_stream) *e_stream = e / n;
 }
 
-static void fmt_num(char *buf, size_t n, double v, const char *fmt)
+void ef_eval_format(char *buf, size_t n, double v, const char *fmt)
 {
     if (isnan(v)) snprintf(buf, n, "-");
     else snprintf(buf, n, fmt, v);
+}
+
+void ef_eval_acc_cells(const EfEvalAcc *a, char cells[4][32])
+{
+    ef_eval_format(cells[0], 32, ef_eval_acc_rmse(a, -1), "%.2f");
+    ef_eval_format(cells[1], 32, ef_eval_acc_r(a, -1), "%.3f");
+    ef_eval_format(cells[2], 32, ef_eval_acc_smooth(a, 0), "%.3f");
+    ef_eval_format(cells[3], 32, ef_eval_acc_smooth(a, 1), "%.3f");
 }
 
 void ef_eval_print(const EfEvalResult *r, FILE *fp)
@@ -293,19 +301,16 @@ void ef_eval_print(const EfEvalResult *r, FILE *fp)
     for (int i = 0; i <= NM; i++) {
         const EfEvalAcc *a = &r->acc[i];
         if (a->n_seq == 0) continue;
-        char r1[32], r2[32], s1[32], s2[32];
-        fmt_num(r1, sizeof r1, ef_eval_acc_rmse(a, -1), "%.2f");
-        fmt_num(r2, sizeof r2, ef_eval_acc_r(a, -1), "%.3f");
-        fmt_num(s1, sizeof s1, ef_eval_acc_smooth(a, 0), "%.3f");
-        fmt_num(s2, sizeof s2, ef_eval_acc_smooth(a, 1), "%.3f");
-        fprintf(fp, "%-10s %4d %7ld %10s %8s %12s %12s\n", i < NM ? ms->names[i] : "all", a->n_seq, a->frames, r1, r2,
-                s1, s2);
+        char c[4][32];
+        ef_eval_acc_cells(a, c);
+        fprintf(fp, "%-10s %4d %7ld %10s %8s %12s %12s\n", i < NM ? ms->names[i] : "all", a->n_seq, a->frames, c[0],
+                c[1], c[2], c[3]);
     }
     fprintf(fp, "\n%-6s %10s %8s   (all emotions)\n", "FAP", "RMSE FAPU", "mean r");
     for (int k = 0; k < NF; k++) {
         char r1[32], r2[32];
-        fmt_num(r1, sizeof r1, ef_eval_acc_rmse(&r->acc[NM], k), "%.2f");
-        fmt_num(r2, sizeof r2, ef_eval_acc_r(&r->acc[NM], k), "%.3f");
+        ef_eval_format(r1, sizeof r1, ef_eval_acc_rmse(&r->acc[NM], k), "%.2f");
+        ef_eval_format(r2, sizeof r2, ef_eval_acc_r(&r->acc[NM], k), "%.3f");
         fprintf(fp, "%-6d %10s %8s\n", ef_obs_fap_ids[k], r1, r2);
     }
     double cs, cx, ce;

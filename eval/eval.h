@@ -87,6 +87,12 @@ void ef_eval_result_free(EfEvalResult *r);
 /* Recognition rates (0..1) over the used sequences: synthesized, extracted, E-stream. */
 void ef_eval_rates(const EfEvalResult *r, double *synth, double *extracted, double *e_stream);
 
+/* A table cell: v with fmt ("%.2f"), or "-" for NAN. */
+void ef_eval_format(char *buf, size_t n, double v, const char *fmt);
+
+/* The four cells of a group's row: RMSE (%.2f), mean r, smoothness estimated, extracted (%.3f). */
+void ef_eval_acc_cells(const EfEvalAcc *a, char cells[4][32]);
+
 /* The text tables `emofap eval` prints: per emotion, per FAP, recognition and confusion. */
 void ef_eval_print(const EfEvalResult *r, FILE *fp);
 

@@ -70,12 +70,6 @@ static void bputs_html(Buf *b, const char *s)
     }
 }
 
-static void fmt_num(char *buf, size_t n, double v, const char *fmt)
-{
-    if (isnan(v)) snprintf(buf, n, "-");
-    else snprintf(buf, n, fmt, v);
-}
-
 int ef_eval_report_check(const char *dir)
 {
     if (ef_is_file(dir)) return ef_error_set(EF_ERR_USAGE, "%s: the report folder is a file", dir);
@@ -112,20 +106,17 @@ static void html_tables(Buf *h, const EfEvalResult *r)
     for (int i = 0; i <= NM; i++) {
         const EfEvalAcc *a = &r->acc[i];
         if (a->n_seq == 0) continue;
-        char r1[32], r2[32], s1[32], s2[32];
-        fmt_num(r1, sizeof r1, ef_eval_acc_rmse(a, -1), "%.2f");
-        fmt_num(r2, sizeof r2, ef_eval_acc_r(a, -1), "%.3f");
-        fmt_num(s1, sizeof s1, ef_eval_acc_smooth(a, 0), "%.3f");
-        fmt_num(s2, sizeof s2, ef_eval_acc_smooth(a, 1), "%.3f");
+        char c[4][32];
+        ef_eval_acc_cells(a, c);
         bprintf(h, "<tr><td>%s</td><td>%d</td><td>%ld</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td></tr>\n",
-                i < NM ? ms->names[i] : "all", a->n_seq, a->frames, r1, r2, s1, s2);
+                i < NM ? ms->names[i] : "all", a->n_seq, a->frames, c[0], c[1], c[2], c[3]);
     }
     bprintf(h, "</table>\n<h2>Per FAP (all emotions)</h2>\n<table><tr><th>FAP</th><th>RMSE (FAPU)</th>"
                "<th>mean Pearson r</th></tr>\n");
     for (int k = 0; k < NF; k++) {
         char r1[32], r2[32];
-        fmt_num(r1, sizeof r1, ef_eval_acc_rmse(&r->acc[NM], k), "%.2f");
-        fmt_num(r2, sizeof r2, ef_eval_acc_r(&r->acc[NM], k), "%.3f");
+        ef_eval_format(r1, sizeof r1, ef_eval_acc_rmse(&r->acc[NM], k), "%.2f");
+        ef_eval_format(r2, sizeof r2, ef_eval_acc_r(&r->acc[NM], k), "%.3f");
         bprintf(h, "<tr><td>%d</td><td>%s</td><td>%s</td></tr>\n", ef_obs_fap_ids[k], r1, r2);
     }
     for (int pass = 0; pass < 2; pass++) { /* the full emotion x FAP breakdown */
@@ -138,7 +129,7 @@ static void html_tables(Buf *h, const EfEvalResult *r)
             bprintf(h, "<tr><td>%s</td>", ms->names[i]);
             for (int k = 0; k < NF; k++) {
                 char v[32];
-                fmt_num(v, sizeof v, pass ? ef_eval_acc_r(&r->acc[i], k) : ef_eval_acc_rmse(&r->acc[i], k),
+                ef_eval_format(v, sizeof v, pass ? ef_eval_acc_r(&r->acc[i], k) : ef_eval_acc_rmse(&r->acc[i], k),
                         pass ? "%.3f" : "%.2f");
                 bprintf(h, "<td>%s</td>", v);
             }

@@ -19,12 +19,9 @@ void ef_synth_modelset_free(EfSynthModelSet *s);
 /* Index of the model named name, or -1. */
 int ef_synth_modelset_find(const EfSynthModelSet *s, const char *name);
 
-/* ---- metrics (kernels). x and y hold n values at stride sx / sy (>= 1). ---- */
-/* Root mean squared difference; 0 for n < 1. */
+/* ---- metrics: ef_stats_rmse / ef_stats_pearson / ef_stats_smoothness (core/stats.h) ---- */
 double ef_synth_rmse(const double *x, int sx, const double *y, int sy, int n);
-/* Pearson correlation; NAN when n < 2 or either sequence is constant. */
 double ef_synth_pearson(const double *x, int sx, const double *y, int sy, int n);
-/* Mean squared second difference (x[t+1] - 2 x[t] + x[t-1])^2 over t = 1..n-2; NAN for n < 3. */
 double ef_synth_smoothness(const double *x, int sx, int n);
 
 #ifdef __cplusplus
