@@ -1,20 +1,18 @@
 /* emofap track: landmarks through a corpus' sequences (seq/<id>/frames -> seq/<id>/landmarks). */
 #define _POSIX_C_SOURCE 200809L
-#include <math.h>
 #include <pthread.h>
-#include <sys/stat.h>
 #include <time.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "cli/cli.h"
+#include "cli/opt.h"
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/fsutil.h"
-#include "core/image.h"
 #include "core/log.h"
-#include "core/pts.h"
+#include "tracker/sequence.h"
 #include "tracker/tracker.h"
 #ifdef EF_HAVE_DLIB
 #include "adapters/dlib.h"
@@ -22,40 +20,22 @@
 
 #define CMD "track"
 
-static void help(void)
-{
-    printf("usage: emofap track CORPUS [--seq ID]... [-j N] [--model M] [--force] [options]\n"
-           "\n"
-           "Tracks the 68 landmarks through every frame of the corpus' sequences (or only the --seq\n"
-           "ones): each frame starts from the previous frame's shape; a failed fit (high profile cost,\n"
-           "implausible shape, or a sudden cost jump) triggers re-detection. Writes\n"
-           "CORPUS/seq/<id>/landmarks/NNNNNN.pts and NNNNNN.fit (fit quality 0..1, cost, status; see\n"
-           "docs/tracker.md) for each frame NNNNNN.<ext> in seq/<id>/frames/. Frames where no face was\n"
-           "found get the last good shape (or none before the first face) with status 'lost'.\n"
-           "\n"
-           "Existing landmarks are never overwritten by default: they may hold points corrected by\n"
-           "hand in the annotator. If any selected sequence's landmarks/ folder already holds .pts\n"
-           "files, track refuses (exit 2) and changes nothing; choose other sequences with --seq, or\n"
-           "re-track with --force, which first moves the old folder aside to\n"
-           "seq/<id>/landmarks.bak-YYYYMMDDTHHMMSSZ/ (UTC time of the run; never deleted by emofap).\n"
-           "A sequence's landmarks folder is replaced only when the whole sequence succeeded.\n"
-           "\n"
-           "options:\n"
-           "  --seq ID       track only this sequence (repeatable)\n"
-           "  -j N           sequences tracked in parallel, 1..64 (default 1)\n"
-           "  --force        re-track sequences that already have landmarks (the old landmarks/\n"
-           "                 folder is kept as landmarks.bak-<UTC time>/; default: refuse)\n"
-           "  --model M      tracker model (default SAMPLE_DATA/models/tracker.asm)\n"
-           "  --smooth A     temporal smoothing of the written points, 0 <= A <= 0.95: out = A*previous\n"
-           "                 out + (1-A)*fit, reset at re-detections (default 0 = off)\n"
-           "  --backend B    asm (default) or dlib (detect + predict every frame)"
-#ifndef EF_HAVE_DLIB
-           " (not built in this binary)"
-#endif
-           "\n"
-           "  --cascade XML  face detector (default " EF_TRACKER_DEFAULT_CASCADE ")\n"
-           "  -h, --help     this help\n");
-}
+static const char k_about[] =
+    "Tracks the 68 landmarks through every frame of the corpus' sequences (or only the --seq\n"
+    "ones): each frame starts from the previous frame's shape; a failed fit (high profile cost,\n"
+    "implausible shape, a sudden cost jump, points off the image) triggers re-detection near the\n"
+    "last position (dlib's HOG detector, or a cascade), gated by position, size and the fit\n"
+    "validator. Writes CORPUS/seq/<id>/landmarks/NNNNNN.pts and NNNNNN.fit (fit quality 0..1,\n"
+    "predicted error, per-point confidence, status; see docs/tracker.md) for each frame\n"
+    "NNNNNN.<ext> in seq/<id>/frames/. Frames where no face was found get the last good shape\n"
+    "(or none before the first face) with status 'lost'.\n"
+    "\n"
+    "Existing landmarks are never overwritten by default: they may hold points corrected by\n"
+    "hand in the annotator. If any selected sequence's landmarks/ folder already holds .pts\n"
+    "files, track refuses (exit 2) and changes nothing; choose other sequences with --seq, or\n"
+    "re-track with --force, which first moves the old folder aside to\n"
+    "seq/<id>/landmarks.bak-YYYYMMDDTHHMMSSZ/ (UTC time of the run; never deleted by emofap).\n"
+    "A sequence's landmarks folder is replaced only when the whole sequence succeeded.";
 
 typedef struct {
     const EfCorpus *corpus;
@@ -72,167 +52,39 @@ typedef struct {
     pthread_mutex_t mu;
 } Job;
 
-static int is_image_name(const char *n)
+static int on_frame(void *user, int frame, int done)
 {
-    static const char *exts[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".ppm", ".pgm"};
-    const char *e = strrchr(n, '.');
-    if (!e) return 0;
-    for (size_t k = 0; k < sizeof exts / sizeof exts[0]; k++) {
-        const char *a = e, *b = exts[k];
-        while (*a && *b && (*a | 0x20) == *b) a++, b++;
-        if (!*a && !*b) return 1;
-    }
+    Job *job = user;
+    (void)frame, (void)done;
+    pthread_mutex_lock(&job->mu);
+    ef_progress_step(++job->frames_done);
+    pthread_mutex_unlock(&job->mu);
     return 0;
-}
-
-/* Number of .pts files in the folder dir (0 when it is absent or unreadable). */
-static int count_pts(const char *dir)
-{
-    char **names = NULL;
-    int n = 0;
-    if (!ef_is_dir(dir) || ef_list_dir(dir, ".pts", &names, &n) != 0) {
-        ef_error_clear();
-        return 0;
-    }
-    ef_free_names(names, n);
-    return n;
-}
-
-/* A free backup name lm.bak-<stamp>[-K] for the landmarks folder lm. Returns 0 or an error. */
-static int backup_name(const char *lm, const char *stamp, char *out, size_t n)
-{
-    struct stat sb;
-    for (int k = 1; k < 1000; k++) {
-        if (k == 1) snprintf(out, n, "%s.bak-%s", lm, stamp);
-        else snprintf(out, n, "%s.bak-%s-%d", lm, stamp, k);
-        if (lstat(out, &sb) != 0) return 0;
-    }
-    return ef_error_set(EF_ERR_IO, "%s.bak-%s: no free backup name", lm, stamp);
 }
 
 typedef struct {
     EfTracker *t;
-#ifdef EF_HAVE_DLIB
-    EfDlib *dl;
-#endif
+    struct EfDlib *dl;
 } Worker;
 
 static int track_seq(Job *job, Worker *w, const char *id)
 {
-    char frames[4096], lm[4096], tmp[4200], old[4200], bak[4300];
-    char **names = NULL;
-    int n = 0, rc, lost = 0, redet = 0, nimg = 0;
-    double qsum = 0;
+    char frames[4096], lm[4096], bak[4300];
+    int rc;
     if ((rc = ef_corpus_seq_path(job->corpus, id, "frames", frames, sizeof frames)) < 0) return rc;
     if ((rc = ef_corpus_seq_path(job->corpus, id, "landmarks", lm, sizeof lm)) < 0) return rc;
-    if (!ef_is_dir(frames)) return ef_error_set(EF_ERR_NOTFOUND, "%s: no frames folder", frames);
-    snprintf(tmp, sizeof tmp, "%s.tmp-track", lm);
-    snprintf(old, sizeof old, "%s.old-track", lm);
-    ef_remove_tree(tmp);
-    if ((rc = ef_mkdirs(tmp)) < 0) return rc;
-    if ((rc = ef_list_dir(frames, NULL, &names, &n)) < 0) goto done;
-    EfTrackState st;
-    ef_tracker_state_reset(&st);
-    EfShape out, s;
-    int have_out = 0;
-    bak[0] = '\0';
-    for (int i = 0; i < n; i++) {
-        if (!is_image_name(names[i])) continue;
-        char path[8400], name[1024];
-        snprintf(path, sizeof path, "%s/%s", frames, names[i]);
-        snprintf(name, sizeof name, "%s", names[i]);
-        *strrchr(name, '.') = '\0';
-        EfImage *g = ef_image_read(path, 1);
-        if (!g) {
-            rc = ef_error_code();
-            goto done;
-        }
-        EfFitInfo fi;
-#ifdef EF_HAVE_DLIB
-        if (job->use_dlib) {
-            int r = ef_dlib_detect(w->dl, ef_image_u8(g), g->width, g->height, &s, NULL);
-            memset(&fi, 0, sizeof fi);
-            if (r == 0) {
-                fi.quality = 1;
-                fi.status = EF_TRACK_DETECTED;
-                st.shape = s;
-                st.have = 1;
-            } else if (r == EF_ERR_NOFACE) {
-                fi.status = EF_TRACK_LOST;
-                s = st.shape;
-                ef_error_clear();
-            } else {
-                ef_image_free(g);
-                rc = r;
-                goto done;
-            }
-        } else
-#endif
-        {
-            rc = ef_tracker_track(w->t, g, &st, &s, &fi);
-            if (rc < 0) {
-                ef_image_free(g);
-                ef_error_prefix("%s", path);
-                goto done;
-            }
-        }
-        ef_image_free(g);
-        nimg++;
-        if (fi.status == EF_TRACK_LOST) lost++;
-        if (fi.status == EF_TRACK_REDETECTED) redet++;
-        qsum += fi.quality;
-        if (fi.status == EF_TRACK_LOST && !st.have && !have_out) {
-            /* no face yet: write only the .fit so the annotator sees the frame needs work */
-        } else {
-            if (job->smooth > 0 && have_out && fi.status == EF_TRACK_FIT) {
-                for (int k = 0; k < EF_SHAPE_N; k++) {
-                    out.x[k] = job->smooth * out.x[k] + (1 - job->smooth) * s.x[k];
-                    out.y[k] = job->smooth * out.y[k] + (1 - job->smooth) * s.y[k];
-                }
-            } else if (fi.status != EF_TRACK_LOST || !have_out) {
-                out = s;
-            }
-            have_out = 1;
-            snprintf(path, sizeof path, "%s/%s.pts", tmp, name);
-            if ((rc = ef_pts_write(path, &out)) < 0) goto done;
-        }
-        snprintf(path, sizeof path, "%s/%s.fit", tmp, name);
-        if ((rc = ef_tracker_fit_write(path, &fi)) < 0) goto done;
-        pthread_mutex_lock(&job->mu);
-        ef_progress_step(++job->frames_done);
-        pthread_mutex_unlock(&job->mu);
-    }
-    if (nimg == 0) {
-        rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no image frames (.png, .jpg, ...)", frames);
-        goto done;
-    }
-    /* swap the new landmarks in; old landmarks with points (possibly corrected by hand; only
-     * reached with --force) are kept as landmarks.bak-<stamp>, others (no .pts) are dropped */
-    ef_remove_tree(old);
-    if (ef_is_dir(lm)) {
-        int keep = count_pts(lm) > 0;
-        if (keep && (rc = backup_name(lm, job->stamp, bak, sizeof bak)) < 0) goto done;
-        if (rename(lm, keep ? bak : old) != 0) {
-            bak[0] = '\0';
-            rc = ef_error_set(EF_ERR_IO, "%s: cannot move the old landmarks folder aside", lm);
-            goto done;
-        }
-    }
-    if (rename(tmp, lm) != 0) {
-        rename(bak[0] ? bak : old, lm);
-        bak[0] = '\0';
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot move the new landmarks in place", lm);
-        goto done;
-    }
-    ef_remove_tree(old);
-    ef_log_info("%s: %d frames, %d re-detections, %d lost, mean quality %.3f", id, nimg, redet, lost,
-                nimg ? qsum / nimg : 0.0);
+    EfSeqParams p;
+    ef_tracker_seq_params_default(&p);
+    p.smooth = job->smooth;
+    p.progress = on_frame;
+    p.user = job;
+    p.dlib = w->dl;
+    EfSeqResult r;
+    if ((rc = ef_tracker_seq_track_folder(w->t, frames, lm, &p, job->stamp, &r, bak, sizeof bak)) < 0) return rc;
+    ef_log_info("%s: %d frames, %d re-detections, %d lost, mean quality %.3f", id, r.n_done, r.redetected, r.lost,
+                r.n_done ? r.quality_sum / r.n_done : 0.0);
     if (bak[0]) ef_log_info("%s: the previous landmarks are kept in %s", id, bak);
-    rc = 0;
-done:
-    if (rc < 0) ef_remove_tree(tmp);
-    ef_free_names(names, n);
-    return rc;
+    return 0;
 }
 
 static void *worker(void *arg)
@@ -271,48 +123,43 @@ static void *worker(void *arg)
 
 int ef_cli_track(int argc, char **argv)
 {
-    if (ef_cli_wants_help(argc, argv)) {
-        help();
-        return 0;
-    }
-    const char *root = NULL, *model = NULL, *backend = "asm", *cascade = NULL;
+    const char *model = NULL, *cascade = NULL;
+    static const char *const backends[] = {"asm", "dlib", NULL};
     char def_model[4096];
-    const char **ids = calloc((size_t)argc + 1, sizeof *ids);
-    int n_ids = 0, rc = 2, force = 0;
+    const char **ids = calloc((size_t)argc + 1, sizeof *ids), *pos[1] = {NULL};
+    int rc = 2, force = 0, backend = 0;
     long jobs = 1;
     double smooth = 0;
     EfCorpus *c = NULL;
     pthread_t *th = NULL;
     if (!ids) return 1;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--seq") && i + 1 < argc) ids[n_ids++] = argv[++i];
-        else if (!strcmp(a, "-j") && i + 1 < argc) {
-            if (!ef_cli_parse_int(CMD, a, argv[++i], 1, 64, &jobs)) goto done;
-        } else if (!strcmp(a, "--model") && i + 1 < argc) model = argv[++i];
-        else if (!strcmp(a, "--force")) force = 1;
-        else if (!strcmp(a, "--smooth") && i + 1 < argc) {
-            if (!ef_cli_parse_double(CMD, a, argv[++i], 0, 0.95, &smooth)) goto done;
-        } else if (!strcmp(a, "--backend") && i + 1 < argc) backend = argv[++i];
-        else if (!strcmp(a, "--cascade") && i + 1 < argc) cascade = argv[++i];
-        else if (a[0] == '-') {
-            rc = ef_cli_usage_error(CMD, "unknown or incomplete option '%s'", a);
-            goto done;
-        } else if (!root) root = a;
-        else {
-            rc = ef_cli_usage_error(CMD, "one CORPUS only (got '%s' and '%s')", root, a);
-            goto done;
-        }
-    }
-    if (!root) {
-        rc = ef_cli_usage_error(CMD, "give the CORPUS folder");
-        goto done;
-    }
-    int use_dlib = !strcmp(backend, "dlib");
-    if (!use_dlib && strcmp(backend, "asm")) {
-        rc = ef_cli_usage_error(CMD, "--backend expects asm or dlib, got '%s'", backend);
-        goto done;
-    }
+    EfOptList seqs = {ids, 0, argc + 1}, positional = {pos, 0, 1};
+    const EfOpt opts[] = {
+        EF_OPTION_LIST("--seq", 0, &seqs, "ID", "track only this sequence (repeatable)"),
+        EF_OPTION_INT(NULL, 'j', &jobs, "N", 1, 64, "sequences tracked in parallel, 1..64 (default 1)"),
+        EF_OPTION_FLAG("--force", 0, &force, "re-track sequences that already have landmarks (the old landmarks/\n"
+                                             "folder is kept as landmarks.bak-<UTC time>/; default: refuse)"),
+        EF_OPTION_STRING("--model", 0, &model, "M", "tracker model (default SAMPLE_DATA/models/tracker.asm)"),
+        EF_OPTION_DOUBLE("--smooth", 0, &smooth, "A", 0, 0.95,
+                         "temporal smoothing of the written points, 0 <= A <= 0.95: out = A*previous\n"
+                         "out + (1-A)*fit, reset at re-detections (default 0 = off)"),
+        EF_OPTION_CHOICE("--backend", 0, &backend, "B", backends, "asm (default) or dlib (detect + predict every frame)"
+#ifndef EF_HAVE_DLIB
+                                                                  " (not built in this binary)"
+#endif
+                         ),
+        EF_OPTION_STRING("--cascade", 0, &cascade, "XML",
+                         "use this Haar/LBP cascade as the face detector (default: dlib's HOG\n"
+                         "detector when built with dlib, else " EF_TRACKER_DEFAULT_CASCADE ")"),
+    };
+    const EfOptSpec spec = {.cmd = CMD, .usage = "CORPUS [--seq ID]... [-j N] [--model M] [--force] [options]",
+                            .about = k_about, .opts = opts, .n_opts = (int)(sizeof opts / sizeof opts[0]),
+                            .positional = &positional, .pos_names = "CORPUS", .min_pos = 1};
+    if ((rc = ef_opt_parse(&spec, argc, argv)) != EF_OPT_CONTINUE) goto done;
+    rc = 2;
+    const char *root = pos[0];
+    int n_ids = seqs.n;
+    int use_dlib = backend == 1;
 #ifndef EF_HAVE_DLIB
     if (use_dlib) {
         rc = ef_cli_usage_error(CMD, "this emofap was built without dlib: --backend dlib is unavailable");
@@ -366,7 +213,7 @@ int ef_cli_track(int argc, char **argv)
         char first[4200] = "", lm[4096];
         for (int i = 0; i < n_ids; i++) {
             if (ef_corpus_seq_path(c, ids[i], "landmarks", lm, sizeof lm) < 0) continue;
-            int np = count_pts(lm);
+            int np = ef_tracker_seq_count_pts(lm);
             if (np > 0 && n_have++ == 0)
                 snprintf(first, sizeof first, "%s already holds %d .pts file%s", lm, np, np == 1 ? "" : "s");
         }

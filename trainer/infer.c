@@ -19,6 +19,21 @@ static inline double lae(double a, double b)
     return a + log1p(exp(b - a));
 }
 
+/* log(e^a + e^b + e^c) with one log (the chain that goes back has three predecessors). */
+static inline double lae3(double a, double b, double c)
+{
+    double mx = a > b ? a : b;
+    if (c > mx) mx = c;
+    if (mx == -INFINITY) return mx;
+    /* the largest term is exp(0) = 1: two exponentials for the other two */
+    double s = 1.0, d;
+    int skipped = 0;
+    if ((d = a - mx) > -700.0 && (d < 0 || skipped++)) s += ef_ssdbn_exp(d);
+    if ((d = b - mx) > -700.0 && (d < 0 || skipped++)) s += ef_ssdbn_exp(d);
+    if ((d = c - mx) > -700.0 && (d < 0 || skipped++)) s += ef_ssdbn_exp(d);
+    return mx + log(s);
+}
+
 
 EF_SSDBN_HOT void ef_ssdbn_stream_eval(const EfSsdbn *m, int k, const double *x, int T, double *state_ll, double *mix_ll,
                           double *resp)
@@ -138,12 +153,25 @@ int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, d
         la[i] = (i == S - 1) ? 0.0 : log(m->aii[i]);
         lb[i] = (i == S - 1) ? -INFINITY : log1p(-m->aii[i]);
     }
+    double lc[EF_SSDBN_MAX_STATES]; /* log down probability (bidirectional chain) */
+    if (m->bidir)
+        for (int i = 0; i < S; i++) {
+            la[i] = log(m->aii[i]);
+            lb[i] = i == S - 1 ? -INFINITY : log(1.0 - m->aii[i] - m->adown[i]);
+            lc[i] = m->adown[i] > 0 ? log(m->adown[i]) : -INFINITY;
+        }
     for (int j = 0; j < S; j++) alpha[j] = -INFINITY;
     alpha[0] = ll[0];
     for (int t = 1; t < T; t++) {
         const double *ap = alpha + (size_t)(t - 1) * S;
         double *a = alpha + (size_t)t * S;
         const double *l = ll + (size_t)t * S;
+        if (m->bidir) {
+            for (int j = 0; j < S; j++)
+                a[j] = lae3(ap[j] + la[j], j > 0 ? ap[j - 1] + lb[j - 1] : -INFINITY,
+                            j < S - 1 ? ap[j + 1] + lc[j + 1] : -INFINITY) + l[j];
+            continue;
+        }
         a[0] = ap[0] + la[0] + l[0];
         for (int j = 1; j < S; j++) a[j] = lae(ap[j] + la[j], ap[j - 1] + lb[j - 1]) + l[j];
     }
@@ -165,6 +193,12 @@ int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, d
         const double *bn = beta + (size_t)(t + 1) * S;
         const double *l = ll + (size_t)(t + 1) * S;
         double *b = beta + (size_t)t * S;
+        if (m->bidir) {
+            for (int i = 0; i < S; i++)
+                b[i] = lae3(la[i] + l[i] + bn[i], i < S - 1 ? lb[i] + l[i + 1] + bn[i + 1] : -INFINITY,
+                            i > 0 ? lc[i] + l[i - 1] + bn[i - 1] : -INFINITY);
+            continue;
+        }
         b[S - 1] = la[S - 1] + l[S - 1] + bn[S - 1];
         for (int i = 0; i < S - 1; i++) b[i] = lae(la[i] + l[i] + bn[i], lb[i] + l[i + 1] + bn[i + 1]);
     }
@@ -232,9 +266,58 @@ int ef_ssdbn_loglik(const EfSsdbn *m, const double *xe, const double *xv, int T,
     return ef_ssdbn_posteriors(m, xe, xv, T, use, NULL, logp);
 }
 
+/* Viterbi on the chain that can go back: three predecessors (stay, from below, from above). */
+static int viterbi_bidir(const EfSsdbn *m, const double *ll, int T, int *path, double *score)
+{
+    const int S = m->S;
+    double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES], lc[EF_SSDBN_MAX_STATES];
+    for (int i = 0; i < S; i++) {
+        la[i] = log(m->aii[i]);
+        lb[i] = i == S - 1 ? -INFINITY : log(1.0 - m->aii[i] - m->adown[i]);
+        lc[i] = m->adown[i] > 0 ? log(m->adown[i]) : -INFINITY;
+    }
+    signed char *bp = ef_malloc_array((size_t)T * S, 1);
+    if (!bp) return EF_ERR_NOMEM;
+    double cur[EF_SSDBN_MAX_STATES], nxt[EF_SSDBN_MAX_STATES];
+    for (int j = 0; j < S; j++) cur[j] = -INFINITY;
+    cur[0] = ll[0];
+    memset(bp, 0, (size_t)S);
+    for (int t = 1; t < T; t++) {
+        const double *l = ll + (size_t)t * S;
+        for (int j = 0; j < S; j++) {
+            double best = cur[j] + la[j];
+            signed char b = 0; /* ties: prefer staying, then the state below (deterministic) */
+            double up = j > 0 ? cur[j - 1] + lb[j - 1] : -INFINITY;
+            double dn = j < S - 1 ? cur[j + 1] + lc[j + 1] : -INFINITY;
+            if (up > best) best = up, b = -1;
+            if (dn > best) best = dn, b = 1;
+            nxt[j] = best + l[j];
+            bp[(size_t)t * S + j] = b;
+        }
+        memcpy(cur, nxt, (size_t)S * sizeof(double));
+    }
+    int best = S - 1;
+    if (!m->end_last)
+        for (int j = S - 2; j >= 0; j--)
+            if (cur[j] > cur[best]) best = j;
+    if (!(cur[best] > -INFINITY)) {
+        free(bp);
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
+    }
+    if (score) *score = cur[best];
+    int s = best;
+    for (int t = T - 1; t >= 0; t--) {
+        path[t] = s;
+        if (t > 0) s += bp[(size_t)t * S + s];
+    }
+    free(bp);
+    return 0;
+}
+
 int ef_ssdbn_viterbi_ll(const EfSsdbn *m, const double *ll, int T, int *path, double *score)
 {
     if (!m || !ll || T < 1 || !path) return ef_error_set(EF_ERR_RANGE, "ssdbn: viterbi: bad arguments (T %d)", T);
+    if (m->bidir) return viterbi_bidir(m, ll, T, path, score);
     const int S = m->S;
     if (m->end_last && T < S) return no_path(m, T);
     double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES];
@@ -292,6 +375,8 @@ int ef_ssdbn_nbest_ll(const EfSsdbn *m, const double *ll, int T, int n_best, int
     if (!m || !ll || T < 1 || n_best < 1 || !paths || !scores)
         return ef_error_set(EF_ERR_RANGE, "ssdbn: nbest: bad arguments (T %d, N %d)", T, n_best);
     const int S = m->S, N = n_best;
+    if (m->bidir)
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: N-best paths need the left-to-right chain (this model goes back)");
     if (m->end_last && T < S) return no_path(m, T);
     double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES];
     for (int i = 0; i < S; i++) {
