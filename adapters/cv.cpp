@@ -24,6 +24,11 @@ extern "C" {
     }                                                                                          \
     catch (const std::exception &ex) { return ef_error_set(EF_ERR_INTERNAL, "%s: OpenCV: %s", where_, ex.what()); } \
     catch (...) { return ef_error_set(EF_ERR_INTERNAL, "%s: OpenCV: unknown exception", where_); }
+// The same boundary for a constructor: the error (code_, naming path_) is set and NULL returned.
+#define EF_CV_CATCH_NULL(code_, path_)                                                               \
+    }                                                                                              \
+    catch (const std::exception &ex) { ef_error_set(code_, "%s: OpenCV: %s", path_, ex.what()); return nullptr; } \
+    catch (...) { ef_error_set(code_, "%s: OpenCV: unknown exception", path_); return nullptr; }
 
 // ---- video decoding ----
 struct EfCvVideo {
@@ -36,7 +41,7 @@ struct EfCvVideo {
 
 extern "C" EfCvVideo *ef_cv_video_open(const char *path)
 {
-    try {
+    EF_CV_TRY
         struct stat st;
         if (stat(path, &st) != 0) {
             ef_error_set(EF_ERR_NOTFOUND, "%s: no such video file", path);
@@ -63,13 +68,7 @@ extern "C" EfCvVideo *ef_cv_video_open(const char *path)
         }
         if (!(v->fps > 0 && v->fps < 1000)) v->fps = 25.0;
         return v;
-    } catch (const std::exception &ex) {
-        ef_error_set(EF_ERR_FORMAT, "%s: OpenCV: %s", path, ex.what());
-        return nullptr;
-    } catch (...) {
-        ef_error_set(EF_ERR_FORMAT, "%s: OpenCV: unknown exception", path);
-        return nullptr;
-    }
+    EF_CV_CATCH_NULL(EF_ERR_FORMAT, path)
 }
 
 extern "C" void ef_cv_video_close(EfCvVideo *v)
@@ -106,7 +105,7 @@ struct EfCvCascade {
 
 extern "C" EfCvCascade *ef_cv_cascade_load(const char *path)
 {
-    try {
+    EF_CV_TRY
         struct stat st;
         if (stat(path, &st) != 0) {
             ef_error_set(EF_ERR_NOTFOUND, "%s: no such cascade file (install opencv-data)", path);
@@ -119,13 +118,7 @@ extern "C" EfCvCascade *ef_cv_cascade_load(const char *path)
             return nullptr;
         }
         return c;
-    } catch (const std::exception &ex) {
-        ef_error_set(EF_ERR_FORMAT, "%s: OpenCV: %s", path, ex.what());
-        return nullptr;
-    } catch (...) {
-        ef_error_set(EF_ERR_FORMAT, "%s: OpenCV: unknown exception", path);
-        return nullptr;
-    }
+    EF_CV_CATCH_NULL(EF_ERR_FORMAT, path)
 }
 
 extern "C" void ef_cv_cascade_free(EfCvCascade *c)
@@ -264,7 +257,7 @@ struct EfCvVideoWriter {
 
 extern "C" EfCvVideoWriter *ef_cv_video_writer_open(const char *path, int w, int h, double fps)
 {
-    try {
+    EF_CV_TRY
         if (w < 1 || h < 1 || !(fps > 0)) {
             ef_error_set(EF_ERR_RANGE, "%s: bad video size %dx%d or fps %g", path, w, h, fps);
             return nullptr;
@@ -282,13 +275,7 @@ extern "C" EfCvVideoWriter *ef_cv_video_writer_open(const char *path, int w, int
             return nullptr;
         }
         return v;
-    } catch (const std::exception &ex) {
-        ef_error_set(EF_ERR_IO, "%s: OpenCV: %s", path, ex.what());
-        return nullptr;
-    } catch (...) {
-        ef_error_set(EF_ERR_IO, "%s: OpenCV: unknown exception", path);
-        return nullptr;
-    }
+    EF_CV_CATCH_NULL(EF_ERR_IO, path)
 }
 
 extern "C" int ef_cv_video_writer_write_rgb(EfCvVideoWriter *v, const uint8_t *rgb)

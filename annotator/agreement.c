@@ -5,6 +5,7 @@
 #include <stdlib.h>
 
 #include "core/error.h"
+#include "core/stats.h"
 
 static void moments(const double *x, const double *y, int n, double *mx, double *my,
                     double *sxx, double *syy, double *sxy)
@@ -28,15 +29,6 @@ static void moments(const double *x, const double *y, int n, double *mx, double 
     *sxx = a / n;
     *syy = b / n;
     *sxy = c / n;
-}
-
-double ef_agree_pearson(const double *x, const double *y, int n)
-{
-    if (n < 2) return NAN;
-    double mx, my, sxx, syy, sxy;
-    moments(x, y, n, &mx, &my, &sxx, &syy, &sxy);
-    if (sxx <= 0 || syy <= 0) return NAN;
-    return sxy / sqrt(sxx * syy);
 }
 
 double ef_agree_ccc(const double *x, const double *y, int n)
@@ -91,7 +83,7 @@ int ef_agree_stats(const double *const *series, int n, int k, double *tmp, EfAgr
     int np = 0, nc = 0;
     for (int a = 0; a < k; a++)
         for (int b = a + 1; b < k; b++) {
-            double p = ef_agree_pearson(series[a], series[b], n);
+            double p = ef_stats_pearson(series[a], 1, series[b], 1, n);
             double c = ef_agree_ccc(series[a], series[b], n);
             if (!isnan(p)) {
                 sp += p;

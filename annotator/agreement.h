@@ -11,8 +11,7 @@
 extern "C" {
 #endif
 
-/* Pearson correlation of x and y (n samples). NAN if n < 2 or either has zero variance. */
-double ef_agree_pearson(const double *x, const double *y, int n);
+/* Pearson correlation: ef_stats_pearson (core/stats.h), one implementation for every module. */
 /* Lin's CCC = 2 s_xy / (s_x^2 + s_y^2 + (mean_x - mean_y)^2), moments with 1/n.
  * NAN if n < 1 or the denominator is 0 (both constant and equal). */
 double ef_agree_ccc(const double *x, const double *y, int n);

@@ -130,7 +130,7 @@ static void draw_top_bar(EfShell *sh, float W)
         ef_gui_pop_item_width();
         ef_gui_tooltip("Your name: traces are saved as seq/<id>/trace.<rater>.csv. Type it and press Enter.");
         if ((enter || left) && strcmp(sh->rater_edit, sh->rater) != 0) {
-            if (!ef_journal_valid_rater(sh->rater_edit)) {
+            if (!ef_trace_valid_rater(sh->rater_edit)) {
                 ef_shell_say(sh, EF_COL_WARN, "rater names use letters, digits, '_' and '-' only");
                 snprintf(sh->rater_edit, sizeof sh->rater_edit, "%s", sh->rater);
             } else {
@@ -415,8 +415,8 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
         }
     }
     const char *user = getenv("USER");
-    snprintf(sh->rater, sizeof sh->rater, "%s", opt->rater ? opt->rater : (user && ef_journal_valid_rater(user)) ? user : "rater1");
-    if (!ef_journal_valid_rater(sh->rater)) {
+    snprintf(sh->rater, sizeof sh->rater, "%s", opt->rater ? opt->rater : (user && ef_trace_valid_rater(user)) ? user : "rater1");
+    if (!ef_trace_valid_rater(sh->rater)) {
         rc = ef_error_set(EF_ERR_USAGE, "rater name '%s': use 1-63 letters, digits, '_' or '-'", sh->rater);
         goto done;
     }

@@ -31,14 +31,8 @@ int ef_browse_seq_status(const EfCorpus *c, const char *id, EfSeqStatus *st)
     if (!ef_is_dir(dir)) return 0;
     if (ef_list_dir(dir, ".csv", &names, &n) == 0) {
         for (int i = 0; i < n && st->n_raters < EF_BROWSE_MAX_RATERS; i++) {
-            size_t L = strlen(names[i]);
-            if (L < 11 || strncmp(names[i], "trace.", 6) != 0) continue;
-            char r[64];
-            size_t rl = L - 10;
-            if (rl >= sizeof r) continue;
-            memcpy(r, names[i] + 6, rl);
-            r[rl] = '\0';
-            if (!ef_journal_valid_rater(r)) continue;
+            char r[EF_TRACE_RATER_MAX + 1];
+            if (!ef_trace_rater_of(names[i], r, sizeof r)) continue;
             snprintf(st->raters[st->n_raters++], 64, "%s", r);
         }
         ef_free_names(names, n);

@@ -11,17 +11,6 @@
 #include "core/error.h"
 #include "core/fsutil.h"
 
-int ef_journal_valid_rater(const char *name)
-{
-    size_t n = name ? strlen(name) : 0;
-    if (n < 1 || n > 63) return 0;
-    for (size_t i = 0; i < n; i++) {
-        char c = name[i];
-        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-')) return 0;
-    }
-    return 1;
-}
-
 static int dir_path(const char *root, const char *seq, char *out, size_t outsz)
 {
     int k = snprintf(out, outsz, "%s/.emofap/autosave/%s", root, seq);
@@ -31,7 +20,10 @@ static int dir_path(const char *root, const char *seq, char *out, size_t outsz)
 
 int ef_journal_entry_path(const char *root, const char *seq, const char *rater, char *out, size_t outsz)
 {
-    int k = snprintf(out, outsz, "%s/.emofap/autosave/%s/trace.%s.csv", root, seq, rater);
+    char name[EF_TRACE_RATER_MAX + 16];
+    int rc = ef_trace_file_name(rater, name, sizeof name);
+    if (rc) return rc;
+    int k = snprintf(out, outsz, "%s/.emofap/autosave/%s/%s", root, seq, name);
     if (k < 0 || (size_t)k >= outsz) return ef_error_set(EF_ERR_RANGE, "autosave path for %s/%s is too long", seq, rater);
     return 0;
 }
@@ -87,15 +79,8 @@ int ef_journal_list(const char *root, EfJournalEntry **entries, int *n)
         if (snprintf(dir, sizeof dir, "%s/%s", base, seqs[i]) >= (int)sizeof dir) continue;
         if (ef_list_dir(dir, ".csv", &files, &nf)) continue;
         for (int j = 0; j < nf; j++) {
-            const char *f = files[j];
-            size_t L = strlen(f);
-            if (L < 11 || strncmp(f, "trace.", 6) != 0) continue;
-            char rater[64];
-            size_t rl = L - 6 - 4;
-            if (rl >= sizeof rater) continue;
-            memcpy(rater, f + 6, rl);
-            rater[rl] = '\0';
-            if (!ef_journal_valid_rater(rater)) continue;
+            char rater[EF_TRACE_RATER_MAX + 1];
+            if (!ef_trace_rater_of(files[j], rater, sizeof rater)) continue;
             if (*n == cap) {
                 int nc = cap ? cap * 2 : 8;
                 EfJournalEntry *p = realloc(list, sizeof *p * (size_t)nc);
@@ -113,7 +98,7 @@ int ef_journal_list(const char *root, EfJournalEntry **entries, int *n)
             snprintf(e->rater, sizeof e->rater, "%s", rater);
             char path[8192];
             struct stat st;
-            if (snprintf(path, sizeof path, "%s/%s", dir, f) >= (int)sizeof path) path[0] = '\0';
+            if (snprintf(path, sizeof path, "%s/%s", dir, files[j]) >= (int)sizeof path) path[0] = '\0';
             e->mtime = stat(path, &st) == 0 ? (long)st.st_mtime : 0;
             (*n)++;
         }

@@ -16,8 +16,7 @@
 extern "C" {
 #endif
 
-/* 1 if name is a valid rater name: 1-63 characters from [A-Za-z0-9_-]. */
-int ef_journal_valid_rater(const char *name);
+/* Rater names: ef_trace_valid_rater (core/trace.h), the one rule of every module. */
 
 /* Path of the autosave entry for (seq, rater) into out. EF_ERR_RANGE if it does not fit. */
 int ef_journal_entry_path(const char *root, const char *seq, const char *rater, char *out, size_t outsz);

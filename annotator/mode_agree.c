@@ -88,48 +88,40 @@ static void compute(Agree *m)
                  "Trace it under another rater name, or import CARMA files.", m->k);
         return;
     }
-    /* align on the frames every rater has */
-    int n = sh->n_frames, k = m->k;
-    double *buf = calloc((size_t)n * (size_t)(2 * k), sizeof(double));
-    unsigned char *cnt = calloc((size_t)n, 1);
+    /* align on the frames every rater has (core's ef_trace_align, the one the CLI's agree uses) */
+    int k = m->k, n0 = m->tr[0]->n;
+    long *keybuf = NULL;
     double *col = NULL;
-    if (!buf || !cnt) goto done;
+    size_t total = 0;
+    for (int j = 0; j < k; j++) total += (size_t)m->tr[j]->n;
+    keybuf = malloc(sizeof(long) * (total ? total : 1));
+    col = malloc(sizeof(double) * 2 * (size_t)k * (size_t)(n0 ? n0 : 1));
+    if (!keybuf || !col) goto done;
+    const long *keys[MAX_AGREE];
+    const double *se[MAX_AGREE], *sa[MAX_AGREE];
+    double *series[2][MAX_AGREE];
+    int ns[MAX_AGREE];
+    long *kp = keybuf;
     for (int j = 0; j < k; j++) {
         const EfTrace *t = m->tr[j];
-        for (int i = 0; i < t->n; i++) {
-            int f = t->frame[i];
-            if (f < 1 || f > n) continue;
-            buf[(size_t)(f - 1) * 2 * k + j] = t->e[i];
-            buf[(size_t)(f - 1) * 2 * k + k + j] = t->a[i];
-            if (cnt[f - 1] == j) cnt[f - 1]++;
-        }
+        for (int i = 0; i < t->n; i++) kp[i] = t->frame[i];
+        keys[j] = kp, se[j] = t->e, sa[j] = t->a, ns[j] = t->n;
+        kp += t->n;
+        series[0][j] = col + (size_t)j * n0;
+        series[1][j] = col + (size_t)(k + j) * n0;
     }
-    int nm = 0;
-    for (int f = 0; f < n; f++)
-        if (cnt[f] == k) {
-            memmove(&buf[(size_t)nm * 2 * k], &buf[(size_t)f * 2 * k], sizeof(double) * 2 * (size_t)k);
-            nm++;
-        }
+    int nm = ef_trace_align(k, keys, se, sa, ns, series[0], series[1]);
     if (nm < 2) {
-        snprintf(m->msg, sizeof m->msg, "the raters' traces share only %d frames", nm);
+        snprintf(m->msg, sizeof m->msg, "the raters' traces share only %d frames", nm < 0 ? 0 : nm);
         goto done;
     }
-    col = malloc(sizeof(double) * (size_t)nm * k);
-    if (!col) goto done;
-    for (int axis = 0; axis < 2; axis++) {
-        double *series[MAX_AGREE];
-        for (int j = 0; j < k; j++) {
-            series[j] = col + (size_t)j * nm;
-            for (int i = 0; i < nm; i++) series[j][i] = buf[(size_t)i * 2 * k + axis * k + j];
-        }
-        ef_agree_stats((const double *const *)series, nm, k, NULL, &m->stats[axis]);
-    }
+    for (int axis = 0; axis < 2; axis++)
+        ef_agree_stats((const double *const *)series[axis], nm, k, NULL, &m->stats[axis]);
     m->n = nm;
     m->ok = 1;
 done:
     free(col);
-    free(buf);
-    free(cnt);
+    free(keybuf);
 }
 
 static void *create(EfShell *sh)

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/fsutil.h"
+#include "core/image.h"
 #include "core/log.h"
 
 #define SLOTS_BEHIND 4
@@ -35,26 +36,6 @@ struct EfPlayer {
     double ms_total;
     unsigned char *bad; /* frames that failed to decode: not retried */
 };
-
-static int is_image_name(const char *s)
-{
-    static const char *ext[] = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".ppm", ".pgm", ".exr", ".webp", ".tga"};
-    size_t L = strlen(s);
-    for (size_t i = 0; i < sizeof ext / sizeof ext[0]; i++) {
-        size_t e = strlen(ext[i]);
-        if (L > e) {
-            const char *p = s + L - e;
-            size_t k = 0;
-            for (; k < e; k++) {
-                char c = p[k];
-                if (c >= 'A' && c <= 'Z') c = (char)(c - 'A' + 'a');
-                if (c != ext[i][k]) break;
-            }
-            if (k == e) return 1;
-        }
-    }
-    return 0;
-}
 
 static double now_ms(void)
 {
@@ -162,7 +143,7 @@ EfPlayer *ef_player_new(const char *frames_dir, int ahead)
     p->names = calloc((size_t)(nall ? nall : 1), sizeof *p->names);
     if (!p->names) goto fail_nomem;
     for (int i = 0; i < nall; i++)
-        if (is_image_name(all[i])) {
+        if (ef_image_is_image_name(all[i])) {
             p->names[p->n++] = all[i];
             all[i] = NULL;
         }

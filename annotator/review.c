@@ -178,22 +178,10 @@ static int list_raters(EfReview *r)
     ef_free_names(r->raters, r->n_raters);
     r->raters = NULL;
     r->n_raters = 0;
-    if (ef_list_dir(r->seq_dir, ".csv", &names, &n) != 0) return ef_error_code();
-    int k = 0;
-    for (int i = 0; i < n; i++) {
-        size_t L = strlen(names[i]);
-        if (L > 10 && !strncmp(names[i], "trace.", 6)) {
-            memmove(names[i], names[i] + 6, L - 6 + 1);
-            names[i][L - 6 - 4] = '\0';
-            if (ef_journal_valid_rater(names[i])) {
-                names[k++] = names[i];
-                continue;
-            }
-        }
-        free(names[i]);
-    }
+    int rc = ef_trace_list_raters(r->seq_dir, &names, &n);
+    if (rc) return rc;
     r->raters = names;
-    r->n_raters = k;
+    r->n_raters = n;
     return 0;
 }
 
@@ -347,7 +335,7 @@ int ef_review_request(EfReview *r, int model, EfSynthMethod method, const char *
 {
     if (model != EF_REVIEW_AUTO && (model < 0 || model >= ef_review_n_models(r)))
         return ef_error_set(EF_ERR_RANGE, "review: no model %d (%d loaded)", model, ef_review_n_models(r));
-    if (!rater || !ef_journal_valid_rater(rater)) return ef_error_set(EF_ERR_USAGE, "review: bad rater name '%s'", rater ? rater : "");
+    if (!rater || !ef_trace_valid_rater(rater)) return ef_error_set(EF_ERR_USAGE, "review: bad rater name '%s'", rater ? rater : "");
     if (r->req_valid && r->req.model == model && r->req.method == method && !strcmp(r->req.rater, rater)) return 0;
     char path[4200];
     snprintf(path, sizeof path, "%s/trace.%s.csv", r->seq_dir, rater);
@@ -509,7 +497,7 @@ void ef_review_live_row(const EfReview *r, int i, double *t, double *e, double *
 
 int ef_review_live_save(EfReview *r, const char *rater, char *trace_out, size_t trace_sz, char *fap_out, size_t fap_sz)
 {
-    if (!rater || !ef_journal_valid_rater(rater))
+    if (!rater || !ef_trace_valid_rater(rater))
         return ef_error_set(EF_ERR_USAGE, "live trace: rater name '%s': use letters, digits, '_' and '-'", rater ? rater : "");
     const int n = r->live_n;
     if (n < 1) return ef_error_set(EF_ERR_USAGE, "live trace: nothing recorded");

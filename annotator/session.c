@@ -40,8 +40,7 @@ int ef_shell_unsaved(const EfShell *sh)
 void ef_shell_trace_path(const EfShell *sh, const char *seq, const char *rater, char *out, size_t size)
 {
     char name[128];
-    snprintf(name, sizeof name, "trace.%s.csv", rater);
-    if (!sh->corpus || ef_corpus_seq_path(sh->corpus, seq, name, out, size)) out[0] = '\0';
+    if (ef_trace_file_name(rater, name, sizeof name) || !sh->corpus || ef_corpus_seq_path(sh->corpus, seq, name, out, size)) out[0] = '\0';
 }
 
 void ef_shell_refresh_status(EfShell *sh)

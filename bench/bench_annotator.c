@@ -14,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bench/benchutil.h"
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/fsutil.h"
@@ -41,24 +42,13 @@ static int run(const char *cmd, double *cpu_ms, double *dec_ms, double *fps)
 
 
 /* CPU time of this thread: the refit's cost on one core, not the machine's load */
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-static int cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
+static double now_ms(void) { return ef_bench_ms(CLOCK_THREAD_CPUTIME_ID); }
 
 static void report(const char *what, double *t, int n)
 {
     double sum = 0;
     for (int i = 0; i < n; i++) sum += t[i];
-    qsort(t, (size_t)n, sizeof *t, cmp_d);
+    qsort(t, (size_t)n, sizeof *t, ef_bench_cmp_double);
     printf("  %-44s n %4d  mean %6.2f ms  median %6.2f  p95 %6.2f  max %6.2f  (%.2f x the 16 ms budget at p95)\n", what, n,
            sum / n, t[n / 2], t[(int)(n * 0.95)], t[n - 1], t[(int)(n * 0.95)] / 16.0);
 }

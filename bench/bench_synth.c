@@ -13,31 +13,16 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench/benchutil.h"
 #include "core/error.h"
+#include "core/rng.h"
 #include "synth/synth.h"
 #include "trainer/ssdbn.h"
 
-static unsigned long long g_rng = 0x9E3779B97F4A7C15ULL;
-static double urand(void)
-{
-    g_rng ^= g_rng << 13;
-    g_rng ^= g_rng >> 7;
-    g_rng ^= g_rng << 17;
-    return (double)(g_rng >> 11) / 9007199254740992.0;
-}
+static uint64_t g_rng = 0x9E3779B97F4A7C15ULL; /* Marsaglia xorshift64, core/rng.h */
+static double urand(void) { return ef_rng_u53(ef_rng_next_xorshift64(&g_rng)); }
 
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts); /* CPU time: robust on a shared machine */
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-static int cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
+static double now_ms(void) { return ef_bench_ms(CLOCK_PROCESS_CPUTIME_ID); } /* CPU time: robust on a shared machine */
 
 static EfSsdbn *make_model(int S, int M, int Dv, int deltas)
 {
@@ -117,7 +102,7 @@ int main(int argc, char **argv)
             }
             times[i] = now_ms() - t0;
         }
-        qsort(times, reps, sizeof *times, cmp_d);
+        qsort(times, reps, sizeof *times, ef_bench_cmp_double);
         double med = times[reps / 2];
         if (r == 0 || base == 0) base = med;
         printf("  %-42s %8.3f ms   x%.1f of e-only%s\n", runs[r].name, med, med / base,
@@ -141,7 +126,7 @@ int main(int argc, char **argv)
                     if (ef_synth_online_push(on, ea + 2 * t, v, &f) < 0) return 1;
                 times[i] = (now_ms() - t0) / T;
             }
-            qsort(times, reps, sizeof *times, cmp_d);
+            qsort(times, reps, sizeof *times, ef_bench_cmp_double);
             printf("  online lag %2d, local EM %d: %7.2f us per frame\n", lags[li], local, times[reps / 2] * 1e3);
             ef_synth_online_free(on);
         }

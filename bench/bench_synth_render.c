@@ -6,23 +6,13 @@
 #include <stdlib.h>
 #include <time.h>
 
+#include "bench/benchutil.h"
 #include "core/error.h"
 #include "core/image.h"
 #include "core/pts.h"
 #include "synth/render.h"
 
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-static int cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
+static double now_ms(void) { return ef_bench_ms(CLOCK_PROCESS_CPUTIME_ID); }
 
 int main(int argc, char **argv)
 {
@@ -47,7 +37,7 @@ int main(int argc, char **argv)
                 if (ef_synth_renderer_fap(rr, NULL, f12, o, NULL) != 0) return 1;
                 times[i] = now_ms() - t0;
             }
-            qsort(times, reps, sizeof *times, cmp_d);
+            qsort(times, reps, sizeof *times, ef_bench_cmp_double);
             printf("bench_synth_render: render one %dx%d frame (warp maps + remap): %.2f ms\n", img->width, img->height, times[reps / 2]);
             ef_synth_renderer_free(rr);
             ef_image_free(o);

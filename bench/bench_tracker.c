@@ -16,6 +16,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench/benchutil.h"
 #include "adapters/cv.h"
 #include "core/error.h"
 #include "core/fsutil.h"
@@ -27,23 +28,23 @@
 #include "adapters/dlib.h"
 #endif
 
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
+static double now_ms(void) { return ef_bench_ms(CLOCK_MONOTONIC); }
 
-static int cmp_d(const void *a, const void *b)
+/* The gray image dir/name and its 68 points from the .tem beside it, or NULL (skip it). */
+static EfImage *read_annotated(const char *dir, const char *name, EfShape *truth)
 {
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
+    char img[4200], tem[4200];
+    snprintf(img, sizeof img, "%s/%s", dir, name);
+    snprintf(tem, sizeof tem, "%s", img);
+    strcpy(strrchr(tem, '.'), ".tem");
+    if (ef_tem_read_ibug68(tem, truth) < 0) return NULL;
+    return ef_image_read(img, 1);
 }
 
 static double med(double *v, int n)
 {
     if (n == 0) return NAN;
-    qsort(v, (size_t)n, sizeof *v, cmp_d);
+    qsort(v, (size_t)n, sizeof *v, ef_bench_cmp_double);
     return v[n / 2];
 }
 
@@ -155,13 +156,8 @@ static void london(EfTracker *t, const char *data, void *dl)
     for (int i = 0; i < n; i++) {
         long id = strtol(names[i], NULL, 10);
         if (id % 5) continue;
-        char img[4200], tem[4200];
-        snprintf(img, sizeof img, "%s/%s", dir, names[i]);
-        snprintf(tem, sizeof tem, "%s", img);
-        strcpy(strrchr(tem, '.'), ".tem");
         EfShape truth, s;
-        if (ef_tem_read_ibug68(tem, &truth) < 0) continue;
-        EfImage *g = ef_image_read(img, 1);
+        EfImage *g = read_annotated(dir, names[i], &truth);
         if (!g) continue;
         faces++;
         EfRect r[4];
@@ -316,7 +312,7 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
         double *e = malloc(sizeof(double) * (size_t)(nme.n ? nme.n : 1));
         if (!e) abort();
         memcpy(e, nme.v, sizeof(double) * (size_t)nme.n);
-        qsort(e, (size_t)nme.n, sizeof *e, cmp_d);
+        qsort(e, (size_t)nme.n, sizeof *e, ef_bench_cmp_double);
         printf("  NME vs dlib median %.4f p95 %.4f (targets <= 0.05, <= 0.10); frames lost %d\n",
                nme.n ? e[nme.n / 2] : NAN, nme.n ? e[(int)(0.95 * (nme.n - 1))] : NAN, lost_ref);
         free(e);
@@ -359,13 +355,8 @@ static void detection(EfTracker *t, const char *data, int quick)
     int nn;
     if (ef_list_dir(dir, ".jpg", &names, &nn) < 0) return;
     for (int i = 0; i < nn; i++) {
-        char img[4200], tem[4200];
-        snprintf(img, sizeof img, "%s/%s", dir, names[i]);
-        snprintf(tem, sizeof tem, "%s", img);
-        strcpy(strrchr(tem, '.'), ".tem");
         EfShape truth, s;
-        if (ef_tem_read_ibug68(tem, &truth) < 0) continue;
-        EfImage *g = ef_image_read(img, 1);
+        EfImage *g = read_annotated(dir, names[i], &truth);
         if (!g) continue;
         n++;
         double cx = 0, cy = 0, iod = ef_shape_interocular_outer(&truth);

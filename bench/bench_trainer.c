@@ -12,29 +12,19 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench/benchutil.h"
 #include "core/error.h"
+#include "core/rng.h"
 #include "trainer/ssdbn.h"
 
-static unsigned long long g_rng = 0x2545F4914F6CDD1Dull;
-static double urand(void)
-{
-    g_rng ^= g_rng << 13;
-    g_rng ^= g_rng >> 7;
-    g_rng ^= g_rng << 17;
-    return (double)(g_rng >> 11) / 9007199254740992.0;
-}
+static uint64_t g_rng = 0x2545F4914F6CDD1Dull; /* Marsaglia xorshift64, core/rng.h */
+static double urand(void) { return ef_rng_u53(ef_rng_next_xorshift64(&g_rng)); }
 static double nrand(void)
 {
-    double u = urand(), v = urand();
-    if (u < 1e-300) u = 1e-300;
-    return sqrt(-2 * log(u)) * cos(2 * EF_PI * v);
+    const double u = urand(), v = urand();
+    return ef_rng_box_muller(u, v);
 }
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
+static double now_ms(void) { return ef_bench_ms(CLOCK_MONOTONIC); }
 /* CPU time of the whole process (all threads): robust to other processes sharing the cores. */
 static double cpu_ms(void)
 {

@@ -21,17 +21,13 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench/benchutil.h"
 #include "core/error.h"
 #include "eval/eval.h"
 #include "synth/synth.h"
 #include "trainer/ssdbn.h"
 
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
+static double now_ms(void) { return ef_bench_ms(CLOCK_MONOTONIC); }
 
 static double ramp(double x) { return x <= 0 ? 0 : x >= 1 ? 1 : 0.5 - 0.5 * cos(3.14159265358979323846 * x); }
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "annotator/agreement.h"
+#include "core/stats.h"
 #include "cli/cli.h"
 #include "cli/opt.h"
 #include "core/corpus.h"
@@ -200,7 +201,7 @@ int ef_cli_agree(int argc, char **argv)
                 printf("  %s - %s:", names[a], names[b]);
                 for (int ax = 0; ax < naxes; ax++) {
                     double **v = ax ? va : ve;
-                    printf("  %s %.3f / %.3f", carma ? "rating" : ax ? "A" : "E", ef_agree_pearson(v[a], v[b], m), ef_agree_ccc(v[a], v[b], m));
+                    printf("  %s %.3f / %.3f", carma ? "rating" : ax ? "A" : "E", ef_stats_pearson(v[a], 1, v[b], 1, m), ef_agree_ccc(v[a], v[b], m));
                 }
                 printf("\n");
             }

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "cli/cli.h"
+#include "core/trace.h"
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/log.h"
@@ -83,7 +84,7 @@ int ef_cli_fapgen(int argc, char **argv)
         }
     }
     if (!root) return ef_cli_usage_error(k_cmd, "missing CORPUS");
-    if (o.rater && !ef_corpus_valid_id(o.rater)) return ef_cli_usage_error(k_cmd, "--rater: '%s' is not a valid rater name", o.rater);
+    if (o.rater && !ef_trace_valid_rater(o.rater)) return ef_cli_usage_error(k_cmd, "--rater: '%s' is not a valid rater name", o.rater);
     EfCorpus *c = ef_corpus_open(root);
     if (!c) return ef_cli_fail(k_cmd);
     int first = 0, last = ef_corpus_count(c);

@@ -213,11 +213,8 @@ int ef_cli_synth(int argc, char **argv)
     for (int t = 0; t < T; t++)
         for (int k = 0; k < D; k++) {
             const int id = ef_obs_fap_ids[k];
-            double v = nearbyint(fap[(size_t)t * D + k]);
-            if (v > 100000) v = 100000;
-            if (v < -100000) v = -100000;
             fs->mask[(size_t)t * EF_FAP_COUNT + id - 1] = 1;
-            fs->value[(size_t)t * EF_FAP_COUNT + id - 1] = (int)v;
+            fs->value[(size_t)t * EF_FAP_COUNT + id - 1] = ef_fap_quantize(fap[(size_t)t * D + k]);
         }
     if (obs_path) {
         ob = ef_obs_new(T);

@@ -52,13 +52,6 @@ static void help(void)
            "  -h, --help          this help\n");
 }
 
-static int leading_number(const char *name, long *out)
-{
-    if (!isdigit((unsigned char)name[0])) return 0;
-    *out = strtol(name, NULL, 10);
-    return 1;
-}
-
 /* Landmarks for image path: NAME.pts, else NAME.tem. Returns 1 found, 0 none, <0 error. */
 static int landmarks_for(const char *lmdir, const char *name, EfShape *s)
 {
@@ -72,19 +65,6 @@ static int landmarks_for(const char *lmdir, const char *name, EfShape *s)
     snprintf(p, sizeof p, "%s.tem", base);
     if (ef_is_file(p)) return ef_tem_read_ibug68(p, s) < 0 ? ef_error_code() : 1;
 #endif
-    return 0;
-}
-
-static int is_image_name(const char *n)
-{
-    static const char *exts[] = {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp"};
-    const char *e = strrchr(n, '.');
-    if (!e) return 0;
-    for (size_t k = 0; k < sizeof exts / sizeof exts[0]; k++) {
-        const char *a = e, *b = exts[k];
-        while (*a && *b && tolower((unsigned char)*a) == *b) a++, b++;
-        if (!*a && !*b) return 1;
-    }
     return 0;
 }
 
@@ -102,9 +82,9 @@ static int add_dir(EfTrackerTrainer *tr, const char *spec, long holdout)
     int n = 0, rc = ef_list_dir(dir, NULL, &names, &n), used = 0;
     if (rc < 0) return rc;
     for (int i = 0; i < n && rc >= 0; i++) {
-        if (!is_image_name(names[i])) continue;
-        long id;
-        if (holdout > 0 && leading_number(names[i], &id) && id % holdout == 0) continue;
+        if (!ef_image_is_image_name(names[i])) continue;
+        /* --holdout-every: a name that starts with a number divisible by holdout is held out */
+        if (holdout > 0 && isdigit((unsigned char)names[i][0]) && strtol(names[i], NULL, 10) % holdout == 0) continue;
         char path[4096];
         if ((rc = ef_path_join(path, sizeof path, dir, names[i])) < 0) break;
         EfShape s;
@@ -258,12 +238,8 @@ int ef_cli_train_tracker(int argc, char **argv)
             goto done;
         }
     }
-    if (!out) {
-        rc = ef_cli_usage_error(CMD, "-o MODEL is required");
-        goto done;
-    }
-    if (nd + nv == 0) {
-        rc = ef_cli_usage_error(CMD, "give at least one --images DIR or --video V:DIR");
+    if (!out || nd + nv == 0) {
+        rc = ef_cli_usage_error(CMD, "%s", !out ? "-o MODEL is required" : "give at least one --images DIR or --video V:DIR");
         goto done;
     }
     tr = ef_tracker_trainer_new(&p);
@@ -271,21 +247,15 @@ int ef_cli_train_tracker(int argc, char **argv)
         rc = ef_cli_fail(CMD);
         goto done;
     }
-    for (int i = 0; i < nd; i++)
-        if (add_dir(tr, dirs[i], holdout) < 0) {
+    for (int i = 0; i < nd + nv + nsd; i++) { /* the image folders, then the videos, then the shapes */
+        const int r = i < nd        ? add_dir(tr, dirs[i], holdout)
+                      : i < nd + nv ? add_video(tr, videos[i - nd], step)
+                                    : add_shapes(tr, shape_dirs[i - nd - nv], step, expressive);
+        if (r < 0) {
             rc = ef_cli_fail(CMD);
             goto done;
         }
-    for (int i = 0; i < nv; i++)
-        if (add_video(tr, videos[i], step) < 0) {
-            rc = ef_cli_fail(CMD);
-            goto done;
-        }
-    for (int i = 0; i < nsd; i++)
-        if (add_shapes(tr, shape_dirs[i], step, expressive) < 0) {
-            rc = ef_cli_fail(CMD);
-            goto done;
-        }
+    }
     t = ef_tracker_trainer_finish(tr);
     if (!t) {
         rc = ef_cli_fail(CMD);
@@ -293,7 +263,7 @@ int ef_cli_train_tracker(int argc, char **argv)
     }
     ef_tracker_set_fit_mode(t, strcmp(fit_mode, "clamp") ? EF_FIT_BTSM : EF_FIT_CLAMP);
     if (ncal > 0) {
-        for (int i = 0; i < ncal; i++) {
+        for (int i = 0; i < ncal; i++) { /* VIDEO:PTSDIR, split at the last ':' */
             char *colon = strrchr(cal[i], ':');
             if (!colon) {
                 rc = ef_cli_usage_error(CMD, "--calibrate expects VIDEO:PTSDIR, got '%s'", cal[i]);

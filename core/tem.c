@@ -240,22 +240,15 @@ int ef_tem_to_ibug68(const double *xy, int n, EfShape *s)
     /* eyes */
     static const int up_l[] = {18, 19, 20, 21, 22}, lo_l[] = {22, 30, 29, 28, 18};
     static const int up_r[] = {23, 24, 25, 26, 27}, lo_r[] = {27, 33, 32, 31, 23};
-    put(s, 36, tp(xy, 18));
-    np = poly(xy, up_l, 5, NULL, p);
-    put(s, 37, along(p, np, 1.0 / 3.0));
-    put(s, 38, along(p, np, 2.0 / 3.0));
-    put(s, 39, tp(xy, 22));
-    np = poly(xy, lo_l, 5, NULL, p);
-    put(s, 40, along(p, np, 1.0 / 3.0));
-    put(s, 41, along(p, np, 2.0 / 3.0));
-    put(s, 42, tp(xy, 23));
-    np = poly(xy, up_r, 5, NULL, p);
-    put(s, 43, along(p, np, 1.0 / 3.0));
-    put(s, 44, along(p, np, 2.0 / 3.0));
-    put(s, 45, tp(xy, 27));
-    np = poly(xy, lo_r, 5, NULL, p);
-    put(s, 46, along(p, np, 1.0 / 3.0));
-    put(s, 47, along(p, np, 2.0 / 3.0));
+    /* each eyelid polyline (iBUG 36..47, three points each): its first point, then the
+     * points at 1/3 and 2/3 of its length */
+    static const int *const lids[4] = {up_l, lo_l, up_r, lo_r};
+    for (int k = 0; k < 4; k++) {
+        put(s, 36 + 3 * k, tp(xy, lids[k][0]));
+        np = poly(xy, lids[k], 5, NULL, p);
+        put(s, 37 + 3 * k, along(p, np, 1.0 / 3.0));
+        put(s, 38 + 3 * k, along(p, np, 2.0 / 3.0));
+    }
 
     /* mouth, outer */
     static const int outer[12] = {87, 88, 89, 90, 91, 92, 93, 108, 107, 106, 105, 104};

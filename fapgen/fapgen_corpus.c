@@ -178,6 +178,15 @@ int ef_fapgen_sequence_ex(const EfShape *shapes, int n, int neutral_index, int n
     return ef_fapgen_filter(filter, n, EF_FAP_COUNT, values);
 }
 
+/* The FAPU of the neutral frame nidx; a degenerate neutral face is the likely failure, so an
+ * error names its file. */
+static int neutral_fapu(const char *lmdir, const EfShape *shapes, const int *frames, int nidx, EfFapu *fu)
+{
+    const int rc = ef_fapgen_fapu(&shapes[nidx], fu);
+    if (rc) ef_error_prefix("%s: neutral frame %d", lmdir, frames[nidx]);
+    return rc;
+}
+
 static int neutral_index_of(const int *frames, int n, int neutral_frame, const char *id)
 {
     if (neutral_frame <= 0) return 0;
@@ -207,13 +216,8 @@ static int join_traces(const char *dir, const char *rater, double fps, int n_gri
     }
     for (int i = 0; i < count; i++) {
         const char *nm = names[i];
-        size_t len = strlen(nm);
-        if (strncmp(nm, "trace.", 6) != 0 || len <= 10) continue;
-        char rname[256];
-        size_t rl = len - 10;
-        if (rl >= sizeof rname) continue;
-        memcpy(rname, nm + 6, rl);
-        rname[rl] = '\0';
+        char rname[EF_TRACE_RATER_MAX + 1];
+        if (!ef_trace_rater_of(nm, rname, sizeof rname)) continue;
         if (rater && strcmp(rater, rname) != 0) continue;
         char path[4096];
         if ((rc = ef_path_join(path, sizeof path, dir, nm)) != 0) goto done;
@@ -278,12 +282,8 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
         goto done;
     }
     {
-        /* a degenerate neutral face is the likely failure: name its file */
         EfFapu fu;
-        if ((rc = ef_fapgen_fapu(&shapes[nidx], &fu)) != 0) {
-            ef_error_prefix("%s: neutral frame %d", lmdir, frames[nidx]);
-            goto done;
-        }
+        if ((rc = neutral_fapu(lmdir, shapes, frames, nidx, &fu)) != 0) goto done;
     }
     values = ef_malloc_array((size_t)n * EF_FAP_COUNT, sizeof *values);
     if (!values) {
@@ -317,9 +317,7 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
             for (int j = 0; j < EF_FAP_COUNT; j++) {
                 fs->mask[(size_t)f * EF_FAP_COUNT + j] = mask[j];
                 double v = (have && mask[j]) ? values[(size_t)k * EF_FAP_COUNT + j] : 0.0;
-                if (v > 100000) v = 100000;
-                if (v < -100000) v = -100000;
-                fs->value[(size_t)f * EF_FAP_COUNT + j] = mask[j] ? (int)lround(v) : 0;
+                fs->value[(size_t)f * EF_FAP_COUNT + j] = mask[j] ? ef_fap_quantize(v) : 0;
             }
         }
     }
@@ -439,10 +437,7 @@ int ef_fapgen_rows_add_corpus(EfFapgenRows *r, const EfCorpus *c, const EfFapgen
             goto done;
         }
         EfFapu fu;
-        if ((rc = ef_fapgen_fapu(&shapes[nidx], &fu)) != 0) {
-            ef_error_prefix("%s: neutral frame %d", lmdir, frames[nidx]);
-            goto done;
-        }
+        if ((rc = neutral_fapu(lmdir, shapes, frames, nidx, &fu)) != 0) goto done;
         for (int t = 0; t < m; t++) {
             if (t == nidx) continue;
             if ((rc = ef_fapgen_rows_add_frame(r, &shapes[nidx], &fu, &shapes[t], MAP_ALIGN(o->align))) != 0) {

@@ -155,14 +155,9 @@ void ef_synth_mlpg_apply_windows(int T, int D, const EfMlpgWindows *w, const dou
 
 int ef_synth_mlpg_full(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c)
 {
-    if (T < 1 || D < 1 || !w || w->n_win < 1 || w->n_win > EF_MLPG_MAX_WIN)
-        return ef_error_set(EF_ERR_RANGE, "mlpg: bad sizes (T %d, D %d)", T, D);
     int maxl = 0;
-    for (int k = 0; k < w->n_win; k++) {
-        if (w->half[k] < 0 || w->half[k] > EF_MLPG_MAX_HALF)
-            return ef_error_set(EF_ERR_RANGE, "mlpg: window %d half-width %d out of range", k, w->half[k]);
-        if (w->half[k] > maxl) maxl = w->half[k];
-    }
+    const int crc = mlpg_check(T, D, w, &maxl);
+    if (crc) return crc;
     const int n = T * D, od = w->n_win * D;
     int kd = (2 * maxl + 1) * D - 1;
     if (kd > n - 1) kd = n - 1;

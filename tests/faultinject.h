@@ -18,6 +18,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "tests/testutil.h" /* ef_test_take_stderr */
+
 #ifndef EF_FAULTINJECT_LIB
 #error "EF_FAULTINJECT_LIB must name the shim (tests/reliability.cmake defines it)"
 #endif
@@ -64,13 +66,7 @@ static inline int ef_fi_run(const char *const argv[], const char *const env[], c
     int fd = mkstemp(errpath);
     if (fd >= 0) close(fd);
     int st = ef_fi_wait(ef_fi_spawn(argv, env, errpath, -1));
-    if (err && errsz) {
-        FILE *fp = fopen(errpath, "rb");
-        size_t n = fp ? fread(err, 1, errsz - 1, fp) : 0;
-        err[n] = '\0';
-        if (fp) fclose(fp);
-    }
-    unlink(errpath);
+    ef_test_take_stderr(errpath, err, errsz);
     return st;
 }
 

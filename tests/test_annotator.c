@@ -7,6 +7,7 @@
 #include <math.h>
 
 #include "annotator/agreement.h"
+#include "core/stats.h"
 #include "annotator/browse.h"
 #include "annotator/disc.h"
 #include "annotator/journal.h"
@@ -29,18 +30,18 @@ static void test_pearson_ccc_hand(void **state)
     /* x = 1..5, y = 2x: r = 1. Means 3, 6; population variances 2, 8; covariance 4.
      * CCC = 2*4 / (2 + 8 + (3-6)^2) = 8/19. */
     double x[5] = {1, 2, 3, 4, 5}, y[5] = {2, 4, 6, 8, 10};
-    assert_true(fabs(ef_agree_pearson(x, y, 5) - 1.0) < 1e-12);
+    assert_true(fabs(ef_stats_pearson(x, 1, y, 1, 5) - 1.0) < 1e-12);
     assert_true(fabs(ef_agree_ccc(x, y, 5) - 8.0 / 19.0) < 1e-12);
     /* identical series: CCC 1 */
     assert_true(fabs(ef_agree_ccc(x, x, 5) - 1.0) < 1e-12);
     /* x = (1,2,3), y = (3,1,2): means 2, 2; s_xx = s_yy = 2/3; s_xy = (-1*1 + 0 + 1*0)/3 = -1/3.
      * r = -0.5, CCC = 2(-1/3) / (4/3) = -0.5. */
     double a[3] = {1, 2, 3}, b[3] = {3, 1, 2};
-    assert_true(fabs(ef_agree_pearson(a, b, 3) + 0.5) < 1e-12);
+    assert_true(fabs(ef_stats_pearson(a, 1, b, 1, 3) + 0.5) < 1e-12);
     assert_true(fabs(ef_agree_ccc(a, b, 3) + 0.5) < 1e-12);
     /* constant series: Pearson undefined; CCC of two different constants = 0 */
     double c1[3] = {1, 1, 1}, c2[3] = {2, 2, 2};
-    assert_true(isnan(ef_agree_pearson(c1, a, 3)));
+    assert_true(isnan(ef_stats_pearson(c1, 1, a, 1, 3)));
     assert_true(fabs(ef_agree_ccc(c1, c2, 3)) < 1e-12);
     assert_true(isnan(ef_agree_ccc(c1, c1, 3)));
 }
@@ -69,15 +70,13 @@ static void test_icc_shrout_fleiss(void **state)
     const double *ser[2] = {r0, r1};
     assert_int_equal(ef_agree_stats(ser, 3, 2, NULL, &s), 0);
     assert_true(fabs(s.icc - 0.75) < 1e-12);
-    assert_true(fabs(s.pearson - ef_agree_pearson(r0, r1, 3)) < 1e-15);
+    assert_true(fabs(s.pearson - ef_stats_pearson(r0, 1, r1, 1, 3)) < 1e-15);
     assert_int_equal(ef_agree_stats(ser, 3, 1, NULL, &s), EF_ERR_RANGE);
 }
 
 static void test_agree_carma_real(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     char a[1024], b[1024], cmd[4096], out[4096];
     snprintf(a, sizeof a, "%s/traces/carma/2F10_08_AP.csv", data);
     snprintf(b, sizeof b, "%s/traces/carma/2F10_08_JG.csv", data);
@@ -272,10 +271,10 @@ static void test_journal(void **state)
     (void)state;
     char root[512];
     snprintf(root, sizeof root, "%s", ef_test_tmpdir("journal"));
-    assert_true(ef_journal_valid_rater("alice_2-b"));
-    assert_false(ef_journal_valid_rater("a.b"));
-    assert_false(ef_journal_valid_rater(""));
-    assert_false(ef_journal_valid_rater("../x"));
+    assert_true(ef_trace_valid_rater("alice_2-b"));
+    assert_false(ef_trace_valid_rater("a.b"));
+    assert_false(ef_trace_valid_rater(""));
+    assert_false(ef_trace_valid_rater("../x"));
     EfJournalEntry *e = NULL;
     int n = -1;
     assert_int_equal(ef_journal_list(root, &e, &n), 0);

@@ -243,9 +243,7 @@ static void test_import_ck_failure_leaves_nothing(void **state)
 
 static void test_import_video_and_info(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     char dir[600], corpus[700], args[2048], out[700], p[1024];
     snprintf(dir, sizeof dir, "%s", ef_test_tmpdir("cli-video"));
     snprintf(corpus, sizeof corpus, "%s/corpus", dir);
@@ -441,9 +439,7 @@ static void test_import_frames_order_and_bad_images(void **state)
 
 static void test_import_tem(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     char dir[600], src[700], outdir[700], args[2048], p[1024], q[1024];
     snprintf(dir, sizeof dir, "%s", ef_test_tmpdir("cli-tem"));
     snprintf(src, sizeof src, "%s/tem", dir);

@@ -139,9 +139,7 @@ static void test_atomic_write_replaces_only_regular_files(void **state)
 
 static void test_pts_reads_ibug_fixtures(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     char path[600];
     EfShape s;
     snprintf(path, sizeof path, "%s/landmarks/ibug-pts/einstein.pts", data);
@@ -532,9 +530,7 @@ static void test_carma_parse_import_export(void **state)
 
 static void test_carma_reads_real_ratings(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     char pe[600], pa[600];
     snprintf(pe, sizeof pe, "%s/traces/carma/2F10_08_AP.csv", data);
     snprintf(pa, sizeof pa, "%s/traces/carma/2F10_08_JG.csv", data);
@@ -791,9 +787,7 @@ static void check_named_geometry(const EfShape *s, const char *what)
 
 static void test_tem_to_ibug68_on_template_means(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     char path[600];
     double t[2 * 189];
     snprintf(path, sizeof path, "%s/faces/frl-london/FRL-template-points.csv", data);
@@ -857,9 +851,7 @@ static void align_similarity(const EfShape *a, const EfShape *b, const int *idx,
 
 static void test_tem_to_ibug68_on_london_faces(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     char dir[600], path[800];
     snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
     char **names = NULL;

@@ -13,6 +13,7 @@
 #include "core/pts.h"
 #include "core/tem.h"
 #include "core/trace.h"
+#include "core/rng.h"
 #include "fapgen/fapgen.h"
 #include "fapgen/fapgen_corpus.h"
 #include "fapgen/fapmap.h"
@@ -544,14 +545,8 @@ static void test_filters(void **state)
 
 /* ---- the FAP -> landmark map ---- */
 
-static unsigned long long g_rng = 88172645463325252ull;
-static double urand(void)
-{
-    g_rng ^= g_rng << 13;
-    g_rng ^= g_rng >> 7;
-    g_rng ^= g_rng << 17;
-    return (double)(g_rng >> 11) / 9007199254740992.0;
-}
+static uint64_t g_rng = 88172645463325252ull; /* Marsaglia xorshift64, core/rng.h */
+static double urand(void) { return ef_rng_u53(ef_rng_next_xorshift64(&g_rng)); }
 
 /* A ground-truth linear map consistent with the FAP definitions: FAP k moves its own point
  * along its own axis by exactly 1 FAPU (signed), plus random amounts of "free" coordinates
@@ -724,6 +719,18 @@ static void write_trace(const char *path, int n, double fps, double e0, double d
     ef_trace_free(t);
 }
 
+/* Adds sequence id (emotion happy) to c. */
+static void put_seq(EfCorpus *c, const char *id, const char *split, int n_frames)
+{
+    EfCorpusSeq s;
+    memset(&s, 0, sizeof s);
+    snprintf(s.id, sizeof s.id, "%s", id);
+    snprintf(s.emotion, sizeof s.emotion, "happy");
+    snprintf(s.split, sizeof s.split, "%s", split);
+    s.n_frames = n_frames;
+    assert_int_equal(ef_corpus_put(c, &s), 0);
+}
+
 /* CORPUS with seq "a" (5 frames, two raters at 25 and 12.5 Hz), "b" (landmarks, no trace),
  * "c" (no landmarks). Returns the corpus root (static buffer). */
 static const char *make_test_corpus(void)
@@ -734,13 +741,7 @@ static const char *make_test_corpus(void)
     assert_non_null(c);
     const char *ids[3] = {"a", "b", "c"};
     for (int k = 0; k < 3; k++) {
-        EfCorpusSeq s;
-        memset(&s, 0, sizeof s);
-        snprintf(s.id, sizeof s.id, "%s", ids[k]);
-        snprintf(s.emotion, sizeof s.emotion, "happy");
-        snprintf(s.split, sizeof s.split, "train");
-        s.n_frames = 5;
-        assert_int_equal(ef_corpus_put(c, &s), 0);
+        put_seq(c, ids[k], "train", 5);
         assert_int_equal(ef_corpus_make_seq_dirs(c, ids[k]), 0);
     }
     assert_int_equal(ef_corpus_save(c), 0);
@@ -991,9 +992,7 @@ static void test_cli_fapgen_and_fapmap(void **state)
 
 static void test_london_smiles_give_positive_53_and_59(void **state)
 {
-    (void)state;
-    const char *d = ef_test_shared_data();
-    if (!d) skip();
+    EF_TEST_REQUIRE_DATA(d);
     int n = 0, pos53 = 0, pos59 = 0, pos54 = 0, pos60 = 0;
     for (int id = 1; id <= 200; id++) {
         char a[1024], b[1024];
@@ -1024,9 +1023,7 @@ static void test_london_smiles_give_positive_53_and_59(void **state)
 
 static void test_video_smile_onset(void **state)
 {
-    (void)state;
-    const char *d = ef_test_shared_data();
-    if (!d) skip();
+    EF_TEST_REQUIRE_DATA(d);
     char dir[1024];
     snprintf(dir, sizeof dir, "%s/video/single_face.dlib68", d);
     EfShape *s;
@@ -1058,9 +1055,7 @@ static void test_video_smile_onset(void **state)
  * transfers to the London pairs (other people, other annotation of the neutral face). */
 static void test_fapmap_on_real_video(void **state)
 {
-    (void)state;
-    const char *d = ef_test_shared_data();
-    if (!d) skip();
+    EF_TEST_REQUIRE_DATA(d);
     const char *vids[3] = {"single_face", "cap12_edit", "cap13_edit2"};
     EfFapgenRows rows = {0}, london = {0};
     for (int k = 0; k < 3; k++) {
@@ -1111,9 +1106,7 @@ static void test_fapmap_on_real_video(void **state)
  * stable points (docs/fapgen.md). Prints the numbers; checks both are small. */
 static void test_align_models_on_real_data(void **state)
 {
-    (void)state;
-    const char *d = ef_test_shared_data();
-    if (!d) skip();
+    EF_TEST_REQUIRE_DATA(d);
     char dir[1024];
     snprintf(dir, sizeof dir, "%s/video/single_face.dlib68", d);
     EfShape *s;
@@ -1153,20 +1146,12 @@ static double lerp_held(const EfTrace *t, const double *v, double x)
  * of the two raters interpolated at each frame's time. */
 static void test_real_corpus_end_to_end(void **state)
 {
-    (void)state;
-    const char *d = ef_test_shared_data();
-    if (!d) skip();
+    EF_TEST_REQUIRE_DATA(d);
     char root[700], path[1200], target[1200], cmd[4096], err[4096];
     snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-real"));
     EfCorpus *c = ef_corpus_create(root);
     assert_non_null(c);
-    EfCorpusSeq sq;
-    memset(&sq, 0, sizeof sq);
-    snprintf(sq.id, sizeof sq.id, "single_face");
-    snprintf(sq.emotion, sizeof sq.emotion, "happy");
-    snprintf(sq.split, sizeof sq.split, "test");
-    sq.n_frames = 72;
-    assert_int_equal(ef_corpus_put(c, &sq), 0);
+    put_seq(c, "single_face", "test", 72);
     assert_int_equal(ef_corpus_save(c), 0);
     snprintf(path, sizeof path, "%s/seq/single_face", root);
     assert_int_equal(ef_mkdirs(path), 0);
@@ -1225,13 +1210,7 @@ static void test_landmark_gap(void **state)
     snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-gap"));
     EfCorpus *c = ef_corpus_create(root);
     assert_non_null(c);
-    EfCorpusSeq sq;
-    memset(&sq, 0, sizeof sq);
-    snprintf(sq.id, sizeof sq.id, "g");
-    snprintf(sq.emotion, sizeof sq.emotion, "happy");
-    snprintf(sq.split, sizeof sq.split, "train");
-    sq.n_frames = 4;
-    assert_int_equal(ef_corpus_put(c, &sq), 0);
+    put_seq(c, "g", "train", 4);
     assert_int_equal(ef_corpus_save(c), 0);
     assert_int_equal(ef_corpus_make_seq_dirs(c, "g"), 0);
     const int fr[3] = {1, 2, 4};

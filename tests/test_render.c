@@ -47,9 +47,7 @@ static double mean_luma_in_mouth(const EfImage *img, const EfShape *s)
 
 static void test_mouth_interior_when_lips_part(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     int tested = 0;
     for (int id = 1; id <= 12; id++) {
         EfShape pts;
@@ -116,9 +114,7 @@ static void test_mouth_interior_when_lips_part(void **state)
  * target folds nothing, the drawn shape is the target (fapgen gives the FAPs back). */
 static void test_no_fold_at_extremes_and_round_trip(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     EfShape pts;
     EfImage *img = load_neutral(data, 3, &pts);
     assert_non_null(img);

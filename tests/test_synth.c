@@ -19,19 +19,14 @@
 #include "synth/render.h"
 #include "core/image.h"
 #include "core/pts.h"
+#include "core/rng.h"
 #include "fapgen/fapgen.h"
 #include "synth/synth.h"
 #include "trainer/ssdbn.h"
 
 /* Deterministic uniform random numbers in [0,1). */
-static unsigned long long g_rng = 88172645463325252ULL;
-static double urand(void)
-{
-    g_rng ^= g_rng << 13;
-    g_rng ^= g_rng >> 7;
-    g_rng ^= g_rng << 17;
-    return (double)(g_rng >> 11) / 9007199254740992.0;
-}
+static uint64_t g_rng = 88172645463325252ULL; /* Marsaglia xorshift64, core/rng.h */
+static double urand(void) { return ef_rng_u53(ef_rng_next_xorshift64(&g_rng)); }
 
 /* core/linalg.h's banded SPD solve (LAPACKE row-major 'L' band layout) against a dense LU
  * solve of the same random banded SPD matrix. */
@@ -829,9 +824,7 @@ static void test_warp_maps_affine_closed_form(void **state)
  * gives the FAPs back (fapgen's own code, an independent computation). */
 static void test_direct_fap_map_round_trips_through_fapgen(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     char path[1024];
     snprintf(path, sizeof path, "%s/faces/frl-london/smiling-dlib68/001_08.pts", data);
     EfShape neutral, moved;
@@ -863,9 +856,7 @@ static EfImage *load_face(const char *data, EfShape *pts)
 
 static void test_render_zero_faps_reproduces_the_face(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     EfShape pts;
     EfImage *img = load_face(data, &pts);
     EfSynthRenderer *r = ef_synth_renderer_new(img, &pts);
@@ -928,9 +919,7 @@ static void test_render_zero_faps_reproduces_the_face(void **state)
 
 static void test_render_moving_one_point_is_local(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     EfShape pts;
     EfImage *img = load_face(data, &pts);
     EfSynthRenderer *r = ef_synth_renderer_new(img, &pts);

@@ -288,9 +288,7 @@ static void displace(const EfShape *in, double dx, double dy, double scale, doub
 
 static void test_fit_converges_from_displaced_shape(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     EfTracker *t = load_model();
     const char *ids[] = {"005_03", "010_03", "020_03"};
     for (size_t k = 0; k < 3; k++) {
@@ -319,9 +317,7 @@ static void test_fit_converges_from_displaced_shape(void **state)
 
 static void test_pinned_refit_honours_pins(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     EfTracker *t = load_model();
     EfShape truth, s;
     EfImage *g = london_face(data, "025_03", &truth);
@@ -372,9 +368,7 @@ static void test_pinned_refit_honours_pins(void **state)
 
 static void test_tracking_video_stays_near_dlib_reference(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     EfTracker *t = load_model();
     char path[1024];
     snprintf(path, sizeof path, "%s/video/single_face.mp4", data);
@@ -477,9 +471,7 @@ static void test_no_face_for_garbage_tiny_and_faceless_images(void **state)
 
 static void test_training_a_tiny_model(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     EfTrackerTrainParams p;
     ef_tracker_train_params_default(&p);
     p.max_modes = 6;
@@ -543,9 +535,7 @@ static int cancel_after_3(void *user, int frame, int done)
 
 static void test_seq_library_track_range_direction_stops_smoothing(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     enum { NF = 12 };
     char root[600], frames[700], lm[700], p[1024];
     snprintf(root, sizeof root, "%s", ef_test_tmpdir("trk-seqlib"));
@@ -739,9 +729,7 @@ static void test_cli_detect(void **state)
 
 static void test_cli_track_corpus(void **state)
 {
-    (void)state;
-    const char *data = ef_test_shared_data();
-    if (!data) skip();
+    EF_TEST_REQUIRE_DATA(data);
     char root[600], p[1024], cmd[4096], err[4096];
     snprintf(root, sizeof root, "%s", ef_test_tmpdir("trk-track"));
     EfCorpus *c = ef_corpus_create(root);

@@ -6,23 +6,17 @@
 
 #include "core/error.h"
 #include "core/fsutil.h"
+#include "core/rng.h"
 #include "trainer/ssdbn.h"
 
 /* ------------------------------------------------------------------ helpers */
 
-static unsigned long long g_rng = 88172645463325252ull;
-static double urand(void)
-{
-    g_rng ^= g_rng << 13;
-    g_rng ^= g_rng >> 7;
-    g_rng ^= g_rng << 17;
-    return (double)(g_rng >> 11) / 9007199254740992.0;
-}
+static uint64_t g_rng = 88172645463325252ull; /* Marsaglia xorshift64, core/rng.h */
+static double urand(void) { return ef_rng_u53(ef_rng_next_xorshift64(&g_rng)); }
 static double nrand(void)
 {
-    double u = urand(), v = urand();
-    if (u < 1e-300) u = 1e-300;
-    return sqrt(-2 * log(u)) * cos(2 * M_PI * v);
+    const double u = urand(), v = urand();
+    return ef_rng_box_muller(u, v);
 }
 
 /* Independent Gaussian log density: Gauss-Jordan inverse and determinant (no LAPACK). */
@@ -192,6 +186,20 @@ static double lse(const double *v, int n)
 
 #define NEAR(a, b, tol) assert_true(fabs((a) - (b)) <= (tol) * (1 + fabs(b)))
 
+/* Viterbi on ll finds the brute-force argmax of the np enumerated paths (T states each, log
+ * probabilities lp), with its score; the path into vpath (T ints). */
+static void check_viterbi_argmax(const EfSsdbn *m, const double *ll, int T, const int *paths, const double *lp, int np,
+                                 int *vpath)
+{
+    int best = 0;
+    for (int p = 1; p < np; p++)
+        if (lp[p] > lp[best]) best = p;
+    double vs;
+    assert_int_equal(ef_ssdbn_viterbi_ll(m, ll, T, vpath, &vs), 0);
+    NEAR(vs, lp[best], 1e-10);
+    assert_memory_equal(vpath, paths + best * T, sizeof(int) * (size_t)T);
+}
+
 /* ------------------------------------------------------------------ inference vs brute force */
 
 static void check_against_enumeration(int fe, int fv, int end_last, double we, int use)
@@ -229,14 +237,8 @@ static void check_against_enumeration(int fe, int fv, int end_last, double we, i
     }
     /* Viterbi = brute-force argmax */
     assert_int_equal(ef_ssdbn_emission_loglik(m, xe, xv, T, use, ll), 0);
-    int best = 0;
-    for (int p = 1; p < np; p++)
-        if (lp[p] > lp[best]) best = p;
     int vpath[T];
-    double vs;
-    assert_int_equal(ef_ssdbn_viterbi_ll(m, ll, T, vpath, &vs), 0);
-    NEAR(vs, lp[best], 1e-10);
-    assert_memory_equal(vpath, paths + best * T, sizeof vpath);
+    check_viterbi_argmax(m, ll, T, paths, lp, np, vpath);
     /* N-best with N = all paths: the brute-force ranking, and the full posterior */
     int nb_paths[130 * T], nf = 0;
     double nb_scores[130];
@@ -458,14 +460,8 @@ static void test_bidirectional_chain(void **state)
                 NEAR(gamma[t * S + s], g, 1e-9);
             }
         assert_int_equal(ef_ssdbn_emission_loglik(m, xe, xv, T, EF_SSDBN_USE_EV, ll), 0);
-        int best = 0;
-        for (int p = 1; p < np; p++)
-            if (lp[p] > lp[best]) best = p;
         int vpath[T];
-        double vs;
-        assert_int_equal(ef_ssdbn_viterbi_ll(m, ll, T, vpath, &vs), 0);
-        NEAR(vs, lp[best], 1e-10);
-        assert_memory_equal(vpath, paths + best * T, sizeof vpath);
+        check_viterbi_argmax(m, ll, T, paths, lp, np, vpath);
         int nf;
         double sc[4];
         assert_int_equal(ef_ssdbn_nbest_ll(m, ll, T, 2, vpath, sc, &nf), EF_ERR_RANGE);

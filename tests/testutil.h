@@ -29,6 +29,13 @@ static inline const char *ef_test_shared_data(void)
     return d;
 }
 
+/* The opening of a test that needs the real data folder: const char *var = that folder, or
+ * the test is skipped (ef_test_shared_data says why). Marks the cmocka state unused. */
+#define EF_TEST_REQUIRE_DATA(var)                  \
+    const char *var = ef_test_shared_data();       \
+    (void)state;                                   \
+    if (!var) skip()
+
 /* A fresh empty temporary directory (static buffer overwritten by the next call). */
 static inline const char *ef_test_tmpdir(const char *tag)
 {
@@ -61,6 +68,19 @@ static inline void ef_test_write(const char *path, const char *text)
     fclose(fp);
 }
 
+/* A captured stderr: up to errsz - 1 bytes of the file path into err (when err and errsz are
+ * set; NUL-terminated, empty if unreadable), then the file is removed. */
+static inline void ef_test_take_stderr(const char *path, char *err, size_t errsz)
+{
+    if (err && errsz) {
+        FILE *fp = fopen(path, "rb");
+        size_t n = fp ? fread(err, 1, errsz - 1, fp) : 0;
+        err[n] = '\0';
+        if (fp) fclose(fp);
+    }
+    unlink(path);
+}
+
 /* Runs a shell command line, returns its exit status (or -1 if it was killed). The
  * command's stderr is captured into err (size errsz) when err is non-NULL. */
 static inline int ef_test_run(const char *cmdline, char *err, size_t errsz)
@@ -71,13 +91,7 @@ static inline int ef_test_run(const char *cmdline, char *err, size_t errsz)
     if (fd >= 0) close(fd);
     snprintf(full, sizeof full, "%s 2>%s", cmdline, errpath);
     int st = system(full);
-    if (err && errsz) {
-        FILE *fp = fopen(errpath, "rb");
-        size_t n = fp ? fread(err, 1, errsz - 1, fp) : 0;
-        err[n] = '\0';
-        if (fp) fclose(fp);
-    }
-    unlink(errpath);
+    ef_test_take_stderr(errpath, err, errsz);
     if (st == -1 || !WIFEXITED(st)) return -1;
     return WEXITSTATUS(st);
 }

@@ -266,6 +266,21 @@ int ef_ssdbn_loglik(const EfSsdbn *m, const double *xe, const double *xv, int T,
     return ef_ssdbn_posteriors(m, xe, xv, T, use, NULL, logp);
 }
 
+/* The end of a Viterbi pass over the final scores cur: the best final state into *best (the
+ * last state when the model must end there) and its score into *score (if not NULL).
+ * EF_ERR_RANGE when no path has a finite likelihood. */
+static int viterbi_end(const EfSsdbn *m, const double *cur, double *score, int *best)
+{
+    int b = m->S - 1;
+    if (!m->end_last)
+        for (int j = m->S - 2; j >= 0; j--)
+            if (cur[j] > cur[b]) b = j;
+    if (!(cur[b] > -INFINITY)) return ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
+    if (score) *score = cur[b];
+    *best = b;
+    return 0;
+}
+
 /* Viterbi on the chain that can go back: three predecessors (stay, from below, from above). */
 static int viterbi_bidir(const EfSsdbn *m, const double *ll, int T, int *path, double *score)
 {
@@ -296,16 +311,12 @@ static int viterbi_bidir(const EfSsdbn *m, const double *ll, int T, int *path, d
         }
         memcpy(cur, nxt, (size_t)S * sizeof(double));
     }
-    int best = S - 1;
-    if (!m->end_last)
-        for (int j = S - 2; j >= 0; j--)
-            if (cur[j] > cur[best]) best = j;
-    if (!(cur[best] > -INFINITY)) {
+    int s = m->S - 1;
+    const int rc = viterbi_end(m, cur, score, &s);
+    if (rc) {
         free(bp);
-        return ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
+        return rc;
     }
-    if (score) *score = cur[best];
-    int s = best;
     for (int t = T - 1; t >= 0; t--) {
         path[t] = s;
         if (t > 0) s += bp[(size_t)t * S + s];
@@ -347,16 +358,12 @@ int ef_ssdbn_viterbi_ll(const EfSsdbn *m, const double *ll, int T, int *path, do
         }
         memcpy(cur, nxt, (size_t)S * sizeof(double));
     }
-    int best = S - 1;
-    if (!m->end_last)
-        for (int j = S - 2; j >= 0; j--)
-            if (cur[j] > cur[best]) best = j;
-    if (!(cur[best] > -INFINITY)) {
+    int s = m->S - 1;
+    const int rc = viterbi_end(m, cur, score, &s);
+    if (rc) {
         free(bp);
-        return ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
+        return rc;
     }
-    if (score) *score = cur[best];
-    int s = best;
     for (int t = T - 1; t >= 0; t--) {
         path[t] = s;
         if (t > 0 && bp[(size_t)t * S + s]) s--;

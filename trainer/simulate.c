@@ -11,6 +11,7 @@
 #include "core/fap.h"
 #include "core/fsutil.h"
 #include "core/log.h"
+#include "core/rng.h"
 #include "core/trace.h"
 
 /* Per-frame noise: sd of each FAP over the neutral frames 2-10 of single_face (dlib 68-point
@@ -51,21 +52,14 @@ void ef_trainer_sim_seed(EfSimRng *r, uint64_t seed)
     if (r->s == 0) r->s = 1;
 }
 
-/* xorshift64* */
-double ef_trainer_sim_uniform(EfSimRng *r)
-{
-    r->s ^= r->s >> 12;
-    r->s ^= r->s << 25;
-    r->s ^= r->s >> 27;
-    return (double)((r->s * 2685821657736338717ull) >> 11) * (1.0 / 9007199254740992.0);
-}
+/* xorshift64* (core/rng.h) */
+double ef_trainer_sim_uniform(EfSimRng *r) { return ef_rng_u53(ef_rng_next_xorshift64star(&r->s)); }
 
 /* Box-Muller (one of the pair) */
 double ef_trainer_sim_normal(EfSimRng *r)
 {
-    double u = ef_trainer_sim_uniform(r), v = ef_trainer_sim_uniform(r);
-    if (u < 1e-300) u = 1e-300;
-    return sqrt(-2 * log(u)) * cos(6.283185307179586 * v);
+    const double u = ef_trainer_sim_uniform(r), v = ef_trainer_sim_uniform(r);
+    return ef_rng_box_muller(u, v);
 }
 
 static double clamp1(double v) { return v < -1 ? -1 : v > 1 ? 1 : v; }

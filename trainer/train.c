@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/linalg.h"
+#include "core/rng.h"
 #include "core/log.h"
 #include "trainer/ssdbn_internal.h"
 
@@ -663,15 +664,6 @@ done:
 
 /* ------------------------------------------------------------------ initialisation */
 
-static uint64_t rng_next(uint64_t *s)
-{
-    uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-static double rng_unif(uint64_t *s) { return (double)(rng_next(s) >> 11) * (1.0 / 9007199254740992.0); }
-
 static double sqdist(const double *a, const double *b, int D)
 {
     double q = 0;
@@ -687,7 +679,7 @@ static void kmeans(const double *const *pts, int n, int D, int K, uint64_t seed,
                    double *dist)
 {
     uint64_t st = seed;
-    int first = (int)(rng_unif(&st) * n);
+    int first = (int)(ef_rng_uniform(&st) * n);
     if (first >= n) first = n - 1;
     memcpy(cent, pts[first], (size_t)D * sizeof(double));
     for (int i = 0; i < n; i++) dist[i] = sqdist(pts[i], cent, D);
@@ -696,7 +688,7 @@ static void kmeans(const double *const *pts, int n, int D, int K, uint64_t seed,
         for (int i = 0; i < n; i++) tot += dist[i];
         int pick = 0;
         if (tot > 0) {
-            double u = rng_unif(&st) * tot, acc = 0;
+            double u = ef_rng_uniform(&st) * tot, acc = 0;
             pick = n - 1;
             for (int i = 0; i < n; i++) {
                 acc += dist[i];
@@ -706,7 +698,7 @@ static void kmeans(const double *const *pts, int n, int D, int K, uint64_t seed,
                 }
             }
         } else
-            pick = (int)(rng_unif(&st) * n) % n;
+            pick = (int)(ef_rng_uniform(&st) * n) % n;
         memcpy(cent + (size_t)c * D, pts[pick], (size_t)D * sizeof(double));
         for (int i = 0; i < n; i++) {
             double q = sqdist(pts[i], cent + (size_t)c * D, D);
