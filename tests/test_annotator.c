@@ -77,14 +77,13 @@ static void test_icc_shrout_fleiss(void **state)
 static void test_agree_carma_real(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
-    char a[1024], b[1024], cmd[4096], out[4096];
+    char a[1024], b[1024], out[4096];
     snprintf(a, sizeof a, "%s/traces/carma/2F10_08_AP.csv", data);
     snprintf(b, sizeof b, "%s/traces/carma/2F10_08_JG.csv", data);
     /* Expected values computed independently (Python, population moments / two-way ANOVA)
      * on the 42 common seconds: r = 0.794753, CCC = 0.382699, ICC(A,1) = 0.388407. */
     const char *outp = "/tmp/emofap-test-agree-out.txt";
-    snprintf(cmd, sizeof cmd, "%s agree %s %s > %s", EF_EMOFAP_BIN, a, b, outp);
-    assert_int_equal(ef_test_run(cmd, NULL, 0), 0);
+    assert_int_equal(ef_test_emofap(NULL, 0, "agree %s %s > %s", a, b, outp), 0);
     FILE *fp = fopen(outp, "rb");
     assert_non_null(fp);
     size_t n = fread(out, 1, sizeof out - 1, fp);
@@ -380,7 +379,7 @@ static void test_player(void **state)
 static void test_browse_and_agree_cli(void **state)
 {
     (void)state;
-    char root[512], path[1024], cmd[4096], err[2048];
+    char root[512], path[1024], err[2048];
     snprintf(root, sizeof root, "%s", ef_test_tmpdir("browse"));
     const char *ids[2] = {"S005_001", "S010_002"};
     make_corpus(root, ids, 2, 12, 30);
@@ -419,8 +418,7 @@ static void test_browse_and_agree_cli(void **state)
     for (int i = 0; i < 12; i++) var += (ta->e[i] - m) * (ta->e[i] - m) / 12;
     double ccc = 2 * var / (2 * var + 0.01);
     const char *outp = "/tmp/emofap-test-agree2.txt";
-    snprintf(cmd, sizeof cmd, "%s agree %s --seq S005_001 > %s", EF_EMOFAP_BIN, root, outp);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s --seq S005_001 > %s", root, outp), 0);
     size_t len = 0;
     char *out = ef_read_file(outp, 1 << 20, &len);
     assert_non_null(out);
@@ -437,32 +435,22 @@ static void test_browse_and_agree_cli(void **state)
     free(out);
     unlink(outp);
     /* the same with the two files */
-    snprintf(cmd, sizeof cmd, "%s agree %s/seq/S005_001/trace.alice.csv %s/seq/S005_001/trace.bob.csv > /dev/null", EF_EMOFAP_BIN, root, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s/seq/S005_001/trace.alice.csv %s/seq/S005_001/trace.bob.csv > /dev/null", root, root), 0);
     /* errors: one rater only, missing sequence, bad file, usage */
-    snprintf(cmd, sizeof cmd, "%s agree %s --seq S010_002", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s --seq S010_002", root), 2);
     assert_non_null(strstr(err, "agreement needs 2"));
-    snprintf(cmd, sizeof cmd, "%s agree %s --seq NOPE", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s --seq NOPE", root), 2);
     assert_non_null(strstr(err, "NOPE"));
     snprintf(path, sizeof path, "%s/bad.csv", root);
     ef_test_write(path, "frame,time,evaluation,activation\n1,0,0.5\n");
-    snprintf(cmd, sizeof cmd, "%s agree %s %s/seq/S005_001/trace.bob.csv", EF_EMOFAP_BIN, path, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s %s/seq/S005_001/trace.bob.csv", path, root), 2);
     assert_non_null(strstr(err, "bad.csv"));
-    snprintf(cmd, sizeof cmd, "%s agree %s", EF_EMOFAP_BIN, path);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s agree --help > /dev/null", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-    snprintf(cmd, sizeof cmd, "%s gui --help > /dev/null", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-    snprintf(cmd, sizeof cmd, "%s gui %s/nothing-here", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s gui %s --seq NOPE", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s gui %s --speed 3", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s", path), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "agree --help > /dev/null"), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "gui --help > /dev/null"), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "gui %s/nothing-here", root), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "gui %s --seq NOPE", root), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "gui %s --speed 3", root), 2);
     ef_trace_free(ta);
     ef_trace_free(tb);
     ef_remove_tree(root);

@@ -719,6 +719,16 @@ static void write_trace(const char *path, int n, double fps, double e0, double d
     ef_trace_free(t);
 }
 
+/* fapgen's options for the synthetic 2-D face: the 2-D pipeline (exact there), similarity
+ * alignment, no temporal filter. */
+static void options_2d(EfFapgenOptions *o)
+{
+    ef_fapgen_options_default(o);
+    o->neutral_k = 0;
+    o->align = EF_FAPGEN_ALIGN_SIMILARITY;
+    o->filter = EF_FAPGEN_FILTER_NONE;
+}
+
 /* Adds sequence id (emotion happy) to c. */
 static void put_seq(EfCorpus *c, const char *id, const char *split, int n_frames)
 {
@@ -833,10 +843,7 @@ static void test_corpus_driver(void **state)
     EfCorpus *c = ef_corpus_open(root);
     assert_non_null(c);
     EfFapgenOptions o;
-    ef_fapgen_options_default(&o);
-    o.neutral_k = 0; /* the 2-D pipeline, exact on the synthetic 2-D face */
-    o.align = EF_FAPGEN_ALIGN_SIMILARITY;
-    o.filter = EF_FAPGEN_FILTER_NONE;
+    options_2d(&o);
     EfFapgenSeqResult r;
     assert_int_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), 0);
     assert_int_equal(r.wrote_fap, 1);
@@ -910,8 +917,7 @@ static void test_cli_fapgen_and_fapmap(void **state)
     const char *root = make_test_corpus();
     char cmd[4096], err[4096];
     /* the defaults (pose3d, median neutral, median3): FAPs 48-50 in the mask */
-    snprintf(cmd, sizeof cmd, "%s fapgen %s > /dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s > /dev/null", root), 0);
     {
         char fp[1024];
         snprintf(fp, sizeof fp, "%s/seq/a/faps.fap", root);
@@ -921,9 +927,7 @@ static void test_cli_fapgen_and_fapmap(void **state)
         ef_fap_free(f3);
     }
     /* the 2-D pipeline of before, exact on the synthetic 2-D face */
-    snprintf(cmd, sizeof cmd, "%s fapgen %s --align similarity --filter none --neutral-median 1 > /dev/null",
-             EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --align similarity --filter none --neutral-median 1 > /dev/null", root), 0);
     check_seq_a_outputs(root, 1);
     char path[1024];
     snprintf(path, sizeof path, "%s/seq/b/faps.fap", root);
@@ -940,51 +944,39 @@ static void test_cli_fapgen_and_fapmap(void **state)
     assert_non_null(strstr(err, "c: skipped"));
     assert_non_null(strstr(err, "b: no trace"));
     /* usage and input errors: exit 2 with a message */
-    snprintf(cmd, sizeof cmd, "%s fapgen %s --seq b > /dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --seq b > /dev/null", root), 2);
     assert_non_null(strstr(err, "obs.csv not written"));
-    snprintf(cmd, sizeof cmd, "%s fapgen %s --seq c > /dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s fapgen %s --seq zz > /dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --seq c > /dev/null", root), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --seq zz > /dev/null", root), 2);
     assert_non_null(strstr(err, "zz"));
-    snprintf(cmd, sizeof cmd, "%s fapgen %s --filter gauss > /dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --filter gauss > /dev/null", root), 2);
     assert_non_null(strstr(err, "gauss"));
-    snprintf(cmd, sizeof cmd, "%s fapgen %s --neutral 0 > /dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s fapgen /nonexistent/corpus > /dev/null", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s fapgen --help > /dev/null", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --neutral 0 > /dev/null", root), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen /nonexistent/corpus > /dev/null"), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen --help > /dev/null"), 0);
     /* the single-rater run of seq a */
-    snprintf(cmd, sizeof cmd, "%s fapgen %s --seq a --rater r1 --align similarity --filter none --neutral-median 1 > /dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --seq a --rater r1 --align similarity --filter none --neutral-median 1 > /dev/null", root), 0);
     check_seq_a_outputs(root, 0);
     /* fapmap */
     char map[1024];
     snprintf(map, sizeof map, "%s/m.fapmap", root);
-    snprintf(cmd, sizeof cmd, "%s fapmap %s -o %s > /dev/null", EF_EMOFAP_BIN, root, map);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapmap %s -o %s > /dev/null", root, map), 0);
     EfFapMap *m = NULL;
     assert_int_equal(ef_fapmap_read(map, &m), 0);
     assert_int_equal(ef_fapmap_train_frames(m), 8);
     ef_fapmap_free(m);
-    snprintf(cmd, sizeof cmd, "%s fapmap %s > /dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapmap %s > /dev/null", root), 2);
     assert_non_null(strstr(err, "-o"));
-    snprintf(cmd, sizeof cmd, "%s fapmap %s -o %s/x.fapmap --ridge -1 > /dev/null", EF_EMOFAP_BIN, root, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapmap %s -o %s/x.fapmap --ridge -1 > /dev/null", root, root), 2);
     /* a pairs list with a bad line: exit 2 naming list:line, no output */
     snprintf(path, sizeof path, "%s/pairs.txt", root);
     ef_test_write(path, "# neutral expressive\nseq/a/landmarks/000001.pts seq/a/landmarks/000005.pts\nonly-one.pts\n");
-    snprintf(cmd, sizeof cmd, "%s fapmap --pairs %s -o %s/y.fapmap > /dev/null", EF_EMOFAP_BIN, path, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapmap --pairs %s -o %s/y.fapmap > /dev/null", path, root), 2);
     assert_non_null(strstr(err, "pairs.txt:3"));
     snprintf(map, sizeof map, "%s/y.fapmap", root);
     assert_false(ef_is_file(map));
     ef_test_write(path, "# neutral expressive\nseq/a/landmarks/000001.pts seq/a/landmarks/000005.pts\n");
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapmap --pairs %s -o %s/y.fapmap > /dev/null", path, root), 0);
     assert_true(ef_is_file(map));
 }
 
@@ -1147,7 +1139,7 @@ static double lerp_held(const EfTrace *t, const double *v, double x)
 static void test_real_corpus_end_to_end(void **state)
 {
     EF_TEST_REQUIRE_DATA(d);
-    char root[700], path[1200], target[1200], cmd[4096], err[4096];
+    char root[700], path[1200], target[1200], err[4096];
     snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-real"));
     EfCorpus *c = ef_corpus_create(root);
     assert_non_null(c);
@@ -1168,8 +1160,7 @@ static void test_real_corpus_end_to_end(void **state)
         snprintf(path, sizeof path, "%s/seq/single_face/trace.%s.csv", root, raters[k]);
         assert_int_equal(ef_trace_write(path, tr[k]), 0);
     }
-    snprintf(cmd, sizeof cmd, "%s fapgen %s --filter median3 > /dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --filter median3 > /dev/null", root), 0);
     EfObs *o = NULL;
     snprintf(path, sizeof path, "%s/seq/single_face/obs.csv", root);
     assert_int_equal(ef_obs_read(path, &o), 0);
@@ -1223,10 +1214,7 @@ static void test_landmark_gap(void **state)
     snprintf(path, sizeof path, "%s/seq/g/trace.x.csv", root);
     write_trace(path, 4, 25.0, 0.1, 0.0, 0.2, 0.0);
     EfFapgenOptions o;
-    ef_fapgen_options_default(&o);
-    o.neutral_k = 0; /* the 2-D pipeline, exact on the synthetic 2-D face */
-    o.align = EF_FAPGEN_ALIGN_SIMILARITY;
-    o.filter = EF_FAPGEN_FILTER_NONE;
+    options_2d(&o);
     EfFapgenSeqResult r;
     assert_int_equal(ef_fapgen_corpus_seq(c, "g", &o, &r), 0);
     assert_int_equal(r.wrote_obs, 1);

@@ -19,16 +19,13 @@ static char *slurp(const char *path)
 static void test_same_seed_same_corpus_other_seed_differs(void **state)
 {
     (void)state;
-    char a[600], b[600], c[600], cmd[2048], pa[700], pb[700], pc[700];
+    char a[600], b[600], c[600], pa[700], pb[700], pc[700];
     snprintf(a, sizeof a, "%s/a", ef_test_tmpdir("sim"));
     snprintf(b, sizeof b, "%s/b", ef_test_tmpdir("sim"));
     snprintf(c, sizeof c, "%s/c", ef_test_tmpdir("sim"));
-    snprintf(cmd, sizeof cmd, "%s simulate %s --subjects 3 --seed 7 >/dev/null", EF_EMOFAP_BIN, a);
-    assert_int_equal(ef_test_run(cmd, NULL, 0), 0);
-    snprintf(cmd, sizeof cmd, "%s simulate %s --subjects 3 --seed 7 >/dev/null", EF_EMOFAP_BIN, b);
-    assert_int_equal(ef_test_run(cmd, NULL, 0), 0);
-    snprintf(cmd, sizeof cmd, "%s simulate %s --subjects 3 --seed 8 >/dev/null", EF_EMOFAP_BIN, c);
-    assert_int_equal(ef_test_run(cmd, NULL, 0), 0);
+    assert_int_equal(ef_test_emofap(NULL, 0, "simulate %s --subjects 3 --seed 7 >/dev/null", a), 0);
+    assert_int_equal(ef_test_emofap(NULL, 0, "simulate %s --subjects 3 --seed 7 >/dev/null", b), 0);
+    assert_int_equal(ef_test_emofap(NULL, 0, "simulate %s --subjects 3 --seed 8 >/dev/null", c), 0);
     snprintf(pa, sizeof pa, "%s/seq/P002_happy/obs.csv", a);
     snprintf(pb, sizeof pb, "%s/seq/P002_happy/obs.csv", b);
     snprintf(pc, sizeof pc, "%s/seq/P002_happy/obs.csv", c);
@@ -50,10 +47,9 @@ static void test_same_seed_same_corpus_other_seed_differs(void **state)
 static void test_apex_follows_prototypes(void **state)
 {
     (void)state;
-    char root[600], cmd[2048], p[700];
+    char root[600], p[700];
     snprintf(root, sizeof root, "%s/s", ef_test_tmpdir("sim"));
-    snprintf(cmd, sizeof cmd, "%s simulate %s --subjects 2 >/dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, NULL, 0), 0);
+    assert_int_equal(ef_test_emofap(NULL, 0, "simulate %s --subjects 2 >/dev/null", root), 0);
     EfObs *o = NULL;
     snprintf(p, sizeof p, "%s/seq/P001_happy/obs.csv", root);
     assert_int_equal(ef_obs_read(p, &o), 0);
@@ -80,20 +76,16 @@ static void test_apex_follows_prototypes(void **state)
 static void test_bad_usage_exits_2_and_writes_nothing(void **state)
 {
     (void)state;
-    char root[600], cmd[2048], err[2048];
+    char root[600], err[2048];
     snprintf(root, sizeof root, "%s/x", ef_test_tmpdir("sim"));
-    snprintf(cmd, sizeof cmd, "%s simulate %s --subjects 0", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "simulate %s --subjects 0", root), 2);
     assert_non_null(strstr(err, "--subjects"));
     assert_false(ef_is_dir(root));
-    snprintf(cmd, sizeof cmd, "%s simulate %s --frames 9:3", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s simulate", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "simulate %s --frames 9:3", root), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "simulate"), 2);
     /* an existing non-empty folder is refused without --force */
-    snprintf(cmd, sizeof cmd, "%s simulate %s --subjects 1 >/dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, NULL, 0), 0);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(NULL, 0, "simulate %s --subjects 1 >/dev/null", root), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "simulate %s --subjects 1 >/dev/null", root), 2);
     assert_non_null(strstr(err, "not empty"));
 }
 
@@ -170,7 +162,7 @@ static void test_prototypes_are_the_documented_values(void **state)
 static void test_library_driver_matches_cli(void **state)
 {
     (void)state;
-    char a[600], b[600], cmd[2048], pa[700], pb[700];
+    char a[600], b[600], pa[700], pb[700];
     snprintf(a, sizeof a, "%s/lib", ef_test_tmpdir("sim"));
     snprintf(b, sizeof b, "%s/cli", ef_test_tmpdir("sim"));
     EfSimParams prm;
@@ -180,8 +172,7 @@ static void test_library_driver_matches_cli(void **state)
     int nseq = 0, ntest = 0;
     assert_int_equal(ef_trainer_sim_corpus(a, &prm, &nseq, &ntest), 0);
     assert_int_equal(nseq, 12);
-    snprintf(cmd, sizeof cmd, "%s simulate %s --subjects 2 --seed 5 >/dev/null", EF_EMOFAP_BIN, b);
-    assert_int_equal(ef_test_run(cmd, NULL, 0), 0);
+    assert_int_equal(ef_test_emofap(NULL, 0, "simulate %s --subjects 2 --seed 5 >/dev/null", b), 0);
     snprintf(pa, sizeof pa, "%s/seq/P002_fear/obs.csv", a);
     snprintf(pb, sizeof pb, "%s/seq/P002_fear/obs.csv", b);
     char *sa = slurp(pa), *sb = slurp(pb);

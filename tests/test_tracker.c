@@ -687,20 +687,16 @@ static void test_cli_detect(void **state)
     char cmd[4096], err[4096], p[1024];
     snprintf(p, sizeof p, "%s/garbage.jpg", d);
     ef_test_write(p, "this is not a jpeg");
-    snprintf(cmd, sizeof cmd, "%s detect %s -o %s/out", EF_EMOFAP_BIN, p, d);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "detect %s -o %s/out", p, d), 2);
     assert_non_null(strstr(err, "no face"));
     snprintf(p, sizeof p, "%s/out", d);
     assert_false(ef_is_dir(p)); /* no partial output: not even an empty folder */
-    snprintf(cmd, sizeof cmd, "%s detect -o %s/out", EF_EMOFAP_BIN, d);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s detect --help", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "detect -o %s/out", d), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "detect --help"), 0);
     const char *data = ef_test_shared_data();
     if (data) {
-        snprintf(cmd, sizeof cmd, "%s detect %s/faces/frl-london/neutral/005_03.jpg -o %s/out >/dev/null", EF_EMOFAP_BIN,
-                 data, d);
-        assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+        assert_int_equal(ef_test_emofap(err, sizeof err, "detect %s/faces/frl-london/neutral/005_03.jpg -o %s/out >/dev/null",
+                 data, d), 0);
         EfShape s, truth;
         snprintf(p, sizeof p, "%s/out/005_03.pts", d);
         assert_int_equal(ef_pts_read(p, &s), 0);
@@ -730,7 +726,7 @@ static void test_cli_detect(void **state)
 static void test_cli_track_corpus(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
-    char root[600], p[1024], cmd[4096], err[4096];
+    char root[600], p[1024], err[4096];
     snprintf(root, sizeof root, "%s", ef_test_tmpdir("trk-track"));
     EfCorpus *c = ef_corpus_create(root);
     assert_non_null(c);
@@ -755,8 +751,7 @@ static void test_cli_track_corpus(void **state)
     ef_image_free(rgb);
     ef_cv_video_close(v);
     ef_corpus_free(c);
-    snprintf(cmd, sizeof cmd, "%s track %s -j 2 --smooth 0.2", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "track %s -j 2 --smooth 0.2", root), 0);
     for (int f = 1; f <= 12; f++) {
         EfShape s, ref;
         snprintf(p, sizeof p, "%s/seq/sf/landmarks/%06d.pts", root, f);
@@ -780,16 +775,14 @@ static void test_cli_track_corpus(void **state)
     size_t hand_len;
     char *hand_text = ef_read_file(p, 1 << 20, &hand_len);
     assert_non_null(hand_text);
-    snprintf(cmd, sizeof cmd, "%s track %s --seq sf", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "track %s --seq sf", root), 2);
     assert_non_null(strstr(err, "already holds 12 .pts files"));
     assert_non_null(strstr(err, "--force"));
     size_t len2;
     char *now = ef_read_file(p, 1 << 20, &len2);
     assert_true(now && len2 == hand_len && memcmp(now, hand_text, len2) == 0);
     free(now);
-    snprintf(cmd, sizeof cmd, "%s track %s --seq sf --force", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "track %s --seq sf --force", root), 0);
     char **subs = NULL;
     int nsub = 0, nbak = 0;
     snprintf(p, sizeof p, "%s/seq/sf", root);
@@ -809,11 +802,9 @@ static void test_cli_track_corpus(void **state)
     assert_int_equal(ef_pts_read(p, &retracked), 0);
     assert_true(fabs(retracked.x[8] - hand.x[8]) > 1.0); /* re-tracked, not the hand edit */
     free(hand_text);
-    snprintf(cmd, sizeof cmd, "%s track %s --seq nosuch", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "track %s --seq nosuch", root), 2);
     assert_non_null(strstr(err, "nosuch"));
-    snprintf(cmd, sizeof cmd, "%s track %s --force --model %s/corpus.tsv", EF_EMOFAP_BIN, root, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "track %s --force --model %s/corpus.tsv", root, root), 2);
     assert_non_null(strstr(err, "corpus.tsv:1"));
     ef_remove_tree(root);
 }
@@ -821,14 +812,11 @@ static void test_cli_track_corpus(void **state)
 static void test_cli_train_tracker_usage(void **state)
 {
     (void)state;
-    char cmd[2048], err[4096];
-    snprintf(cmd, sizeof cmd, "%s train-tracker --images /nonexistent-dir -o /tmp/x.asm", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s train-tracker --images /tmp", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    char err[4096];
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train-tracker --images /nonexistent-dir -o /tmp/x.asm"), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train-tracker --images /tmp"), 2);
     assert_non_null(strstr(err, "-o MODEL"));
-    snprintf(cmd, sizeof cmd, "%s train-tracker --help", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train-tracker --help"), 0);
 }
 
 int main(void)

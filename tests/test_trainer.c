@@ -1096,8 +1096,7 @@ static void test_cli_train_score_confusion(void **state)
     (void)state;
     char dir[600], cmd[4096], err[8192];
     snprintf(dir, sizeof dir, "%s", ef_test_tmpdir("cli-train"));
-    snprintf(cmd, sizeof cmd, "%s simulate %s/c --subjects 8 --seed 3 >/dev/null", EF_EMOFAP_BIN, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "simulate %s/c --subjects 8 --seed 3 >/dev/null", dir), 0);
     snprintf(cmd, sizeof cmd, "%s train %s/c -o %s/m --iters 10 -j 2 >%s/train.txt", EF_EMOFAP_BIN, dir, dir, dir);
     int rc = ef_test_run(cmd, err, sizeof err);
     if (rc) fprintf(stderr, "%s\n", err);
@@ -1114,9 +1113,7 @@ static void test_cli_train_score_confusion(void **state)
         ef_ssdbn_free(m);
     }
     /* score: one line per file, argmax = the emotion of the sequence (simulated: separable) */
-    snprintf(cmd, sizeof cmd, "%s score %s/m %s/c/seq/P001_happy/obs.csv %s/c/seq/P002_anger/obs.csv >%s/score.txt",
-             EF_EMOFAP_BIN, dir, dir, dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "score %s/m %s/c/seq/P001_happy/obs.csv %s/c/seq/P002_anger/obs.csv >%s/score.txt", dir, dir, dir, dir), 0);
     snprintf(path, sizeof path, "%s/score.txt", dir);
     char *out = slurp(path);
     assert_non_null(out);
@@ -1125,9 +1122,8 @@ static void test_cli_train_score_confusion(void **state)
     assert_non_null(strstr(out, "\thappy\n"));
     assert_non_null(strstr(out, "\tanger\n"));
     /* confusion on the test split, CSV + PNG */
-    snprintf(cmd, sizeof cmd, "%s score --confusion %s/c %s/m --out %s/report >%s/conf.txt", EF_EMOFAP_BIN, dir, dir,
-             dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "score --confusion %s/c %s/m --out %s/report >%s/conf.txt", dir, dir,
+             dir, dir), 0);
     snprintf(path, sizeof path, "%s/report/confusion.png", dir);
     assert_true(ef_is_file(path));
     snprintf(path, sizeof path, "%s/report/confusion.csv", dir);
@@ -1164,8 +1160,7 @@ static void test_cli_train_score_confusion(void **state)
     assert_non_null(fp);
     fputs("999,1\n", fp);
     fclose(fp);
-    snprintf(cmd, sizeof cmd, "%s train %s/c -o %s/m --split all --iters 2 >/dev/null", EF_EMOFAP_BIN, dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train %s/c -o %s/m --split all --iters 2 >/dev/null", dir, dir), 2);
     assert_non_null(strstr(err, "P008_surprise/obs.csv:"));
     snprintf(path, sizeof path, "%s/m/anger.ssdbn", dir);
     assert_string_equal(slurp(path), before);
@@ -1175,29 +1170,20 @@ static void test_cli_train_score_confusion(void **state)
 static void test_cli_accumulate_merge_equals_one_iteration(void **state)
 {
     (void)state;
-    char dir[600], cmd[4096], err[8192], files[4][700];
+    char dir[600], err[8192], files[4][700];
     snprintf(dir, sizeof dir, "%s", ef_test_tmpdir("cli-acc"));
-    snprintf(cmd, sizeof cmd, "%s simulate %s/c --subjects 4 --seed 5 >/dev/null", EF_EMOFAP_BIN, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "simulate %s/c --subjects 4 --seed 5 >/dev/null", dir), 0);
     const char *ids[4] = {"P001_happy", "P002_happy", "P003_happy", "P004_happy"};
     for (int i = 0; i < 4; i++) snprintf(files[i], sizeof files[i], "%s/c/seq/%s/obs.csv", dir, ids[i]);
     /* initial model, one EM iteration in one run */
-    snprintf(cmd, sizeof cmd, "%s train --obs %s %s %s %s -o %s/init.ssdbn --iters 0 --mixtures 2 >/dev/null",
-             EF_EMOFAP_BIN, files[0], files[1], files[2], files[3], dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-    snprintf(cmd, sizeof cmd, "%s train --obs %s %s %s %s -o %s/one.ssdbn --iters 1 --tol 0 --mixtures 2 >/dev/null",
-             EF_EMOFAP_BIN, files[0], files[1], files[2], files[3], dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train --obs %s %s %s %s -o %s/init.ssdbn --iters 0 --mixtures 2 >/dev/null", files[0], files[1], files[2], files[3], dir), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train --obs %s %s %s %s -o %s/one.ssdbn --iters 1 --tol 0 --mixtures 2 >/dev/null", files[0], files[1], files[2], files[3], dir), 0);
     /* two shards, merged */
-    snprintf(cmd, sizeof cmd, "%s train --obs %s --model %s/init.ssdbn --accumulate %s/a.acc >/dev/null", EF_EMOFAP_BIN,
-             files[0], dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-    snprintf(cmd, sizeof cmd, "%s train --obs %s %s %s --model %s/init.ssdbn --accumulate %s/b.acc -j 2 >/dev/null",
-             EF_EMOFAP_BIN, files[1], files[2], files[3], dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-    snprintf(cmd, sizeof cmd, "%s train --merge %s/a.acc %s/b.acc -o %s/merged.ssdbn >/dev/null", EF_EMOFAP_BIN, dir,
-             dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train --obs %s --model %s/init.ssdbn --accumulate %s/a.acc >/dev/null",
+             files[0], dir, dir), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train --obs %s %s %s --model %s/init.ssdbn --accumulate %s/b.acc -j 2 >/dev/null", files[1], files[2], files[3], dir, dir), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train --merge %s/a.acc %s/b.acc -o %s/merged.ssdbn >/dev/null", dir,
+             dir, dir), 0);
     char p1[700], p2[700];
     snprintf(p1, sizeof p1, "%s/one.ssdbn", dir);
     snprintf(p2, sizeof p2, "%s/merged.ssdbn", dir);
@@ -1208,11 +1194,9 @@ static void test_cli_accumulate_merge_equals_one_iteration(void **state)
     ef_ssdbn_free(a);
     ef_ssdbn_free(b);
     /* an accumulator from another model is refused */
-    snprintf(cmd, sizeof cmd, "%s train --obs %s --model %s/one.ssdbn --accumulate %s/c.acc >/dev/null", EF_EMOFAP_BIN,
-             files[0], dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-    snprintf(cmd, sizeof cmd, "%s train --merge %s/a.acc %s/c.acc -o %s/bad.ssdbn", EF_EMOFAP_BIN, dir, dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train --obs %s --model %s/one.ssdbn --accumulate %s/c.acc >/dev/null",
+             files[0], dir, dir), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train --merge %s/a.acc %s/c.acc -o %s/bad.ssdbn", dir, dir, dir), 2);
     assert_non_null(strstr(err, "different models"));
     snprintf(p1, sizeof p1, "%s/bad.ssdbn", dir);
     assert_false(ef_is_file(p1));
@@ -1227,8 +1211,7 @@ static void test_cli_bad_input(void **state)
     snprintf(path, sizeof path, "%s/bad.csv", dir);
     ef_test_write(path, "frame,evaluation,activation,fap3,fap19,fap21,fap31,fap33,fap35,fap37,fap51,fap52,fap53,fap59,"
                         "fap61\n1,0,0,1,2,3,4,5,6,7,8,9,10,11,12\n2,0,0,1,2,3\n");
-    snprintf(cmd, sizeof cmd, "%s train --obs %s -o %s/m.ssdbn", EF_EMOFAP_BIN, path, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train --obs %s -o %s/m.ssdbn", path, dir), 2);
     assert_non_null(strstr(err, "bad.csv:3"));
     snprintf(path, sizeof path, "%s/m.ssdbn", dir);
     assert_false(ef_is_file(path));
@@ -1236,8 +1219,7 @@ static void test_cli_bad_input(void **state)
     snprintf(path, sizeof path, "%s/short.csv", dir);
     ef_test_write(path, "frame,evaluation,activation,fap3,fap19,fap21,fap31,fap33,fap35,fap37,fap51,fap52,fap53,fap59,"
                         "fap61\n1,0,0,1,2,3,4,5,6,7,8,9,10,11,12\n2,0.1,0,1,2,3,4,5,6,7,8,9,10,11,13\n");
-    snprintf(cmd, sizeof cmd, "%s train --obs %s -o %s/m.ssdbn", EF_EMOFAP_BIN, path, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train --obs %s -o %s/m.ssdbn", path, dir), 2);
     assert_non_null(strstr(err, "shorter than the 4 states"));
     /* ... but scoring it gives -inf with a warning, not a failure */
     EfSsdbn *m = random_model(4, 1, 1, 2, 12, 0, 0, 1.0);
@@ -1252,8 +1234,7 @@ static void test_cli_bad_input(void **state)
     snprintf(path, sizeof path, "%s/s.txt", dir);
     assert_non_null(strstr(slurp(path), "\t-inf\tnone\n"));
     /* a bad file after a good one: exit 2 naming it, and no partial table on stdout */
-    snprintf(cmd, sizeof cmd, "%s score %s %s/short.csv %s/missing.csv >%s/s2.txt", EF_EMOFAP_BIN, mp, dir, dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "score %s %s/short.csv %s/missing.csv >%s/s2.txt", mp, dir, dir, dir), 2);
     assert_non_null(strstr(err, "missing.csv"));
     snprintf(path, sizeof path, "%s/s2.txt", dir);
     assert_string_equal(slurp(path), "");
@@ -1262,39 +1243,30 @@ static void test_cli_bad_input(void **state)
     snprintf(path, sizeof path, "%s/odd.ssdbn", dir);
     assert_int_equal(ef_ssdbn_write(m, path), 0);
     ef_ssdbn_free(m);
-    snprintf(cmd, sizeof cmd, "%s score %s %s/short.csv", EF_EMOFAP_BIN, path, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "score %s %s/short.csv", path, dir), 2);
     assert_non_null(strstr(err, "model dims 2+5"));
     /* malformed model: path:line */
     snprintf(path, sizeof path, "%s/broken.ssdbn", dir);
     ef_test_write(path, "emofap-ssdbn 1\nemotion x\nstates 4\nend_last 2\n");
-    snprintf(cmd, sizeof cmd, "%s score %s %s/short.csv", EF_EMOFAP_BIN, path, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "score %s %s/short.csv", path, dir), 2);
     assert_non_null(strstr(err, "broken.ssdbn:4"));
     /* empty corpus: clear message, no model folder left */
     snprintf(path, sizeof path, "%s/empty", dir);
     mkdir(path, 0755);
     snprintf(path, sizeof path, "%s/empty/corpus.tsv", dir);
     ef_test_write(path, "id\temotion\tsplit\tn_frames\n");
-    snprintf(cmd, sizeof cmd, "%s train %s/empty -o %s/models", EF_EMOFAP_BIN, dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train %s/empty -o %s/models", dir, dir), 2);
     assert_non_null(strstr(err, "no sequence"));
     snprintf(path, sizeof path, "%s/models", dir);
     assert_false(ef_is_dir(path));
     /* missing corpus, bad options */
-    snprintf(cmd, sizeof cmd, "%s train %s/nope -o %s/models", EF_EMOFAP_BIN, dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s train %s/empty -o %s/models --states 0", EF_EMOFAP_BIN, dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train %s/nope -o %s/models", dir, dir), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train %s/empty -o %s/models --states 0", dir, dir), 2);
     assert_non_null(strstr(err, "--states"));
-    snprintf(cmd, sizeof cmd, "%s train %s/empty -o %s/models --cov-v band", EF_EMOFAP_BIN, dir, dir);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s score --streams x a b", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    snprintf(cmd, sizeof cmd, "%s train --help >/dev/null", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-    snprintf(cmd, sizeof cmd, "%s score --help >/dev/null", EF_EMOFAP_BIN);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train %s/empty -o %s/models --cov-v band", dir, dir), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "score --streams x a b"), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "train --help >/dev/null"), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "score --help >/dev/null"), 0);
 }
 
 int main(void)

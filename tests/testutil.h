@@ -96,4 +96,20 @@ static inline int ef_test_run(const char *cmdline, char *err, size_t errsz)
     return WEXITSTATUS(st);
 }
 
+#ifdef EF_EMOFAP_BIN
+/* Runs the emofap binary with the rest of a shell command line (printf-formatted), as
+ * ef_test_run does: its exit status, its stderr into err (size errsz) when err is non-NULL. */
+static inline int ef_test_emofap(char *err, size_t errsz, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static inline int ef_test_emofap(char *err, size_t errsz, const char *fmt, ...)
+{
+    char rest[6000], cmd[7000];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(rest, sizeof rest, fmt, ap);
+    va_end(ap);
+    snprintf(cmd, sizeof cmd, "%s %s", EF_EMOFAP_BIN, rest);
+    return ef_test_run(cmd, err, errsz);
+}
+#endif
+
 #endif
