@@ -2,6 +2,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include "fapgen/fapgen_corpus.h"
 
+#include "core/lmflags.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -100,6 +102,39 @@ done:
     free(s);
     free(fr);
     return rc;
+}
+
+int ef_fapgen_load_occlusion(const char *dir, const int *frames, int n, unsigned char **occluded)
+{
+    int rc = 0, count = 0;
+    char **names = NULL;
+    *occluded = ef_calloc((size_t)(n > 0 ? n : 1), EF_SHAPE_N);
+    if (!*occluded) return EF_ERR_NOMEM;
+    if ((rc = ef_list_dir(dir, ".pts", &names, &count)) != 0) goto done;
+    for (int i = 0, k = 0; i < count && k < n; i++) {
+        const long f = frame_of_name(names[i]);
+        while (k < n && frames[k] < f) k++;
+        if (k >= n || frames[k] != f) continue;
+        char path[4096];
+        unsigned char fl[EF_SHAPE_N];
+        if ((rc = ef_path_join(path, sizeof path, dir, names[i])) != 0) goto done;
+        if ((rc = ef_lmflags_read_for(path, fl, NULL)) != 0) goto done;
+        for (int p = 0; p < EF_SHAPE_N; p++) (*occluded)[(size_t)k * EF_SHAPE_N + p] = (fl[p] & EF_LM_OCCLUDED) != 0;
+    }
+done:
+    ef_free_names(names, count);
+    if (rc) {
+        free(*occluded);
+        *occluded = NULL;
+    }
+    return rc;
+}
+
+int ef_fapgen_fap_occluded(const EfFapDef *def, const unsigned char *occluded)
+{
+    for (int p = 0; p < def->npts; p++)
+        if (occluded[def->pts[p]]) return 1;
+    return 0;
 }
 
 int ef_fapgen_sequence(const EfShape *shapes, int n, int neutral_index, EfFapgenAlign align, EfFapgenFilter filter,
@@ -262,6 +297,7 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
     double *values = NULL, *te = NULL, *ta = NULL;
     EfFapSeq *fs = NULL;
     EfObs *obs = NULL;
+    unsigned char *occ = NULL;
     char dir[4096], lmdir[4096], path[4096];
     memset(res, 0, sizeof *res);
     if ((rc = ef_corpus_seq_path(c, id, NULL, dir, sizeof dir)) != 0) return rc;
@@ -277,6 +313,8 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
         rc = nidx;
         goto done;
     }
+    /* points marked occluded in the landmark mode: the FAPs that need them are missing */
+    if ((rc = ef_fapgen_load_occlusion(lmdir, frames, n, &occ)) != 0) goto done;
     {
         /* a degenerate neutral face is the likely failure: name its file */
         EfFapu fu;
@@ -314,12 +352,20 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
         for (int f = 0; f < n_grid; f++) {
             while (k + 1 < n && frames[k + 1] <= f + 1) k++;
             int have = frames[k] <= f + 1;
+            unsigned char fm[EF_FAP_COUNT];
+            memcpy(fm, mask, sizeof fm);
+            if (have)
+                for (int j = 0; j < nd; j++)
+                    if (ef_fapgen_fap_occluded(&defs[j], occ + (size_t)k * EF_SHAPE_N)) {
+                        fm[defs[j].id - 1] = 0;
+                        res->n_occluded_faps++;
+                    }
             for (int j = 0; j < EF_FAP_COUNT; j++) {
-                fs->mask[(size_t)f * EF_FAP_COUNT + j] = mask[j];
-                double v = (have && mask[j]) ? values[(size_t)k * EF_FAP_COUNT + j] : 0.0;
+                fs->mask[(size_t)f * EF_FAP_COUNT + j] = fm[j];
+                double v = (have && fm[j]) ? values[(size_t)k * EF_FAP_COUNT + j] : 0.0;
                 if (v > 100000) v = 100000;
                 if (v < -100000) v = -100000;
-                fs->value[(size_t)f * EF_FAP_COUNT + j] = mask[j] ? (int)lround(v) : 0;
+                fs->value[(size_t)f * EF_FAP_COUNT + j] = fm[j] ? (int)lround(v) : 0;
             }
         }
     }
@@ -331,14 +377,32 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
             rc = ef_error_code();
             goto done;
         }
+        int rows = 0;
         for (int t = 0; t < n; t++) {
-            double *row = obs->x + (size_t)t * EF_OBS_DIM;
+            /* a frame missing one of the 12 FAPs (an occluded point) gives no observation */
+            int missing = 0;
+            for (int q = 0; q < 12; q++) {
+                const EfFapDef *d = ef_fapgen_fap_def(ef_fapgen_fap12_ids[q]);
+                if (d && ef_fapgen_fap_occluded(d, occ + (size_t)t * EF_SHAPE_N)) missing = 1;
+            }
+            if (missing) {
+                res->n_occluded_frames++;
+                continue;
+            }
+            double *row = obs->x + (size_t)rows * EF_OBS_DIM;
             double f12[12];
-            obs->frame[t] = frames[t];
+            obs->frame[rows] = frames[t];
             row[0] = te[frames[t] - 1];
             row[1] = ta[frames[t] - 1];
             ef_fapgen_select12(values + (size_t)t * EF_FAP_COUNT, f12);
             for (int k = 0; k < 12; k++) row[2 + k] = f12[k];
+            rows++;
+        }
+        obs->n = rows;
+        if (rows == 0) {
+            ef_obs_free(obs);
+            obs = NULL;
+            snprintf(res->note, sizeof res->note, "every frame has an occluded point that one of the 12 FAPs needs");
         }
     }
     if ((rc = ef_corpus_seq_path(c, id, "faps.fap", path, sizeof path)) != 0) goto done;
@@ -364,6 +428,7 @@ done:
     free(frames);
     free(values);
     free(te); /* ta points into the same buffer */
+    free(occ);
     ef_fap_free(fs);
     ef_obs_free(obs);
     return rc;

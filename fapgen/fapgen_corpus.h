@@ -32,6 +32,15 @@ void ef_fapgen_options_default(EfFapgenOptions *o);
  * EF_ERR_NOTFOUND if the folder is absent or holds no .pts, EF_ERR_FORMAT for a bad name or
  * file (message names it). */
 int ef_fapgen_load_landmarks(const char *dir, EfShape **shapes, int **frames, int *n);
+/* The occluded points of frames[0..n-1] of landmarks folder dir, from the landmark mode's
+ * correction sidecars (NNNNNN.flags beside NNNNNN.pts, core/lmflags.h): *occluded gets
+ * n * 68 bytes, 1 = occluded (all 0 for a frame without a sidecar). The frame files are
+ * named as ef_fapgen_load_landmarks found them (6-digit frame numbers, or any width).
+ * Caller frees *occluded. Returns 0 or the sidecar's parse error (naming path:line). */
+int ef_fapgen_load_occlusion(const char *dir, const int *frames, int n, unsigned char **occluded);
+/* 1 if FAP def needs one of the occluded[68] points (its defining points, or for a left/right
+ * pair the point itself): such a FAP is not measured on that frame. */
+int ef_fapgen_fap_occluded(const EfFapDef *def, const unsigned char *occluded);
 
 /* FAP tracks of a whole sequence: values (n x EF_FAP_COUNT, row-major, fractional FAPU)
  * relative to shapes[neutral_index], head motion removed with `align`, then filtered.
@@ -58,6 +67,8 @@ typedef struct {
     int wrote_fap;        /* 1 if faps.fap was written */
     int wrote_obs;        /* 1 if obs.csv was written */
     int n_raters;         /* traces joined (averaged) */
+    int n_occluded_faps;  /* (frame, FAP) values left missing in faps.fap: an occluded point */
+    int n_occluded_frames; /* landmark frames left out of obs.csv: a 12-FAP point occluded */
     char note[512];       /* why something was skipped ("" if nothing) */
 } EfFapgenSeqResult;
 

@@ -903,6 +903,55 @@ static void test_corpus_driver(void **state)
     ef_corpus_free(c);
 }
 
+
+/* Points marked occluded in the landmark mode's sidecar: the FAPs they define are missing in
+ * faps.fap on that frame (mask 0), the frame leaves obs.csv when one of the 12 FAPs needs
+ * the point, and a point no FAP needs changes nothing. */
+static void test_occluded_points_make_faps_missing(void **state)
+{
+    (void)state;
+    const char *root = make_test_corpus();
+    char path[1024];
+    snprintf(path, sizeof path, "%s/seq/a/landmarks/000003.flags", root);
+    ef_test_write(path, "emofap-flags 1\ncorrected 57\noccluded 57\n"); /* 57: FAP 52's point */
+    snprintf(path, sizeof path, "%s/seq/a/landmarks/000004.flags", root);
+    ef_test_write(path, "emofap-flags 1\noccluded 30\n"); /* the nose tip defines no FAP */
+    EfCorpus *c = ef_corpus_open(root);
+    assert_non_null(c);
+    EfFapgenOptions o;
+    ef_fapgen_options_default(&o);
+    o.neutral_k = 0;
+    o.align = EF_FAPGEN_ALIGN_SIMILARITY;
+    o.filter = EF_FAPGEN_FILTER_NONE;
+    EfFapgenSeqResult r;
+    assert_int_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), 0);
+    assert_int_equal(r.n_occluded_faps, 1);
+    assert_int_equal(r.n_occluded_frames, 1);
+    EfFapSeq *fs = NULL;
+    snprintf(path, sizeof path, "%s/seq/a/faps.fap", root);
+    assert_int_equal(ef_fap_read(path, &fs), 0);
+    for (int t = 0; t < 5; t++)
+        for (int id = 1; id <= EF_FAP_COUNT; id++) {
+            const int want = ef_fapgen_fap_def(id) != NULL && !(t == 2 && id == 52);
+            assert_int_equal(fs->mask[t * EF_FAP_COUNT + id - 1], want);
+        }
+    assert_int_equal(fs->value[2 * EF_FAP_COUNT + 52 - 1], 0);
+    ef_fap_free(fs);
+    EfObs *ob = NULL;
+    snprintf(path, sizeof path, "%s/seq/a/obs.csv", root);
+    assert_int_equal(ef_obs_read(path, &ob), 0);
+    assert_int_equal(ob->n, 4);
+    const int frames[4] = {1, 2, 4, 5};
+    for (int t = 0; t < 4; t++) assert_int_equal(ob->frame[t], frames[t]);
+    ef_obs_free(ob);
+    /* a broken sidecar is an error naming it, and nothing is guessed */
+    snprintf(path, sizeof path, "%s/seq/a/landmarks/000004.flags", root);
+    ef_test_write(path, "emofap-flags 1\noccluded 99\n");
+    assert_int_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "000004.flags:2"));
+    ef_corpus_free(c);
+}
+
 static void test_cli_fapgen_and_fapmap(void **state)
 {
     (void)state;
@@ -1315,6 +1364,7 @@ int main(void)
         cmocka_unit_test(test_landmark_gap),
         cmocka_unit_test(test_real_corpus_end_to_end),
         cmocka_unit_test(test_corpus_driver),
+        cmocka_unit_test(test_occluded_points_make_faps_missing),
         cmocka_unit_test(test_cli_fapgen_and_fapmap),
         cmocka_unit_test(test_london_smiles_give_positive_53_and_59),
         cmocka_unit_test(test_video_smile_onset),
