@@ -108,6 +108,15 @@ static double spearman(const double *a, const double *b, int n)
     return r;
 }
 
+/* Eyelid opening: mean of the four lid distances (37-41, 38-40, 43-47, 44-46) over the outer eye-corner distance. */
+static double eye_open(const EfShape *s)
+{
+    static const int p[4][2] = {{37, 41}, {38, 40}, {43, 47}, {44, 46}};
+    double d = 0;
+    for (int k = 0; k < 4; k++) d += hypot(s->x[p[k][0]] - s->x[p[k][1]], s->y[p[k][0]] - s->y[p[k][1]]) / 4;
+    return d / ef_shape_interocular_outer(s);
+}
+
 /* Inner-lip opening: |p66 - p62| (0-based inner-lip midpoints) over the outer eye-corner distance. */
 static double lip_open(const EfShape *s)
 {
@@ -239,6 +248,7 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
     int cw = w > 640 ? w : 640, ch = h > 490 ? h : 490;
     EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8), *canvas = ef_image_new(cw, ch, 1, EF_PIX_U8);
     Vec nme = {0}, t_tr = {0}, nme_dl = {0}, t_dl = {0}, t_dldet = {0}, qv = {0}, negv = {0}, lo = {0}, lr = {0};
+    Vec eo = {0}, er = {0};
     int n_sat = 0, lost_ref = 0;
     int frame = 0, redet = 0, lost = 0, have = 0;
     double worst = 0, cmax = 0, d2max = 0, qsum = 0;
@@ -278,6 +288,10 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
                 n_sat += fi.quality >= 0.9995;
                 push(&lo, lip_open(&s));
                 push(&lr, lip_open(&r));
+                push(&eo, eye_open(&s));
+                push(&er, eye_open(&r));
+                if (strstr(name, "cap13") && frame >= 96 && frame <= 106)
+                    printf("  %s frame %d: eye opening ours %.3f dlib %.3f\n", name, frame, eye_open(&s), eye_open(&r));
                 if (getenv("BENCH_TRACE")) printf("  %s %d nme %.4f cost %.3f d2 %.3f st %d nh %.4f\n", name, frame, e, fi.cost, fi.shape_d2, fi.status, fi.nme_hat);
                 if (e > worst) {
                     worst = e;
@@ -323,6 +337,9 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
     }
     if (getenv("BENCH_LIPS") && !strcmp(getenv("BENCH_LIPS"), name))
         for (int i = 0; i < lo.n; i++) printf("  lip %d %.4f %.4f\n", i + 1, lo.v[i], lr.v[i]);
+    printf("  eyelid opening ours vs dlib: Pearson r %.3f\n", pearson(eo.v, er.v, eo.n));
+    free(eo.v);
+    free(er.v);
     free(qv.v);
     free(negv.v);
     free(lo.v);
@@ -484,9 +501,15 @@ int main(int argc, char **argv)
     printf("(built without dlib: no reference timings)\n");
 #endif
     printf("detector: %s\n", ef_tracker_detector_name(t));
-    detection(t, data, quick);
-    london(t, data, dl);
-    video(t, data, "single_face", dl, 0);
+    const char *only = getenv("BENCH_ONLY"); /* one video only (for a quick look) */
+    if (only) {
+        video(t, data, only, dl, 0);
+        quick = 1;
+    } else {
+        detection(t, data, quick);
+        london(t, data, dl);
+        video(t, data, "single_face", dl, 0);
+    }
     if (!quick) {
         video(t, data, "cap12_edit", dl, 0);
         video(t, data, "cap13_edit2", dl, 0);

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "cli/cli.h"
+#include "cli/opt.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/image.h"
@@ -17,27 +18,11 @@
 
 #define CMD "detect"
 
-static void help(void)
-{
-    printf("usage: emofap detect IMAGE... -o OUT_DIR [options]\n"
-           "\n"
-           "Finds the face in each image and its 68 landmarks (iBUG scheme). Writes OUT_DIR/NAME.pts\n"
-           "and OUT_DIR/NAME.fit (fit quality, see docs/tracker.md) for every image NAME.ext with a face.\n"
-           "An image without a face (or unreadable, or smaller than 32x32) is reported as\n"
-           "'IMAGE: no face' and gets no output; the exit code is then 2 (0 when every image had a face).\n"
-           "\n"
-           "options:\n"
-           "  -o, --output DIR   output folder (created; required)\n"
-           "  --model M          tracker model (default SAMPLE_DATA/models/tracker.asm)\n"
-           "  --backend B        asm (default) or dlib"
-#ifndef EF_HAVE_DLIB
-           " (not built in this binary)"
-#endif
-           "\n"
-           "  --cascade XML      face detector for the asm backend\n"
-           "                     (default " EF_TRACKER_DEFAULT_CASCADE ")\n"
-           "  -h, --help         this help\n");
-}
+static const char k_about[] =
+    "Finds the face in each image and its 68 landmarks (iBUG scheme). Writes OUT_DIR/NAME.pts\n"
+    "and OUT_DIR/NAME.fit (fit quality, see docs/tracker.md) for every image NAME.ext with a face.\n"
+    "An image without a face (or unreadable, or smaller than 32x32) is reported as\n"
+    "'IMAGE: no face' and gets no output; the exit code is then 2 (0 when every image had a face).";
 
 /* NAME of path without folder and extension. */
 static void stem(const char *path, char *out, size_t n)
@@ -51,30 +36,35 @@ static void stem(const char *path, char *out, size_t n)
 
 int ef_cli_detect(int argc, char **argv)
 {
-    if (ef_cli_wants_help(argc, argv)) {
-        help();
-        return 0;
-    }
-    const char *out = NULL, *model = NULL, *backend = "asm", *cascade = NULL;
+    const char *out = NULL, *model = NULL, *cascade = NULL;
+    static const char *const backends[] = {"asm", "dlib", NULL};
     char def_model[4096];
-    const char **imgs = calloc((size_t)argc, sizeof *imgs);
-    int ni = 0, rc = 2, nofaces = 0, made_out = 0, written = 0;
+    const char **imgs = calloc((size_t)argc + 1, sizeof *imgs);
+    int rc = 2, nofaces = 0, made_out = 0, written = 0, backend = 0;
     EfTracker *t = NULL;
 #ifdef EF_HAVE_DLIB
     EfDlib *dl = NULL;
 #endif
     if (!imgs) return 1;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if ((!strcmp(a, "-o") || !strcmp(a, "--output")) && i + 1 < argc) out = argv[++i];
-        else if (!strcmp(a, "--model") && i + 1 < argc) model = argv[++i];
-        else if (!strcmp(a, "--backend") && i + 1 < argc) backend = argv[++i];
-        else if (!strcmp(a, "--cascade") && i + 1 < argc) cascade = argv[++i];
-        else if (a[0] == '-' && a[1]) {
-            rc = ef_cli_usage_error(CMD, "unknown or incomplete option '%s'", a);
-            goto done;
-        } else imgs[ni++] = a;
-    }
+    EfOptList positional = {imgs, 0, argc + 1};
+    const EfOpt opts[] = {
+        EF_OPTION_STRING("--output", 'o', &out, "DIR", "output folder (created; required)"),
+        EF_OPTION_STRING("--model", 0, &model, "M", "tracker model (default SAMPLE_DATA/models/tracker.asm)"),
+        EF_OPTION_CHOICE("--backend", 0, &backend, "B", backends, "asm (default) or dlib"
+#ifndef EF_HAVE_DLIB
+                                                                  " (not built in this binary)"
+#endif
+                         ),
+        EF_OPTION_STRING("--cascade", 0, &cascade, "XML",
+                         "use this Haar/LBP cascade as the face detector of the asm backend (default:\n"
+                         "dlib's HOG detector when built with dlib, else " EF_TRACKER_DEFAULT_CASCADE ")"),
+    };
+    const EfOptSpec spec = {.cmd = CMD, .usage = "IMAGE... -o OUT_DIR [options]", .about = k_about, .opts = opts,
+                            .n_opts = (int)(sizeof opts / sizeof opts[0]), .positional = &positional,
+                            .pos_names = "IMAGE", .min_pos = 0};
+    if ((rc = ef_opt_parse(&spec, argc, argv)) != EF_OPT_CONTINUE) goto done;
+    rc = 2;
+    int ni = positional.n;
     if (!out) {
         rc = ef_cli_usage_error(CMD, "-o OUT_DIR is required");
         goto done;
@@ -83,11 +73,7 @@ int ef_cli_detect(int argc, char **argv)
         rc = ef_cli_usage_error(CMD, "give at least one IMAGE");
         goto done;
     }
-    int use_dlib = !strcmp(backend, "dlib");
-    if (!use_dlib && strcmp(backend, "asm")) {
-        rc = ef_cli_usage_error(CMD, "--backend expects asm or dlib, got '%s'", backend);
-        goto done;
-    }
+    int use_dlib = backend == 1;
     if (use_dlib) {
 #ifdef EF_HAVE_DLIB
         if (!(dl = ef_dlib_new(NULL))) {
