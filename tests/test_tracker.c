@@ -512,6 +512,103 @@ static void test_training_a_tiny_model(void **state)
 
 /* ---- the commands ---- */
 
+/* Issue 13: detector choice, faceless frames, loss and recovery through gating, a face leaving
+ * the frame, the quality calibration (against a closed form) and the per-point confidences. */
+static void test_detector_gating_border_and_calibration(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    EfTracker *t = load_model();
+#ifdef EF_HAVE_DLIB
+    assert_string_equal(ef_tracker_detector_name(t), "dlib-hog");
+#endif
+    char p[1024];
+    snprintf(p, sizeof p, "%s/video/single_face.mp4", data);
+    EfCvVideo *v = ef_cv_video_open(p);
+    assert_non_null(v);
+    int w = ef_cv_video_width(v), h = ef_cv_video_height(v);
+    EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8);
+    EfImage *g[3];
+    EfShape ref[3];
+    for (int f = 0; f < 3; f++) {
+        assert_int_equal(ef_cv_video_read_rgb(v, ef_image_u8(rgb)), 1);
+        g[f] = ef_image_to_gray(rgb);
+        snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f + 1);
+        assert_int_equal(ef_pts_read(p, &ref[f]), 0);
+    }
+    ef_image_free(rgb);
+    ef_cv_video_close(v);
+    /* the face of frame 2 painted out (box of dlib's points grown by 40%): no face there */
+    EfImage *blank = ef_image_new(w, h, 1, EF_PIX_U8);
+    memcpy(blank->data, g[1]->data, (size_t)w * h);
+    double x0, y0, x1, y1;
+    ef_shape_bbox(&ref[1], &x0, &y0, &x1, &y1);
+    double mx = 0.4 * (x1 - x0), my = 0.4 * (y1 - y0);
+    for (int y = (int)fmax(0, y0 - 2 * my); y < (int)fmin(h, y1 + my); y++)
+        for (int x = (int)fmax(0, x0 - mx); x < (int)fmin(w, x1 + mx); x++) ef_image_u8(blank)[(size_t)y * w + x] = 128;
+    EfShape s, last;
+    EfFitInfo fi;
+    assert_int_equal(ef_tracker_detect(t, blank, &s, NULL, &fi), EF_ERR_NOFACE);
+    /* track: detected, then the face vanishes (lost, the last good shape kept), then returns */
+    EfTrackState st;
+    ef_tracker_state_reset(&st);
+    assert_int_equal(ef_tracker_track(t, g[0], &st, &s, &fi), 0);
+    assert_int_equal(fi.status, EF_TRACK_DETECTED);
+    assert_true(ef_shape_nme(&s, &ref[0]) < 0.08);
+    assert_true(fi.quality > 0 && fi.quality < 1 && fi.nme_hat >= 0);
+    for (int i = 0; i < EF_SHAPE_N; i++) assert_true(fi.point_conf[i] > 0 && fi.point_conf[i] <= 1);
+    last = s;
+    assert_int_equal(ef_tracker_track(t, blank, &st, &s, &fi), 0);
+    assert_int_equal(fi.status, EF_TRACK_LOST);
+    assert_memory_equal(&s, &last, sizeof s);
+    for (int i = 0; i < EF_SHAPE_N; i++) assert_true(fi.point_conf[i] == 0);
+    assert_int_equal(ef_tracker_track(t, g[2], &st, &s, &fi), 0);
+    assert_int_not_equal(fi.status, EF_TRACK_LOST);
+    assert_true(ef_shape_nme(&s, &ref[2]) < 0.08);
+    /* the face half out of the frame (shifted left by its centre): lost, not squeezed inside */
+    double cx = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) cx += ref[2].x[i] / EF_SHAPE_N;
+    EfImage *shifted = ef_image_new(w, h, 1, EF_PIX_U8);
+    int sh = (int)cx;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++)
+            ef_image_u8(shifted)[(size_t)y * w + x] = x + sh < w ? ef_image_u8(g[2])[(size_t)y * w + x + sh] : 128;
+    EfTrackState st2 = st;
+    for (int i = 0; i < EF_SHAPE_N; i++) st2.shape.x[i] -= sh; /* as if it had moved there smoothly */
+    assert_int_equal(ef_tracker_track(t, shifted, &st2, &s, &fi), 0);
+    assert_int_equal(fi.status, EF_TRACK_LOST);
+    /* calibration: with nme = 0.01 + 0.02 shape_d2 exactly, the calibrated prediction of any
+     * new fit is that line (ridge shrinkage 1e-3) */
+    EfFitInfo fits[60];
+    double nme[60];
+    unsigned seed = 5;
+    for (int k = 0; k < 60; k++) {
+        memset(&fits[k], 0, sizeof fits[k]);
+        fits[k].shape_d2 = 4 * urand(&seed);
+        fits[k].cost = 0.3 + urand(&seed);
+        fits[k].val_score = 0.2 * urand(&seed);
+        for (int i = 0; i < EF_SHAPE_N; i++) fits[k].point_cost[i] = 0.2 + 2 * urand(&seed);
+        nme[k] = 0.01 + 0.02 * fits[k].shape_d2;
+    }
+    assert_int_equal(ef_tracker_calibrate(t, fits, nme, 10), EF_ERR_RANGE);
+    assert_int_equal(ef_tracker_calibrate(t, fits, nme, 60), 0);
+    s = ref[2];
+    assert_int_equal(ef_tracker_fit(t, g[2], &s, 1, &fi), 0);
+    fprintf(stderr, "  calibrated: nme_hat %.5f, closed form %.5f\n", fi.nme_hat, 0.01 + 0.02 * fi.shape_d2);
+    assert_true(fabs(fi.nme_hat - (0.01 + 0.02 * fi.shape_d2)) < 2e-3);
+    assert_true(fabs(fi.quality - 1 / (1 + exp((fi.nme_hat - 0.08) / 0.02))) < 1e-12);
+    /* a cascade chosen explicitly */
+    assert_int_equal(ef_tracker_set_cascade(t, EF_TRACKER_DEFAULT_CASCADE), 0);
+    assert_string_equal(ef_tracker_detector_name(t), "cascade");
+    assert_int_equal(ef_tracker_detect(t, g[0], &s, NULL, &fi), 0);
+    assert_true(ef_shape_nme(&s, &ref[0]) < 0.08);
+    for (int f = 0; f < 3; f++) ef_image_free(g[f]);
+    ef_image_free(blank);
+    ef_image_free(shifted);
+    ef_tracker_free(t);
+}
+
 /* ---- sequence tracking through the library (tracker/sequence.h) ---- */
 
 /* Writes the first nf frames of single_face.mp4 as dir/NNNNNN.png; returns 0 or -1. */
@@ -857,6 +954,7 @@ int main(void)
         cmocka_unit_test(test_tracking_video_stays_near_dlib_reference),
         cmocka_unit_test(test_no_face_for_garbage_tiny_and_faceless_images),
         cmocka_unit_test(test_training_a_tiny_model),
+        cmocka_unit_test(test_detector_gating_border_and_calibration),
         cmocka_unit_test(test_seq_library_track_range_direction_stops_smoothing),
         cmocka_unit_test(test_cli_detect),
         cmocka_unit_test(test_cli_track_corpus),
