@@ -11,6 +11,7 @@
 #include "core/image.h"
 #include "core/log.h"
 #include "core/pts.h"
+#include "tracker/sequence.h"
 #include "tracker/tracker.h"
 #if defined(__has_include)
 #if __has_include("core/tem.h")
@@ -75,19 +76,6 @@ static int landmarks_for(const char *lmdir, const char *name, EfShape *s)
     return 0;
 }
 
-static int is_image_name(const char *n)
-{
-    static const char *exts[] = {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp"};
-    const char *e = strrchr(n, '.');
-    if (!e) return 0;
-    for (size_t k = 0; k < sizeof exts / sizeof exts[0]; k++) {
-        const char *a = e, *b = exts[k];
-        while (*a && *b && tolower((unsigned char)*a) == *b) a++, b++;
-        if (!*a && !*b) return 1;
-    }
-    return 0;
-}
-
 static int add_dir(EfTrackerTrainer *tr, const char *spec, long holdout)
 {
     char dir[4096];
@@ -99,10 +87,9 @@ static int add_dir(EfTrackerTrainer *tr, const char *spec, long holdout)
         lmdir = colon + 1;
     }
     char **names = NULL;
-    int n = 0, rc = ef_list_dir(dir, NULL, &names, &n), used = 0;
+    int n = 0, rc = ef_tracker_seq_list_frames(dir, &names, &n), used = 0; /* the image names */
     if (rc < 0) return rc;
     for (int i = 0; i < n && rc >= 0; i++) {
-        if (!is_image_name(names[i])) continue;
         long id;
         if (holdout > 0 && leading_number(names[i], &id) && id % holdout == 0) continue;
         char path[4096];
@@ -177,27 +164,6 @@ static int add_video(EfTrackerTrainer *tr, const char *spec, long step)
     return rc;
 }
 
-/* Shape-only samples: every step-th .pts file (sorted) of dir; with expressive only those
- * with an open mouth or closed eyes (ef_tracker_shape_expressive). */
-static int add_shapes(EfTrackerTrainer *tr, const char *dir, long step, int expressive)
-{
-    char **names = NULL;
-    int n = 0, rc, used = 0;
-    if ((rc = ef_list_dir(dir, ".pts", &names, &n)) < 0) return rc;
-    for (int i = 0; i < n && rc >= 0; i += expressive ? 1 : (int)step) {
-        char path[4096];
-        EfShape s;
-        if ((rc = ef_path_join(path, sizeof path, dir, names[i])) < 0) break;
-        if ((rc = ef_pts_read(path, &s)) < 0) break;
-        if (expressive && (!ef_tracker_shape_expressive(&s) || (used > 0 && i % step))) continue;
-        if ((rc = ef_tracker_trainer_add_shape(tr, &s)) < 0) ef_error_prefix("%s", path);
-        else used++;
-    }
-    ef_free_names(names, n);
-    if (rc >= 0) ef_log_info("%s: %d shapes (shape model only)", dir, used);
-    return rc;
-}
-
 int ef_cli_train_tracker(int argc, char **argv)
 {
     if (ef_cli_wants_help(argc, argv)) {
@@ -211,7 +177,7 @@ int ef_cli_train_tracker(int argc, char **argv)
     char **cal = calloc((size_t)argc, sizeof *cal);
     const char **cal_dirs = calloc((size_t)argc, sizeof *cal_dirs);
     const char **shape_dirs = calloc((size_t)argc, sizeof *shape_dirs);
-    int nd = 0, nv = 0, rc = 2, ncal = 0, nsd = 0, expressive = 0;
+    int nd = 0, nv = 0, rc = 2, ncal = 0, nsd = 0, expressive = 0, used = 0;
     long step = 10, holdout = 0, modes = 24;
     EfTrackerTrainer *tr = NULL;
     EfTracker *t = NULL;
@@ -282,9 +248,11 @@ int ef_cli_train_tracker(int argc, char **argv)
             goto done;
         }
     for (int i = 0; i < nsd; i++)
-        if (add_shapes(tr, shape_dirs[i], step, expressive) < 0) {
+        if (ef_tracker_trainer_add_shape_dir(tr, shape_dirs[i], (int)step, expressive, &used) < 0) {
             rc = ef_cli_fail(CMD);
             goto done;
+        } else {
+            ef_log_info("%s: %d shapes (shape model only)", shape_dirs[i], used);
         }
     t = ef_tracker_trainer_finish(tr);
     if (!t) {
@@ -302,7 +270,6 @@ int ef_cli_train_tracker(int argc, char **argv)
             *colon = '\0';
             cal_dirs[i] = colon + 1;
         }
-        int used = 0;
         if (ef_tracker_calibrate_videos(t, (const char *const *)cal, cal_dirs, ncal, &used) < 0) {
             rc = ef_cli_fail(CMD);
             goto done;

@@ -75,6 +75,10 @@ int ef_tracker_trainer_add(EfTrackerTrainer *tr, const EfImage *gray, const EfSh
  * PCA) only — e.g. open-mouth and closed-eye shapes so that the model can express them.
  * Returns 0 or EF_ERR_RANGE (not finite, eye corners under 10 px apart). */
 int ef_tracker_trainer_add_shape(EfTrackerTrainer *tr, const EfShape *shape);
+/* Adds the .pts files of dir (sorted) as shape-only samples: every step-th one, or with
+ * expressive != 0 only the expressive ones (ef_tracker_shape_expressive), every step-th of
+ * those. *n_used (may be NULL) gets the count. Returns 0 or the first error (names the file). */
+int ef_tracker_trainer_add_shape_dir(EfTrackerTrainer *tr, const char *dir, int step, int expressive, int *n_used);
 /* 1 if the shape shows an open mouth (inner-lip opening |p66 - p62| over 0.12 of the outer
  * eye-corner distance) or a closed eye (mean lid opening of either eye under 0.06 of it). */
 int ef_tracker_shape_expressive(const EfShape *s);

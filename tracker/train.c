@@ -5,6 +5,8 @@
 
 #include "core/alloc.h"
 #include "core/error.h"
+#include "core/fsutil.h"
+#include "core/pts.h"
 #include "core/linalg.h"
 #include "tracker/asm_internal.h"
 #include "tracker/profile.h"
@@ -399,6 +401,27 @@ int ef_tracker_trainer_add_shape(EfTrackerTrainer *tr, const EfShape *shape)
     }
     tr->n_shapes++;
     return 0;
+}
+
+int ef_tracker_trainer_add_shape_dir(EfTrackerTrainer *tr, const char *dir, int step, int expressive, int *n_used)
+{
+    char **names = NULL;
+    int n = 0, rc, used = 0;
+    if (step < 1) step = 1;
+    if (n_used) *n_used = 0;
+    if ((rc = ef_list_dir(dir, ".pts", &names, &n)) < 0) return rc;
+    for (int i = 0; i < n && rc >= 0; i += expressive ? 1 : step) {
+        char path[4096];
+        EfShape s;
+        if ((rc = ef_path_join(path, sizeof path, dir, names[i])) < 0) break;
+        if ((rc = ef_pts_read(path, &s)) < 0) break;
+        if (expressive && (!ef_tracker_shape_expressive(&s) || (used > 0 && i % step))) continue;
+        if ((rc = ef_tracker_trainer_add_shape(tr, &s)) < 0) ef_error_prefix("%s", path);
+        else used++;
+    }
+    ef_free_names(names, n);
+    if (n_used) *n_used = used;
+    return rc < 0 ? rc : 0;
 }
 
 int ef_asm_alloc(EfTracker *t)
