@@ -383,6 +383,7 @@ static void test_single_state_single_mixture_gives_the_mean(void **state)
         for (int meth = 0; meth < 2; meth++) {
             EfSynthOpts o;
             ef_synth_opts_default(&o);
+            o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
             o.method = meth ? EF_SYNTH_POSTERIOR : EF_SYNTH_NBEST;
             EfSynthInfo info;
             assert_int_equal(ef_synth_estimate(m, ea, T, &o, fap, NULL, &info), 0);
@@ -407,6 +408,7 @@ static void test_em_iterations_match_brute_force(void **state)
     for (int k = 0; k <= 4; k++) {
         EfSynthOpts o;
         ef_synth_opts_default(&o);
+        o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
         o.max_iters = k;
         o.tol = 0;
         EfSynthInfo info;
@@ -434,6 +436,7 @@ static void test_nbest_with_all_paths_equals_posterior(void **state)
         sample_model(m, T, ea, NULL);
         EfSynthOpts o;
         ef_synth_opts_default(&o);
+        o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
         o.max_iters = 6;
         o.tol = 0;
         assert_int_equal(ef_synth_estimate(m, ea, T, &o, a, NULL, NULL), 0);
@@ -451,6 +454,69 @@ static void test_nbest_with_all_paths_equals_posterior(void **state)
     }
 }
 
+/* The default topology (the chain made bidirectional): EM is exact (monotone, log p that of the
+ * bidirectional model); on a two-state model whose states are "neutral" and "apex" the FAPs
+ * follow a curve up, back down and up again, where the paper's chain stays up. */
+static void test_bidirectional_follows_the_curve(void **state)
+{
+    (void)state;
+    EfSsdbn *m = random_model(4, 3, 4, 12, 0, 1);
+    const int T = 80, D = 12;
+    double *ea = malloc(sizeof(double) * T * 2), *fap = malloc(sizeof(double) * T * D);
+    sample_model(m, T, ea, NULL);
+    EfSynthOpts o;
+    ef_synth_opts_default(&o);
+    o.max_iters = 20;
+    o.tol = 0;
+    double lps[21];
+    EfSynthInfo info;
+    assert_int_equal(ef_synth_estimate(m, ea, T, &o, fap, lps, &info), 0);
+    for (int k = 1; k <= 20; k++) assert_true(lps[k] >= lps[k - 1] - 1e-9 * fabs(lps[k]));
+    EfSsdbn *bm = ef_ssdbn_clone(m);
+    assert_int_equal(ef_ssdbn_make_bidirectional(bm), 0);
+    double check;
+    assert_int_equal(ef_synth_loglik_ev(bm, ea, fap, T, &check), 0);
+    assert_true(fabs(check - info.logp) < 1e-9 * fabs(check));
+    /* the bidirectional model given explicitly gives the same estimate */
+    double *fap2 = malloc(sizeof(double) * T * D);
+    assert_int_equal(ef_synth_estimate(bm, ea, T, &o, fap2, NULL, NULL), 0);
+    for (int i = 0; i < T * D; i++) assert_true(fap2[i] == fap[i]);
+    o.method = EF_SYNTH_NBEST;
+    o.topology = EF_SYNTH_TOPO_BIDIR;
+    assert_int_equal(ef_synth_estimate(m, ea, T, &o, fap2, NULL, NULL), EF_ERR_RANGE);
+    o.topology = EF_SYNTH_TOPO_CHAIN;
+    assert_int_equal(ef_synth_estimate(bm, ea, T, &o, fap2, NULL, NULL), EF_ERR_RANGE);
+    free(fap2);
+    ef_ssdbn_free(bm);
+    ef_ssdbn_free(m);
+    /* neutral / apex: state 0 at (E, A) = 0 with FAPs 0, state 1 at (0.7, 0.5) with FAPs 100 */
+    EfSsdbn *h = ef_ssdbn_new(2, 1, 1, 2, D, 0, 0);
+    double mu0[2] = {0, 0}, mu1[2] = {0.7, 0.5}, ce[2] = {0.01, 0.01}, v0[12] = {0}, v1[12], cv[12];
+    for (int d = 0; d < D; d++) v1[d] = 100, cv[d] = 25;
+    assert_int_equal(ef_ssdbn_set_gaussian(h, 0, 0, 0, mu0, ce), 0);
+    assert_int_equal(ef_ssdbn_set_gaussian(h, 0, 1, 0, mu1, ce), 0);
+    assert_int_equal(ef_ssdbn_set_gaussian(h, 1, 0, 0, v0, cv), 0);
+    assert_int_equal(ef_ssdbn_set_gaussian(h, 1, 1, 0, v1, cv), 0);
+    assert_int_equal(ef_ssdbn_set_self_loop(h, 0, 0.9), 0);
+    for (int t = 0; t < T; t++) { /* up on 10..29 and 50..69 */
+        const int up = (t >= 10 && t < 30) || (t >= 50 && t < 70);
+        ea[2 * t] = up ? 0.7 : 0.0;
+        ea[2 * t + 1] = up ? 0.5 : 0.0;
+    }
+    ef_synth_opts_default(&o);
+    assert_int_equal(ef_synth_estimate(h, ea, T, &o, fap, NULL, NULL), 0);
+    for (int t = 0; t < T; t++) {
+        const int up = (t >= 10 && t < 30) || (t >= 50 && t < 70);
+        assert_true(fabs(fap[t * D] - (up ? 100.0 : 0.0)) < 1e-3);
+    }
+    o.topology = EF_SYNTH_TOPO_CHAIN;
+    assert_int_equal(ef_synth_estimate(h, ea, T, &o, fap, NULL, NULL), 0);
+    assert_true(fap[40 * D] > 99.0); /* the paper's chain: stays at the apex between the bumps */
+    ef_ssdbn_free(h);
+    free(ea);
+    free(fap);
+}
+
 static void test_posterior_em_is_monotone(void **state)
 {
     (void)state;
@@ -461,6 +527,7 @@ static void test_posterior_em_is_monotone(void **state)
         sample_model(m, T, ea, NULL);
         EfSynthOpts o;
         ef_synth_opts_default(&o);
+        o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
         o.max_iters = 25;
         o.tol = 0;
         double lps[26];
@@ -533,6 +600,7 @@ static void test_mlpg_method(void **state)
     sample_model(m, T, ea, NULL);
     EfSynthOpts o;
     ef_synth_opts_default(&o);
+    o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
     o.method = EF_SYNTH_MLPG;
     o.max_iters = 15;
     o.tol = 0;
@@ -589,6 +657,7 @@ static void test_workspace_reuse(void **state)
         sample_model(m, T, ea, NULL);
         EfSynthOpts o;
         ef_synth_opts_default(&o);
+        o.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
         o.method = (EfSynthMethod)(i % 3);
         o.n_best = 3 + i;
         assert_int_equal(ef_synth_estimate(m, ea, T, &o, x, NULL, NULL), 0);
@@ -618,7 +687,12 @@ static void test_pick_model_and_errors(void **state)
         assert_true(fabs(lp[best] - bf_posterior(ms[best], ea, NULL, 12, NULL)) > 0);
     }
     /* fewer frames than states with the end constraint: no path */
-    assert_int_equal(ef_synth_estimate(ms[0], ea, 2, NULL, fap, NULL, NULL), EF_ERR_RANGE);
+    EfSynthOpts co;
+    ef_synth_opts_default(&co);
+    co.topology = EF_SYNTH_TOPO_CHAIN;
+    assert_int_equal(ef_synth_estimate(ms[0], ea, 2, &co, fap, NULL, NULL), EF_ERR_RANGE);
+    /* the default (bidirectional, no end constraint) has paths of any length */
+    assert_int_equal(ef_synth_estimate(ms[0], ea, 2, NULL, fap, NULL, NULL), 0);
     assert_true(ef_synth_pick_model((const EfSsdbn *const *)ms, 3, ea, 2, lp) < 0);
     EfSynthMethod meth;
     assert_int_equal(ef_synth_method_parse("mlpg", &meth), 0);
@@ -941,6 +1015,7 @@ static void test_mlpg_with_a_trained_delta_model(void **state)
     for (int i = N - 2; i < N; i++) {
         EfSynthOpts so;
         ef_synth_opts_default(&so);
+        so.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
         so.method = EF_SYNTH_MLPG;
         assert_int_equal(ef_synth_estimate(m, xe[i], T, &so, a, NULL, NULL), 0);
         so.method = EF_SYNTH_POSTERIOR;
@@ -961,6 +1036,7 @@ static void test_mlpg_with_a_trained_delta_model(void **state)
     assert_non_null(mf);
     EfSynthOpts so;
     ef_synth_opts_default(&so);
+    so.topology = EF_SYNTH_TOPO_CHAIN; /* the paper's method */
     so.method = EF_SYNTH_MLPG;
     so.tol = 0;
     so.max_iters = 6;
@@ -1331,6 +1407,7 @@ int main(void)
         cmocka_unit_test(test_mlpg_with_a_trained_delta_model),
         cmocka_unit_test(test_metrics_closed_forms),
         cmocka_unit_test(test_cli_synth_eval_render),
+        cmocka_unit_test(test_bidirectional_follows_the_curve),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
