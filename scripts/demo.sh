@@ -70,7 +70,7 @@ for e in "${emotions[@]}"; do
   last=$(ls "$out/render/$e" | tail -1)
   convert "$out/render/$e/$last" -crop "$crop" +repage -font "$font" -gravity north -fill white -undercolor '#0008' \
     -pointsize 20 -annotate +0+6 " $e " "$out/render/$e.apex.png"
-  convert -delay 4 -loop 0 "$out/render/$e"/*.png -crop "$crop" +repage "$out/render/$e.gif"
+  convert -delay 8 -loop 0 "$out/render/$e"/*[02468].png -crop "$crop" +repage "$out/render/$e.gif" # every 2nd frame
   strip+=("$out/render/$e.apex.png")
 done
 convert "${strip[@]}" +append "$out/six_emotions.png"
