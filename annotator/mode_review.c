@@ -531,8 +531,6 @@ static void draw_curves(Review *m, float x, float y, float w, float h)
         ef_gui_draw_text(x + 4, y + 4, EF_COL_TEXT_DIM, "no FAP chosen (the checkboxes above)");
         return;
     }
-    ef_gui_draw_text(x + w - 330, y - 18, COL_EST, "estimated (model)");
-    ef_gui_draw_text(x + w - 180, y - 18, COL_EXT, "extracted (faps.fap)");
     int cols = n > 4 ? 2 : 1, rows = (n + cols - 1) / cols;
     float cw = (w - (cols - 1) * 8) / cols, rh = h / rows;
     int T = sh->n_frames;
@@ -630,7 +628,7 @@ static void draw_controls(Review *m, float aw)
     } else if (ef_gui_button("Export mp4 + PNG (X)", 0, 0)) {
         m->action = ACT_EXPORT;
     }
-    ef_gui_same_line(16);
+    /* third row: the FAP subset and the legend */
     ef_gui_text("FAPs:");
     for (int k = 0; k < NF; k++) {
         ef_gui_same_line(-1);
@@ -638,6 +636,16 @@ static void draw_controls(Review *m, float aw)
         snprintf(lab, sizeof lab, "%d##f%d", atoi(k_fap_names[k]), k);
         ef_gui_checkbox(lab, &m->show_fap[k]);
     }
+    ef_gui_same_line(-1);
+    if (ef_gui_button("all", 0, 0))
+        for (int k = 0; k < NF; k++) m->show_fap[k] = 1;
+    ef_gui_same_line(-1);
+    if (ef_gui_button("none", 0, 0))
+        for (int k = 0; k < NF; k++) m->show_fap[k] = 0;
+    ef_gui_same_line(24);
+    ef_gui_text_colored(COL_EST, "estimated (model)");
+    ef_gui_same_line(-1);
+    ef_gui_text_colored(COL_EXT, "extracted (faps.fap)");
 }
 
 static void draw(void *p, float x0, float y0, float W, float H)
