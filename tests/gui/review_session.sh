@@ -1,0 +1,68 @@
+#!/bin/bash
+# Scripted review session: open the review mode on a tracked, traced sequence with trained
+# models (--models $MODELS), wait for the background estimate, screenshot both panes, play to
+# the end, open the extracted pane; live face: the cursor at two disc positions (two
+# screenshots), record a scripted path, save it (Ctrl+S) as a new trace; export mp4 + PNG;
+# quit. Env: EMOFAP CORPUS OUT SHOTS STATUS SEQ MODELS RATER.
+. "$(dirname "$0")/lib.sh"
+export EMOFAP_GUI_FIXED_DT=1 EMOFAP_GUI_SCREENSHOT_DIR="$SHOTS" EMOFAP_GUI_STATUS="$STATUS"
+start "$CORPUS" --seq "$SEQ" --mode review --rater "$RATER" --models "$MODELS"
+wait_for mode review
+wait_for rv_valid 1 30
+wait_ge rv_renders 1
+sleep 0.2
+shot review
+st rv_left > "$OUT/review-left.txt"
+st rv_img > "$OUT/review-img.txt"
+xdotool key space
+wait_for rv_playing 1
+wait_for rv_playing 0 30
+wait_for frame "$(st n_frames)"
+xdotool key e
+wait_for rv_ext 1
+sleep 0.2
+shot review-ext
+xdotool key e
+wait_for rv_ext 0
+# live face
+xdotool key l
+wait_for rv_live 1
+wait_ge rv_renders 2
+sleep 0.2
+read -r cx cy r <<< "$(st rv_disc)"
+[ -n "$r" ] || fail "no disc geometry"
+mv_disc() { xdotool mousemove --window "$WID" $(awk -v c="$cx" -v d="$cy" -v r="$r" -v e="$1" -v a="$2" 'BEGIN { printf "%d %d", c + e * r, d - a * r }'); }
+# each position: wait until some displayed frames have pushed it (renders grow), then shoot
+at() {
+    mv_disc "$1" "$2"
+    local n; n=$(st rv_renders)
+    wait_ge rv_renders $((n + 10))
+    shot "$3"
+    st rv_syn > "$OUT/review-syn.txt"
+}
+at 0.85 0.3 live-a
+at -0.7 -0.6 live-b
+xdotool key r
+wait_for rv_recording 1
+for i in $(seq 0 24); do
+    mv_disc $(awk -v i="$i" 'BEGIN { printf "%.3f %.3f", -0.8 + 0.064 * i, 0.6 * sin(i / 4) }')
+    sleep 0.02
+done
+xdotool key r
+wait_for rv_recording 0
+wait_for rv_live_unsaved 1
+shot live-recorded
+st rv_live_frames > "$OUT/review-live-frames.txt"
+xdotool key ctrl+s
+wait_for rv_live_unsaved 0
+xdotool key l
+wait_for rv_live 0
+# export
+xdotool key x
+wait_for rv_export_done 1 60
+st rv_export_msg > "$OUT/review-export-msg.txt"
+st rv_export_path > "$OUT/review-export-path.txt"
+xdotool key ctrl+q
+wait_exit 20
+[ "$EXIT" = 0 ] || fail "exit code $EXIT"
+echo "review session ok"

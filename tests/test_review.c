@@ -1,0 +1,532 @@
+/* Tests of the annotator's review mode: the GL-free model (annotator/review.h) headless —
+ * the background estimate equals calling synth directly, a changed choice recomputes, the
+ * per-FAP RMSE and r against an independent computation, renders equal the renderer's, the live
+ * face equals synth's online estimator, the live trace and .fap written atomically, the export
+ * (PNG frames + an mp4 whose frames are counted back) at every pane's own aspect, bad input —
+ * and a scripted GUI session under Xvfb (tests/gui/review_session.sh).
+ *
+ * The corpus is made by the CLI in the group setup: simulated models (`emofap simulate` +
+ * `emofap train`), then `emofap import video` of single_face.mp4, `track`, `fapgen`, and the
+ * sample demo trace as the rater "demo". */
+#include "testutil.h"
+
+#include <math.h>
+#include <time.h>
+
+#include "adapters/cv.h"
+#include "annotator/review.h"
+#include "core/error.h"
+#include "core/fap.h"
+#include "core/fsutil.h"
+#include "core/image.h"
+#include "core/obs.h"
+#include "core/pts.h"
+#include "core/trace.h"
+#include "fapgen/fapmap.h"
+#include "synth/models.h"
+#include "synth/render.h"
+#include "synth/synth.h"
+
+static char g_root[512];   /* temporary folder */
+static char g_corpus[600]; /* g_root/corp */
+static char g_seq[700];    /* g_corpus/seq/sf */
+static char g_models[600]; /* g_root/models */
+static int g_ok;           /* the corpus could be made */
+static double g_fps;
+static int g_T;
+
+static int setup(void **state)
+{
+    (void)state;
+    char video[600], cmd[4096];
+    const char *data = ef_test_shared_data();
+    snprintf(video, sizeof video, "%s/video/single_face.mp4", data ? data : "");
+    if (!data || !ef_is_file(video)) snprintf(video, sizeof video, "%s/sample_data/video/single_face.mp4", EF_SOURCE_DIR);
+    if (!ef_is_file(video)) {
+        fprintf(stderr, "skipping: no single_face.mp4 (../shared/data/video or sample_data/video)\n");
+        return 0;
+    }
+    snprintf(g_root, sizeof g_root, "%s", ef_test_tmpdir("review"));
+    snprintf(g_corpus, sizeof g_corpus, "%s/corp", g_root);
+    snprintf(g_seq, sizeof g_seq, "%s/seq/sf", g_corpus);
+    snprintf(g_models, sizeof g_models, "%s/models", g_root);
+    snprintf(cmd, sizeof cmd,
+             "cd '%s' && E='%s' && $E simulate sim --subjects 2 >/dev/null && $E train sim -o models --split all >/dev/null && "
+             "$E import video '%s' corp --id sf --emotion happy >/dev/null && $E track corp --seq sf >/dev/null && "
+             "cp '%s/sample_data/traces/single_face.demo.csv' corp/seq/sf/trace.demo.csv && $E fapgen corp --seq sf >/dev/null",
+             g_root, EF_EMOFAP_BIN, video, EF_SOURCE_DIR);
+    if (ef_test_run(cmd, NULL, 0) != 0) {
+        fprintf(stderr, "setup failed: %s\n", cmd);
+        return -1;
+    }
+    EfFapSeq *fs = NULL;
+    char path[1024];
+    snprintf(path, sizeof path, "%s/faps.fap", g_seq);
+    if (ef_fap_read(path, &fs) != 0) return -1;
+    g_T = fs->n_frames;
+    g_fps = fs->fps;
+    ef_fap_free(fs);
+    g_ok = 1;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    if (g_root[0] && !getenv("EF_TEST_KEEP")) ef_remove_tree(g_root);
+    return 0;
+}
+
+static EfReview *open_review(const char *models)
+{
+    EfReview *r = ef_review_new(g_seq, models, NULL, g_fps, g_T);
+    if (!r) fprintf(stderr, "%s\n", ef_error_message());
+    assert_non_null(r);
+    return r;
+}
+
+/* the demo trace resampled onto the sequence's frames, as E, A pairs */
+static double *demo_ea(void)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/trace.demo.csv", g_seq);
+    EfTrace *t = NULL, *rs = NULL;
+    assert_int_equal(ef_trace_read(path, &t), 0);
+    assert_int_equal(ef_trace_resample(t, g_fps, g_T, &rs), 0);
+    double *ea = malloc(sizeof(double) * 2 * g_T);
+    for (int i = 0; i < g_T; i++) {
+        ea[2 * i] = rs->e[i];
+        ea[2 * i + 1] = rs->a[i];
+    }
+    ef_trace_free(t);
+    ef_trace_free(rs);
+    return ea;
+}
+
+static void test_estimate_equals_synth(void **state)
+{
+    (void)state;
+    if (!g_ok) skip();
+    EfReview *r = open_review(g_models);
+    EfSynthModelSet *ms = ef_synth_modelset_read(g_models);
+    assert_non_null(ms);
+    assert_int_equal(ef_review_n_models(r), ms->n);
+    assert_int_equal(ef_review_n_raters(r), 1);
+    assert_string_equal(ef_review_rater(r, 0), "demo");
+    double *ea = demo_ea(), *want = malloc(sizeof(double) * 12 * g_T);
+    /* auto, posterior */
+    assert_int_equal(ef_review_request(r, EF_REVIEW_AUTO, EF_SYNTH_POSTERIOR, "demo"), 1);
+    assert_int_equal(ef_review_wait(r, 30000), 0);
+    const EfReviewResult *res = ef_review_result(r);
+    assert_true(res->valid);
+    assert_int_equal(res->serial, 1);
+    int mi = ef_synth_pick_model((const EfSsdbn *const *)ms->models, ms->n, ea, g_T, NULL);
+    assert_true(mi >= 0);
+    assert_int_equal(res->model, mi);
+    EfSynthOpts o;
+    ef_synth_opts_default(&o);
+    assert_int_equal(ef_synth_estimate(ms->models[mi], ea, g_T, &o, want, NULL, NULL), 0);
+    assert_memory_equal(ef_review_estimated(r), want, sizeof(double) * 12 * g_T);
+    assert_memory_equal(ef_review_ea(r), ea, sizeof(double) * 2 * g_T);
+    /* the same request again: no recompute */
+    assert_int_equal(ef_review_request(r, EF_REVIEW_AUTO, EF_SYNTH_POSTERIOR, "demo"), 0);
+    assert_int_equal(ef_review_busy(r), 0);
+    /* per-FAP RMSE and r, computed here independently (two-pass formulas) */
+    const double *ext = ef_review_extracted(r), *est = ef_review_estimated(r);
+    assert_non_null(ext);
+    for (int k = 0; k < 12; k++) {
+        double se = 0, mx = 0, my = 0;
+        for (int t = 0; t < g_T; t++) {
+            double d = est[t * 12 + k] - ext[t * 12 + k];
+            se += d * d;
+            mx += est[t * 12 + k];
+            my += ext[t * 12 + k];
+        }
+        mx /= g_T;
+        my /= g_T;
+        double sxy = 0, sxx = 0, syy = 0;
+        for (int t = 0; t < g_T; t++) {
+            double a = est[t * 12 + k] - mx, b = ext[t * 12 + k] - my;
+            sxy += a * b;
+            sxx += a * a;
+            syy += b * b;
+        }
+        assert_true(fabs(res->rmse[k] - sqrt(se / g_T)) < 1e-9 * (1 + res->rmse[k]));
+        if (sxx > 1e-12 && syy > 1e-12) assert_true(fabs(res->r[k] - sxy / sqrt(sxx * syy)) < 1e-9);
+    }
+    /* a changed choice recomputes: a named model, then the N-best method */
+    int other = (mi + 1) % ms->n;
+    assert_int_equal(ef_review_request(r, other, EF_SYNTH_NBEST, "demo"), 1);
+    assert_int_equal(ef_review_wait(r, 30000), 0);
+    res = ef_review_result(r);
+    assert_true(res->valid);
+    assert_int_equal(res->serial, 2);
+    assert_int_equal(res->model, other);
+    assert_int_equal(res->method, EF_SYNTH_NBEST);
+    o.method = EF_SYNTH_NBEST;
+    assert_int_equal(ef_synth_estimate(ms->models[other], ea, g_T, &o, want, NULL, NULL), 0);
+    assert_memory_equal(ef_review_estimated(r), want, sizeof(double) * 12 * g_T);
+    /* a queued request replaced before it starts: only the newest is delivered */
+    ef_review_request(r, mi, EF_SYNTH_POSTERIOR, "demo");
+    ef_review_request(r, other, EF_SYNTH_POSTERIOR, "demo");
+    assert_int_equal(ef_review_wait(r, 30000), 0);
+    assert_int_equal(ef_review_result(r)->model, other);
+    assert_int_equal(ef_review_result(r)->method, EF_SYNTH_POSTERIOR);
+    /* MLPG on a model without deltas: a failure with a message, not a crash */
+    assert_int_equal(ef_review_request(r, mi, EF_SYNTH_MLPG, "demo"), 1);
+    assert_int_equal(ef_review_wait(r, 30000), 0);
+    assert_false(ef_review_result(r)->valid);
+    assert_true(strlen(ef_review_result(r)->error) > 0);
+    assert_null(ef_review_estimated(r));
+    /* bad input */
+    assert_true(ef_review_request(r, 99, EF_SYNTH_POSTERIOR, "demo") < 0);
+    assert_true(ef_review_request(r, mi, EF_SYNTH_POSTERIOR, "nobody") < 0);
+    assert_true(ef_review_request(r, mi, EF_SYNTH_POSTERIOR, "../x") < 0);
+    free(ea);
+    free(want);
+    ef_synth_modelset_free(ms);
+    ef_review_free(r);
+}
+
+static void test_render_and_live(void **state)
+{
+    (void)state;
+    if (!g_ok) skip();
+    EfReview *r = open_review(g_models);
+    assert_int_equal(ef_review_request(r, EF_REVIEW_AUTO, EF_SYNTH_POSTERIOR, "demo"), 1);
+    assert_int_equal(ef_review_wait(r, 30000), 0);
+    /* the render of frame t equals the renderer's own on the neutral frame + landmarks */
+    char path[1024];
+    snprintf(path, sizeof path, "%s/frames/000001.png", g_seq);
+    EfImage *neutral = ef_image_read(path, 3);
+    assert_non_null(neutral);
+    EfShape ns;
+    snprintf(path, sizeof path, "%s/landmarks/000001.pts", g_seq);
+    assert_int_equal(ef_pts_read(path, &ns), 0);
+    EfSynthRenderer *ren = ef_synth_renderer_new(neutral, &ns);
+    assert_non_null(ren);
+    EfImage *a = ef_image_clone(neutral), *b = ef_image_clone(neutral);
+    int t = g_T - 5;
+    assert_int_equal(ef_review_render_frame(r, 0, t, a), 0);
+    assert_int_equal(ef_synth_renderer_fap(ren, NULL, ef_review_estimated(r) + (size_t)(t - 1) * 12, b, NULL), 0);
+    assert_memory_equal(a->data, b->data, (size_t)a->width * a->height * 3);
+    assert_int_equal(ef_review_render_frame(r, 1, t, a), 0);
+    assert_int_equal(ef_synth_renderer_fap(ren, NULL, ef_review_extracted(r) + (size_t)(t - 1) * 12, b, NULL), 0);
+    assert_memory_equal(a->data, b->data, (size_t)a->width * a->height * 3);
+    /* live: equals synth's online estimator with lag 0, pushed the same path */
+    const int model = ef_review_result(r)->model;
+    EfSynthModelSet *ms = ef_synth_modelset_read(g_models);
+    EfSynthOnline *on = ef_synth_online_new(ms->models[model], 0, 3);
+    assert_non_null(on);
+    assert_int_equal(ef_review_live_start(r, EF_REVIEW_AUTO, 0, 3), 0);
+    assert_int_equal(ef_review_live_model(r), model);
+    const int N = 90;
+    double live_ms = 0;
+    EfImage *prev = ef_image_clone(neutral);
+    int changed = 0;
+    for (int i = 0; i < N; i++) {
+        double e = 0.8 * cos(i * 0.07), ac = 0.8 * sin(i * 0.07), ea[2] = {e, ac}, f1[12], f2[12];
+        int fr;
+        struct timespec t0, t1;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        assert_int_equal(ef_review_live_push(r, e, ac, i / 60.0, 1, f1), 0);
+        assert_int_equal(ef_review_render_fap(r, f1, a), 0);
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        live_ms += (t1.tv_sec - t0.tv_sec) * 1e3 + (t1.tv_nsec - t0.tv_nsec) * 1e-6;
+        assert_int_equal(ef_synth_online_push(on, ea, f2, &fr), 1);
+        assert_int_equal(fr, i);
+        assert_memory_equal(f1, f2, sizeof f1);
+        if (i % 30 == 29) {
+            changed += memcmp(prev->data, a->data, (size_t)a->width * a->height * 3) != 0;
+            memcpy(prev->data, a->data, (size_t)a->width * a->height * 3);
+        }
+    }
+    fprintf(stderr, "live face: online estimate + warp %.2f ms per frame (%dx%d, mean of %d)\n", live_ms / N, neutral->width,
+            neutral->height, N);
+    assert_true(changed >= 2); /* the face moves with the cursor */
+    assert_int_equal(ef_review_live_count(r), N);
+    /* save: a new trace, one row per push, time stamps kept; the .fap beside it */
+    char tp[4200], fp[4200];
+    assert_true(ef_review_live_save(r, "bad name", tp, sizeof tp, fp, sizeof fp) < 0);
+    assert_int_equal(ef_review_live_save(r, "livetest", tp, sizeof tp, fp, sizeof fp), 0);
+    EfTrace *tr = NULL;
+    assert_int_equal(ef_trace_read(tp, &tr), 0);
+    assert_int_equal(tr->n, N);
+    for (int i = 0; i < N; i++) {
+        assert_int_equal(tr->frame[i], i + 1);
+        assert_true(fabs(tr->time[i] - i / 60.0) < 1e-12);
+        assert_true(fabs(tr->e[i] - 0.8 * cos(i * 0.07)) < 1e-12);
+    }
+    ef_trace_free(tr);
+    EfFapSeq *fs = NULL;
+    assert_int_equal(ef_fap_read(fp, &fs), 0);
+    assert_int_equal(fs->n_frames, N);
+    assert_true(fabs(fs->fps - 60) < 1e-6);
+    ef_fap_free(fs);
+    /* the new trace is listed; saving again under that name is refused (never overwritten) */
+    assert_int_equal(ef_review_n_raters(r), 2);
+    assert_true(ef_review_live_save(r, "livetest", NULL, 0, NULL, 0) < 0);
+    remove(tp);
+    remove(fp);
+    ef_synth_online_free(on);
+    ef_synth_modelset_free(ms);
+    ef_image_free(prev);
+    ef_image_free(a);
+    ef_image_free(b);
+    ef_image_free(neutral);
+    ef_synth_renderer_free(ren);
+    ef_review_free(r);
+}
+
+static int count_video_frames(const char *path, int *w, int *h)
+{
+    EfCvVideo *v = ef_cv_video_open(path);
+    if (!v) return -1;
+    *w = ef_cv_video_width(v);
+    *h = ef_cv_video_height(v);
+    uint8_t *buf = malloc((size_t)*w * *h * 3);
+    int n = 0;
+    while (ef_cv_video_read_rgb(v, buf) == 1) n++;
+    free(buf);
+    ef_cv_video_close(v);
+    return n;
+}
+
+static void test_export(void **state)
+{
+    (void)state;
+    if (!g_ok) skip();
+    EfReview *r = open_review(g_models);
+    char png[1024], mp4[1024];
+    snprintf(png, sizeof png, "%s/export-frames", g_root);
+    snprintf(mp4, sizeof mp4, "%s/export.mp4", g_root);
+    assert_true(ef_review_export_start(r, png, mp4, 1) < 0); /* no estimate yet */
+    assert_int_equal(ef_review_request(r, EF_REVIEW_AUTO, EF_SYNTH_POSTERIOR, "demo"), 1);
+    assert_int_equal(ef_review_wait(r, 30000), 0);
+    assert_int_equal(ef_review_export_start(r, png, mp4, 1), 0);
+    assert_true(ef_review_export_start(r, png, mp4, 1) < 0); /* one at a time */
+    double frac = 0, last = 0;
+    int fin = 0;
+    char msg[512];
+    for (int i = 0; i < 120000 && !fin; i++) {
+        ef_review_export_poll(r, &frac, &fin, msg, sizeof msg);
+        assert_true(frac >= last);
+        last = frac;
+        usleep(1000);
+    }
+    assert_true(fin);
+    assert_string_equal(msg, "");
+    const EfImage *n = ef_review_neutral(r);
+    int W, H;
+    ef_review_export_size(r, 1, &W, &H);
+    assert_int_equal(W, 3 * n->width + (3 * n->width) % 2);
+    assert_int_equal(H, n->height + n->height % 2);
+    char **names = NULL;
+    int nn = 0;
+    assert_int_equal(ef_list_dir(png, ".png", &names, &nn), 0);
+    assert_int_equal(nn, g_T);
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s", png, names[g_T - 1]);
+    EfImage *last_img = ef_image_read(path, 3);
+    assert_non_null(last_img);
+    assert_int_equal(last_img->width, W);
+    assert_int_equal(last_img->height, H);
+    /* the left third is the original last frame (PNG is lossless) */
+    snprintf(path, sizeof path, "%s/frames/%06d.png", g_seq, g_T);
+    EfImage *orig = ef_image_read(path, 3);
+    assert_non_null(orig);
+    for (int y = 0; y < orig->height; y += 7)
+        assert_memory_equal(ef_image_u8(last_img) + (size_t)y * W * 3, ef_image_u8(orig) + (size_t)y * orig->width * 3,
+                            (size_t)orig->width * 3);
+    ef_image_free(orig);
+    ef_image_free(last_img);
+    ef_free_names(names, nn);
+    int vw, vh;
+    assert_int_equal(count_video_frames(mp4, &vw, &vh), g_T);
+    assert_int_equal(vw, W);
+    assert_int_equal(vh, H);
+    /* no temporaries left; a second export into the same folder is refused */
+    char tmp[1100];
+    snprintf(tmp, sizeof tmp, "%s.tmp", png);
+    assert_false(ef_is_dir(tmp));
+    assert_true(ef_review_export_start(r, png, NULL, 0) < 0);
+    ef_review_free(r);
+}
+
+static void test_bad_input(void **state)
+{
+    (void)state;
+    if (!g_ok) skip();
+    /* no models: the review opens (original, extracted) and the estimate fails with a message */
+    EfReview *r = open_review(NULL);
+    assert_int_equal(ef_review_n_models(r), 0);
+    assert_true(strlen(ef_review_models_error(r)) > 0);
+    assert_true(ef_review_request(r, 0, EF_SYNTH_POSTERIOR, "demo") < 0);
+    assert_int_equal(ef_review_request(r, EF_REVIEW_AUTO, EF_SYNTH_POSTERIOR, "demo"), 1);
+    assert_int_equal(ef_review_wait(r, 30000), 0);
+    assert_false(ef_review_result(r)->valid);
+    assert_non_null(strstr(ef_review_result(r)->error, "no models"));
+    assert_true(ef_review_live_start(r, EF_REVIEW_AUTO, 0, 3) < 0);
+    assert_non_null(ef_review_extracted(r));
+    ef_review_free(r);
+    /* a models folder that does not exist: same */
+    r = open_review("/nonexistent/models");
+    assert_int_equal(ef_review_n_models(r), 0);
+    ef_review_free(r);
+    /* a sequence without neutral landmarks: NULL, EF_ERR_NOTFOUND naming the file */
+    char dir[700], cmd[3000];
+    snprintf(dir, sizeof dir, "%s/nolm", g_root);
+    snprintf(cmd, sizeof cmd, "mkdir -p '%s/frames' && cp '%s/frames/000001.png' '%s/frames/'", dir, g_seq, dir);
+    assert_int_equal(system(cmd), 0);
+    assert_null(ef_review_new(dir, g_models, NULL, g_fps, g_T));
+    assert_int_equal(ef_error_code(), EF_ERR_NOTFOUND);
+    assert_non_null(strstr(ef_error_message(), "000001.pts"));
+    assert_null(ef_review_new("/nonexistent/seq", g_models, NULL, g_fps, g_T));
+    assert_null(ef_review_new(g_seq, g_models, NULL, 0, g_T));
+    /* an unreadable trace: a clear error */
+    char tp[1100];
+    snprintf(tp, sizeof tp, "%s/trace.broken.csv", g_seq);
+    ef_test_write(tp, "frame,time,evaluation,activation\n1,0,zero,0\n");
+    r = open_review(g_models);
+    assert_true(ef_review_request(r, EF_REVIEW_AUTO, EF_SYNTH_POSTERIOR, "broken") < 0);
+    assert_non_null(strstr(ef_error_message(), "trace.broken.csv"));
+    ef_review_free(r);
+    remove(tp);
+    /* emofap gui usage errors: exit 2 */
+    snprintf(cmd, sizeof cmd, "%s gui '%s' --mode review 2>/dev/null", EF_EMOFAP_BIN, g_corpus);
+    assert_int_equal(ef_test_run(cmd, NULL, 0), 2);
+    snprintf(cmd, sizeof cmd, "%s gui '%s' --seq sf --mode review --models /nonexistent 2>/dev/null", EF_EMOFAP_BIN, g_corpus);
+    assert_int_equal(ef_test_run(cmd, NULL, 0), 2);
+}
+
+/* ------------------------------------------------------------------ GUI session */
+
+static int read_floats(const char *path, double *v, int n)
+{
+    FILE *fp = fopen(path, "r");
+    if (!fp) return -1;
+    int k = 0;
+    while (k < n && fscanf(fp, "%lf", &v[k]) == 1) k++;
+    fclose(fp);
+    return k;
+}
+
+/* differing pixels of two screenshots inside the rectangle (x, y, w, h) */
+static long differing(const EfImage *a, const EfImage *b, const double *rect)
+{
+    long n = 0;
+    for (int y = (int)rect[1] + 1; y < (int)(rect[1] + rect[3]) - 1; y++)
+        for (int x = (int)rect[0] + 1; x < (int)(rect[0] + rect[2]) - 1; x++) {
+            const uint8_t *p = ef_image_u8(a) + ((size_t)y * a->width + x) * 3, *q = ef_image_u8(b) + ((size_t)y * b->width + x) * 3;
+            if (abs(p[0] - q[0]) + abs(p[1] - q[1]) + abs(p[2] - q[2]) > 12) n++;
+        }
+    return n;
+}
+
+static void test_gui_review(void **state)
+{
+    (void)state;
+    if (!g_ok) skip();
+#ifndef EF_HAVE_GUI
+    fprintf(stderr, "skipping: emofap was built without the GUI\n");
+    skip();
+#else
+    if (system("command -v xvfb-run >/dev/null 2>&1 && command -v xdotool >/dev/null 2>&1") != 0) {
+        fprintf(stderr, "skipping: the GUI test needs xvfb-run and xdotool\n");
+        skip();
+    }
+    const char *out = ef_test_output_dir();
+    char shots[1024], status[1100], cmd[8192], path[1400];
+    snprintf(shots, sizeof shots, "%s/shots-review", g_root);
+    snprintf(status, sizeof status, "%s.status", shots);
+    snprintf(cmd, sizeof cmd,
+             "EMOFAP='%s' CORPUS='%s' OUT='%s' SHOTS='%s' STATUS='%s' SEQ=sf RATER=demo MODELS='%s' timeout 600 "
+             "xvfb-run -a -s '-screen 0 1280x800x24' bash '%s/tests/gui/review_session.sh' >&2",
+             EF_EMOFAP_BIN, g_corpus, out, shots, status, g_models, EF_SOURCE_DIR);
+    int rc = system(cmd);
+    assert_true(rc != -1 && WIFEXITED(rc) && WEXITSTATUS(rc) == 0);
+    /* both panes shown; the left pane's aspect equals the video's */
+    double left[4], img[2], syn[4], frames;
+    snprintf(path, sizeof path, "%s/review-left.txt", out);
+    assert_int_equal(read_floats(path, left, 4), 4);
+    snprintf(path, sizeof path, "%s/review-img.txt", out);
+    assert_int_equal(read_floats(path, img, 2), 2);
+    fprintf(stderr, "left pane %.1f x %.1f (aspect %.4f), video %g x %g (aspect %.4f)\n", left[2], left[3], left[2] / left[3], img[0],
+            img[1], img[0] / img[1]);
+    assert_true(left[2] > 100 && left[3] > 100);
+    assert_true(fabs(left[2] / left[3] - img[0] / img[1]) < 0.01);
+    snprintf(path, sizeof path, "%s/gui-review.png", out);
+    EfImage *s0 = ef_image_read(path, 3);
+    assert_non_null(s0);
+    /* the left pane shows the video (not the background), the right pane the synthesized face */
+    const uint8_t *px = ef_image_u8(s0) + ((size_t)(left[1] + left[3] / 2) * s0->width + (size_t)(left[0] + left[2] / 2)) * 3;
+    assert_true(px[0] + px[1] + px[2] > 60);
+    ef_image_free(s0);
+    /* live: two cursor positions give different synthesized faces */
+    snprintf(path, sizeof path, "%s/review-syn.txt", out);
+    assert_int_equal(read_floats(path, syn, 4), 4);
+    snprintf(path, sizeof path, "%s/gui-live-a.png", out);
+    EfImage *la = ef_image_read(path, 3);
+    snprintf(path, sizeof path, "%s/gui-live-b.png", out);
+    EfImage *lb = ef_image_read(path, 3);
+    assert_non_null(la);
+    assert_non_null(lb);
+    long nd = differing(la, lb, syn);
+    fprintf(stderr, "live face: %ld pixels of the synthesized pane differ between the two cursor positions\n", nd);
+    assert_true(nd > 200);
+    ef_image_free(la);
+    ef_image_free(lb);
+    /* the recorded trace: one row per displayed frame while recording, 1/60 s apart (fixed dt) */
+    snprintf(path, sizeof path, "%s/review-live-frames.txt", out);
+    assert_int_equal(read_floats(path, &frames, 1), 1);
+    snprintf(path, sizeof path, "%s/trace.demo-live.csv", g_seq);
+    EfTrace *t = NULL;
+    assert_int_equal(ef_trace_read(path, &t), 0);
+    fprintf(stderr, "live trace: %d rows, %g displayed frames\n", t->n, frames);
+    assert_int_equal(t->n, (int)frames);
+    assert_true(t->n >= 10);
+    for (int i = 0; i < t->n; i++) {
+        assert_int_equal(t->frame[i], i + 1);
+        assert_true(fabs(t->time[i] - i / 60.0) < 1e-6);
+        assert_true(hypot(t->e[i], t->a[i]) <= 1 + 1e-9);
+    }
+    assert_true(t->e[t->n - 1] > t->e[0] + 0.5); /* the scripted path goes left to right */
+    ef_trace_free(t);
+    snprintf(path, sizeof path, "%s/live.demo-live.fap", g_seq);
+    assert_true(ef_is_file(path));
+    remove(path);
+    snprintf(path, sizeof path, "%s/trace.demo-live.csv", g_seq);
+    remove(path);
+    /* export: a playable mp4 with every frame */
+    char msg[600] = "", mp4[4200] = "";
+    snprintf(path, sizeof path, "%s/review-export-msg.txt", out);
+    FILE *fp = fopen(path, "r");
+    assert_non_null(fp);
+    if (!fgets(msg, sizeof msg, fp)) msg[0] = '\0';
+    fclose(fp);
+    assert_true(msg[0] == '\0' || msg[0] == '\n');
+    snprintf(path, sizeof path, "%s/review-export-path.txt", out);
+    fp = fopen(path, "r");
+    assert_non_null(fp);
+    assert_non_null(fgets(mp4, sizeof mp4, fp));
+    fclose(fp);
+    mp4[strcspn(mp4, "\n")] = '\0';
+    int vw, vh;
+    int nf = count_video_frames(mp4, &vw, &vh);
+    fprintf(stderr, "export: %s: %d frames %dx%d\n", mp4, nf, vw, vh);
+    assert_int_equal(nf, g_T);
+    assert_int_equal(vh, (int)img[1] + (int)img[1] % 2);
+#endif
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_estimate_equals_synth),
+        cmocka_unit_test(test_render_and_live),
+        cmocka_unit_test(test_export),
+        cmocka_unit_test(test_bad_input),
+        cmocka_unit_test(test_gui_review),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
