@@ -71,6 +71,9 @@ typedef struct {
     long live_pushes;
     double live_ms_sum;   /* live push + render + upload, summed (ms) */
     double live_ms_max;
+    double live_cpu_est, live_cpu_warp, live_cpu_upload; /* main-thread CPU ms, summed */
+    long play_renders;
+    double play_cpu_warp, play_cpu_upload;
     int live_unsaved;
     char live_name[64];
     float disc_cx, disc_cy, disc_r;
@@ -91,6 +94,13 @@ static double now_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
 static void *create(EfShell *sh)
 {
     Review *m = calloc(1, sizeof *m);
@@ -105,9 +115,14 @@ static void *create(EfShell *sh)
 
 static void close_review(Review *m)
 {
-    if (m->live && m->live_pushes > 0 && m->sh->bench_frames > 0)
-        printf("live face: %ld frames, online estimate + warp + upload %.2f ms mean, %.2f ms max per displayed frame\n",
-               m->live_pushes, m->live_ms_sum / m->live_pushes, m->live_ms_max);
+    if (m->rv && m->live && m->live_pushes > 0 && m->sh->bench_frames > 0)
+        printf("live face: %ld frames, online estimate + warp + upload %.2f ms mean, %.2f ms max per displayed frame (wall clock); "
+               "main-thread CPU: estimate %.3f ms, warp %.2f ms, texture upload %.2f ms\n",
+               m->live_pushes, m->live_ms_sum / m->live_pushes, m->live_ms_max, m->live_cpu_est / m->live_pushes,
+               m->live_cpu_warp / m->live_pushes, m->live_cpu_upload / m->live_pushes);
+    if (m->rv && !m->live && m->play_renders > 0 && m->sh->bench_frames > 0)
+        printf("review playback: %ld synthesized frames rendered, main-thread CPU: warp %.2f ms, texture upload %.2f ms each\n",
+               m->play_renders, m->play_cpu_warp / m->play_renders, m->play_cpu_upload / m->play_renders);
     ef_review_free(m->rv);
     m->rv = NULL;
     ef_image_free(m->img_syn);
@@ -422,11 +437,19 @@ static void update(void *p, double dt)
             ef_gui_mouse_pos(&mx, &my);
             if (mx > -1e6f) ef_disc_from_screen(m->disc_cx, m->disc_cy, m->disc_r, mx, my, &m->live_e, &m->live_a);
         }
-        if (ef_review_live_push(m->rv, m->live_e, m->live_a, sh->clock - m->rec_t0, m->recording, m->live_fap) == 0 &&
-            ef_review_render_fap(m->rv, m->live_fap, m->img_syn) == 0) {
+        double c0 = cpu_ms();
+        int ok = ef_review_live_push(m->rv, m->live_e, m->live_a, sh->clock - m->rec_t0, m->recording, m->live_fap) == 0;
+        double c1 = cpu_ms();
+        ok = ok && ef_review_render_fap(m->rv, m->live_fap, m->img_syn) == 0;
+        double c2 = cpu_ms();
+        if (ok) {
             upload(&m->tex_syn, m->img_syn);
             m->renders++;
         }
+        double c3 = cpu_ms();
+        m->live_cpu_est += c1 - c0;
+        m->live_cpu_warp += c2 - c1;
+        m->live_cpu_upload += c3 - c2;
         if (m->recording) {
             m->live_frames++;
             if (ef_review_live_count(m->rv) >= EF_REVIEW_LIVE_CAP) record_toggle(m);
@@ -437,8 +460,13 @@ static void update(void *p, double dt)
         if (ms > m->live_ms_max) m->live_ms_max = ms;
         m->syn_frame = -1;
     } else if (ef_review_estimated(m->rv) && (m->syn_frame != sh->cur || m->syn_serial != ef_review_result(m->rv)->serial)) {
+        double c0 = cpu_ms();
         if (ef_review_render_frame(m->rv, 0, sh->cur, m->img_syn) == 0) {
+            double c1 = cpu_ms();
             upload(&m->tex_syn, m->img_syn);
+            m->play_cpu_warp += c1 - c0;
+            m->play_cpu_upload += cpu_ms() - c1;
+            m->play_renders++;
             m->syn_frame = sh->cur;
             m->syn_serial = ef_review_result(m->rv)->serial;
             m->renders++;
@@ -549,7 +577,7 @@ static void draw_curves(Review *m, float x, float y, float w, float h)
                 m->pts[2 * t] = bx + t * fx * cw;
                 m->pts[2 * t + 1] = by + 2 + (hi - (float)src[(size_t)t * NF + k]) * sc;
             }
-            ef_gui_draw_polyline(m->pts, T, s == 0 ? COL_EXT : COL_EST, s == 0 ? 1.5f : 2.0f);
+            ef_gui_draw_polyline(m->pts, T, s == 0 ? COL_EXT : COL_EST, 1.0f);
         }
         float cx = bx + (sh->cur - 1) * fx * cw;
         ef_gui_draw_line(cx, by, cx, by + bh, EF_GUI_RGBA(255, 255, 255, 200), 1);

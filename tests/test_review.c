@@ -221,17 +221,20 @@ static void test_render_and_live(void **state)
     assert_int_equal(ef_review_live_start(r, EF_REVIEW_AUTO, 0, 3), 0);
     assert_int_equal(ef_review_live_model(r), model);
     const int N = 90;
-    double live_ms = 0;
+    double live_ms = 0, live_cpu = 0;
     EfImage *prev = ef_image_clone(neutral);
     int changed = 0;
     for (int i = 0; i < N; i++) {
         double e = 0.8 * cos(i * 0.07), ac = 0.8 * sin(i * 0.07), ea[2] = {e, ac}, f1[12], f2[12];
         int fr;
-        struct timespec t0, t1;
+        struct timespec t0, t1, c0, c1;
         clock_gettime(CLOCK_MONOTONIC, &t0);
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
         assert_int_equal(ef_review_live_push(r, e, ac, i / 60.0, 1, f1), 0);
         assert_int_equal(ef_review_render_fap(r, f1, a), 0);
         clock_gettime(CLOCK_MONOTONIC, &t1);
+        clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+        live_cpu += (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) * 1e-6;
         live_ms += (t1.tv_sec - t0.tv_sec) * 1e3 + (t1.tv_nsec - t0.tv_nsec) * 1e-6;
         assert_int_equal(ef_synth_online_push(on, ea, f2, &fr), 1);
         assert_int_equal(fr, i);
@@ -241,8 +244,8 @@ static void test_render_and_live(void **state)
             memcpy(prev->data, a->data, (size_t)a->width * a->height * 3);
         }
     }
-    fprintf(stderr, "live face: online estimate + warp %.2f ms per frame (%dx%d, mean of %d)\n", live_ms / N, neutral->width,
-            neutral->height, N);
+    fprintf(stderr, "live face: online estimate + warp %.2f ms wall clock, %.2f ms thread CPU per frame (%dx%d, mean of %d)\n",
+            live_ms / N, live_cpu / N, neutral->width, neutral->height, N);
     assert_true(changed >= 2); /* the face moves with the cursor */
     assert_int_equal(ef_review_live_count(r), N);
     /* save: a new trace, one row per push, time stamps kept; the .fap beside it */
