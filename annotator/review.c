@@ -20,10 +20,11 @@
 #include "core/fsutil.h"
 #include "core/obs.h"
 #include "core/pts.h"
+#include "core/stats.h"
 #include "core/trace.h"
 #include "fapgen/fapmap.h"
-#include "synth/models.h"
 #include "synth/render.h"
+#include "trainer/modelset.h"
 
 #define NF EF_REVIEW_NFAP
 
@@ -44,7 +45,7 @@ struct EfReview {
     EfShape neutral_shape;
     EfFapMap *map;
     EfSynthRenderer *ren;
-    EfSynthModelSet *ms;
+    EfModelSet *ms;
     char models_err[512];
     char **raters;
     int n_raters;
@@ -94,8 +95,8 @@ static void metrics(const EfReview *r, const double *est, EfReviewResult *res)
 {
     for (int k = 0; k < NF; k++) {
         if (r->ext && est) {
-            res->rmse[k] = ef_synth_rmse(est + k, NF, r->ext + k, NF, r->T);
-            res->r[k] = ef_synth_pearson(est + k, NF, r->ext + k, NF, r->T);
+            res->rmse[k] = ef_stats_rmse(est + k, NF, r->ext + k, NF, r->T);
+            res->r[k] = ef_stats_pearson(est + k, NF, r->ext + k, NF, r->T);
         } else {
             res->rmse[k] = res->r[k] = NAN;
         }
@@ -265,7 +266,7 @@ EfReview *ef_review_new(const char *seq_dir, const char *models_dir, const char 
         goto fail;
     }
     if (models_dir && *models_dir) {
-        r->ms = ef_synth_modelset_read(models_dir);
+        r->ms = ef_modelset_read(models_dir);
         if (!r->ms) snprintf(r->models_err, sizeof r->models_err, "%s", ef_error_message());
         ef_error_clear();
     } else {
@@ -318,7 +319,7 @@ void ef_review_free(EfReview *r)
     ef_image_free(r->neutral);
     ef_fapmap_free(r->map);
     ef_synth_renderer_free(r->ren);
-    ef_synth_modelset_free(r->ms);
+    ef_modelset_free(r->ms);
     ef_synth_online_free(r->on);
     free(r->live_t);
     free(r->live_e);

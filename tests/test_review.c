@@ -21,11 +21,12 @@
 #include "core/image.h"
 #include "core/obs.h"
 #include "core/pts.h"
+#include "core/stats.h"
 #include "core/trace.h"
 #include "fapgen/fapmap.h"
-#include "synth/models.h"
 #include "synth/render.h"
 #include "synth/synth.h"
+#include "trainer/modelset.h"
 
 static char g_root[512];   /* temporary folder */
 static char g_corpus[600]; /* g_root/corp */
@@ -108,7 +109,7 @@ static void test_estimate_equals_synth(void **state)
     (void)state;
     if (!g_ok) skip();
     EfReview *r = open_review(g_models);
-    EfSynthModelSet *ms = ef_synth_modelset_read(g_models);
+    EfModelSet *ms = ef_modelset_read(g_models);
     assert_non_null(ms);
     assert_int_equal(ef_review_n_models(r), ms->n);
     assert_int_equal(ef_review_n_raters(r), 1);
@@ -184,7 +185,7 @@ static void test_estimate_equals_synth(void **state)
     assert_true(ef_review_request(r, mi, EF_SYNTH_POSTERIOR, "../x") < 0);
     free(ea);
     free(want);
-    ef_synth_modelset_free(ms);
+    ef_modelset_free(ms);
     ef_review_free(r);
 }
 
@@ -215,7 +216,7 @@ static void test_render_and_live(void **state)
     assert_memory_equal(a->data, b->data, (size_t)a->width * a->height * 3);
     /* live: equals synth's online estimator with lag 0, pushed the same path */
     const int model = ef_review_result(r)->model;
-    EfSynthModelSet *ms = ef_synth_modelset_read(g_models);
+    EfModelSet *ms = ef_modelset_read(g_models);
     EfSynthOnline *on = ef_synth_online_new(ms->models[model], 0, 3);
     assert_non_null(on);
     assert_int_equal(ef_review_live_start(r, EF_REVIEW_AUTO, 0, 3), 0);
@@ -272,7 +273,7 @@ static void test_render_and_live(void **state)
     remove(tp);
     remove(fp);
     ef_synth_online_free(on);
-    ef_synth_modelset_free(ms);
+    ef_modelset_free(ms);
     ef_image_free(prev);
     ef_image_free(a);
     ef_image_free(b);
