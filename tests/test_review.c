@@ -221,12 +221,14 @@ static void test_render_and_live(void **state)
     assert_non_null(on);
     assert_int_equal(ef_review_live_start(r, EF_REVIEW_AUTO, 0, 3), 0);
     assert_int_equal(ef_review_live_model(r), model);
+    /* the path: neutral (0, 0) for 30 frames, then a rise to the happy apex (0.8, 0.4) held
+     * for 60: a neutral-to-apex model leaves its first state and the face changes */
     const int N = 90;
     double live_ms = 0, live_cpu = 0;
-    EfImage *prev = ef_image_clone(neutral);
-    int changed = 0;
+    EfImage *at_neutral = ef_image_clone(neutral);
     for (int i = 0; i < N; i++) {
-        double e = 0.8 * cos(i * 0.07), ac = 0.8 * sin(i * 0.07), ea[2] = {e, ac}, f1[12], f2[12];
+        double u = i < 30 ? 0 : fmin(1, (i - 30) / 15.0);
+        double e = 0.8 * u, ac = 0.4 * u, ea[2] = {e, ac}, f1[12], f2[12];
         int fr;
         struct timespec t0, t1, c0, c1;
         clock_gettime(CLOCK_MONOTONIC, &t0);
@@ -240,14 +242,14 @@ static void test_render_and_live(void **state)
         assert_int_equal(ef_synth_online_push(on, ea, f2, &fr), 1);
         assert_int_equal(fr, i);
         assert_memory_equal(f1, f2, sizeof f1);
-        if (i % 30 == 29) {
-            changed += memcmp(prev->data, a->data, (size_t)a->width * a->height * 3) != 0;
-            memcpy(prev->data, a->data, (size_t)a->width * a->height * 3);
-        }
+        if (i == 29) memcpy(at_neutral->data, a->data, (size_t)a->width * a->height * 3);
     }
     fprintf(stderr, "live face: online estimate + warp %.2f ms wall clock, %.2f ms thread CPU per frame (%dx%d, mean of %d)\n",
             live_ms / N, live_cpu / N, neutral->width, neutral->height, N);
-    assert_true(changed >= 2); /* the face moves with the cursor */
+    long nd = 0;
+    for (size_t k = 0; k < (size_t)a->width * a->height * 3; k++) nd += abs((int)ef_image_u8(a)[k] - (int)ef_image_u8(at_neutral)[k]) > 12;
+    fprintf(stderr, "live face: %ld channel values differ between the neutral and the apex cursor\n", nd);
+    assert_true(nd > 100); /* the face moves with the cursor */
     assert_int_equal(ef_review_live_count(r), N);
     /* save: a new trace, one row per push, time stamps kept; the .fap beside it */
     char tp[4200], fp[4200];
@@ -259,7 +261,7 @@ static void test_render_and_live(void **state)
     for (int i = 0; i < N; i++) {
         assert_int_equal(tr->frame[i], i + 1);
         assert_true(fabs(tr->time[i] - i / 60.0) < 1e-12);
-        assert_true(fabs(tr->e[i] - 0.8 * cos(i * 0.07)) < 1e-12);
+        assert_true(fabs(tr->e[i] - 0.8 * (i < 30 ? 0 : fmin(1, (i - 30) / 15.0))) < 1e-12);
     }
     ef_trace_free(tr);
     EfFapSeq *fs = NULL;
@@ -274,7 +276,7 @@ static void test_render_and_live(void **state)
     remove(fp);
     ef_synth_online_free(on);
     ef_modelset_free(ms);
-    ef_image_free(prev);
+    ef_image_free(at_neutral);
     ef_image_free(a);
     ef_image_free(b);
     ef_image_free(neutral);
