@@ -740,7 +740,11 @@ static void key(void *p)
         m->playing = 0;
         ef_shell_go_to(sh, sh->cur + step);
     }
-    if (ef_gui_key_pressed(EF_GUI_KEY_HOME, 0)) ef_shell_go_to(sh, 1);
+    if (ef_gui_key_pressed(EF_GUI_KEY_HOME, 0)) {
+        /* live: restart the estimator from its first (neutral) state; the chain is left to right */
+        if (m->live && !m->recording) ef_review_live_start(m->rv, ef_review_live_model(m->rv), 0, 3);
+        else if (!m->live) ef_shell_go_to(sh, 1);
+    }
     int ds = ef_gui_key_pressed(EF_GUI_KEY_EQUAL, 1) + ef_gui_key_pressed(EF_GUI_KEY_KP_ADD, 1) -
              ef_gui_key_pressed(EF_GUI_KEY_MINUS, 1) - ef_gui_key_pressed(EF_GUI_KEY_KP_SUBTRACT, 1);
     if (ds) m->speed = fminf(2.0f, fmaxf(0.1f, roundf((m->speed + 0.1f * ds) * 10) / 10));
@@ -765,8 +769,8 @@ static void key(void *p)
 static const char *hint(const void *p)
 {
     (void)p;
-    return "Space play/pause   Left/Right step   -/+ speed   M model   N method   E extracted pane   L live face   R record   X export   "
-           "Ctrl+S save the live path";
+    return "Space play/pause   Left/Right step   -/+ speed   M model   N method   E extracted pane   L live face   R record   "
+           "Home restart (live)   X export   Ctrl+S save the live path";
 }
 
 static void status(const void *p, char *buf, size_t size)
