@@ -464,7 +464,7 @@ int ef_review_live_start(EfReview *r, int model, int lag, int local_iters)
         r->live_f = ef_malloc_array((size_t)EF_REVIEW_LIVE_CAP * NF, sizeof(double));
         if (!r->live_t || !r->live_e || !r->live_a || !r->live_f) return ef_error_set(EF_ERR_NOMEM, "live face: no memory");
     }
-    EfSynthOnline *on = ef_synth_online_new(r->ms->models[model], lag, local_iters);
+    EfSynthOnline *on = ef_synth_online_new_topology(r->ms->models[model], lag, local_iters, EF_SYNTH_TOPO_AUTO);
     if (!on) return ef_error_code();
     if (ef_synth_online_dim(on) != NF) {
         ef_synth_online_free(on);

@@ -1,5 +1,6 @@
-/* Online (fixed-lag) FAP estimation: forward filtering over the left-to-right chain, a
- * backward pass over the lag window, then Eq. 6 at the emitted frame. */
+/* Online (fixed-lag) FAP estimation: forward filtering over the state chain (left-to-right,
+ * or bidirectional: stay / up / down), a backward pass over the lag window, then Eq. 6 at
+ * the emitted frame. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,7 +15,8 @@ struct EfSynthOnline {
     EfSynthGauss g;
     int S, M, dim, de, lag, local_iters, full;
     double we;
-    double *loop;        /* S self-loop probabilities */
+    double *loop;        /* S stay probabilities a_ii */
+    double *up, *down;   /* S up (i -> i+1) and down (i -> i-1) probabilities */
     double *alpha;       /* (lag+1) x S filtered state distributions, ring */
     double *b;           /* (lag+1) x S scaled e emissions, ring */
     double *beta, *beta2, *gamma, *r, *sll, *mll, *prec, *pm;
@@ -28,6 +30,8 @@ void ef_synth_online_free(EfSynthOnline *s)
     ef_synth_gauss_free(&s->g);
     ef_ssdbn_free(s->m);
     free(s->loop);
+    free(s->up);
+    free(s->down);
     free(s->alpha);
     free(s->b);
     free(s->beta);
@@ -43,6 +47,11 @@ void ef_synth_online_free(EfSynthOnline *s)
 
 EfSynthOnline *ef_synth_online_new(const EfSsdbn *m, int lag, int local_iters)
 {
+    return ef_synth_online_new_topology(m, lag, local_iters, EF_SYNTH_TOPO_CHAIN);
+}
+
+EfSynthOnline *ef_synth_online_new_topology(const EfSsdbn *m, int lag, int local_iters, EfSynthTopology topology)
+{
     if (!m || lag < 0 || lag > 100000 || local_iters < 0) {
         ef_error_set(EF_ERR_RANGE, "online synth: bad lag %d or local iterations %d", lag, local_iters);
         return NULL;
@@ -50,7 +59,10 @@ EfSynthOnline *ef_synth_online_new(const EfSsdbn *m, int lag, int local_iters)
     EfSynthOnline *s = ef_calloc(1, sizeof *s);
     if (!s) return NULL;
     s->m = ef_synth_static_model(m);
-    if (!s->m || ef_synth_gauss_init(&s->g, s->m) != 0) goto fail;
+    if (!s->m) goto fail;
+    /* a live cursor goes up and down: the chain made bidirectional follows it (AUTO = BIDIR) */
+    if (topology != EF_SYNTH_TOPO_CHAIN && ef_ssdbn_make_bidirectional(s->m) != 0) goto fail;
+    if (ef_synth_gauss_init(&s->g, s->m) != 0) goto fail;
     s->S = ef_ssdbn_n_states(s->m);
     s->M = ef_ssdbn_n_mix(s->m, EF_SSDBN_STREAM_V);
     s->dim = ef_ssdbn_dim(s->m, EF_SSDBN_STREAM_V);
@@ -61,6 +73,8 @@ EfSynthOnline *ef_synth_online_new(const EfSsdbn *m, int lag, int local_iters)
     s->local_iters = local_iters;
     const size_t W = (size_t)lag + 1, S = (size_t)s->S, SM = S * s->M;
     s->loop = ef_malloc_array(S, sizeof(double));
+    s->up = ef_malloc_array(S, sizeof(double));
+    s->down = ef_malloc_array(S, sizeof(double));
     s->alpha = ef_calloc(W * S, sizeof(double));
     s->b = ef_calloc(W * S, sizeof(double));
     s->beta = ef_malloc_array(S, sizeof(double));
@@ -71,10 +85,15 @@ EfSynthOnline *ef_synth_online_new(const EfSsdbn *m, int lag, int local_iters)
     s->mll = ef_malloc_array(SM, sizeof(double));
     s->prec = ef_malloc_array((size_t)s->dim * (s->full ? s->dim : 1), sizeof(double));
     s->pm = ef_malloc_array((size_t)s->dim, sizeof(double));
-    if (!s->loop || !s->alpha || !s->b || !s->beta || !s->beta2 || !s->gamma || !s->r || !s->sll || !s->mll ||
+    if (!s->loop || !s->up || !s->down || !s->alpha || !s->b || !s->beta || !s->beta2 || !s->gamma || !s->r || !s->sll || !s->mll ||
         !s->prec || !s->pm)
         goto fail;
-    for (int j = 0; j < s->S; j++) s->loop[j] = j == s->S - 1 ? 1.0 : ef_ssdbn_self_loop(s->m, j);
+    for (int j = 0; j < s->S; j++) {
+        s->down[j] = j > 0 ? ef_ssdbn_down_prob(s->m, j) : 0.0;
+        s->up[j] = j + 1 < s->S ? ef_ssdbn_up_prob(s->m, j) : 0.0;
+        /* the model's own a_ii (not 1 - up - down: a chain gives bit-identical results) */
+        s->loop[j] = j + 1 < s->S ? ef_ssdbn_self_loop(s->m, j) : 1.0 - s->down[j];
+    }
     return s;
 fail:
     ef_synth_online_free(s);
@@ -119,7 +138,8 @@ static void smooth(EfSynthOnline *s, long f, long newest)
         double z = 0;
         for (int i = 0; i < S; i++) {
             double v = s->loop[i] * b[i] * s->beta[i];
-            if (i + 1 < S) v += (1.0 - s->loop[i]) * b[i + 1] * s->beta[i + 1];
+            if (i + 1 < S) v += s->up[i] * b[i + 1] * s->beta[i + 1];
+            if (i > 0) v += s->down[i] * b[i - 1] * s->beta[i - 1];
             s->beta2[i] = v;
             z += v;
         }
@@ -158,7 +178,9 @@ int ef_synth_online_push(EfSynthOnline *s, const double *ea, double *fap, int *f
     double pred[EF_SSDBN_MAX_STATES];
     for (int j = 0; j < S; j++) {
         if (t == 0) pred[j] = j == 0 ? 1.0 : 0.0;
-        else pred[j] = ap[j] * s->loop[j] + (j > 0 ? ap[j - 1] * (1.0 - s->loop[j - 1]) : 0.0);
+        else
+            pred[j] = ap[j] * s->loop[j] + (j > 0 ? ap[j - 1] * s->up[j - 1] : 0.0) +
+                      (j + 1 < S ? ap[j + 1] * s->down[j + 1] : 0.0);
     }
     double z = 0;
     for (int j = 0; j < S; j++) {

@@ -137,6 +137,12 @@ typedef struct EfSynthOnline EfSynthOnline;
  * local_iters >= 0. NULL on error (EF_ERR_RANGE / EF_ERR_NOMEM). Free with
  * ef_synth_online_free. */
 EfSynthOnline *ef_synth_online_new(const EfSsdbn *m, int lag, int local_iters);
+/* The same with a topology: EF_SYNTH_TOPO_CHAIN uses the chain as trained (the paper's; what
+ * ef_synth_online_new does), AUTO and BIDIR the chain made bidirectional
+ * (ef_ssdbn_make_bidirectional), so that a live cursor moving back toward neutral brings the
+ * face back (a chain, once in its apex state, stays there). A bidirectional model is used as
+ * it is. NULL on error. */
+EfSynthOnline *ef_synth_online_new_topology(const EfSsdbn *m, int lag, int local_iters, EfSynthTopology topology);
 void ef_synth_online_free(EfSynthOnline *s);
 /* Restarts the sequence (state 0, no frames). */
 void ef_synth_online_reset(EfSynthOnline *s);

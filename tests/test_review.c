@@ -104,6 +104,15 @@ static double *demo_ea(void)
     return ea;
 }
 
+/* The live test's cursor intensity at push i: 0, a 15-frame rise at 30, 1 until 89, a
+ * 15-frame fall, 0 from 105. */
+static double live_u(int i)
+{
+    if (i < 30) return 0;
+    if (i < 90) return fmin(1, (i - 30) / 15.0);
+    return fmax(0, 1 - (i - 90) / 15.0);
+}
+
 static void test_estimate_equals_synth(void **state)
 {
     (void)state;
@@ -217,17 +226,19 @@ static void test_render_and_live(void **state)
     /* live: equals synth's online estimator with lag 0, pushed the same path */
     const int model = ef_review_result(r)->model;
     EfModelSet *ms = ef_modelset_read(g_models);
-    EfSynthOnline *on = ef_synth_online_new(ms->models[model], 0, 3);
+    EfSynthOnline *on = ef_synth_online_new_topology(ms->models[model], 0, 3, EF_SYNTH_TOPO_AUTO);
     assert_non_null(on);
     assert_int_equal(ef_review_live_start(r, EF_REVIEW_AUTO, 0, 3), 0);
     assert_int_equal(ef_review_live_model(r), model);
-    /* the path: neutral (0, 0) for 30 frames, then a rise to the happy apex (0.8, 0.4) held
-     * for 60: a neutral-to-apex model leaves its first state and the face changes */
-    const int N = 90;
+    /* the path: neutral (0, 0) for 30 frames, a rise to the happy apex (0.8, 0.4) held for 45,
+     * back to neutral in 15 and held for 45: the face changes at the apex and comes back (the
+     * live estimator runs the chain made bidirectional) */
+    const int N = 150;
+    double apex_mag = 0, end_mag = 0;
     double live_ms = 0, live_cpu = 0;
     EfImage *at_neutral = ef_image_clone(neutral);
     for (int i = 0; i < N; i++) {
-        double u = i < 30 ? 0 : fmin(1, (i - 30) / 15.0);
+        double u = live_u(i);
         double e = 0.8 * u, ac = 0.4 * u, ea[2] = {e, ac}, f1[12], f2[12];
         int fr;
         struct timespec t0, t1, c0, c1;
@@ -243,7 +254,15 @@ static void test_render_and_live(void **state)
         assert_int_equal(fr, i);
         assert_memory_equal(f1, f2, sizeof f1);
         if (i == 29) memcpy(at_neutral->data, a->data, (size_t)a->width * a->height * 3);
+        for (int k = 0; k < 12; k++) {
+            if (i == 89) apex_mag += fabs(f1[k]);
+            if (i == N - 1) end_mag += fabs(f1[k]);
+        }
+        if (i == 89) memcpy(ef_image_u8(b), ef_image_u8(a), (size_t)a->width * a->height * 3);
     }
+    fprintf(stderr, "live face: sum |FAP| %.1f at the apex, %.1f after the cursor came back\n", apex_mag, end_mag);
+    assert_true(end_mag <= 0.3 * apex_mag); /* back toward neutral with the cursor */
+    memcpy(ef_image_u8(a), ef_image_u8(b), (size_t)a->width * a->height * 3);
     fprintf(stderr, "live face: online estimate + warp %.2f ms wall clock, %.2f ms thread CPU per frame (%dx%d, mean of %d)\n",
             live_ms / N, live_cpu / N, neutral->width, neutral->height, N);
     long nd = 0;
@@ -261,7 +280,7 @@ static void test_render_and_live(void **state)
     for (int i = 0; i < N; i++) {
         assert_int_equal(tr->frame[i], i + 1);
         assert_true(fabs(tr->time[i] - i / 60.0) < 1e-12);
-        assert_true(fabs(tr->e[i] - 0.8 * (i < 30 ? 0 : fmin(1, (i - 30) / 15.0))) < 1e-12);
+        assert_true(fabs(tr->e[i] - 0.8 * live_u(i)) < 1e-12);
     }
     ef_trace_free(tr);
     EfFapSeq *fs = NULL;

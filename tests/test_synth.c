@@ -701,6 +701,104 @@ static void test_pick_model_and_errors(void **state)
     for (int i = 0; i < 3; i++) ef_ssdbn_free(ms[i]);
 }
 
+
+/* Brute force over all S^T state paths of a chain with stay/up/down transitions (read back
+ * through the model's getters): the E-only state posteriors of frames 0..T-1 (diagonal). */
+static void bf_posterior_tri(const EfSsdbn *m, const double *ea, int T, double *gamma)
+{
+    const int S = ef_ssdbn_n_states(m);
+    const double we = ef_ssdbn_stream_weight(m, 0);
+    long total = 1;
+    for (int t = 0; t < T; t++) total *= S;
+    double ref = NAN, tot = 0;
+    memset(gamma, 0, sizeof(double) * T * S);
+    for (long code = 0; code < total; code++) {
+        int q[16];
+        long c = code;
+        for (int t = 0; t < T; t++) q[t] = (int)(c % S), c /= S;
+        if (q[0] != 0) continue;
+        double lp = 0;
+        int ok = 1;
+        for (int t = 1; t < T && ok; t++) {
+            const int a = q[t - 1], b = q[t];
+            const double p = b == a ? (a == S - 1 ? 1.0 - ef_ssdbn_down_prob(m, a) : ef_ssdbn_self_loop(m, a))
+                             : b == a + 1 ? ef_ssdbn_up_prob(m, a)
+                             : b == a - 1 ? ef_ssdbn_down_prob(m, a)
+                                          : 0.0;
+            if (!(p > 0)) ok = 0;
+            else lp += log(p);
+        }
+        if (!ok) continue;
+        for (int t = 0; t < T; t++) lp += we * bf_gmm(m, 0, q[t], ea + 2 * t);
+        if (isnan(ref)) ref = lp;
+        const double w = exp(lp - ref);
+        tot += w;
+        for (int t = 0; t < T; t++) gamma[t * S + q[t]] += w;
+    }
+    for (int i = 0; i < T * S; i++) gamma[i] /= tot;
+}
+
+/* Online with the bidirectional topology (the review mode's live face): fixed-lag posteriors
+ * equal brute force over every path of the chain made bidirectional; the chain topology is
+ * ef_synth_online_new's, bit for bit. */
+static void test_online_bidirectional_matches_brute_force(void **state)
+{
+    (void)state;
+    EfSsdbn *m = random_model(3, 2, 2, 2, 0, 0);
+    EfSsdbn *bi = ef_ssdbn_clone(m);
+    assert_int_equal(ef_ssdbn_make_bidirectional(bi), 0);
+    assert_true(ef_ssdbn_bidirectional(bi));
+    const int T = 8, D = 2;
+    double ea[16], got[16], ref_chain[16];
+    sample_model(m, T, ea, NULL);
+    for (int lag = 0; lag <= 2; lag++) {
+        EfSynthOnline *on = ef_synth_online_new_topology(m, lag, 0, EF_SYNTH_TOPO_AUTO);
+        EfSynthOnline *ch = ef_synth_online_new_topology(m, lag, 0, EF_SYNTH_TOPO_CHAIN);
+        EfSynthOnline *old = ef_synth_online_new(m, lag, 0);
+        assert_non_null(on);
+        assert_non_null(ch);
+        assert_non_null(old);
+        int n = 0, f;
+        double tmp[2];
+        for (int t = 0; t < T; t++) {
+            int r = ef_synth_online_push(on, ea + 2 * t, got + D * n, &f);
+            assert_true(r >= 0);
+            n += r;
+            r = ef_synth_online_push(ch, ea + 2 * t, ref_chain + D * (t - lag >= 0 ? t - lag : 0), &f);
+            assert_true(r >= 0);
+            if (r) {
+                assert_int_equal(ef_synth_online_push(old, ea + 2 * t, tmp, &f), 1);
+                assert_memory_equal(tmp, ref_chain + D * f, sizeof tmp);
+            } else {
+                assert_int_equal(ef_synth_online_push(old, ea + 2 * t, tmp, &f), 0);
+            }
+        }
+        while (ef_synth_online_flush(on, got + D * n, &f) == 1) n++;
+        assert_int_equal(n, T);
+        for (int fr = 0; fr < T; fr++) {
+            const int last = fr + lag < T - 1 ? fr + lag : T - 1;
+            double gamma[16 * 3];
+            bf_posterior_tri(bi, ea, last + 1, gamma);
+            for (int d = 0; d < D; d++) {
+                double num = 0, den = 0;
+                for (int j = 0; j < 3; j++)
+                    for (int k = 0; k < 2; k++) {
+                        const double r = gamma[fr * 3 + j] * exp(ef_ssdbn_log_weight(bi, 1, j, k));
+                        const double *mu = ef_ssdbn_mean(bi, 1, j, k), *cv = ef_ssdbn_cov(bi, 1, j, k);
+                        num += r * mu[d] / cv[d];
+                        den += r / cv[d];
+                    }
+                assert_true(fabs(got[fr * D + d] - num / den) < 1e-8 * (1 + fabs(num / den)));
+            }
+        }
+        ef_synth_online_free(on);
+        ef_synth_online_free(ch);
+        ef_synth_online_free(old);
+    }
+    ef_ssdbn_free(bi);
+    ef_ssdbn_free(m);
+}
+
 /* Online: fixed-lag smoothed posteriors equal brute force over the frames seen so far. */
 static void test_online_matches_brute_force(void **state)
 {
@@ -1400,6 +1498,7 @@ int main(void)
         cmocka_unit_test(test_workspace_reuse),
         cmocka_unit_test(test_pick_model_and_errors),
         cmocka_unit_test(test_online_matches_brute_force),
+        cmocka_unit_test(test_online_bidirectional_matches_brute_force),
         cmocka_unit_test(test_warp_maps_affine_closed_form),
         cmocka_unit_test(test_direct_fap_map_round_trips_through_fapgen),
         cmocka_unit_test(test_render_zero_faps_reproduces_the_face),
