@@ -10,7 +10,11 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/objdetect.hpp>
 #include <opencv2/videoio.hpp>
+#include <cerrno>
+#include <fcntl.h>
+#include <string>
 #include <sys/stat.h>
+#include <unistd.h>
 
 extern "C" {
 #include "adapters/cv.h"
@@ -260,6 +264,8 @@ struct EfCvVideoWriter {
     cv::VideoWriter w;
     int width = 0, height = 0;
     cv::Mat bgr;
+    std::string path;
+    long frames = 0; /* frames handed to the writer */
 };
 
 extern "C" EfCvVideoWriter *ef_cv_video_writer_open(const char *path, int w, int h, double fps)
@@ -276,6 +282,7 @@ extern "C" EfCvVideoWriter *ef_cv_video_writer_open(const char *path, int w, int
         EfCvVideoWriter *v = new EfCvVideoWriter();
         v->width = w;
         v->height = h;
+        v->path = p;
         if (!v->w.open(p, fourcc, fps, cv::Size(w, h), true) || !v->w.isOpened()) {
             delete v;
             ef_error_set(EF_ERR_IO, "%s: OpenCV cannot write this video (no encoder for the extension?)", path);
@@ -296,7 +303,9 @@ extern "C" int ef_cv_video_writer_write_rgb(EfCvVideoWriter *v, const uint8_t *r
     EF_CV_TRY
     cv::Mat in(v->height, v->width, CV_8UC3, const_cast<uint8_t *>(rgb));
     cv::cvtColor(in, v->bgr, cv::COLOR_RGB2BGR);
-    v->w.write(v->bgr);
+    if (!v->w.isOpened()) return ef_error_set(EF_ERR_IO, "%s: the video writer is closed", v->path.c_str());
+    v->w.write(v->bgr); /* returns nothing: checked at close (size, fsync, frames read back) */
+    v->frames++;
     return 0;
     EF_CV_CATCH("video writer")
 }
@@ -306,7 +315,29 @@ extern "C" int ef_cv_video_writer_close(EfCvVideoWriter *v)
     EF_CV_TRY
     if (!v) return 0;
     v->w.release();
+    /* VideoWriter reports no write error: the finished file must exist, be non-empty, reach
+     * the disk (fsync) and read back with the frames written (a truncated mp4 does not) */
+    const std::string path = v->path;
+    const long frames = v->frames;
     delete v;
+    struct stat sb;
+    if (stat(path.c_str(), &sb) != 0 || sb.st_size <= 0)
+        return ef_error_set(EF_ERR_IO, "%s: the video writer produced no file (disk full?)", path.c_str());
+    int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return ef_error_set(EF_ERR_IO, "%s: cannot reopen the video: %s", path.c_str(), std::strerror(errno));
+    const int sync_rc = ::fsync(fd), sync_errno = errno;
+    if (::close(fd) != 0 || sync_rc != 0)
+        return ef_error_set(EF_ERR_IO, "%s: cannot sync the video to disk: %s", path.c_str(),
+                            std::strerror(sync_rc != 0 ? sync_errno : errno));
+    if (frames > 0) {
+        cv::VideoCapture cap(path);
+        if (!cap.isOpened())
+            return ef_error_set(EF_ERR_IO, "%s: the written video does not read back (truncated? disk full?)", path.c_str());
+        const double n = cap.get(cv::CAP_PROP_FRAME_COUNT);
+        if (n > 0 && std::lround(n) < frames)
+            return ef_error_set(EF_ERR_IO, "%s: the written video holds %ld of %ld frames (disk full?)", path.c_str(),
+                                std::lround(n), frames);
+    }
     return 0;
     EF_CV_CATCH("video writer")
 }

@@ -10,6 +10,7 @@
 #include "annotator/shell.h"
 #include "core/error.h"
 #include "core/fsutil.h"
+#include "core/lock.h"
 #include "core/log.h"
 #include "core/trace.h"
 
@@ -177,6 +178,8 @@ void ef_shell_close_seq(EfShell *sh)
     ef_tracerec_free(sh->rec);
     sh->rec = NULL;
     sh->tex_frame = -1;
+    ef_lock_release(sh->seq_lock);
+    sh->seq_lock = NULL;
     if (had) notify_seq(sh);
 }
 
@@ -192,6 +195,16 @@ int ef_shell_open_seq(EfShell *sh, int idx)
     sh->fps = ef_corpus_seq_fps(sh->corpus, s->id);
     if (!(sh->fps > 0)) sh->fps = 25;
     if (ef_corpus_seq_path(sh->corpus, s->id, "frames", frames, sizeof frames)) return ef_error_code();
+    /* the sequence lock, as track/fapgen take it: another run writing this sequence refuses */
+    char seqdir[4096];
+    if (ef_corpus_seq_path(sh->corpus, s->id, NULL, seqdir, sizeof seqdir) == 0 && ef_is_dir(seqdir) &&
+        !(sh->seq_lock = ef_lock_dir(seqdir)) && ef_error_code() == EF_ERR_BUSY) {
+        const int code = ef_error_code(); /* (a read-only corpus: opened without a lock) */
+        ef_shell_say(sh, EF_COL_WARN, "cannot open %s: %s", s->id, ef_error_message());
+        sh->seq_id[0] = '\0';
+        sh->seq_idx = -1;
+        return code;
+    }
     sh->player = ef_player_new(frames, 24);
     if (!sh->player) {
         ef_shell_say(sh, EF_COL_WARN, "cannot open %s: %s", s->id, ef_error_message());

@@ -65,6 +65,7 @@ extern const EfMode ef_mode_review;
 struct EfShell {
     /* corpus */
     EfCorpus *corpus;
+    struct EfLock *seq_lock; /* the open sequence's lock (core/lock.h), released by close_seq */
     char root[4096];
     char open_path[1024];
     EfSeqStatus *status; /* per corpus sequence (n_status) */

@@ -1,11 +1,13 @@
 /* emofap fapgen: landmarks -> the MPEG-4 FAPs (seq/<id>/faps.fap) and the trainer's
  * observations (seq/<id>/obs.csv, the FAPs joined with the sequence's trace). */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli/cli.h"
 #include "core/corpus.h"
 #include "core/error.h"
+#include "core/fsutil.h"
 #include "core/log.h"
 #include "fapgen/fapgen.h"
 #include "fapgen/fapgen_corpus.h"
@@ -15,7 +17,7 @@ static const char *k_cmd = "fapgen";
 static void help(void)
 {
     printf("usage: emofap fapgen CORPUS [--seq ID] [--rater R] [--neutral N | --neutral-median K] [--filter F]\n"
-           "                     [--align A]\n"
+           "                     [--align A] [--covered-only]\n"
            "\n"
            "For every sequence of CORPUS (or only ID) with landmarks (seq/<id>/landmarks/NNNNNN.pts):\n"
            "measures the FAPU on the neutral frame, removes head motion from every frame, measures the\n"
@@ -24,10 +26,20 @@ static void help(void)
            "(seq/<id>/trace.<rater>.csv), joins it with the 12 FAPs of the paper into seq/<id>/obs.csv\n"
            "(fractional FAPU values; the trace is resampled to the frames by time).\n"
            "Sequences without landmarks are skipped; without a trace, only faps.fap is written.\n"
+           "Without --rater, every trace.*.csv is averaged and the summary names the raters used.\n"
+           "A trace covering fewer frames than the landmarks is refused (exit 2, naming the file,\n"
+           "the frames covered and expected) unless --covered-only; a trace longer than the video by\n"
+           "more than a second is reported. Each sequence is locked while it is written (another\n"
+           "emofap run on it: exit 2, \"locked by another emofap run\"); faps.fap and obs.csv are\n"
+           "committed together.\n"
            "\n"
            "options:\n"
            "  --seq ID        only this sequence (missing landmarks or trace is then an error)\n"
-           "  --rater R       join trace.R.csv (default: the mean of every trace.*.csv found)\n"
+           "  --rater R       join trace.R.csv (default: the mean of every trace.*.csv found); a rater\n"
+           "                  no selected sequence has is an error (exit 2, the raters that exist are\n"
+           "                  listed) and nothing is written or removed\n"
+           "  --covered-only  accept a trace shorter than the sequence: obs.csv holds the covered\n"
+           "                  frames only (faps.fap all of them)\n"
            "  --neutral N     1-based frame number of the neutral frame (instead of the median)\n"
            "  --neutral-median K  the neutral is the median of the first K frames' (frontalised)\n"
            "                  shapes (default 5; 1 = the first frame, as before)\n"
@@ -38,7 +50,48 @@ static void help(void)
            "                  none disables it\n"
            "  -h, --help      this help\n"
            "\n"
-           "Exit codes: 0 ok, 2 bad usage or bad input (message names the file), 1 internal error.\n");
+           "Exit codes: 0 ok (also when a sequence has landmarks but no trace: faps.fap is written,\n"
+           "obs.csv not, with a warning), 2 bad usage or bad input (message names the file; with\n"
+           "--seq, also a sequence without landmarks), 1 internal error. The summary's \"failed\"\n"
+           "count is nonzero exactly when the exit code is.\n");
+}
+
+/* 0 if trace.<rater>.csv exists in one of sequences first..last-1; else prints the error
+ * (the raters that do exist) and returns 2. */
+static int check_rater(const EfCorpus *c, const char *root, int first, int last, const char *rater)
+{
+    char dir[4096], list[1024] = "";
+    size_t used = 0;
+    for (int i = first; i < last; i++) {
+        char **names = NULL;
+        int n = 0;
+        if (ef_corpus_seq_path(c, ef_corpus_seq(c, i)->id, NULL, dir, sizeof dir) != 0 || !ef_is_dir(dir) ||
+            ef_list_dir(dir, ".csv", &names, &n) != 0) {
+            ef_error_clear();
+            continue;
+        }
+        for (int k = 0; k < n; k++) {
+            size_t len = strlen(names[k]);
+            if (strncmp(names[k], "trace.", 6) != 0 || len <= 10) continue;
+            if (len - 10 == strlen(rater) && !strncmp(names[k] + 6, rater, len - 10)) {
+                ef_free_names(names, n);
+                return 0;
+            }
+            char nm[256];
+            snprintf(nm, sizeof nm, "%.*s", (int)(len - 10), names[k] + 6);
+            char key[260];
+            snprintf(key, sizeof key, " %s,", nm);
+            char hay[1030];
+            snprintf(hay, sizeof hay, " %s", list);
+            if (strstr(hay, key) || used + strlen(nm) + 3 >= sizeof list) continue;
+            used += (size_t)snprintf(list + used, sizeof list - used, "%s, ", nm);
+        }
+        ef_free_names(names, n);
+    }
+    if (used >= 2) list[used - 2] = '\0';
+    return ef_cli_usage_error(k_cmd, "--rater %s: no selected sequence of %s has trace.%s.csv; nothing was written or removed. %s%s",
+                              rater, root, rater, used ? "Raters that exist: " : "No sequence has a trace.<rater>.csv",
+                              list);
 }
 
 int ef_cli_fapgen(int argc, char **argv)
@@ -74,6 +127,8 @@ int ef_cli_fapgen(int argc, char **argv)
             } else {
                 if (ef_fapgen_align_parse(v, &o.align)) return ef_cli_usage_error(k_cmd, "--align: %s", ef_error_message());
             }
+        } else if (!strcmp(a, "--covered-only")) {
+            o.covered_only = 1;
         } else if (a[0] == '-' && a[1]) {
             return ef_cli_usage_error(k_cmd, "unknown option '%s'", a);
         } else if (!root) {
@@ -97,6 +152,12 @@ int ef_cli_fapgen(int argc, char **argv)
         first = k;
         last = k + 1;
     }
+    /* a --rater that no selected sequence has is a typo: refuse before anything is written or
+     * removed, listing the raters that exist */
+    if (o.rater && check_rater(c, root, first, last, o.rater) != 0) {
+        ef_corpus_free(c);
+        return 2;
+    }
     int n_fap = 0, n_obs = 0, n_skip = 0, n_fail = 0, exit_code = 0;
     ef_progress_begin("fapgen", last - first);
     for (int i = first; i < last; i++) {
@@ -113,21 +174,21 @@ int ef_cli_fapgen(int argc, char **argv)
         }
         n_fap += r.wrote_fap;
         n_obs += r.wrote_obs;
+        if (r.warn[0]) ef_log_warn("%s: %s", s->id, r.warn);
+        if (r.wrote_obs && !o.rater) ef_log_info("%s: obs.csv from the mean of %d rater%s: %s", s->id, r.n_raters,
+                                                 r.n_raters == 1 ? "" : "s", r.raters);
         if (!r.wrote_fap) {
-            n_skip++;
-            if (seq) {
+            if (seq) { /* the one sequence asked for has no landmarks: an error, counted as failed */
                 fprintf(stderr, "emofap %s: %s: %s\n", k_cmd, s->id, r.note);
                 exit_code = 2;
+                n_fail++;
             } else {
+                n_skip++;
                 ef_log_warn("%s: skipped: %s", s->id, r.note);
             }
         } else if (!r.wrote_obs) {
-            if (seq) {
-                fprintf(stderr, "emofap %s: %s: %s: obs.csv not written (faps.fap was)\n", k_cmd, s->id, r.note);
-                exit_code = 2;
-            } else {
-                ef_log_warn("%s: %s: obs.csv not written (faps.fap was)", s->id, r.note);
-            }
+            /* FAPs without a trace: a success with a warning (exit 0) */
+            ef_log_warn("%s: %s: obs.csv not written (faps.fap was)", s->id, r.note);
         }
     }
     ef_progress_end();

@@ -13,6 +13,7 @@
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/import.h"
+#include "core/log.h"
 #include "core/trace.h"
 
 typedef struct {
@@ -67,8 +68,8 @@ static int check_seq_opts(const char *cmd, const EfImportOpts *o)
     if (!o->id) return ef_cli_usage_error(cmd, "--id ID is required");
     if (!ef_corpus_valid_id(o->id))
         return ef_cli_usage_error(cmd, "--id '%s': expected letters, digits, '_', '.', '-' (under 128 characters)", o->id);
-    if (o->emotion && !valid_word(o->emotion))
-        return ef_cli_usage_error(cmd, "--emotion '%s': expected a lower-case word such as happy, surprise, unknown", o->emotion);
+    if (o->emotion && (!valid_word(o->emotion) || !ef_corpus_known_emotion(o->emotion)))
+        return ef_cli_usage_error(cmd, "--emotion '%s': not a known emotion; expected one of " EF_CORPUS_EMOTIONS, o->emotion);
     if (o->split && strcmp(o->split, "train") && strcmp(o->split, "test"))
         return ef_cli_usage_error(cmd, "--split '%s': expected train or test", o->split);
     return 0;
@@ -171,7 +172,10 @@ static int import_carma(int argc, char **argv)
                    "irfF", 3, "EVAL.csv CORPUS", argc, argv);
     if (rc != EF_OPT_CONTINUE) return rc;
     if (!a.o.id) return ef_cli_usage_error(cmd, "--id ID is required");
-    if (!ef_trace_valid_rater(a.rater)) return ef_cli_usage_error(cmd, "--rater R is required ([A-Za-z0-9_-]+)");
+    if (!a.rater) return ef_cli_usage_error(cmd, "--rater R is required ([A-Za-z0-9_-]+)");
+    if (!ef_trace_valid_rater(a.rater))
+        return ef_cli_usage_error(cmd, "--rater '%s': a rater name is 1-%d letters, digits, '_' or '-' (it becomes trace.<rater>.csv)",
+                                  a.rater, EF_TRACE_RATER_MAX);
     const int np = a.positional.n;
     const char *ev = a.pos[0], *ac = np == 3 ? a.pos[1] : NULL, *root = a.pos[np - 1];
     if (!strcmp(ev, "-")) ev = NULL;
@@ -180,6 +184,10 @@ static int import_carma(int argc, char **argv)
     EfImportReport r;
     if (ef_import_carma(ev, ac, root, a.o.id, a.rater, a.o.fps, a.o.force, &r) != 0) return ef_cli_fail(cmd);
     printf("wrote %s: %ld frames at %g frames/s (ratings over %.1f s)\n", r.path, r.n_frames, r.fps, r.rated_seconds);
+    if (r.fps > 0 && r.rated_seconds > r.n_frames / r.fps + 1.0)
+        ef_log_warn("%s: the ratings (%.1f s) are longer than the video (%ld frames at %g frames/s = %.1f s): the rest "
+                    "was ignored; check --fps and that the ratings belong to this video",
+                    r.path, r.rated_seconds, r.n_frames, r.fps, r.n_frames / r.fps);
     return 0;
 }
 

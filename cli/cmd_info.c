@@ -10,6 +10,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/trace.h"
+#include "core/txn.h"
 
 #define PATH_SZ 4096
 
@@ -19,7 +20,12 @@ static const char k_about[] =
     "  traces (the raters of trace.<rater>.csv, '-' if none), faps (faps.fap present),\n"
     "  obs (obs.csv present), fps (meta.txt; 25 when absent)\n"
     "then totals per emotion and split. A frame count that differs from the frames/ folder is\n"
-    "flagged with '!'.\n";
+    "flagged with '!'.\n"
+    "Leftovers of interrupted runs (staging folders of import and of the all-or-nothing\n"
+    "commits, temporary files) are listed on stderr with their size. --clean removes them\n"
+    "safely under the corpus lock: an interrupted commit is finished or rolled back, a\n"
+    "sequence moved aside by a killed import --force goes back (or to seq/<id>.replaced-<n>),\n"
+    "nothing else is deleted.\n";
 
 static int count_images(const char *dir)
 {
@@ -35,19 +41,38 @@ static int count_images(const char *dir)
 int ef_cli_info(int argc, char **argv)
 {
     const char *cmd = "info";
-    int tsv = 0;
+    int tsv = 0, clean = 0;
     const EfOpt opts[] = {
         EF_OPTION_FLAG("--tsv", 0, &tsv, "tab-separated output without the summary (for scripts)"),
+        EF_OPTION_FLAG("--clean", 0, &clean, "remove the leftovers of interrupted runs (see above)"),
     };
     const char *pos[1];
     EfOptList positional = {pos, 0, 1};
-    const EfOptSpec spec = {.cmd = cmd, .usage = "CORPUS [--tsv]", .about = k_about, .opts = opts, .n_opts = 1,
+    const EfOptSpec spec = {.cmd = cmd, .usage = "CORPUS [--tsv] [--clean]", .about = k_about, .opts = opts, .n_opts = 2,
                             .positional = &positional, .pos_names = "CORPUS", .min_pos = 1};
     int rc = ef_opt_parse(&spec, argc, argv);
     if (rc != EF_OPT_CONTINUE) return rc;
     const char *root = pos[0];
+    if (clean) {
+        int removed = 0, kept = 0;
+        if (ef_corpus_clean_leftovers(root, &removed, &kept) != 0) return ef_cli_fail(cmd);
+        fprintf(stderr, "emofap info: --clean: %d leftover%s removed, %d kept (recovered or moved back)\n", removed,
+                removed == 1 ? "" : "s", kept);
+    }
     EfCorpus *c = ef_corpus_open(root);
     if (!c) return ef_cli_fail(cmd);
+    {
+        char **left = NULL;
+        int nleft = 0;
+        long long bytes = 0;
+        if (ef_corpus_leftovers(root, &left, &nleft, &bytes) == 0 && nleft > 0) {
+            fprintf(stderr, "emofap info: %d leftover%s of interrupted runs (%lld bytes); 'emofap info %s --clean' "
+                            "removes them:\n", nleft, nleft == 1 ? "" : "s", bytes, root);
+            for (int k = 0; k < nleft; k++) fprintf(stderr, "  %s\n", left[k]);
+        }
+        ef_error_clear();
+        ef_free_names(left, nleft);
+    }
     int n = ef_corpus_count(c);
     if (tsv) printf("id\temotion\tsplit\tframes\tlandmarks\ttraces\tfaps\tobs\tfps\n");
     else printf("%-20s %-9s %-5s %7s %11s  %-16s %-4s %-4s %6s\n", "id", "emotion", "split", "frames", "landmarks",

@@ -33,6 +33,8 @@ static void help(void)
            "  --trace FILE     trace CSV (frame,time,evaluation,activation), one row per frame (required)\n"
            "  -o, --output F   the MPEG-4 .fap file to write (the 12 FAPs, integer FAPU) (required)\n"
            "  --obs FILE       also write an observation CSV (E, A and the 12 FAPs, fractional FAPU)\n"
+           "                   FAP values are clamped to [-100000, 100000] FAPU in both files (the\n"
+           "                   .fap also rounds them to integers; --obs keeps the fraction)\n"
            "  --method M       nbest: posterior over the N best state paths (the paper);\n"
            "                   posterior: full forward-backward, exact EM (default);\n"
            "                   mlpg: smooth trajectory by maximum-likelihood parameter generation\n"
@@ -226,7 +228,10 @@ int ef_cli_synth(int argc, char **argv)
             ob->frame[t] = tr->frame[t];
             ob->x[(size_t)t * EF_OBS_DIM] = tr->e[t];
             ob->x[(size_t)t * EF_OBS_DIM + 1] = tr->a[t];
-            for (int k = 0; k < D; k++) ob->x[(size_t)t * EF_OBS_DIM + 2 + k] = fap[(size_t)t * D + k];
+            for (int k = 0; k < D; k++) { /* the .fap's clamp, without its rounding */
+                const double v = fap[(size_t)t * D + k];
+                ob->x[(size_t)t * EF_OBS_DIM + 2 + k] = v > 100000 ? 100000 : v < -100000 ? -100000 : v;
+            }
         }
     }
     /* write both only after everything has been computed; the .fap last so that a failed

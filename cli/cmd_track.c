@@ -10,6 +10,7 @@
 #include "cli/opt.h"
 #include "core/corpus.h"
 #include "core/error.h"
+#include "core/lock.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "tracker/sequence.h"
@@ -31,11 +32,15 @@ static const char k_about[] =
     "(or none before the first face) with status 'lost'.\n"
     "\n"
     "Existing landmarks are never overwritten by default: they may hold points corrected by\n"
-    "hand in the annotator. If any selected sequence's landmarks/ folder already holds .pts\n"
-    "files, track refuses (exit 2) and changes nothing; choose other sequences with --seq, or\n"
-    "re-track with --force, which first moves the old folder aside to\n"
+    "hand in the annotator. Sequences whose landmarks/ folder already holds .pts files are\n"
+    "skipped (each named in a warning, counted in the summary) and the others tracked (exit 0\n"
+    "if they succeed); when every selected sequence is skipped, track exits 2 and changes\n"
+    "nothing. --force re-tracks them and keeps the old .pts/.fit in\n"
     "seq/<id>/landmarks.bak-YYYYMMDDTHHMMSSZ/ (UTC time of the run; never deleted by emofap).\n"
-    "A sequence's landmarks folder is replaced only when the whole sequence succeeded.";
+    "A sequence's landmarks folder is replaced all-or-nothing, only when the whole sequence\n"
+    "succeeded; other files in it (notes, copies, subfolders) are kept. Each sequence is locked\n"
+    "while it is tracked: a sequence another emofap run (track, fapgen, the annotator) holds\n"
+    "fails with exit 2 \"locked by another emofap run\".";
 
 typedef struct {
     const EfCorpus *corpus;
@@ -43,6 +48,8 @@ typedef struct {
     int use_dlib;
     double smooth;
     const char *stamp; /* UTC time of the run, for landmarks.bak-<stamp> (--force) */
+    int force;
+    int skipped_late; /* sequences another run tracked after the check (under mu) */
     const char **ids;
     int n_ids;
     int next;        /* next sequence index (under mu) */
@@ -69,10 +76,23 @@ typedef struct {
 
 static int track_seq(Job *job, Worker *w, const char *id)
 {
-    char frames[4096], lm[4096], bak[4300];
+    char frames[4096], lm[4096], bak[4300], seqdir[4096];
     int rc;
     if ((rc = ef_corpus_seq_path(job->corpus, id, "frames", frames, sizeof frames)) < 0) return rc;
     if ((rc = ef_corpus_seq_path(job->corpus, id, "landmarks", lm, sizeof lm)) < 0) return rc;
+    if ((rc = ef_corpus_seq_path(job->corpus, id, ".", seqdir, sizeof seqdir)) < 0) return rc;
+    /* the sequence lock (track_folder takes it again, counted): another run on this sequence
+     * is EF_ERR_BUSY (exit 2); under it, landmarks another run wrote since the check are kept */
+    EfLock *lock = ef_lock_dir(seqdir);
+    if (!lock) return ef_error_code();
+    if (!job->force && ef_tracker_seq_count_pts(lm) > 0) {
+        ef_log_warn("%s: skipped: %s was tracked meanwhile by another run", id, lm);
+        pthread_mutex_lock(&job->mu);
+        job->skipped_late++;
+        pthread_mutex_unlock(&job->mu);
+        ef_lock_release(lock);
+        return 0;
+    }
     EfSeqParams p;
     ef_tracker_seq_params_default(&p);
     p.smooth = job->smooth;
@@ -80,7 +100,9 @@ static int track_seq(Job *job, Worker *w, const char *id)
     p.user = job;
     p.dlib = w->dl;
     EfSeqResult r;
-    if ((rc = ef_tracker_seq_track_folder(w->t, frames, lm, &p, job->stamp, &r, bak, sizeof bak)) < 0) return rc;
+    rc = ef_tracker_seq_track_folder(w->t, frames, lm, &p, job->stamp, &r, bak, sizeof bak);
+    ef_lock_release(lock);
+    if (rc < 0) return rc;
     ef_log_info("%s: %d frames, %d re-detections, %d lost, mean quality %.3f", id, r.n_done, r.redetected, r.lost,
                 r.n_done ? r.quality_sum / r.n_done : 0.0);
     if (bak[0]) ef_log_info("%s: the previous landmarks are kept in %s", id, bak);
@@ -207,25 +229,31 @@ int ef_cli_track(int argc, char **argv)
         }
         n_ids = k;
     }
-    /* never overwrite landmarks silently: they may hold hand corrections */
+    /* never overwrite landmarks silently: they may hold hand corrections. Sequences that have
+     * them are skipped (reported); the others are tracked. Nothing left to track: exit 2. */
+    int n_skipped = 0;
     if (!force) {
-        int n_have = 0;
-        char first[4200] = "", lm[4096];
+        int k = 0;
+        char lm[4096];
         for (int i = 0; i < n_ids; i++) {
-            if (ef_corpus_seq_path(c, ids[i], "landmarks", lm, sizeof lm) < 0) continue;
-            int np = ef_tracker_seq_count_pts(lm);
-            if (np > 0 && n_have++ == 0)
-                snprintf(first, sizeof first, "%s already holds %d .pts file%s", lm, np, np == 1 ? "" : "s");
+            int np = ef_corpus_seq_path(c, ids[i], "landmarks", lm, sizeof lm) < 0 ? 0 : ef_tracker_seq_count_pts(lm);
+            if (np > 0) {
+                ef_log_warn("%s: skipped: %s already holds %d .pts file%s (they may hold points corrected by hand; "
+                            "--force re-tracks, keeping the old ones in landmarks.bak-<UTC time>/)",
+                            ids[i], lm, np, np == 1 ? "" : "s");
+                n_skipped++;
+            } else {
+                ids[k++] = ids[i];
+            }
         }
-        if (n_have > 0) {
-            char more[64] = "";
-            if (n_have > 1)
-                snprintf(more, sizeof more, " (and %d more sequence%s)", n_have - 1, n_have > 2 ? "s" : "");
+        n_ids = k;
+        if (n_ids == 0 && n_skipped > 0) {
             rc = ef_cli_usage_error(CMD,
-                                    "%s%s; they may hold points corrected by hand, so nothing was changed. "
-                                    "Re-run with --force to re-track (the old folder is kept as "
-                                    "landmarks.bak-<UTC time>/), or pick other sequences with --seq",
-                                    first, more);
+                                    "every selected sequence (%d) already has landmarks; they may hold points "
+                                    "corrected by hand, so nothing was changed. Re-run with --force to re-track "
+                                    "(the old folder is kept as landmarks.bak-<UTC time>/), or pick other "
+                                    "sequences with --seq",
+                                    n_skipped);
             goto done;
         }
     }
@@ -244,6 +272,7 @@ int ef_cli_track(int argc, char **argv)
     job.use_dlib = use_dlib;
     job.smooth = smooth;
     job.stamp = stamp;
+    job.force = force;
     job.ids = ids;
     job.n_ids = n_ids;
     pthread_mutex_init(&job.mu, NULL);
@@ -267,6 +296,9 @@ int ef_cli_track(int argc, char **argv)
         rc = ef_cli_fail(CMD);
         goto done;
     }
+    if (n_skipped + job.skipped_late > 0)
+        printf("tracked %d sequence%s; skipped %d that already had landmarks (see the warnings; --force re-tracks)\n",
+               n_ids - job.skipped_late, n_ids - job.skipped_late == 1 ? "" : "s", n_skipped + job.skipped_late);
     rc = 0;
 done:
     free(th);

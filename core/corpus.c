@@ -46,6 +46,15 @@ static int valid_emotion(const char *e)
     return 1;
 }
 
+int ef_corpus_known_emotion(const char *e)
+{
+    static const char *const k[] = {"neutral", "anger", "contempt", "disgust", "fear",
+                                    "happy",   "sadness", "surprise", "unknown"};
+    for (size_t i = 0; e && i < sizeof k / sizeof k[0]; i++)
+        if (!strcmp(e, k[i])) return 1;
+    return 0;
+}
+
 static int valid_split(const char *s) { return !strcmp(s, "train") || !strcmp(s, "test"); }
 
 static int check_seq(const EfCorpusSeq *s)

@@ -56,6 +56,12 @@ void ef_corpus_split_by_subject(EfCorpus *c, double test_fraction);
 /* 1 if id is a valid sequence id. */
 int ef_corpus_valid_id(const char *id);
 
+/* The emotion labels a command accepts from the user (import --emotion): CK+'s seven and
+ * neutral, plus "unknown" (not labelled; never trained). One list for the whole program. */
+#define EF_CORPUS_EMOTIONS "neutral, anger, contempt, disgust, fear, happy, sadness, surprise, unknown"
+/* 1 if e is one of EF_CORPUS_EMOTIONS, else 0. */
+int ef_corpus_known_emotion(const char *e);
+
 /* Per-sequence metadata (meta.txt, "key=value" lines): fps (default 25 when absent). */
 double ef_corpus_seq_fps(const EfCorpus *c, const char *id);
 

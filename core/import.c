@@ -17,6 +17,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/log.h"
+#include "core/lock.h"
 #include "core/pts.h"
 #include "core/shape.h"
 #include "core/tem.h"
@@ -33,6 +34,7 @@ struct EfImportStage {
     int root_existed;      /* the folder existed before this command */
     int had_tsv;           /* corpus.tsv existed before this command */
     int created;           /* this command (tried to) create the corpus */
+    EfLock *lock;          /* the corpus lock (root/.lock), held until finish/abort */
 };
 
 /* Opens (or creates) the corpus and makes the staging folder. */
@@ -63,6 +65,12 @@ static int stage_open(EfImportStage *st, const char *root)
         ef_free_names(names, nf);
         ef_free_names(subs, nd);
     }
+    st->created = !st->had_tsv;
+    /* the corpus lock, before corpus.tsv is read: two imports (or an import and info --clean)
+     * into one corpus exclude each other (EF_ERR_BUSY, exit 2) instead of losing rows */
+    if (!st->root_existed && (rc = ef_mkdirs(root)) != 0) return rc;
+    if (!(st->lock = ef_lock_dir(root))) return ef_error_code();
+    st->had_tsv = ef_is_file(tsv); /* again, under the lock */
     st->created = !st->had_tsv;
     st->corpus = st->had_tsv ? ef_corpus_open(root) : ef_corpus_create(root);
     if (!st->corpus) return ef_error_code();
@@ -107,7 +115,12 @@ int ef_import_stage_commit_seq(EfImportStage *st, const EfCorpusSeq *s)
     struct stat sb;
     int replaced = 0;
     if (lstat(dst, &sb) == 0) {
-        if (rename(dst, old) != 0) return ef_error_set(EF_ERR_IO, "%s: cannot move aside: %s", dst, strerror(errno));
+        /* not while another run (track, fapgen, the annotator) holds the sequence */
+        EfLock *sl = S_ISDIR(sb.st_mode) ? ef_lock_dir(dst) : NULL;
+        if (S_ISDIR(sb.st_mode) && !sl) return ef_error_code();
+        rc = rename(dst, old);
+        ef_lock_release(sl);
+        if (rc != 0) return ef_error_set(EF_ERR_IO, "%s: cannot move aside: %s", dst, strerror(errno));
         replaced = 1;
     }
     if (rename(src, dst) != 0) {
@@ -136,6 +149,8 @@ static void stage_close(EfImportStage *st, int failed)
     }
     ef_corpus_free(st->corpus);
     st->corpus = NULL;
+    ef_lock_release(st->lock);
+    st->lock = NULL;
     if (failed) ef_error_set(code ? code : EF_ERR_INTERNAL, "%s", msg); /* keep the original message */
 }
 

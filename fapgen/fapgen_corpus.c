@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/fap.h"
 #include "core/fsutil.h"
+#include "core/lock.h"
 #include "core/obs.h"
 #include "core/pts.h"
 #include "core/tem.h"
@@ -34,6 +35,7 @@ void ef_fapgen_options_default(EfFapgenOptions *o)
     o->neutral_k = EF_FAPGEN_DEFAULT_NEUTRAL_K;
     o->align = EF_FAPGEN_ALIGN_POSE3D;
     o->filter = EF_FAPGEN_FILTER_MEDIAN3;
+    o->covered_only = 0;
 }
 
 /* Frame number of "NNNNNN.pts" (digits only before the suffix), or -1. */
@@ -189,9 +191,12 @@ static int neutral_index_of(const int *frames, int n, int neutral_frame, const c
 /* Joins the traces of seq folder `dir` resampled at fps onto frames 1..n_grid: *e and *a get
  * n_grid values (caller frees one buffer *e of 2*n_grid; *a = *e + n_grid). *n_raters = 0
  * (and return 0) when there is no trace to join. */
-static int join_traces(const char *dir, const char *rater, double fps, int n_grid, double **e, double **a,
-                       int *n_raters, char *note, size_t notesz)
+static int join_traces(const char *dir, const char *rater, double fps, int n_grid, int covered_only, double **e,
+                       double **a, int *n_raters, int *n_covered, EfFapgenSeqResult *res)
 {
+    char *note = res->note;
+    const size_t notesz = sizeof res->note;
+    *n_covered = n_grid;
     int rc = 0, count = 0, used = 0;
     char **names = NULL;
     double *buf = NULL;
@@ -218,6 +223,30 @@ static int join_traces(const char *dir, const char *rater, double fps, int n_gri
         char path[4096];
         if ((rc = ef_path_join(path, sizeof path, dir, nm)) != 0) goto done;
         if ((rc = ef_trace_read(path, &t)) != 0) goto done;
+        /* the frames the trace covers: frame f (1-based) is at time (f-1)/fps */
+        const double t_last = t->n > 0 ? t->time[t->n - 1] : 0.0, t_seq = (n_grid - 1) / fps;
+        const int covered = t->n > 0 ? (int)floor(t_last * fps + 1e-6) + 1 : 0;
+        if (covered < n_grid) {
+            if (!covered_only) {
+                rc = ef_error_set(EF_ERR_FORMAT,
+                                  "%s: the trace covers %d of the sequence's %d frames (to %.3f s of %.3f s); "
+                                  "nothing was written. Use --covered-only to keep the covered frames only",
+                                  path, covered, n_grid, t_last, t_seq);
+                goto done;
+            }
+            if (covered < *n_covered) *n_covered = covered;
+            size_t u = strlen(res->warn);
+            snprintf(res->warn + u, sizeof res->warn - u, "%s%s covers %d of %d frames: obs.csv holds those only",
+                     u ? "; " : "", nm, covered, n_grid);
+        } else if (t_last > t_seq + 1.0) {
+            size_t u = strlen(res->warn);
+            snprintf(res->warn + u, sizeof res->warn - u, "%s%s is longer than the video (%.2f s of ratings, %.2f s of frames): the rest is ignored",
+                     u ? "; " : "", nm, t_last, t_seq);
+        }
+        {
+            size_t u = strlen(res->raters);
+            snprintf(res->raters + u, sizeof res->raters - u, "%s%s", u ? ", " : "", rname);
+        }
         if ((rc = ef_trace_resample(t, fps, n_grid, &r)) != 0) {
             ef_error_prefix("%s", path);
             goto done;
@@ -263,16 +292,30 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
     EfFapSeq *fs = NULL;
     EfObs *obs = NULL;
     char dir[4096], lmdir[4096], path[4096];
+    EfLock *lock = NULL;
+    char tmpf[4200] = "", tmpo[4200] = "", oldf[4200] = "", fpath[4096];
     memset(res, 0, sizeof *res);
     if ((rc = ef_corpus_seq_path(c, id, NULL, dir, sizeof dir)) != 0) return rc;
     if ((rc = ef_corpus_seq_path(c, id, "landmarks", lmdir, sizeof lmdir)) != 0) return rc;
+    /* the sequence lock: track, fapgen and the annotator on one sequence exclude each other */
+    if (ef_is_dir(dir) && !(lock = ef_lock_dir(dir))) return ef_error_code();
     rc = ef_fapgen_load_landmarks(lmdir, &shapes, &frames, &n);
     if (rc == EF_ERR_NOTFOUND) {
         snprintf(res->note, sizeof res->note, "%s", ef_error_message());
         ef_error_clear();
-        return 0;
+        rc = 0;
+        goto done;
     }
-    if (rc) return rc;
+    if (rc) goto done;
+    for (int t = 0; t < n; t++) { /* bad input, not a numeric failure: name the file */
+        double span = 0;
+        for (int k = 1; k < EF_SHAPE_N; k++)
+            span = fmax(span, fabs(shapes[t].x[k] - shapes[t].x[0]) + fabs(shapes[t].y[k] - shapes[t].y[0]));
+        if (!(span > 1e-6)) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s/%06d.pts: all 68 points coincide (not a face shape)", lmdir, frames[t]);
+            goto done;
+        }
+    }
     if ((nidx = neutral_index_of(frames, n, o->neutral_frame, id)) < 0) {
         rc = nidx;
         goto done;
@@ -292,7 +335,8 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
     }
     if ((rc = ef_fapgen_sequence_ex(shapes, n, nidx, o->neutral_frame > 0 ? 0 : o->neutral_k, o->align, o->filter,
                                     values)) != 0) {
-        ef_error_prefix("%s", lmdir);
+        if (rc == EF_ERR_NUMERIC) rc = EF_ERR_FORMAT; /* degenerate points in the input */
+        ef_error_set(rc, "%s: %s", lmdir, ef_error_message());
         goto done;
     }
     double fps = ef_corpus_seq_fps(c, id);
@@ -323,9 +367,17 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
             }
         }
     }
-    rc = join_traces(dir, o->rater, fps, n_grid, &te, &ta, &res->n_raters, res->note, sizeof res->note);
+    int n_covered = n_grid;
+    rc = join_traces(dir, o->rater, fps, n_grid, o->covered_only, &te, &ta, &res->n_raters, &n_covered, res);
     if (rc) goto done;
     if (te) {
+        int n_obs = 0;
+        while (n_obs < n && frames[n_obs] <= n_covered) n_obs++;
+        if (n_obs == 0) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s: the traces cover no frame with landmarks", dir);
+            goto done;
+        }
+        n = n_obs; /* obs.csv: the covered frames (all of them unless covered_only) */
         obs = ef_obs_new(n);
         if (!obs) {
             rc = ef_error_code();
@@ -341,12 +393,38 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
             for (int k = 0; k < 12; k++) row[2 + k] = f12[k];
         }
     }
-    if ((rc = ef_corpus_seq_path(c, id, "faps.fap", path, sizeof path)) != 0) goto done;
-    if ((rc = ef_fap_write(path, fs)) != 0) goto done;
-    res->wrote_fap = 1;
+    /* both files are staged first (each written atomically under a unique name), then renamed
+     * in: a failure leaves the previous faps.fap and obs.csv as they were */
+    if ((rc = ef_corpus_seq_path(c, id, "faps.fap", fpath, sizeof fpath)) != 0) goto done;
     if ((rc = ef_corpus_seq_path(c, id, "obs.csv", path, sizeof path)) != 0) goto done;
+    {
+        static unsigned counter;
+        const unsigned k = __atomic_add_fetch(&counter, 1, __ATOMIC_RELAXED);
+        snprintf(tmpf, sizeof tmpf, "%s/.faps.fap.tmp-%ld-%u", dir, (long)getpid(), k);
+        snprintf(tmpo, sizeof tmpo, "%s/.obs.csv.tmp-%ld-%u", dir, (long)getpid(), k);
+        snprintf(oldf, sizeof oldf, "%s/.faps.fap.tmp-%ld-%u-old", dir, (long)getpid(), k);
+    }
+    if ((rc = ef_fap_write(tmpf, fs)) != 0) goto done;
+    if (obs && (rc = ef_obs_write(tmpo, obs)) != 0) goto done;
+    if (obs && ef_is_file(fpath) && link(fpath, oldf) != 0) {
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot keep the old faps.fap while committing: %s", fpath, strerror(errno));
+        goto done;
+    }
+    if (rename(tmpf, fpath) != 0) {
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot rename the new faps.fap in: %s", fpath, strerror(errno));
+        goto done;
+    }
+    tmpf[0] = '\0';
+    res->wrote_fap = 1;
     if (obs) {
-        if ((rc = ef_obs_write(path, obs)) != 0) goto done;
+        if (rename(tmpo, path) != 0) {
+            rc = ef_error_set(EF_ERR_IO, "%s: cannot rename the new obs.csv in: %s", path, strerror(errno));
+            if (ef_is_file(oldf)) rename(oldf, fpath); /* the old pair back */
+            else unlink(fpath);
+            res->wrote_fap = 0;
+            goto done;
+        }
+        tmpo[0] = '\0';
         res->wrote_obs = 1;
     } else if (ef_is_file(path)) {
         /* an obs.csv from an earlier run no longer matches the faps.fap just written (or the
@@ -360,6 +438,10 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
     }
     res->n_frames = n;
 done:
+    if (tmpf[0]) unlink(tmpf);
+    if (tmpo[0]) unlink(tmpo);
+    if (oldf[0]) unlink(oldf);
+    ef_lock_release(lock);
     free(shapes);
     free(frames);
     free(values);

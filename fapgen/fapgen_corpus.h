@@ -18,6 +18,8 @@ typedef struct {
                                (ef_fapgen_sequence_ex; used when neutral_frame is 0) */
     EfFapgenAlign align;    /* head-motion model (default pose3d) */
     EfFapgenFilter filter;  /* temporal filter (default median3) */
+    int covered_only;       /* 1: a trace covering fewer frames than the sequence is accepted and
+                               obs.csv holds the covered frames only (default 0: EF_ERR_FORMAT) */
 } EfFapgenOptions;
 
 /* Defaults (docs/fapgen.md has the measurements): all raters averaged; the neutral is the
@@ -59,9 +61,17 @@ typedef struct {
     int wrote_obs;        /* 1 if obs.csv was written */
     int n_raters;         /* traces joined (averaged) */
     char note[512];       /* why something was skipped ("" if nothing) */
+    char raters[256];     /* the raters joined, comma-separated ("" if none) */
+    char warn[512];       /* trace length warnings (over-long, covered part only; "" if none) */
 } EfFapgenSeqResult;
 
-/* Processes one sequence: writes seq/<id>/faps.fap and, when a trace exists, seq/<id>/obs.csv.
+/* Processes one sequence under its lock (seq/<id>/.lock; EF_ERR_BUSY when another run holds it):
+ * writes seq/<id>/faps.fap and, when a trace exists, seq/<id>/obs.csv, both staged first and
+ * renamed in together (a failed second rename puts the old faps.fap back). A trace whose last
+ * time covers fewer frames than the landmarks is EF_ERR_FORMAT naming the file, the frames
+ * covered and expected (o->covered_only: obs.csv gets the covered frames, res->warn says so); a
+ * trace longer than the sequence by more than a second is reported in res->warn. A landmarks
+ * file whose points all coincide is EF_ERR_FORMAT naming it.
  * Returns 0 (see res for what was written, or skipped: no landmarks gives wrote_fap = 0 and a
  * note; no trace gives wrote_obs = 0 and a note, and removes an obs.csv left by an earlier
  * run, which would no longer match faps.fap), or an error for bad input files. */

@@ -7,11 +7,14 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/image.h"
+#include "core/lock.h"
 #include "core/pts.h"
+#include "core/txn.h"
 #ifdef EF_HAVE_DLIB
 #include "adapters/dlib.h"
 #endif
@@ -221,53 +224,101 @@ static int backup_name(const char *lm, const char *stamp, char *out, size_t n)
     return ef_error_set(EF_ERR_IO, "%s.bak-%s: no free backup name", lm, stamp);
 }
 
+/* What track writes in a landmarks folder (the txn's owned patterns). */
+static const char *const k_owned[] = {"*.pts", "*.fit", NULL};
+
+/* Keeps the .pts/.fit files of lm in the new folder bak (hard links, a copy where links fail):
+ * the txn merge removes them from lm, bak keeps them. Other entries stay in lm (carried over). */
+static int keep_backup(const char *lm, const char *bak)
+{
+    char **names = NULL, src[8400], dst[8400];
+    int n = 0, rc;
+    if ((rc = ef_list_dir(lm, NULL, &names, &n)) < 0) return rc;
+    if (mkdir(bak, 0777) != 0) {
+        rc = ef_error_set(EF_ERR_IO, "%s: cannot create the backup folder", bak);
+        goto done;
+    }
+    for (int i = 0; i < n; i++) {
+        size_t l = strlen(names[i]);
+        if (!(l > 4 && (!strcmp(names[i] + l - 4, ".pts") || !strcmp(names[i] + l - 4, ".fit")))) continue;
+        snprintf(src, sizeof src, "%s/%s", lm, names[i]);
+        snprintf(dst, sizeof dst, "%s/%s", bak, names[i]);
+        if (!ef_is_file(src) || link(src, dst) == 0) continue;
+        size_t len = 0;
+        char *data = ef_read_file(src, (size_t)1 << 26, &len);
+        rc = data ? ef_write_file_atomic(dst, data, len) : ef_error_code();
+        free(data);
+        if (rc < 0) goto done;
+    }
+    rc = 0;
+done:
+    ef_free_names(names, n);
+    return rc;
+}
+
+/* The parent folder of path (seq/<id> for its landmarks/), for the sequence lock. */
+static void parent_dir(const char *path, char *out, size_t n)
+{
+    snprintf(out, n, "%s", path);
+    char *sl = strrchr(out, '/');
+    if (!sl) snprintf(out, n, ".");
+    else if (sl == out) out[1] = '\0';
+    else *sl = '\0';
+}
+
 int ef_tracker_seq_track_folder(EfTracker *t, const char *frames_dir, const char *lm, const EfSeqParams *p,
                                 const char *stamp, EfSeqResult *res, char *bak_out, size_t bak_size)
 {
-    char tmp[4200], old[4200], bak[4300];
+    char seqdir[4200], bak[4300];
     char **names = NULL;
     int n = 0, rc;
     EfSeqFrame *fr = NULL;
     EfSeqResult r;
+    EfLock *lock = NULL;
+    EfTxn *txn = NULL;
     memset(&r, 0, sizeof r);
     r.stop_frame = -1;
     bak[0] = '\0';
     if (bak_out && bak_size) bak_out[0] = '\0';
-    snprintf(tmp, sizeof tmp, "%s.tmp-track", lm);
-    snprintf(old, sizeof old, "%s.old-track", lm);
     if ((rc = ef_tracker_seq_list_frames(frames_dir, &names, &n)) < 0) goto done;
     if (!(fr = malloc((size_t)n * sizeof *fr))) {
         rc = ef_error_set(EF_ERR_NOMEM, "out of memory (%d frames)", n);
         goto done;
     }
-    ef_remove_tree(tmp);
-    if ((rc = ef_mkdirs(tmp)) < 0) goto done;
+    /* the sequence lock (seq/<id>/.lock): another track, fapgen or the annotator on this
+     * sequence makes this EF_ERR_BUSY ("locked by another emofap run") */
+    parent_dir(lm, seqdir, sizeof seqdir);
+    if (ef_is_dir(seqdir) && !(lock = ef_lock_dir(seqdir))) {
+        rc = ef_error_code();
+        goto done;
+    }
     if ((rc = ef_tracker_seq_track(t, frames_dir, names, n, p, fr, &r)) < 0) goto done;
     if (r.stop == EF_SEQ_CANCELLED) goto done; /* rc = 0, lm untouched */
-    if ((rc = ef_tracker_seq_write(tmp, names, n, fr)) < 0) goto done;
-    /* swap the new landmarks in; old landmarks with points (possibly corrected by hand) are kept
-     * as landmarks.bak-<stamp>, others (no .pts) are dropped */
-    ef_remove_tree(old);
-    if (ef_is_dir(lm)) {
-        int keep = ef_tracker_seq_count_pts(lm) > 0;
-        if (keep && (rc = backup_name(lm, stamp ? stamp : "unknown", bak, sizeof bak)) < 0) goto done;
-        if (rename(lm, keep ? bak : old) != 0) {
+    /* all-or-nothing (core/txn.h): the new landmarks are staged in a unique folder and swapped
+     * in; old .pts/.fit are replaced, anything else in lm (notes, hand-made copies, subfolders)
+     * is carried over, never deleted */
+    if (!(txn = ef_txn_begin(lm, k_owned))) {
+        rc = ef_error_code();
+        goto done;
+    }
+    if ((rc = ef_tracker_seq_write(ef_txn_dir(txn), names, n, fr)) < 0) goto done;
+    /* old landmarks with points (possibly corrected by hand) are also kept as lm.bak-<stamp> */
+    if (ef_tracker_seq_count_pts(lm) > 0) {
+        if ((rc = backup_name(lm, stamp ? stamp : "unknown", bak, sizeof bak)) < 0) goto done;
+        if ((rc = keep_backup(lm, bak)) < 0) {
+            ef_remove_tree(bak);
             bak[0] = '\0';
-            rc = ef_error_set(EF_ERR_IO, "%s: cannot move the old landmarks folder aside", lm);
             goto done;
         }
     }
-    if (rename(tmp, lm) != 0) {
-        rename(bak[0] ? bak : old, lm);
-        bak[0] = '\0';
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot move the new landmarks in place", lm);
-        goto done;
-    }
-    ef_remove_tree(old);
+    rc = ef_txn_commit(txn);
+    txn = NULL;
+    if (rc < 0) goto done; /* lm as it was (or committed, said by the message); bak is a copy */
     if (bak_out && bak_size) snprintf(bak_out, bak_size, "%s", bak);
     rc = 0;
 done:
-    if (rc < 0 || r.stop == EF_SEQ_CANCELLED) ef_remove_tree(tmp);
+    ef_txn_abort(txn);
+    ef_lock_release(lock);
     if (res) *res = r;
     free(fr);
     ef_free_names(names, n);

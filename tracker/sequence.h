@@ -93,12 +93,14 @@ int ef_tracker_seq_write(const char *lm_dir, char *const *names, int n, const Ef
 /* Number of .pts files in dir (0 when absent or unreadable). */
 int ef_tracker_seq_count_pts(const char *dir);
 
-/* The whole-sequence workflow of `emofap track`: tracks every frame of frames_dir (p->start /
- * count / direction honoured; p NULL = defaults) into lm_dir.tmp-track, then, only if that
- * succeeded and was not cancelled, replaces lm_dir: an old lm_dir with .pts files is renamed to
- * lm_dir.bak-<stamp>[-K] (its name copied to bak, "" if none; bak may be NULL), one without is
- * dropped. On any failure or cancel lm_dir is unchanged. res may be NULL. Returns 0 (check
- * res->stop for a cancel) or an error. */
+/* The whole-sequence workflow of `emofap track`: under the sequence lock (the parent of lm_dir,
+ * seq/<id>/.lock: EF_ERR_BUSY when another run holds it), tracks every frame of frames_dir
+ * (p->start / count / direction honoured; p NULL = defaults), then, only if that succeeded and
+ * was not cancelled, replaces lm_dir all-or-nothing (core/txn.h: staged in a unique folder,
+ * swapped in; its .pts/.fit replaced, any other entry carried over, never deleted). When the
+ * old lm_dir holds .pts files, they (and its .fit) are also kept in lm_dir.bak-<stamp>[-K]
+ * (its name copied to bak, "" if none; bak may be NULL). On any failure, kill or cancel lm_dir
+ * is unchanged. res may be NULL. Returns 0 (check res->stop for a cancel) or an error. */
 int ef_tracker_seq_track_folder(EfTracker *t, const char *frames_dir, const char *lm_dir, const EfSeqParams *p,
                                 const char *stamp, EfSeqResult *res, char *bak, size_t bak_size);
 

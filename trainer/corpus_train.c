@@ -10,6 +10,7 @@
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "core/obs.h"
+#include "core/txn.h"
 #include "trainer/modelset.h"
 
 #define PATH_SZ 4096
@@ -84,10 +85,11 @@ int ef_corpus_train(const char *root, const char *outdir, const EfCorpusTrainOpt
 {
     const char *split = o->split ? o->split : "train";
     EfCorpus *c = NULL;
-    int rc = 0, created = 0, nemo = 0, trained = 0, progress = 0;
+    int rc = 0, nemo = 0, trained = 0, progress = 0;
     const char *emos[MAX_EMO];
     EfSsdbn *models[MAX_EMO] = {0}; /* owned; written only once every emotion has trained */
-    int wrote[MAX_EMO] = {0};       /* 1: this call wrote outdir/<emos[e]>.ssdbn */
+    EfTxn *txn = NULL;              /* outdir is replaced all-or-nothing (core/txn.h) */
+    static const char *const owned[] = {"*.ssdbn", NULL};
     char path[PATH_SZ];
     EfTrainSet s = {0};
     EfSsdbn *m = NULL;
@@ -165,28 +167,27 @@ int ef_corpus_train(const char *root, const char *outdir, const EfCorpusTrainOpt
                           split);
         goto fail;
     }
-    /* models are written only now, so a failed training leaves an existing outdir as it was */
-    if (!ef_is_dir(outdir)) {
-        if ((rc = ef_mkdirs(outdir)) != 0) goto fail;
-        created = 1;
+    /* models are written only now, into a staging folder swapped in at the end (core/txn.h):
+     * a failed or killed write leaves an existing outdir byte-identical; files in it that are
+     * not models (a README) are carried over, models of emotions not trained now are removed */
+    if (!(txn = ef_txn_begin(outdir, owned))) {
+        rc = ef_error_code();
+        goto fail;
     }
     for (int e = 0; e < nemo; e++) {
         if (!models[e]) continue;
-        if ((rc = ef_modelset_path(outdir, emos[e], path, sizeof path)) != 0) goto fail;
+        if ((rc = ef_modelset_path(ef_txn_dir(txn), emos[e], path, sizeof path)) != 0) goto fail;
         if ((rc = ef_ssdbn_write(models[e], path)) != 0) goto fail;
-        wrote[e] = 1;
     }
+    rc = ef_txn_commit(txn);
+    txn = NULL;
+    if (rc) goto fail;
     if (n_models) *n_models = trained;
     goto done;
 fail:
     if (progress) ef_progress_end();
     if (rc == 0) rc = ef_error_code() ? ef_error_code() : EF_ERR_INTERNAL;
-    /* leave no partial output: remove what this call wrote */
-    if (created)
-        ef_remove_tree(outdir);
-    else
-        for (int e = 0; e < nemo; e++)
-            if (wrote[e] && ef_modelset_path(outdir, emos[e], path, sizeof path) == 0) remove(path);
+    ef_txn_abort(txn); /* leaves outdir as it was */
 done:
     for (int e = 0; e < nemo; e++) ef_ssdbn_free(models[e]);
     ef_ssdbn_free(m);
