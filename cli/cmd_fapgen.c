@@ -175,8 +175,9 @@ int ef_cli_fapgen(int argc, char **argv)
         n_fap += r.wrote_fap;
         n_obs += r.wrote_obs;
         if (r.warn[0]) ef_log_warn("%s: %s", s->id, r.warn);
-        if (r.wrote_obs && !o.rater) ef_log_info("%s: obs.csv from the mean of %d rater%s: %s", s->id, r.n_raters,
-                                                 r.n_raters == 1 ? "" : "s", r.raters);
+        if (r.wrote_obs && !o.rater) /* on stdout, beside the summary: which raters were averaged */
+            printf("fapgen: %s: obs.csv from the mean of %d rater%s: %s\n", s->id, r.n_raters, r.n_raters == 1 ? "" : "s",
+                   r.raters);
         if (!r.wrote_fap) {
             if (seq) { /* the one sequence asked for has no landmarks: an error, counted as failed */
                 fprintf(stderr, "emofap %s: %s: %s\n", k_cmd, s->id, r.note);

@@ -156,17 +156,34 @@ ssize_t write(int fd, const void *buf, size_t n)
     return real_write(fd, buf, n);
 }
 
+/* A real failed write sets the stream's error indicator (ferror), which writers check at
+ * close; a failure made here must too (glibc's flag; elsewhere only the return value). */
+static void set_stream_error(FILE *fp)
+{
+#ifdef _IO_ERR_SEEN
+    fp->_flags |= _IO_ERR_SEEN;
+#else
+    (void)fp;
+#endif
+}
+
 size_t fwrite(const void *p, size_t size, size_t n, FILE *fp)
 {
     if (!real_fwrite) RESOLVE(fwrite);
-    if (g_ready && (g_ops & OP_WRITE) && fd_matches(fileno(fp)) && fi_hit(OP_WRITE, "fwrite", NULL)) return 0;
+    if (g_ready && (g_ops & OP_WRITE) && fd_matches(fileno(fp)) && fi_hit(OP_WRITE, "fwrite", NULL)) {
+        set_stream_error(fp);
+        return 0;
+    }
     return real_fwrite(p, size, n, fp);
 }
 
 int fflush(FILE *fp)
 {
     if (!real_fflush) RESOLVE(fflush);
-    if (fp && g_ready && (g_ops & OP_WRITE) && fd_matches(fileno(fp)) && fi_hit(OP_WRITE, "fflush", NULL)) return EOF;
+    if (fp && g_ready && (g_ops & OP_WRITE) && fd_matches(fileno(fp)) && fi_hit(OP_WRITE, "fflush", NULL)) {
+        set_stream_error(fp);
+        return EOF;
+    }
     return real_fflush(fp);
 }
 

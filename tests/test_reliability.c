@@ -14,6 +14,7 @@
 #include <dirent.h>
 #include <errno.h>
 #include <limits.h>
+#include <math.h>
 #include <signal.h>
 #include <time.h>
 
@@ -23,6 +24,9 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/lock.h"
+#include "core/obs.h"
+#include "core/pts.h"
+#include "core/shape.h"
 #include "core/txn.h"
 #include "tests/faultinject.h"
 #include "trainer/ssdbn.h"
@@ -991,6 +995,356 @@ static void test_corpus_leftovers(void **state)
     ef_remove_tree(tmp);
 }
 
+
+/* ================================================================ the commands, wired ===== */
+
+#define EMOFAP EF_EMOFAP_BIN
+
+/* Runs "emofap ARGS" through the shell (stdout to out, may be NULL); its stderr into g_werr. */
+static char g_werr[32768];
+static int emofap_sh(const char *args, const char *out)
+{
+    char cmd[6000];
+    snprintf(cmd, sizeof cmd, "%s %s >%s", EMOFAP, args, out ? out : "/dev/null");
+    return ef_test_run(cmd, g_werr, sizeof g_werr);
+}
+
+/* train -o DIR under injected write/fsync/rename faults: DIR is always the old generation
+ * (byte-identical, its README kept) or the complete new one, never a mix or less. */
+static void test_train_commit_faults(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("wire-train");
+    char a[2048], models[700], fresh[700];
+    snprintf(models, sizeof models, "%s/models", tmp);
+    snprintf(fresh, sizeof fresh, "%s/fresh", tmp);
+    snprintf(a, sizeof a, "simulate %s/c --subjects 2 --frames 10:12", tmp);
+    assert_int_equal(emofap_sh(a, NULL), 0);
+    /* the old generation: 2 states, and a README that is not the program's */
+    snprintf(a, sizeof a, "train %s/c -o %s --states 2 --mixtures 1 --iters 2", tmp, models);
+    assert_int_equal(emofap_sh(a, NULL), 0);
+    write_at(models, "README.txt", "my notes\n");
+    char *old = snapshot(models);
+    /* the new generation (3 states) made cleanly elsewhere, with the same README */
+    snprintf(a, sizeof a, "train %s/c -o %s --states 3 --mixtures 1 --iters 2", tmp, fresh);
+    assert_int_equal(emofap_sh(a, NULL), 0);
+    write_at(fresh, "README.txt", "my notes\n");
+    char *neu = snapshot(fresh);
+    assert_string_not_equal(old, neu);
+    char cdir[700];
+    snprintf(cdir, sizeof cdir, "%s/c", tmp);
+    const char *argv[] = {EMOFAP, "train", cdir, "-o", models, "--states", "3", "--mixtures", "1", "--iters", "2", NULL};
+    const char *env0[] = {"EF_FI_PATH=*models*", "EF_FI_OPS=write,fsync,rename", NULL};
+    char cpath[800];
+    snprintf(cpath, sizeof cpath, "%s/copy", tmp);
+    long n = 0;
+    { /* count on a copy, so that models keeps the old generation */
+        snprintf(a, sizeof a, "cp -a %s %s/models.keep", models, tmp);
+        assert_int_equal(system(a), 0);
+        n = ef_fi_count(argv, env0);
+        snprintf(a, sizeof a, "rm -rf %s && mv %s/models.keep %s", models, tmp, models);
+        assert_int_equal(system(a), 0);
+    }
+    assert_true(n > 6);
+    int failed = 0, committed = 0;
+    const long step = n / 10 > 0 ? n / 10 : 1;
+    for (long k = 1; k <= n; k += step) {
+        char nth[32];
+        snprintf(nth, sizeof nth, "EF_FI_NTH=%ld", k);
+        const char *env[] = {"EF_FI_PATH=*models*", "EF_FI_OPS=write,fsync,rename", nth, NULL};
+        char err[4096];
+        int st = ef_fi_run(argv, env, err, sizeof err);
+        char *now = snapshot(models);
+        if (strcmp(now, old) == 0) {
+            failed += st != 0;
+        } else {
+            if (strcmp(now, neu) != 0) fail_msg("fault %ld of %ld: models is neither generation (exit %d: %s)", k, n, st, err);
+            committed++;
+            /* back to the old generation for the next fault */
+            snprintf(a, sizeof a, "train %s/c -o %s --states 2 --mixtures 1 --iters 2", tmp, models);
+            assert_int_equal(emofap_sh(a, NULL), 0);
+            char *again = snapshot(models);
+            assert_string_equal(again, old);
+            free(again);
+        }
+        assert_int_equal(count_leftovers(tmp), 0);
+        free(now);
+    }
+    assert_true(failed > 0);
+    free(old);
+    free(neu);
+    ef_remove_tree(tmp);
+}
+
+static int count_ext(const char *dir, const char *ext)
+{
+    char **names = NULL;
+    int n = 0;
+    if (!ef_is_dir(dir) || ef_list_dir(dir, ext, &names, &n) != 0) return 0;
+    ef_free_names(names, n);
+    return n;
+}
+
+/* A corpus with two 12-frame sequences of the sample clip: S1 and S2 (same frames). */
+static void make_video_corpus(const char *tmp, char *c, size_t csz)
+{
+    char a[4096];
+    snprintf(c, csz, "%s/c", tmp);
+    snprintf(a, sizeof a, "import video %s/sample_data/video/single_face.mp4 %s --id S1 --emotion happy", EF_SOURCE_DIR, c);
+    assert_int_equal(emofap_sh(a, NULL), 0);
+    snprintf(a, sizeof a,
+             "cd %s && find seq/S1/frames -name '*.png' | sort | tail -n +13 | xargs rm -f && cp -a seq/S1 seq/S2 && "
+             "printf 'id\\temotion\\tsplit\\tn_frames\\nS1\\thappy\\ttrain\\t12\\nS2\\thappy\\ttrain\\t12\\n' > corpus.tsv",
+             c);
+    assert_int_equal(system(a), 0);
+}
+
+/* track: two real runs on one sequence (one refused: locked; the other writes every points
+ * file); a tracked sequence is skipped and the others tracked; a landmarks/ folder without
+ * .pts keeps its other files; a failed --force commit leaves landmarks/ byte-identical. */
+static void test_track_wired(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("wire-track");
+    char c[700], a[4096], lm1[800], lm2[800];
+    make_video_corpus(tmp, c, sizeof c);
+    snprintf(lm1, sizeof lm1, "%s/seq/S1/landmarks", c);
+    snprintf(lm2, sizeof lm2, "%s/seq/S2/landmarks", c);
+    /* 1. two processes: A (slowed) holds S1's lock; B started then is refused */
+    const char *argv[] = {EMOFAP, "track", c, "--seq", "S1", NULL};
+    char errA[800], errB[800], lockf[800];
+    snprintf(errA, sizeof errA, "%s/a.err", tmp);
+    snprintf(errB, sizeof errB, "%s/b.err", tmp);
+    snprintf(lockf, sizeof lockf, "%s/seq/S1/.lock", c);
+    pid_t pa = ef_fi_spawn(argv, (const char *[]){"EF_FI_DELAY_US=40000", "EF_FI_OPS=write,rename", NULL}, errA, -1);
+    char want[64], holder[512] = "";
+    snprintf(want, sizeof want, "pid %ld,", (long)pa);
+    for (int i = 0; i < 600 && !strstr(holder, want); i++) {
+        usleep(20000);
+        ef_lock_holder(lockf, holder, sizeof holder);
+    }
+    assert_non_null(strstr(holder, want));
+    int sb = ef_fi_wait(ef_fi_spawn(argv, (const char *[]){"EF_FI_NTH=0", NULL}, errB, -1));
+    int sa = ef_fi_wait(pa);
+    char *eb = slurp(errB), *ea = slurp(errA);
+    if (sa != 0 || sb != 2 || !strstr(eb, "locked by another emofap run"))
+        fail_msg("A exit %d (%s), B exit %d (%s)", sa, ea, sb, eb);
+    free(ea);
+    free(eb);
+    assert_int_equal(count_ext(lm1, ".pts"), 12);
+    /* 2. S1 tracked: skipped, S2 tracked; S2's landmarks/ holds only a note, which is kept */
+    mkdir_p(lm2);
+    write_at(lm2, "NOTES.txt", "frame 7: the left eyebrow is occluded\n");
+    snprintf(a, sizeof a, "track %s", c);
+    if (emofap_sh(a, NULL) != 0) fail_msg("%s", g_werr);
+    assert_non_null(strstr(g_werr, "S1: skipped"));
+    assert_int_equal(count_ext(lm2, ".pts"), 12);
+    char p[900];
+    snprintf(p, sizeof p, "%s/NOTES.txt", lm2);
+    assert_true(ef_is_file(p));
+    /* 3. --force under a failed rename of the commit: landmarks/ byte-identical */
+    char *before = snapshot(lm2);
+    const char *fargv[] = {EMOFAP, "track", c, "--seq", "S2", "--force", NULL};
+    const char *cenv[] = {"EF_FI_PATH=*landmarks*", "EF_FI_OPS=rename", NULL};
+    snprintf(a, sizeof a, "cp -a %s %s/lm2.keep", lm2, tmp);
+    assert_int_equal(system(a), 0);
+    long n = ef_fi_count(fargv, cenv);
+    snprintf(a, sizeof a, "rm -rf %s %s/seq/S2/landmarks.bak-* && mv %s/lm2.keep %s", lm2, c, tmp, lm2);
+    assert_int_equal(system(a), 0);
+    assert_true(n >= 12);
+    int refused = 0;
+    for (long k = n - 3; k <= n; k++) { /* the staging renames' last ones and the swap */
+        if (k < 1) continue;
+        char nth[32];
+        snprintf(nth, sizeof nth, "EF_FI_NTH=%ld", k);
+        const char *env[] = {"EF_FI_PATH=*landmarks*", "EF_FI_OPS=rename", nth, NULL};
+        char err[4096];
+        int st = ef_fi_run(fargv, env, err, sizeof err);
+        char *now = snapshot(lm2);
+        if (st != 0) {
+            refused++;
+            if (strcmp(now, before) != 0 && !strstr(err, "committed"))
+                fail_msg("fault %ld of %ld: exit %d (%s) and landmarks/ changed", k, n, st, err);
+        }
+        free(now);
+        snprintf(a, sizeof a, "rm -rf %s/seq/S2/landmarks.bak-*", c);
+        assert_int_equal(system(a), 0);
+    }
+    assert_true(refused > 0);
+    free(before);
+    ef_remove_tree(tmp);
+}
+
+static void write_trace(const char *dir, const char *rater, int n, double fps)
+{
+    char p[900];
+    snprintf(p, sizeof p, "%s/trace.%s.csv", dir, rater);
+    FILE *fp = fopen(p, "w");
+    assert_non_null(fp);
+    fprintf(fp, "frame,time,evaluation,activation\n");
+    for (int f = 1; f <= n; f++) fprintf(fp, "%d,%.4f,%.3f,%.3f\n", f, (f - 1) / fps, 0.02 * f, -0.01 * f);
+    fclose(fp);
+}
+
+/* tests/test_fapgen.c's synthetic frontal face */
+static void make_face(EfShape *s)
+{
+    for (int k = 0; k < 17; k++) {
+        double th = M_PI - k * M_PI / 16.0;
+        s->x[k] = 75.0 * cos(th);
+        s->y[k] = 90.0 * sin(th);
+    }
+    static const double brow[5][2] = {{-60, -38}, {-50, -45}, {-38, -48}, {-26, -46}, {-15, -41}};
+    for (int k = 0; k < 5; k++) {
+        s->x[17 + k] = brow[k][0];
+        s->y[17 + k] = brow[k][1];
+        s->x[26 - k] = -brow[k][0];
+        s->y[26 - k] = brow[k][1];
+    }
+    for (int k = 0; k < 4; k++) {
+        s->x[27 + k] = 0;
+        s->y[27 + k] = -25 + 10 * k;
+    }
+    static const double base[5][2] = {{-15, 18}, {-8, 21}, {0, 22}, {8, 21}, {15, 18}};
+    for (int k = 0; k < 5; k++) {
+        s->x[31 + k] = base[k][0];
+        s->y[31 + k] = base[k][1];
+    }
+    static const double reye[6][2] = {{-50, -20}, {-40, -26}, {-30, -26}, {-20, -20}, {-30, -14}, {-40, -14}};
+    static const double leye[6][2] = {{20, -20}, {30, -26}, {40, -26}, {50, -20}, {40, -14}, {30, -14}};
+    for (int k = 0; k < 6; k++) {
+        s->x[36 + k] = reye[k][0];
+        s->y[36 + k] = reye[k][1];
+        s->x[42 + k] = leye[k][0];
+        s->y[42 + k] = leye[k][1];
+    }
+    static const double mo[12][2] = {{-25, 45}, {-15, 40}, {-5, 38}, {0, 39},  {5, 38},  {15, 40},
+                                     {25, 45},  {15, 52},  {5, 55},  {0, 55}, {-5, 55}, {-15, 52}};
+    for (int k = 0; k < 12; k++) {
+        s->x[48 + k] = mo[k][0];
+        s->y[48 + k] = mo[k][1];
+    }
+    static const double mi[8][2] = {{-20, 45}, {-8, 44}, {0, 44}, {8, 44}, {20, 45}, {8, 47}, {0, 47}, {-8, 47}};
+    for (int k = 0; k < 8; k++) {
+        s->x[60 + k] = mi[k][0];
+        s->y[60 + k] = mi[k][1];
+    }
+}
+
+/* A 12-frame sequence with landmarks (shapes of make_shape-like faces) made without a tracker. */
+static void make_lm_corpus(const char *c)
+{
+    char p[900];
+    mkdir_p(c);
+    snprintf(p, sizeof p, "%s/corpus.tsv", c);
+    ef_test_write(p, "id\temotion\tsplit\tn_frames\nS1\thappy\ttrain\t12\nS2\thappy\ttrain\t12\n");
+    for (int s = 1; s <= 2; s++) {
+        snprintf(p, sizeof p, "%s/seq/S%d/landmarks", c, s);
+        mkdir_p(p);
+        snprintf(p, sizeof p, "%s/seq/S%d/meta.txt", c, s);
+        ef_test_write(p, "fps=25\n");
+    }
+}
+
+/* fapgen, import and info: a mistyped name deletes nothing; a short trace is refused unless
+ * --covered-only; the averaged raters are named; no trace = exit 0; coincident points = exit 2
+ * naming the file; unknown emotion refused; leftovers reported and cleaned. */
+static void test_names_traces_leftovers(void **state)
+{
+    (void)state;
+    const char *tmp = ef_test_tmpdir("wire-names");
+    char c[700], a[4096], seq[800], out[800], p[900];
+    snprintf(c, sizeof c, "%s/c", tmp);
+    snprintf(out, sizeof out, "%s/out.txt", tmp);
+    make_lm_corpus(c);
+    EfShape base;
+    make_face(&base);
+    for (int s = 1; s <= 2; s++)
+        for (int f = 1; f <= 12; f++) {
+            EfShape sh = base;
+            for (int k = 0; k < EF_SHAPE_N; k++) {
+                sh.x[k] = 200 + 2 * sh.x[k];
+                sh.y[k] = 200 + 2 * sh.y[k] + (k >= 48 ? 0.3 * f : 0);
+            }
+            snprintf(p, sizeof p, "%s/seq/S%d/landmarks/%06d.pts", c, s, f);
+            assert_int_equal(ef_pts_write(p, &sh), 0);
+        }
+    snprintf(seq, sizeof seq, "%s/seq/S1", c);
+    write_trace(seq, "alice", 12, 25);
+    write_trace(seq, "bob", 12, 25);
+    snprintf(a, sizeof a, "fapgen %s --seq S1", c);
+    if (emofap_sh(a, out) != 0) fail_msg("%s", g_werr);
+    char *o = slurp(out);
+    assert_non_null(strstr(o, "mean of 2 raters: alice, bob"));
+    free(o);
+    snprintf(p, sizeof p, "%s/obs.csv", seq);
+    char *obs0 = slurp(p);
+    assert_non_null(obs0);
+    /* a mistyped rater: exit 2, the raters that exist listed, obs.csv untouched */
+    snprintf(a, sizeof a, "fapgen %s --rater alcie", c);
+    assert_int_equal(emofap_sh(a, NULL), 2);
+    assert_non_null(strstr(g_werr, "alice, bob"));
+    char *obs1 = slurp(p);
+    assert_string_equal(obs0, obs1);
+    free(obs1);
+    /* a trace covering 6 of 12 frames: refused (file, covered, expected), nothing changed */
+    write_trace(seq, "carol", 6, 25);
+    snprintf(a, sizeof a, "fapgen %s --seq S1", c);
+    assert_int_equal(emofap_sh(a, NULL), 2);
+    assert_non_null(strstr(g_werr, "trace.carol.csv"));
+    assert_non_null(strstr(g_werr, "covers 6 of the sequence's 12 frames"));
+    obs1 = slurp(p);
+    assert_string_equal(obs0, obs1);
+    free(obs1);
+    snprintf(a, sizeof a, "fapgen %s --seq S1 --covered-only", c);
+    if (emofap_sh(a, NULL) != 0) fail_msg("%s", g_werr);
+    EfObs *ob = NULL;
+    assert_int_equal(ef_obs_read(p, &ob), 0);
+    assert_int_equal(ob->n, 6);
+    ef_obs_free(ob);
+    free(obs0);
+    /* no trace: faps.fap written, exit 0 with a warning; summary says 0 failed */
+    snprintf(a, sizeof a, "fapgen %s --seq S2", c);
+    if (emofap_sh(a, out) != 0) fail_msg("%s", g_werr);
+    assert_non_null(strstr(g_werr, "obs.csv not written"));
+    o = slurp(out);
+    assert_non_null(strstr(o, "0 failed"));
+    free(o);
+    /* all-coincident points: exit 2 naming the file */
+    EfShape z;
+    for (int k = 0; k < EF_SHAPE_N; k++) z.x[k] = z.y[k] = 5;
+    snprintf(p, sizeof p, "%s/seq/S2/landmarks/000005.pts", c);
+    assert_int_equal(ef_pts_write(p, &z), 0);
+    snprintf(a, sizeof a, "fapgen %s --seq S2", c);
+    assert_int_equal(emofap_sh(a, NULL), 2);
+    assert_non_null(strstr(g_werr, "000005.pts"));
+    /* import: an unknown emotion is refused with the known names; a bad rater name explained */
+    snprintf(a, sizeof a, "import video %s/sample_data/video/single_face.mp4 %s --id S3 --emotion hapy", EF_SOURCE_DIR, c);
+    assert_int_equal(emofap_sh(a, NULL), 2);
+    assert_non_null(strstr(g_werr, "happy"));
+    assert_non_null(strstr(g_werr, "contempt"));
+    snprintf(p, sizeof p, "%s/seq/S3", c);
+    assert_false(ef_is_dir(p));
+    snprintf(a, sizeof a, "import carma %s/trace.csv %s --id S1 --rater 'B A D'", tmp, c);
+    assert_int_equal(emofap_sh(a, NULL), 2);
+    assert_non_null(strstr(g_werr, "'B A D'"));
+    assert_null(strstr(g_werr, "is required"));
+    /* info: a killed import's staging folder is reported; --clean removes it */
+    snprintf(p, sizeof p, "%s/seq/.import-abc123/S9/frames", c);
+    mkdir_p(p);
+    snprintf(a, sizeof a, "info %s", c);
+    assert_int_equal(emofap_sh(a, NULL), 0);
+    assert_non_null(strstr(g_werr, ".import-abc123"));
+    snprintf(a, sizeof a, "info %s --clean", c);
+    assert_int_equal(emofap_sh(a, NULL), 0);
+    snprintf(p, sizeof p, "%s/seq/.import-abc123", c);
+    assert_false(ef_is_dir(p));
+    snprintf(a, sizeof a, "info %s", c);
+    assert_int_equal(emofap_sh(a, NULL), 0);
+    assert_null(strstr(g_werr, "leftover"));
+    ef_remove_tree(tmp);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1009,6 +1363,9 @@ int main(void)
         cmocka_unit_test(test_corpus_bom),
         cmocka_unit_test(test_model_variance_floor),
         cmocka_unit_test(test_corpus_leftovers),
+        cmocka_unit_test(test_train_commit_faults),
+        cmocka_unit_test(test_track_wired),
+        cmocka_unit_test(test_names_traces_leftovers),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
