@@ -888,8 +888,9 @@ static void test_corpus_driver(void **state)
         for (int i = 0; i < EF_SHAPE_N; i++) z.x[i] = z.y[i] = 5.0;
         assert_int_equal(ef_pts_write(np, &z), 0);
         o.neutral_frame = 2;
-        assert_int_equal(ef_fapgen_corpus_seq(c, "b", &o, &r), EF_ERR_RANGE);
-        assert_non_null(strstr(ef_error_message(), "landmarks: neutral frame 2: "));
+        /* all points at one place: bad input (exit 2) naming the file */
+        assert_int_equal(ef_fapgen_corpus_seq(c, "b", &o, &r), EF_ERR_FORMAT);
+        assert_non_null(strstr(ef_error_message(), "landmarks/000002.pts: all 68 points coincide"));
         o.neutral_frame = 0;
         ef_test_write(np, keep);
         free(keep);
@@ -939,8 +940,9 @@ static void test_cli_fapgen_and_fapmap(void **state)
     assert_non_null(strstr(err, "c: skipped"));
     assert_non_null(strstr(err, "b: no trace"));
     /* usage and input errors: exit 2 with a message */
+    /* FAPs without a trace: a success with a warning (exit 0), as the help says */
     snprintf(cmd, sizeof cmd, "%s fapgen %s --seq b > /dev/null", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     assert_non_null(strstr(err, "obs.csv not written"));
     snprintf(cmd, sizeof cmd, "%s fapgen %s --seq c > /dev/null", EF_EMOFAP_BIN, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
