@@ -10,6 +10,7 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/fsutil.h"
+#include "core/txn.h"
 #include "eval/eval.h"
 #include "plot/plot.h"
 
@@ -185,10 +186,12 @@ int ef_eval_write_report(const EfEvalResult *r, const char *dir)
 {
     int rc = ef_eval_report_check(dir);
     if (rc) return rc;
-    char tmp[4096], p[4096];
-    const int n = snprintf(tmp, sizeof tmp, "%.4000s.partial-%ld", dir, (long)getpid());
-    if (n < 0 || (size_t)n >= sizeof tmp) return ef_error_set(EF_ERR_RANGE, "%s: path too long", dir);
-    if ((rc = ef_mkdirs(tmp)) != 0) return rc;
+    /* all-or-nothing (core/txn.h): staged in a unique folder beside dir, synced, swapped in */
+    static const char *const owned[] = {"*.png", "index.html", "metrics.tsv", NULL};
+    char p[4096];
+    EfTxn *t = ef_txn_begin(dir, owned);
+    if (!t) return ef_error_code();
+    const char *tmp = ef_txn_dir(t);
     Buf html = {0}, tsv = {0};
     const EfModelSet *ms = r->models;
     bprintf(&tsv, "id\temotion\tframes\trmse\tpearson\tsmooth_est\tsmooth_ext\tclass_synth\tclass_extracted\n");
@@ -208,19 +211,12 @@ int ef_eval_write_report(const EfEvalResult *r, const char *dir)
     if ((rc = ef_write_file_atomic(p, html.s, html.n)) != 0) goto fail;
     snprintf(p, sizeof p, "%.4000s/metrics.tsv", tmp);
     if ((rc = ef_write_file_atomic(p, tsv.s, tsv.n)) != 0) goto fail;
-    if (ef_is_dir(dir) && rmdir(dir) != 0) {
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot replace the empty report folder", dir);
-        goto fail;
-    }
-    if (rename(tmp, dir) != 0) {
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot rename the finished report into place", dir);
-        goto fail;
-    }
+    rc = ef_txn_commit(t);
     free(html.s);
     free(tsv.s);
-    return 0;
+    return rc;
 fail:
-    ef_remove_tree(tmp);
+    ef_txn_abort(t);
     free(html.s);
     free(tsv.s);
     return rc;

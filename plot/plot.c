@@ -3,6 +3,7 @@
 #include "plot/plot.h"
 
 #include <cairo.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,12 +20,22 @@
 static int write_png_atomic(cairo_surface_t *s, const char *path)
 {
     char tmp[4096];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp%ld.png", path, (long)getpid()) >= (int)sizeof tmp)
+    static unsigned counter; /* unique per process and call (threads, two figures at once) */
+    const unsigned k = __atomic_add_fetch(&counter, 1, __ATOMIC_RELAXED);
+    if (snprintf(tmp, sizeof tmp, "%s.tmp%ld-%u.png", path, (long)getpid(), k) >= (int)sizeof tmp)
         return ef_error_set(EF_ERR_RANGE, "%s: path too long", path);
     cairo_surface_flush(s);
     if (cairo_surface_write_to_png(s, tmp) != CAIRO_STATUS_SUCCESS) {
         unlink(tmp);
         return ef_error_set(EF_ERR_IO, "%s: cannot write PNG", path);
+    }
+    { /* cairo closes without telling; the bytes must reach the disk before the rename */
+        const int fd = open(tmp, O_RDONLY | O_CLOEXEC);
+        const int bad = fd < 0 || fsync(fd) != 0;
+        if ((fd >= 0 && close(fd) != 0) || bad) {
+            unlink(tmp);
+            return ef_error_set(EF_ERR_IO, "%s: cannot sync the PNG to disk", path);
+        }
     }
     if (rename(tmp, path) != 0) {
         unlink(tmp);
