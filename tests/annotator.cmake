@@ -17,3 +17,11 @@ add_test(NAME test_annotator_landmarks COMMAND test_annotator)
 set_tests_properties(test_annotator_landmarks PROPERTIES TIMEOUT ${EF_ANNOT_TIMEOUT}
   ENVIRONMENT "${EF_ANNOT_ENV};EF_TEST_FILTER=test_gui_landmarks" RESOURCE_LOCK emofap_gui)
 set_tests_properties(test_annotator PROPERTIES RESOURCE_LOCK emofap_gui)
+# The review mode: its GL-free model headless, and (GUI built) a scripted session under Xvfb.
+if(TARGET ef_annotator_review)
+  ef_test(test_review SOURCES test_review.c LIBS ef_annotator_review TIMEOUT 300)
+  if(TARGET ef_annotator)
+    target_compile_definitions(test_review PRIVATE EF_HAVE_GUI=1)
+  endif()
+  set_tests_properties(test_review PROPERTIES RESOURCE_LOCK emofap_gui)
+endif()
