@@ -71,6 +71,9 @@ typedef struct {
     long live_pushes;
     double live_ms_sum;   /* live push + render + upload, summed (ms) */
     double live_ms_max;
+    double live_cpu_est, live_cpu_warp, live_cpu_upload; /* main-thread CPU ms, summed */
+    long play_renders;
+    double play_cpu_warp, play_cpu_upload;
     int live_unsaved;
     char live_name[64];
     float disc_cx, disc_cy, disc_r;
@@ -91,6 +94,13 @@ static double now_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
 static void *create(EfShell *sh)
 {
     Review *m = calloc(1, sizeof *m);
@@ -105,9 +115,14 @@ static void *create(EfShell *sh)
 
 static void close_review(Review *m)
 {
-    if (m->live && m->live_pushes > 0 && m->sh->bench_frames > 0)
-        printf("live face: %ld frames, online estimate + warp + upload %.2f ms mean, %.2f ms max per displayed frame\n",
-               m->live_pushes, m->live_ms_sum / m->live_pushes, m->live_ms_max);
+    if (m->rv && m->live && m->live_pushes > 0 && m->sh->bench_frames > 0)
+        printf("live face: %ld frames, online estimate + warp + upload %.2f ms mean, %.2f ms max per displayed frame (wall clock); "
+               "main-thread CPU: estimate %.3f ms, warp %.2f ms, texture upload %.2f ms\n",
+               m->live_pushes, m->live_ms_sum / m->live_pushes, m->live_ms_max, m->live_cpu_est / m->live_pushes,
+               m->live_cpu_warp / m->live_pushes, m->live_cpu_upload / m->live_pushes);
+    if (m->rv && !m->live && m->play_renders > 0 && m->sh->bench_frames > 0)
+        printf("review playback: %ld synthesized frames rendered, main-thread CPU: warp %.2f ms, texture upload %.2f ms each\n",
+               m->play_renders, m->play_cpu_warp / m->play_renders, m->play_cpu_upload / m->play_renders);
     ef_review_free(m->rv);
     m->rv = NULL;
     ef_image_free(m->img_syn);
@@ -422,11 +437,19 @@ static void update(void *p, double dt)
             ef_gui_mouse_pos(&mx, &my);
             if (mx > -1e6f) ef_disc_from_screen(m->disc_cx, m->disc_cy, m->disc_r, mx, my, &m->live_e, &m->live_a);
         }
-        if (ef_review_live_push(m->rv, m->live_e, m->live_a, sh->clock - m->rec_t0, m->recording, m->live_fap) == 0 &&
-            ef_review_render_fap(m->rv, m->live_fap, m->img_syn) == 0) {
+        double c0 = cpu_ms();
+        int ok = ef_review_live_push(m->rv, m->live_e, m->live_a, sh->clock - m->rec_t0, m->recording, m->live_fap) == 0;
+        double c1 = cpu_ms();
+        ok = ok && ef_review_render_fap(m->rv, m->live_fap, m->img_syn) == 0;
+        double c2 = cpu_ms();
+        if (ok) {
             upload(&m->tex_syn, m->img_syn);
             m->renders++;
         }
+        double c3 = cpu_ms();
+        m->live_cpu_est += c1 - c0;
+        m->live_cpu_warp += c2 - c1;
+        m->live_cpu_upload += c3 - c2;
         if (m->recording) {
             m->live_frames++;
             if (ef_review_live_count(m->rv) >= EF_REVIEW_LIVE_CAP) record_toggle(m);
@@ -437,8 +460,13 @@ static void update(void *p, double dt)
         if (ms > m->live_ms_max) m->live_ms_max = ms;
         m->syn_frame = -1;
     } else if (ef_review_estimated(m->rv) && (m->syn_frame != sh->cur || m->syn_serial != ef_review_result(m->rv)->serial)) {
+        double c0 = cpu_ms();
         if (ef_review_render_frame(m->rv, 0, sh->cur, m->img_syn) == 0) {
+            double c1 = cpu_ms();
             upload(&m->tex_syn, m->img_syn);
+            m->play_cpu_warp += c1 - c0;
+            m->play_cpu_upload += cpu_ms() - c1;
+            m->play_renders++;
             m->syn_frame = sh->cur;
             m->syn_serial = ef_review_result(m->rv)->serial;
             m->renders++;
@@ -531,8 +559,6 @@ static void draw_curves(Review *m, float x, float y, float w, float h)
         ef_gui_draw_text(x + 4, y + 4, EF_COL_TEXT_DIM, "no FAP chosen (the checkboxes above)");
         return;
     }
-    ef_gui_draw_text(x + w - 330, y - 18, COL_EST, "estimated (model)");
-    ef_gui_draw_text(x + w - 180, y - 18, COL_EXT, "extracted (faps.fap)");
     int cols = n > 4 ? 2 : 1, rows = (n + cols - 1) / cols;
     float cw = (w - (cols - 1) * 8) / cols, rh = h / rows;
     int T = sh->n_frames;
@@ -551,7 +577,7 @@ static void draw_curves(Review *m, float x, float y, float w, float h)
                 m->pts[2 * t] = bx + t * fx * cw;
                 m->pts[2 * t + 1] = by + 2 + (hi - (float)src[(size_t)t * NF + k]) * sc;
             }
-            ef_gui_draw_polyline(m->pts, T, s == 0 ? COL_EXT : COL_EST, s == 0 ? 1.5f : 2.0f);
+            ef_gui_draw_polyline(m->pts, T, s == 0 ? COL_EXT : COL_EST, 1.0f);
         }
         float cx = bx + (sh->cur - 1) * fx * cw;
         ef_gui_draw_line(cx, by, cx, by + bh, EF_GUI_RGBA(255, 255, 255, 200), 1);
@@ -630,7 +656,7 @@ static void draw_controls(Review *m, float aw)
     } else if (ef_gui_button("Export mp4 + PNG (X)", 0, 0)) {
         m->action = ACT_EXPORT;
     }
-    ef_gui_same_line(16);
+    /* third row: the FAP subset and the legend */
     ef_gui_text("FAPs:");
     for (int k = 0; k < NF; k++) {
         ef_gui_same_line(-1);
@@ -638,6 +664,16 @@ static void draw_controls(Review *m, float aw)
         snprintf(lab, sizeof lab, "%d##f%d", atoi(k_fap_names[k]), k);
         ef_gui_checkbox(lab, &m->show_fap[k]);
     }
+    ef_gui_same_line(-1);
+    if (ef_gui_button("all", 0, 0))
+        for (int k = 0; k < NF; k++) m->show_fap[k] = 1;
+    ef_gui_same_line(-1);
+    if (ef_gui_button("none", 0, 0))
+        for (int k = 0; k < NF; k++) m->show_fap[k] = 0;
+    ef_gui_same_line(24);
+    ef_gui_text_colored(COL_EST, "estimated (model)");
+    ef_gui_same_line(-1);
+    ef_gui_text_colored(COL_EXT, "extracted (faps.fap)");
 }
 
 static void draw(void *p, float x0, float y0, float W, float H)
@@ -704,7 +740,11 @@ static void key(void *p)
         m->playing = 0;
         ef_shell_go_to(sh, sh->cur + step);
     }
-    if (ef_gui_key_pressed(EF_GUI_KEY_HOME, 0)) ef_shell_go_to(sh, 1);
+    if (ef_gui_key_pressed(EF_GUI_KEY_HOME, 0)) {
+        /* live: restart the estimator from its first (neutral) state; the chain is left to right */
+        if (m->live && !m->recording) ef_review_live_start(m->rv, ef_review_live_model(m->rv), 0, 3);
+        else if (!m->live) ef_shell_go_to(sh, 1);
+    }
     int ds = ef_gui_key_pressed(EF_GUI_KEY_EQUAL, 1) + ef_gui_key_pressed(EF_GUI_KEY_KP_ADD, 1) -
              ef_gui_key_pressed(EF_GUI_KEY_MINUS, 1) - ef_gui_key_pressed(EF_GUI_KEY_KP_SUBTRACT, 1);
     if (ds) m->speed = fminf(2.0f, fmaxf(0.1f, roundf((m->speed + 0.1f * ds) * 10) / 10));
@@ -729,8 +769,8 @@ static void key(void *p)
 static const char *hint(const void *p)
 {
     (void)p;
-    return "Space play/pause   Left/Right step   -/+ speed   M model   N method   E extracted pane   L live face   R record   X export   "
-           "Ctrl+S save the live path";
+    return "Space play/pause   Left/Right step   -/+ speed   M model   N method   E extracted pane   L live face   R record   "
+           "Home restart (live)   X export   Ctrl+S save the live path";
 }
 
 static void status(const void *p, char *buf, size_t size)

@@ -11,6 +11,7 @@
 #include "core/image.h"
 #include "core/log.h"
 #include "core/pts.h"
+#include "tracker/sequence.h"
 #include "tracker/tracker.h"
 #if defined(__has_include)
 #if __has_include("core/tem.h")
@@ -79,10 +80,9 @@ static int add_dir(EfTrackerTrainer *tr, const char *spec, long holdout)
         lmdir = colon + 1;
     }
     char **names = NULL;
-    int n = 0, rc = ef_list_dir(dir, NULL, &names, &n), used = 0;
+    int n = 0, rc = ef_tracker_seq_list_frames(dir, &names, &n), used = 0; /* the image names */
     if (rc < 0) return rc;
     for (int i = 0; i < n && rc >= 0; i++) {
-        if (!ef_image_is_image_name(names[i])) continue;
         /* --holdout-every: a name that starts with a number divisible by holdout is held out */
         if (holdout > 0 && isdigit((unsigned char)names[i][0]) && strtol(names[i], NULL, 10) % holdout == 0) continue;
         char path[4096];
@@ -157,27 +157,6 @@ static int add_video(EfTrackerTrainer *tr, const char *spec, long step)
     return rc;
 }
 
-/* Shape-only samples: every step-th .pts file (sorted) of dir; with expressive only those
- * with an open mouth or closed eyes (ef_tracker_shape_expressive). */
-static int add_shapes(EfTrackerTrainer *tr, const char *dir, long step, int expressive)
-{
-    char **names = NULL;
-    int n = 0, rc, used = 0;
-    if ((rc = ef_list_dir(dir, ".pts", &names, &n)) < 0) return rc;
-    for (int i = 0; i < n && rc >= 0; i += expressive ? 1 : (int)step) {
-        char path[4096];
-        EfShape s;
-        if ((rc = ef_path_join(path, sizeof path, dir, names[i])) < 0) break;
-        if ((rc = ef_pts_read(path, &s)) < 0) break;
-        if (expressive && (!ef_tracker_shape_expressive(&s) || (used > 0 && i % step))) continue;
-        if ((rc = ef_tracker_trainer_add_shape(tr, &s)) < 0) ef_error_prefix("%s", path);
-        else used++;
-    }
-    ef_free_names(names, n);
-    if (rc >= 0) ef_log_info("%s: %d shapes (shape model only)", dir, used);
-    return rc;
-}
-
 int ef_cli_train_tracker(int argc, char **argv)
 {
     if (ef_cli_wants_help(argc, argv)) {
@@ -191,7 +170,7 @@ int ef_cli_train_tracker(int argc, char **argv)
     char **cal = calloc((size_t)argc, sizeof *cal);
     const char **cal_dirs = calloc((size_t)argc, sizeof *cal_dirs);
     const char **shape_dirs = calloc((size_t)argc, sizeof *shape_dirs);
-    int nd = 0, nv = 0, rc = 2, ncal = 0, nsd = 0, expressive = 0;
+    int nd = 0, nv = 0, rc = 2, ncal = 0, nsd = 0, expressive = 0, used = 0;
     long step = 10, holdout = 0, modes = 24;
     EfTrackerTrainer *tr = NULL;
     EfTracker *t = NULL;
@@ -247,15 +226,23 @@ int ef_cli_train_tracker(int argc, char **argv)
         rc = ef_cli_fail(CMD);
         goto done;
     }
-    for (int i = 0; i < nd + nv + nsd; i++) { /* the image folders, then the videos, then the shapes */
-        const int r = i < nd        ? add_dir(tr, dirs[i], holdout)
-                      : i < nd + nv ? add_video(tr, videos[i - nd], step)
-                                    : add_shapes(tr, shape_dirs[i - nd - nv], step, expressive);
-        if (r < 0) {
+    for (int i = 0; i < nd; i++)
+        if (add_dir(tr, dirs[i], holdout) < 0) {
             rc = ef_cli_fail(CMD);
             goto done;
         }
-    }
+    for (int i = 0; i < nv; i++)
+        if (add_video(tr, videos[i], step) < 0) {
+            rc = ef_cli_fail(CMD);
+            goto done;
+        }
+    for (int i = 0; i < nsd; i++)
+        if (ef_tracker_trainer_add_shape_dir(tr, shape_dirs[i], (int)step, expressive, &used) < 0) {
+            rc = ef_cli_fail(CMD);
+            goto done;
+        } else {
+            ef_log_info("%s: %d shapes (shape model only)", shape_dirs[i], used);
+        }
     t = ef_tracker_trainer_finish(tr);
     if (!t) {
         rc = ef_cli_fail(CMD);
@@ -272,7 +259,6 @@ int ef_cli_train_tracker(int argc, char **argv)
             *colon = '\0';
             cal_dirs[i] = colon + 1;
         }
-        int used = 0;
         if (ef_tracker_calibrate_videos(t, (const char *const *)cal, cal_dirs, ncal, &used) < 0) {
             rc = ef_cli_fail(CMD);
             goto done;
