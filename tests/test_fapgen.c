@@ -17,54 +17,11 @@
 #include "fapgen/fapgen.h"
 #include "fapgen/fapgen_corpus.h"
 #include "fapgen/fapmap.h"
+#include "tests/testface.h"
 
-/* ---- a synthetic upright face (subject's right eye on the image left), IOD 70 ---- */
+/* ---- the synthetic upright face: ef_test_make_face (tests/testface.h) ---- */
 
-static void make_face(EfShape *s)
-{
-    for (int k = 0; k < 17; k++) {
-        double th = M_PI - k * M_PI / 16.0;
-        s->x[k] = 75.0 * cos(th);
-        s->y[k] = 90.0 * sin(th);
-    }
-    static const double brow[5][2] = {{-60, -38}, {-50, -45}, {-38, -48}, {-26, -46}, {-15, -41}};
-    for (int k = 0; k < 5; k++) {
-        s->x[17 + k] = brow[k][0];
-        s->y[17 + k] = brow[k][1];
-        s->x[26 - k] = -brow[k][0];
-        s->y[26 - k] = brow[k][1];
-    }
-    for (int k = 0; k < 4; k++) {
-        s->x[27 + k] = 0;
-        s->y[27 + k] = -25 + 10 * k;
-    }
-    static const double base[5][2] = {{-15, 18}, {-8, 21}, {0, 22}, {8, 21}, {15, 18}};
-    for (int k = 0; k < 5; k++) {
-        s->x[31 + k] = base[k][0];
-        s->y[31 + k] = base[k][1];
-    }
-    static const double reye[6][2] = {{-50, -20}, {-40, -26}, {-30, -26}, {-20, -20}, {-30, -14}, {-40, -14}};
-    static const double leye[6][2] = {{20, -20}, {30, -26}, {40, -26}, {50, -20}, {40, -14}, {30, -14}};
-    for (int k = 0; k < 6; k++) {
-        s->x[36 + k] = reye[k][0];
-        s->y[36 + k] = reye[k][1];
-        s->x[42 + k] = leye[k][0];
-        s->y[42 + k] = leye[k][1];
-    }
-    static const double mo[12][2] = {{-25, 45}, {-15, 40}, {-5, 38}, {0, 39},  {5, 38},  {15, 40},
-                                     {25, 45},  {15, 52},  {5, 55},  {0, 55}, {-5, 55}, {-15, 52}};
-    for (int k = 0; k < 12; k++) {
-        s->x[48 + k] = mo[k][0];
-        s->y[48 + k] = mo[k][1];
-    }
-    static const double mi[8][2] = {{-20, 45}, {-8, 44}, {0, 44}, {8, 44}, {20, 45}, {8, 47}, {0, 47}, {-8, 47}};
-    for (int k = 0; k < 8; k++) {
-        s->x[60 + k] = mi[k][0];
-        s->y[60 + k] = mi[k][1];
-    }
-}
-
-/* The FAPU of make_face (independent: read off its coordinates), pixels per FAPU. */
+/* The FAPU of ef_test_make_face (independent: read off its coordinates), pixels per FAPU. */
 #define FACE_ES (70.0 / 1024)    /* eye centres (-35,-20), (35,-20) */
 #define FACE_IRISD (12.0 / 1024) /* lids at -26 and -14 */
 #define FACE_ENS (42.0 / 1024)   /* eye midpoint y -20 to nose bottom y 22 */
@@ -94,7 +51,7 @@ static void test_fapu_matches_face_geometry(void **state)
     (void)state;
     EfShape f, g;
     EfFapu u;
-    make_face(&f);
+    ef_test_make_face(&f);
     assert_int_equal(ef_fapgen_fapu(&f, &u), 0);
     assert_true(fabs(u.unit[EF_FAPU_ES] - FACE_ES) < 1e-12);
     assert_true(fabs(u.unit[EF_FAPU_IRISD] - FACE_IRISD) < 1e-12);
@@ -122,10 +79,10 @@ typedef struct {
     double value;
 } Expect;
 
-/* The expression used by the exactness tests and its expected FAPs (FAPU of make_face). */
+/* The expression used by the exactness tests and its expected FAPs (FAPU of ef_test_make_face). */
 static void make_expression(EfShape *e, Expect *ex, int *nex)
 {
-    make_face(e);
+    ef_test_make_face(e);
     int n = 0;
     move(e, 8, 0, 6); /* jaw down 6 */
     ex[n++] = (Expect){3, 6 / FACE_MNS};
@@ -170,7 +127,7 @@ static void check_exact(EfFapgenAlign mode, double shear)
     EfShape f, n, e, fr;
     Expect ex[32];
     int nex;
-    make_face(&f);
+    ef_test_make_face(&f);
     make_expression(&e, ex, &nex);
     transform(&f, 0.12, 2.0, 0, 300, 200, &n);            /* neutral frame, tilted */
     transform(&e, -0.3, 1.7, shear, -40, 515, &fr);        /* expressive frame, another pose */
@@ -361,7 +318,7 @@ static void test_median_neutral_resists_one_bad_frame(void **state)
     /* 2-D: frames 1-5 the same neutral but frame 1 blocky (eyelids 2 px off): the median of 5
      * gives the true neutral's FAPs, frame 1 does not */
     EfShape f, sh[6];
-    make_face(&f);
+    ef_test_make_face(&f);
     for (int k = 0; k < 6; k++) transform(&f, 0.02 * k, 1.0 + 0.01 * k, 0, 5 * k, -3 * k, &sh[k]);
     sh[0].y[43] += 2, sh[0].y[44] += 2;
     double v[6 * EF_FAP_COUNT];
@@ -377,7 +334,7 @@ static void test_affine_removes_shear_similarity_does_not(void **state)
     check_exact(EF_FAPGEN_ALIGN_AFFINE, 0.08);
     /* with shear the similarity model leaves a residual: FAPs are not all zero */
     EfShape f, n, ft;
-    make_face(&f);
+    ef_test_make_face(&f);
     transform(&f, 0.12, 2.0, 0, 300, 200, &n);
     transform(&f, -0.3, 1.7, 0.08, -40, 515, &ft);
     EfFapu u;
@@ -397,7 +354,7 @@ static void test_affine_removes_shear_similarity_does_not(void **state)
 static double fap_after(void (*expr)(EfShape *), int id)
 {
     EfShape f, e, n, fr;
-    make_face(&f);
+    ef_test_make_face(&f);
     e = f;
     expr(&e);
     transform(&f, -0.2, 3.0, 0, 100, 100, &n);
@@ -580,7 +537,7 @@ static void test_fapmap_recovers_a_linear_truth(void **state)
     static double B[12 * EF_FAPMAP_NOUT];
     make_truth_map(B);
     EfShape f, n;
-    make_face(&f);
+    ef_test_make_face(&f);
     transform(&f, 0.1, 2.2, 0, 320, 240, &n);
     EfFapu u;
     assert_int_equal(ef_fapgen_fapu(&n, &u), 0);
@@ -695,7 +652,7 @@ static void seq_frame(int f, EfShape *out)
     EfShape n, e;
     Expect ex[32];
     int nex;
-    make_face(&n);
+    ef_test_make_face(&n);
     make_expression(&e, ex, &nex);
     double k = (f - 1) / 4.0;
     for (int i = 0; i < EF_SHAPE_N; i++) {
@@ -727,6 +684,19 @@ static void options_2d(EfFapgenOptions *o)
     o->neutral_k = 0;
     o->align = EF_FAPGEN_ALIGN_SIMILARITY;
     o->filter = EF_FAPGEN_FILTER_NONE;
+}
+
+/* Writes text into seq/<seq>/<file> of the corpus at root: fapgen then fails on seq with
+ * EF_ERR_FORMAT and a message that contains msg (the file named). */
+static void expect_format_error(const EfCorpus *c, const EfFapgenOptions *o, const char *root, const char *seq,
+                                const char *file, const char *text, const char *msg)
+{
+    char path[1024];
+    EfFapgenSeqResult r;
+    snprintf(path, sizeof path, "%s/seq/%s/%s", root, seq, file);
+    ef_test_write(path, text);
+    assert_int_equal(ef_fapgen_corpus_seq(c, seq, o, &r), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), msg));
 }
 
 /* Adds sequence id (emotion happy) to c. */
@@ -904,11 +874,7 @@ static void test_corpus_driver(void **state)
         free(keep);
     }
     /* a broken landmark file is an error naming it */
-    char path[1024];
-    snprintf(path, sizeof path, "%s/seq/b/landmarks/000003.pts", root);
-    ef_test_write(path, "version: 1\nn_points: 68\n{\n1 2\n}\n");
-    assert_int_equal(ef_fapgen_corpus_seq(c, "b", &o, &r), EF_ERR_FORMAT);
-    assert_non_null(strstr(ef_error_message(), "000003.pts"));
+    expect_format_error(c, &o, root, "b", "landmarks/000003.pts", "version: 1\nn_points: 68\n{\n1 2\n}\n", "000003.pts");
     ef_corpus_free(c);
 }
 
@@ -954,10 +920,7 @@ static void test_occluded_points_make_faps_missing(void **state)
     for (int t = 0; t < 4; t++) assert_int_equal(ob->frame[t], frames[t]);
     ef_obs_free(ob);
     /* a broken sidecar is an error naming it, and nothing is guessed */
-    snprintf(path, sizeof path, "%s/seq/a/landmarks/000004.flags", root);
-    ef_test_write(path, "emofap-flags 1\noccluded 99\n");
-    assert_int_equal(ef_fapgen_corpus_seq(c, "a", &o, &r), EF_ERR_FORMAT);
-    assert_non_null(strstr(ef_error_message(), "000004.flags:2"));
+    expect_format_error(c, &o, root, "a", "landmarks/000004.flags", "emofap-flags 1\noccluded 99\n", "000004.flags:2");
     ef_corpus_free(c);
 }
 
@@ -1296,7 +1259,7 @@ static void test_default_map(void **state)
     assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &m), 0);
     assert_true(ef_fapmap_train_frames(m) > 1000);
     EfShape f, n, out;
-    make_face(&f);
+    ef_test_make_face(&f);
     transform(&f, 0.15, 3.0, 0, 300, 250, &n);
     EfFapu u;
     assert_int_equal(ef_fapgen_fapu(&n, &u), 0);

@@ -733,6 +733,24 @@ static void bf_posterior_tri(const EfSsdbn *m, const double *ea, int T, double *
     for (int i = 0; i < T * S; i++) gamma[i] /= tot;
 }
 
+/* Eq. 6 at one frame of a 3-state, 2-mixture model: got (D values) is the mean of the
+ * v-stream Gaussians weighted by the state posteriors gamma (3 values), the mixture weights
+ * and the precisions. */
+static void check_eq6_frame(const EfSsdbn *m, const double *gamma, const double *got, int D)
+{
+    for (int d = 0; d < D; d++) {
+        double num = 0, den = 0;
+        for (int j = 0; j < 3; j++)
+            for (int k = 0; k < 2; k++) {
+                const double r = gamma[j] * exp(ef_ssdbn_log_weight(m, 1, j, k));
+                const double *mu = ef_ssdbn_mean(m, 1, j, k), *cv = ef_ssdbn_cov(m, 1, j, k);
+                num += r * mu[d] / cv[d];
+                den += r / cv[d];
+            }
+        assert_true(fabs(got[d] - num / den) < 1e-8 * (1 + fabs(num / den)));
+    }
+}
+
 /* Online with the bidirectional topology (the review mode's live face): fixed-lag posteriors
  * equal brute force over every path of the chain made bidirectional; the chain topology is
  * ef_synth_online_new's, bit for bit. */
@@ -774,17 +792,7 @@ static void test_online_bidirectional_matches_brute_force(void **state)
             const int last = fr + lag < T - 1 ? fr + lag : T - 1;
             double gamma[16 * 3];
             bf_posterior_tri(bi, ea, last + 1, gamma);
-            for (int d = 0; d < D; d++) {
-                double num = 0, den = 0;
-                for (int j = 0; j < 3; j++)
-                    for (int k = 0; k < 2; k++) {
-                        const double r = gamma[fr * 3 + j] * exp(ef_ssdbn_log_weight(bi, 1, j, k));
-                        const double *mu = ef_ssdbn_mean(bi, 1, j, k), *cv = ef_ssdbn_cov(bi, 1, j, k);
-                        num += r * mu[d] / cv[d];
-                        den += r / cv[d];
-                    }
-                assert_true(fabs(got[fr * D + d] - num / den) < 1e-8 * (1 + fabs(num / den)));
-            }
+            check_eq6_frame(bi, gamma + fr * 3, got + fr * D, D);
         }
         ef_synth_online_free(on);
         ef_synth_online_free(ch);
@@ -825,17 +833,7 @@ static void test_online_matches_brute_force(void **state)
             const int last = fr + lag < T - 1 ? fr + lag : T - 1;
             double gamma[64 * 3];
             bf_posterior(m, ea, NULL, last + 1, gamma);
-            for (int d = 0; d < D; d++) {
-                double num = 0, den = 0;
-                for (int j = 0; j < 3; j++)
-                    for (int k = 0; k < 2; k++) {
-                        const double r = gamma[fr * 3 + j] * exp(ef_ssdbn_log_weight(m, 1, j, k));
-                        const double *mu = ef_ssdbn_mean(m, 1, j, k), *cv = ef_ssdbn_cov(m, 1, j, k);
-                        num += r * mu[d] / cv[d];
-                        den += r / cv[d];
-                    }
-                assert_true(fabs(got[fr * D + d] - num / den) < 1e-8 * (1 + fabs(num / den)));
-            }
+            check_eq6_frame(m, gamma + fr * 3, got + fr * D, D);
         }
         ef_synth_online_free(on);
     }
