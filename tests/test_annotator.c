@@ -3,6 +3,7 @@
  * decode-ahead player, the browser status, the landmark-correction model (lmedit), `emofap agree`, and scripted GUI sessions under
  * Xvfb driven by xdotool (tests/gui/ scripts). */
 #include "testutil.h"
+#include "tests/testcorpus.h"
 
 #include <math.h>
 
@@ -215,13 +216,7 @@ static void make_corpus(const char *root, const char *const *ids, int nseq, int 
     EfCorpus *c = ef_corpus_create(root);
     assert_non_null(c);
     for (int s = 0; s < nseq; s++) {
-        EfCorpusSeq q;
-        memset(&q, 0, sizeof q);
-        snprintf(q.id, sizeof q.id, "%s", ids[s]);
-        snprintf(q.emotion, sizeof q.emotion, "%s", s % 2 ? "sadness" : "happy");
-        snprintf(q.split, sizeof q.split, "%s", s % 2 ? "test" : "train");
-        q.n_frames = n_frames;
-        assert_int_equal(ef_corpus_put(c, &q), 0);
+        ef_test_corpus_put(c, ids[s], s % 2 ? "sadness" : "happy", s % 2 ? "test" : "train", n_frames);
         assert_int_equal(ef_corpus_make_seq_dirs(c, ids[s]), 0);
         char dir[4096], path[4200];
         ef_corpus_seq_path(c, ids[s], "frames", dir, sizeof dir);

@@ -4,6 +4,7 @@
  * They call the library directly, not the emofap binary; expected values are computed here
  * independently (closed forms, brute force over the returned curves). */
 #include "tests/testutil.h"
+#include "tests/testcorpus.h"
 
 #include <math.h>
 
@@ -28,13 +29,10 @@ static void make_corpus(const char *root)
     const char *emo[2] = {"happy", "sad"};
     for (int e = 0; e < 2; e++)
         for (int i = 0; i < NSEQ; i++) {
-            EfCorpusSeq s = {0};
-            snprintf(s.id, sizeof s.id, "S%03d_%s", i, emo[e]);
-            snprintf(s.emotion, sizeof s.emotion, "%s", emo[e]);
-            snprintf(s.split, sizeof s.split, "%s", i < 4 ? "train" : "test");
-            s.n_frames = T;
-            assert_int_equal(ef_corpus_put(c, &s), 0);
-            assert_int_equal(ef_corpus_make_seq_dirs(c, s.id), 0);
+            char id[64];
+            snprintf(id, sizeof id, "S%03d_%s", i, emo[e]);
+            ef_test_corpus_put(c, id, emo[e], i < 4 ? "train" : "test", T);
+            assert_int_equal(ef_corpus_make_seq_dirs(c, id), 0);
             EfObs *o = ef_obs_new(T);
             assert_non_null(o);
             const double sg = e ? -1 : 1;
@@ -46,7 +44,7 @@ static void make_corpus(const char *root)
                     x[2 + k] = sg * (40 + 3 * k) * (0.5 + 0.5 * t / (double)T) + 2 * sin(0.9 * t + k + i);
             }
             char p[1024];
-            assert_int_equal(ef_corpus_seq_path(c, s.id, "obs.csv", p, sizeof p), 0);
+            assert_int_equal(ef_corpus_seq_path(c, id, "obs.csv", p, sizeof p), 0);
             assert_int_equal(ef_obs_write(p, o), 0);
             ef_obs_free(o);
         }

@@ -2,6 +2,7 @@
  * FAP -> landmark map and its file, the corpus driver and the fapgen/fapmap commands, and
  * real-data checks on ../shared/data. */
 #include "tests/testutil.h"
+#include "tests/testcorpus.h"
 
 #include <math.h>
 
@@ -699,18 +700,6 @@ static void expect_format_error(const EfCorpus *c, const EfFapgenOptions *o, con
     assert_non_null(strstr(ef_error_message(), msg));
 }
 
-/* Adds sequence id (emotion happy) to c. */
-static void put_seq(EfCorpus *c, const char *id, const char *split, int n_frames)
-{
-    EfCorpusSeq s;
-    memset(&s, 0, sizeof s);
-    snprintf(s.id, sizeof s.id, "%s", id);
-    snprintf(s.emotion, sizeof s.emotion, "happy");
-    snprintf(s.split, sizeof s.split, "%s", split);
-    s.n_frames = n_frames;
-    assert_int_equal(ef_corpus_put(c, &s), 0);
-}
-
 /* CORPUS with seq "a" (5 frames, two raters at 25 and 12.5 Hz), "b" (landmarks, no trace),
  * "c" (no landmarks). Returns the corpus root (static buffer). */
 static const char *make_test_corpus(void)
@@ -721,7 +710,7 @@ static const char *make_test_corpus(void)
     assert_non_null(c);
     const char *ids[3] = {"a", "b", "c"};
     for (int k = 0; k < 3; k++) {
-        put_seq(c, ids[k], "train", 5);
+        ef_test_corpus_put(c, ids[k], "happy", "train", 5);
         assert_int_equal(ef_corpus_make_seq_dirs(c, ids[k]), 0);
     }
     assert_int_equal(ef_corpus_save(c), 0);
@@ -1157,7 +1146,7 @@ static void test_real_corpus_end_to_end(void **state)
     snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-real"));
     EfCorpus *c = ef_corpus_create(root);
     assert_non_null(c);
-    put_seq(c, "single_face", "test", 72);
+    ef_test_corpus_put(c, "single_face", "happy", "test", 72);
     assert_int_equal(ef_corpus_save(c), 0);
     snprintf(path, sizeof path, "%s/seq/single_face", root);
     assert_int_equal(ef_mkdirs(path), 0);
@@ -1215,7 +1204,7 @@ static void test_landmark_gap(void **state)
     snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-gap"));
     EfCorpus *c = ef_corpus_create(root);
     assert_non_null(c);
-    put_seq(c, "g", "train", 4);
+    ef_test_corpus_put(c, "g", "happy", "train", 4);
     assert_int_equal(ef_corpus_save(c), 0);
     assert_int_equal(ef_corpus_make_seq_dirs(c, "g"), 0);
     const int fr[3] = {1, 2, 4};

@@ -2,6 +2,7 @@
  * estimation (closed forms, N-best vs posterior), EM monotonicity, online mode, rendering,
  * and the eval/synth/render commands. */
 #include "tests/testutil.h"
+#include "tests/testcorpus.h"
 
 #include <math.h>
 
@@ -1197,14 +1198,10 @@ static const char *make_cli_fixture(void)
         EfSsdbnSeq seqs[16];
         int ntrain = 0;
         for (int i = 0; i < NS; i++) {
-            EfCorpusSeq s;
-            memset(&s, 0, sizeof s);
-            snprintf(s.id, sizeof s.id, "S%03d_%s", i, k_emos[e]);
-            snprintf(s.emotion, sizeof s.emotion, "%s", k_emos[e]);
-            snprintf(s.split, sizeof s.split, "%s", i < 7 ? "train" : "test");
-            s.n_frames = T;
-            assert_int_equal(ef_corpus_put(c, &s), 0);
-            assert_int_equal(ef_corpus_make_seq_dirs(c, s.id), 0);
+            char id[64];
+            snprintf(id, sizeof id, "S%03d_%s", i, k_emos[e]);
+            ef_test_corpus_put(c, id, k_emos[e], i < 7 ? "train" : "test", T);
+            assert_int_equal(ef_corpus_make_seq_dirs(c, id), 0);
             xe[i] = malloc(sizeof(double) * T * 2);
             xv[i] = malloc(sizeof(double) * T * 12);
             sample_model(truth, T, xe[i], xv[i]);
@@ -1214,7 +1211,7 @@ static const char *make_cli_fixture(void)
                 ob->x[t * EF_OBS_DIM + 1] = xe[i][2 * t + 1];
                 for (int d = 0; d < 12; d++) ob->x[t * EF_OBS_DIM + 2 + d] = xv[i][12 * t + d];
             }
-            assert_int_equal(ef_corpus_seq_path(c, s.id, "obs.csv", path, sizeof path), 0);
+            assert_int_equal(ef_corpus_seq_path(c, id, "obs.csv", path, sizeof path), 0);
             assert_int_equal(ef_obs_write(path, ob), 0);
             ef_obs_free(ob);
             if (i < 7) seqs[ntrain++] = (EfSsdbnSeq){xe[i], xv[i], T};

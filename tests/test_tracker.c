@@ -2,6 +2,7 @@
  * .fit files, fitting a real face from a displaced start, pinned refit, tracking a real video
  * against dlib's reference points, "no face" results, and the detect/track/train commands. */
 #include "tests/testutil.h"
+#include "tests/testcorpus.h"
 
 #include <math.h>
 
@@ -827,13 +828,7 @@ static void test_cli_track_corpus(void **state)
     snprintf(root, sizeof root, "%s", ef_test_tmpdir("trk-track"));
     EfCorpus *c = ef_corpus_create(root);
     assert_non_null(c);
-    EfCorpusSeq q;
-    memset(&q, 0, sizeof q);
-    snprintf(q.id, sizeof q.id, "sf");
-    snprintf(q.emotion, sizeof q.emotion, "happy");
-    snprintf(q.split, sizeof q.split, "train");
-    q.n_frames = 12;
-    assert_int_equal(ef_corpus_put(c, &q), 0);
+    ef_test_corpus_put(c, "sf", "happy", "train", 12);
     assert_int_equal(ef_corpus_save(c), 0);
     assert_int_equal(ef_corpus_make_seq_dirs(c, "sf"), 0);
     snprintf(p, sizeof p, "%s/video/single_face.mp4", data);
