@@ -87,17 +87,11 @@ typedef struct {
     int action;
 } Review;
 
-static double now_ms(void)
+/* Milliseconds on clock: CLOCK_MONOTONIC (wall) or CLOCK_THREAD_CPUTIME_ID (this thread's CPU). */
+static double clock_ms(clockid_t clock)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-static double cpu_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    clock_gettime(clock, &ts);
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
@@ -243,8 +237,8 @@ static void free_name(Review *m, char *out, size_t sz)
         if (k == 1) snprintf(cand, sizeof cand, "%s", m->live_name);
         else snprintf(cand, sizeof cand, "%.60s%d", m->live_name, k);
         char path[4600];
-        snprintf(path, sizeof path, "%s/seq/%s/trace.%s.csv", m->sh->root, m->sh->seq_id, cand);
-        if (!ef_is_file(path)) {
+        ef_shell_trace_path(m->sh, m->sh->seq_id, cand, path, sizeof path);
+        if (path[0] && !ef_is_file(path)) {
             snprintf(out, sz, "%s", cand);
             return;
         }
@@ -279,10 +273,7 @@ static void start_export(Review *m)
     }
     char dir[4400], base[4600], png[4700], mp4[4700];
     snprintf(dir, sizeof dir, "%s/seq/%s/review", sh->root, sh->seq_id);
-    if (ef_mkdirs(dir) != 0) {
-        ef_shell_say(sh, EF_COL_WARN, "export: %s", ef_error_message());
-        return;
-    }
+    if (ef_mkdirs(dir) != 0) goto fail;
     for (int k = 1; k < 1000; k++) {
         snprintf(base, sizeof base, "%s/%s-%s-%s%s%.0d", dir, ef_review_model_name(m->rv, res->model), ef_synth_method_name(res->method),
                  res->rater, m->show_ext ? "-ext" : "", k > 1 ? k : 0);
@@ -290,14 +281,14 @@ static void start_export(Review *m)
         snprintf(mp4, sizeof mp4, "%s.mp4", base);
         if (!ef_is_dir(png) && !ef_is_file(mp4)) break;
     }
-    if (ef_review_export_start(m->rv, png, mp4, m->show_ext) != 0) {
-        ef_shell_say(sh, EF_COL_WARN, "export: %s", ef_error_message());
-        return;
-    }
+    if (ef_review_export_start(m->rv, png, mp4, m->show_ext) != 0) goto fail;
     m->exporting = 1;
     m->ex_done = 0;
     snprintf(m->ex_path, sizeof m->ex_path, "%s", mp4);
     ef_shell_say(sh, EF_COL_TEXT_DIM, "exporting to %s and %s/ ...", mp4, png);
+    return;
+fail:
+    ef_shell_say(sh, EF_COL_WARN, "export: %s", ef_error_message());
 }
 
 static void live_toggle(Review *m)
@@ -427,7 +418,7 @@ static void update(void *p, double dt)
         sh->cur = f;
     }
     if (m->live) {
-        double t0 = now_ms();
+        double t0 = clock_ms(CLOCK_MONOTONIC);
         if (sh->bench_frames > 0) { /* a scripted cursor */
             double ang = m->live_pushes * 0.05;
             m->live_e = 0.8 * cos(ang);
@@ -437,16 +428,16 @@ static void update(void *p, double dt)
             ef_gui_mouse_pos(&mx, &my);
             if (mx > -1e6f) ef_disc_from_screen(m->disc_cx, m->disc_cy, m->disc_r, mx, my, &m->live_e, &m->live_a);
         }
-        double c0 = cpu_ms();
+        double c0 = clock_ms(CLOCK_THREAD_CPUTIME_ID);
         int ok = ef_review_live_push(m->rv, m->live_e, m->live_a, sh->clock - m->rec_t0, m->recording, m->live_fap) == 0;
-        double c1 = cpu_ms();
+        double c1 = clock_ms(CLOCK_THREAD_CPUTIME_ID);
         ok = ok && ef_review_render_fap(m->rv, m->live_fap, m->img_syn) == 0;
-        double c2 = cpu_ms();
+        double c2 = clock_ms(CLOCK_THREAD_CPUTIME_ID);
         if (ok) {
             upload(&m->tex_syn, m->img_syn);
             m->renders++;
         }
-        double c3 = cpu_ms();
+        double c3 = clock_ms(CLOCK_THREAD_CPUTIME_ID);
         m->live_cpu_est += c1 - c0;
         m->live_cpu_warp += c2 - c1;
         m->live_cpu_upload += c3 - c2;
@@ -454,18 +445,18 @@ static void update(void *p, double dt)
             m->live_frames++;
             if (ef_review_live_count(m->rv) >= EF_REVIEW_LIVE_CAP) record_toggle(m);
         }
-        double ms = now_ms() - t0;
+        double ms = clock_ms(CLOCK_MONOTONIC) - t0;
         m->live_pushes++;
         m->live_ms_sum += ms;
         if (ms > m->live_ms_max) m->live_ms_max = ms;
         m->syn_frame = -1;
     } else if (ef_review_estimated(m->rv) && (m->syn_frame != sh->cur || m->syn_serial != ef_review_result(m->rv)->serial)) {
-        double c0 = cpu_ms();
+        double c0 = clock_ms(CLOCK_THREAD_CPUTIME_ID);
         if (ef_review_render_frame(m->rv, 0, sh->cur, m->img_syn) == 0) {
-            double c1 = cpu_ms();
+            double c1 = clock_ms(CLOCK_THREAD_CPUTIME_ID);
             upload(&m->tex_syn, m->img_syn);
             m->play_cpu_warp += c1 - c0;
-            m->play_cpu_upload += cpu_ms() - c1;
+            m->play_cpu_upload += clock_ms(CLOCK_THREAD_CPUTIME_ID) - c1;
             m->play_renders++;
             m->syn_frame = sh->cur;
             m->syn_serial = ef_review_result(m->rv)->serial;
@@ -756,14 +747,10 @@ static void key(void *p)
     if (ef_gui_key_pressed('L', 0)) m->action = ACT_LIVE_TOGGLE;
     if (ef_gui_key_pressed('R', 0)) m->action = ACT_RECORD_TOGGLE;
     if (ef_gui_key_pressed('X', 0)) m->action = ACT_EXPORT;
-    if (ef_gui_key_pressed('M', 0) && m->n_model_items > 0) { /* next model */
-        m->model_sel = (m->model_sel + 1) % m->n_model_items;
-        request(m);
-    }
-    if (ef_gui_key_pressed('N', 0)) { /* next method */
-        m->method_sel = (m->method_sel + 1) % 3;
-        request(m);
-    }
+    const int next_model = ef_gui_key_pressed('M', 0) && m->n_model_items > 0, next_method = ef_gui_key_pressed('N', 0);
+    if (next_model) m->model_sel = (m->model_sel + 1) % m->n_model_items;
+    if (next_method) m->method_sel = (m->method_sel + 1) % 3;
+    if (next_model || next_method) request(m);
 }
 
 static const char *hint(const void *p)
@@ -795,11 +782,7 @@ static void status(const void *p, char *buf, size_t size)
              m->disc_r, m->exporting, m->ex_done, m->ex_msg, m->ex_path);
 }
 
-static int unsaved(const void *p)
-{
-    const Review *m = p;
-    return m->live_unsaved;
-}
+static int unsaved(const void *p) { return ((const Review *)p)->live_unsaved; }
 
 static int save(void *p)
 {
