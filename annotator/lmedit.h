@@ -15,13 +15,14 @@
 
 #include <stddef.h>
 
+#include "core/pts.h"
 #include "core/shape.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-enum { EF_LM_CORRECTED = 1, EF_LM_OCCLUDED = 2 };
+enum { EF_LM_CORRECTED = EF_PTS_CORRECTED, EF_LM_OCCLUDED = EF_PTS_OCCLUDED };
 
 typedef struct EfLmEdit EfLmEdit;
 
@@ -89,7 +90,7 @@ void ef_lmedit_queue(const EfLmEdit *e, int *order);
  * instead of moving the whole face). Fills pin[68] with 0/1; returns the number of pins. */
 int ef_lmedit_refit_pins(const EfShape *s, const unsigned char *flags, int dragged, double anchor_iod, unsigned char *pin);
 
-/* Sidecar text I/O (format above). Parse: unknown keys ignored, indices checked (path:line). */
+/* Sidecar text I/O (format above; the implementation is core/pts.h's ef_pts_flags_*). Parse: unknown keys ignored, indices checked (path:line). */
 int ef_lmedit_flags_parse(const char *text, size_t len, const char *path, unsigned char flags[EF_SHAPE_N]);
 int ef_lmedit_flags_write(const char *path, const unsigned char flags[EF_SHAPE_N]);
 

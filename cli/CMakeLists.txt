@@ -6,7 +6,7 @@ target_compile_definitions(ef_cliutil PRIVATE EF_SOURCE_DIR="${PROJECT_SOURCE_DI
 add_executable(emofap
   main.c
   cmd_import.c cmd_info.c
-  cmd_train_tracker.c cmd_detect.c cmd_track.c
+  cmd_train_tracker.c cmd_detect.c cmd_track.c cmd_track_adapt.c
   cmd_fapgen.c cmd_fapmap.c
   cmd_train.c cmd_score.c
   cmd_synth.c cmd_render.c cmd_eval.c

@@ -35,7 +35,13 @@ static const char k_about[] =
     "files, track refuses (exit 2) and changes nothing; choose other sequences with --seq, or\n"
     "re-track with --force, which first moves the old folder aside to\n"
     "seq/<id>/landmarks.bak-YYYYMMDDTHHMMSSZ/ (UTC time of the run; never deleted by emofap).\n"
-    "A sequence's landmarks folder is replaced only when the whole sequence succeeded.";
+    "A sequence's landmarks folder is replaced only when the whole sequence succeeded.\n"
+    "\n"
+    "--adapt (person-specific re-track, the 300-VW protocol): the frames whose landmarks/\n"
+    "NNNNNN.flags marks points corrected by hand (the annotator's landmarks mode) adapt the\n"
+    "model (profile means and mean shape, the corrected frames weighted in), then every other\n"
+    "frame is re-tracked from the corrected ones and its .pts/.fit rewritten; corrected frames\n"
+    "are never touched. Refused (exit 2) when a sequence has no corrected frame.";
 
 typedef struct {
     const EfCorpus *corpus;
@@ -127,9 +133,9 @@ int ef_cli_track(int argc, char **argv)
     static const char *const backends[] = {"asm", "dlib", NULL};
     char def_model[4096];
     const char **ids = calloc((size_t)argc + 1, sizeof *ids), *pos[1] = {NULL};
-    int rc = 2, force = 0, backend = 0;
+    int rc = 2, force = 0, backend = 0, adapt = 0;
     long jobs = 1;
-    double smooth = 0;
+    double smooth = 0, prior = 5;
     EfCorpus *c = NULL;
     pthread_t *th = NULL;
     if (!ids) return 1;
@@ -139,6 +145,10 @@ int ef_cli_track(int argc, char **argv)
         EF_OPTION_INT(NULL, 'j', &jobs, "N", 1, 64, "sequences tracked in parallel, 1..64 (default 1)"),
         EF_OPTION_FLAG("--force", 0, &force, "re-track sequences that already have landmarks (the old landmarks/\n"
                                              "folder is kept as landmarks.bak-<UTC time>/; default: refuse)"),
+        EF_OPTION_FLAG("--adapt", 0, &adapt, "adapt the model to the hand-corrected frames (.flags) and re-track\n"
+                                             "the other frames (see above)"),
+        EF_OPTION_DOUBLE("--adapt-prior", 0, &prior, "P", 0, 1e9, "with --adapt: the generic model counts as P frames against the\n"
+                                                            "corrected ones (default 5; 1e9 = re-track from them unadapted)"),
         EF_OPTION_STRING("--model", 0, &model, "M", "tracker model (default SAMPLE_DATA/models/tracker.asm)"),
         EF_OPTION_DOUBLE("--smooth", 0, &smooth, "A", 0, 0.95,
                          "temporal smoothing of the written points, 0 <= A <= 0.95: out = A*previous\n"
@@ -208,6 +218,10 @@ int ef_cli_track(int argc, char **argv)
         n_ids = k;
     }
     /* never overwrite landmarks silently: they may hold hand corrections */
+    if (adapt) {
+        rc = ef_cli_track_adapt(c, ids, n_ids, model, use_dlib, prior);
+        goto done;
+    }
     if (!force) {
         int n_have = 0;
         char first[4200] = "", lm[4096];

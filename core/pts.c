@@ -1,5 +1,6 @@
 #include "core/pts.h"
 
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -136,4 +137,85 @@ int ef_pts_write(const char *path, const EfShape *s)
         xy[2 * i + 1] = s->y[i];
     }
     return ef_pts_write_xy(path, xy, EF_SHAPE_N);
+}
+
+/* ---- the correction sidecar NNNNNN.flags (docs/formats.md) ---- */
+
+static int parse_list(const char *line, const char *path, int lineno, unsigned char *flags, unsigned char bit)
+{
+    const char *p = line;
+    while (*p) {
+        while (*p == ' ' || *p == '\t') p++;
+        if (!*p || *p == '\n' || *p == '\r') break;
+        char *end;
+        long v = strtol(p, &end, 10);
+        if (end == p || v < 0 || v >= EF_SHAPE_N)
+            return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected point indices 0..67", path, lineno);
+        flags[v] |= bit;
+        p = end;
+    }
+    return 0;
+}
+
+int ef_pts_flags_parse(const char *text, size_t len, const char *path, unsigned char flags[EF_SHAPE_N])
+{
+    memset(flags, 0, EF_SHAPE_N);
+    char line[1024];
+    size_t pos = 0;
+    int lineno = 0, have_magic = 0;
+    while (pos < len) {
+        size_t k = 0;
+        while (pos < len && text[pos] != '\n') {
+            if (k + 1 < sizeof line) line[k++] = text[pos];
+            else return ef_error_set(EF_ERR_FORMAT, "%s:%d: line too long", path, lineno + 1);
+            pos++;
+        }
+        pos++;
+        line[k] = '\0';
+        lineno++;
+        if (k && line[k - 1] == '\r') line[--k] = '\0';
+        if (!have_magic) {
+            if (strcmp(line, "emofap-flags 1") != 0) return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'emofap-flags 1'", path, lineno);
+            have_magic = 1;
+            continue;
+        }
+        int rc = 0;
+        if (!strncmp(line, "corrected", 9) && (line[9] == ' ' || !line[9])) rc = parse_list(line + 9, path, lineno, flags, EF_PTS_CORRECTED);
+        else if (!strncmp(line, "occluded", 8) && (line[8] == ' ' || !line[8])) rc = parse_list(line + 8, path, lineno, flags, EF_PTS_OCCLUDED);
+        if (rc) return rc;
+    }
+    if (!have_magic) return ef_error_set(EF_ERR_FORMAT, "%s:1: empty flags file", path);
+    return 0;
+}
+
+int ef_pts_flags_write(const char *path, const unsigned char flags[EF_SHAPE_N])
+{
+    char text[1024];
+    size_t L = (size_t)snprintf(text, sizeof text, "emofap-flags 1\ncorrected");
+    for (int i = 0; i < EF_SHAPE_N; i++)
+        if (flags[i] & EF_PTS_CORRECTED) L += (size_t)snprintf(text + L, sizeof text - L, " %d", i);
+    L += (size_t)snprintf(text + L, sizeof text - L, "\noccluded");
+    for (int i = 0; i < EF_SHAPE_N; i++)
+        if (flags[i] & EF_PTS_OCCLUDED) L += (size_t)snprintf(text + L, sizeof text - L, " %d", i);
+    L += (size_t)snprintf(text + L, sizeof text - L, "\n");
+    return ef_write_file_atomic(path, text, L);
+}
+
+int ef_pts_flags_read(const char *path, unsigned char flags[EF_SHAPE_N])
+{
+    memset(flags, 0, EF_SHAPE_N);
+    if (!ef_is_file(path)) return 0;
+    size_t len = 0;
+    char *text = ef_read_file(path, 1 << 16, &len);
+    if (!text) return ef_error_code();
+    int rc = ef_pts_flags_parse(text, len, path, flags);
+    free(text);
+    return rc;
+}
+
+int ef_pts_flags_any_corrected(const unsigned char flags[EF_SHAPE_N])
+{
+    for (int i = 0; i < EF_SHAPE_N; i++)
+        if (flags[i] & EF_PTS_CORRECTED) return 1;
+    return 0;
 }

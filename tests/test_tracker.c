@@ -787,6 +787,93 @@ static void test_seq_library_track_range_direction_stops_smoothing(void **state)
     ef_remove_tree(root);
 }
 
+/* ---- person-specific adaptation (the 300-VW protocol; tracker/sequence.h) ---- */
+
+static double mean_nme_other(const EfSeqFrame *fr, const EfShape *ref, const unsigned char *corr, int n)
+{
+    double s = 0;
+    int k = 0;
+    for (int f = 0; f < n; f++)
+        if (!corr[f]) s += ef_shape_nme(&fr[f].shape, &ref[f]), k++;
+    return s / k;
+}
+
+static void test_adapt_lowers_error_of_uncorrected_frames(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    enum { NF = 72 };
+    char root[600], frames[700], lm[700], p[1024];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("trk-adapt"));
+    snprintf(frames, sizeof frames, "%s/frames", root);
+    snprintf(lm, sizeof lm, "%s/landmarks", root);
+    assert_int_equal(write_video_frames(data, frames, NF), 0);
+    static EfShape ref[NF];
+    for (int f = 0; f < NF; f++) {
+        snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f + 1);
+        assert_int_equal(ef_pts_read(p, &ref[f]), 0);
+    }
+    EfTracker *t = load_model();
+    char **names = NULL;
+    int n = 0;
+    assert_int_equal(ef_tracker_seq_list_frames(frames, &names, &n), 0);
+    static EfSeqFrame gen[NF], re[NF], ad[NF];
+    EfSeqResult r;
+    /* dlib's points of 5 frames spread over the clip stand in for hand corrections */
+    unsigned char corr[NF] = {0};
+    for (int k = 0; k < 5; k++) corr[(2 * k + 1) * NF / 10] = 1;
+    assert_null(ef_tracker_adapt(t, frames, names, n, ref, (unsigned char[NF]){0}, NULL));
+    assert_int_equal(ef_error_code(), EF_ERR_RANGE);
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, NULL, gen, &r), 0);
+    assert_int_equal(ef_tracker_seq_retrack(t, frames, names, n, ref, corr, NULL, re, &r), 0);
+    assert_int_equal(r.n_done, NF - 5);
+    EfTracker *a = ef_tracker_adapt(t, frames, names, n, ref, corr, NULL);
+    assert_non_null(a);
+    assert_true(memcmp(ef_tracker_mean(a), ef_tracker_mean(t), sizeof(double) * 2 * EF_SHAPE_N) != 0);
+    assert_int_equal(ef_tracker_seq_retrack(a, frames, names, n, ref, corr, NULL, ad, &r), 0);
+    for (int f = 0; f < NF; f++) assert_int_equal(ad[f].done, !corr[f]); /* corrected: never re-tracked */
+    double e_gen = mean_nme_other(gen, ref, corr, NF), e_re = mean_nme_other(re, ref, corr, NF),
+           e_ad = mean_nme_other(ad, ref, corr, NF);
+    printf("adapt (single_face, 5 of %d frames corrected): NME of the others generic %.4f, re-seeded %.4f, adapted %.4f\n",
+           NF, e_gen, e_re, e_ad);
+    assert_true(e_ad < e_gen);
+    /* the folder workflow: refuses without corrected frames; never rewrites a corrected frame */
+    assert_int_equal(ef_mkdirs(lm), 0);
+    int nc = -1;
+    assert_int_equal(ef_tracker_seq_adapt_folder(t, frames, lm, NULL, NULL, &nc, &r), EF_ERR_RANGE);
+    assert_int_equal(nc, 0);
+    assert_int_equal(ef_tracker_seq_write(lm, names, n, gen), 0);
+    unsigned char fl[EF_SHAPE_N] = {0};
+    fl[30] = EF_PTS_CORRECTED;
+    for (int f = 0; f < NF; f++)
+        if (corr[f]) {
+            snprintf(p, sizeof p, "%s/%06d.pts", lm, f + 1);
+            assert_int_equal(ef_pts_write(p, &ref[f]), 0);
+            snprintf(p, sizeof p, "%s/%06d.flags", lm, f + 1);
+            assert_int_equal(ef_pts_flags_write(p, fl), 0);
+        }
+    int f0 = NF / 10;
+    snprintf(p, sizeof p, "%s/%06d.pts", lm, f0 + 1);
+    size_t len0 = 0, len1 = 0;
+    char *before = ef_read_file(p, 1 << 20, &len0);
+    assert_int_equal(ef_tracker_seq_adapt_folder(t, frames, lm, NULL, NULL, &nc, &r), 0);
+    assert_int_equal(nc, 5);
+    assert_int_equal(r.n_done, NF - 5);
+    char *after = ef_read_file(p, 1 << 20, &len1);
+    assert_true(len0 == len1 && memcmp(before, after, len0) == 0);
+    free(before);
+    free(after);
+    EfShape got;
+    snprintf(p, sizeof p, "%s/%06d.pts", lm, f0 + 2);
+    assert_int_equal(ef_pts_read(p, &got), 0);
+    assert_true(ef_shape_nme(&got, &ad[f0 + 1].shape) < 1e-3);
+    ef_tracker_free(a);
+    ef_free_names(names, n);
+    ef_tracker_free(t);
+    ef_remove_tree(root);
+}
+
 static void test_cli_detect(void **state)
 {
     (void)state;
@@ -956,6 +1043,7 @@ int main(void)
         cmocka_unit_test(test_training_a_tiny_model),
         cmocka_unit_test(test_detector_gating_border_and_calibration),
         cmocka_unit_test(test_seq_library_track_range_direction_stops_smoothing),
+        cmocka_unit_test(test_adapt_lowers_error_of_uncorrected_frames),
         cmocka_unit_test(test_cli_detect),
         cmocka_unit_test(test_cli_track_corpus),
         cmocka_unit_test(test_cli_train_tracker_usage),

@@ -102,6 +102,48 @@ int ef_tracker_seq_count_pts(const char *dir);
 int ef_tracker_seq_track_folder(EfTracker *t, const char *frames_dir, const char *lm_dir, const EfSeqParams *p,
                                 const char *stamp, EfSeqResult *res, char *bak, size_t bak_size);
 
+/* ---- person-specific adaptation (the 300-VW protocol: generic fit, correct a few frames,
+ * adapt, re-track; tracker/adapt.c) ---- */
+
+typedef struct {
+    double prior; /* weight of the generic model, in frames: the corrected frames' statistics get
+                   * w = n_corrected / (n_corrected + prior) (default 5: 5 frames -> 0.5) */
+    int profiles; /* refit the per-point gray-level profile means (default 1) */
+    int shape;    /* refit the mean shape with the corrected shapes (aligned) (default 1) */
+} EfAdaptParams;
+
+/* Defaults (above). */
+void ef_tracker_adapt_params_default(EfAdaptParams *p);
+
+/* An adapted copy of t: profile means mu' = (1-w) mu + w mean(profiles sampled at the corrected
+ * shapes on their frames, every level) and mean shape m' = (1-w) m + w mean(corrected shapes
+ * similarity-aligned to m); covariances, modes and thresholds are t's. Frames i with
+ * corrected[i] != 0 (frames_dir/names[i], shape shapes[i]) are used; the others are not read.
+ * p NULL = defaults. The copy uses the default face detector. Returns a new tracker (caller
+ * frees with ef_tracker_free) or NULL (EF_ERR_RANGE when no frame is corrected; a frame's read
+ * error). t is not modified. */
+EfTracker *ef_tracker_adapt(const EfTracker *t, const char *frames_dir, char *const *names, int n,
+                            const EfShape *shapes, const unsigned char *corrected, const EfAdaptParams *p);
+
+/* Re-tracks every frame that is not corrected with t (e.g. the adapted model): backward from
+ * the first corrected frame, and forward from each corrected frame to the next one, each run
+ * seeded by the corrected shape (ef_tracker_seq_track with protect = corrected; p's smooth,
+ * progress, user, dlib are used, its start/direction/count/min_quality/protect ignored).
+ * out (n entries, caller-owned): done = 1 for the re-tracked frames, never for a corrected
+ * one. res (may be NULL) sums the runs. Returns 0 (res->stop = EF_SEQ_CANCELLED when the
+ * progress callback cancelled) or an error (EF_ERR_RANGE when no frame is corrected). */
+int ef_tracker_seq_retrack(EfTracker *t, const char *frames_dir, char *const *names, int n, const EfShape *shapes,
+                           const unsigned char *corrected, const EfSeqParams *p, EfSeqFrame *out, EfSeqResult *res);
+
+/* The folder workflow of `emofap track --adapt`: the corrected frames are those whose
+ * lm_dir/NNNNNN.flags (core/pts.h) marks any point corrected (their .pts is read); adapts t to
+ * them, re-tracks the other frames in memory, then writes their .pts and .fit (each file
+ * atomically; nothing is written when tracking failed or was cancelled; the corrected frames'
+ * files are never touched). *n_corrected (may be NULL) gets their count. Returns 0 or an error
+ * (EF_ERR_RANGE "no frame has corrected points" when there is none). */
+int ef_tracker_seq_adapt_folder(const EfTracker *t, const char *frames_dir, const char *lm_dir, const EfAdaptParams *ap,
+                                const EfSeqParams *p, int *n_corrected, EfSeqResult *res);
+
 #ifdef __cplusplus
 }
 #endif
