@@ -197,6 +197,7 @@ static void draw_help(EfShell *sh, float W, float H)
         {"O / Tab", "landmarks: occluded on/off / select the next point"},
         {"N / B", "landmarks: next / previous worst frame of the queue"},
         {"P / Shift+P", "landmarks: propagate forward / backward (Esc stops)"},
+        {"A", "landmarks: adapt the tracker to the corrected frames and re-track the others (Esc stops)"},
         {"C / I / T", "landmarks: copy previous frame / interpolate / detect+fit"},
         {"F12", "screenshot (when EMOFAP_GUI_SCREENSHOT_DIR is set)"},
     };

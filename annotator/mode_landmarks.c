@@ -31,7 +31,7 @@ static const uint32_t k_part_cols[] = {
     EF_GUI_RGBA(110, 230, 140, 255), EF_GUI_RGBA(255, 100, 120, 255), EF_GUI_RGBA(255, 160, 190, 255)};
 #define N_PARTS ((int)(sizeof k_parts / sizeof k_parts[0]))
 
-enum { ACT_NONE = 0, ACT_SAVE, ACT_COPY, ACT_INTERP, ACT_NEXT_WORST, ACT_PREV_WORST, ACT_UNDO, ACT_REDO, ACT_DETECT, ACT_PROP_FWD, ACT_PROP_BACK };
+enum { ACT_NONE = 0, ACT_SAVE, ACT_COPY, ACT_INTERP, ACT_NEXT_WORST, ACT_PREV_WORST, ACT_UNDO, ACT_REDO, ACT_DETECT, ACT_PROP_FWD, ACT_PROP_BACK, ACT_ADAPT };
 
 #define PROP_CHUNK 6         /* frames propagated per displayed frame (progress bar, cancel) */
 #define PROP_MIN_QUALITY 0.3 /* propagation stops before a frame fitted worse */
@@ -63,6 +63,11 @@ typedef struct {
     int prop_dir, prop_from, prop_at, prop_n; /* 0 = not running; frames 1-based */
     EfSeqFrame *prop_out;
     unsigned char *prop_protect;
+    /* adapt + re-track (the 300-VW protocol): propagation with the adapted model, backward from
+     * the first corrected frame then forward from each corrected frame, the same chunks */
+    EfTracker *adapt;             /* the adapted model while running, else NULL */
+    int adapt_back, adapt_next;   /* backward segment pending; next corrected frame (n + 1: none) */
+    int adapt_total, adapt_nc;
 } Lm;
 
 static int part_of(int i)
@@ -79,6 +84,8 @@ static void free_seq(Lm *m)
     free(m->prop_protect);
     m->prop_protect = NULL;
     m->prop_dir = 0;
+    ef_tracker_free(m->adapt);
+    m->adapt = NULL;
     ef_lmedit_free(m->ed);
     m->ed = NULL;
     ef_free_names(m->names, m->n_names);
@@ -331,8 +338,20 @@ static int hit(const Lm *m, float mx, float my)
     return best;
 }
 
+static int adapt_next_segment(Lm *m);
+
 static void prop_stop(Lm *m, const char *why)
 {
+    if (m->adapt) { /* adapt + re-track: the next segment, or done */
+        m->prop_dir = 0;
+        if (adapt_next_segment(m)) return;
+        ef_shell_say(m->sh, EF_COL_OK, "adapted the tracker to %d corrected frames, re-tracked %d frames; %s (Ctrl+Z undoes it)",
+                     m->adapt_nc, m->prop_n, why);
+        ef_tracker_free(m->adapt);
+        m->adapt = NULL;
+        ef_shell_autosave(m->sh);
+        return;
+    }
     ef_shell_say(m->sh, EF_COL_OK, "propagated %d frames %s from frame %d; %s (Ctrl+Z undoes it)", m->prop_n,
                  m->prop_dir > 0 ? "forward" : "backward", m->prop_from, why);
     m->prop_dir = 0;
@@ -359,6 +378,66 @@ static void prop_start(Lm *m, int dir)
     m->prop_n = 0;
 }
 
+/* Starts the propagation run of the next re-track segment; 0 when there is none left. */
+static int adapt_next_segment(Lm *m)
+{
+    int n = m->n_names;
+    while (m->adapt_back || m->adapt_next <= n) {
+        int f, dir;
+        if (m->adapt_back) {
+            f = m->adapt_next;
+            dir = -1;
+            m->adapt_back = 0;
+        } else {
+            f = m->adapt_next;
+            dir = 1;
+            int g = ef_lmedit_next_corrected(m->ed, f);
+            m->adapt_next = g > 0 ? g : n + 1;
+        }
+        if ((dir > 0 && f >= n) || (dir < 0 && f <= 1)) continue;
+        m->prop_dir = dir;
+        m->prop_from = m->prop_at = f;
+        return 1;
+    }
+    return 0;
+}
+
+/* Adapt + re-track: the adapted model (tracker/sequence.h) from the corrected frames, then every
+ * other frame re-tracked from them in propagation chunks (never a corrected frame). */
+static void adapt_start(Lm *m)
+{
+    EfShell *sh = m->sh;
+    int n = m->n_names, nc = 0;
+    if (!m->tracker) {
+        ef_shell_say(sh, EF_COL_WARN, "adapt + re-track needs a tracker model");
+        return;
+    }
+    EfShape *shapes = calloc((size_t)n, sizeof *shapes);
+    if (!m->prop_out) m->prop_out = calloc((size_t)n, sizeof *m->prop_out);
+    if (!m->prop_protect) m->prop_protect = calloc((size_t)n, 1);
+    if (!shapes || !m->prop_out || !m->prop_protect) {
+        free(shapes);
+        return;
+    }
+    for (int g = 1; g <= n; g++) {
+        m->prop_protect[g - 1] = (unsigned char)(ef_lmedit_corrected(m->ed, g) && ef_lmedit_has(m->ed, g));
+        if (m->prop_protect[g - 1]) shapes[g - 1] = *ef_lmedit_shape(m->ed, g), nc++;
+    }
+    if (nc == 0) ef_shell_say(sh, EF_COL_WARN, "adapt + re-track needs frames corrected by hand: correct a few first");
+    else if (!(m->adapt = ef_tracker_adapt(m->tracker, m->frames_dir, (char *const *)m->player_names, n, shapes,
+                                            m->prop_protect, NULL)))
+        ef_shell_say(sh, EF_COL_WARN, "adapt: %s", ef_error_message());
+    free(shapes);
+    if (!m->adapt) return;
+    ef_lmedit_checkpoint(m->ed, 1, n);
+    m->adapt_nc = nc;
+    m->adapt_total = n - nc;
+    m->prop_n = 0;
+    m->adapt_back = 1;
+    m->adapt_next = ef_lmedit_corrected(m->ed, 1) ? 1 : ef_lmedit_next_corrected(m->ed, 1);
+    if (!adapt_next_segment(m)) prop_stop(m, "nothing to re-track");
+}
+
 /* One chunk of the propagation: frames prop_at + dir ... tracked from prop_at's shape; frames
  * corrected by hand stop it (they are never overwritten), so does a fit below PROP_MIN_QUALITY. */
 static void prop_step(Lm *m)
@@ -372,11 +451,13 @@ static void prop_step(Lm *m)
     p.start_shape = &start;
     p.direction = m->prop_dir;
     p.count = PROP_CHUNK;
-    p.min_quality = PROP_MIN_QUALITY;
+    p.min_quality = m->adapt ? 0 : PROP_MIN_QUALITY; /* adapt: re-track every frame */
     p.protect = m->prop_protect;
-    if (ef_tracker_seq_track(m->tracker, m->frames_dir, (char *const *)m->player_names, m->n_names, &p, m->prop_out, &res)) {
+    if (ef_tracker_seq_track(m->adapt ? m->adapt : m->tracker, m->frames_dir, (char *const *)m->player_names, m->n_names, &p, m->prop_out, &res)) {
         ef_shell_say(sh, EF_COL_WARN, "propagation: %s", ef_error_message());
         m->prop_dir = 0;
+        ef_tracker_free(m->adapt);
+        m->adapt = NULL;
         return;
     }
     int last = m->prop_at;
@@ -408,6 +489,7 @@ static void run_action(Lm *m)
     else if (act == ACT_NEXT_WORST) go_worst(m, 1);
     else if (act == ACT_PROP_FWD) prop_start(m, 1);
     else if (act == ACT_PROP_BACK) prop_start(m, -1);
+    else if (act == ACT_ADAPT) adapt_start(m);
     else if (act == ACT_PREV_WORST) go_worst(m, -1);
     else if (act == ACT_UNDO) {
         if (ef_lmedit_undo(m->ed, &g) == 0) {
@@ -446,7 +528,11 @@ static void update(void *p, double dt)
     (void)dt;
     if (!m->ed && load_seq(m)) return;
     if (m->prop_dir) { /* propagating: one chunk per displayed frame, Escape cancels */
-        if (ef_gui_key_pressed(EF_GUI_KEY_ESCAPE, 0)) prop_stop(m, "cancelled");
+        if (ef_gui_key_pressed(EF_GUI_KEY_ESCAPE, 0)) {
+            m->adapt_back = 0;
+            m->adapt_next = m->n_names + 1; /* adapt + re-track: no further segment */
+            prop_stop(m, "cancelled");
+        }
         else prop_step(m);
         return;
     }
@@ -577,13 +663,14 @@ static void draw_side(Lm *m)
     if (ef_gui_button("next worst (N) >", 0, 0)) m->action = ACT_NEXT_WORST;
     if (m->prop_dir) {
         char ov[64];
-        int total = m->prop_dir > 0 ? m->n_names - m->prop_from : m->prop_from - 1;
-        snprintf(ov, sizeof ov, "propagating: %d / %d (Esc)", m->prop_n, total);
+        int total = m->adapt ? m->adapt_total : m->prop_dir > 0 ? m->n_names - m->prop_from : m->prop_from - 1;
+        snprintf(ov, sizeof ov, "%s: %d / %d (Esc)", m->adapt ? "re-tracking (adapted)" : "propagating", m->prop_n, total);
         ef_gui_progress_bar(total > 0 ? (float)m->prop_n / total : 1, -1, 0, ov);
     } else {
         if (ef_gui_button("<< Propagate (Shift+P)", 0, 0)) m->action = ACT_PROP_BACK;
         ef_gui_same_line(-1);
         if (ef_gui_button("Propagate (P) >>", 0, 0)) m->action = ACT_PROP_FWD;
+        if (ef_gui_button("Adapt + re-track (A)", 0, 0)) m->action = ACT_ADAPT;
     }
     if (ef_gui_button_colored("Save + FAPs (Ctrl+S)", EF_GUI_RGBA(40, 120, 60, 255), 0, 0)) m->action = ACT_SAVE;
     ef_gui_text("%d frames edited, unsaved", ef_lmedit_n_dirty(m->ed));
@@ -660,6 +747,7 @@ static void key(void *p)
     if (ef_gui_key_pressed('C', 0)) m->action = ACT_COPY;
     if (ef_gui_key_pressed('I', 0)) m->action = ACT_INTERP;
     if (ef_gui_key_pressed('T', 0)) m->action = ACT_DETECT;
+    if (ef_gui_key_pressed('A', 0)) m->action = ACT_ADAPT;
     if (ef_gui_key_pressed('P', 0)) m->action = shift ? ACT_PROP_BACK : ACT_PROP_FWD;
     if (ef_gui_key_pressed('F', 0)) m->fine = !m->fine;
     if (ef_gui_key_pressed(EF_GUI_KEY_0, 0)) ef_frameview_reset(&m->view);
@@ -682,7 +770,7 @@ static void key(void *p)
 static const char *hint(const void *p)
 {
     (void)p;
-    return "drag a point   F fine   O occluded   U unpin   N/B worst   P propagate   C copy prev   I interpolate   Ctrl+Z undo   Ctrl+S save+FAPs";
+    return "drag a point   F fine   O occluded   U unpin   N/B worst   P propagate   A adapt+re-track   C copy prev   I interpolate   Ctrl+Z undo   Ctrl+S save+FAPs";
 }
 
 static void status(const void *p, char *buf, size_t size)
@@ -690,9 +778,9 @@ static void status(const void *p, char *buf, size_t size)
     const Lm *m = p;
     size_t L = strlen(buf);
     int first = m->ed && m->queue && m->queue_version == ef_lmedit_version(m->ed) ? m->queue[0] : 0;
-    snprintf(buf + L, size - L, "lm_loaded=%d\nlm_view=%.3f %.3f %.5f\nlm_sel=%d\nlm_drag=%d\nlm_dirty=%d\nlm_fine=%d\nlm_queue_first=%d\nlm_refits=%ld\nlm_autosaved=%d\nlm_prop=%d\nlm_prop_n=%d\n",
+    snprintf(buf + L, size - L, "lm_loaded=%d\nlm_view=%.3f %.3f %.5f\nlm_sel=%d\nlm_drag=%d\nlm_dirty=%d\nlm_fine=%d\nlm_queue_first=%d\nlm_refits=%ld\nlm_autosaved=%d\nlm_prop=%d\nlm_prop_n=%d\nlm_adapt=%d\n",
              m->ed != NULL, m->view.ox, m->view.oy, m->view.scale, m->sel, m->drag, m->ed ? ef_lmedit_n_dirty(m->ed) : 0, m->fine,
-             first, m->n_refits, m->ed && ef_lmedit_n_dirty(m->ed) > 0 && ef_lmedit_version(m->ed) == m->autosaved_version, m->prop_dir, m->prop_n);
+             first, m->n_refits, m->ed && ef_lmedit_n_dirty(m->ed) > 0 && ef_lmedit_version(m->ed) == m->autosaved_version, m->prop_dir, m->prop_n, m->adapt != NULL);
 }
 
 const EfMode ef_mode_landmarks = {
