@@ -866,6 +866,57 @@ static void test_gui_landmarks(void **state)
     ef_remove_tree(root);
 }
 
+/* Adapt + re-track (A) in the landmarks mode: dlib's points of 5 frames as the corrections; the
+ * other 67 frames are re-tracked with the adapted model (lower error vs dlib than the generic
+ * track), the corrected frames are left as they were. */
+static void test_gui_landmarks_adapt(void **state)
+{
+    (void)state;
+    if (!gui_available()) skip();
+    char video[1024], root[512], cmd[4096], path[1300];
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    snprintf(video, sizeof video, "%s/video/single_face.mp4", data);
+    if (!ef_is_file(video)) skip();
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("gui-lm-adapt"));
+    ef_remove_tree(root);
+    snprintf(cmd, sizeof cmd, "%s import video '%s' '%s' --id sf >/dev/null 2>&1 && %s track '%s' --seq sf >/dev/null 2>&1",
+             EF_EMOFAP_BIN, video, root, EF_EMOFAP_BIN, root);
+    assert_int_equal(system(cmd), 0);
+    enum { NF = 72 };
+    static EfShape ref[NF], before[NF];
+    unsigned char corr[NF] = {0}, fl[EF_SHAPE_N];
+    memset(fl, EF_LM_CORRECTED, sizeof fl);
+    for (int k = 0; k < 5; k++) corr[(2 * k + 1) * NF / 10] = 1;
+    for (int f = 0; f < NF; f++) {
+        snprintf(path, sizeof path, "%s/video/single_face.dlib68/%06d.pts", data, f + 1);
+        assert_int_equal(ef_pts_read(path, &ref[f]), 0);
+        snprintf(path, sizeof path, "%s/seq/sf/landmarks/%06d.pts", root, f + 1);
+        if (corr[f]) assert_int_equal(ef_pts_write(path, &ref[f]), 0);
+        assert_int_equal(ef_pts_read(path, &before[f]), 0);
+        snprintf(path, sizeof path, "%s/seq/sf/landmarks/%06d.flags", root, f + 1);
+        if (corr[f]) assert_int_equal(ef_lmedit_flags_write(path, fl), 0);
+    }
+    setenv("SEQ", "sf", 1);
+    setenv("NOTHER", "67", 1);
+    assert_int_equal(run_driver("adapt_session.sh", root, "lm-adapt"), 0);
+    double e0 = 0, e1 = 0;
+    for (int f = 0; f < NF; f++) {
+        EfShape s;
+        snprintf(path, sizeof path, "%s/seq/sf/landmarks/%06d.pts", root, f + 1);
+        assert_int_equal(ef_pts_read(path, &s), 0);
+        if (corr[f]) {
+            for (int i = 0; i < EF_SHAPE_N; i++) assert_true(fabs(s.x[i] - before[f].x[i]) < 2e-3 && fabs(s.y[i] - before[f].y[i]) < 2e-3);
+            continue;
+        }
+        e0 += ef_shape_nme(&before[f], &ref[f]) / (NF - 5);
+        e1 += ef_shape_nme(&s, &ref[f]) / (NF - 5);
+    }
+    fprintf(stderr, "GUI adapt + re-track: NME of the 67 other frames %.4f -> %.4f\n", e0, e1);
+    assert_true(e1 < e0);
+    ef_remove_tree(root);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -881,6 +932,7 @@ int main(void)
         cmocka_unit_test(test_gui_trace_session),
         cmocka_unit_test(test_gui_crash_restore),
         cmocka_unit_test(test_gui_landmarks),
+        cmocka_unit_test(test_gui_landmarks_adapt),
     };
     /* e.g. EF_TEST_FILTER=test_gui_landmarks runs only it; EF_TEST_SKIP skips it (ctest runs
      * the landmarks session as its own test, test_annotator_landmarks) */
