@@ -1011,6 +1011,24 @@ static void test_cli_track_corpus(void **state)
     snprintf(cmd, sizeof cmd, "%s track %s --force --model %s/corpus.tsv", EF_EMOFAP_BIN, root, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
     assert_non_null(strstr(err, "corpus.tsv:1"));
+    /* --adapt: refused without corrected frames (exit 2, nothing changed); with frame 5
+     * corrected (.flags) it re-tracks the other 11 frames and leaves frame 5 as it is */
+    snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.pts", root);
+    char *before5 = ef_read_file(p, 1 << 20, &len2);
+    assert_non_null(before5);
+    snprintf(cmd, sizeof cmd, "%s track %s --seq sf --adapt", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "no frame has corrected points"));
+    snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.flags", root);
+    ef_test_write(p, "emofap-flags 1\ncorrected 8\noccluded\n");
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_non_null(strstr(err, "re-tracked 11 frames"));
+    snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.pts", root);
+    size_t len5;
+    now = ef_read_file(p, 1 << 20, &len5);
+    assert_true(now && len5 == len2 && memcmp(now, before5, len5) == 0);
+    free(now);
+    free(before5);
     ef_remove_tree(root);
 }
 
