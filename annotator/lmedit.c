@@ -283,18 +283,6 @@ int ef_lmedit_refit_pins(const EfShape *s, const unsigned char *flags, int dragg
     return k;
 }
 
-/* ---- sidecar ---- */
-
-int ef_lmedit_flags_parse(const char *text, size_t len, const char *path, unsigned char flags[EF_SHAPE_N])
-{
-    return ef_pts_flags_parse(text, len, path, flags);
-}
-
-int ef_lmedit_flags_write(const char *path, const unsigned char flags[EF_SHAPE_N])
-{
-    return ef_pts_flags_write(path, flags);
-}
-
 int ef_lmedit_load_dir(EfLmEdit *e, const char *dir, const char *const *names, int mark_dirty, int *n_read)
 {
     char path[4096];
@@ -313,7 +301,7 @@ int ef_lmedit_load_dir(EfLmEdit *e, const char *dir, const char *const *names, i
                 size_t len = 0;
                 char *text = ef_read_file(path, 1 << 16, &len);
                 if (!text) return ef_error_code();
-                int rc = ef_lmedit_flags_parse(text, len, path, fr->flags);
+                int rc = ef_lmflags_parse(text, len, path, fr->flags);
                 free(text);
                 if (rc) return rc;
             }
@@ -338,7 +326,7 @@ int ef_lmedit_save_dir(const EfLmEdit *e, const char *dir, const char *const *na
         snprintf(path, sizeof path, "%s/%s.pts", dir, names[f - 1]);
         if (ef_pts_write(path, &fr->shape)) return ef_error_code();
         snprintf(path, sizeof path, "%s/%s.flags", dir, names[f - 1]);
-        if (ef_lmedit_flags_write(path, fr->flags)) return ef_error_code();
+        if (ef_lmflags_write(path, fr->flags)) return ef_error_code();
         k++;
     }
     if (n_written) *n_written = k;

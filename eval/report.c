@@ -10,6 +10,7 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/fsutil.h"
+#include "core/txn.h"
 #include "eval/eval.h"
 #include "plot/plot.h"
 
@@ -70,12 +71,6 @@ static void bputs_html(Buf *b, const char *s)
     }
 }
 
-static void fmt_num(char *buf, size_t n, double v, const char *fmt)
-{
-    if (isnan(v)) snprintf(buf, n, "-");
-    else snprintf(buf, n, fmt, v);
-}
-
 int ef_eval_report_check(const char *dir)
 {
     if (ef_is_file(dir)) return ef_error_set(EF_ERR_USAGE, "%s: the report folder is a file", dir);
@@ -112,20 +107,17 @@ static void html_tables(Buf *h, const EfEvalResult *r)
     for (int i = 0; i <= NM; i++) {
         const EfEvalAcc *a = &r->acc[i];
         if (a->n_seq == 0) continue;
-        char r1[32], r2[32], s1[32], s2[32];
-        fmt_num(r1, sizeof r1, ef_eval_acc_rmse(a, -1), "%.2f");
-        fmt_num(r2, sizeof r2, ef_eval_acc_r(a, -1), "%.3f");
-        fmt_num(s1, sizeof s1, ef_eval_acc_smooth(a, 0), "%.3f");
-        fmt_num(s2, sizeof s2, ef_eval_acc_smooth(a, 1), "%.3f");
+        char c[4][32];
+        ef_eval_acc_cells(a, c);
         bprintf(h, "<tr><td>%s</td><td>%d</td><td>%ld</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td></tr>\n",
-                i < NM ? ms->names[i] : "all", a->n_seq, a->frames, r1, r2, s1, s2);
+                i < NM ? ms->names[i] : "all", a->n_seq, a->frames, c[0], c[1], c[2], c[3]);
     }
     bprintf(h, "</table>\n<h2>Per FAP (all emotions)</h2>\n<table><tr><th>FAP</th><th>RMSE (FAPU)</th>"
                "<th>mean Pearson r</th></tr>\n");
     for (int k = 0; k < NF; k++) {
         char r1[32], r2[32];
-        fmt_num(r1, sizeof r1, ef_eval_acc_rmse(&r->acc[NM], k), "%.2f");
-        fmt_num(r2, sizeof r2, ef_eval_acc_r(&r->acc[NM], k), "%.3f");
+        ef_eval_format(r1, sizeof r1, ef_eval_acc_rmse(&r->acc[NM], k), "%.2f");
+        ef_eval_format(r2, sizeof r2, ef_eval_acc_r(&r->acc[NM], k), "%.3f");
         bprintf(h, "<tr><td>%d</td><td>%s</td><td>%s</td></tr>\n", ef_obs_fap_ids[k], r1, r2);
     }
     for (int pass = 0; pass < 2; pass++) { /* the full emotion x FAP breakdown */
@@ -138,7 +130,7 @@ static void html_tables(Buf *h, const EfEvalResult *r)
             bprintf(h, "<tr><td>%s</td>", ms->names[i]);
             for (int k = 0; k < NF; k++) {
                 char v[32];
-                fmt_num(v, sizeof v, pass ? ef_eval_acc_r(&r->acc[i], k) : ef_eval_acc_rmse(&r->acc[i], k),
+                ef_eval_format(v, sizeof v, pass ? ef_eval_acc_r(&r->acc[i], k) : ef_eval_acc_rmse(&r->acc[i], k),
                         pass ? "%.3f" : "%.2f");
                 bprintf(h, "<td>%s</td>", v);
             }
@@ -194,10 +186,12 @@ int ef_eval_write_report(const EfEvalResult *r, const char *dir)
 {
     int rc = ef_eval_report_check(dir);
     if (rc) return rc;
-    char tmp[4096], p[4096];
-    const int n = snprintf(tmp, sizeof tmp, "%.4000s.partial-%ld", dir, (long)getpid());
-    if (n < 0 || (size_t)n >= sizeof tmp) return ef_error_set(EF_ERR_RANGE, "%s: path too long", dir);
-    if ((rc = ef_mkdirs(tmp)) != 0) return rc;
+    /* all-or-nothing (core/txn.h): staged in a unique folder beside dir, synced, swapped in */
+    static const char *const owned[] = {"*.png", "index.html", "metrics.tsv", NULL};
+    char p[4096];
+    EfTxn *t = ef_txn_begin(dir, owned);
+    if (!t) return ef_error_code();
+    const char *tmp = ef_txn_dir(t);
     Buf html = {0}, tsv = {0};
     const EfModelSet *ms = r->models;
     bprintf(&tsv, "id\temotion\tframes\trmse\tpearson\tsmooth_est\tsmooth_ext\tclass_synth\tclass_extracted\n");
@@ -217,19 +211,12 @@ int ef_eval_write_report(const EfEvalResult *r, const char *dir)
     if ((rc = ef_write_file_atomic(p, html.s, html.n)) != 0) goto fail;
     snprintf(p, sizeof p, "%.4000s/metrics.tsv", tmp);
     if ((rc = ef_write_file_atomic(p, tsv.s, tsv.n)) != 0) goto fail;
-    if (ef_is_dir(dir) && rmdir(dir) != 0) {
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot replace the empty report folder", dir);
-        goto fail;
-    }
-    if (rename(tmp, dir) != 0) {
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot rename the finished report into place", dir);
-        goto fail;
-    }
+    rc = ef_txn_commit(t);
     free(html.s);
     free(tsv.s);
-    return 0;
+    return rc;
 fail:
-    ef_remove_tree(tmp);
+    ef_txn_abort(t);
     free(html.s);
     free(tsv.s);
     return rc;

@@ -18,6 +18,8 @@ typedef struct {
                                (ef_fapgen_sequence_ex; used when neutral_frame is 0) */
     EfFapgenAlign align;    /* head-motion model (default pose3d) */
     EfFapgenFilter filter;  /* temporal filter (default median3) */
+    int covered_only;       /* 1: a trace covering fewer frames than the sequence is accepted and
+                               obs.csv holds the covered frames only (default 0: EF_ERR_FORMAT) */
 } EfFapgenOptions;
 
 /* Defaults (docs/fapgen.md has the measurements): all raters averaged; the neutral is the
@@ -32,6 +34,15 @@ void ef_fapgen_options_default(EfFapgenOptions *o);
  * EF_ERR_NOTFOUND if the folder is absent or holds no .pts, EF_ERR_FORMAT for a bad name or
  * file (message names it). */
 int ef_fapgen_load_landmarks(const char *dir, EfShape **shapes, int **frames, int *n);
+/* The occluded points of frames[0..n-1] of landmarks folder dir, from the landmark mode's
+ * correction sidecars (NNNNNN.flags beside NNNNNN.pts, core/lmflags.h): *occluded gets
+ * n * 68 bytes, 1 = occluded (all 0 for a frame without a sidecar). The frame files are
+ * named as ef_fapgen_load_landmarks found them (6-digit frame numbers, or any width).
+ * Caller frees *occluded. Returns 0 or the sidecar's parse error (naming path:line). */
+int ef_fapgen_load_occlusion(const char *dir, const int *frames, int n, unsigned char **occluded);
+/* 1 if FAP def needs one of the occluded[68] points (its defining points, or for a left/right
+ * pair the point itself): such a FAP is not measured on that frame. */
+int ef_fapgen_fap_occluded(const EfFapDef *def, const unsigned char *occluded);
 
 /* FAP tracks of a whole sequence: values (n x EF_FAP_COUNT, row-major, fractional FAPU)
  * relative to shapes[neutral_index], head motion removed with `align`, then filtered.
@@ -58,10 +69,20 @@ typedef struct {
     int wrote_fap;        /* 1 if faps.fap was written */
     int wrote_obs;        /* 1 if obs.csv was written */
     int n_raters;         /* traces joined (averaged) */
+    int n_occluded_faps;  /* (frame, FAP) values left missing in faps.fap: an occluded point */
+    int n_occluded_frames; /* landmark frames left out of obs.csv: a 12-FAP point occluded */
     char note[512];       /* why something was skipped ("" if nothing) */
+    char raters[256];     /* the raters joined, comma-separated ("" if none) */
+    char warn[512];       /* trace length warnings (over-long, covered part only; "" if none) */
 } EfFapgenSeqResult;
 
-/* Processes one sequence: writes seq/<id>/faps.fap and, when a trace exists, seq/<id>/obs.csv.
+/* Processes one sequence under its lock (seq/<id>/.lock; EF_ERR_BUSY when another run holds it):
+ * writes seq/<id>/faps.fap and, when a trace exists, seq/<id>/obs.csv, both staged first and
+ * renamed in together (a failed second rename puts the old faps.fap back). A trace whose last
+ * time covers fewer frames than the landmarks is EF_ERR_FORMAT naming the file, the frames
+ * covered and expected (o->covered_only: obs.csv gets the covered frames, res->warn says so); a
+ * trace longer than the sequence by more than a second is reported in res->warn. A landmarks
+ * file whose points all coincide is EF_ERR_FORMAT naming it.
  * Returns 0 (see res for what was written, or skipped: no landmarks gives wrote_fap = 0 and a
  * note; no trace gives wrote_obs = 0 and a note, and removes an obs.csv left by an earlier
  * run, which would no longer match faps.fap), or an error for bad input files. */

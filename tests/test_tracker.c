@@ -11,6 +11,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/linalg.h"
+#include "core/lmflags.h"
 #include "core/pts.h"
 #include "core/tem.h"
 #include "tracker/sequence.h"
@@ -845,13 +846,13 @@ static void test_adapt_lowers_error_of_uncorrected_frames(void **state)
     assert_int_equal(nc, 0);
     assert_int_equal(ef_tracker_seq_write(lm, names, n, gen), 0);
     unsigned char fl[EF_SHAPE_N] = {0};
-    fl[30] = EF_PTS_CORRECTED;
+    fl[30] = EF_LM_CORRECTED;
     for (int f = 0; f < NF; f++)
         if (corr[f]) {
             snprintf(p, sizeof p, "%s/%06d.pts", lm, f + 1);
             assert_int_equal(ef_pts_write(p, &ref[f]), 0);
             snprintf(p, sizeof p, "%s/%06d.flags", lm, f + 1);
-            assert_int_equal(ef_pts_flags_write(p, fl), 0);
+            assert_int_equal(ef_lmflags_write(p, fl), 0);
         }
     int f0 = NF / 10;
     snprintf(p, sizeof p, "%s/%06d.pts", lm, f0 + 1);

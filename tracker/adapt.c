@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/image.h"
+#include "core/lmflags.h"
 #include "core/pts.h"
 #include "tracker/asm_internal.h"
 #include "tracker/profile.h"
@@ -220,10 +221,11 @@ int ef_tracker_seq_adapt_folder(const EfTracker *t, const char *frames_dir, cons
         snprintf(stem, sizeof stem, "%s", names[i]);
         char *d = strrchr(stem, '.');
         if (d) *d = '\0';
-        snprintf(path, sizeof path, "%s/%s.flags", lm_dir, stem);
-        if ((rc = ef_pts_flags_read(path, fl)) < 0) goto done;
-        if (!ef_pts_flags_any_corrected(fl)) continue;
+        int any = 0;
         snprintf(path, sizeof path, "%s/%s.pts", lm_dir, stem);
+        if ((rc = ef_lmflags_read_for(path, fl, NULL)) < 0) goto done;
+        for (int k = 0; k < EF_SHAPE_N; k++) any |= (fl[k] & EF_LM_CORRECTED) != 0;
+        if (!any) continue;
         if ((rc = ef_pts_read(path, &shapes[i])) < 0) goto done;
         corr[i] = 1;
         nc++;
