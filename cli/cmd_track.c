@@ -1,6 +1,5 @@
 /* emofap track: landmarks through a corpus' sequences (seq/<id>/frames -> seq/<id>/landmarks). */
 #define _POSIX_C_SOURCE 200809L
-#include <pthread.h>
 #include <time.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -10,14 +9,10 @@
 #include "cli/opt.h"
 #include "core/corpus.h"
 #include "core/error.h"
-#include "core/lock.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "tracker/sequence.h"
 #include "tracker/tracker.h"
-#ifdef EF_HAVE_DLIB
-#include "adapters/dlib.h"
-#endif
 
 #define CMD "track"
 
@@ -46,105 +41,12 @@ static const char k_about[] =
     "while it is tracked: a sequence another emofap run (track, fapgen, the annotator) holds\n"
     "fails with exit 2 \"locked by another emofap run\".";
 
-typedef struct {
-    const EfCorpus *corpus;
-    const char *model, *cascade;
-    int use_dlib;
-    double smooth;
-    const char *stamp; /* UTC time of the run, for landmarks.bak-<stamp> (--force) */
-    int force;
-    int skipped_late; /* sequences another run tracked after the check (under mu) */
-    const char **ids;
-    int n_ids;
-    int next;        /* next sequence index (under mu) */
-    int failed;      /* first error code */
-    char msg[1024];  /* its message */
-    long frames_done;
-    pthread_mutex_t mu;
-} Job;
-
-static int on_frame(void *user, int frame, int done)
+/* The progress bar follows the frames of every worker. */
+static int on_frames(void *user, long frames_done)
 {
-    Job *job = user;
-    (void)frame, (void)done;
-    pthread_mutex_lock(&job->mu);
-    ef_progress_step(++job->frames_done);
-    pthread_mutex_unlock(&job->mu);
+    (void)user;
+    ef_progress_step(frames_done);
     return 0;
-}
-
-typedef struct {
-    EfTracker *t;
-    struct EfDlib *dl;
-} Worker;
-
-static int track_seq(Job *job, Worker *w, const char *id)
-{
-    char frames[4096], lm[4096], bak[4300], seqdir[4096];
-    int rc;
-    if ((rc = ef_corpus_seq_path(job->corpus, id, "frames", frames, sizeof frames)) < 0) return rc;
-    if ((rc = ef_corpus_seq_path(job->corpus, id, "landmarks", lm, sizeof lm)) < 0) return rc;
-    if ((rc = ef_corpus_seq_path(job->corpus, id, ".", seqdir, sizeof seqdir)) < 0) return rc;
-    /* the sequence lock (track_folder takes it again, counted): another run on this sequence
-     * is EF_ERR_BUSY (exit 2); under it, landmarks another run wrote since the check are kept */
-    EfLock *lock = ef_lock_dir(seqdir);
-    if (!lock) return ef_error_code();
-    if (!job->force && ef_tracker_seq_count_pts(lm) > 0) {
-        ef_log_warn("%s: skipped: %s was tracked meanwhile by another run", id, lm);
-        pthread_mutex_lock(&job->mu);
-        job->skipped_late++;
-        pthread_mutex_unlock(&job->mu);
-        ef_lock_release(lock);
-        return 0;
-    }
-    EfSeqParams p;
-    ef_tracker_seq_params_default(&p);
-    p.smooth = job->smooth;
-    p.progress = on_frame;
-    p.user = job;
-    p.dlib = w->dl;
-    EfSeqResult r;
-    rc = ef_tracker_seq_track_folder(w->t, frames, lm, &p, job->stamp, &r, bak, sizeof bak);
-    ef_lock_release(lock);
-    if (rc < 0) return rc;
-    ef_log_info("%s: %d frames, %d re-detections, %d lost, mean quality %.3f", id, r.n_done, r.redetected, r.lost,
-                r.n_done ? r.quality_sum / r.n_done : 0.0);
-    if (bak[0]) ef_log_info("%s: the previous landmarks are kept in %s", id, bak);
-    return 0;
-}
-
-static void *worker(void *arg)
-{
-    Job *job = arg;
-    Worker w;
-    memset(&w, 0, sizeof w);
-    int rc = 0;
-#ifdef EF_HAVE_DLIB
-    if (job->use_dlib) {
-        if (!(w.dl = ef_dlib_new(NULL))) rc = ef_error_code();
-    } else
-#endif
-    {
-        if (!(w.t = ef_tracker_load(job->model))) rc = ef_error_code();
-        else rc = ef_tracker_set_cascade(w.t, job->cascade);
-    }
-    for (;;) {
-        pthread_mutex_lock(&job->mu);
-        int i = job->failed ? job->n_ids : job->next++;
-        if (rc < 0 && !job->failed) {
-            job->failed = rc;
-            snprintf(job->msg, sizeof job->msg, "%s", ef_error_message());
-        }
-        pthread_mutex_unlock(&job->mu);
-        if (rc < 0 || i >= job->n_ids) break;
-        rc = track_seq(job, &w, job->ids[i]);
-        if (rc < 0) ef_error_prefix("sequence %s", job->ids[i]);
-    }
-    ef_tracker_free(w.t);
-#ifdef EF_HAVE_DLIB
-    ef_dlib_free(w.dl);
-#endif
-    return NULL;
 }
 
 int ef_cli_track(int argc, char **argv)
@@ -157,7 +59,6 @@ int ef_cli_track(int argc, char **argv)
     long jobs = 1;
     double smooth = 0, prior = 5;
     EfCorpus *c = NULL;
-    pthread_t *th = NULL;
     if (!ids) return 1;
     EfOptList seqs = {ids, 0, argc + 1}, positional = {pos, 0, 1};
     const EfOpt opts[] = {
@@ -276,35 +177,21 @@ int ef_cli_track(int argc, char **argv)
     strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &tmv);
     long total = 0;
     for (int i = 0; i < n_ids; i++) total += ef_corpus_seq(c, ef_corpus_find(c, ids[i]))->n_frames;
-    Job job;
-    memset(&job, 0, sizeof job);
-    job.corpus = c;
-    job.model = model;
-    job.cascade = cascade;
-    job.use_dlib = use_dlib;
-    job.smooth = smooth;
-    job.stamp = stamp;
-    job.force = force;
-    job.ids = ids;
-    job.n_ids = n_ids;
-    pthread_mutex_init(&job.mu, NULL);
-    if (jobs > n_ids) jobs = n_ids > 0 ? n_ids : 1;
-    th = calloc((size_t)jobs, sizeof *th);
-    if (!th) {
-        rc = 1;
-        pthread_mutex_destroy(&job.mu);
-        goto done;
-    }
+    EfCorpusTrackParams tp;
+    ef_tracker_corpus_params_default(&tp);
+    tp.model = model;
+    tp.cascade = cascade;
+    tp.use_dlib = use_dlib;
+    tp.smooth = smooth;
+    tp.stamp = stamp;
+    tp.force = force;
+    tp.jobs = (int)jobs;
+    tp.progress = on_frames;
+    EfCorpusTrackResult job;
     ef_progress_begin("track", total > 0 ? total : 1);
-    int started = 0;
-    for (long j = 0; j < jobs; j++)
-        if (pthread_create(&th[j], NULL, worker, &job) == 0) started++;
-    if (started == 0) worker(&job);
-    for (int j = 0; j < started; j++) pthread_join(th[j], NULL);
+    int trc = ef_tracker_track_corpus(c, ids, n_ids, &tp, &job);
     ef_progress_end();
-    pthread_mutex_destroy(&job.mu);
-    if (job.failed) {
-        ef_error_set(job.failed, "%s", job.msg);
+    if (trc < 0) {
         rc = ef_cli_fail(CMD);
         goto done;
     }
@@ -313,7 +200,6 @@ int ef_cli_track(int argc, char **argv)
                n_ids - job.skipped_late, n_ids - job.skipped_late == 1 ? "" : "s", n_skipped + job.skipped_late);
     rc = 0;
 done:
-    free(th);
     free(ids);
     ef_corpus_free(c);
     return rc;

@@ -639,6 +639,82 @@ static int cancel_after_3(void *user, int frame, int done)
     return done >= 3;
 }
 
+
+static int count_progress(void *user, long frames_done)
+{
+    long *n = user;
+    *n = frames_done;
+    return 0;
+}
+
+static int cancel_at_once(void *user, long frames_done)
+{
+    (void)user, (void)frames_done;
+    return 1;
+}
+
+/* The corpus driver behind `emofap track -j N`: two sequences on two threads, each near
+ * dlib's points; the progress callback sees every frame; cancelling writes nothing (the
+ * lock held by another process is tested through the binary in test_reliability). */
+static void test_track_corpus_library(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    enum { NF = 6 };
+    char root[700], p[1024];
+    snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("trk-corpus"));
+    EfCorpus *c = ef_corpus_create(root);
+    assert_non_null(c);
+    const char *ids[2] = {"s1", "s2"};
+    for (int k = 0; k < 2; k++) {
+        EfCorpusSeq s;
+        memset(&s, 0, sizeof s);
+        snprintf(s.id, sizeof s.id, "%s", ids[k]);
+        snprintf(s.emotion, sizeof s.emotion, "happy");
+        snprintf(s.split, sizeof s.split, "train");
+        s.n_frames = NF;
+        assert_int_equal(ef_corpus_put(c, &s), 0);
+        assert_int_equal(ef_corpus_make_seq_dirs(c, ids[k]), 0);
+        snprintf(p, sizeof p, "%s/seq/%s/frames", root, ids[k]);
+        assert_int_equal(write_video_frames(data, p, NF), 0);
+    }
+    assert_int_equal(ef_corpus_save(c), 0);
+    char model[1024];
+    snprintf(model, sizeof model, "%s/sample_data/models/tracker.asm", EF_SOURCE_DIR);
+    EfCorpusTrackParams tp;
+    ef_tracker_corpus_params_default(&tp);
+    tp.model = model;
+    tp.jobs = 2;
+    tp.stamp = "test";
+    /* cancelled at the first frame: nothing is written */
+    tp.progress = cancel_at_once;
+    EfCorpusTrackResult res;
+    assert_int_equal(ef_tracker_track_corpus(c, ids, 2, &tp, &res), EF_ERR_USAGE);
+    for (int k = 0; k < 2; k++) {
+        snprintf(p, sizeof p, "%s/seq/%s/landmarks", root, ids[k]);
+        assert_int_equal(ef_tracker_seq_count_pts(p), 0);
+    }
+    /* both tracked on two threads */
+    long seen = 0;
+    tp.progress = count_progress;
+    tp.user = &seen;
+    assert_int_equal(ef_tracker_track_corpus(c, ids, 2, &tp, &res), 0);
+    assert_int_equal(res.tracked, 2);
+    assert_int_equal(res.frames, 2 * NF);
+    assert_int_equal(seen, 2 * NF);
+    for (int k = 0; k < 2; k++)
+        for (int f = 1; f <= NF; f++) {
+            EfShape got, ref;
+            snprintf(p, sizeof p, "%s/seq/%s/landmarks/%06d.pts", root, ids[k], f);
+            assert_int_equal(ef_pts_read(p, &got), 0);
+            snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f);
+            assert_int_equal(ef_pts_read(p, &ref), 0);
+            assert_true(ef_shape_nme(&got, &ref) < 0.08);
+        }
+    ef_corpus_free(c);
+}
+
 static void test_seq_library_track_range_direction_stops_smoothing(void **state)
 {
     (void)state;
@@ -1061,6 +1137,7 @@ int main(void)
         cmocka_unit_test(test_training_a_tiny_model),
         cmocka_unit_test(test_detector_gating_border_and_calibration),
         cmocka_unit_test(test_seq_library_track_range_direction_stops_smoothing),
+        cmocka_unit_test(test_track_corpus_library),
         cmocka_unit_test(test_adapt_lowers_error_of_uncorrected_frames),
         cmocka_unit_test(test_cli_detect),
         cmocka_unit_test(test_cli_track_corpus),

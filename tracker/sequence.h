@@ -16,6 +16,7 @@
 
 #include <stddef.h>
 
+#include "core/corpus.h"
 #include "core/shape.h"
 #include "tracker/tracker.h"
 
@@ -145,6 +146,38 @@ int ef_tracker_seq_retrack(EfTracker *t, const char *frames_dir, char *const *na
  * (EF_ERR_RANGE "no frame has corrected points" when there is none). */
 int ef_tracker_seq_adapt_folder(const EfTracker *t, const char *frames_dir, const char *lm_dir, const EfAdaptParams *ap,
                                 const EfSeqParams *p, int *n_corrected, EfSeqResult *res);
+
+/* ---------------------------------------------------------------- a corpus on threads
+ *
+ * `emofap track CORPUS [-j N]`: every listed sequence through ef_tracker_seq_track_folder
+ * (frames/ -> landmarks/, all-or-nothing, the old folder kept as landmarks.bak-<stamp> with
+ * force), on jobs worker threads, each with its own tracker. Each sequence is locked while it
+ * is tracked (core/lock.h: another run holding it fails the call with EF_ERR_BUSY); without
+ * force a sequence whose landmarks another run wrote since the caller's check is skipped and
+ * counted. The first error stops the other workers after their current sequence. */
+typedef struct {
+    const char *model;   /* ASM model file (unused with use_dlib) */
+    const char *cascade; /* face detector cascade; NULL = the default (dlib HOG when built) */
+    int use_dlib;        /* dlib's detector + predictor on every frame instead of the ASM */
+    double smooth;       /* EfSeqParams.smooth */
+    int force;           /* re-track sequences that have landmarks (backup kept) */
+    int jobs;            /* worker threads, >= 1 (default 1; at most one per sequence) */
+    const char *stamp;   /* the backup folder's suffix (the caller's UTC time of the run) */
+    /* frames done so far over all workers (called under a lock); nonzero cancels: the
+     * sequences in progress keep their old landmarks. May be NULL. */
+    int (*progress)(void *user, long frames_done);
+    void *user;
+} EfCorpusTrackParams;
+typedef struct {
+    int tracked;      /* sequences tracked */
+    int skipped_late; /* skipped: another run tracked them after the caller's check */
+    long frames;      /* frames tracked */
+} EfCorpusTrackResult;
+void ef_tracker_corpus_params_default(EfCorpusTrackParams *p);
+/* ids: n_ids sequence ids of c (caller-owned). Returns 0 or the first error (EF_ERR_BUSY for a
+ * sequence another run holds; EF_ERR_USAGE "cancelled" when progress asked to stop). */
+int ef_tracker_track_corpus(const EfCorpus *c, const char *const *ids, int n_ids, const EfCorpusTrackParams *p,
+                            EfCorpusTrackResult *res);
 
 #ifdef __cplusplus
 }
