@@ -12,6 +12,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/linalg.h"
+#include "core/lmflags.h"
 #include "core/pts.h"
 #include "core/tem.h"
 #include "tracker/sequence.h"
@@ -631,6 +632,82 @@ static int cancel_after_3(void *user, int frame, int done)
     return done >= 3;
 }
 
+
+static int count_progress(void *user, long frames_done)
+{
+    long *n = user;
+    *n = frames_done;
+    return 0;
+}
+
+static int cancel_at_once(void *user, long frames_done)
+{
+    (void)user, (void)frames_done;
+    return 1;
+}
+
+/* The corpus driver behind `emofap track -j N`: two sequences on two threads, each near
+ * dlib's points; the progress callback sees every frame; cancelling writes nothing (the
+ * lock held by another process is tested through the binary in test_reliability). */
+static void test_track_corpus_library(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    enum { NF = 6 };
+    char root[700], p[1024];
+    snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("trk-corpus"));
+    EfCorpus *c = ef_corpus_create(root);
+    assert_non_null(c);
+    const char *ids[2] = {"s1", "s2"};
+    for (int k = 0; k < 2; k++) {
+        EfCorpusSeq s;
+        memset(&s, 0, sizeof s);
+        snprintf(s.id, sizeof s.id, "%s", ids[k]);
+        snprintf(s.emotion, sizeof s.emotion, "happy");
+        snprintf(s.split, sizeof s.split, "train");
+        s.n_frames = NF;
+        assert_int_equal(ef_corpus_put(c, &s), 0);
+        assert_int_equal(ef_corpus_make_seq_dirs(c, ids[k]), 0);
+        snprintf(p, sizeof p, "%s/seq/%s/frames", root, ids[k]);
+        assert_int_equal(write_video_frames(data, p, NF), 0);
+    }
+    assert_int_equal(ef_corpus_save(c), 0);
+    char model[1024];
+    snprintf(model, sizeof model, "%s/sample_data/models/tracker.asm", EF_SOURCE_DIR);
+    EfCorpusTrackParams tp;
+    ef_tracker_corpus_params_default(&tp);
+    tp.model = model;
+    tp.jobs = 2;
+    tp.stamp = "test";
+    /* cancelled at the first frame: nothing is written */
+    tp.progress = cancel_at_once;
+    EfCorpusTrackResult res;
+    assert_int_equal(ef_tracker_track_corpus(c, ids, 2, &tp, &res), EF_ERR_USAGE);
+    for (int k = 0; k < 2; k++) {
+        snprintf(p, sizeof p, "%s/seq/%s/landmarks", root, ids[k]);
+        assert_int_equal(ef_tracker_seq_count_pts(p), 0);
+    }
+    /* both tracked on two threads */
+    long seen = 0;
+    tp.progress = count_progress;
+    tp.user = &seen;
+    assert_int_equal(ef_tracker_track_corpus(c, ids, 2, &tp, &res), 0);
+    assert_int_equal(res.tracked, 2);
+    assert_int_equal(res.frames, 2 * NF);
+    assert_int_equal(seen, 2 * NF);
+    for (int k = 0; k < 2; k++)
+        for (int f = 1; f <= NF; f++) {
+            EfShape got, ref;
+            snprintf(p, sizeof p, "%s/seq/%s/landmarks/%06d.pts", root, ids[k], f);
+            assert_int_equal(ef_pts_read(p, &got), 0);
+            snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f);
+            assert_int_equal(ef_pts_read(p, &ref), 0);
+            assert_true(ef_shape_nme(&got, &ref) < 0.08);
+        }
+    ef_corpus_free(c);
+}
+
 static void test_seq_library_track_range_direction_stops_smoothing(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
@@ -778,6 +855,93 @@ static void test_seq_library_track_range_direction_stops_smoothing(void **state)
     ef_remove_tree(root);
 }
 
+/* ---- person-specific adaptation (the 300-VW protocol; tracker/sequence.h) ---- */
+
+static double mean_nme_other(const EfSeqFrame *fr, const EfShape *ref, const unsigned char *corr, int n)
+{
+    double s = 0;
+    int k = 0;
+    for (int f = 0; f < n; f++)
+        if (!corr[f]) s += ef_shape_nme(&fr[f].shape, &ref[f]), k++;
+    return s / k;
+}
+
+static void test_adapt_lowers_error_of_uncorrected_frames(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    enum { NF = 72 };
+    char root[600], frames[700], lm[700], p[1024];
+    snprintf(root, sizeof root, "%s", ef_test_tmpdir("trk-adapt"));
+    snprintf(frames, sizeof frames, "%s/frames", root);
+    snprintf(lm, sizeof lm, "%s/landmarks", root);
+    assert_int_equal(write_video_frames(data, frames, NF), 0);
+    static EfShape ref[NF];
+    for (int f = 0; f < NF; f++) {
+        snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f + 1);
+        assert_int_equal(ef_pts_read(p, &ref[f]), 0);
+    }
+    EfTracker *t = load_model();
+    char **names = NULL;
+    int n = 0;
+    assert_int_equal(ef_tracker_seq_list_frames(frames, &names, &n), 0);
+    static EfSeqFrame gen[NF], re[NF], ad[NF];
+    EfSeqResult r;
+    /* dlib's points of 5 frames spread over the clip stand in for hand corrections */
+    unsigned char corr[NF] = {0};
+    for (int k = 0; k < 5; k++) corr[(2 * k + 1) * NF / 10] = 1;
+    assert_null(ef_tracker_adapt(t, frames, names, n, ref, (unsigned char[NF]){0}, NULL));
+    assert_int_equal(ef_error_code(), EF_ERR_RANGE);
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, NULL, gen, &r), 0);
+    assert_int_equal(ef_tracker_seq_retrack(t, frames, names, n, ref, corr, NULL, re, &r), 0);
+    assert_int_equal(r.n_done, NF - 5);
+    EfTracker *a = ef_tracker_adapt(t, frames, names, n, ref, corr, NULL);
+    assert_non_null(a);
+    assert_true(memcmp(ef_tracker_mean(a), ef_tracker_mean(t), sizeof(double) * 2 * EF_SHAPE_N) != 0);
+    assert_int_equal(ef_tracker_seq_retrack(a, frames, names, n, ref, corr, NULL, ad, &r), 0);
+    for (int f = 0; f < NF; f++) assert_int_equal(ad[f].done, !corr[f]); /* corrected: never re-tracked */
+    double e_gen = mean_nme_other(gen, ref, corr, NF), e_re = mean_nme_other(re, ref, corr, NF),
+           e_ad = mean_nme_other(ad, ref, corr, NF);
+    printf("adapt (single_face, 5 of %d frames corrected): NME of the others generic %.4f, re-seeded %.4f, adapted %.4f\n",
+           NF, e_gen, e_re, e_ad);
+    assert_true(e_ad < e_gen);
+    /* the folder workflow: refuses without corrected frames; never rewrites a corrected frame */
+    assert_int_equal(ef_mkdirs(lm), 0);
+    int nc = -1;
+    assert_int_equal(ef_tracker_seq_adapt_folder(t, frames, lm, NULL, NULL, &nc, &r), EF_ERR_RANGE);
+    assert_int_equal(nc, 0);
+    assert_int_equal(ef_tracker_seq_write(lm, names, n, gen), 0);
+    unsigned char fl[EF_SHAPE_N] = {0};
+    fl[30] = EF_LM_CORRECTED;
+    for (int f = 0; f < NF; f++)
+        if (corr[f]) {
+            snprintf(p, sizeof p, "%s/%06d.pts", lm, f + 1);
+            assert_int_equal(ef_pts_write(p, &ref[f]), 0);
+            snprintf(p, sizeof p, "%s/%06d.flags", lm, f + 1);
+            assert_int_equal(ef_lmflags_write(p, fl), 0);
+        }
+    int f0 = NF / 10;
+    snprintf(p, sizeof p, "%s/%06d.pts", lm, f0 + 1);
+    size_t len0 = 0, len1 = 0;
+    char *before = ef_read_file(p, 1 << 20, &len0);
+    assert_int_equal(ef_tracker_seq_adapt_folder(t, frames, lm, NULL, NULL, &nc, &r), 0);
+    assert_int_equal(nc, 5);
+    assert_int_equal(r.n_done, NF - 5);
+    char *after = ef_read_file(p, 1 << 20, &len1);
+    assert_true(len0 == len1 && memcmp(before, after, len0) == 0);
+    free(before);
+    free(after);
+    EfShape got;
+    snprintf(p, sizeof p, "%s/%06d.pts", lm, f0 + 2);
+    assert_int_equal(ef_pts_read(p, &got), 0);
+    assert_true(ef_shape_nme(&got, &ad[f0 + 1].shape) < 1e-3);
+    ef_tracker_free(a);
+    ef_free_names(names, n);
+    ef_tracker_free(t);
+    ef_remove_tree(root);
+}
+
 static void test_cli_detect(void **state)
 {
     (void)state;
@@ -898,6 +1062,23 @@ static void test_cli_track_corpus(void **state)
     assert_non_null(strstr(err, "nosuch"));
     assert_int_equal(ef_test_emofap(err, sizeof err, "track %s --force --model %s/corpus.tsv", root, root), 2);
     assert_non_null(strstr(err, "corpus.tsv:1"));
+    /* --adapt: refused without corrected frames (exit 2, nothing changed); with frame 5
+     * corrected (.flags) it succeeds and leaves frame 5 as it is (the library test counts the frames) */
+    snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.pts", root);
+    char *before5 = ef_read_file(p, 1 << 20, &len2);
+    assert_non_null(before5);
+    snprintf(cmd, sizeof cmd, "%s track %s --seq sf --adapt", EF_EMOFAP_BIN, root);
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "no frame has corrected points"));
+    snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.flags", root);
+    ef_test_write(p, "emofap-flags 1\ncorrected 8\noccluded\n");
+    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.pts", root);
+    size_t len5;
+    now = ef_read_file(p, 1 << 20, &len5);
+    assert_true(now && len5 == len2 && memcmp(now, before5, len5) == 0);
+    free(now);
+    free(before5);
     ef_remove_tree(root);
 }
 
@@ -927,6 +1108,8 @@ int main(void)
         cmocka_unit_test(test_training_a_tiny_model),
         cmocka_unit_test(test_detector_gating_border_and_calibration),
         cmocka_unit_test(test_seq_library_track_range_direction_stops_smoothing),
+        cmocka_unit_test(test_track_corpus_library),
+        cmocka_unit_test(test_adapt_lowers_error_of_uncorrected_frames),
         cmocka_unit_test(test_cli_detect),
         cmocka_unit_test(test_cli_track_corpus),
         cmocka_unit_test(test_cli_train_tracker_usage),
