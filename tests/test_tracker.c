@@ -1067,12 +1067,11 @@ static void test_cli_track_corpus(void **state)
     snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.pts", root);
     char *before5 = ef_read_file(p, 1 << 20, &len2);
     assert_non_null(before5);
-    snprintf(cmd, sizeof cmd, "%s track %s --seq sf --adapt", EF_EMOFAP_BIN, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "track %s --seq sf --adapt", root), 2);
     assert_non_null(strstr(err, "no frame has corrected points"));
     snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.flags", root);
     ef_test_write(p, "emofap-flags 1\ncorrected 8\noccluded\n");
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "track %s --seq sf --adapt", root), 0);
     snprintf(p, sizeof p, "%s/seq/sf/landmarks/000005.pts", root);
     size_t len5;
     now = ef_read_file(p, 1 << 20, &len5);
