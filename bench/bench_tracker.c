@@ -452,6 +452,8 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
                     printf(" %.6g %.6g", fabs(lw - rw) / (lw + rw), 80.0 / ef_shape_interocular_outer(&s)); /* yaw, 1/size */
                     printf(" %.6f\n", fi.nme_hat);
                 }
+                if (getenv("BENCH_OPEN")) /* per frame: lip and eye openings, ours and dlib's */
+                    printf("OPEN %s %d %.5f %.5f %.5f %.5f\n", name, frame, lip_open(&s), lip_open(&r), eye_open(&s), eye_open(&r));
                 if (getenv("BENCH_TRACE")) printf("  %s %d nme %.4f cost %.3f d2 %.3f st %d nh %.4f\n", name, frame, e, fi.cost, fi.shape_d2, fi.status, fi.nme_hat);
                 if (e > worst) {
                     worst = e;

@@ -1,27 +1,34 @@
 #!/usr/bin/env python3
-"""Which scores the tracking quality should be calibrated on, decided on the calibration clip only.
+"""Which scores the tracking quality should be calibrated on, and how well it ranks error on a clip
+it was not calibrated on.
 
 Reads the `FEAT` lines of `BENCH_FEATS=1 bench_tracker` (per frame: NME vs dlib's points, the
 calibration features of ef_asm_calib_features, then candidates not in the calibration: the jaw
-part's d2 and move, a yaw proxy |d(30,2) - d(14,30)| / sum, 80 / eye distance in px; nme_hat) and fits the same ridge regression as
-ef_tracker_calibrate (NME capped at 0.3, ridge 1e-3 of each diagonal entry but the bias) with
-each feature set. On the first file (the calibration clip, cap12_edit): Spearman of the
-prediction with the NME in-sample and under blocked K-fold cross-validation (K contiguous
-blocks of frames, each predicted by the fit on the others: a within-clip held-out figure).
-On the other files (held out): Spearman of the calibration clip's fit, for checking only.
+part's d2 and move, a yaw proxy |d(30,2) - d(14,30)| / sum, 80 / eye distance in px; nme_hat) and
+fits the same ridge regression as ef_tracker_calibrate (NME capped at 0.3, ridge 1e-3 of each
+diagonal entry but the bias) with each feature set. Per set:
+  - leave one clip out: for each file, the Spearman of the prediction with the NME when the fit
+    uses the other files only (the held-out figure of a calibration on all the clips, which is
+    what train_default.sh ships);
+  - blocked K-fold cross-validation within the first file (K contiguous blocks of frames, each
+    predicted by the fit on the others).
 
-usage: bench/quality_cv.py CALIB.txt [HELDOUT.txt ...]
+usage: bench/quality_cv.py FEAT.txt [FEAT.txt ...]
 """
 import math, sys
 
-SETS = {  # feature columns (0 = bias) of ef_asm_calib_features
-    "9 scores (before)": list(range(9)),
-    "+ mouth/eye sub-model d2": list(range(11)),
-    "+ jaw sub-model d2": list(range(11)) + [11],
-    "+ jaw sub-model move": list(range(11)) + [12],
-    "+ jaw d2 and move": list(range(11)) + [11, 12],
-    "+ yaw proxy": list(range(11)) + [13],
-    "+ 1/face size": list(range(11)) + [14],
+CAL = list(range(12))  # 1, d2, cost, validator, 5 region costs, mouth d2, eye d2, motion
+SHIPPED = [c for c in CAL if c != 10]  # ef_tracker_calibrate leaves the eye term at 0
+SETS = {  # feature columns (0 = bias)
+    "9 scores (issue 13 start)": list(range(9)),
+    "+ mouth and eye d2 (calib 11)": list(range(11)),
+    "+ mouth d2": list(range(10)),
+    "+ mouth and eye d2 + motion": CAL,
+    "+ mouth d2 + motion (shipped)": SHIPPED,
+    "shipped + jaw d2": SHIPPED + [12],
+    "shipped + jaw move": SHIPPED + [13],
+    "shipped + yaw proxy": SHIPPED + [14],
+    "shipped + 1/face size": SHIPPED + [15],
 }
 
 
@@ -96,14 +103,21 @@ def predict(w, f):
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
-    cal = load(sys.argv[1])
-    held = [(p, load(p)) for p in sys.argv[2:]]
-    ys = [y for y, _ in cal]
-    n = len(cal)
+    clips = [(p, load(p)) for p in sys.argv[1:]]
+    print("Spearman of the predicted NME with the NME")
     for name, cols in SETS.items():
-        xs = [[f[c] for c in cols] for _, f in cal]
-        w = ridge(xs, ys)
-        out = ["in-sample %.3f" % spearman([predict(w, x) for x in xs], ys)]
+        out = []
+        if len(clips) > 1:
+            for k, (path, rows) in enumerate(clips):
+                train = [r for j, (_, rs) in enumerate(clips) if j != k for r in rs]
+                w = ridge([[f[c] for c in cols] for _, f in train], [y for y, _ in train])
+                out.append("%s %.3f" % (path, spearman([predict(w, [f[c] for c in cols]) for _, f in rows],
+                                                       [y for y, _ in rows])))
+            out = ["leave one clip out: " + ", ".join(out)]
+        rows = clips[0][1]
+        xs = [[f[c] for c in cols] for _, f in rows]
+        ys = [y for y, _ in rows]
+        n = len(rows)
         for k_folds in (2, 5):
             pred = [0.0] * n
             for k in range(k_folds):
@@ -111,11 +125,8 @@ def main():
                 wk = ridge(xs[:lo] + xs[hi:], ys[:lo] + ys[hi:])
                 for i in range(lo, hi):
                     pred[i] = predict(wk, xs[i])
-            out.append("%d-fold blocked CV %.3f" % (k_folds, spearman(pred, ys)))
-        for path, rows in held:
-            out.append("%s %.3f" % (path, spearman([predict(w, [f[c] for c in cols]) for _, f in rows],
-                                                   [y for y, _ in rows])))
-        print("%-26s %s" % (name, ", ".join(out)))
+            out.append("%s %d-fold blocked CV %.3f" % (clips[0][0], k_folds, spearman(pred, ys)))
+        print("%-32s %s" % (name, "; ".join(out)))
 
 
 if __name__ == "__main__":

@@ -864,8 +864,8 @@ static void test_robust_weights_under_occlusion(void **state)
 /* ---- the commands ---- */
 
 /* Issue 13: detector choice, faceless frames, loss and recovery through gating, a face leaving
- * the frame, the quality calibration (against a closed form, with a sub-model term; a "calib 9" model
- * reads with 0 for those terms) and the per-point confidences. */
+ * the frame, the quality calibration (against a closed form, with a sub-model and the motion term;
+ * "calib 9" and "calib 11" models read with 0 for the terms they lack) and the per-point confidences. */
 static void test_detector_gating_border_and_calibration(void **state)
 {
     (void)state;
@@ -930,8 +930,9 @@ static void test_detector_gating_border_and_calibration(void **state)
     for (int i = 0; i < EF_SHAPE_N; i++) st2.shape.x[i] -= sh; /* as if it had moved there smoothly */
     assert_int_equal(ef_tracker_track(t, shifted, &st2, &s, &fi), 0);
     assert_int_equal(fi.status, EF_TRACK_LOST);
-    /* calibration: with nme = 0.01 + 0.02 shape_d2 + 0.01 mouth d2 exactly, the calibrated
-     * prediction of any new fit is that plane (ridge shrinkage 1e-3) */
+    /* calibration: with nme = 0.01 + 0.02 shape_d2 + 0.01 mouth d2 + 0.3 motion exactly, the
+     * calibrated prediction of any new fit is that plane (ridge shrinkage 1e-3); the eye term,
+     * which the calibration leaves out, gets weight 0 even where it would explain the error */
     EfFitInfo fits[60];
     double nme[60];
     unsigned seed = 5;
@@ -942,19 +943,57 @@ static void test_detector_gating_border_and_calibration(void **state)
         fits[k].val_score = 0.2 * urand(&seed);
         for (int i = 0; i < EF_SHAPE_N; i++) fits[k].point_cost[i] = 0.2 + 2 * urand(&seed);
         for (int p = 0; p < 3; p++) fits[k].part_d2[p] = 3 * urand(&seed);
-        nme[k] = 0.01 + 0.02 * fits[k].shape_d2 + 0.01 * fits[k].part_d2[0];
+        fits[k].motion = 0.05 * urand(&seed);
+        nme[k] = 0.01 + 0.02 * fits[k].shape_d2 + 0.01 * fits[k].part_d2[0] + 0.3 * fits[k].motion;
     }
     assert_int_equal(ef_tracker_calibrate(t, fits, nme, 10), EF_ERR_RANGE);
     assert_int_equal(ef_tracker_calibrate(t, fits, nme, 60), 0);
     s = ref[2];
     assert_int_equal(ef_tracker_fit(t, g[2], &s, 1, &fi), 0);
+    assert_true(fi.motion == 0); /* a single fit has no previous frame */
     double closed = 0.01 + 0.02 * fi.shape_d2 + 0.01 * fi.part_d2[0];
     fprintf(stderr, "  calibrated: nme_hat %.5f, closed form %.5f (mouth d2 %.3f)\n", fi.nme_hat, closed,
             fi.part_d2[0]);
     assert_true(fi.part_d2[0] > 0 && fi.part_d2[1] > 0 && fi.part_d2[2] > 0); /* the default model refines */
     assert_true(fabs(fi.nme_hat - closed) < 2e-3);
     assert_true(fabs(fi.quality - 1 / (1 + exp((fi.nme_hat - 0.08) / 0.02))) < 1e-12);
-    /* a model file from before the sub-model terms ("calib 9") reads with 0 for them */
+    /* a tracked frame's motion term: frame 3 from frame 1's reference shape, against the least-
+     * squares similarity in closed form (complex numbers: z = sum conj(a) b / sum |a|^2, centred) */
+    EfTrackState st3;
+    ef_tracker_state_reset(&st3);
+    st3.shape = ref[0];
+    st3.have = 1;
+    EfFitInfo ft;
+    assert_int_equal(ef_tracker_track(t, g[2], &st3, &s, &ft), 0);
+    assert_int_equal(ft.status, EF_TRACK_FIT);
+    {
+        double ax = 0, ay = 0, bx = 0, by = 0;
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            ax += ref[0].x[i] / EF_SHAPE_N, ay += ref[0].y[i] / EF_SHAPE_N;
+            bx += s.x[i] / EF_SHAPE_N, by += s.y[i] / EF_SHAPE_N;
+        }
+        double zr = 0, zi = 0, aa = 0;
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            double pr = ref[0].x[i] - ax, pi = ref[0].y[i] - ay, qr = s.x[i] - bx, qi = s.y[i] - by;
+            zr += pr * qr + pi * qi;
+            zi += pr * qi - pi * qr;
+            aa += pr * pr + pi * pi;
+        }
+        zr /= aa, zi /= aa;
+        double ss = 0;
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            double pr = ref[0].x[i] - ax, pi = ref[0].y[i] - ay;
+            ss += pow(s.x[i] - bx - (zr * pr - zi * pi), 2) + pow(s.y[i] - by - (zr * pi + zi * pr), 2);
+        }
+        double want = sqrt(ss / EF_SHAPE_N) / ef_shape_interocular_outer(&s);
+        fprintf(stderr, "  motion frame 1 -> 3: %.6f, closed form %.6f\n", ft.motion, want);
+        assert_true(want > 1e-3 && fabs(ft.motion - want) < 1e-9);
+        double closed3 = 0.01 + 0.02 * ft.shape_d2 + 0.01 * ft.part_d2[0] + 0.3 * ft.motion;
+        assert_true(fabs(ft.nme_hat - closed3) < 2e-3);
+        assert_true(fabs(ft.quality - 1 / (1 + exp((ft.nme_hat - 0.08) / 0.02))) < 1e-12);
+    }
+    /* model files from before the sub-model terms ("calib 9") and before the motion term
+     * ("calib 11") read with 0 for the terms they lack */
     {
         const char *d = ef_test_tmpdir("trk-calib");
         char mp[600];
@@ -963,30 +1002,38 @@ static void test_detector_gating_border_and_calibration(void **state)
         size_t len;
         char *txt = ef_read_file(mp, 1 << 26, &len);
         assert_non_null(txt);
-        char *c = strstr(txt, "\ncalib 11\n");
+        char *c = strstr(txt, "\ncalib 12\n");
         assert_non_null(c);
-        double cal[11];
-        char *q = c + strlen("\ncalib 11\n"), *end;
-        for (int k = 0; k < 11; k++) {
+        double cal[12];
+        char *q = c + strlen("\ncalib 12\n"), *end;
+        for (int k = 0; k < 12; k++) {
             cal[k] = strtod(q, &end);
             assert_true(end > q);
             q = end;
         }
-        char *old9 = malloc(len + 64);
-        assert_non_null(old9);
-        int off = snprintf(old9, len + 64, "%.*s\ncalib 9\n", (int)(c - txt), txt);
-        for (int k = 0; k < 9; k++) off += snprintf(old9 + off, len + 64 - (size_t)off, k ? " %.17g" : "%.17g", cal[k]);
-        memcpy(old9 + off, q, len - (size_t)(q - txt)); /* the rest from the row's newline */
-        off += (int)(len - (size_t)(q - txt));
-        EfTracker *t9 = ef_tracker_parse(old9, (size_t)off, "calib9.asm");
-        assert_non_null(t9);
-        EfShape s9 = ref[2];
-        EfFitInfo f9;
-        assert_int_equal(ef_tracker_fit(t9, g[2], &s9, 1, &f9), 0);
-        double want = fi.nme_hat - cal[9] * fi.part_d2[0] - cal[10] * 0.5 * (fi.part_d2[1] + fi.part_d2[2]);
-        assert_true(fabs(f9.nme_hat - want) < 1e-9);
-        ef_tracker_free(t9);
-        free(old9);
+        assert_true(cal[10] == 0 && fabs(cal[11] - 0.3) < 0.02);
+        for (int nc = 9; nc <= 11; nc += 2) {
+            char *old = malloc(len + 64);
+            assert_non_null(old);
+            int off = snprintf(old, len + 64, "%.*s\ncalib %d\n", (int)(c - txt), txt, nc);
+            for (int k = 0; k < nc; k++) off += snprintf(old + off, len + 64 - (size_t)off, k ? " %.17g" : "%.17g", cal[k]);
+            memcpy(old + off, q, len - (size_t)(q - txt)); /* the rest from the row's newline */
+            off += (int)(len - (size_t)(q - txt));
+            EfTracker *to = ef_tracker_parse(old, (size_t)off, nc == 9 ? "calib9.asm" : "calib11.asm");
+            assert_non_null(to);
+            EfShape so;
+            EfFitInfo fo;
+            ef_tracker_state_reset(&st3);
+            st3.shape = ref[0];
+            st3.have = 1;
+            assert_int_equal(ef_tracker_track(to, g[2], &st3, &so, &fo), 0);
+            assert_memory_equal(&so, &s, sizeof s); /* the calibration decides nothing in the tracking */
+            double want = ft.nme_hat - cal[11] * ft.motion;
+            if (nc == 9) want -= cal[9] * ft.part_d2[0] + cal[10] * 0.5 * (ft.part_d2[1] + ft.part_d2[2]);
+            assert_true(fabs(fo.nme_hat - want) < 1e-9);
+            ef_tracker_free(to);
+            free(old);
+        }
         free(txt);
     }
     /* a cascade chosen explicitly */

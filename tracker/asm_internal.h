@@ -10,10 +10,14 @@
 #define EF_ASM_MAX_PLEN 15
 /* Profiles are sampled with step 2^level * rms_radius(shape) / EF_ASM_REF_RMS image pixels. */
 #define EF_ASM_REF_RMS 56.0
-/* calibration features: 1, d2, cost, validator, 5 region costs, mouth and eye sub-model d2; the
- * first EF_ASM_CAL_D_V1 are those of models before the sub-model terms (read with 0 for these) */
-#define EF_ASM_CAL_D 11
+/* calibration features: 1, d2, cost, validator, 5 region costs, mouth and eye sub-model d2, the
+ * non-rigid motion (EfFitInfo.motion); models from before the sub-model terms have the first
+ * EF_ASM_CAL_D_V1, from before the motion term EF_ASM_CAL_D_V2 (read with 0 for the rest).
+ * ef_tracker_calibrate keeps the eye term's weight at 0 (EF_ASM_CAL_UNUSED; docs/tracker.md) */
+#define EF_ASM_CAL_D 12
 #define EF_ASM_CAL_D_V1 9
+#define EF_ASM_CAL_D_V2 11
+#define EF_ASM_CAL_UNUSED 10
 #define EF_ASM_VAL_D 324 /* validator features (EF_VAL_D in validator.h) */
 
 /* Part sub-models (tracker/refine.h): per part a PCA of its points in the face frame and a
@@ -85,6 +89,9 @@ double ef_asm_robust_weight(const EfTracker *t, double point_cost);
 
 /* The calibration features of a fit (EF_ASM_CAL_D values into f). */
 void ef_asm_calib_features(const EfTracker *t, const EfFitInfo *fi, double *f);
+/* Sets fi->nme_hat from the calibration (when the model has one) and fi->quality from
+ * fi->nme_hat (when the model has a validator or a calibration). */
+void ef_asm_set_quality(const EfTracker *t, EfFitInfo *fi);
 
 /* Allocates phi/lambda/pmean/picov for the sizes already set in t. */
 int ef_asm_alloc(EfTracker *t);

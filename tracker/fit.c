@@ -285,14 +285,7 @@ static int fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, c
             }
             info->nme_hat = info->val_score;
         }
-        if (t->have_cal) {
-            double cf[EF_ASM_CAL_D];
-            ef_asm_calib_features(t, info, cf);
-            double e = 0;
-            for (int k = 0; k < EF_ASM_CAL_D; k++) e += t->cal[k] * cf[k];
-            info->nme_hat = e;
-        }
-        if (info->nme_hat >= 0 || t->have_cal) info->quality = ef_val_quality(info->nme_hat);
+        ef_asm_set_quality(t, info);
         info->status = EF_TRACK_FIT;
     }
     return 0;
@@ -405,7 +398,7 @@ const char *ef_tracker_detector_name(const EfTracker *t)
 }
 
 _Static_assert(sizeof(((EfFitInfo *)0)->part_d2) == EF_RF_PARTS * sizeof(double), "EfFitInfo.part_d2 size");
-_Static_assert(EF_ASM_CAL_D == 11, "ef_asm_calib_features writes 11 values");
+_Static_assert(EF_ASM_CAL_D == 12, "ef_asm_calib_features writes 12 values");
 
 void ef_asm_calib_features(const EfTracker *t, const EfFitInfo *fi, double *f)
 {
@@ -424,6 +417,18 @@ void ef_asm_calib_features(const EfTracker *t, const EfFitInfo *fi, double *f)
      * before the refinement) do not see */
     f[9] = fi->part_d2[0];
     f[10] = 0.5 * (fi->part_d2[1] + fi->part_d2[2]);
+    f[11] = fi->motion;
+}
+
+void ef_asm_set_quality(const EfTracker *t, EfFitInfo *fi)
+{
+    if (t->have_cal) {
+        double cf[EF_ASM_CAL_D], e = 0;
+        ef_asm_calib_features(t, fi, cf);
+        for (int k = 0; k < EF_ASM_CAL_D; k++) e += t->cal[k] * cf[k];
+        fi->nme_hat = e;
+    }
+    if (fi->nme_hat >= 0 || t->have_cal) fi->quality = ef_val_quality(fi->nme_hat);
 }
 
 int ef_tracker_calibrate(EfTracker *t, const EfFitInfo *fits, const double *nme, int n)
@@ -443,6 +448,12 @@ int ef_tracker_calibrate(EfTracker *t, const EfFitInfo *fits, const double *nme,
     }
     for (int i = 1; i < D; i++) A[i * D + i] += 1e-3 * A[i * D + i] + 1e-9; /* ridge, not on the bias */
     A[0] += 1e-9;
+    /* the eye sub-model's d2 stays out (weight 0): its rank correlation with the error flips sign
+     * between the shared clips (cap12 +0.67, single_face -0.40) and leave-one-clip-out ranks
+     * better without it (docs/tracker.md, "Fit validator and quality") */
+    for (int j = 0; j < D; j++) A[EF_ASM_CAL_UNUSED * D + j] = A[j * D + EF_ASM_CAL_UNUSED] = 0;
+    A[EF_ASM_CAL_UNUSED * D + EF_ASM_CAL_UNUSED] = 1;
+    b[EF_ASM_CAL_UNUSED] = 0;
     int rc;
     if ((rc = ef_linalg_cholesky(D, A)) < 0) return rc;
     if ((rc = ef_linalg_cholesky_solve(D, A, 1, b)) < 0) return rc;
@@ -523,6 +534,24 @@ static void shape_from_box_k(const EfTracker *t, const double ratios[3], const d
         shape->x[i] = cx + k * t->mean[2 * i];
         shape->y[i] = cy + k * t->mean[2 * i + 1];
     }
+}
+
+/* RMS distance between cur and prev similarity-aligned onto it (least squares), over cur's outer
+ * eye-corner distance: the motion a pose change cannot explain. */
+static double nonrigid_motion(const EfShape *prev, const EfShape *cur)
+{
+    double a[EF_ASM_D], b[EF_ASM_D], iod = ef_shape_interocular_outer(cur);
+    EfSim m;
+    shape_to_xy(prev, a);
+    shape_to_xy(cur, b);
+    if (ef_sim_fit(a, b, NULL, EF_SHAPE_N, &m) < 0 || !(iod > 0)) {
+        ef_error_clear();
+        return 0;
+    }
+    ef_sim_apply(&m, a, EF_SHAPE_N, a);
+    double ss = 0;
+    for (int k = 0; k < EF_ASM_D; k++) ss += (a[k] - b[k]) * (a[k] - b[k]);
+    return sqrt(ss / EF_SHAPE_N) / iod;
 }
 
 static void centre_size(const EfShape *s, double *cx, double *cy, double *sz)
@@ -748,6 +777,9 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
     if (info) *info = fi;
     return 0;
 accept:
+    /* the quality's motion term (EfFitInfo.motion): only from a frame that was not lost */
+    fi.motion = st->have && st->lost == 0 ? nonrigid_motion(&st->shape, &s) : 0;
+    ef_asm_set_quality(t, &fi);
     st->shape = s;
     if ((st->have_seed_jaw = fi.have_global_jaw)) { /* the next frame starts from the global fit's jaw (see EfFitInfo) */
         double xy[EF_ASM_D];

@@ -286,9 +286,13 @@ EfTracker *ef_tracker_parse(const char *text, size_t len, const char *path)
         t->have_val = 1;
         s = next(&p);
     }
-    if (s && (!strcmp(s, "calib " EF_STR(EF_ASM_CAL_D)) || !strcmp(s, "calib " EF_STR(EF_ASM_CAL_D_V1)))) {
-        /* optional: the quality calibration; "calib 9" (before the sub-model terms) reads as 0 for those */
-        int nc = !strcmp(s, "calib " EF_STR(EF_ASM_CAL_D)) ? EF_ASM_CAL_D : EF_ASM_CAL_D_V1;
+    if (s && (!strcmp(s, "calib " EF_STR(EF_ASM_CAL_D)) || !strcmp(s, "calib " EF_STR(EF_ASM_CAL_D_V2)) ||
+              !strcmp(s, "calib " EF_STR(EF_ASM_CAL_D_V1)))) {
+        /* optional: the quality calibration; "calib 9" (before the sub-model terms) and "calib 11"
+         * (before the motion term) read as 0 for the terms they lack */
+        int nc = !strcmp(s, "calib " EF_STR(EF_ASM_CAL_D))      ? EF_ASM_CAL_D
+                 : !strcmp(s, "calib " EF_STR(EF_ASM_CAL_D_V2)) ? EF_ASM_CAL_D_V2
+                                                                : EF_ASM_CAL_D_V1;
         memset(t->cal, 0, sizeof t->cal);
         if ((rc = row(&p, nc, t->cal)) < 0) goto done;
         t->have_cal = 1;

@@ -51,6 +51,10 @@ typedef struct {
     double global_jaw[34]; /* their x y as the global fit placed them. ef_tracker_track seeds the
                        * next frame with these, not the refined jaw: a jaw pulled onto the edge
                        * of a hand over the chin must not drag the next frame's whole fit */
+    double motion;    /* non-rigid motion since the previous frame: RMS distance between this shape
+                       * and the previous frame's shape similarity-aligned onto it, over this
+                       * shape's outer eye-corner distance (ef_tracker_track, when the previous
+                       * frame was not lost; else 0). A quality term: a wrong fit jitters */
 } EfFitInfo;
 
 enum {
