@@ -15,7 +15,7 @@ diagonal entry but the bias) with each feature set. Per set:
 
 usage: bench/quality_cv.py FEAT.txt [FEAT.txt ...]
 """
-import math, sys
+import math, random, sys
 
 CAL = list(range(12))  # 1, d2, cost, validator, 5 region costs, mouth d2, eye d2, motion
 SHIPPED = [c for c in CAL if c != 10]  # ef_tracker_calibrate leaves the eye term at 0
@@ -100,19 +100,37 @@ def predict(w, f):
     return sum(a * b for a, b in zip(w, f))
 
 
+def worst_auc(pred, ys, frac=0.10):
+    """AUC of the predicted NME for the worst frac of the frames (by NME) against the rest, as
+    the bench line "quality finds the worst 10%" (which ranks by quality, i.e. by -prediction)."""
+    n = len(ys)
+    thr = sorted(ys, reverse=True)[int(frac * n)]
+    bad = [p for p, y in zip(pred, ys) if y >= thr]
+    good = [p for p, y in zip(pred, ys) if y < thr]
+    wins = sum((b > g) + 0.5 * (b == g) for b in bad for g in good)
+    return wins / (len(bad) * len(good))
+
+
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     clips = [(p, load(p)) for p in sys.argv[1:]]
-    print("Spearman of the predicted NME with the NME")
+    names = {1: "shape d2", 2: "cost", 3: "validator", 9: "mouth d2", 10: "eye d2", 11: "motion"}
+    print("per clip: Spearman of single features with the NME; lag-1 autocorrelation (Spearman) of the NME")
+    for path, rows in clips:
+        ys = [y for y, _ in rows]
+        feats = ", ".join("%s %.2f" % (nm, spearman([f[c] for _, f in rows], ys)) for c, nm in names.items())
+        print("  %s: %s; NME lag-1 %.2f" % (path, feats, spearman(ys[:-1], ys[1:])))
+    print("Spearman of the predicted NME with the NME [and, leaving one clip out, the AUC for its worst 10%]")
     for name, cols in SETS.items():
         out = []
         if len(clips) > 1:
             for k, (path, rows) in enumerate(clips):
                 train = [r for j, (_, rs) in enumerate(clips) if j != k for r in rs]
                 w = ridge([[f[c] for c in cols] for _, f in train], [y for y, _ in train])
-                out.append("%s %.3f" % (path, spearman([predict(w, [f[c] for c in cols]) for _, f in rows],
-                                                       [y for y, _ in rows])))
+                pred = [predict(w, [f[c] for c in cols]) for _, f in rows]
+                ys = [y for y, _ in rows]
+                out.append("%s %.3f [%.3f]" % (path, spearman(pred, ys), worst_auc(pred, ys)))
             out = ["leave one clip out: " + ", ".join(out)]
         rows = clips[0][1]
         xs = [[f[c] for c in cols] for _, f in rows]
@@ -127,6 +145,25 @@ def main():
                     pred[i] = predict(wk, xs[i])
             out.append("%s %d-fold blocked CV %.3f" % (clips[0][0], k_folds, spearman(pred, ys)))
         print("%-32s %s" % (name, "; ".join(out)))
+    if len(clips) > 1:  # how much one clip's figure can move: a moving-block bootstrap of its frames
+        rng = random.Random(1)
+        out = []
+        for k, (path, rows) in enumerate(clips):
+            train = [r for j, (_, rs) in enumerate(clips) if j != k for r in rs]
+            w = ridge([[f[c] for c in SHIPPED] for _, f in train], [y for y, _ in train])
+            pred = [predict(w, [f[c] for c in SHIPPED]) for _, f in rows]
+            ys = [y for y, _ in rows]
+            n, blk, rs = len(ys), 12, []
+            for _ in range(500):
+                idx = []
+                while len(idx) < n:
+                    b0 = rng.randrange(n - blk + 1)
+                    idx.extend(range(b0, b0 + blk))
+                idx = idx[:n]
+                rs.append(spearman([pred[i] for i in idx], [ys[i] for i in idx]))
+            rs.sort()
+            out.append("%s %.2f-%.2f" % (path, rs[25], rs[474]))
+        print("shipped, leave one clip out, 5-95%% range (moving blocks of 12 frames, 500 draws): %s" % ", ".join(out))
 
 
 if __name__ == "__main__":

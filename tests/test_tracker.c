@@ -930,9 +930,10 @@ static void test_detector_gating_border_and_calibration(void **state)
     for (int i = 0; i < EF_SHAPE_N; i++) st2.shape.x[i] -= sh; /* as if it had moved there smoothly */
     assert_int_equal(ef_tracker_track(t, shifted, &st2, &s, &fi), 0);
     assert_int_equal(fi.status, EF_TRACK_LOST);
-    /* calibration: with nme = 0.01 + 0.02 shape_d2 + 0.01 mouth d2 + 0.3 motion exactly, the
-     * calibrated prediction of any new fit is that plane (ridge shrinkage 1e-3); the eye term,
-     * which the calibration leaves out, gets weight 0 even where it would explain the error */
+    /* calibration: with nme = 0.01 + 0.02 shape_d2 + 0.01 mouth d2 + 0.3 motion (+ 0.002 eye d2,
+     * which the calibration leaves out), the calibrated prediction of any new fit is the plane
+     * without the eye term, up to that term's share (ridge shrinkage 1e-3); the eye weight is
+     * exactly 0 although it would explain part of the error */
     EfFitInfo fits[60];
     double nme[60];
     unsigned seed = 5;
@@ -944,14 +945,16 @@ static void test_detector_gating_border_and_calibration(void **state)
         for (int i = 0; i < EF_SHAPE_N; i++) fits[k].point_cost[i] = 0.2 + 2 * urand(&seed);
         for (int p = 0; p < 3; p++) fits[k].part_d2[p] = 3 * urand(&seed);
         fits[k].motion = 0.05 * urand(&seed);
-        nme[k] = 0.01 + 0.02 * fits[k].shape_d2 + 0.01 * fits[k].part_d2[0] + 0.3 * fits[k].motion;
+        nme[k] = 0.01 + 0.02 * fits[k].shape_d2 + 0.01 * fits[k].part_d2[0] + 0.3 * fits[k].motion +
+                 0.002 * 0.5 * (fits[k].part_d2[1] + fits[k].part_d2[2]);
     }
     assert_int_equal(ef_tracker_calibrate(t, fits, nme, 10), EF_ERR_RANGE);
     assert_int_equal(ef_tracker_calibrate(t, fits, nme, 60), 0);
     s = ref[2];
     assert_int_equal(ef_tracker_fit(t, g[2], &s, 1, &fi), 0);
     assert_true(fi.motion == 0); /* a single fit has no previous frame */
-    double closed = 0.01 + 0.02 * fi.shape_d2 + 0.01 * fi.part_d2[0];
+    /* the eye term's mean (0.002 x its mean 1.5 over the fits) moves into the bias */
+    double closed = 0.01 + 0.003 + 0.02 * fi.shape_d2 + 0.01 * fi.part_d2[0];
     fprintf(stderr, "  calibrated: nme_hat %.5f, closed form %.5f (mouth d2 %.3f)\n", fi.nme_hat, closed,
             fi.part_d2[0]);
     assert_true(fi.part_d2[0] > 0 && fi.part_d2[1] > 0 && fi.part_d2[2] > 0); /* the default model refines */
@@ -988,9 +991,23 @@ static void test_detector_gating_border_and_calibration(void **state)
         double want = sqrt(ss / EF_SHAPE_N) / ef_shape_interocular_outer(&s);
         fprintf(stderr, "  motion frame 1 -> 3: %.6f, closed form %.6f\n", ft.motion, want);
         assert_true(want > 1e-3 && fabs(ft.motion - want) < 1e-9);
-        double closed3 = 0.01 + 0.02 * ft.shape_d2 + 0.01 * ft.part_d2[0] + 0.3 * ft.motion;
+        double closed3 = 0.01 + 0.003 + 0.02 * ft.shape_d2 + 0.01 * ft.part_d2[0] + 0.3 * ft.motion;
         assert_true(fabs(ft.nme_hat - closed3) < 2e-3);
         assert_true(fabs(ft.quality - 1 / (1 + exp((ft.nme_hat - 0.08) / 0.02))) < 1e-12);
+    }
+    /* no motion after a lost frame, nor on a first detection */
+    {
+        EfTrackState sl = st3;
+        sl.lost = 1;
+        EfShape s2;
+        EfFitInfo fl;
+        assert_int_equal(ef_tracker_track(t, g[2], &sl, &s2, &fl), 0);
+        assert_int_not_equal(fl.status, EF_TRACK_LOST);
+        assert_true(fl.motion == 0);
+        ef_tracker_state_reset(&sl);
+        assert_int_equal(ef_tracker_track(t, g[2], &sl, &s2, &fl), 0);
+        assert_int_equal(fl.status, EF_TRACK_DETECTED);
+        assert_true(fl.motion == 0);
     }
     /* model files from before the sub-model terms ("calib 9") and before the motion term
      * ("calib 11") read with 0 for the terms they lack */

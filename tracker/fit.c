@@ -449,8 +449,9 @@ int ef_tracker_calibrate(EfTracker *t, const EfFitInfo *fits, const double *nme,
     for (int i = 1; i < D; i++) A[i * D + i] += 1e-3 * A[i * D + i] + 1e-9; /* ridge, not on the bias */
     A[0] += 1e-9;
     /* the eye sub-model's d2 stays out (weight 0): its rank correlation with the error flips sign
-     * between the shared clips (cap12 +0.67, single_face -0.40) and leave-one-clip-out ranks
-     * better without it (docs/tracker.md, "Fit validator and quality") */
+     * between the shared clips (cap12 +0.67, single_face -0.40); leaving one clip out, the
+     * Spearman without it is 0.671 / 0.512 / 0.591 (cap12 / cap13 / single_face) against
+     * 0.734 / 0.487 / 0.286 with it (docs/tracker.md, "Fit validator and quality") */
     for (int j = 0; j < D; j++) A[EF_ASM_CAL_UNUSED * D + j] = A[j * D + EF_ASM_CAL_UNUSED] = 0;
     A[EF_ASM_CAL_UNUSED * D + EF_ASM_CAL_UNUSED] = 1;
     b[EF_ASM_CAL_UNUSED] = 0;

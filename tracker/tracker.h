@@ -200,9 +200,10 @@ void ef_tracker_state_reset(EfTrackState *st);
 int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShape *shape, EfFitInfo *info);
 
 /* Calibrates the quality on tracked fits with known error: least squares (ridge) of nme[i]
- * (the fits' real NME, e.g. against reference points) on the fits' scores (shape_d2, cost,
- * validator score, per-region profile costs); afterwards nme_hat and quality use it. Needs
- * n >= 30. Returns 0 or an error. */
+ * (the fits' real NME, e.g. against reference points) on the fits' 12 features (1, shape_d2,
+ * cost, validator score, the five regions' profile costs, the mouth and eye sub-models' d2,
+ * motion); the eye sub-model's d2 always gets weight 0 (docs/tracker.md). Afterwards nme_hat
+ * and quality use it. Needs n >= 30. Returns 0 or an error. */
 int ef_tracker_calibrate(EfTracker *t, const EfFitInfo *fits, const double *nme, int n);
 
 /* Tracks each video videos[k] with t from its first frame and calibrates the quality on the

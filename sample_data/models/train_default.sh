@@ -8,8 +8,9 @@ build=${1:-build}
 data=${2:-$here/../../../shared/data}
 london=$data/faces/frl-london
 # London ids divisible by 5 are held out for evaluation (bench_tracker). The fit quality is
-# calibrated on all three shared videos (with dlib's points): two men, more than one clip can
-# show; its held-out figures are leave-one-clip-out (bench/quality_cv.py, docs/tracker.md).
+# calibrated on all three shared videos (with dlib's points): two men (cap12 and cap13 are the
+# same man), so more faces than one clip shows; its held-out figures are leave-one-clip-out
+# (bench/quality_cv.py, docs/tracker.md).
 # The mouth / eye sub-models also learn from every 2nd frame of cap12_edit (dlib's points:
 # open mouths); closed eyes are synthesised from the training crops (docs/tracker.md).
 "$build/cli/emofap" train-tracker \
