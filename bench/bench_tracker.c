@@ -258,7 +258,7 @@ static void london(EfTracker *t, const char *data, void *dl)
         double ours = mean(nme.v, nme.n), theirs = mean(nme_dl.v, nme_dl.n);
         printf("  dlib: NME mean %.4f median %.4f (missed %d); detect+predict median %.2f ms\n", theirs,
                med(nme_dl.v, nme_dl.n), missed_dl, med(t_dl.v, t_dl.n));
-        printf("  ratio ours/dlib NME %.3f (target <= 1.25)\n", ours / theirs);
+        printf("  ratio ours/dlib NME %.3f (target <= 1.10)\n", ours / theirs);
     }
     printf("  per region (ours%s):", nme_dl.n ? " / dlib" : "");
     for (int r = 0; r < 5; r++) {
@@ -272,6 +272,82 @@ static void london(EfTracker *t, const char *data, void *dl)
     free(t_det.v);
     free(t_fit.v);
     free(t_dl.v);
+}
+
+/* The held-out London smiling faces (ids % 5 == 0) against dlib's points for them: the whole
+ * detection path (ef_tracker_detect) on other people's expressions, and the inner-lip opening
+ * across people (the smiles part the lips from 0 to 0.2 of the eye distance), the one
+ * person-independent check of the mouth the shared data allows (the videos' open mouths are
+ * one man's). */
+static void london_smiling(EfTracker *t, const char *data)
+{
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s/faces/frl-london/smiling", data);
+    char **names;
+    int n;
+    if (ef_list_dir(dir, ".jpg", &names, &n) < 0) {
+        fprintf(stderr, "%s\n", ef_error_message());
+        return;
+    }
+    Vec nme = {0}, lo = {0}, lr = {0}, eo = {0}, er = {0};
+    double reg[5] = {0};
+    int missed = 0;
+    for (int i = 0; i < n; i++) {
+        if (strtol(names[i], NULL, 10) % 5) continue;
+        char img[4200], ref[4400];
+        snprintf(img, sizeof img, "%s/%s", dir, names[i]);
+        snprintf(ref, sizeof ref, "%s/faces/frl-london/smiling-dlib68/%.*s.pts", data, (int)(strrchr(names[i], '.') - names[i]),
+                 names[i]);
+        EfShape r, s;
+        EfImage *g = ef_image_read(img, 1);
+        if (!g || ef_pts_read(ref, &r) < 0) {
+            ef_image_free(g);
+            continue;
+        }
+        EfFitInfo fi;
+        if (ef_tracker_detect(t, g, &s, NULL, &fi) == 0) {
+            push(&nme, ef_shape_nme(&s, &r));
+            add_regions(reg, &s, &r);
+            push(&lo, lip_open(&s));
+            push(&lr, lip_open(&r));
+            push(&eo, eye_open(&s));
+            push(&er, eye_open(&r));
+            if (getenv("BENCH_OPEN"))
+                printf("SMILE %s lips %.4f %.4f eyes %.4f %.4f nme %.4f\n", names[i], lip_open(&s), lip_open(&r), eye_open(&s),
+                       eye_open(&r), ef_shape_nme(&s, &r));
+            const char *png = getenv("BENCH_PNG"); /* BENCH_PNG=DIR[:...]: every face, ours green, dlib red */
+            if (png) {
+                double a[2 * EF_SHAPE_N], b[2 * EF_SHAPE_N];
+                for (int k = 0; k < EF_SHAPE_N; k++) {
+                    a[2 * k] = s.x[k], a[2 * k + 1] = s.y[k];
+                    b[2 * k] = r.x[k], b[2 * k + 1] = r.y[k];
+                }
+                EfPlotPointSet ps[2] = {{b, EF_SHAPE_N, 1, 0.2, 0.2, 2, 0}, {a, EF_SHAPE_N, 0.1, 1, 0.1, 2, 0}};
+                char out[4400], cap[160];
+                int dl = strchr(png, ':') ? (int)(strchr(png, ':') - png) : (int)strlen(png);
+                snprintf(out, sizeof out, "%.*s/smiling_%.3s.png", dl, png, names[i]);
+                snprintf(cap, sizeof cap, "%s: ours green, dlib red; lips %.3f / %.3f", names[i], lip_open(&s), lip_open(&r));
+                if (ef_plot_points_png(out, g, ps, 2, cap) < 0) fprintf(stderr, "%s\n", ef_error_message());
+            }
+        } else {
+            ef_error_clear();
+            missed++;
+        }
+        ef_image_free(g);
+    }
+    ef_free_names(names, n);
+    printf("London held-out smiling (ids %% 5 == 0, dlib's points as the reference): %d faces, %d missed\n", nme.n, missed);
+    printf("  ours vs dlib: NME mean %.4f median %.4f; per region:", mean(nme.v, nme.n), med(nme.v, nme.n));
+    for (int k = 0; k < 5; k++) printf(" %s %.4f", k_region_name[k], nme.n ? reg[k] / nme.n : NAN);
+    double lmin = 1e9, lmax = -1e9;
+    for (int k = 0; k < lr.n; k++) lmin = fmin(lmin, lr.v[k]), lmax = fmax(lmax, lr.v[k]);
+    printf("\n  inner-lip opening across the faces, ours vs dlib: Pearson r %.3f (dlib's %.3f-%.3f); eyelid r %.3f\n",
+           pearson(lo.v, lr.v, lo.n), lmin, lmax, pearson(eo.v, er.v, eo.n));
+    free(nme.v);
+    free(lo.v);
+    free(lr.v);
+    free(eo.v);
+    free(er.v);
 }
 
 /* Synthetic occlusion (no shared video has one): the mouth and chin (points 48-67 and the jaw
@@ -691,12 +767,16 @@ int main(int argc, char **argv)
 #endif
     printf("detector: %s\n", ef_tracker_detector_name(t));
     const char *only = getenv("BENCH_ONLY"); /* one video only (for a quick look) */
-    if (only) {
+    if (only && !strcmp(only, "london_smiling")) {
+        london_smiling(t, data);
+        quick = 1;
+    } else if (only) {
         video(t, data, only, dl, 0);
         quick = 1;
     } else {
         detection(t, data, quick);
         london(t, data, dl);
+        london_smiling(t, data);
         video(t, data, "single_face", dl, 0);
     }
     if (!quick) {

@@ -737,6 +737,56 @@ static void test_refine_jaw_heldout_stills(void **state)
     ef_tracker_free(t);
 }
 
+/* Other people's mouths (issue 13): on the 16 held-out London smiling faces (ids divisible by 5;
+ * dlib's points as the reference), the detected face's mouth (points 48-67) is under NME 0.035
+ * and well under the global fit's. The mouth part's ridge (tracker/refine.c, k_part) decides it:
+ * with the earlier 1e-2 the mouth was 0.0367, the global fit's 0.0380 (bench, "London held-out
+ * smiling"; 0.0332 now). */
+static void test_refine_mouth_heldout_smiles(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfTracker *t = load_model(), *off = load_model();
+    ef_tracker_set_refine(off, 0);
+    char dir[1024], **names = NULL;
+    int nn = 0, n = 0;
+    snprintf(dir, sizeof dir, "%s/faces/frl-london/smiling", data);
+    assert_int_equal(ef_list_dir(dir, ".jpg", &names, &nn), 0);
+    double on = 0, global = 0;
+    for (int k = 0; k < nn; k++) {
+        if (strtol(names[k], NULL, 10) % 5) continue;
+        char img[1200], ref[1200];
+        snprintf(img, sizeof img, "%s/%s", dir, names[k]);
+        snprintf(ref, sizeof ref, "%s/faces/frl-london/smiling-dlib68/%.*s.pts", data, (int)(strlen(names[k]) - 4), names[k]);
+        EfShape r, a, b;
+        if (ef_pts_read(ref, &r) < 0) { /* a face dlib found no points for */
+            ef_error_clear();
+            continue;
+        }
+        EfImage *g = ef_image_read(img, 1);
+        assert_non_null(g);
+        assert_int_equal(ef_tracker_detect(t, g, &a, NULL, NULL), 0);
+        assert_int_equal(ef_tracker_detect(off, g, &b, NULL, NULL), 0);
+        double iod = ef_shape_interocular_outer(&r), ea = 0, eb = 0;
+        for (int i = 48; i < 68; i++) {
+            ea += hypot(a.x[i] - r.x[i], a.y[i] - r.y[i]) / 20 / iod;
+            eb += hypot(b.x[i] - r.x[i], b.y[i] - r.y[i]) / 20 / iod;
+        }
+        on += ea;
+        global += eb;
+        n++;
+        ef_image_free(g);
+    }
+    on /= n;
+    global /= n;
+    fprintf(stderr, "  London held-out smiling (%d faces): mouth NME %.4f refined, %.4f global fit\n", n, on, global);
+    assert_int_equal(n, 16);
+    assert_true(on < 0.035);
+    assert_true(on < 0.92 * global);
+    ef_free_names(names, nn);
+    ef_tracker_free(off);
+    ef_tracker_free(t);
+}
+
 /* The synthetic open mouth of `train-tracker --open-mouths` (tracker/refine.c) on a real London
  * face: the lower inner lip drops by the opening (6-26 model units), the upper lip and
  * everything above it stay bit-identical, the new gap is darker than the lower lip, and the
@@ -1571,6 +1621,7 @@ int main(void)
         cmocka_unit_test(test_refine_submodel_opens_mouths),
         cmocka_unit_test(test_refine_heldout_mouth_and_blink),
         cmocka_unit_test(test_refine_jaw_heldout_stills),
+        cmocka_unit_test(test_refine_mouth_heldout_smiles),
         cmocka_unit_test(test_refine_open_mouth_synthesis),
         cmocka_unit_test(test_robust_weights_under_occlusion),
         cmocka_unit_test(test_detector_gating_border_and_calibration),

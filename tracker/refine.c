@@ -28,10 +28,13 @@ static const struct {
     double side; /* patch side, model units (outer eye-corner distance 80) */
     int max_modes, local;
     double noise; /* training start noise, sd per mode */
-} k_part[EF_RF_PARTS] = {{48, 20, 36, 6, 84.0, 10, 0, 0.15},
-                         {36, 6, 24, 4, 44.0, 6, 0, 0.15},
-                         {42, 6, 24, 4, 44.0, 6, 0, 0.15},
-                         {0, 17, 12, 6, 24.0, 10, 1, 0.3}};
+    double ridge; /* the regressions' ridge, times the mean diagonal of the normal equations: the
+                   * mouth's is stronger, which generalises to other people's smiles (held-out
+                   * London smiling mouth NME 0.0367 -> 0.033 against 1e-2; docs/tracker.md) */
+} k_part[EF_RF_PARTS] = {{48, 20, 36, 6, 84.0, 10, 0, 0.15, 0.3},
+                         {36, 6, 24, 4, 44.0, 6, 0, 0.15, 1e-2},
+                         {42, 6, 24, 4, 44.0, 6, 0, 0.15, 1e-2},
+                         {0, 17, 12, 6, 24.0, 10, 1, 0.3, 1e-2}};
 
 static int part_dim(int p);
 
@@ -489,7 +492,7 @@ static int train_part(EfRfSet *s, EfTracker *t, int p, const double *fits)
         for (int a = 0; a < D; a++) trace += A[a * D1 + a];
         for (int a = 0; a < D1; a++)
             for (int c = 0; c < a; c++) A[a * D1 + c] = A[c * D1 + a];
-        for (int a = 0; a < D; a++) A[a * D1 + a] += 1e-2 * trace / D;
+        for (int a = 0; a < D; a++) A[a * D1 + a] += k_part[p].ridge * trace / D;
         A[D * D1 + D] += 1e-9;
         if ((rc = ef_linalg_cholesky(D1, A)) < 0) goto done;
         double *rhs = ef_malloc_array((size_t)D1 * rp->t, sizeof(double));
