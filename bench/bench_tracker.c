@@ -3,7 +3,8 @@
  *   bench_tracker [--model M] [--data DIR] [--fit-mode btsm|clamp] [--quick]
  *
  * 1. Held-out London faces (ids divisible by 5, manual .tem points converted to 68):
- *    NME (outer-eye-corner) of detect+fit, and of dlib's detector+predictor.
+ *    NME (outer-eye-corner) of detect+fit, and of dlib's detector+predictor; the same people
+ *    smiling against dlib's points for them (BENCH_ONLY=london_smiling runs this block alone).
  * 2. Videos: tracking every frame (each from the previous), NME against dlib's reference
  *    points (video/<name>.dlib68); frames are placed on a 640x490 canvas so that the timing is
  *    at the budget's frame size.
@@ -276,7 +277,7 @@ static void london(EfTracker *t, const char *data, void *dl)
 
 /* The held-out London smiling faces (ids % 5 == 0) against dlib's points for them: the whole
  * detection path (ef_tracker_detect) on other people's expressions, and the inner-lip opening
- * across people (the smiles part the lips from 0 to 0.2 of the eye distance), the one
+ * across people (the smiles part the lips from 0.007 to 0.174 of the eye distance), the one
  * person-independent check of the mouth the shared data allows (the videos' open mouths are
  * one man's). */
 static void london_smiling(EfTracker *t, const char *data)
@@ -291,7 +292,7 @@ static void london_smiling(EfTracker *t, const char *data)
     }
     Vec nme = {0}, lo = {0}, lr = {0}, eo = {0}, er = {0};
     double reg[5] = {0};
-    int missed = 0;
+    int missed = 0, skipped = 0;
     for (int i = 0; i < n; i++) {
         if (strtol(names[i], NULL, 10) % 5) continue;
         char img[4200], ref[4400];
@@ -300,8 +301,11 @@ static void london_smiling(EfTracker *t, const char *data)
                  names[i]);
         EfShape r, s;
         EfImage *g = ef_image_read(img, 1);
-        if (!g || ef_pts_read(ref, &r) < 0) {
+        if (!g || ef_pts_read(ref, &r) < 0) { /* no image or no dlib points: counted, not measured */
+            fprintf(stderr, "%s\n", ef_error_message());
+            ef_error_clear();
             ef_image_free(g);
+            skipped++;
             continue;
         }
         EfFitInfo fi;
@@ -315,8 +319,8 @@ static void london_smiling(EfTracker *t, const char *data)
             if (getenv("BENCH_OPEN"))
                 printf("SMILE %s lips %.4f %.4f eyes %.4f %.4f nme %.4f\n", names[i], lip_open(&s), lip_open(&r), eye_open(&s),
                        eye_open(&r), ef_shape_nme(&s, &r));
-            const char *png = getenv("BENCH_PNG"); /* BENCH_PNG=DIR[:...]: every face, ours green, dlib red */
-            if (png) {
+            const char *png = getenv("BENCH_PNG"); /* BENCH_PNG=DIR (no frame list): every face */
+            if (png && !strchr(png, ':')) {
                 double a[2 * EF_SHAPE_N], b[2 * EF_SHAPE_N];
                 for (int k = 0; k < EF_SHAPE_N; k++) {
                     a[2 * k] = s.x[k], a[2 * k + 1] = s.y[k];
@@ -324,8 +328,7 @@ static void london_smiling(EfTracker *t, const char *data)
                 }
                 EfPlotPointSet ps[2] = {{b, EF_SHAPE_N, 1, 0.2, 0.2, 2, 0}, {a, EF_SHAPE_N, 0.1, 1, 0.1, 2, 0}};
                 char out[4400], cap[160];
-                int dl = strchr(png, ':') ? (int)(strchr(png, ':') - png) : (int)strlen(png);
-                snprintf(out, sizeof out, "%.*s/smiling_%.3s.png", dl, png, names[i]);
+                snprintf(out, sizeof out, "%s/smiling_%.3s.png", png, names[i]);
                 snprintf(cap, sizeof cap, "%s: ours green, dlib red; lips %.3f / %.3f", names[i], lip_open(&s), lip_open(&r));
                 if (ef_plot_points_png(out, g, ps, 2, cap) < 0) fprintf(stderr, "%s\n", ef_error_message());
             }
@@ -336,13 +339,14 @@ static void london_smiling(EfTracker *t, const char *data)
         ef_image_free(g);
     }
     ef_free_names(names, n);
-    printf("London held-out smiling (ids %% 5 == 0, dlib's points as the reference): %d faces, %d missed\n", nme.n, missed);
+    printf("London held-out smiling (ids %% 5 == 0, dlib's points as the reference): %d faces, %d missed, %d without "
+           "image or points\n", nme.n, missed, skipped);
     printf("  ours vs dlib: NME mean %.4f median %.4f; per region:", mean(nme.v, nme.n), med(nme.v, nme.n));
     for (int k = 0; k < 5; k++) printf(" %s %.4f", k_region_name[k], nme.n ? reg[k] / nme.n : NAN);
-    double lmin = 1e9, lmax = -1e9;
-    for (int k = 0; k < lr.n; k++) lmin = fmin(lmin, lr.v[k]), lmax = fmax(lmax, lr.v[k]);
+    double lmin = NAN, lmax = NAN;
+    for (int k = 0; k < lr.n; k++) lmin = k ? fmin(lmin, lr.v[k]) : lr.v[k], lmax = k ? fmax(lmax, lr.v[k]) : lr.v[k];
     printf("\n  inner-lip opening across the faces, ours vs dlib: Pearson r %.3f (dlib's %.3f-%.3f); eyelid r %.3f\n",
-           pearson(lo.v, lr.v, lo.n), lmin, lmax, pearson(eo.v, er.v, eo.n));
+           lo.n > 2 ? pearson(lo.v, lr.v, lo.n) : NAN, lmin, lmax, eo.n > 2 ? pearson(eo.v, er.v, eo.n) : NAN);
     free(nme.v);
     free(lo.v);
     free(lr.v);
@@ -766,7 +770,7 @@ int main(int argc, char **argv)
     printf("(built without dlib: no reference timings)\n");
 #endif
     printf("detector: %s\n", ef_tracker_detector_name(t));
-    const char *only = getenv("BENCH_ONLY"); /* one video only (for a quick look) */
+    const char *only = getenv("BENCH_ONLY"); /* one video, or london_smiling, only (for a quick look) */
     if (only && !strcmp(only, "london_smiling")) {
         london_smiling(t, data);
         quick = 1;

@@ -29,8 +29,9 @@ static const struct {
     int max_modes, local;
     double noise; /* training start noise, sd per mode */
     double ridge; /* the regressions' ridge, times the mean diagonal of the normal equations: the
-                   * mouth's is stronger, which generalises to other people's smiles (held-out
-                   * London smiling mouth NME 0.0367 -> 0.033 against 1e-2; docs/tracker.md) */
+                   * mouth's is stronger (London smiling mouth NME vs dlib 0.0367 -> 0.0332, the
+                   * 16 faces it was chosen on; London neutral's, manual points, 0.0198 -> 0.0176;
+                   * docs/tracker.md, "Other people's mouths") */
 } k_part[EF_RF_PARTS] = {{48, 20, 36, 6, 84.0, 10, 0, 0.15, 0.3},
                          {36, 6, 24, 4, 44.0, 6, 0, 0.15, 1e-2},
                          {42, 6, 24, 4, 44.0, 6, 0, 0.15, 1e-2},
