@@ -25,7 +25,8 @@ static const char k_about[] =
     "validator. Writes CORPUS/seq/<id>/landmarks/NNNNNN.pts and NNNNNN.fit (fit quality 0..1,\n"
     "predicted error, per-point confidence, status; see docs/tracker.md) for each frame\n"
     "NNNNNN.<ext> in seq/<id>/frames/. Frames where no face was found get the last good shape\n"
-    "(or none before the first face) with status 'lost'.\n"
+    "(or none before the first face) with status 'lost'. At the end it prints, per sequence,\n"
+    "the quality's median and the five lowest-quality frames: the ones to look at first.\n"
     "\n"
     "Existing landmarks are never overwritten by default: they may hold points corrected by\n"
     "hand in the annotator. Sequences whose landmarks/ folder already holds .pts files are\n"
@@ -185,6 +186,27 @@ int ef_cli_track(int argc, char **argv)
         rc = ef_cli_fail(CMD);
         goto done;
     }
+    /* per sequence: where to start correcting (the lowest quality); the hint names the sequence
+     * with the worst frame */
+    const char *worst_id = NULL;
+    double worst_q = 2;
+    for (int i = 0; i < n_ids; i++) {
+        char lm[4096];
+        EfSeqSummary sm;
+        if (ef_corpus_seq_path(c, ids[i], "landmarks", lm, sizeof lm) < 0 || ef_tracker_seq_summary(lm, &sm) < 0) {
+            ef_log_warn("%s: no summary: %s", ids[i], ef_error_message());
+            ef_error_clear();
+            continue;
+        }
+        if (sm.n_worst == 0) continue; /* (the counts were logged by the tracking) */
+        printf("%s: quality median %.2f; lowest:", ids[i], sm.quality_median);
+        for (int k = 0; k < sm.n_worst; k++) printf(" %s (%.2f)", sm.worst[k], sm.worst_quality[k]);
+        printf("\n");
+        if (sm.worst_quality[0] < worst_q) worst_q = sm.worst_quality[0], worst_id = ids[i];
+    }
+    if (worst_id)
+        printf("look at those first, e.g. emofap gui %s --seq %s --mode landmarks (its worst-first queue)\n", root,
+               worst_id);
     if (n_skipped + job.skipped_late > 0)
         printf("tracked %d sequence%s; skipped %d that already had landmarks (see the warnings; --force re-tracks)\n",
                n_ids - job.skipped_late, n_ids - job.skipped_late == 1 ? "" : "s", n_skipped + job.skipped_late);

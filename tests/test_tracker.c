@@ -1239,6 +1239,55 @@ static EfTracker *seq_fixture(const char *data, const char *tag, int nf, char ro
     return load_model();
 }
 
+/* The per-sequence summary of `emofap track` (ef_tracker_seq_summary) on .fit files written
+ * here: counts by status, the median quality of the frames not lost, the five lowest worst
+ * first (a tie keeps the earlier frame; lost frames are not ranked), an empty or missing folder,
+ * and a bad .fit's path:line error. */
+static void test_seq_summary_ranks_lowest_quality(void **state)
+{
+    (void)state;
+    const char *d = ef_test_tmpdir("trk-summary");
+    static const double q[8] = {0.9, 0.3, 0.8, 0.3, 0.95, 0.1, 0.6, 0.7};
+    static const int status[8] = {EF_TRACK_DETECTED, EF_TRACK_FIT, EF_TRACK_FIT, EF_TRACK_FIT,
+                                  EF_TRACK_REDETECTED, EF_TRACK_LOST, EF_TRACK_FIT, EF_TRACK_FIT};
+    char p[1200];
+    for (int i = 0; i < 8; i++) {
+        EfFitInfo fi;
+        memset(&fi, 0, sizeof fi);
+        fi.quality = q[i];
+        fi.status = status[i];
+        fi.nme_hat = -1;
+        snprintf(p, sizeof p, "%s/%06d.fit", d, i + 1);
+        assert_int_equal(ef_tracker_fit_write(p, &fi), 0);
+    }
+    EfSeqSummary sm;
+    assert_int_equal(ef_tracker_seq_summary(d, &sm), 0);
+    assert_int_equal(sm.frames, 8);
+    assert_int_equal(sm.n_status[EF_TRACK_FIT], 5);
+    assert_int_equal(sm.n_status[EF_TRACK_DETECTED], 1);
+    assert_int_equal(sm.n_status[EF_TRACK_REDETECTED], 1);
+    assert_int_equal(sm.n_status[EF_TRACK_LOST], 1);
+    /* not lost: 0.9 0.3 0.8 0.3 0.95 0.6 0.7 -> sorted 0.3 0.3 0.6 0.7 0.8 0.9 0.95, median 0.7 */
+    assert_true(fabs(sm.quality_median - 0.7) < 1e-4);
+    static const char *const want[5] = {"000002", "000004", "000007", "000008", "000003"};
+    assert_int_equal(sm.n_worst, 5);
+    for (int k = 0; k < 5; k++) assert_string_equal(sm.worst[k], want[k]);
+    assert_true(fabs(sm.worst_quality[0] - 0.3) < 1e-4 && fabs(sm.worst_quality[4] - 0.8) < 1e-4);
+    snprintf(p, sizeof p, "%s/none", d);
+    assert_int_equal(ef_tracker_seq_summary(p, &sm), 0);
+    assert_int_equal(sm.frames, 0);
+    assert_int_equal(sm.n_worst, 0);
+    assert_true(sm.quality_median == -1);
+    snprintf(p, sizeof p, "%s/000009.fit", d);
+    FILE *f = fopen(p, "w");
+    assert_non_null(f);
+    fputs("emofap-fit 1\nquality zero\n", f);
+    fclose(f);
+    assert_true(ef_tracker_seq_summary(d, &sm) < 0);
+    assert_non_null(strstr(ef_error_message(), "000009.fit:2"));
+    ef_error_clear();
+}
+
 static void test_seq_library_track_range_direction_stops_smoothing(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
@@ -1622,6 +1671,7 @@ int main(void)
         cmocka_unit_test(test_refine_heldout_mouth_and_blink),
         cmocka_unit_test(test_refine_jaw_heldout_stills),
         cmocka_unit_test(test_refine_mouth_heldout_smiles),
+        cmocka_unit_test(test_seq_summary_ranks_lowest_quality),
         cmocka_unit_test(test_refine_open_mouth_synthesis),
         cmocka_unit_test(test_robust_weights_under_occlusion),
         cmocka_unit_test(test_detector_gating_border_and_calibration),

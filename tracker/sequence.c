@@ -48,6 +48,58 @@ int ef_tracker_seq_count_pts(const char *dir)
     return n;
 }
 
+static int cmp_dbl(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out)
+{
+    memset(out, 0, sizeof *out);
+    out->quality_median = -1;
+    char **names = NULL;
+    int n = 0, rc = 0, nq = 0;
+    if (!ef_is_dir(dir)) return 0;
+    if ((rc = ef_list_dir(dir, ".fit", &names, &n)) < 0) return rc;
+    double *q = n ? malloc(sizeof(double) * (size_t)n) : NULL;
+    if (n && !q) {
+        rc = ef_error_set(EF_ERR_NOMEM, "out of memory (summary of %s)", dir);
+        goto done;
+    }
+    for (int i = 0; i < n; i++) {
+        char path[4200];
+        snprintf(path, sizeof path, "%s/%s", dir, names[i]);
+        EfFitInfo fi;
+        if ((rc = ef_tracker_fit_read(path, &fi)) < 0) goto done;
+        out->frames++;
+        if (fi.status >= 0 && fi.status < 4) out->n_status[fi.status]++;
+        if (fi.status == EF_TRACK_LOST) continue;
+        q[nq++] = fi.quality;
+        /* insert into the worst list (lowest quality first; ties keep the earlier frame) */
+        int k = out->n_worst;
+        while (k > 0 && fi.quality < out->worst_quality[k - 1]) k--;
+        if (k < EF_SEQ_SUMMARY_WORST) {
+            int last = out->n_worst < EF_SEQ_SUMMARY_WORST ? out->n_worst : EF_SEQ_SUMMARY_WORST - 1;
+            for (int j = last; j > k; j--) {
+                out->worst_quality[j] = out->worst_quality[j - 1];
+                memcpy(out->worst[j], out->worst[j - 1], sizeof out->worst[j]);
+            }
+            out->worst_quality[k] = fi.quality;
+            snprintf(out->worst[k], sizeof out->worst[k], "%.*s", (int)(strlen(names[i]) - 4), names[i]);
+            if (out->n_worst < EF_SEQ_SUMMARY_WORST) out->n_worst++;
+        }
+    }
+    if (nq) {
+        qsort(q, (size_t)nq, sizeof *q, cmp_dbl);
+        out->quality_median = nq % 2 ? q[nq / 2] : 0.5 * (q[nq / 2 - 1] + q[nq / 2]);
+    }
+done:
+    free(q);
+    ef_free_names(names, n);
+    return rc;
+}
+
 /* One frame with the chosen backend. */
 static int step(EfTracker *t, const EfSeqParams *p, const EfImage *g, EfTrackState *st, EfShape *s, EfFitInfo *fi)
 {

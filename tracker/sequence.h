@@ -147,6 +147,23 @@ int ef_tracker_seq_retrack(EfTracker *t, const char *frames_dir, char *const *na
 int ef_tracker_seq_adapt_folder(const EfTracker *t, const char *frames_dir, const char *lm_dir, const EfAdaptParams *ap,
                                 const EfSeqParams *p, int *n_corrected, EfSeqResult *res);
 
+/* ---------------------------------------------------------------- what a tracked folder holds
+ *
+ * The summary `emofap track` prints per sequence: counts by status and the frames most in need
+ * of a look, from the NNNNNN.fit files of a landmarks folder. */
+#define EF_SEQ_SUMMARY_WORST 5
+typedef struct {
+    int frames;                     /* .fit files read */
+    int n_status[4];                /* by EF_TRACK_* status (fit, detected, redetected, lost) */
+    double quality_median;          /* over the frames that are not lost (-1: none) */
+    int n_worst;                    /* <= EF_SEQ_SUMMARY_WORST */
+    char worst[EF_SEQ_SUMMARY_WORST][64]; /* the lowest-quality frames' names (without .fit), worst first */
+    double worst_quality[EF_SEQ_SUMMARY_WORST];
+} EfSeqSummary;
+/* Reads every .fit of dir. Returns 0, or the first parse error (path:line); a folder without
+ * .fit files gives frames = 0. Lost frames are counted, not ranked (the queue is for shapes). */
+int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out);
+
 /* ---------------------------------------------------------------- a corpus on threads
  *
  * `emofap track CORPUS [-j N]`: every listed sequence through ef_tracker_seq_track_folder
