@@ -192,17 +192,25 @@ static void add_regions(double *acc, const EfShape *a, const EfShape *ref)
     }
 }
 
+/* The .jpg names of faces/frl-london/<sub> into dir / *names (free with ef_free_names); -1 after
+ * printing the error. */
+static int london_list(const char *data, const char *sub, char *dir, size_t dir_size, char ***names, int *n)
+{
+    snprintf(dir, dir_size, "%s/faces/frl-london/%s", data, sub);
+    if (ef_list_dir(dir, ".jpg", names, n) < 0) {
+        fprintf(stderr, "%s\n", ef_error_message());
+        return -1;
+    }
+    return 0;
+}
+
 static void london(EfTracker *t, const char *data, void *dl)
 {
     double reg_ours[5] = {0}, reg_dl[5] = {0};
     char dir[4096];
-    snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
     char **names;
     int n;
-    if (ef_list_dir(dir, ".jpg", &names, &n) < 0) {
-        fprintf(stderr, "%s\n", ef_error_message());
-        return;
-    }
+    if (london_list(data, "neutral", dir, sizeof dir, &names, &n) < 0) return;
     Vec nme = {0}, nme_box = {0}, nme_dl = {0}, t_det = {0}, t_fit = {0}, t_dl = {0};
     int faces = 0, missed = 0, missed_dl = 0;
     EfCvCascade *cc = ef_cv_cascade_load(EF_TRACKER_DEFAULT_CASCADE);
@@ -283,13 +291,9 @@ static void london(EfTracker *t, const char *data, void *dl)
 static void london_smiling(EfTracker *t, const char *data)
 {
     char dir[4096];
-    snprintf(dir, sizeof dir, "%s/faces/frl-london/smiling", data);
     char **names;
     int n;
-    if (ef_list_dir(dir, ".jpg", &names, &n) < 0) {
-        fprintf(stderr, "%s\n", ef_error_message());
-        return;
-    }
+    if (london_list(data, "smiling", dir, sizeof dir, &names, &n) < 0) return;
     Vec nme = {0}, lo = {0}, lr = {0}, eo = {0}, er = {0};
     double reg[5] = {0};
     int missed = 0, skipped = 0;

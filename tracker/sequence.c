@@ -48,10 +48,16 @@ int ef_tracker_seq_count_pts(const char *dir)
     return n;
 }
 
-static int cmp_dbl(const void *a, const void *b)
+typedef struct {
+    double q;
+    int i;
+} RankedFrame;
+
+/* lowest quality first; a tie keeps the earlier frame */
+static int cmp_ranked(const void *a, const void *b)
 {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
+    const RankedFrame *x = a, *y = b;
+    return x->q < y->q ? -1 : x->q > y->q ? 1 : (x->i > y->i) - (x->i < y->i);
 }
 
 int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out)
@@ -62,8 +68,8 @@ int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out)
     int n = 0, rc = 0, nq = 0;
     if (!ef_is_dir(dir)) return 0;
     if ((rc = ef_list_dir(dir, ".fit", &names, &n)) < 0) return rc;
-    double *q = n ? malloc(sizeof(double) * (size_t)n) : NULL;
-    if (n && !q) {
+    RankedFrame *r = n ? malloc(sizeof *r * (size_t)n) : NULL;
+    if (n && !r) {
         rc = ef_error_set(EF_ERR_NOMEM, "out of memory (summary of %s)", dir);
         goto done;
     }
@@ -73,29 +79,20 @@ int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out)
         EfFitInfo fi;
         if ((rc = ef_tracker_fit_read(path, &fi)) < 0) goto done;
         out->frames++;
-        if (fi.status >= 0 && fi.status < 4) out->n_status[fi.status]++;
-        if (fi.status == EF_TRACK_LOST) continue;
-        q[nq++] = fi.quality;
-        /* insert into the worst list (lowest quality first; ties keep the earlier frame) */
-        int k = out->n_worst;
-        while (k > 0 && fi.quality < out->worst_quality[k - 1]) k--;
-        if (k < EF_SEQ_SUMMARY_WORST) {
-            int last = out->n_worst < EF_SEQ_SUMMARY_WORST ? out->n_worst : EF_SEQ_SUMMARY_WORST - 1;
-            for (int j = last; j > k; j--) {
-                out->worst_quality[j] = out->worst_quality[j - 1];
-                memcpy(out->worst[j], out->worst[j - 1], sizeof out->worst[j]);
-            }
-            out->worst_quality[k] = fi.quality;
-            snprintf(out->worst[k], sizeof out->worst[k], "%.*s", (int)(strlen(names[i]) - 4), names[i]);
-            if (out->n_worst < EF_SEQ_SUMMARY_WORST) out->n_worst++;
-        }
+        if (fi.status >= 0 && fi.status <= EF_TRACK_LOST) out->n_status[fi.status]++;
+        if (fi.status != EF_TRACK_LOST) r[nq++] = (RankedFrame){fi.quality, i};
     }
     if (nq) {
-        qsort(q, (size_t)nq, sizeof *q, cmp_dbl);
-        out->quality_median = nq % 2 ? q[nq / 2] : 0.5 * (q[nq / 2 - 1] + q[nq / 2]);
+        qsort(r, (size_t)nq, sizeof *r, cmp_ranked);
+        out->quality_median = nq % 2 ? r[nq / 2].q : 0.5 * (r[nq / 2 - 1].q + r[nq / 2].q);
+    }
+    for (out->n_worst = 0; out->n_worst < nq && out->n_worst < EF_SEQ_SUMMARY_WORST; out->n_worst++) {
+        const char *name = names[r[out->n_worst].i];
+        snprintf(out->worst[out->n_worst], sizeof out->worst[0], "%.*s", (int)(strlen(name) - 4), name);
+        out->worst_quality[out->n_worst] = r[out->n_worst].q;
     }
 done:
-    free(q);
+    free(r);
     ef_free_names(names, n);
     return rc;
 }

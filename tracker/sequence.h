@@ -154,7 +154,7 @@ int ef_tracker_seq_adapt_folder(const EfTracker *t, const char *frames_dir, cons
 #define EF_SEQ_SUMMARY_WORST 5
 typedef struct {
     int frames;                     /* .fit files read */
-    int n_status[4];                /* by EF_TRACK_* status (fit, detected, redetected, lost) */
+    int n_status[EF_TRACK_LOST + 1]; /* by EF_TRACK_* status (fit, detected, redetected, lost) */
     double quality_median;          /* over the frames that are not lost (-1: none) */
     int n_worst;                    /* <= EF_SEQ_SUMMARY_WORST */
     char worst[EF_SEQ_SUMMARY_WORST][64]; /* the lowest-quality frames' names (without .fit), worst first */
