@@ -71,3 +71,8 @@ add_executable(measure_judge_crop measure_judge_crop.c)
 target_compile_options(measure_judge_crop PRIVATE ${EF_WARNINGS})
 target_include_directories(measure_judge_crop PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(measure_judge_crop PRIVATE ef_judge m)
+# measure_appearance: expression ratio images of the London smiles (docs/rendering.md).
+add_executable(measure_appearance measure_appearance.c)
+target_compile_options(measure_appearance PRIVATE ${EF_WARNINGS})
+target_include_directories(measure_appearance PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(measure_appearance PRIVATE ef_synth m)

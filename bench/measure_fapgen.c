@@ -197,14 +197,52 @@ static void add_london(EfFapgenRows *r, int lo, int hi)
     }
 }
 
-static double held_out(const EfFapgenRows *tr, const EfFapgenRows *te, double ridge, double *base)
+static double held_out_opts(const EfFapgenRows *tr, const EfFapgenRows *te, double ridge, double *base,
+                            const EfFapmapTrainOpts *opt)
 {
-    EfFapMap *m = ef_fapmap_train(tr->n, tr->fap12, tr->disp, ridge);
+    EfFapMap *m = ef_fapmap_train_opts(tr->n, tr->fap12, tr->disp, ridge, opt);
     double e = NAN, x, bx;
     if (m) ef_fapgen_map_error(m, te, &e, &x);
     ef_fapgen_map_error(NULL, te, base, &bx);
     ef_fapmap_free(m);
     return e;
+}
+
+static double held_out(const EfFapgenRows *tr, const EfFapgenRows *te, double ridge, double *base)
+{
+    return held_out_opts(tr, te, ridge, base, NULL);
+}
+
+/* 5b: the map trained plain, on mirrored frames too, and with the regional mask (ridge 1e-3,
+ * videos + London 1-70 / 1-200 as in 5) */
+static void map_cv_structured(void)
+{
+    printf("5b. the same, ridge 1e-3, videos + London: plain / --mirror / --mirror --regions\n");
+    printf("   training           | leave one video out: single_face cap12_edit cap13_edit2 | London 71-200\n");
+    static const char *names[3] = {"plain", "mirror", "mirror + regions"};
+    const EfFapmapTrainOpts opts[3] = {{0, 0}, {1, 0}, {1, 1}};
+    for (int v = 0; v < 3; v++) {
+        printf("   %-18s |", names[v]);
+        for (int h = 0; h < 3; h++) {
+            EfFapgenRows tr = {0}, te = {0};
+            for (int k = 0; k < 3; k++)
+                if (k != h) add_video(&tr, k);
+            add_london(&tr, 1, 200);
+            add_video(&te, h);
+            double b, e = held_out_opts(&tr, &te, 1e-3, &b, &opts[v]);
+            printf(" %.4f (%.4f)", e, b);
+            ef_fapgen_rows_free(&tr);
+            ef_fapgen_rows_free(&te);
+        }
+        EfFapgenRows tr = {0}, te = {0};
+        for (int k = 0; k < 3; k++) add_video(&tr, k);
+        add_london(&tr, 1, 70);
+        add_london(&te, 71, 200);
+        double b, e = held_out_opts(&tr, &te, 1e-3, &b, &opts[v]);
+        printf(" | %.4f (%.4f)\n", e, b);
+        ef_fapgen_rows_free(&tr);
+        ef_fapgen_rows_free(&te);
+    }
 }
 
 static void map_cv(void)
@@ -374,7 +412,12 @@ int main(int argc, char **argv)
     london_faps();
     align_models();
     filters();
+    if (getenv("MEASURE_ONLY_MAP")) {
+        map_cv_structured();
+        return 0;
+    }
     map_cv();
+    map_cv_structured();
     speed();
     asymmetry();
     filter_lag();

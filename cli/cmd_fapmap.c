@@ -29,7 +29,7 @@ int ef_cli_fapmap(int argc, char **argv)
     EfFapgenOptions o;
     ef_fapgen_options_default(&o);
     long neutral = o.neutral_frame;
-    int align = 0;
+    int align = 0, mirror = 0, regions = 0;
     static const char *const aligns[] = {"similarity", "affine", NULL};
     const EfOpt opts[] = {
         EF_OPTION_STRING("--output", 'o', &out, "MAP", "model file to write (required; written atomically)"),
@@ -40,10 +40,15 @@ int ef_cli_fapmap(int argc, char **argv)
         EF_OPTION_INT("--neutral", 0, &neutral, "N", 1, 10000000,
                       "1-based frame number of each sequence's neutral frame (default: first)"),
         EF_OPTION_CHOICE("--align", 0, &align, "A", aligns, "head-motion model: similarity (default) or affine"),
+        EF_OPTION_FLAG("--mirror", 0, &mirror, "also learn from every frame flipped left-right: a symmetric map"),
+        EF_OPTION_FLAG("--regions", 0, &regions,
+                       "each point moves only with the FAPs of its own face region (jaw, brows,\n"
+                       "nose, eyes, mouth; docs/fapgen.md)"),
     };
     const char *pos[1];
     EfOptList positional = {pos, 0, 1};
-    const EfOptSpec spec = {.cmd = k_cmd, .usage = "[CORPUS] [--pairs LIST] -o MAP.fapmap [--ridge L] [--neutral N] [--align A]",
+    const EfOptSpec spec = {.cmd = k_cmd, .usage = "[CORPUS] [--pairs LIST] -o MAP.fapmap [--ridge L] [--neutral N] [--align A]\n"
+                                                 "                     [--mirror] [--regions]",
                             .about = k_about, .opts = opts, .n_opts = (int)(sizeof opts / sizeof opts[0]),
                             .positional = &positional, .pos_names = "CORPUS",
                             .epilog = "Exit codes: 0 ok, 2 bad usage or bad input, 1 internal error.\n"};
@@ -75,7 +80,8 @@ int ef_cli_fapmap(int argc, char **argv)
                           root ? root : pairs, nskip);
         goto done;
     }
-    m = ef_fapmap_train(rows.n, rows.fap12, rows.disp, ridge);
+    const EfFapmapTrainOpts to = {mirror, regions};
+    m = ef_fapmap_train_opts(rows.n, rows.fap12, rows.disp, ridge, &to);
     ef_progress_step(3);
     if (!m) {
         rc = ef_error_code();
@@ -86,9 +92,10 @@ int ef_cli_fapmap(int argc, char **argv)
     ef_fapgen_map_error(NULL, &rows, &base_mean, &base_max);
     char note[1024];
     snprintf(note, sizeof note,
-             "learned by 'emofap fapmap': %d corpus sequences, %d pairs, %d frames, ridge %g, %s head-motion removal\n"
+             "learned by 'emofap fapmap': %d corpus sequences, %d pairs, %d frames, ridge %g, %s head-motion removal%s%s\n"
              "training landmark error / eye-centre distance: mean %.4f, max %.4f (neutral face as the prediction: mean %.4f)",
-             nseq, npairs, rows.n, ridge, o.align == EF_FAPGEN_ALIGN_AFFINE ? "affine" : "similarity", mean_err, max_err,
+             nseq, npairs, rows.n, ridge, o.align == EF_FAPGEN_ALIGN_AFFINE ? "affine" : "similarity",
+             mirror ? ", mirrored frames" : "", regions ? ", regional" : "", mean_err, max_err,
              base_mean);
     rc = ef_fapmap_write(out, m, note);
     if (rc) goto done;

@@ -20,7 +20,8 @@ struct EfFapMap {
     double train_rmse;
 };
 
-EfFapMap *ef_fapmap_train(int n, const double *fap12, const double *disp, double ridge)
+/* The original least squares (bit-identical to the maps made before the options existed). */
+static EfFapMap *train_plain(int n, const double *fap12, const double *disp, double ridge)
 {
     if (n < 1 || !fap12 || !disp) {
         ef_error_set(EF_ERR_RANGE, "fapmap: no training frames");
@@ -65,6 +66,164 @@ EfFapMap *ef_fapmap_train(int n, const double *fap12, const double *disp, double
             return NULL;
         }
     return m;
+}
+
+/* Face region of point p for the regional mask: 0 jaw, 1 brows, 2 nose, 3 eyes, 4 mouth. */
+static int region_of(int p)
+{
+    if (p < EF_RBROW_BEGIN) return 0;
+    if (p < EF_NOSE_BRIDGE_BEGIN) return 1;
+    if (p < EF_REYE_BEGIN) return 2;
+    if (p < EF_MOUTH_OUTER_BEGIN) return 3;
+    return 4;
+}
+
+int ef_fapmap_allowed(int k, int j)
+{
+    if (k < 0 || k >= EF_FAPMAP_NFAP || j < 0 || j >= EF_FAPMAP_NOUT) return 0;
+    const int p = j / 2, r = region_of(p), id = ef_fapgen_fap12_ids[k];
+    switch (id) {
+    case 3: return r == 0 || r == 4;                     /* the jaw carries the chin and the lower lip */
+    case 19: case 21: return r == 3;                     /* the lids */
+    case 31: case 33: case 35: case 37: return r == 1;   /* the brows */
+    case 51: case 52: case 53: case 59: return r == 4;  /* the lips (the cheeks are the renderer's
+                                                          * skin points: the London pairs' outline
+                                                          * moves with the annotation style) */
+    case 61: return r == 2;                              /* the nose */
+    default: return 0;
+    }
+}
+
+/* Whether point p is on the subject's left (image right) half, iBUG numbering; midline points
+ * (ef_shape_mirror(p) == p) are on neither. */
+static int subject_left(int p)
+{
+    if (ef_shape_mirror(p) == p) return 0;
+    return (p >= 9 && p <= 16) || (p >= 22 && p <= 26) || p == 34 || p == 35 || (p >= 42 && p <= 47) ||
+           (p >= 52 && p <= 56) || (p >= 63 && p <= 65);
+}
+
+/* The 12 FAPs of a canonical displacement row (each FAP's points along its axis, its sign;
+ * the region units of ef_fapgen_canonical_unit are the FAPs' own units). */
+static void faps_of_row(const double *d, double *f12)
+{
+    for (int k = 0; k < EF_FAPMAP_NFAP; k++) {
+        const EfFapDef *def = ef_fapgen_fap_def(ef_fapgen_fap12_ids[k]);
+        double v = 0;
+        for (int q = 0; q < def->npts; q++) v += d[2 * def->pts[q] + def->axis];
+        f12[k] = def->sign * v / def->npts;
+    }
+}
+
+EfFapMap *ef_fapmap_train_opts(int n, const double *fap12, const double *disp, double ridge, const EfFapmapTrainOpts *opt)
+{
+    if (!opt || (!opt->mirror && !opt->regions)) return train_plain(n, fap12, disp, ridge);
+    if (n < 1 || !fap12 || !disp) {
+        ef_error_set(EF_ERR_RANGE, "fapmap: no training frames");
+        return NULL;
+    }
+    if (!(ridge >= 0) || !isfinite(ridge)) {
+        ef_error_set(EF_ERR_RANGE, "fapmap: ridge must be >= 0, got %g", ridge);
+        return NULL;
+    }
+    /* the FAPs of a frame are its FAP points' canonical displacements: check the units agree
+     * (mirroring recomputes them from the mirrored displacements) */
+    for (int k = 0; k < EF_FAPMAP_NFAP; k++) {
+        const EfFapDef *def = ef_fapgen_fap_def(ef_fapgen_fap12_ids[k]);
+        if (!def || ef_fapgen_canonical_unit(def->pts[0], def->axis) != def->fapu) {
+            ef_error_set(EF_ERR_INTERNAL, "fapmap: FAP %d is not in its region's canonical unit", ef_fapgen_fap12_ids[k]);
+            return NULL;
+        }
+    }
+    const int rows = opt->mirror ? 2 * n : n;
+    EfFapMap *m = ef_calloc(1, sizeof *m);
+    double *G = ef_calloc(EF_FAPMAP_NFAP * EF_FAPMAP_NFAP, sizeof(double));
+    double *B = ef_calloc((size_t)EF_FAPMAP_NFAP * EF_FAPMAP_NOUT, sizeof(double));
+    if (!m || !G || !B) goto fail;
+    /* normal equations over the rows and (with mirror) their mirror images: point i of the
+     * mirrored frame moves as point mirror(i) did, its x along the face axis negated; its
+     * (left) FAPs are measured on those displacements, i.e. the original's right-side FAPs */
+    for (int r = 0; r < rows; r++) {
+        const double *f = fap12 + (size_t)(r % n) * EF_FAPMAP_NFAP, *d = disp + (size_t)(r % n) * EF_FAPMAP_NOUT;
+        double mf[EF_FAPMAP_NFAP], md[EF_FAPMAP_NOUT];
+        if (r >= n) {
+            for (int i = 0; i < EF_SHAPE_N; i++) {
+                const int q = ef_shape_mirror(i);
+                md[2 * i] = -d[2 * q];
+                md[2 * i + 1] = d[2 * q + 1];
+            }
+            faps_of_row(md, mf);
+            f = mf, d = md;
+        }
+        for (int a = 0; a < EF_FAPMAP_NFAP; a++) {
+            if (f[a] == 0.0) continue;
+            for (int b = 0; b < EF_FAPMAP_NFAP; b++) G[a * EF_FAPMAP_NFAP + b] += f[a] * f[b];
+            for (int j = 0; j < EF_FAPMAP_NOUT; j++) B[(size_t)a * EF_FAPMAP_NOUT + j] += f[a] * d[j];
+        }
+    }
+    double diag = 0;
+    for (int k = 0; k < EF_FAPMAP_NFAP; k++) diag += G[k * EF_FAPMAP_NFAP + k];
+    diag /= EF_FAPMAP_NFAP;
+    double lam = ridge * diag;
+    if (ridge > 0 && !(lam > 0)) lam = ridge;
+    /* each output on its allowed FAPs only (all of them without the regional mask) */
+    for (int j = 0; j < EF_FAPMAP_NOUT; j++) {
+        int idx[EF_FAPMAP_NFAP], na = 0;
+        for (int k = 0; k < EF_FAPMAP_NFAP; k++)
+            if (!opt->regions || ef_fapmap_allowed(k, j)) idx[na++] = k;
+        if (!na) continue;
+        double A[EF_FAPMAP_NFAP * EF_FAPMAP_NFAP], x[EF_FAPMAP_NFAP];
+        for (int a = 0; a < na; a++) {
+            for (int b = 0; b < na; b++) A[a * na + b] = G[idx[a] * EF_FAPMAP_NFAP + idx[b]] + (a == b ? lam : 0.0);
+            x[a] = B[(size_t)idx[a] * EF_FAPMAP_NOUT + j];
+        }
+        /* a FAP that never moves in the data (all-zero column) with no ridge: keep it at 0 */
+        for (int a = 0; a < na; a++)
+            if (!(A[a * na + a] > 0)) A[a * na + a] = 1.0;
+        if (ef_linalg_cholesky(na, A) != 0 || ef_linalg_cholesky_solve(na, A, 1, x) != 0) {
+            ef_error_prefix("fapmap: least squares failed (try a larger --ridge)");
+            goto fail;
+        }
+        for (int a = 0; a < na; a++) m->w[(size_t)idx[a] * EF_FAPMAP_NOUT + j] = x[a];
+    }
+    /* the 12 FAPs are the left side's and stand for both sides: each right-side point moves as
+     * its left partner mirrored, and a midline point does not move sideways */
+    if (opt->mirror)
+        for (int p = 0; p < EF_SHAPE_N; p++) {
+            const int q = ef_shape_mirror(p);
+            for (int k = 0; k < EF_FAPMAP_NFAP; k++) {
+                double *w = m->w + (size_t)k * EF_FAPMAP_NOUT;
+                if (q == p) w[2 * p] = 0.0;
+                else if (!subject_left(p)) w[2 * p] = -w[2 * q], w[2 * p + 1] = w[2 * q + 1];
+            }
+        }
+    m->ridge = ridge;
+    m->train_frames = rows;
+    double ss = 0;
+    for (int r = 0; r < n; r++) {
+        double d[EF_FAPMAP_NOUT];
+        ef_fapmap_apply_canonical(m, fap12 + (size_t)r * EF_FAPMAP_NFAP, d);
+        for (int j = 0; j < EF_FAPMAP_NOUT; j++) {
+            const double e = d[j] - disp[(size_t)r * EF_FAPMAP_NOUT + j];
+            ss += e * e;
+        }
+    }
+    m->train_rmse = sqrt(ss / ((double)n * EF_FAPMAP_NOUT));
+    for (int i = 0; i < EF_FAPMAP_NFAP * EF_FAPMAP_NOUT; i++)
+        if (!isfinite(m->w[i])) {
+            ef_error_set(EF_ERR_NUMERIC, "fapmap: non-finite coefficients (try a larger --ridge)");
+            goto fail;
+        }
+    free(G), free(B);
+    return m;
+fail:
+    free(G), free(B), free(m);
+    return NULL;
+}
+
+EfFapMap *ef_fapmap_train(int n, const double *fap12, const double *disp, double ridge)
+{
+    return train_plain(n, fap12, disp, ridge);
 }
 
 void ef_fapmap_free(EfFapMap *m)

@@ -38,6 +38,23 @@ typedef struct EfFapMap EfFapMap;
 EfFapMap *ef_fapmap_train(int n, const double *fap12, const double *disp, double ridge);
 void ef_fapmap_free(EfFapMap *m);
 
+/* Training options (docs/fapgen.md, "A symmetric, regional map"). */
+typedef struct {
+    int mirror;  /* train on every row and its mirror image (the face flipped left-right, its
+                  * left FAPs measured on the flipped displacements), then draw the right side
+                  * as the left one mirrored: the 12 left-side FAPs stand for both sides, so the
+                  * map is symmetric (a midline point does not move sideways) */
+    int regions; /* each point moves only with the FAPs of its own face region
+                  * (ef_fapmap_allowed): no jaw swing from a brow, no cheek from a lid */
+} EfFapmapTrainOpts;
+/* ef_fapmap_train with options (NULL or both off: exactly ef_fapmap_train). train_frames
+ * counts the mirrored rows; train_rmse is over the given rows. */
+EfFapMap *ef_fapmap_train_opts(int n, const double *fap12, const double *disp, double ridge, const EfFapmapTrainOpts *opt);
+/* Whether the regional mask lets FAP k (ef_fapgen_fap12_ids order) move output j
+ * (2 * point + axis): 3 -> jaw and mouth, 19/21 -> eyes, 31/33/35/37 -> brows,
+ * 51/52/53/59 -> mouth, 61 -> nose. */
+int ef_fapmap_allowed(int k, int j);
+
 /* Canonical displacements for a FAP vector: d (136) = W^T fap12. */
 void ef_fapmap_apply_canonical(const EfFapMap *m, const double fap12[EF_FAPMAP_NFAP], double d[EF_FAPMAP_NOUT]);
 

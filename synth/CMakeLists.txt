@@ -2,5 +2,5 @@
 # (the evaluation metrics are core/stats.h, the model set trainer/modelset.h).
 ef_module(ef_synth
   SOURCES
-    mlpg.c synth.c online.c segment.c run.c render.c
+    mlpg.c synth.c online.c segment.c run.c render.c render_mesh.c render_mouth.c appearance.c appearance_smile.c
   LIBS ef_core ef_trainer ef_fapgen ef_adapters_cv)

@@ -39,12 +39,34 @@
 extern "C" {
 #endif
 
+/* The mesh: the 68 landmarks, EF_SYNTH_SKIN_PTS skin points that move with them (forehead,
+ * glabella, cheeks, nasolabial region, chin), EF_SYNTH_RING_PTS fixed anchors on a ring around
+ * the face (nothing outside it moves) and 8 fixed border points, in that order. */
+#define EF_SYNTH_SKIN_PTS 16
+#define EF_SYNTH_RING_PTS 28
 #define EF_SYNTH_BORDER_PTS 8
-#define EF_SYNTH_MESH_PTS (EF_SHAPE_N + EF_SYNTH_BORDER_PTS)
+#define EF_SYNTH_MESH_PTS (EF_SHAPE_N + EF_SYNTH_SKIN_PTS + EF_SYNTH_RING_PTS + EF_SYNTH_BORDER_PTS)
+/* The points that may move: the landmarks and the skin points (indices below this). */
+#define EF_SYNTH_MOVING_PTS (EF_SHAPE_N + EF_SYNTH_SKIN_PTS)
+/* Appearance units (synth/appearance.c, docs/rendering.md): forehead lines, glabella furrows,
+ * nose wrinkles, the smile (nasolabial fold, raised cheeks, lower-lid bulge, crow's feet), chin
+ * boss, lip-corner depressor fold. */
+#define EF_SYNTH_APP_UNITS 8
+
+/* What the renderer draws: geometry and the appearance changes an expression brings (wrinkles,
+ * folds, bulges: the default), or geometry only. */
+typedef enum { EF_SYNTH_APPEARANCE_FULL = 0, EF_SYNTH_APPEARANCE_NONE = 1 } EfSynthAppearance;
+/* "full" or "none" -> mode. Returns 0 or EF_ERR_USAGE (message names the value). */
+int ef_synth_appearance_parse(const char *name, EfSynthAppearance *out);
 
 /* The 12 FAPs (obs.csv order, FAPU) -> the 68 points of neutral. map NULL = the direct map.
  * Returns 0 or EF_ERR_RANGE (degenerate neutral face: its FAPU cannot be measured). */
 int ef_synth_fap_to_shape(const EfFapMap *map, const EfShape *neutral, const double fap12[12], EfShape *out);
+
+/* Kernel: as ef_synth_warp_maps, but only the pixels inside the triangles are written (the
+ * others keep what map_x/map_y hold). */
+void ef_synth_warp_maps_into(const double *src, const double *dst, const int *tris, int n_tris, int width, int height,
+                             float *map_x, float *map_y);
 
 /* Kernel: the inverse maps of the piecewise-affine warp. For every pixel (x, y) of a
  * width x height output inside a triangle of dst (n points xy interleaved, triangles tris
@@ -61,10 +83,20 @@ typedef struct EfSynthRenderer EfSynthRenderer;
  * (EF_ERR_RANGE for points far outside the image, EF_ERR_NOMEM, EF_ERR_INTERNAL). Free with ef_synth_renderer_free. */
 EfSynthRenderer *ef_synth_renderer_new(const EfImage *img, const EfShape *neutral);
 void ef_synth_renderer_free(EfSynthRenderer *r);
-/* The neutral shape and the triangulation (n_tris x 3 indices into the 68 points followed by
- * the 8 border points; pointers valid while r lives). */
+/* The neutral shape and the triangulation (n_tris x 3 indices into the EF_SYNTH_MESH_PTS mesh
+ * points; pointers valid while r lives). */
 const EfShape *ef_synth_renderer_neutral(const EfSynthRenderer *r);
 const int *ef_synth_renderer_triangles(const EfSynthRenderer *r, int *n_tris);
+/* The mesh points (EF_SYNTH_MESH_PTS, xy interleaved): on the neutral, and as the last render
+ * drew them (the neutral before any render). Either pointer may be NULL; valid while r lives. */
+void ef_synth_renderer_mesh(const EfSynthRenderer *r, const double **neutral_xy, const double **drawn_xy);
+/* Sets what the renders draw (default EF_SYNTH_APPEARANCE_FULL). The appearance fields of
+ * the face are computed on first use. Returns 0 or an error (EF_ERR_NOMEM, EF_ERR_RANGE). */
+int ef_synth_renderer_set_appearance(EfSynthRenderer *r, EfSynthAppearance mode);
+EfSynthAppearance ef_synth_renderer_appearance(const EfSynthRenderer *r);
+/* The appearance units' activations of the last render (0 = not shown; 1 = the unit's
+ * reference strength; all 0 with EF_SYNTH_APPEARANCE_NONE), in the order of EF_SYNTH_APP_UNITS. */
+void ef_synth_renderer_activations(const EfSynthRenderer *r, double act[EF_SYNTH_APP_UNITS]);
 /* What the last ef_synth_renderer_shape call did to stay plausible. */
 typedef struct {
     int lips_crossed;  /* inner-lip pairs that had crossed and were met at their midpoint */

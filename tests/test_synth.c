@@ -1010,30 +1010,37 @@ static void test_render_moving_one_point_is_local(void **state)
     EfImage *img = load_face(data, &pts);
     EfSynthRenderer *r = ef_synth_renderer_new(img, &pts);
     assert_non_null(r);
-    int nt;
-    const int *tris = ef_synth_renderer_triangles(r, &nt);
+    ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_NONE); /* geometry: the warp's locality */
     const int moved_pt = EF_PT_MOUTH_LCORNER;
-    /* reach: the longest edge of any triangle around the point (in neutral coordinates) */
-    double reach = 0;
-    for (int t = 0; t < nt; t++) {
-        int has = 0;
-        for (int k = 0; k < 3; k++) has |= tris[3 * t + k] == moved_pt;
-        if (!has) continue;
-        for (int k = 0; k < 3; k++) {
-            int q = tris[3 * t + k];
-            if (q >= EF_SHAPE_N) {
-                reach = 1e9; /* touches the border: not expected for a mouth corner */
-                continue;
-            }
-            reach = fmax(reach, hypot(pts.x[q] - pts.x[moved_pt], pts.y[q] - pts.y[moved_pt]));
-        }
-    }
-    assert_true(reach < 200);
     EfShape target = pts;
     target.x[moved_pt] += 6;
     target.y[moved_pt] -= 4;
     EfImage *out = ef_image_clone(img);
     assert_int_equal(ef_synth_renderer_shape(r, &target, out), 0);
+    /* the mesh points that moved (the corner and the skin points that follow it), and the
+     * reach of their triangles: the farthest vertex of any triangle with a moved vertex */
+    int nt;
+    const int *tris = ef_synth_renderer_triangles(r, &nt);
+    const double *src, *dst;
+    ef_synth_renderer_mesh(r, &src, &dst);
+    int n_moved = 0;
+    double reach = 0;
+    for (int t = 0; t < nt; t++) {
+        int moves = 0;
+        for (int k = 0; k < 3; k++) {
+            const int q = tris[3 * t + k];
+            moves |= src[2 * q] != dst[2 * q] || src[2 * q + 1] != dst[2 * q + 1];
+        }
+        if (!moves) continue;
+        for (int k = 0; k < 3; k++) {
+            const int q = tris[3 * t + k];
+            assert_true(q < EF_SYNTH_MOVING_PTS || (src[2 * q] == dst[2 * q] && src[2 * q + 1] == dst[2 * q + 1]));
+            reach = fmax(reach, hypot(src[2 * q] - pts.x[moved_pt], src[2 * q + 1] - pts.y[moved_pt]));
+        }
+    }
+    for (int q = 0; q < EF_SYNTH_MESH_PTS; q++) n_moved += src[2 * q] != dst[2 * q] || src[2 * q + 1] != dst[2 * q + 1];
+    assert_true(n_moved >= 2 && n_moved <= 8); /* the corner and a few cheek points */
+    assert_true(reach < 200);
     const uint8_t *a = ef_image_u8(img), *b = ef_image_u8(out);
     long near_changed = 0;
     for (int y = 0; y < img->height; y++)

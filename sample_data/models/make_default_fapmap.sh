@@ -29,4 +29,4 @@ for f in "$data"/faces/frl-london/smiling-dlib68/*_08.pts; do
   n="$data/faces/frl-london/neutral/${id}_03.tem"
   [ -f "$n" ] && echo "$n $f"
 done > "$tmp/pairs.txt"
-"$emofap" fapmap "$tmp/corpus" --pairs "$tmp/pairs.txt" --ridge 1e-3 -o "$src/sample_data/models/default.fapmap"
+"$emofap" fapmap "$tmp/corpus" --pairs "$tmp/pairs.txt" --ridge 1e-3 --mirror --regions -o "$src/sample_data/models/default.fapmap"

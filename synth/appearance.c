@@ -1,0 +1,573 @@
+/* The renderer's appearance layer (synth/render_internal.h, docs/rendering.md "Appearance").
+ *
+ * Geometry alone on a photo is subtle: real expressions also fold, bunch and bulge the skin.
+ * Each appearance unit is a field of log gains over the neutral image (precomputed once per
+ * neutral face, in its own pixels), scaled by an activation measured on the drawn landmarks
+ * (the FAPs fapgen reads back from them) and applied multiplicatively to the neutral texture,
+ * which the warp then moves with the skin (an expression ratio image, Liu, Shan & Zhang 2001):
+ *   forehead   horizontal lines when the brows rise (AU 1+2; FAP 31/33/35, each side)
+ *   glabella   vertical furrows and the nasion fold between lowered brows (AU 4; FAP 31, 37)
+ *   nose       wrinkles on the sides of the nose bridge (AU 9; FAP 61 with the lip corners not raised)
+ *   smile      the real smiles' ratio image: deeper nasolabial folds, raised lighter cheeks, the
+ *              lower-lid bulge, crow's feet (AU 6+12; FAP 59, each side; appearance_smile.c,
+ *              learned from the London pairs by bench/measure_appearance)
+ *   chin       the chin boss and the fold under the lower lip (AU 17; FAP 52 raised)
+ *   depressor  the fold below a lowered lip corner (AU 15; FAP 59 lowered, each side)
+ *   lids       the lower-lid crease of tightened lids (AU 7; FAP 21, each side)
+ *   brow shade the shadow a lowered brow casts on the upper lid (AU 4; FAP 31/33, each side)
+ * The profiles and strengths of the procedural units are project choices after the FACS
+ * manual's descriptions, looked at on the shared faces; the smile's are measured. */
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "fapgen/fapgen.h"
+#include "synth/appearance_smile.h"
+#include "synth/render_internal.h"
+
+/* internal fields: the public units split by side where the activation is per side */
+enum {
+    F_FOREHEAD_R, F_FOREHEAD_L, F_GLABELLA, F_NOSE, F_SMILE_R, F_SMILE_L, F_CHIN, F_DEPR_R, F_DEPR_L,
+    F_LIDS_R, F_LIDS_L, F_SHADE_R, F_SHADE_L, N_FIELDS
+};
+/* public unit of each field (render.h EF_SYNTH_APP_UNITS order) */
+static const int k_unit_of[N_FIELDS] = {0, 0, 1, 2, 3, 3, 4, 5, 5, 6, 6, 7, 7};
+
+typedef struct {
+    int x0, y0, w, h; /* box in the neutral image */
+    int ch;           /* 1 (luma gain, applied to every channel) or 3 */
+    float *g;         /* w*h*ch log gains at activation 1 */
+} Field;
+
+struct EfRAppearance {
+    EfShape neutral;
+    EfFapu fapu;
+    EfRFrame f;
+    Field fields[N_FIELDS];
+    int W, H, channels;
+    int bx0, by0, bx1, by1; /* union of the boxes */
+    float *acc;             /* union box x 3 log gains, scratch */
+};
+
+/* ---------------------------------------------------------------- face frame helpers */
+
+/* face-frame coordinates (s along the eye line toward the subject's left, t down, in eye
+ * distances from the eye-centre midpoint) <-> pixels */
+static void to_px(const EfRFrame *f, double s, double t, double *x, double *y)
+{
+    *x = f->ox + f->iod * (s * f->ux + t * f->vx);
+    *y = f->oy + f->iod * (s * f->uy + t * f->vy);
+}
+
+static void to_st(const EfRFrame *f, double x, double y, double *s, double *t)
+{
+    const double dx = x - f->ox, dy = y - f->oy;
+    *s = (dx * f->ux + dy * f->uy) / f->iod;
+    *t = (dx * f->vx + dy * f->vy) / f->iod;
+}
+
+static void pt_st(const EfRAppearance *a, int i, double *s, double *t) { to_st(&a->f, a->neutral.x[i], a->neutral.y[i], s, t); }
+
+/* A deterministic value noise in [-1, 1] (smooth in x; the same face always gets the same
+ * wrinkles) */
+static double hash1(int i, int seed)
+{
+    uint32_t h = (uint32_t)i * 2654435761u ^ (uint32_t)seed * 2246822519u;
+    h ^= h >> 15, h *= 2246822519u, h ^= h >> 13, h *= 3266489917u, h ^= h >> 16;
+    return (h & 0xffffff) / (double)0x800000 - 1.0;
+}
+
+static double vnoise(double x, int seed)
+{
+    const double fl = floor(x);
+    const int i = (int)fl;
+    const double u = x - fl, w = u * u * (3 - 2 * u);
+    return hash1(i, seed) * (1 - w) + hash1(i + 1, seed) * w;
+}
+
+/* ---------------------------------------------------------------- fields */
+
+static int field_alloc(Field *fd, const EfRAppearance *a, double sx0, double sy0, double sx1, double sy1, int ch)
+{
+    int x0 = (int)floor(fmax(0, sx0)), y0 = (int)floor(fmax(0, sy0));
+    int x1 = (int)ceil(fmin(a->W - 1, sx1)), y1 = (int)ceil(fmin(a->H - 1, sy1));
+    if (x1 < x0 || y1 < y0) x1 = x0 - 1, y1 = y0 - 1; /* empty: off the image */
+    fd->x0 = x0, fd->y0 = y0, fd->w = x1 - x0 + 1, fd->h = y1 - y0 + 1, fd->ch = ch;
+    if (fd->w <= 0 || fd->h <= 0) {
+        fd->w = fd->h = 0;
+        fd->g = NULL;
+        return 0;
+    }
+    fd->g = ef_calloc((size_t)fd->w * fd->h * ch, sizeof(float));
+    return fd->g ? 0 : EF_ERR_NOMEM;
+}
+
+/* The pixel box of face-frame points st (n pairs), grown by margin eye distances. */
+static void st_box(const EfRFrame *f, const double *st, int n, double margin, double *x0, double *y0, double *x1, double *y1)
+{
+    *x0 = *y0 = 1e300, *x1 = *y1 = -1e300;
+    for (int i = 0; i < n; i++)
+        for (int c = 0; c < 4; c++) {
+            double x, y;
+            to_px(f, st[2 * i] + (c & 1 ? margin : -margin), st[2 * i + 1] + (c & 2 ? margin : -margin), &x, &y);
+            *x0 = fmin(*x0, x), *y0 = fmin(*y0, y), *x1 = fmax(*x1, x), *y1 = fmax(*y1, y);
+        }
+}
+
+/* A crease along the face-frame polyline st (n points, weights w per point): at signed
+ * distance d (eye distances, + toward the polyline's left normal, which is down the face for a
+ * polyline drawn toward the subject's left) the log gain gains
+ *   amp * w * (-exp(-d^2 / 2 sg^2) + hi * exp(-(d - 2.5 sg)^2 / 2 (2 sg)^2))
+ * a dark fold with a softer light roll beside it; sg in eye distances, at least 0.6 px. */
+static void add_crease(Field *fd, const EfRFrame *f, const double *st, const double *w, int n, double sg, double amp, double hi)
+{
+    if (!fd->g) return;
+    sg = fmax(sg, 0.6 / f->iod);
+    const double reach = 6 * sg;
+    for (int yy = 0; yy < fd->h; yy++)
+        for (int xx = 0; xx < fd->w; xx++) {
+            double s, t;
+            to_st(f, fd->x0 + xx, fd->y0 + yy, &s, &t);
+            double best = 1e300, bd = 0, bw = 0;
+            for (int k = 0; k + 1 < n; k++) {
+                const double ax = st[2 * k], ay = st[2 * k + 1], bx = st[2 * k + 2], by = st[2 * k + 3];
+                const double ex = bx - ax, ey = by - ay, l2 = ex * ex + ey * ey;
+                if (!(l2 > 0)) continue;
+                double u = ((s - ax) * ex + (t - ay) * ey) / l2;
+                const double uc = fmin(1.0, fmax(0.0, u));
+                const double qx = ax + uc * ex, qy = ay + uc * ey;
+                const double dist = hypot(s - qx, t - qy);
+                if (dist < best) {
+                    best = dist;
+                    /* signed: + on the side (-ey, ex) */
+                    const double len = sqrt(l2);
+                    bd = ((s - ax) * -ey + (t - ay) * ex) / len;
+                    /* taper beyond the ends, weight along the segment */
+                    const double over = u < 0 ? -u * sqrt(l2) : u > 1 ? (u - 1) * sqrt(l2) : 0;
+                    bw = (w[k] * (1 - uc) + w[k + 1] * uc) * exp(-over * over / (2 * sg * sg * 4));
+                }
+            }
+            if (best > reach) continue;
+            const double d = bd;
+            const double prof = -exp(-d * d / (2 * sg * sg)) + hi * exp(-(d - 2.5 * sg) * (d - 2.5 * sg) / (8 * sg * sg));
+            fd->g[(size_t)yy * fd->w * fd->ch + xx * fd->ch] += (float)(amp * bw * prof);
+        }
+}
+
+/* A soft blob of log gain amp at face-frame (s, t), radii rs, rt (eye distances). */
+static void add_blob(Field *fd, const EfRFrame *f, double s0, double t0, double rs, double rt, double amp)
+{
+    if (!fd->g) return;
+    for (int yy = 0; yy < fd->h; yy++)
+        for (int xx = 0; xx < fd->w; xx++) {
+            double s, t;
+            to_st(f, fd->x0 + xx, fd->y0 + yy, &s, &t);
+            const double q = (s - s0) * (s - s0) / (rs * rs) + (t - t0) * (t - t0) / (rt * rt);
+            if (q > 9) continue;
+            fd->g[(size_t)yy * fd->w * fd->ch + xx * fd->ch] += (float)(amp * exp(-0.5 * q));
+        }
+}
+
+/* the brows' face-frame height t at s (interpolated over the brow points 17..26) */
+static double brow_t(const EfRAppearance *a, double s)
+{
+    double ps[10], pt[10];
+    for (int i = 0; i < 10; i++) pt_st(a, 17 + i, &ps[i], &pt[i]);
+    /* 17..21 run toward the midline (s increasing), 22..26 away from it */
+    if (s <= ps[0]) return pt[0];
+    if (s >= ps[9]) return pt[9];
+    for (int i = 0; i < 9; i++) {
+        const double s0 = ps[i], s1 = ps[i + 1];
+        if (s >= fmin(s0, s1) && s <= fmax(s0, s1) && fabs(s1 - s0) > 1e-9) return pt[i] + (pt[i + 1] - pt[i]) * (s - s0) / (s1 - s0);
+    }
+    return 0.5 * (pt[4] + pt[5]);
+}
+
+/* forehead lines above one side's brow (side -1 = subject's right, image left; +1 left) */
+static int build_forehead(EfRAppearance *a, Field *fd, int side)
+{
+    const double ends[2] = {side < 0 ? -0.95 : 0.0, side < 0 ? 0.0 : 0.95};
+    const double top = fmin(brow_t(a, -0.5), brow_t(a, 0.5)) - 0.85;
+    double box[4] = {ends[0], top, ends[1], fmax(brow_t(a, 0), brow_t(a, side * 0.5))};
+    double x0, y0, x1, y1;
+    st_box(&a->f, box, 2, 0.08, &x0, &y0, &x1, &y1);
+    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    /* four lines, 0.17 .. 0.62 eye distances above the brows, following the brow arch less as
+     * they rise; broken and uneven along their length as real ones are */
+    enum { NP = 24 };
+    for (int j = 0; j < 4; j++) {
+        const double h = 0.17 + 0.15 * j, flat = 0.25 + 0.2 * j;
+        const double mid = 0.5 * (brow_t(a, -0.45) + brow_t(a, 0.45));
+        double st[2 * NP], w[NP];
+        for (int k = 0; k < NP; k++) {
+            /* drawn toward the subject's left so that the + normal points down the face */
+            const double s = -0.92 + 1.84 * k / (NP - 1);
+            st[2 * k] = s;
+            st[2 * k + 1] = (1 - flat) * brow_t(a, s) + flat * mid - h + 0.012 * vnoise(s * 6, 11 + j);
+            const double on_side = side < 0 ? (s <= 0.02) : (s >= -0.02);
+            const double taper = fmax(0.0, 1 - pow(fabs(s) / (0.95 - 0.06 * j), 4));
+            w[k] = on_side ? taper * fmax(0.0, 0.7 + 0.45 * vnoise(s * 4.5, 31 + j)) : 0.0;
+        }
+        add_crease(fd, &a->f, st, w, NP, 0.011, 0.20 - 0.02 * j, 0.30);
+    }
+    return 0;
+}
+
+/* vertical furrows between the brows and the fold across the nasion */
+static int build_glabella(EfRAppearance *a, Field *fd)
+{
+    double s21, t21, s22, t22, s27, t27;
+    pt_st(a, 21, &s21, &t21), pt_st(a, 22, &s22, &t22), pt_st(a, 27, &s27, &t27);
+    const double tb = 0.5 * (t21 + t22), half = 0.5 * (s22 - s21);
+    double box[4] = {s21, tb - 0.25, s22, t27 + 0.05};
+    double x0, y0, x1, y1;
+    st_box(&a->f, box, 2, 0.08, &x0, &y0, &x1, &y1);
+    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    for (int side = -1; side <= 1; side += 2) {
+        /* drawn downward on the subject's left, upward on the right: the + normal points
+         * toward the midline on both (the light roll is on the inner side) */
+        const double sx = s27 + side * 0.42 * half;
+        double st[6] = {sx + side * 0.02, tb - 0.16, sx, tb - 0.02, sx - side * 0.03, tb + 0.12};
+        if (side < 0) { /* reverse */
+            double r[6] = {st[4], st[5], st[2], st[3], st[0], st[1]};
+            memcpy(st, r, sizeof r);
+        }
+        const double w[3] = {0.6, 1.0, 0.7};
+        add_crease(fd, &a->f, st, w, 3, 0.016, 0.24, 0.25);
+    }
+    /* the nasion fold (procerus) and the bunched skin above the inner brows */
+    {
+        const double st[6] = {s27 - 0.13, t27 - 0.02, s27, t27 - 0.04, s27 + 0.13, t27 - 0.02};
+        const double w[3] = {0.5, 1.0, 0.5};
+        add_crease(fd, &a->f, st, w, 3, 0.014, 0.12, 0.3);
+    }
+    add_blob(fd, &a->f, s27 - 0.55 * half, tb - 0.07, 0.07, 0.04, 0.05);
+    add_blob(fd, &a->f, s27 + 0.55 * half, tb - 0.07, 0.07, 0.04, 0.05);
+    return 0;
+}
+
+/* oblique wrinkles on the sides of the upper nose and across its root (AU 9) */
+static int build_nose(EfRAppearance *a, Field *fd)
+{
+    double s27, t27, s30, t30, s39, t39, s42, t42;
+    pt_st(a, 27, &s27, &t27), pt_st(a, 30, &s30, &t30), pt_st(a, 39, &s39, &t39), pt_st(a, 42, &s42, &t42);
+    double box[4] = {s39, t27 - 0.08, s42, t27 + 0.45 * (t30 - t27)};
+    double x0, y0, x1, y1;
+    st_box(&a->f, box, 2, 0.06, &x0, &y0, &x1, &y1);
+    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    const double half = 0.5 * (s42 - s39);
+    for (int side = -1; side <= 1; side += 2)
+        for (int j = 0; j < 3; j++) {
+            /* from beside the inner eye corner toward the dorsum, rising inward */
+            const double tt = t27 + (0.08 + 0.09 * j) * (t30 - t27) / 0.6;
+            const double so = s27 + side * 0.75 * half, si = s27 + side * 0.12;
+            double st[4] = {so, tt + 0.03, si, tt - 0.03};
+            if (side > 0) { /* drawn toward the subject's left */
+                double r[4] = {si, tt - 0.03, so, tt + 0.03};
+                memcpy(st, r, sizeof r);
+            }
+            const double w[2] = {0.8 - 0.15 * j, 0.5};
+            add_crease(fd, &a->f, st, w, 2, 0.011, 0.2, 0.3);
+        }
+    const double st[6] = {s27 - 0.14, t27 + 0.02, s27, t27, s27 + 0.14, t27 + 0.02};
+    const double w[3] = {0.6, 1.0, 0.6};
+    add_crease(fd, &a->f, st, w, 3, 0.012, 0.14, 0.3);
+    return 0;
+}
+
+/* the smile's ratio image (appearance_smile.h, learned from real smiles) mapped onto this
+ * face: the canonical frame's landmarks -> this neutral's, piecewise-affinely */
+static int build_smile(EfRAppearance *a, Field *fr, Field *fl)
+{
+    const EfSmileEri *m = ef_appearance_smile();
+    /* this face's box: the model's extent mapped through the eye similarity */
+    EfShape canon;
+    for (int i = 0; i < EF_SHAPE_N; i++) canon.x[i] = m->pts[2 * i], canon.y[i] = m->pts[2 * i + 1];
+    EfRFrame cf;
+    double cxy[2 * EF_SHAPE_N];
+    for (int i = 0; i < EF_SHAPE_N; i++) cxy[2 * i] = canon.x[i], cxy[2 * i + 1] = canon.y[i];
+    if (ef_rmesh_frame(cxy, &cf)) return EF_ERR_INTERNAL;
+    /* face points + the model canvas's corners (through the similarity of the eye frames) */
+    enum { NB = 8 };
+    double src[2 * (EF_SHAPE_N + NB)], dst[2 * (EF_SHAPE_N + NB)];
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        src[2 * i] = canon.x[i], src[2 * i + 1] = canon.y[i];
+        dst[2 * i] = a->neutral.x[i], dst[2 * i + 1] = a->neutral.y[i];
+    }
+    const double cx[NB] = {0, m->w / 2.0, m->w - 1.0, m->w - 1.0, m->w - 1.0, m->w / 2.0, 0, 0};
+    const double cy[NB] = {0, 0, 0, m->h / 2.0, m->h - 1.0, m->h - 1.0, m->h - 1.0, m->h / 2.0};
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (int k = 0; k < NB; k++) {
+        double s, t;
+        to_st(&cf, cx[k], cy[k], &s, &t);
+        to_px(&a->f, s, t, &dst[2 * (EF_SHAPE_N + k)], &dst[2 * (EF_SHAPE_N + k) + 1]);
+        src[2 * (EF_SHAPE_N + k)] = cx[k], src[2 * (EF_SHAPE_N + k) + 1] = cy[k];
+        x0 = fmin(x0, dst[2 * (EF_SHAPE_N + k)]), x1 = fmax(x1, dst[2 * (EF_SHAPE_N + k)]);
+        y0 = fmin(y0, dst[2 * (EF_SHAPE_N + k) + 1]), y1 = fmax(y1, dst[2 * (EF_SHAPE_N + k) + 1]);
+    }
+    /* the triangulation of the model's canonical points (its own, stored with it) */
+    for (int side = 0; side < 2; side++) {
+        Field *fd = side ? fl : fr;
+        if (field_alloc(fd, a, x0, y0, x1, y1, 3)) return EF_ERR_NOMEM;
+    }
+    if (!fr->g) return 0;
+    const int W = fr->w, H = fr->h;
+    float *mx = ef_malloc_array((size_t)W * H, sizeof(float)), *my = ef_malloc_array((size_t)W * H, sizeof(float));
+    if (!mx || !my) {
+        free(mx), free(my);
+        return EF_ERR_NOMEM;
+    }
+    for (int i = 0; i < EF_SHAPE_N + NB; i++) dst[2 * i] -= fr->x0, dst[2 * i + 1] -= fr->y0;
+    for (int i = 0; i < W * H; i++) mx[i] = my[i] = -1e9f; /* outside every triangle: nothing */
+    ef_synth_warp_maps_into(src, dst, m->tris, m->n_tris, W, H, mx, my);
+    for (int yy = 0; yy < H; yy++)
+        for (int xx = 0; xx < W; xx++) {
+            const size_t i = (size_t)yy * W + xx;
+            const double u = mx[i], v = my[i];
+            if (!(u >= 0 && v >= 0 && u <= m->w - 1.001 && v <= m->h - 1.001)) continue;
+            const int iu = (int)u, iv = (int)v;
+            const double fu = u - iu, fv = v - iv;
+            double s, t;
+            to_st(&a->f, fr->x0 + xx, fr->y0 + yy, &s, &t);
+            /* the subject's right half (s < 0) belongs to the right field; blended over the
+             * midline so a one-sided smile has no seam */
+            const double wl = fmin(1.0, fmax(0.0, 0.5 + s / 0.16));
+            for (int c = 0; c < 3; c++) {
+                const signed char *q = m->logr + c;
+                const double v00 = q[((size_t)iv * m->w + iu) * 3], v01 = q[((size_t)iv * m->w + iu + 1) * 3];
+                const double v10 = q[((size_t)(iv + 1) * m->w + iu) * 3], v11 = q[((size_t)(iv + 1) * m->w + iu + 1) * 3];
+                const double val = ((v00 * (1 - fu) + v01 * fu) * (1 - fv) + (v10 * (1 - fu) + v11 * fu) * fv) / m->scale;
+                fr->g[i * 3 + c] = (float)(val * (1 - wl));
+                fl->g[i * 3 + c] = (float)(val * wl);
+            }
+        }
+    free(mx), free(my);
+    return 0;
+}
+
+/* the chin boss (AU 17): the fold under the lower lip deepens, the chin's skin dimples */
+static int build_chin(EfRAppearance *a, Field *fd)
+{
+    double s57, t57, s8, t8, s48, t48, s54, t54;
+    pt_st(a, 57, &s57, &t57), pt_st(a, 8, &s8, &t8), pt_st(a, 48, &s48, &t48), pt_st(a, 54, &s54, &t54);
+    const double hw = 0.4 * (s54 - s48);
+    double box[4] = {s57 - hw, t57, s57 + hw, t8};
+    double x0, y0, x1, y1;
+    st_box(&a->f, box, 2, 0.05, &x0, &y0, &x1, &y1);
+    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    const double tl = t57 + 0.33 * (t8 - t57);
+    const double st[8] = {s57 - 0.8 * hw, tl + 0.04, s57 - 0.3 * hw, tl, s57 + 0.3 * hw, tl, s57 + 0.8 * hw, tl + 0.04};
+    const double w[4] = {0.4, 1.0, 1.0, 0.4};
+    add_crease(fd, &a->f, st, w, 4, 0.022, 0.2, 0.45);
+    /* the boss: lighter, and the dimpled "orange peel" of the mentalis */
+    const double tc = t57 + 0.62 * (t8 - t57);
+    add_blob(fd, &a->f, s57, tc, 0.8 * hw, 0.22 * (t8 - t57), 0.05);
+    for (int yy = 0; yy < fd->h; yy++)
+        for (int xx = 0; xx < fd->w; xx++) {
+            double s, t;
+            to_st(&a->f, fd->x0 + xx, fd->y0 + yy, &s, &t);
+            const double q = (s - s57) * (s - s57) / (0.7 * hw * 0.7 * hw) + (t - tc) * (t - tc) / (0.09 * 0.09);
+            if (q > 4) continue;
+            const double n = vnoise(s * 60, 7) * vnoise(t * 60 + 3.1, 9) + 0.5 * vnoise((s + t) * 90, 5);
+            fd->g[(size_t)yy * fd->w + xx] += (float)(0.07 * n * exp(-0.5 * q));
+        }
+    return 0;
+}
+
+/* the fold below a lowered lip corner (AU 15), one side */
+static int build_depressor(EfRAppearance *a, Field *fd, int side)
+{
+    const int corner = side < 0 ? 48 : 54;
+    double sc, tc, s8, t8;
+    pt_st(a, corner, &sc, &tc), pt_st(a, 8, &s8, &t8);
+    const double len = 0.45 * (t8 - tc);
+    double st[6] = {sc + side * 0.02, tc + 0.03, sc + side * 0.06, tc + 0.5 * len, sc + side * 0.05, tc + len};
+    double box[4] = {fmin(sc, sc + side * 0.08), tc, fmax(sc, sc + side * 0.08), tc + len};
+    double x0, y0, x1, y1;
+    st_box(&a->f, box, 2, 0.08, &x0, &y0, &x1, &y1);
+    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    if (side > 0) { /* drawn upward on the left: the + normal points away from the mouth */
+        double r[6] = {st[4], st[5], st[2], st[3], st[0], st[1]};
+        memcpy(st, r, sizeof r);
+    }
+    const double w[3] = {1.0, 0.8, 0.3};
+    add_crease(fd, &a->f, st, w, 3, 0.02, 0.18, 0.4);
+    return 0;
+}
+
+/* the crease below a tightened lower lid (AU 7) and the bulge above it, one side */
+static int build_lids(EfRAppearance *a, Field *fd, int side)
+{
+    const int p0 = side < 0 ? 36 : 42, p3 = side < 0 ? 39 : 45, lo1 = side < 0 ? 41 : 46, lo2 = side < 0 ? 40 : 47;
+    double s0, t0, s3, t3, s1, t1, s2, t2;
+    pt_st(a, p0, &s0, &t0), pt_st(a, p3, &s3, &t3), pt_st(a, lo1, &s1, &t1), pt_st(a, lo2, &s2, &t2);
+    const double sl = fmin(s0, s3), sr = fmax(s0, s3), tl = 0.5 * (t1 + t2);
+    double box[4] = {sl, tl, sr, tl + 0.2};
+    double x0, y0, x1, y1;
+    st_box(&a->f, box, 2, 0.05, &x0, &y0, &x1, &y1);
+    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    const double st[8] = {sl + 0.05, tl + 0.07, sl + 0.3 * (sr - sl), tl + 0.11, sl + 0.7 * (sr - sl), tl + 0.11, sr - 0.03, tl + 0.06};
+    const double w[4] = {0.5, 1.0, 1.0, 0.4};
+    add_crease(fd, &a->f, st, w, 4, 0.014, 0.16, 0.0);
+    add_blob(fd, &a->f, 0.5 * (sl + sr), tl + 0.05, 0.35 * (sr - sl), 0.035, 0.06);
+    return 0;
+}
+
+/* the shade of a lowered brow over the upper lid, one side */
+static int build_shade(EfRAppearance *a, Field *fd, int side)
+{
+    const int b0 = side < 0 ? 17 : 22, e0 = side < 0 ? 36 : 42, e3 = side < 0 ? 39 : 45;
+    double sb, tb, sa, ta, sc, tc;
+    pt_st(a, b0 + 2, &sb, &tb), pt_st(a, e0, &sa, &ta), pt_st(a, e3, &sc, &tc);
+    const double se = 0.5 * (sa + sc), te = 0.5 * (ta + tc);
+    double box[4] = {fmin(sa, sc) - 0.1, tb, fmax(sa, sc) + 0.1, te + 0.05};
+    double x0, y0, x1, y1;
+    st_box(&a->f, box, 2, 0.05, &x0, &y0, &x1, &y1);
+    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    add_blob(fd, &a->f, se, 0.55 * tb + 0.45 * te, 0.28, 0.09, -0.16);
+    return 0;
+}
+
+EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, const EfRFrame *f)
+{
+    EfRAppearance *a = ef_calloc(1, sizeof *a);
+    if (!a) return NULL;
+    a->neutral = *neutral;
+    a->f = *f;
+    a->W = img->width, a->H = img->height, a->channels = img->channels;
+    if (ef_fapgen_fapu(neutral, &a->fapu) != 0) goto fail;
+    int rc = build_forehead(a, &a->fields[F_FOREHEAD_R], -1);
+    if (!rc) rc = build_forehead(a, &a->fields[F_FOREHEAD_L], 1);
+    if (!rc) rc = build_glabella(a, &a->fields[F_GLABELLA]);
+    if (!rc) rc = build_nose(a, &a->fields[F_NOSE]);
+    if (!rc) rc = build_smile(a, &a->fields[F_SMILE_R], &a->fields[F_SMILE_L]);
+    if (!rc) rc = build_chin(a, &a->fields[F_CHIN]);
+    if (!rc) rc = build_depressor(a, &a->fields[F_DEPR_R], -1);
+    if (!rc) rc = build_depressor(a, &a->fields[F_DEPR_L], 1);
+    if (!rc) rc = build_lids(a, &a->fields[F_LIDS_R], -1);
+    if (!rc) rc = build_lids(a, &a->fields[F_LIDS_L], 1);
+    if (!rc) rc = build_shade(a, &a->fields[F_SHADE_R], -1);
+    if (!rc) rc = build_shade(a, &a->fields[F_SHADE_L], 1);
+    if (rc) {
+        ef_error_set(rc, "renderer: appearance fields (%s)", rc == EF_ERR_NOMEM ? "out of memory" : "internal");
+        goto fail;
+    }
+    a->bx0 = a->W, a->by0 = a->H, a->bx1 = -1, a->by1 = -1;
+    for (int k = 0; k < N_FIELDS; k++) {
+        const Field *fd = &a->fields[k];
+        if (!fd->g) continue;
+        a->bx0 = fd->x0 < a->bx0 ? fd->x0 : a->bx0, a->by0 = fd->y0 < a->by0 ? fd->y0 : a->by0;
+        a->bx1 = fd->x0 + fd->w - 1 > a->bx1 ? fd->x0 + fd->w - 1 : a->bx1;
+        a->by1 = fd->y0 + fd->h - 1 > a->by1 ? fd->y0 + fd->h - 1 : a->by1;
+    }
+    if (a->bx1 >= a->bx0) {
+        a->acc = ef_malloc_array((size_t)(a->bx1 - a->bx0 + 1) * (a->by1 - a->by0 + 1) * 3, sizeof(float));
+        if (!a->acc) goto fail;
+    }
+    return a;
+fail:
+    ef_rappearance_free(a);
+    return NULL;
+}
+
+void ef_rappearance_free(EfRAppearance *a)
+{
+    if (!a) return;
+    for (int k = 0; k < N_FIELDS; k++) free(a->fields[k].g);
+    free(a->acc);
+    free(a);
+}
+
+static double clamp01x(double v, double hi) { return v < 0 ? 0 : v > hi ? hi : v; }
+
+/* the field activations from the FAPs fapgen measures on the drawn shape */
+static void field_acts(const EfRAppearance *a, const EfShape *drawn, double *fa)
+{
+    double v[EF_FAP_COUNT];
+    unsigned char mask[EF_FAP_COUNT];
+    ef_fapgen_measure(&a->neutral, &a->fapu, drawn, v, mask);
+#define F(id) v[(id) - 1]
+    /* brows raised (ENS): lines from 20 FAPU, full at 160 (the real surprise / brows-up
+     * windows of docs/simulate.md raise the brows 90-200) */
+    fa[F_FOREHEAD_R] = clamp01x((0.45 * F(32) + 0.3 * F(34) + 0.25 * F(36) - 20) / 140, 1.5);
+    fa[F_FOREHEAD_L] = clamp01x((0.45 * F(31) + 0.3 * F(33) + 0.25 * F(35) - 20) / 140, 1.5);
+    /* inner brows lowered and drawn together (ENS / ES) */
+    const double lower = fmax(0.0, -0.5 * (F(31) + F(32))), squeeze = fmax(0.0, 0.5 * (F(37) + F(38)));
+    fa[F_GLABELLA] = clamp01x((lower + 1.5 * squeeze - 10) / 90, 1.5);
+    /* the nose wings pulled up and out with the lip corners not raised (a smile widens the
+     * nose too without wrinkling it much) */
+    const double corner_up = fmax(0.0, 0.5 * (F(59) + F(60)));
+    fa[F_NOSE] = clamp01x((0.5 * (F(61) + F(62)) - 25) / 60, 1.5) * clamp01x(1 - corner_up / 300, 1);
+    /* the lip corners raised (MNS), relative to the median of the London smiles the ratio
+     * image was learned from */
+    const EfSmileEri *m = ef_appearance_smile();
+    fa[F_SMILE_R] = clamp01x(F(60) / m->fap59_ref, 2.0);
+    fa[F_SMILE_L] = clamp01x(F(59) / m->fap59_ref, 2.0);
+    /* the lower lip raised (MNS): the chin boss bunches under it */
+    fa[F_CHIN] = clamp01x((F(52) - 40) / 200, 1.5);
+    /* a lowered lip corner (MNS) */
+    fa[F_DEPR_R] = clamp01x((-F(60) - 20) / 100, 1.5);
+    fa[F_DEPR_L] = clamp01x((-F(59) - 20) / 100, 1.5);
+    /* the lower lid raised (IRISD) beyond what the smile's own ratio image already holds */
+    fa[F_LIDS_R] = clamp01x((F(22) - 30) / 150, 1.5) * clamp01x(1 - fa[F_SMILE_R], 1);
+    fa[F_LIDS_L] = clamp01x((F(21) - 30) / 150, 1.5) * clamp01x(1 - fa[F_SMILE_L], 1);
+    /* the brow lowered (ENS) */
+    fa[F_SHADE_R] = clamp01x((-0.6 * F(32) - 0.4 * F(34) - 10) / 90, 1.5);
+    fa[F_SHADE_L] = clamp01x((-0.6 * F(31) - 0.4 * F(33) - 10) / 90, 1.5);
+#undef F
+}
+
+int ef_rappearance_apply(EfRAppearance *a, const EfShape *drawn, const EfImage *img, EfImage *tex, double *act)
+{
+    double fa[N_FIELDS];
+    field_acts(a, drawn, fa);
+    int n[EF_SYNTH_APP_UNITS] = {0}, any = 0;
+    memset(act, 0, EF_SYNTH_APP_UNITS * sizeof(double));
+    for (int k = 0; k < N_FIELDS; k++) {
+        act[k_unit_of[k]] += fa[k], n[k_unit_of[k]]++;
+        any |= fa[k] > 0 && a->fields[k].g;
+    }
+    for (int u = 0; u < EF_SYNTH_APP_UNITS; u++) act[u] /= n[u] ? n[u] : 1;
+    if (!any) return 0;
+    /* the log gains of every active field summed over the union box, then applied */
+    const int bw = a->bx1 - a->bx0 + 1, bh = a->by1 - a->by0 + 1;
+    memset(a->acc, 0, (size_t)bw * bh * 3 * sizeof(float));
+    for (int k = 0; k < N_FIELDS; k++) {
+        const Field *fd = &a->fields[k];
+        if (!(fa[k] > 0) || !fd->g) continue;
+        const float s = (float)fa[k];
+        for (int y = 0; y < fd->h; y++) {
+            float *row = a->acc + ((size_t)(fd->y0 + y - a->by0) * bw + (fd->x0 - a->bx0)) * 3;
+            const float *g = fd->g + (size_t)y * fd->w * fd->ch;
+            if (fd->ch == 3)
+                for (int x = 0; x < 3 * fd->w; x++) row[x] += s * g[x];
+            else
+                for (int x = 0; x < fd->w; x++) {
+                    const float v = s * g[x];
+                    row[3 * x] += v, row[3 * x + 1] += v, row[3 * x + 2] += v;
+                }
+        }
+    }
+    const uint8_t *src = ef_image_u8(img);
+    uint8_t *dst = ef_image_u8(tex);
+    const int ch = img->channels;
+    for (int y = 0; y < bh; y++) {
+        const float *g = a->acc + (size_t)y * bw * 3;
+        const size_t o = ((size_t)(a->by0 + y) * img->width + a->bx0) * ch;
+        for (int x = 0; x < bw; x++) {
+            if (ch == 3) {
+                for (int c = 0; c < 3; c++) {
+                    const float v = src[o + 3 * x + c] * expf(g[3 * x + c]);
+                    dst[o + 3 * x + c] = (uint8_t)(v >= 255.0f ? 255 : lrintf(v));
+                }
+            } else {
+                const float v = src[o + x] * expf((g[3 * x] + g[3 * x + 1] + g[3 * x + 2]) / 3);
+                dst[o + x] = (uint8_t)(v >= 255.0f ? 255 : lrintf(v));
+            }
+        }
+    }
+    return 1;
+}

@@ -1,0 +1,82 @@
+/* internal to synth: the renderer's mesh, its mouth interior and its appearance layer
+ * (synth/render.c, render_mesh.c, render_mouth.c, appearance.c); not public API. */
+#ifndef EF_SYNTH_RENDER_INTERNAL_H
+#define EF_SYNTH_RENDER_INTERNAL_H
+
+#include "core/image.h"
+#include "core/shape.h"
+#include "synth/render.h"
+
+/* Mesh point layout (xy interleaved arrays of EF_SYNTH_MESH_PTS points):
+ *   0 .. 67                      the 68 landmarks
+ *   EF_RMESH_VIRT0 ..            skin points that move with the landmarks around them
+ *                                (forehead, glabella, cheeks, nasolabial, chin: render_mesh.c)
+ *   EF_RMESH_RING0 ..            fixed anchors on a ring around the face: nothing outside moves
+ *   EF_RMESH_BORDER0 ..          the 8 fixed border points (corners, edge midpoints) */
+#define EF_RMESH_VIRT0 EF_SHAPE_N
+#define EF_RMESH_RING0 (EF_RMESH_VIRT0 + EF_SYNTH_SKIN_PTS)
+#define EF_RMESH_BORDER0 (EF_RMESH_RING0 + EF_SYNTH_RING_PTS)
+#define EF_RMESH_MAX_TRIS (4 * EF_SYNTH_MESH_PTS)
+
+/* The face frame of a neutral shape: eye-centre midpoint (ox, oy), unit vector along the eye
+ * line toward the subject's left (ux, uy), down the face (vx, vy) = (-uy, ux), and the
+ * distance between the eye centres iod. */
+typedef struct {
+    double ox, oy, ux, uy, vx, vy, iod;
+} EfRFrame;
+
+/* The frame of the first 68 points of xy. Returns 0 or EF_ERR_RANGE (eyes on top of each other). */
+int ef_rmesh_frame(const double *xy, EfRFrame *f);
+
+/* Neutral positions of the skin points (xy[EF_RMESH_VIRT0 ..]) from the 68 landmarks of xy. */
+void ef_rmesh_skin_layout(const EfRFrame *f, double *xy);
+/* The skin points of dst moved with the landmarks: dst[VIRT0 ..] = src[VIRT0 ..] + the
+ * weighted displacements (dst - src) of the landmarks each one follows, along the face axes. */
+void ef_rmesh_skin_move(const EfRFrame *f, const double *src, double *dst);
+/* Whether skin point v (0-based among the skin points) follows landmark p. */
+int ef_rmesh_skin_follows(int v, int p);
+
+/* The ring of fixed anchors (xy[EF_RMESH_RING0 ..]) around the moving points (landmarks and
+ * skin points) of xy: the convex hull of those, pushed out by 0.3 eye distances (more below the
+ * chin, which the jaw moves), at EF_SYNTH_RING_PTS evenly spaced angles. */
+void ef_rmesh_ring_layout(const EfRFrame *f, double *xy);
+
+/* Triangulates the mesh points xy (EF_SYNTH_MESH_PTS, all inside [0, w] x [0, h]; layout =
+ * where the topology is decided, e.g. with the inner lips pulled apart) with the inner-lip
+ * contour (when force_lips) and the ring forced in as edges; drops the triangles inside the
+ * mouth opening when force_lips. tris: EF_RMESH_MAX_TRIS x 3. Returns 0 or an error. */
+int ef_rmesh_triangulate(const double *layout, int w, int h, int force_lips, int *tris, int *n_tris);
+
+/* Signed area (x2) of triangle t over points xy. */
+double ef_rmesh_tri_area2(const double *xy, const int *t);
+
+/* The renderer's target clamps on dst (landmarks set by the caller, skin points moved here):
+ * crossed inner lips met at their midpoint, folded triangles unfolded by pulling their moving
+ * points toward src. Fills the lip / fold fields of st. */
+void ef_rmesh_clamp(const EfRFrame *f, const double *src, double *dst, const int *tris, int n_tris, EfSynthRenderStats *st);
+
+/* Paints the mouth opening of dst into out (a dark cavity, the teeth, gum and tongue). Returns
+ * the number of pixels touched (0 when the lips did not part beyond the neutral's). */
+int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out);
+
+/* Whether the inner lips of xy cross (a closed mouth) and the inner-lip polygon's area. */
+int ef_rmesh_lips_cross(const double *xy);
+double ef_rmesh_mouth_area(const double *xy);
+/* Unit vector down the face of xy's eye line (image y growing). */
+void ef_rmesh_face_down(const double *xy, double *dx, double *dy);
+
+/* ---------------------------------------------------------------- appearance (appearance.c) */
+
+typedef struct EfRAppearance EfRAppearance;
+
+/* The appearance layer of one neutral face (img, 68 points + mesh): per appearance unit a
+ * gain field over the pixels it may touch, precomputed. NULL on EF_ERR_NOMEM. */
+EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, const EfRFrame *f);
+void ef_rappearance_free(EfRAppearance *a);
+/* Applies the units at the activations the drawn landmarks give (the FAPs fapgen measures on
+ * them) to the neutral img, into tex (same size; pixels outside the units' boxes are never
+ * written, so tex must hold img there). act gets the public units' activations (render.h).
+ * Returns 1 when tex holds the result, 0 when every activation is 0 (tex untouched). */
+int ef_rappearance_apply(EfRAppearance *a, const EfShape *drawn, const EfImage *img, EfImage *tex, double *act);
+
+#endif

@@ -1,0 +1,387 @@
+/* The renderer's mesh (synth/render_internal.h): the face frame, the skin points that move
+ * with the landmarks, the ring of fixed anchors around the face, the constrained
+ * triangulation and the target clamps (crossed lips, folds). docs/rendering.md. */
+#include <math.h>
+#include <string.h>
+
+#include "adapters/cv.h"
+#include "core/error.h"
+#include "synth/render_internal.h"
+
+static double px(const double *xy, int i) { return xy[2 * i]; }
+static double py(const double *xy, int i) { return xy[2 * i + 1]; }
+
+int ef_rmesh_frame(const double *xy, EfRFrame *f)
+{
+    double rx = 0, ry = 0, lx = 0, ly = 0;
+    for (int i = 36; i < 42; i++) rx += px(xy, i) / 6, ry += py(xy, i) / 6;
+    for (int i = 42; i < 48; i++) lx += px(xy, i) / 6, ly += py(xy, i) / 6;
+    const double d = hypot(lx - rx, ly - ry);
+    if (!(d > 1e-6)) return ef_error_set(EF_ERR_RANGE, "renderer: the eye centres coincide (degenerate face)");
+    f->ox = 0.5 * (rx + lx), f->oy = 0.5 * (ry + ly);
+    f->ux = (lx - rx) / d, f->uy = (ly - ry) / d;
+    f->vx = -f->uy, f->vy = f->ux;
+    f->iod = d;
+    return 0;
+}
+
+/* ---------------------------------------------------------------- skin points */
+
+/* A skin point: its neutral position is a weighted sum of up to three landmarks plus an offset
+ * (ou along the eye line toward the subject's left, ov down the face, in eye distances); it
+ * moves with the landmarks mp[], each displacement split along the face axes and weighted by
+ * (wu, wv). The subject's-right rows (landmarks 0-8, 17-21, 31, 36-41, 48) are mirrored onto
+ * the left side (ou negated); midline rows are not. The weights are project choices after the
+ * anatomy the FACS manual describes (the forehead skin follows the brows part of the way, the
+ * cheek bulges up and out with the lip corner and the lower lid, the nasolabial region with the
+ * corner and the nose wing, the chin with the lower lip and the jaw); docs/rendering.md. */
+typedef struct {
+    signed char pt[3];
+    float c[3];
+    float ou, ov;
+    signed char mp[3];
+    float wu[3], wv[3];
+    unsigned char midline;
+} SkinDef;
+
+static const SkinDef k_skin[] = {
+    /* forehead above the right brow (over 18 and 20): the frontalis carries the skin up */
+    {{18, -1, -1}, {1, 0, 0}, 0, -0.45f, {18, -1, -1}, {0.3f, 0, 0}, {0.55f, 0, 0}, 0},
+    {{20, -1, -1}, {1, 0, 0}, 0, -0.45f, {20, -1, -1}, {0.3f, 0, 0}, {0.55f, 0, 0}, 0},
+    /* mid forehead above the glabella */
+    {{21, 22, -1}, {0.5f, 0.5f, 0}, 0, -0.50f, {21, 22, -1}, {0, 0, 0}, {0.25f, 0.25f, 0}, 1},
+    /* glabella, between the inner brows: bunches with them */
+    {{21, 22, -1}, {0.5f, 0.5f, 0}, 0, 0.06f, {21, 22, -1}, {0.25f, 0.25f, 0}, {0.3f, 0.3f, 0}, 1},
+    /* cheek apex (malar eminence), below the outer half of the eye: up with the lip corner
+     * and the lower lid (AU 6 + 12) */
+    {{40, 31, 2}, {0.45f, 0.25f, 0.30f}, 0, 0, {48, 40, -1}, {0.25f, 0, 0}, {0.40f, 0.35f, 0}, 0},
+    /* below the lower lid (the infraorbital bulge) */
+    {{40, 41, -1}, {0.5f, 0.5f, 0}, 0, 0.20f, {40, 41, 48}, {0, 0, 0.10f}, {0.35f, 0.35f, 0.15f}, 0},
+    /* the nasolabial region, outside the line from the nose wing to the lip corner */
+    {{31, 48, -1}, {0.5f, 0.5f, 0}, -0.15f, 0, {48, 31, -1}, {0.7f, 0.15f, 0}, {0.7f, 0.15f, 0}, 0},
+    /* lower cheek, between the lip corner and the jaw */
+    {{48, 4, -1}, {0.55f, 0.45f, 0}, 0, 0, {48, 4, -1}, {0.65f, 0.25f, 0}, {0.5f, 0.4f, 0}, 0},
+    /* chin boss and the fold under the lower lip: with the lower lip and the chin */
+    {{57, 8, -1}, {0.5f, 0.5f, 0}, 0, 0, {57, 8, -1}, {0.5f, 0.5f, 0}, {0.5f, 0.5f, 0}, 1},
+    {{57, 8, -1}, {0.7f, 0.3f, 0}, 0, 0, {57, 8, -1}, {0.7f, 0.3f, 0}, {0.7f, 0.3f, 0}, 1},
+};
+#define N_SKIN_DEFS (int)(sizeof k_skin / sizeof k_skin[0])
+
+/* skin point v -> (definition, mirrored) */
+static void skin_def(int v, int *d, int *mirror)
+{
+    int k = 0;
+    for (int i = 0; i < N_SKIN_DEFS; i++) {
+        const int n = k_skin[i].midline ? 1 : 2;
+        if (v < k + n) {
+            *d = i;
+            *mirror = v - k;
+            return;
+        }
+        k += n;
+    }
+    *d = -1, *mirror = 0;
+}
+
+static int count_skin(void)
+{
+    int k = 0;
+    for (int i = 0; i < N_SKIN_DEFS; i++) k += k_skin[i].midline ? 1 : 2;
+    return k;
+}
+
+typedef char skin_count_matches[(EF_SYNTH_SKIN_PTS == 16) ? 1 : -1]; /* k_skin: 7 sided + 3 midline rows */
+
+static int lm(int p, int mirror) { return mirror ? ef_shape_mirror(p) : p; }
+
+void ef_rmesh_skin_layout(const EfRFrame *f, double *xy)
+{
+    (void)count_skin;
+    for (int v = 0; v < EF_SYNTH_SKIN_PTS; v++) {
+        int d, m;
+        skin_def(v, &d, &m);
+        const SkinDef *s = &k_skin[d];
+        double x = 0, y = 0;
+        for (int k = 0; k < 3; k++)
+            if (s->pt[k] >= 0) x += s->c[k] * px(xy, lm(s->pt[k], m)), y += s->c[k] * py(xy, lm(s->pt[k], m));
+        const double ou = (m ? -s->ou : s->ou) * f->iod, ov = s->ov * f->iod;
+        xy[2 * (EF_RMESH_VIRT0 + v)] = x + ou * f->ux + ov * f->vx;
+        xy[2 * (EF_RMESH_VIRT0 + v) + 1] = y + ou * f->uy + ov * f->vy;
+    }
+}
+
+void ef_rmesh_skin_move(const EfRFrame *f, const double *src, double *dst)
+{
+    for (int v = 0; v < EF_SYNTH_SKIN_PTS; v++) {
+        int d, m;
+        skin_def(v, &d, &m);
+        const SkinDef *s = &k_skin[d];
+        double du = 0, dv = 0;
+        for (int k = 0; k < 3; k++) {
+            if (s->mp[k] < 0) continue;
+            const int p = lm(s->mp[k], m);
+            const double ex = px(dst, p) - px(src, p), ey = py(dst, p) - py(src, p);
+            du += s->wu[k] * (ex * f->ux + ey * f->uy);
+            dv += s->wv[k] * (ex * f->vx + ey * f->vy);
+        }
+        const int q = EF_RMESH_VIRT0 + v;
+        dst[2 * q] = px(src, q) + du * f->ux + dv * f->vx;
+        dst[2 * q + 1] = py(src, q) + du * f->uy + dv * f->vy;
+    }
+}
+
+int ef_rmesh_skin_follows(int v, int p)
+{
+    int d, m;
+    skin_def(v, &d, &m);
+    if (d < 0) return 0;
+    for (int k = 0; k < 3; k++)
+        if (k_skin[d].mp[k] >= 0 && lm(k_skin[d].mp[k], m) == p) return 1;
+    return 0;
+}
+
+/* ---------------------------------------------------------------- the ring of anchors */
+
+void ef_rmesh_ring_layout(const EfRFrame *f, double *xy)
+{
+    /* the moving points' centroid, then for each direction the farthest extent of the moving
+     * points (the support function of their convex hull along the ray, a close enough
+     * stand-in for the hull's boundary since the ring is pushed out by a margin) */
+    const int n = EF_RMESH_RING0;
+    double cx = 0, cy = 0;
+    for (int i = 0; i < n; i++) cx += px(xy, i) / n, cy += py(xy, i) / n;
+    for (int k = 0; k < EF_SYNTH_RING_PTS; k++) {
+        const double a = 2 * 3.14159265358979323846 * k / EF_SYNTH_RING_PTS;
+        /* the direction in the face frame (a = 0 toward the subject's left, pi/2 down) */
+        const double du = cos(a), dv = sin(a);
+        const double dx = du * f->ux + dv * f->vx, dy = du * f->uy + dv * f->vy;
+        /* the hull's extent along (dx, dy): the largest projection of a point within 20
+         * degrees of the ray, else the largest projection */
+        double r = 0;
+        for (int i = 0; i < n; i++) {
+            const double qx = px(xy, i) - cx, qy = py(xy, i) - cy;
+            const double along = qx * dx + qy * dy, across = fabs(-qx * dy + qy * dx);
+            if (along > 0 && across <= 0.364 * along + 0.25 * f->iod) r = fmax(r, along);
+        }
+        /* the margin: 0.3 eye distances, up to 0.65 below the chin (the jaw drops into it) */
+        const double down = fmax(0.0, dv);
+        r += f->iod * (0.30 + 0.35 * down * down);
+        xy[2 * (EF_RMESH_RING0 + k)] = cx + r * dx;
+        xy[2 * (EF_RMESH_RING0 + k) + 1] = cy + r * dy;
+    }
+}
+
+/* ---------------------------------------------------------------- topology */
+
+double ef_rmesh_tri_area2(const double *xy, const int *t)
+{
+    const double ax = px(xy, t[0]), ay = py(xy, t[0]);
+    return (px(xy, t[1]) - ax) * (py(xy, t[2]) - ay) - (px(xy, t[2]) - ax) * (py(xy, t[1]) - ay);
+}
+
+static int in_range(int i, int lo, int hi) { return i >= lo && i < hi; }
+
+/* A triangle of the inner mouth (all three vertices on the inner-lip contour 60..67): it lies
+ * in the mouth opening, so it is never warped from neutral texture (that stretched the lips
+ * across the gap); the opening is painted as a mouth interior instead. */
+static int tri_in_mouth(const int *t)
+{
+    return in_range(t[0], EF_MOUTH_INNER_BEGIN, EF_MOUTH_INNER_END) &&
+           in_range(t[1], EF_MOUTH_INNER_BEGIN, EF_MOUTH_INNER_END) &&
+           in_range(t[2], EF_MOUTH_INNER_BEGIN, EF_MOUTH_INNER_END);
+}
+
+/* Do segments p1-p2 and p3-p4 cross in their interiors? */
+static int segments_cross(const double *xy, int p1, int p2, int p3, int p4)
+{
+    const double ax = px(xy, p1), ay = py(xy, p1), bx = px(xy, p2), by = py(xy, p2);
+    const double cx = px(xy, p3), cy = py(xy, p3), dx = px(xy, p4), dy = py(xy, p4);
+    const double d1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax), d2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax);
+    const double d3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx), d4 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx);
+    return d1 * d2 < 0 && d3 * d4 < 0;
+}
+
+static int tri_has(const int *t, int v) { return t[0] == v || t[1] == v || t[2] == v; }
+
+/* The vertex of t that is neither a nor b. */
+static int tri_other(const int *t, int a, int b)
+{
+    for (int k = 0; k < 3; k++)
+        if (t[k] != a && t[k] != b) return t[k];
+    return -1;
+}
+
+/* Makes a-b an edge of the triangulation by flipping the edges that cross it (Sloan's
+ * constrained-edge insertion: each flip replaces a crossing diagonal of a convex quad).
+ * Returns 1 when a-b is an edge afterwards. */
+static int force_edge(const double *lay, int *tris, int n_tris, int a, int b)
+{
+    for (int round = 0; round < 256; round++) {
+        for (int t = 0; t < n_tris; t++)
+            if (tri_has(tris + 3 * t, a) && tri_has(tris + 3 * t, b)) return 1;
+        int flipped = 0;
+        for (int t = 0; t < n_tris && !flipped; t++)
+            for (int e = 0; e < 3 && !flipped; e++) {
+                const int c = tris[3 * t + e], d = tris[3 * t + (e + 1) % 3];
+                if (c == a || c == b || d == a || d == b || !segments_cross(lay, a, b, c, d)) continue;
+                for (int u = 0; u < n_tris; u++) {
+                    if (u == t || !tri_has(tris + 3 * u, c) || !tri_has(tris + 3 * u, d)) continue;
+                    const int p = tri_other(tris + 3 * t, c, d), q = tri_other(tris + 3 * u, c, d);
+                    if (!segments_cross(lay, p, q, c, d)) continue; /* not a convex quad: try another */
+                    /* keep the orientation of t: (c, d, p) -> (p, q, d) and (q, p, c) */
+                    const int ccw = ef_rmesh_tri_area2(lay, tris + 3 * t) > 0;
+                    int *T = tris + 3 * t, *U = tris + 3 * u;
+                    T[0] = p, T[1] = ccw ? c : q, T[2] = ccw ? q : c;
+                    U[0] = q, U[1] = ccw ? d : p, U[2] = ccw ? p : d;
+                    if ((ef_rmesh_tri_area2(lay, T) > 0) != ccw) { const int tmp = T[1]; T[1] = T[2]; T[2] = tmp; }
+                    if ((ef_rmesh_tri_area2(lay, U) > 0) != ccw) { const int tmp = U[1]; U[1] = U[2]; U[2] = tmp; }
+                    flipped = 1;
+                    break;
+                }
+            }
+        if (!flipped) return 0;
+    }
+    return 0;
+}
+
+int ef_rmesh_triangulate(const double *layout, int w, int h, int force_lips, int *tris, int *n_tris)
+{
+    int rc = ef_cv_delaunay(layout, EF_SYNTH_MESH_PTS, w, h, tris, EF_RMESH_MAX_TRIS, n_tris);
+    if (rc) return rc;
+    /* the ring as edges: then no triangle crosses it, and every triangle outside it has only
+     * fixed vertices (nothing outside the ring moves) */
+    for (int k = 0; k < EF_SYNTH_RING_PTS; k++)
+        force_edge(layout, tris, *n_tris, EF_RMESH_RING0 + k, EF_RMESH_RING0 + (k + 1) % EF_SYNTH_RING_PTS);
+    if (force_lips) {
+        /* the inner-lip contour as edges: then every triangle is inside or outside the opening */
+        for (int i = EF_MOUTH_INNER_BEGIN; i < EF_MOUTH_INNER_END; i++)
+            force_edge(layout, tris, *n_tris, i, i + 1 < EF_MOUTH_INNER_END ? i + 1 : EF_MOUTH_INNER_BEGIN);
+        int k = 0;
+        for (int t = 0; t < *n_tris; t++)
+            if (!tri_in_mouth(tris + 3 * t)) memmove(tris + 3 * k++, tris + 3 * t, 3 * sizeof(int));
+        *n_tris = k;
+    }
+    if (*n_tris < 1) return ef_error_set(EF_ERR_INTERNAL, "renderer: empty triangulation");
+    return 0;
+}
+
+/* ---------------------------------------------------------------- lips */
+
+/* The inner-lip pairs facing each other across the opening (upper, lower). */
+static const int k_lip_pairs[3][2] = {{61, 67}, {62, 66}, {63, 65}};
+
+void ef_rmesh_face_down(const double *xy, double *dx, double *dy)
+{
+    double ex = 0, ey = 0, fx = 0, fy = 0;
+    for (int i = 36; i < 42; i++) ex += px(xy, i) / 6, ey += py(xy, i) / 6;
+    for (int i = 42; i < 48; i++) fx += px(xy, i) / 6, fy += py(xy, i) / 6;
+    double ux = fx - ex, uy = fy - ey, n = hypot(ux, uy);
+    if (!(n > 1e-9)) ux = 1, uy = 0, n = 1;
+    *dx = -uy / n;
+    *dy = ux / n;
+}
+
+int ef_rmesh_lips_cross(const double *xy)
+{
+    double dx, dy;
+    ef_rmesh_face_down(xy, &dx, &dy);
+    for (int k = 0; k < 3; k++) {
+        const int u = k_lip_pairs[k][0], l = k_lip_pairs[k][1];
+        if ((px(xy, l) - px(xy, u)) * dx + (py(xy, l) - py(xy, u)) * dy < 0) return 1;
+    }
+    return 0;
+}
+
+double ef_rmesh_mouth_area(const double *xy)
+{
+    double a = 0;
+    for (int i = EF_MOUTH_INNER_BEGIN; i < EF_MOUTH_INNER_END; i++) {
+        const int j = i + 1 < EF_MOUTH_INNER_END ? i + 1 : EF_MOUTH_INNER_BEGIN;
+        a += px(xy, i) * py(xy, j) - px(xy, j) * py(xy, i);
+    }
+    return 0.5 * fabs(a);
+}
+
+/* Inner lips that cross further than they do on the neutral (the upper below the lower, seen
+ * along the face's down axis) are set back to the neutral's overlap (or to touching) around
+ * their midpoint: lips do not pass through each other. Returns how many pairs. */
+static int clamp_crossed_lips(const double *src, double *dst)
+{
+    double dx, dy;
+    ef_rmesh_face_down(dst, &dx, &dy);
+    int n = 0;
+    for (int k = 0; k < 3; k++) {
+        const int u = k_lip_pairs[k][0], l = k_lip_pairs[k][1];
+        const double gap = (px(dst, l) - px(dst, u)) * dx + (py(dst, l) - py(dst, u)) * dy;
+        const double gap0 = (px(src, l) - px(src, u)) * dx + (py(src, l) - py(src, u)) * dy;
+        const double allowed = fmin(0.0, gap0);
+        if (gap >= allowed) continue;
+        const double fix = 0.5 * (allowed - gap);
+        dst[2 * u] -= fix * dx, dst[2 * u + 1] -= fix * dy;
+        dst[2 * l] += fix * dx, dst[2 * l + 1] += fix * dy;
+        n++;
+    }
+    return n;
+}
+
+/* ---------------------------------------------------------------- folds */
+
+/* Counts the triangles whose orientation in dst differs from src (folded); flags marks them. */
+static int count_folds(const double *src, const double *dst, const int *tris, int n_tris, unsigned char *flags)
+{
+    int n = 0;
+    for (int t = 0; t < n_tris; t++) {
+        const double as = ef_rmesh_tri_area2(src, tris + 3 * t), ad = ef_rmesh_tri_area2(dst, tris + 3 * t);
+        const int folded = fabs(as) > 0.5 && as * ad <= 0;
+        if (flags) flags[t] = (unsigned char)folded;
+        n += folded;
+    }
+    return n;
+}
+
+/* Pulls the moving points of folded triangles back toward the neutral (displacement x 0.7 per
+ * round) until no triangle folds: the expression is kept everywhere else. Returns the rounds
+ * used; at most 40 (0.7^40 ~ 6e-7 of the displacement is left, an unfolded neutral). */
+static int unfold(const double *src, double *dst, const int *tris, int n_tris, int *folds_before, int *folds_after)
+{
+    unsigned char flags[EF_RMESH_MAX_TRIS];
+    int rounds = 0, n = count_folds(src, dst, tris, n_tris, flags);
+    *folds_before = n;
+
+    while (n > 0 && rounds < 40) {
+        unsigned char pull[EF_RMESH_RING0] = {0};
+        for (int t = 0; t < n_tris; t++)
+            if (flags[t])
+                for (int v = 0; v < 3; v++)
+                    if (tris[3 * t + v] < EF_RMESH_RING0) pull[tris[3 * t + v]] = 1;
+        for (int i = 0; i < EF_RMESH_RING0; i++)
+            if (pull[i]) {
+                dst[2 * i] = src[2 * i] + 0.7 * (dst[2 * i] - src[2 * i]);
+                dst[2 * i + 1] = src[2 * i + 1] + 0.7 * (dst[2 * i + 1] - src[2 * i + 1]);
+            }
+        rounds++;
+        n = count_folds(src, dst, tris, n_tris, flags);
+    }
+    *folds_after = n;
+    return rounds;
+}
+
+void ef_rmesh_clamp(const EfRFrame *f, const double *src, double *dst, const int *tris, int n_tris, EfSynthRenderStats *st)
+{
+    /* the skin points follow the (lip-clamped) landmarks; then unfolding pulls single points
+     * toward the neutral and can make the lips cross again (all the real data's maxima at
+     * once on London face 001): clamp and unfold until both hold (each pass moves the points
+     * toward the neutral; 40 passes at most) */
+    st->lips_crossed = clamp_crossed_lips(src, dst);
+    ef_rmesh_skin_move(f, src, dst);
+    st->unfold_rounds = unfold(src, dst, tris, n_tris, &st->folded_in, &st->folded_out);
+    for (int pass = 0; pass < 40; pass++) {
+        const int again = clamp_crossed_lips(src, dst);
+        if (!again) break;
+        st->lips_crossed += again;
+        int fin, fout;
+        st->unfold_rounds += unfold(src, dst, tris, n_tris, &fin, &fout);
+        st->folded_in += fin;
+        st->folded_out = fout;
+    }
+}
