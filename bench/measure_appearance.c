@@ -10,8 +10,9 @@
  * piecewise-affinely into a canonical frame (the mean neutral shape, eye centres 80 px apart,
  * 256 x 320), and the log ratio log(smiling / neutral) of each channel is taken there; the
  * mouth and the eyes are masked out (the renderer draws those by geometry and paints the mouth
- * interior). Written: eri_mean.png (the mean log ratio of the luma, 128 + 600 log r: darker =
- * the smile darkens the skin there) and eri_<id>.png for the first few faces, and, on stdout,
+ * interior). Written: eri_unmasked.png and eri_model.png (the median log ratio of the luma
+ * before and after the mask, 128 + 600 log r: darker = the smile darkens the skin there) and
+ * eri_<id>.png for the first few faces, and, on stdout,
  * the mean log ratio in named regions of the canonical face (the figures the renderer's smile
  * appearance is calibrated on) with the pairs' FAP 59 (corner lift) median. With MODEL.c it
  * writes the renderer's smile model there (synth/appearance_smile.c: the median ratio image,
@@ -337,6 +338,9 @@ int main(int argc, char **argv)
                 }
     }
     float *lm = malloc(sizeof(float) * CW * CH);
+    for (int i = 0; i < CW * CH; i++) lm[i] = (sym[3 * i] + sym[3 * i + 1] + sym[3 * i + 2]) / 3;
+    snprintf(path, sizeof path, "%s/eri_unmasked.png", out);
+    write_luma(path, lm, 600);
     for (int i = 0; i < CW * CH; i++) {
         for (int c = 0; c < 3; c++) sym[3 * i + c] *= mask[i];
         lm[i] = (sym[3 * i] + sym[3 * i + 1] + sym[3 * i + 2]) / 3;

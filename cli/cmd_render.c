@@ -28,7 +28,9 @@ static const char *k_cmd = "render";
 static const char k_about[] =
     "Animates the neutral face IMAGE (68 landmarks in NEUTRAL.pts) with the 12 FAPs of every\n"
     "frame of IN.fap: FAPs -> 68-point displacements through the FAP -> landmark map, then a\n"
-    "piecewise-affine warp over a Delaunay triangulation of the 68 points and the image border.\n"
+    "piecewise-affine warp of the face (the 68 points, skin points that move with them, a ring of\n"
+    "fixed anchors around the face: nothing outside it moves), with the skin changes of the\n"
+    "expression drawn on it (--appearance).\n"
     "A video is written to a temporary beside OUT and renamed over it when complete and verified.\n"
     "A folder of PNG frames is committed all-or-nothing (core/txn.h): the frames are staged in a\n"
     "hidden folder beside OUT and swapped in at the end, so a failure or a kill leaves OUT as it\n"
@@ -45,7 +47,8 @@ int ef_cli_render(int argc, char **argv)
     const char *face = NULL, *pts_path = NULL, *fap_path = NULL, *out = NULL, *map_path = NULL, *sbs = NULL,
                *orig_path = NULL;
     double fps = 0;
-    int force = 0;
+    int force = 0, appearance = 0;
+    static const char *const appearances[] = {"full", "none", NULL};
     const EfOpt opts[] = {
         EF_OPTION_STRING("--face", 0, &face, "IMAGE", "the neutral face (any format OpenImageIO reads) (required)"),
         EF_OPTION_STRING("--landmarks", 0, &pts_path, "PTS",
@@ -71,11 +74,16 @@ int ef_cli_render(int argc, char **argv)
                          "the original FAPs drawn with the curves (default: DIR/../faps.fap when\n"
                          "it exists, as in a corpus sequence folder)"),
         EF_OPTION_DOUBLE("--fps", 0, &fps, "F", 0.1, 1000, "video frame rate (default: the FAP file's)"),
+        EF_OPTION_CHOICE("--appearance", 0, &appearance, "A", appearances,
+                         "full (default): geometry and the skin changes the expression brings\n"
+                         "(forehead lines, furrows between the brows, nose wrinkles, the\n"
+                         "smile's folds and cheeks, chin boss; docs/rendering.md); none:\n"
+                         "geometry only, for comparison"),
     };
     const EfOptSpec spec = {.cmd = k_cmd,
                             .usage = "--face IMAGE --landmarks NEUTRAL.pts --fap IN.fap -o OUT.mp4|OUT_DIR\n"
                                      "                     [--map MAP.fapmap|none] [--side-by-side ORIGINAL_FRAMES_DIR]\n"
-                                     "                     [--original-fap ORIG.fap] [--fps F] [--force]",
+                                     "                     [--original-fap ORIG.fap] [--fps F] [--appearance full|none] [--force]",
                             .about = k_about, .opts = opts, .n_opts = (int)(sizeof opts / sizeof opts[0]),
                             .epilog = "A failed or killed run leaves no output behind and OUT as it was.\n"};
     int prc = ef_opt_parse(&spec, argc, argv);
@@ -159,6 +167,7 @@ int ef_cli_render(int argc, char **argv)
         ef_error_prefix("%s with %s", face, pts_path);
         goto fail;
     }
+    if (appearance && ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_NONE) != 0) goto fail;
     frame = ef_image_new(img->width, img->height, 3, EF_PIX_U8);
     if (!frame) goto fail;
     const int W = img->width, H = img->height;
@@ -269,8 +278,8 @@ int ef_cli_render(int argc, char **argv)
         txn = NULL;
         if (rc) goto fail;
     }
-    printf("render: %d frames (%dx%d, %s map%s) -> %s\n", fs->n_frames, CW, CH, map ? "learned" : "direct",
-           sbs ? ", side by side" : "", out);
+    printf("render: %d frames (%dx%d, %s map, appearance %s%s) -> %s\n", fs->n_frames, CW, CH, map ? "learned" : "direct",
+           appearance ? "none" : "full", sbs ? ", side by side" : "", out);
     goto done;
 fail:
     ef_progress_end();

@@ -108,6 +108,44 @@ gif "$out/render/happy_face_model.gif" 8 "$crop" 100% "$out/render/happy_face_mo
 strip+=("$out/render/happy_face_model.apex.png")
 convert "${strip[@]}" +append "$out/six_emotions.png"
 
+step "4b. the six emotions' apexes on three faces (neutral + six): the grid"
+# each emotion's synthesized apex (the last frame of synth/E.fap) on single_face's neutral and,
+# when ../shared/data is here, on two London neutral faces of the evaluation set (ids 001 and
+# 022: positions 0 and 20 of the sorted list, i % 5 == 0; docs/rendering.md)
+apex_fap() { # apex_fap IN.fap OUT.fap: the last frame alone
+  awk 'NR == 1 { split($0, h, " "); n = h[4]; next } { line[NR] = $0 }
+    END { printf "2.1 %s %s 1\n%s\n0", h[2], h[3], line[2 * n]; k = split(line[2 * n + 1], f, " ")
+      for (i = 2; i <= k; i++) printf " %s", f[i]; printf "\n" }' "$1" >"$2"
+}
+mkdir -p "$out/grid"
+gfaces=("single_face|$face|$facepts")
+for id in 001 022; do
+  [ -f "$shared/faces/frl-london/neutral/${id}_03.tem" ] &&
+    gfaces+=("London $id|$shared/faces/frl-london/neutral/${id}_03.jpg|$shared/faces/frl-london/neutral/${id}_03.tem")
+done
+grows=()
+for gf in "${gfaces[@]}"; do
+  IFS='|' read -r gname gimg gpts <<<"$gf"
+  gid=${gname// /_}
+  gcrop=$(awk 'FNR == 1 && FILENAME ~ /\.tem$/ { n = $1; next }
+    (FILENAME ~ /\.tem$/ && FNR <= n + 1) || (FILENAME !~ /\.tem$/ && FNR > 3 && NF == 2) {
+      if (c == 0 || $1 < x0) x0 = $1; if (c == 0 || $1 > x1) x1 = $1; if (c == 0 || $2 < y0) y0 = $2; if (c == 0 || $2 > y1) y1 = $2; c++ }
+    END { s = (y1 - y0) > (x1 - x0) ? (y1 - y0) : (x1 - x0); s *= 1.2; printf "%dx%d+%d+%d", s, s, (x0 + x1) / 2 - s / 2, (y0 + y1) / 2 - s / 2 }' "$gpts")
+  convert "$gimg" -crop "$gcrop" +repage -resize 240x240! "$out/grid/$gid.crop.png"
+  label "$out/grid/$gid.crop.png" "$out/grid/$gid.neutral.png" "$gname: neutral"
+  gcells=("$out/grid/$gid.neutral.png")
+  for e in "${emotions[@]}"; do
+    apex_fap "$out/synth/$e.fap" "$out/grid/$e.apex.fap"
+    "$emofap" render --face "$gimg" --landmarks "$gpts" --fap "$out/grid/$e.apex.fap" -o "$out/grid/$gid.$e" >/dev/null
+    convert "$out/grid/$gid.$e/000001.png" -crop "$gcrop" +repage -resize 240x240! "$out/grid/$gid.$e.crop.png"
+    label "$out/grid/$gid.$e.crop.png" "$out/grid/$gid.$e.png" "$e"
+    gcells+=("$out/grid/$gid.$e.png")
+  done
+  convert "${gcells[@]}" +append "$out/grid/$gid.row.png"
+  grows+=("$out/grid/$gid.row.png")
+done
+convert "${grows[@]}" -append "$out/emotion_grid.png"
+
 step "5. the clip: extracted FAPs vs FAPs synthesized from its (E, A) trace (corpus model, face model)"
 # 5a. the simulated corpus' happy model: a population-median smile (FAP 59 ~ 200), half the clip's
 "$emofap" synth "$out/models" --emotion happy --trace "$seqd/trace.demo.csv" -o "$out/video_synth.fap" "${method[@]}"
@@ -227,6 +265,11 @@ The simulated corpus gives each emotion a population-sized movement (the happy m
 median of 102 London smiles, about half this man's own smile), so the last panel shows the same happy
 curve through <b>the model of this face</b>, trained on the tracked clip (section 2).</p>
 <p><img src="six_emotions.png" alt="six emotions"></p>
+<p><b>The grid:</b> each emotion's synthesized apex (the last frame of its animation) on the clip's neutral
+face and, when <code>../shared/data</code> is present, on two London neutral faces (manual landmarks;
+<code>emofap render</code>, default appearance: wrinkles, folds and bulges drawn with the geometry,
+docs/rendering.md).</p>
+<p><img src="emotion_grid.png" alt="neutral + six emotions on three faces"></p>
 <div class="row">
 EOF
   for e in "${emotions[@]}"; do

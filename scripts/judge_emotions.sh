@@ -3,6 +3,7 @@
 #
 #   scripts/judge_emotions.sh [-b BUILD] [-m MODELDIR] [-o OUT] [-f eval|heldout|train|all]
 #                             [-a APPEARANCE] [-s SCALE] [--no-single-face] [--grid IDS]
+#                             [--judge2 DIR]
 #
 # For each of the six emotions: an (E, A) curve rising from (0, 0) to the emotion's circumplex
 # point (trainer/simulate.c, docs/simulate.md) -- 5 neutral frames, a 30-frame smoothstep rise,
@@ -27,6 +28,8 @@
 #   heldout i % 5 == 1 (the first 20): never looked at while tuning; asked at the end only
 #   train   the rest (i % 5 in 2, 3, 4: 62 faces): the only ones the appearance model learns from
 # -a passes `--appearance A` to render (default: render's default); -s multiplies the apex FAPs.
+# --judge2 DIR: also ask a second, independent classifier, a dev-only cross-check: DIR/judge2.js
+# (Human's emotion model, npm @vladmandic/human; see docs/rendering.md): table2.tsv, summary2.txt.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=$here/build
@@ -37,6 +40,7 @@ appearance=
 scale=1
 single=1
 grid=""
+judge2=""
 while [ $# -gt 0 ]; do
   case $1 in
     -b) build=$2; shift 2 ;;
@@ -46,8 +50,9 @@ while [ $# -gt 0 ]; do
     -a) appearance=$2; shift 2 ;;
     -s) scale=$2; shift 2 ;;
     --grid) grid=$2; shift 2 ;;
+    --judge2) judge2=$2; shift 2 ;;
     --no-single-face) single=0; shift ;;
-    -h|--help) sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,35p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "judge_emotions.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -137,24 +142,36 @@ for e in "${emotions[@]}"; do
 done
 onefap "$work/fap/happy.fap" 0 0 "$work/fap/zero.fap"
 
-# ---- render: neutral (zero FAPs), each emotion's first frame and apex
-app=()
-[ -n "$appearance" ] && app=(--appearance "$appearance")
-list=()
-for f in "${faces[@]}"; do
-  for what in neutral "${emotions[@]/%/.first}" "${emotions[@]}"; do
+# ---- render: neutral (zero FAPs), each emotion's first frame and apex: one FAP file of 13
+# frames, one render per face
+whats=(neutral "${emotions[@]/%/.first}" "${emotions[@]}")
+{
+  head -1 "$work/fap/zero.fap" | awk '{ print $1, "judge", $3, 13 }'
+  t=0
+  for what in "${whats[@]}"; do
     case $what in
       neutral) fap=$work/fap/zero.fap ;;
       *.first) fap=$work/fap/$what.fap ;;
       *) fap=$work/fap/$what.apex.fap ;;
     esac
-    d=$work/render/$f.$what
-    "$emofap" render --face "${face_img[$f]}" --landmarks "${face_pts[$f]}" --fap "$fap" -o "$d" "${app[@]}" >/dev/null 2>&1 ||
-      { echo "judge_emotions.sh: render failed: $f $what" >&2; "$emofap" render --face "${face_img[$f]}" --landmarks "${face_pts[$f]}" --fap "$fap" -o "$d.retry" "${app[@]}"; exit 1; }
-    mv "$d/000001.png" "$work/render/$f.$what.png"
-    rm -rf "$d"
-    list+=("$work/render/$f.$what.png")
+    awk -v t=$t 'NR == 2 { print } NR == 3 { $1 = t; print }' "$fap"
+    t=$((t + 1))
   done
+} >"$work/fap/all.fap"
+app=()
+[ -n "$appearance" ] && app=(--appearance "$appearance")
+list=()
+for f in "${faces[@]}"; do
+  d=$work/render/$f.frames
+  "$emofap" render --face "${face_img[$f]}" --landmarks "${face_pts[$f]}" --fap "$work/fap/all.fap" -o "$d" "${app[@]}" >/dev/null 2>"$work/render.err" ||
+    { echo "judge_emotions.sh: render failed on $f:" >&2; cat "$work/render.err" >&2; exit 1; }
+  t=1
+  for what in "${whats[@]}"; do
+    mv "$d/$(printf %06d $t).png" "$work/render/$f.$what.png"
+    list+=("$work/render/$f.$what.png")
+    t=$((t + 1))
+  done
+  rm -rf "$d"
 done
 
 # ---- judge: one line per image: path label p_neutral p_happy p_sad p_angry p_fearful p_disgusted p_surprised
@@ -173,17 +190,19 @@ else
 fi
 
 # ---- the table and the summary
-awk -F'\t' -v OFS='\t' 'BEGIN { split("neutral happy sad angry fearful disgusted surprised", cls, " "); for (k in cls) col[cls[k]] = k + 2 }
-  { n = split($1, a, "/"); b = a[n]; sub(/\.png$/, "", b); face = b; sub(/\..*/, "", face); what = substr(b, length(face) + 2)
-    intended = what; sub(/\.first$/, "", intended); if (what ~ /\.first$/) intended = "neutral"
-    print face, what, $2, $(col[intended]), $(col[$2] ? col[$2] : 3) }' "$work/judged.tsv" |
-  sort -k1,1 -k2,2 >"$out/table.tsv"
-{
-  printf "judge_emotions: %d faces (%s%s), models %s, judge %s%s%s\n" "${#faces[@]}" "$([ $single = 1 ] && echo 'single_face + ')" \
-    "London $set_name" "$models" "$judge_kind" "${appearance:+, render --appearance $appearance}" "$([ "$scale" != 1 ] && echo ", FAPs x $scale")"
+# table JUDGED.tsv: face, render, judged label, p(intended), p(label), sorted
+table() {
+  awk -F'\t' -v OFS='\t' 'BEGIN { split("neutral happy sad angry fearful disgusted surprised", cls, " "); for (k in cls) col[cls[k]] = k + 2 }
+    { n = split($1, a, "/"); b = a[n]; sub(/\.png$/, "", b); face = b; sub(/\..*/, "", face); what = substr(b, length(face) + 2)
+      intended = what; sub(/\.first$/, "", intended); if (what ~ /\.first$/) intended = "neutral"
+      print face, what, $2, $(col[intended]), $(col[$2] ? col[$2] : 3) }' "$1" | sort -k1,1 -k2,2
+}
+# summary TABLE TITLE
+summary() {
+  echo "$2"
   awk -F'\t' -v paper="happy=96.7 sad=90 fearful=55 angry=70 disgusted=75 surprised=61.7" '
     BEGIN { split(paper, pp, " "); for (k in pp) { split(pp[k], kv, "="); want[kv[1]] = kv[2] } }
-    { what = $2; ok = ($2 ~ /\.first$/ || $2 == "neutral") ? ($3 == "neutral") : ($3 == $2)
+    { ok = ($2 ~ /\.first$/ || $2 == "neutral") ? ($3 == "neutral") : ($3 == $2)
       grp = ($2 ~ /\.first$/) ? "first frame (E, A) = (0, 0)" : $2
       n[grp]++; hit[grp] += ok; lab[grp, $3]++; labs[$3] = 1 }
     END {
@@ -194,8 +213,25 @@ awk -F'\t' -v OFS='\t' 'BEGIN { split("neutral happy sad angry fearful disgusted
       printf "%-28s %5.1f%% %7s\n", "mean of the six", tot / 6, "(75)"
       split("neutral|first frame (E, A) = (0, 0)", G, "|")
       for (i = 1; i <= 2; i++) { g = G[i]; printf "%-28s %5.1f%%  ", g, 100 * hit[g] / n[g]; for (l in labs) if (lab[g, l]) printf " %s %d", l, lab[g, l]; printf "\n" }
-    }' "$out/table.tsv"
-} | tee "$out/summary.txt"
+    }' "$1"
+}
+title=$(printf "judge_emotions: %d faces (%s%s), models %s, judge %s%s%s" "${#faces[@]}" "$([ $single = 1 ] && echo 'single_face + ')" \
+  "London $set_name" "$models" "$judge_kind" "${appearance:+, render --appearance $appearance}" "$([ "$scale" != 1 ] && echo ", FAPs x $scale")")
+table "$work/judged.tsv" >"$out/table.tsv"
+summary "$out/table.tsv" "$title" | tee "$out/summary.txt"
+if [ -n "$judge2" ]; then
+  node "$judge2/judge2.js" "${list[@]}" 2>/dev/null >"$work/judged2.raw"
+  node -e '
+    const lines = require("fs").readFileSync(process.argv[1], "utf8").split("\n").filter(Boolean);
+    const cls = ["neutral", "happy", "sad", "angry", "fearful", "disgusted", "surprised"];
+    const name = { neutral: "neutral", happy: "happy", sad: "sad", angry: "angry", fear: "fearful", disgust: "disgusted", surprise: "surprised" };
+    for (const l of lines) { const j = JSON.parse(l);
+      if (!j.p) { console.log([j.file, "noface", ...cls.map(() => 0)].join("\t")); continue; }
+      const p = {}; for (const k in j.p) p[name[k]] = j.p[k];
+      console.log([j.file, name[j.top], ...cls.map(c => p[c] || 0)].join("\t")); }' "$work/judged2.raw" >"$work/judged2.tsv"
+  table "$work/judged2.tsv" >"$out/table2.tsv"
+  summary "$out/table2.tsv" "second classifier (Human's emotion model, dev-only): $title" | tee "$out/summary2.txt"
+fi
 
 # ---- the grid: neutral + six emotions for three faces, the judged label under each
 if [ -z "$grid" ]; then

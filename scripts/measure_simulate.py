@@ -7,7 +7,8 @@ Imports the three shared videos, replaces their landmarks by dlib's 68-point tra
 (DATA_DIR/video/<name>.dlib68), runs `emofap fapgen` with its defaults, reads each faps.fap
 and prints, for every window named below, the median of each of the 12 FAPs over the
 window's frames (1-based, inclusive), plus the per-frame noise (standard deviation over
-single_face's neutral frames 2-10). The windows were chosen by looking at the frames (the
+single_face's neutral frames 2-10), and each window's peak (90th percentile toward its median,
+issue 27's apex check). The windows were chosen by looking at the frames (the
 expression each shows is in docs/simulate.md); nothing else is tuned.
 """
 import os
@@ -49,6 +50,15 @@ def read_fap(path):
     return frames
 
 
+def quantile(values, p):
+    """Linear-interpolated quantile p of values."""
+    v = sorted(values)
+    i = p * (len(v) - 1)
+    lo = int(i)
+    hi = min(lo + 1, len(v) - 1)
+    return v[lo] + (v[hi] - v[lo]) * (i - lo)
+
+
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
@@ -69,6 +79,9 @@ def main():
         rows = [tracks[v][t - 1] for v, a, b in parts for t in range(a, b + 1)]
         med = [statistics.median(r.get(k, 0) for r in rows) for k in FAPS]
         print(f"{name:<48}" + " ".join(f"{m:6.1f}" for m in med) + f"   ({len(rows)} frames)")
+        # the window's fullest frames: the 90th percentile in the direction of the median
+        peak = [quantile([r.get(k, 0) for r in rows], 0.9 if m >= 0 else 0.1) for k, m in zip(FAPS, med)]
+        print(f"{'   peak (p90 toward the median)':<48}" + " ".join(f"{p:6.1f}" for p in peak))
     neutral = tracks["single_face"][1:10]
     sd = [statistics.pstdev(r.get(k, 0) for r in neutral) for k in FAPS]
     print(f"{'noise sd (single_face 2-10)':<48}" + " ".join(f"{s:6.1f}" for s in sd))

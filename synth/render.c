@@ -302,14 +302,6 @@ int ef_synth_renderer_set_appearance(EfSynthRenderer *r, EfSynthAppearance mode)
 
 EfSynthAppearance ef_synth_renderer_appearance(const EfSynthRenderer *r) { return r->appearance; }
 
-int ef_synth_appearance_parse(const char *name, EfSynthAppearance *out)
-{
-    if (name && !strcmp(name, "full")) *out = EF_SYNTH_APPEARANCE_FULL;
-    else if (name && !strcmp(name, "none")) *out = EF_SYNTH_APPEARANCE_NONE;
-    else return ef_error_set(EF_ERR_USAGE, "appearance '%s': expected full or none", name ? name : "(null)");
-    return 0;
-}
-
 const EfShape *ef_synth_renderer_neutral(const EfSynthRenderer *r) { return &r->neutral; }
 
 const int *ef_synth_renderer_triangles(const EfSynthRenderer *r, int *n_tris)

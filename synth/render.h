@@ -56,8 +56,7 @@ extern "C" {
 /* What the renderer draws: geometry and the appearance changes an expression brings (wrinkles,
  * folds, bulges: the default), or geometry only. */
 typedef enum { EF_SYNTH_APPEARANCE_FULL = 0, EF_SYNTH_APPEARANCE_NONE = 1 } EfSynthAppearance;
-/* "full" or "none" -> mode. Returns 0 or EF_ERR_USAGE (message names the value). */
-int ef_synth_appearance_parse(const char *name, EfSynthAppearance *out);
+
 
 /* The 12 FAPs (obs.csv order, FAPU) -> the 68 points of neutral. map NULL = the direct map.
  * Returns 0 or EF_ERR_RANGE (degenerate neutral face: its FAPU cannot be measured). */

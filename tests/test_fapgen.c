@@ -571,6 +571,29 @@ static void test_fapmap_recovers_a_linear_truth(void **state)
     assert_non_null(m);
     for (int k = 0; k < 12; k++)
         for (int j = 0; j < EF_FAPMAP_NOUT; j++) assert_true(fabs(ef_fapmap_coef(m, k, j) - B[k * EF_FAPMAP_NOUT + j]) < 1e-8);
+    /* the options off are the plain training, bit for bit; mirror + regions give a map whose
+     * right side is its left side mirrored (midline points never sideways) and whose points
+     * move only with their region's FAPs, although the truth here is neither */
+    {
+        const EfFapmapTrainOpts off = {0, 0}, on = {1, 1};
+        EfFapMap *p = ef_fapmap_train_opts(N, F, D, 0.0, &off), *q = ef_fapmap_train_opts(N, F, D, 1e-3, &on);
+        assert_non_null(p);
+        assert_non_null(q);
+        int zeros = 0;
+        for (int k = 0; k < 12; k++)
+            for (int j = 0; j < EF_FAPMAP_NOUT; j++) {
+                assert_true(ef_fapmap_coef(p, k, j) == ef_fapmap_coef(m, k, j));
+                const int pt = j / 2, mp = ef_shape_mirror(pt), ax = j % 2;
+                const double c = ef_fapmap_coef(q, k, j), cm = ef_fapmap_coef(q, k, 2 * mp + ax);
+                if (mp == pt && ax == 0) assert_true(c == 0.0);
+                else assert_true(fabs(c - (ax ? cm : -cm)) < 1e-12);
+                if (!ef_fapmap_allowed(k, j)) assert_true(c == 0.0), zeros++;
+                else if (mp != pt || ax) assert_true(c != 0.0);
+            }
+        assert_true(zeros > 12 * EF_FAPMAP_NOUT / 2);
+        ef_fapmap_free(p);
+        ef_fapmap_free(q);
+    }
     assert_true(ef_fapmap_train_rmse(m) < 1e-8);
     /* apply on another face (scaled, rotated): the FAP points move by exactly fap * FAPU */
     EfShape other, out;
@@ -1386,6 +1409,15 @@ static void test_default_map(void **state)
     ef_fapgen_to_canonical(&n, &u, &out, d);
     assert_true(d[2 * 8 + 1] > 200);
     assert_true(d[2 * 7 + 1] > 100 && d[2 * 9 + 1] > 100); /* the jaw next to the chin follows */
+    /* made with --mirror --regions (make_default_fapmap.sh): symmetric, and the jaw line moves
+     * with FAP 3 alone (anger at twice its amplitude swung the jaw to one side before) */
+    for (int k = 0; k < 12; k++)
+        for (int p = 0; p < EF_SHAPE_N; p++) {
+            const int q = ef_shape_mirror(p);
+            assert_true(fabs(ef_fapmap_coef(m, k, 2 * p) + ef_fapmap_coef(m, k, 2 * q)) < 1e-12);
+            assert_true(fabs(ef_fapmap_coef(m, k, 2 * p + 1) - ef_fapmap_coef(m, k, 2 * q + 1)) < 1e-12);
+            if (p <= 16 && k != 0) assert_true(ef_fapmap_coef(m, k, 2 * p) == 0 && ef_fapmap_coef(m, k, 2 * p + 1) == 0);
+        }
     ef_fapmap_free(m);
 }
 

@@ -13,6 +13,7 @@
 #include "core/shape.h"
 #include "core/tem.h"
 #include "fapgen/fapgen.h"
+#include "fapgen/fapmap.h"
 #include "synth/render.h"
 #include "adapters/cv.h"
 
@@ -465,6 +466,153 @@ static void test_smile_shows_teeth(void **state)
     ef_image_free(img);
 }
 
+/* Wrinkle energy of the luma over a face-frame box (s0..s1 along the eyes, t0..t1 down, in
+ * eye distances from the eye-centre midpoint of n): the mean squared second difference across
+ * the lines (down the face), which horizontal creases raise and a smooth shift does not. */
+static double crease_energy(const EfImage *img, const EfShape *n, double s0, double s1, double t0, double t1)
+{
+    double rx, ry, lx, ly;
+    ef_shape_eye_centres(n, &rx, &ry, &lx, &ly);
+    const double iod = hypot(lx - rx, ly - ry), ux = (lx - rx) / iod, uy = (ly - ry) / iod, ox = 0.5 * (rx + lx),
+                 oy = 0.5 * (ry + ly);
+    double e = 0;
+    int cnt = 0;
+    for (int y = 2; y < img->height - 2; y++)
+        for (int x = 0; x < img->width; x++) {
+            const double s = ((x - ox) * ux + (y - oy) * uy) / iod, t = ((x - ox) * -uy + (y - oy) * ux) / iod;
+            if (s < s0 || s > s1 || t < t0 || t > t1) continue;
+            double l[3];
+            for (int k = -1; k <= 1; k++) {
+                const uint8_t *p = ef_image_u8(img) + ((size_t)(y + 2 * k) * img->width + x) * 3;
+                l[k + 1] = 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+            }
+            const double d2 = l[0] - 2 * l[1] + l[2];
+            e += d2 * d2;
+            cnt++;
+        }
+    return cnt ? e / cnt : 0;
+}
+
+/* Forehead lines (AU 1+2): with the brows raised (FAP 31, 33, 35 at 0, 60, 120, 180 ENS) the
+ * forehead's crease energy of the full render exceeds the geometry-only render's by more at
+ * each step (the same warp, so the difference is the appearance), by more than 20 luma^2 at
+ * 180; the activation the renderer reports rises with the
+ * raise, geometry-only reports none, and zero FAPs report none and give the neutral byte for
+ * byte. On 6 London faces. */
+static void test_forehead_lines_rise_with_brow_raise(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    int tested = 0;
+    for (int id = 1; id <= 8; id++) {
+        EfShape pts;
+        EfImage *img;
+        EfSynthRenderer *r = london_renderer(data, id, &img, &pts);
+        if (!r) continue;
+        EfImage *out = ef_image_clone(img);
+        double prev = -1, act[EF_SYNTH_APP_UNITS], d[4];
+        const double e0 = crease_energy(img, &pts, -0.7, 0.7, -1.05, -0.55);
+        for (int step = 0; step < 4; step++) {
+            double f[12] = {0};
+            f[3] = f[4] = f[5] = 60.0 * step; /* FAP 31, 33, 35 */
+            assert_int_equal(ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_FULL), 0);
+            assert_int_equal(ef_synth_renderer_fap(r, NULL, f, out, NULL), 0);
+            ef_synth_renderer_activations(r, act);
+            if (step == 0) {
+                assert_true(act[0] == 0);
+                assert_memory_equal(ef_image_u8(out), ef_image_u8(img), (size_t)img->width * img->height * 3);
+            } else {
+                assert_true(act[0] > prev);
+            }
+            prev = act[0];
+            const double e_full = crease_energy(out, &pts, -0.7, 0.7, -1.05, -0.55);
+            assert_int_equal(ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_NONE), 0);
+            assert_int_equal(ef_synth_renderer_fap(r, NULL, f, out, NULL), 0);
+            ef_synth_renderer_activations(r, act);
+            assert_true(act[0] == 0);
+            d[step] = e_full - crease_energy(out, &pts, -0.7, 0.7, -1.05, -0.55);
+        }
+        fprintf(stderr, "London %03d forehead crease energy, full - geometry only: %.2f %.2f %.2f %.2f (neutral %.2f)\n", id, d[0],
+                d[1], d[2], d[3], e0);
+        assert_true(d[0] == 0);
+        for (int step = 1; step < 4; step++) assert_true(d[step] > d[step - 1]);
+        assert_true(d[3] > 20); /* luma^2: lines of about a tenth of the skin's luma */
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+        tested++;
+    }
+    assert_true(tested >= 6);
+}
+
+/* Outside the face the background stays put: with the strongest FAPs of the real data at once
+ * (all maxima, all minima) and anger at twice the simulator's amplitude through the default
+ * map, no pixel farther than 0.7 eye distances from every landmark and skin point moves by
+ * more than 0.5 px, measured independently of the renderer's maps from its drawn mesh
+ * (barycentric coordinates of each pixel in the drawn triangles), and those pixels are the
+ * neutral's own. Before the ring of anchors, single_face's door edges (about 100 px from the
+ * head) waved by several pixels. On single_face's neutral and 4 London faces. */
+static void test_background_stays_still(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *map = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
+    static const double targets[3][12] = {
+        {907, 1304, 603, 205, 236, 177, 70, 139, 346, 277, 456, 89},
+        {-767, -665, -1488, -121, -108, -225, -68, -311, -1094, -188, -594, -40},
+        {0, -514, 376, -195, -330, -157.5, 80, -100, 563, 4, 0, 0}, /* anger x 2 */
+    };
+    for (int face = 0; face < 5; face++) {
+        EfShape n;
+        EfImage *img;
+        EfSynthRenderer *r = face == 0 ? single_face_renderer(data, &n, &img) : london_renderer(data, 2 * face + 1, &img, &n);
+        if (!r) continue;
+        EfImage *out = ef_image_clone(img);
+        double rx, ry, lx, ly;
+        ef_shape_eye_centres(&n, &rx, &ry, &lx, &ly);
+        const double iod = hypot(lx - rx, ly - ry);
+        for (int t = 0; t < 3; t++) {
+            assert_int_equal(ef_synth_renderer_fap(r, t < 2 ? NULL : map, targets[t], out, NULL), 0);
+            const double *src, *dst;
+            ef_synth_renderer_mesh(r, &src, &dst);
+            int nt;
+            const int *tri = ef_synth_renderer_triangles(r, &nt);
+            double worst = 0;
+            long outside = 0;
+            for (int y = 0; y < img->height; y++)
+                for (int x = 0; x < img->width; x++) {
+                    double dmin = 1e300;
+                    for (int q = 0; q < EF_SYNTH_MOVING_PTS; q++) dmin = fmin(dmin, hypot(x - src[2 * q], y - src[2 * q + 1]));
+                    if (dmin < 0.7 * iod) continue;
+                    outside++;
+                    /* the drawn triangle holding the pixel and the neutral point it samples */
+                    for (int k = 0; k < nt; k++) {
+                        const int a = tri[3 * k], b = tri[3 * k + 1], c = tri[3 * k + 2];
+                        const double det = (dst[2 * b] - dst[2 * a]) * (dst[2 * c + 1] - dst[2 * a + 1]) -
+                                           (dst[2 * c] - dst[2 * a]) * (dst[2 * b + 1] - dst[2 * a + 1]);
+                        if (fabs(det) < 1e-9) continue;
+                        const double px = x - dst[2 * a], py = y - dst[2 * a + 1];
+                        const double l1 = (px * (dst[2 * c + 1] - dst[2 * a + 1]) - (dst[2 * c] - dst[2 * a]) * py) / det;
+                        const double l2 = ((dst[2 * b] - dst[2 * a]) * py - px * (dst[2 * b + 1] - dst[2 * a + 1])) / det;
+                        if (l1 < -1e-9 || l2 < -1e-9 || l1 + l2 > 1 + 1e-9) continue;
+                        const double sx = src[2 * a] + l1 * (src[2 * b] - src[2 * a]) + l2 * (src[2 * c] - src[2 * a]);
+                        const double sy = src[2 * a + 1] + l1 * (src[2 * b + 1] - src[2 * a + 1]) + l2 * (src[2 * c + 1] - src[2 * a + 1]);
+                        worst = fmax(worst, hypot(sx - x, sy - y));
+                        break;
+                    }
+                    const size_t i = ((size_t)y * img->width + x) * 3;
+                    assert_memory_equal(ef_image_u8(out) + i, ef_image_u8(img) + i, 3);
+                }
+            if (t == 2) fprintf(stderr, "face %d: background (%ld px beyond 0.7 eye distances) moves %.3f px at most\n", face, outside, worst);
+            assert_true(outside > 1000);
+            assert_true(worst <= 0.5);
+        }
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+    }
+    ef_fapmap_free(map);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -474,6 +622,8 @@ int main(void)
         cmocka_unit_test(test_no_fold_at_real_extremes),
         cmocka_unit_test(test_smile_corners_move),
         cmocka_unit_test(test_smile_shows_teeth),
+        cmocka_unit_test(test_forehead_lines_rise_with_brow_raise),
+        cmocka_unit_test(test_background_stays_still),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -153,36 +153,40 @@ static void test_prototypes_are_the_documented_values(void **state)
     static const double surprise[12] = {328.0, -265.0, -102.0, 87.5, 166.5, 146.5, -18.5, -83.5, -468.0, 4.0, -133.5, 0.0};
     static const double browsup[12] = {-117.0, -280.5, -117.5, 125.0, 159.5, 157.0, -32.0, 63.0, -3.0, 12.5, 26.0, 1.5};
     static const double scowl[12] = {-437.5, -257.0, 188.0, -39.0, -66.0, -31.5, -13.0, -50.0, 281.5, 2.0, 217.0, -0.5};
-    static const double london[12] = {21.5, 0, 0, 0, 0, 0, 0, -67.4, -2.1, 72.1, 201.3, 12.6}; /* mouth only */
     static const double noise[12] = {22.9, 29.2, 24.5, 3.2, 1.9, 3.2, 8.7, 9.7, 9.5, 7.9, 11.4, 5.8};
-    const double choice = -100.0; /* project choice: half the London median corner lift, negated */
     double want[6][12] = {{0}};
-    /* happy: mouth from London, lids and brows from single_face's smile */
-    for (int k = 0; k < 12; k++) want[0][k] = (k == F3 || k >= F51) ? london[k] : smile[k];
+    /* happy: single_face's smile as measured (a full smile) */
+    for (int k = 0; k < 12; k++) want[0][k] = smile[k];
     /* surprise: the window as measured */
     for (int k = 0; k < 12; k++) want[1][k] = surprise[k];
-    /* fear: 1+2+5 (brows-up lids and brows) + 4 (scowl brows) + 26 (surprise jaw and lips) + 20 */
+    /* fear: 1+2+5 (brows-up lids and brows) + 4 (scowl brows, squeeze +40 choice) + 26 (surprise
+     * jaw and lips) + 20 (the smile's stretch) */
     want[2][F19] = browsup[F19];
     for (int k = F31; k <= F35; k++) want[2][k] = browsup[k] + scowl[k];
-    want[2][F37] = scowl[F37];
+    want[2][F37] = 40.0;
     want[2][F3] = surprise[F3];
     want[2][F51] = surprise[F51];
     want[2][F52] = surprise[F52];
     want[2][F59] = surprise[F59];
-    want[2][F53] = london[F53];
-    /* anger: the scowl's lids, brows and lips */
+    want[2][F53] = smile[F53];
+    /* anger: the scowl's lids and lips, its brows x 2.5 and squeeze +40 (choices) */
     for (int k = F19; k <= F53; k++) want[3][k] = scowl[k];
-    /* disgust: scowl brows 31 33, nose as single_face's smile, 51 52 59 the project choice */
+    for (int k = F31; k <= F35; k++) want[3][k] = 2.5 * scowl[k];
+    want[3][F37] = 40.0;
+    /* disgust: scowl brows 31 33, squeeze 20, nose 1.5 x the smile's, the rest choices */
     want[4][F31] = scowl[F31];
     want[4][F33] = scowl[F33];
-    want[4][F61] = smile[F61];
-    want[4][F51] = want[4][F52] = want[4][F59] = choice;
-    /* sadness: AU 1 (brows-up inner brow) + AU 4 (scowl brows) + AU 15 (project choice) */
-    want[5][F31] = browsup[F31] + scowl[F31];
+    want[4][F37] = 20.0;
+    want[4][F61] = 1.5 * smile[F61];
+    want[4][F21] = 100.0;
+    want[4][F51] = -200.0, want[4][F52] = -150.0, want[4][F59] = -150.0;
+    /* sadness: AU 1 (brows-up inner brow) + AU 4 (scowl brows, outer x 2, squeeze 40) + AU 15 */
+    want[5][F31] = browsup[F31];
     want[5][F33] = scowl[F33];
-    want[5][F35] = scowl[F35];
-    want[5][F37] = scowl[F37];
-    want[5][F59] = choice;
+    want[5][F35] = 2 * scowl[F35];
+    want[5][F37] = 40.0;
+    want[5][F19] = 80.0;
+    want[5][F59] = -150.0;
     static const char *names[6] = {"happy", "surprise", "fear", "anger", "disgust", "sadness"};
     const EfSimProto *p;
     assert_int_equal(ef_trainer_sim_prototypes(&p), 6);

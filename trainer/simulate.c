@@ -26,26 +26,35 @@
  * where the project has an instance of the action, else a project choice; docs/simulate.md
  * says which is which for every number, and tests/test_simulate.c recomputes each row from
  * the measured windows. */
+/* The apex is a full, posed expression (CK+'s last frames are; issue 27, docs/simulate.md
+ * "Apex intensities"): a measured full instance where the project has one (single_face's
+ * smile, the webcam surprise), else the measured parts composed, with the action units the
+ * data lacks at full strength sized as project choices (said so below and in the docs). */
 /*                      FAP:  3      19     21     31     33     35     37     51     52     53     59    61 */
 static const EfSimProto k_protos[] = {
-    /* happy (6+12): mouth (3 51 52 53 59 61) = medians of the 102 London neutral->smile pairs;
-     * lids and brows = single_face's smile apex (frames 25-70) */
-    {"happy", 0.80, 0.45, {21.5, 238.0, -19.5, -18.0, -47.0, -52.5, -3.0, -67.4, -2.1, 72.1, 201.3, 12.6}, NOISE},
+    /* happy (6+12+25): single_face's smile apex (frames 25-70), all 12 FAPs: a full smile
+     * (the London photos' median smile, FAP 59 201, is half of it) */
+    {"happy", 0.80, 0.45, {212.0, 238.0, -19.5, -18.0, -47.0, -52.5, -3.0, -276.0, -364.0, 263.0, 387.0, 65.0}, NOISE},
     /* surprise (1+2+5+26): the "surprise" window of cap12/cap13, all 12 FAPs */
     {"surprise", 0.25, 0.80, {328.0, -265.0, -102.0, 87.5, 166.5, 146.5, -18.5, -83.5, -468.0, 4.0, -133.5, 0.0}, NOISE},
-    /* fear (1+2+4+5+20+26): lids and brows = "brows-up" (1+2+5) + the scowl's brows (4); jaw,
-     * lips and corners = "surprise" (26); FAP 53 = AU 20, project choice (the London smile's
-     * corner stretch, 72.1) */
-    {"fear", -0.60, 0.70, {328.0, -280.5, 0.0, 86.0, 93.5, 125.5, -13.0, -83.5, -468.0, 72.1, -133.5, 0.0}, NOISE},
-    /* anger (4+5+7+23): the "scowl" window's lids, brows and lips; jaw, corners, nose 0 */
-    {"anger", -0.70, 0.60, {0.0, -257.0, 188.0, -39.0, -66.0, -31.5, -13.0, -50.0, 281.5, 2.0, 0.0, 0.0}, NOISE},
-    /* disgust (9+15+16): no instance in the project's data. Brows = the scowl's (AU 9 lowers
-     * them), FAP 61 = single_face's smile nose widening (65.0); 51, 52, 59 = -100.0, project
-     * choice (half the London median corner lift) */
-    {"disgust", -0.65, 0.25, {0.0, 0.0, 0.0, -39.0, -66.0, 0.0, 0.0, -100.0, -100.0, 0.0, -100.0, 65.0}, NOISE},
-    /* sadness (1+4+15): FAP 31 = "brows-up" inner brow (1) + the scowl's (4); 33 35 37 = the
-     * scowl's (4); FAP 59 = -100.0, AU 15, project choice as for disgust */
-    {"sadness", -0.65, -0.45, {0.0, 0.0, 0.0, 86.0, -66.0, -31.5, -13.0, 0.0, 0.0, 0.0, -100.0, 0.0}, NOISE},
+    /* fear (1+2+4+5+20+26): lids and brows = "brows-up" (1+2+5) + the scowl's brows (4); 37 =
+     * +40 (AU 4 draws the brows together; project choice: the scowl's brows moved apart); jaw,
+     * lips and corners = "surprise" (26); FAP 53 = the full smile's stretch (AU 20 pulls the
+     * corners sideways as far as a smile does) */
+    {"fear", -0.60, 0.70, {328.0, -280.5, 0.0, 86.0, 93.5, 125.5, 40.0, -83.5, -468.0, 263.0, -133.5, 0.0}, NOISE},
+    /* anger (4+5+7+23): the "scowl" window's lids and lips; its brows x 2.5 and 37 = +40 (a
+     * full AU 4: the scowl's frames read neutral, to the judge and to a viewer; project
+     * choice); jaw, corners, nose 0 */
+    {"anger", -0.70, 0.60, {0.0, -257.0, 188.0, -97.5, -165.0, -78.75, 40.0, -50.0, 281.5, 2.0, 0.0, 0.0}, NOISE},
+    /* disgust (9+10+15+16): no instance in the project's data. Brows = the scowl's (AU 9 lowers
+     * them), 37 = +20; FAP 61 = 1.5 x single_face's smile nose widening (97.5: AU 9 pulls the
+     * wings harder); 21 = +100 (the lower lids pushed up); 51 = -200 (AU 10 upper lip raised),
+     * 52 = -150 (AU 16), 59 = -150 (AU 15): project choices */
+    {"disgust", -0.65, 0.25, {0.0, 0.0, 100.0, -39.0, -66.0, 0.0, 20.0, -200.0, -150.0, 0.0, -150.0, 97.5}, NOISE},
+    /* sadness (1+4+15): FAP 31 = "brows-up" inner brow (AU 1), 33 = the scowl's, 35 = 2 x the
+     * scowl's, 37 = +40 (AU 4); 19 = +80 (the upper lids droop), 59 = -150 (AU 15): project
+     * choices */
+    {"sadness", -0.65, -0.45, {0.0, 80.0, 0.0, 125.0, -66.0, -63.0, 40.0, 0.0, 0.0, 0.0, -150.0, 0.0}, NOISE},
 };
 #define N_PROTOS (int)(sizeof k_protos / sizeof k_protos[0])
 
