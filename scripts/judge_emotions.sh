@@ -21,7 +21,7 @@
 # Writes OUT (default judge-out): table.tsv (face, emotion, judged label, p(intended), p(label)),
 # summary.txt (per emotion: the share judged as intended, against the paper's Table II rates for
 # its synthesized animations), the renders, and grid.png (neutral + six emotions for the faces
-# of --grid, default "single_face 001 005"... see GRID below).
+# of --grid IDS, default the first three faces of the set).
 #
 # London face sets (fixed, by position in the sorted list of the 102 ids: i = 0, 1, ...):
 #   eval    i % 5 == 0 (the first 20 of them): the faces of the done-when table
@@ -52,7 +52,7 @@ while [ $# -gt 0 ]; do
     --grid) grid=$2; shift 2 ;;
     --judge2) judge2=$2; shift 2 ;;
     --no-single-face) single=0; shift ;;
-    -h|--help) sed -n '2,35p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,33p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "judge_emotions.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -176,9 +176,10 @@ done
 
 # ---- judge: one line per image: path label p_neutral p_happy p_sad p_angry p_fearful p_disgusted p_surprised
 if [ $judge_kind = c ]; then
+  # a header "image neutral happy ... label", then "IMAGE p_neutral ... p_surprised label" per
+  # image (the face found by the tracker: the renders' own points are not passed)
   "$emofap" judge "${list[@]}" >"$work/judged.raw"
-  # expected: one line per image, "IMAGE  label  p...": normalised below
-  awk '{ print }' "$work/judged.raw" >"$work/judged.tsv"
+  awk -F'\t' -v OFS='\t' 'NR > 1 { print $1, $NF, $2, $3, $4, $5, $6, $7, $8 }' "$work/judged.raw" >"$work/judged.tsv"
 else
   node "$judge_js/judge.js" "${list[@]}" 2>/dev/null >"$work/judged.raw"
   node -e '
