@@ -52,7 +52,7 @@ while [ $# -gt 0 ]; do
     --grid) grid=$2; shift 2 ;;
     --judge2) judge2=$2; shift 2 ;;
     --no-single-face) single=0; shift ;;
-    -h|--help) sed -n '2,33p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "judge_emotions.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
