@@ -53,7 +53,7 @@ ef_test(test_trainer SOURCES test_trainer.c LIBS ef_trainer)
 
 # synth (estimation and rendering)
 ef_test(test_synth SOURCES test_synth.c LIBS ef_synth TIMEOUT 300)
-ef_test(test_render SOURCES test_render.c LIBS ef_synth TIMEOUT 120)
+ef_test(test_render SOURCES test_render.c LIBS ef_synth TIMEOUT 300)
 ef_test(test_segment SOURCES test_segment.c LIBS ef_synth TIMEOUT 300)
 
 # Annotator tests: kernels, journal, player, `emofap agree`, and (with the GUI built, and

@@ -570,6 +570,21 @@ static void test_background_stays_still(void **state)
         double rx, ry, lx, ly;
         ef_shape_eye_centres(&n, &rx, &ry, &lx, &ly);
         const double iod = hypot(lx - rx, ly - ry);
+        /* the pixels beyond 0.7 eye distances from every moving point of the neutral mesh */
+        const double *src0;
+        ef_synth_renderer_mesh(r, &src0, NULL);
+        unsigned char *far = calloc((size_t)img->width * img->height, 1);
+        assert_non_null(far);
+        long outside = 0;
+        for (int y = 0; y < img->height; y++)
+            for (int x = 0; x < img->width; x++) {
+                double dmin = 1e300;
+                for (int q = 0; q < EF_SYNTH_MOVING_PTS && dmin >= 0.7 * iod; q++)
+                    dmin = fmin(dmin, hypot(x - src0[2 * q], y - src0[2 * q + 1]));
+                far[(size_t)y * img->width + x] = dmin >= 0.7 * iod;
+                outside += dmin >= 0.7 * iod;
+            }
+        assert_true(outside > 1000);
         for (int t = 0; t < 3; t++) {
             assert_int_equal(ef_synth_renderer_fap(r, t < 2 ? NULL : map, targets[t], out, NULL), 0);
             const double *src, *dst;
@@ -577,19 +592,19 @@ static void test_background_stays_still(void **state)
             int nt;
             const int *tri = ef_synth_renderer_triangles(r, &nt);
             double worst = 0;
-            long outside = 0;
-            for (int y = 0; y < img->height; y++)
-                for (int x = 0; x < img->width; x++) {
-                    double dmin = 1e300;
-                    for (int q = 0; q < EF_SYNTH_MOVING_PTS; q++) dmin = fmin(dmin, hypot(x - src[2 * q], y - src[2 * q + 1]));
-                    if (dmin < 0.7 * iod) continue;
-                    outside++;
-                    /* the drawn triangle holding the pixel and the neutral point it samples */
-                    for (int k = 0; k < nt; k++) {
-                        const int a = tri[3 * k], b = tri[3 * k + 1], c = tri[3 * k + 2];
-                        const double det = (dst[2 * b] - dst[2 * a]) * (dst[2 * c + 1] - dst[2 * a + 1]) -
-                                           (dst[2 * c] - dst[2 * a]) * (dst[2 * b + 1] - dst[2 * a + 1]);
-                        if (fabs(det) < 1e-9) continue;
+            /* every drawn triangle over the far pixels it covers: the neutral point each samples */
+            for (int k = 0; k < nt; k++) {
+                const int a = tri[3 * k], b = tri[3 * k + 1], c = tri[3 * k + 2];
+                const double det = (dst[2 * b] - dst[2 * a]) * (dst[2 * c + 1] - dst[2 * a + 1]) -
+                                   (dst[2 * c] - dst[2 * a]) * (dst[2 * b + 1] - dst[2 * a + 1]);
+                if (fabs(det) < 1e-9) continue;
+                const int x0 = (int)fmax(0, floor(fmin(dst[2 * a], fmin(dst[2 * b], dst[2 * c]))));
+                const int x1 = (int)fmin(img->width - 1, ceil(fmax(dst[2 * a], fmax(dst[2 * b], dst[2 * c]))));
+                const int y0 = (int)fmax(0, floor(fmin(dst[2 * a + 1], fmin(dst[2 * b + 1], dst[2 * c + 1]))));
+                const int y1 = (int)fmin(img->height - 1, ceil(fmax(dst[2 * a + 1], fmax(dst[2 * b + 1], dst[2 * c + 1]))));
+                for (int y = y0; y <= y1; y++)
+                    for (int x = x0; x <= x1; x++) {
+                        if (!far[(size_t)y * img->width + x]) continue;
                         const double px = x - dst[2 * a], py = y - dst[2 * a + 1];
                         const double l1 = (px * (dst[2 * c + 1] - dst[2 * a + 1]) - (dst[2 * c] - dst[2 * a]) * py) / det;
                         const double l2 = ((dst[2 * b] - dst[2 * a]) * py - px * (dst[2 * b + 1] - dst[2 * a + 1])) / det;
@@ -597,15 +612,14 @@ static void test_background_stays_still(void **state)
                         const double sx = src[2 * a] + l1 * (src[2 * b] - src[2 * a]) + l2 * (src[2 * c] - src[2 * a]);
                         const double sy = src[2 * a + 1] + l1 * (src[2 * b + 1] - src[2 * a + 1]) + l2 * (src[2 * c + 1] - src[2 * a + 1]);
                         worst = fmax(worst, hypot(sx - x, sy - y));
-                        break;
                     }
-                    const size_t i = ((size_t)y * img->width + x) * 3;
-                    assert_memory_equal(ef_image_u8(out) + i, ef_image_u8(img) + i, 3);
-                }
+            }
+            for (size_t i = 0; i < (size_t)img->width * img->height; i++)
+                if (far[i]) assert_memory_equal(ef_image_u8(out) + 3 * i, ef_image_u8(img) + 3 * i, 3);
             if (t == 2) fprintf(stderr, "face %d: background (%ld px beyond 0.7 eye distances) moves %.3f px at most\n", face, outside, worst);
-            assert_true(outside > 1000);
             assert_true(worst <= 0.5);
         }
+        free(far);
         ef_image_free(out);
         ef_synth_renderer_free(r);
         ef_image_free(img);
