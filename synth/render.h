@@ -11,12 +11,20 @@
  * the FAPs back exactly from the moved shape.
  *
  * 68 points -> image: a piecewise-affine warp of the neutral image over a Delaunay
- * triangulation (cv::Subdiv2D) of the neutral 68 points plus 8 image-border points (corners
- * and edge midpoints, which never move; when landmarks lie slightly outside the image the box
- * grows to contain them). Every output pixel inside a displaced triangle is
- * sampled (bilinear, cv::remap) at the corresponding point of the neutral triangle, so an
- * undisplaced shape reproduces the neutral image exactly and moving one point changes only
- * the pixels of the triangles around it.
+ * triangulation (cv::Subdiv2D) of the mesh: the 68 points, 16 skin points that move with the
+ * landmarks around them (forehead, glabella, cheeks, nasolabial region, chin), a ring of 28
+ * fixed anchors around the face forced in as edges (nothing outside it moves: the background
+ * stays put) and 8 image-border points (when landmarks lie slightly outside the image the box
+ * grows to contain them). Every output pixel inside a displaced triangle is sampled (bilinear,
+ * cv::remap) at the corresponding point of the neutral triangle, so an undisplaced shape
+ * reproduces the neutral image exactly and moving one point changes only the pixels of the
+ * triangles around it and the skin points that follow it.
+ *
+ * Appearance (synth/appearance.c, default on): the skin changes an expression brings --
+ * forehead lines, furrows between the brows, nose wrinkles, the real smiles' ratio image,
+ * chin boss, depressor fold, lower-lid crease, brow shade -- as gain fields over the neutral
+ * texture, scaled by the FAPs fapgen reads back from the drawn points, applied before the
+ * warp (zero FAPs: nothing, the neutral byte for byte). docs/rendering.md.
  *
  * The mouth and the folds (docs/rendering.md): the triangulation is computed
  * on the neutral points with the inner lips pulled apart, so no triangle joins the upper lip
