@@ -371,6 +371,7 @@ int ef_synth_renderer_shape(EfSynthRenderer *r, const EfShape *target, EfImage *
     int rc = ef_cv_remap(ef_image_u8(tex), r->img->width, r->img->height, r->img->channels, r->map_x, r->map_y,
                          ef_image_u8(out));
     if (rc) return rc;
+    ef_rmesh_paint_eyes(r->src, r->dst, r->img, out);
     if (!r->keep_mouth_interior) st->mouth_pixels = ef_rmesh_paint_mouth(r->src, r->dst, out);
     return 0;
 }

@@ -59,6 +59,12 @@ void ef_rmesh_clamp(const EfRFrame *f, const double *src, double *dst, const int
  * the number of pixels touched (0 when the lips did not part beyond the neutral's). */
 int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out);
 
+/* The eyes of dst painted over the warped out: inside each drawn eye opening the eyeball of
+ * the neutral image, which does not move with the lids (the neutral's pixels where it showed
+ * them, its sclera's colour where the lids opened past the neutral's). Nothing when the lids
+ * did not move. Returns the pixels touched. */
+int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neutral, EfImage *out);
+
 /* Whether the inner lips of xy cross (a closed mouth) and the inner-lip polygon's area. */
 int ef_rmesh_lips_cross(const double *xy);
 double ef_rmesh_mouth_area(const double *xy);

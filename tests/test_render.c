@@ -627,6 +627,71 @@ static void test_background_stays_still(void **state)
     ef_fapmap_free(map);
 }
 
+/* in the polygon of points first..first+5 of s (even-odd), shrunk toward its centroid by r px */
+static int in_eye(const EfShape *s, int first, double r, double x, double y)
+{
+    double cx = 0, cy = 0, px[6], py[6];
+    for (int k = 0; k < 6; k++) cx += s->x[first + k] / 6, cy += s->y[first + k] / 6;
+    for (int k = 0; k < 6; k++) {
+        const double dx = s->x[first + k] - cx, dy = s->y[first + k] - cy, d = hypot(dx, dy);
+        px[k] = cx + dx * fmax(0.0, d - r) / fmax(d, 1e-9), py[k] = cy + dy * fmax(0.0, d - r) / fmax(d, 1e-9);
+    }
+    int inside = 0;
+    for (int i = 0, j = 5; i < 6; j = i++)
+        if ((py[i] > y) != (py[j] > y) && x < (px[j] - px[i]) * (y - py[i]) / (py[j] - py[i]) + px[i]) inside = !inside;
+    return inside;
+}
+
+/* Eyes open over a fixed eyeball: with the upper lids raised (FAP 19 = -300 IRISD, as in a
+ * surprise), the pixels the neutral already showed (inside both openings, 1.5 px in) keep the
+ * neutral's bytes (the iris is not stretched, as the warp alone stretched it), and the band the
+ * lids uncover is the sclera's colour, brighter than the lid and lashes the neutral had there.
+ * On 6 London faces. */
+static void test_eyes_open_over_a_fixed_eyeball(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    int tested = 0;
+    for (int id = 1; id <= 8 && tested < 6; id++) {
+        EfShape pts;
+        EfImage *img;
+        EfSynthRenderer *r = london_renderer(data, id, &img, &pts);
+        if (!r) continue;
+        EfImage *out = ef_image_clone(img);
+        double f[12] = {0};
+        f[1] = -300; /* FAP 19 close_t_l_eyelid: up */
+        assert_int_equal(ef_synth_renderer_fap(r, NULL, f, out, NULL), 0);
+        const EfShape *d = ef_synth_renderer_drawn_shape(r);
+        long same = 0, band = 0;
+        double band_out = 0, band_in = 0;
+        for (int e = 0; e < 2; e++) {
+            const int first = e ? 42 : 36;
+            for (int y = 0; y < img->height; y++)
+                for (int x = 0; x < img->width; x++) {
+                    const int in_n = in_eye(&pts, first, 1.5, x, y), in_d = in_eye(d, first, 1.5, x, y);
+                    const size_t i = ((size_t)y * img->width + x) * 3;
+                    if (in_n && in_d) {
+                        assert_memory_equal(ef_image_u8(out) + i, ef_image_u8(img) + i, 3);
+                        same++;
+                    } else if (in_d && !in_eye(&pts, first, -1.5, x, y)) {
+                        band_out += rect_luma(out, x, x, y, y);
+                        band_in += rect_luma(img, x, x, y, y);
+                        band++;
+                    }
+                }
+        }
+        fprintf(stderr, "London %03d eyes: %ld px kept, %ld uncovered: luma %.0f (lid there %.0f)\n", id, same, band,
+                band ? band_out / band : 0, band ? band_in / band : 0);
+        assert_true(same > 50);
+        assert_true(band > 10);
+        assert_true(band_out / band > band_in / band + 10);
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+        tested++;
+    }
+    assert_true(tested >= 6);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -638,6 +703,7 @@ int main(void)
         cmocka_unit_test(test_smile_shows_teeth),
         cmocka_unit_test(test_forehead_lines_rise_with_brow_raise),
         cmocka_unit_test(test_background_stays_still),
+        cmocka_unit_test(test_eyes_open_over_a_fixed_eyeball),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
