@@ -20,17 +20,24 @@ struct EfFapMap {
     double train_rmse;
 };
 
-/* The original least squares (bit-identical to the maps made before the options existed). */
-static EfFapMap *train_plain(int n, const double *fap12, const double *disp, double ridge)
+/* The training arguments both trainers take: frames to learn from and a usable ridge. */
+static int train_args_ok(int n, const double *fap12, const double *disp, double ridge)
 {
     if (n < 1 || !fap12 || !disp) {
         ef_error_set(EF_ERR_RANGE, "fapmap: no training frames");
-        return NULL;
+        return 0;
     }
     if (!(ridge >= 0) || !isfinite(ridge)) {
         ef_error_set(EF_ERR_RANGE, "fapmap: ridge must be >= 0, got %g", ridge);
-        return NULL;
+        return 0;
     }
+    return 1;
+}
+
+/* The original least squares (bit-identical to the maps made before the options existed). */
+static EfFapMap *train_plain(int n, const double *fap12, const double *disp, double ridge)
+{
+    if (!train_args_ok(n, fap12, disp, ridge)) return NULL;
     EfFapMap *m = ef_calloc(1, sizeof *m);
     if (!m) return NULL;
     /* Ridge is relative to the mean diagonal of F^T F so that it does not depend on the
@@ -118,14 +125,7 @@ static void faps_of_row(const double *d, double *f12)
 EfFapMap *ef_fapmap_train_opts(int n, const double *fap12, const double *disp, double ridge, const EfFapmapTrainOpts *opt)
 {
     if (!opt || (!opt->mirror && !opt->regions)) return train_plain(n, fap12, disp, ridge);
-    if (n < 1 || !fap12 || !disp) {
-        ef_error_set(EF_ERR_RANGE, "fapmap: no training frames");
-        return NULL;
-    }
-    if (!(ridge >= 0) || !isfinite(ridge)) {
-        ef_error_set(EF_ERR_RANGE, "fapmap: ridge must be >= 0, got %g", ridge);
-        return NULL;
-    }
+    if (!train_args_ok(n, fap12, disp, ridge)) return NULL;
     /* the FAPs of a frame are its FAP points' canonical displacements: check the units agree
      * (mirroring recomputes them from the mirrored displacements) */
     for (int k = 0; k < EF_FAPMAP_NFAP; k++) {
