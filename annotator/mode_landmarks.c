@@ -63,11 +63,10 @@ typedef struct {
     int prop_dir, prop_from, prop_at, prop_n; /* 0 = not running; frames 1-based */
     EfSeqFrame *prop_out;
     unsigned char *prop_protect;
-    /* adapt + re-track (the 300-VW protocol): propagation with the adapted model, backward from
-     * the first corrected frame then forward from each corrected frame, the same chunks */
-    EfTracker *adapt;             /* the adapted model while running, else NULL */
-    int adapt_back, adapt_next;   /* backward segment pending; next corrected frame (n + 1: none) */
-    int adapt_total, adapt_nc;
+    /* adapt + re-track (the 300-VW protocol, locally adapted: tracker/sequence.h), stepped in
+     * chunks of PROP_CHUNK frames; the result is applied when it is complete */
+    EfRetrack *adapt;             /* while running, else NULL */
+    int adapt_nc;
 } Lm;
 
 static int part_of(int i)
@@ -84,7 +83,7 @@ static void free_seq(Lm *m)
     free(m->prop_protect);
     m->prop_protect = NULL;
     m->prop_dir = 0;
-    ef_tracker_free(m->adapt);
+    ef_tracker_retrack_free(m->adapt);
     m->adapt = NULL;
     ef_lmedit_free(m->ed);
     m->ed = NULL;
@@ -344,20 +343,8 @@ static int hit(const Lm *m, float mx, float my)
     return best;
 }
 
-static int adapt_next_segment(Lm *m);
-
 static void prop_stop(Lm *m, const char *why)
 {
-    if (m->adapt) { /* adapt + re-track: the next segment, or done */
-        m->prop_dir = 0;
-        if (adapt_next_segment(m)) return;
-        ef_shell_say(m->sh, EF_COL_OK, "adapted the tracker to %d corrected frames, re-tracked %d frames; %s (Ctrl+Z undoes it)",
-                     m->adapt_nc, m->prop_n, why);
-        ef_tracker_free(m->adapt);
-        m->adapt = NULL;
-        ef_shell_autosave(m->sh);
-        return;
-    }
     ef_shell_say(m->sh, EF_COL_OK, "propagated %d frames %s from frame %d; %s (Ctrl+Z undoes it)", m->prop_n,
                  m->prop_dir > 0 ? "forward" : "backward", m->prop_from, why);
     m->prop_dir = 0;
@@ -384,32 +371,8 @@ static void prop_start(Lm *m, int dir)
     m->prop_n = 0;
 }
 
-/* Starts the propagation run of the next re-track segment; 0 when there is none left. */
-static int adapt_next_segment(Lm *m)
-{
-    int n = m->n_names;
-    while (m->adapt_back || m->adapt_next <= n) {
-        int f, dir;
-        if (m->adapt_back) {
-            f = m->adapt_next;
-            dir = -1;
-            m->adapt_back = 0;
-        } else {
-            f = m->adapt_next;
-            dir = 1;
-            int g = ef_lmedit_next_corrected(m->ed, f);
-            m->adapt_next = g > 0 ? g : n + 1;
-        }
-        if ((dir > 0 && f >= n) || (dir < 0 && f <= 1)) continue;
-        m->prop_dir = dir;
-        m->prop_from = m->prop_at = f;
-        return 1;
-    }
-    return 0;
-}
-
-/* Adapt + re-track: the adapted model (tracker/sequence.h) from the corrected frames, then every
- * other frame re-tracked from them in propagation chunks (never a corrected frame). */
+/* Adapt + re-track (tracker/sequence.h): every frame not corrected by hand re-tracked from the
+ * corrected ones with locally adapted models; stepped by adapt_step, applied when complete. */
 static void adapt_start(Lm *m)
 {
     EfShell *sh = m->sh;
@@ -419,29 +382,51 @@ static void adapt_start(Lm *m)
         return;
     }
     EfShape *shapes = calloc((size_t)n, sizeof *shapes);
-    if (!m->prop_out) m->prop_out = calloc((size_t)n, sizeof *m->prop_out);
-    if (!m->prop_protect) m->prop_protect = calloc((size_t)n, 1);
-    if (!shapes || !m->prop_out || !m->prop_protect) {
-        free(shapes);
-        return;
+    unsigned char *corr = calloc((size_t)n, 1), *has = calloc((size_t)n, 1);
+    if (shapes && corr && has) {
+        for (int g = 1; g <= n; g++) {
+            if (!(has[g - 1] = (unsigned char)ef_lmedit_has(m->ed, g))) continue;
+            shapes[g - 1] = *ef_lmedit_shape(m->ed, g);
+            nc += corr[g - 1] = (unsigned char)ef_lmedit_corrected(m->ed, g);
+        }
+        if (nc == 0) ef_shell_say(sh, EF_COL_WARN, "adapt + re-track needs frames corrected by hand: correct a few first");
+        else if (!(m->adapt = ef_tracker_retrack_new(m->tracker, m->frames_dir, (char *const *)m->player_names, n, shapes,
+                                                     corr, shapes, has, NULL)))
+            ef_shell_say(sh, EF_COL_WARN, "adapt: %s", ef_error_message());
     }
-    for (int g = 1; g <= n; g++) {
-        m->prop_protect[g - 1] = (unsigned char)(ef_lmedit_corrected(m->ed, g) && ef_lmedit_has(m->ed, g));
-        if (m->prop_protect[g - 1]) shapes[g - 1] = *ef_lmedit_shape(m->ed, g), nc++;
-    }
-    if (nc == 0) ef_shell_say(sh, EF_COL_WARN, "adapt + re-track needs frames corrected by hand: correct a few first");
-    else if (!(m->adapt = ef_tracker_adapt(m->tracker, m->frames_dir, (char *const *)m->player_names, n, shapes,
-                                            m->prop_protect, NULL)))
-        ef_shell_say(sh, EF_COL_WARN, "adapt: %s", ef_error_message());
     free(shapes);
-    if (!m->adapt) return;
-    ef_lmedit_checkpoint(m->ed, 1, n);
+    free(corr);
+    free(has);
     m->adapt_nc = nc;
-    m->adapt_total = n - nc;
     m->prop_n = 0;
-    m->adapt_back = 1;
-    m->adapt_next = ef_lmedit_corrected(m->ed, 1) ? 1 : ef_lmedit_next_corrected(m->ed, 1);
-    if (!adapt_next_segment(m)) prop_stop(m, "nothing to re-track");
+}
+
+/* One chunk of adapt + re-track; at the end its frames replace the present ones (one undo step). */
+static void adapt_step(Lm *m)
+{
+    EfShell *sh = m->sh;
+    int rc = ef_tracker_retrack_step(m->adapt, PROP_CHUNK);
+    ef_tracker_retrack_progress(m->adapt, &m->prop_n, NULL);
+    if (rc > 0) return;
+    if (rc < 0) {
+        ef_shell_say(sh, EF_COL_WARN, "adapt + re-track: %s", ef_error_message());
+    } else {
+        EfSeqResult res;
+        const EfSeqFrame *fr = ef_tracker_retrack_frames(m->adapt, &res);
+        unsigned char none[EF_SHAPE_N] = {0};
+        ef_lmedit_checkpoint(m->ed, 1, m->n_names);
+        for (int g = 1; g <= m->n_names; g++) {
+            if (!fr[g - 1].done || !fr[g - 1].has_shape) continue;
+            ef_lmedit_set(m->ed, g, &fr[g - 1].shape, none);
+            ef_lmedit_set_quality(m->ed, g, fr[g - 1].info.quality);
+        }
+        m->prop_n = res.n_done;
+        ef_shell_say(sh, EF_COL_OK, "adapted the tracker to %d corrected frames, re-tracked %d frames (Ctrl+Z undoes it)",
+                     m->adapt_nc, res.n_done);
+        ef_shell_autosave(sh);
+    }
+    ef_tracker_retrack_free(m->adapt);
+    m->adapt = NULL;
 }
 
 /* One chunk of the propagation: frames prop_at + dir ... tracked from prop_at's shape; frames
@@ -457,13 +442,11 @@ static void prop_step(Lm *m)
     p.start_shape = &start;
     p.direction = m->prop_dir;
     p.count = PROP_CHUNK;
-    p.min_quality = m->adapt ? 0 : PROP_MIN_QUALITY; /* adapt: re-track every frame */
+    p.min_quality = PROP_MIN_QUALITY;
     p.protect = m->prop_protect;
-    if (ef_tracker_seq_track(m->adapt ? m->adapt : m->tracker, m->frames_dir, (char *const *)m->player_names, m->n_names, &p, m->prop_out, &res)) {
+    if (ef_tracker_seq_track(m->tracker, m->frames_dir, (char *const *)m->player_names, m->n_names, &p, m->prop_out, &res)) {
         ef_shell_say(sh, EF_COL_WARN, "propagation: %s", ef_error_message());
         m->prop_dir = 0;
-        ef_tracker_free(m->adapt);
-        m->adapt = NULL;
         return;
     }
     int last = m->prop_at;
@@ -533,12 +516,18 @@ static void update(void *p, double dt)
     EfShell *sh = m->sh;
     (void)dt;
     if (!m->ed && load_seq(m)) return;
-    if (m->prop_dir) { /* propagating: one chunk per displayed frame, Escape cancels */
+    if (m->adapt) { /* adapt + re-track: one chunk per displayed frame, Escape cancels (nothing changed) */
         if (ef_gui_key_pressed(EF_GUI_KEY_ESCAPE, 0)) {
-            m->adapt_back = 0;
-            m->adapt_next = m->n_names + 1; /* adapt + re-track: no further segment */
-            prop_stop(m, "cancelled");
+            ef_tracker_retrack_free(m->adapt);
+            m->adapt = NULL;
+            ef_shell_say(sh, EF_COL_TEXT_DIM, "adapt + re-track cancelled: nothing changed");
+        } else {
+            adapt_step(m);
         }
+        return;
+    }
+    if (m->prop_dir) { /* propagating: one chunk per displayed frame, Escape cancels */
+        if (ef_gui_key_pressed(EF_GUI_KEY_ESCAPE, 0)) prop_stop(m, "cancelled");
         else prop_step(m);
         return;
     }
@@ -667,9 +656,10 @@ static void draw_side(Lm *m)
     if (ef_gui_button("< worst (B)", 0, 0)) m->action = ACT_PREV_WORST;
     ef_gui_same_line(-1);
     if (ef_gui_button("next worst (N) >", 0, 0)) m->action = ACT_NEXT_WORST;
-    if (m->prop_dir) {
+    if (m->prop_dir || m->adapt) {
         char ov[64];
-        int total = m->adapt ? m->adapt_total : m->prop_dir > 0 ? m->n_names - m->prop_from : m->prop_from - 1;
+        int total = m->prop_dir > 0 ? m->n_names - m->prop_from : m->prop_from - 1;
+        if (m->adapt) ef_tracker_retrack_progress(m->adapt, NULL, &total);
         snprintf(ov, sizeof ov, "%s: %d / %d (Esc)", m->adapt ? "re-tracking (adapted)" : "propagating", m->prop_n, total);
         ef_gui_progress_bar(total > 0 ? (float)m->prop_n / total : 1, -1, 0, ov);
     } else {

@@ -16,10 +16,11 @@ int ef_cli_train(int argc, char **argv);
 int ef_cli_score(int argc, char **argv);
 int ef_cli_train_tracker(int argc, char **argv);
 int ef_cli_track(int argc, char **argv);
-/* track --adapt on the sequences ids of c with the model file and EfAdaptParams.prior (cmd_track_adapt.c); exit code. */
+/* track --adapt on the sequences ids of c with the model file and EfAdaptParams' prior and
+ * horizon (prior < 0 / horizon < 0: the defaults; cmd_track_adapt.c); exit code. */
 struct EfCorpus;
 int ef_cli_track_adapt(const struct EfCorpus *c, const char **ids, int n_ids, const char *model, int use_dlib,
-                       double prior);
+                       double prior, int horizon);
 int ef_cli_detect(int argc, char **argv);
 int ef_cli_fapgen(int argc, char **argv);
 int ef_cli_fapmap(int argc, char **argv);

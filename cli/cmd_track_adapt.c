@@ -12,7 +12,7 @@
 
 /* --adapt: one sequence after the other; EF_ERR_RANGE (no corrected frame) exits 2. */
 int ef_cli_track_adapt(const EfCorpus *c, const char **ids, int n_ids, const char *model, int use_dlib,
-                       double prior)
+                       double prior, int horizon)
 {
     char frames[4096], lm[4096], seqdir[4096];
     int rc = 0, nc = 0;
@@ -20,7 +20,8 @@ int ef_cli_track_adapt(const EfCorpus *c, const char **ids, int n_ids, const cha
     EfSeqResult r;
     EfAdaptParams ap;
     ef_tracker_adapt_params_default(&ap);
-    ap.prior = prior;
+    if (prior >= 0) ap.prior = prior;
+    if (horizon >= 0) ap.horizon = horizon;
     if (use_dlib) return ef_cli_usage_error(CMD, "--adapt adapts the ASM model: not with --backend dlib");
     if (!(t = ef_tracker_load(model))) return ef_cli_fail(CMD);
     for (int i = 0; i < n_ids && rc == 0; i++) {

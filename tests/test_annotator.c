@@ -884,8 +884,9 @@ static void test_gui_landmarks(void **state)
 }
 
 /* Adapt + re-track (A) in the landmarks mode: dlib's points of 5 frames as the corrections; the
- * other 67 frames are re-tracked with the adapted model (lower error vs dlib than the generic
- * track), the corrected frames are left as they were. */
+ * other 67 frames are re-tracked with the adapted models (lower error vs dlib than the generic
+ * track), the corrected frames are left as they were, and the GUI's result is the one
+ * `emofap track --adapt` writes for the same corpus (one library workflow: tracker/sequence.h). */
 static void test_gui_landmarks_adapt(void **state)
 {
     (void)state;
@@ -907,6 +908,12 @@ static void test_gui_landmarks_adapt(void **state)
         snprintf(path, sizeof path, "%s/seq/sf/landmarks/%06d.flags", root, f + 1);
         if (corr[f]) assert_int_equal(ef_lmflags_write(path, fl), 0);
     }
+    char cli_root[600], cmd[2400];
+    snprintf(cli_root, sizeof cli_root, "%s-cli", root);
+    ef_remove_tree(cli_root);
+    snprintf(cmd, sizeof cmd, "cp -r '%s' '%s'", root, cli_root);
+    assert_int_equal(system(cmd), 0);
+    assert_int_equal(ef_test_emofap(NULL, 0, "track %s --seq sf --adapt", cli_root), 0);
     setenv("SEQ", "sf", 1);
     setenv("NOTHER", "67", 1);
     assert_int_equal(run_driver("adapt_session.sh", root, "lm-adapt"), 0);
@@ -921,10 +928,15 @@ static void test_gui_landmarks_adapt(void **state)
         }
         e0 += ef_shape_nme(&before[f], &ref[f]) / (NF - 5);
         e1 += ef_shape_nme(&s, &ref[f]) / (NF - 5);
+        EfShape c; /* the same frame by the CLI (the GUI saves 3 decimals) */
+        snprintf(path, sizeof path, "%s/seq/sf/landmarks/%06d.pts", cli_root, f + 1);
+        assert_int_equal(ef_pts_read(path, &c), 0);
+        for (int i = 0; i < EF_SHAPE_N; i++) assert_true(fabs(s.x[i] - c.x[i]) < 2e-3 && fabs(s.y[i] - c.y[i]) < 2e-3);
     }
-    fprintf(stderr, "GUI adapt + re-track: NME of the 67 other frames %.4f -> %.4f\n", e0, e1);
+    fprintf(stderr, "GUI adapt + re-track: NME of the 67 other frames %.4f -> %.4f (the CLI's result)\n", e0, e1);
     assert_true(e1 < e0);
     ef_remove_tree(root);
+    ef_remove_tree(cli_root);
 }
 
 /* ------------------------------------------------------------------ the GUI's sequence lock */

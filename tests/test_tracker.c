@@ -1240,39 +1240,68 @@ static EfTracker *seq_fixture(const char *data, const char *tag, int nf, char ro
 }
 
 /* The per-sequence summary of `emofap track` (ef_tracker_seq_summary) on .fit files written
- * here: counts by status, the median quality of the frames not lost, the five lowest worst
- * first (a tie keeps the earlier frame; lost frames are not ranked), an empty or missing folder,
- * and a bad .fit's path:line error. */
+ * here: counts by status, the median quality of the frames not lost, the lost frames as
+ * stretches (listed first by track), the five lowest worst first (a tie keeps the earlier frame;
+ * lost frames are not among them), an empty or missing folder, and a bad .fit's path:line error. */
 static void test_seq_summary_ranks_lowest_quality(void **state)
 {
     (void)state;
     const char *d = ef_test_tmpdir("trk-summary");
-    static const double q[8] = {0.9, 0.3, 0.8, 0.3, 0.95, 0.1, 0.6, 0.7};
-    static const int status[8] = {EF_TRACK_DETECTED, EF_TRACK_FIT, EF_TRACK_FIT, EF_TRACK_FIT,
-                                  EF_TRACK_REDETECTED, EF_TRACK_LOST, EF_TRACK_FIT, EF_TRACK_FIT};
+    enum { N = 30 };
+    /* frames 1-8 as below; 9-30 quality 0.99 but lost 10-12, 15, 20-21, 23, 25, 27, 29, 30 (9 stretches) */
+    static const double q8[8] = {0.9, 0.3, 0.8, 0.3, 0.95, 0.1, 0.6, 0.7};
+    static const int status8[8] = {EF_TRACK_DETECTED, EF_TRACK_FIT, EF_TRACK_FIT, EF_TRACK_FIT,
+                                   EF_TRACK_REDETECTED, EF_TRACK_LOST, EF_TRACK_FIT, EF_TRACK_FIT};
+    static const int lost[] = {10, 11, 12, 15, 20, 21, 23, 25, 27, 29, 30};
     char p[1200];
-    for (int i = 0; i < 8; i++) {
+    for (int i = 0; i < N; i++) {
         EfFitInfo fi;
         memset(&fi, 0, sizeof fi);
-        fi.quality = q[i];
-        fi.status = status[i];
+        fi.quality = i < 8 ? q8[i] : 0.99;
+        fi.status = i < 8 ? status8[i] : EF_TRACK_FIT;
+        for (size_t k = 0; k < sizeof lost / sizeof lost[0]; k++)
+            if (lost[k] == i + 1) fi.status = EF_TRACK_LOST, fi.quality = 0;
         fi.nme_hat = -1;
         snprintf(p, sizeof p, "%s/%06d.fit", d, i + 1);
         assert_int_equal(ef_tracker_fit_write(p, &fi), 0);
     }
     EfSeqSummary sm;
     assert_int_equal(ef_tracker_seq_summary(d, &sm), 0);
-    assert_int_equal(sm.frames, 8);
-    assert_int_equal(sm.n_status[EF_TRACK_FIT], 5);
+    assert_int_equal(sm.frames, N);
+    assert_int_equal(sm.n_status[EF_TRACK_FIT], 5 + 22 - 11);
     assert_int_equal(sm.n_status[EF_TRACK_DETECTED], 1);
     assert_int_equal(sm.n_status[EF_TRACK_REDETECTED], 1);
-    assert_int_equal(sm.n_status[EF_TRACK_LOST], 1);
-    /* not lost: 0.9 0.3 0.8 0.3 0.95 0.6 0.7 -> sorted 0.3 0.3 0.6 0.7 0.8 0.9 0.95, median 0.7 */
-    assert_true(fabs(sm.quality_median - 0.7) < 1e-4);
+    assert_int_equal(sm.n_status[EF_TRACK_LOST], 12);
+    /* lost stretches: 6, 10-12, 15, 20-21, 23, 25, 27, 29-30: 8 listed, more */
+    static const char *const lf[8] = {"000006", "000010", "000015", "000020", "000023", "000025", "000027", "000029"};
+    static const char *const ll[8] = {"000006", "000012", "000015", "000021", "000023", "000025", "000027", "000030"};
+    assert_int_equal(sm.n_lost_runs, 8);
+    assert_int_equal(sm.lost_runs_more, 0);
+    for (int k = 0; k < 8; k++) {
+        assert_string_equal(sm.lost_first[k], lf[k]);
+        assert_string_equal(sm.lost_last[k], ll[k]);
+    }
+    /* not lost: 0.9 0.3 0.8 0.3 0.95 0.6 0.7 and 11 x 0.99 (18 frames) -> median 0.99 */
+    assert_true(fabs(sm.quality_median - 0.99) < 1e-4);
     static const char *const want[5] = {"000002", "000004", "000007", "000008", "000003"};
     assert_int_equal(sm.n_worst, 5);
     for (int k = 0; k < 5; k++) assert_string_equal(sm.worst[k], want[k]);
     assert_true(fabs(sm.worst_quality[0] - 0.3) < 1e-4 && fabs(sm.worst_quality[4] - 0.8) < 1e-4);
+    /* a ninth stretch: listed no more, counted */
+    EfFitInfo fl;
+    memset(&fl, 0, sizeof fl);
+    fl.status = EF_TRACK_LOST;
+    fl.nme_hat = -1;
+    snprintf(p, sizeof p, "%s/%06d.fit", d, 32);
+    assert_int_equal(ef_tracker_fit_write(p, &fl), 0);
+    fl.status = EF_TRACK_FIT;
+    snprintf(p, sizeof p, "%s/%06d.fit", d, 31);
+    assert_int_equal(ef_tracker_fit_write(p, &fl), 0);
+    assert_int_equal(ef_tracker_seq_summary(d, &sm), 0);
+    assert_int_equal(sm.n_lost_runs, 8);
+    assert_int_equal(sm.lost_runs_more, 1);
+    assert_int_equal(sm.n_status[EF_TRACK_LOST], 13);
+    assert_string_equal(sm.lost_last[7], "000030");
     snprintf(p, sizeof p, "%s/none", d);
     assert_int_equal(ef_tracker_seq_summary(p, &sm), 0);
     assert_int_equal(sm.frames, 0);
@@ -1437,6 +1466,24 @@ static double mean_nme_other(const EfSeqFrame *fr, const EfShape *ref, const uns
     return s / k;
 }
 
+/* The re-track to the end; its frames copied to out (n). */
+static void retrack_all(EfTracker *t, const char *frames, char **names, int n, const EfShape *shapes,
+                        const unsigned char *corr, const EfShape *prev, const unsigned char *has_prev,
+                        const EfAdaptParams *ap, EfSeqFrame *out, EfSeqResult *res)
+{
+    EfRetrack *rt = ef_tracker_retrack_new(t, frames, names, n, shapes, corr, prev, has_prev, ap);
+    assert_non_null(rt);
+    int rc, steps = 0;
+    while ((rc = ef_tracker_retrack_step(rt, 7)) > 0) steps++;
+    assert_int_equal(rc, 0);
+    int done, total;
+    ef_tracker_retrack_progress(rt, &done, &total);
+    assert_int_equal(done, total);
+    assert_true(steps >= total / 7 - 1);
+    memcpy(out, ef_tracker_retrack_frames(rt, res), sizeof(EfSeqFrame) * (size_t)n);
+    ef_tracker_retrack_free(rt);
+}
+
 static void test_adapt_lowers_error_of_uncorrected_frames(void **state)
 {
     (void)state;
@@ -1453,15 +1500,20 @@ static void test_adapt_lowers_error_of_uncorrected_frames(void **state)
     /* dlib's points of 5 frames spread over the clip stand in for hand corrections */
     unsigned char corr[NF] = {0};
     for (int k = 0; k < 5; k++) corr[(2 * k + 1) * NF / 10] = 1;
-    assert_null(ef_tracker_adapt(t, frames, names, n, ref, (unsigned char[NF]){0}, NULL));
+    assert_null(ef_tracker_retrack_new(t, frames, names, n, ref, (unsigned char[NF]){0}, NULL, NULL, NULL));
+    assert_int_equal(ef_error_code(), EF_ERR_RANGE);
+    EfAdaptParams ap;
+    ef_tracker_adapt_params_default(&ap);
+    ap.horizon = -1;
+    assert_null(ef_tracker_retrack_new(t, frames, names, n, ref, corr, NULL, NULL, &ap));
     assert_int_equal(ef_error_code(), EF_ERR_RANGE);
     assert_int_equal(ef_tracker_seq_track(t, frames, names, n, NULL, gen, &r), 0);
-    assert_int_equal(ef_tracker_seq_retrack(t, frames, names, n, ref, corr, NULL, re, &r), 0);
+    ef_tracker_adapt_params_default(&ap);
+    ap.prior = 1e9; /* not adapted: re-seeded only */
+    retrack_all(t, frames, names, n, ref, corr, NULL, NULL, &ap, re, &r);
     assert_int_equal(r.n_done, NF - 5);
-    EfTracker *a = ef_tracker_adapt(t, frames, names, n, ref, corr, NULL);
-    assert_non_null(a);
-    assert_true(memcmp(ef_tracker_mean(a), ef_tracker_mean(t), sizeof(double) * 2 * EF_SHAPE_N) != 0);
-    assert_int_equal(ef_tracker_seq_retrack(a, frames, names, n, ref, corr, NULL, ad, &r), 0);
+    retrack_all(t, frames, names, n, ref, corr, NULL, NULL, NULL, ad, &r);
+    assert_int_equal(r.n_done, NF - 5);
     for (int f = 0; f < NF; f++) assert_int_equal(ad[f].done, !corr[f]); /* corrected: never re-tracked */
     double e_gen = mean_nme_other(gen, ref, corr, NF), e_re = mean_nme_other(re, ref, corr, NF),
            e_ad = mean_nme_other(ad, ref, corr, NF);
@@ -1498,7 +1550,57 @@ static void test_adapt_lowers_error_of_uncorrected_frames(void **state)
     snprintf(p, sizeof p, "%s/%06d.pts", lm, f0 + 2);
     assert_int_equal(ef_pts_read(p, &got), 0);
     assert_true(ef_shape_nme(&got, &ad[f0 + 1].shape) < 1e-3);
-    ef_tracker_free(a);
+    ef_free_names(names, n);
+    ef_tracker_free(t);
+    ef_remove_tree(root);
+}
+
+/* Local adaptation (tracker/sequence.h): corrections clustered at the end of single_face with a
+ * horizon of 10 frames leave every frame more than 10 frames before the first one untouched, and
+ * each frame inside the reach outside the corrected stretch is exactly h x re-tracked + (1 - h)
+ * x previous, h = 1 - d / 11 (the re-tracked points from the same re-track without previous
+ * points: the models do not depend on them). */
+static void test_adapt_is_local(void **state)
+{
+    (void)state;
+    const char *data = ef_test_shared_data();
+    if (!data) skip();
+    enum { NF = 72, H = 10 };
+    char root[600], frames[700], lm[700];
+    static EfShape ref[NF], prev[NF];
+    char **names = NULL;
+    int n = 0;
+    EfTracker *t = seq_fixture(data, "trk-adapt-local", NF, root, frames, lm, ref, &names, &n);
+    static EfSeqFrame gen[NF], nop[NF], loc[NF];
+    EfSeqResult r;
+    assert_int_equal(ef_tracker_seq_track(t, frames, names, n, NULL, gen, &r), 0);
+    unsigned char corr[NF] = {0}, has[NF];
+    corr[60] = corr[63] = corr[66] = 1;
+    for (int f = 0; f < NF; f++) prev[f] = gen[f].shape, has[f] = gen[f].has_shape;
+    EfAdaptParams ap;
+    ef_tracker_adapt_params_default(&ap);
+    ap.horizon = H;
+    retrack_all(t, frames, names, n, ref, corr, NULL, NULL, &ap, nop, &r);
+    retrack_all(t, frames, names, n, ref, corr, prev, has, &ap, loc, &r);
+    int faded = 0;
+    for (int f = 0; f < NF; f++) {
+        int d = f < 60 ? 60 - f : f > 66 ? f - 66 : 0;
+        if (corr[f] || d > H) {
+            assert_int_equal(loc[f].done, 0);
+            assert_int_equal(nop[f].done, 0);
+            continue;
+        }
+        assert_int_equal(loc[f].done, 1);
+        if (d == 0) continue; /* between corrected frames: the runs' vote uses the previous points */
+        double h = 1 - (double)d / (H + 1), e = 0;
+        for (int i = 0; i < EF_SHAPE_N; i++)
+            e = fmax(e, fmax(fabs(loc[f].shape.x[i] - (h * nop[f].shape.x[i] + (1 - h) * prev[f].x[i])),
+                             fabs(loc[f].shape.y[i] - (h * nop[f].shape.y[i] + (1 - h) * prev[f].y[i]))));
+        assert_true(e < 1e-9);
+        faded++;
+    }
+    assert_int_equal(faded, H + 5);
+    assert_int_equal(r.n_done, H + 5 + 4);
     ef_free_names(names, n);
     ef_tracker_free(t);
     ef_remove_tree(root);
@@ -1678,6 +1780,7 @@ int main(void)
         cmocka_unit_test(test_seq_library_track_range_direction_stops_smoothing),
         cmocka_unit_test(test_track_corpus_library),
         cmocka_unit_test(test_adapt_lowers_error_of_uncorrected_frames),
+        cmocka_unit_test(test_adapt_is_local),
         cmocka_unit_test(test_cli_detect),
         cmocka_unit_test(test_cli_track_corpus),
         cmocka_unit_test(test_cli_train_tracker_usage),

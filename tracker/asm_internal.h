@@ -72,6 +72,8 @@ struct EfTracker {
     int have_rf, no_rf;
     int rf_parts;          /* parts in the model: EF_RF_PARTS_V1 (no jaw) or EF_RF_PARTS */
     int robust;            /* robust (M-estimator) point weights in the fit (ef_tracker_set_robust) */
+    double rf_jaw_global;  /* 0..1: the share of the global fit's jaw in the output jaw when the jaw
+                            * sub-model runs (0 = the sub-model's; an adapted model, adapt.c) */
     double rf_ref[EF_ASM_D]; /* the face frame's reference shape (fitted on points 0-35) */
     EfRfPart rf[EF_RF_PARTS];
     /* detector: dlib HOG (when built and have_box_hog) unless a cascade was chosen */

@@ -222,6 +222,8 @@ int ef_asm_fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, c
         memcpy(xr, xy, sizeof xr);
         if (ef_rf_apply(t, pyr, xr, pd2) == 0) {
             memcpy(jaw0, xy, sizeof jaw0);
+            if (t->rf_jaw_global > 0) /* an adapted model: the jaw part is generic (adapt.c) */
+                for (int k = 0; k < 34; k++) xr[k] = t->rf_jaw_global * xy[k] + (1 - t->rf_jaw_global) * xr[k];
             jaw_moved = memcmp(jaw0, xr, sizeof jaw0) != 0;
             memcpy(xy, xr, sizeof xr);
         } else {

@@ -65,7 +65,7 @@ int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out)
     memset(out, 0, sizeof *out);
     out->quality_median = -1;
     char **names = NULL;
-    int n = 0, rc = 0, nq = 0;
+    int n = 0, rc = 0, nq = 0, lost_prev = 0;
     if (!ef_is_dir(dir)) return 0;
     if ((rc = ef_list_dir(dir, ".fit", &names, &n)) < 0) return rc;
     RankedFrame *r = n ? malloc(sizeof *r * (size_t)n) : NULL;
@@ -80,8 +80,21 @@ int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out)
         if ((rc = ef_tracker_fit_read(path, &fi)) < 0) goto done;
         out->frames++;
         if (fi.status >= 0 && fi.status <= EF_TRACK_LOST) out->n_status[fi.status]++;
-        if (fi.status != EF_TRACK_LOST) r[nq++] = (RankedFrame){fi.quality, i};
+        if (fi.status != EF_TRACK_LOST) {
+            r[nq++] = (RankedFrame){fi.quality, i};
+            lost_prev = 0;
+            continue;
+        }
+        int k = out->n_lost_runs - 1; /* a lost frame: extends the stretch of the previous one, or starts one */
+        if (!lost_prev && (k = out->n_lost_runs++) >= EF_SEQ_SUMMARY_LOST) out->lost_runs_more = 1;
+        if (k < EF_SEQ_SUMMARY_LOST) {
+            int len = (int)strlen(names[i]) - 4;
+            if (!lost_prev) snprintf(out->lost_first[k], sizeof out->lost_first[k], "%.*s", len, names[i]);
+            snprintf(out->lost_last[k], sizeof out->lost_last[k], "%.*s", len, names[i]);
+        }
+        lost_prev = 1;
     }
+    if (out->n_lost_runs > EF_SEQ_SUMMARY_LOST) out->n_lost_runs = EF_SEQ_SUMMARY_LOST;
     if (nq) {
         qsort(r, (size_t)nq, sizeof *r, cmp_ranked);
         out->quality_median = nq % 2 ? r[nq / 2].q : 0.5 * (r[nq / 2 - 1].q + r[nq / 2].q);

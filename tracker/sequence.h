@@ -106,62 +106,102 @@ int ef_tracker_seq_track_folder(EfTracker *t, const char *frames_dir, const char
                                 const char *stamp, EfSeqResult *res, char *bak, size_t bak_size);
 
 /* ---- person-specific adaptation (the 300-VW protocol: generic fit, correct a few frames,
- * adapt, re-track; tracker/adapt.c) ---- */
+ * adapt, re-track; tracker/adapt.c) ----
+ *
+ * Local, not one global model: every re-tracked frame t gets its own adapted model, built from
+ * the corrected frames near it in time, and frames far from every correction are left as they
+ * were, so corrections clustered in one stretch cannot spoil another (docs/tracker.md, "Local
+ * adaptation"). For frame t, with the corrected frames t_k (n_c of them) and H = horizon:
+ *     kappa_k = exp(-|t - t_k| / tau)            (tau = 0: every kappa_k = 1)
+ *     h(t)    = 1 between two corrected frames at most 8 H apart; elsewhere (before the first,
+ *               after the last, inside a longer gap) max(0, 1 - d / (H + 1)) at distance d from
+ *               the nearest corrected frame  (H = 0: h = 1 everywhere)
+ *     w(t)    = h(t) n_c / (n_c + prior)
+ *     mu'(t)  = (1 - w) mu + w sum_k kappa_k p_k / sum_k kappa_k    (profile means, every level)
+ *     m'(t)   = (1 - w) m  + w sum_k kappa_k s_k / sum_k kappa_k    (mean shape)
+ * with p_k the profiles sampled at corrected shape k and s_k that shape similarity-aligned to m;
+ * covariances, modes and thresholds stay the generic model's, and the jaw sub-model (generic,
+ * London stills) gives way to the adapted global fit's jaw in proportion min(1, 2 w).
+ * The re-track runs outward from the corrected frames as far as h > 0; between two corrected
+ * frames at most 8 H apart from both (both_ways), the two runs blended with weights in
+ * proportion to the share of the gap still ahead of each, times exp(-(d / 0.03)^2) of each
+ * run's distance d to the previous points (mean point distance over the eye distance), so that
+ * a run that drifted away is outvoted. The result is h x re-tracked + (1 - h) x previous points;
+ * frames with h = 0, and lost re-tracked frames that have previous points, are not touched. */
 
 typedef struct {
-    double prior; /* weight of the generic model, in frames: the corrected frames' statistics get
-                   * w = n_corrected / (n_corrected + prior) (default 5: 5 frames -> 0.5) */
-    int profiles; /* refit the per-point gray-level profile means (default 1) */
-    int shape;    /* refit the mean shape with the corrected shapes (aligned) (default 1) */
+    double prior; /* weight of the generic model, in frames (default 2) */
+    int profiles; /* adapt the per-point gray-level profile means (default 1) */
+    int shape;    /* adapt the mean shape (default 1) */
+    double tau;   /* time scale of a corrected frame's weight, in frames (default 300; 0 = all alike) */
+    int horizon;  /* H: how far the re-track reaches from the corrected frames (h above; default
+                   * 50; 0 = every frame, the issue 11 behaviour with prior 5, tau 0, both_ways 0) */
+    int both_ways; /* frames between two corrected ones tracked from both and blended (default 1) */
 } EfAdaptParams;
 
 /* Defaults (above). */
 void ef_tracker_adapt_params_default(EfAdaptParams *p);
 
-/* An adapted copy of t: profile means mu' = (1-w) mu + w mean(profiles sampled at the corrected
- * shapes on their frames, every level) and mean shape m' = (1-w) m + w mean(corrected shapes
- * similarity-aligned to m); covariances, modes and thresholds are t's. Frames i with
- * corrected[i] != 0 (frames_dir/names[i], shape shapes[i]) are used; the others are not read.
- * p NULL = defaults. The copy uses the default face detector. Returns a new tracker (caller
- * frees with ef_tracker_free) or NULL (EF_ERR_RANGE when no frame is corrected; a frame's read
- * error). t is not modified. */
-EfTracker *ef_tracker_adapt(const EfTracker *t, const char *frames_dir, char *const *names, int n,
-                            const EfShape *shapes, const unsigned char *corrected, const EfAdaptParams *p);
+/* A re-track in progress, stepped by the caller (the CLI runs it to the end, the GUI a chunk per
+ * displayed frame with a progress bar). */
+typedef struct EfRetrack EfRetrack;
 
-/* Re-tracks every frame that is not corrected with t (e.g. the adapted model): backward from
- * the first corrected frame, and forward from each corrected frame to the next one, each run
- * seeded by the corrected shape (ef_tracker_seq_track with protect = corrected; p's smooth,
- * progress, user, dlib are used, its start/direction/count/min_quality/protect ignored).
- * out (n entries, caller-owned): done = 1 for the re-tracked frames, never for a corrected
- * one. res (may be NULL) sums the runs. Returns 0 (res->stop = EF_SEQ_CANCELLED when the
- * progress callback cancelled) or an error (EF_ERR_RANGE when no frame is corrected). */
-int ef_tracker_seq_retrack(EfTracker *t, const char *frames_dir, char *const *names, int n, const EfShape *shapes,
-                           const unsigned char *corrected, const EfSeqParams *p, EfSeqFrame *out, EfSeqResult *res);
+/* Prepares the re-track of the n frames frames_dir/names[i] around the frames corrected[i] != 0,
+ * whose shapes[i] seed it (the corrected frames' images are read here, to sample their profiles).
+ * prev (may be NULL) holds each frame's present points where has_prev[i] != 0: the re-track
+ * blends into them at its ends and leaves the frames beyond the horizon to them. Everything is
+ * copied (the arguments may be freed after the call). ap NULL = defaults. Returns a new object
+ * (free with ef_tracker_retrack_free) or NULL (EF_ERR_RANGE "no corrected frames" when none is
+ * corrected or the parameters are out of range; a frame's read error, naming it). */
+EfRetrack *ef_tracker_retrack_new(const EfTracker *t, const char *frames_dir, char *const *names, int n,
+                                  const EfShape *shapes, const unsigned char *corrected, const EfShape *prev,
+                                  const unsigned char *has_prev, const EfAdaptParams *ap);
+/* Tracks up to max_frames more frames (max_frames <= 0: all that remain). Returns 1 while frames
+ * remain, 0 when the re-track is complete (the result is then final), or an error (the frame's
+ * read error, naming its path). */
+int ef_tracker_retrack_step(EfRetrack *r, int max_frames);
+/* Frames tracked so far and in all (a frame between two corrected ones counts twice with
+ * both_ways). */
+void ef_tracker_retrack_progress(const EfRetrack *r, int *done, int *total);
+/* The result (n entries, owned by r; final once ef_tracker_retrack_step returned 0): done = 1 for
+ * every frame to write — never a corrected frame, nor one beyond the horizon — with its points
+ * and .fit info; res (may be NULL) gets the counts (n_done, lost, redetected, quality_sum). */
+const EfSeqFrame *ef_tracker_retrack_frames(const EfRetrack *r, EfSeqResult *res);
+void ef_tracker_retrack_free(EfRetrack *r);
 
 /* The folder workflow of `emofap track --adapt`: the corrected frames are those whose
  * lm_dir/NNNNNN.flags (core/lmflags.h) marks any point corrected (their .pts is read); adapts t to
- * them, re-tracks the other frames in memory, then writes their .pts and .fit (each file
- * atomically; nothing is written when tracking failed or was cancelled; the corrected frames'
- * files are never touched). *n_corrected (may be NULL) gets their count. Returns 0 or an error
- * (EF_ERR_RANGE "no frame has corrected points" when there is none). */
+ * them, re-tracks the other frames in memory (ef_tracker_retrack_*, the frames' present .pts as
+ * prev; p's progress callback, if any, after each frame, nonzero cancels), then writes the
+ * re-tracked frames' .pts and .fit (each file atomically; nothing is written when tracking failed
+ * or was cancelled; the corrected frames' files and those beyond the horizon are never touched).
+ * *n_corrected (may be NULL) gets their count. Returns 0 or an error (EF_ERR_RANGE "no frame has
+ * corrected points" when there is none). */
 int ef_tracker_seq_adapt_folder(const EfTracker *t, const char *frames_dir, const char *lm_dir, const EfAdaptParams *ap,
                                 const EfSeqParams *p, int *n_corrected, EfSeqResult *res);
 
 /* ---------------------------------------------------------------- what a tracked folder holds
  *
  * The summary `emofap track` prints per sequence: counts by status and the frames most in need
- * of a look, from the NNNNNN.fit files of a landmarks folder. */
+ * of a look, from the NNNNNN.fit files of a landmarks folder: the lost frames first (no face was
+ * found: their points are only the last good shape), as stretches of consecutive frames, then
+ * the lowest-quality frames among the others. */
 #define EF_SEQ_SUMMARY_WORST 5
+#define EF_SEQ_SUMMARY_LOST 8
 typedef struct {
     int frames;                     /* .fit files read */
     int n_status[EF_TRACK_LOST + 1]; /* by EF_TRACK_* status (fit, detected, redetected, lost) */
     double quality_median;          /* over the frames that are not lost (-1: none) */
+    int n_lost_runs;                /* stretches of lost frames (consecutive in the sorted names)
+                                     * listed, the first EF_SEQ_SUMMARY_LOST at most; */
+    int lost_runs_more;             /* 1 if there were more (n_status[EF_TRACK_LOST] counts them all) */
+    char lost_first[EF_SEQ_SUMMARY_LOST][64], lost_last[EF_SEQ_SUMMARY_LOST][64]; /* names (no .fit) */
     int n_worst;                    /* <= EF_SEQ_SUMMARY_WORST */
     char worst[EF_SEQ_SUMMARY_WORST][64]; /* the lowest-quality frames' names (without .fit), worst first */
     double worst_quality[EF_SEQ_SUMMARY_WORST];
 } EfSeqSummary;
 /* Reads every .fit of dir. Returns 0, or the first parse error (path:line); a folder without
- * .fit files gives frames = 0. Lost frames are counted, not ranked (the queue is for shapes). */
+ * .fit files gives frames = 0. */
 int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out);
 
 /* ---------------------------------------------------------------- a corpus on threads
