@@ -41,7 +41,7 @@ target_link_libraries(measure_synth_curve PRIVATE ef_synth ef_eval m)
 add_executable(measure_synth_session measure_synth_session.c)
 target_compile_options(measure_synth_session PRIVATE ${EF_WARNINGS})
 target_include_directories(measure_synth_session PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(measure_synth_session PRIVATE ef_synth ef_plot m)
+target_link_libraries(measure_synth_session PRIVATE ef_synth ef_eval ef_plot m)
 
 # bench_annotator: trace- and landmarks-mode frame times under Xvfb, pinned refit (docs/annotator.md).
 if(TARGET ef_annotator)

@@ -3,7 +3,7 @@
  * replaces and against the alternative it was chosen over (a sliding-window likelihood with
  * hysteresis, with a hard switch or a cross-fade between the models).
  *
- *   measure_synth_session MODELDIR [--seeds N] [--png OUT.png] [--trace OUT.csv]
+ *   measure_synth_session MODELDIR [--seeds N] [--png OUT.png] [--trace OUT.csv] [--judge FACES_DIR [N]]
  *
  * The curve (tests/test_segment.c's): 472 frames at 25 fps, sadness (-0.65, -0.45) on frames
  * 20-200 (plateau 50-170), a neutral valley, happiness (0.8, 0.45) from 260 (plateau 290-472),
@@ -15,7 +15,11 @@
  * (median of 20); then, over N noise draws (default 10) at sd 0.02, 0.05 and 0.10, how many
  * emotion segments each method finds (2 is right). --png draws FAP 59 and FAP 31 of the
  * methods over the session; --trace writes the curve (noise 0.02) as a trace CSV for
- * `emofap synth --emotion auto`. Exit 2 on bad usage or an unreadable model folder. */
+ * `emofap synth --emotion auto`. --judge renders each stretch's apex (frame 110: sadness; 400:
+ * happiness; 230: the valley) on the first N (default 10) faces NNN_03.jpg + NNN_03.tem of
+ * FACES_DIR (the London set's neutral folder) with the default FAP map, for the composite and
+ * the whole-curve pick, and counts the faces on which the expression judge (eval/judge.h) reads
+ * each stretch as its emotion. Exit 2 on bad usage or an unreadable model folder. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -24,10 +28,17 @@
 #include <time.h>
 
 #include "bench/benchutil.h"
+#include "core/datadir.h"
 #include "core/error.h"
+#include "core/fsutil.h"
+#include "core/image.h"
 #include "core/rng.h"
+#include "core/tem.h"
 #include "core/trace.h"
+#include "eval/judge.h"
+#include "fapgen/fapmap.h"
 #include "plot/plot.h"
+#include "synth/render.h"
 #include "synth/run.h"
 #include "synth/segment.h"
 #include "synth/synth.h"
@@ -157,19 +168,87 @@ static void print_method(const Method *m, const EfModelSet *ms, const double *ns
            s59, h59, valley, max_step(m->fap, 170, 300), within, m->ms_choice, m->ms_synth);
 }
 
+/* --judge: on up to n faces of dir, each method's frames 110, 230 and 400 rendered and judged;
+ * prints per method and stretch how many faces read as the stretch's emotion */
+static int judge_stretches(const char *dir, int n, const Method *const *ms_, int nm)
+{
+    static const int frames[3] = {110, 230, 400};
+    static const char *const want[3] = {"sad", "neutral", "happy"};
+    char path[4096];
+    snprintf(path, sizeof path, "%s/models/default.fapmap", ef_data_dir());
+    EfFapMap *map = NULL;
+    EfJudge *j = ef_judge_load(NULL);
+    char **names = NULL;
+    int nn = 0, faces = 0, rc = 0;
+    int hits[8][3] = {{0}};
+    double psum[8][3] = {{0}};
+    if (!j || ef_fapmap_read(path, &map) != 0 || ef_list_dir(dir, ".tem", &names, &nn) != 0) {
+        fprintf(stderr, "measure_synth_session: --judge: %s\n", ef_error_message());
+        rc = 2;
+        goto done;
+    }
+    for (int f = 0; f < nn && faces < n; f++) {
+        char img_path[4096], tem_path[4096];
+        snprintf(tem_path, sizeof tem_path, "%s/%s", dir, names[f]);
+        snprintf(img_path, sizeof img_path, "%s/%.*s.jpg", dir, (int)strlen(names[f]) - 4, names[f]);
+        EfShape sh;
+        EfImage *img = ef_is_file(img_path) ? ef_image_read(img_path, 3) : NULL;
+        EfSynthRenderer *ren = img && ef_tem_read_ibug68(tem_path, &sh) == 0 ? ef_synth_renderer_new(img, &sh) : NULL;
+        EfImage *out = img ? ef_image_clone(img) : NULL;
+        if (!ren || !out) {
+            ef_error_clear();
+        } else {
+            for (int mi = 0; mi < nm; mi++)
+                for (int k = 0; k < 3; k++) {
+                    EfShape drawn;
+                    float p[EF_JUDGE_NCLASS];
+                    if (ef_synth_renderer_fap(ren, map, ms_[mi]->fap + (size_t)frames[k] * NF, out, &drawn) != 0 ||
+                        ef_judge_face(j, out, ef_synth_renderer_drawn_shape(ren), NULL, p) != 0) {
+                        ef_error_clear();
+                        continue;
+                    }
+                    const int c = ef_judge_class_of(want[k]);
+                    hits[mi][k] += ef_judge_top(p) == c;
+                    psum[mi][k] += p[c];
+                }
+            faces++;
+        }
+        ef_synth_renderer_free(ren);
+        ef_image_free(img);
+        ef_image_free(out);
+    }
+    printf("judge (eval/judge.h) on %d faces of %s, the default FAP map: faces read as the stretch's emotion (mean p)\n",
+           faces, dir);
+    for (int mi = 0; mi < nm; mi++) {
+        printf("  %-34s", ms_[mi]->name);
+        for (int k = 0; k < 3; k++)
+            printf("  frame %d %s: %d/%d (%.2f)", frames[k] + 1, want[k], hits[mi][k], faces, faces ? psum[mi][k] / faces : 0);
+        printf("\n");
+    }
+done:
+    ef_free_names(names, nn);
+    ef_fapmap_free(map);
+    ef_judge_free(j);
+    return rc;
+}
+
 int main(int argc, char **argv)
 {
-    const char *dir = NULL, *png = NULL, *trace = NULL;
-    int seeds = 10;
+    const char *dir = NULL, *png = NULL, *trace = NULL, *faces = NULL;
+    int seeds = 10, n_faces = 10;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--seeds") && i + 1 < argc) seeds = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--png") && i + 1 < argc) png = argv[++i];
         else if (!strcmp(argv[i], "--trace") && i + 1 < argc) trace = argv[++i];
+        else if (!strcmp(argv[i], "--judge") && i + 1 < argc) {
+            faces = argv[++i];
+            if (i + 1 < argc && argv[i + 1][0] != '-' && atoi(argv[i + 1]) > 0) n_faces = atoi(argv[++i]);
+        }
         else if (argv[i][0] != '-' && !dir) dir = argv[i];
         else dir = NULL, i = argc;
     }
     if (!dir || seeds < 1 || seeds > 1000) {
-        fprintf(stderr, "usage: measure_synth_session MODELDIR [--seeds N] [--png OUT.png] [--trace OUT.csv]\n");
+        fprintf(stderr, "usage: measure_synth_session MODELDIR [--seeds N] [--png OUT.png] [--trace OUT.csv] [--judge FACES_DIR [N]]\n");
         return 2;
     }
     EfModelSet *ms = ef_modelset_read(dir);
@@ -271,6 +350,10 @@ int main(int argc, char **argv)
     }
     printf("\n");
     for (int i = 0; i < 5; i++) print_method(&m[i], ms, nsd, within);
+    if (faces) {
+        const Method *jm[2] = {&m[1], &m[0]};
+        if (judge_stretches(faces, n_faces, jm, 2) != 0) return 2;
+    }
     /* spurious segments: emotion segments found (2 is right) over noise draws */
     const double sds[3] = {0.02, 0.05, 0.10};
     for (int k = 0; k < 3; k++) {
