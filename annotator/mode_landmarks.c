@@ -31,7 +31,7 @@ static const uint32_t k_part_cols[] = {
     EF_GUI_RGBA(110, 230, 140, 255), EF_GUI_RGBA(255, 100, 120, 255), EF_GUI_RGBA(255, 160, 190, 255)};
 #define N_PARTS ((int)(sizeof k_parts / sizeof k_parts[0]))
 
-enum { ACT_NONE = 0, ACT_SAVE, ACT_COPY, ACT_INTERP, ACT_NEXT_WORST, ACT_PREV_WORST, ACT_UNDO, ACT_REDO, ACT_DETECT, ACT_PROP_FWD, ACT_PROP_BACK, ACT_ADAPT };
+enum { ACT_NONE = 0, ACT_SAVE, ACT_COPY, ACT_INTERP, ACT_NEXT_WORST, ACT_PREV_WORST, ACT_UNDO, ACT_REDO, ACT_DETECT, ACT_PROP_FWD, ACT_PROP_BACK, ACT_ADAPT, ACT_REFIT };
 
 #define PROP_CHUNK 6         /* frames propagated per displayed frame (progress bar, cancel) */
 #define PROP_MIN_QUALITY 0.3 /* propagation stops before a frame fitted worse */
@@ -50,6 +50,7 @@ typedef struct {
     EfFrameView view;
     int sel, hover, drag;
     float drag_mx, drag_my;
+    EfLmDrag dg;     /* the drag's live refit (lmedit.h) */
     int fine;        /* 1: move one point alone (no refit) */
     int *queue;      /* frames worst first */
     int queue_pos;
@@ -206,8 +207,9 @@ static int unsaved(const void *p)
 static int autosave(void *p)
 {
     Lm *m = p;
-    if (!m->ed || !unsaved(m) || ef_lmedit_version(m->ed) == m->autosaved_version) return 0;
-    int rc = ef_lmedit_save_dir(m->ed, m->auto_dir, (const char *const *)m->names, 0, NULL);
+    if (!m->ed || ef_lmedit_version(m->ed) == m->autosaved_version) return 0;
+    /* the autosave mirrors the unsaved frames (none left after undoing everything: removed) */
+    int rc = ef_lmedit_autosave_dir(m->ed, m->auto_dir, (const char *const *)m->names, NULL);
     if (rc) {
         ef_shell_say(m->sh, EF_COL_WARN, "landmark autosave failed: %s (the work is still in memory)", ef_error_message());
         return rc;
@@ -256,40 +258,63 @@ static double now_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-/* The pinned refit of the current frame: the corrected points are pinned, the others follow
- * the shape model and the image. While a point is dragged, the points farther than
- * ANCHOR_IOD outer-eye distances from it are held where they are as well (anchors, not
- * marked corrected): the drag reshapes its neighbourhood instead of moving the whole face
- * (docs/annotator.md). */
+/* While a point is dragged, the points farther than ANCHOR_IOD outer-eye distances from where it
+ * was grabbed are held where they are (anchors, not marked corrected), and the other free
+ * points move by the drag's effect on the shape model's pinned refit (ef_lmedit_drag_shape,
+ * docs/annotator.md): the drag reshapes its neighbourhood and nothing else. */
 #define ANCHOR_IOD 0.6
-static void refit(Lm *m)
+
+static void count_refit(Lm *m, double t0)
 {
-    int f = m->sh->cur;
-    if (!m->tracker || !ef_lmedit_has(m->ed, f)) return;
-    EfShape s = *ef_lmedit_shape(m->ed, f);
-    const unsigned char *fl = ef_lmedit_flags(m->ed, f);
-    unsigned char pin[EF_SHAPE_N];
-    int any = 0;
-    for (int i = 0; i < EF_SHAPE_N; i++) any |= fl[i] & EF_LM_CORRECTED;
-    if (!any) return;
-    load_gray(m); /* no-op while dragging on one frame */
-    ef_lmedit_refit_pins(&s, fl, m->drag, ANCHOR_IOD, pin); /* after an unpin (no drag): no anchors */
-    double t0 = now_ms();
-    EfFitInfo info;
-    int rc = ef_tracker_refit_pinned(m->tracker, m->gray_frame == f ? m->gray : NULL, &s, pin, &info);
     double ms = now_ms() - t0;
     m->refit_ms = ms;
     m->refit_ms_sum += ms;
     if (ms > m->refit_ms_max) m->refit_ms_max = ms;
     m->n_refits++;
-    if (rc) return;
-    const EfShape *old = ef_lmedit_shape(m->ed, f);
-    for (int i = 0; i < EF_SHAPE_N; i++)
-        if (pin[i]) { /* exactly where the user put them */
-            s.x[i] = old->x[i];
-            s.y[i] = old->y[i];
-        }
+}
+
+/* Unpin (U / right-click) point i of the current frame: it goes where the shape model and the
+ * image put it given the 67 others, which stay where they are. */
+static void refit_point(Lm *m, int i)
+{
+    int f = m->sh->cur;
+    if (!m->tracker || !ef_lmedit_has(m->ed, f)) return;
+    load_gray(m);
+    EfShape s = *ef_lmedit_shape(m->ed, f);
+    double t0 = now_ms();
+    int rc = ef_lmedit_refit_point(m->tracker, m->gray_frame == f ? m->gray : NULL, &s, i);
+    count_refit(m, t0);
+    if (rc == 0) ef_lmedit_set(m->ed, f, &s, NULL);
+}
+
+/* R: the whole frame refitted to the image through its corrected points (one undo step); a
+ * frame without corrected points is fitted from its shape as tracking does. */
+static void refit_frame(Lm *m)
+{
+    EfShell *sh = m->sh;
+    int f = sh->cur;
+    if (!m->tracker || !ef_lmedit_has(m->ed, f)) {
+        ef_shell_say(sh, EF_COL_WARN, "refitting needs a tracker model and landmarks on this frame");
+        return;
+    }
+    load_gray(m);
+    if (m->gray_frame != f || !m->gray) {
+        ef_shell_say(sh, EF_COL_WARN, "frame %d: cannot read the image to refit", f);
+        return;
+    }
+    EfShape s = *ef_lmedit_shape(m->ed, f);
+    EfFitInfo info;
+    double t0 = now_ms();
+    int np = 0, rc = ef_lmedit_refit_frame(m->tracker, m->gray, &s, ef_lmedit_flags(m->ed, f), &info, &np);
+    count_refit(m, t0);
+    if (rc || ef_lmedit_checkpoint(m->ed, f, f)) {
+        ef_shell_say(sh, EF_COL_WARN, "frame %d: %s", f, ef_error_message());
+        return;
+    }
     ef_lmedit_set(m->ed, f, &s, NULL);
+    if (np == 0) ef_lmedit_set_fit(m->ed, f, &info);
+    ef_shell_say(sh, EF_COL_OK, "frame %d refitted to the image%s (Ctrl+Z undoes it)", f,
+                 np ? " through its corrected points" : "");
 }
 
 static void load_gray(Lm *m)
@@ -456,7 +481,7 @@ static void prop_step(Lm *m)
         if (m->prop_out[g - 1].has_shape) {
             unsigned char none[EF_SHAPE_N] = {0};
             ef_lmedit_set(m->ed, g, &m->prop_out[g - 1].shape, none);
-            ef_lmedit_set_quality(m->ed, g, m->prop_out[g - 1].info.quality);
+            ef_lmedit_set_fit(m->ed, g, &m->prop_out[g - 1].info); /* saved as its .fit */
             m->prop_out[g - 1].done = 0;
             m->prop_n++;
             last = g;
@@ -479,6 +504,7 @@ static void run_action(Lm *m)
     else if (act == ACT_PROP_FWD) prop_start(m, 1);
     else if (act == ACT_PROP_BACK) prop_start(m, -1);
     else if (act == ACT_ADAPT) adapt_start(m);
+    else if (act == ACT_REFIT) refit_frame(m);
     else if (act == ACT_PREV_WORST) go_worst(m, -1);
     else if (act == ACT_UNDO) {
         if (ef_lmedit_undo(m->ed, &g) == 0) {
@@ -500,11 +526,13 @@ static void run_action(Lm *m)
         else ef_shell_say(sh, EF_COL_WARN, "interpolation needs a corrected frame before (or at) this one and one after it");
     } else if (act == ACT_DETECT) {
         EfShape s;
+        EfFitInfo info;
         load_gray(m);
         if (!m->tracker || !m->gray) ef_shell_say(sh, EF_COL_WARN, "no tracker model or frame image");
-        else if (ef_lmedit_checkpoint(m->ed, f, f) == 0 && ef_tracker_detect(m->tracker, m->gray, &s, NULL, NULL) == 0) {
+        else if (ef_lmedit_checkpoint(m->ed, f, f) == 0 && ef_tracker_detect(m->tracker, m->gray, &s, NULL, &info) == 0) {
             unsigned char none[EF_SHAPE_N] = {0};
             ef_lmedit_set(m->ed, f, &s, none);
+            ef_lmedit_set_fit(m->ed, f, &info);
             ef_shell_say(sh, EF_COL_OK, "frame %d: detected and fitted (Ctrl+Z undoes it)", f);
         } else ef_shell_say(sh, EF_COL_WARN, "frame %d: %s", f, ef_error_message());
     }
@@ -542,7 +570,8 @@ static void update(void *p, double dt)
         m->drag_mx = mx;
         m->drag_my = my;
         ef_lmedit_checkpoint(m->ed, f, f);
-        load_gray(m); /* the refit's image: decoded when a drag starts, not per displayed frame */
+        ef_lmedit_drag_begin(&m->dg, m->fine ? NULL : m->tracker, ef_lmedit_shape(m->ed, f), ef_lmedit_flags(m->ed, f), m->drag,
+                             ANCHOR_IOD);
     }
     if (m->drag >= 0) {
         if (!ef_gui_mouse_down(0)) {
@@ -554,16 +583,19 @@ static void update(void *p, double dt)
             double x = s->x[m->drag] + (mx - m->drag_mx) / m->view.scale, y = s->y[m->drag] + (my - m->drag_my) / m->view.scale;
             m->drag_mx = mx;
             m->drag_my = my;
-            ef_lmedit_move(m->ed, f, m->drag, x, y);
+            EfShape out;
+            double t0 = now_ms();
+            ef_lmedit_drag_shape(&m->dg, x, y, &out);
+            if (m->dg.model) count_refit(m, t0);
+            ef_lmedit_set(m->ed, f, &out, NULL);
             ef_lmedit_flag(m->ed, f, m->drag, EF_LM_CORRECTED, 0);
-            if (!m->fine) refit(m);
         }
     }
     if (m->view.hovered && ef_gui_mouse_clicked(1) && m->hover >= 0) { /* right-click: unpin */
         ef_lmedit_checkpoint(m->ed, f, f);
         ef_lmedit_flag(m->ed, f, m->hover, 0, EF_LM_CORRECTED);
         m->sel = m->hover;
-        if (!m->fine) refit(m);
+        if (!m->fine) refit_point(m, m->hover);
     }
 }
 
@@ -667,9 +699,14 @@ static void draw_side(Lm *m)
         ef_gui_same_line(-1);
         if (ef_gui_button("Propagate (P) >>", 0, 0)) m->action = ACT_PROP_FWD;
         if (ef_gui_button("Adapt + re-track (A)", 0, 0)) m->action = ACT_ADAPT;
+        ef_gui_same_line(-1);
+        if (ef_gui_button("Refit frame (R)", 0, 0)) m->action = ACT_REFIT;
+        ef_gui_tooltip("Refit this frame to the image through its corrected points (Ctrl+Z undoes it)");
     }
     if (ef_gui_button_colored("Save + FAPs (Ctrl+S)", EF_GUI_RGBA(40, 120, 60, 255), 0, 0)) m->action = ACT_SAVE;
-    ef_gui_text("%d frames edited, unsaved", ef_lmedit_n_dirty(m->ed));
+    int nd = ef_lmedit_n_dirty(m->ed);
+    if (nd) ef_gui_text_colored(EF_COL_WARN, "%d frame%s edited, unsaved", nd, nd == 1 ? "" : "s");
+    else ef_gui_text_colored(EF_COL_TEXT_DIM, "no unsaved landmark edits");
     if (m->fap_note[0]) ef_gui_text_wrapped(m->fap_note);
     ef_gui_separator();
     ef_gui_text("Worst first (quality, jumps):");
@@ -743,6 +780,7 @@ static void key(void *p)
     if (ef_gui_key_pressed('C', 0)) m->action = ACT_COPY;
     if (ef_gui_key_pressed('I', 0)) m->action = ACT_INTERP;
     if (ef_gui_key_pressed('T', 0)) m->action = ACT_DETECT;
+    if (ef_gui_key_pressed('R', 0)) m->action = ACT_REFIT;
     if (ef_gui_key_pressed('A', 0)) m->action = ACT_ADAPT;
     if (ef_gui_key_pressed('P', 0)) m->action = shift ? ACT_PROP_BACK : ACT_PROP_FWD;
     if (ef_gui_key_pressed('F', 0)) m->fine = !m->fine;
@@ -758,7 +796,7 @@ static void key(void *p)
         if (ef_gui_key_pressed('U', 0)) {
             ef_lmedit_checkpoint(m->ed, f, f);
             ef_lmedit_flag(m->ed, f, m->sel, 0, EF_LM_CORRECTED);
-            if (!m->fine) refit(m);
+            if (!m->fine) refit_point(m, m->sel);
         }
     }
 }
@@ -766,7 +804,7 @@ static void key(void *p)
 static const char *hint(const void *p)
 {
     (void)p;
-    return "drag a point   F fine   O occluded   U unpin   N/B worst   P propagate   A adapt+re-track   C copy prev   I interpolate   Ctrl+Z undo   Ctrl+S save+FAPs";
+    return "drag a point   F fine   O occluded   U unpin   R refit   N/B worst   P propagate   A adapt+re-track   C copy   I interpolate   Ctrl+Z undo   Ctrl+S save+FAPs";
 }
 
 static void status(const void *p, char *buf, size_t size)

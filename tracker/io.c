@@ -380,11 +380,12 @@ EfTracker *ef_tracker_load(const char *path)
 
 /* ---- .fit files ---- */
 
-static const char *k_status[] = {"fit", "detected", "redetected", "lost"};
+static const char *k_status[] = {"fit", "detected", "redetected", "lost", "corrected"};
+#define N_STATUS ((int)(sizeof k_status / sizeof k_status[0]))
 
 const char *ef_tracker_status_name(int status)
 {
-    return status >= 0 && status < 4 ? k_status[status] : "unknown";
+    return status >= 0 && status < N_STATUS ? k_status[status] : "unknown";
 }
 
 int ef_tracker_fit_write(const char *path, const EfFitInfo *info)
@@ -446,9 +447,9 @@ int ef_tracker_fit_parse(const char *text, size_t len, const char *path, EfFitIn
         double v;
         if (!strcmp(f[0], "status")) {
             int k;
-            for (k = 0; k < 4; k++)
+            for (k = 0; k < N_STATUS; k++)
                 if (!strcmp(f[1], k_status[k])) break;
-            if (k == 4) {
+            if (k == N_STATUS) {
                 rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: unknown status '%s'", path, r.line, f[1]);
                 goto done;
             }

@@ -62,6 +62,7 @@ enum {
     EF_TRACK_DETECTED = 1,   /* first frame: found by the face detector */
     EF_TRACK_REDETECTED = 2, /* the previous-frame fit failed; re-detected */
     EF_TRACK_LOST = 3,       /* no face found: the shape is the last good one (or zeros) */
+    EF_TRACK_CORRECTED = 4,  /* corrected by hand in the annotator (its .fit says "corrected", quality 1) */
 };
 
 /* ---- training ---- */
