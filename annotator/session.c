@@ -145,7 +145,8 @@ int ef_shell_save(EfShell *sh)
 
 int ef_shell_save_all(EfShell *sh)
 {
-    int rc = save_trace(sh);
+    /* only what changed: an untouched (e.g. empty) trace is not written */
+    int rc = ef_shell_trace_unsaved(sh) ? save_trace(sh) : 0;
     for (int m = 0; m < EF_MODE_COUNT; m++)
         if (sh->modes[m] && sh->modes[m]->save && sh->modes[m]->unsaved && sh->mode_state[m] &&
             sh->modes[m]->unsaved(sh->mode_state[m])) {

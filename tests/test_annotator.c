@@ -1054,6 +1054,11 @@ static void test_gui_landmarks(void **state)
     assert_int_equal(ef_tracker_fit_read(path, &fi), 0);
     fi.quality = 0.01;
     assert_int_equal(ef_tracker_fit_write(path, &fi), 0);
+    /* frame 3's .fit gets a mark: the propagation's save must replace it */
+    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000003.fit", root);
+    assert_int_equal(ef_tracker_fit_read(path, &fi), 0);
+    fi.quality = 0.123;
+    assert_int_equal(ef_tracker_fit_write(path, &fi), 0);
     /* frame 6 corrected by hand (point 8 moved 5 px, flagged): propagation must stop before it */
     EfShape orig6, final6;
     snprintf(path, sizeof path, "%s/seq/sf/landmarks/000006.pts", root);
@@ -1138,6 +1143,27 @@ static void test_gui_landmarks(void **state)
     for (int i = 0; i < EF_SHAPE_N; i++) d3 += hypot(final3.x[i] - orig3.x[i], final3.y[i] - orig3.y[i]);
     fprintf(stderr, "propagation moved frame 3's points by %.2f px on average\n", d3 / EF_SHAPE_N);
     assert_true(d3 > 0);
+    /* each written frame has its .fit: the propagated fits (frames 4-5), "corrected" for the
+     * hand-corrected frames 2 and 3 (the last drag: undo and redo of the propagation went back
+     * to frame 3; before, the tracker's old .fit stayed beside the new .pts) */
+    for (int f = 4; f <= 5; f++) {
+        snprintf(path, sizeof path, "%s/seq/sf/landmarks/%06d.fit", root, f);
+        assert_int_equal(ef_tracker_fit_read(path, &fi), 0);
+        fprintf(stderr, "frame %d: .fit status %d quality %.3f\n", f, fi.status, fi.quality);
+        assert_true(fi.status == EF_TRACK_FIT && fi.quality > 0.3 && fabs(fi.quality - 0.123) > 1e-3 && fi.quality != 0.01);
+    }
+    for (int f = 2; f <= 3; f++) {
+        snprintf(path, sizeof path, "%s/seq/sf/landmarks/%06d.fit", root, f);
+        assert_int_equal(ef_tracker_fit_read(path, &fi), 0);
+        assert_true(fi.status == EF_TRACK_CORRECTED && fi.quality == 1);
+    }
+    /* "save all and quit" saved the last drag (a session without a trace) */
+    EfShape before_all, saved_all;
+    snprintf(path, sizeof path, "%s.before-all.pts", st);
+    assert_int_equal(read_pts_file(path, &before_all), 0);
+    snprintf(path, sizeof path, "%s.saved-all.pts", st);
+    assert_int_equal(read_pts_file(path, &saved_all), 0);
+    assert_true(fabs(saved_all.x[48] - before_all.x[48] - (-24 / scale)) < 0.6);
     /* the FAPs were recomputed after the save */
     snprintf(path, sizeof path, "%s/seq/sf/faps.fap", root);
     assert_true(ef_is_file(path));

@@ -81,13 +81,35 @@ wait_ge lm_prop_n 1
 wait_for lm_prop 0
 [ "$(st lm_prop_n)" = 3 ] || fail "propagated $(st lm_prop_n) frames, expected 3 (stop before frame 6)"
 shot lm-propagated
+# the propagated frames' qualities replace frame 5's 0.01; undo brings the queue back, redo again
+q_after=$(st lm_queue_first)
+[ "$q_after" != "$WORST" ] || fail "the queue still starts at frame $WORST after propagating over it"
+xdotool key ctrl+z
+wait_for lm_queue_first "$WORST"
+xdotool key ctrl+y
+wait_for lm_queue_first "$q_after"
 xdotool key ctrl+s
 wait_for unsaved 0
 xdotool key F1
 wait_for help 1
 shot lm-help
 xdotool key Escape
+wait_for help 0
+# a drag undone leaves nothing unsaved
+F=$(printf %06d "$(st frame)")
+cp "$LM/$F.pts" "$STATUS.before-all.pts"
+drag "$PT" "$LM/$F.pts"
+wait_ge lm_dirty 1
+xdotool key ctrl+z
+wait_for lm_dirty 0
+wait_for unsaved 0
+# save all and quit in a session without a trace (before: 'a trace needs at least one row')
+drag "$PT" "$LM/$F.pts"
+wait_ge lm_dirty 1
 xdotool key ctrl+q
+wait_for modal quit
+xdotool key s
 wait_exit 20
-[ "$EXIT" = 0 ] || fail "exit code $EXIT"
+[ "$EXIT" = 0 ] || fail "save all and quit: exit code $EXIT"
+cp "$LM/$F.pts" "$STATUS.saved-all.pts"
 echo "landmarks session ok"
