@@ -1,5 +1,5 @@
 # eval module: evaluation of synthesis (metrics, recognition, the HTML report).
-ef_module(ef_eval SOURCES eval.c report.c LIBS ef_core ef_raters ef_trainer ef_synth ef_plot ef_judge m)
+ef_module(ef_eval SOURCES eval.c report.c judge_eval.c LIBS ef_core ef_raters ef_trainer ef_synth ef_plot ef_judge m)
 
 # the expression judge (judge.h): its own library so that the CLI and the GUI link it without
 # the rest of eval. The forward pass is compiled twice: plainly, and for AVX2+FMA on x86-64

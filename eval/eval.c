@@ -95,6 +95,7 @@ void ef_eval_result_free(EfEvalResult *r)
     free(r->conf_ext);
     free(r->conf_e);
     free(r->seqs);
+    ef_eval_judge_free(r->judge);
     ef_modelset_free(r->models);
     free(r);
 }
@@ -119,10 +120,31 @@ static void seq_summary(EfEvalSeq *q, const double *est, const double *ext, int 
     q->smooth_ext = s2;
 }
 
-/* One evaluated row (a sequence, or a segment of one): T frames of the estimate est (T x 12),
- * the extracted FAPs ext (stride EF_OBS_DIM) and the curve ea (T x 2) under model mi. *est_kept
- * is set when est was kept as the emotion's example curve (the caller must not free it). */
-static int add_row(EfEvalResult *r, const char *id, int mi, const double *ea, double *est, const double *ext, int T, int *est_kept)
+/* The row's apex and onset for the judge: the frames whose (E, A) is farthest from and
+ * nearest to (0, 0) (the first of equal ones) and the synthesized FAPs there. */
+static void apex_onset(EfEvalSeq *q, const double *ea, const double *est, int T)
+{
+    int hi = 0, lo = 0;
+    double dhi = -1, dlo = INFINITY;
+    for (int t = 0; t < T; t++) {
+        const double d = hypot(ea[2 * t], ea[2 * t + 1]);
+        if (d > dhi) dhi = d, hi = t;
+        if (d < dlo) dlo = d, lo = t;
+    }
+    q->apex = q->first + hi;
+    q->onset = q->first + lo;
+    q->apex_ea = dhi;
+    q->onset_ea = dlo;
+    memcpy(q->apex_fap, est + (size_t)hi * NF, sizeof q->apex_fap);
+    memcpy(q->onset_fap, est + (size_t)lo * NF, sizeof q->onset_fap);
+}
+
+/* One evaluated row (a sequence seq, or the segment of it from frame first): T frames of the
+ * estimate est (T x 12), the extracted FAPs ext (stride EF_OBS_DIM) and the curve ea (T x 2)
+ * under model mi. *est_kept is set when est was kept as the emotion's example curve (the
+ * caller must not free it). */
+static int add_row(EfEvalResult *r, const char *id, const char *seq, int first, int mi, const double *ea, double *est,
+                   const double *ext, int T, int *est_kept)
 {
     const EfModelSet *ms = r->models;
     const int NM = ms->n;
@@ -139,6 +161,9 @@ static int add_row(EfEvalResult *r, const char *id, int mi, const double *ea, do
     EfEvalSeq *q = &r->seqs[r->n_used];
     memset(q, 0, sizeof *q);
     snprintf(q->id, sizeof q->id, "%s", id);
+    snprintf(q->seq, sizeof q->seq, "%s", seq);
+    q->first = first;
+    apex_onset(q, ea, est, T);
     q->model = mi;
     q->frames = T;
     q->class_synth = ef_modelset_classify_fap(ms, est, NF, T);
@@ -195,7 +220,7 @@ static int eval_segments(EfEvalResult *r, EfSynthWork *ws, const char *id, const
         }
         memcpy(est, run.fap + (size_t)g->first * NF, sizeof(double) * (size_t)T * NF);
         int kept = 0;
-        rc = add_row(r, sid, g->model, ea + 2 * (size_t)g->first, est, ob->x + (size_t)g->first * EF_OBS_DIM + 2, T, &kept);
+        rc = add_row(r, sid, id, g->first, g->model, ea + 2 * (size_t)g->first, est, ob->x + (size_t)g->first * EF_OBS_DIM + 2, T, &kept);
         if (!kept) free(est);
         r->n_segments++;
     }
@@ -319,7 +344,7 @@ int ef_eval_run(const char *corpus, const char *modeldir, const EfEvalOpts *o, E
         run.fap = NULL;
         ef_synth_run_free(&run);
         int kept = 0;
-        if (add_row(r, s->id, mi, ea, est, ob->x + 2, T, &kept) != 0) goto fail_progress;
+        if (add_row(r, s->id, s->id, 0, mi, ea, est, ob->x + 2, T, &kept) != 0) goto fail_progress;
         if (kept) est = NULL;
     }
     ef_progress_end();
@@ -434,4 +459,5 @@ void ef_eval_print(const EfEvalResult *r, FILE *fp)
         for (int j = 0; j < NM; j++) fprintf(fp, " %8d", (int)r->conf[i * NM + j]);
         fprintf(fp, "\n");
     }
+    if (r->judge) ef_eval_judge_print(r, fp);
 }

@@ -64,7 +64,18 @@ typedef struct {
     int frames;
     double rmse, pearson, smooth_est, smooth_ext;
     int class_synth, class_ext, class_e; /* recognised model index, -1: none */
+    /* for the judge (eval --judge): the sequence, the row's first frame in it (0-based), and
+     * the row's apex and onset: the frames (0-based, in the sequence) where its (E, A) curve is
+     * farthest from / nearest to (0, 0) (the first of equal ones), that distance, and the
+     * synthesized FAPs there (obs.csv order, FAPU) */
+    char seq[128];
+    int first;
+    int apex, onset;
+    double apex_ea, onset_ea;
+    double apex_fap[EF_OBS_NFAP], onset_fap[EF_OBS_NFAP];
 } EfEvalSeq;
+
+typedef struct EfEvalJudge EfEvalJudge; /* the judge's Table II (below) */
 
 typedef struct {
     char corpus[1024], modeldir[1024], split[16];
@@ -83,6 +94,7 @@ typedef struct {
      * (T x 12 estimated, T x 12 extracted) when opts.keep_curves */
     int *example;
     double **ex_est, **ex_ext;
+    EfEvalJudge *judge;     /* owned; NULL until ef_eval_judge (eval --judge) */
 } EfEvalResult;
 
 /* Runs the evaluation. *out (caller frees with ef_eval_result_free) on success. Errors:
@@ -114,9 +126,92 @@ void ef_eval_print(const EfEvalResult *r, FILE *fp);
 int ef_eval_report_check(const char *dir);
 /* Writes dir/index.html (the tables), dir/metrics.tsv (one row per sequence),
  * dir/confusion.png and dir/curves_<emotion>.png (estimated vs extracted FAPs of one sequence
- * per emotion; needs opts.keep_curves). All-or-nothing: built in a temporary folder beside
+ * per emotion; needs opts.keep_curves); with r->judge, the Table II section, judge.tsv (one
+ * row per judged image), judge_confusion.png (and judge_confusion_real.png) and
+ * judge_grid.png (the renders' crops with their verdicts). All-or-nothing: built in a temporary folder beside
  * dir and renamed into place; dir must be absent or empty. */
 int ef_eval_write_report(const EfEvalResult *r, const char *dir);
+
+/* ---- the judge's Table II (eval --judge; eval/judge_eval.c, docs/judge.md) ----
+ * The automatic counterpart of the paper's Table II, asked of an independent expression
+ * classifier (eval/judge.h) instead of viewers: for every evaluated row (sequence or emotion
+ * segment) whose emotion the judge has a class for, its synthesized FAPs at the row's apex (the
+ * frame where its (E, A) curve is farthest from (0, 0)) are rendered (synth/render.h, the
+ * default FAP map and appearance) and judged; so are the synthesized FAPs at its onset (the
+ * nearest frame, when within EF_EVAL_JUDGE_NEUTRAL_EA of (0, 0)), which should read neutral.
+ * The faces: a sequence with frames (frames/ + landmarks/000001.pts) is rendered on its own
+ * neutral (first) frame and its real apex and first frames are judged too (with their
+ * landmarks); a sequence without frames is rendered on each of the given faces, by default
+ * the neutral faces of the corpus' sequences that have frames (the first
+ * EF_EVAL_JUDGE_DEFAULT_FACES in corpus order). */
+#define EF_EVAL_JUDGE_NEUTRAL_EA 0.1
+#define EF_EVAL_JUDGE_DEFAULT_FACES 4
+#define EF_EVAL_JUDGE_MAX_FACES 256
+
+typedef struct {
+    /* faces for the sequences without frames, each a corpus sequence id (its neutral frame),
+     * an image file (its 68 points beside it: same name with .pts, else .tem) or a folder (its
+     * images that have points beside them, sorted); none: the default above */
+    const char *const *faces;
+    int n_faces;
+    const char *manifest;  /* the judge's weights (NULL: installed, eval/judge.h) */
+    const char *fapmap;    /* the FAP -> landmark map (NULL: <data>/models/default.fapmap when present, else direct; "none": direct) */
+    int appearance;        /* EfSynthAppearance (synth/render.h); default EF_SYNTH_APPEARANCE_FULL */
+} EfEvalJudgeOpts;
+
+void ef_eval_judge_opts_default(EfEvalJudgeOpts *o);
+
+/* One judged image. */
+typedef struct {
+    int row;            /* index into EfEvalResult.seqs */
+    int face;           /* index into the judge's faces; -1: the sequence's own frames */
+    int real;           /* 1: a real frame of the sequence; 0: a render of synthesized FAPs */
+    int frame;          /* the frame of the sequence (1-based) */
+    int intended;       /* judge class (EF_JUDGE_*): the row's emotion at the apex, neutral at the onset */
+    int top;            /* the judge's label */
+    float probs[7];     /* its probabilities, EF_JUDGE_* order */
+    unsigned char *crop; /* the 112x112 RGB crop it saw (EF_JUDGE_CROP_BYTES; owned) */
+} EfEvalVerdict;
+
+struct EfEvalJudge {
+    EfEvalVerdict *v;   /* n verdicts (owned) */
+    int n, cap;
+    char (*face_names)[256]; /* n_faces display names (owned) */
+    int n_faces;
+    int n_unjudged;     /* rows whose emotion the judge has no class for (e.g. contempt) */
+    int n_failed;       /* renders or frames that could not be judged (warned) */
+    /* counts[real][intended * 7 + label] (ef_eval_judge_tally) */
+    double counts[2][49];
+};
+
+/* Renders and judges (above) and attaches the result to r->judge (replacing one). Progress on
+ * stderr. Errors: EF_ERR_NOTFOUND / EF_ERR_FORMAT naming the file (the weights, a face, its
+ * points, the map); EF_ERR_USAGE when rows without frames have no face to be rendered on (the
+ * corpus has no sequence with frames and no face is given) or a face is neither a sequence,
+ * an image nor a folder with faces. A render or a frame that fails is warned and counted. */
+int ef_eval_judge(EfEvalResult *r, const EfEvalJudgeOpts *o);
+/* The checks ef_eval_judge makes before its work, cheaply, for a front end to make before a
+ * long evaluation: the weights load, the map reads, every given face names a sequence of the
+ * corpus, an image with points beside it or a folder. 0 or the error ef_eval_judge would give. */
+int ef_eval_judge_check(const char *corpus, const EfEvalJudgeOpts *o);
+void ef_eval_judge_free(EfEvalJudge *j);
+
+/* The counting: counts[real][intended * 7 + top] over the n verdicts (zeroed first). */
+void ef_eval_judge_tally(const EfEvalVerdict *v, int n, double counts[2][49]);
+/* Table II's cell of class c: the share (0..1) of real (1) or synthesized (0) images intended
+ * as c that the judge labels c, and their number (*n); NAN when there are none. */
+double ef_eval_judge_rate(const EfEvalJudge *j, int real, int c, int *n);
+/* The paper's Table II (Wu et al.): the share (0..1) of viewers naming the intended emotion of
+ * its synthesized (real 0) or original (real 1) animations, for judge class c; NAN for
+ * neutral (not in the table). */
+double ef_eval_paper_rate(int real, int c);
+/* Row i of Table II: i = 0..5 the six emotions (happy, sad, angry, fearful, disgusted,
+ * surprised), 6 neutral (the onsets), 7 the mean over the emotions present (the paper's over
+ * the same ones). cells: synthesized "%.1f%% (k/n)" or "-", the paper's, real, the paper's.
+ * Returns 0 past the last row. */
+int ef_eval_judge_row(const EfEvalJudge *j, int i, const char **name, char cells[4][48]);
+/* The text Table II (ef_eval_print prints it when r->judge is set). */
+void ef_eval_judge_print(const EfEvalResult *r, FILE *fp);
 
 #ifdef __cplusplus
 }

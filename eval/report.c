@@ -12,6 +12,7 @@
 #include "core/fsutil.h"
 #include "core/txn.h"
 #include "eval/eval.h"
+#include "eval/judge.h"
 #include "plot/plot.h"
 #include "core/corpus.h"
 #include "raters/raters.h"
@@ -132,6 +133,51 @@ static void html_traces(Buf *h, const EfEvalResult *r)
     bprintf(h, "</table>\n");
 }
 
+/* The judge's Table II (eval --judge): the table, the confusion matrices, the grids. */
+static void html_judge(Buf *h, const EfEvalResult *r)
+{
+    const EfEvalJudge *j = r->judge;
+    if (!j) return;
+    int n_real = 0;
+    for (int i = 0; i < j->n; i++) n_real += j->v[i].real;
+    bprintf(h, "<h2>Table II by the judge</h2>\n<p>The paper's viewers named the intended emotion of its animations "
+               "(Table II); here an independent expression classifier does (face-api's FaceExpressionNet, "
+               "<code>emofap judge</code>, docs/judge.md). Every evaluated sequence's synthesized FAPs at its apex (the "
+               "frame where its (E, A) is farthest from (0, 0)) are rendered on a neutral face and judged; so are "
+               "the FAPs at its onset (the nearest frame, when within %.1f of (0, 0)), which should read neutral. "
+               "A sequence with frames is rendered on its own first frame, and its real apex and onset frames "
+               "are judged too (<i>real</i>).",
+            EF_EVAL_JUDGE_NEUTRAL_EA);
+    if (j->n_faces) {
+        bprintf(h, " Sequences without frames are rendered on %d face(s):", j->n_faces);
+        for (int f = 0; f < j->n_faces; f++) {
+            bprintf(h, "%s <code>", f ? "," : "");
+            bputs_html(h, j->face_names[f]);
+            bprintf(h, "</code>");
+        }
+        bprintf(h, ".");
+    }
+    bprintf(h, "</p>\n<table><tr><th>emotion</th><th>synthesized (judge)</th><th>paper, synthesized</th>"
+               "<th>real (judge)</th><th>paper, original</th></tr>\n");
+    for (int i = 0; i <= EF_JUDGE_NCLASS; i++) {
+        const char *name;
+        char c[4][48];
+        if (ef_eval_judge_row(j, i, &name, c))
+            bprintf(h, "<tr><td>%s%s%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td></tr>\n", i == EF_JUDGE_NCLASS ? "<b>" : "",
+                    name, i == EF_JUDGE_NCLASS ? "</b>" : "", c[0], c[1], c[2], c[3]);
+    }
+    bprintf(h, "</table>\n<p>Neutral: the onsets. Mean: over the emotions present; the paper's over the same ones. "
+               "%d image(s) judged", j->n);
+    if (j->n_unjudged) bprintf(h, "; %d row(s) of an emotion the judge has no class for", j->n_unjudged);
+    if (j->n_failed) bprintf(h, "; %d image(s) could not be judged", j->n_failed);
+    bprintf(h, " (every verdict: <a href=\"judge.tsv\">judge.tsv</a>).</p>\n"
+               "<img src=\"judge_confusion.png\" alt=\"the judge's confusion matrix, renders\">\n");
+    if (n_real) bprintf(h, "<img src=\"judge_confusion_real.png\" alt=\"the judge's confusion matrix, real frames\">\n");
+    bprintf(h, "<p>What the judge saw (its 112x112 crops) and what it said: green when it names the intended "
+               "emotion, red when not.</p>\n<p><img src=\"judge_grid.png\" alt=\"the judged renders\"></p>\n");
+    if (n_real) bprintf(h, "<p><img src=\"judge_grid_real.png\" alt=\"the judged real frames\"></p>\n");
+}
+
 static void html_tables(Buf *h, const EfEvalResult *r)
 {
     const EfModelSet *ms = r->models;
@@ -194,6 +240,7 @@ static void html_tables(Buf *h, const EfEvalResult *r)
                "(%d/%d); the extracted FAPs: %.1f%%; the (E, A) stream alone: %.1f%%.</p>\n"
                "<img src=\"confusion.png\" alt=\"confusion matrix\">\n",
             100.0 * cs, (int)lround(cs * r->n_used), r->n_used, 100.0 * cx, 100.0 * ce);
+    html_judge(h, r);
     html_traces(h, r);
     bprintf(h, "<h2>Estimated vs extracted FAPs</h2>\n");
     for (int i = 0; i < NM; i++)
@@ -233,17 +280,79 @@ static int write_figures(const EfEvalResult *r, const char *tmp)
     return rc;
 }
 
+/* judge_confusion[_real].png and judge_grid[_real].png: rows the intended class (judge order). */
+static int write_judge_figures(const EfEvalJudge *j, const char *tmp)
+{
+    enum { NC = EF_JUDGE_NCLASS };
+    const char *names[NC];
+    for (int c = 0; c < NC; c++) names[c] = ef_judge_class_name(c);
+    EfImage *imgs = ef_calloc((size_t)j->n + 1, sizeof *imgs);
+    EfPlotCell *cells = ef_calloc((size_t)j->n + 1, sizeof *cells);
+    char (*caps)[40] = ef_calloc((size_t)j->n + 1, sizeof *caps);
+    int rc = imgs && cells && caps ? 0 : ef_error_set(EF_ERR_NOMEM, "eval: out of memory drawing the judge's figures");
+    for (int real = 0; real < 2 && !rc; real++) {
+        double norm[NC * NC];
+        int any = 0;
+        for (int c = 0; c < NC; c++) {
+            double s = 0;
+            for (int k = 0; k < NC; k++) s += j->counts[real][c * NC + k];
+            for (int k = 0; k < NC; k++) norm[c * NC + k] = s > 0 ? j->counts[real][c * NC + k] / s : 0;
+            any |= s > 0;
+        }
+        if (!any && real) break;
+        char png[4096];
+        snprintf(png, sizeof png, "%.4000s/judge_confusion%s.png", tmp, real ? "_real" : "");
+        rc = ef_plot_matrix_png(png, real ? "the judge on the real frames (rows: share of each intended class)"
+                                          : "the judge on the renders (rows: share of each intended class)",
+                                NC, names, names, norm, 0, 1, "%.2f", "intended", "judged");
+        int n = 0;
+        for (int i = 0; i < j->n && !rc; i++) {
+            const EfEvalVerdict *v = &j->v[i];
+            if (v->real != real) continue;
+            imgs[n] = (EfImage){.width = EF_JUDGE_SIZE, .height = EF_JUDGE_SIZE, .channels = 3, .type = EF_PIX_U8, .data = v->crop};
+            snprintf(caps[n], sizeof caps[n], "%.20s %.2f", ef_judge_class_name(v->top), v->probs[v->top]);
+            cells[n] = (EfPlotCell){.img = &imgs[n], .caption = caps[n], .row = v->intended, .mark = v->top == v->intended ? 1 : 2};
+            n++;
+        }
+        snprintf(png, sizeof png, "%.4000s/judge_grid%s.png", tmp, real ? "_real" : "");
+        if (!rc) rc = ef_plot_grid_png(png, real ? "real frames (apex and onset) by intended emotion: the judge's label and p"
+                                                 : "renders of the synthesized apex and onset by intended emotion: the judge's label and p",
+                                       NC, names, cells, n, 16);
+    }
+    free(imgs);
+    free(cells);
+    free(caps);
+    return rc;
+}
+
+/* judge.tsv: one row per judged image. */
+static void judge_tsv(Buf *b, const EfEvalResult *r)
+{
+    const EfEvalJudge *j = r->judge;
+    bprintf(b, "row\tsequence\tframe\tkind\tface\tintended\tjudged\tp_intended\tp_judged");
+    for (int c = 0; c < EF_JUDGE_NCLASS; c++) bprintf(b, "\tp_%s", ef_judge_class_name(c));
+    bprintf(b, "\n");
+    for (int i = 0; i < j->n; i++) {
+        const EfEvalVerdict *v = &j->v[i];
+        bprintf(b, "%s\t%s\t%d\t%s\t%s\t%s\t%s\t%.4f\t%.4f", r->seqs[v->row].id, r->seqs[v->row].seq, v->frame,
+                v->real ? "real" : "render", v->face >= 0 ? j->face_names[v->face] : "own", ef_judge_class_name(v->intended),
+                ef_judge_class_name(v->top), v->probs[v->intended], v->probs[v->top]);
+        for (int c = 0; c < EF_JUDGE_NCLASS; c++) bprintf(b, "\t%.4f", v->probs[c]);
+        bprintf(b, "\n");
+    }
+}
+
 int ef_eval_write_report(const EfEvalResult *r, const char *dir)
 {
     int rc = ef_eval_report_check(dir);
     if (rc) return rc;
     /* all-or-nothing (core/txn.h): staged in a unique folder beside dir, synced, swapped in */
-    static const char *const owned[] = {"*.png", "index.html", "metrics.tsv", NULL};
+    static const char *const owned[] = {"*.png", "index.html", "metrics.tsv", "judge.tsv", NULL};
     char p[4096];
     EfTxn *t = ef_txn_begin(dir, owned);
     if (!t) return ef_error_code();
     const char *tmp = ef_txn_dir(t);
-    Buf html = {0}, tsv = {0};
+    Buf html = {0}, tsv = {0}, jtsv = {0};
     const EfModelSet *ms = r->models;
     bprintf(&tsv, "id\temotion\tframes\trmse\tpearson\tsmooth_est\tsmooth_ext\tclass_synth\tclass_extracted\n");
     for (int i = 0; i < r->n_used; i++) {
@@ -253,11 +362,15 @@ int ef_eval_write_report(const EfEvalResult *r, const char *dir)
                 q->class_ext >= 0 ? ms->names[q->class_ext] : "-");
     }
     html_tables(&html, r);
-    if (html.oom || tsv.oom) {
+    if (r->judge) judge_tsv(&jtsv, r);
+    if (html.oom || tsv.oom || jtsv.oom) {
         rc = ef_error_set(EF_ERR_NOMEM, "eval: out of memory writing the report");
         goto fail;
     }
     if ((rc = write_figures(r, tmp)) != 0) goto fail;
+    if (r->judge && (rc = write_judge_figures(r->judge, tmp)) != 0) goto fail;
+    snprintf(p, sizeof p, "%.4000s/judge.tsv", tmp);
+    if (r->judge && (rc = ef_write_file_atomic(p, jtsv.s, jtsv.n)) != 0) goto fail;
     snprintf(p, sizeof p, "%.4000s/index.html", tmp);
     if ((rc = ef_write_file_atomic(p, html.s, html.n)) != 0) goto fail;
     snprintf(p, sizeof p, "%.4000s/metrics.tsv", tmp);
@@ -265,10 +378,12 @@ int ef_eval_write_report(const EfEvalResult *r, const char *dir)
     rc = ef_txn_commit(t);
     free(html.s);
     free(tsv.s);
+    free(jtsv.s);
     return rc;
 fail:
     ef_txn_abort(t);
     free(html.s);
     free(tsv.s);
+    free(jtsv.s);
     return rc;
 }

@@ -356,3 +356,63 @@ int ef_plot_side_by_side_png(const char *path, const EfImage *const *imgs, int n
     cairo_surface_destroy(s);
     return rc;
 }
+
+int ef_plot_grid_png(const char *path, const char *title, int nrows, const char *const *row_labels, const EfPlotCell *cells,
+                     int n, int max_cols)
+{
+    if (nrows < 1 || n < 0 || max_cols < 1) return ef_error_set(EF_ERR_RANGE, "%s: no rows", path);
+    int cw = 1, ch = 1, cols = 1;
+    for (int i = 0; i < n; i++) {
+        if (!cells[i].img || cells[i].img->type != EF_PIX_U8 || cells[i].row < 0 || cells[i].row >= nrows)
+            return ef_error_set(EF_ERR_INTERNAL, "%s: cell %d: need an 8-bit image in a row", path, i);
+        if (cells[i].img->width > cw) cw = cells[i].img->width;
+        if (cells[i].img->height > ch) ch = cells[i].img->height;
+    }
+    int *in_row = calloc((size_t)nrows, sizeof *in_row);
+    if (!in_row) return ef_error_set(EF_ERR_NOMEM, "%s: no memory", path);
+    for (int i = 0; i < n; i++) in_row[cells[i].row]++;
+    for (int r = 0; r < nrows; r++)
+        if (in_row[r] > cols) cols = in_row[r] < max_cols ? in_row[r] : max_cols;
+    const int lab_w = 120, cap_h = 16, top = title ? 28 : 4, gap = 4;
+    const int W = lab_w + cols * (cw + gap), H = top + nrows * (ch + cap_h + gap);
+    cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
+    cairo_t *cr = cairo_create(s);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    if (title) {
+        cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+        set_font(cr, 13, 1);
+        text_at(cr, 6, 14, 0, 0.5, title);
+    }
+    int *done = calloc((size_t)nrows, sizeof *done);
+    for (int i = 0; done && i < n; i++) {
+        const EfPlotCell *c = &cells[i];
+        if (done[c->row] >= max_cols) continue;
+        const int x = lab_w + done[c->row]++ * (cw + gap), y = top + c->row * (ch + cap_h + gap);
+        blit_image(s, c->img, x, y);
+        if (c->caption) {
+            const double col[3][3] = {{0.1, 0.1, 0.1}, {0.0, 0.5, 0.0}, {0.8, 0.0, 0.0}};
+            const int m = c->mark >= 0 && c->mark <= 2 ? c->mark : 0;
+            cairo_set_source_rgb(cr, col[m][0], col[m][1], col[m][2]);
+            set_font(cr, 10, m == 2);
+            text_at(cr, x + cw / 2.0, y + ch + cap_h / 2.0, 0.5, 0.5, c->caption);
+        }
+    }
+    for (int r = 0; r < nrows; r++) {
+        char lab[160];
+        const int y = top + r * (ch + cap_h + gap);
+        cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+        set_font(cr, 12, 1);
+        text_at(cr, 6, y + ch / 2.0 - 8, 0, 0.5, row_labels && row_labels[r] ? row_labels[r] : "");
+        set_font(cr, 10, 0);
+        if (in_row[r] > max_cols) snprintf(lab, sizeof lab, "first %d of %d", max_cols, in_row[r]);
+        else snprintf(lab, sizeof lab, "%d", in_row[r]);
+        text_at(cr, 6, y + ch / 2.0 + 8, 0, 0.5, lab);
+    }
+    free(done);
+    free(in_row);
+    int rc = write_png_atomic(s, path);
+    cairo_destroy(cr);
+    cairo_surface_destroy(s);
+    return rc;
+}

@@ -59,6 +59,19 @@ int ef_plot_points_png(const char *path, const EfImage *img, const EfPlotPointSe
  * imgs[0] | imgs[1] | ... with optional captions. */
 int ef_plot_side_by_side_png(const char *path, const EfImage *const *imgs, int nimgs, const char *const *captions);
 
+/* A grid of thumbnails in labelled rows (e.g. judged renders by intended emotion): each cell
+ * an 8-bit image (drawn at its size in a slot as large as the largest) in row `row`, with a
+ * caption under it in black (mark 0), green (1) or red (2). A row shows its first max_cols
+ * cells in the order given; its label says how many it has. */
+typedef struct {
+    const EfImage *img;
+    const char *caption;
+    int row;
+    int mark;
+} EfPlotCell;
+int ef_plot_grid_png(const char *path, const char *title, int nrows, const char *const *row_labels, const EfPlotCell *cells,
+                     int n, int max_cols);
+
 /* ---- FAP curves ---- */
 
 /* The 12 FAPs of one sequence, estimated (red, solid) against extracted (blue, dashed), one

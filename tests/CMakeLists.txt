@@ -36,6 +36,7 @@ ef_test(test_simulate SOURCES test_simulate.c LIBS ef_trainer ef_raters ef_core)
 # raters (agreement, lag, fusion, checks, the agreement pipeline)
 ef_test(test_raters SOURCES test_raters.c LIBS ef_raters)
 ef_test(test_eval SOURCES test_eval.c LIBS ef_eval TIMEOUT 120)
+ef_test(test_eval_judge SOURCES test_eval_judge.c LIBS ef_eval TIMEOUT 300)
 ef_test(test_judge SOURCES test_judge.c LIBS ef_judge ef_adapters_cv)
 ef_test(test_import SOURCES test_import.c LIBS ef_core)
 
