@@ -5,7 +5,7 @@ ef_module(ef_annotator_core
   SOURCES tracerec.c disc.c journal.c player.c browse.c lmedit.c
   LIBS ef_core ef_tracker Threads::Threads m)
 # the review mode's GL-free model (synthesis, rendering, export): tested headless
-ef_module(ef_annotator_review SOURCES review.c review_export.c render_ahead.c LIBS ef_annotator_core ef_synth Threads::Threads m)
+ef_module(ef_annotator_review SOURCES review.c review_export.c render_ahead.c review_judge.c LIBS ef_annotator_core ef_synth ef_judge Threads::Threads m)
 
 if(EMOFAP_BUILD_GUI)
   # ef_adapters_gui (adapters/gui.cpp, the ImGui layer) is defined in adapters/CMakeLists.txt

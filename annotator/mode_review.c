@@ -15,11 +15,14 @@
 #include "adapters/gui.h"
 #include "annotator/disc.h"
 #include "annotator/review.h"
+#include "annotator/review_judge.h"
 #include "annotator/shell.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "core/obs.h"
+#include "core/pts.h"
+#include "eval/judge.h"
 #include "fapgen/fapgen.h"
 
 #define NF EF_REVIEW_NFAP
@@ -87,7 +90,14 @@ typedef struct {
     char live_video[4800]; /* the live video to write when the running export ends */
     int ex_done;
     int action;
+    /* the judge's verdict per pane (review_judge.h): original, synthesized, extracted, live */
+    EfReviewJudge *judge;
+    char judge_err[256];          /* why there is no judge ("" when there is) */
+    long judge_posted[EF_REVIEW_JUDGE_PANES]; /* the tag last posted (frame; live: upload count), -1 none */
+    EfReviewVerdict verdict[EF_REVIEW_JUDGE_PANES];
 } Review;
+
+enum { PANE_ORIG = 0, PANE_SYN, PANE_EXT, PANE_LIVE };
 
 /* Milliseconds on clock (CLOCK_THREAD_CPUTIME_ID: this thread's CPU). */
 static double clock_ms(clockid_t clock)
@@ -166,6 +176,7 @@ static void destroy(void *p)
     Review *m = p;
     if (!m) return;
     close_review(m);
+    ef_review_judge_free(m->judge);
     if (m->tex_syn) ef_gui_texture_free(m->tex_syn);
     if (m->tex_ext) ef_gui_texture_free(m->tex_ext);
     if (m->tex_live) ef_gui_texture_free(m->tex_live);
@@ -213,6 +224,13 @@ static void seq_changed(void *p)
     if (!m->rv) {
         snprintf(m->err, sizeof m->err, "%s", ef_error_message());
         return;
+    }
+    if (!m->judge && !m->judge_err[0] && !(m->judge = ef_review_judge_new(NULL)))
+        snprintf(m->judge_err, sizeof m->judge_err, "no judge: %s", ef_error_message());
+    for (int i = 0; i < EF_REVIEW_JUDGE_PANES; i++) {
+        m->judge_posted[i] = -1;
+        ef_review_judge_clear(m->judge, i);
+        memset(&m->verdict[i], 0, sizeof m->verdict[i]);
     }
     const EfImage *nimg = ef_review_neutral(m->rv);
     m->img_syn = ef_image_clone(nimg);
@@ -417,6 +435,39 @@ static void run_action(Review *m)
     else if (act == ACT_LIVE_MODEL) live_model(m);
 }
 
+/* Posts a synthesized pane's image to the judge: the face's points from the FAPs it shows. */
+static void judge_fap(Review *m, int pane, long tag, const EfImage *img, const double *fap)
+{
+    EfShape s;
+    if (!m->judge || !img || !fap) return;
+    if (ef_review_fap_shape(m->rv, fap, &s) == 0) ef_review_judge_post(m->judge, pane, tag, img, &s);
+    else ef_error_clear();
+    m->judge_posted[pane] = tag;
+}
+
+/* Posts the displayed original frame (the shell's texture) with its landmarks, once per frame. */
+static void judge_original(Review *m)
+{
+    EfShell *sh = m->sh;
+    if (!m->judge || sh->tex_frame != sh->cur - 1 || m->judge_posted[PANE_ORIG] == sh->cur) return;
+    char pts[4600];
+    EfShape s;
+    snprintf(pts, sizeof pts, "%s/landmarks/%06d.pts", ef_review_seq_dir(m->rv), sh->cur);
+    m->judge_posted[PANE_ORIG] = sh->cur;
+    if (!ef_is_file(pts) || ef_pts_read(pts, &s) != 0) { /* no landmarks: nothing to crop */
+        ef_error_clear();
+        ef_review_judge_clear(m->judge, PANE_ORIG);
+        return;
+    }
+    const EfImage *img = ef_player_acquire(sh->player, sh->cur - 1);
+    if (!img) {
+        m->judge_posted[PANE_ORIG] = -1; /* not decoded yet: next frame */
+        return;
+    }
+    ef_review_judge_post(m->judge, PANE_ORIG, sh->cur, img, &s);
+    ef_player_release(sh->player, img);
+}
+
 /* shows frame of series s (0 estimate, 1 extracted) in tex: the render-ahead's image when it
  * is ready, else rendered now into fallback */
 static int show_frame(Review *m, int s, int frame, unsigned *tex, EfImage *fallback)
@@ -428,6 +479,11 @@ static int show_frame(Review *m, int s, int frame, unsigned *tex, EfImage *fallb
     int ahead = img != NULL;
     if (!img && ef_review_render_frame(m->rv, s, frame, fallback) == 0) img = fallback;
     if (img) ef_gui_texture_upload(tex, img->width, img->height, img->channels, ef_image_u8(img));
+    if (img) {
+        const double *src = s ? ef_review_extracted(m->rv) : ef_review_estimated(m->rv);
+        const int T = ef_review_n_frames(m->rv), t = frame < 1 ? 0 : frame > T ? T - 1 : frame - 1;
+        judge_fap(m, s ? PANE_EXT : PANE_SYN, frame, img, src ? src + (size_t)t * NF : NULL);
+    }
     ef_render_ahead_release(a);
     if (s == 0 && img) {
         m->play_shown++;
@@ -516,6 +572,7 @@ static void update(void *p, double dt)
             ef_gui_texture_upload(&m->tex_live, face->width, face->height, face->channels, ef_image_u8(face));
             m->live_uploads++;
             m->renders++;
+            judge_fap(m, PANE_LIVE, m->live_uploads, face, m->live_shown);
         }
         ef_render_ahead_release(ra);
         m->live_cpu_est += c1 - c0;
@@ -539,6 +596,8 @@ static void update(void *p, double dt)
     if (m->show_ext && !m->live && ef_review_extracted(m->rv) && m->ext_frame != sh->cur && show_frame(m, 1, sh->cur, &m->tex_ext, m->img_ext))
         m->ext_frame = sh->cur;
     if (m->live_video[0] && !m->exporting) start_live_video(m);
+    judge_original(m);
+    for (int i = 0; i < EF_REVIEW_JUDGE_PANES; i++) ef_review_judge_poll(m->judge, i, &m->verdict[i]);
 }
 
 /* ------------------------------------------------------------------ drawing */
@@ -559,6 +618,21 @@ static void draw_fitted(unsigned tex, int iw, int ih, float x, float y, float w,
         rect[3] = dh;
     }
     ef_gui_draw_text(x + 4, y + 1, EF_GUI_RGBA(230, 230, 235, 255), label);
+}
+
+/* The judge's verdict on a pane, inside the top of its drawn image: "judge: happy 0.93". */
+static void draw_verdict(const Review *m, int pane, const float rect[4])
+{
+    if (rect[2] <= 0) return;
+    const EfReviewVerdict *v = &m->verdict[pane];
+    char t[200];
+    if (!m->judge) snprintf(t, sizeof t, "%.190s", m->judge_err);
+    else if (v->valid) snprintf(t, sizeof t, "judge: %s %.2f", ef_judge_class_name(v->label), v->p);
+    else if (v->error[0]) snprintf(t, sizeof t, "judge: %.150s", v->error);
+    else if (pane == PANE_ORIG && m->judge_posted[PANE_ORIG] == m->sh->cur) snprintf(t, sizeof t, "judge: no landmarks");
+    else return;
+    ef_gui_draw_rect_filled(rect[0] + 2, rect[1] + 2, rect[0] + 8 + 7.2f * (float)strlen(t), rect[1] + 20, EF_GUI_RGBA(0, 0, 0, 160));
+    ef_gui_draw_text(rect[0] + 5, rect[1] + 3, v->valid ? EF_GUI_RGBA(255, 230, 120, 255) : EF_GUI_RGBA(200, 200, 200, 255), t);
 }
 
 static void draw_disc(Review *m, float x, float y, float w, float h)
@@ -786,6 +860,7 @@ static void draw(void *p, float x0, float y0, float W, float H)
             char lab[256];
             snprintf(lab, sizeof lab, "Original  %s  frame %d / %d  %s", sh->seq_id, sh->cur, sh->n_frames, m->playing ? "PLAYING" : "");
             draw_fitted(sh->tex, sh->tex_w, sh->tex_h, cx, cy, pw, ph, lab, m->left_rect);
+            draw_verdict(m, PANE_ORIG, m->left_rect);
             const EfReviewResult *res = ef_review_result(m->rv);
             if (m->live) snprintf(lab, sizeof lab, "%s", m->live_title);
             else if (res->valid && res->model == EF_REVIEW_AUTO) {
@@ -800,12 +875,14 @@ static void draw(void *p, float x0, float y0, float W, float H)
             else snprintf(lab, sizeof lab, "Synthesized: %.200s", ef_review_busy(m->rv) ? "computing..." : res->error[0] ? res->error : ef_review_models_error(m->rv));
             int have_syn = m->live || ef_review_estimated(m->rv);
             draw_fitted(!have_syn ? 0 : m->live ? m->tex_live : m->tex_syn, nimg->width, nimg->height, cx + pw + 6, cy, pw, ph, lab, m->syn_rect);
+            if (have_syn) draw_verdict(m, m->live ? PANE_LIVE : PANE_SYN, m->syn_rect);
             if (m->live) {
                 draw_disc(m, cx + 2 * (pw + 6), cy, pw, ph);
             } else if (m->show_ext) {
                 draw_fitted(ef_review_extracted(m->rv) ? m->tex_ext : 0, nimg->width, nimg->height, cx + 2 * (pw + 6), cy, pw, ph,
                             ef_review_extracted(m->rv) ? "Extracted FAPs (faps.fap) on the neutral face" : "no faps.fap (emofap fapgen)",
                             m->ext_rect);
+                if (ef_review_extracted(m->rv)) draw_verdict(m, PANE_EXT, m->ext_rect);
             }
             ef_gui_set_cursor_screen_pos(cx, cy + ph + 6);
             draw_controls(m, aw);
@@ -896,6 +973,16 @@ static void status(const void *p, char *buf, size_t size)
     }
     L = strlen(buf);
     const int drv = ef_review_live_driver(m->rv);
+    for (int i = 0; i < EF_REVIEW_JUDGE_PANES; i++) { /* the judge's verdicts: label p tag */
+        static const char *const k[] = {"orig", "syn", "ext", "live"};
+        const EfReviewVerdict *v = &m->verdict[i];
+        L = strlen(buf);
+        snprintf(buf + L, size - L, "\nrv_judge_%s=%s %.4f %ld", k[i], v->valid ? ef_judge_class_name(v->label) : "none",
+                 v->valid ? v->p : 0.0, v->tag);
+    }
+    L = strlen(buf);
+    snprintf(buf + L, size - L, "\nrv_judge_count=%ld", m->judge ? ef_review_judge_count(m->judge) : 0L);
+    L = strlen(buf);
     snprintf(buf + L, size - L, "\nrv_live_model=%s\nrv_live_driver=%s\nrv_live_title=%s\nrv_live_switches=%ld\nrv_live_switch_push=%ld\n"
                                 "rv_live_switch_shown=%ld\nrv_live_shown_hash=%08x\n",
              m->live ? model_label(m, ef_review_live_model(m->rv)) : "off", drv >= 0 ? ef_review_model_name(m->rv, drv) : "neutral",

@@ -431,6 +431,13 @@ int ef_review_wait(EfReview *r, int timeout_ms)
 
 /* ---------------------------------------------------------------- rendering */
 
+int ef_review_fap_shape(const EfReview *r, const double fap12[NF], EfShape *out)
+{
+    return ef_synth_fap_to_shape(r->map, &r->neutral_shape, fap12, out);
+}
+
+const char *ef_review_seq_dir(const EfReview *r) { return r->seq_dir; }
+
 int ef_review_render_fap(EfReview *r, const double fap12[NF], EfImage *out)
 {
     return ef_synth_renderer_fap(r->ren, r->map, fap12, out, NULL);

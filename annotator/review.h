@@ -15,6 +15,7 @@
 
 #include "annotator/render_ahead.h"
 #include "core/image.h"
+#include "core/shape.h"
 #include "synth/segment.h"
 #include "synth/synth.h"
 
@@ -118,6 +119,11 @@ int ef_review_simplify_series(float *xy, int n, float tol);
  * (replaced by every ef_review_poll that collects a result), series 1 the extracted FAPs; its
  * live buffer is free for the live face. Owned by r. */
 EfRenderAhead *ef_review_ahead(EfReview *r);
+/* The 68 points 12 FAPs put on the neutral face (the review's map; the renderer's target,
+ * before its lip and fold clamps): for the judge's crop of a synthesized pane. 0 or an error. */
+int ef_review_fap_shape(const EfReview *r, const double fap12[EF_REVIEW_NFAP], EfShape *out);
+/* The sequence folder (valid while r lives). */
+const char *ef_review_seq_dir(const EfReview *r);
 /* Renders 12 FAPs on the neutral face into out (neutral's size, 3 channels; caller-owned). */
 int ef_review_render_fap(EfReview *r, const double fap12[EF_REVIEW_NFAP], EfImage *out);
 /* Renders frame (1-based, clamped) of the estimate (extracted = 0) or of the extracted FAPs

@@ -243,8 +243,16 @@ else
   step "6. skipped: no ../shared/data (the shipped clip is the demo's real face)"
 fi
 
-step "7. evaluate synthesis on the held-out sequences"
-"$emofap" eval "$corpus" "$out/models" --split test "${method[@]}" --report "$out/report" | tee "$out/eval.txt"
+step "7. evaluate synthesis on the held-out sequences, with the judge's Table II"
+# --judge: each held-out sequence's synthesized apex (and onset) rendered and read by the
+# expression judge (docs/judge.md): the simulated sequences (no frames) on single_face's neutral
+# frame and, when ../shared/data is here, on the grid's two London faces; the clip on its own
+# first frame, its real apex frame judged too
+jfaces=(--judge-face video_single_face)
+for id in 001 022; do
+  [ -f "$shared/faces/frl-london/neutral/${id}_03.tem" ] && jfaces+=(--judge-face "$shared/faces/frl-london/neutral/${id}_03.jpg")
+done
+"$emofap" eval "$corpus" "$out/models" --split test "${method[@]}" --report "$out/report" --judge "${jfaces[@]}" | tee "$out/eval.txt"
 
 # ---- demo-out/index.html
 {
@@ -315,6 +323,8 @@ each stretch its own model (docs/synthesis.md, "A curve that crosses emotions");
 <p><a href="confusion/confusion.csv">confusion.csv</a></p>
 <h2>4. Evaluation of synthesis (held-out sequences)</h2>
 <p>The full report with per-FAP tables and curves: <a href="report/index.html">report/index.html</a>.</p>
+<h3>Table II by the judge (<code>emofap eval --judge</code>)</h3>
+$(sed -n '/<h2>Table II by the judge<\/h2>/,/<h2>/p' "$out/report/index.html" | sed '1d;$d' | sed 's/src="judge_/src="report\/judge_/g; s/href="judge\./href="report\/judge./g')
 <pre>$(sed 's/&/\&amp;/g; s/</\&lt;/g' "$out/eval.txt")</pre>
 EOF
   for f in "$out"/report/curves_*.png; do

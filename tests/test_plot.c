@@ -124,12 +124,47 @@ static void test_fap_curves_and_side_by_side(void **state)
     ef_remove_tree(dir);
 }
 
+/* The thumbnail grid: each cell where its row and order put it, at most max_cols per row. */
+static void test_grid_places_cells_by_row(void **state)
+{
+    (void)state;
+    char path[600];
+    const char *dir = ef_test_tmpfile("plot", "grid.png", path, sizeof path);
+    EfImage *red = ef_image_new(20, 20, 3, EF_PIX_U8), *blue = ef_image_new(20, 20, 3, EF_PIX_U8);
+    assert_non_null(red);
+    assert_non_null(blue);
+    for (int i = 0; i < 400; i++) ef_image_u8(red)[3 * i] = 255, ef_image_u8(blue)[3 * i + 2] = 255;
+    /* row 0: blue, red, blue (3 cells, 2 shown); row 1: red */
+    const EfPlotCell cells[4] = {{blue, "b", 0, 1}, {red, "r", 0, 2}, {blue, "b", 0, 0}, {red, "r", 1, 0}};
+    const char *rows[2] = {"first", "second"};
+    assert_int_equal(ef_plot_grid_png(path, NULL, 2, rows, cells, 4, 2), 0);
+    EfImage *img = ef_image_read(path, 3);
+    assert_non_null(img);
+    /* layout: labels 120 px, slots 20 + 4 wide; top 4, rows 20 + 16 + 4 high */
+    assert_int_equal(img->width, 120 + 2 * 24);
+    assert_int_equal(img->height, 4 + 2 * 40);
+    const uint8_t *b0 = ef_image_u8(img) + 3 * ((size_t)14 * img->width + 130);
+    const uint8_t *r0 = ef_image_u8(img) + 3 * ((size_t)14 * img->width + 154);
+    const uint8_t *r1 = ef_image_u8(img) + 3 * ((size_t)54 * img->width + 130);
+    assert_true(b0[2] > 200 && b0[0] < 50);
+    assert_true(is_red(r0));
+    assert_true(is_red(r1));
+    ef_image_free(img);
+    /* a cell outside the rows is refused */
+    const EfPlotCell bad = {red, "r", 2, 0};
+    assert_int_equal(ef_plot_grid_png(path, NULL, 2, rows, &bad, 1, 2), EF_ERR_INTERNAL);
+    ef_image_free(red);
+    ef_image_free(blue);
+    ef_remove_tree(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_line_plot_draws_series_where_data_is),
         cmocka_unit_test(test_matrix_and_points),
         cmocka_unit_test(test_fap_curves_and_side_by_side),
+        cmocka_unit_test(test_grid_places_cells_by_row),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

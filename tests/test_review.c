@@ -17,6 +17,7 @@
 
 #include "adapters/cv.h"
 #include "annotator/review.h"
+#include "annotator/review_judge.h"
 #include "core/error.h"
 #include "core/fap.h"
 #include "core/fsutil.h"
@@ -25,6 +26,7 @@
 #include "core/pts.h"
 #include "core/stats.h"
 #include "core/trace.h"
+#include "eval/judge.h"
 #include "fapgen/fapmap.h"
 #include "synth/render.h"
 #include "synth/run.h"
@@ -486,6 +488,75 @@ static void test_bad_input(void **state)
     assert_int_equal(ef_test_run(cmd, NULL, 0), 2);
     snprintf(cmd, sizeof cmd, "%s gui '%s' --seq sf --mode review --models /nonexistent 2>/dev/null", EF_EMOFAP_BIN, g_corpus);
     assert_int_equal(ef_test_run(cmd, NULL, 0), 2);
+}
+
+/* ------------------------------------------------------------------ the judge's verdicts */
+
+/* The judge's verdict of frame (1-based) of the sequence with its landmarks, run directly. */
+static int judge_seq_frame(EfJudge *j, int frame, float *probs)
+{
+    char img[900], pts[900];
+    snprintf(img, sizeof img, "%s/frames/%06d.png", g_seq, frame);
+    snprintf(pts, sizeof pts, "%s/landmarks/%06d.pts", g_seq, frame);
+    EfShape s;
+    assert_int_equal(ef_pts_read(pts, &s), 0);
+    EfImage *im = ef_image_read(img, 3);
+    assert_non_null(im);
+    assert_int_equal(ef_judge_face(j, im, &s, NULL, probs), 0);
+    ef_image_free(im);
+    return ef_judge_top(probs);
+}
+
+/* The verdict worker (review_judge.h): posts judged on its thread give the judge's own
+ * probabilities; a newer post replaces a pending one; a face it cannot crop says why; clear. */
+static void test_review_judge_worker(void **state)
+{
+    (void)state;
+    if (!g_ok) skip();
+    EfJudge *j = ef_judge_load(NULL);
+    assert_non_null(j);
+    EfReviewJudge *rj = ef_review_judge_new(NULL);
+    assert_non_null(rj);
+    char img[900], pts[900];
+    EfShape s;
+    float want[EF_JUDGE_NCLASS];
+    for (int frame = 1; frame <= g_T; frame += g_T - 1) { /* the first and the last frame */
+        const int top = judge_seq_frame(j, frame, want);
+        snprintf(img, sizeof img, "%s/frames/%06d.png", g_seq, frame);
+        snprintf(pts, sizeof pts, "%s/landmarks/%06d.pts", g_seq, frame);
+        assert_int_equal(ef_pts_read(pts, &s), 0);
+        EfImage *im = ef_image_read(img, 3);
+        assert_non_null(im);
+        assert_int_equal(ef_review_judge_post(rj, 1, frame, im, &s), 0);
+        ef_image_free(im); /* the crop was cut: the image may go */
+        assert_int_equal(ef_review_judge_wait(rj, 10000), 0);
+        EfReviewVerdict v;
+        assert_int_equal(ef_review_judge_poll(rj, 1, &v), 1);
+        assert_int_equal(ef_review_judge_poll(rj, 1, &v), 0); /* unchanged since */
+        assert_true(v.valid);
+        assert_int_equal(v.tag, frame);
+        assert_int_equal(v.label, top);
+        for (int c = 0; c < EF_JUDGE_NCLASS; c++) assert_true(fabsf(v.probs[c] - want[c]) < 1e-6f);
+        fprintf(stderr, "review judge: frame %d: %s %.3f\n", frame, ef_judge_class_name(v.label), v.p);
+    }
+    EfReviewVerdict v;
+    assert_int_equal(ef_review_judge_poll(rj, 0, &v), 0); /* another pane: nothing */
+    assert_false(v.valid);
+    /* points far outside the image: no crop, the verdict says why */
+    EfImage *small = ef_image_new(32, 32, 3, EF_PIX_U8);
+    for (int i = 0; i < EF_SHAPE_N; i++) s.x[i] = NAN;
+    assert_int_equal(ef_review_judge_post(rj, 2, 7, small, &s), 0);
+    assert_int_equal(ef_review_judge_poll(rj, 2, &v), 1);
+    assert_false(v.valid);
+    assert_true(v.error[0] != '\0');
+    ef_image_free(small);
+    ef_review_judge_clear(rj, 1);
+    assert_int_equal(ef_review_judge_poll(rj, 1, &v), 1);
+    assert_false(v.valid);
+    assert_int_equal(ef_review_judge_post(rj, EF_REVIEW_JUDGE_PANES, 0, small, &s), EF_ERR_USAGE);
+    assert_true(ef_review_judge_count(rj) >= 2);
+    ef_review_judge_free(rj);
+    ef_judge_free(j);
 }
 
 /* ------------------------------------------------------------------ GUI session */
@@ -968,10 +1039,72 @@ static void test_simplify_series(void **state)
     assert_int_equal(ef_review_simplify_series(out, 0, 0.25f), 0);
 }
 
+/* The review mode shows the judge's verdict of the displayed frame on every pane: the
+ * original frame (with its landmarks), the synthesized and the extracted face; each equals the
+ * judge run here on the same images (the original's file; the review's renders of that frame,
+ * ef_review_render_frame, cut by the points of its FAPs); the live pane gets one too. */
+static void test_gui_review_judge(void **state)
+{
+    (void)state;
+    if (!g_ok) skip();
+    if (!ef_test_gui_available()) skip();
+#ifdef EF_HAVE_GUI
+    const int frame = 50;
+    const char *out = ef_test_output_dir();
+    char shots[1024], env[1200], path[1400];
+    snprintf(shots, sizeof shots, "%s/shots-review-judge", g_root);
+    snprintf(env, sizeof env, "SEQ=sf RATER=demo FRAME=%d MODELS='%s'", frame, g_models);
+    assert_int_equal(ef_test_gui_driver("review_judge.sh", g_corpus, shots, env), 0);
+    snprintf(path, sizeof path, "%s/review-judge.txt", out);
+    FILE *fp = fopen(path, "r");
+    assert_non_null(fp);
+    char pane[4][16], label[4][32];
+    double p[4];
+    long tag[4];
+    for (int i = 0; i < 4; i++) assert_int_equal(fscanf(fp, "%15s %31s %lf %ld", pane[i], label[i], &p[i], &tag[i]), 4);
+    fclose(fp);
+    /* the same, computed here */
+    EfJudge *j = ef_judge_load(NULL);
+    assert_non_null(j);
+    float want[3][EF_JUDGE_NCLASS];
+    judge_seq_frame(j, frame, want[0]);
+    char map_path[900];
+    snprintf(map_path, sizeof map_path, "%s/sample_data/models/default.fapmap", EF_SOURCE_DIR);
+    EfReview *r = ef_review_new(g_seq, g_models, map_path, g_fps, g_T);
+    assert_non_null(r);
+    assert_int_equal(ef_review_request(r, EF_REVIEW_AUTO, EF_SYNTH_POSTERIOR, "demo"), 1);
+    assert_int_equal(ef_review_wait(r, 30000), 0);
+    EfImage *im = ef_image_clone(ef_review_neutral(r));
+    for (int s = 0; s < 2; s++) {
+        const double *src = s ? ef_review_extracted(r) : ef_review_estimated(r);
+        assert_non_null(src);
+        EfShape sh;
+        assert_int_equal(ef_review_render_frame(r, s, frame, im), 0);
+        assert_int_equal(ef_review_fap_shape(r, src + (size_t)(frame - 1) * EF_REVIEW_NFAP, &sh), 0);
+        assert_int_equal(ef_judge_face(j, im, &sh, NULL, want[1 + s]), 0);
+    }
+    for (int i = 0; i < 3; i++) {
+        const int top = ef_judge_top(want[i]);
+        fprintf(stderr, "review judge, %s pane of frame %ld: %s %.4f (here: %s %.4f)\n", pane[i], tag[i], label[i], p[i],
+                ef_judge_class_name(top), want[i][top]);
+        assert_int_equal(tag[i], frame);
+        assert_string_equal(label[i], ef_judge_class_name(top));
+        assert_true(fabs(p[i] - want[i][top]) < 2e-4);
+    }
+    assert_string_equal(pane[3], "live");
+    assert_true(ef_judge_class_of(label[3]) >= 0 && p[3] > 0 && tag[3] >= 1);
+    ef_image_free(im);
+    ef_review_free(r);
+    ef_judge_free(j);
+#endif
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_estimate_equals_synth),
+        cmocka_unit_test(test_review_judge_worker),
+        cmocka_unit_test(test_gui_review_judge),
         cmocka_unit_test(test_render_and_live),
         cmocka_unit_test(test_export),
         cmocka_unit_test(test_bad_input),
