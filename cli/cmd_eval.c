@@ -79,8 +79,7 @@ static int parse_args(const char *cmd, int argc, char **argv, EvalArgs *a)
     opts[3].seen = &seen_iters;
     opts[4].seen = &seen_online;
     const EfOptSpec spec = {.cmd = cmd, .usage = "CORPUS MODELDIR [options]", .about = k_about, .opts = opts,
-                            .n_opts = (int)(sizeof opts / sizeof opts[0]), .positional = &positional, .pos_names = "CORPUS MODELDIR", .min_pos = 2,
-                            .epilog = "Exit codes: 0 ok, 2 bad usage or bad input (message names the file), 1 internal error.\n"};
+                            .n_opts = (int)(sizeof opts / sizeof opts[0]), .positional = &positional, .pos_names = "CORPUS MODELDIR", .min_pos = 2};
     int rc = ef_opt_parse(&spec, argc, argv);
     if (rc != EF_OPT_CONTINUE) return rc;
     if (seen_online && (seen_method || seen_nbest || seen_iters))
