@@ -7,23 +7,128 @@
 
 #include "synth/render_internal.h"
 
-/* Is (px, py) inside the inner-lip polygon of xy (even-odd rule)? */
-static int in_mouth(const double *xy, double px, double py)
+/* Is (px, py) inside the polygon poly of n points (even-odd rule)? */
+static int in_poly(const double *poly, int n, double px, double py)
 {
     int inside = 0;
-    for (int i = EF_MOUTH_INNER_BEGIN, j = EF_MOUTH_INNER_END - 1; i < EF_MOUTH_INNER_END; j = i++) {
-        const double xi = xy[2 * i], yi = xy[2 * i + 1], xj = xy[2 * j], yj = xy[2 * j + 1];
+    for (int i = 0, j = n - 1; i < n; j = i++) {
+        const double xi = poly[2 * i], yi = poly[2 * i + 1], xj = poly[2 * j], yj = poly[2 * j + 1];
         if ((yi > py) != (yj > py) && px < (xj - xi) * (py - yi) / (yj - yi) + xi) inside = !inside;
     }
     return inside;
 }
 
+/* The closed contour of the n points first.. of xy (in order) smoothed by Catmull-Rom
+ * subdivision, sub points per edge, tangents scaled by tension (0.5 = Catmull-Rom; less
+ * overshoots less at sharp corners): out gets n * sub points. */
+static void smooth_contour(const double *xy, int first, int n, int sub, double tension, double *out)
+{
+    for (int k = 0; k < n; k++) {
+        const int i0 = first + (k + n - 1) % n, i1 = first + k, i2 = first + (k + 1) % n, i3 = first + (k + 2) % n;
+        for (int s = 0; s < sub; s++) {
+            const double t = (double)s / sub, t2 = t * t, t3 = t2 * t;
+            const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t, h01 = -2 * t3 + 3 * t2, h11 = t3 - t2;
+            for (int c = 0; c < 2; c++) {
+                const double p0 = xy[2 * i0 + c], p1 = xy[2 * i1 + c], p2 = xy[2 * i2 + c], p3 = xy[2 * i3 + c];
+                const double m1 = tension * (p2 - p0), m2 = tension * (p3 - p1);
+                out[2 * (sub * k + s) + c] = h00 * p1 + h10 * m1 + h01 * p2 + h11 * m2;
+            }
+        }
+    }
+}
+
+enum { MOUTH_SUB = 4, MOUTH_N = 8 * MOUTH_SUB };
+
+/* Depth (px down the face from the line through p0 along the mouth) of the polyline pts
+ * (n points of xy, in order) at position u along the mouth (px from the centre cx, cy, along
+ * rx, ry): linear between the points, the end points' depth beyond them. */
+static double polyline_depth(const double *xy, const int *pts, int n, double cx, double cy, double rx, double ry,
+                             double dx, double dy, double ox, double oy, double u)
+{
+    double pu[8], pd[8];
+    for (int k = 0; k < n; k++) {
+        const double x = xy[2 * pts[k]], y = xy[2 * pts[k] + 1];
+        pu[k] = (x - cx) * rx + (y - cy) * ry;
+        pd[k] = (x - ox) * dx + (y - oy) * dy;
+    }
+    /* pts run from the image-left corner to the image-right one (pu increasing) */
+    if (u <= pu[0]) return pd[0];
+    for (int k = 0; k + 1 < n; k++)
+        if (u <= pu[k + 1]) {
+            const double w = pu[k + 1] - pu[k];
+            return w > 1e-9 ? pd[k] + (pd[k + 1] - pd[k]) * (u - pu[k]) / w : pd[k + 1];
+        }
+    return pd[n - 1];
+}
+
+/* The mouth's geometry for its shading (ef_rmesh_paint_mouth). */
+typedef struct {
+    const double *dst;
+    double dx, dy, rx, ry;  /* down the face; along the mouth toward image right */
+    double cx, cy, half_w;  /* the drawn inner corners' midpoint, half their distance */
+    double ulx, uly;        /* depths are measured below the line through the drawn 62 */
+    double half_w0, occ, jaw, up_h, lo_h;
+    double mid0, mid_c;     /* the lips' midline depth in the middle and at the corners */
+    double rim;             /* the rim shadow's width (px): 8 % of the opening, 0.8 .. 2.5 */
+} MouthGeom;
+
+static const int k_upper[5] = {60, 61, 62, 63, 64}, k_lower[5] = {60, 67, 66, 65, 64};
+
+/* The colour of the opening at (x, y) (RGB, not yet blended). */
+static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
+{
+    const double along = (x - g->cx) * g->rx + (y - g->cy) * g->ry; /* px along the mouth */
+    const double u = along / g->half_w;                              /* -1 .. 1 across */
+    const double depth = (x - g->ulx) * g->dx + (y - g->uly) * g->dy; /* px below the upper lip */
+    const double d_up = polyline_depth(g->dst, k_upper, 5, g->cx, g->cy, g->rx, g->ry, g->dx, g->dy, g->ulx, g->uly, along);
+    const double d_lo = polyline_depth(g->dst, k_lower, 5, g->cx, g->cy, g->rx, g->ry, g->dx, g->dy, g->ulx, g->uly, along);
+    const double v = fmin(1.0, fmax(0.0, (depth - d_up) / fmax(1.0, d_lo - d_up))); /* 0 upper lip .. 1 lower */
+    const double side = fmax(0.0, 1.0 - 0.55 * u * u);                             /* darker toward the corners */
+    /* the teeth's arc here: half the lips' midline parabola, and the dental arch turning back
+     * (up by 0.10 x the half width at the corners) */
+    const double au = fabs(along) / g->half_w0; /* along the teeth, in neutral half widths */
+    const double uu = fmin(1.0, u * u);
+    const double arc = 0.5 * (g->mid_c - g->mid0) * uu - 0.10 * g->half_w0 * fmin(1.0, au * au);
+    const double e_up = g->occ + arc, e_lo = g->occ + g->jaw + arc;
+    /* the gaps between the teeth (incisors, laterals, canines, premolars: about a quarter of
+     * the half mouth each, narrower toward the corners) darken a thin line, and each crown's
+     * edge is rounded (3.5 % of its height shorter at the gaps); the lateral incisors are a little
+     * shorter than the central ones */
+    const double gap_d = fmin(fmin(au, fabs(au - 0.30)), fmin(fabs(au - 0.55), fabs(au - 0.76)));
+    const double seam = 1.0 - 0.14 * fmax(0.0, 1.0 - gap_d * g->half_w0 / 0.8);
+    const double notch = 0.035 * exp(-gap_d * gap_d / (2 * 0.03 * 0.03)) + 0.03 * (au > 0.30 && au < 0.55);
+    if (depth < e_up - notch * g->up_h && depth >= e_up - g->up_h) {
+        /* upper teeth: brightest at the edge, darker toward the gum line and the corners */
+        const double t = (e_up - depth) / g->up_h; /* 0 edge .. 1 gum line */
+        const double shade = side * seam * (0.95 - 0.30 * t * t);
+        rgb[0] = 226 * shade, rgb[1] = 218 * shade, rgb[2] = 200 * shade;
+    } else if (depth < e_up - g->up_h) {
+        /* the gum above the upper teeth */
+        rgb[0] = 150 * side, rgb[1] = 62 * side, rgb[2] = 66 * side;
+    } else if (depth >= e_lo + notch * g->lo_h && depth < e_lo + g->lo_h) {
+        /* lower teeth: a little darker (in the upper teeth's shadow), darker downward */
+        const double t = (depth - e_lo) / g->lo_h;
+        const double shade = side * seam * (0.82 - 0.30 * t * t);
+        rgb[0] = 220 * shade, rgb[1] = 210 * shade, rgb[2] = 192 * shade;
+    } else {
+        const double t = fmax(0.0, (v - 0.55) / 0.45); /* tongue toward the lower lip */
+        const double shade = 0.55 + 0.45 * side;
+        rgb[0] = (38 + 90 * t) * shade, rgb[1] = (14 + 28 * t) * shade, rgb[2] = (18 + 30 * t) * shade;
+    }
+    /* the lips' shadow along the rim: the upper lip's deeper than the lower's */
+    const double sh = 1.0 - 0.25 * exp(-fmax(0.0, depth - d_up) / g->rim) - 0.12 * exp(-fmax(0.0, d_lo - depth) / g->rim);
+    for (int c = 0; c < 3; c++) rgb[c] *= sh;
+}
+
 /* Paints the mouth opening of dst into out: a dark cavity, the upper teeth down to the
  * neutral's mouth line and the lower teeth below it moved with the jaw (where the opening
- * uncovers them), the gum above the upper teeth, the tongue toward the lower lip; edges
- * anti-aliased by 4x4 supersampling. The shading depends only on dst (same FAPs, same
- * pixels). Nothing is painted unless the opening exceeds the neutral's by a pixel, so the
- * neutral target reproduces the neutral image. Returns the number of pixels touched. */
+ * uncovers them), their edges following the lips' arc and the dental arch, the gum above the
+ * upper teeth, the tongue toward the lower lip, the lips' shadow along the opening's rim; the
+ * opening is the inner-lip contour smoothed (Catmull-Rom, united with the straight polygon so
+ * no lip pixel between them is left unpainted), edges anti-aliased by 4x4 supersampling. The
+ * shading depends only on dst (same FAPs, same pixels). Nothing is painted unless the opening
+ * exceeds the neutral's by a pixel, so the neutral target reproduces the neutral image.
+ * Returns the number of pixels touched. */
 int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out)
 {
     double dx, dy;
@@ -34,69 +139,64 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out)
     const double open = (dst[2 * 66] - dst[2 * 62]) * dx + (dst[2 * 66 + 1] - dst[2 * 62 + 1]) * dy;
     const double open0 = (src[2 * 66] - src[2 * 62]) * dx + (src[2 * 66 + 1] - src[2 * 62 + 1]) * dy;
     if (!(open - fmax(0.0, open0) > 0.75)) return 0; /* not opened beyond the neutral by a pixel */
+    double poly[2 * MOUTH_N], straight[2 * 8];
+    smooth_contour(dst, EF_MOUTH_INNER_BEGIN, 8, MOUTH_SUB, 0.35, poly);
+    memcpy(straight, dst + 2 * EF_MOUTH_INNER_BEGIN, sizeof straight);
     double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-    for (int i = EF_MOUTH_INNER_BEGIN; i < EF_MOUTH_INNER_END; i++) {
-        x0 = fmin(x0, dst[2 * i]), x1 = fmax(x1, dst[2 * i]);
-        y0 = fmin(y0, dst[2 * i + 1]), y1 = fmax(y1, dst[2 * i + 1]);
+    for (int i = 0; i < MOUTH_N; i++) {
+        x0 = fmin(x0, poly[2 * i]), x1 = fmax(x1, poly[2 * i]);
+        y0 = fmin(y0, poly[2 * i + 1]), y1 = fmax(y1, poly[2 * i + 1]);
+    }
+    for (int i = 0; i < 8; i++) {
+        x0 = fmin(x0, straight[2 * i]), x1 = fmax(x1, straight[2 * i]);
+        y0 = fmin(y0, straight[2 * i + 1]), y1 = fmax(y1, straight[2 * i + 1]);
     }
     const int ix0 = (int)fmax(0, floor(x0)), ix1 = (int)fmin(out->width - 1, ceil(x1));
     const int iy0 = (int)fmax(0, floor(y0)), iy1 = (int)fmin(out->height - 1, ceil(y1));
-    /* depths are measured below the drawn upper-lip line (through 62, along the mouth) */
-    const double ulx = dst[2 * 62], uly = dst[2 * 62 + 1];
     /* The teeth belong to the skull and the jaw, not to the lips: the upper incisors' edge lies
      * on the neutral's mouth line (the middle of its inner lips 62/66), the lower incisors' edge
      * on that line moved down with the chin (8). Lips retracted with the jaw nearly closed (a
      * smile) show both rows; an open jaw shows the cavity between them. Crown heights from the
-     * neutral mouth width (teeth do not stretch with the lips). */
-    const double half_w0 = 0.5 * fmax(1.0, hypot(src[2 * 64] - src[2 * 60], src[2 * 64 + 1] - src[2 * 60 + 1]));
-    const double occ = (0.5 * (src[2 * 62] + src[2 * 66]) - ulx) * dx + (0.5 * (src[2 * 62 + 1] + src[2 * 66 + 1]) - uly) * dy;
-    const double jaw = fmax(0.0, (dst[2 * 8] - src[2 * 8]) * dx + (dst[2 * 8 + 1] - src[2 * 8 + 1]) * dy);
-    const double up_h = 0.40 * half_w0, lo_h = 0.32 * half_w0; /* visible crowns: upper, lower */
-    const double lo_top = occ + jaw;                           /* the lower incisors' edge */
+     * neutral mouth width (teeth do not stretch with the lips). Seen from the front the rows
+     * are arcs, not a band (mouth_colour). */
+    MouthGeom g = {.dst = dst, .dx = dx, .dy = dy, .rx = rx, .ry = ry, .cx = cx, .cy = cy, .half_w = half_w};
+    g.ulx = dst[2 * 62], g.uly = dst[2 * 62 + 1];
+    g.half_w0 = 0.5 * fmax(1.0, hypot(src[2 * 64] - src[2 * 60], src[2 * 64 + 1] - src[2 * 60 + 1]));
+    g.occ = (0.5 * (src[2 * 62] + src[2 * 66]) - g.ulx) * dx + (0.5 * (src[2 * 62 + 1] + src[2 * 66 + 1]) - g.uly) * dy;
+    g.jaw = fmax(0.0, (dst[2 * 8] - src[2 * 8]) * dx + (dst[2 * 8 + 1] - src[2 * 8 + 1]) * dy);
+    g.up_h = 0.40 * g.half_w0, g.lo_h = 0.32 * g.half_w0;
+    g.mid0 = 0.5 * (polyline_depth(dst, k_upper, 5, cx, cy, rx, ry, dx, dy, g.ulx, g.uly, 0) +
+                    polyline_depth(dst, k_lower, 5, cx, cy, rx, ry, dx, dy, g.ulx, g.uly, 0));
+    g.mid_c = 0.5 * ((dst[2 * 60] - g.ulx) * dx + (dst[2 * 60 + 1] - g.uly) * dy + (dst[2 * 64] - g.ulx) * dx +
+                     (dst[2 * 64 + 1] - g.uly) * dy);
+    g.rim = fmin(2.5, fmax(0.8, 0.08 * open));
     uint8_t *px = ef_image_u8(out);
     const int ch = out->channels;
     int touched = 0;
     for (int y = iy0; y <= iy1; y++)
         for (int x = ix0; x <= ix1; x++) {
+            /* shaded per subsample: the teeth's edges, the gum line and the rim are as smooth
+             * as the opening's outline */
             int hits = 0;
+            double rgb[3] = {0, 0, 0};
             for (int sy = 0; sy < 4; sy++)
-                for (int sx = 0; sx < 4; sx++) hits += in_mouth(dst, x + (sx - 1.5) / 4, y + (sy - 1.5) / 4);
+                for (int sx = 0; sx < 4; sx++) {
+                    const double qx = x + (sx - 1.5) / 4, qy = y + (sy - 1.5) / 4;
+                    if (!(in_poly(poly, MOUTH_N, qx, qy) || in_poly(straight, 8, qx, qy))) continue;
+                    hits++;
+                    double c3[3];
+                    mouth_colour(&g, qx, qy, c3);
+                    for (int c = 0; c < 3; c++) rgb[c] += c3[c];
+                }
             if (!hits) continue;
             const double cov = hits / 16.0;
-            const double u = ((x - cx) * rx + (y - cy) * ry) / half_w;      /* -1 .. 1 across */
-            const double depth = (x - ulx) * dx + (y - uly) * dy;           /* px below the upper lip */
-            const double v = fmin(1.0, fmax(0.0, depth / open));            /* 0 upper lip .. 1 lower */
-            const double side = fmax(0.0, 1.0 - 0.55 * u * u);             /* darker toward the corners */
-            double rgb[3];
-            /* the gaps between the teeth (incisors, laterals, canines, premolars: about a
-             * quarter of the half mouth each, narrower toward the corners) darken a thin line */
-            const double au = fabs(u) * half_w / half_w0;
-            const double gap_d = fmin(fmin(fabs(au), fabs(au - 0.30)), fmin(fabs(au - 0.55), fabs(au - 0.76)));
-            const double seam = 1.0 - 0.14 * fmax(0.0, 1.0 - gap_d * half_w0 / 0.8);
-            if (depth < occ && depth >= occ - up_h) {
-                /* upper teeth: brightest at the edge, darker toward the gum line and the corners */
-                const double g = (occ - depth) / up_h; /* 0 edge .. 1 gum line */
-                const double shade = side * seam * (0.95 - 0.30 * g * g);
-                rgb[0] = 226 * shade, rgb[1] = 218 * shade, rgb[2] = 200 * shade;
-            } else if (depth < occ) {
-                /* the gum above the upper teeth */
-                rgb[0] = 150 * side, rgb[1] = 62 * side, rgb[2] = 66 * side;
-            } else if (depth >= lo_top && depth < lo_top + lo_h) {
-                /* lower teeth: a little darker (in the upper teeth's shadow), darker downward */
-                const double g = (depth - lo_top) / lo_h;
-                const double shade = side * seam * (0.82 - 0.30 * g * g);
-                rgb[0] = 220 * shade, rgb[1] = 210 * shade, rgb[2] = 192 * shade;
-            } else {
-                const double t = fmax(0.0, (v - 0.55) / 0.45); /* tongue toward the lower lip */
-                const double shade = 0.55 + 0.45 * side;
-                rgb[0] = (38 + 90 * t) * shade, rgb[1] = (14 + 28 * t) * shade, rgb[2] = (18 + 30 * t) * shade;
-            }
+            for (int c = 0; c < 3; c++) rgb[c] /= hits;
             uint8_t *p = px + ((size_t)y * out->width + x) * ch;
             if (ch == 3) {
                 for (int c = 0; c < 3; c++) p[c] = (uint8_t)lround(p[c] * (1 - cov) + rgb[c] * cov);
             } else {
-                const double g = 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2];
-                p[0] = (uint8_t)lround(p[0] * (1 - cov) + g * cov);
+                const double l = 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2];
+                p[0] = (uint8_t)lround(p[0] * (1 - cov) + l * cov);
             }
             touched++;
         }
@@ -107,30 +207,9 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out)
 
 /* The eye opening of xy (points first..first+5 of an eye, the contour 36-41 or 42-47) as a
  * polygon smoothed by Catmull-Rom subdivision (4 points per contour edge): out gets 24 points. */
-static void eye_polygon(const double *xy, int first, double *out)
-{
-    for (int k = 0; k < 6; k++) {
-        const int i0 = first + (k + 5) % 6, i1 = first + k, i2 = first + (k + 1) % 6, i3 = first + (k + 2) % 6;
-        for (int s = 0; s < 4; s++) {
-            const double t = s / 4.0, t2 = t * t, t3 = t2 * t;
-            for (int c = 0; c < 2; c++) {
-                const double p0 = xy[2 * i0 + c], p1 = xy[2 * i1 + c], p2 = xy[2 * i2 + c], p3 = xy[2 * i3 + c];
-                out[2 * (4 * k + s) + c] =
-                    0.5 * (2 * p1 + (-p0 + p2) * t + (2 * p0 - 5 * p1 + 4 * p2 - p3) * t2 + (-p0 + 3 * p1 - 3 * p2 + p3) * t3);
-            }
-        }
-    }
-}
+static void eye_polygon(const double *xy, int first, double *out) { smooth_contour(xy, first, 6, 4, 0.5, out); }
 
-static int in_poly24(const double *poly, double x, double y)
-{
-    int inside = 0;
-    for (int i = 0, j = 23; i < 24; j = i++) {
-        const double xi = poly[2 * i], yi = poly[2 * i + 1], xj = poly[2 * j], yj = poly[2 * j + 1];
-        if ((yi > y) != (yj > y) && x < (xj - xi) * (y - yi) / (yj - yi) + xi) inside = !inside;
-    }
-    return inside;
-}
+static int in_poly24(const double *poly, double x, double y) { return in_poly(poly, 24, x, y); }
 
 int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neutral, EfImage *out)
 {
