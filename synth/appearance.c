@@ -5,7 +5,8 @@
  * neutral face, in its own pixels), scaled by an activation measured on the drawn landmarks
  * (the FAPs fapgen reads back from them) and applied multiplicatively to the neutral texture,
  * which the warp then moves with the skin (an expression ratio image, Liu, Shan & Zhang 2001):
- *   forehead   horizontal lines when the brows rise (AU 1+2; FAP 31/33/35, each side)
+ *   forehead   horizontal lines when the brows rise: in the middle with the inner brows (AU 1;
+ *              FAP 31 mostly), to the sides with the outer brows (AU 2; FAP 35, 33), each side
  *   glabella   vertical furrows and the nasion fold between lowered brows (AU 4; FAP 31, 37)
  *   nose       wrinkles on the sides of the nose bridge (AU 9; FAP 61 with the lip corners not raised)
  *   smile      the real smiles' ratio image: deeper nasolabial folds, raised lighter cheeks, the
@@ -15,6 +16,11 @@
  *   depressor  the fold below a lowered lip corner (AU 15; FAP 59 lowered, each side)
  *   lids       the lower-lid crease of tightened lids (AU 7; FAP 21, each side)
  *   brow shade the shadow a lowered brow casts on the upper lid (AU 4; FAP 31/33, each side)
+ *   nasolabial the furrow from the nose wing past the lip corner deepened, the cheek bunched
+ *              above it (AU 9+10; the upper lip raised, FAP 51 up, and the nose wings, FAP 61;
+ *              less where the smile's ratio image already draws the fold)
+ *   pressed    lips pressed together (AU 23/24; the lower lip pushed up, FAP 52, the jaw
+ *              closed): the lip line darkened, the red of the lips narrowed toward the skin's
  * The profiles and strengths of the procedural units are project choices after the FACS
  * manual's descriptions, looked at on the shared faces; the smile's are measured. */
 #include <math.h>
@@ -31,10 +37,11 @@
 /* internal fields: the public units split by side where the activation is per side */
 enum {
     F_FOREHEAD_R, F_FOREHEAD_L, F_GLABELLA, F_NOSE, F_SMILE_R, F_SMILE_L, F_CHIN, F_DEPR_R, F_DEPR_L,
-    F_LIDS_R, F_LIDS_L, F_SHADE_R, F_SHADE_L, N_FIELDS
+    F_LIDS_R, F_LIDS_L, F_SHADE_R, F_SHADE_L, F_FHMID_R, F_FHMID_L, F_NASOLAB_R, F_NASOLAB_L, F_PRESS, N_FIELDS
 };
-/* public unit of each field (render.h EF_SYNTH_APP_UNITS order) */
-static const int k_unit_of[N_FIELDS] = {0, 0, 1, 2, 3, 3, 4, 5, 5, 6, 6, 7, 7};
+/* public unit of each field (render.h EF_SYNTH_APP_UNITS order): the forehead's lateral
+ * (F_FOREHEAD_*) and middle (F_FHMID_*) parts are one unit */
+static const int k_unit_of[N_FIELDS] = {0, 0, 1, 2, 3, 3, 4, 5, 5, 6, 6, 7, 7, 0, 0, 8, 8, 9};
 
 typedef struct {
     int x0, y0, w, h; /* box in the neutral image */
@@ -186,8 +193,10 @@ static double brow_t(const EfRAppearance *a, double s)
     return 0.5 * (pt[4] + pt[5]);
 }
 
-/* forehead lines above one side's brow (side -1 = subject's right, image left; +1 left) */
-static int build_forehead(EfRAppearance *a, Field *fd, int side)
+/* forehead lines above one side's brow (side -1 = subject's right, image left; +1 left):
+ * part 0 the middle (over the inner brow, |s| below 0.2 eye distances, fading out by 0.55),
+ * part 1 the rest (over the middle and outer brow); the two parts sum to the whole */
+static int build_forehead(EfRAppearance *a, Field *fd, int side, int part)
 {
     const double ends[2] = {side < 0 ? -0.95 : 0.0, side < 0 ? 0.0 : 0.95};
     const double top = fmin(brow_t(a, -0.5), brow_t(a, 0.5)) - 0.85;
@@ -209,7 +218,8 @@ static int build_forehead(EfRAppearance *a, Field *fd, int side)
             st[2 * k + 1] = (1 - flat) * brow_t(a, s) + flat * mid - h + 0.012 * vnoise(s * 6, 11 + j);
             const double on_side = side < 0 ? (s <= 0.02) : (s >= -0.02);
             const double taper = fmax(0.0, 1 - pow(fabs(s) / (0.95 - 0.06 * j), 4));
-            w[k] = on_side ? taper * fmax(0.0, 0.7 + 0.45 * vnoise(s * 4.5, 31 + j)) : 0.0;
+            const double e = fmin(1.0, fmax(0.0, (fabs(s) - 0.2) / 0.35)), inner = 1 - e * e * (3 - 2 * e);
+            w[k] = on_side ? taper * fmax(0.0, 0.7 + 0.45 * vnoise(s * 4.5, 31 + j)) * (part ? 1 - inner : inner) : 0.0;
         }
         add_crease(fd, &a->f, st, w, NP, 0.011, 0.20 - 0.02 * j, 0.30);
     }
@@ -431,6 +441,95 @@ static int build_shade(EfRAppearance *a, Field *fd, int side)
     return 0;
 }
 
+/* the nasolabial furrow deepened by the upper lip's raise and the nose wings' pull (AU 9+10),
+ * one side: a dark fold from beside the nose wing to outside the lip corner, the cheek's
+ * bunched skin lighter above it, wider than the fine creases (the fold is a broad valley) */
+static int build_nasolabial(EfRAppearance *a, Field *fd, int side)
+{
+    const int wing = side < 0 ? 31 : 35, corner = side < 0 ? 48 : 54;
+    double sw, tw, sc, tc;
+    pt_st(a, wing, &sw, &tw), pt_st(a, corner, &sc, &tc);
+    /* from above and outside the wing, bowing out, to below and outside the corner */
+    const double st0[8] = {sw + side * 0.06, tw - 0.10, sw + side * 0.13, tw + 0.06, sc + side * 0.10, 0.5 * (tw + tc) + 0.10,
+                           sc + side * 0.07, tc + 0.12};
+    double st[8];
+    memcpy(st, st0, sizeof st);
+    double box[4] = {fmin(st[0], fmin(st[2], st[4])), tw - 0.12, fmax(st[0], fmax(st[2], st[4])), tc + 0.14};
+    double x0, y0, x1, y1;
+    st_box(&a->f, box, 2, 0.12, &x0, &y0, &x1, &y1);
+    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    if (side < 0) { /* drawn downward on the subject's left: + normal toward the mouth on both */
+        for (int k = 0; k < 4; k++) st[2 * k] = st0[2 * (3 - k)], st[2 * k + 1] = st0[2 * (3 - k) + 1];
+    }
+    const double w[4] = {0.5, 1.0, 0.9, 0.3};
+    add_crease(fd, &a->f, st, w, 4, 0.028, 0.30, 0.0);
+    /* the cheek bunched above the fold, outside it */
+    add_blob(fd, &a->f, sw + side * 0.30, tw + 0.02, 0.12, 0.08, 0.05);
+    return 0;
+}
+
+/* lips pressed together (AU 23/24): the line between them darkened and the lips' red moved
+ * toward the skin around the mouth (pressed lips narrow and pale) */
+static int build_press(EfRAppearance *a, Field *fd, const EfImage *img)
+{
+    double s48, t48, s54, t54, s51, t51, s57, t57;
+    pt_st(a, 48, &s48, &t48), pt_st(a, 54, &s54, &t54), pt_st(a, 51, &s51, &t51), pt_st(a, 57, &s57, &t57);
+    double box[4] = {s48, t51, s54, t57};
+    double x0, y0, x1, y1;
+    st_box(&a->f, box, 2, 0.06, &x0, &y0, &x1, &y1);
+    if (field_alloc(fd, a, x0, y0, x1, y1, 3)) return EF_ERR_NOMEM;
+    if (!fd->g) return 0;
+    /* the skin's colour: the mean over a band 0.06 .. 0.14 eye distances below the lower lip */
+    const uint8_t *px = ef_image_u8(img);
+    const int ch = img->channels;
+    double skin[3] = {0, 0, 0};
+    int ns = 0;
+    for (int yy = 0; yy < fd->h; yy++)
+        for (int xx = 0; xx < fd->w; xx++) {
+            double s, t;
+            to_st(&a->f, fd->x0 + xx, fd->y0 + yy, &s, &t);
+            if (t < t57 + 0.01 || s < s51 - 0.25 || s > s51 + 0.25) continue;
+            const uint8_t *p = px + ((size_t)(fd->y0 + yy) * a->W + fd->x0 + xx) * ch;
+            for (int c = 0; c < 3; c++) skin[c] += p[ch == 3 ? c : 0];
+            ns++;
+        }
+    if (ns < 4) return 0;
+    for (int c = 0; c < 3; c++) skin[c] /= ns;
+    /* the lips: inside the outer lip contour 48..59 */
+    double poly[2 * 12];
+    for (int i = 0; i < 12; i++) poly[2 * i] = a->neutral.x[48 + i], poly[2 * i + 1] = a->neutral.y[48 + i];
+    for (int yy = 0; yy < fd->h; yy++)
+        for (int xx = 0; xx < fd->w; xx++) {
+            const double x = fd->x0 + xx, y = fd->y0 + yy;
+            int inside = 0;
+            for (int i = 0, j = 11; i < 12; j = i++) {
+                const double xi = poly[2 * i], yi = poly[2 * i + 1], xj = poly[2 * j], yj = poly[2 * j + 1];
+                if ((yi > y) != (yj > y) && x < (xj - xi) * (y - yi) / (yj - yi) + xi) inside = !inside;
+            }
+            if (!inside) continue;
+            const uint8_t *p = px + ((size_t)y * a->W + (size_t)x) * ch;
+            for (int c = 0; c < 3; c++) {
+                const double v = fmax(1.0, p[ch == 3 ? c : 0]);
+                fd->g[((size_t)yy * fd->w + xx) * 3 + c] += (float)(0.35 * log(skin[c] / v));
+            }
+        }
+    /* the lip line: along the inner lips' midline 60 .. 64 */
+    double st[10], w[5];
+    for (int k = 0; k < 5; k++) {
+        const int u = 60 + k, l = k == 0 ? 60 : k == 4 ? 64 : 68 - k;
+        to_st(&a->f, 0.5 * (a->neutral.x[u] + a->neutral.x[l]), 0.5 * (a->neutral.y[u] + a->neutral.y[l]), &st[2 * k], &st[2 * k + 1]);
+        w[k] = k == 0 || k == 4 ? 0.4 : 1.0;
+    }
+    /* add_crease writes channel 0 of 1-channel fields: draw into a scratch luma field */
+    Field line = {0};
+    if (field_alloc(&line, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    add_crease(&line, &a->f, st, w, 5, 0.012, 0.30, 0.0);
+    for (size_t i = 0; i < (size_t)fd->w * fd->h; i++)
+        for (int c = 0; c < 3; c++) fd->g[i * 3 + c] += line.g ? line.g[i] : 0.0f;
+    free(line.g);
+    return 0;
+}
+
 EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, const EfRFrame *f)
 {
     EfRAppearance *a = ef_calloc(1, sizeof *a);
@@ -439,8 +538,13 @@ EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, co
     a->f = *f;
     a->W = img->width, a->H = img->height, a->channels = img->channels;
     if (ef_fapgen_fapu(neutral, &a->fapu) != 0) goto fail;
-    int rc = build_forehead(a, &a->fields[F_FOREHEAD_R], -1);
-    if (!rc) rc = build_forehead(a, &a->fields[F_FOREHEAD_L], 1);
+    int rc = build_forehead(a, &a->fields[F_FOREHEAD_R], -1, 1);
+    if (!rc) rc = build_forehead(a, &a->fields[F_FOREHEAD_L], 1, 1);
+    if (!rc) rc = build_forehead(a, &a->fields[F_FHMID_R], -1, 0);
+    if (!rc) rc = build_forehead(a, &a->fields[F_FHMID_L], 1, 0);
+    if (!rc) rc = build_nasolabial(a, &a->fields[F_NASOLAB_R], -1);
+    if (!rc) rc = build_nasolabial(a, &a->fields[F_NASOLAB_L], 1);
+    if (!rc) rc = build_press(a, &a->fields[F_PRESS], img);
     if (!rc) rc = build_glabella(a, &a->fields[F_GLABELLA]);
     if (!rc) rc = build_nose(a, &a->fields[F_NOSE]);
     if (!rc) rc = build_smile(a, &a->fields[F_SMILE_R], &a->fields[F_SMILE_L]);
@@ -490,10 +594,14 @@ static void field_acts(const EfRAppearance *a, const EfShape *drawn, double *fa)
     unsigned char mask[EF_FAP_COUNT];
     ef_fapgen_measure(&a->neutral, &a->fapu, drawn, v, mask);
 #define F(id) v[(id) - 1]
-    /* brows raised (ENS): lines from 20 FAPU, full at 160 (the real surprise / brows-up
-     * windows of docs/simulate.md raise the brows 90-200) */
-    fa[F_FOREHEAD_R] = clamp01x((0.45 * F(32) + 0.3 * F(34) + 0.25 * F(36) - 20) / 140, 1.5);
-    fa[F_FOREHEAD_L] = clamp01x((0.45 * F(31) + 0.3 * F(33) + 0.25 * F(35) - 20) / 140, 1.5);
+    /* brows raised (ENS): lines from 15 FAPU, full at 125 (the real surprise / brows-up
+     * windows of docs/simulate.md raise the brows 90-200); the middle of the forehead with the
+     * inner brow (AU 1: a sad or fearful inner raise with the outer brow level or lowered
+     * lines only the middle), the sides with the outer brow (AU 2) */
+    fa[F_FHMID_R] = clamp01x((0.75 * F(32) + 0.25 * F(34) - 15) / 110, 1.5);
+    fa[F_FHMID_L] = clamp01x((0.75 * F(31) + 0.25 * F(33) - 15) / 110, 1.5);
+    fa[F_FOREHEAD_R] = clamp01x((0.6 * F(36) + 0.4 * F(34) - 15) / 110, 1.5);
+    fa[F_FOREHEAD_L] = clamp01x((0.6 * F(35) + 0.4 * F(33) - 15) / 110, 1.5);
     /* inner brows lowered and drawn together (ENS / ES) */
     const double lower = fmax(0.0, -0.5 * (F(31) + F(32))), squeeze = fmax(0.0, 0.5 * (F(37) + F(38)));
     fa[F_GLABELLA] = clamp01x((lower + 1.5 * squeeze - 10) / 90, 1.5);
@@ -514,6 +622,13 @@ static void field_acts(const EfRAppearance *a, const EfShape *drawn, double *fa)
     /* the lower lid raised (IRISD) beyond what the smile's own ratio image already holds */
     fa[F_LIDS_R] = clamp01x((F(22) - 30) / 150, 1.5) * clamp01x(1 - fa[F_SMILE_R], 1);
     fa[F_LIDS_L] = clamp01x((F(21) - 30) / 150, 1.5) * clamp01x(1 - fa[F_SMILE_L], 1);
+    /* the upper lip raised (MNS, FAP 51 negative) and the nose wings pulled (ENS): the
+     * nasolabial furrow, less where the smile's ratio image draws it */
+    const double lip_up = fmax(0.0, -F(51));
+    fa[F_NASOLAB_R] = clamp01x((0.5 * lip_up + F(62) - 30) / 150, 1.5) * clamp01x(1 - fa[F_SMILE_R], 1);
+    fa[F_NASOLAB_L] = clamp01x((0.5 * lip_up + F(61) - 30) / 150, 1.5) * clamp01x(1 - fa[F_SMILE_L], 1);
+    /* the lower lip pushed up against the upper (MNS) with the jaw closed (MNS) */
+    fa[F_PRESS] = clamp01x((F(52) - 60) / 200, 1.5) * clamp01x(1 - fmax(0.0, F(3)) / 150, 1);
     /* the brow lowered (ENS) */
     fa[F_SHADE_R] = clamp01x((-0.6 * F(32) - 0.4 * F(34) - 10) / 90, 1.5);
     fa[F_SHADE_L] = clamp01x((-0.6 * F(31) - 0.4 * F(33) - 10) / 90, 1.5);

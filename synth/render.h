@@ -57,9 +57,10 @@ extern "C" {
 /* The points that may move: the landmarks and the skin points (indices below this). */
 #define EF_SYNTH_MOVING_PTS (EF_SHAPE_N + EF_SYNTH_SKIN_PTS)
 /* Appearance units (synth/appearance.c, docs/rendering.md): forehead lines, glabella furrows,
- * nose wrinkles, the smile (nasolabial fold, raised cheeks, lower-lid bulge, crow's feet), chin
- * boss, lip-corner depressor fold. */
-#define EF_SYNTH_APP_UNITS 8
+ * nose wrinkles, the smile (nasolabial fold, raised cheeks, lower-lid bulge), chin boss,
+ * lip-corner depressor fold, lower-lid crease, brow shade, the nasolabial furrow of a raised
+ * upper lip, pressed lips. */
+#define EF_SYNTH_APP_UNITS 10
 
 /* What the renderer draws: geometry and the appearance changes an expression brings (wrinkles,
  * folds, bulges: the default), or geometry only. */
