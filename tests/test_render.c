@@ -692,6 +692,164 @@ static void test_eyes_open_over_a_fixed_eyeball(void **state)
     assert_true(tested >= 6);
 }
 
+/* Mean over a face-frame box (s0..s1 along the eyes, t0..t1 down, eye distances from the
+ * eye-centre midpoint of n) of channel c (0..2) minus k x channel 1 of img: luma when c < 0. */
+static double frame_mean(const EfImage *img, const EfShape *n, double s0, double s1, double t0, double t1, int c, double k)
+{
+    double rx, ry, lx, ly;
+    ef_shape_eye_centres(n, &rx, &ry, &lx, &ly);
+    const double iod = hypot(lx - rx, ly - ry), ux = (lx - rx) / iod, uy = (ly - ry) / iod, ox = 0.5 * (rx + lx),
+                 oy = 0.5 * (ry + ly);
+    double sum = 0;
+    int cnt = 0;
+    for (int y = 0; y < img->height; y++)
+        for (int x = 0; x < img->width; x++) {
+            const double s = ((x - ox) * ux + (y - oy) * uy) / iod, t = ((x - ox) * -uy + (y - oy) * ux) / iod;
+            if (s < s0 || s > s1 || t < t0 || t > t1) continue;
+            const uint8_t *p = ef_image_u8(img) + ((size_t)y * img->width + x) * 3;
+            sum += c < 0 ? 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2] : p[c] - k * p[1];
+            cnt++;
+        }
+    return cnt ? sum / cnt : 0;
+}
+
+/* Renders f with the appearance on (full) and off; returns full - none of measure(). */
+typedef double (*Measure)(const EfImage *img, const EfShape *n, const EfShape *drawn);
+
+static double app_diff(EfSynthRenderer *r, const EfShape *n, const double f[12], EfImage *out, Measure m)
+{
+    assert_int_equal(ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_FULL), 0);
+    assert_int_equal(ef_synth_renderer_fap(r, NULL, f, out, NULL), 0);
+    const double full = m(out, n, ef_synth_renderer_drawn_shape(r));
+    assert_int_equal(ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_NONE), 0);
+    assert_int_equal(ef_synth_renderer_fap(r, NULL, f, out, NULL), 0);
+    const double none = m(out, n, ef_synth_renderer_drawn_shape(r));
+    assert_int_equal(ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_FULL), 0);
+    return full - none;
+}
+
+/* the middle of the forehead's crease energy, and the sides' (both sides averaged) */
+static double fh_mid(const EfImage *img, const EfShape *n, const EfShape *d)
+{
+    (void)d;
+    return crease_energy(img, n, -0.18, 0.18, -1.05, -0.5);
+}
+static double fh_side(const EfImage *img, const EfShape *n, const EfShape *d)
+{
+    (void)d;
+    return 0.5 * (crease_energy(img, n, -0.95, -0.65, -1.0, -0.55) + crease_energy(img, n, 0.65, 0.95, -1.0, -0.55));
+}
+/* the nasolabial furrows' luma: beside the nose wings, down to the lip corners (both sides) */
+static double nasolab(const EfImage *img, const EfShape *n, const EfShape *d)
+{
+    (void)d;
+    return 0.5 * (frame_mean(img, n, -0.55, -0.3, 0.6, 1.0, -1, 0) + frame_mean(img, n, 0.3, 0.55, 0.6, 1.0, -1, 0));
+}
+/* the lips' redness (R - G) over the middle of the mouth, between the neutral's lips */
+static double lip_red(const EfImage *img, const EfShape *n, const EfShape *d)
+{
+    (void)d;
+    double rx, ry, lx, ly;
+    ef_shape_eye_centres(n, &rx, &ry, &lx, &ly);
+    const double iod = hypot(lx - rx, ly - ry), oy = 0.5 * (ry + ly);
+    const double t51 = (n->y[51] - oy) / iod, t57 = (n->y[57] - oy) / iod;
+    return frame_mean(img, n, -0.2, 0.2, t51 + 0.01, t57 - 0.01, 0, 1.0);
+}
+
+/* The cues of the action units the FAPs stand for, each the appearance's alone (full render
+ * minus geometry-only, the same warp) on 6 London faces, rising with its FAP, zero FAPs the
+ * neutral byte for byte:
+ *   AU 1 (inner brow raised, FAP 31 = 40, 80, 120 with the outer brow lowered, FAP 35 = -50,
+ *        as in sadness): lines in the middle of the forehead, rising, and more there than on
+ *        its sides (the outer brows do not rise: no lines there);
+ *   AU 9+10 (upper lip raised, FAP 51 = -60, -120, -180 with the nose wings, FAP 61 = 90): the
+ *        nasolabial furrows darker, more at each step;
+ *   AU 23/24 (lower lip pushed up, FAP 52 = 100, 200, 300, jaw closed): the lips less red. */
+static void test_action_unit_cues_rise_with_their_faps(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    int tested = 0;
+    for (int id = 1; id <= 8 && tested < 6; id++) {
+        EfShape n;
+        EfImage *img;
+        EfSynthRenderer *r = london_renderer(data, id, &img, &n);
+        if (!r) continue;
+        EfImage *out = ef_image_clone(img);
+        const double zero[12] = {0};
+        assert_int_equal(ef_synth_renderer_fap(r, NULL, zero, out, NULL), 0);
+        assert_memory_equal(ef_image_u8(out), ef_image_u8(img), (size_t)img->width * img->height * 3);
+        double mid[4] = {0}, side[4] = {0}, nl[4] = {0}, red[4] = {0};
+        for (int k = 1; k <= 3; k++) {
+            double f[12] = {0};
+            f[3] = 40.0 * k, f[5] = -50; /* FAP 31, 35 */
+            mid[k] = app_diff(r, &n, f, out, fh_mid);
+            side[k] = app_diff(r, &n, f, out, fh_side);
+            double g[12] = {0};
+            g[7] = -60.0 * k, g[11] = 90; /* FAP 51, 61 */
+            nl[k] = app_diff(r, &n, g, out, nasolab);
+            double h[12] = {0};
+            h[8] = 100.0 * k; /* FAP 52 */
+            red[k] = app_diff(r, &n, h, out, lip_red);
+        }
+        fprintf(stderr, "London %03d AU1 mid %.1f %.1f %.1f (sides %.1f %.1f %.1f); AU9+10 nasolabial luma %.2f %.2f %.2f; "
+                        "AU23/24 lip R-G %.2f %.2f %.2f\n",
+                id, mid[1], mid[2], mid[3], side[1], side[2], side[3], nl[1], nl[2], nl[3], red[1], red[2], red[3]);
+        for (int k = 1; k <= 3; k++) {
+            assert_true(mid[k] > mid[k - 1]);
+            assert_true(nl[k] < nl[k - 1]);
+            assert_true(red[k] < red[k - 1]);
+        }
+        assert_true(mid[3] > 15);          /* luma^2 */
+        assert_true(mid[3] > 3 * side[3]); /* the middle, not the sides */
+        assert_true(nl[3] < -3);           /* luma, over a band 4 times the furrow's width */
+        assert_true(red[3] < -2.5);
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+        tested++;
+    }
+    assert_true(tested >= 6);
+}
+
+/* The teeth follow the lips' arc: in single_face's smile (test_smile_shows_teeth's FAPs) the
+ * upper teeth's lower edge (the last bright pixel going down each column from the drawn upper
+ * lip) lies higher toward the raised corners than in the middle, by more than a pixel: an arc,
+ * not a straight band. */
+static void test_teeth_follow_the_lip_arc(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    double f[12] = {0};
+    EfShape n;
+    EfImage *img;
+    EfSynthRenderer *r = single_face_renderer(data, &n, &img);
+    EfImage *out = ef_image_clone(img);
+    f[0] = 100, f[7] = -470, f[8] = -488, f[9] = 250, f[10] = 400;
+    assert_int_equal(ef_synth_renderer_fap(r, NULL, f, out, NULL), 0);
+    const EfShape *d = ef_synth_renderer_drawn_shape(r);
+    const double w = d->x[64] - d->x[60];
+    double edge[3];
+    const double at[3] = {0.5, 0.2, 0.8};
+    for (int k = 0; k < 3; k++) {
+        const int x = (int)lround(d->x[60] + at[k] * w);
+        /* from the drawn inner upper lip at this column (linear between its points) down */
+        int y0 = (int)floor(fmin(d->y[61], fmin(d->y[62], d->y[63]))), y1 = (int)ceil(fmax(d->y[65], fmax(d->y[66], d->y[67])));
+        int last = -1, seen = 0;
+        for (int y = y0; y <= y1; y++) {
+            const double l = rect_luma(out, x, x, y, y);
+            if (l > 150) seen = 1, last = y;
+            else if (seen && l < 110) break;
+        }
+        assert_true(last >= 0);
+        edge[k] = last;
+    }
+    fprintf(stderr, "smile teeth edge rows: middle %.0f, image-left side %.0f, right side %.0f\n", edge[0], edge[1], edge[2]);
+    assert_true(edge[1] < edge[0] - 1);
+    assert_true(edge[2] < edge[0] - 1);
+    ef_image_free(out);
+    ef_synth_renderer_free(r);
+    ef_image_free(img);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -704,6 +862,8 @@ int main(void)
         cmocka_unit_test(test_forehead_lines_rise_with_brow_raise),
         cmocka_unit_test(test_background_stays_still),
         cmocka_unit_test(test_eyes_open_over_a_fixed_eyeball),
+        cmocka_unit_test(test_action_unit_cues_rise_with_their_faps),
+        cmocka_unit_test(test_teeth_follow_the_lip_arc),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
