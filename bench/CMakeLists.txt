@@ -22,6 +22,8 @@ add_executable(bench_trainer bench_trainer.c)
 target_compile_options(bench_trainer PRIVATE ${EF_WARNINGS})
 target_include_directories(bench_trainer PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_trainer PRIVATE ef_trainer)
+# no image backend: starts without OpenImageIO, so valgrind (callgrind) can run it
+set_target_properties(bench_trainer PROPERTIES EF_NO_IMAGE_BACKEND ON)
 
 # bench_synth, bench_synth_render, measure_synth_curve, measure_synth_session: synthesis and rendering costs,
 # long curves and curves that cross emotions (docs/synthesis.md).

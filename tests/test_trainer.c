@@ -1230,6 +1230,104 @@ static void test_cli_bad_input(void **state)
     assert_int_equal(ef_test_emofap(err, sizeof err, "score --help >/dev/null"), 0);
 }
 
+/* The E-step's diagonal kernel (trainer/estep_diag.h: emissions relative to a per-frame
+ * offset, the scaled forward-backward, moments in transposed sums), in every build this CPU
+ * can run (base, AVX2 + FMA, AVX-512), against the general path (log-domain forward-backward,
+ * per-Gaussian sums, forced by ef_ssdbn_fb_log_domain): occupancies, moments, stay and leave
+ * counts and log p agree to 1e-9 relative. Models: the default (4 states, 4 + 4 mixtures,
+ * the specialised code), 3 and 6 states (the generic code, 2 blocks of states), an odd number
+ * of mixtures, stream weights other than 1, odd and even lengths, and one sequence longer than
+ * EF_ESTEP_KEEP_MAX (its responsibilities computed twice). The kernel must not hand over
+ * (ef_ssdbn_fb_fallbacks unchanged), so the comparison is of the kernel itself. */
+#include "trainer/estep_internal.h"
+static void acc_close(const EfSsdbnAcc *a, const EfSsdbnAcc *b, const char *what)
+{
+    const EfSsdbn *m = a->m;
+    const double tol = 1e-9;
+#define CLOSE(x, y, scale)                                                                                      \
+    do {                                                                                                      \
+        if (!(fabs((x) - (y)) <= tol * (scale)))                                                              \
+            fail_msg("%s: %s %.17g vs %.17g", what, #x, (double)(x), (double)(y));                          \
+    } while (0)
+    CLOSE(a->loglik, b->loglik, fabs(b->loglik));
+    assert_int_equal(a->seqs, b->seqs);
+    assert_int_equal(a->frames, b->frames);
+    for (int s = 0; s + 1 < m->S; s++) {
+        CLOSE(a->stay[s], b->stay[s], b->den[s] + 1);
+        CLOSE(a->den[s], b->den[s], b->den[s] + 1);
+    }
+    for (int k = 0; k < 2; k++) {
+        const int G = m->S * m->M[k], D = m->D[k];
+        for (int g = 0; g < G; g++) {
+            double xs = 1;
+            for (int d = 0; d < D; d++) xs += fabs(b->sxx[k][(size_t)g * D + d]);
+            CLOSE(a->occ[k][g], b->occ[k][g], b->occ[k][g] + 1);
+            for (int d = 0; d < D; d++) {
+                CLOSE(a->sx[k][(size_t)g * D + d], b->sx[k][(size_t)g * D + d], sqrt(xs * (b->occ[k][g] + 1)));
+                CLOSE(a->sxx[k][(size_t)g * D + d], b->sxx[k][(size_t)g * D + d], xs);
+            }
+        }
+    }
+#undef CLOSE
+}
+
+static void test_estep_kernels_match_general_path(void **state)
+{
+    (void)state;
+    struct {
+        int S, Me, Mv, De, Dv;
+        double we, wv;
+        int T, long_seq;
+    } cfg[] = {{4, 4, 4, 2, 12, 1.0, 1.0, 31, 0}, {4, 4, 4, 2, 12, 1.0, 1.0, 40, 1}, {3, 2, 3, 2, 5, 1.0, 1.0, 24, 0},
+               {6, 3, 1, 2, 4, 0.7, 1.3, 27, 0}, {4, 4, 4, 2, 36, 0.5, 1.5, 20, 0}};
+    int kernels = 0;
+    for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++) {
+        EfSsdbn *m = random_model(cfg[c].S, cfg[c].Me, cfg[c].Mv, cfg[c].De, cfg[c].Dv, 0, 0, 1.0);
+        assert_int_equal(ef_ssdbn_set_stream_weight(m, 0, cfg[c].we), 0);
+        assert_int_equal(ef_ssdbn_set_stream_weight(m, 1, cfg[c].wv), 0);
+        Data d = sample_data(m, 7, cfg[c].T);
+        Data big = {0};
+        EfSsdbnSeq seqs[8];
+        int n = 7;
+        memcpy(seqs, d.seqs, sizeof(EfSsdbnSeq) * 7);
+        if (cfg[c].long_seq) { /* longer than EF_ESTEP_KEEP_MAX */
+            big = sample_data(m, 1, EF_ESTEP_KEEP_MAX + 101);
+            seqs[n++] = big.seqs[0];
+            /* and the scaled forward-backward takes it too (its bounds once doubled every frame:
+             * every sequence past ~1000 frames went to the log domain) */
+            const long fell = ef_ssdbn_fb_fallbacks;
+            double *g = malloc(sizeof(double) * (size_t)big.T * cfg[c].S), lp;
+            assert_int_equal(ef_ssdbn_posteriors(m, big.xe, big.xv, big.T, EF_SSDBN_USE_EV, g, &lp), 0);
+            assert_int_equal(ef_ssdbn_fb_fallbacks, fell);
+            free(g);
+        }
+        EfSsdbnAcc *ref = ef_ssdbn_acc_new(m);
+        ef_ssdbn_fb_log_domain = 1;
+        assert_int_equal(ef_ssdbn_acc_add_seqs(ref, seqs, n, 1), 0);
+        ef_ssdbn_fb_log_domain = 0;
+        for (int isa = 1; isa <= 3; isa++) {
+            if (!ef_estep_isa_available(isa)) continue;
+            EfSsdbnAcc *a = ef_ssdbn_acc_new(m);
+            const long fell = ef_ssdbn_fb_fallbacks;
+            ef_estep_isa = isa;
+            assert_int_equal(ef_ssdbn_acc_add_seqs(a, seqs, n, 1), 0);
+            ef_estep_isa = 0;
+            if (ef_ssdbn_fb_fallbacks != fell) /* the kernel did it all */
+                fail_msg("config %zu, build %d: %ld sequence(s) handed over", c, isa, ef_ssdbn_fb_fallbacks - fell);
+            char what[64];
+            snprintf(what, sizeof what, "config %zu, build %d", c, isa);
+            acc_close(a, ref, what);
+            ef_ssdbn_acc_free(a);
+            kernels++;
+        }
+        ef_ssdbn_acc_free(ref);
+        data_free(&d);
+        if (cfg[c].long_seq) data_free(&big);
+        ef_ssdbn_free(m);
+    }
+    assert_true(kernels >= 5); /* at least the base build of every configuration */
+}
+
 /* The scaled forward-backward (trainer/infer.c fb_scaled, the default path of
  * ef_ssdbn_forward_backward_ll) against the log-domain pass (fb_core, forced by
  * ef_ssdbn_fb_log_domain): chain and bidirectional, with and without the end constraint,
@@ -1370,6 +1468,7 @@ int main(void)
         cmocka_unit_test(test_cli_bad_input),
         cmocka_unit_test(test_bidirectional_chain), /* last: its random draws move no other test's */
         cmocka_unit_test(test_scaled_forward_backward_matches_log_domain),
+        cmocka_unit_test(test_estep_kernels_match_general_path),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,9 +1,9 @@
 /* SS_DBN EM: variance flooring, accumulators (E-step statistics) that can be merged and
  * turned into a model (one EM iteration spread over jobs, as HTK's HERest -p), the M-step and
- * the Baum-Welch loop. Initialisation: init.c; accumulator files: acc_file.c. */
+ * the Baum-Welch loop. The E-step: estep.c; initialisation: init.c; accumulator files:
+ * acc_file.c. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
-#include <pthread.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,8 +14,6 @@
 #include "core/linalg.h"
 #include "core/log.h"
 #include "trainer/ssdbn_internal.h"
-
-#define EF_SSDBN_PRUNE 1e-12   /* state posteriors below this add nothing to the statistics */
 
 void ef_ssdbn_train_opts_default(EfSsdbnTrainOpts *o)
 {
@@ -163,7 +161,7 @@ void ef_ssdbn_acc_free(EfSsdbnAcc *a)
 }
 
 /* dst += src (same structure m). */
-static void acc_add_stats(EfSsdbnAcc *dst, const EfSsdbnAcc *src, const EfSsdbn *m)
+void ef_ssdbn_acc_add_stats(EfSsdbnAcc *dst, const EfSsdbnAcc *src, const EfSsdbn *m)
 {
     for (int k = 0; k < 2; k++) {
         size_t g = (size_t)m->S * m->M[k];
@@ -181,129 +179,6 @@ static void acc_add_stats(EfSsdbnAcc *dst, const EfSsdbnAcc *src, const EfSsdbn 
     dst->skipped += src->skipped;
 }
 
-typedef struct {
-    double *ll, *sll[2], *resp[2], *alpha, *beta, *gam, *cn;
-    int cap;
-} Work;
-
-static void work_free(Work *w)
-{
-    free(w->ll);
-    free(w->sll[0]);
-    free(w->sll[1]);
-    free(w->resp[0]);
-    free(w->resp[1]);
-    free(w->alpha);
-    free(w->beta);
-    free(w->gam);
-    free(w->cn);
-    memset(w, 0, sizeof *w);
-}
-
-static int work_reserve(Work *w, const EfSsdbn *m, int T)
-{
-    if (T <= w->cap) return 0;
-    work_free(w);
-    size_t n = (size_t)T * m->S;
-    w->ll = ef_malloc_array(n, sizeof(double));
-    w->sll[0] = ef_malloc_array(n, sizeof(double));
-    w->sll[1] = ef_malloc_array(n, sizeof(double));
-    w->resp[0] = ef_malloc_array(n * m->M[0], sizeof(double));
-    w->resp[1] = ef_malloc_array(n * m->M[1], sizeof(double));
-    w->alpha = ef_malloc_array(n, sizeof(double));
-    w->beta = ef_malloc_array(n, sizeof(double));
-    w->gam = ef_malloc_array(n, sizeof(double));
-    w->cn = ef_malloc_array((size_t)T, sizeof(double));
-    if (!w->gam || !w->cn || !w->ll || !w->sll[0] || !w->sll[1] || !w->resp[0] || !w->resp[1] || !w->alpha || !w->beta) {
-        work_free(w);
-        return EF_ERR_NOMEM;
-    }
-    w->cap = T;
-    return 0;
-}
-
-/* Mixture statistics of one stream: occupancy, first and second moments. */
-static EF_SSDBN_HOT void accumulate_stream(const EfSsdbn *m, int k, const double *xs, int T, const double *gam,
-                                           const double *resp, EfSsdbnAcc *a)
-{
-    const int S = m->S;
-        const int M = m->M[k], D = m->D[k], full = m->full[k];
-        for (int t = 0; t < T; t++) {
-            const double *xt = xs + (size_t)t * D;
-            for (int s = 0; s < S; s++) {
-                double g = gam[(size_t)t * S + s];
-                if (g < EF_SSDBN_PRUNE) continue; /* see docs/model.md: pruning */
-                const double *r = resp + ((size_t)t * S + s) * M;
-                for (int j = 0; j < M; j++) {
-                    double p = g * r[j];
-                    if (p < EF_SSDBN_PRUNE) continue;
-                    int gi = s * M + j;
-                    a->occ[k][gi] += p;
-                    double *sx = a->sx[k] + (size_t)gi * D;
-                    if (!full) {
-                        double *sxx = a->sxx[k] + (size_t)gi * D;
-                        for (int d = 0; d < D; d++) {
-                            double px = p * xt[d];
-                            sx[d] += px;
-                            sxx[d] += px * xt[d];
-                        }
-                    } else {
-                        double *sxx = a->sxx[k] + (size_t)gi * D * D;
-                        for (int d = 0; d < D; d++) {
-                            double px = p * xt[d];
-                            sx[d] += px;
-                            double *row = sxx + (size_t)d * D;
-                            for (int e = d; e < D; e++) row[e] += px * xt[e];
-                        }
-                    }
-                }
-            }
-        }
-}
-
-/* E-step of one sequence into a. Returns 0 (also when skipped) or an error. */
-static int seq_estep(const EfSsdbn *m, const EfSsdbnSeq *q, Work *w, EfSsdbnAcc *a)
-{
-    const int S = m->S, T = q->T;
-    if (T < 1 || (m->end_last && T < S)) {
-        a->skipped++;
-        return 0;
-    }
-    int rc = work_reserve(w, m, T);
-    if (rc) return rc;
-    const double *x[2] = {q->xe, q->xv};
-    for (int k = 0; k < 2; k++) ef_ssdbn_stream_eval(m, k, x[k], T, w->sll[k], NULL, w->resp[k]);
-    size_t n = (size_t)T * S;
-    const double we = m->w[0], wv = m->w[1];
-    for (size_t i = 0; i < n; i++) w->ll[i] = we * w->sll[0][i] + wv * w->sll[1][i];
-    double lp;
-    if (ef_ssdbn_fb_core(m, w->ll, T, w->alpha, w->beta, &lp) != 0) {
-        a->skipped++;
-        ef_error_clear();
-        return 0;
-    }
-    /* state posteriors normalised per frame; cn[t] = log p(O) as seen from frame t */
-    double *gam = w->gam, *cn = w->cn;
-    ef_ssdbn_gamma(S, T, w->alpha, w->beta, gam, cn);
-    double la[EF_SSDBN_MAX_STATES];
-    for (int i = 0; i < S; i++) la[i] = i == S - 1 ? 0.0 : log(m->aii[i]);
-    for (int t = 0; t + 1 < T; t++) {
-        const double *al = w->alpha + (size_t)t * S, *g = gam + (size_t)t * S;
-        const double *bn = w->beta + (size_t)(t + 1) * S, *ln = w->ll + (size_t)(t + 1) * S;
-        for (int i = 0; i < S - 1; i++) {
-            if (g[i] == 0.0) continue;
-            a->den[i] += g[i];
-            double xv = al[i] + la[i] + ln[i] + bn[i] - cn[t];
-            if (xv > -700.0) a->stay[i] += ef_ssdbn_exp(xv);
-        }
-    }
-    for (int k = 0; k < 2; k++) accumulate_stream(m, k, x[k], T, gam, w->resp[k], a);
-    a->loglik += lp;
-    a->frames += T;
-    a->seqs++;
-    return 0;
-}
-
 int ef_ssdbn_check_finite(const EfSsdbn *m, const EfSsdbnSeq *seqs, int n)
 {
     for (int i = 0; i < n; i++) {
@@ -316,89 +191,6 @@ int ef_ssdbn_check_finite(const EfSsdbn *m, const EfSsdbnSeq *seqs, int n)
                                         i, j / m->D[k] + 1);
     }
     return 0;
-}
-
-typedef struct {
-    const EfSsdbn *m;
-    const EfSsdbnSeq *seqs;
-    int lo, hi;
-    EfSsdbnAcc *acc;
-    int rc;
-    char err[256];
-} Job;
-
-static void *job_run(void *arg)
-{
-    Job *j = arg;
-    Work w = {0};
-    for (int i = j->lo; i < j->hi && !j->rc; i++) j->rc = seq_estep(j->m, &j->seqs[i], &w, j->acc);
-    if (j->rc) snprintf(j->err, sizeof j->err, "%s", ef_error_message());
-    work_free(&w);
-    return NULL;
-}
-
-int ef_ssdbn_acc_add_seqs(EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n, int threads)
-{
-    if (!a || (n > 0 && !seqs) || n < 0) return ef_error_set(EF_ERR_RANGE, "ssdbn: acc_add_seqs: bad arguments");
-    int rc = ef_ssdbn_check_finite(a->m, seqs, n);
-    if (rc) return rc;
-    if (threads < 1) threads = 1;
-    if (threads > n) threads = n > 0 ? n : 1;
-    if (threads == 1) {
-        Work w = {0};
-        for (int i = 0; i < n && !rc; i++) rc = seq_estep(a->m, &seqs[i], &w, a);
-        work_free(&w);
-        return rc;
-    }
-    Job *jobs = ef_calloc((size_t)threads, sizeof(Job));
-    pthread_t *tid = ef_calloc((size_t)threads, sizeof(pthread_t));
-    int started = 0;
-    if (!jobs || !tid) {
-        rc = EF_ERR_NOMEM;
-        goto done;
-    }
-    /* contiguous blocks balanced by frame count (deterministic for a given thread count) */
-    long total = 0;
-    for (int i = 0; i < n; i++) total += seqs[i].T;
-    int lo = 0;
-    long acc_frames = 0;
-    for (int t = 0; t < threads; t++) {
-        int hi = lo;
-        long target = total * (t + 1) / threads;
-        while (hi < n && (acc_frames < target || hi == lo) && (n - hi) > (threads - t - 1)) acc_frames += seqs[hi++].T;
-        if (t == threads - 1) {
-            while (hi < n) acc_frames += seqs[hi++].T;
-        }
-        jobs[t].m = a->m;
-        jobs[t].seqs = seqs;
-        jobs[t].lo = lo;
-        jobs[t].hi = hi;
-        lo = hi;
-        if (!(jobs[t].acc = ef_ssdbn_acc_alloc(a->m, 0))) {
-            rc = EF_ERR_NOMEM;
-            goto done;
-        }
-    }
-    for (; started < threads; started++)
-        if (pthread_create(&tid[started], NULL, job_run, &jobs[started]) != 0) {
-            rc = ef_error_set(EF_ERR_INTERNAL, "ssdbn: cannot start a thread");
-            break;
-        }
-    for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
-    if (!rc)
-        for (int t = 0; t < threads; t++)
-            if (jobs[t].rc) {
-                rc = ef_error_set(jobs[t].rc, "%s", jobs[t].err);
-                break;
-            }
-    if (!rc)
-        for (int t = 0; t < threads; t++) acc_add_stats(a, jobs[t].acc, a->m);
-done:
-    if (jobs)
-        for (int t = 0; t < threads; t++) ef_ssdbn_acc_free(jobs[t].acc);
-    free(jobs);
-    free(tid);
-    return rc;
 }
 
 static int same_model(const EfSsdbn *x, const EfSsdbn *y)
@@ -418,7 +210,7 @@ int ef_ssdbn_acc_merge(EfSsdbnAcc *dst, const EfSsdbnAcc *src)
     if (!dst || !src) return ef_error_set(EF_ERR_RANGE, "ssdbn: merge of NULL accumulator");
     if (!same_model(dst->m, src->m))
         return ef_error_set(EF_ERR_RANGE, "ssdbn: accumulators were computed under different models");
-    acc_add_stats(dst, src, dst->m);
+    ef_ssdbn_acc_add_stats(dst, src, dst->m);
     return 0;
 }
 
@@ -506,11 +298,13 @@ int ef_ssdbn_em(EfSsdbn *m, const EfSsdbnSeq *seqs, int n, const EfSsdbnTrainOpt
 {
     if (!m || !o || n < 0) return ef_error_set(EF_ERR_RANGE, "ssdbn: em: bad arguments");
     double prev = 0;
-    int done_iters = 0, rc = 0;
+    int done_iters = 0, rc = ef_ssdbn_check_finite(m, seqs, n); /* once, not per iteration */
+    if (rc) return rc;
+    const long fb0 = ef_ssdbn_fb_fallbacks;
     for (int it = 0;; it++) {
         EfSsdbnAcc *a = ef_ssdbn_acc_new(m);
         if (!a) return ef_error_code();
-        if ((rc = ef_ssdbn_acc_add_seqs(a, seqs, n, o->threads))) {
+        if ((rc = ef_ssdbn_estep(a, seqs, n, o->threads))) {
             ef_ssdbn_acc_free(a);
             return rc;
         }
@@ -535,6 +329,7 @@ int ef_ssdbn_em(EfSsdbn *m, const EfSsdbnSeq *seqs, int n, const EfSsdbnTrainOpt
         done_iters++;
     }
     if (n_done) *n_done = done_iters;
+    ef_log_debug("ssdbn: EM: %ld sequence E-steps handed over to the log domain", ef_ssdbn_fb_fallbacks - fb0);
     return 0;
 }
 

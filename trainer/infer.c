@@ -152,7 +152,7 @@ static int no_path(const EfSsdbn *m, int T)
 }
 
 /* The one rule of both forward-backward passes (the log-domain fb_core and the scaled
- * fb_scaled) for a frame log emission that is not finite: -inf is an emission of probability 0
+ * ef_ssdbn_fb_scaled) for a frame log emission that is not finite: -inf is an emission of probability 0
  * (the state cannot explain the frame; a frame no state explains is a zero likelihood), while
  * NaN or +inf is a bug upstream (NaN data, a broken model) and refused with EF_ERR_NUMERIC
  * naming the frame and state. Refusing is the safe choice: before this rule the scaled pass
@@ -290,64 +290,107 @@ long ef_ssdbn_fb_fallbacks = 0;
  * 1e-17 of it (log p off by more than 1e-17 per frame), of the forced end's variable above
  * 1e-17 of it, of a frame's unnormalised posteriors above 1e-16 of their sum, or a backward
  * variable above 1e250. So the result never rests on an underflow.
- * gamma may be NULL (log p only: a forward pass without storage). work: 2*T*S + T doubles
- * when gamma is set. Returns 0, 1 (use the log domain) or an error (no allowed path). */
+ * The error of a scale factor c_t is not carried into alpha_t: it scales every state of frame t
+ * alike, and a common factor cancels in alpha_{t+1} (normalised again), in every posterior
+ * (normalised per frame, the backward pass using the same c_t) and enters log p once, through
+ * c_t itself (checked above). Carrying it made the bounds double every frame (a handover after
+ * ~1000 frames of any sequence).
+ * gamma may be NULL (log p only: a forward pass without storage).
+ * The emissions come as log emissions ll (T x S), or already as probabilities relative to a
+ * per-frame offset: E (T x S) with off (T), ll_t(j) = log E_t(j) + off_t, an E of 0 standing for
+ * a cut emission of at most cut_err (relative to exp(off_t)); the EM's E-step computes them so
+ * without a log per state (trainer/estep.c). stay (may be NULL; needs gamma) accumulates
+ * sum_t xi_t(i, i), the posterior of staying in state i from frame t to t+1, each term covered
+ * by the bound of frame t (it is a part of alpha_t(i) beta_t(i)).
+ * work: 2*T*S + T doubles (ll) or T*S + T (E) when gamma is set. Returns 0, 1 (use the log
+ * domain) or an error (no allowed path). */
 #define FB_MAX_BETA 1e250
 #define FB_CUT_ERR 1e-304  /* exp(-700) = 9.86e-305 bounds what the cut drops */
 #define FB_SUB_ERR 5e-324  /* the spacing of subnormals */
 #define FB_DBL_MIN 2.2250738585072014e-308
-static int fb_scaled(const EfSsdbn *m, const double *ll, int T, double *gamma, double *logp, double *work)
+/* The body of ef_ssdbn_fb_scaled for S states (a compile-time constant for the default model,
+ * so the state loops unroll) on a chain that goes back (bidir) or not. The state loops are
+ * branch-free over arrays padded by one 0 on each side (an added 0 changes no sum). */
+static inline __attribute__((always_inline)) int fb_scaled_n(const EfSsdbn *m, const double *ll, const double *Ein,
+                                                             const double *off, double cut_err, int T, double *gamma,
+                                                             double *stay_acc, double *logp, double *work, const int S,
+                                                             const int bidir)
 {
-    const int S = m->S;
     double stay[EF_SSDBN_MAX_STATES], up[EF_SSDBN_MAX_STATES], down[EF_SSDBN_MAX_STATES];
-    double cur[EF_SSDBN_MAX_STATES], nxt[EF_SSDBN_MAX_STATES], et[EF_SSDBN_MAX_STATES];
-    double ea[EF_SSDBN_MAX_STATES], en[EF_SSDBN_MAX_STATES];
+    double inu[EF_SSDBN_MAX_STATES], ind[EF_SSDBN_MAX_STATES]; /* into j: from j-1 (up), from j+1 (down) */
+    double curp[EF_SSDBN_MAX_STATES + 2] = {0}, eap[EF_SSDBN_MAX_STATES + 2] = {0}; /* alpha, bound; padded */
+    double nxt[EF_SSDBN_MAX_STATES], et[EF_SSDBN_MAX_STATES], en[EF_SSDBN_MAX_STATES];
+    double *cur = curp + 1, *ea = eap + 1;
     if (m->end_last && T < S) return no_path(m, T);
-    const int bad = check_emissions(ll, T, S); /* NaN / +inf: refused as fb_core refuses them */
-    if (bad) return bad;
+    if (ll) {
+        const int bad = check_emissions(ll, T, S); /* NaN / +inf: refused as fb_core refuses them */
+        if (bad) return bad;
+    }
+    const double cut = ll ? FB_CUT_ERR : cut_err;
     chain_probs(m, stay, up, down);
-    double *E = gamma ? work : NULL;                        /* T x S scaled emissions */
-    double *EA = gamma ? work + (size_t)T * S : NULL;       /* T x S error bounds of alpha */
-    double *cs = gamma ? work + (size_t)2 * T * S : NULL;   /* T: the scale factors */
-    double lp = 0.0;
-    for (int j = 0; j < S; j++) ea[j] = 0.0;
+    for (int j = 0; j < S; j++) {
+        inu[j] = j > 0 ? up[j - 1] : 0.0;
+        ind[j] = j < S - 1 ? down[j + 1] : 0.0;
+    }
+    double *Ew = gamma && ll ? work : NULL;                          /* T x S scaled emissions, from ll */
+    const double *E = Ein ? Ein : Ew;
+    double *EA = gamma ? work + (size_t)(ll ? T : 0) * S : NULL;      /* T x S error bounds of alpha */
+    double *cs = gamma ? work + (size_t)(ll ? 2 : 1) * T * S : NULL;  /* T: the scale factors */
+    /* log p = sum_t (log c_t + off_t): the c_t are multiplied while the product stays within
+     * 2^+-500 and a log is taken only when it would leave that range (one log per sequence,
+     * in practice) */
+    double lp = 0.0, prod = 1.0, offs = 0.0;
     for (int t = 0; t < T; t++) {
-        const double *l = ll + (size_t)t * S;
-        double mx = l[0];
-        for (int j = 1; j < S; j++) mx = l[j] > mx ? l[j] : mx;
-        if (!isfinite(mx)) return 1;
-        double *e = E ? E + (size_t)t * S : et;
-        for (int j = 0; j < S; j++) {
-            const double d = l[j] - mx;
-            e[j] = d > -700.0 ? ef_ssdbn_exp(d) : 0.0;
+        double mx;
+        const double *e;
+        if (Ein) {
+            mx = off[t];
+            e = Ein + (size_t)t * S;
+        } else {
+            const double *l = ll + (size_t)t * S;
+            mx = l[0];
+            for (int j = 1; j < S; j++) mx = l[j] > mx ? l[j] : mx;
+            double *ew = Ew ? Ew + (size_t)t * S : et;
+            for (int j = 0; j < S; j++) {
+                const double d = l[j] - mx;
+                ew[j] = d > -700.0 ? ef_ssdbn_exp(d) : 0.0;
+            }
+            e = ew;
         }
+        if (!isfinite(mx)) return 1;
         if (t == 0) {
             for (int j = 0; j < S; j++) nxt[j] = en[j] = 0.0;
             nxt[0] = e[0];
         } else {
             for (int j = 0; j < S; j++) {
-                double v = cur[j] * stay[j], w = ea[j] * stay[j];
-                if (j > 0) v += cur[j - 1] * up[j - 1], w += ea[j - 1] * up[j - 1];
-                if (j < S - 1) v += cur[j + 1] * down[j + 1], w += ea[j + 1] * down[j + 1];
+                double v = cur[j] * stay[j] + cur[j - 1] * inu[j], w = ea[j] * stay[j] + ea[j - 1] * inu[j];
+                if (bidir) v += cur[j + 1] * ind[j], w += ea[j + 1] * ind[j];
                 nxt[j] = v * e[j];
-                en[j] = e[j] > 0 ? w * e[j] : (v + w) * FB_CUT_ERR;
+                en[j] = e[j] > 0 ? w * e[j] : (v + w) * cut;
             }
         }
         double c = 0.0, ec = 0.0;
         for (int j = 0; j < S; j++) c += nxt[j], ec += en[j];
         if (!(c > 0) || !isfinite(c) || !(ec <= 1e-17 * c)) return 1;
-        const double inv = 1.0 / c, rc = ec * inv;
-        lp += log(c) + mx;
+        const double inv = 1.0 / c;
+        if (c >= 0x1p-500 && c <= 0x1p500 && prod >= 0x1p-500 && prod <= 0x1p500)
+            prod *= c;
+        else {
+            lp += log(prod);
+            prod = c;
+        }
+        offs += mx;
         if (cs) cs[t] = c;
         for (int j = 0; j < S; j++) {
             cur[j] = nxt[j] * inv;
-            ea[j] = en[j] * inv + cur[j] * rc + (cur[j] < FB_DBL_MIN ? FB_SUB_ERR : 0.0);
+            ea[j] = en[j] * inv + (cur[j] < FB_DBL_MIN ? FB_SUB_ERR : 0.0);
         }
         if (gamma) {
             memcpy(gamma + (size_t)t * S, cur, (size_t)S * sizeof *cur);
             memcpy(EA + (size_t)t * S, ea, (size_t)S * sizeof *ea);
         }
     }
+    lp += log(prod) + offs;
     if (m->end_last) {
         const double K = cur[S - 1];
         if (!(K > 0) || !(ea[S - 1] <= 1e-17 * K)) return 1;
@@ -357,32 +400,38 @@ static int fb_scaled(const EfSsdbn *m, const double *ll, int T, double *gamma, d
     if (logp) *logp = lp;
     if (!gamma) return 0;
     /* backward: beta_t(i) = sum_j a_ij e_{t+1}(j) beta_{t+1}(j) / c_{t+1}, with its error bound;
-     * gamma_t = alpha_t .* beta_t normalised per frame (in place over alpha) */
-    double b[EF_SSDBN_MAX_STATES], eb[EF_SSDBN_MAX_STATES], f[EF_SSDBN_MAX_STATES], ef[EF_SSDBN_MAX_STATES];
+     * gamma_t = alpha_t .* beta_t normalised per frame (in place over alpha); the stay term of
+     * frame t is alpha_t(i) a_ii e_{t+1}(i) beta_{t+1}(i) / c_{t+1}, normalised as gamma_t */
+    double b[EF_SSDBN_MAX_STATES], eb[EF_SSDBN_MAX_STATES];
+    double fp[EF_SSDBN_MAX_STATES + 2] = {0}, efp[EF_SSDBN_MAX_STATES + 2] = {0};
+    double *f = fp + 1, *ef = efp + 1;
+    double xs[EF_SSDBN_MAX_STATES] = {0}, xacc[EF_SSDBN_MAX_STATES];
     for (int i = 0; i < S; i++) {
         b[i] = !m->end_last || i == S - 1 ? 1.0 : 0.0;
         eb[i] = 0.0;
+        xacc[i] = 0.0;
     }
     for (int t = T - 1; t >= 0; t--) {
+        double *g = gamma + (size_t)t * S, sum = 0.0, err = 0.0;
         if (t < T - 1) {
             const double *e = E + (size_t)(t + 1) * S;
             const double inv = 1.0 / cs[t + 1];
             for (int j = 0; j < S; j++) {
                 f[j] = e[j] * b[j];
-                ef[j] = e[j] > 0 ? e[j] * eb[j] : (b[j] + eb[j]) * FB_CUT_ERR;
+                ef[j] = e[j] > 0 ? e[j] * eb[j] : (b[j] + eb[j]) * cut;
             }
             double bmax = 0.0;
-            for (int i = 0; i < S; i++) {
-                double v = stay[i] * f[i], w = stay[i] * ef[i];
-                if (i < S - 1) v += up[i] * f[i + 1], w += up[i] * ef[i + 1];
-                if (i > 0) v += down[i] * f[i - 1], w += down[i] * ef[i - 1];
+            for (int i = 0; i < S; i++) { /* up[S-1] = 0; down[0] = 0 */
+                double v = stay[i] * f[i] + up[i] * f[i + 1], w = stay[i] * ef[i] + up[i] * ef[i + 1];
+                if (bidir) v += down[i] * f[i - 1], w += down[i] * ef[i - 1];
                 b[i] = v * inv;
                 eb[i] = w * inv + (b[i] < FB_DBL_MIN ? FB_SUB_ERR : 0.0);
                 bmax = b[i] > bmax ? b[i] : bmax;
             }
             if (!(bmax <= FB_MAX_BETA)) return 1;
+            if (stay_acc)
+                for (int i = 0; i < S; i++) xs[i] = g[i] * stay[i] * f[i] * inv;
         }
-        double *g = gamma + (size_t)t * S, sum = 0.0, err = 0.0;
         const double *ga = EA + (size_t)t * S;
         for (int i = 0; i < S; i++) {
             err += ga[i] * b[i] + g[i] * eb[i];
@@ -392,8 +441,21 @@ static int fb_scaled(const EfSsdbn *m, const double *ll, int T, double *gamma, d
         if (!(sum > 0) || !isfinite(sum) || !(err <= 1e-16 * sum)) return 1;
         const double inv = 1.0 / sum;
         for (int i = 0; i < S; i++) g[i] *= inv;
+        if (stay_acc && t < T - 1)
+            for (int i = 0; i < S; i++) xacc[i] += xs[i] * inv;
     }
+    if (stay_acc)
+        for (int i = 0; i < S; i++) stay_acc[i] += xacc[i];
     return 0;
+}
+
+EF_SSDBN_HOT int ef_ssdbn_fb_scaled(const EfSsdbn *m, const double *ll, const double *Ein, const double *off,
+                                    double cut_err, int T, double *gamma, double *stay_acc, double *logp, double *work)
+{
+    if (m->S == 4 && !m->bidir) /* the default model */
+        return fb_scaled_n(m, ll, Ein, off, cut_err, T, gamma, stay_acc, logp, work, 4, 0);
+    if (!m->bidir) return fb_scaled_n(m, ll, Ein, off, cut_err, T, gamma, stay_acc, logp, work, m->S, 0);
+    return fb_scaled_n(m, ll, Ein, off, cut_err, T, gamma, stay_acc, logp, work, m->S, 1);
 }
 
 int ef_ssdbn_forward_backward_ll(const EfSsdbn *m, const double *ll, int T, double *gamma, double *logp)
@@ -407,7 +469,7 @@ int ef_ssdbn_forward_backward_ll(const EfSsdbn *m, const double *ll, int T, doub
     if (!ef_ssdbn_fb_log_domain) {
         double *w = gamma ? ef_malloc_array(2 * n + (size_t)T, sizeof(double)) : NULL;
         if (gamma && !w) return EF_ERR_NOMEM;
-        rc = fb_scaled(m, ll, T, gamma, logp, w);
+        rc = ef_ssdbn_fb_scaled(m, ll, NULL, NULL, 0.0, T, gamma, NULL, logp, w);
         free(w);
         if (rc != 1) return rc;
         rc = 0;

@@ -66,7 +66,7 @@ static inline double ef_ssdbn_exp(double x)
 
 /* Function multiversioning for the hot kernels (AVX2/FMA where the CPU has it). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(EF_NO_CLONES)
-#define EF_SSDBN_HOT __attribute__((target_clones("avx2", "default")))
+#define EF_SSDBN_HOT __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define EF_SSDBN_HOT
 #endif
@@ -93,6 +93,10 @@ static inline size_t ef_ssdbn_csize(const EfSsdbn *m, int k)
 /* Zeroed accumulator for m; copy_model: it holds a clone of m (else a->m is NULL and the
  * caller sets it). NULL on no memory. Free with ef_ssdbn_acc_free. */
 EfSsdbnAcc *ef_ssdbn_acc_alloc(const EfSsdbn *m, int copy_model);
+/* dst += src (accumulators of the same structure m). */
+void ef_ssdbn_acc_add_stats(EfSsdbnAcc *dst, const EfSsdbnAcc *src, const EfSsdbn *m);
+/* ef_ssdbn_acc_add_seqs without the check of the data (estep.c; the EM loop checks once). */
+int ef_ssdbn_estep(EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n, int threads);
 /* 0, or EF_ERR_RANGE / EF_ERR_NUMERIC naming the first sequence without data or with a
  * non-finite value. */
 int ef_ssdbn_check_finite(const EfSsdbn *m, const EfSsdbnSeq *seqs, int n);
@@ -122,6 +126,12 @@ extern long ef_ssdbn_fb_fallbacks;
 /* Log forward/backward into alpha, beta (T*S each; beta may be NULL). Returns 0, EF_ERR_RANGE
  * (no path, zero likelihood) or EF_ERR_NUMERIC (an emission NaN or +inf; -inf is probability 0). */
 int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, double *beta, double *logp);
+/* The scaled forward-backward (infer.c, its comment has the rules): from log emissions ll, or
+ * from emissions E relative to exp(off[t]) with cut_err the bound of a cut (0) one; gamma (or
+ * NULL: log p only), stay (or NULL) += the stay posteriors sum_t xi_t(i, i). Returns 0, 1 (an
+ * underflow could matter: use the log domain) or an error (no allowed path; NaN/+inf in ll). */
+int ef_ssdbn_fb_scaled(const EfSsdbn *m, const double *ll, const double *E, const double *off, double cut_err, int T,
+                       double *gamma, double *stay, double *logp, double *work);
 /* State posteriors from log alpha/beta, normalised per frame (exact sum 1 even when rounding
  * over 1e5 frames moves alpha+beta-logp); lnorm[t] (may be NULL) = log sum_s alpha+beta,
  * log p(O) up to rounding. gamma may alias neither alpha nor beta. */

@@ -1,0 +1,410 @@
+/* SS_DBN E-step: the statistics of sequences under a model (per Gaussian the occupancy and the
+ * first and second moments, per state the stay and leave counts) into an accumulator, over
+ * threads. Two paths, the same statistics up to rounding (docs/model.md, "EM cost"):
+ *  - diagonal (both streams diagonal, the default model): per frame one kernel gives the
+ *    mixture responsibilities and the state emissions as probabilities relative to a per-frame
+ *    offset (no log per state when the stream weights are 1); the scaled forward-backward
+ *    (ef_ssdbn_fb_scaled) gives the state posteriors and the stay counts; the moments are summed
+ *    in D x G transposed arrays, vectorised over the Gaussians;
+ *  - general (full covariances, or a sequence the scaled pass hands over because an underflow
+ *    could matter): log emissions, the log-domain forward-backward, per-Gaussian sums. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/alloc.h"
+#include "core/error.h"
+#include "trainer/estep_internal.h"
+
+
+/* ------------------------------------------------------------------ work of one thread */
+
+/* p holds at least n doubles, 64-byte aligned (contents not kept). */
+static int buf_need(EfEstepBuf *b, size_t n)
+{
+    if (n <= b->cap) return 0;
+    free(b->p);
+    b->p = NULL;
+    if (n <= SIZE_MAX / sizeof(double) && posix_memalign((void **)&b->p, 64, n * sizeof(double)) != 0) b->p = NULL;
+    b->cap = b->p ? n : 0;
+    return b->p ? 0 : EF_ERR_NOMEM;
+}
+
+static void work_free(EfEstepWork *w)
+{
+    EfEstepBuf *b[] = {&w->ll, &w->sll[0], &w->sll[1], &w->alpha, &w->beta, &w->cn, &w->resp[0], &w->resp[1],
+                       &w->gam, &w->E, &w->off, &w->fbw};
+    for (size_t i = 0; i < sizeof b / sizeof b[0]; i++) free(b[i]->p);
+    for (int k = 0; k < 2; k++) {
+        free(w->tocc[k]);
+        free(w->tsx[k]);
+        free(w->tsxx[k]);
+    }
+    memset(w, 0, sizeof *w);
+}
+
+/* An empty work; the transposed sums of the diagonal path (zeroed) when m is diagonal. */
+static int work_init(EfEstepWork *w, const EfSsdbn *m)
+{
+    memset(w, 0, sizeof *w);
+    if (m->full[0] || m->full[1]) return 0;
+    for (int k = 0; k < 2; k++) {
+        const size_t n = ef_estep_stream_doubles(m, k), nd = n * m->D[k];
+        void *a = NULL, *b = NULL, *c = NULL;
+        if (posix_memalign(&a, 64, n * sizeof(double)) || posix_memalign(&b, 64, nd * sizeof(double)) ||
+            posix_memalign(&c, 64, nd * sizeof(double))) {
+            free(a), free(b), free(c);
+            work_free(w);
+            return EF_ERR_NOMEM;
+        }
+        w->tocc[k] = a, w->tsx[k] = b, w->tsxx[k] = c;
+        memset(a, 0, n * sizeof(double));
+        memset(b, 0, nd * sizeof(double));
+        memset(c, 0, nd * sizeof(double));
+    }
+    return 0;
+}
+
+/* Buffers for a T-frame sequence on the general path (general) or the diagonal one. */
+int ef_estep_reserve(EfEstepWork *w, const EfSsdbn *m, int T, int general)
+{
+    const size_t n = (size_t)T * m->S;
+    int rc = buf_need(&w->gam, n);
+    if (!rc && (general || T <= EF_ESTEP_KEEP_MAX)) /* diagonal: in the kernel's padded vectors */
+        for (int k = 0; k < 2 && !rc; k++)
+            rc = buf_need(&w->resp[k], general ? (size_t)T * m->S * m->M[k] : (size_t)(T + 1) / 2 * ef_estep_stream_doubles(m, k));
+    EfEstepBuf *gen[] = {&w->ll, &w->sll[0], &w->sll[1], &w->alpha, &w->beta};
+    if (general)
+        for (size_t i = 0; i < sizeof gen / sizeof gen[0] && !rc; i++) rc = buf_need(gen[i], n);
+    if (general && !rc) rc = buf_need(&w->cn, (size_t)T);
+    if (!general && !rc) rc = buf_need(&w->E, n);
+    if (!general && !rc) rc = buf_need(&w->off, (size_t)T);
+    if (!general && !rc) rc = buf_need(&w->fbw, n + (size_t)T);
+    return rc ? ef_error_set(rc, "ssdbn: out of memory for a sequence of %d frames", T) : 0;
+}
+
+/* Adds the transposed sums into a (a->sx is S*M*D, Gaussian-major; the sums are in the
+ * kernel's layout, lane_of) and zeroes them. */
+static void work_flush(EfEstepWork *w, const EfSsdbn *m, EfSsdbnAcc *a)
+{
+    if (!w->used) return;
+    const int S = m->S, nb = (S + 3) / 4;
+    for (int k = 0; k < 2; k++) {
+        const int M = m->M[k], D = m->D[k];
+        const size_t n = ef_estep_stream_doubles(m, k);
+        for (int s = 0; s < S; s++)
+            for (int j = 0; j < M; j++) {
+                const size_t g = (size_t)s * M + j, i = ef_estep_lane(nb, s, j);
+                a->occ[k][g] += w->tocc[k][i] + w->tocc[k][i + 4]; /* the two frames of a pair */
+                for (int d = 0; d < D; d++) {
+                    a->sx[k][g * D + d] += w->tsx[k][d * n + i] + w->tsx[k][d * n + i + 4];
+                    a->sxx[k][g * D + d] += w->tsxx[k][d * n + i] + w->tsxx[k][d * n + i + 4];
+                }
+            }
+        memset(w->tocc[k], 0, n * sizeof(double));
+        memset(w->tsx[k], 0, n * D * sizeof(double));
+        memset(w->tsxx[k], 0, n * D * sizeof(double));
+    }
+    w->used = 0;
+}
+
+/* ------------------------------------------------------------------ general path */
+
+/* Mixture statistics of one stream: occupancy, first and second moments. */
+static EF_SSDBN_HOT void accumulate_stream(const EfSsdbn *m, int k, const double *xs, int T, const double *gam,
+                                           const double *resp, EfSsdbnAcc *a)
+{
+    const int S = m->S;
+    const int M = m->M[k], D = m->D[k], full = m->full[k];
+    for (int t = 0; t < T; t++) {
+        const double *xt = xs + (size_t)t * D;
+        for (int s = 0; s < S; s++) {
+            double g = gam[(size_t)t * S + s];
+            if (g < EF_SSDBN_PRUNE) continue; /* see docs/model.md: pruning */
+            const double *r = resp + ((size_t)t * S + s) * M;
+            for (int j = 0; j < M; j++) {
+                double p = g * r[j];
+                if (p < EF_SSDBN_PRUNE) continue;
+                int gi = s * M + j;
+                a->occ[k][gi] += p;
+                double *sx = a->sx[k] + (size_t)gi * D;
+                if (!full) {
+                    double *sxx = a->sxx[k] + (size_t)gi * D;
+                    for (int d = 0; d < D; d++) {
+                        double px = p * xt[d];
+                        sx[d] += px;
+                        sxx[d] += px * xt[d];
+                    }
+                } else {
+                    double *sxx = a->sxx[k] + (size_t)gi * D * D;
+                    for (int d = 0; d < D; d++) {
+                        double px = p * xt[d];
+                        sx[d] += px;
+                        double *row = sxx + (size_t)d * D;
+                        for (int e = d; e < D; e++) row[e] += px * xt[e];
+                    }
+                }
+            }
+        }
+    }
+}
+
+/* E-step of one sequence into a on the general path. Returns 0 (also when skipped) or an error. */
+static int seq_general(const EfSsdbn *m, const EfSsdbnSeq *q, EfEstepWork *w, EfSsdbnAcc *a)
+{
+    const int S = m->S, T = q->T;
+    int rc = ef_estep_reserve(w, m, T, 1);
+    if (rc) return rc;
+    const double *x[2] = {q->xe, q->xv};
+    double *sll[2] = {w->sll[0].p, w->sll[1].p}, *ll = w->ll.p, *alpha = w->alpha.p, *beta = w->beta.p;
+    for (int k = 0; k < 2; k++) ef_ssdbn_stream_eval(m, k, x[k], T, sll[k], NULL, w->resp[k].p);
+    size_t n = (size_t)T * S;
+    const double we = m->w[0], wv = m->w[1];
+    for (size_t i = 0; i < n; i++) ll[i] = we * sll[0][i] + wv * sll[1][i];
+    double lp;
+    if (ef_ssdbn_fb_core(m, ll, T, alpha, beta, &lp) != 0) {
+        a->skipped++;
+        ef_error_clear();
+        return 0;
+    }
+    /* state posteriors normalised per frame; cn[t] = log p(O) as seen from frame t */
+    double *gam = w->gam.p, *cn = w->cn.p;
+    ef_ssdbn_gamma(S, T, alpha, beta, gam, cn);
+    double la[EF_SSDBN_MAX_STATES];
+    for (int i = 0; i < S; i++) la[i] = i == S - 1 ? 0.0 : log(m->aii[i]);
+    for (int t = 0; t + 1 < T; t++) {
+        const double *al = alpha + (size_t)t * S, *g = gam + (size_t)t * S;
+        const double *bn = beta + (size_t)(t + 1) * S, *ln = ll + (size_t)(t + 1) * S;
+        for (int i = 0; i < S - 1; i++) {
+            if (g[i] == 0.0) continue;
+            a->den[i] += g[i];
+            double xv = al[i] + la[i] + ln[i] + bn[i] - cn[t];
+            if (xv > -700.0) a->stay[i] += ef_ssdbn_exp(xv);
+        }
+    }
+    for (int k = 0; k < 2; k++) accumulate_stream(m, k, x[k], T, gam, w->resp[k].p, a);
+    a->loglik += lp;
+    a->frames += T;
+    a->seqs++;
+    return 0;
+}
+
+/* ------------------------------------------------------------------ diagonal path: the model's layout */
+
+size_t ef_estep_lane(int nb, int s, int j) { return ((size_t)j * nb + s / 4) * 8 + s % 4; }
+size_t ef_estep_stream_doubles(const EfSsdbn *m, int k) { return (size_t)m->M[k] * ((m->S + 3) / 4 * 4) * 2; }
+
+static void *aligned_array(size_t n, size_t size)
+{
+    void *p = NULL;
+    if (n > SIZE_MAX / size || posix_memalign(&p, 64, n > 0 ? n * size : 64) != 0) return NULL;
+    return p;
+}
+
+static void diag_free(EfDiag *dm)
+{
+    if (!dm) return;
+    for (int k = 0; k < 2; k++) {
+        free(dm->mu[k]);
+        free(dm->iv[k]);
+        free(dm->cst[k]);
+    }
+    free(dm);
+}
+
+static EfDiag *diag_new(const EfSsdbn *m)
+{
+    EfDiag *dm = ef_calloc(1, sizeof *dm);
+    if (!dm) return NULL;
+    dm->S = m->S;
+    dm->nb = (m->S + 3) / 4;
+    dm->unit = m->w[0] == 1.0 && m->w[1] == 1.0;
+    for (int k = 0; k < 2; k++) {
+        const int M = m->M[k], D = m->D[k], nb = dm->nb, nv = M * nb;
+        dm->M[k] = M;
+        dm->D[k] = D;
+        dm->nv[k] = nv;
+        dm->w[k] = m->w[k];
+        dm->mu[k] = aligned_array((size_t)D * nv * 8, sizeof(double));
+        dm->iv[k] = aligned_array((size_t)D * nv * 8, sizeof(double));
+        dm->cst[k] = aligned_array((size_t)nv * 8, sizeof(double));
+        if (!dm->mu[k] || !dm->iv[k] || !dm->cst[k]) {
+            diag_free(dm);
+            return NULL;
+        }
+        double *cst = dm->cst[k], *mu = dm->mu[k], *iv = dm->iv[k];
+        for (size_t i = 0; i < (size_t)nv * 8; i++) cst[i] = EF_ESTEP_PAD;
+        memset(mu, 0, (size_t)D * nv * 8 * sizeof(double));
+        memset(iv, 0, (size_t)D * nv * 8 * sizeof(double));
+        for (int s = 0; s < m->S; s++)
+            for (int j = 0; j < M; j++)
+                for (int h = 0; h < 2; h++) {
+                    const size_t i = ef_estep_lane(nb, s, j) + 4 * h, g = (size_t)s * M + j;
+                    cst[i] = m->logw[k][g] + m->lnorm[k][g];
+                    for (int d = 0; d < D; d++) {
+                        mu[(size_t)d * nv * 8 + i] = m->mean[k][g * D + d];
+                        iv[(size_t)d * nv * 8 + i] = m->linv[k][g * D + d];
+                    }
+                }
+    }
+    /* a cut emission exp(d) * sum_e * sum_v with d < -700 is at most exp(-700) M_e M_v */
+    dm->cut_err = EF_ESTEP_CUT_ERR * (dm->unit ? (double)m->M[0] * m->M[1] : 1.0);
+    return dm;
+}
+
+/* ------------------------------------------------------------------ sequences over threads */
+
+/* The diagonal kernel for this CPU: AVX-512, AVX2 + FMA, or the base instruction set. */
+typedef int (*DiagFn)(const EfSsdbn *, const EfDiag *, const EfSsdbnSeq *, EfEstepWork *, EfSsdbnAcc *);
+static DiagFn g_diag;
+static pthread_once_t g_diag_once = PTHREAD_ONCE_INIT;
+static void diag_pick(void)
+{
+    g_diag = ef_estep_diag_base;
+#if defined(EF_ESTEP_X86) && (defined(__GNUC__) || defined(__clang__))
+    if (ef_estep_isa_available(3))
+        g_diag = ef_estep_diag_v4;
+    else if (ef_estep_isa_available(2))
+        g_diag = ef_estep_diag_v3;
+#endif
+}
+
+int ef_estep_isa = 0;
+
+static int diag_kernel(const EfSsdbn *m, const EfDiag *dm, const EfSsdbnSeq *q, EfEstepWork *w, EfSsdbnAcc *a)
+{
+    pthread_once(&g_diag_once, diag_pick);
+    switch (ef_estep_isa) { /* tests ask for one build (the CPU must have it) */
+    case 1: return ef_estep_diag_base(m, dm, q, w, a);
+    case 2: return ef_estep_diag_v3(m, dm, q, w, a);
+    case 3: return ef_estep_diag_v4(m, dm, q, w, a);
+    default: return g_diag(m, dm, q, w, a);
+    }
+}
+
+int ef_estep_isa_available(int isa)
+{
+    if (isa == 1) return 1;
+#if defined(EF_ESTEP_X86) && (defined(__GNUC__) || defined(__clang__))
+    __builtin_cpu_init();
+    if (isa == 2) return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    if (isa == 3)
+        return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+               __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512bw");
+#endif
+    return 0;
+}
+
+/* E-step of one sequence into a (the diagonal path when dm is set and it can). Returns 0 (also
+ * when the sequence is skipped: shorter than the model allows, or no allowed path) or an error. */
+static int seq_estep(const EfSsdbn *m, const EfDiag *dm, const EfSsdbnSeq *q, EfEstepWork *w, EfSsdbnAcc *a)
+{
+    if (q->T < 1 || (m->end_last && q->T < m->S)) {
+        a->skipped++;
+        return 0;
+    }
+    if (dm) {
+        const int rc = diag_kernel(m, dm, q, w, a);
+        if (rc != 1) return rc;
+        __atomic_add_fetch(&ef_ssdbn_fb_fallbacks, 1, __ATOMIC_RELAXED);
+    }
+    return seq_general(m, q, w, a);
+}
+
+typedef struct {
+    const EfSsdbn *m;
+    const EfDiag *dm;
+    const EfSsdbnSeq *seqs;
+    int lo, hi;
+    EfSsdbnAcc *acc;
+    int rc;
+    char err[256];
+} Job;
+
+static void *job_run(void *arg)
+{
+    Job *j = arg;
+    EfEstepWork w;
+    j->rc = work_init(&w, j->m);
+    for (int i = j->lo; i < j->hi && !j->rc; i++) j->rc = seq_estep(j->m, j->dm, &j->seqs[i], &w, j->acc);
+    if (!j->rc) work_flush(&w, j->m, j->acc);
+    if (j->rc) snprintf(j->err, sizeof j->err, "%s", ef_error_message());
+    work_free(&w);
+    return NULL;
+}
+
+int ef_ssdbn_estep(EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n, int threads)
+{
+    const EfSsdbn *m = a->m;
+    EfDiag *dm = NULL;
+    int rc = 0;
+    if (!m->full[0] && !m->full[1] && !ef_ssdbn_fb_log_domain && !(dm = diag_new(m)))
+        return ef_error_set(EF_ERR_NOMEM, "ssdbn: out of memory");
+    if (threads < 1) threads = 1;
+    if (threads > n) threads = n > 0 ? n : 1;
+    Job *jobs = ef_calloc((size_t)threads, sizeof(Job));
+    pthread_t *tid = ef_calloc((size_t)threads, sizeof(pthread_t));
+    int started = 0;
+    if (!jobs || !tid) {
+        rc = EF_ERR_NOMEM;
+        goto done;
+    }
+    if (threads == 1) {
+        jobs[0] = (Job){.m = m, .dm = dm, .seqs = seqs, .lo = 0, .hi = n, .acc = a};
+        job_run(&jobs[0]);
+        if (jobs[0].rc) rc = ef_error_set(jobs[0].rc, "%s", jobs[0].err);
+        goto done;
+    }
+    /* contiguous blocks balanced by frame count (deterministic for a given thread count) */
+    long total = 0;
+    for (int i = 0; i < n; i++) total += seqs[i].T;
+    int lo = 0;
+    long acc_frames = 0;
+    for (int t = 0; t < threads; t++) {
+        int hi = lo;
+        long target = total * (t + 1) / threads;
+        while (hi < n && (acc_frames < target || hi == lo) && (n - hi) > (threads - t - 1)) acc_frames += seqs[hi++].T;
+        if (t == threads - 1) {
+            while (hi < n) acc_frames += seqs[hi++].T;
+        }
+        jobs[t] = (Job){.m = m, .dm = dm, .seqs = seqs, .lo = lo, .hi = hi};
+        lo = hi;
+        if (!(jobs[t].acc = ef_ssdbn_acc_alloc(m, 0))) {
+            rc = EF_ERR_NOMEM;
+            goto done;
+        }
+    }
+    for (; started < threads; started++)
+        if (pthread_create(&tid[started], NULL, job_run, &jobs[started]) != 0) {
+            rc = ef_error_set(EF_ERR_INTERNAL, "ssdbn: cannot start a thread");
+            break;
+        }
+    for (int t = 0; t < started; t++) pthread_join(tid[t], NULL);
+    if (!rc)
+        for (int t = 0; t < threads; t++)
+            if (jobs[t].rc) {
+                rc = ef_error_set(jobs[t].rc, "%s", jobs[t].err);
+                break;
+            }
+    if (!rc)
+        for (int t = 0; t < threads; t++) ef_ssdbn_acc_add_stats(a, jobs[t].acc, m);
+done:
+    if (jobs && threads > 1)
+        for (int t = 0; t < threads; t++) ef_ssdbn_acc_free(jobs[t].acc);
+    free(jobs);
+    free(tid);
+    diag_free(dm);
+    return rc;
+}
+
+int ef_ssdbn_acc_add_seqs(EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n, int threads)
+{
+    if (!a || (n > 0 && !seqs) || n < 0) return ef_error_set(EF_ERR_RANGE, "ssdbn: acc_add_seqs: bad arguments");
+    int rc = ef_ssdbn_check_finite(a->m, seqs, n);
+    if (rc) return rc;
+    return ef_ssdbn_estep(a, seqs, n, threads);
+}
