@@ -300,29 +300,32 @@ int ef_ssdbn_em(EfSsdbn *m, const EfSsdbnSeq *seqs, int n, const EfSsdbnTrainOpt
     double prev = 0;
     int done_iters = 0, rc = ef_ssdbn_check_finite(m, seqs, n); /* once, not per iteration */
     if (rc) return rc;
+    EfEstepCtx *ctx = ef_estep_ctx_new(o->threads); /* the threads' buffers, kept over the iterations */
+    EfSsdbnAcc *a = NULL;
+    if (!ctx) return ef_error_set(EF_ERR_NOMEM, "ssdbn: em: out of memory");
     const long fb0 = ef_ssdbn_fb_fallbacks;
     for (int it = 0;; it++) {
-        EfSsdbnAcc *a = ef_ssdbn_acc_new(m);
-        if (!a) return ef_error_code();
-        if ((rc = ef_ssdbn_estep(a, seqs, n, o->threads))) {
-            ef_ssdbn_acc_free(a);
-            return rc;
+        if (!(a = ef_ssdbn_acc_new(m))) {
+            rc = ef_error_code();
+            goto done;
         }
+        if ((rc = ef_estep_run(ctx, a, seqs, n))) goto done;
         if (a->seqs == 0) {
-            ef_ssdbn_acc_free(a);
-            return ef_error_set(EF_ERR_RANGE, "ssdbn: em: no sequence can be aligned to the model (%d given)", n);
+            rc = ef_error_set(EF_ERR_RANGE, "ssdbn: em: no sequence can be aligned to the model (%d given)", n);
+            goto done;
         }
         double L = a->loglik;
         if (loglik) loglik[it] = L;
         ef_log_debug("ssdbn: EM iteration %d: log-likelihood %.10g (%d sequences, %d skipped)", it, L, a->seqs,
                      a->skipped);
-        if (it == o->max_iters || (it > 0 && (L - prev) < o->tol * fabs(prev))) {
-            ef_ssdbn_acc_free(a);
-            break;
-        }
+        if (it == o->max_iters || (it > 0 && (L - prev) < o->tol * fabs(prev))) break;
         EfSsdbn *nm = ef_ssdbn_acc_mstep(a);
         ef_ssdbn_acc_free(a);
-        if (!nm) return ef_error_code();
+        a = NULL;
+        if (!nm) {
+            rc = ef_error_code();
+            goto done;
+        }
         ef_ssdbn_copy_params(m, nm);
         ef_ssdbn_free(nm);
         prev = L;
@@ -330,7 +333,10 @@ int ef_ssdbn_em(EfSsdbn *m, const EfSsdbnSeq *seqs, int n, const EfSsdbnTrainOpt
     }
     if (n_done) *n_done = done_iters;
     ef_log_debug("ssdbn: EM: %ld sequence E-steps handed over to the log domain", ef_ssdbn_fb_fallbacks - fb0);
-    return 0;
+done:
+    ef_ssdbn_acc_free(a);
+    ef_estep_ctx_free(ctx);
+    return rc;
 }
 
 EfSsdbn *ef_ssdbn_train(const EfSsdbnSeq *seqs, int n, int dim_e, int dim_v, const EfSsdbnTrainOpts *o,

@@ -321,6 +321,7 @@ typedef struct {
     const EfSsdbnSeq *seqs;
     int lo, hi;
     EfSsdbnAcc *acc;
+    EfEstepWork *w;
     int rc;
     char err[256];
 } Job;
@@ -328,33 +329,78 @@ typedef struct {
 static void *job_run(void *arg)
 {
     Job *j = arg;
-    EfEstepWork w;
-    j->rc = work_init(&w, j->m);
-    for (int i = j->lo; i < j->hi && !j->rc; i++) j->rc = seq_estep(j->m, j->dm, &j->seqs[i], &w, j->acc);
-    if (!j->rc) work_flush(&w, j->m, j->acc);
+    j->rc = 0;
+    for (int i = j->lo; i < j->hi && !j->rc; i++) j->rc = seq_estep(j->m, j->dm, &j->seqs[i], j->w, j->acc);
+    if (!j->rc) work_flush(j->w, j->m, j->acc);
     if (j->rc) snprintf(j->err, sizeof j->err, "%s", ef_error_message());
-    work_free(&w);
     return NULL;
 }
 
-int ef_ssdbn_estep(EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n, int threads)
+/* The works of the threads, kept from one E-step to the next (the EM loop's iterations). */
+struct EfEstepCtx {
+    int threads, ready;
+    int S, M[2], D[2], full[2]; /* the structure the works were made for */
+    EfEstepWork *w;
+};
+
+EfEstepCtx *ef_estep_ctx_new(int threads)
+{
+    EfEstepCtx *c = ef_calloc(1, sizeof *c);
+    if (!c) return NULL;
+    c->threads = threads < 1 ? 1 : threads;
+    if (!(c->w = ef_calloc((size_t)c->threads, sizeof *c->w))) {
+        free(c);
+        return NULL;
+    }
+    return c;
+}
+
+void ef_estep_ctx_free(EfEstepCtx *c)
+{
+    if (!c) return;
+    for (int t = 0; t < c->threads; t++) work_free(&c->w[t]);
+    free(c->w);
+    free(c);
+}
+
+/* The works fit m (made again for another structure). */
+static int ctx_fit(EfEstepCtx *c, const EfSsdbn *m)
+{
+    if (c->ready && c->S == m->S && !memcmp(c->M, m->M, sizeof c->M) && !memcmp(c->D, m->D, sizeof c->D) &&
+        !memcmp(c->full, m->full, sizeof c->full))
+        return 0;
+    for (int t = 0; t < c->threads; t++) {
+        work_free(&c->w[t]);
+        int rc = work_init(&c->w[t], m);
+        if (rc) return rc;
+    }
+    c->ready = 1;
+    c->S = m->S;
+    memcpy(c->M, m->M, sizeof c->M);
+    memcpy(c->D, m->D, sizeof c->D);
+    memcpy(c->full, m->full, sizeof c->full);
+    return 0;
+}
+
+int ef_estep_run(EfEstepCtx *c, EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n)
 {
     const EfSsdbn *m = a->m;
     EfDiag *dm = NULL;
-    int rc = 0;
+    int rc = ctx_fit(c, m);
+    if (rc) return ef_error_set(rc, "ssdbn: out of memory");
     if (!m->full[0] && !m->full[1] && !ef_ssdbn_fb_log_domain && !(dm = diag_new(m)))
         return ef_error_set(EF_ERR_NOMEM, "ssdbn: out of memory");
-    if (threads < 1) threads = 1;
+    int threads = c->threads;
     if (threads > n) threads = n > 0 ? n : 1;
-    Job *jobs = ef_calloc((size_t)threads, sizeof(Job));
-    pthread_t *tid = ef_calloc((size_t)threads, sizeof(pthread_t));
+    Job jobs1, *jobs = threads == 1 ? &jobs1 : ef_calloc((size_t)threads, sizeof(Job));
+    pthread_t *tid = threads == 1 ? NULL : ef_calloc((size_t)threads, sizeof(pthread_t));
     int started = 0;
-    if (!jobs || !tid) {
+    if (!jobs || (threads > 1 && !tid)) {
         rc = EF_ERR_NOMEM;
         goto done;
     }
     if (threads == 1) {
-        jobs[0] = (Job){.m = m, .dm = dm, .seqs = seqs, .lo = 0, .hi = n, .acc = a};
+        jobs[0] = (Job){.m = m, .dm = dm, .seqs = seqs, .lo = 0, .hi = n, .acc = a, .w = &c->w[0]};
         job_run(&jobs[0]);
         if (jobs[0].rc) rc = ef_error_set(jobs[0].rc, "%s", jobs[0].err);
         goto done;
@@ -371,7 +417,7 @@ int ef_ssdbn_estep(EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n, int threads)
         if (t == threads - 1) {
             while (hi < n) acc_frames += seqs[hi++].T;
         }
-        jobs[t] = (Job){.m = m, .dm = dm, .seqs = seqs, .lo = lo, .hi = hi};
+        jobs[t] = (Job){.m = m, .dm = dm, .seqs = seqs, .lo = lo, .hi = hi, .w = &c->w[t]};
         lo = hi;
         if (!(jobs[t].acc = ef_ssdbn_acc_alloc(m, 0))) {
             rc = EF_ERR_NOMEM;
@@ -393,11 +439,21 @@ int ef_ssdbn_estep(EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n, int threads)
     if (!rc)
         for (int t = 0; t < threads; t++) ef_ssdbn_acc_add_stats(a, jobs[t].acc, m);
 done:
-    if (jobs && threads > 1)
+    if (jobs && threads > 1) {
         for (int t = 0; t < threads; t++) ef_ssdbn_acc_free(jobs[t].acc);
-    free(jobs);
+        free(jobs);
+    }
     free(tid);
     diag_free(dm);
+    return rc;
+}
+
+int ef_ssdbn_estep(EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n, int threads)
+{
+    EfEstepCtx *c = ef_estep_ctx_new(threads);
+    if (!c) return ef_error_set(EF_ERR_NOMEM, "ssdbn: out of memory");
+    const int rc = ef_estep_run(c, a, seqs, n);
+    ef_estep_ctx_free(c);
     return rc;
 }
 

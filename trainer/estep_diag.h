@@ -256,7 +256,12 @@ EF_INLINE void diag_acc(const EfDiag *dm, int k, const vd *p, const double *x, i
 EF_INLINE double hsum(vd4 v) { return ((v[0] + v[1]) + v[2]) + v[3]; }
 
 /* Returns 0, or 1 (an underflow could matter: hand over to the log domain). log p into *logp;
- * gamma (T x 4) the state posteriors, stay_acc += the stay posteriors; work: 5T doubles. */
+ * gamma (T x 4) the state posteriors, stay_acc += the stay posteriors; work: 5T doubles.
+ * Unlike ef_ssdbn_fb_scaled, the forward variables are scaled only when their sum leaves
+ * [2^-200, 2^200] (the scale factor of the other frames is 1): the division then leaves the
+ * chain of dependent operations from frame to frame, which bounds the cost of this pass. The
+ * error bounds and checks are those of every frame all the same (a factor common to a frame's
+ * states is no error: infer.c). */
 EF_INLINE int fb_chain4(const EfSsdbn *m, const double *E, const double *off, double cut_err, int T, double *gamma,
                         double *stay_acc, double *logp, double *work)
 {
@@ -264,9 +269,9 @@ EF_INLINE int fb_chain4(const EfSsdbn *m, const double *E, const double *off, do
     const vd4 st = {m->aii[0], m->aii[1], m->aii[2], 1.0};
     const vd4 up = {1.0 - m->aii[0], 1.0 - m->aii[1], 1.0 - m->aii[2], 0.0}; /* i -> i+1 */
     const vd4 inu = VSHR(up);                                                 /* into j from j-1 */
-    double *EA = work, *cs = work + (size_t)T * 4;
+    double *EA = work, *ics = work + (size_t)T * 4; /* the bounds; 1 / the scale factor of each frame */
     vd4 cur = zero, ea = zero;
-    /* log p = sum_t (log c_t + off_t), the c_t multiplied while the product stays in 2^+-500 */
+    /* log p = sum of log(scale) + off_t, the scales multiplied while the product stays in 2^+-500 */
     double lp = 0.0, prod = 1.0, offs = 0.0;
     for (int t = 0; t < T; t++) {
         vd4 e, nxt, en;
@@ -282,17 +287,24 @@ EF_INLINE int fb_chain4(const EfSsdbn *m, const double *E, const double *off, do
         }
         const double c = hsum(nxt), ec = hsum(en);
         if (!(c > 0) || !isfinite(c) || !(ec <= 1e-17 * c)) return 1;
-        const double inv = 1.0 / c;
-        if (c >= 0x1p-500 && c <= 0x1p500 && prod >= 0x1p-500 && prod <= 0x1p500)
-            prod *= c;
-        else {
-            lp += log(prod);
-            prod = c;
-        }
         offs += off[t];
-        cs[t] = c;
-        cur = nxt * vset4(inv);
-        ea = en * vset4(inv) + vsel4(cur < dmin, sub, zero); /* a common factor is no error (infer.c) */
+        if (c < 0x1p-200 || c > 0x1p200) {
+            const double inv = 1.0 / c;
+            if (prod >= 0x1p-500 && prod <= 0x1p500)
+                prod *= c;
+            else {
+                lp += log(prod);
+                prod = c;
+            }
+            ics[t] = inv;
+            cur = nxt * vset4(inv);
+            ea = en * vset4(inv);
+        } else {
+            ics[t] = 1.0;
+            cur = nxt;
+            ea = en;
+        }
+        ea += vsel4(cur < dmin, sub, zero);
         __builtin_memcpy(gamma + (size_t)t * 4, &cur, sizeof cur);
         __builtin_memcpy(EA + (size_t)t * 4, &ea, sizeof ea);
     }
@@ -301,7 +313,8 @@ EF_INLINE int fb_chain4(const EfSsdbn *m, const double *E, const double *off, do
         const double K = cur[3];
         if (!(K > 0) || !(ea[3] <= 1e-17 * K)) return 1;
         lp += log(K);
-    }
+    } else
+        lp += log(hsum(cur));
     if (!isfinite(lp)) return 1;
     *logp = lp;
     vd4 b = m->end_last ? (vd4){0.0, 0.0, 0.0, 1.0} : vset4(1.0), eb = zero, xacc = zero;
@@ -312,13 +325,13 @@ EF_INLINE int fb_chain4(const EfSsdbn *m, const double *E, const double *off, do
         if (t < T - 1) {
             vd4 e;
             __builtin_memcpy(&e, E + (size_t)(t + 1) * 4, sizeof e);
-            const vd4 inv = vset4(1.0 / cs[t + 1]);
+            const vd4 inv = vset4(ics[t + 1]);
             const vd4 f = e * b, ef = vsel4(e > zero, e * eb, (b + eb) * cut);
             const vd4 v = st * f + up * VSHL(f), w = st * ef + up * VSHL(ef);
             b = v * inv;
             eb = w * inv + vsel4(b < dmin, sub, zero);
-            const double bm01 = b[0] > b[1] ? b[0] : b[1], bm23 = b[2] > b[3] ? b[2] : b[3];
-            if (!((bm01 > bm23 ? bm01 : bm23) <= FB_MAX_BETA)) return 1;
+            const vl4 ok = b <= vset4(FB_MAX_BETA); /* also false for NaN */
+            if (!(ok[0] & ok[1] & ok[2] & ok[3])) return 1;
             xs = g * st * f * inv;
         }
         const double err = hsum(ga * b + g * eb);

@@ -97,6 +97,12 @@ EfSsdbnAcc *ef_ssdbn_acc_alloc(const EfSsdbn *m, int copy_model);
 void ef_ssdbn_acc_add_stats(EfSsdbnAcc *dst, const EfSsdbnAcc *src, const EfSsdbn *m);
 /* ef_ssdbn_acc_add_seqs without the check of the data (estep.c; the EM loop checks once). */
 int ef_ssdbn_estep(EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n, int threads);
+/* The same with the threads' buffers kept between calls (the EM loop's iterations): a context
+ * for `threads` threads (NULL on no memory), one E-step into a, free (NULL is fine). */
+typedef struct EfEstepCtx EfEstepCtx;
+EfEstepCtx *ef_estep_ctx_new(int threads);
+int ef_estep_run(EfEstepCtx *c, EfSsdbnAcc *a, const EfSsdbnSeq *seqs, int n);
+void ef_estep_ctx_free(EfEstepCtx *c);
 /* 0, or EF_ERR_RANGE / EF_ERR_NUMERIC naming the first sequence without data or with a
  * non-finite value. */
 int ef_ssdbn_check_finite(const EfSsdbn *m, const EfSsdbnSeq *seqs, int n);
