@@ -1326,6 +1326,50 @@ static void test_estep_kernels_match_general_path(void **state)
         ef_ssdbn_free(m);
     }
     assert_true(kernels >= 5); /* at least the base build of every configuration */
+
+    /* Hard data: 4 states 60 standard deviations apart, sequences that run through them in
+     * segments of random length and fall back to an earlier state's values for a few frames (the
+     * chain cannot follow): emissions thousands of nats below the best, cut where states have
+     * mass. The kernel carries its bounds (ef_estep_bounded) or hands over, and the statistics
+     * are those of the log domain either way. */
+    EfSsdbn *m = ef_ssdbn_new(4, 2, 2, 2, 3, 0, 0);
+    for (int s = 0; s < 4; s++) {
+        if (s < 3) assert_int_equal(ef_ssdbn_set_self_loop(m, s, 0.8), 0);
+        for (int k = 0; k < 2; k++)
+            for (int j = 0; j < 2; j++) {
+                double mu[3], var[3] = {1, 1, 1};
+                for (int d = 0; d < 3; d++) mu[d] = 60.0 * s + (j ? 2.0 : -2.0);
+                assert_int_equal(ef_ssdbn_set_gaussian(m, k, s, j, mu, var), 0);
+            }
+    }
+    enum { NS = 40, TMAX = 60 };
+    static double xe[NS][TMAX * 2], xv[NS][TMAX * 3];
+    EfSsdbnSeq hs[NS];
+    for (int i = 0; i < NS; i++) {
+        int T = 20 + (int)(urand() * 40), state = 0;
+        for (int t = 0; t < T; t++) {
+            if (state < 3 && urand() < 0.12) state++;
+            int shown = urand() < 0.08 && state > 0 ? (int)(urand() * state) : state; /* a fall back */
+            for (int d = 0; d < 2; d++) xe[i][t * 2 + d] = 60.0 * shown + nrand();
+            for (int d = 0; d < 3; d++) xv[i][t * 3 + d] = 60.0 * shown + nrand();
+        }
+        hs[i] = (EfSsdbnSeq){xe[i], xv[i], T};
+    }
+    EfSsdbnAcc *ref = ef_ssdbn_acc_new(m);
+    ef_ssdbn_fb_log_domain = 1;
+    assert_int_equal(ef_ssdbn_acc_add_seqs(ref, hs, NS, 1), 0);
+    ef_ssdbn_fb_log_domain = 0;
+    const long b0 = ef_estep_bounded, f0 = ef_ssdbn_fb_fallbacks;
+    EfSsdbnAcc *a = ef_ssdbn_acc_new(m);
+    assert_int_equal(ef_ssdbn_acc_add_seqs(a, hs, NS, 1), 0);
+    fprintf(stderr, "hard data: %d sequences, %ld with bounds carried, %ld handed over\n", ref->seqs,
+            ef_estep_bounded - b0, ef_ssdbn_fb_fallbacks - f0);
+    assert_true(ef_estep_bounded > b0);
+    assert_true(ref->seqs > NS / 2);
+    acc_close(a, ref, "hard data");
+    ef_ssdbn_acc_free(a);
+    ef_ssdbn_acc_free(ref);
+    ef_ssdbn_free(m);
 }
 
 /* The scaled forward-backward (trainer/infer.c fb_scaled, the default path of

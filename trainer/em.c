@@ -303,7 +303,7 @@ int ef_ssdbn_em(EfSsdbn *m, const EfSsdbnSeq *seqs, int n, const EfSsdbnTrainOpt
     EfEstepCtx *ctx = ef_estep_ctx_new(o->threads); /* the threads' buffers, kept over the iterations */
     EfSsdbnAcc *a = NULL;
     if (!ctx) return ef_error_set(EF_ERR_NOMEM, "ssdbn: em: out of memory");
-    const long fb0 = ef_ssdbn_fb_fallbacks;
+    const long fb0 = ef_ssdbn_fb_fallbacks, bd0 = ef_estep_bounded;
     for (int it = 0;; it++) {
         if (!(a = ef_ssdbn_acc_new(m))) {
             rc = ef_error_code();
@@ -332,7 +332,8 @@ int ef_ssdbn_em(EfSsdbn *m, const EfSsdbnSeq *seqs, int n, const EfSsdbnTrainOpt
         done_iters++;
     }
     if (n_done) *n_done = done_iters;
-    ef_log_debug("ssdbn: EM: %ld sequence E-steps handed over to the log domain", ef_ssdbn_fb_fallbacks - fb0);
+    ef_log_debug("ssdbn: EM: %ld sequence E-steps handed over to the log domain, %ld carried error bounds",
+                 ef_ssdbn_fb_fallbacks - fb0, ef_estep_bounded - bd0);
 done:
     ef_ssdbn_acc_free(a);
     ef_estep_ctx_free(ctx);

@@ -274,6 +274,7 @@ static void diag_pick(void)
 }
 
 int ef_estep_isa = 0;
+long ef_estep_bounded = 0;
 
 static int diag_kernel(const EfSsdbn *m, const EfDiag *dm, const EfSsdbnSeq *q, EfEstepWork *w, EfSsdbnAcc *a)
 {

@@ -5,6 +5,9 @@
  * (-ffp-contract=fast) where the instruction set has it. */
 #include <math.h>
 #include <string.h>
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 #include "core/error.h"
 #include "trainer/estep_internal.h"
@@ -47,11 +50,25 @@ EF_INLINE vd4 vset4(double x) { return __builtin_shuffle((vd4){x}, (vl4){0}); }
 #define VSHR(v) __builtin_shuffle((v), (vd4){0}, (vl4){4, 0, 1, 2})
 #define VSHL(v) __builtin_shuffle((v), (vd4){0}, (vl4){1, 2, 3, 4})
 #endif
-/* m ? a : b, a > b ? a : b (bitwise: GCC turns it into blends or and/andn/or) */
+/* Selects, maxima and "any lane set": with AVX / AVX-512 one instruction each (the portable
+ * forms cost three to eight there), portable elsewhere. vmax(a, b) = a > b ? a : b, as MAXPD. */
+#if defined(__AVX512F__) && defined(__AVX512DQ__)
+EF_INLINE vd vsel(vl m, vd a, vd b) { return (vd)_mm512_mask_blend_pd(_mm512_movepi64_mask((__m512i)m), (__m512d)b, (__m512d)a); }
+EF_INLINE vd vmax(vd a, vd b) { return (vd)_mm512_max_pd((__m512d)a, (__m512d)b); }
+#else
 EF_INLINE vd vsel(vl m, vd a, vd b) { return (vd)(((vl)a & m) | ((vl)b & ~m)); }
 EF_INLINE vd vmax(vd a, vd b) { return vsel(a > b, a, b); }
+#endif
 EF_INLINE vd vand(vl m, vd a) { return (vd)((vl)a & m); } /* m ? a : 0 */
+#if defined(__AVX__)
+EF_INLINE vd4 vsel4(vl4 m, vd4 a, vd4 b) { return (vd4)_mm256_blendv_pd((__m256d)b, (__m256d)a, (__m256d)m); }
+EF_INLINE int vany(vl4 m) { return _mm256_movemask_pd((__m256d)m) != 0; }
+EF_INLINE int vall(vl4 m) { return _mm256_movemask_pd((__m256d)m) == 15; }
+#else
 EF_INLINE vd4 vsel4(vl4 m, vd4 a, vd4 b) { return (vd4)(((vl4)a & m) | ((vl4)b & ~m)); }
+EF_INLINE int vany(vl4 m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
+EF_INLINE int vall(vl4 m) { return (m[0] & m[1] & m[2] & m[3]) != 0; }
+#endif
 
 /* ef_ssdbn_exp on 8 lanes (the same operations; with FMA where the clone has it). */
 EF_INLINE vd vexp(vd x)
@@ -253,60 +270,91 @@ EF_INLINE void diag_acc(const EfDiag *dm, int k, const vd *p, const double *x, i
 #define FB_MAX_BETA 1e250
 #define FB_SUB_ERR 5e-324 /* the spacing of subnormals */
 #define FB_DBL_MIN 2.2250738585072014e-308
-EF_INLINE double hsum(vd4 v) { return ((v[0] + v[1]) + v[2]) + v[3]; }
+EF_INLINE double hsum(vd4 v) { return (v[0] + v[2]) + (v[1] + v[3]); }
+/* the sums of the lanes of a and of b at once */
+#if defined(__AVX__)
+EF_INLINE void hsum2(vd4 a, vd4 b, double *sa, double *sb)
+{
+    const __m256d x = _mm256_add_pd(_mm256_permute2f128_pd((__m256d)a, (__m256d)b, 0x20),
+                                    _mm256_permute2f128_pd((__m256d)a, (__m256d)b, 0x31)); /* a0+a2 a1+a3 b0+b2 b1+b3 */
+    const __m256d h = _mm256_hadd_pd(x, x);                                                  /* sa sa sb sb */
+    *sa = _mm256_cvtsd_f64(h);
+    *sb = _mm_cvtsd_f64(_mm256_extractf128_pd(h, 1));
+}
+#else
+EF_INLINE void hsum2(vd4 a, vd4 b, double *sa, double *sb)
+{
+    *sa = hsum(a);
+    *sb = hsum(b);
+}
+#endif
 
 /* Returns 0, or 1 (an underflow could matter: hand over to the log domain). log p into *logp;
  * gamma (T x 4) the state posteriors, stay_acc += the stay posteriors; work: 5T doubles.
  * Unlike ef_ssdbn_fb_scaled, the forward variables are scaled only when their sum leaves
  * [2^-200, 2^200] (the scale factor of the other frames is 1): the division then leaves the
- * chain of dependent operations from frame to frame, which bounds the cost of this pass. The
- * error bounds and checks are those of every frame all the same (a factor common to a frame's
- * states is no error: infer.c). */
-EF_INLINE int fb_chain4(const EfSsdbn *m, const double *E, const double *off, double cut_err, int T, double *gamma,
-                        double *stay_acc, double *logp, double *work)
+ * chain of dependent operations from frame to frame. And the error bounds are carried only from
+ * the first frame that has an error to bound (a cut emission of a state with mass, or a variable
+ * gone subnormal): until then they are exactly 0, as a state the chain cannot have reached yet
+ * (state j before frame j; in the backward pass, a state that cannot reach the end in time) is
+ * an exact 0 and no error. So most sequences pay for no bound at all; the checks and the rules
+ * of handing over are those of every frame all the same (a factor common to a frame's states
+ * is no error: infer.c). */
+/* (not inlined: its own register allocation makes it faster) */
+static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E, const double *off, double cut_err,
+                                               int T, double *gamma, double *stay_acc, double *logp, double *work)
 {
     const vd4 zero = vset4(0.0), cut = vset4(cut_err), dmin = vset4(FB_DBL_MIN), sub = vset4(FB_SUB_ERR);
     const vd4 st = {m->aii[0], m->aii[1], m->aii[2], 1.0};
     const vd4 up = {1.0 - m->aii[0], 1.0 - m->aii[1], 1.0 - m->aii[2], 0.0}; /* i -> i+1 */
     const vd4 inu = VSHR(up);                                                 /* into j from j-1 */
+    const vl4 lane = {0, 1, 2, 3};
     double *EA = work, *ics = work + (size_t)T * 4; /* the bounds; 1 / the scale factor of each frame */
     vd4 cur = zero, ea = zero;
     /* log p = sum of log(scale) + off_t, the scales multiplied while the product stays in 2^+-500 */
     double lp = 0.0, prod = 1.0, offs = 0.0;
+    int t0 = T; /* the first frame whose forward bound is not 0 */
     for (int t = 0; t < T; t++) {
-        vd4 e, nxt, en;
+        vd4 e, nxt, en = zero, v = zero, w = zero;
         __builtin_memcpy(&e, E + (size_t)t * 4, sizeof e);
         if (!isfinite(off[t])) return 1;
-        if (t == 0) {
+        if (t == 0)
             nxt = (vd4){e[0], 0.0, 0.0, 0.0};
-            en = zero;
-        } else {
-            const vd4 v = cur * st + VSHR(cur) * inu, w = ea * st + VSHR(ea) * inu;
+        else {
+            v = cur * st + VSHR(cur) * inu;
             nxt = v * e;
-            en = vsel4(e > zero, w * e, (v + w) * cut);
         }
-        const double c = hsum(nxt), ec = hsum(en);
+        const vl4 reach = (vl4)(lane <= (vl4){t, t, t, t}); /* state j is reachable from frame j on */
+        if (t0 == T && t > 0 && vany((e <= zero) & (v > zero))) t0 = t; /* a cut emission with mass */
+        if (t0 < T) {
+            if (t > 0) {
+                w = ea * st + VSHR(ea) * inu;
+                en = vsel4(e > zero, w * e, (v + w) * cut);
+            }
+        }
+        double c, ec;
+        hsum2(nxt, en, &c, &ec); /* en is 0 while no bound is carried */
         if (!(c > 0) || !isfinite(c) || !(ec <= 1e-17 * c)) return 1;
         offs += off[t];
+        double inv = 1.0;
         if (c < 0x1p-200 || c > 0x1p200) {
-            const double inv = 1.0 / c;
+            inv = 1.0 / c;
             if (prod >= 0x1p-500 && prod <= 0x1p500)
                 prod *= c;
             else {
                 lp += log(prod);
                 prod = c;
             }
-            ics[t] = inv;
-            cur = nxt * vset4(inv);
-            ea = en * vset4(inv);
-        } else {
-            ics[t] = 1.0;
-            cur = nxt;
-            ea = en;
         }
-        ea += vsel4(cur < dmin, sub, zero);
+        ics[t] = inv;
+        cur = nxt * vset4(inv);
+        const vl4 low = (vl4)(cur < dmin) & reach;
+        if (t0 == T && vany(low)) t0 = t; /* a reachable variable gone subnormal */
+        if (t0 < T) {
+            ea = en * vset4(inv) + vsel4(low, sub, zero);
+            __builtin_memcpy(EA + (size_t)t * 4, &ea, sizeof ea);
+        }
         __builtin_memcpy(gamma + (size_t)t * 4, &cur, sizeof cur);
-        __builtin_memcpy(EA + (size_t)t * 4, &ea, sizeof ea);
     }
     lp += log(prod) + offs;
     if (m->end_last) {
@@ -318,25 +366,35 @@ EF_INLINE int fb_chain4(const EfSsdbn *m, const double *E, const double *off, do
     if (!isfinite(lp)) return 1;
     *logp = lp;
     vd4 b = m->end_last ? (vd4){0.0, 0.0, 0.0, 1.0} : vset4(1.0), eb = zero, xacc = zero;
+    int bounded = 0; /* the backward bounds are not 0 */
     for (int t = T - 1; t >= 0; t--) {
-        vd4 g, ga, xs = zero;
+        vd4 g, ga = zero, xs = zero;
         __builtin_memcpy(&g, gamma + (size_t)t * 4, sizeof g);
-        __builtin_memcpy(&ga, EA + (size_t)t * 4, sizeof ga);
+        if (t >= t0) __builtin_memcpy(&ga, EA + (size_t)t * 4, sizeof ga);
         if (t < T - 1) {
             vd4 e;
             __builtin_memcpy(&e, E + (size_t)(t + 1) * 4, sizeof e);
-            const vd4 inv = vset4(ics[t + 1]);
-            const vd4 f = e * b, ef = vsel4(e > zero, e * eb, (b + eb) * cut);
-            const vd4 v = st * f + up * VSHL(f), w = st * ef + up * VSHL(ef);
+            const vd4 inv = vset4(ics[t + 1]), bn = b; /* bn: beta_{t+1} */
+            const vd4 f = e * bn;
+            if (!bounded && vany((e <= zero) & (bn > zero))) bounded = 1; /* a cut emission with mass */
+            const vd4 v = st * f + up * VSHL(f);
             b = v * inv;
-            eb = w * inv + vsel4(b < dmin, sub, zero);
-            const vl4 ok = b <= vset4(FB_MAX_BETA); /* also false for NaN */
-            if (!(ok[0] & ok[1] & ok[2] & ok[3])) return 1;
+            /* state i can reach the last state from frame t when 3 - i <= T - 1 - t */
+            const long long left = T - 1 - t;
+            vl4 reach = {-1, -1, -1, -1};
+            if (m->end_last) reach = (vl4)((vl4){3, 3, 3, 3} - lane <= (vl4){left, left, left, left});
+            const vl4 low = (vl4)(b < dmin) & reach;
+            if (!bounded && vany(low)) bounded = 1;
+            if (bounded) {
+                const vd4 ef = vsel4(e > zero, e * eb, (bn + eb) * cut), w = st * ef + up * VSHL(ef);
+                eb = w * inv + vsel4(low, sub, zero);
+            }
+            if (!vall((vl4)(b <= vset4(FB_MAX_BETA)))) return 1; /* also for NaN */
             xs = g * st * f * inv;
         }
-        const double err = hsum(ga * b + g * eb);
+        double err, sum;
+        hsum2(ga * b + g * eb, g * b, &err, &sum); /* ga, eb are 0 while no bound is carried */
         g *= b;
-        const double sum = hsum(g);
         if (!(sum > 0) || !isfinite(sum) || !(err <= 1e-16 * sum)) return 1;
         const vd4 inv = vset4(1.0 / sum);
         g *= inv;
@@ -344,6 +402,7 @@ EF_INLINE int fb_chain4(const EfSsdbn *m, const double *E, const double *off, do
         if (t < T - 1) xacc += xs * inv;
     }
     for (int i = 0; i < 4; i++) stay_acc[i] += xacc[i];
+    if (t0 < T || bounded) __atomic_add_fetch(&ef_estep_bounded, 1, __ATOMIC_RELAXED);
     return 0;
 }
 

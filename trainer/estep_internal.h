@@ -56,6 +56,7 @@ int ef_estep_diag_base(const EfSsdbn *m, const EfDiag *dm, const EfSsdbnSeq *q, 
  * (only if ef_estep_isa_available says the CPU has it). Not thread-safe to change while an
  * E-step runs. */
 extern int ef_estep_isa;
+
 int ef_estep_isa_available(int isa);
 
 #endif

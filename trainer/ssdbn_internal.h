@@ -129,6 +129,9 @@ void ef_ssdbn_stream_eval(const EfSsdbn *m, int k, const double *x, int T, doubl
 extern int ef_ssdbn_fb_log_domain;
 /* How many times the scaled pass handed over to the log domain (precision), for tests. */
 extern long ef_ssdbn_fb_fallbacks;
+/* How many sequences the E-step's 4-state kernel finished with error bounds carried (a cut
+ * emission with mass, or a variable gone subnormal; trainer/estep_diag.h), for tests. */
+extern long ef_estep_bounded;
 /* Log forward/backward into alpha, beta (T*S each; beta may be NULL). Returns 0, EF_ERR_RANGE
  * (no path, zero likelihood) or EF_ERR_NUMERIC (an emission NaN or +inf; -inf is probability 0). */
 int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, double *beta, double *logp);
