@@ -10,7 +10,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "bench/benchutil.h"
 #include "core/error.h"
@@ -96,6 +99,50 @@ static void bench_case(const char *name, int n, int T, int full, int threads, in
     free(seqs);
 }
 
+/* Initialisation and EM memory at n sequences x 40 frames, in a child process (its own peak
+ * resident size): CPU seconds of ef_ssdbn_init, of one EM iteration, and the peak against the
+ * observations' own size (14 doubles a frame). */
+static void scaling_case(int n, double *init_s)
+{
+    fflush(stdout);
+    int fd[2];
+    if (pipe(fd) != 0) exit(1);
+    pid_t pid = fork();
+    if (pid == 0) {
+        close(fd[0]);
+        double *xe, *xv;
+        EfSsdbnSeq *seqs;
+        make_data(n, 40, &xe, &xv, &seqs);
+        EfSsdbnTrainOpts o;
+        ef_ssdbn_train_opts_default(&o);
+        double c0 = cpu_ms();
+        EfSsdbn *m = ef_ssdbn_init(seqs, n, 2, 12, &o);
+        double c1 = cpu_ms();
+        o.max_iters = 1;
+        if (!m || ef_ssdbn_em(m, seqs, n, &o, NULL, NULL) != 0) _exit(1);
+        double c2 = cpu_ms();
+        struct rusage ru;
+        getrusage(RUSAGE_SELF, &ru);
+        double r[4] = {(c1 - c0) / 1e3, (c2 - c1) / 2e3, ru.ru_maxrss / 1024.0, n * 40.0 * 14 * 8 / 1048576.0};
+        if (write(fd[1], r, sizeof r) != (ssize_t)sizeof r) _exit(1);
+        _exit(0);
+    }
+    close(fd[1]);
+    double r[4] = {0};
+    const ssize_t got = read(fd[0], r, sizeof r);
+    close(fd[0]);
+    int st = 0;
+    waitpid(pid, &st, 0);
+    if (got != (ssize_t)sizeof r || !WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+        printf("  %8d frames: failed\n", n * 40);
+        return;
+    }
+    *init_s = r[0];
+    printf("  %8d frames: init %7.3f s CPU (%5.2f us/frame), EM iteration %7.3f s, peak %6.1f MiB = %4.2f x the "
+           "observations (%.1f MiB)\n",
+           n * 40, r[0], r[0] / (n * 40.0) * 1e6, r[1], r[2], r[2] / r[3], r[3]);
+}
+
 int main(int argc, char **argv)
 {
     int rep = argc > 1 ? atoi(argv[1]) : 20;
@@ -113,5 +160,14 @@ int main(int argc, char **argv)
     bench_case("1e6 frames", 25000, 40, 0, 1, big);
     bench_case("1e6 frames", 25000, 40, 0, 2, big);
     printf("budget: <= 5 ms per iteration for the 180 x 40 diag case on one core\n");
+    /* initialisation linear in frames, <= 1 s at 1e6; EM memory <= 2x the observations */
+    printf("initialisation and memory (S=4, M=4+4, diag; each size in its own process; peak = max resident):\n");
+    double i4 = 0, i6 = 0, i5 = 0;
+    scaling_case(250, &i4);
+    scaling_case(2500, &i5);
+    scaling_case(25000, &i6);
+    if (i4 > 0 && i6 > 0)
+        printf("  init at 1e6 frames: %.3f s (budget 1 s: %s); per frame x%.2f of 1e4 frames' (linear: <= 1)\n", i6,
+               i6 <= 1.0 ? "met" : "MISSED", (i6 / 1e6) / (i4 / 1e4));
     return 0;
 }

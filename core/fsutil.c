@@ -171,6 +171,14 @@ char *ef_read_file(const char *path, size_t max_bytes, size_t *len)
         ef_error_set(errno == ENOENT ? EF_ERR_NOTFOUND : EF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
         return NULL;
     }
+    struct stat st; /* a regular file: one buffer of its size (no doubling: a large file is not held twice) */
+    if (fstat(fileno(fp), &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0 && (size_t)st.st_size <= max_bytes) {
+        cap = (size_t)st.st_size + 4096 + 1;
+        if (!(buf = malloc(cap))) {
+            ef_error_set(EF_ERR_NOMEM, "%s: out of memory reading", path);
+            goto fail;
+        }
+    }
     for (;;) {
         if (n + 4096 + 1 > cap) {
             size_t ncap = cap ? cap * 2 : 8192;

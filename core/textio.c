@@ -147,16 +147,37 @@ char *ef_lines_first(EfLines *r, const char *path, const char *what)
     return line;
 }
 
-int ef_csv_open(EfCsv *c, const char *text, size_t len, const char *path, const char *header)
+static int csv_header(EfCsv *c, const char *path, const char *header)
 {
-    memset(c, 0, sizeof *c);
-    c->path = path;
-    if (!(c->buf = ef_lines_copy(&c->r, text, len, path))) return ef_error_code();
     char *line = ef_lines_next_nonblank(&c->r);
     if (!line) return ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the header '%s'", path, header);
     if (strcmp(ef_trim(line), header) != 0)
         return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected the header '%s'", path, c->r.line, header);
     return 0;
+}
+
+int ef_csv_open(EfCsv *c, const char *text, size_t len, const char *path, const char *header)
+{
+    memset(c, 0, sizeof *c);
+    c->path = path;
+    if (!(c->buf = ef_lines_copy(&c->r, text, len, path))) return ef_error_code();
+    return csv_header(c, path, header);
+}
+
+int ef_csv_continue(EfCsv *c, char *text, size_t len)
+{
+    const int line = c->r.line;
+    const int rc = ef_lines_init(&c->r, text, len, c->path);
+    c->r.line = line;
+    return rc;
+}
+
+int ef_csv_open_buf(EfCsv *c, char *text, size_t len, const char *path, const char *header)
+{
+    memset(c, 0, sizeof *c); /* c->buf stays NULL: the caller's buffer is not freed by ef_csv_close */
+    c->path = path;
+    int rc = ef_lines_init(&c->r, text, len, path);
+    return rc ? rc : csv_header(c, path, header);
 }
 
 int ef_csv_next(EfCsv *c, int ncols, const char *what)

@@ -65,6 +65,12 @@ typedef struct {
 /* Copies the text, checks that the first non-blank line is exactly header. Errors:
  * "path:1: empty file, expected the header '...'", "path:N: expected the header '...'". */
 int ef_csv_open(EfCsv *c, const char *text, size_t len, const char *path, const char *header);
+/* The same over a buffer the caller owns and lets the reader modify (NUL-terminated, len
+ * bytes): no copy, for large files read whole (ef_obs_read). */
+int ef_csv_open_buf(EfCsv *c, char *text, size_t len, const char *path, const char *header);
+/* Goes on reading rows from the next block of a file read in blocks (whole lines; the caller's
+ * buffer, as ef_csv_open_buf), line numbers and the row count carried on. */
+int ef_csv_continue(EfCsv *c, char *text, size_t len);
 /* The next non-blank row split at ',': 1 (fields in c->f), 0 at the end, or EF_ERR_FORMAT
  * "path:N: expected <what>, got M" when it does not have ncols columns. */
 int ef_csv_next(EfCsv *c, int ncols, const char *what);

@@ -10,6 +10,7 @@ pin="taskset -c 0"
 command -v taskset >/dev/null || pin=""
 [ -x "$build/cli/emofap-full" ] && run python3 bench/startup.py "$build"
 [ -x "$build/bench/bench_trainer" ] && run $pin "$build/bench/bench_trainer"
+[ -x "$build/cli/emofap" ] && run bash bench/em_gmtk.sh "$build"   # needs GMTK_PREFIX (bench/gmtk/README.md)
 [ -x "$build/bench/bench_synth" ] && run $pin "$build/bench/bench_synth"
 [ -x "$build/bench/bench_synth_render" ] && run $pin "$build/bench/bench_synth_render"
 [ -x "$build/bench/bench_tracker" ] && run $pin "$build/bench/bench_tracker" ${BENCH_QUICK:+--quick}

@@ -241,6 +241,52 @@ static void test_obs_parse_valid_and_round_trip(void **state)
     ef_remove_tree(dir);
 }
 
+/* ef_obs_read reads a file in blocks of 1 MiB of whole lines (core/obs.c): over a 2.6 MiB
+ * table with CRLF line ends, no final newline and rows cut by the block boundaries, the same
+ * table as ef_obs_parse of the whole text; an error past the first block names its true line. */
+static void test_obs_read_in_blocks(void **state)
+{
+    (void)state;
+    char path[600];
+    const char *dir = ef_test_tmpfile("obs-blocks", "big.csv", path, sizeof path);
+    const int n = 16000;
+    size_t cap = (size_t)n * 400 + 256, len = 0;
+    char *text = malloc(cap);
+    assert_non_null(text);
+    len += (size_t)snprintf(text + len, cap - len,
+                            "frame,evaluation,activation,fap3,fap19,fap21,fap31,fap33,fap35,fap37,fap51,fap52,fap53,"
+                            "fap59,fap61\r\n");
+    for (int t = 0; t < n; t++) {
+        len += (size_t)snprintf(text + len, cap - len, "%d", t + 1);
+        for (int k = 0; k < EF_OBS_DIM; k++)
+            len += (size_t)snprintf(text + len, cap - len, ",%.15g", k < 2 ? sin(t * 0.01 + k) : 100.0 * cos(t * 0.003 * (k + 1)));
+        if (t + 1 < n) len += (size_t)snprintf(text + len, cap - len, "\r\n");
+    }
+    assert_true(len > (size_t)5 << 19); /* more than two blocks */
+    ef_test_write(path, text);
+    EfObs *a = NULL, *b = NULL;
+    assert_int_equal(ef_obs_parse(text, len, path, &a), 0);
+    assert_int_equal(ef_obs_read(path, &b), 0);
+    assert_int_equal(a->n, n);
+    assert_int_equal(b->n, n);
+    assert_memory_equal(a->frame, b->frame, (size_t)n * sizeof(int));
+    assert_memory_equal(a->x, b->x, (size_t)n * EF_OBS_DIM * sizeof(double));
+    ef_obs_free(a);
+    ef_obs_free(b);
+    /* a bad value on line 12001 (past the first block): both name that line */
+    char *p = text;
+    for (int l = 1; l < 12001; l++) p = strchr(p, '\n') + 1;
+    p = strchr(p, ',') + 1;
+    *p = 'x';
+    ef_test_write(path, text);
+    assert_int_equal(ef_obs_read(path, &b), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "big.csv:12001:"));
+    assert_int_equal(ef_obs_parse(text, len, path, &a), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "big.csv:12001:"));
+    free(text);
+    ef_remove_tree(dir);
+}
+
 static void test_obs_rejects_malformed(void **state)
 {
     (void)state;
@@ -1141,6 +1187,7 @@ int main(void)
         cmocka_unit_test(test_pts_reads_ibug_fixtures),
         cmocka_unit_test(test_obs_parse_valid_and_round_trip),
         cmocka_unit_test(test_obs_rejects_malformed),
+        cmocka_unit_test(test_obs_read_in_blocks),
         cmocka_unit_test(test_fap_parse_write_round_trip),
         cmocka_unit_test(test_fap_rejects_malformed),
         cmocka_unit_test(test_trace_round_trip_and_resample),

@@ -44,9 +44,28 @@ int ef_trainset_add_file(EfTrainSet *s, const char *path, int deltas, int min_fr
         s->cap = nc;
     }
     const int T = o->n, dv = deltas ? 36 : 12;
-    double *buf = ef_malloc_array((size_t)(T > 0 ? T : 1) * (size_t)(2 + dv), sizeof(double));
-    if (!buf) goto nomem;
-    if (T > 0) ef_ssdbn_split_obs(o->x, T, deltas, buf, buf + (size_t)T * 2);
+    double *buf = NULL;
+    if (!deltas && T > 0) {
+        /* the 14-column rows become the (E, A) block then the FAP block in place, through a
+         * copy of the 2 rating columns only: a large file is not held twice (docs/model.md,
+         * "EM memory") */
+        double *tmp = ef_malloc_array((size_t)T * 2, sizeof(double));
+        if (!tmp) goto nomem;
+        buf = o->x;
+        o->x = NULL;
+        for (int t = 0; t < T; t++) {
+            tmp[2 * t] = buf[(size_t)t * 14];
+            tmp[2 * t + 1] = buf[(size_t)t * 14 + 1];
+            memmove(buf + (size_t)t * 12, buf + (size_t)t * 14 + 2, 12 * sizeof(double)); /* never overtakes */
+        }
+        memmove(buf + (size_t)T * 2, buf, (size_t)T * 12 * sizeof(double));
+        memcpy(buf, tmp, (size_t)T * 2 * sizeof(double));
+        free(tmp);
+    } else {
+        buf = ef_malloc_array((size_t)(T > 0 ? T : 1) * (size_t)(2 + dv), sizeof(double));
+        if (!buf) goto nomem;
+        if (T > 0) ef_ssdbn_split_obs(o->x, T, deltas, buf, buf + (size_t)T * 2);
+    }
     s->bufs[s->n] = buf;
     s->seqs[s->n] = (EfSsdbnSeq){.xe = buf, .xv = buf + (size_t)T * 2, .T = T};
     s->n++;

@@ -82,7 +82,7 @@ int ef_estep_reserve(EfEstepWork *w, const EfSsdbn *m, int T, int general)
         for (size_t i = 0; i < sizeof gen / sizeof gen[0] && !rc; i++) rc = buf_need(gen[i], n);
     if (general && !rc) rc = buf_need(&w->cn, (size_t)T);
     if (!general && !rc) rc = buf_need(&w->E, n);
-    if (!general && !rc) rc = buf_need(&w->off, (size_t)T);
+    if (!general && !rc && (m->S != 4 || m->bidir)) rc = buf_need(&w->off, (size_t)T); /* (estep_diag.h) */
     if (!general && !rc) rc = buf_need(&w->fbw, n + (size_t)T);
     return rc ? ef_error_set(rc, "ssdbn: out of memory for a sequence of %d frames", T) : 0;
 }

@@ -301,7 +301,7 @@ EF_INLINE void hsum2(vd4 a, vd4 b, double *sa, double *sb)
  * of handing over are those of every frame all the same (a factor common to a frame's states
  * is no error: infer.c). */
 /* (not inlined: its own register allocation makes it faster) */
-static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E, const double *off, double cut_err,
+static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E, double offs, double cut_err,
                                                int T, double *gamma, double *stay_acc, double *logp, double *work)
 {
     const vd4 zero = vset4(0.0), cut = vset4(cut_err), dmin = vset4(FB_DBL_MIN), sub = vset4(FB_SUB_ERR);
@@ -312,12 +312,11 @@ static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E
     double *EA = work, *ics = work + (size_t)T * 4; /* the bounds; 1 / the scale factor of each frame */
     vd4 cur = zero, ea = zero;
     /* log p = sum of log(scale) + off_t, the scales multiplied while the product stays in 2^+-500 */
-    double lp = 0.0, prod = 1.0, offs = 0.0;
+    double lp = 0.0, prod = 1.0;
     int t0 = T; /* the first frame whose forward bound is not 0 */
     for (int t = 0; t < T; t++) {
         vd4 e, nxt, en = zero, v = zero, w = zero;
         __builtin_memcpy(&e, E + (size_t)t * 4, sizeof e);
-        if (!isfinite(off[t])) return 1;
         if (t == 0)
             nxt = (vd4){e[0], 0.0, 0.0, 0.0};
         else {
@@ -335,7 +334,6 @@ static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E
         double c, ec;
         hsum2(nxt, en, &c, &ec); /* en is 0 while no bound is carried */
         if (!(c > 0) || !isfinite(c) || !(ec <= 1e-17 * c)) return 1;
-        offs += off[t];
         double inv = 1.0;
         if (c < 0x1p-200 || c > 0x1p200) {
             inv = 1.0 / c;
@@ -416,7 +414,10 @@ int EF_ESTEP_DIAG(const EfSsdbn *m, const EfDiag *dm, const EfSsdbnSeq *q, EfEst
     int rc = ef_estep_reserve(w, m, T, 0);
     if (rc) return rc;
     vd re[VMAX], rv[VMAX];
-    double *E = w->E.p, *off = w->off.p, *gam = w->gam.p, Ed[EF_SSDBN_MAX_STATES], od;
+    /* the 4-state chain needs only the sum of the offsets (no array of them: docs/model.md, "EM
+     * memory") */
+    const int chain4 = S == 4 && !m->bidir;
+    double *E = w->E.p, *off = w->off.p, *gam = w->gam.p, Ed[EF_SSDBN_MAX_STATES], od[2], offs = 0.0;
     vd *resp[2] = {(vd *)w->resp[0].p, (vd *)w->resp[1].p};
     double lp, stay[EF_SSDBN_MAX_STATES] = {0};
     for (int u = 0; u < np; u++) { /* frames 2u and 2u + 1 (the last repeated when T is odd) */
@@ -424,11 +425,12 @@ int EF_ESTEP_DIAG(const EfSsdbn *m, const EfDiag *dm, const EfSsdbnSeq *q, EfEst
         vd *pe = keep ? resp[0] + (size_t)u * nve : re, *pv = keep ? resp[1] + (size_t)u * nvv : rv;
         if (diag_pair(dm, q->xe + (size_t)ta * De, q->xe + (size_t)tb * De, q->xv + (size_t)ta * Dv,
                       q->xv + (size_t)tb * Dv, pe, pv, E + (size_t)ta * S, tb > ta ? E + (size_t)tb * S : Ed,
-                      off + ta, tb > ta ? off + tb : &od))
-            return 1;
+                      chain4 ? &od[0] : off + ta, chain4 || tb == ta ? &od[1] : off + tb))
+            return 1; /* (an offset is finite when diag_pair returns 0) */
+        if (chain4) offs += tb > ta ? od[0] + od[1] : od[0];
     }
-    if (S == 4 && !m->bidir) /* the 4-state chain, its states in one vector */
-        rc = fb_chain4(m, E, off, dm->cut_err, T, gam, stay, &lp, w->fbw.p);
+    if (chain4) /* the 4-state chain, its states in one vector */
+        rc = fb_chain4(m, E, offs, dm->cut_err, T, gam, stay, &lp, w->fbw.p);
     else
         rc = ef_ssdbn_fb_scaled(m, NULL, E, off, dm->cut_err, T, gam, stay, &lp, w->fbw.p);
     if (rc == 1) return 1;

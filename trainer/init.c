@@ -13,6 +13,13 @@
 #include "trainer/ssdbn_internal.h"
 
 #define EF_SSDBN_INIT_ROUNDS 10 /* Viterbi re-segmentation rounds of the initialisation */
+/* k-means per state and stream runs on at most this many frames (an even subsample; then every
+ * frame goes to its nearest centre), and the re-segmentation rounds on at most about this many
+ * frames (every k-th sequence; then one Viterbi pass and one fit over all): so the
+ * initialisation is linear in frames (docs/model.md, "Initialisation cost"). Below these sizes
+ * nothing is subsampled. */
+#define EF_SSDBN_KMEANS_MAX 2048
+#define EF_SSDBN_ROUNDS_MAX 50000L
 
 static double sqdist(const double *a, const double *b, int D)
 {
@@ -24,9 +31,10 @@ static double sqdist(const double *a, const double *b, int D)
     return q;
 }
 
-/* k-means++ then Lloyd on n points (pts[i] -> D doubles); assign[n] gets the clusters. */
+/* k-means++ then Lloyd on n points (pts[i] -> D doubles); assign[n] gets the clusters. sum
+ * (K x D) and cnt (K): scratch. */
 static void kmeans(const double *const *pts, int n, int D, int K, uint64_t seed, double *cent, int *assign,
-                   double *dist)
+                   double *dist, double *sum, int *cnt)
 {
     uint64_t st = seed;
     int first = (int)(ef_rng_uniform(&st) * n);
@@ -74,98 +82,134 @@ static void kmeans(const double *const *pts, int n, int D, int K, uint64_t seed,
             }
         }
         if (!changed) break;
-        /* new centroids; an empty cluster keeps its centre */
-        for (int c = 0; c < K; c++) {
-            double sum[EF_SSDBN_MAX_DIM] = {0};
-            int cnt = 0;
-            for (int i = 0; i < n; i++)
-                if (assign[i] == c) {
-                    for (int d = 0; d < D; d++) sum[d] += pts[i][d];
-                    cnt++;
-                }
-            if (cnt)
-                for (int d = 0; d < D; d++) cent[(size_t)c * D + d] = sum[d] / cnt;
+        /* new centroids (one pass; each cluster's sum in point order); an empty cluster keeps its
+         * centre */
+        memset(sum, 0, (size_t)K * D * sizeof(double));
+        memset(cnt, 0, (size_t)K * sizeof(int));
+        for (int i = 0; i < n; i++) {
+            double *sc = sum + (size_t)assign[i] * D;
+            for (int d = 0; d < D; d++) sc[d] += pts[i][d];
+            cnt[assign[i]]++;
         }
+        for (int c = 0; c < K; c++)
+            if (cnt[c])
+                for (int d = 0; d < D; d++) cent[(size_t)c * D + d] = sum[(size_t)c * D + d] / cnt[c];
     }
 }
 
-/* Mean and covariance of the points with assign == c (c < 0: all). Returns the count. */
-static int moments(const double *const *pts, const int *assign, int n, int c, int D, int full, double *mean,
-                   double *cov)
+/* assign[i] = the nearest of the K centres (the first on a tie), as kmeans assigns. */
+static void assign_nearest(const double *const *pts, int n, int D, int K, const double *cent, int *assign)
 {
-    int cnt = 0;
-    memset(mean, 0, (size_t)D * sizeof(double));
-    for (int i = 0; i < n; i++)
-        if (c < 0 || assign[i] == c) {
-            for (int d = 0; d < D; d++) mean[d] += pts[i][d];
-            cnt++;
-        }
-    size_t C = full ? (size_t)D * D : (size_t)D;
-    memset(cov, 0, C * sizeof(double));
-    if (!cnt) return 0;
-    for (int d = 0; d < D; d++) mean[d] /= cnt;
-    for (int i = 0; i < n; i++)
-        if (c < 0 || assign[i] == c) {
-            for (int d = 0; d < D; d++) {
-                double a = pts[i][d] - mean[d];
-                if (!full)
-                    cov[d] += a * a;
-                else
-                    for (int e = 0; e < D; e++) cov[d * D + e] += a * (pts[i][e] - mean[e]);
+    for (int i = 0; i < n; i++) {
+        int best = 0;
+        double bq = INFINITY;
+        for (int c = 0; c < K; c++) {
+            double q = sqdist(pts[i], cent + (size_t)c * D, D);
+            if (q < bq) {
+                bq = q;
+                best = c;
             }
         }
-    for (size_t q = 0; q < C; q++) cov[q] /= cnt;
-    return cnt;
+        assign[i] = best;
+    }
 }
 
-/* Per state and stream: k-means of the frames labelled with that state into the mixtures,
- * covariances per cluster (floored), weights by counts, self-loops from the mean duration.
- * lab holds one state per frame of every usable sequence (T >= S), concatenated. */
-static int fit_states(EfSsdbn *m, const EfSsdbnSeq *seqs, int n, int used, const int *lab, uint64_t seed0,
-                      const double **pts, int *assign, double *dist, double *cent, double *cov)
+/* Mean and covariance of all n points (assign NULL, K = 1) or of each of the K clusters of
+ * assign: mean (K x D), cov (K x C, C = D or D*D), cnt (K). Two passes over the points (the mean,
+ * then the centred products), each cluster's sums in point order. */
+static void moments(const double *const *pts, const int *assign, int n, int K, int D, int full, double *mean,
+                    double *cov, int *cnt)
+{
+    const size_t C = full ? (size_t)D * D : (size_t)D;
+    memset(mean, 0, (size_t)K * D * sizeof(double));
+    memset(cov, 0, (size_t)K * C * sizeof(double));
+    memset(cnt, 0, (size_t)K * sizeof(int));
+    for (int i = 0; i < n; i++) {
+        const int c = assign ? assign[i] : 0;
+        double *mc = mean + (size_t)c * D;
+        for (int d = 0; d < D; d++) mc[d] += pts[i][d];
+        cnt[c]++;
+    }
+    for (int c = 0; c < K; c++)
+        if (cnt[c])
+            for (int d = 0; d < D; d++) mean[(size_t)c * D + d] /= cnt[c];
+    for (int i = 0; i < n; i++) {
+        const int c = assign ? assign[i] : 0;
+        const double *mc = mean + (size_t)c * D;
+        double *cc = cov + (size_t)c * C;
+        for (int d = 0; d < D; d++) {
+            double a = pts[i][d] - mc[d];
+            if (!full)
+                cc[d] += a * a;
+            else
+                for (int e = 0; e < D; e++) cc[d * D + e] += a * (pts[i][e] - mc[e]);
+        }
+    }
+    for (int c = 0; c < K; c++)
+        if (cnt[c])
+            for (size_t q = 0; q < C; q++) cov[(size_t)c * C + q] /= cnt[c];
+}
+
+/* Scratch of fit_states, sized for the largest stream: the point pointers (and a subsample of
+ * them), the assignment and distances, centres, means, covariances and counts. */
+typedef struct {
+    const double **pts, **sub;
+    int *assign, *cnt;
+    double *dist, *cent, *sum, *mean, *cov;
+} Fit;
+
+/* Per state and stream: k-means of the frames labelled with that state into the mixtures (on
+ * an even subsample of at most EF_SSDBN_KMEANS_MAX of them, then every frame to its nearest
+ * centre), covariances per cluster (floored), weights by counts, self-loops from the mean
+ * duration. lab holds one state per frame of every usable sequence (T >= S), concatenated. */
+static int fit_states(EfSsdbn *m, const EfSsdbnSeq *seqs, int n, int used, const int *lab, uint64_t seed0, Fit *w)
 {
     const int S = m->S;
     for (int s = 0; s < S; s++) {
         long in_state = 0;
         for (int k = 0; k < 2; k++) {
             const int D = m->D[k], M = m->M[k], full = m->full[k];
+            const size_t C = full ? (size_t)D * D : (size_t)D;
             int np = 0;
             long f = 0;
             for (int i = 0; i < n; i++) {
                 int T = seqs[i].T;
                 if (T < S) continue;
                 for (int t = 0; t < T; t++, f++)
-                    if (lab[f] == s) pts[np++] = (k ? seqs[i].xv : seqs[i].xe) + (size_t)t * D;
+                    if (lab[f] == s) w->pts[np++] = (k ? seqs[i].xv : seqs[i].xe) + (size_t)t * D;
             }
             in_state = np;
-            double smean[EF_SSDBN_MAX_DIM], *scov = ef_malloc_array(full ? (size_t)D * D : (size_t)D, sizeof(double));
-            if (!scov) return EF_ERR_NOMEM;
-            moments(pts, NULL, np, -1, D, full, smean, scov);
+            double smean[EF_SSDBN_MAX_DIM], *scov = w->cov + (size_t)M * C; /* after the M clusters' */
+            int scnt;
+            moments(w->pts, NULL, np, 1, D, full, smean, scov, &scnt);
             uint64_t seed = seed0 * 0x100000001B3ull + (uint64_t)(s * 2 + k + 1) * 0x9E3779B97F4A7C15ull;
-            kmeans(pts, np, D, M, seed, cent, assign, dist);
-            double w[EF_SSDBN_MAX_MIX];
+            if (np <= EF_SSDBN_KMEANS_MAX)
+                kmeans(w->pts, np, D, M, seed, w->cent, w->assign, w->dist, w->sum, w->cnt);
+            else { /* an even subsample: point i * np / KMAX of the state's frames in sequence order */
+                for (int i = 0; i < EF_SSDBN_KMEANS_MAX; i++)
+                    w->sub[i] = w->pts[(long)i * np / EF_SSDBN_KMEANS_MAX];
+                kmeans(w->sub, EF_SSDBN_KMEANS_MAX, D, M, seed, w->cent, w->assign, w->dist, w->sum, w->cnt);
+                assign_nearest(w->pts, np, D, M, w->cent, w->assign);
+            }
+            moments(w->pts, w->assign, np, M, D, full, w->mean, w->cov, w->cnt);
+            double wt[EF_SSDBN_MAX_MIX];
             for (int j = 0; j < M; j++) {
-                double mean[EF_SSDBN_MAX_DIM];
-                int cnt = moments(pts, assign, np, j, D, full, mean, cov);
-                if (cnt < 2) {
+                double *mean = w->mean + (size_t)j * D, *cov = w->cov + (size_t)j * C;
+                if (w->cnt[j] < 2) {
                     /* empty or single-point cluster: the state's covariance around its centre */
-                    memcpy(mean, cent + (size_t)j * D, (size_t)D * sizeof(double));
-                    memcpy(cov, scov, (full ? (size_t)D * D : (size_t)D) * sizeof(double));
+                    memcpy(mean, w->cent + (size_t)j * D, (size_t)D * sizeof(double));
+                    memcpy(cov, scov, C * sizeof(double));
                 }
-                w[j] = cnt > 0 ? cnt : 0.0;
-                if (ef_ssdbn_set_floored(m, k, s, j, mean, cov) != 0) {
-                    free(scov);
-                    return ef_error_code();
-                }
+                wt[j] = w->cnt[j] > 0 ? w->cnt[j] : 0.0;
+                if (ef_ssdbn_set_floored(m, k, s, j, mean, cov) != 0) return ef_error_code();
             }
-            free(scov);
             double sum = 0;
-            for (int j = 0; j < M; j++) sum += w[j];
+            for (int j = 0; j < M; j++) sum += wt[j];
             for (int j = 0; j < M; j++) {
-                w[j] = w[j] / sum;
-                if (w[j] < EF_SSDBN_WEIGHT_FLOOR) w[j] = EF_SSDBN_WEIGHT_FLOOR;
+                wt[j] = wt[j] / sum;
+                if (wt[j] < EF_SSDBN_WEIGHT_FLOOR) wt[j] = EF_SSDBN_WEIGHT_FLOOR;
             }
-            ef_ssdbn_set_weights(m, k, s, w);
+            ef_ssdbn_set_weights(m, k, s, wt);
         }
         if (s < S - 1) {
             double dur = (double)in_state / used;
@@ -178,16 +222,15 @@ static int fit_states(EfSsdbn *m, const EfSsdbnSeq *seqs, int n, int used, const
     return 0;
 }
 
-/* Viterbi relabelling; returns the number of frames whose state changed (or < 0 on error). */
-static long relabel(const EfSsdbn *m, const EfSsdbnSeq *seqs, int n, int *lab)
+/* Viterbi relabelling; returns the number of frames whose state changed (or < 0 on error).
+ * ll (Tmax x S) and path (Tmax): scratch for the longest sequence. */
+static long relabel(const EfSsdbn *m, const EfSsdbnSeq *seqs, int n, int *lab, double *ll, int *path)
 {
     long f = 0, changed = 0;
     for (int i = 0; i < n; i++) {
         int T = seqs[i].T;
         if (T < m->S) continue;
-        double *ll = ef_malloc_array((size_t)T * m->S, sizeof(double));
-        int *path = ef_malloc_array((size_t)T, sizeof(int));
-        int rc = (!ll || !path) ? EF_ERR_NOMEM : ef_ssdbn_emission_loglik(m, seqs[i].xe, seqs[i].xv, T, EF_SSDBN_USE_EV, ll);
+        int rc = ef_ssdbn_emission_loglik(m, seqs[i].xe, seqs[i].xv, T, EF_SSDBN_USE_EV, ll);
         if (!rc) rc = ef_ssdbn_viterbi_ll(m, ll, T, path, NULL);
         if (!rc)
             for (int t = 0; t < T; t++)
@@ -195,8 +238,6 @@ static long relabel(const EfSsdbn *m, const EfSsdbnSeq *seqs, int n, int *lab)
                     lab[f + t] = path[t];
                     changed++;
                 }
-        free(ll);
-        free(path);
         if (rc == EF_ERR_NOMEM) return rc;
         ef_error_clear(); /* a sequence without an allowed path keeps its labels */
         f += T;
@@ -204,12 +245,23 @@ static long relabel(const EfSsdbn *m, const EfSsdbnSeq *seqs, int n, int *lab)
     return changed;
 }
 
+/* Labels of the uniform segmentation: frame t of a T-frame sequence -> state floor(t*S/T)
+ * (sequences shorter than S have no labels). */
+static void uniform_labels(const EfSsdbnSeq *seqs, int n, int S, int *lab)
+{
+    long f = 0;
+    for (int i = 0; i < n; i++)
+        if (seqs[i].T >= S)
+            for (int t = 0; t < seqs[i].T; t++) lab[f++] = (int)((long)t * S / seqs[i].T);
+}
+
 EfSsdbn *ef_ssdbn_init(const EfSsdbnSeq *seqs, int n, int dim_e, int dim_v, const EfSsdbnTrainOpts *o)
 {
     EfSsdbn *m = NULL;
-    const double **pts = NULL;
-    int *assign = NULL, *sidx = NULL;
-    double *dist = NULL, *cent = NULL, *cov = NULL;
+    Fit w = {0};
+    int *sidx = NULL, *path = NULL;
+    double *ll = NULL;
+    EfSsdbnSeq *sub = NULL;
     int ok = 0;
     if (!o || n < 0 || (n > 0 && !seqs)) {
         ef_error_set(EF_ERR_RANGE, "ssdbn: init: bad arguments");
@@ -223,7 +275,7 @@ EfSsdbn *ef_ssdbn_init(const EfSsdbnSeq *seqs, int n, int dim_e, int dim_v, cons
     if (ef_ssdbn_set_stream_weight(m, 0, o->w_e) || ef_ssdbn_set_stream_weight(m, 1, o->w_v)) goto done;
     if (ef_ssdbn_check_finite(m, seqs, n)) goto done;
     long frames = 0;
-    int used = 0;
+    int used = 0, Tmax = 0;
     for (int i = 0; i < n; i++) {
         if (seqs[i].T < S) {
             ef_log_warn("ssdbn: sequence %d has %d frames, fewer than the %d states: skipped", i, seqs[i].T, S);
@@ -231,6 +283,7 @@ EfSsdbn *ef_ssdbn_init(const EfSsdbnSeq *seqs, int n, int dim_e, int dim_v, cons
         }
         frames += seqs[i].T;
         used++;
+        if (seqs[i].T > Tmax) Tmax = seqs[i].T;
     }
     if (used == 0) {
         ef_error_set(EF_ERR_RANGE,
@@ -243,22 +296,32 @@ EfSsdbn *ef_ssdbn_init(const EfSsdbnSeq *seqs, int n, int dim_e, int dim_v, cons
         ef_error_set(EF_ERR_RANGE, "ssdbn: too many frames (%ld)", frames);
         goto done;
     }
-    pts = ef_malloc_array((size_t)frames, sizeof(double *));
+    const int Mx = m->M[0] > m->M[1] ? m->M[0] : m->M[1], Dx = m->D[0] > m->D[1] ? m->D[0] : m->D[1];
+    const size_t Cx = (m->full[0] || m->full[1]) ? (size_t)Dx * Dx : (size_t)Dx;
+    w.pts = ef_malloc_array((size_t)frames, sizeof(double *));
+    w.sub = ef_malloc_array(EF_SSDBN_KMEANS_MAX, sizeof(double *));
+    w.assign = ef_malloc_array((size_t)frames, sizeof(int));
+    w.dist = ef_malloc_array(EF_SSDBN_KMEANS_MAX, sizeof(double)); /* k-means never sees more points */
+    w.cnt = ef_malloc_array((size_t)Mx, sizeof(int));
+    w.cent = ef_malloc_array((size_t)Mx * Dx, sizeof(double));
+    w.sum = ef_malloc_array((size_t)Mx * Dx, sizeof(double));
+    w.mean = ef_malloc_array((size_t)Mx * Dx, sizeof(double));
+    w.cov = ef_malloc_array((size_t)(Mx + 1) * Cx, sizeof(double));
     sidx = ef_malloc_array((size_t)frames, sizeof(int));
-    assign = ef_malloc_array((size_t)frames, sizeof(int));
-    dist = ef_malloc_array((size_t)frames, sizeof(double));
-    cent = ef_malloc_array((size_t)EF_SSDBN_MAX_MIX * EF_SSDBN_MAX_DIM, sizeof(double));
-    cov = ef_malloc_array((size_t)EF_SSDBN_MAX_DIM * EF_SSDBN_MAX_DIM, sizeof(double));
-    if (!pts || !sidx || !assign || !dist || !cent || !cov) goto done;
+    ll = ef_malloc_array((size_t)Tmax * S, sizeof(double));
+    path = ef_malloc_array((size_t)Tmax, sizeof(int));
+    if (!w.pts || !w.sub || !w.assign || !w.dist || !w.cnt || !w.cent || !w.sum || !w.mean || !w.cov || !sidx ||
+        !ll || !path)
+        goto done;
     /* global variance floors */
     for (int k = 0; k < 2; k++) {
         const int D = m->D[k];
-        int np = 0;
+        int np = 0, cnt;
         for (int i = 0; i < n; i++)
             if (seqs[i].T >= S)
-                for (int t = 0; t < seqs[i].T; t++) pts[np++] = (k ? seqs[i].xv : seqs[i].xe) + (size_t)t * D;
+                for (int t = 0; t < seqs[i].T; t++) w.pts[np++] = (k ? seqs[i].xv : seqs[i].xe) + (size_t)t * D;
         double mean[EF_SSDBN_MAX_DIM], var[EF_SSDBN_MAX_DIM], fl[EF_SSDBN_MAX_DIM];
-        moments(pts, NULL, np, -1, D, 0, mean, var);
+        moments(w.pts, NULL, np, 1, D, 0, mean, var, &cnt);
         for (int d = 0; d < D; d++) {
             if (var[d] < 1e-12)
                 ef_log_warn("ssdbn: feature %d of stream %s is constant in the training data (variance %g); its "
@@ -269,31 +332,53 @@ EfSsdbn *ef_ssdbn_init(const EfSsdbnSeq *seqs, int n, int dim_e, int dim_v, cons
         }
         ef_ssdbn_set_var_floor(m, k, fl);
     }
-    /* uniform segmentation: frame t of a T-frame sequence -> state floor(t*S/T); then Viterbi
-     * re-segmentation (segmental k-means, as HTK's HInit) until the labels settle */
-    {
-        long f = 0;
-        for (int i = 0; i < n; i++)
-            if (seqs[i].T >= S)
-                for (int t = 0; t < seqs[i].T; t++) sidx[f++] = (int)((long)t * S / seqs[i].T);
+    /* the rounds' sequences: all, or every step-th when there are more than ROUNDS_MAX frames */
+    const EfSsdbnSeq *rs = seqs;
+    int rn = n, rused = used;
+    if (frames > EF_SSDBN_ROUNDS_MAX) {
+        const int step = (int)((frames + EF_SSDBN_ROUNDS_MAX - 1) / EF_SSDBN_ROUNDS_MAX);
+        if (!(sub = ef_malloc_array((size_t)(n / step + 1), sizeof *sub))) goto done;
+        rn = rused = 0;
+        for (int i = 0; i < n; i += step) {
+            sub[rn++] = seqs[i];
+            rused += seqs[i].T >= S;
+        }
+        if (rused == 0) rs = seqs, rn = n, rused = used; /* (every chosen one too short: all of them) */
+        else rs = sub;
     }
+    /* uniform segmentation, then Viterbi re-segmentation (segmental k-means, as HTK's HInit) until
+     * the labels settle */
+    uniform_labels(rs, rn, S, sidx);
     uint64_t seed0 = (uint64_t)o->seed;
-    if (fit_states(m, seqs, n, used, sidx, seed0, pts, assign, dist, cent, cov) != 0) goto done;
+    if (fit_states(m, rs, rn, rused, sidx, seed0, &w) != 0) goto done;
     for (int round = 0; round < EF_SSDBN_INIT_ROUNDS; round++) {
-        long ch = relabel(m, seqs, n, sidx);
+        long ch = relabel(m, rs, rn, sidx, ll, path);
         if (ch < 0) goto done;
         ef_log_debug("ssdbn: init round %d: %ld frames changed state", round + 1, ch);
         if (ch == 0) break;
-        if (fit_states(m, seqs, n, used, sidx, seed0, pts, assign, dist, cent, cov) != 0) goto done;
+        if (fit_states(m, rs, rn, rused, sidx, seed0, &w) != 0) goto done;
+    }
+    if (rs != seqs) { /* every frame: one Viterbi pass under the rounds' model, one fit */
+        uniform_labels(seqs, n, S, sidx);
+        if (relabel(m, seqs, n, sidx, ll, path) < 0) goto done;
+        if (fit_states(m, seqs, n, used, sidx, seed0, &w) != 0) goto done;
+        ef_log_debug("ssdbn: init: rounds on %d of %d sequences, then one pass over all %ld frames", rn, n, frames);
     }
     ok = 1;
 done:
-    free(pts);
+    free(w.pts);
+    free(w.sub);
+    free(w.assign);
+    free(w.dist);
+    free(w.cnt);
+    free(w.cent);
+    free(w.sum);
+    free(w.mean);
+    free(w.cov);
     free(sidx);
-    free(assign);
-    free(dist);
-    free(cent);
-    free(cov);
+    free(ll);
+    free(path);
+    free(sub);
     if (!ok) {
         if (!ef_error_code()) ef_error_set(EF_ERR_NOMEM, "ssdbn: init: out of memory");
         ef_ssdbn_free(m);
