@@ -154,6 +154,33 @@ static void worst_found(const double *q, const double *negnme, int n, double fra
 }
 
 /* Eyelid opening: mean of the four lid distances (37-41, 38-40, 43-47, 44-46) over the outer eye-corner distance. */
+/* AUC of "a value of a[] lies below a value of b[]" (ties count half): 1 = every a below every b. */
+static double auc_below(const double *a, int na, const double *b, int nb)
+{
+    if (na == 0 || nb == 0) return NAN;
+    double *sb = malloc(sizeof(double) * (size_t)nb);
+    if (!sb) abort();
+    memcpy(sb, b, sizeof(double) * (size_t)nb);
+    qsort(sb, (size_t)nb, sizeof *sb, ef_bench_cmp_double);
+    double wins = 0;
+    for (int i = 0; i < na; i++) { /* b values above a[i], and those equal (half) */
+        int lo = 0, hi = nb;
+        while (lo < hi) {
+            int m = (lo + hi) / 2;
+            if (sb[m] <= a[i]) lo = m + 1; else hi = m;
+        }
+        int le = lo;
+        lo = 0, hi = nb;
+        while (lo < hi) {
+            int m = (lo + hi) / 2;
+            if (sb[m] < a[i]) lo = m + 1; else hi = m;
+        }
+        wins += (nb - le) + 0.5 * (le - lo);
+    }
+    free(sb);
+    return wins / ((double)na * nb);
+}
+
 static double eye_open(const EfShape *s)
 {
     static const int p[4][2] = {{37, 41}, {38, 40}, {43, 47}, {44, 46}};
@@ -204,9 +231,20 @@ static int london_list(const char *data, const char *sub, char *dir, size_t dir_
     return 0;
 }
 
+/* Per point: the mean offset (x, y) and error of a over the reference r, over the eye distance. */
+static void add_offsets(double (*acc)[3], const EfShape *a, const EfShape *r)
+{
+    double iod = ef_shape_interocular_outer(r);
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        acc[i][0] += (a->x[i] - r->x[i]) / iod;
+        acc[i][1] += (a->y[i] - r->y[i]) / iod;
+        acc[i][2] += hypot(a->x[i] - r->x[i], a->y[i] - r->y[i]) / iod;
+    }
+}
+
 static void london(EfTracker *t, const char *data, void *dl)
 {
-    double reg_ours[5] = {0}, reg_dl[5] = {0};
+    double reg_ours[5] = {0}, reg_dl[5] = {0}, off_ours[EF_SHAPE_N][3] = {{0}}, off_dl[EF_SHAPE_N][3] = {{0}};
     char dir[4096];
     char **names;
     int n;
@@ -237,6 +275,7 @@ static void london(EfTracker *t, const char *data, void *dl)
             push(&t_fit, now_ms() - t0);
             push(&nme, ef_shape_nme(&s, &truth));
             add_regions(reg_ours, &s, &truth);
+            add_offsets(off_ours, &s, &truth);
         } else {
             missed++;
         }
@@ -248,6 +287,7 @@ static void london(EfTracker *t, const char *data, void *dl)
             if (rc == 0) {
                 push(&nme_dl, ef_shape_nme(&s, &truth));
                 add_regions(reg_dl, &s, &truth);
+                add_offsets(off_dl, &s, &truth);
             }
             else missed_dl++;
         }
@@ -267,14 +307,19 @@ static void london(EfTracker *t, const char *data, void *dl)
         double ours = mean(nme.v, nme.n), theirs = mean(nme_dl.v, nme_dl.n);
         printf("  dlib: NME mean %.4f median %.4f (missed %d); detect+predict median %.2f ms\n", theirs,
                med(nme_dl.v, nme_dl.n), missed_dl, med(t_dl.v, t_dl.n));
-        printf("  ratio ours/dlib NME %.3f (target <= 1.10)\n", ours / theirs);
+        printf("  ratio ours/dlib NME %.3f (target <= 1.00)\n", ours / theirs);
     }
-    printf("  per region (ours%s):", nme_dl.n ? " / dlib" : "");
+    printf("  per region (ours%s):", nme_dl.n ? " / dlib = ratio" : "");
     for (int r = 0; r < 5; r++) {
         printf(" %s %.4f", k_region_name[r], nme.n ? reg_ours[r] / nme.n : NAN);
-        if (nme_dl.n) printf(" / %.4f", reg_dl[r] / nme_dl.n);
+        if (nme_dl.n) printf(" / %.4f = %.2f", reg_dl[r] / nme_dl.n, (reg_ours[r] / nme.n) / (reg_dl[r] / nme_dl.n));
     }
-    printf("\n");
+    printf("%s\n", nme_dl.n ? " (targets: each <= 1.00)" : "");
+    if (getenv("BENCH_POINTS")) /* per point: mean offset x, y and error over the eye distance, ours and dlib's */
+        for (int i = 0; i < EF_SHAPE_N; i++)
+            printf("  point %d ours dx %+.4f dy %+.4f err %.4f | dlib dx %+.4f dy %+.4f err %.4f\n", i,
+                   off_ours[i][0] / (nme.n ? nme.n : 1), off_ours[i][1] / (nme.n ? nme.n : 1), off_ours[i][2] / (nme.n ? nme.n : 1),
+                   off_dl[i][0] / (nme_dl.n ? nme_dl.n : 1), off_dl[i][1] / (nme_dl.n ? nme_dl.n : 1), off_dl[i][2] / (nme_dl.n ? nme_dl.n : 1));
     free(nme.v);
     free(nme_box.v);
     free(nme_dl.v);
@@ -425,8 +470,7 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
     EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8), *canvas = ef_image_new(cw, ch, 1, EF_PIX_U8);
     Vec nme = {0}, t_tr = {0}, nme_dl = {0}, t_dl = {0}, t_dldet = {0}, qv = {0}, negv = {0}, lo = {0}, lr = {0};
     Vec eo = {0}, er = {0};
-    Vec nme_occ = {0};
-    double conf_occ = 0, conf_vis = 0;
+    Vec nme_occ = {0}, c_occ = {0}, c_vis = {0}; /* occluded frames: NME of the visible points; confidences */
     int occ0 = 0, occ1 = 0;
     if (getenv("BENCH_OCCLUDE")) sscanf(getenv("BENCH_OCCLUDE"), "%d-%d", &occ0, &occ1); /* frames F0-F1 */
     double vreg[5] = {0}, perr[EF_SHAPE_N] = {0}, pdx[EF_SHAPE_N] = {0}, pdy[EF_SHAPE_N] = {0};
@@ -472,13 +516,12 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
                 double e = ef_shape_nme(&s, &r);
                 if (occl) {
                     push(&nme_occ, nme_visible(&s, &r));
-                    double cm = 0, cv = 0;
-                    for (int i = 0; i < EF_SHAPE_N; i++)
-                        if (occluded_point(i)) cm += fi.point_conf[i] / 20;
-                        else cv += fi.point_conf[i] / 48;
-                    conf_occ += cm;
-                    conf_vis += cv;
+                    for (int i = 0; i < EF_SHAPE_N; i++) push(occluded_point(i) ? &c_occ : &c_vis, fi.point_conf[i]);
                 }
+                if (getenv("BENCH_PCONF")) /* per point: painted over in this frame? its cost and confidence */
+                    for (int i = 0; i < EF_SHAPE_N; i++)
+                        printf("PCONF %s %d %d %d %.5f %.5f\n", name, frame, i, occl && occluded_point(i), fi.point_cost[i],
+                               fi.point_conf[i]);
                 push(&nme, e);
                 push(&qv, fi.quality);
                 push(&negv, -e);
@@ -536,6 +579,11 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
                     printf(" %.6g %.6g", fabs(lw - rw) / (lw + rw), 80.0 / ef_shape_interocular_outer(&s)); /* yaw, 1/size */
                     printf(" %.6f\n", fi.nme_hat);
                 }
+                if (getenv("BENCH_REGIONS")) { /* per frame: NME per region (jaw brows nose eyes mouth) */
+                    double rg[5] = {0};
+                    add_regions(rg, &s, &r);
+                    printf("REG %s %d %.5f %.5f %.5f %.5f %.5f %.5f\n", name, frame, e, rg[0], rg[1], rg[2], rg[3], rg[4]);
+                }
                 if (getenv("BENCH_OPEN")) /* per frame: lip and eye openings, ours and dlib's */
                     printf("OPEN %s %d %.5f %.5f %.5f %.5f\n", name, frame, lip_open(&s), lip_open(&r), eye_open(&s), eye_open(&r));
                 if (getenv("BENCH_TRACE")) printf("  %s %d nme %.4f cost %.3f d2 %.3f st %d nh %.4f\n", name, frame, e, fi.cost, fi.shape_d2, fi.status, fi.nme_hat);
@@ -574,7 +622,7 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
         double auc;
         int hit, k;
         worst_found(qv.v, negv.v, qv.n, 0.10, &auc, &hit, &k);
-        printf("  quality finds the worst 10%% of the frames: AUC %.3f; of the %d lowest-quality frames %d are among them\n",
+        printf("  quality finds the worst 10%% of the frames: AUC %.3f (in-sample; target >= 0.9 held out: bench/quality_cv.py); of the %d lowest-quality frames %d are among them\n",
                auc, k, hit);
     }
     printf("  inner-lip opening (|p66-p62| / eye distance) ours vs dlib: Pearson r %.3f (target >= 0.8)\n",
@@ -584,8 +632,11 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
         if (!e) abort();
         memcpy(e, nme.v, sizeof(double) * (size_t)nme.n);
         qsort(e, (size_t)nme.n, sizeof *e, ef_bench_cmp_double);
-        printf("  NME vs dlib median %.4f p95 %.4f (targets <= 0.05, <= 0.10); frames lost %d\n",
-               nme.n ? e[nme.n / 2] : NAN, nme.n ? e[(int)(0.95 * (nme.n - 1))] : NAN, lost_ref);
+        int over = 0;
+        for (int i = 0; i < nme.n; i++) over += e[i] > 0.15;
+        printf("  NME vs dlib median %.4f p95 %.4f (targets <= 0.030, <= 0.060); frames lost %d; tracked frames above "
+               "0.15: %d (target 0)\n",
+               nme.n ? e[nme.n / 2] : NAN, nme.n ? e[(int)(0.95 * (nme.n - 1))] : NAN, lost_ref, over);
         free(e);
     }
     if (getenv("BENCH_LIPS") && !strcmp(getenv("BENCH_LIPS"), name))
@@ -599,13 +650,17 @@ static void video(EfTracker *t, const char *data, const char *name, void *dl, in
         if (!e) abort();
         memcpy(e, nme_occ.v, sizeof(double) * (size_t)nme_occ.n);
         qsort(e, (size_t)nme_occ.n, sizeof *e, ef_bench_cmp_double);
-        printf("  occluded frames %d-%d (mouth and chin painted over): %d tracked, NME of the 48 visible points vs dlib "
-               "(unoccluded frame) mean %.4f median %.4f max %.4f; mean confidence occluded points %.2f, visible %.2f\n",
-               occ0, occ1, nme_occ.n, mean(nme_occ.v, nme_occ.n), e[nme_occ.n / 2], e[nme_occ.n - 1],
-               conf_occ / nme_occ.n, conf_vis / nme_occ.n);
+        printf("  occluded frames %d-%d (mouth and chin painted over): %d tracked, NME of the %d visible points vs dlib "
+               "(unoccluded frame) mean %.4f median %.4f max %.4f\n",
+               occ0, occ1, nme_occ.n, c_vis.n / nme_occ.n, mean(nme_occ.v, nme_occ.n), e[nme_occ.n / 2], e[nme_occ.n - 1]);
+        printf("  per-point confidence in those frames: covered points mean %.2f, visible %.2f; AUC (a covered point "
+               "below a visible one) %.3f\n",
+               mean(c_occ.v, c_occ.n), mean(c_vis.v, c_vis.n), auc_below(c_occ.v, c_occ.n, c_vis.v, c_vis.n));
         free(e);
     }
     free(nme_occ.v);
+    free(c_occ.v);
+    free(c_vis.v);
     printf("  per region NME vs dlib:");
     for (int r = 0; r < 5; r++) printf(" %s %.4f", k_region_name[r], nme.n ? vreg[r] / nme.n : NAN);
     printf("\n");
@@ -774,9 +829,12 @@ int main(int argc, char **argv)
     printf("(built without dlib: no reference timings)\n");
 #endif
     printf("detector: %s\n", ef_tracker_detector_name(t));
-    const char *only = getenv("BENCH_ONLY"); /* one video, or london_smiling, only (for a quick look) */
+    const char *only = getenv("BENCH_ONLY"); /* one video, london or london_smiling only (for a quick look) */
     if (only && !strcmp(only, "london_smiling")) {
         london_smiling(t, data);
+        quick = 1;
+    } else if (only && !strcmp(only, "london")) {
+        london(t, data, dl);
         quick = 1;
     } else if (only) {
         video(t, data, only, dl, 0);

@@ -840,11 +840,14 @@ static void test_refine_open_mouth_synthesis(void **state)
  * points 48-67 and 4-12 of each frame, box enlarged; a flat patch with seams and noise) in
  * frames 20-50: the robust fit keeps the face in every frame, and the default nearly so (plain
  * weights with the robust fallback before a frame is declared lost: 1 lost, where the fallback's
- * fit is implausible; without the fallback the plain fit lost 20 of these frames), the 48 visible points stay within NME 0.10 of dlib's
- * points of the unoccluded frames, and the robust cost (the confidence-weighted mean) never
- * exceeds the plain mean. */
-static int track_occluded(EfTracker *t, const char *data, int robust, double *vis_max)
+ * fit is implausible; without the fallback the plain fit lost 20 of these frames), the 39 visible points stay within NME 0.10 (robust) / 0.11 (default) of dlib's
+ * points of the unoccluded frames (this divided by 48 before issue 22: 0.81x the true mean), the
+ * robust cost (the confidence-weighted mean) never exceeds the plain mean, and the covered
+ * points' mean .fit confidence is at least 0.1 below the visible ones' (issue 22). */
+static int track_occluded(EfTracker *t, const char *data, int robust, double *vis_max, double *conf_cov, double *conf_vis)
 {
+    double sc = 0, sv = 0;
+    int nc = 0, nv = 0;
     EfImage *rgb;
     EfCvVideo *v = open_clip(data, "single_face.mp4", &rgb);
     int w = ef_cv_video_width(v), h = ef_cv_video_height(v), frame = 0, lost = 0;
@@ -887,9 +890,16 @@ static int track_occluded(EfTracker *t, const char *data, int robust, double *vi
         if (!occl) continue;
         double e = 0, iod = ef_shape_interocular_outer(&ref);
         for (int i = 0; i < EF_SHAPE_N; i++)
-            if (!((i >= 48 && i <= 67) || (i >= 4 && i <= 12))) e += hypot(s.x[i] - ref.x[i], s.y[i] - ref.y[i]) / 48 / iod;
+            if (!((i >= 48 && i <= 67) || (i >= 4 && i <= 12))) {
+                e += hypot(s.x[i] - ref.x[i], s.y[i] - ref.y[i]) / 39 / iod;
+                sv += fi.point_conf[i], nv++;
+            } else {
+                sc += fi.point_conf[i], nc++;
+            }
         *vis_max = fmax(*vis_max, e);
     }
+    *conf_cov = nc ? sc / nc : NAN; /* the mean .fit confidence of the covered points, and of the others */
+    *conf_vis = nv ? sv / nv : NAN;
     ef_image_free(rgb);
     ef_cv_video_close(v);
     ef_tracker_set_robust(t, 0);
@@ -900,14 +910,17 @@ static void test_robust_weights_under_occlusion(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
     EfTracker *t = load_model();
-    double vis_plain, vis_rob;
-    int lost_plain = track_occluded(t, data, 0, &vis_plain), lost_rob = track_occluded(t, data, 1, &vis_rob);
+    double vis_plain, vis_rob, cc, cv, cc_rob, cv_rob;
+    int lost_plain = track_occluded(t, data, 0, &vis_plain, &cc, &cv);
+    int lost_rob = track_occluded(t, data, 1, &vis_rob, &cc_rob, &cv_rob);
     fprintf(stderr, "  single_face, mouth and chin covered in frames 20-50: lost plain %d, robust %d; visible-point NME max "
-            "plain %.4f, robust %.4f\n", lost_plain, lost_rob, vis_plain, vis_rob);
+            "plain %.4f, robust %.4f; mean point confidence covered %.3f / visible %.3f (robust %.3f / %.3f)\n",
+            lost_plain, lost_rob, vis_plain, vis_rob, cc, cv, cc_rob, cv_rob);
+    assert_true(cc < cv - 0.1); /* the .fit confidences mark the covered points (issue 22) */
     assert_int_equal(lost_rob, 0);
     assert_true(lost_plain <= 2); /* the default keeps the face too (the robust fallback before "lost"; 20 lost without) */
     assert_true(vis_rob < 0.10);
-    assert_true(vis_plain < 0.10);
+    assert_true(vis_plain < 0.11); /* 0.1011 measured; the old "< 0.10" over 48 points was < 0.123 over the 39 */
     ef_tracker_free(t);
 }
 
