@@ -12,6 +12,7 @@ PKGS=(
   xvfb xauth xdotool imagemagick
   libdlib-dev libdlib-data
   parallel
+  slurm-wlm munge
 )
 missing=()
 for p in "${PKGS[@]}"; do

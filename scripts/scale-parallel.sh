@@ -61,10 +61,10 @@ par=(parallel --halt now,fail=1)
 [ -n "$ssh" ] && par+=(-S "$ssh" --workdir .)
 read -r -a topts <<<"${EMOFAP_TRAIN_OPTS:-}"
 
-# 1. per sequence: track, then fapgen (sequences with frames only)
+# 1. per sequence: track, then fapgen (sequences with frames only: a simulated one has none)
 if [ $track -eq 1 ]; then
   awk -F'\t' 'NR > 1 {print $1}' "$corpus/corpus.tsv" | while read -r id; do
-    [ -d "$corpus/seq/$id/frames" ] && echo "$id"
+    [ -n "$(ls -A "$corpus/seq/$id/frames" 2>/dev/null)" ] && echo "$id" # frames to track
   done >"$work/track.ids"
   if [ -s "$work/track.ids" ]; then
     echo "scale: track + fapgen $(wc -l <"$work/track.ids") sequence(s)"

@@ -5,19 +5,29 @@
 # Run it on a login node; it submits with `sbatch --wait` and needs a shared filesystem
 # (CORPUS, MODELDIR and the emofap binary at the same path on every node).
 #
-# usage: scripts/scale-slurm.sh CORPUS MODELDIR [--emofap PATH] [--shards N] [--iters K]
-#                               [--split S] [--rater NAME] [--skip-track] [-- SBATCH_OPTS...]
+# usage: scripts/scale-slurm.sh CORPUS MODELDIR [options] [-- SBATCH_OPTS...]
+#   --emofap PATH     the emofap binary (default: emofap on PATH, else build/cli/emofap)
+#   --shards N        EM accumulator shards per emotion (default 16)
+#   --iters K         EM iterations (default 10)
+#   --split S         split to train on (default train)
+#   --rater NAME      trace used by fapgen (default: fapgen's own choice)
+#   --emotions LIST   only these emotions (comma-separated; default: every one in the split)
+#   --skip-track      do not run track/fapgen (obs.csv already there)
+#   --retries R       resubmit the tasks of an array that failed, up to R times (default 2):
+#                     a task counts as done when it wrote its marker, so a node that dies, a
+#                     task that is killed or exits non-zero is run again; the rest is not
+#   --keep            keep MODELDIR/.scale/ (lists, iteration models, accumulators, logs)
 # e.g.   scripts/scale-slurm.sh corpus models --shards 32 --iters 10 -- -p short --mem=2G
-# Training options (states, mixtures, --deltas ...) go in EMOFAP_TRAIN_OPTS.
-# NOT tested on a real cluster here (no Slurm on the development machines); the GNU parallel
-# path, which runs the same commands, is tested (tests/pkg/test_scale.sh).
+# Training options (states, mixtures, --deltas ...) go in EMOFAP_TRAIN_OPTS. The result is the
+# model of `emofap train --obs <files> --iters K --tol 0` up to the order of floating-point sums.
+# Tested on a one-node Slurm cluster that the test starts on the build machine
+# (tests/pkg/test_slurm.sh: slurmctld + slurmd + munged on localhost, a shard that fails once).
 set -euo pipefail
 die() { echo "scale-slurm: $*" >&2; exit 2; }
-[ $# -ge 2 ] || die "usage: scale-slurm.sh CORPUS MODELDIR [options] [-- SBATCH_OPTS]"
+[ $# -ge 2 ] || die "usage: scale-slurm.sh CORPUS MODELDIR [options] [-- SBATCH_OPTS] (see the header)"
 corpus=$1 models=$2
 shift 2
-emofap=$(command -v emofap || echo "$(cd "$(dirname "$0")/.." && pwd)/build/cli/emofap")
-shards=16 iters=10 split=train rater="" track=1 sb=()
+emofap="" shards=16 iters=10 split=train rater="" emos="" track=1 retries=2 keep=0 sb=()
 while [ $# -gt 0 ]; do
   case $1 in
     --emofap) emofap=$2; shift ;;
@@ -25,52 +35,93 @@ while [ $# -gt 0 ]; do
     --iters) iters=$2; shift ;;
     --split) split=$2; shift ;;
     --rater) rater=$2; shift ;;
+    --emotions) emos=$2; shift ;;
     --skip-track) track=0 ;;
+    --retries) retries=$2; shift ;;
+    --keep) keep=1 ;;
     --) shift; sb=("$@"); break ;;
     *) die "unknown option '$1'" ;;
   esac
   shift
 done
 command -v sbatch >/dev/null || die "sbatch not found (is this a Slurm login node?)"
+if [ -z "$emofap" ]; then
+  emofap=$(command -v emofap || true)
+  [ -n "$emofap" ] || emofap="$(cd "$(dirname "$0")/.." && pwd)/build/cli/emofap"
+fi
+[ -x "$emofap" ] || die "$emofap: not an executable"
 [ -f "$corpus/corpus.tsv" ] || die "$corpus/corpus.tsv: not a corpus"
+[[ $shards =~ ^[1-9][0-9]*$ ]] || die "--shards expects a whole number >= 1, got '$shards'"
+[[ $iters =~ ^[1-9][0-9]*$ ]] || die "--iters expects a whole number >= 1, got '$iters'"
+[[ $retries =~ ^[0-9]+$ ]] || die "--retries expects a whole number >= 0, got '$retries'"
 corpus=$(cd "$corpus" && pwd)
 mkdir -p "$models"
 models=$(cd "$models" && pwd)
-work="$models/.scale"
+work="$models/.scale" # the recipe's own folder: nothing else is written there
 rm -rf "$work"
-mkdir -p "$work/logs"
+mkdir -p "$work/logs" "$work/done"
 read -r -a topts <<<"${EMOFAP_TRAIN_OPTS:-}"
-array() { # array N COMMAND: tasks 0..N-1, $SLURM_ARRAY_TASK_ID picks the line; waits for all
-  sbatch --wait --parsable --array=0-$(($1 - 1)) -o "$work/logs/%A_%a.out" "${sb[@]}" --wrap "$2" >/dev/null
+
+# array NAME N COMMAND: tasks 0..N-1 ($SLURM_ARRAY_TASK_ID picks the work), each marking
+# $work/done/NAME.<task> when COMMAND succeeded; waits for all, then resubmits the tasks
+# without a marker, up to --retries times.
+array() {
+  local name=$1 n=$2 cmd=$3 todo attempt=0
+  todo=$(seq -s, 0 $(($n - 1)))
+  while :; do
+    sbatch --wait --parsable --array="$todo" -J "emofap-$name" -o "$work/logs/$name.%a.%A.out" "${sb[@]}" \
+      --wrap "$cmd && touch '$work/done/$name.'\$SLURM_ARRAY_TASK_ID" >/dev/null || true
+    todo=$(for ((i = 0; i < n; i++)); do [ -e "$work/done/$name.$i" ] || echo $i; done | paste -sd, -)
+    [ -z "$todo" ] && return 0
+    if [ $attempt -ge "$retries" ]; then
+      echo "scale-slurm: $name: task(s) $todo still failing after $retries retr$([ "$retries" = 1 ] && echo y || echo ies);" \
+        "logs in $work/logs/$name.<task>.*.out (kept)" >&2
+      keep=1
+      exit 1
+    fi
+    attempt=$((attempt + 1))
+    echo "scale-slurm: $name: task(s) $todo failed (logs $work/logs/$name.<task>.*.out); resubmitting them" \
+      "(retry $attempt of $retries)" >&2
+  done
 }
 
+# 1. per sequence: track, then fapgen (sequences with frames only: a simulated one has none)
 if [ $track -eq 1 ]; then
   awk -F'\t' 'NR > 1 {print $1}' "$corpus/corpus.tsv" | while read -r id; do
-    [ -d "$corpus/seq/$id/frames" ] && echo "$id"
+    [ -n "$(ls -A "$corpus/seq/$id/frames" 2>/dev/null)" ] && echo "$id" # frames to track
   done >"$work/track.ids"
   n=$(wc -l <"$work/track.ids")
   ropt=""
   [ -n "$rater" ] && ropt="--rater $rater"
-  [ "$n" -gt 0 ] && array "$n" "id=\$(sed -n \"\$((SLURM_ARRAY_TASK_ID + 1))p\" '$work/track.ids'); \
+  if [ "$n" -gt 0 ]; then
+    echo "scale-slurm: track + fapgen $n sequence(s)"
+    array track "$n" "id=\$(sed -n \"\$((SLURM_ARRAY_TASK_ID + 1))p\" '$work/track.ids'); \
 '$emofap' track '$corpus' --seq \"\$id\" && '$emofap' fapgen '$corpus' --seq \"\$id\" $ropt"
+  fi
 fi
 
-awk -F'\t' -v s="$split" 'NR > 1 && (s == "all" || $3 == s) {print $2}' "$corpus/corpus.tsv" | sort -u >"$work/emotions"
+# 2. per emotion: initialise on the submitting node, then per iteration accumulate per shard
+#    (one array) + merge
+awk -F'\t' -v s="$split" 'NR > 1 && (s == "all" || $3 == s) {print $2}' "$corpus/corpus.tsv" | sort -u |
+  awk -v l="$emos" 'BEGIN {n = split(l, w, ","); for (i = 1; i <= n; i++) k[w[i]] = 1} n == 0 || ($0 in k)' >"$work/emotions"
+[ -s "$work/emotions" ] || die "$corpus/corpus.tsv: no sequence in split '$split'"
 while read -r emo; do
   d="$work/$emo"
   mkdir -p "$d/shards" "$d/acc"
   awk -F'\t' -v s="$split" -v e="$emo" 'NR > 1 && (s == "all" || $3 == s) && $2 == e {print $1}' "$corpus/corpus.tsv" |
     while read -r id; do [ -f "$corpus/seq/$id/obs.csv" ] && echo "$corpus/seq/$id/obs.csv"; done >"$d/files"
-  [ -s "$d/files" ] || continue
+  [ -s "$d/files" ] || { echo "scale-slurm: $emo: no obs.csv, skipped" >&2; continue; }
   awk -v n="$shards" -v d="$d" '{print > (d "/shards/" ((NR - 1) % n))}' "$d/files"
   ns=$(ls "$d/shards" | wc -l)
   mapfile -t all <"$d/files"
   "$emofap" train --obs "${all[@]}" --emotion "$emo" --iters 0 "${topts[@]}" -o "$d/it0.ssdbn" >/dev/null
   for ((k = 1; k <= iters; k++)); do
-    array "$ns" "'$emofap' train --model '$d/it$((k - 1)).ssdbn' --accumulate '$d/acc/'\$SLURM_ARRAY_TASK_ID.it$k.acc \
+    array "$emo.it$k" "$ns" "'$emofap' train --model '$d/it$((k - 1)).ssdbn' --accumulate '$d/acc/'\$SLURM_ARRAY_TASK_ID.it$k.acc \
 --obs \$(cat '$d/shards/'\$SLURM_ARRAY_TASK_ID)"
     "$emofap" train --merge "$d"/acc/*.it$k.acc -o "$d/it$k.ssdbn" >/dev/null
   done
-  cp "$d/it$iters.ssdbn" "$models/$emo.ssdbn.tmp" && mv "$models/$emo.ssdbn.tmp" "$models/$emo.ssdbn"
-  echo "scale-slurm: $emo: $ns shards, $iters iterations -> $models/$emo.ssdbn"
+  cp "$d/it$iters.ssdbn" "$models/$emo.ssdbn.tmp"
+  mv "$models/$emo.ssdbn.tmp" "$models/$emo.ssdbn"
+  echo "scale-slurm: $emo: $(wc -l <"$d/files") sequences, $ns shards, $iters iterations -> $models/$emo.ssdbn"
 done <"$work/emotions"
+[ $keep -eq 1 ] || rm -rf "$work"

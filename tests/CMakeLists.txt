@@ -99,7 +99,10 @@ add_test(NAME test_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pkg/test_ins
   ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/test-output/install)
 add_test(NAME test_scale COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pkg/test_scale.sh
   $<TARGET_FILE:emofap> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test-output/scale)
-set_tests_properties(test_install test_scale PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
+# the Slurm recipe on a one-node cluster the test starts (munged, slurmctld, slurmd on localhost)
+add_test(NAME test_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pkg/test_slurm.sh
+  $<TARGET_FILE:emofap> ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test-output/slurm)
+set_tests_properties(test_install test_scale test_slurm PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
   ENVIRONMENT "OPENCV_LOG_LEVEL=SILENT;EMOFAP_LOG=warn")
 
 # issue 15's mechanisms: fault injection shim, all-or-nothing commits, locks, caps, messages.

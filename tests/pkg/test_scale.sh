@@ -18,18 +18,7 @@ for emo in happy anger; do
   mapfile -t files <"$work/m/.scale/$emo/files"
   [ ${#files[@]} -ge 2 ] || { echo "FAIL: $emo has ${#files[@]} training files"; exit 1; }
   "$emofap" train --obs "${files[@]}" --emotion "$emo" --iters 2 --tol 0 -o "$work/single_$emo.ssdbn" >/dev/null
-  [ "$(wc -l <"$work/single_$emo.ssdbn")" = "$(wc -l <"$work/m/$emo.ssdbn")" ] || { echo "FAIL: $emo: line counts differ"; exit 1; }
-  awk 'NR == FNR {a[FNR] = $0; next}
-    { n = split(a[FNR], x, " "); if (split($0, y, " ") != n) { print "line " FNR ": token count differs"; bad = 1; next }
-      for (i = 1; i <= n; i++) {
-        if (x[i] == y[i]) continue
-        if (x[i] !~ /^[-+0-9.eE]+$/) { print "line " FNR ": " x[i] " vs " y[i]; bad = 1; continue }
-        d = x[i] - y[i]; if (d < 0) d = -d
-        s = (x[i] < 0 ? -x[i] : x[i]) + (y[i] < 0 ? -y[i] : y[i])
-        if (d > 1e-9 * s + 1e-12) { print "line " FNR ": " x[i] " vs " y[i]; bad = 1 }
-        if (s > 0 && d / s > m) m = d / s
-      } }
-    END { printf "max relative difference %.3g\n", m; exit bad }' "$work/single_$emo.ssdbn" "$work/m/$emo.ssdbn" ||
+  awk -f "$src/tests/pkg/model_close.awk" "$work/single_$emo.ssdbn" "$work/m/$emo.ssdbn" ||
     { echo "FAIL: $emo: merged model differs from the single-machine model"; exit 1; }
   echo "ok: $emo: sharded EM == single-machine EM"
 done
