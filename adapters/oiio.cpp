@@ -8,6 +8,7 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <cerrno>
+#include <climits>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -16,6 +17,7 @@ extern "C" {
 #include "adapters/oiio.h"
 #include "core/caps.h"
 #include "core/error.h"
+#include "core/tmpname.h"
 }
 
 using namespace OIIO;
@@ -119,6 +121,7 @@ extern "C" int ef_oiio_write_u8(const char *path, int width, int height, int cha
         size_t slash = p.rfind('/');
         if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
             return ef_error_set(EF_ERR_USAGE, "%s: no file extension to choose the image format", path);
+        if (ef_check_writable_file(path) != 0) return ef_error_code(); // never through a link
         auto out = ImageOutput::create(p);
         if (!out) return ef_error_set(EF_ERR_USAGE, "%s: unsupported image format", path);
         if (!out->supports("ioproxy"))
@@ -133,13 +136,9 @@ extern "C" int ef_oiio_write_u8(const char *path, int width, int height, int cha
             std::string e = out->geterror();
             return ef_error_set(EF_ERR_INTERNAL, "%s: cannot encode (%s)", path, e.c_str());
         }
-        // hidden temporary beside the target, unique per process and call
-        static unsigned counter;
-        size_t base = slash == std::string::npos ? 0 : slash + 1;
-        tmp = p.substr(0, base) + "." + p.substr(base) + ".tmp-" + std::to_string((long)getpid()) + "-" +
-              std::to_string(__atomic_add_fetch(&counter, 1, __ATOMIC_RELAXED)) + "-XXXXXX";
-        std::vector<char> name(tmp.begin(), tmp.end());
-        name.push_back('\0');
+        // hidden temporary beside the target, unique per process and call (core/tmpname.h)
+        std::vector<char> name(PATH_MAX);
+        if (ef_temp_name(name.data(), name.size(), path, "tmp", "-XXXXXX") != 0) return ef_error_code();
         fd = mkstemp(name.data());
         if (fd < 0) {
             int err = errno;

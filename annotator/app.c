@@ -530,7 +530,7 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
         draw_status_bar(sh, fw, fh);
         if (sh->show_help) draw_help(sh, fw, fh);
         draw_modals(sh);
-        if (sh->corpus && sh->clock - sh->last_autosave >= sh->autosave_s) ef_shell_autosave(sh);
+        if (sh->corpus && sh->clock - sh->last_try_autosave >= sh->autosave_s) ef_shell_autosave(sh);
         uint8_t *pix = NULL;
         int pw = 0, ph = 0;
         int shot = sh->want_shot && sh->shot_dir[0];

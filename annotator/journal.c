@@ -33,7 +33,7 @@ int ef_journal_save(const char *root, const char *seq, const char *rater, const 
     char dir[4096], path[4096];
     int rc = dir_path(root, seq, dir, sizeof dir);
     if (!rc) rc = ef_journal_entry_path(root, seq, rater, path, sizeof path);
-    if (!rc) rc = ef_mkdirs(dir);
+    if (!rc) rc = ef_mkdirs_below(root, dir + strlen(root) + 1); /* never through a linked .emofap */
     if (!rc) rc = ef_trace_write(path, t);
     return rc;
 }
@@ -121,7 +121,7 @@ int ef_journal_write_session(const char *root, const EfJournalSession *s)
     int k = snprintf(dir, sizeof dir, "%s/.emofap", root);
     if (k < 0 || (size_t)k >= sizeof dir) return ef_error_set(EF_ERR_RANGE, "session path too long");
     if (snprintf(path, sizeof path, "%s/session.txt", dir) >= (int)sizeof path) return ef_error_set(EF_ERR_RANGE, "session path too long");
-    int rc = ef_mkdirs(dir);
+    int rc = ef_mkdirs_below(root, ".emofap");
     if (rc) return rc;
     k = snprintf(text, sizeof text, "seq=%s\nrater=%s\nmode=%s\nframe=%d\n", s->seq, s->rater, s->mode, s->frame);
     return ef_write_file_atomic(path, text, (size_t)k);

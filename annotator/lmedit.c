@@ -41,6 +41,8 @@ struct EfLmEdit {
     Frame *fr;
     unsigned long *saved_rev; /* per frame: the rev of the state on disk */
     unsigned long next_rev;
+    unsigned char *unreadable; /* n: the frame's file in unreadable_dir could not be read */
+    char unreadable_dir[4096];
     Step undo[UNDO_MAX], redo[UNDO_MAX];
     int n_undo, n_redo;
     unsigned long version;
@@ -64,7 +66,8 @@ EfLmEdit *ef_lmedit_new(int n_frames)
     e->n = n_frames;
     e->fr = calloc((size_t)n_frames, sizeof *e->fr);
     e->saved_rev = calloc((size_t)n_frames, sizeof *e->saved_rev);
-    if (!e->fr || !e->saved_rev) goto fail;
+    e->unreadable = calloc((size_t)n_frames, 1);
+    if (!e->fr || !e->saved_rev || !e->unreadable) goto fail;
     return e;
 fail:
     ef_lmedit_free(e);
@@ -85,6 +88,7 @@ void ef_lmedit_free(EfLmEdit *e)
     clear_steps(e->redo, &e->n_redo);
     free(e->fr);
     free(e->saved_rev);
+    free(e->unreadable);
     free(e);
 }
 
@@ -402,30 +406,54 @@ int ef_lmedit_refit_frame(const EfTracker *t, const EfImage *gray, EfShape *s, c
     return 0;
 }
 
-int ef_lmedit_load_dir(EfLmEdit *e, const char *dir, const char *const *names, int mark_dirty, int *n_read)
+/* Reads one frame's .pts (+ .flags) from dir into fr (fr unchanged on an error). */
+static int load_frame(Frame *fr, const char *dir, const char *name)
 {
     char path[4096];
-    int k = 0;
+    EfShape sh;
+    unsigned char flags[EF_SHAPE_N] = {0};
+    snprintf(path, sizeof path, "%s/%s.pts", dir, name);
+    if (ef_pts_read(path, &sh)) return ef_error_code();
+    snprintf(path, sizeof path, "%s/%s.flags", dir, name);
+    if (ef_is_file(path)) {
+        size_t len = 0;
+        char *text = ef_read_file(path, 1 << 16, &len);
+        if (!text) return ef_error_code();
+        int rc = ef_lmflags_parse(text, len, path, flags);
+        free(text);
+        if (rc) return rc;
+    }
+    fr->shape = sh;
+    memcpy(fr->flags, flags, EF_SHAPE_N);
+    fr->has = 1;
+    memset(&fr->fit, 0, sizeof fr->fit); /* a shape without a .fit has no known quality */
+    return 0;
+}
+
+int ef_lmedit_load_dir(EfLmEdit *e, const char *dir, const char *const *names, int mark_dirty, int *n_read)
+{
+    char path[4096], first[2048] = "";
+    int k = 0, bad = 0, code = 0;
     for (int f = 1; f <= e->n; f++) {
         Frame *fr = &e->fr[f - 1];
         int loaded = 0;
         snprintf(path, sizeof path, "%s/%s.pts", dir, names[f - 1]);
         if (ef_is_file(path)) {
-            if (ef_pts_read(path, &fr->shape)) return ef_error_code();
-            fr->has = 1;
-            loaded = 1;
-            memset(fr->flags, 0, EF_SHAPE_N);
-            memset(&fr->fit, 0, sizeof fr->fit); /* a shape without a .fit has no known quality */
-            k++;
-            snprintf(path, sizeof path, "%s/%s.flags", dir, names[f - 1]);
-            if (ef_is_file(path)) {
-                size_t len = 0;
-                char *text = ef_read_file(path, 1 << 16, &len);
-                if (!text) return ef_error_code();
-                int rc = ef_lmflags_parse(text, len, path, fr->flags);
-                free(text);
-                if (rc) return rc;
+            /* a bad file spoils its frame only: the others still load, and the frame is marked
+             * so that a save never replaces a file the editor could not read */
+            if (load_frame(fr, dir, names[f - 1]) != 0) {
+                if (!bad++) {
+                    code = ef_error_code();
+                    snprintf(first, sizeof first, "%s", ef_error_message());
+                }
+                if (!mark_dirty) {
+                    e->unreadable[f - 1] = 1;
+                    snprintf(e->unreadable_dir, sizeof e->unreadable_dir, "%s", dir);
+                }
+                continue;
             }
+            loaded = 1;
+            k++;
         }
         snprintf(path, sizeof path, "%s/%s.fit", dir, names[f - 1]);
         EfFitInfo info;
@@ -444,8 +472,14 @@ int ef_lmedit_load_dir(EfLmEdit *e, const char *dir, const char *const *names, i
     }
     e->version++;
     if (n_read) *n_read = k;
+    if (bad)
+        return ef_error_set(code ? code : EF_ERR_FORMAT, "%s%s", first,
+                            bad > 1 ? " (and more landmark files could not be read; the other frames are loaded)"
+                                    : " (the other frames are loaded)");
     return 0;
 }
+
+int ef_lmedit_unreadable(const EfLmEdit *e, int f) { return ok(e, f) && e->unreadable[f - 1]; }
 
 /* The .fit of a frame as saved: "corrected" (quality 1) when a point is corrected by hand,
  * else the frame's fit record; 0 when it has none (copied, interpolated). */
@@ -504,6 +538,13 @@ static int remove_frame(const char *dir, const char *name)
 int ef_lmedit_save_dir(const EfLmEdit *e, const char *dir, const char *const *names, int all, int *n_written)
 {
     int k = 0;
+    for (int f = 1; f <= e->n; f++) { /* before anything is written or removed */
+        const int touched = frame_dirty(e, f - 1) || (all && e->fr[f - 1].has);
+        if (touched && e->unreadable[f - 1] && !strcmp(dir, e->unreadable_dir))
+            return ef_error_set(EF_ERR_USAGE, "%s/%s.pts: could not be read when the sequence was opened, so it is not "
+                                "replaced (it may hold hand corrections): fix or move the file, then open the sequence "
+                                "again; nothing was saved", dir, names[f - 1]);
+    }
     if (ef_mkdirs(dir)) return ef_error_code();
     for (int f = 1; f <= e->n; f++) {
         const Frame *fr = &e->fr[f - 1];

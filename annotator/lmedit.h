@@ -138,14 +138,19 @@ int ef_lmedit_refit_frame(const EfTracker *t, const EfImage *gray, EfShape *s, c
 /* Reads names[i].pts / .flags / .fit of a folder for frame i + 1 (names: the frames' file
  * names without extension). Absent files are skipped (a .pts without a .fit: no fit record; an
  * unreadable .fit: none either); with mark_dirty the frames read count as edited (restoring an
- * autosave). *n_read (may be NULL) gets the .pts count. Returns 0 or the first parse error
- * (path:line) of a .pts or .flags. */
+ * autosave). A .pts or .flags that cannot be read spoils its frame only: the other frames are
+ * read, and (without mark_dirty) the frame is marked unreadable, so that ef_lmedit_save_dir
+ * into dir refuses to replace it. *n_read (may be NULL) gets the .pts count read. Returns 0 or
+ * the first error (path:line, saying whether more files failed). */
 int ef_lmedit_load_dir(EfLmEdit *e, const char *dir, const char *const *names, int mark_dirty, int *n_read);
+/* 1 if frame f's landmarks file could not be read by ef_lmedit_load_dir (not replaced by a save). */
+int ef_lmedit_unreadable(const EfLmEdit *e, int f);
 /* Writes the edited frames (every frame with a shape when all != 0) as names[i].pts,
  * names[i].flags and names[i].fit (see the top; a frame without a fit record has its .fit
  * removed), each atomically, creating dir; an edited frame undone back to no shape has its
  * files removed. *n_written may be NULL. Returns 0 or an error (files already written stay;
- * the model is unchanged). */
+ * the model is unchanged); EF_ERR_USAGE, before writing anything, when a frame to write is
+ * one whose file in dir could not be read (ef_lmedit_unreadable). */
 int ef_lmedit_save_dir(const EfLmEdit *e, const char *dir, const char *const *names, int all, int *n_written);
 /* The autosave folder mirrors the unsaved frames: writes them as ef_lmedit_save_dir does and
  * removes the files of every other frame; with nothing unsaved, removes dir. */

@@ -60,6 +60,7 @@ typedef struct {
     int action;
     char info[256];
     char fap_note[512];
+    char load_err[1024]; /* a landmarks file that could not be read: shown until the sequence closes */
     /* propagation (re-tracking from the current frame) in chunks of PROP_CHUNK frames */
     int prop_dir, prop_from, prop_at, prop_n; /* 0 = not running; frames 1-based */
     EfSeqFrame *prop_out;
@@ -162,9 +163,9 @@ static int load_seq(Lm *m)
     strcat(m->auto_dir, "/.emofap/landmarks/");
     strcat(m->auto_dir, sh->seq_id);
     int nread = 0, nrest = 0;
-    if (ef_lmedit_load_dir(m->ed, m->lm_dir, (const char *const *)m->names, 0, &nread)) {
-        ef_shell_say(sh, EF_COL_WARN, "%s", ef_error_message());
-    }
+    m->load_err[0] = '\0';
+    if (ef_lmedit_load_dir(m->ed, m->lm_dir, (const char *const *)m->names, 0, &nread))
+        snprintf(m->load_err, sizeof m->load_err, "%s", ef_error_message());
     if (ef_is_dir(m->auto_dir) && ef_lmedit_load_dir(m->ed, m->auto_dir, (const char *const *)m->names, 1, &nrest) == 0 && nrest > 0)
         ef_shell_say(sh, EF_COL_WARN, "%s: restored %d frames of unsaved landmark corrections from the autosave (Ctrl+S saves them)",
                      sh->seq_id, nrest);
@@ -172,6 +173,8 @@ static int load_seq(Lm *m)
         ef_shell_say(sh, EF_COL_WARN, "%s has no landmarks yet: run 'emofap track CORPUS --seq %s', or press T to fit a frame",
                      sh->seq_id, sh->seq_id);
     else ef_shell_say(sh, EF_COL_TEXT_DIM, "%s: %d frames with landmarks", sh->seq_id, nread);
+    /* said last, so no other message hides it; the side panel keeps showing it */
+    if (m->load_err[0]) ef_shell_say(sh, EF_COL_WARN, "cannot read: %s", m->load_err);
     m->autosaved_version = ef_lmedit_version(m->ed);
     m->queue_version = (unsigned long)-1;
     m->queue_pos = -1;
@@ -208,8 +211,10 @@ static int autosave(void *p)
 {
     Lm *m = p;
     if (!m->ed || ef_lmedit_version(m->ed) == m->autosaved_version) return 0;
-    /* the autosave mirrors the unsaved frames (none left after undoing everything: removed) */
-    int rc = ef_lmedit_autosave_dir(m->ed, m->auto_dir, (const char *const *)m->names, NULL);
+    /* the autosave mirrors the unsaved frames (none left after undoing everything: removed);
+     * its folder is made without going through a link */
+    int rc = ef_lmedit_n_dirty(m->ed) ? ef_mkdirs_below(m->sh->root, m->auto_dir + strlen(m->sh->root) + 1) : 0;
+    if (!rc) rc = ef_lmedit_autosave_dir(m->ed, m->auto_dir, (const char *const *)m->names, NULL);
     if (rc) {
         ef_shell_say(m->sh, EF_COL_WARN, "landmark autosave failed: %s (the work is still in memory)", ef_error_message());
         return rc;
@@ -659,6 +664,11 @@ static void draw_side(Lm *m)
     EfShell *sh = m->sh;
     int f = sh->cur;
     double q = ef_lmedit_quality(m->ed, f);
+    if (m->load_err[0]) {
+        ef_gui_text_colored(EF_COL_WARN, "A LANDMARKS FILE COULD NOT BE READ (not saved over):");
+        ef_gui_text_wrapped(m->load_err);
+    }
+    if (ef_lmedit_unreadable(m->ed, f)) ef_gui_text_colored(EF_COL_WARN, "this frame's landmarks file could not be read");
     ef_gui_text("Frame %d / %d", f, sh->n_frames);
     if (q >= 0) ef_gui_text_colored(q < 0.5 ? EF_COL_WARN : EF_COL_OK, "tracker quality %.2f", q);
     else ef_gui_text_colored(EF_COL_TEXT_DIM, "tracker quality: unknown");
@@ -811,8 +821,8 @@ static void status(const void *p, char *buf, size_t size)
 {
     const Lm *m = p;
     int first = m->ed && m->queue && m->queue_version == ef_lmedit_version(m->ed) ? m->queue[0] : 0;
-    ef_shell_appendf(buf, size, "lm_loaded=%d\nlm_view=%.3f %.3f %.5f\nlm_sel=%d\nlm_drag=%d\nlm_dirty=%d\nlm_fine=%d\nlm_queue_first=%d\nlm_refits=%ld\nlm_autosaved=%d\nlm_prop=%d\nlm_prop_n=%d\nlm_adapt=%d\n",
-             m->ed != NULL, m->view.ox, m->view.oy, m->view.scale, m->sel, m->drag, m->ed ? ef_lmedit_n_dirty(m->ed) : 0, m->fine,
+    ef_shell_appendf(buf, size, "lm_loaded=%d\nlm_load_error=%d\nlm_view=%.3f %.3f %.5f\nlm_sel=%d\nlm_drag=%d\nlm_dirty=%d\nlm_fine=%d\nlm_queue_first=%d\nlm_refits=%ld\nlm_autosaved=%d\nlm_prop=%d\nlm_prop_n=%d\nlm_adapt=%d\n",
+             m->ed != NULL, m->load_err[0] != '\0', m->view.ox, m->view.oy, m->view.scale, m->sel, m->drag, m->ed ? ef_lmedit_n_dirty(m->ed) : 0, m->fine,
              first, m->n_refits, m->ed && ef_lmedit_n_dirty(m->ed) > 0 && ef_lmedit_version(m->ed) == m->autosaved_version, m->prop_dir, m->prop_n, m->adapt != NULL);
 }
 

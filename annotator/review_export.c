@@ -14,6 +14,7 @@
 #include "annotator/review_internal.h"
 #include "core/alloc.h"
 #include "core/error.h"
+#include "core/tmpname.h"
 #include "core/fsutil.h"
 
 /* ---------------------------------------------------------------- export */
@@ -103,7 +104,6 @@ static int verify_video(const char *path, int n, int w, int h)
  * removed first (a killed export's leftovers). */
 static int export_tmp_name(char *out, size_t cap, const char *target, const char *ext)
 {
-    static int seq;
     const char *slash = strrchr(target, '/');
     const int dl = slash ? (int)(slash - target) : 1;
     const char *dir = slash ? target : ".", *base = slash ? slash + 1 : target;
@@ -111,12 +111,7 @@ static int export_tmp_name(char *out, size_t cap, const char *target, const char
     snprintf(d, sizeof d, "%.*s", dl, dir);
     snprintf(prefix, sizeof prefix, ".%.4000s.export-", base);
     ef_remove_dead_partials(d, prefix);
-    const int n = snprintf(out, cap, "%s/%s%ld-%d%s", d, prefix, (long)getpid(), __atomic_add_fetch(&seq, 1, __ATOMIC_RELAXED), ext);
-    if (n < 0 || (size_t)n >= cap) {
-        out[0] = '\0';
-        return ef_error_set(EF_ERR_RANGE, "%s: path too long for its temporary", target);
-    }
-    return 0;
+    return ef_temp_name(out, cap, target, "export", ext); /* core/tmpname.h */
 }
 
 static void *export_worker(void *arg)

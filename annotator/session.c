@@ -104,13 +104,20 @@ static int autosave_trace(EfShell *sh)
 
 int ef_shell_autosave(EfShell *sh)
 {
-    sh->last_autosave = sh->clock;
+    sh->last_try_autosave = sh->clock;
     int rc = autosave_trace(sh);
+    char mode_err[sizeof sh->autosave_err] = "";
     for (int m = 0; m < EF_MODE_COUNT; m++)
         if (sh->modes[m] && sh->modes[m]->autosave && sh->mode_state[m]) {
             int r = sh->modes[m]->autosave(sh->mode_state[m]);
+            if (r && !mode_err[0]) snprintf(mode_err, sizeof mode_err, "%s", ef_error_message());
             if (r && !rc) rc = r;
         }
+    /* the top bar reads these: "autosaved N s ago" only counts autosaves that worked, and a
+     * mode's failed autosave (the landmarks') is a failure too, not only the trace's */
+    if (mode_err[0]) snprintf(sh->autosave_err, sizeof sh->autosave_err, "%s", mode_err);
+    else if (rc == 0) sh->autosave_err[0] = '\0';
+    if (rc == 0) sh->last_autosave = sh->clock;
     return rc;
 }
 

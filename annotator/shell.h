@@ -92,7 +92,8 @@ struct EfShell {
     unsigned long saved_version, journaled_version;
     /* ui */
     int show_help;
-    double autosave_s, last_autosave;
+    double autosave_s, last_autosave; /* last_autosave: the last one that worked (the top bar) */
+    double last_try_autosave;         /* the last attempt (the period) */
     char autosave_err[512]; /* the last autosave failure, said once until it changes */
     char message[512];
     uint32_t message_col;

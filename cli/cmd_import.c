@@ -67,7 +67,8 @@ static int check_seq_opts(const char *cmd, const EfImportOpts *o)
 {
     if (!o->id) return ef_cli_usage_error(cmd, "--id ID is required");
     if (!ef_corpus_valid_id(o->id))
-        return ef_cli_usage_error(cmd, "--id '%s': expected letters, digits, '_', '.', '-' (under 128 characters)", o->id);
+        return ef_cli_usage_error(cmd, "--id '%s': expected letters, digits, '_', '.', '-' (under 128 characters, not starting with '.': "
+                                  "hidden names in seq/ are emofap's staging folders)", o->id);
     if (o->emotion && (!valid_word(o->emotion) || !ef_corpus_known_emotion(o->emotion)))
         return ef_cli_usage_error(cmd, "--emotion '%s': not a known emotion; expected one of " EF_CORPUS_EMOTIONS, o->emotion);
     if (o->split && strcmp(o->split, "train") && strcmp(o->split, "test"))

@@ -22,10 +22,12 @@ static const char k_about[] =
     "then totals per emotion and split. A frame count that differs from the frames/ folder is\n"
     "flagged with '!'.\n"
     "Leftovers of interrupted runs (staging folders of import and of the all-or-nothing\n"
-    "commits, temporary files) are listed on stderr with their size. --clean removes them\n"
-    "safely under the corpus lock: an interrupted commit is finished or rolled back, a\n"
-    "sequence moved aside by a killed import --force goes back (or to seq/<id>.replaced-<n>),\n"
-    "nothing else is deleted.\n";
+    "commits, temporary files of runs that no longer run) are listed on stderr with their size;\n"
+    "a run that is still writing is not listed. --clean removes them safely under the corpus\n"
+    "lock: an interrupted commit is finished or rolled back; an interrupted import is rolled\n"
+    "back (its sequences leave, a sequence --force had moved aside comes back), or completed\n"
+    "when corpus.tsv already lists its sequences; files emofap did not write are kept in\n"
+    "CORPUS/backup/<id>-<date>/, nothing else is deleted.\n";
 
 static int count_images(const char *dir)
 {
@@ -68,7 +70,10 @@ int ef_cli_info(int argc, char **argv)
         if (ef_corpus_leftovers(root, &left, &nleft, &bytes) == 0 && nleft > 0) {
             fprintf(stderr, "emofap info: %d leftover%s of interrupted runs (%lld bytes); 'emofap info %s --clean' "
                             "removes them:\n", nleft, nleft == 1 ? "" : "s", bytes, root);
-            for (int k = 0; k < nleft; k++) fprintf(stderr, "  %s\n", left[k]);
+            for (int k = 0; k < nleft; k++)
+                fprintf(stderr, "  %s%s\n", left[k],
+                        strstr(left[k], "/.import-") ? "  (an interrupted import: --clean rolls it back, or completes it "
+                                                       "when corpus.tsv already lists its sequences)" : "");
         }
         ef_error_clear();
         ef_free_names(left, nleft);

@@ -11,6 +11,7 @@
 #include "cli/cli.h"
 #include "cli/opt.h"
 #include "core/error.h"
+#include "core/tmpname.h"
 #include "core/fap.h"
 #include "core/fsutil.h"
 #include "core/image.h"
@@ -19,6 +20,7 @@
 #include "core/pts.h"
 #include "core/tem.h"
 #include "core/txn.h"
+#include "fapgen/fapgen.h"
 #include "fapgen/fapmap.h"
 #include "plot/plot.h"
 #include "synth/render.h"
@@ -123,6 +125,13 @@ int ef_cli_render(int argc, char **argv)
 
     if (ef_name_has_suffix(pts_path, ".tem") ? ef_tem_read_ibug68(pts_path, &neutral) != 0 : ef_pts_read(pts_path, &neutral) != 0)
         goto fail;
+    { /* a degenerate neutral is the landmarks' fault, not the .fap's: say so before frame 0 */
+        EfFapu fu;
+        if (ef_fapgen_fapu(&neutral, &fu) != 0) {
+            ef_error_prefix("%s: not usable as the neutral face (the FAP units are measured on it)", pts_path);
+            goto fail;
+        }
+    }
     img = ef_image_read(face, 3);
     if (!img) goto fail;
     if (ef_fap_read(fap_path, &fs) != 0) goto fail;
@@ -208,11 +217,8 @@ int ef_cli_render(int argc, char **argv)
         char prefix[2048];
         snprintf(prefix, sizeof prefix, ".%.2000s.partial-", base);
         ef_remove_dead_partials(slash ? dir : ".", prefix); /* a killed run's temporary */
-        const int n = snprintf(tmp, sizeof tmp, "%s%s%s%ld%s", slash ? dir : "", slash ? "/" : "", prefix,
-                               (long)getpid(), ef_name_has_suffix(out, ".avi") ? ".avi" : ".mp4");
-        if (n < 0 || (size_t)n >= sizeof tmp) {
+        if (ef_temp_name(tmp, sizeof tmp, out, "partial", ef_name_has_suffix(out, ".avi") ? ".avi" : ".mp4") != 0) {
             tmp[0] = '\0';
-            ef_error_set(EF_ERR_RANGE, "%s: output path too long", out);
             goto fail;
         }
         vw = ef_cv_video_writer_open(tmp, CW, CH, fps);

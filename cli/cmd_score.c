@@ -10,6 +10,7 @@
 #include "core/alloc.h"
 #include "core/corpus.h"
 #include "core/error.h"
+#include "core/fapobs.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "core/obs.h"
@@ -132,7 +133,9 @@ static int cmd_confusion(const char *cmd, const char *root, const char *modeldir
             continue;
         }
         int best;
-        if (ef_obs_read(path, &o) != 0 || ef_modelset_score_obs(ms, o, path, use, ll, &best) != 0) goto fail;
+        if (ef_corpus_obs_check(c, q->id) != 0 || ef_obs_read(path, &o) != 0 ||
+            ef_modelset_score_obs(ms, o, path, use, ll, &best) != 0)
+            goto fail;
         ef_obs_free(o);
         o = NULL;
         conf[truth * (n + 1) + (best >= 0 ? best : n)]++;

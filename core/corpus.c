@@ -29,7 +29,9 @@ int ef_corpus_valid_id(const char *id)
     if (!id || !*id) return 0;
     size_t n = strlen(id);
     if (n >= sizeof(((EfCorpusSeq *)0)->id)) return 0;
-    if (!strcmp(id, ".") || !strcmp(id, "..")) return 0;
+    /* hidden names are emofap's own in seq/ (.import-*, .X.new-*, .lock): an id may not look
+     * like one, or `info --clean` would take the sequence for a leftover */
+    if (id[0] == '.') return 0;
     for (size_t i = 0; i < n; i++) {
         unsigned char c = (unsigned char)id[i];
         if (!(isalnum(c) || c == '_' || c == '.' || c == '-')) return 0;
@@ -59,7 +61,7 @@ static int valid_split(const char *s) { return !strcmp(s, "train") || !strcmp(s,
 
 static int check_seq(const EfCorpusSeq *s)
 {
-    if (!ef_corpus_valid_id(s->id)) return ef_error_set(EF_ERR_RANGE, "invalid sequence id '%s' (expected [A-Za-z0-9_.-]+)", s->id);
+    if (!ef_corpus_valid_id(s->id)) return ef_error_set(EF_ERR_RANGE, "invalid sequence id '%s' (expected [A-Za-z0-9_.-]+, not starting with '.')", s->id);
     if (!valid_emotion(s->emotion)) return ef_error_set(EF_ERR_RANGE, "invalid emotion '%s' (expected a word of [a-z_])", s->emotion);
     if (!valid_split(s->split)) return ef_error_set(EF_ERR_RANGE, "invalid split '%s' (expected train or test)", s->split);
     if (s->n_frames < 0 || s->n_frames > CORPUS_MAX_FRAMES)
@@ -159,7 +161,7 @@ static int corpus_parse(EfCorpus *c, char *buf, size_t len, const char *path)
         EfCorpusSeq s;
         memset(&s, 0, sizeof s);
         if (!ef_corpus_valid_id(f[0]))
-            return ef_error_set(EF_ERR_FORMAT, "%s:%d: column 1: expected a sequence id [A-Za-z0-9_.-]+ (<128 chars), got '%s'",
+            return ef_error_set(EF_ERR_FORMAT, "%s:%d: column 1: expected a sequence id [A-Za-z0-9_.-]+ (<128 chars, not starting with '.'), got '%s'",
                                 path, r.line, f[0]);
         if (!valid_emotion(f[1]))
             return ef_error_set(EF_ERR_FORMAT, "%s:%d: column 2: expected an emotion word [a-z_]+, got '%s'", path, r.line, f[1]);

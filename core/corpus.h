@@ -3,7 +3,8 @@
  *   CORPUS/seq/<id>/frames/       NNNNNN.png (1-based, 6 digits) or any image OIIO reads
  *   CORPUS/seq/<id>/landmarks/    NNNNNN.pts, and NNNNNN.fit (tracker fit quality)
  *   CORPUS/seq/<id>/trace.<rater>.csv, faps.fap, obs.csv, meta.txt (fps=, source=)
- * Sequence ids: [A-Za-z0-9_.-]+. Emotions: neutral anger contempt disgust fear happy sadness
+ * Sequence ids: [A-Za-z0-9_.-]+, not starting with '.' (hidden names in seq/ are emofap's
+ * staging folders). Emotions: neutral anger contempt disgust fear happy sadness
  * surprise unknown (or any [a-z_]+ word). Split: train | test. */
 #ifndef EF_CORE_CORPUS_H
 #define EF_CORE_CORPUS_H
@@ -53,7 +54,7 @@ int ef_corpus_make_seq_dirs(const EfCorpus *c, const char *id);
  * test_fraction*1000. Every sequence of one subject is in the same split. Sets split on all. */
 void ef_corpus_split_by_subject(EfCorpus *c, double test_fraction);
 
-/* 1 if id is a valid sequence id. */
+/* 1 if id is a valid sequence id ([A-Za-z0-9_.-]+, < 128 characters, no leading '.'). */
 int ef_corpus_valid_id(const char *id);
 
 /* The emotion labels a command accepts from the user (import --emotion): CK+'s seven and

@@ -197,8 +197,11 @@ int ef_fap_read(const char *path, EfFapSeq **out)
     return ef_read_parsed(path, FAP_MAX_BYTES, parse_fap, out);
 }
 
-int ef_fap_write(const char *path, const EfFapSeq *f)
+int ef_fap_write(const char *path, const EfFapSeq *f) { return ef_fap_write_note(path, f, NULL); }
+
+int ef_fap_write_note(const char *path, const EfFapSeq *f, const char *note)
 {
+    if (note && strpbrk(note, "\r\n")) return ef_error_set(EF_ERR_RANGE, "%s: a FAP file note is one line", path);
     if (!f || f->n_frames < 1) return ef_error_set(EF_ERR_RANGE, "%s: a FAP file needs at least one frame", path);
     if (!(f->fps > 0 && f->fps <= FAP_MAX_FPS))
         return ef_error_set(EF_ERR_RANGE, "%s: fps %g out of range (0, %g]", path, f->fps, FAP_MAX_FPS);
@@ -231,6 +234,7 @@ int ef_fap_write(const char *path, const EfFapSeq *f)
             if (m[k]) fprintf(fp, " %d", v[k]);
         fputc('\n', fp);
     }
+    if (note) fprintf(fp, "# %s\n", note); /* a comment line (Xface skips them), after the frames */
     return ef_atomic_commit(af);
 }
 

@@ -40,6 +40,9 @@ int ef_fap_read(const char *path, EfFapSeq **out);
 /* Atomic write. The fps is written as a whole number when it is one (Xface and Greta read it
  * so), else with %.17g. Refuses FAP 1/2 flags and values beyond +-100000 (EF_ERR_RANGE). */
 int ef_fap_write(const char *path, const EfFapSeq *f);
+/* The same with the comment line "# <note>" after the last frame (note: one line; NULL: none).
+ * core/fapobs.h writes the pair record so. */
+int ef_fap_write_note(const char *path, const EfFapSeq *f, const char *note);
 
 #define EF_FAP_MAX_ABS 100000 /* the largest |value| the parser and the writer accept */
 

@@ -17,6 +17,7 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/tmpname.h"
 
 struct EfAtomicFile {
     FILE *fp;
@@ -24,32 +25,14 @@ struct EfAtomicFile {
     char *tmp;
 };
 
-/* Temporary name for path: "<dir>/.<base>.tmp-<pid>-<counter>-XXXXXX" (hidden, unique per
- * process and call, and random), in the target's own folder. A base too long for NAME_MAX
- * with the suffix is shortened (the temporary only needs to be unique, not readable). */
+/* Temporary name for path (core/tmpname.h): "<dir>/.<base>.tmp-<pid>-<n>-XXXXXX", hidden, unique
+ * per process and call, random after mkstemp, in the target's own folder. */
 static int temp_name(const char *path, char **out)
 {
-    static unsigned counter;
-    size_t n = strlen(path);
-    const char *slash = strrchr(path, '/');
-    const char *base = slash ? slash + 1 : path;
-    size_t ldir = (size_t)(base - path);
-    if (!*base) return ef_error_set(EF_ERR_IO, "%s: names a folder, not a file", path);
-    if (strlen(base) > NAME_MAX) return ef_error_set(EF_ERR_RANGE, "%s: file name longer than %d bytes", path, NAME_MAX);
-    if (n >= PATH_MAX) return ef_error_set(EF_ERR_RANGE, "%s: path longer than %d bytes", path, PATH_MAX - 1);
-    char suffix[64];
-    snprintf(suffix, sizeof suffix, ".tmp-%ld-%u-XXXXXX", (long)getpid(), __atomic_add_fetch(&counter, 1, __ATOMIC_RELAXED));
-    size_t lbase = strlen(base), lsuf = strlen(suffix);
-    if (1 + lbase + lsuf > NAME_MAX) lbase = NAME_MAX - 1 - lsuf;
-    if (ldir + 1 + lbase + lsuf >= PATH_MAX)
-        return ef_error_set(EF_ERR_RANGE, "%s: path too long for a temporary file beside it (limit %d bytes)", path, PATH_MAX - 1);
-    char *t = ef_malloc(ldir + 1 + lbase + lsuf + 1);
-    if (!t) return EF_ERR_NOMEM;
-    memcpy(t, path, ldir);
-    t[ldir] = '.';
-    memcpy(t + ldir + 1, base, lbase);
-    memcpy(t + ldir + 1 + lbase, suffix, lsuf + 1);
-    *out = t;
+    char buf[PATH_MAX];
+    int rc = ef_temp_name(buf, sizeof buf, path, "tmp", "-XXXXXX");
+    if (rc) return rc;
+    if (!(*out = ef_strdup(buf))) return EF_ERR_NOMEM;
     return 0;
 }
 
@@ -57,11 +40,7 @@ EfAtomicFile *ef_atomic_open(const char *path)
 {
     /* rename() would replace whatever is at path: refuse to swap a device, FIFO or folder for
      * a regular file (e.g. "-o /dev/null" run as root) */
-    struct stat st;
-    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
-        ef_error_set(EF_ERR_IO, "%s: exists and is not a regular file; not replacing it", path);
-        return NULL;
-    }
+    if (ef_check_writable_file(path) != 0) return NULL;
     EfAtomicFile *f = ef_calloc(1, sizeof *f);
     if (!f) return NULL;
     f->path = ef_strdup(path);
@@ -212,6 +191,15 @@ fail:
     return NULL;
 }
 
+int ef_path_kind(const char *path)
+{
+    struct stat st;
+    if (lstat(path, &st) != 0) return 0;
+    if (S_ISDIR(st.st_mode)) return 'd';
+    if (S_ISREG(st.st_mode)) return 'f';
+    return 'o';
+}
+
 int ef_is_dir(const char *path)
 {
     struct stat st;
@@ -239,6 +227,31 @@ int ef_mkdirs(const char *path)
             if (!ef_is_dir(buf)) return ef_error_set(EF_ERR_IO, "%s: exists and is not a directory", buf);
             buf[i] = c;
         }
+    }
+    return 0;
+}
+
+int ef_mkdirs_below(const char *root, const char *rel)
+{
+    char buf[4096];
+    int rc = ef_path_join(buf, sizeof buf, root, rel);
+    if (rc) return rc;
+    const size_t lr = strlen(root), n = strlen(buf);
+    for (size_t i = lr + 1; i <= n; i++) {
+        if (buf[i] != '/' && buf[i] != '\0') continue;
+        const char c = buf[i];
+        buf[i] = '\0';
+        struct stat st;
+        if (lstat(buf, &st) != 0) {
+            if (mkdir(buf, 0755) != 0 && errno != EEXIST)
+                return ef_error_set(EF_ERR_IO, "%s: cannot create directory: %s", buf, strerror(errno));
+            if (lstat(buf, &st) != 0) return ef_error_set(EF_ERR_IO, "%s: %s", buf, strerror(errno));
+        }
+        if (S_ISLNK(st.st_mode))
+            return ef_error_set(EF_ERR_USAGE, "%s: is a symbolic link; emofap writes only into real folders (remove the "
+                                "link)", buf);
+        if (!S_ISDIR(st.st_mode)) return ef_error_set(EF_ERR_USAGE, "%s: exists and is not a folder", buf);
+        buf[i] = c;
     }
     return 0;
 }

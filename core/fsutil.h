@@ -10,15 +10,16 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "core/tmpname.h" /* ef_check_writable_file */
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
 typedef struct EfAtomicFile EfAtomicFile;
 
-/* Opens a temporary file for path. Returns NULL (EF_ERR_IO) on failure, also when path exists
- * and is not a regular file (a device, FIFO or folder would be replaced by the rename). Free
- * with commit or abort. */
+/* Opens a temporary file for path. Returns NULL on failure (EF_ERR_IO; EF_ERR_USAGE when path
+ * is a link or not a regular file, see ef_check_writable_file). Free with commit or abort. */
 EfAtomicFile *ef_atomic_open(const char *path);
 /* The stream to write to (owned by the EfAtomicFile). */
 FILE *ef_atomic_stream(EfAtomicFile *f);
@@ -44,7 +45,13 @@ int ef_read_parsed(const char *path, size_t max_bytes, EfParseFn parse, void *ou
 
 /* mkdir -p. Returns 0 or EF_ERR_IO. */
 int ef_mkdirs(const char *path);
-/* 1 if path is an existing directory / regular file, else 0. */
+/* mkdir -p of root/rel (root must exist) that never goes through a link: a component of rel
+ * that is a symbolic link or not a folder is EF_ERR_USAGE naming it (root itself may be one). */
+int ef_mkdirs_below(const char *root, const char *rel);
+/* What is at path, without following a link: 0 absent, 'd' folder, 'f' regular file, 'o'
+ * anything else (a symbolic link, device, FIFO, socket). */
+int ef_path_kind(const char *path);
+/* 1 if path is an existing directory / regular file (links followed), else 0. */
 int ef_is_dir(const char *path);
 int ef_is_file(const char *path);
 

@@ -17,6 +17,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/log.h"
+#include "core/owned.h"
 #include "core/lock.h"
 #include "core/pts.h"
 #include "core/shape.h"
@@ -24,163 +25,6 @@
 #include "core/trace.h"
 
 #define PATH_SZ 4096
-
-/* ---------------------------------------------------------------- staging ---- */
-
-struct EfImportStage {
-    EfCorpus *corpus;
-    char root[PATH_SZ];
-    char stage[PATH_SZ];   /* "" until made */
-    int root_existed;      /* the folder existed before this command */
-    int had_tsv;           /* corpus.tsv existed before this command */
-    int created;           /* this command (tried to) create the corpus */
-    EfLock *lock;          /* the corpus lock (root/.lock), held until finish/abort */
-};
-
-/* Opens (or creates) the corpus and makes the staging folder. */
-static int stage_open(EfImportStage *st, const char *root)
-{
-    memset(st, 0, sizeof *st);
-    if (snprintf(st->root, sizeof st->root, "%s", root) >= (int)sizeof st->root)
-        return ef_error_set(EF_ERR_RANGE, "%s: path too long", root);
-    char tsv[PATH_SZ];
-    int rc = ef_path_join(tsv, sizeof tsv, root, "corpus.tsv");
-    if (rc) return rc;
-    /* a path that exists but is not a folder is refused before anything is made, so that the
-     * clean-up of a failed import (which removes a corpus folder it created) never touches it */
-    struct stat sb;
-    if (stat(root, &sb) == 0 && !S_ISDIR(sb.st_mode))
-        return ef_error_set(EF_ERR_USAGE, "%s: exists and is not a folder", root);
-    st->root_existed = lstat(root, &sb) == 0;
-    st->had_tsv = ef_is_file(tsv);
-    if (st->root_existed && !st->had_tsv) {
-        /* refuse to turn an unrelated non-empty folder into a corpus */
-        char **names = NULL, **subs = NULL;
-        int nf = 0, nd = 0;
-        if (ef_list_dir(root, NULL, &names, &nf) == 0 && ef_list_subdirs(root, &subs, &nd) == 0 && (nf || nd)) {
-            ef_free_names(names, nf);
-            ef_free_names(subs, nd);
-            return ef_error_set(EF_ERR_USAGE, "%s: exists, is not empty and has no corpus.tsv: not a corpus", root);
-        }
-        ef_free_names(names, nf);
-        ef_free_names(subs, nd);
-    }
-    st->created = !st->had_tsv;
-    /* the corpus lock, before corpus.tsv is read: two imports (or an import and info --clean)
-     * into one corpus exclude each other (EF_ERR_BUSY, exit 2) instead of losing rows */
-    if (!st->root_existed && (rc = ef_mkdirs(root)) != 0) return rc;
-    if (!(st->lock = ef_lock_dir(root))) return ef_error_code();
-    st->had_tsv = ef_is_file(tsv); /* again, under the lock */
-    st->created = !st->had_tsv;
-    st->corpus = st->had_tsv ? ef_corpus_open(root) : ef_corpus_create(root);
-    if (!st->corpus) return ef_error_code();
-    char seqdir[PATH_SZ];
-    if ((rc = ef_path_join(seqdir, sizeof seqdir, root, "seq")) != 0 || (rc = ef_mkdirs(seqdir)) != 0) return rc;
-    if (snprintf(st->stage, sizeof st->stage, "%s/.import-XXXXXX", seqdir) >= (int)sizeof st->stage)
-        return ef_error_set(EF_ERR_RANGE, "%s: path too long", seqdir);
-    if (!mkdtemp(st->stage)) {
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot create a staging folder: %s", seqdir, strerror(errno));
-        st->stage[0] = '\0';
-        return rc;
-    }
-    return 0;
-}
-
-/* Path of a file of sequence id inside the staging folder: stage/id[/name]. */
-int ef_import_stage_path(const EfImportStage *st, const char *id, const char *name, char *out, size_t outsz)
-{
-    int w = name ? snprintf(out, outsz, "%s/%s/%s", st->stage, id, name) : snprintf(out, outsz, "%s/%s", st->stage, id);
-    if (w < 0 || (size_t)w >= outsz) return ef_error_set(EF_ERR_RANGE, "path too long for sequence '%s'", id);
-    return 0;
-}
-
-int ef_import_stage_make_seq(const EfImportStage *st, const char *id)
-{
-    char p[PATH_SZ];
-    int rc;
-    if ((rc = ef_import_stage_path(st, id, "frames", p, sizeof p)) != 0 || (rc = ef_mkdirs(p)) != 0) return rc;
-    if ((rc = ef_import_stage_path(st, id, "landmarks", p, sizeof p)) != 0 || (rc = ef_mkdirs(p)) != 0) return rc;
-    return 0;
-}
-
-/* Moves stage/<id> to seq/<id> (replacing an old one) and records s in the corpus. */
-int ef_import_stage_commit_seq(EfImportStage *st, const EfCorpusSeq *s)
-{
-    char src[PATH_SZ], dst[PATH_SZ], old[PATH_SZ];
-    int rc;
-    if ((rc = ef_import_stage_path(st, s->id, NULL, src, sizeof src)) != 0) return rc;
-    if ((rc = ef_corpus_seq_path(st->corpus, s->id, NULL, dst, sizeof dst)) != 0) return rc;
-    if (snprintf(old, sizeof old, "%s/.old-%s", st->stage, s->id) >= (int)sizeof old)
-        return ef_error_set(EF_ERR_RANGE, "path too long for sequence '%s'", s->id);
-    struct stat sb;
-    int replaced = 0;
-    if (lstat(dst, &sb) == 0) {
-        /* not while another run (track, fapgen, the annotator) holds the sequence */
-        EfLock *sl = S_ISDIR(sb.st_mode) ? ef_lock_dir(dst) : NULL;
-        if (S_ISDIR(sb.st_mode) && !sl) return ef_error_code();
-        rc = rename(dst, old);
-        ef_lock_release(sl);
-        if (rc != 0) return ef_error_set(EF_ERR_IO, "%s: cannot move aside: %s", dst, strerror(errno));
-        replaced = 1;
-    }
-    if (rename(src, dst) != 0) {
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot move into place: %s", dst, strerror(errno));
-        if (replaced) rename(old, dst);
-        return rc;
-    }
-    return ef_corpus_put(st->corpus, s);
-}
-
-/* Removes the staging folder; on failure also what this command created. */
-static void stage_close(EfImportStage *st, int failed)
-{
-    int code = ef_error_code();
-    char msg[1200];
-    snprintf(msg, sizeof msg, "%s", ef_error_message());
-    if (st->stage[0]) ef_remove_tree(st->stage);
-    if (failed && st->created) {
-        if (!st->root_existed) {
-            ef_remove_tree(st->root);
-        } else {
-            char p[PATH_SZ];
-            if (ef_path_join(p, sizeof p, st->root, "corpus.tsv") == 0) unlink(p);
-            if (ef_path_join(p, sizeof p, st->root, "seq") == 0) rmdir(p);
-        }
-    }
-    ef_corpus_free(st->corpus);
-    st->corpus = NULL;
-    ef_lock_release(st->lock);
-    st->lock = NULL;
-    if (failed) ef_error_set(code ? code : EF_ERR_INTERNAL, "%s", msg); /* keep the original message */
-}
-
-EfImportStage *ef_import_stage_open(const char *root)
-{
-    EfImportStage *st = ef_calloc(1, sizeof *st);
-    if (!st) return NULL;
-    if (stage_open(st, root) != 0) {
-        ef_import_stage_abort(st);
-        return NULL;
-    }
-    return st;
-}
-
-EfCorpus *ef_import_stage_corpus(EfImportStage *st) { return st->corpus; }
-
-int ef_import_stage_finish(EfImportStage *st)
-{
-    int rc = ef_corpus_save(st->corpus);
-    stage_close(st, rc != 0);
-    free(st);
-    return rc;
-}
-
-void ef_import_stage_abort(EfImportStage *st)
-{
-    if (!st) return;
-    stage_close(st, 1);
-    free(st);
-}
 
 /* ---------------------------------------------------------------- frames ---- */
 
@@ -294,18 +138,6 @@ int ef_import_write_meta(const char *path, double fps, const char *source)
     fprintf(ef_atomic_stream(f), "fps=%.17g\nsource=%s\n", fps, source);
     return ef_atomic_commit(f);
 }
-
-/* Refuses an id that is already in the corpus (or has a folder) unless force. */
-int ef_import_stage_check_new_id(const EfImportStage *st, const char *id, int force)
-{
-    char p[PATH_SZ];
-    int rc = ef_corpus_seq_path(st->corpus, id, NULL, p, sizeof p);
-    if (rc) return rc;
-    if (!force && (ef_corpus_find(st->corpus, id) >= 0 || ef_is_dir(p)))
-        return ef_error_set(EF_ERR_USAGE, "%s: sequence '%s' already exists (use --force to replace it)", st->root, id);
-    return 0;
-}
-
 
 void ef_import_opts_default(EfImportOpts *o)
 {
@@ -532,6 +364,19 @@ done:
     return rc;
 }
 
+/* A file about to be replaced by --force that the import cannot prove it wrote (a trace, a
+ * .pts someone made): copied to <path>.backup-<date> first, and said. */
+static int keep_backup_of(const char *path)
+{
+    char base[PATH_SZ], bak[PATH_SZ];
+    if (snprintf(base, sizeof base, "%s.backup", path) >= (int)sizeof base) return ef_error_set(EF_ERR_RANGE, "%s: path too long", path);
+    int rc = ef_backup_name(bak, sizeof bak, base);
+    if (rc) return rc;
+    if (link(path, bak) != 0) return ef_error_set(EF_ERR_IO, "%s: cannot keep a backup as %s: %s", path, bak, strerror(errno));
+    ef_log_warn("%s: replaced (--force); the previous file is kept as %s", path, bak);
+    return 0;
+}
+
 /* ---------------------------------------------------------------- tem ---- */
 
 int ef_import_tem(const char *dir, const char *out_dir, int force, int *n_out)
@@ -576,6 +421,7 @@ int ef_import_tem(const char *dir, const char *out_dir, int force, int *n_out)
     for (nw = 0; nw < nn; nw++) {
         char dst[PATH_SZ];
         snprintf(dst, sizeof dst, "%s/%s.pts", out_dir, names[nw]);
+        if (ef_path_kind(dst) == 'f' && (rc = keep_backup_of(dst)) != 0) goto done; /* --force: the old one kept */
         if ((rc = ef_pts_write(dst, &shapes[nw])) != 0) goto done;
     }
     *n_out = nn;
@@ -600,10 +446,12 @@ done:
 
 /* ---------------------------------------------------------------- carma ---- */
 
+
 int ef_import_carma(const char *eval_path, const char *act_path, const char *corpus, const char *id,
                     const char *rater, double fps, int force, EfImportReport *rep)
 {
     EfTrace *t = NULL, *r = NULL;
+    EfLock *lock = NULL;
     int rc;
     memset(rep, 0, sizeof *rep);
     char name[128];
@@ -616,6 +464,14 @@ int ef_import_carma(const char *eval_path, const char *act_path, const char *cor
         goto done;
     }
     if ((rc = ef_corpus_seq_path(c, id, name, rep->path, sizeof rep->path)) != 0) goto done;
+    {   /* the sequence lock: no other writer on it, and never through a linked seq/ or seq/<id> */
+        char sd[PATH_SZ];
+        if ((rc = ef_corpus_seq_path(c, id, NULL, sd, sizeof sd)) != 0) goto done;
+        if (!(lock = ef_lock_dir(sd))) {
+            rc = ef_error_code();
+            goto done;
+        }
+    }
     if (!force && ef_is_file(rep->path)) {
         rc = ef_error_set(EF_ERR_USAGE, "%s: exists (use --force to replace it)", rep->path);
         goto done;
@@ -626,14 +482,16 @@ int ef_import_carma(const char *eval_path, const char *act_path, const char *cor
         rc = ef_error_set(EF_ERR_RANGE, "%s: sequence '%s' has no frames", corpus, id);
         goto done;
     }
-    if ((rc = ef_carma_import(eval_path, act_path, fps, &t)) != 0 || (rc = ef_trace_resample(t, fps, nf, &r)) != 0 ||
-        (rc = ef_trace_write(rep->path, r)) != 0)
+    if ((rc = ef_carma_import(eval_path, act_path, fps, &t)) != 0 || (rc = ef_trace_resample(t, fps, nf, &r)) != 0)
         goto done;
+    if (ef_path_kind(rep->path) == 'f' && (rc = keep_backup_of(rep->path)) != 0) goto done; /* --force: the old trace kept */
+    if ((rc = ef_trace_write(rep->path, r)) != 0) goto done;
     rep->n_seqs = 1;
     rep->n_frames = nf;
     rep->fps = fps;
     rep->rated_seconds = t->time[t->n - 1];
 done:
+    ef_lock_release(lock);
     ef_trace_free(t);
     ef_trace_free(r);
     ef_corpus_free(c);

@@ -2,9 +2,11 @@
  * .tem files, CARMA ratings) — the workflows under `emofap import`, callable from the GUI.
  *
  * Every sequence is written into a staging folder CORPUS/seq/.import-XXXXXX/<id>/ and renamed
- * into place only when all of it was written; corpus.tsv is rewritten atomically last. On any
- * failure the staging folder (and a corpus folder the import created) is removed, and the
- * error message is the one of the failure. No I/O here knows an image library: frames go
+ * into place only when all of it was written; corpus.tsv is rewritten atomically last (the
+ * commit). On any failure or kill the import is rolled back (by itself, or by the next import
+ * or `info --clean`; core/import_stage.c), and the error message is the one of the failure.
+ * --force replaces a sequence, but only the files the import wrote are removed: the rest
+ * (traces, hand-corrected landmarks, notes) go to CORPUS/backup/<id>-<date>/. No I/O here knows an image library: frames go
  * through core/image.h's backend, videos through a caller-given frame source. */
 #ifndef EF_CORE_IMPORT_H
 #define EF_CORE_IMPORT_H
@@ -18,7 +20,7 @@
 extern "C" {
 #endif
 
-/* ---- staging ---- */
+/* ---- staging (core/import_stage.c: the staging folder is the import's journal) ---- */
 typedef struct EfImportStage EfImportStage;
 /* Opens (or creates) the corpus at root and makes the staging folder. Refuses a path that is
  * not a folder, and a non-empty folder without corpus.tsv (EF_ERR_USAGE). NULL on error.
@@ -35,9 +37,21 @@ int ef_import_stage_check_new_id(const EfImportStage *st, const char *id, int fo
 int ef_import_stage_commit_seq(EfImportStage *st, const EfCorpusSeq *s);
 /* Saves corpus.tsv, removes the staging folder, frees st. 0 or the error (then as abort). */
 int ef_import_stage_finish(EfImportStage *st);
-/* Removes the staging folder and what the import created, keeps the current error message,
- * frees st. NULL is accepted. */
+/* Rolls the import back (the sequences it moved into seq/ leave, the ones --force moved aside
+ * come back), removes the staging folder and what the import created, keeps the current error
+ * message, frees st. NULL is accepted. */
 void ef_import_stage_abort(EfImportStage *st);
+
+/* Recovers the imports of corpus root that were killed or failed before removing their staging
+ * folder (seq/.import-* holding the import's marker; other names are never touched): rolled
+ * forward when corpus.tsv holds all their rows, else back. Whatever the import did not write is
+ * kept in root/backup/<id>-<date>/ (the warning says where). The caller holds the corpus lock.
+ * *n_rolled (may be NULL): staging folders recovered; *ids / *n_ids (may be NULL; append, free
+ * with ef_free_names): the ids of sequences rolled back. */
+int ef_import_recover(const char *root, int *n_rolled, char ***ids, int *n_ids);
+/* 1 if folder path is an import's staging folder (holds its marker, or is empty: killed before
+ * it was marked). */
+int ef_import_is_stage(const char *path);
 
 /* ---- helpers ---- */
 /* One frame into dst (a .png path): PNG files are decoded completely (a corrupt file is

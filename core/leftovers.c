@@ -7,26 +7,51 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/fsutil.h"
+#include "core/import.h"
 #include "core/lock.h"
 #include "core/log.h"
 #include "core/txn.h"
 #include "core/txn_internal.h"
 
-/* Is leaf a leftover entry (kind 'd' folder / 'f' file)? */
-static int is_leftover(const char *leaf, int kind)
+/* 1 if the process whose pid follows tag in leaf (".out.png.tmp-<pid>-...") still runs. */
+static int pid_alive(const char *leaf, const char *tag)
 {
-    char nm[NAME_MAX + 1];
-    if (kind == 'd' && ef_txn_leftover_name(leaf, nm, sizeof nm)) return 1;
-    if (kind == 'd' && strncmp(leaf, ".import-", 8) == 0) return 1;
+    const char *t = strstr(leaf, tag);
+    if (!t) return 0;
+    char *end;
+    const long pid = strtol(t + strlen(tag), &end, 10);
+    if (end == t + strlen(tag) || pid <= 0) return 0;
+    return kill((pid_t)pid, 0) == 0 || errno == EPERM;
+}
+
+/* Is leaf (kind 'd' folder / 'f' file) in dir a leftover of an interrupted run? Never the
+ * staging of a run that is still writing (its txn lock, the corpus lock of an import, the
+ * process of a temporary), never a hidden folder that emofap did not make (an `.import-*`
+ * without the import's marker). */
+static int is_leftover(const char *dir, const char *leaf, int kind, int corpus_busy)
+{
+    char nm[NAME_MAX + 1], p[TXN_PATH];
+    if (kind == 'd' && ef_txn_leftover_name(leaf, nm, sizeof nm)) {
+        if (snprintf(p, sizeof p, "%s/.%s.lock", dir, nm) >= (int)sizeof p) return 1;
+        return !ef_lock_is_held(p);
+    }
+    if (kind == 'd' && strncmp(leaf, ".import-", 8) == 0) {
+        if (ef_path_join(p, sizeof p, dir, leaf) != 0) return 0;
+        return !corpus_busy && ef_import_is_stage(p);
+    }
     if (kind == 'f') {
-        /* ef_atomic_open's ".<name>.tmp-<pid>-<n>-XXXXXX" and the older "<name>.tmpXXXXXX" */
-        if (leaf[0] == '.' && strstr(leaf, ".tmp-")) return 1;
+        /* the temporaries of core/tmpname.h (".<name>.tmp-<pid>-<n>-XXXXXX", ".partial-",
+         * ".export-") and the older "<name>.tmpXXXXXX" */
+        static const char *const tags[] = {".tmp-", ".partial-", ".export-"};
+        for (int k = 0; k < 3; k++)
+            if (leaf[0] == '.' && strstr(leaf, tags[k])) return !pid_alive(leaf, tags[k]);
         const char *t = strstr(leaf, ".tmp");
         if (t && strlen(t) == 10 && t != leaf) return 1;
     }
@@ -57,7 +82,7 @@ static long long tree_bytes(const char *p)
     return sum;
 }
 
-static int scan_level(const char *dir, PathList *out)
+static int scan_level(const char *dir, PathList *out, int corpus_busy)
 {
     DIR *d = opendir(dir);
     if (!d) return 0;
@@ -67,8 +92,8 @@ static int scan_level(const char *dir, PathList *out)
         if (e->d_name[0] != '.' && !strstr(e->d_name, ".tmp")) continue;
         char p[TXN_PATH];
         if (ef_path_join(p, sizeof p, dir, e->d_name) != 0) continue;
-        int k = ef_txn_lstat_kind(p);
-        if (!is_leftover(e->d_name, k)) continue;
+        int k = ef_path_kind(p);
+        if (!is_leftover(dir, e->d_name, k, corpus_busy)) continue;
         if (out->n == out->cap) {
             out->cap = out->cap ? 2 * out->cap : 16;
             char **nv = realloc(out->v, (size_t)out->cap * sizeof *nv);
@@ -101,21 +126,23 @@ int ef_corpus_leftovers(const char *corpus, char ***paths, int *count, long long
     if (bytes) *bytes = 0;
     if (!ef_is_dir(corpus)) return ef_error_set(EF_ERR_NOTFOUND, "%s: no such corpus folder", corpus);
     if ((rc = ef_path_join(seq, sizeof seq, corpus, "seq")) != 0) return rc;
-    if ((rc = scan_level(corpus, &pl)) == 0 && (rc = scan_level(seq, &pl)) == 0) {
+    char lk[TXN_PATH];
+    const int busy = ef_path_join(lk, sizeof lk, corpus, ".lock") == 0 && ef_lock_is_held(lk);
+    if ((rc = scan_level(corpus, &pl, busy)) == 0 && (rc = scan_level(seq, &pl, busy)) == 0) {
         char **ids = NULL;
         int nid = 0;
         if (ef_is_dir(seq) && ef_list_subdirs(seq, &ids, &nid) == 0) {
             for (int i = 0; i < nid && rc == 0; i++) {
                 char sd[TXN_PATH];
                 if (ef_path_join(sd, sizeof sd, seq, ids[i]) != 0) continue;
-                rc = scan_level(sd, &pl);
+                rc = scan_level(sd, &pl, busy);
                 /* one level more: temporaries inside landmarks/, frames/ */
                 char **subs = NULL;
                 int ns = 0;
                 if (rc == 0 && ef_list_subdirs(sd, &subs, &ns) == 0) {
                     for (int j = 0; j < ns && rc == 0; j++) {
                         char ss[TXN_PATH];
-                        if (ef_path_join(ss, sizeof ss, sd, subs[j]) == 0) rc = scan_level(ss, &pl);
+                        if (ef_path_join(ss, sizeof ss, sd, subs[j]) == 0) rc = scan_level(ss, &pl, busy);
                     }
                     ef_free_names(subs, ns);
                 }
@@ -134,60 +161,24 @@ int ef_corpus_leftovers(const char *corpus, char ***paths, int *count, long long
     return 0;
 }
 
-/* Cleans one `.import-*` staging folder in seqdir. */
-static int clean_import(const char *seqdir, const char *stage, int *removed, int *kept)
-{
-    char **subs = NULL;
-    int ns = 0, rc = ef_list_subdirs(stage, &subs, &ns);
-    if (rc != 0) return rc;
-    /* ef_list_subdirs skips hidden names: list the .old-<id> folders by hand */
-    DIR *d = opendir(stage);
-    struct dirent *e;
-    while (d && rc == 0 && (e = readdir(d)) != NULL) {
-        if (strncmp(e->d_name, ".old-", 5) != 0 || !e->d_name[5]) continue;
-        char src[TXN_PATH], dst[TXN_PATH];
-        if ((rc = ef_path_join(src, sizeof src, stage, e->d_name)) != 0) break;
-        if ((rc = ef_path_join(dst, sizeof dst, seqdir, e->d_name + 5)) != 0) break;
-        if (ef_txn_lstat_kind(dst) == 0) {
-            if (rename(src, dst) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot restore to %s: %s", src, dst, strerror(errno));
-            else ef_log_warn("restored %s from an interrupted import", dst);
-        } else {
-            char vis[TXN_PATH];
-            int ok = 0;
-            for (int k = 1; k < 1000 && !ok; k++) {
-                int w = snprintf(vis, sizeof vis, "%s.replaced-%d", dst, k);
-                if (w < 0 || (size_t)w >= sizeof vis) break;
-                ok = ef_txn_lstat_kind(vis) == 0;
-            }
-            if (!ok || rename(src, vis) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot keep as a backup", src);
-            else ef_log_warn("kept the sequence an interrupted import replaced as %s", vis);
-        }
-        if (rc == 0) (*kept)++;
-    }
-    if (d) closedir(d);
-    if (rc == 0) {
-        /* what is left are the import's own staged copies */
-        if ((rc = ef_remove_tree(stage)) == 0) (*removed)++;
-    }
-    ef_free_names(subs, ns);
-    return rc;
-}
-
-static int clean_level(const char *dir, const char *seqdir, int *removed, int *kept)
+static int clean_level(const char *dir, const char *corpus, int *removed, int *kept)
 {
     PathList pl = {0};
-    int rc = scan_level(dir, &pl);
+    int rc = scan_level(dir, &pl, 0), n_imports = 0;
     for (int i = 0; i < pl.n && rc == 0; i++) {
         const char *leaf = strrchr(pl.v[i], '/');
         leaf = leaf ? leaf + 1 : pl.v[i];
-        int k = ef_txn_lstat_kind(pl.v[i]);
+        int k = ef_path_kind(pl.v[i]);
         if (k == 'f') {
             if (unlink(pl.v[i]) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot remove: %s", pl.v[i], strerror(errno));
             else (*removed)++;
         } else if (strncmp(leaf, ".import-", 8) == 0) {
-            if (seqdir) rc = clean_import(seqdir, pl.v[i], removed, kept);
-            else (*kept)++;
+            n_imports++;
         }
+    }
+    if (rc == 0 && n_imports && corpus) { /* rolled back, or forward when corpus.tsv has their rows */
+        int n = 0;
+        if ((rc = ef_import_recover(corpus, &n, NULL, NULL)) == 0) *removed += n;
     }
     if (rc == 0) {
         EfTxnReport rep;
@@ -209,7 +200,7 @@ int ef_corpus_clean_leftovers(const char *corpus, int *removed, int *kept)
     if ((rc = ef_path_join(seq, sizeof seq, corpus, "seq")) != 0) goto done;
     if ((rc = clean_level(corpus, NULL, &r, &k)) != 0) goto done;
     if (ef_is_dir(seq)) {
-        if ((rc = clean_level(seq, seq, &r, &k)) != 0) goto done;
+        if ((rc = clean_level(seq, corpus, &r, &k)) != 0) goto done;
         char **ids = NULL;
         int nid = 0;
         if ((rc = ef_list_subdirs(seq, &ids, &nid)) != 0) goto done;

@@ -9,6 +9,7 @@
 #include <string.h>
 #include <sys/file.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -81,16 +82,25 @@ static void write_holder(int fd)
 EfLock *ef_lock_file(const char *path, const char *what)
 {
     EfLock *l = NULL;
-    int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    /* never through a link (the holder text would truncate whatever it points to), never a
+     * FIFO (O_NONBLOCK: opening one would wait for a writer) or device */
+    int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0644);
     if (fd < 0) {
-        ef_error_set(errno == ENOENT ? EF_ERR_NOTFOUND : EF_ERR_IO, "%s: cannot create the lock file%s%s: %s", path,
-                     what ? " for " : "", what ? what : "", strerror(errno));
+        const int err = errno;
+        if (err == ELOOP)
+            ef_error_set(EF_ERR_USAGE, "%s: the lock file is a symbolic link; emofap never opens a lock through a link "
+                         "(remove it: a real lock file is made in its place)", path);
+        else
+            ef_error_set(err == ENOENT ? EF_ERR_NOTFOUND : EF_ERR_IO, "%s: cannot create the lock file%s%s: %s", path,
+                         what ? " for " : "", what ? what : "", strerror(err));
         return NULL;
     }
     struct stat st;
-    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_nlink != 1) {
+        const int nl = S_ISREG(st.st_mode) && st.st_nlink != 1;
         close(fd);
-        ef_error_set(EF_ERR_IO, "%s: the lock file is not a regular file", path);
+        ef_error_set(EF_ERR_USAGE, "%s: the lock file is %s; not using it (remove it: a real lock file is made in its place)",
+                     path, nl ? "a hard link to another file" : "not a regular file");
         return NULL;
     }
     pthread_mutex_lock(&g_mu);
@@ -135,9 +145,37 @@ EfLock *ef_lock_file(const char *path, const char *what)
     return l;
 }
 
+/* 1 if dir is <corpus>/seq/<id> (its parent is named seq); *seq_link: that seq/ is a
+ * symbolic link. A sequence folder or seq/ that is a link would let its writer write outside
+ * the corpus; the corpus folder itself, named by the user, may be one. */
+static int in_seq_folder(const char *dir, int *seq_link)
+{
+    char p[4096];
+    size_t n = strlen(dir);
+    while (n > 1 && dir[n - 1] == '/') n--;
+    if (n >= sizeof p) return 0;
+    memcpy(p, dir, n);
+    p[n] = '\0';
+    char *sl = strrchr(p, '/');
+    if (!sl) return 0;
+    *sl = '\0';
+    const char *pb = strrchr(p, '/');
+    pb = pb ? pb + 1 : p;
+    if (strcmp(pb, "seq") != 0) return 0;
+    struct stat st;
+    *seq_link = lstat(p, &st) == 0 && S_ISLNK(st.st_mode);
+    return 1;
+}
+
 EfLock *ef_lock_dir(const char *dir)
 {
     struct stat st;
+    int seq_link = 0;
+    if (in_seq_folder(dir, &seq_link) && (seq_link || (lstat(dir, &st) == 0 && S_ISLNK(st.st_mode)))) {
+        ef_error_set(EF_ERR_USAGE, "%s: %s is a symbolic link; emofap writes only into the real folders of a corpus "
+                     "(replace the link by the folder it points to)", dir, seq_link ? "its seq/ folder" : "the sequence folder");
+        return NULL;
+    }
     if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
         ef_error_set(EF_ERR_NOTFOUND, "%s: no such folder to lock", dir);
         return NULL;
@@ -149,6 +187,48 @@ EfLock *ef_lock_dir(const char *dir)
     EfLock *l = ef_lock_file(p, NULL);
     free(p);
     return l;
+}
+
+/* 1 if /proc/locks lists a flock on the file (dev, ino), 0 if not, -1 if it cannot be read. */
+static int proc_locks_has(dev_t dev, ino_t ino)
+{
+    FILE *fp = fopen("/proc/locks", "re");
+    if (!fp) return -1;
+    char line[256];
+    int found = 0;
+    while (!found && fgets(line, sizeof line, fp)) {
+        /* "1: FLOCK  ADVISORY  WRITE 4242 08:01:1234567 0 EOF" (device in hex, inode decimal) */
+        char kind[16];
+        unsigned maj, mnr;
+        unsigned long long in;
+        if (sscanf(line, "%*d: %15s %*s %*s %*d %x:%x:%llu", kind, &maj, &mnr, &in) == 4 && !strcmp(kind, "FLOCK") &&
+            maj == major(dev) && mnr == minor(dev) && in == (unsigned long long)ino)
+            found = 1;
+    }
+    fclose(fp);
+    return found;
+}
+
+int ef_lock_is_held(const char *path)
+{
+    /* read-only, never created, never through a link: a probe must not write */
+    const int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
+    if (fd < 0) return 0;
+    struct stat st;
+    int held = 0;
+    if (fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) {
+        pthread_mutex_lock(&g_mu);
+        for (EfLock *h = g_held; h; h = h->next)
+            if (h->dev == st.st_dev && h->ino == st.st_ino) held = 1;
+        pthread_mutex_unlock(&g_mu);
+        /* /proc/locks first: taking even a shared flock to probe would make a writer that
+         * locks at that instant fail as "busy"; the flock probe only where /proc is absent */
+        const int p = held ? 1 : proc_locks_has(st.st_dev, st.st_ino);
+        if (p >= 0) held = p;
+        else if (flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK) held = 1;
+    }
+    close(fd); /* drops the probe's shared lock, if it got one */
+    return held;
 }
 
 void ef_lock_release(EfLock *lock)

@@ -27,13 +27,25 @@ typedef struct EfLock EfLock;
 
 /* Locks folder dir (which must exist) through dir/.lock. Returns NULL with EF_ERR_BUSY when
  * another process holds it (message names pid, command and start time), EF_ERR_IO when the
- * lock file cannot be created (e.g. a read-only folder), EF_ERR_NOTFOUND when dir is absent.
+ * lock file cannot be created (e.g. a read-only folder), EF_ERR_NOTFOUND when dir is absent,
+ * EF_ERR_USAGE (exit 2, naming the path) when dir is a sequence folder <corpus>/seq/<id> that
+ * is a symbolic link or whose seq/ is one (every writer of a sequence locks it first, so
+ * nothing is written through a link, outside the corpus; the corpus folder itself, named by
+ * the user, may be a link), or when the lock file is refused (below).
  * Release with ef_lock_release. */
 EfLock *ef_lock_dir(const char *dir);
 
-/* Locks the lock file at path (created if absent, never removed). Same errors as ef_lock_dir.
+/* Locks the lock file at path (created if absent, never removed). Same errors as ef_lock_dir;
+ * a lock file that is a symbolic link, a hard link to another file, a FIFO, device or folder is
+ * refused with EF_ERR_USAGE (opened with O_NOFOLLOW | O_NONBLOCK, checked with fstat), so the
+ * holder text never truncates a file the lock does not own.
  * `what` names the thing locked in the message ("corpus", "sequence S005_001"; NULL: none). */
 EfLock *ef_lock_file(const char *path, const char *what);
+
+/* 1 if a run (this process included) holds the lock file at path now, else 0 (absent, not a
+ * regular file, or free). Opens it read-only and creates nothing: for `info`'s leftovers, which
+ * must not list the staging folder of a run that is still writing. */
+int ef_lock_is_held(const char *path);
 
 /* Drops one reference; the last one unlocks and closes. Accepts NULL. */
 void ef_lock_release(EfLock *lock);

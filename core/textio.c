@@ -151,6 +151,10 @@ static int csv_header(EfCsv *c, const char *path, const char *header)
 {
     char *line = ef_lines_next_nonblank(&c->r);
     if (!line) return ef_error_set(EF_ERR_FORMAT, "%s:1: empty file, expected the header '%s'", path, header);
+    /* a UTF-8 byte-order mark before the header (spreadsheets write one): accepted, as for
+     * corpus.tsv and CARMA files (docs/formats.md) */
+    if (line == c->buf && (unsigned char)line[0] == 0xEF && (unsigned char)line[1] == 0xBB && (unsigned char)line[2] == 0xBF)
+        line += 3;
     if (strcmp(ef_trim(line), header) != 0)
         return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected the header '%s'", path, c->r.line, header);
     return 0;

@@ -1,9 +1,11 @@
 #include "core/trace.h"
 
+#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "core/alloc.h"
 #include "core/error.h"
@@ -467,6 +469,25 @@ int ef_trace_rater_of(const char *file_name, char *rater, size_t ratersz)
     memcpy(rater, file_name + 6, rl);
     rater[rl] = '\0';
     return ef_trace_valid_rater(rater);
+}
+
+int ef_trace_check_files(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d) return 0;
+    int rc = 0;
+    for (struct dirent *e; rc == 0 && (e = readdir(d)) != NULL;) {
+        char r[EF_TRACE_RATER_MAX + 1], p[4096];
+        if (!ef_trace_rater_of(e->d_name, r, sizeof r) || ef_path_join(p, sizeof p, dir, e->d_name) != 0) continue;
+        struct stat st;
+        if (stat(p, &st) != 0 || !S_ISREG(st.st_mode))
+            rc = ef_error_set(EF_ERR_USAGE, "%s: a trace that is not a regular file (%s); nothing was written or "
+                              "removed: replace it by the trace file or remove it", p,
+                              stat(p, &st) != 0 ? "a link to nothing" : S_ISFIFO(st.st_mode) ? "a FIFO"
+                              : S_ISDIR(st.st_mode) ? "a folder" : "a device or socket");
+    }
+    closedir(d);
+    return rc;
 }
 
 int ef_trace_list_raters(const char *dir, char ***raters, int *n)

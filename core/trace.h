@@ -57,6 +57,10 @@ int ef_trace_valid_rater(const char *name);
 int ef_trace_file_name(const char *rater, char *out, size_t outsz);
 /* 1 and the rater in rater (size ratersz >= 64) if file_name is trace.<valid rater>.csv, else 0. */
 int ef_trace_rater_of(const char *file_name, char *rater, size_t ratersz);
+/* 0 unless a trace.<rater>.csv entry of folder dir is not a regular file (a FIFO, device,
+ * folder, or a link to one or to nothing): then EF_ERR_USAGE naming it. A reader that treated
+ * such an entry as "no trace" would drop the observations of a sequence that has one. */
+int ef_trace_check_files(const char *dir);
 /* The raters of the trace.<rater>.csv files in folder dir (a sequence folder), sorted by
  * name; names that break the rule are skipped. *raters caller-frees with ef_free_names. A
  * missing folder gives 0 raters. */

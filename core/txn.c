@@ -20,6 +20,7 @@
 #include "core/fsutil.h"
 #include "core/lock.h"
 #include "core/log.h"
+#include "core/owned.h"
 
 /* the owned patterns travel with the staging folder, one per line */
 #define MANIFEST ".ef-txn-owned"
@@ -101,14 +102,6 @@ static void make_token(char *out, size_t outsz)
     snprintf(out, outsz, "%ld-%u%08x", (long)getpid(), __atomic_add_fetch(&counter, 1, __ATOMIC_RELAXED), r);
 }
 
-int ef_txn_lstat_kind(const char *p)
-{
-    struct stat st;
-    if (lstat(p, &st) != 0) return 0;
-    if (S_ISDIR(st.st_mode)) return 'd';
-    if (S_ISREG(st.st_mode)) return 'f';
-    return 'o';
-}
 
 /* fsyncs every file and folder under root (then root). Returns 0 or EF_ERR_IO. */
 static int sync_tree(const char *root)
@@ -121,7 +114,7 @@ static int sync_tree(const char *root)
         if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
         char p[TXN_PATH];
         if ((rc = ef_path_join(p, sizeof p, root, e->d_name)) != 0) break;
-        int k = ef_txn_lstat_kind(p);
+        int k = ef_path_kind(p);
         if (k == 'd') {
             rc = sync_tree(p);
         } else if (k == 'f') {
@@ -139,31 +132,100 @@ static int sync_tree(const char *root)
     return rc;
 }
 
+/* The rules of one merge: the owned patterns and the directives among them ("#sidecar .pts
+ * .flags .fit", "#backup PATH"), the proof of what the program wrote in the old folder, where
+ * the rest goes, and what went there. */
+typedef struct {
+    char *const *owned;
+    int n_owned;
+    const EfOwned *mine;   /* the old folder's manifest */
+    char backup[TXN_PATH]; /* where entries not proven ours go */
+    int n_backup;
+    char primary[32];      /* "#sidecar": the primary ending, "" for none */
+    const char *sidecars;  /* the sidecar endings after it, blank-separated */
+} Merge;
+
 static int owned_match(char *const *owned, int n, const char *rel)
 {
     for (int i = 0; i < n; i++)
-        if (fnmatch(owned[i], rel, FNM_PATHNAME) == 0) return 1;
+        if (owned[i][0] != '#' && fnmatch(owned[i], rel, FNM_PATHNAME) == 0) return 1;
     return 0;
 }
 
-/* Moves old/rel to backup/rel (making folders). */
-static int to_backup(const char *old, const char *backup, const char *rel)
+/* Reads the directives among the owned patterns into m; the backup defaults to the dated
+ * P/name.backup-YYYYMMDD-HHMMSS (made only when something goes there). */
+static int merge_rules(Merge *m, const char *parent, const char *name)
+{
+    m->primary[0] = '\0';
+    m->sidecars = "";
+    m->backup[0] = '\0';
+    for (int i = 0; i < m->n_owned; i++) {
+        const char *o = m->owned[i];
+        if (!strncmp(o, "#sidecar ", 9)) {
+            const char *sp = strchr(o + 9, ' ');
+            size_t lp = sp ? (size_t)(sp - o - 9) : strlen(o + 9);
+            if (lp < sizeof m->primary) {
+                memcpy(m->primary, o + 9, lp);
+                m->primary[lp] = '\0';
+                m->sidecars = sp ? sp + 1 : "";
+            }
+        } else if (!strncmp(o, "#backup ", 8)) {
+            snprintf(m->backup, sizeof m->backup, "%s", o + 8);
+        }
+    }
+    if (m->backup[0]) return 0;
+    char base[TXN_PATH];
+    if (snprintf(base, sizeof base, "%s/%s.backup", parent, name) >= (int)sizeof base)
+        return ef_error_set(EF_ERR_RANGE, "%s/%s: path too long for a backup", parent, name);
+    return ef_backup_name(m->backup, sizeof m->backup, base);
+}
+
+/* 1 if leaf ends with one of the sidecar endings of m; the stem (leaf without it) in stem. */
+static int sidecar_stem(const Merge *m, const char *leaf, char *stem, size_t n)
+{
+    if (!m->primary[0]) return 0;
+    const size_t ll = strlen(leaf);
+    for (const char *p = m->sidecars; *p;) {
+        while (*p == ' ') p++;
+        const char *q = p;
+        while (*q && *q != ' ') q++;
+        const size_t le = (size_t)(q - p);
+        if (le && ll > le && !strncmp(leaf + ll - le, p, le) && ll - le < n) {
+            memcpy(stem, leaf, ll - le);
+            stem[ll - le] = '\0';
+            return 1;
+        }
+        p = q;
+    }
+    return 0;
+}
+
+/* Moves old/rel to backup/rel (making folders). A backup that already holds the same file (a
+ * hard link made by the caller, e.g. track's landmarks.bak-*) only loses the old name. */
+static int to_backup(const char *old, Merge *m, const char *rel)
 {
     char src[TXN_PATH], dst[TXN_PATH], up[TXN_PATH];
     int rc;
-    if ((rc = ef_path_join(src, sizeof src, old, rel)) != 0 || (rc = ef_path_join(dst, sizeof dst, backup, rel)) != 0) return rc;
+    if ((rc = ef_path_join(src, sizeof src, old, rel)) != 0 || (rc = ef_path_join(dst, sizeof dst, m->backup, rel)) != 0)
+        return rc;
     snprintf(up, sizeof up, "%s", dst);
     char *slash = strrchr(up, '/');
     if (slash) *slash = '\0';
     if ((rc = ef_mkdirs(up)) != 0) return rc;
-    if (rename(src, dst) != 0) return ef_error_set(EF_ERR_IO, "%s: cannot move to the backup %s: %s", src, dst, strerror(errno));
-    ef_log_warn("kept %s as %s (it could not be merged into the new folder)", src, dst);
+    struct stat a, b;
+    if (lstat(src, &a) == 0 && lstat(dst, &b) == 0 && a.st_dev == b.st_dev && a.st_ino == b.st_ino) {
+        if (unlink(src) != 0) return ef_error_set(EF_ERR_IO, "%s: cannot remove: %s", src, strerror(errno));
+    } else if (ef_path_kind(dst) != 0) {
+        return ef_error_set(EF_ERR_IO, "%s: cannot move to the backup: %s exists", src, dst);
+    } else if (rename(src, dst) != 0) {
+        return ef_error_set(EF_ERR_IO, "%s: cannot move to the backup %s: %s", src, dst, strerror(errno));
+    }
+    m->n_backup++;
     return 0;
 }
 
 /* Merges old (root_old/rel) into new (root_new/rel) as in step 3. */
-static int merge(const char *root_old, const char *root_new, const char *rel, char *const *owned, int n_owned,
-                 const char *backup, int *n_backup)
+static int merge(const char *root_old, const char *root_new, const char *rel, Merge *m)
 {
     char od[TXN_PATH], nd[TXN_PATH];
     int rc = 0;
@@ -172,8 +234,8 @@ static int merge(const char *root_old, const char *root_new, const char *rel, ch
     DIR *d = opendir(od);
     if (!d) return ef_error_set(EF_ERR_IO, "%s: cannot open: %s", od, strerror(errno));
     /* collect names first: we modify the folder while walking it */
-    char **names = NULL;
-    int n = 0, cap = 0;
+    char **names = NULL, **leaving = NULL;
+    int n = 0, cap = 0, n_leaving = 0;
     struct dirent *e;
     while ((e = readdir(d)) != NULL) {
         if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
@@ -193,31 +255,59 @@ static int merge(const char *root_old, const char *root_new, const char *rel, ch
         n++;
     }
     closedir(d);
+    /* the stems of the primaries that leave the folder (replaced, or stale output removed): their
+     * sidecars (.flags, .fit of a .pts) must not stay beside the new files they do not describe */
+    if (rc == 0 && m->primary[0]) {
+        if (!(leaving = ef_calloc((size_t)(n ? n : 1), sizeof *leaving))) rc = EF_ERR_NOMEM;
+        const size_t lp = strlen(m->primary);
+        for (int i = 0; i < n && rc == 0; i++) {
+            const size_t ln = strlen(names[i]);
+            if (ln <= lp || strcmp(names[i] + ln - lp, m->primary) != 0) continue;
+            char r2[TXN_PATH], op[TXN_PATH], np[TXN_PATH];
+            if (snprintf(r2, sizeof r2, "%s%s%s", rel, rel[0] ? "/" : "", names[i]) >= (int)sizeof r2) continue;
+            if (ef_path_join(op, sizeof op, root_old, r2) != 0 || ef_path_join(np, sizeof np, root_new, r2) != 0) continue;
+            const int kn = ef_path_kind(np);
+            if (kn != 0 || (ef_owned_has(m->mine, r2, op) && owned_match(m->owned, m->n_owned, r2))) {
+                if (!(leaving[n_leaving] = ef_strdup(names[i]))) rc = EF_ERR_NOMEM;
+                else leaving[n_leaving++][ln - lp] = '\0';
+            }
+        }
+    }
     for (int i = 0; i < n && rc == 0; i++) {
-        char r2[TXN_PATH], op[TXN_PATH], np[TXN_PATH];
+        char r2[TXN_PATH], op[TXN_PATH], np[TXN_PATH], stem[NAME_MAX + 1];
         int w = rel[0] ? snprintf(r2, sizeof r2, "%s/%s", rel, names[i]) : snprintf(r2, sizeof r2, "%s", names[i]);
         if (w < 0 || (size_t)w >= sizeof r2) {
             rc = ef_error_set(EF_ERR_RANGE, "%s/%s: path too long", od, names[i]);
             break;
         }
         if ((rc = ef_path_join(op, sizeof op, root_old, r2)) != 0 || (rc = ef_path_join(np, sizeof np, root_new, r2)) != 0) break;
-        int ko = ef_txn_lstat_kind(op), kn = ef_txn_lstat_kind(np);
+        const int ko = ef_path_kind(op), kn = ef_path_kind(np);
+        const int ours = ko == 'f' && (ef_owned_has(m->mine, r2, op) || (!rel[0] && !strcmp(names[i], MANIFEST)));
+        int sidecar_leaves = 0;
+        if (kn == 0 && ko != 'd' && sidecar_stem(m, names[i], stem, sizeof stem))
+            for (int k = 0; k < n_leaving && !sidecar_leaves; k++) sidecar_leaves = !strcmp(leaving[k], stem);
         if (ko == 'd' && kn == 'd') {
-            if ((rc = merge(root_old, root_new, r2, owned, n_owned, backup, n_backup)) == 0 && rmdir(op) != 0) {
+            if ((rc = merge(root_old, root_new, r2, m)) == 0 && rmdir(op) != 0) {
                 /* not empty: something in it could not be merged and went nowhere */
                 rc = ef_error_set(EF_ERR_IO, "%s: cannot remove after merging: %s", op, strerror(errno));
             }
-        } else if (ko != 'd' && kn != 0 && (ko == kn || ko == 'o')) {
-            if (unlink(op) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot remove the replaced file: %s", op, strerror(errno));
-        } else if (kn == 0 && ko == 'f' && owned_match(owned, n_owned, r2)) {
+        } else if (kn != 0 || sidecar_leaves) {
+            /* replaced by the new state (or the sidecar of what was): removed only when the
+             * program wrote it and nobody changed it since; anything else goes to the backup */
+            if (ours) {
+                if (unlink(op) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot remove the replaced file: %s", op, strerror(errno));
+            } else {
+                rc = to_backup(root_old, m, r2);
+            }
+        } else if (ours && owned_match(m->owned, m->n_owned, r2)) {
+            /* stale output of the program (e.g. the frames of a longer earlier render) */
             if (unlink(op) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot remove the stale file: %s", op, strerror(errno));
-        } else if (kn == 0) {
-            if (rename(op, np) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot carry over into %s: %s", op, np, strerror(errno));
         } else {
-            /* a folder replaced by a file or the other way round: keep the old one visible */
-            if ((rc = to_backup(root_old, backup, r2)) == 0) (*n_backup)++;
+            /* notes, hand-made copies, subfolders: carried over unchanged */
+            if (rename(op, np) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot carry over into %s: %s", op, np, strerror(errno));
         }
     }
+    ef_free_names(leaving, n_leaving);
     ef_free_names(names, n);
     return rc;
 }
@@ -226,18 +316,30 @@ static int merge(const char *root_old, const char *root_new, const char *rel, ch
 static int finish(const char *parent, const char *name, const char *dir, const char *token, char *const *owned,
                   int n_owned, int *n_backup)
 {
-    char old[TXN_PATH], backup[TXN_PATH];
+    char old[TXN_PATH];
     int rc;
+    Merge m = {.owned = owned, .n_owned = n_owned};
     if ((rc = side_path(old, sizeof old, parent, name, "old", token)) != 0) return rc;
-    if ((rc = visible_path(backup, sizeof backup, parent, name, "backup", token)) != 0) return rc;
-    rc = merge(old, dir, "", owned, n_owned, backup, n_backup);
+    if ((rc = merge_rules(&m, parent, name)) != 0) return rc;
+    EfOwned *mine = ef_owned_load(old);
+    if (!mine) return EF_ERR_NOMEM;
+    m.mine = mine;
+    rc = merge(old, dir, "", &m);
+    ef_owned_free(mine);
+    *n_backup += m.n_backup;
     if (rc == 0) {
-        char m[TXN_PATH];
-        if (ef_path_join(m, sizeof m, dir, MANIFEST) == 0) unlink(m);
+        char p[TXN_PATH];
+        if (ef_path_join(p, sizeof p, dir, MANIFEST) == 0) unlink(p);
     }
     if (rc == 0 && rmdir(old) != 0) rc = ef_error_set(EF_ERR_IO, "%s: cannot remove: %s", old, strerror(errno));
     fsync_path(dir, 1);
     fsync_path(parent, 1);
+    if (m.n_backup == 1)
+        ef_log_warn("%s: 1 entry that emofap did not write (or that changed after it wrote it) was in the way of the "
+                    "new files; moved to %s", dir, m.backup);
+    else if (m.n_backup)
+        ef_log_warn("%s: %d entries that emofap did not write (or that changed after it wrote them) were in the way of "
+                    "the new files; moved to %s", dir, m.n_backup, m.backup);
     if (rc != 0) {
         /* left where recovery finds it: the next commit of dir, ef_txn_recover or
          * `emofap info --clean` completes the merge */
@@ -346,7 +448,7 @@ static int recover_locked(const char *parent, const char *name, EfTxnReport *rep
         char np[TXN_PATH], op[TXN_PATH];
         if ((rc = side_path(np, sizeof np, parent, name, "new", ents[i])) != 0) break;
         if ((rc = side_path(op, sizeof op, parent, name, "old", ents[i])) != 0) break;
-        int has_new = ef_txn_lstat_kind(np) == 'd', has_old = ef_txn_lstat_kind(op) == 'd', has_dir = ef_txn_lstat_kind(dir) != 0;
+        int has_new = ef_path_kind(np) == 'd', has_old = ef_path_kind(op) == 'd', has_dir = ef_path_kind(dir) != 0;
         int nb = 0;
         if (has_new && !has_old) {
             ef_log_info("%s: removing the staging folder of an interrupted commit", np);
@@ -466,9 +568,11 @@ EfTxn *ef_txn_begin(const char *dir, const char *const *owned)
     if (!t) return NULL;
     if (split_dir(dir, t->parent, sizeof t->parent, t->name, sizeof t->name) != 0) goto fail;
     if (ef_path_join(t->dir, sizeof t->dir, t->parent, t->name) != 0) goto fail;
-    int k = ef_txn_lstat_kind(t->dir);
-    if (k != 0 && k != 'd') {
-        ef_error_set(EF_ERR_IO, "%s: exists and is not a folder; not replacing it", dir);
+    struct stat lst;
+    if (lstat(t->dir, &lst) == 0 && !S_ISDIR(lst.st_mode)) {
+        ef_error_set(EF_ERR_USAGE, "%s: %s; not replacing it", dir,
+                     S_ISLNK(lst.st_mode) ? "is a symbolic link (emofap does not write through links)"
+                                          : "exists and is not a folder");
         goto fail;
     }
     make_token(t->token, sizeof t->token);
@@ -506,6 +610,35 @@ const char *ef_txn_dir(const EfTxn *t) { return t->stage; }
 
 int ef_txn_path(const EfTxn *t, const char *rel, char *out, size_t outsz) { return ef_path_join(out, outsz, t->stage, rel); }
 
+/* Appends a directive line to the owned list (it travels in MANIFEST like the patterns). */
+static int add_directive(EfTxn *t, const char *line)
+{
+    char **nv = realloc(t->owned, (size_t)(t->n_owned + 1) * sizeof *nv);
+    if (!nv) return ef_error_set(EF_ERR_NOMEM, "out of memory");
+    t->owned = nv;
+    if (!(t->owned[t->n_owned] = ef_strdup(line))) return EF_ERR_NOMEM;
+    t->n_owned++;
+    return 0;
+}
+
+int ef_txn_sidecars(EfTxn *t, const char *primary_ext, const char *const *exts)
+{
+    char line[512];
+    size_t u = (size_t)snprintf(line, sizeof line, "#sidecar %s", primary_ext);
+    for (const char *const *e = exts; e && *e && u < sizeof line; e++)
+        u += (size_t)snprintf(line + u, sizeof line - u, " %s", *e);
+    if (u >= sizeof line || strchr(primary_ext, ' ')) return ef_error_set(EF_ERR_RANGE, "ef_txn_sidecars: bad endings");
+    return add_directive(t, line);
+}
+
+int ef_txn_backup_dir(EfTxn *t, const char *path)
+{
+    char line[TXN_PATH + 16];
+    if (snprintf(line, sizeof line, "#backup %s", path) >= (int)sizeof line || strchr(path, '\n'))
+        return ef_error_set(EF_ERR_RANGE, "%s: backup path too long", path);
+    return add_directive(t, line);
+}
+
 static void txn_free(EfTxn *t)
 {
     ef_lock_release(t->lock);
@@ -524,7 +657,10 @@ int ef_txn_commit(EfTxn *t)
 {
     if (!t) return ef_error_set(EF_ERR_INTERNAL, "ef_txn_commit: NULL");
     char old[TXN_PATH];
-    int rc = 0, nb = 0, had = ef_txn_lstat_kind(t->dir) == 'd';
+    int rc = 0, nb = 0, had = ef_path_kind(t->dir) == 'd';
+    /* the proof of what this commit wrote, for the next one's merge (core/owned.h); then the
+     * merge rules, which leave the folder after the merge */
+    if ((rc = ef_owned_record(t->stage)) != 0) goto fail;
     if (had && (rc = write_manifest(t->stage, t->owned, t->n_owned)) != 0) goto fail;
     if ((rc = sync_tree(t->stage)) != 0) goto fail;
     if ((rc = side_path(old, sizeof old, t->parent, t->name, "old", t->token)) != 0) goto fail;
@@ -574,7 +710,7 @@ static int check_owned(const char *root, const char *rel, const char *const *pat
             break;
         }
         if ((rc = ef_path_join(full, sizeof full, root, r2)) != 0) break;
-        int k = ef_txn_lstat_kind(full);
+        int k = ef_path_kind(full);
         if (k == 'd') {
             rc = check_owned(root, r2, patterns);
         } else {
@@ -591,7 +727,7 @@ static int check_owned(const char *root, const char *rel, const char *const *pat
 
 int ef_remove_owned(const char *dir, const char *const *patterns)
 {
-    int k = ef_txn_lstat_kind(dir);
+    int k = ef_path_kind(dir);
     if (k == 0) return 0;
     if (k != 'd') return ef_error_set(EF_ERR_USAGE, "%s: is not a folder; not removing it", dir);
     int rc = check_owned(dir, "", patterns);

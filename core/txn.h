@@ -16,12 +16,16 @@
  *   2. commit: fsync every file and folder in the staging folder; rename DIR to
  *      P/.name.old-T; rename the staging folder to DIR; fsync P. (When DIR does not exist,
  *      the one rename.) From here on the new state is the committed one.
- *   3. merge the old folder into DIR, entry by entry (recursively for folders in both):
- *      an entry the new DIR also has (the program replaced it) or a regular file matching
- *      an `owned` pattern (fnmatch on the path relative to DIR: stale output of the program)
- *      is removed; anything else (notes, hand-made copies, subfolders) is moved into DIR
- *      unchanged. What cannot be moved (a name taken by a different kind of entry) goes to
- *      the visible folder P/name.backup-T. The empty old folder is removed.
+ *   3. merge the old folder into DIR, entry by entry (recursively for folders in both). The
+ *      proof of what the program wrote is the old folder's manifest `.emofap-written`
+ *      (core/owned.h; every commit records one in the folder it swaps in). An entry the new
+ *      DIR also has (replaced) is removed if proven ours, else moved to the backup folder
+ *      (default the dated P/name.backup-YYYYMMDD-HHMMSS; a warning says where); a file proven
+ *      ours that matches an `owned` pattern (fnmatch on the path relative to DIR: stale
+ *      output) is removed; the sidecars of a replaced or removed primary go with it
+ *      (ef_txn_sidecars); anything else (notes, hand-made copies, files changed after the
+ *      program wrote them, subfolders) is moved into DIR unchanged. The empty old folder is
+ *      removed.
  * A failure or kill before the second rename of step 2 leaves DIR as it was (byte-identical);
  * after it, DIR is the new state and the old folder still holds every unmerged entry.
  * Readers that take no lock may see DIR absent for the instant between the two renames.
@@ -34,7 +38,8 @@
  *   - old folder, DIR present: killed while merging: finish the merge;
  *   - old folder alone, DIR absent: rename it back to DIR;
  *   - anything else: both renamed to visible P/name.backup-T / P/name.unfinished-T.
- * Recovery never deletes an entry that step 3 would have kept. */
+ * Recovery never deletes an entry that step 3 would have kept (the directives of
+ * ef_txn_sidecars / ef_txn_backup_dir travel with the owned patterns). */
 #ifndef EF_CORE_TXN_H
 #define EF_CORE_TXN_H
 
@@ -58,6 +63,17 @@ const char *ef_txn_dir(const EfTxn *t);
 
 /* out = staging folder + "/" + rel; EF_ERR_RANGE if it does not fit. */
 int ef_txn_path(const EfTxn *t, const char *rel, char *out, size_t outsz);
+
+/* Sidecars: files that describe a primary file of the same stem (track's "000005.flags" and
+ * "000005.fit" beside "000005.pts"). When the merge replaces a primary or removes it as stale,
+ * its sidecars that the new state does not have leave with it (removed when proven ours, else
+ * moved to the backup), so that an old .flags never marks new tracker output as corrected.
+ * exts: NULL-terminated endings. 0 or an error. Call before the commit. */
+int ef_txn_sidecars(EfTxn *t, const char *primary_ext, const char *const *exts);
+
+/* Where entries the merge may not remove go (default: the dated P/name.backup-YYYYMMDD-HHMMSS,
+ * made only when something goes there). 0 or an error. Call before the commit. */
+int ef_txn_backup_dir(EfTxn *t, const char *path);
 
 /* Commits (steps 2-3) and frees t. Returns 0, or an error: EF_ERR_IO before the swap (dir is
  * unchanged, the staging folder removed), or EF_ERR_IO after it with a message saying the new

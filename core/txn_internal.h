@@ -7,10 +7,6 @@
 
 #define TXN_PATH 4096
 
-/* What is at path, without following a link: 0 absent, 'd' folder, 'f' regular file, 'o'
- * anything else (a link, a device, a FIFO). */
-int ef_txn_lstat_kind(const char *p);
-
 /* If leaf is ".X.new-T" or ".X.old-T" (a commit's staging or old folder), copies X into name
  * (size nsz) and returns 1; else 0. */
 int ef_txn_leftover_name(const char *leaf, char *name, size_t nsz);

@@ -9,6 +9,7 @@
 #include "core/alloc.h"
 #include "core/corpus.h"
 #include "core/error.h"
+#include "core/fapobs.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "core/stats.h"
@@ -303,7 +304,7 @@ int ef_eval_run(const char *corpus, const char *modeldir, const EfEvalOpts *o, E
         }
         ef_obs_free(ob);
         ob = NULL;
-        if (ef_obs_read(path, &ob) != 0) goto fail_progress;
+        if (ef_corpus_obs_check(c, s->id) != 0 || ef_obs_read(path, &ob) != 0) goto fail_progress;
         const int T = ob->n;
         free(ea);
         free(est);

@@ -15,6 +15,7 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/fap.h"
+#include "core/fapobs.h"
 #include "core/fsutil.h"
 #include "core/lock.h"
 #include "core/obs.h"
@@ -314,6 +315,7 @@ static int join_traces(const char *dir, const EfFapgenOptions *o, double fps, in
     *e = *a = NULL;
     *record = NULL;
     res->n_raters = 0;
+    if ((rc = ef_trace_check_files(dir)) != 0) return rc; /* a FIFO is not "no trace" */
     if ((rc = ef_list_dir(dir, ".csv", &names, &count)) != 0) return rc;
     for (int i = 0; i < count; i++) {
         char rname[EF_TRACE_RATER_MAX + 1];
@@ -388,7 +390,7 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
     unsigned char *occ = NULL;
     char dir[4096], lmdir[4096], path[4096];
     EfLock *lock = NULL;
-    char tmpf[4200] = "", tmpo[4200] = "", tmpr[4200] = "", oldf[4200] = "", oldr[4200] = "", fpath[4096], rpath[4096];
+    char fpath[4096], rpath[4096];
     memset(res, 0, sizeof *res);
     if ((rc = ef_corpus_seq_path(c, id, NULL, dir, sizeof dir)) != 0) return rc;
     if ((rc = ef_corpus_seq_path(c, id, "landmarks", lmdir, sizeof lmdir)) != 0) return rc;
@@ -511,75 +513,25 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
             snprintf(res->note, sizeof res->note, "every frame has an occluded point that one of the 12 FAPs needs");
         }
     }
-    /* the files are staged first (each written atomically under a unique name), then renamed
-     * in: a failure leaves the previous faps.fap, obs.csv and obs.fusion as they were */
+    /* one result (core/fapobs.h): the three files staged and synced, obs.fusion and obs.csv
+     * renamed in, then faps.fap with the pair record (both files' hashes) that readers check;
+     * a stale obs.csv/obs.fusion is removed only when the old faps.fap proves it wrote it,
+     * else moved to a dated backup */
     if ((rc = ef_corpus_seq_path(c, id, "faps.fap", fpath, sizeof fpath)) != 0) goto done;
     if ((rc = ef_corpus_seq_path(c, id, "obs.csv", path, sizeof path)) != 0) goto done;
     if ((rc = ef_corpus_seq_path(c, id, EF_RATERS_RECORD_NAME, rpath, sizeof rpath)) != 0) goto done;
     {
-        static unsigned counter;
-        const unsigned k = __atomic_add_fetch(&counter, 1, __ATOMIC_RELAXED);
-        snprintf(tmpf, sizeof tmpf, "%s/.faps.fap.tmp-%ld-%u", dir, (long)getpid(), k);
-        snprintf(tmpo, sizeof tmpo, "%s/.obs.csv.tmp-%ld-%u", dir, (long)getpid(), k);
-        snprintf(tmpr, sizeof tmpr, "%s/.obs.fusion.tmp-%ld-%u", dir, (long)getpid(), k);
-        snprintf(oldf, sizeof oldf, "%s/.faps.fap.tmp-%ld-%u-old", dir, (long)getpid(), k);
-        snprintf(oldr, sizeof oldr, "%s/.obs.fusion.tmp-%ld-%u-old", dir, (long)getpid(), k);
-    }
-    if ((rc = ef_fap_write(tmpf, fs)) != 0) goto done;
-    if (obs && (rc = ef_obs_write(tmpo, obs)) != 0) goto done;
-    if (obs && (rc = ef_write_file_atomic(tmpr, record, record_len)) != 0) goto done;
-    if (obs && ef_is_file(fpath) && link(fpath, oldf) != 0) {
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot keep the old faps.fap while committing: %s", fpath, strerror(errno));
-        goto done;
-    }
-    if (obs && ef_is_file(rpath) && link(rpath, oldr) != 0) {
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot keep the old obs.fusion while committing: %s", rpath, strerror(errno));
-        goto done;
-    }
-    if (rename(tmpf, fpath) != 0) {
-        rc = ef_error_set(EF_ERR_IO, "%s: cannot rename the new faps.fap in: %s", fpath, strerror(errno));
-        goto done;
-    }
-    tmpf[0] = '\0';
-    res->wrote_fap = 1;
-    if (obs) {
-        int failed = rename(tmpr, rpath) != 0;
-        if (failed) rc = ef_error_set(EF_ERR_IO, "%s: cannot rename the new obs.fusion in: %s", rpath, strerror(errno));
-        else tmpr[0] = '\0';
-        if (!failed && rename(tmpo, path) != 0) {
-            rc = ef_error_set(EF_ERR_IO, "%s: cannot rename the new obs.csv in: %s", path, strerror(errno));
-            failed = 2;
+        int stale = 0;
+        if ((rc = ef_fapobs_write_rec(fpath, fs, path, obs, rpath, record, record_len, &stale)) != 0) goto done;
+        res->wrote_fap = 1;
+        res->wrote_obs = obs != NULL;
+        if (stale) {
+            size_t used = strlen(res->note);
+            snprintf(res->note + used, sizeof res->note - used, "; removed the stale obs.csv of an earlier run");
         }
-        if (failed) { /* the old files back */
-            if (ef_is_file(oldf)) rename(oldf, fpath);
-            else unlink(fpath);
-            if (failed == 2) {
-                if (ef_is_file(oldr)) rename(oldr, rpath);
-                else unlink(rpath);
-            }
-            res->wrote_fap = 0;
-            goto done;
-        }
-        tmpo[0] = '\0';
-        res->wrote_obs = 1;
-    } else if (ef_is_file(path)) {
-        /* an obs.csv from an earlier run no longer matches the faps.fap just written (or the
-         * trace is gone): remove it and its record rather than leave the trainer stale files */
-        if (unlink(path) != 0) {
-            rc = ef_error_set(EF_ERR_IO, "%s: cannot remove the stale obs.csv: %s", path, strerror(errno));
-            goto done;
-        }
-        if (ef_is_file(rpath)) unlink(rpath);
-        size_t used = strlen(res->note);
-        snprintf(res->note + used, sizeof res->note - used, "; removed the stale obs.csv of an earlier run");
     }
     res->n_frames = n;
 done:
-    if (tmpf[0]) unlink(tmpf);
-    if (tmpo[0]) unlink(tmpo);
-    if (tmpr[0]) unlink(tmpr);
-    if (oldf[0]) unlink(oldf);
-    if (oldr[0]) unlink(oldr);
     ef_lock_release(lock);
     free(shapes);
     free(frames);

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "core/error.h"
+#include "core/tmpname.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -20,10 +21,9 @@
 static int write_png_atomic(cairo_surface_t *s, const char *path)
 {
     char tmp[4096];
-    static unsigned counter; /* unique per process and call (threads, two figures at once) */
-    const unsigned k = __atomic_add_fetch(&counter, 1, __ATOMIC_RELAXED);
-    if (snprintf(tmp, sizeof tmp, "%s.tmp%ld-%u.png", path, (long)getpid(), k) >= (int)sizeof tmp)
-        return ef_error_set(EF_ERR_RANGE, "%s: path too long", path);
+    /* unique per process and call (threads, two figures at once); core/tmpname.h */
+    if (ef_check_writable_file(path) != 0 || ef_temp_name(tmp, sizeof tmp, path, "tmp", ".png") != 0)
+        return ef_error_code();
     cairo_surface_flush(s);
     if (cairo_surface_write_to_png(s, tmp) != CAIRO_STATUS_SUCCESS) {
         unlink(tmp);

@@ -10,6 +10,7 @@
 #include "core/fap.h"
 #include "core/fsutil.h"
 #include "core/log.h"
+#include "core/fapobs.h"
 #include "core/obs.h"
 
 #define NF EF_OBS_NFAP
@@ -253,7 +254,6 @@ int ef_synth_trace_file(const EfModelSet *ms, const char *trace_path, const EfSy
     EfSynthRun r = {0};
     EfFapSeq *fs = NULL;
     EfObs *ob = NULL;
-    EfAtomicFile *of = NULL;
     int rc = ef_synth_read_trace(trace_path, &tr);
     if (rc) goto done;
     if (!(fps > 0)) fps = ef_synth_trace_fps(tr);
@@ -269,26 +269,10 @@ int ef_synth_trace_file(const EfModelSet *ms, const char *trace_path, const EfSy
         goto done;
     }
     if ((rc = build_outputs(&r, ms, tr, fps, obs_path != NULL, &fs, &ob)) != 0) goto done;
-    /* the observation file under a temporary name beside it, then the .fap, then its commit */
-    if (ob) {
-        if ((rc = ef_obs_check(obs_path, ob)) != 0) goto done;
-        if (!(of = ef_atomic_open(obs_path))) {
-            rc = ef_error_code();
-            goto done;
-        }
-        if ((rc = ef_obs_print(ef_atomic_stream(of), ob)) != 0) {
-            ef_error_prefix("%s", obs_path);
-            goto done;
-        }
-    }
-    if ((rc = ef_fap_write(fap_path, fs)) != 0) goto done;
-    if (of) {
-        rc = ef_atomic_commit(of);
-        of = NULL;
-        if (rc) ef_error_prefix("%s is written, but", fap_path);
-    }
+    /* one result (core/fapobs.h): both staged and synced, the CSV renamed in, then the .fap,
+     * whose last line records the CSV's bytes (readers refuse a mixed pair) */
+    if ((rc = ob ? ef_fapobs_write(fap_path, fs, obs_path, ob, NULL) : ef_fap_write(fap_path, fs)) != 0) goto done;
 done:
-    ef_atomic_abort(of);
     if (!rc && out) *out = r;
     else ef_synth_run_free(&r);
     ef_obs_free(ob);

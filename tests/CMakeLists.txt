@@ -116,7 +116,8 @@ target_link_libraries(faultinject PRIVATE ${CMAKE_DL_LIBS})
 # built from the three core files it needs, not ef_core: without OpenImageIO and LAPACK a run
 # starts in a few ms, and the tests start it a few hundred times
 add_executable(reliability_tool reliability_tool.c
-  ${PROJECT_SOURCE_DIR}/core/fsutil.c ${PROJECT_SOURCE_DIR}/core/txn.c ${PROJECT_SOURCE_DIR}/core/lock.c)
+  ${PROJECT_SOURCE_DIR}/core/fsutil.c ${PROJECT_SOURCE_DIR}/core/txn.c ${PROJECT_SOURCE_DIR}/core/lock.c
+  ${PROJECT_SOURCE_DIR}/core/owned.c)
 target_compile_options(reliability_tool PRIVATE ${EF_WARNINGS})
 target_include_directories(reliability_tool PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(reliability_tool PRIVATE ef_base)
@@ -132,6 +133,19 @@ target_compile_definitions(test_reliability PRIVATE
   EF_FAULTINJECT_LIB="$<TARGET_FILE:faultinject>" EF_RELIABILITY_TOOL="$<TARGET_FILE:reliability_tool>"
   EF_RELIABILITY_IMGTOOL="$<TARGET_FILE:reliability_imgtool>")
 add_dependencies(test_reliability faultinject reliability_tool reliability_imgtool)
+# issue 26: files the user owns, links, stale state, messages; pairs, imports and a kill at
+# every step of each writer
+ef_test(test_ownership SOURCES test_ownership.c LIBS ef_core ef_annotator_core TIMEOUT 600)
+if(EMOFAP_BUILD_GUI) # the top bar's autosave state (annotator/session.c, GL-free)
+  target_link_libraries(test_ownership PRIVATE ef_annotator)
+  target_compile_definitions(test_ownership PRIVATE EF_HAVE_GUI=1)
+endif()
+target_compile_definitions(test_ownership PRIVATE EF_FAULTINJECT_LIB="$<TARGET_FILE:faultinject>")
+add_dependencies(test_ownership faultinject)
+ef_test(test_commits SOURCES test_commits.c LIBS ef_core TIMEOUT 1800)
+target_compile_definitions(test_commits PRIVATE
+  EF_FAULTINJECT_LIB="$<TARGET_FILE:faultinject>" EF_RELIABILITY_TOOL="$<TARGET_FILE:reliability_tool>")
+add_dependencies(test_commits faultinject reliability_tool)
 
 if(EMOFAP_BUILD_FUZZERS)
   add_subdirectory(fuzz)

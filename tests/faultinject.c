@@ -16,6 +16,9 @@
  *   EF_FI_VERBOSE 1: say on stderr which call was failed.
  *   EF_FI_DELAY_US sleep this long before every counted call (a slow disk: spreads a kill -9
  *                at a random time evenly over the calls, swaps included).
+ *   EF_FI_KILL   1: instead of failing the Nth counted call, kill the process with SIGKILL just
+ *                before it is made (a power cut or kill -9 at exactly that step; with a clean
+ *                count first, every step of a writer can be hit in turn).
  * A failed call does nothing and returns -1 (EOF for stdio) with errno set, except close and
  * fclose, which do close the descriptor (as the kernel does) and then report the error.
  *
@@ -26,6 +29,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <fnmatch.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,6 +48,7 @@ static int g_sticky;
 static int g_errno = EIO;
 static int g_verbose;
 static long g_delay_us;
+static int g_kill;
 static char g_count_file[1024];
 static long g_count;
 static int g_ready;
@@ -106,6 +111,7 @@ __attribute__((constructor)) static void fi_init(void)
     if ((e = getenv("EF_FI_ERRNO")) && strcmp(e, "ENOSPC") == 0) g_errno = ENOSPC;
     if ((e = getenv("EF_FI_VERBOSE"))) g_verbose = atoi(e) != 0;
     if ((e = getenv("EF_FI_DELAY_US"))) g_delay_us = strtol(e, NULL, 10);
+    if ((e = getenv("EF_FI_KILL"))) g_kill = atoi(e) != 0;
     if ((e = getenv("EF_FI_COUNT")) && *e) {
         snprintf(g_count_file, sizeof g_count_file, "%s", e);
         atexit(fi_report);
@@ -139,6 +145,14 @@ static int fi_hit(int op, const char *what, const char *detail)
         nanosleep(&ts, NULL);
     }
     int fail = g_nth > 0 && (g_count == g_nth || (g_sticky && g_count > g_nth));
+    if (fail && g_kill) {
+        if (g_verbose) {
+            char buf[600];
+            int n = snprintf(buf, sizeof buf, "faultinject: killing before %s #%ld (%s)\n", what, g_count, detail ? detail : "");
+            if (n > 0) real_write(2, buf, (size_t)(n < (int)sizeof buf ? n : (int)sizeof buf - 1));
+        }
+        raise(SIGKILL);
+    }
     if (fail && g_verbose) {
         char buf[600];
         int n = snprintf(buf, sizeof buf, "faultinject: failing %s #%ld (%s) with %s\n", what, g_count,

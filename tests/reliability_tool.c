@@ -7,6 +7,8 @@
  *                                            the test shows the fault loop catches it)
  *   reliability_tool lock DIR SECONDS        hold DIR/.lock for SECONDS, saying "locked" on stdout
  *   reliability_tool atomic PATH TEXT        ef_write_file_atomic(PATH, TEXT)
+ *   reliability_tool recover DIR             ef_txn_recover(DIR): what the next commit into DIR
+ *                                            does first (roll back, forward, or restore)
  *   reliability_imgtool image PATH W H V     ef_image_write of a W x H gray image of value V
  *                                            (the same file built with EF_RT_IMAGE, ef_core)
  * Exit codes as emofap's: 0, 2 (input / busy / i/o), 1 (internal); the message on stderr. */
@@ -92,6 +94,10 @@ int main(int argc, char **argv)
     if (argc == 5 && !strcmp(argv[1], "commit")) return cmd_commit(argv[2], atoi(argv[3]), atoi(argv[4]));
     if (argc == 5 && !strcmp(argv[1], "naive")) return cmd_naive(argv[2], atoi(argv[3]), atoi(argv[4]));
     if (argc == 4 && !strcmp(argv[1], "lock")) return cmd_lock(argv[2], atoi(argv[3]));
+    if (argc == 3 && !strcmp(argv[1], "recover")) {
+        int rc = ef_txn_recover(argv[2], NULL);
+        return rc ? fail(rc) : 0;
+    }
     if (argc == 4 && !strcmp(argv[1], "atomic")) {
         int rc = ef_write_file_atomic(argv[2], argv[3], strlen(argv[3]));
         return rc ? fail(rc) : 0;

@@ -122,12 +122,12 @@ static void test_atomic_write_replaces_only_regular_files(void **state)
     /* a FIFO and a folder are not swapped for a regular file */
     snprintf(fifo, sizeof fifo, "%s/pipe", dir);
     assert_int_equal(mkfifo(fifo, 0600), 0);
-    assert_int_equal(ef_write_file_atomic(fifo, "x", 1), EF_ERR_IO);
+    assert_int_equal(ef_write_file_atomic(fifo, "x", 1), EF_ERR_USAGE); /* exit 2, the path named */
     assert_non_null(strstr(ef_error_message(), "not a regular file"));
     struct stat st;
     assert_int_equal(stat(fifo, &st), 0);
     assert_true(S_ISFIFO(st.st_mode));
-    assert_int_equal(ef_write_file_atomic(dir, "x", 1), EF_ERR_IO);
+    assert_int_equal(ef_write_file_atomic(dir, "x", 1), EF_ERR_USAGE);
     assert_true(ef_is_dir(dir));
     /* no temporary file is left beside them */
     char **names = NULL;

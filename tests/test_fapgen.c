@@ -785,6 +785,13 @@ static void check_seq_a_outputs(const char *root, int both_raters)
     char *text2 = ef_read_file(copy, 1 << 20, &l2len);
     assert_non_null(text);
     assert_non_null(text2);
+    /* fapgen's faps.fap ends with the pair record naming obs.csv and obs.fusion with their
+     * hashes (core/fapobs.h) */
+    char *rec = strstr(text, "# emofap-pair obs.csv ");
+    assert_non_null(rec);
+    assert_int_equal(strlen(rec), strlen("# emofap-pair obs.csv ") + 17 + strlen("obs.fusion ") + 17);
+    assert_non_null(strstr(rec, " obs.fusion "));
+    l1 = (size_t)(rec - text);
     assert_int_equal(l1, l2len);
     assert_memory_equal(text, text2, l1);
     free(text2);

@@ -33,105 +33,20 @@
 #include "core/leftovers.h"
 #include "core/txn.h"
 #include "tests/faultinject.h"
+#include "tests/reltest.h"
 #include "tests/testface.h"
 #include "trainer/ssdbn.h"
 
 #define TOOL EF_RELIABILITY_TOOL
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
 
-static void mkdir_p(const char *p) { assert_int_equal(ef_mkdirs(p), 0); }
 
-static void write_at(const char *dir, const char *rel, const char *text)
-{
-    char p[4096];
-    snprintf(p, sizeof p, "%s/%s", dir, rel);
-    ef_test_write(p, text);
-}
 
-static char *slurp(const char *path)
-{
-    char *t = ef_read_file(path, 1 << 24, NULL);
-    return t;
-}
 
-/* ---- a byte-exact snapshot of a folder tree: "rel\n<len>\n<bytes>" per entry, sorted ---- */
-typedef struct {
-    char **v;
-    int n;
-} Snap;
 
-static void snap_walk(const char *root, const char *rel, Snap *s)
-{
-    char p[4096];
-    snprintf(p, sizeof p, "%s%s%s", root, rel[0] ? "/" : "", rel);
-    DIR *d = opendir(p);
-    if (!d) return;
-    struct dirent *e;
-    while ((e = readdir(d)) != NULL) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
-        char r2[4096], full[4096];
-        snprintf(r2, sizeof r2, "%s%s%s", rel, rel[0] ? "/" : "", e->d_name);
-        snprintf(full, sizeof full, "%s/%s", root, r2);
-        struct stat st;
-        if (lstat(full, &st) != 0) continue;
-        char *entry;
-        if (S_ISDIR(st.st_mode)) {
-            entry = malloc(strlen(r2) + 8);
-            sprintf(entry, "%s/\n", r2);
-            snap_walk(root, r2, s);
-        } else {
-            char *t = slurp(full);
-            if (!t) t = strdup("<unreadable>");
-            entry = malloc(strlen(r2) + strlen(t) + 32);
-            sprintf(entry, "%s\n%zu\n%s", r2, strlen(t), t);
-            free(t);
-        }
-        s->v = realloc(s->v, (size_t)(s->n + 1) * sizeof *s->v);
-        s->v[s->n++] = entry;
-    }
-    closedir(d);
-}
 
-static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
 
-static char *snapshot(const char *root)
-{
-    Snap s = {0};
-    snap_walk(root, "", &s);
-    if (s.n) qsort(s.v, (size_t)s.n, sizeof *s.v, cmp_str);
-    size_t len = 1;
-    for (int i = 0; i < s.n; i++) len += strlen(s.v[i]) + 1;
-    char *out = calloc(1, len), *q = out;
-    for (int i = 0; i < s.n; i++) {
-        q += sprintf(q, "%s\x1e", s.v[i]);
-        free(s.v[i]);
-    }
-    free(s.v);
-    return out;
-}
 
-/* Hidden entries in parent other than lock files (leftovers of a commit). */
-static int count_leftovers(const char *parent)
-{
-    DIR *d = opendir(parent);
-    int n = 0;
-    struct dirent *e;
-    while (d && (e = readdir(d)) != NULL) {
-        size_t l = strlen(e->d_name);
-        if (e->d_name[0] != '.' || !strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
-        if (l > 5 && !strcmp(e->d_name + l - 5, ".lock")) continue;
-        fprintf(stderr, "leftover: %s/%s\n", parent, e->d_name);
-        n++;
-    }
-    if (d) closedir(d);
-    return n;
-}
 
 /* The generation that all nfiles f%03d.dat in dir share, or -1 if they are mixed/missing. */
 static int dir_generation(const char *dir, int nfiles)
@@ -462,16 +377,23 @@ static void test_txn_merge_rules(void **state)
     (void)state;
     char dir[600];
     const char *tmp = ef_test_tmpfile("txn-merge", "lm", dir, sizeof dir);
-    mkdir_p(dir);
-    write_at(dir, "000001.pts", "old 1");
-    write_at(dir, "000002.pts", "old 2 (stale)");
-    write_at(dir, "README", "mine");
+    const char *owned[] = {"*.pts", NULL};
+    /* the first generation, committed by the program (so its manifest proves what it wrote) */
+    EfTxn *t = ef_txn_begin(dir, owned);
+    assert_non_null(t);
+    write_at(ef_txn_dir(t), "000001.pts", "old 1");
+    write_at(ef_txn_dir(t), "000002.pts", "old 2 (stale)");
+    write_at(ef_txn_dir(t), "000004.pts", "old 4");
     char sub[700];
-    snprintf(sub, sizeof sub, "%s/kind", dir);
+    snprintf(sub, sizeof sub, "%s/kind", ef_txn_dir(t));
     mkdir_p(sub);
     write_at(sub, "x", "a folder that becomes a file");
-    const char *owned[] = {"*.pts", NULL};
-    EfTxn *t = ef_txn_begin(dir, owned);
+    assert_int_equal(ef_txn_commit(t), 0);
+    /* then the user's own files: a note, a hand-made .pts, and an edit of the program's */
+    write_at(dir, "README", "mine");
+    write_at(dir, "000003.pts", "hand-made");
+    write_at(dir, "000004.pts", "edited by hand");
+    t = ef_txn_begin(dir, owned);
     assert_non_null(t);
     /* the same folder cannot be committed twice at once (same process: the lock is counted,
      * so check the lock file's holder text instead) */
@@ -482,6 +404,7 @@ static void test_txn_merge_rules(void **state)
     snprintf(pidtxt, sizeof pidtxt, "pid %ld", (long)getpid());
     assert_non_null(strstr(holder, pidtxt));
     write_at(ef_txn_dir(t), "000001.pts", "new 1");
+    write_at(ef_txn_dir(t), "000004.pts", "new 4");
     write_at(ef_txn_dir(t), "kind", "now a file");
     assert_int_equal(ef_txn_commit(t), 0);
     char p[700];
@@ -490,11 +413,14 @@ static void test_txn_merge_rules(void **state)
     assert_string_equal((s = slurp(p)), "new 1");
     free(s);
     snprintf(p, sizeof p, "%s/000002.pts", dir);
-    assert_false(ef_is_file(p)); /* stale output of the program */
+    assert_false(ef_is_file(p)); /* stale output the program proves it wrote: removed */
+    snprintf(p, sizeof p, "%s/000003.pts", dir);
+    assert_string_equal((s = slurp(p)), "hand-made"); /* matches *.pts, but not the program's */
+    free(s);
     snprintf(p, sizeof p, "%s/README", dir);
     assert_string_equal((s = slurp(p)), "mine");
     free(s);
-    /* the old folder "kind" went to a visible backup */
+    /* the user's edit of 000004.pts and the old folder "kind" went to a dated visible backup */
     DIR *d = opendir(tmp);
     struct dirent *e;
     int backups = 0;
@@ -502,6 +428,9 @@ static void test_txn_merge_rules(void **state)
         if (!strncmp(e->d_name, "lm.backup-", 10)) {
             snprintf(p, sizeof p, "%s/%s/kind/x", tmp, e->d_name);
             assert_true(ef_is_file(p));
+            snprintf(p, sizeof p, "%s/%s/000004.pts", tmp, e->d_name);
+            assert_string_equal((s = slurp(p)), "edited by hand");
+            free(s);
             backups++;
         }
     closedir(d);
@@ -937,20 +866,27 @@ static void test_corpus_leftovers(void **state)
     snprintf(p, sizeof p, "%s/seq/.import-abc123/.old-S2/landmarks", c);
     mkdir_p(p);
     write_at(p, "000001.pts", "hand corrected S2");
-    /* a killed --force swap of S3 after the new S3 was in place */
+    /* a killed --force swap of S3 after the new S3 was in place (its row not yet written) */
     snprintf(p, sizeof p, "%s/seq/.import-def456/.old-S3", c);
     mkdir_p(p);
     write_at(p, "notes", "old S3");
     snprintf(p, sizeof p, "%s/seq/S3", c);
     mkdir_p(p);
     write_at(p, "notes", "new S3");
+    write_at(p, ".emofap-import", "emofap-import 1\n.import-def456\n");
+    /* the import's markers: only its own staging folders are leftovers (core/import_stage.c) */
+    snprintf(p, sizeof p, "%s/seq/.import-abc123", c);
+    write_at(p, ".emofap-import-stage", "emofap-import-stage 1\n");
+    snprintf(p, sizeof p, "%s/seq/.import-def456", c);
+    write_at(p, ".emofap-import-stage", "emofap-import-stage 1\n");
+    write_at(p, ".emofap-import-rows", "S3\tunknown\ttrain\t1\n");
     /* a txn staging folder and an atomic-write temporary in S1 */
     snprintf(p, sizeof p, "%s/seq/S1/.landmarks.new-1-2/", c);
     mkdir_p(p);
     write_at(p, "000001.pts", "staged");
     snprintf(p, sizeof p, "%s/seq/S1/landmarks", c);
     mkdir_p(p);
-    write_at(p, ".000001.pts.tmp-77-1-abcdef", "half");
+    write_at(p, ".000001.pts.tmp-999999999-1-abcdef", "half");
     write_at(p, "000001.pts", "kept");
     char **paths = NULL;
     int n = 0;
@@ -982,12 +918,19 @@ static void test_corpus_leftovers(void **state)
     snprintf(p, sizeof p, "%s/seq/S2/landmarks/000001.pts", c);
     assert_string_equal((s = slurp(p)), "hand corrected S2"); /* restored, not hidden */
     free(s);
+    /* S3's row never reached corpus.tsv: the import is rolled back. The new S3 leaves (its
+     * notes were not written by the import, so they are kept in a dated backup), the old S3
+     * comes back */
     snprintf(p, sizeof p, "%s/seq/S3/notes", c);
-    assert_string_equal((s = slurp(p)), "new S3");
+    assert_string_equal((s = slurp(p)), "old S3");
     free(s);
-    snprintf(p, sizeof p, "%s/seq/S3.replaced-1/notes", c);
-    assert_string_equal((s = slurp(p)), "old S3"); /* kept visible, not deleted */
-    free(s);
+    snprintf(p, sizeof p, "cd %s && cat backup/S3-*/notes", c);
+    FILE *fp = popen(p, "r");
+    char got[64] = "";
+    assert_non_null(fp);
+    if (!fgets(got, sizeof got, fp)) got[0] = '\0';
+    pclose(fp);
+    assert_string_equal(got, "new S3"); /* kept visible, not deleted */
     snprintf(p, sizeof p, "%s/seq/S1/landmarks/000001.pts", c);
     assert_string_equal((s = slurp(p)), "kept");
     free(s);
@@ -999,16 +942,7 @@ static void test_corpus_leftovers(void **state)
 
 /* ================================================================ the commands, wired ===== */
 
-#define EMOFAP EF_EMOFAP_BIN
 
-/* Runs "emofap ARGS" through the shell (stdout to out, may be NULL); its stderr into g_werr. */
-static char g_werr[32768];
-static int emofap_sh(const char *args, const char *out)
-{
-    char cmd[6000];
-    snprintf(cmd, sizeof cmd, "%s %s >%s", EMOFAP, args, out ? out : "/dev/null");
-    return ef_test_run(cmd, g_werr, sizeof g_werr);
-}
 
 /* train -o DIR under injected write/fsync/rename faults: DIR is always the old generation
  * (byte-identical, its README kept) or the complete new one, never a mix or less. */
@@ -1055,6 +989,10 @@ static void test_train_commit_faults(void **state)
         const char *env[] = {"EF_FI_PATH=*models*", "EF_FI_OPS=write,fsync,rename", nth, NULL};
         char err[4096];
         int st = ef_fi_run(argv, env, err, sizeof err);
+        /* a failure after the swap is committed, its old entries kept for the next run to merge
+         * ("the new files are committed, but merging ... failed"): look after that recovery */
+        snprintf(a, sizeof a, "%s recover %s", TOOL, models);
+        assert_int_equal(system(a), 0);
         char *now = snapshot(models);
         if (strcmp(now, old) == 0) {
             failed += st != 0;
@@ -1077,28 +1015,7 @@ static void test_train_commit_faults(void **state)
     ef_remove_tree(tmp);
 }
 
-static int count_ext(const char *dir, const char *ext)
-{
-    char **names = NULL;
-    int n = 0;
-    if (!ef_is_dir(dir) || ef_list_dir(dir, ext, &names, &n) != 0) return 0;
-    ef_free_names(names, n);
-    return n;
-}
 
-/* A corpus with two 12-frame sequences of the sample clip: S1 and S2 (same frames). */
-static void make_video_corpus(const char *tmp, char *c, size_t csz)
-{
-    char a[4096];
-    snprintf(c, csz, "%s/c", tmp);
-    snprintf(a, sizeof a, "import video %s/sample_data/video/single_face.mp4 %s --id S1 --emotion happy", EF_SOURCE_DIR, c);
-    assert_int_equal(emofap_sh(a, NULL), 0);
-    snprintf(a, sizeof a,
-             "cd %s && find seq/S1/frames -name '*.png' | sort | tail -n +13 | xargs rm -f && cp -a seq/S1 seq/S2 && "
-             "printf 'id\\temotion\\tsplit\\tn_frames\\nS1\\thappy\\ttrain\\t12\\nS2\\thappy\\ttrain\\t12\\n' > corpus.tsv",
-             c);
-    assert_int_equal(system(a), 0);
-}
 
 /* track: two real runs on one sequence (one refused: locked; the other writes every points
  * file); a tracked sequence is skipped and the others tracked; a landmarks/ folder without
@@ -1176,31 +1093,7 @@ static void test_track_wired(void **state)
     ef_remove_tree(tmp);
 }
 
-static void write_trace(const char *dir, const char *rater, int n, double fps)
-{
-    char p[900];
-    snprintf(p, sizeof p, "%s/trace.%s.csv", dir, rater);
-    FILE *fp = fopen(p, "w");
-    assert_non_null(fp);
-    fprintf(fp, "frame,time,evaluation,activation\n");
-    for (int f = 1; f <= n; f++) fprintf(fp, "%d,%.4f,%.3f,%.3f\n", f, (f - 1) / fps, 0.02 * f, -0.01 * f);
-    fclose(fp);
-}
 
-/* A 12-frame sequence with landmarks (shapes of make_shape-like faces) made without a tracker. */
-static void make_lm_corpus(const char *c)
-{
-    char p[900];
-    mkdir_p(c);
-    snprintf(p, sizeof p, "%s/corpus.tsv", c);
-    ef_test_write(p, "id\temotion\tsplit\tn_frames\nS1\thappy\ttrain\t12\nS2\thappy\ttrain\t12\n");
-    for (int s = 1; s <= 2; s++) {
-        snprintf(p, sizeof p, "%s/seq/S%d/landmarks", c, s);
-        mkdir_p(p);
-        snprintf(p, sizeof p, "%s/seq/S%d/meta.txt", c, s);
-        ef_test_write(p, "fps=25\n");
-    }
-}
 
 /* fapgen, import and info: a mistyped name deletes nothing; a short trace is refused unless
  * --covered-only; the averaged raters are named; no trace = exit 0; coincident points = exit 2
@@ -1288,6 +1181,8 @@ static void test_names_traces_leftovers(void **state)
     /* info: a killed import's staging folder is reported; --clean removes it */
     snprintf(p, sizeof p, "%s/seq/.import-abc123/S9/frames", c);
     mkdir_p(p);
+    snprintf(p, sizeof p, "%s/seq/.import-abc123", c);
+    write_at(p, ".emofap-import-stage", "emofap-import-stage 1\n"); /* the import's marker */
     snprintf(a, sizeof a, "info %s", c);
     assert_int_equal(emofap_sh(a, NULL), 0);
     assert_non_null(strstr(g_werr, ".import-abc123"));
@@ -1303,44 +1198,8 @@ static void test_names_traces_leftovers(void **state)
 
 /* ------------------------------------------------------------------ render (issue 15, rel15b) */
 
-/* 1 if the trees a and b hold the same entries with the same bytes (binary-safe, unlike
- * snapshot(), which stops at a NUL). */
-static int same_tree(const char *a, const char *b)
-{
-    char cmd[2048];
-    snprintf(cmd, sizeof cmd, "diff -r '%s' '%s' >/dev/null 2>&1", a, b);
-    return system(cmd) == 0;
-}
 
-/* A FAP file of n frames that moves the 12 FAPs by amp. */
-static void write_fap(const char *path, int n, double amp)
-{
-    EfFapSeq *f = ef_fap_new(n, 25, "rel");
-    assert_non_null(f);
-    for (int t = 0; t < n; t++) {
-        double v[12];
-        for (int k = 0; k < 12; k++) v[k] = amp * sin(0.7 * t + k) * (k % 3 ? 1 : -1);
-        ef_fap_set12(f, t, v);
-    }
-    assert_int_equal(ef_fap_write(path, f), 0);
-    ef_fap_free(f);
-}
 
-/* The render command line for face/pts of the shared data (argv, NULL-ended, into av). */
-static int render_argv(const char *av[16], char face[1024], char pts[1024], const char *fap, const char *out, int force)
-{
-    const char *data = ef_test_shared_data();
-    if (!data) return 0;
-    snprintf(face, 1024, "%s/faces/frl-london/smiling/001_08.jpg", data);
-    snprintf(pts, 1024, "%s/faces/frl-london/smiling-dlib68/001_08.pts", data);
-    if (!ef_is_file(face) || !ef_is_file(pts)) return 0;
-    int i = 0;
-    av[i++] = EMOFAP, av[i++] = "render", av[i++] = "--face", av[i++] = face, av[i++] = "--landmarks", av[i++] = pts;
-    av[i++] = "--fap", av[i++] = fap, av[i++] = "-o", av[i++] = out, av[i++] = "--map", av[i++] = "none";
-    if (force) av[i++] = "--force";
-    av[i] = NULL;
-    return 1;
-}
 
 /* render -o DIR (PNG frames) goes through core/txn: under injected write/fsync/rename faults
  * DIR is the old render (byte-identical, a hand-made note kept) or the complete new one; a

@@ -164,7 +164,7 @@ int ef_tracker_seq_track(EfTracker *t, const char *frames_dir, char *const *name
     EfTrackState st;
     ef_tracker_state_reset(&st);
     EfShape prev; /* the last written points */
-    int have_out = 0, i = p->start;
+    int have_out = 0, i = p->start, w0 = 0, h0 = 0, first = 0;
     if (p->start_shape) {
         st.shape = *p->start_shape;
         st.have = 1;
@@ -185,6 +185,14 @@ int ef_tracker_seq_track(EfTracker *t, const char *frames_dir, char *const *name
         if (!g) {
             if (res) *res = r;
             return ef_error_code();
+        }
+        if (!w0) w0 = g->width, h0 = g->height, first = i;
+        if (g->width != w0 || g->height != h0) { /* the shape carried over would be on another scale */
+            const int gw = g->width, gh = g->height;
+            ef_image_free(g);
+            if (res) *res = r;
+            return ef_error_set(EF_ERR_FORMAT, "%s: a %dx%d frame in a sequence of %dx%d frames (%s); a sequence has "
+                                "one frame size: re-import it or resize its frames", path, gw, gh, w0, h0, names[first]);
         }
         EfShape s;
         EfFitInfo fi;
@@ -265,6 +273,8 @@ static int backup_name(const char *lm, const char *stamp, char *out, size_t n)
 
 /* What track writes in a landmarks folder (the txn's owned patterns). */
 static const char *const k_owned[] = {"*.pts", "*.fit", NULL};
+/* What describes a frame's .pts beside it (the annotator's hand-correction flags, the fit). */
+static const char *const k_sidecars[] = {".flags", ".fit", NULL};
 
 /* Keeps the .pts/.fit files of lm in the new folder bak (hard links, a copy where links fail):
  * the txn merge removes them from lm, bak keeps them. Other entries stay in lm (carried over). */
@@ -350,6 +360,10 @@ int ef_tracker_seq_track_folder(EfTracker *t, const char *frames_dir, const char
             goto done;
         }
     }
+    /* an old frame's .flags/.fit leave with its .pts (into bak): they describe the old points,
+     * not the new tracker output (core/txn.h, ef_txn_sidecars) */
+    if ((rc = ef_txn_sidecars(txn, ".pts", k_sidecars)) < 0 || (bak[0] && (rc = ef_txn_backup_dir(txn, bak)) < 0))
+        goto done;
     rc = ef_txn_commit(txn);
     txn = NULL;
     if (rc < 0) goto done; /* lm as it was (or committed, said by the message); bak is a copy */

@@ -9,6 +9,7 @@
 #include "core/alloc.h"
 #include "core/corpus.h"
 #include "core/error.h"
+#include "core/fapobs.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "core/obs.h"
@@ -187,7 +188,8 @@ int ef_corpus_train(const char *root, const char *outdir, const EfCorpusTrainOpt
         if ((rc = ef_corpus_seq_path(c, q->id, "obs.csv", path, sizeof path)) != 0) goto fail;
         if (!ef_is_file(path)) continue;
         EfObs *ob = NULL;
-        if ((rc = ef_obs_read(path, &ob)) != 0) goto fail;
+        /* never a mixed pair: the obs.csv must be the one written with faps.fap (core/fapobs.h) */
+        if ((rc = ef_corpus_obs_check(c, q->id)) != 0 || (rc = ef_obs_read(path, &ob)) != 0) goto fail;
         ef_obs_free(ob);
     }
     ef_progress_begin("train", nemo);
