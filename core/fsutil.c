@@ -267,6 +267,8 @@ int ef_path_join(char *out, size_t outsz, const char *a, const char *b)
 
 static int cmp_str(const void *x, const void *y) { return strcmp(*(char *const *)x, *(char *const *)y); }
 
+/* want: 0 regular files, 1 folders (both not hidden), 2 every entry (hidden ones and any kind,
+ * links not followed) */
 static int list_impl(const char *dir, const char *suffix, int want_dirs, char ***names, int *count)
 {
     DIR *d = opendir(dir);
@@ -278,10 +280,14 @@ static int list_impl(const char *dir, const char *suffix, int want_dirs, char **
     size_t ls = suffix ? strlen(suffix) : 0;
     struct dirent *e;
     while ((e = readdir(d)) != NULL) {
-        if (e->d_name[0] == '.') continue;
-        char full[4096];
-        if (ef_path_join(full, sizeof full, dir, e->d_name) != 0) continue;
-        if (want_dirs ? !ef_is_dir(full) : !ef_is_file(full)) continue;
+        if (want_dirs == 2) {
+            if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+        } else {
+            if (e->d_name[0] == '.') continue;
+            char full[4096];
+            if (ef_path_join(full, sizeof full, dir, e->d_name) != 0) continue;
+            if (want_dirs ? !ef_is_dir(full) : !ef_is_file(full)) continue;
+        }
         size_t ln = strlen(e->d_name);
         if (ls && (ln < ls || strcasecmp(e->d_name + ln - ls, suffix) != 0)) continue;
         if (n == cap) {
@@ -311,6 +317,8 @@ int ef_list_dir(const char *dir, const char *suffix, char ***names, int *count)
 }
 
 int ef_list_subdirs(const char *dir, char ***names, int *count) { return list_impl(dir, NULL, 1, names, count); }
+
+int ef_list_entries(const char *dir, char ***names, int *count) { return list_impl(dir, NULL, 2, names, count); }
 
 void ef_free_names(char **names, int count)
 {

@@ -67,6 +67,9 @@ int ef_name_has_suffix(const char *name, const char *suffix);
 int ef_list_dir(const char *dir, const char *suffix, char ***names, int *count);
 /* Same for subdirectory names. */
 int ef_list_subdirs(const char *dir, char ***names, int *count);
+/* Every entry of dir but . and .. (hidden names too, any kind; links are not followed),
+ * sorted: for code that changes the folder while it walks it. */
+int ef_list_entries(const char *dir, char ***names, int *count);
 void ef_free_names(char **names, int count);
 
 /* Removes the regular files of dir named prefix + PID + anything whose process PID no longer

@@ -189,27 +189,8 @@ static int dispose_walk(const char *root, const char *rel, const EfOwned *mine, 
     int rc = ef_path_join(dir, sizeof dir, root, rel[0] ? rel : ".");
     if (rc) return rc;
     char **names = NULL;
-    int n = 0, cap = 0;
-    DIR *d = opendir(dir);
-    if (!d) return ef_error_set(EF_ERR_IO, "%s: cannot open: %s", dir, strerror(errno));
-    for (struct dirent *e; (e = readdir(d)) != NULL;) { /* names first: the folder changes */
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
-        if (n == cap) {
-            cap = cap ? 2 * cap : 64;
-            char **nn = realloc(names, (size_t)cap * sizeof *nn);
-            if (!nn) {
-                rc = ef_error_set(EF_ERR_NOMEM, "%s: out of memory", dir);
-                break;
-            }
-            names = nn;
-        }
-        if (!(names[n] = ef_strdup(e->d_name))) {
-            rc = EF_ERR_NOMEM;
-            break;
-        }
-        n++;
-    }
-    closedir(d);
+    int n = 0;
+    if ((rc = ef_list_entries(dir, &names, &n)) != 0) return rc; /* names first: the folder changes */
     for (int i = 0; i < n && rc == 0; i++) {
         char r2[OWNED_PATH], src[OWNED_PATH], dst[OWNED_PATH];
         const int w = rel[0] ? snprintf(r2, sizeof r2, "%s/%s", rel, names[i]) : snprintf(r2, sizeof r2, "%s", names[i]);

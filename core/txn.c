@@ -231,30 +231,10 @@ static int merge(const char *root_old, const char *root_new, const char *rel, Me
     int rc = 0;
     if ((rc = ef_path_join(od, sizeof od, root_old, rel[0] ? rel : ".")) != 0) return rc;
     if ((rc = ef_path_join(nd, sizeof nd, root_new, rel[0] ? rel : ".")) != 0) return rc;
-    DIR *d = opendir(od);
-    if (!d) return ef_error_set(EF_ERR_IO, "%s: cannot open: %s", od, strerror(errno));
     /* collect names first: we modify the folder while walking it */
     char **names = NULL, **leaving = NULL;
-    int n = 0, cap = 0, n_leaving = 0;
-    struct dirent *e;
-    while ((e = readdir(d)) != NULL) {
-        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
-        if (n == cap) {
-            cap = cap ? 2 * cap : 32;
-            char **nn = realloc(names, (size_t)cap * sizeof *nn);
-            if (!nn) {
-                rc = ef_error_set(EF_ERR_NOMEM, "%s: out of memory", od);
-                break;
-            }
-            names = nn;
-        }
-        if (!(names[n] = ef_strdup(e->d_name))) {
-            rc = EF_ERR_NOMEM;
-            break;
-        }
-        n++;
-    }
-    closedir(d);
+    int n = 0, n_leaving = 0;
+    if ((rc = ef_list_entries(od, &names, &n)) != 0) return rc;
     /* the stems of the primaries that leave the folder (replaced, or stale output removed): their
      * sidecars (.flags, .fit of a .pts) must not stay beside the new files they do not describe */
     if (rc == 0 && m->primary[0]) {

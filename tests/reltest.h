@@ -18,6 +18,8 @@
 
 #include "core/fap.h"
 #include "core/fsutil.h"
+#include "core/pts.h"
+#include "tests/testface.h"
 
 #define EMOFAP EF_EMOFAP_BIN
 
@@ -162,6 +164,28 @@ static inline void make_lm_corpus(const char *c)
         snprintf(p, sizeof p, "%s/seq/S%d/meta.txt", c, s);
         ef_test_write(p, "fps=25\n");
     }
+}
+/* make_lm_corpus with landmarks: 12 frames of a face whose mouth opens, S1 with traces of
+ * two raters (alice, bob). */
+static inline void make_fapgen_corpus(const char *c)
+{
+    char p[900];
+    make_lm_corpus(c);
+    EfShape base;
+    ef_test_make_face(&base);
+    for (int s = 1; s <= 2; s++)
+        for (int f = 1; f <= 12; f++) {
+            EfShape sh = base;
+            for (int k = 0; k < EF_SHAPE_N; k++) {
+                sh.x[k] = 200 + 2 * sh.x[k];
+                sh.y[k] = 200 + 2 * sh.y[k] + (k >= 48 ? 0.3 * f : 0);
+            }
+            snprintf(p, sizeof p, "%s/seq/S%d/landmarks/%06d.pts", c, s, f);
+            assert_int_equal(ef_pts_write(p, &sh), 0);
+        }
+    snprintf(p, sizeof p, "%s/seq/S1", c);
+    write_trace(p, "alice", 12, 25);
+    write_trace(p, "bob", 12, 25);
 }
 /* 1 if the trees a and b hold the same entries with the same bytes (binary-safe, unlike
  * snapshot(), which stops at a NUL). */

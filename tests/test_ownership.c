@@ -92,26 +92,6 @@ static void make_frames(const char *dir, int n, int w, int h)
 
 /* Two 12-frame sequences S1, S2 with synthetic landmarks and traces alice/bob on S1: fapgen
  * writes faps.fap + obs.csv for S1 (faps.fap only for S2). */
-static void make_fapgen_corpus(const char *c)
-{
-    char p[900];
-    make_lm_corpus(c);
-    EfShape base;
-    ef_test_make_face(&base);
-    for (int s = 1; s <= 2; s++)
-        for (int f = 1; f <= 12; f++) {
-            EfShape sh = base;
-            for (int k = 0; k < EF_SHAPE_N; k++) {
-                sh.x[k] = 200 + 2 * sh.x[k];
-                sh.y[k] = 200 + 2 * sh.y[k] + (k >= 48 ? 0.3 * f : 0);
-            }
-            snprintf(p, sizeof p, "%s/seq/S%d/landmarks/%06d.pts", c, s, f);
-            assert_int_equal(ef_pts_write(p, &sh), 0);
-        }
-    snprintf(p, sizeof p, "%s/seq/S1", c);
-    write_trace(p, "alice", 12, 25);
-    write_trace(p, "bob", 12, 25);
-}
 
 /* ================================================================ 1. what it did not write ===== */
 

@@ -1105,22 +1105,8 @@ static void test_names_traces_leftovers(void **state)
     char c[700], a[4096], seq[800], out[800], p[900];
     snprintf(c, sizeof c, "%s/c", tmp);
     snprintf(out, sizeof out, "%s/out.txt", tmp);
-    make_lm_corpus(c);
-    EfShape base;
-    ef_test_make_face(&base);
-    for (int s = 1; s <= 2; s++)
-        for (int f = 1; f <= 12; f++) {
-            EfShape sh = base;
-            for (int k = 0; k < EF_SHAPE_N; k++) {
-                sh.x[k] = 200 + 2 * sh.x[k];
-                sh.y[k] = 200 + 2 * sh.y[k] + (k >= 48 ? 0.3 * f : 0);
-            }
-            snprintf(p, sizeof p, "%s/seq/S%d/landmarks/%06d.pts", c, s, f);
-            assert_int_equal(ef_pts_write(p, &sh), 0);
-        }
+    make_fapgen_corpus(c);
     snprintf(seq, sizeof seq, "%s/seq/S1", c);
-    write_trace(seq, "alice", 12, 25);
-    write_trace(seq, "bob", 12, 25);
     snprintf(a, sizeof a, "fapgen %s --seq S1", c);
     if (emofap_sh(a, out) != 0) fail_msg("%s", g_werr);
     char *o = slurp(out);
