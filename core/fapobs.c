@@ -77,7 +77,8 @@ static void read_record(const char *path, PairRecord *r)
              sizeof r->rleaf - 1, sizeof r->rhex - 1);
     const int got = sscanf(line, fmt, r->leaf, r->hex, r->rleaf, r->rhex);
     if (got == 2 || got == 4) r->found = 1;
-    if (got != 4) r->rleaf[0] = r->rhex[0] = '\0';
+    /* the companion is a file beside the .fap: a name with a slash is not ours */
+    if (got != 4 || strchr(r->rleaf, '/') || !strcmp(r->rleaf, "..")) r->rleaf[0] = r->rhex[0] = '\0';
     if (!r->found) r->leaf[0] = r->hex[0] = '\0';
 }
 

@@ -21,6 +21,8 @@ ef_fuzz(fuzz_corpus SOURCES fuzz_corpus.c LIBS ef_core)
 ef_fuzz(fuzz_tem SOURCES fuzz_tem.c LIBS ef_core)
 ef_fuzz(fuzz_ck_landmarks SOURCES fuzz_ck_landmarks.c LIBS ef_core)
 ef_fuzz(fuzz_ck_emotion SOURCES fuzz_ck_emotion.c LIBS ef_core)
+# issue 26: the ownership manifest and the .fap's pair record
+ef_fuzz(fuzz_reliability_records SOURCES fuzz_reliability_records.c LIBS ef_core)
 
 # tracker parsers
 ef_fuzz(fuzz_tracker_model SOURCES fuzz_tracker_model.c LIBS ef_tracker)
