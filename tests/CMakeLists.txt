@@ -142,7 +142,7 @@ if(EMOFAP_BUILD_GUI) # the top bar's autosave state (annotator/session.c, GL-fre
 endif()
 target_compile_definitions(test_ownership PRIVATE EF_FAULTINJECT_LIB="$<TARGET_FILE:faultinject>")
 add_dependencies(test_ownership faultinject)
-ef_test(test_commits SOURCES test_commits.c LIBS ef_core TIMEOUT 1800)
+ef_test(test_commits SOURCES test_commits.c LIBS ef_core TIMEOUT 1200)
 target_compile_definitions(test_commits PRIVATE
   EF_FAULTINJECT_LIB="$<TARGET_FILE:faultinject>" EF_RELIABILITY_TOOL="$<TARGET_FILE:reliability_tool>")
 add_dependencies(test_commits faultinject reliability_tool)

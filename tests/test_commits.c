@@ -1,6 +1,7 @@
 /* Tests of issue 26, class 3: multi-file results are one commit or carry a pair record that
  * readers check, and a kill at every step of each writer (tests/faultinject.c, EF_FI_KILL: a
- * SIGKILL just before the Nth file-system call, N = 1 .. all of a clean run) leaves a
+ * SIGKILL just before the Nth file-system call, N = 1 .. all of a clean run; for import the
+ * calls that change names or durability, STEP_OPS below) leaves a
  * consistent state: import (corpus.tsv and seq/ agree after the next run or `info --clean`,
  * nothing the user wrote is lost, the re-run is not blocked, `info` names an interrupted
  * import), fapgen and synth (faps.fap + obs.csv and .fap + --obs: both old, both new, or a
@@ -24,22 +25,39 @@
 #include "tests/reltest.h"
 #include "tests/testface.h"
 
-/* Runs argv under the shim, killed before its nth counted call (0: a clean run). */
-static int run_killed(const char *const argv[], const char *path_pattern, long nth, char *err, size_t errsz)
+/* The calls a kill is put before: every file-system call of the writer (ALL_OPS), or the
+ * calls that change which names exist or make a file durable (STEP_OPS: the states a reader
+ * or a recovery can see; a kill before a write or close in between leaves the same names, a
+ * temporary partly written, which is what the kill before its fsync leaves). */
+#define ALL_OPS "EF_FI_OPS=write,fsync,rename,close,mkdir,unlink"
+#define STEP_OPS "EF_FI_OPS=fsync,rename,mkdir,unlink"
+
+/* Runs argv under the shim, killed before its nth counted call of ops (0: a clean run). */
+static int run_killed_ops(const char *const argv[], const char *path_pattern, const char *ops, long nth, char *err, size_t errsz)
 {
     char n[32], p[600];
     snprintf(n, sizeof n, "EF_FI_NTH=%ld", nth);
     snprintf(p, sizeof p, "EF_FI_PATH=%s", path_pattern);
-    const char *env[] = {n, p, "EF_FI_KILL=1", "EF_FI_OPS=write,fsync,rename,close,mkdir,unlink", NULL};
+    const char *env[] = {n, p, "EF_FI_KILL=1", ops, NULL};
     return ef_fi_run(argv, env, err, errsz);
+}
+
+static int run_killed(const char *const argv[], const char *path_pattern, long nth, char *err, size_t errsz)
+{
+    return run_killed_ops(argv, path_pattern, ALL_OPS, nth, err, errsz);
+}
+
+static long count_calls_ops(const char *const argv[], const char *path_pattern, const char *ops)
+{
+    char p[600];
+    snprintf(p, sizeof p, "EF_FI_PATH=%s", path_pattern);
+    const char *env[] = {p, ops, NULL};
+    return ef_fi_count(argv, env);
 }
 
 static long count_calls(const char *const argv[], const char *path_pattern)
 {
-    char p[600];
-    snprintf(p, sizeof p, "EF_FI_PATH=%s", path_pattern);
-    const char *env[] = {p, "EF_FI_OPS=write,fsync,rename,close,mkdir,unlink", NULL};
-    return ef_fi_count(argv, env);
+    return count_calls_ops(argv, path_pattern, ALL_OPS);
 }
 
 static void sh(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
@@ -138,11 +156,11 @@ static void test_import_killed_at_each_step(void **state)
     snprintf(pat, sizeof pat, "%s/*", c);
     int listed = 0, kills = 0;
     for (int r = 0; r < 2; r++) {
-        const long n = count_calls(runs[r], pat);
-        if (n < 10) fail_msg("import: %ld calls counted", n);
+        const long n = count_calls_ops(runs[r], pat, STEP_OPS);
+        if (n < 8) fail_msg("import: %ld calls counted", n);
         sh("rm -rf %s && cp -a %s %s", c, keep, c);
         for (long k = 1; k <= n; k++) {
-            const int st = run_killed(runs[r], pat, k, err, sizeof err);
+            const int st = run_killed_ops(runs[r], pat, STEP_OPS, k, err, sizeof err);
             kills += st == 128 + SIGKILL;
             char stage[1200], seqd[800];
             snprintf(seqd, sizeof seqd, "%s/seq", c);
@@ -185,11 +203,11 @@ static void test_import_killed_at_each_step(void **state)
     snprintf(c2, sizeof c2, "%s/c2", tmp);
     const char *create[] = {EMOFAP, "import", "frames", fr, c2, "--id", "S5", NULL};
     snprintf(pat, sizeof pat, "%s*", c2);
-    const long nc = count_calls(create, pat);
+    const long nc = count_calls_ops(create, pat, STEP_OPS);
     assert_true(nc > 5);
     for (long k = 1; k <= nc; k++) {
         sh("rm -rf %s", c2);
-        kills += run_killed(create, pat, k, err, sizeof err) == 128 + SIGKILL;
+        kills += run_killed_ops(create, pat, STEP_OPS, k, err, sizeof err) == 128 + SIGKILL;
         /* (when the kill came after corpus.tsv was written, the re-run completes that import and
          * then finds S5 there) */
         EfImportOpts o;
@@ -201,7 +219,8 @@ static void test_import_killed_at_each_step(void **state)
         ef_error_clear();
         check_corpus(c2, k, 0);
     }
-    fprintf(stderr, "import: %d runs killed at every step; info named an interrupted import: %s\n", kills, listed ? "yes" : "no");
+    fprintf(stderr, "import: %d runs killed at every step (each fsync, rename, mkdir, unlink); info named an interrupted import: %s\n",
+            kills, listed ? "yes" : "no");
     assert_true(kills > 20);
     assert_true(listed > 0);
     ef_remove_tree(tmp);
