@@ -374,7 +374,9 @@ int ef_plot_grid_png(const char *path, const char *title, int nrows, const char 
     for (int r = 0; r < nrows; r++)
         if (in_row[r] > cols) cols = in_row[r] < max_cols ? in_row[r] : max_cols;
     const int lab_w = 120, cap_h = 16, top = title ? 28 : 4, gap = 4;
-    const int W = lab_w + cols * (cw + gap), H = top + nrows * (ch + cap_h + gap);
+    int W = lab_w + cols * (cw + gap);
+    const int H = top + nrows * (ch + cap_h + gap);
+    if (title && W < 12 + 8 * (int)strlen(title)) W = 12 + 8 * (int)strlen(title); /* the title fits (13 px bold) */
     cairo_surface_t *s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, W, H);
     cairo_t *cr = cairo_create(s);
     cairo_set_source_rgb(cr, 1, 1, 1);

@@ -62,7 +62,8 @@ int ef_plot_side_by_side_png(const char *path, const EfImage *const *imgs, int n
 /* A grid of thumbnails in labelled rows (e.g. judged renders by intended emotion): each cell
  * an 8-bit image (drawn at its size in a slot as large as the largest) in row `row`, with a
  * caption under it in black (mark 0), green (1) or red (2). A row shows its first max_cols
- * cells in the order given; its label says how many it has. */
+ * cells in the order given; its label says how many it has. The figure is wide enough for
+ * its title. */
 typedef struct {
     const EfImage *img;
     const char *caption;

@@ -150,6 +150,13 @@ static void test_grid_places_cells_by_row(void **state)
     assert_true(is_red(r0));
     assert_true(is_red(r1));
     ef_image_free(img);
+    /* with a title: as wide as the title needs, the cells 24 px lower */
+    assert_int_equal(ef_plot_grid_png(path, "a title longer than the two cells", 2, rows, cells, 4, 2), 0);
+    img = ef_image_read(path, 3);
+    assert_non_null(img);
+    assert_true(img->width >= 12 + 8 * 33);
+    assert_true(is_red(ef_image_u8(img) + 3 * ((size_t)(14 + 24) * img->width + 154)));
+    ef_image_free(img);
     /* a cell outside the rows is refused */
     const EfPlotCell bad = {red, "r", 2, 0};
     assert_int_equal(ef_plot_grid_png(path, NULL, 2, rows, &bad, 1, 2), EF_ERR_INTERNAL);
