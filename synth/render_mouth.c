@@ -272,9 +272,56 @@ int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neu
                     }
                 }
         if (!ns) continue;
+        /* The iris, a disc on the eyeball the neutral lids cut: its centre across the eye the
+         * mean column of the darkest 35 % of the neutral eye's pixels, its radius 0.195 of the
+         * eye's width (an iris of 11.7 mm in a 30 mm fissure: the darkest row's width also
+         * counts the lashes' shadow, and overestimated it by up to half), its centre down the
+         * eye one radius above their lowest pixel near that column (the lower lid touches it). Where
+         * the lids open past the neutral's inside that disc they show iris, not sclera: an
+         * upper lid raised by AU 5 first shows the iris' top, then the white above it. */
+        double ir_x = 0, ir_y = 0, ir_r = 0, ir_c[3] = {0, 0, 0};
+        {
+            double tmp[4096];
+            memcpy(tmp, lum, sizeof(double) * n);
+            const int want = (35 * n) / 100;
+            for (int i = 0; i <= want; i++)
+                for (int j = i + 1; j < n; j++)
+                    if (tmp[j] < tmp[i]) { const double t = tmp[i]; tmp[i] = tmp[j]; tmp[j] = t; }
+            const double thr_d = tmp[want];
+            int nd = 0;
+            for (int y = iy0; y <= iy1; y++)
+                for (int x = ix0; x <= ix1; x++)
+                    if (in_poly24(p0, x, y)) {
+                        const uint8_t *p = nb + ((size_t)y * W + x) * ch;
+                        const double l = ch == 3 ? 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2] : p[0];
+                        if (l <= thr_d) {
+                            ir_x += x, nd++;
+                            for (int c = 0; c < ch; c++) ir_c[c] += p[c];
+                        }
+                    }
+            const double eye_w = hypot(src[2 * (first + 3)] - src[2 * first], src[2 * (first + 3) + 1] - src[2 * first + 1]);
+            if (nd >= 4) {
+                ir_x /= nd;
+                for (int c = 0; c < ch; c++) ir_c[c] /= nd;
+                ir_r = 0.195 * eye_w;
+                double ybot = -1;
+                for (int y = iy0; y <= iy1; y++)
+                    for (int x = (int)floor(ir_x - 0.3 * ir_r); x <= (int)ceil(ir_x + 0.3 * ir_r); x++)
+                        if (x >= ix0 && x <= ix1 && in_poly24(p0, x, y)) {
+                            const uint8_t *p = nb + ((size_t)y * W + x) * ch;
+                            const double l = ch == 3 ? 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2] : p[0];
+                            if (l <= thr_d) ybot = fmax(ybot, y);
+                        }
+                if (ybot < 0) ir_r = 0;
+                ir_y = ybot - ir_r + 0.5;
+            }
+        }
+        /* the drawn opening's height (upper to lower lid, across the middle), for the lid's shadow */
+        const double open_h = fmax(1.0, hypot(0.5 * (p1[2 * 6] + p1[2 * 8]) - 0.5 * (p1[2 * 18] + p1[2 * 20]),
+                                              0.5 * (p1[2 * 6 + 1] + p1[2 * 8 + 1]) - 0.5 * (p1[2 * 18 + 1] + p1[2 * 20 + 1])));
         /* inside the drawn opening: the eyeball, which does not move with the lids (the
-         * neutral's own pixels where it showed them, sclera where the lids opened past the
-         * neutral's), anti-aliased by 4x4 supersampling of the drawn opening */
+         * neutral's own pixels where it showed them, iris or sclera where the lids opened past
+         * the neutral's), anti-aliased by 4x4 supersampling of the drawn opening */
         for (int y = iy0; y <= iy1; y++)
             for (int x = ix0; x <= ix1; x++) {
                 int hits = 0;
@@ -285,9 +332,10 @@ int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neu
                 uint8_t *o = ob + ((size_t)y * W + x) * ch;
                 const uint8_t *q = nb + ((size_t)y * W + x) * ch;
                 const int seen = in_poly24(p0, x, y);
-                /* revealed sclera: shaded under the upper lid (its first 2 px below the lid's
-                 * drawn edge: the upper lid's polyline is the first 12 points, 36 -> 39) */
-                double shade = 0.86;
+                /* revealed eyeball: in the upper lid's shadow below its drawn edge (the upper
+                 * lid's polyline is the first 12 points, 36 -> 39), over a fifth of the
+                 * opening's height (at least 2 px) */
+                double shade = 0.86, col[3];
                 if (!seen) {
                     double ytop = y;
                     for (int k = 0; k < 12; k++) {
@@ -297,10 +345,19 @@ int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neu
                             break;
                         }
                     }
-                    shade = 0.70 + 0.16 * fmin(1.0, fmax(0.0, (y - ytop) / 2.0));
+                    const double lid = fmin(1.0, fmax(0.0, (y - ytop) / fmax(2.0, 0.2 * open_h)));
+                    shade = 0.64 + 0.22 * lid;
+                    const double di = hypot(x - ir_x, y - ir_y) / fmax(1e-9, ir_r);
+                    if (ir_r > 0 && di < 1.0) {
+                        /* the iris, its rim (the limbus) darker, in the lid's shadow too */
+                        const double limb = 0.78 + 0.22 * (1 - pow(di, 4));
+                        for (int c = 0; c < ch; c++) col[c] = ir_c[c] * limb * (shade / 0.86);
+                    } else {
+                        for (int c = 0; c < ch; c++) col[c] = shade * sum[c] / ns;
+                    }
                 }
                 for (int c = 0; c < ch; c++) {
-                    const double v = seen ? q[c] : shade * sum[c] / ns;
+                    const double v = seen ? q[c] : col[c];
                     o[c] = (uint8_t)lround(o[c] * (1 - cov) + v * cov);
                 }
                 touched++;

@@ -644,9 +644,8 @@ static int in_eye(const EfShape *s, int first, double r, double x, double y)
 
 /* Eyes open over a fixed eyeball: with the upper lids raised (FAP 19 = -300 IRISD, as in a
  * surprise), the pixels the neutral already showed (inside both openings, 1.5 px in) keep the
- * neutral's bytes (the iris is not stretched, as the warp alone stretched it), and the band the
- * lids uncover is the sclera's colour, brighter than the lid and lashes the neutral had there.
- * On 6 London faces. */
+ * neutral's bytes (the iris is not stretched, as the warp alone stretched it), and the lids
+ * uncover a band of eyeball. On 6 London faces. */
 static void test_eyes_open_over_a_fixed_eyeball(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
@@ -683,7 +682,8 @@ static void test_eyes_open_over_a_fixed_eyeball(void **state)
                 band ? band_out / band : 0, band ? band_in / band : 0);
         assert_true(same > 50);
         assert_true(band > 10);
-        assert_true(band_out / band > band_in / band + 10);
+        /* the band is not sclera throughout: over the iris it shows the iris' top
+         * (test_raised_lid_shows_the_iris_top checks both parts) */
         ef_image_free(out);
         ef_synth_renderer_free(r);
         ef_image_free(img);
@@ -850,6 +850,66 @@ static void test_teeth_follow_the_lip_arc(void **state)
     ef_image_free(img);
 }
 
+/* A raised upper lid shows the iris' top where it uncovers the iris, the white beside it: with
+ * FAP 19 = -300 (AU 5), the uncovered pixels (in the drawn opening, not the neutral's) within
+ * 0.08 eye widths of the neutral iris' column (the mean column of the darkest third of the
+ * neutral eye's pixels, found here independently) are darker by more than 15 luma than those
+ * farther than 0.21 eye widths from it (sclera: the iris' radius is 0.195 eye widths).
+ * Before, the whole uncovered band was sclera: a white line drawn over the iris. On 6 London
+ * faces. */
+static void test_raised_lid_shows_the_iris_top(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    int tested = 0;
+    for (int id = 1; id <= 8 && tested < 6; id++) {
+        EfShape pts;
+        EfImage *img;
+        EfSynthRenderer *r = london_renderer(data, id, &img, &pts);
+        if (!r) continue;
+        EfImage *out = ef_image_clone(img);
+        double f[12] = {0};
+        f[1] = -300;
+        assert_int_equal(ef_synth_renderer_fap(r, NULL, f, out, NULL), 0);
+        const EfShape *d = ef_synth_renderer_drawn_shape(r);
+        for (int e = 0; e < 2; e++) {
+            const int first = e ? 42 : 36;
+            const double ew = hypot(pts.x[first + 3] - pts.x[first], pts.y[first + 3] - pts.y[first]);
+            /* the neutral iris' column: luma histogram of the eye, the darkest third's mean x */
+            int hist[256] = {0}, n = 0;
+            for (int y = 0; y < img->height; y++)
+                for (int x = 0; x < img->width; x++)
+                    if (in_eye(&pts, first, 0, x, y)) hist[(int)lround(rect_luma(img, x, x, y, y))]++, n++;
+            int thr = 0, acc = 0;
+            while (thr < 255 && (acc += hist[thr]) < n / 3) thr++;
+            double sx = 0;
+            int nd = 0;
+            for (int y = 0; y < img->height; y++)
+                for (int x = 0; x < img->width; x++)
+                    if (in_eye(&pts, first, 0, x, y) && rect_luma(img, x, x, y, y) <= thr) sx += x, nd++;
+            assert_true(nd > 4);
+            const double ix = sx / nd;
+            double lc = 0, ls = 0, ln = 0;
+            int nc = 0, ns = 0;
+            for (int y = 0; y < img->height; y++)
+                for (int x = 0; x < img->width; x++) {
+                    if (!in_eye(d, first, 1.0, x, y) || in_eye(&pts, first, -1.0, x, y)) continue;
+                    const double l = rect_luma(out, x, x, y, y);
+                    if (fabs(x - ix) < 0.08 * ew) lc += l, nc++;
+                    else if (fabs(x - ix) > 0.21 * ew) ls += l, ln += rect_luma(img, x, x, y, y), ns++;
+                }
+            fprintf(stderr, "London %03d eye %d uncovered: over the iris luma %.0f (%d px), beside it %.0f (%d px; lid there %.0f)\n",
+                    id, e, nc ? lc / nc : 0, nc, ns ? ls / ns : 0, ns, ns ? ln / ns : 0);
+            assert_true(nc > 2 && ns >= 2);
+            assert_true(lc / nc < ls / ns - 15);
+        }
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+        tested++;
+    }
+    assert_true(tested >= 6);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -864,6 +924,7 @@ int main(void)
         cmocka_unit_test(test_eyes_open_over_a_fixed_eyeball),
         cmocka_unit_test(test_action_unit_cues_rise_with_their_faps),
         cmocka_unit_test(test_teeth_follow_the_lip_arc),
+        cmocka_unit_test(test_raised_lid_shows_the_iris_top),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
