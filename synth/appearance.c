@@ -259,7 +259,9 @@ static int build_glabella(EfRAppearance *a, Field *fd)
     return 0;
 }
 
-/* oblique wrinkles on the sides of the upper nose and across its root (AU 9) */
+/* oblique wrinkles on the sides of the upper nose and across its root (AU 9): deeper and wider
+ * than the forehead's fine lines (0.014 eye distances, log gain -0.32 at activation 1), as the
+ * FACS manual's strong AU 9 bunches the skin there */
 static int build_nose(EfRAppearance *a, Field *fd)
 {
     double s27, t27, s30, t30, s39, t39, s42, t42;
@@ -280,11 +282,11 @@ static int build_nose(EfRAppearance *a, Field *fd)
                 memcpy(st, r, sizeof r);
             }
             const double w[2] = {0.8 - 0.15 * j, 0.5};
-            add_crease(fd, &a->f, st, w, 2, 0.011, 0.2, 0.3);
+            add_crease(fd, &a->f, st, w, 2, 0.014, 0.32, 0.3);
         }
     const double st[6] = {s27 - 0.14, t27 + 0.02, s27, t27, s27 + 0.14, t27 + 0.02};
     const double w[3] = {0.6, 1.0, 0.6};
-    add_crease(fd, &a->f, st, w, 3, 0.012, 0.14, 0.3);
+    add_crease(fd, &a->f, st, w, 3, 0.014, 0.22, 0.3);
     return 0;
 }
 
