@@ -1,5 +1,6 @@
 #include "synth/mlpg.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -59,17 +60,76 @@ size_t ef_synth_mlpg_diag_scratch(int T, int D, const EfMlpgWindows *w)
     return (size_t)D * T * (diag_kd(T, maxl) + 2);
 }
 
+/* Solves the D independent SPD banded systems A_d x_d = b_d at once, the dimension innermost so
+ * that every row operation is a vector loop over d: ab[(t * (kd + 1) + j) * D + d] = A_d(t, t - j)
+ * for j = 0..kd (the lower band; j > t unused), b[t * D + d]; overwritten with the Cholesky
+ * factor L and the solution. The banded Cholesky of LAPACK's dpbtrf, row by row. LAPACKE_dpbsv
+ * did the same one dimension at a time: for bandwidth 2 its transposition, NaN checks and the
+ * level-2 BLAS calls of every row (dsyr on 2 x 2) cost more than the solve (docs/synthesis.md,
+ * "MLPG cost"). Returns 0 or EF_ERR_NUMERIC naming a non-positive pivot. */
+static int band_solve_multi(int T, int kd, int D, double *restrict ab, double *restrict b)
+{
+    const int w = kd + 1;
+    for (int t = 0; t < T; t++) {
+        double *row = ab + (size_t)t * w * D; /* row[j * D + d] = L(t, t - j) */
+        const int jt = kd < t ? kd : t;
+        for (int j = jt; j >= 1; j--) { /* L(t, t-j) = (A(t, t-j) - sum_m>j L(t, t-m) L(t-j, t-m)) / L(t-j, t-j) */
+            const double *up = ab + (size_t)(t - j) * w * D; /* row t - j: up[(m - j) * D + d] = L(t-j, t-m) */
+            double *restrict x = row + (size_t)j * D;
+            for (int m = j + 1; m <= jt; m++) {
+                const double *restrict a = row + (size_t)m * D, *restrict c = up + (size_t)(m - j) * D;
+                for (int d = 0; d < D; d++) x[d] -= a[d] * c[d];
+            }
+            for (int d = 0; d < D; d++) x[d] *= up[d]; /* the diagonal holds 1 / L(t-j, t-j) */
+        }
+        double *restrict dg = row;
+        for (int j = 1; j <= jt; j++) {
+            const double *restrict a = row + (size_t)j * D;
+            for (int d = 0; d < D; d++) dg[d] -= a[d] * a[d];
+        }
+        int bad = 0;
+        for (int d = 0; d < D; d++) bad |= !(dg[d] > 0 && dg[d] <= DBL_MAX);
+        if (bad)
+            for (int d = 0; d < D; d++)
+                if (!(dg[d] > 0 && dg[d] <= DBL_MAX))
+                    return ef_error_set(EF_ERR_NUMERIC,
+                                        "mlpg: static dimension %d: the system is not positive definite (row %d)", d, t);
+        for (int d = 0; d < D; d++) dg[d] = 1.0 / sqrt(dg[d]); /* kept inverted: the divisions become products */
+    }
+    for (int t = 0; t < T; t++) { /* L y = b */
+        const double *row = ab + (size_t)t * w * D;
+        double *restrict y = b + (size_t)t * D;
+        const int jt = kd < t ? kd : t;
+        for (int j = 1; j <= jt; j++) {
+            const double *restrict a = row + (size_t)j * D, *restrict yp = b + (size_t)(t - j) * D;
+            for (int d = 0; d < D; d++) y[d] -= a[d] * yp[d];
+        }
+        for (int d = 0; d < D; d++) y[d] *= row[d];
+    }
+    for (int t = T - 1; t >= 0; t--) { /* L^T x = y */
+        double *restrict x = b + (size_t)t * D;
+        const int jt = kd < T - 1 - t ? kd : T - 1 - t;
+        for (int j = 1; j <= jt; j++) {
+            /* a: L(t+j, t) */
+            const double *restrict a = ab + ((size_t)(t + j) * w + j) * D, *restrict xn = b + (size_t)(t + j) * D;
+            for (int d = 0; d < D; d++) x[d] -= a[d] * xn[d];
+        }
+        const double *dg = ab + (size_t)t * w * D;
+        for (int d = 0; d < D; d++) x[d] *= dg[d];
+    }
+    return 0;
+}
+
 int ef_synth_mlpg_diag_ws(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c,
                           double *scratch)
 {
     int maxl = 0, rc = mlpg_check(T, D, w, &maxl);
     if (rc) return rc;
-    const int kd = diag_kd(T, maxl);
+    const int kd = diag_kd(T, maxl), bw = kd + 1;
     const int od = w->n_win * D; /* augmented dimension */
-    const size_t bsz = (size_t)(kd + 1) * T;
-    double *ab = scratch;                     /* D bands of (kd+1) x T */
-    double *rhs = scratch + (size_t)D * bsz;  /* D right-hand sides of T */
-    memset(scratch, 0, (size_t)D * (bsz + T) * sizeof *scratch);
+    double *ab = scratch;                          /* T rows of (kd+1) bands of D */
+    double *rhs = scratch + (size_t)T * bw * D;    /* T x D right-hand sides */
+    memset(scratch, 0, (size_t)T * (bw + 1) * D * sizeof *scratch);
     /* indices and coefficients of one window row after clamping (duplicates merged): they
      * depend on (t, k) only, so every static dimension is updated from one computation */
     int idx[2 * EF_MLPG_MAX_HALF + 1];
@@ -78,27 +138,25 @@ int ef_synth_mlpg_diag_ws(int T, int D, const EfMlpgWindows *w, const double *pr
         for (int k = 0; k < w->n_win; k++) {
             const double *p = prec + (size_t)t * od + k * D;
             const double *pm = prec_mean + (size_t)t * od + k * D;
-            for (int d = 0; d < D; d++)
-                if (!(p[d] >= 0) || !isfinite(p[d]) || !isfinite(pm[d]))
-                    return ef_error_set(EF_ERR_NUMERIC, "mlpg: non-finite or negative precision at frame %d", t);
+            int bad = 0; /* one test of the frame's values (a vector loop) */
+            for (int d = 0; d < D; d++) bad |= !(p[d] >= 0 && p[d] <= DBL_MAX) | !(pm[d] >= -DBL_MAX && pm[d] <= DBL_MAX);
+            if (bad) return ef_error_set(EF_ERR_NUMERIC, "mlpg: non-finite or negative precision at frame %d", t);
             const int n = window_taps(w, k, t, T, idx, cf);
             for (int a = 0; a < n; a++) {
-                for (int d = 0; d < D; d++) rhs[(size_t)d * T + idx[a]] += cf[a] * pm[d];
+                double *restrict r = rhs + (size_t)idx[a] * D;
+                for (int d = 0; d < D; d++) r[d] += cf[a] * pm[d];
                 for (int b = 0; b < n; b++) {
-                    const int r = idx[a], q = idx[b];
-                    if (r < q) continue; /* lower band: row r >= column q */
-                    const size_t pos = (size_t)(r - q) * T + q;
+                    const int ro = idx[a], q = idx[b];
+                    if (ro < q) continue; /* lower band: row ro >= column q */
+                    double *restrict x = ab + ((size_t)ro * bw + (ro - q)) * D;
                     const double cc = cf[a] * cf[b];
-                    for (int d = 0; d < D; d++) ab[(size_t)d * bsz + pos] += p[d] * cc;
+                    for (int d = 0; d < D; d++) x[d] += p[d] * cc;
                 }
             }
         }
     }
-    for (int d = 0; d < D; d++) {
-        rc = ef_linalg_band_spd_solve(T, kd, ab + (size_t)d * bsz, 1, rhs + (size_t)d * T);
-        if (rc) return ef_error_prefix("mlpg: static dimension %d", d);
-        for (int t = 0; t < T; t++) c[(size_t)t * D + d] = rhs[(size_t)d * T + t];
-    }
+    if ((rc = band_solve_multi(T, kd, D, ab, rhs))) return rc;
+    memcpy(c, rhs, (size_t)T * D * sizeof *c);
     return 0;
 }
 

@@ -20,5 +20,6 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set_source_files_properties(estep_diag_v3.c PROPERTIES COMPILE_OPTIONS "${EF_ESTEP_FLAGS};-march=x86-64-v3")
 else()
   # one build for other architectures: the two names resolve to it
-  target_compile_definitions(ef_trainer PRIVATE ef_estep_diag_v4=ef_estep_diag_base ef_estep_diag_v3=ef_estep_diag_base)
+  target_compile_definitions(ef_trainer PRIVATE ef_estep_diag_v4=ef_estep_diag_base ef_estep_diag_v3=ef_estep_diag_base
+    ef_estep_diag_v4_fb4=ef_estep_diag_base_fb4 ef_estep_diag_v3_fb4=ef_estep_diag_base_fb4)
 endif()

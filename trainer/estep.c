@@ -260,17 +260,30 @@ static EfDiag *diag_new(const EfSsdbn *m)
 
 /* The diagonal kernel for this CPU: AVX-512, AVX2 + FMA, or the base instruction set. */
 typedef int (*DiagFn)(const EfSsdbn *, const EfDiag *, const EfSsdbnSeq *, EfEstepWork *, EfSsdbnAcc *);
+typedef int (*Fb4Fn)(const EfSsdbn *, const double *, double, double, int, double *, double *, double *, double *);
 static DiagFn g_diag;
+static Fb4Fn g_fb4;
 static pthread_once_t g_diag_once = PTHREAD_ONCE_INIT;
 static void diag_pick(void)
 {
     g_diag = ef_estep_diag_base;
+    g_fb4 = ef_estep_diag_base_fb4;
 #if defined(EF_ESTEP_X86) && (defined(__GNUC__) || defined(__clang__))
-    if (ef_estep_isa_available(3))
+    if (ef_estep_isa_available(3)) {
         g_diag = ef_estep_diag_v4;
-    else if (ef_estep_isa_available(2))
+        g_fb4 = ef_estep_diag_v4_fb4;
+    } else if (ef_estep_isa_available(2)) {
         g_diag = ef_estep_diag_v3;
+        g_fb4 = ef_estep_diag_v3_fb4;
+    }
 #endif
+}
+
+int ef_estep_fb4(const EfSsdbn *m, const double *E, double offs, double cut_err, int T, double *gamma, double *stay,
+                 double *logp, double *work)
+{
+    pthread_once(&g_diag_once, diag_pick);
+    return g_fb4(m, E, offs, cut_err, T, gamma, stay, logp, work);
 }
 
 int ef_estep_isa = 0;

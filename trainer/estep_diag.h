@@ -300,14 +300,17 @@ EF_INLINE void hsum2(vd4 a, vd4 b, double *sa, double *sb)
  * an exact 0 and no error. So most sequences pay for no bound at all; the checks and the rules
  * of handing over are those of every frame all the same (a factor common to a frame's states
  * is no error: infer.c). */
-/* (not inlined: its own register allocation makes it faster) */
-static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E, double offs, double cut_err,
-                                               int T, double *gamma, double *stay_acc, double *logp, double *work)
+EF_INLINE int fb_chain4_n(const EfSsdbn *m, const double *E, double offs, double cut_err, int T, double *gamma,
+                          double *stay_acc, double *logp, double *work, const int BD)
 {
     const vd4 zero = vset4(0.0), cut = vset4(cut_err), dmin = vset4(FB_DBL_MIN), sub = vset4(FB_SUB_ERR);
-    const vd4 st = {m->aii[0], m->aii[1], m->aii[2], 1.0};
-    const vd4 up = {1.0 - m->aii[0], 1.0 - m->aii[1], 1.0 - m->aii[2], 0.0}; /* i -> i+1 */
-    const vd4 inu = VSHR(up);                                                 /* into j from j-1 */
+    const double *a = m->aii, *dw = m->adown;
+    /* stay, i -> i+1, i -> i-1 (BD: the chain that goes back; the numbers of infer.c's chain_probs) */
+    const vd4 st = {a[0], a[1], a[2], BD ? a[3] : 1.0};
+    const vd4 up = BD ? (vd4){1.0 - a[0] - dw[0], 1.0 - a[1] - dw[1], 1.0 - a[2] - dw[2], 0.0}
+                      : (vd4){1.0 - a[0], 1.0 - a[1], 1.0 - a[2], 0.0};
+    const vd4 dn = BD ? (vd4){0.0, dw[1], dw[2], dw[3]} : zero;
+    const vd4 inu = VSHR(up), ind = VSHL(dn); /* into j from j-1, from j+1 */
     const vl4 lane = {0, 1, 2, 3};
     double *EA = work, *ics = work + (size_t)T * 4; /* the bounds; 1 / the scale factor of each frame */
     vd4 cur = zero, ea = zero;
@@ -321,6 +324,7 @@ static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E
             nxt = (vd4){e[0], 0.0, 0.0, 0.0};
         else {
             v = cur * st + VSHR(cur) * inu;
+            if (BD) v += VSHL(cur) * ind;
             nxt = v * e;
         }
         const vl4 reach = (vl4)(lane <= (vl4){t, t, t, t}); /* state j is reachable from frame j on */
@@ -328,6 +332,7 @@ static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E
         if (t0 < T) {
             if (t > 0) {
                 w = ea * st + VSHR(ea) * inu;
+                if (BD) w += VSHL(ea) * ind;
                 en = vsel4(e > zero, w * e, (v + w) * cut);
             }
         }
@@ -375,7 +380,8 @@ static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E
             const vd4 inv = vset4(ics[t + 1]), bn = b; /* bn: beta_{t+1} */
             const vd4 f = e * bn;
             if (!bounded && vany((e <= zero) & (bn > zero))) bounded = 1; /* a cut emission with mass */
-            const vd4 v = st * f + up * VSHL(f);
+            vd4 v = st * f + up * VSHL(f);
+            if (BD) v += dn * VSHR(f);
             b = v * inv;
             /* state i can reach the last state from frame t when 3 - i <= T - 1 - t */
             const long long left = T - 1 - t;
@@ -384,7 +390,9 @@ static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E
             const vl4 low = (vl4)(b < dmin) & reach;
             if (!bounded && vany(low)) bounded = 1;
             if (bounded) {
-                const vd4 ef = vsel4(e > zero, e * eb, (bn + eb) * cut), w = st * ef + up * VSHL(ef);
+                const vd4 ef = vsel4(e > zero, e * eb, (bn + eb) * cut);
+                vd4 w = st * ef + up * VSHL(ef);
+                if (BD) w += dn * VSHR(ef);
                 eb = w * inv + vsel4(low, sub, zero);
             }
             if (!vall((vl4)(b <= vset4(FB_MAX_BETA)))) return 1; /* also for NaN */
@@ -399,9 +407,33 @@ static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E
         __builtin_memcpy(gamma + (size_t)t * 4, &g, sizeof g);
         if (t < T - 1) xacc += xs * inv;
     }
-    for (int i = 0; i < 4; i++) stay_acc[i] += xacc[i];
+    if (stay_acc)
+        for (int i = 0; i < 4; i++) stay_acc[i] += xacc[i];
     if (t0 < T || bounded) __atomic_add_fetch(&ef_estep_bounded, 1, __ATOMIC_RELAXED);
     return 0;
+}
+
+/* The two chains, each its own function (its own register allocation makes it faster). */
+static __attribute__((noinline)) int fb_chain4(const EfSsdbn *m, const double *E, double offs, double cut_err,
+                                               int T, double *gamma, double *stay_acc, double *logp, double *work)
+{
+    return fb_chain4_n(m, E, offs, cut_err, T, gamma, stay_acc, logp, work, 0);
+}
+static __attribute__((noinline)) int fb_chain4_bd(const EfSsdbn *m, const double *E, double offs, double cut_err,
+                                                  int T, double *gamma, double *stay_acc, double *logp, double *work)
+{
+    return fb_chain4_n(m, E, offs, cut_err, T, gamma, stay_acc, logp, work, 1);
+}
+
+/* fb_chain4 for ef_ssdbn_fb_scaled (infer.c: the posteriors of the 4-state chain from log
+ * emissions, turned into E and offs there); stay_acc may be NULL. */
+#define EF_CAT_(a, b) a##b
+#define EF_CAT(a, b) EF_CAT_(a, b)
+int EF_CAT(EF_ESTEP_DIAG, _fb4)(const EfSsdbn *m, const double *E, double offs, double cut_err, int T, double *gamma,
+                                double *stay_acc, double *logp, double *work)
+{
+    return m->bidir ? fb_chain4_bd(m, E, offs, cut_err, T, gamma, stay_acc, logp, work)
+                    : fb_chain4(m, E, offs, cut_err, T, gamma, stay_acc, logp, work);
 }
 
 /* E-step of one sequence on the diagonal path. Returns 0, 1 (nothing added: run the general

@@ -51,6 +51,13 @@ size_t ef_estep_stream_doubles(const EfSsdbn *m, int k);
 int ef_estep_diag_v4(const EfSsdbn *m, const EfDiag *dm, const EfSsdbnSeq *q, EfEstepWork *w, EfSsdbnAcc *a);
 int ef_estep_diag_v3(const EfSsdbn *m, const EfDiag *dm, const EfSsdbnSeq *q, EfEstepWork *w, EfSsdbnAcc *a);
 int ef_estep_diag_base(const EfSsdbn *m, const EfDiag *dm, const EfSsdbnSeq *q, EfEstepWork *w, EfSsdbnAcc *a);
+/* The 4-state chain's forward-backward of each build (ef_estep_fb4 picks one). */
+int ef_estep_diag_v4_fb4(const EfSsdbn *m, const double *E, double offs, double cut_err, int T, double *gamma,
+                         double *stay, double *logp, double *work);
+int ef_estep_diag_v3_fb4(const EfSsdbn *m, const double *E, double offs, double cut_err, int T, double *gamma,
+                         double *stay, double *logp, double *work);
+int ef_estep_diag_base_fb4(const EfSsdbn *m, const double *E, double offs, double cut_err, int T, double *gamma,
+                           double *stay, double *logp, double *work);
 
 /* For tests and benchmarks: 0 picks the build for this CPU; 1 base, 2 AVX2 + FMA, 3 AVX-512
  * (only if ef_estep_isa_available says the CPU has it). Not thread-safe to change while an

@@ -452,6 +452,25 @@ static inline __attribute__((always_inline)) int fb_scaled_n(const EfSsdbn *m, c
 EF_SSDBN_HOT int ef_ssdbn_fb_scaled(const EfSsdbn *m, const double *ll, const double *Ein, const double *off,
                                     double cut_err, int T, double *gamma, double *stay_acc, double *logp, double *work)
 {
+    if (m->S == 4 && ll && gamma && (m->bidir || T >= 4)) {
+        /* the default model's posteriors (either chain): the E-step's vectorised chain
+         * (estep_diag.h) on the emissions relative to each frame's largest */
+        const int bad = check_emissions(ll, T, 4);
+        if (bad) return bad;
+        double offs = 0.0, *E = work;
+        for (int t = 0; t < T; t++) {
+            const double *l = ll + (size_t)t * 4;
+            double mx = l[0] > l[1] ? l[0] : l[1], m2 = l[2] > l[3] ? l[2] : l[3];
+            mx = mx > m2 ? mx : m2;
+            if (!isfinite(mx)) return 1;
+            offs += mx;
+            for (int j = 0; j < 4; j++) {
+                const double d = l[j] - mx;
+                E[(size_t)t * 4 + j] = d > -700.0 ? ef_ssdbn_exp(d) : 0.0;
+            }
+        }
+        return ef_estep_fb4(m, E, offs, FB_CUT_ERR, T, gamma, stay_acc, logp, work + (size_t)T * 4);
+    }
     if (m->S == 4 && !m->bidir) /* the default model */
         return fb_scaled_n(m, ll, Ein, off, cut_err, T, gamma, stay_acc, logp, work, 4, 0);
     if (!m->bidir) return fb_scaled_n(m, ll, Ein, off, cut_err, T, gamma, stay_acc, logp, work, m->S, 0);
@@ -586,6 +605,7 @@ int ef_ssdbn_viterbi_ll(const EfSsdbn *m, const double *ll, int T, int *path, do
 typedef struct {
     double score;
     int prev;   /* index into the previous frame's token array (state*N + rank), -1 at t = 0 */
+    int state;  /* this token's state (no division by N in the backtracking) */
 } Tok;
 
 int ef_ssdbn_nbest_ll(const EfSsdbn *m, const double *ll, int T, int n_best, int *paths, double *scores, int *n_found)
@@ -604,13 +624,15 @@ int ef_ssdbn_nbest_ll(const EfSsdbn *m, const double *ll, int T, int n_best, int
     size_t per = (size_t)S * N;
     Tok *tok = ef_malloc_array((size_t)T * per, sizeof(Tok));
     int *cnt = ef_calloc((size_t)T * S, sizeof(int));
+    int *fin = ef_malloc_array((size_t)N, sizeof(int));
     int rc = 0;
-    if (!tok || !cnt) {
+    if (!tok || !cnt || !fin) {
         rc = EF_ERR_NOMEM;
         goto done;
     }
     tok[0].score = ll[0];
     tok[0].prev = -1;
+    tok[0].state = 0;
     cnt[0] = 1;
     for (int t = 1; t < T; t++) {
         const Tok *pt = tok + (size_t)(t - 1) * per;
@@ -619,25 +641,24 @@ int ef_ssdbn_nbest_ll(const EfSsdbn *m, const double *ll, int T, int n_best, int
         int *cc = cnt + (size_t)t * S;
         const double *l = ll + (size_t)t * S;
         for (int j = 0; j < S; j++) {
-            /* merge two sorted lists: stay (from j) and move (from j-1) */
-            int a = 0, b = 0, na = pc[j], nb = j > 0 ? pc[j - 1] : 0, k = 0;
+            /* merge two sorted lists: stay (from j) and move (from j-1), the choice of each step
+             * without a branch (it is a coin flip for the predictor) */
+            const int na = pc[j], nb = j > 0 ? pc[j - 1] : 0, kmax = na + nb < N ? na + nb : N;
             const Tok *A = pt + (size_t)j * N, *B = j > 0 ? pt + (size_t)(j - 1) * N : NULL;
-            while (k < N && (a < na || b < nb)) {
-                double sa = a < na ? A[a].score + la[j] : -INFINITY;
-                double sb = b < nb ? B[b].score + lb[j - 1] : -INFINITY;
-                int takea = a < na && (b >= nb || sa >= sb);
-                Tok *o = &ct[(size_t)j * N + k];
-                if (takea) {
-                    o->score = sa + l[j];
-                    o->prev = j * N + a;
-                    a++;
-                } else {
-                    o->score = sb + l[j];
-                    o->prev = (j - 1) * N + b;
-                    b++;
-                }
-                if (o->score == -INFINITY) break; /* impossible continuation */
-                k++;
+            const double laj = la[j], lbj = j > 0 ? lb[j - 1] : 0.0, lj = l[j];
+            const int ia = j * N, ib = (j - 1) * N;
+            Tok *o = ct + (size_t)j * N;
+            int a = 0, b = 0, k = 0;
+            for (; k < kmax; k++) {
+                const double sa = a < na ? A[a].score + laj : -INFINITY;
+                const double sb = b < nb ? B[b].score + lbj : -INFINITY;
+                const int takea = sa >= sb; /* ties: stay (a past its end has -inf and loses, or ends it) */
+                o[k].score = (takea ? sa : sb) + lj;
+                o[k].prev = takea ? ia + a : ib + b;
+                o[k].state = j;
+                a += takea;
+                b += !takea;
+                if (o[k].score == -INFINITY) break; /* impossible continuation (not counted) */
             }
             cc[j] = k;
         }
@@ -657,15 +678,20 @@ int ef_ssdbn_nbest_ll(const EfSsdbn *m, const double *ll, int T, int n_best, int
                 bs = lt[(size_t)j * N + pos[j]].score;
             }
         if (bj < 0) break;
-        int idx = bj * N + pos[bj];
+        fin[found] = bj * N + pos[bj]; /* the final tokens' indices */
         pos[bj]++;
         scores[found] = bs;
-        int *p = paths + (size_t)found * T;
-        for (int t = T - 1; t >= 0; t--) {
-            p[t] = idx / N;
-            idx = tok[(size_t)t * per + idx].prev;
-        }
         found++;
+    }
+    /* the paths back from their final tokens, all at once frame by frame: N independent chains
+     * of loads instead of one after another */
+    for (int t = T - 1; t >= 0 && found > 0; t--) {
+        const Tok *tt = tok + (size_t)t * per;
+        for (int f = 0; f < found; f++) {
+            const Tok *k = tt + fin[f];
+            paths[(size_t)f * T + t] = k->state;
+            fin[f] = k->prev;
+        }
     }
     if (found == 0) {
         rc = ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
@@ -675,6 +701,7 @@ int ef_ssdbn_nbest_ll(const EfSsdbn *m, const double *ll, int T, int n_best, int
 done:
     free(tok);
     free(cnt);
+    free(fin);
     return rc;
 }
 

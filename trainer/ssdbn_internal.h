@@ -141,6 +141,13 @@ int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, d
  * underflow could matter: use the log domain) or an error (no allowed path; NaN/+inf in ll). */
 int ef_ssdbn_fb_scaled(const EfSsdbn *m, const double *ll, const double *E, const double *off, double cut_err, int T,
                        double *gamma, double *stay, double *logp, double *work);
+/* The scaled forward-backward of the 4-state left-to-right chain, its states in one vector
+ * (trainer/estep_diag.h, the build for this CPU): emissions E (T x 4) relative to exp(off_t),
+ * offs = sum_t off_t, cut_err the bound of a cut (0) emission; gamma (T x 4, required) the
+ * posteriors, stay (or NULL) += the stay posteriors, log p; work 5T doubles. The same rules as
+ * ef_ssdbn_fb_scaled: 0, or 1 (hand over to the log domain). */
+int ef_estep_fb4(const EfSsdbn *m, const double *E, double offs, double cut_err, int T, double *gamma, double *stay,
+                 double *logp, double *work);
 /* State posteriors from log alpha/beta, normalised per frame (exact sum 1 even when rounding
  * over 1e5 frames moves alpha+beta-logp); lnorm[t] (may be NULL) = log sum_s alpha+beta,
  * log p(O) up to rounding. gamma may alias neither alpha nor beta. */
