@@ -5,4 +5,5 @@ ef_module(ef_synth
     mlpg.c synth.c online.c segment.c run.c render.c render_mesh.c render_mouth.c appearance.c appearance_smile.c
   LIBS ef_core ef_trainer ef_fapgen ef_adapters_cv)
 # MLPG's band build and solve are loops over the static dimensions that vectorise at -O3
-set_source_files_properties(mlpg.c PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")
+# (and no errno from sqrt, so the square roots of its Cholesky factor vectorise too)
+set_source_files_properties(mlpg.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno;$<$<NOT:$<CONFIG:Debug>>:-O3>")

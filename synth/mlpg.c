@@ -8,6 +8,7 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/linalg.h"
+#include "core/obs.h"
 
 void ef_synth_mlpg_default_windows(EfMlpgWindows *w, int n_win)
 {
@@ -30,6 +31,15 @@ void ef_synth_mlpg_default_windows(EfMlpgWindows *w, int n_win)
         w->coef[2][2] = 1.0;
     }
 }
+
+/* The diagonal solve is vector loops over the static dimensions: built for AVX-512, AVX2 and the
+ * base instruction set, picked at load time (as trainer/ssdbn_internal.h's EF_SSDBN_HOT); with
+ * -fno-math-errno (synth/CMakeLists.txt) its square roots vectorise too. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(EF_NO_CLONES)
+#define MLPG_HOT __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define MLPG_HOT
+#endif
 
 static int clampi(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
 static int window_taps(const EfMlpgWindows *w, int k, int t, int T, int *idx, double *cf);
@@ -60,6 +70,65 @@ size_t ef_synth_mlpg_diag_scratch(int T, int D, const EfMlpgWindows *w)
     return (size_t)D * T * (diag_kd(T, maxl) + 2);
 }
 
+/* x[d] += c * y[d] for d < D: for the 12 FAPs one 8-lane and one 4-lane vector (gcc 12 left the
+ * loop of a constant 12 partly scalar), the same operation per element. */
+typedef double MlpgV8 __attribute__((vector_size(64)));
+typedef double MlpgV4 __attribute__((vector_size(32)));
+static inline __attribute__((always_inline)) void axpy_d(double *restrict x, const double *restrict y, double c,
+                                                         const int D)
+{
+    if (D == 12) {
+        MlpgV8 x8, y8;
+        MlpgV4 x4, y4;
+        __builtin_memcpy(&x8, x, sizeof x8);
+        __builtin_memcpy(&y8, y, sizeof y8);
+        __builtin_memcpy(&x4, x + 8, sizeof x4);
+        __builtin_memcpy(&y4, y + 8, sizeof y4);
+        x8 += y8 * c;
+        x4 += y4 * c;
+        __builtin_memcpy(x, &x8, sizeof x8);
+        __builtin_memcpy(x + 8, &x4, sizeof x4);
+    } else
+        for (int d = 0; d < D; d++) x[d] += c * y[d];
+}
+
+/* x[d] -= a[d] * c[d] and x[d] *= a[d], the same way */
+static inline __attribute__((always_inline)) void submul_d(double *restrict x, const double *restrict a,
+                                                           const double *restrict c, const int D)
+{
+    if (D == 12) {
+        MlpgV8 x8, a8, c8;
+        MlpgV4 x4, a4, c4;
+        __builtin_memcpy(&x8, x, sizeof x8);
+        __builtin_memcpy(&a8, a, sizeof a8);
+        __builtin_memcpy(&c8, c, sizeof c8);
+        __builtin_memcpy(&x4, x + 8, sizeof x4);
+        __builtin_memcpy(&a4, a + 8, sizeof a4);
+        __builtin_memcpy(&c4, c + 8, sizeof c4);
+        x8 -= a8 * c8;
+        x4 -= a4 * c4;
+        __builtin_memcpy(x, &x8, sizeof x8);
+        __builtin_memcpy(x + 8, &x4, sizeof x4);
+    } else
+        for (int d = 0; d < D; d++) x[d] -= a[d] * c[d];
+}
+static inline __attribute__((always_inline)) void mul_d(double *restrict x, const double *restrict a, const int D)
+{
+    if (D == 12) {
+        MlpgV8 x8, a8;
+        MlpgV4 x4, a4;
+        __builtin_memcpy(&x8, x, sizeof x8);
+        __builtin_memcpy(&a8, a, sizeof a8);
+        __builtin_memcpy(&x4, x + 8, sizeof x4);
+        __builtin_memcpy(&a4, a + 8, sizeof a4);
+        x8 *= a8;
+        x4 *= a4;
+        __builtin_memcpy(x, &x8, sizeof x8);
+        __builtin_memcpy(x + 8, &x4, sizeof x4);
+    } else
+        for (int d = 0; d < D; d++) x[d] *= a[d];
+}
+
 /* Solves the D independent SPD banded systems A_d x_d = b_d at once, the dimension innermost so
  * that every row operation is a vector loop over d: ab[(t * (kd + 1) + j) * D + d] = A_d(t, t - j)
  * for j = 0..kd (the lower band; j > t unused), b[t * D + d]; overwritten with the Cholesky
@@ -67,7 +136,8 @@ size_t ef_synth_mlpg_diag_scratch(int T, int D, const EfMlpgWindows *w)
  * did the same one dimension at a time: for bandwidth 2 its transposition, NaN checks and the
  * level-2 BLAS calls of every row (dsyr on 2 x 2) cost more than the solve (docs/synthesis.md,
  * "MLPG cost"). Returns 0 or EF_ERR_NUMERIC naming a non-positive pivot. */
-static int band_solve_multi(int T, int kd, int D, double *restrict ab, double *restrict b)
+static inline __attribute__((always_inline)) int band_solve_multi(int T, int kd, int D, double *restrict ab,
+                                                                   double *restrict b)
 {
     const int w = kd + 1;
     for (int t = 0; t < T; t++) {
@@ -78,23 +148,26 @@ static int band_solve_multi(int T, int kd, int D, double *restrict ab, double *r
             double *restrict x = row + (size_t)j * D;
             for (int m = j + 1; m <= jt; m++) {
                 const double *restrict a = row + (size_t)m * D, *restrict c = up + (size_t)(m - j) * D;
-                for (int d = 0; d < D; d++) x[d] -= a[d] * c[d];
+                submul_d(x, a, c, D);
             }
-            for (int d = 0; d < D; d++) x[d] *= up[d]; /* the diagonal holds 1 / L(t-j, t-j) */
+            mul_d(x, up, D); /* the diagonal holds 1 / L(t-j, t-j) */
         }
         double *restrict dg = row;
         for (int j = 1; j <= jt; j++) {
             const double *restrict a = row + (size_t)j * D;
-            for (int d = 0; d < D; d++) dg[d] -= a[d] * a[d];
+            submul_d(dg, a, a, D);
         }
         int bad = 0;
-        for (int d = 0; d < D; d++) bad |= !(dg[d] > 0 && dg[d] <= DBL_MAX);
+        for (int d = 0; d < D; d++) bad |= (dg[d] <= 0) | !(dg[d] <= DBL_MAX);
         if (bad)
             for (int d = 0; d < D; d++)
                 if (!(dg[d] > 0 && dg[d] <= DBL_MAX))
                     return ef_error_set(EF_ERR_NUMERIC,
                                         "mlpg: static dimension %d: the system is not positive definite (row %d)", d, t);
-        for (int d = 0; d < D; d++) dg[d] = 1.0 / sqrt(dg[d]); /* kept inverted: the divisions become products */
+        /* kept inverted: the divisions become products (not unrolled first, or gcc 12 leaves the
+         * 12 square roots of the FAPs' build scalar) */
+#pragma GCC unroll 1
+        for (int d = 0; d < D; d++) dg[d] = 1.0 / sqrt(dg[d]);
     }
     for (int t = 0; t < T; t++) { /* L y = b */
         const double *row = ab + (size_t)t * w * D;
@@ -102,9 +175,9 @@ static int band_solve_multi(int T, int kd, int D, double *restrict ab, double *r
         const int jt = kd < t ? kd : t;
         for (int j = 1; j <= jt; j++) {
             const double *restrict a = row + (size_t)j * D, *restrict yp = b + (size_t)(t - j) * D;
-            for (int d = 0; d < D; d++) y[d] -= a[d] * yp[d];
+            submul_d(y, a, yp, D);
         }
-        for (int d = 0; d < D; d++) y[d] *= row[d];
+        mul_d(y, row, D);
     }
     for (int t = T - 1; t >= 0; t--) { /* L^T x = y */
         double *restrict x = b + (size_t)t * D;
@@ -112,52 +185,88 @@ static int band_solve_multi(int T, int kd, int D, double *restrict ab, double *r
         for (int j = 1; j <= jt; j++) {
             /* a: L(t+j, t) */
             const double *restrict a = ab + ((size_t)(t + j) * w + j) * D, *restrict xn = b + (size_t)(t + j) * D;
-            for (int d = 0; d < D; d++) x[d] -= a[d] * xn[d];
+            submul_d(x, a, xn, D);
         }
         const double *dg = ab + (size_t)t * w * D;
-        for (int d = 0; d < D; d++) x[d] *= dg[d];
+        mul_d(x, dg, D);
     }
     return 0;
 }
 
-int ef_synth_mlpg_diag_ws(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c,
-                          double *scratch)
+/* The body of ef_synth_mlpg_diag_ws, D a compile-time constant for the 12 FAPs (the loops over
+ * the dimensions then have no loop control: 12 = 8 + 4 lanes). The values are checked. */
+static inline __attribute__((always_inline)) int mlpg_diag_body(int T, const int D, int maxl, const EfMlpgWindows *w,
+                                                                const double *prec, const double *prec_mean,
+                                                                double *c, double *scratch)
 {
-    int maxl = 0, rc = mlpg_check(T, D, w, &maxl);
-    if (rc) return rc;
     const int kd = diag_kd(T, maxl), bw = kd + 1;
     const int od = w->n_win * D; /* augmented dimension */
-    double *ab = scratch;                          /* T rows of (kd+1) bands of D */
-    double *rhs = scratch + (size_t)T * bw * D;    /* T x D right-hand sides */
-    memset(scratch, 0, (size_t)T * (bw + 1) * D * sizeof *scratch);
+    double *ab = scratch;        /* T rows of (kd+1) bands of D */
+    double *rhs = c;             /* T x D right-hand sides, solved in place */
+    memset(ab, 0, (size_t)T * bw * D * sizeof *ab);
+    memset(rhs, 0, (size_t)T * D * sizeof *rhs);
     /* indices and coefficients of one window row after clamping (duplicates merged): they
-     * depend on (t, k) only, so every static dimension is updated from one computation */
-    int idx[2 * EF_MLPG_MAX_HALF + 1];
-    double cf[2 * EF_MLPG_MAX_HALF + 1];
+     * depend on (t, k) only, so every static dimension is updated from one computation; away
+     * from the ends (maxl <= t < T - maxl) they are the window's own, computed once */
+    int idx[2 * EF_MLPG_MAX_HALF + 1], in_off[EF_MLPG_MAX_WIN][2 * EF_MLPG_MAX_HALF + 1], in_n[EF_MLPG_MAX_WIN];
+    double cf[2 * EF_MLPG_MAX_HALF + 1], in_cf[EF_MLPG_MAX_WIN][2 * EF_MLPG_MAX_HALF + 1];
+    for (int k = 0; k < w->n_win; k++) {
+        in_n[k] = 0;
+        for (int tau = -w->half[k]; tau <= w->half[k]; tau++) {
+            const double a = w->coef[k][tau + w->half[k]];
+            if (a == 0.0) continue;
+            in_off[k][in_n[k]] = tau;
+            in_cf[k][in_n[k]++] = a;
+        }
+    }
     for (int t = 0; t < T; t++) {
+        const int inner = t >= maxl && t < T - maxl;
         for (int k = 0; k < w->n_win; k++) {
-            const double *p = prec + (size_t)t * od + k * D;
-            const double *pm = prec_mean + (size_t)t * od + k * D;
-            int bad = 0; /* one test of the frame's values (a vector loop) */
-            for (int d = 0; d < D; d++) bad |= !(p[d] >= 0 && p[d] <= DBL_MAX) | !(pm[d] >= -DBL_MAX && pm[d] <= DBL_MAX);
-            if (bad) return ef_error_set(EF_ERR_NUMERIC, "mlpg: non-finite or negative precision at frame %d", t);
-            const int n = window_taps(w, k, t, T, idx, cf);
+            const double *restrict p = prec + (size_t)t * od + k * D;
+            const double *restrict pm = prec_mean + (size_t)t * od + k * D;
+            int n;
+            if (inner) {
+                n = in_n[k];
+                for (int a = 0; a < n; a++) {
+                    idx[a] = t + in_off[k][a];
+                    cf[a] = in_cf[k][a];
+                }
+            } else
+                n = window_taps(w, k, t, T, idx, cf);
             for (int a = 0; a < n; a++) {
                 double *restrict r = rhs + (size_t)idx[a] * D;
-                for (int d = 0; d < D; d++) r[d] += cf[a] * pm[d];
+                const double ca = cf[a];
+                axpy_d(r, pm, ca, D);
                 for (int b = 0; b < n; b++) {
                     const int ro = idx[a], q = idx[b];
                     if (ro < q) continue; /* lower band: row ro >= column q */
                     double *restrict x = ab + ((size_t)ro * bw + (ro - q)) * D;
-                    const double cc = cf[a] * cf[b];
-                    for (int d = 0; d < D; d++) x[d] += p[d] * cc;
+                    const double cc = ca * cf[b];
+                    axpy_d(x, p, cc, D);
                 }
             }
         }
     }
-    if ((rc = band_solve_multi(T, kd, D, ab, rhs))) return rc;
-    memcpy(c, rhs, (size_t)T * D * sizeof *c);
-    return 0;
+    return band_solve_multi(T, kd, D, ab, rhs);
+}
+
+MLPG_HOT int ef_synth_mlpg_diag_ws(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean,
+                                   double *c, double *scratch)
+{
+    int maxl = 0, rc = mlpg_check(T, D, w, &maxl);
+    if (rc) return rc;
+    /* the values first, in one vector loop (then the frame of the first bad one) */
+    const size_t nv = (size_t)T * w->n_win * D;
+    int ok = 1;
+    for (size_t i = 0; i < nv; i++)
+        ok &= (prec[i] >= 0) & (prec[i] <= DBL_MAX) & (prec_mean[i] >= -DBL_MAX) & (prec_mean[i] <= DBL_MAX);
+    if (!ok)
+        for (size_t i = 0; i < nv; i++)
+            if (!(prec[i] >= 0 && prec[i] <= DBL_MAX && prec_mean[i] >= -DBL_MAX && prec_mean[i] <= DBL_MAX))
+                return ef_error_set(EF_ERR_NUMERIC, "mlpg: non-finite or negative precision at frame %d",
+                                    (int)(i / ((size_t)w->n_win * D)));
+    if (D == EF_OBS_NFAP) return mlpg_diag_body(T, EF_OBS_NFAP, maxl, w, prec, prec_mean, c, scratch);
+    return mlpg_diag_body(T, D, maxl, w, prec, prec_mean, c, scratch);
 }
 
 int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c)

@@ -112,6 +112,26 @@ static void test_mlpg_equals_dense_normal_equations(void **state)
             free(cd);
         }
     }
+    /* D = 12 (the FAPs: mlpg.c's own vector build), values from a formula so that the random
+     * stream of the tests after this one is unchanged */
+    {
+        const int T = 30, D = 12, od = 3 * D;
+        EfMlpgWindows w;
+        ef_synth_mlpg_default_windows(&w, 3);
+        double *prec = malloc(sizeof(double) * T * od), *pm = malloc(sizeof(double) * T * od);
+        double *c = malloc(sizeof(double) * T * D), *cd = malloc(sizeof(double) * T * D);
+        for (int i = 0; i < T * od; i++) {
+            prec[i] = 0.2 + 3 * fabs(sin(1.7 * i + 0.3));
+            pm[i] = prec[i] * 5 * sin(0.37 * i);
+        }
+        assert_int_equal(ef_synth_mlpg_diag(T, D, &w, prec, pm, c), 0);
+        dense_mlpg(T, D, &w, prec, pm, cd);
+        for (int i = 0; i < T * D; i++) assert_true(fabs(c[i] - cd[i]) < 1e-9 * (1 + fabs(cd[i])));
+        free(prec);
+        free(pm);
+        free(c);
+        free(cd);
+    }
 }
 
 /* Full per-frame precision matrices: the block-banded MLPG against the dense normal equations

@@ -35,6 +35,52 @@ static inline double lae3(double a, double b, double c)
 }
 
 
+/* q[g] = sum_d ((x_d - mu_dg) * iv_dg)^2 for NG = 8 or 16 Gaussians of the transposed layout
+ * (row stride G) in 8-lane vectors whose sums stay in registers over d (the loop over a run-time
+ * G stored and reloaded each sum per dimension: a chain through memory); the same operations in
+ * the same order as diag_quad_n, so the same bits. */
+typedef double EfV8d __attribute__((vector_size(64)));
+static inline __attribute__((always_inline)) void diag_quad(const double *restrict xt, const double *restrict mt,
+                                                            const double *restrict it, int D, int G, const int NG,
+                                                            double *restrict q)
+{
+    EfV8d a0 = {0}, a1 = {0};
+    for (int d = 0; d < D; d++) {
+        const EfV8d xd = {xt[d], xt[d], xt[d], xt[d], xt[d], xt[d], xt[d], xt[d]};
+        const double *mu = mt + (size_t)d * G, *iv = it + (size_t)d * G;
+        EfV8d m0, i0;
+        __builtin_memcpy(&m0, mu, sizeof m0);
+        __builtin_memcpy(&i0, iv, sizeof i0);
+        const EfV8d z0 = (xd - m0) * i0;
+        a0 += z0 * z0;
+        if (NG == 16) {
+            EfV8d m1, i1;
+            __builtin_memcpy(&m1, mu + 8, sizeof m1);
+            __builtin_memcpy(&i1, iv + 8, sizeof i1);
+            const EfV8d z1 = (xd - m1) * i1;
+            a1 += z1 * z1;
+        }
+    }
+    __builtin_memcpy(q, &a0, sizeof a0);
+    if (NG == 16) __builtin_memcpy(q + 8, &a1, sizeof a1);
+}
+
+/* diag_quad for any n Gaussians (the sums in memory) */
+static inline __attribute__((always_inline)) void diag_quad_n(const double *restrict xt, const double *restrict mt,
+                                                              const double *restrict it, int D, int G, int n,
+                                                              double *restrict q)
+{
+    for (int g = 0; g < n; g++) q[g] = 0.0;
+    for (int d = 0; d < D; d++) {
+        const double xd = xt[d];
+        const double *mu = mt + (size_t)d * G, *iv = it + (size_t)d * G;
+        for (int g = 0; g < n; g++) {
+            const double z = (xd - mu[g]) * iv[g];
+            q[g] += z * z;
+        }
+    }
+}
+
 EF_SSDBN_HOT void ef_ssdbn_stream_eval(const EfSsdbn *m, int k, const double *x, int T, double *state_ll, double *mix_ll,
                           double *resp)
 {
@@ -46,15 +92,17 @@ EF_SSDBN_HOT void ef_ssdbn_stream_eval(const EfSsdbn *m, int k, const double *x,
     for (int t = 0; t < T; t++) {
         const double *xt = x + (size_t)t * D;
         if (!m->full[k]) {
-            /* all S*M Gaussians at once over the transposed layout: vectorises over g */
-            for (int g = 0; g < G; g++) q[g] = 0.0;
-            for (int d = 0; d < D; d++) {
-                const double xd = xt[d];
-                const double *mu = m->mt[k] + (size_t)d * G, *iv = m->it[k] + (size_t)d * G;
-                for (int g = 0; g < G; g++) {
-                    double z = (xd - mu[g]) * iv[g];
-                    q[g] += z * z;
-                }
+            /* all S*M Gaussians at once over the transposed layout: vectorises over g, the sums
+             * in registers for 8 or 16 Gaussians (the default model's 4 x 4) */
+            const double *mt = m->mt[k], *it = m->it[k];
+            if (G == 16)
+                diag_quad(xt, mt, it, D, G, 16, q);
+            else if (G == 8)
+                diag_quad(xt, mt, it, D, G, 8, q);
+            else {
+                int g0 = 0;
+                for (; g0 + 8 <= G; g0 += 8) diag_quad(xt, mt + g0, it + g0, D, G, 8, q + g0);
+                if (g0 < G) diag_quad_n(xt, mt + g0, it + g0, D, G, G - g0, q + g0);
             }
         } else {
             for (int g = 0; g < G; g++) {
