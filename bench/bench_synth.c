@@ -2,8 +2,9 @@
  * method, on a model of the default size (4 states, 4 + 4 mixtures, diagonal, 12 FAPs; 36
  * with deltas for mlpg); and the online estimator's cost per frame. Prints the median of
  * repeated runs and ratios against the E-only estimate (Eq. 6 as printed) measured in the
- * same run. Budget (DESIGN): posterior <= 2 ms. Times are process CPU time (one thread), so
- * other load on the machine inflates them less than wall time would.
+ * same run; one MLPG solve against LAPACKE_dpbsv per dimension (its peer) in the same run.
+ * Budget (issue 25): every method <= 1 ms. Times are process CPU time (one thread), so other
+ * load on the machine inflates them less than wall time would.
  * A curve that crosses emotions (synth/segment.h), 6 models: the segment choice against the
  * whole-curve pick (ef_synth_pick_model: 6 forward passes) in the same run (budget: segments
  * <= 1 ms), the synthesis through the composite against one model's, the online composite.
@@ -20,8 +21,10 @@
 
 #include "bench/benchutil.h"
 #include "core/error.h"
+#include "core/linalg.h"
 #include "core/rng.h"
 #include "synth/segment.h"
+#include "synth/mlpg.h"
 #include "synth/synth.h"
 #include "trainer/ssdbn.h"
 
@@ -70,6 +73,81 @@ static double online_us(EfSynthOnline *on, const double *ea, int T, double *time
     }
     qsort(times, reps, sizeof *times, ef_bench_cmp_double);
     return times[reps / 2] * 1e3;
+}
+
+/* One MLPG solve (T frames, D static dimensions, static + delta + delta-delta windows, diagonal
+ * precisions) by ef_synth_mlpg_diag_ws against the peer: the same normal equations built one
+ * dimension at a time in LAPACK's band layout and solved by LAPACKE_dpbsv
+ * (ef_linalg_band_spd_solve), as synth/mlpg.c did before; the two solutions are compared. */
+static int mlpg_peer(int T, int D, int reps, double *times)
+{
+    EfMlpgWindows w;
+    ef_synth_mlpg_default_windows(&w, 3);
+    const int od = 3 * D, kd = 2;
+    double *prec = malloc(sizeof(double) * T * od), *pm = malloc(sizeof(double) * T * od);
+    double *c = malloc(sizeof(double) * T * D), *c2 = malloc(sizeof(double) * T * D);
+    const size_t ns = ef_synth_mlpg_diag_scratch(T, D, &w);
+    double *scratch = malloc(sizeof(double) * (ns ? ns : 1));
+    double *ab = malloc(sizeof(double) * (kd + 1) * T), *b = malloc(sizeof(double) * T);
+    if (!prec || !pm || !c || !c2 || !scratch || !ab || !b) return 1;
+    for (int i = 0; i < T * od; i++) {
+        prec[i] = 0.01 + urand();
+        pm[i] = prec[i] * 100 * (urand() - 0.5);
+    }
+    double med[2];
+    for (int which = 0; which < 2; which++) {
+        for (int i = 0; i < reps; i++) {
+            const double t0 = now_ms();
+            if (which == 0) {
+                if (ef_synth_mlpg_diag_ws(T, D, &w, prec, pm, c, scratch)) return 1;
+            } else
+                for (int d = 0; d < D; d++) {
+                    memset(ab, 0, sizeof(double) * (kd + 1) * T);
+                    memset(b, 0, sizeof(double) * T);
+                    for (int t = 0; t < T; t++)
+                        for (int k = 0; k < 3; k++) {
+                            const double p = prec[(size_t)t * od + k * D + d], q = pm[(size_t)t * od + k * D + d];
+                            int idx[3];
+                            double cf[3];
+                            int n = 0;
+                            for (int tau = -w.half[k]; tau <= w.half[k]; tau++) {
+                                const double a = w.coef[k][tau + w.half[k]];
+                                if (a == 0.0) continue;
+                                const int s = t + tau < 0 ? 0 : (t + tau > T - 1 ? T - 1 : t + tau);
+                                int m = 0;
+                                while (m < n && idx[m] != s) m++;
+                                if (m == n) {
+                                    idx[n] = s;
+                                    cf[n++] = 0.0;
+                                }
+                                cf[m] += a;
+                            }
+                            for (int a = 0; a < n; a++) {
+                                b[idx[a]] += cf[a] * q;
+                                for (int e = 0; e < n; e++)
+                                    if (idx[a] >= idx[e]) ab[(size_t)(idx[a] - idx[e]) * T + idx[e]] += p * cf[a] * cf[e];
+                            }
+                        }
+                    if (ef_linalg_band_spd_solve(T, kd, ab, 1, b)) return 1;
+                    for (int t = 0; t < T; t++) c2[(size_t)t * D + d] = b[t];
+                }
+            times[i] = now_ms() - t0;
+        }
+        qsort(times, reps, sizeof *times, ef_bench_cmp_double);
+        med[which] = times[reps / 2];
+    }
+    double dmax = 0;
+    for (int i = 0; i < T * D; i++) dmax = fmax(dmax, fabs(c[i] - c2[i]) / (1 + fabs(c2[i])));
+    printf("  one MLPG solve (%d x %d, 3 windows): %.1f us; peer LAPACKE_dpbsv per dimension %.1f us: x%.1f faster"
+           " (solutions %.1e apart)\n", T, D, med[0] * 1e3, med[1] * 1e3, med[1] / med[0], dmax);
+    free(prec);
+    free(pm);
+    free(c);
+    free(c2);
+    free(scratch);
+    free(ab);
+    free(b);
+    return 0;
 }
 
 int main(int argc, char **argv)
@@ -130,9 +208,7 @@ int main(int argc, char **argv)
         double med = times[reps / 2];
         if (r == 0 || base == 0) base = med;
         printf("  %-42s %8.3f ms   x%.1f of e-only%s\n", runs[r].name, med, med / base,
-               runs[r].meth == EF_SYNTH_POSTERIOR && runs[r].iters == 10 && !runs[r].fresh && !runs[r].topo ? (med <= 2.0 ? "   (budget 2 ms: met)"
-                                                                                         : "   (budget 2 ms: MISSED)")
-                                                                      : "");
+               r == 0 ? "" : (med <= 1.0 ? "   (budget 1 ms, issue 25: met)" : "   (budget 1 ms, issue 25: MISSED)"));
     }
     /* a curve that crosses emotions: 6 models */
     {
@@ -191,6 +267,7 @@ int main(int argc, char **argv)
         for (int i = 0; i < NM; i++) ef_ssdbn_free(ms[i]);
     }
     if (only >= 0) goto out;
+    if (mlpg_peer(T, D, reps, times)) return 1;
     /* online: cost per pushed frame */
     int lags[] = {0, 5, 25};
     for (int li = 0; li < 3; li++) {
