@@ -8,7 +8,6 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/linalg.h"
-#include "core/obs.h"
 
 void ef_synth_mlpg_default_windows(EfMlpgWindows *w, int n_win)
 {
@@ -135,7 +134,7 @@ static inline __attribute__((always_inline)) void mul_d(double *restrict x, cons
  * factor L and the solution. The banded Cholesky of LAPACK's dpbtrf, row by row. LAPACKE_dpbsv
  * did the same one dimension at a time: for bandwidth 2 its transposition, NaN checks and the
  * level-2 BLAS calls of every row (dsyr on 2 x 2) cost more than the solve (docs/synthesis.md,
- * "MLPG cost"). Returns 0 or EF_ERR_NUMERIC naming a non-positive pivot. */
+ * "Benchmark"). Returns 0 or EF_ERR_NUMERIC naming a non-positive pivot. */
 static inline __attribute__((always_inline)) int band_solve_multi(int T, int kd, int D, double *restrict ab,
                                                                    double *restrict b)
 {
@@ -265,7 +264,7 @@ MLPG_HOT int ef_synth_mlpg_diag_ws(int T, int D, const EfMlpgWindows *w, const d
             if (!(prec[i] >= 0 && prec[i] <= DBL_MAX && prec_mean[i] >= -DBL_MAX && prec_mean[i] <= DBL_MAX))
                 return ef_error_set(EF_ERR_NUMERIC, "mlpg: non-finite or negative precision at frame %d",
                                     (int)(i / ((size_t)w->n_win * D)));
-    if (D == EF_OBS_NFAP) return mlpg_diag_body(T, EF_OBS_NFAP, maxl, w, prec, prec_mean, c, scratch);
+    if (D == 12) return mlpg_diag_body(T, 12, maxl, w, prec, prec_mean, c, scratch); /* the 12 FAPs */
     return mlpg_diag_body(T, D, maxl, w, prec, prec_mean, c, scratch);
 }
 

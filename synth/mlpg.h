@@ -41,7 +41,7 @@ void ef_synth_mlpg_default_windows(EfMlpgWindows *w, int n_win);
  *   w         the windows (n_win blocks of D in every augmented frame)
  *   prec      T x (n_win*D): the diagonal precision of each augmented component (>= 0)
  *   prec_mean T x (n_win*D): precision times mean, component-wise
- *   c         T x D output (caller-owned)
+ *   c         T x D output (caller-owned; its contents are unspecified after an error)
  * Returns 0, EF_ERR_RANGE for bad sizes/windows, EF_ERR_NUMERIC if a system is not positive
  * definite (e.g. a static dimension with zero precision everywhere), EF_ERR_NOMEM. */
 int ef_synth_mlpg_diag(int T, int D, const EfMlpgWindows *w, const double *prec, const double *prec_mean, double *c);
