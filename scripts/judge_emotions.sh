@@ -177,9 +177,17 @@ done
 # ---- judge: one line per image: path label p_neutral p_happy p_sad p_angry p_fearful p_disgusted p_surprised
 if [ $judge_kind = c ]; then
   # a header "image neutral happy ... label", then "IMAGE p_neutral ... p_surprised label" per
-  # image (the face found by the tracker: the renders' own points are not passed)
-  "$emofap" judge "${list[@]}" >"$work/judged.raw"
-  awk -F'\t' -v OFS='\t' 'NR > 1 { print $1, $NF, $2, $3, $4, $5, $6, $7, $8 }' "$work/judged.raw" >"$work/judged.tsv"
+  # image (the face found by the tracker: the renders' own points are not passed). A render
+  # whose face the detector does not find is skipped by judge (exit 2): it counts as "noface",
+  # i.e. not recognized
+  jrc=0
+  "$emofap" judge "${list[@]}" >"$work/judged.raw" 2>"$work/judge.err" || jrc=$?
+  [ $jrc = 0 ] || [ $jrc = 2 ] || { echo "judge_emotions.sh: emofap judge failed (exit $jrc):" >&2; cat "$work/judge.err" >&2; exit 1; }
+  printf '%s\n' "${list[@]}" >"$work/judged.list"
+  awk -F'\t' -v OFS='\t' 'FNR == NR { if (FNR > 1) row[$1] = $1 OFS $NF OFS $2 OFS $3 OFS $4 OFS $5 OFS $6 OFS $7 OFS $8; next }
+    { print ($0 in row) ? row[$0] : $0 OFS "noface" OFS 0 OFS 0 OFS 0 OFS 0 OFS 0 OFS 0 OFS 0 }' \
+    "$work/judged.raw" "$work/judged.list" >"$work/judged.tsv"
+  if [ -s "$work/judge.err" ]; then sed 's/^/judge_emotions: /' "$work/judge.err" >&2; fi
 else
   node "$judge_js/judge.js" "${list[@]}" 2>/dev/null >"$work/judged.raw"
   node -e '

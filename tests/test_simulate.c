@@ -5,6 +5,7 @@
 
 #include "core/corpus.h"
 #include "core/error.h"
+#include "core/fap.h"
 #include "core/fsutil.h"
 #include "core/obs.h"
 #include "raters/raters.h"
@@ -141,52 +142,56 @@ static void test_kernel_closed_forms(void **state)
 }
 
 /* The prototypes are the documented composition of the measured windows (docs/simulate.md,
- * "Where the numbers come from"): the window medians printed by scripts/measure_simulate.py
- * and the London medians of measure_fapgen, copied here, recombined by the documented rule
- * for each emotion, must give the library's table. Columns: FAP 3 19 21 31 33 35 37 51 52 53
- * 59 61. */
+ * "Where the numbers come from"): the window peaks (90th percentile toward the median) printed
+ * by scripts/measure_simulate.py, copied here, recombined by the documented rule for each
+ * emotion, must give the library's table. Columns: FAP 3 19 21 31 33 35 37 51 52 53 59 61. */
+enum { F3, F19, F21, F31, F33, F35, F37, F51, F52, F53, F59, F61 };
 static void test_prototypes_are_the_documented_values(void **state)
 {
     (void)state;
-    enum { F3, F19, F21, F31, F33, F35, F37, F51, F52, F53, F59, F61 };
-    static const double smile[12] = {212.0, 238.0, -19.5, -18.0, -47.0, -52.5, -3.0, -276.0, -364.0, 263.0, 387.0, 65.0};
-    static const double surprise[12] = {328.0, -265.0, -102.0, 87.5, 166.5, 146.5, -18.5, -83.5, -468.0, 4.0, -133.5, 0.0};
-    static const double browsup[12] = {-117.0, -280.5, -117.5, 125.0, 159.5, 157.0, -32.0, 63.0, -3.0, 12.5, 26.0, 1.5};
-    static const double scowl[12] = {-437.5, -257.0, 188.0, -39.0, -66.0, -31.5, -13.0, -50.0, 281.5, 2.0, 217.0, -0.5};
+    static const double smile[12] = {252.5, 355.0, -79.0, -30.0, -56.5, -70.5, -11.5, -291.0, -406.5, 274.5, 423.5, 73.0};
+    static const double surprise[12] = {388.0, -422.0, -183.5, 111.3, 196.0, 169.4, -28.0, -102.1, -529.0, 25.3, -209.0, 8.0};
+    static const double browsup[12] = {-161.2, -359.0, -202.0, 149.0, 196.0, 191.3, -44.1, 93.7, -34.2, 23.0, 80.7, 11.1};
+    static const double scowl[12] = {-513.0, -317.5, 241.0, -54.0, -79.5, -53.0, -20.0, -80.5, 311.0, 9.5, 264.0, -2.5};
     static const double noise[12] = {22.9, 29.2, 24.5, 3.2, 1.9, 3.2, 8.7, 9.7, 9.5, 7.9, 11.4, 5.8};
     double want[6][12] = {{0}};
     /* happy: single_face's smile as measured (a full smile) */
     for (int k = 0; k < 12; k++) want[0][k] = smile[k];
     /* surprise: the window as measured */
     for (int k = 0; k < 12; k++) want[1][k] = surprise[k];
-    /* fear: 1+2+5 (brows-up lids and brows) + 4 (scowl brows, squeeze +40 choice) + 26 (surprise
-     * jaw and lips) + 20 (the smile's stretch) */
+    /* fear: 1+2+5 (brows-up lids and brows) + 4 (scowl brows, squeeze +40 choice) + 7 (half the
+     * scowl's lower lid) + 26 (surprise jaw and lips) + 20 (the smile's stretch) */
     want[2][F19] = browsup[F19];
     for (int k = F31; k <= F35; k++) want[2][k] = browsup[k] + scowl[k];
     want[2][F37] = 40.0;
+    want[2][F21] = 0.5 * scowl[F21];
     want[2][F3] = surprise[F3];
     want[2][F51] = surprise[F51];
     want[2][F52] = surprise[F52];
     want[2][F59] = surprise[F59];
     want[2][F53] = smile[F53];
-    /* anger: the scowl's lids and lips, its brows x 2.5 and squeeze +40 (choices) */
+    /* anger: the scowl's lids and lips, its brows x 2.5 and squeeze +80 (choices) */
     for (int k = F19; k <= F53; k++) want[3][k] = scowl[k];
     for (int k = F31; k <= F35; k++) want[3][k] = 2.5 * scowl[k];
-    want[3][F37] = 40.0;
-    /* disgust: scowl brows 31 33, squeeze 20, nose 1.5 x the smile's, the rest choices */
-    want[4][F31] = scowl[F31];
-    want[4][F33] = scowl[F33];
-    want[4][F37] = 20.0;
-    want[4][F61] = 1.5 * smile[F61];
-    want[4][F21] = 100.0;
-    want[4][F51] = -200.0, want[4][F52] = -150.0, want[4][F59] = -150.0;
-    /* sadness: AU 1 (brows-up inner brow) + AU 4 (scowl brows, outer x 2, squeeze 40) + AU 15 */
+    want[3][F37] = 80.0;
+    /* disgust: scowl brows and lower lid, squeeze 40, nose 2 x the smile's, upper lip 1.25 x the
+     * smile's, half the scowl's chin raise, corners -150 */
+    for (int k = F31; k <= F35; k++) want[4][k] = scowl[k];
+    want[4][F21] = scowl[F21];
+    want[4][F37] = 40.0;
+    want[4][F61] = 2 * smile[F61];
+    want[4][F51] = 1.25 * smile[F51];
+    want[4][F52] = 0.5 * scowl[F52];
+    want[4][F59] = -150.0;
+    /* sadness: AU 1 (brows-up inner brow) + AU 4 (scowl brows, outer x 2, squeeze 40) + AU 17
+     * (half the scowl's chin raise) + AU 15 (-250) + drooping lids (+150) */
     want[5][F31] = browsup[F31];
     want[5][F33] = scowl[F33];
     want[5][F35] = 2 * scowl[F35];
     want[5][F37] = 40.0;
-    want[5][F19] = 80.0;
-    want[5][F59] = -150.0;
+    want[5][F52] = 0.5 * scowl[F52];
+    want[5][F19] = 150.0;
+    want[5][F59] = -250.0;
     static const char *names[6] = {"happy", "surprise", "fear", "anger", "disgust", "sadness"};
     const EfSimProto *p;
     assert_int_equal(ef_trainer_sim_prototypes(&p), 6);
@@ -197,6 +202,150 @@ static void test_prototypes_are_the_documented_values(void **state)
             assert_true(p[i].noise[k] == noise[k]);
         }
     }
+}
+
+/* Each prototype against the FACS table of its emotion (docs/simulate.md): every action unit
+ * the emotion's prototype lists moves its FAPs in the direction FACS describes, by at least a
+ * visible amount: for the measured ones at least the real window's median (the apex is a
+ * full expression, CK+'s last frame), for the others at least the floor of the table below.
+ * Independent of how the table was made: only signs and FACS' descriptions. */
+typedef struct {
+    const char *emotion, *au;
+    int fap; /* column */
+    double at_least; /* signed: the FAP is >= it when positive, <= it when negative */
+} FacsCue;
+static void test_prototypes_show_their_action_units(void **state)
+{
+    (void)state;
+    static const FacsCue cues[] = {
+        {"happy", "AU 12 corners up", F59, 387.0},      /* single_face's smile, window median */
+        {"happy", "AU 12 corners out", F53, 263.0},
+        {"happy", "AU 6 lids narrowed", F19, 100.0},
+        {"surprise", "AU 1 inner brow up", F31, 87.5},  /* the webcam surprise, window medians */
+        {"surprise", "AU 2 outer brow up", F35, 146.5},
+        {"surprise", "AU 5 upper lid up", F19, -265.0},
+        {"surprise", "AU 26 jaw drop", F3, 328.0},
+        {"surprise", "AU 26 lower lip down", F52, -468.0},
+        {"fear", "AU 1 inner brow up", F31, 50.0},
+        {"fear", "AU 2 outer brow up", F35, 100.0},
+        {"fear", "AU 4 brows together", F37, 20.0},
+        {"fear", "AU 5 upper lid up", F19, -265.0},
+        {"fear", "AU 7 lower lid up", F21, 50.0},
+        {"fear", "AU 20 lips stretched", F53, 150.0},
+        {"fear", "AU 26 jaw drop", F3, 328.0},
+        {"anger", "AU 4 inner brow down", F31, -100.0},
+        {"anger", "AU 4 brow down", F33, -100.0},
+        {"anger", "AU 4 brows together", F37, 40.0},
+        {"anger", "AU 5 upper lid up", F19, -257.0},    /* the scowl, window medians */
+        {"anger", "AU 7 lower lid up", F21, 188.0},
+        {"anger", "AU 17/24 lower lip pressed up", F52, 281.5},
+        {"disgust", "AU 9 brow down", F31, -30.0},
+        {"disgust", "AU 9 nose wings up and out", F61, 100.0},
+        {"disgust", "AU 9 lower lids up", F21, 100.0},
+        {"disgust", "AU 10 upper lip up", F51, -276.0}, /* at least the smile's raise */
+        {"disgust", "AU 17 lower lip up", F52, 100.0},
+        {"sadness", "AU 1 inner brow up", F31, 125.0},  /* brows-up, window median */
+        {"sadness", "AU 4 outer brow down", F35, -30.0},
+        {"sadness", "AU 4 brows together", F37, 20.0},
+        {"sadness", "AU 15 corners down", F59, -150.0},
+        {"sadness", "AU 17 lower lip up", F52, 100.0},
+        {"sadness", "upper lids droop", F19, 100.0},
+    };
+    const EfSimProto *p;
+    const int np = ef_trainer_sim_prototypes(&p);
+    for (size_t c = 0; c < sizeof cues / sizeof cues[0]; c++) {
+        const EfSimProto *e = NULL;
+        for (int i = 0; i < np; i++)
+            if (!strcmp(p[i].name, cues[c].emotion)) e = &p[i];
+        assert_non_null(e);
+        const double v = e->fap[cues[c].fap], w = cues[c].at_least;
+        if (w > 0 ? v < w : v > w) fail_msg("%s: %s: FAP %d is %g, FACS wants %s %g", cues[c].emotion, cues[c].au, ef_obs_fap_ids[cues[c].fap], v, w > 0 ? ">=" : "<=", w);
+    }
+    /* what tells the emotions apart: fear's brows lower and closer than surprise's (AU 4);
+     * anger's upper lids up, sadness' down; disgust's jaw closed, surprise's open */
+    const EfSimProto *sur = &p[1], *fea = &p[2], *ang = &p[3], *dis = &p[4], *sad = &p[5];
+    assert_true(fea->fap[F33] < sur->fap[F33] && fea->fap[F37] > sur->fap[F37]);
+    assert_true(ang->fap[F19] < 0 && sad->fap[F19] > 0);
+    assert_true(fabs(dis->fap[F3]) < 50 && sur->fap[F3] > 300);
+}
+
+/* The synthesized apex reaches the extracted one: models trained on a simulated corpus (as make
+ * demo trains them), synthesized by MLPG from an (E, A) curve rising to each emotion's
+ * circumplex point, end within 30 % of the mean apex (last frame) of that emotion's training
+ * sequences, with its sign, for every FAP whose prototype is at least 100 FAPU, and the median
+ * of those ratios within 0.85-1.10 (measured 2026-12-23: 0.79-1.28, median 0.95, 37 FAPs; the
+ * issue's "about half the extracted amplitude" would fail here). */
+static void test_synthesized_apex_reaches_the_prototype(void **state)
+{
+    (void)state;
+    char root[600], models[700], curve[700], fap[700];
+    const char *dir = ef_test_tmpdir("sim-synth");
+    snprintf(root, sizeof root, "%s/c", dir);
+    snprintf(models, sizeof models, "%s/m", dir);
+    snprintf(curve, sizeof curve, "%s/curve.csv", dir);
+    snprintf(fap, sizeof fap, "%s/out.fap", dir);
+    assert_int_equal(ef_test_emofap(NULL, 0, "simulate %s --subjects 12 --seed 1 >/dev/null", root), 0);
+    assert_int_equal(ef_test_emofap(NULL, 0, "train %s -o %s --split train --deltas >/dev/null 2>&1", root, models), 0);
+    const EfSimProto *p;
+    const int np = ef_trainer_sim_prototypes(&p);
+    /* the extracted apex: the mean last frame of each emotion's training sequences */
+    double mean[8][12] = {{0}};
+    int cnt[8] = {0};
+    EfCorpus *c = ef_corpus_open(root);
+    assert_non_null(c);
+    for (int i = 0; i < ef_corpus_count(c); i++) {
+        const EfCorpusSeq *q = ef_corpus_seq(c, i);
+        if (strcmp(q->split, "train")) continue;
+        for (int e = 0; e < np; e++) {
+            if (strcmp(q->emotion, p[e].name)) continue;
+            char path[900];
+            snprintf(path, sizeof path, "%s/seq/%s/obs.csv", root, q->id);
+            EfObs *o = NULL;
+            assert_int_equal(ef_obs_read(path, &o), 0);
+            for (int k = 0; k < 12; k++) mean[e][k] += o->x[(size_t)(o->n - 1) * EF_OBS_DIM + 2 + k];
+            cnt[e]++;
+            ef_obs_free(o);
+        }
+    }
+    ef_corpus_free(c);
+    double ratio[8 * 12];
+    int nr = 0;
+    for (int e = 0; e < np; e++) {
+        char text[8192];
+        size_t u = (size_t)snprintf(text, sizeof text, "frame,time,evaluation,activation\n");
+        for (int t = 1; t <= 45; t++) { /* 5 neutral frames, a 30-frame smoothstep, 10 held */
+            double g = (t - 5) / 30.0;
+            g = g <= 0 ? 0 : g >= 1 ? 1 : g * g * (3 - 2 * g);
+            u += (size_t)snprintf(text + u, sizeof text - u, "%d,%.4f,%.4f,%.4f\n", t, (t - 1) / 25.0, p[e].e * g, p[e].a * g);
+        }
+        ef_test_write(curve, text);
+        remove(fap);
+        assert_int_equal(ef_test_emofap(NULL, 0, "synth %s --emotion %s --trace %s -o %s --method mlpg --iters 0 >/dev/null 2>&1",
+                                        models, p[e].name, curve, fap),
+                         0);
+        EfFapSeq *f = NULL;
+        assert_int_equal(ef_fap_read(fap, &f), 0);
+        double apex[12];
+        ef_fap_get12(f, f->n_frames - 1, apex);
+        assert_true(cnt[e] >= 4);
+        for (int k = 0; k < 12; k++) {
+            const double want = mean[e][k] / cnt[e];
+            if (fabs(p[e].fap[k]) < 100) continue;
+            if (!(apex[k] * want > 0 && fabs(apex[k] - want) <= 0.30 * fabs(want)))
+                fail_msg("%s FAP %d: synthesized apex %g, extracted (training apex mean) %g", p[e].name, ef_obs_fap_ids[k], apex[k], want);
+            ratio[nr++] = apex[k] / want;
+        }
+        ef_fap_free(f);
+    }
+    for (int i = 1; i < nr; i++) /* insertion sort */
+        for (int j = i; j > 0 && ratio[j - 1] > ratio[j]; j--) {
+            const double t = ratio[j];
+            ratio[j] = ratio[j - 1];
+            ratio[j - 1] = t;
+        }
+    assert_true(nr >= 20);
+    const double med = nr % 2 ? ratio[nr / 2] : (ratio[nr / 2 - 1] + ratio[nr / 2]) / 2;
+    if (med < 0.85 || med > 1.10) fail_msg("median synthesized / extracted apex %g over %d FAPs", med, nr);
 }
 
 /* The library driver writes the corpus the CLI writes (same seed, same bytes). */
@@ -321,6 +470,8 @@ int main(void)
         cmocka_unit_test(test_bad_usage_exits_2_and_writes_nothing),
         cmocka_unit_test(test_kernel_closed_forms),
         cmocka_unit_test(test_prototypes_are_the_documented_values),
+        cmocka_unit_test(test_prototypes_show_their_action_units),
+        cmocka_unit_test(test_synthesized_apex_reaches_the_prototype),
         cmocka_unit_test(test_library_driver_matches_cli),
         cmocka_unit_test(test_raters_late_by_their_lags),
     };

@@ -19,42 +19,42 @@
  * Measured by scripts/measure_simulate.py (docs/simulate.md, "noise"). */
 #define NOISE {22.9, 29.2, 24.5, 3.2, 1.9, 3.2, 8.7, 9.7, 9.5, 7.9, 11.4, 5.8}
 
-/* Which action units each emotion moves: the EMFACS-based prototype table quoted in
- * docs/simulate.md (happiness 6+12, sadness 1+4+15, surprise 1+2+5B+26, fear 1+2+4+5+20+26,
- * anger 4+5+7+23, disgust 9+15+16). The FAP values are measured on real faces (London smiles,
- * single_face, the expressions of cap12/cap13 with dlib's points: scripts/measure_simulate.py)
- * where the project has an instance of the action, else a project choice; docs/simulate.md
- * says which is which for every number, and tests/test_simulate.c recomputes each row from
- * the measured windows. */
-/* The apex is a full, posed expression (CK+'s last frames are; issue 27, docs/simulate.md
- * "Apex intensities"): a measured full instance where the project has one (single_face's
- * smile, the webcam surprise), else the measured parts composed, with the action units the
- * data lacks at full strength sized as project choices (said so below and in the docs). */
+/* Which action units each emotion moves (FACS, docs/simulate.md): happiness 6+12(+25),
+ * surprise 1+2+5+26, fear 1+2+4+5+7+20+26, anger 4+5+7+23/24 (+17), disgust 9+10+17 (+15),
+ * sadness 1+4+15+17 (+ the upper lids drooping).
+ * The apex is a full, posed expression (CK+'s last frame is the peak of a posed expression;
+ * issue 27, docs/simulate.md "Apex intensities"): every measured value is the PEAK of a real
+ * window (the 90th percentile of each FAP toward the window's median, printed by
+ * scripts/measure_simulate.py as "peak"), not the window's median (the hold around the apex,
+ * 15-30 % lower). Measured full instances where the project has one (single_face's smile, the
+ * webcam surprise), else the measured parts composed, with the action units the data lacks
+ * sized as project choices (said so below and in the docs). tests/test_simulate.c recomputes
+ * every row from the measured peaks by these rules. */
 /*                      FAP:  3      19     21     31     33     35     37     51     52     53     59    61 */
 static const EfSimProto k_protos[] = {
-    /* happy (6+12+25): single_face's smile apex (frames 25-70), all 12 FAPs: a full smile
-     * (the London photos' median smile, FAP 59 201, is half of it) */
-    {"happy", 0.80, 0.45, {212.0, 238.0, -19.5, -18.0, -47.0, -52.5, -3.0, -276.0, -364.0, 263.0, 387.0, 65.0}, NOISE},
-    /* surprise (1+2+5+26): the "surprise" window of cap12/cap13, all 12 FAPs */
-    {"surprise", 0.25, 0.80, {328.0, -265.0, -102.0, 87.5, 166.5, 146.5, -18.5, -83.5, -468.0, 4.0, -133.5, 0.0}, NOISE},
-    /* fear (1+2+4+5+20+26): lids and brows = "brows-up" (1+2+5) + the scowl's brows (4); 37 =
-     * +40 (AU 4 draws the brows together; project choice: the scowl's brows moved apart); jaw,
-     * lips and corners = "surprise" (26); FAP 53 = the full smile's stretch (AU 20 pulls the
-     * corners sideways as far as a smile does) */
-    {"fear", -0.60, 0.70, {328.0, -280.5, 0.0, 86.0, 93.5, 125.5, 40.0, -83.5, -468.0, 263.0, -133.5, 0.0}, NOISE},
-    /* anger (4+5+7+23): the "scowl" window's lids and lips; its brows x 2.5 and 37 = +40 (a
-     * full AU 4: the scowl's frames read neutral, to the judge and to a viewer; project
-     * choice); jaw, corners, nose 0 */
-    {"anger", -0.70, 0.60, {0.0, -257.0, 188.0, -97.5, -165.0, -78.75, 40.0, -50.0, 281.5, 2.0, 0.0, 0.0}, NOISE},
-    /* disgust (9+10+15+16): no instance in the project's data. Brows = the scowl's (AU 9 lowers
-     * them), 37 = +20; FAP 61 = 1.5 x single_face's smile nose widening (97.5: AU 9 pulls the
-     * wings harder); 21 = +100 (the lower lids pushed up); 51 = -200 (AU 10 upper lip raised),
-     * 52 = -150 (AU 16), 59 = -150 (AU 15): project choices */
-    {"disgust", -0.65, 0.25, {0.0, 0.0, 100.0, -39.0, -66.0, 0.0, 20.0, -200.0, -150.0, 0.0, -150.0, 97.5}, NOISE},
-    /* sadness (1+4+15): FAP 31 = "brows-up" inner brow (AU 1), 33 = the scowl's, 35 = 2 x the
-     * scowl's, 37 = +40 (AU 4); 19 = +80 (the upper lids droop), 59 = -150 (AU 15): project
-     * choices */
-    {"sadness", -0.65, -0.45, {0.0, 80.0, 0.0, 125.0, -66.0, -63.0, 40.0, 0.0, 0.0, 0.0, -150.0, 0.0}, NOISE},
+    /* happy (6+12+25): single_face's smile (frames 25-70), peak, all 12 FAPs */
+    {"happy", 0.80, 0.45, {252.5, 355.0, -79.0, -30.0, -56.5, -70.5, -11.5, -291.0, -406.5, 274.5, 423.5, 73.0}, NOISE},
+    /* surprise (1+2+5+26): the "surprise" window of cap12/cap13, peak, all 12 FAPs */
+    {"surprise", 0.25, 0.80, {388.0, -422.0, -183.5, 111.3, 196.0, 169.4, -28.0, -102.1, -529.0, 25.3, -209.0, 8.0}, NOISE},
+    /* fear (1+2+4+5+7+20+26): 19 = brows-up (AU 5); 31 33 35 = brows-up + scowl (AU 1+2 with
+     * AU 4); 37 = +40 (AU 4 draws the brows together: choice, the scowl's moved apart); 21 =
+     * half the scowl's (AU 7 tenses the lower lid: choice); 3 51 52 59 = surprise (AU 26);
+     * 53 = the smile's stretch (AU 20 pulls the corners sideways as far as a smile does) */
+    {"fear", -0.60, 0.70, {388.0, -359.0, 120.5, 95.0, 116.5, 138.3, 40.0, -102.1, -529.0, 274.5, -209.0, 0.0}, NOISE},
+    /* anger (4+5+7+23/24+17): the scowl's lids (AU 5, 7) and lips (pressed, chin raised);
+     * its brows x 2.5 and 37 = +80 (a full AU 4, brows strongly lowered and drawn together:
+     * the scowl's frames read neutral, to the judge and to a viewer; choice); 3 59 61 = 0 */
+    {"anger", -0.70, 0.60, {0.0, -317.5, 241.0, -135.0, -198.75, -132.5, 80.0, -80.5, 311.0, 9.5, 0.0, 0.0}, NOISE},
+    /* disgust (9+10+17, +15): no instance in the project's data. Brows = the scowl's (AU 9
+     * lowers them), 37 = +40; 21 = the scowl's lower-lid raise (AU 9 pushes the cheeks and lower
+     * lids up); 61 = 2 x the smile's nose widening (AU 9 lifts the wings); 51 = 1.25 x the
+     * smile's upper-lip raise (AU 10 at full strength raises it higher than a smile: choice);
+     * 52 = half the scowl's chin raise (AU 17); 59 = -150 (AU 15: choice) */
+    {"disgust", -0.65, 0.25, {0.0, 0.0, 241.0, -54.0, -79.5, -53.0, 40.0, -363.75, 155.5, 0.0, -150.0, 146.0}, NOISE},
+    /* sadness (1+4+15+17): 31 = brows-up inner brow (AU 1), 33 = the scowl's, 35 = 2 x the
+     * scowl's (AU 4 lowers the outer brow), 37 = +40 (AU 4); 52 = half the scowl's chin raise
+     * (AU 17); 19 = +150 (the upper lids droop), 59 = -250 (AU 15 at full strength): choices */
+    {"sadness", -0.65, -0.45, {0.0, 150.0, 0.0, 149.0, -79.5, -106.0, 40.0, 0.0, 155.5, 0.0, -250.0, 0.0}, NOISE},
 };
 #define N_PROTOS (int)(sizeof k_protos / sizeof k_protos[0])
 
