@@ -159,30 +159,34 @@ static void test_prototypes_are_the_documented_values(void **state)
     for (int k = 0; k < 12; k++) want[0][k] = smile[k];
     /* surprise: the window as measured */
     for (int k = 0; k < 12; k++) want[1][k] = surprise[k];
-    /* fear: 1+2+5 (brows-up lids and brows) + 4 (scowl brows, squeeze +40 choice) + 7 (half the
-     * scowl's lower lid) + 26 (surprise jaw and lips) + 20 (the smile's stretch) */
-    want[2][F19] = browsup[F19];
-    for (int k = F31; k <= F35; k++) want[2][k] = browsup[k] + scowl[k];
-    want[2][F37] = 40.0;
-    want[2][F21] = 0.5 * scowl[F21];
+    /* fear: AU 1 (brows-up inner brow) + 2 (brows-up) + a full AU 4 (anger's, below) on the
+     * middle and outer brow, squeeze 80; AU 5 the surprise's; AU 7 a quarter of the scowl's
+     * lower lid; 26 (surprise jaw and lips); 20 (the smile's stretch) */
+    want[2][F31] = browsup[F31];
+    for (int k = F33; k <= F35; k++) want[2][k] = browsup[k] + 2.5 * scowl[k];
+    want[2][F37] = 80.0;
+    want[2][F19] = surprise[F19];
+    want[2][F21] = 0.25 * scowl[F21];
     want[2][F3] = surprise[F3];
     want[2][F51] = surprise[F51];
     want[2][F52] = surprise[F52];
     want[2][F59] = surprise[F59];
     want[2][F53] = smile[F53];
-    /* anger: the scowl's lids and lips, its brows x 2.5 and squeeze +80 (choices) */
+    /* anger: the scowl's lids and lips, its brows x 2.5, squeeze +80, AU 23's narrowing -100
+     * (choices) */
     for (int k = F19; k <= F53; k++) want[3][k] = scowl[k];
     for (int k = F31; k <= F35; k++) want[3][k] = 2.5 * scowl[k];
     want[3][F37] = 80.0;
-    /* disgust: scowl brows and lower lid, squeeze 40, nose 2 x the smile's, upper lip 1.25 x the
-     * smile's, half the scowl's chin raise, corners -150 */
+    want[3][F53] = -100.0;
+    /* disgust: scowl brows and lower lid, squeeze 40, nose 2.5 x the smile's, upper lip 1.6 x the
+     * smile's, AU 16 -200, AU 15 -200 */
     for (int k = F31; k <= F35; k++) want[4][k] = scowl[k];
     want[4][F21] = scowl[F21];
     want[4][F37] = 40.0;
-    want[4][F61] = 2 * smile[F61];
-    want[4][F51] = 1.25 * smile[F51];
-    want[4][F52] = 0.5 * scowl[F52];
-    want[4][F59] = -150.0;
+    want[4][F61] = 2.5 * smile[F61];
+    want[4][F51] = 1.6 * smile[F51];
+    want[4][F52] = -200.0;
+    want[4][F59] = -200.0;
     /* sadness: AU 1 (brows-up inner brow) + AU 4 (scowl brows, outer x 2, squeeze 40) + AU 17
      * (half the scowl's chin raise) + AU 15 (-250) + drooping lids (+150) */
     want[5][F31] = browsup[F31];
@@ -227,7 +231,7 @@ static void test_prototypes_show_their_action_units(void **state)
         {"surprise", "AU 26 jaw drop", F3, 328.0},
         {"surprise", "AU 26 lower lip down", F52, -468.0},
         {"fear", "AU 1 inner brow up", F31, 50.0},
-        {"fear", "AU 2 outer brow up", F35, 100.0},
+        {"fear", "AU 2 outer brow up", F35, 30.0},
         {"fear", "AU 4 brows together", F37, 20.0},
         {"fear", "AU 5 upper lid up", F19, -265.0},
         {"fear", "AU 7 lower lid up", F21, 50.0},
@@ -239,11 +243,13 @@ static void test_prototypes_show_their_action_units(void **state)
         {"anger", "AU 5 upper lid up", F19, -257.0},    /* the scowl, window medians */
         {"anger", "AU 7 lower lid up", F21, 188.0},
         {"anger", "AU 17/24 lower lip pressed up", F52, 281.5},
+        {"anger", "AU 23 lips narrowed", F53, -50.0},
         {"disgust", "AU 9 brow down", F31, -30.0},
         {"disgust", "AU 9 nose wings up and out", F61, 100.0},
         {"disgust", "AU 9 lower lids up", F21, 100.0},
         {"disgust", "AU 10 upper lip up", F51, -276.0}, /* at least the smile's raise */
-        {"disgust", "AU 17 lower lip up", F52, 100.0},
+        {"disgust", "AU 16 lower lip down", F52, -100.0},
+        {"disgust", "AU 15 corners down", F59, -100.0},
         {"sadness", "AU 1 inner brow up", F31, 125.0},  /* brows-up, window median */
         {"sadness", "AU 4 outer brow down", F35, -30.0},
         {"sadness", "AU 4 brows together", F37, 20.0},
@@ -261,10 +267,12 @@ static void test_prototypes_show_their_action_units(void **state)
         const double v = e->fap[cues[c].fap], w = cues[c].at_least;
         if (w > 0 ? v < w : v > w) fail_msg("%s: %s: FAP %d is %g, FACS wants %s %g", cues[c].emotion, cues[c].au, ef_obs_fap_ids[cues[c].fap], v, w > 0 ? ">=" : "<=", w);
     }
-    /* what tells the emotions apart: fear's brows lower and closer than surprise's (AU 4);
+    /* what tells the emotions apart: fear's brows lower, closer and straighter than surprise's
+     * (AU 4: the inner brow highest, surprise's outer brow above its inner);
      * anger's upper lids up, sadness' down; disgust's jaw closed, surprise's open */
     const EfSimProto *sur = &p[1], *fea = &p[2], *ang = &p[3], *dis = &p[4], *sad = &p[5];
     assert_true(fea->fap[F33] < sur->fap[F33] && fea->fap[F37] > sur->fap[F37]);
+    assert_true(fea->fap[F31] > fea->fap[F35] && sur->fap[F35] > sur->fap[F31]);
     assert_true(ang->fap[F19] < 0 && sad->fap[F19] > 0);
     assert_true(fabs(dis->fap[F3]) < 50 && sur->fap[F3] > 300);
 }

@@ -20,7 +20,7 @@
 #define NOISE {22.9, 29.2, 24.5, 3.2, 1.9, 3.2, 8.7, 9.7, 9.5, 7.9, 11.4, 5.8}
 
 /* Which action units each emotion moves (FACS, docs/simulate.md): happiness 6+12(+25),
- * surprise 1+2+5+26, fear 1+2+4+5+7+20+26, anger 4+5+7+23/24 (+17), disgust 9+10+17 (+15),
+ * surprise 1+2+5+26, fear 1+2+4+5+7+20+26, anger 4+5+7+23/24 (+17), disgust 9+10+15+16,
  * sadness 1+4+15+17 (+ the upper lids drooping).
  * The apex is a full, posed expression (CK+'s last frame is the peak of a posed expression;
  * issue 27, docs/simulate.md "Apex intensities"): every measured value is the PEAK of a real
@@ -36,21 +36,25 @@ static const EfSimProto k_protos[] = {
     {"happy", 0.80, 0.45, {252.5, 355.0, -79.0, -30.0, -56.5, -70.5, -11.5, -291.0, -406.5, 274.5, 423.5, 73.0}, NOISE},
     /* surprise (1+2+5+26): the "surprise" window of cap12/cap13, peak, all 12 FAPs */
     {"surprise", 0.25, 0.80, {388.0, -422.0, -183.5, 111.3, 196.0, 169.4, -28.0, -102.1, -529.0, 25.3, -209.0, 8.0}, NOISE},
-    /* fear (1+2+4+5+7+20+26): 19 = brows-up (AU 5); 31 33 35 = brows-up + scowl (AU 1+2 with
-     * AU 4); 37 = +40 (AU 4 draws the brows together: choice, the scowl's moved apart); 21 =
-     * half the scowl's (AU 7 tenses the lower lid: choice); 3 51 52 59 = surprise (AU 26);
-     * 53 = the smile's stretch (AU 20 pulls the corners sideways as far as a smile does) */
-    {"fear", -0.60, 0.70, {388.0, -359.0, 120.5, 95.0, 116.5, 138.3, 40.0, -102.1, -529.0, 274.5, -209.0, 0.0}, NOISE},
+    /* fear (1+2+4+5+7+20+26): the brows raised, drawn together and straightened (AU 1+2+4):
+     * 31 = brows-up's (AU 1 raises the inner brow), 33 35 = brows-up's + anger's full AU 4
+     * (2.5 x the scowl's), 37 = +80 (anger's squeeze); 19 = the surprise's (AU 5, the widest
+     * measured); 21 = a quarter of the scowl's (AU 7 tenses the lower lid: choice); 3 51 52 59 =
+     * the surprise's (AU 26); 53 = the smile's stretch (AU 20 pulls the corners sideways as
+     * far as a smile does) */
+    {"fear", -0.60, 0.70, {388.0, -422.0, 60.25, 149.0, -2.75, 58.8, 80.0, -102.1, -529.0, 274.5, -209.0, 0.0}, NOISE},
     /* anger (4+5+7+23/24+17): the scowl's lids (AU 5, 7) and lips (pressed, chin raised);
      * its brows x 2.5 and 37 = +80 (a full AU 4, brows strongly lowered and drawn together:
-     * the scowl's frames read neutral, to the judge and to a viewer; choice); 3 59 61 = 0 */
-    {"anger", -0.70, 0.60, {0.0, -317.5, 241.0, -135.0, -198.75, -132.5, 80.0, -80.5, 311.0, 9.5, 0.0, 0.0}, NOISE},
-    /* disgust (9+10+17, +15): no instance in the project's data. Brows = the scowl's (AU 9
-     * lowers them), 37 = +40; 21 = the scowl's lower-lid raise (AU 9 pushes the cheeks and lower
-     * lids up); 61 = 2 x the smile's nose widening (AU 9 lifts the wings); 51 = 1.25 x the
-     * smile's upper-lip raise (AU 10 at full strength raises it higher than a smile: choice);
-     * 52 = half the scowl's chin raise (AU 17); 59 = -150 (AU 15: choice) */
-    {"disgust", -0.65, 0.25, {0.0, 0.0, 241.0, -54.0, -79.5, -53.0, 40.0, -363.75, 155.5, 0.0, -150.0, 146.0}, NOISE},
+     * the scowl's frames read neutral, to the judge and to a viewer; choice); 53 = -100 (AU 23
+     * narrows the lips: choice); 3 59 61 = 0 */
+    {"anger", -0.70, 0.60, {0.0, -317.5, 241.0, -135.0, -198.75, -132.5, 80.0, -80.5, 311.0, -100.0, 0.0, 0.0}, NOISE},
+    /* disgust (9+10+15+16: EMFACS' 9+15+16 with AU 10): no instance in the project's data.
+     * Brows = the scowl's (AU 9 lowers them), 37 = +40; 21 = the scowl's lower-lid raise (AU 9
+     * pushes the cheeks and lower lids up); AU 9 and 10 at full strength: 61 = 2.5 x the
+     * smile's nose widening (AU 9 lifts the wings), 51 = 1.6 x the smile's upper-lip raise
+     * (AU 10 raises it toward the nose); 52 = -200 (AU 16 lowers the lower lip), 59 = -200
+     * (AU 15): choices */
+    {"disgust", -0.65, 0.25, {0.0, 0.0, 241.0, -54.0, -79.5, -53.0, 40.0, -465.6, -200.0, 0.0, -200.0, 182.5}, NOISE},
     /* sadness (1+4+15+17): 31 = brows-up inner brow (AU 1), 33 = the scowl's, 35 = 2 x the
      * scowl's (AU 4 lowers the outer brow), 37 = +40 (AU 4); 52 = half the scowl's chin raise
      * (AU 17); 19 = +150 (the upper lids droop), 59 = -250 (AU 15 at full strength): choices */
