@@ -32,6 +32,12 @@ FAPS = [3, 19, 21, 31, 33, 35, 37, 51, 52, 53, 59, 61]
 FONT = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"
 
 
+def die(msg, code=2):
+    """Bad usage or input: exit 2 (an internal failure passes 1)."""
+    print(msg, file=sys.stderr)
+    sys.exit(code)
+
+
 def read_fap(path):
     """faps.fap: header, then per frame a 68-flag mask line and 'frame v v ...'. A list of
     {fap: value} per frame."""
@@ -41,7 +47,7 @@ def read_fap(path):
     for i in range(0, len(lines) - 1, 2):
         on = [k + 1 for k, b in enumerate(lines[i]) if b == "1"]
         if len(on) != len(lines[i + 1]) - 1:
-            sys.exit(f"{path}: line {i + 3}: expected {len(on)} values, got {len(lines[i + 1]) - 1}")
+            die(f"{path}: line {i + 3}: expected {len(on)} values, got {len(lines[i + 1]) - 1}")
         frames.append(dict(zip(on, map(int, lines[i + 1][1:]))))
     return frames
 
@@ -67,7 +73,7 @@ def judge(emofap, images):
     """{image: (label, {class: p})}; images the judge's detector misses are absent."""
     r = subprocess.run([emofap, "judge"] + images, capture_output=True, text=True)
     if r.returncode not in (0, 2):
-        sys.exit(f"check_prototypes: emofap judge failed: {r.stderr}")
+        die(f"check_prototypes: emofap judge failed: {r.stderr}", 1)
     lines = r.stdout.strip().split("\n")
     head = lines[0].split("\t")
     out = {}
@@ -155,7 +161,7 @@ def cmd_variants(emofap, data, out, path, heldout):
     names = list(V)
     for n in names:
         if len(V[n].get("fap", [])) != 12 or "want" not in V[n]:
-            sys.exit(f"{path}: '{n}': expected {{\"fap\": [12 numbers], \"want\": label}}")
+            die(f"{path}: '{n}': expected {{\"fap\": [12 numbers], \"want\": label}}")
     lon = f"{data}/faces/frl-london/neutral"
     ids = sorted(f[:3] for f in os.listdir(lon) if f.endswith("_03.tem"))
     r = 1 if heldout else 0
@@ -194,7 +200,7 @@ def cmd_amplitude(sim, work):
             i = rows[0].index("fap3")
             ap.append([float(x) for x in rows[-1][i:i + 12]])
         if not ap:
-            sys.exit(f"check_prototypes: no train-split {e} sequence in {sim}")
+            die(f"check_prototypes: no train-split {e} sequence in {sim}")
         tr = [statistics.mean(a[k] for a in ap) for k in range(12)]
         with open(f"{work}/fap/{jl}.csv") as f:
             rows = list(csv.reader(f))
@@ -211,12 +217,15 @@ def cmd_amplitude(sim, work):
 def main():
     args = sys.argv[1:]
     if len(args) < 2 or args[0] in ("-h", "--help"):
-        print(__doc__)
-        sys.exit(0 if args and args[0] in ("-h", "--help") else 2)
+        ok = bool(args) and args[0] in ("-h", "--help")
+        (sys.stdout if ok else sys.stderr).write(__doc__)
+        sys.exit(0 if ok else 2)
     data, out, heldout = "../shared/data", "check-prototypes-out", False
     rest = []
     i = 0
     while i < len(args):
+        if args[i] in ("--data", "-o") and i + 1 >= len(args):
+            die(f"check_prototypes: {args[i]} needs a value (see --help)")
         if args[i] == "--data":
             data = args[i + 1]
             i += 2
@@ -231,8 +240,10 @@ def main():
             i += 1
     emofap = os.path.join(rest[0], "cli", "emofap")
     if not os.access(emofap, os.X_OK):
-        sys.exit(f"check_prototypes: no {emofap} (build first)")
+        die(f"check_prototypes: no {emofap} (build first)")
     cmd = rest[1]
+    if cmd in ("real", "fap-by-fap", "variants") and not os.path.isdir(f"{data}/faces/frl-london/neutral"):
+        die(f"check_prototypes: no real data in {data} (--data DATA_DIR)")
     if cmd == "real":
         cmd_real(emofap, data, out)
     elif cmd == "fap-by-fap":
@@ -242,7 +253,7 @@ def main():
     elif cmd == "amplitude" and len(rest) == 4:
         cmd_amplitude(rest[2], rest[3])
     else:
-        sys.exit(f"check_prototypes: unknown command or missing argument: {' '.join(rest[1:])} (see --help)")
+        die(f"check_prototypes: unknown command or missing argument: {' '.join(rest[1:])} (see --help)")
 
 
 if __name__ == "__main__":

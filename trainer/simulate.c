@@ -26,7 +26,7 @@
  * issue 27, docs/simulate.md "Apex intensities"): every measured value is the PEAK of a real
  * window (the 90th percentile of each FAP toward the window's median, printed by
  * scripts/measure_simulate.py as "peak"), not the window's median (the hold around the apex,
- * 15-30 % lower). Measured full instances where the project has one (single_face's smile, the
+ * 15-60 % lower). Measured full instances where the project has one (single_face's smile, the
  * webcam surprise), else the measured parts composed, with the action units the data lacks
  * sized as project choices (said so below and in the docs). tests/test_simulate.c recomputes
  * every row from the measured peaks by these rules. */
