@@ -281,7 +281,7 @@ static void test_prototypes_show_their_action_units(void **state)
  * demo trains them), synthesized by MLPG from an (E, A) curve rising to each emotion's
  * circumplex point, end within 30 % of the mean apex (last frame) of that emotion's training
  * sequences, with its sign, for every FAP whose prototype is at least 100 FAPU, and the median
- * of those ratios within 0.85-1.10 (measured 2026-12-23: 0.79-1.28, median 0.95, 37 FAPs; the
+ * of those ratios within 0.85-1.10 (measured 2026-12-23: 0.77-1.28, median 0.95, 36 FAPs; the
  * issue's "about half the extracted amplitude" would fail here). */
 static void test_synthesized_apex_reaches_the_prototype(void **state)
 {
