@@ -1,5 +1,5 @@
 /* emofap annotator: the shell — window, top bar, status line, help, modals, keys, autosave
- * period, mode switching and the test/benchmark hooks (see app.h, shell.h). Each mode is
+ * period, mode switching and the test/benchmark hooks (see app.h, shell_internal.h). Each mode is
  * in its own file (mode_*.c) behind EfMode; the session (corpus, sequence, trace, journal)
  * is in session.c. */
 #define _POSIX_C_SOURCE 200809L
@@ -12,7 +12,7 @@
 #include <time.h>
 
 #include "adapters/gui.h"
-#include "annotator/shell.h"
+#include "annotator/shell_internal.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/image.h"
@@ -452,8 +452,8 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
             rc = ef_error_code();
             goto done;
         }
-        if (opt->seq && ef_corpus_find(c, opt->seq) < 0) {
-            rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence '%s' in corpus.tsv", opt->corpus, opt->seq);
+        if (opt->seq && ef_corpus_lookup(c, opt->seq) < 0) {
+            rc = ef_error_code();
             ef_corpus_free(c);
             goto done;
         }

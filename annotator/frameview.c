@@ -1,8 +1,8 @@
-/* emofap annotator: the zoomable view of the displayed frame (see shell.h). */
+/* emofap annotator: the zoomable view of the displayed frame (see shell_internal.h). */
 #include <math.h>
 
 #include "adapters/gui.h"
-#include "annotator/shell.h"
+#include "annotator/shell_internal.h"
 
 void ef_frameview_reset(EfFrameView *v)
 {

@@ -8,7 +8,7 @@
 #include <string.h>
 
 #include "adapters/gui.h"
-#include "annotator/shell.h"
+#include "annotator/shell_internal.h"
 #include "core/error.h"
 #include "core/trace.h"
 #include "raters/raters.h"

@@ -6,8 +6,8 @@
 #include <string.h>
 
 #include "adapters/gui.h"
-#include "annotator/browse.h"
-#include "annotator/shell.h"
+#include "annotator/model/browse.h"
+#include "annotator/shell_internal.h"
 
 enum { ACT_NONE = 0, ACT_OPEN_CORPUS, ACT_OPEN_TRACE, ACT_OPEN_AGREE };
 
@@ -71,7 +71,7 @@ static void draw_table(Browse *m, float lw)
     int n = ef_corpus_count(sh->corpus);
     for (int i = 0; i < n && i < sh->n_status; i++) {
         const EfCorpusSeq *s = ef_corpus_seq(sh->corpus, i);
-        const EfSeqStatus *st = &sh->status[i];
+        const EfCorpusSeqStatus *st = &sh->status[i];
         if (!ef_browse_matches(s, st, m->filter)) continue;
         ef_gui_push_id(i);
         ef_gui_table_next_row();

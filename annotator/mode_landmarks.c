@@ -10,8 +10,8 @@
 #include <time.h>
 
 #include "adapters/gui.h"
-#include "annotator/lmedit.h"
-#include "annotator/shell.h"
+#include "annotator/model/lmedit.h"
+#include "annotator/shell_internal.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/image.h"
@@ -249,7 +249,7 @@ static int save(void *p)
         size_t L = strlen(m->fap_note);
         snprintf(m->fap_note + L, sizeof m->fap_note - L, "%s", res.note);
     }
-    if (sh->seq_idx >= 0 && sh->seq_idx < sh->n_status) ef_browse_seq_status(sh->corpus, sh->seq_id, &sh->status[sh->seq_idx]);
+    if (sh->seq_idx >= 0 && sh->seq_idx < sh->n_status) ef_corpus_seq_status(sh->corpus, sh->seq_id, &sh->status[sh->seq_idx]);
     ef_shell_say(sh, EF_COL_OK, "saved %d frames of landmarks into %s. %s", n, m->lm_dir, m->fap_note);
     return 0;
 }

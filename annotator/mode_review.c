@@ -4,7 +4,7 @@
  * model / method / rater choice recomputed in the background; a live face driven from the
  * emotion disc through synth's online estimator, recorded as a new trace; export of the side
  * by side as PNG frames and an mp4. The state and every computation are in review.c (GL-free);
- * this file draws and uploads textures. */
+ * this file reacts (updates, keys, actions) and uploads textures, mode_review_draw.c draws. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -13,10 +13,8 @@
 #include <time.h>
 
 #include "adapters/gui.h"
-#include "annotator/disc.h"
-#include "annotator/review.h"
-#include "annotator/review_judge.h"
-#include "annotator/shell.h"
+#include "annotator/mode_review_internal.h"
+#include "annotator/model/disc.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/log.h"
@@ -24,80 +22,6 @@
 #include "core/pts.h"
 #include "eval/judge.h"
 #include "fapgen/fapgen.h"
-
-#define NF EF_REVIEW_NFAP
-#define MAX_MODELS 32
-#define MAX_RATERS 32
-#define COL_EST EF_GUI_RGBA(255, 150, 60, 255)
-#define COL_EXT EF_GUI_RGBA(90, 170, 255, 255)
-
-static const char *const k_methods[3] = {"nbest", "posterior", "mlpg"};
-
-enum { ACT_NONE = 0, ACT_EXPORT, ACT_SAVE_LIVE, ACT_LIVE_TOGGLE, ACT_RECORD_TOGGLE, ACT_LIVE_MODEL };
-
-typedef struct {
-    EfShell *sh;
-    EfReview *rv;
-    char err[512]; /* why the review could not open */
-    /* choices */
-    int model_sel; /* 0 = auto, i + 1 = model i */
-    int method_sel;
-    int rater_sel;
-    const char *model_items[MAX_MODELS + 1];
-    const char *rater_items[MAX_RATERS];
-    int n_model_items, n_rater_items;
-    /* playback */
-    int playing;
-    double play_pos;
-    float speed;
-    /* panes */
-    int show_ext;
-    unsigned tex_syn, tex_ext, tex_live;
-    EfImage *img_syn, *img_ext, *img_live; /* img_live: a model change's face, rendered at once */
-    int syn_frame, ext_frame;  /* frame shown in the texture (-1: none) */
-    unsigned long syn_serial;  /* result serial of the texture */
-    long renders;              /* synthesized-pane renders (status) */
-    float left_rect[4], syn_rect[4], ext_rect[4]; /* x y w h on screen of the drawn images */
-    /* curves */
-    int show_fap[NF];
-    char fap_label[NF][40]; /* "3 open_jaw" */
-    float *pts; /* 2 * n_frames */
-    int pts_cap;
-    /* live */
-    int live, recording;
-    double live_e, live_a;
-    double live_fap[NF];
-    long live_frames;     /* displayed frames while recording */
-    long live_pushes;
-    double live_cpu_est, live_cpu_show; /* main-thread CPU ms, summed: online estimate; take + upload */
-    double live_shown[NF];                /* the FAPs of the live texture */
-    long live_uploads;
-    double live_stale[NF];                /* the last request before a model change (discarded when it comes back) */
-    int live_stale_valid;
-    long live_switches, live_switch_push, live_switch_shown; /* model changes; the push of the last one, of its upload */
-    char live_title[160];
-    long play_shown, play_ahead;          /* synthesized frames shown; of which rendered ahead */
-    double play_cpu;                      /* main-thread CPU ms of showing them (render when not ahead + upload) */
-    int live_unsaved;
-    char live_name[64];
-    float disc_cx, disc_cy, disc_r;
-    double rec_t0;
-    /* export */
-    int exporting;
-    double ex_frac;
-    char ex_msg[512];
-    char ex_path[4800];
-    char live_video[4800]; /* the live video to write when the running export ends */
-    int ex_done;
-    int action;
-    /* the judge's verdict per pane (review_judge.h): original, synthesized, extracted, live */
-    EfReviewJudge *judge;
-    char judge_err[256];          /* why there is no judge ("" when there is) */
-    long judge_posted[EF_REVIEW_JUDGE_PANES]; /* the tag last posted (frame; live: upload count), -1 none */
-    EfReviewVerdict verdict[EF_REVIEW_JUDGE_PANES];
-} Review;
-
-enum { PANE_ORIG = 0, PANE_SYN, PANE_EXT, PANE_LIVE };
 
 /* Milliseconds on clock (CLOCK_THREAD_CPUTIME_ID: this thread's CPU). */
 static double clock_ms(clockid_t clock)
@@ -117,7 +41,7 @@ static unsigned fap_hash(const double f[NF])
 }
 
 /* "auto" or the model's name */
-static const char *model_label(const Review *m, int model)
+const char *ef_mode_review_model_label(const Review *m, int model)
 {
     return model == EF_REVIEW_AUTO ? "auto" : model >= 0 ? ef_review_model_name(m->rv, model) : "none";
 }
@@ -128,7 +52,7 @@ static void live_title(Review *m)
     const int asked = ef_review_live_model(m->rv), drv = ef_review_live_driver(m->rv);
     if (asked == EF_REVIEW_AUTO)
         snprintf(m->live_title, sizeof m->live_title, "Live: auto -> %s (online)", drv >= 0 ? ef_review_model_name(m->rv, drv) : "neutral");
-    else snprintf(m->live_title, sizeof m->live_title, "Live: %s (online)", model_label(m, asked));
+    else snprintf(m->live_title, sizeof m->live_title, "Live: %s (online)", ef_mode_review_model_label(m, asked));
 }
 
 static void *create(EfShell *sh)
@@ -189,7 +113,7 @@ static EfSynthMethod method_of(const Review *m)
     return m->method_sel == 0 ? EF_SYNTH_NBEST : m->method_sel == 2 ? EF_SYNTH_MLPG : EF_SYNTH_POSTERIOR;
 }
 
-static void request(Review *m)
+void ef_mode_review_request(Review *m)
 {
     if (!m->rv || m->n_rater_items < 1) return;
     int rc = ef_review_request(m->rv, m->model_sel == 0 ? EF_REVIEW_AUTO : m->model_sel - 1, method_of(m),
@@ -256,7 +180,7 @@ static void seq_changed(void *p)
     if (m->method_sel == 2) m->method_sel = 1;
     m->live_unsaved = 0;
     snprintf(m->live_name, sizeof m->live_name, "%.50s-live", sh->rater);
-    request(m);
+    ef_mode_review_request(m);
 }
 
 static void enter(void *p)
@@ -336,7 +260,7 @@ static void start_export(Review *m)
     snprintf(dir, sizeof dir, "%s/seq/%s/review", sh->root, sh->seq_id);
     if (ef_mkdirs(dir) != 0) goto fail;
     for (int k = 1; k < 1000; k++) {
-        snprintf(base, sizeof base, "%s/%s-%s-%s%s%.0d", dir, model_label(m, res->model), ef_synth_method_name(res->method),
+        snprintf(base, sizeof base, "%s/%s-%s-%s%s%.0d", dir, ef_mode_review_model_label(m, res->model), ef_synth_method_name(res->method),
                  res->rater, m->show_ext ? "-ext" : "", k > 1 ? k : 0);
         snprintf(png, sizeof png, "%s-frames", base);
         snprintf(mp4, sizeof mp4, "%s.mp4", base);
@@ -372,7 +296,7 @@ static void live_toggle(Review *m)
     m->live_stale_valid = 0;
     live_title(m);
     ef_shell_say(m->sh, EF_COL_TEXT_DIM, "live face (%s): move the mouse on the disc; M changes the model; R records the path as a new trace",
-                 model_label(m, ef_review_live_model(m->rv)));
+                 ef_mode_review_model_label(m, ef_review_live_model(m->rv)));
 }
 
 /* the model choice changed while the live face is on: the face follows at once (the new
@@ -401,7 +325,7 @@ static void live_model(Review *m)
     }
     ef_render_ahead_live(ef_review_ahead(m->rv), m->live_fap);
     live_title(m);
-    ef_shell_say(m->sh, EF_COL_OK, "live face: now %s", model_label(m, model));
+    ef_shell_say(m->sh, EF_COL_OK, "live face: now %s", ef_mode_review_model_label(m, model));
 }
 
 static void record_toggle(Review *m)
@@ -507,7 +431,7 @@ static void update(void *p, double dt)
             ef_shell_say(sh, EF_COL_OK, "estimated per stretch (auto: %d segments, under the curves), %s, rater %s: %d iterations, %.1f ms",
                          ns, ef_synth_method_name(res->method), res->rater, res->iters, res->ms);
         else if (res->valid)
-            ef_shell_say(sh, EF_COL_OK, "estimated with %s, %s, rater %s: %d iterations, %.1f ms", model_label(m, res->model),
+            ef_shell_say(sh, EF_COL_OK, "estimated with %s, %s, rater %s: %d iterations, %.1f ms", ef_mode_review_model_label(m, res->model),
                          ef_synth_method_name(res->method), res->rater, res->iters, res->ms);
         else ef_shell_say(sh, EF_COL_WARN, "estimation failed: %s", res->error);
         m->syn_frame = -1;
@@ -600,300 +524,6 @@ static void update(void *p, double dt)
     for (int i = 0; i < EF_REVIEW_JUDGE_PANES; i++) ef_review_judge_poll(m->judge, i, &m->verdict[i]);
 }
 
-/* ------------------------------------------------------------------ drawing */
-
-/* an image of iw x ih fitted into the box at its own aspect ratio; returns the drawn rect */
-static void draw_fitted(unsigned tex, int iw, int ih, float x, float y, float w, float h, const char *label, float rect[4])
-{
-    /* outlines, no fills: llvmpipe pays per covered pixel (the clear colour is the background) */
-    ef_gui_draw_rect(x, y, x + w, y + h, EF_GUI_RGBA(60, 60, 70, 255), 1);
-    rect[0] = rect[1] = rect[2] = rect[3] = 0;
-    if (tex && iw > 0 && ih > 0) {
-        float s = fminf(w / iw, (h - 18) / ih);
-        float dw = iw * s, dh = ih * s, dx = x + (w - dw) / 2, dy = y + 18 + (h - 18 - dh) / 2;
-        ef_gui_draw_image(tex, dx, dy, dx + dw, dy + dh, 0, 0, 1, 1);
-        rect[0] = dx;
-        rect[1] = dy;
-        rect[2] = dw;
-        rect[3] = dh;
-    }
-    ef_gui_draw_text(x + 4, y + 1, EF_GUI_RGBA(230, 230, 235, 255), label);
-}
-
-/* The judge's verdict on a pane, inside the top of its drawn image: "judge: happy 0.93". */
-static void draw_verdict(const Review *m, int pane, const float rect[4])
-{
-    if (rect[2] <= 0) return;
-    const EfReviewVerdict *v = &m->verdict[pane];
-    char t[200];
-    if (!m->judge) snprintf(t, sizeof t, "%.190s", m->judge_err);
-    else if (v->valid) snprintf(t, sizeof t, "judge: %s %.2f", ef_judge_class_name(v->label), v->p);
-    else if (v->error[0]) snprintf(t, sizeof t, "judge: %.150s", v->error);
-    else if (pane == PANE_ORIG && m->judge_posted[PANE_ORIG] == m->sh->cur) snprintf(t, sizeof t, "judge: no landmarks");
-    else return;
-    ef_gui_draw_rect_filled(rect[0] + 2, rect[1] + 2, rect[0] + 8 + 7.2f * (float)strlen(t), rect[1] + 20, EF_GUI_RGBA(0, 0, 0, 160));
-    ef_gui_draw_text(rect[0] + 5, rect[1] + 3, v->valid ? EF_GUI_RGBA(255, 230, 120, 255) : EF_GUI_RGBA(200, 200, 200, 255), t);
-}
-
-static void draw_disc(Review *m, float x, float y, float w, float h)
-{
-    float r = fminf(w, h - 40) / 2 - 8;
-    if (r < 30) r = 30;
-    float cx = x + w / 2, cy = y + 20 + r + 4;
-    m->disc_cx = cx;
-    m->disc_cy = cy;
-    m->disc_r = r;
-    ef_gui_draw_rect(x, y, x + w, y + h, EF_GUI_RGBA(60, 60, 70, 255), 1);
-    ef_gui_draw_text(x + 4, y + 1, EF_GUI_RGBA(230, 230, 235, 255), m->recording ? "Live face: RECORDING (R stops)" : "Live face: emotion disc (R records)");
-    ef_gui_draw_circle(cx, cy, r, EF_GUI_RGBA(200, 200, 210, 255), 2);
-    ef_gui_draw_circle(cx, cy, r * 0.5f, EF_GUI_RGBA(90, 90, 100, 255), 1);
-    ef_gui_draw_line(cx - r, cy, cx + r, cy, EF_GUI_RGBA(120, 120, 130, 255), 1);
-    ef_gui_draw_line(cx, cy - r, cx, cy + r, EF_GUI_RGBA(120, 120, 130, 255), 1);
-    int nw;
-    const EfDiscWord *words = ef_disc_words(&nw);
-    for (int i = 0; i < nw; i++) {
-        float px, py, tw, th;
-        ef_disc_to_screen(cx, cy, r, words[i].e, words[i].a, &px, &py);
-        ef_gui_calc_text_size(words[i].word, &tw, &th);
-        ef_gui_draw_circle_filled(px, py, 2, EF_GUI_RGBA(170, 170, 180, 255));
-        ef_gui_draw_text(px - tw / 2, py + 2, EF_GUI_RGBA(190, 190, 200, 200), words[i].word);
-    }
-    /* the recorded path */
-    int n = ef_review_live_count(m->rv);
-    float ppx = 0, ppy = 0;
-    for (int i = 0; i < n; i++) {
-        double e, a;
-        ef_review_live_row(m->rv, i, NULL, &e, &a);
-        float px, py;
-        uint8_t cr, cg, cb;
-        ef_disc_to_screen(cx, cy, r, e, a, &px, &py);
-        ef_disc_colour(e, a, &cr, &cg, &cb);
-        if (i > 0) ef_gui_draw_line(ppx, ppy, px, py, EF_GUI_RGBA(cr, cg, cb, 200), 2);
-        ppx = px;
-        ppy = py;
-    }
-    float px, py;
-    uint8_t cr, cg, cb;
-    ef_disc_to_screen(cx, cy, r, m->live_e, m->live_a, &px, &py);
-    ef_disc_colour(m->live_e, m->live_a, &cr, &cg, &cb);
-    ef_gui_draw_circle_filled(px, py, 9, EF_GUI_RGBA(cr, cg, cb, 255));
-    ef_gui_draw_circle(px, py, 9, EF_GUI_RGBA(0, 0, 0, 255), 2);
-    char v[128];
-    snprintf(v, sizeof v, "E %+.2f  A %+.2f  (%s)  %d rows", m->live_e, m->live_a, ef_disc_quadrant(m->live_e, m->live_a), n);
-    ef_gui_draw_text(x + 4, y + h - 18, EF_GUI_RGBA(cr, cg, cb, 255), v);
-}
-
-/* the segments of an estimate under auto: a band along the bottom of a curve box per emotion
- * stretch, in the model's colour, named in the first box */
-static void draw_segments(Review *m, float bx, float by, float cw, float bh, float fx, int names)
-{
-    /* no blue nor orange: the extracted and estimated curves' colours */
-    static const uint32_t pal[8] = {EF_GUI_RGBA(230, 70, 70, 255),   EF_GUI_RGBA(120, 210, 90, 255), EF_GUI_RGBA(180, 120, 240, 255),
-                                    EF_GUI_RGBA(70, 215, 190, 255),  EF_GUI_RGBA(245, 130, 210, 255), EF_GUI_RGBA(225, 225, 225, 255),
-                                    EF_GUI_RGBA(185, 140, 90, 255),  EF_GUI_RGBA(200, 230, 60, 255)};
-    int n;
-    const EfSynthSeg *seg = ef_review_segments(m->rv, &n);
-    if (!seg || ef_review_result(m->rv)->model != EF_REVIEW_AUTO) return;
-    for (int i = 0; i < n; i++) {
-        if (seg[i].model < 0) continue;
-        const float x0 = bx + seg[i].first * fx * cw, x1 = bx + seg[i].last * fx * cw;
-        ef_gui_draw_rect_filled(x0, by + bh - 4, fmaxf(x1, x0 + 1), by + bh - 1, pal[seg[i].model % 8]);
-        if (names) ef_gui_draw_text(x0 + 2, by + bh - 20, pal[seg[i].model % 8], ef_review_model_name(m->rv, seg[i].model));
-    }
-}
-
-static void draw_curves(Review *m, float x, float y, float w, float h)
-{
-    EfShell *sh = m->sh;
-    const double *est = ef_review_estimated(m->rv), *ext = ef_review_extracted(m->rv);
-    const EfReviewResult *res = ef_review_result(m->rv);
-    int idx[NF], n = 0;
-    for (int k = 0; k < NF; k++)
-        if (m->show_fap[k]) idx[n++] = k;
-    if (n == 0) {
-        ef_gui_draw_text(x + 4, y + 4, EF_COL_TEXT_DIM, "no FAP chosen (the checkboxes above)");
-        return;
-    }
-    int cols = n > 4 ? 2 : 1, rows = (n + cols - 1) / cols;
-    float cw = (w - (cols - 1) * 8) / cols, rh = h / rows;
-    int T = sh->n_frames;
-    float fx = T > 1 ? 1.0f / (T - 1) : 1;
-    for (int i = 0; i < n; i++) {
-        int k = idx[i];
-        float bx = x + (i / rows) * (cw + 8), by = y + (i % rows) * rh, bh = rh - 3;
-        ef_gui_draw_rect(bx, by, bx + cw, by + bh, EF_GUI_RGBA(60, 60, 70, 255), 1);
-        double dlo, dhi;
-        ef_review_fap_range(m->rv, k, &dlo, &dhi);
-        float lo = (float)dlo, hi = (float)dhi, sc = (bh - 4) / (hi - lo);
-        float zy = by + 2 + (hi - 0) * sc;
-        ef_gui_draw_line(bx, zy, bx + cw, zy, EF_GUI_RGBA(80, 80, 90, 255), 1);
-        for (int s = 0; s < 2; s++) {
-            const double *src = s == 0 ? ext : est;
-            if (!src || m->pts_cap < 2 * T) continue;
-            for (int t = 0; t < T; t++) {
-                m->pts[2 * t] = bx + t * fx * cw;
-                m->pts[2 * t + 1] = by + 2 + (hi - (float)src[(size_t)t * NF + k]) * sc;
-            }
-            ef_gui_draw_polyline(m->pts, ef_review_simplify_series(m->pts, T, 0.25f), s == 0 ? COL_EXT : COL_EST, 1.0f);
-        }
-        draw_segments(m, bx, by, cw, bh, fx, i == 0);
-        float cx = bx + (sh->cur - 1) * fx * cw;
-        ef_gui_draw_line(cx, by, cx, by + bh, EF_GUI_RGBA(255, 255, 255, 200), 1);
-        char lab[160];
-        if (ext && est) snprintf(lab, sizeof lab, "FAP %s   RMSE %.1f  r %+.2f", m->fap_label[k], res->rmse[k], res->r[k]);
-        else snprintf(lab, sizeof lab, "FAP %s", m->fap_label[k]);
-        ef_gui_draw_text(bx + 4, by + 1, EF_GUI_RGBA(220, 220, 225, 255), lab);
-        char rng[64];
-        snprintf(rng, sizeof rng, "%+.0f..%+.0f", lo, hi);
-        float tw, th;
-        ef_gui_calc_text_size(rng, &tw, &th);
-        ef_gui_draw_text(bx + cw - tw - 4, by + 1, EF_COL_TEXT_DIM, rng);
-    }
-}
-
-static void draw_controls(Review *m, float aw)
-{
-    EfShell *sh = m->sh;
-    const EfReviewResult *res = ef_review_result(m->rv);
-    if (ef_gui_button(m->playing ? "Pause (Space)" : "Play (Space)", 110, 0)) {
-        if (!m->playing && sh->cur >= sh->n_frames) sh->cur = 1;
-        m->play_pos = sh->cur - 1;
-        m->playing = !m->playing;
-    }
-    ef_gui_same_line(-1);
-    if (ef_gui_button("<", 0, 0)) ef_shell_go_to(sh, sh->cur - 1);
-    ef_gui_same_line(-1);
-    if (ef_gui_button(">", 0, 0)) ef_shell_go_to(sh, sh->cur + 1);
-    ef_gui_same_line(-1);
-    ef_gui_push_item_width(90);
-    ef_gui_slider_float("speed", &m->speed, 0.1f, 2.0f, "%.1fx");
-    ef_gui_pop_item_width();
-    ef_gui_same_line(-1);
-    int f = sh->cur;
-    ef_gui_push_item_width(aw * 0.25f);
-    if (ef_gui_slider_int("##frame", &f, 1, sh->n_frames, "frame %d")) {
-        ef_shell_go_to(sh, f);
-        m->play_pos = f - 1;
-    }
-    ef_gui_pop_item_width();
-    ef_gui_same_line(12);
-    ef_gui_push_item_width(110);
-    int changed = ef_gui_combo("model", &m->model_sel, m->model_items, m->n_model_items);
-    ef_gui_same_line(-1);
-    changed |= ef_gui_combo("method", &m->method_sel, k_methods, 3);
-    ef_gui_same_line(-1);
-    if (m->n_rater_items > 0) changed |= ef_gui_combo("rater", &m->rater_sel, m->rater_items, m->n_rater_items);
-    ef_gui_pop_item_width();
-    if (changed) {
-        request(m);
-        if (m->live) m->action = ACT_LIVE_MODEL;
-    }
-    ef_gui_same_line(-1);
-    if (ef_review_busy(m->rv)) ef_gui_text_colored(EF_COL_WARN, "computing...");
-    else if (res->valid) ef_gui_text_colored(EF_COL_OK, "%s %.0f ms", model_label(m, res->model), res->ms);
-    else ef_gui_text_colored(EF_COL_WARN, "no estimate");
-    /* second row */
-    ef_gui_checkbox("extracted pane (E)", &m->show_ext);
-    ef_gui_same_line(-1);
-    int live = m->live;
-    if (ef_gui_checkbox("live face (L)", &live)) m->action = ACT_LIVE_TOGGLE;
-    ef_gui_same_line(-1);
-    if (m->live) {
-        if (ef_gui_button_colored(m->recording ? "Stop (R)" : "Record (R)", m->recording ? EF_GUI_RGBA(150, 40, 40, 255) : 0, 0, 0))
-            m->action = ACT_RECORD_TOGGLE;
-        ef_gui_same_line(-1);
-        ef_gui_push_item_width(110);
-        ef_gui_input_text("##livename", m->live_name, sizeof m->live_name);
-        ef_gui_pop_item_width();
-        ef_gui_tooltip("the new trace is saved as trace.<this name>.csv (a number is added when it exists)");
-        ef_gui_same_line(-1);
-        if (ef_gui_button("Save path (Ctrl+S)", 0, 0)) m->action = ACT_SAVE_LIVE;
-        ef_gui_same_line(-1);
-    }
-    if (m->exporting) {
-        char ov[64];
-        snprintf(ov, sizeof ov, "export %.0f %%", 100 * m->ex_frac);
-        ef_gui_progress_bar((float)m->ex_frac, 160, 0, ov);
-    } else if (ef_gui_button("Export mp4 + PNG (X)", 0, 0)) {
-        m->action = ACT_EXPORT;
-    }
-    /* third row: the FAP subset and the legend */
-    ef_gui_text("FAPs:");
-    for (int k = 0; k < NF; k++) {
-        ef_gui_same_line(-1);
-        char lab[16];
-        snprintf(lab, sizeof lab, "%d##f%d", ef_obs_fap_ids[k], k);
-        ef_gui_checkbox(lab, &m->show_fap[k]);
-    }
-    ef_gui_same_line(-1);
-    if (ef_gui_button("all", 0, 0))
-        for (int k = 0; k < NF; k++) m->show_fap[k] = 1;
-    ef_gui_same_line(-1);
-    if (ef_gui_button("none", 0, 0))
-        for (int k = 0; k < NF; k++) m->show_fap[k] = 0;
-    ef_gui_same_line(24);
-    ef_gui_text_colored(COL_EST, "estimated (model)");
-    ef_gui_same_line(-1);
-    ef_gui_text_colored(COL_EXT, "extracted (faps.fap)");
-}
-
-static void draw(void *p, float x0, float y0, float W, float H)
-{
-    Review *m = p;
-    EfShell *sh = m->sh;
-    if (ef_gui_begin_window("Review##review", x0, y0, W, H, EF_GUI_WIN_PANEL | EF_GUI_WIN_NO_SCROLLBAR)) {
-        float cx, cy, aw, ah;
-        ef_gui_cursor_screen_pos(&cx, &cy);
-        ef_gui_content_avail(&aw, &ah);
-        if (!m->rv) {
-            ef_gui_text_colored(EF_COL_WARN, "The review mode cannot show this sequence: %s", m->err[0] ? m->err : "no sequence");
-            ef_gui_text("It needs frames/, landmarks/000001.pts (emofap track), a trace and trained models (--models).");
-        } else {
-            const EfImage *nimg = ef_review_neutral(m->rv);
-            int n_panes = 2 + (m->show_ext || m->live ? 1 : 0);
-            float ph = floorf(ah * 0.46f), pw = floorf((aw - (n_panes - 1) * 6) / n_panes);
-            /* no taller than the panes' own aspect needs */
-            if (sh->tex_w > 0) {
-                float need = pw * sh->tex_h / sh->tex_w + 18;
-                if (need < ph) ph = need;
-            }
-            char lab[256];
-            snprintf(lab, sizeof lab, "Original  %s  frame %d / %d  %s", sh->seq_id, sh->cur, sh->n_frames, m->playing ? "PLAYING" : "");
-            draw_fitted(sh->tex, sh->tex_w, sh->tex_h, cx, cy, pw, ph, lab, m->left_rect);
-            draw_verdict(m, PANE_ORIG, m->left_rect);
-            const EfReviewResult *res = ef_review_result(m->rv);
-            if (m->live) snprintf(lab, sizeof lab, "%s", m->live_title);
-            else if (res->valid && res->model == EF_REVIEW_AUTO) {
-                const int here = ef_review_label(m->rv, sh->cur);
-                int ns;
-                ef_review_segments(m->rv, &ns);
-                snprintf(lab, sizeof lab, "Synthesized: auto -> %s here (%d segments), %s, trace of %s",
-                         here >= 0 ? ef_review_model_name(m->rv, here) : "neutral", ns, ef_synth_method_name(res->method), res->rater);
-            } else if (res->valid)
-                snprintf(lab, sizeof lab, "Synthesized: %s, %s, trace of %s", model_label(m, res->model), ef_synth_method_name(res->method),
-                         res->rater);
-            else snprintf(lab, sizeof lab, "Synthesized: %.200s", ef_review_busy(m->rv) ? "computing..." : res->error[0] ? res->error : ef_review_models_error(m->rv));
-            int have_syn = m->live || ef_review_estimated(m->rv);
-            draw_fitted(!have_syn ? 0 : m->live ? m->tex_live : m->tex_syn, nimg->width, nimg->height, cx + pw + 6, cy, pw, ph, lab, m->syn_rect);
-            if (have_syn) draw_verdict(m, m->live ? PANE_LIVE : PANE_SYN, m->syn_rect);
-            if (m->live) {
-                draw_disc(m, cx + 2 * (pw + 6), cy, pw, ph);
-            } else if (m->show_ext) {
-                draw_fitted(ef_review_extracted(m->rv) ? m->tex_ext : 0, nimg->width, nimg->height, cx + 2 * (pw + 6), cy, pw, ph,
-                            ef_review_extracted(m->rv) ? "Extracted FAPs (faps.fap) on the neutral face" : "no faps.fap (emofap fapgen)",
-                            m->ext_rect);
-                if (ef_review_extracted(m->rv)) draw_verdict(m, PANE_EXT, m->ext_rect);
-            }
-            ef_gui_set_cursor_screen_pos(cx, cy + ph + 6);
-            draw_controls(m, aw);
-            float ux, uy;
-            ef_gui_cursor_screen_pos(&ux, &uy);
-            draw_curves(m, cx, uy + 4, aw, cy + ah - uy - 8);
-        }
-    }
-    ef_gui_end_window();
-}
-
 static void key(void *p)
 {
     Review *m = p;
@@ -929,7 +559,7 @@ static void key(void *p)
     const int next_model = ef_gui_key_pressed('M', 0) && m->n_model_items > 0, next_method = ef_gui_key_pressed('N', 0);
     if (next_model) m->model_sel = (m->model_sel + 1) % m->n_model_items;
     if (next_method) m->method_sel = (m->method_sel + 1) % 3;
-    if (next_model || next_method) request(m);
+    if (next_model || next_method) ef_mode_review_request(m);
     if (next_model && m->live) m->action = ACT_LIVE_MODEL; /* applied in this frame's update */
 }
 
@@ -955,7 +585,7 @@ static void status(const void *p, char *buf, size_t size)
              "rv_img=%d %d\nrv_left=%.1f %.1f %.1f %.1f\nrv_syn=%.1f %.1f %.1f %.1f\nrv_ext=%d\nrv_renders=%ld\n"
              "rv_live=%d\nrv_recording=%d\nrv_live_rows=%d\nrv_live_frames=%ld\nrv_live_unsaved=%d\n"
              "rv_live_pushes=%ld\nrv_live_pending=%d\nrv_disc=%.1f %.1f %.1f\nrv_exporting=%d\nrv_export_done=%d\nrv_export_msg=%s\nrv_export_path=%s\n",
-             ef_review_busy(m->rv), res->valid, res->serial, res->valid ? model_label(m, res->model) : "none",
+             ef_review_busy(m->rv), res->valid, res->serial, res->valid ? ef_mode_review_model_label(m, res->model) : "none",
              ef_synth_method_name(res->method), res->rater, m->playing, n->width, n->height, m->left_rect[0], m->left_rect[1],
              m->left_rect[2], m->left_rect[3], m->syn_rect[0], m->syn_rect[1], m->syn_rect[2], m->syn_rect[3], m->show_ext,
              m->renders, m->live, m->recording, ef_review_live_count(m->rv), m->live_frames, m->live_unsaved, m->live_pushes,
@@ -985,7 +615,7 @@ static void status(const void *p, char *buf, size_t size)
     L = strlen(buf);
     snprintf(buf + L, size - L, "\nrv_live_model=%s\nrv_live_driver=%s\nrv_live_title=%s\nrv_live_switches=%ld\nrv_live_switch_push=%ld\n"
                                 "rv_live_switch_shown=%ld\nrv_live_shown_hash=%08x\n",
-             m->live ? model_label(m, ef_review_live_model(m->rv)) : "off", drv >= 0 ? ef_review_model_name(m->rv, drv) : "neutral",
+             m->live ? ef_mode_review_model_label(m, ef_review_live_model(m->rv)) : "off", drv >= 0 ? ef_review_model_name(m->rv, drv) : "neutral",
              m->live ? m->live_title : "", m->live_switches, m->live_switch_push, m->live_switch_shown, fap_hash(m->live_shown));
 }
 
@@ -1000,6 +630,6 @@ static int save(void *p)
 
 const EfMode ef_mode_review = {
     .name = "review", .tab = "Review (F6)", .needs_seq = 1, .create = create, .destroy = destroy, .enter = enter,
-    .leave = leave, .seq_changed = seq_changed, .key = key, .update = update, .draw = draw, .hint = hint, .status = status,
-    .unsaved = unsaved, .save = save,
+    .leave = leave, .seq_changed = seq_changed, .key = key, .update = update, .draw = ef_mode_review_draw, .hint = hint,
+    .status = status, .unsaved = unsaved, .save = save,
 };

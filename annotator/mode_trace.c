@@ -6,8 +6,8 @@
 #include <string.h>
 
 #include "adapters/gui.h"
-#include "annotator/disc.h"
-#include "annotator/shell.h"
+#include "annotator/model/disc.h"
+#include "annotator/shell_internal.h"
 #include "core/error.h"
 #include "raters/raters.h"
 

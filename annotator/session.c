@@ -1,13 +1,13 @@
 /* emofap annotator: the shell's session — corpus, open sequence, the rater's trace, saving,
- * autosave into the journal (see shell.h). GL-free. */
+ * autosave into the journal (see shell_internal.h). GL-free. */
 #define _POSIX_C_SOURCE 200809L
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "annotator/browse.h"
-#include "annotator/shell.h"
+#include "annotator/model/browse.h"
+#include "annotator/shell_internal.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/lock.h"
@@ -63,7 +63,7 @@ void ef_shell_refresh_status(EfShell *sh)
     int n = ef_corpus_count(sh->corpus);
     sh->status = calloc((size_t)(n ? n : 1), sizeof *sh->status);
     if (!sh->status) return;
-    for (int i = 0; i < n; i++) ef_browse_seq_status(sh->corpus, ef_corpus_seq(sh->corpus, i)->id, &sh->status[i]);
+    for (int i = 0; i < n; i++) ef_corpus_seq_status(sh->corpus, ef_corpus_seq(sh->corpus, i)->id, &sh->status[i]);
     sh->n_status = n;
 }
 
@@ -138,7 +138,7 @@ static int save_trace(EfShell *sh)
     }
     ef_journal_remove(sh->root, sh->seq_id, sh->rater);
     sh->saved_version = sh->journaled_version = ef_tracerec_version(sh->rec);
-    if (sh->seq_idx >= 0 && sh->seq_idx < sh->n_status) ef_browse_seq_status(sh->corpus, sh->seq_id, &sh->status[sh->seq_idx]);
+    if (sh->seq_idx >= 0 && sh->seq_idx < sh->n_status) ef_corpus_seq_status(sh->corpus, sh->seq_id, &sh->status[sh->seq_idx]);
     ef_shell_say(sh, EF_COL_OK, "saved %d frames to %s", rows, path);
     return 0;
 }

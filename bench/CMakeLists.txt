@@ -52,7 +52,7 @@ if(TARGET ef_annotator)
   target_include_directories(bench_annotator PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(bench_annotator PRIVATE EF_EMOFAP_BIN="$<TARGET_FILE:emofap>"
     EF_SHARED_DATA="${EF_BENCH_SHARED_DATA}" EF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(bench_annotator PRIVATE ef_core ef_annotator_core ef_tracker m)
+  target_link_libraries(bench_annotator PRIVATE ef_core ef_annotator_model ef_tracker m)
   add_dependencies(bench_annotator emofap)
 endif()
 

@@ -21,7 +21,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/pts.h"
-#include "annotator/lmedit.h"
+#include "annotator/model/lmedit.h"
 #include "tracker/tracker.h"
 #include <math.h>
 #include <time.h>

@@ -1,6 +1,10 @@
 # ef_cliutil: helpers shared by the subcommands (and their tests): messages, options.
-ef_module(ef_cliutil SOURCES cli.c opt.c LIBS ef_core ef_plot ef_raters)
+ef_module(ef_cliutil SOURCES cli.c opt.c LIBS ef_core ef_raters)
 target_compile_definitions(ef_cliutil PRIVATE EF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# ef_cli_check_dlib answers for this build: it needs dlib's definition (not its library)
+if(TARGET ef_adapters_dlib)
+  target_compile_definitions(ef_cliutil PRIVATE EF_HAVE_DLIB=1)
+endif()
 
 # The command, as two executables (docs/architecture.md, "Start-up"): emofap-full runs every
 # command; emofap runs those that touch no image, video or window (their files below) and
@@ -21,7 +25,8 @@ foreach(exe emofap emofap-full)
   target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR})
 endforeach()
 # the light binary: no image backend (core/CMakeLists.txt), and only the shared libraries its
-# code calls (ef_synth brings OpenCV onto the link line; --as-needed drops what nothing calls). test_cli checks its DT_NEEDED list.
+# code calls (ef_synth brings OpenCV onto the link line; --as-needed drops what nothing
+# calls). test_cli checks its DT_NEEDED list.
 target_compile_definitions(emofap PRIVATE EF_CLI_LIGHT=1)
 set_target_properties(emofap PROPERTIES EF_NO_IMAGE_BACKEND ON)
 target_link_options(emofap PRIVATE -Wl,--as-needed)

@@ -14,6 +14,7 @@
 #include "core/image.h"
 #include "core/pts.h"
 #include "core/txn.h"
+#include "tracker/sequence.h"
 #include "tracker/tracker.h"
 #ifdef EF_HAVE_DLIB
 #include "adapters/dlib.h"
@@ -37,17 +38,65 @@ static void stem(const char *path, char *out, size_t n)
     if (d && d != out) *d = '\0';
 }
 
+/* One image's points and fit into the staging folder. Returns 1 (written), 0 (no face, or
+ * not readable: reported on stderr) or an error. dl non-NULL: dlib's, else t's detection. */
+static int detect_one(EfTracker *t, struct EfDlib *dl, const char *img, EfTxn *txn, const char *out)
+{
+    EfImage *g = ef_image_read(img, 1);
+    if (!g) {
+        fprintf(stderr, "emofap " CMD ": %s: no face (cannot read the image: %s)\n", img, ef_error_message());
+        return 0;
+    }
+    EfShape s;
+    EfFitInfo fi;
+    const int r = dl ? ef_tracker_dlib_fit(dl, g, &s, &fi) : ef_tracker_detect(t, g, &s, NULL, &fi);
+    ef_image_free(g);
+    if (r == EF_ERR_NOFACE) {
+        fprintf(stderr, "emofap " CMD ": %s: %s\n", img, ef_error_message());
+        return 0;
+    }
+    if (r < 0) return ef_error_prefix("%s", img);
+    char name[1024], path[4096];
+    stem(img, name, sizeof name);
+    snprintf(path, sizeof path, "%s/%s.pts", ef_txn_dir(txn), name);
+    if (ef_pts_write(path, &s) < 0) return ef_error_code();
+    snprintf(path, sizeof path, "%s/%s.fit", ef_txn_dir(txn), name);
+    if (ef_tracker_fit_write(path, &fi) < 0) return ef_error_code();
+    printf("%s: face, quality %.3f -> %s/%s.pts\n", img, fi.quality, out, name);
+    return 1;
+}
+
+/* Every image; the points are committed all-or-nothing into OUT (core/txn.h: staged beside
+ * it, swapped in at the end, under the txn's lock); files of earlier runs for other images
+ * are kept, and when no image had a face OUT is left as it was (not created). Returns the
+ * exit code. */
+static int detect_all(EfTracker *t, struct EfDlib *dl, const char **imgs, int n, const char *out)
+{
+    EfTxn *txn = ef_txn_begin(out, NULL);
+    if (!txn) return ef_cli_fail(CMD);
+    int nofaces = 0, written = 0;
+    for (int i = 0; i < n; i++) {
+        const int r = detect_one(t, dl, imgs[i], txn, out);
+        if (r < 0) {
+            ef_txn_abort(txn); /* a failure: OUT unchanged */
+            return ef_cli_fail(CMD);
+        }
+        written += r;
+        nofaces += !r;
+    }
+    if (!written) ef_txn_abort(txn);
+    else if (ef_txn_commit(txn) != 0) return ef_cli_fail(CMD);
+    return nofaces ? 2 : 0;
+}
+
 int ef_cli_detect(int argc, char **argv)
 {
     const char *out = NULL, *model = NULL, *cascade = NULL;
     char def_model[4096];
     const char **imgs = ef_calloc((size_t)argc + 1, sizeof *imgs);
-    int rc = 2, nofaces = 0, written = 0, backend = 0;
-    EfTxn *txn = NULL;
+    int rc = 2, backend = 0;
     EfTracker *t = NULL;
-#ifdef EF_HAVE_DLIB
-    EfDlib *dl = NULL;
-#endif
+    struct EfDlib *dl = NULL;
     if (!imgs) return ef_cli_fail(CMD); /* out of memory, with ef_calloc's message */
     EfOptList positional = {imgs, 0, argc + 1};
     const EfOpt opts[] = {
@@ -62,19 +111,11 @@ int ef_cli_detect(int argc, char **argv)
                             .n_opts = (int)(sizeof opts / sizeof opts[0]), .positional = &positional,
                             .pos_names = "IMAGE", .min_pos = 0};
     if ((rc = ef_opt_parse(&spec, argc, argv)) != EF_OPT_CONTINUE) goto done;
-    rc = 2;
-    int ni = positional.n;
-    if (!out) {
-        rc = ef_cli_usage_error(CMD, "-o OUT_DIR is required");
-        goto done;
-    }
-    if (ni == 0) {
-        rc = ef_cli_usage_error(CMD, "give at least one IMAGE");
-        goto done;
-    }
-    int use_dlib = backend == 1;
-    if ((rc = ef_cli_check_dlib(CMD, use_dlib)) != 0) goto done;
-    if (use_dlib) {
+    if (!out) rc = ef_cli_usage_error(CMD, "-o OUT_DIR is required");
+    else if (positional.n == 0) rc = ef_cli_usage_error(CMD, "give at least one IMAGE");
+    else rc = ef_cli_check_dlib(CMD, backend == 1);
+    if (rc) goto done;
+    if (backend == 1) {
 #ifdef EF_HAVE_DLIB
         if (!(dl = ef_dlib_new(NULL))) {
             rc = ef_cli_fail(CMD);
@@ -88,71 +129,8 @@ int ef_cli_detect(int argc, char **argv)
             goto done;
         }
     }
-    /* the points are committed all-or-nothing into OUT (core/txn.h: staged beside it, swapped
-     * in at the end, under the txn's lock); files of earlier runs for other images are kept */
-    if (!(txn = ef_txn_begin(out, NULL))) {
-        rc = ef_cli_fail(CMD);
-        goto done;
-    }
-    for (int i = 0; i < ni; i++) {
-        EfImage *g = ef_image_read(imgs[i], 1);
-        if (!g) {
-            fprintf(stderr, "emofap " CMD ": %s: no face (cannot read the image: %s)\n", imgs[i], ef_error_message());
-            nofaces++;
-            continue;
-        }
-        EfShape s;
-        EfFitInfo fi;
-        int r;
-#ifdef EF_HAVE_DLIB
-        if (use_dlib) {
-            r = g->width < 32 || g->height < 32 ? ef_error_set(EF_ERR_NOFACE, "no face: image smaller than 32x32")
-                                                 : ef_dlib_detect(dl, ef_image_u8(g), g->width, g->height, &s, NULL);
-            memset(&fi, 0, sizeof fi);
-            fi.nme_hat = fi.val_score = -1;
-            for (int k = 0; k < EF_SHAPE_N; k++) fi.point_conf[k] = 1;
-            fi.quality = 1;
-            fi.status = EF_TRACK_DETECTED;
-        } else
-#endif
-            r = ef_tracker_detect(t, g, &s, NULL, &fi);
-        ef_image_free(g);
-        if (r == EF_ERR_NOFACE) {
-            fprintf(stderr, "emofap " CMD ": %s: %s\n", imgs[i], ef_error_message());
-            nofaces++;
-            continue;
-        }
-        if (r < 0) {
-            ef_error_prefix("%s", imgs[i]);
-            rc = ef_cli_fail(CMD);
-            goto done;
-        }
-        char name[1024], path[4096];
-        stem(imgs[i], name, sizeof name);
-        snprintf(path, sizeof path, "%s/%s.pts", ef_txn_dir(txn), name);
-        if (ef_pts_write(path, &s) < 0) {
-            rc = ef_cli_fail(CMD);
-            goto done;
-        }
-        snprintf(path, sizeof path, "%s/%s.fit", ef_txn_dir(txn), name);
-        if (ef_tracker_fit_write(path, &fi) < 0) {
-            rc = ef_cli_fail(CMD);
-            goto done;
-        }
-        written++;
-        printf("%s: face, quality %.3f -> %s/%s.pts\n", imgs[i], fi.quality, out, name);
-    }
-    if (written) { /* nothing found: OUT is left as it was (not created) */
-        const int crc = ef_txn_commit(txn);
-        txn = NULL;
-        if (crc) {
-            rc = ef_cli_fail(CMD);
-            goto done;
-        }
-    }
-    rc = nofaces ? 2 : 0;
+    rc = detect_all(t, dl, imgs, positional.n, out);
 done:
-    ef_txn_abort(txn); /* a failure: OUT unchanged */
     ef_tracker_free(t);
 #ifdef EF_HAVE_DLIB
     ef_dlib_free(dl);

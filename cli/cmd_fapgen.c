@@ -167,9 +167,8 @@ int ef_cli_fapgen(int argc, char **argv)
     EfCorpus *c = ef_corpus_open(root);
     if (!c) return ef_cli_fail(k_cmd);
     int first = 0, last = ef_corpus_count(c), exit_code = 0, n[4] = {0, 0, 0, 0};
-    if (seq && (first = ef_corpus_find(c, seq)) < 0) {
+    if (seq && (first = ef_corpus_lookup(c, seq)) < 0) { /* names the nearest ids */
         ef_corpus_free(c);
-        ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence '%s' in corpus.tsv", root, seq);
         return ef_cli_fail(k_cmd);
     }
     if (seq) last = first + 1;

@@ -22,6 +22,57 @@ static const char k_about[] =
     "displacements are measured against its neutral frame after head-motion removal. Prints\n"
     "the training error: mean and largest landmark error as a fraction of the eye-centre distance.\n";
 
+/* Learns the map from the corpus (root, may be NULL) and the pairs (may be NULL), writes it
+ * with a note of how it was learned and prints the training error. Returns 0 or an error. */
+static int learn(const char *root, const char *pairs, const EfFapgenOptions *o, double ridge, const EfFapmapTrainOpts *to,
+                 const char *out)
+{
+    int rc = 0, nseq = 0, nskip = 0, npairs = 0;
+    EfFapgenRows rows = {0};
+    EfFapMap *m = NULL;
+    EfCorpus *c = NULL;
+    ef_progress_begin("fapmap", 3);
+    if (root && (!(c = ef_corpus_open(root)) || (rc = ef_fapgen_rows_add_corpus(&rows, c, o, &nseq, &nskip)) != 0)) {
+        rc = ef_error_code();
+        goto done;
+    }
+    ef_progress_step(1);
+    if (pairs && (rc = ef_fapgen_rows_add_pairs(&rows, pairs, o->align, &npairs)) != 0) goto done;
+    ef_progress_step(2);
+    if (rows.n < 1) {
+        rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no training frames (no sequence with landmarks beyond its neutral frame; %d skipped)",
+                          root ? root : pairs, nskip);
+        goto done;
+    }
+    m = ef_fapmap_train_opts(rows.n, rows.fap12, rows.disp, ridge, to);
+    ef_progress_step(3);
+    if (!m) {
+        rc = ef_error_code();
+        goto done;
+    }
+    double mean_err, max_err, base_mean, base_max;
+    ef_fapgen_map_error(m, &rows, &mean_err, &max_err);
+    ef_fapgen_map_error(NULL, &rows, &base_mean, &base_max);
+    char note[1024];
+    snprintf(note, sizeof note,
+             "learned by 'emofap fapmap': %d corpus sequences, %d pairs, %d frames, ridge %g, %s head-motion removal%s%s\n"
+             "training landmark error / eye-centre distance: mean %.4f, max %.4f (neutral face as the prediction: mean %.4f)",
+             nseq, npairs, rows.n, ridge, o->align == EF_FAPGEN_ALIGN_AFFINE ? "affine" : "similarity",
+             to->mirror ? ", mirrored frames" : "", to->regions ? ", regional" : "", mean_err, max_err, base_mean);
+    if ((rc = ef_fapmap_write(out, m, note)) != 0) goto done;
+    ef_progress_end();
+    printf("fapmap: %d sequences (%d without landmarks skipped), %d pairs, %d frames -> %s\n", nseq, nskip, npairs, rows.n, out);
+    printf("fapmap: training RMSE %.3f FAPU; landmark error / eye-centre distance: mean %.4f, max %.4f\n",
+           ef_fapmap_train_rmse(m), mean_err, max_err);
+    printf("fapmap: baseline (each frame predicted as its neutral face): mean %.4f, max %.4f\n", base_mean, base_max);
+done:
+    if (rc) ef_progress_end();
+    ef_fapgen_rows_free(&rows);
+    ef_fapmap_free(m);
+    ef_corpus_free(c);
+    return rc;
+}
+
 int ef_cli_fapmap(int argc, char **argv)
 {
     const char *out = NULL, *pairs = NULL;
@@ -59,55 +110,6 @@ int ef_cli_fapmap(int argc, char **argv)
     o.align = align ? EF_FAPGEN_ALIGN_AFFINE : EF_FAPGEN_ALIGN_SIMILARITY;
     if (!root && !pairs) return ef_cli_usage_error(k_cmd, "missing CORPUS (or --pairs LIST)");
     if (!out) return ef_cli_usage_error(k_cmd, "missing -o MAP.fapmap");
-    int rc = 0, nseq = 0, nskip = 0, npairs = 0;
-    EfFapgenRows rows = {0};
-    EfFapMap *m = NULL;
-    EfCorpus *c = NULL;
-    ef_progress_begin("fapmap", 3);
-    if (root) {
-        c = ef_corpus_open(root);
-        if (!c) {
-            rc = ef_error_code();
-            goto done;
-        }
-        if ((rc = ef_fapgen_rows_add_corpus(&rows, c, &o, &nseq, &nskip)) != 0) goto done;
-    }
-    ef_progress_step(1);
-    if (pairs && (rc = ef_fapgen_rows_add_pairs(&rows, pairs, o.align, &npairs)) != 0) goto done;
-    ef_progress_step(2);
-    if (rows.n < 1) {
-        rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no training frames (no sequence with landmarks beyond its neutral frame; %d skipped)",
-                          root ? root : pairs, nskip);
-        goto done;
-    }
     const EfFapmapTrainOpts to = {mirror, regions};
-    m = ef_fapmap_train_opts(rows.n, rows.fap12, rows.disp, ridge, &to);
-    ef_progress_step(3);
-    if (!m) {
-        rc = ef_error_code();
-        goto done;
-    }
-    double mean_err, max_err, base_mean, base_max;
-    ef_fapgen_map_error(m, &rows, &mean_err, &max_err);
-    ef_fapgen_map_error(NULL, &rows, &base_mean, &base_max);
-    char note[1024];
-    snprintf(note, sizeof note,
-             "learned by 'emofap fapmap': %d corpus sequences, %d pairs, %d frames, ridge %g, %s head-motion removal%s%s\n"
-             "training landmark error / eye-centre distance: mean %.4f, max %.4f (neutral face as the prediction: mean %.4f)",
-             nseq, npairs, rows.n, ridge, o.align == EF_FAPGEN_ALIGN_AFFINE ? "affine" : "similarity",
-             mirror ? ", mirrored frames" : "", regions ? ", regional" : "", mean_err, max_err,
-             base_mean);
-    rc = ef_fapmap_write(out, m, note);
-    if (rc) goto done;
-    ef_progress_end();
-    printf("fapmap: %d sequences (%d without landmarks skipped), %d pairs, %d frames -> %s\n", nseq, nskip, npairs, rows.n, out);
-    printf("fapmap: training RMSE %.3f FAPU; landmark error / eye-centre distance: mean %.4f, max %.4f\n",
-           ef_fapmap_train_rmse(m), mean_err, max_err);
-    printf("fapmap: baseline (each frame predicted as its neutral face): mean %.4f, max %.4f\n", base_mean, base_max);
-done:
-    if (rc) ef_progress_end();
-    ef_fapgen_rows_free(&rows);
-    ef_fapmap_free(m);
-    ef_corpus_free(c);
-    return rc ? ef_cli_fail(k_cmd) : 0;
+    return learn(root, pairs, &o, ridge, &to, out) ? ef_cli_fail(k_cmd) : 0;
 }

@@ -8,11 +8,7 @@
 #include "core/corpus.h"
 #include "core/error.h"
 #include "core/fsutil.h"
-#include "core/image.h"
-#include "core/trace.h"
 #include "core/leftovers.h"
-
-#define PATH_SZ 4096
 
 static const char k_about[] =
     "Prints one row per sequence of CORPUS (corpus.tsv and seq/<id>/):\n"
@@ -29,15 +25,61 @@ static const char k_about[] =
     "when corpus.tsv already lists its sequences; files emofap did not write are kept in\n"
     "CORPUS/backup/<id>-<date>/, nothing else is deleted.\n";
 
-static int count_images(const char *dir)
+/* The leftovers of interrupted runs in root, listed on stderr (nothing when there are none). */
+static void report_leftovers(const char *root)
 {
-    char **names = NULL;
-    int n = 0;
-    if (!ef_is_dir(dir) || ef_list_dir(dir, NULL, &names, &n) != 0) return 0;
-    int k = 0;
-    for (int i = 0; i < n; i++) k += ef_image_is_image_name(names[i]);
-    ef_free_names(names, n);
-    return k;
+    char **left = NULL;
+    int nleft = 0;
+    long long bytes = 0;
+    if (ef_corpus_leftovers(root, &left, &nleft, &bytes) == 0 && nleft > 0) {
+        fprintf(stderr, "emofap info: %d leftover%s of interrupted runs (%lld bytes); 'emofap info %s --clean' "
+                        "removes them:\n", nleft, nleft == 1 ? "" : "s", bytes, root);
+        for (int k = 0; k < nleft; k++)
+            fprintf(stderr, "  %s%s\n", left[k],
+                    strstr(left[k], "/.import-") ? "  (an interrupted import: --clean rolls it back, or completes it "
+                                                   "when corpus.tsv already lists its sequences)" : "");
+    }
+    ef_error_clear();
+    ef_free_names(left, nleft);
+}
+
+/* The totals under the table. */
+typedef struct {
+    long frames, landmarks;
+    int n, test, faps, obs, traced;
+    char emotions[64][32];
+    int emo_count[64], nemo;
+} Totals;
+
+/* One row: what sequence s has on disk (core/corpus.h ef_corpus_seq_status), added to *t. */
+static void print_row(const EfCorpus *c, const EfCorpusSeq *s, int tsv, Totals *t)
+{
+    EfCorpusSeqStatus st;
+    ef_corpus_seq_status(c, s->id, &st);
+    char raters[256] = "", lm[32], fr[32];
+    for (int k = 0; k < st.n_raters; k++) {
+        const size_t used = strlen(raters);
+        snprintf(raters + used, sizeof raters - used, "%s%s", used ? "," : "", st.raters[k]);
+    }
+    snprintf(lm, sizeof lm, "%d/%d", st.n_landmarks, s->n_frames);
+    snprintf(fr, sizeof fr, "%d%s", s->n_frames, st.n_frames_on_disk != s->n_frames ? "!" : "");
+    printf(tsv ? "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%g\n" : "%-20s %-9s %-5s %7s %11s  %-16s %-4s %-4s %6g\n", s->id,
+           s->emotion, s->split, fr, lm, raters[0] ? raters : "-", st.has_faps ? "yes" : "no", st.has_obs ? "yes" : "no",
+           st.fps);
+    t->n++;
+    t->frames += s->n_frames;
+    t->landmarks += st.n_landmarks;
+    t->test += !strcmp(s->split, "test");
+    t->faps += st.has_faps;
+    t->obs += st.has_obs;
+    t->traced += st.n_raters > 0;
+    int e = 0;
+    while (e < t->nemo && strcmp(t->emotions[e], s->emotion)) e++;
+    if (e == t->nemo && t->nemo < 64) {
+        snprintf(t->emotions[t->nemo], sizeof t->emotions[0], "%s", s->emotion);
+        t->emo_count[t->nemo++] = 0;
+    }
+    if (e < t->nemo) t->emo_count[e]++;
 }
 
 int ef_cli_info(int argc, char **argv)
@@ -63,83 +105,18 @@ int ef_cli_info(int argc, char **argv)
     }
     EfCorpus *c = ef_corpus_open(root);
     if (!c) return ef_cli_fail(cmd);
-    {
-        char **left = NULL;
-        int nleft = 0;
-        long long bytes = 0;
-        if (ef_corpus_leftovers(root, &left, &nleft, &bytes) == 0 && nleft > 0) {
-            fprintf(stderr, "emofap info: %d leftover%s of interrupted runs (%lld bytes); 'emofap info %s --clean' "
-                            "removes them:\n", nleft, nleft == 1 ? "" : "s", bytes, root);
-            for (int k = 0; k < nleft; k++)
-                fprintf(stderr, "  %s%s\n", left[k],
-                        strstr(left[k], "/.import-") ? "  (an interrupted import: --clean rolls it back, or completes it "
-                                                       "when corpus.tsv already lists its sequences)" : "");
-        }
-        ef_error_clear();
-        ef_free_names(left, nleft);
-    }
-    int n = ef_corpus_count(c);
+    report_leftovers(root);
     if (tsv) printf("id\temotion\tsplit\tframes\tlandmarks\ttraces\tfaps\tobs\tfps\n");
     else printf("%-20s %-9s %-5s %7s %11s  %-16s %-4s %-4s %6s\n", "id", "emotion", "split", "frames", "landmarks",
                 "traces", "faps", "obs", "fps");
-    long tot_frames = 0, tot_lm = 0;
-    int n_test = 0, n_faps = 0, n_obs = 0, n_traced = 0;
-    char emotions[64][32];
-    int emo_count[64], nemo = 0;
-    for (int i = 0; i < n; i++) {
-        const EfCorpusSeq *s = ef_corpus_seq(c, i);
-        char p[PATH_SZ], raters[256] = "";
-        int nlm = 0, nimg = 0;
-        if (ef_corpus_seq_path(c, s->id, "landmarks", p, sizeof p) == 0 && ef_is_dir(p)) {
-            char **names = NULL;
-            int nn = 0;
-            if (ef_list_dir(p, ".pts", &names, &nn) == 0) nlm = nn;
-            ef_free_names(names, nn);
-        }
-        if (ef_corpus_seq_path(c, s->id, "frames", p, sizeof p) == 0) nimg = count_images(p);
-        if (ef_corpus_seq_path(c, s->id, NULL, p, sizeof p) == 0) {
-            char **names = NULL;
-            int nn = 0;
-            if (ef_trace_list_raters(p, &names, &nn) == 0)
-                for (int k = 0; k < nn; k++) {
-                    size_t used = strlen(raters);
-                    snprintf(raters + used, sizeof raters - used, "%s%s", used ? "," : "", names[k]);
-                }
-            ef_free_names(names, nn);
-        }
-        int faps = ef_corpus_seq_path(c, s->id, "faps.fap", p, sizeof p) == 0 && ef_is_file(p);
-        int obs = ef_corpus_seq_path(c, s->id, "obs.csv", p, sizeof p) == 0 && ef_is_file(p);
-        double fps = ef_corpus_seq_fps(c, s->id);
-        char lm[32];
-        snprintf(lm, sizeof lm, "%d/%d", nlm, s->n_frames);
-        char fr[32];
-        snprintf(fr, sizeof fr, "%d%s", s->n_frames, nimg != s->n_frames ? "!" : "");
-        if (tsv)
-            printf("%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%g\n", s->id, s->emotion, s->split, fr, lm, raters[0] ? raters : "-",
-                   faps ? "yes" : "no", obs ? "yes" : "no", fps);
-        else
-            printf("%-20s %-9s %-5s %7s %11s  %-16s %-4s %-4s %6g\n", s->id, s->emotion, s->split, fr, lm,
-                   raters[0] ? raters : "-", faps ? "yes" : "no", obs ? "yes" : "no", fps);
-        tot_frames += s->n_frames;
-        tot_lm += nlm;
-        n_test += !strcmp(s->split, "test");
-        n_faps += faps;
-        n_obs += obs;
-        n_traced += raters[0] != '\0';
-        int e = 0;
-        while (e < nemo && strcmp(emotions[e], s->emotion)) e++;
-        if (e == nemo && nemo < 64) {
-            snprintf(emotions[nemo], sizeof emotions[nemo], "%s", s->emotion);
-            emo_count[nemo++] = 0;
-        }
-        if (e < nemo) emo_count[e]++;
-    }
+    Totals t = {0};
+    for (int i = 0; i < ef_corpus_count(c); i++) print_row(c, ef_corpus_seq(c, i), tsv, &t);
     if (!tsv) {
         printf("\n%d sequences (%d train, %d test), %ld frames, %ld with landmarks; %d with traces, %d with faps, %d with obs\n",
-               n, n - n_test, n_test, tot_frames, tot_lm, n_traced, n_faps, n_obs);
-        if (nemo) {
+               t.n, t.n - t.test, t.test, t.frames, t.landmarks, t.traced, t.faps, t.obs);
+        if (t.nemo) {
             printf("emotions:");
-            for (int e = 0; e < nemo; e++) printf(" %s %d", emotions[e], emo_count[e]);
+            for (int e = 0; e < t.nemo; e++) printf(" %s %d", t.emotions[e], t.emo_count[e]);
             printf("\n");
         }
     }

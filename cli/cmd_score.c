@@ -10,7 +10,6 @@
 #include "core/alloc.h"
 #include "core/corpus.h"
 #include "core/error.h"
-#include "core/fapobs.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "core/obs.h"
@@ -77,7 +76,7 @@ done:
     return code;
 }
 
-static int write_confusion_csv(const char *path, const EfModelSet *ms, const long *conf, const long *rows)
+static int write_confusion_csv(const char *path, const EfModelSet *ms, const EfModelSetConfusion *m)
 {
     EfAtomicFile *f = ef_atomic_open(path);
     if (!f) return ef_error_code();
@@ -88,114 +87,102 @@ static int write_confusion_csv(const char *path, const EfModelSet *ms, const lon
     fprintf(fp, ",none,sequences,rate\n");
     for (int i = 0; i < n; i++) {
         fprintf(fp, "%s", ms->names[i]);
-        for (int j = 0; j <= n; j++) fprintf(fp, ",%ld", conf[i * (n + 1) + j]);
-        fprintf(fp, ",%ld,", rows[i]);
-        if (rows[i]) fprintf(fp, "%.6f\n", (double)conf[i * (n + 1) + i] / rows[i]);
+        for (int j = 0; j <= n; j++) fprintf(fp, ",%ld", m->conf[i * (n + 1) + j]);
+        fprintf(fp, ",%ld,", m->rows[i]);
+        if (m->rows[i]) fprintf(fp, "%.6f\n", (double)m->conf[i * (n + 1) + i] / m->rows[i]);
         else fprintf(fp, "\n");
     }
     return ef_atomic_commit(f);
 }
 
-static int cmd_confusion(const char *cmd, const char *root, const char *modeldir, const char *split,
-                         const char *outdir, int use)
+/* The table on stdout; returns the sequences recognised correctly. */
+static long print_confusion(const EfModelSet *ms, const EfModelSetConfusion *m, const char *split)
 {
-    EfModelSet *ms = NULL;
-    EfCorpus *c = NULL;
-    EfObs *o = NULL;
-    long *conf = NULL, *rows = NULL;
-    double *rate = NULL, *ll = NULL;
-    int code = 0, skipped_emotion = 0, missing = 0, progress = 0;
-    EfTxn *txn = NULL; /* --out DIR */
-    char path[PATH_SZ];
-    if (!(ms = ef_modelset_read(modeldir)) || !(c = ef_corpus_open(root))) goto fail;
     const int n = ms->n;
-    conf = ef_calloc((size_t)n * (n + 1), sizeof(long));
-    rows = ef_calloc((size_t)n, sizeof(long));
-    rate = ef_calloc((size_t)n * n, sizeof(double));
-    ll = ef_calloc((size_t)n, sizeof(double));
-    if (!conf || !rows || !rate || !ll) goto fail;
-    const int count = ef_corpus_count(c);
-    int used = 0;
-    ef_progress_begin("score", count);
-    progress = 1;
-    for (int s = 0; s < count; s++) {
-        const EfCorpusSeq *q = ef_corpus_seq(c, s);
-        ef_progress_step(s + 1);
-        if (strcmp(split, "all") && strcmp(q->split, split)) continue;
-        const int truth = ef_modelset_find(ms, q->emotion);
-        if (truth < 0) {
-            skipped_emotion++;
-            continue;
-        }
-        if (ef_corpus_seq_path(c, q->id, "obs.csv", path, sizeof path) != 0) goto fail;
-        if (!ef_is_file(path)) {
-            missing++;
-            continue;
-        }
-        int best;
-        if (ef_corpus_obs_check(c, q->id) != 0 || ef_obs_read(path, &o) != 0 ||
-            ef_modelset_score_obs(ms, o, path, use, ll, &best) != 0)
-            goto fail;
-        ef_obs_free(o);
-        o = NULL;
-        conf[truth * (n + 1) + (best >= 0 ? best : n)]++;
-        rows[truth]++;
-        used++;
-    }
-    ef_progress_end();
-    progress = 0;
-    if (skipped_emotion)
-        ef_log_warn("%d sequence(s) of split '%s' have an emotion without a model: not scored", skipped_emotion, split);
-    if (missing) ef_log_warn("%d sequence(s) of split '%s' have no obs.csv: not scored", missing, split);
-    if (used == 0) {
-        ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence of split '%s' with obs.csv and an emotion among the models", root,
-                     split);
-        goto fail;
-    }
     int w = 9;
     for (int i = 0; i < n; i++)
         if ((int)strlen(ms->names[i]) + 1 > w) w = (int)strlen(ms->names[i]) + 1;
-    printf("confusion matrix (%d sequences of split '%s'; rows: true emotion, columns: recognised)\n", used, split);
+    printf("confusion matrix (%d sequences of split '%s'; rows: true emotion, columns: recognised)\n", m->used, split);
     printf("%-*s", w, "");
     for (int j = 0; j < n; j++) printf("%*s", w, ms->names[j]);
     printf("%*s%*s\n", w, "none", w, "rate");
     long correct = 0;
     for (int i = 0; i < n; i++) {
         printf("%-*s", w, ms->names[i]);
-        for (int j = 0; j <= n; j++) printf("%*ld", w, conf[i * (n + 1) + j]);
-        correct += conf[i * (n + 1) + i];
-        if (rows[i]) printf("%*.1f%%\n", w - 1, 100.0 * conf[i * (n + 1) + i] / rows[i]);
+        for (int j = 0; j <= n; j++) printf("%*ld", w, m->conf[i * (n + 1) + j]);
+        correct += m->conf[i * (n + 1) + i];
+        if (m->rows[i]) printf("%*.1f%%\n", w - 1, 100.0 * m->conf[i * (n + 1) + i] / m->rows[i]);
         else printf("%*s\n", w, "-");
-        for (int j = 0; j < n; j++) rate[i * n + j] = rows[i] ? (double)conf[i * (n + 1) + j] / rows[i] : 0.0;
     }
-    printf("overall recognition rate: %.1f%% (%ld of %d)\n", 100.0 * correct / used, correct, used);
-    if (outdir) { /* both files or neither, all-or-nothing (core/txn.h); other files in DIR kept */
-        static const char *const owned[] = {"confusion.csv", "confusion.png", NULL};
-        if (!(txn = ef_txn_begin(outdir, owned))) goto fail;
-        char title[128];
-        snprintf(title, sizeof title, "SS_DBN recognition, split %s: %.1f%% overall", split, 100.0 * correct / used);
-        if (ef_txn_path(txn, "confusion.csv", path, sizeof path) != 0 || write_confusion_csv(path, ms, conf, rows) != 0 ||
-            ef_txn_path(txn, "confusion.png", path, sizeof path) != 0 ||
-            ef_plot_matrix_png(path, title, n, (const char *const *)ms->names, (const char *const *)ms->names, rate, 0.0,
-                               1.0, "%.2f", "true emotion", "recognised") != 0)
-            goto fail;
-        const int crc = ef_txn_commit(txn);
-        txn = NULL;
-        if (crc) goto fail;
+    printf("overall recognition rate: %.1f%% (%ld of %d)\n", 100.0 * correct / m->used, correct, m->used);
+    return correct;
+}
+
+/* outdir/confusion.csv and confusion.png, both or neither, all-or-nothing (core/txn.h);
+ * other files in outdir are kept. */
+static int write_confusion(const char *outdir, const EfModelSet *ms, const EfModelSetConfusion *m, const char *split,
+                           long correct)
+{
+    static const char *const owned[] = {"confusion.csv", "confusion.png", NULL};
+    const int n = ms->n;
+    double *rate = ef_calloc((size_t)n * n, sizeof *rate);
+    EfTxn *txn = rate ? ef_txn_begin(outdir, owned) : NULL;
+    if (!txn) {
+        free(rate);
+        return ef_error_code();
+    }
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) rate[i * n + j] = m->rows[i] ? (double)m->conf[i * (n + 1) + j] / m->rows[i] : 0.0;
+    char title[128], path[PATH_SZ];
+    snprintf(title, sizeof title, "SS_DBN recognition, split %s: %.1f%% overall", split, 100.0 * correct / m->used);
+    int rc = ef_txn_path(txn, "confusion.csv", path, sizeof path);
+    if (!rc) rc = write_confusion_csv(path, ms, m);
+    if (!rc) rc = ef_txn_path(txn, "confusion.png", path, sizeof path);
+    if (!rc)
+        rc = ef_plot_matrix_png(path, title, n, (const char *const *)ms->names, (const char *const *)ms->names, rate, 0.0,
+                                1.0, "%.2f", "true emotion", "recognised");
+    free(rate);
+    if (rc) {
+        ef_txn_abort(txn); /* DIR as it was */
+        return rc;
+    }
+    return ef_txn_commit(txn);
+}
+
+static void on_progress(void *ctx, int done, int total)
+{
+    (void)ctx;
+    (void)total;
+    ef_progress_step(done);
+}
+
+static int cmd_confusion(const char *cmd, const char *root, const char *modeldir, const char *split,
+                         const char *outdir, int use)
+{
+    EfModelSet *ms = ef_modelset_read(modeldir);
+    EfCorpus *c = ms ? ef_corpus_open(root) : NULL;
+    EfModelSetConfusion m = {0};
+    int code = 0;
+    if (!c) goto fail;
+    ef_progress_begin("score", ef_corpus_count(c));
+    const int rc = ef_modelset_confusion(ms, c, split, use, on_progress, NULL, &m);
+    ef_progress_end();
+    if (rc && rc != EF_ERR_NOTFOUND) goto fail; /* a file's error: the counts are partial */
+    if (m.no_model)
+        ef_log_warn("%d sequence(s) of split '%s' have an emotion without a model: not scored", m.no_model, split);
+    if (m.no_obs) ef_log_warn("%d sequence(s) of split '%s' have no obs.csv: not scored", m.no_obs, split);
+    if (rc) goto fail;
+    const long correct = print_confusion(ms, &m, split);
+    if (outdir) {
+        if (write_confusion(outdir, ms, &m, split, correct) != 0) goto fail;
         printf("wrote %s/confusion.csv and %s/confusion.png\n", outdir, outdir);
     }
     goto done;
 fail:
-    if (progress) ef_progress_end();
     fflush(stdout);
     code = ef_cli_fail(cmd);
-    ef_txn_abort(txn); /* DIR as it was */
 done:
-    ef_obs_free(o);
-    free(conf);
-    free(rows);
-    free(rate);
-    free(ll);
+    ef_modelset_confusion_free(&m);
     ef_corpus_free(c);
     ef_modelset_free(ms);
     return code;

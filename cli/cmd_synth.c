@@ -148,9 +148,8 @@ int ef_cli_synth(int argc, char **argv)
     EfSynthRun r = {0};
     if (!ms) return ef_cli_fail(k_cmd);
     const int auto_ = !strcmp(a.emotion, "auto");
-    a.o.model = auto_ ? EF_SYNTH_AUTO : ef_modelset_find(ms, a.emotion);
+    a.o.model = auto_ ? EF_SYNTH_AUTO : ef_modelset_lookup(ms, a.dir, a.emotion); /* names the nearest models */
     if (!auto_ && a.o.model < 0) {
-        ef_error_set(EF_ERR_NOTFOUND, "%s: no model '%s' (%s/%s.ssdbn)", a.dir, a.emotion, a.dir, a.emotion);
         rc = ef_cli_fail(k_cmd);
     } else if (ef_synth_trace_file(ms, a.trace, &a.o, a.fps, a.out, a.obs, &r) != 0) {
         rc = ef_cli_fail(k_cmd);

@@ -58,25 +58,21 @@ static int on_frames(void *user, long frames_done)
 /* The sequences to work on: the --seq ones (n_ids of them in ids, each once, all in c) or, with
  * none, every sequence of c. *out (caller frees) and *n_out. Returns 0, or the exit code after
  * printing the error. */
-static int select_ids(const EfCorpus *c, const char *root, const char **ids, int n_ids, const char ***out, int *n_out)
+static int select_ids(const EfCorpus *c, const char **ids, int n_ids, const char ***out, int *n_out)
 {
-    int n = n_ids ? n_ids : ef_corpus_count(c), k = 0;
+    int *idx = NULL, n = 0;
+    /* the --seq ids (each must exist: the message names the nearest; a sequence named twice
+     * would be tracked twice at once into the same folder: once), or every sequence */
+    if (ef_corpus_select(c, ids, n_ids, &idx, &n) != 0) return ef_cli_fail(CMD);
     const char **sel = calloc((size_t)n + 1, sizeof *sel);
-    if (!sel) return 1;
-    for (int i = 0; i < n; i++) {
-        const char *id = n_ids ? ids[i] : ef_corpus_seq(c, i)->id;
-        if (ef_corpus_find(c, id) < 0) {
-            ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence '%s' in corpus.tsv", root, id);
-            free(sel);
-            return ef_cli_fail(CMD);
-        }
-        /* a sequence named twice would be tracked twice at once into the same folder */
-        int dup = 0;
-        for (int j = 0; j < k; j++) dup |= !strcmp(sel[j], id);
-        if (!dup) sel[k++] = id;
+    if (!sel) {
+        free(idx);
+        return 1;
     }
+    for (int i = 0; i < n; i++) sel[i] = ef_corpus_seq(c, idx[i])->id;
+    free(idx);
     *out = sel;
-    *n_out = k;
+    *n_out = n;
     return 0;
 }
 
@@ -220,7 +216,7 @@ int ef_cli_track(int argc, char **argv)
         rc = ef_cli_fail(CMD);
         goto done;
     }
-    if ((rc = select_ids(c, root, args, seqs.n, &ids, &n_ids)) != 0) goto done;
+    if ((rc = select_ids(c, args, seqs.n, &ids, &n_ids)) != 0) goto done;
     if (adapt) {
         rc = ef_cli_track_adapt(c, ids, n_ids, model, use_dlib, prior, (int)horizon);
         goto done;

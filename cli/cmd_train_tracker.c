@@ -7,6 +7,7 @@
 #include "adapters/cv.h"
 #include "cli/cli.h"
 #include "cli/opt.h"
+#include "core/alloc.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/image.h"
@@ -132,148 +133,135 @@ static int add_video(EfTrackerTrainer *tr, const char *spec, long step, int part
     return rc;
 }
 
+/* What the options ask for (every list holds at most argc values). */
+typedef struct {
+    EfTrackerTrainParams p;
+    const char *out;
+    EfOptList dirs, videos, refvids, shapes, cal;
+    long step, holdout;
+    int expressive, fit_mode;
+} TrainArgs;
+
+/* The samples: --images, --video, --refine-video, --shapes. */
+static int add_samples(EfTrackerTrainer *tr, const TrainArgs *a)
+{
+    int rc = 0, used = 0;
+    for (int i = 0; i < a->dirs.n && rc >= 0; i++) rc = add_dir(tr, a->dirs.items[i], a->holdout);
+    for (int i = 0; i < a->videos.n && rc >= 0; i++) rc = add_video(tr, a->videos.items[i], a->step, 0);
+    for (int i = 0; i < a->refvids.n && rc >= 0; i++) rc = add_video(tr, a->refvids.items[i], a->step, 1);
+    for (int i = 0; i < a->shapes.n && rc >= 0; i++) {
+        rc = ef_tracker_trainer_add_shape_dir(tr, a->shapes.items[i], (int)a->step, a->expressive, &used);
+        if (rc >= 0) ef_log_info("%s: %d shapes (shape model only)", a->shapes.items[i], used);
+    }
+    return rc < 0 ? rc : 0;
+}
+
+/* --calibrate V:DIR...: the quality calibrated on the videos tracked with t (each V:DIR split
+ * at its last ':', in place). */
+static int calibrate(EfTracker *t, const TrainArgs *a)
+{
+    const int n = a->cal.n;
+    const char **dirs = calloc((size_t)n, sizeof *dirs);
+    if (!dirs) return ef_error_set(EF_ERR_NOMEM, "--calibrate: out of memory");
+    for (int i = 0; i < n; i++) {
+        char *colon = strrchr((char *)a->cal.items[i], ':'); /* checked by check_pairs */
+        *colon = '\0';
+        dirs[i] = colon + 1;
+    }
+    int used = 0;
+    const int rc = ef_tracker_calibrate_videos(t, a->cal.items, dirs, n, &used);
+    free(dirs);
+    if (rc < 0) return rc;
+    ef_log_info("quality calibrated on %d tracked frames", used);
+    return 0;
+}
+
+/* The V:DIR forms, checked before any (slow) loading: 0 or the usage error's exit code. */
+static int check_pairs(const TrainArgs *a)
+{
+    const EfOptList *pairs[3] = {&a->videos, &a->refvids, &a->cal};
+    static const char *const pair_opt[3] = {"--video", "--refine-video", "--calibrate"};
+    for (int k = 0; k < 3; k++)
+        for (int i = 0; i < pairs[k]->n; i++)
+            if (!strchr(pairs[k]->items[i], ':'))
+                return ef_cli_usage_error(CMD, "%s expects VIDEO:PTSDIR, got '%s'", pair_opt[k], pairs[k]->items[i]);
+    return 0;
+}
+
+/* Trains, calibrates and saves the model; returns the exit code. */
+static int train(const TrainArgs *a)
+{
+    EfTracker *t = NULL;
+    EfTrackerTrainer *tr = ef_tracker_trainer_new(&a->p);
+    int rc = !tr || add_samples(tr, a) != 0 || !(t = ef_tracker_trainer_finish(tr));
+    if (!rc) {
+        ef_tracker_set_fit_mode(t, a->fit_mode == 1 ? EF_FIT_CLAMP : EF_FIT_BTSM);
+        rc = (a->cal.n > 0 && calibrate(t, a) != 0) || ef_tracker_save(t, a->out) < 0;
+    }
+    if (!rc)
+        ef_log_info("%s: %d samples (x%d with mirrors), %d shape modes", a->out, ef_tracker_trainer_count(tr),
+                    a->p.mirror ? 2 : 1, ef_tracker_n_modes(t));
+    ef_tracker_free(t);
+    ef_tracker_trainer_free(tr);
+    return rc ? ef_cli_fail(CMD) : 0;
+}
+
 int ef_cli_train_tracker(int argc, char **argv)
 {
-    EfTrackerTrainParams p;
-    ef_tracker_train_params_default(&p);
-    const char *out = NULL;
+    TrainArgs a = {.step = 10};
+    ef_tracker_train_params_default(&a.p);
     static const char *const fit_modes[] = {"btsm", "clamp", NULL};
-    /* every list holds at most argc values */
-    const char **dirs = calloc((size_t)argc, sizeof *dirs), **videos = calloc((size_t)argc, sizeof *videos);
-    const char **refvids = calloc((size_t)argc, sizeof *refvids);
-    char **cal = calloc((size_t)argc, sizeof *cal);
-    const char **cal_dirs = calloc((size_t)argc, sizeof *cal_dirs);
-    const char **shape_dirs = calloc((size_t)argc, sizeof *shape_dirs);
-    int rc = 2, expressive = 0, no_mirror = 0, fit_mode = 0, used = 0;
-    long step = 10, holdout = 0, modes = p.max_modes;
-    EfTrackerTrainer *tr = NULL;
-    EfTracker *t = NULL;
-    if (!dirs || !videos || !refvids || !cal || !cal_dirs || !shape_dirs) {
-        fprintf(stderr, "emofap " CMD ": out of memory\n");
-        rc = 1;
-        goto done;
-    }
-    EfOptList l_dirs = {dirs, 0, argc}, l_videos = {videos, 0, argc}, l_shapes = {shape_dirs, 0, argc};
-    EfOptList l_refvids = {refvids, 0, argc};
-    EfOptList l_cal = {(const char **)cal, 0, argc};
+    const char **lists = ef_calloc((size_t)argc * 5 + 1, sizeof *lists); /* the five lists, argc each */
+    int rc = 2, no_mirror = 0;
+    long modes = a.p.max_modes;
+    if (!lists) return ef_cli_fail(CMD); /* out of memory, with ef_calloc's message */
+    a.dirs = (EfOptList){lists, 0, argc}, a.videos = (EfOptList){lists + argc, 0, argc};
+    a.refvids = (EfOptList){lists + 2 * argc, 0, argc}, a.shapes = (EfOptList){lists + 3 * argc, 0, argc};
+    a.cal = (EfOptList){lists + 4 * argc, 0, argc};
     const EfOpt opts[] = {
-        EF_OPTION_MULTI("--images", 0, &l_dirs, "DIR",
+        EF_OPTION_MULTI("--images", 0, &a.dirs, "DIR",
                         "folders of images, each with landmarks of the same basename:\n"
                         "NAME.pts (68-point iBUG)"
 #ifdef EF_HAVE_TEM
                         " or NAME.tem (189-point FRL\ntemplate, converted to 68)"
 #endif
                         "\n(DIR:LMDIR takes the landmarks from the folder LMDIR); repeatable"),
-        EF_OPTION_LIST("--video", 0, &l_videos, "V:DIR",
+        EF_OPTION_LIST("--video", 0, &a.videos, "V:DIR",
                        "a video and its folder of 1-based NNNNNN.pts files (repeatable)"),
-        EF_OPTION_LIST("--refine-video", 0, &l_refvids, "V:DIR",
+        EF_OPTION_LIST("--refine-video", 0, &a.refvids, "V:DIR",
                        "like --video, for the mouth / eye sub-models only (repeatable)"),
-        EF_OPTION_INT("--video-step", 0, &step, "N", 1, 100000,
+        EF_OPTION_INT("--video-step", 0, &a.step, "N", 1, 100000,
                       "use every N-th annotated video frame (default 10)"),
-        EF_OPTION_INT("--holdout-every", 0, &holdout, "K", 0, 1000000,
+        EF_OPTION_INT("--holdout-every", 0, &a.holdout, "K", 0, 1000000,
                       "skip images whose name starts with a number divisible by K\n(default 0 = none)"),
-        EF_OPTION_STRING("--output", 'o', &out, "MODEL", "the model file to write (required)"),
+        EF_OPTION_STRING("--output", 'o', &a.out, "MODEL", "the model file to write (required)"),
         EF_OPTION_INT("--modes", 0, &modes, "N", 1, 60, "at most N shape modes (default 24)"),
-        EF_OPTION_DOUBLE("--var", 0, &p.var_frac, "F", 0.5, 1.0, "shape variance kept by PCA, 0.5..1 (default 0.98)"),
+        EF_OPTION_DOUBLE("--var", 0, &a.p.var_frac, "F", 0.5, 1.0, "shape variance kept by PCA, 0.5..1 (default 0.98)"),
         EF_OPTION_FLAG("--no-mirror", 0, &no_mirror, "do not add mirrored samples"),
-        EF_OPTION_DOUBLE("--open-mouths", 0, &p.open_mouths, "F", 0.0, 1.0,
+        EF_OPTION_DOUBLE("--open-mouths", 0, &a.p.open_mouths, "F", 0.0, 1.0,
                          "experimental: synthetic open-mouth copies of this fraction of the stills for the\n"
                          "mouth sub-model (default 0; docs/tracker.md)"),
-        EF_OPTION_CHOICE("--fit-mode", 0, &fit_mode, "M", fit_modes,
+        EF_OPTION_CHOICE("--fit-mode", 0, &a.fit_mode, "M", fit_modes,
                          "btsm (default) or clamp: the shape update stored in the model"),
-        EF_OPTION_STRING("--cascade", 0, &p.cascade, "XML", "face detector (default " EF_TRACKER_DEFAULT_CASCADE ")"),
-        EF_OPTION_LIST("--shapes", 0, &l_shapes, "DIR",
+        EF_OPTION_STRING("--cascade", 0, &a.p.cascade, "XML", "face detector (default " EF_TRACKER_DEFAULT_CASCADE ")"),
+        EF_OPTION_LIST("--shapes", 0, &a.shapes, "DIR",
                        ".pts files (every --video-step-th) added to the shape model only\n(repeatable)"),
-        EF_OPTION_FLAG("--expressive", 0, &expressive, "--shapes takes only open-mouth / closed-eye shapes"),
-        EF_OPTION_LIST("--calibrate", 0, &l_cal, "V:DIR",
+        EF_OPTION_FLAG("--expressive", 0, &a.expressive, "--shapes takes only open-mouth / closed-eye shapes"),
+        EF_OPTION_LIST("--calibrate", 0, &a.cal, "V:DIR",
                        "calibrate the fit quality on video V tracked with the new model,\n"
                        "against reference points DIR/NNNNNN.pts (repeatable)"),
     };
     const EfOptSpec spec = {.cmd = CMD, .usage = "--images DIR... [--video VIDEO:PTSDIR]... -o MODEL [options]",
                             .about = k_about, .opts = opts, .n_opts = (int)(sizeof opts / sizeof opts[0])};
     rc = ef_opt_parse(&spec, argc, argv);
-    if (rc != EF_OPT_CONTINUE) goto done;
-    rc = 2;
-    const int nd = l_dirs.n, nv = l_videos.n, nrv = l_refvids.n, nsd = l_shapes.n, ncal = l_cal.n;
-    p.max_modes = (int)modes;
-    if (no_mirror) p.mirror = 0;
-    if (!out || nd + nv == 0) {
-        rc = ef_cli_usage_error(CMD, "%s", !out ? "-o MODEL is required" : "give at least one --images DIR or --video V:DIR");
-        goto done;
+    if (rc == EF_OPT_CONTINUE) {
+        a.p.max_modes = (int)modes;
+        if (no_mirror) a.p.mirror = 0;
+        if (!a.out || a.dirs.n + a.videos.n == 0)
+            rc = ef_cli_usage_error(CMD, "%s", !a.out ? "-o MODEL is required" : "give at least one --images DIR or --video V:DIR");
+        else if ((rc = check_pairs(&a)) == 0)
+            rc = train(&a);
     }
-    /* the V:DIR forms checked before any (slow) loading */
-    const EfOptList *pairs[3] = {&l_videos, &l_refvids, &l_cal};
-    static const char *const pair_opt[3] = {"--video", "--refine-video", "--calibrate"};
-    for (int k = 0; k < 3; k++)
-        for (int i = 0; i < pairs[k]->n; i++)
-            if (!strchr(pairs[k]->items[i], ':')) {
-                rc = ef_cli_usage_error(CMD, "%s expects VIDEO:PTSDIR, got '%s'", pair_opt[k], pairs[k]->items[i]);
-                goto done;
-            }
-    tr = ef_tracker_trainer_new(&p);
-    if (!tr) {
-        rc = ef_cli_fail(CMD);
-        goto done;
-    }
-    for (int i = 0; i < nd; i++)
-        if (add_dir(tr, dirs[i], holdout) < 0) {
-            rc = ef_cli_fail(CMD);
-            goto done;
-        }
-    for (int i = 0; i < nv; i++)
-        if (add_video(tr, videos[i], step, 0) < 0) {
-            rc = ef_cli_fail(CMD);
-            goto done;
-        }
-    for (int i = 0; i < nrv; i++)
-        if (add_video(tr, refvids[i], step, 1) < 0) {
-            rc = ef_cli_fail(CMD);
-            goto done;
-        }
-    for (int i = 0; i < nsd; i++)
-        if (ef_tracker_trainer_add_shape_dir(tr, shape_dirs[i], (int)step, expressive, &used) < 0) {
-            rc = ef_cli_fail(CMD);
-            goto done;
-        } else {
-            ef_log_info("%s: %d shapes (shape model only)", shape_dirs[i], used);
-        }
-    t = ef_tracker_trainer_finish(tr);
-    if (!t) {
-        rc = ef_cli_fail(CMD);
-        goto done;
-    }
-    ef_tracker_set_fit_mode(t, fit_mode == 1 ? EF_FIT_CLAMP : EF_FIT_BTSM);
-    if (ncal > 0) {
-        for (int i = 0; i < ncal; i++) { /* VIDEO:PTSDIR, split at the last ':' */
-            char *colon = strrchr(cal[i], ':');
-            if (!colon) {
-                rc = ef_cli_usage_error(CMD, "--calibrate expects VIDEO:PTSDIR, got '%s'", cal[i]);
-                goto done;
-            }
-            *colon = '\0';
-            cal_dirs[i] = colon + 1;
-        }
-        if (ef_tracker_calibrate_videos(t, (const char *const *)cal, cal_dirs, ncal, &used) < 0) {
-            rc = ef_cli_fail(CMD);
-            goto done;
-        }
-        ef_log_info("quality calibrated on %d tracked frames", used);
-    }
-    if (ef_tracker_save(t, out) < 0) {
-        rc = ef_cli_fail(CMD);
-        goto done;
-    }
-    ef_log_info("%s: %d samples (x%d with mirrors), %d shape modes", out, ef_tracker_trainer_count(tr),
-                p.mirror ? 2 : 1, ef_tracker_n_modes(t));
-    rc = 0;
-done:
-    ef_tracker_free(t);
-    ef_tracker_trainer_free(tr);
-    free(dirs);
-    free(videos);
-    free(refvids);
-    free(cal);
-    free(cal_dirs);
-    free(shape_dirs);
+    free(lists);
     return rc;
 }

@@ -6,7 +6,7 @@ ef_module(ef_core
   SOURCES
     fsutil.c textio.c shape.c linalg.c image.c pts.c
     obs.c fap.c trace.c corpus.c tem.c ck.c stats.c import.c import_stage.c fapobs.c
-    datadir.c lock.c txn.c leftovers.c owned.c lmflags.c
+    datadir.c lock.c txn.c leftovers.c owned.c lmflags.c suggest.c
   LIBS ef_base PkgConfig::LAPACKE m)
 # core's sources include no adapter: images are read through the EfImageIO interface
 # (core/image.h). The OpenImageIO backend is linked as core's default so every program can

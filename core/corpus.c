@@ -9,8 +9,11 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/fsutil.h"
+#include "core/image.h"
 #include "core/log.h"
+#include "core/suggest.h"
 #include "core/textio.h"
+#include "core/trace.h"
 
 #define CORPUS_MAX_BYTES (64u << 20)
 #define CORPUS_MAX_SEQS 1000000
@@ -133,8 +136,8 @@ int ef_corpus_put(EfCorpus *c, const EfCorpusSeq *s)
 
 int ef_corpus_remove(EfCorpus *c, const char *id)
 {
-    int i = locate(c, id);
-    if (i < 0) return ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence '%s'", c->root, id);
+    const int i = ef_corpus_lookup(c, id);
+    if (i < 0) return i;
     memmove(c->seq + i, c->seq + i + 1, (size_t)(c->n - i - 1) * sizeof *c->seq);
     c->n--;
     return 0;
@@ -249,6 +252,41 @@ int ef_corpus_find(const EfCorpus *c, const char *id)
     return i >= 0 ? i : -1;
 }
 
+int ef_corpus_lookup(const EfCorpus *c, const char *id)
+{
+    const int i = ef_corpus_find(c, id);
+    if (i >= 0) return i;
+    const char **ids = ef_malloc_array((size_t)(c->n > 0 ? c->n : 1), sizeof *ids);
+    if (!ids) return EF_ERR_NOMEM;
+    for (int k = 0; k < c->n; k++) ids[k] = c->seq[k].id;
+    char alt[512];
+    ef_suggest(id, ids, c->n, "sequences", alt, sizeof alt);
+    free(ids);
+    return ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence '%s' in corpus.tsv (%s)", c->root, id, alt);
+}
+
+int ef_corpus_select(const EfCorpus *c, const char *const *ids, int n, int **idx, int *count)
+{
+    *idx = NULL;
+    *count = 0;
+    const int cap = n > 0 ? n : c->n;
+    int *out = ef_malloc_array((size_t)(cap > 0 ? cap : 1), sizeof *out), k = 0;
+    if (!out) return EF_ERR_NOMEM;
+    for (int i = 0; i < cap; i++) {
+        const int at = n > 0 ? ef_corpus_lookup(c, ids[i]) : i;
+        if (at < 0) {
+            free(out);
+            return at;
+        }
+        int dup = 0;
+        for (int j = 0; j < k && !dup; j++) dup = out[j] == at;
+        if (!dup) out[k++] = at;
+    }
+    *idx = out;
+    *count = k;
+    return 0;
+}
+
 int ef_corpus_save(const EfCorpus *c)
 {
     char path[4096];
@@ -303,6 +341,46 @@ void ef_corpus_split_by_subject(EfCorpus *c, double test_fraction)
     for (int i = 0; i < c->n; i++)
         snprintf(c->seq[i].split, sizeof c->seq[i].split, "%s",
                  ef_corpus_subject_is_test(c->seq[i].id, test_fraction) ? "test" : "train");
+}
+
+/* files in dir ending in suffix (NULL: images); 0 for a missing folder */
+static int count_files(const char *dir, const char *suffix)
+{
+    char **names = NULL;
+    int n = 0, k = 0;
+    if (!ef_is_dir(dir) || ef_list_dir(dir, suffix, &names, &n) != 0) {
+        ef_error_clear();
+        return 0;
+    }
+    for (int i = 0; i < n; i++) k += suffix || ef_image_is_image_name(names[i]);
+    ef_free_names(names, n);
+    return k;
+}
+
+int ef_corpus_seq_status(const EfCorpus *c, const char *id, EfCorpusSeqStatus *st)
+{
+    char dir[4096], sub[4200];
+    memset(st, 0, sizeof *st);
+    int rc = ef_corpus_seq_path(c, id, NULL, dir, sizeof dir);
+    if (rc) return rc;
+    st->fps = ef_corpus_seq_fps(c, id);
+    if (!ef_is_dir(dir)) return 0;
+    char **raters = NULL;
+    int n = 0;
+    if (ef_trace_list_raters(dir, &raters, &n) == 0)
+        for (int i = 0; i < n && st->n_raters < EF_CORPUS_MAX_RATERS; i++)
+            snprintf(st->raters[st->n_raters++], sizeof st->raters[0], "%s", raters[i]);
+    else ef_error_clear();
+    ef_free_names(raters, n);
+    snprintf(sub, sizeof sub, "%s/frames", dir);
+    st->n_frames_on_disk = count_files(sub, NULL);
+    snprintf(sub, sizeof sub, "%s/landmarks", dir);
+    st->n_landmarks = count_files(sub, ".pts");
+    snprintf(sub, sizeof sub, "%s/faps.fap", dir);
+    st->has_faps = ef_is_file(sub);
+    snprintf(sub, sizeof sub, "%s/obs.csv", dir);
+    st->has_obs = ef_is_file(sub);
+    return 0;
 }
 
 double ef_corpus_seq_fps(const EfCorpus *c, const char *id)

@@ -38,6 +38,13 @@ int ef_corpus_count(const EfCorpus *c);
 const EfCorpusSeq *ef_corpus_seq(const EfCorpus *c, int i);
 /* Index of id, or -1. */
 int ef_corpus_find(const EfCorpus *c, const char *id);
+/* Index of id, or EF_ERR_NOTFOUND with the one message for a sequence that is not there:
+ * "ROOT: no sequence 'ID' in corpus.tsv (nearest: ...)" (the ids core/suggest.h offers). */
+int ef_corpus_lookup(const EfCorpus *c, const char *id);
+/* The sequences a command works on: the n ids given (each as ef_corpus_lookup; an id given
+ * twice counts once), in that order, or every sequence in corpus order when n is 0. *idx gets
+ * *count indices (caller frees). Returns 0 or the lookup's error (nothing allocated). */
+int ef_corpus_select(const EfCorpus *c, const char *const *ids, int n, int **idx, int *count);
 /* Adds or replaces (same id) a sequence in memory; call ef_corpus_save to write corpus.tsv. */
 int ef_corpus_put(EfCorpus *c, const EfCorpusSeq *s);
 int ef_corpus_remove(EfCorpus *c, const char *id);
@@ -65,6 +72,21 @@ int ef_corpus_known_emotion(const char *e);
 
 /* Per-sequence metadata (meta.txt, "key=value" lines): fps (default 25 when absent). */
 double ef_corpus_seq_fps(const EfCorpus *c, const char *id);
+
+/* What a sequence has on disk: the one answer `emofap info` and the annotator's browser show. */
+#define EF_CORPUS_MAX_RATERS 16
+typedef struct {
+    int n_raters;
+    char raters[EF_CORPUS_MAX_RATERS][64]; /* of seq/<id>/trace.<rater>.csv, sorted (the first 16) */
+    int n_frames_on_disk;                  /* image files in frames/ */
+    int n_landmarks;                       /* .pts files in landmarks/ */
+    int has_faps;                          /* faps.fap exists */
+    int has_obs;                           /* obs.csv exists */
+    double fps;                            /* ef_corpus_seq_fps */
+} EfCorpusSeqStatus;
+/* Fills *st for sequence id of c by looking at its folder (a missing folder: all 0). Returns
+ * 0 or EF_ERR_RANGE (a path too long). */
+int ef_corpus_seq_status(const EfCorpus *c, const char *id, EfCorpusSeqStatus *st);
 
 /* Parses corpus.tsv text (for tests and the fuzz target) into a corpus whose root is ".".
  * Strict: exact header, 4 tab-separated columns, valid id/emotion/split, no duplicates.

@@ -458,9 +458,9 @@ int ef_import_carma(const char *eval_path, const char *act_path, const char *cor
     if ((rc = ef_trace_file_name(rater, name, sizeof name)) != 0) return rc;
     EfCorpus *c = ef_corpus_open(corpus);
     if (!c) return ef_error_code();
-    const int i = ef_corpus_find(c, id);
+    const int i = ef_corpus_lookup(c, id);
     if (i < 0) {
-        rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence '%s'", corpus, id);
+        rc = i;
         goto done;
     }
     if ((rc = ef_corpus_seq_path(c, id, name, rep->path, sizeof rep->path)) != 0) goto done;

@@ -1,4 +1,4 @@
-/* internal to core: what the commit protocol (txn.c) shares with the corpus leftover scan
+/* Internal to core/ (not a public header): what the commit protocol (txn.c) shares with the corpus leftover scan
  * (leftovers.c). Not installed, not for other modules. */
 #ifndef EF_CORE_TXN_INTERNAL_H
 #define EF_CORE_TXN_INTERNAL_H

@@ -202,21 +202,23 @@ void ef_plot_fap_curves_blit(const EfPlotFapCurves *c, int t, uint8_t *dst, int 
     }
 }
 
-int ef_plot_compose_side_by_side(EfImage *canvas, const EfImage *left, const EfImage *right,
-                                 const EfPlotFapCurves *curves, int t)
+int ef_plot_fap_curves_height(const EfPlotFapCurves *c) { return c ? c->h : 0; }
+
+int ef_plot_compose_panes(EfImage *canvas, const EfImage *const *panes, int n, const EfPlotFapCurves *curves,
+                          int t)
 {
-    const int W = left->width, H = left->height;
-    const int CH = H + (curves ? curves->h : 0);
-    if (right->width != W || right->height != H || left->channels != 3 || right->channels != 3 ||
-        canvas->channels != 3 || canvas->width != 2 * W || canvas->height != CH || (curves && curves->w > 2 * W))
-        return ef_error_set(EF_ERR_RANGE, "side by side: a %dx%d canvas does not hold two %dx%d frames%s",
-                            canvas->width, canvas->height, W, H, curves ? " and the curves" : "");
+    if (n < 1) return ef_error_set(EF_ERR_RANGE, "side by side: no panes");
+    const int W = panes[0]->width, H = panes[0]->height, CW = n * W;
+    int ok = canvas->channels == 3 && canvas->width == CW && canvas->height == H + (curves ? curves->h : 0) &&
+             (!curves || curves->w <= CW);
+    for (int i = 0; i < n && ok; i++) ok = panes[i]->width == W && panes[i]->height == H && panes[i]->channels == 3;
+    if (!ok)
+        return ef_error_set(EF_ERR_RANGE, "side by side: a %dx%d canvas does not hold %d %dx%d frames%s",
+                            canvas->width, canvas->height, n, W, H, curves ? " and the curves" : "");
     uint8_t *cd = ef_image_u8(canvas);
-    const uint8_t *l = ef_image_u8(left), *r = ef_image_u8(right);
-    for (int y = 0; y < H; y++) {
-        memcpy(cd + (size_t)y * 2 * W * 3, l + (size_t)y * W * 3, (size_t)W * 3);
-        memcpy(cd + ((size_t)y * 2 * W + W) * 3, r + (size_t)y * W * 3, (size_t)W * 3);
-    }
-    if (curves) ef_plot_fap_curves_blit(curves, t, cd, 2 * W, H);
+    for (int y = 0; y < H; y++)
+        for (int i = 0; i < n; i++)
+            memcpy(cd + ((size_t)y * CW + (size_t)i * W) * 3, ef_image_u8(panes[i]) + (size_t)y * W * 3, (size_t)W * 3);
+    if (curves) ef_plot_fap_curves_blit(curves, t, cd, CW, H);
     return 0;
 }

@@ -92,11 +92,14 @@ void ef_plot_fap_curves_free(EfPlotFapCurves *c);
  * y_off, with a green cursor at frame t of every panel. */
 void ef_plot_fap_curves_blit(const EfPlotFapCurves *c, int t, uint8_t *dst, int dst_w, int y_off);
 
-/* The side-by-side frame of `emofap render --side-by-side`: canvas (RGB u8, 2W x (H + curves
- * height)) = left | right (both W x H RGB u8) above the curves with the cursor at frame t
- * (curves may be NULL: canvas is then 2W x H). EF_ERR_RANGE if the sizes do not fit. */
-int ef_plot_compose_side_by_side(EfImage *canvas, const EfImage *left, const EfImage *right,
-                                 const EfPlotFapCurves *curves, int t);
+/* The side-by-side frame of a rendered sequence (synth/export.h): canvas (RGB u8, n*W x (H +
+ * curves height)) = panes[0] | ... | panes[n-1] (each W x H RGB u8) above the curves with the
+ * cursor at frame t (curves may be NULL: canvas is then n*W x H; else at most n*W wide).
+ * EF_ERR_RANGE if the sizes do not fit. */
+int ef_plot_compose_panes(EfImage *canvas, const EfImage *const *panes, int n, const EfPlotFapCurves *curves,
+                          int t);
+/* The height of the curves' picture (for the canvas size). */
+int ef_plot_fap_curves_height(const EfPlotFapCurves *c);
 
 #ifdef __cplusplus
 }

@@ -75,12 +75,12 @@ int ef_raters_seq(const EfCorpus *c, const char *id, const char *extra_rater, co
 {
     *out = NULL;
     char dir[4096], **raters = NULL;
-    int nr = 0, k = 0, rc = 0, idx = ef_corpus_find(c, id);
+    int nr = 0, k = 0, rc = 0, idx = ef_corpus_lookup(c, id);
     EfTrace *owned[MAX_TRACES] = {NULL};
     const EfTrace *tr[MAX_TRACES];
     const char *names[MAX_TRACES];
     double *face = NULL;
-    if (idx < 0) return ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence '%s' in corpus.tsv", ef_corpus_root(c), id);
+    if (idx < 0) return idx; /* the message names the nearest ids */
     if ((rc = ef_corpus_seq_path(c, id, NULL, dir, sizeof dir)) != 0) return rc;
     if ((rc = ef_trace_list_raters(dir, &raters, &nr)) != 0) return rc;
     int have_extra = 0;

@@ -1,4 +1,4 @@
-/* emofap synth: helpers shared by the offline and online estimators (not public API). */
+/* Internal to synth/ (not a public header): helpers shared by the offline and online estimators. */
 #ifndef EF_SYNTH_SYNTH_INTERNAL_H
 #define EF_SYNTH_SYNTH_INTERNAL_H
 

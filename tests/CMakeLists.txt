@@ -41,7 +41,7 @@ ef_test(test_judge SOURCES test_judge.c LIBS ef_judge ef_adapters_cv)
 ef_test(test_import SOURCES test_import.c LIBS ef_core)
 
 # core
-ef_test(test_core SOURCES test_core.c LIBS ef_core ef_cliutil)
+ef_test(test_core SOURCES test_core.c LIBS ef_core ef_cliutil ef_plot)
 
 # tracker
 ef_test(test_tracker SOURCES test_tracker.c LIBS ef_tracker TIMEOUT 600)
@@ -61,10 +61,10 @@ ef_test(test_segment SOURCES test_segment.c LIBS ef_synth TIMEOUT 300)
 # xvfb-run + xdotool present) scripted GUI sessions under Xvfb.
 if(TARGET ef_annotator)
   # + ef_annotator: the shell's session (annotator/session.c, GL-free) for the headless lock test
-  ef_test(test_annotator SOURCES test_annotator.c LIBS ef_annotator ef_annotator_core ef_tracker TIMEOUT 300)
+  ef_test(test_annotator SOURCES test_annotator.c LIBS ef_annotator ef_annotator_model ef_tracker TIMEOUT 300)
   target_compile_definitions(test_annotator PRIVATE EF_HAVE_GUI=1)
 else()
-  ef_test(test_annotator SOURCES test_annotator.c LIBS ef_annotator_core ef_tracker TIMEOUT 300)
+  ef_test(test_annotator SOURCES test_annotator.c LIBS ef_annotator_model ef_tracker TIMEOUT 300)
 endif()
 # The landmark-correction GUI session (import + track of a real clip, two app runs) is its own
 # ctest entry on the same executable, so that each stays well under its timeout on a loaded
@@ -82,13 +82,11 @@ set_tests_properties(test_annotator_agree PROPERTIES TIMEOUT ${EF_ANNOT_TIMEOUT}
   ENVIRONMENT "${EF_ANNOT_ENV};EF_TEST_FILTER=test_gui_agree_session" RESOURCE_LOCK emofap_gui)
 set_tests_properties(test_annotator PROPERTIES RESOURCE_LOCK emofap_gui)
 # The review mode: its GL-free model headless, and (GUI built) a scripted session under Xvfb.
-if(TARGET ef_annotator_review)
-  ef_test(test_review SOURCES test_review.c LIBS ef_annotator_review TIMEOUT 300)
-  if(TARGET ef_annotator)
-    target_compile_definitions(test_review PRIVATE EF_HAVE_GUI=1)
-  endif()
-  set_tests_properties(test_review PROPERTIES RESOURCE_LOCK emofap_gui)
+ef_test(test_review SOURCES test_review.c LIBS ef_annotator_model TIMEOUT 300)
+if(TARGET ef_annotator)
+  target_compile_definitions(test_review PRIVATE EF_HAVE_GUI=1)
 endif()
+set_tests_properties(test_review PROPERTIES RESOURCE_LOCK emofap_gui)
 
 # CLI tests for import and info (they run the built emofap binary).
 ef_test(test_cli SOURCES test_cli.c LIBS ef_core TIMEOUT 300)
@@ -135,8 +133,8 @@ target_compile_definitions(test_reliability PRIVATE
 add_dependencies(test_reliability faultinject reliability_tool reliability_imgtool)
 # issue 26: files the user owns, links, stale state, messages; pairs, imports and a kill at
 # every step of each writer
-ef_test(test_ownership SOURCES test_ownership.c LIBS ef_core ef_annotator_core TIMEOUT 600)
-if(EMOFAP_BUILD_GUI) # the top bar's autosave state (annotator/session.c, GL-free)
+ef_test(test_ownership SOURCES test_ownership.c LIBS ef_core ef_annotator_model TIMEOUT 600)
+if(TARGET ef_annotator) # the top bar's autosave state (annotator/session.c, GL-free)
   target_link_libraries(test_ownership PRIVATE ef_annotator)
   target_compile_definitions(test_ownership PRIVATE EF_HAVE_GUI=1)
 endif()

@@ -8,12 +8,12 @@
 #include <math.h>
 
 #include "core/stats.h"
-#include "annotator/browse.h"
-#include "annotator/disc.h"
-#include "annotator/journal.h"
-#include "annotator/lmedit.h"
-#include "annotator/player.h"
-#include "annotator/tracerec.h"
+#include "annotator/model/browse.h"
+#include "annotator/model/disc.h"
+#include "annotator/model/journal.h"
+#include "annotator/model/lmedit.h"
+#include "annotator/model/player.h"
+#include "annotator/model/tracerec.h"
 #include "core/corpus.h"
 #include "core/datadir.h"
 #include "core/fap.h"
@@ -353,8 +353,8 @@ static void test_browse_and_agree_cli(void **state)
     assert_int_equal(ef_trace_write(path, tb), 0);
     EfCorpus *c = ef_corpus_open(root);
     assert_non_null(c);
-    EfSeqStatus st;
-    assert_int_equal(ef_browse_seq_status(c, "S005_001", &st), 0);
+    EfCorpusSeqStatus st;
+    assert_int_equal(ef_corpus_seq_status(c, "S005_001", &st), 0);
     assert_int_equal(st.n_raters, 2);
     assert_string_equal(st.raters[0], "alice");
     assert_string_equal(st.raters[1], "bob");
@@ -366,8 +366,8 @@ static void test_browse_and_agree_cli(void **state)
     assert_true(ef_browse_matches(s0, &st, "traced bob"));
     assert_false(ef_browse_matches(s0, &st, "untraced"));
     assert_false(ef_browse_matches(s0, &st, "happy test"));
-    EfSeqStatus st2;
-    assert_int_equal(ef_browse_seq_status(c, "S010_002", &st2), 0);
+    EfCorpusSeqStatus st2;
+    assert_int_equal(ef_corpus_seq_status(c, "S010_002", &st2), 0);
     assert_int_equal(st2.n_raters, 0);
     assert_true(ef_browse_matches(ef_corpus_seq(c, ef_corpus_find(c, "S010_002")), &st2, "untraced"));
     ef_corpus_free(c);
@@ -1232,7 +1232,7 @@ static void test_gui_landmarks_adapt(void **state)
 #ifdef EF_HAVE_GUI
 #include <sys/wait.h>
 
-#include "annotator/shell.h"
+#include "annotator/shell_internal.h"
 #include "core/lock.h"
 
 /* The annotator's session (annotator/session.c, GL-free) takes the per-sequence lock that track

@@ -1,6 +1,8 @@
 /* Tests for core/: errors, text parsing, file helpers, the 68-point scheme, .pts. */
 #include "tests/testutil.h"
+#include "tests/testcorpus.h"
 
+#include <ctype.h>
 #include <math.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,6 +16,7 @@
 #include "core/fsutil.h"
 #include "core/pts.h"
 #include "core/shape.h"
+#include "core/suggest.h"
 #include "core/tem.h"
 #include "core/textio.h"
 #include "core/image.h"
@@ -641,6 +644,148 @@ static int corpus_parse_only(const char *t, size_t n, const char *p)
     return rc;
 }
 
+/* The optimal-string-alignment distance by its recursive definition (an independent
+ * computation: from the front, memoised), case-insensitive like ef_suggest_distance. */
+static int osa_rec(const char *a, int la, const char *b, int lb, int memo[8][8])
+{
+    if (la == 0) return lb;
+    if (lb == 0) return la;
+    if (memo[la][lb] >= 0) return memo[la][lb];
+    const int ca = tolower((unsigned char)a[la - 1]), cb = tolower((unsigned char)b[lb - 1]);
+    int v = osa_rec(a, la - 1, b, lb - 1, memo) + (ca != cb);
+    int w = osa_rec(a, la - 1, b, lb, memo) + 1;
+    if (w < v) v = w;
+    w = osa_rec(a, la, b, lb - 1, memo) + 1;
+    if (w < v) v = w;
+    if (la > 1 && lb > 1 && ca == tolower((unsigned char)b[lb - 2]) && tolower((unsigned char)a[la - 2]) == cb) {
+        w = osa_rec(a, la - 2, b, lb - 2, memo) + 1;
+        if (w < v) v = w;
+    }
+    return memo[la][lb] = v;
+}
+
+/* The names a "no sequence / no model" message offers (core/suggest.h): the distance against
+ * its recursive definition on 2000 random pairs; the nearest (typos, prefixes, ties in order,
+ * at most 3), every name of a short list, a count for a long one, none. */
+static void test_suggest(void **state)
+{
+    (void)state;
+    assert_int_equal(ef_suggest_distance("kitten", "sitting"), 3);
+    assert_int_equal(ef_suggest_distance("ca", "ac"), 1);
+    assert_int_equal(ef_suggest_distance("Happy", "happy"), 0);
+    assert_int_equal(ef_suggest_distance("", "abc"), 3);
+    unsigned seed = 7;
+    for (int k = 0; k < 2000; k++) {
+        char a[8], b[8];
+        int la = (int)((seed = seed * 1103515245u + 12345u) >> 16) % 7, lb = (int)((seed = seed * 1103515245u + 12345u) >> 16) % 7;
+        for (int i = 0; i < la; i++) a[i] = "abC"[((seed = seed * 1103515245u + 12345u) >> 16) % 3];
+        for (int i = 0; i < lb; i++) b[i] = "aBc"[((seed = seed * 1103515245u + 12345u) >> 16) % 3];
+        a[la] = b[lb] = '\0';
+        int memo[8][8];
+        memset(memo, -1, sizeof memo);
+        assert_int_equal(ef_suggest_distance(a, b), osa_rec(a, la, b, lb, memo));
+    }
+    char out[256];
+    const char *models[] = {"anger", "happy", "sadness", "surprise"};
+    ef_suggest("happpy", models, 4, "models", out, sizeof out);
+    assert_string_equal(out, "nearest: happy");
+    ef_suggest("xyz", models, 4, "models", out, sizeof out);
+    assert_string_equal(out, "models: anger, happy, sadness, surprise");
+    const char *seqs[] = {"S010_001", "S005_002", "S005_001", "S005_010", "S005_011", "hv1", "hvv2", "a", "b", "c"};
+    ef_suggest("S005", seqs, 10, "sequences", out, sizeof out); /* prefixes, in order, at most 3 */
+    assert_string_equal(out, "nearest: S005_002, S005_001, S005_010");
+    ef_suggest("hvv", seqs, 10, "sequences", out, sizeof out); /* hv1 and hvv2 1 away; a/b/c 3 */
+    assert_string_equal(out, "nearest: hv1, hvv2");
+    ef_suggest("zzzzzz", seqs, 10, "sequences", out, sizeof out);
+    assert_string_equal(out, "10 sequences, none close");
+    ef_suggest("x", NULL, 0, "sequences", out, sizeof out);
+    assert_string_equal(out, "no sequences");
+    char small[16];
+    ef_suggest("xyz", models, 4, "models", small, sizeof small); /* truncated, still a string */
+    assert_string_equal(small, "models: ange...");
+}
+
+/* A new corpus in a fresh folder (root, cap bytes) holding the n ids (happy, train, 3 frames). */
+static EfCorpus *new_corpus(const char *tag, char *root, size_t cap, const char *const *ids, int n)
+{
+    snprintf(root, cap, "%s/c", ef_test_tmpdir(tag));
+    EfCorpus *c = ef_corpus_create(root);
+    assert_non_null(c);
+    for (int i = 0; i < n; i++) ef_test_corpus_put(c, ids[i], "happy", "train", 3);
+    return c;
+}
+
+/* The one "no sequence" message and the selection of sequences (core/corpus.h). */
+static void test_corpus_lookup_select(void **state)
+{
+    (void)state;
+    char root[600];
+    const char *ids[] = {"hv1", "hvv2", "S005_001"};
+    EfCorpus *c = new_corpus("corpus-sel", root, sizeof root, ids, 3);
+    assert_int_equal(ef_corpus_lookup(c, "hvv2"), ef_corpus_find(c, "hvv2"));
+    assert_int_equal(ef_corpus_lookup(c, "hvv"), EF_ERR_NOTFOUND);
+    char want[800];
+    snprintf(want, sizeof want, "%s: no sequence 'hvv' in corpus.tsv (nearest: hv1, hvv2)", root);
+    assert_string_equal(ef_error_message(), want);
+    int *idx = NULL, n = -1;
+    assert_int_equal(ef_corpus_select(c, NULL, 0, &idx, &n), 0); /* all, in corpus order */
+    assert_int_equal(n, 3);
+    for (int i = 0; i < 3; i++) assert_int_equal(idx[i], i);
+    free(idx);
+    const char *given[] = {"S005_001", "hv1", "S005_001"};
+    assert_int_equal(ef_corpus_select(c, given, 3, &idx, &n), 0); /* given order, repeat once */
+    assert_int_equal(n, 2);
+    assert_int_equal(idx[0], ef_corpus_find(c, "S005_001"));
+    assert_int_equal(idx[1], ef_corpus_find(c, "hv1"));
+    free(idx);
+    const char *typo[] = {"hv1", "S005_01"};
+    assert_int_equal(ef_corpus_select(c, typo, 2, &idx, &n), EF_ERR_NOTFOUND);
+    assert_null(idx);
+    assert_int_equal(n, 0);
+    assert_non_null(strstr(ef_error_message(), "'S005_01' in corpus.tsv (nearest: S005_001)"));
+    ef_corpus_free(c);
+    ef_remove_tree(root);
+}
+
+/* What a sequence has on disk (ef_corpus_seq_status, for info and the browser): image files
+ * (not notes) in frames/, .pts in landmarks/, the raters sorted, faps/obs, fps from meta.txt;
+ * a sequence without a folder has nothing. */
+static void test_corpus_seq_status(void **state)
+{
+    (void)state;
+    char root[600], p[800];
+    const char *ids[] = {"a", "b"};
+    EfCorpus *c = new_corpus("corpus-status", root, sizeof root, ids, 2);
+    assert_int_equal(ef_corpus_make_seq_dirs(c, "a"), 0);
+    EfImage *img = ef_image_new(4, 4, 3, EF_PIX_U8);
+    for (int i = 1; i <= 2; i++) {
+        snprintf(p, sizeof p, "%s/seq/a/frames/%06d.png", root, i);
+        assert_int_equal(ef_image_write(p, img), 0);
+        snprintf(p, sizeof p, "%s/seq/a/landmarks/%06d.pts", root, i);
+        ef_test_write(p, "x\n");
+    }
+    ef_image_free(img);
+    const char *files[] = {"frames/notes.txt", "trace.zed.csv", "trace.amy.csv", "faps.fap", "meta.txt"};
+    const char *text[] = {"n\n", "x\n", "x\n", "x\n", "fps=12.5\n"};
+    for (int i = 0; i < 5; i++) {
+        snprintf(p, sizeof p, "%s/seq/a/%s", root, files[i]);
+        ef_test_write(p, text[i]);
+    }
+    EfCorpusSeqStatus st;
+    assert_int_equal(ef_corpus_seq_status(c, "a", &st), 0);
+    assert_int_equal(st.n_frames_on_disk, 2);
+    assert_int_equal(st.n_landmarks, 2);
+    assert_int_equal(st.n_raters, 2);
+    assert_string_equal(st.raters[0], "amy");
+    assert_string_equal(st.raters[1], "zed");
+    assert_true(st.has_faps && !st.has_obs);
+    assert_true(st.fps == 12.5);
+    assert_int_equal(ef_corpus_seq_status(c, "b", &st), 0); /* no folder */
+    assert_true(st.n_frames_on_disk == 0 && st.n_landmarks == 0 && st.n_raters == 0 && !st.has_faps && st.fps == 25);
+    ef_corpus_free(c);
+    ef_remove_tree(root);
+}
+
 static void test_corpus_create_put_save_open(void **state)
 {
     (void)state;
@@ -1195,6 +1340,9 @@ int main(void)
         cmocka_unit_test(test_carma_parse_import_export),
         cmocka_unit_test(test_carma_reads_real_ratings),
         cmocka_unit_test(test_corpus_create_put_save_open),
+        cmocka_unit_test(test_suggest),
+        cmocka_unit_test(test_corpus_lookup_select),
+        cmocka_unit_test(test_corpus_seq_status),
         cmocka_unit_test(test_corpus_split_fraction_is_roughly_honoured),
         cmocka_unit_test(test_corpus_rejects_malformed),
         cmocka_unit_test(test_tem_parse_valid_and_malformed),

@@ -116,6 +116,12 @@ static void test_corpus_train_and_modelset(void **state)
     assert_string_equal(ms->names[0], "happy");
     assert_int_equal(ef_modelset_find(ms, "sad"), 1);
     assert_int_equal(ef_modelset_find(ms, "anger"), -1);
+    /* the one "no model" message names the file it looked for and the nearest model */
+    assert_int_equal(ef_modelset_lookup(ms, "M", "sad"), 1);
+    assert_int_equal(ef_modelset_lookup(ms, "M", "happpy"), EF_ERR_NOTFOUND);
+    assert_string_equal(ef_error_message(), "M: no model 'happpy' (M/happpy.ssdbn; nearest: happy)");
+    assert_int_equal(ef_modelset_lookup(ms, "M", "anger"), EF_ERR_NOTFOUND);
+    assert_non_null(strstr(ef_error_message(), "(M/anger.ssdbn; models: happy, sad)"));
     /* every test sequence is recognised: both streams, and the FAP stream alone */
     EfCorpus *c = ef_corpus_open(root);
     assert_non_null(c);
@@ -136,6 +142,16 @@ static void test_corpus_train_and_modelset(void **state)
         tested++;
     }
     assert_int_equal(tested, 4);
+    /* the same classification as a confusion of the split: the 4 on the diagonal */
+    EfModelSetConfusion cm;
+    assert_int_equal(ef_modelset_confusion(ms, c, "test", EF_SSDBN_USE_EV, NULL, NULL, &cm), 0);
+    assert_int_equal(cm.used, tested);
+    assert_int_equal(cm.conf[0 * 3 + 0] + cm.conf[1 * 3 + 1], tested);
+    assert_int_equal(cm.rows[0] + cm.rows[1], tested);
+    assert_int_equal(cm.no_model + cm.no_obs, 0);
+    ef_modelset_confusion_free(&cm);
+    assert_int_equal(ef_modelset_confusion(ms, c, "nosuchsplit", EF_SSDBN_USE_EV, NULL, NULL, &cm), EF_ERR_NOTFOUND);
+    assert_null(cm.conf);
     ef_corpus_free(c);
 
     /* the naming rule: the recorded emotion wins over the file name ... */

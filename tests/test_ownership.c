@@ -13,10 +13,10 @@
 #include <unistd.h>
 
 #ifdef EF_HAVE_GUI
-#include "annotator/shell.h"
+#include "annotator/shell_internal.h"
 #endif
-#include "annotator/journal.h"
-#include "annotator/lmedit.h"
+#include "annotator/model/journal.h"
+#include "annotator/model/lmedit.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/lmflags.h"

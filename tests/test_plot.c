@@ -91,7 +91,8 @@ static void test_fap_curves_and_side_by_side(void **state)
     for (int i = 0; i < 200 * 100; i++) ef_image_u8(l)[3 * i] = 255;      /* red */
     memset(ef_image_u8(r), 0, 200 * 100 * 3);
     for (int i = 0; i < 200 * 100; i++) ef_image_u8(r)[3 * i + 2] = 255;  /* blue */
-    assert_int_equal(ef_plot_compose_side_by_side(canvas, l, r, c, T - 1), 0);
+    const EfImage *panes[2] = {l, r};
+    assert_int_equal(ef_plot_compose_panes(canvas, panes, 2, c, T - 1), 0);
     const uint8_t *cd = ef_image_u8(canvas);
     assert_true(is_red(cd + 3 * (50 * 400 + 10)));
     assert_int_equal(cd[3 * (50 * 400 + 300) + 2], 255);
@@ -103,7 +104,15 @@ static void test_fap_curves_and_side_by_side(void **state)
     }
     assert_int_equal(green, 4); /* one cursor per panel column */
     EfImage *small = ef_image_new(300, 430, 3, EF_PIX_U8);
-    assert_int_equal(ef_plot_compose_side_by_side(small, l, r, c, 0), EF_ERR_RANGE);
+    assert_int_equal(ef_plot_compose_panes(small, panes, 2, c, 0), EF_ERR_RANGE);
+    /* three panes, no curves: the third pane at 2W */
+    EfImage *wide = ef_image_new(600, 100, 3, EF_PIX_U8);
+    const EfImage *three[3] = {l, r, l};
+    assert_int_equal(ef_plot_compose_panes(wide, three, 3, NULL, 0), 0);
+    assert_true(is_red(ef_image_u8(wide) + 3 * (50 * 600 + 450)));
+    assert_int_equal(ef_image_u8(wide)[3 * (50 * 600 + 250) + 2], 255);
+    assert_int_equal(ef_plot_compose_panes(wide, three, 2, NULL, 0), EF_ERR_RANGE); /* 2 panes are 400 wide */
+    ef_image_free(wide);
     ef_image_free(small);
     ef_image_free(l);
     ef_image_free(r);

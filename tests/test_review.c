@@ -1,4 +1,4 @@
-/* Tests of the annotator's review mode: the GL-free model (annotator/review.h) headless —
+/* Tests of the annotator's review mode: the GL-free model (annotator/model/review.h) headless —
  * the background estimate equals calling synth directly, a changed choice recomputes, the
  * per-FAP RMSE and r against an independent computation, renders equal the renderer's, the live
  * face equals synth's online estimator, the live trace and .fap written atomically, the export
@@ -16,8 +16,8 @@
 #include <time.h>
 
 #include "adapters/cv.h"
-#include "annotator/review.h"
-#include "annotator/review_judge.h"
+#include "annotator/model/review.h"
+#include "annotator/model/review_judge.h"
 #include "core/error.h"
 #include "core/fap.h"
 #include "core/fsutil.h"
@@ -371,17 +371,6 @@ static int count_video_frames(const char *path, int *w, int *h)
     return n;
 }
 
-/* Entries of dir that are an export's temporaries (".NAME.export-PID-K..."). */
-static int export_leftovers(const char *dir)
-{
-    DIR *d = opendir(dir);
-    assert_non_null(d);
-    int n = 0;
-    for (struct dirent *e; (e = readdir(d)) != NULL;) n += strstr(e->d_name, ".export-") != NULL;
-    closedir(d);
-    return n;
-}
-
 static void test_export(void **state)
 {
     (void)state;
@@ -439,7 +428,7 @@ static void test_export(void **state)
     char parent[1100];
     snprintf(parent, sizeof parent, "%s", png);
     *strrchr(parent, '/') = '\0';
-    assert_int_equal(export_leftovers(parent), 0);
+    assert_int_equal(ef_test_export_temporaries(parent), 0);
     assert_true(ef_review_export_start(r, png, NULL, 0) < 0);
     ef_review_free(r);
 }
@@ -561,6 +550,7 @@ static void test_review_judge_worker(void **state)
 
 /* ------------------------------------------------------------------ GUI session */
 
+#ifdef EF_HAVE_GUI
 /* the first line of a file, without its line end ("" when absent) */
 static void read_line(const char *path, char *buf, size_t n)
 {
@@ -593,6 +583,7 @@ static long differing(const EfImage *a, const EfImage *b, const double *rect)
         }
     return n;
 }
+#endif
 
 static void test_gui_review(void **state)
 {
@@ -835,7 +826,7 @@ static void test_live_video(void **state)
     assert_true(ef_review_live_export_start(r, mp4) < 0); /* one export at a time */
     assert_true(wait_export(r, msg, sizeof msg));
     assert_string_equal(msg, "");
-    assert_int_equal(export_leftovers(g_seq), 0);
+    assert_int_equal(ef_test_export_temporaries(g_seq), 0);
     int changes, stills;
     assert_int_equal(check_live_video(mp4, fp, &changes, &stills), 120);
     assert_true(changes >= 1); /* the face moved with the cursor ... */

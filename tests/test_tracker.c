@@ -15,10 +15,13 @@
 #include "core/lmflags.h"
 #include "core/pts.h"
 #include "core/tem.h"
-#include "tracker/refine.h"
+#include "tracker/refine_internal.h"
 #include "tracker/sequence.h"
-#include "tracker/shapemodel.h"
+#include "tracker/shapemodel_internal.h"
 #include "tracker/tracker.h"
+#ifdef EF_HAVE_DLIB
+#include "adapters/dlib.h"
+#endif
 
 #define MODEL EF_SOURCE_DIR "/sample_data/models/tracker.efasm"
 
@@ -1619,6 +1622,39 @@ static void test_adapt_is_local(void **state)
     ef_remove_tree(root);
 }
 
+/* dlib's detection as a fit (ef_tracker_dlib_fit, used by detect --backend dlib and dlib
+ * sequence tracking): a London face's points near its manual ones with a detection's record,
+ * a 20 x 20 image is no face; without dlib in the build, a usage error. */
+static void test_dlib_fit(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    char p[1024];
+    EfShape s, truth;
+    EfFitInfo fi;
+    snprintf(p, sizeof p, "%s/faces/frl-london/neutral/005_03.jpg", data);
+    EfImage *g = ef_image_read(p, 1), *tiny = ef_image_new(20, 20, 1, EF_PIX_U8);
+    assert_true(g && tiny);
+#ifdef EF_HAVE_DLIB
+    EfDlib *dl = ef_dlib_new(NULL);
+    assert_non_null(dl);
+    assert_int_equal(ef_tracker_dlib_fit(dl, g, &s, &fi), 0);
+    snprintf(p, sizeof p, "%s/faces/frl-london/neutral/005_03.tem", data);
+    assert_int_equal(ef_tem_read_ibug68(p, &truth), 0);
+    assert_true(ef_shape_nme(&s, &truth) < 0.06);
+    assert_int_equal(fi.status, EF_TRACK_DETECTED);
+    assert_true(fi.quality == 1 && fi.nme_hat == -1 && fi.val_score == -1);
+    for (int i = 0; i < EF_SHAPE_N; i++) assert_true(fi.point_conf[i] == 1);
+    assert_int_equal(ef_tracker_dlib_fit(dl, tiny, &s, &fi), EF_ERR_NOFACE);
+    assert_non_null(strstr(ef_error_message(), "20x20"));
+    ef_dlib_free(dl);
+#else
+    (void)s, (void)truth;
+    assert_int_equal(ef_tracker_dlib_fit(NULL, g, &s, &fi), EF_ERR_USAGE);
+#endif
+    ef_image_free(g);
+    ef_image_free(tiny);
+}
+
 static void test_cli_detect(void **state)
 {
     (void)state;
@@ -1646,10 +1682,14 @@ static void test_cli_detect(void **state)
         snprintf(p, sizeof p, "%s/out/005_03.fit", d);
         assert_int_equal(ef_tracker_fit_read(p, &fi), 0);
         assert_int_equal(fi.status, EF_TRACK_DETECTED);
-        /* the dlib backend works when built, or says clearly that it is absent */
+        /* the dlib backend works when built (this test is built like emofap), or says clearly
+         * that it is absent */
         snprintf(cmd, sizeof cmd, "%s detect --backend dlib %s/faces/frl-london/neutral/005_03.jpg -o %s/dl >/dev/null",
                  EF_EMOFAP_BIN, data, d);
         int st = ef_test_run(cmd, err, sizeof err);
+#ifdef EF_HAVE_DLIB
+        if (st != 0) fail_msg("detect --backend dlib in a build with dlib: exit %d: %s", st, err);
+#endif
         if (st == 0) {
             snprintf(p, sizeof p, "%s/dl/005_03.pts", d);
             assert_int_equal(ef_pts_read(p, &s), 0);
@@ -1794,6 +1834,7 @@ int main(void)
         cmocka_unit_test(test_track_corpus_library),
         cmocka_unit_test(test_adapt_lowers_error_of_uncorrected_frames),
         cmocka_unit_test(test_adapt_is_local),
+        cmocka_unit_test(test_dlib_fit),
         cmocka_unit_test(test_cli_detect),
         cmocka_unit_test(test_cli_track_corpus),
         cmocka_unit_test(test_cli_train_tracker_usage),

@@ -3,6 +3,7 @@
 #define EF_TESTS_TESTUTIL_H
 
 #define _GNU_SOURCE
+#include <dirent.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -68,6 +69,19 @@ static inline void ef_test_assert_nothing_made(int rc, const char *names, const 
     if (rc == 0) fail_msg("expected a failure naming %s", names);
     if (!strstr(ef_error_message(), names)) fail_msg("the error does not name %s: %s", names, ef_error_message());
     if (stat(path, &st) == 0) fail_msg("%s was left behind", path);
+}
+
+/* Entries of dir an export (synth/export.h) may leave when it fails: a video's temporary
+ * ".NAME.partial-*", a folder's staging ".NAME.new-*" / ".NAME.old-*". -1 if dir cannot be read. */
+static inline int ef_test_export_temporaries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d) return -1;
+    int n = 0;
+    for (struct dirent *e; (e = readdir(d)) != NULL;)
+        n += e->d_name[0] == '.' && (strstr(e->d_name, ".partial-") || strstr(e->d_name, ".new-") || strstr(e->d_name, ".old-"));
+    closedir(d);
+    return n;
 }
 
 /* Folder for test artefacts (screenshots, plots), created on demand. */

@@ -16,9 +16,9 @@
 #include "core/lmflags.h"
 #include "core/pts.h"
 #include "tracker/asm_internal.h"
-#include "tracker/profile.h"
+#include "tracker/profile_internal.h"
 #include "tracker/sequence.h"
-#include "tracker/shapemodel.h"
+#include "tracker/shapemodel_internal.h"
 
 void ef_tracker_adapt_params_default(EfAdaptParams *p)
 {

@@ -1,4 +1,4 @@
-/* emofap tracker: model layout shared by the tracker's .c files (not a public header). */
+/* Internal to tracker/ (not a public header): the model layout shared by its .c files. */
 #ifndef EF_TRACKER_ASM_INTERNAL_H
 #define EF_TRACKER_ASM_INTERNAL_H
 
@@ -18,9 +18,9 @@
 #define EF_ASM_CAL_D_V1 9
 #define EF_ASM_CAL_D_V2 11
 #define EF_ASM_CAL_UNUSED 10
-#define EF_ASM_VAL_D 324 /* validator features (EF_VAL_D in validator.h) */
+#define EF_ASM_VAL_D 324 /* validator features (EF_VAL_D in validator_internal.h) */
 
-/* Part sub-models (tracker/refine.h): per part a PCA of its points in the face frame and a
+/* Part sub-models (tracker/refine_internal.h): per part a PCA of its points in the face frame and a
  * cascade of linear regressions from HOG features of the part to mode updates. Parts 0-2 are
  * the mouth and the eyes (one HOG patch each), part 3 the jaw (a small HOG patch per point);
  * models with only the first EF_RF_PARTS_V1 (before the jaw) still read. */

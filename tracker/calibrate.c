@@ -12,7 +12,7 @@
 #include "core/linalg.h"
 #include "core/pts.h"
 #include "tracker/asm_internal.h"
-#include "tracker/validator.h"
+#include "tracker/validator_internal.h"
 
 _Static_assert(sizeof(((EfFitInfo *)0)->part_d2) == EF_RF_PARTS * sizeof(double), "EfFitInfo.part_d2 size");
 _Static_assert(EF_ASM_CAL_D == 12, "ef_asm_calib_features writes 12 values");

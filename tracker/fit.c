@@ -6,9 +6,9 @@
 
 #include "core/error.h"
 #include "tracker/fit_internal.h"
-#include "tracker/refine.h"
-#include "tracker/shapemodel.h"
-#include "tracker/validator.h"
+#include "tracker/refine_internal.h"
+#include "tracker/shapemodel_internal.h"
+#include "tracker/validator_internal.h"
 
 #define SIGMA2_FLOOR 0.05 /* model-frame px^2 */
 #define ROBUST_K 2.0      /* robust weight 1/2 at ROBUST_K x the fit's median match cost */

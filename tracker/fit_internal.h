@@ -1,10 +1,10 @@
-/* emofap tracker: internal to the tracker — the functions fit.c, detect.c and track.c share
+/* Internal to tracker/ (not a public header): the functions fit.c, detect.c and track.c share
  * (the search, the image checks, detection with gating). */
 #ifndef EF_TRACKER_FIT_INTERNAL_H
 #define EF_TRACKER_FIT_INTERNAL_H
 
 #include "tracker/asm_internal.h"
-#include "tracker/profile.h"
+#include "tracker/profile_internal.h"
 
 /* fit.c: the multi-resolution search on a pyramid from xy (updated in place), first_level as
  * ef_tracker_fit, pinned as ef_tracker_refit_pinned (NULL = none), robust = M-estimator point

@@ -8,7 +8,7 @@
 #include "core/fsutil.h"
 #include "core/textio.h"
 #include "tracker/asm_internal.h"
-#include "tracker/refine.h"
+#include "tracker/refine_internal.h"
 
 #define MODEL_MAX_BYTES (64u << 20)
 #define EF_STR_(x) #x

@@ -1,5 +1,5 @@
-/* emofap tracker: pyramid and gradient profiles (see profile.h). */
-#include "tracker/profile.h"
+/* emofap tracker: pyramid and gradient profiles (see profile_internal.h). */
+#include "tracker/profile_internal.h"
 
 #include <math.h>
 #include <stdlib.h>

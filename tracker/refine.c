@@ -1,5 +1,5 @@
-/* emofap tracker: mouth and eye sub-models (see refine.h). */
-#include "tracker/refine.h"
+/* emofap tracker: mouth and eye sub-models (see refine_internal.h). */
+#include "tracker/refine_internal.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -10,8 +10,8 @@
 #include "core/error.h"
 #include "core/linalg.h"
 #include "core/rng.h"
-#include "tracker/shapemodel.h"
-#include "tracker/validator.h"
+#include "tracker/shapemodel_internal.h"
+#include "tracker/validator_internal.h"
 
 _Static_assert(EF_RF_MAXD >= EF_VAL_D, "part feature size");
 

@@ -110,34 +110,41 @@ done:
     return rc;
 }
 
-/* One frame with the chosen backend. */
+int ef_tracker_dlib_fit(struct EfDlib *dl, const EfImage *g, EfShape *s, EfFitInfo *fi)
+{
+    memset(fi, 0, sizeof *fi);
+    fi->nme_hat = fi->val_score = -1;
+#ifdef EF_HAVE_DLIB
+    const int r = g->width < 32 || g->height < 32
+                      ? ef_error_set(EF_ERR_NOFACE, "no face: image %dx%d is smaller than 32x32", g->width, g->height)
+                      : ef_dlib_detect(dl, ef_image_u8(g), g->width, g->height, s, NULL);
+    if (r) return r;
+    for (int i = 0; i < EF_SHAPE_N; i++) fi->point_conf[i] = 1;
+    fi->quality = 1;
+    fi->status = EF_TRACK_DETECTED;
+    return 0;
+#else
+    (void)dl, (void)g, (void)s;
+    return ef_error_set(EF_ERR_USAGE, "this build has no dlib backend");
+#endif
+}
+
+/* One frame with the chosen backend (dlib: a detection on every frame; without a face the
+ * frame is lost and keeps the last shape). */
 static int step(EfTracker *t, const EfSeqParams *p, const EfImage *g, EfTrackState *st, EfShape *s, EfFitInfo *fi)
 {
-#ifdef EF_HAVE_DLIB
-    if (p->dlib) {
-        int r = ef_dlib_detect(p->dlib, ef_image_u8(g), g->width, g->height, s, NULL);
-        memset(fi, 0, sizeof *fi);
-        fi->nme_hat = fi->val_score = -1;
-        if (r == 0) {
-            for (int i = 0; i < EF_SHAPE_N; i++) fi->point_conf[i] = 1;
-            fi->quality = 1;
-            fi->status = EF_TRACK_DETECTED;
-            st->shape = *s;
-            st->have = 1;
-            return 0;
-        }
-        if (r == EF_ERR_NOFACE) {
-            fi->status = EF_TRACK_LOST;
-            *s = st->shape;
-            ef_error_clear();
-            return 0;
-        }
-        return r;
+    if (!p->dlib) return ef_tracker_track(t, g, st, s, fi);
+    const int r = ef_tracker_dlib_fit(p->dlib, g, s, fi);
+    if (r == 0) {
+        st->shape = *s;
+        st->have = 1;
+    } else if (r == EF_ERR_NOFACE) {
+        fi->status = EF_TRACK_LOST;
+        *s = st->shape;
+        ef_error_clear();
+        return 0;
     }
-#else
-    if (p->dlib) return ef_error_set(EF_ERR_USAGE, "this build has no dlib backend");
-#endif
-    return ef_tracker_track(t, g, st, s, fi);
+    return r;
 }
 
 int ef_tracker_seq_track(EfTracker *t, const char *frames_dir, char *const *names, int n, const EfSeqParams *p,

@@ -51,6 +51,13 @@ typedef struct {
 /* Defaults (above). */
 void ef_tracker_seq_params_default(EfSeqParams *p);
 
+/* dlib's face detection + 68-point prediction on the 8-bit gray image g, as a fit: *s the
+ * points, *fi a detection's record (status EF_TRACK_DETECTED, quality 1, every point's
+ * confidence 1, no NME estimate or validator score: -1). The one conversion `emofap detect
+ * --backend dlib` and sequence tracking with p->dlib use. Returns 0, EF_ERR_NOFACE when dlib
+ * finds no face (also for an image under 32 x 32), EF_ERR_USAGE in a build without dlib. */
+int ef_tracker_dlib_fit(struct EfDlib *dl, const EfImage *g, EfShape *s, EfFitInfo *fi);
+
 /* The result for one frame. */
 typedef struct {
     EfShape shape;  /* the written points (smoothed; the last good shape when lost) */

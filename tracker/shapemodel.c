@@ -1,5 +1,5 @@
-/* emofap tracker: similarity alignment, GPA, PCA, BTSM posterior (see shapemodel.h). */
-#include "tracker/shapemodel.h"
+/* emofap tracker: similarity alignment, GPA, PCA, BTSM posterior (see shapemodel_internal.h). */
+#include "tracker/shapemodel_internal.h"
 
 #include <math.h>
 #include <stdlib.h>

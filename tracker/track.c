@@ -5,7 +5,7 @@
 
 #include "core/error.h"
 #include "tracker/fit_internal.h"
-#include "tracker/shapemodel.h"
+#include "tracker/shapemodel_internal.h"
 
 /* The cost the failure rules use: with robust weights, the confidence-weighted mean (an
  * occluded part does not fail the whole face), else the plain mean. */

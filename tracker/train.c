@@ -10,10 +10,10 @@
 #include "core/rng.h"
 #include "core/linalg.h"
 #include "tracker/asm_internal.h"
-#include "tracker/profile.h"
-#include "tracker/refine.h"
-#include "tracker/shapemodel.h"
-#include "tracker/validator.h"
+#include "tracker/profile_internal.h"
+#include "tracker/refine_internal.h"
+#include "tracker/shapemodel_internal.h"
+#include "tracker/validator_internal.h"
 #ifdef EF_HAVE_DLIB
 #include "adapters/dlib.h"
 #endif

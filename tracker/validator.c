@@ -1,12 +1,12 @@
-/* emofap tracker: fit validator kernels (see validator.h). */
-#include "tracker/validator.h"
+/* emofap tracker: fit validator kernels (see validator_internal.h). */
+#include "tracker/validator_internal.h"
 #include "tracker/asm_internal.h"
 
 #include <math.h>
 #include <string.h>
 
 #include "core/error.h"
-#include "tracker/shapemodel.h"
+#include "tracker/shapemodel_internal.h"
 
 void ef_val_region(const double *mean, double out[3])
 {

@@ -7,8 +7,10 @@
 
 #include "core/alloc.h"
 #include "core/error.h"
+#include "core/fapobs.h"
 #include "core/fsutil.h"
 #include "core/log.h"
+#include "core/suggest.h"
 
 int ef_modelset_name(const char *path, const EfSsdbn *m, char *out, size_t sz)
 {
@@ -123,6 +125,68 @@ int ef_modelset_find(const EfModelSet *s, const char *name)
     for (int i = 0; i < s->n; i++)
         if (!strcmp(s->names[i], name)) return i;
     return -1;
+}
+
+int ef_modelset_lookup(const EfModelSet *s, const char *dir, const char *name)
+{
+    const int i = ef_modelset_find(s, name);
+    if (i >= 0) return i;
+    char alt[512];
+    ef_suggest(name, (const char *const *)s->names, s->n, "models", alt, sizeof alt);
+    return ef_error_set(EF_ERR_NOTFOUND, "%s: no model '%s' (%s/%s.ssdbn; %s)", dir, name, dir, name, alt);
+}
+
+int ef_modelset_confusion(const EfModelSet *s, const EfCorpus *c, const char *split, int use,
+                          void (*progress)(void *ctx, int done, int total), void *ctx, EfModelSetConfusion *out)
+{
+    const int n = s->n, count = ef_corpus_count(c);
+    memset(out, 0, sizeof *out);
+    out->n = n;
+    out->conf = ef_calloc((size_t)n * (n + 1), sizeof *out->conf);
+    out->rows = ef_calloc((size_t)n, sizeof *out->rows);
+    double *ll = ef_calloc((size_t)n, sizeof *ll);
+    EfObs *o = NULL;
+    int rc = !out->conf || !out->rows || !ll ? EF_ERR_NOMEM : 0;
+    for (int k = 0; !rc && k < count; k++) {
+        const EfCorpusSeq *q = ef_corpus_seq(c, k);
+        char path[4096];
+        int truth, best;
+        if (progress) progress(ctx, k + 1, count);
+        if (strcmp(split, "all") && strcmp(q->split, split)) continue;
+        if ((truth = ef_modelset_find(s, q->emotion)) < 0) {
+            out->no_model++;
+            continue;
+        }
+        if ((rc = ef_corpus_seq_path(c, q->id, "obs.csv", path, sizeof path)) != 0) break;
+        if (!ef_is_file(path)) {
+            out->no_obs++;
+            continue;
+        }
+        /* a mixed faps.fap + obs.csv (an interrupted fapgen) is refused, not scored (core/fapobs.h) */
+        if ((rc = ef_corpus_obs_check(c, q->id)) != 0 || (rc = ef_obs_read(path, &o)) != 0 ||
+            (rc = ef_modelset_score_obs(s, o, path, use, ll, &best)) != 0)
+            break;
+        ef_obs_free(o);
+        o = NULL;
+        out->conf[truth * (n + 1) + (best >= 0 ? best : n)]++;
+        out->rows[truth]++;
+        out->used++;
+    }
+    if (!rc && out->used == 0)
+        rc = ef_error_set(EF_ERR_NOTFOUND, "%s: no sequence of split '%s' with obs.csv and an emotion among the models",
+                          ef_corpus_root(c), split);
+    ef_obs_free(o);
+    free(ll);
+    if (rc) ef_modelset_confusion_free(out);
+    return rc;
+}
+
+void ef_modelset_confusion_free(EfModelSetConfusion *m)
+{
+    free(m->conf);
+    free(m->rows);
+    m->conf = NULL;
+    m->rows = NULL;
 }
 
 int ef_modelset_score_obs(const EfModelSet *s, const EfObs *o, const char *label, int use, double *ll, int *best)

@@ -11,6 +11,7 @@
 
 #include <stddef.h>
 
+#include "core/corpus.h"
 #include "core/obs.h"
 #include "trainer/ssdbn.h"
 
@@ -42,12 +43,36 @@ EfModelSet *ef_modelset_read(const char *path);
 void ef_modelset_free(EfModelSet *s);
 /* Index of the model named name, or -1. */
 int ef_modelset_find(const EfModelSet *s, const char *name);
+/* Index of the model named name, or EF_ERR_NOTFOUND with the one message for a model that is
+ * not there: "DIR: no model 'NAME' (DIR/NAME.ssdbn; nearest: ...)" (dir: the folder the set
+ * was read from, as the user gave it; the names core/suggest.h offers). */
+int ef_modelset_lookup(const EfModelSet *s, const char *dir, const char *name);
 
 /* Log-likelihood of an observation table under every model of the set (streams: use =
  * EF_SSDBN_USE_E / V / EV). ll (caller-owned, s->n entries) gets -INFINITY where a model
  * cannot score it (fewer frames than its states when it must end in the last one: a warning
  * naming label is logged). *best = argmax, -1 if none is finite. 0, or EF_ERR_NOMEM. */
 int ef_modelset_score_obs(const EfModelSet *s, const EfObs *o, const char *label, int use, double *ll, int *best);
+
+/* The recognition of a corpus split by the set (`emofap score --confusion`): every sequence of
+ * split ("all": every one) whose emotion names a model and that has obs.csv is classified by
+ * ef_modelset_score_obs (streams use). conf[i * (n + 1) + j] counts the sequences of model i
+ * recognised as model j (j == n: none scores finitely), rows[i] those of model i. */
+typedef struct {
+    int n;          /* models */
+    long *conf;     /* n x (n + 1) */
+    long *rows;     /* n */
+    int used;       /* sequences classified */
+    int no_model;   /* of the split, skipped: their emotion names no model */
+    int no_obs;     /* of the split, skipped: no obs.csv */
+} EfModelSetConfusion;
+/* Fills *out (free with ef_modelset_confusion_free; freed on error). progress (may be NULL)
+ * is called after each sequence of the corpus with how many are done and the total. Returns 0,
+ * EF_ERR_NOTFOUND when no sequence of the split could be classified (naming the corpus), or
+ * the error of a file (an obs.csv that does not read names file:line). */
+int ef_modelset_confusion(const EfModelSet *s, const EfCorpus *c, const char *split, int use,
+                          void (*progress)(void *ctx, int done, int total), void *ctx, EfModelSetConfusion *out);
+void ef_modelset_confusion_free(EfModelSetConfusion *m);
 
 /* Classifies a static 12-FAP sequence (v[t*stride + k], t < T) on the FAP stream alone
  * (deltas appended for models that have them). Returns the index of the best model, or -1

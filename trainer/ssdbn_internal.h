@@ -1,4 +1,4 @@
-/* Internal to trainer/: the SS_DBN model layout and shared helpers. Not a public header. */
+/* Internal to trainer/ (not a public header): the SS_DBN model layout and shared helpers. */
 #ifndef EF_TRAINER_SSDBN_INTERNAL_H
 #define EF_TRAINER_SSDBN_INTERNAL_H
 

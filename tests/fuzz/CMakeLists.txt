@@ -40,8 +40,8 @@ ef_fuzz(fuzz_ssdbn_acc SOURCES fuzz_ssdbn_acc.c LIBS ef_trainer)
 ef_fuzz(fuzz_raters_record SOURCES fuzz_raters_record.c LIBS ef_raters)
 
 # annotator parsers
-ef_fuzz(fuzz_session SOURCES fuzz_session.c LIBS ef_annotator_core)
-ef_fuzz(fuzz_lmflags SOURCES fuzz_lmflags.c LIBS ef_annotator_core)
+ef_fuzz(fuzz_session SOURCES fuzz_session.c LIBS ef_annotator_model)
+ef_fuzz(fuzz_lmflags SOURCES fuzz_lmflags.c LIBS ef_annotator_model)
 
 # eval: the judge's weights manifest (JSON)
 ef_fuzz(fuzz_judge_manifest SOURCES fuzz_judge_manifest.c LIBS ef_judge)

@@ -1,8 +1,8 @@
-/* libFuzzer target: the landmark-correction sidecar parser (annotator/lmedit.h). */
+/* libFuzzer target: the landmark-correction sidecar parser (annotator/model/lmedit.h). */
 #include <stddef.h>
 #include <stdint.h>
 
-#include "annotator/lmedit.h"
+#include "annotator/model/lmedit.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

@@ -1,10 +1,10 @@
-/* libFuzzer target: the annotator's session.txt parser (annotator/journal.h). */
+/* libFuzzer target: the annotator's session.txt parser (annotator/model/journal.h). */
 #define _POSIX_C_SOURCE 200809L
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 
-#include "annotator/journal.h"
+#include "annotator/model/journal.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

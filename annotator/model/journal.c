@@ -1,6 +1,6 @@
 /* emofap annotator: autosave journal (see journal.h). */
 #define _POSIX_C_SOURCE 200809L
-#include "annotator/journal.h"
+#include "annotator/model/journal.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -1,5 +1,5 @@
 /* emofap annotator: the Feeltrace disc (see disc.h). */
-#include "annotator/disc.h"
+#include "annotator/model/disc.h"
 
 #include <math.h>
 

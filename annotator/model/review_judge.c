@@ -1,6 +1,6 @@
 /* The review mode's verdicts (review_judge.h): crops posted by the owner, judged by a worker. */
 #define _POSIX_C_SOURCE 200809L
-#include "annotator/review_judge.h"
+#include "annotator/model/review_judge.h"
 
 #include <pthread.h>
 #include <stdio.h>
@@ -8,7 +8,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "annotator/worker.h"
+#include "annotator/model/worker_internal.h"
 #include "core/error.h"
 #include "eval/judge.h"
 

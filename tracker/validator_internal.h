@@ -1,12 +1,13 @@
-/* emofap tracker: the fit validator (internal) — a linear regressor from HOG features of the
+/* Internal to tracker/ (not a public header).
+ * emofap tracker: the fit validator — a linear regressor from HOG features of the
  * shape-normalised face patch to the expected landmark error (NME), trained on the training
  * faces at their true shapes and at perturbed ones (shifted, scaled, rotated, parts moved) and
  * on background. Kernels on plain arrays; no I/O. */
-#ifndef EF_TRACKER_VALIDATOR_H
-#define EF_TRACKER_VALIDATOR_H
+#ifndef EF_TRACKER_VALIDATOR_INTERNAL_H
+#define EF_TRACKER_VALIDATOR_INTERNAL_H
 
-#include "tracker/profile.h"
-#include "tracker/shapemodel.h"
+#include "tracker/profile_internal.h"
+#include "tracker/shapemodel_internal.h"
 
 #define EF_VAL_GRID 48 /* patch samples per side */
 #define EF_VAL_CELL 8  /* samples per HOG cell side */

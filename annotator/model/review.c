@@ -1,7 +1,7 @@
 /* emofap annotator: the review mode's GL-free model (see review.h). */
 #define _POSIX_C_SOURCE 200809L
-#include "annotator/review.h"
-#include "annotator/review_internal.h"
+#include "annotator/model/review.h"
+#include "annotator/model/review_internal.h"
 
 #include <errno.h>
 #include <math.h>
@@ -14,8 +14,8 @@
 #include <unistd.h>
 
 #include "adapters/cv.h"
-#include "annotator/journal.h"
-#include "annotator/worker.h"
+#include "annotator/model/journal.h"
+#include "annotator/model/worker_internal.h"
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/fap.h"

@@ -1,9 +1,10 @@
-/* emofap annotator: the stop of a background worker thread, written once.
+/* Internal to annotator/model/ (not a public header): the stop of a background worker
+ * thread, written once.
  *
  * The annotator's workers (the frame player, the review's estimator, the render-ahead thread)
  * each wait on a condition variable under a mutex until there is work or *quit is set. */
-#ifndef EF_ANNOTATOR_WORKER_H
-#define EF_ANNOTATOR_WORKER_H
+#ifndef EF_ANNOTATOR_WORKER_INTERNAL_H
+#define EF_ANNOTATOR_WORKER_INTERNAL_H
 
 #include <pthread.h>
 

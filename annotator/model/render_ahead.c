@@ -1,13 +1,13 @@
 /* emofap annotator: rendering FAPs off the GUI thread (see render_ahead.h). */
 #define _POSIX_C_SOURCE 200809L
-#include "annotator/render_ahead.h"
+#include "annotator/model/render_ahead.h"
 
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
-#include "annotator/worker.h"
+#include "annotator/model/worker_internal.h"
 #include "core/alloc.h"
 #include "core/error.h"
 #include "synth/render.h"

@@ -1,4 +1,5 @@
-/* emofap annotator, internal: the shell (window, top bar, session, autosave, keys, mode
+/* Internal to annotator/ (not a public header).
+ * emofap annotator: the shell (window, top bar, session, autosave, keys, mode
  * switching) and the one interface every mode implements (raylib-style: a table of function
  * pointers; each mode keeps its own state in its own struct behind a void pointer).
  *
@@ -6,16 +7,16 @@
  * decode-ahead player, the displayed frame's texture, the trace recording of the rater) and
  * the message line. A mode owns the rest. Session functions (session.c) are GL-free.
  * Not a public API: only annotator/ includes this header. */
-#ifndef EF_ANNOTATOR_SHELL_H
-#define EF_ANNOTATOR_SHELL_H
+#ifndef EF_ANNOTATOR_SHELL_INTERNAL_H
+#define EF_ANNOTATOR_SHELL_INTERNAL_H
 
 #include <stddef.h>
 #include <stdint.h>
 
-#include "annotator/browse.h"
-#include "annotator/journal.h"
-#include "annotator/player.h"
-#include "annotator/tracerec.h"
+#include "annotator/model/browse.h"
+#include "annotator/model/journal.h"
+#include "annotator/model/player.h"
+#include "annotator/model/tracerec.h"
 #include "core/corpus.h"
 
 /* The mode table: index = mode id. F2 + id switches to it; landmarks (F5) and review (F6)
@@ -68,7 +69,7 @@ struct EfShell {
     struct EfLock *seq_lock; /* the open sequence's lock (core/lock.h), released by close_seq */
     char root[4096];
     char open_path[1024];
-    EfSeqStatus *status; /* per corpus sequence (n_status) */
+    EfCorpusSeqStatus *status; /* per corpus sequence (n_status) */
     int n_status;
     int sel; /* browser selection, -1 none */
     /* rater */

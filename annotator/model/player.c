@@ -1,6 +1,6 @@
 /* emofap annotator: decode-ahead frame player (see player.h). */
 #define _POSIX_C_SOURCE 200809L
-#include "annotator/player.h"
+#include "annotator/model/player.h"
 
 #include <errno.h>
 #include <pthread.h>
@@ -9,7 +9,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "annotator/worker.h"
+#include "annotator/model/worker_internal.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/image.h"

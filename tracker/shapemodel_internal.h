@@ -1,9 +1,10 @@
-/* emofap tracker: shape-model kernels — similarity alignment, generalised Procrustes, PCA,
+/* Internal to tracker/ (not a public header).
+ * emofap tracker: shape-model kernels — similarity alignment, generalised Procrustes, PCA,
  * and the Bayesian tangent shape model (BTSM) posterior used by fitting and pinned refit.
  *
  * Shapes are plain arrays of 2n doubles, interleaved x0 y0 x1 y1 ... No I/O, no printing. */
-#ifndef EF_TRACKER_SHAPEMODEL_H
-#define EF_TRACKER_SHAPEMODEL_H
+#ifndef EF_TRACKER_SHAPEMODEL_INTERNAL_H
+#define EF_TRACKER_SHAPEMODEL_INTERNAL_H
 
 #ifdef __cplusplus
 extern "C" {

@@ -1,7 +1,7 @@
-/* emofap tracker: image pyramid and gray-level gradient profiles along shape normals
- * (internal to the tracker; kernels on plain arrays, no I/O). */
-#ifndef EF_TRACKER_PROFILE_H
-#define EF_TRACKER_PROFILE_H
+/* Internal to tracker/ (not a public header): image pyramid and gray-level gradient
+ * profiles along shape normals (kernels on plain arrays, no I/O). */
+#ifndef EF_TRACKER_PROFILE_INTERNAL_H
+#define EF_TRACKER_PROFILE_INTERNAL_H
 
 #include <stdint.h>
 

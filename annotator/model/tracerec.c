@@ -1,5 +1,5 @@
 /* emofap annotator: per-frame trace recording with undo/redo (see tracerec.h). */
-#include "annotator/tracerec.h"
+#include "annotator/model/tracerec.h"
 
 #include <stdlib.h>
 #include <string.h>

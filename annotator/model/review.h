@@ -13,7 +13,7 @@
 
 #include <stddef.h>
 
-#include "annotator/render_ahead.h"
+#include "annotator/model/render_ahead.h"
 #include "core/image.h"
 #include "core/shape.h"
 #include "synth/segment.h"
@@ -115,7 +115,7 @@ void ef_review_fap_range(const EfReview *r, int k, double *lo, double *hi);
  * vertical step) are kept. Returns the new count (<= n). For drawing: llvmpipe pays per
  * triangle, and a flat or straight run of frames costs one segment. */
 int ef_review_simplify_series(float *xy, int n, float tol);
-/* The render-ahead (annotator/render_ahead.h) of this review: series 0 is the current estimate
+/* The render-ahead (annotator/model/render_ahead.h) of this review: series 0 is the current estimate
  * (replaced by every ef_review_poll that collects a result), series 1 the extracted FAPs; its
  * live buffer is free for the live face. Owned by r. */
 EfRenderAhead *ef_review_ahead(EfReview *r);
@@ -177,10 +177,10 @@ void ef_review_live_video_size(const EfReview *r, int *w, int *h);
 
 /* ---- export (background) ---- */
 /* Starts writing, for every frame, the side by side original | estimate (| extracted when
- * with_extracted and present) — every pane at its own aspect ratio, scaled to the original's
- * height — as png_dir/000001.png... (png_dir must not exist; written into png_dir.tmp and
- * renamed at the end) and as the video mp4_path (written as a temporary, read back through
- * the project's video reader — every frame, the size — and renamed). Either may be NULL.
+ * with_extracted and present) — every pane the neutral's size, the original fitted at its own
+ * aspect ratio — as png_dir/000001.png... (png_dir must not exist) and as the video mp4_path,
+ * all or nothing, by synth/export.h (the export of `emofap render`: the folder staged and
+ * committed, the video written as a temporary, read back and renamed). Either may be NULL.
  * Needs a valid estimate. Returns 0 or an error (EF_ERR_USAGE when an export is running,
  * there is no estimate, png_dir or mp4_path exists). */
 int ef_review_export_start(EfReview *r, const char *png_dir, const char *mp4_path, int with_extracted);
@@ -189,7 +189,8 @@ int ef_review_export_start(EfReview *r, const char *png_dir, const char *mp4_pat
 int ef_review_export_poll(EfReview *r, double *frac, int *finished, char *msg, size_t msg_sz);
 /* Asks a running export to stop (its partial output is removed). */
 void ef_review_export_cancel(EfReview *r);
-/* Composite size of the export (w, h) for with_extracted. */
+/* The video's frame size of the export (w, h) for with_extracted (the PNGs' rounded up to
+ * even sizes). */
 void ef_review_export_size(const EfReview *r, int with_extracted, int *w, int *h);
 
 #ifdef __cplusplus

@@ -1,6 +1,6 @@
 /* emofap annotator: the landmark-correction model (see lmedit.h). */
 #define _POSIX_C_SOURCE 200809L
-#include "annotator/lmedit.h"
+#include "annotator/model/lmedit.h"
 
 #include <errno.h>
 #include <math.h>

@@ -1,13 +1,13 @@
-/* emofap annotator: the review's state, shared by review.c (estimation, live face) and
- * review_export.c (the export thread). Internal: not for the modes. */
+/* Internal to annotator/model/ (not a public header): the review's state, shared by review.c
+ * (estimation, live face) and review_export.c (the export thread); not for the modes. */
 #ifndef EF_ANNOTATOR_REVIEW_INTERNAL_H
 #define EF_ANNOTATOR_REVIEW_INTERNAL_H
 
 #include <pthread.h>
 #include <stdatomic.h>
 
-#include "annotator/render_ahead.h"
-#include "annotator/review.h"
+#include "annotator/model/render_ahead.h"
+#include "annotator/model/review.h"
 #include "core/shape.h"
 #include "fapgen/fapmap.h"
 #include "synth/render.h"

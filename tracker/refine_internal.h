@@ -1,4 +1,5 @@
-/* emofap tracker: part sub-models (internal) — a local post-fit refinement of the mouth
+/* Internal to tracker/ (not a public header).
+ * emofap tracker: part sub-models — a local post-fit refinement of the mouth
  * (points 48-67) and of each eye (36-41, 42-47), which the global shape model and its 1-D
  * profiles cannot open or close, and of the jaw (0-16), which the profiles place worst.
  *
@@ -11,14 +12,14 @@
  * Training crops are the training images resampled in the face frame (EF_RF_CROP^2 samples,
  * one model unit apart), so that the cascade can be trained after the global model, from the
  * stored crops only. */
-#ifndef EF_TRACKER_REFINE_H
-#define EF_TRACKER_REFINE_H
+#ifndef EF_TRACKER_REFINE_INTERNAL_H
+#define EF_TRACKER_REFINE_INTERNAL_H
 
 #include <stdint.h>
 
 #include "tracker/asm_internal.h"
-#include "tracker/profile.h"
-#include "tracker/shapemodel.h"
+#include "tracker/profile_internal.h"
+#include "tracker/shapemodel_internal.h"
 
 #define EF_RF_CROP 200     /* crop side, model units (= samples) */
 #define EF_RF_CROP_X0 -100 /* crop origin in the face frame */
