@@ -153,7 +153,6 @@ static void worst_found(const double *q, const double *negnme, int n, double fra
     free(s);
 }
 
-/* Eyelid opening: mean of the four lid distances (37-41, 38-40, 43-47, 44-46) over the outer eye-corner distance. */
 /* AUC of "a value of a[] lies below a value of b[]" (ties count half): 1 = every a below every b. */
 static double auc_below(const double *a, int na, const double *b, int nb)
 {
@@ -181,6 +180,7 @@ static double auc_below(const double *a, int na, const double *b, int nb)
     return wins / ((double)na * nb);
 }
 
+/* Eyelid opening: mean of the four lid distances (37-41, 38-40, 43-47, 44-46) over the outer eye-corner distance. */
 static double eye_open(const EfShape *s)
 {
     static const int p[4][2] = {{37, 41}, {38, 40}, {43, 47}, {44, 46}};

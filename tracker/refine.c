@@ -31,11 +31,13 @@ static const struct {
     double ridge; /* the regressions' ridge, times the mean diagonal of the normal equations: the
                    * mouth's is stronger (London smiling mouth NME vs dlib 0.0367 -> 0.0332, the
                    * 16 faces it was chosen on; London neutral's, manual points, 0.0198 -> 0.0176;
-                   * docs/tracker.md, "Other people's mouths") */
+                   * docs/tracker.md, "Other people's mouths"); the jaw's start noise is 0.6
+                   * (0.3 before issue 22: a webcam face's global jaw is further off than a
+                   * training crop's; docs/tracker.md, "Jaw sub-model") */
 } k_part[EF_RF_PARTS] = {{48, 20, 36, 6, 84.0, 10, 0, 0.15, 0.3},
                          {36, 6, 24, 4, 44.0, 6, 0, 0.15, 1e-2},
                          {42, 6, 24, 4, 44.0, 6, 0, 0.15, 1e-2},
-                         {0, 17, 12, 6, 24.0, 10, 1, 0.3, 1e-2}};
+                         {0, 17, 12, 6, 24.0, 10, 1, 0.6, 1e-2}};
 
 static int part_dim(int p);
 
