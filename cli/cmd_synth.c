@@ -8,6 +8,7 @@
 #include "cli/cli.h"
 #include "cli/opt.h"
 #include "core/error.h"
+#include "core/fsutil.h"
 #include "synth/run.h"
 #include "trainer/modelset.h"
 
@@ -20,7 +21,8 @@ static const char k_about[] =
     "each stretch of the trace gets its own model: the models are joined through neutral\n"
     "(their first states) into one model, the trace is cut into segments (frames and\n"
     "emotion, printed, and written to --obs), and a switch passes through neutral.\n"
-    "--emotion, --trace and -o are required.";
+    "--emotion, --trace and -o are required. An existing -o or --obs file is replaced only\n"
+    "with --force.";
 
 typedef struct {
     const char *dir, *emotion, *trace, *out, *obs;
@@ -28,6 +30,7 @@ typedef struct {
     long online, local_iters, n_best, iters;
     double fps, min_seconds;
     int seen[4], seen_local, seen_min; /* --method, --topology, --nbest, --iters; --local-iters; --min-segment */
+    int force;                         /* --force: replace existing -o / --obs files */
 } Args;
 
 static int parse_method(const char *v, void *dest) { return ef_synth_method_parse(v, dest); }
@@ -76,6 +79,7 @@ static int parse_args(int argc, char **argv, Args *a)
          .help = "with --emotion auto: the shortest emotion stretch in seconds; a shorter\n"
                  "excursion of the trace is neutral (default 0.5, a macro-expression's shortest;\n"
                  "0: none)"},
+        EF_OPTION_FLAG("--force", 0, &a->force, "replace an existing -o (and --obs) file (default: refuse)"),
         EF_OPTION_DOUBLE("--fps", 0, &a->fps, "F", 0.1, 1000,
                          "frame rate written to the .fap file (default: from the trace's time\n"
                          "column, frames per second over its span, else 25)"),
@@ -100,6 +104,14 @@ static int check_args(const Args *a)
     if (!a->emotion) return ef_cli_usage_error(k_cmd, "missing --emotion (a model name in MODELDIR, or auto)");
     if (!a->trace) return ef_cli_usage_error(k_cmd, "missing --trace");
     if (!a->out) return ef_cli_usage_error(k_cmd, "missing -o OUT.fap");
+    const char *const outs[2] = {a->out, a->obs}, *const out_names[2] = {"-o", "--obs"};
+    for (int k = 0; k < 2; k++) { /* like render's folder: nothing is replaced silently */
+        if (!outs[k]) continue;
+        if (ef_is_dir(outs[k])) return ef_cli_usage_error(k_cmd, "%s: '%s' is a folder (give a file name)", out_names[k], outs[k]);
+        if (ef_is_file(outs[k]) && !a->force)
+            return ef_cli_usage_error(k_cmd, "%s: '%s' exists (--force replaces it)", out_names[k], outs[k]);
+    }
+    if (a->obs && !strcmp(a->out, a->obs)) return ef_cli_usage_error(k_cmd, "-o and --obs name the same file '%s'", a->out);
     for (int k = 0; k < 4; k++)
         if (a->online >= 0 && a->seen[k])
             return ef_cli_usage_error(k_cmd, "%s is for the offline estimator; --online uses its own fixed-lag "

@@ -1345,8 +1345,8 @@ static void test_cli_synth_eval_render(void **state)
     /* --emotion E: the estimate in-process under that model, rounded as the file stores it */
     ef_fap_free(fs);
     fs = NULL;
-    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s >%s/synth.txt", EF_EMOFAP_BIN, root,
-         emo, root, out, root);
+    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s --force >%s/synth.txt", EF_EMOFAP_BIN,
+         root, emo, root, out, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     assert_int_equal(ef_fap_read(out, &fs), 0);
     assert_int_equal(ef_synth_estimate(ms->models[mi], ea, ob->n, NULL, est, NULL, NULL), 0);
@@ -1366,6 +1366,31 @@ static void test_cli_synth_eval_render(void **state)
     assert_int_equal(ef_fap_read(path, &fo), 0);
     assert_int_equal(fo->n_frames, ob->n);
     ef_fap_free(fo);
+    /* an existing -o or --obs is replaced only with --force (issue 21: synth -o overwrote
+     * silently); the refused run leaves the file byte for byte as it was */
+    {
+        size_t len0 = 0, len1 = 0;
+        char *before = ef_read_file(out, 1u << 26, &len0);
+        assert_non_null(before);
+        cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s --online 4", EF_EMOFAP_BIN, root,
+             emo, root, out);
+        assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+        assert_non_null(strstr(err, "exists (--force replaces it)"));
+        char *after = ef_read_file(out, 1u << 26, &len1);
+        assert_true(after && len0 == len1 && !memcmp(before, after, len0));
+        free(before);
+        free(after);
+        cmdf(path, sizeof path, "%s/synth.txt", root); /* an existing --obs, a new -o */
+        cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/new.fap --obs %s", EF_EMOFAP_BIN,
+             root, emo, root, root, path);
+        assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+        assert_non_null(strstr(err, "--obs:"));
+        cmdf(path, sizeof path, "%s/new.fap", root);
+        assert_false(ef_is_file(path));
+        cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s --online 4 --force >/dev/null",
+             EF_EMOFAP_BIN, root, emo, root, out);
+        assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+    }
     /* a trace with a gap in its frame column (frames 6..15 cleared, as the annotator leaves
      * them): one FAP frame per frame of the span, at the trace's true rate, the gap
      * interpolated with a warning (it used to write n - 10 frames at 25 (n - 11) / (n - 1) fps) */
