@@ -133,9 +133,18 @@ static int natural_cmp_qsort(const void *x, const void *y)
 
 int ef_import_write_meta(const char *path, double fps, const char *source)
 {
+    /* the source as an absolute path (a relative one names nothing once the shell has moved
+     * on): resolved when it exists, else the working folder prefixed */
+    char abs_src[8192], cwd[4096];
+    char *real = source && source[0] ? realpath(source, NULL) : NULL;
+    if (real) snprintf(abs_src, sizeof abs_src, "%s", real);
+    else if (source && source[0] && source[0] != '/' && getcwd(cwd, sizeof cwd))
+        snprintf(abs_src, sizeof abs_src, "%s/%s", cwd, source);
+    else snprintf(abs_src, sizeof abs_src, "%s", source ? source : "");
+    free(real);
     EfAtomicFile *f = ef_atomic_open(path);
     if (!f) return ef_error_code();
-    fprintf(ef_atomic_stream(f), "fps=%.17g\nsource=%s\n", fps, source);
+    fprintf(ef_atomic_stream(f), "fps=%.17g\nsource=%s\n", fps, abs_src);
     return ef_atomic_commit(f);
 }
 

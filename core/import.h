@@ -60,7 +60,8 @@ int ef_import_is_stage(const char *path);
 int ef_import_frame(const char *src, const char *dst, int *width, int *height);
 /* strcmp, except that runs of digits compare by value (img2.png before img10.png); total. */
 int ef_import_natural_cmp(const char *a, const char *b);
-/* seq meta.txt: fps= and source=, atomically. */
+/* seq meta.txt: fps= and source= (made absolute: realpath when it exists, else the working
+ * folder prefixed), atomically. */
 int ef_import_write_meta(const char *path, double fps, const char *source);
 
 /* ---- the imports ---- */

@@ -294,6 +294,20 @@ static void test_import_video_and_info(void **state)
     assert_int_equal(img->height, 360);
     ef_image_free(img);
 
+    /* meta.txt keeps the source as an absolute path, also when it was given relative (issue 21) */
+    {
+        char cmd[4096], want[4200], *real = realpath(data, NULL);
+        assert_non_null(real);
+        snprintf(cmd, sizeof cmd, "cd '%s/video' && '%s' import video single_face.mp4 '%s/rel' --id rel01 >/dev/null 2>&1",
+                 data, EF_EMOFAP_BIN, dir);
+        assert_int_equal(ef_test_run(cmd, NULL, 0), 0);
+        snprintf(p, sizeof p, "%s/rel/seq/rel01/meta.txt", dir);
+        txt = slurp(p);
+        snprintf(want, sizeof want, "\nsource=%s/video/single_face.mp4\n", real);
+        if (!strstr(txt, want)) fail_msg("meta.txt: %s (expected %s)", txt, want);
+        free(txt);
+        free(real);
+    }
     /* a CARMA trace onto it: 72 frames at the video's 30 fps */
     snprintf(args, sizeof args, "import carma %s/traces/carma/2F10_08_AP.csv %s/traces/carma/2F10_08_JG.csv %s --id smile01 --rater AP",
              data, data, corpus);
