@@ -310,6 +310,12 @@ void ef_gui_text_colored(uint32_t col, const char *fmt, ...)
     va_end(ap);
 }
 void ef_gui_text_wrapped(const char *text) { ImGui::TextWrapped("%s", text); }
+void ef_gui_text_wrapped_colored(uint32_t col, const char *text)
+{
+    ImGui::PushStyleColor(ImGuiCol_Text, ImGui::ColorConvertU32ToFloat4(col32(col)));
+    ImGui::TextWrapped("%s", text);
+    ImGui::PopStyleColor();
+}
 int ef_gui_button(const char *label, float w, float h) { return ImGui::Button(label, ImVec2(w, h)) ? 1 : 0; }
 int ef_gui_button_colored(const char *label, uint32_t col, float w, float h)
 {

@@ -119,6 +119,7 @@ void ef_gui_text_colored(uint32_t col, const char *fmt, ...)
 #endif
     ;
 void ef_gui_text_wrapped(const char *text);
+void ef_gui_text_wrapped_colored(uint32_t col, const char *text);
 int ef_gui_button(const char *label, float w, float h);
 /* A button drawn in colour col (0 = default). */
 int ef_gui_button_colored(const char *label, uint32_t col, float w, float h);

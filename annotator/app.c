@@ -175,50 +175,79 @@ static void draw_status_bar(EfShell *sh, float W, float H)
     ef_gui_end_window();
 }
 
+/* The help: the keys of every mode, then those of the mode shown (its own introduction), so
+ * that the landmarks mode does not explain tracing. mode NULL: every mode. */
 static void draw_help(EfShell *sh, float W, float H)
 {
-    static const char *rows[][2] = {
-        {"F1 or ?", "show / hide this help"},
-        {"F2 / F3 / F4 / F5", "browse sequences / trace / agreement of raters / landmarks"},
-        {"Up / Down, Enter", "browser: choose a sequence, open it for tracing"},
-        {"Space", "trace: start (after a short countdown) / pause"},
-        {"Left / Right", "step one frame back / forward (paused)"},
-        {"Page Up / Down", "step 10 frames"},
-        {"Home", "restart from frame 1 (keeps the trace)"},
-        {"- / +", "playback speed 0.1x .. 2x"},
-        {"[ / ]", "set the re-trace range start / end to this frame"},
-        {"R", "re-trace the range (overwrites only those frames)"},
-        {"Ctrl+Z / Ctrl+Y", "undo / redo a take, re-trace or import"},
-        {"Mouse wheel, drag", "zoom / pan the video; 0 resets the zoom"},
-        {"Ctrl+S", "save trace.<rater>.csv into the corpus"},
-        {"Ctrl+Q", "quit (asks when something is unsaved)"},
-        {"Landmarks: drag", "move a point; the shape refits around it (F: one point alone)"},
-        {"U / right-click", "landmarks: unpin the point (it refits again)"},
-        {"O / Tab", "landmarks: occluded on/off / select the next point"},
-        {"N / B", "landmarks: next / previous worst frame of the queue"},
-        {"P / Shift+P", "landmarks: propagate forward / backward (Esc stops)"},
-        {"A", "landmarks: adapt the tracker to the corrected frames and re-track the others (Esc stops)"},
-        {"C / I / T", "landmarks: copy previous frame / interpolate / detect+fit"},
-        {"F12", "screenshot (when EMOFAP_GUI_SCREENSHOT_DIR is set)"},
+    static const char *rows[][3] = {
+        {NULL, "F1 or ?", "show / hide this help"},
+        {NULL, "F2 / F3 / F4", "browse sequences / trace / agreement of raters"},
+        {NULL, "F5 / F6", "correct landmarks / review the synthesized animation"},
+        {NULL, "Ctrl+S", "save what this mode edits into the corpus"},
+        {NULL, "Ctrl+Q", "quit (asks when something is unsaved: save all, discard or stay)"},
+        {NULL, "Mouse wheel, drag", "zoom / pan the video; 0 resets the zoom"},
+        {NULL, "F12", "screenshot (when EMOFAP_GUI_SCREENSHOT_DIR is set)"},
+        {"browse", "Up / Down, Enter", "choose a sequence, open it for tracing"},
+        {"trace", "Space", "start (after a short countdown) / pause"},
+        {"trace", "Left / Right", "step one frame back / forward (paused)"},
+        {"trace", "Page Up / Down", "step 10 frames"},
+        {"trace", "Home", "restart from frame 1 (keeps the trace)"},
+        {"trace", "- / +", "playback speed 0.1x .. 2x"},
+        {"trace", "[ / ]", "set the re-trace range start / end to this frame"},
+        {"trace", "R", "re-trace the range (overwrites only those frames)"},
+        {"trace", "Ctrl+Z / Ctrl+Y", "undo / redo a take, re-trace or import"},
+        {"agree", "F4", "recompute the agreement of the raters' traces"},
+        {"landmarks", "drag", "move a point; the shape refits around it (F: one point alone)"},
+        {"landmarks", "U / right-click", "unpin the point (it refits again)"},
+        {"landmarks", "O / Tab", "occluded on/off / select the next point"},
+        {"landmarks", "Left / Right, PgUp/PgDn", "step 1 / 10 frames"},
+        {"landmarks", "N / B", "next / previous worst frame of the queue"},
+        {"landmarks", "P / Shift+P", "propagate forward / backward (Esc stops)"},
+        {"landmarks", "A", "adapt the tracker to the corrected frames and re-track the others (Esc stops)"},
+        {"landmarks", "R", "refit this frame to the image through its corrected points"},
+        {"landmarks", "C / I / T", "copy previous frame / interpolate / detect+fit"},
+        {"landmarks", "M", "mark this frame as the neutral face (the FAPs' reference; M again unmarks)"},
+        {"landmarks", "Ctrl+Z / Ctrl+Y", "undo / redo an edit (the queue too)"},
+        {"review", "Space, Left / Right", "play / pause, step a frame"},
+        {"review", "- / +, Home", "playback speed; restart (live)"},
+        {"review", "M / N", "next model / synthesis method"},
+        {"review", "E / L / R", "extracted pane / live face / record the live path"},
+        {"review", "X", "export the synthesized animation as a video"},
     };
-    float w = 640, h = 372 + 6 * 17;
-    (void)sh;
+    static const char *intro[][2] = {
+        {"browse", "Browse: the corpus's sequences and what each has (frames, landmarks, traces, FAPs). Enter opens one."},
+        {"trace", "Tracing: the video plays on the left; move the mouse on the disc on the right so that the coloured "
+                  "cursor shows the emotion you perceive - right is positive, up is active. One (E, A) sample is "
+                  "recorded for every frame. Work is autosaved every few seconds."},
+        {"agree", "Agreement: the raters' traces of this sequence, their lags and how well they agree."},
+        {"landmarks", "Landmarks: correct the tracked points, worst frames first (the queue on the right). A drag "
+                      "reshapes the neighbourhood of the point only; Ctrl+S saves the points and recomputes the FAPs "
+                      "against the neutral frame (marked with M, else chosen)."},
+        {"review", "Review: the synthesized animation beside the original video, per model and method."},
+    };
+    const char *mode = sh->modes[sh->mode] ? sh->modes[sh->mode]->name : NULL;
+    const char *text = "";
+    for (size_t i = 0; i < sizeof intro / sizeof intro[0]; i++)
+        if (mode && !strcmp(mode, intro[i][0])) text = intro[i][1];
+    int n = 0;
+    for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) n += !rows[i][0] || (mode && !strcmp(mode, rows[i][0]));
+    float w = W - 40 < 680 ? W - 40 : 680, h = 120 + 18.5f * (float)n;
+    if (h > H - 40) h = H - 40; /* a small window scrolls the help instead of clipping it */
     if (ef_gui_begin_window("Keyboard shortcuts##help", (W - w) / 2, (H - h) / 2, w, h, EF_GUI_WIN_FIXED)) {
         ef_gui_text_colored(EF_COL_WARN, "Keyboard shortcuts - F1, ? or Esc closes this help");
         ef_gui_separator();
-        ef_gui_text_wrapped("Tracing: the video plays on the left; move the mouse on the disc on the right so that the "
-                            "coloured cursor shows the emotion you perceive - right is positive, up is active. One "
-                            "(E, A) sample is recorded for every frame. Work is autosaved every few seconds.");
+        if (text[0]) ef_gui_text_wrapped(text);
         ef_gui_spacing();
         if (ef_gui_begin_table("keys", 2, w - 20, 0)) {
-            ef_gui_table_setup_column("key", 150);
+            ef_gui_table_setup_column("key", 170);
             ef_gui_table_setup_column("action", 0);
             for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+                if (rows[i][0] && !(mode && !strcmp(mode, rows[i][0]))) continue;
                 ef_gui_table_next_row();
                 ef_gui_table_next_column();
-                ef_gui_text_colored(EF_COL_WARN, "%s", rows[i][0]);
+                ef_gui_text_colored(EF_COL_WARN, "%s", rows[i][1]);
                 ef_gui_table_next_column();
-                ef_gui_text("%s", rows[i][1]);
+                ef_gui_text_wrapped(rows[i][2]);
             }
             ef_gui_end_table();
         }

@@ -31,7 +31,7 @@ static const uint32_t k_part_cols[] = {
     EF_GUI_RGBA(110, 230, 140, 255), EF_GUI_RGBA(255, 100, 120, 255), EF_GUI_RGBA(255, 160, 190, 255)};
 #define N_PARTS ((int)(sizeof k_parts / sizeof k_parts[0]))
 
-enum { ACT_NONE = 0, ACT_SAVE, ACT_COPY, ACT_INTERP, ACT_NEXT_WORST, ACT_PREV_WORST, ACT_UNDO, ACT_REDO, ACT_DETECT, ACT_PROP_FWD, ACT_PROP_BACK, ACT_ADAPT, ACT_REFIT };
+enum { ACT_NONE = 0, ACT_SAVE, ACT_COPY, ACT_INTERP, ACT_NEXT_WORST, ACT_PREV_WORST, ACT_UNDO, ACT_REDO, ACT_DETECT, ACT_PROP_FWD, ACT_PROP_BACK, ACT_ADAPT, ACT_REFIT, ACT_NEUTRAL };
 
 #define PROP_CHUNK 6         /* frames propagated per displayed frame (progress bar, cancel) */
 #define PROP_MIN_QUALITY 0.3 /* propagation stops before a frame fitted worse */
@@ -61,6 +61,10 @@ typedef struct {
     char info[256];
     char fap_note[512];
     char load_err[1024]; /* a landmarks file that could not be read: shown until the sequence closes */
+    int fap_failed;   /* 1: the last FAP recomputation failed (faps.fap is stale) */
+    int neutral_mark; /* the neutral frame marked in meta.txt (file number), 0: none */
+    int neutral_used; /* the neutral frame of the last FAP recomputation, 0: unknown */
+    char neutral_why[400];
     /* propagation (re-tracking from the current frame) in chunks of PROP_CHUNK frames */
     int prop_dir, prop_from, prop_at, prop_n; /* 0 = not running; frames 1-based */
     EfSeqFrame *prop_out;
@@ -163,6 +167,8 @@ static int load_seq(Lm *m)
     strcat(m->auto_dir, "/.emofap/landmarks/");
     strcat(m->auto_dir, sh->seq_id);
     int nread = 0, nrest = 0;
+    if (ef_corpus_seq_neutral(sh->corpus, sh->seq_id, &m->neutral_mark)) /* a bad neutral= line */
+        ef_shell_say(sh, EF_COL_WARN, "%s", ef_error_message());
     m->load_err[0] = '\0';
     if (ef_lmedit_load_dir(m->ed, m->lm_dir, (const char *const *)m->names, 0, &nread))
         snprintf(m->load_err, sizeof m->load_err, "%s", ef_error_message());
@@ -223,6 +229,41 @@ static int autosave(void *p)
     return 0;
 }
 
+/* the landmark file number of shell frame f (1-based; "000012" -> 12), else f */
+static int frame_number(const Lm *m, int f)
+{
+    if (f < 1 || f > m->n_names) return f;
+    char *end;
+    long v = strtol(m->names[f - 1], &end, 10);
+    return *end == '\0' && v >= 1 && v <= 10000000 ? (int)v : f;
+}
+
+/* fapgen on the sequence as saved (its neutral: the one marked, else chosen); the note says
+ * what happened, in red when faps.fap could not be recomputed (it is then marked stale). */
+static void recompute_faps(Lm *m)
+{
+    EfShell *sh = m->sh;
+    EfFapgenOptions o;
+    EfFapgenSeqResult res;
+    ef_fapgen_options_default(&o);
+    memset(&res, 0, sizeof res);
+    m->fap_failed = ef_fapgen_corpus_seq(sh->corpus, sh->seq_id, &o, &res) != 0;
+    if (!m->fap_failed) {
+        snprintf(m->fap_note, sizeof m->fap_note, "FAPs recomputed: faps.fap (%d frames)%s, neutral %s%s", res.n_frames,
+                 res.wrote_obs ? " and obs.csv" : "", res.neutral, res.note[0] ? " - " : "");
+        m->neutral_used = res.neutral_frame;
+        snprintf(m->neutral_why, sizeof m->neutral_why, "%s", res.neutral);
+    } else {
+        snprintf(m->fap_note, sizeof m->fap_note, "FAPs NOT recomputed (faps.fap is stale): %s", ef_error_message());
+        m->neutral_used = 0;
+        m->neutral_why[0] = '\0';
+    }
+    if (res.note[0]) {
+        size_t L = strlen(m->fap_note);
+        snprintf(m->fap_note + L, sizeof m->fap_note - L, "%s", res.note);
+    }
+}
+
 /* Ctrl+S: the edited frames' .pts + .flags into the corpus, then fapgen on the sequence. */
 static int save(void *p)
 {
@@ -237,21 +278,29 @@ static int save(void *p)
     ef_lmedit_mark_saved(m->ed);
     m->autosaved_version = ef_lmedit_version(m->ed);
     ef_remove_tree(m->auto_dir);
-    EfFapgenOptions o;
-    EfFapgenSeqResult res;
-    ef_fapgen_options_default(&o);
-    memset(&res, 0, sizeof res);
-    if (ef_fapgen_corpus_seq(sh->corpus, sh->seq_id, &o, &res) == 0)
-        snprintf(m->fap_note, sizeof m->fap_note, "FAPs recomputed: faps.fap (%d frames)%s%s", res.n_frames,
-                 res.wrote_obs ? " and obs.csv" : "", res.note[0] ? " - " : "");
-    else snprintf(m->fap_note, sizeof m->fap_note, "FAPs not recomputed: %s", ef_error_message());
-    if (res.note[0]) {
-        size_t L = strlen(m->fap_note);
-        snprintf(m->fap_note + L, sizeof m->fap_note - L, "%s", res.note);
-    }
+    recompute_faps(m);
     if (sh->seq_idx >= 0 && sh->seq_idx < sh->n_status) ef_corpus_seq_status(sh->corpus, sh->seq_id, &sh->status[sh->seq_idx]);
-    ef_shell_say(sh, EF_COL_OK, "saved %d frames of landmarks into %s. %s", n, m->lm_dir, m->fap_note);
+    ef_shell_say(sh, m->fap_failed ? EF_COL_ERR : EF_COL_OK, "saved %d frames of landmarks into %s. %s", n, m->lm_dir, m->fap_note);
     return 0;
+}
+
+/* M: this frame is the sequence's neutral (meta.txt neutral=N, which fapgen uses; M on the
+ * marked frame removes the mark), then the FAPs recomputed against it. */
+static void mark_neutral(Lm *m)
+{
+    EfShell *sh = m->sh;
+    const int file = frame_number(m, sh->cur);
+    const int unmark = m->neutral_mark == file;
+    char v[32];
+    snprintf(v, sizeof v, "%d", file);
+    if (ef_corpus_seq_set_meta(sh->corpus, sh->seq_id, "neutral", unmark ? NULL : v)) {
+        ef_shell_say(sh, EF_COL_ERR, "cannot mark the neutral frame: %s", ef_error_message());
+        return;
+    }
+    m->neutral_mark = unmark ? 0 : file;
+    recompute_faps(m);
+    ef_shell_say(sh, m->fap_failed ? EF_COL_ERR : EF_COL_OK, "%s. %s",
+                 unmark ? "neutral mark removed (fapgen chooses one)" : "this frame is the neutral face (meta.txt)", m->fap_note);
 }
 
 static void load_gray(Lm *m);
@@ -510,6 +559,7 @@ static void run_action(Lm *m)
     else if (act == ACT_PROP_BACK) prop_start(m, -1);
     else if (act == ACT_ADAPT) adapt_start(m);
     else if (act == ACT_REFIT) refit_frame(m);
+    else if (act == ACT_NEUTRAL) mark_neutral(m);
     else if (act == ACT_PREV_WORST) go_worst(m, -1);
     else if (act == ACT_UNDO) {
         if (ef_lmedit_undo(m->ed, &g) == 0) {
@@ -717,7 +767,17 @@ static void draw_side(Lm *m)
     int nd = ef_lmedit_n_dirty(m->ed);
     if (nd) ef_gui_text_colored(EF_COL_WARN, "%d frame%s edited, unsaved", nd, nd == 1 ? "" : "s");
     else ef_gui_text_colored(EF_COL_TEXT_DIM, "no unsaved landmark edits");
-    if (m->fap_note[0]) ef_gui_text_wrapped(m->fap_note);
+    if (m->fap_note[0]) {
+        ef_gui_text_wrapped_colored(m->fap_failed ? EF_COL_ERR : EF_COL_TEXT_DIM, m->fap_note);
+    }
+    const int here = frame_number(m, f);
+    if (ef_gui_button(m->neutral_mark == here ? "Unmark neutral (M)" : "Mark as neutral (M)", 0, 0)) m->action = ACT_NEUTRAL;
+    ef_gui_tooltip("The FAPs measure every frame against the neutral face: mark a frame with the eyes open, the mouth "
+                   "closed and no expression (else fapgen chooses one)");
+    ef_gui_same_line(-1);
+    if (m->neutral_mark) ef_gui_text_colored(m->neutral_mark == here ? EF_COL_OK : EF_COL_TEXT_DIM, "neutral: frame %d (marked)", m->neutral_mark);
+    else if (m->neutral_used) ef_gui_text_colored(EF_COL_TEXT_DIM, "neutral: frame %d (chosen)", m->neutral_used);
+    else ef_gui_text_colored(EF_COL_TEXT_DIM, "neutral: chosen at save");
     ef_gui_separator();
     ef_gui_text("Worst first (quality, jumps):");
     update_queue(m);
@@ -794,6 +854,7 @@ static void key(void *p)
     if (ef_gui_key_pressed('A', 0)) m->action = ACT_ADAPT;
     if (ef_gui_key_pressed('P', 0)) m->action = shift ? ACT_PROP_BACK : ACT_PROP_FWD;
     if (ef_gui_key_pressed('F', 0)) m->fine = !m->fine;
+    if (ef_gui_key_pressed('M', 0)) m->action = ACT_NEUTRAL;
     if (ef_gui_key_pressed(EF_GUI_KEY_0, 0)) ef_frameview_reset(&m->view);
     if (ef_gui_key_pressed(EF_GUI_KEY_TAB, 1)) m->sel = ((m->sel < 0 ? 0 : m->sel) + (shift ? EF_SHAPE_N - 1 : 1)) % EF_SHAPE_N;
     if (m->sel >= 0 && ef_lmedit_has(m->ed, f)) {
@@ -814,16 +875,16 @@ static void key(void *p)
 static const char *hint(const void *p)
 {
     (void)p;
-    return "drag a point   F fine   O occluded   U unpin   R refit   N/B worst   P propagate   A adapt+re-track   C copy   I interpolate   Ctrl+Z undo   Ctrl+S save+FAPs";
+    return "drag a point   F fine   O occluded   U unpin   R refit   N/B worst   P propagate   A adapt+re-track   C copy   I interpolate   M neutral   Ctrl+Z undo   Ctrl+S save+FAPs";
 }
 
 static void status(const void *p, char *buf, size_t size)
 {
     const Lm *m = p;
     int first = m->ed && m->queue && m->queue_version == ef_lmedit_version(m->ed) ? m->queue[0] : 0;
-    ef_shell_appendf(buf, size, "lm_loaded=%d\nlm_load_error=%d\nlm_view=%.3f %.3f %.5f\nlm_sel=%d\nlm_drag=%d\nlm_dirty=%d\nlm_fine=%d\nlm_queue_first=%d\nlm_refits=%ld\nlm_autosaved=%d\nlm_prop=%d\nlm_prop_n=%d\nlm_adapt=%d\n",
+    ef_shell_appendf(buf, size, "lm_loaded=%d\nlm_load_error=%d\nlm_view=%.3f %.3f %.5f\nlm_sel=%d\nlm_drag=%d\nlm_dirty=%d\nlm_fine=%d\nlm_queue_first=%d\nlm_refits=%ld\nlm_autosaved=%d\nlm_prop=%d\nlm_prop_n=%d\nlm_adapt=%d\nlm_neutral_mark=%d\nlm_neutral_used=%d\nlm_fap_failed=%d\n",
              m->ed != NULL, m->load_err[0] != '\0', m->view.ox, m->view.oy, m->view.scale, m->sel, m->drag, m->ed ? ef_lmedit_n_dirty(m->ed) : 0, m->fine,
-             first, m->n_refits, m->ed && ef_lmedit_n_dirty(m->ed) > 0 && ef_lmedit_version(m->ed) == m->autosaved_version, m->prop_dir, m->prop_n, m->adapt != NULL);
+             first, m->n_refits, m->ed && ef_lmedit_n_dirty(m->ed) > 0 && ef_lmedit_version(m->ed) == m->autosaved_version, m->prop_dir, m->prop_n, m->adapt != NULL, m->neutral_mark, m->neutral_used, m->fap_failed);
 }
 
 const EfMode ef_mode_landmarks = {

@@ -26,6 +26,7 @@ enum { EF_MODE_BROWSE = 0, EF_MODE_TRACE, EF_MODE_AGREE, EF_MODE_LANDMARKS, EF_M
 #define EF_COL_TEXT_DIM 0xffb4aaaau /* EF_GUI_RGBA(170, 170, 180, 255) */
 #define EF_COL_WARN 0xff46beffu     /* EF_GUI_RGBA(255, 190, 70, 255) */
 #define EF_COL_OK 0xff78dc78u       /* EF_GUI_RGBA(120, 220, 120, 255) */
+#define EF_COL_ERR 0xff5a5affu      /* EF_GUI_RGBA(255, 90, 90, 255): something was not done */
 
 typedef struct EfShell EfShell;
 

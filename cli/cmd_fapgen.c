@@ -100,6 +100,7 @@ static int report_seq(const char *id, int rc, const EfFapgenSeqResult *r, int on
     }
     n[0] += r->wrote_fap;
     n[1] += r->wrote_obs;
+    if (r->wrote_fap) printf("fapgen: %s: neutral %s\n", id, r->neutral);
     if (r->warn[0]) ef_log_warn("%s: %s", id, r->warn);
     if (r->wrote_obs) /* on stdout, beside the summary: which raters, how fused, their lags */
         printf("fapgen: %s: obs.csv from %d rater%s, %s\n", id, r->n_raters, r->n_raters == 1 ? "" : "s", r->fusion);
@@ -134,11 +135,14 @@ int ef_cli_fapgen(int argc, char **argv)
                        "accept a trace shorter than the sequence: obs.csv holds the covered\n"
                        "frames only (faps.fap all of them)"),
         EF_OPTION_INT("--neutral", 0, &neutral, "N", 1, 10000000,
-                      "1-based frame number of the neutral frame (instead of the median;\n"
-                      "not with --neutral-median)"),
+                      "1-based frame number of the neutral frame (default: the one marked in\n"
+                      "seq/<id>/meta.txt as neutral=N, e.g. by the GUI's landmarks mode, else\n"
+                      "chosen: the median of the 5 least expressive frames with the eyes open\n"
+                      "and the mouth closed among the first 2 s; printed; not with\n"
+                      "--neutral-median)"),
         EF_OPTION_INT("--neutral-median", 0, &neutral_k, "K", 1, EF_FAPGEN_MAX_NEUTRAL_K,
                       "the neutral is the median of the first K frames' (frontalised)\n"
-                      "shapes (default 5; 1 = the first frame, as before)"),
+                      "shapes, unchecked (the default before the choice; 1 = the first frame)"),
         EF_OPTION_CUSTOM("--filter", 0, &o.filter, "F", parse_filter,
                          "temporal filter of the FAP tracks: median3 (default), none, median5,\n"
                          "mean3, median3+mean3"),
@@ -162,7 +166,10 @@ int ef_cli_fapgen(int argc, char **argv)
         return ef_cli_usage_error(k_cmd, "--neutral and --neutral-median are mutually exclusive: give the neutral "
                                          "frame N or the median of the first K frames, not both");
     if (neutral) o.neutral_frame = (int)neutral;
-    if (neutral_k) o.neutral_k = neutral_k == 1 ? 0 : (int)neutral_k;
+    if (neutral_k) {
+        o.neutral_k = neutral_k == 1 ? 0 : (int)neutral_k;
+        o.neutral_first = 1;
+    }
     if (o.rater && !ef_trace_valid_rater(o.rater)) return ef_cli_usage_error(k_cmd, "--rater: '%s' is not a valid rater name", o.rater);
     EfCorpus *c = ef_corpus_open(root);
     if (!c) return ef_cli_fail(k_cmd);

@@ -13,7 +13,8 @@
 static const char k_about[] =
     "Prints one row per sequence of CORPUS (corpus.tsv and seq/<id>/):\n"
     "  id, emotion, split, frames (as corpus.tsv records them), landmarks (.pts files / frames),\n"
-    "  traces (the raters of trace.<rater>.csv, '-' if none), faps (faps.fap present),\n"
+    "  traces (the raters of trace.<rater>.csv, '-' if none), faps (faps.fap present; 'stale':\n"
+    "  the landmarks changed and fapgen could not recompute it, seq/<id>/faps.stale says why),\n"
     "  obs (obs.csv present), fps (meta.txt; 25 when absent)\n"
     "then totals per emotion and split. A frame count that differs from the frames/ folder is\n"
     "flagged with '!'.\n"
@@ -63,8 +64,9 @@ static void print_row(const EfCorpus *c, const EfCorpusSeq *s, int tsv, Totals *
     }
     snprintf(lm, sizeof lm, "%d/%d", st.n_landmarks, s->n_frames);
     snprintf(fr, sizeof fr, "%d%s", s->n_frames, st.n_frames_on_disk != s->n_frames ? "!" : "");
-    printf(tsv ? "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%g\n" : "%-20s %-9s %-5s %7s %11s  %-16s %-4s %-4s %6g\n", s->id,
-           s->emotion, s->split, fr, lm, raters[0] ? raters : "-", st.has_faps ? "yes" : "no", st.has_obs ? "yes" : "no",
+    printf(tsv ? "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%g\n" : "%-20s %-9s %-5s %7s %11s  %-16s %-5s %-4s %6g\n", s->id,
+           s->emotion, s->split, fr, lm, raters[0] ? raters : "-", !st.has_faps ? "no" : st.faps_stale ? "stale" : "yes",
+           st.has_obs ? "yes" : "no",
            st.fps);
     t->n++;
     t->frames += s->n_frames;
@@ -107,7 +109,7 @@ int ef_cli_info(int argc, char **argv)
     if (!c) return ef_cli_fail(cmd);
     report_leftovers(root);
     if (tsv) printf("id\temotion\tsplit\tframes\tlandmarks\ttraces\tfaps\tobs\tfps\n");
-    else printf("%-20s %-9s %-5s %7s %11s  %-16s %-4s %-4s %6s\n", "id", "emotion", "split", "frames", "landmarks",
+    else printf("%-20s %-9s %-5s %7s %11s  %-16s %-5s %-4s %6s\n", "id", "emotion", "split", "frames", "landmarks",
                 "traces", "faps", "obs", "fps");
     Totals t = {0};
     for (int i = 0; i < ef_corpus_count(c); i++) print_row(c, ef_corpus_seq(c, i), tsv, &t);

@@ -378,31 +378,96 @@ int ef_corpus_seq_status(const EfCorpus *c, const char *id, EfCorpusSeqStatus *s
     st->n_landmarks = count_files(sub, ".pts");
     snprintf(sub, sizeof sub, "%s/faps.fap", dir);
     st->has_faps = ef_is_file(sub);
+    snprintf(sub, sizeof sub, "%s/%s", dir, EF_CORPUS_FAPS_STALE);
+    st->faps_stale = st->has_faps && ef_is_file(sub);
     snprintf(sub, sizeof sub, "%s/obs.csv", dir);
     st->has_obs = ef_is_file(sub);
     return 0;
 }
 
-double ef_corpus_seq_fps(const EfCorpus *c, const char *id)
+/* Reads seq/<id>/meta.txt's value of key into val (trimmed); 1 if found, 0 if not (absent file
+ * or key). Bad lines are the caller's to judge. */
+int ef_corpus_seq_meta(const EfCorpus *c, const char *id, const char *key, char *val, size_t size, char *path,
+                       size_t path_size, int *line_no)
 {
     char p[4096];
-    if (ef_corpus_seq_path(c, id, "meta.txt", p, sizeof p) != 0 || !ef_is_file(p)) return 25.0;
+    if (ef_corpus_seq_path(c, id, "meta.txt", p, sizeof p) != 0 || !ef_is_file(p)) {
+        ef_error_clear();
+        return 0;
+    }
+    if (path) snprintf(path, path_size, "%s", p);
     size_t len;
     char *text = ef_read_file(p, 1u << 20, &len);
-    if (!text) return 25.0;
-    double fps = 25.0;
+    if (!text) {
+        ef_error_clear();
+        return 0;
+    }
+    const size_t kl = strlen(key);
+    int found = 0;
     EfLines r;
     if (ef_lines_init(&r, text, len, p) == 0) {
         char *line;
         while ((line = ef_lines_next_nonblank(&r)) != NULL) {
             line = ef_trim(line);
-            if (strncmp(line, "fps=", 4) == 0) {
-                double v;
-                if (ef_parse_double(line + 4, &v) && v > 0 && v <= 1000) fps = v;
-                else ef_log_warn("%s:%d: bad fps '%s', using 25", p, r.line, line + 4);
+            if (strncmp(line, key, kl) == 0 && line[kl] == '=') {
+                snprintf(val, size, "%s", ef_trim(line + kl + 1));
+                if (line_no) *line_no = r.line;
+                found = 1; /* the last one counts */
             }
         }
     }
     free(text);
-    return fps;
+    return found;
+}
+
+double ef_corpus_seq_fps(const EfCorpus *c, const char *id)
+{
+    char v[64], p[4096];
+    int line = 0;
+    if (!ef_corpus_seq_meta(c, id, "fps", v, sizeof v, p, sizeof p, &line)) return 25.0;
+    double fps;
+    if (ef_parse_double(v, &fps) && fps > 0 && fps <= 1000) return fps;
+    ef_log_warn("%s:%d: bad fps '%s', using 25", p, line, v);
+    return 25.0;
+}
+
+int ef_corpus_seq_neutral(const EfCorpus *c, const char *id, int *frame)
+{
+    char v[64], p[4096];
+    int line = 0;
+    long f;
+    *frame = 0;
+    if (!ef_corpus_seq_meta(c, id, "neutral", v, sizeof v, p, sizeof p, &line)) return 0;
+    if (!ef_parse_int(v, &f) || f < 1 || f > 10000000)
+        return ef_error_set(EF_ERR_FORMAT, "%s:%d: neutral=%s is not a frame number (1-based)", p, line, v);
+    *frame = (int)f;
+    return 0;
+}
+
+int ef_corpus_seq_set_meta(const EfCorpus *c, const char *id, const char *key, const char *value)
+{
+    char p[4096];
+    int rc;
+    if ((rc = ef_corpus_seq_path(c, id, "meta.txt", p, sizeof p)) != 0) return rc;
+    size_t len = 0;
+    char *text = ef_is_file(p) ? ef_read_file(p, 1u << 20, &len) : NULL;
+    if (ef_is_file(p) && !text) return ef_error_code();
+    EfAtomicFile *f = ef_atomic_open(p);
+    if (!f) {
+        free(text);
+        return ef_error_code();
+    }
+    FILE *o = ef_atomic_stream(f);
+    const size_t kl = strlen(key);
+    for (size_t i = 0; text && i < len;) { /* every other line as it was */
+        size_t e = i;
+        while (e < len && text[e] != '\n') e++;
+        const char *l = text + i;
+        while (l < text + e && (*l == ' ' || *l == '\t')) l++;
+        if (!((size_t)(text + e - l) > kl && strncmp(l, key, kl) == 0 && l[kl] == '=')) fprintf(o, "%.*s\n", (int)(e - i), text + i);
+        i = e + 1;
+    }
+    if (value) fprintf(o, "%s=%s\n", key, value);
+    free(text);
+    return ef_atomic_commit(f);
 }

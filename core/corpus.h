@@ -2,7 +2,7 @@
  *   CORPUS/corpus.tsv             header "id\temotion\tsplit\tn_frames", one row per sequence
  *   CORPUS/seq/<id>/frames/       NNNNNN.png (1-based, 6 digits) or any image OIIO reads
  *   CORPUS/seq/<id>/landmarks/    NNNNNN.pts, and NNNNNN.fit (tracker fit quality)
- *   CORPUS/seq/<id>/trace.<rater>.csv, faps.fap, obs.csv, meta.txt (fps=, source=)
+ *   CORPUS/seq/<id>/trace.<rater>.csv, faps.fap, obs.csv, meta.txt (fps=, source=, neutral=)
  * Sequence ids: [A-Za-z0-9_.-]+, not starting with '.' (hidden names in seq/ are emofap's
  * staging folders). Emotions: neutral anger contempt disgust fear happy sadness
  * surprise unknown (or any [a-z_]+ word). Split: train | test. */
@@ -70,8 +70,22 @@ int ef_corpus_valid_id(const char *id);
 /* 1 if e is one of EF_CORPUS_EMOTIONS, else 0. */
 int ef_corpus_known_emotion(const char *e);
 
+/* seq/<id>/faps.stale: faps.fap is older than the landmarks (fapgen could not recompute it; the
+ * file holds why). */
+#define EF_CORPUS_FAPS_STALE "faps.stale"
+
 /* Per-sequence metadata (meta.txt, "key=value" lines): fps (default 25 when absent). */
 double ef_corpus_seq_fps(const EfCorpus *c, const char *id);
+/* The value of key in seq/<id>/meta.txt into val (the last such line); 1 if found, 0 if not.
+ * path / line_no (may be NULL) get the file and the line, for messages. */
+int ef_corpus_seq_meta(const EfCorpus *c, const char *id, const char *key, char *val, size_t size, char *path,
+                       size_t path_size, int *line_no);
+/* The neutral frame the user marked ("neutral=N", 1-based; fapgen/neutral.h): *frame = N, or
+ * 0 when none is marked. Returns 0, or EF_ERR_FORMAT naming meta.txt:line for a bad value. */
+int ef_corpus_seq_neutral(const EfCorpus *c, const char *id, int *frame);
+/* Sets key=value in seq/<id>/meta.txt (value NULL: removes the key), keeping the other lines,
+ * atomically. Returns 0 or an I/O error. */
+int ef_corpus_seq_set_meta(const EfCorpus *c, const char *id, const char *key, const char *value);
 
 /* What a sequence has on disk: the one answer `emofap info` and the annotator's browser show. */
 #define EF_CORPUS_MAX_RATERS 16
@@ -81,6 +95,7 @@ typedef struct {
     int n_frames_on_disk;                  /* image files in frames/ */
     int n_landmarks;                       /* .pts files in landmarks/ */
     int has_faps;                          /* faps.fap exists */
+    int faps_stale;                        /* ... and faps.stale beside it (EF_CORPUS_FAPS_STALE) */
     int has_obs;                           /* obs.csv exists */
     double fps;                            /* ef_corpus_seq_fps */
 } EfCorpusSeqStatus;

@@ -18,12 +18,14 @@
 #include "core/fapobs.h"
 #include "core/fsutil.h"
 #include "core/lock.h"
+#include "core/log.h"
 #include "core/obs.h"
 #include "core/pts.h"
 #include "core/tem.h"
 #include "core/textio.h"
 #include "core/trace.h"
 #include "fapgen/fapmap.h"
+#include "fapgen/neutral.h"
 
 #define MAX_FRAME_NUMBER 10000000
 
@@ -36,6 +38,7 @@ void ef_fapgen_options_default(EfFapgenOptions *o)
     o->rater = NULL;
     o->neutral_frame = 0;
     o->neutral_k = EF_FAPGEN_DEFAULT_NEUTRAL_K;
+    o->neutral_first = 0;
     o->align = EF_FAPGEN_ALIGN_POSE3D;
     o->filter = EF_FAPGEN_FILTER_MEDIAN3;
     o->covered_only = 0;
@@ -147,26 +150,6 @@ int ef_fapgen_sequence(const EfShape *shapes, int n, int neutral_index, EfFapgen
     return ef_fapgen_sequence_ex(shapes, n, neutral_index, 0, align, filter, values);
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-/* Coordinate-wise median of k shapes into out. */
-static void median_shape(const EfShape *s, int k, EfShape *out)
-{
-    double v[EF_FAPGEN_MAX_NEUTRAL_K];
-    for (int i = 0; i < EF_SHAPE_N; i++)
-        for (int c = 0; c < 2; c++) {
-            for (int j = 0; j < k; j++) v[j] = c ? s[j].y[i] : s[j].x[i];
-            qsort(v, (size_t)k, sizeof *v, cmp_double);
-            const double m = k % 2 ? v[k / 2] : 0.5 * (v[k / 2 - 1] + v[k / 2]);
-            if (c) out->y[i] = m;
-            else out->x[i] = m;
-        }
-}
-
 int ef_fapgen_sequence_ex(const EfShape *shapes, int n, int neutral_index, int neutral_k, EfFapgenAlign align,
                           EfFapgenFilter filter, double *values)
 {
@@ -175,25 +158,40 @@ int ef_fapgen_sequence_ex(const EfShape *shapes, int n, int neutral_index, int n
     if (neutral_k < 0 || neutral_k > EF_FAPGEN_MAX_NEUTRAL_K)
         return ef_error_set(EF_ERR_RANGE, "neutral median of %d frames outside 0..%d", neutral_k,
                             EF_FAPGEN_MAX_NEUTRAL_K);
+    int idx[EF_FAPGEN_MAX_NEUTRAL_K], k = 1;
+    idx[0] = neutral_index;
+    if (neutral_k >= 2)
+        for (k = 0; k < neutral_k && k < n; k++) idx[k] = k;
+    return ef_fapgen_sequence_neutral(shapes, n, idx, k, align, filter, values);
+}
+
+int ef_fapgen_sequence_neutral(const EfShape *shapes, int n, const int *nidx, int k, EfFapgenAlign align,
+                               EfFapgenFilter filter, double *values)
+{
+    if (n < 1 || k < 1 || k > EF_FAPGEN_MAX_NEUTRAL_K)
+        return ef_error_set(EF_ERR_RANGE, "neutral median of %d frames outside 1..%d", k, EF_FAPGEN_MAX_NEUTRAL_K);
+    for (int j = 0; j < k; j++)
+        if (nidx[j] < 0 || nidx[j] >= n) return ef_error_set(EF_ERR_RANGE, "neutral frame index %d outside 0..%d", nidx[j], n - 1);
     const int pose3d = align == EF_FAPGEN_ALIGN_POSE3D;
-    EfShape ref = shapes[neutral_index]; /* the neutral in image coordinates (for its head pose) */
-    EfShape neu;                         /* the neutral the FAPs are measured against */
+    const int n0 = nidx[0];
+    EfShape ref = shapes[n0]; /* the neutral in image coordinates (for its head pose) */
+    EfShape neu;              /* the neutral the FAPs are measured against */
     int rc = 0;
-    if (neutral_k >= 2) {
-        const int k = neutral_k < n ? neutral_k : n;
+    if (k >= 2) {
         EfShape buf[EF_FAPGEN_MAX_NEUTRAL_K], raw[EF_FAPGEN_MAX_NEUTRAL_K];
         for (int j = 0; j < k; j++) {
-            /* the first k frames in frame 1's place (2-D) and frontalised (3-D) */
+            /* the k frames in the first one's place (2-D) and frontalised (3-D) */
+            const EfShape *sj = &shapes[nidx[j]];
             EfFapgenAlign a2 = align == EF_FAPGEN_ALIGN_NONE ? EF_FAPGEN_ALIGN_NONE
                              : align == EF_FAPGEN_ALIGN_AFFINE ? EF_FAPGEN_ALIGN_AFFINE : EF_FAPGEN_ALIGN_SIMILARITY;
-            if ((rc = ef_fapgen_align(&shapes[j], &shapes[0], a2, &raw[j]))) return ef_error_prefix("frame %d", j + 1);
-            if (pose3d && (rc = ef_fapgen_frontalise(&shapes[j], &buf[j], NULL))) return ef_error_prefix("frame %d", j + 1);
+            if ((rc = ef_fapgen_align(sj, &shapes[n0], a2, &raw[j]))) return ef_error_prefix("frame %d", nidx[j] + 1);
+            if (pose3d && (rc = ef_fapgen_frontalise(sj, &buf[j], NULL))) return ef_error_prefix("frame %d", nidx[j] + 1);
         }
-        median_shape(raw, k, &ref);
-        if (pose3d) median_shape(buf, k, &neu);
+        ef_fapgen_median_shape(raw, k, &ref);
+        if (pose3d) ef_fapgen_median_shape(buf, k, &neu);
         else neu = ref;
     } else if (pose3d) {
-        if ((rc = ef_fapgen_frontalise(&ref, &neu, NULL))) return ef_error_prefix("neutral frame %d", neutral_index + 1);
+        if ((rc = ef_fapgen_frontalise(&ref, &neu, NULL))) return ef_error_prefix("neutral frame %d", n0 + 1);
     } else {
         neu = ref;
     }
@@ -232,6 +230,50 @@ static int neutral_index_of(const int *frames, int n, int neutral_frame, const c
     for (int i = 0; i < n; i++)
         if (frames[i] == neutral_frame) return i;
     return ef_error_set(EF_ERR_NOTFOUND, "sequence %s has no landmarks for neutral frame %d", id, neutral_frame);
+}
+
+/* The sequence's neutral (fapgen/neutral.h): the frame given (--neutral N) or marked in
+ * meta.txt, used as it is; else the first neutral_k frames (neutral_first); else chosen. The
+ * neutral frame's FAPU is checked here so that a degenerate one names its file. */
+static int choose_neutral(const EfCorpus *c, const char *id, const char *lmdir, const EfShape *shapes,
+                          const int *frames, int n, const unsigned char *occ, const EfFapgenOptions *o,
+                          EfFapgenNeutral *out)
+{
+    memset(out, 0, sizeof *out);
+    int mark = o->neutral_frame, rc;
+    const char *src = "given";
+    if (!mark) {
+        if ((rc = ef_corpus_seq_neutral(c, id, &mark)) != 0) return rc;
+        src = "marked in meta.txt";
+    }
+    if (mark) {
+        int i = neutral_index_of(frames, n, mark, id);
+        if (i < 0) return mark == o->neutral_frame ? i : ef_error_prefix("the neutral %s", src);
+        out->marked = 1;
+        out->n_idx = 1;
+        out->idx[0] = i;
+        snprintf(out->text, sizeof out->text, "frame %d (%s)", mark, src);
+    } else if (o->neutral_first || o->neutral_k < 2) {
+        out->n_idx = o->neutral_k < 2 ? 1 : (o->neutral_k < n ? o->neutral_k : n);
+        for (int j = 0; j < out->n_idx; j++) out->idx[j] = j;
+        if (out->n_idx == 1) snprintf(out->text, sizeof out->text, "frame %d (the first)", frames[0]);
+        else snprintf(out->text, sizeof out->text, "the median of frames %d-%d (the first %d)", frames[0],
+                      frames[out->n_idx - 1], out->n_idx);
+    } else {
+        if ((rc = ef_fapgen_neutral_choose(shapes, frames, n, occ, ef_corpus_seq_fps(c, id), o->neutral_k, out)) != 0)
+            return ef_error_prefix("%s", lmdir);
+        return 0; /* its frames passed the FAPU check */
+    }
+    EfFapu fu;
+    if ((rc = neutral_fapu(lmdir, shapes, frames, out->idx[0], &fu)) != 0) {
+        if (out->marked) {
+            char msg[1024];
+            snprintf(msg, sizeof msg, "%s", ef_error_message());
+            ef_error_set(rc, "%s (the neutral frame, %s; mark another)", msg, src);
+        }
+        return rc;
+    }
+    return 0;
 }
 
 #define MAX_JOINED 64 /* raters fused into one obs.csv */
@@ -377,6 +419,28 @@ done:
     return rc;
 }
 
+/* faps.stale beside a faps.fap that a failed run could not replace (the landmarks changed but
+ * the FAPs could not be recomputed: its text says why; info shows it); removed by a run that
+ * writes faps.fap. Another run holding the lock changes nothing. */
+static void mark_stale(const char *dir, int rc, int wrote_fap)
+{
+    char fap[4200], stale[4200];
+    snprintf(fap, sizeof fap, "%s/faps.fap", dir);
+    snprintf(stale, sizeof stale, "%s/%s", dir, EF_CORPUS_FAPS_STALE);
+    if (wrote_fap) {
+        if (ef_is_file(stale)) unlink(stale);
+    } else if (rc && rc != EF_ERR_BUSY && ef_is_file(fap)) {
+        char msg[1100];
+        const int len = snprintf(msg, sizeof msg, "%s\n", ef_error_message());
+        const int keep = ef_error_code();
+        char saved[1024];
+        snprintf(saved, sizeof saved, "%s", ef_error_message());
+        if (ef_write_file_atomic(stale, msg, (size_t)(len < (int)sizeof msg ? len : (int)sizeof msg - 1)) != 0)
+            ef_log_warn("%s: cannot mark faps.fap stale: %s", stale, ef_error_message());
+        ef_error_set(keep, "%s", saved); /* the run's own error stays the one reported */
+    }
+}
+
 int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOptions *o, EfFapgenSeqResult *res)
 {
     int rc = 0, n = 0, nidx;
@@ -413,23 +477,19 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
             goto done;
         }
     }
-    if ((nidx = neutral_index_of(frames, n, o->neutral_frame, id)) < 0) {
-        rc = nidx;
-        goto done;
-    }
     /* points marked occluded in the landmark mode: the FAPs that need them are missing */
     if ((rc = ef_fapgen_load_occlusion(lmdir, frames, n, &occ)) != 0) goto done;
-    {
-        EfFapu fu;
-        if ((rc = neutral_fapu(lmdir, shapes, frames, nidx, &fu)) != 0) goto done;
-    }
+    EfFapgenNeutral neu;
+    if ((rc = choose_neutral(c, id, lmdir, shapes, frames, n, occ, o, &neu)) != 0) goto done;
+    nidx = neu.idx[0];
+    res->neutral_frame = frames[nidx];
+    snprintf(res->neutral, sizeof res->neutral, "%s", neu.text);
     values = ef_malloc_array((size_t)n * EF_FAP_COUNT, sizeof *values);
     if (!values) {
         rc = EF_ERR_NOMEM;
         goto done;
     }
-    if ((rc = ef_fapgen_sequence_ex(shapes, n, nidx, o->neutral_frame > 0 ? 0 : o->neutral_k, o->align, o->filter,
-                                    values)) != 0) {
+    if ((rc = ef_fapgen_sequence_neutral(shapes, n, neu.idx, neu.n_idx, o->align, o->filter, values)) != 0) {
         if (rc == EF_ERR_NUMERIC) rc = EF_ERR_FORMAT; /* degenerate points in the input */
         ef_error_set(rc, "%s: %s", lmdir, ef_error_message());
         goto done;
@@ -532,6 +592,7 @@ int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOption
     }
     res->n_frames = n;
 done:
+    mark_stale(dir, rc, res->wrote_fap);
     ef_lock_release(lock);
     free(shapes);
     free(frames);

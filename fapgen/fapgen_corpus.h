@@ -17,9 +17,15 @@ typedef struct {
     EfRatersOptions traces; /* how the raters' traces become obs.csv's (E, A): lag and fusion
                                (raters/raters.h); default lag auto (against the sequence's own
                                FAP intensity), fuse ewe */
-    int neutral_frame;      /* 1-based frame number of the neutral frame; 0 = the first */
-    int neutral_k;          /* >= 2: the neutral is the median of the first neutral_k frames
-                               (ef_fapgen_sequence_ex; used when neutral_frame is 0) */
+    int neutral_frame;      /* 1-based frame number of the neutral frame (the user's: --neutral N);
+                               0 = the one marked in seq/<id>/meta.txt (neutral=N), else chosen
+                               (fapgen/neutral.h) */
+    int neutral_k;          /* the neutral is the median of neutral_k frames (>= 2; 0/1: one
+                               frame): the chosen one and the next least expressive, or with
+                               neutral_first the first neutral_k frames (used when no frame is
+                               given or marked) */
+    int neutral_first;      /* 1: the first neutral_k frames (--neutral-median K, the earlier
+                               default) instead of the chosen ones (default 0) */
     EfFapgenAlign align;    /* head-motion model (default pose3d) */
     EfFapgenFilter filter;  /* temporal filter (default median3) */
     int covered_only;       /* 1: a trace covering fewer frames than the sequence is accepted and
@@ -27,10 +33,11 @@ typedef struct {
 } EfFapgenOptions;
 
 /* Defaults (docs/fapgen.md has the measurements): every rater fused with its lag corrected
- * (docs/raters.md); the neutral is the
- * median of the first EF_FAPGEN_DEFAULT_NEUTRAL_K frames; head pose removed in 3-D (pose3d);
- * median3 filter. The previous defaults: neutral_k 0, EF_FAPGEN_ALIGN_SIMILARITY,
- * EF_FAPGEN_FILTER_NONE. */
+ * (docs/raters.md); the neutral is the frame marked in meta.txt, else the
+ * median of the EF_FAPGEN_DEFAULT_NEUTRAL_K least expressive open-eyed, closed-mouth frames among
+ * the first ones (fapgen/neutral.h); head pose removed in 3-D (pose3d); median3 filter. The
+ * previous defaults: the median of the first 5 frames (before that frame 1),
+ * EF_FAPGEN_ALIGN_SIMILARITY, EF_FAPGEN_FILTER_NONE. */
 #define EF_FAPGEN_DEFAULT_NEUTRAL_K 5
 void ef_fapgen_options_default(EfFapgenOptions *o);
 
@@ -67,6 +74,12 @@ int ef_fapgen_sequence(const EfShape *shapes, int n, int neutral_index, EfFapgen
  * neutral's pose in MPEG-4 angle units (EF_FAPGEN_AU; ef_fapgen_pose_angles for the signs). */
 int ef_fapgen_sequence_ex(const EfShape *shapes, int n, int neutral_index, int neutral_k, EfFapgenAlign align,
                           EfFapgenFilter filter, double *values);
+/* The same with the neutral the median of shapes[nidx[0..k-1]] (1 <= k <=
+ * EF_FAPGEN_MAX_NEUTRAL_K), each aligned onto shapes[nidx[0]] (whose place and head pose are
+ * the neutral's); frontalised with POSE3D. ef_fapgen_sequence_ex is this with nidx = 0..k-1 or
+ * {neutral_index}. */
+int ef_fapgen_sequence_neutral(const EfShape *shapes, int n, const int *nidx, int k, EfFapgenAlign align,
+                               EfFapgenFilter filter, double *values);
 
 /* What ef_fapgen_corpus_seq did. */
 typedef struct {
@@ -82,6 +95,9 @@ typedef struct {
     char fusion[256];     /* how obs.csv's (E, A) were made: "fuse=ewe lag=auto (face): alice 1.24 s
                              w 0.52/0.48, ..." ("" when no obs.csv was written) */
     int n_take_warn;      /* takes failing a check (raters.h), named in warn */
+    int neutral_frame;    /* the neutral frame (1-based; 0 when nothing was computed) */
+    char neutral[400];    /* which neutral and why: "frame 12 (marked in meta.txt)", "frame 7: eyes
+                             open, mouth closed, least expression of ..." */
 } EfFapgenSeqResult;
 
 /* Processes one sequence under its lock (seq/<id>/.lock; EF_ERR_BUSY when another run holds it):
@@ -99,6 +115,9 @@ typedef struct {
  * note; no trace gives wrote_obs = 0 and a note, and removes an obs.csv left by an earlier
  * run, which would no longer match faps.fap), or an error for bad input files. */
 int ef_fapgen_corpus_seq(const EfCorpus *c, const char *id, const EfFapgenOptions *o, EfFapgenSeqResult *res);
+/* A run that fails on bad input (the neutral, a landmark file, ...) leaves the earlier faps.fap
+ * and writes seq/<id>/faps.stale (EF_CORPUS_FAPS_STALE: its error message) beside it; a run
+ * that writes faps.fap removes it. */
 
 /* Training rows for the FAP -> landmark map: per training frame, the 12 FAPs (fap12, n x 12),
  * the canonical displacements (disp, n x 136) and the FAPU of its neutral face (units,

@@ -16,6 +16,7 @@
 #include "core/trace.h"
 #include "core/rng.h"
 #include "fapgen/fapgen.h"
+#include "fapgen/neutral.h"
 #include "fapgen/fapgen_corpus.h"
 #include "fapgen/fapmap.h"
 #include "tests/testface.h"
@@ -1344,6 +1345,152 @@ static void test_real_corpus_end_to_end(void **state)
     ef_corpus_free(c);
 }
 
+/* ---- the neutral frame (issue 21 item 2; fapgen/neutral.h) ---- */
+
+/* Frame f (1-based) of a 60-frame clip at 25 fps: eyes closed in frames 1-8 (downcast), mouth
+ * open in 9-12, then the neutral face with a smile growing from frame 13 on (closed mouth),
+ * each frame in its own 2-D pose. */
+static void neutral_clip_frame(int f, EfShape *out)
+{
+    EfShape s;
+    ef_test_make_face(&s);
+    if (f <= 8) {
+        const int up[4] = {37, 38, 43, 44}, lo[4] = {41, 40, 47, 46};
+        for (int j = 0; j < 4; j++) {
+            const double m = 0.5 * (s.y[up[j]] + s.y[lo[j]]) + 4;
+            s.y[up[j]] = m - 0.4;
+            s.y[lo[j]] = m + 0.4;
+        }
+    } else if (f <= 12) {
+        for (int i = 55; i <= 59; i++) s.y[i] += 15;
+        for (int i = 65; i <= 67; i++) s.y[i] += 15;
+    } else {
+        const double k = (f - 13) / 47.0; /* the smile: corners out and up */
+        s.x[48] -= 8 * k, s.y[48] -= 6 * k, s.x[60] -= 6 * k, s.y[60] -= 5 * k;
+        s.x[54] += 8 * k, s.y[54] -= 6 * k, s.x[64] += 6 * k, s.y[64] -= 5 * k;
+    }
+    transform(&s, 0.01 * (f % 7) - 0.03, 2.0 + 0.01 * (f % 5), 0, 320 + f % 3, 240 - f % 4, out);
+}
+
+static void test_neutral_choice(void **state)
+{
+    (void)state;
+    /* the features against a direct computation on the test face: eye width 30, lids 12 apart
+     * (aspect ratio 0.4); inner lips 3 apart, mouth 50 wide (0.06) */
+    EfShape face;
+    ef_test_make_face(&face);
+    double eye, mouth;
+    ef_fapgen_neutral_features(&face, &eye, &mouth);
+    assert_true(fabs(eye - 12.0 / 30.0) < 1e-12 && fabs(mouth - 3.0 / 50.0) < 1e-12);
+    enum { N = 60 };
+    EfShape sh[N];
+    int fr[N];
+    for (int t = 0; t < N; t++) {
+        neutral_clip_frame(t + 1, &sh[t]);
+        fr[t] = t + 1;
+    }
+    EfFapgenNeutral nt;
+    assert_int_equal(ef_fapgen_neutral_choose(sh, fr, N, NULL, 25.0, 5, &nt), 0);
+    fprintf(stderr, "neutral: %s\n", nt.text);
+    /* not a closed-eye or open-mouth frame, and the least smile: the first open frames */
+    assert_int_equal(nt.n_idx, 5);
+    for (int j = 0; j < 5; j++) assert_true(nt.idx[j] >= 12 && nt.idx[j] <= 17);
+    assert_int_equal(nt.n_eyes, 8);
+    assert_int_equal(nt.n_mouth, 4);
+    assert_non_null(strstr(nt.text, "eyes open, mouth closed"));
+    /* the eyelid FAPs against it: 0 on the open frames; against the first frames' median (the
+     * earlier default) they are off by the whole lid height on every open frame */
+    double *v = malloc(sizeof *v * N * EF_FAP_COUNT);
+    assert_non_null(v);
+    assert_int_equal(ef_fapgen_sequence_neutral(sh, N, nt.idx, nt.n_idx, EF_FAPGEN_ALIGN_SIMILARITY, EF_FAPGEN_FILTER_NONE, v), 0);
+    for (int t = 12; t < N; t++) assert_true(fabs(v[t * EF_FAP_COUNT + 18]) < 1 && fabs(v[t * EF_FAP_COUNT + 19]) < 1);
+    assert_int_equal(ef_fapgen_sequence_ex(sh, N, 0, 5, EF_FAPGEN_ALIGN_SIMILARITY, EF_FAPGEN_FILTER_NONE, v), 0);
+    assert_true(fabs(v[20 * EF_FAP_COUNT + 18]) > 100);
+    free(v);
+    /* occluded mouth points in frames 13-20: those are not candidates */
+    unsigned char *occ = calloc((size_t)N * EF_SHAPE_N, 1);
+    assert_non_null(occ);
+    for (int t = 12; t < 20; t++) occ[(size_t)t * EF_SHAPE_N + 62] = 1;
+    assert_int_equal(ef_fapgen_neutral_choose(sh, fr, N, occ, 25.0, 1, &nt), 0);
+    assert_true(nt.idx[0] >= 20 && nt.n_occluded == 8);
+    free(occ);
+    /* none among the first 50: the stretch after them; none at all: refused, saying why */
+    assert_int_equal(ef_fapgen_neutral_choose(sh, fr, 12, NULL, 25.0, 5, &nt), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "no frame qualifies"));
+    assert_non_null(strstr(ef_error_message(), "eyes not open in 8, mouth open in 4"));
+    assert_non_null(strstr(ef_error_message(), "--neutral N"));
+    EfShape late[N];
+    for (int t = 0; t < N; t++) late[t] = sh[t < 52 ? t % 8 : t]; /* eyes closed up to frame 52 */
+    assert_int_equal(ef_fapgen_neutral_choose(late, fr, N, NULL, 25.0, 3, &nt), 0);
+    assert_true(nt.idx[0] >= 52);
+    assert_non_null(strstr(nt.text, "none of the first 50 qualifies"));
+    assert_int_equal(ef_fapgen_neutral_choose(sh, fr, N, NULL, 25.0, 0, &nt), EF_ERR_RANGE);
+
+    /* the corpus: chosen by default (said in the result), the frame marked in meta.txt, a bad
+     * mark named by file:line, a failed run leaves faps.fap marked stale (info shows it) */
+    char root[700], path[1200], err[4096];
+    snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-neutral"));
+    EfCorpus *c = ef_corpus_create(root);
+    assert_non_null(c);
+    ef_test_corpus_put(c, "n", "happy", "train", N);
+    assert_int_equal(ef_corpus_save(c), 0);
+    assert_int_equal(ef_corpus_make_seq_dirs(c, "n"), 0);
+    for (int t = 0; t < N; t++) {
+        snprintf(path, sizeof path, "%s/seq/n/landmarks/%06d.pts", root, t + 1);
+        assert_int_equal(ef_pts_write(path, &sh[t]), 0);
+    }
+    snprintf(path, sizeof path, "%s/seq/n/meta.txt", root);
+    ef_test_write(path, "fps=25\nsource=/x/y.mp4\n");
+    EfFapgenOptions o;
+    EfFapgenSeqResult r;
+    ef_fapgen_options_default(&o);
+    o.align = EF_FAPGEN_ALIGN_SIMILARITY;
+    assert_int_equal(ef_fapgen_corpus_seq(c, "n", &o, &r), 0);
+    assert_true(r.neutral_frame >= 13 && r.neutral_frame <= 18);
+    assert_non_null(strstr(r.neutral, "least expression"));
+    assert_int_equal(ef_corpus_seq_set_meta(c, "n", "neutral", "30"), 0);
+    assert_true(ef_corpus_seq_fps(c, "n") == 25.0); /* the other lines kept */
+    char val[64];
+    assert_int_equal(ef_corpus_seq_meta(c, "n", "source", val, sizeof val, NULL, 0, NULL), 1);
+    assert_string_equal(val, "/x/y.mp4");
+    assert_int_equal(ef_fapgen_corpus_seq(c, "n", &o, &r), 0);
+    assert_int_equal(r.neutral_frame, 30);
+    assert_string_equal(r.neutral, "frame 30 (marked in meta.txt)");
+    o.neutral_frame = 14; /* --neutral N wins over the mark */
+    assert_int_equal(ef_fapgen_corpus_seq(c, "n", &o, &r), 0);
+    assert_int_equal(r.neutral_frame, 14);
+    o.neutral_frame = 0;
+    assert_int_equal(ef_corpus_seq_set_meta(c, "n", "neutral", "x1"), 0);
+    assert_int_equal(ef_fapgen_corpus_seq(c, "n", &o, &r), EF_ERR_FORMAT);
+    assert_non_null(strstr(ef_error_message(), "meta.txt:3: neutral=x1"));
+    snprintf(path, sizeof path, "%s/seq/n/%s", root, EF_CORPUS_FAPS_STALE);
+    assert_true(ef_is_file(path));
+    assert_int_equal(ef_test_emofap(err, sizeof err, "info %s > %s/info.txt", root, root), 0);
+    snprintf(path, sizeof path, "%s/info.txt", root);
+    char *info = ef_read_file(path, 1 << 20, NULL);
+    assert_non_null(info);
+    assert_non_null(strstr(info, "  stale "));
+    free(info);
+    assert_int_equal(ef_corpus_seq_set_meta(c, "n", "neutral", NULL), 0); /* unmarked: chosen again */
+    assert_int_equal(ef_fapgen_corpus_seq(c, "n", &o, &r), 0);
+    snprintf(path, sizeof path, "%s/seq/n/%s", root, EF_CORPUS_FAPS_STALE);
+    assert_false(ef_is_file(path));
+    /* the command says which neutral, and refuses a clip with no possible neutral (exit 2) */
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --align similarity > %s/out.txt", root, root), 0);
+    snprintf(path, sizeof path, "%s/out.txt", root);
+    info = ef_read_file(path, 1 << 20, NULL);
+    assert_non_null(info);
+    assert_non_null(strstr(info, "fapgen: n: neutral frame "));
+    free(info);
+    for (int t = 12; t < N; t++) {
+        snprintf(path, sizeof path, "%s/seq/n/landmarks/%06d.pts", root, t + 1);
+        assert_int_equal(ef_pts_write(path, &sh[t % 8]), 0);
+    }
+    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s > /dev/null", root), 2);
+    assert_non_null(strstr(err, "no frame qualifies as the neutral face"));
+    ef_corpus_free(c);
+}
+
 /* Landmark frames with a gap (1, 2, 4): faps.fap has frames 1..4, frame 3 repeating frame 2;
  * obs.csv has the three landmark frames. */
 static void test_landmark_gap(void **state)
@@ -1453,6 +1600,7 @@ int main(void)
         cmocka_unit_test(test_pose_closed_form),
         cmocka_unit_test(test_pose3d_faps_exact_under_3d_head_motion),
         cmocka_unit_test(test_median_neutral_resists_one_bad_frame),
+        cmocka_unit_test(test_neutral_choice),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -4,7 +4,8 @@
 # save, then drag again, kill -9 after the autosave, restart and save the restored edit;
 # propagate forward from it up to the hand-corrected frame 6 (made so by the test).
 # Env: EMOFAP CORPUS OUT SHOTS STATUS, SEQ (tracked sequence), PT (point to drag), DX DY
-# (screen pixels), WORST (frame whose .fit quality is lowest). Copies of the saved .pts after
+# (screen pixels), WORST (frame whose .fit quality is lowest). M marks a neutral frame and
+# unmarks it. Copies of the saved .pts after
 # each step go to $STATUS.<step>.pts for the test to check.
 . "$(dirname "$0")/lib.sh"
 export EMOFAP_GUI_FIXED_DT=1 EMOFAP_GUI_SCREENSHOT_DIR="$SHOTS" EMOFAP_GUI_STATUS="$STATUS"
@@ -90,6 +91,17 @@ xdotool key ctrl+y
 wait_for lm_queue_first "$q_after"
 xdotool key ctrl+s
 wait_for unsaved 0
+# M marks the displayed frame as the neutral (meta.txt neutral=N, FAPs recomputed), M unmarks
+NF=$(st frame)
+xdotool key m
+wait_for lm_neutral_mark "$NF"
+wait_for lm_neutral_used "$NF"
+wait_for lm_fap_failed 0
+grep -qx "neutral=$NF" "$CORPUS/seq/$SEQ/meta.txt" || fail "meta.txt has no neutral=$NF: $(cat "$CORPUS/seq/$SEQ/meta.txt")"
+shot lm-neutral
+xdotool key m
+wait_for lm_neutral_mark 0
+grep -q "^neutral=" "$CORPUS/seq/$SEQ/meta.txt" && fail "M on the marked frame left the mark"
 xdotool key F1
 wait_for help 1
 shot lm-help
