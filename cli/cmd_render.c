@@ -176,12 +176,14 @@ int ef_cli_render(int argc, char **argv)
                          "template (converted to the 68 points, core/tem.h) (required)"),
         EF_OPTION_STRING("--fap", 0, &a.fap, "FILE", "the MPEG-4 FAP file to play (required); FAPs masked off are 0"),
         EF_OPTION_STRING("--output", 'o', &a.out, "OUT",
-                         "a video (.mp4 or .avi, by OpenCV) or a new folder of PNG frames\n"
+                         "a new video (.mp4 or .avi, by OpenCV; an existing one with --force)\n"
+                         "or a new folder of PNG frames\n"
                          "000001.png ... (must not exist or be empty, unless --force; a new\n"
                          "folder's name must not end in an image or other video extension) (required)"),
         EF_OPTION_FLAG("--force", 0, &a.force,
-                       "replace the frames of an earlier render in the -o folder (a folder\n"
-                       "render wrote: it holds .emofap-render; other files in it are kept)"),
+                       "replace an existing -o video, or the frames of an earlier render in the\n"
+                       "-o folder (a folder render wrote: it holds .emofap-render; other files\n"
+                       "in it are kept); without it an existing -o is refused (exit 2)"),
         EF_OPTION_STRING("--map", 0, &a.map, "FILE|none",
                          "the FAP -> landmark map (emofap fapmap); default\n"
                          "<sample_data>/models/default.fapmap when present, else 'none': the\n"

@@ -132,6 +132,10 @@ static int open_outputs(Export *e)
         }
     }
     if (x->video) {
+        /* like the folder: an existing video is replaced only when asked (render --force) */
+        if (ef_is_dir(x->video)) return ef_error_set(EF_ERR_USAGE, "%s is a folder, not a video file", x->video);
+        if (ef_is_file(x->video) && !x->force)
+            return ef_error_set(EF_ERR_USAGE, "%s exists (--force replaces it)", x->video);
         const int rc = video_tmp_name(e->tmp, sizeof e->tmp, x->video);
         if (rc) return rc;
         if (!(e->vw = ef_cv_video_writer_open(e->tmp, e->VW, e->VH, x->fps))) {

@@ -12,7 +12,8 @@
  *   - the folder is committed through core/txn.h (staged beside it under its lock, swapped in
  *     at the end) and marked as render's (.emofap-render); an existing folder is replaced only
  *     when it is empty, or marked and `force` (its frames; any other file in it is kept);
- *   - the video (its frames padded to even sizes) goes to a hidden temporary beside it
+ *   - the video (its frames padded to even sizes; an existing file is replaced only when
+ *     `force`) goes to a hidden temporary beside it
  *     (.NAME.partial-PID-K.mp4), is read back through the project's video reader (every
  *     frame, the size) and renamed over the target;
  *   - a failure or a cancel leaves neither, and the targets as they were. */
@@ -46,7 +47,8 @@ typedef struct {
     const EfFapSeq *curve_est, *curve_orig;
     /* the outputs, at least one */
     const char *png_dir; /* a folder of PNG frames, or NULL */
-    int force;           /* png_dir may be a folder an earlier export wrote */
+    int force;           /* png_dir may be a folder an earlier export wrote, video an existing
+                            file (replaced; without force: EF_ERR_USAGE "exists") */
     const char *video;   /* a .mp4 (mp4v) or .avi (MJPG) video, or NULL */
     double fps;          /* the video's frame rate, > 0 */
     const char *source;  /* what is rendered, named in errors and the folder's marker (e.g. IN.fap); may be NULL */

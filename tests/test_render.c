@@ -839,7 +839,10 @@ static void test_export_side_by_side(void **state)
     assert_false(ef_is_file(cmp4));
     char *bad_names[2] = {"a.png", "missing.png"};
     y = x;
-    y.png_dir = cpng, y.video = mp4, y.orig_names = bad_names;
+    y.png_dir = NULL; /* an existing video without force: refused before anything is rendered */
+    assert_int_equal(ef_synth_export(&y), EF_ERR_USAGE);
+    assert_non_null(strstr(ef_error_message(), "exists (--force replaces it)"));
+    y.png_dir = cpng, y.video = mp4, y.orig_names = bad_names, y.force = 1;
     long before = 0;
     FILE *fp = fopen(mp4, "rb");
     assert_non_null(fp);

@@ -1491,6 +1491,23 @@ static void test_cli_synth_eval_render(void **state)
         assert_int_equal(nfr, 6);
         free(rgb);
         ef_cv_video_close(vid);
+        /* onto the existing video: refused without --force, the video byte for byte as it was
+         * (issue 21: it was replaced silently); --force replaces it */
+        {
+            size_t l0 = 0, l1 = 0;
+            char *v0 = ef_read_file(path, 1u << 28, &l0);
+            assert_non_null(v0);
+            cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s", EF_EMOFAP_BIN, face, pts, out, path);
+            assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
+            assert_non_null(strstr(err, "exists (--force replaces it)"));
+            char *v1 = ef_read_file(path, 1u << 28, &l1);
+            assert_true(v1 && l0 == l1 && !memcmp(v0, v1, l0));
+            free(v0);
+            free(v1);
+            cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s --force >/dev/null", EF_EMOFAP_BIN, face,
+                 pts, out, path);
+            assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
+        }
         /* into the existing non-empty folder: refused, nothing touched */
         cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s/frames", EF_EMOFAP_BIN, face, pts,
                  out, root);
