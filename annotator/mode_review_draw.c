@@ -191,7 +191,7 @@ static void draw_controls(Review *m, float aw)
         m->play_pos = f - 1;
     }
     ef_gui_pop_item_width();
-    ef_gui_same_line(12);
+    if (aw >= 1200) ef_gui_same_line(12); /* narrower (1024x768): the choices on a row of their own, not clipped */
     ef_gui_push_item_width(110);
     int changed = ef_gui_combo("model", &m->model_sel, m->model_items, m->n_model_items);
     ef_gui_same_line(-1);
