@@ -64,7 +64,6 @@ typedef struct {
     int fap_failed;   /* 1: the last FAP recomputation failed (faps.fap is stale) */
     int neutral_mark; /* the neutral frame marked in meta.txt (file number), 0: none */
     int neutral_used; /* the neutral frame of the last FAP recomputation, 0: unknown */
-    char neutral_why[400];
     /* propagation (re-tracking from the current frame) in chunks of PROP_CHUNK frames */
     int prop_dir, prop_from, prop_at, prop_n; /* 0 = not running; frames 1-based */
     EfSeqFrame *prop_out;
@@ -252,11 +251,9 @@ static void recompute_faps(Lm *m)
         snprintf(m->fap_note, sizeof m->fap_note, "FAPs recomputed: faps.fap (%d frames)%s, neutral %s%s", res.n_frames,
                  res.wrote_obs ? " and obs.csv" : "", res.neutral, res.note[0] ? " - " : "");
         m->neutral_used = res.neutral_frame;
-        snprintf(m->neutral_why, sizeof m->neutral_why, "%s", res.neutral);
     } else {
         snprintf(m->fap_note, sizeof m->fap_note, "FAPs NOT recomputed (faps.fap is stale): %s", ef_error_message());
         m->neutral_used = 0;
-        m->neutral_why[0] = '\0';
     }
     if (res.note[0]) {
         size_t L = strlen(m->fap_note);
@@ -767,9 +764,7 @@ static void draw_side(Lm *m)
     int nd = ef_lmedit_n_dirty(m->ed);
     if (nd) ef_gui_text_colored(EF_COL_WARN, "%d frame%s edited, unsaved", nd, nd == 1 ? "" : "s");
     else ef_gui_text_colored(EF_COL_TEXT_DIM, "no unsaved landmark edits");
-    if (m->fap_note[0]) {
-        ef_gui_text_wrapped_colored(m->fap_failed ? EF_COL_ERR : EF_COL_TEXT_DIM, m->fap_note);
-    }
+    if (m->fap_note[0]) ef_gui_text_wrapped_colored(m->fap_failed ? EF_COL_ERR : EF_COL_TEXT_DIM, m->fap_note);
     const int here = frame_number(m, f);
     if (ef_gui_button(m->neutral_mark == here ? "Unmark neutral (M)" : "Mark as neutral (M)", 0, 0)) m->action = ACT_NEUTRAL;
     ef_gui_tooltip("The FAPs measure every frame against the neutral face: mark a frame with the eyes open, the mouth "
