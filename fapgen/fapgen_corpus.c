@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "core/alloc.h"
@@ -419,22 +420,47 @@ done:
     return rc;
 }
 
-/* faps.stale beside a faps.fap that a failed run could not replace (the landmarks changed but
- * the FAPs could not be recomputed: its text says why; info shows it); removed by a run that
- * writes faps.fap. Another run holding the lock changes nothing. */
+/* 1 if a landmark file (.pts, .flags) of dir/landmarks or dir/meta.txt (the neutral mark) was
+ * changed at or after faps.fap (mtime fap_t) */
+static int inputs_newer(const char *dir, const struct timespec *fap_t)
+{
+    char lm[4200], p[4400];
+    struct stat st;
+    snprintf(p, sizeof p, "%s/meta.txt", dir);
+    int newer = stat(p, &st) == 0 && (st.st_mtim.tv_sec > fap_t->tv_sec ||
+                                      (st.st_mtim.tv_sec == fap_t->tv_sec && st.st_mtim.tv_nsec >= fap_t->tv_nsec));
+    snprintf(lm, sizeof lm, "%s/landmarks", dir);
+    char **names = NULL;
+    int n = 0;
+    if (!newer && ef_list_dir(lm, NULL, &names, &n) == 0)
+        for (int i = 0; i < n && !newer; i++) {
+            if (!ef_name_has_suffix(names[i], ".pts") && !ef_name_has_suffix(names[i], ".flags")) continue;
+            snprintf(p, sizeof p, "%s/%s", lm, names[i]);
+            newer = stat(p, &st) == 0 && (st.st_mtim.tv_sec > fap_t->tv_sec ||
+                                          (st.st_mtim.tv_sec == fap_t->tv_sec && st.st_mtim.tv_nsec >= fap_t->tv_nsec));
+        }
+    ef_free_names(names, n);
+    return newer;
+}
+
+/* faps.stale beside a faps.fap that a failed run could not replace although its inputs changed
+ * (the landmarks or the neutral mark are newer: its text says why the FAPs could not be
+ * recomputed; info shows it); removed by a run that writes faps.fap. A run another one holds
+ * the lock of, or one that fails on inputs faps.fap already reflects (a bad --neutral), marks
+ * nothing. */
 static void mark_stale(const char *dir, int rc, int wrote_fap)
 {
     char fap[4200], stale[4200];
+    struct stat st;
     snprintf(fap, sizeof fap, "%s/faps.fap", dir);
     snprintf(stale, sizeof stale, "%s/%s", dir, EF_CORPUS_FAPS_STALE);
     if (wrote_fap) {
         if (ef_is_file(stale)) unlink(stale);
-    } else if (rc && rc != EF_ERR_BUSY && ef_is_file(fap)) {
-        char msg[1100];
-        const int len = snprintf(msg, sizeof msg, "%s\n", ef_error_message());
+    } else if (rc && rc != EF_ERR_BUSY && stat(fap, &st) == 0 && S_ISREG(st.st_mode) && inputs_newer(dir, &st.st_mtim)) {
+        char msg[1100], saved[1024];
         const int keep = ef_error_code();
-        char saved[1024];
         snprintf(saved, sizeof saved, "%s", ef_error_message());
+        const int len = snprintf(msg, sizeof msg, "%s\n", saved);
         if (ef_write_file_atomic(stale, msg, (size_t)(len < (int)sizeof msg ? len : (int)sizeof msg - 1)) != 0)
             ef_log_warn("%s: cannot mark faps.fap stale: %s", stale, ef_error_message());
         ef_error_set(keep, "%s", saved); /* the run's own error stays the one reported */

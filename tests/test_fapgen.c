@@ -1475,6 +1475,10 @@ static void test_neutral_choice(void **state)
     assert_int_equal(ef_fapgen_corpus_seq(c, "n", &o, &r), 0);
     snprintf(path, sizeof path, "%s/seq/n/%s", root, EF_CORPUS_FAPS_STALE);
     assert_false(ef_is_file(path));
+    o.neutral_frame = 999; /* a bad --neutral on inputs faps.fap reflects: an error, not stale */
+    assert_int_equal(ef_fapgen_corpus_seq(c, "n", &o, &r), EF_ERR_NOTFOUND);
+    assert_false(ef_is_file(path));
+    o.neutral_frame = 0;
     /* the command says which neutral, and refuses a clip with no possible neutral (exit 2) */
     assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --align similarity > %s/out.txt", root, root), 0);
     snprintf(path, sizeof path, "%s/out.txt", root);
