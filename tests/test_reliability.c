@@ -1305,7 +1305,7 @@ static void test_video_write_faults(void **state)
     snprintf(fap, sizeof fap, "%s/in.fap", tmp);
     snprintf(out, sizeof out, "%s/v.mp4", tmp);
     snprintf(keep, sizeof keep, "%s/keep.bin", tmp);
-    if (!render_argv(av, face, pts, fap, out, 0)) {
+    if (!render_argv(av, face, pts, fap, out, 1)) { /* --force: v.mp4 exists (issue 21: else refused) */
         fprintf(stderr, "skipping: no shared London face (../shared/data)\n");
         skip();
     }
