@@ -25,6 +25,9 @@ WINDOWS = {
     # brows and upper lids raised, jaw dropped: AU 1+2+5+26
     "surprise (cap12 101-120, cap13 31-45, 76-90)": [("cap12_edit", 101, 120), ("cap13_edit2", 31, 45),
                                                      ("cap13_edit2", 76, 90)],
+    # the jaw wide open (AU 26/27), brows barely raised: read surprised 0.995+ by the judge
+    "jaw drop (cap12 301-302, 353-360, cap13 405-418)": [("cap12_edit", 301, 302), ("cap12_edit", 353, 360),
+                                                         ("cap13_edit2", 405, 418)],
     # brows and upper lids raised, mouth closed: AU 1+2+5
     "brows-up (cap12 61-80, 821-840, 1261-1280)": [("cap12_edit", 61, 80), ("cap12_edit", 821, 840),
                                                    ("cap12_edit", 1261, 1280)],

@@ -151,14 +151,18 @@ static void test_prototypes_are_the_documented_values(void **state)
     (void)state;
     static const double smile[12] = {252.5, 355.0, -79.0, -30.0, -56.5, -70.5, -11.5, -291.0, -406.5, 274.5, 423.5, 73.0};
     static const double surprise[12] = {388.0, -422.0, -183.5, 111.3, 196.0, 169.4, -28.0, -102.1, -529.0, 25.3, -209.0, 8.0};
+    static const double jawdrop[12] = {871.0, -244.5, 135.1, 39.0, 82.0, 83.1, 54.7, -50.7, -1304.0, 16.4, -540.0, 19.0};
     static const double browsup[12] = {-161.2, -359.0, -202.0, 149.0, 196.0, 191.3, -44.1, 93.7, -34.2, 23.0, 80.7, 11.1};
     static const double scowl[12] = {-513.0, -317.5, 241.0, -54.0, -79.5, -53.0, -20.0, -80.5, 311.0, 9.5, 264.0, -2.5};
     static const double noise[12] = {22.9, 29.2, 24.5, 3.2, 1.9, 3.2, 8.7, 9.7, 9.5, 7.9, 11.4, 5.8};
     double want[6][12] = {{0}};
     /* happy: single_face's smile as measured (a full smile) */
     for (int k = 0; k < 12; k++) want[0][k] = smile[k];
-    /* surprise: the window as measured */
+    /* surprise: the window as measured, with the jaw-drop window's jaw and lower lip (AU 27) */
     for (int k = 0; k < 12; k++) want[1][k] = surprise[k];
+    want[1][F3] = jawdrop[F3];
+    want[1][F52] = jawdrop[F52];
+    want[1][F59] = jawdrop[F59];
     /* fear: AU 1 (brows-up inner brow) + 2 (brows-up) + a full AU 4 (anger's, below) on the
      * middle and outer brow, squeeze 80; AU 5 the surprise's; AU 7 a quarter of the scowl's
      * lower lid; 26 (surprise jaw and lips); 20 (the smile's stretch) */
@@ -228,8 +232,9 @@ static void test_prototypes_show_their_action_units(void **state)
         {"surprise", "AU 1 inner brow up", F31, 87.5},  /* the webcam surprise, window medians */
         {"surprise", "AU 2 outer brow up", F35, 146.5},
         {"surprise", "AU 5 upper lid up", F19, -265.0},
-        {"surprise", "AU 26 jaw drop", F3, 328.0},
-        {"surprise", "AU 26 lower lip down", F52, -468.0},
+        {"surprise", "AU 27 jaw drop", F3, 834.0},      /* the jaw-drop window, medians */
+        {"surprise", "AU 27 lower lip down", F52, -1238.5},
+        {"surprise", "AU 27 corners down", F59, -492.0},
         {"fear", "AU 1 inner brow up", F31, 50.0},
         {"fear", "AU 2 outer brow up", F35, 30.0},
         {"fear", "AU 4 brows together", F37, 20.0},

@@ -20,7 +20,7 @@
 #define NOISE {22.9, 29.2, 24.5, 3.2, 1.9, 3.2, 8.7, 9.7, 9.5, 7.9, 11.4, 5.8}
 
 /* Which action units each emotion moves (FACS, docs/simulate.md): happiness 6+12(+25),
- * surprise 1+2+5+26, fear 1+2+4+5+7+20+26, anger 4+5+7+23/24 (+17), disgust 9+10+15+16,
+ * surprise 1+2+5+27, fear 1+2+4+5+7+20+26, anger 4+5+7+23/24 (+17), disgust 9+10+15+16,
  * sadness 1+4+15+17 (+ the upper lids drooping).
  * The apex is a full, posed expression (CK+'s last frame is the peak of a posed expression;
  * issue 27, docs/simulate.md "Apex intensities"): every measured value is the PEAK of a real
@@ -34,13 +34,17 @@
 static const EfSimProto k_protos[] = {
     /* happy (6+12+25): single_face's smile (frames 25-70), peak, all 12 FAPs */
     {"happy", 0.80, 0.45, {252.5, 355.0, -79.0, -30.0, -56.5, -70.5, -11.5, -291.0, -406.5, 274.5, 423.5, 73.0}, NOISE},
-    /* surprise (1+2+5+26): the "surprise" window of cap12/cap13, peak, all 12 FAPs */
-    {"surprise", 0.25, 0.80, {388.0, -422.0, -183.5, 111.3, 196.0, 169.4, -28.0, -102.1, -529.0, 25.3, -209.0, 8.0}, NOISE},
+    /* surprise (1+2+5+27): the "surprise" window of cap12/cap13, peak, for the brows, lids,
+     * upper lip, stretch and nose (19 21 31 33 35 37 51 53 61); the jaw and the lower lip that
+     * rides on it (3 52 59) = the "jaw drop" window's peak (cap12 301-302, 353-360, cap13
+     * 405-418: the jaw wide open, AU 27, judged surprised 0.995+ on the real frames) */
+    {"surprise", 0.25, 0.80, {871.0, -422.0, -183.5, 111.3, 196.0, 169.4, -28.0, -102.1, -1304.0, 25.3, -540.0, 8.0}, NOISE},
     /* fear (1+2+4+5+7+20+26): the brows raised, drawn together and straightened (AU 1+2+4):
      * 31 = brows-up's (AU 1 raises the inner brow), 33 35 = brows-up's + anger's full AU 4
      * (2.5 x the scowl's), 37 = +80 (anger's squeeze); 19 = the surprise's (AU 5, the widest
      * measured); 21 = a quarter of the scowl's (AU 7 tenses the lower lid: choice); 3 51 52 59 =
-     * the surprise's (AU 26); 53 = the smile's stretch (AU 20 pulls the corners sideways as
+     * the surprise window's peak (AU 26, the jaw dropped, 45 % of the jaw-drop window's 871:
+     * FACS' fear has 26, not surprise's 27 stretch; choice); 53 = the smile's stretch (AU 20 pulls the corners sideways as
      * far as a smile does) */
     {"fear", -0.60, 0.70, {388.0, -422.0, 60.25, 149.0, -2.75, 58.8, 80.0, -102.1, -529.0, 274.5, -209.0, 0.0}, NOISE},
     /* anger (4+5+7+23/24+17): the scowl's lids (AU 5, 7) and lips (pressed, chin raised);
