@@ -346,12 +346,12 @@ static void test_synth_pair_killed_at_each_step(void **state)
     if (emofap_sh(a, NULL) != 0) fail_msg("%s", g_werr);
     char *f_old = slurp(out), *o_old = slurp(obs);
     sh("cp %s %s %s/", out, obs, tmp);
-    snprintf(a, sizeof a, "synth %s/models --emotion sadness --trace %s -o %s --obs %s", tmp, tr, out, obs);
+    snprintf(a, sizeof a, "synth %s/models --emotion sadness --trace %s -o %s --obs %s --force", tmp, tr, out, obs);
     if (emofap_sh(a, NULL) != 0) fail_msg("%s", g_werr);
     char *f_new = slurp(out), *o_new = slurp(obs);
     char models[800];
     snprintf(models, sizeof models, "%s/models", tmp);
-    const char *argv[] = {EMOFAP, "synth", models, "--emotion", "sadness", "--trace", tr, "-o", out, "--obs", obs, NULL};
+    const char *argv[] = {EMOFAP, "synth", models, "--emotion", "sadness", "--trace", tr, "-o", out, "--obs", obs, "--force", NULL};
     char pat[800];
     snprintf(pat, sizeof pat, "%s/o/*", tmp);
     sh("cp %s/a.fap %s/a.csv %s/o/", tmp, tmp, tmp);

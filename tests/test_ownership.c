@@ -460,7 +460,7 @@ static void test_bom_traces(void **state)
     snprintf(obs, sizeof obs, "%s/", tmp);
     while (strlen(obs) - strlen(tmp) - 1 < 240) strcat(obs, "o");
     strcat(obs, ".csv");
-    if (run("synth %s/models --emotion happy --trace %s/trace.alice.csv -o %s/a.fap --obs %s", tmp, seq, tmp, obs) != 0)
+    if (run("synth %s/models --emotion happy --trace %s/trace.alice.csv -o %s/a.fap --obs %s --force", tmp, seq, tmp, obs) != 0)
         fail_msg("synth --obs (a %zu-byte name): %s", strlen(strrchr(obs, '/') + 1), g_werr);
     assert_true(ef_is_file(obs));
     ef_remove_tree(tmp);
