@@ -56,8 +56,10 @@ disc_move() {
 # with leaks whose whole stack is the allocator plus one unsymbolized address inside the
 # sanitizer runtime's own image. That is an unwinding artefact, not a leak one can name: Mesa's
 # llvmpipe threads run code without frame pointers, the fast unwinder stops after a bogus
-# frame that lands in the .bss of libasan or libubsan (whichever is mapped there, so it cannot
-# be suppressed by name, and it made these tests fail at random under load; the slow unwinder,
+# frame that lands in the .bss of libasan, libubsan or the program itself (whichever is mapped
+# there; an unsymbolized address in emofap-full, whose code has debug info and would be named,
+# lies past its text: seen 2026-12-23 at emofap-full+0x138ecb3, past _end), so it cannot be
+# suppressed by name, and it made these tests fail at random under load; the slow unwinder,
 # fast_unwind_on_malloc=0, makes start-up take minutes). Any other report, a sanitizer error,
 # or a leak with a third frame or a named function still fails the run.
 lsan_artefact_only() {
@@ -67,7 +69,7 @@ lsan_artefact_only() {
         /ERROR: LeakSanitizer/ { leak = 1 }
         /^(Direct|Indirect) leak of/ { inblk = 1; next }
         inblk && /^ *#0 / { if ($0 !~ /in (__interceptor_|__interceptor_)?(malloc|calloc|realloc|posix_memalign|memalign|aligned_alloc|operator new)/) bad = 1; next }
-        inblk && /^ *#1 / { if ($0 !~ /^ *#1 0x[0-9a-f]+  \(\/[^ ]*lib(asan|ubsan)\.so[.0-9]*\+0x[0-9a-f]+\)$/) bad = 1; next }
+        inblk && /^ *#1 / { if ($0 !~ /^ *#1 0x[0-9a-f]+  \(\/[^ ]*(lib(asan|ubsan)\.so[.0-9]*|\/emofap(-full)?)\+0x[0-9a-f]+\)$/) bad = 1; next }
         inblk && /^ *#[0-9]+ / { bad = 1; next }
         inblk && /^$/ { inblk = 0 }
         END { exit !(leak && !bad) }'
