@@ -10,8 +10,8 @@ set_source_files_properties(estep.c PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG
 # The diagonal E-step kernel (estep_diag.h, GCC/clang vector extensions of 8 doubles), built once
 # per instruction set and picked at run time (estep.c): AVX-512 and AVX2 + FMA builds on x86-64.
 # -ffp-contract=fast: FMA where the instruction set has it; -Wno-psabi: no vector crosses a call
-# (its helpers are static inline), GCC warns anyway.
-set(EF_ESTEP_FLAGS "$<$<NOT:$<CONFIG:Debug>>:-O3>;-ffp-contract=fast;$<$<C_COMPILER_ID:GNU>:-Wno-psabi>")
+# (its helpers are static inline), GCC and clang warn anyway.
+set(EF_ESTEP_FLAGS "$<$<NOT:$<CONFIG:Debug>>:-O3>;-ffp-contract=fast;-Wno-psabi")
 set_source_files_properties(estep_diag_base.c PROPERTIES COMPILE_OPTIONS "${EF_ESTEP_FLAGS}")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   target_sources(ef_trainer PRIVATE estep_diag_v4.c estep_diag_v3.c)
