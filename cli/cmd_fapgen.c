@@ -118,6 +118,20 @@ static int report_seq(const char *id, int rc, const EfFapgenSeqResult *r, int on
     return 0;
 }
 
+/* --neutral N / --neutral-median K into the options; 2 (usage error said) when both are given */
+static int set_neutral(EfFapgenOptions *o, long neutral, long neutral_k)
+{
+    if (neutral && neutral_k) /* both ranges start at 1: a nonzero value was given */
+        return ef_cli_usage_error(k_cmd, "--neutral and --neutral-median are mutually exclusive: give the neutral "
+                                         "frame N or the median of the first K frames, not both");
+    if (neutral) o->neutral_frame = (int)neutral;
+    if (neutral_k) {
+        o->neutral_k = neutral_k == 1 ? 0 : (int)neutral_k;
+        o->neutral_first = 1;
+    }
+    return 0;
+}
+
 int ef_cli_fapgen(int argc, char **argv)
 {
     const char *root = NULL, *seq = NULL;
@@ -162,14 +176,7 @@ int ef_cli_fapgen(int argc, char **argv)
     int prc = ef_opt_parse(&spec, argc, argv);
     if (prc != EF_OPT_CONTINUE) return prc;
     root = pos[0];
-    if (neutral && neutral_k) /* both ranges start at 1: a nonzero value was given */
-        return ef_cli_usage_error(k_cmd, "--neutral and --neutral-median are mutually exclusive: give the neutral "
-                                         "frame N or the median of the first K frames, not both");
-    if (neutral) o.neutral_frame = (int)neutral;
-    if (neutral_k) {
-        o.neutral_k = neutral_k == 1 ? 0 : (int)neutral_k;
-        o.neutral_first = 1;
-    }
+    if (set_neutral(&o, neutral, neutral_k) != 0) return 2;
     if (o.rater && !ef_trace_valid_rater(o.rater)) return ef_cli_usage_error(k_cmd, "--rater: '%s' is not a valid rater name", o.rater);
     EfCorpus *c = ef_corpus_open(root);
     if (!c) return ef_cli_fail(k_cmd);
