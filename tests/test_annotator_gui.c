@@ -391,33 +391,8 @@ EF_TEST(test_gui_landmarks_adapt)
     ef_remove_tree(cli_root);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_gui_trace_session),
-        cmocka_unit_test(test_gui_agree_session),
-        cmocka_unit_test(test_gui_crash_restore),
-        cmocka_unit_test(test_gui_landmarks),
-        cmocka_unit_test(test_gui_landmarks_adapt),
-    };
-    /* e.g. EF_TEST_FILTER=test_gui_landmarks runs only it; EF_TEST_SKIP=a,b skips the tests
-     * named (ctest runs the landmarks and the agree sessions as tests of their own,
-     * test_annotator_landmarks and test_annotator_agree) */
-    if (getenv("EF_TEST_FILTER")) cmocka_set_test_filter(getenv("EF_TEST_FILTER"));
-    struct CMUnitTest run[sizeof tests / sizeof tests[0]];
-    size_t n = 0;
-    const char *skip = getenv("EF_TEST_SKIP");
-    for (size_t i = 0; i < sizeof tests / sizeof tests[0]; i++) {
-        const size_t len = strlen(tests[i].name);
-        const char *p = skip;
-        int skipped = 0;
-        while (p && *p && !skipped) { /* a comma-separated list of whole names */
-            const char *e = strchr(p, ',');
-            const size_t l = e ? (size_t)(e - p) : strlen(p);
-            skipped = l == len && !strncmp(p, tests[i].name, len);
-            p = e ? e + 1 : NULL;
-        }
-        if (!skipped) run[n++] = tests[i];
-    }
-    return _cmocka_run_group_tests("test_annotator_gui", run, n, NULL, NULL);
-}
+/* e.g. EF_TEST_FILTER=test_gui_landmarks runs only it; ctest runs the landmarks and the agree
+ * sessions as tests of their own (test_annotator_landmarks, test_annotator_agree) and skips
+ * them here with EF_TEST_SKIP=test_gui_landmarks,test_gui_agree_session */
+EF_TEST_MAIN(test_gui_trace_session, test_gui_agree_session, test_gui_crash_restore, test_gui_landmarks,
+             test_gui_landmarks_adapt)

@@ -387,13 +387,4 @@ EF_TEST(test_lmedit_drag_real)
     ef_tracker_free(t);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_lmedit),
-        cmocka_unit_test(test_lmedit_fit_undo),
-        cmocka_unit_test(test_lmedit_drag),
-        cmocka_unit_test(test_lmedit_drag_real),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_lmedit, test_lmedit_fit_undo, test_lmedit_drag, test_lmedit_drag_real)

@@ -646,18 +646,6 @@ EF_TEST(test_light_binary)
     ef_remove_tree(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_import_ck_tree),
-        cmocka_unit_test(test_import_ck_failure_leaves_nothing),
-        cmocka_unit_test(test_import_video_and_info),
-        cmocka_unit_test(test_import_frames),
-        cmocka_unit_test(test_import_frames_order_and_bad_images),
-        cmocka_unit_test(test_import_tem),
-        cmocka_unit_test(test_import_never_removes_an_existing_path),
-        cmocka_unit_test(test_help_and_usage),
-        cmocka_unit_test(test_light_binary),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_import_ck_tree, test_import_ck_failure_leaves_nothing, test_import_video_and_info,
+             test_import_frames, test_import_frames_order_and_bad_images, test_import_tem,
+             test_import_never_removes_an_existing_path, test_help_and_usage, test_light_binary)

@@ -445,13 +445,5 @@ EF_TEST(test_folders_killed_at_each_step)
     ef_remove_tree(tmp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_import_killed_at_each_step),
-        cmocka_unit_test(test_fapgen_pair_killed_at_each_step),
-        cmocka_unit_test(test_synth_pair_killed_at_each_step),
-        cmocka_unit_test(test_folders_killed_at_each_step),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_import_killed_at_each_step, test_fapgen_pair_killed_at_each_step,
+             test_synth_pair_killed_at_each_step, test_folders_killed_at_each_step)

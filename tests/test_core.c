@@ -185,15 +185,7 @@ EF_TEST(test_dead_partials_and_image_list)
     ef_remove_tree(d);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_error_message_and_exit_codes),
-        cmocka_unit_test(test_parse_numbers_strict),
-        cmocka_unit_test(test_mirror_table_is_an_involution_that_swaps_sides),
-        cmocka_unit_test(test_atomic_write_replaces_only_regular_files),
-        cmocka_unit_test(test_suggest),
-        cmocka_unit_test(test_dead_partials_and_image_list),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_error_message_and_exit_codes, test_parse_numbers_strict,
+             test_mirror_table_is_an_involution_that_swaps_sides,
+             test_atomic_write_replaces_only_regular_files, test_suggest,
+             test_dead_partials_and_image_list)

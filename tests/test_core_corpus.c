@@ -193,14 +193,5 @@ EF_TEST(test_corpus_rejects_malformed)
     expect_all_rejected(corpus_parse_only, bad, (size_t)k, "corpus.tsv");
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_corpus_create_put_save_open),
-        cmocka_unit_test(test_corpus_lookup_select),
-        cmocka_unit_test(test_corpus_seq_status),
-        cmocka_unit_test(test_corpus_split_fraction_is_roughly_honoured),
-        cmocka_unit_test(test_corpus_rejects_malformed),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_corpus_create_put_save_open, test_corpus_lookup_select, test_corpus_seq_status,
+             test_corpus_split_fraction_is_roughly_honoured, test_corpus_rejects_malformed)

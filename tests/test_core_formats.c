@@ -460,18 +460,7 @@ EF_TEST(test_carma_reads_real_ratings)
     ef_trace_free(t);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_obs_parse_valid_and_round_trip),
-        cmocka_unit_test(test_obs_rejects_malformed),
-        cmocka_unit_test(test_obs_read_in_blocks),
-        cmocka_unit_test(test_fap_parse_write_round_trip),
-        cmocka_unit_test(test_fap_rejects_malformed),
-        cmocka_unit_test(test_trace_round_trip_and_resample),
-        cmocka_unit_test(test_trace_rejects_malformed),
-        cmocka_unit_test(test_carma_parse_import_export),
-        cmocka_unit_test(test_carma_reads_real_ratings),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_obs_parse_valid_and_round_trip, test_obs_rejects_malformed,
+             test_obs_read_in_blocks, test_fap_parse_write_round_trip, test_fap_rejects_malformed,
+             test_trace_round_trip_and_resample, test_trace_rejects_malformed,
+             test_carma_parse_import_export, test_carma_reads_real_ratings)

@@ -472,18 +472,7 @@ EF_TEST(test_face68_read_by_suffix)
     ef_remove_tree(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_pts_round_trip_and_errors),
-        cmocka_unit_test(test_pts_reads_ibug_fixtures),
-        cmocka_unit_test(test_tem_parse_valid_and_malformed),
-        cmocka_unit_test(test_tem_to_ibug68_on_template_means),
-        cmocka_unit_test(test_tem_to_ibug68_on_london_faces),
-        cmocka_unit_test(test_face68_read_by_suffix),
-        cmocka_unit_test(test_tem_rules_documented),
-        cmocka_unit_test(test_ck_landmarks_and_emotion),
-        cmocka_unit_test(test_ck_scan_tree),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_pts_round_trip_and_errors, test_pts_reads_ibug_fixtures,
+             test_tem_parse_valid_and_malformed, test_tem_to_ibug68_on_template_means,
+             test_tem_to_ibug68_on_london_faces, test_face68_read_by_suffix,
+             test_tem_rules_documented, test_ck_landmarks_and_emotion, test_ck_scan_tree)

@@ -83,10 +83,4 @@ EF_TEST(test_labels)
     assert_true(old.overlaps + old.outside > 0);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_labels),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_labels)

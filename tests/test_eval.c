@@ -403,13 +403,5 @@ EF_TEST(test_metrics_closed_forms)
     ef_fap_free(f);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_metrics_closed_forms),
-        cmocka_unit_test(test_corpus_train_and_modelset),
-        cmocka_unit_test(test_eval_run_and_report),
-        cmocka_unit_test(test_eval_per_segment),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_metrics_closed_forms, test_corpus_train_and_modelset, test_eval_run_and_report,
+             test_eval_per_segment)

@@ -338,12 +338,4 @@ EF_TEST(test_no_face_to_render_on)
     ef_remove_tree(root);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_tally_by_hand),
-        cmocka_unit_test(test_real_faces_corpus),
-        cmocka_unit_test(test_no_face_to_render_on),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_tally_by_hand, test_real_faces_corpus, test_no_face_to_render_on)

@@ -478,20 +478,8 @@ EF_TEST(test_landmark_gap)
     ef_corpus_free(c);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_fapu_matches_face_geometry),
-        cmocka_unit_test(test_faps_exact_under_similarity_head_motion),
-        cmocka_unit_test(test_affine_removes_shear_similarity_does_not),
-        cmocka_unit_test(test_mpeg4_signs),
-        cmocka_unit_test(test_fap_table_is_consistent),
-        cmocka_unit_test(test_filters),
-        cmocka_unit_test(test_landmark_gap),
-        cmocka_unit_test(test_occluded_points_make_faps_missing),
-        cmocka_unit_test(test_pose_closed_form),
-        cmocka_unit_test(test_pose3d_faps_exact_under_3d_head_motion),
-        cmocka_unit_test(test_median_neutral_resists_one_bad_frame),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_fapu_matches_face_geometry, test_faps_exact_under_similarity_head_motion,
+             test_affine_removes_shear_similarity_does_not, test_mpeg4_signs,
+             test_fap_table_is_consistent, test_filters, test_landmark_gap,
+             test_occluded_points_make_faps_missing, test_pose_closed_form,
+             test_pose3d_faps_exact_under_3d_head_motion, test_median_neutral_resists_one_bad_frame)

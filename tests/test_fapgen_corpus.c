@@ -609,16 +609,6 @@ EF_TEST(test_neutral_choice)
     ef_corpus_free(c);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_corpus_lag_and_fusion),
-        cmocka_unit_test(test_real_corpus_end_to_end),
-        cmocka_unit_test(test_corpus_driver),
-        cmocka_unit_test(test_cli_fapgen_and_fapmap),
-        cmocka_unit_test(test_london_smiles_give_positive_53_and_59),
-        cmocka_unit_test(test_video_smile_onset),
-        cmocka_unit_test(test_neutral_choice),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_corpus_lag_and_fusion, test_real_corpus_end_to_end, test_corpus_driver,
+             test_cli_fapgen_and_fapmap, test_london_smiles_give_positive_53_and_59,
+             test_video_smile_onset, test_neutral_choice)

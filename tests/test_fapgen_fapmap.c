@@ -276,14 +276,5 @@ EF_TEST(test_default_map)
     ef_fapmap_free(m);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_fapmap_recovers_a_linear_truth),
-        cmocka_unit_test(test_fapmap_file_round_trip_and_errors),
-        cmocka_unit_test(test_default_map),
-        cmocka_unit_test(test_fapmap_on_real_video),
-        cmocka_unit_test(test_align_models_on_real_data),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_fapmap_recovers_a_linear_truth, test_fapmap_file_round_trip_and_errors,
+             test_default_map, test_fapmap_on_real_video, test_align_models_on_real_data)

@@ -219,11 +219,4 @@ EF_TEST(test_held_out_map_by_neutral)
     for (int v = 0; v < 3; v++) ef_corpus_free(c[v]);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_rows_take_fapgens_neutral),
-        cmocka_unit_test(test_held_out_map_by_neutral),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_rows_take_fapgens_neutral, test_held_out_map_by_neutral)

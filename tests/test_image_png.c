@@ -246,14 +246,6 @@ EF_TEST(test_broken_png_fails_naming_the_file)
     ef_remove_tree(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_png_reads_as_oiio_does),
-        cmocka_unit_test(test_every_filter_reads_as_oiio_does),
-        cmocka_unit_test(test_paeth_rows_read_as_oiio_does),
-        cmocka_unit_test(test_other_pngs_are_left_to_oiio),
-        cmocka_unit_test(test_broken_png_fails_naming_the_file),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_png_reads_as_oiio_does, test_every_filter_reads_as_oiio_does,
+             test_paeth_rows_read_as_oiio_does, test_other_pngs_are_left_to_oiio,
+             test_broken_png_fails_naming_the_file)

@@ -219,14 +219,5 @@ EF_TEST(test_import_video_library)
     ef_remove_tree(root);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_rater_rule_and_names),
-        cmocka_unit_test(test_align_brute_force),
-        cmocka_unit_test(test_rng_reference_values),
-        cmocka_unit_test(test_import_frames_library),
-        cmocka_unit_test(test_import_video_library),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_rater_rule_and_names, test_align_brute_force, test_rng_reference_values,
+             test_import_frames_library, test_import_video_library)

@@ -231,12 +231,5 @@ EF_TEST(test_nbest_refusals)
     ef_ssdbn_free(m);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_nbest_small_cases_equal_brute_force),
-        cmocka_unit_test(test_nbest_bound_prunes_and_keeps_the_paths),
-        cmocka_unit_test(test_nbest_refusals),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_nbest_small_cases_equal_brute_force, test_nbest_bound_prunes_and_keeps_the_paths,
+             test_nbest_refusals)

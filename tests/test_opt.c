@@ -283,18 +283,6 @@ EF_TEST(test_message_names_option_as_typed)
     assert_non_null(strstr(err, "-i can be given at most 2 times"));
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_every_kind),
-        cmocka_unit_test(test_defaults_kept),
-        cmocka_unit_test(test_double_dash_and_stdin),
-        cmocka_unit_test(test_usage_errors),
-        cmocka_unit_test(test_help),
-        cmocka_unit_test(test_multi_value),
-        cmocka_unit_test(test_help_text),
-        cmocka_unit_test(test_short_attached_value),
-        cmocka_unit_test(test_message_names_option_as_typed),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_every_kind, test_defaults_kept, test_double_dash_and_stdin, test_usage_errors,
+             test_help, test_multi_value, test_help_text, test_short_attached_value,
+             test_message_names_option_as_typed)

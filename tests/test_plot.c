@@ -170,13 +170,5 @@ EF_TEST(test_grid_places_cells_by_row)
     ef_remove_tree(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_line_plot_draws_series_where_data_is),
-        cmocka_unit_test(test_matrix_and_points),
-        cmocka_unit_test(test_fap_curves_and_side_by_side),
-        cmocka_unit_test(test_grid_places_cells_by_row),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_line_plot_draws_series_where_data_is, test_matrix_and_points,
+             test_fap_curves_and_side_by_side, test_grid_places_cells_by_row)

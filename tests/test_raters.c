@@ -672,21 +672,7 @@ EF_TEST(test_seq_corpus_and_record)
     ef_remove_tree(root);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_pearson_ccc_hand),
-        cmocka_unit_test(test_icc_shrout_fleiss),
-        cmocka_unit_test(test_alpha_krippendorff_example),
-        cmocka_unit_test(test_agree_stats),
-        cmocka_unit_test(test_lag_curve_and_mi),
-        cmocka_unit_test(test_lag_found_within_one_frame),
-        cmocka_unit_test(test_fusion_against_truth),
-        cmocka_unit_test(test_ewe_and_dba),
-        cmocka_unit_test(test_checks),
-        cmocka_unit_test(test_carma_real),
-        cmocka_unit_test(test_files_errors),
-        cmocka_unit_test(test_seq_corpus_and_record),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_pearson_ccc_hand, test_icc_shrout_fleiss, test_alpha_krippendorff_example,
+             test_agree_stats, test_lag_curve_and_mi, test_lag_found_within_one_frame,
+             test_fusion_against_truth, test_ewe_and_dba, test_checks, test_carma_real,
+             test_files_errors, test_seq_corpus_and_record)

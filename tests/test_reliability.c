@@ -508,17 +508,6 @@ EF_TEST(test_lock_two_processes)
     ef_remove_tree(tmp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_shim_atomic_write),
-        cmocka_unit_test(test_image_write_faults),
-        cmocka_unit_test(test_txn_fault_each_call),
-        cmocka_unit_test(test_fault_loop_catches_naive_writes),
-        cmocka_unit_test(test_txn_kill9),
-        cmocka_unit_test(test_txn_merge_rules),
-        cmocka_unit_test(test_txn_two_processes),
-        cmocka_unit_test(test_lock_two_processes),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_shim_atomic_write, test_image_write_faults, test_txn_fault_each_call,
+             test_fault_loop_catches_naive_writes, test_txn_kill9, test_txn_merge_rules,
+             test_txn_two_processes, test_lock_two_processes)

@@ -430,14 +430,5 @@ EF_TEST(test_audit_detect_score_import)
     ef_remove_tree(tmp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_train_commit_faults),
-        cmocka_unit_test(test_track_wired),
-        cmocka_unit_test(test_render_folder_commit),
-        cmocka_unit_test(test_video_write_faults),
-        cmocka_unit_test(test_audit_detect_score_import),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_train_commit_faults, test_track_wired, test_render_folder_commit,
+             test_video_write_faults, test_audit_detect_score_import)

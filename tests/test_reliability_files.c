@@ -462,17 +462,6 @@ EF_TEST(test_names_traces_leftovers)
     ef_remove_tree(tmp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_remove_owned),
-        cmocka_unit_test(test_atomic_temp_names),
-        cmocka_unit_test(test_pixel_cap_png_bomb),
-        cmocka_unit_test(test_error_keeps_reason),
-        cmocka_unit_test(test_corpus_bom),
-        cmocka_unit_test(test_model_variance_floor),
-        cmocka_unit_test(test_corpus_leftovers),
-        cmocka_unit_test(test_names_traces_leftovers),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_remove_owned, test_atomic_temp_names, test_pixel_cap_png_bomb,
+             test_error_keeps_reason, test_corpus_bom, test_model_variance_floor,
+             test_corpus_leftovers, test_names_traces_leftovers)

@@ -200,11 +200,4 @@ static void test_export_faps(void **state)
     ef_fap_free(fs);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_export_side_by_side),
-        cmocka_unit_test(test_export_faps),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_export_side_by_side, test_export_faps)

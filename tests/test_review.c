@@ -631,17 +631,6 @@ EF_TEST(test_simplify_series)
     assert_int_equal(ef_review_simplify_series(out, 0, 0.25f), 0);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_estimate_equals_synth),
-        cmocka_unit_test(test_review_judge_worker),
-        cmocka_unit_test(test_render_and_live),
-        cmocka_unit_test(test_export),
-        cmocka_unit_test(test_bad_input),
-        cmocka_unit_test(test_live_video),
-        cmocka_unit_test(test_render_ahead),
-        cmocka_unit_test(test_simplify_series),
-    };
-    return EF_TEST_RUN(tests, setup, teardown);
-}
+EF_TEST_GROUP_MAIN(setup, teardown, test_estimate_equals_synth, test_review_judge_worker,
+                   test_render_and_live, test_export, test_bad_input, test_live_video,
+                   test_render_ahead, test_simplify_series)

@@ -272,13 +272,5 @@ EF_TEST(test_gui_review_neutral_keeps_live_path)
 #endif
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_gui_review_judge),
-        cmocka_unit_test(test_gui_review),
-        cmocka_unit_test(test_gui_live_video),
-        cmocka_unit_test(test_gui_review_neutral_keeps_live_path),
-    };
-    return EF_TEST_RUN(tests, setup, teardown);
-}
+EF_TEST_GROUP_MAIN(setup, teardown, test_gui_review_judge, test_gui_review, test_gui_live_video,
+                   test_gui_review_neutral_keeps_live_path)

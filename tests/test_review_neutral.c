@@ -226,13 +226,5 @@ EF_TEST(test_gui_review_neutral)
 #endif
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_frame_number),
-        cmocka_unit_test(test_toggle_neutral),
-        cmocka_unit_test(test_toggle_errors),
-        cmocka_unit_test(test_gui_review_neutral),
-    };
-    return EF_TEST_RUN(tests, setup, teardown);
-}
+EF_TEST_GROUP_MAIN(setup, teardown, test_frame_number, test_toggle_neutral, test_toggle_errors,
+                   test_gui_review_neutral)

@@ -604,14 +604,6 @@ static void test_curve_crosses_emotions(void **state)
     ef_modelset_free(ms);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_net_forward_backward),
-        cmocka_unit_test(test_composite_matches_brute_force),
-        cmocka_unit_test(test_set_checks_and_neutral),
-        cmocka_unit_test(test_segments_and_shortest_stretch),
-        cmocka_unit_test(test_curve_crosses_emotions),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_net_forward_backward, test_composite_matches_brute_force,
+             test_set_checks_and_neutral, test_segments_and_shortest_stretch,
+             test_curve_crosses_emotions)

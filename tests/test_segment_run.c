@@ -164,12 +164,4 @@ static void test_mixed_models_name_their_folder(void **state)
     ef_remove_tree(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_run_equals_the_estimators),
-        cmocka_unit_test(test_trace_file),
-        cmocka_unit_test(test_mixed_models_name_their_folder),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_run_equals_the_estimators, test_trace_file, test_mixed_models_name_their_folder)

@@ -506,19 +506,8 @@ EF_TEST(test_default_keeps_the_apex_em_takes_a_component)
     ef_ssdbn_free(h);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_single_state_single_mixture_gives_the_mean),
-        cmocka_unit_test(test_em_iterations_match_brute_force),
-        cmocka_unit_test(test_nbest_with_all_paths_equals_posterior),
-        cmocka_unit_test(test_posterior_em_is_monotone),
-        cmocka_unit_test(test_pick_model_and_errors),
-        cmocka_unit_test(test_online_matches_brute_force),
-        cmocka_unit_test(test_online_bidirectional_matches_brute_force),
-        cmocka_unit_test(test_metrics_closed_forms),
-        cmocka_unit_test(test_bidirectional_follows_the_curve),
-        cmocka_unit_test(test_default_keeps_the_apex_em_takes_a_component),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_single_state_single_mixture_gives_the_mean, test_em_iterations_match_brute_force,
+             test_nbest_with_all_paths_equals_posterior, test_posterior_em_is_monotone,
+             test_pick_model_and_errors, test_online_matches_brute_force,
+             test_online_bidirectional_matches_brute_force, test_metrics_closed_forms,
+             test_bidirectional_follows_the_curve, test_default_keeps_the_apex_em_takes_a_component)

@@ -97,10 +97,4 @@ EF_TEST(test_accumulate_is_the_plain_loop_bit_for_bit)
     }
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_accumulate_is_the_plain_loop_bit_for_bit),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_accumulate_is_the_plain_loop_bit_for_bit)

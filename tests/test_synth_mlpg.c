@@ -386,16 +386,6 @@ EF_TEST(test_mlpg_with_a_trained_delta_model)
     ef_ssdbn_free(m);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_band_solve_layout_matches_dense),
-        cmocka_unit_test(test_mlpg_equals_dense_normal_equations),
-        cmocka_unit_test(test_mlpg_closed_forms),
-        cmocka_unit_test(test_mlpg_full_equals_dense),
-        cmocka_unit_test(test_mlpg_method),
-        cmocka_unit_test(test_workspace_reuse),
-        cmocka_unit_test(test_mlpg_with_a_trained_delta_model),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_band_solve_layout_matches_dense, test_mlpg_equals_dense_normal_equations,
+             test_mlpg_closed_forms, test_mlpg_full_equals_dense, test_mlpg_method,
+             test_workspace_reuse, test_mlpg_with_a_trained_delta_model)

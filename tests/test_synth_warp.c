@@ -208,13 +208,5 @@ EF_TEST(test_render_moving_one_point_is_local)
     ef_image_free(img);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_warp_maps_affine_closed_form),
-        cmocka_unit_test(test_direct_fap_map_round_trips_through_fapgen),
-        cmocka_unit_test(test_render_zero_faps_reproduces_the_face),
-        cmocka_unit_test(test_render_moving_one_point_is_local),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_warp_maps_affine_closed_form, test_direct_fap_map_round_trips_through_fapgen,
+             test_render_zero_faps_reproduces_the_face, test_render_moving_one_point_is_local)

@@ -438,16 +438,7 @@ EF_TEST(test_deltas_windows)
     assert_true(xv[36 + 24] == 30.0 - 2 * 16.0 + 2.0);  /* delta2 fap3 at t=1 */
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_forward_equals_enumeration),
-        cmocka_unit_test(test_stream_loglik_and_short_sequence),
-        cmocka_unit_test(test_no_underflow_on_long_sequences),
-        cmocka_unit_test(test_model_file_round_trip),
-        cmocka_unit_test(test_malformed_model_files_rejected),
-        cmocka_unit_test(test_deltas_windows),
-        cmocka_unit_test(test_bidirectional_chain), /* last: its random draws move no other test's */
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_forward_equals_enumeration, test_stream_loglik_and_short_sequence,
+             test_no_underflow_on_long_sequences, test_model_file_round_trip,
+             test_malformed_model_files_rejected, test_deltas_windows,
+             test_bidirectional_chain /* last: its random draws move no other test's */)

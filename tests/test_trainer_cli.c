@@ -185,12 +185,5 @@ EF_TEST(test_cli_bad_input)
     assert_int_equal(ef_test_emofap(err, sizeof err, "score --help >/dev/null"), 0);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_cli_train_score_confusion),
-        cmocka_unit_test(test_cli_accumulate_merge_equals_one_iteration),
-        cmocka_unit_test(test_cli_bad_input),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_cli_train_score_confusion, test_cli_accumulate_merge_equals_one_iteration,
+             test_cli_bad_input)

@@ -106,11 +106,4 @@ EF_TEST(test_staged_commit_syncs_once_per_file)
     ef_remove_tree(parent);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_staged_writes_in_place),
-        cmocka_unit_test(test_staged_commit_syncs_once_per_file),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_staged_writes_in_place, test_staged_commit_syncs_once_per_file)

@@ -23,11 +23,71 @@
  * plain signature and read *state). */
 #define EF_TEST(name) static void name(void **state __attribute__((unused)))
 
-/* The end of every test's main: with EF_TEST_FILTER set (a cmocka pattern, e.g.
- * EF_TEST_FILTER="*refine*" build/tests/test_tracker_refine), only the tests it names run. */
-#define EF_TEST_RUN(tests, setup, teardown)                                                     \
-    (getenv("EF_TEST_FILTER") ? cmocka_set_test_filter(getenv("EF_TEST_FILTER")) : (void)0, \
-     cmocka_run_group_tests(tests, setup, teardown))
+/* Whether name is one of the whole names of a comma-separated list (NULL: none). */
+static inline int ef_test_listed(const char *list, const char *name)
+{
+    const size_t len = strlen(name);
+    for (const char *p = list; p && *p;) {
+        const char *e = strchr(p, ',');
+        const size_t l = e ? (size_t)(e - p) : strlen(p);
+        if (l == len && !strncmp(p, name, len)) return 1;
+        p = e ? e + 1 : NULL;
+    }
+    return 0;
+}
+
+/* Runs n tests as one cmocka group: the end of every test main (EF_TEST_RUN, EF_TEST_MAIN).
+ * EF_TEST_FILTER (a cmocka pattern, e.g. EF_TEST_FILTER="*refine*"
+ * build/tests/test_tracker_refine) runs only the tests it names; EF_TEST_SKIP=a,b (whole names,
+ * comma-separated) all but those. Returns the number of tests that failed. */
+static inline int ef_test_run_group(const struct CMUnitTest *tests, size_t n, CMFixtureFunction setup,
+                                    CMFixtureFunction teardown)
+{
+    if (getenv("EF_TEST_FILTER")) cmocka_set_test_filter(getenv("EF_TEST_FILTER"));
+    struct CMUnitTest *run = calloc(n ? n : 1, sizeof *run);
+    if (!run) abort();
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++)
+        if (!ef_test_listed(getenv("EF_TEST_SKIP"), tests[i].name)) run[k++] = tests[i];
+    const int failed = _cmocka_run_group_tests("tests", run, k, setup, teardown);
+    free(run);
+    return failed;
+}
+
+/* The end of a test main that lists its tests itself (a group setup, a test under #ifdef):
+ * return EF_TEST_RUN(tests, setup, teardown); with tests a CMUnitTest array. */
+#define EF_TEST_RUN(tests, setup, teardown) ef_test_run_group(tests, sizeof(tests) / sizeof((tests)[0]), setup, teardown)
+
+/* Runs the test functions of a comma-separated list of their names (the text of
+ * EF_TEST_MAIN's arguments), fns in the same order, each named as it is written, as one group. */
+static inline int ef_test_main(const char *names, void (*const *fns)(void **), size_t n, CMFixtureFunction setup,
+                               CMFixtureFunction teardown)
+{
+    char *list = strdup(names), *save = NULL;
+    struct CMUnitTest *tests = calloc(n ? n : 1, sizeof *tests);
+    if (!list || !tests) abort();
+    char *name = strtok_r(list, ", ", &save);
+    for (size_t i = 0; i < n; i++, name = strtok_r(NULL, ", ", &save)) {
+        if (!name) abort(); /* not a list of names: EF_TEST_MAIN takes test functions' names */
+        tests[i] = (struct CMUnitTest){name, fns[i], NULL, NULL, NULL};
+    }
+    const int failed = ef_test_run_group(tests, n, setup, teardown);
+    free(tests);
+    free(list);
+    return failed;
+}
+
+/* A test file's whole main: EF_TEST_MAIN(test_a, test_b) runs the EF_TEST functions named, in
+ * that order (EF_TEST_FILTER, EF_TEST_SKIP as above); EF_TEST_GROUP_MAIN(setup, teardown,
+ * test_a, ...) with a group setup and teardown (cmocka's CMFixtureFunction). A main with a test
+ * under #ifdef, or a test's own setup or state, lists CMUnitTests and ends in EF_TEST_RUN. */
+#define EF_TEST_GROUP_MAIN(setup, teardown, ...)                                          \
+    int main(void)                                                                        \
+    {                                                                                     \
+        void (*const fns[])(void **) = {__VA_ARGS__};                                     \
+        return ef_test_main(#__VA_ARGS__, fns, sizeof fns / sizeof fns[0], setup, teardown); \
+    }
+#define EF_TEST_MAIN(...) EF_TEST_GROUP_MAIN(NULL, NULL, __VA_ARGS__)
 
 /* Real data folder, or NULL (then print why and skip). */
 static inline const char *ef_test_shared_data(void)
