@@ -229,8 +229,7 @@ EF_TEST(test_gui_landmarks)
     assert_int_equal(ef_pts_read(path, &orig6), 0);
     orig6.x[8] += 5;
     assert_int_equal(ef_pts_write(path, &orig6), 0);
-    snprintf(path, sizeof path, "%s/seq/sf/landmarks/000006.flags", root);
-    ef_test_write(path, "emofap-flags 1\ncorrected 8\noccluded\n");
+    ef_test_writef("emofap-flags 1\ncorrected 8\noccluded\n", "%s/seq/sf/landmarks/000006.flags", root);
     EfShape orig1, orig2, orig3, final3, moved, undone, autosaved, final2;
     snprintf(path, sizeof path, "%s/seq/sf/landmarks/000003.pts", root);
     assert_int_equal(ef_pts_read(path, &orig3), 0);

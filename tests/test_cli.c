@@ -256,8 +256,7 @@ EF_TEST(test_import_ck_failure_leaves_nothing)
 
     /* a bad emotion file names file:line */
     write_ck_tree(ck, 0);
-    snprintf(p, sizeof p, "%s/Emotion/S005/001/S005_001_00000003_emotion.txt", ck);
-    ef_test_write(p, "   9.0000000e+00\n");
+    ef_test_writef("   9.0000000e+00\n", "%s/Emotion/S005/001/S005_001_00000003_emotion.txt", ck);
     assert_int_equal(run(args, NULL), 2);
     assert_non_null(strstr(g_err, "S005_001_00000003_emotion.txt:1:"));
     /* not a CK+ tree */
@@ -353,8 +352,7 @@ EF_TEST(test_import_frames)
     make_shape(&s, 7);
     snprintf(p, sizeof p, "%s/c.pts", src);
     assert_int_equal(ef_pts_write(p, &s), 0);
-    snprintf(p, sizeof p, "%s/notes.txt", src);
-    ef_test_write(p, "not an image");
+    ef_test_writef("not an image", "%s/notes.txt", src);
     snprintf(args, sizeof args, "import frames %s %s --id seq_a --emotion surprise --split test --fps 12.5", src, corpus);
     assert_int_equal(run(args, NULL), 0);
     EfCorpus *c = ef_corpus_open(corpus);
@@ -377,8 +375,7 @@ EF_TEST(test_import_frames)
     assert_true(fabs(r.x[5] - s.x[5]) < 1e-3);
 
     /* a broken .pts beside an image: exit 2 naming it, no new sequence */
-    snprintf(p, sizeof p, "%s/a.pts", src);
-    ef_test_write(p, "version: 1\nn_points: 68\n{\n1 2\n}\n");
+    ef_test_writef("version: 1\nn_points: 68\n{\n1 2\n}\n", "%s/a.pts", src);
     expect_refused("a.pts:", corpus, "seq_b", "import frames %s %s --id seq_b", src, corpus);
     /* usage errors: exit 2, the message names what is wrong, nothing made */
     static const struct {
@@ -461,8 +458,7 @@ EF_TEST(test_import_tem)
     for (int k = 0; k < 2; k++) {
         snprintf(p, sizeof p, "%s/faces/frl-london/neutral/%s.tem", data, ids[k]);
         char *t = slurp(p);
-        snprintf(q, sizeof q, "%s/%s.tem", src, ids[k]);
-        ef_test_write(q, t);
+        ef_test_writef(t, "%s/%s.tem", src, ids[k]);
         free(t);
     }
     snprintf(args, sizeof args, "import tem %s %s", src, outdir);
@@ -575,8 +571,7 @@ EF_TEST(test_help_and_usage)
     assert_non_null(strstr(g_err, "corpus.tsv"));
     /* a malformed corpus.tsv: exit 2 with file:line */
     char p[800];
-    snprintf(p, sizeof p, "%s/corpus.tsv", dir);
-    ef_test_write(p, "id\temotion\tsplit\tn_frames\nS1\thappy\ttrain\tmany\n");
+    ef_test_writef("id\temotion\tsplit\tn_frames\nS1\thappy\ttrain\tmany\n", "%s/corpus.tsv", dir);
     assert_int_equal(run(args, NULL), 2);
     assert_non_null(strstr(g_err, "corpus.tsv:2:"));
     /* import into a non-empty folder that is not a corpus is refused, and the folder untouched */
@@ -585,8 +580,7 @@ EF_TEST(test_help_and_usage)
     snprintf(src, sizeof src, "%s/frames", dir);
     assert_int_equal(ef_mkdirs(nc), 0);
     assert_int_equal(ef_mkdirs(src), 0);
-    snprintf(p, sizeof p, "%s/mine.txt", nc);
-    ef_test_write(p, "keep me");
+    ef_test_writef("keep me", "%s/mine.txt", nc);
     snprintf(p, sizeof p, "%s/f.png", src);
     EfImage *img = make_frame(1);
     assert_int_equal(ef_image_write(p, img), 0);

@@ -150,14 +150,11 @@ EF_TEST(test_dead_partials_and_image_list)
     int st;
     assert_int_equal(waitpid(child, &st, 0), child); /* its pid is now free: a dead run's */
     char p[1024];
-    snprintf(p, sizeof p, "%s/.v.mp4.partial-%ld.mp4", d, (long)child);
-    ef_test_write(p, "dead");
+    ef_test_writef("dead", "%s/.v.mp4.partial-%ld.mp4", d, (long)child);
     snprintf(p, sizeof p, "%s/.v.mp4.partial-%ld.mp4", d, (long)getppid());
     ef_test_write(p, "alive"); /* the test runner's parent is alive */
-    snprintf(p, sizeof p, "%s/.v.mp4.partial-x.mp4", d);
-    ef_test_write(p, "not a pid");
-    snprintf(p, sizeof p, "%s/v.mp4", d);
-    ef_test_write(p, "the user's");
+    ef_test_writef("not a pid", "%s/.v.mp4.partial-x.mp4", d);
+    ef_test_writef("the user's", "%s/v.mp4", d);
     assert_int_equal(ef_remove_dead_partials(d, ".v.mp4.partial-"), 1);
     snprintf(p, sizeof p, "%s/.v.mp4.partial-%ld.mp4", d, (long)getppid());
     assert_true(ef_is_file(p));
@@ -171,12 +168,9 @@ EF_TEST(test_dead_partials_and_image_list)
     /* images only */
     char **names = NULL;
     int n = 0;
-    snprintf(p, sizeof p, "%s/000002.png", d);
-    ef_test_write(p, "x");
-    snprintf(p, sizeof p, "%s/000001.JPG", d);
-    ef_test_write(p, "x");
-    snprintf(p, sizeof p, "%s/README.txt", d);
-    ef_test_write(p, "x");
+    ef_test_writef("x", "%s/000002.png", d);
+    ef_test_writef("x", "%s/000001.JPG", d);
+    ef_test_writef("x", "%s/README.txt", d);
     assert_int_equal(ef_image_list_dir(d, &names, &n), 0);
     assert_int_equal(n, 2);
     assert_string_equal(names[0], "000001.JPG");

@@ -64,16 +64,12 @@ EF_TEST(test_corpus_seq_status)
     for (int i = 1; i <= 2; i++) {
         snprintf(p, sizeof p, "%s/seq/a/frames/%06d.png", root, i);
         assert_int_equal(ef_image_write(p, img), 0);
-        snprintf(p, sizeof p, "%s/seq/a/landmarks/%06d.pts", root, i);
-        ef_test_write(p, "x\n");
+        ef_test_writef("x\n", "%s/seq/a/landmarks/%06d.pts", root, i);
     }
     ef_image_free(img);
     const char *files[] = {"frames/notes.txt", "trace.zed.csv", "trace.amy.csv", "faps.fap", "meta.txt"};
     const char *text[] = {"n\n", "x\n", "x\n", "x\n", "fps=12.5\n"};
-    for (int i = 0; i < 5; i++) {
-        snprintf(p, sizeof p, "%s/seq/a/%s", root, files[i]);
-        ef_test_write(p, text[i]);
-    }
+    for (int i = 0; i < 5; i++) ef_test_writef(text[i], "%s/seq/a/%s", root, files[i]);
     EfCorpusSeqStatus st;
     assert_int_equal(ef_corpus_seq_status(c, "a", &st), 0);
     assert_int_equal(st.n_frames_on_disk, 2);

@@ -374,21 +374,13 @@ EF_TEST(test_ck_scan_tree)
         assert_int_equal(ef_mkdirs(p), 0);
     }
     for (int f = 1; f <= 3; f++) {
-        snprintf(p, sizeof p, "%s/cohn-kanade-images/S005/001/S005_001_%08d.png", dir, f);
-        ef_test_write(p, "x");
-        if (f != 2) {
-            snprintf(p, sizeof p, "%s/Landmarks/S005/001/S005_001_%08d_landmarks.txt", dir, f);
-            ef_test_write(p, "x");
-        }
+        ef_test_writef("x", "%s/cohn-kanade-images/S005/001/S005_001_%08d.png", dir, f);
+        if (f != 2) ef_test_writef("x", "%s/Landmarks/S005/001/S005_001_%08d_landmarks.txt", dir, f);
     }
-    snprintf(p, sizeof p, "%s/cohn-kanade-images/S005/002/S005_002_00000001.png", dir);
-    ef_test_write(p, "x");
-    snprintf(p, sizeof p, "%s/cohn-kanade-images/S005/002/.DS_Store", dir);
-    ef_test_write(p, "x");
-    snprintf(p, sizeof p, "%s/cohn-kanade-images/S010/001/S010_001_00000001.png", dir);
-    ef_test_write(p, "x");
-    snprintf(p, sizeof p, "%s/Emotion/S005/001/S005_001_00000003_emotion.txt", dir);
-    ef_test_write(p, "   5.0000000e+00\n");
+    ef_test_writef("x", "%s/cohn-kanade-images/S005/002/S005_002_00000001.png", dir);
+    ef_test_writef("x", "%s/cohn-kanade-images/S005/002/.DS_Store", dir);
+    ef_test_writef("x", "%s/cohn-kanade-images/S010/001/S010_001_00000001.png", dir);
+    ef_test_writef("   5.0000000e+00\n", "%s/Emotion/S005/001/S005_001_00000003_emotion.txt", dir);
     /* S010/003 has no images: not a sequence */
     EfCkSeq *seqs = NULL;
     int n = 0;
@@ -408,8 +400,7 @@ EF_TEST(test_ck_scan_tree)
     assert_string_equal(seqs[2].id, "S010_001");
     ef_ck_free_seqs(seqs, n);
     /* two emotion files in one sequence: refused */
-    snprintf(p, sizeof p, "%s/Emotion/S005/001/S005_001_00000002_emotion.txt", dir);
-    ef_test_write(p, "1\n");
+    ef_test_writef("1\n", "%s/Emotion/S005/001/S005_001_00000002_emotion.txt", dir);
     assert_int_equal(ef_ck_scan(dir, &seqs, &n), EF_ERR_FORMAT);
     snprintf(p, sizeof p, "%s/nothing", dir);
     assert_int_equal(ef_ck_scan(p, &seqs, &n), EF_ERR_NOTFOUND);

@@ -181,8 +181,7 @@ EF_TEST(test_corpus_train_and_modelset)
     ef_modelset_free(ms);
 
     /* all-or-nothing: a bad obs.csv fails before any training and leaves no output */
-    snprintf(p, sizeof p, "%s/seq/S001_sad/obs.csv", root);
-    ef_test_write(p, "frame,evaluation,activation\n1,0,0\n");
+    ef_test_writef("frame,evaluation,activation\n1,0,0\n", "%s/seq/S001_sad/obs.csv", root);
     snprintf(q, sizeof q, "%s/models2", root);
     ef_test_assert_nothing_made(ef_corpus_train(root, q, &o, &n), "S001_sad/obs.csv", q);
     ef_remove_tree(root);

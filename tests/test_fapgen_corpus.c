@@ -421,8 +421,7 @@ EF_TEST(test_real_corpus_end_to_end)
     snprintf(path, sizeof path, "%s/seq/single_face/landmarks", root);
     snprintf(target, sizeof target, "%s/video/single_face.dlib68", d);
     assert_int_equal(symlink(target, path), 0);
-    snprintf(path, sizeof path, "%s/seq/single_face/meta.txt", root);
-    ef_test_write(path, "fps=30\n");
+    ef_test_writef("fps=30\n", "%s/seq/single_face/meta.txt", root);
     const char *raters[2] = {"AP", "JG"};
     EfTrace *tr[2];
     for (int k = 0; k < 2; k++) {
@@ -553,8 +552,7 @@ EF_TEST(test_neutral_choice)
         snprintf(path, sizeof path, "%s/seq/n/landmarks/%06d.pts", root, t + 1);
         assert_int_equal(ef_pts_write(path, &sh[t]), 0);
     }
-    snprintf(path, sizeof path, "%s/seq/n/meta.txt", root);
-    ef_test_write(path, "fps=25\nsource=/x/y.mp4\n");
+    ef_test_writef("fps=25\nsource=/x/y.mp4\n", "%s/seq/n/meta.txt", root);
     EfFapgenOptions o;
     EfFapgenSeqResult r;
     ef_fapgen_options_default(&o);

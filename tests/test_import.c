@@ -30,12 +30,8 @@ EF_TEST(test_rater_rule_and_names)
     assert_int_equal(ef_trace_rater_of("trace..csv", r, sizeof r), 0);
     assert_int_equal(ef_trace_rater_of("obs.csv", r, sizeof r), 0);
     const char *dir = ef_test_tmpdir("import");
-    char p[700];
     const char *files[] = {"trace.b.csv", "trace.a.csv", "trace.x.y.csv", "obs.csv", "trace.c.txt"};
-    for (int i = 0; i < 5; i++) {
-        snprintf(p, sizeof p, "%s/%s", dir, files[i]);
-        ef_test_write(p, "x");
-    }
+    for (int i = 0; i < 5; i++) ef_test_writef("x", "%s/%s", dir, files[i]);
     char **raters = NULL;
     int n = 0;
     assert_int_equal(ef_trace_list_raters(dir, &raters, &n), 0);
@@ -133,8 +129,7 @@ EF_TEST(test_import_frames_library)
         snprintf(p, sizeof p, "%s/frame%d.png", src, order[i]);
         write_png(p, 8, 6, (uint8_t)(order[i] * 10)); /* content = its number */
     }
-    snprintf(p, sizeof p, "%s/notes.txt", src);
-    ef_test_write(p, "not an image");
+    ef_test_writef("not an image", "%s/notes.txt", src);
     EfImportOpts o;
     ef_import_opts_default(&o);
     o.id = "s1";
@@ -161,8 +156,7 @@ EF_TEST(test_import_frames_library)
     /* the same id again is refused, the sequence untouched */
     assert_int_equal(ef_import_frames(src, corpus, &o, &r), EF_ERR_USAGE);
     /* a corrupt PNG into a new corpus: nothing is left behind, the message names the file */
-    snprintf(p, sizeof p, "%s/frame3.png", src);
-    ef_test_write(p, "\x89PNG\r\n\x1a\n broken");
+    ef_test_writef("\x89PNG\r\n\x1a\n broken", "%s/frame3.png", src);
     snprintf(corpus, sizeof corpus, "%s/corpus2", root);
     ef_test_assert_nothing_made(ef_import_frames(src, corpus, &o, &r), "frame3.png", corpus);
     ef_remove_tree(root);

@@ -142,8 +142,7 @@ EF_TEST(test_staging_names)
     assert_int_equal(run("info %s --clean", c), 0);
     assert_string_equal(text_of(p, "mine.txt"), "not emofap's\n");
     /* and corpus.tsv naming a hidden id is refused with its line */
-    snprintf(p, sizeof p, "%s/corpus.tsv", c);
-    ef_test_write(p, "id\temotion\tsplit\tn_frames\n.import-ABCDEF\tunknown\ttrain\t2\n");
+    ef_test_writef("id\temotion\tsplit\tn_frames\n.import-ABCDEF\tunknown\ttrain\t2\n", "%s/corpus.tsv", c);
     assert_int_equal(run("info %s", c), 2);
     assert_non_null(strstr(g_werr, "corpus.tsv:2"));
     ef_remove_tree(tmp);

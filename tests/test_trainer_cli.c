@@ -171,8 +171,7 @@ EF_TEST(test_cli_bad_input)
     /* empty corpus: clear message, no model folder left */
     snprintf(path, sizeof path, "%s/empty", dir);
     mkdir(path, 0755);
-    snprintf(path, sizeof path, "%s/empty/corpus.tsv", dir);
-    ef_test_write(path, "id\temotion\tsplit\tn_frames\n");
+    ef_test_writef("id\temotion\tsplit\tn_frames\n", "%s/empty/corpus.tsv", dir);
     snprintf(path, sizeof path, "%s/models", dir);
     ef_test_emofap_refused("no sequence", path, "train %s/empty -o %s", dir, path);
     /* missing corpus, bad options */

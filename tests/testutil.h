@@ -173,6 +173,20 @@ static inline void ef_test_write(const char *path, const char *text)
     fclose(fp);
 }
 
+/* Writes text to the file whose path is the format fmt and its arguments (test fixtures:
+ * ef_test_writef("x", "%s/000001.png", dir)). */
+static inline void ef_test_writef(const char *text, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static inline void ef_test_writef(const char *text, const char *fmt, ...)
+{
+    char path[4096];
+    va_list ap;
+    va_start(ap, fmt);
+    const int n = vsnprintf(path, sizeof path, fmt, ap);
+    va_end(ap);
+    assert_true(n >= 0 && (size_t)n < sizeof path);
+    ef_test_write(path, text);
+}
+
 /* A captured stderr: up to errsz - 1 bytes of the file path into err (when err and errsz are
  * set; NUL-terminated, empty if unreadable), then the file is removed. */
 static inline void ef_test_take_stderr(const char *path, char *err, size_t errsz)
