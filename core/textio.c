@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -89,6 +90,29 @@ int ef_parse_int(const char *s, long *out)
     if (*end) return 0;
     *out = v;
     return 1;
+}
+
+int ef_name_parse(const char *name, const EfName *names, int n, const char *what, int *value)
+{
+    char list[512] = "";
+    size_t len = 0;
+    for (int i = 0; i < n; i++) {
+        if (name && !strcmp(name, names[i].name)) {
+            *value = names[i].value;
+            return 0;
+        }
+        if (len < sizeof list)
+            len += (size_t)snprintf(list + len, sizeof list - len, "%s%s", i == 0 ? "" : i == n - 1 ? " or " : ", ",
+                                    names[i].name);
+    }
+    return ef_error_set(EF_ERR_USAGE, "unknown %s '%s' (expected %s)", what, name ? name : "", list);
+}
+
+const char *ef_name_of(const EfName *names, int n, int value)
+{
+    for (int i = 0; i < n; i++)
+        if (names[i].value == value) return names[i].name;
+    return "?";
 }
 
 char *ef_trim(char *s)

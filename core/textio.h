@@ -41,6 +41,18 @@ char *ef_lines_next_content(EfLines *r);
 int ef_parse_double(const char *s, double *out);
 int ef_parse_int(const char *s, long *out);
 
+/* A name for each value of an enum (an option's choices), in the order a message lists them. */
+typedef struct {
+    const char *name;
+    int value;
+} EfName;
+
+/* The value named name among names[0..n) into *value; else (name NULL too) EF_ERR_USAGE
+ * "unknown WHAT 'name' (expected a, b or c)", every name in the table's order. */
+int ef_name_parse(const char *name, const EfName *names, int n, const char *what, int *value);
+/* The name of value among names[0..n), or "?" when none has it. */
+const char *ef_name_of(const EfName *names, int n, int value);
+
 /* Splits s in place at sep (e.g. ',' or '\t'), or at runs of blanks when sep == ' ';
  * stores up to max field pointers; returns the number of fields found (which may exceed max:
  * then only the first max are stored). Fields are trimmed of surrounding blanks. */

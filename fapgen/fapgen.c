@@ -8,6 +8,7 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/linalg.h"
+#include "core/textio.h"
 
 const int ef_fapgen_fap12_ids[12] = {3, 19, 21, 31, 33, 35, 37, 51, 52, 53, 59, 61};
 
@@ -236,28 +237,19 @@ static int fit_stable(const EfShape **frame, EfShape *front, const EfShape *neut
     return fit_xform(sx, sy, dx, dy, N_STABLE, -1, *mode, t);
 }
 
+/* the head-motion models' names, in the order a message lists them */
+static const EfName k_aligns[] = {{"pose3d", EF_FAPGEN_ALIGN_POSE3D}, {"similarity", EF_FAPGEN_ALIGN_SIMILARITY},
+                                   {"affine", EF_FAPGEN_ALIGN_AFFINE}, {"none", EF_FAPGEN_ALIGN_NONE}};
+#define N_ALIGNS ((int)(sizeof k_aligns / sizeof k_aligns[0]))
+
 int ef_fapgen_align_parse(const char *name, EfFapgenAlign *out)
 {
-    if (name && !strcmp(name, "similarity")) *out = EF_FAPGEN_ALIGN_SIMILARITY;
-    else if (name && !strcmp(name, "affine")) *out = EF_FAPGEN_ALIGN_AFFINE;
-    else if (name && !strcmp(name, "none")) *out = EF_FAPGEN_ALIGN_NONE;
-    else if (name && !strcmp(name, "pose3d")) *out = EF_FAPGEN_ALIGN_POSE3D;
-    else
-        return ef_error_set(EF_ERR_USAGE, "unknown head-motion model '%s' (expected pose3d, similarity, affine or none)",
-                            name ? name : "");
-    return 0;
+    int v = 0, rc = ef_name_parse(name, k_aligns, N_ALIGNS, "head-motion model", &v);
+    if (rc == 0) *out = (EfFapgenAlign)v;
+    return rc;
 }
 
-const char *ef_fapgen_align_name(EfFapgenAlign a)
-{
-    switch (a) {
-    case EF_FAPGEN_ALIGN_SIMILARITY: return "similarity";
-    case EF_FAPGEN_ALIGN_AFFINE: return "affine";
-    case EF_FAPGEN_ALIGN_NONE: return "none";
-    case EF_FAPGEN_ALIGN_POSE3D: return "pose3d";
-    }
-    return "?";
-}
+const char *ef_fapgen_align_name(EfFapgenAlign a) { return ef_name_of(k_aligns, N_ALIGNS, (int)a); }
 
 int ef_fapgen_align(const EfShape *frame, const EfShape *neutral, EfFapgenAlign mode, EfShape *out)
 {
@@ -378,24 +370,19 @@ void ef_fapgen_from_canonical(const EfShape *neutral, const EfFapu *fapu, const 
 
 /* ---- temporal filters ---- */
 
-static const char *k_filter_names[] = {"none", "median3", "median5", "mean3", "median3+mean3"};
-#define N_FILTERS ((int)(sizeof k_filter_names / sizeof k_filter_names[0]))
+static const EfName k_filters[] = {{"none", EF_FAPGEN_FILTER_NONE},         {"median3", EF_FAPGEN_FILTER_MEDIAN3},
+                                    {"median5", EF_FAPGEN_FILTER_MEDIAN5},   {"mean3", EF_FAPGEN_FILTER_MEAN3},
+                                    {"median3+mean3", EF_FAPGEN_FILTER_MEDIAN3_MEAN3}};
+#define N_FILTERS ((int)(sizeof k_filters / sizeof k_filters[0]))
 
 int ef_fapgen_filter_parse(const char *name, EfFapgenFilter *out)
 {
-    for (int i = 0; name && i < N_FILTERS; i++)
-        if (!strcmp(name, k_filter_names[i])) {
-            *out = (EfFapgenFilter)i;
-            return 0;
-        }
-    return ef_error_set(EF_ERR_USAGE, "unknown filter '%s' (expected none, median3, median5, mean3 or median3+mean3)",
-                        name ? name : "");
+    int v = 0, rc = ef_name_parse(name, k_filters, N_FILTERS, "filter", &v);
+    if (rc == 0) *out = (EfFapgenFilter)v;
+    return rc;
 }
 
-const char *ef_fapgen_filter_name(EfFapgenFilter f)
-{
-    return ((int)f >= 0 && (int)f < N_FILTERS) ? k_filter_names[f] : "?";
-}
+const char *ef_fapgen_filter_name(EfFapgenFilter f) { return ef_name_of(k_filters, N_FILTERS, (int)f); }
 
 static int cmp_double(const void *a, const void *b)
 {

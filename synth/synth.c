@@ -7,31 +7,26 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/linalg.h"
+#include "core/textio.h"
 #include "synth/mlpg.h"
 #include "synth/synth_internal.h"
 
 /* ---------------------------------------------------------------- names and options */
 
+/* each enum's names, in the order a message lists them (core/textio.h ef_name_parse) */
+static const EfName k_methods[] = {
+    {"auto", EF_SYNTH_METHOD_AUTO}, {"nbest", EF_SYNTH_NBEST}, {"posterior", EF_SYNTH_POSTERIOR}, {"mlpg", EF_SYNTH_MLPG}};
+static const EfName k_topologies[] = {{"auto", EF_SYNTH_TOPO_AUTO}, {"chain", EF_SYNTH_TOPO_CHAIN}, {"bidir", EF_SYNTH_TOPO_BIDIR}};
+#define N_NAMES(t) ((int)(sizeof t / sizeof t[0]))
+
 int ef_synth_method_parse(const char *name, EfSynthMethod *out)
 {
-    if (name && !strcmp(name, "nbest")) *out = EF_SYNTH_NBEST;
-    else if (name && !strcmp(name, "posterior")) *out = EF_SYNTH_POSTERIOR;
-    else if (name && !strcmp(name, "mlpg")) *out = EF_SYNTH_MLPG;
-    else if (name && !strcmp(name, "auto")) *out = EF_SYNTH_METHOD_AUTO;
-    else return ef_error_set(EF_ERR_USAGE, "unknown method '%s' (expected auto, nbest, posterior or mlpg)", name ? name : "");
-    return 0;
+    int v = 0, rc = ef_name_parse(name, k_methods, N_NAMES(k_methods), "method", &v);
+    if (rc == 0) *out = (EfSynthMethod)v;
+    return rc;
 }
 
-const char *ef_synth_method_name(EfSynthMethod m)
-{
-    switch (m) {
-    case EF_SYNTH_NBEST: return "nbest";
-    case EF_SYNTH_POSTERIOR: return "posterior";
-    case EF_SYNTH_MLPG: return "mlpg";
-    case EF_SYNTH_METHOD_AUTO: return "auto";
-    }
-    return "?";
-}
+const char *ef_synth_method_name(EfSynthMethod m) { return ef_name_of(k_methods, N_NAMES(k_methods), (int)m); }
 
 EfSynthMethod ef_synth_method_resolve(EfSynthMethod m, int deltas)
 {
@@ -41,22 +36,12 @@ EfSynthMethod ef_synth_method_resolve(EfSynthMethod m, int deltas)
 
 int ef_synth_topology_parse(const char *name, EfSynthTopology *out)
 {
-    if (name && !strcmp(name, "auto")) *out = EF_SYNTH_TOPO_AUTO;
-    else if (name && !strcmp(name, "chain")) *out = EF_SYNTH_TOPO_CHAIN;
-    else if (name && !strcmp(name, "bidir")) *out = EF_SYNTH_TOPO_BIDIR;
-    else return ef_error_set(EF_ERR_USAGE, "unknown topology '%s' (expected auto, chain or bidir)", name ? name : "");
-    return 0;
+    int v = 0, rc = ef_name_parse(name, k_topologies, N_NAMES(k_topologies), "topology", &v);
+    if (rc == 0) *out = (EfSynthTopology)v;
+    return rc;
 }
 
-const char *ef_synth_topology_name(EfSynthTopology t)
-{
-    switch (t) {
-    case EF_SYNTH_TOPO_AUTO: return "auto";
-    case EF_SYNTH_TOPO_CHAIN: return "chain";
-    case EF_SYNTH_TOPO_BIDIR: return "bidir";
-    }
-    return "?";
-}
+const char *ef_synth_topology_name(EfSynthTopology t) { return ef_name_of(k_topologies, N_NAMES(k_topologies), (int)t); }
 
 double ef_synth_chain_climb_frames(const EfSsdbn *m)
 {

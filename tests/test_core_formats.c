@@ -460,7 +460,30 @@ EF_TEST(test_carma_reads_real_ratings)
     ef_trace_free(t);
 }
 
+/* An enum's name table (core/textio.h): each name to its value and back, an unknown or
+ * missing name refused with every name listed in the table's order. */
+EF_TEST(test_name_table)
+{
+    enum { RED = 2, GREEN = 0, BLUE = 7 };
+    const EfName colours[] = {{"red", RED}, {"green", GREEN}, {"blue", BLUE}};
+    int v = -1;
+    assert_int_equal(ef_name_parse("blue", colours, 3, "colour", &v), 0);
+    assert_int_equal(v, BLUE);
+    assert_int_equal(ef_name_parse("green", colours, 3, "colour", &v), 0);
+    assert_int_equal(v, GREEN);
+    assert_string_equal(ef_name_of(colours, 3, RED), "red");
+    assert_string_equal(ef_name_of(colours, 3, 5), "?");
+    v = -1;
+    assert_int_equal(ef_name_parse("Red", colours, 3, "colour", &v), EF_ERR_USAGE);
+    assert_string_equal(ef_error_message(), "unknown colour 'Red' (expected red, green or blue)");
+    assert_int_equal(ef_name_parse(NULL, colours, 2, "colour", &v), EF_ERR_USAGE);
+    assert_string_equal(ef_error_message(), "unknown colour '' (expected red or green)");
+    assert_int_equal(ef_name_parse("x", colours, 1, "colour", &v), EF_ERR_USAGE);
+    assert_string_equal(ef_error_message(), "unknown colour 'x' (expected red)");
+    assert_int_equal(v, -1);
+}
+
 EF_TEST_MAIN(test_obs_parse_valid_and_round_trip, test_obs_rejects_malformed,
              test_obs_read_in_blocks, test_fap_parse_write_round_trip, test_fap_rejects_malformed,
              test_trace_round_trip_and_resample, test_trace_rejects_malformed,
-             test_carma_parse_import_export, test_carma_reads_real_ratings)
+             test_carma_parse_import_export, test_carma_reads_real_ratings, test_name_table)
