@@ -200,17 +200,8 @@ EF_TEST(test_cli_synth_eval_render)
     /* an existing -o or --obs is replaced only with --force (issue 21: synth -o overwrote
      * silently); the refused run leaves the file byte for byte as it was */
     {
-        size_t len0 = 0, len1 = 0;
-        char *before = ef_read_file(out, 1u << 26, &len0);
-        assert_non_null(before);
-        cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s --online 4", EF_EMOFAP_BIN, root,
-             emo, root, out);
-        assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-        assert_non_null(strstr(err, "exists (--force replaces it)"));
-        char *after = ef_read_file(out, 1u << 26, &len1);
-        assert_true(after && len0 == len1 && !memcmp(before, after, len0));
-        free(before);
-        free(after);
+        ef_test_emofap_keeps(out, 2, "exists (--force replaces it)",
+                             "synth %s/models --emotion %s --trace %s/trace.csv -o %s --online 4", root, emo, root, out);
         cmdf(path, sizeof path, "%s/synth.txt", root); /* an existing --obs, a new -o */
         cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/new.fap --obs %s", EF_EMOFAP_BIN,
              root, emo, root, root, path);
@@ -325,16 +316,8 @@ EF_TEST(test_cli_synth_eval_render)
         /* onto the existing video: refused without --force, the video byte for byte as it was
          * (issue 21: it was replaced silently); --force replaces it */
         {
-            size_t l0 = 0, l1 = 0;
-            char *v0 = ef_read_file(path, 1u << 28, &l0);
-            assert_non_null(v0);
-            cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s", EF_EMOFAP_BIN, face, pts, out, path);
-            assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-            assert_non_null(strstr(err, "exists (--force replaces it)"));
-            char *v1 = ef_read_file(path, 1u << 28, &l1);
-            assert_true(v1 && l0 == l1 && !memcmp(v0, v1, l0));
-            free(v0);
-            free(v1);
+            ef_test_emofap_keeps(path, 2, "exists (--force replaces it)", "render --face %s --landmarks %s --fap %s -o %s",
+                                 face, pts, out, path);
             cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s --force >/dev/null", EF_EMOFAP_BIN, face,
                  pts, out, path);
             assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
@@ -452,17 +435,8 @@ EF_TEST(test_synth_obs_and_fap_share_the_clamp)
     assert_true(clamped >= 2 * T);
     /* a .fap that cannot be written: the earlier --obs file stays as it was (before, the new
      * one had replaced it and was then removed: the old one lost), no temporary is left */
-    size_t len0 = 0, len1 = 0;
-    char *before = ef_read_file(obs_path, 1 << 24, &len0);
-    assert_non_null(before);
-    cmdf(cmd, sizeof cmd, "%s synth %s --emotion happy --trace %s -o %.500s/no/such/dir/x.fap --obs %s 2>/dev/null",
-         EF_EMOFAP_BIN, models, path, root, obs_path);
-    assert_int_not_equal(ef_test_run(cmd, err, sizeof err), 0);
-    char *after = ef_read_file(obs_path, 1 << 24, &len1);
-    assert_non_null(after);
-    assert_true(len0 == len1 && memcmp(before, after, len0) == 0);
-    free(before);
-    free(after);
+    ef_test_emofap_keeps(obs_path, -1, NULL, "synth %s --emotion happy --trace %s -o %.500s/no/such/dir/x.fap --obs %s",
+                         models, path, root, obs_path);
     DIR *d = opendir(root);
     assert_non_null(d);
     for (struct dirent *e; (e = readdir(d)) != NULL;)

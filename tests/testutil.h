@@ -173,6 +173,31 @@ static inline void ef_test_write(const char *path, const char *text)
     fclose(fp);
 }
 
+/* The whole of the file path (malloc'd, *len its bytes; the caller frees it), or NULL. */
+static inline char *ef_test_read_all(const char *path, size_t *len)
+{
+    FILE *fp = fopen(path, "rb");
+    char *buf = NULL;
+    size_t n = 0, cap = 0;
+    while (fp) {
+        if (n == cap) {
+            char *b = realloc(buf, cap = cap ? 2 * cap : 1 << 16);
+            if (!b) break;
+            buf = b;
+        }
+        const size_t got = fread(buf + n, 1, cap - n, fp);
+        n += got;
+        if (got == 0) {
+            fclose(fp);
+            *len = n;
+            return buf ? buf : malloc(1);
+        }
+    }
+    if (fp) fclose(fp);
+    free(buf);
+    return NULL;
+}
+
 /* Writes text to the file whose path is the format fmt and its arguments (test fixtures:
  * ef_test_writef("x", "%s/000001.png", dir)). */
 static inline void ef_test_writef(const char *text, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -251,6 +276,30 @@ static inline void ef_test_emofap_refused(const char *names, const char *path, c
     if (rc != 2) fail_msg("expected exit 2, got %d: %s", rc, err);
     if (!strstr(err, names)) fail_msg("the error does not name %s: %s", names, err);
     if (stat(path, &st) == 0) fail_msg("%s was left behind", path);
+}
+
+/* Runs `emofap ARGS` (fmt as ef_test_emofap), which must exit with rc (-1: any failure), its
+ * stderr naming names (NULL: not checked), and leave the existing file path byte for byte as
+ * it was (a refused overwrite, a failed write). */
+static inline void ef_test_emofap_keeps(const char *path, int rc, const char *names, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static inline void ef_test_emofap_keeps(const char *path, int rc, const char *names, const char *fmt, ...)
+{
+    char err[8192];
+    size_t len0 = 0, len1 = 0;
+    char *before = ef_test_read_all(path, &len0);
+    if (!before) fail_msg("%s cannot be read before the run", path);
+    va_list ap;
+    va_start(ap, fmt);
+    const int got = ef_test_vemofap(err, sizeof err, fmt, ap);
+    va_end(ap);
+    if (rc < 0 ? got == 0 : got != rc) fail_msg("expected exit %d, got %d: %s", rc, got, err);
+    if (names && !strstr(err, names)) fail_msg("the error does not name %s: %s", names, err);
+    char *after = ef_test_read_all(path, &len1);
+    const int same = after && len0 == len1 && !memcmp(before, after, len0);
+    free(before);
+    free(after);
+    if (!same) fail_msg("%s changed", path);
 }
 #endif
 
