@@ -76,6 +76,8 @@ ef_test(test_nbest SOURCES test_nbest.c LIBS ef_trainer)
 foreach(t test_trainer test_trainer_em test_trainer_estep test_trainer_cli)
   ef_test(${t} SOURCES ${t}.c LIBS ef_trainer)
 endforeach()
+# the E-step's general path in blocks: the same bits as the whole, and brute force (trainer/estep.c)
+ef_test(test_estep_blocked SOURCES test_estep_blocked.c LIBS ef_trainer)
 
 # synth (estimation and rendering)
 ef_test(test_synth SOURCES test_synth.c LIBS ef_synth TIMEOUT 300)

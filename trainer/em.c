@@ -4,6 +4,9 @@
  * acc_file.c. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -345,6 +348,12 @@ EfSsdbn *ef_ssdbn_train(const EfSsdbnSeq *seqs, int n, int dim_e, int dim_v, con
 {
     EfSsdbn *m = ef_ssdbn_init(seqs, n, dim_e, dim_v, o);
     if (!m) return NULL;
+#if defined(__GLIBC__)
+    /* init's scratch (~7 doubles a frame) was freed into the heap, where glibc keeps up to its
+     * trim threshold (which grows to 32 MiB as large blocks are freed): hand it back before the
+     * E-step's buffers are added (docs/model.md, "EM memory") */
+    malloc_trim(0);
+#endif
     if (ef_ssdbn_em(m, seqs, n, o, loglik, n_done) != 0) {
         ef_ssdbn_free(m);
         return NULL;

@@ -37,7 +37,7 @@ static int buf_need(EfEstepBuf *b, size_t n)
 static void work_free(EfEstepWork *w)
 {
     EfEstepBuf *b[] = {&w->ll, &w->sll[0], &w->sll[1], &w->alpha, &w->beta, &w->cn, &w->resp[0], &w->resp[1],
-                       &w->gam, &w->E, &w->off, &w->fbw};
+                       &w->gam, &w->E, &w->off, &w->fbw, &w->ck};
     for (size_t i = 0; i < sizeof b / sizeof b[0]; i++) free(b[i]->p);
     for (int k = 0; k < 2; k++) {
         free(w->tocc[k]);
@@ -153,10 +153,18 @@ static EF_SSDBN_HOT void accumulate_stream(const EfSsdbn *m, int k, const double
     }
 }
 
+static int seq_general_blocked(const EfSsdbn *m, const EfSsdbnSeq *q, EfEstepWork *w, EfSsdbnAcc *a, int B);
+
 /* E-step of one sequence into a on the general path. Returns 0 (also when skipped) or an error. */
 static int seq_general(const EfSsdbn *m, const EfSsdbnSeq *q, EfEstepWork *w, EfSsdbnAcc *a)
 {
     const int S = m->S, T = q->T;
+    if (ef_estep_block_len > 0 || (ef_estep_block_len == 0 && T > EF_ESTEP_BLOCK_MIN)) {
+        int B = ef_estep_block_len;
+        if (B == 0)
+            for (B = 1; (long)B * B < T; B++) {} /* ceil(sqrt(T)) */
+        return seq_general_blocked(m, q, w, a, B);
+    }
     int rc = ef_estep_reserve(w, m, T, 1);
     if (rc) return rc;
     const double *x[2] = {q->xe, q->xv};
@@ -190,6 +198,107 @@ static int seq_general(const EfSsdbn *m, const EfSsdbnSeq *q, EfEstepWork *w, Ef
     a->loglik += lp;
     a->frames += T;
     a->seqs++;
+    return 0;
+}
+
+/* The emissions of frames t0 .. t0 + n - 1: per stream sll (n x S), ll (n x S) their weighted sum,
+ * the responsibilities resp[k] (n x S x M, or NULL: not wanted). The same per-frame arithmetic
+ * as the whole sequence at once. */
+static void block_ll(const EfSsdbn *m, const EfSsdbnSeq *q, int t0, int n, EfEstepWork *w, int with_resp)
+{
+    const double *x[2] = {q->xe, q->xv};
+    for (int k = 0; k < 2; k++)
+        ef_ssdbn_stream_eval(m, k, x[k] + (size_t)t0 * m->D[k], n, w->sll[k].p, NULL, with_resp ? w->resp[k].p : NULL);
+    const double we = m->w[0], wv = m->w[1], *s0 = w->sll[0].p, *s1 = w->sll[1].p;
+    for (size_t i = 0; i < (size_t)n * m->S; i++) w->ll.p[i] = we * s0[i] + wv * s1[i];
+}
+
+int ef_estep_block_len = 0;
+
+/* The general path of a long sequence in blocks of B frames (checkpointed forward-backward):
+ * pass 1 forward keeps alpha at each block's first frame (and gives log p), pass 2 backward
+ * keeps beta there, pass 3 forward recomputes each block's alpha and beta from them (and the
+ * emissions and responsibilities of its frames plus the next block's first) and adds its
+ * statistics. Every number is computed by the same instructions from the same inputs as
+ * seq_general's, and the statistics are added in the same order (frame by frame, each stream
+ * after the stay counts into arrays of their own), so the accumulator is the same to the bit;
+ * the work is 2T/B x S checkpoints + (B + 1) frames of seq_general's buffers instead of T, for
+ * three evaluations of the emissions and two of alpha and beta instead of one. */
+static int seq_general_blocked(const EfSsdbn *m, const EfSsdbnSeq *q, EfEstepWork *w, EfSsdbnAcc *a, int B)
+{
+    const int S = m->S, T = q->T, nblk = (T + B - 1) / B;
+    int rc = ef_estep_reserve(w, m, B + 1, 1);
+    if (!rc && buf_need(&w->ck, (size_t)2 * nblk * S))
+        rc = ef_error_set(EF_ERR_NOMEM, "ssdbn: out of memory for a sequence of %d frames", T);
+    if (rc) return rc;
+    EfFbLog c;
+    ef_ssdbn_fb_log_init(m, &c);
+    double *cka = w->ck.p, *ckb = w->ck.p + (size_t)nblk * S, *ll = w->ll.p, *al = w->alpha.p, *be = w->beta.p;
+    double lp, prev[EF_SSDBN_MAX_STATES], cur[EF_SSDBN_MAX_STATES];
+    /* pass 1: alpha, its checkpoints, log p (fb_core's refusals: the sequence is skipped) */
+    for (int b = 0; b < nblk; b++) {
+        const int t0 = b * B, n = T - t0 < B ? T - t0 : B;
+        block_ll(m, q, t0, n, w, 0);
+        if (ef_ssdbn_check_emissions(ll, n, S)) goto skip;
+        for (int i = 0; i < n; i++) {
+            if (t0 + i == 0)
+                ef_ssdbn_fb_alpha_first(&c, ll, cur);
+            else
+                ef_ssdbn_fb_alpha_step(&c, prev, ll + (size_t)i * S, cur);
+            if (i == 0) memcpy(cka + (size_t)b * S, cur, sizeof(double) * S);
+            memcpy(prev, cur, sizeof(double) * S);
+        }
+    }
+    if (ef_ssdbn_fb_logp(&c, prev, &lp)) goto skip;
+    /* pass 2: beta's checkpoints, from the last block back (frames t0 + 1 .. t1 of block b) */
+    for (int b = nblk - 1; b >= 0; b--) {
+        const int t0 = b * B, t1 = T - t0 < B ? T : t0 + B, n = (t1 < T ? t1 + 1 : T) - (t0 + 1);
+        if (n > 0) block_ll(m, q, t0 + 1, n, w, 0); /* ll row i = frame t0 + 1 + i */
+        if (t1 == T)
+            ef_ssdbn_fb_beta_last(&c, cur);
+        else
+            ef_ssdbn_fb_beta_step(&c, ckb + (size_t)(b + 1) * S, ll + (size_t)(t1 - t0 - 1) * S, cur);
+        for (int t = t1 - 2; t >= t0; t--) {
+            memcpy(prev, cur, sizeof(double) * S);
+            ef_ssdbn_fb_beta_step(&c, prev, ll + (size_t)(t - t0) * S, cur);
+        }
+        memcpy(ckb + (size_t)b * S, cur, sizeof(double) * S);
+    }
+    /* pass 3: each block's alpha, beta, posteriors and statistics, in frame order */
+    double la[EF_SSDBN_MAX_STATES];
+    for (int i = 0; i < S; i++) la[i] = i == S - 1 ? 0.0 : log(m->aii[i]);
+    double *gam = w->gam.p, *cn = w->cn.p;
+    const double *x[2] = {q->xe, q->xv};
+    for (int b = 0; b < nblk; b++) {
+        const int t0 = b * B, n = T - t0 < B ? T - t0 : B, last = t0 + n == T;
+        block_ll(m, q, t0, last ? n : n + 1, w, 1); /* row n: the next block's first frame */
+        memcpy(al, cka + (size_t)b * S, sizeof(double) * S);
+        for (int i = 1; i < n; i++) ef_ssdbn_fb_alpha_step(&c, al + (size_t)(i - 1) * S, ll + (size_t)i * S, al + (size_t)i * S);
+        if (last)
+            ef_ssdbn_fb_beta_last(&c, be + (size_t)(n - 1) * S);
+        else
+            ef_ssdbn_fb_beta_step(&c, ckb + (size_t)(b + 1) * S, ll + (size_t)n * S, be + (size_t)(n - 1) * S);
+        for (int i = n - 2; i >= 0; i--) ef_ssdbn_fb_beta_step(&c, be + (size_t)(i + 1) * S, ll + (size_t)(i + 1) * S, be + (size_t)i * S);
+        ef_ssdbn_gamma(S, n, al, be, gam, cn);
+        for (int i = 0; i < n && t0 + i + 1 < T; i++) { /* seq_general's stay loop */
+            const double *ai = al + (size_t)i * S, *g = gam + (size_t)i * S, *ln = ll + (size_t)(i + 1) * S;
+            const double *bn = i + 1 < n ? be + (size_t)(i + 1) * S : ckb + (size_t)(b + 1) * S;
+            for (int s = 0; s < S - 1; s++) {
+                if (g[s] == 0.0) continue;
+                a->den[s] += g[s];
+                double xv = ai[s] + la[s] + ln[s] + bn[s] - cn[i];
+                if (xv > -700.0) a->stay[s] += ef_ssdbn_exp(xv);
+            }
+        }
+        for (int k = 0; k < 2; k++) accumulate_stream(m, k, x[k] + (size_t)t0 * m->D[k], n, gam, w->resp[k].p, a);
+    }
+    a->loglik += lp;
+    a->frames += T;
+    a->seqs++;
+    return 0;
+skip:
+    a->skipped++;
+    ef_error_clear();
     return 0;
 }
 

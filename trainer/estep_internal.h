@@ -12,6 +12,9 @@
 /* sequences up to this many frames keep their responsibilities between the forward pass and
  * the accumulation; longer ones compute them again (the work then stays at 14 doubles a frame) */
 #define EF_ESTEP_KEEP_MAX 4096
+/* the general path takes a sequence longer than this in blocks of ceil(sqrt(T)) frames (its
+ * work then ~2 sqrt(T) frames of buffers, not T: estep.c, seq_general_blocked) */
+#define EF_ESTEP_BLOCK_MIN 16384
 #define EF_ESTEP_CUT_ERR 1e-304 /* the scaled pass's bound of a cut emission, exp(-700) */
 #define EF_ESTEP_PAD (-1e300)   /* the constant of a padding lane of the kernel's layout */
 
@@ -23,6 +26,7 @@ typedef struct {
 /* The work of one thread. */
 typedef struct {
     EfEstepBuf ll, sll[2], alpha, beta, cn; /* general path */
+    EfEstepBuf ck;                          /* its checkpoints (blocked: estep.c) */
     EfEstepBuf resp[2], gam;                /* both */
     EfEstepBuf E, off, fbw;                 /* diagonal path */
     double *tocc[2], *tsx[2], *tsxx[2];     /* the diagonal path's sums in its layout (D x lanes) */
@@ -65,5 +69,10 @@ int ef_estep_diag_base_fb4(const EfSsdbn *m, const double *E, double offs, doubl
 extern int ef_estep_isa;
 
 int ef_estep_isa_available(int isa);
+
+/* For tests: the general path's block length (> 0: every sequence in blocks of that many
+ * frames; -1: never in blocks; 0, the default: sequences over EF_ESTEP_BLOCK_MIN frames in
+ * blocks of ceil(sqrt(T))). Not thread-safe to change while an E-step runs. */
+extern int ef_estep_block_len;
 
 #endif

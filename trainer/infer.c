@@ -174,9 +174,12 @@ int ef_ssdbn_emission_loglik(const EfSsdbn *m, const double *xe, const double *x
         return ef_error_set(EF_ERR_RANGE, "ssdbn: emission_loglik: bad arguments (use %d, T %d)", use, T);
     const int S = m->S;
     size_t n = (size_t)T * S;
+    /* the second stream a block of frames at a time (a long sequence's scratch stays small:
+     * init's Viterbi rounds hold one sequence's ll beside the data) */
+    const int B = T < EF_SSDBN_LL_BLOCK ? T : EF_SSDBN_LL_BLOCK;
     double *tmp = NULL;
     if (use == 3) {
-        tmp = ef_malloc_array(n, sizeof(double));
+        tmp = ef_malloc_array((size_t)B * S, sizeof(double));
         if (!tmp) return EF_ERR_NOMEM;
     }
     int first = (use & 1) ? 0 : 1;
@@ -184,9 +187,14 @@ int ef_ssdbn_emission_loglik(const EfSsdbn *m, const double *xe, const double *x
     double w0 = m->w[first];
     for (size_t i = 0; i < n; i++) ll[i] *= w0;
     if (use == 3) {
-        ef_ssdbn_stream_eval(m, 1, xv, T, tmp, NULL, NULL);
-        double w1 = m->w[1];
-        for (size_t i = 0; i < n; i++) ll[i] += w1 * tmp[i];
+        const double w1 = m->w[1];
+        const int Dv = m->D[1];
+        for (int t0 = 0; t0 < T; t0 += B) {
+            const int nb = T - t0 < B ? T - t0 : B;
+            ef_ssdbn_stream_eval(m, 1, xv + (size_t)t0 * Dv, nb, tmp, NULL, NULL);
+            double *l = ll + (size_t)t0 * S;
+            for (size_t i = 0; i < (size_t)nb * S; i++) l[i] += w1 * tmp[i];
+        }
         free(tmp);
     }
     return 0;
@@ -217,67 +225,103 @@ static int check_emissions(const double *ll, int T, int S)
     return 0;
 }
 
+int ef_ssdbn_check_emissions(const double *ll, int T, int S) { return check_emissions(ll, T, S); }
+
+void ef_ssdbn_fb_log_init(const EfSsdbn *m, EfFbLog *c)
+{
+    const int S = m->S;
+    c->S = S;
+    c->bidir = m->bidir;
+    c->end_last = m->end_last;
+    for (int i = 0; i < S; i++) {
+        c->la[i] = (i == S - 1) ? 0.0 : log(m->aii[i]);
+        c->lb[i] = (i == S - 1) ? -INFINITY : log1p(-m->aii[i]);
+        c->lc[i] = -INFINITY;
+    }
+    if (m->bidir) /* log down probability (the chain that goes back) */
+        for (int i = 0; i < S; i++) {
+            c->la[i] = log(m->aii[i]);
+            c->lb[i] = i == S - 1 ? -INFINITY : log(1.0 - m->aii[i] - m->adown[i]);
+            c->lc[i] = m->adown[i] > 0 ? log(m->adown[i]) : -INFINITY;
+        }
+}
+
+/* The steps are functions of their own (not inlined into a caller), so that every caller
+ * (fb_core, the E-step's blocked pass) runs the same instructions: the same bits. */
+__attribute__((noinline)) void ef_ssdbn_fb_alpha_first(const EfFbLog *c, const double *l, double *a)
+{
+    for (int j = 0; j < c->S; j++) a[j] = -INFINITY;
+    a[0] = l[0];
+}
+
+__attribute__((noinline)) void ef_ssdbn_fb_alpha_step(const EfFbLog *c, const double *ap, const double *l, double *a)
+{
+    const int S = c->S;
+    const double *la = c->la, *lb = c->lb, *lc = c->lc;
+    if (c->bidir) {
+        for (int j = 0; j < S; j++)
+            a[j] = lae3(ap[j] + la[j], j > 0 ? ap[j - 1] + lb[j - 1] : -INFINITY,
+                        j < S - 1 ? ap[j + 1] + lc[j + 1] : -INFINITY) + l[j];
+        return;
+    }
+    a[0] = ap[0] + la[0] + l[0];
+    for (int j = 1; j < S; j++) a[j] = lae(ap[j] + la[j], ap[j - 1] + lb[j - 1]) + l[j];
+}
+
+__attribute__((noinline)) int ef_ssdbn_fb_logp(const EfFbLog *c, const double *aT, double *logp)
+{
+    double lp;
+    if (c->end_last)
+        lp = aT[c->S - 1];
+    else {
+        lp = -INFINITY;
+        for (int j = 0; j < c->S; j++) lp = lae(lp, aT[j]);
+    }
+    if (!(lp > -INFINITY) || isnan(lp))
+        return ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
+    *logp = lp;
+    return 0;
+}
+
+__attribute__((noinline)) void ef_ssdbn_fb_beta_last(const EfFbLog *c, double *b)
+{
+    for (int j = 0; j < c->S; j++) b[j] = (!c->end_last || j == c->S - 1) ? 0.0 : -INFINITY;
+}
+
+__attribute__((noinline)) void ef_ssdbn_fb_beta_step(const EfFbLog *c, const double *bn, const double *l, double *b)
+{
+    const int S = c->S;
+    const double *la = c->la, *lb = c->lb, *lc = c->lc;
+    if (c->bidir) {
+        for (int i = 0; i < S; i++)
+            b[i] = lae3(la[i] + l[i] + bn[i], i < S - 1 ? lb[i] + l[i + 1] + bn[i + 1] : -INFINITY,
+                        i > 0 ? lc[i] + l[i - 1] + bn[i - 1] : -INFINITY);
+        return;
+    }
+    b[S - 1] = la[S - 1] + l[S - 1] + bn[S - 1];
+    for (int i = 0; i < S - 1; i++) b[i] = lae(la[i] + l[i] + bn[i], lb[i] + l[i + 1] + bn[i + 1]);
+}
+
 int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, double *beta, double *logp)
 {
     const int S = m->S;
-    double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES];
     if (T < 1) return ef_error_set(EF_ERR_RANGE, "ssdbn: empty sequence");
     const int bad = check_emissions(ll, T, S);
     if (bad) return bad;
     if (m->end_last && T < S) return ef_ssdbn_no_path(m, T);
-    for (int i = 0; i < S; i++) {
-        la[i] = (i == S - 1) ? 0.0 : log(m->aii[i]);
-        lb[i] = (i == S - 1) ? -INFINITY : log1p(-m->aii[i]);
-    }
-    double lc[EF_SSDBN_MAX_STATES]; /* log down probability (bidirectional chain) */
-    if (m->bidir)
-        for (int i = 0; i < S; i++) {
-            la[i] = log(m->aii[i]);
-            lb[i] = i == S - 1 ? -INFINITY : log(1.0 - m->aii[i] - m->adown[i]);
-            lc[i] = m->adown[i] > 0 ? log(m->adown[i]) : -INFINITY;
-        }
-    for (int j = 0; j < S; j++) alpha[j] = -INFINITY;
-    alpha[0] = ll[0];
-    for (int t = 1; t < T; t++) {
-        const double *ap = alpha + (size_t)(t - 1) * S;
-        double *a = alpha + (size_t)t * S;
-        const double *l = ll + (size_t)t * S;
-        if (m->bidir) {
-            for (int j = 0; j < S; j++)
-                a[j] = lae3(ap[j] + la[j], j > 0 ? ap[j - 1] + lb[j - 1] : -INFINITY,
-                            j < S - 1 ? ap[j + 1] + lc[j + 1] : -INFINITY) + l[j];
-            continue;
-        }
-        a[0] = ap[0] + la[0] + l[0];
-        for (int j = 1; j < S; j++) a[j] = lae(ap[j] + la[j], ap[j - 1] + lb[j - 1]) + l[j];
-    }
-    const double *aT = alpha + (size_t)(T - 1) * S;
+    EfFbLog c;
+    ef_ssdbn_fb_log_init(m, &c);
+    ef_ssdbn_fb_alpha_first(&c, ll, alpha);
+    for (int t = 1; t < T; t++)
+        ef_ssdbn_fb_alpha_step(&c, alpha + (size_t)(t - 1) * S, ll + (size_t)t * S, alpha + (size_t)t * S);
     double lp;
-    if (m->end_last)
-        lp = aT[S - 1];
-    else {
-        lp = -INFINITY;
-        for (int j = 0; j < S; j++) lp = lae(lp, aT[j]);
-    }
-    if (!(lp > -INFINITY) || isnan(lp))
-        return ef_error_set(EF_ERR_RANGE, "ssdbn: the sequence has zero likelihood under the model");
+    const int rc = ef_ssdbn_fb_logp(&c, alpha + (size_t)(T - 1) * S, &lp);
+    if (rc) return rc;
     if (logp) *logp = lp;
     if (!beta) return 0;
-    double *bT = beta + (size_t)(T - 1) * S;
-    for (int j = 0; j < S; j++) bT[j] = (!m->end_last || j == S - 1) ? 0.0 : -INFINITY;
-    for (int t = T - 2; t >= 0; t--) {
-        const double *bn = beta + (size_t)(t + 1) * S;
-        const double *l = ll + (size_t)(t + 1) * S;
-        double *b = beta + (size_t)t * S;
-        if (m->bidir) {
-            for (int i = 0; i < S; i++)
-                b[i] = lae3(la[i] + l[i] + bn[i], i < S - 1 ? lb[i] + l[i + 1] + bn[i + 1] : -INFINITY,
-                            i > 0 ? lc[i] + l[i - 1] + bn[i - 1] : -INFINITY);
-            continue;
-        }
-        b[S - 1] = la[S - 1] + l[S - 1] + bn[S - 1];
-        for (int i = 0; i < S - 1; i++) b[i] = lae(la[i] + l[i] + bn[i], lb[i] + l[i + 1] + bn[i + 1]);
-    }
+    ef_ssdbn_fb_beta_last(&c, beta + (size_t)(T - 1) * S);
+    for (int t = T - 2; t >= 0; t--)
+        ef_ssdbn_fb_beta_step(&c, beta + (size_t)(t + 1) * S, ll + (size_t)(t + 1) * S, beta + (size_t)t * S);
     return 0;
 }
 
@@ -635,19 +679,9 @@ int ef_ssdbn_viterbi_ll(const EfSsdbn *m, const double *ll, int T, int *path, do
     if (!m || !ll || T < 1 || !path) return ef_error_set(EF_ERR_RANGE, "ssdbn: viterbi: bad arguments (T %d)", T);
     const int S = m->S;
     if (!m->bidir && m->end_last && T < S) return ef_ssdbn_no_path(m, T);
-    double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES], lc[EF_SSDBN_MAX_STATES];
-    for (int i = 0; i < S; i++) {
-        if (m->bidir) { /* the chain that can go back */
-            la[i] = log(m->aii[i]);
-            lb[i] = i == S - 1 ? -INFINITY : log(1.0 - m->aii[i] - m->adown[i]);
-            lc[i] = m->adown[i] > 0 ? log(m->adown[i]) : -INFINITY;
-        } else { /* left to right; the last state absorbs */
-            la[i] = (i == S - 1) ? 0.0 : log(m->aii[i]);
-            lb[i] = (i == S - 1) ? -INFINITY : log1p(-m->aii[i]);
-            lc[i] = -INFINITY;
-        }
-    }
-    return viterbi_band(m, la, lb, lc, ll, T, path, score);
+    EfFbLog c; /* the log transitions of fb_core (left to right, the last state absorbs; or back too) */
+    ef_ssdbn_fb_log_init(m, &c);
+    return viterbi_band(m, c.la, c.lb, c.lc, ll, T, path, score);
 }
 
 int ef_ssdbn_mix_posteriors(const EfSsdbn *m, int stream, const double *x, int T, const double *gamma, double *out)

@@ -142,6 +142,25 @@ extern long ef_estep_bounded;
 /* Log forward/backward into alpha, beta (T*S each; beta may be NULL). Returns 0, EF_ERR_RANGE
  * (no path, zero likelihood) or EF_ERR_NUMERIC (an emission NaN or +inf; -inf is probability 0). */
 int ef_ssdbn_fb_core(const EfSsdbn *m, const double *ll, int T, double *alpha, double *beta, double *logp);
+/* fb_core's recursions a frame at a time (for a pass over a sequence in blocks; the same
+ * instructions as fb_core, so the same bits): the log transition probabilities, alpha of frame
+ * 0 from its log emissions l, alpha of a frame from the previous one, log p from the last
+ * frame's alpha (EF_ERR_RANGE on zero likelihood), beta of the last frame, beta of frame t from
+ * beta of t + 1 and the log emissions l of t + 1. ef_ssdbn_check_emissions: fb_core's test of T
+ * frames of log emissions (0 or EF_ERR_NUMERIC). */
+typedef struct {
+    int S, bidir, end_last;
+    double la[EF_SSDBN_MAX_STATES], lb[EF_SSDBN_MAX_STATES], lc[EF_SSDBN_MAX_STATES]; /* stay, up, down */
+} EfFbLog;
+void ef_ssdbn_fb_log_init(const EfSsdbn *m, EfFbLog *c);
+void ef_ssdbn_fb_alpha_first(const EfFbLog *c, const double *l, double *a);
+void ef_ssdbn_fb_alpha_step(const EfFbLog *c, const double *ap, const double *l, double *a);
+int ef_ssdbn_fb_logp(const EfFbLog *c, const double *aT, double *logp);
+void ef_ssdbn_fb_beta_last(const EfFbLog *c, double *b);
+void ef_ssdbn_fb_beta_step(const EfFbLog *c, const double *bn, const double *l, double *b);
+int ef_ssdbn_check_emissions(const double *ll, int T, int S);
+/* ef_ssdbn_emission_loglik evaluates its second stream this many frames at a time. */
+#define EF_SSDBN_LL_BLOCK 1024
 /* The scaled forward-backward (infer.c, its comment has the rules): from log emissions ll, or
  * from emissions E relative to exp(off[t]) with cut_err the bound of a cut (0) one; gamma (or
  * NULL: log p only), stay (or NULL) += the stay posteriors sum_t xi_t(i, i). Returns 0, 1 (an
