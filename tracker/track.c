@@ -66,13 +66,15 @@ static void start_shape(const EfTrackState *st, EfShape *s)
     ef_asm_xy_to_shape(xy, s);
 }
 
-/* Before a frame is declared lost (the plain fit failed and no re-detection was accepted): a
- * fit from the last good shape with robust point weights (ef_tracker_set_robust), accepted when
- * it passes the failure rules on its robust cost, stays on the image, stays ef_asm_consistent with the
- * track and its patch is a face by the validator's detection threshold. A hand over the mouth
- * or chin fails the plain fit (its profile costs) but not this one; on clean video nothing
- * changes, since it only runs where a frame would otherwise be lost (robust weights on every
- * frame stopped the re-detections at a head turn: docs/tracker.md). Returns 1 if accepted. */
+/* A fit from the last good shape with robust point weights (ef_tracker_set_robust), accepted when
+ * it passes the failure rules on its robust cost, stays on the image, stays ef_asm_consistent with
+ * the track and its patch is a face by the validator's detection threshold: the hypothesis that
+ * part of the face is covered. Tried (1) before a frame is declared lost (the plain fit failed and
+ * no re-detection was accepted): a hand over the mouth or chin fails the plain fit (its profile
+ * costs) but not this one; (2) for a face tracked until the last frame whose plain fit failed or
+ * jumped, against the re-detection or the plain fit (occluder_fit). On clean video it runs only
+ * there (robust weights on every frame lose cap12 and stopped the re-detections at a head turn:
+ * docs/tracker.md). Returns 1 if accepted. */
 static int robust_fallback(const EfTracker *t, const EfImage *gray, const EfTrackState *st, EfShape *s, EfFitInfo *fi)
 {
     if (!t->have_val) return 0; /* without the validator nothing tells an occluded face from background */
@@ -91,11 +93,30 @@ static int robust_fallback(const EfTracker *t, const EfImage *gray, const EfTrac
     return 1;
 }
 
+/* robust_fallback's fit, computed at most once per frame (ok: -1 not yet, 0 refused, 1 accepted).
+ * A face tracked until the last frame whose plain fit failed or jumped takes it over the
+ * re-detection or the plain fit when its confidence-weighted cost (EfFitInfo.cost_robust, the
+ * cost with the points that match badly discounted) is the lower: a fit that places the visible
+ * points well and leaves the covered ones explains a half-covered face better than one that
+ * squeezes the whole face into the visible half (docs/tracker.md, "A hand over the face"). */
+typedef struct {
+    int ok;
+    EfShape s;
+    EfFitInfo fi;
+} Occluded;
+
+static int occluder_fit(const EfTracker *t, const EfImage *gray, const EfTrackState *st, Occluded *oc)
+{
+    if (oc->ok < 0) oc->ok = st->have && !t->robust && robust_fallback(t, gray, st, &oc->s, &oc->fi);
+    return oc->ok;
+}
+
 int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShape *shape, EfFitInfo *info)
 {
     int rc, tracked_ok = 0, hard_fail = 1, fallback = 0;
     EfFitInfo fi, di;
     EfShape s, ds;
+    Occluded oc = {.ok = -1};
     if ((rc = ef_asm_check_gray(gray, 0)) < 0) return rc;
     int big = gray->width >= 32 && gray->height >= 32; /* smaller: detect says "no face" */
     memset(&fi, 0, sizeof fi);
@@ -133,6 +154,7 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
         if (rc < 0 && rc != EF_ERR_NOFACE) return rc;
         if (rc == 0 && n_outside(&ds, gray->width, gray->height) >= 4) rc = EF_ERR_NOFACE;
         if (rc == 0 && (!tracked_ok || (t->have_val ? di.val_score < fi.val_score : di.cost < fi.cost))) {
+            if (st->lost == 0 && occluder_fit(t, gray, st, &oc) && oc.fi.cost_robust < di.cost_robust) goto occluded;
             s = ds;
             fi = di;
             fi.status = st->have ? EF_TRACK_REDETECTED : EF_TRACK_DETECTED;
@@ -141,11 +163,11 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
         }
     }
     ef_error_clear();
-    if (tracked_ok) goto accept;
-    if (st->have && big && !t->robust && robust_fallback(t, gray, st, &s, &fi)) {
-        fallback = 1;
+    if (tracked_ok) {
+        if (st->lost == 0 && occluder_fit(t, gray, st, &oc) && oc.fi.cost_robust < fi.cost_robust) goto occluded;
         goto accept;
     }
+    if (big && occluder_fit(t, gray, st, &oc)) goto occluded; /* before "lost" */
     /* lost: keep the last good shape (the gating still uses it) */
     if (st->have) *shape = st->shape;
     else memset(shape, 0, sizeof *shape);
@@ -157,6 +179,10 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
     st->cost_avg = 0;
     if (info) *info = fi;
     return 0;
+occluded: /* robust_fallback's fit (occluder_fit) */
+    s = oc.s;
+    fi = oc.fi;
+    fallback = 1;
 accept:
     /* the quality's motion term (EfFitInfo.motion): only from a frame that was not lost */
     fi.motion = st->have && st->lost == 0 ? nonrigid_motion(&st->shape, &s) : 0;

@@ -197,11 +197,12 @@ void ef_tracker_state_reset(EfTrackState *st);
 /* One tracking step: fits from the previous shape (when st->have) starting at level 1; the fit
  * fails when its cost or shape implausibility exceeds the model's thresholds, or its cost jumps
  * above 1.6x the running mean (a cut or a fast move); then the face is re-detected and the
- * better of the two fits is kept; when no re-detection is accepted after a failed fit, a fit
- * from the last shape with robust point weights is tried before the frame is declared lost
- * (accepted only if it passes the failure rules on its robust cost and the validator calls it a
- * face). *shape gets the result and info->status tells what happened
- * (EF_TRACK_*; when lost, *shape is the last good shape; frames under 32x32 are lost). Returns 0 (also when lost) or a
+ * better of the two fits is kept. A fit from the last shape with robust point weights (the
+ * "part of the face is covered" fit; accepted only if it passes the failure rules on its robust
+ * cost and the validator calls it a face) is tried when a face tracked until the last frame
+ * failed or jumped, and kept over the re-detection or the plain fit when its cost_robust is the
+ * lower; and, after a failed fit, before the frame is declared lost. *shape gets the result
+ * and info->status tells what happened (EF_TRACK_*; when lost, *shape is the last good shape; frames under 32x32 are lost). Returns 0 (also when lost) or a
  * negative error for real failures. Not thread-safe on one EfTracker when it detects (the
  * detector is shared): use one EfTracker per thread. */
 int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShape *shape, EfFitInfo *info);
