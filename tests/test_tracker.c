@@ -333,20 +333,17 @@ static void test_tracking_video_stays_near_dlib_reference(void **state)
     EfImage *rgb;
     EfCvVideo *v = open_clip(data, "single_face.mp4", &rgb);
     int frame = 0;
-    char path[1024];
     EfTrackState st;
     ef_tracker_state_reset(&st);
     double worst = 0, sum = 0, crossed_max = 0;
-    while (ef_cv_video_read_rgb(v, ef_image_u8(rgb)) == 1) {
+    EfShape s, ref;
+    EfImage *g;
+    while ((g = clip_frame(v, rgb, data, "single_face", frame + 1, &ref))) {
         frame++;
-        EfImage *g = ef_image_to_gray(rgb);
-        EfShape s, ref;
         EfFitInfo fi;
         assert_int_equal(ef_tracker_track(t, g, &st, &s, &fi), 0);
         ef_image_free(g);
         assert_int_not_equal(fi.status, EF_TRACK_LOST);
-        snprintf(path, sizeof path, "%s/video/single_face.dlib68/%06d.pts", data, frame);
-        assert_int_equal(ef_pts_read(path, &ref), 0);
         double e = ef_shape_nme(&s, &ref);
         worst = fmax(worst, e);
         sum += e;
@@ -420,18 +417,15 @@ static int track_occluded(EfTracker *t, const char *data, int robust, double *vi
     EfImage *rgb;
     EfCvVideo *v = open_clip(data, "single_face.mp4", &rgb);
     int w = ef_cv_video_width(v), h = ef_cv_video_height(v), frame = 0, lost = 0;
-    char path[1024];
     EfTrackState st;
     ef_tracker_state_reset(&st);
     ef_tracker_set_robust(t, robust);
     unsigned seed = 99;
     *vis_max = 0;
-    while (ef_cv_video_read_rgb(v, ef_image_u8(rgb)) == 1) {
+    EfShape s, ref;
+    EfImage *g;
+    while ((g = clip_frame(v, rgb, data, "single_face", frame + 1, &ref))) {
         frame++;
-        EfImage *g = ef_image_to_gray(rgb);
-        EfShape s, ref;
-        snprintf(path, sizeof path, "%s/video/single_face.dlib68/%06d.pts", data, frame);
-        assert_int_equal(ef_pts_read(path, &ref), 0);
         int occl = frame >= 20 && frame <= 50;
         if (occl) {
             double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
@@ -449,9 +443,7 @@ static int track_occluded(EfTracker *t, const char *data, int robust, double *vi
                         px[(size_t)y * w + x] = (uint8_t)(140 + ((y - (int)y0) % 14 < 2 ? -30 : 0) + (int)(urand(&seed) * 8));
         }
         EfFitInfo fi;
-        assert_int_equal(ef_tracker_track(t, g, &st, &s, &fi), 0);
-        ef_image_free(g);
-        if (fi.status == EF_TRACK_LOST) {
+        if (!track_frame(t, g, &st, &s, &fi)) {
             lost++;
             continue;
         }

@@ -51,19 +51,14 @@ EF_TEST(test_hand_over_mouth_keeps_visible_points)
     unsigned seed = 5;
     int frame = 0, lost = 0, n_occ = 0;
     double vis_sum = 0, vis_max = 0, after_max = 0;
-    char path[1024];
-    while (frame < 370 && ef_cv_video_read_rgb(v, ef_image_u8(rgb)) == 1) {
+    EfShape s, ref;
+    EfImage *g;
+    while (frame < 370 && (g = clip_frame(v, rgb, data, "cap13_edit2", frame + 1, &ref))) {
         frame++;
-        EfImage *g = ef_image_to_gray(rgb);
-        EfShape s, ref;
-        snprintf(path, sizeof path, "%s/video/cap13_edit2.dlib68/%06d.pts", data, frame);
-        assert_int_equal(ef_pts_read(path, &ref), 0);
         int occl = frame >= 300 && frame <= 360;
         if (occl) paint_hand(g, &ref, &seed);
         EfFitInfo fi;
-        assert_int_equal(ef_tracker_track(t, g, &st, &s, &fi), 0);
-        ef_image_free(g);
-        if (fi.status == EF_TRACK_LOST) {
+        if (!track_frame(t, g, &st, &s, &fi)) {
             lost++;
             continue;
         }

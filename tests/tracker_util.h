@@ -65,4 +65,26 @@ static inline EfCvVideo *open_clip(const char *data, const char *name, EfImage *
     return v;
 }
 
+/* The next frame of the clip open in v (rgb: its frame buffer) as a gray image (caller frees;
+ * NULL at the end), and dlib's reference points of that frame (data/video/<clip>.dlib68/, frame
+ * 1-based) into ref. */
+static inline EfImage *clip_frame(EfCvVideo *v, EfImage *rgb, const char *data, const char *clip, int frame, EfShape *ref)
+{
+    if (ef_cv_video_read_rgb(v, ef_image_u8(rgb)) != 1) return NULL;
+    char path[1024];
+    snprintf(path, sizeof path, "%s/video/%s.dlib68/%06d.pts", data, clip, frame);
+    assert_int_equal(ef_pts_read(path, ref), 0);
+    EfImage *g = ef_image_to_gray(rgb);
+    assert_non_null(g);
+    return g;
+}
+
+/* Tracks the gray frame g (freed here) with st; 1 if the face was not lost. */
+static inline int track_frame(EfTracker *t, EfImage *g, EfTrackState *st, EfShape *s, EfFitInfo *fi)
+{
+    assert_int_equal(ef_tracker_track(t, g, st, s, fi), 0);
+    ef_image_free(g);
+    return fi->status != EF_TRACK_LOST;
+}
+
 #endif
