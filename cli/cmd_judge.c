@@ -24,7 +24,8 @@ static const char k_about[] =
     "most probable label: neutral, happy, sad, angry, fearful, disgusted or surprised. Nobody in\n"
     "this project trained it, so it stands in for a viewer of synthesized faces (the paper's\n"
     "Table II). The face is cut from the image by a rule on its 68 landmarks (docs/judge.md,\n"
-    "'The crop'): from --landmarks, else found by the tracker's detector and fit.\n"
+    "'The crop'): from --landmarks, else found by the tracker's detector and fit (fitted again\n"
+    "with robust point weights when every candidate fits implausibly, e.g. a wide-open mouth).\n"
     "Output: a tab-separated table, a header line, then one row per image. An image that\n"
     "cannot be read, has no points file in --landmarks DIR or no face is reported on stderr\n"
     "and skipped; the exit code is then 2 (0 when every image was judged).";
@@ -35,7 +36,9 @@ static const char k_epilog[] =
     "  emofap judge corpus/seq/s01/frames/*.png --landmarks corpus/seq/s01/landmarks\n"
     "  emofap judge render.png --landmarks render.pts --crops crops/   (and see what it saw)";
 
-/* path of the points of image img: LM itself when it is a file, else LM/NAME.pts. */
+/* path of the points of image img: LM itself when it is a file, else LM/NAME.pts, or LM/NAME.tem
+ * when there is no .pts but a .tem (.pts first: what the tracker writes). When
+ * neither exists, the .pts path (the reader's error names it). */
 static void points_path(const char *lm, const char *img, char *out, size_t n)
 {
     if (!ef_is_dir(lm)) {
@@ -47,20 +50,36 @@ static void points_path(const char *lm, const char *img, char *out, size_t n)
     const char *dot = strrchr(b, '.');
     const int len = dot && dot != b ? (int)(dot - b) : (int)strlen(b);
     snprintf(out, n, "%s/%.*s.pts", lm, len, b);
+    if (ef_is_file(out)) return;
+    char tem[4096];
+    snprintf(tem, sizeof tem, "%s/%.*s.tem", lm, len, b);
+    if (ef_is_file(tem)) snprintf(out, n, "%s", tem);
 }
 
-/* The 68 points of the face in img: from lm when given, else detected and fitted by t. */
+/* The 68 points of the face in img: from lm when given, else detected and fitted by t. When
+ * every candidate the detector finds fits implausibly, the fit is tried again with robust point
+ * weights (ef_tracker_set_robust: points whose profiles match badly, e.g. the inner lips of a
+ * mouth opened wider than the shape model's training faces, follow the others), accepted on
+ * the same rules on its robust cost and the validator (docs/judge.md, "Finding the face"). */
 static int face_points(EfTracker *t, const char *lm, const char *path, const EfImage *img, EfShape *s)
 {
     if (lm) {
         char pts[4096];
         points_path(lm, path, pts, sizeof pts);
+        if (ef_is_dir(lm) && !ef_is_file(pts)) return ef_error_set(EF_ERR_NOTFOUND, "%s: no such file (nor a .tem of that name)", pts);
         return ef_face68_read(pts, s);
     }
     EfImage *g = ef_image_to_gray(img);
     if (!g) return ef_error_code();
-    EfFitInfo fi;
-    const int rc = ef_tracker_detect(t, g, s, NULL, &fi);
+    int rc = ef_tracker_detect(t, g, s, NULL, NULL);
+    if (rc == EF_ERR_NOFACE) {
+        char first[512];
+        snprintf(first, sizeof first, "%s", ef_error_message());
+        ef_tracker_set_robust(t, 1);
+        rc = ef_tracker_detect(t, g, s, NULL, NULL);
+        ef_tracker_set_robust(t, 0);
+        if (rc == EF_ERR_NOFACE) ef_error_set(EF_ERR_NOFACE, "%s (also with robust point weights)", first);
+    }
     ef_image_free(g);
     return rc;
 }
@@ -111,8 +130,8 @@ int ef_cli_judge(int argc, char **argv)
     EfOptList positional = {imgs, 0, argc + 1};
     const EfOpt opts[] = {
         EF_OPTION_STRING("--landmarks", 'l', &lm, "DIR|FILE",
-                         "the faces' 68 points: DIR/NAME.pts for each image NAME.ext,\n"
-                         "or one .pts or .tem file for every image (default: find the face)"),
+                         "the faces' 68 points: DIR/NAME.pts (else DIR/NAME.tem) for each\n"
+                         "image NAME.ext, or one .pts or .tem file for every image\n(default: find the face)"),
         EF_OPTION_STRING("--model", 0, &model, "M", "tracker model that finds faces\n(default SAMPLE_DATA/" EF_DATA_TRACKER_MODEL ")"),
         EF_OPTION_STRING("--weights", 0, &weights, "MANIFEST",
                          "the network's tfjs weights manifest\n(default SAMPLE_DATA/" EF_DATA_JUDGE_MANIFEST ")"),

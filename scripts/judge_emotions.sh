@@ -177,9 +177,10 @@ done
 # ---- judge: one line per image: path label p_neutral p_happy p_sad p_angry p_fearful p_disgusted p_surprised
 if [ $judge_kind = c ]; then
   # a header "image neutral happy ... label", then "IMAGE p_neutral ... p_surprised label" per
-  # image (the face found by the tracker: the renders' own points are not passed). A render
-  # whose face the detector does not find is skipped by judge (exit 2): it counts as "noface",
-  # i.e. not recognized
+  # image (the face found by the tracker, retried with robust point weights when every fit is
+  # implausible: the renders' own points are not passed, docs/judge.md "Finding the face"). A
+  # render whose face is not found is skipped by judge (exit 2): it counts as "noface", i.e.
+  # not recognized
   jrc=0
   "$emofap" judge "${list[@]}" >"$work/judged.raw" 2>"$work/judge.err" || jrc=$?
   [ $jrc = 0 ] || [ $jrc = 2 ] || { echo "judge_emotions.sh: emofap judge failed (exit $jrc):" >&2; cat "$work/judge.err" >&2; exit 1; }

@@ -49,6 +49,7 @@ ef_test(test_raters SOURCES test_raters.c LIBS ef_raters)
 ef_test(test_eval SOURCES test_eval.c LIBS ef_eval TIMEOUT 120)
 ef_test(test_eval_judge SOURCES test_eval_judge.c LIBS ef_eval TIMEOUT 300)
 ef_test(test_judge SOURCES test_judge.c LIBS ef_judge ef_adapters_cv)
+ef_test(test_judge_find SOURCES test_judge_find.c LIBS ef_judge ef_synth ef_tracker ef_trainer ef_adapters_cv)
 ef_test(test_import SOURCES test_import.c LIBS ef_core)
 ef_test(test_image_png SOURCES test_image_png.c LIBS ef_core PkgConfig::PNG)
 

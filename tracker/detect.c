@@ -119,7 +119,8 @@ void ef_asm_centre_size(const EfShape *s, double *cx, double *cy, double *sz)
  * a predicted error under its threshold. */
 static int plausible(const EfTracker *t, const EfFitInfo *fi)
 {
-    if (!(fi->cost <= 1.5 * t->cost_fail) || !(fi->shape_d2 <= t->d2_fail)) return 0;
+    const double cost = t->robust && fi->cost_robust > 0 ? fi->cost_robust : fi->cost; /* as track.c's rules */
+    if (!(cost <= 1.5 * t->cost_fail) || !(fi->shape_d2 <= t->d2_fail)) return 0;
     return !t->have_val || fi->val_score <= t->val_det;
 }
 
