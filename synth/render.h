@@ -118,7 +118,8 @@ typedef struct {
     int folded_out;    /* folded triangles left after unfolding (0 unless 40 rounds did not do) */
     int unfold_rounds; /* rounds of pulling folded triangles' points toward the neutral */
     int mouth_pixels;  /* pixels of the painted mouth interior (0: lips closed) */
-    int lids_covered;  /* upper-lid points a lowered brow pushed down (render_lids.c) */
+    int lids_covered;  /* eye points render_lids.c moved: upper lids a lowered brow pushed
+                        * down, lower lids and eye corners a raised cheek pushed up */
 } EfSynthRenderStats;
 
 /* Renders the face with its points moved to target into out (same size and channels as the

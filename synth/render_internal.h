@@ -1,5 +1,5 @@
 /* Internal to synth/: the renderer's mesh, its mouth interior and its appearance layer
- * (synth/render.c, render_mesh.c, render_mouth.c, appearance.c); not public API. */
+ * (synth/render.c, render_mesh.c, render_mouth.c, render_eyes.c, appearance.c); not public API. */
 #ifndef EF_SYNTH_RENDER_INTERNAL_H
 #define EF_SYNTH_RENDER_INTERNAL_H
 
@@ -56,14 +56,21 @@ double ef_rmesh_tri_area2(const double *xy, const int *t);
  * points toward src. Fills the lip / fold fields of st. */
 void ef_rmesh_clamp(const EfRFrame *f, const double *src, double *dst, const int *tris, int n_tris, EfSynthRenderStats *st);
 
+/* Is (px, py) inside the polygon poly of n points (even-odd rule)? */
+int ef_rmesh_in_poly(const double *poly, int n, double px, double py);
+/* The closed contour of the n points first.. of xy (in order) smoothed by Catmull-Rom
+ * subdivision, sub points per edge, tangents scaled by tension (0.5 = Catmull-Rom; less
+ * overshoots less at sharp corners): out gets n * sub points. */
+void ef_rmesh_smooth_contour(const double *xy, int first, int n, int sub, double tension, double *out);
+
 /* Paints the mouth opening of dst into out (a dark cavity, the teeth, gum and tongue). Returns
  * the number of pixels touched (0 when the lips did not part beyond the neutral's). */
 int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out);
 
-/* The eyes of dst painted over the warped out: inside each drawn eye opening the eyeball of
- * the neutral image, which does not move with the lids (the neutral's pixels where it showed
- * them, its sclera's colour where the lids opened past the neutral's). Nothing when the lids
- * did not move. Returns the pixels touched. */
+/* The eyes of dst painted over the warped out (render_eyes.c): inside each drawn eye opening
+ * the eyeball of the neutral image, which does not move with the lids (the neutral's pixels
+ * where it showed them, its iris and sclera where the lids opened past the neutral's). Nothing
+ * when the lids did not move. Returns the pixels touched. */
 int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neutral, EfImage *out);
 
 /* Whether the inner lips of xy cross (a closed mouth) and the inner-lip polygon's area. */
@@ -80,8 +87,11 @@ void ef_rlips_shape(const EfShape *neutral, const EfFapu *fu, const double fap12
 /* The upper lids of dst (mesh points, before the clamps) under the brows of dst: where the
  * brow's descent and the lid's rise would squeeze the skin between them below 0.7 of its
  * neutral height, the lid gives back as much of its rise (AU 4's lowered brow covering AU 5's
- * raised lid; never below where dst put it; render_lids.c). src: the neutral mesh, f its
- * frame. Returns how many of the 4 upper-lid points moved. */
+ * raised lid; never below where dst put it); under raised lip corners the eye's corners and
+ * lower lid give back a drop the FAPs ask for and the lower lid sits higher between the
+ * corners than in the neutral by 0.07 of the lip corners' rise (AU 6's raised cheek pushing
+ * the lower lid up; render_lids.c). src: the neutral mesh, f its frame. Returns how many of
+ * the 12 lid and corner points moved. */
 int ef_rlids_cover(const EfRFrame *f, const double *src, double *dst);
 
 /* ---------------------------------------------------------------- appearance (appearance.c) */

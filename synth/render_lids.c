@@ -54,6 +54,83 @@ static double brow_at(const EfRFrame *f, const double *src, const double *xy, in
     return 0.5 * (tt[0] + tt[4]);
 }
 
+/* The lower lid under a raised cheek (AU 6 with AU 12; docs/rendering.md "Happy's eyes").
+ *
+ * FACS AU 6 raises the cheek and pushes the skin around the eye up: the lower lid rises and
+ * the eye narrows from below. The 12 FAPs have no cheek and no eye corner: fapgen measures the
+ * lids (FAPs 19, 21) against the head frame its stable points give, and a smile moves that
+ * frame (single_face's smile: the whole eye about 2 px lower in the aligned frame, so its FAP
+ * 21 is -202, "down"); the learned map then lowers the whole eye, corners and lower lid, by 1-3
+ * px over the eyeball, which the renderer holds with the skull (render_eyes.c): a band of
+ * sclera showed under the iris and the eyes looked rolled up. Under lip corners that rise by c
+ * (eye distances, up the face, from the neutral), for each eye and the lip corner below it
+ * (36-41 with 48, 42-47 with 54):
+ * - the eye's corners (36 39, 42 45) give back a drop in proportion min(1, c / k_cheek_full);
+ * - each lower-lid point (40 41, 46 47) sits higher under the line through its eye's drawn
+ *   corners than in the neutral by at least k_cheek_lift c, and gives back a drop against them
+ *   in the same proportion. Measured against the eye's corners the lower lid rises with the lip
+ *   corners in real smiles: by 0.075 of their rise (the slope over the 102 London
+ *   neutral/smiling pairs, manual neutral vs dlib smiling points, both eyes) and by 0.06 on
+ *   single_face's smile (0.8 px for 13.5 px, dlib's points on frames 1 and 50).
+ * Continuous (no corner rise: nothing changes); points only move up. Lip corners that stay or
+ * fall (surprise, fear, sadness, disgust, anger) change nothing. */
+static const double k_cheek_lift = 0.07; /* the lid's rise per unit of the lip corner's rise */
+static const double k_cheek_full = 0.02; /* lip-corner rise (eye distances) that cancels a drop */
+
+/* height t (down the face) of point p of xy under the line through the eye corners a, b of xy,
+ * read at p's place along the eye in the neutral src */
+static double under_corners(const EfRFrame *f, const double *src, const double *xy, int p, int a, int b)
+{
+    double sp, sa, sb, tp, ta, tb, unused;
+    st_of(f, src, p, &sp, &unused);
+    st_of(f, src, a, &sa, &unused);
+    st_of(f, src, b, &sb, &unused);
+    st_of(f, xy, p, &unused, &tp);
+    st_of(f, xy, a, &unused, &ta);
+    st_of(f, xy, b, &unused, &tb);
+    const double w = fabs(sb - sa) > 1e-9 ? (sp - sa) / (sb - sa) : 0.5;
+    return tp - (ta + (tb - ta) * w);
+}
+
+/* moves point p of dst up the face by up eye distances when up > 0; returns whether it moved */
+static int lift(const EfRFrame *f, double *dst, int p, double up)
+{
+    if (!(up > 1e-9)) return 0;
+    dst[2 * p] -= up * f->iod * f->vx;
+    dst[2 * p + 1] -= up * f->iod * f->vy;
+    return 1;
+}
+
+static int eyes_under_cheeks(const EfRFrame *f, const double *src, double *dst)
+{
+    /* each eye's first point and the lip corner below it */
+    static const int k_eye[2][2] = {{36, 48}, {42, 54}};
+    int lifted = 0;
+    for (int e = 0; e < 2; e++) {
+        const int first = k_eye[e][0], a = first, b = first + 3;
+        double s, ct0, ct1;
+        st_of(f, src, k_eye[e][1], &s, &ct0);
+        st_of(f, dst, k_eye[e][1], &s, &ct1);
+        const double rise = ct0 - ct1; /* the lip corner's rise, up the face */
+        if (!(rise > 0)) continue;
+        const double g = fmin(1.0, rise / k_cheek_full);
+        for (int k = 0; k < 2; k++) { /* the corners: a drop given back */
+            const int p = k ? b : a;
+            double t0, t1;
+            st_of(f, src, p, &s, &t0);
+            st_of(f, dst, p, &s, &t1);
+            lifted += lift(f, dst, p, g * (t1 - t0));
+        }
+        for (int k = 0; k < 2; k++) { /* the lower lid (first + 4, first + 5) between them */
+            const int p = first + 4 + k;
+            const double h0 = under_corners(f, src, src, p, a, b), h1 = under_corners(f, src, dst, p, a, b);
+            const double ceiling = h0 - k_cheek_lift * rise + (1 - g) * fmax(0.0, h1 - h0);
+            lifted += lift(f, dst, p, h1 - ceiling);
+        }
+    }
+    return lifted;
+}
+
 int ef_rlids_cover(const EfRFrame *f, const double *src, double *dst)
 {
     /* the upper-lid points and the first point of the brow above each */
@@ -74,5 +151,5 @@ int ef_rlids_cover(const EfRFrame *f, const double *src, double *dst)
         dst[2 * p + 1] += back * f->iod * f->vy;
         covered++;
     }
-    return covered;
+    return covered + eyes_under_cheeks(f, src, dst);
 }

@@ -7,8 +7,7 @@
 
 #include "synth/render_internal.h"
 
-/* Is (px, py) inside the polygon poly of n points (even-odd rule)? */
-static int in_poly(const double *poly, int n, double px, double py)
+int ef_rmesh_in_poly(const double *poly, int n, double px, double py)
 {
     int inside = 0;
     for (int i = 0, j = n - 1; i < n; j = i++) {
@@ -18,10 +17,7 @@ static int in_poly(const double *poly, int n, double px, double py)
     return inside;
 }
 
-/* The closed contour of the n points first.. of xy (in order) smoothed by Catmull-Rom
- * subdivision, sub points per edge, tangents scaled by tension (0.5 = Catmull-Rom; less
- * overshoots less at sharp corners): out gets n * sub points. */
-static void smooth_contour(const double *xy, int first, int n, int sub, double tension, double *out)
+void ef_rmesh_smooth_contour(const double *xy, int first, int n, int sub, double tension, double *out)
 {
     for (int k = 0; k < n; k++) {
         const int i0 = first + (k + n - 1) % n, i1 = first + k, i2 = first + (k + 1) % n, i3 = first + (k + 2) % n;
@@ -142,7 +138,7 @@ static void lip_colour(const double *dst, const EfImage *out, double gum[3])
     int n = 0;
     for (int y = (int)fmax(0, floor(y0)); y <= (int)fmin(out->height - 1, ceil(y1)); y++)
         for (int x = (int)fmax(0, floor(x0)); x <= (int)fmin(out->width - 1, ceil(x1)); x++) {
-            if (!in_poly(poly, 12, x, y)) continue;
+            if (!ef_rmesh_in_poly(poly, 12, x, y)) continue;
             const uint8_t *p = px + ((size_t)y * out->width + x) * ch;
             for (int c = 0; c < 3; c++) sum[c] += p[ch == 3 ? c : 0];
             n++;
@@ -171,7 +167,7 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out)
     const double open0 = (src[2 * 66] - src[2 * 62]) * dx + (src[2 * 66 + 1] - src[2 * 62 + 1]) * dy;
     if (!(open - fmax(0.0, open0) > 0.75)) return 0; /* not opened beyond the neutral by a pixel */
     double poly[2 * MOUTH_N], straight[2 * 8];
-    smooth_contour(dst, EF_MOUTH_INNER_BEGIN, 8, MOUTH_SUB, 0.35, poly);
+    ef_rmesh_smooth_contour(dst, EF_MOUTH_INNER_BEGIN, 8, MOUTH_SUB, 0.35, poly);
     memcpy(straight, dst + 2 * EF_MOUTH_INNER_BEGIN, sizeof straight);
     double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
     for (int i = 0; i < MOUTH_N; i++) {
@@ -214,7 +210,7 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out)
             for (int sy = 0; sy < 4; sy++)
                 for (int sx = 0; sx < 4; sx++) {
                     const double qx = x + (sx - 1.5) / 4, qy = y + (sy - 1.5) / 4;
-                    if (!(in_poly(poly, MOUTH_N, qx, qy) || in_poly(straight, 8, qx, qy))) continue;
+                    if (!(ef_rmesh_in_poly(poly, MOUTH_N, qx, qy) || ef_rmesh_in_poly(straight, 8, qx, qy))) continue;
                     hits++;
                     double c3[3];
                     mouth_colour(&g, qx, qy, c3);
@@ -232,168 +228,5 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out)
             }
             touched++;
         }
-    return touched;
-}
-
-/* ---------------------------------------------------------------- the eyes */
-
-/* The eye opening of xy (points first..first+5 of an eye, the contour 36-41 or 42-47) as a
- * polygon smoothed by Catmull-Rom subdivision (4 points per contour edge): out gets 24 points. */
-static void eye_polygon(const double *xy, int first, double *out) { smooth_contour(xy, first, 6, 4, 0.5, out); }
-
-static int in_poly24(const double *poly, double x, double y) { return in_poly(poly, 24, x, y); }
-
-int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neutral, EfImage *out)
-{
-    const uint8_t *nb = ef_image_u8(neutral);
-    uint8_t *ob = ef_image_u8(out);
-    const int ch = out->channels, W = out->width, H = out->height;
-    int touched = 0;
-    for (int e = 0; e < 2; e++) {
-        const int first = e ? 42 : 36;
-        double moved = 0;
-        for (int i = first; i < first + 6; i++) moved = fmax(moved, hypot(dst[2 * i] - src[2 * i], dst[2 * i + 1] - src[2 * i + 1]));
-        if (moved < 0.25) continue; /* the lids did not move: the warp drew the neutral eye */
-        double p0[48], p1[48];
-        eye_polygon(src, first, p0);
-        eye_polygon(dst, first, p1);
-        {   /* the opening drawn 0.8 px inside the lids' edges: the lash lines stay */
-            double cx = 0, cy = 0;
-            for (int k = 0; k < 24; k++) cx += p1[2 * k] / 24, cy += p1[2 * k + 1] / 24;
-            for (int k = 0; k < 24; k++) {
-                const double dx = p1[2 * k] - cx, dy = p1[2 * k + 1] - cy, d = hypot(dx, dy);
-                if (d > 1.6) p1[2 * k] = cx + dx * (d - 0.8) / d, p1[2 * k + 1] = cy + dy * (d - 0.8) / d;
-            }
-        }
-        double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-        for (int k = 0; k < 24; k++) {
-            x0 = fmin(x0, fmin(p0[2 * k], p1[2 * k])), x1 = fmax(x1, fmax(p0[2 * k], p1[2 * k]));
-            y0 = fmin(y0, fmin(p0[2 * k + 1], p1[2 * k + 1])), y1 = fmax(y1, fmax(p0[2 * k + 1], p1[2 * k + 1]));
-        }
-        const int ix0 = (int)fmax(0, floor(x0)), ix1 = (int)fmin(W - 1, ceil(x1));
-        const int iy0 = (int)fmax(0, floor(y0)), iy1 = (int)fmin(H - 1, ceil(y1));
-        /* the sclera's colour: the mean of the brightest quarter of the neutral eye's pixels */
-        double lum[4096], sum[3] = {0};
-        int n = 0;
-        for (int y = iy0; y <= iy1; y++)
-            for (int x = ix0; x <= ix1 && n < 4096; x++)
-                if (in_poly24(p0, x, y)) {
-                    const uint8_t *p = nb + ((size_t)y * W + x) * ch;
-                    lum[n++] = ch == 3 ? 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2] : p[0];
-                }
-        if (n < 4) continue;
-        double thr = 0;
-        {   /* the 75th percentile by partial selection sort on a copy (n is small) */
-            double tmp[4096];
-            memcpy(tmp, lum, sizeof(double) * n);
-            const int want = (3 * n) / 4;
-            for (int i = 0; i <= want; i++)
-                for (int j = i + 1; j < n; j++)
-                    if (tmp[j] < tmp[i]) { const double t = tmp[i]; tmp[i] = tmp[j]; tmp[j] = t; }
-            thr = tmp[want];
-        }
-        int ns = 0;
-        for (int y = iy0; y <= iy1; y++)
-            for (int x = ix0; x <= ix1; x++)
-                if (in_poly24(p0, x, y)) {
-                    const uint8_t *p = nb + ((size_t)y * W + x) * ch;
-                    const double l = ch == 3 ? 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2] : p[0];
-                    if (l >= thr) {
-                        for (int c = 0; c < ch; c++) sum[c] += p[c];
-                        ns++;
-                    }
-                }
-        if (!ns) continue;
-        /* The iris, a disc on the eyeball the neutral lids cut: its centre across the eye the
-         * mean column of the darkest 35 % of the neutral eye's pixels, its radius 0.195 of the
-         * eye's width (an iris of 11.7 mm in a 30 mm fissure: the darkest row's width also
-         * counts the lashes' shadow, and overestimated it by up to half), its centre down the
-         * eye one radius above their lowest pixel near that column (the lower lid touches it). Where
-         * the lids open past the neutral's inside that disc they show iris, not sclera: an
-         * upper lid raised by AU 5 first shows the iris' top, then the white above it. */
-        double ir_x = 0, ir_y = 0, ir_r = 0, ir_c[3] = {0, 0, 0};
-        {
-            double tmp[4096];
-            memcpy(tmp, lum, sizeof(double) * n);
-            const int want = (35 * n) / 100;
-            for (int i = 0; i <= want; i++)
-                for (int j = i + 1; j < n; j++)
-                    if (tmp[j] < tmp[i]) { const double t = tmp[i]; tmp[i] = tmp[j]; tmp[j] = t; }
-            const double thr_d = tmp[want];
-            int nd = 0;
-            for (int y = iy0; y <= iy1; y++)
-                for (int x = ix0; x <= ix1; x++)
-                    if (in_poly24(p0, x, y)) {
-                        const uint8_t *p = nb + ((size_t)y * W + x) * ch;
-                        const double l = ch == 3 ? 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2] : p[0];
-                        if (l <= thr_d) {
-                            ir_x += x, nd++;
-                            for (int c = 0; c < ch; c++) ir_c[c] += p[c];
-                        }
-                    }
-            const double eye_w = hypot(src[2 * (first + 3)] - src[2 * first], src[2 * (first + 3) + 1] - src[2 * first + 1]);
-            if (nd >= 4) {
-                ir_x /= nd;
-                for (int c = 0; c < ch; c++) ir_c[c] /= nd;
-                ir_r = 0.195 * eye_w;
-                double ybot = -1;
-                for (int y = iy0; y <= iy1; y++)
-                    for (int x = (int)floor(ir_x - 0.3 * ir_r); x <= (int)ceil(ir_x + 0.3 * ir_r); x++)
-                        if (x >= ix0 && x <= ix1 && in_poly24(p0, x, y)) {
-                            const uint8_t *p = nb + ((size_t)y * W + x) * ch;
-                            const double l = ch == 3 ? 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2] : p[0];
-                            if (l <= thr_d) ybot = fmax(ybot, y);
-                        }
-                if (ybot < 0) ir_r = 0;
-                ir_y = ybot - ir_r + 0.5;
-            }
-        }
-        /* the drawn opening's height (upper to lower lid, across the middle), for the lid's shadow */
-        const double open_h = fmax(1.0, hypot(0.5 * (p1[2 * 6] + p1[2 * 8]) - 0.5 * (p1[2 * 18] + p1[2 * 20]),
-                                              0.5 * (p1[2 * 6 + 1] + p1[2 * 8 + 1]) - 0.5 * (p1[2 * 18 + 1] + p1[2 * 20 + 1])));
-        /* inside the drawn opening: the eyeball, which does not move with the lids (the
-         * neutral's own pixels where it showed them, iris or sclera where the lids opened past
-         * the neutral's), anti-aliased by 4x4 supersampling of the drawn opening */
-        for (int y = iy0; y <= iy1; y++)
-            for (int x = ix0; x <= ix1; x++) {
-                int hits = 0;
-                for (int sy = 0; sy < 4; sy++)
-                    for (int sx = 0; sx < 4; sx++) hits += in_poly24(p1, x + (sx - 1.5) / 4, y + (sy - 1.5) / 4);
-                if (!hits) continue;
-                const double cov = hits / 16.0;
-                uint8_t *o = ob + ((size_t)y * W + x) * ch;
-                const uint8_t *q = nb + ((size_t)y * W + x) * ch;
-                const int seen = in_poly24(p0, x, y);
-                /* revealed eyeball: in the upper lid's shadow below its drawn edge (the upper
-                 * lid's polyline is the first 12 points, 36 -> 39), over a fifth of the
-                 * opening's height (at least 2 px) */
-                double shade = 0.86, col[3];
-                if (!seen) {
-                    double ytop = y;
-                    for (int k = 0; k < 12; k++) {
-                        const double ax = p1[2 * k], bx = p1[2 * k + 2];
-                        if ((x - ax) * (x - bx) <= 0 && fabs(bx - ax) > 1e-9) {
-                            ytop = p1[2 * k + 1] + (p1[2 * k + 3] - p1[2 * k + 1]) * (x - ax) / (bx - ax);
-                            break;
-                        }
-                    }
-                    const double lid = fmin(1.0, fmax(0.0, (y - ytop) / fmax(2.0, 0.2 * open_h)));
-                    shade = 0.64 + 0.22 * lid;
-                    const double di = hypot(x - ir_x, y - ir_y) / fmax(1e-9, ir_r);
-                    if (ir_r > 0 && di < 1.0) {
-                        /* the iris, its rim (the limbus) darker, in the lid's shadow too */
-                        const double limb = 0.78 + 0.22 * (1 - pow(di, 4));
-                        for (int c = 0; c < ch; c++) col[c] = ir_c[c] * limb * (shade / 0.86);
-                    } else {
-                        for (int c = 0; c < ch; c++) col[c] = shade * sum[c] / ns;
-                    }
-                }
-                for (int c = 0; c < ch; c++) {
-                    const double v = seen ? q[c] : col[c];
-                    o[c] = (uint8_t)lround(o[c] * (1 - cov) + v * cov);
-                }
-                touched++;
-            }
-    }
     return touched;
 }

@@ -1,0 +1,244 @@
+/* The renderer's eyes on real London faces (synth/render_eyes.c, render_lids.c; docs/rendering.md
+ * "Happy's eyes"):
+ * - at happy's synthesized apex the lower lid still covers the bottom of the eye: the strip
+ *   under the iris looks as it does on the neutral (lid, not a band of sclera: the old render,
+ *   eyeball held still while the map lowered the whole eye, showed one: rolled-up eyes);
+ * - under raised lip corners the eye's corners do not drop and the lower lid rises between
+ *   them (AU 6), by the share of the lip corners' rise measured on real smiles; lip corners
+ *   that do not rise leave the eyes where the FAPs put them, and zero FAPs give the neutral
+ *   byte for byte. */
+#include "tests/render_util.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+/* happy's apex as `emofap synth` gives it from the simulated corpus' model (scripts/
+ * judge_emotions.sh, happy.apex.fap): FAPs 3 19 21 31 33 35 37 51 52 53 59 61 */
+static const double k_happy[12] = {227, 343, -205, -29, -64, -42, -30, -230, -357, 250, 330, 61};
+/* surprise's (lip corners down) */
+static const double k_surprise[12] = {871, -422, -183.5, 111.3, 196, 169.4, -28, -102.1, -1304, 25.3, -540, 8};
+
+/* London faces: the first light ones and the darkest of the evaluation set (061, 082, where
+ * the band was starkest) */
+static const int k_faces[] = {1, 3, 6, 61, 82, 91};
+
+static double luma(const EfImage *img, int x, int y)
+{
+    const uint8_t *p = ef_image_u8(img) + ((size_t)y * img->width + x) * 3;
+    return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+}
+
+/* The six points first.. of an eye of s as a polygon (no smoothing: the test's own outline). */
+static void eye_poly(const EfShape *s, int first, double *poly)
+{
+    for (int k = 0; k < 6; k++) poly[2 * k] = s->x[first + k], poly[2 * k + 1] = s->y[first + k];
+}
+
+static int inside(const double *poly, int n, double px, double py)
+{
+    int in = 0;
+    for (int i = 0, j = n - 1; i < n; j = i++) {
+        const double xi = poly[2 * i], yi = poly[2 * i + 1], xj = poly[2 * j], yj = poly[2 * j + 1];
+        if ((yi > py) != (yj > py) && px < (xj - xi) * (py - yi) / (yj - yi) + xi) in = !in;
+    }
+    return in;
+}
+
+/* The iris' column on the eye first.. of img inside outline, by the test's own rule: the mean
+ * x of the darkest 30 % of the pixels inside the outline. */
+static double iris_column(const EfImage *img, const EfShape *outline, int first)
+{
+    double poly[12], x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    eye_poly(outline, first, poly);
+    for (int k = 0; k < 6; k++)
+        x0 = fmin(x0, poly[2 * k]), x1 = fmax(x1, poly[2 * k]), y0 = fmin(y0, poly[2 * k + 1]), y1 = fmax(y1, poly[2 * k + 1]);
+    double l[4096];
+    int n = 0;
+    for (int y = (int)floor(y0); y <= (int)ceil(y1); y++)
+        for (int x = (int)floor(x0); x <= (int)ceil(x1) && n < 4096; x++)
+            if (inside(poly, 6, x, y)) l[n++] = luma(img, x, y);
+    assert_true(n > 20);
+    for (int i = 0; i <= 3 * n / 10; i++) /* the 30th percentile */
+        for (int j = i + 1; j < n; j++)
+            if (l[j] < l[i]) { const double t = l[i]; l[i] = l[j]; l[j] = t; }
+    const double thr = l[3 * n / 10];
+    double sx = 0;
+    int nd = 0;
+    for (int y = (int)floor(y0); y <= (int)ceil(y1); y++)
+        for (int x = (int)floor(x0); x <= (int)ceil(x1); x++)
+            if (inside(poly, 6, x, y) && luma(img, x, y) <= thr) sx += x, nd++;
+    return sx / nd;
+}
+
+/* mean RGB of img over columns col +- 2 and rows y0 .. y0 + 2 */
+static void strip_colour(const EfImage *img, double col, int y0, double rgb[3])
+{
+    rgb[0] = rgb[1] = rgb[2] = 0;
+    int n = 0;
+    for (int y = y0; y <= y0 + 2; y++)
+        for (int x = (int)lround(col) - 2; x <= (int)lround(col) + 2; x++) {
+            const uint8_t *p = ef_image_u8(img) + ((size_t)y * img->width + x) * 3;
+            for (int c = 0; c < 3; c++) rgb[c] += p[c];
+            n++;
+        }
+    for (int c = 0; c < 3; c++) rgb[c] /= n;
+}
+
+/* Happy's apex through the learned map on each face: per eye, the 5 x 3 pixels just below the
+ * neutral lower lid's edge under the iris (the test's own iris finder on the neutral; the
+ * eyeball does not move) keep nearly the neutral's colour there (the lid): the mean RGB
+ * distance from it is under 0.45 of the neutral sclera's distance from it on every eye and
+ * under 0.2 of it on average (measured 0.02-0.39, mean 0.11; the old render's band of sclera
+ * there: 0.17-0.58, mean 0.42). Zero FAPs: the neutral byte for byte. */
+EF_TEST(test_smile_shows_no_sclera_under_the_iris)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *map = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
+    int tested = 0, n_eyes = 0;
+    double ratio_sum = 0;
+    for (size_t fi = 0; fi < sizeof k_faces / sizeof k_faces[0]; fi++) {
+        EfShape pts;
+        EfImage *img = NULL;
+        EfSynthRenderer *r = london_renderer(data, k_faces[fi], &img, &pts);
+        if (!r) continue;
+        EfImage *out = ef_image_clone(img);
+        const double zero[12] = {0};
+        assert_int_equal(ef_synth_renderer_fap(r, map, zero, out, NULL), 0);
+        assert_memory_equal(ef_image_u8(out), ef_image_u8(img), (size_t)img->width * img->height * 3);
+        assert_int_equal(ef_synth_renderer_fap(r, map, k_happy, out, NULL), 0);
+        for (int e = 0; e < 2; e++) {
+            const int first = e ? 42 : 36;
+            const double c0 = iris_column(img, &pts, first);
+            double n_strip[3], r_strip[3], sclera[3] = {0, 0, 0};
+            /* the neutral lower lid's edge at the iris' column: the polyline first+3 .. first+5, first */
+            const int chain[4] = {first + 3, first + 4, first + 5, first};
+            double lid_y = -1;
+            for (int k = 0; k < 3; k++) {
+                const double ax = pts.x[chain[k]], bx = pts.x[chain[k + 1]];
+                if ((c0 - ax) * (c0 - bx) <= 0 && fabs(bx - ax) > 1e-9)
+                    lid_y = pts.y[chain[k]] + (pts.y[chain[k + 1]] - pts.y[chain[k]]) * (c0 - ax) / (bx - ax);
+            }
+            assert_true(lid_y > 0);
+            strip_colour(img, c0, (int)floor(lid_y) + 1, n_strip);
+            strip_colour(out, c0, (int)floor(lid_y) + 1, r_strip);
+            {   /* the neutral sclera: the brightest fifth inside the outline */
+                double poly[12];
+                eye_poly(&pts, first, poly);
+                double l[4096];
+                int n = 0;
+                for (int y = (int)pts.y[first + 1] - 2; y <= (int)pts.y[first + 4] + 2; y++)
+                    for (int x = (int)pts.x[first]; x <= (int)pts.x[first + 3] && n < 4096; x++)
+                        if (inside(poly, 6, x, y)) l[n++] = luma(img, x, y);
+                for (int i = 0; i <= 4 * n / 5; i++)
+                    for (int j = i + 1; j < n; j++)
+                        if (l[j] < l[i]) { const double t = l[i]; l[i] = l[j]; l[j] = t; }
+                const double thr = l[4 * n / 5];
+                int ns = 0;
+                for (int y = (int)pts.y[first + 1] - 2; y <= (int)pts.y[first + 4] + 2; y++)
+                    for (int x = (int)pts.x[first]; x <= (int)pts.x[first + 3]; x++)
+                        if (inside(poly, 6, x, y) && luma(img, x, y) >= thr) {
+                            const uint8_t *p = ef_image_u8(img) + ((size_t)y * img->width + x) * 3;
+                            for (int c = 0; c < 3; c++) sclera[c] += p[c];
+                            ns++;
+                        }
+                for (int c = 0; c < 3; c++) sclera[c] /= ns;
+            }
+            const double d = hypot(hypot(r_strip[0] - n_strip[0], r_strip[1] - n_strip[1]), r_strip[2] - n_strip[2]);
+            const double ds = hypot(hypot(sclera[0] - n_strip[0], sclera[1] - n_strip[1]), sclera[2] - n_strip[2]);
+            fprintf(stderr,
+                    "London %03d eye %d: lower lid at %.1f; under it neutral (%.0f %.0f %.0f), render (%.0f %.0f %.0f), "
+                    "sclera (%.0f %.0f %.0f): distance %.1f (sclera's %.1f)\n",
+                    k_faces[fi], e, lid_y, n_strip[0], n_strip[1], n_strip[2], r_strip[0], r_strip[1], r_strip[2], sclera[0],
+                    sclera[1], sclera[2], d, ds);
+            assert_true(d < 0.45 * ds);
+            ratio_sum += d / ds, n_eyes++;
+        }
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+        tested++;
+    }
+    fprintf(stderr, "mean distance / the sclera's: %.3f over %d eyes\n", ratio_sum / n_eyes, n_eyes);
+    assert_true(ratio_sum / n_eyes < 0.2);
+    assert_true(tested >= 5);
+    ef_fapmap_free(map);
+}
+
+/* the height (eye distances, down the face) of point p of s under the line through the eye
+ * corners a, b of s, at p's place along the eye on the neutral n */
+static double under_corners(const EfShape *n, const EfShape *s, const EfFapu *fu, int p, int a, int b)
+{
+    const double ux = fu->ux, uy = fu->uy, vx = -uy, vy = ux; /* along the eyes; down the face */
+    const double sp = n->x[p] * ux + n->y[p] * uy, sa = n->x[a] * ux + n->y[a] * uy, sb = n->x[b] * ux + n->y[b] * uy;
+    const double w = (sp - sa) / (sb - sa);
+    const double tp = s->x[p] * vx + s->y[p] * vy, ta = s->x[a] * vx + s->y[a] * vy, tb = s->x[b] * vx + s->y[b] * vy;
+    return (tp - (ta + (tb - ta) * w)) / (1024 * fu->unit[EF_FAPU_ES]);
+}
+
+/* Happy's apex, through either map: the eye's corners are drawn no lower than on the neutral
+ * (the learned map lowers them), each lower-lid point's height under its eye's drawn corners
+ * is at least 0.06 of the lip corner's rise less than on the neutral (0.07 asked; the London
+ * smiles' slope is 0.075), and no eye point is drawn lower than the FAPs put it; surprise (lip
+ * corners down) draws every eye point where the FAPs put it. */
+EF_TEST(test_raised_cheek_lifts_the_lower_lid)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *learned = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &learned), 0);
+    static const int k_low[4][4] = {{40, 36, 39, 48}, {41, 36, 39, 48}, {46, 42, 45, 54}, {47, 42, 45, 54}};
+    int tested = 0, lifted = 0;
+    for (size_t fi = 0; fi < sizeof k_faces / sizeof k_faces[0]; fi++) {
+        EfShape pts;
+        EfImage *img = NULL;
+        EfSynthRenderer *r = london_renderer(data, k_faces[fi], &img, &pts);
+        if (!r) continue;
+        EfFapu fu;
+        assert_int_equal(ef_fapgen_fapu(&pts, &fu), 0);
+        EfImage *out = ef_image_clone(img);
+        for (int m = 0; m < 2; m++) {
+            const EfFapMap *map = m ? learned : NULL;
+            EfShape target;
+            assert_int_equal(ef_synth_renderer_fap(r, map, k_happy, out, &target), 0);
+            const EfShape *drawn = ef_synth_renderer_drawn_shape(r);
+            for (int k = 0; k < 4; k++) {
+                const int p = k_low[k][0], a = k_low[k][1], b = k_low[k][2], c = k_low[k][3];
+                const double rise = ((pts.x[c] - target.x[c]) * -fu.uy + (pts.y[c] - target.y[c]) * fu.ux) / (1024 * fu.unit[EF_FAPU_ES]);
+                const double h0 = under_corners(&pts, &pts, &fu, p, a, b), ht = under_corners(&pts, &target, &fu, p, a, b);
+                const double h1 = under_corners(&pts, drawn, &fu, p, a, b);
+                if (k == 0)
+                    fprintf(stderr, "London %03d %s map: lip corner rise %.3f, lower lid %d under the corners %.4f -> %.4f (FAPs %.4f)\n",
+                            k_faces[fi], m ? "learned" : "direct", rise, p, h0, h1, ht);
+                assert_true(rise > 0.02);
+                assert_true(h1 <= h0 - 0.06 * rise + 1e-9);
+                lifted += h1 < ht - 1e-6;
+            }
+            for (int p = 36; p < 48; p++) { /* corners no lower than the neutral; nothing lower than the FAPs */
+                const double down = (drawn->x[p] - pts.x[p]) * -fu.uy + (drawn->y[p] - pts.y[p]) * fu.ux;
+                const double below_target = (drawn->x[p] - target.x[p]) * -fu.uy + (drawn->y[p] - target.y[p]) * fu.ux;
+                if (p == 36 || p == 39 || p == 42 || p == 45) assert_true(down < 1e-9);
+                assert_true(below_target < 1e-9);
+            }
+            assert_int_equal(ef_synth_renderer_fap(r, map, k_surprise, out, &target), 0);
+            drawn = ef_synth_renderer_drawn_shape(r);
+            for (int p = 36; p < 48; p++)
+                assert_true(fabs(drawn->x[p] - target.x[p]) < 1e-9 && fabs(drawn->y[p] - target.y[p]) < 1e-9);
+        }
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+        tested++;
+    }
+    assert_true(tested >= 5);
+    assert_true(lifted > 0); /* the rule acts (the maps alone drop the lid) */
+    ef_fapmap_free(learned);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_smile_shows_no_sclera_under_the_iris),
+        cmocka_unit_test(test_raised_cheek_lifts_the_lower_lid),
+    };
+    return EF_TEST_RUN(tests, NULL, NULL);
+}
