@@ -30,6 +30,25 @@ static double rank_value(const double *v, int n, int want)
     return tmp[want];
 }
 
+/* Over the pixels of img inside the 24-point polygon poly (and the box x0 x1 y0 y1) whose luma
+ * is within [lo, hi]: adds their x to *sx and their colour to sum; returns their number. */
+static int eye_sum(const EfImage *img, const double *poly, const int box[4], double lo, double hi, double *sx, double sum[3])
+{
+    const uint8_t *px = ef_image_u8(img);
+    const int ch = img->channels;
+    int n = 0;
+    for (int y = box[2]; y <= box[3]; y++)
+        for (int x = box[0]; x <= box[1]; x++)
+            if (in_poly24(poly, x, y)) {
+                const uint8_t *p = px + ((size_t)y * img->width + x) * ch;
+                const double l = luma_of(p, ch);
+                if (l < lo || l > hi) continue;
+                *sx += x, n++;
+                for (int c = 0; c < ch; c++) sum[c] += p[c];
+            }
+    return n;
+}
+
 int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neutral, EfImage *out)
 {
     const uint8_t *nb = ef_image_u8(neutral);
@@ -74,16 +93,9 @@ int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neu
                 if (in_poly24(p0, x, y)) lum[n++] = luma_of(nb + ((size_t)y * W + x) * ch, ch);
         if (n < 4) continue;
         const double thr = rank_value(lum, n, (3 * n) / 4);
-        int ns = 0;
-        for (int y = ny0; y <= ny1; y++)
-            for (int x = nx0; x <= nx1; x++)
-                if (in_poly24(p0, x, y)) {
-                    const uint8_t *p = nb + ((size_t)y * W + x) * ch;
-                    if (luma_of(p, ch) >= thr) {
-                        for (int c = 0; c < ch; c++) sum[c] += p[c];
-                        ns++;
-                    }
-                }
+        const int box[4] = {nx0, nx1, ny0, ny1};
+        double unused;
+        const int ns = eye_sum(neutral, p0, box, thr, 1e300, &unused, sum);
         if (!ns) continue;
         /* The iris, a disc on the eyeball the neutral lids cut: its centre across the eye the
          * mean column of the darkest 35 % of the neutral eye's pixels, its radius 0.195 of the
@@ -95,16 +107,7 @@ int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neu
         double ir_x = 0, ir_y = 0, ir_r = 0, ir_c[3] = {0, 0, 0};
         {
             const double thr_d = rank_value(lum, n, (35 * n) / 100);
-            int nd = 0;
-            for (int y = ny0; y <= ny1; y++)
-                for (int x = nx0; x <= nx1; x++)
-                    if (in_poly24(p0, x, y)) {
-                        const uint8_t *p = nb + ((size_t)y * W + x) * ch;
-                        if (luma_of(p, ch) <= thr_d) {
-                            ir_x += x, nd++;
-                            for (int c = 0; c < ch; c++) ir_c[c] += p[c];
-                        }
-                    }
+            const int nd = eye_sum(neutral, p0, box, -1, thr_d, &ir_x, ir_c);
             const double eye_w = hypot(src[2 * (first + 3)] - src[2 * first], src[2 * (first + 3) + 1] - src[2 * first + 1]);
             if (nd >= 4) {
                 ir_x /= nd;
