@@ -1,5 +1,6 @@
-/* The upper lids under a lowered brow (synth/render_internal.h, docs/rendering.md "The upper
- * lid under a lowered brow").
+/* The upper lids under a lowered brow and the lower lids under a raised cheek
+ * (synth/render_internal.h, docs/rendering.md "The upper lid under a lowered brow" and
+ * "Happy's eyes: the lower lid under a raised cheek").
  *
  * The 12 FAPs move the upper lid (FAP 19) and the brows (31, 33, 35) independently, and the
  * warp then squeezes the skin between them: anger's FAPs (AU 4 + 5 + 7: the brows lowered by
@@ -15,7 +16,7 @@
  *
  * Brows raised (surprise, fear: AU 1 + 2 + 5) or a lid raised under a still brow change
  * nothing; a lowered brow over a lid that does not rise changes nothing either (AU 4 alone,
- * sadness's drooping lids). Only the four upper-lid points move. Tried and not kept: letting
+ * sadness's drooping lids). Only the four upper-lid points move here. Tried and not kept: letting
  * the lid go below the neutral too (by up to a quarter of the eye's opening, AU 4's "narrowed
  * eye"): the eyes looked sleepy rather than hard, and one more anger render read sad. The
  * value is a project choice after the FACS manual's descriptions, looked at on the shared
