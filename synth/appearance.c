@@ -532,6 +532,33 @@ static int build_press(EfRAppearance *a, Field *fd, const EfImage *img)
     return 0;
 }
 
+/* Nothing is drawn beyond the jaw line: below the top of the outline 0..16 and outside it is
+ * the background, the neck, the shirt (the nasolabial unit's cheek and the chin's fold reach
+ * it on narrow faces); the renderer keeps those pixels the neutral's own (render.c). */
+static void mask_beyond_jaw(EfRAppearance *a)
+{
+    const EfShape *n = &a->neutral;
+    double s0, t0, s16, t16;
+    pt_st(a, 0, &s0, &t0), pt_st(a, 16, &s16, &t16);
+    const double top = fmax(t0, t16);
+    for (int k = 0; k < N_FIELDS; k++) {
+        Field *fd = &a->fields[k];
+        if (!fd->g) continue;
+        for (int yy = 0; yy < fd->h; yy++)
+            for (int xx = 0; xx < fd->w; xx++) {
+                const double x = fd->x0 + xx, y = fd->y0 + yy;
+                double s, t;
+                to_st(&a->f, x, y, &s, &t);
+                if (t <= top) continue;
+                int in = 0;
+                for (int i = 0, j = 16; i <= 16; j = i++)
+                    if ((n->y[i] > y) != (n->y[j] > y) && x < (n->x[j] - n->x[i]) * (y - n->y[i]) / (n->y[j] - n->y[i]) + n->x[i])
+                        in = !in;
+                if (!in) memset(fd->g + ((size_t)yy * fd->w + xx) * fd->ch, 0, fd->ch * sizeof(float));
+            }
+    }
+}
+
 EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, const EfRFrame *f)
 {
     EfRAppearance *a = ef_calloc(1, sizeof *a);
@@ -561,6 +588,7 @@ EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, co
         ef_error_set(rc, "renderer: appearance fields (%s)", rc == EF_ERR_NOMEM ? "out of memory" : "internal");
         goto fail;
     }
+    mask_beyond_jaw(a);
     a->bx0 = a->W, a->by0 = a->H, a->bx1 = -1, a->by1 = -1;
     for (int k = 0; k < N_FIELDS; k++) {
         const Field *fd = &a->fields[k];

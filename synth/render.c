@@ -31,8 +31,7 @@ static const struct {
     short fap, pt;
     float w;
 } k_influence[] = {
-    /* open_jaw: the jaw line follows the chin */
-    {3, 7, 0.85f}, {3, 9, 0.85f}, {3, 6, 0.6f}, {3, 10, 0.6f}, {3, 5, 0.35f}, {3, 11, 0.35f}, {3, 4, 0.12f}, {3, 12, 0.12f},
+    /* open_jaw: the jaw line follows the chin by the hinge rule (jaw_hinge below, both maps) */
     /* eyebrows: the points between the inner, middle and outer ones */
     {31, 23, 0.5f}, {33, 23, 0.5f}, {33, 25, 0.5f}, {35, 25, 0.5f}, {37, 23, 0.5f},
     /* upper mid lip: the outer lip around 51 and the inner lip 61..63 */
@@ -71,6 +70,48 @@ static void move_direct(const EfFapDef *def, const EfFapu *fu, double value, int
     }
 }
 
+/* The jaw line of a dropped jaw (AU 26/27), after either map. The mandible rotates about the
+ * hinge of its condyles, in front of the ears: a point's frontal drop is its forward distance
+ * from the hinge times the rotation, so the chin (FAP 3's own point 8) drops most, the body of
+ * the mandible less toward its angle, and the outline above the ramus (the cheeks over the
+ * zygoma, points 0-2 / 14-16) not at all; no point moves sideways (a rotation
+ * about the hinge axis keeps the mandible's width; the face lengthens, it does not widen).
+ * Weight w of the chin's displacement per outline point: the front of the mandible (points 6-10)
+ * lies nearly as far forward of the hinge as the chin, so it drops nearly as much (the chin
+ * keeps its round shape), then less toward the angle (4/12: 0.25) and the ramus (3/13: 0.05),
+ * a project choice after the mandible's shape (the direct map's MPEG-4 style table before,
+ * 0.85 / 0.6 / 0.35 / 0.12 from 7 to 4, made the chin a point). The learned map's FAP 3
+ * row moves the whole outline down with the chin instead (0.69 of it at points 0/16, the
+ * temples, and 0.1-0.13 mouth widths per unit outward at 0-4), learned from tracked outlines in
+ * which the shape model's scale moves with the chin: surprise's apex (FAP 3 = 844 on
+ * single_face) then dropped the cheeks' outline 14-19 px and widened the lower face by 13-15 px
+ * per side at the mouth's height, bending the door beside it. Only FAP 3's part of the
+ * outline is replaced (the map's outline motion from the other FAPs is kept: none in the
+ * regional default map); point 8 is the map's, so fapgen measures the same 12 FAPs. */
+static const float k_jaw_hinge[17] = {0, 0, 0, 0.05f, 0.25f, 0.6f, 0.85f, 0.97f, 1, 0.97f, 0.85f, 0.6f, 0.25f, 0.05f, 0, 0, 0};
+
+static int jaw_hinge(const EfFapMap *map, const EfShape *neutral, const double fap12[12], EfShape *out)
+{
+    if (fap12[0] == 0.0) return 0; /* ef_fapgen_fap12_ids[0] is FAP 3 */
+    double jaw_only[12] = {0};
+    jaw_only[0] = fap12[0];
+    EfShape j;
+    if (map) {
+        const int rc = ef_fapmap_apply(map, neutral, jaw_only, &j);
+        if (rc) return rc;
+    } else {
+        j = *neutral; /* the direct map moves no outline point but 8 with FAP 3 */
+    }
+    const double cx = out->x[8] - neutral->x[8], cy = out->y[8] - neutral->y[8];
+    for (int i = 0; i < 17; i++) {
+        if (i == 8) continue;
+        /* the outline's motion from the other FAPs, plus the hinge's share of the chin's */
+        out->x[i] += -(j.x[i] - neutral->x[i]) + k_jaw_hinge[i] * cx;
+        out->y[i] += -(j.y[i] - neutral->y[i]) + k_jaw_hinge[i] * cy;
+    }
+    return 0;
+}
+
 int ef_synth_fap_to_shape(const EfFapMap *map, const EfShape *neutral, const double fap12[12], EfShape *out)
 {
     EfFapu fu;
@@ -89,7 +130,9 @@ int ef_synth_fap_to_shape(const EfFapMap *map, const EfShape *neutral, const dou
             if (rdef) move_direct(rdef, &fu, fap12[k], id, 1, out);
         }
     }
-    /* the lips' shape the maps draw poorly (AU 10, AU 20): no FAP's defining point moves */
+    /* the jaw line of a dropped jaw, and the lips' shape the maps draw poorly (AU 10, AU 20):
+     * no FAP's defining point moves */
+    if ((rc = jaw_hinge(map, neutral, fap12, out)) != 0) return rc;
     ef_rlips_shape(neutral, &fu, fap12, out);
     return 0;
 }
@@ -321,8 +364,100 @@ void ef_synth_renderer_mesh(const EfSynthRenderer *r, const double **neutral_xy,
     if (drawn_xy) *drawn_xy = r->dst;
 }
 
-/* The inverse maps inside the ring's box: identity, then every triangle with a moving vertex
- * (the others are identity already, and so is everything outside the box). */
+/* Whether triangle t lies outside the jaw line: it has a fixed vertex (the ring, the border)
+ * and its other vertices are outline points 0..16. What shows there is what is beside and
+ * below the face (single_face's door, the neck, the shirt), not skin. */
+static int tri_beyond_jaw(const int *t)
+{
+    int fixed = 0;
+    for (int k = 0; k < 3; k++) {
+        if (t[k] >= EF_RMESH_RING0) fixed = 1;
+        else if (t[k] > 16) return 0;
+    }
+    return fixed;
+}
+
+/* Where the triangles beyond the jaw line put the outline (bg: a copy of the neutral mesh src,
+ * changed at the outline points; dst: the drawn mesh): the background does not follow the face. Where the outline moves out
+ * or along itself (a dropped chin, the jaw line lengthening) the face is drawn over the
+ * background, as the real chin covers the neck, and the background stays where it is; only
+ * where the outline moves in (the chin raised above the neutral) does the background stretch
+ * in after it, by the inward part of the outline's motion, so that nothing opens between them. */
+static void background_outline(const double *src, const double *dst, double *bg)
+{
+    const double cx = src[2 * 30], cy = src[2 * 30 + 1]; /* the nose tip: inside the outline */
+    for (int i = 0; i <= 16; i++) {
+        const int a = i > 0 ? i - 1 : 0, b = i < 16 ? i + 1 : 16;
+        double tx = src[2 * b] - src[2 * a], ty = src[2 * b + 1] - src[2 * a + 1];
+        const double tl = hypot(tx, ty);
+        if (!(tl > 1e-9)) continue;
+        double nx = ty / tl, ny = -tx / tl;
+        if (nx * (src[2 * i] - cx) + ny * (src[2 * i + 1] - cy) < 0) nx = -nx, ny = -ny; /* outward */
+        const double out = (dst[2 * i] - src[2 * i]) * nx + (dst[2 * i + 1] - src[2 * i + 1]) * ny;
+        if (out < 0) bg[2 * i] = src[2 * i] + out * nx, bg[2 * i + 1] = src[2 * i + 1] + out * ny;
+    }
+}
+
+/* The jaw's edge: a band of EF_SYNTH_JAW_EDGE eye distances beyond the drawn jaw line (below the
+ * top of the outline) carries the face's edge with it, fading into the still background: the
+ * soft edge of the chin and the shadow it casts on the neck lie just beyond the landmarks'
+ * outline, and a face drawn over the background without it ends in a hard, aliased cut. At
+ * distance e from the drawn outline (its nearest point q, moved by d(q) from the neutral) the
+ * pixel samples p - d(q) blended into what the background's triangles gave by (1 - e / band)^2.
+ * Nothing when the outline did not move. */
+static void jaw_edge(EfSynthRenderer *r)
+{
+    const double *s = r->src, *d = r->dst;
+    int moved = 0;
+    for (int i = 0; i <= 16 && !moved; i++) moved = d[2 * i] != s[2 * i] || d[2 * i + 1] != s[2 * i + 1];
+    if (!moved) return;
+    const EfRFrame *f = &r->frame;
+    const double band = EF_SYNTH_JAW_EDGE * f->iod;
+    const double top = fmax((d[0] - f->ox) * f->vx + (d[1] - f->oy) * f->vy, (d[32] - f->ox) * f->vx + (d[33] - f->oy) * f->vy);
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (int i = 0; i <= 16; i++)
+        x0 = fmin(x0, d[2 * i]), x1 = fmax(x1, d[2 * i]), y0 = fmin(y0, d[2 * i + 1]), y1 = fmax(y1, d[2 * i + 1]);
+    const int W = r->img->width;
+    const int X0 = (int)fmax(r->bx0, floor(x0 - band)), X1 = (int)fmin(r->bx1, ceil(x1 + band));
+    const int Y0 = (int)fmax(r->by0, floor(y0 - band)), Y1 = (int)fmin(r->by1, ceil(y1 + band));
+    for (int y = Y0; y <= Y1; y++)
+        for (int x = X0; x <= X1; x++) {
+            if ((x - f->ox) * f->vx + (y - f->oy) * f->vy <= top) continue;
+            int in = 0;
+            for (int i = 0, j = 16; i <= 16; j = i++)
+                if ((d[2 * i + 1] > y) != (d[2 * j + 1] > y) &&
+                    x < (d[2 * j] - d[2 * i]) * (y - d[2 * i + 1]) / (d[2 * j + 1] - d[2 * i + 1]) + d[2 * i])
+                    in = !in;
+            if (in) continue;
+            double best = 1e300, qx = 0, qy = 0, across = 0;
+            for (int i = 0; i < 16; i++) {
+                const double ax = d[2 * i], ay = d[2 * i + 1], ex = d[2 * i + 2] - ax, ey = d[2 * i + 3] - ay;
+                const double l2 = ex * ex + ey * ey;
+                const double u = l2 > 0 ? fmin(1.0, fmax(0.0, ((x - ax) * ex + (y - ay) * ey) / l2)) : 0;
+                const double e = hypot(x - ax - u * ex, y - ay - u * ey);
+                if (e < best) {
+                    best = e;
+                    qx = (1 - u) * (d[2 * i] - s[2 * i]) + u * (d[2 * i + 2] - s[2 * i + 2]);
+                    qy = (1 - u) * (d[2 * i + 1] - s[2 * i + 1]) + u * (d[2 * i + 3] - s[2 * i + 3]);
+                    const double q = hypot(qx, qy), l = sqrt(l2);
+                    across = q > 1e-9 && l > 1e-9 ? fabs(qx * ey - qy * ex) / (q * l) : 0;
+                }
+            }
+            /* the band is widest where the outline moved across itself (the chin dropping: its
+             * shadow on the neck comes with it) and 1.5 px (an antialiased edge) where it slid
+             * along itself (the jaw's side: beyond it is the background, not a shadow) */
+            const double b = fmax(1.5, 1.5 + (band - 1.5) * across);
+            if (!(best < b)) continue;
+            const double w = (1 - best / b) * (1 - best / b);
+            const size_t k = (size_t)y * W + x;
+            r->map_x[k] = (float)((1 - w) * r->map_x[k] + w * (x - qx));
+            r->map_y[k] = (float)((1 - w) * r->map_y[k] + w * (y - qy));
+        }
+}
+
+/* The inverse maps inside the ring's box: identity, then the triangles beyond the jaw line that
+ * the background's outline moves, then every other triangle with a moving vertex drawn over
+ * them (the others are identity already, and so is everything outside the box). */
 static void warp_box(EfSynthRenderer *r)
 {
     const int W = r->img->width;
@@ -331,18 +466,28 @@ static void warp_box(EfSynthRenderer *r)
             r->map_x[(size_t)y * W + x] = (float)x;
             r->map_y[(size_t)y * W + x] = (float)y;
         }
-    int moving[EF_RMESH_MAX_TRIS * 3], nm = 0;
+    double bg[2 * EF_SYNTH_MESH_PTS];
+    memcpy(bg, r->src, sizeof bg);
+    background_outline(r->src, r->dst, bg);
+    int moving[EF_RMESH_MAX_TRIS * 3], nm = 0, beyond[EF_RMESH_MAX_TRIS * 3], nb = 0;
     for (int t = 0; t < r->n_tris; t++) {
         const int *v = r->tris + 3 * t;
+        const int out = tri_beyond_jaw(v);
+        const double *to = out ? bg : r->dst;
         int moves = 0;
         for (int k = 0; k < 3; k++) {
             const int p = v[k];
-            moves |= r->dst[2 * p] != r->src[2 * p] || r->dst[2 * p + 1] != r->src[2 * p + 1];
+            moves |= to[2 * p] != r->src[2 * p] || to[2 * p + 1] != r->src[2 * p + 1];
         }
         if (!moves) continue;
-        memcpy(moving + 3 * nm++, v, 3 * sizeof(int));
+        if (out)
+            memcpy(beyond + 3 * nb++, v, 3 * sizeof(int));
+        else
+            memcpy(moving + 3 * nm++, v, 3 * sizeof(int));
     }
+    if (nb) ef_synth_warp_maps_into(r->src, bg, beyond, nb, W, r->img->height, r->map_x, r->map_y);
     if (nm) ef_synth_warp_maps_into(r->src, r->dst, moving, nm, W, r->img->height, r->map_x, r->map_y);
+    jaw_edge(r);
 }
 
 int ef_synth_renderer_shape(EfSynthRenderer *r, const EfShape *target, EfImage *out)

@@ -58,6 +58,10 @@ extern "C" {
 #define EF_SYNTH_MESH_PTS (EF_SHAPE_N + EF_SYNTH_SKIN_PTS + EF_SYNTH_RING_PTS + EF_SYNTH_BORDER_PTS)
 /* The points that may move: the landmarks and the skin points (indices below this). */
 #define EF_SYNTH_MOVING_PTS (EF_SHAPE_N + EF_SYNTH_SKIN_PTS)
+/* Beyond the jaw line (below the top of the outline 0..16) the background does not move: the
+ * face is drawn over it, with its edge (the chin's soft edge and its shadow on the neck) in a
+ * band at most this many eye distances wide beyond the drawn outline (render.c). */
+#define EF_SYNTH_JAW_EDGE 0.06
 /* Appearance units (synth/appearance.c, docs/rendering.md): forehead lines, glabella furrows,
  * nose wrinkles, the smile (nasolabial fold, raised cheeks, lower-lid bulge), chin boss,
  * lip-corner depressor fold, lower-lid crease, brow shade, the nasolabial furrow of a raised

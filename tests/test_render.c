@@ -323,86 +323,233 @@ static void test_smile_corners_move(void **state)
     assert_true(faces >= 10);
 }
 
+/* The width of the jaw outline 0..16 of s along the eye line (ux, uy) at height t (pixels along
+ * the face's down axis (vx, vy), from the image origin). */
+static double outline_width(const EfShape *s, double ux, double uy, double vx, double vy, double t)
+{
+    double lo = 1e300, hi = -1e300;
+    for (int i = 0; i < 16; i++) {
+        const double t0 = s->x[i] * vx + s->y[i] * vy, t1 = s->x[i + 1] * vx + s->y[i + 1] * vy;
+        if ((t0 - t) * (t1 - t) > 0 || t0 == t1) continue;
+        const double a = (t - t0) / (t1 - t0);
+        const double u = (1 - a) * (s->x[i] * ux + s->y[i] * uy) + a * (s->x[i + 1] * ux + s->y[i + 1] * uy);
+        lo = fmin(lo, u), hi = fmax(hi, u);
+    }
+    return hi > lo ? hi - lo : 0;
+}
+
+/* A dropped jaw lengthens the face and does not widen it (render.c jaw_hinge): surprise's apex
+ * (the demo models' FAP 3 = 844) and twice it through the default map, on single_face and 6
+ * London faces: the chin drops as the map drops it (FAP 3's point 8, so fapgen measures the
+ * same FAPs), the outline above the ramus (0-2, 14-16) stays, no outline point moves sideways,
+ * and the face's width at the mouth corners' height changes by at most a fifth of the chin's
+ * drop (the jaw's sides lengthen below it), where the map's own FAP 3 row (the whole outline
+ * down with the chin, and out) widens it by more than half the drop (single_face: 13-15 px a
+ * side at row 270, the "bloated" lower face). */
+static void test_jaw_drops_on_its_hinge(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *map = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
+    static const double surprise[12] = {844, -424, -147, 81, 176, 163, -30, -90, -1281, 24, -508, -16};
+    int faces = 0;
+    for (int face = 0; face < 7; face++) {
+        EfShape n;
+        EfImage *img;
+        EfSynthRenderer *r = face == 0 ? single_face_renderer(data, &n, &img) : london_renderer(data, face, &img, &n);
+        if (!r) continue;
+        double erx, ery, elx, ely;
+        ef_shape_eye_centres(&n, &erx, &ery, &elx, &ely);
+        const double iod = hypot(elx - erx, ely - ery);
+        const double ux = (elx - erx) / iod, uy = (ely - ery) / iod, vx = -uy, vy = ux;
+        const double tm = 0.5 * (n.x[48] * vx + n.y[48] * vy + n.x[54] * vx + n.y[54] * vy);
+        for (int k = 1; k <= 2; k++) {
+            double f[12];
+            for (int j = 0; j < 12; j++) f[j] = k * surprise[j];
+            EfShape drawn, plain;
+            assert_int_equal(ef_synth_fap_to_shape(map, &n, f, &drawn), 0);
+            assert_int_equal(ef_fapmap_apply(map, &n, f, &plain), 0);
+            assert_true(drawn.x[8] == plain.x[8] && drawn.y[8] == plain.y[8]);
+            const double drop = (drawn.x[8] - n.x[8]) * vx + (drawn.y[8] - n.y[8]) * vy;
+            assert_true(drop > 0.1 * iod);
+            for (int i = 0; i <= 16; i++) {
+                const double du = (drawn.x[i] - n.x[i]) * ux + (drawn.y[i] - n.y[i]) * uy;
+                const double dv = (drawn.x[i] - n.x[i]) * vx + (drawn.y[i] - n.y[i]) * vy;
+                assert_true(fabs(du) < 1e-6 + (i == 8 ? fabs(drop) : 0));
+                if (i <= 2 || i >= 14) assert_true(fabs(dv) < 1e-6);
+                assert_true(dv <= drop + 1e-6);
+            }
+            const double w0 = outline_width(&n, ux, uy, vx, vy, tm), w1 = outline_width(&drawn, ux, uy, vx, vy, tm);
+            const double wm = outline_width(&plain, ux, uy, vx, vy, tm);
+            fprintf(stderr, "face %d, surprise x %d: chin down %.1f px; width at the mouth corners %.1f -> %.1f px (the map: %.1f)\n",
+                    face, k, drop, w0, w1, wm);
+            assert_true(fabs(w1 - w0) <= 0.2 * drop);
+            assert_true(wm - w0 >= 0.5 * drop);
+        }
+        faces++;
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+    }
+    assert_true(faces >= 5);
+    ef_fapmap_free(map);
+}
+
+/* An image coding one coordinate (axis 0: x, 1: y) of each pixel: R = 2c mod 256 and
+ * G = 2c + 128 mod 256 (two ramps half a period apart, so one of them is away from its wrap). */
+static EfImage *coded_image(int w, int h, int axis)
+{
+    EfImage *img = ef_image_new(w, h, 3, EF_PIX_U8);
+    assert_non_null(img);
+    uint8_t *p = ef_image_u8(img);
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            const int c = axis ? y : x;
+            p[3 * ((size_t)y * w + x)] = (uint8_t)((2 * c) & 255);
+            p[3 * ((size_t)y * w + x) + 1] = (uint8_t)((2 * c + 128) & 255);
+            p[3 * ((size_t)y * w + x) + 2] = 0;
+        }
+    return img;
+}
+
+/* The coordinate the render of a coded image sampled at pixel i (c0: the pixel's own), from
+ * the ramp whose neutral value is mid-range: within +-32 px of c0, to a quarter pixel. */
+static double decoded(const EfImage *out, size_t i, int c0)
+{
+    const uint8_t *p = ef_image_u8(out) + 3 * i;
+    const int off = ((2 * c0) & 255) >= 64 && ((2 * c0) & 255) < 192 ? 0 : 128;
+    const int e = (2 * c0 + off) & 255, v = p[off ? 1 : 0];
+    int d = v - e;
+    if (d >= 128) d -= 256;
+    if (d < -128) d += 256;
+    return c0 + 0.5 * d;
+}
+
+/* Whether (x, y) is inside the polygon of the jaw outline 0..16 (closed across the face). */
+static int inside_outline(const EfShape *s, double x, double y)
+{
+    int in = 0;
+    for (int i = 0, j = 16; i <= 16; j = i++)
+        if ((s->y[i] > y) != (s->y[j] > y) && x < (s->x[j] - s->x[i]) * (y - s->y[i]) / (s->y[j] - s->y[i]) + s->x[i])
+            in = !in;
+    return in;
+}
+
+static double outline_distance(const EfShape *s, double x, double y)
+{
+    double d = 1e300;
+    for (int i = 0; i < 16; i++) {
+        const double ex = s->x[i + 1] - s->x[i], ey = s->y[i + 1] - s->y[i], l2 = ex * ex + ey * ey;
+        const double u = l2 > 0 ? fmin(1.0, fmax(0.0, ((x - s->x[i]) * ex + (y - s->y[i]) * ey) / l2)) : 0;
+        d = fmin(d, hypot(x - s->x[i] - u * ex, y - s->y[i] - u * ey));
+    }
+    return d;
+}
+
 /* Outside the face the background stays put: with the strongest FAPs of the real data at once
- * (all maxima, all minima) and anger at twice the simulator's amplitude through the default
- * map, no pixel farther than 0.7 eye distances from every landmark and skin point moves by
- * more than 0.5 px, measured independently of the renderer's maps from its drawn mesh
- * (barycentric coordinates of each pixel in the drawn triangles), and those pixels are the
- * neutral's own. Before the ring of anchors, single_face's door edges (about 100 px from the
- * head) waved by several pixels. On single_face's neutral and 4 London faces. */
+ * (all maxima, all minima), anger at twice the simulator's amplitude and surprise's apex (the
+ * demo models' FAP 3 = 844, a dropped jaw) and twice it through the default map, no pixel
+ * outside the face moves by more than 0.5 px, and those pixels are the neutral's own. Outside
+ * the face: farther than 0.7 eye distances from every landmark and skin point, and beside and
+ * below the jaw line (below the top of the outline, outside the neutral's jaw outline 0..16 by
+ * more than 1 px and the drawn one by more than its edge, EF_SYNTH_JAW_EDGE eye distances, + 1
+ * px): the door beside single_face's cheek, the neck, the shirt.
+ * Measured on the render itself, independently of the renderer's maps: the same neutral points
+ * on images coding each pixel's x and y give the position each output pixel sampled. Before
+ * the ring of anchors, single_face's door edges (about 100 px from the head) waved by several
+ * pixels; before the jaw's hinge and the background drawn under the jaw line, surprise's apex
+ * bent the door beside the cheek by 7 px and dragged the shirt under the chin. On
+ * single_face's neutral and 4 London faces. */
 static void test_background_stays_still(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
     EfFapMap *map = NULL;
     assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
-    static const double targets[3][12] = {
+    enum { NT = 5 };
+    static const double targets[NT][12] = {
         {907, 1304, 603, 205, 236, 177, 70, 139, 346, 277, 456, 89},
         {-767, -665, -1488, -121, -108, -225, -68, -311, -1094, -188, -594, -40},
-        {0, -514, 376, -195, -330, -157.5, 80, -100, 563, 4, 0, 0}, /* anger x 2 */
+        {0, -514, 376, -195, -330, -157.5, 80, -100, 563, 4, 0, 0},                  /* anger x 2 */
+        {844, -424, -147, 81, 176, 163, -30, -90, -1281, 24, -508, -16},             /* surprise */
+        {1688, -848, -294, 162, 352, 326, -60, -180, -2562, 48, -1016, -32},         /* surprise x 2 */
     };
+    int faces = 0;
     for (int face = 0; face < 5; face++) {
         EfShape n;
         EfImage *img;
         EfSynthRenderer *r = face == 0 ? single_face_renderer(data, &n, &img) : london_renderer(data, 2 * face + 1, &img, &n);
         if (!r) continue;
-        EfImage *out = ef_image_clone(img);
-        double rx, ry, lx, ly;
-        ef_shape_eye_centres(&n, &rx, &ry, &lx, &ly);
-        const double iod = hypot(lx - rx, ly - ry);
-        /* the pixels beyond 0.7 eye distances from every moving point of the neutral mesh */
+        const int W = img->width, H = img->height;
+        EfImage *out = ef_image_clone(img), *cx = coded_image(W, H, 0), *cy = coded_image(W, H, 1);
+        EfImage *ox = ef_image_clone(cx), *oy = ef_image_clone(cy);
+        EfSynthRenderer *rx = ef_synth_renderer_new(cx, &n), *ry = ef_synth_renderer_new(cy, &n);
+        assert_non_null(rx), assert_non_null(ry);
+        assert_int_equal(ef_synth_renderer_set_appearance(rx, EF_SYNTH_APPEARANCE_NONE), 0);
+        assert_int_equal(ef_synth_renderer_set_appearance(ry, EF_SYNTH_APPEARANCE_NONE), 0);
+        double erx, ery, elx, ely;
+        ef_shape_eye_centres(&n, &erx, &ery, &elx, &ely);
+        const double iod = hypot(elx - erx, ely - ery);
+        /* the face frame's down axis, and the top of the jaw outline along it */
+        const double ux = (elx - erx) / iod, uy = (ely - ery) / iod, vx = -uy, vy = ux;
+        const double top = fmax(n.x[0] * vx + n.y[0] * vy, n.x[16] * vx + n.y[16] * vy);
+        /* the face's edge beyond its drawn outline (the chin's soft edge and shadow), + 1 px */
+        const double edge = EF_SYNTH_JAW_EDGE * iod + 1;
         const double *src0;
         ef_synth_renderer_mesh(r, &src0, NULL);
-        unsigned char *far = calloc((size_t)img->width * img->height, 1);
+        unsigned char *far = calloc((size_t)W * H, 1);
         assert_non_null(far);
-        long outside = 0;
-        for (int y = 0; y < img->height; y++)
-            for (int x = 0; x < img->width; x++) {
+        for (int y = 0; y < H; y++)
+            for (int x = 0; x < W; x++) {
                 double dmin = 1e300;
                 for (int q = 0; q < EF_SYNTH_MOVING_PTS && dmin >= 0.7 * iod; q++)
                     dmin = fmin(dmin, hypot(x - src0[2 * q], y - src0[2 * q + 1]));
-                far[(size_t)y * img->width + x] = dmin >= 0.7 * iod;
-                outside += dmin >= 0.7 * iod;
+                far[(size_t)y * W + x] = dmin >= 0.7 * iod;
             }
-        assert_true(outside > 1000);
-        for (int t = 0; t < 3; t++) {
-            assert_int_equal(ef_synth_renderer_fap(r, t < 2 ? NULL : map, targets[t], out, NULL), 0);
-            const double *src, *dst;
-            ef_synth_renderer_mesh(r, &src, &dst);
-            int nt;
-            const int *tri = ef_synth_renderer_triangles(r, &nt);
-            double worst = 0;
-            /* every drawn triangle over the far pixels it covers: the neutral point each samples */
-            for (int k = 0; k < nt; k++) {
-                const int a = tri[3 * k], b = tri[3 * k + 1], c = tri[3 * k + 2];
-                const double det = (dst[2 * b] - dst[2 * a]) * (dst[2 * c + 1] - dst[2 * a + 1]) -
-                                   (dst[2 * c] - dst[2 * a]) * (dst[2 * b + 1] - dst[2 * a + 1]);
-                if (fabs(det) < 1e-9) continue;
-                const int x0 = (int)fmax(0, floor(fmin(dst[2 * a], fmin(dst[2 * b], dst[2 * c]))));
-                const int x1 = (int)fmin(img->width - 1, ceil(fmax(dst[2 * a], fmax(dst[2 * b], dst[2 * c]))));
-                const int y0 = (int)fmax(0, floor(fmin(dst[2 * a + 1], fmin(dst[2 * b + 1], dst[2 * c + 1]))));
-                const int y1 = (int)fmin(img->height - 1, ceil(fmax(dst[2 * a + 1], fmax(dst[2 * b + 1], dst[2 * c + 1]))));
-                for (int y = y0; y <= y1; y++)
-                    for (int x = x0; x <= x1; x++) {
-                        if (!far[(size_t)y * img->width + x]) continue;
-                        const double px = x - dst[2 * a], py = y - dst[2 * a + 1];
-                        const double l1 = (px * (dst[2 * c + 1] - dst[2 * a + 1]) - (dst[2 * c] - dst[2 * a]) * py) / det;
-                        const double l2 = ((dst[2 * b] - dst[2 * a]) * py - px * (dst[2 * b + 1] - dst[2 * a + 1])) / det;
-                        if (l1 < -1e-9 || l2 < -1e-9 || l1 + l2 > 1 + 1e-9) continue;
-                        const double sx = src[2 * a] + l1 * (src[2 * b] - src[2 * a]) + l2 * (src[2 * c] - src[2 * a]);
-                        const double sy = src[2 * a + 1] + l1 * (src[2 * b + 1] - src[2 * a + 1]) + l2 * (src[2 * c + 1] - src[2 * a + 1]);
-                        worst = fmax(worst, hypot(sx - x, sy - y));
-                    }
+        for (int t = 0; t < NT; t++) {
+            const EfFapMap *m = t < 2 ? NULL : map;
+            assert_int_equal(ef_synth_renderer_fap(r, m, targets[t], out, NULL), 0);
+            assert_int_equal(ef_synth_renderer_fap(rx, m, targets[t], ox, NULL), 0);
+            assert_int_equal(ef_synth_renderer_fap(ry, m, targets[t], oy, NULL), 0);
+            const EfShape *drawn = ef_synth_renderer_drawn_shape(r);
+            double worst_far = 0, worst_jaw = 0;
+            long n_jaw = 0, n_far = 0, changed = 0;
+            int wx = -1, wy = -1;
+            for (int y = 0; y < H; y++)
+                for (int x = 0; x < W; x++) {
+                    const size_t i = (size_t)y * W + x;
+                    const int jaw = x * vx + y * vy > top && !inside_outline(&n, x, y) && !inside_outline(drawn, x, y) &&
+                                    outline_distance(&n, x, y) > 1 && outline_distance(drawn, x, y) > edge;
+                    if (!jaw && !far[i]) continue;
+                    const double moved = hypot(decoded(ox, i, x) - x, decoded(oy, i, y) - y);
+                    if (moved > fmax(worst_far, worst_jaw)) wx = x, wy = y;
+                    if (jaw) worst_jaw = fmax(worst_jaw, moved), n_jaw++;
+                    if (far[i]) worst_far = fmax(worst_far, moved), n_far++;
+                    changed += memcmp(ef_image_u8(out) + 3 * i, ef_image_u8(img) + 3 * i, 3) != 0;
+                }
+            fprintf(stderr, "face %d, target %d: %ld px far / %ld beside and below the jaw line move %.3f / %.3f px at most"
+                    " (at %d, %d); %ld of them not the neutral's bytes\n", face, t, n_far, n_jaw, worst_far, worst_jaw, wx, wy, changed);
+            assert_true(n_far > 1000 && n_jaw > 1000);
+            assert_true(worst_far <= 0.5);
+            if (t == 1) {
+                /* all minima: FAP 3 = -767 raises the chin 0.3 eye distances above its neutral
+                 * (no jaw closes further than its teeth: a tracked head nod); the background
+                 * below it follows the outline in, by no more than the outline moved */
+                double in = 0;
+                for (int i = 0; i <= 16; i++) in = fmax(in, hypot(drawn->x[i] - n.x[i], drawn->y[i] - n.y[i]));
+                assert_true(worst_jaw <= in + 0.5);
+            } else {
+                assert_true(worst_jaw <= 0.5);
+                assert_int_equal(changed, 0);
             }
-            for (size_t i = 0; i < (size_t)img->width * img->height; i++)
-                if (far[i]) assert_memory_equal(ef_image_u8(out) + 3 * i, ef_image_u8(img) + 3 * i, 3);
-            if (t == 2) fprintf(stderr, "face %d: background (%ld px beyond 0.7 eye distances) moves %.3f px at most\n", face, outside, worst);
-            assert_true(worst <= 0.5);
         }
+        faces++;
         free(far);
+        ef_synth_renderer_free(rx), ef_synth_renderer_free(ry);
+        ef_image_free(ox), ef_image_free(oy), ef_image_free(cx), ef_image_free(cy);
         ef_image_free(out);
         ef_synth_renderer_free(r);
         ef_image_free(img);
     }
+    assert_true(faces >= 4);
     ef_fapmap_free(map);
 }
 
@@ -415,6 +562,7 @@ int main(void)
         cmocka_unit_test(test_no_fold_at_real_extremes),
         cmocka_unit_test(test_smile_corners_move),
         cmocka_unit_test(test_background_stays_still),
+        cmocka_unit_test(test_jaw_drops_on_its_hinge),
     };
     return EF_TEST_RUN(tests, NULL, NULL);
 }

@@ -85,9 +85,12 @@ static void map_and_draw(const EfFapMap *map, const EfShape *n, const double f[1
     assert_int_equal(ef_synth_fap_to_shape(map, n, f, drawn), 0);
 }
 
+/* every point but the jaw line's 0..16 (not 8, FAP 3's own point): a dropped jaw's outline is
+ * the renderer's hinge rule (render.c jaw_hinge; test_render's test_jaw_drops_on_its_hinge) */
 static void assert_same_points(const EfShape *a, const EfShape *b)
 {
-    for (int i = 0; i < EF_SHAPE_N; i++) assert_true(a->x[i] == b->x[i] && a->y[i] == b->y[i]);
+    for (int i = 0; i < EF_SHAPE_N; i++)
+        if (i > 16 || i == 8) assert_true(a->x[i] == b->x[i] && a->y[i] == b->y[i]);
 }
 
 /* the red of both lips: mean distance (pixels, along the face's down axis) between each of the
@@ -134,7 +137,7 @@ static void check_upper_lip(const EfFapMap *map, const EfShape *n, const EfFapu 
         assert_int_equal(ef_synth_fap_to_shape(m ? NULL : map, n, zero, &drawn), 0);
         assert_same_points(&drawn, n);
     }
-    /* a smile: the map's shape, every point */
+    /* a smile: the map's shape, every point but the jaw line (its FAP 3 drops the jaw) */
     const double smile[12] = {252.5, 355, -79, -30, -56.5, -70.5, -11.5, -291, -406.5, 274.5, 423.5, 73};
     map_and_draw(map, n, smile, &tent, &drawn);
     assert_same_points(&drawn, &tent);
