@@ -10,8 +10,9 @@
  * - `emofap render --appearance none` is the geometry-only render (issue 27's done-when): with
  *   the appearance layer off, every pixel outside the painted eyes and mouth is the neutral
  *   image sampled through the piecewise-affine warp of the drawn mesh, recomputed here from the
- *   mesh the render drew (the public kernel ef_synth_warp_maps_into, itself checked against an
- *   independent barycentric computation by test_render's background test, + ef_cv_remap); with
+ *   mesh the render drew (the public kernel ef_synth_warp_maps_into, itself checked against a
+ *   known affine map by test_synth_warp, + ef_cv_remap; beyond the jaw line the renderer keeps
+ *   the background still instead, render.c, and anger's and disgust's jaws barely move); with
  *   it on (the default) the same FAPs change the skin beyond that warp. */
 #include "tests/render_util.h"
 
