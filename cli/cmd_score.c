@@ -25,7 +25,9 @@ static const char k_about[] =
     "First form: one line per observation file with its log-likelihood log p(O) under each model\n"
     "(tab-separated, header 'file<TAB><emotion>...<TAB>best') and the emotion of the best model.\n"
     "MODELDIR is a folder of <emotion>.ssdbn files (emofap train CORPUS -o MODELDIR); a model's\n"
-    "name is the emotion it records, else its file name.\n"
+    "name is the emotion it records, else its file name. A file with an emotion column (emofap synth\n"
+    "--obs of a curve that crosses emotions) is scored per stretch of equal label: one row\n"
+    "FILE@FIRST-LAST per stretch, and a last column 'labelled' with the stretch's label.\n"
     "Second form: classifies every sequence of --split (its seq/<id>/obs.csv) and prints the\n"
     "confusion matrix (rows: true emotion, columns: recognised) with the recognition rate per\n"
     "emotion and overall; with --out DIR also writes DIR/confusion.csv and DIR/confusion.png.\n";
@@ -34,44 +36,110 @@ static const char k_epilog[] =
     "scores -inf under that model, with a warning; a file no model can score gets 'none'.\n"
     "Exit codes: 0 ok, 2 bad usage or input, 1 internal error.\n";
 
-/* Scores every file before printing anything, so that a bad file (named in the error) leaves
- * no partial table on stdout. */
-static int cmd_files(const char *cmd, const char *models, const char **files, int nfiles, int use)
+/* One row of the first form: a file, or one stretch of a file with an emotion column. */
+typedef struct {
+    const char *file;
+    int from, to;             /* frame numbers of the stretch (as in the file); from < 0: the whole file */
+    char label[EF_OBS_LABEL]; /* its emotion column's label; "" without one */
+    int best;
+} ScoreRow;
+
+typedef struct {
+    ScoreRow *rows;
+    double *ll; /* n x models */
+    int n, cap, labelled;
+} ScoreTable;
+
+static int table_grow(ScoreTable *tab, int more, int models)
 {
-    EfModelSet *ms = NULL;
+    if (tab->n + more <= tab->cap) return 0;
+    const int c = 2 * (tab->n + more);
+    ScoreRow *r = ef_realloc_array(tab->rows, (size_t)c, sizeof *r);
+    if (!r) return EF_ERR_NOMEM;
+    tab->rows = r;
+    double *l = ef_realloc_array(tab->ll, (size_t)c * models, sizeof *l);
+    if (!l) return EF_ERR_NOMEM;
+    tab->ll = l;
+    tab->cap = c;
+    return 0;
+}
+
+/* The rows of one file: the whole file, or each stretch of equal label of its emotion column. */
+static int score_file(const EfModelSet *ms, const char *file, int use, ScoreTable *tab)
+{
     EfObs *o = NULL;
-    int code = 0;
-    double *ll = NULL; /* nfiles x ms->n */
-    int *best = NULL;  /* nfiles */
-    if (!(ms = ef_modelset_read(models))) goto fail;
-    ll = ef_malloc_array((size_t)nfiles * ms->n, sizeof(double));
-    best = ef_malloc_array((size_t)nfiles, sizeof(int));
-    if (!ll || !best) goto fail;
-    for (int f = 0; f < nfiles; f++) {
-        if (ef_obs_read(files[f], &o) != 0) goto fail;
-        if (ef_modelset_score_obs(ms, o, files[f], use, ll + (size_t)f * ms->n, &best[f]) != 0) goto fail;
-        ef_obs_free(o);
-        o = NULL;
+    int *first = NULL, *last = NULL, rc = ef_obs_read(file, &o);
+    if (rc) return rc;
+    first = ef_malloc_array((size_t)o->n + 1, sizeof(int));
+    last = ef_malloc_array((size_t)o->n + 1, sizeof(int));
+    if (!first || !last) {
+        rc = EF_ERR_NOMEM;
+        goto done;
     }
+    const int nr = o->n ? ef_obs_label_runs(o, first, last) : 1;
+    if (!o->n) first[0] = 0, last[0] = -1;
+    if ((rc = table_grow(tab, nr, ms->n)) != 0) goto done;
+    tab->labelled |= o->label != NULL;
+    for (int k = 0; k < nr && !rc; k++) {
+        ScoreRow *r = &tab->rows[tab->n];
+        memset(r, 0, sizeof *r);
+        r->file = file;
+        r->from = -1;
+        char where[PATH_SZ + 32];
+        snprintf(where, sizeof where, "%s", file);
+        if (o->label) {
+            r->from = o->frame[first[k]];
+            r->to = o->frame[last[k]];
+            snprintf(r->label, sizeof r->label, "%s", o->label + (size_t)first[k] * EF_OBS_LABEL);
+            snprintf(where, sizeof where, "%s@%d-%d", file, r->from, r->to);
+        }
+        rc = ef_modelset_score_frames(ms, o, first[k], last[k], where, use, tab->ll + (size_t)tab->n * ms->n, &r->best);
+        if (!rc) tab->n++;
+    }
+done:
+    free(first);
+    free(last);
+    ef_obs_free(o);
+    return rc;
+}
+
+static void print_table(const EfModelSet *ms, const ScoreTable *tab)
+{
     printf("file");
     for (int i = 0; i < ms->n; i++) printf("\t%s", ms->names[i]);
-    printf("\tbest\n");
-    for (int f = 0; f < nfiles; f++) {
-        const double *l = ll + (size_t)f * ms->n;
-        printf("%s", files[f]);
+    printf("\tbest%s\n", tab->labelled ? "\tlabelled" : "");
+    for (int k = 0; k < tab->n; k++) {
+        const ScoreRow *r = &tab->rows[k];
+        const double *l = tab->ll + (size_t)k * ms->n;
+        if (r->from >= 0) printf("%s@%d-%d", r->file, r->from, r->to);
+        else printf("%s", r->file);
         for (int i = 0; i < ms->n; i++) {
             if (isfinite(l[i])) printf("\t%.6f", l[i]);
             else printf("\t-inf");
         }
-        printf("\t%s\n", best[f] >= 0 ? ms->names[best[f]] : "none");
+        printf("\t%s", r->best >= 0 ? ms->names[r->best] : "none");
+        if (tab->labelled) printf("\t%s", r->label[0] ? r->label : "-");
+        printf("\n");
     }
+}
+
+/* Scores every file before printing anything, so that a bad file (named in the error) leaves
+ * no partial table on stdout. */
+static int cmd_files(const char *cmd, const char *models, const char **files, int nfiles, int use)
+{
+    EfModelSet *ms = ef_modelset_read(models);
+    ScoreTable tab = {0};
+    int code = 0;
+    if (!ms) goto fail;
+    for (int f = 0; f < nfiles; f++)
+        if (score_file(ms, files[f], use, &tab) != 0) goto fail;
+    print_table(ms, &tab);
     goto done;
 fail:
     code = ef_cli_fail(cmd);
 done:
-    free(ll);
-    free(best);
-    ef_obs_free(o);
+    free(tab.rows);
+    free(tab.ll);
     ef_modelset_free(ms);
     return code;
 }

@@ -163,10 +163,11 @@ int ef_cli_synth(int argc, char **argv)
     a.o.online_lag = (int)a.online;
     a.o.local_iters = (int)a.local_iters;
     a.o.min_seconds = a.min_seconds;
-    EfModelSet *ms = ef_modelset_read(a.dir);
+    const int auto_ = !strcmp(a.emotion, "auto");
+    /* one emotion needs its model only: another emotion's broken file is a warning, not a stop */
+    EfModelSet *ms = auto_ ? ef_modelset_read(a.dir) : ef_modelset_read_lenient(a.dir);
     EfSynthRun r = {0};
     if (!ms) return ef_cli_fail(k_cmd);
-    const int auto_ = !strcmp(a.emotion, "auto");
     a.o.model = auto_ ? EF_SYNTH_AUTO : ef_modelset_lookup(ms, a.dir, a.emotion); /* names the nearest models */
     if (!auto_ && a.o.model < 0) {
         rc = ef_cli_fail(k_cmd);

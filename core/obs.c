@@ -44,6 +44,20 @@ int ef_obs_set_labels(EfObs *o)
     return 0;
 }
 
+int ef_obs_label_runs(const EfObs *o, int *first, int *last)
+{
+    int n = 0;
+    for (int t = 0; t < o->n; t++) {
+        if (n > 0 && (!o->label || !strcmp(o->label + (size_t)t * EF_OBS_LABEL, o->label + (size_t)(t - 1) * EF_OBS_LABEL))) {
+            last[n - 1] = t;
+            continue;
+        }
+        first[n] = last[n] = t;
+        n++;
+    }
+    return n;
+}
+
 /* 1 when the first non-blank line of text is the header with the emotion column */
 static int labelled_header(const char *text, size_t len)
 {

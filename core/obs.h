@@ -36,6 +36,10 @@ void ef_obs_free(EfObs *o);
 
 /* Gives o an emotion column (all labels "neutral"). 0 or EF_ERR_NOMEM. */
 int ef_obs_set_labels(EfObs *o);
+/* The stretches of equal label of o's emotion column, in order: run r is frames first[r]..last[r]
+ * (0-based, inclusive; first and last caller-owned, o->n entries each). Without an emotion
+ * column the whole table is one run. Returns the number of runs (0 for no frames). */
+int ef_obs_label_runs(const EfObs *o, int *first, int *last);
 /* 1 if s is a valid label ([A-Za-z0-9_.-]{1,31}). */
 int ef_obs_valid_label(const char *s);
 

@@ -427,19 +427,24 @@ const char *ef_eval_method_name(const EfEvalResult *r)
     return ef_synth_method_name(ef_synth_method_resolve(asked, with > 0));
 }
 
+int ef_eval_n_sequences(const EfEvalResult *r)
+{
+    return r->n_used - r->n_segments + r->n_crossing;
+}
+
 void ef_eval_print(const EfEvalResult *r, FILE *fp)
 {
     const EfModelSet *ms = r->models;
     const int NM = ms->n;
     if (r->opts.online_lag >= 0)
-        fprintf(fp, "eval: %d sequence(s) of split '%s' (%d skipped), online, lag %d frames\n", r->n_used, r->split,
+        fprintf(fp, "eval: %d sequence(s) of split '%s' (%d skipped), online, lag %d frames\n", ef_eval_n_sequences(r), r->split,
                 r->n_skip, r->opts.online_lag);
     else
-        fprintf(fp, "eval: %d sequence(s) of split '%s' (%d skipped), method %s, %d iteration(s) max\n", r->n_used,
+        fprintf(fp, "eval: %d sequence(s) of split '%s' (%d skipped), method %s, %d iteration(s) max\n", ef_eval_n_sequences(r),
                 r->split, r->n_skip, ef_eval_method_name(r), r->opts.synth.max_iters);
     if (r->n_crossing)
         fprintf(fp, "%d sequence(s) cross emotions: evaluated per segment (%d emotion segment(s); %ld neutral frame(s) "
-                    "not scored)\n", r->n_crossing, r->n_segments, r->neutral_frames);
+                    "not scored), %d row(s) in all\n", r->n_crossing, r->n_segments, r->neutral_frames, r->n_used);
     fprintf(fp, "%-10s %4s %7s %10s %8s %12s %12s\n", "emotion", "seqs", "frames", "RMSE FAPU", "mean r", "smooth est",
             "smooth extr");
     for (int i = 0; i <= NM; i++) {

@@ -105,6 +105,10 @@ typedef struct {
 int ef_eval_run(const char *corpus, const char *modeldir, const EfEvalOpts *o, EfEvalResult **out);
 void ef_eval_result_free(EfEvalResult *r);
 
+/* The corpus sequences evaluated: n_used counts rows, and a sequence that crosses emotions
+ * gives one row per emotion segment. */
+int ef_eval_n_sequences(const EfEvalResult *r);
+
 /* Recognition rates (0..1) over the used sequences: synthesized, extracted, E-stream. */
 void ef_eval_rates(const EfEvalResult *r, double *synth, double *extracted, double *e_stream);
 

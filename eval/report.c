@@ -193,12 +193,12 @@ static void html_tables(Buf *h, const EfEvalResult *r)
     bputs_html(h, r->modeldir);
     bprintf(h, "</code>, split <b>%s</b>: %d sequence(s) (%d skipped); method <b>%s</b>, at most %d EM "
                "iteration(s).</p>\n",
-            r->split, r->n_used, r->n_skip, online ? "online (fixed lag)" : ef_eval_method_name(r),
+            r->split, ef_eval_n_sequences(r), r->n_skip, online ? "online (fixed lag)" : ef_eval_method_name(r),
             online ? 0 : r->opts.synth.max_iters);
     if (r->n_crossing)
         bprintf(h, "<p>%d sequence(s) cross emotions: each was synthesized through the model of each stretch and is "
                    "evaluated per segment (%d emotion segment(s), rows <code>id@first-last</code> of metrics.tsv; "
-                   "%ld neutral frame(s) not scored).</p>\n", r->n_crossing, r->n_segments, r->neutral_frames);
+                   "%ld neutral frame(s) not scored; %d row(s) in all).</p>\n", r->n_crossing, r->n_segments, r->neutral_frames, r->n_used);
     bprintf(h, "<h2>Per emotion</h2>\n<table><tr><th>emotion</th><th>sequences</th><th>frames</th>"
                "<th>RMSE (FAPU)</th><th>mean Pearson r</th><th>smoothness estimated</th>"
                "<th>smoothness extracted</th></tr>\n");

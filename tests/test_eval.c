@@ -353,6 +353,11 @@ EF_TEST(test_eval_per_segment)
     ef_eval_print(r, mf);
     fclose(mf);
     assert_non_null(strstr(txt, "1 sequence(s) cross emotions: evaluated per segment (2 emotion segment(s)"));
+    /* the header counts the corpus' sequences (the test split's n_test + the session), not the rows */
+    char head[96];
+    snprintf(head, sizeof head, "eval: %d sequence(s) of split 'test'", n_test + 1);
+    assert_non_null(strstr(txt, head));
+    assert_int_equal(ef_eval_n_sequences(r), n_test + 1);
     ef_eval_result_free(r);
     ef_obs_free(o);
     ef_remove_tree(root);

@@ -451,11 +451,63 @@ EF_TEST(test_synth_obs_and_fap_share_the_clamp)
     ef_remove_tree(root);
 }
 
+/* synth --emotion NAME needs NAME's model only: another emotion's broken file is a warning
+ * naming it (file:line), and the result is that of the folder without it; --emotion auto needs
+ * every model and refuses the folder, naming the file. */
+EF_TEST(test_synth_one_emotion_skips_a_broken_model)
+{
+    const char *root = ef_test_tmpdir("synth-broken");
+    char models[600], alone[600], path[1024], cmd[4096], err[4096];
+    snprintf(models, sizeof models, "%.500s/models", root);
+    snprintf(alone, sizeof alone, "%.500s/alone", root);
+    assert_int_equal(ef_mkdirs(models), 0);
+    assert_int_equal(ef_mkdirs(alone), 0);
+    EfSsdbn *m = random_model(3, 2, 2, 12, 0, 0);
+    assert_int_equal(ef_ssdbn_set_emotion(m, "happy"), 0);
+    snprintf(path, sizeof path, "%s/happy.ssdbn", models);
+    assert_int_equal(ef_ssdbn_write(m, path), 0);
+    snprintf(path, sizeof path, "%s/happy.ssdbn", alone);
+    assert_int_equal(ef_ssdbn_write(m, path), 0);
+    ef_ssdbn_free(m);
+    snprintf(path, sizeof path, "%s/anger.ssdbn", models);
+    ef_test_write(path, "emofap-ssdbn 1\nemotion anger\nstates 4\nend_last 2\n");
+    EfTrace *tr = ef_trace_new(30);
+    for (int t = 0; t < 30; t++) tr->frame[t] = t + 1, tr->time[t] = t / 25.0, tr->e[t] = 0.5, tr->a[t] = 0.02 * t;
+    snprintf(path, sizeof path, "%.500s/trace.csv", root);
+    assert_int_equal(ef_trace_write(path, tr), 0);
+    ef_trace_free(tr);
+    cmdf(cmd, sizeof cmd, "%s synth %s --emotion happy --trace %s -o %.500s/a.fap >/dev/null", EF_EMOFAP_BIN, models, path, root);
+    if (ef_test_run(cmd, err, sizeof err) != 0) fail_msg("%s", err);
+    assert_non_null(strstr(err, "anger.ssdbn:4"));
+    assert_non_null(strstr(err, "left out of the set"));
+    cmdf(cmd, sizeof cmd, "%s synth %s --emotion happy --trace %s -o %.500s/b.fap >/dev/null", EF_EMOFAP_BIN, alone, path, root);
+    if (ef_test_run(cmd, err, sizeof err) != 0) fail_msg("%s", err);
+    size_t na = 0, nb = 0;
+    char pa[700], pb[700];
+    snprintf(pa, sizeof pa, "%.500s/a.fap", root);
+    snprintf(pb, sizeof pb, "%.500s/b.fap", root);
+    char *a = ef_read_file(pa, 1 << 24, &na), *b = ef_read_file(pb, 1 << 24, &nb);
+    assert_non_null(a);
+    assert_non_null(b);
+    assert_true(na == nb && memcmp(a, b, na) == 0);
+    free(a);
+    free(b);
+    /* the broken emotion itself, and auto: exit 2 naming the file */
+    assert_int_equal(ef_test_emofap(err, sizeof err, "synth %s --emotion anger --trace %s -o %.500s/c.fap", models, path, root), 2);
+    assert_non_null(strstr(err, "no model 'anger'"));
+    assert_int_equal(ef_test_emofap(err, sizeof err, "synth %s --emotion auto --trace %s -o %.500s/c.fap", models, path, root), 2);
+    assert_non_null(strstr(err, "anger.ssdbn:4"));
+    snprintf(pa, sizeof pa, "%.500s/c.fap", root);
+    assert_false(ef_is_file(pa));
+    ef_remove_tree(root);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_cli_synth_eval_render),
         cmocka_unit_test(test_synth_obs_and_fap_share_the_clamp),
+        cmocka_unit_test(test_synth_one_emotion_skips_a_broken_model),
     };
     return EF_TEST_RUN(tests, NULL, NULL);
 }

@@ -2,6 +2,8 @@
  * one iteration, bad input. */
 #include "tests/trainer_util.h"
 
+#include "core/obs.h"
+
 /* ------------------------------------------------------------------ the train / score commands */
 
 static char *slurp(const char *path)
@@ -88,6 +90,47 @@ EF_TEST(test_cli_train_score_confusion)
     snprintf(path, sizeof path, "%s/m/anger.ssdbn", dir);
     assert_string_equal(slurp(path), before);
     free(before);
+    /* a file with an emotion column (a curve that crosses emotions, synth --obs) is scored per
+     * stretch of equal label: each stretch's scores equal those of the stretch as a file of its own */
+    EfObs *parts[2] = {NULL, NULL};
+    const char *seqs[2] = {"P001_happy", "P002_anger"}, *labels[2] = {"happy", "anger"};
+    for (int i = 0; i < 2; i++) {
+        snprintf(path, sizeof path, "%s/c/seq/%s/obs.csv", dir, seqs[i]);
+        assert_int_equal(ef_obs_read(path, &parts[i]), 0);
+    }
+    const int L0 = parts[0]->n, L1 = parts[1]->n;
+    EfObs *cross = ef_obs_new(L0 + L1);
+    assert_non_null(cross);
+    assert_int_equal(ef_obs_set_labels(cross), 0);
+    for (int t = 0; t < L0 + L1; t++) {
+        const int i = t >= L0;
+        memcpy(cross->x + (size_t)t * EF_OBS_DIM, parts[i]->x + (size_t)(t - i * L0) * EF_OBS_DIM, sizeof(double) * EF_OBS_DIM);
+        snprintf(cross->label + (size_t)t * EF_OBS_LABEL, EF_OBS_LABEL, "%s", labels[i]);
+    }
+    snprintf(path, sizeof path, "%s/cross.csv", dir);
+    assert_int_equal(ef_obs_write(path, cross), 0);
+    ef_obs_free(cross);
+    ef_obs_free(parts[0]);
+    ef_obs_free(parts[1]);
+    assert_int_equal(ef_test_emofap(err, sizeof err, "score %s/m %s/cross.csv %s/c/seq/P001_happy/obs.csv %s/c/seq/P002_anger/obs.csv >%s/cross.txt",
+                                    dir, dir, dir, dir, dir), 0);
+    snprintf(path, sizeof path, "%s/cross.txt", dir);
+    out = slurp(path);
+    assert_non_null(strstr(out, "\tbest\tlabelled\n"));
+    char row[64], *at[2];
+    for (int i = 0; i < 2; i++) {
+        snprintf(row, sizeof row, "cross.csv@%d-%d\t", i ? L0 + 1 : 1, i ? L0 + L1 : L0);
+        at[i] = strstr(out, row);
+        assert_non_null(at[i]);
+        at[i] += strlen(row);
+        char *alone = strstr(out, seqs[i]);
+        assert_non_null(alone);
+        alone = strchr(alone, '\t') + 1;
+        const size_t n = (size_t)(strchr(alone, '\n') - alone); /* the scores and best; then the label column */
+        assert_memory_equal(at[i], alone, n - strlen("\t-"));
+        snprintf(row, sizeof row, "\t%s\n", labels[i]);
+        assert_memory_equal(strchr(at[i], '\n') - strlen(row) + 1, row, strlen(row));
+    }
 }
 
 EF_TEST(test_cli_accumulate_merge_equals_one_iteration)

@@ -84,7 +84,12 @@ fail:
     return rc;
 }
 
-EfModelSet *ef_modelset_read(const char *path)
+static EfModelSet *read_set(const char *path, int lenient);
+
+EfModelSet *ef_modelset_read(const char *path) { return read_set(path, 0); }
+EfModelSet *ef_modelset_read_lenient(const char *path) { return read_set(path, 1); }
+
+static EfModelSet *read_set(const char *path, int lenient)
 {
     char **files = NULL;
     int nf = 0;
@@ -108,9 +113,21 @@ EfModelSet *ef_modelset_read(const char *path)
         ef_error_set(EF_ERR_NOTFOUND, "%s: no model files (*.ssdbn) in this folder", path);
         goto fail;
     }
+    int first_rc = 0;
+    char first_msg[512] = "";
     for (int i = 0; i < nf; i++) {
         char p[4096];
-        if (ef_path_join(p, sizeof p, path, files[i]) != 0 || add_model(s, p) != 0) goto fail;
+        if (ef_path_join(p, sizeof p, path, files[i]) != 0) goto fail;
+        const int rc = add_model(s, p);
+        if (!rc) continue;
+        if (!lenient || rc == EF_ERR_NOMEM || rc == EF_ERR_RANGE) goto fail;
+        ef_log_warn("%s (left out of the set)", ef_error_message());
+        if (!first_rc) first_rc = rc, snprintf(first_msg, sizeof first_msg, "%s", ef_error_message());
+        ef_error_clear();
+    }
+    if (s->n == 0) { /* lenient, and no file read: the first one's error */
+        ef_error_set(first_rc, "%s: no model file of this folder reads (the first: %s)", path, first_msg);
+        goto fail;
     }
     ef_free_names(files, nf);
     return s;
@@ -191,7 +208,13 @@ void ef_modelset_confusion_free(EfModelSetConfusion *m)
 
 int ef_modelset_score_obs(const EfModelSet *s, const EfObs *o, const char *label, int use, double *ll, int *best)
 {
-    const int T = o->n;
+    return ef_modelset_score_frames(s, o, 0, o->n - 1, label, use, ll, best);
+}
+
+int ef_modelset_score_frames(const EfModelSet *s, const EfObs *o, int first, int last, const char *label, int use,
+                             double *ll, int *best)
+{
+    const int T = last - first + 1;
     int rc = 0;
     double *buf = ef_malloc_array((size_t)(T > 0 ? T : 1) * (2 + 36), sizeof(double));
     if (!buf) return EF_ERR_NOMEM;
@@ -205,7 +228,7 @@ int ef_modelset_score_obs(const EfModelSet *s, const EfObs *o, const char *label
                         s->names[i]);
             continue;
         }
-        ef_ssdbn_split_obs(o->x, T, ef_ssdbn_deltas(m), buf, buf + (size_t)T * 2);
+        ef_ssdbn_split_obs(o->x + (size_t)first * EF_OBS_DIM, T, ef_ssdbn_deltas(m), buf, buf + (size_t)T * 2);
         double lp;
         if (ef_ssdbn_loglik(m, buf, buf + (size_t)T * 2, T, use, &lp) != 0) {
             if (ef_error_code() == EF_ERR_NOMEM) {

@@ -40,6 +40,12 @@ int ef_modelset_path(const char *dir, const char *emotion, char *out, size_t sz)
  * reader's error (naming file:line), EF_ERR_FORMAT (dimensions, a second model with the
  * same name) or EF_ERR_RANGE (more than EF_MODELSET_MAX). Caller frees with ef_modelset_free. */
 EfModelSet *ef_modelset_read(const char *path);
+/* The same, except that a folder's model file that does not read or does not fit the set (a
+ * parse error, wrong dimensions, a second model of one name) is left out with a warning giving
+ * its error (file:line); NULL with the first such error's code when no file reads. For a caller
+ * that needs one model of the set (`synth --emotion NAME`): one broken file of another
+ * emotion does not stop it. */
+EfModelSet *ef_modelset_read_lenient(const char *path);
 void ef_modelset_free(EfModelSet *s);
 /* Index of the model named name, or -1. */
 int ef_modelset_find(const EfModelSet *s, const char *name);
@@ -53,6 +59,10 @@ int ef_modelset_lookup(const EfModelSet *s, const char *dir, const char *name);
  * cannot score it (fewer frames than its states when it must end in the last one: a warning
  * naming label is logged). *best = argmax, -1 if none is finite. 0, or EF_ERR_NOMEM. */
 int ef_modelset_score_obs(const EfModelSet *s, const EfObs *o, const char *label, int use, double *ll, int *best);
+/* The same for frames first..last (0-based, inclusive) of o alone: one stretch of a curve that
+ * crosses emotions (core/obs.h ef_obs_label_runs). */
+int ef_modelset_score_frames(const EfModelSet *s, const EfObs *o, int first, int last, const char *label, int use,
+                             double *ll, int *best);
 
 /* The recognition of a corpus split by the set (`emofap score --confusion`): every sequence of
  * split ("all": every one) whose emotion names a model and that has obs.csv is classified by
