@@ -42,25 +42,21 @@ typedef struct {
     int from, to;             /* frame numbers of the stretch (as in the file); from < 0: the whole file */
     char label[EF_OBS_LABEL]; /* its emotion column's label; "" without one */
     int best;
+    double ll[EF_MODELSET_MAX]; /* per model of the set */
 } ScoreRow;
 
 typedef struct {
     ScoreRow *rows;
-    double *ll; /* n x models */
     int n, cap, labelled;
 } ScoreTable;
 
-static int table_grow(ScoreTable *tab, int more, int models)
+static int table_grow(ScoreTable *tab, int more)
 {
     if (tab->n + more <= tab->cap) return 0;
-    const int c = 2 * (tab->n + more);
-    ScoreRow *r = ef_realloc_array(tab->rows, (size_t)c, sizeof *r);
+    ScoreRow *r = ef_realloc_array(tab->rows, (size_t)(2 * (tab->n + more)), sizeof *r);
     if (!r) return EF_ERR_NOMEM;
     tab->rows = r;
-    double *l = ef_realloc_array(tab->ll, (size_t)c * models, sizeof *l);
-    if (!l) return EF_ERR_NOMEM;
-    tab->ll = l;
-    tab->cap = c;
+    tab->cap = 2 * (tab->n + more);
     return 0;
 }
 
@@ -78,7 +74,7 @@ static int score_file(const EfModelSet *ms, const char *file, int use, ScoreTabl
     }
     const int nr = o->n ? ef_obs_label_runs(o, first, last) : 1;
     if (!o->n) first[0] = 0, last[0] = -1;
-    if ((rc = table_grow(tab, nr, ms->n)) != 0) goto done;
+    if ((rc = table_grow(tab, nr)) != 0) goto done;
     tab->labelled |= o->label != NULL;
     for (int k = 0; k < nr && !rc; k++) {
         ScoreRow *r = &tab->rows[tab->n];
@@ -93,7 +89,7 @@ static int score_file(const EfModelSet *ms, const char *file, int use, ScoreTabl
             snprintf(r->label, sizeof r->label, "%s", o->label + (size_t)first[k] * EF_OBS_LABEL);
             snprintf(where, sizeof where, "%s@%d-%d", file, r->from, r->to);
         }
-        rc = ef_modelset_score_frames(ms, o, first[k], last[k], where, use, tab->ll + (size_t)tab->n * ms->n, &r->best);
+        rc = ef_modelset_score_frames(ms, o, first[k], last[k], where, use, r->ll, &r->best);
         if (!rc) tab->n++;
     }
 done:
@@ -110,7 +106,7 @@ static void print_table(const EfModelSet *ms, const ScoreTable *tab)
     printf("\tbest%s\n", tab->labelled ? "\tlabelled" : "");
     for (int k = 0; k < tab->n; k++) {
         const ScoreRow *r = &tab->rows[k];
-        const double *l = tab->ll + (size_t)k * ms->n;
+        const double *l = r->ll;
         if (r->from >= 0) printf("%s@%d-%d", r->file, r->from, r->to);
         else printf("%s", r->file);
         for (int i = 0; i < ms->n; i++) {
@@ -139,7 +135,6 @@ fail:
     code = ef_cli_fail(cmd);
 done:
     free(tab.rows);
-    free(tab.ll);
     ef_modelset_free(ms);
     return code;
 }
