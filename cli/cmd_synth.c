@@ -24,7 +24,8 @@ static const char k_about[] =
     "(their first states) into one model, the trace is cut into segments (frames and\n"
     "emotion, printed, and written to --obs), and a switch passes through neutral.\n"
     "--emotion, --trace and -o are required. An existing -o or --obs file is replaced only\n"
-    "with --force.";
+    "with --force. With --emotion E, another emotion's model file that does not read is left\n"
+    "out with a warning; --emotion auto needs every model of MODELDIR.";
 
 typedef struct {
     const char *dir, *emotion, *trace, *out, *obs;
