@@ -165,11 +165,12 @@ static inline void make_lm_corpus(const char *c)
         ef_test_write(p, "fps=25\n");
     }
 }
-/* make_lm_corpus with landmarks: 12 frames of a face whose mouth opens, S1 with traces of
- * two raters (alice, bob). */
-static inline void make_fapgen_corpus(const char *c)
+/* make_lm_corpus at c = TMP/c (csz bytes) with landmarks: 12 frames of a face whose mouth
+ * opens, S1 with traces of two raters (alice, bob). */
+static inline void make_fapgen_corpus(const char *tmp, char *c, size_t csz)
 {
     char p[900];
+    snprintf(c, csz, "%s/c", tmp);
     make_lm_corpus(c);
     EfShape base;
     ef_test_make_face(&base);

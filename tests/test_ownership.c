@@ -207,11 +207,10 @@ EF_TEST(test_locks_refuse_links)
 {
     const char *tmp = ef_test_tmpdir("own-locks");
     char c[700], victim[700], p[900], fr[700];
-    snprintf(c, sizeof c, "%s/c", tmp);
     snprintf(victim, sizeof victim, "%s/victim.txt", tmp);
     snprintf(fr, sizeof fr, "%s/fr", tmp);
     ef_test_write(victim, "precious\n");
-    make_fapgen_corpus(c);
+    make_fapgen_corpus(tmp, c, sizeof c);
     /* the sequence lock */
     snprintf(p, sizeof p, "%s/seq/S1/.lock", c);
     assert_int_equal(symlink(victim, p), 0);
@@ -256,9 +255,8 @@ EF_TEST(test_no_write_through_linked_folders)
 {
     const char *tmp = ef_test_tmpdir("own-linkdirs");
     char c[700], outside[700], p[900], q[900];
-    snprintf(c, sizeof c, "%s/c", tmp);
     snprintf(outside, sizeof outside, "%s/outside", tmp);
-    make_fapgen_corpus(c);
+    make_fapgen_corpus(tmp, c, sizeof c);
     /* seq/S1 -> outside/S1 */
     mkdir_p(outside);
     snprintf(p, sizeof p, "%s/seq/S1", c);
@@ -326,8 +324,7 @@ EF_TEST(test_trace_fifo_refused)
 {
     const char *tmp = ef_test_tmpdir("own-fifo");
     char c[700], p[900];
-    snprintf(c, sizeof c, "%s/c", tmp);
-    make_fapgen_corpus(c);
+    make_fapgen_corpus(tmp, c, sizeof c);
     if (run("fapgen %s --seq S1", c) != 0) fail_msg("%s", g_werr);
     char seq[800];
     snprintf(seq, sizeof seq, "%s/seq/S1", c);
@@ -425,8 +422,7 @@ EF_TEST(test_bom_traces)
 {
     const char *tmp = ef_test_tmpdir("own-bom");
     char c[700], seq[800], p[900];
-    snprintf(c, sizeof c, "%s/c", tmp);
-    make_fapgen_corpus(c);
+    make_fapgen_corpus(tmp, c, sizeof c);
     snprintf(seq, sizeof seq, "%s/seq/S1", c);
     const char *bom_text = "\xEF\xBB\xBF" "frame,time,evaluation,activation\n";
     for (int k = 0; k < 2; k++) {

@@ -383,9 +383,8 @@ EF_TEST(test_names_traces_leftovers)
 {
     const char *tmp = ef_test_tmpdir("wire-names");
     char c[700], a[4096], seq[800], out[800], p[900];
-    snprintf(c, sizeof c, "%s/c", tmp);
     snprintf(out, sizeof out, "%s/out.txt", tmp);
-    make_fapgen_corpus(c);
+    make_fapgen_corpus(tmp, c, sizeof c);
     snprintf(seq, sizeof seq, "%s/seq/S1", c);
     snprintf(a, sizeof a, "fapgen %s --seq S1", c);
     if (emofap_sh(a, out) != 0) fail_msg("%s", g_werr);
