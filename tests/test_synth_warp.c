@@ -80,24 +80,27 @@ EF_TEST(test_direct_fap_map_round_trips_through_fapgen)
     assert_true(fabs(values[54 - 1] - fap12[9]) < 1e-6);
 }
 
-static EfImage *load_face(const char *data, EfShape *pts)
+/* A renderer on London face 001 smiling (its dlib points into *pts, the image into *img:
+ * the caller frees both). */
+static EfSynthRenderer *smiling_face_renderer(const char *data, EfShape *pts, EfImage **img)
 {
     char path[1024];
     snprintf(path, sizeof path, "%s/faces/frl-london/smiling-dlib68/001_08.pts", data);
     assert_int_equal(ef_pts_read(path, pts), 0);
     snprintf(path, sizeof path, "%s/faces/frl-london/smiling/001_08.jpg", data);
-    EfImage *img = ef_image_read(path, 3);
-    assert_non_null(img);
-    return img;
+    *img = ef_image_read(path, 3);
+    assert_non_null(*img);
+    EfSynthRenderer *r = ef_synth_renderer_new(*img, pts);
+    assert_non_null(r);
+    return r;
 }
 
 EF_TEST(test_render_zero_faps_reproduces_the_face)
 {
     EF_TEST_REQUIRE_DATA(data);
     EfShape pts;
-    EfImage *img = load_face(data, &pts);
-    EfSynthRenderer *r = ef_synth_renderer_new(img, &pts);
-    assert_non_null(r);
+    EfImage *img;
+    EfSynthRenderer *r = smiling_face_renderer(data, &pts, &img);
     int nt;
     ef_synth_renderer_triangles(r, &nt);
     assert_true(nt > 100);
@@ -158,9 +161,8 @@ EF_TEST(test_render_moving_one_point_is_local)
 {
     EF_TEST_REQUIRE_DATA(data);
     EfShape pts;
-    EfImage *img = load_face(data, &pts);
-    EfSynthRenderer *r = ef_synth_renderer_new(img, &pts);
-    assert_non_null(r);
+    EfImage *img;
+    EfSynthRenderer *r = smiling_face_renderer(data, &pts, &img);
     ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_NONE); /* geometry: the warp's locality */
     const int moved_pt = EF_PT_MOUTH_LCORNER;
     EfShape target = pts;
