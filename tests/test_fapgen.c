@@ -442,11 +442,7 @@ EF_TEST(test_landmark_gap)
 {
     char root[700], path[1200];
     snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-gap"));
-    EfCorpus *c = ef_corpus_create(root);
-    assert_non_null(c);
-    ef_test_corpus_put(c, "g", "happy", "train", 4);
-    assert_int_equal(ef_corpus_save(c), 0);
-    assert_int_equal(ef_corpus_make_seq_dirs(c, "g"), 0);
+    EfCorpus *c = ef_test_corpus_one(root, "g", 4);
     const int fr[3] = {1, 2, 4};
     for (int k = 0; k < 3; k++) {
         EfShape s;

@@ -306,12 +306,8 @@ EF_TEST(test_corpus_lag_and_fusion)
 {
     static char root[700];
     snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-lag"));
-    EfCorpus *c = ef_corpus_create(root);
-    assert_non_null(c);
     const int n = 750; /* 30 s at 25 fps */
-    ef_test_corpus_put(c, "L", "happy", "train", n);
-    assert_int_equal(ef_corpus_make_seq_dirs(c, "L"), 0);
-    assert_int_equal(ef_corpus_save(c), 0);
+    EfCorpus *c = ef_test_corpus_one(root, "L", n);
     char path[1024];
     EfShape nf, ex;
     Expect exs[32];
@@ -543,11 +539,7 @@ EF_TEST(test_neutral_choice)
      * mark named by file:line, a failed run leaves faps.fap marked stale (info shows it) */
     char root[700], path[1200], err[4096];
     snprintf(root, sizeof root, "%s/corpus", ef_test_tmpdir("fapgen-neutral"));
-    EfCorpus *c = ef_corpus_create(root);
-    assert_non_null(c);
-    ef_test_corpus_put(c, "n", "happy", "train", N);
-    assert_int_equal(ef_corpus_save(c), 0);
-    assert_int_equal(ef_corpus_make_seq_dirs(c, "n"), 0);
+    EfCorpus *c = ef_test_corpus_one(root, "n", N);
     for (int t = 0; t < N; t++) {
         snprintf(path, sizeof path, "%s/seq/n/landmarks/%06d.pts", root, t + 1);
         assert_int_equal(ef_pts_write(path, &sh[t]), 0);
