@@ -329,19 +329,14 @@ EF_TEST(test_browse_and_agree_cli)
     assert_true(fabs(fu->e[5] - 0.5 * (ta->e[5] + tb->e[5])) < 1e-9);
     ef_trace_free(fu);
     /* errors: one rater only, missing sequence, bad file, bad options, usage */
-    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s --seq S010_002", root), 2);
-    assert_non_null(strstr(err, "no trace.<rater>.csv"));
-    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s --lag 9", root), 2);
-    assert_non_null(strstr(err, "expected auto, none, face, raters or seconds"));
+    ef_test_emofap_expect(2, "no trace.<rater>.csv", "agree %s --seq S010_002", root);
+    ef_test_emofap_expect(2, "expected auto, none, face, raters or seconds", "agree %s --lag 9", root);
     assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s --fuse median", root), 2);
-    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s -o x.csv", root), 2);
-    assert_non_null(strstr(err, "give --seq ID"));
-    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s --seq NOPE", root), 2);
-    assert_non_null(strstr(err, "NOPE"));
+    ef_test_emofap_expect(2, "give --seq ID", "agree %s -o x.csv", root);
+    ef_test_emofap_expect(2, "NOPE", "agree %s --seq NOPE", root);
     snprintf(path, sizeof path, "%s/bad.csv", root);
     ef_test_write(path, "frame,time,evaluation,activation\n1,0,0.5\n");
-    assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s %s/seq/S005_001/trace.bob.csv", path, root), 2);
-    assert_non_null(strstr(err, "bad.csv"));
+    ef_test_emofap_expect(2, "bad.csv", "agree %s %s/seq/S005_001/trace.bob.csv", path, root);
     assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s", path), 2);
     assert_int_equal(ef_test_emofap(err, sizeof err, "agree --help > /dev/null"), 0);
     assert_int_equal(ef_test_emofap(err, sizeof err, "gui --help > /dev/null"), 0);

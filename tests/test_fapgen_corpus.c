@@ -184,17 +184,13 @@ EF_TEST(test_cli_fapgen_and_fapmap)
     assert_non_null(strstr(err, "b: no trace"));
     /* usage and input errors: exit 2 with a message */
     /* FAPs without a trace: a success with a warning (exit 0), as the help says */
-    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --seq b > /dev/null", root), 0);
-    assert_non_null(strstr(err, "obs.csv not written"));
+    ef_test_emofap_expect(0, "obs.csv not written", "fapgen %s --seq b > /dev/null", root);
     assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --seq c > /dev/null", root), 2);
-    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --seq zz > /dev/null", root), 2);
-    assert_non_null(strstr(err, "zz"));
-    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --filter gauss > /dev/null", root), 2);
-    assert_non_null(strstr(err, "gauss"));
+    ef_test_emofap_expect(2, "zz", "fapgen %s --seq zz > /dev/null", root);
+    ef_test_emofap_expect(2, "gauss", "fapgen %s --filter gauss > /dev/null", root);
     assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --neutral 0 > /dev/null", root), 2);
     /* --neutral N and --neutral-median K name the neutral two ways: both is a usage error */
-    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s --neutral 1 --neutral-median 3 > /dev/null", root), 2);
-    assert_non_null(strstr(err, "mutually exclusive"));
+    ef_test_emofap_expect(2, "mutually exclusive", "fapgen %s --neutral 1 --neutral-median 3 > /dev/null", root);
     assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen /nonexistent/corpus > /dev/null"), 2);
     assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen --help > /dev/null"), 0);
     /* the single-rater run of seq a */
@@ -208,8 +204,7 @@ EF_TEST(test_cli_fapgen_and_fapmap)
     assert_int_equal(ef_fapmap_read(map, &m), 0);
     assert_int_equal(ef_fapmap_train_frames(m), 10); /* a and b: 5 frames each against their median neutral */
     ef_fapmap_free(m);
-    assert_int_equal(ef_test_emofap(err, sizeof err, "fapmap %s > /dev/null", root), 2);
-    assert_non_null(strstr(err, "-o"));
+    ef_test_emofap_expect(2, "-o", "fapmap %s > /dev/null", root);
     assert_int_equal(ef_test_emofap(err, sizeof err, "fapmap %s -o %s/x.fapmap --ridge -1 > /dev/null", root, root), 2);
     /* a pairs list with a bad line: exit 2 naming list:line, no output */
     snprintf(path, sizeof path, "%s/pairs.txt", root);
@@ -594,8 +589,7 @@ EF_TEST(test_neutral_choice)
         snprintf(path, sizeof path, "%s/seq/n/landmarks/%06d.pts", root, t + 1);
         assert_int_equal(ef_pts_write(path, &sh[t % 8]), 0);
     }
-    assert_int_equal(ef_test_emofap(err, sizeof err, "fapgen %s > /dev/null", root), 2);
-    assert_non_null(strstr(err, "no frame qualifies as the neutral face"));
+    ef_test_emofap_expect(2, "no frame qualifies as the neutral face", "fapgen %s > /dev/null", root);
     ef_corpus_free(c);
 }
 

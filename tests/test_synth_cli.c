@@ -134,9 +134,7 @@ EF_TEST(test_cli_synth_eval_render)
     z = sqrt(z / (ob->n * 12.0));
     assert_true(rmse < 0.5 * z);
     /* a second run into the same (now non-empty) report folder is refused */
-    cmdf(cmd, sizeof cmd, "%s eval %s/corpus %s/models --report %s/report >/dev/null", EF_EMOFAP_BIN, root, root, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    assert_non_null(strstr(err, "not empty"));
+    ef_test_emofap_expect(2, "not empty", "eval %s/corpus %s/models --report %s/report >/dev/null", root, root, root);
 
     /* ---- synth from that sequence's trace, --emotion auto */
     EfTrace *tr = ef_trace_new(ob->n);
@@ -203,10 +201,8 @@ EF_TEST(test_cli_synth_eval_render)
         ef_test_emofap_keeps(out, 2, "exists (--force replaces it)",
                              "synth %s/models --emotion %s --trace %s/trace.csv -o %s --online 4", root, emo, root, out);
         cmdf(path, sizeof path, "%s/synth.txt", root); /* an existing --obs, a new -o */
-        cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/new.fap --obs %s", EF_EMOFAP_BIN,
-             root, emo, root, root, path);
-        assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-        assert_non_null(strstr(err, "--obs:"));
+        ef_test_emofap_expect(2, "--obs:", "synth %s/models --emotion %s --trace %s/trace.csv -o %s/new.fap --obs %s",
+                              root, emo, root, root, path);
         cmdf(path, sizeof path, "%s/new.fap", root);
         assert_false(ef_is_file(path));
         cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s --online 4 --force >/dev/null",
@@ -229,10 +225,9 @@ EF_TEST(test_cli_synth_eval_render)
         cmdf(path, sizeof path, "%s/gap.csv", root);
         assert_int_equal(ef_trace_write(path, gap), 0);
         ef_trace_free(gap);
-        cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s -o %s/gap.fap --obs %s/gap.obs.csv >/dev/null",
-             EF_EMOFAP_BIN, root, emo, path, root, root);
-        assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-        assert_non_null(strstr(err, "10 frame(s) missing between frames 1 and"));
+        ef_test_emofap_expect(0, "10 frame(s) missing between frames 1 and",
+                              "synth %s/models --emotion %s --trace %s -o %s/gap.fap --obs %s/gap.obs.csv >/dev/null", root,
+                              emo, path, root, root);
         cmdf(path, sizeof path, "%s/gap.fap", root);
         assert_int_equal(ef_fap_read(path, &fo), 0);
         assert_int_equal(fo->n_frames, ob->n);
@@ -251,27 +246,17 @@ EF_TEST(test_cli_synth_eval_render)
     ef_test_emofap_refused("fear", path, "synth %s/models --emotion fear --trace %s/trace.csv -o %s", root, root, path);
     cmdf(path, sizeof path, "%s/bad.csv", root);
     ef_test_write(path, "frame,time,evaluation,activation\n1,0,0.1,0.2\n2,0.04,zero,0.2\n");
-    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s -o %s/x.fap", EF_EMOFAP_BIN, root, emo, path,
-             root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    assert_non_null(strstr(err, "bad.csv:3"));
-    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --method mlpg",
-             EF_EMOFAP_BIN, root, emo, root, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    assert_non_null(strstr(err, "delta"));
-    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --method viterbi",
-             EF_EMOFAP_BIN, root, emo, root, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    assert_non_null(strstr(err, "viterbi"));
-    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --online 2 --method nbest",
-             EF_EMOFAP_BIN, root, emo, root, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    assert_non_null(strstr(err, "--method"));
+    ef_test_emofap_expect(2, "bad.csv:3", "synth %s/models --emotion %s --trace %s -o %s/x.fap", root, emo, path, root);
+    ef_test_emofap_expect(2, "delta", "synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --method mlpg",
+                          root, emo, root, root);
+    ef_test_emofap_expect(2, "viterbi", "synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --method viterbi",
+                          root, emo, root, root);
+    ef_test_emofap_expect(2, "--method",
+                          "synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --online 2 --method nbest", root,
+                          emo, root, root);
     cmdf(cmd, sizeof cmd, "%s synth --help >/dev/null", EF_EMOFAP_BIN);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-    cmdf(cmd, sizeof cmd, "%s eval %s/corpus %s/nomodels", EF_EMOFAP_BIN, root, root);
-    assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-    assert_non_null(strstr(err, "nomodels"));
+    ef_test_emofap_expect(2, "nomodels", "eval %s/corpus %s/nomodels", root, root);
 
     /* ---- render the synthesized FAPs on a real face */
     const char *data = ef_test_shared_data();
@@ -323,10 +308,8 @@ EF_TEST(test_cli_synth_eval_render)
             assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
         }
         /* into the existing non-empty folder: refused, nothing touched */
-        cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s/frames", EF_EMOFAP_BIN, face, pts,
-                 out, root);
-        assert_int_equal(ef_test_run(cmd, err, sizeof err), 2);
-        assert_non_null(strstr(err, "not empty"));
+        ef_test_emofap_expect(2, "not empty", "render --face %s --landmarks %s --fap %s -o %s/frames",
+                              face, pts, out, root);
         /* a landmark file with the wrong point count */
         cmdf(path, sizeof path, "%s/bad.pts", root);
         ef_test_write(path, "version: 1\nn_points: 2\n{\n1 2\n3 4\n}\n");

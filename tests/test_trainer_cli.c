@@ -85,8 +85,7 @@ EF_TEST(test_cli_train_score_confusion)
     assert_non_null(fp);
     fputs("999,1\n", fp);
     fclose(fp);
-    assert_int_equal(ef_test_emofap(err, sizeof err, "train %s/c -o %s/m --split all --iters 2 >/dev/null", dir, dir), 2);
-    assert_non_null(strstr(err, "P008_surprise/obs.csv:"));
+    ef_test_emofap_expect(2, "P008_surprise/obs.csv:", "train %s/c -o %s/m --split all --iters 2 >/dev/null", dir, dir);
     snprintf(path, sizeof path, "%s/m/anger.ssdbn", dir);
     assert_string_equal(slurp(path), before);
     free(before);
@@ -180,8 +179,7 @@ EF_TEST(test_cli_bad_input)
     snprintf(path, sizeof path, "%s/short.csv", dir);
     ef_test_write(path, "frame,evaluation,activation,fap3,fap19,fap21,fap31,fap33,fap35,fap37,fap51,fap52,fap53,fap59,"
                         "fap61\n1,0,0,1,2,3,4,5,6,7,8,9,10,11,12\n2,0.1,0,1,2,3,4,5,6,7,8,9,10,11,13\n");
-    assert_int_equal(ef_test_emofap(err, sizeof err, "train --obs %s -o %s/m.ssdbn", path, dir), 2);
-    assert_non_null(strstr(err, "shorter than the 4 states"));
+    ef_test_emofap_expect(2, "shorter than the 4 states", "train --obs %s -o %s/m.ssdbn", path, dir);
     /* ... but scoring it gives -inf with a warning, not a failure */
     EfSsdbn *m = random_model(4, 1, 1, 2, 12, 0, 0, 1.0);
     ef_ssdbn_set_emotion(m, "happy");
@@ -195,8 +193,7 @@ EF_TEST(test_cli_bad_input)
     snprintf(path, sizeof path, "%s/s.txt", dir);
     assert_non_null(strstr(slurp(path), "\t-inf\tnone\n"));
     /* a bad file after a good one: exit 2 naming it, and no partial table on stdout */
-    assert_int_equal(ef_test_emofap(err, sizeof err, "score %s %s/short.csv %s/missing.csv >%s/s2.txt", mp, dir, dir, dir), 2);
-    assert_non_null(strstr(err, "missing.csv"));
+    ef_test_emofap_expect(2, "missing.csv", "score %s %s/short.csv %s/missing.csv >%s/s2.txt", mp, dir, dir, dir);
     snprintf(path, sizeof path, "%s/s2.txt", dir);
     assert_string_equal(slurp(path), "");
     /* a model whose dims are not those of obs.csv files: exit 2 naming them */
@@ -204,13 +201,11 @@ EF_TEST(test_cli_bad_input)
     snprintf(path, sizeof path, "%s/odd.ssdbn", dir);
     assert_int_equal(ef_ssdbn_write(m, path), 0);
     ef_ssdbn_free(m);
-    assert_int_equal(ef_test_emofap(err, sizeof err, "score %s %s/short.csv", path, dir), 2);
-    assert_non_null(strstr(err, "model dims 2+5"));
+    ef_test_emofap_expect(2, "model dims 2+5", "score %s %s/short.csv", path, dir);
     /* malformed model: path:line */
     snprintf(path, sizeof path, "%s/broken.ssdbn", dir);
     ef_test_write(path, "emofap-ssdbn 1\nemotion x\nstates 4\nend_last 2\n");
-    assert_int_equal(ef_test_emofap(err, sizeof err, "score %s %s/short.csv", path, dir), 2);
-    assert_non_null(strstr(err, "broken.ssdbn:4"));
+    ef_test_emofap_expect(2, "broken.ssdbn:4", "score %s %s/short.csv", path, dir);
     /* empty corpus: clear message, no model folder left */
     snprintf(path, sizeof path, "%s/empty", dir);
     mkdir(path, 0755);
@@ -219,8 +214,7 @@ EF_TEST(test_cli_bad_input)
     ef_test_emofap_refused("no sequence", path, "train %s/empty -o %s", dir, path);
     /* missing corpus, bad options */
     assert_int_equal(ef_test_emofap(err, sizeof err, "train %s/nope -o %s/models", dir, dir), 2);
-    assert_int_equal(ef_test_emofap(err, sizeof err, "train %s/empty -o %s/models --states 0", dir, dir), 2);
-    assert_non_null(strstr(err, "--states"));
+    ef_test_emofap_expect(2, "--states", "train %s/empty -o %s/models --states 0", dir, dir);
     assert_int_equal(ef_test_emofap(err, sizeof err, "train %s/empty -o %s/models --cov-v band", dir, dir), 2);
     assert_int_equal(ef_test_emofap(err, sizeof err, "score --streams x a b"), 2);
     assert_int_equal(ef_test_emofap(err, sizeof err, "train --help >/dev/null"), 0);

@@ -278,6 +278,21 @@ static inline void ef_test_emofap_refused(const char *names, const char *path, c
     if (stat(path, &st) == 0) fail_msg("%s was left behind", path);
 }
 
+/* Runs `emofap ARGS` (fmt as ef_test_emofap), which must exit with rc and say says (a part of
+ * its stderr), else the test fails showing what it said. */
+static inline void ef_test_emofap_expect(int rc, const char *says, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static inline void ef_test_emofap_expect(int rc, const char *says, const char *fmt, ...)
+{
+    char err[8192];
+    va_list ap;
+    va_start(ap, fmt);
+    const int got = ef_test_vemofap(err, sizeof err, fmt, ap);
+    va_end(ap);
+    if (got != rc) fail_msg("expected exit %d, got %d: %s", rc, got, err);
+    if (!strstr(err, says)) fail_msg("expected the message to say '%s': %s", says, err);
+}
+
 /* Runs `emofap ARGS` (fmt as ef_test_emofap), which must exit with rc (-1: any failure), its
  * stderr naming names (NULL: not checked), and leave the existing file path byte for byte as
  * it was (a refused overwrite, a failed write). */
