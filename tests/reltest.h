@@ -43,6 +43,17 @@ static inline void write_at(const char *dir, const char *rel, const char *text)
     snprintf(p, sizeof p, "%s/%s", dir, rel);
     ef_test_write(p, text);
 }
+/* Writes text at root/rel, making the folders of rel first (a fixture tree, a file a line). */
+static inline void make_file(const char *root, const char *rel, const char *text)
+{
+    char p[4096];
+    snprintf(p, sizeof p, "%s/%s", root, rel);
+    char *slash = strrchr(p, '/');
+    *slash = '\0';
+    mkdir_p(p);
+    *slash = '/';
+    ef_test_write(p, text);
+}
 static inline char *slurp(const char *path)
 {
     char *t = ef_read_file(path, 1 << 24, NULL);

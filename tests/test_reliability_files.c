@@ -295,36 +295,22 @@ EF_TEST(test_corpus_leftovers)
     const char *tmp = ef_test_tmpdir("leftovers");
     char c[600], p[800];
     snprintf(c, sizeof c, "%s", tmp);
-    ef_test_write(strcat(strcpy(p, c), "/corpus.tsv"), "id\temotion\tsplit\tn_frames\n");
+    make_file(c, "corpus.tsv", "id\temotion\tsplit\tn_frames\n");
     /* a killed import: a staged new sequence, and the old S2 moved aside while S2 is absent */
-    snprintf(p, sizeof p, "%s/seq/.import-abc123/S9/frames", c);
-    mkdir_p(p);
-    write_at(p, "000001.png", "staged");
-    snprintf(p, sizeof p, "%s/seq/.import-abc123/.old-S2/landmarks", c);
-    mkdir_p(p);
-    write_at(p, "000001.pts", "hand corrected S2");
+    make_file(c, "seq/.import-abc123/S9/frames/000001.png", "staged");
+    make_file(c, "seq/.import-abc123/.old-S2/landmarks/000001.pts", "hand corrected S2");
     /* a killed --force swap of S3 after the new S3 was in place (its row not yet written) */
-    snprintf(p, sizeof p, "%s/seq/.import-def456/.old-S3", c);
-    mkdir_p(p);
-    write_at(p, "notes", "old S3");
-    snprintf(p, sizeof p, "%s/seq/S3", c);
-    mkdir_p(p);
-    write_at(p, "notes", "new S3");
-    write_at(p, ".emofap-import", "emofap-import 1\n.import-def456\n");
+    make_file(c, "seq/.import-def456/.old-S3/notes", "old S3");
+    make_file(c, "seq/S3/notes", "new S3");
+    make_file(c, "seq/S3/.emofap-import", "emofap-import 1\n.import-def456\n");
     /* the import's markers: only its own staging folders are leftovers (core/import_stage.c) */
-    snprintf(p, sizeof p, "%s/seq/.import-abc123", c);
-    write_at(p, ".emofap-import-stage", "emofap-import-stage 1\n");
-    snprintf(p, sizeof p, "%s/seq/.import-def456", c);
-    write_at(p, ".emofap-import-stage", "emofap-import-stage 1\n");
-    write_at(p, ".emofap-import-rows", "S3\tunknown\ttrain\t1\n");
+    make_file(c, "seq/.import-abc123/.emofap-import-stage", "emofap-import-stage 1\n");
+    make_file(c, "seq/.import-def456/.emofap-import-stage", "emofap-import-stage 1\n");
+    make_file(c, "seq/.import-def456/.emofap-import-rows", "S3\tunknown\ttrain\t1\n");
     /* a txn staging folder and an atomic-write temporary in S1 */
-    snprintf(p, sizeof p, "%s/seq/S1/.landmarks.new-1-2/", c);
-    mkdir_p(p);
-    write_at(p, "000001.pts", "staged");
-    snprintf(p, sizeof p, "%s/seq/S1/landmarks", c);
-    mkdir_p(p);
-    write_at(p, ".000001.pts.tmp-999999999-1-abcdef", "half");
-    write_at(p, "000001.pts", "kept");
+    make_file(c, "seq/S1/.landmarks.new-1-2/000001.pts", "staged");
+    make_file(c, "seq/S1/landmarks/.000001.pts.tmp-999999999-1-abcdef", "half");
+    make_file(c, "seq/S1/landmarks/000001.pts", "kept");
     char **paths = NULL;
     int n = 0;
     long long bytes = 0;
