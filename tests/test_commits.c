@@ -373,6 +373,18 @@ EF_TEST(test_synth_pair_killed_at_each_step)
 
 /* ================================================================ folders ===== */
 
+/* Which generation dir holds once the recovery the next commit into it runs first is done
+ * (reliability_tool recover: ef_txn_recover, without training or tracking): 0 the snapshot
+ * old, 1 neu, -1 neither. */
+static int recovered_generation(const char *dir, const char *old, const char *neu)
+{
+    sh("%s recover %s >/dev/null 2>&1", EF_RELIABILITY_TOOL, dir);
+    char *now = snapshot(dir);
+    const int g = !strcmp(now, old) ? 0 : !strcmp(now, neu) ? 1 : -1;
+    free(now);
+    return g;
+}
+
 /* train -o DIR and track --force killed at every 2nd / 8th step (their commits are the txn's,
  * whose every step test_reliability's loops hit already): the folder is the old generation or the new one, with the user's notes, once the
  * next run (which recovers first) has looked at it. */
@@ -397,14 +409,10 @@ EF_TEST(test_folders_killed_at_each_step)
     for (long k = 1; k <= n; k += 2) { /* every other step: train's steps repeat per model file */
         sh("rm -rf %s && cp -a %s %s", models, keep, models);
         run_killed(argv, pat, k, err, sizeof err);
-        /* the recovery of the next commit into models, without training: ef_txn_recover */
-        snprintf(a, sizeof a, "%s recover %s", EF_RELIABILITY_TOOL, models);
-        sh("%s >/dev/null 2>&1", a);
-        char *now = snapshot(models);
-        if (!strcmp(now, old)) older++;
-        else if (!strcmp(now, neu)) newer++;
-        else fail_msg("train killed at %ld of %ld: models is neither generation", k, n);
-        free(now);
+        const int g = recovered_generation(models, old, neu);
+        if (g < 0) fail_msg("train killed at %ld of %ld: models is neither generation", k, n);
+        if (g == 0) older++;
+        else newer++;
         sh("rm -rf %s/models.backup-* %s/.models.*", tmp, tmp);
     }
     fprintf(stderr, "train -o: %ld kill points (every 2nd hit): %d old, %d new generation\n", n, older, newer);
@@ -430,13 +438,10 @@ EF_TEST(test_folders_killed_at_each_step)
     for (long k = 1; k <= nt; k += 8) {
         sh("rm -rf %s %s/seq/S1/landmarks.bak-* %s/seq/S1/.landmarks.* && cp -a %s %s", lm, c, c, lmkeep, lm);
         run_killed(targv, pat, k, err, sizeof err);
-        snprintf(a, sizeof a, "%s recover %s", EF_RELIABILITY_TOOL, lm);
-        sh("%s >/dev/null 2>&1", a);
-        char *now = snapshot(lm);
-        if (!strcmp(now, lm_old)) t_old++;
-        else if (!strcmp(now, lm_new)) t_new++;
-        else fail_msg("track killed at %ld of %ld: landmarks/ is neither the old nor the new tracking", k, nt);
-        free(now);
+        const int g = recovered_generation(lm, lm_old, lm_new);
+        if (g < 0) fail_msg("track killed at %ld of %ld: landmarks/ is neither the old nor the new tracking", k, nt);
+        if (g == 0) t_old++;
+        else t_new++;
     }
     fprintf(stderr, "track --force: %ld kill points (every 8th hit): %d old, %d new\n", nt, t_old, t_new);
     assert_true(t_old > 0);
