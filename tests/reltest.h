@@ -131,6 +131,17 @@ static inline int emofap_sh(const char *args, const char *out)
     snprintf(cmd, sizeof cmd, "%s %s >%s", EMOFAP, args, out ? out : "/dev/null");
     return ef_test_run(cmd, g_werr, sizeof g_werr);
 }
+/* emofap_sh of the printf-formatted arguments ("emofap ARGS", stdout to out, may be NULL). */
+static inline int emofap_run(const char *out, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static inline int emofap_run(const char *out, const char *fmt, ...)
+{
+    char args[6000];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(args, sizeof args, fmt, ap);
+    va_end(ap);
+    return emofap_sh(args, out);
+}
 static inline int count_ext(const char *dir, const char *ext)
 {
     char **names = NULL;

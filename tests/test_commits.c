@@ -166,8 +166,7 @@ EF_TEST(test_import_killed_at_each_step)
             /* info names an interrupted import while its staging is there (asked once: every
              * emofap start costs seconds on the loaded test machine) */
             if (!listed && find_one_prefix(seqd, ".import-", stage, sizeof stage)) {
-                snprintf(a, sizeof a, "info %s", c);
-                assert_int_equal(emofap_sh(a, NULL), 0);
+                assert_int_equal(emofap_run(NULL, "info %s", c), 0);
                 if (!strstr(g_werr, "an interrupted import")) fail_msg("kill at %ld: info does not name %s: %s", k, stage, g_werr);
                 listed = 1;
             }
@@ -274,15 +273,13 @@ EF_TEST(test_fapgen_pair_killed_at_each_step)
     }
     snprintf(seq, sizeof seq, "%s/seq/S1", c);
     write_trace(seq, "alice", 12, 25);
-    snprintf(a, sizeof a, "fapgen %s --seq S1", c);
-    if (emofap_sh(a, NULL) != 0) fail_msg("%s", g_werr);
+    if (emofap_run(NULL, "fapgen %s --seq S1", c) != 0) fail_msg("%s", g_werr);
     char *olds[3] = {file_at(seq, "faps.fap"), file_at(seq, "obs.csv"), file_at(seq, "obs.fusion")};
     assert_non_null(olds[2]);
     /* the new run: another trace and another neutral frame: the three files change */
     write_trace(seq, "bob", 12, 25);
     sh("cp %s/faps.fap %s/obs.csv %s/obs.fusion %s/", seq, seq, seq, tmp);
-    snprintf(a, sizeof a, "fapgen %s --seq S1 --neutral 2", c);
-    if (emofap_sh(a, NULL) != 0) fail_msg("%s", g_werr);
+    if (emofap_run(NULL, "fapgen %s --seq S1 --neutral 2", c) != 0) fail_msg("%s", g_werr);
     char *news[3] = {file_at(seq, "faps.fap"), file_at(seq, "obs.csv"), file_at(seq, "obs.fusion")};
     for (int i = 0; i < 3; i++) assert_false(same_str(olds[i], news[i]));
     const char *argv[] = {EMOFAP, "fapgen", c, "--seq", "S1", "--neutral", "2", NULL};
@@ -306,8 +303,7 @@ EF_TEST(test_fapgen_pair_killed_at_each_step)
             snprintf(a, sizeof a, "train %s -o %s/m --states 2 --mixtures 1 --iters 1", c, tmp);
             if (emofap_sh(a, NULL) != 2 || !strstr(g_werr, "run emofap fapgen")) fail_msg("train on a mixed pair: %s", g_werr);
             /* info --clean does not remove what tells: the pair is still refused afterwards */
-            snprintf(a, sizeof a, "info %s --clean", c);
-            assert_int_equal(emofap_sh(a, NULL), 0);
+            assert_int_equal(emofap_run(NULL, "info %s --clean", c), 0);
             assert_int_not_equal(ef_fapobs_check(fp, op), 0);
         }
         ef_error_clear();
@@ -330,21 +326,19 @@ EF_TEST(test_synth_pair_killed_at_each_step)
 {
     const char *tmp = ef_test_tmpdir("commit-synth");
     char a[4096], err[4096], out[700], obs[700], tr[900];
-    snprintf(a, sizeof a, "simulate %s/sim --subjects 2 --frames 10:12", tmp);
-    assert_int_equal(emofap_sh(a, NULL), 0);
-    snprintf(a, sizeof a, "train %s/sim -o %s/models --states 2 --mixtures 1 --iters 1", tmp, tmp);
-    assert_int_equal(emofap_sh(a, NULL), 0);
+    assert_int_equal(emofap_run(NULL, "simulate %s/sim --subjects 2 --frames 10:12", tmp), 0);
+    assert_int_equal(emofap_run(NULL, "train %s/sim -o %s/models --states 2 --mixtures 1 --iters 1", tmp, tmp), 0);
     snprintf(tr, sizeof tr, "%s/sample_data/traces/new_curve.csv", EF_SOURCE_DIR);
     snprintf(out, sizeof out, "%s/o/a.fap", tmp);
     snprintf(obs, sizeof obs, "%s/o/a.csv", tmp);
     snprintf(a, sizeof a, "%s/o", tmp);
     mkdir_p(a);
-    snprintf(a, sizeof a, "synth %s/models --emotion happy --trace %s -o %s --obs %s", tmp, tr, out, obs);
-    if (emofap_sh(a, NULL) != 0) fail_msg("%s", g_werr);
+    if (emofap_run(NULL, "synth %s/models --emotion happy --trace %s -o %s --obs %s", tmp, tr, out, obs) != 0)
+        fail_msg("%s", g_werr);
     char *f_old = slurp(out), *o_old = slurp(obs);
     sh("cp %s %s %s/", out, obs, tmp);
-    snprintf(a, sizeof a, "synth %s/models --emotion sadness --trace %s -o %s --obs %s --force", tmp, tr, out, obs);
-    if (emofap_sh(a, NULL) != 0) fail_msg("%s", g_werr);
+    if (emofap_run(NULL, "synth %s/models --emotion sadness --trace %s -o %s --obs %s --force", tmp, tr, out, obs) != 0)
+        fail_msg("%s", g_werr);
     char *f_new = slurp(out), *o_new = slurp(obs);
     char models[800];
     snprintf(models, sizeof models, "%s/models", tmp);

@@ -29,16 +29,7 @@
 #include "tests/testface.h"
 
 /* "emofap ARGS" (printf-formatted) with stdout dropped: its exit status, stderr in g_werr. */
-static int run(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static int run(const char *fmt, ...)
-{
-    char a[6000];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(a, sizeof a, fmt, ap);
-    va_end(ap);
-    return emofap_sh(a, NULL);
-}
+#define run(...) emofap_run(NULL, __VA_ARGS__)
 
 static int exists(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 static int exists(const char *fmt, ...)

@@ -51,8 +51,7 @@ EF_TEST(test_train_commit_faults)
             if (strcmp(now, neu) != 0) fail_msg("fault %ld of %ld: models is neither generation (exit %d: %s)", k, n, st, err);
             committed++;
             /* back to the old generation for the next fault */
-            snprintf(a, sizeof a, "train %s/c -o %s --states 2 --mixtures 1 --iters 2", tmp, models);
-            assert_int_equal(emofap_sh(a, NULL), 0);
+            assert_int_equal(emofap_run(NULL, "train %s/c -o %s --states 2 --mixtures 1 --iters 2", tmp, models), 0);
             char *again = snapshot(models);
             assert_string_equal(again, old);
             free(again);
@@ -382,12 +381,9 @@ EF_TEST(test_audit_detect_score_import)
     snprintf(out, sizeof out, "%s/conf", tmp);
     snprintf(outkeep, sizeof outkeep, "%s/conf.keep", tmp);
     snprintf(outfresh, sizeof outfresh, "%s/conf.fresh", tmp);
-    snprintf(a, sizeof a, "simulate %s --subjects 2 --frames 10:12", c);
-    assert_int_equal(emofap_sh(a, NULL), 0);
-    snprintf(a, sizeof a, "train %s -o %s --states 2 --mixtures 1 --iters 2", c, models);
-    assert_int_equal(emofap_sh(a, NULL), 0);
-    snprintf(a, sizeof a, "score --confusion %s %s --split train --out %s", c, models, out);
-    if (emofap_sh(a, NULL) != 0) fail_msg("%s", g_werr);
+    assert_int_equal(emofap_run(NULL, "simulate %s --subjects 2 --frames 10:12", c), 0);
+    assert_int_equal(emofap_run(NULL, "train %s -o %s --states 2 --mixtures 1 --iters 2", c, models), 0);
+    if (emofap_run(NULL, "score --confusion %s %s --split train --out %s", c, models, out) != 0) fail_msg("%s", g_werr);
     write_at(out, "README.txt", "mine\n");
     snprintf(a, sizeof a, "cp -a %s %s && cp -a %s %s", out, outkeep, out, outfresh);
     assert_int_equal(system(a), 0);

@@ -389,8 +389,7 @@ EF_TEST(test_names_traces_leftovers)
     free(obs1);
     /* a trace covering 6 of 12 frames: refused (file, covered, expected), nothing changed */
     write_trace(seq, "carol", 6, 25);
-    snprintf(a, sizeof a, "fapgen %s --seq S1", c);
-    assert_int_equal(emofap_sh(a, NULL), 2);
+    assert_int_equal(emofap_run(NULL, "fapgen %s --seq S1", c), 2);
     assert_non_null(strstr(g_werr, "trace.carol.csv"));
     assert_non_null(strstr(g_werr, "covers 6 of the sequence's 12 frames"));
     obs1 = slurp(p);
@@ -404,8 +403,7 @@ EF_TEST(test_names_traces_leftovers)
     ef_obs_free(ob);
     free(obs0);
     /* no trace: faps.fap written, exit 0 with a warning; summary says 0 failed */
-    snprintf(a, sizeof a, "fapgen %s --seq S2", c);
-    if (emofap_sh(a, out) != 0) fail_msg("%s", g_werr);
+    if (emofap_run(out, "fapgen %s --seq S2", c) != 0) fail_msg("%s", g_werr);
     assert_non_null(strstr(g_werr, "obs.csv not written"));
     o = slurp(out);
     assert_non_null(strstr(o, "0 failed"));
@@ -419,8 +417,7 @@ EF_TEST(test_names_traces_leftovers)
     assert_int_equal(emofap_sh(a, NULL), 2);
     assert_non_null(strstr(g_werr, "000005.pts"));
     /* import: an unknown emotion is refused with the known names; a bad rater name explained */
-    snprintf(a, sizeof a, "import video %s/sample_data/video/single_face.mp4 %s --id S3 --emotion hapy", EF_SOURCE_DIR, c);
-    assert_int_equal(emofap_sh(a, NULL), 2);
+    assert_int_equal(emofap_run(NULL, "import video %s/sample_data/video/single_face.mp4 %s --id S3 --emotion hapy", EF_SOURCE_DIR, c), 2);
     assert_non_null(strstr(g_werr, "happy"));
     assert_non_null(strstr(g_werr, "contempt"));
     snprintf(p, sizeof p, "%s/seq/S3", c);
@@ -434,15 +431,12 @@ EF_TEST(test_names_traces_leftovers)
     mkdir_p(p);
     snprintf(p, sizeof p, "%s/seq/.import-abc123", c);
     write_at(p, ".emofap-import-stage", "emofap-import-stage 1\n"); /* the import's marker */
-    snprintf(a, sizeof a, "info %s", c);
-    assert_int_equal(emofap_sh(a, NULL), 0);
+    assert_int_equal(emofap_run(NULL, "info %s", c), 0);
     assert_non_null(strstr(g_werr, ".import-abc123"));
-    snprintf(a, sizeof a, "info %s --clean", c);
-    assert_int_equal(emofap_sh(a, NULL), 0);
+    assert_int_equal(emofap_run(NULL, "info %s --clean", c), 0);
     snprintf(p, sizeof p, "%s/seq/.import-abc123", c);
     assert_false(ef_is_dir(p));
-    snprintf(a, sizeof a, "info %s", c);
-    assert_int_equal(emofap_sh(a, NULL), 0);
+    assert_int_equal(emofap_run(NULL, "info %s", c), 0);
     assert_null(strstr(g_werr, "leftover"));
     ef_remove_tree(tmp);
 }
