@@ -485,12 +485,5 @@ EF_TEST(test_synth_one_emotion_skips_a_broken_model)
     ef_remove_tree(root);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_cli_synth_eval_render),
-        cmocka_unit_test(test_synth_obs_and_fap_share_the_clamp),
-        cmocka_unit_test(test_synth_one_emotion_skips_a_broken_model),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_cli_synth_eval_render, test_synth_obs_and_fap_share_the_clamp,
+             test_synth_one_emotion_skips_a_broken_model)
