@@ -308,12 +308,12 @@ static inline void ef_test_emofap_keeps(const char *path, int rc, const char *na
     va_start(ap, fmt);
     const int got = ef_test_vemofap(err, sizeof err, fmt, ap);
     va_end(ap);
-    if (rc < 0 ? got == 0 : got != rc) fail_msg("expected exit %d, got %d: %s", rc, got, err);
-    if (names && !strstr(err, names)) fail_msg("the error does not name %s: %s", names, err);
     char *after = ef_test_read_all(path, &len1);
     const int same = after && len0 == len1 && !memcmp(before, after, len0);
-    free(before);
+    free(before); /* before the checks: a failed one does not return */
     free(after);
+    if (rc < 0 ? got == 0 : got != rc) fail_msg("expected exit %d, got %d: %s", rc, got, err);
+    if (names && !strstr(err, names)) fail_msg("the error does not name %s: %s", names, err);
     if (!same) fail_msg("%s changed", path);
 }
 #endif
