@@ -394,23 +394,36 @@ static int cmp_double(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-static void print_bench(EfShell *sh, double *ft, double *ct, int n)
+/* --bench's samples, one per displayed frame: the frame's wall time, the main thread's CPU time,
+ * the part of the wall time spent in ef_gui_end_frame (GL drawing + the swap) and, the peer, an
+ * empty ImGui frame drawn in the same window right after it (events, clear, swap: what the
+ * display path costs with nothing of the application's in it). */
+enum { BENCH_WALL, BENCH_CPU, BENCH_END, BENCH_EMPTY, BENCH_EMPTY_CPU, BENCH_N };
+
+static double pct(const double *v, int n, double q) { return v[(int)(n * q)]; }
+
+static void print_bench(EfShell *sh, double *b[BENCH_N], int n)
 {
     if (n < 2) return;
-    double sum = 0, csum = 0;
-    for (int i = 0; i < n; i++) {
-        sum += ft[i];
-        csum += ct[i];
+    double sum[BENCH_N] = {0};
+    for (int k = 0; k < BENCH_N; k++) {
+        for (int i = 0; i < n; i++) sum[k] += b[k][i];
+        qsort(b[k], (size_t)n, sizeof *b[k], cmp_double);
     }
-    qsort(ft, (size_t)n, sizeof *ft, cmp_double);
-    qsort(ct, (size_t)n, sizeof *ct, cmp_double);
+    const double *ft = b[BENCH_WALL], *ct = b[BENCH_CPU], *et = b[BENCH_EMPTY];
     long dec = 0, failed = 0;
     double dms = 0;
     if (sh->player) ef_player_stats(sh->player, &dec, &dms, &failed);
-    printf("frames %d  mean %.2f ms  median %.2f ms  p95 %.2f ms  max %.2f ms  => %.1f fps (mean)\n", n, 1e3 * sum / n,
-           1e3 * ft[n / 2], 1e3 * ft[(int)(n * 0.95)], 1e3 * ft[n - 1], n / sum);
+    printf("frames %d  mean %.2f ms  median %.2f ms  p95 %.2f ms  max %.2f ms  => %.1f fps (mean)\n", n,
+           1e3 * sum[BENCH_WALL] / n, 1e3 * ft[n / 2], 1e3 * pct(ft, n, 0.95), 1e3 * ft[n - 1], n / sum[BENCH_WALL]);
     printf("main-thread CPU per frame (GUI + GL rendering when LP_NUM_THREADS=0): mean %.2f ms  median %.2f ms  p95 %.2f ms\n",
-           1e3 * csum / n, 1e3 * ct[n / 2], 1e3 * ct[(int)(n * 0.95)]);
+           1e3 * sum[BENCH_CPU] / n, 1e3 * ct[n / 2], 1e3 * pct(ct, n, 0.95));
+    printf("of the wall time, ef_gui_end_frame (GL drawing + swap): mean %.2f ms  p95 %.2f ms\n", 1e3 * sum[BENCH_END] / n,
+           1e3 * pct(b[BENCH_END], n, 0.95));
+    printf("peer, an empty ImGui frame after each (events + clear + swap, same window): wall mean %.2f ms  median %.2f ms  "
+           "p95 %.2f ms, main-thread CPU p95 %.2f ms; this mode's wall p95 = %.2f x the empty frame's\n",
+           1e3 * sum[BENCH_EMPTY] / n, 1e3 * et[n / 2], 1e3 * pct(et, n, 0.95), 1e3 * pct(b[BENCH_EMPTY_CPU], n, 0.95),
+           pct(et, n, 0.95) > 0 ? pct(ft, n, 0.95) / pct(et, n, 0.95) : 0.0);
     printf("sequence %s %dx%d, %d frames; decoded %ld (%.2f ms CPU each on the worker thread), not ready in time %ld\n",
            sh->seq_id, sh->tex_w, sh->tex_h, sh->n_frames, dec, dms, sh->dropped);
 }
@@ -433,7 +446,7 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
     EfShell *sh = calloc(1, sizeof *sh);
     if (!sh) return ef_error_set(EF_ERR_NOMEM, "annotator: no memory");
     int rc = 0, gui_open = 0;
-    double *ft = NULL, *ct = NULL;
+    double *bench[BENCH_N] = {NULL};
     sh->seq_idx = sh->sel = -1;
     sh->tex_frame = -1;
     sh->want_mode = -1;
@@ -468,12 +481,11 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
     if (opt->fapmap) snprintf(sh->fapmap, sizeof sh->fapmap, "%s", opt->fapmap);
     sh->bench_frames = opt->bench_frames;
     if (sh->bench_frames > 0) {
-        ft = calloc((size_t)sh->bench_frames, sizeof *ft);
-        ct = calloc((size_t)sh->bench_frames, sizeof *ct);
-        if (!ft || !ct) {
-            rc = ef_error_set(EF_ERR_NOMEM, "annotator: no memory");
-            goto done;
-        }
+        for (int k = 0; k < BENCH_N; k++)
+            if (!(bench[k] = calloc((size_t)sh->bench_frames, sizeof *bench[k]))) {
+                rc = ef_error_set(EF_ERR_NOMEM, "annotator: no memory");
+                goto done;
+            }
     }
     if (opt->corpus) {
         /* check before opening a window, so that a bad path is a clean usage error */
@@ -564,6 +576,7 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
         uint8_t *pix = NULL;
         int pw = 0, ph = 0;
         int shot = sh->want_shot && sh->shot_dir[0];
+        const double te = mono_now();
         ef_gui_end_frame(shot ? &pix : NULL, &pw, &ph);
         if (pix) take_screenshot(sh, pix, pw, ph);
         free(pix);
@@ -572,8 +585,14 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
         if (sh->bench_frames > 0) {
             double t1 = mono_now();
             if (nb > 0) {
-                ft[nb - 1] = t1 - t0;
-                ct[nb - 1] = thread_cpu_now() - c0;
+                bench[BENCH_WALL][nb - 1] = t1 - t0;
+                bench[BENCH_CPU][nb - 1] = thread_cpu_now() - c0;
+                bench[BENCH_END][nb - 1] = t1 - te;
+                const double e0 = mono_now(), ec0 = thread_cpu_now();
+                ef_gui_begin_frame();
+                ef_gui_end_frame(NULL, NULL, NULL);
+                bench[BENCH_EMPTY][nb - 1] = mono_now() - e0;
+                bench[BENCH_EMPTY_CPU][nb - 1] = thread_cpu_now() - ec0;
             }
             if (++nb > sh->bench_frames) break;
             continue;
@@ -589,7 +608,7 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
         }
     }
     if (sh->bench_frames > 0) {
-        print_bench(sh, ft, ct, nb - 1);
+        print_bench(sh, bench, nb - 1);
         /* benchmark playback must not leave an autosave behind */
         if (sh->rec) ef_journal_remove(sh->root, sh->seq_id, sh->rater);
         sh->saved_version = sh->rec ? ef_tracerec_version(sh->rec) : 0;
@@ -605,8 +624,7 @@ done:
     ef_corpus_free(sh->corpus);
     free(sh->status);
     free(sh->restore);
-    free(ft);
-    free(ct);
+    for (int k = 0; k < BENCH_N; k++) free(bench[k]);
     free(sh);
     return rc;
 }
