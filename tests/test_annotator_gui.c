@@ -1,5 +1,5 @@
 /* Scripted GUI sessions of the annotator under Xvfb driven by xdotool (tests/gui/ scripts):
- * agree, trace, crash restore, landmarks and adapt. */
+ * agree, trace, crash restore, landmarks and adapt; and gui --bench's peer. */
 #include "tests/annotator_util.h"
 
 /* ------------------------------------------------------------------ GUI sessions */
@@ -202,6 +202,46 @@ static const char *tracked_clip(const char *tag, const char *emotion, char root[
     return data;
 }
 
+/* gui --bench N (annotator/app.c): N frames measured, the part of their wall time spent in
+ * ef_gui_end_frame (at most the whole frame's), and the peer, an empty ImGui frame after each,
+ * with the ratio of the two wall p95s as printed; the benchmark leaves no autosave journal. */
+EF_TEST(test_gui_bench_peer)
+{
+    if (!ef_test_gui_available()) skip();
+    char root[512], cmd[4096], line[512];
+    const char *ids[1] = {"B1"};
+    make_corpus("gui-bench", root, ids, 1, 20, 30);
+    snprintf(cmd, sizeof cmd, "timeout 300 xvfb-run -a -s '-screen 0 1280x800x24' '%s' gui '%s' --seq B1 --rater bench --bench 30 2>/dev/null",
+             EF_EMOFAP_BIN, root);
+    FILE *fp = popen(cmd, "r");
+    assert_non_null(fp);
+    int frames = 0, got_end = 0, got_peer = 0;
+    double mean = -1, p95 = -1, end_mean = -1, end_p95 = -1, e_mean = -1, e_med = -1, e_p95 = -1, e_cpu = -1, ratio = -1;
+    while (fgets(line, sizeof line, fp)) {
+        fputs(line, stderr);
+        double med, mx, fps;
+        if (sscanf(line, "frames %d  mean %lf ms  median %lf ms  p95 %lf ms  max %lf ms  => %lf fps", &frames, &mean, &med,
+                   &p95, &mx, &fps) == 6)
+            continue;
+        if (sscanf(line, "of the wall time, ef_gui_end_frame (GL drawing + swap): mean %lf ms  p95 %lf ms", &end_mean,
+                   &end_p95) == 2)
+            got_end = 1;
+        const char *q = strstr(line, "same window): wall mean ");
+        if (!strncmp(line, "peer, an empty ImGui frame", 26) && q &&
+            sscanf(q, "same window): wall mean %lf ms  median %lf ms  p95 %lf ms, main-thread CPU p95 %lf ms; this mode's "
+                      "wall p95 = %lf x",
+                   &e_mean, &e_med, &e_p95, &e_cpu, &ratio) == 5)
+            got_peer = 1;
+    }
+    assert_int_equal(pclose(fp), 0);
+    assert_int_equal(frames, 30);
+    assert_true(got_end && got_peer);
+    assert_true(end_mean > 0 && end_mean <= mean + 0.01 && end_p95 <= p95 + 0.01);
+    assert_true(e_mean > 0 && e_med > 0 && e_p95 >= e_med && e_cpu > 0);
+    assert_true(fabs(ratio - p95 / e_p95) <= 0.01 + 0.01 * ratio); /* the printed figures round to 0.01 */
+    assert_int_equal(journal_count(root), 0);
+}
+
 /* Landmark correction on a real tracked clip (single_face.mp4): the dragged point moves by the
  * dragged amount in image pixels, its contour neighbours follow (pinned refit), far points
  * stay; undo restores; occlusion is saved in the sidecar; the queue starts at the frame with
@@ -394,4 +434,4 @@ EF_TEST(test_gui_landmarks_adapt)
  * sessions as tests of their own (test_annotator_landmarks, test_annotator_agree) and skips
  * them here with EF_TEST_SKIP=test_gui_landmarks,test_gui_agree_session */
 EF_TEST_MAIN(test_gui_trace_session, test_gui_agree_session, test_gui_crash_restore, test_gui_landmarks,
-             test_gui_landmarks_adapt)
+             test_gui_landmarks_adapt, test_gui_bench_peer)
