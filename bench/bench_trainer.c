@@ -3,7 +3,9 @@
  * Cases: 180 sequences x 40 frames (the paper's corpus size; budget <= 5 ms per iteration on
  * one core) and 10^6 frames (25000 x 40), S = 4, M = 4 per stream, diagonal covariances (and
  * the 180 x 40 case with full covariances), one thread and two. Synthetic data sampled from a
- * random model with the real dimensions (2 + 12). Prints ms per iteration and frames/s. */
+ * random model with the real dimensions (2 + 12). Prints ms per iteration and frames/s; then
+ * initialisation time and EM peak memory at 1e4..1e6 frames, and for one 1e6-frame sequence
+ * (diagonal and full covariances). */
 #define _POSIX_C_SOURCE 200809L
 #define EF_PI 3.14159265358979323846
 #include <math.h>
@@ -99,10 +101,11 @@ static void bench_case(const char *name, int n, int T, int full, int threads, in
     free(seqs);
 }
 
-/* Initialisation and EM memory at n sequences x 40 frames, in a child process (its own peak
- * resident size): CPU seconds of ef_ssdbn_init, of one EM iteration, and the peak against the
- * observations' own size (14 doubles a frame). */
-static void scaling_case(int n, double *init_s)
+/* Initialisation and EM memory at n sequences x T frames (full: full covariances, the E-step's
+ * general path), in a child process (its own peak resident size): CPU seconds of
+ * ef_ssdbn_init, of one EM iteration, and the peak against the observations' own size (14
+ * doubles a frame); returns that ratio (0: failed). */
+static double scaling_case(int n, int T, int full, double *init_s)
 {
     fflush(stdout);
     int fd[2];
@@ -112,9 +115,10 @@ static void scaling_case(int n, double *init_s)
         close(fd[0]);
         double *xe, *xv;
         EfSsdbnSeq *seqs;
-        make_data(n, 40, &xe, &xv, &seqs);
+        make_data(n, T, &xe, &xv, &seqs);
         EfSsdbnTrainOpts o;
         ef_ssdbn_train_opts_default(&o);
+        o.cov_e_full = o.cov_v_full = full;
         double c0 = cpu_ms();
         EfSsdbn *m = ef_ssdbn_init(seqs, n, 2, 12, &o);
         double c1 = cpu_ms();
@@ -123,7 +127,7 @@ static void scaling_case(int n, double *init_s)
         double c2 = cpu_ms();
         struct rusage ru;
         getrusage(RUSAGE_SELF, &ru);
-        double r[4] = {(c1 - c0) / 1e3, (c2 - c1) / 2e3, ru.ru_maxrss / 1024.0, n * 40.0 * 14 * 8 / 1048576.0};
+        double r[4] = {(c1 - c0) / 1e3, (c2 - c1) / 2e3, ru.ru_maxrss / 1024.0, (double)n * T * 14 * 8 / 1048576.0};
         if (write(fd[1], r, sizeof r) != (ssize_t)sizeof r) _exit(1);
         _exit(0);
     }
@@ -133,14 +137,17 @@ static void scaling_case(int n, double *init_s)
     close(fd[0]);
     int st = 0;
     waitpid(pid, &st, 0);
+    const double frames = (double)n * T;
     if (got != (ssize_t)sizeof r || !WIFEXITED(st) || WEXITSTATUS(st) != 0) {
-        printf("  %8d frames: failed\n", n * 40);
-        return;
+        printf("  %8.0f frames: failed\n", frames);
+        return 0;
     }
     *init_s = r[0];
-    printf("  %8d frames: init %7.3f s CPU (%5.2f us/frame), EM iteration %7.3f s, peak %6.1f MiB = %4.2f x the "
+    printf("  %8.0f frames%s: init %7.3f s CPU (%5.2f us/frame), EM iteration %7.3f s, peak %6.1f MiB = %4.2f x the "
            "observations (%.1f MiB)\n",
-           n * 40, r[0], r[0] / (n * 40.0) * 1e6, r[1], r[2], r[2] / r[3], r[3]);
+           frames, n == 1 ? (full ? " in one sequence, full cov" : " in one sequence") : "", r[0], r[0] / frames * 1e6,
+           r[1], r[2], r[2] / r[3], r[3]);
+    return r[2] / r[3];
 }
 
 int main(int argc, char **argv)
@@ -162,12 +169,20 @@ int main(int argc, char **argv)
     printf("budget: <= 5 ms per iteration for the 180 x 40 diag case on one core\n");
     /* initialisation linear in frames, <= 1 s at 1e6; EM memory <= 2x the observations */
     printf("initialisation and memory (S=4, M=4+4, diag; each size in its own process; peak = max resident):\n");
-    double i4 = 0, i6 = 0, i5 = 0;
-    scaling_case(250, &i4);
-    scaling_case(2500, &i5);
-    scaling_case(25000, &i6);
+    double i4 = 0, i6 = 0, i5 = 0, i1 = 0, ratio[3];
+    scaling_case(250, 40, 0, &i4);
+    scaling_case(2500, 40, 0, &i5);
+    ratio[0] = scaling_case(25000, 40, 0, &i6);
     if (i4 > 0 && i6 > 0)
         printf("  init at 1e6 frames: %.3f s (budget 1 s: %s); per frame x%.2f of 1e4 frames' (linear: <= 1)\n", i6,
                i6 <= 1.0 ? "met" : "MISSED", (i6 / 1e6) / (i4 / 1e4));
+    /* the worst case of one sequence: the E-step's buffers for all its frames at once (the
+     * general path, full covariances, takes it in blocks: trainer/estep.c) */
+    ratio[1] = scaling_case(1, 1000000, 0, &i1);
+    ratio[2] = scaling_case(1, 1000000, 1, &i1);
+    double worst = 0;
+    for (int i = 0; i < 3; i++) worst = ratio[i] > worst ? ratio[i] : worst;
+    printf("  EM peak memory, worst of the 1e6-frame cases: %.2f x the observations (budget 2 x: %s)\n", worst,
+           worst > 0 && worst <= 2.0 ? "met" : "MISSED");
     return 0;
 }
