@@ -588,6 +588,8 @@ int ef_annotator_run(const EfAnnotatorOptions *opt)
                 bench[BENCH_WALL][nb - 1] = t1 - t0;
                 bench[BENCH_CPU][nb - 1] = thread_cpu_now() - c0;
                 bench[BENCH_END][nb - 1] = t1 - te;
+                /* the peer (its events are not the modes': keys typed during a benchmark may be
+                 * lost; a close request stays set) */
                 const double e0 = mono_now(), ec0 = thread_cpu_now();
                 ef_gui_begin_frame();
                 ef_gui_end_frame(NULL, NULL, NULL);
