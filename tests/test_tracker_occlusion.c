@@ -1,14 +1,15 @@
-/* Issue 22: "a hand over part of the face keeps the visible points". cap13_edit2 tracked from
- * its first frame with a hand-like patch over the mouth and chin in frames 300-360 (the region
- * of dlib's points 48-67 and 4-12 of each frame, enlarged: the cheeks' gray level, shading, three
- * darker seams between fingers, noise). When the plain fit of the covered face fails its cost
- * rule, ef_tracker_track weighs a re-detection against the robust fit from the last shape
- * (track.c); a re-detection's fit of a half-covered face squeezed the whole face into the
- * visible half and the track kept it after the hand went away (visible points' NME up to 0.10
- * on the default model, the jaw 0.10-0.15 for ten frames after). */
+/* Issue 22: "a hand over part of the face keeps the visible points", and its opposite, a cut.
+ * cap13_edit2 tracked from its first frame with a hand-like patch over the mouth and chin in
+ * frames 300-360 (the region of dlib's points 48-67 and 4-12 of each frame, enlarged: the
+ * cheeks' gray level, shading, three darker seams between fingers, noise). When the plain fit of
+ * the covered face fails or jumps, ef_tracker_track weighs the robust fit from the last shape
+ * against the re-detection or the plain fit (track.c); before, a re-detection's fit of a
+ * half-covered face could squeeze the whole face into the visible half and the track kept it
+ * after the hand went away, or the plain fit dragged the visible points toward the hand. */
 #include "tests/tracker_util.h"
 
 #include <stdint.h>
+#include <string.h>
 
 static int covered(int i) { return (i >= 48 && i <= 67) || (i >= 4 && i <= 12); }
 
@@ -86,10 +87,68 @@ EF_TEST(test_hand_over_mouth_keeps_visible_points)
     assert_true(after_max < 0.060);
 }
 
+/* The other side of the same choice: a cut (the whole picture moved at once, a jump the plain
+ * fit cannot follow) is a re-detection, not a covered face. single_face with every frame from 30
+ * on shifted right by dx pixels on a wider canvas (the uncovered strip repeats each row's first
+ * pixel): within 0.15 of dlib's points moved with it on the cut's frame and the next (a
+ * re-detection's fit), within 0.05 after. Before session 9 a shift of 120 px left the fit on the
+ * streaked strip for the rest of the clip (NME 1.39: cost 1.37 under cost_fail, the validator's
+ * score 0.31 above its detection threshold 0.25 but not a failure rule). */
+static void track_with_cut(const char *data, int dx, int *lost, double worst[2])
+{
+    EfTracker *t = load_model();
+    EfImage *rgb, *g;
+    EfCvVideo *v = open_clip(data, "single_face.mp4", &rgb);
+    EfTrackState st;
+    ef_tracker_state_reset(&st);
+    EfShape s, ref;
+    int frame = 0;
+    worst[0] = worst[1] = 0;
+    *lost = 0;
+    while ((g = clip_frame(v, rgb, data, "single_face", frame + 1, &ref))) {
+        frame++;
+        int sh = frame >= 30 ? dx : 0, w = g->width, h = g->height;
+        EfImage *c = ef_image_new(w + dx, h, 1, EF_PIX_U8);
+        assert_non_null(c);
+        uint8_t *dst = ef_image_u8(c), *src = ef_image_u8(g);
+        for (int y = 0; y < h; y++) {
+            memset(dst + (size_t)y * (w + dx), src[(size_t)y * w], (size_t)(w + dx));
+            memcpy(dst + (size_t)y * (w + dx) + sh, src + (size_t)y * w, (size_t)w);
+        }
+        ef_image_free(g);
+        for (int i = 0; i < EF_SHAPE_N; i++) ref.x[i] += sh;
+        EfFitInfo fi;
+        if (!track_frame(t, c, &st, &s, &fi)) {
+            (*lost)++;
+            continue;
+        }
+        if (frame >= 30) worst[frame >= 32] = fmax(worst[frame >= 32], ef_shape_nme(&s, &ref));
+    }
+    ef_image_free(rgb);
+    ef_cv_video_close(v);
+    ef_tracker_free(t);
+}
+
+EF_TEST(test_cut_is_redetected)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    for (int dx = 60; dx <= 180; dx += 60) {
+        int lost;
+        double worst[2];
+        track_with_cut(data, dx, &lost, worst);
+        fprintf(stderr, "  single_face moved %d px at frame 30: worst NME frames 30-31 %.4f, 32-72 %.4f; %d lost\n", dx,
+                worst[0], worst[1], lost);
+        assert_int_equal(lost, 0);
+        assert_true(worst[0] < 0.15); /* the cut's frame and the next: a re-detection's fit */
+        assert_true(worst[1] < 0.05);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_hand_over_mouth_keeps_visible_points),
+        cmocka_unit_test(test_cut_is_redetected),
     };
     return EF_TEST_RUN(tests, NULL, NULL);
 }

@@ -128,6 +128,9 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
          * into the visible part; treat a fit with points outside as failed */
         int out = n_outside(&s, gray->width, gray->height) >= 4;
         hard_fail |= out;
+        /* a patch the validator would refuse as a detection is no face to track either (after a
+         * cut the fit from the last shape can sit on background at a plausible cost) */
+        hard_fail |= t->have_val && !(fi.val_score <= t->val_det);
         double fc = fail_cost(t, &fi);
         int jump = st->cost_avg > 0 && fc > 1.6 * st->cost_avg && fc > 1.2 * t->cost_ref;
         tracked_ok = !hard_fail;

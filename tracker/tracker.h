@@ -195,8 +195,9 @@ typedef struct {
 void ef_tracker_state_reset(EfTrackState *st);
 
 /* One tracking step: fits from the previous shape (when st->have) starting at level 1; the fit
- * fails when its cost or shape implausibility exceeds the model's thresholds, or its cost jumps
- * above 1.6x the running mean (a cut or a fast move); then the face is re-detected and the
+ * fails when its cost or shape implausibility exceeds the model's thresholds or the validator
+ * scores its patch above the detection threshold (val_det: what a detection would be refused
+ * for), or its cost jumps above 1.6x the running mean (a cut or a fast move); then the face is re-detected and the
  * better of the two fits is kept. A fit from the last shape with robust point weights (the
  * "part of the face is covered" fit; accepted only if it passes the failure rules on its robust
  * cost and the validator calls it a face) is tried when a face tracked until the last frame
