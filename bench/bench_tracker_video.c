@@ -87,7 +87,8 @@ void video(EfTracker *t, const char *data, const char *name, void *dl, int max_f
     EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8), *canvas = ef_image_new(cw, ch, 1, EF_PIX_U8);
     Vec nme = {0}, t_tr = {0}, nme_dl = {0}, t_dl = {0}, t_dldet = {0}, qv = {0}, negv = {0}, lo = {0}, lr = {0};
     Vec eo = {0}, er = {0};
-    Vec nme_occ = {0}, c_occ = {0}, c_vis = {0}; /* occluded frames: NME of the visible points; confidences */
+    Vec nme_occ = {0}, c_occ = {0}, c_vis = {0}, t_occ = {0}; /* occluded frames: NME of the visible points;
+                                                               * confidences; CPU time of every such frame */
     int occ0 = 0, occ1 = 0;
     if (getenv("BENCH_OCCLUDE")) sscanf(getenv("BENCH_OCCLUDE"), "%d-%d", &occ0, &occ1); /* frames F0-F1 */
     double vreg[5] = {0}, perr[EF_SHAPE_N] = {0}, pdx[EF_SHAPE_N] = {0}, pdy[EF_SHAPE_N] = {0};
@@ -117,6 +118,7 @@ void video(EfTracker *t, const char *data, const char *name, void *dl, int max_f
         ef_tracker_track(t, canvas, &st, &s, &fi);
         double dt = now_ms() - t0;
         if (fi.status == EF_TRACK_FIT) push(&t_tr, dt);
+        if (occl) push(&t_occ, dt);
         if (fi.status != EF_TRACK_LOST) {
             cmax = fmax(cmax, fi.cost);
             d2max = fmax(d2max, fi.shape_d2);
@@ -282,8 +284,11 @@ void video(EfTracker *t, const char *data, const char *name, void *dl, int max_f
         printf("  per-point confidence in those frames: covered points mean %.2f, visible %.2f; AUC (a covered point "
                "below a visible one) %.3f\n",
                mean(c_occ.v, c_occ.n), mean(c_vis.v, c_vis.n), auc_below(c_occ.v, c_occ.n, c_vis.v, c_vis.n));
+        printf("  time per occluded frame, whatever its status (CPU): median %.3f ms, mean %.3f ms\n", med(t_occ.v, t_occ.n),
+               mean(t_occ.v, t_occ.n));
         free(e);
     }
+    free(t_occ.v);
     free(nme_occ.v);
     free(c_occ.v);
     free(c_vis.v);
