@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Checks behind the simulator's prototypes on real faces (docs/simulate.md, issue 27).
 
-usage: scripts/check_prototypes.py BUILD_DIR COMMAND [ARGS] [--data DATA_DIR] [-o OUT]
+usage: scripts/check_prototypes.py BUILD_DIR COMMAND [ARGS] [--data DATA_DIR] [-o OUT] [--heldout]
+                                   [--judge2 DIR]
 
 commands (OUT default check-prototypes-out; DATA_DIR default ../shared/data):
   real              the webcam clips' real FAPs (dlib's points, `emofap fapgen` defaults) of a
@@ -13,7 +14,9 @@ commands (OUT default check-prototypes-out; DATA_DIR default ../shared/data):
   variants FILE     FAP vectors from FILE (JSON: {"name": {"fap": [12 values], "want": label}})
                     rendered on single_face's neutral (SIM_FACE/SIM_PTS env or the demo's) and
                     the 20 London evaluation faces (i % 5 == 0; --heldout: i % 5 == 1), judged;
-                    per vector the share judged as "want"
+                    per vector the share judged as "want" (--judge2 DIR: and the share the
+                    second, independent classifier names, node DIR/judge2.js as
+                    judge_emotions.sh --judge2 runs it)
   amplitude SIM WORK  synthesized apex / extracted apex: the last frame of each emotion's
                     curve synthesized by judge_emotions.sh (WORK = its OUT/work) against the mean
                     last frame of the simulated corpus SIM's train-split sequences, every FAP of
@@ -80,6 +83,22 @@ def judge(emofap, images):
     for l in lines[1:]:
         c = l.split("\t")
         out[c[0]] = (c[-1], {head[i]: float(c[i]) for i in range(1, len(head) - 1)})
+    return out
+
+
+def judge2(jdir, images):
+    """{image: label} by the second classifier (judge2.js, Human's emotion model), in the judge's
+    class names; images it finds no face in are absent."""
+    r = subprocess.run(["node", f"{jdir}/judge2.js"] + images, capture_output=True, text=True)
+    if r.returncode != 0:
+        die(f"check_prototypes: node {jdir}/judge2.js failed: {r.stderr[-500:]}", 1)
+    name = {"fear": "fearful", "disgust": "disgusted", "surprise": "surprised"}
+    out = {}
+    for l in r.stdout.split("\n"):
+        if l.strip():
+            j = json.loads(l)
+            if j.get("p"):
+                out[j["file"]] = name.get(j["top"], j["top"])
     return out
 
 
@@ -155,7 +174,7 @@ def cmd_fap_by_fap(emofap, data, out):
     print(f"check_prototypes: {out}/fap_by_fap.png", file=sys.stderr)
 
 
-def cmd_variants(emofap, data, out, path, heldout):
+def cmd_variants(emofap, data, out, path, heldout, jdir=None):
     with open(path) as f:
         V = json.load(f)
     names = list(V)
@@ -176,12 +195,18 @@ def cmd_variants(emofap, data, out, path, heldout):
         render(emofap, img, pts, f"{out}/variants.fap", f"{out}/{fid}")
         imgs += [f"{out}/{fid}/{k + 1:06d}.png" for k in range(len(names))]
     j = judge(emofap, imgs)
+    j2 = judge2(jdir, imgs) if jdir else None
     for k, n in enumerate(names):
-        c = {}
+        c, c2 = {}, {}
         for fid, _, _ in faces:
-            l = j.get(f"{out}/{fid}/{k + 1:06d}.png", ("noface", {}))[0]
+            img = f"{out}/{fid}/{k + 1:06d}.png"
+            l = j.get(img, ("noface", {}))[0]
             c[l] = c.get(l, 0) + 1
-        print(f"{n:28s} {100 * c.get(V[n]['want'], 0) / len(faces):5.1f} %  " + " ".join(f"{a} {b}" for a, b in sorted(c.items())))
+            if j2 is not None:
+                c2[j2.get(img, "noface")] = c2.get(j2.get(img, "noface"), 0) + 1
+        second = f"  2nd {100 * c2.get(V[n]['want'], 0) / len(faces):5.1f} %" if j2 is not None else ""
+        print(f"{n:28s} {100 * c.get(V[n]['want'], 0) / len(faces):5.1f} %{second}  " +
+              " ".join(f"{a} {b}" for a, b in sorted(c.items())))
 
 
 def cmd_amplitude(sim, work):
@@ -220,17 +245,22 @@ def main():
         ok = bool(args) and args[0] in ("-h", "--help")
         (sys.stdout if ok else sys.stderr).write(__doc__)
         sys.exit(0 if ok else 2)
-    data, out, heldout = "../shared/data", "check-prototypes-out", False
+    data, out, heldout, jdir = "../shared/data", "check-prototypes-out", False, None
     rest = []
     i = 0
     while i < len(args):
-        if args[i] in ("--data", "-o") and i + 1 >= len(args):
+        if args[i] in ("--data", "-o", "--judge2") and i + 1 >= len(args):
             die(f"check_prototypes: {args[i]} needs a value (see --help)")
         if args[i] == "--data":
             data = args[i + 1]
             i += 2
         elif args[i] == "-o":
             out = args[i + 1]
+            i += 2
+        elif args[i] == "--judge2":
+            jdir = args[i + 1]
+            if not os.path.isfile(f"{jdir}/judge2.js"):
+                die(f"check_prototypes: --judge2 {jdir}: no judge2.js there")
             i += 2
         elif args[i] == "--heldout":
             heldout = True
@@ -249,7 +279,7 @@ def main():
     elif cmd == "fap-by-fap":
         cmd_fap_by_fap(emofap, data, out)
     elif cmd == "variants" and len(rest) == 3:
-        cmd_variants(emofap, data, out, rest[2], heldout)
+        cmd_variants(emofap, data, out, rest[2], heldout, jdir)
     elif cmd == "amplitude" and len(rest) == 4:
         cmd_amplitude(rest[2], rest[3])
     else:

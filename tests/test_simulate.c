@@ -179,11 +179,12 @@ static void test_prototypes_are_the_documented_values(void **state)
     want[2][F59] = 0.5 * (surprise[F59] + jawdrop[F59]);
     want[2][F53] = smile[F53];
     /* anger: the scowl's lids and lips, its brows x 2.5 with the inner brow as low as the
-     * middle, squeeze +80, AU 23's narrowing -100 (choices) */
+     * middle, squeeze +80, its chin raise x 1.6, AU 23's narrowing -100 (choices) */
     for (int k = F19; k <= F53; k++) want[3][k] = scowl[k];
     for (int k = F31; k <= F35; k++) want[3][k] = 2.5 * scowl[k];
     want[3][F31] = 2.5 * scowl[F33]; /* AU 4 lowers the inner brow most: as far as the middle */
     want[3][F37] = 80.0;
+    want[3][F52] = 1.6 * scowl[F52]; /* AU 17 + 24 at a posed apex's strength */
     want[3][F53] = -100.0;
     /* disgust: AU 9 lowers the brows' medial part: the scowl's inner and middle brow (outer brow
      * and squeeze 0); the scowl's lower lid, nose 2.5 x the smile's, upper lip 1.6 x the smile's,
@@ -195,13 +196,13 @@ static void test_prototypes_are_the_documented_values(void **state)
     want[4][F51] = 1.6 * smile[F51];
     want[4][F52] = -200.0;
     want[4][F59] = -200.0;
-    /* sadness: AU 1 (brows-up inner brow) + AU 4 (scowl brows, outer x 2, squeeze 40) + AU 17
-     * (the scowl's chin raise) + AU 15 (-250) + drooping lids (+150) */
-    want[5][F31] = browsup[F31];
+    /* sadness: AU 1 (1.4 x brows-up's inner brow) + AU 4 (scowl brows, outer x 2, squeeze 40)
+     * + AU 17 (1.5 x the scowl's chin raise) + AU 15 (-250) + drooping lids (+150) */
+    want[5][F31] = 1.4 * browsup[F31];
     want[5][F33] = scowl[F33];
     want[5][F35] = 2 * scowl[F35];
     want[5][F37] = 40.0;
-    want[5][F52] = scowl[F52];
+    want[5][F52] = 1.5 * scowl[F52];
     want[5][F19] = 150.0;
     want[5][F59] = -250.0;
     static const char *names[6] = {"happy", "surprise", "fear", "anger", "disgust", "sadness"};

@@ -53,9 +53,11 @@ static const EfSimProto k_protos[] = {
      * its brows x 2.5 and 37 = +80 (a full AU 4, brows strongly lowered and drawn together:
      * the scowl's frames read neutral, to the judge and to a viewer; choice), the inner brow
      * lowered as far as the middle (31 = 2.5 x the scowl's 33: AU 4 acts most on the inner
-     * brow, FACS; the scowl's inner brow fell less than its middle, a partial AU 4); 53 = -100
-     * (AU 23 narrows the lips: choice); 3 59 61 = 0 */
-    {"anger", -0.70, 0.60, {0.0, -351.5, 255.0, -186.25, -186.25, -116.25, 80.0, -74.5, 303.0, -100.0, 0.0, 0.0}, NOISE},
+     * brow, FACS; the scowl's inner brow fell less than its middle, a partial AU 4); 52 = 1.6
+     * x the scowl's chin raise (AU 17 with AU 24's press at a posed apex's strength, as the
+     * brows are made full: choice, docs/simulate.md); 53 = -100 (AU 23 narrows the lips:
+     * choice); 3 59 61 = 0 */
+    {"anger", -0.70, 0.60, {0.0, -351.5, 255.0, -186.25, -186.25, -116.25, 80.0, -74.5, 484.8, -100.0, 0.0, 0.0}, NOISE},
     /* disgust (9+10+15+16: EMFACS' 9+15+16 with AU 10): no instance in the project's data.
      * AU 9 lowers the brows' medial part (FACS): 31 33 = the scowl's inner and middle brow, the
      * outer brow (35) and the squeeze (37, AU 4's corrugator) not moved; 21 = the scowl's
@@ -64,11 +66,13 @@ static const EfSimProto k_protos[] = {
      * upper-lip raise (AU 10 raises it toward the nose); 52 = -200 (AU 16 lowers the lower lip),
      * 59 = -200 (AU 15): choices */
     {"disgust", -0.65, 0.25, {0.0, 0.0, 255.0, -51.0, -74.5, 0.0, 0.0, -433.6, -200.0, 0.0, -200.0, 166.25}, NOISE},
-    /* sadness (1+4+15+17): 31 = brows-up inner brow (AU 1), 33 = the scowl's, 35 = 2 x the
-     * scowl's (AU 4 lowers the outer brow); 52 = the scowl's chin raise (AU 17, measured: the
-     * only real AU 17 the project has); 37 = +40 (AU 4), 19 = +150 (the upper lids droop),
-     * 59 = -250 (AU 15 at full strength): choices */
-    {"sadness", -0.65, -0.45, {0.0, 150.0, 0.0, 152.1, -74.5, -93.0, 40.0, 0.0, 303.0, 0.0, -250.0, 0.0}, NOISE},
+    /* sadness (1+4+15+17): 31 = 1.4 x brows-up's inner brow (AU 1 raising the inner brow
+     * while AU 4 holds the rest down: the oblique brow, sadness' most specific sign, at a
+     * posed apex's strength), 33 = the scowl's, 35 = 2 x the scowl's (AU 4 lowers the outer
+     * brow); 52 = 1.5 x the scowl's chin raise (AU 17: the only real one the project has, in
+     * a partial expression); 37 = +40 (AU 4), 19 = +150 (the upper lids droop), 59 = -250
+     * (AU 15 at full strength): choices (docs/simulate.md) */
+    {"sadness", -0.65, -0.45, {0.0, 150.0, 0.0, 212.94, -74.5, -93.0, 40.0, 0.0, 454.5, 0.0, -250.0, 0.0}, NOISE},
 };
 #define N_PROTOS (int)(sizeof k_protos / sizeof k_protos[0])
 
