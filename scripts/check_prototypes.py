@@ -203,7 +203,8 @@ def cmd_variants(emofap, data, out, path, heldout, jdir=None):
             l = j.get(img, ("noface", {}))[0]
             c[l] = c.get(l, 0) + 1
             if j2 is not None:
-                c2[j2.get(img, "noface")] = c2.get(j2.get(img, "noface"), 0) + 1
+                l2 = j2.get(img, "noface")
+                c2[l2] = c2.get(l2, 0) + 1
         second = f"  2nd {100 * c2.get(V[n]['want'], 0) / len(faces):5.1f} %" if j2 is not None else ""
         print(f"{n:28s} {100 * c.get(V[n]['want'], 0) / len(faces):5.1f} %{second}  " +
               " ".join(f"{a} {b}" for a, b in sorted(c.items())))
