@@ -523,7 +523,7 @@ int ef_synth_renderer_shape(EfSynthRenderer *r, const EfShape *target, EfImage *
                          ef_image_u8(out));
     if (rc) return rc;
     ef_rmesh_paint_eyes(r->src, r->dst, r->img, out);
-    if (!r->keep_mouth_interior) st->mouth_pixels = ef_rmesh_paint_mouth(r->src, r->dst, out);
+    if (!r->keep_mouth_interior) st->mouth_pixels = ef_rmesh_paint_mouth(r->src, r->dst, r->img, out);
     return 0;
 }
 

@@ -12,6 +12,9 @@ static void eye_polygon(const double *xy, int first, double *out) { ef_rmesh_smo
 
 static int in_poly24(const double *poly, double x, double y) { return ef_rmesh_in_poly(poly, 24, x, y); }
 
+static int imin(int a, int b) { return a < b ? a : b; }
+static int imax(int a, int b) { return a > b ? a : b; }
+
 static double luma_of(const uint8_t *p, int ch) { return ch == 3 ? 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2] : p[0]; }
 
 /* The value of rank want (0-based, ascending) among v[0..n-1] (partial selection sort on a
@@ -49,6 +52,51 @@ static int eye_sum(const EfImage *img, const double *poly, const int box[4], dou
     return n;
 }
 
+/* The sclera's colour of the eye first.. of src on the neutral nb: the mean of the brightest
+ * quarter of the pixels inside its smoothed outline p0 (box: p0's pixel box; lum gets those
+ * pixels' luma, *n their number). Returns the number of pixels averaged (0: none). */
+static int sclera_of(const EfImage *neutral, const double *p0, const int box[4], double *lum, int *n, double sum[3])
+{
+    const uint8_t *nb = ef_image_u8(neutral);
+    const int ch = neutral->channels, W = neutral->width;
+    *n = 0;
+    for (int y = box[2]; y <= box[3]; y++)
+        for (int x = box[0]; x <= box[1] && *n < 4096; x++)
+            if (in_poly24(p0, x, y)) lum[(*n)++] = luma_of(nb + ((size_t)y * W + x) * ch, ch);
+    if (*n < 4) return 0;
+    double unused = 0;
+    return eye_sum(neutral, p0, box, rank_value(lum, *n, (3 * *n) / 4), 1e300, &unused, sum);
+}
+
+/* the pixel box of the 24-point polygon p, clamped to the image */
+static void poly_box(const double *p, int W, int H, int box[4])
+{
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (int k = 0; k < 24; k++) {
+        x0 = fmin(x0, p[2 * k]), x1 = fmax(x1, p[2 * k]);
+        y0 = fmin(y0, p[2 * k + 1]), y1 = fmax(y1, p[2 * k + 1]);
+    }
+    box[0] = (int)fmax(0, floor(x0)), box[1] = (int)fmin(W - 1, ceil(x1));
+    box[2] = (int)fmax(0, floor(y0)), box[3] = (int)fmin(H - 1, ceil(y1));
+}
+
+int ef_rmesh_sclera_colour(const double *src, const EfImage *neutral, double rgb[3])
+{
+    double sum[3] = {0, 0, 0}, lum[4096];
+    int ns = 0;
+    for (int e = 0; e < 2; e++) {
+        double p0[48];
+        int box[4], n;
+        eye_polygon(src, e ? 42 : 36, p0);
+        poly_box(p0, neutral->width, neutral->height, box);
+        ns += sclera_of(neutral, p0, box, lum, &n, sum);
+    }
+    if (ns < 8) return 0;
+    for (int c = 0; c < 3; c++) rgb[c] = sum[c] / ns;
+    if (neutral->channels == 1) rgb[1] = rgb[2] = rgb[0];
+    return 1;
+}
+
 int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neutral, EfImage *out)
 {
     const uint8_t *nb = ef_image_u8(neutral);
@@ -72,30 +120,15 @@ int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neu
             }
         }
         /* the neutral eye's pixels (p0's box) and the drawn opening's (p1's box) */
-        double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-        for (int k = 0; k < 24; k++) {
-            x0 = fmin(x0, p0[2 * k]), x1 = fmax(x1, p0[2 * k]);
-            y0 = fmin(y0, p0[2 * k + 1]), y1 = fmax(y1, p0[2 * k + 1]);
-        }
-        const int nx0 = (int)fmax(0, floor(x0)), nx1 = (int)fmin(W - 1, ceil(x1));
-        const int ny0 = (int)fmax(0, floor(y0)), ny1 = (int)fmin(H - 1, ceil(y1));
-        for (int k = 0; k < 24; k++) {
-            x0 = fmin(x0, p1[2 * k]), x1 = fmax(x1, p1[2 * k]);
-            y0 = fmin(y0, p1[2 * k + 1]), y1 = fmax(y1, p1[2 * k + 1]);
-        }
-        const int ix0 = (int)fmax(0, floor(x0)), ix1 = (int)fmin(W - 1, ceil(x1));
-        const int iy0 = (int)fmax(0, floor(y0)), iy1 = (int)fmin(H - 1, ceil(y1));
+        int box[4], dbox[4];
+        poly_box(p0, W, H, box);
+        poly_box(p1, W, H, dbox);
+        const int nx0 = box[0], nx1 = box[1], ny0 = box[2], ny1 = box[3];
+        const int ix0 = imin(nx0, dbox[0]), ix1 = imax(nx1, dbox[1]), iy0 = imin(ny0, dbox[2]), iy1 = imax(ny1, dbox[3]);
         /* the sclera's colour: the mean of the brightest quarter of the neutral eye's pixels */
         double lum[4096], sum[3] = {0};
-        int n = 0;
-        for (int y = ny0; y <= ny1; y++)
-            for (int x = nx0; x <= nx1 && n < 4096; x++)
-                if (in_poly24(p0, x, y)) lum[n++] = luma_of(nb + ((size_t)y * W + x) * ch, ch);
-        if (n < 4) continue;
-        const double thr = rank_value(lum, n, (3 * n) / 4);
-        const int box[4] = {nx0, nx1, ny0, ny1};
-        double unused;
-        const int ns = eye_sum(neutral, p0, box, thr, 1e300, &unused, sum);
+        int n;
+        const int ns = sclera_of(neutral, p0, box, lum, &n, sum);
         if (!ns) continue;
         /* The iris, a disc on the eyeball the neutral lids cut: its centre across the eye the
          * mean column of the darkest 35 % of the neutral eye's pixels, its radius 0.195 of the

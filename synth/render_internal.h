@@ -63,15 +63,22 @@ int ef_rmesh_in_poly(const double *poly, int n, double px, double py);
  * overshoots less at sharp corners): out gets n * sub points. */
 void ef_rmesh_smooth_contour(const double *xy, int first, int n, int sub, double tension, double *out);
 
-/* Paints the mouth opening of dst into out (a dark cavity, the teeth, gum and tongue). Returns
- * the number of pixels touched (0 when the lips did not part beyond the neutral's). */
-int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out);
+/* Paints the mouth opening of dst into out (a dark cavity, the teeth, gum and tongue; the
+ * teeth in the light of the neutral image's sclera, the gum, tongue and cavity in the hue of
+ * the drawn lips). Returns the number of pixels touched (0 when the lips did not part beyond
+ * the neutral's). */
+int ef_rmesh_paint_mouth(const double *src, const double *dst, const EfImage *neutral, EfImage *out);
 
 /* The eyes of dst painted over the warped out (render_eyes.c): inside each drawn eye opening
  * the eyeball of the neutral image, which does not move with the lids (the neutral's pixels
  * where it showed them, its iris and sclera where the lids opened past the neutral's). Nothing
  * when the lids did not move. Returns the pixels touched. */
 int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neutral, EfImage *out);
+
+/* The colour of the sclera of the neutral image (the brightest quarter of the pixels inside
+ * both eyes' outlines of src, render_eyes.c): the face's white in its own light. Returns 0
+ * when the eyes show too few pixels (rgb untouched). */
+int ef_rmesh_sclera_colour(const double *src, const EfImage *neutral, double rgb[3]);
 
 /* Whether the inner lips of xy cross (a closed mouth) and the inner-lip polygon's area. */
 int ef_rmesh_lips_cross(const double *xy);

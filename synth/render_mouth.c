@@ -66,10 +66,39 @@ typedef struct {
     double half_w0, occ, jaw, up_h, lo_h;
     double mid0, mid_c;     /* the lips' midline depth in the middle and at the corners */
     double rim;             /* the rim shadow's width (px): 8 % of the opening, 0.8 .. 2.5 */
+    double open_r;          /* the opening's height in neutral half mouth widths */
     double gum[3];          /* the gum's colour (from the face's own lips, lip_colour) */
+    double lips[3];         /* the drawn lips' mean colour: the mucosa's hue (cavity, tongue) */
+    double teeth[3];        /* the teeth's colour in the face's light (from its sclera) */
 } MouthGeom;
 
 static const int k_upper[5] = {60, 61, 62, 63, 64}, k_lower[5] = {60, 67, 66, 65, 64};
+
+static double smoothstep(double a, double b, double x)
+{
+    const double t = fmin(1.0, fmax(0.0, (x - a) / (b - a)));
+    return t * t * (3 - 2 * t);
+}
+
+/* The shading of a row of crowns at au (px along the mouth in neutral half widths, >= 0) for
+ * the gaps gap[0..n-1] (the first at the midline): each crown rounded (darker toward its sides,
+ * 0.90 at a gap), a faint line between neighbours (0.94 at the gap, 0.6 px wide), and the
+ * buccal corridor: the teeth near the lips' corners (u: -1 .. 1 across the drawn opening) in
+ * the cheeks' shadow, down to 0.55 at the corners. */
+static double crown_shade(const double *gap, int n, double au, double u, double half_w0)
+{
+    int k = 0;
+    while (k + 1 < n && au >= gap[k + 1]) k++;
+    const double lo = gap[k], hi = k + 1 < n ? gap[k + 1] : gap[k] + 2 * (gap[k] - gap[k - 1]);
+    const double hw = 0.5 * (hi - lo), d = fmin(au - lo, hi - au); /* to the nearer gap */
+    const double round = 1.0 - 0.10 * pow(1.0 - fmin(1.0, d / hw), 2);
+    const double line = 1.0 - 0.06 * exp(-pow(d * half_w0 / 0.6, 2));
+    return round * line * (1.0 - 0.45 * smoothstep(0.60, 1.0, fabs(u)));
+}
+
+/* the gaps between the upper crowns (central and lateral incisors, canine, premolars) and the
+ * lower ones (narrower incisors), in neutral half mouth widths from the midline */
+static const double k_gaps_up[5] = {0, 0.30, 0.55, 0.76, 0.95}, k_gaps_lo[6] = {0, 0.20, 0.40, 0.60, 0.78, 0.95};
 
 /* The colour of the opening at (x, y) (RGB, not yet blended). */
 static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
@@ -87,30 +116,34 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
     const double uu = fmin(1.0, u * u);
     const double arc = 0.5 * (g->mid_c - g->mid0) * uu - 0.10 * g->half_w0 * fmin(1.0, au * au);
     const double e_up = g->occ + arc, e_lo = g->occ + g->jaw + arc;
-    /* the gaps between the teeth (incisors, laterals, canines, premolars: about a quarter of
-     * the half mouth each, narrower toward the corners) darken a thin line, and each crown's
-     * edge is rounded (3.5 % of its height shorter at the gaps); the lateral incisors are a little
-     * shorter than the central ones */
-    const double gap_d = fmin(fmin(au, fabs(au - 0.30)), fmin(fabs(au - 0.55), fabs(au - 0.76)));
-    const double seam = 1.0 - 0.14 * fmax(0.0, 1.0 - gap_d * g->half_w0 / 0.8);
-    const double notch = 0.035 * exp(-gap_d * gap_d / (2 * 0.03 * 0.03)) + 0.03 * (au > 0.30 && au < 0.55);
-    if (depth < e_up - notch * g->up_h && depth >= e_up - g->up_h) {
-        /* upper teeth: brightest at the edge, darker toward the gum line and the corners */
+    if (depth < e_up && depth >= e_up - g->up_h) {
+        /* upper teeth: the crowns rounded, darker toward the gum line and the corners, the
+         * biting edge a little darker (translucent enamel, and the other row's shadow) */
         const double t = (e_up - depth) / g->up_h; /* 0 edge .. 1 gum line */
-        const double shade = side * seam * (0.95 - 0.30 * t * t);
-        rgb[0] = 226 * shade, rgb[1] = 218 * shade, rgb[2] = 200 * shade;
+        const double edge = 1.0 - 0.25 * exp(-(e_up - depth) / 0.7);
+        const double shade = crown_shade(k_gaps_up, 5, au, u, g->half_w0) * edge * (1.0 - 0.30 * t * t);
+        for (int c = 0; c < 3; c++) rgb[c] = g->teeth[c] * shade;
     } else if (depth < e_up - g->up_h) {
         /* the gum above the upper teeth */
         for (int c = 0; c < 3; c++) rgb[c] = g->gum[c] * side;
-    } else if (depth >= e_lo + notch * g->lo_h && depth < e_lo + g->lo_h) {
-        /* lower teeth: a little darker (in the upper teeth's shadow), darker downward */
+    } else if (depth >= e_lo && depth < e_lo + g->lo_h) {
+        /* lower teeth: in the upper teeth's shadow, darker downward */
         const double t = (depth - e_lo) / g->lo_h;
-        const double shade = side * seam * (0.82 - 0.30 * t * t);
-        rgb[0] = 220 * shade, rgb[1] = 210 * shade, rgb[2] = 192 * shade;
+        const double edge = 1.0 - 0.25 * exp(-(depth - e_lo) / 0.7);
+        const double shade = 0.86 * crown_shade(k_gaps_lo, 6, au, u, g->half_w0) * edge * (1.0 - 0.30 * t * t);
+        for (int c = 0; c < 3; c++) rgb[c] = g->teeth[c] * shade;
     } else {
-        const double t = fmax(0.0, (v - 0.55) / 0.45); /* tongue toward the lower lip */
-        const double shade = 0.55 + 0.45 * side;
-        rgb[0] = (38 + 90 * t) * shade, rgb[1] = (14 + 28 * t) * shade, rgb[2] = (18 + 30 * t) * shade;
+        /* the cavity in the mucosa's hue: darkest at the back (the middle of the opening),
+         * lit toward the lips and cheeks; where the mouth is open wide, the tongue's dome
+         * toward the lower lip, its top in shadow, a redder mucosa than the lips' */
+        const double rr = fmin(1.0, hypot(u, 2 * v - 1));
+        const double wall = (0.10 + 0.40 * pow(rr, 2.5)) * (0.55 + 0.45 * side);
+        const double top = 0.58 + 0.22 * u * u; /* the tongue's top, across the opening */
+        const double tongue = smoothstep(0.15, 0.40, g->open_r) * smoothstep(top, top + 0.12, v);
+        const double lit = (0.40 + 0.40 * fmin(1.0, fmax(0.0, (v - top) / fmax(1e-9, 1.0 - top)))) * side;
+        const double ll = 0.299 * g->lips[0] + 0.587 * g->lips[1] + 0.114 * g->lips[2];
+        static const double k_tongue[3] = {1.25, 0.78, 0.80};
+        for (int c = 0; c < 3; c++) rgb[c] = g->lips[c] * wall * (1 - tongue) + ll * k_tongue[c] * lit * tongue;
     }
     /* the lips' shadow along the rim: the upper lip's deeper than the lower's */
     const double sh = 1.0 - 0.25 * exp(-fmax(0.0, depth - d_up) / g->rim) - 0.12 * exp(-fmax(0.0, d_lo - depth) / g->rim);
@@ -122,7 +155,7 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
  * dst), 0.85 of it: gums are the same mucosa as the lips' red, pigmented with it (a fixed pink
  * glowed on dark faces), here in the upper lip's shadow. The fixed (150, 62, 66) when the lip
  * covers fewer than 8 pixels. */
-static void lip_colour(const double *dst, const EfImage *out, double gum[3])
+static void lip_colour(const double *dst, const EfImage *out, double gum[3], double lips[3])
 {
     double poly[2 * 12];
     for (int i = 0; i < 7; i++) poly[2 * i] = dst[2 * (48 + i)], poly[2 * i + 1] = dst[2 * (48 + i) + 1];
@@ -144,7 +177,27 @@ static void lip_colour(const double *dst, const EfImage *out, double gum[3])
             n++;
         }
     static const double k_fixed[3] = {150, 62, 66};
-    for (int c = 0; c < 3; c++) gum[c] = n >= 8 ? 0.85 * sum[c] / n : k_fixed[c];
+    for (int c = 0; c < 3; c++) {
+        gum[c] = n >= 8 ? 0.85 * sum[c] / n : k_fixed[c];
+        lips[c] = gum[c] / 0.85;
+    }
+}
+
+/* The teeth's colour in the face's own light: ivory (226, 218, 200: the old fixed colour) at
+ * 1.35 x the luma of the face's neutral sclera (ef_rmesh_sclera_colour), at most the ivory
+ * itself; the ivory when the eyes show too little. On the London smiles the mouth's 75th
+ * percentile luma (the teeth) is 1.10 x the neutral's sclera (median over 42 open smiles,
+ * quartiles 0.76 and 1.26; tests/test_render_mouth.c measures the render the same way), and
+ * the painted teeth's shading averages about 0.85 of their colour. The sclera's hue is not
+ * taken (a video's compression or the light tints it). The fixed ivory glowed on dark faces
+ * (London 061's teeth 1.3 x its sclera). */
+static void teeth_colour(const double *src, const EfImage *neutral, double teeth[3])
+{
+    static const double k_ivory[3] = {226, 218, 200};
+    const double ivory_l = 0.299 * k_ivory[0] + 0.587 * k_ivory[1] + 0.114 * k_ivory[2];
+    double sc[3], k = 1.0;
+    if (ef_rmesh_sclera_colour(src, neutral, sc)) k = fmin(1.0, 1.35 * (0.299 * sc[0] + 0.587 * sc[1] + 0.114 * sc[2]) / ivory_l);
+    for (int c = 0; c < 3; c++) teeth[c] = k * k_ivory[c];
 }
 
 /* Paints the mouth opening of dst into out: a dark cavity, the upper teeth down to the
@@ -156,7 +209,7 @@ static void lip_colour(const double *dst, const EfImage *out, double gum[3])
  * shading depends only on dst (same FAPs, same pixels). Nothing is painted unless the opening
  * exceeds the neutral's by a pixel, so the neutral target reproduces the neutral image.
  * Returns the number of pixels touched. */
-int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out)
+int ef_rmesh_paint_mouth(const double *src, const double *dst, const EfImage *neutral, EfImage *out)
 {
     double dx, dy;
     ef_rmesh_face_down(dst, &dx, &dy);
@@ -197,7 +250,9 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, EfImage *out)
     g.mid_c = 0.5 * ((dst[2 * 60] - g.ulx) * dx + (dst[2 * 60 + 1] - g.uly) * dy + (dst[2 * 64] - g.ulx) * dx +
                      (dst[2 * 64 + 1] - g.uly) * dy);
     g.rim = fmin(2.5, fmax(0.8, 0.08 * open));
-    lip_colour(dst, out, g.gum);
+    g.open_r = open / g.half_w0;
+    lip_colour(dst, out, g.gum, g.lips);
+    teeth_colour(src, neutral, g.teeth);
     uint8_t *px = ef_image_u8(out);
     const int ch = out->channels;
     int touched = 0;

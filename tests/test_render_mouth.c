@@ -1,0 +1,232 @@
+/* The renderer's mouth interior on real London faces (synth/render_mouth.c; docs/rendering.md
+ * "Teeth and the cavity in the face's own light"), at the apexes `emofap synth` gives from the
+ * simulated corpus' models (scripts/judge_emotions.sh's OUT/work/fap/E.apex.fap):
+ * - the biting edge of teeth that meet (disgust: the jaw closed, the upper lip raised) is not
+ *   a dashed line: no row of the opening holds short dark runs between bright teeth (the old
+ *   rounded crowns showed the cavity at every gap);
+ * - the teeth are lit as the face is: against its own sclera as bright as real smiles' teeth
+ *   (a fixed white glowed on dark faces);
+ * - the cavity has depth: darker at the back (the middle of the opening) than toward the
+ *   cheeks (the old one was one flat maroon, lighter only toward the tongue). */
+#include "tests/render_util.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+/* FAPs 3 19 21 31 33 35 37 51 52 53 59 61 */
+static const double k_happy[12] = {227, 343, -205, -29, -64, -42, -30, -230, -357, 250, 330, 61};
+static const double k_fear[12] = {508, -393, 62, 104, 17, 66, 65, -89, -738, 222, -304, 0};
+static const double k_disgust[12] = {-3, -1, 275, -58, -71, 2, 1, -433, -187, -7, -186, 157};
+
+/* light faces and the darkest of the evaluation set */
+static const int k_faces[] = {1, 3, 6, 61, 82};
+
+static double luma_at(const EfImage *img, int x, int y)
+{
+    const uint8_t *p = ef_image_u8(img) + ((size_t)y * img->width + x) * 3;
+    return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The opening: the luma of out's pixels inside the drawn inner-lip polygon (60..67, straight),
+ * sorted, into l; returns their number. */
+static int opening_lumas(const EfImage *out, const EfShape *d, double *l, int cap)
+{
+    double poly[16];
+    for (int k = 0; k < 8; k++) poly[2 * k] = d->x[60 + k], poly[2 * k + 1] = d->y[60 + k];
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    for (int k = 0; k < 8; k++)
+        x0 = fmin(x0, poly[2 * k]), x1 = fmax(x1, poly[2 * k]), y0 = fmin(y0, poly[2 * k + 1]), y1 = fmax(y1, poly[2 * k + 1]);
+    int n = 0;
+    for (int y = (int)floor(y0); y <= (int)ceil(y1); y++)
+        for (int x = (int)floor(x0); x <= (int)ceil(x1) && n < cap; x++) {
+            int in = 0;
+            for (int i = 0, j = 7; i < 8; j = i++)
+                if ((poly[2 * i + 1] > y) != (poly[2 * j + 1] > y) &&
+                    x < (poly[2 * j] - poly[2 * i]) * (y - poly[2 * i + 1]) / (poly[2 * j + 1] - poly[2 * i + 1]) + poly[2 * i])
+                    in = !in;
+            if (in) l[n++] = luma_at(out, x, y);
+        }
+    qsort(l, n, sizeof *l, cmp_double);
+    return n;
+}
+
+/* the mean luma of the brightest quarter of the neutral's pixels inside both eyes' outlines */
+static double sclera_luma(const EfImage *img, const EfShape *p)
+{
+    double l[8192];
+    int n = 0;
+    for (int e = 0; e < 2; e++) {
+        const int f = e ? 42 : 36;
+        double poly[12];
+        for (int k = 0; k < 6; k++) poly[2 * k] = p->x[f + k], poly[2 * k + 1] = p->y[f + k];
+        for (int y = (int)p->y[f + 1] - 2; y <= (int)p->y[f + 4] + 2; y++)
+            for (int x = (int)p->x[f]; x <= (int)p->x[f + 3] && n < 8192; x++) {
+                int in = 0;
+                for (int i = 0, j = 5; i < 6; j = i++)
+                    if ((poly[2 * i + 1] > y) != (poly[2 * j + 1] > y) &&
+                        x < (poly[2 * j] - poly[2 * i]) * (y - poly[2 * i + 1]) / (poly[2 * j + 1] - poly[2 * i + 1]) + poly[2 * i])
+                        in = !in;
+                if (in) l[n++] = luma_at(img, x, y);
+            }
+    }
+    qsort(l, n, sizeof *l, cmp_double);
+    double s = 0;
+    int m = 0;
+    for (int i = 3 * n / 4; i < n; i++) s += l[i], m++;
+    return s / m;
+}
+
+/* Runs one render per face of the faces' list: f through the learned map; check gets the
+ * neutral, its points, the render and the drawn shape. Returns the faces tested. */
+typedef void (*MouthCheck)(int id, const EfImage *img, const EfShape *pts, const EfImage *out, const EfShape *drawn,
+                           double *acc);
+static int each_face(const char *data, const double f[12], int dim, MouthCheck check, double *acc)
+{
+    EfFapMap *map = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
+    int tested = 0;
+    for (size_t fi = 0; fi < sizeof k_faces / sizeof k_faces[0]; fi++) {
+        EfShape pts;
+        EfImage *img = load_neutral(data, k_faces[fi], &pts);
+        if (!img) continue;
+        if (dim) /* a dim photo of the same face: every pixel at half its value */
+            for (size_t i = 0; i < (size_t)img->width * img->height * 3; i++) ef_image_u8(img)[i] /= 2;
+        EfSynthRenderer *r = ef_synth_renderer_new(img, &pts);
+        assert_non_null(r);
+        EfImage *out = ef_image_clone(img);
+        assert_int_equal(ef_synth_renderer_fap(r, map, f, out, NULL), 0);
+        EfSynthRenderStats st;
+        ef_synth_renderer_stats(r, &st);
+        assert_true(st.mouth_pixels > 50);
+        check(k_faces[fi], img, &pts, out, ef_synth_renderer_drawn_shape(r), acc);
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+        tested++;
+    }
+    ef_fapmap_free(map);
+    return tested;
+}
+
+/* disgust: along every row of the opening's middle 70 %, the runs of 1-4 px darker than 0.7
+ * of the teeth's luma (the opening's 90th percentile; with the pixels between them at most
+ * 5 px) between teeth (brighter than 0.8 of it):
+ * none (the old rounded crowns showed the cavity at every gap of the biting
+ * edge; the lines between crowns stay above 0.8) */
+static void no_dashes(int id, const EfImage *img, const EfShape *pts, const EfImage *out, const EfShape *d, double *acc)
+{
+    (void)img, (void)pts;
+    double l[8192];
+    const int n = opening_lumas(out, d, l, 8192);
+    assert_true(n > 50);
+    const double teeth = l[9 * n / 10];
+    const double xa = d->x[60] + 0.15 * (d->x[64] - d->x[60]), xb = d->x[64] - 0.15 * (d->x[64] - d->x[60]);
+    double y0 = 1e300, y1 = -1e300;
+    for (int i = 60; i < 68; i++) y0 = fmin(y0, d->y[i]), y1 = fmax(y1, d->y[i]);
+    int worst = 0;
+    for (int y = (int)floor(y0); y <= (int)ceil(y1); y++) {
+        /* segments of at most 5 px between two bright pixels holding a dark one */
+        int runs = 0, last_bright = -1, dark = 0;
+        for (int x = (int)ceil(xa); x <= (int)floor(xb); x++) {
+            const double v = luma_at(out, x, y);
+            if (v > 0.8 * teeth) {
+                if (last_bright >= 0 && dark && x - last_bright - 1 <= 5) runs++;
+                last_bright = x, dark = 0;
+            } else if (v < 0.7 * teeth)
+                dark = 1;
+        }
+        worst = runs > worst ? runs : worst;
+    }
+    fprintf(stderr, "London %03d disgust: teeth luma %.0f, most short dark runs on one row of the opening: %d\n", id, teeth, worst);
+    assert_int_equal(worst, 0);
+    *acc += worst;
+}
+
+EF_TEST(test_teeth_edge_is_not_dashed)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    double acc = 0;
+    assert_true(each_face(data, k_disgust, 0, no_dashes, &acc) >= 4);
+}
+
+/* happy: the opening's 75th percentile luma against the neutral's sclera (the brightest
+ * quarter inside the eyes' outlines) is within the interquartile range of the same measure on
+ * the real London smiles (the smiling photo's mouth, dlib's points, against its neutral's
+ * sclera, 42 open smiles: 0.76 .. 1.26, median 1.10), on the photos and on the same photos at
+ * half their brightness (a dim photo or video: the fixed ivory gave 1.8-2.2 there) */
+static void lit_as_the_face(int id, const EfImage *img, const EfShape *pts, const EfImage *out, const EfShape *d, double *acc)
+{
+    double l[8192];
+    const int n = opening_lumas(out, d, l, 8192);
+    assert_true(n > 50);
+    const double teeth = l[75 * n / 100], sclera = sclera_luma(img, pts);
+    fprintf(stderr, "London %03d happy: the opening's 75th percentile luma %.0f, the face's sclera %.0f: %.2f\n", id, teeth,
+            sclera, teeth / sclera);
+    assert_true(teeth >= 0.76 * sclera && teeth <= 1.26 * sclera);
+    *acc = fmax(*acc, teeth / sclera);
+}
+
+EF_TEST(test_teeth_lit_as_the_face)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    double worst = 0;
+    assert_true(each_face(data, k_happy, 0, lit_as_the_face, &worst) >= 4);
+    assert_true(each_face(data, k_happy, 1, lit_as_the_face, &worst) >= 4);
+    fprintf(stderr, "largest teeth / sclera: %.2f\n", worst);
+}
+
+/* fear: on the row through the middle of the cavity at the mouth's centre (the middle column's
+ * dark pixels, luma under 0.5 of the teeth's), the cavity at the centre (+- 2 px) is darker
+ * than at half way to each inner corner: under 0.8 of it (the old flat cavity: 1.0-1.1) */
+static void deep_cavity(int id, const EfImage *img, const EfShape *pts, const EfImage *out, const EfShape *d, double *acc)
+{
+    (void)img, (void)pts;
+    double l[8192];
+    const int n = opening_lumas(out, d, l, 8192);
+    const double teeth = l[9 * n / 10];
+    const int cx = (int)lround(0.5 * (d->x[60] + d->x[64]));
+    int top = -1, bottom = -1;
+    for (int y = (int)floor(d->y[62]); y <= (int)ceil(d->y[66]); y++)
+        if (luma_at(out, cx, y) < 0.5 * teeth) bottom = y, top = top < 0 ? y : top;
+    assert_true(top >= 0 && bottom - top >= 4);
+    const int y = (top + bottom) / 2;
+    double centre = 0, sides = 0;
+    int ns = 0;
+    for (int x = cx - 2; x <= cx + 2; x++) centre += luma_at(out, x, y) / 5;
+    for (int s = 0; s < 2; s++) {
+        const int xs = (int)lround(cx + 0.5 * ((s ? d->x[64] : d->x[60]) - cx));
+        for (int x = xs - 2; x <= xs + 2; x++) {
+            const double v = luma_at(out, x, y);
+            if (v < 0.5 * teeth) sides += v, ns++;
+        }
+    }
+    assert_true(ns >= 4);
+    sides /= ns;
+    fprintf(stderr, "London %03d fear: cavity row %d, centre luma %.1f, half way to the corners %.1f\n", id, y, centre, sides);
+    assert_true(centre < 0.8 * sides);
+    *acc = fmax(*acc, centre / sides);
+}
+
+EF_TEST(test_cavity_darker_at_the_back)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    double worst = 0;
+    assert_true(each_face(data, k_fear, 0, deep_cavity, &worst) >= 4);
+    fprintf(stderr, "largest centre / sides: %.2f\n", worst);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_teeth_edge_is_not_dashed),
+        cmocka_unit_test(test_teeth_lit_as_the_face),
+        cmocka_unit_test(test_cavity_darker_at_the_back),
+    };
+    return EF_TEST_RUN(tests, NULL, NULL);
+}
