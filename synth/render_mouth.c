@@ -137,10 +137,10 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
          * lit toward the lips and cheeks; where the mouth is open wide, the tongue's dome
          * toward the lower lip, its top in shadow, a redder mucosa than the lips' */
         const double rr = fmin(1.0, hypot(u, 2 * v - 1));
-        const double wall = (0.10 + 0.40 * pow(rr, 2.5)) * (0.55 + 0.45 * side);
+        const double wall = (0.16 + 0.40 * pow(rr, 2.5)) * (0.55 + 0.45 * side);
         const double top = 0.58 + 0.22 * u * u; /* the tongue's top, across the opening */
-        const double tongue = smoothstep(0.15, 0.40, g->open_r) * smoothstep(top, top + 0.12, v);
-        const double lit = (0.40 + 0.40 * fmin(1.0, fmax(0.0, (v - top) / fmax(1e-9, 1.0 - top)))) * side;
+        const double tongue = smoothstep(0.10, 0.30, g->open_r) * smoothstep(top, top + 0.12, v);
+        const double lit = (0.45 + 0.45 * fmin(1.0, fmax(0.0, (v - top) / fmax(1e-9, 1.0 - top)))) * side;
         const double ll = 0.299 * g->lips[0] + 0.587 * g->lips[1] + 0.114 * g->lips[2];
         static const double k_tongue[3] = {1.25, 0.78, 0.80};
         for (int c = 0; c < 3; c++) rgb[c] = g->lips[c] * wall * (1 - tongue) + ll * k_tongue[c] * lit * tongue;
