@@ -234,11 +234,4 @@ EF_TEST(test_raised_cheek_lifts_the_lower_lid)
     ef_fapmap_free(learned);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_smile_shows_no_sclera_under_the_iris),
-        cmocka_unit_test(test_raised_cheek_lifts_the_lower_lid),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_smile_shows_no_sclera_under_the_iris, test_raised_cheek_lifts_the_lower_lid)

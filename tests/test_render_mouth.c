@@ -221,12 +221,4 @@ EF_TEST(test_cavity_darker_at_the_back)
     fprintf(stderr, "largest centre / sides: %.2f\n", worst);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_teeth_edge_is_not_dashed),
-        cmocka_unit_test(test_teeth_lit_as_the_face),
-        cmocka_unit_test(test_cavity_darker_at_the_back),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_teeth_edge_is_not_dashed, test_teeth_lit_as_the_face, test_cavity_darker_at_the_back)
