@@ -64,9 +64,8 @@ int ef_rmesh_in_poly(const double *poly, int n, double px, double py);
 void ef_rmesh_smooth_contour(const double *xy, int first, int n, int sub, double tension, double *out);
 
 /* Paints the mouth opening of dst into out (a dark cavity, the teeth, gum and tongue; the
- * teeth in the light of the neutral image's sclera, the gum, tongue and cavity in the hue of
- * the drawn lips). Returns the number of pixels touched (0 when the lips did not part beyond
- * the neutral's). */
+ * teeth in the light of the neutral image's sclera, the gum in the hue of the drawn lips).
+ * Returns the number of pixels touched (0 when the lips did not part beyond the neutral's). */
 int ef_rmesh_paint_mouth(const double *src, const double *dst, const EfImage *neutral, EfImage *out);
 
 /* The eyes of dst painted over the warped out (render_eyes.c): inside each drawn eye opening

@@ -66,9 +66,7 @@ typedef struct {
     double half_w0, occ, jaw, up_h, lo_h;
     double mid0, mid_c;     /* the lips' midline depth in the middle and at the corners */
     double rim;             /* the rim shadow's width (px): 8 % of the opening, 0.8 .. 2.5 */
-    double open_r;          /* the opening's height in neutral half mouth widths */
     double gum[3];          /* the gum's colour (from the face's own lips, lip_colour) */
-    double lips[3];         /* the drawn lips' mean colour: the mucosa's hue (cavity, tongue) */
     double teeth[3];        /* the teeth's colour in the face's light (from its sclera) */
 } MouthGeom;
 
@@ -133,17 +131,10 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
         const double shade = 0.86 * crown_shade(k_gaps_lo, 6, au, u, g->half_w0) * edge * (1.0 - 0.30 * t * t);
         for (int c = 0; c < 3; c++) rgb[c] = g->teeth[c] * shade;
     } else {
-        /* the cavity in the mucosa's hue: darkest at the back (the middle of the opening),
-         * lit toward the lips and cheeks; where the mouth is open wide, the tongue's dome
-         * toward the lower lip, its top in shadow, a redder mucosa than the lips' */
-        const double rr = fmin(1.0, hypot(u, 2 * v - 1));
-        const double wall = (0.16 + 0.40 * pow(rr, 2.5)) * (0.55 + 0.45 * side);
-        const double top = 0.58 + 0.22 * u * u; /* the tongue's top, across the opening */
-        const double tongue = smoothstep(0.10, 0.30, g->open_r) * smoothstep(top, top + 0.12, v);
-        const double lit = (0.45 + 0.45 * fmin(1.0, fmax(0.0, (v - top) / fmax(1e-9, 1.0 - top)))) * side;
-        const double ll = 0.299 * g->lips[0] + 0.587 * g->lips[1] + 0.114 * g->lips[2];
-        static const double k_tongue[3] = {1.25, 0.78, 0.80};
-        for (int c = 0; c < 3; c++) rgb[c] = g->lips[c] * wall * (1 - tongue) + ll * k_tongue[c] * lit * tongue;
+        /* the cavity, the tongue toward the lower lip */
+        const double t = fmax(0.0, (v - 0.55) / 0.45);
+        const double shade = 0.55 + 0.45 * side;
+        rgb[0] = (38 + 90 * t) * shade, rgb[1] = (14 + 28 * t) * shade, rgb[2] = (18 + 30 * t) * shade;
     }
     /* the lips' shadow along the rim: the upper lip's deeper than the lower's */
     const double sh = 1.0 - 0.25 * exp(-fmax(0.0, depth - d_up) / g->rim) - 0.12 * exp(-fmax(0.0, d_lo - depth) / g->rim);
@@ -155,7 +146,7 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
  * dst), 0.85 of it: gums are the same mucosa as the lips' red, pigmented with it (a fixed pink
  * glowed on dark faces), here in the upper lip's shadow. The fixed (150, 62, 66) when the lip
  * covers fewer than 8 pixels. */
-static void lip_colour(const double *dst, const EfImage *out, double gum[3], double lips[3])
+static void lip_colour(const double *dst, const EfImage *out, double gum[3])
 {
     double poly[2 * 12];
     for (int i = 0; i < 7; i++) poly[2 * i] = dst[2 * (48 + i)], poly[2 * i + 1] = dst[2 * (48 + i) + 1];
@@ -177,10 +168,7 @@ static void lip_colour(const double *dst, const EfImage *out, double gum[3], dou
             n++;
         }
     static const double k_fixed[3] = {150, 62, 66};
-    for (int c = 0; c < 3; c++) {
-        gum[c] = n >= 8 ? 0.85 * sum[c] / n : k_fixed[c];
-        lips[c] = gum[c] / 0.85;
-    }
+    for (int c = 0; c < 3; c++) gum[c] = n >= 8 ? 0.85 * sum[c] / n : k_fixed[c];
 }
 
 /* The teeth's colour in the face's own light: ivory (226, 218, 200: the old fixed colour) at
@@ -189,8 +177,8 @@ static void lip_colour(const double *dst, const EfImage *out, double gum[3], dou
  * percentile luma (the teeth) is 1.10 x the neutral's sclera (median over 42 open smiles,
  * quartiles 0.76 and 1.26; tests/test_render_mouth.c measures the render the same way), and
  * the painted teeth's shading averages about 0.85 of their colour. The sclera's hue is not
- * taken (a video's compression or the light tints it). The fixed ivory glowed on dark faces
- * (London 061's teeth 1.3 x its sclera). */
+ * taken (a video's compression or the light tints it). The fixed ivory ignored the photo's
+ * exposure: on London faces at half their brightness it gave 1.8 x their sclera. */
 static void teeth_colour(const double *src, const EfImage *neutral, double teeth[3])
 {
     static const double k_ivory[3] = {226, 218, 200};
@@ -250,8 +238,7 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, const EfImage *ne
     g.mid_c = 0.5 * ((dst[2 * 60] - g.ulx) * dx + (dst[2 * 60 + 1] - g.uly) * dy + (dst[2 * 64] - g.ulx) * dx +
                      (dst[2 * 64 + 1] - g.uly) * dy);
     g.rim = fmin(2.5, fmax(0.8, 0.08 * open));
-    g.open_r = open / g.half_w0;
-    lip_colour(dst, out, g.gum, g.lips);
+    lip_colour(dst, out, g.gum);
     teeth_colour(src, neutral, g.teeth);
     uint8_t *px = ef_image_u8(out);
     const int ch = out->channels;

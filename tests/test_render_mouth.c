@@ -1,13 +1,11 @@
-/* The renderer's mouth interior on real London faces (synth/render_mouth.c; docs/rendering.md
- * "Teeth and the cavity in the face's own light"), at the apexes `emofap synth` gives from the
+/* The renderer's teeth on real London faces (synth/render_mouth.c; docs/rendering.md "Teeth
+ * that read as teeth"), at the apexes `emofap synth` gives from the
  * simulated corpus' models (scripts/judge_emotions.sh's OUT/work/fap/E.apex.fap):
  * - the biting edge of teeth that meet (disgust: the jaw closed, the upper lip raised) is not
  *   a dashed line: no row of the opening holds short dark runs between bright teeth (the old
  *   rounded crowns showed the cavity at every gap);
  * - the teeth are lit as the face is: against its own sclera as bright as real smiles' teeth
- *   (a fixed white glowed on dark faces);
- * - the cavity has depth: darker at the back (the middle of the opening) than toward the
- *   cheeks (the old one was one flat maroon, lighter only toward the tongue). */
+ *   (a fixed ivory ignored a dim photo's exposure). */
 #include "tests/render_util.h"
 
 #include <stdlib.h>
@@ -15,7 +13,6 @@
 
 /* FAPs 3 19 21 31 33 35 37 51 52 53 59 61 */
 static const double k_happy[12] = {227, 343, -205, -29, -64, -42, -30, -230, -357, 250, 330, 61};
-static const double k_fear[12] = {508, -393, 62, 104, 17, 66, 65, -89, -738, 222, -304, 0};
 static const double k_disgust[12] = {-3, -1, 275, -58, -71, 2, 1, -433, -187, -7, -186, 157};
 
 /* light faces and the darkest of the evaluation set */
@@ -181,44 +178,4 @@ EF_TEST(test_teeth_lit_as_the_face)
     fprintf(stderr, "largest teeth / sclera: %.2f\n", worst);
 }
 
-/* fear: on the row through the middle of the cavity at the mouth's centre (the middle column's
- * dark pixels, luma under 0.5 of the teeth's), the cavity at the centre (+- 2 px) is darker
- * than at half way to each inner corner: under 0.8 of it (the old flat cavity: 1.0-1.1) */
-static void deep_cavity(int id, const EfImage *img, const EfShape *pts, const EfImage *out, const EfShape *d, double *acc)
-{
-    (void)img, (void)pts;
-    double l[8192];
-    const int n = opening_lumas(out, d, l, 8192);
-    const double teeth = l[9 * n / 10];
-    const int cx = (int)lround(0.5 * (d->x[60] + d->x[64]));
-    int top = -1, bottom = -1;
-    for (int y = (int)floor(d->y[62]); y <= (int)ceil(d->y[66]); y++)
-        if (luma_at(out, cx, y) < 0.5 * teeth) bottom = y, top = top < 0 ? y : top;
-    assert_true(top >= 0 && bottom - top >= 4);
-    const int y = (top + bottom) / 2;
-    double centre = 0, sides = 0;
-    int ns = 0;
-    for (int x = cx - 2; x <= cx + 2; x++) centre += luma_at(out, x, y) / 5;
-    for (int s = 0; s < 2; s++) {
-        const int xs = (int)lround(cx + 0.5 * ((s ? d->x[64] : d->x[60]) - cx));
-        for (int x = xs - 2; x <= xs + 2; x++) {
-            const double v = luma_at(out, x, y);
-            if (v < 0.5 * teeth) sides += v, ns++;
-        }
-    }
-    assert_true(ns >= 4);
-    sides /= ns;
-    fprintf(stderr, "London %03d fear: cavity row %d, centre luma %.1f, half way to the corners %.1f\n", id, y, centre, sides);
-    assert_true(centre < 0.8 * sides);
-    *acc = fmax(*acc, centre / sides);
-}
-
-EF_TEST(test_cavity_darker_at_the_back)
-{
-    EF_TEST_REQUIRE_DATA(data);
-    double worst = 0;
-    assert_true(each_face(data, k_fear, 0, deep_cavity, &worst) >= 4);
-    fprintf(stderr, "largest centre / sides: %.2f\n", worst);
-}
-
-EF_TEST_MAIN(test_teeth_edge_is_not_dashed, test_teeth_lit_as_the_face, test_cavity_darker_at_the_back)
+EF_TEST_MAIN(test_teeth_edge_is_not_dashed, test_teeth_lit_as_the_face)
