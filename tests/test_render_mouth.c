@@ -30,25 +30,27 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* Appends to l (from *n, at most cap) the luma of img's pixels inside the straight polygon of
+ * the points first .. first + np - 1 of s. */
+static void poly_lumas(const EfImage *img, const EfShape *s, int first, int np, double *l, int *n, int cap)
+{
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    for (int k = first; k < first + np; k++) x0 = fmin(x0, s->x[k]), x1 = fmax(x1, s->x[k]), y0 = fmin(y0, s->y[k]), y1 = fmax(y1, s->y[k]);
+    for (int y = (int)floor(y0); y <= (int)ceil(y1); y++)
+        for (int x = (int)floor(x0); x <= (int)ceil(x1) && *n < cap; x++) {
+            int in = 0;
+            for (int i = first, j = first + np - 1; i < first + np; j = i++)
+                if ((s->y[i] > y) != (s->y[j] > y) && x < (s->x[j] - s->x[i]) * (y - s->y[i]) / (s->y[j] - s->y[i]) + s->x[i]) in = !in;
+            if (in) l[(*n)++] = luma_at(img, x, y);
+        }
+}
+
 /* The opening: the luma of out's pixels inside the drawn inner-lip polygon (60..67, straight),
  * sorted, into l; returns their number. */
 static int opening_lumas(const EfImage *out, const EfShape *d, double *l, int cap)
 {
-    double poly[16];
-    for (int k = 0; k < 8; k++) poly[2 * k] = d->x[60 + k], poly[2 * k + 1] = d->y[60 + k];
-    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    for (int k = 0; k < 8; k++)
-        x0 = fmin(x0, poly[2 * k]), x1 = fmax(x1, poly[2 * k]), y0 = fmin(y0, poly[2 * k + 1]), y1 = fmax(y1, poly[2 * k + 1]);
     int n = 0;
-    for (int y = (int)floor(y0); y <= (int)ceil(y1); y++)
-        for (int x = (int)floor(x0); x <= (int)ceil(x1) && n < cap; x++) {
-            int in = 0;
-            for (int i = 0, j = 7; i < 8; j = i++)
-                if ((poly[2 * i + 1] > y) != (poly[2 * j + 1] > y) &&
-                    x < (poly[2 * j] - poly[2 * i]) * (y - poly[2 * i + 1]) / (poly[2 * j + 1] - poly[2 * i + 1]) + poly[2 * i])
-                    in = !in;
-            if (in) l[n++] = luma_at(out, x, y);
-        }
+    poly_lumas(out, d, 60, 8, l, &n, cap);
     qsort(l, n, sizeof *l, cmp_double);
     return n;
 }
@@ -58,20 +60,8 @@ static double sclera_luma(const EfImage *img, const EfShape *p)
 {
     double l[8192];
     int n = 0;
-    for (int e = 0; e < 2; e++) {
-        const int f = e ? 42 : 36;
-        double poly[12];
-        for (int k = 0; k < 6; k++) poly[2 * k] = p->x[f + k], poly[2 * k + 1] = p->y[f + k];
-        for (int y = (int)p->y[f + 1] - 2; y <= (int)p->y[f + 4] + 2; y++)
-            for (int x = (int)p->x[f]; x <= (int)p->x[f + 3] && n < 8192; x++) {
-                int in = 0;
-                for (int i = 0, j = 5; i < 6; j = i++)
-                    if ((poly[2 * i + 1] > y) != (poly[2 * j + 1] > y) &&
-                        x < (poly[2 * j] - poly[2 * i]) * (y - poly[2 * i + 1]) / (poly[2 * j + 1] - poly[2 * i + 1]) + poly[2 * i])
-                        in = !in;
-                if (in) l[n++] = luma_at(img, x, y);
-            }
-    }
+    poly_lumas(img, p, 36, 6, l, &n, 8192);
+    poly_lumas(img, p, 42, 6, l, &n, 8192);
     qsort(l, n, sizeof *l, cmp_double);
     double s = 0;
     int m = 0;
