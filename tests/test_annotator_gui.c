@@ -211,7 +211,12 @@ EF_TEST(test_gui_bench_peer)
     char root[512], cmd[4096], line[512];
     const char *ids[1] = {"B1"};
     make_corpus("gui-bench", root, ids, 1, 20, 30);
-    snprintf(cmd, sizeof cmd, "timeout 300 xvfb-run -a -s '-screen 0 1280x800x24' '%s' gui '%s' --seq B1 --rater bench --bench 30 2>/dev/null",
+    /* Under ASan this run checks sanitizer errors but not leaks: the GUI's leak checks are the
+     * session scripts' (tests/gui/lib.sh lsan_artefact_only tells llvmpipe's fast-unwind artefact,
+     * an unsymbolized calloc stack, from a leak), and this test only reads the printed figures. */
+    snprintf(cmd, sizeof cmd,
+             "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" timeout 300 xvfb-run -a -s '-screen 0 1280x800x24' "
+             "'%s' gui '%s' --seq B1 --rater bench --bench 30 2>/dev/null",
              EF_EMOFAP_BIN, root);
     FILE *fp = popen(cmd, "r");
     assert_non_null(fp);
