@@ -56,15 +56,7 @@ done:
     return rc;
 }
 
-static int parse_landmarks(const char *text, size_t len, const char *path, void *out)
-{
-    return ef_ck_landmarks_parse(text, len, path, out);
-}
-
-int ef_ck_landmarks_read(const char *path, EfShape *out)
-{
-    return ef_read_parsed(path, CK_MAX_BYTES, parse_landmarks, out);
-}
+EF_PARSED_READ(ef_ck_landmarks_read, ef_ck_landmarks_parse, EfShape, CK_MAX_BYTES)
 
 int ef_ck_emotion_parse(const char *text, size_t len, const char *path, int *code)
 {
@@ -93,12 +85,7 @@ done:
     return rc;
 }
 
-static int parse_emotion(const char *text, size_t len, const char *path, void *code)
-{
-    return ef_ck_emotion_parse(text, len, path, code);
-}
-
-int ef_ck_emotion_read(const char *path, int *code) { return ef_read_parsed(path, CK_MAX_BYTES, parse_emotion, code); }
+EF_PARSED_READ(ef_ck_emotion_read, ef_ck_emotion_parse, int, CK_MAX_BYTES)
 
 static const char *const k_emotions[8] = {"neutral", "anger", "contempt", "disgust", "fear", "happy", "sadness", "surprise"};
 

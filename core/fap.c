@@ -186,16 +186,7 @@ done:
     return rc;
 }
 
-static int parse_fap(const char *text, size_t len, const char *path, void *out)
-{
-    return ef_fap_parse(text, len, path, out);
-}
-
-int ef_fap_read(const char *path, EfFapSeq **out)
-{
-    *out = NULL;
-    return ef_read_parsed(path, FAP_MAX_BYTES, parse_fap, out);
-}
+EF_PARSED_READ_NEW(ef_fap_read, ef_fap_parse, EfFapSeq, FAP_MAX_BYTES)
 
 int ef_fap_write(const char *path, const EfFapSeq *f) { return ef_fap_write_note(path, f, NULL); }
 

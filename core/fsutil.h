@@ -55,6 +55,30 @@ typedef int (*EfParseFn)(const char *text, size_t len, const char *path, void *o
  * max_bytes), hands the text to parse and frees it. Returns parse's result, or the read error
  * (EF_ERR_NOTFOUND / EF_ERR_IO / EF_ERR_FORMAT for an oversized file) without calling parse. */
 int ef_read_parsed(const char *path, size_t max_bytes, EfParseFn parse, void *out);
+/* A format's read function, defined in one line from its parser (the read half of the
+ * parse/read pair, through ef_read_parsed):
+ *   EF_PARSED_READ(ef_ck_landmarks_read, ef_ck_landmarks_parse, EfShape, CK_MAX_BYTES)
+ * defines int ef_ck_landmarks_read(const char *path, EfShape *out), for a parser
+ * int ef_ck_landmarks_parse(const char *text, size_t len, const char *path, EfShape *out);
+ * EF_PARSED_READ_NEW(ef_fap_read, ef_fap_parse, EfFapSeq, FAP_MAX_BYTES) defines
+ * int ef_fap_read(const char *path, EfFapSeq **out) for a parser that hands over a new object,
+ * and sets *out = NULL first (a file that cannot be read leaves no stale pointer). */
+#define EF_PARSED_READ(read, parse, Type, max_bytes)                                              \
+    EF_PARSED_READ_CB_(read, parse, Type *)                                                       \
+    int read(const char *path, Type *out) { return ef_read_parsed(path, max_bytes, read##_parse_cb, out); }
+#define EF_PARSED_READ_NEW(read, parse, Type, max_bytes)                                          \
+    EF_PARSED_READ_CB_(read, parse, Type **)                                                      \
+    int read(const char *path, Type **out)                                                        \
+    {                                                                                             \
+        *out = NULL;                                                                              \
+        return ef_read_parsed(path, max_bytes, read##_parse_cb, out);                             \
+    }
+/* (the EfParseFn that hands ef_read_parsed's void *out to the typed parser) */
+#define EF_PARSED_READ_CB_(read, parse, OutType)                                                  \
+    static int read##_parse_cb(const char *text, size_t len, const char *path, void *out)         \
+    {                                                                                             \
+        return parse(text, len, path, (OutType)out);                                              \
+    }
 
 /* mkdir -p. Returns 0 or EF_ERR_IO. */
 int ef_mkdirs(const char *path);

@@ -136,16 +136,7 @@ done:
     return rc;
 }
 
-static int parse_trace(const char *text, size_t len, const char *path, void *out)
-{
-    return ef_trace_parse(text, len, path, out);
-}
-
-int ef_trace_read(const char *path, EfTrace **out)
-{
-    *out = NULL;
-    return ef_read_parsed(path, TRACE_MAX_BYTES, parse_trace, out);
-}
+EF_PARSED_READ_NEW(ef_trace_read, ef_trace_parse, EfTrace, TRACE_MAX_BYTES)
 
 int ef_trace_write(const char *path, const EfTrace *t)
 {

@@ -125,15 +125,7 @@ done:
     return rc;
 }
 
-static int parse_cb(const char *text, size_t len, const char *path, void *out)
-{
-    return ef_raters_record_parse(text, len, path, out);
-}
-
-int ef_raters_record_read(const char *path, EfRatersRecord *out)
-{
-    return ef_read_parsed(path, RECORD_MAX_BYTES, parse_cb, out);
-}
+EF_PARSED_READ(ef_raters_record_read, ef_raters_record_parse, EfRatersRecord, RECORD_MAX_BYTES)
 
 void ef_raters_record_label(const EfRatersRecord *r, char *buf, size_t size)
 {

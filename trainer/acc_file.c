@@ -58,16 +58,7 @@ static int read_vals(EfLines *r, const char *path, const char *key, int first_ex
     return 0;
 }
 
-static int parse_acc(const char *text, size_t len, const char *path, void *out)
-{
-    return ef_ssdbn_acc_parse(text, len, path, out);
-}
-
-int ef_ssdbn_acc_read(const char *path, EfSsdbnAcc **out)
-{
-    *out = NULL;
-    return ef_read_parsed(path, (size_t)512 << 20, parse_acc, out);
-}
+EF_PARSED_READ_NEW(ef_ssdbn_acc_read, ef_ssdbn_acc_parse, EfSsdbnAcc, (size_t)512 << 20)
 
 int ef_ssdbn_acc_parse(const char *data, size_t len, const char *path, EfSsdbnAcc **out)
 {

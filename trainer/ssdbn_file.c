@@ -384,13 +384,4 @@ done:
     return rc;
 }
 
-static int parse_ssdbn(const char *text, size_t len, const char *path, void *out)
-{
-    return ef_ssdbn_parse(text, len, path, out);
-}
-
-int ef_ssdbn_read(const char *path, EfSsdbn **out)
-{
-    *out = NULL;
-    return ef_read_parsed(path, (size_t)256 << 20, parse_ssdbn, out);
-}
+EF_PARSED_READ_NEW(ef_ssdbn_read, ef_ssdbn_parse, EfSsdbn, (size_t)256 << 20)
