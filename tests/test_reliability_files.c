@@ -295,22 +295,26 @@ EF_TEST(test_corpus_leftovers)
     const char *tmp = ef_test_tmpdir("leftovers");
     char c[600], p[800];
     snprintf(c, sizeof c, "%s", tmp);
-    make_file(c, "corpus.tsv", "id\temotion\tsplit\tn_frames\n");
-    /* a killed import: a staged new sequence, and the old S2 moved aside while S2 is absent */
-    make_file(c, "seq/.import-abc123/S9/frames/000001.png", "staged");
-    make_file(c, "seq/.import-abc123/.old-S2/landmarks/000001.pts", "hand corrected S2");
-    /* a killed --force swap of S3 after the new S3 was in place (its row not yet written) */
-    make_file(c, "seq/.import-def456/.old-S3/notes", "old S3");
-    make_file(c, "seq/S3/notes", "new S3");
-    make_file(c, "seq/S3/.emofap-import", "emofap-import 1\n.import-def456\n");
-    /* the import's markers: only its own staging folders are leftovers (core/import_stage.c) */
-    make_file(c, "seq/.import-abc123/.emofap-import-stage", "emofap-import-stage 1\n");
-    make_file(c, "seq/.import-def456/.emofap-import-stage", "emofap-import-stage 1\n");
-    make_file(c, "seq/.import-def456/.emofap-import-rows", "S3\tunknown\ttrain\t1\n");
-    /* a txn staging folder and an atomic-write temporary in S1 */
-    make_file(c, "seq/S1/.landmarks.new-1-2/000001.pts", "staged");
-    make_file(c, "seq/S1/landmarks/.000001.pts.tmp-999999999-1-abcdef", "half");
-    make_file(c, "seq/S1/landmarks/000001.pts", "kept");
+    /* (path below the corpus, contents) */
+    static const char *const files[][2] = {
+        {"corpus.tsv", "id\temotion\tsplit\tn_frames\n"},
+        /* a killed import: a staged new sequence, and the old S2 moved aside while S2 is absent */
+        {"seq/.import-abc123/S9/frames/000001.png", "staged"},
+        {"seq/.import-abc123/.old-S2/landmarks/000001.pts", "hand corrected S2"},
+        /* a killed --force swap of S3 after the new S3 was in place (its row not yet written) */
+        {"seq/.import-def456/.old-S3/notes", "old S3"},
+        {"seq/S3/notes", "new S3"},
+        {"seq/S3/.emofap-import", "emofap-import 1\n.import-def456\n"},
+        /* the import's markers: only its own staging folders are leftovers (core/import_stage.c) */
+        {"seq/.import-abc123/.emofap-import-stage", "emofap-import-stage 1\n"},
+        {"seq/.import-def456/.emofap-import-stage", "emofap-import-stage 1\n"},
+        {"seq/.import-def456/.emofap-import-rows", "S3\tunknown\ttrain\t1\n"},
+        /* a txn staging folder and an atomic-write temporary in S1 */
+        {"seq/S1/.landmarks.new-1-2/000001.pts", "staged"},
+        {"seq/S1/landmarks/.000001.pts.tmp-999999999-1-abcdef", "half"},
+        {"seq/S1/landmarks/000001.pts", "kept"},
+    };
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) make_file(c, files[i][0], files[i][1]);
     char **paths = NULL;
     int n = 0;
     long long bytes = 0;
