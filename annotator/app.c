@@ -17,6 +17,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/log.h"
+#include "core/stats.h"
 
 /* The mode table. F2 + index switches; NULL: not built yet (review, F6). */
 static const EfMode *const k_modes[EF_MODE_COUNT] = {&ef_mode_browse, &ef_mode_trace, &ef_mode_agree, &ef_mode_landmarks, &ef_mode_review};
@@ -388,12 +389,6 @@ static double thread_cpu_now(void)
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
 /* --bench's samples, one per displayed frame: the frame's wall time, the main thread's CPU time,
  * the part of the wall time spent in ef_gui_end_frame (GL drawing + the swap) and, the peer, an
  * empty ImGui frame drawn in the same window right after it (events, clear, swap: what the
@@ -408,7 +403,7 @@ static void print_bench(EfShell *sh, double *b[BENCH_N], int n)
     double sum[BENCH_N] = {0};
     for (int k = 0; k < BENCH_N; k++) {
         for (int i = 0; i < n; i++) sum[k] += b[k][i];
-        qsort(b[k], (size_t)n, sizeof *b[k], cmp_double);
+        qsort(b[k], (size_t)n, sizeof *b[k], ef_stats_cmp_double);
     }
     const double *ft = b[BENCH_WALL], *ct = b[BENCH_CPU], *et = b[BENCH_EMPTY];
     long dec = 0, failed = 0;

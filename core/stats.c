@@ -45,3 +45,17 @@ double ef_stats_smoothness(const double *x, int sx, int n)
     }
     return s / (n - 2);
 }
+
+int ef_stats_cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+int ef_stats_cmp_ranked(const void *a, const void *b)
+{
+    const EfStatsRanked *x = a, *y = b;
+    if (x->v < y->v) return -1;
+    if (x->v > y->v) return 1;
+    return (x->i > y->i) - (x->i < y->i);
+}

@@ -8,6 +8,7 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/linalg.h"
+#include "core/stats.h"
 #include "core/textio.h"
 
 const int ef_fapgen_fap12_ids[12] = {3, 19, 21, 31, 33, 35, 37, 51, 52, 53, 59, 61};
@@ -384,12 +385,6 @@ int ef_fapgen_filter_parse(const char *name, EfFapgenFilter *out)
 
 const char *ef_fapgen_filter_name(EfFapgenFilter f) { return ef_name_of(k_filters, N_FILTERS, (int)f); }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 /* One pass of a centred window of half-width h (median or mean); windows shrink
  * symmetrically at the ends. src and dst are distinct column buffers of n values. */
 static void filter_pass(int median, int h, int n, const double *src, double *dst)
@@ -402,7 +397,7 @@ static void filter_pass(int median, int h, int n, const double *src, double *dst
         int m = 0;
         for (int k = t - r; k <= t + r; k++) win[m++] = src[k];
         if (median) {
-            qsort(win, (size_t)m, sizeof win[0], cmp_double);
+            qsort(win, (size_t)m, sizeof win[0], ef_stats_cmp_double);
             dst[t] = win[m / 2]; /* m is odd */
         } else {
             double s = 0;

@@ -8,6 +8,7 @@
 
 #include "core/alloc.h"
 #include "core/error.h"
+#include "core/stats.h"
 #include "fapgen/fapgen.h"
 
 static double dist(const EfShape *s, int a, int b) { return hypot(s->x[a] - s->x[b], s->y[a] - s->y[b]); }
@@ -22,12 +23,6 @@ void ef_fapgen_neutral_features(const EfShape *s, double *eye_open, double *mout
     *mouth_open = wm > 1e-9 && isfinite(gap) ? gap / wm : NAN;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 void ef_fapgen_median_shape(const EfShape *s, int k, EfShape *out)
 {
     double *v = ef_malloc_array((size_t)k, sizeof *v);
@@ -39,7 +34,7 @@ void ef_fapgen_median_shape(const EfShape *s, int k, EfShape *out)
     for (int i = 0; i < EF_SHAPE_N; i++)
         for (int c = 0; c < 2; c++) {
             for (int j = 0; j < k; j++) v[j] = c ? s[j].y[i] : s[j].x[i];
-            qsort(v, (size_t)k, sizeof *v, cmp_double);
+            qsort(v, (size_t)k, sizeof *v, ef_stats_cmp_double);
             const double m = k % 2 ? v[k / 2] : 0.5 * (v[k / 2 - 1] + v[k / 2]);
             if (c) out->y[i] = m;
             else out->x[i] = m;
@@ -114,7 +109,7 @@ static double open_eye_reference(const EfShape *shapes, int n)
     }
     double r = NAN;
     if (m) {
-        qsort(v, (size_t)m, sizeof *v, cmp_double);
+        qsort(v, (size_t)m, sizeof *v, ef_stats_cmp_double);
         r = v[(int)(0.9 * (m - 1))];
     }
     free(v);

@@ -8,35 +8,23 @@
 
 #include "core/alloc.h"
 #include "core/error.h"
+#include "core/stats.h"
 
 #define LAG_MI_BINS 8    /* bins per variable for the lag's mutual information */
 #define LAG_MAX_ROUNDS 8 /* coordinate-ascent rounds of the relative lags */
-
-typedef struct {
-    double v;
-    int i;
-} Ranked;
-
-static int cmp_ranked(const void *a, const void *b)
-{
-    const Ranked *x = a, *y = b;
-    if (x->v < y->v) return -1;
-    if (x->v > y->v) return 1;
-    return (x->i > y->i) - (x->i < y->i);
-}
 
 /* q[i] = the equal-frequency bin (0..bins-1) of x[i] among the finite values of x (by rank;
  * equal values share the bin of the first of them), -1 where x[i] is not finite. */
 static int quantise(const double *x, int n, int bins, int *q)
 {
-    Ranked *r = ef_malloc_array((size_t)(n > 0 ? n : 1), sizeof *r);
+    EfStatsRanked *r = ef_malloc_array((size_t)(n > 0 ? n : 1), sizeof *r);
     if (!r) return EF_ERR_NOMEM;
     int m = 0;
     for (int i = 0; i < n; i++) {
         q[i] = -1;
-        if (isfinite(x[i])) r[m++] = (Ranked){x[i], i};
+        if (isfinite(x[i])) r[m++] = (EfStatsRanked){x[i], i};
     }
-    qsort(r, (size_t)m, sizeof *r, cmp_ranked);
+    qsort(r, (size_t)m, sizeof *r, ef_stats_cmp_ranked);
     int bin = 0;
     for (int j = 0; j < m; j++) {
         if (j == 0 || r[j].v != r[j - 1].v) bin = (int)((long)j * bins / m);

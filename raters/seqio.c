@@ -11,6 +11,7 @@
 #include "core/fap.h"
 #include "core/fsutil.h"
 #include "core/obs.h"
+#include "core/stats.h"
 
 #define MAX_TRACES 256
 #define TRACE_FILE_MAX (256u << 20)
@@ -204,12 +205,6 @@ done:
     return rc;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 /* Weighted sums of one axis' statistics (NAN left out). */
 typedef struct {
     double s[5], w[5];
@@ -295,7 +290,7 @@ int ef_raters_corpus(const EfCorpus *c, const char *split, const EfRatersOptions
         stats_mean(&sa[ax], na[ax], kmax, &out->after[ax]);
     }
     if (n_lags) {
-        qsort(lags, (size_t)n_lags, sizeof *lags, cmp_double);
+        qsort(lags, (size_t)n_lags, sizeof *lags, ef_stats_cmp_double);
         out->lag_median_s = n_lags % 2 ? lags[n_lags / 2] : 0.5 * (lags[n_lags / 2 - 1] + lags[n_lags / 2]);
     }
 done:
