@@ -343,7 +343,7 @@ int ef_path_join(char *out, size_t outsz, const char *a, const char *b)
     return 0;
 }
 
-static int cmp_str(const void *x, const void *y) { return strcmp(*(char *const *)x, *(char *const *)y); }
+int ef_names_cmp(const void *x, const void *y) { return strcmp(*(const char *const *)x, *(const char *const *)y); }
 
 /* want: 0 regular files, 1 folders (both not hidden), 2 every entry (hidden ones and any kind,
  * links not followed) */
@@ -379,7 +379,7 @@ static int list_impl(const char *dir, const char *suffix, int want_dirs, char **
         n++;
     }
     closedir(d);
-    if (n) qsort(v, (size_t)n, sizeof *v, cmp_str);
+    if (n) qsort(v, (size_t)n, sizeof *v, ef_names_cmp);
     *names = v;
     *count = n;
     return 0;

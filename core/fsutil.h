@@ -108,6 +108,9 @@ int ef_list_subdirs(const char *dir, char ***names, int *count);
  * sorted: for code that changes the folder while it walks it. */
 int ef_list_entries(const char *dir, char ***names, int *count);
 void ef_free_names(char **names, int count);
+/* qsort comparator of an array of names (char * or const char *), in strcmp's byte order:
+ * ef_list_dir's order. */
+int ef_names_cmp(const void *a, const void *b);
 
 /* Removes the regular files of dir named prefix + PID + anything whose process PID no longer
  * runs (the temporaries of killed runs, e.g. ".out.mp4.partial-123.mp4"), each logged;

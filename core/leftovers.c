@@ -114,8 +114,6 @@ static int scan_level(const char *dir, PathList *out, int corpus_busy)
     return rc;
 }
 
-static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *)a, *(char *const *)b); }
-
 int ef_corpus_leftovers(const char *corpus, char ***paths, int *count, long long *bytes)
 {
     PathList pl = {0};
@@ -154,7 +152,7 @@ int ef_corpus_leftovers(const char *corpus, char ***paths, int *count, long long
         ef_free_names(pl.v, pl.n);
         return rc;
     }
-    if (pl.n) qsort(pl.v, (size_t)pl.n, sizeof *pl.v, cmp_str);
+    if (pl.n) qsort(pl.v, (size_t)pl.n, sizeof *pl.v, ef_names_cmp);
     *paths = pl.v;
     *count = pl.n;
     if (bytes) *bytes = pl.bytes;

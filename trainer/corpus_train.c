@@ -101,8 +101,6 @@ static int in_split(const EfCorpusSeq *q, const char *split)
     return strcmp(q->emotion, "unknown") != 0 && (!strcmp(split, "all") || !strcmp(q->split, split));
 }
 
-static int cmp_str(const void *a, const void *b) { return strcmp(*(const char *const *)a, *(const char *const *)b); }
-
 /* How the (E, A) of the training sequences of emotion emo were made, from their obs.fusion
  * records (raters/raters.h): the one label when every sequence has the same ("fuse=ewe
  * lag=auto"), "mixed: LABEL xN, ..., unrecorded xN" otherwise, "" when none has one. A record that does not parse is warned about and
@@ -180,7 +178,7 @@ int ef_corpus_train(const char *root, const char *outdir, const EfCorpusTrainOpt
                           root, split, n);
         goto fail;
     }
-    qsort(emos, (size_t)nemo, sizeof *emos, cmp_str); /* a stable order */
+    qsort(emos, (size_t)nemo, sizeof *emos, ef_names_cmp); /* a stable order */
     /* read every observation file first: a bad file fails before any training */
     for (int i = 0; i < n; i++) {
         const EfCorpusSeq *q = ef_corpus_seq(c, i);
