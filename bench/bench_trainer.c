@@ -38,9 +38,12 @@ static double cpu_ms(void)
     return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
 }
 
-/* Data: per state a mean drifting with the state, noise around it. */
-static void make_data(int n, int T, double **xe, double **xv, EfSsdbnSeq **seqs)
+/* Data: per state a mean drifting with the state, noise around it; o: the default training
+ * options with full (1) or diagonal (0) covariances. */
+static void make_data(int n, int T, int full, double **xe, double **xv, EfSsdbnSeq **seqs, EfSsdbnTrainOpts *o)
 {
+    ef_ssdbn_train_opts_default(o);
+    o->cov_e_full = o->cov_v_full = full;
     *xe = malloc(sizeof(double) * (size_t)n * T * 2);
     *xv = malloc(sizeof(double) * (size_t)n * T * 12);
     *seqs = malloc(sizeof(EfSsdbnSeq) * (size_t)n);
@@ -66,10 +69,8 @@ static void bench_case(const char *name, int n, int T, int full, int threads, in
     if (g_only && ++g_case != g_only) return;
     double *xe, *xv;
     EfSsdbnSeq *seqs;
-    make_data(n, T, &xe, &xv, &seqs);
     EfSsdbnTrainOpts o;
-    ef_ssdbn_train_opts_default(&o);
-    o.cov_e_full = o.cov_v_full = full;
+    make_data(n, T, full, &xe, &xv, &seqs, &o);
     EfSsdbn *m = ef_ssdbn_init(seqs, n, 2, 12, &o);
     if (!m) {
         fprintf(stderr, "init failed: %s\n", ef_error_message());
@@ -115,10 +116,8 @@ static double scaling_case(int n, int T, int full, double *init_s)
         close(fd[0]);
         double *xe, *xv;
         EfSsdbnSeq *seqs;
-        make_data(n, T, &xe, &xv, &seqs);
         EfSsdbnTrainOpts o;
-        ef_ssdbn_train_opts_default(&o);
-        o.cov_e_full = o.cov_v_full = full;
+        make_data(n, T, full, &xe, &xv, &seqs, &o);
         double c0 = cpu_ms();
         EfSsdbn *m = ef_ssdbn_init(seqs, n, 2, 12, &o);
         double c1 = cpu_ms();
