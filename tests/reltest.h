@@ -136,10 +136,7 @@ static inline int emofap_run(const char *out, const char *fmt, ...) __attribute_
 static inline int emofap_run(const char *out, const char *fmt, ...)
 {
     char args[6000];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(args, sizeof args, fmt, ap);
-    va_end(ap);
+    EF_TEST_FORMAT_ARGS(args, fmt);
     return emofap_sh(args, out);
 }
 static inline int count_ext(const char *dir, const char *ext)

@@ -34,10 +34,7 @@ static void expect_refused(const char *names, const char *corpus, const char *id
 static void expect_refused(const char *names, const char *corpus, const char *id, const char *fmt, ...)
 {
     char args[4096], p[1200];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(args, sizeof args, fmt, ap);
-    va_end(ap);
+    EF_TEST_FORMAT_ARGS(args, fmt);
     assert_int_equal(run(args, NULL), 2);
     if (names && !strstr(g_err, names)) fail_msg("'%s': the error does not name %s: %s", args, names, g_err);
     snprintf(p, sizeof p, "%s/seq/%s", corpus, id);

@@ -64,10 +64,7 @@ static void sh(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 static void sh(const char *fmt, ...)
 {
     char cmd[8192];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(cmd, sizeof cmd, fmt, ap);
-    va_end(ap);
+    EF_TEST_FORMAT_ARGS(cmd, fmt);
     if (system(cmd) != 0) fail_msg("failed: %s", cmd);
 }
 

@@ -35,10 +35,7 @@ static int exists(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 static int exists(const char *fmt, ...)
 {
     char p[4096];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(p, sizeof p, fmt, ap);
-    va_end(ap);
+    EF_TEST_FORMAT_ARGS(p, fmt);
     struct stat st;
     return lstat(p, &st) == 0;
 }

@@ -76,16 +76,6 @@ static const char *make_cli_fixture(void)
     return root;
 }
 
-/* snprintf for command lines (vsnprintf: long paths are the test's own, truncation asserted) */
-static void cmdf(char *buf, size_t n, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    int k = vsnprintf(buf, n, fmt, ap);
-    va_end(ap);
-    assert_true(k > 0 && (size_t)k < n);
-}
-
 static char *slurp(const char *path)
 {
     return ef_read_file(path, 1 << 24, NULL);
@@ -98,10 +88,10 @@ EF_TEST(test_cli_synth_eval_render)
     char cmd[4096], err[8192], path[1024], out[1024];
 
     /* ---- eval with a report */
-    cmdf(cmd, sizeof cmd, "%s eval %s/corpus %s/models --report %s/report >%s/eval.txt", EF_EMOFAP_BIN, root, root,
+    ef_test_format(cmd, sizeof cmd, "%s eval %s/corpus %s/models --report %s/report >%s/eval.txt", EF_EMOFAP_BIN, root, root,
              root, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-    cmdf(path, sizeof path, "%s/eval.txt", root);
+    ef_test_format(path, sizeof path, "%s/eval.txt", root);
     char *txt = slurp(path);
     assert_non_null(txt);
     assert_non_null(strstr(txt, "eval: 9 sequence(s) of split 'test'"));
@@ -112,11 +102,11 @@ EF_TEST(test_cli_synth_eval_render)
     free(txt);
     const char *files[] = {"index.html", "metrics.tsv", "confusion.png", "curves_happy.png"};
     for (int i = 0; i < 4; i++) {
-        cmdf(path, sizeof path, "%s/report/%s", root, files[i]);
+        ef_test_format(path, sizeof path, "%s/report/%s", root, files[i]);
         assert_true(ef_is_file(path));
     }
     /* the RMSE in metrics.tsv beats the zero predictor computed here from obs.csv */
-    cmdf(path, sizeof path, "%s/report/metrics.tsv", root);
+    ef_test_format(path, sizeof path, "%s/report/metrics.tsv", root);
     txt = slurp(path);
     assert_non_null(txt);
     char id[128], emo[32];
@@ -125,7 +115,7 @@ EF_TEST(test_cli_synth_eval_render)
     const char *line2 = strchr(txt, '\n') + 1;
     assert_int_equal(sscanf(line2, "%127s %31s %d %lf", id, emo, &T, &rmse), 4);
     free(txt);
-    cmdf(path, sizeof path, "%s/corpus/seq/%s/obs.csv", root, id);
+    ef_test_format(path, sizeof path, "%s/corpus/seq/%s/obs.csv", root, id);
     EfObs *ob = NULL;
     assert_int_equal(ef_obs_read(path, &ob), 0);
     double z = 0;
@@ -144,10 +134,10 @@ EF_TEST(test_cli_synth_eval_render)
         tr->e[t] = ob->x[t * EF_OBS_DIM];
         tr->a[t] = ob->x[t * EF_OBS_DIM + 1];
     }
-    cmdf(path, sizeof path, "%s/trace.csv", root);
+    ef_test_format(path, sizeof path, "%s/trace.csv", root);
     assert_int_equal(ef_trace_write(path, tr), 0);
-    cmdf(out, sizeof out, "%s/out.fap", root);
-    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion auto --trace %s -o %s --obs %s/out.csv >%s/synth.txt",
+    ef_test_format(out, sizeof out, "%s/out.fap", root);
+    ef_test_format(cmd, sizeof cmd, "%s synth %s/models --emotion auto --trace %s -o %s --obs %s/out.csv >%s/synth.txt",
              EF_EMOFAP_BIN, root, path, out, root, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     EfFapSeq *fs = NULL;
@@ -164,7 +154,7 @@ EF_TEST(test_cli_synth_eval_render)
         ea[2 * t] = tr->e[t];
         ea[2 * t + 1] = tr->a[t];
     }
-    cmdf(path, sizeof path, "%s/synth.txt", root);
+    ef_test_format(path, sizeof path, "%s/synth.txt", root);
     txt = slurp(path);
     char want[64];
     snprintf(want, sizeof want, " %s\n", emo);
@@ -174,7 +164,7 @@ EF_TEST(test_cli_synth_eval_render)
     /* --emotion E: the estimate in-process under that model, rounded as the file stores it */
     ef_fap_free(fs);
     fs = NULL;
-    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s --force >%s/synth.txt", EF_EMOFAP_BIN,
+    ef_test_format(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s --force >%s/synth.txt", EF_EMOFAP_BIN,
          root, emo, root, out, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     assert_int_equal(ef_fap_read(out, &fs), 0);
@@ -187,11 +177,11 @@ EF_TEST(test_cli_synth_eval_render)
         }
     assert_int_equal(fs->mask[0], 0); /* FAP 1 (viseme) is not written */
     /* online mode runs and writes the same number of frames */
-    cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/online.fap --online 4 >/dev/null",
+    ef_test_format(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s/online.fap --online 4 >/dev/null",
              EF_EMOFAP_BIN, root, emo, root, root);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     EfFapSeq *fo = NULL;
-    cmdf(path, sizeof path, "%s/online.fap", root);
+    ef_test_format(path, sizeof path, "%s/online.fap", root);
     assert_int_equal(ef_fap_read(path, &fo), 0);
     assert_int_equal(fo->n_frames, ob->n);
     ef_fap_free(fo);
@@ -200,12 +190,12 @@ EF_TEST(test_cli_synth_eval_render)
     {
         ef_test_emofap_keeps(out, 2, "exists (--force replaces it)",
                              "synth %s/models --emotion %s --trace %s/trace.csv -o %s --online 4", root, emo, root, out);
-        cmdf(path, sizeof path, "%s/synth.txt", root); /* an existing --obs, a new -o */
+        ef_test_format(path, sizeof path, "%s/synth.txt", root); /* an existing --obs, a new -o */
         ef_test_emofap_expect(2, "--obs:", "synth %s/models --emotion %s --trace %s/trace.csv -o %s/new.fap --obs %s",
                               root, emo, root, root, path);
-        cmdf(path, sizeof path, "%s/new.fap", root);
+        ef_test_format(path, sizeof path, "%s/new.fap", root);
         assert_false(ef_is_file(path));
-        cmdf(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s --online 4 --force >/dev/null",
+        ef_test_format(cmd, sizeof cmd, "%s synth %s/models --emotion %s --trace %s/trace.csv -o %s --online 4 --force >/dev/null",
              EF_EMOFAP_BIN, root, emo, root, out);
         assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     }
@@ -222,19 +212,19 @@ EF_TEST(test_cli_synth_eval_render)
                 gap->e[k] = tr->e[t];
                 gap->a[k++] = tr->a[t];
             }
-        cmdf(path, sizeof path, "%s/gap.csv", root);
+        ef_test_format(path, sizeof path, "%s/gap.csv", root);
         assert_int_equal(ef_trace_write(path, gap), 0);
         ef_trace_free(gap);
         ef_test_emofap_expect(0, "10 frame(s) missing between frames 1 and",
                               "synth %s/models --emotion %s --trace %s -o %s/gap.fap --obs %s/gap.obs.csv >/dev/null", root,
                               emo, path, root, root);
-        cmdf(path, sizeof path, "%s/gap.fap", root);
+        ef_test_format(path, sizeof path, "%s/gap.fap", root);
         assert_int_equal(ef_fap_read(path, &fo), 0);
         assert_int_equal(fo->n_frames, ob->n);
         assert_true(fabs(fo->fps - 25.0) < 1e-6);
         ef_fap_free(fo);
         EfObs *go = NULL;
-        cmdf(path, sizeof path, "%s/gap.obs.csv", root);
+        ef_test_format(path, sizeof path, "%s/gap.obs.csv", root);
         assert_int_equal(ef_obs_read(path, &go), 0);
         assert_int_equal(go->n, ob->n);
         for (int t = 0; t < go->n; t++) assert_int_equal(go->frame[t], t + 1);
@@ -242,9 +232,9 @@ EF_TEST(test_cli_synth_eval_render)
     }
 
     /* ---- errors: exit 2, the message names what is wrong, no output */
-    cmdf(path, sizeof path, "%s/x.fap", root);
+    ef_test_format(path, sizeof path, "%s/x.fap", root);
     ef_test_emofap_refused("fear", path, "synth %s/models --emotion fear --trace %s/trace.csv -o %s", root, root, path);
-    cmdf(path, sizeof path, "%s/bad.csv", root);
+    ef_test_format(path, sizeof path, "%s/bad.csv", root);
     ef_test_write(path, "frame,time,evaluation,activation\n1,0,0.1,0.2\n2,0.04,zero,0.2\n");
     ef_test_emofap_expect(2, "bad.csv:3", "synth %s/models --emotion %s --trace %s -o %s/x.fap", root, emo, path, root);
     ef_test_emofap_expect(2, "delta", "synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --method mlpg",
@@ -254,7 +244,7 @@ EF_TEST(test_cli_synth_eval_render)
     ef_test_emofap_expect(2, "--method",
                           "synth %s/models --emotion %s --trace %s/trace.csv -o %s/x.fap --online 2 --method nbest", root,
                           emo, root, root);
-    cmdf(cmd, sizeof cmd, "%s synth --help >/dev/null", EF_EMOFAP_BIN);
+    ef_test_format(cmd, sizeof cmd, "%s synth --help >/dev/null", EF_EMOFAP_BIN);
     assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
     ef_test_emofap_expect(2, "nomodels", "eval %s/corpus %s/nomodels", root, root);
 
@@ -268,24 +258,24 @@ EF_TEST(test_cli_synth_eval_render)
         EfFapSeq *short_fs = ef_fap_new(6, fs->fps, "short");
         memcpy(short_fs->mask, fs->mask, 6 * EF_FAP_COUNT);
         memcpy(short_fs->value, fs->value, 6 * EF_FAP_COUNT * sizeof(int));
-        cmdf(out, sizeof out, "%s/short.fap", root);
+        ef_test_format(out, sizeof out, "%s/short.fap", root);
         assert_int_equal(ef_fap_write(out, short_fs), 0);
         ef_fap_free(short_fs);
-        cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s/frames --map none >/dev/null",
+        ef_test_format(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s/frames --map none >/dev/null",
                  EF_EMOFAP_BIN, face, pts, out, root);
         assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
         char **names = NULL;
         int n = 0;
-        cmdf(path, sizeof path, "%s/frames", root);
+        ef_test_format(path, sizeof path, "%s/frames", root);
         assert_int_equal(ef_list_dir(path, ".png", &names, &n), 0);
         assert_int_equal(n, 6);
         ef_free_names(names, n);
-        cmdf(cmd, sizeof cmd,
+        ef_test_format(cmd, sizeof cmd,
                  "%s render --face %s --landmarks %s --fap %s -o %s/sbs.mp4 --side-by-side %s/frames --original-fap %s "
                  ">/dev/null",
                  EF_EMOFAP_BIN, face, pts, out, root, root, out);
         assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
-        cmdf(path, sizeof path, "%s/sbs.mp4", root);
+        ef_test_format(path, sizeof path, "%s/sbs.mp4", root);
         assert_true(ef_is_file(path));
         /* the video decodes: 6 frames of original | synthesized over the curves */
         EfCvVideo *vid = ef_cv_video_open(path);
@@ -303,7 +293,7 @@ EF_TEST(test_cli_synth_eval_render)
         {
             ef_test_emofap_keeps(path, 2, "exists (--force replaces it)", "render --face %s --landmarks %s --fap %s -o %s",
                                  face, pts, out, path);
-            cmdf(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s --force >/dev/null", EF_EMOFAP_BIN, face,
+            ef_test_format(cmd, sizeof cmd, "%s render --face %s --landmarks %s --fap %s -o %s --force >/dev/null", EF_EMOFAP_BIN, face,
                  pts, out, path);
             assert_int_equal(ef_test_run(cmd, err, sizeof err), 0);
         }
@@ -311,24 +301,24 @@ EF_TEST(test_cli_synth_eval_render)
         ef_test_emofap_expect(2, "not empty", "render --face %s --landmarks %s --fap %s -o %s/frames",
                               face, pts, out, root);
         /* a landmark file with the wrong point count */
-        cmdf(path, sizeof path, "%s/bad.pts", root);
+        ef_test_format(path, sizeof path, "%s/bad.pts", root);
         ef_test_write(path, "version: 1\nn_points: 2\n{\n1 2\n3 4\n}\n");
-        cmdf(q, sizeof q, "%s/y.mp4", root);
+        ef_test_format(q, sizeof q, "%s/y.mp4", root);
         ef_test_emofap_refused("bad.pts", q, "render --face %s --landmarks %s --fap %s -o %s", face, path, out, q);
         /* a video extension OpenCV is not asked to write: refused (it used to become a folder) */
-        cmdf(q, sizeof q, "%s/z.mkv", root);
+        ef_test_format(q, sizeof q, "%s/z.mkv", root);
         ef_test_emofap_refused("z.mkv", q, "render --face %s --landmarks %s --fap %s -o %s", face, pts, out, q);
         /* an image's name for the folder of frames (-o out.png): refused, suggesting a folder name */
-        cmdf(q, sizeof q, "%s/out.png", root);
+        ef_test_format(q, sizeof q, "%s/out.png", root);
         ef_test_emofap_refused("give a folder name", q, "render --face %s --landmarks %s --fap %s -o %s --force", face,
                                pts, out, q);
         /* a FAP file whose masks set none of the 12 FAPs: nothing to animate */
         EfFapSeq *nf = ef_fap_new(3, 25, "none");
         for (int t = 0; t < 3; t++) nf->mask[(size_t)t * EF_FAP_COUNT + 5] = 1; /* FAP 6 only */
-        cmdf(path, sizeof path, "%s/nofap.fap", root);
+        ef_test_format(path, sizeof path, "%s/nofap.fap", root);
         assert_int_equal(ef_fap_write(path, nf), 0);
         ef_fap_free(nf);
-        cmdf(q, sizeof q, "%s/w", root);
+        ef_test_format(q, sizeof q, "%s/w", root);
         ef_test_emofap_refused("nofap.fap", q, "render --face %s --landmarks %s --fap %s -o %s", face, pts, path, q);
     }
     ef_modelset_free(ms);
@@ -379,7 +369,7 @@ EF_TEST(test_synth_obs_and_fap_share_the_clamp)
     assert_int_equal(ef_trace_write(path, tr), 0);
     snprintf(fap_path, sizeof fap_path, "%.500s/out.fap", root);
     snprintf(obs_path, sizeof obs_path, "%.500s/out.csv", root);
-    cmdf(cmd, sizeof cmd, "%s synth %s --emotion happy --trace %s -o %s --obs %s >/dev/null", EF_EMOFAP_BIN, models, path,
+    ef_test_format(cmd, sizeof cmd, "%s synth %s --emotion happy --trace %s -o %s --obs %s >/dev/null", EF_EMOFAP_BIN, models, path,
          fap_path, obs_path);
     if (ef_test_run(cmd, err, sizeof err) != 0) fail_msg("%s", err);
     /* the estimate without any clamp: beyond +-100000 for FAPs 0 and 1 in every frame */
@@ -459,11 +449,11 @@ EF_TEST(test_synth_one_emotion_skips_a_broken_model)
     snprintf(path, sizeof path, "%.500s/trace.csv", root);
     assert_int_equal(ef_trace_write(path, tr), 0);
     ef_trace_free(tr);
-    cmdf(cmd, sizeof cmd, "%s synth %s --emotion happy --trace %s -o %.500s/a.fap >/dev/null", EF_EMOFAP_BIN, models, path, root);
+    ef_test_format(cmd, sizeof cmd, "%s synth %s --emotion happy --trace %s -o %.500s/a.fap >/dev/null", EF_EMOFAP_BIN, models, path, root);
     if (ef_test_run(cmd, err, sizeof err) != 0) fail_msg("%s", err);
     assert_non_null(strstr(err, "anger.ssdbn:4"));
     assert_non_null(strstr(err, "left out of the set"));
-    cmdf(cmd, sizeof cmd, "%s synth %s --emotion happy --trace %s -o %.500s/b.fap >/dev/null", EF_EMOFAP_BIN, alone, path, root);
+    ef_test_format(cmd, sizeof cmd, "%s synth %s --emotion happy --trace %s -o %.500s/b.fap >/dev/null", EF_EMOFAP_BIN, alone, path, root);
     if (ef_test_run(cmd, err, sizeof err) != 0) fail_msg("%s", err);
     size_t na = 0, nb = 0;
     char pa[700], pb[700];

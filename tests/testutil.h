@@ -198,17 +198,36 @@ static inline char *ef_test_read_all(const char *path, size_t *len)
     return NULL;
 }
 
+/* Inside a printf-like test helper f(..., const char *fmt, ...): formats its arguments into
+ * the char array buf (an array, not a pointer: its size is sizeof buf); a text that does not
+ * fit fails the test (a cut path or command line is the test's own bug). */
+#define EF_TEST_FORMAT_ARGS(buf, fmt)                                 \
+    do {                                                              \
+        va_list ef_ap_;                                               \
+        va_start(ef_ap_, fmt);                                        \
+        const int ef_n_ = vsnprintf(buf, sizeof buf, fmt, ef_ap_);    \
+        va_end(ef_ap_);                                               \
+        assert_true(ef_n_ >= 0 && (size_t)ef_n_ < sizeof buf);        \
+    } while (0)
+
+/* snprintf into buf (size n), failing the test when the text does not fit. */
+static inline void ef_test_format(char *buf, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static inline void ef_test_format(char *buf, size_t n, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    const int k = vsnprintf(buf, n, fmt, ap);
+    va_end(ap);
+    assert_true(k >= 0 && (size_t)k < n);
+}
+
 /* Writes text to the file whose path is the format fmt and its arguments (test fixtures:
  * ef_test_writef("x", "%s/000001.png", dir)). */
 static inline void ef_test_writef(const char *text, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static inline void ef_test_writef(const char *text, const char *fmt, ...)
 {
     char path[4096];
-    va_list ap;
-    va_start(ap, fmt);
-    const int n = vsnprintf(path, sizeof path, fmt, ap);
-    va_end(ap);
-    assert_true(n >= 0 && (size_t)n < sizeof path);
+    EF_TEST_FORMAT_ARGS(path, fmt);
     ef_test_write(path, text);
 }
 
