@@ -441,11 +441,7 @@ EF_TEST(test_bom_traces)
 /* render blamed the .fap ("frame 0: neutral shape ...") for a degenerate .pts. */
 EF_TEST(test_render_blames_the_pts)
 {
-    const char *data = ef_test_shared_data();
-    if (!data) {
-        skip();
-        return;
-    }
+    EF_TEST_REQUIRE_DATA(data);
     const char *tmp = ef_test_tmpdir("own-blame");
     char fap[700], pts[700];
     snprintf(fap, sizeof fap, "%s/in.fap", tmp);
