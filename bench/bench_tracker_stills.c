@@ -16,6 +16,41 @@
 #include "adapters/dlib.h"
 #endif
 
+/* BENCH_FACES=1: one line per face, the NME per region of ours and dlib's (dl: NULL = not run);
+ * BENCH_PNG=DIR (no frame list): every face drawn, manual points white, ours green, dlib red. */
+static void london_face(const char *name, const EfImage *g, const EfShape *truth, const EfShape *ours, const EfShape *dl)
+{
+    if (getenv("BENCH_FACES")) {
+        double ro[5] = {0}, rd[5] = {0};
+        add_regions(ro, ours, truth);
+        if (dl) add_regions(rd, dl, truth);
+        printf("FACE %.3s nme %.4f dlib %.4f |", name, ef_shape_nme(ours, truth), dl ? ef_shape_nme(dl, truth) : NAN);
+        for (int r = 0; r < 5; r++) printf(" %s %.4f %.4f", k_region_name[r], ro[r], dl ? rd[r] : NAN);
+        printf("\n");
+    }
+    const char *png = getenv("BENCH_PNG");
+    if (!png || strchr(png, ':')) return;
+    double a[3][2 * EF_SHAPE_N];
+    const EfShape *sh[3] = {truth, ours, dl};
+    for (int j = 0; j < 3; j++)
+        for (int k = 0; sh[j] && k < EF_SHAPE_N; k++) a[j][2 * k] = sh[j]->x[k], a[j][2 * k + 1] = sh[j]->y[k];
+    EfPlotPointSet ps[3] = {{a[0], EF_SHAPE_N, 1, 1, 1, 2, 0}, {a[1], EF_SHAPE_N, 0.1, 1, 0.1, 2, 0},
+                            {a[2], EF_SHAPE_N, 1, 0.2, 0.2, 2, 0}};
+    char out[4400], cap[160];
+    snprintf(out, sizeof out, "%s/neutral_%.3s.png", png, name);
+    snprintf(cap, sizeof cap, "%s: manual white, ours green, dlib red; NME %.4f / %.4f", name, ef_shape_nme(ours, truth),
+             dl ? ef_shape_nme(dl, truth) : NAN);
+    if (ef_plot_points_png(out, g, ps, dl ? 3 : 2, cap) < 0) fprintf(stderr, "%s\n", ef_error_message());
+}
+
+/* The faces measured: ids % 5 == BENCH_HOLDOUT (default 0, the ids every shipped model holds out;
+ * 1-4: another fold, for a model trained without it: docs/tracker.md, "Dark faces"). */
+static long holdout_rem(void)
+{
+    const char *e = getenv("BENCH_HOLDOUT");
+    return e ? (strtol(e, NULL, 10) % 5 + 5) % 5 : 0;
+}
+
 void london(EfTracker *t, const char *data, void *dl)
 {
     double reg_ours[5] = {0}, reg_dl[5] = {0}, off_ours[EF_SHAPE_N][3] = {{0}}, off_dl[EF_SHAPE_N][3] = {{0}};
@@ -28,8 +63,9 @@ void london(EfTracker *t, const char *data, void *dl)
     EfCvCascade *cc = ef_cv_cascade_load(EF_TRACKER_DEFAULT_CASCADE);
     for (int i = 0; i < n; i++) {
         long id = strtol(names[i], NULL, 10);
-        if (id % 5) continue;
-        EfShape truth, s;
+        if (id % 5 != holdout_rem()) continue;
+        EfShape truth, s, sd;
+        int have_s = 0, have_d = 0;
         EfImage *g = read_annotated(dir, names[i], &truth);
         if (!g) continue;
         faces++;
@@ -50,29 +86,32 @@ void london(EfTracker *t, const char *data, void *dl)
             push(&nme, ef_shape_nme(&s, &truth));
             add_regions(reg_ours, &s, &truth);
             add_offsets(off_ours, &s, &truth);
+            have_s = 1;
         } else {
             missed++;
         }
 #ifdef EF_HAVE_DLIB
         if (dl) {
             t0 = now_ms();
-            int rc = ef_dlib_detect((EfDlib *)dl, ef_image_u8(g), g->width, g->height, &s, NULL);
+            int rc = ef_dlib_detect((EfDlib *)dl, ef_image_u8(g), g->width, g->height, &sd, NULL);
             push(&t_dl, now_ms() - t0);
             if (rc == 0) {
-                push(&nme_dl, ef_shape_nme(&s, &truth));
-                add_regions(reg_dl, &s, &truth);
-                add_offsets(off_dl, &s, &truth);
+                push(&nme_dl, ef_shape_nme(&sd, &truth));
+                add_regions(reg_dl, &sd, &truth);
+                add_offsets(off_dl, &sd, &truth);
+                have_d = 1;
             }
             else missed_dl++;
         }
 #else
         (void)dl;
 #endif
+        if (have_s) london_face(names[i], g, &truth, &s, have_d ? &sd : NULL);
         ef_image_free(g);
     }
     ef_cv_cascade_free(cc);
     ef_free_names(names, n);
-    printf("London held-out (ids %% 5 == 0, manual points): %d faces, 675x675\n", faces);
+    printf("London held-out (ids %% 5 == %ld, manual points): %d faces, 675x675\n", holdout_rem(), faces);
     printf("  ours: box init NME mean %.4f | fitted NME mean %.4f median %.4f (missed %d)\n", mean(nme_box.v, nme_box.n),
            mean(nme.v, nme.n), med(nme.v, nme.n), missed);
     printf("  ours: detection (cascade) median %.2f ms, first fit median %.2f ms\n", med(t_det.v, t_det.n),
@@ -117,7 +156,7 @@ void london_smiling(EfTracker *t, const char *data)
     double reg[5] = {0};
     int missed = 0, skipped = 0;
     for (int i = 0; i < n; i++) {
-        if (strtol(names[i], NULL, 10) % 5) continue;
+        if (strtol(names[i], NULL, 10) % 5 != holdout_rem()) continue;
         char img[4200], ref[4400];
         snprintf(img, sizeof img, "%s/%s", dir, names[i]);
         snprintf(ref, sizeof ref, "%s/faces/frl-london/smiling-dlib68/%.*s.pts", data, (int)(strrchr(names[i], '.') - names[i]),
@@ -162,8 +201,8 @@ void london_smiling(EfTracker *t, const char *data)
         ef_image_free(g);
     }
     ef_free_names(names, n);
-    printf("London held-out smiling (ids %% 5 == 0, dlib's points as the reference): %d faces, %d missed, %d without "
-           "image or points\n", nme.n, missed, skipped);
+    printf("London held-out smiling (ids %% 5 == %ld, dlib's points as the reference): %d faces, %d missed, %d without "
+           "image or points\n", holdout_rem(), nme.n, missed, skipped);
     printf("  ours vs dlib: NME mean %.4f median %.4f; per region:", mean(nme.v, nme.n), med(nme.v, nme.n));
     for (int k = 0; k < 5; k++) printf(" %s %.4f", k_region_name[k], nme.n ? reg[k] / nme.n : NAN);
     double lmin = NAN, lmax = NAN;

@@ -82,7 +82,7 @@ static int add_profiles(const EfTracker *t, const EfImage *gray, const EfShape *
         for (int i = 0; i < EF_SHAPE_N; i++) {
             if ((rc = ef_profile_strip(&pyr, xy[2 * i], xy[2 * i + 1], nx[i], ny[i], scale, l, t->half, 0, g)) < 0)
                 goto done;
-            ef_profile_normalise(g, plen, v);
+            ef_profile_normalise(g, plen, t->profile_eps, v);
             double *sm = sum + ((size_t)l * EF_SHAPE_N + i) * plen;
             for (int a = 0; a < plen; a++) sm[a] += v[a];
         }

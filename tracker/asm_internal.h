@@ -10,6 +10,12 @@
 #define EF_ASM_MAX_PLEN 15
 /* Profiles are sampled with step 2^level * rms_radius(shape) / EF_ASM_REF_RMS image pixels. */
 #define EF_ASM_REF_RMS 56.0
+/* A gradient profile is divided by (its mean |g| + eps) (ef_profile_normalise), eps in gray
+ * levels per sample: the trainer's EF_ASM_PROFILE_EPS, written to the model file's profile_eps
+ * line; files without the line were trained with EF_ASM_PROFILE_EPS_V1 (docs/tracker.md,
+ * "Model file"). */
+#define EF_ASM_PROFILE_EPS 2.0
+#define EF_ASM_PROFILE_EPS_V1 2.0
 /* calibration features: 1, d2, cost, validator, 5 region costs, mouth and eye sub-model d2, the
  * non-rigid motion (EfFitInfo.motion); models from before the sub-model terms have the first
  * EF_ASM_CAL_D_V1, from before the motion term EF_ASM_CAL_D_V2 (read with 0 for the rest).
@@ -52,6 +58,7 @@ struct EfTracker {
     double *pmean;         /* n_levels x 68 x plen */
     double *picov;         /* n_levels x 68 x plen x plen: inverse covariance */
     double box[3];         /* rms = box[0]*w; cx = x + box[1]*w; cy = y + box[2]*h */
+    double profile_eps;    /* ef_profile_normalise's eps: EF_ASM_PROFILE_EPS, or _V1 for older files */
     double cost_ref;       /* median training profile cost (finest level) */
     double cost_fail;      /* fit failure above this cost */
     double d2_fail;        /* fit failure above this shape implausibility */

@@ -29,7 +29,7 @@ static int search_line(const EfTracker *t, EfPyr *pyr, double x, double y, doubl
     if (rc < 0) return rc;
     *best = 0;
     for (int c = -m; c <= m; c++) {
-        ef_profile_normalise(g + (c + m), plen, v);
+        ef_profile_normalise(g + (c + m), plen, t->profile_eps, v);
         cost[c + m] = ef_profile_mahal(v, mu, ic, plen);
         if (cost[c + m] < cost[*best]) *best = c + m;
     }
@@ -91,7 +91,7 @@ static int shape_cost(const EfTracker *t, EfPyr *pyr, const double *xy, double *
     for (int i = 0; i < EF_SHAPE_N; i++) {
         int rc = ef_profile_strip(pyr, xy[2 * i], xy[2 * i + 1], nx[i], ny[i], scale, 0, t->half, 0, g);
         if (rc < 0) return rc;
-        ef_profile_normalise(g, plen, v);
+        ef_profile_normalise(g, plen, t->profile_eps, v);
         double c = ef_profile_mahal(v, t->pmean + (size_t)i * plen, t->picov + (size_t)i * plen * plen, plen);
         if (pc) pc[i] = c / plen;
         sum += c;

@@ -43,6 +43,7 @@ int ef_tracker_save(const EfTracker *t, const char *path)
     fprintf(fp, "cost_ref %.17g\ncost_fail %.17g\nd2_fail %.17g\n", t->cost_ref, t->cost_fail, t->d2_fail);
     fprintf(fp, "fit_mode %s\n", t->mode == EF_FIT_CLAMP ? "clamp" : "btsm");
     if (t->have_box_hog) fprintf(fp, "box_hog %.17g %.17g %.17g\n", t->box_hog[0], t->box_hog[1], t->box_hog[2]);
+    fprintf(fp, "profile_eps %.17g\n", t->profile_eps);
     fprintf(fp, "mean\n");
     for (int i = 0; i < EF_SHAPE_N; i++) put_row(fp, t->mean + 2 * i, 2);
     fprintf(fp, "lambda\n");
@@ -245,6 +246,16 @@ EfTracker *ef_tracker_parse(const char *text, size_t len, const char *path)
             goto done;
         }
         t->have_box_hog = 1;
+        s = next(&p);
+    }
+    t->profile_eps = EF_ASM_PROFILE_EPS_V1;
+    if (s && !strncmp(s, "profile_eps ", 12)) { /* optional (models from session 10 on) */
+        char *f[3];
+        if (ef_split(s, ' ', f, 3) != 2 || !ef_parse_double(f[1], &t->profile_eps) || !(t->profile_eps > 0) ||
+            !(t->profile_eps <= 255)) {
+            rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'profile_eps' and a number in (0, 255]", path, p.r.line);
+            goto done;
+        }
         s = next(&p);
     }
     if (!s) {

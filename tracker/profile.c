@@ -139,11 +139,11 @@ int ef_profile_strip(EfPyr *pyr, double x, double y, double nx, double ny, doubl
     return 0;
 }
 
-void ef_profile_normalise(const double *g, int plen, double *out)
+void ef_profile_normalise(const double *g, int plen, double eps, double *out)
 {
     double sa = 0;
     for (int j = 0; j < plen; j++) sa += fabs(g[j]);
-    double k = 1.0 / (sa / plen + 2.0);
+    double k = 1.0 / (sa / plen + eps);
     for (int j = 0; j < plen; j++) out[j] = g[j] * k;
 }
 

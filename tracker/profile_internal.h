@@ -34,8 +34,10 @@ double ef_profile_scale(const double *xy);
 int ef_profile_strip(EfPyr *pyr, double x, double y, double nx, double ny, double scale, int level, int half,
                      int search, double *g);
 
-/* Normalises the window g[0..plen) by its mean absolute value into out. */
-void ef_profile_normalise(const double *g, int plen, double *out);
+/* Normalises the window g[0..plen) into out: g / (mean |g| + eps). eps (gray levels per sample)
+ * keeps a flat window from being blown up to unit contrast; the model file's profile_eps
+ * (EfTracker.profile_eps, asm_internal.h). */
+void ef_profile_normalise(const double *g, int plen, double eps, double *out);
 
 /* Mahalanobis distance (v - mean)^T icov (v - mean), plen-dimensional. */
 double ef_profile_mahal(const double *v, const double *mean, const double *icov, int plen);

@@ -142,7 +142,7 @@ static int add_profiles(EfTrackerTrainer *tr, const uint8_t *px, int w, int h, c
         for (int i = 0; i < EF_SHAPE_N; i++) {
             if ((rc = ef_profile_strip(&pyr, xy[2 * i], xy[2 * i + 1], nx[i], ny[i], scale, l, TR_HALF, 0, g)) < 0)
                 goto done;
-            ef_profile_normalise(g, plen, v);
+            ef_profile_normalise(g, plen, EF_ASM_PROFILE_EPS, v);
             double *s = tr->sum + ((size_t)l * EF_SHAPE_N + i) * plen;
             double *s2 = tr->sum2 + ((size_t)l * EF_SHAPE_N + i) * plen * plen;
             for (int a = 0; a < plen; a++) {
@@ -635,6 +635,7 @@ EfTracker *ef_tracker_trainer_finish(EfTrackerTrainer *tr)
     t->half = TR_HALF;
     t->search = TR_SEARCH;
     t->ref_size = TR_REF_SIZE;
+    t->profile_eps = EF_ASM_PROFILE_EPS; /* the profiles above were added with it */
     t->mode = EF_FIT_BTSM;
     if ((rc = ef_gpa(tr->shapes, m, EF_SHAPE_N, TR_REF_SIZE, aligned, t->mean)) < 0) goto done;
     if ((rc = ef_pca(aligned, m, EF_ASM_D, t->mean, tr->p.var_frac, tmax, phi, lam, &t->t, &t->resid_var)) < 0)
