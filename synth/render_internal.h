@@ -96,8 +96,9 @@ void ef_rlips_shape(const EfShape *neutral, const EfFapu *fu, const double fap12
  * raised lid; never below where dst put it); under raised lip corners the eye's corners and
  * lower lid give back a drop the FAPs ask for and the lower lid sits higher between the
  * corners than in the neutral by 0.07 of the lip corners' rise (AU 6's raised cheek pushing
- * the lower lid up; render_lids.c). src: the neutral mesh, f its frame. Returns how many of
- * the 12 lid and corner points moved. */
+ * the lower lid up), the upper lid no lower against them than the neutral by more than 0.064
+ * of it and never above its neutral place (render_lids.c). src: the neutral mesh, f its
+ * frame. Returns how many of the 12 lid and corner points moved. */
 int ef_rlids_cover(const EfRFrame *f, const double *src, double *dst);
 
 /* ---------------------------------------------------------------- appearance (appearance.c) */

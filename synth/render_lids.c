@@ -1,6 +1,6 @@
-/* The upper lids under a lowered brow and the lower lids under a raised cheek
- * (synth/render_internal.h, docs/rendering.md "The upper lid under a lowered brow" and
- * "Happy's eyes: the lower lid under a raised cheek").
+/* The upper lids under a lowered brow and the eyes under a raised cheek
+ * (synth/render_internal.h, docs/rendering.md "The upper lid under a lowered brow",
+ * "Happy's eyes: the lower lid under a raised cheek" and "Happy's upper lid").
  *
  * The 12 FAPs move the upper lid (FAP 19) and the brows (31, 33, 35) independently, and the
  * warp then squeezes the skin between them: anger's FAPs (AU 4 + 5 + 7: the brows lowered by
@@ -55,7 +55,8 @@ static double brow_at(const EfRFrame *f, const double *src, const double *xy, in
     return 0.5 * (tt[0] + tt[4]);
 }
 
-/* The lower lid under a raised cheek (AU 6 with AU 12; docs/rendering.md "Happy's eyes").
+/* The eye under a raised cheek (AU 6 with AU 12; docs/rendering.md "Happy's eyes", "Happy's
+ * upper lid").
  *
  * FACS AU 6 raises the cheek and pushes the skin around the eye up: the lower lid rises and
  * the eye narrows from below. The 12 FAPs have no cheek and no eye corner: fapgen measures the
@@ -73,9 +74,23 @@ static double brow_at(const EfRFrame *f, const double *src, const double *xy, in
  *   corners in real smiles: by 0.075 of their rise (the slope over the 102 London
  *   neutral/smiling pairs, manual neutral vs dlib smiling points, both eyes) and by 0.06 on
  *   single_face's smile (0.8 px for 13.5 px, dlib's points on frames 1 and 50).
+ * - each upper-lid point (37 38, 43 44) sits under the same line no lower than in the neutral
+ *   by more than k_cheek_upper c, giving back the rest of its drop against them in the same
+ *   proportion, never rising above its neutral place (anger's learned lip corners rise a
+ *   little: its lids, which the lowered brows cover, stay covered). A smile narrows the eye
+ *   from below and the upper lid barely moves, but the same head frame gives happy's FAP 19 =
+ *   343-386 (the upper lid a third of the opening lower: sleepy eyes, nearly shut at twice
+ *   the apex). Measured with dlib's points on both
+ *   photos of the 102 London pairs (one annotation style; the manual neutral points against
+ *   dlib's smiling ones differ in style by more than the motion), against the eye's corners:
+ *   the upper lid comes down by 0.064 c (r 0.29; median 0.005 eye distances, 4 % of the
+ *   opening), the lower lid rises by 0.070 c (eyes9's 0.075 from manual vs dlib points), the
+ *   corners stay against the eye centres (0.003 c); single_face's smile (frames 40-70 vs 1):
+ *   the upper lid 0.08 c lower (docs/rendering.md "Happy's upper lid": the commands).
  * Continuous (no corner rise: nothing changes); points only move up. Lip corners that stay or
  * fall (surprise, fear, sadness, disgust, anger) change nothing. */
 static const double k_cheek_lift = 0.07; /* the lid's rise per unit of the lip corner's rise */
+static const double k_cheek_upper = 0.064; /* the upper lid's drop, the same way */
 static const double k_cheek_full = 0.02; /* lip-corner rise (eye distances) that cancels a drop */
 
 /* height t (down the face) of point p of xy under the line through the eye corners a, b of xy,
@@ -127,6 +142,15 @@ static int eyes_under_cheeks(const EfRFrame *f, const double *src, double *dst)
             const double h0 = under_corners(f, src, src, p, a, b), h1 = under_corners(f, src, dst, p, a, b);
             const double ceiling = h0 - k_cheek_lift * rise + (1 - g) * fmax(0.0, h1 - h0);
             lifted += lift(f, dst, p, h1 - ceiling);
+        }
+        for (int k = 0; k < 2; k++) { /* the upper lid (first + 1, first + 2): the drop past AU 6's given back */
+            const int p = first + 1 + k;
+            const double h0 = under_corners(f, src, src, p, a, b), h1 = under_corners(f, src, dst, p, a, b);
+            double t0, t1;
+            st_of(f, src, p, &s, &t0);
+            st_of(f, dst, p, &s, &t1);
+            /* never above the neutral: a lid the lowered brow covered (anger) stays covered */
+            lifted += lift(f, dst, p, fmin(g * (h1 - h0 - k_cheek_upper * rise), t1 - t0));
         }
     }
     return lifted;

@@ -3,10 +3,11 @@
  * - at happy's synthesized apex the lower lid still covers the bottom of the eye: the strip
  *   under the iris looks as it does on the neutral (lid, not a band of sclera: the old render,
  *   eyeball held still while the map lowered the whole eye, showed one: rolled-up eyes);
- * - under raised lip corners the eye's corners do not drop and the lower lid rises between
- *   them (AU 6), by the share of the lip corners' rise measured on real smiles; lip corners
- *   that do not rise leave the eyes where the FAPs put them, and zero FAPs give the neutral
- *   byte for byte. */
+ * - under raised lip corners the eye's corners do not drop, the lower lid rises between them
+ *   (AU 6) and the upper lid stays nearly where it was (the iris shows), by the shares of the
+ *   lip corners' rise measured on real smiles; lip corners that do not rise leave the eyes
+ *   where the FAPs put them (anger's covered lids stay covered), and zero FAPs give the
+ *   neutral byte for byte. */
 #include "tests/render_util.h"
 
 #include <stdlib.h>
@@ -17,6 +18,9 @@
 static const double k_happy[12] = {227, 343, -205, -29, -64, -42, -30, -230, -357, 250, 330, 61};
 /* surprise's (lip corners down) */
 static const double k_surprise[12] = {871, -422, -183.5, 111.3, 196, 169.4, -28, -102.1, -1304, 25.3, -540, 8};
+/* fear's and anger's (upper lids raised: AU 5; anger's under lowered brows), the same way */
+static const double k_fear[12] = {508, -393, 62, 104, 17, 66, 65, -89, -738, 222, -304, 0};
+static const double k_anger[12] = {-3, -365, 253, -214, -194, -126, 79, -79, 536, -103, 4, 3};
 
 /* London faces: the first light ones and the darkest of the evaluation set (061, 082, where
  * the band was starkest) */
@@ -44,28 +48,43 @@ static int inside(const double *poly, int n, double px, double py)
     return in;
 }
 
+/* The bounding box of the eye first.. of outline (its polygon in poly). */
+static void eye_box(const EfShape *outline, int first, double poly[12], double box[4])
+{
+    eye_poly(outline, first, poly);
+    box[0] = box[2] = 1e300, box[1] = box[3] = -1e300;
+    for (int k = 0; k < 6; k++)
+        box[0] = fmin(box[0], poly[2 * k]), box[1] = fmax(box[1], poly[2 * k]), box[2] = fmin(box[2], poly[2 * k + 1]),
+        box[3] = fmax(box[3], poly[2 * k + 1]);
+}
+
+/* the 30th percentile of the luma of img's pixels inside the eye first.. of outline */
+static double eye_dark_luma(const EfImage *img, const EfShape *outline, int first)
+{
+    double poly[12], b[4], l[4096];
+    eye_box(outline, first, poly, b);
+    int n = 0;
+    for (int y = (int)floor(b[2]); y <= (int)ceil(b[3]); y++)
+        for (int x = (int)floor(b[0]); x <= (int)ceil(b[1]) && n < 4096; x++)
+            if (inside(poly, 6, x, y)) l[n++] = luma(img, x, y);
+    assert_true(n > 20);
+    for (int i = 0; i <= 3 * n / 10; i++)
+        for (int j = i + 1; j < n; j++)
+            if (l[j] < l[i]) { const double t = l[i]; l[i] = l[j]; l[j] = t; }
+    return l[3 * n / 10];
+}
+
 /* The iris' column on the eye first.. of img inside outline, by the test's own rule: the mean
  * x of the darkest 30 % of the pixels inside the outline. */
 static double iris_column(const EfImage *img, const EfShape *outline, int first)
 {
-    double poly[12], x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    eye_poly(outline, first, poly);
-    for (int k = 0; k < 6; k++)
-        x0 = fmin(x0, poly[2 * k]), x1 = fmax(x1, poly[2 * k]), y0 = fmin(y0, poly[2 * k + 1]), y1 = fmax(y1, poly[2 * k + 1]);
-    double l[4096];
-    int n = 0;
-    for (int y = (int)floor(y0); y <= (int)ceil(y1); y++)
-        for (int x = (int)floor(x0); x <= (int)ceil(x1) && n < 4096; x++)
-            if (inside(poly, 6, x, y)) l[n++] = luma(img, x, y);
-    assert_true(n > 20);
-    for (int i = 0; i <= 3 * n / 10; i++) /* the 30th percentile */
-        for (int j = i + 1; j < n; j++)
-            if (l[j] < l[i]) { const double t = l[i]; l[i] = l[j]; l[j] = t; }
-    const double thr = l[3 * n / 10];
+    double poly[12], b[4];
+    eye_box(outline, first, poly, b);
+    const double thr = eye_dark_luma(img, outline, first);
     double sx = 0;
     int nd = 0;
-    for (int y = (int)floor(y0); y <= (int)ceil(y1); y++)
-        for (int x = (int)floor(x0); x <= (int)ceil(x1); x++)
+    for (int y = (int)floor(b[2]); y <= (int)ceil(b[3]); y++)
+        for (int x = (int)floor(b[0]); x <= (int)ceil(b[1]); x++)
             if (inside(poly, 6, x, y) && luma(img, x, y) <= thr) sx += x, nd++;
     return sx / nd;
 }
@@ -176,18 +195,44 @@ static double under_corners(const EfShape *n, const EfShape *s, const EfFapu *fu
     return (tp - (ta + (tb - ta) * w)) / (1024 * fu->unit[EF_FAPU_ES]);
 }
 
-/* Happy's apex, through either map: the eye's corners are drawn no lower than on the neutral
- * (the learned map lowers them), each lower-lid point's height under its eye's drawn corners
- * is at least 0.06 of the lip corner's rise less than on the neutral (0.07 asked; the London
- * smiles' slope is 0.075), and no eye point is drawn lower than the FAPs put it; surprise (lip
- * corners down) draws every eye point where the FAPs put it. */
-EF_TEST(test_raised_cheek_lifts_the_lower_lid)
+/* The iris' visible pixels on the eye first.. of img: those of the column c +- 0.1 eye widths
+ * (the neutral's eye, points n) between the neutral's brow-side lid and 0.1 eye widths below
+ * the lower lid that are darker than thr. The eyeball does not move (render_eyes.c), so on the
+ * render this counts what the lids leave of the neutral's iris. */
+static int iris_pixels(const EfImage *img, const EfShape *n, int first, double c, double thr)
+{
+    const double w = n->x[first + 3] - n->x[first];
+    const int y0 = (int)floor(fmin(n->y[first + 1], n->y[first + 2]) - 0.1 * w);
+    const int y1 = (int)ceil(fmax(n->y[first + 4], n->y[first + 5]) + 0.1 * w);
+    int count = 0;
+    for (int y = y0; y <= y1; y++)
+        for (int x = (int)lround(c - 0.1 * w); x <= (int)lround(c + 0.1 * w); x++) count += luma(img, x, y) <= thr;
+    return count;
+}
+
+/* Happy's apex, through either map: a smile narrows the eye from below (AU 6).
+ * - The eye's corners are drawn no lower than on the neutral (the learned map lowers them),
+ *   each lower-lid point's height under its eye's drawn corners is at least 0.06 of the lip
+ *   corner's rise c less than on the neutral (0.07 asked; the London smiles' slope is 0.070
+ *   with dlib's points on both photos), and no eye point is drawn lower than the FAPs put it.
+ * - The upper lid barely moves: each upper-lid point is drawn under the corners no lower than
+ *   the neutral's by more than 0.1 c (real smiles: 0.064 c; happy's FAP 19 = 343 put it 0.26-
+ *   0.58 c lower: the head frame's drop, sleepy eyes), and the learned map's render shows at
+ *   least 0.8 of the neutral's iris pixels on every eye (the test's own iris column and
+ *   darkness threshold; the old render 0.57-0.79, now 0.86-0.99).
+ * Surprise (lip corners down) and fear (AU 5) draw every eye point where the FAPs put it;
+ * anger's raised upper lids stay covered by the lowered brows (drawn rise at most 0.1 of the
+ * FAPs': 0-0.41 px of 4.5-6.1). */
+EF_TEST(test_raised_cheek_narrows_the_eye_from_below)
 {
     EF_TEST_REQUIRE_DATA(data);
     EfFapMap *learned = NULL;
     assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &learned), 0);
-    static const int k_low[4][4] = {{40, 36, 39, 48}, {41, 36, 39, 48}, {46, 42, 45, 54}, {47, 42, 45, 54}};
+    /* each lid point, its eye's corners and the lip corner below: the lower lid, then the upper */
+    static const int k_lid[8][4] = {{40, 36, 39, 48}, {41, 36, 39, 48}, {46, 42, 45, 54}, {47, 42, 45, 54},
+                                    {37, 36, 39, 48}, {38, 36, 39, 48}, {43, 42, 45, 54}, {44, 42, 45, 54}};
     int tested = 0, lifted = 0;
+    double fewest = 1e300;
     for (size_t fi = 0; fi < sizeof k_faces / sizeof k_faces[0]; fi++) {
         EfShape pts;
         EfImage *img = NULL;
@@ -201,37 +246,61 @@ EF_TEST(test_raised_cheek_lifts_the_lower_lid)
             EfShape target;
             assert_int_equal(ef_synth_renderer_fap(r, map, k_happy, out, &target), 0);
             const EfShape *drawn = ef_synth_renderer_drawn_shape(r);
-            for (int k = 0; k < 4; k++) {
-                const int p = k_low[k][0], a = k_low[k][1], b = k_low[k][2], c = k_low[k][3];
+            for (int k = 0; k < 8; k++) {
+                const int p = k_lid[k][0], a = k_lid[k][1], b = k_lid[k][2], c = k_lid[k][3];
                 const double rise = ((pts.x[c] - target.x[c]) * -fu.uy + (pts.y[c] - target.y[c]) * fu.ux) / (1024 * fu.unit[EF_FAPU_ES]);
                 const double h0 = under_corners(&pts, &pts, &fu, p, a, b), ht = under_corners(&pts, &target, &fu, p, a, b);
                 const double h1 = under_corners(&pts, drawn, &fu, p, a, b);
-                if (k == 0)
-                    fprintf(stderr, "London %03d %s map: lip corner rise %.3f, lower lid %d under the corners %.4f -> %.4f (FAPs %.4f)\n",
-                            k_faces[fi], m ? "learned" : "direct", rise, p, h0, h1, ht);
+                if (k == 0 || k == 4)
+                    fprintf(stderr, "London %03d %s map: lip corner rise %.3f, %s lid %d under the corners %.4f -> %.4f (FAPs %.4f)\n",
+                            k_faces[fi], m ? "learned" : "direct", rise, k < 4 ? "lower" : "upper", p, h0, h1, ht);
                 assert_true(rise > 0.02);
-                assert_true(h1 <= h0 - 0.06 * rise + 1e-9);
-                lifted += h1 < ht - 1e-6;
+                if (k < 4) {
+                    assert_true(h1 <= h0 - 0.06 * rise + 1e-9);
+                    lifted += h1 < ht - 1e-6;
+                } else
+                    assert_true(h1 <= h0 + 0.1 * rise);
             }
+            if (m) /* the iris the lids leave, learned map */
+                for (int e = 0; e < 2; e++) {
+                    const int first = e ? 42 : 36;
+                    const double c0 = iris_column(img, &pts, first), thr = eye_dark_luma(img, &pts, first);
+                    const int n0 = iris_pixels(img, &pts, first, c0, thr), n1 = iris_pixels(out, &pts, first, c0, thr);
+                    fprintf(stderr, "London %03d eye %d: iris pixels %d -> %d (%.2f)\n", k_faces[fi], e, n0, n1, (double)n1 / n0);
+                    assert_true(n0 > 10);
+                    fewest = fmin(fewest, (double)n1 / n0);
+                }
             for (int p = 36; p < 48; p++) { /* corners no lower than the neutral; nothing lower than the FAPs */
                 const double down = (drawn->x[p] - pts.x[p]) * -fu.uy + (drawn->y[p] - pts.y[p]) * fu.ux;
                 const double below_target = (drawn->x[p] - target.x[p]) * -fu.uy + (drawn->y[p] - target.y[p]) * fu.ux;
                 if (p == 36 || p == 39 || p == 42 || p == 45) assert_true(down < 1e-9);
                 assert_true(below_target < 1e-9);
             }
-            assert_int_equal(ef_synth_renderer_fap(r, map, k_surprise, out, &target), 0);
+            for (int f = 0; f < 2; f++) {
+                assert_int_equal(ef_synth_renderer_fap(r, map, f ? k_fear : k_surprise, out, &target), 0);
+                drawn = ef_synth_renderer_drawn_shape(r);
+                for (int p = 36; p < 48; p++)
+                    assert_true(fabs(drawn->x[p] - target.x[p]) < 1e-9 && fabs(drawn->y[p] - target.y[p]) < 1e-9);
+            }
+            assert_int_equal(ef_synth_renderer_fap(r, map, k_anger, out, &target), 0);
             drawn = ef_synth_renderer_drawn_shape(r);
-            for (int p = 36; p < 48; p++)
-                assert_true(fabs(drawn->x[p] - target.x[p]) < 1e-9 && fabs(drawn->y[p] - target.y[p]) < 1e-9);
+            for (int k = 4; k < 8; k++) { /* the lowered brow still covers the raised lid */
+                const int p = k_lid[k][0];
+                const double up = (pts.x[p] - drawn->x[p]) * -fu.uy + (pts.y[p] - drawn->y[p]) * fu.ux;
+                const double up_t = (pts.x[p] - target.x[p]) * -fu.uy + (pts.y[p] - target.y[p]) * fu.ux;
+                assert_true(up_t > 2 && up <= 0.1 * up_t);
+            }
         }
         ef_image_free(out);
         ef_synth_renderer_free(r);
         ef_image_free(img);
         tested++;
     }
+    fprintf(stderr, "the fewest iris pixels shown: %.2f of the neutral's\n", fewest);
+    assert_true(fewest >= 0.8);
     assert_true(tested >= 5);
     assert_true(lifted > 0); /* the rule acts (the maps alone drop the lid) */
     ef_fapmap_free(learned);
 }
 
-EF_TEST_MAIN(test_smile_shows_no_sclera_under_the_iris, test_raised_cheek_lifts_the_lower_lid)
+EF_TEST_MAIN(test_smile_shows_no_sclera_under_the_iris, test_raised_cheek_narrows_the_eye_from_below)
