@@ -364,19 +364,6 @@ void ef_synth_renderer_mesh(const EfSynthRenderer *r, const double **neutral_xy,
     if (drawn_xy) *drawn_xy = r->dst;
 }
 
-/* Whether triangle t lies outside the jaw line: it has a fixed vertex (the ring, the border)
- * and its other vertices are outline points 0..16. What shows there is what is beside and
- * below the face (single_face's door, the neck, the shirt), not skin. */
-static int tri_beyond_jaw(const int *t)
-{
-    int fixed = 0;
-    for (int k = 0; k < 3; k++) {
-        if (t[k] >= EF_RMESH_RING0) fixed = 1;
-        else if (t[k] > 16) return 0;
-    }
-    return fixed;
-}
-
 /* Where the triangles beyond the jaw line put the outline (bg: a copy of the neutral mesh src,
  * changed at the outline points; dst: the drawn mesh): the background does not follow the face. Where the outline moves out
  * or along itself (a dropped chin, the jaw line lengthening) the face is drawn over the
@@ -472,7 +459,7 @@ static void warp_box(EfSynthRenderer *r)
     int moving[EF_RMESH_MAX_TRIS * 3], nm = 0, beyond[EF_RMESH_MAX_TRIS * 3], nb = 0;
     for (int t = 0; t < r->n_tris; t++) {
         const int *v = r->tris + 3 * t;
-        const int out = tri_beyond_jaw(v);
+        const int out = ef_rmesh_tri_beyond_jaw(v);
         const double *to = out ? bg : r->dst;
         int moves = 0;
         for (int k = 0; k < 3; k++) {

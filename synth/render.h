@@ -34,10 +34,12 @@
  * already open (inner-lip area > 3 % of the mouth width squared) keeps its own interior
  * triangles instead. Before warping, an upper lid raised under a lowered brow gives back the
  * rise that would squeeze the skin between them below 0.7 of its neutral height (the brow
- * covers it, render_lids.c), inner lips that crossed are met at their midpoint and
- * the points of any triangle the target folds are pulled toward the neutral (x 0.7 per round)
- * until no triangle folds, so extreme FAPs neither tear nor fold the face. All of it is a
- * function of the target alone: the same FAPs give the same pixels. */
+ * covers it, render_lids.c), inner lips that crossed are met at their midpoint and each
+ * triangle the target folds is unfolded by the least move of one of its points (a skin point
+ * rather than a landmark, a landmark rather than a FAP's own point; render_mesh.c), what is
+ * still folded then pulled toward the neutral (x 0.7 per round) until no triangle folds, so
+ * extreme FAPs neither tear nor fold the face. All of it is a function of the target alone:
+ * the same FAPs give the same pixels. */
 #ifndef EF_SYNTH_RENDER_H
 #define EF_SYNTH_RENDER_H
 
@@ -120,7 +122,7 @@ typedef struct {
     int lips_crossed;  /* inner-lip pairs that had crossed and were met at their midpoint */
     int folded_in;     /* triangles the target folded (orientation flipped vs the neutral) */
     int folded_out;    /* folded triangles left after unfolding (0 unless 40 rounds did not do) */
-    int unfold_rounds; /* rounds of pulling folded triangles' points toward the neutral */
+    int unfold_rounds; /* rounds of unfolding (least moves, then pulls toward the neutral) */
     int mouth_pixels;  /* pixels of the painted mouth interior (0: lips closed) */
     int lids_covered;  /* eye points render_lids.c moved: upper lids a lowered brow pushed
                         * down, lower lids and eye corners a raised cheek pushed up */

@@ -50,6 +50,11 @@ int ef_rmesh_triangulate(const double *layout, int w, int h, int force_lips, int
 
 /* Signed area (x2) of triangle t over points xy. */
 double ef_rmesh_tri_area2(const double *xy, const int *t);
+/* Whether triangle t lies outside the jaw line: it has a fixed vertex (the ring, the border)
+ * and its other vertices are outline points 0..16. What shows there is what is beside and
+ * below the face (single_face's door, the neck, the shirt), not skin: render.c draws it with
+ * the background's outline and the face over it. */
+int ef_rmesh_tri_beyond_jaw(const int *t);
 
 /* The renderer's target clamps on dst (landmarks set by the caller, skin points moved here):
  * crossed inner lips met at their midpoint, folded triangles unfolded by pulling their moving

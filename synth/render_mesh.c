@@ -326,29 +326,136 @@ static int clamp_crossed_lips(const double *src, double *dst)
 
 /* ---------------------------------------------------------------- folds */
 
-/* Counts the triangles whose orientation in dst differs from src (folded); flags marks them. */
+int ef_rmesh_tri_beyond_jaw(const int *t)
+{
+    int fixed = 0;
+    for (int k = 0; k < 3; k++) {
+        if (t[k] >= EF_RMESH_RING0) fixed = 1;
+        else if (t[k] > 16) return 0;
+    }
+    return fixed;
+}
+
+/* Counts the triangles whose orientation in dst differs from src (folded); flags marks them.
+ * The triangles beyond the jaw line do not count: they are drawn with the background's
+ * outline (render.c), which moves only inward, and the face is drawn over them (a chin dropped
+ * past the ring of anchors below it "folds" them in dst and nothing shows it; unfolding them
+ * pulled the chin and the jaw line back, at twice surprise's apex by up to 1.1 eye distances). */
 static int count_folds(const double *src, const double *dst, const int *tris, int n_tris, unsigned char *flags)
 {
     int n = 0;
     for (int t = 0; t < n_tris; t++) {
         const double as = ef_rmesh_tri_area2(src, tris + 3 * t), ad = ef_rmesh_tri_area2(dst, tris + 3 * t);
-        const int folded = fabs(as) > 0.5 && as * ad <= 0;
+        const int folded = fabs(as) > 0.5 && as * ad <= 0 && !ef_rmesh_tri_beyond_jaw(tris + 3 * t);
         if (flags) flags[t] = (unsigned char)folded;
         n += folded;
     }
     return n;
 }
 
-/* Pulls the moving points of folded triangles back toward the neutral (displacement x 0.7 per
- * round) until no triangle folds: the expression is kept everywhere else. Returns the rounds
- * used; at most 40 (0.7^40 ~ 6e-7 of the displacement is left, an unfolded neutral). */
+/* How dear a point's motion is when a fold must be undone: the skin points are the mesh's own
+ * (they only follow the landmarks), a landmark that defines none of the 12 FAPs (nor their
+ * right partners) carries no measured value, a FAP's own point carries the expression. */
+static double move_cost(int p)
+{
+    static const int k_ids[] = {3, 19, 20, 21, 22, 31, 32, 33, 34, 35, 36, 37, 38, 51, 52, 53, 54, 59, 60, 61, 62};
+    if (p >= EF_SHAPE_N) return 1;
+    if (p >= EF_MOUTH_INNER_BEGIN) return 0; /* never: the opening's edge (moving it across
+                                               * the opening laps one lip over the other) */
+    for (size_t k = 0; k < sizeof k_ids / sizeof k_ids[0]; k++) {
+        const EfFapDef *d = ef_fapgen_fap_def(k_ids[k]);
+        for (int j = 0; d && j < d->npts; j++)
+            if (d->pts[j] == p) return 4;
+    }
+    return 2;
+}
+
+/* Whether moving point p of dst by (mx, my) keeps every triangle around it that is not folded
+ * now from folding (fl: the folded flags). */
+static int move_keeps(const double *src, double *dst, const int *tris, int n_tris, const unsigned char *fl, int p, double mx,
+                      double my)
+{
+    dst[2 * p] += mx, dst[2 * p + 1] += my;
+    int ok = 1;
+    for (int t = 0; t < n_tris && ok; t++) {
+        const int *v = tris + 3 * t;
+        if (fl[t] || (v[0] != p && v[1] != p && v[2] != p) || ef_rmesh_tri_beyond_jaw(v)) continue;
+        const double as = ef_rmesh_tri_area2(src, v), ad = ef_rmesh_tri_area2(dst, v);
+        if (fabs(as) > 0.5 && as * ad <= 0) ok = 0;
+    }
+    dst[2 * p] -= mx, dst[2 * p + 1] -= my;
+    return ok;
+}
+
+/* The least move that unfolds the target: for each folded triangle, one of its vertices is
+ * moved across the line of the other two, far enough that the triangle keeps FOLD_KEEP of its
+ * neutral area: of the moves that fold no triangle around the point, the one whose distance x
+ * move_cost is least. Rounds over the folded triangles until none is left or FIX_ROUNDS are
+ * done. A fold is one point carried past a neighbour (the lower lip's middle dropping below
+ * the line from its side to the skin under the lip, a lip point swung beyond the corner): the
+ * one point goes back just past that line and everything else keeps its motion. Pulling every
+ * vertex of a folded triangle back toward the neutral instead left them behind while their
+ * neighbours moved on, and each pull folded the next triangle: at twice surprise's apex the
+ * lower lip on London 012 ended 42-54 px above where the FAPs put it, the skin stretched
+ * from it to the chin (docs/rendering.md "Folds on synthesized apexes"). Returns the
+ * rounds used; n gets the folds left, fl their flags. */
+#define FOLD_KEEP 0.1
+#define FIX_ROUNDS 20
+static int fix_folds(const double *src, double *dst, const int *tris, int n_tris, unsigned char *fl, int *n)
+{
+    int rounds = 0;
+    while (*n > 0 && rounds < FIX_ROUNDS) {
+        int moved = 0;
+        for (int t = 0; t < n_tris; t++) {
+            if (!fl[t]) continue;
+            const int *v = tris + 3 * t;
+            const double a0 = ef_rmesh_tri_area2(src, v);
+            const double s = a0 > 0 ? 1 : -1;
+            double cost[3], mx[3], my[3];
+            for (int k = 0; k < 3; k++) {
+                const int p = v[k], a = v[(k + 1) % 3], b = v[(k + 2) % 3];
+                cost[k] = -1;
+                const double c = p < EF_RMESH_RING0 ? move_cost(p) : 0;
+                const double ex = px(dst, b) - px(dst, a), ey = py(dst, b) - py(dst, a), l = hypot(ex, ey);
+                if (!(c > 0) || !(l > 1e-6)) continue;
+                /* p's signed distance from a-b, positive on the neutral's side (area2 = l x h) */
+                const double h = s * (ex * (py(dst, p) - py(dst, a)) - ey * (px(dst, p) - px(dst, a))) / l;
+                const double d = FOLD_KEEP * fabs(a0) / l - h;
+                if (!(d > 0)) continue;
+                cost[k] = d * c, mx[k] = -s * ey / l * d, my[k] = s * ex / l * d;
+            }
+            for (int tries = 0; tries < 3; tries++) {
+                int k = -1;
+                for (int j = 0; j < 3; j++)
+                    if (cost[j] >= 0 && (k < 0 || cost[j] < cost[k])) k = j;
+                if (k < 0) break;
+                if (move_keeps(src, dst, tris, n_tris, fl, v[k], mx[k], my[k])) {
+                    dst[2 * v[k]] += mx[k], dst[2 * v[k] + 1] += my[k];
+                    fl[t] = 0;
+                    moved = 1;
+                    break;
+                }
+                cost[k] = -1;
+            }
+        }
+        rounds++;
+        *n = count_folds(src, dst, tris, n_tris, fl);
+        if (!moved) break;
+    }
+    return rounds;
+}
+
+/* Undoes the target's folds: first fix_folds; what still folds after it has the moving points
+ * of its triangles pulled back toward the neutral (displacement x 0.7 per round) until no
+ * triangle folds. Returns the rounds used; at most FIX_ROUNDS + 40 (0.7^40 ~ 6e-7 of the
+ * displacement is left, an unfolded neutral). */
 static int unfold(const double *src, double *dst, const int *tris, int n_tris, int *folds_before, int *folds_after)
 {
     unsigned char flags[EF_RMESH_MAX_TRIS];
-    int rounds = 0, n = count_folds(src, dst, tris, n_tris, flags);
+    int n = count_folds(src, dst, tris, n_tris, flags);
     *folds_before = n;
-
-    while (n > 0 && rounds < 40) {
+    int rounds = fix_folds(src, dst, tris, n_tris, flags, &n);
+    for (int k = 0; n > 0 && k < 40; k++) {
         unsigned char pull[EF_RMESH_RING0] = {0};
         for (int t = 0; t < n_tris; t++)
             if (flags[t])

@@ -1,0 +1,340 @@
+/* No tearing or folds on SYNTHESIZED expressions (issue 27, docs/rendering.md "Folds on
+ * synthesized apexes"): the six emotions' synthesized apexes, scaled up to twice, and a sweep of
+ * FAP combinations, rendered through the default learned map on single_face.mp4's neutral and
+ * the 40 London faces the judge uses (scripts/judge_emotions.sh: eval + held out). The drawn
+ * mesh is measured independently of the renderer's own stats: triangles whose orientation
+ * flipped or that collapsed, pixels two drawn triangles cover (a fold that keeps every
+ * triangle's orientation: the lips folding over each other across the opening), lip contours
+ * that cross (the lower lip over the upper one or through its own inner contour, the lip line
+ * through the chin). test_render.c's fold tests measure the real data's extremes and single
+ * FAPs with the direct map. */
+#include "tests/render_util.h"
+
+/* ---------------------------------------------------------------- the measure */
+
+typedef struct {
+    int inverted;   /* triangles of moving points whose signed area changed sign */
+    int collapsed;  /* triangles drawn at under EF_FOLD_COLLAPSE of their neutral area */
+    int overlap_px; /* pixels inside two drawn triangles */
+    int lip_cross;  /* crossing segments among the outer lip, the inner lip and the jaw line */
+    double min_ratio, max_stretch; /* the smallest area ratio, the largest singular value */
+    double moved;   /* the largest distance of a drawn landmark (not the eyes') from the target, eye distances */
+    int worst_tri;  /* the triangle of min_ratio */
+} FoldMeasure;
+
+#define EF_FOLD_COLLAPSE 0.05
+
+static double tri_area2(const double *xy, int a, int b, int c)
+{
+    return (xy[2 * b] - xy[2 * a]) * (xy[2 * c + 1] - xy[2 * a + 1]) - (xy[2 * c] - xy[2 * a]) * (xy[2 * b + 1] - xy[2 * a + 1]);
+}
+
+/* The largest singular value of the affine map taking triangle (a, b, c) of src to dst. */
+static double tri_stretch(const double *src, const double *dst, int a, int b, int c)
+{
+    const double s11 = src[2 * b] - src[2 * a], s21 = src[2 * b + 1] - src[2 * a + 1];
+    const double s12 = src[2 * c] - src[2 * a], s22 = src[2 * c + 1] - src[2 * a + 1];
+    const double d11 = dst[2 * b] - dst[2 * a], d21 = dst[2 * b + 1] - dst[2 * a + 1];
+    const double d12 = dst[2 * c] - dst[2 * a], d22 = dst[2 * c + 1] - dst[2 * a + 1];
+    const double det = s11 * s22 - s12 * s21;
+    if (fabs(det) < 1e-9) return 0;
+    /* M = D S^-1 */
+    const double i11 = s22 / det, i12 = -s12 / det, i21 = -s21 / det, i22 = s11 / det;
+    const double m11 = d11 * i11 + d12 * i21, m12 = d11 * i12 + d12 * i22;
+    const double m21 = d21 * i11 + d22 * i21, m22 = d21 * i12 + d22 * i22;
+    const double t = m11 * m11 + m12 * m12 + m21 * m21 + m22 * m22, dt = m11 * m22 - m12 * m21;
+    return sqrt(0.5 * (t + sqrt(fmax(0.0, t * t - 4 * dt * dt))));
+}
+
+static int seg_cross(const double *xy, int p1, int p2, int p3, int p4)
+{
+    const double d1 = tri_area2(xy, p1, p2, p3), d2 = tri_area2(xy, p1, p2, p4);
+    const double d3 = tri_area2(xy, p3, p4, p1), d4 = tri_area2(xy, p3, p4, p2);
+    return d1 * d2 < 0 && d3 * d4 < 0;
+}
+
+/* The segments of the three contours: the outer lip 48..59 (closed), the inner lip 60..67
+ * (closed), the jaw line 3..13 (open). */
+static int contour_segments(int seg[40][2])
+{
+    int n = 0;
+    for (int i = 48; i < 60; i++) seg[n][0] = i, seg[n++][1] = i < 59 ? i + 1 : 48;
+    for (int i = 60; i < 68; i++) seg[n][0] = i, seg[n++][1] = i < 67 ? i + 1 : 60;
+    for (int i = 3; i < 13; i++) seg[n][0] = i, seg[n++][1] = i + 1;
+    return n;
+}
+
+static void fold_measure(const EfSynthRenderer *r, int width, int height, FoldMeasure *m)
+{
+    const double *src, *dst;
+    ef_synth_renderer_mesh(r, &src, &dst);
+    int nt;
+    const int *t = ef_synth_renderer_triangles(r, &nt);
+    memset(m, 0, sizeof *m);
+    m->min_ratio = 1e300, m->worst_tri = -1;
+    unsigned char *cover = calloc((size_t)width * height, 1);
+    assert_non_null(cover);
+    for (int k = 0; k < nt; k++) {
+        const int a = t[3 * k], b = t[3 * k + 1], c = t[3 * k + 2];
+        const int moving = a < EF_SYNTH_MOVING_PTS || b < EF_SYNTH_MOVING_PTS || c < EF_SYNTH_MOVING_PTS;
+        /* a triangle between the jaw line (points 0..16) and the fixed points beyond it shows the
+         * background, which stays still: the face is drawn over it (render.c) */
+        int fixed = 0, other = 0;
+        for (int v = 0; v < 3; v++) {
+            const int q = t[3 * k + v];
+            fixed += q >= EF_SYNTH_MOVING_PTS;
+            other += q > 16 && q < EF_SYNTH_MOVING_PTS;
+        }
+        if (fixed && !other) continue;
+        const double a0 = tri_area2(src, a, b, c), a1 = tri_area2(dst, a, b, c);
+        if (moving && fabs(a0) > 0.5) {
+            const double ratio = a1 / a0;
+            if (ratio <= 0) m->inverted++;
+            else if (ratio < EF_FOLD_COLLAPSE) m->collapsed++;
+            if (ratio < m->min_ratio) m->min_ratio = ratio, m->worst_tri = k;
+            m->max_stretch = fmax(m->max_stretch, tri_stretch(src, dst, a, b, c));
+        }
+        if (!moving || fabs(a1) < 1e-9) continue;
+        /* pixel centres strictly inside the drawn triangle (a shared edge is no one's) */
+        const double ax = dst[2 * a], ay = dst[2 * a + 1], bx = dst[2 * b], by = dst[2 * b + 1], cx = dst[2 * c], cy = dst[2 * c + 1];
+        const int x0 = (int)fmax(0, floor(fmin(ax, fmin(bx, cx)))), x1 = (int)fmin(width - 1, ceil(fmax(ax, fmax(bx, cx))));
+        const int y0 = (int)fmax(0, floor(fmin(ay, fmin(by, cy)))), y1 = (int)fmin(height - 1, ceil(fmax(ay, fmax(by, cy))));
+        for (int y = y0; y <= y1; y++)
+            for (int x = x0; x <= x1; x++) {
+                const double l1 = ((x - ax) * (cy - ay) - (cx - ax) * (y - ay)) / a1;
+                const double l2 = ((bx - ax) * (y - ay) - (x - ax) * (by - ay)) / a1;
+                if (l1 > 1e-9 && l2 > 1e-9 && l1 + l2 < 1 - 1e-9) {
+                    unsigned char *p = cover + (size_t)y * width + x;
+                    if (*p == 1) m->overlap_px++;
+                    if (*p < 2) (*p)++;
+                }
+            }
+    }
+    free(cover);
+    /* crossings the neutral does not have (a closed mouth's inner lips may cross already) */
+    int seg[40][2];
+    const int ns = contour_segments(seg);
+    for (int i = 0; i < ns; i++)
+        for (int j = i + 1; j < ns; j++) {
+            if (seg[i][0] == seg[j][0] || seg[i][0] == seg[j][1] || seg[i][1] == seg[j][0] || seg[i][1] == seg[j][1]) continue;
+            if (seg_cross(dst, seg[i][0], seg[i][1], seg[j][0], seg[j][1]) && !seg_cross(src, seg[i][0], seg[i][1], seg[j][0], seg[j][1])) {
+                m->lip_cross++;
+                if (getenv("EF_FOLD_VERBOSE")) fprintf(stderr, "    crossing %d-%d x %d-%d\n", seg[i][0], seg[i][1], seg[j][0], seg[j][1]);
+            }
+        }
+}
+
+
+/* ---------------------------------------------------------------- faces and apexes */
+
+/* The London faces of scripts/judge_emotions.sh: eval (i % 5 == 0 of the sorted ids, the first
+ * 20) and held out (i % 5 == 1). */
+static const int k_london[40] = {1,  6,  11, 17, 22, 29, 34, 41,  61,  67,  82,  91,  99,  104, 113, 119, 124, 129, 135, 140,
+                                 2,  7,  12, 18, 24, 30, 36, 42,  62,  68,  83,  92,  100, 105, 114, 120, 125, 130, 136, 141};
+
+/* The six synthesized apexes of the judge's recipe (scripts/judge_emotions.sh: `emofap simulate S
+ * --subjects 12 --seed 1 && emofap train S -o M --split train --deltas`, then `emofap synth M
+ * --emotion E --method mlpg --iters 0` from a curve rising to the emotion's circumplex point;
+ * the last frame), main d443f61; obs.csv order 3 19 21 31 33 35 37 51 52 53 59 61. */
+static const char *const k_emotion[6] = {"happy", "sad", "fearful", "angry", "disgusted", "surprised"};
+static const double k_apex[6][12] = {
+    {227, 343, -205, -29, -64, -42, -30, -230, -357, 250, 330, 61},
+    {3, 190, 2, 225, -80, -89, 36, -4, 577, 2, -255, -4},
+    {508, -393, 62, 104, 17, 66, 65, -89, -738, 222, -304, 0},
+    {-3, -365, 253, -214, -194, -126, 79, -79, 536, -103, 4, 3},
+    {-3, -1, 275, -58, -71, 2, 1, -433, -187, -7, -186, 157},
+    {844, -424, -147, 81, 176, 163, -30, -90, -1281, 24, -508, -16},
+};
+
+/* value x scale rounded as judge_emotions.sh rounds it (half away from zero) */
+static void scaled(const double *f, double s, double *out)
+{
+    for (int k = 0; k < 12; k++) out[k] = f[k] * s > 0 ? floor(f[k] * s + 0.5) : -floor(-f[k] * s + 0.5);
+}
+
+typedef struct {
+    char name[16];
+    EfImage *img, *out;
+    EfShape pts;
+    EfSynthRenderer *r;
+} Face;
+
+/* face i: 0 single_face (frame 1, dlib's points), 1..40 the London faces; 0 when absent */
+static int face_open(const char *data, int i, Face *f)
+{
+    memset(f, 0, sizeof *f);
+    if (i == 0) {
+        f->img = single_face_neutral(data, &f->pts);
+        snprintf(f->name, sizeof f->name, "single_face");
+    } else {
+        f->img = load_neutral(data, k_london[i - 1], &f->pts);
+        if (!f->img) {
+            ef_error_clear();
+            return 0;
+        }
+        snprintf(f->name, sizeof f->name, "%03d", k_london[i - 1]);
+    }
+    f->r = ef_synth_renderer_new(f->img, &f->pts);
+    assert_non_null(f->r);
+    assert_int_equal(ef_synth_renderer_set_appearance(f->r, EF_SYNTH_APPEARANCE_NONE), 0);
+    f->out = ef_image_clone(f->img);
+    return 1;
+}
+
+static void face_close(Face *f)
+{
+    ef_synth_renderer_free(f->r);
+    ef_image_free(f->img);
+    ef_image_free(f->out);
+}
+
+static EfFapMap *default_map(void)
+{
+    EfFapMap *map = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
+    return map;
+}
+
+/* renders fap on f through map and measures the drawn mesh; *crossed gets whether the
+ * renderer met crossed inner lips (pressed lips: the drawn shape leaves the target there) */
+static void render_measure(Face *f, const EfFapMap *map, const double *fap, FoldMeasure *m, int *crossed)
+{
+    EfShape tg;
+    assert_int_equal(ef_synth_renderer_fap(f->r, map, fap, f->out, &tg), 0);
+    fold_measure(f->r, f->img->width, f->img->height, m);
+    const EfShape *d = ef_synth_renderer_drawn_shape(f->r);
+    const double iod = hypot(0.5 * (f->pts.x[42] + f->pts.x[45] - f->pts.x[36] - f->pts.x[39]),
+                             0.5 * (f->pts.y[42] + f->pts.y[45] - f->pts.y[36] - f->pts.y[39]));
+    /* the eyes left out: render_lids.c moves the lids under a lowered brow on purpose */
+    for (int p = 0; p < EF_SHAPE_N; p++)
+        if (p < 36 || p > 47) m->moved = fmax(m->moved, hypot(d->x[p] - tg.x[p], d->y[p] - tg.y[p]) / iod);
+    EfSynthRenderStats st;
+    ef_synth_renderer_stats(f->r, &st);
+    *crossed = st.lips_crossed > 0;
+}
+
+static void print_measure(const char *face, const char *what, const FoldMeasure *m, const EfSynthRenderer *r)
+{
+    int nt;
+    const int *t = ef_synth_renderer_triangles(r, &nt);
+    EfSynthRenderStats st;
+    ef_synth_renderer_stats(r, &st);
+    const int w = m->worst_tri;
+    fprintf(stderr,
+            "  %s %s: inverted %d, collapsed %d (least area ratio %.3f: %d-%d-%d), drawn twice %d px, new lip/jaw crossings %d, "
+            "largest stretch %.2f, drawn %.3f eye distances off the target; renderer: %d folded, %d left, lips crossed %d\n",
+            face, what, m->inverted, m->collapsed, m->min_ratio, w >= 0 ? t[3 * w] : -1, w >= 0 ? t[3 * w + 1] : -1,
+            w >= 0 ? t[3 * w + 2] : -1, m->overlap_px, m->lip_cross, m->max_stretch, m->moved, st.folded_in, st.folded_out,
+            st.lips_crossed);
+}
+
+/* What a fold may leave: where no inner lips crossed, the drawn landmarks within MAX_MOVED eye
+ * distances of the target and at most 2 px drawn twice; with pressed lips met by the renderer,
+ * at most 40 px drawn twice (the lips touching along the closed mouth). */
+#define MAX_MOVED 0.2
+static int acceptable(const FoldMeasure *m, int crossed)
+{
+    if (m->inverted) return 0;
+    return crossed ? m->overlap_px <= 40 : m->moved <= MAX_MOVED && m->overlap_px <= 2;
+}
+
+/* The six synthesized apexes at x1 and x2 (and x1.5 with EF_FOLD_SCALES=3) on single_face +
+ * the 40 London faces, the default map, geometry only: no triangle flips, and undoing the
+ * target's folds keeps the expression (before: surprise x2 drawn up to 1.11 eye distances off
+ * its target, the lower lip pulled back up while the chin dropped; fear x2 0.50, happy x2 0.43).
+ * EF_FOLD_VERBOSE=1 prints every render's measure. */
+static void test_synthesized_apexes_keep_their_shape(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *map = default_map();
+    const int all = getenv("EF_FOLD_SCALES") && atoi(getenv("EF_FOLD_SCALES")) == 3;
+    static const double scales[3] = {1, 2, 1.5};
+    int n = 0, bad = 0, faces = 0, folded = 0, overlap = 0;
+    double worst[3] = {0};
+    for (int i = 0; i <= 40; i++) {
+        Face f;
+        if (!face_open(data, i, &f)) continue;
+        faces++;
+        for (int e = 0; e < 6; e++)
+            for (int s = 0; s < (all ? 3 : 2); s++) {
+                double fap[12];
+                scaled(k_apex[e], scales[s], fap);
+                FoldMeasure m;
+                int crossed;
+                render_measure(&f, map, fap, &m, &crossed);
+                EfSynthRenderStats st;
+                ef_synth_renderer_stats(f.r, &st);
+                n++;
+                folded += st.folded_in > 0;
+                overlap += m.overlap_px;
+                if (!crossed) worst[s] = fmax(worst[s], m.moved);
+                char what[64];
+                snprintf(what, sizeof what, "%s x%g", k_emotion[e], scales[s]);
+                const int ok = acceptable(&m, crossed);
+                if (!ok || getenv("EF_FOLD_VERBOSE")) print_measure(f.name, what, &m, f.r);
+                bad += !ok;
+            }
+        face_close(&f);
+    }
+    fprintf(stderr,
+            "synthesized apexes: %d renders on %d faces, %d with a fold to undo, %d px drawn twice in all; without crossed lips "
+            "the drawn shape at most %.3f (x1) %.3f (x2) %.3f (x1.5) eye distances off the target; %d not acceptable\n",
+            n, faces, folded, overlap, worst[0], worst[1], worst[2], bad);
+    ef_fapmap_free(map);
+    assert_true(faces >= 30);
+    assert_int_equal(bad, 0);
+}
+
+/* The cold review's fold (session 9): surprise at twice its synthesized apex (FAP 3 1688, 52
+ * -2562, 59 -1016) on London 012. The target folds 4 triangles: the lower lip's middle drops
+ * below the lines from its sides to the skin under the lip (56-55-83, 58-83-59) and the upper
+ * lip's sides rise over the nose wings' skin (31-49-78, 53-35-79). Pulling those points back
+ * toward the neutral folded their neighbours in turn and ended with the lower lip 42 px (0.31
+ * eye distances) above the target at the midline and 54 px at its left side (55), the skin
+ * stretched from it to the dropped chin: the lip "folded into the mouth with a smear to the
+ * chin". Now the drawn lips are the target's within 0.05 eye distances, nothing is drawn twice
+ * and no triangle is left folded. */
+static void test_surprise_x2_lower_lip_stays(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *map = default_map();
+    Face f;
+    int i = 0;
+    for (int k = 0; k < 40; k++)
+        if (k_london[k] == 12) i = k + 1;
+    if (!face_open(data, i, &f)) {
+        ef_fapmap_free(map);
+        skip();
+    }
+    double fap[12];
+    scaled(k_apex[5], 2, fap);
+    assert_true(fap[0] == 1688 && fap[8] == -2562 && fap[10] == -1016);
+    EfShape tg;
+    assert_int_equal(ef_synth_renderer_fap(f.r, map, fap, f.out, &tg), 0);
+    EfSynthRenderStats st;
+    ef_synth_renderer_stats(f.r, &st);
+    assert_true(st.folded_in > 0); /* the target does fold */
+    assert_int_equal(st.folded_out, 0);
+    assert_int_equal(st.lips_crossed, 0);
+    FoldMeasure m;
+    fold_measure(f.r, f.img->width, f.img->height, &m);
+    print_measure(f.name, "surprised x2", &m, f.r);
+    assert_int_equal(m.inverted, 0);
+    assert_int_equal(m.overlap_px, 0);
+    assert_int_equal(m.lip_cross, 0);
+    const EfShape *d = ef_synth_renderer_drawn_shape(f.r);
+    const double iod = hypot(0.5 * (f.pts.x[42] + f.pts.x[45] - f.pts.x[36] - f.pts.x[39]),
+                             0.5 * (f.pts.y[42] + f.pts.y[45] - f.pts.y[36] - f.pts.y[39]));
+    for (int p = 48; p < 68; p++) {
+        const double off = hypot(d->x[p] - tg.x[p], d->y[p] - tg.y[p]) / iod;
+        if (off > 0.05) fprintf(stderr, "  lip point %d drawn %.3f eye distances off the target\n", p, off);
+        assert_true(off <= 0.05);
+    }
+    char path[1024];
+    snprintf(path, sizeof path, "%s/render_folds_012_surprised_x2.png", getenv("EMOFAP_TEST_OUT") ? getenv("EMOFAP_TEST_OUT") : "/tmp");
+    ef_image_write(path, f.out);
+    face_close(&f);
+    ef_fapmap_free(map);
+}
+
+EF_TEST_MAIN(test_surprise_x2_lower_lip_stays, test_synthesized_apexes_keep_their_shape)
