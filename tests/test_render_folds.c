@@ -1,13 +1,14 @@
 /* No tearing or folds on SYNTHESIZED expressions (issue 27, docs/rendering.md "Folds on
- * synthesized apexes"): the six emotions' synthesized apexes, scaled up to twice, and a sweep of
- * FAP combinations, rendered through the default learned map on single_face.mp4's neutral and
- * the 40 London faces the judge uses (scripts/judge_emotions.sh: eval + held out). The drawn
- * mesh is measured independently of the renderer's own stats: triangles whose orientation
- * flipped or that collapsed, pixels two drawn triangles cover (a fold that keeps every
- * triangle's orientation: the lips folding over each other across the opening), lip contours
- * that cross (the lower lip over the upper one or through its own inner contour, the lip line
- * through the chin). test_render.c's fold tests measure the real data's extremes and single
- * FAPs with the direct map. */
+ * synthesized apexes"): the six emotions' synthesized apexes, scaled up to twice, rendered
+ * through the default learned map on single_face.mp4's neutral and the 40 London faces the
+ * judge uses (scripts/judge_emotions.sh: eval + held out), and the cold review's fold (surprise
+ * x2 on London 012). The drawn mesh is measured independently of the renderer's own stats:
+ * triangles whose orientation flipped or that collapsed, pixels two drawn triangles cover (a
+ * fold that keeps every triangle's orientation: the lips lapping over each other across the
+ * opening), new crossings of the outer lip, the inner lip and the jaw line, and how far the
+ * drawn landmarks end from the target the FAPs give (undoing a fold must keep the expression).
+ * test_render.c's fold tests measure the real data's extremes and single FAPs with the direct
+ * map. */
 #include "tests/render_util.h"
 
 /* ---------------------------------------------------------------- the measure */
