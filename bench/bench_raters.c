@@ -29,12 +29,6 @@
 #define N_SPEED 10000
 #define REPS 7
 
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, ef_bench_cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 static volatile double g_sink;
 
 static void bench_speed(void)
@@ -83,7 +77,7 @@ static void bench_speed(void)
                 g_sink += ef_stats_pearson(se[a], 1, se[b], 1, N_SPEED) + ef_stats_pearson(sa[a], 1, sa[b], 1, N_SPEED);
         double t2 = ef_bench_ms(CLOCK_PROCESS_CPUTIME_ID);
         memcpy(tmp, buf, sizeof(double) * K_SPEED * N_SPEED);
-        qsort(tmp, (size_t)K_SPEED * N_SPEED, sizeof *tmp, ef_bench_cmp_double);
+        qsort(tmp, (size_t)K_SPEED * N_SPEED, sizeof *tmp, ef_stats_cmp_double);
         g_sink += tmp[0];
         double t3 = ef_bench_ms(CLOCK_PROCESS_CPUTIME_ID);
         t_agree[rep] = t1 - t0;
@@ -106,13 +100,14 @@ static void bench_speed(void)
             ef_raters_result_free(r);
         }
     }
-    const double ma = median(t_agree, REPS), mp = median(t_pear, REPS), ms = median(t_sort, REPS);
+    const double ma = ef_stats_median(t_agree, REPS), mp = ef_stats_median(t_pear, REPS);
+    const double ms = ef_stats_median(t_sort, REPS);
     printf("speed (%d raters x %d frames, both axes; CPU ms, median of %d runs)\n", K_SPEED, N_SPEED, REPS);
     printf("  agreement (r, CCC, ICC(A,1), ICC(A,k), alpha)  %8.2f ms   (budget 50 ms)\n", ma);
     printf("  peer: the 45 pairwise Pearson r alone          %8.2f ms   agreement / peer = %.2f\n", mp, ma / mp);
     printf("  peer: qsort of the %d values               %8.2f ms   agreement / peer = %.2f\n", K_SPEED * N_SPEED, ms, ma / ms);
-    printf("  pipeline: lags vs face + EWE + agreement x2    %8.2f ms\n", median(t_pipe, REPS));
-    printf("  pipeline with DBA fusion                       %8.2f ms\n", median(t_dba, REPS));
+    printf("  pipeline: lags vs face + EWE + agreement x2    %8.2f ms\n", ef_stats_median(t_pipe, REPS));
+    printf("  pipeline with DBA fusion                       %8.2f ms\n", ef_stats_median(t_dba, REPS));
     for (int j = 0; j < K_SPEED; j++) ef_trace_free(tr[j]);
     free(buf);
     free(tmp);

@@ -20,6 +20,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/pts.h"
+#include "core/stats.h"
 #include "core/tem.h"
 #include "eval/judge.h"
 #include "eval/judge_internal.h"
@@ -35,17 +36,10 @@ typedef struct {
     int same_top, n_judged;
 } Group;
 
-static double median(double *v, int n)
-{
-    if (n == 0) return NAN;
-    qsort(v, (size_t)n, sizeof *v, ef_bench_cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 static double pct(double *v, int n, double q)
 {
     if (n == 0) return NAN;
-    qsort(v, (size_t)n, sizeof *v, ef_bench_cmp_double);
+    qsort(v, (size_t)n, sizeof *v, ef_stats_cmp_double);
     int k = (int)floor(q * (n - 1) + 0.5);
     return v[k];
 }
@@ -187,10 +181,11 @@ int main(int argc, char **argv)
         const int n = g->n;
         double adx[MAXN], ady[MAXN], ads[MAXN];
         for (int k = 0; k < n; k++) adx[k] = fabs(g->dx[k]), ady[k] = fabs(g->dy[k]), ads[k] = fabs(log(g->ds[k]));
-        printf("%-19s %5d | %6.3f %+6.3f %+6.3f | %+.3f/%.3f %+.3f/%.3f %.3f/%.3f %6.3f | %.3f/%.2f %5.1f%%\n", g->name, n, median(g->ks, n),
-               median(g->kx, n), median(g->ky, n), median(g->dx, n), pct(adx, n, 0.9), median(g->dy, n), pct(ady, n, 0.9),
-               median(g->ds, n), exp(pct(ads, n, 0.9)), median(g->iou, n), median(g->dp, g->n_judged), pct(g->dp, g->n_judged, 0.9),
-               g->n_judged ? 100.0 * g->same_top / g->n_judged : NAN);
+        printf("%-19s %5d | %6.3f %+6.3f %+6.3f | %+.3f/%.3f %+.3f/%.3f %.3f/%.3f %6.3f | %.3f/%.2f %5.1f%%\n", g->name, n,
+               ef_stats_median(g->ks, n), ef_stats_median(g->kx, n), ef_stats_median(g->ky, n), ef_stats_median(g->dx, n),
+               pct(adx, n, 0.9), ef_stats_median(g->dy, n), pct(ady, n, 0.9), ef_stats_median(g->ds, n),
+               exp(pct(ads, n, 0.9)), ef_stats_median(g->iou, n), ef_stats_median(g->dp, g->n_judged),
+               pct(g->dp, g->n_judged, 0.9), g->n_judged ? 100.0 * g->same_top / g->n_judged : NAN);
     }
     free(ca);
     free(cb);

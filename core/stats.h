@@ -27,6 +27,9 @@ typedef struct {
     int i;
 } EfStatsRanked;
 int ef_stats_cmp_ranked(const void *a, const void *b);
+/* The median of v[0..n-1], which it sorts in place (ascending): the middle value, the mean of
+ * the two middle ones for an even n; NAN for n < 1. */
+double ef_stats_median(double *v, int n);
 
 #ifdef __cplusplus
 }

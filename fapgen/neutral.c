@@ -34,8 +34,7 @@ void ef_fapgen_median_shape(const EfShape *s, int k, EfShape *out)
     for (int i = 0; i < EF_SHAPE_N; i++)
         for (int c = 0; c < 2; c++) {
             for (int j = 0; j < k; j++) v[j] = c ? s[j].y[i] : s[j].x[i];
-            qsort(v, (size_t)k, sizeof *v, ef_stats_cmp_double);
-            const double m = k % 2 ? v[k / 2] : 0.5 * (v[k / 2 - 1] + v[k / 2]);
+            const double m = ef_stats_median(v, k);
             if (c) out->y[i] = m;
             else out->x[i] = m;
         }

@@ -289,10 +289,7 @@ int ef_raters_corpus(const EfCorpus *c, const char *split, const EfRatersOptions
         stats_mean(&sb[ax], nb[ax], kmax, &out->before[ax]);
         stats_mean(&sa[ax], na[ax], kmax, &out->after[ax]);
     }
-    if (n_lags) {
-        qsort(lags, (size_t)n_lags, sizeof *lags, ef_stats_cmp_double);
-        out->lag_median_s = n_lags % 2 ? lags[n_lags / 2] : 0.5 * (lags[n_lags / 2 - 1] + lags[n_lags / 2]);
-    }
+    if (n_lags) out->lag_median_s = ef_stats_median(lags, n_lags);
 done:
     free(lags);
     return rc;
