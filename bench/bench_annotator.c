@@ -21,6 +21,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/pts.h"
+#include "core/stats.h"
 #include "annotator/model/lmedit.h"
 #include "tracker/tracker.h"
 #include <math.h>
@@ -49,7 +50,7 @@ static void report(const char *what, double *t, int n)
 {
     double sum = 0;
     for (int i = 0; i < n; i++) sum += t[i];
-    qsort(t, (size_t)n, sizeof *t, ef_bench_cmp_double);
+    qsort(t, (size_t)n, sizeof *t, ef_stats_cmp_double);
     printf("  %-44s n %4d  mean %6.2f ms  median %6.2f  p95 %6.2f  max %6.2f  (%.2f x the 16 ms budget at p95)\n", what, n,
            sum / n, t[n / 2], t[(int)(n * 0.95)], t[n - 1], t[(int)(n * 0.95)] / 16.0);
 }

@@ -17,6 +17,7 @@
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/image.h"
+#include "core/stats.h"
 
 static double cpu_ms(void) { return ef_bench_ms(CLOCK_PROCESS_CPUTIME_ID); }
 
@@ -77,8 +78,8 @@ int main(int argc, char **argv)
         to[r] = (cpu_ms() - t0) / n;
     }
     if (!rc && tf && to) {
-        qsort(tf, (size_t)rounds, sizeof *tf, ef_bench_cmp_double);
-        qsort(to, (size_t)rounds, sizeof *to, ef_bench_cmp_double);
+        qsort(tf, (size_t)rounds, sizeof *tf, ef_stats_cmp_double);
+        qsort(to, (size_t)rounds, sizeof *to, ef_stats_cmp_double);
         printf("bench_image: %d PNG frames %dx%d (OpenImageIO's encoder), read as gray; median of %d rounds, CPU time\n",
                n, w, h, rounds);
         printf("  libdeflate fast path (ef_image_read_into, reused image)  %.3f ms per frame\n", tf[rounds / 2]);

@@ -20,6 +20,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/rng.h"
+#include "core/stats.h"
 #include "eval/judge.h"
 #include "eval/judge_internal.h"
 
@@ -151,7 +152,7 @@ static double median_judge(EfJudge *j, const uint8_t *rgb, int reps)
         ef_judge_run(j, rgb, l, NULL);
         t[r] = thread_ms() - t0;
     }
-    qsort(t, (size_t)reps, sizeof *t, ef_bench_cmp_double);
+    qsort(t, (size_t)reps, sizeof *t, ef_stats_cmp_double);
     const double m = t[reps / 2];
     free(t);
     return m;

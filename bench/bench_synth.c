@@ -25,6 +25,7 @@
 #include "core/error.h"
 #include "core/linalg.h"
 #include "core/rng.h"
+#include "core/stats.h"
 #include "synth/segment.h"
 #include "synth/mlpg.h"
 #include "synth/synth.h"
@@ -74,7 +75,7 @@ static double online_us(EfSynthOnline *on, const double *ea, int T, double *time
             if (ef_synth_online_push(on, ea + 2 * t, v, &f) < 0) return -1;
         times[i] = (now_ms() - t0) / T;
     }
-    qsort(times, reps, sizeof *times, ef_bench_cmp_double);
+    qsort(times, reps, sizeof *times, ef_stats_cmp_double);
     return times[reps / 2] * 1e3;
 }
 
@@ -136,7 +137,7 @@ static int mlpg_peer(int T, int D, int reps, double *times)
                 }
             times[i] = now_ms() - t0;
         }
-        qsort(times, reps, sizeof *times, ef_bench_cmp_double);
+        qsort(times, reps, sizeof *times, ef_stats_cmp_double);
         med[which] = times[reps / 2];
     }
     double dmax = 0;
@@ -207,7 +208,7 @@ int main(int argc, char **argv)
             }
             times[i] = now_ms() - t0;
         }
-        qsort(times, reps, sizeof *times, ef_bench_cmp_double);
+        qsort(times, reps, sizeof *times, ef_stats_cmp_double);
         double med = times[reps / 2];
         if (r == 0 || base == 0) base = med;
         printf("  %-42s %8.3f ms   x%.1f of e-only%s\n", runs[r].name, med, med / base,
@@ -228,7 +229,7 @@ int main(int argc, char **argv)
                 times[i] = now_ms() - t0;
             }
             ef_ssdbn_nbest_prune = 1;
-            qsort(times, reps, sizeof *times, ef_bench_cmp_double);
+            qsort(times, reps, sizeof *times, ef_stats_cmp_double);
             full = times[reps / 2];
             printf("  %-42s %8.3f ms   pruned: x%.2f of it, %.1f %% of its tokens\n", "  the same, full merge (the peer)", full,
                    full > 0 ? med / full : 0, tok[0] > 0 ? 100.0 * tok[1] / tok[0] : 0);
@@ -270,7 +271,7 @@ int main(int argc, char **argv)
                 }
                 times[i] = now_ms() - t0;
             }
-            qsort(times, reps, sizeof *times, ef_bench_cmp_double);
+            qsort(times, reps, sizeof *times, ef_stats_cmp_double);
             med[r] = times[reps / 2];
             if (r == 1) {
                 printf("  6 models: %-38s %8.3f ms   x%.2f of the whole-curve pick (%d segments)%s\n", names[r], med[r],

@@ -14,6 +14,7 @@
 #include "core/image.h"
 #include "adapters/cv.h"
 #include "core/pts.h"
+#include "core/stats.h"
 #include "synth/render.h"
 
 static double now_ms(void) { return ef_bench_ms(CLOCK_PROCESS_CPUTIME_ID); }
@@ -41,7 +42,7 @@ int main(int argc, char **argv)
                 if (ef_synth_renderer_fap(rr, NULL, f12, o, NULL) != 0) return 1;
                 times[i] = now_ms() - t0;
             }
-            qsort(times, reps, sizeof *times, ef_bench_cmp_double);
+            qsort(times, reps, sizeof *times, ef_stats_cmp_double);
             printf("bench_synth_render: render one %dx%d frame (warp maps + remap): %.2f ms\n", img->width, img->height, times[reps / 2]);
             ef_synth_renderer_free(rr);
             ef_image_free(o);
@@ -74,7 +75,7 @@ int main(int argc, char **argv)
                     if (ef_synth_renderer_fap(rr, NULL, f[i & 1], o, NULL) != 0) return 1;
                     times[i] = now_ms() - t0;
                 }
-                qsort(times, reps, sizeof *times, ef_bench_cmp_double);
+                qsort(times, reps, sizeof *times, ef_stats_cmp_double);
                 med[mode] = times[reps / 2];
                 ef_synth_renderer_free(rr);
                 ef_image_free(o);

@@ -14,7 +14,8 @@ static inline double ef_bench_ms(clockid_t clock)
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
-/* qsort comparison of doubles, ascending. */
+/* qsort comparison of doubles, ascending, as core/stats.h's ef_stats_cmp_double (which the
+ * benches use); still here for bench_tracker*.c, until they switch to it. */
 static inline int ef_bench_cmp_double(const void *a, const void *b)
 {
     const double x = *(const double *)a, y = *(const double *)b;
