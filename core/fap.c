@@ -237,11 +237,13 @@ int ef_fap_quantize(double v)
     return (int)lround(ef_fap_clamp(v));
 }
 
-void ef_fap_get12(const EfFapSeq *f, int t, double out[12])
+void ef_fap_get12(const EfFapSeq *f, int t, double out[12]) { ef_fap_get12_or(f, t, 0.0, out); }
+
+void ef_fap_get12_or(const EfFapSeq *f, int t, double missing, double out[12])
 {
     for (int k = 0; k < EF_OBS_NFAP; k++) {
         const size_t i = (size_t)t * EF_FAP_COUNT + (size_t)ef_obs_fap_ids[k] - 1;
-        out[k] = f->mask[i] ? f->value[i] : 0.0;
+        out[k] = f->mask[i] ? f->value[i] : missing;
     }
 }
 

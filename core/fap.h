@@ -57,6 +57,8 @@ double ef_fap_clamp(double v);
 /* The 12 FAPs of Table I (core/obs.h order, ef_obs_fap_ids) of frame t: out[k] = the value, 0
  * where the mask is off. t must be in [0, n_frames). */
 void ef_fap_get12(const EfFapSeq *f, int t, double out[12]);
+/* The same with `missing` where the mask is off (NAN: a FAP the file does not have). */
+void ef_fap_get12_or(const EfFapSeq *f, int t, double missing, double out[12]);
 /* Sets the 12 FAPs of frame t (mask on, values through ef_fap_quantize). */
 void ef_fap_set12(EfFapSeq *f, int t, const double v[12]);
 

@@ -44,13 +44,11 @@ int ef_raters_seq_face(const EfCorpus *c, const char *id, int n_frames, double *
         rc = EF_ERR_NOMEM;
         goto done;
     }
-    for (int t = 0; t < n_frames; t++) {
+    for (int t = 0; t < n_frames; t++) { /* NAN: a FAP the file does not have, a frame past its end */
         double *v = rows + (size_t)t * EF_OBS_NFAP;
-        for (int q = 0; q < EF_OBS_NFAP; q++) {
-            const int id68 = ef_obs_fap_ids[q] - 1;
-            v[q] = t < fs->n_frames && fs->mask[(size_t)t * EF_FAP_COUNT + id68] ? fs->value[(size_t)t * EF_FAP_COUNT + id68]
-                                                                                : NAN;
-        }
+        if (t < fs->n_frames) ef_fap_get12_or(fs, t, NAN, v);
+        else
+            for (int q = 0; q < EF_OBS_NFAP; q++) v[q] = NAN;
     }
     ef_raters_face_intensity(rows, n_frames, f);
     *face = f;

@@ -483,7 +483,29 @@ EF_TEST(test_name_table)
     assert_int_equal(v, -1);
 }
 
+/* The 12 FAPs of a frame (ef_obs_fap_ids' order): the value where the mask is on, else 0
+ * (ef_fap_get12) or the caller's missing value (ef_fap_get12_or), read back against the
+ * mask and values set by hand. */
+EF_TEST(test_fap_get12)
+{
+    EfFapSeq *f = ef_fap_new(2, 25, "x");
+    assert_non_null(f);
+    const int t = 1, on = 5; /* FAP ef_obs_fap_ids[5] of frame 1 set, the others off */
+    const size_t i = (size_t)t * EF_FAP_COUNT + (size_t)ef_obs_fap_ids[on] - 1;
+    f->mask[i] = 1;
+    f->value[i] = -37;
+    double v0[12], vn[12];
+    ef_fap_get12(f, t, v0);
+    ef_fap_get12_or(f, t, NAN, vn);
+    for (int k = 0; k < 12; k++) {
+        assert_true(k == on ? v0[k] == -37 && vn[k] == -37 : v0[k] == 0 && isnan(vn[k]));
+    }
+    ef_fap_get12_or(f, 0, -1, vn);
+    for (int k = 0; k < 12; k++) assert_true(vn[k] == -1);
+    ef_fap_free(f);
+}
+
 EF_TEST_MAIN(test_obs_parse_valid_and_round_trip, test_obs_rejects_malformed,
-             test_obs_read_in_blocks, test_fap_parse_write_round_trip, test_fap_rejects_malformed,
+             test_obs_read_in_blocks, test_fap_parse_write_round_trip, test_fap_rejects_malformed, test_fap_get12,
              test_trace_round_trip_and_resample, test_trace_rejects_malformed,
              test_carma_parse_import_export, test_carma_reads_real_ratings, test_name_table)
