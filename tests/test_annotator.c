@@ -217,8 +217,7 @@ EF_TEST(test_agree_carma_cli)
 {
     EF_TEST_REQUIRE_DATA(data);
     char a[1024], b[1024], err[2048];
-    snprintf(a, sizeof a, "%s/traces/carma/2F10_08_AP.csv", data);
-    snprintf(b, sizeof b, "%s/traces/carma/2F10_08_JG.csv", data);
+    ef_test_carma_pair(data, a, b, sizeof a);
     const char *outp = "/tmp/emofap-test-agree-carma.txt";
     assert_int_equal(ef_test_emofap(err, sizeof err, "agree %s %s --lag none > %s", a, b, outp), 0);
     size_t len = 0;

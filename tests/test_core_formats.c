@@ -439,8 +439,7 @@ EF_TEST(test_carma_reads_real_ratings)
 {
     EF_TEST_REQUIRE_DATA(data);
     char pe[600], pa[600];
-    snprintf(pe, sizeof pe, "%s/traces/carma/2F10_08_AP.csv", data);
-    snprintf(pa, sizeof pa, "%s/traces/carma/2F10_08_JG.csv", data);
+    ef_test_carma_pair(data, pe, pa, sizeof pe);
     size_t len;
     char *text = ef_read_file(pe, 1 << 20, &len);
     assert_non_null(text);

@@ -515,8 +515,7 @@ EF_TEST(test_carma_real)
 {
     EF_TEST_REQUIRE_DATA(data);
     char a[1024], b[1024];
-    snprintf(a, sizeof a, "%s/traces/carma/2F10_08_AP.csv", data);
-    snprintf(b, sizeof b, "%s/traces/carma/2F10_08_JG.csv", data);
+    ef_test_carma_pair(data, a, b, sizeof a);
     const char *paths[2] = {a, b};
     EfRatersOptions o;
     ef_raters_options_default(&o);

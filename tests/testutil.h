@@ -109,6 +109,14 @@ static inline const char *ef_test_shared_data(void)
     (void)state;                                   \
     if (!var) skip()
 
+/* The shared data's two CARMA rating files of one clip (traces/carma/2F10_08_AP.csv and
+ * _JG.csv: raters AP and JG), their paths into ap and jg (n bytes each). */
+static inline void ef_test_carma_pair(const char *data, char *ap, char *jg, size_t n)
+{
+    snprintf(ap, n, "%s/traces/carma/2F10_08_AP.csv", data);
+    snprintf(jg, n, "%s/traces/carma/2F10_08_JG.csv", data);
+}
+
 /* A fresh empty temporary directory (static buffer overwritten by the next call). */
 static inline const char *ef_test_tmpdir(const char *tag)
 {
