@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstring>
 #include <exception>
+#include <memory>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -34,6 +35,21 @@ extern "C" {
     catch (const std::exception &ex) { ef_error_set(code_, "%s: OpenCV: %s", path_, ex.what()); return nullptr; } \
     catch (...) { ef_error_set(code_, "%s: OpenCV: unknown exception", path_); return nullptr; }
 
+// A file an open function needs is there: else the error "PATH: no such WHAT" (EF_ERR_NOTFOUND,
+// clearer than OpenCV's own failure on a missing file) and false.
+static bool need_file(const char *path, const char *what)
+{
+    struct stat st;
+    if (stat(path, &st) == 0) return true;
+    ef_error_set(EF_ERR_NOTFOUND, "%s: no such %s", path, what);
+    return false;
+}
+
+// The open functions build their object in a unique_ptr and release it on success: every
+// early return, and an OpenCV exception caught by EF_CV_CATCH_NULL, frees it. The close and
+// free functions are a plain delete: a destructor cannot throw through it (C++11 destructors
+// are noexcept; one that threw would end the program before any catch).
+
 // ---- video decoding ----
 struct EfCvVideo {
     cv::VideoCapture cap;
@@ -46,14 +62,9 @@ struct EfCvVideo {
 extern "C" EfCvVideo *ef_cv_video_open(const char *path)
 {
     EF_CV_TRY
-        struct stat st;
-        if (stat(path, &st) != 0) {
-            ef_error_set(EF_ERR_NOTFOUND, "%s: no such video file", path);
-            return nullptr;
-        }
-        EfCvVideo *v = new EfCvVideo();
+        if (!need_file(path, "video file")) return nullptr;
+        auto v = std::make_unique<EfCvVideo>();
         if (!v->cap.open(path, cv::CAP_FFMPEG) || !v->cap.isOpened()) {
-            delete v;
             ef_error_set(EF_ERR_FORMAT, "%s: not a video OpenCV can decode", path);
             return nullptr;
         }
@@ -62,26 +73,16 @@ extern "C" EfCvVideo *ef_cv_video_open(const char *path)
         v->fps = v->cap.get(cv::CAP_PROP_FPS);
         v->count = (int)v->cap.get(cv::CAP_PROP_FRAME_COUNT);
         if (v->width <= 0 || v->height <= 0 || v->width > 16384 || v->height > 16384) {
-            delete v;
             ef_error_set(EF_ERR_FORMAT, "%s: unsupported video frame size", path);
             return nullptr;
         }
-        if (ef_check_pixels(path, v->width, v->height, 3) != 0) { // core/caps.h, before any frame is decoded
-            delete v;
-            return nullptr;
-        }
+        if (ef_check_pixels(path, v->width, v->height, 3) != 0) return nullptr; // core/caps.h, before any frame is decoded
         if (!(v->fps > 0 && v->fps < 1000)) v->fps = 25.0;
-        return v;
+        return v.release();
     EF_CV_CATCH_NULL(EF_ERR_FORMAT, path)
 }
 
-extern "C" void ef_cv_video_close(EfCvVideo *v)
-{
-    try {
-        delete v;
-    } catch (...) {
-    }
-}
+extern "C" void ef_cv_video_close(EfCvVideo *v) { delete v; }
 
 extern "C" int ef_cv_video_width(const EfCvVideo *v) { return v->width; }
 extern "C" int ef_cv_video_height(const EfCvVideo *v) { return v->height; }
@@ -110,28 +111,17 @@ struct EfCvCascade {
 extern "C" EfCvCascade *ef_cv_cascade_load(const char *path)
 {
     EF_CV_TRY
-        struct stat st;
-        if (stat(path, &st) != 0) {
-            ef_error_set(EF_ERR_NOTFOUND, "%s: no such cascade file (install opencv-data)", path);
-            return nullptr;
-        }
-        EfCvCascade *c = new EfCvCascade();
+        if (!need_file(path, "cascade file (install opencv-data)")) return nullptr;
+        auto c = std::make_unique<EfCvCascade>();
         if (!c->clf.load(path)) {
-            delete c;
             ef_error_set(EF_ERR_FORMAT, "%s: not an OpenCV cascade", path);
             return nullptr;
         }
-        return c;
+        return c.release();
     EF_CV_CATCH_NULL(EF_ERR_FORMAT, path)
 }
 
-extern "C" void ef_cv_cascade_free(EfCvCascade *c)
-{
-    try {
-        delete c;
-    } catch (...) {
-    }
-}
+extern "C" void ef_cv_cascade_free(EfCvCascade *c) { delete c; }
 
 extern "C" int ef_cv_cascade_detect(EfCvCascade *c, const uint8_t *gray, int width, int height, int min_size,
                                     EfRect *rects, int max, int *n)
@@ -272,16 +262,15 @@ extern "C" EfCvVideoWriter *ef_cv_video_writer_open(const char *path, int w, int
         int fourcc = cv::VideoWriter::fourcc('m', 'p', '4', 'v');
         if (p.size() >= 4 && (p.compare(p.size() - 4, 4, ".avi") == 0 || p.compare(p.size() - 4, 4, ".AVI") == 0))
             fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
-        EfCvVideoWriter *v = new EfCvVideoWriter();
+        auto v = std::make_unique<EfCvVideoWriter>();
         v->width = w;
         v->height = h;
         v->path = p;
         if (!v->w.open(p, fourcc, fps, cv::Size(w, h), true) || !v->w.isOpened()) {
-            delete v;
             ef_error_set(EF_ERR_IO, "%s: OpenCV cannot write this video (no encoder for the extension?)", path);
             return nullptr;
         }
-        return v;
+        return v.release();
     EF_CV_CATCH_NULL(EF_ERR_IO, path)
 }
 
