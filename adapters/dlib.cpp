@@ -41,13 +41,8 @@ extern "C" EfDlib *ef_dlib_new(const char *predictor_path)
     return nullptr;
 }
 
-extern "C" void ef_dlib_free(EfDlib *d)
-{
-    try {
-        delete d;
-    } catch (...) {
-    }
-}
+// A plain delete: a destructor cannot throw through it (C++11 destructors are noexcept).
+extern "C" void ef_dlib_free(EfDlib *d) { delete d; }
 
 static void wrap(const uint8_t *gray, int w, int h, dlib::array2d<unsigned char> &img)
 {
@@ -129,13 +124,7 @@ extern "C" EfDlibHog *ef_dlib_hog_new(void)
     return nullptr;
 }
 
-extern "C" void ef_dlib_hog_free(EfDlibHog *d)
-{
-    try {
-        delete d;
-    } catch (...) {
-    }
-}
+extern "C" void ef_dlib_hog_free(EfDlibHog *d) { delete d; }
 
 extern "C" int ef_dlib_hog_detect(EfDlibHog *d, const uint8_t *gray, int width, int height, const double roi[4],
                                   int upsample, double *boxes, double *scores, int max, int *n)
