@@ -153,7 +153,7 @@ def main():
             w = ridge([[f[c] for c in SHIPPED] for _, f in train], [y for y, _ in train])
             pred = [predict(w, [f[c] for c in SHIPPED]) for _, f in rows]
             ys = [y for y, _ in rows]
-            n, blk, rs = len(ys), 12, []
+            n, blk, rs, aucs = len(ys), 12, [], []
             for _ in range(500):
                 idx = []
                 while len(idx) < n:
@@ -161,9 +161,12 @@ def main():
                     idx.extend(range(b0, b0 + blk))
                 idx = idx[:n]
                 rs.append(spearman([pred[i] for i in idx], [ys[i] for i in idx]))
+                aucs.append(worst_auc([pred[i] for i in idx], [ys[i] for i in idx]))
             rs.sort()
-            out.append("%s %.2f-%.2f" % (path, rs[25], rs[474]))
-        print("shipped, leave one clip out, 5-95%% range (moving blocks of 12 frames, 500 draws): %s" % ", ".join(out))
+            aucs.sort()
+            out.append("%s %.2f-%.2f [AUC %.2f-%.2f]" % (path, rs[25], rs[474], aucs[25], aucs[474]))
+        print("shipped, leave one clip out, 5-95%% range of the Spearman [and of the worst-10%% AUC] (moving blocks of 12 "
+              "frames, 500 draws): %s" % ", ".join(out))
 
 
 if __name__ == "__main__":

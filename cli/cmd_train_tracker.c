@@ -241,6 +241,9 @@ int ef_cli_train_tracker(int argc, char **argv)
         EF_OPTION_DOUBLE("--open-mouths", 0, &a.p.open_mouths, "F", 0.0, 1.0,
                          "experimental: synthetic open-mouth copies of this fraction of the stills for the\n"
                          "mouth sub-model (default 0; docs/tracker.md)"),
+        EF_OPTION_DOUBLE("--profile-eps", 0, &a.p.profile_eps, "E", 0.01, 255.0,
+                         "the gradient profiles' contrast floor, gray levels per sample (default 2;\n"
+                         "lower fits dark faces better, at costs: docs/tracker.md \"Dark faces\")"),
         EF_OPTION_CHOICE("--fit-mode", 0, &a.fit_mode, "M", fit_modes,
                          "btsm (default) or clamp: the shape update stored in the model"),
         EF_OPTION_STRING("--cascade", 0, &a.p.cascade, "XML", "face detector (default " EF_TRACKER_DEFAULT_CASCADE ")"),

@@ -11,6 +11,8 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/fsutil.h"
+#include "core/image.h"
+#include "core/tem.h"
 #include "tracker/asm_internal.h"
 #include "tracker/profile_internal.h"
 
@@ -94,11 +96,70 @@ static void test_profile_eps_line(void **state)
     free(txt);
 }
 
+/* A model trained with profile_eps 0.5 (train-tracker --profile-eps) stores it, and its mean
+ * profiles are the images' profiles normalised with it: point 8 (the chin) at the finest level,
+ * averaged here over the six training faces (no mirrors) from the sampled strips. */
+static void test_trainer_profile_eps(void **state)
+{
+    const char *data = ef_test_shared_data();
+    (void)state;
+    if (!data) skip();
+    EfTrackerTrainParams p;
+    ef_tracker_train_params_default(&p);
+    assert_true(p.profile_eps == EF_ASM_PROFILE_EPS);
+    p.max_modes = 6;
+    p.mirror = 0;
+    p.profile_eps = 0.5;
+    EfTrackerTrainer *tr = ef_tracker_trainer_new(&p);
+    assert_non_null(tr);
+    const char *ids[] = {"001_03", "002_03", "003_03", "004_03", "006_03", "007_03"};
+    enum { PT = 8, PLEN_MAX = EF_ASM_MAX_PLEN + 2 };
+    double want[2][PLEN_MAX] = {{0}};
+    int plen = 0;
+    for (int k = 0; k < 6; k++) {
+        char img[1024], tem[1024];
+        snprintf(img, sizeof img, "%s/faces/frl-london/neutral/%s.jpg", data, ids[k]);
+        snprintf(tem, sizeof tem, "%s/faces/frl-london/neutral/%s.tem", data, ids[k]);
+        EfShape truth;
+        assert_int_equal(ef_tem_read_ibug68(tem, &truth), 0);
+        EfImage *g = ef_image_read(img, 1);
+        assert_non_null(g);
+        assert_int_equal(ef_tracker_trainer_add(tr, g, &truth), 0);
+        double xy[EF_ASM_D], nx[EF_SHAPE_N], ny[EF_SHAPE_N], gs[PLEN_MAX];
+        ef_asm_shape_to_xy(&truth, xy);
+        ef_profile_normals(xy, nx, ny);
+        EfPyr pyr;
+        ef_pyr_init(&pyr, ef_image_u8(g), g->width, g->height);
+        const int half = 6; /* the trainer's profile half length (docs/tracker.md, "Model") */
+        plen = 2 * half + 1;
+        double sc = ef_profile_scale(xy);
+        assert_int_equal(ef_profile_strip(&pyr, xy[2 * PT], xy[2 * PT + 1], nx[PT], ny[PT], sc, 0, half, 0, gs), 0);
+        ef_pyr_free(&pyr);
+        double sa = 0;
+        for (int j = 0; j < plen; j++) sa += fabs(gs[j]);
+        for (int e = 0; e < 2; e++)
+            for (int j = 0; j < plen; j++) want[e][j] += gs[j] / (sa / plen + (e ? 2.0 : 0.5)) / 6;
+        ef_image_free(g);
+    }
+    EfTracker *t = ef_tracker_trainer_finish(tr);
+    assert_non_null(t);
+    assert_true(t->profile_eps == 0.5);
+    assert_int_equal(ef_asm_plen(t), plen);
+    double d[2] = {0, 0};
+    for (int e = 0; e < 2; e++)
+        for (int j = 0; j < plen; j++) d[e] = fmax(d[e], fabs(t->pmean[(size_t)PT * plen + j] - want[e][j]));
+    printf("chin profile mean vs the one computed here: eps 0.5 %.2e, eps 2 %.2e\n", d[0], d[1]);
+    assert_true(d[0] < 1e-9);
+    assert_true(d[1] > 1e-2);
+    ef_tracker_free(t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_normalise),
         cmocka_unit_test(test_profile_eps_line),
+        cmocka_unit_test(test_trainer_profile_eps),
     };
     return EF_TEST_RUN(tests, NULL, NULL);
 }

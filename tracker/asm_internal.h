@@ -11,9 +11,9 @@
 /* Profiles are sampled with step 2^level * rms_radius(shape) / EF_ASM_REF_RMS image pixels. */
 #define EF_ASM_REF_RMS 56.0
 /* A gradient profile is divided by (its mean |g| + eps) (ef_profile_normalise), eps in gray
- * levels per sample: the trainer's EF_ASM_PROFILE_EPS, written to the model file's profile_eps
- * line; files without the line were trained with EF_ASM_PROFILE_EPS_V1 (docs/tracker.md,
- * "Model file"). */
+ * levels per sample: the trainer's (EfTrackerTrainParams.profile_eps, default
+ * EF_ASM_PROFILE_EPS), written to the model file's profile_eps line; files without the line were
+ * trained with EF_ASM_PROFILE_EPS_V1 (docs/tracker.md, "Model file" and "Dark faces"). */
 #define EF_ASM_PROFILE_EPS 2.0
 #define EF_ASM_PROFILE_EPS_V1 2.0
 /* calibration features: 1, d2, cost, validator, 5 region costs, mouth and eye sub-model d2, the

@@ -74,6 +74,9 @@ typedef struct {
     const char *cascade;   /* face detector for the box -> shape regression (default EF_TRACKER_DEFAULT_CASCADE) */
     double open_mouths;    /* fraction of the still crops that get a synthetic open-mouth copy for
                             * the mouth sub-model, 0..1 (default 0: an experiment, docs/tracker.md) */
+    double profile_eps;    /* the gradient profiles' contrast floor, gray levels per sample, in
+                            * (0, 255] (default 2; lower: better on dark faces, docs/tracker.md
+                            * "Dark faces"); stored in the model (profile_eps) */
 } EfTrackerTrainParams;
 
 /* Default parameters. */

@@ -63,6 +63,7 @@ void ef_tracker_train_params_default(EfTrackerTrainParams *p)
     p->max_modes = 24;
     p->cascade = EF_TRACKER_DEFAULT_CASCADE;
     p->open_mouths = 0;
+    p->profile_eps = EF_ASM_PROFILE_EPS;
 }
 
 EfTrackerTrainer *ef_tracker_trainer_new(const EfTrackerTrainParams *params)
@@ -73,6 +74,7 @@ EfTrackerTrainer *ef_tracker_trainer_new(const EfTrackerTrainParams *params)
     else ef_tracker_train_params_default(&tr->p);
     if (tr->p.max_modes < 1 || tr->p.max_modes > 60) tr->p.max_modes = 24;
     if (!(tr->p.var_frac > 0 && tr->p.var_frac <= 1)) tr->p.var_frac = 0.98;
+    if (!(tr->p.profile_eps > 0 && tr->p.profile_eps <= 255)) tr->p.profile_eps = EF_ASM_PROFILE_EPS;
     int plen = 2 * TR_HALF + 1;
     tr->sum = ef_calloc((size_t)TR_LEVELS * EF_SHAPE_N * plen, sizeof(double));
     tr->sum2 = ef_calloc((size_t)TR_LEVELS * EF_SHAPE_N * plen * plen, sizeof(double));
@@ -142,7 +144,7 @@ static int add_profiles(EfTrackerTrainer *tr, const uint8_t *px, int w, int h, c
         for (int i = 0; i < EF_SHAPE_N; i++) {
             if ((rc = ef_profile_strip(&pyr, xy[2 * i], xy[2 * i + 1], nx[i], ny[i], scale, l, TR_HALF, 0, g)) < 0)
                 goto done;
-            ef_profile_normalise(g, plen, EF_ASM_PROFILE_EPS, v);
+            ef_profile_normalise(g, plen, tr->p.profile_eps, v);
             double *s = tr->sum + ((size_t)l * EF_SHAPE_N + i) * plen;
             double *s2 = tr->sum2 + ((size_t)l * EF_SHAPE_N + i) * plen * plen;
             for (int a = 0; a < plen; a++) {
@@ -635,7 +637,7 @@ EfTracker *ef_tracker_trainer_finish(EfTrackerTrainer *tr)
     t->half = TR_HALF;
     t->search = TR_SEARCH;
     t->ref_size = TR_REF_SIZE;
-    t->profile_eps = EF_ASM_PROFILE_EPS; /* the profiles above were added with it */
+    t->profile_eps = tr->p.profile_eps; /* the profiles above were added with it */
     t->mode = EF_FIT_BTSM;
     if ((rc = ef_gpa(tr->shapes, m, EF_SHAPE_N, TR_REF_SIZE, aligned, t->mean)) < 0) goto done;
     if ((rc = ef_pca(aligned, m, EF_ASM_D, t->mean, tr->p.var_frac, tmax, phi, lam, &t->t, &t->resid_var)) < 0)
