@@ -75,14 +75,25 @@ void london(EfTracker *t, const char *data, void *dl)
         ef_cv_cascade_detect(cc, ef_image_u8(g), g->width, g->height, 0, r, 4, &nr);
         double t1 = now_ms();
         push(&t_det, t1 - t0);
-        if (nr > 0) {
-            double box[4] = {r[0].x, r[0].y, r[0].w, r[0].h};
-            ef_tracker_shape_from_box(t, box, &s);
-            push(&nme_box, ef_shape_nme(&s, &truth));
+        /* BENCH_DETECT=1: the tracker's own detection (ef_tracker_detect: dlib HOG or the cascade,
+         * candidates checked by the fit and the validator) instead of the cascade's first box */
+        int det = getenv("BENCH_DETECT") != NULL;
+        if (det || nr > 0) {
             EfFitInfo fi;
+            if (!det) {
+                double box[4] = {r[0].x, r[0].y, r[0].w, r[0].h};
+                ef_tracker_shape_from_box(t, box, &s);
+                push(&nme_box, ef_shape_nme(&s, &truth));
+            }
             t0 = now_ms();
-            ef_tracker_fit(t, g, &s, -1, &fi);
+            int rc = det ? ef_tracker_detect(t, g, &s, NULL, &fi) : ef_tracker_fit(t, g, &s, -1, &fi);
             push(&t_fit, now_ms() - t0);
+            if (rc < 0) {
+                ef_error_clear();
+                missed++;
+                ef_image_free(g);
+                continue;
+            }
             push(&nme, ef_shape_nme(&s, &truth));
             add_regions(reg_ours, &s, &truth);
             add_offsets(off_ours, &s, &truth);
