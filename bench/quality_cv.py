@@ -12,6 +12,9 @@ diagonal entry but the bias) with each feature set. Per set:
     what train_default.sh ships);
   - blocked K-fold cross-validation within the first file (K contiguous blocks of frames, each
     predicted by the fit on the others).
+Last, for the shipped set, how far each clip's leave-one-clip-out figures could move with other
+frames of the same kind: the 5-95 % range of its Spearman and of its worst-10 % AUC over a
+moving-block bootstrap of its frames (blocks of 12, 500 draws).
 
 usage: bench/quality_cv.py FEAT.txt [FEAT.txt ...]
 """
