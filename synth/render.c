@@ -196,6 +196,10 @@ struct EfSynthRenderer {
     int keep_mouth_interior; /* the neutral mouth is open: warp its own interior */
     int bx0, by0, bx1, by1;  /* pixel box around the ring: nothing outside it ever moves */
     float *map_x, *map_y;    /* identity outside the box, kept between renders */
+    /* the jaw's edge beyond the drawn outline (jaw_edge), per pixel of the ring's box: the
+     * weight of the face's edge there (0: none), where it samples, and scratch */
+    float *edge_w, *edge_x, *edge_y, *edge_d, *edge_a, *edge_qx, *edge_qy;
+    int ex0, ey0, ex1, ey1; /* the pixels of the last render's edge (ex0 > ex1: none) */
     EfShape drawn;           /* the target after fold clamping */
     EfSynthRenderStats stats;
     EfSynthAppearance appearance;
@@ -211,6 +215,8 @@ void ef_synth_renderer_free(EfSynthRenderer *r)
     ef_rappearance_free(r->app);
     free(r->map_x);
     free(r->map_y);
+    free(r->edge_w), free(r->edge_x), free(r->edge_y), free(r->edge_d), free(r->edge_a);
+    free(r->edge_qx), free(r->edge_qy);
     free(r);
 }
 
@@ -304,6 +310,15 @@ EfSynthRenderer *ef_synth_renderer_new(const EfImage *img, const EfShape *neutra
         r->bx0 = (int)fmax(0, floor(bx0)), r->by0 = (int)fmax(0, floor(by0));
         r->bx1 = (int)fmin(W, ceil(bx1)), r->by1 = (int)fmin(H, ceil(by1));
     }
+    {
+        const size_t nb = (size_t)(r->bx1 - r->bx0 + 1) * (size_t)(r->by1 - r->by0 + 1);
+        r->edge_w = ef_malloc_array(nb, sizeof(float)), r->edge_x = ef_malloc_array(nb, sizeof(float));
+        r->edge_y = ef_malloc_array(nb, sizeof(float)), r->edge_d = ef_malloc_array(nb, sizeof(float));
+        r->edge_a = ef_malloc_array(nb, sizeof(float)), r->edge_qx = ef_malloc_array(nb, sizeof(float));
+        r->edge_qy = ef_malloc_array(nb, sizeof(float));
+        if (!r->edge_w || !r->edge_x || !r->edge_y || !r->edge_d || !r->edge_a || !r->edge_qx || !r->edge_qy) goto fail;
+        r->ex0 = 1, r->ex1 = 0;
+    }
     for (int y = 0; y < img->height; y++)
         for (int x = 0; x < img->width; x++) {
             r->map_x[(size_t)y * img->width + x] = (float)x;
@@ -385,60 +400,159 @@ static void background_outline(const double *src, const double *dst, double *bg)
     }
 }
 
-/* The jaw's edge: a band of EF_SYNTH_JAW_EDGE eye distances beyond the drawn jaw line (below the
- * top of the outline) carries the face's edge with it, fading into the still background: the
- * soft edge of the chin and the shadow it casts on the neck lie just beyond the landmarks'
- * outline, and a face drawn over the background without it ends in a hard, aliased cut. At
- * distance e from the drawn outline (its nearest point q, moved by d(q) from the neutral) the
- * pixel samples p - d(q) blended into what the background's triangles gave by (1 - e / band)^2.
- * Nothing when the outline did not move. */
+/* The jaw line as a smooth curve: uniform Catmull-Rom through the outline points 0..16 of xy
+ * (the end points doubled), JAW_SUB samples a span, JAW_N points in all. A real jaw is round
+ * between its landmarks; the polyline through them is what the triangles give. */
+#define JAW_SUB 6
+#define JAW_N (16 * JAW_SUB + 1)
+static void jaw_curve(const double *xy, double *out)
+{
+    for (int i = 0; i < 16; i++) {
+        const int a = i > 0 ? i - 1 : 0, c = i + 1, d = i < 15 ? i + 2 : 16;
+        for (int k = 0; k < JAW_SUB; k++) {
+            const double t = (double)k / JAW_SUB, t2 = t * t, t3 = t2 * t;
+            for (int ax = 0; ax < 2; ax++) {
+                const double p0 = xy[2 * a + ax], p1 = xy[2 * i + ax], p2 = xy[2 * c + ax], p3 = xy[2 * d + ax];
+                out[2 * (i * JAW_SUB + k) + ax] = 0.5 * (2 * p1 + (p2 - p0) * t + (2 * p0 - 5 * p1 + 4 * p2 - p3) * t2 +
+                                                         (3 * p1 - p0 - 3 * p2 + p3) * t3);
+            }
+        }
+    }
+    out[2 * (JAW_N - 1)] = xy[32], out[2 * (JAW_N - 1) + 1] = xy[33];
+}
+
+/* The jaw's edge, beyond the drawn jaw line (below the top of the outline): where the
+ * triangles put the still background, the face's own edge is drawn over it. The face reaches
+ * the smooth curve through the drawn outline points (jaw_curve; the triangles end on the
+ * polyline, a hard polygon at twice surprise's apex; where the curve runs inside the polyline
+ * the triangles' face stays) and carries its edge beyond it. A pixel at signed distance s from
+ * the drawn curve (+ beyond it; its nearest point q, moved by d(q) from the neutral's curve)
+ * mixes over the background, in proportion to how much of d(q) crosses the curve: the neutral
+ * at p - d(q) (a dropped chin's soft edge and the shadow it casts on the neck come with it),
+ * weight 1 inside the curve and a smoothstep down to 0 at EF_SYNTH_JAW_EDGE eye distances
+ * beyond it; and, for the part of d(q) along the curve (the jaw's sides sliding along
+ * themselves), the skin 1.5 px inside the neutral's edge, 1 inside and (1 - s / 1.5)^2 beyond
+ * (an antialiased edge: the neutral's edge pixels hold what was behind them, the door, a light
+ * fringe over the shirt). Nothing farther than the band from the polyline. The colours are
+ * mixed after the warp (jaw_edge_blend): mixing the sampling positions instead squeezed the
+ * neutral's strip between the old and the new chin into the band, a dark stippled seam. Fills
+ * r->edge_* and the box ex0..ey1; nothing when the outline did not move. */
 static void jaw_edge(EfSynthRenderer *r)
 {
     const double *s = r->src, *d = r->dst;
+    r->ex0 = 1, r->ex1 = 0;
     int moved = 0;
     for (int i = 0; i <= 16 && !moved; i++) moved = d[2 * i] != s[2 * i] || d[2 * i + 1] != s[2 * i + 1];
     if (!moved) return;
     const EfRFrame *f = &r->frame;
     const double band = EF_SYNTH_JAW_EDGE * f->iod;
     const double top = fmax((d[0] - f->ox) * f->vx + (d[1] - f->oy) * f->vy, (d[32] - f->ox) * f->vx + (d[33] - f->oy) * f->vy);
+    double cn[2 * JAW_N], cd[2 * JAW_N];
+    jaw_curve(s, cn), jaw_curve(d, cd);
+    /* which side is out: the orientation of the outline closed across the face */
+    double area = 0;
+    for (int i = 0; i < 16; i++) area += d[2 * i] * d[2 * i + 3] - d[2 * i + 2] * d[2 * i + 1];
+    area += d[32] * d[1] - d[0] * d[33];
+    const double orient = area > 0 ? 1 : -1;
     double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-    for (int i = 0; i <= 16; i++)
-        x0 = fmin(x0, d[2 * i]), x1 = fmax(x1, d[2 * i]), y0 = fmin(y0, d[2 * i + 1]), y1 = fmax(y1, d[2 * i + 1]);
-    const int W = r->img->width;
+    for (int i = 0; i < JAW_N; i++)
+        x0 = fmin(x0, cd[2 * i]), x1 = fmax(x1, cd[2 * i]), y0 = fmin(y0, cd[2 * i + 1]), y1 = fmax(y1, cd[2 * i + 1]);
     const int X0 = (int)fmax(r->bx0, floor(x0 - band)), X1 = (int)fmin(r->bx1, ceil(x1 + band));
     const int Y0 = (int)fmax(r->by0, floor(y0 - band)), Y1 = (int)fmin(r->by1, ceil(y1 + band));
+    if (X0 > X1 || Y0 > Y1) return;
+    const int BW = r->bx1 - r->bx0 + 1;
+#define EDGE_AT(x, y) ((size_t)((y) - r->by0) * BW + (size_t)((x) - r->bx0))
     for (int y = Y0; y <= Y1; y++)
         for (int x = X0; x <= X1; x++) {
-            if ((x - f->ox) * f->vx + (y - f->oy) * f->vy <= top) continue;
-            int in = 0;
-            for (int i = 0, j = 16; i <= 16; j = i++)
-                if ((d[2 * i + 1] > y) != (d[2 * j + 1] > y) &&
-                    x < (d[2 * j] - d[2 * i]) * (y - d[2 * i + 1]) / (d[2 * j + 1] - d[2 * i + 1]) + d[2 * i])
-                    in = !in;
-            if (in) continue;
-            double best = 1e300, qx = 0, qy = 0, across = 0;
+            const size_t k = EDGE_AT(x, y);
+            r->edge_d[k] = INFINITY, r->edge_w[k] = 0, r->edge_a[k] = 0;
+        }
+    /* the nearest point of the drawn curve within the band, span by span */
+    for (int j = 0; j + 1 < JAW_N; j++) {
+        const double ax = cd[2 * j], ay = cd[2 * j + 1], ex = cd[2 * j + 2] - ax, ey = cd[2 * j + 3] - ay;
+        const double l2 = ex * ex + ey * ey;
+        const int sx0 = (int)fmax(X0, floor(fmin(ax, ax + ex) - band)), sx1 = (int)fmin(X1, ceil(fmax(ax, ax + ex) + band));
+        const int sy0 = (int)fmax(Y0, floor(fmin(ay, ay + ey) - band)), sy1 = (int)fmin(Y1, ceil(fmax(ay, ay + ey) + band));
+        for (int y = sy0; y <= sy1; y++)
+            for (int x = sx0; x <= sx1; x++) {
+                const double u = l2 > 0 ? fmin(1.0, fmax(0.0, ((x - ax) * ex + (y - ay) * ey) / l2)) : 0;
+                const double e = hypot(x - ax - u * ex, y - ay - u * ey);
+                const size_t k = EDGE_AT(x, y);
+                if (!(e < r->edge_d[k])) continue;
+                const double qx = (1 - u) * (cd[2 * j] - cn[2 * j]) + u * (cd[2 * j + 2] - cn[2 * j + 2]);
+                const double qy = (1 - u) * (cd[2 * j + 1] - cn[2 * j + 1]) + u * (cd[2 * j + 3] - cn[2 * j + 3]);
+                const double q = hypot(qx, qy), l = sqrt(l2);
+                r->edge_d[k] = (float)e;
+                r->edge_x[k] = (float)qx, r->edge_y[k] = (float)qy;
+                r->edge_qx[k] = (float)(ax + u * ex), r->edge_qy[k] = (float)(ay + u * ey);
+                r->edge_a[k] = (float)(q > 1e-9 && l > 1e-9 ? fabs(qx * ey - qy * ex) / (q * l) : 0);
+                /* the side of the curve: + outside (for the span's own line) */
+                r->edge_w[k] = (float)(orient * (ex * (y - ay) - ey * (x - ax)) < 0 ? 1 : -1);
+            }
+    }
+    int any = 0;
+    for (int y = Y0; y <= Y1; y++)
+        for (int x = X0; x <= X1; x++) {
+            const size_t k = EDGE_AT(x, y);
+            const double e = r->edge_d[k], side = r->edge_w[k], across = r->edge_a[k];
+            r->edge_w[k] = 0, r->edge_a[k] = 0;
+            if (!(e < band) || (x - f->ox) * f->vx + (y - f->oy) * f->vy <= top) continue;
+            if (ef_rmesh_in_poly(d, 17, x, y)) continue; /* the face's own triangles */
+            /* nothing farther than the band from the polyline (the background's own pixels) */
+            double dl = 1e300;
             for (int i = 0; i < 16; i++) {
                 const double ax = d[2 * i], ay = d[2 * i + 1], ex = d[2 * i + 2] - ax, ey = d[2 * i + 3] - ay;
                 const double l2 = ex * ex + ey * ey;
                 const double u = l2 > 0 ? fmin(1.0, fmax(0.0, ((x - ax) * ex + (y - ay) * ey) / l2)) : 0;
-                const double e = hypot(x - ax - u * ex, y - ay - u * ey);
-                if (e < best) {
-                    best = e;
-                    qx = (1 - u) * (d[2 * i] - s[2 * i]) + u * (d[2 * i + 2] - s[2 * i + 2]);
-                    qy = (1 - u) * (d[2 * i + 1] - s[2 * i + 1]) + u * (d[2 * i + 3] - s[2 * i + 3]);
-                    const double q = hypot(qx, qy), l = sqrt(l2);
-                    across = q > 1e-9 && l > 1e-9 ? fabs(qx * ey - qy * ex) / (q * l) : 0;
-                }
+                dl = fmin(dl, hypot(x - ax - u * ex, y - ay - u * ey));
             }
-            /* the band is widest where the outline moved across itself (the chin dropping: its
-             * shadow on the neck comes with it) and 1.5 px (an antialiased edge) where it slid
-             * along itself (the jaw's side: beyond it is the background, not a shadow) */
-            const double b = fmax(1.5, 1.5 + (band - 1.5) * across);
-            if (!(best < b)) continue;
-            const double w = (1 - best / b) * (1 - best / b);
-            const size_t k = (size_t)y * W + x;
-            r->map_x[k] = (float)((1 - w) * r->map_x[k] + w * (x - qx));
-            r->map_y[k] = (float)((1 - w) * r->map_y[k] + w * (y - qy));
+            if (!(dl < band)) continue;
+            /* sg: the signed distance, n: the curve's outward normal at q; w1: the skin along the
+             * curve, w2: the face and its edge moved across it */
+            const double dx = r->edge_x[k], dy = r->edge_y[k], sg = side > 0 ? e : -e;
+            const double nx = e > 1e-9 ? (x - r->edge_qx[k]) / sg : 0, ny = e > 1e-9 ? (y - r->edge_qy[k]) / sg : 0;
+            const double cov = sg <= 0 ? 1 : sg < 1.5 ? (1 - sg / 1.5) * (1 - sg / 1.5) : 0;
+            const double g = sg <= 0 ? 0 : sg / band, shade = 1 - g * g * (3 - 2 * g);
+            const double w1 = (1 - across) * cov, w2 = across * shade;
+            if (!(w1 + w2 > 1e-6)) continue;
+            const double s1x = x - dx - 1.5 * nx, s1y = y - dy - 1.5 * ny, s2x = x - dx, s2y = y - dy;
+            r->edge_w[k] = (float)w1, r->edge_x[k] = (float)s1x, r->edge_y[k] = (float)s1y;
+            r->edge_a[k] = (float)w2, r->edge_qx[k] = (float)s2x, r->edge_qy[k] = (float)s2y;
+            any = 1;
+        }
+#undef EDGE_AT
+    if (any) r->ex0 = X0, r->ey0 = Y0, r->ex1 = X1, r->ey1 = Y1;
+}
+
+/* tex's channel values at (x, y), bilinear, clamped to the image */
+static void sample_bilinear(const EfImage *tex, double x, double y, double *v)
+{
+    const int W = tex->width, H = tex->height, ch = tex->channels;
+    x = fmin(W - 1.0, fmax(0.0, x)), y = fmin(H - 1.0, fmax(0.0, y));
+    const int ix = (int)fmin(W - 2.0, floor(x)), iy = (int)fmin(H - 2.0, floor(y));
+    const double fx = x - ix, fy = y - iy;
+    const uint8_t *p = ef_image_u8(tex) + ((size_t)iy * W + ix) * ch, *q = p + (size_t)W * ch;
+    for (int c = 0; c < ch; c++)
+        v[c] = (1 - fy) * ((1 - fx) * p[c] + fx * p[ch + c]) + fy * ((1 - fx) * q[c] + fx * q[ch + c]);
+}
+
+/* The jaw's edge (jaw_edge) blended over the warped image out: tex sampled where each edge
+ * pixel's face (and its shadow) lies, mixed into out by their weights. */
+static void jaw_edge_blend(const EfSynthRenderer *r, const EfImage *tex, EfImage *out)
+{
+    const int W = tex->width, ch = tex->channels, BW = r->bx1 - r->bx0 + 1;
+    uint8_t *o = ef_image_u8(out);
+    for (int y = r->ey0; y <= r->ey1; y++)
+        for (int x = r->ex0; x <= r->ex1; x++) {
+            const size_t k = (size_t)(y - r->by0) * BW + (size_t)(x - r->bx0);
+            const double w1 = r->edge_w[k], w2 = r->edge_a[k];
+            if (!(w1 > 0) && !(w2 > 0)) continue;
+            double v1[3] = {0, 0, 0}, v2[3] = {0, 0, 0};
+            if (w1 > 0) sample_bilinear(tex, r->edge_x[k], r->edge_y[k], v1);
+            if (w2 > 0) sample_bilinear(tex, r->edge_qx[k], r->edge_qy[k], v2);
+            uint8_t *q = o + ((size_t)y * W + x) * ch;
+            for (int c = 0; c < ch; c++)
+                q[c] = (uint8_t)lrint(fmin(255.0, fmax(0.0, w1 * v1[c] + w2 * v2[c] + (1 - w1 - w2) * q[c])));
         }
 }
 
@@ -509,6 +623,7 @@ int ef_synth_renderer_shape(EfSynthRenderer *r, const EfShape *target, EfImage *
     int rc = ef_cv_remap(ef_image_u8(tex), r->img->width, r->img->height, r->img->channels, r->map_x, r->map_y,
                          ef_image_u8(out));
     if (rc) return rc;
+    jaw_edge_blend(r, tex, out);
     ef_rmesh_paint_eyes(r->src, r->dst, r->img, out);
     if (!r->keep_mouth_interior) st->mouth_pixels = ef_rmesh_paint_mouth(r->src, r->dst, r->img, out);
     return 0;

@@ -553,6 +553,99 @@ static void test_background_stays_still(void **state)
     ef_fapmap_free(map);
 }
 
+/* Luma of RGB img at (x, y), bilinear (clamped to the image). */
+static double luma_at(const EfImage *img, double x, double y)
+{
+    x = fmin(img->width - 1.0, fmax(0.0, x)), y = fmin(img->height - 1.0, fmax(0.0, y));
+    const int ix = (int)fmin(img->width - 2.0, floor(x)), iy = (int)fmin(img->height - 2.0, floor(y));
+    const double fx = x - ix, fy = y - iy;
+    double v = 0;
+    for (int k = 0; k < 4; k++) {
+        const int dx = k & 1, dy = k >> 1;
+        const uint8_t *p = ef_image_u8(img) + 3 * ((size_t)(iy + dy) * img->width + ix + dx);
+        v += (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy) * (0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]);
+    }
+    return v;
+}
+
+/* The chin's edge across the jaw line, down the face, at 40 places along s's outline points
+ * 6..10: the luma profile from 4 px above the outline to band + 4 px below it (0.5 px steps),
+ * its darkest point from 1 px above the outline to the band's end, and how much darker that is
+ * than the profile 1 px to either side (the darker of the two: a thin dark line is darker than
+ * both, a shadow's gradient is not). Returns the median over the places. */
+static double chin_dip(const EfImage *img, const EfShape *s, double vx, double vy, double band)
+{
+    enum { NP = 40 };
+    double dips[NP], prof[64];
+    const int nt = (int)ceil(2 * (band + 8)) + 1;
+    assert_true(nt <= 64);
+    for (int p = 0; p < NP; p++) {
+        const double u = 6 + 4.0 * (p + 0.5) / NP;
+        const int i = (int)u;
+        const double a = u - i, cx = (1 - a) * s->x[i] + a * s->x[i + 1], cy = (1 - a) * s->y[i] + a * s->y[i + 1];
+        for (int t = 0; t < nt; t++) prof[t] = luma_at(img, cx + (t * 0.5 - 4) * vx, cy + (t * 0.5 - 4) * vy);
+        int tm = 6;
+        for (int t = 6; t <= (int)(2 * (band + 4)); t++)
+            if (prof[t] < prof[tm]) tm = t;
+        dips[p] = fmax(0.0, fmin(prof[tm - 2], prof[tm + 2]) - prof[tm]);
+    }
+    for (int i = 1; i < NP; i++) /* insertion sort: the median */
+        for (int j = i; j > 0 && dips[j] < dips[j - 1]; j--) {
+            const double t = dips[j];
+            dips[j] = dips[j - 1], dips[j - 1] = t;
+        }
+    return 0.5 * (dips[NP / 2 - 1] + dips[NP / 2]);
+}
+
+/* The chin's edge is the face's own, not a seam (render.c jaw_edge): with surprise's apex and
+ * twice it (a dropped chin) through the default map, on single_face and London 001, 003, 005,
+ * 007, no thin dark line runs along the drawn chin: the darkest point of the profile across it
+ * is at most 4.5 luma levels (2 on average) darker, against the profile 1 px to either side,
+ * than the neutral's own edge is across its outline. Before (main d443f61), the band beyond the
+ * outline blended sampling positions, squeezing the neutral's strip between the old and the new
+ * chin (its shadow on the neck) into a few pixels: 1.3-23.2 levels deeper than the neutral's
+ * edge, 8.6 on average, a thin dark stippled line along the chin (the cold review of session 9;
+ * London 001 x 2: 24.0 against 0.8). Now 0.1-3.9 on the London faces, 1.2 on average. */
+static void test_chin_edge_is_no_seam(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *map = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
+    static const double surprise[12] = {844, -424, -147, 81, 176, 163, -30, -90, -1281, 24, -508, -16};
+    int faces = 0, n_excess = 0;
+    double excess = 0;
+    for (int face = 0; face < 5; face++) {
+        EfShape n;
+        EfImage *img;
+        EfSynthRenderer *r = face == 0 ? single_face_renderer(data, &n, &img) : london_renderer(data, 2 * face - 1, &img, &n);
+        if (!r) continue;
+        EfImage *out = ef_image_clone(img);
+        double erx, ery, elx, ely;
+        ef_shape_eye_centres(&n, &erx, &ery, &elx, &ely);
+        const double iod = hypot(elx - erx, ely - ery), vx = -(ely - ery) / iod, vy = (elx - erx) / iod;
+        const double band = EF_SYNTH_JAW_EDGE * iod;
+        const double dip0 = chin_dip(img, &n, vx, vy, band);
+        for (int k = 1; k <= 2; k++) {
+            double f[12];
+            for (int j = 0; j < 12; j++) f[j] = k * surprise[j];
+            assert_int_equal(ef_synth_renderer_fap(r, map, f, out, NULL), 0);
+            const double dip = chin_dip(out, ef_synth_renderer_drawn_shape(r), vx, vy, band);
+            fprintf(stderr, "face %d, surprise x %d: the chin's edge %.1f luma darker than 1 px beside it (neutral %.1f)\n",
+                    face, k, dip, dip0);
+            assert_true(dip <= dip0 + 4.5);
+            excess += dip - dip0, n_excess++;
+        }
+        faces++;
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+    }
+    fprintf(stderr, "the chin's edge: %.1f luma deeper than the neutral's, on average\n", excess / n_excess);
+    assert_true(excess / n_excess <= 2.0);
+    assert_true(faces >= 4);
+    ef_fapmap_free(map);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -563,6 +656,7 @@ int main(void)
         cmocka_unit_test(test_smile_corners_move),
         cmocka_unit_test(test_background_stays_still),
         cmocka_unit_test(test_jaw_drops_on_its_hinge),
+        cmocka_unit_test(test_chin_edge_is_no_seam),
     };
     return EF_TEST_RUN(tests, NULL, NULL);
 }
