@@ -433,7 +433,9 @@ static void jaw_curve(const double *xy, double *out)
  * beyond it; and, for the part of d(q) along the curve (the jaw's sides sliding along
  * themselves), the skin 1.5 px inside the neutral's edge, 1 inside and (1 - s / 1.5)^2 beyond
  * (an antialiased edge: the neutral's edge pixels hold what was behind them, the door, a light
- * fringe over the shirt). Nothing farther than the band from the polyline. The colours are
+ * fringe over the shirt). Both fade in with the square of |d(q)| up to 1.5 px: a sub-pixel
+ * motion (anger's and disgust's FAP 3 = -3) keeps the neutral's own edge (a full edge there grew
+ * the jaw a 1 px rim of skin). Nothing farther than the band from the polyline. The colours are
  * mixed after the warp (jaw_edge_blend): mixing the sampling positions instead squeezed the
  * neutral's strip between the old and the new chin into the band, a dark stippled seam. Fills
  * r->edge_* and the box ex0..ey1; nothing when the outline did not move. */
@@ -513,7 +515,10 @@ static void jaw_edge(EfSynthRenderer *r)
             const double nx = e > 1e-9 ? (x - r->edge_qx[k]) / sg : 0, ny = e > 1e-9 ? (y - r->edge_qy[k]) / sg : 0;
             const double cov = sg <= 0 ? 1 : sg < 1.5 ? (1 - sg / 1.5) * (1 - sg / 1.5) : 0;
             const double g = sg <= 0 ? 0 : sg / band, shade = 1 - g * g * (3 - 2 * g);
-            const double w1 = (1 - across) * cov, w2 = across * shade;
+            /* a sub-pixel motion (the chin raised by FAP 3 = -3: anger, disgust) leaves the
+             * neutral's own edge: both fade in with |d(q)|^2 up to 1.5 px */
+            const double m = fmin(1.0, (dx * dx + dy * dy) / (1.5 * 1.5));
+            const double w1 = m * (1 - across) * cov, w2 = m * across * shade;
             if (!(w1 + w2 > 1e-6)) continue;
             const double s1x = x - dx - 1.5 * nx, s1y = y - dy - 1.5 * ny, s2x = x - dx, s2y = y - dy;
             r->edge_w[k] = (float)w1, r->edge_x[k] = (float)s1x, r->edge_y[k] = (float)s1y;

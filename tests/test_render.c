@@ -646,6 +646,59 @@ static void test_chin_edge_is_no_seam(void **state)
     ef_fapmap_free(map);
 }
 
+/* A sub-pixel chin motion leaves the neutral's own edge: anger's and disgust's apexes raise the
+ * chin by FAP 3 = -3 (0.07-0.12 px); the edge band must not then grow the jaw a rim of skin.
+ * With FAP 3 = -3 alone (geometry only), on single_face and London 001, 003, 005, 007, no pixel
+ * beyond the drawn jaw line (below the top of the outline) differs from the neutral by more
+ * than 8 levels (now 3-6: the background following the raised chin in by a tenth of a pixel).
+ * Before the band faded in with the outline's motion: 19-86 levels on 174-405 pixels, a ~1 px
+ * rim along the jaw's sides (held-out disgust read angry on 3 more faces). */
+static void test_subpixel_chin_keeps_its_edge(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *map = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
+    const double f[12] = {-3, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    int faces = 0;
+    for (int face = 0; face < 5; face++) {
+        EfShape n;
+        EfImage *img;
+        EfSynthRenderer *r = face == 0 ? single_face_renderer(data, &n, &img) : london_renderer(data, 2 * face - 1, &img, &n);
+        if (!r) continue;
+        EfImage *out = ef_image_clone(img);
+        assert_int_equal(ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_NONE), 0);
+        assert_int_equal(ef_synth_renderer_fap(r, map, f, out, NULL), 0);
+        const EfShape *drawn = ef_synth_renderer_drawn_shape(r);
+        double moved = 0;
+        for (int i = 0; i <= 16; i++) moved = fmax(moved, hypot(drawn->x[i] - n.x[i], drawn->y[i] - n.y[i]));
+        double erx, ery, elx, ely;
+        ef_shape_eye_centres(&n, &erx, &ery, &elx, &ely);
+        const double iod = hypot(elx - erx, ely - ery), vx = -(ely - ery) / iod, vy = (elx - erx) / iod;
+        const double top = fmax(n.x[0] * vx + n.y[0] * vy, n.x[16] * vx + n.y[16] * vy);
+        long differ = 0, beyond = 0;
+        int worst = 0;
+        for (int y = 0; y < img->height; y++)
+            for (int x = 0; x < img->width; x++) {
+                if (x * vx + y * vy <= top || inside_outline(drawn, x, y)) continue;
+                const uint8_t *a = ef_image_u8(out) + 3 * ((size_t)y * img->width + x), *b = ef_image_u8(img) + 3 * ((size_t)y * img->width + x);
+                beyond++;
+                const int dm = abs(a[0] - b[0]) > abs(a[1] - b[1]) ? abs(a[0] - b[0]) : abs(a[1] - b[1]);
+                worst = dm > worst ? dm : worst;
+                differ += dm > 2;
+            }
+        fprintf(stderr, "face %d, FAP 3 = -3: the outline moves %.2f px; %ld of %ld pixels beyond the jaw line differ (at most %d)\n",
+                face, moved, differ, beyond, worst);
+        assert_true(moved > 0 && moved < 1.5);
+        assert_true(worst <= 8);
+        faces++;
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+    }
+    assert_true(faces >= 4);
+    ef_fapmap_free(map);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -657,6 +710,7 @@ int main(void)
         cmocka_unit_test(test_background_stays_still),
         cmocka_unit_test(test_jaw_drops_on_its_hinge),
         cmocka_unit_test(test_chin_edge_is_no_seam),
+        cmocka_unit_test(test_subpixel_chin_keeps_its_edge),
     };
     return EF_TEST_RUN(tests, NULL, NULL);
 }
