@@ -597,6 +597,15 @@ static double chin_dip(const EfImage *img, const EfShape *s, double vx, double v
     return 0.5 * (dips[NP / 2 - 1] + dips[NP / 2]);
 }
 
+/* The chin tests' faces: 0 single_face, then London 001, 003, 005, 007 (renderer, neutral
+ * points, image and an output of its size; NULL when the face is not in the data). */
+static EfSynthRenderer *chin_face(const char *data, int face, EfShape *n, EfImage **img, EfImage **out)
+{
+    EfSynthRenderer *r = face == 0 ? single_face_renderer(data, n, img) : london_renderer(data, 2 * face - 1, img, n);
+    if (r) *out = ef_image_clone(*img);
+    return r;
+}
+
 /* The chin's edge is the face's own, not a seam (render.c jaw_edge): with surprise's apex and
  * twice it (a dropped chin) through the default map, on single_face and London 001, 003, 005,
  * 007, no thin dark line runs along the drawn chin: the darkest point of the profile across it
@@ -616,10 +625,9 @@ static void test_chin_edge_is_no_seam(void **state)
     double excess = 0;
     for (int face = 0; face < 5; face++) {
         EfShape n;
-        EfImage *img;
-        EfSynthRenderer *r = face == 0 ? single_face_renderer(data, &n, &img) : london_renderer(data, 2 * face - 1, &img, &n);
+        EfImage *img, *out;
+        EfSynthRenderer *r = chin_face(data, face, &n, &img, &out);
         if (!r) continue;
-        EfImage *out = ef_image_clone(img);
         double erx, ery, elx, ely;
         ef_shape_eye_centres(&n, &erx, &ery, &elx, &ely);
         const double iod = hypot(elx - erx, ely - ery), vx = -(ely - ery) / iod, vy = (elx - erx) / iod;
@@ -662,10 +670,9 @@ static void test_subpixel_chin_keeps_its_edge(void **state)
     int faces = 0;
     for (int face = 0; face < 5; face++) {
         EfShape n;
-        EfImage *img;
-        EfSynthRenderer *r = face == 0 ? single_face_renderer(data, &n, &img) : london_renderer(data, 2 * face - 1, &img, &n);
+        EfImage *img, *out;
+        EfSynthRenderer *r = chin_face(data, face, &n, &img, &out);
         if (!r) continue;
-        EfImage *out = ef_image_clone(img);
         assert_int_equal(ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_NONE), 0);
         assert_int_equal(ef_synth_renderer_fap(r, map, f, out, NULL), 0);
         const EfShape *drawn = ef_synth_renderer_drawn_shape(r);
