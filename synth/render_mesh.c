@@ -360,8 +360,10 @@ static double move_cost(int p)
 {
     static const int k_ids[] = {3, 19, 20, 21, 22, 31, 32, 33, 34, 35, 36, 37, 38, 51, 52, 53, 54, 59, 60, 61, 62};
     if (p >= EF_SHAPE_N) return 1;
-    if (p >= EF_MOUTH_INNER_BEGIN) return 0; /* never: the opening's edge (moving it across
-                                               * the opening laps one lip over the other) */
+    /* the inner corners like a landmark that defines no FAP; the rest of the inner lip never:
+     * it is the opening's edge, and moving it across the opening laps one lip over the other */
+    if (p == 60 || p == 64) return 2;
+    if (p >= EF_MOUTH_INNER_BEGIN) return 0;
     for (size_t k = 0; k < sizeof k_ids / sizeof k_ids[0]; k++) {
         const EfFapDef *d = ef_fapgen_fap_def(k_ids[k]);
         for (int j = 0; d && j < d->npts; j++)

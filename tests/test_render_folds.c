@@ -338,4 +338,57 @@ static void test_surprise_x2_lower_lip_stays(void **state)
     ef_fapmap_free(map);
 }
 
-EF_TEST_MAIN(test_surprise_x2_lower_lip_stays, test_synthesized_apexes_keep_their_shape)
+/* A sweep of the FAP combinations that fold the lips and the chin: the jaw (FAP 3 0, 850,
+ * 1700), the lower lip relative to it (52 = -FAP 3 - 900 .. -FAP 3 + 1200: from twice the
+ * synthesized surprise's drop below the chin's to pressed up as sadness x2 does), the corners
+ * (59 -1000 .. +700; 53 -200, 0, 250; with the jaw closed the lower lip and the corners drop at
+ * most 450 / 500), the rest 0, through the default map on single_face and
+ * London 012 and 061 (the faces the reviewed folds were seen on): the same acceptance as the
+ * apexes'. */
+static void test_lip_and_jaw_combinations(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *map = default_map();
+    static const double jaw[] = {0, 850, 1700}, lower[] = {-900, -450, 0, 600, 1200}, raise[] = {-1000, -500, 0, 350, 700},
+                        stretch[] = {-200, 0, 250};
+    static const int ids[] = {0, 12, 61};
+    int n = 0, bad = 0, folded = 0;
+    double worst = 0;
+    for (int i = 0; i < 3; i++) {
+        int fi = 0;
+        for (int k = 0; k < 40 && ids[i]; k++)
+            if (k_london[k] == ids[i]) fi = k + 1;
+        Face f;
+        if (!face_open(data, fi, &f)) continue;
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 5; b++)
+                for (int c = 0; c < 5; c++)
+                    for (int d = 0; d < 3; d++) {
+                        /* with the jaw closed the lower lip and the corners do not drop by
+                         * most of the lip-chin distance (London 061's is about one MNS unit) */
+                        if (a == 0 && (lower[b] < -450 || raise[c] < -500)) continue;
+                        double fap[12] = {0};
+                        fap[0] = jaw[a], fap[8] = -jaw[a] + lower[b], fap[10] = raise[c], fap[9] = stretch[d];
+                        FoldMeasure m;
+                        int crossed;
+                        render_measure(&f, map, fap, &m, &crossed);
+                        EfSynthRenderStats st;
+                        ef_synth_renderer_stats(f.r, &st);
+                        n++;
+                        folded += st.folded_in > 0;
+                        if (!crossed) worst = fmax(worst, m.moved);
+                        char what[96];
+                        snprintf(what, sizeof what, "FAP 3 %g 52 %g 59 %g 53 %g", fap[0], fap[8], fap[10], fap[9]);
+                        const int ok = acceptable(&m, crossed);
+                        if (!ok || getenv("EF_FOLD_VERBOSE")) print_measure(f.name, what, &m, f.r);
+                        bad += !ok;
+                    }
+        face_close(&f);
+    }
+    fprintf(stderr, "lip and jaw combinations: %d renders, %d with a fold to undo; without crossed lips at most %.3f eye distances off the target; %d not acceptable\n",
+            n, folded, worst, bad);
+    ef_fapmap_free(map);
+    assert_int_equal(bad, 0);
+}
+
+EF_TEST_MAIN(test_surprise_x2_lower_lip_stays, test_synthesized_apexes_keep_their_shape, test_lip_and_jaw_combinations)
