@@ -356,13 +356,15 @@ static int count_folds(const double *src, const double *dst, const int *tris, in
 /* How dear a point's motion is when a fold must be undone: the skin points are the mesh's own
  * (they only follow the landmarks), a landmark that defines none of the 12 FAPs (nor their
  * right partners) carries no measured value, a FAP's own point carries the expression. */
-static double move_cost(int p)
+static double move_cost(int p, int pressed)
 {
     static const int k_ids[] = {3, 19, 20, 21, 22, 31, 32, 33, 34, 35, 36, 37, 38, 51, 52, 53, 54, 59, 60, 61, 62};
     if (p >= EF_SHAPE_N) return 1;
-    /* the inner corners like a landmark that defines no FAP; the rest of the inner lip never:
-     * it is the opening's edge, and moving it across the opening laps one lip over the other */
-    if (p == 60 || p == 64) return 2;
+    /* the inner lip never: it is the opening's edge, and moving it across the opening laps one
+     * lip over the other; the inner corners like a landmark that defines no FAP, unless the
+     * lips are pressed (the renderer met crossed inner lips: moving the corners then laps them,
+     * and sadness' and anger's corners stay where the lip clamp put them) */
+    if (p == 60 || p == 64) return pressed ? 0 : 2;
     if (p >= EF_MOUTH_INNER_BEGIN) return 0;
     for (size_t k = 0; k < sizeof k_ids / sizeof k_ids[0]; k++) {
         const EfFapDef *d = ef_fapgen_fap_def(k_ids[k]);
@@ -400,10 +402,10 @@ static int move_keeps(const double *src, double *dst, const int *tris, int n_tri
  * neighbours moved on, and each pull folded the next triangle: at twice surprise's apex the
  * lower lip on London 012 ended 42-54 px above where the FAPs put it, the skin stretched
  * from it to the chin (docs/rendering.md "Folds on synthesized apexes"). Returns the
- * rounds used; n gets the folds left, fl their flags. */
+ * rounds used; n gets the folds left, fl their flags; pressed as move_cost's. */
 #define FOLD_KEEP 0.1
 #define FIX_ROUNDS 20
-static int fix_folds(const double *src, double *dst, const int *tris, int n_tris, unsigned char *fl, int *n)
+static int fix_folds(const double *src, double *dst, const int *tris, int n_tris, int pressed, unsigned char *fl, int *n)
 {
     int rounds = 0;
     while (*n > 0 && rounds < FIX_ROUNDS) {
@@ -417,7 +419,7 @@ static int fix_folds(const double *src, double *dst, const int *tris, int n_tris
             for (int k = 0; k < 3; k++) {
                 const int p = v[k], a = v[(k + 1) % 3], b = v[(k + 2) % 3];
                 cost[k] = -1;
-                const double c = p < EF_RMESH_RING0 ? move_cost(p) : 0;
+                const double c = p < EF_RMESH_RING0 ? move_cost(p, pressed) : 0;
                 const double ex = px(dst, b) - px(dst, a), ey = py(dst, b) - py(dst, a), l = hypot(ex, ey);
                 if (!(c > 0) || !(l > 1e-6)) continue;
                 /* p's signed distance from a-b, positive on the neutral's side (area2 = l x h) */
@@ -447,16 +449,16 @@ static int fix_folds(const double *src, double *dst, const int *tris, int n_tris
     return rounds;
 }
 
-/* Undoes the target's folds: first fix_folds; what still folds after it has the moving points
- * of its triangles pulled back toward the neutral (displacement x 0.7 per round) until no
- * triangle folds. Returns the rounds used; at most FIX_ROUNDS + 40 (0.7^40 ~ 6e-7 of the
+/* Undoes the target's folds: first fix_folds (pressed: the renderer met crossed inner lips);
+ * what still folds after it has the moving points of its triangles pulled back toward the
+ * neutral (displacement x 0.7 per round) until no triangle folds. Returns the rounds used; at most FIX_ROUNDS + 40 (0.7^40 ~ 6e-7 of the
  * displacement is left, an unfolded neutral). */
-static int unfold(const double *src, double *dst, const int *tris, int n_tris, int *folds_before, int *folds_after)
+static int unfold(const double *src, double *dst, const int *tris, int n_tris, int pressed, int *folds_before, int *folds_after)
 {
     unsigned char flags[EF_RMESH_MAX_TRIS];
     int n = count_folds(src, dst, tris, n_tris, flags);
     *folds_before = n;
-    int rounds = fix_folds(src, dst, tris, n_tris, flags, &n);
+    int rounds = fix_folds(src, dst, tris, n_tris, pressed, flags, &n);
     for (int k = 0; n > 0 && k < 40; k++) {
         unsigned char pull[EF_RMESH_RING0] = {0};
         for (int t = 0; t < n_tris; t++)
@@ -483,13 +485,13 @@ void ef_rmesh_clamp(const EfRFrame *f, const double *src, double *dst, const int
      * toward the neutral; 40 passes at most) */
     st->lips_crossed = clamp_crossed_lips(src, dst);
     ef_rmesh_skin_move(f, src, dst);
-    st->unfold_rounds = unfold(src, dst, tris, n_tris, &st->folded_in, &st->folded_out);
+    st->unfold_rounds = unfold(src, dst, tris, n_tris, st->lips_crossed > 0, &st->folded_in, &st->folded_out);
     for (int pass = 0; pass < 40; pass++) {
         const int again = clamp_crossed_lips(src, dst);
         if (!again) break;
         st->lips_crossed += again;
         int fin, fout;
-        st->unfold_rounds += unfold(src, dst, tris, n_tris, &fin, &fout);
+        st->unfold_rounds += unfold(src, dst, tris, n_tris, 1, &fin, &fout);
         st->folded_in += fin;
         st->folded_out = fout;
     }
