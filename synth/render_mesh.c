@@ -353,9 +353,10 @@ static int count_folds(const double *src, const double *dst, const int *tris, in
     return n;
 }
 
-/* How dear a point's motion is when a fold must be undone: the skin points are the mesh's own
- * (they only follow the landmarks), a landmark that defines none of the 12 FAPs (nor their
- * right partners) carries no measured value, a FAP's own point carries the expression. */
+/* How dear a point's motion is when a fold must be undone (0: it is never moved): the skin
+ * points are the mesh's own (they only follow the landmarks), a landmark that defines none of
+ * the 12 FAPs (nor their right partners) carries no measured value, a FAP's own point carries
+ * the expression. pressed: the renderer met crossed inner lips. */
 static double move_cost(int p, int pressed)
 {
     static const int k_ids[] = {3, 19, 20, 21, 22, 31, 32, 33, 34, 35, 36, 37, 38, 51, 52, 53, 54, 59, 60, 61, 62};
