@@ -239,6 +239,29 @@ static int acceptable(const FoldMeasure *m, int crossed)
     return crossed ? m->overlap_px <= 40 : m->moved <= MAX_MOVED && m->overlap_px <= 2;
 }
 
+/* Renders fap on f (what: its name in the messages), adds it to the tally: renders, renders
+ * with a fold to undo, pixels drawn twice, renders not acceptable; *worst gets the largest
+ * drawn-vs-target distance of the renders without crossed lips. */
+typedef struct {
+    int n, folded, overlap, bad;
+} Tally;
+
+static void check_render(Face *f, const EfFapMap *map, const double *fap, const char *what, Tally *t, double *worst)
+{
+    FoldMeasure m;
+    int crossed;
+    render_measure(f, map, fap, &m, &crossed);
+    EfSynthRenderStats st;
+    ef_synth_renderer_stats(f->r, &st);
+    t->n++;
+    t->folded += st.folded_in > 0;
+    t->overlap += m.overlap_px;
+    if (!crossed) *worst = fmax(*worst, m.moved);
+    const int ok = acceptable(&m, crossed);
+    if (!ok || getenv("EF_FOLD_VERBOSE")) print_measure(f->name, what, &m, f->r);
+    t->bad += !ok;
+}
+
 /* The six synthesized apexes at x1 and x2 (and x1.5 with EF_FOLD_SCALES=3) on single_face +
  * the 40 London faces, the default map, geometry only: no triangle flips, and undoing the
  * target's folds keeps the expression (before: surprise x2 drawn up to 1.11 eye distances off
@@ -250,7 +273,8 @@ static void test_synthesized_apexes_keep_their_shape(void **state)
     EfFapMap *map = default_map();
     const int all = getenv("EF_FOLD_SCALES") && atoi(getenv("EF_FOLD_SCALES")) == 3;
     static const double scales[3] = {1, 2, 1.5};
-    int n = 0, bad = 0, faces = 0, folded = 0, overlap = 0;
+    int faces = 0;
+    Tally t = {0};
     double worst[3] = {0};
     for (int i = 0; i <= 40; i++) {
         Face f;
@@ -260,30 +284,19 @@ static void test_synthesized_apexes_keep_their_shape(void **state)
             for (int s = 0; s < (all ? 3 : 2); s++) {
                 double fap[12];
                 scaled(k_apex[e], scales[s], fap);
-                FoldMeasure m;
-                int crossed;
-                render_measure(&f, map, fap, &m, &crossed);
-                EfSynthRenderStats st;
-                ef_synth_renderer_stats(f.r, &st);
-                n++;
-                folded += st.folded_in > 0;
-                overlap += m.overlap_px;
-                if (!crossed) worst[s] = fmax(worst[s], m.moved);
                 char what[64];
                 snprintf(what, sizeof what, "%s x%g", k_emotion[e], scales[s]);
-                const int ok = acceptable(&m, crossed);
-                if (!ok || getenv("EF_FOLD_VERBOSE")) print_measure(f.name, what, &m, f.r);
-                bad += !ok;
+                check_render(&f, map, fap, what, &t, &worst[s]);
             }
         face_close(&f);
     }
     fprintf(stderr,
             "synthesized apexes: %d renders on %d faces, %d with a fold to undo, %d px drawn twice in all; without crossed lips "
             "the drawn shape at most %.3f (x1) %.3f (x2) %.3f (x1.5) eye distances off the target; %d not acceptable\n",
-            n, faces, folded, overlap, worst[0], worst[1], worst[2], bad);
+            t.n, faces, t.folded, t.overlap, worst[0], worst[1], worst[2], t.bad);
     ef_fapmap_free(map);
     assert_true(faces >= 30);
-    assert_int_equal(bad, 0);
+    assert_int_equal(t.bad, 0);
 }
 
 /* The cold review's fold (session 9): surprise at twice its synthesized apex (FAP 3 1688, 52
@@ -352,7 +365,7 @@ static void test_lip_and_jaw_combinations(void **state)
     static const double jaw[] = {0, 850, 1700}, lower[] = {-900, -450, 0, 600, 1200}, raise[] = {-1000, -500, 0, 350, 700},
                         stretch[] = {-200, 0, 250};
     static const int ids[] = {0, 12, 61};
-    int n = 0, bad = 0, folded = 0;
+    Tally t = {0};
     double worst = 0;
     for (int i = 0; i < 3; i++) {
         int fi = 0;
@@ -369,26 +382,16 @@ static void test_lip_and_jaw_combinations(void **state)
                         if (a == 0 && (lower[b] < -450 || raise[c] < -500)) continue;
                         double fap[12] = {0};
                         fap[0] = jaw[a], fap[8] = -jaw[a] + lower[b], fap[10] = raise[c], fap[9] = stretch[d];
-                        FoldMeasure m;
-                        int crossed;
-                        render_measure(&f, map, fap, &m, &crossed);
-                        EfSynthRenderStats st;
-                        ef_synth_renderer_stats(f.r, &st);
-                        n++;
-                        folded += st.folded_in > 0;
-                        if (!crossed) worst = fmax(worst, m.moved);
                         char what[96];
                         snprintf(what, sizeof what, "FAP 3 %g 52 %g 59 %g 53 %g", fap[0], fap[8], fap[10], fap[9]);
-                        const int ok = acceptable(&m, crossed);
-                        if (!ok || getenv("EF_FOLD_VERBOSE")) print_measure(f.name, what, &m, f.r);
-                        bad += !ok;
+                        check_render(&f, map, fap, what, &t, &worst);
                     }
         face_close(&f);
     }
     fprintf(stderr, "lip and jaw combinations: %d renders, %d with a fold to undo; without crossed lips at most %.3f eye distances off the target; %d not acceptable\n",
-            n, folded, worst, bad);
+            t.n, t.folded, worst, t.bad);
     ef_fapmap_free(map);
-    assert_int_equal(bad, 0);
+    assert_int_equal(t.bad, 0);
 }
 
 EF_TEST_MAIN(test_surprise_x2_lower_lip_stays, test_synthesized_apexes_keep_their_shape, test_lip_and_jaw_combinations)
