@@ -97,16 +97,22 @@ def report(name, pairs):
     print('  eye corners down the face against the eye centres: fit %+.4f %+.4f c (r %+.2f)' % (a, b, r))
 
 
-def main():
+def command_line(doc, name, binary):
+    """BUILD_DIR [DATA_DIR] of a measure_*.py script: (the emofap binary, DATA_DIR, its London
+    folder), or exits with the usage doc / naming what is missing"""
     if len(sys.argv) not in (2, 3) or sys.argv[1] in ('-h', '--help'):
-        sys.exit(__doc__.strip())
-    build = sys.argv[1]
+        sys.exit(doc.strip())
     data = sys.argv[2] if len(sys.argv) == 3 else os.path.join(os.path.dirname(__file__), '..', '..', 'shared', 'data')
-    emofap = os.path.join(build, 'cli', 'emofap-full')
+    emofap = os.path.join(sys.argv[1], 'cli', binary)
     london = os.path.join(data, 'faces', 'frl-london')
     for p in (emofap, os.path.join(london, 'smiling-dlib68')):
         if not os.path.exists(p):
-            sys.exit('measure_lids.py: no %s' % p)
+            sys.exit('%s: no %s' % (name, p))
+    return emofap, data, london
+
+
+def main():
+    emofap, data, london = command_line(__doc__, 'measure_lids.py', 'emofap-full')
     with tempfile.TemporaryDirectory() as tmp:
         manual, dlib = os.path.join(tmp, 'manual'), os.path.join(tmp, 'dlib')
         subprocess.run([emofap, 'import', 'tem', os.path.join(london, 'neutral'), manual], check=True,

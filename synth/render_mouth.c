@@ -80,18 +80,41 @@ static double smoothstep(double a, double b, double x)
 
 /* The shading of a row of crowns at au (px along the mouth in neutral half widths, >= 0) for
  * the gaps gap[0..n-1] (the first at the midline): each crown rounded (darker toward its sides,
- * 0.90 at a gap), a faint line between neighbours (0.94 at the gap, 0.6 px wide), and the
- * buccal corridor: the teeth near the lips' corners (u: -1 .. 1 across the drawn opening) in
- * the cheeks' shadow, down to 0.55 at the corners. */
-static double crown_shade(const double *gap, int n, double au, double u, double half_w0)
+ * 0.90 at a gap), a faint line between neighbours (0.94 at the gap, 0.6 px wide). Beyond the
+ * last crown the shading stays that of its far edge (it went negative there, and a broad
+ * smile's corners wrapped to white and cyan). The buccal corridor (corridor() below): the
+ * dental arch turns back into the cheeks' shadow, so the teeth darken with their place along
+ * the arch (au), not with the opening's width: f = 1 - 0.6 x smoothstep(0.45, 1.1, au), and
+ * near the lips' corners (u: -1 .. 1 across the drawn opening) down to 0.55 at them, the
+ * darker of the two, f of the way from the cavity's colour to the tooth's. Measured on the 58
+ * London smiles that open the lips (dlib's inner lips, luma per tenth of the neutral's inner
+ * half width against the opening's 75th percentile, medians): 0.93 at 0.1-0.3, 0.85 at
+ * 0.3-0.4, 0.75 at 0.6-0.7, 0.61 at 0.8-0.9, 0.46 at 0.9-1.0, 0.34 at 1.0-1.1 (against the
+ * middle's: 0.91, 0.81, 0.66, 0.49, 0.37 at 0.35, 0.65, 0.85, 0.95, 1.05; this rule 1.00,
+ * 0.87, 0.60, 0.48, 0.41; scripts/measure_teeth.py). Darkening with u alone drew a broad
+ * smile's teeth as a flat bright strip to its corners (twice the apex: the opening twice as
+ * wide, the teeth bright to 1.5 neutral half widths). */
+static double crown_shade(const double *gap, int n, double au, double half_w0)
 {
     int k = 0;
     while (k + 1 < n && au >= gap[k + 1]) k++;
     const double lo = gap[k], hi = k + 1 < n ? gap[k + 1] : gap[k] + 2 * (gap[k] - gap[k - 1]);
-    const double hw = 0.5 * (hi - lo), d = fmin(au - lo, hi - au); /* to the nearer gap */
+    const double hw = 0.5 * (hi - lo), d = fmax(0.0, fmin(au - lo, hi - au)); /* to the nearer gap */
     const double round = 1.0 - 0.10 * pow(1.0 - fmin(1.0, d / hw), 2);
     const double line = 1.0 - 0.06 * exp(-pow(d * half_w0 / 0.6, 2));
-    return round * line * (1.0 - 0.45 * smoothstep(0.60, 1.0, fabs(u)));
+    return round * line;
+}
+
+/* the cavity's colour before its shading (mouth_colour) */
+static const double k_cavity[3] = {38, 14, 18};
+
+/* A tooth's colour rgb (shaded) in the buccal corridor at au, u (crown_shade): toward the
+ * cavity's colour, so that the shadowed teeth are the mouth's warm dark, not a grey ivory. */
+static void corridor(double au, double u, double rgb[3])
+{
+    const double arch = 1.0 - 0.60 * smoothstep(0.45, 1.10, au), lips = 1.0 - 0.45 * smoothstep(0.60, 1.0, fabs(u));
+    const double f = fmin(arch, lips);
+    for (int c = 0; c < 3; c++) rgb[c] = k_cavity[c] + (rgb[c] - k_cavity[c]) * f;
 }
 
 /* the gaps between the upper crowns (central and lateral incisors, canine, premolars) and the
@@ -119,8 +142,9 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
          * biting edge a little darker (translucent enamel, and the other row's shadow) */
         const double t = (e_up - depth) / g->up_h; /* 0 edge .. 1 gum line */
         const double edge = 1.0 - 0.25 * exp(-(e_up - depth) / 0.7);
-        const double shade = crown_shade(k_gaps_up, 5, au, u, g->half_w0) * edge * (1.0 - 0.30 * t * t);
+        const double shade = crown_shade(k_gaps_up, 5, au, g->half_w0) * edge * (1.0 - 0.30 * t * t);
         for (int c = 0; c < 3; c++) rgb[c] = g->teeth[c] * shade;
+        corridor(au, u, rgb);
     } else if (depth < e_up - g->up_h) {
         /* the gum above the upper teeth */
         for (int c = 0; c < 3; c++) rgb[c] = g->gum[c] * side;
@@ -128,13 +152,14 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
         /* lower teeth: in the upper teeth's shadow, darker downward */
         const double t = (depth - e_lo) / g->lo_h;
         const double edge = 1.0 - 0.25 * exp(-(depth - e_lo) / 0.7);
-        const double shade = 0.86 * crown_shade(k_gaps_lo, 6, au, u, g->half_w0) * edge * (1.0 - 0.30 * t * t);
+        const double shade = 0.86 * crown_shade(k_gaps_lo, 6, au, g->half_w0) * edge * (1.0 - 0.30 * t * t);
         for (int c = 0; c < 3; c++) rgb[c] = g->teeth[c] * shade;
+        corridor(au, u, rgb);
     } else {
         /* the cavity, the tongue toward the lower lip */
         const double t = fmax(0.0, (v - 0.55) / 0.45);
         const double shade = 0.55 + 0.45 * side;
-        rgb[0] = (38 + 90 * t) * shade, rgb[1] = (14 + 28 * t) * shade, rgb[2] = (18 + 30 * t) * shade;
+        rgb[0] = (k_cavity[0] + 90 * t) * shade, rgb[1] = (k_cavity[1] + 28 * t) * shade, rgb[2] = (k_cavity[2] + 30 * t) * shade;
     }
     /* the lips' shadow along the rim: the upper lip's deeper than the lower's */
     const double sh = 1.0 - 0.25 * exp(-fmax(0.0, depth - d_up) / g->rim) - 0.12 * exp(-fmax(0.0, d_lo - depth) / g->rim);
@@ -263,10 +288,10 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, const EfImage *ne
             for (int c = 0; c < 3; c++) rgb[c] /= hits;
             uint8_t *p = px + ((size_t)y * out->width + x) * ch;
             if (ch == 3) {
-                for (int c = 0; c < 3; c++) p[c] = (uint8_t)lround(p[c] * (1 - cov) + rgb[c] * cov);
+                for (int c = 0; c < 3; c++) p[c] = (uint8_t)lround(fmin(255.0, fmax(0.0, p[c] * (1 - cov) + rgb[c] * cov)));
             } else {
                 const double l = 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2];
-                p[0] = (uint8_t)lround(p[0] * (1 - cov) + l * cov);
+                p[0] = (uint8_t)lround(fmin(255.0, fmax(0.0, p[0] * (1 - cov) + l * cov)));
             }
             touched++;
         }

@@ -168,4 +168,60 @@ EF_TEST(test_teeth_lit_as_the_face)
     fprintf(stderr, "largest teeth / sclera: %.2f\n", worst);
 }
 
-EF_TEST_MAIN(test_teeth_edge_is_not_dashed, test_teeth_lit_as_the_face)
+/* happy at its apex and at twice it: the teeth darken along the dental arch (the buccal
+ * corridor) as on real smiles, whatever the opening's width: the opening's mean luma (inside
+ * the drawn inner lips 60..67) 0.9-1.1 neutral half inner-lip widths from the middle is at
+ * most 0.65 of its mean 0.1-0.3 from it (the London smiles that open the lips, dlib's points,
+ * the same measure: quartiles 0.38, 0.45, 0.52 over 43; scripts/measure_teeth.py; measured
+ * 0.35-0.52 at the apex, 0.46-0.63 at twice it, the old render 0.51-0.81 and 0.66-1.04). No
+ * pixel of the opening brighter than the teeth's ivory can be (a channel over 240) or cyan
+ * (the old crowns' shading went negative past the last crown and wrapped there at twice the
+ * apex: 16 and 44 such pixels on London 006 and 061). */
+static void darken_along_the_arch(int id, const EfImage *img, const EfShape *pts, const EfImage *out, const EfShape *d,
+                                  double *acc)
+{
+    (void)img;
+    const double half0 = 0.5 * hypot(pts->x[64] - pts->x[60], pts->y[64] - pts->y[60]);
+    const double cx = 0.5 * (d->x[60] + d->x[64]), cy = 0.5 * (d->y[60] + d->y[64]);
+    const double w = hypot(d->x[64] - d->x[60], d->y[64] - d->y[60]), ux = (d->x[64] - d->x[60]) / w, uy = (d->y[64] - d->y[60]) / w;
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300, poly[16];
+    for (int k = 0; k < 8; k++) {
+        poly[2 * k] = d->x[60 + k], poly[2 * k + 1] = d->y[60 + k];
+        x0 = fmin(x0, poly[2 * k]), x1 = fmax(x1, poly[2 * k]), y0 = fmin(y0, poly[2 * k + 1]), y1 = fmax(y1, poly[2 * k + 1]);
+    }
+    double sum[2] = {0, 0};
+    int n[2] = {0, 0}, wrapped = 0;
+    for (int y = (int)floor(y0); y <= (int)ceil(y1); y++)
+        for (int x = (int)floor(x0); x <= (int)ceil(x1); x++) {
+            int in = 0;
+            for (int i = 0, j = 7; i < 8; j = i++)
+                if ((poly[2 * i + 1] > y) != (poly[2 * j + 1] > y) &&
+                    x < (poly[2 * j] - poly[2 * i]) * (y - poly[2 * i + 1]) / (poly[2 * j + 1] - poly[2 * i + 1]) + poly[2 * i])
+                    in = !in;
+            if (!in) continue;
+            const uint8_t *p = ef_image_u8(out) + ((size_t)y * out->width + x) * 3;
+            wrapped += p[0] > 240 || p[1] > 240 || p[2] > 240 || p[1] > p[0] + 60;
+            const double au = fabs((x - cx) * ux + (y - cy) * uy) / half0;
+            const int b = au >= 0.1 && au < 0.3 ? 0 : au >= 0.9 && au < 1.1 ? 1 : -1;
+            if (b >= 0) sum[b] += luma_at(out, x, y), n[b]++;
+        }
+    assert_true(n[0] > 10 && n[1] > 10);
+    const double ratio = (sum[1] / n[1]) / (sum[0] / n[0]);
+    fprintf(stderr, "London %03d happy: drawn / neutral inner width %.2f; luma 0.9-1.1 / 0.1-0.3 half widths %.2f; %d pixels over the ivory or cyan\n",
+            id, w / (2 * half0), ratio, wrapped);
+    assert_int_equal(wrapped, 0);
+    assert_true(ratio <= 0.65);
+    *acc = fmax(*acc, ratio);
+}
+
+EF_TEST(test_teeth_darken_along_the_arch)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    double twice[12], worst = 0;
+    for (int i = 0; i < 12; i++) twice[i] = 2 * k_happy[i];
+    assert_true(each_face(data, k_happy, 0, darken_along_the_arch, &worst) >= 4);
+    assert_true(each_face(data, twice, 0, darken_along_the_arch, &worst) >= 4);
+    fprintf(stderr, "largest corridor ratio: %.2f\n", worst);
+}
+
+EF_TEST_MAIN(test_teeth_edge_is_not_dashed, test_teeth_lit_as_the_face, test_teeth_darken_along_the_arch)
