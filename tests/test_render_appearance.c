@@ -315,9 +315,9 @@ static void test_action_unit_cues_rise_with_their_faps(void **state)
 }
 
 /* The teeth follow the lips' arc: in single_face's smile (test_smile_shows_teeth's FAPs) the
- * upper teeth's lower edge (the last bright pixel going down each column from the drawn upper
- * lip) lies higher toward the raised corners than in the middle, by more than a pixel: an arc,
- * not a straight band. */
+ * upper teeth's lower edge (going down each column from the drawn upper lip, the last pixel
+ * over 0.82 of the brightest so far before one under 0.6 of it) lies higher toward the raised
+ * corners than in the middle, by more than a pixel: an arc, not a straight band. */
 static void test_teeth_follow_the_lip_arc(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
@@ -333,11 +333,15 @@ static void test_teeth_follow_the_lip_arc(void **state)
         const int x = (int)lround(d->x[60] + at[k] * w);
         /* from the drawn inner upper lip at this column (linear between its points) down */
         int y0 = (int)floor(fmin(d->y[61], fmin(d->y[62], d->y[63]))), y1 = (int)ceil(fmax(d->y[65], fmax(d->y[66], d->y[67])));
-        int last = -1, seen = 0;
+        /* bright / dark against the brightest pixel so far down the column (the teeth darken
+         * toward the corners along the dental arch: render_mouth.c's buccal corridor) */
+        double top = 0;
+        int last = -1;
         for (int y = y0; y <= y1; y++) {
             const double l = rect_luma(out, x, x, y, y);
-            if (l > 150) seen = 1, last = y;
-            else if (seen && l < 110) break;
+            top = fmax(top, l);
+            if (l > 0.82 * top) last = y;
+            else if (l < 0.6 * top) break;
         }
         assert_true(last >= 0);
         edge[k] = last;
