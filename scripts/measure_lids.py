@@ -24,12 +24,22 @@ import tempfile
 EYES = [(36, 39, (37, 38), (41, 40), 48), (42, 45, (43, 44), (47, 46), 54)]
 
 
+def fail(message):
+    """bad usage or input: the message on stderr, exit 2"""
+    print(message, file=sys.stderr)
+    sys.exit(2)
+
+
 def read_pts(path):
-    with open(path) as f:
-        body = f.read().split('{')[1].split('}')[0]
-    pts = [tuple(float(v) for v in l.split()) for l in body.split('\n') if len(l.split()) == 2]
+    """the 68 points of an iBUG .pts file (exit 2 naming the file when it is not one)"""
+    try:
+        with open(path) as f:
+            body = f.read().split('{', 1)[1].split('}', 1)[0]
+        pts = [tuple(float(v) for v in l.split()) for l in body.split('\n') if len(l.split()) == 2]
+    except (OSError, IndexError, ValueError) as e:
+        fail('%s: not a readable .pts file (%s)' % (path, e))
     if len(pts) != 68:
-        sys.exit('measure_lids.py: %s: expected 68 points, found %d' % (path, len(pts)))
+        fail('%s: expected 68 points in a .pts file, found %d' % (path, len(pts)))
     return pts
 
 
@@ -100,14 +110,18 @@ def report(name, pairs):
 def command_line(doc, name, binary):
     """BUILD_DIR [DATA_DIR] of a measure_*.py script: (the emofap binary, DATA_DIR, its London
     folder), or exits with the usage doc / naming what is missing"""
-    if len(sys.argv) not in (2, 3) or sys.argv[1] in ('-h', '--help'):
-        sys.exit(doc.strip())
+    if len(sys.argv) == 2 and sys.argv[1] in ('-h', '--help'):
+        print(doc.strip())
+        sys.exit(0)
+    if len(sys.argv) not in (2, 3):
+        print(doc.strip(), file=sys.stderr)
+        sys.exit(2)
     data = sys.argv[2] if len(sys.argv) == 3 else os.path.join(os.path.dirname(__file__), '..', '..', 'shared', 'data')
     emofap = os.path.join(sys.argv[1], 'cli', binary)
     london = os.path.join(data, 'faces', 'frl-london')
     for p in (emofap, os.path.join(london, 'smiling-dlib68')):
         if not os.path.exists(p):
-            sys.exit('%s: no %s' % (name, p))
+            fail('%s: no %s' % (name, p))
     return emofap, data, london
 
 

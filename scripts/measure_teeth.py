@@ -21,14 +21,14 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from measure_lids import command_line, read_pts  # noqa: E402
+from measure_lids import command_line, fail, read_pts  # noqa: E402
 
 
 def ppm(path):
     b = subprocess.run(['convert', path, '-strip', 'ppm:-'], capture_output=True, check=True).stdout
     magic, w, h, maxval, data = b.split(maxsplit=4)
     if magic != b'P6' or maxval != b'255':
-        sys.exit('measure_teeth.py: %s: unexpected PPM from convert' % path)
+        fail('measure_teeth.py: %s: unexpected PPM from convert' % path)
     return int(w), int(h), data
 
 
