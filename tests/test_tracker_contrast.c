@@ -154,12 +154,4 @@ static void test_trainer_profile_eps(void **state)
     ef_tracker_free(t);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_normalise),
-        cmocka_unit_test(test_profile_eps_line),
-        cmocka_unit_test(test_trainer_profile_eps),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_normalise, test_profile_eps_line, test_trainer_profile_eps)
