@@ -152,6 +152,7 @@ static void test_trainer_profile_eps(void **state)
     assert_true(d[0] < 1e-9);
     assert_true(d[1] > 1e-2);
     ef_tracker_free(t);
+    ef_tracker_trainer_free(tr);
 }
 
 EF_TEST_MAIN(test_normalise, test_profile_eps_line, test_trainer_profile_eps)
