@@ -243,14 +243,6 @@ EF_TEST(test_emission_loglik_in_blocks)
     ef_ssdbn_free(m);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_blocked_general_path_same_bits),
-        cmocka_unit_test(test_long_sequence_blocked_by_default),
-        cmocka_unit_test(test_blocked_skips_what_the_whole_path_skips),
-        cmocka_unit_test(test_blocked_against_brute_force),
-        cmocka_unit_test(test_emission_loglik_in_blocks),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_blocked_general_path_same_bits, test_long_sequence_blocked_by_default,
+             test_blocked_skips_what_the_whole_path_skips, test_blocked_against_brute_force,
+             test_emission_loglik_in_blocks)

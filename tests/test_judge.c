@@ -609,20 +609,6 @@ EF_TEST(test_cli_judge)
     ef_remove_tree(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_class_names),
-        cmocka_unit_test(test_manifest_parse),
-        cmocka_unit_test(test_default_weights),
-        cmocka_unit_test(test_reference_logits),
-        cmocka_unit_test(test_load_errors),
-        cmocka_unit_test(test_crop_identity),
-        cmocka_unit_test(test_crop_antialias),
-        cmocka_unit_test(test_crop_reproduces_reference),
-        cmocka_unit_test(test_rule_on_reference_faces),
-        cmocka_unit_test(test_rule_equivariant),
-        cmocka_unit_test(test_cli_judge),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_class_names, test_manifest_parse, test_default_weights, test_reference_logits,
+             test_load_errors, test_crop_identity, test_crop_antialias, test_crop_reproduces_reference,
+             test_rule_on_reference_faces, test_rule_equivariant, test_cli_judge)

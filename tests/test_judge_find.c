@@ -111,11 +111,4 @@ EF_TEST(test_landmarks_dir_reads_tem)
     ef_remove_tree(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_open_mouth_found_where_drawn),
-        cmocka_unit_test(test_landmarks_dir_reads_tem),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_open_mouth_found_where_drawn, test_landmarks_dir_reads_tem)

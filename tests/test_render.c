@@ -706,18 +706,7 @@ static void test_subpixel_chin_keeps_its_edge(void **state)
     ef_fapmap_free(map);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_mouth_interior_when_lips_part),
-        cmocka_unit_test(test_no_fold_at_extremes_and_round_trip),
-        cmocka_unit_test(test_resize_fit_keeps_aspect),
-        cmocka_unit_test(test_no_fold_at_real_extremes),
-        cmocka_unit_test(test_smile_corners_move),
-        cmocka_unit_test(test_background_stays_still),
-        cmocka_unit_test(test_jaw_drops_on_its_hinge),
-        cmocka_unit_test(test_chin_edge_is_no_seam),
-        cmocka_unit_test(test_subpixel_chin_keeps_its_edge),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_mouth_interior_when_lips_part, test_no_fold_at_extremes_and_round_trip,
+             test_resize_fit_keeps_aspect, test_no_fold_at_real_extremes, test_smile_corners_move,
+             test_background_stays_still, test_jaw_drops_on_its_hinge, test_chin_edge_is_no_seam,
+             test_subpixel_chin_keeps_its_edge)

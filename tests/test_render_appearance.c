@@ -405,15 +405,6 @@ static void test_raised_lid_shows_the_iris_top(void **state)
     assert_true(lf.tested >= 6);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_smile_shows_teeth),
-        cmocka_unit_test(test_forehead_lines_rise_with_brow_raise),
-        cmocka_unit_test(test_eyes_open_over_a_fixed_eyeball),
-        cmocka_unit_test(test_action_unit_cues_rise_with_their_faps),
-        cmocka_unit_test(test_teeth_follow_the_lip_arc),
-        cmocka_unit_test(test_raised_lid_shows_the_iris_top),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_smile_shows_teeth, test_forehead_lines_rise_with_brow_raise,
+             test_eyes_open_over_a_fixed_eyeball, test_action_unit_cues_rise_with_their_faps,
+             test_teeth_follow_the_lip_arc, test_raised_lid_shows_the_iris_top)

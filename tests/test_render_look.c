@@ -283,12 +283,5 @@ EF_TEST(test_gum_takes_the_lips_colour)
     ef_fapmap_free(map);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_lowered_brow_covers_the_raised_lid),
-        cmocka_unit_test(test_gum_takes_the_lips_colour),
-        cmocka_unit_test(test_appearance_none_is_the_warp_alone),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_lowered_brow_covers_the_raised_lid, test_gum_takes_the_lips_colour,
+             test_appearance_none_is_the_warp_alone)

@@ -488,18 +488,8 @@ static void test_raters_late_by_their_lags(void **state)
     ef_remove_tree(root);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_same_seed_same_corpus_other_seed_differs),
-        cmocka_unit_test(test_apex_follows_prototypes),
-        cmocka_unit_test(test_bad_usage_exits_2_and_writes_nothing),
-        cmocka_unit_test(test_kernel_closed_forms),
-        cmocka_unit_test(test_prototypes_are_the_documented_values),
-        cmocka_unit_test(test_prototypes_show_their_action_units),
-        cmocka_unit_test(test_synthesized_apex_reaches_the_prototype),
-        cmocka_unit_test(test_library_driver_matches_cli),
-        cmocka_unit_test(test_raters_late_by_their_lags),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_same_seed_same_corpus_other_seed_differs, test_apex_follows_prototypes,
+             test_bad_usage_exits_2_and_writes_nothing, test_kernel_closed_forms,
+             test_prototypes_are_the_documented_values, test_prototypes_show_their_action_units,
+             test_synthesized_apex_reaches_the_prototype, test_library_driver_matches_cli,
+             test_raters_late_by_their_lags)

@@ -485,20 +485,9 @@ static void test_robust_weights_under_occlusion(void **state)
     ef_tracker_free(t);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_similarity_fit_recovers_known_transform),
-        cmocka_unit_test(test_gpa_aligns_similar_shapes_exactly),
-        cmocka_unit_test(test_pca_reconstructs_training_shapes),
-        cmocka_unit_test(test_btsm_posterior_matches_dense_solve),
-        cmocka_unit_test(test_model_round_trip_is_bit_identical),
-        cmocka_unit_test(test_fit_file_round_trip_and_errors),
-        cmocka_unit_test(test_fit_converges_from_displaced_shape),
-        cmocka_unit_test(test_pinned_refit_honours_pins),
-        cmocka_unit_test(test_tracking_video_stays_near_dlib_reference),
-        cmocka_unit_test(test_training_a_tiny_model),
-        cmocka_unit_test(test_robust_weights_under_occlusion),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_similarity_fit_recovers_known_transform, test_gpa_aligns_similar_shapes_exactly,
+             test_pca_reconstructs_training_shapes, test_btsm_posterior_matches_dense_solve,
+             test_model_round_trip_is_bit_identical, test_fit_file_round_trip_and_errors,
+             test_fit_converges_from_displaced_shape, test_pinned_refit_honours_pins,
+             test_tracking_video_stays_near_dlib_reference, test_training_a_tiny_model,
+             test_robust_weights_under_occlusion)

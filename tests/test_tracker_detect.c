@@ -352,13 +352,5 @@ static void test_cli_detect(void **state)
     ef_remove_tree(d);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_no_face_for_garbage_tiny_and_faceless_images),
-        cmocka_unit_test(test_detector_gating_border_and_calibration),
-        cmocka_unit_test(test_dlib_fit),
-        cmocka_unit_test(test_cli_detect),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_no_face_for_garbage_tiny_and_faceless_images, test_detector_gating_border_and_calibration,
+             test_dlib_fit, test_cli_detect)

@@ -144,11 +144,4 @@ EF_TEST(test_cut_is_redetected)
     }
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_hand_over_mouth_keeps_visible_points),
-        cmocka_unit_test(test_cut_is_redetected),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_hand_over_mouth_keeps_visible_points, test_cut_is_redetected)

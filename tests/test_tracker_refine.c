@@ -312,14 +312,6 @@ static void test_refine_open_mouth_synthesis(void **state)
     ef_image_free(g);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_refine_submodel_opens_mouths),
-        cmocka_unit_test(test_refine_heldout_mouth_and_blink),
-        cmocka_unit_test(test_refine_jaw_heldout_stills),
-        cmocka_unit_test(test_refine_mouth_heldout_smiles),
-        cmocka_unit_test(test_refine_open_mouth_synthesis),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_refine_submodel_opens_mouths, test_refine_heldout_mouth_and_blink,
+             test_refine_jaw_heldout_stills, test_refine_mouth_heldout_smiles,
+             test_refine_open_mouth_synthesis)

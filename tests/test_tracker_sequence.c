@@ -594,16 +594,6 @@ static void test_cli_train_tracker_usage(void **state)
     assert_int_equal(ef_test_emofap(err, sizeof err, "train-tracker --help"), 0);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_seq_summary_ranks_lowest_quality),
-        cmocka_unit_test(test_seq_library_track_range_direction_stops_smoothing),
-        cmocka_unit_test(test_track_corpus_library),
-        cmocka_unit_test(test_adapt_lowers_error_of_uncorrected_frames),
-        cmocka_unit_test(test_adapt_is_local),
-        cmocka_unit_test(test_cli_track_corpus),
-        cmocka_unit_test(test_cli_train_tracker_usage),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_seq_summary_ranks_lowest_quality, test_seq_library_track_range_direction_stops_smoothing,
+             test_track_corpus_library, test_adapt_lowers_error_of_uncorrected_frames, test_adapt_is_local,
+             test_cli_track_corpus, test_cli_train_tracker_usage)

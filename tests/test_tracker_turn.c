@@ -222,13 +222,5 @@ static void test_frontal_section_errors(void **state)
     free(txt);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_default_model_holds_a_turned_head),
-        cmocka_unit_test(test_frontal_model_and_yaw_proxy),
-        cmocka_unit_test(test_frontal_polish_on_held_out_stills),
-        cmocka_unit_test(test_frontal_section_errors),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_default_model_holds_a_turned_head, test_frontal_model_and_yaw_proxy,
+             test_frontal_polish_on_held_out_stills, test_frontal_section_errors)

@@ -382,17 +382,7 @@ EF_TEST(test_training_with_deltas)
     free(xv);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_em_is_monotone),
-        cmocka_unit_test(test_training_recovers_known_models),
-        cmocka_unit_test(test_mstep_equals_enumeration),
-        cmocka_unit_test(test_accumulate_merge_equals_single_run),
-        cmocka_unit_test(test_bad_training_data),
-        cmocka_unit_test(test_threads_give_the_same_statistics),
-        cmocka_unit_test(test_full_covariance_eigenvalue_floor),
-        cmocka_unit_test(test_training_with_deltas),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_em_is_monotone, test_training_recovers_known_models, test_mstep_equals_enumeration,
+             test_accumulate_merge_equals_single_run, test_bad_training_data,
+             test_threads_give_the_same_statistics, test_full_covariance_eigenvalue_floor,
+             test_training_with_deltas)

@@ -259,12 +259,5 @@ EF_TEST(test_forward_backward_nonfinite_emissions)
     ef_ssdbn_free(m);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_forward_backward_nonfinite_emissions),
-        cmocka_unit_test(test_scaled_forward_backward_matches_log_domain),
-        cmocka_unit_test(test_estep_kernels_match_general_path),
-    };
-    return EF_TEST_RUN(tests, NULL, NULL);
-}
+EF_TEST_MAIN(test_forward_backward_nonfinite_emissions, test_scaled_forward_backward_matches_log_domain,
+             test_estep_kernels_match_general_path)
