@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "core/error.h"
+#include "core/stats.h"
 #include "tracker/fit_internal.h"
 #include "tracker/refine_internal.h"
 #include "tracker/shapemodel_internal.h"
@@ -189,12 +190,6 @@ static int init_params(const EfTracker *t, const ShapeModel *sm, const double *x
     return update_shape(t, sm, xy, NULL, tmp, b, &d2);
 }
 
-static int cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
 /* Robust (M-estimator) weights of the searched points from their best match costs bc:
  * w_i = 1 / (1 + (bc_i / (ROBUST_K * median bc))^2), Cauchy weights with this fit's own median
  * cost as the scale (IRLS with a robust scale estimate: the scale follows the camera, which
@@ -203,7 +198,7 @@ static void robust_weights(const double *bc, double *w)
 {
     double tmp[EF_SHAPE_N];
     memcpy(tmp, bc, sizeof tmp);
-    qsort(tmp, EF_SHAPE_N, sizeof(double), cmp_d);
+    qsort(tmp, EF_SHAPE_N, sizeof(double), ef_stats_cmp_double);
     double scale = ROBUST_K * tmp[EF_SHAPE_N / 2] + 1e-9;
     for (int i = 0; i < EF_SHAPE_N; i++) {
         double r = bc[i] / scale;

@@ -14,6 +14,7 @@
 #include "core/image.h"
 #include "core/lock.h"
 #include "core/pts.h"
+#include "core/stats.h"
 #include "core/txn.h"
 #ifdef EF_HAVE_DLIB
 #include "adapters/dlib.h"
@@ -48,18 +49,6 @@ int ef_tracker_seq_count_pts(const char *dir)
     return n;
 }
 
-typedef struct {
-    double q;
-    int i;
-} RankedFrame;
-
-/* lowest quality first; a tie keeps the earlier frame */
-static int cmp_ranked(const void *a, const void *b)
-{
-    const RankedFrame *x = a, *y = b;
-    return x->q < y->q ? -1 : x->q > y->q ? 1 : (x->i > y->i) - (x->i < y->i);
-}
-
 int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out)
 {
     memset(out, 0, sizeof *out);
@@ -68,7 +57,7 @@ int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out)
     int n = 0, rc = 0, nq = 0, lost_prev = 0;
     if (!ef_is_dir(dir)) return 0;
     if ((rc = ef_list_dir(dir, ".fit", &names, &n)) < 0) return rc;
-    RankedFrame *r = n ? malloc(sizeof *r * (size_t)n) : NULL;
+    EfStatsRanked *r = n ? malloc(sizeof *r * (size_t)n) : NULL;
     if (n && !r) {
         rc = ef_error_set(EF_ERR_NOMEM, "out of memory (summary of %s)", dir);
         goto done;
@@ -81,7 +70,7 @@ int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out)
         out->frames++;
         if (fi.status >= 0 && fi.status <= EF_TRACK_LOST) out->n_status[fi.status]++;
         if (fi.status != EF_TRACK_LOST) {
-            r[nq++] = (RankedFrame){fi.quality, i};
+            r[nq++] = (EfStatsRanked){fi.quality, i};
             lost_prev = 0;
             continue;
         }
@@ -96,13 +85,14 @@ int ef_tracker_seq_summary(const char *dir, EfSeqSummary *out)
     }
     if (out->n_lost_runs > EF_SEQ_SUMMARY_LOST) out->n_lost_runs = EF_SEQ_SUMMARY_LOST;
     if (nq) {
-        qsort(r, (size_t)nq, sizeof *r, cmp_ranked);
-        out->quality_median = nq % 2 ? r[nq / 2].q : 0.5 * (r[nq / 2 - 1].q + r[nq / 2].q);
+        /* lowest quality first; a tie keeps the earlier frame */
+        qsort(r, (size_t)nq, sizeof *r, ef_stats_cmp_ranked);
+        out->quality_median = nq % 2 ? r[nq / 2].v : 0.5 * (r[nq / 2 - 1].v + r[nq / 2].v);
     }
     for (out->n_worst = 0; out->n_worst < nq && out->n_worst < EF_SEQ_SUMMARY_WORST; out->n_worst++) {
         const char *name = names[r[out->n_worst].i];
         snprintf(out->worst[out->n_worst], sizeof out->worst[0], "%.*s", (int)(strlen(name) - 4), name);
-        out->worst_quality[out->n_worst] = r[out->n_worst].q;
+        out->worst_quality[out->n_worst] = r[out->n_worst].v;
     }
 done:
     free(r);

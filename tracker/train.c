@@ -8,6 +8,7 @@
 #include "core/fsutil.h"
 #include "core/pts.h"
 #include "core/rng.h"
+#include "core/stats.h"
 #include "core/linalg.h"
 #include "tracker/asm_internal.h"
 #include "tracker/profile_internal.h"
@@ -499,28 +500,16 @@ int ef_asm_alloc(EfTracker *t)
     return 0;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof(double), cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 /* Medians of the box -> shape ratios of nb samples (7 values each) into out; 0 if nb < 3. */
 static int box_medians(const double *boxes, int nb, double *tmpv, double out[3])
 {
     if (nb < 3) return 0;
     for (int k = 0; k < nb; k++) tmpv[k] = boxes[k * 7 + 4] / boxes[k * 7 + 2];
-    out[0] = median(tmpv, nb);
+    out[0] = ef_stats_median(tmpv, nb);
     for (int k = 0; k < nb; k++) tmpv[k] = (boxes[k * 7 + 5] - boxes[k * 7]) / boxes[k * 7 + 2];
-    out[1] = median(tmpv, nb);
+    out[1] = ef_stats_median(tmpv, nb);
     for (int k = 0; k < nb; k++) tmpv[k] = (boxes[k * 7 + 6] - boxes[k * 7 + 1]) / boxes[k * 7 + 3];
-    out[2] = median(tmpv, nb);
+    out[2] = ef_stats_median(tmpv, nb);
     return 1;
 }
 
@@ -575,7 +564,7 @@ static int train_validator(const EfTrackerTrainer *tr, EfTracker *t)
     int nbad = 0;
     for (int s = 0; s < tr->nv; s++)
         if (tr->vt[s] >= VAL_CAP - 1e-6) pred[nbad++] = pred[s];
-    t->val_det = nbad >= 10 ? (qsort(pred, (size_t)nbad, sizeof *pred, cmp_double), pred[nbad / 10]) : 2 * thr;
+    t->val_det = nbad >= 10 ? (qsort(pred, (size_t)nbad, sizeof *pred, ef_stats_cmp_double), pred[nbad / 10]) : 2 * thr;
     memcpy(t->vref, tr->vref, sizeof t->vref);
     memcpy(t->vregion, tr->vregion, sizeof t->vregion);
     t->have_val = 1;
