@@ -6,6 +6,8 @@
  * test_render_appearance.c, the export in test_render_export.c. */
 #include "tests/render_util.h"
 
+#include "core/stats.h"
+
 static int is_upper_lip(int i) { return (i >= 49 && i <= 53) || (i >= 61 && i <= 63); }
 static int is_lower_lip(int i) { return (i >= 55 && i <= 59) || (i >= 65 && i <= 67); }
 
@@ -358,10 +360,8 @@ static void test_jaw_drops_on_its_hinge(void **state)
         EfImage *img;
         EfSynthRenderer *r = face == 0 ? single_face_renderer(data, &n, &img) : london_renderer(data, face, &img, &n);
         if (!r) continue;
-        double erx, ery, elx, ely;
-        ef_shape_eye_centres(&n, &erx, &ery, &elx, &ely);
-        const double iod = hypot(elx - erx, ely - ery);
-        const double ux = (elx - erx) / iod, uy = (ely - ery) / iod, vx = -uy, vy = ux;
+        const FaceFrame fr = face_frame(&n);
+        const double iod = fr.iod, ux = fr.ux, uy = fr.uy, vx = fr.vx, vy = fr.vy;
         const double tm = 0.5 * (n.x[48] * vx + n.y[48] * vy + n.x[54] * vx + n.y[54] * vy);
         for (int k = 1; k <= 2; k++) {
             double f[12];
@@ -485,11 +485,9 @@ static void test_background_stays_still(void **state)
         assert_non_null(rx), assert_non_null(ry);
         assert_int_equal(ef_synth_renderer_set_appearance(rx, EF_SYNTH_APPEARANCE_NONE), 0);
         assert_int_equal(ef_synth_renderer_set_appearance(ry, EF_SYNTH_APPEARANCE_NONE), 0);
-        double erx, ery, elx, ely;
-        ef_shape_eye_centres(&n, &erx, &ery, &elx, &ely);
-        const double iod = hypot(elx - erx, ely - ery);
         /* the face frame's down axis, and the top of the jaw outline along it */
-        const double ux = (elx - erx) / iod, uy = (ely - ery) / iod, vx = -uy, vy = ux;
+        const FaceFrame fr = face_frame(&n);
+        const double iod = fr.iod, vx = fr.vx, vy = fr.vy;
         const double top = fmax(n.x[0] * vx + n.y[0] * vy, n.x[16] * vx + n.y[16] * vy);
         /* the face's edge beyond its drawn outline (the chin's soft edge and shadow), + 1 px */
         const double edge = EF_SYNTH_JAW_EDGE * iod + 1;
@@ -589,12 +587,7 @@ static double chin_dip(const EfImage *img, const EfShape *s, double vx, double v
             if (prof[t] < prof[tm]) tm = t;
         dips[p] = fmax(0.0, fmin(prof[tm - 2], prof[tm + 2]) - prof[tm]);
     }
-    for (int i = 1; i < NP; i++) /* insertion sort: the median */
-        for (int j = i; j > 0 && dips[j] < dips[j - 1]; j--) {
-            const double t = dips[j];
-            dips[j] = dips[j - 1], dips[j - 1] = t;
-        }
-    return 0.5 * (dips[NP / 2 - 1] + dips[NP / 2]);
+    return ef_stats_median(dips, NP);
 }
 
 /* The chin tests' faces: 0 single_face, then London 001, 003, 005, 007 (renderer, neutral
@@ -628,10 +621,8 @@ static void test_chin_edge_is_no_seam(void **state)
         EfImage *img, *out;
         EfSynthRenderer *r = chin_face(data, face, &n, &img, &out);
         if (!r) continue;
-        double erx, ery, elx, ely;
-        ef_shape_eye_centres(&n, &erx, &ery, &elx, &ely);
-        const double iod = hypot(elx - erx, ely - ery), vx = -(ely - ery) / iod, vy = (elx - erx) / iod;
-        const double band = EF_SYNTH_JAW_EDGE * iod;
+        const FaceFrame fr = face_frame(&n);
+        const double vx = fr.vx, vy = fr.vy, band = EF_SYNTH_JAW_EDGE * fr.iod;
         const double dip0 = chin_dip(img, &n, vx, vy, band);
         for (int k = 1; k <= 2; k++) {
             double f[12];
@@ -678,9 +669,8 @@ static void test_subpixel_chin_keeps_its_edge(void **state)
         const EfShape *drawn = ef_synth_renderer_drawn_shape(r);
         double moved = 0;
         for (int i = 0; i <= 16; i++) moved = fmax(moved, hypot(drawn->x[i] - n.x[i], drawn->y[i] - n.y[i]));
-        double erx, ery, elx, ely;
-        ef_shape_eye_centres(&n, &erx, &ery, &elx, &ely);
-        const double iod = hypot(elx - erx, ely - ery), vx = -(ely - ery) / iod, vy = (elx - erx) / iod;
+        const FaceFrame fr = face_frame(&n);
+        const double vx = fr.vx, vy = fr.vy;
         const double top = fmax(n.x[0] * vx + n.y[0] * vy, n.x[16] * vx + n.y[16] * vy);
         long differ = 0, beyond = 0;
         int worst = 0;

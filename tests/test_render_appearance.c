@@ -84,10 +84,8 @@ static void test_smile_shows_teeth(void **state)
  * the lines (down the face), which horizontal creases raise and a smooth shift does not. */
 static double crease_energy(const EfImage *img, const EfShape *n, double s0, double s1, double t0, double t1)
 {
-    double rx, ry, lx, ly;
-    ef_shape_eye_centres(n, &rx, &ry, &lx, &ly);
-    const double iod = hypot(lx - rx, ly - ry), ux = (lx - rx) / iod, uy = (ly - ry) / iod, ox = 0.5 * (rx + lx),
-                 oy = 0.5 * (ry + ly);
+    const FaceFrame fr = face_frame(n);
+    const double iod = fr.iod, ux = fr.ux, uy = fr.uy, ox = fr.ox, oy = fr.oy;
     double e = 0;
     int cnt = 0;
     for (int y = 2; y < img->height - 2; y++)
@@ -208,10 +206,8 @@ static void test_eyes_open_over_a_fixed_eyeball(void **state)
  * eye-centre midpoint of n) of channel c (0..2) minus k x channel 1 of img: luma when c < 0. */
 static double frame_mean(const EfImage *img, const EfShape *n, double s0, double s1, double t0, double t1, int c, double k)
 {
-    double rx, ry, lx, ly;
-    ef_shape_eye_centres(n, &rx, &ry, &lx, &ly);
-    const double iod = hypot(lx - rx, ly - ry), ux = (lx - rx) / iod, uy = (ly - ry) / iod, ox = 0.5 * (rx + lx),
-                 oy = 0.5 * (ry + ly);
+    const FaceFrame fr = face_frame(n);
+    const double iod = fr.iod, ux = fr.ux, uy = fr.uy, ox = fr.ox, oy = fr.oy;
     double sum = 0;
     int cnt = 0;
     for (int y = 0; y < img->height; y++)
@@ -261,10 +257,8 @@ static double nasolab(const EfImage *img, const EfShape *n, const EfShape *d)
 static double lip_red(const EfImage *img, const EfShape *n, const EfShape *d)
 {
     (void)d;
-    double rx, ry, lx, ly;
-    ef_shape_eye_centres(n, &rx, &ry, &lx, &ly);
-    const double iod = hypot(lx - rx, ly - ry), oy = 0.5 * (ry + ly);
-    const double t51 = (n->y[51] - oy) / iod, t57 = (n->y[57] - oy) / iod;
+    const FaceFrame fr = face_frame(n);
+    const double t51 = (n->y[51] - fr.oy) / fr.iod, t57 = (n->y[57] - fr.oy) / fr.iod;
     return frame_mean(img, n, -0.2, 0.2, t51 + 0.01, t57 - 0.01, 0, 1.0);
 }
 
