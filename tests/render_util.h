@@ -1,5 +1,6 @@
 /* Helpers shared by the renderer's tests (tests/test_render*.c; header-only): London and
- * single_face.mp4 neutrals and renderers on them, a rectangle's mean luma. */
+ * single_face.mp4 neutrals and renderers on them, the faces one at a time (LondonFace), the
+ * eye-centre face frame, a rectangle's mean luma. */
 #ifndef EF_TESTS_RENDER_UTIL_H
 #define EF_TESTS_RENDER_UTIL_H
 
@@ -39,40 +40,6 @@ static inline EfSynthRenderer *london_renderer(const char *data, int id, EfImage
     EfSynthRenderer *r = ef_synth_renderer_new(*img, pts);
     assert_non_null(r);
     return r;
-}
-
-/* London faces one at a time, each with a renderer on its neutral and an output image of its
- * size:
- *     LondonFace lf = {.data = data, .last = 8, .want = 6};
- *     while (london_next(&lf)) { ... lf.r, lf.img, lf.pts, lf.out, lf.id ... }
- *     assert_true(lf.tested >= 6);
- * london_next frees the previous face's renderer and images (counting it in tested), skips the
- * ids 1..last the data does not have, and stops once want faces are done (0: no limit). */
-typedef struct {
-    const char *data;
-    int last, want;
-    int id, tested;
-    EfShape pts;
-    EfImage *img, *out;
-    EfSynthRenderer *r;
-} LondonFace;
-
-static inline int london_next(LondonFace *lf)
-{
-    if (lf->r) {
-        ef_image_free(lf->out);
-        ef_synth_renderer_free(lf->r);
-        ef_image_free(lf->img);
-        lf->r = NULL;
-        lf->tested++;
-    }
-    while (lf->id < lf->last && (!lf->want || lf->tested < lf->want)) {
-        lf->r = london_renderer(lf->data, ++lf->id, &lf->img, &lf->pts);
-        if (!lf->r) continue;
-        lf->out = ef_image_clone(lf->img);
-        return 1;
-    }
-    return 0;
 }
 
 /* The face's own frame on shape s: origin o midway between the eye centres, u the unit vector
@@ -129,6 +96,53 @@ static inline EfSynthRenderer *single_face_renderer(const char *data, EfShape *n
     EfSynthRenderer *r = ef_synth_renderer_new(*img, n);
     assert_non_null(r);
     return r;
+}
+
+/* London faces one at a time, each with a renderer on its neutral and an output image of its
+ * size:
+ *     LondonFace lf = {.data = data, .last = 8, .want = 6};
+ *     while (london_next(&lf)) { ... lf.r, lf.img, lf.pts, lf.out, lf.id ... }
+ *     assert_true(lf.tested >= 6);
+ * london_next frees the previous face's renderer and images (counting it in tested), skips the
+ * ids the data does not have, and stops once want faces are done (0: no limit). The ids are
+ * first, first + step, ... up to last (first 0: 1, step 0: 1); with .single_face = 1,
+ * single_face.mp4's first frame (single_face_renderer, id 0) comes before them. */
+typedef struct {
+    const char *data;
+    int last, want;
+    int first, step, single_face;
+    int id, tested, started;
+    EfShape pts;
+    EfImage *img, *out;
+    EfSynthRenderer *r;
+} LondonFace;
+
+static inline int london_next(LondonFace *lf)
+{
+    if (lf->r) {
+        ef_image_free(lf->out);
+        ef_synth_renderer_free(lf->r);
+        ef_image_free(lf->img);
+        lf->r = NULL;
+        lf->tested++;
+    }
+    if (lf->want && lf->tested >= lf->want) return 0;
+    const int first = lf->first > 0 ? lf->first : 1, step = lf->step > 0 ? lf->step : 1;
+    if (!lf->started && lf->single_face) {
+        lf->started = 1, lf->id = 0;
+        lf->r = single_face_renderer(lf->data, &lf->pts, &lf->img);
+        lf->out = ef_image_clone(lf->img);
+        return 1;
+    }
+    for (;;) {
+        const int id = lf->started && lf->id >= first ? lf->id + step : first;
+        lf->started = 1;
+        if (id > lf->last) return 0;
+        lf->id = id;
+        if (!(lf->r = london_renderer(lf->data, id, &lf->img, &lf->pts))) continue;
+        lf->out = ef_image_clone(lf->img);
+        return 1;
+    }
 }
 
 #endif

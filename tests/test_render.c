@@ -354,43 +354,36 @@ static void test_jaw_drops_on_its_hinge(void **state)
     EfFapMap *map = NULL;
     assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
     static const double surprise[12] = {844, -424, -147, 81, 176, 163, -30, -90, -1281, 24, -508, -16};
-    int faces = 0;
-    for (int face = 0; face < 7; face++) {
-        EfShape n;
-        EfImage *img;
-        EfSynthRenderer *r = face == 0 ? single_face_renderer(data, &n, &img) : london_renderer(data, face, &img, &n);
-        if (!r) continue;
-        const FaceFrame fr = face_frame(&n);
+    LondonFace lf = {.data = data, .single_face = 1, .last = 6};
+    while (london_next(&lf)) {
+        const FaceFrame fr = face_frame(&lf.pts);
         const double iod = fr.iod, ux = fr.ux, uy = fr.uy, vx = fr.vx, vy = fr.vy;
-        const double tm = 0.5 * (n.x[48] * vx + n.y[48] * vy + n.x[54] * vx + n.y[54] * vy);
+        const double tm = 0.5 * (lf.pts.x[48] * vx + lf.pts.y[48] * vy + lf.pts.x[54] * vx + lf.pts.y[54] * vy);
         for (int k = 1; k <= 2; k++) {
             double f[12];
             for (int j = 0; j < 12; j++) f[j] = k * surprise[j];
             EfShape drawn, plain;
-            assert_int_equal(ef_synth_fap_to_shape(map, &n, f, &drawn), 0);
-            assert_int_equal(ef_fapmap_apply(map, &n, f, &plain), 0);
+            assert_int_equal(ef_synth_fap_to_shape(map, &lf.pts, f, &drawn), 0);
+            assert_int_equal(ef_fapmap_apply(map, &lf.pts, f, &plain), 0);
             assert_true(drawn.x[8] == plain.x[8] && drawn.y[8] == plain.y[8]);
-            const double drop = (drawn.x[8] - n.x[8]) * vx + (drawn.y[8] - n.y[8]) * vy;
+            const double drop = (drawn.x[8] - lf.pts.x[8]) * vx + (drawn.y[8] - lf.pts.y[8]) * vy;
             assert_true(drop > 0.1 * iod);
             for (int i = 0; i <= 16; i++) {
-                const double du = (drawn.x[i] - n.x[i]) * ux + (drawn.y[i] - n.y[i]) * uy;
-                const double dv = (drawn.x[i] - n.x[i]) * vx + (drawn.y[i] - n.y[i]) * vy;
+                const double du = (drawn.x[i] - lf.pts.x[i]) * ux + (drawn.y[i] - lf.pts.y[i]) * uy;
+                const double dv = (drawn.x[i] - lf.pts.x[i]) * vx + (drawn.y[i] - lf.pts.y[i]) * vy;
                 assert_true(fabs(du) < 1e-6 + (i == 8 ? fabs(drop) : 0));
                 if (i <= 2 || i >= 14) assert_true(fabs(dv) < 1e-6);
                 assert_true(dv <= drop + 1e-6);
             }
-            const double w0 = outline_width(&n, ux, uy, vx, vy, tm), w1 = outline_width(&drawn, ux, uy, vx, vy, tm);
+            const double w0 = outline_width(&lf.pts, ux, uy, vx, vy, tm), w1 = outline_width(&drawn, ux, uy, vx, vy, tm);
             const double wm = outline_width(&plain, ux, uy, vx, vy, tm);
             fprintf(stderr, "face %d, surprise x %d: chin down %.1f px; width at the mouth corners %.1f -> %.1f px (the map: %.1f)\n",
-                    face, k, drop, w0, w1, wm);
+                    lf.id, k, drop, w0, w1, wm);
             assert_true(fabs(w1 - w0) <= 0.2 * drop);
             assert_true(wm - w0 >= 0.5 * drop);
         }
-        faces++;
-        ef_synth_renderer_free(r);
-        ef_image_free(img);
     }
-    assert_true(faces >= 5);
+    assert_true(lf.tested >= 5);
     ef_fapmap_free(map);
 }
 
@@ -472,27 +465,23 @@ static void test_background_stays_still(void **state)
         {844, -424, -147, 81, 176, 163, -30, -90, -1281, 24, -508, -16},             /* surprise */
         {1688, -848, -294, 162, 352, 326, -60, -180, -2562, 48, -1016, -32},         /* surprise x 2 */
     };
-    int faces = 0;
-    for (int face = 0; face < 5; face++) {
-        EfShape n;
-        EfImage *img;
-        EfSynthRenderer *r = face == 0 ? single_face_renderer(data, &n, &img) : london_renderer(data, 2 * face + 1, &img, &n);
-        if (!r) continue;
-        const int W = img->width, H = img->height;
-        EfImage *out = ef_image_clone(img), *cx = coded_image(W, H, 0), *cy = coded_image(W, H, 1);
+    LondonFace lf = {.data = data, .single_face = 1, .first = 3, .last = 9, .step = 2}; /* London 003, 005, 007, 009 */
+    while (london_next(&lf)) {
+        const int W = lf.img->width, H = lf.img->height;
+        EfImage *cx = coded_image(W, H, 0), *cy = coded_image(W, H, 1);
         EfImage *ox = ef_image_clone(cx), *oy = ef_image_clone(cy);
-        EfSynthRenderer *rx = ef_synth_renderer_new(cx, &n), *ry = ef_synth_renderer_new(cy, &n);
+        EfSynthRenderer *rx = ef_synth_renderer_new(cx, &lf.pts), *ry = ef_synth_renderer_new(cy, &lf.pts);
         assert_non_null(rx), assert_non_null(ry);
         assert_int_equal(ef_synth_renderer_set_appearance(rx, EF_SYNTH_APPEARANCE_NONE), 0);
         assert_int_equal(ef_synth_renderer_set_appearance(ry, EF_SYNTH_APPEARANCE_NONE), 0);
         /* the face frame's down axis, and the top of the jaw outline along it */
-        const FaceFrame fr = face_frame(&n);
+        const FaceFrame fr = face_frame(&lf.pts);
         const double iod = fr.iod, vx = fr.vx, vy = fr.vy;
-        const double top = fmax(n.x[0] * vx + n.y[0] * vy, n.x[16] * vx + n.y[16] * vy);
+        const double top = fmax(lf.pts.x[0] * vx + lf.pts.y[0] * vy, lf.pts.x[16] * vx + lf.pts.y[16] * vy);
         /* the face's edge beyond its drawn outline (the chin's soft edge and shadow), + 1 px */
         const double edge = EF_SYNTH_JAW_EDGE * iod + 1;
         const double *src0;
-        ef_synth_renderer_mesh(r, &src0, NULL);
+        ef_synth_renderer_mesh(lf.r, &src0, NULL);
         unsigned char *far = calloc((size_t)W * H, 1);
         assert_non_null(far);
         for (int y = 0; y < H; y++)
@@ -504,27 +493,27 @@ static void test_background_stays_still(void **state)
             }
         for (int t = 0; t < NT; t++) {
             const EfFapMap *m = t < 2 ? NULL : map;
-            assert_int_equal(ef_synth_renderer_fap(r, m, targets[t], out, NULL), 0);
+            assert_int_equal(ef_synth_renderer_fap(lf.r, m, targets[t], lf.out, NULL), 0);
             assert_int_equal(ef_synth_renderer_fap(rx, m, targets[t], ox, NULL), 0);
             assert_int_equal(ef_synth_renderer_fap(ry, m, targets[t], oy, NULL), 0);
-            const EfShape *drawn = ef_synth_renderer_drawn_shape(r);
+            const EfShape *drawn = ef_synth_renderer_drawn_shape(lf.r);
             double worst_far = 0, worst_jaw = 0;
             long n_jaw = 0, n_far = 0, changed = 0;
             int wx = -1, wy = -1;
             for (int y = 0; y < H; y++)
                 for (int x = 0; x < W; x++) {
                     const size_t i = (size_t)y * W + x;
-                    const int jaw = x * vx + y * vy > top && !inside_outline(&n, x, y) && !inside_outline(drawn, x, y) &&
-                                    outline_distance(&n, x, y) > 1 && outline_distance(drawn, x, y) > edge;
+                    const int jaw = x * vx + y * vy > top && !inside_outline(&lf.pts, x, y) && !inside_outline(drawn, x, y) &&
+                                    outline_distance(&lf.pts, x, y) > 1 && outline_distance(drawn, x, y) > edge;
                     if (!jaw && !far[i]) continue;
                     const double moved = hypot(decoded(ox, i, x) - x, decoded(oy, i, y) - y);
                     if (moved > fmax(worst_far, worst_jaw)) wx = x, wy = y;
                     if (jaw) worst_jaw = fmax(worst_jaw, moved), n_jaw++;
                     if (far[i]) worst_far = fmax(worst_far, moved), n_far++;
-                    changed += memcmp(ef_image_u8(out) + 3 * i, ef_image_u8(img) + 3 * i, 3) != 0;
+                    changed += memcmp(ef_image_u8(lf.out) + 3 * i, ef_image_u8(lf.img) + 3 * i, 3) != 0;
                 }
             fprintf(stderr, "face %d, target %d: %ld px far / %ld beside and below the jaw line move %.3f / %.3f px at most"
-                    " (at %d, %d); %ld of them not the neutral's bytes\n", face, t, n_far, n_jaw, worst_far, worst_jaw, wx, wy, changed);
+                    " (at %d, %d); %ld of them not the neutral's bytes\n", lf.id, t, n_far, n_jaw, worst_far, worst_jaw, wx, wy, changed);
             assert_true(n_far > 1000 && n_jaw > 1000);
             assert_true(worst_far <= 0.5);
             if (t == 1) {
@@ -532,22 +521,18 @@ static void test_background_stays_still(void **state)
                  * (no jaw closes further than its teeth: a tracked head nod); the background
                  * below it follows the outline in, by no more than the outline moved */
                 double in = 0;
-                for (int i = 0; i <= 16; i++) in = fmax(in, hypot(drawn->x[i] - n.x[i], drawn->y[i] - n.y[i]));
+                for (int i = 0; i <= 16; i++) in = fmax(in, hypot(drawn->x[i] - lf.pts.x[i], drawn->y[i] - lf.pts.y[i]));
                 assert_true(worst_jaw <= in + 0.5);
             } else {
                 assert_true(worst_jaw <= 0.5);
                 assert_int_equal(changed, 0);
             }
         }
-        faces++;
         free(far);
         ef_synth_renderer_free(rx), ef_synth_renderer_free(ry);
         ef_image_free(ox), ef_image_free(oy), ef_image_free(cx), ef_image_free(cy);
-        ef_image_free(out);
-        ef_synth_renderer_free(r);
-        ef_image_free(img);
     }
-    assert_true(faces >= 4);
+    assert_true(lf.tested >= 4);
     ef_fapmap_free(map);
 }
 
@@ -590,15 +575,6 @@ static double chin_dip(const EfImage *img, const EfShape *s, double vx, double v
     return ef_stats_median(dips, NP);
 }
 
-/* The chin tests' faces: 0 single_face, then London 001, 003, 005, 007 (renderer, neutral
- * points, image and an output of its size; NULL when the face is not in the data). */
-static EfSynthRenderer *chin_face(const char *data, int face, EfShape *n, EfImage **img, EfImage **out)
-{
-    EfSynthRenderer *r = face == 0 ? single_face_renderer(data, n, img) : london_renderer(data, 2 * face - 1, img, n);
-    if (r) *out = ef_image_clone(*img);
-    return r;
-}
-
 /* The chin's edge is the face's own, not a seam (render.c jaw_edge): with surprise's apex and
  * twice it (a dropped chin) through the default map, on single_face and London 001, 003, 005,
  * 007, no thin dark line runs along the drawn chin: the darkest point of the profile across it
@@ -614,34 +590,27 @@ static void test_chin_edge_is_no_seam(void **state)
     EfFapMap *map = NULL;
     assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
     static const double surprise[12] = {844, -424, -147, 81, 176, 163, -30, -90, -1281, 24, -508, -16};
-    int faces = 0, n_excess = 0;
+    int n_excess = 0;
     double excess = 0;
-    for (int face = 0; face < 5; face++) {
-        EfShape n;
-        EfImage *img, *out;
-        EfSynthRenderer *r = chin_face(data, face, &n, &img, &out);
-        if (!r) continue;
-        const FaceFrame fr = face_frame(&n);
+    LondonFace lf = {.data = data, .single_face = 1, .last = 7, .step = 2}; /* London 001, 003, 005, 007 */
+    while (london_next(&lf)) {
+        const FaceFrame fr = face_frame(&lf.pts);
         const double vx = fr.vx, vy = fr.vy, band = EF_SYNTH_JAW_EDGE * fr.iod;
-        const double dip0 = chin_dip(img, &n, vx, vy, band);
+        const double dip0 = chin_dip(lf.img, &lf.pts, vx, vy, band);
         for (int k = 1; k <= 2; k++) {
             double f[12];
             for (int j = 0; j < 12; j++) f[j] = k * surprise[j];
-            assert_int_equal(ef_synth_renderer_fap(r, map, f, out, NULL), 0);
-            const double dip = chin_dip(out, ef_synth_renderer_drawn_shape(r), vx, vy, band);
+            assert_int_equal(ef_synth_renderer_fap(lf.r, map, f, lf.out, NULL), 0);
+            const double dip = chin_dip(lf.out, ef_synth_renderer_drawn_shape(lf.r), vx, vy, band);
             fprintf(stderr, "face %d, surprise x %d: the chin's edge %.1f luma darker than 1 px beside it (neutral %.1f)\n",
-                    face, k, dip, dip0);
+                    lf.id, k, dip, dip0);
             assert_true(dip <= dip0 + 4.5);
             excess += dip - dip0, n_excess++;
         }
-        faces++;
-        ef_image_free(out);
-        ef_synth_renderer_free(r);
-        ef_image_free(img);
     }
     fprintf(stderr, "the chin's edge: %.1f luma deeper than the neutral's, on average\n", excess / n_excess);
     assert_true(excess / n_excess <= 2.0);
-    assert_true(faces >= 4);
+    assert_true(lf.tested >= 4);
     ef_fapmap_free(map);
 }
 
@@ -658,41 +627,33 @@ static void test_subpixel_chin_keeps_its_edge(void **state)
     EfFapMap *map = NULL;
     assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
     const double f[12] = {-3, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-    int faces = 0;
-    for (int face = 0; face < 5; face++) {
-        EfShape n;
-        EfImage *img, *out;
-        EfSynthRenderer *r = chin_face(data, face, &n, &img, &out);
-        if (!r) continue;
-        assert_int_equal(ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_NONE), 0);
-        assert_int_equal(ef_synth_renderer_fap(r, map, f, out, NULL), 0);
-        const EfShape *drawn = ef_synth_renderer_drawn_shape(r);
+    LondonFace lf = {.data = data, .single_face = 1, .last = 7, .step = 2}; /* London 001, 003, 005, 007 */
+    while (london_next(&lf)) {
+        assert_int_equal(ef_synth_renderer_set_appearance(lf.r, EF_SYNTH_APPEARANCE_NONE), 0);
+        assert_int_equal(ef_synth_renderer_fap(lf.r, map, f, lf.out, NULL), 0);
+        const EfShape *drawn = ef_synth_renderer_drawn_shape(lf.r);
         double moved = 0;
-        for (int i = 0; i <= 16; i++) moved = fmax(moved, hypot(drawn->x[i] - n.x[i], drawn->y[i] - n.y[i]));
-        const FaceFrame fr = face_frame(&n);
+        for (int i = 0; i <= 16; i++) moved = fmax(moved, hypot(drawn->x[i] - lf.pts.x[i], drawn->y[i] - lf.pts.y[i]));
+        const FaceFrame fr = face_frame(&lf.pts);
         const double vx = fr.vx, vy = fr.vy;
-        const double top = fmax(n.x[0] * vx + n.y[0] * vy, n.x[16] * vx + n.y[16] * vy);
+        const double top = fmax(lf.pts.x[0] * vx + lf.pts.y[0] * vy, lf.pts.x[16] * vx + lf.pts.y[16] * vy);
         long differ = 0, beyond = 0;
         int worst = 0;
-        for (int y = 0; y < img->height; y++)
-            for (int x = 0; x < img->width; x++) {
+        for (int y = 0; y < lf.img->height; y++)
+            for (int x = 0; x < lf.img->width; x++) {
                 if (x * vx + y * vy <= top || inside_outline(drawn, x, y)) continue;
-                const uint8_t *a = ef_image_u8(out) + 3 * ((size_t)y * img->width + x), *b = ef_image_u8(img) + 3 * ((size_t)y * img->width + x);
+                const uint8_t *a = ef_image_u8(lf.out) + 3 * ((size_t)y * lf.img->width + x), *b = ef_image_u8(lf.img) + 3 * ((size_t)y * lf.img->width + x);
                 beyond++;
                 const int dm = abs(a[0] - b[0]) > abs(a[1] - b[1]) ? abs(a[0] - b[0]) : abs(a[1] - b[1]);
                 worst = dm > worst ? dm : worst;
                 differ += dm > 2;
             }
         fprintf(stderr, "face %d, FAP 3 = -3: the outline moves %.2f px; %ld of %ld pixels beyond the jaw line differ (at most %d)\n",
-                face, moved, differ, beyond, worst);
+                lf.id, moved, differ, beyond, worst);
         assert_true(moved > 0 && moved < 1.5);
         assert_true(worst <= 8);
-        faces++;
-        ef_image_free(out);
-        ef_synth_renderer_free(r);
-        ef_image_free(img);
     }
-    assert_true(faces >= 4);
+    assert_true(lf.tested >= 4);
     ef_fapmap_free(map);
 }
 
