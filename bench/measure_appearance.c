@@ -28,6 +28,7 @@
 #include "core/fsutil.h"
 #include "core/image.h"
 #include "core/pts.h"
+#include "core/stats.h"
 #include "core/tem.h"
 #include "fapgen/fapgen.h"
 #include "synth/render.h"
@@ -137,11 +138,6 @@ static int cmpf(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static int cmpd(const void *a, const void *b)
-{
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 static void write_luma(const char *path, const float *v, double gain)
 {
@@ -261,10 +257,9 @@ int main(int argc, char **argv)
     if (!med || !sym) return 1;
     /* each face's ratio scaled to the median smile (FAP 59 ref / its own), over the pairs that
      * smile at least half as much as the median: a weak smile's ratio is mostly noise */
-    double f59s[200], ref59;
+    double f59s[200];
     memcpy(f59s, fap59, sizeof(double) * nu);
-    qsort(f59s, nu, sizeof(double), cmpd);
-    ref59 = nu % 2 ? f59s[nu / 2] : 0.5 * (f59s[nu / 2 - 1] + f59s[nu / 2]);
+    const double ref59 = ef_stats_median(f59s, nu);
     const char *mode = getenv("ERI_MODE") ? getenv("ERI_MODE") : "scaled";
     float *col = malloc(sizeof(float) * nu);
     for (size_t i = 0; i < (size_t)CW * CH * 3; i++) {
@@ -347,8 +342,7 @@ int main(int argc, char **argv)
     }
     snprintf(path, sizeof path, "%s/eri_model.png", out);
     write_luma(path, lm, 600);
-    qsort(fap59, nu, sizeof(double), cmpd);
-    const double f59 = nu % 2 ? fap59[nu / 2] : 0.5 * (fap59[nu / 2 - 1] + fap59[nu / 2]);
+    const double f59 = ef_stats_median(fap59, nu);
     printf("measure_appearance: %d training pairs, canonical frame %dx%d (eye centres 80 px apart), FAP 59 median %.1f\n",
            nu, CW, CH, f59);
     /* the figures in docs/rendering.md: mean log ratio of the luma in named regions (canonical
