@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/fsutil.h"
 #include "core/pts.h"
+#include "core/stats.h"
 #include "core/tem.h"
 #include "fapgen/fapgen.h"
 #include "fapgen/fapgen_corpus.h"
@@ -23,12 +24,6 @@
 
 static const char *g_data = "../shared/data";
 static const char *k_videos[3] = {"single_face", "cap12_edit", "cap13_edit2"};
-
-static int cmpd(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
 
 /* London pair id: neutral (manual .tem -> 68) and smiling (dlib). 0 if absent. */
 static int london_pair(int id, EfShape *n, EfShape *s, double **tem)
@@ -114,7 +109,7 @@ static void london_faps(void)
             c[i] = v[i][d[k].id - 1];
             pos += c[i] > 0;
         }
-        qsort(c, (size_t)n, sizeof c[0], cmpd);
+        qsort(c, (size_t)n, sizeof c[0], ef_stats_cmp_double);
         printf("   %2d %-22s %3d/%d  %7.1f [%7.1f, %7.1f]\n", d[k].id, d[k].name, pos, n, c[n / 2], c[n / 4], c[3 * n / 4]);
     }
 }
