@@ -301,28 +301,13 @@ static void corners_follow(EfSynthRenderer *r, const EfShape *n, EfImage *out, c
 static void test_smile_corners_move(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
-    EfShape n;
-    EfImage *img;
-    EfSynthRenderer *r = single_face_renderer(data, &n, &img);
-    EfImage *out = ef_image_clone(img);
-    corners_follow(r, &n, out, "single_face");
-    ef_image_free(out);
-    ef_synth_renderer_free(r);
-    ef_image_free(img);
-    int faces = 0;
-    for (int id = 1; id <= 12; id++) {
-        char path[64];
-        r = london_renderer(data, id, &img, &n);
-        if (!r) continue;
-        out = ef_image_clone(img);
-        snprintf(path, sizeof path, "London %03d", id);
-        corners_follow(r, &n, out, path);
-        ef_image_free(out);
-        ef_synth_renderer_free(r);
-        ef_image_free(img);
-        faces++;
+    LondonFace lf = {.data = data, .single_face = 1, .last = 12};
+    while (london_next(&lf)) {
+        char name[64];
+        snprintf(name, sizeof name, "London %03d", lf.id);
+        corners_follow(lf.r, &lf.pts, lf.out, lf.id ? name : "single_face");
     }
-    assert_true(faces >= 10);
+    assert_true(lf.tested >= 1 + 10);
 }
 
 /* The width of the jaw outline 0..16 of s along the eye line (ux, uy) at height t (pixels along
