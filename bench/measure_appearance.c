@@ -138,7 +138,6 @@ static int cmpf(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-
 static void write_luma(const char *path, const float *v, double gain)
 {
     EfImage *im = ef_image_new(CW, CH, 1, EF_PIX_U8);

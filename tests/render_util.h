@@ -42,38 +42,6 @@ static inline EfSynthRenderer *london_renderer(const char *data, int id, EfImage
     return r;
 }
 
-/* The face's own frame on shape s: origin o midway between the eye centres, u the unit vector
- * along the eye line (from the subject's right eye to the left), v = u turned a quarter (down
- * the face), iod the distance between the eye centres. A point (x, y) is at s = (x - o) . u / iod
- * along the eyes and t = (x - o) . v / iod down. */
-typedef struct {
-    double ox, oy, ux, uy, vx, vy, iod;
-} FaceFrame;
-
-static inline FaceFrame face_frame(const EfShape *s)
-{
-    double rx, ry, lx, ly;
-    ef_shape_eye_centres(s, &rx, &ry, &lx, &ly);
-    FaceFrame f = {.ox = 0.5 * (rx + lx), .oy = 0.5 * (ry + ly), .iod = hypot(lx - rx, ly - ry)};
-    f.ux = (lx - rx) / f.iod, f.uy = (ly - ry) / f.iod;
-    f.vx = -f.uy, f.vy = f.ux;
-    return f;
-}
-
-/* Mean luma of the RGB image over the pixel rectangle [x0, x1] x [y0, y1] (-1 when empty). */
-static inline double rect_luma(const EfImage *img, int x0, int x1, int y0, int y1)
-{
-    double sum = 0;
-    int n = 0;
-    for (int y = y0; y <= y1; y++)
-        for (int x = x0; x <= x1; x++) {
-            const uint8_t *p = ef_image_u8(img) + ((size_t)y * img->width + x) * 3;
-            sum += 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
-            n++;
-        }
-    return n ? sum / n : -1;
-}
-
 /* single_face.mp4's first frame (RGB) and dlib's points of it (the renderer's neutral). */
 static inline EfImage *single_face_neutral(const char *data, EfShape *n)
 {
@@ -143,6 +111,38 @@ static inline int london_next(LondonFace *lf)
         lf->out = ef_image_clone(lf->img);
         return 1;
     }
+}
+
+/* The face's own frame on shape s: origin o midway between the eye centres, u the unit vector
+ * along the eye line (from the subject's right eye to the left), v = u turned a quarter (down
+ * the face), iod the distance between the eye centres. A point (x, y) is at s = (x - o) . u / iod
+ * along the eyes and t = (x - o) . v / iod down. */
+typedef struct {
+    double ox, oy, ux, uy, vx, vy, iod;
+} FaceFrame;
+
+static inline FaceFrame face_frame(const EfShape *s)
+{
+    double rx, ry, lx, ly;
+    ef_shape_eye_centres(s, &rx, &ry, &lx, &ly);
+    FaceFrame f = {.ox = 0.5 * (rx + lx), .oy = 0.5 * (ry + ly), .iod = hypot(lx - rx, ly - ry)};
+    f.ux = (lx - rx) / f.iod, f.uy = (ly - ry) / f.iod;
+    f.vx = -f.uy, f.vy = f.ux;
+    return f;
+}
+
+/* Mean luma of the RGB image over the pixel rectangle [x0, x1] x [y0, y1] (-1 when empty). */
+static inline double rect_luma(const EfImage *img, int x0, int x1, int y0, int y1)
+{
+    double sum = 0;
+    int n = 0;
+    for (int y = y0; y <= y1; y++)
+        for (int x = x0; x <= x1; x++) {
+            const uint8_t *p = ef_image_u8(img) + ((size_t)y * img->width + x) * 3;
+            sum += 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+            n++;
+        }
+    return n ? sum / n : -1;
 }
 
 #endif
