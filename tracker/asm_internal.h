@@ -95,6 +95,7 @@ struct EfTracker {
     /* detector: dlib HOG (when built and have_box_hog) unless a cascade was chosen */
     int use_cascade;
     void *hog;             /* EfDlibHog, lazily created */
+    int no_multistart;     /* ef_tracker_set_multistart(t, 0): one start per detector box (detect.c) */
 };
 
 static inline int ef_asm_plen(const EfTracker *t) { return 2 * t->half + 1; }

@@ -7,6 +7,7 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "tracker/fit_internal.h"
+#include "tracker/shapemodel_internal.h"
 #ifdef EF_HAVE_DLIB
 #include "adapters/dlib.h"
 #endif
@@ -41,22 +42,32 @@ const char *ef_tracker_detector_name(const EfTracker *t)
 
 #define MAX_CAND 6
 
-/* Face boxes (x y w h) in roi (NULL = whole image) from the chosen detector; *hog = 1 when they
- * are dlib HOG boxes (their own box regression). */
-static int detect_boxes(EfTracker *t, const EfImage *gray, const double *roi, double *boxes, int *n, int *hog)
+/* 1 when the detector in use is dlib's HOG (boxes with their own regression, box_hog). */
+static int uses_hog(const EfTracker *t)
+{
+#ifdef EF_HAVE_DLIB
+    return !t->use_cascade && t->have_box_hog;
+#else
+    (void)t;
+    return 0;
+#endif
+}
+
+/* Face boxes (x y w h) in roi (NULL = whole image), at most MAX_CAND: dlib HOG's (hog = 1) or
+ * the cascade's (hog = 0; the default cascade is loaded when none was chosen). */
+static int detect_boxes(EfTracker *t, const EfImage *gray, const double *roi, int hog, double *boxes, int *n)
 {
     int rc;
     *n = 0;
-    *hog = 0;
 #ifdef EF_HAVE_DLIB
-    if (!t->use_cascade && t->have_box_hog) {
+    if (hog) {
         if (!t->hog && !(t->hog = ef_dlib_hog_new())) return ef_error_code();
-        *hog = 1;
         return ef_dlib_hog_detect(t->hog, ef_image_u8(gray), gray->width, gray->height, roi, 0, boxes, NULL, MAX_CAND,
                                   n);
     }
 #endif
-    if (!t->cascade && (rc = ef_tracker_set_cascade(t, EF_TRACKER_DEFAULT_CASCADE)) < 0) return rc;
+    (void)hog;
+    if (!t->cascade && !(t->cascade = ef_cv_cascade_load(EF_TRACKER_DEFAULT_CASCADE))) return ef_error_code();
     EfRect r[MAX_CAND];
     int x0 = 0, y0 = 0, w = gray->width, h = gray->height;
     if (roi) { /* the cascade on a sub-image: clip the region */
@@ -136,69 +147,122 @@ int ef_asm_consistent(const EfShape *s, const EfShape *last)
     return hypot(ax - bx, ay - by) < 0.5 * bs && r < 1.4 && r > 1 / 1.4;
 }
 
+/* The fit from one detector box (from the coarsest level). With multistart, the mean shape is
+ * then placed at that fit's pose (least-squares similarity) and fitted again: the box regression
+ * is a median over the training faces, and a box that sits a little high or wide on this face
+ * starts the search where a wrong edge is nearer than the right one. Of the two fits the one
+ * with the lower profile cost (the search's own objective) is kept. */
+static int fit_box(const EfTracker *t, EfPyr *pyr, const double ratios[3], const double box[4], int multistart,
+                   EfShape *s, EfFitInfo *fi)
+{
+    double xy[EF_ASM_D], xy2[EF_ASM_D];
+    EfFitInfo fi2;
+    EfSim sim;
+    int rc;
+    shape_from_box_k(t, ratios, box, s);
+    ef_asm_shape_to_xy(s, xy);
+    if ((rc = ef_asm_fit_xy(t, pyr, xy, -1, NULL, fi, t->robust)) < 0) return rc;
+    if (multistart && ef_sim_fit(t->mean, xy, NULL, EF_SHAPE_N, &sim) == 0) {
+        ef_sim_apply(&sim, t->mean, EF_SHAPE_N, xy2);
+        if ((rc = ef_asm_fit_xy(t, pyr, xy2, -1, NULL, &fi2, t->robust)) < 0) return rc;
+        if (fi2.cost < fi->cost) {
+            memcpy(xy, xy2, sizeof xy);
+            *fi = fi2;
+        }
+    }
+    ef_asm_xy_to_shape(xy, s);
+    return 0;
+}
+
 /* Detection and fit of every candidate in roi; picks (among the plausible ones) the one nearest
  * `near` (when given) or the one the validator rates best (else the detector's first). With
  * `near` and gate, a candidate inconsistent with it is taken only when the validator rates it
- * clearly good (predicted NME under half its threshold). Returns 0, EF_ERR_NOFACE, or an error. */
+ * clearly good (predicted NME under half its threshold). A fresh detection (no `near`) with
+ * multistart on (the default, ef_tracker_set_multistart) also fits the cascade's boxes beside dlib
+ * HOG's and re-seeds every fit (fit_box); fits of one face (ef_asm_consistent) are compared by
+ * their profile cost, different faces by the validator as before (docs/tracker.md, "Several
+ * starts"). Returns 0, EF_ERR_NOFACE, or an error. */
 int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, const EfShape *near, int gate,
                        EfShape *shape, double box[4], EfFitInfo *info)
 {
-    double boxes[4 * MAX_CAND];
-    int n = 0, hog = 0, rc, best = -1;
-    if ((rc = detect_boxes(t, gray, roi, boxes, &n, &hog)) < 0) return rc;
+    double boxes[4 * 2 * MAX_CAND];
+    int n = 0, n_hog = 0, rc, best = -1, multi = !near && !t->no_multistart;
+    int hog = uses_hog(t);
+    if ((rc = detect_boxes(t, gray, roi, hog, boxes, &n)) < 0) return rc;
+    if (hog) n_hog = n;
+    if (hog && multi) { /* the second detector: a missing cascade file only loses the second opinion */
+        int n2 = 0;
+        if (detect_boxes(t, gray, roi, 0, boxes + 4 * n, &n2) < 0) ef_error_clear();
+        else n += n2;
+    }
     if (n == 0) return ef_error_set(EF_ERR_NOFACE, "no face found");
     EfPyr pyr;
     ef_pyr_init(&pyr, ef_image_u8(gray), gray->width, gray->height);
-    double best_key = 1e300;
-    EfFitInfo bfi, last_fi = {0};
-    EfShape bs;
+    EfFitInfo *fis = ef_malloc_array((size_t)n, sizeof *fis), last_fi = {0};
+    EfShape *ss = ef_malloc_array((size_t)n, sizeof *ss);
+    double *keys = ef_malloc_array((size_t)n, sizeof *keys);
+    if (!fis || !ss || !keys) {
+        ef_pyr_free(&pyr);
+        free(fis);
+        free(ss);
+        free(keys);
+        return EF_ERR_NOMEM;
+    }
     int n_implausible = 0;
     for (int k = 0; k < n; k++) {
-        double xy[EF_ASM_D];
-        EfShape s;
-        EfFitInfo fi;
-        shape_from_box_k(t, hog ? t->box_hog : t->box, boxes + 4 * k, &s);
-        ef_asm_shape_to_xy(&s, xy);
-        if ((rc = ef_asm_fit_xy(t, &pyr, xy, -1, NULL, &fi, t->robust)) < 0) {
-            ef_pyr_free(&pyr);
-            return rc;
-        }
-        ef_asm_xy_to_shape(xy, &s);
-        if (!plausible(t, &fi)) {
+        EfShape *s = &ss[k];
+        keys[k] = HUGE_VAL; /* not a candidate */
+        if ((rc = fit_box(t, &pyr, k < n_hog ? t->box_hog : t->box, boxes + 4 * k, multi, s, &fis[k])) < 0) break;
+        if (!plausible(t, &fis[k])) {
             n_implausible++;
-            last_fi = fi;
+            last_fi = fis[k];
             continue;
         }
         double key = k; /* detector order */
         if (near) {
             double ax, ay, as, bx, by, bsz;
-            ef_asm_centre_size(&s, &ax, &ay, &as);
+            ef_asm_centre_size(s, &ax, &ay, &as);
             ef_asm_centre_size(near, &bx, &by, &bsz);
             key = hypot(ax - bx, ay - by);
-            if (gate && !ef_asm_consistent(&s, near) && !(t->have_val && fi.val_score < 0.5 * t->val_det)) continue;
+            if (gate && !ef_asm_consistent(s, near) && !(t->have_val && fis[k].val_score < 0.5 * t->val_det)) continue;
         } else if (t->have_val) {
-            key = fi.val_score;
+            key = fis[k].val_score;
         }
-        if (key < best_key) {
-            best_key = key;
-            best = k;
-            bfi = fi;
-            bs = s;
-        }
+        keys[k] = key;
     }
     ef_pyr_free(&pyr);
-    if (best < 0) {
-        if (n_implausible == n)
-            return ef_error_set(EF_ERR_NOFACE, "no face: the detector's candidate fits implausibly (cost %.2f, shape %.2f)",
-                                last_fi.cost, last_fi.shape_d2);
-        return ef_error_set(EF_ERR_NOFACE, "no face ef_asm_consistent with the track");
+    if (rc >= 0) {
+        double best_key = HUGE_VAL;
+        for (int k = 0; k < n; k++) {
+            if (keys[k] == HUGE_VAL) continue;
+            int beaten = 0; /* by a lower-cost fit of the same face (several starts) */
+            for (int j = 0; multi && j < n && !beaten; j++)
+                beaten = j != k && keys[j] != HUGE_VAL && fis[j].cost < fis[k].cost && ef_asm_consistent(&ss[j], &ss[k]);
+            if (!beaten && keys[k] < best_key) {
+                best_key = keys[k];
+                best = k;
+            }
+        }
+        if (best < 0) {
+            rc = n_implausible == n ? ef_error_set(EF_ERR_NOFACE,
+                                                   "no face: the detector's candidate fits implausibly (cost %.2f, shape %.2f)",
+                                                   last_fi.cost, last_fi.shape_d2)
+                                    : ef_error_set(EF_ERR_NOFACE, "no face consistent with the track");
+        } else {
+            *shape = ss[best];
+            if (box) memcpy(box, boxes + 4 * best, 4 * sizeof(double));
+            fis[best].status = EF_TRACK_DETECTED;
+            if (info) *info = fis[best];
+            rc = 0;
+        }
     }
-    *shape = bs;
-    if (box) memcpy(box, boxes + 4 * best, 4 * sizeof(double));
-    bfi.status = EF_TRACK_DETECTED;
-    if (info) *info = bfi;
-    return 0;
+    free(fis);
+    free(ss);
+    free(keys);
+    return rc;
 }
+
+void ef_tracker_set_multistart(EfTracker *t, int on) { t->no_multistart = !on; }
 
 int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double box[4], EfFitInfo *info)
 {

@@ -1,0 +1,88 @@
+/* Tests ef_tracker_detect's several starts per face (issue 22, session 11; tracker/detect.c,
+ * docs/tracker.md "Several starts"): with dlib HOG the cascade's boxes are fitted too, every
+ * box's fit is re-seeded from its own pose, and of one face's fits the lowest profile cost is
+ * kept; ef_tracker_set_multistart(t, 0) is one start per box, as before. */
+#include "tests/tracker_util.h"
+
+#include <stdio.h>
+#include <string.h>
+
+/* The 16 held-out London faces (ids divisible by 5, which every shipped model holds out)
+ * detected both ways: the fit kept from several starts never has a higher profile cost than the
+ * single start's (it is the lowest of a set that holds that fit), and it is nearer the manual
+ * points (mean NME 0.0257 against 0.0273 with dlib HOG; the jaw 0.0370 against 0.0406). */
+static void test_multistart_heldout_stills(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfTracker *t = load_model(), *one = load_model();
+    ef_tracker_set_multistart(one, 0);
+    char dir[1024], **names = NULL;
+    int nn = 0, n = 0;
+    snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
+    assert_int_equal(ef_list_dir(dir, ".jpg", &names, &nn), 0);
+    double nme[2] = {0, 0}, jaw[2] = {0, 0};
+    for (int k = 0; k < nn; k++) {
+        if (strtol(names[k], NULL, 10) % 5) continue;
+        char name[64];
+        snprintf(name, sizeof name, "%.*s", (int)(strlen(names[k]) - 4), names[k]);
+        EfShape truth, s[2];
+        EfFitInfo fi[2];
+        EfImage *g = london_face(data, name, &truth);
+        assert_int_equal(ef_tracker_detect(t, g, &s[0], NULL, &fi[0]), 0);
+        assert_int_equal(ef_tracker_detect(one, g, &s[1], NULL, &fi[1]), 0);
+        assert_int_equal(fi[0].status, EF_TRACK_DETECTED);
+        assert_true(fi[0].cost <= fi[1].cost + 1e-12);
+        for (int j = 0; j < 2; j++) {
+            double e = ef_shape_nme(&s[j], &truth), ej = 0;
+            double d = ef_shape_interocular_outer(&truth);
+            for (int i = 0; i <= 16; i++) ej += hypot(s[j].x[i] - truth.x[i], s[j].y[i] - truth.y[i]) / d / 17;
+            nme[j] += e;
+            jaw[j] += ej;
+        }
+        n++;
+        ef_image_free(g);
+    }
+    ef_free_names(names, nn);
+    assert_int_equal(n, 16);
+    for (int j = 0; j < 2; j++) nme[j] /= n, jaw[j] /= n;
+    printf("held-out London, ef_tracker_detect (%s): several starts NME %.4f (jaw %.4f), one start %.4f (jaw %.4f)\n",
+           ef_tracker_detector_name(t), nme[0], jaw[0], nme[1], jaw[1]);
+    assert_true(nme[0] < 0.0265);
+    assert_true(nme[0] < nme[1] - 0.001);
+    assert_true(jaw[0] < jaw[1]);
+    ef_tracker_free(t);
+    ef_tracker_free(one);
+}
+
+/* London 124: the cascade's first box is not the face (its fit lands far from the manual
+ * points); detection with several starts, which fits the cascade's boxes too, still finds the
+ * face: a wrong box loses on the profile cost or the validator. */
+static void test_multistart_wrong_box(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfTracker *t = load_model();
+    EfShape truth, s;
+    EfFitInfo fi;
+    EfImage *g = london_face(data, "124_03", &truth);
+    EfCvCascade *cc = ef_cv_cascade_load(EF_TRACKER_DEFAULT_CASCADE);
+    assert_non_null(cc);
+    EfRect r[4];
+    int nr = 0;
+    assert_int_equal(ef_cv_cascade_detect(cc, ef_image_u8(g), g->width, g->height, 0, r, 4, &nr), 0);
+    assert_true(nr > 0);
+    double box[4] = {r[0].x, r[0].y, r[0].w, r[0].h};
+    ef_tracker_shape_from_box(t, box, &s);
+    assert_int_equal(ef_tracker_fit(t, g, &s, -1, &fi), 0);
+    double wrong = ef_shape_nme(&s, &truth);
+    assert_int_equal(ef_tracker_detect(t, g, &s, NULL, &fi), 0);
+    double found = ef_shape_nme(&s, &truth);
+    printf("London 124: the fit from the cascade's first box NME %.3f, detected (%s, several starts) %.4f\n", wrong,
+           ef_tracker_detector_name(t), found);
+    assert_true(wrong > 0.2);
+    assert_true(found < 0.04);
+    ef_cv_cascade_free(cc);
+    ef_image_free(g);
+    ef_tracker_free(t);
+}
+
+EF_TEST_MAIN(test_multistart_heldout_stills, test_multistart_wrong_box)
