@@ -159,6 +159,7 @@ int ef_cli_judge(int argc, char **argv)
         rc = ef_cli_fail(CMD);
         goto done;
     }
+    if (t) ef_tracker_set_multistart(t, 0); /* one start per box, as every judged figure so far (docs/tracker.md, "Several starts") */
     printf("image");
     for (int c = 0; c < EF_JUDGE_NCLASS; c++) printf("\t%s", ef_judge_class_name(c));
     printf("\tlabel\n");

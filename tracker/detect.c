@@ -177,16 +177,17 @@ static int fit_box(const EfTracker *t, EfPyr *pyr, const double ratios[3], const
 /* Detection and fit of every candidate in roi; picks (among the plausible ones) the one nearest
  * `near` (when given) or the one the validator rates best (else the detector's first). With
  * `near` and gate, a candidate inconsistent with it is taken only when the validator rates it
- * clearly good (predicted NME under half its threshold). A fresh detection (no `near`) with
- * multistart on (the default, ef_tracker_set_multistart) also fits the cascade's boxes beside dlib
- * HOG's and re-seeds every fit (fit_box); fits of one face (ef_asm_consistent) are compared by
+ * clearly good (predicted NME under half its threshold). With multi (ef_tracker_detect, unless
+ * ef_tracker_set_multistart(t, 0); never with `near`) the cascade's boxes are fitted beside dlib
+ * HOG's and every fit is re-seeded (fit_box); fits of one face (ef_asm_consistent) are compared by
  * their profile cost, different faces by the validator as before (docs/tracker.md, "Several
  * starts"). Returns 0, EF_ERR_NOFACE, or an error. */
-int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, const EfShape *near, int gate,
+int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, const EfShape *near, int gate, int multi,
                        EfShape *shape, double box[4], EfFitInfo *info)
 {
     double boxes[4 * 2 * MAX_CAND];
-    int n = 0, n_hog = 0, rc, best = -1, multi = !near && !t->no_multistart;
+    int n = 0, n_hog = 0, rc, best = -1;
+    multi = multi && !near;
     int hog = uses_hog(t);
     if ((rc = detect_boxes(t, gray, roi, hog, boxes, &n)) < 0) return rc;
     if (hog) n_hog = n;
@@ -270,5 +271,5 @@ int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double 
     if ((rc = ef_asm_check_gray(gray, 0)) < 0) return rc;
     if (gray->width < 32 || gray->height < 32)
         return ef_error_set(EF_ERR_NOFACE, "no face: image %dx%d is smaller than 32x32", gray->width, gray->height);
-    return ef_asm_detect_pick(t, gray, NULL, NULL, 0, shape, box, info);
+    return ef_asm_detect_pick(t, gray, NULL, NULL, 0, !t->no_multistart, shape, box, info);
 }

@@ -18,10 +18,11 @@ int ef_asm_check_gray(const EfImage *gray, int min_size);
 
 /* detect.c: centre (mean point) and outer eye-corner distance of s; 1 if s is consistent with
  * the last good track (centre within half an eye distance, eye distance within a factor 1.4);
- * detection in roi (NULL = whole image) picking the candidate nearest `near` (see detect.c). */
+ * detection in roi (NULL = whole image) picking the candidate nearest `near`, multi = several starts
+ * per face (see detect.c). */
 void ef_asm_centre_size(const EfShape *s, double *cx, double *cy, double *sz);
 int ef_asm_consistent(const EfShape *s, const EfShape *last);
-int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, const EfShape *near, int gate,
+int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, const EfShape *near, int gate, int multi,
                        EfShape *shape, double box[4], EfFitInfo *info);
 
 #endif

@@ -141,16 +141,16 @@ int ef_tracker_track(EfTracker *t, const EfImage *gray, EfTrackState *st, EfShap
     }
     if (big) {
         if (!st->have) {
-            rc = ef_asm_detect_pick(t, gray, NULL, NULL, 0, &ds, NULL, &di);
+            rc = ef_asm_detect_pick(t, gray, NULL, NULL, 0, 0, &ds, NULL, &di); /* one start: see ef_tracker_set_multistart */
         } else if (st->lost == 0 || st->lost % RETRY_EVERY == 0 || !tracked_ok) {
             /* near the last position first (cheap), then the whole frame */
             double cx, cy, sz;
             ef_asm_centre_size(&st->shape, &cx, &cy, &sz);
             double roi[4] = {cx - 2.5 * sz, cy - 2.5 * sz, 5 * sz, 5 * sz};
             int gate = st->lost < RELAX_AFTER;
-            rc = ef_asm_detect_pick(t, gray, roi, &st->shape, gate, &ds, NULL, &di);
+            rc = ef_asm_detect_pick(t, gray, roi, &st->shape, gate, 0, &ds, NULL, &di);
             if (rc == EF_ERR_NOFACE && (st->lost == 0 || st->lost % RETRY_EVERY == 0))
-                rc = ef_asm_detect_pick(t, gray, NULL, &st->shape, gate, &ds, NULL, &di);
+                rc = ef_asm_detect_pick(t, gray, NULL, &st->shape, gate, 0, &ds, NULL, &di);
         } else {
             rc = ef_error_set(EF_ERR_NOFACE, "no face (between retries)");
         }

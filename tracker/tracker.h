@@ -179,14 +179,13 @@ void ef_tracker_shape_from_box(const EfTracker *t, const double box[4], EfShape 
 /* Detects faces, fits each candidate and keeps the plausible one the validator rates best (the
  * detector's first without a validator). Returns 0, or EF_ERR_NOFACE ("no face") when
  * the detector finds nothing or every candidate fits implausibly (also for images smaller than
- * 32 x 32). box (4 values, may be NULL) gets the detector box. The first detection of a track
- * (ef_tracker_track without a previous face) is the same. */
+ * 32 x 32). box (4 values, may be NULL) gets the detector box. */
 int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double box[4], EfFitInfo *info);
 /* Several starts per face in ef_tracker_detect (on by default): with dlib HOG as the detector
  * the cascade's boxes are fitted too, every box's fit is re-seeded once from its own pose, and of
  * the fits of one face the lowest profile cost is kept (docs/tracker.md, "Several starts").
- * Off: one fit per box of the detector in use, as before session 11. Re-detections while
- * tracking always use one start. */
+ * Off: one fit per box of the detector in use, as before session 11. ef_tracker_track's
+ * detections (a track's first frame, re-detections) always use one start. */
 void ef_tracker_set_multistart(EfTracker *t, int on);
 
 /* Tracking state carried from frame to frame (zero it, or call ef_tracker_state_reset, before
