@@ -7,6 +7,22 @@
 #include <stdio.h>
 #include <string.h>
 
+/* g detected by t[0] (several starts) and t[1] (one start): each one's NME and jaw NME (points
+ * 0-16) against the manual points added to nme[] and jaw[]; the first fit never costs more. */
+static void detect_both(EfTracker *t[2], const EfImage *g, const EfShape *truth, double nme[2], double jaw[2])
+{
+    EfShape s[2];
+    EfFitInfo fi[2];
+    const double d = ef_shape_interocular_outer(truth);
+    for (int j = 0; j < 2; j++) {
+        assert_int_equal(ef_tracker_detect(t[j], g, &s[j], NULL, &fi[j]), 0);
+        assert_int_equal(fi[j].status, EF_TRACK_DETECTED);
+        nme[j] += ef_shape_nme(&s[j], truth);
+        for (int i = 0; i <= 16; i++) jaw[j] += hypot(s[j].x[i] - truth->x[i], s[j].y[i] - truth->y[i]) / d / 17;
+    }
+    assert_true(fi[0].cost <= fi[1].cost + 1e-12);
+}
+
 /* The 16 held-out London faces (ids divisible by 5, which every shipped model holds out)
  * detected both ways: the fit kept from several starts never has a higher profile cost than the
  * single start's (it is the lowest of a set that holds that fit), and it is nearer the manual
@@ -14,44 +30,31 @@
 static void test_multistart_heldout_stills(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
-    EfTracker *t = load_model(), *one = load_model();
-    ef_tracker_set_multistart(one, 0);
     char dir[1024], **names = NULL;
     int nn = 0, n = 0;
     snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
     assert_int_equal(ef_list_dir(dir, ".jpg", &names, &nn), 0);
+    EfTracker *t[2] = {load_model(), load_model()}; /* several starts, one */
+    ef_tracker_set_multistart(t[1], 0);
     double nme[2] = {0, 0}, jaw[2] = {0, 0};
     for (int k = 0; k < nn; k++) {
         if (strtol(names[k], NULL, 10) % 5) continue;
         char name[64];
         snprintf(name, sizeof name, "%.*s", (int)(strlen(names[k]) - 4), names[k]);
-        EfShape truth, s[2];
-        EfFitInfo fi[2];
+        EfShape truth;
         EfImage *g = london_face(data, name, &truth);
-        assert_int_equal(ef_tracker_detect(t, g, &s[0], NULL, &fi[0]), 0);
-        assert_int_equal(ef_tracker_detect(one, g, &s[1], NULL, &fi[1]), 0);
-        assert_int_equal(fi[0].status, EF_TRACK_DETECTED);
-        assert_true(fi[0].cost <= fi[1].cost + 1e-12);
-        for (int j = 0; j < 2; j++) {
-            double e = ef_shape_nme(&s[j], &truth), ej = 0;
-            double d = ef_shape_interocular_outer(&truth);
-            for (int i = 0; i <= 16; i++) ej += hypot(s[j].x[i] - truth.x[i], s[j].y[i] - truth.y[i]) / d / 17;
-            nme[j] += e;
-            jaw[j] += ej;
-        }
-        n++;
+        detect_both(t, g, &truth, nme, jaw);
         ef_image_free(g);
+        n++;
     }
     ef_free_names(names, nn);
     assert_int_equal(n, 16);
-    for (int j = 0; j < 2; j++) nme[j] /= n, jaw[j] /= n;
     printf("held-out London, ef_tracker_detect (%s): several starts NME %.4f (jaw %.4f), one start %.4f (jaw %.4f)\n",
-           ef_tracker_detector_name(t), nme[0], jaw[0], nme[1], jaw[1]);
-    assert_true(nme[0] < 0.0265);
-    assert_true(nme[0] < nme[1] - 0.001);
+           ef_tracker_detector_name(t[0]), nme[0] / n, jaw[0] / n, nme[1] / n, jaw[1] / n);
+    assert_true(nme[0] / n < 0.0265);
+    assert_true(nme[0] / n < nme[1] / n - 0.001);
     assert_true(jaw[0] < jaw[1]);
-    ef_tracker_free(t);
-    ef_tracker_free(one);
+    for (int j = 0; j < 2; j++) ef_tracker_free(t[j]);
 }
 
 /* London 124: the cascade's first box is not the face (its fit lands far from the manual
@@ -78,11 +81,11 @@ static void test_multistart_wrong_box(void **state)
     double found = ef_shape_nme(&s, &truth);
     printf("London 124: the fit from the cascade's first box NME %.3f, detected (%s, several starts) %.4f\n", wrong,
            ef_tracker_detector_name(t), found);
-    assert_true(wrong > 0.2);
-    assert_true(found < 0.04);
     ef_cv_cascade_free(cc);
     ef_image_free(g);
     ef_tracker_free(t);
+    assert_true(wrong > 0.2);
+    assert_true(found < 0.04);
 }
 
 EF_TEST_MAIN(test_multistart_heldout_stills, test_multistart_wrong_box)

@@ -199,7 +199,7 @@ int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, con
     if (n == 0) return ef_error_set(EF_ERR_NOFACE, "no face found");
     EfPyr pyr;
     ef_pyr_init(&pyr, ef_image_u8(gray), gray->width, gray->height);
-    EfFitInfo *fis = ef_malloc_array((size_t)n, sizeof *fis), last_fi = {0};
+    EfFitInfo *fis = ef_malloc_array((size_t)n, sizeof *fis), last_fi;
     EfShape *ss = ef_malloc_array((size_t)n, sizeof *ss);
     double *keys = ef_malloc_array((size_t)n, sizeof *keys);
     if (!fis || !ss || !keys) {
@@ -209,6 +209,7 @@ int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, con
         free(keys);
         return EF_ERR_NOMEM;
     }
+    memset(&last_fi, 0, sizeof last_fi);
     int n_implausible = 0;
     for (int k = 0; k < n; k++) {
         EfShape *s = &ss[k];
