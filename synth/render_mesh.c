@@ -304,9 +304,15 @@ double ef_rmesh_mouth_area(const double *xy)
 
 /* Inner lips that cross further than they do on the neutral (the upper below the lower, seen
  * along the face's down axis) are set back to the neutral's overlap (or to touching) around
- * their midpoint: lips do not pass through each other. Returns how many pairs. */
+ * their midpoint: lips do not pass through each other. The upper lip gives at most the
+ * thickness of its own red (the outer lip point facing it in the neutral): a lower lip pushed
+ * up by more than that (FAP 52 at twice sadness's apex: 60 px on London 061, four times the
+ * lip's red) pushed the upper lip up toward the nose by half of it, and the lips parted into a
+ * triangular cavity at the middle; the rest of the push is the lower lip's to give back.
+ * Returns how many pairs. */
 static int clamp_crossed_lips(const double *src, double *dst)
 {
+    static const int k_upper_outer[3] = {50, 51, 52};
     double dx, dy;
     ef_rmesh_face_down(dst, &dx, &dy);
     int n = 0;
@@ -316,12 +322,171 @@ static int clamp_crossed_lips(const double *src, double *dst)
         const double gap0 = (px(src, l) - px(src, u)) * dx + (py(src, l) - py(src, u)) * dy;
         const double allowed = fmin(0.0, gap0);
         if (gap >= allowed) continue;
-        const double fix = 0.5 * (allowed - gap);
-        dst[2 * u] -= fix * dx, dst[2 * u + 1] -= fix * dy;
-        dst[2 * l] += fix * dx, dst[2 * l + 1] += fix * dy;
+        /* the upper lip takes half the overlap, at most its own red's thickness (the lip line
+         * rises so far; the rest of a lower lip pushed up beyond it is the lower lip's) */
+        const int o = k_upper_outer[k];
+        const double red = (px(src, u) - px(src, o)) * dx + (py(src, u) - py(src, o)) * dy;
+        const double fix = 0.5 * (allowed - gap), up = fmin(fix, fmax(0.0, red));
+        dst[2 * u] -= up * dx, dst[2 * u + 1] -= up * dy;
+        dst[2 * l] += (2 * fix - up) * dx, dst[2 * l + 1] += (2 * fix - up) * dy;
         n++;
     }
     return n;
+}
+
+/* ---------------------------------------------------------------- brows and lips' red */
+
+/* face-frame coordinates of point i of xy: s along the eye line, t down the face (pixels) */
+static void face_st(const EfRFrame *f, const double *xy, int i, double *s, double *t)
+{
+    const double dx = px(xy, i) - f->ox, dy = py(xy, i) - f->oy;
+    *s = dx * f->ux + dy * f->uy;
+    *t = dx * f->vx + dy * f->vy;
+}
+
+/* The height t (down the face) of the polyline pts[0..n) of xy at s (the polyline runs with
+ * s increasing; beyond its ends, the end's height); w gets each point's weight in it. */
+static double polyline_at(const EfRFrame *f, const double *xy, const int *pts, int n, double s, double *w)
+{
+    double ss[8], tt[8];
+    for (int k = 0; k < n; k++) face_st(f, xy, pts[k], &ss[k], &tt[k]), w[k] = 0;
+    if (s <= ss[0]) return w[0] = 1, tt[0];
+    for (int k = 0; k + 1 < n; k++)
+        if (s <= ss[k + 1]) {
+            const double a = ss[k + 1] - ss[k] > 1e-9 ? (s - ss[k]) / (ss[k + 1] - ss[k]) : 0.5;
+            w[k] = 1 - a, w[k + 1] = a;
+            return tt[k] + a * (tt[k + 1] - tt[k]);
+        }
+    return w[n - 1] = 1, tt[n - 1];
+}
+
+static void move_t(const EfRFrame *f, double *xy, int p, double dt)
+{
+    xy[2 * p] += dt * f->vx;
+    xy[2 * p + 1] += dt * f->vy;
+}
+
+/* The brows stay above the eyes: the skin between each brow point and what lies under it (the
+ * temple's outline point, the eye's corners and upper lid, the top of the nose's bridge, the
+ * polyline 0 36 37 38 39 27 under the right brow and 27 42 43 44 45 16 under the left, read
+ * where the brow point is drawn) keeps BROW_KEEP of its neutral height. A lowered brow (AU 4)
+ * comes down onto the upper lid and bunches there; it does not pass the eye: the FAPs lower
+ * it in ENS units whatever the face's own brow-to-eye distance, and at twice anger's apex
+ * London 001's brow tails (25 px above the eye corners) came 5 px below them, the eye
+ * corners risen 13 px with the lid FAPs (the learned map moves the corners with FAPs 19 and
+ * 21), and the skin from the brows to the temples collapsed into a line across the face: the
+ * band above it stood shifted against the band below ("torn at the upper lids"); 012's inner
+ * brows came 14 px below the top of the nose and spiked the glabella. What the keep needs is
+ * given back first by an eye corner's rise over its neutral (the canthi are tied to the bone:
+ * the learned map's rise is its training data's lids leaking into the corners), then by the
+ * brow point. Returns how many points moved. */
+#define BROW_KEEP 0.5
+#define BROW_SLIDE 0.5
+static const int k_under_brow[2][6] = {{0, 36, 37, 38, 39, 27}, {27, 42, 43, 44, 45, 16}};
+
+/* brow point b of dst (side 0: the right brow over 0 36 .. 27) keeps BROW_KEEP of its neutral
+ * height gap0 over the polyline under it: a risen eye corner first, then b */
+static int brow_keep(const EfRFrame *f, const double *src, double *dst, int side, int b, double gap0)
+{
+    const int *u = k_under_brow[side];
+    double s1, t1, w[6];
+    face_st(f, dst, b, &s1, &t1);
+    double need = BROW_KEEP * gap0 - (polyline_at(f, dst, u, 6, s1, w) - t1);
+    int moved = 0;
+    for (int k = 0; k < 6 && need > 1e-9; k++) {
+        const int c = u[k];
+        if (!(w[k] > 1e-9) || (c != 36 && c != 39 && c != 42 && c != 45)) continue;
+        double cs, ct0, ct1;
+        face_st(f, src, c, &cs, &ct0);
+        face_st(f, dst, c, &cs, &ct1);
+        const double back = fmin(ct0 - ct1, need / w[k]); /* the corner's rise, given back down */
+        if (!(back > 1e-9)) continue;
+        move_t(f, dst, c, back);
+        need -= w[k] * back;
+        moved++;
+    }
+    if (need > 1e-9) move_t(f, dst, b, -need), moved++;
+    return moved;
+}
+
+static int keep_brows_above_eyes(const EfRFrame *f, const double *src, double *dst)
+{
+    int moved = 0;
+    /* the inner brows drawn together (FAPs 37/38) keep BROW_KEEP of the glabella's width
+     * between them: at twice anger's apex London 092's met */
+    {
+        double s21, s22, t, d21, d22;
+        face_st(f, src, 21, &s21, &t);
+        face_st(f, src, 22, &s22, &t);
+        face_st(f, dst, 21, &d21, &t);
+        face_st(f, dst, 22, &d22, &t);
+        const double need = BROW_KEEP * (s22 - s21) - (d22 - d21);
+        if (s22 > s21 && need > 1e-9) {
+            dst[2 * 21] -= 0.5 * need * f->ux, dst[2 * 21 + 1] -= 0.5 * need * f->uy;
+            dst[2 * 22] += 0.5 * need * f->ux, dst[2 * 22 + 1] += 0.5 * need * f->uy;
+            moved += 2;
+        }
+    }
+    for (int side = 0; side < 2; side++)
+        for (int b = 17 + 5 * side; b < 22 + 5 * side; b++) {
+            const int *u = k_under_brow[side];
+            double s0, t0, s1, t1, w[6];
+            face_st(f, src, b, &s0, &t0);
+            const double gap0 = polyline_at(f, src, u, 6, s0, w) - t0;
+            if (!(gap0 > 0)) continue;
+            moved += brow_keep(f, src, dst, side, b, gap0);
+            /* the slide along the eye line against what is under it, but for the inner brow
+             * points (their squeeze toward the midline is FAPs 37/38's own motion) */
+            if (b == 21 || b == 22) continue;
+            face_st(f, dst, b, &s1, &t1);
+            const double h1 = polyline_at(f, dst, u, 6, s1, w) - t1;
+            double under = 0;
+            for (int k = 0; k < 6; k++) {
+                double a0, a1, unused;
+                face_st(f, src, u[k], &a0, &unused);
+                face_st(f, dst, u[k], &a1, &unused);
+                under += w[k] * (a1 - a0);
+            }
+            const double slide = (s1 - s0) - under, lim = BROW_SLIDE * fmax(0.0, h1);
+            if (!(fabs(slide) > lim)) continue;
+            const double back = (fabs(slide) - lim) * (slide > 0 ? 1 : -1);
+            dst[2 * b] -= back * f->ux, dst[2 * b + 1] -= back * f->uy;
+            moved++;
+            /* what is under the brow where it slid back to */
+            moved += brow_keep(f, src, dst, side, b, gap0);
+        }
+    return moved;
+}
+
+/* The lips keep their red: each outer lip point (49..53 over the upper inner lip 60..64,
+ * 55..59 under the lower one) stays LIP_RED_KEEP of its neutral distance from the inner lip
+ * (down the face, the inner contour read where the point is drawn), moving outward (the
+ * upper lip's up, the lower's down) by what is missing. A lower lip pushed up into the closed
+ * mouth (AU 17: FAP 52 at twice sadness's apex raises 57 by 36 px on London 012, more than
+ * the lip's red is thick) met the upper lip at the crossed-lip clamp's midpoint while its
+ * outer edge went on up: the lower lip's red was squashed into a line along the inverted V
+ * (2 px of 14), the triangles under it folded and were unfolded to slivers, the creases from
+ * the corners. Returns how many points moved. */
+#define LIP_RED_KEEP 0.5
+static int keep_lip_red(const EfRFrame *f, const double *src, double *dst)
+{
+    static const int k_inner[2][5] = {{60, 61, 62, 63, 64}, {60, 67, 66, 65, 64}};
+    static const int k_outer[2][5] = {{49, 50, 51, 52, 53}, {59, 58, 57, 56, 55}};
+    int moved = 0;
+    for (int lip = 0; lip < 2; lip++) {
+        const double out = lip ? 1 : -1; /* outward: down the face for the lower lip */
+        for (int k = 0; k < 5; k++) {
+            const int o = k_outer[lip][k];
+            double s0, t0, s1, t1, w[5];
+            face_st(f, src, o, &s0, &t0);
+            face_st(f, dst, o, &s1, &t1);
+            const double red0 = out * (t0 - polyline_at(f, src, k_inner[lip], 5, s0, w));
+            if (!(red0 > 0)) continue;
+            const double need = LIP_RED_KEEP * red0 - out * (t1 - polyline_at(f, dst, k_inner[lip], 5, s1, w));
+            if (need > 1e-9) move_t(f, dst, o, out * need), moved++;
+        }
+    }
+    return moved;
 }
 
 /* ---------------------------------------------------------------- folds */
@@ -480,17 +645,21 @@ static int unfold(const double *src, double *dst, const int *tris, int n_tris, i
 
 void ef_rmesh_clamp(const EfRFrame *f, const double *src, double *dst, const int *tris, int n_tris, EfSynthRenderStats *st)
 {
-    /* the skin points follow the (lip-clamped) landmarks; then unfolding pulls single points
-     * toward the neutral and can make the lips cross again (all the real data's maxima at
-     * once on London face 001): clamp and unfold until both hold (each pass moves the points
-     * toward the neutral; 40 passes at most) */
+    /* the brows above the eyes, the lips met and keeping their red; the skin points follow
+     * the landmarks; then unfolding pulls single points toward the neutral and can make the
+     * lips cross again (all the real data's maxima at once on London face 001): clamp and
+     * unfold until both hold (each pass moves the points toward the neutral; 40 passes at
+     * most) */
+    keep_brows_above_eyes(f, src, dst);
     st->lips_crossed = clamp_crossed_lips(src, dst);
+    keep_lip_red(f, src, dst);
     ef_rmesh_skin_move(f, src, dst);
     st->unfold_rounds = unfold(src, dst, tris, n_tris, st->lips_crossed > 0, &st->folded_in, &st->folded_out);
     for (int pass = 0; pass < 40; pass++) {
         const int again = clamp_crossed_lips(src, dst);
         if (!again) break;
         st->lips_crossed += again;
+        keep_lip_red(f, src, dst);
         int fin, fout;
         st->unfold_rounds += unfold(src, dst, tris, n_tris, 1, &fin, &fout);
         st->folded_in += fin;
