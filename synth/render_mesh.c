@@ -467,7 +467,7 @@ static int keep_brows_above_eyes(const EfRFrame *f, const double *src, double *d
  * outer edge went on up: the lower lip's red was squashed into a line along the inverted V
  * (2 px of 14), the triangles under it folded and were unfolded to slivers, the creases from
  * the corners. Returns how many points moved. */
-#define LIP_RED_KEEP 0.5
+#define LIP_RED_KEEP 0.25
 static int keep_lip_red(const EfRFrame *f, const double *src, double *dst)
 {
     static const int k_inner[2][5] = {{60, 61, 62, 63, 64}, {60, 67, 66, 65, 64}};
