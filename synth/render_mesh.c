@@ -650,16 +650,16 @@ void ef_rmesh_clamp(const EfRFrame *f, const double *src, double *dst, const int
      * lips cross again (all the real data's maxima at once on London face 001): clamp and
      * unfold until both hold (each pass moves the points toward the neutral; 40 passes at
      * most) */
-    keep_brows_above_eyes(f, src, dst);
+    st->skin_kept = keep_brows_above_eyes(f, src, dst);
     st->lips_crossed = clamp_crossed_lips(src, dst);
-    keep_lip_red(f, src, dst);
+    st->skin_kept += keep_lip_red(f, src, dst);
     ef_rmesh_skin_move(f, src, dst);
     st->unfold_rounds = unfold(src, dst, tris, n_tris, st->lips_crossed > 0, &st->folded_in, &st->folded_out);
     for (int pass = 0; pass < 40; pass++) {
         const int again = clamp_crossed_lips(src, dst);
         if (!again) break;
         st->lips_crossed += again;
-        keep_lip_red(f, src, dst);
+        st->skin_kept += keep_lip_red(f, src, dst);
         int fin, fout;
         st->unfold_rounds += unfold(src, dst, tris, n_tris, 1, &fin, &fout);
         st->folded_in += fin;

@@ -78,7 +78,8 @@ static void test_mouth_interior_when_lips_part(void **state)
 /* FAP extremes: every FAP at the most extreme magnitude seen on real data (the smile of
  * single_face.mp4 reaches -560 on FAP 52 and ~600 on FAP 19; the simulator's apexes are
  * smaller), in each sign, alone and all together: no triangle is left folded, and where the
- * target folds nothing (and no lowered brow covers a raised lid, render_lids.c), the drawn
+ * target folds nothing (and no lowered brow covers a raised lid, render_lids.c, nor is kept
+ * above the eye, render_mesh.c), the drawn
  * shape is the target (fapgen gives the FAPs back). */
 static void test_no_fold_at_extremes_and_round_trip(void **state)
 {
@@ -104,7 +105,7 @@ static void test_no_fold_at_extremes_and_round_trip(void **state)
                 ef_synth_renderer_stats(r, &st);
                 assert_int_equal(st.folded_out, 0);
                 folded_targets += st.folded_in > 0;
-                if (st.folded_in == 0 && st.lips_crossed == 0 && st.lids_covered == 0) {
+                if (st.folded_in == 0 && st.lips_crossed == 0 && st.lids_covered == 0 && st.skin_kept == 0) {
                     /* round trip: the drawn shape measures as the FAPs asked for */
                     double v[EF_FAP_COUNT], got[12];
                     assert_int_equal(ef_fapgen_frame(&pts, &fu, ef_synth_renderer_drawn_shape(r),
