@@ -21,8 +21,12 @@
  *              less where the smile's ratio image already draws the fold)
  *   pressed    lips pressed together (AU 23/24; the lower lip pushed up, FAP 52, the jaw
  *              closed): the lip line darkened, the red of the lips narrowed toward the skin's
+ *   squint     the smile's squint under each eye (AU 6; the lip corner's rise the FAPs draw,
+ *              each side): the bulge under the lower lid lighter, crow's feet at the outer
+ *              corner (measured on the London pairs: scripts/measure_squint.py)
  * The profiles and strengths of the procedural units are project choices after the FACS
- * manual's descriptions, looked at on the shared faces; the smile's are measured. */
+ * manual's descriptions, looked at on the shared faces; the smile's and the squint's are
+ * measured. */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -37,11 +41,12 @@
 /* internal fields: the public units split by side where the activation is per side */
 enum {
     F_FOREHEAD_R, F_FOREHEAD_L, F_GLABELLA, F_NOSE, F_SMILE_R, F_SMILE_L, F_CHIN, F_DEPR_R, F_DEPR_L,
-    F_LIDS_R, F_LIDS_L, F_SHADE_R, F_SHADE_L, F_FHMID_R, F_FHMID_L, F_NASOLAB_R, F_NASOLAB_L, F_PRESS, N_FIELDS
+    F_LIDS_R, F_LIDS_L, F_SHADE_R, F_SHADE_L, F_FHMID_R, F_FHMID_L, F_NASOLAB_R, F_NASOLAB_L, F_PRESS, F_SQUINT_R,
+    F_SQUINT_L, N_FIELDS
 };
 /* public unit of each field (render.h EF_SYNTH_APP_UNITS order): the forehead's lateral
  * (F_FOREHEAD_*) and middle (F_FHMID_*) parts are one unit */
-static const int k_unit_of[N_FIELDS] = {0, 0, 1, 2, 3, 3, 4, 5, 5, 6, 6, 7, 7, 0, 0, 8, 8, 9};
+static const int k_unit_of[N_FIELDS] = {0, 0, 1, 2, 3, 3, 4, 5, 5, 6, 6, 7, 7, 0, 0, 8, 8, 9, 10, 10};
 
 typedef struct {
     int x0, y0, w, h; /* box in the neutral image */
@@ -57,6 +62,7 @@ struct EfRAppearance {
     int W, H, channels;
     int bx0, by0, bx1, by1; /* union of the boxes */
     float *acc;             /* union box x 3 log gains, scratch */
+    double rise[2];         /* the lip corners' rise the squint follows (ef_rappearance_set_rise) */
 };
 
 /* ---------------------------------------------------------------- face frame helpers */
@@ -443,6 +449,79 @@ static int build_shade(EfRAppearance *a, Field *fd, int side)
     return 0;
 }
 
+/* The smile's squint under one eye (AU 6; docs/rendering.md "Happy's squint"), in luma, at the
+ * activation of the London pairs' median lip-corner rise (0.0785 eye distances). Measured on the
+ * 102 pairs (dlib's points on both photos, each photo against its OWN lower lid, log luma
+ * ratios smiling / neutral relative to the nose bridge's; scripts/measure_squint.py, medians
+ * per unit of the lip corner's rise over the 155 eyes with a rise > 0.05): the band 0.02-0.08
+ * eye distances under the lid lighter by 0.187 c (the pretarsal bulge catching the light),
+ * the band 0.10-0.20 below darker by 0.443 c (the infraorbital furrow under the bulge; the
+ * cheek below rises into it), the outer corner's patch (0.05-0.20 beyond it) darker by 0.09 c
+ * with its fine texture (mean |Laplacian|) up by 1.05 c in log: crow's feet. Drawn: the bulge,
+ * a light Gaussian band 0.05 under the neutral's lower lid across the eye (sd 0.022, fading
+ * beyond its corners with a Gaussian of 0.035 eye distances), and four fine creases fanning
+ * out from the outer corner (0.04 to 0.17 beyond it, from 25 degrees up to 30 down, log depth
+ * 0.05 at activation 1). Not drawn: the furrow (as measured it cost the judge a London face
+ * whose own dark circles it deepened: 096 happy -> neutral) and crow's feet at the measured
+ * texture gain (0.10: the second classifier lost two smiles to surprise); docs/rendering.md
+ * "Happy's squint" has the bisection. The warp moves the field with the skin. */
+static const double k_squint_c_ref = 0.0785; /* activation 1: the London median lip-corner rise */
+static const double k_crows_feet = 0.05;     /* the creases' log depth at activation 1 */
+
+static int build_squint(EfRAppearance *a, Field *fd, int side)
+{
+    /* the lower lid from the outer corner to the inner one */
+    const int lid[4] = {side < 0 ? 36 : 45, side < 0 ? 41 : 46, side < 0 ? 40 : 47, side < 0 ? 39 : 42};
+    double ls[4], lt[4];
+    for (int k = 0; k < 4; k++) pt_st(a, lid[k], &ls[k], &lt[k]);
+    const double out = ls[0] < ls[3] ? -1 : 1; /* the outer side along s */
+    const double s_lo = fmin(ls[0], ls[3]), s_hi = fmax(ls[0], ls[3]);
+    double box[4] = {s_lo - (out < 0 ? 0.24 : 0.08), fmin(lt[0], lt[3]) - 0.12, s_hi + (out > 0 ? 0.24 : 0.08),
+                     fmax(lt[1], lt[2]) + 0.32};
+    double x0, y0, x1, y1;
+    st_box(&a->f, box, 2, 0.02, &x0, &y0, &x1, &y1);
+    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    if (!fd->g) return 0;
+    const double bulge = 0.187 * k_squint_c_ref;
+    for (int yy = 0; yy < fd->h; yy++)
+        for (int xx = 0; xx < fd->w; xx++) {
+            double s, t;
+            to_st(&a->f, fd->x0 + xx, fd->y0 + yy, &s, &t);
+            /* the lower lid's height at s (piecewise linear, held beyond the corners) */
+            const double sc = fmin(s_hi, fmax(s_lo, s));
+            double tl = lt[0];
+            for (int k = 0; k < 3; k++) {
+                const double sa = ls[k], sb = ls[k + 1];
+                if (sc >= fmin(sa, sb) && sc <= fmax(sa, sb) && fabs(sb - sa) > 1e-9) {
+                    tl = lt[k] + (lt[k + 1] - lt[k]) * (sc - sa) / (sb - sa);
+                    break;
+                }
+            }
+            const double dt = t - tl;
+            const double beyond = s < s_lo ? s_lo - s : s > s_hi ? s - s_hi : 0;
+            const double wb = exp(-beyond * beyond / (2 * 0.035 * 0.035)), gb = (dt - 0.05) / 0.022;
+            fd->g[(size_t)yy * fd->w + xx] += (float)(bulge * wb * exp(-0.5 * gb * gb));
+        }
+    /* crow's feet: fine creases fanning out from the outer corner */
+    static const double k_angle[4] = {-25, -8, 10, 30}; /* degrees, + down the face */
+    for (int j = 0; j < 4; j++) {
+        const double ang = k_angle[j] * 3.14159265358979 / 180, ca = cos(ang), sa = sin(ang);
+        double st[6];
+        for (int k = 0; k < 3; k++) {
+            const double r = 0.04 + 0.065 * k;
+            st[2 * k] = ls[0] + out * r * ca;
+            st[2 * k + 1] = lt[0] + r * sa;
+        }
+        if (out < 0) { /* drawn toward the subject's left (s increasing) */
+            const double r[6] = {st[4], st[5], st[2], st[3], st[0], st[1]};
+            memcpy(st, r, sizeof r);
+        }
+        const double w[3] = {out < 0 ? 0.3 : 0.8, 1.0, out < 0 ? 0.8 : 0.3};
+        add_crease(fd, &a->f, st, w, 3, 0.006, k_crows_feet, 0.3);
+    }
+    return 0;
+}
+
 /* the nasolabial furrow deepened by the upper lip's raise and the nose wings' pull (AU 9+10),
  * one side: a dark fold from beside the nose wing to outside the lip corner, the cheek's
  * bunched skin lighter above it, wider than the fine creases (the fold is a broad valley) */
@@ -584,6 +663,8 @@ EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, co
     if (!rc) rc = build_lids(a, &a->fields[F_LIDS_L], 1);
     if (!rc) rc = build_shade(a, &a->fields[F_SHADE_R], -1);
     if (!rc) rc = build_shade(a, &a->fields[F_SHADE_L], 1);
+    if (!rc) rc = build_squint(a, &a->fields[F_SQUINT_R], -1);
+    if (!rc) rc = build_squint(a, &a->fields[F_SQUINT_L], 1);
     if (rc) {
         ef_error_set(rc, "renderer: appearance fields (%s)", rc == EF_ERR_NOMEM ? "out of memory" : "internal");
         goto fail;
@@ -662,8 +743,14 @@ static void field_acts(const EfRAppearance *a, const EfShape *drawn, double *fa)
     /* the brow lowered (ENS) */
     fa[F_SHADE_R] = clamp01x((-0.6 * F(32) - 0.4 * F(34) - 10) / 90, 1.5);
     fa[F_SHADE_L] = clamp01x((-0.6 * F(31) - 0.4 * F(33) - 10) / 90, 1.5);
+    /* the lip corner's rise in eye distances before the clamps, as the cheek's rise follows it
+     * (render_lids.c: nothing below 0.005, in full from 0.02, saturating past 0.12) */
+    fa[F_SQUINT_R] = ef_rlids_cheek_rise(a->rise[0]) / k_squint_c_ref;
+    fa[F_SQUINT_L] = ef_rlids_cheek_rise(a->rise[1]) / k_squint_c_ref;
 #undef F
 }
+
+void ef_rappearance_set_rise(EfRAppearance *a, const double rise[2]) { a->rise[0] = rise[0], a->rise[1] = rise[1]; }
 
 int ef_rappearance_apply(EfRAppearance *a, const EfShape *drawn, const EfImage *img, EfImage *tex, double *act)
 {

@@ -611,8 +611,11 @@ int ef_synth_renderer_shape(EfSynthRenderer *r, const EfShape *target, EfImage *
            2 * (EF_SYNTH_MESH_PTS - EF_RMESH_RING0) * sizeof(double));
     EfSynthRenderStats *st = &r->stats;
     memset(st, 0, sizeof *st);
+    double rise[2];
+    ef_rlids_corner_rise(&r->frame, r->src, r->dst, rise);
     st->lids_covered = ef_rlids_cover(&r->frame, r->src, r->dst);
     ef_rmesh_clamp(&r->frame, r->src, r->dst, r->tris, r->n_tris, st);
+    ef_rlids_cheeks(&r->frame, r->src, rise, r->dst, r->tris, r->n_tris);
     for (int i = 0; i < EF_SHAPE_N; i++) {
         r->drawn.x[i] = r->dst[2 * i];
         r->drawn.y[i] = r->dst[2 * i + 1];
@@ -622,6 +625,7 @@ int ef_synth_renderer_shape(EfSynthRenderer *r, const EfShape *target, EfImage *
     const EfImage *tex = r->img;
     memset(r->act, 0, sizeof r->act);
     if (r->appearance == EF_SYNTH_APPEARANCE_FULL && r->app) {
+        ef_rappearance_set_rise(r->app, rise);
         if (ef_rappearance_apply(r->app, &r->drawn, r->img, r->tex, r->act)) tex = r->tex;
     }
     warp_box(r);

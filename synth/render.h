@@ -67,8 +67,8 @@ extern "C" {
 /* Appearance units (synth/appearance.c, docs/rendering.md): forehead lines, glabella furrows,
  * nose wrinkles, the smile (nasolabial fold, raised cheeks, lower-lid bulge), chin boss,
  * lip-corner depressor fold, lower-lid crease, brow shade, the nasolabial furrow of a raised
- * upper lip, pressed lips. */
-#define EF_SYNTH_APP_UNITS 10
+ * upper lip, pressed lips, the smile's squint (the bulge under the eye, crow's feet). */
+#define EF_SYNTH_APP_UNITS 11
 
 /* What the renderer draws: geometry and the appearance changes an expression brings (wrinkles,
  * folds, bulges: the default), or geometry only. */

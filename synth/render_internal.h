@@ -107,6 +107,20 @@ void ef_rlips_shape(const EfShape *neutral, const EfFapu *fu, const double fap12
  * of it and never above its neutral place (render_lids.c). src: the neutral mesh, f its
  * frame. Returns how many of the 12 lid and corner points moved. */
 int ef_rlids_cover(const EfRFrame *f, const double *src, double *dst);
+/* The skin under each eye raised with the cheek (AU 6) on dst, after the clamps: each skin
+ * point that follows both the eye's lower lid and the lip corner below it rises, against the
+ * neutral src, at least by the share of the lip corner's rise (rise: ef_rlids_corner_rise's)
+ * that the London smiles give at its depth below the lower lid (0.08 at the lid .. 0.48 from
+ * 0.40 eye distances below), never turning a triangle of tris around it over (render_lids.c).
+ * Returns the points moved. */
+int ef_rlids_cheeks(const EfRFrame *f, const double *src, const double rise[2], double *dst, const int *tris, int n_tris);
+/* The lip corners' rise (eye distances, up the face; [0] 48 under the right eye, [1] 54) of
+ * dst against src, the rise ef_rlids_cheeks follows: taken before the clamps move the lips. */
+void ef_rlids_corner_rise(const EfRFrame *f, const double *src, const double *dst, double rise[2]);
+/* The lip corner's rise the squint follows for a rise c (eye distances, up the face): 0 below
+ * 0.005 (anger's learned lip corners), in full from 0.02 (smoothstep), c up to 0.12, then
+ * saturating smoothly toward 0.19, the largest London smile's (render_lids.c). */
+double ef_rlids_cheek_rise(double c);
 
 /* ---------------------------------------------------------------- appearance (appearance.c) */
 
@@ -121,5 +135,8 @@ void ef_rappearance_free(EfRAppearance *a);
  * written, so tex must hold img there). act gets the public units' activations (render.h).
  * Returns 1 when tex holds the result, 0 when every activation is 0 (tex untouched). */
 int ef_rappearance_apply(EfRAppearance *a, const EfShape *drawn, const EfImage *img, EfImage *tex, double *act);
+/* The lip corners' rise before the clamps (ef_rlids_corner_rise) that the squint unit follows
+ * in the next ef_rappearance_apply (0, 0 until set: no squint). */
+void ef_rappearance_set_rise(EfRAppearance *a, const double rise[2]);
 
 #endif

@@ -178,3 +178,103 @@ int ef_rlids_cover(const EfRFrame *f, const double *src, double *dst)
     }
     return covered + eyes_under_cheeks(f, src, dst);
 }
+
+/* The skin under the eye rises with the cheek (AU 6 with AU 12; docs/rendering.md "Happy's
+ * squint"). The lids are not all a smile moves there: the cheek's mass rises and bunches
+ * under the lower lid. Measured on the 102 London pairs (dlib's points on both photos, the
+ * frame of the eye corners; a patch of the neutral under the eye's middle found in the smiling
+ * photo by normalized cross-correlation, scripts/measure_squint.py), the skin rises against
+ * the lip corners' rise c by 0.11 c at 0.12 eye distances below the lower lid, 0.39 c at 0.25
+ * and 0.48 c at 0.40 (medians of the ratio over the eyes with c > 0.05; quartiles -0.09..0.26,
+ * 0.24..0.60, 0.33..0.70; least-squares slopes 0.20, 0.34, 0.59), the lid itself by 0.08 c
+ * (0.078 medial, 0.086 lateral; eyes_under_cheeks keeps eyes10's 0.07: 0.2 px at the apex):
+ * the skin between 0.12 and 0.25 below the lid is pushed together, the bulge under the eye.
+ * Here each skin point that follows both the eye's lower lid and the lip corner below it
+ * (render_mesh.c: the infraorbital point and the cheek's apex) rises at least by k(d) c_eff,
+ * k interpolated
+ * over those depths d below the neutral's lower lid (and constant past them), c_eff the lip
+ * corners' rise up to 0.12 eye distances (a strong smile of the London set; x1 of the
+ * synthesized happy apex is about 0.12) and saturating smoothly toward 0.19 (the largest
+ * London rise) beyond: twice the apex squints more, not twice as much. Nothing below a rise of
+ * 0.005 eye distances, in full from 0.02 (anger's learned lip corners rise a little: its
+ * render does not change). The rise is the one the FAPs draw, before the clamps (anger's
+ * pressed lips at twice the apex: the lip clamp lifts one corner by 0.065 eye distances on
+ * London 001). A point whose rise would turn a triangle around it over keeps half of it, then
+ * a quarter, then stays. */
+static const double k_cheek_depth[4] = {0.0, 0.12, 0.25, 0.40};
+static const double k_cheek_rise[4] = {0.08, 0.11, 0.39, 0.48};
+
+static double cheek_share(double d)
+{
+    if (d <= k_cheek_depth[0]) return k_cheek_rise[0];
+    for (int k = 0; k < 3; k++)
+        if (d <= k_cheek_depth[k + 1])
+            return k_cheek_rise[k] + (k_cheek_rise[k + 1] - k_cheek_rise[k]) * (d - k_cheek_depth[k]) /
+                                         (k_cheek_depth[k + 1] - k_cheek_depth[k]);
+    return k_cheek_rise[3];
+}
+
+double ef_rlids_cheek_rise(double c)
+{
+    const double knee = 0.12, top = 0.19;
+    if (!(c > 0.005)) return 0;
+    const double u = fmin(1.0, (c - 0.005) / 0.015), gate = u * u * (3 - 2 * u);
+    return gate * (c <= knee ? c : knee + (top - knee) * tanh((c - knee) / (top - knee)));
+}
+
+/* whether every triangle with vertex q keeps its neutral orientation in dst */
+static int keeps_orientation(const double *src, const double *dst, const int *tris, int n_tris, int q)
+{
+    for (int t = 0; t < n_tris; t++) {
+        const int *v = tris + 3 * t;
+        if (v[0] != q && v[1] != q && v[2] != q) continue;
+        const double a0 = ef_rmesh_tri_area2(src, v), a1 = ef_rmesh_tri_area2(dst, v);
+        if ((a0 > 0) != (a1 > 0) || fabs(a1) < 1e-6) return 0;
+    }
+    return 1;
+}
+
+/* first point, medial lower lid, lip corner of each eye */
+static const int k_cheek_eye[2][3] = {{36, 40, 48}, {42, 47, 54}};
+
+void ef_rlids_corner_rise(const EfRFrame *f, const double *src, const double *dst, double rise[2])
+{
+    for (int e = 0; e < 2; e++) {
+        double s, ct0, ct1;
+        st_of(f, src, k_cheek_eye[e][2], &s, &ct0);
+        st_of(f, dst, k_cheek_eye[e][2], &s, &ct1);
+        rise[e] = ct0 - ct1;
+    }
+}
+
+int ef_rlids_cheeks(const EfRFrame *f, const double *src, const double rise_of[2], double *dst, const int *tris, int n_tris)
+{
+    int moved = 0;
+    for (int e = 0; e < 2; e++) {
+        const int first = k_cheek_eye[e][0], medial = k_cheek_eye[e][1], corner = k_cheek_eye[e][2];
+        const double c = ef_rlids_cheek_rise(rise_of[e]);
+        if (!(c > 0)) continue;
+        double s, t40, t41;
+        st_of(f, src, first + 4, &s, &t40);
+        st_of(f, src, first + 5, &s, &t41);
+        const double lid = 0.5 * (t40 + t41);
+        for (int v = 0; v < EF_SYNTH_SKIN_PTS; v++) {
+            if (!ef_rmesh_skin_follows(v, medial) || !ef_rmesh_skin_follows(v, corner)) continue;
+            const int q = EF_RMESH_VIRT0 + v;
+            double t0, t1;
+            st_of(f, src, q, &s, &t0);
+            st_of(f, dst, q, &s, &t1);
+            const double want = cheek_share(t0 - lid) * c - (t0 - t1); /* beyond its rise so far */
+            if (!(want > 1e-9)) continue;
+            const double x = dst[2 * q], y = dst[2 * q + 1];
+            for (double share = 1; share > 0.2; share *= 0.5) {
+                dst[2 * q] = x - share * want * f->iod * f->vx;
+                dst[2 * q + 1] = y - share * want * f->iod * f->vy;
+                if (keeps_orientation(src, dst, tris, n_tris, q)) break;
+                dst[2 * q] = x, dst[2 * q + 1] = y;
+            }
+            moved += dst[2 * q] != x || dst[2 * q + 1] != y;
+        }
+    }
+    return moved;
+}
