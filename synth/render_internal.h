@@ -70,6 +70,14 @@ int ef_rmesh_in_poly(const double *poly, int n, double px, double py);
  * overshoots less at sharp corners): out gets n * sub points. */
 void ef_rmesh_smooth_contour(const double *xy, int first, int n, int sub, double tension, double *out);
 
+/* The outline of the mouth opening of dst that ef_rmesh_paint_mouth fills (with the straight
+ * inner-lip polygon 60..67, both grown over the lips' last pixel row where the jaw drops):
+ * each lip's inner edge a cubic spline through its five points (the upper 60..64, the lower
+ * 64..60; parabolic end intervals), meeting at the corners 60 and 64 at the angle the lips
+ * meet at; out gets EF_RMESH_MOUTH_N points from 60 round through 64. */
+enum { EF_RMESH_MOUTH_SUB = 8, EF_RMESH_MOUTH_N = 8 * EF_RMESH_MOUTH_SUB };
+void ef_rmesh_mouth_outline(const double *dst, double *out);
+
 /* Paints the mouth opening of dst into out (a dark cavity, the teeth, gum and tongue; the
  * teeth in the light of the neutral image's sclera, the gum in the hue of the drawn lips).
  * Returns the number of pixels touched (0 when the lips did not part beyond the neutral's). */

@@ -33,7 +33,55 @@ void ef_rmesh_smooth_contour(const double *xy, int first, int n, int sub, double
     }
 }
 
-enum { MOUTH_SUB = 4, MOUTH_N = 8 * MOUTH_SUB };
+/* Cubic spline through the n (3..8) points pts of xy, parameterised by chord length, its end
+ * intervals parabolic (the second derivative there that of the next interval: the lip's
+ * curve turns along its whole length into the corner; a natural spline, straight at the
+ * corners, bent sharply at the point next to them), sampled sub times per interval from the
+ * first point (the last point not included): out gets (n - 1) * sub points. */
+static void lip_spline(const double *xy, const int *pts, int n, int sub, double *out)
+{
+    double t[8], m[2][8], a[8], b[8], c[8], r[8];
+    t[0] = 0;
+    for (int k = 1; k < n; k++)
+        t[k] = t[k - 1] + fmax(1e-6, hypot(xy[2 * pts[k]] - xy[2 * pts[k - 1]], xy[2 * pts[k] + 1] - xy[2 * pts[k - 1] + 1]));
+    for (int d = 0; d < 2; d++) {
+        /* the tridiagonal system for the second derivatives m[1..n-2] */
+        for (int k = 1; k + 1 < n; k++) {
+            const double h0 = t[k] - t[k - 1], h1 = t[k + 1] - t[k];
+            const double y0 = xy[2 * pts[k - 1] + d], y1 = xy[2 * pts[k] + d], y2 = xy[2 * pts[k + 1] + d];
+            a[k] = h0, b[k] = 2 * (h0 + h1), c[k] = h1, r[k] = 6 * ((y2 - y1) / h1 - (y1 - y0) / h0);
+        }
+        b[1] += a[1], b[n - 2] += c[n - 2]; /* parabolic runout: m[0] = m[1], m[n-1] = m[n-2] */
+        for (int k = 2; k + 1 < n; k++) { /* forward elimination (diagonally dominant) */
+            const double w = a[k] / b[k - 1];
+            b[k] -= w * c[k - 1], r[k] -= w * r[k - 1];
+        }
+        for (int k = n - 2; k >= 1; k--) m[d][k] = (r[k] - (k + 2 < n ? c[k] * m[d][k + 1] : 0)) / b[k];
+        m[d][0] = m[d][1], m[d][n - 1] = m[d][n - 2];
+    }
+    for (int k = 0; k + 1 < n; k++) {
+        const double h = t[k + 1] - t[k];
+        for (int s = 0; s < sub; s++) {
+            const double u = h * s / sub, v = h - u;
+            for (int d = 0; d < 2; d++) {
+                const double y0 = xy[2 * pts[k] + d], y1 = xy[2 * pts[k + 1] + d], m0 = m[d][k], m1 = m[d][k + 1];
+                out[2 * (sub * k + s) + d] =
+                    (m0 * v * v * v + m1 * u * u * u) / (6 * h) + (y0 / h - m0 * h / 6) * v + (y1 / h - m1 * h / 6) * u;
+            }
+        }
+    }
+}
+
+static const int k_upper[5] = {60, 61, 62, 63, 64}, k_lower[5] = {60, 67, 66, 65, 64};
+
+void ef_rmesh_mouth_outline(const double *dst, double *out)
+{
+    static const int k_lower_back[5] = {64, 65, 66, 67, 60};
+    lip_spline(dst, k_upper, 5, EF_RMESH_MOUTH_SUB, out);
+    lip_spline(dst, k_lower_back, 5, EF_RMESH_MOUTH_SUB, out + 2 * 4 * EF_RMESH_MOUTH_SUB);
+}
+
+enum { MOUTH_N = EF_RMESH_MOUTH_N };
 
 /* Depth (px down the face from the line through p0 along the mouth) of the polyline pts
  * (n points of xy, in order) at position u along the mouth (px from the centre cx, cy, along
@@ -66,11 +114,11 @@ typedef struct {
     double half_w0, occ, jaw, up_h, lo_h;
     double mid0, mid_c;     /* the lips' midline depth in the middle and at the corners */
     double rim;             /* the rim shadow's width (px): 8 % of the opening, 0.8 .. 2.5 */
-    double gum[3];          /* the gum's colour (from the face's own lips, lip_colour) */
+    double lip[3];          /* the drawn upper lip's mean colour (lip_colour) */
+    double gum[3];          /* the gum's colour, the deep cavity's, the tongue's (k_deep ..) */
+    double deep[3], tongue[3];
     double teeth[3];        /* the teeth's colour in the face's light (from its sclera) */
 } MouthGeom;
-
-static const int k_upper[5] = {60, 61, 62, 63, 64}, k_lower[5] = {60, 67, 66, 65, 64};
 
 static double smoothstep(double a, double b, double x)
 {
@@ -105,16 +153,33 @@ static double crown_shade(const double *gap, int n, double au, double half_w0)
     return round * line;
 }
 
-/* the cavity's colour before its shading (mouth_colour) */
-static const double k_cavity[3] = {38, 14, 18};
+/* The mouth's mucosa against the face's own drawn lips (lip_colour), per channel: the gum above
+ * the upper teeth, the gum below the lower ones, the deep cavity and the tongue. Measured on
+ * the shared clips' open mouths (cap12 frames 295, 355, cap13 405, 415: dlib's points, the
+ * inner-lip polygon's pixels darker than the lips, by thirds from the upper lip down, against
+ * the mean of the pixels between the outer and the inner lip contours): the upper two thirds
+ * R 0.48-0.62 G 0.26-0.46 B 0.17-0.64 of the lips (luma 0.37-0.56), the lower third (the
+ * tongue) R 0.78-0.86 G 0.68-0.88 B 0.95-1.13 (luma 0.75-0.86); on the London smiles that part
+ * the lips (50 faces, light and dark) the same pixels keep the lips' hue: the three channels'
+ * ratios within 0.1 of each other on most faces, 0.65 0.65 0.64 on London 061. The deep
+ * cavity here is darker than those clips' (0.28 of the lips' red; the render's upper two
+ * thirds 0.20-0.27 of its lips' luma, tests/test_render_mouth_open.c: a lighter cavity lost
+ * the classifiers' fear and surprise faces, docs/rendering.md "Open mouths"), the tongue 0.62
+ * of the lips, bluer (the clips' tongues are lit by a frontal light into the mouth). The fixed maroon and red tongue (128, 42, 48) were 1.7 x a
+ * dark face's lips in red and half them in green: red paint. */
+static const double k_upper_gum = 0.85, k_lower_gum = 0.72;
+static const double k_deep[3] = {0.28, 0.21, 0.23}, k_tongue[3] = {0.62, 0.58, 0.71};
 
-/* A tooth's colour rgb (shaded) in the buccal corridor at au, u (crown_shade): toward the
- * cavity's colour, so that the shadowed teeth are the mouth's warm dark, not a grey ivory. */
-static void corridor(double au, double u, double rgb[3])
+/* A tooth's colour rgb (shaded) in the buccal corridor at au, u (crown_shade): toward
+ * k_corridor x the deep cavity's colour deep (the cheeks' shadow, darker than the open
+ * cavity: on light faces the old fixed maroon's level, which disgust's closed teeth were
+ * judged with), so that the shadowed teeth are the mouth's warm dark, not a grey ivory. */
+static const double k_corridor = 0.7;
+static void corridor(double au, double u, const double deep[3], double rgb[3])
 {
     const double arch = 1.0 - 0.60 * smoothstep(0.45, 1.10, au), lips = 1.0 - 0.45 * smoothstep(0.60, 1.0, fabs(u));
     const double f = fmin(arch, lips);
-    for (int c = 0; c < 3; c++) rgb[c] = k_cavity[c] + (rgb[c] - k_cavity[c]) * f;
+    for (int c = 0; c < 3; c++) rgb[c] = k_corridor * deep[c] + (rgb[c] - k_corridor * deep[c]) * f;
 }
 
 /* the gaps between the upper crowns (central and lateral incisors, canine, premolars) and the
@@ -137,6 +202,15 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
     const double uu = fmin(1.0, u * u);
     const double arc = 0.5 * (g->mid_c - g->mid0) * uu - 0.10 * g->half_w0 * fmin(1.0, au * au);
     const double e_up = g->occ + arc, e_lo = g->occ + g->jaw + arc;
+    /* the cavity, the tongue's domed back rising from the lower lip: both in the hue of the
+     * face's own lips (k_deep, k_tongue) */
+    double cav[3];
+    {
+        const double t = smoothstep(0.42 + 0.25 * uu, 0.92 + 0.08 * uu, v);
+        const double shade = 0.55 + 0.45 * side;
+        for (int c = 0; c < 3; c++) cav[c] = (g->deep[c] + (g->tongue[c] - g->deep[c]) * t) * shade;
+    }
+    memcpy(rgb, cav, sizeof cav);
     if (depth < e_up && depth >= e_up - g->up_h) {
         /* upper teeth: the crowns rounded, darker toward the gum line and the corners, the
          * biting edge a little darker (translucent enamel, and the other row's shadow) */
@@ -144,34 +218,37 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
         const double edge = 1.0 - 0.25 * exp(-(e_up - depth) / 0.7);
         const double shade = crown_shade(k_gaps_up, 5, au, g->half_w0) * edge * (1.0 - 0.30 * t * t);
         for (int c = 0; c < 3; c++) rgb[c] = g->teeth[c] * shade;
-        corridor(au, u, rgb);
+        corridor(au, u, g->deep, rgb);
     } else if (depth < e_up - g->up_h) {
-        /* the gum above the upper teeth */
-        for (int c = 0; c < 3; c++) rgb[c] = g->gum[c] * side;
+        /* the gum above the upper teeth, faded into the cavity where the lip uncovers less than
+         * 2.5 px of it (no thread of gum along the lip's edge) */
+        const double shows = smoothstep(0.5, 2.5, e_up - g->up_h - d_up);
+        for (int c = 0; c < 3; c++) rgb[c] = cav[c] + (g->gum[c] * side - cav[c]) * shows;
     } else if (depth >= e_lo && depth < e_lo + g->lo_h) {
         /* lower teeth: in the upper teeth's shadow, darker downward */
         const double t = (depth - e_lo) / g->lo_h;
         const double edge = 1.0 - 0.25 * exp(-(depth - e_lo) / 0.7);
         const double shade = 0.86 * crown_shade(k_gaps_lo, 6, au, g->half_w0) * edge * (1.0 - 0.30 * t * t);
         for (int c = 0; c < 3; c++) rgb[c] = g->teeth[c] * shade;
-        corridor(au, u, rgb);
-    } else {
-        /* the cavity, the tongue toward the lower lip */
-        const double t = fmax(0.0, (v - 0.55) / 0.45);
-        const double shade = 0.55 + 0.45 * side;
-        rgb[0] = (k_cavity[0] + 90 * t) * shade, rgb[1] = (k_cavity[1] + 28 * t) * shade, rgb[2] = (k_cavity[2] + 30 * t) * shade;
+        corridor(au, u, g->deep, rgb);
+    } else if (depth >= e_lo + g->lo_h && g->jaw > 0) {
+        /* the lower gum below the lower teeth, in the lips' hue, toward the lower lip only
+         * (the teeth's arc rises toward the corners: near them "below the lower teeth" reaches
+         * the upper lip) */
+        const double near_lo = smoothstep(0.45, 0.75, v);
+        for (int c = 0; c < 3; c++) rgb[c] = cav[c] + (g->lip[c] * k_lower_gum * side - cav[c]) * near_lo;
     }
     /* the lips' shadow along the rim: the upper lip's deeper than the lower's */
     const double sh = 1.0 - 0.25 * exp(-fmax(0.0, depth - d_up) / g->rim) - 0.12 * exp(-fmax(0.0, d_lo - depth) / g->rim);
     for (int c = 0; c < 3; c++) rgb[c] *= sh;
 }
 
-/* The gum's colour: the mean colour of the upper lip's red as out shows it before the mouth is
+/* The lips' colour: the mean colour of the upper lip's red as out shows it before the mouth is
  * painted (the warped neutral lips, between the outer contour 48..54 and the inner 60..64 of
- * dst), 0.85 of it: gums are the same mucosa as the lips' red, pigmented with it (a fixed pink
- * glowed on dark faces), here in the upper lip's shadow. The fixed (150, 62, 66) when the lip
- * covers fewer than 8 pixels. */
-static void lip_colour(const double *dst, const EfImage *out, double gum[3])
+ * dst). The gum, the cavity and the tongue are the same mucosa as the lips' red, pigmented
+ * with it (a fixed pink glowed on dark faces): their colours are the lips' scaled (k_deep ..).
+ * The fixed (176, 73, 78) when the lip covers fewer than 8 pixels. */
+static void lip_colour(const double *dst, const EfImage *out, double lip[3])
 {
     double poly[2 * 12];
     for (int i = 0; i < 7; i++) poly[2 * i] = dst[2 * (48 + i)], poly[2 * i + 1] = dst[2 * (48 + i) + 1];
@@ -192,8 +269,8 @@ static void lip_colour(const double *dst, const EfImage *out, double gum[3])
             for (int c = 0; c < 3; c++) sum[c] += p[ch == 3 ? c : 0];
             n++;
         }
-    static const double k_fixed[3] = {150, 62, 66};
-    for (int c = 0; c < 3; c++) gum[c] = n >= 8 ? 0.85 * sum[c] / n : k_fixed[c];
+    static const double k_fixed[3] = {176, 73, 78};
+    for (int c = 0; c < 3; c++) lip[c] = n >= 8 ? sum[c] / n : k_fixed[c];
 }
 
 /* The teeth's colour in the face's own light: ivory (226, 218, 200: the old fixed colour) at
@@ -211,6 +288,30 @@ static void teeth_colour(const double *src, const EfImage *neutral, double teeth
     double sc[3], k = 1.0;
     if (ef_rmesh_sclera_colour(src, neutral, sc)) k = fmin(1.0, 1.35 * (0.299 * sc[0] + 0.587 * sc[1] + 0.114 * sc[2]) / ivory_l);
     for (int c = 0; c < 3; c++) teeth[c] = k * k_ivory[c];
+}
+
+/* The opening is painted k_over_lip px beyond its outline: the lips' triangles end on the
+ * straight inner-lip polygon, and their last pixel row is the neutral's line where the lips
+ * met, stretched (a light or dark thread along the opening where the outline is the
+ * polygon's edge: the seam). */
+static const double k_over_lip = 0.8;
+
+/* Moves each of the n points of the closed polygon xy by d px along its outward normal (the
+ * perpendicular of its neighbours' chord, away from the points' mean). */
+static void grow(double *xy, int n, double d)
+{
+    double cx = 0, cy = 0, moved[2 * MOUTH_N];
+    for (int i = 0; i < n; i++) cx += xy[2 * i] / n, cy += xy[2 * i + 1] / n;
+    for (int i = 0; i < n; i++) {
+        const int a = (i + n - 1) % n, b = (i + 1) % n;
+        double nx = xy[2 * b + 1] - xy[2 * a + 1], ny = -(xy[2 * b] - xy[2 * a]);
+        const double l = hypot(nx, ny);
+        if (!(l > 1e-9)) nx = xy[2 * i] - cx, ny = xy[2 * i + 1] - cy;
+        const double m = fmax(1e-9, hypot(nx, ny));
+        const double sgn = nx * (xy[2 * i] - cx) + ny * (xy[2 * i + 1] - cy) >= 0 ? 1 : -1;
+        moved[2 * i] = xy[2 * i] + sgn * d * nx / m, moved[2 * i + 1] = xy[2 * i + 1] + sgn * d * ny / m;
+    }
+    memcpy(xy, moved, 2 * n * sizeof(double));
 }
 
 /* Paints the mouth opening of dst into out: a dark cavity, the upper teeth down to the
@@ -233,8 +334,14 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, const EfImage *ne
     const double open0 = (src[2 * 66] - src[2 * 62]) * dx + (src[2 * 66 + 1] - src[2 * 62 + 1]) * dy;
     if (!(open - fmax(0.0, open0) > 0.75)) return 0; /* not opened beyond the neutral by a pixel */
     double poly[2 * MOUTH_N], straight[2 * 8];
-    ef_rmesh_smooth_contour(dst, EF_MOUTH_INNER_BEGIN, 8, MOUTH_SUB, 0.35, poly);
+    ef_rmesh_mouth_outline(dst, poly);
     memcpy(straight, dst + 2 * EF_MOUTH_INNER_BEGIN, sizeof straight);
+    /* over the lips' last row only where the jaw drops (fear, surprise): disgust's and a
+     * smile's teeth between nearly closed jaws keep their lips' full red (0.8 px less of it
+     * read as anger's thinned lips: the judge's disgust fell 17 -> 14 of 21 faces) */
+    const double jaw = fmax(0.0, (dst[2 * 8] - src[2 * 8]) * dx + (dst[2 * 8 + 1] - src[2 * 8 + 1]) * dy);
+    const double over = k_over_lip * smoothstep(1.0, 4.0, jaw);
+    if (over > 0) grow(poly, MOUTH_N, over), grow(straight, 8, over);
     double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
     for (int i = 0; i < MOUTH_N; i++) {
         x0 = fmin(x0, poly[2 * i]), x1 = fmax(x1, poly[2 * i]);
@@ -256,14 +363,16 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, const EfImage *ne
     g.ulx = dst[2 * 62], g.uly = dst[2 * 62 + 1];
     g.half_w0 = 0.5 * fmax(1.0, hypot(src[2 * 64] - src[2 * 60], src[2 * 64 + 1] - src[2 * 60 + 1]));
     g.occ = (0.5 * (src[2 * 62] + src[2 * 66]) - g.ulx) * dx + (0.5 * (src[2 * 62 + 1] + src[2 * 66 + 1]) - g.uly) * dy;
-    g.jaw = fmax(0.0, (dst[2 * 8] - src[2 * 8]) * dx + (dst[2 * 8 + 1] - src[2 * 8 + 1]) * dy);
+    g.jaw = jaw;
     g.up_h = 0.40 * g.half_w0, g.lo_h = 0.32 * g.half_w0;
     g.mid0 = 0.5 * (polyline_depth(dst, k_upper, 5, cx, cy, rx, ry, dx, dy, g.ulx, g.uly, 0) +
                     polyline_depth(dst, k_lower, 5, cx, cy, rx, ry, dx, dy, g.ulx, g.uly, 0));
     g.mid_c = 0.5 * ((dst[2 * 60] - g.ulx) * dx + (dst[2 * 60 + 1] - g.uly) * dy + (dst[2 * 64] - g.ulx) * dx +
                      (dst[2 * 64 + 1] - g.uly) * dy);
     g.rim = fmin(2.5, fmax(0.8, 0.08 * open));
-    lip_colour(dst, out, g.gum);
+    lip_colour(dst, out, g.lip);
+    for (int c = 0; c < 3; c++)
+        g.gum[c] = k_upper_gum * g.lip[c], g.deep[c] = k_deep[c] * g.lip[c], g.tongue[c] = k_tongue[c] * g.lip[c];
     teeth_colour(src, neutral, g.teeth);
     uint8_t *px = ef_image_u8(out);
     const int ch = out->channels;
