@@ -3,15 +3,17 @@
  * surprise's apexes as `emofap synth` gives them from the simulated corpus' models
  * (scripts/judge_emotions.sh's OUT/work/fap/E.apex.fap) and at twice them:
  * - the opening is a curve, not the polygon of the 8 inner-lip points: at each of the six
- *   points between the corners the painted outline turns less than half as sharply as the
- *   straight polygon does at the same scale (the old outline: a hexagon at twice surprise);
+ *   points between the corners the outline turns at half the scale at most 0.7 of its turn at
+ *   the full scale (a corner keeps its turn at every scale: 1.0; the old outline, nearly the
+ *   polygon, up to 0.84: a hexagon at twice surprise), and the painted pixels are that outline's;
  * - every pixel inside the straight inner-lip polygon is painted (no lip-skin gap left between
  *   the mesh's lips and the opening);
  * - the mouth's inside keeps the face's own lips' hue: the pixels of the opening's lower third
- *   that are darker than the lips (tongue, gum) are as bright against the lips as on real open
- *   mouths and no channel more than 1.5 x another against the lips (the old fixed red tongue:
- *   1.7 x a dark face's lips in red, 0.7 x in green: red paint on London 061), and the upper
- *   two thirds is a dark opening. */
+ *   that are darker than the lips (tongue, gum) are 0.35-1.0 of the lips' luma (real open
+ *   mouths 0.75-0.86: the render's cavity is darker, docs/rendering.md) with no channel more
+ *   than 1.5 x another against the lips (the old fixed red tongue: 1.68 on London 001's
+ *   surprise; 1.7 x a dark face's lips in red, 0.7 x in green: red paint on London 061), and
+ *   the upper two thirds is a dark opening. */
 #include "tests/render_util.h"
 
 #include <stdlib.h>
@@ -190,8 +192,8 @@ static void painted_is_the_outline(int id, const char *what, const EfImage *img,
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
     for (int k = 0; k < EF_RMESH_MOUTH_N; k++) x0 = fmin(x0, o[2 * k]), x1 = fmax(x1, o[2 * k]), y0 = fmin(y0, o[2 * k + 1]), y1 = fmax(y1, o[2 * k + 1]);
     int missed = 0, beyond = 0;
-    for (int y = (int)floor(y0) - 4; y <= (int)ceil(y1) + 4; y++)
-        for (int x = (int)floor(x0) - 4; x <= (int)ceil(x1) + 4; x++) {
+    for (int y = (int)fmax(0, floor(y0) - 4); y <= (int)fmin(img->height - 1, ceil(y1) + 4); y++)
+        for (int x = (int)fmax(0, floor(x0) - 4); x <= (int)fmin(img->width - 1, ceil(x1) + 4); x++) {
             const int in = ef_rmesh_in_poly(o, EF_RMESH_MOUTH_N, x, y) || ef_rmesh_in_poly(st, 8, x, y);
             const double e = fmin(to_polyline(o, EF_RMESH_MOUTH_N, x, y), to_polyline(st, 8, x, y));
             const int painted = m[(size_t)y * img->width + x];
@@ -281,8 +283,8 @@ static double luma3(const double *c) { return 0.299 * c[0] + 0.587 * c[1] + 0.11
  * measured as on the shared clips' real open mouths (render_mouth.c k_deep): the lower third
  * (tongue, gum) at 0.35-1.0 of the lips' luma with its channels' ratios to the lips' within
  * 1.5 x of each other (real: luma 0.75-0.86, ratios within 1.1-1.4; the London smiles' mouths:
- * within 1.1 on most faces), the upper two thirds 0.08-0.6 of the lips' luma (real 0.37-0.56:
- * a dark opening, no paler than the real ones). */
+ * within 1.1 on most faces; now 0.37-0.73, within 1.27), the upper two thirds 0.08-0.6 of
+ * the lips' luma (real 0.37-0.56: a dark opening, no paler than the real ones; now 0.20-0.27). */
 static void in_the_lips_hue(int id, const char *what, const EfImage *img, const EfShape *pts, const EfImage *out,
                             const EfShape *d, double *acc)
 {
