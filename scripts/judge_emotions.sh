@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # judge_emotions.sh: does each synthesized emotion read? (issue 27, docs/rendering.md)
 #
-#   scripts/judge_emotions.sh [-b BUILD] [-m MODELDIR] [-o OUT] [-f eval|heldout|train|all]
+#   scripts/judge_emotions.sh [-b BUILD] [-m MODELDIR] [-o OUT] [-f eval|heldout|rest|train|all|none]
 #                             [-a APPEARANCE] [-s SCALE] [--no-single-face] [--grid IDS]
 #                             [--judge2 DIR]
 #
@@ -26,7 +26,12 @@
 # London face sets (fixed, by position in the sorted list of the 102 ids: i = 0, 1, ...):
 #   eval    i % 5 == 0 (the first 20 of them): the faces of the done-when table
 #   heldout i % 5 == 1 (the first 20): never looked at while tuning; asked at the end only
-#   train   the rest (i % 5 in 2, 3, 4: 62 faces): the only ones the appearance model learns from
+#   rest    every face in neither eval nor heldout (62: the 60 train faces and ids 172 and 173,
+#           the 21st of i % 5 == 0 and of i % 5 == 1): the third set, to check that a change
+#           tuned on the 40 holds on other faces (happy's smile appearance was learned from the
+#           60 train faces: its happy here is not out of sample; docs/judge.md "The third face set")
+#   train   i % 5 in 2, 3, 4 (60 faces): the only ones the appearance model learns from
+#   none    no London face (single_face alone)
 # -a passes `--appearance A` to render (default: render's default); -s multiplies the apex FAPs.
 # --judge2 DIR: also ask a second, independent classifier, a dev-only cross-check: DIR/judge2.js
 # (Human's emotion model, npm @vladmandic/human; see docs/rendering.md): table2.tsv, summary2.txt.
@@ -52,10 +57,15 @@ while [ $# -gt 0 ]; do
     --grid) grid=$2; shift 2 ;;
     --judge2) judge2=$2; shift 2 ;;
     --no-single-face) single=0; shift ;;
-    -h|--help) sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0"; exit 0 ;;
     *) echo "judge_emotions.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
+case $set_name in
+  eval|heldout|rest|train|all|none) ;;
+  *) echo "judge_emotions.sh: -f eval|heldout|rest|train|all|none, not '$set_name'" >&2; exit 2 ;;
+esac
+[ "$set_name" != none ] || [ $single = 1 ] || { echo "judge_emotions.sh: no face to judge (-f none with --no-single-face)" >&2; exit 2; }
 emofap=$(cd "$build" 2>/dev/null && pwd)/cli/emofap
 [ -x "$emofap" ] || { echo "judge_emotions.sh: no $build/cli/emofap (build first: make build)" >&2; exit 2; }
 shared=${EF_SHARED_DATA:-$here/../shared/data}
@@ -107,9 +117,9 @@ if [ "$set_name" != none ]; then
     case $set_name in
       eval) [ $r = 0 ] && [ $n_pick -lt 20 ] || continue ;;
       heldout) [ $r = 1 ] && [ $n_pick -lt 20 ] || continue ;;
+      rest) [ $r -ge 2 ] || [ $((i / 5)) -ge 20 ] || continue ;;
       train) [ $r -ge 2 ] || continue ;;
       all) ;;
-      *) echo "judge_emotions.sh: -f eval|heldout|train|all|none, not '$set_name'" >&2; exit 2 ;;
     esac
     id=${ids[$i]}
     n_pick=$((n_pick + 1))
