@@ -202,7 +202,7 @@ EF_TEST(test_smile_squints_from_below)
     double m[2][N_MEASURES][2 * 6], up[2][2 * 6];
     int n[2][N_MEASURES] = {{0}}, nu[2] = {0}, tested = 0;
     for (size_t fi = 0; fi < sizeof k_faces / sizeof k_faces[0]; fi++) {
-        LondonFace lf = {.data = data, .id = k_faces[fi] - 1, .last = k_faces[fi]}; /* this one face */
+        LondonFace lf = {.data = data, .first = k_faces[fi], .last = k_faces[fi]}; /* this one face */
         if (!london_next(&lf)) continue;
         EfImage *none = ef_image_clone(lf.img);
         for (int x = 0; x < 2; x++) {
