@@ -35,154 +35,13 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "fapgen/fapgen.h"
+#include "synth/appearance_internal.h"
 #include "synth/appearance_smile.h"
 #include "synth/render_internal.h"
 
-/* internal fields: the public units split by side where the activation is per side */
-enum {
-    F_FOREHEAD_R, F_FOREHEAD_L, F_GLABELLA, F_NOSE, F_SMILE_R, F_SMILE_L, F_CHIN, F_DEPR_R, F_DEPR_L,
-    F_LIDS_R, F_LIDS_L, F_SHADE_R, F_SHADE_L, F_FHMID_R, F_FHMID_L, F_NASOLAB_R, F_NASOLAB_L, F_PRESS, F_SQUINT_R,
-    F_SQUINT_L, N_FIELDS
-};
 /* public unit of each field (render.h EF_SYNTH_APP_UNITS order): the forehead's lateral
  * (F_FOREHEAD_*) and middle (F_FHMID_*) parts are one unit */
 static const int k_unit_of[N_FIELDS] = {0, 0, 1, 2, 3, 3, 4, 5, 5, 6, 6, 7, 7, 0, 0, 8, 8, 9, 10, 10};
-
-typedef struct {
-    int x0, y0, w, h; /* box in the neutral image */
-    int ch;           /* 1 (luma gain, applied to every channel) or 3 */
-    float *g;         /* w*h*ch log gains at activation 1 */
-} Field;
-
-struct EfRAppearance {
-    EfShape neutral;
-    EfFapu fapu;
-    EfRFrame f;
-    Field fields[N_FIELDS];
-    int W, H, channels;
-    int bx0, by0, bx1, by1; /* union of the boxes */
-    float *acc;             /* union box x 3 log gains, scratch */
-    double rise[2];         /* the lip corners' rise the squint follows (ef_rappearance_set_rise) */
-};
-
-/* ---------------------------------------------------------------- face frame helpers */
-
-/* face-frame coordinates (s along the eye line toward the subject's left, t down, in eye
- * distances from the eye-centre midpoint) <-> pixels */
-static void to_px(const EfRFrame *f, double s, double t, double *x, double *y)
-{
-    *x = f->ox + f->iod * (s * f->ux + t * f->vx);
-    *y = f->oy + f->iod * (s * f->uy + t * f->vy);
-}
-
-static void to_st(const EfRFrame *f, double x, double y, double *s, double *t)
-{
-    const double dx = x - f->ox, dy = y - f->oy;
-    *s = (dx * f->ux + dy * f->uy) / f->iod;
-    *t = (dx * f->vx + dy * f->vy) / f->iod;
-}
-
-static void pt_st(const EfRAppearance *a, int i, double *s, double *t) { to_st(&a->f, a->neutral.x[i], a->neutral.y[i], s, t); }
-
-/* A deterministic value noise in [-1, 1] (smooth in x; the same face always gets the same
- * wrinkles) */
-static double hash1(int i, int seed)
-{
-    uint32_t h = (uint32_t)i * 2654435761u ^ (uint32_t)seed * 2246822519u;
-    h ^= h >> 15, h *= 2246822519u, h ^= h >> 13, h *= 3266489917u, h ^= h >> 16;
-    return (h & 0xffffff) / (double)0x800000 - 1.0;
-}
-
-static double vnoise(double x, int seed)
-{
-    const double fl = floor(x);
-    const int i = (int)fl;
-    const double u = x - fl, w = u * u * (3 - 2 * u);
-    return hash1(i, seed) * (1 - w) + hash1(i + 1, seed) * w;
-}
-
-/* ---------------------------------------------------------------- fields */
-
-static int field_alloc(Field *fd, const EfRAppearance *a, double sx0, double sy0, double sx1, double sy1, int ch)
-{
-    int x0 = (int)floor(fmax(0, sx0)), y0 = (int)floor(fmax(0, sy0));
-    int x1 = (int)ceil(fmin(a->W - 1, sx1)), y1 = (int)ceil(fmin(a->H - 1, sy1));
-    if (x1 < x0 || y1 < y0) x1 = x0 - 1, y1 = y0 - 1; /* empty: off the image */
-    fd->x0 = x0, fd->y0 = y0, fd->w = x1 - x0 + 1, fd->h = y1 - y0 + 1, fd->ch = ch;
-    if (fd->w <= 0 || fd->h <= 0) {
-        fd->w = fd->h = 0;
-        fd->g = NULL;
-        return 0;
-    }
-    fd->g = ef_calloc((size_t)fd->w * fd->h * ch, sizeof(float));
-    return fd->g ? 0 : EF_ERR_NOMEM;
-}
-
-/* The pixel box of face-frame points st (n pairs), grown by margin eye distances. */
-static void st_box(const EfRFrame *f, const double *st, int n, double margin, double *x0, double *y0, double *x1, double *y1)
-{
-    *x0 = *y0 = 1e300, *x1 = *y1 = -1e300;
-    for (int i = 0; i < n; i++)
-        for (int c = 0; c < 4; c++) {
-            double x, y;
-            to_px(f, st[2 * i] + (c & 1 ? margin : -margin), st[2 * i + 1] + (c & 2 ? margin : -margin), &x, &y);
-            *x0 = fmin(*x0, x), *y0 = fmin(*y0, y), *x1 = fmax(*x1, x), *y1 = fmax(*y1, y);
-        }
-}
-
-/* A crease along the face-frame polyline st (n points, weights w per point): at signed
- * distance d (eye distances, + toward the polyline's left normal, which is down the face for a
- * polyline drawn toward the subject's left) the log gain gains
- *   amp * w * (-exp(-d^2 / 2 sg^2) + hi * exp(-(d - 2.5 sg)^2 / 2 (2 sg)^2))
- * a dark fold with a softer light roll beside it; sg in eye distances, at least 0.6 px. */
-static void add_crease(Field *fd, const EfRFrame *f, const double *st, const double *w, int n, double sg, double amp, double hi)
-{
-    if (!fd->g) return;
-    sg = fmax(sg, 0.6 / f->iod);
-    const double reach = 6 * sg;
-    for (int yy = 0; yy < fd->h; yy++)
-        for (int xx = 0; xx < fd->w; xx++) {
-            double s, t;
-            to_st(f, fd->x0 + xx, fd->y0 + yy, &s, &t);
-            double best = 1e300, bd = 0, bw = 0;
-            for (int k = 0; k + 1 < n; k++) {
-                const double ax = st[2 * k], ay = st[2 * k + 1], bx = st[2 * k + 2], by = st[2 * k + 3];
-                const double ex = bx - ax, ey = by - ay, l2 = ex * ex + ey * ey;
-                if (!(l2 > 0)) continue;
-                double u = ((s - ax) * ex + (t - ay) * ey) / l2;
-                const double uc = fmin(1.0, fmax(0.0, u));
-                const double qx = ax + uc * ex, qy = ay + uc * ey;
-                const double dist = hypot(s - qx, t - qy);
-                if (dist < best) {
-                    best = dist;
-                    /* signed: + on the side (-ey, ex) */
-                    const double len = sqrt(l2);
-                    bd = ((s - ax) * -ey + (t - ay) * ex) / len;
-                    /* taper beyond the ends, weight along the segment */
-                    const double over = u < 0 ? -u * sqrt(l2) : u > 1 ? (u - 1) * sqrt(l2) : 0;
-                    bw = (w[k] * (1 - uc) + w[k + 1] * uc) * exp(-over * over / (2 * sg * sg * 4));
-                }
-            }
-            if (best > reach) continue;
-            const double d = bd;
-            const double prof = -exp(-d * d / (2 * sg * sg)) + hi * exp(-(d - 2.5 * sg) * (d - 2.5 * sg) / (8 * sg * sg));
-            fd->g[(size_t)yy * fd->w * fd->ch + xx * fd->ch] += (float)(amp * bw * prof);
-        }
-}
-
-/* A soft blob of log gain amp at face-frame (s, t), radii rs, rt (eye distances). */
-static void add_blob(Field *fd, const EfRFrame *f, double s0, double t0, double rs, double rt, double amp)
-{
-    if (!fd->g) return;
-    for (int yy = 0; yy < fd->h; yy++)
-        for (int xx = 0; xx < fd->w; xx++) {
-            double s, t;
-            to_st(f, fd->x0 + xx, fd->y0 + yy, &s, &t);
-            const double q = (s - s0) * (s - s0) / (rs * rs) + (t - t0) * (t - t0) / (rt * rt);
-            if (q > 9) continue;
-            fd->g[(size_t)yy * fd->w * fd->ch + xx * fd->ch] += (float)(amp * exp(-0.5 * q));
-        }
-}
 
 /* the brows' face-frame height t at s (interpolated over the brow points 17..26) */
 static double brow_t(const EfRAppearance *a, double s)
@@ -416,111 +275,6 @@ static int build_depressor(EfRAppearance *a, Field *fd, int side)
     return 0;
 }
 
-/* the crease below a tightened lower lid (AU 7) and the bulge above it, one side */
-static int build_lids(EfRAppearance *a, Field *fd, int side)
-{
-    const int p0 = side < 0 ? 36 : 42, p3 = side < 0 ? 39 : 45, lo1 = side < 0 ? 41 : 46, lo2 = side < 0 ? 40 : 47;
-    double s0, t0, s3, t3, s1, t1, s2, t2;
-    pt_st(a, p0, &s0, &t0), pt_st(a, p3, &s3, &t3), pt_st(a, lo1, &s1, &t1), pt_st(a, lo2, &s2, &t2);
-    const double sl = fmin(s0, s3), sr = fmax(s0, s3), tl = 0.5 * (t1 + t2);
-    double box[4] = {sl, tl, sr, tl + 0.2};
-    double x0, y0, x1, y1;
-    st_box(&a->f, box, 2, 0.05, &x0, &y0, &x1, &y1);
-    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
-    const double st[8] = {sl + 0.05, tl + 0.07, sl + 0.3 * (sr - sl), tl + 0.11, sl + 0.7 * (sr - sl), tl + 0.11, sr - 0.03, tl + 0.06};
-    const double w[4] = {0.5, 1.0, 1.0, 0.4};
-    add_crease(fd, &a->f, st, w, 4, 0.014, 0.16, 0.0);
-    add_blob(fd, &a->f, 0.5 * (sl + sr), tl + 0.05, 0.35 * (sr - sl), 0.035, 0.06);
-    return 0;
-}
-
-/* the shade of a lowered brow over the upper lid, one side */
-static int build_shade(EfRAppearance *a, Field *fd, int side)
-{
-    const int b0 = side < 0 ? 17 : 22, e0 = side < 0 ? 36 : 42, e3 = side < 0 ? 39 : 45;
-    double sb, tb, sa, ta, sc, tc;
-    pt_st(a, b0 + 2, &sb, &tb), pt_st(a, e0, &sa, &ta), pt_st(a, e3, &sc, &tc);
-    const double se = 0.5 * (sa + sc), te = 0.5 * (ta + tc);
-    double box[4] = {fmin(sa, sc) - 0.1, tb, fmax(sa, sc) + 0.1, te + 0.05};
-    double x0, y0, x1, y1;
-    st_box(&a->f, box, 2, 0.05, &x0, &y0, &x1, &y1);
-    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
-    add_blob(fd, &a->f, se, 0.55 * tb + 0.45 * te, 0.28, 0.09, -0.16);
-    return 0;
-}
-
-/* The smile's squint under one eye (AU 6; docs/rendering.md "Happy's squint"), in luma, at the
- * activation of the London pairs' median lip-corner rise (0.0785 eye distances). Measured on the
- * 102 pairs (dlib's points on both photos, each photo against its OWN lower lid, log luma
- * ratios smiling / neutral relative to the nose bridge's; scripts/measure_squint.py, medians
- * per unit of the lip corner's rise over the 155 eyes with a rise > 0.05): the band 0.02-0.08
- * eye distances under the lid lighter by 0.187 c (the pretarsal bulge catching the light),
- * the band 0.10-0.20 below darker by 0.443 c (the infraorbital furrow under the bulge; the
- * cheek below rises into it), the outer corner's patch (0.05-0.20 beyond it) darker by 0.09 c
- * with its fine texture (mean |Laplacian|) up by 1.05 c in log: crow's feet. Drawn: the bulge,
- * a light Gaussian band 0.05 under the neutral's lower lid across the eye (sd 0.022, fading
- * beyond its corners with a Gaussian of 0.035 eye distances), and four fine creases fanning
- * out from the outer corner (0.04 to 0.17 beyond it, from 25 degrees up to 30 down, log depth
- * 0.05 at activation 1). Not drawn: the furrow (as measured it cost the judge a London face
- * whose own dark circles it deepened: 096 happy -> neutral) and crow's feet at the measured
- * texture gain (0.10: the second classifier lost two smiles to surprise); docs/rendering.md
- * "Happy's squint" has the bisection. The warp moves the field with the skin. */
-static const double k_squint_c_ref = 0.0785; /* activation 1: the London median lip-corner rise */
-static const double k_crows_feet = 0.05;     /* the creases' log depth at activation 1 */
-
-static int build_squint(EfRAppearance *a, Field *fd, int side)
-{
-    /* the lower lid from the outer corner to the inner one */
-    const int lid[4] = {side < 0 ? 36 : 45, side < 0 ? 41 : 46, side < 0 ? 40 : 47, side < 0 ? 39 : 42};
-    double ls[4], lt[4];
-    for (int k = 0; k < 4; k++) pt_st(a, lid[k], &ls[k], &lt[k]);
-    const double out = ls[0] < ls[3] ? -1 : 1; /* the outer side along s */
-    const double s_lo = fmin(ls[0], ls[3]), s_hi = fmax(ls[0], ls[3]);
-    double box[4] = {s_lo - (out < 0 ? 0.24 : 0.08), fmin(lt[0], lt[3]) - 0.12, s_hi + (out > 0 ? 0.24 : 0.08),
-                     fmax(lt[1], lt[2]) + 0.32};
-    double x0, y0, x1, y1;
-    st_box(&a->f, box, 2, 0.02, &x0, &y0, &x1, &y1);
-    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
-    if (!fd->g) return 0;
-    const double bulge = 0.187 * k_squint_c_ref;
-    for (int yy = 0; yy < fd->h; yy++)
-        for (int xx = 0; xx < fd->w; xx++) {
-            double s, t;
-            to_st(&a->f, fd->x0 + xx, fd->y0 + yy, &s, &t);
-            /* the lower lid's height at s (piecewise linear, held beyond the corners) */
-            const double sc = fmin(s_hi, fmax(s_lo, s));
-            double tl = lt[0];
-            for (int k = 0; k < 3; k++) {
-                const double sa = ls[k], sb = ls[k + 1];
-                if (sc >= fmin(sa, sb) && sc <= fmax(sa, sb) && fabs(sb - sa) > 1e-9) {
-                    tl = lt[k] + (lt[k + 1] - lt[k]) * (sc - sa) / (sb - sa);
-                    break;
-                }
-            }
-            const double dt = t - tl;
-            const double beyond = s < s_lo ? s_lo - s : s > s_hi ? s - s_hi : 0;
-            const double wb = exp(-beyond * beyond / (2 * 0.035 * 0.035)), gb = (dt - 0.05) / 0.022;
-            fd->g[(size_t)yy * fd->w + xx] += (float)(bulge * wb * exp(-0.5 * gb * gb));
-        }
-    /* crow's feet: fine creases fanning out from the outer corner */
-    static const double k_angle[4] = {-25, -8, 10, 30}; /* degrees, + down the face */
-    for (int j = 0; j < 4; j++) {
-        const double ang = k_angle[j] * 3.14159265358979 / 180, ca = cos(ang), sa = sin(ang);
-        double st[6];
-        for (int k = 0; k < 3; k++) {
-            const double r = 0.04 + 0.065 * k;
-            st[2 * k] = ls[0] + out * r * ca;
-            st[2 * k + 1] = lt[0] + r * sa;
-        }
-        if (out < 0) { /* drawn toward the subject's left (s increasing) */
-            const double r[6] = {st[4], st[5], st[2], st[3], st[0], st[1]};
-            memcpy(st, r, sizeof r);
-        }
-        const double w[3] = {out < 0 ? 0.3 : 0.8, 1.0, out < 0 ? 0.8 : 0.3};
-        add_crease(fd, &a->f, st, w, 3, 0.006, k_crows_feet, 0.3);
-    }
-    return 0;
-}
 
 /* the nasolabial furrow deepened by the upper lip's raise and the nose wings' pull (AU 9+10),
  * one side: a dark fold from beside the nose wing to outside the lip corner, the cheek's
@@ -659,12 +413,12 @@ EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, co
     if (!rc) rc = build_chin(a, &a->fields[F_CHIN]);
     if (!rc) rc = build_depressor(a, &a->fields[F_DEPR_R], -1);
     if (!rc) rc = build_depressor(a, &a->fields[F_DEPR_L], 1);
-    if (!rc) rc = build_lids(a, &a->fields[F_LIDS_R], -1);
-    if (!rc) rc = build_lids(a, &a->fields[F_LIDS_L], 1);
-    if (!rc) rc = build_shade(a, &a->fields[F_SHADE_R], -1);
-    if (!rc) rc = build_shade(a, &a->fields[F_SHADE_L], 1);
-    if (!rc) rc = build_squint(a, &a->fields[F_SQUINT_R], -1);
-    if (!rc) rc = build_squint(a, &a->fields[F_SQUINT_L], 1);
+    if (!rc) rc = ef_rapp_build_lids(a, &a->fields[F_LIDS_R], -1);
+    if (!rc) rc = ef_rapp_build_lids(a, &a->fields[F_LIDS_L], 1);
+    if (!rc) rc = ef_rapp_build_shade(a, &a->fields[F_SHADE_R], -1);
+    if (!rc) rc = ef_rapp_build_shade(a, &a->fields[F_SHADE_L], 1);
+    if (!rc) rc = ef_rapp_build_squint(a, &a->fields[F_SQUINT_R], -1);
+    if (!rc) rc = ef_rapp_build_squint(a, &a->fields[F_SQUINT_L], 1);
     if (rc) {
         ef_error_set(rc, "renderer: appearance fields (%s)", rc == EF_ERR_NOMEM ? "out of memory" : "internal");
         goto fail;
@@ -745,8 +499,8 @@ static void field_acts(const EfRAppearance *a, const EfShape *drawn, double *fa)
     fa[F_SHADE_L] = clamp01x((-0.6 * F(31) - 0.4 * F(33) - 10) / 90, 1.5);
     /* the lip corner's rise in eye distances before the clamps, as the cheek's rise follows it
      * (render_lids.c: nothing below 0.005, in full from 0.02, saturating past 0.12) */
-    fa[F_SQUINT_R] = ef_rlids_cheek_rise(a->rise[0]) / k_squint_c_ref;
-    fa[F_SQUINT_L] = ef_rlids_cheek_rise(a->rise[1]) / k_squint_c_ref;
+    fa[F_SQUINT_R] = ef_rlids_cheek_rise(a->rise[0]) / EF_RAPP_SQUINT_C_REF;
+    fa[F_SQUINT_L] = ef_rlids_cheek_rise(a->rise[1]) / EF_RAPP_SQUINT_C_REF;
 #undef F
 }
 
