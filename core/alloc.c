@@ -1,5 +1,6 @@
 #include "core/alloc.h"
 
+#include <limits.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -51,4 +52,21 @@ char *ef_strdup(const char *s)
     char *d = ef_malloc(n);
     if (d) memcpy(d, s, n);
     return d;
+}
+
+int ef_grow_capacity(int cap, int need, int first)
+{
+    if (need <= cap) return cap;
+    long long nc = cap > 0 ? 2LL * cap : (first > 0 ? first : 1); /* no int overflow on the way */
+    while (nc < need) nc *= 2;
+    return nc > INT_MAX ? INT_MAX : (int)nc;
+}
+
+void *ef_grow_array(void *p, int *cap, int need, size_t size, int first)
+{
+    if (need <= *cap) return p;
+    int nc = ef_grow_capacity(*cap, need, first);
+    void *q = ef_realloc_array(p, (size_t)nc, size);
+    if (q) *cap = nc;
+    return q;
 }

@@ -17,6 +17,16 @@ void *ef_malloc_array(size_t n, size_t size);    /* uninitialised, overflow-chec
 void *ef_realloc_array(void *p, size_t n, size_t size); /* on failure p is left intact */
 char *ef_strdup(const char *s);
 
+/* The capacity of a growing array: cap when need <= cap, else cap doubled (first when cap is 0)
+ * until it holds need, at most INT_MAX. Never fails: the bytes (n * size) are checked by the
+ * realloc. Parallel arrays that grow together take one new capacity from it, realloc each with
+ * ef_realloc_array and store the capacity when all succeeded. first >= 1. */
+int ef_grow_capacity(int cap, int need, int first);
+/* One growing array: p (*cap elements of size bytes) with room for at least need, grown by
+ * ef_grow_capacity. Returns the (possibly moved) array and sets *cap, or NULL with
+ * EF_ERR_NOMEM set and p and *cap left intact. need (>= 1) <= *cap returns p unchanged. */
+void *ef_grow_array(void *p, int *cap, int need, size_t size, int first);
+
 #ifdef __cplusplus
 }
 #endif

@@ -190,13 +190,9 @@ int ef_ck_scan(const char *root, EfCkSeq **seqs, int *n)
         if ((rc = path3(p, sizeof p, img, subs[i], NULL)) != 0) goto done;
         if ((rc = ef_list_subdirs(p, &sq, &nq)) != 0) goto done;
         for (int j = 0; j < nq; j++) {
-            if (cnt == cap) {
-                int ncap = cap ? cap * 2 : 64;
-                EfCkSeq *nv = ef_realloc_array(v, (size_t)ncap, sizeof *nv);
-                if (!nv) { rc = EF_ERR_NOMEM; goto done; }
-                v = nv;
-                cap = ncap;
-            }
+            EfCkSeq *nv = ef_grow_array(v, &cap, cnt + 1, sizeof *nv, 64);
+            if (!nv) { rc = EF_ERR_NOMEM; goto done; }
+            v = nv;
             EfCkSeq *s = &v[cnt];
             memset(s, 0, sizeof *s);
             int w1 = snprintf(s->id, sizeof s->id, "%s_%s", subs[i], sq[j]);

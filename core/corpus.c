@@ -120,13 +120,9 @@ int ef_corpus_put(EfCorpus *c, const EfCorpusSeq *s)
         return 0;
     }
     if (c->n >= CORPUS_MAX_SEQS) return ef_error_set(EF_ERR_RANGE, "corpus: more than %d sequences", CORPUS_MAX_SEQS);
-    if (c->n == c->cap) {
-        int ncap = c->cap ? c->cap * 2 : 64;
-        EfCorpusSeq *ns = ef_realloc_array(c->seq, (size_t)ncap, sizeof *ns);
-        if (!ns) return EF_ERR_NOMEM;
-        c->seq = ns;
-        c->cap = ncap;
-    }
+    EfCorpusSeq *ns = ef_grow_array(c->seq, &c->cap, c->n + 1, sizeof *ns, 64);
+    if (!ns) return EF_ERR_NOMEM;
+    c->seq = ns;
     int at = -i - 1;
     memmove(c->seq + at + 1, c->seq + at, (size_t)(c->n - at) * sizeof *c->seq);
     c->seq[at] = *s;

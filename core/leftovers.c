@@ -94,15 +94,12 @@ static int scan_level(const char *dir, PathList *out, int corpus_busy)
         if (ef_path_join(p, sizeof p, dir, e->d_name) != 0) continue;
         int k = ef_path_kind(p);
         if (!is_leftover(dir, e->d_name, k, corpus_busy)) continue;
-        if (out->n == out->cap) {
-            out->cap = out->cap ? 2 * out->cap : 16;
-            char **nv = realloc(out->v, (size_t)out->cap * sizeof *nv);
-            if (!nv) {
-                rc = ef_error_set(EF_ERR_NOMEM, "out of memory listing leftovers");
-                break;
-            }
-            out->v = nv;
+        char **nv = ef_grow_array(out->v, &out->cap, out->n + 1, sizeof *nv, 16);
+        if (!nv) {
+            rc = ef_error_set(EF_ERR_NOMEM, "out of memory listing leftovers");
+            break;
         }
+        out->v = nv;
         if (!(out->v[out->n] = ef_strdup(p))) {
             rc = EF_ERR_NOMEM;
             break;

@@ -112,7 +112,7 @@ static int rows_room(Rows *a, const EfCsv *r, const char *path, int guess)
 {
     if (a->n < a->cap) return 0;
     if (a->n >= OBS_MAX_ROWS) return ef_error_set(EF_ERR_FORMAT, "%s:%d: more than %d rows", path, r->r.line, OBS_MAX_ROWS);
-    int ncap = a->cap ? (a->cap <= OBS_MAX_ROWS / 2 ? a->cap * 2 : OBS_MAX_ROWS) : (guess > 256 ? guess : 256);
+    int ncap = ef_grow_capacity(a->cap, a->n + 1, guess > 256 ? guess : 256);
     if (ncap > OBS_MAX_ROWS) ncap = OBS_MAX_ROWS;
     int *nfr = ef_realloc_array(a->frames, (size_t)ncap, sizeof *nfr);
     if (!nfr) return EF_ERR_NOMEM;

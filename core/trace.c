@@ -57,8 +57,7 @@ void ef_trace_free(EfTrace *t)
 static int trace_reserve(EfTrace *t, int *cap, int need)
 {
     if (need <= *cap) return 0;
-    int ncap = *cap ? *cap * 2 : 256;
-    while (ncap < need) ncap *= 2;
+    int ncap = ef_grow_capacity(*cap, need, 256);
     int *fr = ef_realloc_array(t->frame, (size_t)ncap, sizeof *fr);
     if (!fr) return EF_ERR_NOMEM;
     t->frame = fr;
@@ -295,7 +294,7 @@ int ef_carma_parse(const char *text, size_t len, const char *path, double **seco
                 rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: more than %d rows", path, r.line, TRACE_MAX_ROWS);
                 goto done;
             }
-            int ncap = cap ? cap * 2 : 256;
+            int ncap = ef_grow_capacity(cap, cnt + 1, 256);
             double *ns = ef_realloc_array(sec, (size_t)ncap, sizeof *ns);
             if (!ns) { rc = EF_ERR_NOMEM; goto done; }
             sec = ns;

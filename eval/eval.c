@@ -150,13 +150,9 @@ static int add_row(EfEvalResult *r, const char *id, const char *seq, int first, 
     const EfModelSet *ms = r->models;
     const int NM = ms->n;
     *est_kept = 0;
-    if (r->n_used == r->cap_seqs) {
-        const int cap = r->cap_seqs ? 2 * r->cap_seqs : 64;
-        EfEvalSeq *q = ef_realloc_array(r->seqs, (size_t)cap, sizeof *q);
-        if (!q) return EF_ERR_NOMEM;
-        r->seqs = q;
-        r->cap_seqs = cap;
-    }
+    EfEvalSeq *grown = ef_grow_array(r->seqs, &r->cap_seqs, r->n_used + 1, sizeof *grown, 64);
+    if (!grown) return EF_ERR_NOMEM;
+    r->seqs = grown;
     ef_eval_acc_add(&r->acc[mi], est, ext, EF_OBS_DIM, T);
     ef_eval_acc_add(&r->acc[NM], est, ext, EF_OBS_DIM, T);
     EfEvalSeq *q = &r->seqs[r->n_used];

@@ -241,13 +241,9 @@ double ef_eval_paper_rate(int real, int c)
 /* Judges img with the points s into a new verdict. */
 static int judge_one(EfJudge *jn, EfEvalJudge *j, const EfImage *img, const EfShape *s, const EfEvalVerdict *proto)
 {
-    if (j->n == j->cap) {
-        const int cap = j->cap ? 2 * j->cap : 64;
-        EfEvalVerdict *p = ef_realloc_array(j->v, (size_t)cap, sizeof *p);
-        if (!p) return EF_ERR_NOMEM;
-        j->v = p;
-        j->cap = cap;
-    }
+    EfEvalVerdict *grown = ef_grow_array(j->v, &j->cap, j->n + 1, sizeof *grown, 64);
+    if (!grown) return EF_ERR_NOMEM;
+    j->v = grown;
     EfEvalVerdict v = *proto;
     EfJudgeBox b;
     if (!(v.crop = malloc(EF_JUDGE_CROP_BYTES))) return ef_error_set(EF_ERR_NOMEM, "judge: no memory");

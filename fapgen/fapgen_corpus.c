@@ -472,8 +472,7 @@ void ef_fapgen_rows_free(EfFapgenRows *r)
 static int rows_reserve(EfFapgenRows *r, int need)
 {
     if (need <= r->cap) return 0;
-    int nc = r->cap ? r->cap : 256;
-    while (nc < need) nc *= 2;
+    int nc = ef_grow_capacity(r->cap, need, 256);
     double *nf = ef_realloc_array(r->fap12, (size_t)nc, 12 * sizeof(double));
     if (!nf) return EF_ERR_NOMEM;
     r->fap12 = nf;

@@ -268,16 +268,13 @@ int ef_raters_corpus(const EfCorpus *c, const char *split, const EfRatersOptions
             na[ax] += r->n_after;
         }
         if (n_lags + r->k > cap) {
-            int nc = cap ? 2 * cap : 64;
-            while (nc < n_lags + r->k) nc *= 2;
-            double *nl = ef_realloc_array(lags, (size_t)nc, sizeof *nl);
+            double *nl = ef_grow_array(lags, &cap, n_lags + r->k, sizeof *nl, 64);
             if (!nl) {
                 ef_raters_result_free(r);
                 rc = EF_ERR_NOMEM;
                 goto done;
             }
             lags = nl;
-            cap = nc;
         }
         for (int j = 0; j < r->k; j++) lags[n_lags++] = r->rater[j].lag_s;
         ef_raters_result_free(r);

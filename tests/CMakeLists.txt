@@ -54,7 +54,7 @@ ef_test(test_import SOURCES test_import.c LIBS ef_core)
 ef_test(test_image_png SOURCES test_image_png.c LIBS ef_core PkgConfig::PNG)
 
 # core
-foreach(t test_core test_core_formats test_core_landmarks test_core_corpus)
+foreach(t test_core test_core_formats test_core_landmarks test_core_corpus test_core_alloc)
   ef_test(${t} SOURCES ${t}.c LIBS ef_core ef_cliutil ef_plot)
 endforeach()
 

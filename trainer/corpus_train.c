@@ -35,7 +35,7 @@ int ef_trainset_add_file(EfTrainSet *s, const char *path, int deltas, int min_fr
     if (o->n < min_frames)
         ef_log_warn("%s: %d frames, fewer than the %d states: not used for training", path, o->n, min_frames);
     if (s->n == s->cap) {
-        const int nc = s->cap ? 2 * s->cap : 16;
+        const int nc = ef_grow_capacity(s->cap, s->n + 1, 16);
         EfSsdbnSeq *ns = ef_realloc_array(s->seqs, (size_t)nc, sizeof *ns);
         if (!ns) goto nomem;
         s->seqs = ns;

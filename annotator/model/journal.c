@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "core/alloc.h"
 #include "core/error.h"
 #include "core/fsutil.h"
 
@@ -81,17 +82,13 @@ int ef_journal_list(const char *root, EfJournalEntry **entries, int *n)
         for (int j = 0; j < nf; j++) {
             char rater[EF_TRACE_RATER_MAX + 1];
             if (!ef_trace_rater_of(files[j], rater, sizeof rater)) continue;
-            if (*n == cap) {
-                int nc = cap ? cap * 2 : 8;
-                EfJournalEntry *p = realloc(list, sizeof *p * (size_t)nc);
-                if (!p) {
-                    ef_free_names(files, nf);
-                    rc = ef_error_set(EF_ERR_NOMEM, "autosave list: no memory");
-                    goto done;
-                }
-                list = p;
-                cap = nc;
+            EfJournalEntry *p = ef_grow_array(list, &cap, *n + 1, sizeof *p, 8);
+            if (!p) {
+                ef_free_names(files, nf);
+                rc = ef_error_set(EF_ERR_NOMEM, "autosave list: no memory");
+                goto done;
             }
+            list = p;
             EfJournalEntry *e = &list[*n];
             memset(e, 0, sizeof *e);
             snprintf(e->seq, sizeof e->seq, "%s", seqs[i]);
