@@ -52,6 +52,17 @@ double ef_shape_interocular_outer(const EfShape *s)
     return hypot(s->x[EF_PT_LEYE_OUTER] - s->x[EF_PT_REYE_OUTER], s->y[EF_PT_LEYE_OUTER] - s->y[EF_PT_REYE_OUTER]);
 }
 
+void ef_points_centroid(const double *xy, int n, double *cx, double *cy)
+{
+    double sx = 0, sy = 0;
+    for (int i = 0; i < n; i++) {
+        sx += xy[2 * i];
+        sy += xy[2 * i + 1];
+    }
+    *cx = sx / n;
+    *cy = sy / n;
+}
+
 void ef_shape_eye_centres(const EfShape *s, double *rx, double *ry, double *lx, double *ly)
 {
     double a = 0, b = 0, c = 0, d = 0;

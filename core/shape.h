@@ -58,6 +58,10 @@ double ef_shape_interocular_outer(const EfShape *s);
 /* Eye centres: mean of each eye's six contour points. (rx, ry) = subject's right eye. */
 void ef_shape_eye_centres(const EfShape *s, double *rx, double *ry, double *lx, double *ly);
 
+/* The centroid (mean point) of n >= 1 points stored as one vector x0 y0 x1 y1 ... (the
+ * tracker's form of a shape): the sums in point order, divided by n. */
+void ef_points_centroid(const double *xy, int n, double *cx, double *cy);
+
 /* Bounding box of the points. */
 void ef_shape_bbox(const EfShape *s, double *x0, double *y0, double *x1, double *y1);
 

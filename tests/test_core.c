@@ -35,6 +35,30 @@ EF_TEST(test_parse_numbers_strict)
     assert_false(ef_parse_int("99999999999999999999999", &l));
 }
 
+/* The centroid of interleaved points: a rectangle's centre, one point itself, and 68 points
+ * against the means of their x and y taken separately in reverse order. */
+EF_TEST(test_points_centroid)
+{
+    const double rect[8] = {0, 0, 4, 0, 4, 2, 0, 2};
+    double cx, cy;
+    ef_points_centroid(rect, 4, &cx, &cy);
+    assert_true(cx == 2 && cy == 1);
+    const double one[2] = {-3.5, 7.25};
+    ef_points_centroid(one, 1, &cx, &cy);
+    assert_true(cx == -3.5 && cy == 7.25);
+    double xy[2 * EF_SHAPE_N], mx = 0, my = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        xy[2 * i] = 100 + 37 * sin(i * 0.7);
+        xy[2 * i + 1] = 200 + 53 * cos(i * 1.3);
+    }
+    for (int i = EF_SHAPE_N - 1; i >= 0; i--) {
+        mx += xy[2 * i] / EF_SHAPE_N;
+        my += xy[2 * i + 1] / EF_SHAPE_N;
+    }
+    ef_points_centroid(xy, EF_SHAPE_N, &cx, &cy);
+    assert_true(fabs(cx - mx) < 1e-9 && fabs(cy - my) < 1e-9);
+}
+
 EF_TEST(test_mirror_table_is_an_involution_that_swaps_sides)
 {
     for (int i = 0; i < EF_SHAPE_N; i++) {
@@ -180,6 +204,6 @@ EF_TEST(test_dead_partials_and_image_list)
 }
 
 EF_TEST_MAIN(test_error_message_and_exit_codes, test_parse_numbers_strict,
-             test_mirror_table_is_an_involution_that_swaps_sides,
+             test_mirror_table_is_an_involution_that_swaps_sides, test_points_centroid,
              test_atomic_write_replaces_only_regular_files, test_suggest,
              test_dead_partials_and_image_list)

@@ -90,13 +90,8 @@ void ef_profile_normals(const double *xy, double *nx, double *ny)
 
 double ef_profile_scale(const double *xy)
 {
-    double cx = 0, cy = 0, ss = 0;
-    for (int i = 0; i < EF_SHAPE_N; i++) {
-        cx += xy[2 * i];
-        cy += xy[2 * i + 1];
-    }
-    cx /= EF_SHAPE_N;
-    cy /= EF_SHAPE_N;
+    double cx, cy, ss = 0;
+    ef_points_centroid(xy, EF_SHAPE_N, &cx, &cy);
     for (int i = 0; i < EF_SHAPE_N; i++) {
         double dx = xy[2 * i] - cx, dy = xy[2 * i + 1] - cy;
         ss += dx * dx + dy * dy;

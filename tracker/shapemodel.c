@@ -8,6 +8,7 @@
 #include "core/alloc.h"
 #include "core/error.h"
 #include "core/linalg.h"
+#include "core/shape.h"
 
 void ef_sim_apply(const EfSim *t, const double *src, int n, double *dst)
 {
@@ -71,13 +72,8 @@ int ef_sim_fit(const double *src, const double *dst, const double *w, int n, EfS
  * for 68 points, rotates the eye-corner line horizontal. */
 static int normalise_mean(double *v, int n, double ref)
 {
-    double cx = 0, cy = 0;
-    for (int i = 0; i < n; i++) {
-        cx += v[2 * i];
-        cy += v[2 * i + 1];
-    }
-    cx /= n;
-    cy /= n;
+    double cx, cy;
+    ef_points_centroid(v, n, &cx, &cy);
     for (int i = 0; i < n; i++) {
         v[2 * i] -= cx;
         v[2 * i + 1] -= cy;

@@ -163,13 +163,8 @@ done:
  * plausible size into *boxes (7 values per sample: x y w h rms cx cy). */
 static int record_box(const double *r, int n, const double *xy, double **boxes, int *nb, int *capb)
 {
-    double cx = 0, cy = 0;
-    for (int i = 0; i < EF_SHAPE_N; i++) {
-        cx += xy[2 * i];
-        cy += xy[2 * i + 1];
-    }
-    cx /= EF_SHAPE_N;
-    cy /= EF_SHAPE_N;
+    double cx, cy;
+    ef_points_centroid(xy, EF_SHAPE_N, &cx, &cy);
     double rms = ef_profile_scale(xy) * EF_ASM_REF_RMS;
     for (int k = 0; k < n; k++) {
         const double *q = r + 4 * k;
