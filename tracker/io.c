@@ -148,13 +148,15 @@ static int key_doubles(P *p, const char *key, int n, double *out)
     return 0;
 }
 
-static int word(P *p, const char *w)
+/* s (the line just read, NULL at the end) must be the word w. */
+static int is_word(P *p, const char *s, const char *w)
 {
-    char *s = next(p);
     if (!s) return eof_err(p, w);
     if (strcmp(s, w)) return ef_error_set(EF_ERR_FORMAT, "%s:%d: expected '%s'", p->path, p->r.line, w);
     return 0;
 }
+
+static int word(P *p, const char *w) { return is_word(p, next(p), w); }
 
 static int row(P *p, int n, double *out)
 {
@@ -258,14 +260,7 @@ EfTracker *ef_tracker_parse(const char *text, size_t len, const char *path)
         }
         s = next(&p);
     }
-    if (!s) {
-        rc = eof_err(&p, "mean");
-        goto done;
-    }
-    if (strcmp(s, "mean")) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'mean'", path, p.r.line);
-        goto done;
-    }
+    if ((rc = is_word(&p, s, "mean")) < 0) goto done;
     if ((rc = mean_rows(&p, t->ref_size, t->mean)) < 0) goto done;
     if ((rc = word(&p, "lambda")) < 0) goto done;
     if ((rc = row(&p, t->t, t->lambda)) < 0) goto done;
@@ -406,14 +401,7 @@ EfTracker *ef_tracker_parse(const char *text, size_t len, const char *path)
         t->have_front = 1;
         s = next(&p);
     }
-    if (!s) {
-        rc = eof_err(&p, "end");
-        goto done;
-    }
-    if (strcmp(s, "end")) {
-        rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: expected 'end'", path, p.r.line);
-        goto done;
-    }
+    if ((rc = is_word(&p, s, "end")) < 0) goto done;
     if (next(&p)) rc = ef_error_set(EF_ERR_FORMAT, "%s:%d: text after 'end'", path, p.r.line);
 done:
     free(buf);
