@@ -34,6 +34,27 @@ static int train_args_ok(int n, const double *fap12, const double *disp, double 
     return 1;
 }
 
+/* The end of either fit: the ridge and the frame count it was made with, its training RMSE over
+ * the n rows (FAPU) and the check that every coefficient is finite (else EF_ERR_NUMERIC, set). */
+static int finish_fit(EfFapMap *m, double ridge, int frames, int n, const double *fap12, const double *disp)
+{
+    m->ridge = ridge;
+    m->train_frames = frames;
+    double ss = 0;
+    for (int r = 0; r < n; r++) {
+        double d[EF_FAPMAP_NOUT];
+        ef_fapmap_apply_canonical(m, fap12 + (size_t)r * EF_FAPMAP_NFAP, d);
+        for (int j = 0; j < EF_FAPMAP_NOUT; j++) {
+            const double e = d[j] - disp[(size_t)r * EF_FAPMAP_NOUT + j];
+            ss += e * e;
+        }
+    }
+    m->train_rmse = sqrt(ss / ((double)n * EF_FAPMAP_NOUT));
+    for (int i = 0; i < EF_FAPMAP_NFAP * EF_FAPMAP_NOUT; i++)
+        if (!isfinite(m->w[i])) return ef_error_set(EF_ERR_NUMERIC, "fapmap: non-finite coefficients (try a larger --ridge)");
+    return 0;
+}
+
 /* The original least squares (bit-identical to the maps made before the options existed). */
 static EfFapMap *train_plain(int n, const double *fap12, const double *disp, double ridge)
 {
@@ -54,24 +75,10 @@ static EfFapMap *train_plain(int n, const double *fap12, const double *disp, dou
         free(m);
         return NULL;
     }
-    m->ridge = ridge;
-    m->train_frames = n;
-    double ss = 0;
-    for (int r = 0; r < n; r++) {
-        double d[EF_FAPMAP_NOUT];
-        ef_fapmap_apply_canonical(m, fap12 + (size_t)r * EF_FAPMAP_NFAP, d);
-        for (int j = 0; j < EF_FAPMAP_NOUT; j++) {
-            double e = d[j] - disp[(size_t)r * EF_FAPMAP_NOUT + j];
-            ss += e * e;
-        }
+    if (finish_fit(m, ridge, n, n, fap12, disp)) {
+        free(m);
+        return NULL;
     }
-    m->train_rmse = sqrt(ss / ((double)n * EF_FAPMAP_NOUT));
-    for (int i = 0; i < EF_FAPMAP_NFAP * EF_FAPMAP_NOUT; i++)
-        if (!isfinite(m->w[i])) {
-            ef_error_set(EF_ERR_NUMERIC, "fapmap: non-finite coefficients (try a larger --ridge)");
-            free(m);
-            return NULL;
-        }
     return m;
 }
 
@@ -197,23 +204,7 @@ EfFapMap *ef_fapmap_train_opts(int n, const double *fap12, const double *disp, d
                 else if (!subject_left(p)) w[2 * p] = -w[2 * q], w[2 * p + 1] = w[2 * q + 1];
             }
         }
-    m->ridge = ridge;
-    m->train_frames = rows;
-    double ss = 0;
-    for (int r = 0; r < n; r++) {
-        double d[EF_FAPMAP_NOUT];
-        ef_fapmap_apply_canonical(m, fap12 + (size_t)r * EF_FAPMAP_NFAP, d);
-        for (int j = 0; j < EF_FAPMAP_NOUT; j++) {
-            const double e = d[j] - disp[(size_t)r * EF_FAPMAP_NOUT + j];
-            ss += e * e;
-        }
-    }
-    m->train_rmse = sqrt(ss / ((double)n * EF_FAPMAP_NOUT));
-    for (int i = 0; i < EF_FAPMAP_NFAP * EF_FAPMAP_NOUT; i++)
-        if (!isfinite(m->w[i])) {
-            ef_error_set(EF_ERR_NUMERIC, "fapmap: non-finite coefficients (try a larger --ridge)");
-            goto fail;
-        }
+    if (finish_fit(m, ridge, rows, n, fap12, disp)) goto fail;
     free(G), free(B);
     return m;
 fail:
