@@ -11,6 +11,7 @@
 #include "bench/benchutil.h"
 #include "core/error.h"
 #include "core/fsutil.h"
+#include "core/stats.h"
 #include "core/tem.h"
 
 /* Thread CPU time (the machine is shared: wall time under load is meaningless; BENCH_WALL=1 for
@@ -31,7 +32,7 @@ EfImage *read_annotated(const char *dir, const char *name, EfShape *truth)
 double med(double *v, int n)
 {
     if (n == 0) return NAN;
-    qsort(v, (size_t)n, sizeof *v, ef_bench_cmp_double);
+    qsort(v, (size_t)n, sizeof *v, ef_stats_cmp_double);
     return v[n / 2];
 }
 
@@ -91,12 +92,6 @@ double spearman(const double *a, const double *b, int n)
     return r;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 /* How well the quality q finds the frames with the worst real error (-NME in negnme): the AUC of
  * "quality below" between the worst frac of the frames and the rest, and how many of the
  * lowest-quality frac/2 of the frames are among those worst (the correction queue's question:
@@ -108,7 +103,7 @@ void worst_found(const double *q, const double *negnme, int n, double frac, doub
     double *s = malloc(sizeof(double) * (size_t)n);
     if (!s) abort();
     memcpy(s, negnme, sizeof(double) * (size_t)n);
-    qsort(s, (size_t)n, sizeof(double), cmp_double);
+    qsort(s, (size_t)n, sizeof(double), ef_stats_cmp_double);
     double thr = s[(int)(frac * n)]; /* -NME at or below this: the worst */
     double pairs = 0, wins = 0;
     for (int i = 0; i < n; i++)
@@ -119,7 +114,7 @@ void worst_found(const double *q, const double *negnme, int n, double frac, doub
         }
     *auc = pairs > 0 ? wins / pairs : NAN;
     memcpy(s, q, sizeof(double) * (size_t)n);
-    qsort(s, (size_t)n, sizeof(double), cmp_double);
+    qsort(s, (size_t)n, sizeof(double), ef_stats_cmp_double);
     *k = (int)(0.5 * frac * n);
     double qthr = *k > 0 ? s[*k - 1] : -1;
     for (int i = 0, taken = 0; i < n && taken < *k; i++)
@@ -137,7 +132,7 @@ double auc_below(const double *a, int na, const double *b, int nb)
     double *sb = malloc(sizeof(double) * (size_t)nb);
     if (!sb) abort();
     memcpy(sb, b, sizeof(double) * (size_t)nb);
-    qsort(sb, (size_t)nb, sizeof *sb, ef_bench_cmp_double);
+    qsort(sb, (size_t)nb, sizeof *sb, ef_stats_cmp_double);
     double wins = 0;
     for (int i = 0; i < na; i++) { /* b values above a[i], and those equal (half) */
         int lo = 0, hi = nb;

@@ -13,6 +13,7 @@
 #include "adapters/cv.h"
 #include "core/error.h"
 #include "core/pts.h"
+#include "core/stats.h"
 #include "fapgen/fapgen.h"
 #include "plot/plot.h"
 #include "tracker/asm_internal.h" /* ef_asm_calib_features (BENCH_FEATS) */
@@ -259,7 +260,7 @@ void video(EfTracker *t, const char *data, const char *name, void *dl, int max_f
         double *e = malloc(sizeof(double) * (size_t)(nme.n ? nme.n : 1));
         if (!e) abort();
         memcpy(e, nme.v, sizeof(double) * (size_t)nme.n);
-        qsort(e, (size_t)nme.n, sizeof *e, ef_bench_cmp_double);
+        qsort(e, (size_t)nme.n, sizeof *e, ef_stats_cmp_double);
         int over = 0;
         for (int i = 0; i < nme.n; i++) over += e[i] > 0.15;
         printf("  NME vs dlib median %.4f p95 %.4f (targets <= 0.030, <= 0.060); frames lost %d; tracked frames above "
@@ -277,7 +278,7 @@ void video(EfTracker *t, const char *data, const char *name, void *dl, int max_f
         double *e = malloc(sizeof(double) * (size_t)nme_occ.n);
         if (!e) abort();
         memcpy(e, nme_occ.v, sizeof(double) * (size_t)nme_occ.n);
-        qsort(e, (size_t)nme_occ.n, sizeof *e, ef_bench_cmp_double);
+        qsort(e, (size_t)nme_occ.n, sizeof *e, ef_stats_cmp_double);
         printf("  occluded frames %d-%d (mouth and chin painted over): %d tracked, NME of the %d visible points vs dlib "
                "(unoccluded frame) mean %.4f median %.4f max %.4f\n",
                occ0, occ1, nme_occ.n, c_vis.n / nme_occ.n, mean(nme_occ.v, nme_occ.n), e[nme_occ.n / 2], e[nme_occ.n - 1]);

@@ -1,5 +1,5 @@
-/* Shared helpers of emofap's benchmarks (header-only): a millisecond clock and a qsort
- * comparison for medians and percentiles. */
+/* Shared helpers of emofap's benchmarks (header-only): a millisecond clock. Medians, percentiles
+ * and sort orders are core/stats.h's (ef_stats_median, ef_stats_cmp_double). */
 #ifndef EF_BENCH_BENCHUTIL_H
 #define EF_BENCH_BENCHUTIL_H
 
@@ -12,14 +12,6 @@ static inline double ef_bench_ms(clockid_t clock)
     struct timespec ts;
     clock_gettime(clock, &ts);
     return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-/* qsort comparison of doubles, ascending, as core/stats.h's ef_stats_cmp_double (which the
- * benches use); still here for bench_tracker*.c, until they switch to it. */
-static inline int ef_bench_cmp_double(const void *a, const void *b)
-{
-    const double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
 }
 
 #endif

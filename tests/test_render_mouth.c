@@ -11,6 +11,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/stats.h"
+
 /* FAPs 3 19 21 31 33 35 37 51 52 53 59 61 */
 static const double k_happy[12] = {227, 343, -205, -29, -64, -42, -30, -230, -357, 250, 330, 61};
 static const double k_disgust[12] = {-3, -1, 275, -58, -71, 2, 1, -433, -187, -7, -186, 157};
@@ -22,12 +24,6 @@ static double luma_at(const EfImage *img, int x, int y)
 {
     const uint8_t *p = ef_image_u8(img) + ((size_t)y * img->width + x) * 3;
     return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
 }
 
 /* Appends to l (from *n, at most cap) the luma of img's pixels inside the straight polygon of
@@ -51,7 +47,7 @@ static int opening_lumas(const EfImage *out, const EfShape *d, double *l, int ca
 {
     int n = 0;
     poly_lumas(out, d, 60, 8, l, &n, cap);
-    qsort(l, n, sizeof *l, cmp_double);
+    qsort(l, n, sizeof *l, ef_stats_cmp_double);
     return n;
 }
 
@@ -62,7 +58,7 @@ static double sclera_luma(const EfImage *img, const EfShape *p)
     int n = 0;
     poly_lumas(img, p, 36, 6, l, &n, 8192);
     poly_lumas(img, p, 42, 6, l, &n, 8192);
-    qsort(l, n, sizeof *l, cmp_double);
+    qsort(l, n, sizeof *l, ef_stats_cmp_double);
     double s = 0;
     int m = 0;
     for (int i = 3 * n / 4; i < n; i++) s += l[i], m++;

@@ -8,6 +8,7 @@
 #include "core/fap.h"
 #include "core/fsutil.h"
 #include "core/obs.h"
+#include "core/stats.h"
 #include "raters/raters.h"
 #include "trainer/corpus_train.h"
 #include "trainer/simulate.h"
@@ -363,14 +364,8 @@ static void test_synthesized_apex_reaches_the_prototype(void **state)
         }
         ef_fap_free(f);
     }
-    for (int i = 1; i < nr; i++) /* insertion sort */
-        for (int j = i; j > 0 && ratio[j - 1] > ratio[j]; j--) {
-            const double t = ratio[j];
-            ratio[j] = ratio[j - 1];
-            ratio[j - 1] = t;
-        }
     assert_true(nr >= 20);
-    const double med = nr % 2 ? ratio[nr / 2] : (ratio[nr / 2 - 1] + ratio[nr / 2]) / 2;
+    const double med = ef_stats_median(ratio, nr);
     if (med < 0.85 || med > 1.10) fail_msg("median synthesized / extracted apex %g over %d FAPs", med, nr);
 }
 
@@ -461,14 +456,8 @@ static void test_raters_late_by_their_lags(void **state)
         ef_test_write(path, rec);
     }
     ef_corpus_free(c);
-    for (int j = 0; j < 3; j++) { /* the median over the sequences (an insertion sort of six) */
-        for (int a = 1; a < 6; a++)
-            for (int b = a; b > 0 && found[j][b - 1] > found[j][b]; b--) {
-                const double x = found[j][b];
-                found[j][b] = found[j][b - 1];
-                found[j][b - 1] = x;
-            }
-        const double med = 0.5 * (found[j][2] + found[j][3]);
+    for (int j = 0; j < 3; j++) { /* the median over the six sequences */
+        const double med = ef_stats_median(found[j], 6);
         if (fabs(med - lag[j]) > 2.0 / 25 + 1e-9) fail_msg("r%d: median lag %.3f s, true %.3f s", j + 1, med, lag[j]);
     }
     /* the models record how their training (E, A) were made */

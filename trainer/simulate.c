@@ -262,11 +262,7 @@ static int write_sequence(const EfCorpus *c, const char *id, EfSimRng *r, const 
     for (int t = 0; t < n; t++) {
         const double *x = obs->x + (size_t)t * EF_OBS_DIM;
         obs->frame[t] = t + 1;
-        for (int q = 0; q < EF_OBS_NFAP; q++) {
-            int id68 = ef_obs_fap_ids[q] - 1;
-            fap->mask[(size_t)t * EF_FAP_COUNT + id68] = 1;
-            fap->value[(size_t)t * EF_FAP_COUNT + id68] = (int)lround(x[2 + q]);
-        }
+        ef_fap_set12(fap, t, x + 2);
         for (int j = 0; j < ntr; j++) {
             tr[j]->frame[t] = t + 1;
             tr[j]->time[t] = t / fps;
