@@ -4,7 +4,8 @@
  *                 [--no-polish] [--single-start] [--robust|--no-robust]
  *
  * 1. Held-out London faces (ids divisible by 5, manual .tem points converted to 68):
- *    NME (outer-eye-corner) of detect+fit, and of dlib's detector+predictor; the same people
+ *    NME (outer-eye-corner) of ef_tracker_detect (BENCH_BOX=1: one fit from the cascade's first
+ *    box, the figure before session 12), and of dlib's detector+predictor; the same people
  *    smiling against dlib's points for them (BENCH_ONLY=london_smiling runs this block alone).
  * 2. Videos: tracking every frame (each from the previous), NME against dlib's reference
  *    points (video/<name>.dlib68); frames are placed on a 640x490 canvas so that the timing is

@@ -18,15 +18,30 @@
 
 /* BENCH_FACES=1: one line per face, the NME per region of ours and dlib's (dl: NULL = not run);
  * BENCH_PNG=DIR (no frame list): every face drawn, manual points white, ours green, dlib red. */
-static void london_face(const char *name, const EfImage *g, const EfShape *truth, const EfShape *ours, const EfShape *dl)
+static void london_face(const char *name, const EfImage *g, const EfShape *truth, const EfShape *ours, const EfShape *dl,
+                        const EfFitInfo *fi)
 {
     if (getenv("BENCH_FACES")) {
-        double ro[5] = {0}, rd[5] = {0};
+        double ro[5] = {0}, rd[5] = {0}, rg[5] = {0};
         add_regions(ro, ours, truth);
         if (dl) add_regions(rd, dl, truth);
         printf("FACE %.3s nme %.4f dlib %.4f |", name, ef_shape_nme(ours, truth), dl ? ef_shape_nme(dl, truth) : NAN);
         for (int r = 0; r < 5; r++) printf(" %s %.4f %.4f", k_region_name[r], ro[r], dl ? rd[r] : NAN);
+        if (fi && fi->have_global_jaw) { /* the jaw before the jaw part refined it */
+            EfShape gj = *ours;
+            for (int i = 0; i < 17; i++) gj.x[i] = fi->global_jaw[2 * i], gj.y[i] = fi->global_jaw[2 * i + 1];
+            add_regions(rg, &gj, truth);
+            printf(" | global_jaw %.4f", rg[0]);
+        }
         printf("\n");
+    }
+    const char *pts = getenv("BENCH_PTS"); /* BENCH_PTS=DIR: DIR/NNN.{manual,ours,dlib}.pts (for analysis) */
+    const char *kind[3] = {"manual", "ours", "dlib"};
+    const EfShape *set[3] = {truth, ours, dl};
+    for (int j = 0; pts && j < 3; j++) {
+        char p[4400];
+        snprintf(p, sizeof p, "%s/%.3s.%s.pts", pts, name, kind[j]);
+        if (set[j] && ef_pts_write(p, set[j]) < 0) fprintf(stderr, "%s\n", ef_error_message()), ef_error_clear();
     }
     const char *png = getenv("BENCH_PNG");
     if (!png || strchr(png, ':')) return;
@@ -75,11 +90,14 @@ void london(EfTracker *t, const char *data, void *dl)
         ef_cv_cascade_detect(cc, ef_image_u8(g), g->width, g->height, 0, r, 4, &nr);
         double t1 = now_ms();
         push(&t_det, t1 - t0);
-        /* BENCH_DETECT=1: the tracker's own detection (ef_tracker_detect: dlib HOG or the cascade,
-         * candidates checked by the fit and the validator) instead of the cascade's first box */
-        int det = getenv("BENCH_DETECT") != NULL;
+        /* The user's path by default (session 12): the tracker's own detection (ef_tracker_detect:
+         * dlib HOG and the cascade, several starts, candidates checked by the fit and the validator).
+         * BENCH_BOX=1: a single fit from the cascade's first box (every stills figure before session
+         * 12; BENCH_DETECT=1, its old switch, is the default now). */
+        int det = !getenv("BENCH_BOX");
+        EfFitInfo fi;
+        memset(&fi, 0, sizeof fi);
         if (det || nr > 0) {
-            EfFitInfo fi;
             if (!det) {
                 double box[4] = {r[0].x, r[0].y, r[0].w, r[0].h};
                 ef_tracker_shape_from_box(t, box, &s);
@@ -117,16 +135,20 @@ void london(EfTracker *t, const char *data, void *dl)
 #else
         (void)dl;
 #endif
-        if (have_s) london_face(names[i], g, &truth, &s, have_d ? &sd : NULL);
+        if (have_s) london_face(names[i], g, &truth, &s, have_d ? &sd : NULL, &fi);
         ef_image_free(g);
     }
     ef_cv_cascade_free(cc);
     ef_free_names(names, n);
-    printf("London held-out (ids %% 5 == %ld, manual points): %d faces, 675x675\n", holdout_rem(), faces);
-    printf("  ours: box init NME mean %.4f | fitted NME mean %.4f median %.4f (missed %d)\n", mean(nme_box.v, nme_box.n),
-           mean(nme.v, nme.n), med(nme.v, nme.n), missed);
-    printf("  ours: detection (cascade) median %.2f ms, first fit median %.2f ms\n", med(t_det.v, t_det.n),
-           med(t_fit.v, t_fit.n));
+    printf("London held-out (ids %% 5 == %ld, manual points): %d faces, 675x675, %s\n", holdout_rem(), faces,
+           getenv("BENCH_BOX") ? "fitted from the cascade's first box (BENCH_BOX)" : "through ef_tracker_detect");
+    if (getenv("BENCH_BOX"))
+        printf("  ours: box init NME mean %.4f | fitted NME mean %.4f median %.4f (missed %d)\n", mean(nme_box.v, nme_box.n),
+               mean(nme.v, nme.n), med(nme.v, nme.n), missed);
+    else
+        printf("  ours: fitted NME mean %.4f median %.4f (missed %d)\n", mean(nme.v, nme.n), med(nme.v, nme.n), missed);
+    printf("  ours: detection (cascade alone) median %.2f ms, %s median %.2f ms\n", med(t_det.v, t_det.n),
+           getenv("BENCH_BOX") ? "first fit" : "ef_tracker_detect", med(t_fit.v, t_fit.n));
     if (nme_dl.n) {
         double ours = mean(nme.v, nme.n), theirs = mean(nme_dl.v, nme_dl.n);
         printf("  dlib: NME mean %.4f median %.4f (missed %d); detect+predict median %.2f ms\n", theirs,
