@@ -31,7 +31,9 @@ static void london_face(const char *name, const EfImage *g, const EfShape *truth
             EfShape gj = *ours;
             for (int i = 0; i < 17; i++) gj.x[i] = fi->global_jaw[2 * i], gj.y[i] = fi->global_jaw[2 * i + 1];
             add_regions(rg, &gj, truth);
-            printf(" | global_jaw %.4f", rg[0]);
+            double mv = 0; /* how far the jaw part moved the jaw, mean over its points / eye distance */
+            for (int i = 0; i < 17; i++) mv += hypot(gj.x[i] - ours->x[i], gj.y[i] - ours->y[i]) / 17;
+            printf(" | global_jaw %.4f move %.4f d2 %.3f", rg[0], mv / ef_shape_interocular_outer(ours), fi->part_d2[3]);
         }
         printf("\n");
     }
