@@ -24,6 +24,11 @@ import sys
 BROW = range(17, 27)
 
 
+def fail(msg):
+    print(msg, file=sys.stderr)
+    sys.exit(2)
+
+
 def read_pts(path):
     pts = []
     for line in open(path):
@@ -33,7 +38,7 @@ def read_pts(path):
         a = line.split()
         pts.append((float(a[0]), float(a[1])))
     if len(pts) != 68:
-        sys.exit('%s: expected 68 points, got %d' % (path, len(pts)))
+        fail('%s: expected 68 points, got %d' % (path, len(pts)))
     return pts
 
 
@@ -59,7 +64,7 @@ def load(d):
             faces.append((k, fid, read_pts(base + '.manual.pts'), read_pts(base + '.ours.pts'),
                           read_pts(base + '.dlib.pts'), fields))
     if not faces:
-        sys.exit('%s: no FACE lines with BENCH_PTS points (see the usage at the top)' % d)
+        fail('%s: no FACE lines with BENCH_PTS points (see the usage at the top)' % d)
     return faces
 
 
@@ -89,7 +94,7 @@ def eye_frame(s):
 
 def main():
     if len(sys.argv) != 2:
-        sys.exit(__doc__)
+        fail(__doc__)
     faces = load(sys.argv[1])
     print('1. ours / dlib (all, jaw, brows)')
     for k in sorted(set(x[0] for x in faces)):
