@@ -97,6 +97,161 @@ int ef_rmesh_sclera_colour(const double *src, const EfImage *neutral, double rgb
     return 1;
 }
 
+/* y of the lid polyline poly[k0..k1] (points of a 24-point polygon, k taken mod 24) at column
+ * x; 0 when x is outside it. */
+static int lid_y(const double *poly, int k0, int k1, double x, double *y)
+{
+    for (int k = k0; k < k1; k++) {
+        const int a = k % 24, b = (k + 1) % 24;
+        const double ax = poly[2 * a], bx = poly[2 * b];
+        if ((x - ax) * (x - bx) <= 0 && fabs(bx - ax) > 1e-9) {
+            *y = poly[2 * a + 1] + (poly[2 * b + 1] - poly[2 * a + 1]) * (x - ax) / (bx - ax);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* img's colour at (x, y), bilinear, clamped to the image */
+static void sample_at(const EfImage *img, double x, double y, double col[3])
+{
+    const int W = img->width, H = img->height, ch = img->channels;
+    x = fmin(W - 1.0, fmax(0.0, x)), y = fmin(H - 1.0, fmax(0.0, y));
+    const int x0 = (int)fmin(W - 2.0, floor(x)), y0 = (int)fmin(H - 2.0, floor(y));
+    const double fx = x - x0, fy = y - y0;
+    const uint8_t *p = ef_image_u8(img) + ((size_t)y0 * W + x0) * ch;
+    for (int c = 0; c < ch; c++)
+        col[c] = (1 - fy) * ((1 - fx) * p[c] + fx * p[ch + c]) + fy * ((1 - fx) * p[(size_t)W * ch + c] + fx * p[(size_t)W * ch + ch + c]);
+}
+
+static double smooth01(double t) { return t <= 0 ? 0 : t >= 1 ? 1 : t * t * (3 - 2 * t); }
+
+/* One eye of the neutral, what a lid that opens past the neutral's reveals (docs/rendering.md
+ * "The widened eye"): its outline p0 (the lids' margins: the upper is p0[0..12], the lower
+ * p0[12..24]), its corners' columns, the lash bands' widths, the sclera's colour, the iris disc. */
+typedef struct {
+    const EfImage *nb;
+    const double *p0, *p1raw;
+    double c0_old, c1_old, c0_new, c1_new; /* the corners' columns, neutral and drawn */
+    double band_u, band_l, shadow_u;       /* the margins' widths (px) and the upper lid's shadow under its band */
+    double sclera[3];
+    double ir_x, ir_y, ir_r, ir_c[3]; /* ir_r 0: no iris found */
+} EyeModel;
+
+/* Is the neutral's own pixel at (x, y) a clear view of the eyeball: inside the neutral opening
+ * and off both lids' margins (at least the band and the upper lid's shadow inside them)? */
+static int clean_view(const EyeModel *m, double x, double y)
+{
+    double yt, yb;
+    if (!in_poly24(m->p0, x, y) || !lid_y(m->p0, 0, 12, x, &yt) || !lid_y(m->p0, 12, 24, x, &yb)) return 0;
+    return y >= yt + m->band_u + m->shadow_u && y <= yb - m->band_l;
+}
+
+/* The eyeball at (x, y) where the lids opened past the neutral's: inside the iris disc the
+ * neutral's own iris, mirrored about the disc's centre row (or point) from where the neutral
+ * shows it clearly, else its mean colour with a darker rim; outside it the sclera, in the
+ * upper lid's shadow below its margin (d_u: distance below the drawn upper lid) and darker
+ * toward the corners (the eyeball's curvature). */
+static void revealed_eyeball(const EyeModel *m, int ch, double x, double y, double d_u, double col[3])
+{
+    const double shade = 0.86 + 0.14 * smooth01((d_u - m->band_u) / fmax(1.5, 1.5 * m->band_u));
+    const double half_w = fmax(1.0, 0.5 * (m->c1_new - m->c0_new)), mid = 0.5 * (m->c0_new + m->c1_new);
+    const double across = (x - (m->ir_r > 0 ? m->ir_x : mid)) / half_w;
+    const double curve = 1 - 0.08 * fmin(1.0, across * across);
+    double sc[3];
+    for (int c = 0; c < ch; c++) sc[c] = m->sclera[c] * shade * curve;
+    {   /* the neutral's own sclera at the same depth under its lid at the same place between
+         * the corners (its texture, its shadow under the lid), the depth held within the
+         * sclera the neutral shows clearly in that column (above the iris, off the lower lid) */
+        const double t = (x - m->c0_new) / fmax(1e-9, m->c1_new - m->c0_new);
+        const double xo = m->c0_old + t * (m->c1_old - m->c0_old);
+        double yt, yb;
+        if (lid_y(m->p0, 0, 12, xo, &yt) && lid_y(m->p0, 12, 24, xo, &yb)) {
+            double lo = yt + m->band_u, hi = yb - m->band_l - 1;
+            /* off the iris' columns only (faded in from its edge to 1.8 radii) */
+            const double off_iris = m->ir_r > 0 ? smooth01((fabs(xo - m->ir_x) / m->ir_r - 1.0) / 0.8) : 1;
+            if (hi > lo) {
+                const double ys = fmin(hi, fmax(lo, yt + d_u)), over = fabs(yt + d_u - ys);
+                double own[3];
+                sample_at(m->nb, xo, ys, own);
+                /* the column's share fades with its clear sclera's length and, held at its end,
+                 * toward half the eye's mean sclera (no streaks, no seams between columns) */
+                double k = off_iris * smooth01((hi - lo) / 3) * (0.5 + 0.5 * exp(-over / 2));
+                /* not where the neutral's column is darker than sclera (lashes, the iris' rim) */
+                const double ls = ch == 3 ? 0.299 * m->sclera[0] + 0.587 * m->sclera[1] + 0.114 * m->sclera[2] : m->sclera[0];
+                const double lo_ = ch == 3 ? 0.299 * own[0] + 0.587 * own[1] + 0.114 * own[2] : own[0];
+                k *= smooth01((lo_ / fmax(1.0, ls) - 0.6) / 0.25);
+                for (int c = 0; c < ch; c++) sc[c] = k * own[c] + (1 - k) * sc[c];
+            }
+        }
+    }
+    if (m->ir_r <= 0) {
+        memcpy(col, sc, sizeof sc);
+        return;
+    }
+    const double di = hypot(x - m->ir_x, y - m->ir_y) / m->ir_r;
+    const double a = fmin(1.0, fmax(0.0, (1 - di) * m->ir_r + 0.5)); /* the disc's edge anti-aliased over a pixel */
+    if (a <= 0) {
+        memcpy(col, sc, sizeof sc);
+        return;
+    }
+    double ic[3];
+    const double mx = x, my = 2 * m->ir_y - y, px = 2 * m->ir_x - x;
+    if (di < 0.85 && clean_view(m, mx, my))
+        sample_at(m->nb, mx, my, ic);
+    else if (di < 0.85 && clean_view(m, px, my))
+        sample_at(m->nb, px, my, ic);
+    else {
+        const double limb = 0.78 + 0.22 * (1 - pow(fmin(1.0, di), 4));
+        for (int c = 0; c < ch; c++) ic[c] = m->ir_c[c] * limb;
+    }
+    for (int c = 0; c < ch; c++) col[c] = a * ic[c] * (0.9 + 0.1 * shade) + (1 - a) * sc[c];
+}
+
+/* The colour at (x, y) of an eye whose lids opened past the neutral's at column x (up: the
+ * upper lid's rise there, dn: the lower lid's drop, px), old: the colour of the neutral's
+ * eyeball there. The lids' margins (lashes, their shadow) move with the lids: within a band
+ * under the drawn upper lid (over the drawn lower lid) the neutral's own band, sampled at the
+ * same depth below the neutral lid at the same place between the corners; between the margins
+ * the eyeball, the neutral's where it shows clearly, revealed_eyeball where the lids covered it
+ * or their old margins were, faded into each other over the upper lid's shadow. */
+static void opened_colour(const EyeModel *m, int ch, double x, double y, double up, double dn, const double old[3],
+                          double col[3])
+{
+    const double t = (x - m->c0_new) / fmax(1e-9, m->c1_new - m->c0_new);
+    const double xo = m->c0_old + t * (m->c1_old - m->c0_old);
+    double yt_new = y, yb_new = y, yt_old, yb_old;
+    lid_y(m->p1raw, 0, 12, x, &yt_new);
+    lid_y(m->p1raw, 12, 24, x, &yb_new);
+    const double d_u = y - yt_new, d_l = yb_new - y;
+    const double wu = fmin(1.0, fmax(0.0, up)), wd = fmin(1.0, fmax(0.0, dn));
+    if (up > 0 && d_u < m->band_u && lid_y(m->p0, 0, 12, xo, &yt_old)) {
+        sample_at(m->nb, xo, yt_old + fmax(0.0, d_u), col);
+        for (int c = 0; c < ch; c++) col[c] = wu * col[c] + (1 - wu) * old[c];
+        return;
+    }
+    if (dn > 0 && d_l < m->band_l && lid_y(m->p0, 12, 24, xo, &yb_old)) {
+        sample_at(m->nb, xo, yb_old - fmax(0.0, d_l), col);
+        for (int c = 0; c < ch; c++) col[c] = wd * col[c] + (1 - wd) * old[c];
+        return;
+    }
+    /* how clearly the neutral shows the eyeball here: 1 past its margins' bands and shadow,
+     * fading to 0 at the bands' inner edges */
+    double see = 0;
+    if (in_poly24(m->p0, x, y) && lid_y(m->p0, 0, 12, x, &yt_old) && lid_y(m->p0, 12, 24, x, &yb_old)) {
+        const double from_top = up > 0 ? smooth01((y - yt_old - m->band_u) / fmax(1.0, m->shadow_u)) : 1;
+        const double from_bot = dn > 0 ? smooth01((yb_old - m->band_l - y) / 1.5) : 1;
+        see = fmin(from_top, from_bot);
+    }
+    double rev[3] = {0, 0, 0};
+    if (see < 1) revealed_eyeball(m, ch, x, y, d_u, rev);
+    const double w = fmax(wu, wd);
+    for (int c = 0; c < ch; c++) {
+        const double opened = see * old[c] + (1 - see) * rev[c];
+        col[c] = w * opened + (1 - w) * old[c];
+    }
+}
+
 int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neutral, EfImage *out)
 {
     const uint8_t *nb = ef_image_u8(neutral);
@@ -108,9 +263,10 @@ int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neu
         double moved = 0;
         for (int i = first; i < first + 6; i++) moved = fmax(moved, hypot(dst[2 * i] - src[2 * i], dst[2 * i + 1] - src[2 * i + 1]));
         if (moved < 0.25) continue; /* the lids did not move: the warp drew the neutral eye */
-        double p0[48], p1[48];
+        double p0[48], p1[48], p1raw[48];
         eye_polygon(src, first, p0);
         eye_polygon(dst, first, p1);
+        memcpy(p1raw, p1, sizeof p1);
         {   /* the opening drawn 0.8 px inside the lids' edges: the lash lines stay */
             double cx = 0, cy = 0;
             for (int k = 0; k < 24; k++) cx += p1[2 * k] / 24, cy += p1[2 * k + 1] / 24;
@@ -155,9 +311,33 @@ int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neu
                 ir_y = ybot - ir_r + 0.5;
             }
         }
-        /* the drawn opening's height (upper to lower lid, across the middle), for the lid's shadow */
-        const double open_h = fmax(1.0, hypot(0.5 * (p1[2 * 6] + p1[2 * 8]) - 0.5 * (p1[2 * 18] + p1[2 * 20]),
-                                              0.5 * (p1[2 * 6 + 1] + p1[2 * 8 + 1]) - 0.5 * (p1[2 * 18 + 1] + p1[2 * 20 + 1])));
+        /* where a lid opens past the neutral's (AU 5's raised upper lid, a dropped lower lid) */
+        EyeModel m = {.nb = neutral, .p0 = p0, .p1raw = p1raw, .c0_old = src[2 * first], .c1_old = src[2 * (first + 3)],
+                      .c0_new = dst[2 * first], .c1_new = dst[2 * (first + 3)], .ir_x = ir_x, .ir_y = ir_y, .ir_r = ir_r};
+        {
+            const double h0 = hypot(0.5 * (p0[2 * 6] + p0[2 * 8]) - 0.5 * (p0[2 * 18] + p0[2 * 20]),
+                                    0.5 * (p0[2 * 6 + 1] + p0[2 * 8 + 1]) - 0.5 * (p0[2 * 18 + 1] + p0[2 * 20 + 1]));
+            m.band_u = fmin(4.0, fmax(1.2, 0.16 * h0));
+            m.band_l = 0.9 * m.band_u;
+            m.shadow_u = fmin(3.0, fmax(1.0, 0.12 * h0));
+            /* the sclera where it is lit: the pixels ranked 80-97 % by luma (brighter than the
+             * quarter the old fill and the teeth use, which the corners' shadow darkens; short of
+             * the catchlight) */
+            double ssum[3] = {0, 0, 0}, unused = 0;
+            const int nl = eye_sum(neutral, p0, box, rank_value(lum, n, (80 * n) / 100), rank_value(lum, n, (97 * n) / 100),
+                                   &unused, ssum);
+            for (int c = 0; c < 3; c++) m.sclera[c] = nl >= 4 ? ssum[c < ch ? c : 0] / nl : sum[c < ch ? c : 0] / ns;
+            /* the iris' colour: the mean of what the neutral shows clearly of its inner 0.85 */
+            double is[3] = {0, 0, 0};
+            int ni = 0;
+            for (int y = ny0; y <= ny1 && ir_r > 0; y++)
+                for (int x = nx0; x <= nx1; x++)
+                    if (hypot(x - ir_x, y - ir_y) < 0.85 * ir_r && clean_view(&m, x, y)) {
+                        for (int c = 0; c < ch; c++) is[c] += nb[((size_t)y * W + x) * ch + c];
+                        ni++;
+                    }
+            for (int c = 0; c < 3; c++) m.ir_c[c] = ni >= 4 ? is[c < ch ? c : 0] / ni : ir_c[c < ch ? c : 0];
+        }
         /* inside the drawn opening: the eyeball, which does not move with the lids (the
          * neutral's own pixels where it showed them, iris or sclera where the lids opened past
          * the neutral's), anti-aliased by 4x4 supersampling of the drawn opening */
@@ -177,27 +357,24 @@ int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neu
                 double col[3];
                 if (seen) {
                     for (int c = 0; c < ch; c++) col[c] = q[c];
-                } else {
+                } else { /* what the neutral did not show: the eyeball as revealed_eyeball draws it */
                     double ytop = y;
-                    for (int k = 0; k < 12; k++) {
-                        const double ax = p1[2 * k], cx = p1[2 * k + 2];
-                        if ((x - ax) * (x - cx) <= 0 && fabs(cx - ax) > 1e-9) {
-                            ytop = p1[2 * k + 1] + (p1[2 * k + 3] - p1[2 * k + 1]) * (x - ax) / (cx - ax);
-                            break;
-                        }
-                    }
-                    const double lid = fmin(1.0, fmax(0.0, (y - ytop) / fmax(2.0, 0.2 * open_h)));
-                    const double shade = 0.64 + 0.22 * lid;
-                    const double di = hypot(x - ir_x, y - ir_y) / fmax(1e-9, ir_r);
-                    if (ir_r > 0 && di < 1.0) {
-                        /* the iris, its rim (the limbus) darker, in the lid's shadow too */
-                        const double limb = 0.78 + 0.22 * (1 - pow(di, 4));
-                        for (int c = 0; c < ch; c++) col[c] = ir_c[c] * limb * (shade / 0.86);
-                    } else {
-                        for (int c = 0; c < ch; c++) col[c] = shade * sum[c] / ns;
+                    lid_y(p1raw, 0, 12, x, &ytop);
+                    revealed_eyeball(&m, ch, x, y, y - ytop, col);
+                }
+                {   /* the lids' rise / drop past the neutral's at this column */
+                    const double t = (x - m.c0_new) / fmax(1e-9, m.c1_new - m.c0_new);
+                    const double xo = m.c0_old + t * (m.c1_old - m.c0_old);
+                    double yt0, yt1, yb0, yb1, up = 0, dn = 0;
+                    if (lid_y(p0, 0, 12, xo, &yt0) && lid_y(p1raw, 0, 12, x, &yt1)) up = yt0 - yt1;
+                    if (lid_y(p0, 12, 24, xo, &yb0) && lid_y(p1raw, 12, 24, x, &yb1)) dn = yb1 - yb0;
+                    if (up > 0 || dn > 0) {
+                        double old[3];
+                        memcpy(old, col, sizeof old);
+                        opened_colour(&m, ch, x, y, up, dn, old, col);
                     }
                 }
-                for (int c = 0; c < ch; c++) o[c] = (uint8_t)lround(o[c] * (1 - cov) + col[c] * cov);
+                for (int c = 0; c < ch; c++) o[c] = (uint8_t)lround(fmin(255.0, fmax(0.0, o[c] * (1 - cov) + col[c] * cov)));
                 touched++;
             }
     }

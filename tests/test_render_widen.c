@@ -1,0 +1,185 @@
+/* The widened eye (synth/render_eyes.c, docs/rendering.md "The widened eye"): where fear's and
+ * surprise's raised upper lid (AU 5) opens the eye past the neutral's, on single_face and
+ * London faces, x1 and x2, learned map:
+ * - the revealed eyeball beside the iris is the face's own sclera, not a grey fill: the median
+ *   luma of the revealed strip's lower half at least 0.85 of the neutral's sclera (the mean of
+ *   the brightest quarter of the neutral opening's pixels; the old fill 0.74-0.86, now 0.87-1.01);
+ * - the neutral's lash line does not stay behind across the open eye: the rows where the
+ *   neutral's upper lid was are at least 0.9 as light as the revealed sclera above them (the
+ *   old render kept the neutral's lashes there: 0.64 on London 001, now 0.99-1.17);
+ * - the lash line moves with the lid: the rows just under the drawn upper lid are darker than
+ *   the revealed sclera (at most 0.95 of it; a guard: the old fill was darker there too,
+ *   0.81-0.93, now 0.65-0.93). */
+#include "tests/render_util.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+/* fear's and surprise's synthesized apexes (tests/test_render_eyes.c's): FAPs 3 19 21 31 33 35
+ * 37 51 52 53 59 61 */
+static const double k_fear[12] = {508, -393, 62, 104, 17, 66, 65, -89, -738, 222, -304, 0};
+static const double k_surprise[12] = {871, -422, -183.5, 111.3, 196, 169.4, -28, -102.1, -1304, 25.3, -540, 8};
+
+/* London faces: light (001, 012) and dark (061, 082: the "goggles") */
+static const int k_faces[] = {1, 12, 61, 82};
+
+static double luma(const EfImage *img, int x, int y)
+{
+    const uint8_t *p = ef_image_u8(img) + ((size_t)y * img->width + x) * 3;
+    return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+}
+
+/* y at column x of the polyline through points a, a+1, ... b of s (upper lid 36..39, lower
+ * 39, 40, 41, 36); 0 outside it */
+static int line_y(const EfShape *s, const int *pts, int n, double x, double *y)
+{
+    for (int k = 0; k + 1 < n; k++) {
+        const double ax = s->x[pts[k]], bx = s->x[pts[k + 1]];
+        if ((x - ax) * (x - bx) <= 0 && fabs(bx - ax) > 1e-9) {
+            *y = s->y[pts[k]] + (s->y[pts[k + 1]] - s->y[pts[k]]) * (x - ax) / (bx - ax);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+static int cmp_d(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, n, sizeof *v, cmp_d);
+    return v[n / 2];
+}
+
+/* The neutral's sclera on the eye first.. of (img, n): the mean luma of the brightest quarter
+ * of the pixels between its lids; *iris_x gets the mean column of the darkest 30 % (the iris). */
+static double sclera_luma(const EfImage *img, const EfShape *n, int first, double *iris_x)
+{
+    const int up[4] = {first, first + 1, first + 2, first + 3}, lo[4] = {first + 3, first + 4, first + 5, first};
+    double *v = malloc(sizeof(double) * 8192), *xs = malloc(sizeof(double) * 8192);
+    assert_non_null(v);
+    assert_non_null(xs);
+    int cnt = 0;
+    for (int x = (int)ceil(n->x[first]); x <= (int)floor(n->x[first + 3]); x++) {
+        double yt, yb;
+        if (!line_y(n, up, 4, x, &yt) || !line_y(n, lo, 4, x, &yb)) continue;
+        for (int y = (int)ceil(yt); y <= (int)floor(yb) && cnt < 8192; y++) v[cnt] = luma(img, x, y), xs[cnt++] = x;
+    }
+    assert_true(cnt > 40);
+    double *sorted = malloc(sizeof(double) * cnt);
+    assert_non_null(sorted);
+    memcpy(sorted, v, sizeof(double) * cnt);
+    qsort(sorted, cnt, sizeof *sorted, cmp_d);
+    const double dark = sorted[3 * cnt / 10];
+    double s = 0, sx = 0;
+    int k = 0, kd = 0;
+    for (int i = 3 * cnt / 4; i < cnt; i++) s += sorted[i], k++;
+    for (int i = 0; i < cnt; i++)
+        if (v[i] <= dark) sx += xs[i], kd++;
+    *iris_x = sx / kd;
+    free(sorted);
+    free(v);
+    free(xs);
+    return s / k;
+}
+
+typedef struct {
+    double revealed, old_line, margin; /* medians of luma over the eye's columns */
+    int columns;
+} Widened;
+
+/* On the render out of the eye first.. (neutral points n, drawn d), over the columns off the
+ * iris (|x - iris_x| >= 0.22 eye widths) and 0.12 eye widths in from the corners where the
+ * drawn upper lid is at least 3 px above the neutral's: the revealed strip's lower half (from
+ * halfway between the lids' lines to 1 px above the neutral's), the neutral lid's rows (its
+ * line and 1 px below) and the drawn lid's margin (1-2 px under its line). */
+static Widened widened(const EfImage *out, const EfShape *n, const EfShape *d, int first, double iris_x)
+{
+    const int up[4] = {first, first + 1, first + 2, first + 3};
+    const double w = n->x[first + 3] - n->x[first];
+    double rev[4096], old[1024], mar[1024];
+    int nr = 0, no = 0, nm = 0;
+    Widened r = {0, 0, 0, 0};
+    for (int x = (int)ceil(n->x[first] + 0.12 * w); x <= (int)floor(n->x[first + 3] - 0.12 * w); x++) {
+        double yn, yd;
+        if (fabs(x - iris_x) < 0.22 * w || !line_y(n, up, 4, x, &yn) || !line_y(d, up, 4, x, &yd) || yn - yd < 3) continue;
+        for (int y = (int)ceil(0.5 * (yn + yd)); y <= (int)floor(yn - 1) && nr < 4096; y++) rev[nr++] = luma(out, x, y);
+        old[no++] = 0.5 * (luma(out, x, (int)lround(yn)) + luma(out, x, (int)lround(yn) + 1));
+        mar[nm++] = 0.5 * (luma(out, x, (int)floor(yd) + 1) + luma(out, x, (int)floor(yd) + 2));
+        r.columns++;
+    }
+    if (r.columns < 3 || nr < 6) return (Widened){0, 0, 0, 0};
+    r.revealed = median(rev, nr), r.old_line = median(old, no), r.margin = median(mar, nm);
+    return r;
+}
+
+static void check_face(EfSynthRenderer *r, const EfFapMap *map, const EfImage *img, const EfShape *pts, EfImage *out,
+                       const char *name, int *eyes, double worst[3])
+{
+    for (int f = 0; f < 2; f++)
+        for (int amp = 1; amp <= 2; amp++) {
+            double fap[12];
+            for (int i = 0; i < 12; i++) fap[i] = amp * (f ? k_surprise : k_fear)[i];
+            assert_int_equal(ef_synth_renderer_fap(r, map, fap, out, NULL), 0);
+            const EfShape *d = ef_synth_renderer_drawn_shape(r);
+            for (int e = 0; e < 2; e++) {
+                const int first = e ? 42 : 36;
+                double iris_x;
+                const double sc = sclera_luma(img, pts, first, &iris_x);
+                const Widened wd = widened(out, pts, d, first, iris_x);
+                if (!wd.columns) continue;
+                fprintf(stderr, "%s %s x%d eye %d: %d columns; sclera %.1f, revealed %.1f (%.2f), old lid line %.1f (%.2f), "
+                        "drawn margin %.1f (%.2f)\n", name, f ? "surprise" : "fear", amp, e, wd.columns, sc, wd.revealed,
+                        wd.revealed / sc, wd.old_line, wd.old_line / wd.revealed, wd.margin, wd.margin / wd.revealed);
+                worst[0] = fmin(worst[0], wd.revealed / sc);
+                worst[1] = fmin(worst[1], wd.old_line / wd.revealed);
+                worst[2] = fmax(worst[2], wd.margin / wd.revealed);
+                (*eyes)++;
+            }
+        }
+}
+
+EF_TEST(test_widened_eye_shows_sclera_and_moves_the_lash_line)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *learned = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &learned), 0);
+    int eyes = 0;
+    double worst[3] = {1e300, 1e300, -1e300};
+    {
+        EfShape n;
+        EfImage *img = NULL;
+        EfSynthRenderer *r = single_face_renderer(data, &n, &img);
+        EfImage *out = ef_image_clone(img);
+        check_face(r, learned, img, &n, out, "single_face", &eyes, worst);
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+    }
+    for (size_t fi = 0; fi < sizeof k_faces / sizeof k_faces[0]; fi++) {
+        EfShape pts;
+        EfImage *img = NULL;
+        EfSynthRenderer *r = london_renderer(data, k_faces[fi], &img, &pts);
+        if (!r) continue;
+        EfImage *out = ef_image_clone(img);
+        char name[32];
+        snprintf(name, sizeof name, "London %03d", k_faces[fi]);
+        check_face(r, learned, img, &pts, out, name, &eyes, worst);
+        ef_image_free(out);
+        ef_synth_renderer_free(r);
+        ef_image_free(img);
+    }
+    fprintf(stderr, "%d widened eyes: revealed sclera >= %.2f of the neutral's, old lid line >= %.2f of it, drawn margin <= %.2f\n",
+            eyes, worst[0], worst[1], worst[2]);
+    assert_true(eyes >= 12);
+    assert_true(worst[0] >= 0.85);
+    assert_true(worst[1] >= 0.9);
+    assert_true(worst[2] <= 0.95);
+    ef_fapmap_free(learned);
+}
+
+EF_TEST_MAIN(test_widened_eye_shows_sclera_and_moves_the_lash_line)
