@@ -224,32 +224,29 @@ static void opened_colour(const EyeModel *m, int ch, double x, double y, double 
     lid_y(m->p1raw, 0, 12, x, &yt_new);
     lid_y(m->p1raw, 12, 24, x, &yb_new);
     const double d_u = y - yt_new, d_l = yb_new - y;
-    const double wu = fmin(1.0, fmax(0.0, up)), wd = fmin(1.0, fmax(0.0, dn));
-    if (up > 0 && d_u < m->band_u && lid_y(m->p0, 0, 12, xo, &yt_old)) {
+    /* a lid counts as opened from a quarter of a pixel past the neutral (less: the neutral eye), fully from 1.25 px */
+    const double wu = fmin(1.0, fmax(0.0, up - 0.25)), wd = fmin(1.0, fmax(0.0, dn - 0.25));
+    if (wu > 0 && d_u < m->band_u && lid_y(m->p0, 0, 12, xo, &yt_old)) {
         sample_at(m->nb, xo, yt_old + fmax(0.0, d_u), col);
         for (int c = 0; c < ch; c++) col[c] = wu * col[c] + (1 - wu) * old[c];
         return;
     }
-    if (dn > 0 && d_l < m->band_l && lid_y(m->p0, 12, 24, xo, &yb_old)) {
+    if (wd > 0 && d_l < m->band_l && lid_y(m->p0, 12, 24, xo, &yb_old)) {
         sample_at(m->nb, xo, yb_old - fmax(0.0, d_l), col);
         for (int c = 0; c < ch; c++) col[c] = wd * col[c] + (1 - wd) * old[c];
         return;
     }
-    /* how clearly the neutral shows the eyeball here: 1 past its margins' bands and shadow,
-     * fading to 0 at the bands' inner edges */
+    /* how clearly the neutral shows the eyeball here: 1 past its margins' bands and the upper
+     * lid's shadow, fading to 0 at the bands' inner edges, each lid by how far it opened */
     double see = 0;
     if (in_poly24(m->p0, x, y) && lid_y(m->p0, 0, 12, x, &yt_old) && lid_y(m->p0, 12, 24, x, &yb_old)) {
-        const double from_top = up > 0 ? smooth01((y - yt_old - m->band_u) / fmax(1.0, m->shadow_u)) : 1;
-        const double from_bot = dn > 0 ? smooth01((yb_old - m->band_l - y) / 1.5) : 1;
-        see = fmin(from_top, from_bot);
+        const double from_top = smooth01((y - yt_old - m->band_u) / fmax(1.0, m->shadow_u));
+        const double from_bot = smooth01((yb_old - m->band_l - y) / 1.5);
+        see = fmin(1 - wu * (1 - from_top), 1 - wd * (1 - from_bot));
     }
     double rev[3] = {0, 0, 0};
     if (see < 1) revealed_eyeball(m, ch, x, y, d_u, rev);
-    const double w = fmax(wu, wd);
-    for (int c = 0; c < ch; c++) {
-        const double opened = see * old[c] + (1 - see) * rev[c];
-        col[c] = w * opened + (1 - w) * old[c];
-    }
+    for (int c = 0; c < ch; c++) col[c] = see * old[c] + (1 - see) * rev[c];
 }
 
 int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neutral, EfImage *out)
@@ -368,7 +365,7 @@ int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neu
                     double yt0, yt1, yb0, yb1, up = 0, dn = 0;
                     if (lid_y(p0, 0, 12, xo, &yt0) && lid_y(p1raw, 0, 12, x, &yt1)) up = yt0 - yt1;
                     if (lid_y(p0, 12, 24, xo, &yb0) && lid_y(p1raw, 12, 24, x, &yb1)) dn = yb1 - yb0;
-                    if (up > 0 || dn > 0) {
+                    if (up > 0.25 || dn > 0.25) {
                         double old[3];
                         memcpy(old, col, sizeof old);
                         opened_colour(&m, ch, x, y, up, dn, old, col);

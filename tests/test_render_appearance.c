@@ -162,9 +162,10 @@ static int in_eye(const EfShape *s, int first, double r, double x, double y)
 }
 
 /* Eyes open over a fixed eyeball: with the upper lids raised (FAP 19 = -300 IRISD, as in a
- * surprise), the pixels the neutral already showed (inside both openings, 1.5 px in) keep the
- * neutral's bytes (the iris is not stretched, as the warp alone stretched it), and the lids
- * uncover a band of eyeball. On 6 London faces. */
+ * surprise), the pixels the neutral showed clearly (inside both openings, 1.5 px in, and 7 px
+ * inside the neutral's: past its lash line and the lid's shadow, which move with the lid,
+ * render_eyes.c) keep the neutral's bytes (the iris is not stretched, as the warp alone
+ * stretched it), and the lids uncover a band of eyeball. On 6 London faces. */
 static void test_eyes_open_over_a_fixed_eyeball(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
@@ -182,7 +183,7 @@ static void test_eyes_open_over_a_fixed_eyeball(void **state)
                 for (int x = 0; x < lf.img->width; x++) {
                     const int in_n = in_eye(&lf.pts, first, 1.5, x, y), in_d = in_eye(d, first, 1.5, x, y);
                     const size_t i = ((size_t)y * lf.img->width + x) * 3;
-                    if (in_n && in_d) {
+                    if (in_n && in_d && in_eye(&lf.pts, first, 7, x, y)) {
                         assert_memory_equal(ef_image_u8(lf.out) + i, ef_image_u8(lf.img) + i, 3);
                         same++;
                     } else if (in_d && !in_eye(&lf.pts, first, -1.5, x, y)) {
