@@ -226,16 +226,6 @@ static void opened_colour(const EyeModel *m, int ch, double x, double y, double 
     const double d_u = y - yt_new, d_l = yb_new - y;
     /* a lid counts as opened from a quarter of a pixel past the neutral (less: the neutral eye), fully from 1.25 px */
     const double wu = fmin(1.0, fmax(0.0, up - 0.25)), wd = fmin(1.0, fmax(0.0, dn - 0.25));
-    if (wu > 0 && d_u < m->band_u && lid_y(m->p0, 0, 12, xo, &yt_old)) {
-        sample_at(m->nb, xo, yt_old + fmax(0.0, d_u), col);
-        for (int c = 0; c < ch; c++) col[c] = wu * col[c] + (1 - wu) * old[c];
-        return;
-    }
-    if (wd > 0 && d_l < m->band_l && lid_y(m->p0, 12, 24, xo, &yb_old)) {
-        sample_at(m->nb, xo, yb_old - fmax(0.0, d_l), col);
-        for (int c = 0; c < ch; c++) col[c] = wd * col[c] + (1 - wd) * old[c];
-        return;
-    }
     /* how clearly the neutral shows the eyeball here: 1 past its margins' bands and the upper
      * lid's shadow, fading to 0 at the bands' inner edges, each lid by how far it opened */
     double see = 0;
@@ -247,6 +237,17 @@ static void opened_colour(const EyeModel *m, int ch, double x, double y, double 
     double rev[3] = {0, 0, 0};
     if (see < 1) revealed_eyeball(m, ch, x, y, d_u, rev);
     for (int c = 0; c < ch; c++) col[c] = see * old[c] + (1 - see) * rev[c];
+    /* the margins over it, their inner edge anti-aliased over a pixel */
+    double band[3];
+    if (wu > 0 && d_u < m->band_u && lid_y(m->p0, 0, 12, xo, &yt_old)) {
+        sample_at(m->nb, xo, yt_old + fmax(0.0, d_u), band);
+        const double a = wu * fmin(1.0, m->band_u - d_u);
+        for (int c = 0; c < ch; c++) col[c] = a * band[c] + (1 - a) * col[c];
+    } else if (wd > 0 && d_l < m->band_l && lid_y(m->p0, 12, 24, xo, &yb_old)) {
+        sample_at(m->nb, xo, yb_old - fmax(0.0, d_l), band);
+        const double a = wd * fmin(1.0, m->band_l - d_l);
+        for (int c = 0; c < ch; c++) col[c] = a * band[c] + (1 - a) * col[c];
+    }
 }
 
 int ef_rmesh_paint_eyes(const double *src, const double *dst, const EfImage *neutral, EfImage *out)
