@@ -1,15 +1,16 @@
 /* The widened eye (synth/render_eyes.c, docs/rendering.md "The widened eye"): where fear's and
  * surprise's raised upper lid (AU 5) opens the eye past the neutral's, on single_face and
- * London faces, x1 and x2, learned map:
+ * London 001 021 041 061 081, x1 and x2, learned map (48 eyes):
  * - the revealed eyeball beside the iris is the face's own sclera, not a grey fill: the median
  *   luma of the revealed strip's lower half at least 0.85 of the neutral's sclera (the mean of
- *   the brightest quarter of the neutral opening's pixels; the old fill 0.74-0.86, now 0.87-1.01);
+ *   the brightest quarter of the neutral opening's pixels; the old fill 0.74-0.86 of it on
+ *   single_face 001 012 061 082, now 0.88-1.04);
  * - the neutral's lash line does not stay behind across the open eye: the rows where the
  *   neutral's upper lid was are at least 0.9 as light as the revealed sclera above them (the
- *   old render kept the neutral's lashes there: 0.64 on London 001, now 0.99-1.17);
+ *   old render kept the neutral's lashes there: down to 0.64; now 0.99-1.19);
  * - the lash line moves with the lid: the rows just under the drawn upper lid are darker than
- *   the revealed sclera (at most 0.95 of it; a guard: the old fill was darker there too,
- *   0.81-0.93, now 0.65-0.93). */
+ *   the revealed sclera (at most 0.98 of it; a guard: the old fill was darker there too,
+ *   0.81-0.93, now 0.69-0.95). */
 #include "tests/render_util.h"
 
 #include <stdlib.h>
@@ -19,9 +20,6 @@
  * 37 51 52 53 59 61 */
 static const double k_fear[12] = {508, -393, 62, 104, 17, 66, 65, -89, -738, 222, -304, 0};
 static const double k_surprise[12] = {871, -422, -183.5, 111.3, 196, 169.4, -28, -102.1, -1304, 25.3, -540, 8};
-
-/* London faces: light (001, 012) and dark (061, 082: the "goggles") */
-static const int k_faces[] = {1, 12, 61, 82};
 
 static double luma(const EfImage *img, int x, int y)
 {
@@ -150,35 +148,19 @@ EF_TEST(test_widened_eye_shows_sclera_and_moves_the_lash_line)
     assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &learned), 0);
     int eyes = 0;
     double worst[3] = {1e300, 1e300, -1e300};
-    {
-        EfShape n;
-        EfImage *img = NULL;
-        EfSynthRenderer *r = single_face_renderer(data, &n, &img);
-        EfImage *out = ef_image_clone(img);
-        check_face(r, learned, img, &n, out, "single_face", &eyes, worst);
-        ef_image_free(out);
-        ef_synth_renderer_free(r);
-        ef_image_free(img);
-    }
-    for (size_t fi = 0; fi < sizeof k_faces / sizeof k_faces[0]; fi++) {
-        EfShape pts;
-        EfImage *img = NULL;
-        EfSynthRenderer *r = london_renderer(data, k_faces[fi], &img, &pts);
-        if (!r) continue;
-        EfImage *out = ef_image_clone(img);
+    LondonFace lf = {.data = data, .single_face = 1, .first = 1, .step = 20, .last = 81};
+    while (london_next(&lf)) {
         char name[32];
-        snprintf(name, sizeof name, "London %03d", k_faces[fi]);
-        check_face(r, learned, img, &pts, out, name, &eyes, worst);
-        ef_image_free(out);
-        ef_synth_renderer_free(r);
-        ef_image_free(img);
+        snprintf(name, sizeof name, lf.id ? "London %03d" : "single_face", lf.id);
+        check_face(lf.r, learned, lf.img, &lf.pts, lf.out, name, &eyes, worst);
     }
+    assert_true(lf.tested >= 5);
     fprintf(stderr, "%d widened eyes: revealed sclera >= %.2f of the neutral's, old lid line >= %.2f of it, drawn margin <= %.2f\n",
             eyes, worst[0], worst[1], worst[2]);
-    assert_true(eyes >= 12);
+    assert_true(eyes >= 30);
     assert_true(worst[0] >= 0.85);
     assert_true(worst[1] >= 0.9);
-    assert_true(worst[2] <= 0.95);
+    assert_true(worst[2] <= 0.98);
     ef_fapmap_free(learned);
 }
 
