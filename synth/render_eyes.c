@@ -158,7 +158,7 @@ static void revealed_eyeball(const EyeModel *m, int ch, double x, double y, doub
     const double half_w = fmax(1.0, 0.5 * (m->c1_new - m->c0_new)), mid = 0.5 * (m->c0_new + m->c1_new);
     const double across = (x - (m->ir_r > 0 ? m->ir_x : mid)) / half_w;
     const double curve = 1 - 0.08 * fmin(1.0, across * across);
-    double sc[3];
+    double sc[3] = {0, 0, 0};
     for (int c = 0; c < ch; c++) sc[c] = m->sclera[c] * shade * curve;
     {   /* the neutral's own sclera at the same depth under its lid at the same place between
          * the corners (its texture, its shadow under the lid), the depth held within the
