@@ -369,7 +369,7 @@ static void move_t(const EfRFrame *f, double *xy, int p, double dt)
 /* The brows stay above the eyes: the skin between each brow point and what lies under it (the
  * temple's outline point, the eye's corners and upper lid, the top of the nose's bridge, the
  * polyline 0 36 37 38 39 27 under the right brow and 27 42 43 44 45 16 under the left, read
- * where the brow point is drawn) keeps BROW_KEEP of its neutral height. A lowered brow (AU 4)
+ * where the brow point is drawn) keeps part of its neutral height (brow_keep_over). A lowered brow (AU 4)
  * comes down onto the upper lid and bunches there; it does not pass the eye: the FAPs lower
  * it in ENS units whatever the face's own brow-to-eye distance, and at twice anger's apex
  * London 001's brow tails (25 px above the eye corners) came 5 px below them, the eye
@@ -379,19 +379,85 @@ static void move_t(const EfRFrame *f, double *xy, int p, double dt)
  * brows came 14 px below the top of the nose and spiked the glabella. What the keep needs is
  * given back first by an eye corner's rise over its neutral (the canthi are tied to the bone:
  * the learned map's rise is its training data's lids leaking into the corners), then by the
- * brow point. Returns how many points moved. */
+ * brow point. Returns how many points moved.
+ *
+ * How much it keeps depends on what is under it. Half of it over the temple's outline point
+ * and the outer eye corners (where the tear was: point 0 does not move), 0.45 over the top of
+ * the nose (012's spike), 0.35 over the inner eye corners and 0.4 over the upper lid, where a
+ * lowered brow does come down onto the lid and covers it. And a brow that comes down that far
+ * pushes the upper lid down under it (push_lids): a strong AU 4 lowers the eye cover fold onto
+ * the lid and narrows the eye from above. With one keep of a half everywhere and the lid
+ * left, twice anger's apex drew the brows where once it did (London 012: the brow over the lid
+ * at 0.121 eye distances down at x1 and x2 alike, the FAPs asking 0.135 and 0.270): a strong
+ * anger looked no stronger. */
 #define BROW_KEEP 0.5
 #define BROW_SLIDE 0.5
 static const int k_under_brow[2][6] = {{0, 36, 37, 38, 39, 27}, {27, 42, 43, 44, 45, 16}};
 
-/* brow point b of dst (side 0: the right brow over 0 36 .. 27) keeps BROW_KEEP of its neutral
+/* the share of its neutral height the skin keeps between a brow point and point p under it */
+static double brow_keep_over(int p)
+{
+    if (p == 37 || p == 38 || p == 43 || p == 44) return 0.4; /* the upper lid */
+    if (p == 39 || p == 42) return 0.35;                        /* the inner eye corners */
+    if (p == 27) return 0.45;                                   /* the top of the nose's bridge */
+    return BROW_KEEP;                                           /* the temples, the outer corners */
+}
+
+/* A brow lowered onto the upper lid pushes the lid down: each upper-lid point (37, 38, 43, 44)
+ * whose skin up to the brow above it (the brow's polyline read where the lid point is drawn)
+ * is under BROW_KEEP of its neutral height goes down by LID_PUSH of what is missing, at most
+ * LID_MAX of the eye's neutral opening under it below its neutral place; the eye keeps
+ * LID_OPEN of its neutral opening (the lower lid gives back its rise first: the learned map
+ * raises it with FAP 21, by half the opening at twice anger's apex, then the push gives).
+ * Anger once (the FAPs' brows come down on the lids by less than half their height on nearly
+ * every face) moves nothing: at x1 on the 41 faces of test_render_tears 0.00-0.01 eye
+ * distances; at twice anger's apex the lids come down 0.03-0.05 and the eye keeps about 0.45
+ * of its opening (the map drew 0.5, from below). Returns how many points moved. */
+#define LID_PUSH 0.5
+#define LID_MAX 0.3
+#define LID_OPEN 0.45
+static int push_lids(const EfRFrame *f, const double *src, double *dst)
+{
+    static const int k_brow[2][5] = {{17, 18, 19, 20, 21}, {22, 23, 24, 25, 26}};
+    /* upper-lid point, the lower-lid point under it, the side */
+    static const int k_lid[4][3] = {{37, 41, 0}, {38, 40, 0}, {43, 47, 1}, {44, 46, 1}};
+    int moved = 0;
+    for (int k = 0; k < 4; k++) {
+        const int p = k_lid[k][0], q = k_lid[k][1], side = k_lid[k][2];
+        double s0, t0, s1, t1, sq, tq0, tq1, w[5];
+        face_st(f, src, p, &s0, &t0);
+        face_st(f, dst, p, &s1, &t1);
+        face_st(f, src, q, &sq, &tq0);
+        face_st(f, dst, q, &sq, &tq1);
+        const double gap0 = t0 - polyline_at(f, src, k_brow[side], 5, s0, w);
+        const double gap1 = t1 - polyline_at(f, dst, k_brow[side], 5, s1, w);
+        if (!(gap0 > 0) || !(tq0 > t0)) continue;
+        double push = fmin(LID_PUSH * (BROW_KEEP * gap0 - gap1), LID_MAX * (tq0 - t0) - (t1 - t0));
+        if (!(push > 1e-9)) continue;
+        double short_by = LID_OPEN * (tq0 - t0) - (tq1 - t1 - push);
+        if (short_by > 0) {
+            const double back = fmin(short_by, fmax(0.0, tq0 - tq1)); /* the lower lid's rise */
+            if (back > 1e-9) move_t(f, dst, q, back), short_by -= back, moved++;
+            if (short_by > 0) push -= short_by;
+        }
+        if (!(push > 1e-9)) continue;
+        move_t(f, dst, p, push);
+        moved++;
+    }
+    return moved;
+}
+
+/* brow point b of dst (side 0: the right brow over 0 36 .. 27) keeps its share of its neutral
  * height gap0 over the polyline under it: a risen eye corner first, then b */
 static int brow_keep(const EfRFrame *f, const double *src, double *dst, int side, int b, double gap0)
 {
     const int *u = k_under_brow[side];
     double s1, t1, w[6];
     face_st(f, dst, b, &s1, &t1);
-    double need = BROW_KEEP * gap0 - (polyline_at(f, dst, u, 6, s1, w) - t1);
+    const double h1 = polyline_at(f, dst, u, 6, s1, w) - t1;
+    double keep = 0;
+    for (int k = 0; k < 6; k++) keep += w[k] * brow_keep_over(u[k]);
+    double need = keep * gap0 - h1;
     int moved = 0;
     for (int k = 0; k < 6 && need > 1e-9; k++) {
         const int c = u[k];
@@ -411,7 +477,7 @@ static int brow_keep(const EfRFrame *f, const double *src, double *dst, int side
 
 static int keep_brows_above_eyes(const EfRFrame *f, const double *src, double *dst)
 {
-    int moved = 0;
+    int moved = push_lids(f, src, dst);
     /* the inner brows drawn together (FAPs 37/38) keep BROW_KEEP of the glabella's width
      * between them: at twice anger's apex London 092's met */
     {
