@@ -405,7 +405,7 @@ static double brow_keep_over(int p)
 
 /* A brow lowered onto the upper lid pushes the lid down: each upper-lid point (37, 38, 43, 44)
  * whose skin up to the brow above it (the brow's polyline read where the lid point is drawn)
- * is under BROW_KEEP of its neutral height goes down by LID_PUSH of what is missing, at most
+ * is under the share the brow keeps over the lid (0.4) goes down by LID_PUSH of what is missing, at most
  * LID_MAX of the eye's neutral opening under it below its neutral place; the eye keeps
  * LID_OPEN of its neutral opening (the lower lid gives back its rise first: the learned map
  * raises it with FAP 21, by half the opening at twice anger's apex, then the push gives).
@@ -432,7 +432,7 @@ static int push_lids(const EfRFrame *f, const double *src, double *dst)
         const double gap0 = t0 - polyline_at(f, src, k_brow[side], 5, s0, w);
         const double gap1 = t1 - polyline_at(f, dst, k_brow[side], 5, s1, w);
         if (!(gap0 > 0) || !(tq0 > t0)) continue;
-        double push = fmin(LID_PUSH * (BROW_KEEP * gap0 - gap1), LID_MAX * (tq0 - t0) - (t1 - t0));
+        double push = fmin(LID_PUSH * (brow_keep_over(p) * gap0 - gap1), LID_MAX * (tq0 - t0) - (t1 - t0));
         if (!(push > 1e-9)) continue;
         double short_by = LID_OPEN * (tq0 - t0) - (tq1 - t1 - push);
         if (short_by > 0) {
@@ -448,7 +448,8 @@ static int push_lids(const EfRFrame *f, const double *src, double *dst)
 }
 
 /* brow point b of dst (side 0: the right brow over 0 36 .. 27) keeps its share of its neutral
- * height gap0 over the polyline under it: a risen eye corner first, then b */
+ * height gap0 over the polyline under it: a risen eye corner gives back what BROW_KEEP of it
+ * needs (the corners' rule does not depend on the brow), then b moves for its own share */
 static int brow_keep(const EfRFrame *f, const double *src, double *dst, int side, int b, double gap0)
 {
     const int *u = k_under_brow[side];
@@ -457,7 +458,8 @@ static int brow_keep(const EfRFrame *f, const double *src, double *dst, int side
     const double h1 = polyline_at(f, dst, u, 6, s1, w) - t1;
     double keep = 0;
     for (int k = 0; k < 6; k++) keep += w[k] * brow_keep_over(u[k]);
-    double need = keep * gap0 - h1;
+    /* the corners give back what half the height needs, the brow what its own keep needs */
+    double need = BROW_KEEP * gap0 - h1;
     int moved = 0;
     for (int k = 0; k < 6 && need > 1e-9; k++) {
         const int c = u[k];
@@ -471,6 +473,7 @@ static int brow_keep(const EfRFrame *f, const double *src, double *dst, int side
         need -= w[k] * back;
         moved++;
     }
+    need -= (BROW_KEEP - keep) * gap0;
     if (need > 1e-9) move_t(f, dst, b, -need), moved++;
     return moved;
 }
