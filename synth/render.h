@@ -126,8 +126,8 @@ typedef struct {
     int mouth_pixels;  /* pixels of the painted mouth interior (0: lips closed) */
     int lids_covered;  /* eye points render_lids.c moved: upper lids a lowered brow pushed
                         * down, lower lids and eye corners a raised cheek pushed up */
-    int skin_kept;     /* brow, eye-corner and lip points moved so that the skin between brow
-                        * and eye and the lips' red keep part of their height (render_mesh.c) */
+    int skin_kept;     /* brow, eye-corner, eyelid and lip points moved so that the skin between
+                        * brow and eye and the lips' red keep part of their height (render_mesh.c) */
 } EfSynthRenderStats;
 
 /* Renders the face with its points moved to target into out (same size and channels as the

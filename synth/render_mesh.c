@@ -369,8 +369,8 @@ static void move_t(const EfRFrame *f, double *xy, int p, double dt)
 /* The brows stay above the eyes: the skin between each brow point and what lies under it (the
  * temple's outline point, the eye's corners and upper lid, the top of the nose's bridge, the
  * polyline 0 36 37 38 39 27 under the right brow and 27 42 43 44 45 16 under the left, read
- * where the brow point is drawn) keeps part of its neutral height (brow_keep_over). A lowered brow (AU 4)
- * comes down onto the upper lid and bunches there; it does not pass the eye: the FAPs lower
+ * where the brow point is drawn) keeps part of its neutral height (brow_keep_over). A lowered
+ * brow (AU 4) comes down onto the upper lid and bunches there; it does not pass the eye: the FAPs lower
  * it in ENS units whatever the face's own brow-to-eye distance, and at twice anger's apex
  * London 001's brow tails (25 px above the eye corners) came 5 px below them, the eye
  * corners risen 13 px with the lid FAPs (the learned map moves the corners with FAPs 19 and
@@ -404,15 +404,15 @@ static double brow_keep_over(int p)
 }
 
 /* A brow lowered onto the upper lid pushes the lid down: each upper-lid point (37, 38, 43, 44)
- * whose skin up to the brow above it (the brow's polyline read where the lid point is drawn)
- * is under the share the brow keeps over the lid (0.4) goes down by LID_PUSH of what is missing, at most
- * LID_MAX of the eye's neutral opening under it below its neutral place; the eye keeps
- * LID_OPEN of its neutral opening (the lower lid gives back its rise first: the learned map
- * raises it with FAP 21, by half the opening at twice anger's apex, then the push gives).
- * Anger once (the FAPs' brows come down on the lids by less than half their height on nearly
- * every face) moves nothing: at x1 on the 41 faces of test_render_tears 0.00-0.01 eye
- * distances; at twice anger's apex the lids come down 0.03-0.05 and the eye keeps about 0.45
- * of its opening (the map drew 0.5, from below). Returns how many points moved. */
+ * whose skin up to the brow above it (the brow's polyline read where the lid point is drawn,
+ * as the FAPs put the brow) is under the brow's keep over the lid (0.4 of its neutral height)
+ * goes down by LID_PUSH of what is missing, at most LID_MAX of the eye's neutral opening under
+ * it below its neutral place; the eye keeps LID_OPEN of its neutral opening (the lower lid
+ * gives back its rise first: the learned map raises it with FAP 21, by half the opening at
+ * twice anger's apex, then the push gives). On the 41 faces of test_render_tears the
+ * synthesized anger apex moves 2 of the 164 lid points, by at most 0.007 eye distances; twice
+ * the apex 144, by up to 0.05, the eyes keeping 0.45-0.5 of their opening (the map drew 0.49
+ * on average, from below). Returns how many points moved. */
 #define LID_PUSH 0.5
 #define LID_MAX 0.3
 #define LID_OPEN 0.45
