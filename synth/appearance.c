@@ -43,6 +43,113 @@
  * (F_FOREHEAD_*) and middle (F_FHMID_*) parts are one unit */
 static const int k_unit_of[N_FIELDS] = {0, 0, 1, 2, 3, 3, 4, 5, 5, 6, 6, 7, 7, 0, 0, 8, 8, 9, 10, 10};
 
+/* A skin fold along the face-frame polyline st (n <= 16 points, depths w per point, 0..1), lit
+ * as a real fold under a light from the front, not a pencil line of one width (add_crease):
+ *   - the furrow's shadow at its line, falling off over 0.6 sn on its crisp side (the +
+ *     normal if bulge is +1, the - normal if -1) and over 1.8 sn on the bulge's side (the
+ *     bunched skin rolling down into it), sn = sg (0.7 + 0.5 w): the deeper, the wider;
+ *   - a quarter of it, where the fold is deep, the crease itself, 0.5 sn wide;
+ *   - the bulge's lit top, + hi of the shadow's depth, 3.2 sn out on its side, 1.3 sn wide;
+ *   - the depth wavers along the fold by +-12 % (value noise over 0.08 eye distances, seeded:
+ *     the same face always folds the same way), and tapers beyond the ends over 2 sn.
+ * Log gain -amp w at the furrow; drawn into channel 0 (luma_to_skin colours it). */
+static void add_fold(Field *fd, const EfRFrame *f, const double *st, const double *w, int n, double sg, double amp, double hi,
+                     int bulge, int seed)
+{
+    if (!fd->g) return;
+    sg = fmax(sg, 0.6 / f->iod);
+    double cum[16] = {0};
+    if (n > 16) return;
+    for (int k = 0; k + 1 < n; k++) cum[k + 1] = cum[k] + hypot(st[2 * k + 2] - st[2 * k], st[2 * k + 3] - st[2 * k + 1]);
+    for (int yy = 0; yy < fd->h; yy++)
+        for (int xx = 0; xx < fd->w; xx++) {
+            double s, t;
+            to_st(f, fd->x0 + xx, fd->y0 + yy, &s, &t);
+            double best = 1e300, bd = 0, bw = 0, bover = 0, arc = 0;
+            for (int k = 0; k + 1 < n; k++) {
+                const double ax = st[2 * k], ay = st[2 * k + 1], ex = st[2 * k + 2] - ax, ey = st[2 * k + 3] - ay;
+                const double l2 = ex * ex + ey * ey;
+                if (!(l2 > 0)) continue;
+                const double u = ((s - ax) * ex + (t - ay) * ey) / l2, uc = fmin(1.0, fmax(0.0, u));
+                const double dist = hypot(s - ax - uc * ex, t - ay - uc * ey);
+                if (dist < best) {
+                    const double len = sqrt(l2);
+                    best = dist;
+                    bd = ((s - ax) * -ey + (t - ay) * ex) / len;
+                    bover = u < 0 ? -u * len : u > 1 ? (u - 1) * len : 0;
+                    bw = w[k] * (1 - uc) + w[k + 1] * uc;
+                    arc = cum[k] + uc * len;
+                }
+            }
+            if (!(bw > 0)) continue;
+            const double sn = sg * (0.7 + 0.5 * bw), d = bulge * bd; /* d > 0 toward the crisp side */
+            if (best > 8 * sn) continue;
+            const double sd = d >= 0 ? 0.6 * sn : 1.8 * sn, sc = 0.5 * sn, cw = 0.25 * bw;
+            const double shadow = (1 - cw) * exp(-d * d / (2 * sd * sd)) + cw * exp(-d * d / (2 * sc * sc));
+            const double lit = hi * exp(-(d + 3.2 * sn) * (d + 3.2 * sn) / (2 * 1.69 * sn * sn));
+            const double taper = exp(-bover * bover / (8 * sn * sn)), waver = 1 + 0.12 * vnoise(arc / 0.08, seed);
+            fd->g[(size_t)yy * fd->w * fd->ch + xx * fd->ch] += (float)(amp * bw * waver * taper * (lit - shadow));
+        }
+}
+
+/* How this face's own skin changes colour as it is shaded: per channel, the slope of the
+ * channel's log against the luma's log over the skin of both cheeks (the neutral image, 5 x 5
+ * means), scaled so that the luma's log gain stays the one drawn (the weighted slopes sum to
+ * 1) and clamped to 0.5..1.6. Real shadows on skin are warmer than a grey gain: the blue and
+ * green fall faster than the red (subsurface light). (1, 1, 1) where the cheeks hold too few
+ * pixels or the image is grey. */
+static void skin_shade(const EfRAppearance *a, const EfImage *img, double k[3])
+{
+    k[0] = k[1] = k[2] = 1;
+    if (img->channels != 3) return;
+    const uint8_t *px = ef_image_u8(img);
+    double sy = 0, syy = 0, sc[3] = {0}, syc[3] = {0}, mc[3] = {0};
+    int n = 0;
+    for (int side = -1; side <= 1; side += 2) {
+        double se, te, sw, tw, sm, tm;
+        pt_st(a, side < 0 ? 36 : 45, &se, &te), pt_st(a, side < 0 ? 31 : 35, &sw, &tw), pt_st(a, side < 0 ? 48 : 54, &sm, &tm);
+        /* below the eye, outside the nose wing and the nasolabial fold, above the lip corner */
+        const double s0 = fmin(se, sw + side * 0.18), s1 = fmax(se, sw + side * 0.18), t0 = te + 0.28, t1 = tm - 0.05;
+        if (!(s1 > s0 && t1 > t0)) continue;
+        double box[4] = {s0, t0, s1, t1}, x0, y0, x1, y1;
+        st_box(&a->f, box, 2, 0.0, &x0, &y0, &x1, &y1);
+        for (int y = (int)fmax(2, y0); y <= (int)fmin(a->H - 3, y1); y += 2)
+            for (int x = (int)fmax(2, x0); x <= (int)fmin(a->W - 3, x1); x += 2) {
+                double s, t;
+                to_st(&a->f, x, y, &s, &t);
+                if (s < s0 || s > s1 || t < t0 || t > t1) continue;
+                double c[3] = {0, 0, 0};
+                for (int dy = -2; dy <= 2; dy++)
+                    for (int dx = -2; dx <= 2; dx++)
+                        for (int q = 0; q < 3; q++) c[q] += px[((size_t)(y + dy) * a->W + x + dx) * 3 + q];
+                for (int q = 0; q < 3; q++) c[q] = c[q] / 25 + 1;
+                const double ly = log(0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2]);
+                sy += ly, syy += ly * ly, n++;
+                for (int q = 0; q < 3; q++) sc[q] += log(c[q]), syc[q] += ly * log(c[q]), mc[q] += c[q];
+            }
+    }
+    if (n < 50) return;
+    const double vy = syy / n - (sy / n) * (sy / n);
+    if (!(vy > 1e-5)) return;
+    double kk[3], wsum = 0, ymean = 0.299 * mc[0] / n + 0.587 * mc[1] / n + 0.114 * mc[2] / n;
+    static const double wl[3] = {0.299, 0.587, 0.114};
+    for (int q = 0; q < 3; q++) {
+        kk[q] = fmin(1.6, fmax(0.5, (syc[q] / n - (sy / n) * (sc[q] / n)) / vy));
+        wsum += wl[q] * (mc[q] / n) / ymean * kk[q];
+    }
+    if (!(wsum > 0)) return;
+    for (int q = 0; q < 3; q++) k[q] = kk[q] / wsum;
+}
+
+/* The luma log gains of a 1-channel scratch field over fd's box (add_fold's) in the face's
+ * own skin colour (skin_shade's k): fd's channel c gains k[c] times them. */
+static void luma_to_skin(Field *fd, const Field *luma, const double k[3])
+{
+    if (!fd->g || !luma->g) return;
+    for (size_t i = 0; i < (size_t)fd->w * fd->h; i++)
+        for (int c = 0; c < 3; c++) fd->g[i * 3 + c] += (float)(k[c] * luma->g[i]);
+}
+
 /* the brows' face-frame height t at s (interpolated over the brow points 17..26) */
 static double brow_t(const EfRAppearance *a, double s)
 {
@@ -124,34 +231,46 @@ static int build_glabella(EfRAppearance *a, Field *fd)
     return 0;
 }
 
-/* oblique wrinkles on the sides of the upper nose and across its root (AU 9): deeper and wider
- * than the forehead's fine lines (0.014 eye distances, log gain -0.32 at activation 1), as the
- * FACS manual's strong AU 9 bunches the skin there */
-static int build_nose(EfRAppearance *a, Field *fd)
+/* wrinkles on the sides of the upper nose and across its root (AU 9), as skin folds (add_fold:
+ * a shadow rolling off the bunched skin above each, its lit top, the face's own skin colour k):
+ * per side three, each curved over the nose's side and rising inward, their heights, lengths and
+ * depths uneven (seeded per wrinkle, the same on every render of a face), deeper and wider than
+ * the forehead's fine lines (0.014 eye distances, log gain -0.32 at activation 1), as the FACS
+ * manual's strong AU 9 bunches the skin there */
+static int build_nose(EfRAppearance *a, Field *fd, const double k[3])
 {
     double s27, t27, s30, t30, s39, t39, s42, t42;
     pt_st(a, 27, &s27, &t27), pt_st(a, 30, &s30, &t30), pt_st(a, 39, &s39, &t39), pt_st(a, 42, &s42, &t42);
     double box[4] = {s39, t27 - 0.08, s42, t27 + 0.45 * (t30 - t27)};
     double x0, y0, x1, y1;
-    st_box(&a->f, box, 2, 0.06, &x0, &y0, &x1, &y1);
-    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    st_box(&a->f, box, 2, 0.10, &x0, &y0, &x1, &y1);
+    Field luma = {0};
+    if (field_alloc(fd, a, x0, y0, x1, y1, 3) || field_alloc(&luma, a, x0, y0, x1, y1, 1)) {
+        free(luma.g);
+        return EF_ERR_NOMEM;
+    }
     const double half = 0.5 * (s42 - s39);
     for (int side = -1; side <= 1; side += 2)
         for (int j = 0; j < 3; j++) {
-            /* from beside the inner eye corner toward the dorsum, rising inward */
-            const double tt = t27 + (0.08 + 0.09 * j) * (t30 - t27) / 0.6;
-            const double so = s27 + side * 0.75 * half, si = s27 + side * 0.12;
-            double st[4] = {so, tt + 0.03, si, tt - 0.03};
+            const int id = 3 * (side + 1) + j;
+            /* from beside the inner eye corner toward the dorsum, rising inward, bowed down in
+             * the middle (the nose's side is round under it) */
+            const double tt = t27 + (0.08 + 0.09 * j + 0.02 * hash1(id, 41)) * (t30 - t27) / 0.6;
+            const double so = s27 + side * (0.72 + 0.10 * hash1(id, 43)) * half, si = s27 + side * (0.12 + 0.03 * hash1(id, 47));
+            double st[6] = {so, tt + 0.03, 0.5 * (so + si), tt + 0.012 + 0.01 * hash1(id, 53), si, tt - 0.03};
             if (side > 0) { /* drawn toward the subject's left */
-                double r[4] = {si, tt - 0.03, so, tt + 0.03};
+                double r[6] = {st[4], st[5], st[2], st[3], st[0], st[1]};
                 memcpy(st, r, sizeof r);
             }
-            const double w[2] = {0.8 - 0.15 * j, 0.5};
-            add_crease(fd, &a->f, st, w, 2, 0.014, 0.32, 0.3);
+            const double d = (0.8 - 0.15 * j) * (0.85 + 0.15 * hash1(id, 59));
+            const double w[3] = {side > 0 ? 0.5 : 0.5 * d, d, side > 0 ? 0.5 * d : 0.5};
+            add_fold(&luma, &a->f, st, w, 3, 0.014, 0.40, 0.2, 1, 61 + id);
         }
-    const double st[6] = {s27 - 0.14, t27 + 0.02, s27, t27, s27 + 0.14, t27 + 0.02};
-    const double w[3] = {0.6, 1.0, 0.6};
-    add_crease(fd, &a->f, st, w, 3, 0.014, 0.22, 0.3);
+    const double st[6] = {s27 - 0.14, t27 + 0.025, s27, t27, s27 + 0.14, t27 + 0.025};
+    const double w[3] = {0.45, 1.0, 0.45};
+    add_fold(&luma, &a->f, st, w, 3, 0.014, 0.26, 0.2, 1, 67);
+    luma_to_skin(fd, &luma, k);
+    free(luma.g);
     return 0;
 }
 
@@ -279,7 +398,7 @@ static int build_depressor(EfRAppearance *a, Field *fd, int side)
 /* the nasolabial furrow deepened by the upper lip's raise and the nose wings' pull (AU 9+10),
  * one side: a dark fold from beside the nose wing to outside the lip corner, the cheek's
  * bunched skin lighter above it, wider than the fine creases (the fold is a broad valley) */
-static int build_nasolabial(EfRAppearance *a, Field *fd, int side)
+static int build_nasolabial(EfRAppearance *a, Field *fd, int side, const double k[3])
 {
     const int wing = side < 0 ? 31 : 35, corner = side < 0 ? 48 : 54;
     double sw, tw, sc, tc;
@@ -291,15 +410,41 @@ static int build_nasolabial(EfRAppearance *a, Field *fd, int side)
     memcpy(st, st0, sizeof st);
     double box[4] = {fmin(st[0], fmin(st[2], st[4])), tw - 0.12, fmax(st[0], fmax(st[2], st[4])), tc + 0.14};
     double x0, y0, x1, y1;
-    st_box(&a->f, box, 2, 0.12, &x0, &y0, &x1, &y1);
-    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
-    if (side < 0) { /* drawn downward on the subject's left: + normal toward the mouth on both */
-        for (int k = 0; k < 4; k++) st[2 * k] = st0[2 * (3 - k)], st[2 * k + 1] = st0[2 * (3 - k) + 1];
+    st_box(&a->f, box, 2, 0.20, &x0, &y0, &x1, &y1);
+    Field luma = {0};
+    if (field_alloc(fd, a, x0, y0, x1, y1, 3) || field_alloc(&luma, a, x0, y0, x1, y1, 1)) {
+        free(luma.g);
+        return EF_ERR_NOMEM;
     }
-    const double w[4] = {0.5, 1.0, 0.9, 0.3};
-    add_crease(fd, &a->f, st, w, 4, 0.028, 0.30, 0.0);
+    /* the fold a smooth curve through the four points (Catmull-Rom, 4 samples a span), not
+     * three straight strokes meeting at kinks */
+    const double w0[4] = {0.5, 1.0, 0.9, 0.3};
+    enum { NS = 13 };
+    double cs[2 * NS], cw[NS];
+    for (int i = 0; i < NS; i++) {
+        const int sp = i / 4 < 3 ? i / 4 : 2;
+        const double u = i / 4.0 - sp;
+        const int i0 = sp > 0 ? sp - 1 : 0, i1 = sp, i2 = sp + 1, i3 = sp + 2 < 4 ? sp + 2 : 3;
+        for (int c = 0; c < 2; c++) {
+            const double p0 = st[2 * i0 + c], p1 = st[2 * i1 + c], p2 = st[2 * i2 + c], p3 = st[2 * i3 + c];
+            cs[2 * i + c] = 0.5 * (2 * p1 + (p2 - p0) * u + (2 * p0 - 5 * p1 + 4 * p2 - p3) * u * u + (3 * p1 - p0 - 3 * p2 + p3) * u * u * u);
+        }
+        cw[i] = w0[i1] * (1 - u) + w0[i2] * u;
+    }
+    if (side < 0) /* drawn downward on the subject's left: + normal toward the mouth on both */
+        for (int i = 0; i < NS / 2; i++) {
+            for (int c = 0; c < 2; c++) {
+                const double v = cs[2 * i + c];
+                cs[2 * i + c] = cs[2 * (NS - 1 - i) + c], cs[2 * (NS - 1 - i) + c] = v;
+            }
+            const double v = cw[i];
+            cw[i] = cw[NS - 1 - i], cw[NS - 1 - i] = v;
+        }
+    add_fold(&luma, &a->f, cs, cw, NS, 0.028, 0.30, 0.35, 1, 73 + side);
     /* the cheek bunched above the fold, outside it */
-    add_blob(fd, &a->f, sw + side * 0.30, tw + 0.02, 0.12, 0.08, 0.05);
+    add_blob(&luma, &a->f, sw + side * 0.30, tw + 0.02, 0.12, 0.08, 0.05);
+    luma_to_skin(fd, &luma, k);
+    free(luma.g);
     return 0;
 }
 
@@ -400,15 +545,17 @@ EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, co
     a->f = *f;
     a->W = img->width, a->H = img->height, a->channels = img->channels;
     if (ef_fapgen_fapu(neutral, &a->fapu) != 0) goto fail;
+    double skin[3];
+    skin_shade(a, img, skin);
     int rc = build_forehead(a, &a->fields[F_FOREHEAD_R], -1, 1);
     if (!rc) rc = build_forehead(a, &a->fields[F_FOREHEAD_L], 1, 1);
     if (!rc) rc = build_forehead(a, &a->fields[F_FHMID_R], -1, 0);
     if (!rc) rc = build_forehead(a, &a->fields[F_FHMID_L], 1, 0);
-    if (!rc) rc = build_nasolabial(a, &a->fields[F_NASOLAB_R], -1);
-    if (!rc) rc = build_nasolabial(a, &a->fields[F_NASOLAB_L], 1);
+    if (!rc) rc = build_nasolabial(a, &a->fields[F_NASOLAB_R], -1, skin);
+    if (!rc) rc = build_nasolabial(a, &a->fields[F_NASOLAB_L], 1, skin);
     if (!rc) rc = build_press(a, &a->fields[F_PRESS], img);
     if (!rc) rc = build_glabella(a, &a->fields[F_GLABELLA]);
-    if (!rc) rc = build_nose(a, &a->fields[F_NOSE]);
+    if (!rc) rc = build_nose(a, &a->fields[F_NOSE], skin);
     if (!rc) rc = build_smile(a, &a->fields[F_SMILE_R], &a->fields[F_SMILE_L]);
     if (!rc) rc = build_chin(a, &a->fields[F_CHIN]);
     if (!rc) rc = build_depressor(a, &a->fields[F_DEPR_R], -1);
