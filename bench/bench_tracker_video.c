@@ -1,6 +1,6 @@
 /* bench_tracker's video section: every frame tracked from the previous one against dlib's
  * reference points, with the synthetic occlusion (BENCH_OCCLUDE) and the per-frame dumps
- * (BENCH_FEATS, BENCH_POSE, BENCH_REGIONS, BENCH_OPEN, BENCH_PCONF, BENCH_PNG, BENCH_TRACE). */
+ * (BENCH_FEATS [+ BENCH_SHAPES], BENCH_POSE, BENCH_REGIONS, BENCH_OPEN, BENCH_PCONF, BENCH_PNG, BENCH_TRACE). */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdint.h>
@@ -198,6 +198,13 @@ void video(EfTracker *t, const char *data, const char *name, void *dl, int max_f
                     double lw = hypot(s.x[30] - s.x[2], s.y[30] - s.y[2]), rw = hypot(s.x[14] - s.x[30], s.y[14] - s.y[30]);
                     printf(" %.6g %.6g", fabs(lw - rw) / (lw + rw), 80.0 / ef_shape_interocular_outer(&s)); /* yaw, 1/size */
                     printf(" %.6f\n", fi.nme_hat);
+                    if (getenv("BENCH_SHAPES")) { /* the fitted points and their profile costs (quality_cv.py's
+                                                   * shape-derived candidates) */
+                        printf("SHP %s %d %d", name, frame, fi.status);
+                        for (int i = 0; i < EF_SHAPE_N; i++) printf(" %.3f %.3f", s.x[i], s.y[i]);
+                        for (int i = 0; i < EF_SHAPE_N; i++) printf(" %.4f", fi.point_cost[i]);
+                        printf("\n");
+                    }
                 }
                 if (getenv("BENCH_POSE")) { /* per frame: head yaw / pitch (degrees) of ours and of dlib's points */
                     EfFapgenPose po, pr;

@@ -14,7 +14,18 @@ diagonal entry but the bias) with each feature set. Per set:
     predicted by the fit on the others).
 Last, for the shipped set, how far each clip's leave-one-clip-out figures could move with other
 frames of the same kind: the 5-95 % range of its Spearman and of its worst-10 % AUC over a
-moving-block bootstrap of its frames (blocks of 12, 500 draws).
+moving-block bootstrap of its frames (blocks of 12, 500 draws), and for every other set the PAIRED
+range of its AUC's difference from the shipped set's on the same resampled frames (a gain whose
+range excludes 0 is not the clip's noise).
+
+With `BENCH_SHAPES=1` the bench also prints each frame's fitted points and profile costs (SHP
+lines); then shape-derived candidates (session 12, the jaw errors) are added to the sets, each on
+top of the shipped set: the jaw's non-rigid motion (the previous frame aligned on the inner face),
+the jaw against its running average (aligned on the inner face, rate 0.1), the centred disagreement
+with the two neighbouring frames (needs the next frame: not causal, for reference), the recent
+motion (a running average of the motion term, rate 0.1: started at 0, and bias-corrected) and the
+mean profile cost of the lower / upper jaw points. A running average started at 0 ranks a clip's
+first ~20 frames low whatever their error (the warm-up artefact of docs/tracker.md).
 
 usage: bench/quality_cv.py FEAT.txt [FEAT.txt ...]
 """
@@ -36,13 +47,61 @@ SETS = {  # feature columns (0 = bias)
 
 
 def load(path):
-    rows = []
+    rows, shp = [], {}
     with open(path) as f:
         for line in f:
+            v = line.split()
             if line.startswith("FEAT "):
-                v = line.split()
-                rows.append((float(v[4]), [float(x) for x in v[5:-1]]))
-    return rows
+                rows.append((int(v[2]), float(v[4]), [float(x) for x in v[5:-1]]))
+            elif line.startswith("SHP "):
+                a = [float(x) for x in v[4:]]
+                shp[int(v[2])] = (int(v[3]), list(zip(a[0:136:2], a[1:136:2])), a[136:204])
+    have = bool(shp) and all(fr in shp for fr, _, _ in rows)
+    if have:  # the shape-derived candidates, appended to the features
+        shape_candidates([shp[fr] for fr, _, _ in rows], [f for _, _, f in rows])
+    return [(y, f) for _, y, f in rows], have
+
+
+JAW, INNER, ALL = range(17), range(17, 68), range(68)
+CANDS = ["jaw motion", "jaw vs its average", "centred (not causal)", "recent motion from 0",
+         "recent motion", "lower jaw cost", "upper jaw cost"]
+
+
+def sim_onto(a, b, idx):
+    """a similarity-aligned onto b by least squares over the points idx (all points returned)."""
+    idx = list(idx)
+    n = len(idx)
+    ax, ay = sum(a[i][0] for i in idx) / n, sum(a[i][1] for i in idx) / n
+    bx, by = sum(b[i][0] for i in idx) / n, sum(b[i][1] for i in idx) / n
+    ss = sum((a[i][0] - ax) ** 2 + (a[i][1] - ay) ** 2 for i in idx)
+    p = sum((a[i][0] - ax) * (b[i][0] - bx) + (a[i][1] - ay) * (b[i][1] - by) for i in idx) / ss
+    q = sum((a[i][0] - ax) * (b[i][1] - by) - (a[i][1] - ay) * (b[i][0] - bx) for i in idx) / ss
+    return [(bx + p * (x - ax) - q * (y - ay), by + q * (x - ax) + p * (y - ay)) for x, y in a]
+
+
+def rms(a, b, idx):
+    idx = list(idx)
+    return math.sqrt(sum((a[i][0] - b[i][0]) ** 2 + (a[i][1] - b[i][1]) ** 2 for i in idx) / len(idx))
+
+
+def shape_candidates(shapes, feats):
+    """Appends the CANDS columns to each frame's features (in place): shapes = (status, points,
+    point costs) per frame, in frame order; feats[t][11] is the motion term."""
+    prev, avg, m0, mb, wb = None, None, 0.0, 0.0, 0.0
+    for t, ((status, s, pc), f) in enumerate(zip(shapes, feats)):
+        iod = math.hypot(s[36][0] - s[45][0], s[36][1] - s[45][1])
+        jm = rms(sim_onto(prev, s, INNER), s, JAW) / iod if prev and status == 0 else 0.0
+        ja = rms(sim_onto(avg, s, INNER), s, JAW) / iod if avg else 0.0
+        avg = s if not avg else [(0.9 * x + 0.1 * y, 0.9 * u + 0.1 * v) for (x, u), (y, v) in zip(sim_onto(avg, s, INNER), s)]
+        cen = 0.0
+        if 0 < t < len(shapes) - 1:
+            a, b = sim_onto(shapes[t - 1][1], s, ALL), sim_onto(shapes[t + 1][1], s, ALL)
+            cen = rms([((p[0] + q[0]) / 2, (p[1] + q[1]) / 2) for p, q in zip(a, b)], s, ALL) / iod
+        m0 = 0.9 * m0 + 0.1 * f[11]
+        if status == 0:  # tracked from the previous frame: its motion counts
+            mb, wb = 0.9 * mb + 0.1 * f[11], 0.9 * wb + 0.1
+        f += [jm, ja, cen, m0, mb / wb if wb > 0 else 0.0, sum(pc[5:12]) / 7, sum(pc[0:5] + pc[12:17]) / 10]
+        prev = s
 
 
 def solve_spd(a, b):
@@ -114,10 +173,21 @@ def worst_auc(pred, ys, frac=0.10):
     return wins / (len(bad) * len(good))
 
 
+def loco_pred(clips, k, cols):
+    """Clip k's predicted NME by the ridge fitted on the other clips with the feature columns cols."""
+    train = [r for j, (_, rs) in enumerate(clips) if j != k for r in rs]
+    w = ridge([[f[c] for c in cols] for _, f in train], [y for y, _ in train])
+    return [predict(w, [f[c] for c in cols]) for _, f in clips[k][1]]
+
+
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
-    clips = [(p, load(p)) for p in sys.argv[1:]]
+    loaded = [load(p) for p in sys.argv[1:]]
+    clips = [(p, rows) for p, (rows, _) in zip(sys.argv[1:], loaded)]
+    if all(has for _, has in loaded):
+        for k, nm in enumerate(CANDS):
+            SETS["shipped + " + nm] = SHIPPED + [16 + k]
     names = {1: "shape d2", 2: "cost", 3: "validator", 9: "mouth d2", 10: "eye d2", 11: "motion"}
     print("per clip: Spearman of single features with the NME; lag-1 autocorrelation (Spearman) of the NME")
     for path, rows in clips:
@@ -150,19 +220,19 @@ def main():
         print("%-32s %s" % (name, "; ".join(out)))
     if len(clips) > 1:  # how much one clip's figure can move: a moving-block bootstrap of its frames
         rng = random.Random(1)
-        out = []
+        out, draws = [], []
         for k, (path, rows) in enumerate(clips):
-            train = [r for j, (_, rs) in enumerate(clips) if j != k for r in rs]
-            w = ridge([[f[c] for c in SHIPPED] for _, f in train], [y for y, _ in train])
-            pred = [predict(w, [f[c] for c in SHIPPED]) for _, f in rows]
+            pred = loco_pred(clips, k, SHIPPED)
             ys = [y for y, _ in rows]
             n, blk, rs, aucs = len(ys), 12, [], []
+            draws.append([])
             for _ in range(500):
                 idx = []
                 while len(idx) < n:
                     b0 = rng.randrange(n - blk + 1)
                     idx.extend(range(b0, b0 + blk))
                 idx = idx[:n]
+                draws[k].append(idx)
                 rs.append(spearman([pred[i] for i in idx], [ys[i] for i in idx]))
                 aucs.append(worst_auc([pred[i] for i in idx], [ys[i] for i in idx]))
             rs.sort()
@@ -170,7 +240,19 @@ def main():
             out.append("%s %.2f-%.2f [AUC %.2f-%.2f]" % (path, rs[25], rs[474], aucs[25], aucs[474]))
         print("shipped, leave one clip out, 5-95%% range of the Spearman [and of the worst-10%% AUC] (moving blocks of 12 "
               "frames, 500 draws): %s" % ", ".join(out))
-
+        print("each set's leave-one-clip-out worst-10% AUC minus the shipped set's, and the 5-95% range of that "
+              "difference over the same 500 resamplings (paired; a range that excludes 0 is more than the clip's noise)")
+        base = [loco_pred(clips, k, SHIPPED) for k in range(len(clips))]
+        for name, cols in SETS.items():
+            if cols == SHIPPED:
+                continue
+            out = []
+            for k, (path, rows) in enumerate(clips):
+                pred, ys = loco_pred(clips, k, cols), [y for y, _ in rows]
+                d = sorted(worst_auc([pred[i] for i in idx], [ys[i] for i in idx]) -
+                           worst_auc([base[k][i] for i in idx], [ys[i] for i in idx]) for idx in draws[k])
+                out.append("%s %+.3f (%+.3f..%+.3f)" % (path, worst_auc(pred, ys) - worst_auc(base[k], ys), d[25], d[474]))
+            print("  %-32s %s" % (name, ", ".join(out)))
 
 if __name__ == "__main__":
     main()
