@@ -1,7 +1,7 @@
 /* bench_tracker: accuracy (NME) and speed of the ASM/BTSM tracker beside dlib, in one run.
  *
  *   bench_tracker [--model M] [--data DIR] [--fit-mode btsm|clamp] [--quick] [--no-dlib] [--no-refine]
- *                 [--no-polish] [--single-start] [--robust|--no-robust]
+ *                 [--no-polish] [--single-start] [--no-brow-pass] [--robust|--no-robust]
  *
  * 1. Held-out London faces (ids divisible by 5, manual .tem points converted to 68):
  *    NME (outer-eye-corner) of ef_tracker_detect (BENCH_BOX=1: one fit from the cascade's first
@@ -26,7 +26,7 @@
 int main(int argc, char **argv)
 {
     const char *model = EF_SOURCE_DIR "/sample_data/models/tracker.efasm", *data = EF_SHARED_DATA, *mode = NULL;
-    int quick = 0, no_dlib = 0, no_refine = 0, no_polish = 0, robust = -1, single_start = 0;
+    int quick = 0, no_dlib = 0, no_refine = 0, no_polish = 0, robust = -1, single_start = 0, no_brow_pass = 0;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--model") && i + 1 < argc) model = argv[++i];
         else if (!strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
@@ -36,10 +36,11 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--no-refine")) no_refine = 1;
         else if (!strcmp(argv[i], "--no-polish")) no_polish = 1;
         else if (!strcmp(argv[i], "--single-start")) single_start = 1;
+        else if (!strcmp(argv[i], "--no-brow-pass")) no_brow_pass = 1;
         else if (!strcmp(argv[i], "--robust")) robust = 1;
         else if (!strcmp(argv[i], "--no-robust")) robust = 0;
         else {
-            fprintf(stderr, "usage: bench_tracker [--model M] [--data DIR] [--fit-mode btsm|clamp] [--quick] [--no-dlib] [--no-refine] [--no-polish] [--single-start] [--robust|--no-robust]\n");
+            fprintf(stderr, "usage: bench_tracker [--model M] [--data DIR] [--fit-mode btsm|clamp] [--quick] [--no-dlib] [--no-refine] [--no-polish] [--single-start] [--no-brow-pass] [--robust|--no-robust]\n");
             return 2;
         }
     }
@@ -51,7 +52,9 @@ int main(int argc, char **argv)
     if (no_refine) ef_tracker_set_refine(t, 0);
     if (no_polish) ef_tracker_set_polish(t, 0);
     if (single_start) ef_tracker_set_multistart(t, 0);
-    printf("detection: %s\n", single_start ? "one start per box" : "several starts (both detectors, re-seeded)");
+    if (no_brow_pass) ef_tracker_set_brow_pass(t, 0);
+    printf("detection: %s%s\n", single_start ? "one start per box" : "several starts (both detectors, re-seeded)",
+           single_start ? "" : no_brow_pass ? ", no brow pass" : ", brow pass");
     printf("frontal polish: %s\n", !ef_tracker_has_polish(t) ? "none in the model" : no_polish ? "off" : "on");
     if (robust >= 0) ef_tracker_set_robust(t, robust);
     printf("robust point weights: %s\n", ef_tracker_robust(t) ? "on" : "off");

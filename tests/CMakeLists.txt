@@ -66,6 +66,7 @@ ef_test(test_tracker_turn SOURCES test_tracker_turn.c LIBS ef_tracker ef_fapgen)
 ef_test(test_tracker_occlusion SOURCES test_tracker_occlusion.c LIBS ef_tracker)
 ef_test(test_tracker_contrast SOURCES test_tracker_contrast.c LIBS ef_tracker)
 ef_test(test_tracker_multistart SOURCES test_tracker_multistart.c LIBS ef_tracker)
+ef_test(test_tracker_browpass SOURCES test_tracker_browpass.c LIBS ef_tracker)
 
 # fapgen
 foreach(t test_fapgen test_fapgen_fapmap test_fapgen_corpus)

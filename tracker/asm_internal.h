@@ -96,6 +96,7 @@ struct EfTracker {
     int use_cascade;
     void *hog;             /* EfDlibHog, lazily created */
     int no_multistart;     /* ef_tracker_set_multistart(t, 0): one start per detector box (detect.c) */
+    int no_brow_pass;      /* ef_tracker_set_brow_pass(t, 0): the picked fit's brows (detect.c) */
 };
 
 static inline int ef_asm_plen(const EfTracker *t) { return 2 * t->half + 1; }

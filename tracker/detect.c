@@ -174,6 +174,42 @@ static int fit_box(const EfTracker *t, EfPyr *pyr, const double ratios[3], const
     return 0;
 }
 
+/* The brow pass of ef_tracker_detect (several starts): the picked face fitted once more from the
+ * mean shape at its pose, with the along-brow search at the outer brow ends only, and its brows
+ * (17-26) taken from that fit when it is the same face. The inner ends' along-brow search slides
+ * them onto the glabella (five London folds: our brows long and close, inner gap 0.25 eye
+ * distances against the manual points' 0.31), but without it the whole fit is worse (the jaw, a
+ * few faces' eyes): so the rest of the face stays the first fit's (docs/tracker.md, "Brow pass").
+ * Brows that moved more than BROW_PASS_MAX_MOVE eye distances on average found another edge (a lid
+ * crease), not the brow's ends: the first fit's are kept (the moves' median is 0.016, their 90th
+ * percentile 0.028 on the five folds). */
+#define BROW_PASS_MAX_MOVE 0.08
+static void brow_pass(const EfTracker *t, EfPyr *pyr, EfShape *s)
+{
+    double xy[EF_ASM_D], xb[EF_ASM_D];
+    EfSim sim;
+    EfFitInfo fb;
+    EfShape b;
+    ef_asm_shape_to_xy(s, xy);
+    if (ef_sim_fit(t->mean, xy, NULL, EF_SHAPE_N, &sim) < 0) {
+        ef_error_clear();
+        return;
+    }
+    ef_sim_apply(&sim, t->mean, EF_SHAPE_N, xb);
+    if (ef_asm_fit_xy(t, pyr, xb, -1, NULL, &fb, t->robust | EF_ASM_OUTER_BROW_ALONG) < 0) {
+        ef_error_clear(); /* the first fit stands */
+        return;
+    }
+    ef_asm_xy_to_shape(xb, &b);
+    double mv = 0, d = ef_shape_interocular_outer(s);
+    for (int i = 17; i <= 26; i++) mv += hypot(b.x[i] - s->x[i], b.y[i] - s->y[i]) / 10;
+    if (!ef_asm_consistent(&b, s) || !(mv < BROW_PASS_MAX_MOVE * d)) return;
+    for (int i = 17; i <= 26; i++) {
+        s->x[i] = b.x[i];
+        s->y[i] = b.y[i];
+    }
+}
+
 /* Detection and fit of every candidate in roi; picks (among the plausible ones) the one nearest
  * `near` (when given) or the one the validator rates best (else the detector's first). With
  * `near` and gate, a candidate inconsistent with it is taken only when the validator rates it
@@ -181,7 +217,7 @@ static int fit_box(const EfTracker *t, EfPyr *pyr, const double ratios[3], const
  * ef_tracker_set_multistart(t, 0); never with `near`) the cascade's boxes are fitted beside dlib
  * HOG's and every fit is re-seeded (fit_box); fits of one face (ef_asm_consistent) are compared by
  * their profile cost, different faces by the validator as before (docs/tracker.md, "Several
- * starts"). Returns 0, EF_ERR_NOFACE, or an error. */
+ * starts"), and the picked face's brows come from brow_pass. Returns 0, EF_ERR_NOFACE, or an error. */
 int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, const EfShape *near, int gate, int multi,
                        EfShape *shape, double box[4], EfFitInfo *info)
 {
@@ -232,7 +268,6 @@ int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, con
         }
         keys[k] = key;
     }
-    ef_pyr_free(&pyr);
     if (rc >= 0) {
         double best_key = HUGE_VAL;
         for (int k = 0; k < n; k++) {
@@ -252,12 +287,14 @@ int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, con
                                     : ef_error_set(EF_ERR_NOFACE, "no face consistent with the track");
         } else {
             *shape = ss[best];
+            if (multi && !t->no_brow_pass) brow_pass(t, &pyr, shape);
             if (box) memcpy(box, boxes + 4 * best, 4 * sizeof(double));
             fis[best].status = EF_TRACK_DETECTED;
             if (info) *info = fis[best];
             rc = 0;
         }
     }
+    ef_pyr_free(&pyr);
     free(fis);
     free(ss);
     free(keys);
@@ -265,6 +302,7 @@ int ef_asm_detect_pick(EfTracker *t, const EfImage *gray, const double *roi, con
 }
 
 void ef_tracker_set_multistart(EfTracker *t, int on) { t->no_multistart = !on; }
+void ef_tracker_set_brow_pass(EfTracker *t, int on) { t->no_brow_pass = !on; }
 
 int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double box[4], EfFitInfo *info)
 {

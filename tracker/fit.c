@@ -19,6 +19,7 @@
  * there). BROW_ALONG steps each way; 2 and 3 were worse (docs/tracker.md, "Brow ends"). */
 #define BROW_ALONG 1
 static int brow_end(int i) { return i == 17 || i == 21 || i == 22 || i == 26; }
+static int brow_inner_end(int i) { return i == 21 || i == 22; }
 
 /* The profile costs of the 2m+1 normal offsets of the strip at (x, y) into cost; the best index. */
 static int search_line(const EfTracker *t, EfPyr *pyr, double x, double y, double nx, double ny, double scale,
@@ -38,11 +39,11 @@ static int search_line(const EfTracker *t, EfPyr *pyr, double x, double y, doubl
 }
 
 /* Profile search at one level: for every point, the displacement along its normal that
- * minimises the Mahalanobis distance (the brow ends: also BROW_ALONG steps along the brow);
- * targets y; returns the number of points that moved by more than half the search range
- * (0 = converged), or a negative error. */
+ * minimises the Mahalanobis distance (the brow ends: also BROW_ALONG steps along the brow; with
+ * EF_ASM_OUTER_BROW_ALONG the outer ends only); targets y; returns the number of points that moved
+ * by more than half the search range (0 = converged), or a negative error. */
 static int search_level(const EfTracker *t, EfPyr *pyr, const double *xy, int level, const unsigned char *skip,
-                        double *y, double *bcost)
+                        int opts, double *y, double *bcost)
 {
     int plen = ef_asm_plen(t), m = t->search, far = 0;
     double nx[EF_SHAPE_N], ny[EF_SHAPE_N];
@@ -58,7 +59,8 @@ static int search_level(const EfTracker *t, EfPyr *pyr, const double *xy, int le
         int best, bk, rc, along = 0;
         if ((rc = search_line(t, pyr, xy[2 * i], xy[2 * i + 1], nx[i], ny[i], scale, level, mu, ic, cost, &best)) < 0)
             return rc;
-        for (int k = -BROW_ALONG; brow_end(i) && k <= BROW_ALONG; k++) { /* the tangent is (ny, -nx) */
+        int along_ok = brow_end(i) && !((opts & EF_ASM_OUTER_BROW_ALONG) && brow_inner_end(i));
+        for (int k = -BROW_ALONG; along_ok && k <= BROW_ALONG; k++) { /* the tangent is (ny, -nx) */
             if (!k) continue;
             if ((rc = search_line(t, pyr, xy[2 * i] + k * step * ny[i], xy[2 * i + 1] - k * step * nx[i], nx[i], ny[i],
                                   scale, level, mu, ic, ck, &bk)) < 0)
@@ -212,10 +214,10 @@ static int iters_for_level(int level) { return level == 0 ? 2 : 6; }
 /* One search iteration at a level: profile search, the robust weights or the pins, the shape
  * update with model sm; returns the number of points that moved far (or a negative error). */
 static int iterate(const EfTracker *t, const ShapeModel *sm, EfPyr *pyr, double *xy, int level,
-                   const unsigned char *pinned, const double *pins, int robust, double *b, double *d2)
+                   const unsigned char *pinned, const double *pins, int opts, double *b, double *d2)
 {
     double bc[EF_SHAPE_N], y[EF_ASM_D];
-    int far = search_level(t, pyr, xy, level, pinned, y, bc), rc;
+    int far = search_level(t, pyr, xy, level, pinned, opts, y, bc), rc, robust = opts & EF_ASM_ROBUST;
     if (far < 0) return far;
     if (robust && !pinned) { /* M-estimator weights on the match costs (robust_weights): a poorly
                               * matched point's target is pulled to the current shape, the EM step
@@ -245,10 +247,11 @@ double ef_asm_yaw_proxy(const double *xy)
     return e2 > 0 ? ((xy[2 * 30] - mx) * ex + (xy[2 * 30 + 1] - my) * ey) / e2 : 0;
 }
 
-/* robust: M-estimator point weights in the search (ef_tracker_set_robust; passed, not read from
- * t, so that fitting never writes to a model other threads may share). */
+/* opts: EF_ASM_ROBUST = M-estimator point weights in the search (ef_tracker_set_robust; passed,
+ * not read from t, so that fitting never writes to a model other threads may share), and
+ * EF_ASM_OUTER_BROW_ALONG (fit_internal.h). */
 int ef_asm_fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, const unsigned char *pinned,
-                  EfFitInfo *info, int robust)
+                  EfFitInfo *info, int opts)
 {
     double b[64], d2 = 0;
     int rc, iters = 0;
@@ -272,7 +275,7 @@ int ef_asm_fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, c
         for (int pass = 0; pass < 2; pass++) {
             int cap = pass ? FRONT_ITERS : iters_for_level(level);
             for (int it = 0; it < cap; it++) {
-                int far = iterate(t, sm, pyr, xy, level, pinned, pins, robust, b, &d2);
+                int far = iterate(t, sm, pyr, xy, level, pinned, pins, opts, b, &d2);
                 if (far < 0) return far;
                 iters++;
                 if (far <= EF_SHAPE_N / 20) break;

@@ -7,10 +7,14 @@
 #include "tracker/profile_internal.h"
 
 /* fit.c: the multi-resolution search on a pyramid from xy (updated in place), first_level as
- * ef_tracker_fit, pinned as ef_tracker_refit_pinned (NULL = none), robust = M-estimator point
- * weights; info filled (not NULL). ef_asm_fit_image: the same on an image and a shape (checked). */
+ * ef_tracker_fit, pinned as ef_tracker_refit_pinned (NULL = none), opts = EF_ASM_ROBUST
+ * (M-estimator point weights; t->robust is 0 or 1) | EF_ASM_OUTER_BROW_ALONG (the along-brow search at the
+ * outer brow ends only: ef_tracker_detect's brow pass, detect.c); info filled (not NULL).
+ * ef_asm_fit_image: the same on an image and a shape (checked), robust as opts. */
+#define EF_ASM_ROBUST 1
+#define EF_ASM_OUTER_BROW_ALONG 2
 int ef_asm_fit_xy(const EfTracker *t, EfPyr *pyr, double *xy, int first_level, const unsigned char *pinned,
-                  EfFitInfo *info, int robust);
+                  EfFitInfo *info, int opts);
 int ef_asm_fit_image(const EfTracker *t, const EfImage *gray, EfShape *shape, int first_level, EfFitInfo *info,
                      int robust);
 /* 0 for an 8-bit gray image of at least min_size x min_size pixels, else EF_ERR_RANGE. */

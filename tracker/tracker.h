@@ -187,6 +187,10 @@ int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double 
  * Off: one fit per box of the detector in use, as before session 11. ef_tracker_track's
  * detections (a track's first frame, re-detections) always use one start. */
 void ef_tracker_set_multistart(EfTracker *t, int on);
+/* The brow pass of ef_tracker_detect's several starts (on by default; session 12): the picked
+ * face's brows from a second fit whose along-brow search moves the outer brow ends only
+ * (docs/tracker.md, "Brow pass"). Off: the brows of the picked fit, as in session 11. */
+void ef_tracker_set_brow_pass(EfTracker *t, int on);
 
 /* Tracking state carried from frame to frame (zero it, or call ef_tracker_state_reset, before
  * the first frame of a sequence). */
