@@ -21,19 +21,14 @@ static double region_nme(const EfShape *a, const EfShape *ref, int lo, int hi)
 static void test_brow_pass_heldout_stills(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
-    char dir[1024], **names = NULL;
-    int nn = 0, n = 0;
-    snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
-    assert_int_equal(ef_list_dir(dir, ".jpg", &names, &nn), 0);
+    char **ids;
+    int n = london_heldout(data, &ids);
     EfTracker *t[2] = {load_model(), load_model()}; /* with the pass, without */
     ef_tracker_set_brow_pass(t[1], 0);
     double brows[2] = {0, 0}, gap[3] = {0, 0, 0};
-    for (int k = 0; k < nn; k++) {
-        if (strtol(names[k], NULL, 10) % 5) continue;
-        char name[64];
-        snprintf(name, sizeof name, "%.*s", (int)(strlen(names[k]) - 4), names[k]);
+    for (int k = 0; k < n; k++) {
         EfShape truth, s[2];
-        EfImage *g = london_face(data, name, &truth);
+        EfImage *g = london_face(data, ids[k], &truth);
         for (int j = 0; j < 2; j++) {
             EfFitInfo fi;
             assert_int_equal(ef_tracker_detect(t[j], g, &s[j], NULL, &fi), 0);
@@ -47,9 +42,8 @@ static void test_brow_pass_heldout_stills(void **state)
                 assert_true(s[0].y[i] == s[1].y[i]);
             }
         ef_image_free(g);
-        n++;
     }
-    ef_free_names(names, nn);
+    ef_free_names(ids, n);
     assert_int_equal(n, 16);
     printf("held-out London brows (%s): brow pass %.4f (inner gap %.3f), without %.4f (%.3f), manual gap %.3f\n",
            ef_tracker_detector_name(t[0]), brows[0] / n, gap[0] / n, brows[1] / n, gap[1] / n, gap[2] / n);

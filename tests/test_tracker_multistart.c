@@ -30,24 +30,18 @@ static void detect_both(EfTracker *t[2], const EfImage *g, const EfShape *truth,
 static void test_multistart_heldout_stills(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
-    char dir[1024], **names = NULL;
-    int nn = 0, n = 0;
-    snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
-    assert_int_equal(ef_list_dir(dir, ".jpg", &names, &nn), 0);
+    char **ids;
+    int n = london_heldout(data, &ids);
     EfTracker *t[2] = {load_model(), load_model()}; /* several starts, one */
     ef_tracker_set_multistart(t[1], 0);
     double nme[2] = {0, 0}, jaw[2] = {0, 0};
-    for (int k = 0; k < nn; k++) {
-        if (strtol(names[k], NULL, 10) % 5) continue;
-        char name[64];
-        snprintf(name, sizeof name, "%.*s", (int)(strlen(names[k]) - 4), names[k]);
+    for (int k = 0; k < n; k++) {
         EfShape truth;
-        EfImage *g = london_face(data, name, &truth);
+        EfImage *g = london_face(data, ids[k], &truth);
         detect_both(t, g, &truth, nme, jaw);
         ef_image_free(g);
-        n++;
     }
-    ef_free_names(names, nn);
+    ef_free_names(ids, n);
     assert_int_equal(n, 16);
     printf("held-out London, ef_tracker_detect (%s): several starts NME %.4f (jaw %.4f), one start %.4f (jaw %.4f)\n",
            ef_tracker_detector_name(t[0]), nme[0] / n, jaw[0] / n, nme[1] / n, jaw[1] / n);

@@ -40,6 +40,26 @@ static inline EfTracker *load_model(void)
     return t;
 }
 
+/* The held-out London neutral faces (ids divisible by 5) as names without ".jpg" (NNN_03), in
+ * *ids (free with ef_free_names(*ids, n)); returns n. */
+static inline int london_heldout(const char *data, char ***ids)
+{
+    char dir[1024], **names = NULL;
+    int nn = 0, n = 0;
+    snprintf(dir, sizeof dir, "%s/faces/frl-london/neutral", data);
+    assert_int_equal(ef_list_dir(dir, ".jpg", &names, &nn), 0);
+    for (int k = 0; k < nn; k++) {
+        if (strtol(names[k], NULL, 10) % 5) {
+            free(names[k]);
+            continue;
+        }
+        names[k][strlen(names[k]) - 4] = 0;
+        names[n++] = names[k];
+    }
+    *ids = names;
+    return n;
+}
+
 /* A held-out London face (id divisible by 5) and its manual points. */
 static inline EfImage *london_face(const char *data, const char *id, EfShape *truth)
 {
