@@ -189,7 +189,8 @@ int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double 
 void ef_tracker_set_multistart(EfTracker *t, int on);
 /* The brow pass of ef_tracker_detect's several starts (on by default; session 12): the picked
  * face's brows from a second fit whose along-brow search moves the outer brow ends only
- * (docs/tracker.md, "Brow pass"). Off: the brows of the picked fit, as in session 11. */
+ * (docs/tracker.md, "Brow pass"); the EfFitInfo (costs, confidences) stays the picked fit's.
+ * Off: the brows of the picked fit, as in session 11. */
 void ef_tracker_set_brow_pass(EfTracker *t, int on);
 
 /* Tracking state carried from frame to frame (zero it, or call ef_tracker_state_reset, before
