@@ -147,6 +147,7 @@ static void test_frontal_polish_on_held_out_stills(void **state)
     EfTracker *t = ef_tracker_load(MODEL);
     assert_non_null(t);
     ef_tracker_set_refine(t, 0);
+    ef_tracker_set_brow_pass(t, 0); /* its brows come from a second fit: the shape is no longer one fit's */
     double nme[2] = {0, 0};
     int n = 0, polished = 0;
     for (int id = 5; id <= 200; id += 5) {
