@@ -26,7 +26,8 @@ static void detect_both(EfTracker *t[2], const EfImage *g, const EfShape *truth,
 /* The 16 held-out London faces (ids divisible by 5, which every shipped model holds out)
  * detected both ways: the fit kept from several starts never has a higher profile cost than the
  * single start's (it is the lowest of a set that holds that fit), and it is nearer the manual
- * points (mean NME 0.0257 against 0.0273 with dlib HOG; the jaw 0.0370 against 0.0406). */
+ * points (mean NME 0.0252 against 0.0273 with dlib HOG, 0.0257 before session 12's brow pass; the
+ * jaw 0.0370 against 0.0406). */
 static void test_multistart_heldout_stills(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
