@@ -111,7 +111,9 @@ struct EfCvCascade {
 extern "C" EfCvCascade *ef_cv_cascade_load(const char *path)
 {
     EF_CV_TRY
-        if (!need_file(path, "cascade file (install opencv-data)")) return nullptr;
+        // the package hint only for the packaged path: a path the user gave is theirs to fix
+        const bool packaged = strncmp(path, "/usr/share/", 11) == 0;
+        if (!need_file(path, packaged ? "cascade file (install opencv-data)" : "cascade file")) return nullptr;
         auto c = std::make_unique<EfCvCascade>();
         if (!c->clf.load(path)) {
             ef_error_set(EF_ERR_FORMAT, "%s: not an OpenCV cascade", path);

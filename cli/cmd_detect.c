@@ -25,8 +25,9 @@
 static const char k_about[] =
     "Finds the face in each image and its 68 landmarks (iBUG scheme). Writes OUT_DIR/NAME.pts\n"
     "and OUT_DIR/NAME.fit (fit quality, see docs/tracker.md) for every image NAME.ext with a face.\n"
-    "An image without a face (or unreadable, or smaller than 32x32) is reported as\n"
-    "'IMAGE: no face' and gets no output; the exit code is then 2 (0 when every image had a face).";
+    "An image without a face (or smaller than 32x32) is reported as 'IMAGE: no face ...', one\n"
+    "that cannot be read as 'IMAGE: cannot read the image (why)'; either gets no output and the\n"
+    "exit code is then 2 (0 when every image had a face).";
 
 /* NAME of path without folder and extension. */
 static void stem(const char *path, char *out, size_t n)
@@ -44,7 +45,11 @@ static int detect_one(EfTracker *t, struct EfDlib *dl, const char *img, EfTxn *t
 {
     EfImage *g = ef_image_read(img, 1);
     if (!g) {
-        fprintf(stderr, "emofap " CMD ": %s: no face (cannot read the image: %s)\n", img, ef_error_message());
+        /* the reader's message names the file already: name it once */
+        const char *m = ef_error_message();
+        const size_t n = strlen(img);
+        if (!strncmp(m, img, n) && !strncmp(m + n, ": ", 2)) m += n + 2;
+        fprintf(stderr, "emofap " CMD ": %s: cannot read the image (%s)\n", img, m);
         return 0;
     }
     EfShape s;

@@ -313,7 +313,13 @@ static void test_cli_detect(void **state)
     snprintf(p, sizeof p, "%s/garbage.jpg", d);
     ef_test_write(p, "this is not a jpeg");
     assert_int_equal(ef_test_emofap(err, sizeof err, "detect %s -o %s/out", p, d), 2);
-    assert_non_null(strstr(err, "no face"));
+    assert_non_null(strstr(err, "cannot read the image"));
+    /* a missing file: said so, its name once */
+    assert_int_equal(ef_test_emofap(err, sizeof err, "detect %s/nosuch.jpg -o %s/out", d, d), 2);
+    assert_non_null(strstr(err, "cannot read the image (no such image file)"));
+    const char *first = strstr(err, "nosuch.jpg");
+    assert_non_null(first);
+    assert_null(strstr(first + 1, "nosuch.jpg"));
     snprintf(p, sizeof p, "%s/out", d);
     assert_false(ef_is_dir(p)); /* no partial output: not even an empty folder */
     assert_int_equal(ef_test_emofap(err, sizeof err, "detect -o %s/out", d), 2);
