@@ -26,15 +26,13 @@ static int search_line(const EfTracker *t, EfPyr *pyr, double x, double y, doubl
                        int level, const double *mu, const double *ic, double *cost, int *best)
 {
     int plen = ef_asm_plen(t), m = t->search;
-    double g[2 * (EF_ASM_MAX_PLEN + 16) + 1], v[EF_ASM_MAX_PLEN];
+    double g[2 * (EF_ASM_MAX_PLEN + 16) + 1];
     int rc = ef_profile_strip(pyr, x, y, nx, ny, scale, level, t->half, m, g);
     if (rc < 0) return rc;
+    ef_profile_costs(g, 2 * m + 1, plen, t->profile_eps, mu, ic, cost);
     *best = 0;
-    for (int c = -m; c <= m; c++) {
-        ef_profile_normalise(g + (c + m), plen, t->profile_eps, v);
-        cost[c + m] = ef_profile_mahal(v, mu, ic, plen);
-        if (cost[c + m] < cost[*best]) *best = c + m;
-    }
+    for (int c = 1; c <= 2 * m; c++)
+        if (cost[c] < cost[*best]) *best = c;
     return 0;
 }
 

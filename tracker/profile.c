@@ -154,3 +154,60 @@ double ef_profile_mahal(const double *v, const double *mean, const double *icov,
     }
     return s;
 }
+
+/* The windows are costed two at a time, one lane each (with GCC and Clang in a two-double vector,
+ * SSE2's and NEON's register; elsewhere in plain arrays): the lanes are independent, so each is
+ * still the scalar sequence of ef_profile_normalise and ef_profile_mahal, operation for
+ * operation (+, -, *, / and the sign bit's clearing are the same IEEE operations in a vector
+ * register, and ISO C mode contracts no a * b + c into an FMA), and a pair's whole computation
+ * stays in registers. */
+#if defined(__GNUC__)
+typedef double EfPair __attribute__((vector_size(2 * sizeof(double))));
+typedef long long EfPairBits __attribute__((vector_size(2 * sizeof(double))));
+
+static inline EfPair load_pair(const double *p)
+{
+    EfPair x;
+    memcpy(&x, p, sizeof x);
+    return x;
+}
+
+/* The costs of the windows w[0 .. plen) and w[1 .. plen + 1) into out[0], out[1]. */
+static inline void costs_pair(const double *w, int plen, double eps, const double *mean, const double *icov, double *out)
+{
+    const EfPairBits magnitude = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
+    EfPair sa = {0, 0}, d[EF_ASM_MAX_PLEN], s = {0, 0};
+    for (int j = 0; j < plen; j++) sa += (EfPair)((EfPairBits)load_pair(w + j) & magnitude); /* fabs */
+    const EfPair k = 1.0 / (sa / plen + eps);
+    for (int j = 0; j < plen; j++) d[j] = load_pair(w + j) * k - mean[j];
+    for (int i = 0; i < plen; i++) {
+        const double *row = icov + i * plen;
+        EfPair a = {0, 0};
+        for (int j = 0; j < plen; j++) a += row[j] * d[j];
+        s += a * d[i];
+    }
+    memcpy(out, &s, sizeof s);
+}
+#else
+static void costs_pair(const double *w, int plen, double eps, const double *mean, const double *icov, double *out)
+{
+    double v[EF_ASM_MAX_PLEN];
+    for (int c = 0; c < 2; c++) {
+        ef_profile_normalise(w + c, plen, eps, v);
+        out[c] = ef_profile_mahal(v, mean, icov, plen);
+    }
+}
+#endif
+
+void ef_profile_costs(const double *g, int n, int plen, double eps, const double *mean, const double *icov,
+                      double *cost)
+{
+    /* the strip with a zero after it: an odd n's last pair runs one window past it */
+    double gp[2 * (EF_ASM_MAX_PLEN + 16) + 2] = {0}, out[2];
+    memcpy(gp, g, sizeof(double) * (size_t)(n + plen - 1));
+    for (int c = 0; c < n; c += 2) {
+        costs_pair(gp + c, plen, eps, mean, icov, out);
+        cost[c] = out[0];
+        if (c + 1 < n) cost[c + 1] = out[1];
+    }
+}

@@ -42,4 +42,10 @@ void ef_profile_normalise(const double *g, int plen, double eps, double *out);
 /* Mahalanobis distance (v - mean)^T icov (v - mean), plen-dimensional. */
 double ef_profile_mahal(const double *v, const double *mean, const double *icov, int plen);
 
+/* The profile costs of the n windows of a strip g (n + plen - 1 values, n <= 2 * 16 + 1):
+ * cost[c] = ef_profile_mahal of ef_profile_normalise(g + c), bit for bit (the same operations in
+ * the same order per window), a block of windows at a time: the search's hot loop. */
+void ef_profile_costs(const double *g, int n, int plen, double eps, const double *mean, const double *icov,
+                      double *cost);
+
 #endif
