@@ -15,6 +15,7 @@ void ef_pyr_init(EfPyr *p, const uint8_t *gray, int w, int h)
     p->w[0] = w;
     p->h[0] = h;
     p->n = 1;
+    p->memo_step = -1; /* no step yet (a step is > 0) */
 }
 
 int ef_pyr_get(EfPyr *p, int l)
@@ -99,14 +100,9 @@ double ef_profile_scale(const double *xy)
     return sqrt(ss / EF_SHAPE_N) / EF_ASM_REF_RMS;
 }
 
-/* Bilinear sample clamped to the image (NaN -> 0). Needs w >= 2 and h >= 2 (the tracker's
- * entry points refuse smaller images; pyramid levels are at least 8 x 8). */
-static inline double sample(const uint8_t *px, int w, int h, double x, double y)
+/* Bilinear sample at (x, y) with 0 <= x <= w - 1.001 and 0 <= y <= h - 1.001. */
+static inline double sample_inside(const uint8_t *px, int w, double x, double y)
 {
-    if (!(x >= 0)) x = 0;
-    if (!(y >= 0)) y = 0;
-    if (x > w - 1.001) x = w - 1.001;
-    if (y > h - 1.001) y = h - 1.001;
     int x0 = (int)x, y0 = (int)y;
     double fx = x - x0, fy = y - y0;
     const uint8_t *r0 = px + (size_t)y0 * w + x0, *r1 = r0 + w;
@@ -115,20 +111,51 @@ static inline double sample(const uint8_t *px, int w, int h, double x, double y)
     return a + fy * (b - a);
 }
 
+/* (x, y) where sample needs no clamp. */
+static inline int inside(int w, int h, double x, double y) { return x >= 0 && y >= 0 && x <= w - 1.001 && y <= h - 1.001; }
+
+/* Bilinear sample clamped to the image (NaN -> 0). Needs w >= 2 and h >= 2 (the tracker's
+ * entry points refuse smaller images; pyramid levels are at least 8 x 8). */
+static inline double sample(const uint8_t *px, int w, int h, double x, double y)
+{
+    if (!(x >= 0)) x = 0;
+    if (!(y >= 0)) y = 0;
+    if (x > w - 1.001) x = w - 1.001;
+    if (y > h - 1.001) y = h - 1.001;
+    return sample_inside(px, w, x, y);
+}
+
 int ef_profile_strip(EfPyr *pyr, double x, double y, double nx, double ny, double scale, int level, int half,
                      int search, double *g)
 {
     double step = scale * (double)(1 << level);
-    int want = step > 1 ? (step < 1e6 ? (int)floor(log2(step) + 0.5) : EF_PYR_MAX - 1) : 0;
+    int want = pyr->memo_want;
+    if (step != pyr->memo_step) {
+        want = step > 1 ? (step < 1e6 ? (int)floor(log2(step) + 0.5) : EF_PYR_MAX - 1) : 0;
+        pyr->memo_step = step;
+        pyr->memo_want = want;
+    }
     int p = ef_pyr_get(pyr, want);
     if (p < 0) return p;
     double f = 1.0 / (double)(1 << p);
     double st = step * f, px = x * f, py = y * f;
     int r = half + search + 1, ns = 2 * r + 1;
     double s[2 * (EF_ASM_MAX_PLEN + 16) + 3];
-    for (int j = 0; j < ns; j++) {
-        double o = (j - r) * st;
-        s[j] = sample(pyr->px[p], pyr->w[p], pyr->h[p], px + o * nx, py + o * ny);
+    const uint8_t *im = pyr->px[p];
+    int w = pyr->w[p], h = pyr->h[p];
+    double o0 = -r * st, o1 = r * st;
+    /* the samples lie on a segment (each coordinate is monotone in j, rounding included): with
+     * both ends inside the image, none needs sample's clamps */
+    if (inside(w, h, px + o0 * nx, py + o0 * ny) && inside(w, h, px + o1 * nx, py + o1 * ny)) {
+        for (int j = 0; j < ns; j++) {
+            double o = (j - r) * st;
+            s[j] = sample_inside(im, w, px + o * nx, py + o * ny);
+        }
+    } else {
+        for (int j = 0; j < ns; j++) {
+            double o = (j - r) * st;
+            s[j] = sample(im, w, h, px + o * nx, py + o * ny);
+        }
     }
     for (int j = 1; j < ns - 1; j++) g[j - 1] = 0.5 * (s[j + 1] - s[j - 1]);
     return 0;
@@ -188,6 +215,43 @@ static inline void costs_pair(const double *w, int plen, double eps, const doubl
     }
     memcpy(out, &s, sizeof s);
 }
+
+#if defined(__x86_64__) && (defined(__clang__) || __GNUC__ >= 6)
+/* The same with four windows in one AVX register (x86-64 processors that have AVX2, chosen at run
+ * time: the default build targets SSE2). The target adds no FMA, so the operations are those of
+ * costs_pair lane for lane. */
+#define EF_PROFILE_QUADS 1
+typedef double EfQuad __attribute__((vector_size(4 * sizeof(double))));
+typedef long long EfQuadBits __attribute__((vector_size(4 * sizeof(double))));
+
+__attribute__((target("avx2"))) static void costs_quads(const double *w, int n, int plen, double eps,
+                                                        const double *mean, const double *icov, double *cost)
+{
+    const EfQuadBits magnitude = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL,
+                                  0x7fffffffffffffffLL};
+    for (int c = 0; c < n; c += 4, w += 4) {
+        EfQuad sa = {0, 0, 0, 0}, d[EF_ASM_MAX_PLEN], s = {0, 0, 0, 0}, x;
+        for (int j = 0; j < plen; j++) {
+            memcpy(&x, w + j, sizeof x);
+            sa += (EfQuad)((EfQuadBits)x & magnitude); /* fabs */
+        }
+        const EfQuad k = 1.0 / (sa / plen + eps);
+        for (int j = 0; j < plen; j++) {
+            memcpy(&x, w + j, sizeof x);
+            d[j] = x * k - mean[j];
+        }
+        for (int i = 0; i < plen; i++) {
+            const double *row = icov + i * plen;
+            EfQuad a = {0, 0, 0, 0};
+            for (int j = 0; j < plen; j++) a += row[j] * d[j];
+            s += a * d[i];
+        }
+        double out[4];
+        memcpy(out, &s, sizeof s);
+        for (int q = 0; q < 4 && c + q < n; q++) cost[c + q] = out[q];
+    }
+}
+#endif
 #else
 static void costs_pair(const double *w, int plen, double eps, const double *mean, const double *icov, double *out)
 {
@@ -202,9 +266,15 @@ static void costs_pair(const double *w, int plen, double eps, const double *mean
 void ef_profile_costs(const double *g, int n, int plen, double eps, const double *mean, const double *icov,
                       double *cost)
 {
-    /* the strip with a zero after it: an odd n's last pair runs one window past it */
-    double gp[2 * (EF_ASM_MAX_PLEN + 16) + 2] = {0}, out[2];
+    /* the strip with zeros after it: the last pair (quad) may run up to one (three) windows past it */
+    double gp[2 * (EF_ASM_MAX_PLEN + 16) + 4] = {0}, out[2];
     memcpy(gp, g, sizeof(double) * (size_t)(n + plen - 1));
+#ifdef EF_PROFILE_QUADS
+    if (__builtin_cpu_supports("avx2")) {
+        costs_quads(gp, n, plen, eps, mean, icov, cost);
+        return;
+    }
+#endif
     for (int c = 0; c < n; c += 2) {
         costs_pair(gp + c, plen, eps, mean, icov, out);
         cost[c] = out[0];

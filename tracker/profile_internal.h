@@ -14,6 +14,8 @@ typedef struct {
     int w[EF_PYR_MAX], h[EF_PYR_MAX];
     int n;                    /* levels available */
     uint8_t *own[EF_PYR_MAX]; /* owned buffers (level 0 is the caller's) */
+    double memo_step;         /* ef_profile_strip's last step and the level it wanted for it (a */
+    int memo_want;            /* fit asks the same step for every point of a level: one log2) */
 } EfPyr;
 
 /* Pyramid over an 8-bit gray image of w x h; levels are built lazily by ef_pyr_get. */
