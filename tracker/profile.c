@@ -266,18 +266,27 @@ static void costs_pair(const double *w, int plen, double eps, const double *mean
 void ef_profile_costs(const double *g, int n, int plen, double eps, const double *mean, const double *icov,
                       double *cost)
 {
+    ef_profile_costs_width(4, g, n, plen, eps, mean, icov, cost);
+}
+
+int ef_profile_costs_width(int width, const double *g, int n, int plen, double eps, const double *mean,
+                           const double *icov, double *cost)
+{
     /* the strip with zeros after it: the last pair (quad) may run up to one (three) windows past it */
     double gp[2 * (EF_ASM_MAX_PLEN + 16) + 4] = {0}, out[2];
     memcpy(gp, g, sizeof(double) * (size_t)(n + plen - 1));
 #ifdef EF_PROFILE_QUADS
-    if (__builtin_cpu_supports("avx2")) {
+    if (width == 4 && __builtin_cpu_supports("avx2")) {
         costs_quads(gp, n, plen, eps, mean, icov, cost);
-        return;
+        return 4;
     }
+#else
+    (void)width;
 #endif
     for (int c = 0; c < n; c += 2) {
         costs_pair(gp + c, plen, eps, mean, icov, out);
         cost[c] = out[0];
         if (c + 1 < n) cost[c + 1] = out[1];
     }
+    return 2;
 }

@@ -49,5 +49,10 @@ double ef_profile_mahal(const double *v, const double *mean, const double *icov,
  * the same order per window), a block of windows at a time: the search's hot loop. */
 void ef_profile_costs(const double *g, int n, int plen, double eps, const double *mean, const double *icov,
                       double *cost);
+/* ef_profile_costs with its vector width chosen (for the tests): 4 = the AVX2 path (x86-64 with
+ * AVX2 only; elsewhere the 2 path), 2 = the two-double path every build has. ef_profile_costs
+ * takes 4 where it can. Returns the width used. */
+int ef_profile_costs_width(int width, const double *g, int n, int plen, double eps, const double *mean,
+                           const double *icov, double *cost);
 
 #endif
