@@ -182,12 +182,12 @@ double ef_profile_mahal(const double *v, const double *mean, const double *icov,
     return s;
 }
 
-/* The windows are costed two at a time, one lane each (with GCC and Clang in a two-double vector,
- * SSE2's and NEON's register; elsewhere in plain arrays): the lanes are independent, so each is
- * still the scalar sequence of ef_profile_normalise and ef_profile_mahal, operation for
- * operation (+, -, *, / and the sign bit's clearing are the same IEEE operations in a vector
- * register, and ISO C mode contracts no a * b + c into an FMA), and a pair's whole computation
- * stays in registers. */
+/* The windows are costed two at a time, one lane each (with GCC and Clang in a two-double
+ * vector, SSE2's register on x86-64; other compilers call the scalar kernels): the lanes are
+ * independent, so each is still the scalar sequence of ef_profile_normalise and
+ * ef_profile_mahal, operation for operation (+, -, *, / and the sign bit's clearing are the
+ * same IEEE operations in a vector register, and ISO C mode contracts no a * b + c into an
+ * FMA), and a pair's whole computation stays in registers. */
 #if defined(__GNUC__)
 typedef double EfPair __attribute__((vector_size(2 * sizeof(double))));
 typedef long long EfPairBits __attribute__((vector_size(2 * sizeof(double))));
