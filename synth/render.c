@@ -195,6 +195,7 @@ struct EfSynthRenderer {
     int n_tris;
     int keep_mouth_interior; /* the neutral mouth is open: warp its own interior */
     int bx0, by0, bx1, by1;  /* pixel box around the ring: nothing outside it ever moves */
+    int grey_tol;            /* a grey photo in RGB: its largest chroma in the box; -1: colour */
     float *map_x, *map_y;    /* identity outside the box, kept between renders */
     /* the jaw's edge beyond the drawn outline (jaw_edge), per pixel of the ring's box: the
      * weight of the face's edge there (0: none), where it samples, and scratch */
@@ -256,6 +257,47 @@ static void opened_layout(const double *src, double *lay)
 
 static double mouth_width(const double *xy) { return hypot(xy[2 * 54] - xy[2 * 48], xy[2 * 54 + 1] - xy[2 * 48 + 1]); }
 
+/* A grey photo read as RGB (CK+'s frames, a black-and-white camera, a desaturated still): the
+ * largest chroma (max - min of a pixel's channels) in the box when no pixel there exceeds
+ * EF_GREY_MAX_CHROMA, else -1. The renderer draws colours of its own (the teeth's ivory, the
+ * mouth's red interior, a smile's flushed cheeks, a ball's white): on a grey face they show as
+ * yellow teeth and pink cheeks, so a grey neutral's renders are kept grey (keep_grey). */
+#define EF_GREY_MAX_CHROMA 3
+static int grey_tolerance(const EfImage *img, int bx0, int by0, int bx1, int by1)
+{
+    if (img->channels != 3) return -1;
+    const uint8_t *px = ef_image_u8(img);
+    int tol = 0;
+    for (int y = by0; y <= by1; y++)
+        for (int x = bx0; x <= bx1; x++) {
+            const uint8_t *p = px + ((size_t)y * img->width + x) * 3;
+            const int hi = p[0] > p[1] ? (p[0] > p[2] ? p[0] : p[2]) : (p[1] > p[2] ? p[1] : p[2]);
+            const int lo = p[0] < p[1] ? (p[0] < p[2] ? p[0] : p[2]) : (p[1] < p[2] ? p[1] : p[2]);
+            if (hi - lo > EF_GREY_MAX_CHROMA) return -1;
+            if (hi - lo > tol) tol = hi - lo;
+        }
+    return tol;
+}
+
+/* Every pixel of the box whose chroma exceeds the neutral's (+1 for the interpolation's
+ * rounding) becomes its luma: what the renderer painted in colour, seen by a grey camera. The
+ * warped pixels are convex mixes of the neutral's, whose chroma (a seminorm) is no larger, so
+ * they are left as they are: zero FAPs still give the neutral byte for byte. */
+static void keep_grey(const EfSynthRenderer *r, EfImage *out)
+{
+    uint8_t *px = ef_image_u8(out);
+    for (int y = r->by0; y <= r->by1; y++)
+        for (int x = r->bx0; x <= r->bx1; x++) {
+            uint8_t *p = px + ((size_t)y * out->width + x) * 3;
+            const int hi = p[0] > p[1] ? (p[0] > p[2] ? p[0] : p[2]) : (p[1] > p[2] ? p[1] : p[2]);
+            const int lo = p[0] < p[1] ? (p[0] < p[2] ? p[0] : p[2]) : (p[1] < p[2] ? p[1] : p[2]);
+            if (hi - lo <= r->grey_tol + 1) continue;
+            /* Rec. 601 weights in thousandths (an exact grey stays itself) */
+            const uint8_t l = (uint8_t)((299 * p[0] + 587 * p[1] + 114 * p[2] + 500) / 1000);
+            p[0] = p[1] = p[2] = l;
+        }
+}
+
 EfSynthRenderer *ef_synth_renderer_new(const EfImage *img, const EfShape *neutral)
 {
     if (!img || img->type != EF_PIX_U8 || (img->channels != 1 && img->channels != 3) || img->width < 2 ||
@@ -310,6 +352,7 @@ EfSynthRenderer *ef_synth_renderer_new(const EfImage *img, const EfShape *neutra
         r->bx0 = (int)fmax(0, floor(bx0)), r->by0 = (int)fmax(0, floor(by0));
         r->bx1 = (int)fmin(W, ceil(bx1)), r->by1 = (int)fmin(H, ceil(by1));
     }
+    r->grey_tol = grey_tolerance(img, r->bx0, r->by0, r->bx1, r->by1);
     {
         const size_t nb = (size_t)(r->bx1 - r->bx0 + 1) * (size_t)(r->by1 - r->by0 + 1);
         r->edge_w = ef_malloc_array(nb, sizeof(float)), r->edge_x = ef_malloc_array(nb, sizeof(float));
@@ -635,6 +678,7 @@ int ef_synth_renderer_shape(EfSynthRenderer *r, const EfShape *target, EfImage *
     jaw_edge_blend(r, tex, out);
     ef_rmesh_paint_eyes(r->src, r->dst, r->tris, r->n_tris, r->img, out);
     if (!r->keep_mouth_interior) st->mouth_pixels = ef_rmesh_paint_mouth(r->src, r->dst, r->img, out);
+    if (r->grey_tol >= 0) keep_grey(r, out);
     return 0;
 }
 

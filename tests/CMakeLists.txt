@@ -93,7 +93,7 @@ foreach(t test_synth test_synth_accumulate test_render test_render_cues test_ren
           test_render_eye_squint test_render_mouth_open test_render_disgust_folds test_render_mouth_bow test_segment
           test_segment_run test_synth_mlpg test_synth_warp test_synth_cli test_render_appearance test_render_export
           test_render_look test_render_eyes test_render_mouth test_render_mouth_band test_render_folds test_render_tears
-          test_render_squash)
+          test_render_squash test_render_grey)
   ef_test(${t} SOURCES ${t}.c LIBS ef_synth)
 endforeach()
 ef_test(test_render_eye_iris SOURCES test_render_eye_iris.c LIBS ef_synth TIMEOUT 900)
