@@ -4,7 +4,7 @@ ef_module(ef_base SOURCES error.c log.c alloc.c
   LIBS Threads::Threads)
 ef_module(ef_core
   SOURCES
-    fsutil.c textio.c shape.c linalg.c image.c pts.c
+    fsutil.c textio.c shape.c linalg.c image.c points.c pts.c
     obs.c fap.c trace.c corpus.c tem.c ck.c stats.c import.c import_stage.c fapobs.c
     datadir.c lock.c txn.c leftovers.c owned.c lmflags.c suggest.c
   LIBS ef_base PkgConfig::LAPACKE m)

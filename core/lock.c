@@ -82,14 +82,18 @@ static void write_holder(int fd)
 /* 1 if path (not followed) is still the file st describes, 0 if it was removed (ENOENT) or
  * replaced (another file there); -1 with EF_ERR_IO set if lstat fails otherwise (EACCES, EIO,
  * ENOTDIR, ELOOP, ENOMEM, ...): that says nothing about the file, and taking it for a removal
- * would retry up to LOCK_TRIES times and then report a lock file "that keeps being replaced". */
-static int still_at(const char *path, const struct stat *st)
+ * would retry up to LOCK_TRIES times and then report a lock file "that keeps being replaced".
+ * The message names what the lock is for (what, may be NULL) and, when busy, that another run
+ * holds it (the more useful fact for the user). */
+static int still_at(const char *path, const struct stat *st, const char *what, int busy)
 {
     struct stat now;
     if (lstat(path, &now) != 0) {
         const int err = errno;
         if (err == ENOENT) return 0;
-        ef_error_set(EF_ERR_IO, "%s: cannot check that the lock file is still in place: %s", path, strerror(err));
+        ef_error_set(EF_ERR_IO, "%s: cannot check that the lock file%s%s is still in place%s: %s", path,
+                     what ? " for " : "", what ? what : "", busy ? " (it is locked by another emofap run)" : "",
+                     strerror(err));
         return -1;
     }
     return now.st_dev == st->st_dev && now.st_ino == st->st_ino;
@@ -158,7 +162,7 @@ again:;
         }
     }
     int locked = flock(fd, LOCK_EX | LOCK_NB) == 0;
-    const int at = locked ? still_at(path, &st) : 1;
+    const int at = locked ? still_at(path, &st, what, 0) : 1;
     if (at <= 0) {
         /* at 0: its holder removed the file (ef_lock_release_remove) between our open and our
          * lock: that inode guards nothing now; lock the file at path (a new one) instead.
@@ -172,7 +176,7 @@ again:;
         int err = errno;
         pthread_mutex_unlock(&g_mu);
         close(fd);
-        const int busy_at = err == EWOULDBLOCK ? still_at(path, &st) : 1;
+        const int busy_at = err == EWOULDBLOCK ? still_at(path, &st, what, 1) : 1;
         if (busy_at < 0) return NULL;
         if (busy_at == 0) {
             /* a file no longer at the path, removed by its holder, which another run that opened it

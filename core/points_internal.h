@@ -1,5 +1,5 @@
 /* Internal to core/ (not a public header): the point rows that the text landmark formats share
- * (pts.c, tem.c). Not installed, not for other modules. */
+ * (pts.c, tem.c; the parser is points.c). Not installed, not for other modules. */
 #ifndef EF_CORE_POINTS_INTERNAL_H
 #define EF_CORE_POINTS_INTERNAL_H
 

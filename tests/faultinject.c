@@ -121,9 +121,16 @@ __attribute__((constructor)) static void fi_init(void)
     if ((e = getenv("EF_FI_PATH")) && *e) snprintf(g_pattern, sizeof g_pattern, "%s", e);
     if ((e = getenv("EF_FI_NTH"))) g_nth = strtol(e, NULL, 10);
     if ((e = getenv("EF_FI_STICKY"))) g_sticky = atoi(e) != 0;
-    if ((e = getenv("EF_FI_ERRNO")))
-        for (size_t k = 0; k < sizeof k_errnos / sizeof k_errnos[0]; k++)
-            if (strcmp(e, k_errnos[k].name) == 0) g_errno = k_errnos[k].value;
+    if ((e = getenv("EF_FI_ERRNO"))) {
+        /* an errno the shim does not know would stay EIO and let a test pass for the wrong reason */
+        size_t k = 0;
+        while (k < sizeof k_errnos / sizeof k_errnos[0] && strcmp(e, k_errnos[k].name) != 0) k++;
+        if (k == sizeof k_errnos / sizeof k_errnos[0]) {
+            fprintf(stderr, "faultinject: EF_FI_ERRNO=%s is not one the shim knows (add it to k_errnos)\n", e);
+            abort();
+        }
+        g_errno = k_errnos[k].value;
+    }
     if ((e = getenv("EF_FI_VERBOSE"))) g_verbose = atoi(e) != 0;
     if ((e = getenv("EF_FI_DELAY_US"))) g_delay_us = strtol(e, NULL, 10);
     if ((e = getenv("EF_FI_KILL"))) g_kill = atoi(e) != 0;

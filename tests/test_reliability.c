@@ -574,7 +574,8 @@ EF_TEST(test_lock_two_processes)
  * naming the lock file and the reason, at once, not retried as "removed" (session-15 cold review:
  * on main's lock.c a single failed lstat was retried and the lock taken, the error unseen, and a
  * lasting one gave up after 100 tries as "the lock file keeps being replaced"). Both re-checks:
- * the lock free (after our flock), and held by another process (after its EWOULDBLOCK).
+ * the lock free (after our flock), and held by another process (after its EWOULDBLOCK: the
+ * message then says so, the more useful fact for the user).
  * The failure is made by the shim (EF_FI_OPS=lstat): a real one between ef_lock_file's open and
  * its lstat (a folder of the path replaced by a file, ENOTDIR; an I/O error) needs another process
  * to win a race at that instant, and open already walked the same path, so no fixed path (too long,
@@ -591,10 +592,14 @@ EF_TEST(test_lock_recheck_error_reported)
     const char *names[] = {"EIO", "ENOTDIR"};
     const int codes[] = {EIO, ENOTDIR};
     for (int k = 0; k < 2; k++) {
-        char eno[32], want[900], err[4096];
+        char eno[32], want[900], want_busy[900], err[4096];
         snprintf(eno, sizeof eno, "EF_FI_ERRNO=%s", names[k]);
         snprintf(want, sizeof want, "reliability_tool: %s: cannot check that the lock file is still in place: %s\n", lockf,
                  strerror(codes[k]));
+        snprintf(want_busy, sizeof want_busy,
+                 "reliability_tool: %s: cannot check that the lock file is still in place (it is locked by another "
+                 "emofap run): %s\n",
+                 lockf, strerror(codes[k]));
         /* free: the first lstat fails (a later one would succeed: main's retry took the lock) */
         const char *env1[] = {"EF_FI_OPS=lstat", pat, "EF_FI_NTH=1", eno, NULL};
         assert_int_equal(ef_fi_run(argv, env1, err, sizeof err), 2);
@@ -607,7 +612,7 @@ EF_TEST(test_lock_recheck_error_reported)
         assert_non_null(l);
         const char *env2[] = {"EF_FI_OPS=lstat", pat, "EF_FI_NTH=1", "EF_FI_STICKY=1", eno, NULL};
         assert_int_equal(ef_fi_run(argv, env2, err, sizeof err), 2);
-        assert_non_null(strstr(err, want));
+        assert_non_null(strstr(err, want_busy));
         /* without the fault: "locked by another emofap run", naming this process */
         assert_int_equal(ef_fi_run(argv, NULL, err, sizeof err), 2);
         assert_non_null(strstr(err, "locked by another emofap run"));

@@ -1,4 +1,5 @@
-/* emofap annotator: rendering FAPs on a face off the GUI thread — the review mode's
+/* Internal to annotator/model/ (not a public header: the review model, review.h and
+ * review_internal.h, uses it; no mode does). Rendering FAPs on a face off the GUI thread — the review mode's
  * render-ahead of playback and the live face's double buffer.
  *
  * One worker thread with its own renderer (synth/render.h) of one neutral face:
