@@ -19,7 +19,9 @@
 # judge_emotions.sh's curve to each emotion's circumplex point (`emofap synth --method mlpg
 # --iters 0`), x1 and x2, one 13-frame file (zero, six x1, six x2; FAP=FILE: such a file instead;
 # FAP_LAYOUT=judge: FILE is judge_emotions.sh's / judge_quick.sh's BASE/SET/work/fap/all.fap,
-# neutral, six first frames, six apexes, which holds no x2 frames) rendered once per face and build (`emofap render`, default options; RENDER_OPTS adds some, e.g.
+# neutral, six first frames, six apexes, which holds no x2 frames; it must come from a run at
+# judge_emotions.sh's default `-s 1`: the file does not say its scale, a `-s 2` base would be
+# labelled 1) rendered once per face and build (`emofap render`, default options; RENDER_OPTS adds some, e.g.
 # "--appearance none"). NEUTRAL=1: each item's cells start with the neutral render (zero FAPs,
 # the same for every build: byte for byte). CELL_H (default 240; 0: as cropped): every crop resized
 # to this height (FILTER=point: pixel replication, to show pixels). LABELS="NAME..." (one word per
@@ -72,8 +74,8 @@ if [ -n "${FAP:-}" ]; then
   [ -f "$FAP" ] || { echo "figure.sh: no FAP file '$FAP'" >&2; exit 2; }
   # both layouts: 13 frames, the first all zero (the neutral)
   awk 'NR == 1 { n = $4 } NR == 3 { for (k = 2; k <= NF; k++) if ($k != 0) z = 1 }
-    END { exit !(n == 13 && NR >= 3 && !z) }' "$FAP" ||
-    { echo "figure.sh: $FAP: expected 13 frames (header field 4) with frame 1 all zero (layout $layout)" >&2; exit 2; }
+    END { exit !(n == 13 && NR >= 27 && !z) }' "$FAP" ||
+    { echo "figure.sh: $FAP: expected 13 frames (header field 4, and a mask line and a values line for each) with frame 1 all zero (layout $layout)" >&2; exit 2; }
   cp "$FAP" "$work/all13.fap"
 else
   for e in "${emotions[@]}"; do
