@@ -1,7 +1,7 @@
 /* bench_tracker: accuracy (NME) and speed of the ASM/BTSM tracker beside dlib, in one run.
  *
  *   bench_tracker [--model M] [--data DIR] [--fit-mode btsm|clamp] [--quick] [--no-dlib] [--no-refine]
- *                 [--no-polish] [--single-start] [--no-brow-pass] [--no-profile-step] [--no-manual-profiles] [--no-jaw-prior] [--robust|--no-robust]
+ *                 [--no-polish] [--single-start] [--no-brow-pass] [--no-profile-step] [--no-manual-profiles] [--no-jaw-prior] [--no-roll-starts] [--robust|--no-robust]
  *
  * 1. Held-out London faces (ids divisible by 5, manual .tem points converted to 68):
  *    NME (outer-eye-corner) of ef_tracker_detect (BENCH_BOX=1: one fit from the cascade's first
@@ -27,7 +27,7 @@ int main(int argc, char **argv)
 {
     const char *model = EF_SOURCE_DIR "/sample_data/models/tracker.efasm", *data = EF_SHARED_DATA, *mode = NULL;
     int quick = 0, no_dlib = 0, no_refine = 0, no_polish = 0, robust = -1, single_start = 0, no_brow_pass = 0, no_profile_step = 0,
-        no_manual = 0, no_jaw_prior = 0;
+        no_manual = 0, no_jaw_prior = 0, no_roll = 0;
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--model") && i + 1 < argc) model = argv[++i];
         else if (!strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
@@ -41,10 +41,11 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--no-profile-step")) no_profile_step = 1;
         else if (!strcmp(argv[i], "--no-manual-profiles")) no_manual = 1;
         else if (!strcmp(argv[i], "--no-jaw-prior")) no_jaw_prior = 1;
+        else if (!strcmp(argv[i], "--no-roll-starts")) no_roll = 1;
         else if (!strcmp(argv[i], "--robust")) robust = 1;
         else if (!strcmp(argv[i], "--no-robust")) robust = 0;
         else {
-            fprintf(stderr, "usage: bench_tracker [--model M] [--data DIR] [--fit-mode btsm|clamp] [--quick] [--no-dlib] [--no-refine] [--no-polish] [--single-start] [--no-brow-pass] [--no-profile-step] [--no-manual-profiles] [--no-jaw-prior] [--robust|--no-robust]\n");
+            fprintf(stderr, "usage: bench_tracker [--model M] [--data DIR] [--fit-mode btsm|clamp] [--quick] [--no-dlib] [--no-refine] [--no-polish] [--single-start] [--no-brow-pass] [--no-profile-step] [--no-manual-profiles] [--no-jaw-prior] [--no-roll-starts] [--robust|--no-robust]\n");
             return 2;
         }
     }
@@ -60,6 +61,8 @@ int main(int argc, char **argv)
     if (no_profile_step) ef_tracker_set_profile_step(t, 0);
     if (no_manual) ef_tracker_set_manual_profiles(t, 0);
     if (no_jaw_prior) ef_tracker_set_jaw_prior(t, 0);
+    if (no_roll) ef_tracker_set_roll_starts(t, 0);
+    printf("rolled starts for a doubtful box fit: %s\n", no_roll ? "off" : "on");
     printf("detection: %s%s\n", single_start ? "one start per box" : "several starts (both detectors, re-seeded)",
            single_start ? "" : no_brow_pass ? ", no brow pass" : ", brow pass");
     if (!single_start)

@@ -605,5 +605,97 @@ static void test_cli_detect(void **state)
     ef_remove_tree(d);
 }
 
+/* gray rotated by deg (clockwise on screen) about (cx, cy), bilinear, the border replicated; the
+ * same rotation of ref into *rot */
+static EfImage *rotate_gray(const EfImage *g, double deg, double cx, double cy, const EfShape *ref, EfShape *rot)
+{
+    const int w = g->width, h = g->height;
+    EfImage *o = ef_image_new(w, h, 1, EF_PIX_U8);
+    assert_non_null(o);
+    const double a = deg * 3.14159265358979323846 / 180, c = cos(a), s = sin(a);
+    const uint8_t *src = ef_image_u8(g);
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) { /* the source of (x, y): the inverse rotation */
+            const double sx = fmin(w - 1, fmax(0, cx + c * (x - cx) + s * (y - cy)));
+            const double sy = fmin(h - 1, fmax(0, cy - s * (x - cx) + c * (y - cy)));
+            const int x0 = (int)fmin(w - 2, floor(sx)), y0 = (int)fmin(h - 2, floor(sy));
+            const double fx = sx - x0, fy = sy - y0;
+            const uint8_t *p = src + (size_t)y0 * w + x0;
+            ef_image_u8(o)[(size_t)y * w + x] =
+                (uint8_t)lround((1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[w] + fx * p[w + 1]));
+        }
+    for (int i = 0; i < EF_SHAPE_N; i++) {
+        rot->x[i] = cx + c * (ref->x[i] - cx) - s * (ref->y[i] - cy);
+        rot->y[i] = cy + s * (ref->x[i] - cx) + c * (ref->y[i] - cy);
+    }
+    return o;
+}
+
+/* Rolled starts (ef_tracker_set_roll_starts, session 17): single_face's frames rotated by 30 and
+ * -35 degrees (a tilted head) are found and tracked within 0.05 of dlib's points rotated alike,
+ * where a track from the upright start alone loses its first frame or fits it upright and wrong
+ * (> 0.1); an upright frame never triggers them (the same fit with and without). */
+static void test_roll_starts(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfTracker *t = load_model();
+    char p[1024];
+    snprintf(p, sizeof p, "%s/video/single_face.mp4", data);
+    EfCvVideo *v = ef_cv_video_open(p);
+    assert_non_null(v);
+    const int w = ef_cv_video_width(v), h = ef_cv_video_height(v), nf = 8;
+    EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8), *g[8];
+    EfShape ref[8];
+    for (int f = 0; f < nf; f++) {
+        assert_int_equal(ef_cv_video_read_rgb(v, ef_image_u8(rgb)), 1);
+        g[f] = ef_image_to_gray(rgb);
+        snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f + 1);
+        assert_int_equal(ef_pts_read(p, &ref[f]), 0);
+    }
+    ef_image_free(rgb);
+    ef_cv_video_close(v);
+    EfShape a, b;
+    EfFitInfo fa, fb;
+    assert_int_equal(ef_tracker_detect(t, g[0], &a, NULL, &fa), 0);
+    ef_tracker_set_roll_starts(t, 0);
+    assert_int_equal(ef_tracker_detect(t, g[0], &b, NULL, &fb), 0);
+    ef_tracker_set_roll_starts(t, 1);
+    assert_memory_equal(&a, &b, sizeof a);
+    static const double k_deg[2] = {30, -35};
+    for (int k = 0; k < 2; k++) {
+        EfImage *r[8];
+        EfShape rref[8], s;
+        EfFitInfo fi;
+        for (int f = 0; f < nf; f++) r[f] = rotate_gray(g[f], k_deg[k], 0.5 * w, 0.5 * h, &ref[f], &rref[f]);
+        /* a track's first frame from the upright start alone (one start per box): lost, or
+         * upright and wrong (ef_tracker_detect's several starts happen to find this one) */
+        EfTrackState st;
+        ef_tracker_state_reset(&st);
+        ef_tracker_set_roll_starts(t, 0);
+        assert_int_equal(ef_tracker_track(t, r[0], &st, &s, &fi), 0);
+        const int lost = fi.status == EF_TRACK_LOST;
+        const double off = lost ? HUGE_VAL : ef_shape_nme(&s, &rref[0]);
+        ef_tracker_set_roll_starts(t, 1);
+        assert_int_equal(ef_tracker_detect(t, r[0], &s, NULL, &fi), 0);
+        const double on = ef_shape_nme(&s, &rref[0]);
+        ef_tracker_state_reset(&st);
+        double worst = 0;
+        for (int f = 0; f < nf; f++) {
+            assert_int_equal(ef_tracker_track(t, r[f], &st, &s, &fi), 0);
+            assert_int_not_equal(fi.status, EF_TRACK_LOST);
+            worst = fmax(worst, ef_shape_nme(&s, &rref[f]));
+        }
+        fprintf(stderr, "rolled %+.0f deg: detect NME %.4f; tracked frames 1-%d worst %.4f (the upright start alone: first frame %s %.4f)\n",
+                k_deg[k], on, nf, worst, lost ? "lost" : "NME", lost ? 0.0 : off);
+        assert_true(off > 0.1);
+        assert_true(on < 0.05);
+        assert_true(worst < 0.05);
+        for (int f = 0; f < nf; f++) ef_image_free(r[f]);
+    }
+    for (int f = 0; f < nf; f++) ef_image_free(g[f]);
+    ef_tracker_free(t);
+}
+
 EF_TEST_MAIN(test_no_face_for_garbage_tiny_and_faceless_images, test_detector_gating_border_and_calibration,
-             test_quality_jaw_edge_term, test_point_conf_pooled, test_point_conf_nan_and_floor, test_calibrate_weighted, test_dlib_fit, test_cli_detect)
+             test_quality_jaw_edge_term, test_point_conf_pooled, test_point_conf_nan_and_floor, test_calibrate_weighted, test_dlib_fit, test_cli_detect,
+             test_roll_starts)

@@ -103,6 +103,7 @@ struct EfTracker {
     int no_brow_pass;      /* ef_tracker_set_brow_pass(t, 0): the picked fit's brows (detect.c) */
     int no_profile_step;   /* ef_tracker_set_profile_step(t, 0): the picked fit's refined points (detect.c) */
     int no_jaw_prior;      /* ef_tracker_set_jaw_prior(t, 0): the profile step without the jaw prior (detect.c) */
+    int no_roll_starts;    /* ef_tracker_set_roll_starts(t, 0): no rolled starts for a doubtful box fit (detect.c) */
     /* the manual profiles (have_manual; detect.c: the brow pass's brows, fit.c with
      * EF_ASM_BROW_PROFILES, and the profile step's jaw): the statistics of points 0-26 (jaw,
      * brows) over the hand-annotated training images only (EF_TRAIN_MANUAL), level l, point i at

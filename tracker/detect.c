@@ -147,6 +147,45 @@ int ef_asm_consistent(const EfShape *s, const EfShape *last)
     return hypot(ax - bx, ay - by) < 0.5 * bs && r < 1.4 && r > 1 / 1.4;
 }
 
+/* Rolled starts (ef_tracker_set_roll_starts): a box fit that is implausible, or whose predicted
+ * error is over ROLL_GATE x the validator's detection threshold, is tried again from the box's
+ * start rolled by -ROLL_START_DEG and +ROLL_START_DEG about its centre; the lowest profile cost of
+ * the three is kept (xy, fi). The gate keeps them to doubtful fits: on the 32 box fits of the
+ * London fold-0 stills the predicted error is at most 0.063 and on the upright clips' first frames
+ * about 0.09, against a gate of 0.127 (0.5 x 0.255); on single_face rotated by 25 / 30 degrees it
+ * is 0.19-0.23 / 0.23-0.25 (implausible at 30). +-30 found the rotated clip at 25, 30 and 40
+ * degrees (+-25 too); docs/tracker.md, "Rolled starts". Returns 0 or a fit error. */
+#define ROLL_START_DEG 30.0
+#define ROLL_GATE 0.5
+static int rolled_starts(const EfTracker *t, EfPyr *pyr, const double ratios[3], const double box[4], double *xy,
+                         EfFitInfo *fi)
+{
+    if (t->no_roll_starts || (plausible(t, fi) && !(t->have_val && fi->val_score > ROLL_GATE * t->val_det))) return 0;
+    EfShape s0;
+    double c0[EF_ASM_D];
+    shape_from_box_k(t, ratios, box, &s0);
+    ef_asm_shape_to_xy(&s0, c0);
+    double cx = 0, cy = 0;
+    for (int i = 0; i < EF_SHAPE_N; i++) cx += c0[2 * i] / EF_SHAPE_N, cy += c0[2 * i + 1] / EF_SHAPE_N;
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+        const double a = sgn * ROLL_START_DEG * (3.14159265358979323846 / 180), c = cos(a), sn = sin(a);
+        double xr[EF_ASM_D];
+        for (int i = 0; i < EF_SHAPE_N; i++) {
+            const double dx = c0[2 * i] - cx, dy = c0[2 * i + 1] - cy;
+            xr[2 * i] = cx + c * dx - sn * dy;
+            xr[2 * i + 1] = cy + sn * dx + c * dy;
+        }
+        EfFitInfo fr;
+        int rc = ef_asm_fit_xy(t, pyr, xr, -1, NULL, &fr, t->robust);
+        if (rc < 0) return rc;
+        if (fr.cost < fi->cost) {
+            memcpy(xy, xr, sizeof xr);
+            *fi = fr;
+        }
+    }
+    return 0;
+}
+
 /* The fit from one detector box (from the coarsest level). With multistart, the mean shape is
  * then placed at that fit's pose (least-squares similarity) and fitted again: the box regression
  * is a median over the training faces, and a box that sits a little high or wide on this face
@@ -170,6 +209,7 @@ static int fit_box(const EfTracker *t, EfPyr *pyr, const double ratios[3], const
             *fi = fi2;
         }
     }
+    if ((rc = rolled_starts(t, pyr, ratios, box, xy, fi)) < 0) return rc;
     ef_asm_xy_to_shape(xy, s);
     return 0;
 }
@@ -366,6 +406,7 @@ void ef_tracker_set_manual_profiles(EfTracker *t, int on) { t->no_manual = !on; 
 int ef_tracker_has_manual_profiles(const EfTracker *t) { return t->have_manual; }
 void ef_tracker_set_profile_step(EfTracker *t, int on) { t->no_profile_step = !on; }
 void ef_tracker_set_jaw_prior(EfTracker *t, int on) { t->no_jaw_prior = !on; }
+void ef_tracker_set_roll_starts(EfTracker *t, int on) { t->no_roll_starts = !on; }
 
 int ef_tracker_detect(EfTracker *t, const EfImage *gray, EfShape *shape, double box[4], EfFitInfo *info)
 {

@@ -216,6 +216,14 @@ void ef_tracker_set_profile_step(EfTracker *t, int on);
  * farther than 3 standard deviations from where the frontal shape model puts it given the inner face
  * is brought back inside and matched there (docs/tracker.md, "Jaw prior"). Off: session 14's step. */
 void ef_tracker_set_jaw_prior(EfTracker *t, int on);
+/* Rolled starts (on by default; session 17): a detector box is upright, and from it a head tilted
+ * by 25 degrees or more is fitted upright and wrong (single_face rotated by 30: every frame lost
+ * or at NME 0.20). When a box's fit is implausible or the validator doubts it (predicted error
+ * over half its detection threshold: never on the London stills or the upright clips' detections),
+ * the box's start is also tried rolled by -30 and +30 degrees and the lowest profile cost kept, in
+ * ef_tracker_detect and in ef_tracker_track's detections alike (docs/tracker.md, "Rolled
+ * starts"). Off: the upright start alone, as in session 16. */
+void ef_tracker_set_roll_starts(EfTracker *t, int on);
 /* The manual profiles in ef_tracker_detect (on by default; session 14; models trained with
  * EF_TRAIN_MANUAL images): the brow pass searches the brows, the profile step the jaw, with the
  * profiles of the hand-annotated training images only (docs/tracker.md, "Manual profiles"). Off,
