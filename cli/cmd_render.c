@@ -29,6 +29,9 @@ static const char k_about[] =
     "piecewise-affine warp of the face (the 68 points, skin points that move with them, a ring of\n"
     "fixed anchors around the face: nothing outside it moves), with the skin changes of the\n"
     "expression drawn on it (--appearance).\n"
+    "The neutral face should look ahead with its lips closed: a photo whose lips are apart (a\n"
+    "smile showing teeth) gets a warning, since its own mouth is then warped and expressions that\n"
+    "open or close the mouth look wrong on it. A grey photo renders grey.\n"
     "A video is written to a temporary beside OUT and renamed over it when complete and verified\n"
     "(read back: every frame, the size).\n"
     "A folder of PNG frames is committed all-or-nothing (core/txn.h): the frames are staged in a\n"
@@ -135,6 +138,12 @@ static int render(const RenderArgs *a)
         ef_error_prefix("%s with %s", a->face, a->pts);
         goto done;
     }
+    double open_ratio;
+    if (ef_synth_renderer_neutral_mouth_open(x.renderer, &open_ratio))
+        ef_log_warn("%s: the neutral face's lips are apart (its mouth opening is %.0f %% of the mouth's width squared): "
+                    "its own mouth is warped, and expressions that open or close the mouth will look wrong; a neutral "
+                    "face with closed lips renders them properly",
+                    a->face, 100 * open_ratio);
     if (a->appearance && ef_synth_renderer_set_appearance(x.renderer, EF_SYNTH_APPEARANCE_NONE) != 0) goto done;
     x.neutral = img, x.map = map, x.fap = f12, x.n = fs->n_frames;
     if (a->sbs) {

@@ -410,6 +410,13 @@ EfSynthAppearance ef_synth_renderer_appearance(const EfSynthRenderer *r) { retur
 
 const EfShape *ef_synth_renderer_neutral(const EfSynthRenderer *r) { return &r->neutral; }
 
+int ef_synth_renderer_neutral_mouth_open(const EfSynthRenderer *r, double *ratio)
+{
+    const double w = mouth_width(r->src);
+    if (ratio) *ratio = w > 0 && !ef_rmesh_lips_cross(r->src) ? ef_rmesh_mouth_area(r->src) / (w * w) : 0.0;
+    return r->keep_mouth_interior;
+}
+
 const int *ef_synth_renderer_triangles(const EfSynthRenderer *r, int *n_tris)
 {
     *n_tris = r->n_tris;

@@ -106,6 +106,12 @@ void ef_synth_renderer_free(EfSynthRenderer *r);
 /* The neutral shape and the triangulation (n_tris x 3 indices into the EF_SYNTH_MESH_PTS mesh
  * points; pointers valid while r lives). */
 const EfShape *ef_synth_renderer_neutral(const EfSynthRenderer *r);
+/* 1 if the neutral's lips are apart (the inner lips enclose more than 3 % of the mouth's width
+ * squared): the renders then warp the neutral's own mouth interior instead of drawing one, and
+ * an expression that opens or closes the mouth looks wrong on it (a smiling photo's teeth
+ * stretched into a wall, pressed lips over a smear of teeth). *ratio (may be NULL) gets that
+ * area over the width squared. A neutral should have closed lips; front ends warn. */
+int ef_synth_renderer_neutral_mouth_open(const EfSynthRenderer *r, double *ratio);
 const int *ef_synth_renderer_triangles(const EfSynthRenderer *r, int *n_tris);
 /* The mesh points (EF_SYNTH_MESH_PTS, xy interleaved): on the neutral, and as the last render
  * drew them (the neutral before any render). Either pointer may be NULL; valid while r lives. */

@@ -639,7 +639,51 @@ static void test_subpixel_chin_keeps_its_edge(void **state)
     ef_fapmap_free(map);
 }
 
+/* A neutral with its lips apart is reported (ef_synth_renderer_neutral_mouth_open; `render`
+ * warns): none of the 102 London neutrals nor single_face's first frame, a London smiling photo
+ * whose teeth show (097, dlib's points) and London 001 with its lower inner lip dropped by a
+ * fifth of the mouth's width. */
+static void test_open_neutral_reported(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    int open = 0, n = 0;
+    double worst = 0, ratio;
+    LondonFace lf = {.data = data, .last = 200, .single_face = 1};
+    while (london_next(&lf)) {
+        open += ef_synth_renderer_neutral_mouth_open(lf.r, &ratio);
+        worst = fmax(worst, ratio);
+        n++;
+    }
+    fprintf(stderr, "neutrals: %d of %d reported open (largest opening %.4f of the width squared)\n", open, n, worst);
+    assert_true(n >= 103);
+    assert_int_equal(open, 0);
+    char p[1024];
+    EfShape pts;
+    snprintf(p, sizeof p, "%s/faces/frl-london/smiling-dlib68/097_08.pts", data);
+    assert_int_equal(ef_pts_read(p, &pts), 0);
+    snprintf(p, sizeof p, "%s/faces/frl-london/smiling/097_08.jpg", data);
+    EfImage *img = ef_image_read(p, 3);
+    assert_non_null(img);
+    EfSynthRenderer *r = ef_synth_renderer_new(img, &pts);
+    assert_non_null(r);
+    assert_int_equal(ef_synth_renderer_neutral_mouth_open(r, &ratio), 1);
+    fprintf(stderr, "London 097 smiling: opening %.4f\n", ratio);
+    assert_true(ratio > 0.03);
+    ef_synth_renderer_free(r);
+    ef_image_free(img);
+    img = load_neutral(data, 1, &pts);
+    assert_non_null(img);
+    const double w = hypot(pts.x[54] - pts.x[48], pts.y[54] - pts.y[48]);
+    for (int i = 65; i <= 67; i++) pts.y[i] += 0.2 * w;
+    r = ef_synth_renderer_new(img, &pts);
+    assert_non_null(r);
+    assert_int_equal(ef_synth_renderer_neutral_mouth_open(r, &ratio), 1);
+    assert_true(ratio > 0.03);
+    ef_synth_renderer_free(r);
+    ef_image_free(img);
+}
+
 EF_TEST_MAIN(test_mouth_interior_when_lips_part, test_no_fold_at_extremes_and_round_trip,
              test_resize_fit_keeps_aspect, test_no_fold_at_real_extremes, test_smile_corners_move,
              test_background_stays_still, test_jaw_drops_on_its_hinge, test_chin_edge_is_no_seam,
-             test_subpixel_chin_keeps_its_edge)
+             test_subpixel_chin_keeps_its_edge, test_open_neutral_reported)
