@@ -2,19 +2,7 @@
  * the renderer paints (the teeth's ivory, the mouth's interior, a smile's flushed cheeks) come
  * out as their luma, what the same expression drawn on the colour photo shows to a grey camera;
  * colour photos keep their colours; zero FAPs give the grey neutral byte for byte. */
-#include "tests/render_util.h"
-
-/* The demo models' synthesized apexes (`scripts/figure.sh`'s FAP file, FAPs 3 19 21 31 33 35
- * 37 51 52 53 59 61): happy, sad, fear, anger, disgust, surprise. */
-static const double k_apex[6][12] = {
-    {227, 343, -205, -29, -64, -42, -30, -230, -357, 250, 330, 61},
-    {3, 190, 2, 225, -80, -89, 36, -4, 577, 2, -255, -4},
-    {508, -393, 62, 104, 17, 66, 65, -89, -738, 222, -304, 0},
-    {-3, -365, 253, -214, -194, -126, 79, -79, 536, -103, 4, 3},
-    {-3, -1, 275, -58, -71, 2, 1, -433, -187, -7, -186, 157},
-    {844, -424, -147, 81, 176, 163, -30, -90, -1281, 24, -508, -16},
-};
-static const char *const k_names[6] = {"happy", "sad", "fear", "anger", "disgust", "surprise"};
+#include "tests/fold_util.h" /* k_apex, k_emotion: the judge recipe's six synthesized apexes */
 
 static int chroma(const uint8_t *p) { return (int)fmax(p[0], fmax(p[1], p[2])) - (int)fmin(p[0], fmin(p[1], p[2])); }
 static double luma3(const uint8_t *p) { return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]; }
@@ -77,7 +65,7 @@ static void test_grey_photo_renders_grey(void **state)
                     "face %3d %-8s: grey render chroma <= %d; |luma(colour render) - grey render| %.2f over the %zu "
                     "pixels the expression changed; 1-channel render: max %d, mean %.3f; colour render's mean chroma "
                     "there %.1f\n",
-                    lf.id, k_names[e], max_chroma, dl / changed, changed, max_1ch, d1 / np, col / changed);
+                    lf.id, k_emotion[e], max_chroma, dl / changed, changed, max_1ch, d1 / np, col / changed);
             assert_true(max_chroma <= 1);
             assert_true(dl / changed < 2.0);
             assert_true(max_1ch <= 3 && d1 / np < 0.05);

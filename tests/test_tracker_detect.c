@@ -96,22 +96,10 @@ static void test_detector_gating_border_and_calibration(void **state)
 #ifdef EF_HAVE_DLIB
     assert_string_equal(ef_tracker_detector_name(t), "dlib-hog");
 #endif
-    char p[1024];
-    snprintf(p, sizeof p, "%s/video/single_face.mp4", data);
-    EfCvVideo *v = ef_cv_video_open(p);
-    assert_non_null(v);
-    int w = ef_cv_video_width(v), h = ef_cv_video_height(v);
-    EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8);
     EfImage *g[3];
     EfShape ref[3];
-    for (int f = 0; f < 3; f++) {
-        assert_int_equal(ef_cv_video_read_rgb(v, ef_image_u8(rgb)), 1);
-        g[f] = ef_image_to_gray(rgb);
-        snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f + 1);
-        assert_int_equal(ef_pts_read(p, &ref[f]), 0);
-    }
-    ef_image_free(rgb);
-    ef_cv_video_close(v);
+    int h;
+    const int w = single_face_gray(data, 3, g, ref, &h);
     /* the face of frame 2 painted out (box of dlib's points grown by 40%): no face there */
     EfImage *blank = ef_image_new(w, h, 1, EF_PIX_U8);
     memcpy(blank->data, g[1]->data, (size_t)w * h);
@@ -639,21 +627,11 @@ static void test_roll_starts(void **state)
 {
     EF_TEST_REQUIRE_DATA(data);
     EfTracker *t = load_model();
-    char p[1024];
-    snprintf(p, sizeof p, "%s/video/single_face.mp4", data);
-    EfCvVideo *v = ef_cv_video_open(p);
-    assert_non_null(v);
-    const int w = ef_cv_video_width(v), h = ef_cv_video_height(v), nf = 8;
-    EfImage *rgb = ef_image_new(w, h, 3, EF_PIX_U8), *g[8];
-    EfShape ref[8];
-    for (int f = 0; f < nf; f++) {
-        assert_int_equal(ef_cv_video_read_rgb(v, ef_image_u8(rgb)), 1);
-        g[f] = ef_image_to_gray(rgb);
-        snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f + 1);
-        assert_int_equal(ef_pts_read(p, &ref[f]), 0);
-    }
-    ef_image_free(rgb);
-    ef_cv_video_close(v);
+    enum { nf = 8 };
+    EfImage *g[nf];
+    EfShape ref[nf];
+    int h;
+    const int w = single_face_gray(data, nf, g, ref, &h);
     EfShape a, b;
     EfFitInfo fa, fb;
     assert_int_equal(ef_tracker_detect(t, g[0], &a, NULL, &fa), 0);

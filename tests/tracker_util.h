@@ -41,6 +41,29 @@ static inline EfTracker *load_model(void)
     return t;
 }
 
+/* single_face.mp4's first n frames as grey images g[0..n-1] (caller frees each) and dlib's points
+ * of them (ref[0..n-1]); returns the frame width, *h the height. */
+static inline int single_face_gray(const char *data, int n, EfImage **g, EfShape *ref, int *h)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/video/single_face.mp4", data);
+    EfCvVideo *v = ef_cv_video_open(p);
+    assert_non_null(v);
+    const int w = ef_cv_video_width(v);
+    *h = ef_cv_video_height(v);
+    EfImage *rgb = ef_image_new(w, *h, 3, EF_PIX_U8);
+    assert_non_null(rgb);
+    for (int f = 0; f < n; f++) {
+        assert_int_equal(ef_cv_video_read_rgb(v, ef_image_u8(rgb)), 1);
+        g[f] = ef_image_to_gray(rgb);
+        snprintf(p, sizeof p, "%s/video/single_face.dlib68/%06d.pts", data, f + 1);
+        assert_int_equal(ef_pts_read(p, &ref[f]), 0);
+    }
+    ef_image_free(rgb);
+    ef_cv_video_close(v);
+    return w;
+}
+
 /* The held-out London neutral faces (ids divisible by 5) as names without ".jpg" (NNN_03), in
  * *ids (free with ef_free_names(*ids, n)); returns n. */
 static inline int london_heldout(const char *data, char ***ids)
