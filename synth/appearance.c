@@ -48,13 +48,15 @@ static const int k_unit_of[N_FIELDS] = {0, 0, 1, 2, 3, 3, 4, 5, 5, 6, 6, 7, 7, 0
  *   - the furrow's shadow at its line, falling off over 0.6 sn on its crisp side (the +
  *     normal if bulge is +1, the - normal if -1) and over 1.8 sn on the bulge's side (the
  *     bunched skin rolling down into it), sn = sg (0.7 + 0.5 w): the deeper, the wider;
- *   - a quarter of it, where the fold is deep, the crease itself, 0.5 sn wide;
- *   - the bulge's lit top, + hi of the shadow's depth, 3.2 sn out on its side, 1.3 sn wide;
+ *   - a fraction core of it, where the fold is deep, the crease itself, 0.5 sn wide (0.25: the
+ *     nasolabial's; 0: a fold with no dark line at its bottom, the nose's since session 17);
+ *   - the bulge's lit top, + hi of the shadow's depth, (1.9 + lw) sn out on its side, lw sn wide
+ *     (1.3: the nasolabial's, a band parallel to the fold; wider is a rounded ridge);
  *   - the depth wavers along the fold by +-12 % (value noise over 0.08 eye distances, seeded:
  *     the same face always folds the same way), and tapers beyond the ends over 2 sn.
  * Log gain -amp w at the furrow; drawn into channel 0 (luma_to_skin colours it). */
 static void add_fold(Field *fd, const EfRFrame *f, const double *st, const double *w, int n, double sg, double amp, double hi,
-                     int bulge, int seed)
+                     double core, double lw, int bulge, int seed)
 {
     if (!fd->g) return;
     sg = fmax(sg, 0.6 / f->iod);
@@ -83,10 +85,10 @@ static void add_fold(Field *fd, const EfRFrame *f, const double *st, const doubl
             }
             if (!(bw > 0)) continue;
             const double sn = sg * (0.7 + 0.5 * bw), d = bulge * bd; /* d > 0 toward the crisp side */
-            if (best > 8 * sn) continue;
-            const double sd = d >= 0 ? 0.6 * sn : 1.8 * sn, sc = 0.5 * sn, cw = 0.25 * bw;
+            if (best > (lw > 1.3 ? 1.9 + 5 * lw : 8.0) * sn) continue; /* past the lit top's 3 widths: nothing is cut */
+            const double sd = d >= 0 ? 0.6 * sn : 1.8 * sn, sc = 0.5 * sn, cw = core * bw, lo = (1.9 + lw) * sn;
             const double shadow = (1 - cw) * exp(-d * d / (2 * sd * sd)) + cw * exp(-d * d / (2 * sc * sc));
-            const double lit = hi * exp(-(d + 3.2 * sn) * (d + 3.2 * sn) / (2 * 1.69 * sn * sn));
+            const double lit = hi * exp(-(d + lo) * (d + lo) / (2 * lw * lw * sn * sn));
             const double taper = exp(-bover * bover / (8 * sn * sn)), waver = 1 + 0.12 * vnoise(arc / 0.08, seed);
             fd->g[(size_t)yy * fd->w * fd->ch + xx * fd->ch] += (float)(amp * bw * waver * taper * (lit - shadow));
         }
@@ -258,8 +260,10 @@ static int build_glabella(EfRAppearance *a, Field *fd)
  * a shadow rolling off the bunched skin above each, its lit top, the face's own skin colour k):
  * per side three, each curved over the nose's side and rising inward, their heights, lengths and
  * depths uneven (seeded per wrinkle, the same on every render of a face), deeper and wider than
- * the forehead's fine lines (0.014 eye distances, log gain -0.32 at activation 1), as the FACS
- * manual's strong AU 9 bunches the skin there */
+ * the forehead's fine lines, as the FACS manual's strong AU 9 bunches the skin there. Session 17:
+ * 0.024 eye distances (was 0.014), log gain -0.26 (was -0.40) with no crease core and the
+ * bunched skin above each lit at 0.4 of its depth over a 1.6 sn roll (was 0.2 over 1.3): at 0.014
+ * with a core they read as dark dashes (docs/rendering.md "Disgust's nose wrinkles as soft folds") */
 static int build_nose(EfRAppearance *a, Field *fd, const double k[3])
 {
     double s27, t27, s30, t30, s39, t39, s42, t42;
@@ -282,11 +286,11 @@ static int build_nose(EfRAppearance *a, Field *fd, const double k[3])
             }
             const double d = (0.8 - 0.15 * j) * (0.85 + 0.15 * hash1(id, 59));
             const double w[3] = {side > 0 ? 0.5 : 0.5 * d, d, side > 0 ? 0.5 * d : 0.5};
-            add_fold(&luma, &a->f, st, w, 3, 0.014, 0.40, 0.2, 1, 61 + id);
+            add_fold(&luma, &a->f, st, w, 3, 0.024, 0.26, 0.40, 0.0, 1.6, 1, 61 + id);
         }
     const double st[6] = {s27 - 0.14, t27 + 0.025, s27, t27, s27 + 0.14, t27 + 0.025};
     const double w[3] = {0.45, 1.0, 0.45};
-    add_fold(&luma, &a->f, st, w, 3, 0.014, 0.26, 0.2, 1, 67);
+    add_fold(&luma, &a->f, st, w, 3, 0.020, 0.20, 0.3, 0.0, 1.6, 1, 67);
     field_pair_finish(fd, &luma, k);
     return 0;
 }
@@ -452,7 +456,7 @@ static int build_nasolabial(EfRAppearance *a, Field *fd, int side, const double 
             const double v = cw[i];
             cw[i] = cw[NS - 1 - i], cw[NS - 1 - i] = v;
         }
-    add_fold(&luma, &a->f, cs, cw, NS, 0.028, 0.30, 0.35, 1, 73 + side);
+    add_fold(&luma, &a->f, cs, cw, NS, 0.028, 0.30, 0.35, 0.25, 1.3, 1, 73 + side);
     /* the cheek bunched above the fold, outside it */
     add_blob(&luma, &a->f, sw + side * 0.30, tw + 0.02, 0.12, 0.08, 0.05);
     field_pair_finish(fd, &luma, k);

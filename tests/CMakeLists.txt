@@ -90,7 +90,7 @@ ef_test(test_estep_blocked SOURCES test_estep_blocked.c LIBS ef_trainer)
 # synth (estimation and rendering): one file each on ef_synth, in 300 s (ef_test's default); the
 # parts of test_synth.c and test_render.c share tests/synth_util.h and tests/render_util.h
 foreach(t test_synth test_synth_accumulate test_render test_render_cues test_render_squint test_render_widen
-          test_render_eye_squint test_render_mouth_open test_render_disgust_folds test_render_mouth_bow test_segment
+          test_render_eye_squint test_render_mouth_open test_render_disgust_folds test_render_mouth_bow test_segment test_render_skin_shape
           test_segment_run test_synth_mlpg test_synth_warp test_synth_cli test_render_appearance test_render_export
           test_render_look test_render_eyes test_render_mouth test_render_mouth_band test_render_folds test_render_tears
           test_render_squash test_render_grey)
