@@ -641,7 +641,7 @@ static void test_roll_starts(void **state)
     assert_memory_equal(&a, &b, sizeof a);
     static const double k_deg[2] = {30, -35};
     for (int k = 0; k < 2; k++) {
-        EfImage *r[8];
+        EfImage *r[nf];
         EfShape rref[8], s;
         EfFitInfo fi;
         for (int f = 0; f < nf; f++) r[f] = rotate_gray(g[f], k_deg[k], 0.5 * w, 0.5 * h, &ref[f], &rref[f]);

@@ -154,7 +154,8 @@ int ef_asm_consistent(const EfShape *s, const EfShape *last)
  * London fold-0 stills the predicted error is at most 0.063 and on the upright clips' first frames
  * about 0.09, against a gate of 0.127 (0.5 x 0.255); on single_face rotated by 25 / 30 degrees it
  * is 0.19-0.23 / 0.23-0.25 (implausible at 30). +-30 found the rotated clip at 25, 30 and 40
- * degrees (+-25 too); docs/tracker.md, "Rolled starts". Returns 0 or a fit error. */
+ * degrees (+-25 too); docs/tracker.md, "Rolled starts". A rolled fit replaces the upright one
+ * only when it is plausible and costs less; a rolled fit that fails is skipped. Returns 0. */
 #define ROLL_START_DEG 30.0
 #define ROLL_GATE 0.5
 static int rolled_starts(const EfTracker *t, EfPyr *pyr, const double ratios[3], const double box[4], double *xy,
@@ -176,9 +177,13 @@ static int rolled_starts(const EfTracker *t, EfPyr *pyr, const double ratios[3],
             xr[2 * i + 1] = cy + sn * dx + c * dy;
         }
         EfFitInfo fr;
-        int rc = ef_asm_fit_xy(t, pyr, xr, -1, NULL, &fr, t->robust);
-        if (rc < 0) return rc;
-        if (fr.cost < fi->cost) {
+        if (ef_asm_fit_xy(t, pyr, xr, -1, NULL, &fr, t->robust) < 0) {
+            ef_error_clear(); /* an extra start that fails leaves the upright fit standing */
+            continue;
+        }
+        /* the gate opened because the fit was doubtful: a rolled fit must be a plausible face
+         * too, not only a lower cost */
+        if (plausible(t, &fr) && fr.cost < fi->cost) {
             memcpy(xy, xr, sizeof xr);
             *fi = fr;
         }

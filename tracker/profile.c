@@ -8,6 +8,16 @@
 #include "core/alloc.h"
 #include "core/error.h"
 
+/* No a * b + c of this file may become one FMA: the vector window costs (ef_profile_costs) must
+ * be the scalar kernels' bits, and a compiler that contracts (Clang on a target with FMA:
+ * aarch64, -march=native) would fuse the vector code's products where the scalar code's, split
+ * across functions, stay apart (the session-17 cold review measured 4383 of 4620 cases differing
+ * under clang -march=haswell). GCC does not know this pragma (it warns); for it, and for any
+ * build, tracker/CMakeLists.txt passes -ffp-contract=off for this file. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
+
 void ef_pyr_init(EfPyr *p, const uint8_t *gray, int w, int h)
 {
     memset(p, 0, sizeof *p);
@@ -186,8 +196,8 @@ double ef_profile_mahal(const double *v, const double *mean, const double *icov,
  * vector, SSE2's register on x86-64; other compilers call the scalar kernels): the lanes are
  * independent, so each is still the scalar sequence of ef_profile_normalise and
  * ef_profile_mahal, operation for operation (+, -, *, / and the sign bit's clearing are the
- * same IEEE operations in a vector register, and ISO C mode contracts no a * b + c into an
- * FMA), and a pair's whole computation stays in registers. */
+ * same IEEE operations in a vector register, and nothing is contracted into an FMA: the pragma
+ * at the top and -ffp-contract=off), and a pair's whole computation stays in registers. */
 #if defined(__GNUC__)
 typedef double EfPair __attribute__((vector_size(2 * sizeof(double))));
 typedef long long EfPairBits __attribute__((vector_size(2 * sizeof(double))));
