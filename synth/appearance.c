@@ -223,36 +223,41 @@ static int build_forehead(EfRAppearance *a, Field *fd, int side, int part)
     return 0;
 }
 
-/* vertical furrows between the brows and the fold across the nasion */
-static int build_glabella(EfRAppearance *a, Field *fd)
+/* vertical furrows between the brows and the fold across the nasion (AU 4), as skin folds
+ * (add_fold, the face's own skin colour k): each furrow a soft shadow with the skin the
+ * corrugator bunches toward the midline lit beside it, no crease core; the nasion fold the
+ * procerus' (the skin bunched above it). Until session 18 they were pencil creases (add_crease:
+ * 0.016 eye distances, a dark core and a hard-edged lit stripe between them): two scratches, not
+ * a frown (docs/rendering.md "The frown as skin folds (session 18)"). */
+static int build_glabella(EfRAppearance *a, Field *fd, const double k[3])
 {
     double s21, t21, s22, t22, s27, t27;
     pt_st(a, 21, &s21, &t21), pt_st(a, 22, &s22, &t22), pt_st(a, 27, &s27, &t27);
     const double tb = 0.5 * (t21 + t22), half = 0.5 * (s22 - s21);
     double box[4] = {s21, tb - 0.25, s22, t27 + 0.05};
-    double x0, y0, x1, y1;
-    st_box(&a->f, box, 2, 0.08, &x0, &y0, &x1, &y1);
-    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
+    Field luma = {0};
+    if (field_pair_alloc(a, box, 0.10, fd, &luma)) return EF_ERR_NOMEM;
     for (int side = -1; side <= 1; side += 2) {
         /* drawn downward on the subject's left, upward on the right: the + normal points
-         * toward the midline on both (the light roll is on the inner side) */
+         * toward the midline on both; bulge -1 rolls the lit, bunched skin onto the inner side */
         const double sx = s27 + side * 0.42 * half;
         double st[6] = {sx + side * 0.02, tb - 0.16, sx, tb - 0.02, sx - side * 0.03, tb + 0.12};
         if (side < 0) { /* reverse */
             double r[6] = {st[4], st[5], st[2], st[3], st[0], st[1]};
             memcpy(st, r, sizeof r);
         }
-        const double w[3] = {0.6, 1.0, 0.7};
-        add_crease(fd, &a->f, st, w, 3, 0.016, 0.24, 0.25);
+        const double w[3] = {0.5, 1.0, 0.6};
+        add_fold(&luma, &a->f, st, w, 3, 0.022, 0.24, 0.15, 0.0, 1.6, -1, 71 + side);
     }
-    /* the nasion fold (procerus) and the bunched skin above the inner brows */
+    /* the nasion fold (procerus), the skin bunched above it */
     {
         const double st[6] = {s27 - 0.13, t27 - 0.02, s27, t27 - 0.04, s27 + 0.13, t27 - 0.02};
         const double w[3] = {0.5, 1.0, 0.5};
-        add_crease(fd, &a->f, st, w, 3, 0.014, 0.12, 0.3);
+        add_fold(&luma, &a->f, st, w, 3, 0.018, 0.10, 0.35, 0.0, 1.6, 1, 75);
     }
-    add_blob(fd, &a->f, s27 - 0.55 * half, tb - 0.07, 0.07, 0.04, 0.05);
-    add_blob(fd, &a->f, s27 + 0.55 * half, tb - 0.07, 0.07, 0.04, 0.05);
+    add_blob(&luma, &a->f, s27 - 0.55 * half, tb - 0.07, 0.07, 0.04, 0.05);
+    add_blob(&luma, &a->f, s27 + 0.55 * half, tb - 0.07, 0.07, 0.04, 0.05);
+    field_pair_finish(fd, &luma, k);
     return 0;
 }
 
@@ -569,7 +574,7 @@ EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, co
     if (!rc) rc = build_nasolabial(a, &a->fields[F_NASOLAB_R], -1, skin);
     if (!rc) rc = build_nasolabial(a, &a->fields[F_NASOLAB_L], 1, skin);
     if (!rc) rc = build_press(a, &a->fields[F_PRESS], img);
-    if (!rc) rc = build_glabella(a, &a->fields[F_GLABELLA]);
+    if (!rc) rc = build_glabella(a, &a->fields[F_GLABELLA], skin);
     if (!rc) rc = build_nose(a, &a->fields[F_NOSE], skin);
     if (!rc) rc = build_smile(a, &a->fields[F_SMILE_R], &a->fields[F_SMILE_L]);
     if (!rc) rc = build_chin(a, &a->fields[F_CHIN]);
