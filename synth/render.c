@@ -263,6 +263,15 @@ static double mouth_width(const double *xy) { return hypot(xy[2 * 54] - xy[2 * 4
  * mouth's red interior, a smile's flushed cheeks, a ball's white): on a grey face they show as
  * yellow teeth and pink cheeks, so a grey neutral's renders are kept grey (keep_grey). */
 #define EF_GREY_MAX_CHROMA 3
+
+/* a pixel's chroma: the largest of its three channels minus the smallest */
+static int chroma3(const uint8_t *p)
+{
+    const int hi = p[0] > p[1] ? (p[0] > p[2] ? p[0] : p[2]) : (p[1] > p[2] ? p[1] : p[2]);
+    const int lo = p[0] < p[1] ? (p[0] < p[2] ? p[0] : p[2]) : (p[1] < p[2] ? p[1] : p[2]);
+    return hi - lo;
+}
+
 static int grey_tolerance(const EfImage *img, int bx0, int by0, int bx1, int by1)
 {
     if (img->channels != 3) return -1;
@@ -271,10 +280,9 @@ static int grey_tolerance(const EfImage *img, int bx0, int by0, int bx1, int by1
     for (int y = by0; y <= by1; y++)
         for (int x = bx0; x <= bx1; x++) {
             const uint8_t *p = px + ((size_t)y * img->width + x) * 3;
-            const int hi = p[0] > p[1] ? (p[0] > p[2] ? p[0] : p[2]) : (p[1] > p[2] ? p[1] : p[2]);
-            const int lo = p[0] < p[1] ? (p[0] < p[2] ? p[0] : p[2]) : (p[1] < p[2] ? p[1] : p[2]);
-            if (hi - lo > EF_GREY_MAX_CHROMA) return -1;
-            if (hi - lo > tol) tol = hi - lo;
+            const int c = chroma3(p);
+            if (c > EF_GREY_MAX_CHROMA) return -1;
+            if (c > tol) tol = c;
         }
     return tol;
 }
@@ -289,9 +297,7 @@ static void keep_grey(const EfSynthRenderer *r, EfImage *out)
     for (int y = r->by0; y <= r->by1; y++)
         for (int x = r->bx0; x <= r->bx1; x++) {
             uint8_t *p = px + ((size_t)y * out->width + x) * 3;
-            const int hi = p[0] > p[1] ? (p[0] > p[2] ? p[0] : p[2]) : (p[1] > p[2] ? p[1] : p[2]);
-            const int lo = p[0] < p[1] ? (p[0] < p[2] ? p[0] : p[2]) : (p[1] < p[2] ? p[1] : p[2]);
-            if (hi - lo <= r->grey_tol + 1) continue;
+            if (chroma3(p) <= r->grey_tol + 1) continue;
             /* Rec. 601 weights in thousandths (an exact grey stays itself) */
             const uint8_t l = (uint8_t)((299 * p[0] + 587 * p[1] + 114 * p[2] + 500) / 1000);
             p[0] = p[1] = p[2] = l;
