@@ -155,17 +155,13 @@ int ef_asm_consistent(const EfShape *s, const EfShape *last)
  * about 0.09, against a gate of 0.127 (0.5 x 0.255); on single_face rotated by 25 / 30 degrees it
  * is 0.19-0.23 / 0.23-0.25 (implausible at 30). +-30 found the rotated clip at 25, 30 and 40
  * degrees (+-25 too); docs/tracker.md, "Rolled starts". A rolled fit replaces the upright one
- * only when it is plausible and costs less; a rolled fit that fails is skipped. Returns 0. */
+ * only when it is plausible and costs less; a rolled fit that fails is skipped. c0: the box's
+ * upright start (fit_box's), xy and fi: the upright fit, replaced by a better rolled one. */
 #define ROLL_START_DEG 30.0
 #define ROLL_GATE 0.5
-static int rolled_starts(const EfTracker *t, EfPyr *pyr, const double ratios[3], const double box[4], double *xy,
-                         EfFitInfo *fi)
+static void rolled_starts(const EfTracker *t, EfPyr *pyr, const double *c0, double *xy, EfFitInfo *fi)
 {
-    if (t->no_roll_starts || (plausible(t, fi) && !(t->have_val && fi->val_score > ROLL_GATE * t->val_det))) return 0;
-    EfShape s0;
-    double c0[EF_ASM_D];
-    shape_from_box_k(t, ratios, box, &s0);
-    ef_asm_shape_to_xy(&s0, c0);
+    if (t->no_roll_starts || (plausible(t, fi) && !(t->have_val && fi->val_score > ROLL_GATE * t->val_det))) return;
     double cx = 0, cy = 0;
     for (int i = 0; i < EF_SHAPE_N; i++) cx += c0[2 * i] / EF_SHAPE_N, cy += c0[2 * i + 1] / EF_SHAPE_N;
     for (int sgn = -1; sgn <= 1; sgn += 2) {
@@ -188,7 +184,6 @@ static int rolled_starts(const EfTracker *t, EfPyr *pyr, const double ratios[3],
             *fi = fr;
         }
     }
-    return 0;
 }
 
 /* The fit from one detector box (from the coarsest level). With multistart, the mean shape is
@@ -199,12 +194,13 @@ static int rolled_starts(const EfTracker *t, EfPyr *pyr, const double ratios[3],
 static int fit_box(const EfTracker *t, EfPyr *pyr, const double ratios[3], const double box[4], int multistart,
                    EfShape *s, EfFitInfo *fi)
 {
-    double xy[EF_ASM_D], xy2[EF_ASM_D];
+    double xy[EF_ASM_D], xy2[EF_ASM_D], start[EF_ASM_D];
     EfFitInfo fi2;
     EfSim sim;
     int rc;
     shape_from_box_k(t, ratios, box, s);
     ef_asm_shape_to_xy(s, xy);
+    memcpy(start, xy, sizeof start);
     if ((rc = ef_asm_fit_xy(t, pyr, xy, -1, NULL, fi, t->robust)) < 0) return rc;
     if (multistart && ef_sim_fit(t->mean, xy, NULL, EF_SHAPE_N, &sim) == 0) {
         ef_sim_apply(&sim, t->mean, EF_SHAPE_N, xy2);
@@ -214,7 +210,7 @@ static int fit_box(const EfTracker *t, EfPyr *pyr, const double ratios[3], const
             *fi = fi2;
         }
     }
-    if ((rc = rolled_starts(t, pyr, ratios, box, xy, fi)) < 0) return rc;
+    rolled_starts(t, pyr, start, xy, fi);
     ef_asm_xy_to_shape(xy, s);
     return 0;
 }
