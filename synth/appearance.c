@@ -617,6 +617,9 @@ void ef_rappearance_free(EfRAppearance *a)
     free(a);
 }
 
+/* how far a lip corner falls per unit of jaw opening without AU 15 (MNS / MNS; field_acts) */
+static const double k_jaw_corner = 0.62;
+
 static double clamp01x(double v, double hi) { return v < 0 ? 0 : v > hi ? hi : v; }
 
 /* the field activations from the FAPs fapgen measures on the drawn shape */
@@ -648,9 +651,14 @@ static void field_acts(const EfRAppearance *a, const EfShape *drawn, double *fa)
     fa[F_SMILE_L] = clamp01x(F(59) / m->fap59_ref, 2.0);
     /* the lower lip raised (MNS): the chin boss bunches under it */
     fa[F_CHIN] = clamp01x((F(52) - 40) / 200, 1.5);
-    /* a lowered lip corner (MNS) */
-    fa[F_DEPR_R] = clamp01x((-F(60) - 20) / 100, 1.5);
-    fa[F_DEPR_L] = clamp01x((-F(59) - 20) / 100, 1.5);
+    /* a lip corner lowered (MNS) by AU 15, not by the jaw: an opening jaw drags the corners down
+     * with it (the real jaw drops of docs/simulate.md, no AU 15 in them: FAP 59 / FAP 3 =
+     * -540 / 871 = -0.62 in the jaw-drop window, -218.1 / 390.5 = -0.56 in the surprise window),
+     * so only the drop beyond k_jaw_corner x the jaw's opening folds the skin below the corner.
+     * Until session 18 surprise's and fear's open mouths drew AU 15's folds at full strength. */
+    const double jaw_drag = k_jaw_corner * fmax(0.0, F(3));
+    fa[F_DEPR_R] = clamp01x((-F(60) - jaw_drag - 20) / 100, 1.5);
+    fa[F_DEPR_L] = clamp01x((-F(59) - jaw_drag - 20) / 100, 1.5);
     /* the lower lid raised (IRISD) beyond what the smile's own ratio image already holds */
     fa[F_LIDS_R] = clamp01x((F(22) - 30) / 150, 1.5) * clamp01x(1 - fa[F_SMILE_R], 1);
     fa[F_LIDS_L] = clamp01x((F(21) - 30) / 150, 1.5) * clamp01x(1 - fa[F_SMILE_L], 1);
