@@ -400,6 +400,34 @@ static void test_raised_lid_shows_the_iris_top(void **state)
     assert_true(lf.tested >= 6);
 }
 
+/* AU 15's folds below the lip corners come with a corner pulled down, not with one an opening
+ * jaw drags down: the real jaw-drop window's apex (FAP 3 871, 52 -1304, 59 -540; no AU 15 in
+ * it, docs/simulate.md) reports no depressor (unit 5), sadness' lowered corners with the jaw
+ * closed (59 -250) and the same corners lowered further on a half-open jaw (3 400, 59 -500) do.
+ * Until session 18 the jaw drop reported it at full strength (1.5). */
+static void test_depressor_only_beyond_the_jaw(void **state)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    LondonFace lf = {.data = data, .last = 8, .want = 4};
+    while (london_next(&lf)) {
+        double act[3][EF_SYNTH_APP_UNITS];
+        double f[3][12] = {{0}};
+        f[0][0] = 871, f[0][8] = -1304, f[0][10] = -540; /* FAP 3, 52, 59 */
+        f[1][10] = -250;
+        f[2][0] = 400, f[2][10] = -500;
+        for (int k = 0; k < 3; k++) {
+            assert_int_equal(ef_synth_renderer_fap(lf.r, NULL, f[k], lf.out, NULL), 0);
+            ef_synth_renderer_activations(lf.r, act[k]);
+        }
+        fprintf(stderr, "London %03d depressor: jaw drop %.2f, sad corners %.2f, corners beyond a half-open jaw %.2f\n", lf.id,
+                act[0][5], act[1][5], act[2][5]);
+        assert_true(act[0][5] < 0.05);
+        assert_true(act[1][5] > 1.0);
+        assert_true(act[2][5] > 1.0);
+    }
+    assert_true(lf.tested >= 4);
+}
+
 EF_TEST_MAIN(test_smile_shows_teeth, test_forehead_lines_rise_with_brow_raise,
              test_eyes_open_over_a_fixed_eyeball, test_action_unit_cues_rise_with_their_faps,
-             test_teeth_follow_the_lip_arc, test_raised_lid_shows_the_iris_top)
+             test_teeth_follow_the_lip_arc, test_raised_lid_shows_the_iris_top, test_depressor_only_beyond_the_jaw)
