@@ -118,6 +118,9 @@ typedef struct {
     double gum[3];          /* the gum's colour, the deep cavity's, the tongue's (k_deep ..) */
     double deep[3], tongue[3];
     double teeth[3];        /* the teeth's colour in the face's light (from its sclera) */
+    double bite;            /* the overbite (px): the lower incisors' edge above the upper's */
+    double enamel;          /* the incisal edges' translucent run (px) */
+    double lo_shadow;       /* the lower teeth's light (k_lower_shadow) */
 } MouthGeom;
 
 static double smoothstep(double a, double b, double x)
@@ -142,15 +145,19 @@ static double smoothstep(double a, double b, double x)
  * 0.87, 0.60, 0.48, 0.41; scripts/measure_teeth.py). Darkening with u alone drew a broad
  * smile's teeth as a flat bright strip to its corners (twice the apex: the opening twice as
  * wide, the teeth bright to 1.5 neutral half widths). */
-static double crown_shade(const double *gap, int n, double au, double half_w0)
+static double crown_shade(const double *gap, int n, const double *lit, double au, double half_w0)
 {
     int k = 0;
     while (k + 1 < n && au >= gap[k + 1]) k++;
+    /* each crown its own surface: the central incisors face the light, the others turn from it
+     * a little more with each tooth (lit[k]), blended over 0.6 px at the gap (no step) */
+    double face = lit[k];
+    if (k + 1 < n) face += (lit[k + 1] - lit[k]) * smoothstep(gap[k + 1] - 0.6 / half_w0, gap[k + 1] + 0.6 / half_w0, au);
     const double lo = gap[k], hi = k + 1 < n ? gap[k + 1] : gap[k] + 2 * (gap[k] - gap[k - 1]);
     const double hw = 0.5 * (hi - lo), d = fmax(0.0, fmin(au - lo, hi - au)); /* to the nearer gap */
     const double round = 1.0 - 0.10 * pow(1.0 - fmin(1.0, d / hw), 2);
     const double line = 1.0 - 0.06 * exp(-pow(d * half_w0 / 0.6, 2));
-    return round * line;
+    return face * round * line;
 }
 
 /* The mouth's mucosa against the face's own drawn lips (lip_colour), per channel: the gum above
@@ -168,7 +175,11 @@ static double crown_shade(const double *gap, int n, double au, double half_w0)
  * of the lips, bluer (the clips' tongues are lit by a frontal light into the mouth). The fixed maroon and red tongue (128, 42, 48) were 1.7 x a
  * dark face's lips in red and half them in green: red paint. */
 static const double k_upper_gum = 0.85, k_lower_gum = 0.72;
-static const double k_deep[3] = {0.28, 0.21, 0.23}, k_tongue[3] = {0.62, 0.58, 0.71};
+static const double k_deep[3] = {0.29, 0.205, 0.20}, k_tongue[3] = {0.68, 0.56, 0.60};
+/* TONGUE_TIP: the tongue's tip behind the lower incisors rises k_tip_gap of the rows' gap
+ * above their edge (at most k_tip_w neutral half widths), k_tip_light of the way to the
+ * tongue's colour; the cavity k_corner of its light at the corners (the cheeks' shadow) */
+static const double k_tip_gap = 0.55, k_tip_w = 0.30, k_tip_light = 0.85, k_corner = 0.45;
 
 static double luma(const double c[3]) { return 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2]; }
 
@@ -204,6 +215,10 @@ static void corridor(double au, double u, const double deep[3], double rgb[3])
 /* the gaps between the upper crowns (central and lateral incisors, canine, premolars) and the
  * lower ones (narrower incisors), in neutral half mouth widths from the midline */
 static const double k_gaps_up[5] = {0, 0.30, 0.55, 0.76, 0.95}, k_gaps_lo[6] = {0, 0.20, 0.40, 0.60, 0.78, 0.95};
+/* each crown's light (crown_shade): the central incisors brightest, every tooth farther along
+ * the arch a little darker (its face turned from the front light); the lower incisors, narrower
+ * and behind the upper ones, evenly lit among themselves */
+static const double k_lit_up[5] = {1.0, 0.93, 0.88, 0.85, 0.83}, k_lit_lo[6] = {1.0, 0.97, 0.93, 0.89, 0.86, 0.84};
 
 /* An upper tooth's colour into rgb: the teeth's colour x shade (its crown and biting edge), in
  * the shadow f (the gum line's and the upper lip's: the luma it keeps, 0..1) whose light is the
@@ -219,6 +234,16 @@ static const double k_gaps_up[5] = {0, 0.30, 0.55, 0.76, 0.95}, k_gaps_lo[6] = {
  * k_lip_hue for the upper teeth under the upper lip, k_lower_hue for the lower teeth in the
  * upper teeth's and the lips' shadow (their 0.86 .. 0.6 is shadow, not the crowns' shading). */
 static const double k_lip_hue = 0.65, k_lower_hue = 1.0;
+/* The lower teeth's light: 0.86 of the teeth where the jaw has dropped (fear, surprise: the row
+ * lit from the front), 0.74 where the rows close (a smile, disgust: the lower incisors just
+ * behind the upper ones, in their shadow), between the two over 0.35 of the neutral half width
+ * of the rows' gap. With the overbite (k_bite) a smile's lower row at 0.86 showed as a second
+ * strip of grey teeth and the smiles' lower middle lost the lips' hue (0.58 of it, real lower
+ * quartile 0.64; now 0.68: tests/test_render_mouth_band.c's 2nd test). Their hue's share
+ * doubled there (k_lower_hue 2) drew disgust's clenched lower teeth salmon on single_face. */
+static const double k_lower_shadow = 0.86, k_lower_shadow_close = 0.86;
+/* the overbite, in neutral half mouth widths (ef_rmesh_paint_mouth) */
+static const double k_bite = 0.0;
 static void tooth_under_lip(const MouthGeom *g, double shade, double f, double hue, double rgb[3])
 {
     const double lt = 0.299 * g->teeth[0] + 0.587 * g->teeth[1] + 0.114 * g->teeth[2];
@@ -228,8 +253,25 @@ static void tooth_under_lip(const MouthGeom *g, double shade, double f, double h
     for (int c = 0; c < 3; c++) rgb[c] = l * ((1 - m) * g->teeth[c] / fmax(1.0, lt) + m * g->lip[c] / ll);
 }
 
-/* The colour of the opening at (x, y) (RGB, not yet blended). */
-static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
+/* A crown's biting edge d px from its last row: enamel there is thin and translucent, the
+ * cavity behind it shows through (up to k_enamel_see of the way to the cavity's colour cav at
+ * the edge, none w px in). The old edge, the crown darkened to 0.75 over its last 0.7 px
+ * against the cavity, drew a dark line then a step to the cavity: the teeth's rows read as a
+ * cut-out strip with a dark shelf under the upper row and over the lower one. */
+static const double k_enamel_see = 0.55;
+static void translucent_edge(double d, double w, const double cav[3], double rgb[3])
+{
+    const double see = k_enamel_see * (1.0 - smoothstep(0.0, w, d));
+    for (int c = 0; c < 3; c++) rgb[c] += (cav[c] - rgb[c]) * see;
+}
+
+/* The crowns' backs seen just past their biting edges (mouth_colour): k_back_light of the
+ * teeth's luma in the lips' hue, up to k_back_see of the way from the cavity at the edge, none
+ * k_back_run x the enamel's run into the cavity. */
+static const double k_back_light = 0.45, k_back_see = 0.5, k_back_run = 1.5;
+
+/* The colour of the opening at (x, y) (RGB, not yet blended); returns 1 on a tooth. */
+static int mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
 {
     const double along = (x - g->cx) * g->rx + (y - g->cy) * g->ry; /* px along the mouth */
     const double u = along / g->half_w;                              /* -1 .. 1 across */
@@ -243,29 +285,38 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
     const double au = fabs(along) / g->half_w0; /* along the teeth, in neutral half widths */
     const double uu = fmin(1.0, u * u);
     const double arc = 0.5 * (g->mid_c - g->mid0) * uu - 0.10 * g->half_w0 * fmin(1.0, au * au);
-    const double e_up = g->occ + arc, e_lo = g->occ + g->jaw + arc;
+    const double e_up = g->occ + arc, e_lo = g->occ + g->jaw - g->bite + arc;
     /* the cavity, the tongue's domed back rising from the lower lip: both in the hue of the
      * face's own lips (k_deep, k_tongue) */
     double cav[3];
     {
-        const double t = smoothstep(0.42 + 0.25 * uu, 0.92 + 0.08 * uu, v);
-        const double shade = 0.55 + 0.45 * side;
+        double t = smoothstep(0.42 + 0.25 * uu, 0.92 + 0.08 * uu, v);
+        /* the tongue's tip rests behind the lower incisors, its top just under their edge:
+         * between a smile's rows of teeth the cavity grades from the upper row's shadow into
+         * it (TONGUE_TIP), not one dark crescent */
+        if (g->jaw > 0 && depth < e_lo) {
+            const double tip = fmin(k_tip_gap * (e_lo - e_up), k_tip_w * g->half_w0);
+            /* a dropped jaw's (fear's, surprise's) tongue lies lower, back in the dark */
+            const double light = k_tip_light * (1.0 - 0.5 * smoothstep(0.4, 0.9, (e_lo - e_up) / g->half_w0));
+            if (tip > 0.3) t = fmax(t, light * smoothstep(e_lo - 1.8 * tip, e_lo - 0.2 * tip, depth) * (1.0 - 0.6 * uu));
+        }
+        const double shade = k_corner + (1.0 - k_corner) * side;
         for (int c = 0; c < 3; c++) cav[c] = (g->deep[c] + (g->tongue[c] - g->deep[c]) * t) * shade;
     }
     memcpy(rgb, cav, sizeof cav);
     /* the upper lip's shadow along the rim (the lower lip's below) */
     const double rim_up = 1.0 - 0.25 * exp(-fmax(0.0, depth - d_up) / g->rim);
-    int lip_shaded = 0; /* the upper lip's shadow already in rgb */
+    int lip_shaded = 0, tooth = 0; /* the upper lip's shadow already in rgb; a tooth here */
     if (depth < e_up && depth >= e_up - g->up_h) {
         /* upper teeth: the crowns rounded, darker toward the gum line and the corners, the
-         * biting edge a little darker (translucent enamel, and the other row's shadow), in the
+         * biting edge translucent (translucent_edge: the cavity shows through), in the
          * upper lip's shadow where they meet it, that shadow in the lip's hue (tooth_under_lip) */
         const double t = (e_up - depth) / g->up_h; /* 0 edge .. 1 gum line */
-        const double edge = 1.0 - 0.25 * exp(-(e_up - depth) / 0.7);
-        const double shade = crown_shade(k_gaps_up, 5, au, g->half_w0) * edge;
+        const double shade = crown_shade(k_gaps_up, 5, k_lit_up, au, g->half_w0);
         tooth_under_lip(g, shade, (1.0 - 0.30 * t * t) * rim_up, k_lip_hue, rgb);
         corridor(au, u, g->deep, rgb);
-        lip_shaded = 1;
+        translucent_edge(e_up - depth, g->enamel, cav, rgb);
+        lip_shaded = tooth = 1;
     } else if (depth < e_up - g->up_h) {
         /* the gum above the upper teeth, faded into the cavity where the lip uncovers less than
          * 2.5 px of it (no thread of gum along the lip's edge) */
@@ -275,9 +326,22 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
         /* lower teeth: in the upper teeth's shadow, darker downward, that shadow in the lips'
          * hue (tooth_under_lip; scaling the ivory drew them grey-blue under a red lip) */
         const double t = (depth - e_lo) / g->lo_h;
-        const double edge = 1.0 - 0.25 * exp(-(depth - e_lo) / 0.7);
-        tooth_under_lip(g, crown_shade(k_gaps_lo, 6, au, g->half_w0) * edge, 0.86 * (1.0 - 0.30 * t * t), k_lower_hue, rgb);
+        tooth_under_lip(g, crown_shade(k_gaps_lo, 6, k_lit_lo, au, g->half_w0), g->lo_shadow * (1.0 - 0.30 * t * t),
+                        k_lower_hue, rgb);
         corridor(au, u, g->deep, rgb);
+        translucent_edge(depth - e_lo, g->enamel, cav, rgb);
+        tooth = 1;
+    } else if (depth >= e_up && depth < e_lo) {
+        /* the cavity just past a biting edge: the crown's back, lit through its enamel, then the
+         * dark (no black shelf cut under the upper row and over the lower one) */
+        const double near = fmax(1.0 - smoothstep(0.0, k_back_run * g->enamel, depth - e_up),
+                                 1.0 - smoothstep(0.0, k_back_run * g->enamel, e_lo - depth));
+        if (near > 0) {
+            double back[3];
+            tooth_under_lip(g, 1.0, k_back_light, 1.0, back);
+            corridor(au, u, g->deep, back); /* in the cheeks' shadow as the crowns are */
+            for (int c = 0; c < 3; c++) rgb[c] += (back[c] - rgb[c]) * k_back_see * near;
+        }
     } else if (depth >= e_lo + g->lo_h && g->jaw > 0) {
         /* the lower gum below the lower teeth, in the lips' hue, toward the lower lip only
          * (the teeth's arc rises toward the corners: near them "below the lower teeth" reaches
@@ -288,6 +352,7 @@ static void mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
     /* the lips' shadow along the rim: the upper lip's deeper than the lower's */
     const double sh = (lip_shaded ? 1.0 : rim_up) - 0.12 * exp(-fmax(0.0, d_lo - depth) / g->rim);
     for (int c = 0; c < 3; c++) rgb[c] *= sh;
+    return tooth;
 }
 
 /* The lips' colour: the mean colour of the upper lip's red as out shows it before the mouth is
@@ -328,6 +393,7 @@ static void lip_colour(const double *dst, const EfImage *out, double lip[3])
  * the painted teeth's shading averages about 0.85 of their colour. The sclera's hue is not
  * taken (a video's compression or the light tints it). The fixed ivory ignored the photo's
  * exposure: on London faces at half their brightness it gave 1.8 x their sclera. */
+static const double k_teeth_warm = 0.12;
 static void teeth_colour(const double *src, const EfImage *neutral, double teeth[3])
 {
     static const double k_ivory[3] = {226, 218, 200};
@@ -360,6 +426,27 @@ static void grow(double *xy, int n, double d)
     }
     memcpy(xy, moved, 2 * n * sizeof(double));
 }
+
+/* The distance (px) from (x, y) to the closed polyline xy of n points. */
+static double outline_dist(const double *xy, int n, double x, double y)
+{
+    double best = 1e300;
+    for (int i = 0, j = n - 1; i < n; j = i++) {
+        const double ax = xy[2 * j], ay = xy[2 * j + 1], ex = xy[2 * i] - ax, ey = xy[2 * i + 1] - ay;
+        const double l2 = ex * ex + ey * ey;
+        const double t = l2 > 1e-12 ? fmin(1.0, fmax(0.0, ((x - ax) * ex + (y - ay) * ey) / l2)) : 0.0;
+        best = fmin(best, hypot(x - ax - t * ex, y - ay - t * ey));
+    }
+    return best;
+}
+
+/* The lips' inner edge: the lip rolls into the mouth, its wet inside in its own shadow, so the
+ * opening begins at k_lip_edge x the lip's colour and reaches its own colours (teeth, cavity)
+ * over the first soft px in from the outline: 7 % of the opening, 1.0 .. 2.2 px. The opening
+ * stepped from the lip to the cavity in one pixel (the anti-aliasing's): a dark shape pasted
+ * on (session 17's cold review). Real edges: the darkest pixel under the upper lip 0.68-0.84
+ * of the lip's luma on the London smiles (scripts/measure_lip_edge.py). */
+static const double k_lip_edge = 0.70;
 
 /* Paints the mouth opening of dst into out: a dark cavity, the upper teeth down to the
  * neutral's mouth line and the lower teeth below it moved with the jaw (where the opening
@@ -417,10 +504,27 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, const EfImage *ne
     g.mid_c = 0.5 * ((dst[2 * 60] - g.ulx) * dx + (dst[2 * 60 + 1] - g.uly) * dy + (dst[2 * 64] - g.ulx) * dx +
                      (dst[2 * 64 + 1] - g.uly) * dy);
     g.rim = fmin(2.5, fmax(0.8, 0.08 * open));
+    /* the lower incisors close behind the upper ones, their edges 8 % of the neutral half
+     * width (about 2 mm) above the upper's: the teeth's rows part only once the jaw has dropped
+     * that far (the rows met at a closed jaw, so a smile's slight jaw drop showed a dark
+     * crescent between them) */
+    g.bite = k_bite * g.half_w0;
+    {
+        const double close = 1.0 - smoothstep(0.0, 0.35 * g.half_w0, jaw - g.bite); /* 1: the rows meet */
+        g.lo_shadow = k_lower_shadow - (k_lower_shadow - k_lower_shadow_close) * close;
+    }
+    g.enamel = fmin(2.0, fmax(0.7, 0.05 * g.half_w0));
+    const double soft = fmin(2.2, fmax(1.0, 0.07 * open));
     lip_colour(dst, out, g.lip);
     for (int c = 0; c < 3; c++)
         g.gum[c] = k_upper_gum * g.lip[c], g.deep[c] = k_deep[c] * g.lip[c], g.tongue[c] = k_tongue[c] * g.lip[c];
     teeth_colour(src, neutral, g.teeth);
+    {
+        /* the teeth in the face's own warm light: k_teeth_warm of the way from the ivory's hue
+         * to the lips', their luma kept (the plain ivory read as a white denture strip) */
+        const double lt = luma(g.teeth), ll = fmax(1.0, luma(g.lip));
+        for (int c = 0; c < 3; c++) g.teeth[c] = lt * ((1 - k_teeth_warm) * g.teeth[c] / fmax(1.0, lt) + k_teeth_warm * g.lip[c] / ll);
+    }
     uint8_t *px = ef_image_u8(out);
     const int ch = out->channels;
     int touched = 0;
@@ -436,8 +540,10 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, const EfImage *ne
                     if (!(ef_rmesh_in_poly(poly, MOUTH_N, qx, qy) || ef_rmesh_in_poly(straight, 8, qx, qy))) continue;
                     hits++;
                     double c3[3];
-                    mouth_colour(&g, qx, qy, c3);
-                    for (int c = 0; c < 3; c++) rgb[c] += c3[c];
+                    const int tooth = mouth_colour(&g, qx, qy, c3);
+                    const double in = ef_rmesh_in_poly(poly, MOUTH_N, qx, qy) ? outline_dist(poly, MOUTH_N, qx, qy) : 0.0;
+                    const double a = tooth ? 1.0 : smoothstep(0.0, soft, in);
+                    for (int c = 0; c < 3; c++) rgb[c] += k_lip_edge * g.lip[c] + (c3[c] - k_lip_edge * g.lip[c]) * a;
                 }
             if (!hits) continue;
             const double cov = hits / 16.0;

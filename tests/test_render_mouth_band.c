@@ -298,4 +298,76 @@ EF_TEST(test_shadowed_teeth_take_the_lips_hue)
     assert_true(smile_lower / smiles >= k_real_q1[1]);
 }
 
-EF_TEST_MAIN(test_teeth_meet_the_lip_in_its_colours, test_shadowed_teeth_take_the_lips_hue)
+/* The opening's edges are gradients, not cut-outs (render_mouth.c k_lip_edge, translucent_edge,
+ * the crowns' backs, the overbite k_bite; docs/rendering.md "The open mouth's edges", session
+ * 17): in each column between the drawn 61 and 63 (the middle of the mouth), from 3 px above
+ * the inner upper lip to 3 px below the inner lower lip, the largest luma change between two
+ * neighbouring pixels as a share of the column's luma range (1: the whole range in one step,
+ * a shape pasted on with hard edges); per render the median over the columns. Checked: every
+ * render's at most 0.65, their mean at most 0.55 (the lead's renderer 1ca6c7e: mean 0.69,
+ * largest 0.87: the upper teeth's edge 205 -> 186 -> 26 in one column of London 001's smile;
+ * session 17: 0.44, 0.57). And on the smiles: the dark rows (luma under 0.5 x the lip's) of the
+ * middle column as a share of the opening's height there (the dark crescent between a smile's
+ * rows of teeth; the lower incisors close behind the upper ones) at most 0.2 on average
+ * (1ca6c7e 0.28, 0.24-0.31 per face; session 17: 0.11). */
+static void column_steps(const EfImage *img, const EfShape *d, double *step, double *dark)
+{
+    static const int k_up[5] = {60, 61, 62, 63, 64}, k_lo[5] = {60, 67, 66, 65, 64};
+    static const int k_lip[12] = {48, 49, 50, 51, 52, 53, 54, 64, 63, 62, 61, 60};
+    double lipc[3], v[4096];
+    poly_pixels(img, d, k_lip, 12, lipc, NULL, 16384);
+    const double l_lip = luma3(lipc);
+    int nc = 0;
+    const int xa = (int)ceil(d->x[61]), xb = (int)floor(d->x[63]), xm = (int)lround(d->x[62]);
+    *dark = NAN;
+    for (int x = xa; x <= xb && nc < 4096; x++) {
+        const int y0 = (int)floor(polyline_y(d, k_up, 5, x)) - 3, y1 = (int)ceil(polyline_y(d, k_lo, 5, x)) + 3;
+        if (y0 < 0 || y1 >= img->height || y1 - y0 < 10) continue;
+        double lo = 1e300, hi = -1e300, big = 0, prev = 0;
+        int ndark = 0;
+        for (int y = y0; y <= y1; y++) {
+            double c[3];
+            pixel(img, x, y, c);
+            const double l = luma3(c);
+            lo = fmin(lo, l), hi = fmax(hi, l);
+            if (y > y0) big = fmax(big, fabs(l - prev));
+            ndark += l < 0.5 * l_lip;
+            prev = l;
+        }
+        if (hi - lo < 20) continue;
+        v[nc++] = big / (hi - lo);
+        if (x == xm) *dark = (double)ndark / (y1 - y0 - 5);
+    }
+    *step = nc >= 3 ? sort_median(v, nc) : NAN;
+}
+
+EF_TEST(test_opening_edges_are_soft)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *map = NULL;
+    assert_int_equal(ef_fapmap_read(EF_SOURCE_DIR "/sample_data/models/default.fapmap", &map), 0);
+    int n = 0, smiles = 0;
+    double sum = 0, worst = 0, dark_sum = 0;
+    LondonFace lf = {.data = data, LONDON_IDS(k_faces)};
+    while (london_next(&lf))
+        for (int e = 0; e < 3; e++) {
+            assert_int_equal(ef_synth_renderer_fap(lf.r, map, k_apex[e], lf.out, NULL), 0);
+            double step, dark;
+            column_steps(lf.out, ef_synth_renderer_drawn_shape(lf.r), &step, &dark);
+            fprintf(stderr, "%s %03d %s: largest step / range %.2f, dark share of the middle column %.2f\n",
+                    lf.id ? "London" : "single_face", lf.id, k_what[e], step, dark);
+            if (isnan(step)) continue;
+            sum += step, worst = fmax(worst, step), n++;
+            if (e == 0 && !isnan(dark)) dark_sum += dark, smiles++;
+        }
+    ef_fapmap_free(map);
+    fprintf(stderr, "%d renders: step / range mean %.2f, largest %.2f; smiles' dark share mean %.2f (%d)\n", n,
+            sum / fmax(1, n), worst, dark_sum / fmax(1, smiles), smiles);
+    assert_true(n >= 15);
+    assert_true(worst <= 0.65);
+    assert_true(sum / n <= 0.55);
+    assert_true(smiles >= 5);
+    assert_true(dark_sum / smiles <= 0.2);
+}
+
+EF_TEST_MAIN(test_teeth_meet_the_lip_in_its_colours, test_shadowed_teeth_take_the_lips_hue, test_opening_edges_are_soft)
