@@ -118,9 +118,7 @@ typedef struct {
     double gum[3];          /* the gum's colour, the deep cavity's, the tongue's (k_deep ..) */
     double deep[3], tongue[3];
     double teeth[3];        /* the teeth's colour in the face's light (from its sclera) */
-    double bite;            /* the overbite (px): the lower incisors' edge above the upper's */
     double enamel;          /* the incisal edges' translucent run (px) */
-    double lo_shadow;       /* the lower teeth's light (k_lower_shadow) */
 } MouthGeom;
 
 static double smoothstep(double a, double b, double x)
@@ -172,13 +170,19 @@ static double crown_shade(const double *gap, int n, const double *lit, double au
  * cavity here is darker than those clips' (0.28 of the lips' red; the render's upper two
  * thirds 0.20-0.27 of its lips' luma, tests/test_render_mouth_open.c: a lighter cavity lost
  * the classifiers' fear and surprise faces, docs/rendering.md "Open mouths"), the tongue 0.62
- * of the lips, bluer (the clips' tongues are lit by a frontal light into the mouth). The fixed maroon and red tongue (128, 42, 48) were 1.7 x a
+ * of the lips, a little bluer (0.62 0.58 0.71 until session 18: a lilac tongue tip between a
+ * smile's rows; its luma kept). The fixed maroon and red tongue (128, 42, 48) were 1.7 x a
  * dark face's lips in red and half them in green: red paint. */
 static const double k_upper_gum = 0.85, k_lower_gum = 0.72;
-static const double k_deep[3] = {0.29, 0.205, 0.20}, k_tongue[3] = {0.68, 0.56, 0.60};
-/* TONGUE_TIP: the tongue's tip behind the lower incisors rises k_tip_gap of the rows' gap
- * above their edge (at most k_tip_w neutral half widths), k_tip_light of the way to the
- * tongue's colour; the cavity k_corner of its light at the corners (the cheeks' shadow) */
+static const double k_deep[3] = {0.28, 0.21, 0.23}, k_tongue[3] = {0.65, 0.57, 0.655};
+/* TONGUE_TIP (session 18): the tongue's tip behind the lower incisors rises k_tip_gap of the
+ * rows' gap above their edge (at most k_tip_w neutral half widths), k_tip_light of the way to
+ * the tongue's colour, fading out as the rows' gap grows from 0.3 to 0.7 neutral half widths
+ * (a smile's gap 0.3 on London 001, fear's 0.75: with the tip half lit there too, the second
+ * classifier's fear fell 40 -> 34 of 103, its lost faces read angry); the cavity k_corner of its
+ * light at the corners (the cheeks' shadow; 0.55 before). Real smiles whose jaw parts show the
+ * lower teeth and the tongue behind them, not a dark crescent (London smiling 097, single_face
+ * frame 50). */
 static const double k_tip_gap = 0.55, k_tip_w = 0.30, k_tip_light = 0.85, k_corner = 0.45;
 
 static double luma(const double c[3]) { return 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2]; }
@@ -234,16 +238,11 @@ static const double k_lit_up[5] = {1.0, 0.93, 0.88, 0.85, 0.83}, k_lit_lo[6] = {
  * k_lip_hue for the upper teeth under the upper lip, k_lower_hue for the lower teeth in the
  * upper teeth's and the lips' shadow (their 0.86 .. 0.6 is shadow, not the crowns' shading). */
 static const double k_lip_hue = 0.65, k_lower_hue = 1.0;
-/* The lower teeth's light: 0.86 of the teeth where the jaw has dropped (fear, surprise: the row
- * lit from the front), 0.74 where the rows close (a smile, disgust: the lower incisors just
- * behind the upper ones, in their shadow), between the two over 0.35 of the neutral half width
- * of the rows' gap. With the overbite (k_bite) a smile's lower row at 0.86 showed as a second
- * strip of grey teeth and the smiles' lower middle lost the lips' hue (0.58 of it, real lower
- * quartile 0.64; now 0.68: tests/test_render_mouth_band.c's 2nd test). Their hue's share
- * doubled there (k_lower_hue 2) drew disgust's clenched lower teeth salmon on single_face. */
-static const double k_lower_shadow = 0.86, k_lower_shadow_close = 0.86;
-/* the overbite, in neutral half mouth widths (ef_rmesh_paint_mouth) */
-static const double k_bite = 0.0;
+/* The lower teeth's light, 0.86 of the teeth. Session 17 tried an overbite (the lower incisors'
+ * edge 0.08 neutral half widths above the upper's, the lower row 0.74 where the rows close): it
+ * cost the second classifier five smiles (docs/rendering.md, "Tried in session 17"); a smile's
+ * gap between the rows is the tongue's tip instead (mouth_colour, TONGUE_TIP). */
+static const double k_lower_shadow = 0.86;
 static void tooth_under_lip(const MouthGeom *g, double shade, double f, double hue, double rgb[3])
 {
     const double lt = 0.299 * g->teeth[0] + 0.587 * g->teeth[1] + 0.114 * g->teeth[2];
@@ -285,7 +284,7 @@ static int mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
     const double au = fabs(along) / g->half_w0; /* along the teeth, in neutral half widths */
     const double uu = fmin(1.0, u * u);
     const double arc = 0.5 * (g->mid_c - g->mid0) * uu - 0.10 * g->half_w0 * fmin(1.0, au * au);
-    const double e_up = g->occ + arc, e_lo = g->occ + g->jaw - g->bite + arc;
+    const double e_up = g->occ + arc, e_lo = g->occ + g->jaw + arc;
     /* the cavity, the tongue's domed back rising from the lower lip: both in the hue of the
      * face's own lips (k_deep, k_tongue) */
     double cav[3];
@@ -297,7 +296,7 @@ static int mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
         if (g->jaw > 0 && depth < e_lo) {
             const double tip = fmin(k_tip_gap * (e_lo - e_up), k_tip_w * g->half_w0);
             /* a dropped jaw's (fear's, surprise's) tongue lies lower, back in the dark */
-            const double light = k_tip_light * (1.0 - 0.5 * smoothstep(0.4, 0.9, (e_lo - e_up) / g->half_w0));
+            const double light = k_tip_light * (1.0 - smoothstep(0.3, 0.7, (e_lo - e_up) / g->half_w0));
             if (tip > 0.3) t = fmax(t, light * smoothstep(e_lo - 1.8 * tip, e_lo - 0.2 * tip, depth) * (1.0 - 0.6 * uu));
         }
         const double shade = k_corner + (1.0 - k_corner) * side;
@@ -326,7 +325,7 @@ static int mouth_colour(const MouthGeom *g, double x, double y, double rgb[3])
         /* lower teeth: in the upper teeth's shadow, darker downward, that shadow in the lips'
          * hue (tooth_under_lip; scaling the ivory drew them grey-blue under a red lip) */
         const double t = (depth - e_lo) / g->lo_h;
-        tooth_under_lip(g, crown_shade(k_gaps_lo, 6, k_lit_lo, au, g->half_w0), g->lo_shadow * (1.0 - 0.30 * t * t),
+        tooth_under_lip(g, crown_shade(k_gaps_lo, 6, k_lit_lo, au, g->half_w0), k_lower_shadow * (1.0 - 0.30 * t * t),
                         k_lower_hue, rgb);
         corridor(au, u, g->deep, rgb);
         translucent_edge(depth - e_lo, g->enamel, cav, rgb);
@@ -393,7 +392,7 @@ static void lip_colour(const double *dst, const EfImage *out, double lip[3])
  * the painted teeth's shading averages about 0.85 of their colour. The sclera's hue is not
  * taken (a video's compression or the light tints it). The fixed ivory ignored the photo's
  * exposure: on London faces at half their brightness it gave 1.8 x their sclera. */
-static const double k_teeth_warm = 0.12;
+static const double k_teeth_warm = 0.08;
 static void teeth_colour(const double *src, const EfImage *neutral, double teeth[3])
 {
     static const double k_ivory[3] = {226, 218, 200};
@@ -504,15 +503,6 @@ int ef_rmesh_paint_mouth(const double *src, const double *dst, const EfImage *ne
     g.mid_c = 0.5 * ((dst[2 * 60] - g.ulx) * dx + (dst[2 * 60 + 1] - g.uly) * dy + (dst[2 * 64] - g.ulx) * dx +
                      (dst[2 * 64 + 1] - g.uly) * dy);
     g.rim = fmin(2.5, fmax(0.8, 0.08 * open));
-    /* the lower incisors close behind the upper ones, their edges 8 % of the neutral half
-     * width (about 2 mm) above the upper's: the teeth's rows part only once the jaw has dropped
-     * that far (the rows met at a closed jaw, so a smile's slight jaw drop showed a dark
-     * crescent between them) */
-    g.bite = k_bite * g.half_w0;
-    {
-        const double close = 1.0 - smoothstep(0.0, 0.35 * g.half_w0, jaw - g.bite); /* 1: the rows meet */
-        g.lo_shadow = k_lower_shadow - (k_lower_shadow - k_lower_shadow_close) * close;
-    }
     g.enamel = fmin(2.0, fmax(0.7, 0.05 * g.half_w0));
     const double soft = fmin(2.2, fmax(1.0, 0.07 * open));
     lip_colour(dst, out, g.lip);

@@ -299,17 +299,17 @@ EF_TEST(test_shadowed_teeth_take_the_lips_hue)
 }
 
 /* The opening's edges are gradients, not cut-outs (render_mouth.c k_lip_edge, translucent_edge,
- * the crowns' backs, the overbite k_bite; docs/rendering.md "The open mouth's edges", session
- * 17): in each column between the drawn 61 and 63 (the middle of the mouth), from 3 px above
+ * the crowns' backs, the tongue's tip TONGUE_TIP; docs/rendering.md "Open mouths with depth
+ * (session 18)"; first tried in session 17 with an overbite): in each column between the drawn 61 and 63 (the middle of the mouth), from 3 px above
  * the inner upper lip to 3 px below the inner lower lip, the largest luma change between two
  * neighbouring pixels as a share of the column's luma range (1: the whole range in one step,
  * a shape pasted on with hard edges); per render the median over the columns. Checked: every
  * render's at most 0.65, their mean at most 0.55 (the lead's renderer 1ca6c7e: mean 0.69,
  * largest 0.87: the upper teeth's edge 205 -> 186 -> 26 in one column of London 001's smile;
- * session 17: 0.44, 0.57). And on the smiles: the dark rows (luma under 0.5 x the lip's) of the
- * middle column as a share of the opening's height there (the dark crescent between a smile's
- * rows of teeth; the lower incisors close behind the upper ones) at most 0.2 on average
- * (1ca6c7e 0.28, 0.24-0.31 per face; session 17: 0.11). */
+ * session 17: 0.44, 0.57; main 2654177 0.69, 0.87; session 18 0.44, 0.58). And on the smiles: the
+ * dark rows (luma under 0.5 x the lip's) of the middle column as a share of the opening's height
+ * there (the dark crescent between a smile's rows of teeth) at most 0.2 on average (1ca6c7e 0.28,
+ * 0.24-0.31 per face; session 17 with its overbite 0.11; 2654177 0.28; session 18 0.18). */
 static void column_steps(const EfImage *img, const EfShape *d, double *step, double *dark)
 {
     static const int k_up[5] = {60, 61, 62, 63, 64}, k_lo[5] = {60, 67, 66, 65, 64};
