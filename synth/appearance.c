@@ -365,32 +365,59 @@ static int build_smile(EfRAppearance *a, Field *fr, Field *fl)
     return 0;
 }
 
-/* the chin boss (AU 17): the fold under the lower lip deepens, the chin's skin dimples */
-static int build_chin(EfRAppearance *a, Field *fd)
+/* a smooth 2-D value noise in [-1, 1] (isotropic: no direction, unlike a product of 1-D ones
+ * with a term along s + t, which hatched the chin diagonally until session 16) */
+static double vnoise2(double x, double y, int seed)
+{
+    const double fx = floor(x), fy = floor(y);
+    const int ix = (int)fx, iy = (int)fy;
+    const double u = x - fx, v = y - fy, wu = u * u * (3 - 2 * u), wv = v * v * (3 - 2 * v);
+    const double a0 = hash1(ix * 7919 + iy, seed), a1 = hash1((ix + 1) * 7919 + iy, seed);
+    const double b0 = hash1(ix * 7919 + iy + 1, seed), b1 = hash1((ix + 1) * 7919 + iy + 1, seed);
+    return (a0 * (1 - wu) + a1 * wu) * (1 - wv) + (b0 * (1 - wu) + b1 * wu) * wv;
+}
+
+/* the chin boss (AU 17) as a shape lit from above and in front, not a lighter patch: the
+ * mentalis pushes the boss up and forward, so its upper slope (facing up, toward the light) is
+ * lit and its lower slope (facing down) in shadow, both fading out softly, the front as it was;
+ * the lower lip, pushed up and out over it, shades the fold under it (add_fold: crisp on the
+ * lip's side, rolling softly down onto the boss, no lit band of its own: the boss's top is it);
+ * the mentalis' dimples are shaded the same way (their slopes, not light and dark spots).
+ * In the face's own skin colour k. A height field h's shading under a light from above is, to
+ * first order, its slope down the face, dh/dt (t down): + where the surface faces up. */
+static int build_chin(EfRAppearance *a, Field *fd, const double k[3])
 {
     double s57, t57, s8, t8, s48, t48, s54, t54;
     pt_st(a, 57, &s57, &t57), pt_st(a, 8, &s8, &t8), pt_st(a, 48, &s48, &t48), pt_st(a, 54, &s54, &t54);
-    const double hw = 0.4 * (s54 - s48);
-    double box[4] = {s57 - hw, t57, s57 + hw, t8};
-    double x0, y0, x1, y1;
-    st_box(&a->f, box, 2, 0.05, &x0, &y0, &x1, &y1);
-    if (field_alloc(fd, a, x0, y0, x1, y1, 1)) return EF_ERR_NOMEM;
-    const double tl = t57 + 0.33 * (t8 - t57);
-    const double st[8] = {s57 - 0.8 * hw, tl + 0.04, s57 - 0.3 * hw, tl, s57 + 0.3 * hw, tl, s57 + 0.8 * hw, tl + 0.04};
-    const double w[4] = {0.4, 1.0, 1.0, 0.4};
-    add_crease(fd, &a->f, st, w, 4, 0.022, 0.2, 0.45);
-    /* the boss: lighter, and the dimpled "orange peel" of the mentalis */
-    const double tc = t57 + 0.62 * (t8 - t57);
-    add_blob(fd, &a->f, s57, tc, 0.8 * hw, 0.22 * (t8 - t57), 0.05);
-    for (int yy = 0; yy < fd->h; yy++)
-        for (int xx = 0; xx < fd->w; xx++) {
+    const double hw = 0.4 * (s54 - s48), ch = t8 - t57;
+    /* the boss: a smooth bump (Gaussian height, rs across, rt down, centred at tc); the box
+     * holds it out to 3.5 of its radii (where its shading is under 0.3 % of its peak: no edge) */
+    const double tc = t57 + 0.62 * ch, rs = 0.75 * hw, rt = 0.26 * ch;
+    const double box[4] = {fmin(s57 - hw, s57 - 3.5 * rs), t57, fmax(s57 + hw, s57 + 3.5 * rs), tc + 3.5 * rt};
+    Field luma = {0};
+    if (field_pair_alloc(a, box, 0.05, fd, &luma)) return EF_ERR_NOMEM;
+    if (!luma.g) return 0;
+    /* the fold under the lower lip, drawn toward the subject's left: its + normal points down,
+     * the crisp side up (bulge -1) */
+    const double tl = t57 + 0.30 * ch;
+    const double st[8] = {s57 - 0.7 * hw, tl + 0.015, s57 - 0.3 * hw, tl, s57 + 0.3 * hw, tl, s57 + 0.7 * hw, tl + 0.015};
+    const double w[4] = {0.2, 1.0, 1.0, 0.2};
+    add_fold(&luma, &a->f, st, w, 4, 0.034, 0.10, 0.0, 0.0, 1.3, -1, 17);
+    /* the boss and its dimples */
+    for (int yy = 0; yy < luma.h; yy++)
+        for (int xx = 0; xx < luma.w; xx++) {
             double s, t;
-            to_st(&a->f, fd->x0 + xx, fd->y0 + yy, &s, &t);
-            const double q = (s - s57) * (s - s57) / (0.7 * hw * 0.7 * hw) + (t - tc) * (t - tc) / (0.09 * 0.09);
-            if (q > 4) continue;
-            const double n = vnoise(s * 60, 7) * vnoise(t * 60 + 3.1, 9) + 0.5 * vnoise((s + t) * 90, 5);
-            fd->g[(size_t)yy * fd->w + xx] += (float)(0.07 * n * exp(-0.5 * q));
+            to_st(&a->f, luma.x0 + xx, luma.y0 + yy, &s, &t);
+            const double u = (s - s57) / rs, v = (t - tc) / rt, q = u * u + v * v;
+            if (q > 12) continue;
+            const double bump = exp(-0.5 * q);
+            /* dh/dt of the bump in units of its height over rt: -v bump, +-0.61 at v = -+1 */
+            const double slope = -v * bump;
+            /* dimples 0.035 eye distances across, their slope down the face by central difference */
+            const double e = 0.006, dn = (vnoise2(s / 0.035, (t + e) / 0.035, 7) - vnoise2(s / 0.035, (t - e) / 0.035, 7)) / (2 * e);
+            luma.g[(size_t)yy * luma.w + xx] += (float)(0.10 * slope + 0.0005 * dn * exp(-0.5 * q * 1.6));
         }
+    field_pair_finish(fd, &luma, k);
     return 0;
 }
 
@@ -572,7 +599,7 @@ EfRAppearance *ef_rappearance_new(const EfImage *img, const EfShape *neutral, co
     if (!rc) rc = build_glabella(a, &a->fields[F_GLABELLA]);
     if (!rc) rc = build_nose(a, &a->fields[F_NOSE], skin);
     if (!rc) rc = build_smile(a, &a->fields[F_SMILE_R], &a->fields[F_SMILE_L]);
-    if (!rc) rc = build_chin(a, &a->fields[F_CHIN]);
+    if (!rc) rc = build_chin(a, &a->fields[F_CHIN], skin);
     if (!rc) rc = build_depressor(a, &a->fields[F_DEPR_R], -1);
     if (!rc) rc = build_depressor(a, &a->fields[F_DEPR_L], 1);
     if (!rc) rc = ef_rapp_build_lids(a, &a->fields[F_LIDS_R], -1);

@@ -14,6 +14,8 @@
 
 #include <stdlib.h>
 
+static const double k_anger[12] = {-3, -365, 253, -214, -194, -126, 79, -79, 536, -103, 4, 3};
+static const double k_sad[12] = {3, 190, 2, 225, -80, -89, 36, -4, 577, 2, -255, -4};
 static const double k_disgust[12] = {-3, -1, 275, -58, -71, 2, 1, -433, -187, -7, -186, 157};
 
 static const int k_faces[] = {1, 3, 6, 22, 61, 82};
@@ -51,6 +53,61 @@ static EfShape render_pair(EfSynthRenderer *r, const EfFapMap *map, const double
     assert_int_equal(ef_synth_renderer_fap(r, map, fap, none, NULL), 0);
     assert_int_equal(ef_synth_renderer_set_appearance(r, EF_SYNTH_APPEARANCE_FULL), 0);
     return d;
+}
+
+/* the chin: *shadow the darkest row below the brightest (log), *peak the brightest 5 x 5 mean,
+ * *steep the steepest brightening down the profile (log per eye distance) */
+static void chin_profile(const EfImage *full, const EfImage *none, const EfShape *d, double *shadow, double *peak, double *steep)
+{
+    const double iod = iod_of(d);
+    const int xc = (int)lround(d->x[57]), hw = (int)lround(0.08 * iod);
+    const int y0 = (int)ceil(d->y[57] + 0.04 * iod), y1 = (int)floor(d->y[8]) - 2;
+    assert_true(y1 - y0 > 10 && y1 - y0 < 1000);
+    double prof[1000];
+    int n = 0, ib = 0;
+    for (int y = y0; y <= y1; y++) {
+        double a = 0, b = 0;
+        for (int yy = y - 1; yy <= y + 1; yy++) /* 3 rows: the profile, not single pixels */
+            for (int x = xc - hw; x <= xc + hw; x++) a += luma_px(full, x, yy), b += luma_px(none, x, yy);
+        prof[n] = log((a + 1) / (b + 1));
+        if (prof[n] > prof[ib]) ib = n;
+        n++;
+    }
+    *shadow = 0;
+    for (int k = ib; k < n; k++) *shadow = fmin(*shadow, prof[k]);
+    *steep = 0;
+    for (int k = 2; k < n; k++) *steep = fmax(*steep, (prof[k] - prof[k - 2]) / 2 * iod);
+    *peak = -1;
+    const int xr = (int)lround(0.22 * iod);
+    for (int y = y0; y <= y1; y += 2)
+        for (int x = xc - xr; x <= xc + xr; x += 2) *peak = fmax(*peak, lr_at(full, none, x, y, 2));
+}
+
+EF_TEST(test_chin_boss_is_a_lit_bulge)
+{
+    EF_TEST_REQUIRE_DATA(data);
+    EfFapMap *map = default_map();
+    LondonFace lf = {.data = data, LONDON_IDS(k_faces)};
+    double worst_shadow = -1, worst_peak = 0, worst_steep = 0;
+    while (london_next(&lf)) {
+        EfImage *none = ef_image_clone(lf.img);
+        for (int e = 0; e < 2; e++) {
+            const EfShape d = render_pair(lf.r, map, e ? k_sad : k_anger, lf.out, none);
+            double shadow, peak, steep;
+            chin_profile(lf.out, none, &d, &shadow, &peak, &steep);
+            fprintf(stderr, "London %03d %s: the boss's lower slope %.3f, brightest %.3f, steepest brightening down %.2f / eye distance\n",
+                    lf.id, e ? "sadness" : "anger", shadow, peak, steep);
+            worst_shadow = fmax(worst_shadow, shadow), worst_peak = fmax(worst_peak, peak), worst_steep = fmax(worst_steep, steep);
+        }
+        ef_image_free(none);
+    }
+    ef_fapmap_free(map);
+    assert_true(lf.tested >= 5);
+    fprintf(stderr, "worst: lower slope %.3f (<= -0.015), brightest %.3f (<= log 1.13 = 0.122), steepest %.2f (<= 3)\n", worst_shadow, worst_peak,
+            worst_steep);
+    assert_true(worst_shadow <= -0.015);
+    assert_true(worst_peak <= log(1.13));
+    assert_true(worst_steep <= 3.0);
 }
 
 /* the nose's box: the steepest vertical step over the darkest 3 x 3 mean's depth (per eye
@@ -92,4 +149,4 @@ EF_TEST(test_nose_wrinkles_are_soft_folds)
     assert_true(worst <= 45);
 }
 
-EF_TEST_MAIN(test_nose_wrinkles_are_soft_folds)
+EF_TEST_MAIN(test_chin_boss_is_a_lit_bulge, test_nose_wrinkles_are_soft_folds)
