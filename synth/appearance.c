@@ -20,7 +20,8 @@
  *              above it (AU 9+10; the upper lip raised, FAP 51 up, and the nose wings, FAP 61;
  *              less where the smile's ratio image already draws the fold)
  *   pressed    lips pressed together (AU 23/24; the lower lip pushed up, FAP 52, the jaw
- *              closed): the lip line darkened, the red of the lips narrowed toward the skin's
+ *              closed; harder with the lip corners level, as in anger, than lowered, as in
+ *              sadness): the lip line darkened, the red of the lips narrowed toward the skin's
  *   squint     the smile's squint under each eye (AU 6; the lip corner's rise the FAPs draw,
  *              each side): the bulge under the lower lid lighter, crow's feet at the outer
  *              corner (measured on the London pairs: scripts/measure_squint.py)
@@ -377,6 +378,20 @@ static double vnoise2(double x, double y, int seed)
     return (a0 * (1 - wu) + a1 * wu) * (1 - wv) + (b0 * (1 - wu) + b1 * wu) * wv;
 }
 
+/* the mentalis' dimpled skin as a height: three value noises on lattices turned 0, 62 and 118
+ * degrees, 0.035, 0.029 and 0.041 eye distances across (one lattice alone draws its square
+ * grid: a checkerboard on the chin), summed over sqrt(3) (about one lattice's spread) */
+static double dimple_h(double s, double t)
+{
+    static const double ang[3] = {0.0, 1.082, 2.059}, sc[3] = {0.035, 0.029, 0.041};
+    double h = 0;
+    for (int k = 0; k < 3; k++) {
+        const double c = cos(ang[k]), sn = sin(ang[k]);
+        h += vnoise2((c * s + sn * t) / sc[k], (-sn * s + c * t) / sc[k], 7 + 2 * k);
+    }
+    return h / sqrt(3.0);
+}
+
 /* the chin boss (AU 17) as a shape lit from above and in front, not a lighter patch: the
  * mentalis pushes the boss up and forward, so its upper slope (facing up, toward the light) is
  * lit and its lower slope (facing down) in shadow, both fading out softly, the front as it was;
@@ -384,7 +399,11 @@ static double vnoise2(double x, double y, int seed)
  * lip's side, rolling softly down onto the boss, no lit band of its own: the boss's top is it);
  * the mentalis' dimples are shaded the same way (their slopes, not light and dark spots).
  * In the face's own skin colour k. A height field h's shading under a light from above is, to
- * first order, its slope down the face, dh/dt (t down): + where the surface faces up. */
+ * first order, its slope down the face, dh/dt (t down): + where the surface faces up.
+ * Session 18 (docs/rendering.md "The chin boss as a shaded bulge"): until then a lighter blob
+ * (+0.05 log) under a grey crease 0.022 wide whose lit band lay right under it, read as a bright
+ * oval with a hard top edge. Tried deeper and nearer the lip (fold 0.18 at 0.22 of the way down,
+ * slope 0.14): the judge's anger fell 90 -> 77 of 103; a lift at the boss's middle cost it too. */
 static int build_chin(EfRAppearance *a, Field *fd, const double k[3])
 {
     double s57, t57, s8, t8, s48, t48, s54, t54;
@@ -402,7 +421,7 @@ static int build_chin(EfRAppearance *a, Field *fd, const double k[3])
     const double tl = t57 + 0.30 * ch;
     const double st[8] = {s57 - 0.7 * hw, tl + 0.015, s57 - 0.3 * hw, tl, s57 + 0.3 * hw, tl, s57 + 0.7 * hw, tl + 0.015};
     const double w[4] = {0.2, 1.0, 1.0, 0.2};
-    add_fold(&luma, &a->f, st, w, 4, 0.034, 0.10, 0.0, 0.0, 1.3, -1, 17);
+    add_fold(&luma, &a->f, st, w, 4, 0.034, 0.13, 0.0, 0.0, 1.3, -1, 17);
     /* the boss and its dimples */
     for (int yy = 0; yy < luma.h; yy++)
         for (int xx = 0; xx < luma.w; xx++) {
@@ -414,8 +433,8 @@ static int build_chin(EfRAppearance *a, Field *fd, const double k[3])
             /* dh/dt of the bump in units of its height over rt: -v bump, +-0.61 at v = -+1 */
             const double slope = -v * bump;
             /* dimples 0.035 eye distances across, their slope down the face by central difference */
-            const double e = 0.006, dn = (vnoise2(s / 0.035, (t + e) / 0.035, 7) - vnoise2(s / 0.035, (t - e) / 0.035, 7)) / (2 * e);
-            luma.g[(size_t)yy * luma.w + xx] += (float)(0.10 * slope + 0.0005 * dn * exp(-0.5 * q * 1.6));
+            const double e = 0.006, dn = (dimple_h(s, t + e) - dimple_h(s, t - e)) / (2 * e);
+            luma.g[(size_t)yy * luma.w + xx] += (float)(0.10 * slope + 0.001 * dn * exp(-0.5 * q * 1.6));
         }
     field_pair_finish(fd, &luma, k);
     return 0;
@@ -683,6 +702,13 @@ static void field_acts(const EfRAppearance *a, const EfShape *drawn, double *fa)
     fa[F_NASOLAB_L] = clamp01x((0.5 * lip_up + F(61) - 30) / 150, 1.5) * clamp01x(1 - fa[F_SMILE_L], 1);
     /* the lower lip pushed up against the upper (MNS) with the jaw closed (MNS) */
     fa[F_PRESS] = clamp01x((F(52) - 60) / 200, 1.5) * clamp01x(1 - fmax(0.0, F(3)) / 150, 1);
+    /* pressed harder with the lip corners level (AU 23/24, anger's: Ekman and Friesen's 4+5+7+23/24)
+     * than with them lowered (AU 15: sadness pushes the lower lip up, 1+4+15+17, without the
+     * tightened, thinned lips). Session 18: anger's cue in place of the old chin's bright
+     * patch (the judge's anger 84 -> 88 of 103 with the shaded boss); pressed harder on sadness
+     * too, the second classifier's sadness fell 40 -> 29 */
+    const double corner_down = fmax(0.0, -0.5 * (F(59) + F(60)));
+    fa[F_PRESS] *= 1 + 0.7 * clamp01x(1 - corner_down / 150, 1);
     /* the brow lowered (ENS) */
     fa[F_SHADE_R] = clamp01x((-0.6 * F(32) - 0.4 * F(34) - 10) / 90, 1.5);
     fa[F_SHADE_L] = clamp01x((-0.6 * F(31) - 0.4 * F(33) - 10) / 90, 1.5);

@@ -1,15 +1,28 @@
-/* Disgust's nose wrinkles (AU 9) as soft skin folds, not dark dashes (synth/appearance.c
- * build_nose, add_fold; docs/rendering.md "Disgust's nose wrinkles as soft folds (session
- * 17)"). The appearance alone, as in test_render_disgust_folds.c: per pixel the log luma ratio of
- * the full render over the geometry-only one (the same warp), on London 001 003 006 022 061 082 at
- * disgust's synthesized apex (scripts/judge_emotions.sh's; FAPs 3 19 21 31 33 35 37 51 52 53 59
- * 61). Session 17's cold review saw the wrinkles as dark dash strokes across the bridge.
- * In the nose's box (between the inner eye corners, from 0.05 eye distances below point 27, under
- * the glabella's nasion crease, to 0.45 of the way to 30) the steepest vertical step of the
- * ratio (central difference, pixels) over the darkest 3 x 3 mean's depth is at most 45 per eye
- * distance: a Gaussian shadow's is 0.61 / its sd, so a fall-off of 0.014 eye distances or wider.
- * Session 16's wrinkles (a 0.009 fall-off on their crisp side and a crease core of half that):
- * 54-74; now 29-40 (measured with this test on both renderers). */
+/* The appearance layer's marks as skin shape, not lit patches and dark dashes (synth/appearance.c
+ * build_chin, build_nose, add_fold; docs/rendering.md "The chin boss as a shaded bulge (session
+ * 18)" and "Disgust's nose wrinkles as soft folds (session 17)"). The appearance alone, as in
+ * test_render_disgust_folds.c: per pixel the log luma ratio of the full render over the
+ * geometry-only one (the same warp), on London 001 003 006 022 061 082 at the synthesized apexes
+ * of scripts/judge_emotions.sh (FAPs 3 19 21 31 33 35 37 51 52 53 59 61).
+ * - The chin boss (AU 17, anger's and sadness' apexes) is a bulge lit on its upper slope and
+ *   shaded on its lower one. Session 17's cold review saw a bright pale oval with a hard upper
+ *   edge. On the chin's midline band (0.08 eye distances either side of point 57, 3-row means),
+ *   from 0.04 eye distances below the lower lip (57) to the chin (8):
+ *   - below the profile's brightest row, some row is at least 1.5 % darker than the
+ *     geometry-only render (the shaded lower slope; session 17's lighter blob: 0.000 on all
+ *     twelve renders; now -0.10..-0.11 log);
+ *   - the brightest 5 x 5 mean within 0.22 eye distances of the midline is at most 13 % over
+ *     the geometry-only render (session 17: +0.15..+0.18 log; now +0.05..+0.06);
+ *   - no hard upper edge: the steepest brightening down the profile is at most 3 log-luma per
+ *     eye distance (session 17's crease over its lit band: 6.5-7.1; now 1.3-1.7).
+ *   Measured with this test on both renderers (main 2654177 fails all three).
+ * - Disgust's nose wrinkles (AU 9) are soft folds. In the nose's box (between the inner eye
+ *   corners, from 0.05 eye distances below point 27, under the glabella's nasion crease, to 0.45
+ *   of the way to 30), the steepest vertical step of the ratio (central difference, pixels) over
+ *   the darkest 3 x 3 mean's depth is at most 45 per eye distance. A Gaussian shadow's is
+ *   0.61 / its sd, so this allows a fall-off of 0.014 eye distances or wider. Session 16's
+ *   wrinkles (a 0.009 fall-off on their crisp side and a crease core of half that): 54-74; now
+ *   29-40. */
 #include "tests/render_util.h"
 
 #include <stdlib.h>
