@@ -9,12 +9,12 @@
  *   edge. On the chin's midline band (0.08 eye distances either side of point 57, 3-row means),
  *   from 0.04 eye distances below the lower lip (57) to the chin (8):
  *   - below the profile's brightest row, some row is at least 1.5 % darker than the
- *     geometry-only render (the shaded lower slope; session 17's lighter blob: 0.000 on all
- *     twelve renders; now -0.10..-0.11 log);
+ *     geometry-only render (the shaded lower slope; main's lighter blob: 0.000 on all twelve
+ *     renders, session 17 measured the same; now -0.10..-0.11 log);
  *   - the brightest 5 x 5 mean within 0.22 eye distances of the midline is at most 13 % over
- *     the geometry-only render (session 17: +0.15..+0.18 log; now +0.05..+0.06);
+ *     the geometry-only render (main 2654177: +0.15..+0.18 log on anger, at most 0.179; now +0.05..+0.06);
  *   - no hard upper edge: the steepest brightening down the profile is at most 3 log-luma per
- *     eye distance (session 17's crease over its lit band: 6.5-7.1; now 1.3-1.7).
+ *     eye distance (main's crease over its lit band: 6.5-7.1 on anger, at most 7.13; now 1.3-1.7).
  *   Measured with this test on both renderers (main 2654177 fails all three).
  * - Disgust's nose wrinkles (AU 9) are soft folds. In the nose's box (between the inner eye
  *   corners, from 0.05 eye distances below point 27, under the glabella's nasion crease, to 0.45
