@@ -254,7 +254,7 @@ static int build_glabella(EfRAppearance *a, Field *fd, const double k[3])
     {
         const double st[6] = {s27 - 0.13, t27 - 0.02, s27, t27 - 0.04, s27 + 0.13, t27 - 0.02};
         const double w[3] = {0.5, 1.0, 0.5};
-        add_fold(&luma, &a->f, st, w, 3, 0.018, 0.10, 0.35, 0.0, 1.6, 1, 75);
+        add_fold(&luma, &a->f, st, w, 3, 0.018, 0.10, 0.10, 0.0, 1.6, 1, 75);
     }
     add_blob(&luma, &a->f, s27 - 0.55 * half, tb - 0.07, 0.07, 0.04, 0.05);
     add_blob(&luma, &a->f, s27 + 0.55 * half, tb - 0.07, 0.07, 0.04, 0.05);
@@ -715,13 +715,6 @@ static void field_acts(const EfRAppearance *a, const EfShape *drawn, double *fa)
     fa[F_NASOLAB_L] = clamp01x((0.5 * lip_up + F(61) - 30) / 150, 1.5) * clamp01x(1 - fa[F_SMILE_L], 1);
     /* the lower lip pushed up against the upper (MNS) with the jaw closed (MNS) */
     fa[F_PRESS] = clamp01x((F(52) - 60) / 200, 1.5) * clamp01x(1 - fmax(0.0, F(3)) / 150, 1);
-    /* pressed harder with the lip corners level (AU 23/24, anger's: Ekman and Friesen's 4+5+7+23/24)
-     * than with them lowered (AU 15: sadness pushes the lower lip up, 1+4+15+17, without the
-     * tightened, thinned lips). Session 18: anger's cue in place of the old chin's bright
-     * patch (the judge's anger 84 -> 88 of 103 with the shaded boss); pressed harder on sadness
-     * too, the second classifier's sadness fell 40 -> 29 */
-    const double corner_down = fmax(0.0, -0.5 * (F(59) + F(60)));
-    fa[F_PRESS] *= 1 + 0.7 * clamp01x(1 - corner_down / 150, 1);
     /* the brow lowered (ENS) */
     fa[F_SHADE_R] = clamp01x((-0.6 * F(32) - 0.4 * F(34) - 10) / 90, 1.5);
     fa[F_SHADE_L] = clamp01x((-0.6 * F(31) - 0.4 * F(33) - 10) / 90, 1.5);
