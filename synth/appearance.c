@@ -20,8 +20,7 @@
  *              above it (AU 9+10; the upper lip raised, FAP 51 up, and the nose wings, FAP 61;
  *              less where the smile's ratio image already draws the fold)
  *   pressed    lips pressed together (AU 23/24; the lower lip pushed up, FAP 52, the jaw
- *              closed; harder with the lip corners level, as in anger, than lowered, as in
- *              sadness): the lip line darkened, the red of the lips narrowed toward the skin's
+ *              closed): the lip line darkened, the red of the lips narrowed toward the skin's
  *   squint     the smile's squint under each eye (AU 6; the lip corner's rise the FAPs draw,
  *              each side): the bulge under the lower lid lighter, crow's feet at the outer
  *              corner (measured on the London pairs: scripts/measure_squint.py)
